@@ -1,0 +1,14 @@
+"""gcons_control: group consensus of linear multi-agent systems over weighted digraphs.
+
+A python-control extension implementing Liu & Wong, "Group Consensus of
+Linear Multi-agent Systems under Nonnegative Directed Graphs".
+"""
+
+from .exceptions import *  # noqa: F401,F403
+from .network import *  # noqa: F401,F403
+from .spectral import *  # noqa: F401,F403
+from .analysis import *  # noqa: F401,F403
+from .examples import paper_network, harmonic_oscillator  # noqa: F401
+from . import topology  # noqa: F401
+
+__version__ = "0.1.0"

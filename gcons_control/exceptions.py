@@ -1,0 +1,114 @@
+"""Exceptions and warnings raised by gcons_control.
+
+Every exception subclasses a built-in (``ValueError``, ``TypeError`` or
+``RuntimeError``), in the manner of ``control.exception``, so callers that
+already catch the built-in keep working.  Each message names the argument
+and what was wrong with it.
+"""
+
+__all__ = [
+    "GconsError",
+    "AdjacencyError",
+    "ClusteringError",
+    "TrivialClusteringError",
+    "GraphTypeError",
+    "NotEquitableError",
+    "NotConsensusableError",
+    "DimensionError",
+    "StabilizabilityError",
+    "ConvergenceError",
+    "DenseTooLargeError",
+    "FileFormatError",
+    "GconsWarning",
+    "HurwitzWarning",
+]
+
+
+class GconsError(Exception):
+    """Base class of every error raised on purpose by gcons_control."""
+
+
+class AdjacencyError(GconsError, ValueError):
+    """The adjacency matrix is malformed (shape, NaN/inf, negative weight,
+    self-loop)."""
+
+
+class ClusteringError(GconsError, ValueError):
+    """The clustering is not a partition of the agents (overlap, missing or
+    unknown node, empty cluster)."""
+
+
+class TrivialClusteringError(ClusteringError):
+    """The clustering is trivial in the paper's sense (one cluster, or every
+    cluster a singleton); pass ``allow_trivial=True`` to accept it."""
+
+
+class GraphTypeError(GconsError, TypeError):
+    """An input graph or array has the wrong type (for instance an undirected
+    networkx graph or a multigraph)."""
+
+
+class NotEquitableError(GconsError, ValueError):
+    """The clustering is not an external equitable partition (Assumption 1).
+
+    Attributes
+    ----------
+    violations : list of dict
+        One record per offending ordered pair of clusters ``(i, j)``, with
+        keys ``"i"``, ``"j"``, ``"nodes"`` (the nodes of cluster ``i``),
+        ``"in_weights"`` (their in-weights from cluster ``j``, same order)
+        and ``"spread"`` (max - min of those in-weights).
+    pairs : list of tuple
+        The offending ``(i, j)`` pairs, in the order of ``violations``.
+    tol : float
+        The absolute tolerance the in-weights were compared with.
+    """
+
+    def __init__(self, message, violations=(), tol=None):
+        super().__init__(message)
+        self.violations = list(violations)
+        self.pairs = [(v["i"], v["j"]) for v in self.violations]
+        self.tol = tol
+
+
+class NotConsensusableError(GconsError, ValueError):
+    """The network cannot reach group consensus (Theorems 1-2 fail), so the
+    requested quantity (a coupling bound, the final states) does not exist."""
+
+
+class DimensionError(GconsError, ValueError):
+    """A matrix or vector has the wrong shape (named, with expected and found
+    shapes), like ``control.ControlDimension``."""
+
+
+class StabilizabilityError(GconsError, ValueError):
+    """The pair (A, B) is not stabilizable, so the Riccati equation (16) has
+    no stabilizing solution."""
+
+
+class ConvergenceError(GconsError, RuntimeError):
+    """An iterative eigenvalue computation (ARPACK) did not converge."""
+
+
+class DenseTooLargeError(GconsError, ValueError):
+    """A dense computation was requested on a network too large for it; the
+    message names the size and the sparse alternative."""
+
+
+class FileFormatError(GconsError, ValueError):
+    """A graph or clustering file is malformed; the message names the file,
+    the line and what is wrong."""
+
+    def __init__(self, message, path=None, line=None):
+        super().__init__(message)
+        self.path = path
+        self.line = line
+
+
+class GconsWarning(UserWarning):
+    """Base class of the warnings issued by gcons_control."""
+
+
+class HurwitzWarning(GconsWarning):
+    """A is Hurwitz: every agent converges to zero on its own, which the paper
+    excludes as trivial (Section II-C)."""
