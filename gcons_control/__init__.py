@@ -9,6 +9,7 @@ from .network import *  # noqa: F401,F403
 from .spectral import *  # noqa: F401,F403
 from .analysis import *  # noqa: F401,F403
 from .examples import paper_network, harmonic_oscillator  # noqa: F401
+from .generators import *  # noqa: F401,F403
 from . import topology  # noqa: F401
 
 __version__ = "0.1.0"

@@ -139,8 +139,10 @@ class ClusteredNetwork:
         Either a partition of ``range(L)`` (clusters in any order, nodes in
         any order; the first listed node of each cluster is its
         representative), or a length-L sequence of hashable labels, one per
-        node (clusters are numbered in order of first appearance, their
-        nodes in increasing index).
+        node (clusters are numbered in sorted label order, so integer labels
+        ``0..N-1`` keep their numbers; labels that cannot be sorted are
+        numbered by first appearance; nodes within a cluster in increasing
+        index; ``cluster_names`` keeps the labels).
     tol : float, optional
         Relative tolerance of Assumption 1: in-weights are compared with
         ``atol = tol * max_in_degree`` (default ``1e-9``).
@@ -1267,20 +1269,31 @@ def _parse_labels(clusters, n):
             f"clusters as labels must have one label per agent ({n}), got "
             f"{len(clusters)}; to list clusters, pass a sequence of node sequences")
     arr = np.asarray(clusters) if not isinstance(clusters, np.ndarray) else clusters
-    if arr.ndim == 1 and arr.dtype.kind in "iub":
-        uniq, first, inv = np.unique(arr, return_index=True, return_inverse=True)
-        rank = np.empty(uniq.size, dtype=np.intp)
-        rank[np.argsort(first, kind="stable")] = np.arange(uniq.size)
-        labels = rank[inv.ravel()].astype(np.intp)
-        names = tuple(uniq[np.argsort(first, kind="stable")].tolist())
+    fast = arr.ndim == 1 and (
+        arr.dtype.kind in "iub"
+        or (arr.dtype.kind in "US" and (isinstance(clusters, np.ndarray)
+                                       or all(isinstance(c, str) for c in clusters))))
+    if fast:
+        uniq, inv = np.unique(arr, return_inverse=True)
+        labels = inv.ravel().astype(np.intp)
+        names = tuple(uniq.tolist())
     else:
-        mapping = {}
         try:
-            labels = np.fromiter((mapping.setdefault(c, len(mapping)) for c in clusters),
-                                 dtype=np.intp, count=n)
-        except TypeError as exc:
-            raise ClusteringError(f"cluster labels must be hashable: {exc}") from None
-        names = tuple(mapping)
+            uniq = sorted(set(clusters))
+        except TypeError:           # unhashable or not mutually sortable
+            uniq = None
+        if uniq is not None:
+            rank = {c: i for i, c in enumerate(uniq)}
+            labels = np.fromiter((rank[c] for c in clusters), dtype=np.intp, count=n)
+            names = tuple(uniq)
+        else:
+            mapping = {}
+            try:
+                labels = np.fromiter((mapping.setdefault(c, len(mapping)) for c in clusters),
+                                     dtype=np.intp, count=n)
+            except TypeError as exc:
+                raise ClusteringError(f"cluster labels must be hashable: {exc}") from None
+            names = tuple(mapping)
     order = np.argsort(labels, kind="stable").astype(np.intp)
     sizes = np.bincount(labels)
     offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
