@@ -10,6 +10,9 @@ from .spectral import *  # noqa: F401,F403
 from .analysis import *  # noqa: F401,F403
 from .examples import paper_network, harmonic_oscillator  # noqa: F401
 from .generators import *  # noqa: F401,F403
+from .design import *  # noqa: F401,F403
+from .closedloop import *  # noqa: F401,F403
+from .simulation import *  # noqa: F401,F403
 from . import topology  # noqa: F401
 
 __version__ = "0.1.0"
