@@ -139,7 +139,7 @@ def closed_loop(A, B, K, net, delta, *, inputs=None, name=None,
     net : ClusteredNetwork
         Equitable clustered network; ``net.laplacian`` is used.
     delta : float
-        Overall coupling strength of eq. (3), finite and > 0.
+        Overall coupling strength of eq. (2), finite and > 0.
     inputs : {None, "agents"}, optional
         None (default): no inputs (an autonomous system, as in the paper).
         ``"agents"``: an exogenous input ``u_ext[l]`` (n_u components) per

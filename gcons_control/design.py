@@ -1,7 +1,7 @@
 """Controller design for group consensus: the gain K and the coupling bounds.
 
 The protocol of Liu & Wong is ``u_l = delta K sum_k w_lk (x_k - x_l)``
-(eq. (3)).  The gain is designed once, for the agent alone, from the
+(eq. (2)).  The gain is designed once, for the agent alone, from the
 algebraic Riccati equation (16); the overall coupling strength ``delta`` is
 then chosen from the spectrum of the network:
 
@@ -141,7 +141,7 @@ def _check_delta(delta):
     delta = float(delta)
     if not math.isfinite(delta) or delta <= 0:
         raise ValueError(
-            f"delta (the coupling strength of eq. (3)) must be finite and "
+            f"delta (the coupling strength of eq. (2)) must be finite and "
             f"> 0, got {delta!r}")
     return delta
 
