@@ -14,6 +14,8 @@ from .design import *  # noqa: F401,F403
 from .closedloop import *  # noqa: F401,F403
 from .simulation import *  # noqa: F401,F403
 from .refinement import *  # noqa: F401,F403
+from .largescale import *  # noqa: F401,F403
+from .sweep import *  # noqa: F401,F403
 from . import topology  # noqa: F401
 
 __version__ = "0.1.0"

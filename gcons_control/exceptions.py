@@ -19,6 +19,7 @@ __all__ = [
     "ConvergenceError",
     "DenseTooLargeError",
     "FileFormatError",
+    "SweepTaskError",
     "GconsWarning",
     "HurwitzWarning",
 ]
@@ -103,6 +104,29 @@ class FileFormatError(GconsError, ValueError):
         super().__init__(message)
         self.path = path
         self.line = line
+
+
+class SweepTaskError(GconsError, RuntimeError):
+    """A task of :func:`sweep` raised; the message names its index and params.
+
+    Attributes
+    ----------
+    index : int
+        Position of the failing task in the grid.
+    params : dict
+        Its parameters.
+    remote_traceback : str
+        The traceback formatted where the task ran (worker process).
+
+    The original exception is chained as ``__cause__`` when it could be
+    sent back from the worker (it is picklable).
+    """
+
+    def __init__(self, message, index=None, params=None, remote_traceback=""):
+        super().__init__(message)
+        self.index = index
+        self.params = params
+        self.remote_traceback = remote_traceback
 
 
 class GconsWarning(UserWarning):

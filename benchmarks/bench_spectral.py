@@ -1,0 +1,127 @@
+"""Spectral: dense eigvals of the n L x n L closed loop vs L eigenvalues + n x n blocks,
+and dense vs ARPACK min Re lambda(L-hat).
+
+1. Closed-loop poles of eq. (4): ``control.ss(M).poles()`` (dense LAPACK on
+   the ``n L x n L`` matrix; what ``closed_loop(...).poles()`` does) vs
+   ``modal_abscissa_fast(..., method="dense")`` (eigenvalues of the ``L x L``
+   Laplacian plus L batched ``n x n`` eigenproblems ``A - delta lambda BK``).
+   n = 2: harmonic oscillator; n = 6: a chain of three oscillators (frequencies 1, 1.5, 2)
+   with two inputs. L = 1000 for n = 2. For n = 6 the dense 6000 x 6000 eigenproblem
+   takes minutes on 2 cores, so the default mode uses L = 250 (1500 states),
+   ``--full`` L = 1000 (dense measured once).
+2. ``min Re lambda(L-hat)`` (bound (17)): dense LAPACK on L-hat vs ARPACK
+   ``eigs(which="SR")`` on the L-hat LinearOperator (iterative), through
+   ``gcons_control.spectral.min_re_reduced_eigenvalue``, at L = 3000 (dense
+   measured once in the default mode, 3 runs with ``--full``) and L = 1e4
+   (ARPACK only; the dense time there is *estimated* as (L / 3000)^3 times the
+   L = 3000 one, marked "est.").
+
+Every timed figure is a median of 3 interleaved runs unless marked.
+
+Usage: ``python benchmarks/bench_spectral.py [--quick|--full]``.
+"""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import numpy as np  # noqa: E402
+
+import control  # noqa: E402
+
+import _bench  # noqa: E402
+from gcons_control.design import consensus_gain  # noqa: E402
+from gcons_control.generators import random_equitable_network  # noqa: E402
+from gcons_control.largescale import closed_loop_operator, modal_abscissa_fast  # noqa: E402
+from gcons_control.spectral import min_re_reduced_eigenvalue  # noqa: E402
+
+OSC = (np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]))
+
+
+def six_state():
+    A = np.zeros((6, 6))
+    for k, w in enumerate((1.0, 1.5, 2.0)):       # distinct frequencies
+        A[2 * k, 2 * k + 1], A[2 * k + 1, 2 * k] = w, -w
+    A[1, 2] = A[3, 4] = 0.3                        # couple the oscillators
+    B = np.zeros((6, 2))
+    B[1, 0] = B[5, 1] = 1.0
+    return A, B
+
+
+def poles_case(A, B, L, repeat, delta=2.0):
+    K = consensus_gain(A, B)[0]
+    net = random_equitable_network(10, L // 10, seed=0)
+    M = closed_loop_operator(A, B, K, net, delta, kind="csr").toarray()
+    nst = M.shape[0]
+    sysd = control.ss(M, np.zeros((nst, 1)), np.zeros((1, nst)), 0)
+    res = _bench.interleaved_medians({
+        "dense": lambda: float(np.max(sysd.poles().real)),
+        "blocks": lambda: modal_abscissa_fast(A, B, K, net, delta, method="dense").abscissa,
+    }, repeat)
+    return res, nst
+
+
+def main():
+    args = _bench.parse_args(__doc__.splitlines()[0])
+    mode = "quick" if args.quick else "full" if args.full else "default"
+    print(f"# bench_spectral ({mode} mode; {_bench.machine_note()})\n")
+    rows, targets = [], []
+    L_n2 = 300 if args.quick else 1000
+    L_n6 = 100 if args.quick else (1000 if args.full else 250)
+    rep_n6 = 1 if args.full else args.repeat
+    for (A, B), L, rep in ((OSC, L_n2, args.repeat), (six_state(), L_n6, rep_n6)):
+        res, nst = poles_case(A, B, L, rep)
+        td, tb = res["dense"][0], res["blocks"][0]
+        agree = abs(res["dense"][2] - res["blocks"][2])
+        note = "" if rep == 3 else f" ({rep} run)"
+        rows.append([f"poles of (4), L={L}, n={A.shape[0]} ({nst} states)",
+                     f"dense eigvals {nst} x {nst}{note}", _bench.fmt_s(td), "1", ""])
+        rows.append(["", "eig(L) + L blocks n x n", _bench.fmt_s(tb),
+                     f"{td / tb:.1f}x faster", f"|abscissa diff| {agree:.1e}"])
+        targets.append((f"blocks faster than dense and same abscissa, L={L}, n={A.shape[0]}",
+                        td > tb and agree < 1e-6, f"{td / tb:.1f}x, diff {agree:.1e}"))
+    # min Re lambda(L-hat)
+    sizes = (1000, 3000) if args.quick else (3000, 10_000)
+    dense_rep = args.repeat if (args.full or args.quick) else 1
+    t_dense_small = None
+    for L in sizes:
+        net = random_equitable_network(10, L // 10, seed=1)
+        cases = {"sparse": lambda: min_re_reduced_eigenvalue(net, method="sparse")}
+        res = _bench.interleaved_medians(cases, args.repeat)
+        ts, vs = res["sparse"][0], res["sparse"][2]
+        if L == sizes[0]:
+            rd = _bench.interleaved_medians(
+                {"dense": lambda: min_re_reduced_eigenvalue(net, method="dense")}, dense_rep)
+            td, vd = rd["dense"][0], rd["dense"][2]
+            t_dense_small = td
+            diff = abs(vd.value - vs.value)
+            note = "" if dense_rep == 3 else f" ({dense_rep} run)"
+            rows.append([f"min Re lambda(L-hat), L={L}", f"dense LAPACK{note}",
+                         _bench.fmt_s(td), "1", f"value {vd.value:.6g}"])
+            rows.append(["", "ARPACK eigs(SR), iterative", _bench.fmt_s(ts),
+                         f"{td / ts:.0f}x faster",
+                         f"|diff| {diff:.1e}, residual {vs.residual:.1e}"])
+            targets.append((f"ARPACK faster than dense and same value, L={L}",
+                            ts < td and diff <= 1e-6 * max(1.0, abs(vd.value)),
+                            f"{td / ts:.0f}x, diff {diff:.1e}"))
+        else:
+            est = t_dense_small * (L / sizes[0]) ** 3
+            rows.append([f"min Re lambda(L-hat), L={L}", "dense LAPACK (not run)",
+                         f"est. {_bench.fmt_s(est)}", "", f"(L/{sizes[0]})^3 scaling"])
+            rows.append(["", "ARPACK eigs(SR), iterative", _bench.fmt_s(ts),
+                         f"est. {est / ts:.0f}x faster",
+                         f"value {vs.value:.6g}, residual {vs.residual:.1e}"])
+            targets.append((f"ARPACK converged with small residual, L={L}",
+                            vs.residual <= 1e-8 * max(1.0, net.max_in_degree),
+                            f"residual {vs.residual:.1e}"))
+    print(_bench.table(["case", "method", "median of 3", "ratio", "check"], rows))
+    print()
+    print(_bench.table(["target", "measured", "verdict"],
+                       [[n, m, _bench.verdict(ok)] for n, ok, m in targets]))
+    return 0 if all(ok for _, ok, _ in targets) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,184 @@
+"""Topology at scale: analyze(net) vs scipy strong components vs networkx.
+
+Network: ``random_equitable_network`` with 1000-agent clusters, about 5
+edges per agent (quotient_degree=0.6, inter_degree=2, intra_degree=2).
+
+Cases (each the median of 3 interleaved runs):
+
+* scipy: ``csgraph.connected_components(W, connection="strong")`` plus
+  source-component detection (components with no edge from another
+  component) on a prebuilt CSR matrix; the CSR build from edge arrays is
+  reported separately.
+* analyze: ``analyze(net)`` on a freshly constructed ``ClusteredNetwork``
+  (its caches empty; the constructor, which validates the adjacency, is
+  timed separately): Assumption 1, Lemma 1 forest sizes, cluster spanning
+  trees, Theorems 1-2, reaches, final-state groups, weak connectivity (no
+  eigenvalues above 1500 agents).
+* networkx: ``nx.DiGraph`` built from the edge list, ``nx.condensation`` and
+  its in-degree-zero nodes.  Default mode measures networkx at 1e5 agents
+  (and analyze at 1e5 too, for a same-size ratio); ``--full`` measures it
+  once at 1e6 (about 30 s or more).
+
+Peak memory: true peak RSS (``ru_maxrss``) of a fresh process that generates
+the 1e6-agent network, constructs it and runs ``analyze`` once.
+
+Usage: ``python benchmarks/bench_topology.py [--quick|--full]``
+(``--quick``: 1e5 agents everywhere).
+"""
+
+import cProfile
+import io
+import os
+import pstats
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import numpy as np  # noqa: E402
+from scipy.sparse import csgraph  # noqa: E402
+import scipy.sparse as sp  # noqa: E402
+
+import _bench  # noqa: E402
+from gcons_control import ClusteredNetwork, analyze  # noqa: E402
+from gcons_control.generators import random_equitable_network  # noqa: E402
+
+GEN = dict(quotient_degree=0.6, inter_degree=2, intra_degree=2, seed=0,
+           return_arrays=True)
+
+
+def make(L):
+    W, labels = random_equitable_network(L // 1000, 1000, **GEN)
+    rows = np.repeat(np.arange(L), np.diff(W.indptr))
+    return W, labels, W.indices.copy(), rows        # sources k, targets l
+
+
+def scipy_sources(W):
+    n, comp = csgraph.connected_components(W, directed=True, connection="strong")
+    rows = np.repeat(np.arange(W.shape[0]), np.diff(W.indptr))
+    a, b = comp[rows], comp[W.indices]
+    has_in = np.zeros(n, dtype=bool)
+    has_in[a[a != b]] = True
+    return int((~has_in).sum())
+
+
+def networkx_sources(src, dst, L):
+    import networkx as nx
+
+    G = nx.DiGraph()
+    G.add_nodes_from(range(L))
+    G.add_edges_from(zip(src.tolist(), dst.tolist()))
+    C = nx.condensation(G)
+    return sum(1 for _, d in C.in_degree() if d == 0)
+
+
+def analyze_fresh(W, labels, box):
+    net = ClusteredNetwork(W, labels)
+    box["net"] = net
+
+    def run():
+        rep = analyze(net)
+        return rep.spanning_forest_size
+    return run
+
+
+def time_analyze_and_scipy(W, labels, src, dst, L, repeat):
+    nets = [ClusteredNetwork(W, labels) for _ in range(repeat)]   # fresh caches
+    it = iter(nets)
+
+    def run_analyze():
+        return analyze(next(it)).spanning_forest_size
+
+    def build_csr():
+        return sp.csr_array((np.ones(src.size), (dst, src)), shape=(L, L))
+
+    def construct():
+        return ClusteredNetwork(W, labels).n_agents
+
+    res = _bench.interleaved_medians(
+        {"scipy": lambda: scipy_sources(W), "analyze": run_analyze,
+         "csr_build": build_csr, "construct": construct}, repeat)
+    return res
+
+
+def main():
+    args = _bench.parse_args(__doc__.splitlines()[0])
+    big = 100_000 if args.quick else 1_000_000
+    nx_size = big if (args.quick or args.full) else 100_000
+    nx_repeat = 1 if (args.full and not args.quick) else args.repeat
+    print(f"# bench_topology ({'quick' if args.quick else 'full' if args.full else 'default'}"
+          f" mode; {_bench.machine_note()})\n")
+    W, labels, src, dst = make(big)
+    E = W.nnz
+    res = time_analyze_and_scipy(W, labels, src, dst, big, args.repeat)
+    assert res["scipy"][2] == res["analyze"][2], "source counts disagree"
+    rows = [
+        [f"{big:.0e} / {E:.2e}", "scipy CSR build (coo -> csr)", _bench.fmt_s(res["csr_build"][0]), ""],
+        [f"{big:.0e} / {E:.2e}", "scipy strong components + sources", _bench.fmt_s(res["scipy"][0]), "1"],
+        [f"{big:.0e} / {E:.2e}", "ClusteredNetwork(W, labels) (validation)",
+         _bench.fmt_s(res["construct"][0]), f"{res['construct'][0] / res['scipy'][0]:.1f}"],
+        [f"{big:.0e} / {E:.2e}", "analyze(net) (fresh caches)", _bench.fmt_s(res["analyze"][0]),
+         f"{res['analyze'][0] / res['scipy'][0]:.1f}"],
+    ]
+    # networkx, and analyze at the same size
+    if nx_size == big:
+        Wn, ln, sn, dn = W, labels, src, dst
+        an_small = res["analyze"][0]
+    else:
+        Wn, ln, sn, dn = make(nx_size)
+        an_small = time_analyze_and_scipy(Wn, ln, sn, dn, nx_size, args.repeat)["analyze"][0]
+        rows.append([f"{nx_size:.0e} / {Wn.nnz:.2e}", "analyze(net) (fresh caches)",
+                     _bench.fmt_s(an_small), ""])
+    nxr = _bench.interleaved_medians({"nx": lambda: networkx_sources(sn, dn, nx_size)},
+                                     nx_repeat)
+    t_nx = nxr["nx"][0]
+    rows.append([f"{nx_size:.0e} / {Wn.nnz:.2e}",
+                 f"networkx DiGraph + condensation ({nx_repeat} run{'s' if nx_repeat > 1 else ''})",
+                 _bench.fmt_s(t_nx), f"{t_nx / an_small:.0f}x slower than analyze"])
+    # peak RSS of a fresh process doing generate + construct + analyze at `big`
+    child = run_peak(big)
+    rows.append([f"{big:.0e}", "peak RSS: generate + construct + analyze (subprocess)",
+                 f"{child['peak_mb']:.0f} MB", f"analyze alone there: {_bench.fmt_s(child['analyze_s'])}"])
+    print(_bench.table(["agents / edges", "case", "median of 3", "ratio to scipy"], rows))
+    ratio = res["analyze"][0] / res["scipy"][0]
+    targets = [
+        (f"analyze <= 5x scipy SCC call at {big:.0e}", ratio <= 5.0, f"{ratio:.1f}x"),
+        (f"analyze >= 20x faster than networkx at {nx_size:.0e}", t_nx / an_small >= 20,
+         f"{t_nx / an_small:.0f}x"),
+        ("peak RSS < 2 GB", child["peak_mb"] < 2048, f"{child['peak_mb']:.0f} MB"),
+    ]
+    print()
+    print(_bench.table(["target", "measured", "verdict"],
+                       [[t, m, _bench.verdict(ok)] for t, ok, m in targets]))
+    if ratio > 5.0:
+        print("\nanalyze misses its target; cProfile of one analyze(net) "
+              "(fresh caches), top 15 by internal time:\n")
+        net = ClusteredNetwork(W, labels)
+        pr = cProfile.Profile()
+        pr.enable()
+        analyze(net)
+        pr.disable()
+        s = io.StringIO()
+        pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(15)
+        print("```\n" + "\n".join(s.getvalue().strip().splitlines()[4:]) + "\n```")
+        s = io.StringIO()
+        pstats.Stats(pr, stream=s).sort_stats("cumtime").print_stats("network.py", 12)
+        print("cumulative, network.py only:\n```\n"
+              + "\n".join(s.getvalue().strip().splitlines()[4:]) + "\n```")
+    return 0 if all(ok for _, ok, _ in targets) else 1
+
+
+def run_peak(L):
+    code = (
+        "from gcons_control.generators import random_equitable_network\n"
+        "from gcons_control import ClusteredNetwork, analyze\n"
+        f"W, lab = random_equitable_network({L // 1000}, 1000, quotient_degree=0.6, "
+        "inter_degree=2, intra_degree=2, seed=0, return_arrays=True)\n"
+        "net = ClusteredNetwork(W, lab)\n"
+        "t0 = _T(); analyze(net); t1 = _T()\n"
+        "print(json.dumps({'peak_mb': _peak_mb(), 'analyze_s': t1 - t0}))\n")
+    return _bench.run_child(code)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
