@@ -70,7 +70,7 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     if sp.issparse(adjacency):
         if adjacency.ndim != 2:
             raise AdjacencyError(f"{name} must be 2-D, got {adjacency.ndim}-D")
-        if np.iscomplexobj(adjacency.data) or adjacency.dtype.kind not in "biuf":
+        if adjacency.dtype.kind not in "biuf":  # (dok has no .data)
             raise AdjacencyError(
                 f"{name} must have real numeric weights, got dtype {adjacency.dtype}")
         shape = adjacency.shape

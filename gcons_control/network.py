@@ -34,7 +34,9 @@ from ._validation import (
     check_tol,
 )
 from .exceptions import (
+    AdjacencyError,
     ClusteringError,
+    DimensionError,
     GraphTypeError,
     NotConsensusableError,
     NotEquitableError,
@@ -322,7 +324,8 @@ class ClusteredNetwork:
         clusters : as in :class:`ClusteredNetwork`
         n_agents : int, optional
             Number of agents (default: ``len(clusters)`` for a label
-            sequence, else one more than the largest node index).
+            sequence, else one more than the largest node index in the
+            edges or the clusters).
         **kwargs
             ``tol``, ``self_loops``, ``allow_trivial``.
 
@@ -338,26 +341,36 @@ class ClusteredNetwork:
         src = _as_index_array(sources, "sources")
         dst = _as_index_array(targets, "targets")
         if src.shape != dst.shape:
-            raise ValueError(
+            raise DimensionError(
                 f"sources and targets must have the same length, got "
                 f"{src.size} and {dst.size}")
         if weights is None:
             w = np.ones(src.size)
         else:
-            w = np.asarray(weights, dtype=float)
+            w = np.asarray(weights)
+            if w.dtype.kind not in "biuf":
+                raise AdjacencyError(
+                    f"weights must be real numbers, got dtype {w.dtype}")
+            w = w.astype(float)
             if w.ndim != 1 or w.size != src.size:
-                raise ValueError(
+                raise DimensionError(
                     f"weights must be 1-D of length {src.size}, got shape {w.shape}")
         if n_agents is None:
             if not _is_partition_form(clusters):
                 n_agents = len(clusters)
             else:
-                n_agents = int(max(src.max(initial=-1), dst.max(initial=-1))) + 1
+                # a partition of range(L) names every node, isolated ones too
+                top = max(src.max(initial=-1), dst.max(initial=-1))
+                for c in clusters:
+                    c = np.asarray(list(c))
+                    if c.size and c.dtype.kind in "iuf":
+                        top = max(top, c.max())
+                n_agents = int(top) + 1
         n_agents = int(n_agents)
         for name, arr in (("sources", src), ("targets", dst)):
             if arr.size and (arr.min() < 0 or arr.max() >= n_agents):
-                raise ValueError(
-                    f"{name} must lie in range({n_agents}), found "
+                raise AdjacencyError(
+                    f"{name} must lie in range(n_agents={n_agents}), found "
                     f"{int(arr.min())}..{int(arr.max())}")
         W = sp.coo_array((w, (dst, src)), shape=(n_agents, n_agents)).tocsr()
         return cls(W, clusters, **kwargs)
@@ -865,26 +878,19 @@ class ClusteredNetwork:
 
     @cached_property
     def _weak_components(self):
-        # weak components of G are those of its condensation (smaller)
         from scipy.sparse import csgraph
 
-        n_comp, comp, _ = self._scc
-        W = self._W
-        a = comp[self._W_rows]
-        b = comp[W.indices]
-        cross = a != b
-        C = sp.csr_array((np.ones(int(cross.sum())), (a[cross], b[cross])),
-                         shape=(n_comp, n_comp))
-        n, _ = csgraph.connected_components(C, directed=False)
+        n, _ = csgraph.connected_components(self._W, directed=True, connection="weak")
         return int(n)
 
     def zero_eigenvalue_count(self, *, tol=None, method="auto"):
         """Multiplicity of the zero eigenvalue of L (Lemma 1(b)), numerically.
 
-        An eigenvalue counts as zero when ``|lambda| <= tol * max(1,
-        max_in_degree)`` (``tol`` default ``1e-8``). Dense LAPACK
-        (``method="dense"``) is exact up to round-off; ``"sparse"`` counts the
-        eigenvalues near zero found by ARPACK shift-invert and is iterative.
+        An eigenvalue counts as zero when ``|lambda| <= tol * max_in_degree``
+        (``tol`` default ``1e-8``, see :func:`gcons_control.spectral.zero_atol`).
+        Dense LAPACK (``method="dense"``) is exact up to round-off;
+        ``"sparse"`` tests the diagonal block of each strong component for
+        singularity (see :func:`gcons_control.spectral.count_zero_eigenvalues`).
         Compare with :meth:`spanning_forest_size` (combinatorial).
         """
         from . import spectral
@@ -1044,7 +1050,11 @@ class ClusteredNetwork:
             if F.size <= AUTO_DENSE_SIZE:
                 sol = np.linalg.solve(LF.toarray(), rhs)
             else:
-                sol = spla.splu(LF).solve(rhs)
+                # L_F is a nonsingular M-matrix (Lemma 7): elimination on
+                # the diagonal after a symmetric fill-reducing permutation
+                # is stable, and avoids the fill-in of row pivoting
+                sol = spla.splu(LF, permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                                options={"SymmetricMode": True}).solve(rhs)
             U[F, :] = sol
         U.setflags(write=False)
         V.setflags(write=False)
@@ -1147,19 +1157,22 @@ def _group_rows(rows, atol):
 
 
 def _left_null_vector(Ls):
-    """nu with nu^T Ls = 0, sum(nu) = 1, for an irreducible Laplacian block."""
+    """nu with nu^T Ls = 0, sum(nu) = 1, for an irreducible Laplacian block.
+
+    Solves ``Ls^T nu = 0`` with its last equation replaced by ``sum(nu) = 1``:
+    the kernel of an irreducible Laplacian is spanned by ``1``, so any
+    ``s - 1`` of its columns are independent and the system is nonsingular.
+    """
     s = Ls.shape[0]
     if s == 1:
         return np.ones(1)
-    M = sp.lil_array(Ls.T)
-    M[s - 1, :] = np.ones(s)
+    LT = sp.csr_array(Ls.T)
+    M = sp.vstack([LT[:s - 1], sp.csr_array(np.ones((1, s)))], format="csc")
     rhs = np.zeros(s)
     rhs[-1] = 1.0
-    if s <= AUTO_DENSE_SIZE:
-        nu = np.linalg.solve(M.toarray(), rhs)
-    else:
-        nu = spla.spsolve(sp.csc_array(M), rhs)
-    return nu
+    if s <= 64:
+        return np.linalg.solve(M.toarray(), rhs)
+    return spla.spsolve(M, rhs)
 
 
 # ----------------------------------------------------------------------
@@ -1186,12 +1199,13 @@ def _is_partition_form(clusters):
 def _as_index_array(x, name):
     arr = np.asarray(x)
     if arr.ndim != 1:
-        raise ValueError(f"{name} must be 1-D, got shape {arr.shape}")
+        raise DimensionError(f"{name} must be 1-D, got shape {arr.shape}")
     if arr.size and arr.dtype.kind not in "iu":
         if arr.dtype.kind == "f" and np.all(np.mod(arr, 1) == 0):
             arr = arr.astype(np.intp)
         else:
-            raise ValueError(f"{name} must hold integer node indices, got dtype {arr.dtype}")
+            raise AdjacencyError(
+                f"{name} must hold integer node indices, got dtype {arr.dtype}")
     return arr.astype(np.intp, copy=False)
 
 
@@ -1230,7 +1244,13 @@ def _parse_partition(clusters, n, nodes):
                 raise ClusteringError(
                     f"clusters[{c}] names node(s) not in the graph: {unknown[:5]!r}")
             members = [index[v] for v in members]
-        arr = np.asarray(members)
+        try:
+            arr = np.asarray(members)
+        except ValueError:
+            arr = np.asarray(members, dtype=object)
+        if arr.ndim != 1:
+            raise ClusteringError(
+                f"clusters[{c}] must be a flat sequence of nodes, got {members[:5]!r}")
         if arr.dtype.kind not in "iu":
             if arr.dtype.kind == "f" and np.all(np.mod(arr, 1) == 0):
                 arr = arr.astype(np.intp)
@@ -1268,7 +1288,13 @@ def _parse_labels(clusters, n):
         raise ClusteringError(
             f"clusters as labels must have one label per agent ({n}), got "
             f"{len(clusters)}; to list clusters, pass a sequence of node sequences")
-    arr = np.asarray(clusters) if not isinstance(clusters, np.ndarray) else clusters
+    if isinstance(clusters, np.ndarray):
+        arr = clusters
+    else:
+        try:
+            arr = np.asarray(clusters)
+        except ValueError:          # ragged labels, e.g. [0, [1], 1, 1]
+            arr = np.array(clusters, dtype=object)
     fast = arr.ndim == 1 and (
         arr.dtype.kind in "iub"
         or (arr.dtype.kind in "US" and (isinstance(clusters, np.ndarray)

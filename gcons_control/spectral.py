@@ -133,34 +133,84 @@ def reduced_eigenvalues(net, *, dense_limit=None):
 def count_zero_eigenvalues(net, *, which="laplacian", tol=None, method="auto"):
     """Number of eigenvalues of L (or L_G, L-hat) within ``zero_atol`` of 0.
 
-    The algebraic side of Lemma 1(b). ``method="sparse"`` uses ARPACK
-    shift-invert around ``-max_in_degree`` (L is singular, so not around 0)
-    and widens its window until a nonzero eigenvalue is seen.
+    The algebraic side of Lemma 1(b). ``method="dense"`` counts the LAPACK
+    eigenvalues. ``method="sparse"`` does not ask a Krylov method for the
+    multiplicity (ARPACK finds one copy of a repeated eigenvalue per
+    starting vector, so it undercounts a zero eigenvalue of multiplicity
+    > 1): a Laplacian is permutation-similar to a block-triangular matrix
+    whose diagonal blocks are its principal submatrices on the strong
+    components, so its spectrum is the union of theirs; each block is an
+    irreducible M-matrix, with 0 at most a simple eigenvalue, and is tested
+    for singularity (closed form for 1 x 1 blocks, LAPACK for small ones,
+    ARPACK shift-invert with k = 1 around ``-max_in_degree`` for large
+    ones). For ``which="reduced"`` under Assumption 1 the count is that of
+    L minus that of L_G (Lemma 2: ``sigma(L) = sigma(L_G) U sigma(L-hat)``
+    as multisets); without Assumption 1 the sparse method is not available
+    for L-hat and ``method="sparse"`` raises ``ValueError``.
     """
     if which not in ("laplacian", "quotient", "reduced"):
         raise ValueError(f"which must be 'laplacian', 'quotient' or 'reduced', got {which!r}")
     _check_method(method)
     atol = zero_atol(net, tol)
-    M = {"laplacian": lambda: net._L,
-         "quotient": lambda: sp.csr_array(net.quotient_laplacian),
-         "reduced": net.reduced_laplacian_sparse}[which]()
-    n = M.shape[0]
+    n = {"laplacian": net.n_agents, "quotient": net.n_clusters,
+         "reduced": net.nonrepresentatives.size}[which]
     if n == 0:
         return 0
     if method == "dense" or (method == "auto" and n <= AUTO_DENSE_SIZE) or n < 4:
+        M = {"laplacian": lambda: net._L,
+             "quotient": lambda: sp.csr_array(net.quotient_laplacian),
+             "reduced": net.reduced_laplacian_sparse}[which]()
         check_dense_size(n, what=f"count_zero_eigenvalues(which={which!r})",
                          alternative="method='sparse'")
         ev = np.linalg.eigvals(M.toarray())
         return int(np.sum(np.abs(ev) <= atol))
-    sigma = -max(net.max_in_degree, 1e-300)
-    k = min(8, n - 2)
-    while True:
-        ev = spla.eigs(sp.csc_array(M), k=k, sigma=sigma, which="LM",
-                       return_eigenvectors=False)
-        nz = int(np.sum(np.abs(ev) <= atol))
-        if nz < k or k >= n - 2:
-            return nz
-        k = min(2 * k, n - 2)
+    if which == "reduced":
+        if not net.is_equitable():
+            raise ValueError(
+                "count_zero_eigenvalues(which='reduced', method='sparse') needs "
+                "Assumption 1 (it uses Lemma 2); use method='dense'")
+        return (_laplacian_zero_count(net._L, atol)
+                - _laplacian_zero_count(sp.csr_array(net.quotient_laplacian), atol))
+    M = net._L if which == "laplacian" else sp.csr_array(net.quotient_laplacian)
+    return _laplacian_zero_count(M, atol)
+
+
+def _laplacian_zero_count(M, atol):
+    """Zero multiplicity of a Laplacian-type matrix M (nonpositive off-diagonal,
+    diagonal >= the off-diagonal row sum), block by strong component."""
+    from scipy.sparse import csgraph
+
+    M = sp.csr_array(M)
+    n = M.shape[0]
+    pattern = M.copy()
+    pattern.setdiag(0)
+    pattern.eliminate_zeros()
+    n_comp, comp = csgraph.connected_components(pattern, directed=True,
+                                                connection="strong")
+    sizes = np.bincount(comp, minlength=n_comp)
+    diag = M.diagonal()
+    single = sizes[comp] == 1
+    count = int(np.sum(np.abs(diag[single]) <= atol))
+    order = np.argsort(comp, kind="stable")
+    starts = np.r_[0, np.cumsum(sizes)]
+    for c in np.flatnonzero(sizes > 1).tolist():
+        idx = order[starts[c]:starts[c + 1]]
+        B = M[idx][:, idx]
+        s = idx.size
+        if s <= AUTO_DENSE_SIZE:
+            ev = np.linalg.eigvals(B.toarray())
+            count += int(np.sum(np.abs(ev) <= atol))
+        else:
+            sigma = -max(float(np.abs(B.diagonal()).max()), 1e-300)
+            try:
+                ev = spla.eigs(sp.csc_array(B), k=1, sigma=sigma, which="LM",
+                               return_eigenvectors=False)
+            except spla.ArpackNoConvergence as exc:
+                raise ConvergenceError(
+                    f"ARPACK shift-invert did not converge on a {s} x {s} strong "
+                    f"component ({exc}); retry with method='dense' if it fits") from None
+            count += int(np.sum(np.abs(ev) <= atol))
+    return count
 
 
 def _check_method(method):
@@ -178,8 +228,13 @@ def _min_re_dense(M, atol, n_skip_zero):
     return float(ev[i].real), complex(ev[i]), 0.0
 
 
-def _min_re_sparse(op, n, atol, n_zero, scale, *, maxiter=None):
-    """Smallest real part (skipping n_zero zero eigenvalues) with ARPACK 'SR'."""
+def _min_re_sparse(op, n, atol, n_zero, scale, *, maxiter=None, skip_zero=True):
+    """Smallest real part with ARPACK 'SR'.
+
+    With ``skip_zero`` (lambda_underline) eigenvalues within ``atol`` of 0
+    are skipped (``n_zero`` of them are expected); without it
+    (min Re lambda(L-hat)) a zero eigenvalue is the answer.
+    """
     k = min(max(n_zero + 4, 6), n - 2)
     last = None
     for attempt in range(3):
@@ -192,7 +247,7 @@ def _min_re_sparse(op, n, atol, n_zero, scale, *, maxiter=None):
         except spla.ArpackNoConvergence as exc:
             last = exc
             continue
-        keep = np.abs(vals) > atol
+        keep = np.abs(vals) > atol if skip_zero else np.ones(vals.shape, dtype=bool)
         if not keep.any():
             if k >= n - 2:
                 return np.inf, complex(np.nan), 0.0
@@ -215,8 +270,10 @@ def _min_re_sparse(op, n, atol, n_zero, scale, *, maxiter=None):
 
 def _dispatch(method, n, dense_limit):
     _check_method(method)
-    if method == "auto":
-        return "dense" if n <= AUTO_DENSE_SIZE else "sparse"
+    if method == "auto":    # dense up to AUTO_DENSE_SIZE, and never above dense_limit
+        limit = AUTO_DENSE_SIZE if dense_limit is None else min(AUTO_DENSE_SIZE,
+                                                                int(dense_limit))
+        return "dense" if n <= limit or n < 8 else "sparse"
     if method == "sparse" and n < 8:
         return "dense"          # ARPACK needs k < n - 1
     return method
@@ -236,7 +293,10 @@ def min_re_reduced_eigenvalue(net, *, method="auto", tol=None, dense_limit=None)
         LinearOperator (a sparse matrix plus a rank-N update): iterative,
         the returned eigenpair's residual is checked (``<= 1e-6 *
         max_in_degree``) and reported; a failure after three attempts with
-        growing Krylov spaces raises :class:`ConvergenceError`.
+        growing Krylov spaces raises :class:`ConvergenceError`. Under
+        Assumption 1 a singular L-hat (unequal forest counts, Lemma 2) is
+        recognised combinatorially and gives 0 without ARPACK, which cannot
+        see an exact null space.
         ``"auto"``: dense up to 1500 rows, else sparse.
     tol : float, optional
         Zero tolerance (relative, see :func:`zero_atol`); a zero eigenvalue
@@ -264,11 +324,18 @@ def min_re_reduced_eigenvalue(net, *, method="auto", tol=None, dense_limit=None)
         check_dense_size(m, what="min_re_reduced_eigenvalue(method='dense')",
                          alternative="method='sparse'", dense_limit=dense_limit)
         val, ev, res = _min_re_dense(net.reduced_laplacian_sparse().toarray(), atol, 0)
+    elif net.is_equitable() and (net.spanning_forest_size()
+                                 > net.quotient_spanning_forest_size()):
+        # Lemmas 1-2: L-hat has f - f_G zero eigenvalues, the others have
+        # positive real parts, so the minimum is 0. ARPACK is not asked: it
+        # does not see an exact null space (its Krylov space lies in the
+        # range of the operator) and would return the least nonzero one.
+        val, ev, res = 0.0, 0j, 0.0
     else:
         val, ev, res = _min_re_sparse(net.reduced_laplacian_operator(), m, atol, 0,
-                                      2 * net.max_in_degree)
-        if abs(ev) <= atol:
-            val, ev = 0.0, complex(ev)
+                                      2 * net.max_in_degree, skip_zero=False)
+    if abs(ev) <= atol:
+        val, ev = 0.0, complex(ev)
     return SpectralValue(val, ev, how, res, "reduced")
 
 

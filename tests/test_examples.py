@@ -21,8 +21,10 @@ def run_example(name, *args, cwd):
 
 
 def test_every_example_is_tested():
+    # beyond_the_paper.py is run by tests/test_pattern.py
     assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(
-        ["paper_example.py", "custom_network.py", "compose_control.py"])
+        ["paper_example.py", "custom_network.py", "compose_control.py",
+         "beyond_the_paper.py"])
 
 
 def test_paper_example(tmp_path):

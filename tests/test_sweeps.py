@@ -1,11 +1,11 @@
-"""Tests of gcons_control.sweep: executors, reproducibility, order, errors."""
+"""Tests of gcons_control.sweeps: executors, reproducibility, order, errors."""
 
 import concurrent.futures as cf
 
 import numpy as np
 import pytest
 
-from gcons_control.sweep import (
+from gcons_control.sweeps import (
     SweepResult,
     SweepTaskError,
     grid_product,

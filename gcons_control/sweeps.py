@@ -13,7 +13,7 @@ This module imports the standard library and numpy only (tqdm if present).
 
 Examples
 --------
->>> from gcons_control.sweep import grid_product, sweep
+>>> from gcons_control.sweeps import grid_product, sweep
 >>> def f(a, b, rng):
 ...     return {"s": a + b, "u": float(rng.uniform())}
 >>> res = sweep(f, grid_product(a=[1, 2], b=[10, 20]), executor="serial",
@@ -35,7 +35,7 @@ import numpy as np
 
 from .exceptions import SweepTaskError
 
-__all__ = ["sweep", "grid_product", "to_structured", "SweepResult", "SweepTaskError"]
+__all__ = ["sweep", "grid_product", "to_structured", "SweepResult"]
 
 
 class SweepResult(list):
@@ -233,7 +233,7 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     Examples
     --------
     >>> from concurrent.futures import ThreadPoolExecutor
-    >>> from gcons_control.sweep import sweep
+    >>> from gcons_control.sweeps import sweep
     >>> def draw(k, rng):
     ...     return {"x": int(rng.integers(1000))}
     >>> with ThreadPoolExecutor(2) as ex:

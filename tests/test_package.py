@@ -1,0 +1,56 @@
+"""The package's import surface: eager graph layer, lazy control layer."""
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+import gcons_control as gc
+
+
+@pytest.mark.parametrize("module", sorted(gc._LAZY_NAMES))
+def test_lazy_names_are_the_public_names_of_their_module(module):
+    mod = importlib.import_module(f"gcons_control.{module}")
+    public = {n for n in mod.__all__ if not n.isupper()}      # constants stay in the module
+    assert set(gc._LAZY_NAMES[module]) == public
+    for name in public:
+        assert getattr(gc, name) is getattr(mod, name)
+
+
+def test_sweep_is_the_function():
+    import gcons_control.sweeps as mod
+
+    assert gc.sweep is mod.sweep and callable(gc.sweep)
+
+
+def test_all_names_resolve():
+    for name in gc.__all__:
+        assert getattr(gc, name) is not None, name
+    assert set(gc._LAZY) <= set(dir(gc))
+
+
+def test_unknown_attribute_raises_attribute_error():
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        gc.nope
+
+
+@pytest.mark.parametrize("stmt", [
+    "import gcons_control",
+    "import gcons_control.network, gcons_control.topology, gcons_control.spectral",
+    "import gcons_control.analysis, gcons_control.refinement, gcons_control.generators",
+    "from gcons_control import ClusteredNetwork, analyze, paper_network; analyze(paper_network())",
+])
+def test_graph_layer_imports_neither_control_nor_matplotlib(stmt):
+    code = (f"{stmt}\nimport sys\n"
+            "bad = [m for m in ('control', 'matplotlib') if m in sys.modules]\n"
+            "assert not bad, bad\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_control_layer_loads_on_first_use():
+    code = ("import sys, gcons_control as gc\n"
+            "assert 'control' not in sys.modules\n"
+            "gc.consensus_gain\n"
+            "assert 'control' in sys.modules\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
