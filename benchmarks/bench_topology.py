@@ -47,8 +47,8 @@ GEN = dict(quotient_degree=0.6, inter_degree=2, intra_degree=2, seed=0,
            return_arrays=True)
 
 
-def make(L):
-    W, labels = random_equitable_network(L // 1000, 1000, **GEN)
+def make(L, **kw):
+    W, labels = random_equitable_network(L // 1000, 1000, **{**GEN, **kw})
     rows = np.repeat(np.arange(L), np.diff(W.indptr))
     return W, labels, W.indices.copy(), rows        # sources k, targets l
 
@@ -120,6 +120,16 @@ def main():
         [f"{big:.0e} / {E:.2e}", "analyze(net) (fresh caches)", _bench.fmt_s(res["analyze"][0]),
          f"{res['analyze'][0] / res['scipy'][0]:.1f}"],
     ]
+    # the general path: several root components (no single-source shortcut
+    # for weak connectivity and cluster spanning trees)
+    Wm, lm, sm, dm = make(big, n_roots=4)
+    resm = time_analyze_and_scipy(Wm, lm, sm, dm, big, args.repeat)
+    ratio_m = resm["analyze"][0] / resm["scipy"][0]
+    rows.append([f"{big:.0e} / {Wm.nnz:.2e}", "4 root components: scipy strong components + sources",
+                 _bench.fmt_s(resm["scipy"][0]), "1"])
+    rows.append([f"{big:.0e} / {Wm.nnz:.2e}", "4 root components: analyze(net) (fresh caches)",
+                 _bench.fmt_s(resm["analyze"][0]), f"{ratio_m:.1f}"])
+    del Wm, lm, sm, dm
     # networkx, and analyze at the same size
     if nx_size == big:
         Wn, ln, sn, dn = W, labels, src, dst
@@ -143,6 +153,8 @@ def main():
     ratio = res["analyze"][0] / res["scipy"][0]
     targets = [
         (f"analyze <= 5x scipy SCC call at {big:.0e}", ratio <= 5.0, f"{ratio:.1f}x"),
+        (f"analyze <= 5x scipy SCC call at {big:.0e}, 4 root components", ratio_m <= 5.0,
+         f"{ratio_m:.1f}x"),
         (f"analyze >= 20x faster than networkx at {nx_size:.0e}", t_nx / an_small >= 20,
          f"{t_nx / an_small:.0f}x"),
         ("peak RSS < 2 GB", child["peak_mb"] < 2048, f"{child['peak_mb']:.0f} MB"),
@@ -150,7 +162,7 @@ def main():
     print()
     print(_bench.table(["target", "measured", "verdict"],
                        [[t, m, _bench.verdict(ok)] for t, ok, m in targets]))
-    if ratio > 5.0:
+    if max(ratio, ratio_m) > 5.0:
         print("\nanalyze misses its target; cProfile of one analyze(net) "
               "(fresh caches), top 15 by internal time:\n")
         net = ClusteredNetwork(W, labels)

@@ -91,7 +91,8 @@ class Reaches:
     Attributes
     ----------
     reaches : tuple of tuple of int
-        ``R_p``: the clusters reachable from the p-th root component.
+        ``R_p``: the clusters reachable from the p-th root component of the
+        quotient graph; reaches are numbered by their smallest root cluster.
     exclusive : tuple of tuple of int
         ``V_p = R_p minus the union of the other reaches``.
     common : tuple of int
@@ -396,9 +397,10 @@ class ClusteredNetwork:
     def adjacency(self):
         """The adjacency matrix, ``adjacency[l, k] = w_lk`` (edge k -> l).
 
-        A read-only ndarray for dense input, a ``csr_array`` for sparse.
+        A read-only ndarray for dense input, a copy of the stored
+        ``csr_array`` for sparse input.
         """
-        return self._dense if self._dense is not None else self._W
+        return self._dense if self._dense is not None else self._W.copy()
 
     @property
     def is_sparse(self):
@@ -471,7 +473,9 @@ class ClusteredNetwork:
     @cached_property
     def in_degree(self):
         """In-degree ``sum_k w_lk`` of each node (the diagonal of L)."""
-        d = np.asarray(self._W.sum(axis=1)).ravel()
+        W = self._W
+        d = np.bincount(self._W_rows, weights=W.data,
+                        minlength=W.shape[0]).astype(np.float64, copy=False)
         d.setflags(write=False)
         return d
 
@@ -488,7 +492,9 @@ class ClusteredNetwork:
     # ------------------------------------------------------------------
     # Laplacians
     def _out(self, csr):
-        return csr.toarray() if self._dense is not None else csr
+        """A fresh result: dense for dense networks, a sparse copy otherwise
+        (the caller may modify it without corrupting the network's caches)."""
+        return csr.toarray() if self._dense is not None else csr.copy()
 
     @cached_property
     def _L(self):
@@ -518,6 +524,11 @@ class ClusteredNetwork:
         return np.repeat(np.arange(W.shape[0], dtype=np.intp), np.diff(W.indptr))
 
     @cached_property
+    def _WT(self):
+        """``W.T`` in CSR form: csgraph's orientation (entry (k, l) = edge k -> l)."""
+        return sp.csr_array(self._W.T)
+
+    @cached_property
     def _inv_order(self):
         inv = np.empty(self.n_agents, dtype=np.intp)
         inv[self._order] = np.arange(self.n_agents)
@@ -527,7 +538,7 @@ class ClusteredNetwork:
     def _Mp(self):
         """``M`` with rows in cluster order (eq. (5)), CSC, duplicates summed."""
         W = self._W
-        rows = self._inv_order[self._W_rows]
+        rows = np.repeat(self._inv_order, np.diff(W.indptr))
         cols = self._labels[W.indices]
         M = sp.csc_array((W.data, (rows, cols)), shape=(self.n_agents, self.n_clusters))
         M.sum_duplicates()
@@ -845,7 +856,8 @@ class ClusteredNetwork:
     def _scc(self):
         n, comp = topology.strong_components(self._W)
         has_in = np.zeros(n, dtype=bool)
-        a, b = comp[self._W_rows], comp[self._W.indices]
+        a = np.repeat(comp, np.diff(self._W.indptr))
+        b = comp[self._W.indices]
         has_in[a[a != b]] = True
         return n, comp, ~has_in
 
@@ -878,8 +890,28 @@ class ClusteredNetwork:
 
     @cached_property
     def _weak_components(self):
+        """Number of weak components of G, with two exact shortcuts.
+
+        * Every node is reachable from some source component, so a digraph
+          with one source component is weakly connected.
+        * Under Assumption 1 with equal forest sizes (Theorem 1), each
+          exclusive part holds one source component of G, which reaches every
+          node of every cluster of its quotient reach (an edge j -> i of the
+          quotient gives *every* node of cluster i an in-edge from cluster
+          j); so two sources' reaches in G meet iff their quotient reaches
+          do, and G has as many weak components as the quotient graph.
+
+        Otherwise one O(V + E) pass of ``connected_components(connection="weak")``.
+        """
         from scipy.sparse import csgraph
 
+        if self.spanning_forest_size() == 1:
+            return 1
+        if self.is_equitable() and (self.spanning_forest_size()
+                                    == self.quotient_spanning_forest_size()):
+            n, _ = csgraph.connected_components(self._alpha, directed=True,
+                                                connection="weak")
+            return int(n)
         n, _ = csgraph.connected_components(self._W, directed=True, connection="weak")
         return int(n)
 
@@ -909,14 +941,20 @@ class ClusteredNetwork:
     def _unspanned(self):
         n_comp, comp, is_src = self._scc
         N, off, order = self.n_clusters, self._offsets, self._order
+        if is_src.sum() == 1:
+            # one source component reaches every node: every cluster is spanned
+            return ()
         starts = off[:-1]
         comp_by_pos = comp[order]
         cmin = np.minimum.reduceat(comp_by_pos, starts)
         cmax = np.maximum.reduceat(comp_by_pos, starts)
         spanned = cmin == cmax                      # inside one strong component
+        if spanned.all():
+            return ()
         # Source components a cluster touches: only they can span it.
-        src_pos = is_src[comp_by_pos]
-        key = np.unique(self._labels[order][src_pos].astype(np.int64) * n_comp
+        lab_pos = self._labels[order]
+        src_pos = is_src[comp_by_pos] & ~spanned[lab_pos]
+        key = np.unique(lab_pos[src_pos].astype(np.int64) * n_comp
                         + comp_by_pos[src_pos])
         kc, ks = key // n_comp, key % n_comp
         n_src_touched = np.bincount(kc, minlength=N)
@@ -927,7 +965,7 @@ class ClusteredNetwork:
             needed = np.unique(candidate[undecided & (n_src_touched == 1)])
             if (undecided & (n_src_touched == 0)).any():
                 needed = np.flatnonzero(is_src)
-            WT = sp.csr_array(self._W.T)
+            WT = self._WT
             first = topology._first_node_of(comp, needed)
             sizes = self.cluster_sizes
             for s, node in zip(needed.tolist(), first.tolist()):
@@ -1007,6 +1045,10 @@ class ClusteredNetwork:
         A = self._alpha
         n_comp, comp, is_src = self._quotient_scc
         counts, masks, sources = topology.reaching_source_counts(A, comp, is_src)
+        # number the reaches by their smallest root cluster (deterministic)
+        rank = np.argsort(topology._first_node_of(comp, sources), kind="stable")
+        masks = [masks[p] for p in rank]
+        sources = sources[rank]
         reach = tuple(tuple(np.flatnonzero(m).tolist()) for m in masks)
         excl = tuple(tuple(np.flatnonzero(m & (counts == 1)).tolist()) for m in masks)
         common = tuple(np.flatnonzero(counts >= 2).tolist())
@@ -1021,41 +1063,70 @@ class ClusteredNetwork:
         return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
                        frobenius_order=order, blocks=tuple(blocks))
 
-    @cached_property
-    def _final_factors(self):
+    def _check_theorem3(self):
         if not self.is_consensusable():
             raise NotConsensusableError(
                 "Theorem 3 needs cluster spanning trees, but clusters "
                 f"{list(self.unspanned_clusters())} cannot be spanned by one tree; "
                 "no final-state matrix of eq. (24) exists")
+
+    @cached_property
+    def _quotient_final_weights(self):
+        """``U-bar`` (N, m): the final-state weights per cluster.
+
+        Under Assumption 1, ``L H = H L_G`` for the cluster indicator H, and
+        (with cluster spanning trees) ``ker L = H ker L_G``; so ``U = H U-bar``
+        where column p of ``U-bar`` is 1 on the clusters of ``V_p``, 0 on the
+        other exclusive parts and ``-L_G,F^{-1} L_G,FR 1_p`` on the common
+        part. This is eq. (24b) at the cluster level: for ``y`` solving the
+        quotient system, ``L_F (H_F y) = -L_FR H_R 1_p`` by Assumption 1, so
+        ``H_F y = -L_F^{-1} L_FR 1_p`` (``L_F`` is nonsingular, Lemma 7). It
+        costs one N x N solve instead of one on the |F| agents.
+        """
+        self._check_theorem3()
+        r = self.reaches()
+        N, m = self.n_clusters, r.n_reaches
+        Ub = np.zeros((N, m))
+        for p, v in enumerate(r.exclusive):
+            Ub[list(v), p] = 1.0
+        Fq = np.asarray(r.common, dtype=np.intp)
+        if Fq.size:
+            Lq = sp.csr_array(self.quotient_laplacian)
+            R = np.setdiff1d(np.arange(N), Fq)
+            LF = sp.csc_array(Lq[Fq][:, Fq])
+            rhs = -(Lq[Fq][:, R] @ Ub[R])
+            if Fq.size <= AUTO_DENSE_SIZE:
+                Ub[Fq] = np.linalg.solve(LF.toarray(), rhs)
+            else:
+                # L_G,F is a nonsingular M-matrix: elimination on the diagonal
+                # after a fill-reducing permutation is stable
+                Ub[Fq] = spla.splu(LF, permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                                   options={"SymmetricMode": True}).solve(rhs)
+        Ub.setflags(write=False)
+        return Ub
+
+    @cached_property
+    def _final_factors(self):
+        Ub = self._quotient_final_weights
         r = self.reaches()
         n, m = self.n_agents, r.n_reaches
-        L = self._L
         n_comp, comp, is_src = self._scc
-        U = np.zeros((n, m))
+        U = Ub[self._labels]
         V = np.zeros((n, m))
-        F = r.blocks[-1]
-        for p in range(m):
-            block = r.blocks[p]
-            U[block, p] = 1.0
-            # nu_p lives on the unique source component of G inside block p
-            cb = comp[block]
-            src = np.unique(cb[is_src[cb]])
-            S = np.flatnonzero(comp == src[0])
-            V[S, p] = _left_null_vector(sp.csr_array(L[S][:, S]))
-        if F.size:
-            LF = sp.csc_array(L[F][:, F])
-            rhs = np.column_stack([
-                -np.asarray(L[F][:, r.blocks[p]].sum(axis=1)).ravel() for p in range(m)])
-            if F.size <= AUTO_DENSE_SIZE:
-                sol = np.linalg.solve(LF.toarray(), rhs)
-            else:
-                # L_F is a nonsingular M-matrix (Lemma 7): elimination on
-                # the diagonal after a symmetric fill-reducing permutation
-                # is stable, and avoids the fill-in of row pivoting
-                sol = spla.splu(LF, permc_spec="COLAMD", diag_pivot_thresh=0.0,
-                                options={"SymmetricMode": True}).solve(rhs)
-            U[F, :] = sol
+        # nu_p lives on the unique source component of G inside block p
+        block_of_cluster = np.full(self.n_clusters, -1, dtype=np.intp)
+        for p, v in enumerate(r.exclusive):
+            block_of_cluster[list(v)] = p
+        sources = np.flatnonzero(is_src)
+        first = topology._first_node_of(comp, sources)
+        block = block_of_cluster[self._labels[first]]
+        by_comp = np.argsort(comp, kind="stable")
+        bounds = np.r_[0, np.cumsum(np.bincount(comp, minlength=n_comp))]
+        for s, p in zip(sources.tolist(), block.tolist()):
+            S = by_comp[bounds[s]:bounds[s + 1]]
+            # L[S, S] without forming L: a source component hears only itself
+            L_SS = sp.csr_array(sp.diags_array(self.in_degree[S]) - self._W[S][:, S])
+            V[S, p] = _left_null_vector(L_SS)
         U.setflags(write=False)
         V.setflags(write=False)
         return U, V
@@ -1067,7 +1138,9 @@ class ClusteredNetwork:
         block ``L_p`` of eq. (20), ``nu_p^T 1 = 1``; it vanishes off the
         root strong component of G inside the block); column p of ``U`` is
         ``mu_p = 1`` on the block's nodes and ``-L_F^{-1} L_{F,p} 1`` on the
-        common part ``F`` (eq. (24b)). Memory O(L m) for m reaches.
+        common part ``F`` (eq. (24b)), computed at the cluster level (``U`` is
+        constant on clusters; see the note in the source). Memory O(L m) for
+        m reaches.
 
         Raises
         ------
@@ -1098,9 +1171,7 @@ class ClusteredNetwork:
         ((0,), (1,), (2,))
         """
         tol = check_tol(tol, "tol", 1e-9)
-        U, _ = self.final_state_factors()
-        rows = U[self.representatives]
-        return _group_rows(rows, tol)
+        return _group_rows(np.asarray(self._quotient_final_weights), tol)
 
     def final_state_matrix(self, *, dense_limit=None):
         r"""Theorem 3's ``Pi``: ``x(t) -> (Pi (x) e^{At}) x(0)``, eq. (24).
@@ -1159,20 +1230,25 @@ def _group_rows(rows, atol):
 def _left_null_vector(Ls):
     """nu with nu^T Ls = 0, sum(nu) = 1, for an irreducible Laplacian block.
 
-    Solves ``Ls^T nu = 0`` with its last equation replaced by ``sum(nu) = 1``:
-    the kernel of an irreducible Laplacian is spanned by ``1``, so any
-    ``s - 1`` of its columns are independent and the system is nonsingular.
+    ``Ls`` is a singular irreducible M-matrix, so its leading principal
+    block ``Ls[:-1, :-1]`` is a nonsingular M-matrix and ``nu > 0``: fix
+    ``nu[-1] = 1``, solve ``Ls[:-1, :-1]^T nu[:-1] = -Ls[-1, :-1]^T`` (LU on
+    the diagonal after a fill-reducing permutation, stable for M-matrices)
+    and normalise.
     """
     s = Ls.shape[0]
     if s == 1:
         return np.ones(1)
-    LT = sp.csr_array(Ls.T)
-    M = sp.vstack([LT[:s - 1], sp.csr_array(np.ones((1, s)))], format="csc")
-    rhs = np.zeros(s)
-    rhs[-1] = 1.0
+    LT = sp.csc_array(Ls.T)
+    A = sp.csc_array(LT[:s - 1][:, :s - 1])
+    rhs = -LT[:s - 1][:, [s - 1]].toarray().ravel()
     if s <= 64:
-        return np.linalg.solve(M.toarray(), rhs)
-    return spla.spsolve(M, rhs)
+        head = np.linalg.solve(A.toarray(), rhs)
+    else:
+        head = spla.splu(A, permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                         options={"SymmetricMode": True}).solve(rhs)
+    nu = np.r_[head, 1.0]
+    return nu / nu.sum()
 
 
 # ----------------------------------------------------------------------

@@ -24,7 +24,7 @@ def test_every_example_is_tested():
     # beyond_the_paper.py is run by tests/test_pattern.py
     assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(
         ["paper_example.py", "custom_network.py", "compose_control.py",
-         "beyond_the_paper.py"])
+         "beyond_the_paper.py", "equitable_refinement.py"])
 
 
 def test_paper_example(tmp_path):
@@ -52,6 +52,20 @@ def test_paper_example(tmp_path):
 def test_paper_example_default_directory(tmp_path):
     run_example("paper_example.py", cwd=tmp_path)
     assert (tmp_path / "figures" / "network.png").is_file()
+
+
+def test_equitable_refinement(tmp_path):
+    out = run_example("equitable_refinement.py", tmp_path / "figs", cwd=tmp_path)
+    for line in (
+        "Assumption 1 holds: False",
+        "Assumption 1 fails for 1 pair(s) of clusters (i, j) [[4, 2]]",
+        "refined clustering: ((0, 1), (2, 3), (4, 5), (6, 7), (8,), (9,)) "
+        "(equitable: True, group consensusable: True)",
+        "weighted refinement:   ((0, 1), (2, 3))",
+        "unweighted refinement: ((0, 1), (2,), (3,))",
+    ):
+        assert line in out, line
+    assert (tmp_path / "figs" / "refinement.png").stat().st_size > 0
 
 
 def test_custom_network(tmp_path):
@@ -91,7 +105,8 @@ def test_compose_control(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["paper_example.py", "custom_network.py",
-                                  "compose_control.py"])
+                                  "compose_control.py", "beyond_the_paper.py",
+                                  "equitable_refinement.py"])
 def test_examples_are_importable_without_running(name):
     """Importing an example (e.g. by a doc tool) must not run it."""
     code = (f"import runpy, sys; sys.argv = ['x']; "

@@ -183,3 +183,30 @@ def test_to_structured(serial_result):
     with pytest.raises(ValueError, match="same keys"):
         to_structured([{"a": 1}, {"b": 2}])
     assert to_structured([]).shape == (0,)
+
+
+def test_progress_bar_counts_every_task(monkeypatch):
+    tqdm_auto = pytest.importorskip("tqdm.auto")
+    made = []
+
+    class Recorder:
+        def __init__(self, total, desc, delay, leave):
+            self.total, self.desc, self.n, self.closed = total, desc, 0, False
+            made.append(self)
+
+        def update(self, k):
+            self.n += k
+
+        def close(self):
+            self.closed = True
+
+    monkeypatch.setattr(tqdm_auto, "tqdm", Recorder)
+    grid = [{"i": i} for i in range(7)]
+    sweep(slow_reversed_task, grid, executor="serial",
+          progress=True, seed=1, desc="mc")
+    assert len(made) == 1
+    bar = made[0]
+    assert (bar.total, bar.desc, bar.n, bar.closed) == (7, "mc", 7, True)
+    made.clear()
+    sweep(slow_reversed_task, grid, executor="serial", progress=False, seed=1)
+    assert made == []
