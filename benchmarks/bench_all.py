@@ -9,7 +9,8 @@ import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-SCRIPTS = ["bench_topology.py", "bench_spectral.py", "bench_simulation.py"]
+SCRIPTS = ["bench_topology.py", "bench_spectral.py", "bench_simulation.py",
+           "bench_refinement.py"]
 
 
 def main():

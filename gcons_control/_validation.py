@@ -3,14 +3,32 @@
 Each check runs before any computation, raises a class from
 :mod:`gcons_control.exceptions` naming the argument, and never modifies the
 caller's data (copies are made where data is kept).
+
+Graph layer: :func:`check_tol`, :func:`check_dense_size`,
+:func:`as_adjacency`.  Control layer (design, closedloop, simulation,
+largescale, admissible, pattern): the agent model and gain
+(:func:`check_plant`, :func:`check_system`), the coupling strength
+(:func:`check_delta`), the network (:func:`check_network`), initial states
+and time points (:func:`check_x0`, :func:`check_timepts`) and the
+:class:`~gcons_control.exceptions.HurwitzWarning` (:func:`warn_if_hurwitz`).
+This module imports numpy and scipy only, never ``control`` or
+``matplotlib``.
 """
 
+import math
 import numbers
+import warnings
 
 import numpy as np
 import scipy.sparse as sp
 
-from .exceptions import AdjacencyError, DenseTooLargeError, GraphTypeError
+from .exceptions import (
+    AdjacencyError,
+    DenseTooLargeError,
+    DimensionError,
+    GraphTypeError,
+    HurwitzWarning,
+)
 
 __all__ = []
 
@@ -137,3 +155,198 @@ def _check_values(values, name):
         raise AdjacencyError(
             f"{name} contains {int(neg.sum())} negative weight(s) (min "
             f"{values.min():g}); the paper's graphs are nonnegative")
+
+
+# ---------------------------------------------------------------------------
+# control layer: agent model, gain, coupling strength, network, x0, timepts
+# ---------------------------------------------------------------------------
+
+def as_float_array(M, name, *, strict_dtype=False):
+    """Return a float64 *copy* of ``M``; reject complex, NaN and inf.
+
+    Any array numpy casts to float is accepted (object arrays of numbers,
+    numeric strings); with ``strict_dtype`` only bool, integer and float
+    dtypes are (a TypeError otherwise), as :mod:`gcons_control.admissible`
+    and :mod:`gcons_control.pattern` require.
+    """
+    if sp.issparse(M):
+        M = M.toarray()
+    try:
+        arr = np.array(M, dtype=None, copy=True)
+    except (TypeError, ValueError) as exc:  # ragged nested lists etc.
+        raise TypeError(f"{name} must be a real array_like, got "
+                        f"{type(M).__name__}") from exc
+    if np.iscomplexobj(arr):
+        raise ValueError(f"{name} must be real, got a complex array")
+    if strict_dtype and arr.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must be a real numeric array_like, got "
+                        f"dtype {arr.dtype}")
+    try:
+        arr = arr.astype(float, copy=False)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a real numeric array_like, got "
+                        f"dtype {arr.dtype}") from exc
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite (found NaN or inf)")
+    return arr
+
+
+def shape_error(name, expected, found):
+    """The DimensionError of a matrix argument with the wrong shape."""
+    return DimensionError(
+        f"Incompatible dimensions of {name} matrix; expected {expected} "
+        f"but found {found}")
+
+
+def as_matrix(M, name, *, vector="column", strict_dtype=False):
+    """Float 2-D copy of ``M``; a 1-D ``M`` becomes a column or a row
+    (as ``control.StateSpace`` does for ``B`` and ``C``), a scalar 1 x 1.
+    ``strict_dtype`` as in :func:`as_float_array`."""
+    arr = as_float_array(M, name, strict_dtype=strict_dtype)
+    if arr.ndim == 0:
+        arr = arr.reshape(1, 1)
+    elif arr.ndim == 1:
+        arr = arr.reshape(-1, 1) if vector == "column" else arr.reshape(1, -1)
+    elif arr.ndim != 2:
+        raise DimensionError(
+            f"{name} must be a 2-D array, found {arr.ndim} dimensions "
+            f"(shape {arr.shape})")
+    return arr
+
+
+def check_state_matrix(A, *, strict_dtype=False):
+    """Float copy of the agent matrix ``A`` of eq. (1), square (n, n), n >= 1.
+
+    A 1-D ``A`` is read as a row; ``strict_dtype`` as in
+    :func:`as_float_array`.
+    """
+    A = as_matrix(A, "A", vector="row", strict_dtype=strict_dtype)
+    if A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        n = max(A.shape[0], 1)
+        raise shape_error("A", f"a square (n, n) array with n >= 1, e.g. "
+                          f"({n}, {n})", A.shape)
+    return A
+
+
+def check_plant(A, B, *, strict_dtype=False):
+    """Float copies ``(A, B)`` of the agent model (1): ``A`` (n, n),
+    ``B`` (n, n_u) with n_u >= 1 (a 1-D ``B`` is read as a column)."""
+    A = check_state_matrix(A, strict_dtype=strict_dtype)
+    n = A.shape[0]
+    B = as_matrix(B, "B", vector="column", strict_dtype=strict_dtype)
+    if B.shape[0] != n or B.shape[1] == 0:
+        raise shape_error("B", f"({n}, n_u) with n_u >= 1", B.shape)
+    return A, B
+
+
+def check_system(A, B, K, *, strict_dtype=False):
+    """Float copies ``(A, B, K)``: :func:`check_plant` and the gain ``K``
+    (n_u, n), which is required (a 1-D ``K`` is read as a row).
+    ``strict_dtype`` as in :func:`as_float_array`."""
+    A, B = check_plant(A, B, strict_dtype=strict_dtype)
+    if K is None:
+        raise TypeError("K (the controller gain) is required")
+    K = as_matrix(K, "K", vector="row", strict_dtype=strict_dtype)
+    if K.shape != (B.shape[1], A.shape[0]):
+        raise shape_error("K", (B.shape[1], A.shape[0]), K.shape)
+    return A, B, K
+
+
+def check_delta(delta):
+    """Return ``delta`` as a float; it must be a finite real number > 0."""
+    if isinstance(delta, bool) or not isinstance(delta, numbers.Real):
+        if isinstance(delta, np.ndarray) and delta.ndim == 0 \
+                and np.isrealobj(delta) and delta.dtype != bool:
+            delta = delta.item()
+        else:
+            raise TypeError(
+                f"delta (the coupling strength) must be a real number, got "
+                f"{type(delta).__name__}")
+    delta = float(delta)
+    if not math.isfinite(delta) or delta <= 0:
+        raise ValueError(
+            f"delta (the coupling strength of eq. (2)) must be finite and "
+            f"> 0, got {delta!r}")
+    return delta
+
+
+def check_network(net, *, equitable=True):
+    """Duck-typed check that ``net`` is a ClusteredNetwork; then Assumption 1
+    (``net.check_equitable()`` raises NotEquitableError) before any work."""
+    if not (hasattr(net, "check_equitable") and hasattr(net, "laplacian")
+            and hasattr(net, "clusters")):
+        raise TypeError(
+            "net must be a gcons_control.network.ClusteredNetwork, got "
+            f"{type(net).__name__}")
+    if equitable:
+        net.check_equitable()
+    return net
+
+
+def check_closed_loop_args(A, B, K, net, delta):
+    """The arguments of the closed loop (4): ``(A, B, K, delta)`` validated
+    (:func:`check_system`, :func:`check_delta`), ``net`` equitable."""
+    A, B, K = check_system(A, B, K)
+    delta = check_delta(delta)
+    check_network(net)
+    return A, B, K, delta
+
+
+def check_x0(x0, L, n, name="x0"):
+    """Float copy, shape (L, n) (agent by agent), of an initial state given
+    as (L, n) or stacked (n L,)."""
+    arr = as_float_array(x0, name)
+    if arr.shape == (L, n) or arr.shape == (L * n,):
+        return arr.reshape(L, n)
+    raise DimensionError(
+        f"Incompatible dimensions of {name}; expected ({L}, {n}) (agents x "
+        f"states) or ({L * n},) (stacked) but found {arr.shape}")
+
+
+def check_timepts(timepts, *, equal=False):
+    """Float copy of strictly increasing 1-D time points (equally spaced
+    too with ``equal``, as ``control.initial_response`` requires)."""
+    t = as_float_array(timepts, "timepts")
+    if t.ndim != 1 or t.size < 1:
+        raise DimensionError(
+            f"timepts must be a 1-D array of time points, found shape "
+            f"{t.shape}")
+    if t.size > 1 and np.any(np.diff(t) <= 0):
+        raise ValueError("timepts must be strictly increasing")
+    if equal and t.size > 1:
+        dt = (t[-1] - t[0]) / (t.size - 1)
+        if not np.allclose(np.diff(t), dt):
+            raise ValueError(
+                "timepts must be equally spaced (control.initial_response "
+                "requires it), e.g. numpy.linspace(0, T, num)")
+    return t
+
+
+def spectral_abscissa(M):
+    """``max Re lambda(M)`` (``-inf`` for an empty matrix)."""
+    if M.size == 0:
+        return -math.inf
+    return float(np.max(np.linalg.eigvals(M).real))
+
+
+def is_hurwitz(M, tol=None):
+    """``max Re lambda(M) < -tol * ||M||_2`` (DEVELOPERS.md rule), ``tol``
+    default :data:`DEFAULT_HURWITZ_RTOL`."""
+    tol = DEFAULT_HURWITZ_RTOL if tol is None else tol
+    return spectral_abscissa(M) < -tol * np.linalg.norm(M, 2)
+
+
+def warn_if_hurwitz(A, tol=None, *, stacklevel=3):
+    """Issue HurwitzWarning when A is Hurwitz (paper Section II-C).
+
+    ``stacklevel=3`` points at the caller of the public function that calls
+    this directly.  Returns whether it warned.
+    """
+    if is_hurwitz(A, tol):
+        warnings.warn(
+            f"A is Hurwitz (spectral abscissa {spectral_abscissa(A):.6g}): "
+            "every agent converges to zero without any coupling, the trivial "
+            "case Liu & Wong exclude (Section II-C); results are computed "
+            "anyway", HurwitzWarning, stacklevel=stacklevel)
+        return True
+    return False

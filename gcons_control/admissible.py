@@ -95,10 +95,15 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 
-from ._validation import DEFAULT_HURWITZ_RTOL, DEFAULT_ZERO_RTOL, check_tol
-from .exceptions import DimensionError, HurwitzWarning
+from ._validation import (
+    DEFAULT_HURWITZ_RTOL,
+    DEFAULT_ZERO_RTOL,
+    check_network,
+    check_system,
+    check_tol,
+    warn_if_hurwitz,
+)
 
 __all__ = [
     "CouplingIntervals",
@@ -135,79 +140,8 @@ _METHODS = ("pencil", "frequency")
 
 
 # ---------------------------------------------------------------------------
-# argument checks (shared with gcons_control.pattern)
+# argument checks (the shared ones are in gcons_control._validation)
 # ---------------------------------------------------------------------------
-
-def _real_matrix(M, name, *, vector):
-    """Float64 2-D copy of ``M``; 1-D becomes a column/row, a scalar 1 x 1."""
-    if sp.issparse(M):
-        M = M.toarray()
-    try:
-        arr = np.array(M, copy=True)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real array_like, got "
-                        f"{type(M).__name__}") from exc
-    if np.iscomplexobj(arr):
-        raise ValueError(f"{name} must be real, got a complex array")
-    if arr.dtype.kind not in "biuf":
-        raise TypeError(f"{name} must be a real numeric array_like, got dtype "
-                        f"{arr.dtype}")
-    arr = arr.astype(np.float64, copy=False)
-    if arr.ndim == 0:
-        arr = arr.reshape(1, 1)
-    elif arr.ndim == 1:
-        arr = arr.reshape(-1, 1) if vector == "column" else arr.reshape(1, -1)
-    elif arr.ndim != 2:
-        raise DimensionError(
-            f"{name} must be a 2-D array, found {arr.ndim} dimensions "
-            f"(shape {arr.shape})")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (found NaN or inf)")
-    return arr
-
-
-def _dim_error(name, expected, found):
-    return DimensionError(f"Incompatible dimensions of {name} matrix; expected "
-                          f"{expected} but found {found}")
-
-
-def _check_system(A, B, K):
-    """Validated float copies ``A (n, n)``, ``B (n, n_u)``, ``K (n_u, n)``."""
-    A = _real_matrix(A, "A", vector="row")
-    if A.shape[0] != A.shape[1] or A.shape[0] == 0:
-        raise _dim_error("A", "a square (n, n) array with n >= 1", A.shape)
-    n = A.shape[0]
-    B = _real_matrix(B, "B", vector="column")
-    if B.shape[0] != n or B.shape[1] == 0:
-        raise _dim_error("B", f"({n}, n_u) with n_u >= 1", B.shape)
-    K = _real_matrix(K, "K", vector="row")
-    if K.shape != (B.shape[1], n):
-        raise _dim_error("K", (B.shape[1], n), K.shape)
-    return A, B, K
-
-
-def _check_delta(delta, name="delta"):
-    if isinstance(delta, np.ndarray) and delta.ndim == 0:
-        delta = delta.item()
-    if isinstance(delta, (bool, np.bool_)) or not isinstance(delta, numbers.Real):
-        raise TypeError(f"{name} (the coupling strength) must be a real number, "
-                        f"got {type(delta).__name__}")
-    delta = float(delta)
-    if not math.isfinite(delta) or delta <= 0:
-        raise ValueError(f"{name} (the coupling strength of eq. (3)) must be "
-                         f"finite and > 0, got {delta!r}")
-    return delta
-
-
-def _check_net(net):
-    """Duck-typed ClusteredNetwork check, then Assumption 1."""
-    if not (hasattr(net, "check_equitable") and hasattr(net, "quotient_laplacian")
-            and hasattr(net, "clusters")):
-        raise TypeError("net must be a gcons_control.ClusteredNetwork, got "
-                        f"{type(net).__name__}")
-    net.check_equitable()
-    return net
-
 
 def _check_eigenvalue(lam, name="lam"):
     if isinstance(lam, np.ndarray) and lam.ndim == 0:
@@ -219,14 +153,6 @@ def _check_eigenvalue(lam, name="lam"):
     if not (math.isfinite(lam.real) and math.isfinite(lam.imag)):
         raise ValueError(f"{name} must be finite, got {lam!r}")
     return lam
-
-
-def _warn_if_hurwitz(A, tol, stacklevel=3):
-    if _is_hurwitz(A, tol)[0]:
-        warnings.warn(
-            "A is Hurwitz: every agent converges to zero without any coupling, "
-            "the trivial case Liu & Wong exclude (Section II-C); results are "
-            "computed anyway", HurwitzWarning, stacklevel=stacklevel)
 
 
 # ---------------------------------------------------------------------------
@@ -683,7 +609,7 @@ def mode_coupling_set(A, B, K, lam, *, tol=None, imag_tol=None, method="pencil")
     >>> print(mode_coupling_set(A, B, K, 2.0, method="frequency").set)
     (0.333333, 0.5) U (1, inf)
     """
-    A, B, K = _check_system(A, B, K)
+    A, B, K = check_system(A, B, K, strict_dtype=True)
     lam = _check_eigenvalue(lam)
     tol = check_tol(tol, "tol", DEFAULT_HURWITZ_RTOL)
     imag_tol = check_tol(imag_tol, "imag_tol", DEFAULT_IMAG_RTOL)
@@ -1031,13 +957,13 @@ def admissible_coupling(A, B, K, net, *, tol=None, zero_tol=None, imag_tol=None,
     >>> res.group.paper_bound_valid
     False
     """
-    A, B, K = _check_system(A, B, K)
-    _check_net(net)
+    A, B, K = check_system(A, B, K, strict_dtype=True)
+    check_network(net)
     tol = check_tol(tol, "tol", DEFAULT_HURWITZ_RTOL)
     zero_tol = check_tol(zero_tol, "zero_tol", DEFAULT_ZERO_RTOL)
     imag_tol = check_tol(imag_tol, "imag_tol", DEFAULT_IMAG_RTOL)
     _check_method(method, B)
-    _warn_if_hurwitz(A, tol)
+    warn_if_hurwitz(A, tol)
     from . import spectral
 
     atol = zero_tol * max(1.0, float(net.max_in_degree))
@@ -1308,7 +1234,7 @@ def consensus_region(A, B, K, *, extent=None, n=(241, 201), omega=None, tol=None
     >>> float(np.abs(np.linalg.eigvals(M).real).min(axis=1).max()) < 1e-9
     True
     """
-    A, B, K = _check_system(A, B, K)
+    A, B, K = check_system(A, B, K, strict_dtype=True)
     tol = check_tol(tol, "tol", DEFAULT_HURWITZ_RTOL)
     BK = B @ K
     if extent is None:

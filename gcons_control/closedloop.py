@@ -27,16 +27,14 @@ import numpy as np
 import control
 
 from . import spectral
-from ._validation import DEFAULT_HURWITZ_RTOL, check_dense_size
-from .design import (
-    _check_delta,
-    _check_network,
-    _check_system,
-    _check_tol,
-    _complex_json,
-    _dense,
-    _warn_if_hurwitz,
+from ._validation import (
+    DEFAULT_HURWITZ_RTOL,
+    check_closed_loop_args,
+    check_dense_size,
+    check_tol,
+    warn_if_hurwitz,
 )
+from .design import _complex_json, _dense
 __all__ = [
     "closed_loop",
     "error_system",
@@ -93,15 +91,6 @@ def _check_size(nstates, what, dense_limit):
                     "mode) or the sparse closed-loop operator of "
                     "gcons_control.largescale for simulation",
         dense_limit=limit)
-
-
-def _validate(A, B, K, net, delta):
-    A, B, K = _check_system(A, B, K)
-    if K is None:
-        raise TypeError("K (the controller gain) is required")
-    delta = _check_delta(delta)
-    _check_network(net)
-    return A, B, K, delta
 
 
 def _build_closed_loop(A, B, K, net, delta, inputs, name):
@@ -203,11 +192,11 @@ def closed_loop(A, B, K, net, delta, *, inputs=None, name=None,
     ...             inputs="agents").ninputs
     4
     """
-    A, B, K, delta = _validate(A, B, K, net, delta)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     if inputs not in (None, "agents"):
         raise ValueError(f"inputs must be None or 'agents', got {inputs!r}")
     _check_size(A.shape[0] * net.n_agents, "closed_loop", dense_limit)
-    _warn_if_hurwitz(A)
+    warn_if_hurwitz(A)
     return _build_closed_loop(A, B, K, net, delta, inputs, name)
 
 
@@ -277,7 +266,7 @@ def error_system(A, B, K, net, delta, *, name=None, dense_limit=None):
     >>> bool(np.all(err.poles().real < 0))
     True
     """
-    A, B, K, delta = _validate(A, B, K, net, delta)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     n = A.shape[0]
     m_err = net.n_agents - net.n_clusters
     if m_err == 0:
@@ -285,7 +274,7 @@ def error_system(A, B, K, net, delta, *, name=None, dense_limit=None):
             "every cluster of net is a singleton (L = N): there is no "
             "intra-cluster error, so the error system (9) is empty")
     _check_size(n * m_err, "error_system", dense_limit)
-    _warn_if_hurwitz(A)
+    warn_if_hurwitz(A)
     lhat = _dense(net.reduced_laplacian).astype(float, copy=False)
     A_e = np.kron(np.eye(m_err), A) - delta * np.kron(lhat, B @ K)
     nodes = [int(l) for l in np.asarray(net.nonrepresentatives)]
@@ -547,13 +536,13 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", tol=None,
     >>> modal_stability(A, B, K, net, 0.6, modes="laplacian").is_stable
     False
     """
-    A, B, K, delta = _validate(A, B, K, net, delta)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     if modes not in _MODE_SOURCES:
         raise ValueError(
             f"modes must be one of {_MODE_SOURCES}, got {modes!r}")
-    tol = _check_tol(tol, "tol", DEFAULT_HURWITZ_RTOL)
-    zero_tol = _check_tol(zero_tol, "zero_tol", None)
-    _warn_if_hurwitz(A)
+    tol = check_tol(tol, "tol", DEFAULT_HURWITZ_RTOL)
+    zero_tol = check_tol(zero_tol, "zero_tol", None)
+    warn_if_hurwitz(A)
 
     if modes == "reduced":
         eigs = (np.zeros(0, dtype=complex)

@@ -10,9 +10,9 @@ then chosen from the spectrum of the network:
 * ``delta >= 1 / (2 lambda_underline)`` (eq. (23), Theorem 3) also gives the
   final-state pattern of eq. (24).
 
-This module also holds the small argument checks shared by
-:mod:`gcons_control.closedloop` and :mod:`gcons_control.simulation`
-(``_check_system``, ``_check_delta``, ...).
+The argument checks (``A``, ``B``, ``K``, ``delta``, the network) are
+those of :mod:`gcons_control._validation`, shared by the whole control
+layer.
 
 References
 ----------
@@ -21,8 +21,6 @@ Directed Graphs".
 """
 
 import math
-import numbers
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,13 +29,18 @@ import scipy.sparse
 import control
 
 from . import spectral
-from ._validation import DEFAULT_HURWITZ_RTOL, check_tol
-from .exceptions import (
-    DimensionError,
-    HurwitzWarning,
-    NotConsensusableError,
-    StabilizabilityError,
+from ._validation import (
+    DEFAULT_HURWITZ_RTOL,
+    as_matrix,
+    check_network,
+    check_plant,
+    check_tol,
+    is_hurwitz,
+    shape_error,
+    spectral_abscissa,
+    warn_if_hurwitz,
 )
+from .exceptions import NotConsensusableError, StabilizabilityError
 
 __all__ = [
     "consensus_gain",
@@ -59,134 +62,8 @@ DEFAULT_WEIGHT_RTOL = 1e-8
 
 
 # ---------------------------------------------------------------------------
-# Private argument checks shared by design, closedloop and simulation.
+# Private helpers shared with closedloop and simulation
 # ---------------------------------------------------------------------------
-
-def _as_float_array(M, name):
-    """Return a float64 *copy* of ``M``; reject complex, NaN and inf."""
-    if scipy.sparse.issparse(M):
-        M = M.toarray()
-    try:
-        arr = np.array(M, dtype=None, copy=True)
-    except (TypeError, ValueError) as exc:  # ragged nested lists etc.
-        raise TypeError(f"{name} must be a real array_like, got "
-                        f"{type(M).__name__}") from exc
-    if np.iscomplexobj(arr):
-        raise ValueError(f"{name} must be real, got a complex array")
-    try:
-        arr = arr.astype(float, copy=False)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real numeric array_like, got "
-                        f"dtype {arr.dtype}") from exc
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (found NaN or inf)")
-    return arr
-
-
-def _shape_error(name, expected, found):
-    return DimensionError(
-        f"Incompatible dimensions of {name} matrix; expected {expected} "
-        f"but found {found}")
-
-
-def _as_matrix(M, name, *, vector="column"):
-    """Float 2-D copy of ``M``; a 1-D ``M`` becomes a column or a row
-    (as ``control.StateSpace`` does for ``B`` and ``C``), a scalar 1 x 1."""
-    arr = _as_float_array(M, name)
-    if arr.ndim == 0:
-        arr = arr.reshape(1, 1)
-    elif arr.ndim == 1:
-        arr = arr.reshape(-1, 1) if vector == "column" else arr.reshape(1, -1)
-    elif arr.ndim != 2:
-        raise DimensionError(
-            f"{name} must be a 2-D array, found {arr.ndim} dimensions "
-            f"(shape {arr.shape})")
-    return arr
-
-
-def _check_system(A, B, K=None):
-    """Validate the agent model and gain.
-
-    Returns float copies ``(A, B, K)`` with ``A`` (n, n), ``B`` (n, n_u),
-    ``K`` (n_u, n) (``K`` is None when not given).  A 1-D ``B`` is read as
-    a column, a 1-D ``K`` as a row.
-    """
-    A = _as_matrix(A, "A", vector="row")
-    if A.shape[0] != A.shape[1] or A.shape[0] == 0:
-        n = max(A.shape[0], 1)
-        raise _shape_error("A", f"a square (n, n) array with n >= 1, e.g. "
-                           f"({n}, {n})", A.shape)
-    n = A.shape[0]
-    B = _as_matrix(B, "B", vector="column")
-    if B.shape[0] != n or B.shape[1] == 0:
-        raise _shape_error("B", f"({n}, n_u) with n_u >= 1", B.shape)
-    m = B.shape[1]
-    if K is not None:
-        K = _as_matrix(K, "K", vector="row")
-        if K.shape != (m, n):
-            raise _shape_error("K", (m, n), K.shape)
-    return A, B, K
-
-
-def _check_delta(delta):
-    """Return ``delta`` as a float; it must be a finite real number > 0."""
-    if isinstance(delta, bool) or not isinstance(delta, numbers.Real):
-        if isinstance(delta, np.ndarray) and delta.ndim == 0 \
-                and np.isrealobj(delta) and delta.dtype != bool:
-            delta = delta.item()
-        else:
-            raise TypeError(
-                f"delta (the coupling strength) must be a real number, got "
-                f"{type(delta).__name__}")
-    delta = float(delta)
-    if not math.isfinite(delta) or delta <= 0:
-        raise ValueError(
-            f"delta (the coupling strength of eq. (2)) must be finite and "
-            f"> 0, got {delta!r}")
-    return delta
-
-
-def _check_tol(tol, name, default):
-    """Validated nonnegative finite tolerance, or ``default`` for None."""
-    return check_tol(tol, name, default)
-
-
-def _check_network(net, *, equitable=True):
-    """Duck-typed check that ``net`` is a ClusteredNetwork; then Assumption 1
-    (``net.check_equitable()`` raises NotEquitableError) before any work."""
-    if not (hasattr(net, "check_equitable") and hasattr(net, "laplacian")
-            and hasattr(net, "clusters")):
-        raise TypeError(
-            "net must be a gcons_control.network.ClusteredNetwork, got "
-            f"{type(net).__name__}")
-    if equitable:
-        net.check_equitable()
-    return net
-
-
-def _spectral_abscissa(M):
-    if M.size == 0:
-        return -math.inf
-    return float(np.max(np.linalg.eigvals(M).real))
-
-
-def _is_hurwitz_matrix(M, tol=None):
-    """``max Re lambda(M) < -tol * ||M||_2`` (DEVELOPERS.md rule)."""
-    tol = DEFAULT_HURWITZ_RTOL if tol is None else tol
-    return _spectral_abscissa(M) < -tol * np.linalg.norm(M, 2)
-
-
-def _warn_if_hurwitz(A, *, stacklevel=3):
-    """Issue HurwitzWarning when A is Hurwitz (paper Section II-C)."""
-    if _is_hurwitz_matrix(A):
-        warnings.warn(
-            f"A is Hurwitz (spectral abscissa {_spectral_abscissa(A):.6g}): "
-            "every agent converges to zero without any coupling, the trivial "
-            "case Liu & Wong exclude (Section II-C); results are computed "
-            "anyway", HurwitzWarning, stacklevel=stacklevel)
-        return True
-    return False
-
 
 def _dense(M):
     """Dense float ndarray view/copy of a dense or scipy.sparse matrix."""
@@ -257,16 +134,16 @@ def is_stabilizable(A, B, *, tol=None):
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
     Nonnegative Directed Graphs", Section II (``(A, B)`` stabilizable).
     """
-    A, B, _ = _check_system(A, B)
-    tol = _check_tol(tol, "tol", DEFAULT_PBH_RTOL)
+    A, B = check_plant(A, B)
+    tol = check_tol(tol, "tol", DEFAULT_PBH_RTOL)
     return not _uncontrollable_unstable_modes(A, B, tol)
 
 
 def _check_weight(M, size, name, *, definite, tol):
     """Validate and symmetrize a Riccati weight (Q PSD, R PD)."""
-    arr = _as_matrix(M, name, vector="row")
+    arr = as_matrix(M, name, vector="row")
     if arr.shape != (size, size):
-        raise _shape_error(name, (size, size), arr.shape)
+        raise shape_error(name, (size, size), arr.shape)
     scale = np.linalg.norm(arr, 2)
     asym = np.linalg.norm(arr - arr.T, 2)
     if asym > tol * max(scale, np.finfo(float).tiny):
@@ -363,9 +240,9 @@ def consensus_gain(A, B, Q=None, R=None, *, tol=None):
     >>> bool(np.allclose(A.T @ P + P @ A - P @ B @ B.T @ P + np.eye(2), 0))
     True
     """
-    A, B, _ = _check_system(A, B)
+    A, B = check_plant(A, B)
     n, m = B.shape
-    tol = _check_tol(tol, "tol", None)
+    tol = check_tol(tol, "tol", None)
     pbh_tol = DEFAULT_PBH_RTOL if tol is None else tol
     w_tol = DEFAULT_WEIGHT_RTOL if tol is None else tol
     Q = np.eye(n) if Q is None else _check_weight(Q, n, "Q", definite=False,
@@ -380,7 +257,7 @@ def consensus_gain(A, B, Q=None, R=None, *, tol=None):
             "the closed right half-plane fail the PBH rank test "
             "rank [A - lambda I, B] = n, so the Riccati equation (16) has no "
             "stabilizing solution")
-    _warn_if_hurwitz(A)
+    warn_if_hurwitz(A)
 
     try:
         P, _, _ = control.care(A, B, Q, R)
@@ -391,11 +268,11 @@ def consensus_gain(A, B, Q=None, R=None, *, tol=None):
             "imaginary axis? use Q positive definite)") from exc
     P = 0.5 * (P + P.T)
     K = np.linalg.solve(R, B.T @ P)
-    if not np.all(np.isfinite(P)) or not _is_hurwitz_matrix(A - B @ K):
+    if not np.all(np.isfinite(P)) or not is_hurwitz(A - B @ K):
         raise ValueError(
             "the Riccati equation (16) has no stabilizing solution for these "
             "A, B, Q, R: A - B K is not Hurwitz (spectral abscissa "
-            f"{_spectral_abscissa(A - B @ K):.3g}); (Q, A) has an "
+            f"{spectral_abscissa(A - B @ K):.3g}); (Q, A) has an "
             "unobservable mode on the imaginary axis; use Q positive definite")
     return K, P
 
@@ -563,7 +440,7 @@ def coupling_bounds(net, *, method="auto", tol=None):
     >>> round(b.group, 4), round(b.pattern, 4)
     (0.5, 1.0)
     """
-    _check_network(net)
+    check_network(net)
     if method not in ("auto", "dense", "sparse"):
         raise ValueError(
             f"method must be 'auto', 'dense' or 'sparse', got {method!r}")

@@ -41,17 +41,16 @@ import scipy.sparse.linalg as spla
 
 import control
 
-from ._validation import check_dense_size
-from .closedloop import DENSE_STATE_LIMIT, _state_names
-from .design import (
-    _as_float_array,
-    _check_delta,
-    _check_network,
-    _check_system,
-    _check_tol,
-    _complex_json,
+from ._validation import (
+    check_closed_loop_args,
+    check_dense_size,
+    check_timepts,
+    check_tol,
+    check_x0,
 )
-from .exceptions import ConvergenceError, DenseTooLargeError, DimensionError
+from .closedloop import DENSE_STATE_LIMIT, _state_names
+from .design import _complex_json
+from .exceptions import ConvergenceError, DenseTooLargeError
 
 __all__ = [
     "KroneckerOperator",
@@ -237,15 +236,6 @@ def _check_states(nstates, limit, what, alternative):
             "override")
 
 
-def _validate(A, B, K, net, delta):
-    A, B, K = _check_system(A, B, K)
-    if K is None:
-        raise TypeError("K (the controller gain) is required")
-    delta = _check_delta(delta)
-    _check_network(net)
-    return A, B, K, delta
-
-
 def closed_loop_operator(A, B, K, net, delta, *, kind="operator"):
     r"""The closed-loop matrix of eq. (4), ``I_L (x) A - delta L (x) BK``, never dense.
 
@@ -294,7 +284,7 @@ def closed_loop_operator(A, B, K, net, delta, *, kind="operator"):
     """
     if kind not in ("operator", "csr"):
         raise ValueError(f"kind must be 'operator' or 'csr', got {kind!r}")
-    A, B, K, delta = _validate(A, B, K, net, delta)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     op = KroneckerOperator(A, B, K, _laplacian_csr(net), delta)
     return op if kind == "operator" else op.tocsr()
 
@@ -418,25 +408,6 @@ class _Outputs:
             t, Y, states, None, issiso=False, output_labels=labels,
             state_labels=labels if full else [],
             title=title, sysname=sysname, params=params)
-
-
-def _check_x0(x0, L, n):
-    arr = _as_float_array(x0, "x0")
-    if arr.shape == (L, n) or arr.shape == (L * n,):
-        return arr.reshape(L, n)
-    raise DimensionError(
-        f"Incompatible dimensions of x0; expected ({L}, {n}) (agents x states) "
-        f"or ({L * n},) (stacked) but found {arr.shape}")
-
-
-def _check_timepts(timepts):
-    t = _as_float_array(timepts, "timepts")
-    if t.ndim != 1 or t.size < 1:
-        raise DimensionError(
-            f"timepts must be a 1-D array of time points, found shape {t.shape}")
-    if t.size > 1 and np.any(np.diff(t) <= 0):
-        raise ValueError("timepts must be strictly increasing")
-    return t
 
 
 def _uniform_step(t):
@@ -812,13 +783,13 @@ def simulate_large(A, B, K, net, delta, x0, timepts, *, outputs="states",
     >>> bool(r.outputs[4:, -1].max() < 1e-4)       # clusters agree at t = 20
     True
     """
-    A, B, K, delta = _validate(A, B, K, net, delta)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     n, L = A.shape[0], net.n_agents
-    X0 = _check_x0(x0, L, n)
-    t = _check_timepts(timepts)
+    X0 = check_x0(x0, L, n)
+    t = check_timepts(timepts)
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
-    rtol = _check_tol(rtol, "rtol", _DEFAULT_RTOL)
+    rtol = check_tol(rtol, "rtol", _DEFAULT_RTOL)
     if krylov_dim is None:
         m = _DEFAULT_KRYLOV_DIM
     else:
@@ -907,10 +878,10 @@ def simulate_auto(A, B, K, net, delta, x0, timepts, *, outputs="states",
     """
     if method not in ("dense",) + _METHODS:
         raise ValueError(f"method must be one of {('dense',) + _METHODS}, got {method!r}")
-    A, B, K, delta = _validate(A, B, K, net, delta)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     n, L = A.shape[0], net.n_agents
     limit = DENSE_SIMULATION_LIMIT if dense_limit is None else int(dense_limit)
-    t = _check_timepts(timepts)
+    t = check_timepts(timepts)
     dense = method == "dense" or (method == "auto" and n * L <= limit
                                   and (t.size < 3 or _uniform_step(t) is not None))
     if not dense:
@@ -922,7 +893,7 @@ def simulate_auto(A, B, K, net, delta, x0, timepts, *, outputs="states",
             f"{n * L} x {n * L} state matrix, "
             f"{(n * L) ** 2 * 8 / 2**30:.2f} GiB), above dense_limit={limit}; "
             "use simulate_large(...) (method='krylov') or method='auto'")
-    X0 = _check_x0(x0, L, n)
+    X0 = check_x0(x0, L, n)
     out = _Outputs(net, n, t.size, outputs, spread)      # validate before work
     from .simulation import simulate
 
@@ -1075,7 +1046,7 @@ def modal_abscissa_fast(A, B, K, net, delta, *, modes="laplacian", method="auto"
     from . import spectral
     from ._validation import AUTO_DENSE_SIZE
 
-    A, B, K, delta = _validate(A, B, K, net, delta)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     if modes not in ("laplacian", "reduced"):
         raise ValueError(f"modes must be 'laplacian' or 'reduced', got {modes!r}")
     if method not in ("auto", "dense", "sparse"):

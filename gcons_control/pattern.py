@@ -93,17 +93,21 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ._validation import DEFAULT_HURWITZ_RTOL, DEFAULT_ZERO_RTOL, check_tol
+from ._validation import (
+    DEFAULT_HURWITZ_RTOL,
+    DEFAULT_ZERO_RTOL,
+    check_delta,
+    check_network,
+    check_system,
+    check_tol,
+    warn_if_hurwitz,
+)
 from .admissible import (
-    _check_delta,
-    _check_net,
-    _check_system,
     _fmt_complex,
     _is_hurwitz,
     _json_complex,
     _json_float,
     _mode_representatives,
-    _warn_if_hurwitz,
     _paper_bounds,
 )
 
@@ -276,7 +280,7 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None, zero_tol=
            [0.5 , 0.  , 0.  , 0.5 , 0.  ],
            [0.25, 0.  , 0.5 , 0.25, 0.  ]])
     """
-    _check_net(net)
+    check_network(net)
     cluster_tol = check_tol(cluster_tol, "cluster_tol", DEFAULT_CLUSTER_RTOL)
     zero_tol = check_tol(zero_tol, "zero_tol", DEFAULT_ZERO_RTOL)
     s = max(1.0, float(net.max_in_degree))
@@ -615,11 +619,11 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, zero_tol=None,
     >>> round(pat.slowest_merge_rate, 4), pat.merge_jordan_index[0]
     (0.062, 3)
     """
-    A, B, K = _check_system(A, B, K)
-    _check_net(net)
-    delta = _check_delta(delta)
+    A, B, K = check_system(A, B, K, strict_dtype=True)
+    check_network(net)
+    delta = check_delta(delta)
     tols = _tolerances(tol, zero_tol, cluster_tol, row_tol)
-    _warn_if_hurwitz(A, tols[0])
+    warn_if_hurwitz(A, tols[0])
     return _PatternEngine(A, B, K, net, *tols).at(delta)
 
 
@@ -759,8 +763,8 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, zero_tol=None,
     >>> sw.group_consensus.tolist()[:3]
     [True, True, True]
     """
-    A, B, K = _check_system(A, B, K)
-    _check_net(net)
+    A, B, K = check_system(A, B, K, strict_dtype=True)
+    check_network(net)
     try:
         d = np.array(deltas, dtype=float).ravel()
     except (TypeError, ValueError):
@@ -771,7 +775,7 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, zero_tol=None,
         raise ValueError("deltas (coupling strengths) must all be finite and > 0, "
                          f"got min {np.nanmin(d)!r}")
     tols = _tolerances(tol, zero_tol, cluster_tol, row_tol)
-    _warn_if_hurwitz(A, tols[0])
+    warn_if_hurwitz(A, tols[0])
     eng = _PatternEngine(A, B, K, net, *tols)
     pats = tuple(eng.at(float(x)) for x in d)
     gb, pb = _paper_bounds(net, zero_tol=tols[1])

@@ -27,18 +27,18 @@ import scipy.linalg
 
 import control
 
-from .closedloop import _build_closed_loop, _check_size, _state_names
-from .design import (
-    _as_float_array,
-    _as_matrix,
-    _check_delta,
-    _check_network,
-    _check_system,
-    _check_tol,
-    _dense,
-    _shape_error,
-    _warn_if_hurwitz,
+from ._validation import (
+    as_float_array,
+    check_closed_loop_args,
+    check_network,
+    check_state_matrix,
+    check_timepts,
+    check_tol,
+    check_x0,
+    warn_if_hurwitz,
 )
+from .closedloop import _build_closed_loop, _check_size, _state_names
+from .design import _dense
 from .exceptions import DimensionError
 
 __all__ = [
@@ -55,34 +55,6 @@ __all__ = [
 DEFAULT_GROUP_RTOL = 1e-3
 
 _EXPM_CHUNK = 256
-
-
-def _check_x0(x0, L, n, name="x0"):
-    """Flat float copy (length n L, agent by agent) of an initial state
-    given as (L, n) or (n L,)."""
-    arr = _as_float_array(x0, name)
-    if arr.shape == (L, n) or arr.shape == (L * n,):
-        return arr.reshape(L * n)
-    raise DimensionError(
-        f"Incompatible dimensions of {name}; expected ({L}, {n}) (agents x "
-        f"states) or ({L * n},) (stacked) but found {arr.shape}")
-
-
-def _check_timepts(timepts, *, equal=False):
-    t = _as_float_array(timepts, "timepts")
-    if t.ndim != 1 or t.size < 1:
-        raise DimensionError(
-            f"timepts must be a 1-D array of time points, found shape "
-            f"{t.shape}")
-    if t.size > 1 and np.any(np.diff(t) <= 0):
-        raise ValueError("timepts must be strictly increasing")
-    if equal and t.size > 1:
-        dt = (t[-1] - t[0]) / (t.size - 1)
-        if not np.allclose(np.diff(t), dt):
-            raise ValueError(
-                "timepts must be equally spaced (control.initial_response "
-                "requires it), e.g. numpy.linspace(0, T, num)")
-    return t
 
 
 def simulate(A, B, K, net, delta, x0, timepts, *, name=None, dense_limit=None):
@@ -162,16 +134,12 @@ def simulate(A, B, K, net, delta, x0, timepts, *, name=None, dense_limit=None):
     >>> bool(np.allclose(x_end[0], x_end[1], atol=1e-6))   # cluster {0, 1}
     True
     """
-    A, B, K = _check_system(A, B, K)
-    if K is None:
-        raise TypeError("K (the controller gain) is required")
-    delta = _check_delta(delta)
-    _check_network(net)
+    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     n, L = A.shape[0], net.n_agents
-    x0 = _check_x0(x0, L, n)
-    t = _check_timepts(timepts, equal=True)
+    x0 = check_x0(x0, L, n).reshape(L * n)
+    t = check_timepts(timepts, equal=True)
     _check_size(n * L, "simulate", dense_limit)
-    _warn_if_hurwitz(A)
+    warn_if_hurwitz(A)
     sys = _build_closed_loop(A, B, K, net, delta, None, name)
     return control.initial_response(sys, timepts=t, initial_state=x0)
 
@@ -260,13 +228,11 @@ def predicted_trajectory(A, net, x0, timepts):
     >>> X[:2, 1].round(12) + 0.0             # rotated by e^{A pi/2}
     array([ 0., -1.])
     """
-    A = _as_matrix(A, "A", vector="row")
-    if A.shape[0] != A.shape[1] or A.shape[0] == 0:
-        raise _shape_error("A", "a square (n, n) array with n >= 1", A.shape)
-    _check_network(net)
+    A = check_state_matrix(A)
+    check_network(net)
     n, L = A.shape[0], net.n_agents
-    X0 = _check_x0(x0, L, n).reshape(L, n)
-    t = _check_timepts(timepts)
+    X0 = check_x0(x0, L, n)
+    t = check_timepts(timepts)
     U, V = net.final_state_factors()
     U, V = _dense(U), _dense(V)
     Y0 = U @ (V.T @ X0)                           # Pi x(0), shape (L, n)
@@ -462,7 +428,7 @@ def _end_states(response_or_states, L):
                 f"response has {x_end.size} states, not a multiple of the "
                 f"{L} agents of net")
         return x_end.reshape(L, x_end.size // L).copy(), time
-    arr = _as_float_array(obj, "response_or_states")
+    arr = as_float_array(obj, "response_or_states")
     if arr.ndim == 2 and arr.shape[0] == L:
         return arr.copy(), None
     if arr.ndim == 1 and arr.size % L == 0 and arr.size > 0:
@@ -536,14 +502,14 @@ def consensus_groups(response_or_states, net, *, tol=None, scale=None):
     >>> consensus_groups([[1.0], [1.0], [2.0], [2.0]], net).groups
     ((0,), (1,))
     """
-    _check_network(net, equitable=False)
+    check_network(net, equitable=False)
     L = net.n_agents
     X, time = _end_states(response_or_states, L)
-    tol = _check_tol(tol, "tol", DEFAULT_GROUP_RTOL)
+    tol = check_tol(tol, "tol", DEFAULT_GROUP_RTOL)
     if scale is None:
         scale = float(np.max(np.linalg.norm(X, axis=1))) if X.size else 0.0
     else:
-        scale = _check_tol(scale, "scale", None)
+        scale = check_tol(scale, "scale", None)
     thr = tol * scale
     clusters = [list(c) for c in net.clusters]
     N = len(clusters)
@@ -618,7 +584,7 @@ def predicted_groups(net, *, tol=None):
     >>> predicted_groups(ClusteredNetwork(W, [(0, 1), (2, 3)]))
     ((0, 1),)
     """
-    _check_network(net)
-    tol = _check_tol(tol, "tol", None)
+    check_network(net)
+    tol = check_tol(tol, "tol", None)
     return tuple(tuple(int(i) for i in g)
                  for g in net.final_state_groups(tol=tol))

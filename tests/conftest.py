@@ -1,10 +1,17 @@
 """Shared fixtures, independent reference implementations and hypothesis
-strategies for the graph-layer tests (network, topology, spectral, analysis).
+strategies for the graph-layer tests (network, topology, spectral, analysis),
+and the network builders shared by the control-layer tests (design,
+closedloop, simulation, admissible, pattern).
 
 Everything here is written from the paper (Liu & Wong, "Group Consensus of
 Linear Multi-agent Systems under Nonnegative Directed Graphs") with plain
 numpy / networkx, *without* calling gcons_control, so that the tests compare
 the package against an independent computation rather than against itself.
+The exceptions are :func:`paper_adjacency`, a copy of the adjacency of
+``gcons_control.examples.paper_network()`` (the network the control-layer
+tests use), and :func:`riccati_oscillator` (the paper's agents and their
+Riccati gain, from ``gcons_control.examples`` and ``control.care``); both
+import lazily, so collecting the graph-layer tests imports neither.
 
 Conventions (DEVELOPERS.md): ``W[l, k] = w_lk`` is the weight of the edge
 k -> l; ``L = diag(W 1) - W``.
@@ -318,6 +325,22 @@ def large_equitable_sparse(seed, n_clusters, size, *, extra_degree=1.0, n_roots=
     return W, members.tolist()
 
 
+def split_root_sparse(seed, n_clusters, size):
+    """A large network without cluster spanning trees: the root cluster C0 of
+    a consensusable :func:`large_equitable_sparse` lift loses its internal
+    edges (its nodes become separate sources), so L-hat has size - 1 zero
+    eigenvalues. Returns (csr_array W, clusters)."""
+    W, clusters = large_equitable_sparse(seed, n_clusters, size)
+    W = W.tolil()
+    c0 = clusters[0]
+    for a in c0:
+        for b in c0:
+            W[a, b] = 0
+    W = sp.csr_array(W)
+    W.eliminate_zeros()
+    return W, clusters
+
+
 @st.composite
 def multi_root_lifts(draw, max_clusters=6, max_size=3):
     """Lifts whose quotient has 2-3 reaches (usually with a common part F)
@@ -489,6 +512,24 @@ def small_W():
                      [0, .5, 1, 0]], dtype=float)
 
 
+def non_equitable_W():
+    """A 5-node network violating Assumption 1 for clusters [[0, 1], [2, 3, 4]].
+
+    Node 0 hears 0.2 from C1, node 1 hears 0; nodes 2, 3, 4 hear 0.5, 0.5,
+    0.9 from C0 (node 3 from both nodes of C0). Both ordered pairs (0, 1) and
+    (1, 0) violate it.
+    """
+    W = np.zeros((5, 5))
+    W[0, 1] = W[1, 0] = 1.0
+    W[2, 3] = W[3, 4] = W[4, 2] = 1.0
+    W[0, 2] = 0.2
+    W[2, 0] = 0.5
+    W[3, 1] = 0.25
+    W[3, 0] = 0.25
+    W[4, 1] = 0.9
+    return W
+
+
 def permuted_case(case, perm):
     """Relabel the nodes of a RefCase: new node perm[v] is old node v."""
     n = case.W.shape[0]
@@ -497,3 +538,96 @@ def permuted_case(case, perm):
     W = P @ case.W @ P.T
     clusters = [[int(perm[v]) for v in c] for c in case.clusters]
     return W, clusters
+
+
+# ---------------------------------------------------------------------------
+# networks shared by the control-layer tests
+# ---------------------------------------------------------------------------
+#: The clusters of the paper's example (Section IV-B), 0-based node indices.
+PAPER_CLUSTERS = [(0, 1), (2, 3), (4, 5), (6, 7), (8, 9)]
+
+
+def paper_adjacency():
+    """A fresh, writable dense copy of the adjacency of
+    ``gcons_control.examples.paper_network()`` (Section IV-B), clusters
+    :data:`PAPER_CLUSTERS`; for tests that perturb or compare it."""
+    from gcons_control.examples import paper_network
+
+    return np.array(paper_network().adjacency, dtype=float)
+
+
+def riccati_oscillator():
+    """The agents of eq. (33) and the Riccati gain of eq. (16) with Q = I:
+    ``(A, B, K)``, ``A, B = gcons_control.examples.harmonic_oscillator()``,
+    ``K = control.care(A, B, I)[2]`` (``[[0.41421356, 1.35219345]]``)."""
+    import control
+    from gcons_control.examples import harmonic_oscillator
+
+    A, B = harmonic_oscillator()
+    return A, B, control.care(A, B, np.eye(2))[2]
+
+
+def consensusable_lift(rng, sizes, *, p_inter=0.6, p_intra=0.4, shuffle=False):
+    """A random equitable network with cluster spanning trees.
+
+    Lifts a random quotient: each node of cluster i receives exactly
+    alpha_ij from cluster j (probability ``p_inter`` per pair), spread
+    randomly over cluster j's nodes; random intra-cluster edges
+    (probability ``p_intra``) plus a chain per cluster, which gives cluster
+    spanning trees, hence group consensusability. Clusters are contiguous
+    unless ``shuffle``, which permutes the node positions afterwards.
+    Returns ``(W, clusters)``, clusters as tuples.
+    """
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    clusters = [tuple(range(offsets[i], offsets[i + 1]))
+                for i in range(len(sizes))]
+    L = int(offsets[-1])
+    W = np.zeros((L, L))
+    for i, ci in enumerate(clusters):
+        for j, cj in enumerate(clusters):
+            if i == j or rng.random() > p_inter:
+                continue
+            alpha = rng.uniform(0.2, 1.5)
+            for l in ci:
+                w = rng.random(len(cj)) * (rng.random(len(cj)) < 0.7)
+                if w.sum() == 0:
+                    w[rng.integers(len(cj))] = 1.0
+                W[l, list(cj)] = alpha * w / w.sum()
+        for l in ci:
+            for k in ci:
+                if k != l and rng.random() < p_intra:
+                    W[l, k] = rng.uniform(0.2, 1.5)
+        for a, b in zip(ci[:-1], ci[1:]):
+            W[b, a] = max(W[b, a], rng.uniform(0.5, 1.5))
+    if shuffle:   # node positions permuted, so clusters are not contiguous
+        perm = rng.permutation(L)
+        inv = np.argsort(perm)
+        W = W[np.ix_(perm, perm)]
+        clusters = [tuple(int(inv[l]) for l in c) for c in clusters]
+    return W, clusters
+
+
+def quotient_lift(alpha, sizes, *, intra=1.0, cycle=False, rng=None):
+    """The lift of given quotient weights: every node of cluster i receives
+    alpha_ij from cluster j, split equally over the nodes of j, or with
+    ``rng`` over random weights ``rng.uniform(0.5, 1.5)`` of them; inside
+    each cluster a path of weight ``intra`` (closed to a cycle with
+    ``cycle`` for clusters of more than 2 nodes). Contiguous clusters.
+    Returns ``(W, clusters)``, clusters as lists.
+    """
+    alpha = np.asarray(alpha, float)
+    N = len(sizes)
+    starts = np.cumsum([0] + list(sizes))
+    W = np.zeros((starts[-1], starts[-1]))
+    for i in range(N):
+        for l in range(starts[i], starts[i + 1]):
+            for j in range(N):
+                if i != j and alpha[i, j] > 0:
+                    w = (np.ones(sizes[j]) if rng is None
+                         else rng.uniform(0.5, 1.5, sizes[j]))
+                    W[l, starts[j]:starts[j + 1]] = alpha[i, j] * w / w.sum()
+        for l in range(starts[i] + 1, starts[i + 1]):
+            W[l, l - 1] = intra                  # path l - 1 -> l
+        if cycle and sizes[i] > 2:
+            W[starts[i], starts[i + 1] - 1] = intra
+    return W, [list(range(starts[i], starts[i + 1])) for i in range(N)]

@@ -13,11 +13,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import control  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from gcons_control import ClusteredNetwork, harmonic_oscillator, paper_network  # noqa: E402
+from gcons_control import ClusteredNetwork, paper_network  # noqa: E402
 from gcons_control.admissible import (  # noqa: E402
     AdmissibleCoupling,
     CouplingIntervals,
@@ -36,43 +35,20 @@ try:
 except ImportError:  # pragma: no cover
     random_equitable_network = None
 
+from conftest import quotient_lift, riccati_oscillator  # noqa: E402
+
 
 # ---------------------------------------------------------------------------
 # fixtures and oracles
 # ---------------------------------------------------------------------------
 
-A_OSC, B_OSC = harmonic_oscillator()
-K_RIC = control.care(A_OSC, B_OSC, np.eye(2))[2]
+A_OSC, B_OSC, K_RIC = riccati_oscillator()
 
 # conditionally stable agent: A - d BK is the companion matrix of
 # s^3 + d s^2 + d s + (3d - 2): Hurwitz iff d in (2/3, 1) U (2, inf) (Routh)
 A_CS = np.array([[0.0, 1, 0], [0, 0, 1], [2, 0, 0]])
 B_CS = np.array([[0.0], [0], [1]])
 K_CS = np.array([[3.0, 1, 1]])
-
-
-def _lift_network(alpha, sizes, intra=1.0, cycle=False):
-    """Equitable network: every node of cluster i gets alpha_ij from cluster j
-    (split equally over the nodes of j), intra-cluster path or cycle."""
-    alpha = np.asarray(alpha, float)
-    N = len(sizes)
-    starts = np.cumsum([0] + list(sizes))
-    L = starts[-1]
-    W = np.zeros((L, L))
-    for i in range(N):
-        nodes_i = range(starts[i], starts[i + 1])
-        for j in range(N):
-            if i != j and alpha[i, j] > 0:
-                nodes_j = list(range(starts[j], starts[j + 1]))
-                for l in nodes_i:
-                    W[l, nodes_j] = alpha[i, j] / len(nodes_j)
-        nodes = list(nodes_i)
-        for a, b in zip(nodes, nodes[1:]):
-            W[b, a] = intra                      # path a -> b
-        if cycle and len(nodes) > 2:
-            W[nodes[0], nodes[-1]] = intra
-    clusters = [list(range(starts[i], starts[i + 1])) for i in range(N)]
-    return ClusteredNetwork(W, clusters)
 
 
 def _random_network(seed, n_clusters=4, spanning="cycle"):
@@ -84,7 +60,7 @@ def _random_network(seed, n_clusters=4, spanning="cycle"):
     alpha = rng.uniform(0.5, 2, (n_clusters, n_clusters)) * \
         (rng.random((n_clusters, n_clusters)) < 0.5)
     np.fill_diagonal(alpha, 0)
-    return _lift_network(alpha, sizes, cycle=True)
+    return ClusteredNetwork(*quotient_lift(alpha, sizes, cycle=True))
 
 
 def _abscissas(Ms):
@@ -215,7 +191,7 @@ def test_network_with_complex_spectrum_threshold_and_conservatism():
     alpha = np.zeros((N, N))
     for i in range(N):
         alpha[(i + 1) % N, i] = 1.0
-    net = _lift_network(alpha, [3] * N, intra=1.0, cycle=True)
+    net = ClusteredNetwork(*quotient_lift(alpha, [3] * N, intra=1.0, cycle=True))
     red = np.linalg.eigvals(net.reduced_laplacian)
     assert np.abs(red.imag).max() > 0.5
     res = admissible_coupling(A_OSC, B_OSC, K_RIC, net)

@@ -21,8 +21,10 @@ from conftest import (
     REF_CASES,
     equitable_lifts,
     large_equitable_sparse,
+    non_equitable_W,
     ref_is_equitable,
     ref_unspanned,
+    split_root_sparse,
 )
 
 try:
@@ -30,17 +32,6 @@ try:
     HAVE_REFINEMENT = True
 except ImportError:   # pragma: no cover - written concurrently
     HAVE_REFINEMENT = False
-
-
-def _non_equitable():
-    W = np.zeros((5, 5))
-    W[0, 1] = W[1, 0] = 1.0
-    W[2, 3] = W[3, 4] = W[4, 2] = 1.0
-    W[0, 2] = 0.2
-    W[2, 0] = 0.5
-    W[3, 1] = 0.5
-    W[4, 1] = 0.9
-    return W
 
 
 # ---------------------------------------------------------------------------
@@ -168,7 +159,7 @@ class TestReport:
         assert "clusters [0, 1] cannot be spanned" in text
 
     def test_reasons_not_equitable(self):
-        W = _non_equitable()
+        W = non_equitable_W()
         rep = analyze(ClusteredNetwork(W, [[0, 1], [2, 3, 4]]))
         assert rep.equitable is False
         assert sorted(map(tuple, rep.eep_violations)) == [(0, 1), (1, 0)]
@@ -182,7 +173,7 @@ class TestReport:
 
     @pytest.mark.skipif(not HAVE_REFINEMENT, reason="gcons_control.refinement not importable")
     def test_suggested_clusters(self):
-        W = _non_equitable()
+        W = non_equitable_W()
         clusters = [[0, 1], [2, 3, 4]]
         rep = analyze(ClusteredNetwork(W, clusters))
         sug = rep.suggested_clusters
@@ -267,14 +258,7 @@ class TestSparseNotDensified:
         assert rep.quotient_zero_eigenvalue_count == 1
 
     def test_analyze_not_consensusable_large(self, no_large_dense):
-        W, clusters = large_equitable_sparse(7, 2000, 3)
-        W = W.tolil()
-        c0 = clusters[0]
-        for a in c0:
-            for b in c0:
-                W[a, b] = 0
-        W = sp.csr_array(W)
-        W.eliminate_zeros()
+        W, clusters = split_root_sparse(7, 2000, 3)
         rep = analyze(ClusteredNetwork(W, clusters), spectral_quantities=True)
         assert rep.consensusable is False and rep.unspanned_clusters == [0]
         assert rep.min_re_reduced == 0.0

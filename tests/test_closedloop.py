@@ -16,6 +16,7 @@ from gcons_control.closedloop import (
     modal_stability,
 )
 from gcons_control.design import consensus_gain, coupling_bounds
+from gcons_control.examples import paper_network
 from gcons_control.exceptions import (
     DenseTooLargeError,
     DimensionError,
@@ -24,65 +25,15 @@ from gcons_control.exceptions import (
 )
 from gcons_control.network import ClusteredNetwork
 
+from conftest import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
+
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])
 OSC_K = consensus_gain(OSC_A, OSC_B)[0]
 
-PAPER_CLUSTERS = [(0, 1), (2, 3), (4, 5), (6, 7), (8, 9)]
-
-
-def paper_adjacency():
-    """The 10-agent example of Section IV-B (paper numbering 1-10)."""
-    W = np.zeros((10, 10))
-    for k, l in [(1, 2), (3, 4), (5, 6), (6, 5), (7, 8), (8, 7), (9, 10)]:
-        W[l - 1, k - 1] = 1.0
-    for k, l in [(7, 1), (8, 2), (1, 7), (2, 8), (7, 3), (7, 4), (8, 3),
-                 (8, 4), (5, 9), (6, 10), (3, 9), (4, 10)]:
-        W[l - 1, k - 1] = 0.1
-    return W
-
-
-def paper_network():
-    return ClusteredNetwork(paper_adjacency(), PAPER_CLUSTERS)
-
-
-def random_equitable(rng, sizes, *, p_inter=0.6, p_intra=0.4, chain=True):
-    """Lift a random quotient: each node of cluster i receives exactly
-    alpha_ij from cluster j, spread randomly over cluster j's nodes; random
-    intra-cluster edges (a chain per cluster when ``chain``)."""
-    offsets = np.concatenate([[0], np.cumsum(sizes)])
-    clusters = [tuple(range(offsets[i], offsets[i + 1]))
-                for i in range(len(sizes))]
-    L = int(offsets[-1])
-    W = np.zeros((L, L))
-    for i, ci in enumerate(clusters):
-        for j, cj in enumerate(clusters):
-            if i == j or rng.random() > p_inter:
-                continue
-            alpha = rng.uniform(0.2, 1.5)
-            for l in ci:
-                w = rng.random(len(cj)) * (rng.random(len(cj)) < 0.7)
-                if w.sum() == 0:
-                    w[rng.integers(len(cj))] = 1.0
-                W[l, list(cj)] = alpha * w / w.sum()
-        for l in ci:
-            for k in ci:
-                if k != l and rng.random() < p_intra:
-                    W[l, k] = rng.uniform(0.2, 1.5)
-        if chain:
-            for a, b in zip(ci[:-1], ci[1:]):
-                W[b, a] = max(W[b, a], rng.uniform(0.5, 1.5))
-    # shuffle node positions so clusters are not contiguous
-    perm = rng.permutation(L)
-    inv = np.argsort(perm)
-    W = W[np.ix_(perm, perm)]
-    clusters = [tuple(int(inv[l]) for l in c) for c in clusters]
-    return W, clusters
-
-
 def random_net(seed, sizes=(3, 2, 4, 1, 2)):
     rng = np.random.default_rng(seed)
-    W, clusters = random_equitable(rng, list(sizes))
+    W, clusters = consensusable_lift(rng, list(sizes), shuffle=True)
     return ClusteredNetwork(W, clusters), rng
 
 

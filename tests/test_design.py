@@ -12,6 +12,7 @@ from gcons_control.design import (
     coupling_bounds,
     is_stabilizable,
 )
+from gcons_control.examples import paper_network
 from gcons_control.exceptions import (
     DimensionError,
     HurwitzWarning,
@@ -21,60 +22,10 @@ from gcons_control.exceptions import (
 )
 from gcons_control.network import ClusteredNetwork
 
+from conftest import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
+
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])
-
-
-# ---------------------------------------------------------------------------
-# networks built inline (an examples/generators module may come later)
-# ---------------------------------------------------------------------------
-
-PAPER_CLUSTERS = [(0, 1), (2, 3), (4, 5), (6, 7), (8, 9)]
-
-
-def paper_adjacency():
-    """The 10-agent example of Section IV-B (paper numbering 1-10)."""
-    W = np.zeros((10, 10))
-    for k, l in [(1, 2), (3, 4), (5, 6), (6, 5), (7, 8), (8, 7), (9, 10)]:
-        W[l - 1, k - 1] = 1.0
-    for k, l in [(7, 1), (8, 2), (1, 7), (2, 8), (7, 3), (7, 4), (8, 3),
-                 (8, 4), (5, 9), (6, 10), (3, 9), (4, 10)]:
-        W[l - 1, k - 1] = 0.1
-    return W
-
-
-def paper_network():
-    return ClusteredNetwork(paper_adjacency(), PAPER_CLUSTERS)
-
-
-def random_equitable(rng, sizes, *, p_inter=0.6, p_intra=0.4, chain=True):
-    """Lift a random quotient: each node of cluster i receives exactly
-    alpha_ij from cluster j, spread randomly over cluster j's nodes; random
-    intra-cluster edges (plus a chain per cluster when ``chain``, which
-    gives cluster spanning trees, hence group consensusability)."""
-    offsets = np.concatenate([[0], np.cumsum(sizes)])
-    clusters = [tuple(range(offsets[i], offsets[i + 1]))
-                for i in range(len(sizes))]
-    L = int(offsets[-1])
-    W = np.zeros((L, L))
-    for i, ci in enumerate(clusters):
-        for j, cj in enumerate(clusters):
-            if i == j or rng.random() > p_inter:
-                continue
-            alpha = rng.uniform(0.2, 1.5)
-            for l in ci:
-                w = rng.random(len(cj)) * (rng.random(len(cj)) < 0.7)
-                if w.sum() == 0:
-                    w[rng.integers(len(cj))] = 1.0
-                W[l, list(cj)] = alpha * w / w.sum()
-        for l in ci:
-            for k in ci:
-                if k != l and rng.random() < p_intra:
-                    W[l, k] = rng.uniform(0.2, 1.5)
-        if chain:
-            for a, b in zip(ci[:-1], ci[1:]):
-                W[b, a] = max(W[b, a], rng.uniform(0.5, 1.5))
-    return W, clusters
 
 
 def not_consensusable_network():
@@ -268,7 +219,7 @@ def test_bounds_on_random_networks(seed):
     the bounds make the modes Hurwitz with the Riccati gain (Theorems 1, 3),
     also for complex eigenvalues."""
     rng = np.random.default_rng(seed)
-    W, clusters = random_equitable(rng, [3, 2, 4, 1])
+    W, clusters = consensusable_lift(rng, [3, 2, 4, 1])
     net = ClusteredNetwork(W, clusters)
     b = coupling_bounds(net)
     assert b.pattern >= b.group * (1 - 1e-12) > 0

@@ -23,6 +23,7 @@ from conftest import (
     as_dense,
     equitable_lifts,
     multi_root_lifts,
+    non_equitable_W,
     permuted_case,
     random_equitable_lift,
     ref_alpha,
@@ -244,20 +245,6 @@ class TestDenseSparse:
 # ---------------------------------------------------------------------------
 # Assumption 1
 # ---------------------------------------------------------------------------
-def _non_equitable():
-    # C0 = {0, 1}, C1 = {2, 3, 4}. Node 0 hears 0.2 from C1, node 1 hears 0;
-    # nodes 2, 3, 4 hear 0.5, 0.5, 0.9 from C0.
-    W = np.zeros((5, 5))
-    W[0, 1] = W[1, 0] = 1.0
-    W[2, 3] = W[3, 4] = W[4, 2] = 1.0
-    W[0, 2] = 0.2
-    W[2, 0] = 0.5
-    W[3, 1] = 0.25
-    W[3, 0] = 0.25
-    W[4, 1] = 0.9
-    return W
-
-
 class TestAssumption1:
     def test_equitable_examples(self, ref_case):
         net = ClusteredNetwork(ref_case.W, ref_case.clusters)
@@ -265,7 +252,7 @@ class TestAssumption1:
         net.check_equitable()          # does not raise
 
     def test_violation_names_every_pair(self):
-        W = _non_equitable()
+        W = non_equitable_W()
         net = ClusteredNetwork(W, [[0, 1], [2, 3, 4]])
         assert not net.is_equitable()
         with pytest.raises(NotEquitableError) as info:
@@ -309,7 +296,7 @@ class TestAssumption1:
     @pytest.mark.parametrize("scale", [1e-6, 1.0, 1e6])
     def test_scale_invariant_verdict(self, scale):
         ok = ClusteredNetwork(REF_CASES[2].W * scale, REF_CASES[2].clusters)
-        bad = ClusteredNetwork(_non_equitable() * scale, [[0, 1], [2, 3, 4]])
+        bad = ClusteredNetwork(non_equitable_W() * scale, [[0, 1], [2, 3, 4]])
         assert ok.is_equitable() and not bad.is_equitable()
         # a perturbation relative to the scale: below tol * max_in_degree
         # passes, above fails, at every scale
@@ -402,7 +389,7 @@ class TestQuotient:
         assert not any(u == v for u, v in Q.edges)          # no self-loops
 
     def test_definition2_average_when_not_equitable(self):
-        W = _non_equitable()
+        W = non_equitable_W()
         clusters = [[0, 1], [2, 3, 4]]
         net = ClusteredNetwork(W, clusters)
         np.testing.assert_allclose(as_dense(net.quotient_adjacency), ref_alpha(W, clusters))
@@ -594,7 +581,7 @@ class TestFinalState:
         assert net.final_state_groups() == ref_case.final_groups
 
     def test_not_equitable_raises(self):
-        net = ClusteredNetwork(_non_equitable(), [[0, 1], [2, 3, 4]])
+        net = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]])
         with pytest.raises(NotEquitableError):
             net.final_state_matrix()
 

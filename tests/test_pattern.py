@@ -13,12 +13,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import control  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import scipy.linalg as sla  # noqa: E402
 
-from gcons_control import ClusteredNetwork, harmonic_oscillator, paper_network  # noqa: E402
+from gcons_control import ClusteredNetwork, paper_network  # noqa: E402
 from gcons_control.exceptions import (  # noqa: E402
     DimensionError,
     HurwitzWarning,
@@ -38,8 +37,9 @@ try:
 except ImportError:  # pragma: no cover
     random_equitable_network = None
 
-A_OSC, B_OSC = harmonic_oscillator()
-K_RIC = control.care(A_OSC, B_OSC, np.eye(2))[2]
+from conftest import quotient_lift, riccati_oscillator  # noqa: E402
+
+A_OSC, B_OSC, K_RIC = riccati_oscillator()
 
 
 # ---------------------------------------------------------------------------
@@ -47,23 +47,10 @@ K_RIC = control.care(A_OSC, B_OSC, np.eye(2))[2]
 # ---------------------------------------------------------------------------
 
 def _lift(alpha, sizes, intra=1.5, rng=None):
-    """Lift a quotient: every node of cluster i receives alpha_ij from cluster
-    j (split over random weights of j's nodes), intra-cluster path."""
-    alpha = np.asarray(alpha, float)
-    N = len(sizes)
-    starts = np.cumsum([0] + list(sizes))
-    W = np.zeros((starts[-1], starts[-1]))
+    """conftest.quotient_lift as a network: alpha_ij split over random
+    weights of cluster j's nodes (``rng`` default seed 0), intra-cluster path."""
     rng = np.random.default_rng(0) if rng is None else rng
-    for i in range(N):
-        for l in range(starts[i], starts[i + 1]):
-            for j in range(N):
-                if i != j and alpha[i, j] > 0:
-                    w = rng.uniform(0.5, 1.5, sizes[j])
-                    W[l, starts[j]:starts[j + 1]] = alpha[i, j] * w / w.sum()
-        for l in range(starts[i] + 1, starts[i + 1]):
-            W[l, l - 1] = intra
-    return ClusteredNetwork(W, [list(range(starts[i], starts[i + 1]))
-                                for i in range(N)])
+    return ClusteredNetwork(*quotient_lift(alpha, sizes, intra=intra, rng=rng))
 
 
 def _lifted_random(alpha, sizes, seed):

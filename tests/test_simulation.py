@@ -10,6 +10,7 @@ import control
 
 from gcons_control.closedloop import closed_loop, modal_stability
 from gcons_control.design import consensus_gain, coupling_bounds
+from gcons_control.examples import paper_network
 from gcons_control.exceptions import (
     DimensionError,
     NotConsensusableError,
@@ -25,55 +26,13 @@ from gcons_control.simulation import (
     simulate,
 )
 
+from conftest import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
+
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])
 OSC_K = consensus_gain(OSC_A, OSC_B)[0]
 
-PAPER_CLUSTERS = [(0, 1), (2, 3), (4, 5), (6, 7), (8, 9)]
 PAPER_GROUPS_PATTERN = ((0, 1, 3), (2,), (4,))   # Fig. 3: C1, C2, C4 merge
-
-
-def paper_adjacency():
-    """The 10-agent example of Section IV-B (paper numbering 1-10)."""
-    W = np.zeros((10, 10))
-    for k, l in [(1, 2), (3, 4), (5, 6), (6, 5), (7, 8), (8, 7), (9, 10)]:
-        W[l - 1, k - 1] = 1.0
-    for k, l in [(7, 1), (8, 2), (1, 7), (2, 8), (7, 3), (7, 4), (8, 3),
-                 (8, 4), (5, 9), (6, 10), (3, 9), (4, 10)]:
-        W[l - 1, k - 1] = 0.1
-    return W
-
-
-def paper_network():
-    return ClusteredNetwork(paper_adjacency(), PAPER_CLUSTERS)
-
-
-def random_equitable(rng, sizes, *, p_inter=0.6, p_intra=0.4):
-    """Lift a random quotient (each node of cluster i receives exactly
-    alpha_ij from cluster j) plus random intra-cluster edges and a chain per
-    cluster (cluster spanning trees => group consensusable)."""
-    offsets = np.concatenate([[0], np.cumsum(sizes)])
-    clusters = [tuple(range(offsets[i], offsets[i + 1]))
-                for i in range(len(sizes))]
-    L = int(offsets[-1])
-    W = np.zeros((L, L))
-    for i, ci in enumerate(clusters):
-        for j, cj in enumerate(clusters):
-            if i == j or rng.random() > p_inter:
-                continue
-            alpha = rng.uniform(0.2, 1.5)
-            for l in ci:
-                w = rng.random(len(cj)) * (rng.random(len(cj)) < 0.7)
-                if w.sum() == 0:
-                    w[rng.integers(len(cj))] = 1.0
-                W[l, list(cj)] = alpha * w / w.sum()
-        for l in ci:
-            for k in ci:
-                if k != l and rng.random() < p_intra:
-                    W[l, k] = rng.uniform(0.2, 1.5)
-        for a, b in zip(ci[:-1], ci[1:]):
-            W[b, a] = max(W[b, a], rng.uniform(0.5, 1.5))
-    return W, clusters
 
 
 def not_consensusable_network():
@@ -213,7 +172,7 @@ def test_prediction_and_groups_on_random_networks(seed):
     simulated groups are the predicted ones (oscillator agents, complex
     eigenvalues in general)."""
     rng = np.random.default_rng(100 + seed)
-    W, clusters = random_equitable(rng, [3, 2, 3, 2, 2], p_inter=0.35)
+    W, clusters = consensusable_lift(rng, [3, 2, 3, 2, 2], p_inter=0.35)
     net = ClusteredNetwork(W, clusters)
     delta = coupling_bounds(net).pattern
     ms = modal_stability(OSC_A, OSC_B, OSC_K, net, delta, modes="laplacian")
@@ -383,7 +342,7 @@ def test_consensus_groups_str_dict_matches():
 @pytest.mark.parametrize("seed", range(6))
 def test_predicted_groups_are_equal_rows_of_pi(seed):
     rng = np.random.default_rng(200 + seed)
-    W, clusters = random_equitable(rng, [2, 3, 2, 2, 1], p_inter=0.3)
+    W, clusters = consensusable_lift(rng, [2, 3, 2, 2, 1], p_inter=0.3)
     net = ClusteredNetwork(W, clusters)
     Pi = net.final_state_matrix()
     reps = [c[0] for c in clusters]

@@ -35,6 +35,7 @@ from conftest import (
     ref_quotient_laplacian,
     ref_reduced_laplacian,
     spectra_match,
+    split_root_sparse,
 )
 
 
@@ -44,21 +45,6 @@ def ref_lambda_underline(W, rtol=1e-9):
     ev = np.linalg.eigvals(L)
     nz = ev[np.abs(ev) > rtol * max(1.0, np.abs(L).max())]
     return nz.real.min() if nz.size else np.inf
-
-
-def _split_root(seed=0, n_clusters=40, size=3):
-    """A large network without cluster spanning trees: the root cluster C0 of
-    a consensusable lift loses its internal edges (its nodes become separate
-    sources), so L-hat has size - 1 zero eigenvalues."""
-    W, clusters = large_equitable_sparse(seed, n_clusters, size)
-    W = W.tolil()
-    c0 = clusters[0]
-    for a in c0:
-        for b in c0:
-            W[a, b] = 0
-    W = sp.csr_array(W)
-    W.eliminate_zeros()
-    return W, clusters
 
 
 # ---------------------------------------------------------------------------
@@ -115,7 +101,7 @@ class TestMinRe:
 
     @pytest.mark.parametrize("method", ["dense", "sparse"])
     def test_zero_not_skipped_large(self, method):
-        W, clusters = _split_root()
+        W, clusters = split_root_sparse(0, 40, 3)
         net = ClusteredNetwork(W, clusters)
         assert net.is_equitable() and not net.is_consensusable()
         assert net.spanning_forest_size() - net.quotient_spanning_forest_size() == 2
@@ -219,7 +205,7 @@ class TestZeroCounts:
         assert net.zero_eigenvalue_count(tol=1e-3) == 2
 
     def test_reduced_counts(self):
-        W, clusters = _split_root()
+        W, clusters = split_root_sparse(0, 40, 3)
         net = ClusteredNetwork(W, clusters)
         d = spectral.count_zero_eigenvalues(net, which="reduced", method="dense")
         s = spectral.count_zero_eigenvalues(net, which="reduced", method="sparse")
