@@ -378,6 +378,13 @@ class ModalStability:
     n_zero: int
     tol: float
 
+    def plot(self, ax=None, **kwargs):
+        """Draw the poles of every mode; see
+        :func:`gcons_control.plotting.plot_modal_poles`."""
+        from .plotting import plot_modal_poles
+
+        return plot_modal_poles(self, ax=ax, **kwargs)
+
     @property
     def n_modes(self):
         """Number of modes (conjugate pairs counted once)."""

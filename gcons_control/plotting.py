@@ -48,6 +48,7 @@ from .exceptions import DimensionError
 
 __all__ = [
     "ConsensusPlot",
+    "plot_modal_poles",
     "cluster_colors",
     "cluster_labels",
     "network_layout",
@@ -1249,3 +1250,93 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     leg = (legs if npanel > 1 else legs[0, 0]) if legend else None
     return ConsensusPlot(lines, axs, fig, leg, artists=artists)
 
+
+
+# ---------------------------------------------------------------------------
+# modal stability (delegated to by ModalStability.plot)
+# ---------------------------------------------------------------------------
+
+def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="best",
+                     figsize=None):
+    r"""Poles of ``A - delta lambda BK`` per mode, from :func:`modal_stability`.
+
+    One marker set per mode ``lambda`` (the ``max_modes - 1`` least stable
+    modes each on their own, the rest together), the imaginary axis, and a
+    vertical line at the spectral abscissa. ``ModalStability.plot()``
+    delegates here.
+
+    Parameters
+    ----------
+    result : ModalStability
+        The output of :func:`gcons_control.closedloop.modal_stability`.
+    ax : Axes, optional
+    max_modes : int
+        Modes drawn with a legend entry of their own.
+
+    Returns
+    -------
+    ConsensusPlot
+        ``artists["modes"]`` (one Line2D per marker set) and
+        ``artists["abscissa"]``.
+
+    Examples
+    --------
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> from gcons_control import paper_network, harmonic_oscillator, consensus_gain
+    >>> from gcons_control import modal_stability
+    >>> A, B = harmonic_oscillator(); K, _ = consensus_gain(A, B)
+    >>> out = modal_stability(A, B, K, paper_network(), 0.4587).plot()
+    >>> sum(len(ln.get_xdata()) for ln in out.artists["modes"])     # 5 modes x 2
+    10
+    >>> plt.close(out.figure)
+    """
+    if not hasattr(result, "poles") or not hasattr(result, "abscissas"):
+        raise TypeError("result must be a ModalStability (from modal_stability), got "
+                        f"{type(result).__name__}")
+    max_modes = int(max_modes)
+    if max_modes < 1:
+        raise ValueError(f"max_modes must be >= 1, got {max_modes}")
+    order = np.argsort(-np.asarray(result.abscissas, dtype=float), kind="stable")
+    sets = []
+    for k, i in enumerate(order.tolist()):
+        p = np.asarray(result.poles[i], dtype=complex).ravel()
+        lam = complex(result.eigenvalues[i])
+        name = (f"{lam.real:.4g}" if abs(lam.imag) < 1e-12
+                else f"{lam.real:.4g} ± {abs(lam.imag):.4g}j")
+        if k < max_modes - 1 or len(order) <= max_modes:
+            sets.append((f"λ = {name}", p))
+        else:
+            rest = np.concatenate([np.asarray(result.poles[j], dtype=complex).ravel()
+                                   for j in order[k:].tolist()])
+            sets.append((f"{len(order) - k} more modes", rest))
+            break
+    if ax is None:
+        fig, axs = _new_figure(1, 1, figsize or (4.8, 3.8))
+    else:
+        axs = _axes_array(ax, 1, "plot_modal_poles").reshape(1, 1)
+        fig = axs[0, 0].figure
+    a = axs[0, 0]
+    lines = _line_array(axs.shape)
+    modes = []
+    for k, (label, p) in enumerate(sets):
+        (ln,) = a.plot(p.real, p.imag, linestyle="none", label=label,
+                       **_POLE_STYLE[k % len(_POLE_STYLE)])
+        modes.append(ln)
+        lines[0, 0].append(ln)
+    a.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
+    a.axvline(0.0, color="0.45", linewidth=0.8, zorder=0)
+    artists = {"modes": modes}
+    if np.isfinite(result.abscissa):
+        ln = a.axvline(result.abscissa, linestyle="--", color="0.3", linewidth=1.0,
+                       label=f"abscissa {result.abscissa:.4g}")
+        lines[0, 0].append(ln)
+        artists["abscissa"] = ln
+    allp = np.concatenate([p for _, p in sets]) if sets else np.zeros(0, complex)
+    _symmetric_imaginary_axis(a, allp)
+    a.set_xlabel(r"$\mathrm{Re}\,s$")
+    a.set_ylabel(r"$\mathrm{Im}\,s$")
+    verdict = "stable" if result.is_stable else "NOT stable"
+    a.set_title(f"{result.modes} modes, delta = {result.delta:.4g}: {verdict}")
+    leg = a.legend(loc=legend_loc, fontsize="x-small") if legend and sets else None
+    return ConsensusPlot(lines, axs, fig, leg, artists)

@@ -674,3 +674,36 @@ if __name__ == "__main__":
     else:
         print(__doc__)
         sys.exit(2)
+
+
+# ---------------------------------------------------------------------------
+# plot_modal_poles / ModalStability.plot
+# ---------------------------------------------------------------------------
+
+def test_modal_stability_plot_draws_every_pole():
+    from gcons_control import consensus_gain, modal_stability
+    from gcons_control.plotting import plot_modal_poles
+
+    A, B = harmonic_oscillator()
+    K, _ = consensus_gain(A, B)
+    ms = modal_stability(A, B, K, paper_network(), 0.4587)
+    out = ms.plot()
+    try:
+        drawn = np.concatenate([ln.get_xdata() + 1j * ln.get_ydata()
+                                for ln in out.artists["modes"]])
+        expected = np.concatenate([np.asarray(p).ravel() for p in ms.poles])
+        np.testing.assert_allclose(np.sort_complex(drawn), np.sort_complex(expected))
+        assert out.artists["abscissa"].get_xdata()[0] == pytest.approx(ms.abscissa)
+        labels = [t.get_text() for t in out.legend.get_texts()]
+        assert len(labels) == ms.n_modes + 1                   # modes + abscissa
+        assert "stable" in out.axes[0, 0].get_title()
+    finally:
+        plt.close(out.figure)
+    out = plot_modal_poles(ms, max_modes=2)                    # the rest grouped
+    try:
+        assert len(out.artists["modes"]) == 2
+        assert sum(len(ln.get_xdata()) for ln in out.artists["modes"]) == expected.size
+    finally:
+        plt.close(out.figure)
+    with pytest.raises(TypeError, match="ModalStability"):
+        plot_modal_poles(np.zeros(3))
