@@ -29,6 +29,7 @@ from .exceptions import (
     GraphTypeError,
     HurwitzWarning,
 )
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = []
 
@@ -68,10 +69,10 @@ def check_tol(tol, name="tol", default=None):
     if tol is None:
         return default
     if isinstance(tol, bool) or not isinstance(tol, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {type(tol).__name__}")
+        raise ParameterTypeError(f"{name} must be a real number, got {type(tol).__name__}")
     tol = float(tol)
     if not np.isfinite(tol) or tol < 0:
-        raise ValueError(f"{name} must be finite and >= 0, got {tol!r}")
+        raise ParameterError(f"{name} must be finite and >= 0, got {tol!r}")
     return tol
 
 
@@ -83,7 +84,7 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     read-only float64 copy of the input.
     """
     if self_loops not in ("raise", "ignore"):
-        raise ValueError(
+        raise ParameterError(
             f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
     if sp.issparse(adjacency):
         if adjacency.ndim != 2:
@@ -174,20 +175,20 @@ def as_float_array(M, name, *, strict_dtype=False):
     try:
         arr = np.array(M, dtype=None, copy=True)
     except (TypeError, ValueError) as exc:  # ragged nested lists etc.
-        raise TypeError(f"{name} must be a real array_like, got "
+        raise ParameterTypeError(f"{name} must be a real array_like, got "
                         f"{type(M).__name__}") from exc
     if np.iscomplexobj(arr):
-        raise ValueError(f"{name} must be real, got a complex array")
+        raise ParameterError(f"{name} must be real, got a complex array")
     if strict_dtype and arr.dtype.kind not in "biuf":
-        raise TypeError(f"{name} must be a real numeric array_like, got "
+        raise ParameterTypeError(f"{name} must be a real numeric array_like, got "
                         f"dtype {arr.dtype}")
     try:
         arr = arr.astype(float, copy=False)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a real numeric array_like, got "
+        raise ParameterTypeError(f"{name} must be a real numeric array_like, got "
                         f"dtype {arr.dtype}") from exc
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (found NaN or inf)")
+        raise ParameterError(f"{name} must be finite (found NaN or inf)")
     return arr
 
 
@@ -245,7 +246,7 @@ def check_system(A, B, K, *, strict_dtype=False):
     ``strict_dtype`` as in :func:`as_float_array`."""
     A, B = check_plant(A, B, strict_dtype=strict_dtype)
     if K is None:
-        raise TypeError("K (the controller gain) is required")
+        raise ParameterTypeError("K (the controller gain) is required")
     K = as_matrix(K, "K", vector="row", strict_dtype=strict_dtype)
     if K.shape != (B.shape[1], A.shape[0]):
         raise shape_error("K", (B.shape[1], A.shape[0]), K.shape)
@@ -259,12 +260,12 @@ def check_delta(delta):
                 and np.isrealobj(delta) and delta.dtype != bool:
             delta = delta.item()
         else:
-            raise TypeError(
+            raise ParameterTypeError(
                 f"delta (the coupling strength) must be a real number, got "
                 f"{type(delta).__name__}")
     delta = float(delta)
     if not math.isfinite(delta) or delta <= 0:
-        raise ValueError(
+        raise ParameterError(
             f"delta (the coupling strength of eq. (2)) must be finite and "
             f"> 0, got {delta!r}")
     return delta
@@ -275,7 +276,7 @@ def check_network(net, *, equitable=True):
     (``net.check_equitable()`` raises NotEquitableError) before any work."""
     if not (hasattr(net, "check_equitable") and hasattr(net, "laplacian")
             and hasattr(net, "clusters")):
-        raise TypeError(
+        raise ParameterTypeError(
             "net must be a gcons_control.network.ClusteredNetwork, got "
             f"{type(net).__name__}")
     if equitable:
@@ -312,11 +313,11 @@ def check_timepts(timepts, *, equal=False):
             f"timepts must be a 1-D array of time points, found shape "
             f"{t.shape}")
     if t.size > 1 and np.any(np.diff(t) <= 0):
-        raise ValueError("timepts must be strictly increasing")
+        raise ParameterError("timepts must be strictly increasing")
     if equal and t.size > 1:
         dt = (t[-1] - t[0]) / (t.size - 1)
         if not np.allclose(np.diff(t), dt):
-            raise ValueError(
+            raise ParameterError(
                 "timepts must be equally spaced (control.initial_response "
                 "requires it), e.g. numpy.linspace(0, T, num)")
     return t

@@ -104,6 +104,7 @@ from ._validation import (
     check_tol,
     warn_if_hurwitz,
 )
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = [
     "CouplingIntervals",
@@ -147,11 +148,11 @@ def _check_eigenvalue(lam, name="lam"):
     if isinstance(lam, np.ndarray) and lam.ndim == 0:
         lam = lam.item()
     if isinstance(lam, (bool, np.bool_)) or not isinstance(lam, numbers.Number):
-        raise TypeError(f"{name} must be a (complex) number, got "
+        raise ParameterTypeError(f"{name} must be a (complex) number, got "
                         f"{type(lam).__name__}")
     lam = complex(lam)
     if not (math.isfinite(lam.real) and math.isfinite(lam.imag)):
-        raise ValueError(f"{name} must be finite, got {lam!r}")
+        raise ParameterError(f"{name} must be finite, got {lam!r}")
     return lam
 
 
@@ -253,10 +254,10 @@ class CouplingIntervals:
         ivs = tuple((float(lo), float(hi)) for lo, hi in self.intervals)
         for lo, hi in ivs:
             if not (0 <= lo < hi) or math.isnan(hi):
-                raise ValueError(f"invalid open interval ({lo}, {hi})")
+                raise ParameterError(f"invalid open interval ({lo}, {hi})")
         for (_, h1), (l2, _) in zip(ivs, ivs[1:]):
             if l2 < h1:
-                raise ValueError("intervals must be sorted and disjoint")
+                raise ParameterError("intervals must be sorted and disjoint")
         object.__setattr__(self, "intervals", ivs)
 
     def __contains__(self, delta):
@@ -549,9 +550,9 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method):
 
 def _check_method(method, B):
     if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+        raise ParameterError(f"method must be one of {_METHODS}, got {method!r}")
     if method == "frequency" and B.shape[1] != 1:
-        raise ValueError("method='frequency' needs a single-input agent (n_u = 1), "
+        raise ParameterError("method='frequency' needs a single-input agent (n_u = 1), "
                          f"got B with {B.shape[1]} columns; use method='pencil'")
 
 
@@ -1114,14 +1115,14 @@ def _grid(A, BK, extent, n, tol):
     try:
         x0, x1, y0, y1 = (float(v) for v in extent)
     except (TypeError, ValueError):
-        raise ValueError("extent must be (re_min, re_max, im_min, im_max), got "
+        raise ParameterError("extent must be (re_min, re_max, im_min, im_max), got "
                          f"{extent!r}") from None
     if not (x0 < x1 and y0 < y1) or not all(map(math.isfinite, (x0, x1, y0, y1))):
-        raise ValueError(f"extent must be finite with min < max, got {extent!r}")
+        raise ParameterError(f"extent must be finite with min < max, got {extent!r}")
     nx, ny = (n, n) if isinstance(n, numbers.Integral) else n
     nx, ny = int(nx), int(ny)
     if nx < 2 or ny < 2:
-        raise ValueError(f"n must be >= 2 points per axis, got {n!r}")
+        raise ParameterError(f"n must be >= 2 points per axis, got {n!r}")
     re = np.linspace(x0, x1, nx)
     im = np.linspace(y0, y1, ny)
     S = re[None, :] + 1j * im[:, None]
@@ -1246,7 +1247,7 @@ def consensus_region(A, B, K, *, extent=None, n=(241, 201), omega=None, tol=None
     else:
         omega = np.asarray(omega, dtype=float).ravel()
         if omega.size == 0 or not np.all(np.isfinite(omega)):
-            raise ValueError("omega must be a nonempty array of finite frequencies")
+            raise ParameterError("omega must be a nonempty array of finite frequencies")
         omega = np.sort(omega)
     re, im, mask, absc = _grid(A, BK, extent, n, tol)
     sig, w, kind = _boundary(A, B, K, omega)

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .exceptions import GconsError, NotConsensusableError, NotEquitableError
+from .exceptions import ParameterError  # noqa: E402
 
 __all__ = [
     "main",
@@ -97,8 +98,9 @@ def parse_matrix(text):
 
     Raises
     ------
-    ValueError
-        Empty text, a non-numeric entry, ragged rows, or invalid JSON.
+    ParameterError
+        Empty text, a non-numeric entry, ragged rows, or invalid JSON
+        (a ``ValueError``).
 
     Examples
     --------
@@ -112,30 +114,30 @@ def parse_matrix(text):
     >>> parse_matrix("1 2; 3")
     Traceback (most recent call last):
     ...
-    ValueError: row 2 has 1 entries but row 1 has 2
+    gcons_control.exceptions.ParameterError: row 2 has 1 entries but row 1 has 2
     """
     s = str(text).strip()
     if not s:
-        raise ValueError("empty matrix")
+        raise ParameterError("empty matrix")
     if s.startswith("[") and ";" not in s and "," in s or s.startswith("[["):
         try:
             data = json.loads(s)
         except json.JSONDecodeError as exc:
-            raise ValueError(f"invalid JSON matrix: {exc.msg} (column {exc.colno})") from None
+            raise ParameterError(f"invalid JSON matrix: {exc.msg} (column {exc.colno})") from None
         try:
             arr = np.array(data, dtype=float)
         except (ValueError, TypeError):
-            raise ValueError("JSON matrix must be a list of equal-length lists of "
+            raise ParameterError("JSON matrix must be a list of equal-length lists of "
                              "numbers") from None
         if arr.ndim not in (1, 2) or arr.size == 0:
-            raise ValueError(f"JSON matrix must be 1-D or 2-D and non-empty, got "
+            raise ParameterError(f"JSON matrix must be 1-D or 2-D and non-empty, got "
                              f"shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValueError("matrix entries must be finite")
+            raise ParameterError("matrix entries must be finite")
         return arr
     if s.startswith("["):
         if not s.endswith("]"):
-            raise ValueError("unbalanced brackets")
+            raise ParameterError("unbalanced brackets")
         s = s[1:-1]
     rows = re.split(r"[;\n]", re.sub(r";[ \t]*\r?\n", ";", s.strip()))
     if rows and not rows[-1].strip():
@@ -144,18 +146,18 @@ def parse_matrix(text):
     for i, r in enumerate(rows, 1):
         entries = [e for e in re.split(r"[,\s]+", r.strip()) if e]
         if not entries:
-            raise ValueError(f"row {i} is empty")
+            raise ParameterError(f"row {i} is empty")
         for e in entries:
             if not _NUMBER.match(e):
-                raise ValueError(f"entry {e!r} (row {i}) is not a number")
+                raise ParameterError(f"entry {e!r} (row {i}) is not a number")
         vals = [float(e) for e in entries]
         if out and len(vals) != len(out[0]):
-            raise ValueError(f"row {i} has {len(vals)} entries but row 1 has "
+            raise ParameterError(f"row {i} has {len(vals)} entries but row 1 has "
                              f"{len(out[0])}")
         out.append(vals)
     arr = np.array(out, dtype=float)
     if not np.all(np.isfinite(arr)):
-        raise ValueError("matrix entries must be finite")
+        raise ParameterError("matrix entries must be finite")
     return arr
 
 

@@ -35,6 +35,7 @@ from ._validation import (
     warn_if_hurwitz,
 )
 from .design import _complex_json, _dense
+from .exceptions import ParameterError  # noqa: E402
 __all__ = [
     "closed_loop",
     "error_system",
@@ -194,7 +195,7 @@ def closed_loop(A, B, K, net, delta, *, inputs=None, name=None,
     """
     A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     if inputs not in (None, "agents"):
-        raise ValueError(f"inputs must be None or 'agents', got {inputs!r}")
+        raise ParameterError(f"inputs must be None or 'agents', got {inputs!r}")
     _check_size(A.shape[0] * net.n_agents, "closed_loop", dense_limit)
     warn_if_hurwitz(A)
     return _build_closed_loop(A, B, K, net, delta, inputs, name)
@@ -270,7 +271,7 @@ def error_system(A, B, K, net, delta, *, name=None, dense_limit=None):
     n = A.shape[0]
     m_err = net.n_agents - net.n_clusters
     if m_err == 0:
-        raise ValueError(
+        raise ParameterError(
             "every cluster of net is a singleton (L = N): there is no "
             "intra-cluster error, so the error system (9) is empty")
     _check_size(n * m_err, "error_system", dense_limit)
@@ -545,7 +546,7 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", tol=None,
     """
     A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     if modes not in _MODE_SOURCES:
-        raise ValueError(
+        raise ParameterError(
             f"modes must be one of {_MODE_SOURCES}, got {modes!r}")
     tol = check_tol(tol, "tol", DEFAULT_HURWITZ_RTOL)
     zero_tol = check_tol(zero_tol, "zero_tol", None)

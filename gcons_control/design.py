@@ -41,6 +41,7 @@ from ._validation import (
     warn_if_hurwitz,
 )
 from .exceptions import NotConsensusableError, StabilizabilityError
+from .exceptions import ParameterError  # noqa: E402
 
 __all__ = [
     "consensus_gain",
@@ -147,18 +148,18 @@ def _check_weight(M, size, name, *, definite, tol):
     scale = np.linalg.norm(arr, 2)
     asym = np.linalg.norm(arr - arr.T, 2)
     if asym > tol * max(scale, np.finfo(float).tiny):
-        raise ValueError(
+        raise ParameterError(
             f"{name} must be symmetric; ||{name} - {name}^T||_2 = {asym:.3g} "
             f"exceeds {tol:g} * ||{name}||_2 = {tol * scale:.3g}")
     arr = 0.5 * (arr + arr.T)
     w = np.linalg.eigvalsh(arr)
     if definite:
         if w[0] <= tol * max(scale, np.finfo(float).tiny):
-            raise ValueError(
+            raise ParameterError(
                 f"{name} must be positive definite; its smallest eigenvalue "
                 f"is {w[0]:.6g}")
     elif w[0] < -tol * scale:
-        raise ValueError(
+        raise ParameterError(
             f"{name} must be positive semidefinite; its smallest eigenvalue "
             f"is {w[0]:.6g}")
     return arr
@@ -262,14 +263,14 @@ def consensus_gain(A, B, Q=None, R=None, *, tol=None):
     try:
         P, _, _ = control.care(A, B, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise ValueError(
+        raise ParameterError(
             "the Riccati equation (16) has no stabilizing solution for these "
             "A, B, Q, R (does (Q, A) have an unobservable mode on the "
             "imaginary axis? use Q positive definite)") from exc
     P = 0.5 * (P + P.T)
     K = np.linalg.solve(R, B.T @ P)
     if not np.all(np.isfinite(P)) or not is_hurwitz(A - B @ K):
-        raise ValueError(
+        raise ParameterError(
             "the Riccati equation (16) has no stabilizing solution for these "
             "A, B, Q, R: A - B K is not Hurwitz (spectral abscissa "
             f"{spectral_abscissa(A - B @ K):.3g}); (Q, A) has an "
@@ -442,7 +443,7 @@ def coupling_bounds(net, *, method="auto", tol=None):
     """
     check_network(net)
     if method not in ("auto", "dense", "sparse"):
-        raise ValueError(
+        raise ParameterError(
             f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
     if not net.is_consensusable():
         raise NotConsensusableError(_not_consensusable_message(net))

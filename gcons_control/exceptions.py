@@ -8,6 +8,8 @@ and what was wrong with it.
 
 __all__ = [
     "GconsError",
+    "ParameterError",
+    "ParameterTypeError",
     "AdjacencyError",
     "ClusteringError",
     "TrivialClusteringError",
@@ -27,6 +29,15 @@ __all__ = [
 
 class GconsError(Exception):
     """Base class of every error raised on purpose by gcons_control."""
+
+
+class ParameterError(GconsError, ValueError):
+    """An argument has an invalid value (out of range, not finite, not
+    positive, unknown option); the message names the argument."""
+
+
+class ParameterTypeError(GconsError, TypeError):
+    """An argument has the wrong type; the message names the argument."""
 
 
 class AdjacencyError(GconsError, ValueError):

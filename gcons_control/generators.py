@@ -35,6 +35,7 @@ from .exceptions import (
     GraphTypeError,
     TrivialClusteringError,
 )
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = ["random_equitable_network", "random_quotient"]
 
@@ -50,7 +51,7 @@ _SPANNING = ("tree", "cycle")
 def _as_int(value, name, *, minimum=None, error=ValueError):
     """Return ``value`` as a Python int (bools and non-integers refused)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r} "
+        raise ParameterTypeError(f"{name} must be an integer, got {value!r} "
                         f"({type(value).__name__})")
     value = operator.index(value)
     if minimum is not None and value < minimum:
@@ -60,15 +61,15 @@ def _as_int(value, name, *, minimum=None, error=ValueError):
 
 def _as_real(value, name, *, minimum=None, maximum=None):
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {value!r} "
+        raise ParameterTypeError(f"{name} must be a real number, got {value!r} "
                         f"({type(value).__name__})")
     value = float(value)
     if not np.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
+        raise ParameterError(f"{name} must be finite, got {value}")
     if minimum is not None and value < minimum:
-        raise ValueError(f"{name} must be >= {minimum}, got {value}")
+        raise ParameterError(f"{name} must be >= {minimum}, got {value}")
     if maximum is not None and value > maximum:
-        raise ValueError(f"{name} must be <= {maximum}, got {value}")
+        raise ParameterError(f"{name} must be <= {maximum}, got {value}")
     return value
 
 
@@ -77,23 +78,23 @@ def _as_range(value, name):
     try:
         low, high = value
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a pair (low, high), got {value!r}") from None
+        raise ParameterTypeError(f"{name} must be a pair (low, high), got {value!r}") from None
     low = _as_real(low, f"{name}[0]")
     high = _as_real(high, f"{name}[1]")
     if not 0.0 < low <= high:
-        raise ValueError(f"{name} must satisfy 0 < low <= high, got ({low}, {high})")
+        raise ParameterError(f"{name} must satisfy 0 < low <= high, got ({low}, {high})")
     return low, high
 
 
 def _as_bool(value, name):
     if not isinstance(value, (bool, np.bool_)):
-        raise TypeError(f"{name} must be True or False, got {value!r}")
+        raise ParameterTypeError(f"{name} must be True or False, got {value!r}")
     return bool(value)
 
 
 def _as_choice(value, name, choices):
     if not isinstance(value, str) or value not in choices:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}; "
+        raise ParameterError(f"{name} must be one of {', '.join(map(repr, choices))}; "
                          f"got {value!r}")
     return value
 
@@ -107,11 +108,11 @@ def _is_default(value, default):
 
 def _as_rng(seed):
     if isinstance(seed, (bool, np.bool_)):
-        raise TypeError(f"seed must be None, an int or a numpy.random.Generator, got {seed!r}")
+        raise ParameterTypeError(f"seed must be None, an int or a numpy.random.Generator, got {seed!r}")
     try:
         return np.random.default_rng(seed)
     except (TypeError, ValueError) as exc:
-        raise TypeError(
+        raise ParameterTypeError(
             f"seed must be None, a non-negative int or a numpy.random.Generator, "
             f"got {seed!r} ({exc})") from None
 
@@ -134,7 +135,7 @@ def _as_sizes(cluster_sizes, n_clusters, default_n=None):
                 "a quotient, or one size per cluster")
         return np.full(n_clusters, size, dtype=np.int64)
     if isinstance(cluster_sizes, (str, bytes)) or not np.iterable(cluster_sizes):
-        raise TypeError(f"cluster_sizes must be an int or a sequence of ints, "
+        raise ParameterTypeError(f"cluster_sizes must be an int or a sequence of ints, "
                         f"got {cluster_sizes!r}")
     sizes = np.asarray(cluster_sizes)
     if sizes.ndim != 1:
@@ -142,7 +143,7 @@ def _as_sizes(cluster_sizes, n_clusters, default_n=None):
     if sizes.size == 0:
         raise ClusteringError("cluster_sizes is empty: at least one cluster is needed")
     if not np.issubdtype(sizes.dtype, np.integer) or sizes.dtype == np.bool_:
-        raise TypeError(f"cluster_sizes must contain integers, got dtype {sizes.dtype}")
+        raise ParameterTypeError(f"cluster_sizes must contain integers, got dtype {sizes.dtype}")
     if np.any(sizes < 1):
         bad = int(np.flatnonzero(sizes < 1)[0])
         raise ClusteringError(f"cluster_sizes[{bad}] = {int(sizes[bad])}: every cluster "
@@ -370,9 +371,9 @@ def _check_quotient_options(n, mean_degree, n_roots, weakly_connected, degree_na
     if n_roots is not None:
         n_roots = _as_int(n_roots, "n_roots", minimum=1)
         if n_roots > n:
-            raise ValueError(f"n_roots must be <= the number of clusters ({n}), got {n_roots}")
+            raise ParameterError(f"n_roots must be <= the number of clusters ({n}), got {n_roots}")
         if weakly_connected and 2 <= n_roots == n:
-            raise ValueError(
+            raise ParameterError(
                 f"n_roots = {n_roots} equals the number of clusters: a weakly connected "
                 f"quotient with more than one root needs at least one non-root cluster "
                 f"(use n_roots < {n}, or weakly_connected=False)")
@@ -654,7 +655,7 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     if quotient is not None:
         if not (_is_default(quotient_degree, 1.5) and _is_default(n_roots, 1)
                 and _is_default(alpha_range, (0.5, 2.0))):
-            raise ValueError(
+            raise ParameterError(
                 "quotient_degree, n_roots and alpha_range describe the random quotient "
                 "and cannot be combined with an explicit quotient=")
         n_q, qr, qc, qv = _quotient_edges_from_matrix(quotient, n_clusters)

@@ -48,6 +48,7 @@ import numpy as np
 
 from .exceptions import ClusteringError, FileFormatError
 from .network import ClusteredNetwork
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = [
     "read_network",
@@ -112,7 +113,7 @@ def _fmt_names(names):
 def _detect_format(path, table, what, fmt):
     if fmt is not None:
         if fmt not in table:
-            raise ValueError(
+            raise ParameterError(
                 f"format must be one of {sorted(table)} or None, got {fmt!r}")
         return fmt
     suffix = Path(path).suffix.lower()
@@ -129,7 +130,7 @@ def _detect_format(path, table, what, fmt):
 def _parse_weight(text):
     """float of a weight field, or raise ValueError with the reason."""
     if isinstance(text, bool):
-        raise ValueError(f"weight {text!r} is a boolean, not a number")
+        raise ParameterError(f"weight {text!r} is a boolean, not a number")
     if isinstance(text, (int, float)):
         w = float(text)
     else:
@@ -137,11 +138,11 @@ def _parse_weight(text):
         try:
             w = float(s)
         except ValueError:
-            raise ValueError(f"weight {s!r} is not a number") from None
+            raise ParameterError(f"weight {s!r} is not a number") from None
     if not math.isfinite(w):
-        raise ValueError(f"weight {text!r} is not finite")
+        raise ParameterError(f"weight {text!r} is not finite")
     if w < 0:
-        raise ValueError(
+        raise ParameterError(
             f"weight {text!r} is negative (the paper's graphs are nonnegative)")
     return w
 
@@ -879,10 +880,10 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     """
     path = os.fspath(graph_path)
     if weight is not None and not isinstance(weight, str):
-        raise TypeError(f"weight must be a string or None, got {weight!r}")
+        raise ParameterTypeError(f"weight must be a string or None, got {weight!r}")
     self_loops = net_kwargs.get("self_loops", "raise")
     if self_loops not in ("raise", "ignore"):
-        raise ValueError(f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
+        raise ParameterError(f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
     fmt = _detect_format(path, GRAPH_FORMATS, "graph", format)
     reader = {"csv": _read_csv_graph, "graphml": _read_graphml_graph,
               "json": _read_json_graph}[fmt]

@@ -51,6 +51,7 @@ from ._validation import (
 from .closedloop import DENSE_STATE_LIMIT, _state_names
 from .design import _complex_json
 from .exceptions import ConvergenceError, DenseTooLargeError
+from .exceptions import ParameterError  # noqa: E402
 
 __all__ = [
     "KroneckerOperator",
@@ -283,7 +284,7 @@ def closed_loop_operator(A, B, K, net, delta, *, kind="operator"):
     True
     """
     if kind not in ("operator", "csr"):
-        raise ValueError(f"kind must be 'operator' or 'csr', got {kind!r}")
+        raise ParameterError(f"kind must be 'operator' or 'csr', got {kind!r}")
     A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     op = KroneckerOperator(A, B, K, _laplacian_csr(net), delta)
     return op if kind == "operator" else op.tocsr()
@@ -305,22 +306,22 @@ class _Outputs:
         self.sizes = np.asarray(net.cluster_sizes, dtype=float)
         self.n, self.L, self.T, self.N = n, L, T, net.n_clusters
         if spread not in ("max", "rms"):
-            raise ValueError(f"spread must be 'max' or 'rms', got {spread!r}")
+            raise ParameterError(f"spread must be 'max' or 'rms', got {spread!r}")
         self.spread_kind = spread
         if isinstance(outputs, str):
             if outputs not in OUTPUT_MODES:
-                raise ValueError(
+                raise ParameterError(
                     f"outputs must be one of {OUTPUT_MODES} or an array of agent "
                     f"indices, got {outputs!r}")
             self.mode, self.agents = outputs, None
         else:
             idx = np.asarray(outputs)
             if idx.ndim != 1 or idx.size == 0 or (idx.dtype.kind not in "iu"):
-                raise ValueError(
+                raise ParameterError(
                     "outputs as agents must be a non-empty 1-D array of integer "
                     f"agent indices, got {outputs!r}")
             if idx.min() < 0 or idx.max() >= L:
-                raise ValueError(
+                raise ParameterError(
                     f"outputs names agent(s) outside range({L}): "
                     f"{idx[(idx < 0) | (idx >= L)][:10].tolist()}")
             self.mode, self.agents = "agents", idx.astype(np.intp)
@@ -788,14 +789,14 @@ def simulate_large(A, B, K, net, delta, x0, timepts, *, outputs="states",
     X0 = check_x0(x0, L, n)
     t = check_timepts(timepts)
     if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+        raise ParameterError(f"method must be one of {_METHODS}, got {method!r}")
     rtol = check_tol(rtol, "rtol", _DEFAULT_RTOL)
     if krylov_dim is None:
         m = _DEFAULT_KRYLOV_DIM
     else:
         if isinstance(krylov_dim, bool) or not isinstance(krylov_dim, (int, np.integer)) \
                 or krylov_dim < 2:
-            raise ValueError(f"krylov_dim must be an int >= 2, got {krylov_dim!r}")
+            raise ParameterError(f"krylov_dim must be an int >= 2, got {krylov_dim!r}")
         m = int(krylov_dim)
     if method == "modal" and L > MODAL_SIMULATION_LIMIT:
         raise DenseTooLargeError(
@@ -819,7 +820,7 @@ def simulate_large(A, B, K, net, delta, x0, timepts, *, outputs="states",
         _expm_multiply_run(Mcsr, Xp, t, out, stats)
     else:
         if not _modal_run(A, B, K, delta, lap_perm, Xp, t, out, stats):
-            raise ValueError(
+            raise ParameterError(
                 f"method='modal' needs a well-conditioned eigenvector matrix of L; "
                 f"cond = {stats['cond']:.3g} > {_MODAL_COND_LIMIT:g} (L may be "
                 "defective); use method='krylov'")
@@ -877,7 +878,7 @@ def simulate_auto(A, B, K, net, delta, x0, timepts, *, outputs="states",
     True
     """
     if method not in ("dense",) + _METHODS:
-        raise ValueError(f"method must be one of {('dense',) + _METHODS}, got {method!r}")
+        raise ParameterError(f"method must be one of {('dense',) + _METHODS}, got {method!r}")
     A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     n, L = A.shape[0], net.n_agents
     limit = DENSE_SIMULATION_LIMIT if dense_limit is None else int(dense_limit)
@@ -1048,11 +1049,11 @@ def modal_abscissa_fast(A, B, K, net, delta, *, modes="laplacian", method="auto"
 
     A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
     if modes not in ("laplacian", "reduced"):
-        raise ValueError(f"modes must be 'laplacian' or 'reduced', got {modes!r}")
+        raise ParameterError(f"modes must be 'laplacian' or 'reduced', got {modes!r}")
     if method not in ("auto", "dense", "sparse"):
-        raise ValueError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
+        raise ParameterError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-        raise ValueError(f"k must be an int >= 1, got {k!r}")
+        raise ParameterError(f"k must be an int >= 1, got {k!r}")
     size = net.n_agents if modes == "laplacian" else net.nonrepresentatives.size
     how = method
     if method == "auto":

@@ -20,6 +20,7 @@ Nonnegative Directed Graphs".
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
+import numbers
 
 import numpy as np
 import scipy.sparse as sp
@@ -292,6 +293,14 @@ class ClusteredNetwork:
         nodes = list(G.nodes)
         if not nodes:
             raise GraphTypeError("G has no nodes")
+        if weight is not None:
+            bad = next(((u, v, w) for u, v, w in G.edges(data=weight, default=1)
+                        if not isinstance(w, (numbers.Real, np.number))
+                        or isinstance(w, (complex, np.complexfloating))), None)
+            if bad is not None:
+                raise AdjacencyError(
+                    f"G: edge {bad[0]!r} -> {bad[1]!r} has {weight}={bad[2]!r}; edge "
+                    f"weights must be real numbers")
         A = nx.to_scipy_sparse_array(G, nodelist=nodes, weight=weight, format="csr")
         W = sp.csr_array(A.T)
         if isinstance(clusters, str):

@@ -110,6 +110,7 @@ from .admissible import (
     _mode_representatives,
     _paper_bounds,
 )
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = [
     "AsymptoticPattern",
@@ -401,7 +402,7 @@ class AsymptoticPattern:
         for k, g in enumerate(self.groups):
             if cluster in g:
                 return k
-        raise ValueError(f"cluster {cluster!r} is not in 0..{self.n_clusters - 1}")
+        raise ParameterError(f"cluster {cluster!r} is not in 0..{self.n_clusters - 1}")
 
     def __str__(self):
         gc = ("yes" if self.group_consensus else "NO") + \
@@ -768,11 +769,11 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, zero_tol=None,
     try:
         d = np.array(deltas, dtype=float).ravel()
     except (TypeError, ValueError):
-        raise TypeError("deltas must be an array_like of real numbers") from None
+        raise ParameterTypeError("deltas must be an array_like of real numbers") from None
     if d.size == 0:
-        raise ValueError("deltas must contain at least one coupling strength")
+        raise ParameterError("deltas must contain at least one coupling strength")
     if not np.all(np.isfinite(d)) or np.any(d <= 0):
-        raise ValueError("deltas (coupling strengths) must all be finite and > 0, "
+        raise ParameterError("deltas (coupling strengths) must all be finite and > 0, "
                          f"got min {np.nanmin(d)!r}")
     tols = _tolerances(tol, zero_tol, cluster_tol, row_tol)
     warn_if_hurwitz(A, tols[0])

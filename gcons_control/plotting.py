@@ -45,6 +45,7 @@ from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Patch, Polygon
 from control import ControlPlot
 
 from .exceptions import DimensionError
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = [
     "ConsensusPlot",
@@ -155,10 +156,10 @@ def cluster_colors(n_clusters, cmap=None):
     [[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]]
     """
     if isinstance(n_clusters, bool) or not isinstance(n_clusters, (int, np.integer)):
-        raise ValueError(f"n_clusters must be an integer, got {n_clusters!r}")
+        raise ParameterError(f"n_clusters must be an integer, got {n_clusters!r}")
     n = int(n_clusters)
     if n < 0:
-        raise ValueError(f"n_clusters must be >= 0, got {n}")
+        raise ParameterError(f"n_clusters must be >= 0, got {n}")
     if cmap is None:
         cmap = "tab10" if n <= 10 else "tab20" if n <= 20 else "turbo"
     if isinstance(cmap, str):
@@ -166,7 +167,7 @@ def cluster_colors(n_clusters, cmap=None):
     if isinstance(cmap, mcolors.ListedColormap) and cmap.N <= 20:
         # a qualitative palette: its colours in order, never interpolated
         if cmap.N < n:
-            raise ValueError(
+            raise ParameterError(
                 f"cmap {cmap.name!r} has {cmap.N} colours, but there are {n} clusters")
         return np.asarray(cmap(np.arange(n)), dtype=float).reshape(n, 4)
     if isinstance(cmap, mcolors.Colormap):
@@ -174,7 +175,7 @@ def cluster_colors(n_clusters, cmap=None):
         return np.asarray(cmap(x), dtype=float).reshape(n, 4)
     colors = mcolors.to_rgba_array(cmap)
     if len(colors) < n:
-        raise ValueError(
+        raise ParameterError(
             f"cmap gives {len(colors)} colour(s), but there are {n} clusters")
     return np.asarray(colors[:n], dtype=float)
 
@@ -208,7 +209,7 @@ def cluster_labels(net, *, one_based=False, labels=None):
     if labels is not None:
         labels = [str(s) for s in labels]
         if len(labels) != N:
-            raise ValueError(
+            raise ParameterError(
                 f"labels must have one entry per cluster ({N}), got {len(labels)}")
         return labels
     names = tuple(net.cluster_names)
@@ -233,7 +234,7 @@ def _node_label_texts(net, node_labels, one_based):
         return [str(node_labels.get(v, "")) for v in net.nodes]
     texts = [str(s) for s in node_labels]
     if len(texts) != L:
-        raise ValueError(
+        raise ParameterError(
             f"node_labels must be True, False, a mapping or one label per "
             f"agent ({L}), got {len(texts)} labels")
     return texts
@@ -245,7 +246,7 @@ def _as_positions(pos, net):
     if isinstance(pos, Mapping):
         missing = [v for v in net.nodes if v not in pos]
         if missing:
-            raise ValueError(
+            raise ParameterError(
                 f"pos has no position for {len(missing)} node(s), e.g. {missing[:5]!r}")
         pos = [pos[v] for v in net.nodes]
     P = np.array(pos, dtype=float)
@@ -253,7 +254,7 @@ def _as_positions(pos, net):
         raise DimensionError(
             f"pos must have shape ({L}, 2) (one (x, y) per agent), got {P.shape}")
     if not np.isfinite(P).all():
-        raise ValueError("pos must be finite")
+        raise ParameterError("pos must be finite")
     return P
 
 
@@ -383,7 +384,7 @@ def network_layout(net, layout="clusters", *, seed=0):
         P = np.array([pos[i] for i in range(net.n_agents)], dtype=float)
         s = _typical_spacing(P)
         return (P - P.mean(axis=0)) / s if s > 0 else P
-    raise ValueError(f"layout must be 'clusters' or 'spring', got {layout!r}")
+    raise ParameterError(f"layout must be 'clusters' or 'spring', got {layout!r}")
 
 
 def _typical_spacing(P):
@@ -427,12 +428,12 @@ def _axes_array(ax, n, what):
         if arr.ndim == 1:
             arr = arr.reshape(-1, 1)
         elif arr.ndim != 2:
-            raise ValueError(f"ax must be an Axes or a 1-D/2-D array of Axes, "
+            raise ParameterError(f"ax must be an Axes or a 1-D/2-D array of Axes, "
                              f"got an array of shape {arr.shape}")
     if arr.size != n:
-        raise ValueError(f"{what} needs {n} axes, but ax holds {arr.size}")
+        raise ParameterError(f"{what} needs {n} axes, but ax holds {arr.size}")
     if not all(isinstance(a, Axes) for a in arr.flat):
-        raise TypeError("ax must hold matplotlib Axes only")
+        raise ParameterTypeError("ax must hold matplotlib Axes only")
     return arr
 
 
@@ -645,7 +646,7 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     >>> plt.close(out.figure)
     """
     if cluster_shape not in ("hull", "box", None):
-        raise ValueError(f"cluster_shape must be 'hull', 'box' or None, got {cluster_shape!r}")
+        raise ParameterError(f"cluster_shape must be 'hull', 'box' or None, got {cluster_shape!r}")
     P = network_layout(net, layout, seed=seed) if pos is None else _as_positions(pos, net)
     colors = cluster_colors(net.n_clusters, cmap)
     names = cluster_labels(net, one_based=one_based, labels=labels)
@@ -824,22 +825,22 @@ def _response_data(response, trace):
             x = response.states
         names = getattr(response, "state_labels", None)
     else:
-        raise TypeError(
+        raise ParameterTypeError(
             "response must be a control.TimeResponseData (or have .time and "
             f".states), or a (time, states) pair; got {type(response).__name__}")
     t = np.asarray(t, dtype=float).ravel()
     if x is None:
-        raise ValueError("response has no states (was it computed with return_x?)")
+        raise ParameterError("response has no states (was it computed with return_x?)")
     x = np.asarray(x)
     if x.ndim == 3:
         if trace is None:
             if x.shape[1] != 1:
-                raise ValueError(
+                raise ParameterError(
                     f"response holds {x.shape[1]} traces; pick one with trace=")
             trace = 0
         x = x[:, trace, :]
     elif trace not in (None, 0):
-        raise ValueError(f"response holds one trace, got trace={trace!r}")
+        raise ParameterError(f"response holds one trace, got trace={trace!r}")
     if x.ndim != 2 or x.shape[1] != t.size:
         raise DimensionError(
             f"states must have shape (nstates, {t.size}) (one column per time "
@@ -951,7 +952,7 @@ def plot_trajectories(response, net, ax=None, *, components=None, time_window=No
                     f"agent l, n = {n}); row {r} is named {names[r]!r}")
     comps = list(range(n)) if components is None else [int(j) for j in np.atleast_1d(components)]
     if not comps or any(j < 0 or j >= n for j in comps):
-        raise ValueError(f"components must be indices in range({n}), got {components!r}")
+        raise ParameterError(f"components must be indices in range({n}), got {components!r}")
     mask = np.ones(t.size, dtype=bool)
     if time_window is not None:
         t0, t1 = time_window
@@ -960,7 +961,7 @@ def plot_trajectories(response, net, ax=None, *, components=None, time_window=No
         if t1 is not None:
             mask &= t <= t1
         if not mask.any():
-            raise ValueError(f"time_window {time_window!r} holds no time point "
+            raise ParameterError(f"time_window {time_window!r} holds no time point "
                              f"of the response ({t[0]:g}..{t[-1]:g})")
     tw = t[mask]
     colors = cluster_colors(net.n_clusters, cmap)
@@ -969,7 +970,7 @@ def plot_trajectories(response, net, ax=None, *, components=None, time_window=No
         off = 1 if one_based else 0
         component_labels = [f"$x_{{{j + off}l}}(t)$" for j in comps]
     elif len(component_labels) != len(comps):
-        raise ValueError(f"component_labels must have {len(comps)} entries, "
+        raise ParameterError(f"component_labels must have {len(comps)} entries, "
                          f"got {len(component_labels)}")
     if ax is None:
         fig, axs = _new_figure(len(comps), 1, figsize or (6.4, 0.6 + 1.9 * len(comps)),
@@ -1153,13 +1154,13 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     if poles is None and any(abk):
         if not all(abk) or delta is None:
             missing = [n for n, v in zip(("A", "B", "K", "delta"), (A, B, K, delta)) if v is None]
-            raise ValueError(f"the pole panel needs A, B, K and delta; missing: "
+            raise ParameterError(f"the pole panel needs A, B, K and delta; missing: "
                              f"{', '.join(missing)}")
         A, B, K = _check_abk(A, B, K)
     if delta is not None:
         delta = float(delta)
         if not np.isfinite(delta) or delta <= 0:
-            raise ValueError(f"delta must be a positive number, got {delta!r}")
+            raise ParameterError(f"delta must be a positive number, got {delta!r}")
     pole_panel = poles is not None or all(abk)
     npanel = 2 if pole_panel else 1
     if ax is not None:
@@ -1292,11 +1293,11 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     >>> plt.close(out.figure)
     """
     if not hasattr(result, "poles") or not hasattr(result, "abscissas"):
-        raise TypeError("result must be a ModalStability (from modal_stability), got "
+        raise ParameterTypeError("result must be a ModalStability (from modal_stability), got "
                         f"{type(result).__name__}")
     max_modes = int(max_modes)
     if max_modes < 1:
-        raise ValueError(f"max_modes must be >= 1, got {max_modes}")
+        raise ParameterError(f"max_modes must be >= 1, got {max_modes}")
     order = np.argsort(-np.asarray(result.abscissas, dtype=float), kind="stable")
     sets = []
     for k, i in enumerate(order.tolist()):

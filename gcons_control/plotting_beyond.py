@@ -31,6 +31,7 @@ Directed Graphs".
 import math
 
 import numpy as np
+from .exceptions import ParameterError  # noqa: E402
 
 try:
     from .plotting import ConsensusPlot
@@ -67,7 +68,7 @@ def _axes(ax, n, figsize, what, sharex=False):
     else:
         arr = np.asarray(ax, dtype=object).reshape(-1, 1)
     if arr.size != n or not all(isinstance(a, Axes) for a in arr.flat):
-        raise ValueError(f"{what} needs {n} matplotlib Axes, got {ax!r}")
+        raise ParameterError(f"{what} needs {n} matplotlib Axes, got {ax!r}")
     return arr
 
 
@@ -139,11 +140,11 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     lines = _lines(axs)
     red = quo = None
     if (net is None) != (delta is None):
-        raise ValueError("the overlays need both net and delta")
+        raise ParameterError("the overlays need both net and delta")
     if net is not None:
         delta = float(delta)
         if not math.isfinite(delta) or delta <= 0:
-            raise ValueError(f"delta must be finite and > 0, got {delta!r}")
+            raise ParameterError(f"delta must be finite and > 0, got {delta!r}")
         red, quo = _overlay_points(net, delta)
         pts = np.concatenate([red, quo])
         x0, x1, y0, y1 = region.extent

@@ -40,6 +40,7 @@ from ._validation import (
 from .closedloop import _build_closed_loop, _check_size, _state_names
 from .design import _dense
 from .exceptions import DimensionError
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = [
     "simulate",
@@ -295,15 +296,15 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
     True
     """
     if not hasattr(net, "n_agents"):
-        raise TypeError(
+        raise ParameterTypeError(
             "net must be a gcons_control.network.ClusteredNetwork, got "
             f"{type(net).__name__}")
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-        raise ValueError(f"n (state dimension) must be an integer >= 1, "
+        raise ParameterError(f"n (state dimension) must be an integer >= 1, "
                          f"got {n!r}")
     if isinstance(scale, bool) or not isinstance(scale, numbers.Real) \
             or not math.isfinite(scale) or scale <= 0:
-        raise ValueError(f"scale must be finite and > 0, got {scale!r}")
+        raise ParameterError(f"scale must be finite and > 0, got {scale!r}")
     rng = np.random.default_rng(seed)
     return float(scale) * rng.standard_normal((int(net.n_agents), int(n)))
 

@@ -28,6 +28,7 @@ from ._validation import (
     check_tol,
 )
 from .exceptions import ConvergenceError
+from .exceptions import ParameterError  # noqa: E402
 
 __all__ = [
     "SpectralValue",
@@ -149,7 +150,7 @@ def count_zero_eigenvalues(net, *, which="laplacian", tol=None, method="auto"):
     for L-hat and ``method="sparse"`` raises ``ValueError``.
     """
     if which not in ("laplacian", "quotient", "reduced"):
-        raise ValueError(f"which must be 'laplacian', 'quotient' or 'reduced', got {which!r}")
+        raise ParameterError(f"which must be 'laplacian', 'quotient' or 'reduced', got {which!r}")
     _check_method(method)
     atol = zero_atol(net, tol)
     n = {"laplacian": net.n_agents, "quotient": net.n_clusters,
@@ -166,7 +167,7 @@ def count_zero_eigenvalues(net, *, which="laplacian", tol=None, method="auto"):
         return int(np.sum(np.abs(ev) <= atol))
     if which == "reduced":
         if not net.is_equitable():
-            raise ValueError(
+            raise ParameterError(
                 "count_zero_eigenvalues(which='reduced', method='sparse') needs "
                 "Assumption 1 (it uses Lemma 2); use method='dense'")
         return (_laplacian_zero_count(net._L, atol)
@@ -215,7 +216,7 @@ def _laplacian_zero_count(M, atol):
 
 def _check_method(method):
     if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+        raise ParameterError(f"method must be one of {_METHODS}, got {method!r}")
 
 
 def _min_re_dense(M, atol, n_skip_zero):
@@ -332,8 +333,13 @@ def min_re_reduced_eigenvalue(net, *, method="auto", tol=None, dense_limit=None)
         # range of the operator) and would return the least nonzero one.
         val, ev, res = 0.0, 0j, 0.0
     else:
-        val, ev, res = _min_re_sparse(net.reduced_laplacian_operator(), m, atol, 0,
-                                      2 * net.max_in_degree, skip_zero=False)
+        # ARPACK on a large network is the expensive call here: keep its
+        # result on the (immutable) network, keyed by the tolerance
+        cache = net.__dict__.setdefault("_arpack_min_re_reduced", {})
+        if atol not in cache:
+            cache[atol] = _min_re_sparse(net.reduced_laplacian_operator(), m, atol, 0,
+                                         2 * net.max_in_degree, skip_zero=False)
+        val, ev, res = cache[atol]
     if abs(ev) <= atol:
         val, ev = 0.0, complex(ev)
     return SpectralValue(val, ev, how, res, "reduced")
@@ -394,6 +400,12 @@ def lambda_underline(net, *, method="auto", tol=None, dense_limit=None):
                              alternative="method='sparse'", dense_limit=dense_limit)
             candidates.append((*_min_re_dense(net.reduced_laplacian_sparse().toarray(),
                                               atol, 1), "dense", "reduced"))
+        elif n_zero == 0:
+            # no zero eigenvalue to skip: the same iterative computation as
+            # min_re_reduced_eigenvalue, done once per network
+            sv = min_re_reduced_eigenvalue(net, method="sparse", tol=tol,
+                                           dense_limit=dense_limit)
+            candidates.append((sv.value, sv.eigenvalue, sv.residual, "sparse", "reduced"))
         else:
             candidates.append((*_min_re_sparse(net.reduced_laplacian_operator(), m,
                                                atol, n_zero, scale), "sparse", "reduced"))

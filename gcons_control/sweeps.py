@@ -34,6 +34,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .exceptions import SweepTaskError
+from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = ["sweep", "grid_product", "to_structured", "SweepResult"]
 
@@ -82,7 +83,7 @@ def grid_product(**axes):
     for k in names:
         v = axes[k]
         if isinstance(v, (str, bytes)) or not _iterable(v):
-            raise TypeError(f"axis {k!r} must be an iterable of values, got {v!r}")
+            raise ParameterTypeError(f"axis {k!r} must be an iterable of values, got {v!r}")
         values.append(list(v))
     return [dict(zip(names, combo)) for combo in itertools.product(*values)]
 
@@ -99,19 +100,19 @@ def _normalize_grid(grid):
     if isinstance(grid, Mapping):
         return grid_product(**grid)
     if isinstance(grid, (str, bytes)) or not _iterable(grid):
-        raise TypeError(
+        raise ParameterTypeError(
             "grid must be an iterable of dicts (one per task) or a dict of lists "
             f"(a cartesian product), got {type(grid).__name__}")
     tasks = []
     for i, p in enumerate(grid):
         if not isinstance(p, Mapping):
-            raise TypeError(f"grid[{i}] must be a dict of parameters, got {p!r}")
+            raise ParameterTypeError(f"grid[{i}] must be a dict of parameters, got {p!r}")
         if "rng" in p:
-            raise ValueError(f"grid[{i}] has a parameter named 'rng', which sweep "
+            raise ParameterError(f"grid[{i}] has a parameter named 'rng', which sweep "
                              "passes itself")
         bad = [k for k in p if not isinstance(k, str)]
         if bad:
-            raise TypeError(f"grid[{i}] has non-string parameter names {bad!r}")
+            raise ParameterTypeError(f"grid[{i}] has non-string parameter names {bad!r}")
         tasks.append(dict(p))
     return tasks
 
@@ -127,12 +128,12 @@ def _run_chunk(fn, items):
         try:
             res = fn(**params, rng=np.random.default_rng(ss))
             if not isinstance(res, Mapping):
-                raise TypeError(
+                raise ParameterTypeError(
                     f"fn must return a dict of results, got {type(res).__name__}")
             res = dict(res)
             clash = [k for k in res if k in params]
             if clash:
-                raise ValueError(f"fn returned keys {clash!r} that are also parameter "
+                raise ParameterError(f"fn returned keys {clash!r} that are also parameter "
                                  "names; rename them")
             out.append((index, True, res))
         except Exception as exc:  # noqa: BLE001 - reported with the params
@@ -245,23 +246,23 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     True
     """
     if not callable(fn):
-        raise TypeError(f"fn must be callable, got {type(fn).__name__}")
+        raise ParameterTypeError(f"fn must be callable, got {type(fn).__name__}")
     if isinstance(chunksize, bool) or not isinstance(chunksize, numbers.Integral) \
             or chunksize < 1:
-        raise ValueError(f"chunksize must be an int >= 1, got {chunksize!r}")
+        raise ParameterError(f"chunksize must be an int >= 1, got {chunksize!r}")
     if max_workers is not None and (isinstance(max_workers, bool)
                                     or not isinstance(max_workers, numbers.Integral)
                                     or max_workers < 1):
-        raise ValueError(f"max_workers must be an int >= 1 or None, got {max_workers!r}")
+        raise ParameterError(f"max_workers must be an int >= 1 or None, got {max_workers!r}")
     own = False
     if executor is None:
         pass
     elif isinstance(executor, str):
         if executor != "serial":
-            raise ValueError(f"executor must be an Executor, 'serial' or None, got "
+            raise ParameterError(f"executor must be an Executor, 'serial' or None, got "
                              f"{executor!r}")
     elif not hasattr(executor, "submit"):
-        raise TypeError("executor must be a concurrent.futures.Executor (with "
+        raise ParameterTypeError("executor must be a concurrent.futures.Executor (with "
                         f"submit), got {type(executor).__name__}")
     tasks = _normalize_grid(grid)
     root = np.random.SeedSequence(seed)
@@ -362,7 +363,7 @@ def to_structured(records):
     keys = list(records[0])
     for i, r in enumerate(records):
         if set(r) != set(keys):
-            raise ValueError(
+            raise ParameterError(
                 f"record {i} has keys {sorted(r)} but record 0 has {sorted(keys)}; "
                 "to_structured needs the same keys in every record")
     fields = []

@@ -54,3 +54,31 @@ def test_control_layer_loads_on_first_use():
             "gc.consensus_gain\n"
             "assert 'control' in sys.modules\n")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def _bad_calls():
+    import numpy as np
+
+    net = gc.paper_network()
+    A, B = gc.harmonic_oscillator()
+    K = np.array([[0.41421356, 1.35219345]])
+    x0 = np.zeros((10, 2))
+    return {
+        "delta=0": lambda: gc.closed_loop(A, B, K, net, 0.0),
+        "delta=nan": lambda: gc.modal_stability(A, B, K, net, float("nan")),
+        "delta str": lambda: gc.error_system(A, B, K, net, "1"),
+        "tol<0": lambda: gc.ClusteredNetwork(np.array(net.adjacency), net.clusters, tol=-1),
+        "Q not PSD": lambda: gc.consensus_gain(A, B, Q=-np.eye(2)),
+        "timepts decreasing": lambda: gc.simulate(A, B, K, net, 1.0, x0, [1.0, 0.0]),
+        "consensus tol<0": lambda: gc.consensus_groups(x0, net, tol=-1),
+        "net not a network": lambda: gc.coupling_bounds(np.eye(3)),
+        "outputs unknown": lambda: gc.simulate_large(A, B, K, net, 1.0, x0, [0, 1], outputs="nope"),
+        "grid not iterable": lambda: gc.sweep(len, 5, executor="serial"),
+    }
+
+
+@pytest.mark.parametrize("case", sorted(_bad_calls()))
+def test_bad_arguments_raise_the_packages_own_errors(case):
+    with pytest.raises(gc.GconsError) as info:
+        _bad_calls()[case]()
+    assert isinstance(info.value, (ValueError, TypeError))

@@ -395,3 +395,14 @@ class TestNoMutation:
         L = net.laplacian
         L[0, 0] = 42.0
         assert net.laplacian[0, 0] == 1.0
+
+
+@pytest.mark.parametrize("bad", ["x", None, 1 + 2j, [1.0]])
+def test_from_networkx_rejects_non_numeric_weights(bad):
+    import networkx as nx
+
+    G = nx.DiGraph()
+    G.add_edge("a", "b", weight=bad)
+    G.add_edge("b", "a", weight=1.0)
+    with pytest.raises(AdjacencyError, match=r"edge 'a' -> 'b' has weight="):
+        ClusteredNetwork.from_networkx(G, [["a"], ["b"]], allow_trivial=True)
