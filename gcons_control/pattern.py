@@ -111,6 +111,7 @@ from .admissible import (
     _paper_bounds,
 )
 from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
+from .topology import linked_groups  # noqa: E402
 
 __all__ = [
     "AsymptoticPattern",
@@ -131,31 +132,12 @@ DEFAULT_ROW_RTOL = 1e-7
 # spectral projectors of L_G
 # ---------------------------------------------------------------------------
 
-def _union_find_groups(n, pairs):
-    parent = list(range(n))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i, j in pairs:
-        ri, rj = find(i), find(j)
-        if ri != rj:
-            parent[max(ri, rj)] = min(ri, rj)
-    groups = {}
-    for i in range(n):
-        groups.setdefault(find(i), []).append(i)
-    return tuple(sorted(tuple(g) for g in groups.values()))
-
-
 def _equal_rows(P, atol):
     """Groups of row indices of P that agree within atol (entrywise)."""
     n = P.shape[0]
     pairs = [(i, j) for i in range(n) for j in range(i + 1, n)
              if np.max(np.abs(P[i] - P[j])) <= atol]
-    return _union_find_groups(n, pairs)
+    return linked_groups(n, pairs)
 
 
 class _QuotientModes:
@@ -170,7 +152,7 @@ class _QuotientModes:
         ev = np.diag(T).copy()
         pairs = [(i, j) for i in range(self.N) for j in range(i + 1, self.N)
                  if abs(ev[i] - ev[j]) <= cluster_atol]
-        members = _union_find_groups(self.N, pairs)
+        members = linked_groups(self.N, pairs)
         centers, mult = [], []
         for g in members:
             c = complex(np.mean(ev[list(g)]))

@@ -41,6 +41,7 @@ from .closedloop import _build_closed_loop, _check_size, _state_names
 from .design import _dense
 from .exceptions import DimensionError
 from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
+from .topology import linked_groups  # noqa: E402
 
 __all__ = [
     "simulate",
@@ -313,27 +314,6 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
 # Groups of consensus states
 # ---------------------------------------------------------------------------
 
-def _components(N, close):
-    """Connected components of the graph on range(N) with edges ``close``
-    (pairs), canonical form: sorted tuples sorted by first element."""
-    parent = list(range(N))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i, j in close:
-        ri, rj = find(i), find(j)
-        if ri != rj:
-            parent[max(ri, rj)] = min(ri, rj)
-    comps = {}
-    for i in range(N):
-        comps.setdefault(find(i), []).append(i)
-    return tuple(sorted(tuple(sorted(c)) for c in comps.values()))
-
-
 @dataclass(frozen=True, eq=False)
 class ConsensusGroups:
     """Which clusters share a consensus state at one time instant.
@@ -520,7 +500,7 @@ def consensus_groups(response_or_states, net, *, tol=None, scale=None):
     D = np.linalg.norm(C[:, None, :] - C[None, :, :], axis=2)
     close = [(i, j) for i in range(N) for j in range(i + 1, N)
              if D[i, j] <= thr]
-    groups = _components(N, close)
+    groups = linked_groups(N, close)
     labels = np.empty(N, dtype=int)
     for g, members in enumerate(groups):
         labels[list(members)] = g

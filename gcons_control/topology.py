@@ -22,6 +22,7 @@ __all__ = [
     "spanning_forest_size",
     "reachable_mask",
     "reaching_source_counts",
+    "linked_groups",
 ]
 
 
@@ -179,3 +180,33 @@ def _first_node_of(labels, components):
     idx = np.arange(labels.size)[::-1]
     first[labels[idx]] = idx
     return first[components]
+
+
+def linked_groups(n, pairs):
+    """Connected components of the undirected graph on ``range(n)`` with
+    edges ``pairs``, in canonical form.
+
+    Used to turn "these two items agree" relations (clusters with equal
+    states, equal projector rows) into groups, joined transitively.
+
+    Returns
+    -------
+    tuple of tuple of int
+        Each group sorted, groups ordered by their smallest member.
+
+    Examples
+    --------
+    >>> linked_groups(5, [(3, 1), (4, 0)])
+    ((0, 4), (1, 3), (2,))
+    """
+    n = int(n)
+    if n == 0:
+        return ()
+    pairs = np.asarray(list(pairs), dtype=np.intp).reshape(-1, 2)
+    G = sp.csr_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, lab = csgraph.connected_components(G, directed=False)
+    order = np.lexsort((np.arange(n), lab))
+    lab_sorted = lab[order]
+    cuts = np.flatnonzero(np.diff(lab_sorted)) + 1
+    groups = [tuple(g.tolist()) for g in np.split(order, cuts)]
+    return tuple(sorted(groups))

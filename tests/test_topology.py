@@ -286,3 +286,20 @@ class TestRandomGraphsSparseMethods:
         r = net.reaches()
         assert sorted(np.asarray(r.frobenius_order).tolist()) == list(range(W.shape[0]))
         assert time.perf_counter() - t0 < 20
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_linked_groups_equal_networkx_components(seed):
+    import networkx as nx
+
+    from gcons_control.topology import linked_groups
+
+    rng = np.random.default_rng(seed)
+    n = 12
+    pairs = [tuple(p) for p in rng.integers(0, n, size=(6, 2))]
+    G = nx.Graph()
+    G.add_nodes_from(range(n))
+    G.add_edges_from(pairs)
+    expected = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+    assert linked_groups(n, pairs) == expected
+    assert linked_groups(0, []) == ()
