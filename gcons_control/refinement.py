@@ -112,14 +112,14 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, tol=None,
         ``tol`` the default tolerance, and for a network with node names
         (built from networkx) ``partition`` may name nodes as in its
         constructor.
-    partition : sequence of sequences of int, or sequence of labels, optional
+    partition : sequence of sequences of int, or sequence of labels
         The starting clustering: either clusters as sequences of node
         indices (positions ``0..L-1``, each node exactly once), or one
         hashable label per node (only equality of labels matters).  The
         one-cluster partition is trivially an EEP (there is no *other*
         cluster), so the result is only informative when you supply the
-        clustering to start from.  Default: the network's clustering, or
-        one cluster for an adjacency (which is then returned unchanged).
+        clustering to start from.  Required for an adjacency; for a network
+        it defaults to the network's clustering.
     tol : float, optional
         Relative tolerance; in-weight sums are compared with
         ``atol = tol * max_in_degree`` (largest off-diagonal row sum).
@@ -213,7 +213,7 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, tol=None,
 
     The single cluster is always an EEP:
 
-    >>> coarsest_equitable_refinement(P)
+    >>> coarsest_equitable_refinement(P, [[0, 1, 2, 3]])
     ((0, 1, 2, 3),)
 
     A network in, a network out:
@@ -241,8 +241,13 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, tol=None,
 
     A = _validate_adjacency(adjacency)
     n = A.shape[0]
-    labels = _validate_partition(partition, n)
     rtol = _validate_tol(tol)
+    if partition is None:
+        raise ClusteringError(
+            "partition is required for an adjacency: the refinement starts from "
+            "your clustering (the one-cluster partition is trivially an external "
+            "equitable partition, so it would be returned unchanged)")
+    labels = _validate_partition(partition, n)
 
     max_in_degree = float(np.asarray(A.sum(axis=1)).max()) if A.nnz else 0.0
     atol = rtol * max_in_degree

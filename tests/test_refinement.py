@@ -287,10 +287,13 @@ def test_trivial_cases():
     A = np.zeros((4, 4))
     assert cer(A, [0, 1, 0, 1]) == ((0, 2), (1, 3))         # no edges: unchanged
     P = np.diag(np.ones(4), -1)                              # path 0 -> 1 -> ... -> 4
-    assert cer(P) == ((0, 1, 2, 3, 4),)                      # one cluster is an EEP
+    assert cer(P, [0] * 5) == ((0, 1, 2, 3, 4),)             # one cluster is an EEP
     assert cer(P, [[i] for i in range(5)]) == tuple((i,) for i in range(5))
-    assert cer(np.zeros((1, 1))) == ((0,),)
-    np.testing.assert_array_equal(cer(P, return_labels=True), np.zeros(5, dtype=int))
+    assert cer(np.zeros((1, 1)), [0]) == ((0,),)
+    np.testing.assert_array_equal(cer(P, [0] * 5, return_labels=True),
+                                  np.zeros(5, dtype=int))
+    with pytest.raises(ClusteringError, match="partition is required"):
+        cer(P)                                               # required for an adjacency
 
 
 def test_pieces_of_a_split_cluster_count_against_each_other():
