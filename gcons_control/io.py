@@ -190,6 +190,18 @@ def _add_edge(g, seen, index, u, v, w, line, self_loops, describe):
 
 # ----------------------------------------------------------------------
 # CSV edge list
+def _header_columns(fields, names, expected, path, lineno):
+    """Positions of the required columns ``names`` in a header row, or a
+    FileFormatError naming the first missing one."""
+    low = [f.lower() for f in fields]
+    missing = [c for c in names if c not in low]
+    if missing:
+        raise _error(path, lineno,
+                     f"header {','.join(fields)!r} has no column "
+                     f"{missing[0]!r} (expected {expected})")
+    return tuple(low.index(c) for c in names)
+
+
 def _split_rows(text, path):
     """Yield (line_number, fields) for every non-blank, non-comment row.
 
@@ -235,11 +247,8 @@ def _read_csv_graph(path, weight, self_loops):
     for k, (lineno, fields) in enumerate(rows):
         low = [f.lower() for f in fields]
         if k == 0 and ("source" in low or "target" in low):
-            missing = [c for c in ("source", "target") if c not in low]
-            if missing:
-                raise _error(path, lineno,
-                             f"header {','.join(fields)!r} has no column "
-                             f"{missing[0]!r} (expected source,target[,weight])")
+            i_src, i_dst = _header_columns(fields, ("source", "target"),
+                                           "source,target[,weight]", path, lineno)
             iw = None
             if weight is not None:
                 wl = str(weight).lower()
@@ -252,7 +261,7 @@ def _read_csv_graph(path, weight, self_loops):
                                      f"header has no column {weight!r} (columns: "
                                      f"{', '.join(fields)}); pass weight= the weight "
                                      "column's name, or weight=None for unit weights")
-            cols = (low.index("source"), low.index("target"), iw)
+            cols = (i_src, i_dst, iw)
             continue
         if cols is None:
             if len(fields) < 2 or len(fields) > 3:
@@ -497,12 +506,8 @@ def _read_csv_clusters(path):
     for k, (lineno, fields) in enumerate(_split_rows(text, path)):
         low = [f.lower() for f in fields]
         if k == 0 and ("node" in low or "cluster" in low):
-            missing = [c for c in ("node", "cluster") if c not in low]
-            if missing:
-                raise _error(path, lineno,
-                             f"header {','.join(fields)!r} has no column "
-                             f"{missing[0]!r} (expected node,cluster)")
-            cols = (low.index("node"), low.index("cluster"))
+            cols = _header_columns(fields, ("node", "cluster"), "node,cluster",
+                                   path, lineno)
             continue
         if cols is None:
             if len(fields) != 2:
