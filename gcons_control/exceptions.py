@@ -76,13 +76,18 @@ class NotEquitableError(GconsError, ValueError):
     tol : float
         The relative tolerance ``eep_tol``: a pair violates Assumption 1
         when its spread exceeds ``tol * scale``.
+    transposed : bool
+        True when the transpose of the adjacency matrix would satisfy
+        Assumption 1 (the matrix looks like networkx's ``k -> l`` at
+        ``M[k, l]``; the message then says to transpose it).
     """
 
-    def __init__(self, message, violations=(), tol=None):
+    def __init__(self, message, violations=(), tol=None, transposed=False):
         super().__init__(message)
         self.violations = list(violations)
         self.pairs = [(v["i"], v["j"]) for v in self.violations]
         self.tol = tol
+        self.transposed = bool(transposed)
 
 
 class NotConsensusableError(GconsError, ValueError):

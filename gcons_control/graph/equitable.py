@@ -134,13 +134,22 @@ def _pair_extremes(M, labels, order, sizes):
     return gi, gj, np.where(partial, 0.0, vmin), vmax
 
 
-def _violations(net):
-    """``(i, j, vmin, vmax)`` of the pairs violating Assumption 1, by ``(i, j)``."""
-    gi, gj, vmin, vmax = _pair_extremes(net.csr.cluster_in_weights, net.labels,
-                                        net.cluster_order, net.cluster_sizes)
+def _violations(net, M=None):
+    """``(i, j, vmin, vmax)`` of the pairs violating Assumption 1, by ``(i, j)``
+    (``M`` the in-weight matrix, default ``net``'s)."""
+    M = net.csr.cluster_in_weights if M is None else M
+    gi, gj, vmin, vmax = _pair_extremes(M, net.labels, net.cluster_order, net.cluster_sizes)
     bad = np.flatnonzero(spread_exceeds(vmin, vmax, net.eep_tol))
     bad = bad[np.lexsort((gj[bad], gi[bad]))]
     return gi[bad], gj[bad], vmin[bad], vmax[bad]
+
+
+def _transpose_is_equitable(net):
+    """Whether the clustering would satisfy Assumption 1 for ``W^T`` (the
+    matrix read with networkx's convention, ``M[k, l]`` the edge k -> l)."""
+    M = sp.csr_array(sp.csr_array(net.csr.adjacency.T) @ net.csr.indicator)
+    M.sum_duplicates()
+    return _violations(net, M)[0].size == 0
 
 
 def is_equitable(net):
@@ -216,7 +225,7 @@ def check_equitable(net):
     weights = [{} for _ in pair]
     for k, v, x in zip(key[hit].tolist(), rows[hit].tolist(), M.data[hit].tolist()):
         weights[pair[k]][v] = x
-    nodes, tol = net.nodes, net.eep_tol
+    nodes, names_c, tol = net.nodes, net.cluster_names, net.eep_tol
     violations, lines = [], []
     for shown, (i, j, lo, hi) in enumerate(zip(gi.tolist(), gj.tolist(), vmin.tolist(),
                                                vmax.tolist())):
@@ -229,18 +238,24 @@ def check_equitable(net):
             text = ", ".join(f"{nm}: {x:.6g}" for nm, x in
                              zip(names[:_MAX_MESSAGE_NODES], w[:_MAX_MESSAGE_NODES]))
             more = ", ..." if len(names) > _MAX_MESSAGE_NODES else ""
-            lines.append(f"  (i={i}, j={j}): nodes of cluster {i} receive from cluster "
-                         f"{j} {{{text}{more}}} (spread {hi - lo:.3g} > eep_tol x "
-                         f"scale {hi:.3g})")
+            lines.append(f"  (i={i}, j={j}): nodes of cluster {names_c[i]!r} receive "
+                         f"from cluster {names_c[j]!r} {{{text}{more}}} (spread "
+                         f"{hi - lo:.3g} > eep_tol x scale {hi:.3g})")
     if gi.size > _MAX_MESSAGE_PAIRS:
         lines.append(f"  ... and {gi.size - _MAX_MESSAGE_PAIRS} more pair(s) (see the "
                      f"exception's .violations)")
+    hint = ("\nthe transpose of the adjacency matrix satisfies Assumption 1: it looks "
+            "like networkx's convention (nx.to_numpy_array puts the edge k -> l at "
+            "M[k, l]); this package reads adjacency[l, k] as the edge k -> l, so pass "
+            "the transpose (or build the network with ClusteredNetwork.from_networkx)"
+            if _transpose_is_equitable(net) else "")
     raise NotEquitableError(
         f"Assumption 1 fails for {gi.size} pair(s) of clusters (i, j) (the in-weights "
         f"of the nodes of C_i from C_j spread by more than eep_tol={tol:.3g} times "
-        f"their scale, the largest of them):\n" + "\n".join(lines)
+        f"their scale, the largest of them):\n" + "\n".join(lines) + hint
         + "\ncoarsest_equitable_refinement(net) gives the coarsest equitable "
-          "refinement of this clustering", violations=violations, tol=tol)
+          "refinement of this clustering", violations=violations, tol=tol,
+        transposed=bool(hint))
 
 
 # --------------------------------------------------------------------------

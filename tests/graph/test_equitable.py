@@ -825,3 +825,54 @@ def test_long_chain_many_rounds():
     # a cycle with one marked node: same, the mark propagates around
     C = P + sp.csr_array(([1.0], ([0], [n - 1])), shape=(n, n))
     assert cer(C, start) == tuple((i,) for i in range(n))
+
+
+# --------------------------------------------------------------------------
+# the networkx-convention hint (issue 12): a transposed matrix is named
+# --------------------------------------------------------------------------
+def _row_sums_equal(W, clusters):
+    """Assumption 1 by brute force: every node of C_i, the same total
+    in-weight (row l of W) from each other cluster C_j."""
+    for i, Ci in enumerate(clusters):
+        for j, Cj in enumerate(clusters):
+            if i != j:
+                s = W[np.ix_(Ci, Cj)].sum(axis=1)
+                if np.ptp(s) > 1e-12 * max(s.max(), 1e-300):
+                    return False
+    return True
+
+
+def test_transposed_matrix_gets_the_networkx_hint():
+    import networkx as nx
+    # C0 = {0, 1} hears C1 = {2, 3} evenly (row sums 1 and 1); C1 hears
+    # nodes 0, 1 unevenly by column, so W^T fails and W passes
+    W = np.array([[0, 0, 1., 0], [0, 0, .5, .5], [2., 0, 0, 0], [2., 0, 0, 0]])
+    C = [[0, 1], [2, 3]]
+    assert _row_sums_equal(W, C) and not _row_sums_equal(W.T, C)
+    G = nx.DiGraph()
+    G.add_weighted_edges_from((k, l, W[l, k]) for l, k in zip(*np.nonzero(W)))
+    M = nx.to_numpy_array(G, nodelist=range(4))          # networkx: M[k, l] is k -> l
+    np.testing.assert_array_equal(M, W.T)
+    with pytest.raises(NotEquitableError) as info:
+        ClusteredNetwork(M, C).check_equitable()
+    assert info.value.transposed
+    msg = str(info.value)
+    assert "networkx" in msg and "transpose" in msg and "from_networkx" in msg
+    # the same graph read with from_networkx is equitable
+    assert ClusteredNetwork.from_networkx(G, {0: 0, 1: 0, 2: 1, 3: 1}).is_equitable()
+
+
+def test_no_transpose_hint_when_the_transpose_fails_too():
+    W = np.array([[0, 1, 0], [1, 0, 0], [.5, 0, 0]])
+    C = [[0], [1, 2]]
+    assert not _row_sums_equal(W, C) and not _row_sums_equal(W.T, C)
+    with pytest.raises(NotEquitableError) as info:
+        ClusteredNetwork(W, C).check_equitable()
+    assert not info.value.transposed and "networkx" not in str(info.value)
+
+
+def test_violation_message_uses_the_cluster_names():
+    W = np.array([[0, 1, 0], [1, 0, 0], [.5, 0, 0]])
+    net = ClusteredNetwork(W, ["lead", "team", "team"])
+    with pytest.raises(NotEquitableError, match="cluster 'team' receive from cluster 'lead'"):
+        net.check_equitable()
