@@ -1080,3 +1080,28 @@ def forced_route(n_states, uniform, *, dense_limit=None):
     return ("initial_response"
             if uniform and _in_range(n_states, AUTO_FORCED_STATES, dense_limit)
             else "krylov")
+
+
+# ===========================================================================
+# issue 13 (discrete time): the residual of the discrete Riccati equation
+# ===========================================================================
+
+def dare_residual(A, B, Q, R, P):
+    """Relative residual of the discrete Riccati equation
+    ``A^T P A - P - A^T P B (R + B^T P B)^-1 B^T P A + Q = 0``.
+
+    ``||residual||_F`` over the sum of the Frobenius norms of the four terms
+    (so at least ``||P||_F``): a solution accurate to round-off gives about
+    ``eps`` whatever the units (compared with :data:`RICCATI_RTOL`);
+    ``nan`` for a non-finite ``P``.
+    """
+    A, B, Q, R, P = (np.asarray(X, dtype=float) for X in (A, B, Q, R, P))
+    if not np.all(np.isfinite(P)):
+        return math.nan
+    AtPA = A.T @ P @ A
+    BtPA = B.T @ P @ A
+    corr = BtPA.T @ np.linalg.solve(R + B.T @ P @ B, BtPA)
+    res = AtPA - P - corr + Q
+    scale = (np.linalg.norm(AtPA) + np.linalg.norm(P) + np.linalg.norm(corr)
+             + np.linalg.norm(Q))
+    return float(np.linalg.norm(res) / scale) if scale > 0 else 0.0

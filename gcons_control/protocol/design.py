@@ -30,11 +30,12 @@ import control
 from .. import _core
 from .._validation import (
     as_matrix,
+    check_agent,
     check_network,
-    check_plant,
     check_tol,
+    is_discrete,
     shape_error,
-    warn_if_hurwitz,
+    warn_if_stable,
 )
 from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
 from ._common import (
@@ -68,22 +69,29 @@ DEFAULT_WEIGHT_RTOL = 1e-8
 # Stabilizability and the gain of eq. (16)
 # ---------------------------------------------------------------------------
 
-def _uncontrollable_unstable_modes(A, B, pbh_tol):
-    """Closed-right-half-plane eigenvalues of A failing the PBH test.
+def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
+    """Unstable eigenvalues of A failing the PBH test.
 
+    Unstable means the closed right half-plane (continuous time) or
+    ``|z| >= 1`` (discrete time), each with the margin of
+    :mod:`gcons_control._core` relative to ``||A||_2``.
     ``rank [A - lambda I, B]`` does not change when ``B`` is scaled, so ``B``
     is scaled to the size of ``A`` first (``c = ||A||_2 / ||B||_2``): the
     numerical rank is then unchanged by the units of the input and of time.
     """
     n = A.shape[0]
     eig = np.linalg.eigvals(A)
-    # the closed right half-plane: not left of the Hurwitz margin
-    margin = _core.HURWITZ_RTOL * np.linalg.norm(A, 2)
     na, nb = np.linalg.norm(A, 2), np.linalg.norm(B, 2)
+    margin = _core.HURWITZ_RTOL * na
+    if discrete:
+        unstable = eig[np.abs(eig) >= 1.0 - margin]
+    else:
+        # the closed right half-plane: not left of the Hurwitz margin
+        unstable = eig[eig.real >= -margin]
     Bs = B * (na / nb) if na > 0 and nb > 0 else B
     scale = np.linalg.norm(np.hstack([A, Bs]), 2)
     bad = []
-    for lam in eig[eig.real >= -margin]:
+    for lam in unstable:
         pbh = np.hstack([A - lam * np.eye(n), Bs])
         smin = np.linalg.svd(pbh, compute_uv=False)[-1]
         if smin <= pbh_tol * scale:
@@ -91,7 +99,7 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol):
     return bad
 
 
-def is_stabilizable(A, B, *, pbh_tol=None):
+def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     """Test whether the pair (A, B) is stabilizable (PBH rank test).
 
     Parameters
@@ -100,10 +108,17 @@ def is_stabilizable(A, B, *, pbh_tol=None):
         Agent dynamics matrix of eq. (1).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
+        None when ``A`` is a `control.StateSpace` agent model (its ``B``
+        and ``dt`` are used).
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning: 0 (default) for
+        continuous time, ``True`` or a positive period for discrete time,
+        where the unstable eigenvalues tested are those with
+        ``|z| >= 1 - 1e-12 ||A||_2``.
     pbh_tol : float, optional
-        Relative rank tolerance: an eigenvalue ``lambda`` of ``A`` with
-        ``Re lambda >= -1e-12 ||A||_2`` (the Hurwitz margin of
-        :mod:`gcons_control._core`) is declared uncontrollable when the
+        Relative rank tolerance: an unstable eigenvalue ``lambda`` of ``A``
+        (continuous time: ``Re lambda >= -1e-12 ||A||_2``, the Hurwitz
+        margin of :mod:`gcons_control._core`) is declared uncontrollable when the
         smallest singular value of ``[A - lambda I, c B]`` is at most
         ``pbh_tol * ||[A, c B]||_2``, with ``c = ||A||_2 / ||B||_2`` (the
         rank does not depend on ``c``; this choice makes the test
@@ -129,6 +144,13 @@ def is_stabilizable(A, B, *, pbh_tol=None):
     >>> is_stabilizable([[1, 0], [0, -1]], [[0], [1]])
     False
 
+    In discrete time the mode ``z = -1`` is unstable, ``z = 0.5`` is not:
+
+    >>> is_stabilizable([[-1, 0], [0, 0.5]], [[0], [1]], dt=0.1)
+    False
+    >>> is_stabilizable([[0.5, 0], [0, -1]], [[0], [1]], dt=0.1)
+    True
+
     See Also
     --------
     consensus_gain
@@ -138,9 +160,9 @@ def is_stabilizable(A, B, *, pbh_tol=None):
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
     Nonnegative Directed Graphs", Section II (``(A, B)`` stabilizable).
     """
-    A, B = check_plant(A, B)
+    A, B, dt = check_agent(A, B, dt)
     pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
-    return not _uncontrollable_unstable_modes(A, B, pbh_tol)
+    return not _uncontrollable_unstable_modes(A, B, pbh_tol, is_discrete(dt))
 
 
 def _check_weight(M, size, name, weight_tol):
@@ -164,29 +186,36 @@ def _check_weight(M, size, name, weight_tol):
     return arr
 
 
-def _verify_solution(A, B, Q, R, P, K):
-    """P symmetric positive definite, small relative residual, A - BK Hurwitz."""
+def _verify_solution(A, B, Q, R, P, K, discrete=False):
+    """P symmetric positive definite, small relative residual, A - BK stable
+    (Hurwitz, or Schur in discrete time)."""
+    eq = "the discrete Riccati equation" if discrete else "the Riccati equation (16)"
     why = None
     if not np.all(np.isfinite(P)):
         why = "P is not finite"
     else:
         lam_min = float(np.linalg.eigvalsh(P)[0])
-        res = _core.riccati_residual(A, B, Q, R, P)
-        stable, absc = _core.hurwitz_margin(A - B @ K)
+        if discrete:
+            res = _core.dare_residual(A, B, Q, R, P)
+        else:
+            res = _core.riccati_residual(A, B, Q, R, P)
+        stable, absc = _core.stability_margin(A - B @ K, discrete=discrete)
         if not lam_min > 0:
             why = f"P is not positive definite (smallest eigenvalue {lam_min:.3g})"
         elif not res <= _core.RICCATI_RTOL:
             why = (f"the relative Riccati residual {res:.3g} exceeds "
                    f"{_core.RICCATI_RTOL:g}")
         elif not stable:
-            why = f"A - B K is not Hurwitz (spectral abscissa {absc:.3g})"
+            why = (f"A - B K is not Schur (spectral radius {absc:.3g})" if discrete
+                   else f"A - B K is not Hurwitz (spectral abscissa {absc:.3g})")
     if why is not None:
         raise ParameterError(
-            "the Riccati equation (16) has no acceptable stabilizing solution for "
+            f"{eq} has no acceptable stabilizing solution for "
             f"these A, B, Q, R: {why}")
 
 
-def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
+def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
+                   weight_tol=None):
     r"""Controller gain K of the consensus protocol from the Riccati eq. (16).
 
     Solves :math:`A^T P + P A - P B R^{-1} B^T P + Q = 0` for the
@@ -201,10 +230,25 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
     (:func:`gcons_control._core.riccati_residual` ``<= 1e-8``) and
     ``A - B K`` Hurwitz.
 
+    **Discrete time** (``dt`` positive or ``True``, or a discrete
+    `control.StateSpace` agent such as a `control.c2d` result, whose ``dt``
+    is carried): the agent is ``x(k+1) = A x(k) + B u(k)`` and the gain
+    comes from the discrete Riccati equation
+    :math:`A^T P A - P - A^T P B (R + B^T P B)^{-1} B^T P A + Q = 0`
+    (`control.dare`), :math:`K = (R + B^T P B)^{-1} B^T P A`, the Riccati
+    design of Hengster-Movric et al. (2013).  The same checks apply, with
+    the unit circle in place of the imaginary axis: stabilizability by the
+    PBH test at the eigenvalues with ``|z| >= 1``, ``P`` symmetric positive
+    definite, the relative residual
+    (:func:`gcons_control._core.dare_residual`, at least ``||P||_F`` in
+    the denominator) ``<= 1e-8`` and ``A - B K`` Schur.  The discrete
+    guarantee is the disc of :func:`coupling_bounds` with ``dt``.
+
     Parameters
     ----------
-    A : array_like, shape (n, n)
-        Agent dynamics matrix of eq. (1).
+    A : array_like, shape (n, n), or control.StateSpace
+        Agent dynamics matrix of eq. (1), or the agent model itself (then
+        ``B`` is None and the model's ``dt`` is used).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
     Q : array_like, shape (n, n), optional
@@ -212,6 +256,12 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
         symmetrized before the solve.
     R : array_like, shape (n_u, n_u) or float, optional
         Input weight, symmetric positive definite (default ``I``).
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning: 0 or None (default,
+        unless ``A`` is a discrete `control.StateSpace`) for continuous
+        time (`control.care`), ``True`` or a positive period for discrete
+        time (`control.dare`).  Given together with a `control.StateSpace`
+        agent, the two must agree.
     pbh_tol : float, optional
         Relative tolerance of the PBH stabilizability test (see
         :func:`is_stabilizable`, default 1e-8).
@@ -224,9 +274,11 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
     Returns
     -------
     K : ndarray, shape (n_u, n)
-        Controller gain ``R^{-1} B^T P``.
+        Controller gain ``R^{-1} B^T P`` (discrete time:
+        ``(R + B^T P B)^{-1} B^T P A``).
     P : ndarray, shape (n, n)
-        Symmetric positive definite stabilizing solution of eq. (16).
+        Symmetric positive definite stabilizing solution of eq. (16) (of
+        the discrete Riccati equation when ``dt`` is discrete).
 
     Raises
     ------
@@ -234,26 +286,33 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
         If a matrix has the wrong shape (the message names it).
     StabilizabilityError
         If ``(A, B)`` is not stabilizable (names the uncontrollable
-        closed-right-half-plane eigenvalues).
+        closed-right-half-plane eigenvalues, or those with ``|z| >= 1`` in
+        discrete time).
     ParameterError
         If ``Q`` or ``R`` is not symmetric positive definite (the message
-        names the matrix and its smallest eigenvalue), or the computed
-        solution fails its verification.
+        names the matrix and its smallest eigenvalue), the computed
+        solution fails its verification, or ``dt`` is invalid or disagrees
+        with the agent model's.
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (the trivial case the paper excludes).
+        If ``A`` is Hurwitz (Schur in discrete time), the trivial case the
+        paper excludes.
 
     See Also
     --------
-    coupling_bounds, control.care, control.lqr
+    coupling_bounds, control.care, control.dare, control.lqr, control.dlqr
 
     References
     ----------
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
     Nonnegative Directed Graphs", eqs. (16) and (18); the harmonic-oscillator
     example of Section IV-B gives ``K = [0.4142, 1.3522]``.
+
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013 (the discrete gain).
 
     Examples
     --------
@@ -274,31 +333,52 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
     Traceback (most recent call last):
     ...
     gcons_control.exceptions.ParameterError: Q must be positive definite ...
+
+    The oscillator sampled with a zero-order hold at ``h = 0.5`` (the
+    `control.c2d` model carries its ``dt``):
+
+    >>> import control
+    >>> sysd = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
+    >>> Kd, Pd = consensus_gain(sysd)
+    >>> Ad, Bd = sysd.A, sysd.B
+    >>> bool(np.allclose(Kd, np.linalg.solve(1 + Bd.T @ Pd @ Bd, Bd.T @ Pd @ Ad)))
+    True
+    >>> bool(max(abs(np.linalg.eigvals(Ad - Bd @ Kd))) < 1)
+    True
     """
-    A, B = check_plant(A, B)
+    A, B, dt = check_agent(A, B, dt)
+    discrete = is_discrete(dt)
     n, m = B.shape
     pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
     weight_tol = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
     Q = np.eye(n) if Q is None else _check_weight(Q, n, "Q", weight_tol)
     R = np.eye(m) if R is None else _check_weight(R, m, "R", weight_tol)
-    bad = _uncontrollable_unstable_modes(A, B, pbh_tol)
+    bad = _uncontrollable_unstable_modes(A, B, pbh_tol, discrete)
+    eq = "the discrete Riccati equation" if discrete else "the Riccati equation (16)"
     if bad:
         modes = ", ".join(f"{z:.6g}" for z in bad)
+        where = "on or outside the unit circle" if discrete \
+            else "in the closed right half-plane"
         raise StabilizabilityError(
-            f"(A, B) is not stabilizable: the eigenvalue(s) {modes} of A in "
-            "the closed right half-plane fail the PBH rank test "
-            "rank [A - lambda I, B] = n, so the Riccati equation (16) has no "
-            "stabilizing solution")
-    warn_if_hurwitz(A)
+            f"(A, B) is not stabilizable: the eigenvalue(s) {modes} of A "
+            f"{where} fail the PBH rank test rank [A - lambda I, B] = n, so "
+            f"{eq} has no stabilizing solution")
+    warn_if_stable(A, dt)
     try:
-        P, _, _ = control.care(A, B, Q, R)
+        if discrete:
+            P, _, _ = control.dare(A, B, Q, R)
+        else:
+            P, _, _ = control.care(A, B, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ParameterError(
-            "the Riccati equation (16) has no stabilizing solution for these "
+            f"{eq} has no stabilizing solution for these "
             f"A, B, Q, R ({exc})") from exc
     P = 0.5 * (P + P.T)
-    K = np.linalg.solve(R, B.T @ P)
-    _verify_solution(A, B, Q, R, P, K)
+    if discrete:
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    else:
+        K = np.linalg.solve(R, B.T @ P)
+    _verify_solution(A, B, Q, R, P, K, discrete)
     return K, P
 
 
