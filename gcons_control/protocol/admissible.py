@@ -110,8 +110,17 @@ import scipy.linalg as sla
 import control
 
 from .. import _core
-from .._validation import check_network, check_system, check_tol, warn_if_hurwitz
-from ..exceptions import ParameterError, ParameterTypeError
+from .._progress import check_progress, progress_bar
+from .._validation import (
+    check_agent,
+    check_network,
+    check_system,
+    check_tol,
+    is_discrete,
+    warn_if_stable,
+)
+from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
+from ..graph import spectral as _spectral
 from ._common import (
     check_choice,
     distinct_modes,
@@ -121,7 +130,6 @@ from ._common import (
     json_float as _json_float,
     paper_bounds,
     readonly,
-    spectrum_with_condition,
 )
 
 __all__ = [
@@ -360,6 +368,42 @@ def _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax):
     return np.sort(d[keep].real)
 
 
+def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
+    """Discrete time: real positive finite roots ``d`` of
+    ``det(M(d) (x) conj(M(d)) - I) = 0``, ``M(d) = A - d lambda BK``.
+
+    ``M (x) conj(M)`` has the eigenvalues ``mu_i conj(mu_j)``, so the
+    matrix is singular iff ``mu_i conj(mu_j) = 1`` for some pair -- which
+    includes every eigenvalue on the unit circle (``i = j``).  The matrix
+    is quadratic in ``d``: ``C0 + d C1 + d^2 C2`` with ``C0 = A (x) A - I``,
+    ``C1 = -(G (x) A + A (x) conj(G))``, ``C2 = G (x) conj(G)``,
+    ``G = lambda BK``; its roots are the finite generalized eigenvalues of
+    the companion pencil ``([[0, I], [C0, C1]], [[I, 0], [0, -C2]])``
+    (QZ, size ``2 n^2``).
+    """
+    n = A.shape[0]
+    N = n * n
+    G = lam * BK if lam.imag else lam.real * BK
+    Gc = np.conj(G)
+    I = np.eye(N)
+    C0 = np.kron(A, A) - I
+    C1 = -(np.kron(G, A) + np.kron(A, Gc))
+    C2 = np.kron(G, Gc)
+    Z = np.zeros((N, N), dtype=C1.dtype)
+    Lp = np.block([[Z, I.astype(C1.dtype)], [C0.astype(C1.dtype), C1]])
+    Rp = np.block([[I.astype(C1.dtype), Z], [Z, -C2]])
+    with np.errstate(all="ignore"):
+        ab = sla.eig(Lp, Rp, right=False, homogeneous_eigvals=True)
+        alpha, beta = ab[0], ab[1]
+        ok = beta != 0
+        d = np.full(alpha.shape, np.nan, dtype=complex)
+        d[ok] = alpha[ok] / beta[ok]
+    d = d[np.isfinite(d)]
+    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
+            & (d.real <= dmax))
+    return np.sort(d[keep].real)
+
+
 def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     """Crossings from the loop transfer function (single input only).
 
@@ -409,27 +453,37 @@ def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     return np.sort(d[keep].real)
 
 
-def _refine(A, G, d0):
-    """Newton steps on Re mu(d) of the eigenvalue of A - d G nearest the axis."""
+def _refine(A, G, d0, discrete=False):
+    """Newton steps on the distance to the boundary of the eigenvalue of
+    ``A - d G`` nearest it: ``Re mu(d)`` (continuous time) or ``|mu(d)| - 1``
+    (discrete time), with the first-order derivative ``mu' = -y^H G x /
+    y^H x`` (left and right eigenvectors)."""
+    def gap(mu):
+        return abs(mu) - 1.0 if discrete else mu.real
+
     def nearest(d):
         w, vl, vr = sla.eig(A - d * G, left=True, right=True)
-        k = int(np.argmin(np.abs(w.real)))
+        k = int(np.argmin(np.abs(np.abs(w) - 1.0) if discrete else np.abs(w.real)))
         return w[k], vl[:, k], vr[:, k]
 
     try:
         mu0, y, x = nearest(d0)
     except (np.linalg.LinAlgError, ValueError):
         return d0
-    best, best_re = d0, abs(mu0.real)
+    best, best_re = d0, abs(gap(mu0))
     d, mu = d0, mu0
     for _ in range(12):
         den = np.vdot(y, x)
         if abs(den) <= 1e-10 * np.linalg.norm(y) * np.linalg.norm(x):
             break                       # defective: derivative undefined
         dmu = -np.vdot(y, G @ x) / den
-        if not np.isfinite(dmu) or dmu.real == 0:
+        if discrete:
+            dg = (np.conj(mu) * dmu).real / abs(mu) if mu != 0 else math.nan
+        else:
+            dg = dmu.real
+        if not np.isfinite(dg) or dg == 0:
             break
-        step = mu.real / dmu.real
+        step = gap(mu) / dg
         d_new = d - step
         if not np.isfinite(d_new) or d_new <= 0 or abs(d_new - d0) > 1e-3 * d0:
             break
@@ -438,8 +492,8 @@ def _refine(A, G, d0):
             mu, y, x = nearest(d)
         except (np.linalg.LinAlgError, ValueError):
             break
-        if abs(mu.real) < best_re:
-            best, best_re = d, abs(mu.real)
+        if abs(gap(mu)) < best_re:
+            best, best_re = d, abs(gap(mu))
         if abs(step) <= 4 * np.finfo(float).eps * d:
             break
     return best
@@ -454,17 +508,19 @@ def _interior(lo, hi, s):
     return math.sqrt(lo * hi)
 
 
-def _classify(A, G, cands, tol, s):
-    """Open intervals of (0, inf) between candidates where A - d G is Hurwitz."""
+def _classify(A, G, cands, tol, s, discrete=False):
+    """Open intervals of (0, inf) between candidates where A - d G is Hurwitz
+    (Schur in discrete time)."""
     pts = []
     for c in sorted(cands):
         if pts and c - pts[-1] <= _MERGE_RTOL * c:
             continue
         pts.append(float(c))
     edges = [0.0] + pts + [math.inf]
-    stable = [_core.hurwitz_margin(A - _interior(lo, hi, s) * G, tol)[0]
+    stable = [_core.stability_margin(A - _interior(lo, hi, s) * G, tol,
+                                     discrete=discrete)[0]
               for lo, hi in zip(edges[:-1], edges[1:])]
-    at_pt = [_core.hurwitz_margin(A - c * G, tol)[0] for c in pts]
+    at_pt = [_core.stability_margin(A - c * G, tol, discrete=discrete)[0] for c in pts]
     out = []
     cur = None
     for k, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
@@ -486,9 +542,9 @@ def _classify(A, G, cands, tol, s):
     return ivs, tuple(ends), tuple(pts)
 
 
-def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method):
+def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
     if lam == 0 or not np.any(BK):
-        ok = _core.hurwitz_margin(A, tol)[0]
+        ok = _core.stability_margin(A, tol, discrete=discrete)[0]
         ivs = CouplingIntervals(((0.0, math.inf),) if ok else ())
         return ModeCouplingSet(lam, mult, ivs, (), (), "constant")
     G = lam * BK if lam.imag else lam.real * BK
@@ -496,34 +552,58 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method):
     dmin, dmax = DELTA_SEARCH_FLOOR * s, DELTA_SEARCH_RANGE * s
     used = method
     cands = None
-    if method == "frequency":
-        cands = _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax)
-    if cands is None:
+    if discrete:
         used = "pencil"
-        cands = _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax)
-    refined = [_refine(A, G, float(c)) for c in cands]
-    ivs, crossings, pts = _classify(A, G, refined, tol, s)
+        cands = _stein_candidates(A, BK, lam, imag_tol, dmin, dmax)
+    else:
+        if method == "frequency":
+            cands = _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax)
+        if cands is None:
+            used = "pencil"
+            cands = _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax)
+    refined = [_refine(A, G, float(c), discrete) for c in cands]
+    ivs, crossings, pts = _classify(A, G, refined, tol, s, discrete)
     return ModeCouplingSet(lam, mult, ivs, crossings, pts, used)
 
 
-def _check_method(method, B):
+def _check_method(method, B, discrete=False):
     check_choice(method, "method", _METHODS)
+    if method == "frequency" and discrete:
+        raise ParameterError("method='frequency' is the continuous-time loop-transfer "
+                             "route; in discrete time (dt given) use method='pencil'")
     if method == "frequency" and B.shape[1] != 1:
         raise ParameterError("method='frequency' needs a single-input agent (n_u = 1), "
                          f"got B with {B.shape[1]} columns; use method='pencil'")
 
 
-def mode_coupling_set(A, B, K, lam, *, tol=None, imag_tol=None, method="pencil"):
+def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
+                      method="pencil"):
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
+
+    In discrete time (``dt``) the set is ``{delta > 0 : A - delta lambda BK
+    Schur}``, found the same way with the unit circle as the boundary: the
+    candidates are the real positive roots of ``det(M (x) conj(M) - I) = 0``
+    (a quadratic eigenvalue problem in ``delta``, see the module
+    docstring), refined by Newton steps on ``|mu| - 1``, and each interval
+    between them is classified by one Schur test
+    (:func:`gcons_control._core.schur_margin`).  The set is then bounded in
+    general: for large ``delta`` the eigenvalues of ``A - delta lambda BK``
+    not attracted to the zeros of ``K (zI - A)^{-1} B`` leave the disc.
 
     Parameters
     ----------
     A, B, K : array_like
         Agent model (eq. (1)) and gain: shapes (n, n), (n, n_u), (n_u, n).
+        ``A`` may be a `control.StateSpace` agent model (then ``B`` is
+        None and its ``dt`` is used).
     lam : complex
         An eigenvalue (of ``L-hat``, ``L_G`` or ``L``), any complex number.
+    dt : None, 0, True or float, optional
+        Sampling time, python-control's meaning (0: continuous, the
+        default; ``True`` or a period: discrete, Schur instead of Hurwitz).
     tol : float, optional
-        Hurwitz margin, ``max Re < -tol * ||M||_2`` (default 1e-12).
+        Hurwitz margin, ``max Re < -tol * ||M||_2`` (default 1e-12); in
+        discrete time the Schur margin ``max |mu| < 1 - tol * ||M||_2``.
     imag_tol : float, optional
         Realness filter of the candidates, ``|Im d| <= imag_tol * |d|``
         (default 1e-6).
@@ -531,6 +611,7 @@ def mode_coupling_set(A, B, K, lam, *, tol=None, imag_tol=None, method="pencil")
         Where the candidate crossings come from: the Kronecker-sum pencil
         (any ``n_u``) or the loop transfer function (``n_u = 1``; falls back
         to the pencil when the crossing polynomial vanishes identically).
+        Discrete time: ``"pencil"`` only.
 
     Returns
     -------
@@ -566,16 +647,24 @@ def mode_coupling_set(A, B, K, lam, *, tol=None, imag_tol=None, method="pencil")
     lambda = 1 (x1): (0.666667, 1) U (2, inf)
     >>> print(mode_coupling_set(A, B, K, 2.0, method="frequency").set)
     (0.333333, 0.5) U (1, inf)
+
+    Discrete time: the scalar agent ``x(k+1) = 2 x(k) + u(k)`` with ``K = 1``
+    has the mode ``2 - delta``, Schur exactly for ``delta`` in ``(1, 3)``:
+
+    >>> print(mode_coupling_set([[2.0]], [[1.0]], [[1.0]], 1.0, dt=1).set)
+    (1, 3)
     """
+    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     lam = _check_eigenvalue(lam)
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
     imag_tol = check_tol(imag_tol, "imag_tol", _core.IMAG_RTOL)
-    _check_method(method, B)
+    discrete = is_discrete(dt)
+    _check_method(method, B, discrete)
     if lam.imag < 0:
         lam = lam.conjugate()
     return _mode_set(A, B, K, B @ K, lam, 1, tol=tol, imag_tol=imag_tol,
-                     method=method)
+                     method=method, discrete=discrete)
 
 
 # ---------------------------------------------------------------------------
@@ -638,6 +727,7 @@ class AdmissibleSet:
     paper_bound_valid: bool
     exact_bound: float
     conservatism: float
+    dt: object = 0
 
     @property
     def intervals(self):
@@ -661,6 +751,13 @@ class AdmissibleSet:
     def conservatism_note(self):
         """The comparison with the paper's bound in words."""
         b = self.paper_bound
+        if is_discrete(self.dt):
+            if self.set.is_empty:
+                return "no delta > 0 works"
+            hi = self.set.supremum
+            return (f"discrete time: bounded, delta < {_fmt(hi)}; the paper's "
+                    "bounds (17)/(23) are continuous-time (see coupling_bounds(..., "
+                    "dt=) for the discrete disc bound)")
         if self.set.is_empty:
             return ("no delta > 0 works"
                     + ("" if math.isinf(b) else f"; the paper's bound {_fmt(b)} "
@@ -679,9 +776,12 @@ class AdmissibleSet:
     def __str__(self):
         name = {"group": "group consensus, sigma(L-hat)",
                 "pattern": "Theorem 3 pattern, sigma(L) minus 0"}[self.kind]
-        lines = [f"{name}: {self.set}",
-                 f"  paper bound: delta >= {_fmt(self.paper_bound)}  "
-                 f"({self.conservatism_note})"]
+        if is_discrete(self.dt):
+            lines = [f"{name}: {self.set}", f"  ({self.conservatism_note})"]
+        else:
+            lines = [f"{name}: {self.set}",
+                     f"  paper bound: delta >= {_fmt(self.paper_bound)}  "
+                     f"({self.conservatism_note})"]
         for d, lam in self.boundaries:
             lines.append(f"  boundary {_fmt(d)} set by lambda = {_fmt_complex(lam)}")
         return "\n".join(lines)
@@ -700,7 +800,8 @@ class AdmissibleSet:
                 "conservatism": (None if math.isnan(self.conservatism)
                                  else (float(self.conservatism)
                                        if math.isfinite(self.conservatism) else "inf")),
-                "conservatism_note": self.conservatism_note}
+                "conservatism_note": self.conservatism_note,
+                "dt": self.dt if self.dt is True else float(self.dt)}
 
 
 @dataclass(frozen=True)
@@ -721,6 +822,9 @@ class AdmissibleCoupling:
         Candidate source used (``"pencil"`` or ``"frequency"``).
     tol, cluster_tol, imag_tol : float
         Tolerances used (``cluster_tol`` None for the default rule).
+    dt : 0, True or float
+        Sampling time (0: continuous time, Hurwitz modes; otherwise
+        discrete time, Schur modes).
     """
 
     group: AdmissibleSet
@@ -729,6 +833,7 @@ class AdmissibleCoupling:
     tol: float
     cluster_tol: object
     imag_tol: float
+    dt: object = 0
 
     @property
     def intervals(self):
@@ -749,14 +854,16 @@ class AdmissibleCoupling:
         return delta in self.group
 
     def __str__(self):
-        return ("Exact admissible coupling strengths (A - delta*lambda*BK Hurwitz)\n"
+        what = (f"Schur, dt = {self.dt}" if is_discrete(self.dt) else "Hurwitz")
+        return (f"Exact admissible coupling strengths (A - delta*lambda*BK {what})\n"
                 f"{self.group}\n{self.pattern}")
 
     def to_dict(self):
         """Plain JSON-safe data."""
         return {"group": self.group.to_dict(), "pattern": self.pattern.to_dict(),
                 "method": self.method, "tol": self.tol,
-                "cluster_tol": self.cluster_tol, "imag_tol": self.imag_tol}
+                "cluster_tol": self.cluster_tol, "imag_tol": self.imag_tol,
+                "dt": self.dt if self.dt is True else float(self.dt)}
 
     def plot(self, ax=None, **kwargs):
         """Draw both sets on a delta axis with the paper's bounds.
@@ -768,11 +875,9 @@ class AdmissibleCoupling:
         return plot_admissible_coupling(self, ax=ax, **kwargs)
 
 
-def _network_set(kind, A, B, K, BK, modes, mults, paper_bound, *, tol, imag_tol,
-                 method):
-    results = [_mode_set(A, B, K, BK, lam, m, tol=tol, imag_tol=imag_tol,
-                         method=method)
-               for lam, m in zip(modes, mults)]
+def _network_set(kind, results, paper_bound, dt=0):
+    """Intersect per-mode sets; compare with the paper's bound (continuous
+    time only: (17) and (23) are not discrete-time results)."""
     total = CouplingIntervals(((0.0, math.inf),))
     for r in results:
         total = total.intersection(r.set)
@@ -781,6 +886,9 @@ def _network_set(kind, A, B, K, BK, modes, mults, paper_bound, *, tol, imag_tol,
         lam = next((r.eigenvalue for r in results
                     if any(abs(c - e) <= 1e-12 * e for c in r.crossings)), complex("nan"))
         bounds.append((e, lam))
+    if is_discrete(dt):
+        return AdmissibleSet(kind, total, tuple(results), tuple(bounds), math.nan,
+                             False, math.nan, math.nan, dt)
     b = paper_bound
     last = total.intervals[-1] if total.intervals else None
     valid = (math.isinf(b) or
@@ -800,8 +908,104 @@ def _network_set(kind, A, B, K, BK, modes, mults, paper_bound, *, tol, imag_tol,
                          bool(valid), float(exact), float(cons))
 
 
-def admissible_coupling(A, B, K, net, *, tol=None, cluster_tol=None, imag_tol=None,
-                        method="pencil"):
+# ---------------------------------------------------------------------------
+# the spectra, block by block (issue 11): once per network
+# ---------------------------------------------------------------------------
+
+_memo = _core.NetworkMemo()
+
+#: Measured cost model of :func:`admissible_coupling` (seconds), for the
+#: time estimate of its progress bar and of its size error: a dense
+#: eigendecomposition with left and right vectors of an ``s x s`` block
+#: costs about ``EIG_SECONDS_PER_CUBE * s^3``; one mode about
+#: ``MODE_SECONDS * (1 + (2 n^2 / 8)^3 / 20)`` (a QZ of the ``2 n^2``
+#: pencil, plus a few eigendecompositions of ``n x n`` matrices).
+EIG_SECONDS_PER_CUBE = 1.5e-8
+MODE_SECONDS = 1.5e-3
+
+
+def _estimate_seconds(sizes, n_modes, n):
+    sizes = np.asarray(sizes, dtype=float)
+    eig = EIG_SECONDS_PER_CUBE * float(np.sum(sizes[sizes > 1] ** 3))
+    return eig + n_modes * MODE_SECONDS * (1.0 + (2.0 * n * n / 8.0) ** 3 / 20.0)
+
+
+def _block_spectrum(net, which):
+    """``spectrum_with_condition`` of L-hat or L_G computed on the diagonal
+    blocks of its strong-component (block-triangular) form -- the blocks of
+    :mod:`gcons_control.graph.spectral`, whose union of spectra is the
+    spectrum -- with each block's condition numbers
+    (:func:`gcons_control._core.eigenvalue_condition`) and the Lemma-1 zero
+    counts per group of blocks
+    (:func:`gcons_control._core.deflate_zeros_grouped`).  Kept per network.
+    """
+    def compute():
+        b = _spectral._blocks(net, which)
+        M = b.matrix.tocsr()
+        order = np.argsort(b.block, kind="stable")
+        bounds = np.r_[0, np.cumsum(b.sizes)]
+        ev = np.zeros(order.size, dtype=complex)
+        cond = np.ones(order.size)
+        owner = np.empty(order.size, dtype=np.intp)
+        diag = M.diagonal()
+        for k in range(b.sizes.size):
+            lo, hi = bounds[k], bounds[k + 1]
+            idx = order[lo:hi]
+            owner[lo:hi] = k
+            if hi - lo == 1:
+                ev[lo] = diag[idx[0]]
+                continue
+            sub = M[idx][:, idx].toarray()
+            ev[lo:hi], cond[lo:hi] = _core.eigenvalue_condition(sub)
+        zero = np.zeros(ev.size, dtype=bool)
+        if ev.size:
+            zero = _core.deflate_zeros_grouped(ev, b.group[owner], b.zeros)
+            ev = np.where(zero, 0.0, ev)
+        norm = float(sp_norm(M)) if M.nnz else 0.0
+        for a in (ev, cond, zero):
+            a.setflags(write=False)
+        return ev, cond, zero, norm
+    return _memo.get(net, ("block_spectrum", which), compute)
+
+
+def sp_norm(M):
+    """Frobenius norm of a sparse matrix."""
+    return math.sqrt(float(np.sum(np.abs(M.data) ** 2)))
+
+
+def _check_size(net, n, dense_limit):
+    """The stated size limit of the group part: the largest strong-component
+    block of L-hat (default ``dense_limit = 3000`` rows, as every dense
+    route of the package)."""
+    b = _spectral._blocks(net, "reduced")
+    limit = _core.DENSE_LIMIT if dense_limit is None else int(dense_limit)
+    big = int(b.sizes.max()) if b.sizes.size else 0
+    if big > limit:
+        est = _estimate_seconds(b.sizes, int(b.sizes.sum()), n)
+        raise DenseTooLargeError(
+            f"admissible_coupling needs sigma(L-hat) in full: its largest "
+            f"strong-component block has {big} rows (L-hat: "
+            f"{int(b.sizes.sum())} rows in {b.sizes.size} blocks), above "
+            f"dense_limit={limit}; the dense eigendecomposition and the "
+            f"{int(b.sizes.sum())} per-mode sets would take about "
+            f"{_fmt_seconds(est)} and {big * big * 16 / 2**30:.2g} GiB. "
+            "Alternatives: coupling_bounds(net) (the sufficient bounds (17) and "
+            "(23); with dt= the discrete disc bound), and modal_stability(A, B, "
+            "K, net, delta) at the deltas you consider (sparse, exact per "
+            "delta); or pass a larger dense_limit")
+
+
+def _fmt_seconds(t):
+    if t < 120:
+        return f"{t:.0f} s"
+    if t < 7200:
+        return f"{t / 60:.0f} min"
+    return f"{t / 3600:.1f} h"
+
+
+def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
+                        imag_tol=None, method="pencil", dense_limit=None,
+                        progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
 
     The paper's bounds (17) and (23) are sufficient; the conditions behind
@@ -822,13 +1026,49 @@ def admissible_coupling(A, B, K, net, *, tol=None, cluster_tol=None, imag_tol=No
     eigenvalues of the Kronecker-sum pencil, each interval between them is
     classified by one Hurwitz test.
 
+    **Discrete time** (``dt``, or a discrete `control.StateSpace` agent):
+    the agents are ``x_l(k+1) = A x_l(k) + B u_l(k)`` with the same coupling
+    ``u_l(k) = delta K sum_k w_lk (x_k(k) - x_l(k))``, so the closed loop is
+    ``x(k+1) = (I (x) A - delta L (x) BK) x(k)``, and the error system (9)
+    is ``e(k+1) = (I (x) A - delta L-hat (x) BK) e(k)``.  The argument of
+    Theorem 1 goes through with the unit circle in place of the imaginary
+    axis: Lemma 2's similarity makes ``L-hat`` (hence ``I (x) A - delta
+    L-hat (x) BK``) block triangular by a Schur form ``U^H L-hat U``, whose
+    diagonal blocks are ``A - delta lambda BK``; so group consensus holds
+    for every ``x(0)`` iff ``A - delta lambda BK`` is **Schur** for every
+    ``lambda`` in ``sigma(L-hat)``, and the final states are Theorem 3's
+    (``x(k) - (Pi_0 (x) A^k) x(0) -> 0``) iff the same holds for every
+    nonzero ``lambda`` of ``L``.  The sets are found with the Stein pencil
+    of :func:`mode_coupling_set` and are bounded in general; the paper's
+    bounds (17), (23) do not apply (``paper_bound`` is nan; the discrete
+    sufficient interval is :func:`coupling_bounds` with ``dt``).
+
+    **At scale** (issue 11): the pattern part needs only ``sigma(L_G)``
+    (``N x N``) on top of the group part (the nonzero spectrum of ``L`` is
+    ``sigma(L_G) U sigma(L-hat)`` minus the zeros, Lemma 2, so the pattern
+    set is the group set intersected with the ``L_G`` modes' sets, none
+    computed twice).  ``sigma(L-hat)`` is computed once per network and
+    kept (weakly, with the network): block by block over the strong
+    components of ``L-hat``'s pattern, the block-triangular form of
+    :mod:`gcons_control.graph.spectral` (its spectrum is the union of the
+    diagonal blocks' spectra), each block with its eigenvalue condition
+    numbers.  A progress bar with the time left runs over the modes.  Above
+    ``dense_limit`` rows in one block a :class:`DenseTooLargeError` names
+    the size, the time estimate and the alternatives.
+
     Parameters
     ----------
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
         Any ``K``; the paper's bounds are guarantees only for ``K = B^T P``.
+        ``A`` may be a `control.StateSpace` agent (then ``B`` is None and
+        its ``dt`` is used).
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning: 0 (default) for
+        continuous time (Hurwitz modes), ``True`` or a period for discrete
+        time (Schur modes).
     tol : float, optional
         Hurwitz margin ``max Re < -tol * ||M||_2`` relative to each mode
         matrix (default ``gcons_control._core.HURWITZ_RTOL = 1e-12``).
@@ -841,7 +1081,14 @@ def admissible_coupling(A, B, K, net, *, tol=None, cluster_tol=None, imag_tol=No
     imag_tol : float, optional
         Realness filter of the candidates (default 1e-6).
     method : {"pencil", "frequency"}
-        Candidate source (see :func:`mode_coupling_set`).
+        Candidate source (see :func:`mode_coupling_set`; discrete time:
+        ``"pencil"`` only).
+    dense_limit : int, optional
+        Largest strong-component block of ``L-hat`` (or ``L_G``) whose
+        eigenvalues are computed densely (default 3000).
+    progress : bool, optional
+        Show a progress bar over the modes (default True; it appears only
+        for work longer than a few seconds).
 
     Returns
     -------
@@ -856,17 +1103,24 @@ def admissible_coupling(A, B, K, net, *, tol=None, cluster_tol=None, imag_tol=No
         If ``A``, ``B`` or ``K`` has an incompatible shape (named).
     NotEquitableError
         If the clustering violates Assumption 1.
+    DenseTooLargeError
+        If a strong-component block of ``L-hat`` or ``L_G`` has more than
+        ``dense_limit`` rows; the message gives the size, the estimated
+        time and the alternatives (:func:`coupling_bounds`,
+        :func:`~gcons_control.protocol.modal.modal_stability`).
     TypeError, ValueError
-        For a non-network ``net``, bad tolerances or ``method``.
+        For a non-network ``net``, bad tolerances, ``method`` or ``dt``.
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (the case the paper excludes).
+        If ``A`` is Hurwitz (Schur in discrete time), the case the paper
+        excludes.
 
     See Also
     --------
-    mode_coupling_set, consensus_region, gcons_control.protocol.pattern.asymptotic_pattern
+    mode_coupling_set, consensus_region, gcons_control.protocol.pattern.asymptotic_pattern,
+    gcons_control.protocol.design.coupling_bounds
 
     References
     ----------
@@ -876,6 +1130,10 @@ def admissible_coupling(A, B, K, net, *, tol=None, cluster_tol=None, imag_tol=No
     Li, Duan, Chen & Huang, "Consensus of multiagent systems and
     synchronization of complex networks: a unified viewpoint", IEEE TCAS-I
     57(1):213-224, 2010.
+
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013 (discrete time).
 
     Examples
     --------
@@ -902,27 +1160,59 @@ def admissible_coupling(A, B, K, net, *, tol=None, cluster_tol=None, imag_tol=No
     (0, 0.947911)
     >>> res.group.paper_bound_valid
     False
+
+    The oscillator sampled with a zero-order hold at ``h = 0.5`` and its
+    discrete Riccati gain: the set is bounded, and the paper's
+    ``delta = 2.5`` is outside it:
+
+    >>> from gcons_control import consensus_gain
+    >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
+    >>> Kd, _ = consensus_gain(agent)
+    >>> res = admissible_coupling(agent, None, Kd, paper_network())
+    >>> print(res.group.set, "|", res.pattern.set)
+    (0, 1.82872) | (0, 1.82872)
+    >>> 2.5 in res, 0.4587 in res
+    (False, True)
     """
+    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     check_network(net)
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
     cluster_tol = check_tol(cluster_tol, "cluster_tol", None)
     imag_tol = check_tol(imag_tol, "imag_tol", _core.IMAG_RTOL)
-    _check_method(method, B)
-    warn_if_hurwitz(A, tol)
-    red = spectrum_with_condition(net, "reduced")
-    quo = spectrum_with_condition(net, "quotient")
+    progress = check_progress(progress)
+    discrete = is_discrete(dt)
+    _check_method(method, B, discrete)
+    warn_if_stable(A, dt, tol)
+    n = A.shape[0]
+    net.check_equitable()
+    _check_size(net, n, dense_limit)
+    _spectral._guard(_spectral._blocks(net, "quotient"), "admissible_coupling: sigma(L_G)",
+                     "coupling_bounds(net)", dense_limit)
     BK = B @ K
+    g_bound, p_bound, _, _ = (paper_bounds(net) if not discrete
+                              else (math.nan, math.nan, None, None))
+    red = _block_spectrum(net, "reduced")
+    quo = _block_spectrum(net, "quotient")
     g_modes, g_mult = distinct_modes([red], cluster_tol=cluster_tol)
-    p_modes, p_mult = distinct_modes([quo, red], cluster_tol=cluster_tol,
-                                     keep_zero=False)
-    g_bound, p_bound, _, _ = paper_bounds(net)
-    if not p_modes:
+    q_modes, q_mult = distinct_modes([quo], cluster_tol=cluster_tol, keep_zero=False)
+    if not discrete and not (q_modes or any(m != 0 for m in g_modes)):
         p_bound = 0.0
-    common = dict(tol=tol, imag_tol=imag_tol, method=method)
-    group = _network_set("group", A, B, K, BK, g_modes, g_mult, g_bound, **common)
-    pattern = _network_set("pattern", A, B, K, BK, p_modes, p_mult, p_bound, **common)
-    return AdmissibleCoupling(group, pattern, method, tol, cluster_tol, imag_tol)
+    common = dict(tol=tol, imag_tol=imag_tol, method=method, discrete=discrete)
+    todo = list(zip(g_modes, g_mult)) + list(zip(q_modes, q_mult))
+    est = _estimate_seconds([], len(todo), n)
+    results = []
+    with progress_bar(len(todo), desc=f"admissible_coupling: {len(todo)} modes "
+                      f"(about {_fmt_seconds(est)})", unit="mode",
+                      enabled=progress) as bar:
+        for lam, m in todo:
+            results.append(_mode_set(A, B, K, BK, lam, m, **common))
+            bar.update(1)
+    g_res = results[:len(g_modes)]
+    p_res = [r for r in g_res if r.eigenvalue != 0] + results[len(g_modes):]
+    group = _network_set("group", g_res, g_bound, dt)
+    pattern = _network_set("pattern", p_res, p_bound, dt)
+    return AdmissibleCoupling(group, pattern, method, tol, cluster_tol, imag_tol, dt)
 
 
 # ---------------------------------------------------------------------------
