@@ -21,7 +21,7 @@ Directed Graphs".
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +31,7 @@ from .. import _core
 from .._validation import (
     as_matrix,
     check_agent,
+    check_dt,
     check_network,
     check_tol,
     is_discrete,
@@ -38,6 +39,7 @@ from .._validation import (
     warn_if_stable,
 )
 from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
+from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
 from ._common import (
     check_choice,
     json_complex,
@@ -413,6 +415,26 @@ class CouplingBounds:
     method : str
         The method the graph layer's spectral functions used (``"dense"``
         or ``"sparse"``).
+    dt : 0, True or float
+        Sampling time: 0 for the paper's continuous-time bounds; otherwise
+        the discrete-time analog below was computed and ``group``,
+        ``pattern`` are nan (there is no lower bound in discrete time: the
+        admissible couplings are bounded).
+    radius : float
+        Discrete time: the radius ``r = 1 / sqrt(sigma_max(Q^{-1/2} A^T P B
+        (B^T P B + R)^{-1} B^T P A Q^{-1/2}))`` of Hengster-Movric et al.
+        (2013); nan in continuous time.
+    group_interval : CouplingIntervals or None
+        Discrete time: ``{delta > 0 : |1 - delta lambda| < r for every
+        lambda in sigma(L-hat)}``, an open interval or empty; any
+        ``delta`` in it gives group consensus with the discrete Riccati gain.
+    pattern_interval : CouplingIntervals or None
+        Discrete time: the same over every nonzero eigenvalue of ``L``
+        (``sigma(L-hat)`` and the nonzero ``sigma(L_G)``): the final states
+        of Theorem 3 (often empty when ``L_G`` has a small eigenvalue).
+    gain : ndarray or None
+        Discrete time: the gain ``K = (R + B^T P B)^{-1} B^T P A`` the
+        intervals are for (from :func:`consensus_gain`).
     """
 
     group: float
@@ -422,8 +444,21 @@ class CouplingBounds:
     min_re_reduced_eigenvalue: complex
     lambda_underline_eigenvalue: complex
     method: str = "auto"
+    dt: object = 0
+    radius: float = math.nan
+    group_interval: object = None
+    pattern_interval: object = None
+    gain: object = field(default=None, compare=False, repr=False)
 
     def __str__(self):
+        if self.dt:
+            out = [f"Discrete-time coupling intervals (Hengster-Movric et al. 2013), "
+                   f"dt = {self.dt}",
+                   f"disc radius r = {self.radius:.6g}: delta works if "
+                   "|1 - delta*lambda| < r for every lambda",
+                   f"group consensus, sigma(L-hat):        {self.group_interval}",
+                   f"final-state pattern, sigma(L) minus 0: {self.pattern_interval}"]
+            return "\n".join(out)
         rows = [
             ("group consensus, eq. (17)", "min Re lambda(L-hat)",
              self.min_re_reduced, self.group),
@@ -439,9 +474,16 @@ class CouplingBounds:
     def to_dict(self):
         """JSON-safe plain data (complex numbers as ``[re, im]``, infinite
         values as ``None``)."""
-        return {
-            "group": float(self.group),
-            "pattern": float(self.pattern),
+        disc = {}
+        if self.dt:
+            disc = {"dt": self.dt if self.dt is True else float(self.dt),
+                    "radius": json_float(self.radius),
+                    "group_interval": self.group_interval.to_dict(),
+                    "pattern_interval": self.pattern_interval.to_dict(),
+                    "gain": np.asarray(self.gain).tolist()}
+        return disc | {
+            "group": json_float(self.group),
+            "pattern": json_float(self.pattern),
             "min_re_reduced": json_float(self.min_re_reduced),
             "lambda_underline": json_float(self.lambda_underline),
             "min_re_reduced_eigenvalue": (
@@ -454,8 +496,9 @@ class CouplingBounds:
         }
 
 
-def coupling_bounds(net, *, method="auto", dense_limit=None):
-    """Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
+def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="auto",
+                    dense_limit=None, pbh_tol=None, weight_tol=None):
+    r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
     ``1 / (2 x)`` by :func:`gcons_control._core.coupling_bound` for ``x =
     min Re lambda(L-hat)`` and ``x = lambda_underline``.  The zero
@@ -463,15 +506,53 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
     size, Lemma 1), never by a threshold, so the bounds scale exactly as
     ``1 / c`` when every weight is scaled by ``c``.
 
+    **Discrete time** (``dt`` positive or ``True``, or ``A`` a discrete
+    `control.StateSpace` agent): the continuous bounds have no analog (the
+    admissible set is bounded), and the published sufficient condition of
+    Hengster-Movric, You, Lewis & Xie (2013) is used instead.  With the
+    discrete Riccati gain ``K = (R + B^T P B)^{-1} B^T P A`` of
+    :func:`consensus_gain` (same ``Q``, ``R``), ``A - sigma B K`` is Schur
+    for every complex ``sigma`` with ``|1 - sigma| < r``,
+
+    .. math::
+        r = 1 / \sqrt{\sigma_{max}(Q^{-1/2} A^T P B (B^T P B + R)^{-1}
+        B^T P A Q^{-1/2})}
+
+    (with the Riccati equation, ``(A - sigma BK)^H P (A - sigma BK) - P
+    <= -Q + |1 - sigma|^2 K^T (B^T P B + R) K``).  Hence group consensus
+    holds for every ``delta`` with ``|1 - delta lambda| < r`` for all
+    ``lambda`` in ``sigma(L-hat)``, and the final states of Theorem 3 for
+    all nonzero ``lambda`` of ``L``.  For each ``lambda``
+    ``|1 - delta lambda|^2 < r^2`` is the quadratic inequality
+    ``|lambda|^2 delta^2 - 2 Re(lambda) delta + 1 - r^2 < 0``: an open
+    interval of ``delta`` (empty when its discriminant is not positive);
+    the intervals are intersected over the spectrum and may be empty (then
+    ``group_interval`` or ``pattern_interval`` prints ``empty``).  These
+    need the whole spectra (block by block, :mod:`gcons_control.graph.spectral`),
+    so ``method="sparse"`` is refused in discrete time.  The intervals lie
+    inside the exact sets of
+    :func:`~gcons_control.protocol.admissible.admissible_coupling` (tested).
+
     Parameters
     ----------
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
+    A, B : array_like or control.StateSpace, optional
+        The agent model, needed in discrete time only (``B`` None when
+        ``A`` is a `control.StateSpace`, whose ``dt`` is then used).
+    Q, R : array_like, optional
+        Riccati weights of the discrete gain (default identities), as in
+        :func:`consensus_gain`.
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning (default 0:
+        continuous time, the paper's bounds).
     method : {"auto", "dense", "sparse"}, optional
         Passed to the graph layer's ``min_re_reduced_eigenvalue`` and
         ``lambda_underline`` (dense LAPACK, or ARPACK for large networks).
     dense_limit : int, optional
         The dense-size guard of those functions.
+    pbh_tol, weight_tol : float, optional
+        Passed to :func:`consensus_gain` (discrete time).
 
     Returns
     -------
@@ -479,7 +560,9 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
         ``.group = 1 / (2 min Re lambda(L-hat))`` and
         ``.pattern = 1 / (2 lambda_underline)`` with the eigenvalues that
         set them.  The bounds hold for the gain of :func:`consensus_gain`
-        (any ``Q > 0``, ``R > 0``).
+        (any ``Q > 0``, ``R > 0``).  In discrete time ``.group_interval``,
+        ``.pattern_interval``, ``.radius`` and ``.gain`` hold the
+        discrete analog (``.group``, ``.pattern`` are nan).
 
     Raises
     ------
@@ -489,6 +572,9 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
         If the network is not group consensusable (Theorems 1-2, decided
         by the forest sizes): ``L-hat`` has a zero eigenvalue and no
         coupling strength works, so no bound exists.
+    ParameterError
+        In discrete time without ``A``, ``B``, or with ``method="sparse"``;
+        the errors of :func:`consensus_gain`.
 
     See Also
     --------
@@ -501,6 +587,11 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
     Nonnegative Directed Graphs", eqs. (17), (23); Theorems 1 and 3.
     For the 10-agent example of Section IV-B: ``min Re lambda(L-hat) = 1.09``,
     ``lambda_underline = 0.2``, bounds 0.4587 and 2.5.
+
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013 (the discrete-time condition
+    ``|1 - delta lambda| < r``).
 
     Examples
     --------
@@ -516,12 +607,54 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
     >>> b = coupling_bounds(ClusteredNetwork(W, [(0, 1), (2, 3)]))
     >>> round(b.group, 4), round(b.pattern, 4)
     (0.5, 1.0)
+
+    The paper's example with the oscillator sampled at ``h = 0.5``
+    (``r = 1 / sqrt(2)``; the exact group set is ``(0, 1.8287)``):
+
+    >>> import control
+    >>> from gcons_control import harmonic_oscillator, paper_network
+    >>> agent = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
+    >>> bd = coupling_bounds(paper_network(), agent)
+    >>> round(bd.radius, 6), str(bd.group_interval), str(bd.pattern_interval)
+    (0.707107, '(0.268685, 0.809093)', 'empty')
     """
     check_network(net)
     check_choice(method, "method", ("auto", "dense", "sparse"))
+    discrete = False
+    if A is not None:
+        A, B, dt = check_agent(A, B, dt)
+        discrete = is_discrete(dt)
+    else:
+        dt = check_dt(dt)
+        discrete = is_discrete(dt)
+        if discrete:
+            raise ParameterError(
+                "coupling_bounds with a discrete dt needs the agent model A, B (or "
+                "a discrete control.StateSpace as A): the discrete bound depends on "
+                "the Riccati solution")
+    if discrete and method == "sparse":
+        raise ParameterError(
+            "method='sparse' is not available in discrete time: the discrete bound "
+            "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
+    if discrete:
+        K, P = consensus_gain(A, B, Q, R, dt=dt, pbh_tol=pbh_tol,
+                              weight_tol=weight_tol)
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
     group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit)
+    extra = {}
+    if discrete:
+        n, m = B.shape
+        Qm = np.eye(n) if Q is None else _check_weight(Q, n, "Q", DEFAULT_WEIGHT_RTOL)
+        Rm = np.eye(m) if R is None else _check_weight(R, m, "R", DEFAULT_WEIGHT_RTOL)
+        radius = _disc_radius(A, B, Qm, Rm, P)
+        lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)
+        lam_quo = quotient_eigenvalues(net, nonzero=True, dense_limit=dense_limit)
+        g_iv = _disc_interval(lam_red, radius)
+        p_iv = g_iv.intersection(_disc_interval(lam_quo, radius))
+        group = pattern = math.nan
+        extra = dict(dt=dt, radius=radius, group_interval=g_iv, pattern_interval=p_iv,
+                     gain=K)
     return CouplingBounds(
         group=group,
         pattern=pattern,
@@ -530,4 +663,46 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
         min_re_reduced_eigenvalue=complex(red.eigenvalue),
         lambda_underline_eigenvalue=complex(low.eigenvalue),
         method=str(red.method),
+        **extra,
     )
+
+
+def _disc_radius(A, B, Q, R, P):
+    """``1 / sqrt(sigma_max(Q^{-1/2} A^T P B (B^T P B + R)^{-1} B^T P A Q^{-1/2}))``
+    (Hengster-Movric et al. 2013); ``inf`` when that matrix is 0."""
+    w, V = np.linalg.eigh(Q)
+    Qih = (V / np.sqrt(w)) @ V.T
+    BtPA = B.T @ P @ A
+    H = Qih @ BtPA.T @ np.linalg.solve(B.T @ P @ B + R, BtPA) @ Qih
+    smax = float(np.linalg.eigvalsh(0.5 * (H + H.T))[-1])
+    return 1.0 / math.sqrt(smax) if smax > 0 else math.inf
+
+
+def _disc_interval(lams, r):
+    """``{delta > 0 : |1 - delta lambda| < r for every lambda}`` as
+    :class:`~gcons_control.protocol.admissible.CouplingIntervals`.
+
+    Per ``lambda``: the roots of ``|lambda|^2 d^2 - 2 Re(lambda) d + 1 -
+    r^2``, the smaller from the product of the roots (no cancellation), so
+    scaling every ``lambda`` by ``c`` scales the ends by ``1 / c`` exactly
+    up to rounding.
+    """
+    from .admissible import CouplingIntervals
+
+    lams = np.asarray(lams, dtype=complex).ravel()
+    if lams.size == 0:
+        return CouplingIntervals(((0.0, math.inf),))
+    if math.isinf(r):
+        return CouplingIntervals(((0.0, math.inf),))
+    a = np.abs(lams) ** 2
+    b = lams.real
+    c = 1.0 - r * r
+    disc = b * b - a * c
+    if np.any(a == 0) or np.any(disc <= 0) or (np.any(b <= 0) and c >= 0):
+        return CouplingIntervals(())
+    hi = (b + np.sqrt(disc)) / a
+    if np.any(hi <= 0):
+        return CouplingIntervals(())
+    lo = np.maximum(c / (a * hi), 0.0)
+    lo_all, hi_all = float(lo.max()), float(hi.min())
+    return CouplingIntervals(((lo_all, hi_all),) if lo_all < hi_all else ())
