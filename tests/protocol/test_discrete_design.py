@@ -161,3 +161,253 @@ def test_gain_is_unchanged_by_weight_scale():
     K2, P2 = consensus_gain(Ad, Bd, Q=1e6 * np.eye(2), R=[[1e6]], dt=0.3)
     np.testing.assert_allclose(K2, K1, rtol=1e-9)
     np.testing.assert_allclose(P2, 1e6 * P1, rtol=1e-9)
+
+
+# ---------------------------------------------------------------------------
+# brute-force oracles (plain numpy, independent of the package's spectra)
+# ---------------------------------------------------------------------------
+
+import math  # noqa: E402
+
+from gcons_control import ClusteredNetwork, paper_network  # noqa: E402
+from gcons_control.protocol.admissible import (  # noqa: E402
+    admissible_coupling,
+    mode_coupling_set,
+)
+from gcons_control.protocol.design import coupling_bounds  # noqa: E402
+from gcons_control.exceptions import DenseTooLargeError, NotConsensusableError  # noqa: E402
+
+from conftest import (  # noqa: E402
+    paper_adjacency,
+    PAPER_CLUSTERS,
+    random_consensusable_network,
+    ref_forest_size,
+    ref_laplacian,
+    ref_reduced_laplacian,
+)
+
+
+def _radii(Ms):
+    return np.abs(np.linalg.eigvals(Ms)).max(axis=-1)
+
+
+def group_radius(A, BK, W, clusters, deltas):
+    """Spectral radius of the full discrete error system
+    I (x) A - delta L-hat (x) BK (L-hat from the paper's formulas)."""
+    Lh = ref_reduced_laplacian(W, [list(c) for c in clusters])
+    big = np.kron(np.eye(Lh.shape[0]), A)[None] - \
+        np.asarray(deltas)[:, None, None] * np.kron(Lh, BK)[None]
+    return _radii(big)
+
+
+def pattern_radius(A, BK, W, deltas):
+    """Spectral radius of I (x) A - delta L (x) BK - Pi_0 (x) A, Pi_0 the
+    spectral projector of L at 0 (numpy eig, f eigenvalues nearest 0 with
+    f the forest size by networkx): its eigenvalues are 0 on the zero modes
+    and those of A - delta lambda BK for the nonzero lambda."""
+    L = ref_laplacian(W)
+    w, V = np.linalg.eig(L)
+    f = ref_forest_size(W)
+    z = np.argsort(np.abs(w))[:f]
+    Pi = (V[:, z] @ np.linalg.inv(V)[z, :]).real
+    base = np.kron(np.eye(L.shape[0]), A) - np.kron(Pi, A)
+    big = base[None] - np.asarray(deltas)[:, None, None] * np.kron(L, BK)[None]
+    return _radii(big)
+
+
+def bisect_edge(f, lo, hi, iters=60):
+    """The point in (lo, hi) where f(d) = rho - 1 changes sign."""
+    flo = f(lo) < 1
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        if (f(mid) < 1) == flo:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def brute_intervals(rho_of, dmax, n=3000):
+    """Intervals of {d in (0, dmax) : rho(d) < 1} from a dense grid, the
+    edges refined by bisection of the spectral radius."""
+    d = np.linspace(dmax / n, dmax, n)
+    r = rho_of(d)
+    s = r < 1
+    edges = []
+    for i in np.flatnonzero(np.diff(s.astype(int))):
+        edges.append(bisect_edge(lambda x: rho_of(np.array([x]))[0], d[i], d[i + 1]))
+    out, start = [], (0.0 if s[0] else None)
+    for e in edges:
+        if start is None:
+            start = e
+        else:
+            out.append((start, e))
+            start = None
+    if start is not None:
+        out.append((start, math.inf))
+    return out
+
+
+def assert_same_intervals(got, want, rtol=1e-6):
+    got = [tuple(iv) for iv in got]
+    assert len(got) == len(want), (got, want)
+    for (a, b), (c, d) in zip(got, want):
+        assert a == pytest.approx(c, rel=rtol, abs=rtol * max(d if np.isfinite(d) else 1, 1e-300))
+        if math.isinf(d):
+            assert math.isinf(b) or b > 1e3 * c
+        else:
+            assert b == pytest.approx(d, rel=rtol)
+
+
+def sampled_agent(h):
+    Ad, Bd = sampled_oscillator(h)
+    K, _ = consensus_gain(Ad, Bd, dt=h)
+    return Ad, Bd, K
+
+
+# ---------------------------------------------------------------------------
+# the sampled paper example: the printed reference numbers
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("h,sup", [(0.05, 14.39226), (0.1, 7.387540), (0.5, 1.828722)])
+def test_sampled_paper_example_reference_intervals(h, sup):
+    agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), h)
+    K, _ = consensus_gain(agent)
+    res = admissible_coupling(agent, None, K, paper_network())
+    for part in (res.group, res.pattern):
+        assert len(part.intervals) == 1
+        lo, hi = part.intervals[0]
+        assert lo == 0.0
+        assert hi == pytest.approx(sup, rel=1e-5)
+        assert math.isnan(part.paper_bound) and not part.paper_bound_valid
+    assert 0.4587 in res
+    assert res.dt == h and "Schur" in str(res)
+    assert "bounded" in res.group.conservatism_note
+    # the brute force agrees to bisection accuracy
+    W = paper_adjacency()
+    BK = agent.B @ K
+    rho = lambda d: group_radius(agent.A, BK, W, PAPER_CLUSTERS, d)  # noqa: E731
+    want = brute_intervals(rho, 1.5 * sup, n=600)
+    assert_same_intervals(res.group.intervals, want, rtol=1e-8)
+
+
+def test_paper_delta_2_5_fails_for_long_sampling_periods():
+    W = paper_adjacency()
+    Ad, Bd, K = sampled_agent(0.5)
+    r = group_radius(Ad, Bd @ K, W, PAPER_CLUSTERS, [2.5])[0]
+    assert r == pytest.approx(1.724, abs=1e-3)
+    assert 2.5 not in admissible_coupling(Ad, Bd, K, paper_network(), dt=0.5)
+    for h, ok in [(0.3345, True), (0.3347, False)]:        # threshold h = 0.33460
+        Ad, Bd, K = sampled_agent(h)
+        res = admissible_coupling(Ad, Bd, K, paper_network(), dt=h)
+        assert (2.5 in res) is ok
+        assert bool(group_radius(Ad, Bd @ K, W, PAPER_CLUSTERS, [2.5])[0] < 1) is ok
+
+
+# ---------------------------------------------------------------------------
+# random networks and random agents against brute force
+# ---------------------------------------------------------------------------
+
+def _random_discrete_agent(rng, n, m, riccati):
+    A = rng.normal(size=(n, n))
+    A *= rng.uniform(1.0, 1.3) / max(abs(np.linalg.eigvals(A)))
+    B = rng.normal(size=(n, m))
+    if riccati:
+        K, _ = consensus_gain(A, B, dt=True)
+    else:
+        K = 0.3 * rng.normal(size=(m, n))
+    return A, B, K
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_networks_and_agents_against_brute_force(seed):
+    net, rng = random_consensusable_network(seed, sizes=(3, 2, 2, 1))
+    W = np.asarray(net.adjacency.toarray() if hasattr(net.adjacency, "toarray")
+                   else net.adjacency)
+    clusters = [list(c) for c in net.clusters]
+    n, m = [(2, 1), (3, 1), (3, 2)][seed % 3]
+    A, B, K = _random_discrete_agent(rng, n, m, riccati=seed % 2 == 0)
+    res = admissible_coupling(A, B, K, net, dt=0.1, progress=False)
+    BK = B @ K
+    for part, rho in [(res.group, lambda d: group_radius(A, BK, W, clusters, d)),
+                      (res.pattern, lambda d: pattern_radius(A, BK, W, d))]:
+        top = part.set.supremum if not part.is_empty else 1.0
+        top = 1.0 if not np.isfinite(top) else top
+        want = brute_intervals(rho, 2.0 * top, n=800)
+        assert_same_intervals(part.intervals, want, rtol=1e-6)
+
+
+def test_disconnected_mode_set_built_by_hand():
+    # companion agent: A - d BK has the characteristic polynomial
+    # z^3 - (1.7 - 1.3 d) z^2 + 0.6 d z - (0.5 - 0.4 d); Schur on two
+    # separate pieces, about (0.521, 1.857) U (2.391, 2.908)
+    A = np.array([[0.0, 1, 0], [0, 0, 1], [0.5, 0, 1.7]])
+    B = np.array([[0.0], [0], [1]])
+    K = np.array([[0.4, 0.6, 1.3]])
+    BK = B @ K
+
+    def rho(d):
+        return _radii(A[None] - np.asarray(d)[:, None, None] * BK[None])
+
+    want = brute_intervals(rho, 4.0, n=4000)
+    assert len(want) == 2
+    got = mode_coupling_set(A, B, K, 1.0, dt=1.0)
+    assert_same_intervals(got.intervals, want, rtol=1e-9)
+    assert got.crossings == pytest.approx([e for iv in want for e in iv], rel=1e-9)
+    # lambda = 2 halves every end
+    half = mode_coupling_set(A, B, K, 2.0, dt=1.0)
+    assert_same_intervals(half.intervals, [(a / 2, b / 2) for a, b in want], rtol=1e-9)
+    # a network whose L-hat has the eigenvalues 1 and 1.1: the group set is
+    # the intersection of the scaled pieces, still two intervals
+    W = np.array([[0, 1.0, 0, 0], [0, 0, 0, 0], [0.55, 0.55, 0, 0],
+                  [0.55, 0.55, 0, 0]], float)
+    W[1, 0] = 1.0
+    W[0, 1] = 0.0
+    W[3, 2] = 0.0
+    net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    lam = np.sort(np.linalg.eigvals(ref_reduced_laplacian(W, [[0, 1], [2, 3]])).real)
+    res = admissible_coupling(A, B, K, net, dt=1.0)
+    big = lambda d: group_radius(A, BK, W, [[0, 1], [2, 3]], d)  # noqa: E731
+    want = brute_intervals(big, 4.0 / lam.min(), n=3000)
+    assert len(want) == 2
+    assert_same_intervals(res.group.intervals, want, rtol=1e-8)
+
+
+@pytest.mark.parametrize("c", [1e-3, 7.0, 1e4])
+def test_discrete_sets_scale_by_one_over_c(c):
+    net, rng = random_consensusable_network(11, sizes=(2, 3, 2))
+    A, B, K = _random_discrete_agent(rng, 2, 1, riccati=True)
+    W = net.adjacency
+    net_c = ClusteredNetwork(W * c, [list(x) for x in net.clusters])
+    r1 = admissible_coupling(A, B, K, net, dt=1.0)
+    r2 = admissible_coupling(A, B, K, net_c, dt=1.0)
+    for p1, p2 in [(r1.group, r2.group), (r1.pattern, r2.pattern)]:
+        assert len(p1.intervals) == len(p2.intervals)
+        for (a, b), (x, y) in zip(p1.intervals, p2.intervals):
+            assert x == pytest.approx(a / c, rel=1e-9, abs=0)
+            assert y == pytest.approx(b / c, rel=1e-9)
+    b1 = coupling_bounds(net, A, B, dt=1.0)
+    b2 = coupling_bounds(net_c, A, B, dt=1.0)
+    for i1, i2 in [(b1.group_interval, b2.group_interval),
+                   (b1.pattern_interval, b2.pattern_interval)]:
+        for (a, b), (x, y) in zip(i1.intervals, i2.intervals):
+            assert x == pytest.approx(a / c, rel=1e-12)
+            assert y == pytest.approx(b / c, rel=1e-12)
+
+
+def test_discrete_mode_set_checks():
+    Ad, Bd, K = sampled_agent(0.1)
+    with pytest.raises(ParameterError, match="frequency"):
+        mode_coupling_set(Ad, Bd, K, 1.0, dt=0.1, method="frequency")
+    with pytest.raises(ParameterError, match="dt"):
+        mode_coupling_set(Ad, Bd, K, 1.0, dt=-1)
+    # lambda = 0: constant A, not Schur (on the unit circle)
+    assert mode_coupling_set(Ad, Bd, K, 0.0, dt=0.1).set.is_empty
+    assert mode_coupling_set([[0.5]], [[1.0]], [[1.0]], 0.0, dt=1).intervals == \
+        ((0.0, math.inf),)
+    # complex lambda: |2 - d (1 + j)| < 1 has no solution; |2 - d (1 + 0.2j)|
+    # < 1 iff 1.04 d^2 - 4 d + 3 < 0
+    assert mode_coupling_set([[2.0]], [[1.0]], [[1.0]], 1 + 1j, dt=1).set.is_empty
+    got = mode_coupling_set([[2.0]], [[1.0]], [[1.0]], 1 + 0.2j, dt=1).intervals
+    r = np.sort(np.roots([1.04, -4, 3]))
+    assert len(got) == 1 and got[0] == pytest.approx(tuple(r), rel=1e-10)
