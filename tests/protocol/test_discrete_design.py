@@ -312,10 +312,9 @@ def _random_discrete_agent(rng, n, m, riccati):
     A = rng.normal(size=(n, n))
     A *= rng.uniform(1.0, 1.3) / max(abs(np.linalg.eigvals(A)))
     B = rng.normal(size=(n, m))
-    if riccati:
-        K, _ = consensus_gain(A, B, dt=True)
-    else:
-        K = 0.3 * rng.normal(size=(m, n))
+    K, _ = consensus_gain(A, B, dt=True)
+    if not riccati:     # a perturbed gain: not the Riccati design
+        K = K * (1 + 0.4 * rng.normal(size=K.shape))
     return A, B, K
 
 
@@ -411,3 +410,149 @@ def test_discrete_mode_set_checks():
     got = mode_coupling_set([[2.0]], [[1.0]], [[1.0]], 1 + 0.2j, dt=1).intervals
     r = np.sort(np.roots([1.04, -4, 3]))
     assert len(got) == 1 and got[0] == pytest.approx(tuple(r), rel=1e-10)
+
+
+# ---------------------------------------------------------------------------
+# the discrete bound of Hengster-Movric, You, Lewis & Xie (2013)
+# ---------------------------------------------------------------------------
+
+def ref_radius(A, B, Q, R):
+    """r from the Riccati recursion's P and an SVD (not eigh)."""
+    K, P = riccati_recursion(A, B, Q, R)
+    w, V = np.linalg.eig(Q)
+    Qih = V @ np.diag(1 / np.sqrt(w.real)) @ V.T
+    BtPA = B.T @ P @ A
+    H = Qih @ BtPA.T @ np.linalg.inv(B.T @ P @ B + R) @ BtPA @ Qih
+    return 1 / np.sqrt(np.linalg.svd(H, compute_uv=False)[0])
+
+
+@pytest.mark.parametrize("h", [0.05, 0.1, 0.5])
+def test_discrete_bound_of_the_sampled_paper_example(h):
+    agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), h)
+    b = coupling_bounds(paper_network(), agent)
+    assert b.radius == pytest.approx(1 / np.sqrt(2), rel=1e-9)
+    assert b.dt == h and math.isnan(b.group) and math.isnan(b.pattern)
+    (lo, hi), = b.group_interval.intervals
+    assert lo == pytest.approx(0.2687, abs=1e-4) and hi == pytest.approx(0.8091, abs=1e-4)
+    # by hand: (1 - r) / min lambda, (1 + r) / max lambda over sigma(L-hat)
+    r = 1 / np.sqrt(2)
+    assert lo == pytest.approx((1 - r) / 1.0900980486, rel=1e-8)
+    assert hi == pytest.approx((1 + r) / 2.1099019514, rel=1e-8)
+    # lambda_underline = 0.2 of L_G: (1 - r) / 0.2 > (1 + r) / 2.11, empty
+    assert b.pattern_interval.is_empty and "empty" in str(b)
+    exact = admissible_coupling(agent, None, b.gain, paper_network())
+    assert exact.group.set.intervals[0][0] <= lo and hi <= exact.group.set.supremum
+    np.testing.assert_allclose(b.gain, consensus_gain(agent)[0])
+    d = b.to_dict()
+    assert d["group"] is None and d["group_interval"]["intervals"][0][0] == lo
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_discrete_bound_inside_exact_set_random(seed):
+    net, rng = random_consensusable_network(40 + seed, sizes=(2, 3, 2, 2))
+    W = np.asarray(net.adjacency.toarray() if hasattr(net.adjacency, "toarray")
+                   else net.adjacency)
+    clusters = [list(c) for c in net.clusters]
+    n, m = [(2, 1), (3, 2), (4, 1), (3, 1), (2, 2)][seed]
+    A = rng.normal(size=(n, n))
+    A *= 1.05 / max(abs(np.linalg.eigvals(A)))
+    B = rng.normal(size=(n, m))
+    M = rng.normal(size=(n, n))
+    Q = M @ M.T + np.eye(n)
+    R = np.diag(rng.uniform(0.5, 2, m))
+    b = coupling_bounds(net, A, B, Q=Q, R=R, dt=0.2)
+    assert b.radius == pytest.approx(ref_radius(A, B, Q, R), rel=1e-7)
+    # the interval by brute force over the spectrum (numpy eig of L-hat, L)
+    lam_g = np.linalg.eigvals(ref_reduced_laplacian(W, clusters))
+    lam_l = np.linalg.eigvals(ref_laplacian(W))
+    lam_l = lam_l[np.argsort(np.abs(lam_l))][ref_forest_size(W):]
+    grid = np.linspace(1e-4, 3.0 / np.abs(lam_g).min(), 20000)
+    for iv, lams in [(b.group_interval, lam_g), (b.pattern_interval, lam_l)]:
+        ok = np.all(np.abs(1 - grid[:, None] * lams[None, :]) < b.radius, axis=1)
+        pred = iv.contains(grid)
+        step = grid[1] - grid[0]
+        near = np.zeros_like(ok)
+        for e in [x for t in iv.intervals for x in t]:
+            near |= np.abs(grid - e) <= 2 * step
+        assert not np.any((ok != pred) & ~near)
+    # the interval is inside the exact admissible set (sufficient condition),
+    # checked by the full error system's spectral radius
+    exact = admissible_coupling(A, B, b.gain, net, dt=0.2)
+    for iv, ex in [(b.group_interval, exact.group.set),
+                   (b.pattern_interval, exact.pattern.set)]:
+        for lo, hi in iv.intervals:
+            ds = np.linspace(lo, hi, 9)[1:-1]
+            assert ex.contains(ds).all()
+    if not b.group_interval.is_empty:
+        lo, hi = b.group_interval.intervals[0]
+        ds = np.linspace(lo, hi, 7)[1:-1]
+        assert np.all(group_radius(A, B @ b.gain, W, clusters, ds) < 1)
+
+
+def test_discrete_bound_complex_spectrum_and_errors():
+    # a directed 3-cycle cluster gives complex eigenvalues of L-hat
+    W = np.zeros((4, 4))
+    W[1, 0] = W[2, 1] = W[0, 2] = 1.0
+    W[3, 0] = W[3, 1] = W[3, 2] = 1.0 / 3
+    net = ClusteredNetwork(W, [[0, 1, 2], [3]])
+    Ad, Bd = sampled_oscillator(0.1)
+    b = coupling_bounds(net, Ad, Bd, dt=0.1)
+    lam = np.linalg.eigvals(ref_reduced_laplacian(W, [[0, 1, 2], [3]]))
+    assert np.abs(lam.imag).max() > 0.5
+    grid = np.linspace(1e-4, 2, 40001)
+    ok = np.all(np.abs(1 - grid[:, None] * lam[None, :]) < b.radius, axis=1)
+    lo, hi = grid[ok][0], grid[ok][-1]
+    (a, c), = b.group_interval.intervals
+    assert a == pytest.approx(lo, abs=1e-4) and c == pytest.approx(hi, abs=1e-4)
+    with pytest.raises(ParameterError, match="agent model"):
+        coupling_bounds(net, dt=0.1)
+    with pytest.raises(ParameterError, match="sparse"):
+        coupling_bounds(net, Ad, Bd, dt=0.1, method="sparse")
+    # continuous time: unchanged paper bounds, no discrete fields
+    bc = coupling_bounds(paper_network())
+    assert bc.dt == 0 and bc.group_interval is None and math.isnan(bc.radius)
+    assert bc.group == pytest.approx(0.4586743, rel=1e-6)
+    bc2 = coupling_bounds(paper_network(), OSC_A, OSC_B)
+    assert bc2.group == bc.group and bc2.group_interval is None
+    W2 = np.zeros((4, 4))
+    W2[2, 0] = W2[3, 1] = 1.0
+    with pytest.raises(NotConsensusableError):
+        coupling_bounds(ClusteredNetwork(W2, [[0, 1], [2, 3]]), Ad, Bd, dt=0.1)
+
+
+# ---------------------------------------------------------------------------
+# at scale: spectra once per network, block by block; the size guard
+# ---------------------------------------------------------------------------
+
+def test_block_spectrum_cached_and_equal_to_dense():
+    from gcons_control.protocol import admissible as adm
+
+    net, _ = random_consensusable_network(5, sizes=(3, 2, 4, 1, 2))
+    W = np.asarray(net.adjacency.toarray() if hasattr(net.adjacency, "toarray")
+                   else net.adjacency)
+    ev1 = adm._block_spectrum(net, "reduced")
+    ev2 = adm._block_spectrum(net, "reduced")
+    assert ev1 is ev2                                # computed once per network
+    ref = np.linalg.eigvals(ref_reduced_laplacian(W, [list(c) for c in net.clusters]))
+    from conftest import assert_same_spectrum
+    assert_same_spectrum(ev1[0], ref, rtol=1e-9)
+
+
+def test_size_guard_names_size_estimate_and_alternatives():
+    net, _ = random_consensusable_network(5, sizes=(3, 2, 4, 1, 2))
+    Ad, Bd, K = sampled_agent(0.1)
+    with pytest.raises(DenseTooLargeError) as err:
+        admissible_coupling(Ad, Bd, K, net, dt=0.1, dense_limit=1)
+    msg = str(err.value)
+    assert "dense_limit=1" in msg and "rows" in msg and "about" in msg
+    assert "coupling_bounds" in msg and "modal_stability" in msg
+    assert isinstance(err.value, ValueError)
+    with pytest.raises(TypeError, match="progress"):
+        admissible_coupling(Ad, Bd, K, net, dt=0.1, progress="yes")
+
+
+def test_progress_off_is_quiet(capsys):
+    Ad, Bd, K = sampled_agent(0.1)
+    admissible_coupling(Ad, Bd, K, paper_network(), dt=0.1, progress=False)
+    out = capsys.readouterr()
+    assert out.out == "" and out.err == ""
