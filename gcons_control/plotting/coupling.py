@@ -135,19 +135,23 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
                                        max(x1, pts.real.max() + 0.15 * span),
                                        -1.15 * hspan, 1.15 * hspan))
     x0, x1, y0, y1 = region.extent
+    discrete = bool(getattr(region, "dt", 0))
     cs = a.contourf(region.re, region.im, region.mask.astype(float),
                     levels=[0.5, 1.5], colors=[color], alpha=alpha)
     a.plot([], [], "s", color=color, alpha=alpha, markersize=10,
-           label=r"$\{\sigma: A-\sigma BK$ Hurwitz$\}$")
+           label=(r"$\{\sigma: A-\sigma BK$ Schur$\}$" if discrete
+                  else r"$\{\sigma: A-\sigma BK$ Hurwitz$\}$"))
+    blabel = (r"$\det(e^{j\theta}I-A+\sigma BK)=0$" if discrete
+              else r"$\det(j\omega I-A+\sigma BK)=0$")
     bline = None
     if boundary and region.boundary.size:
         b = region.boundary
         if region.boundary_kind == "curve":
             (bline,) = a.plot(b.real, b.imag, "-", color="0.2", lw=1.0,
-                              label=r"$\det(j\omega I-A+\sigma BK)=0$")
+                              label=blabel)
         else:
             (bline,) = a.plot(b.real, b.imag, ".", color="0.2", markersize=1.5,
-                              label=r"$\det(j\omega I-A+\sigma BK)=0$")
+                              label=blabel)
         lines[0, 0].append(bline)
     a.axhline(0, color="0.6", lw=0.6)
     a.axvline(0, color="0.6", lw=0.6)
@@ -164,7 +168,8 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     a.set_ylim(y0, y1)
     a.set_xlabel(r"Re $\sigma$")
     a.set_ylabel(r"Im $\sigma$")
-    a.set_title("Consensus region")
+    a.set_title(f"Consensus region (discrete time, dt = {region.dt})" if discrete
+                else "Consensus region")
     leg = a.legend(loc="best", fontsize="small") if legend else None
     return ConsensusPlot(lines, axs, fig, leg,
                          {"region": cs, "boundary": bline, "reduced": rl,
@@ -275,12 +280,15 @@ def plot_pattern_vs_coupling(sweep, axes=None, *, logx=True, bounds=True,
 
 
 def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
-                             figsize=None):
+                             figsize=None, bounds=None):
     r"""The exact admissible ``delta`` sets beside the paper's bounds.
 
     One horizontal band per set (group consensus, Theorem 3's pattern) on
     a logarithmic ``delta`` axis, and the paper's sufficient sets
-    ``[bound, inf)`` as thinner bands below them.
+    ``[bound, inf)`` as thinner bands below them.  In discrete time
+    (``result.dt``) the sets are bounded and the paper's bounds do not
+    apply; pass ``bounds=coupling_bounds(net, A, B, dt=h)`` to draw the
+    discrete sufficient intervals (Hengster-Movric et al. 2013) instead.
 
     Parameters
     ----------
@@ -289,6 +297,10 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     ax : Axes, optional
     xlim : (float, float), optional
         Delta window (default: around every finite endpoint and bound).
+    bounds : CouplingBounds, optional
+        Discrete time: a :func:`~gcons_control.protocol.design.coupling_bounds`
+        result with ``dt``, whose ``group_interval`` and
+        ``pattern_interval`` are drawn as the sufficient bands.
     legend : bool
     figsize : (float, float), optional
 
@@ -324,15 +336,36 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     >>> len(out.artists["group"])
     1
     >>> plt.close(out.figure)
+
+    Discrete time, with the sufficient intervals of the disc condition:
+
+    >>> from gcons_control import consensus_gain, coupling_bounds
+    >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
+    >>> Kd, _ = consensus_gain(agent)
+    >>> res = admissible_coupling(agent, None, Kd, paper_network())
+    >>> out = res.plot(bounds=coupling_bounds(paper_network(), agent))
+    >>> len(out.artists["group"]), len(out.artists["paper"])
+    (1, 1)
+    >>> plt.close(out.figure)
     """
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 2.6), "plot_admissible_coupling")
     a = axs[0, 0]
     lines = line_array(axs.shape)
     sets = (("group", result.group, "tab:blue"), ("pattern", result.pattern,
                                                   "tab:orange"))
+    discrete = bool(getattr(result, "dt", 0))
+    suff = {}
+    if bounds is not None:
+        if getattr(bounds, "group_interval", None) is None:
+            raise ParameterError("bounds must be a coupling_bounds(..., dt=) result "
+                                 "(discrete intervals); the continuous bounds are "
+                                 "drawn from the result itself")
+        suff = {"group": bounds.group_interval, "pattern": bounds.pattern_interval}
     pts = [e for _, s, _ in sets for iv in s.intervals for e in iv
            if 0 < e < math.inf]
     pts += [s.paper_bound for _, s, _ in sets if 0 < s.paper_bound < math.inf]
+    pts += [e for iv in suff.values() for t in iv.intervals for e in t
+            if 0 < e < math.inf]
     if xlim is None:
         lo, hi = (min(pts), max(pts)) if pts else (1.0, 1.0)
         xlim = (lo / 30, hi * 30)
@@ -350,12 +383,19 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
             p = a.barh(y - 0.3, x1 - b, left=b, height=0.1, color=col, alpha=0.4,
                        hatch="//", label=f"paper: delta >= {b:.4g}")
             art["paper"].append(p)
+        iv = suff.get(name)
+        for lo, hi in (iv.intervals if iv is not None else ()):
+            p = a.barh(y - 0.3, min(hi, x1) - max(lo, x0), left=max(lo, x0),
+                       height=0.1, color=col, alpha=0.4, hatch="//",
+                       label=f"disc bound (Hengster-Movric et al.): {iv}")
+            art["paper"].append(p)
     a.set_xscale("log")
     a.set_xlim(x0, x1)
     a.set_yticks([1, 0], ["group\nconsensus", "Theorem 3\npattern"])
     a.set_ylim(-0.6, 1.5)
     a.set_xlabel(r"coupling strength $\delta$")
-    a.set_title("Admissible coupling strengths: exact vs paper")
+    a.set_title(f"Admissible coupling strengths, discrete time (dt = {result.dt})"
+                if discrete else "Admissible coupling strengths: exact vs paper")
     leg = (a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small")
            if legend else None)
     return ConsensusPlot(lines, axs, fig, leg, art)

@@ -1238,7 +1238,8 @@ class ConsensusRegion:
         ``mask[i, j]``: ``re[j] + 1j * im[i]`` is in ``S`` (Hurwitz test
         with tolerance ``tol``).
     abscissa : ndarray of float, same shape
-        Spectral abscissa of ``A - sigma BK`` on the grid.
+        Spectral abscissa of ``A - sigma BK`` on the grid (its spectral
+        radius in discrete time).
     boundary : ndarray of complex
         Points of the curve ``{sigma : A - sigma BK has an eigenvalue j
         omega}``, which contains the boundary of ``S``: for ``n_u = 1``
@@ -1254,6 +1255,11 @@ class ConsensusRegion:
         ``"curve"`` (``n_u = 1``) or ``"points"``.
     tol : float
         Hurwitz tolerance.
+    dt : 0, True or float
+        Sampling time: 0 for the Hurwitz region above; otherwise the
+        discrete region ``{sigma : A - sigma BK Schur}``, whose boundary
+        curve is ``{sigma : det(e^{j theta} I - A + sigma BK) = 0}``
+        (``boundary_omega`` then holds the angles ``theta``).
     """
 
     A: np.ndarray
@@ -1267,6 +1273,7 @@ class ConsensusRegion:
     boundary_omega: np.ndarray
     boundary_kind: str
     tol: float
+    dt: object = 0
 
     @property
     def extent(self):
@@ -1280,7 +1287,8 @@ class ConsensusRegion:
         Returns a bool for a scalar, a boolean array otherwise.
         """
         s = np.asarray(sigma, dtype=complex)
-        out = _region_mask(self.A, self.B @ self.K, s.ravel(), self.tol)[0]
+        out = _region_mask(self.A, self.B @ self.K, s.ravel(), self.tol,
+                           discrete=is_discrete(self.dt))[0]
         return bool(out[0]) if s.ndim == 0 else out.reshape(s.shape)
 
     def __contains__(self, sigma):
@@ -1290,15 +1298,17 @@ class ConsensusRegion:
         """The same region on another grid (the boundary is kept)."""
         ext = self.extent if extent is None else extent
         n = (len(self.re), len(self.im)) if n is None else n
-        re, im, mask, absc = _grid(self.A, self.B @ self.K, ext, n, self.tol)
+        re, im, mask, absc = _grid(self.A, self.B @ self.K, ext, n, self.tol,
+                                   is_discrete(self.dt))
         return ConsensusRegion(self.A, self.B, self.K, re, im, mask, absc,
                                self.boundary, self.boundary_omega,
-                               self.boundary_kind, self.tol)
+                               self.boundary_kind, self.tol, self.dt)
 
     def __str__(self):
         frac = float(self.mask.mean()) if self.mask.size else 0.0
         e = self.extent
-        return (f"Consensus region {{sigma : A - sigma*BK Hurwitz}} on "
+        what = f"Schur, dt = {self.dt}" if is_discrete(self.dt) else "Hurwitz"
+        return (f"Consensus region {{sigma : A - sigma*BK {what}}} on "
                 f"[{e[0]:.3g}, {e[1]:.3g}] x [{e[2]:.3g}, {e[3]:.3g}]j "
                 f"({len(self.re)} x {len(self.im)} grid): {100 * frac:.1f}% "
                 f"of the grid inside; boundary: {len(self.boundary)} "
@@ -1310,7 +1320,8 @@ class ConsensusRegion:
                 "im": self.im.tolist(), "mask": self.mask.tolist(),
                 "boundary": [_json_complex(z) for z in self.boundary],
                 "boundary_omega": self.boundary_omega.tolist(),
-                "boundary_kind": self.boundary_kind, "tol": self.tol}
+                "boundary_kind": self.boundary_kind, "tol": self.tol,
+                "dt": self.dt if self.dt is True else float(self.dt)}
 
     def plot(self, ax=None, net=None, delta=None, **kwargs):
         """Draw the region, its boundary and ``delta * sigma(L-hat)``,
@@ -1329,19 +1340,21 @@ def _region_scale(A, BK):
     return 2.0 * (a if a > 0 else 1.0) / (b if b > 0 else 1.0)
 
 
-def _region_mask(A, BK, sigmas, tol, chunk=20000):
+def _region_mask(A, BK, sigmas, tol, chunk=20000, discrete=False):
     """Hurwitz flags and abscissas of A - sigma BK for a 1-D array of sigma
-    (:func:`gcons_control._core.hurwitz_batch`)."""
+    (:func:`gcons_control._core.hurwitz_batch`); Schur flags and spectral
+    radii in discrete time (:func:`gcons_control._core.schur_batch`)."""
     flags = np.zeros(sigmas.size, dtype=bool)
     absc = np.zeros(sigmas.size)
     for k in range(0, sigmas.size, chunk):
         s = sigmas[k:k + chunk]
         M = A[None, :, :] - s[:, None, None] * BK[None, :, :]
-        flags[k:k + chunk], absc[k:k + chunk] = _core.hurwitz_batch(M, tol)
+        flags[k:k + chunk], absc[k:k + chunk] = _core.stability_batch(
+            M, tol, discrete=discrete)
     return flags, absc
 
 
-def _grid(A, BK, extent, n, tol):
+def _grid(A, BK, extent, n, tol, discrete=False):
     try:
         x0, x1, y0, y1 = (float(v) for v in extent)
     except (TypeError, ValueError):
@@ -1356,7 +1369,7 @@ def _grid(A, BK, extent, n, tol):
     re = np.linspace(x0, x1, nx)
     im = np.linspace(y0, y1, ny)
     S = re[None, :] + 1j * im[:, None]
-    flags, absc = _region_mask(A, BK, S.ravel(), tol)
+    flags, absc = _region_mask(A, BK, S.ravel(), tol, discrete=discrete)
     return re, im, flags.reshape(S.shape), absc.reshape(S.shape)
 
 
@@ -1379,13 +1392,26 @@ def _default_omega(A, BK):
     return np.concatenate([-pos[::-1], [0.0], pos])
 
 
-def _boundary(A, B, K, omega):
+def _default_theta(A):
+    """Angles of the discrete boundary curve: a uniform grid of the unit
+    circle, refined geometrically around the angles of A's eigenvalues
+    (where ``G(e^{j theta})`` has its poles when they lie on the circle)."""
+    base = np.linspace(-np.pi, np.pi, 4001)
+    ang = np.angle(np.linalg.eigvals(A))
+    off = np.geomspace(1e-6, 1e-2, 200)
+    near = (ang[:, None] + np.concatenate([-off[::-1], off])[None, :]).ravel()
+    near = (near + np.pi) % (2 * np.pi) - np.pi
+    return np.unique(np.concatenate([base, near, ang]))
+
+
+def _boundary(A, B, K, omega, discrete=False):
     m = B.shape[1]
-    sys = control.ss(A, B, K, np.zeros((m, m)))
+    sys = control.ss(A, B, K, np.zeros((m, m)), True if discrete else 0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         with np.errstate(all="ignore"):
-            G = np.asarray(sys(1j * omega), dtype=complex)
+            pts = np.exp(1j * omega) if discrete else 1j * omega
+            G = np.asarray(sys(pts), dtype=complex)
             if m == 1:
                 G = G.reshape(-1)
                 sig = -1.0 / G
@@ -1400,7 +1426,8 @@ def _boundary(A, B, K, omega):
     return sig[keep], w[keep], "points"
 
 
-def consensus_region(A, B, K, *, extent=None, n=(241, 201), omega=None, tol=None):
+def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
+                     tol=None):
     r"""The consensus region ``{sigma in C : A - sigma BK Hurwitz}``.
 
     Computed on a grid of the complex plane (Hurwitz test per point) and
@@ -1412,10 +1439,21 @@ def consensus_region(A, B, K, *, extent=None, n=(241, 201), omega=None, tol=None
     ``det(I + sigma G(j omega)) = 0``, ``sigma = -1 / mu(G(j omega))`` for
     each eigenvalue ``mu``.
 
+    In discrete time (``dt``, or a discrete `control.StateSpace` agent) the
+    region is ``{sigma : A - sigma BK Schur}`` (group consensus at
+    ``delta`` iff ``delta sigma(L-hat)`` lies in it) and the curve is
+    ``{sigma : det(e^{j theta} I - A + sigma BK) = 0}``: ``sigma(theta) =
+    -1 / G(e^{j theta})``, ``G(z) = K (zI - A)^{-1} B``, over ``theta`` in
+    ``[-pi, pi]``.  It is bounded in general.
+
     Parameters
     ----------
     A, B, K : array_like
-        Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).
+        Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).  ``A``
+        may be a `control.StateSpace` agent (then ``B`` is None and its
+        ``dt`` is used).
+    dt : None, 0, True or float, optional
+        Sampling time, python-control's meaning (default 0: continuous).
     extent : (float, float, float, float), optional
         Grid window ``(re_min, re_max, im_min, im_max)``.  Default
         ``(-w, 3 w, -2 w, 2 w)`` with ``w = 2 ||A||_2 / ||BK||_2``, the
@@ -1426,7 +1464,10 @@ def consensus_region(A, B, K, *, extent=None, n=(241, 201), omega=None, tol=None
         Grid points along the real and imaginary axes (default (241, 201)).
     omega : array_like, optional
         Frequencies for the boundary (default: 0, and +-omega on a
-        log-spaced plus a linear grid around the eigenvalues of ``A``).
+        log-spaced plus a linear grid around the eigenvalues of ``A``);
+        in discrete time the angles ``theta`` (default: 4001 uniform
+        angles in ``[-pi, pi]``, refined near the angles of ``A``'s
+        eigenvalues).
     tol : float, optional
         Hurwitz margin relative to ``||A - sigma BK||_2`` (default 1e-12).
 
@@ -1473,21 +1514,37 @@ def consensus_region(A, B, K, *, extent=None, n=(241, 201), omega=None, tol=None
     >>> M = A - reg.boundary[::50, None, None] * (B @ K)
     >>> float(np.abs(np.linalg.eigvals(M).real).min(axis=1).max()) < 1e-9
     True
+
+    Sampled at ``h = 0.5`` with the discrete Riccati gain, the region is
+    bounded; on the real axis it is ``(0, 3.858)`` (``1.8287 x 2.1099``,
+    the largest eigenvalue of ``L-hat`` times the admissible bound):
+
+    >>> from gcons_control import consensus_gain
+    >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
+    >>> Kd, _ = consensus_gain(agent)
+    >>> reg = consensus_region(agent, None, Kd, n=21)
+    >>> reg.contains(1.0), reg.contains(3.8), reg.contains(3.9), reg.contains(-0.1)
+    (True, True, False, False)
+    >>> M = agent.A - reg.boundary[::200, None, None] * (agent.B @ Kd)
+    >>> float(np.abs(np.abs(np.linalg.eigvals(M)) - 1).min(axis=1).max()) < 1e-9
+    True
     """
+    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
+    discrete = is_discrete(dt)
     BK = B @ K
     if extent is None:
         w = _region_scale(A, BK)
         extent = (-w, 3 * w, -2 * w, 2 * w)
     if omega is None:
-        omega = _default_omega(A, BK)
+        omega = _default_theta(A) if discrete else _default_omega(A, BK)
     else:
         omega = np.asarray(omega, dtype=float).ravel()
         if omega.size == 0 or not np.all(np.isfinite(omega)):
             raise ParameterError("omega must be a nonempty array of finite frequencies")
         omega = np.sort(omega)
-    re, im, mask, absc = _grid(A, BK, extent, n, tol)
-    sig, w, kind = _boundary(A, B, K, omega)
+    re, im, mask, absc = _grid(A, BK, extent, n, tol, discrete)
+    sig, w, kind = _boundary(A, B, K, omega, discrete)
     readonly(A, B, K, re, im, mask, absc, sig, w)
-    return ConsensusRegion(A, B, K, re, im, mask, absc, sig, w, kind, tol)
+    return ConsensusRegion(A, B, K, re, im, mask, absc, sig, w, kind, tol, dt)

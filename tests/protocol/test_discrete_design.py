@@ -556,3 +556,75 @@ def test_progress_off_is_quiet(capsys):
     admissible_coupling(Ad, Bd, K, paper_network(), dt=0.1, progress=False)
     out = capsys.readouterr()
     assert out.out == "" and out.err == ""
+
+
+# ---------------------------------------------------------------------------
+# the discrete consensus region and the plots
+# ---------------------------------------------------------------------------
+
+def test_discrete_consensus_region_against_brute_force():
+    from gcons_control.protocol.admissible import consensus_region
+
+    Ad, Bd, K = sampled_agent(0.5)
+    BK = Bd @ K
+    reg = consensus_region(Ad, Bd, K, dt=0.5, n=(61, 41))
+    assert reg.dt == 0.5 and "Schur" in str(reg)
+    # grid mask = spectral radius < 1 by numpy, off the boundary
+    S = reg.re[None, :] + 1j * reg.im[:, None]
+    r = _radii(Ad[None] - S.ravel()[:, None, None] * BK[None]).reshape(S.shape)
+    far = np.abs(r - 1) > 1e-6
+    assert np.array_equal(reg.mask[far], (r < 1)[far])
+    assert reg.mask.any() and not reg.mask.all()
+    # the boundary curve puts an eigenvalue on the unit circle
+    M = Ad[None] - reg.boundary[:, None, None] * BK[None]
+    gap = np.abs(np.abs(np.linalg.eigvals(M)) - 1).min(axis=1)
+    assert gap.max() < 1e-8
+    assert np.all(np.abs(reg.boundary_omega) <= np.pi + 1e-12)
+    # on the positive real axis the region is the lambda = 1 mode set
+    sup = mode_coupling_set(Ad, Bd, K, 1.0, dt=0.5).set.supremum
+    assert reg.contains(0.999 * sup) and not reg.contains(1.001 * sup)
+    # delta sigma(L-hat) inside the region iff delta is admissible
+    lam = np.linalg.eigvals(ref_reduced_laplacian(paper_adjacency(), PAPER_CLUSTERS))
+    for delta in (0.4587, 1.8, 1.85, 2.5):
+        inside = bool(reg.contains(delta * lam).all())
+        assert inside == bool(group_radius(Ad, BK, paper_adjacency(), PAPER_CLUSTERS,
+                                           [delta])[0] < 1)
+    # a StateSpace agent carries its dt
+    agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), 0.5)
+    reg2 = consensus_region(agent, None, K, n=11)
+    assert reg2.dt == 0.5 and reg2.contains(1.0)
+    assert reg2.with_grid(n=7).dt == 0.5
+
+
+def test_discrete_multi_input_region_boundary_points():
+    from gcons_control.protocol.admissible import consensus_region
+
+    rng = np.random.default_rng(8)
+    A, B, K = _random_discrete_agent(rng, 3, 2, riccati=True)
+    reg = consensus_region(A, B, K, dt=True, n=15)
+    assert reg.boundary_kind == "points"
+    M = A[None] - reg.boundary[:, None, None] * (B @ K)[None]
+    assert np.abs(np.abs(np.linalg.eigvals(M)) - 1).min(axis=1).max() < 1e-7
+
+
+def test_discrete_plots_headless():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from gcons_control.protocol.admissible import consensus_region
+
+    agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), 0.5)
+    K, _ = consensus_gain(agent)
+    out = consensus_region(agent, None, K, n=31).plot(net=paper_network(), delta=1.5)
+    assert "discrete" in out.axes[0, 0].get_title()
+    assert len(out.artists["reduced"].get_xdata()) == 5
+    plt.close(out.figure)
+    res = admissible_coupling(agent, None, K, paper_network())
+    out = res.plot(bounds=coupling_bounds(paper_network(), agent))
+    assert len(out.artists["group"]) == 1 and len(out.artists["paper"]) == 1
+    lo, hi = out.axes[0, 0].get_xlim()
+    assert lo < 0.2687 and hi > 1.8287
+    plt.close(out.figure)
+    with pytest.raises(ParameterError, match="bounds"):
+        res.plot(bounds=coupling_bounds(paper_network()))
+    plt.close("all")
