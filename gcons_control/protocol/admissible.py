@@ -64,14 +64,32 @@ K (sI - A)^{-1} B`` (python-control): a crossing at ``j omega`` means
 of all its roots are tried; the realness filter acts on ``d``); this
 independent route is a cross-check of the pencil.
 
+Discrete time (``dt``, issue 13): ``x_l(k+1) = A x_l(k) + B u_l(k)`` with
+the same protocol.  The Kronecker argument is unchanged with the unit
+circle as the boundary: group consensus iff ``A - delta lambda BK`` is
+Schur for every ``lambda`` in ``sigma(L-hat)``.  A crossing now means an
+eigenvalue ``mu`` with ``|mu| = 1``; ``M(d) (x) conj(M(d))`` has the
+eigenvalues ``mu_i conj(mu_j)``, so ``det(M (x) conj(M) - I) = 0`` at every
+crossing.  That matrix is quadratic in ``d`` (``C0 + d C1 + d^2 C2``, see
+``_stein_candidates``), and its roots are the finite generalized
+eigenvalues of a ``2 n^2`` companion pencil; the same filter, Newton
+refinement (on ``|mu| - 1``) and classification (one Schur test per
+interval, :func:`gcons_control._core.schur_margin`) follow.  The sets are
+bounded in general.  :func:`consensus_region` traces ``det(e^{j theta} I
+- A + sigma BK) = 0``.
+
 The modes: the eigenvalues of ``L-hat`` (and ``L_G``) with their zero
 eigenvalues set by count (Lemma 1), grouped into numerically distinct ones
 by :func:`gcons_control._core.eigenvalue_groups` (relative to their
 magnitude and conditioning, so a defective eigenvalue is one mode and
 distinct ones stay apart at every scale of the weights).
 
-Cost: one ``n^2 x n^2`` QZ per distinct mode (``O(n^6)``), plus ``O(n^3)``
-per candidate; the eigenvalues of ``L-hat`` and ``L_G`` are computed dense.
+Cost: one ``n^2 x n^2`` QZ per distinct mode (``2 n^2`` in discrete time,
+``O(n^6)``), plus ``O(n^3)`` per candidate.  The eigenvalues of ``L-hat``
+and ``L_G`` are computed once per network, block by block over the strong
+components (the block-triangular form of :mod:`gcons_control.graph.spectral`),
+with a progress bar over blocks and over modes, and a size error above
+``dense_limit`` rows in one block.
 
 Tolerances (defaults; each a keyword; the rules are those of
 :mod:`gcons_control._core`)
@@ -920,17 +938,18 @@ _memo = _core.NetworkMemo()
 #: costs about ``EIG_SECONDS_PER_CUBE * s^3``; one mode about
 #: ``MODE_SECONDS * (1 + (2 n^2 / 8)^3 / 20)`` (a QZ of the ``2 n^2``
 #: pencil, plus a few eigendecompositions of ``n x n`` matrices).
-EIG_SECONDS_PER_CUBE = 1.5e-8
-MODE_SECONDS = 1.5e-3
+EIG_SECONDS_PER_CUBE = 2e-9
+MODE_SECONDS = 1.2e-3
 
 
 def _estimate_seconds(sizes, n_modes, n):
+    """Estimated seconds of the block eigendecompositions and the mode sets."""
     sizes = np.asarray(sizes, dtype=float)
     eig = EIG_SECONDS_PER_CUBE * float(np.sum(sizes[sizes > 1] ** 3))
     return eig + n_modes * MODE_SECONDS * (1.0 + (2.0 * n * n / 8.0) ** 3 / 20.0)
 
 
-def _block_spectrum(net, which):
+def _block_spectrum(net, which, progress=False):
     """``spectrum_with_condition`` of L-hat or L_G computed on the diagonal
     blocks of its strong-component (block-triangular) form -- the blocks of
     :mod:`gcons_control.graph.spectral`, whose union of spectra is the
@@ -948,15 +967,21 @@ def _block_spectrum(net, which):
         cond = np.ones(order.size)
         owner = np.empty(order.size, dtype=np.intp)
         diag = M.diagonal()
-        for k in range(b.sizes.size):
-            lo, hi = bounds[k], bounds[k + 1]
-            idx = order[lo:hi]
-            owner[lo:hi] = k
-            if hi - lo == 1:
-                ev[lo] = diag[idx[0]]
-                continue
-            sub = M[idx][:, idx].toarray()
-            ev[lo:hi], cond[lo:hi] = _core.eigenvalue_condition(sub)
+        name = {"reduced": "sigma(L-hat)", "quotient": "sigma(L_G)"}[which]
+        est = _estimate_seconds(b.sizes, 0, 1)
+        with progress_bar(b.sizes.size, desc=f"{name}: {b.sizes.size} strong-component "
+                          f"blocks (about {_fmt_seconds(est)})", unit="block",
+                          enabled=progress) as bar:
+            for k in range(b.sizes.size):
+                lo, hi = bounds[k], bounds[k + 1]
+                idx = order[lo:hi]
+                owner[lo:hi] = k
+                bar.update(1)
+                if hi - lo == 1:
+                    ev[lo] = diag[idx[0]]
+                    continue
+                sub = M[idx][:, idx].toarray()
+                ev[lo:hi], cond[lo:hi] = _core.eigenvalue_condition(sub)
         zero = np.zeros(ev.size, dtype=bool)
         if ev.size:
             zero = _core.deflate_zeros_grouped(ev, b.group[owner], b.zeros)
@@ -1192,8 +1217,8 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     BK = B @ K
     g_bound, p_bound, _, _ = (paper_bounds(net) if not discrete
                               else (math.nan, math.nan, None, None))
-    red = _block_spectrum(net, "reduced")
-    quo = _block_spectrum(net, "quotient")
+    red = _block_spectrum(net, "reduced", progress)
+    quo = _block_spectrum(net, "quotient", progress)
     g_modes, g_mult = distinct_modes([red], cluster_tol=cluster_tol)
     q_modes, q_mult = distinct_modes([quo], cluster_tol=cluster_tol, keep_zero=False)
     if not discrete and not (q_modes or any(m != 0 for m in g_modes)):
