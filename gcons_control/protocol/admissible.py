@@ -401,12 +401,16 @@ def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
     """
     n = A.shape[0]
     N = n * n
+
+    def kron(X, Y):                  # np.kron for two n x n matrices, faster
+        return np.multiply.outer(X, Y).transpose(0, 2, 1, 3).reshape(N, N)
+
     G = lam * BK if lam.imag else lam.real * BK
     Gc = np.conj(G)
     I = np.eye(N)
-    C0 = np.kron(A, A) - I
-    C1 = -(np.kron(G, A) + np.kron(A, Gc))
-    C2 = np.kron(G, Gc)
+    C0 = kron(A, A) - I
+    C1 = -(kron(G, A) + kron(A, Gc))
+    C2 = kron(G, Gc)
     Z = np.zeros((N, N), dtype=C1.dtype)
     Lp = np.block([[Z, I.astype(C1.dtype)], [C0.astype(C1.dtype), C1]])
     Rp = np.block([[I.astype(C1.dtype), Z], [Z, -C2]])

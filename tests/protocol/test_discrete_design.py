@@ -628,3 +628,23 @@ def test_discrete_plots_headless():
     with pytest.raises(ParameterError, match="bounds"):
         res.plot(bounds=coupling_bounds(paper_network()))
     plt.close("all")
+
+
+def test_fixed_unit_circle_mode_and_zero_gain_are_empty():
+    # z = -1 is a mode of A that BK cannot move: never Schur
+    A = np.diag([-1.0, 1.5])
+    B = np.array([[0.0], [1.0]])
+    K = np.array([[0.0, 1.0]])
+    assert mode_coupling_set(A, B, K, 1.0, dt=1.0).set.is_empty
+    # without it, 1.5 - d is Schur iff d in (0.5, 2.5)
+    got = mode_coupling_set(np.diag([0.2, 1.5]), B, K, 1.0, dt=1.0)
+    assert len(got.intervals) == 1
+    assert got.intervals[0] == pytest.approx((0.5, 2.5), rel=1e-12)
+    assert mode_coupling_set(A, B, np.zeros((1, 2)), 1.0, dt=1.0).set.is_empty
+    assert mode_coupling_set(A, B, np.zeros((1, 2)), 1.0, dt=1.0).method == "constant"
+
+
+def test_is_stabilizable_reads_a_statespace_agent():
+    sysd = control.ss(np.diag([-1.0, 0.5]), [[0.0], [1.0]], np.eye(2), 0, 0.1)
+    assert not is_stabilizable(sysd)
+    assert is_stabilizable(control.ss(np.diag([-1.0, 0.5]), [[0.0], [1.0]], np.eye(2), 0))
