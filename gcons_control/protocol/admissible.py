@@ -588,6 +588,16 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
     return ModeCouplingSet(lam, mult, ivs, crossings, pts, used)
 
 
+def _divided(base, lam, mult):
+    """The mode set of a real ``lam > 0`` from that of ``lam = 1``:
+    ``{d : A - d lam BK stable} = {d : A - d BK stable} / lam`` (every
+    decision of the classification is taken on the same matrices)."""
+    c = float(lam.real)
+    ivs = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.set.intervals))
+    return ModeCouplingSet(lam, mult, ivs, tuple(x / c for x in base.crossings),
+                           tuple(x / c for x in base.candidates), base.method)
+
+
 def _check_method(method, B, discrete=False):
     check_choice(method, "method", _METHODS)
     if method == "frequency" and discrete:
@@ -1231,11 +1241,19 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     todo = list(zip(g_modes, g_mult)) + list(zip(q_modes, q_mult))
     est = _estimate_seconds([], len(todo), n)
     results = []
+    unit = {}
     with progress_bar(len(todo), desc=f"admissible_coupling: {len(todo)} modes "
                       f"(about {_fmt_seconds(est)})", unit="mode",
                       enabled=progress) as bar:
         for lam, m in todo:
-            results.append(_mode_set(A, B, K, BK, lam, m, **common))
+            if lam.imag == 0 and lam.real > 0:
+                # A - d lam BK depends on d lam only: the set of lam is that
+                # of lam = 1 divided by lam (computed once for every real mode)
+                if "base" not in unit:
+                    unit["base"] = _mode_set(A, B, K, BK, complex(1.0), 1, **common)
+                results.append(_divided(unit["base"], lam, m))
+            else:
+                results.append(_mode_set(A, B, K, BK, lam, m, **common))
             bar.update(1)
     g_res = results[:len(g_modes)]
     p_res = [r for r in g_res if r.eigenvalue != 0] + results[len(g_modes):]
