@@ -648,3 +648,17 @@ def test_is_stabilizable_reads_a_statespace_agent():
     sysd = control.ss(np.diag([-1.0, 0.5]), [[0.0], [1.0]], np.eye(2), 0, 0.1)
     assert not is_stabilizable(sysd)
     assert is_stabilizable(control.ss(np.diag([-1.0, 0.5]), [[0.0], [1.0]], np.eye(2), 0))
+
+
+def test_real_modes_by_division_equal_direct_mode_sets():
+    net, rng = random_consensusable_network(21, sizes=(3, 3, 2, 2))
+    Ad, Bd, K = sampled_agent(0.2)
+    res = admissible_coupling(Ad, Bd, K, net, dt=0.2)
+    real = [m for m in res.group.modes + res.pattern.modes
+            if complex(m.eigenvalue).imag == 0 and complex(m.eigenvalue).real > 0]
+    assert len(real) >= 2
+    for m in real:
+        direct = mode_coupling_set(Ad, Bd, K, m.eigenvalue, dt=0.2)
+        assert len(direct.intervals) == len(m.intervals)
+        for a, b in zip(direct.intervals, m.intervals):
+            assert b == pytest.approx(a, rel=1e-12)
