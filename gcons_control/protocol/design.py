@@ -645,8 +645,9 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     extra = {}
     if discrete:
         n, m = B.shape
-        Qm = np.eye(n) if Q is None else _check_weight(Q, n, "Q", DEFAULT_WEIGHT_RTOL)
-        Rm = np.eye(m) if R is None else _check_weight(R, m, "R", DEFAULT_WEIGHT_RTOL)
+        wt = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
+        Qm = np.eye(n) if Q is None else _check_weight(Q, n, "Q", wt)
+        Rm = np.eye(m) if R is None else _check_weight(R, m, "R", wt)
         radius = _disc_radius(A, B, Qm, Rm, P)
         lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)
         lam_quo = quotient_eigenvalues(net, nonzero=True, dense_limit=dense_limit)
