@@ -10,6 +10,13 @@ then chosen from the spectrum of the network:
 * ``delta >= 1 / (2 lambda_underline)`` (eq. (23), Theorem 3) also gives the
   final-state pattern of eq. (24).
 
+In discrete time (``dt`` with python-control's meaning, or a discrete
+`control.StateSpace` agent such as a `control.c2d` result) the gain comes
+from the discrete Riccati equation (`control.dare`), ``K = (R + B^T P
+B)^{-1} B^T P A``, and :func:`coupling_bounds` gives the sufficient
+interval ``|1 - delta lambda| < r`` of Hengster-Movric, You, Lewis & Xie
+(Automatica 49(2):414-423, 2013) instead of (17) and (23).
+
 The argument checks (``A``, ``B``, ``K``, ``delta``, the network) are
 those of :mod:`gcons_control._validation`, shared by the whole protocol
 layer; every numerical decision is :mod:`gcons_control._core`'s.
