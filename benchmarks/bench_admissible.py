@@ -156,6 +156,9 @@ def main():
             ok_gb, err_gb = same_sets(g_db, g_b)
             targets.append((f"same group set as the dense route, L={Lb}", ok_gb,
                             f"max rel. diff {err_gb:.1e}"))
+            ok_pb, err_pb = same_sets(p_db, p_b)
+            targets.append((f"same pattern set as the dense route, L={Lb}", ok_pb,
+                            f"max rel. diff {err_pb:.1e}"))
         else:
             nb = make_big()
             # modes of the dense route at 10^4: one per eigenvalue with Im >= 0
