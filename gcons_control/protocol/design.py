@@ -10,6 +10,13 @@ then chosen from the spectrum of the network:
 * ``delta >= 1 / (2 lambda_underline)`` (eq. (23), Theorem 3) also gives the
   final-state pattern of eq. (24).
 
+In discrete time (``dt`` with python-control's meaning, or a discrete
+`control.StateSpace` agent such as a `control.c2d` result) the gain comes
+from the discrete Riccati equation (`control.dare`), ``K = (R + B^T P
+B)^{-1} B^T P A``, and :func:`coupling_bounds` gives the sufficient
+interval ``|1 - delta lambda| < r`` of Hengster-Movric, You, Lewis & Xie
+(Automatica 49(2):414-423, 2013) instead of (17) and (23).
+
 The argument checks (``A``, ``B``, ``K``, ``delta``, the network) are
 those of :mod:`gcons_control._validation`, shared by the whole protocol
 layer; every numerical decision is :mod:`gcons_control._core`'s.
@@ -21,7 +28,7 @@ Directed Graphs".
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,13 +37,16 @@ import control
 from .. import _core
 from .._validation import (
     as_matrix,
+    check_agent,
+    check_dt,
     check_network,
-    check_plant,
     check_tol,
+    is_discrete,
     shape_error,
-    warn_if_hurwitz,
+    warn_if_stable,
 )
 from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
+from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
 from ._common import (
     check_choice,
     json_complex,
@@ -68,22 +78,29 @@ DEFAULT_WEIGHT_RTOL = 1e-8
 # Stabilizability and the gain of eq. (16)
 # ---------------------------------------------------------------------------
 
-def _uncontrollable_unstable_modes(A, B, pbh_tol):
-    """Closed-right-half-plane eigenvalues of A failing the PBH test.
+def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
+    """Unstable eigenvalues of A failing the PBH test.
 
+    Unstable means the closed right half-plane (continuous time) or
+    ``|z| >= 1`` (discrete time), each with the margin of
+    :mod:`gcons_control._core` relative to ``||A||_2``.
     ``rank [A - lambda I, B]`` does not change when ``B`` is scaled, so ``B``
     is scaled to the size of ``A`` first (``c = ||A||_2 / ||B||_2``): the
     numerical rank is then unchanged by the units of the input and of time.
     """
     n = A.shape[0]
     eig = np.linalg.eigvals(A)
-    # the closed right half-plane: not left of the Hurwitz margin
-    margin = _core.HURWITZ_RTOL * np.linalg.norm(A, 2)
     na, nb = np.linalg.norm(A, 2), np.linalg.norm(B, 2)
+    margin = _core.HURWITZ_RTOL * na
+    if discrete:
+        unstable = eig[np.abs(eig) >= 1.0 - margin]
+    else:
+        # the closed right half-plane: not left of the Hurwitz margin
+        unstable = eig[eig.real >= -margin]
     Bs = B * (na / nb) if na > 0 and nb > 0 else B
     scale = np.linalg.norm(np.hstack([A, Bs]), 2)
     bad = []
-    for lam in eig[eig.real >= -margin]:
+    for lam in unstable:
         pbh = np.hstack([A - lam * np.eye(n), Bs])
         smin = np.linalg.svd(pbh, compute_uv=False)[-1]
         if smin <= pbh_tol * scale:
@@ -91,7 +108,7 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol):
     return bad
 
 
-def is_stabilizable(A, B, *, pbh_tol=None):
+def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     """Test whether the pair (A, B) is stabilizable (PBH rank test).
 
     Parameters
@@ -100,10 +117,17 @@ def is_stabilizable(A, B, *, pbh_tol=None):
         Agent dynamics matrix of eq. (1).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
+        None when ``A`` is a `control.StateSpace` agent model (its ``B``
+        and ``dt`` are used).
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning: 0 (default) for
+        continuous time, ``True`` or a positive period for discrete time,
+        where the unstable eigenvalues tested are those with
+        ``|z| >= 1 - 1e-12 ||A||_2``.
     pbh_tol : float, optional
-        Relative rank tolerance: an eigenvalue ``lambda`` of ``A`` with
-        ``Re lambda >= -1e-12 ||A||_2`` (the Hurwitz margin of
-        :mod:`gcons_control._core`) is declared uncontrollable when the
+        Relative rank tolerance: an unstable eigenvalue ``lambda`` of ``A``
+        (continuous time: ``Re lambda >= -1e-12 ||A||_2``, the Hurwitz
+        margin of :mod:`gcons_control._core`) is declared uncontrollable when the
         smallest singular value of ``[A - lambda I, c B]`` is at most
         ``pbh_tol * ||[A, c B]||_2``, with ``c = ||A||_2 / ||B||_2`` (the
         rank does not depend on ``c``; this choice makes the test
@@ -129,6 +153,13 @@ def is_stabilizable(A, B, *, pbh_tol=None):
     >>> is_stabilizable([[1, 0], [0, -1]], [[0], [1]])
     False
 
+    In discrete time the mode ``z = -1`` is unstable, ``z = 0.5`` is not:
+
+    >>> is_stabilizable([[-1, 0], [0, 0.5]], [[0], [1]], dt=0.1)
+    False
+    >>> is_stabilizable([[0.5, 0], [0, -1]], [[0], [1]], dt=0.1)
+    True
+
     See Also
     --------
     consensus_gain
@@ -138,9 +169,9 @@ def is_stabilizable(A, B, *, pbh_tol=None):
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
     Nonnegative Directed Graphs", Section II (``(A, B)`` stabilizable).
     """
-    A, B = check_plant(A, B)
+    A, B, dt = check_agent(A, B, dt)
     pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
-    return not _uncontrollable_unstable_modes(A, B, pbh_tol)
+    return not _uncontrollable_unstable_modes(A, B, pbh_tol, is_discrete(dt))
 
 
 def _check_weight(M, size, name, weight_tol):
@@ -164,29 +195,36 @@ def _check_weight(M, size, name, weight_tol):
     return arr
 
 
-def _verify_solution(A, B, Q, R, P, K):
-    """P symmetric positive definite, small relative residual, A - BK Hurwitz."""
+def _verify_solution(A, B, Q, R, P, K, discrete=False):
+    """P symmetric positive definite, small relative residual, A - BK stable
+    (Hurwitz, or Schur in discrete time)."""
+    eq = "the discrete Riccati equation" if discrete else "the Riccati equation (16)"
     why = None
     if not np.all(np.isfinite(P)):
         why = "P is not finite"
     else:
         lam_min = float(np.linalg.eigvalsh(P)[0])
-        res = _core.riccati_residual(A, B, Q, R, P)
-        stable, absc = _core.hurwitz_margin(A - B @ K)
+        if discrete:
+            res = _core.dare_residual(A, B, Q, R, P)
+        else:
+            res = _core.riccati_residual(A, B, Q, R, P)
+        stable, absc = _core.stability_margin(A - B @ K, discrete=discrete)
         if not lam_min > 0:
             why = f"P is not positive definite (smallest eigenvalue {lam_min:.3g})"
         elif not res <= _core.RICCATI_RTOL:
             why = (f"the relative Riccati residual {res:.3g} exceeds "
                    f"{_core.RICCATI_RTOL:g}")
         elif not stable:
-            why = f"A - B K is not Hurwitz (spectral abscissa {absc:.3g})"
+            why = (f"A - B K is not Schur (spectral radius {absc:.3g})" if discrete
+                   else f"A - B K is not Hurwitz (spectral abscissa {absc:.3g})")
     if why is not None:
         raise ParameterError(
-            "the Riccati equation (16) has no acceptable stabilizing solution for "
+            f"{eq} has no acceptable stabilizing solution for "
             f"these A, B, Q, R: {why}")
 
 
-def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
+def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
+                   weight_tol=None):
     r"""Controller gain K of the consensus protocol from the Riccati eq. (16).
 
     Solves :math:`A^T P + P A - P B R^{-1} B^T P + Q = 0` for the
@@ -201,10 +239,25 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
     (:func:`gcons_control._core.riccati_residual` ``<= 1e-8``) and
     ``A - B K`` Hurwitz.
 
+    **Discrete time** (``dt`` positive or ``True``, or a discrete
+    `control.StateSpace` agent such as a `control.c2d` result, whose ``dt``
+    is carried): the agent is ``x(k+1) = A x(k) + B u(k)`` and the gain
+    comes from the discrete Riccati equation
+    :math:`A^T P A - P - A^T P B (R + B^T P B)^{-1} B^T P A + Q = 0`
+    (`control.dare`), :math:`K = (R + B^T P B)^{-1} B^T P A`, the Riccati
+    design of Hengster-Movric et al. (2013).  The same checks apply, with
+    the unit circle in place of the imaginary axis: stabilizability by the
+    PBH test at the eigenvalues with ``|z| >= 1``, ``P`` symmetric positive
+    definite, the relative residual
+    (:func:`gcons_control._core.dare_residual`, at least ``||P||_F`` in
+    the denominator) ``<= 1e-8`` and ``A - B K`` Schur.  The discrete
+    guarantee is the disc of :func:`coupling_bounds` with ``dt``.
+
     Parameters
     ----------
-    A : array_like, shape (n, n)
-        Agent dynamics matrix of eq. (1).
+    A : array_like, shape (n, n), or control.StateSpace
+        Agent dynamics matrix of eq. (1), or the agent model itself (then
+        ``B`` is None and the model's ``dt`` is used).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
     Q : array_like, shape (n, n), optional
@@ -212,6 +265,12 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
         symmetrized before the solve.
     R : array_like, shape (n_u, n_u) or float, optional
         Input weight, symmetric positive definite (default ``I``).
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning: 0 or None (default,
+        unless ``A`` is a discrete `control.StateSpace`) for continuous
+        time (`control.care`), ``True`` or a positive period for discrete
+        time (`control.dare`).  Given together with a `control.StateSpace`
+        agent, the two must agree.
     pbh_tol : float, optional
         Relative tolerance of the PBH stabilizability test (see
         :func:`is_stabilizable`, default 1e-8).
@@ -224,9 +283,11 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
     Returns
     -------
     K : ndarray, shape (n_u, n)
-        Controller gain ``R^{-1} B^T P``.
+        Controller gain ``R^{-1} B^T P`` (discrete time:
+        ``(R + B^T P B)^{-1} B^T P A``).
     P : ndarray, shape (n, n)
-        Symmetric positive definite stabilizing solution of eq. (16).
+        Symmetric positive definite stabilizing solution of eq. (16) (of
+        the discrete Riccati equation when ``dt`` is discrete).
 
     Raises
     ------
@@ -234,26 +295,33 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
         If a matrix has the wrong shape (the message names it).
     StabilizabilityError
         If ``(A, B)`` is not stabilizable (names the uncontrollable
-        closed-right-half-plane eigenvalues).
+        closed-right-half-plane eigenvalues, or those with ``|z| >= 1`` in
+        discrete time).
     ParameterError
         If ``Q`` or ``R`` is not symmetric positive definite (the message
-        names the matrix and its smallest eigenvalue), or the computed
-        solution fails its verification.
+        names the matrix and its smallest eigenvalue), the computed
+        solution fails its verification, or ``dt`` is invalid or disagrees
+        with the agent model's.
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (the trivial case the paper excludes).
+        If ``A`` is Hurwitz (Schur in discrete time), the trivial case the
+        paper excludes.
 
     See Also
     --------
-    coupling_bounds, control.care, control.lqr
+    coupling_bounds, control.care, control.dare, control.lqr, control.dlqr
 
     References
     ----------
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
     Nonnegative Directed Graphs", eqs. (16) and (18); the harmonic-oscillator
     example of Section IV-B gives ``K = [0.4142, 1.3522]``.
+
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013 (the discrete gain).
 
     Examples
     --------
@@ -274,31 +342,52 @@ def consensus_gain(A, B, Q=None, R=None, *, pbh_tol=None, weight_tol=None):
     Traceback (most recent call last):
     ...
     gcons_control.exceptions.ParameterError: Q must be positive definite ...
+
+    The oscillator sampled with a zero-order hold at ``h = 0.5`` (the
+    `control.c2d` model carries its ``dt``):
+
+    >>> import control
+    >>> sysd = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
+    >>> Kd, Pd = consensus_gain(sysd)
+    >>> Ad, Bd = sysd.A, sysd.B
+    >>> bool(np.allclose(Kd, np.linalg.solve(1 + Bd.T @ Pd @ Bd, Bd.T @ Pd @ Ad)))
+    True
+    >>> bool(max(abs(np.linalg.eigvals(Ad - Bd @ Kd))) < 1)
+    True
     """
-    A, B = check_plant(A, B)
+    A, B, dt = check_agent(A, B, dt)
+    discrete = is_discrete(dt)
     n, m = B.shape
     pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
     weight_tol = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
     Q = np.eye(n) if Q is None else _check_weight(Q, n, "Q", weight_tol)
     R = np.eye(m) if R is None else _check_weight(R, m, "R", weight_tol)
-    bad = _uncontrollable_unstable_modes(A, B, pbh_tol)
+    bad = _uncontrollable_unstable_modes(A, B, pbh_tol, discrete)
+    eq = "the discrete Riccati equation" if discrete else "the Riccati equation (16)"
     if bad:
         modes = ", ".join(f"{z:.6g}" for z in bad)
+        where = "on or outside the unit circle" if discrete \
+            else "in the closed right half-plane"
         raise StabilizabilityError(
-            f"(A, B) is not stabilizable: the eigenvalue(s) {modes} of A in "
-            "the closed right half-plane fail the PBH rank test "
-            "rank [A - lambda I, B] = n, so the Riccati equation (16) has no "
-            "stabilizing solution")
-    warn_if_hurwitz(A)
+            f"(A, B) is not stabilizable: the eigenvalue(s) {modes} of A "
+            f"{where} fail the PBH rank test rank [A - lambda I, B] = n, so "
+            f"{eq} has no stabilizing solution")
+    warn_if_stable(A, dt)
     try:
-        P, _, _ = control.care(A, B, Q, R)
+        if discrete:
+            P, _, _ = control.dare(A, B, Q, R)
+        else:
+            P, _, _ = control.care(A, B, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ParameterError(
-            "the Riccati equation (16) has no stabilizing solution for these "
+            f"{eq} has no stabilizing solution for these "
             f"A, B, Q, R ({exc})") from exc
     P = 0.5 * (P + P.T)
-    K = np.linalg.solve(R, B.T @ P)
-    _verify_solution(A, B, Q, R, P, K)
+    if discrete:
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    else:
+        K = np.linalg.solve(R, B.T @ P)
+    _verify_solution(A, B, Q, R, P, K, discrete)
     return K, P
 
 
@@ -333,6 +422,26 @@ class CouplingBounds:
     method : str
         The method the graph layer's spectral functions used (``"dense"``
         or ``"sparse"``).
+    dt : 0, True or float
+        Sampling time: 0 for the paper's continuous-time bounds; otherwise
+        the discrete-time analog below was computed and ``group``,
+        ``pattern`` are nan (there is no lower bound in discrete time: the
+        admissible couplings are bounded).
+    radius : float
+        Discrete time: the radius ``r = 1 / sqrt(sigma_max(Q^{-1/2} A^T P B
+        (B^T P B + R)^{-1} B^T P A Q^{-1/2}))`` of Hengster-Movric et al.
+        (2013); nan in continuous time.
+    group_interval : CouplingIntervals or None
+        Discrete time: ``{delta > 0 : |1 - delta lambda| < r for every
+        lambda in sigma(L-hat)}``, an open interval or empty; any
+        ``delta`` in it gives group consensus with the discrete Riccati gain.
+    pattern_interval : CouplingIntervals or None
+        Discrete time: the same over every nonzero eigenvalue of ``L``
+        (``sigma(L-hat)`` and the nonzero ``sigma(L_G)``): the final states
+        of Theorem 3 (often empty when ``L_G`` has a small eigenvalue).
+    gain : ndarray or None
+        Discrete time: the gain ``K = (R + B^T P B)^{-1} B^T P A`` the
+        intervals are for (from :func:`consensus_gain`).
     """
 
     group: float
@@ -342,8 +451,21 @@ class CouplingBounds:
     min_re_reduced_eigenvalue: complex
     lambda_underline_eigenvalue: complex
     method: str = "auto"
+    dt: object = 0
+    radius: float = math.nan
+    group_interval: object = None
+    pattern_interval: object = None
+    gain: object = field(default=None, compare=False, repr=False)
 
     def __str__(self):
+        if self.dt:
+            out = [f"Discrete-time coupling intervals (Hengster-Movric et al. 2013), "
+                   f"dt = {self.dt}",
+                   f"disc radius r = {self.radius:.6g}: delta works if "
+                   "|1 - delta*lambda| < r for every lambda",
+                   f"group consensus, sigma(L-hat):        {self.group_interval}",
+                   f"final-state pattern, sigma(L) minus 0: {self.pattern_interval}"]
+            return "\n".join(out)
         rows = [
             ("group consensus, eq. (17)", "min Re lambda(L-hat)",
              self.min_re_reduced, self.group),
@@ -359,9 +481,16 @@ class CouplingBounds:
     def to_dict(self):
         """JSON-safe plain data (complex numbers as ``[re, im]``, infinite
         values as ``None``)."""
-        return {
-            "group": float(self.group),
-            "pattern": float(self.pattern),
+        disc = {}
+        if self.dt:
+            disc = {"dt": self.dt if self.dt is True else float(self.dt),
+                    "radius": json_float(self.radius),
+                    "group_interval": self.group_interval.to_dict(),
+                    "pattern_interval": self.pattern_interval.to_dict(),
+                    "gain": np.asarray(self.gain).tolist()}
+        return disc | {
+            "group": json_float(self.group),
+            "pattern": json_float(self.pattern),
             "min_re_reduced": json_float(self.min_re_reduced),
             "lambda_underline": json_float(self.lambda_underline),
             "min_re_reduced_eigenvalue": (
@@ -374,8 +503,9 @@ class CouplingBounds:
         }
 
 
-def coupling_bounds(net, *, method="auto", dense_limit=None):
-    """Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
+def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="auto",
+                    dense_limit=None, pbh_tol=None, weight_tol=None):
+    r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
     ``1 / (2 x)`` by :func:`gcons_control._core.coupling_bound` for ``x =
     min Re lambda(L-hat)`` and ``x = lambda_underline``.  The zero
@@ -383,15 +513,53 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
     size, Lemma 1), never by a threshold, so the bounds scale exactly as
     ``1 / c`` when every weight is scaled by ``c``.
 
+    **Discrete time** (``dt`` positive or ``True``, or ``A`` a discrete
+    `control.StateSpace` agent): the continuous bounds have no analog (the
+    admissible set is bounded), and the published sufficient condition of
+    Hengster-Movric, You, Lewis & Xie (2013) is used instead.  With the
+    discrete Riccati gain ``K = (R + B^T P B)^{-1} B^T P A`` of
+    :func:`consensus_gain` (same ``Q``, ``R``), ``A - sigma B K`` is Schur
+    for every complex ``sigma`` with ``|1 - sigma| < r``,
+
+    .. math::
+        r = 1 / \sqrt{\sigma_{max}(Q^{-1/2} A^T P B (B^T P B + R)^{-1}
+        B^T P A Q^{-1/2})}
+
+    (with the Riccati equation, ``(A - sigma BK)^H P (A - sigma BK) - P
+    <= -Q + |1 - sigma|^2 K^T (B^T P B + R) K``).  Hence group consensus
+    holds for every ``delta`` with ``|1 - delta lambda| < r`` for all
+    ``lambda`` in ``sigma(L-hat)``, and the final states of Theorem 3 for
+    all nonzero ``lambda`` of ``L``.  For each ``lambda``
+    ``|1 - delta lambda|^2 < r^2`` is the quadratic inequality
+    ``|lambda|^2 delta^2 - 2 Re(lambda) delta + 1 - r^2 < 0``: an open
+    interval of ``delta`` (empty when its discriminant is not positive);
+    the intervals are intersected over the spectrum and may be empty (then
+    ``group_interval`` or ``pattern_interval`` prints ``empty``).  These
+    need the whole spectra (block by block, :mod:`gcons_control.graph.spectral`),
+    so ``method="sparse"`` is refused in discrete time.  The intervals lie
+    inside the exact sets of
+    :func:`~gcons_control.protocol.admissible.admissible_coupling` (tested).
+
     Parameters
     ----------
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
+    A, B : array_like or control.StateSpace, optional
+        The agent model, needed in discrete time only (``B`` None when
+        ``A`` is a `control.StateSpace`, whose ``dt`` is then used).
+    Q, R : array_like, optional
+        Riccati weights of the discrete gain (default identities), as in
+        :func:`consensus_gain`.
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning (default 0:
+        continuous time, the paper's bounds).
     method : {"auto", "dense", "sparse"}, optional
         Passed to the graph layer's ``min_re_reduced_eigenvalue`` and
         ``lambda_underline`` (dense LAPACK, or ARPACK for large networks).
     dense_limit : int, optional
         The dense-size guard of those functions.
+    pbh_tol, weight_tol : float, optional
+        Passed to :func:`consensus_gain` (discrete time).
 
     Returns
     -------
@@ -399,7 +567,9 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
         ``.group = 1 / (2 min Re lambda(L-hat))`` and
         ``.pattern = 1 / (2 lambda_underline)`` with the eigenvalues that
         set them.  The bounds hold for the gain of :func:`consensus_gain`
-        (any ``Q > 0``, ``R > 0``).
+        (any ``Q > 0``, ``R > 0``).  In discrete time ``.group_interval``,
+        ``.pattern_interval``, ``.radius`` and ``.gain`` hold the
+        discrete analog (``.group``, ``.pattern`` are nan).
 
     Raises
     ------
@@ -409,6 +579,9 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
         If the network is not group consensusable (Theorems 1-2, decided
         by the forest sizes): ``L-hat`` has a zero eigenvalue and no
         coupling strength works, so no bound exists.
+    ParameterError
+        In discrete time without ``A``, ``B``, or with ``method="sparse"``;
+        the errors of :func:`consensus_gain`.
 
     See Also
     --------
@@ -421,6 +594,11 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
     Nonnegative Directed Graphs", eqs. (17), (23); Theorems 1 and 3.
     For the 10-agent example of Section IV-B: ``min Re lambda(L-hat) = 1.09``,
     ``lambda_underline = 0.2``, bounds 0.4587 and 2.5.
+
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013 (the discrete-time condition
+    ``|1 - delta lambda| < r``).
 
     Examples
     --------
@@ -436,12 +614,55 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
     >>> b = coupling_bounds(ClusteredNetwork(W, [(0, 1), (2, 3)]))
     >>> round(b.group, 4), round(b.pattern, 4)
     (0.5, 1.0)
+
+    The paper's example with the oscillator sampled at ``h = 0.5``
+    (``r = 1 / sqrt(2)``; the exact group set is ``(0, 1.8287)``):
+
+    >>> import control
+    >>> from gcons_control import harmonic_oscillator, paper_network
+    >>> agent = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
+    >>> bd = coupling_bounds(paper_network(), agent)
+    >>> round(bd.radius, 6), str(bd.group_interval), str(bd.pattern_interval)
+    (0.707107, '(0.268685, 0.809093)', 'empty')
     """
     check_network(net)
     check_choice(method, "method", ("auto", "dense", "sparse"))
+    discrete = False
+    if A is not None:
+        A, B, dt = check_agent(A, B, dt)
+        discrete = is_discrete(dt)
+    else:
+        dt = check_dt(dt)
+        discrete = is_discrete(dt)
+        if discrete:
+            raise ParameterError(
+                "coupling_bounds with a discrete dt needs the agent model A, B (or "
+                "a discrete control.StateSpace as A): the discrete bound depends on "
+                "the Riccati solution")
+    if discrete and method == "sparse":
+        raise ParameterError(
+            "method='sparse' is not available in discrete time: the discrete bound "
+            "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
+    if discrete:
+        K, P = consensus_gain(A, B, Q, R, dt=dt, pbh_tol=pbh_tol,
+                              weight_tol=weight_tol)
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
     group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit)
+    extra = {}
+    if discrete:
+        n, m = B.shape
+        wt = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
+        Qm = np.eye(n) if Q is None else _check_weight(Q, n, "Q", wt)
+        Rm = np.eye(m) if R is None else _check_weight(R, m, "R", wt)
+        radius = _disc_radius(A, B, Qm, Rm, P)
+        lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)
+        lam_quo = quotient_eigenvalues(net, nonzero=True, dense_limit=dense_limit)
+        g_iv = _disc_interval(lam_red, radius)
+        p_iv = g_iv.intersection(_disc_interval(lam_quo, radius))
+        group = pattern = math.nan
+        extra = dict(dt=dt, radius=radius, group_interval=g_iv, pattern_interval=p_iv,
+                     gain=K)
     return CouplingBounds(
         group=group,
         pattern=pattern,
@@ -450,4 +671,46 @@ def coupling_bounds(net, *, method="auto", dense_limit=None):
         min_re_reduced_eigenvalue=complex(red.eigenvalue),
         lambda_underline_eigenvalue=complex(low.eigenvalue),
         method=str(red.method),
+        **extra,
     )
+
+
+def _disc_radius(A, B, Q, R, P):
+    """``1 / sqrt(sigma_max(Q^{-1/2} A^T P B (B^T P B + R)^{-1} B^T P A Q^{-1/2}))``
+    (Hengster-Movric et al. 2013); ``inf`` when that matrix is 0."""
+    w, V = np.linalg.eigh(Q)
+    Qih = (V / np.sqrt(w)) @ V.T
+    BtPA = B.T @ P @ A
+    H = Qih @ BtPA.T @ np.linalg.solve(B.T @ P @ B + R, BtPA) @ Qih
+    smax = float(np.linalg.eigvalsh(0.5 * (H + H.T))[-1])
+    return 1.0 / math.sqrt(smax) if smax > 0 else math.inf
+
+
+def _disc_interval(lams, r):
+    """``{delta > 0 : |1 - delta lambda| < r for every lambda}`` as
+    :class:`~gcons_control.protocol.admissible.CouplingIntervals`.
+
+    Per ``lambda``: the roots of ``|lambda|^2 d^2 - 2 Re(lambda) d + 1 -
+    r^2``, the smaller from the product of the roots (no cancellation), so
+    scaling every ``lambda`` by ``c`` scales the ends by ``1 / c`` exactly
+    up to rounding.
+    """
+    from .admissible import CouplingIntervals
+
+    lams = np.asarray(lams, dtype=complex).ravel()
+    if lams.size == 0:
+        return CouplingIntervals(((0.0, math.inf),))
+    if math.isinf(r):
+        return CouplingIntervals(((0.0, math.inf),))
+    a = np.abs(lams) ** 2
+    b = lams.real
+    c = 1.0 - r * r
+    disc = b * b - a * c
+    if np.any(a == 0) or np.any(disc <= 0) or (np.any(b <= 0) and c >= 0):
+        return CouplingIntervals(())
+    hi = (b + np.sqrt(disc)) / a
+    if np.any(hi <= 0):
+        return CouplingIntervals(())
+    lo = np.maximum(c / (a * hi), 0.0)
+    lo_all, hi_all = float(lo.max()), float(hi.min())
+    return CouplingIntervals(((lo_all, hi_all),) if lo_all < hi_all else ())
