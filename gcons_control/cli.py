@@ -7,12 +7,17 @@ This module only parses arguments, calls the package and prints: the
 
 Subcommands
 -----------
-``gcons-control paper [--out DIR] [--seed N] [--no-figures] [--json]``
+``gcons-control paper [--out DIR] [--seed N] [--dt H] [--no-figures] [--json]``
     Reproduces the simulation example of Section IV-B: prints every number
     the paper publishes next to the computed one with a match/MISMATCH
     column, notes on the slow inter-cluster modes at ``delta = 0.4587``,
     and writes ``fig1.png`` ... ``fig4_long.png`` into ``DIR`` (default
-    ``./figures``).
+    ``./figures``).  With ``--dt H`` also the example sampled with a
+    zero-order hold at period ``H`` s (:func:`gcons_control.paper.paper_comparison`
+    with ``dt=H``): the discrete Riccati gain, the exact admissible delta
+    sets, the discrete bound, whether ``delta = 2.5`` and ``0.4587`` give
+    group consensus at this ``H``, and the figures
+    ``sampled_coupling.png``, ``fig3_sampled.png``, ``fig4_sampled.png``.
 ``gcons-control analyze GRAPH [--clusters CLUSTERS] [--weight NAME] [--A ..] [--B ..] [--delta D] [--json]``
     Reads a network with :func:`gcons_control.io.read_network` and prints
     :func:`gcons_control.analyze`'s report in the file's node and cluster
@@ -60,7 +65,8 @@ import warnings
 import numpy as np
 
 from .exceptions import GconsError, NotConsensusableError, NotEquitableError, ParameterError
-from .paper.reproduction import DEFAULT_SEED, paper_comparison, write_paper_figures
+from .paper.reproduction import (DEFAULT_SEED, PAPER_HORIZON, paper_comparison,
+                                 write_paper_figures)
 
 __all__ = ["main", "build_parser", "parse_matrix", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT"]
 
@@ -202,6 +208,16 @@ def _positive_float(text):
     return x
 
 
+def _sampling_period(text):
+    """``--dt H``: a sampling period, finite, > 0 and at most the horizon of
+    the simulations (at least one sampling step)."""
+    x = _positive_float(text)
+    if x > PAPER_HORIZON:
+        raise argparse.ArgumentTypeError(
+            f"must be at most the simulation horizon of {PAPER_HORIZON:g} s, got {text!r}")
+    return x
+
+
 def _nonnegative_int(text):
     try:
         x = int(text)
@@ -241,7 +257,7 @@ def _cli_message(msg):
 def _paper_kwargs(args):
     """The keywords of :func:`paper_comparison` set on the command line
     (one place for every option of ``paper``)."""
-    return {"seed": args.seed}
+    return {"seed": args.seed, "dt": args.dt}
 
 
 def _cmd_paper(args):
@@ -449,6 +465,11 @@ def build_parser():
                     help="directory for the figures (default: ./figures)")
     pp.add_argument("--seed", type=_nonnegative_int, default=DEFAULT_SEED,
                     help=f"seed of the random initial states (default {DEFAULT_SEED})")
+    pp.add_argument("--dt", type=_sampling_period, metavar="H", default=None,
+                    help="also sample the example with a zero-order hold at period H "
+                         "(s): discrete Riccati gain, exact admissible delta sets, the "
+                         "discrete bound, delta = 2.5 and 0.4587 at this h; figures "
+                         "sampled_coupling.png, fig3_sampled.png, fig4_sampled.png")
     pp.add_argument("--no-figures", action="store_true", help="do not write figures")
     pp.add_argument("--json", action="store_true", help="print JSON instead of the table")
     pp.set_defaults(func=_cmd_paper, subparser=pp)

@@ -25,12 +25,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import control
+
 from .._core import IMAG_RTOL
 from ..exceptions import ParameterError
 from ..graph import (ClusteredNetwork, laplacian_eigenvalues, lambda_underline,
                      min_re_reduced_eigenvalue)
-from ..protocol import (consensus_gain, consensus_groups, coupling_bounds,
-                        modal_stability, random_initial_state, simulate)
+from ..protocol import (admissible_coupling, consensus_gain, consensus_groups,
+                        coupling_bounds, modal_stability, random_initial_state, simulate)
 from .example import harmonic_oscillator, paper_network
 
 __all__ = [
@@ -42,6 +44,7 @@ __all__ = [
     "PAPER_HORIZON",
     "LONG_HORIZON",
     "SAMPLES_PER_SECOND",
+    "SAMPLING_PERIODS",
 ]
 
 #: Every number the paper publishes for its example (Section IV-B), as
@@ -71,6 +74,11 @@ LONG_HORIZON = 300.0
 
 #: Time samples per second of the simulations.
 SAMPLES_PER_SECOND = 20
+
+#: Sampling periods (s) of the h-sweep of ``paper_comparison(dt=H)``: the
+#: admissible coupling set against ``h`` (``sampled_coupling.png``),
+#: log-spaced from 0.01 s to 1 s.
+SAMPLING_PERIODS = tuple(float(h) for h in np.geomspace(0.01, 1.0, 41))
 
 
 # ----------------------------------------------------------------------
@@ -111,7 +119,23 @@ class PaperComparison:
         group bound and the groups on a long horizon.
     seed, horizon, long_horizon : int, float, float
     data : dict
-        Objects for the figures (network, gain, responses); not JSON.
+        Objects for the figures (network, gain, responses; with ``dt``
+        also ``data["sampled"]``: the sampled design, the h-sweep and the
+        sampled responses); not JSON.
+    dt : float
+        0 (continuous agents only), or the sampling period ``h`` of
+        ``paper_comparison(dt=h)``.
+    discrete : dict or None
+        With ``dt = h``: the numbers of the example sampled with a
+        zero-order hold at ``h`` (plain data): ``K`` (discrete Riccati
+        equation), ``group_set`` / ``pattern_set`` (the exact admissible
+        sets, ``CouplingIntervals.to_dict()``), their upper ends, ``bound``
+        (the discrete sufficient interval of Hengster-Movric et al.
+        2013), ``deltas`` (one entry for each of the paper's ``delta = 2.5``
+        and ``0.4587``: Schur verdict and spectral radius of the error
+        modes, the groups of the sampled simulation), ``crossings`` (the
+        ``h`` where each leaves the group set) and ``sweep`` (the upper
+        ends and the bound on :data:`SAMPLING_PERIODS`).  None otherwise.
 
     See Also
     --------
@@ -138,6 +162,8 @@ class PaperComparison:
     horizon: float
     long_horizon: float
     data: dict = field(default_factory=dict, repr=False)
+    dt: float = 0.0
+    discrete: dict = None
 
     @property
     def all_match(self):
@@ -178,7 +204,8 @@ class PaperComparison:
         -------
         dict
             ``network``, ``seed``, ``horizon``, ``long_horizon``,
-            ``all_match``, ``rows`` and ``notes`` (plain data).
+            ``all_match``, ``rows`` and ``notes`` (plain data); with a
+            sampling period also ``dt`` and ``discrete``.
 
         See Also
         --------
@@ -201,7 +228,7 @@ class PaperComparison:
         >>> json.loads(json.dumps(d))["rows"][0]["values"]
         [0.41, 1.35]
         """
-        return {
+        out = {
             "network": "gcons_control.paper.example.paper_network() (a reconstruction "
                        "of the paper's Fig. 2 consistent with every published number)",
             "seed": self.seed,
@@ -211,6 +238,10 @@ class PaperComparison:
             "rows": [dict(r) for r in self.rows],
             "notes": [dict(n) for n in self.notes],
         }
+        if self.discrete is not None:
+            out["dt"] = self.dt
+            out["discrete"] = _json_safe(self.discrete)
+        return out
 
     def __str__(self):
         head = ("quantity", "published", "computed", "check")
@@ -242,7 +273,21 @@ class PaperComparison:
                        "simulation):")
             for n in self.notes:
                 out.append(f"  * {n['text']}")
+        if self.discrete is not None:
+            out.append("")
+            out += _sampled_text(self.discrete)
         return "\n".join(out)
+
+
+def _json_safe(x):
+    """Plain data with non-finite floats as None (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
 
 
 def _fig1_network():
@@ -419,18 +464,31 @@ def _notes(net, A, B, K, d_grp, g_grp, g_long, horizon, long_horizon):
     return notes, rate, -ms_r.abscissa
 
 
-def _check_run(seed, horizon, long_horizon):
-    """The arguments of :func:`paper_comparison`, before any work."""
+def _check_run(seed, horizon, long_horizon, dt=None):
+    """The arguments of :func:`paper_comparison`, before any work; returns
+    the sampling period (0 for none)."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
     for name, T in (("horizon", horizon), ("long_horizon", long_horizon)):
         if isinstance(T, bool) or not isinstance(T, (int, float, np.number)) \
                 or not math.isfinite(T) or T <= 0:
             raise ParameterError(f"{name} must be a finite time > 0 (s), got {T!r}")
+    if dt is None or (isinstance(dt, (int, float, np.number)) and not isinstance(dt, bool)
+                      and dt == 0):
+        return 0.0
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.number)) \
+            or not math.isfinite(dt) or dt <= 0:
+        raise ParameterError(
+            f"dt must be None or 0 (continuous agents only) or a sampling period "
+            f"> 0 (s) for control.c2d, got {dt!r}")
+    if dt > horizon:
+        raise ParameterError(f"dt = {dt!r} s is longer than horizon = {horizon!r} s: "
+                             "the sampled simulations need at least one step")
+    return float(dt)
 
 
 def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
-                     long_horizon=LONG_HORIZON):
+                     long_horizon=LONG_HORIZON, dt=None):
     """Compute every number of the paper's Section IV-B and compare.
 
     The gain of eq. (16) (``Q = I``, ``R = 1``) for the harmonic
@@ -442,6 +500,23 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     what the paper does not say: the decay rate of the inter-cluster modes
     at the group bound and the groups after ``long_horizon``.
 
+    With ``dt=h`` the example is also **sampled** (issue 13): the agents
+    (33) with a zero-order hold at period ``h`` (`control.c2d`), ``x_l(k+1)
+    = A_h x_l(k) + B_h u_l(k)`` with the same coupling.  Group consensus
+    holds iff ``A_h - delta lambda B_h K`` is Schur for every ``lambda`` in
+    ``sigma(L-hat)`` (Theorem 1's Kronecker argument with the unit circle
+    in place of the imaginary axis), and the set of such ``delta`` is
+    bounded.  ``.discrete`` then holds the discrete gain ``K = (R + B_h^T
+    P B_h)^{-1} B_h^T P A_h`` (``Q = I``, ``R = 1``), the exact admissible
+    sets for group consensus and for the pattern, the discrete sufficient
+    interval of Hengster-Movric et al. (2013), the Schur verdict (spectral
+    radius of the error modes) at the paper's ``delta = 2.5`` and ``0.4587``
+    with the groups of sampled simulations (``simulate(..., dt=h)`` on
+    ``0, h, 2h, ...`` up to ``horizon``), and the upper end of the group set
+    on :data:`SAMPLING_PERIODS` with the period where each of the paper's
+    couplings leaves it.  The published rows are unchanged (the paper's
+    agents are continuous).
+
     Parameters
     ----------
     seed : int
@@ -450,17 +525,24 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
         Horizon (s) of the simulations of Figs. 3-4.
     long_horizon : float
         Horizon (s) of the long run at the group bound.
+    dt : None, 0 or float, optional
+        Sampling period ``h > 0`` (s) of the sampled example; None or 0
+        (default): the continuous example only.
 
     Returns
     -------
     PaperComparison
-        ``str()`` is the table of ``gcons-control paper``.
+        ``str()`` is the table of ``gcons-control paper`` (``paper --dt H``
+        adds the sampled section); ``.discrete`` the sampled numbers.
 
     Raises
     ------
     ParameterError
         ``seed`` not a non-negative integer; ``horizon`` or
-        ``long_horizon`` not finite and positive.
+        ``long_horizon`` not finite and positive; ``dt`` not None, 0 or a
+        finite period > 0 (``True``, python-control's unspecified period,
+        is refused: `control.c2d` needs a period), or longer than
+        ``horizon``.
 
     See Also
     --------
@@ -472,6 +554,10 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     Nonnegative Directed Graphs", Section IV-B, eqs. (16), (17), (23),
     Theorem 3, Figs. 3-4.
 
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013 (the discrete bound).
+
     Examples
     --------
     >>> from gcons_control.paper import paper_comparison
@@ -480,8 +566,17 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     True
     >>> [r["key"] for r in cmp.rows][:3]
     ['K', 'min_re_reduced', 'lambda_underline']
+
+    Sampled at ``h = 0.5`` s the set is bounded and the paper's ``delta =
+    2.5`` no longer gives group consensus:
+
+    >>> d = paper_comparison(dt=0.5).discrete
+    >>> round(d["group_upper"], 6), [r["group_consensus"] for r in d["deltas"]]
+    (1.828722, [False, True])
+    >>> round(d["crossings"]["2.5"], 4)
+    0.3346
     """
-    _check_run(seed, horizon, long_horizon)
+    h = _check_run(seed, horizon, long_horizon, dt)
     net = paper_network()
     A, B = harmonic_oscillator()
     K, _ = consensus_gain(A, B)
@@ -497,14 +592,188 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
                            horizon)
     notes, rate, intra_rate = _notes(net, A, B, K, bounds.group, g_grp, g_long, horizon,
                                      long_horizon)
+    data = {"net": net, "A": A, "B": B, "K": K, "bounds": bounds, "x0": x0,
+            "r_pattern": r_pat, "r_group": r_grp, "r_long": r_long,
+            "groups_pattern": g_pat.groups, "groups_group": g_grp.groups,
+            "groups_long": g_long.groups, "decay_rate": rate,
+            "intra_cluster_decay_rate": intra_rate}
+    discrete = None
+    if h:
+        discrete, data["sampled"] = _sampled_section(net, A, B, h, bounds, x0, horizon,
+                                                     SAMPLING_PERIODS)
     return PaperComparison(
         rows=rows, notes=notes, seed=seed, horizon=float(horizon),
-        long_horizon=float(long_horizon),
-        data={"net": net, "A": A, "B": B, "K": K, "bounds": bounds, "x0": x0,
-              "r_pattern": r_pat, "r_group": r_grp, "r_long": r_long,
-              "groups_pattern": g_pat.groups, "groups_group": g_grp.groups,
-              "groups_long": g_long.groups, "decay_rate": rate,
-              "intra_cluster_decay_rate": intra_rate})
+        long_horizon=float(long_horizon), data=data, dt=h, discrete=discrete)
+
+
+# ----------------------------------------------------------------------
+# sampled agents (issue 13): the example with a zero-order hold at period h
+def _sampled_agent(A, B, h):
+    """``(A_h, B_h)``: the agents (33) sampled with a zero-order hold at
+    period ``h`` (`control.c2d`)."""
+    sysd = control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), h, method="zoh")
+    return np.asarray(sysd.A, dtype=float), np.asarray(sysd.B, dtype=float)
+
+
+def _sampled_design(net, A, B, h):
+    """Gain, exact sets and discrete bound of the sampled example at ``h``.
+
+    Only public functions: ``consensus_gain(dt=h)`` (discrete Riccati
+    equation, ``Q = I``, ``R = 1``), ``admissible_coupling(dt=h)`` and
+    ``coupling_bounds(dt=h)``.
+    """
+    Ad, Bd = _sampled_agent(A, B, h)
+    K, P = consensus_gain(Ad, Bd, dt=h)
+    adm = admissible_coupling(Ad, Bd, K, net, dt=h)
+    bound = _discrete_bound(net, Ad, Bd, K, P, h)
+    return {"A": Ad, "B": Bd, "K": K, "P": P, "admissible": adm, "bound": bound}
+
+
+def _discrete_bound(net, Ad, Bd, K, P, h):
+    """The discrete sufficient interval ``(lo, hi)`` of Hengster-Movric et
+    al. (2013), from :func:`coupling_bounds` with ``dt=h``."""
+    b = coupling_bounds(net, A=Ad, B=Bd, dt=h)
+    return (float(b.discrete[0]), float(b.discrete[1]))
+
+
+def _sampled_modes(Ad, Bd, K, net, delta, h):
+    """``(stable, spectral radius)`` of the group-consensus modes
+    (``sigma(L-hat)``) and of the pattern modes (nonzero ``sigma(L)``) at
+    ``delta``, from :func:`modal_stability` with ``dt=h``."""
+    out = []
+    for modes in ("reduced", "laplacian"):
+        ms = modal_stability(Ad, Bd, K, net, delta, modes=modes, dt=h)
+        out.append((bool(ms.is_stable), float(ms.radius)))
+    return out
+
+
+def _upper(s):
+    """Upper end of a :class:`CouplingIntervals` (``nan`` when empty)."""
+    return float(s.supremum)
+
+
+def _sampling_sweep(net, A, B, periods):
+    """Upper ends of the exact sets and the discrete bound against ``h``."""
+    g, p, lo, hi = [], [], [], []
+    for h in periods:
+        d = _sampled_design(net, A, B, h)
+        g.append(_upper(d["admissible"].group.set))
+        p.append(_upper(d["admissible"].pattern.set))
+        lo.append(d["bound"][0])
+        hi.append(d["bound"][1])
+    return {"h": np.asarray(periods, dtype=float), "group_upper": np.asarray(g),
+            "pattern_upper": np.asarray(p), "bound": (np.asarray(lo), np.asarray(hi))}
+
+
+def _crossing(net, A, B, sweep, delta):
+    """The sampling period where ``delta`` leaves the group-consensus set
+    (root of ``sup(h) - delta`` by Brent's method between the sweep's grid
+    points around the sign change); None when it does not within the sweep."""
+    import scipy.optimize
+
+    hs, up = sweep["h"], sweep["group_upper"]
+    inside = up > delta
+    idx = np.flatnonzero(inside[:-1] & ~inside[1:])
+    if not idx.size:
+        return None
+    i = int(idx[0])
+
+    def f(h):
+        return _upper(_sampled_design(net, A, B, h)["admissible"].group.set) - delta
+
+    return float(scipy.optimize.brentq(f, hs[i], hs[i + 1], xtol=1e-9, rtol=1e-10))
+
+
+def _sampled_timepts(T, h):
+    """``0, h, 2h, ...`` up to the horizon ``T`` (multiples of ``h``)."""
+    return h * np.arange(int(math.floor(T / h * (1 + 1e-12))) + 1)
+
+
+def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
+    """The numbers of ``paper --dt H``: plain data and the objects of the
+    figures."""
+    d = _sampled_design(net, A, B, h)
+    Ad, Bd, K, adm = d["A"], d["B"], d["K"], d["admissible"]
+    t = _sampled_timepts(horizon, h)
+    rows, sims = [], {}
+    for key, which, delta in (("pattern", "eq. (23)", bounds.pattern),
+                              ("group", "eq. (17)", bounds.group)):
+        (g_ok, g_rho), (p_ok, p_rho) = _sampled_modes(Ad, Bd, K, net, delta, h)
+        resp = simulate(Ad, Bd, K, net, delta, x0, t, dt=h, progress=False)
+        cg = consensus_groups(resp, net)
+        sims[key] = (resp, cg)
+        rows.append({"delta": float(delta), "which": which,
+                     "group_consensus": g_ok, "spectral_radius": g_rho,
+                     "pattern": p_ok, "pattern_spectral_radius": p_rho,
+                     "in_group_set": bool(delta in adm.group.set),
+                     "in_bound": bool(d["bound"][0] < delta < d["bound"][1]),
+                     "time": float(t[-1]), "groups": [list(gr) for gr in cg.groups],
+                     "intra_cluster_consensus": bool(cg.intra_cluster_consensus)})
+    if not periods[0] <= h <= periods[-1]:      # the sweep covers this h
+        periods = tuple(np.geomspace(min(periods[0], h), max(periods[-1], h),
+                                     len(periods)))
+    sweep = _sampling_sweep(net, A, B, periods)
+    crossings = {f"{delta:.4g}": _crossing(net, A, B, sweep, delta)
+                 for delta in (bounds.pattern, bounds.group)}
+    plain = {
+        "dt": float(h), "method": "zoh (control.c2d)",
+        "A": Ad.tolist(), "B": Bd.tolist(), "K": np.ravel(K).tolist(),
+        "group_set": adm.group.set.to_dict(), "pattern_set": adm.pattern.set.to_dict(),
+        "group_upper": _upper(adm.group.set), "pattern_upper": _upper(adm.pattern.set),
+        "bound": list(d["bound"]), "deltas": rows, "crossings": crossings,
+        "sweep": {"h": sweep["h"].tolist(), "group_upper": sweep["group_upper"].tolist(),
+                  "pattern_upper": sweep["pattern_upper"].tolist(),
+                  "bound": [b.tolist() for b in sweep["bound"]]},
+    }
+    objects = {"design": d, "sweep": sweep, "timepts": t,
+               "r_pattern": sims["pattern"][0], "r_group": sims["group"][0],
+               "groups_pattern": sims["pattern"][1].groups,
+               "groups_group": sims["group"][1].groups}
+    return plain, objects
+
+
+def _sampled_text(sd):
+    """The lines of the sampled section of ``str(PaperComparison)``."""
+    h = sd["dt"]
+    k = ", ".join(f"{v:.6f}" for v in sd["K"])
+    lo, hi = sd["bound"]
+    out = [
+        f"Sampled agents, h = {h:g} s (zero-order hold, control.c2d; not in the paper):",
+        f"  K = (R + B_h^T P B_h)^-1 B_h^T P A_h (discrete Riccati equation, Q = I, "
+        f"R = 1) = [{k}]",
+        "  exact admissible delta, group consensus (A_h - delta lambda B_h K Schur, "
+        f"lambda in sigma(L-hat)): {_ivs_plain(sd['group_set'])}",
+        "  exact admissible delta, Theorem 3 pattern (nonzero lambda in sigma(L)): "
+        f"{_ivs_plain(sd['pattern_set'])}",
+        "  discrete bound (Hengster-Movric, You, Lewis & Xie 2013): delta in "
+        f"({lo:.4f}, {hi:.4f}) suffices",
+    ]
+    for r in sd["deltas"]:
+        verdict = ("group consensus" if r["group_consensus"] else "NO group consensus")
+        cmp_ = "<" if r["group_consensus"] else ">="
+        gr = _cluster_set(r["groups"])
+        sim = (f"{len(r['groups'])} groups {gr} at t = {r['time']:g} s"
+               if r["intra_cluster_consensus"] else
+               f"diverges: no intra-cluster consensus at t = {r['time']:g} s")
+        out.append(f"  delta = {r['delta']:.4g} ({r['which']}): {verdict}, spectral radius "
+                   f"{r['spectral_radius']:.4f} {cmp_} 1 (error modes); sampled "
+                   f"simulation: {sim}")
+    for dlt, hc in sd["crossings"].items():
+        hs = sd["sweep"]["h"]
+        out.append(f"  delta = {dlt} leaves the group-consensus set at h = {hc:.4f} s"
+                   if hc is not None else
+                   f"  delta = {dlt} stays in the group-consensus set for every h of "
+                   f"{hs[0]:g} .. {hs[-1]:g} s")
+    return out
+
+
+def _ivs_plain(sd):
+    """:func:`_ivs` of a ``CouplingIntervals.to_dict()``."""
+    ivs = sd["intervals"]
+    if not ivs:
+        return "empty"
+    return " U ".join(f"({lo:.7g}, {'inf' if hi is None else f'{hi:.7g}'})"
+                      for lo, hi in ivs)
 
 
 # ----------------------------------------------------------------------
@@ -575,6 +844,31 @@ def _long_figure(cmp):
     return fig
 
 
+def _sampling_figure(cmp):
+    """The admissible delta interval against the sampling period (h-sweep)."""
+    from ..plotting import plot_coupling_vs_sampling
+
+    sd, sw = cmp.discrete, cmp.data["sampled"]["sweep"]
+    bounds = cmp.data["bounds"]
+    fig = _figure((8.5, 5.5))
+    ax = fig.subplots()
+    deltas = {f"delta = {bounds.pattern:.4g} (paper, eq. (23))": bounds.pattern,
+              f"delta = {bounds.group:.4g} (paper, eq. (17))": bounds.group}
+    crossings = {f"delta = {k} leaves": (hc, float(k))
+                 for k, hc in sd["crossings"].items() if hc is not None}
+    plot_coupling_vs_sampling(
+        sw["h"], sw["group_upper"], pattern_upper=sw["pattern_upper"],
+        bound=sw["bound"], deltas=deltas, crossings=crossings, ax=ax, legend=False,
+        title="The paper's example sampled (ZOH, K from the discrete Riccati "
+              "equation, Q = I, R = 1)")
+    h = cmp.dt
+    ax.axvline(h, color="tab:purple", linewidth=1.0, linestyle=":",
+               label=f"h = {h:g} s (this run): group set {_ivs_plain(sd['group_set'])}")
+    handles, labels = ax.get_legend_handles_labels()
+    ax.legend(handles, labels, loc="lower left", fontsize="small")
+    return fig
+
+
 def write_paper_figures(cmp, out_dir):
     """Write the paper's figures into ``out_dir`` (created if needed).
 
@@ -586,7 +880,17 @@ def write_paper_figures(cmp, out_dir):
       ``0.4587`` over ``cmp.horizon``,
     * ``fig4_long.png`` -- ``delta = 0.4587`` over ``cmp.long_horizon``:
       the first and last windows, the envelopes of the whole run and the
-      distances between the clusters (log scale), showing the merge.
+      distances between the clusters (log scale), showing the merge;
+
+    and for a sampled comparison (``paper_comparison(dt=h)``):
+
+    * ``sampled_coupling.png`` -- the upper end of the exact admissible
+      ``delta`` set against the sampling period (:data:`SAMPLING_PERIODS`),
+      the discrete sufficient interval as a band, the paper's ``delta =
+      2.5`` and ``0.4587`` as horizontal lines and the period where 2.5
+      leaves the set;
+    * ``fig3_sampled.png`` / ``fig4_sampled.png`` -- Figs. 3-4 as sampled
+      trajectories (steps) at period ``h``.
 
     Figures are built on :class:`matplotlib.figure.Figure` directly (no
     pyplot state, any backend) with :mod:`gcons_control.plotting`.
@@ -623,6 +927,9 @@ def write_paper_figures(cmp, out_dir):
     >>> written = write_paper_figures(paper_comparison(), tempfile.mkdtemp())
     >>> [os.path.basename(p) for p, _ in written]
     ['fig1.png', 'fig2.png', 'fig3.png', 'fig4.png', 'fig4_long.png']
+    >>> written = write_paper_figures(paper_comparison(dt=0.1), tempfile.mkdtemp())
+    >>> [os.path.basename(p) for p, _ in written][5:]
+    ['sampled_coupling.png', 'fig3_sampled.png', 'fig4_sampled.png']
     """
     os.makedirs(out_dir, exist_ok=True)
     d = cmp.data
@@ -663,4 +970,26 @@ def write_paper_figures(cmp, out_dir):
     save(_long_figure(cmp), "fig4_long.png",
          f"trajectories at delta = {bounds.group:.4g} over {cmp.long_horizon:g} s: "
          "the five groups merge into three")
+    if cmp.discrete is not None:
+        _write_sampled_figures(cmp, save)
     return written
+
+
+def _write_sampled_figures(cmp, save):
+    """``sampled_coupling.png``, ``fig3_sampled.png``, ``fig4_sampled.png``."""
+    sd, sm, net = cmp.discrete, cmp.data["sampled"], cmp.data["net"]
+    h = cmp.dt
+    save(_sampling_figure(cmp), "sampled_coupling.png",
+         f"admissible delta against the sampling period h = {sd['sweep']['h'][0]:g} .. "
+         f"{sd['sweep']['h'][-1]:g} s, with delta = 2.5 and 0.4587")
+    for name, fig_no, key, row in (("fig3_sampled.png", 3, "r_pattern", sd["deltas"][0]),
+                                   ("fig4_sampled.png", 4, "r_group", sd["deltas"][1])):
+        delta, T = row["delta"], row["time"]
+        verdict = (f"{len(row['groups'])} groups {_cluster_set(row['groups'])} at "
+                   f"t = {T:g} s" if row["intra_cluster_consensus"] else
+                   f"no group consensus: spectral radius {row['spectral_radius']:.3f} > 1")
+        fig = _trajectory_figure(
+            sm[key], net, f"Fig. {fig_no} sampled at h = {h:g} s: delta = {delta:.4g}, "
+                          f"{verdict} (seed {cmp.seed})")
+        save(fig, name, f"sampled trajectories (h = {h:g} s) at delta = {delta:.4g} "
+                        f"over {T:g} s")

@@ -359,3 +359,209 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     leg = (a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small")
            if legend else None)
     return ConsensusPlot(lines, axs, fig, leg, art)
+
+
+# ---------------------------------------------------------------------------
+# discrete time: the admissible coupling against the sampling period (issue 13)
+# ---------------------------------------------------------------------------
+
+def _sampling_arrays(h, upper, pattern_upper, bound):
+    """The arrays of :func:`plot_coupling_vs_sampling`, checked."""
+    from ..exceptions import DimensionError
+
+    try:
+        hs = np.asarray(h, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("h must be a 1-D array of sampling periods") from None
+    if hs.ndim != 1 or hs.size < 2:
+        raise DimensionError(f"h must be 1-D with at least 2 periods, got shape {hs.shape}")
+    if not (np.all(np.isfinite(hs)) and np.all(hs > 0) and np.all(np.diff(hs) > 0)):
+        raise ParameterError("h must hold finite, positive, strictly increasing "
+                             "sampling periods")
+
+    def column(x, name, nonneg=True):
+        try:
+            arr = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name} must be an array of coupling strengths") from None
+        if arr.shape != hs.shape:
+            raise DimensionError(f"{name} must have the shape of h {hs.shape}, got "
+                                 f"{arr.shape}")
+        if nonneg and np.any(arr[~np.isnan(arr)] < 0):
+            raise ParameterError(f"{name} must be >= 0 (nan: an empty set)")
+        return arr
+
+    up = column(upper, "upper")
+    pat = None if pattern_upper is None else column(pattern_upper, "pattern_upper")
+    band = None
+    if bound is not None:
+        try:
+            lo, hi = bound
+        except (TypeError, ValueError):
+            raise ParameterError("bound must be a pair (lower ends, upper ends)") from None
+        band = (column(lo, "bound[0]"), column(hi, "bound[1]"))
+    return hs, up, pat, band
+
+
+def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
+                              deltas=None, crossings=None, ax=None, legend=True,
+                              title=None, figsize=None):
+    r"""The admissible coupling strengths against the sampling period.
+
+    For agents sampled with period ``h`` (discrete time, ``x(k+1) = A_h
+    x(k) + B_h u(k)``) the set of ``delta > 0`` with ``A_h - delta lambda
+    B_h K_h`` Schur for every ``lambda`` in ``sigma(L-hat)`` is bounded, and
+    its upper end shrinks as ``h`` grows.  This draws, on logarithmic axes,
+    the upper end against ``h`` (the set below it shaded), optionally the
+    upper end of Theorem 3's pattern set, a sufficient interval as a band
+    (e.g. the discrete bound of Hengster-Movric et al. 2013), chosen
+    couplings as horizontal lines and the periods where they leave the set.
+    Every value is precomputed (e.g. by
+    :func:`gcons_control.protocol.admissible.admissible_coupling` with
+    ``dt=h`` on a grid of ``h``); this function only draws.
+
+    Parameters
+    ----------
+    h : array_like, shape (m,)
+        Sampling periods (s), positive and strictly increasing, ``m >= 2``.
+    upper : array_like, shape (m,)
+        Upper end of the group-consensus set at each ``h`` (``inf``:
+        unbounded, not drawn; ``nan``: empty).
+    pattern_upper : array_like, shape (m,), optional
+        Upper end of the pattern set (dashed).
+    bound : (array_like, array_like), optional
+        Lower and upper ends of a sufficient interval at each ``h``, drawn as
+        a hatched band.
+    deltas : dict of str to float, optional
+        Couplings drawn as horizontal lines, ``{label: delta}``.
+    crossings : dict of str to (float, float), optional
+        Points ``{label: (h, delta)}`` marked and annotated (e.g. where a
+        coupling of ``deltas`` leaves the set).
+    ax : matplotlib Axes, optional
+        Axes to draw in (new figure if None).
+    legend : bool
+    title : str, optional
+        Axes title (default: a description of the set).
+    figsize : (float, float), optional
+
+    Returns
+    -------
+    ConsensusPlot
+        ``artists``: ``"upper"``, ``"pattern"`` (Line2D or None),
+        ``"admissible"`` (the shaded set), ``"bound"`` (the band or None),
+        ``"deltas"`` and ``"crossings"`` (dicts by label).
+
+    Raises
+    ------
+    DimensionError
+        ``h`` not 1-D with at least two periods, or another array of a
+        different shape.
+    ParameterError
+        Non-positive or non-increasing ``h``, negative coupling values, a
+        malformed ``bound``, ``deltas`` or ``crossings``, or ``ax`` not one
+        Axes.
+
+    See Also
+    --------
+    plot_admissible_coupling, gcons_control.protocol.admissible.admissible_coupling,
+    gcons_control.paper.reproduction.paper_comparison
+
+    References
+    ----------
+    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+    Nonnegative Directed Graphs", Theorem 1 and eq. (9) (here with Schur in
+    place of Hurwitz).  K. Hengster-Movric, K. You, F. L. Lewis and L. Xie,
+    "Synchronization of discrete-time multi-agent systems on graphs using
+    Riccati design", Automatica 49(2):414-423, 2013.
+
+    Examples
+    --------
+    >>> import matplotlib; matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> h = np.geomspace(0.01, 1, 5)
+    >>> out = plot_coupling_vs_sampling(h, 0.7 / h, bound=(0.3 + 0 * h, 0.8 + 0 * h),
+    ...                                 deltas={"delta = 2.5": 2.5},
+    ...                                 crossings={"delta = 2.5": (0.28, 2.5)})
+    >>> out.axes[0, 0].get_xlabel()
+    'Sampling period h [s]'
+    >>> sorted(out.artists)
+    ['admissible', 'bound', 'crossings', 'deltas', 'pattern', 'upper']
+    >>> plt.close(out.figure)
+    """
+    from ._common import ConsensusPlot, figure_and_axes, line_array
+
+    hs, up, pat, band = _sampling_arrays(h, upper, pattern_upper, bound)
+    deltas = dict(deltas or {})
+    for k, v in deltas.items():
+        check_positive(v, f"deltas[{k!r}]")
+    pts = {}
+    for k, v in dict(crossings or {}).items():
+        try:
+            hk, dk = v
+        except (TypeError, ValueError):
+            raise ParameterError(f"crossings[{k!r}] must be a pair (h, delta)") from None
+        pts[k] = (check_positive(hk, f"crossings[{k!r}] h"),
+                  check_positive(dk, f"crossings[{k!r}] delta"))
+    fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 5.0),
+                               "plot_coupling_vs_sampling")
+    a = axs[0, 0]
+    lines = line_array(axs.shape)
+    fin = np.isfinite(up) & (up > 0)
+    vals = [up[fin]] + ([pat[np.isfinite(pat) & (pat > 0)]] if pat is not None else [])
+    if band is not None:
+        vals += [b[np.isfinite(b) & (b > 0)] for b in band]
+    vals += [np.array(list(deltas.values()) + [d for _, d in pts.values()])]
+    allv = np.concatenate([np.ravel(v) for v in vals]) if vals else np.zeros(0)
+    allv = allv[allv > 0]
+    ylo, yhi = ((allv.min() / 3, allv.max() * 3) if allv.size else (0.1, 10.0))
+    art = {"upper": None, "pattern": None, "admissible": None, "bound": None,
+           "deltas": {}, "crossings": {}}
+    art["admissible"] = a.fill_between(
+        hs, ylo, np.where(fin, up, np.nan), color="tab:blue", alpha=0.15, linewidth=0,
+        label="admissible: group consensus (Schur)")
+    (ln,) = a.plot(hs, np.where(fin, up, np.nan), color="tab:blue", linewidth=1.8,
+                   label="upper end of the exact set (group consensus)")
+    art["upper"] = ln
+    lines[0, 0].append(ln)
+    if pat is not None:
+        (ln,) = a.plot(hs, np.where(np.isfinite(pat) & (pat > 0), pat, np.nan),
+                       color="tab:orange", linewidth=1.2, linestyle="--",
+                       label="upper end of the exact set (Theorem 3 pattern)")
+        art["pattern"] = ln
+        lines[0, 0].append(ln)
+    if band is not None:
+        lo, hi = band
+        art["bound"] = a.fill_between(hs, lo, hi, facecolor="none", edgecolor="tab:green",
+                                      hatch="///", linewidth=0.8,
+                                      label="sufficient interval (discrete bound)")
+    styles = ("-.", ":", (0, (5, 2)), (0, (3, 1, 1, 1)))
+    for i, (k, v) in enumerate(deltas.items()):
+        ln = a.axhline(v, color="0.2", linestyle=styles[i % len(styles)], linewidth=1.2,
+                       label=k)
+        art["deltas"][k] = ln
+        lines[0, 0].append(ln)
+    for k, (hk, dk) in pts.items():
+        (ln,) = a.plot([hk], [dk], "o", color="tab:red", markersize=6, zorder=5,
+                       label="_crossing")
+        ann = a.annotate(f"{k}: h = {hk:.4g} s", (hk, dk), xytext=(10, 12),
+                         textcoords="offset points", fontsize="small", color="tab:red",
+                         arrowprops={"arrowstyle": "-", "color": "tab:red",
+                                     "linewidth": 0.8})
+        art["crossings"][k] = (ln, ann)
+        lines[0, 0].append(ln)
+    a.set_xscale("log")
+    a.set_yscale("log")
+    a.set_xlim(hs[0], hs[-1])
+    a.set_ylim(ylo, yhi)
+    a.set_xlabel("Sampling period h [s]")
+    a.set_ylabel(r"Coupling strength $\delta$")
+    a.set_title(title if title is not None else
+                r"Admissible $\delta$ for sampled agents: $A_h - \delta\lambda B_h K_h$ "
+                "Schur", fontsize="medium")
+    a.grid(True, which="both", alpha=0.25)
+    leg = a.legend(loc="best", fontsize="small") if legend else None
+    return ConsensusPlot(lines, axs, fig, leg, art)
+
+
+__all__ += ["plot_coupling_vs_sampling"]  # noqa: F822 (issue 13, appended)
