@@ -683,3 +683,82 @@ def test_head_dash_1(tmp_path):
                             stderr=subprocess.PIPE, env=_env())
     proc.stdout.close()
     assert proc.wait(timeout=120) == 0 and proc.stderr.read() == b""
+
+
+# ---------------------------------------------------------------------------
+# paper --dt H: the example sampled (issue 13).  Reference numbers verified
+# independently (brute force over delta, spectral radius of the error modes
+# of the ZOH-sampled oscillators with the discrete Riccati gain, Q = I, R = 1).
+# ---------------------------------------------------------------------------
+SAMPLED_UPPER = {0.1: 7.387540, 0.5: 1.828722}       # group set (0, upper)
+SAMPLED_FIGURES = ("sampled_coupling.png", "fig3_sampled.png", "fig4_sampled.png")
+
+
+def _sampled_line(out, start):
+    lines = [ln.strip() for ln in out.splitlines() if ln.strip().startswith(start)]
+    assert len(lines) == 1, (start, lines)
+    return lines[0]
+
+
+def test_paper_dt_prints_the_reference_numbers(capsys):
+    rc, out, err = run(capsys, ["paper", "--dt", "0.5", "--no-figures"])
+    assert rc == 0, err
+    assert "Sampled agents, h = 0.5 s" in out
+    for start in ("exact admissible delta, group consensus",
+                  "exact admissible delta, Theorem 3 pattern"):
+        m = re.search(r"\((\S+), (\S+)\)$", _sampled_line(out, start))
+        assert float(m.group(1)) == 0.0
+        assert float(m.group(2)) == pytest.approx(SAMPLED_UPPER[0.5], abs=2e-6)
+    m = re.search(r"delta in \((\S+), (\S+)\) suffices", _sampled_line(out, "discrete bound"))
+    assert (float(m.group(1)), float(m.group(2))) == pytest.approx((0.2687, 0.8091),
+                                                                   abs=1e-4)
+    line = _sampled_line(out, "delta = 2.5 (eq. (23))")
+    assert "NO group consensus" in line
+    assert float(re.search(r"spectral radius ([0-9.]+)", line).group(1)) == \
+        pytest.approx(1.724, abs=5e-4)
+    assert "diverges" in line
+    line = _sampled_line(out, "delta = 0.4587 (eq. (17))")
+    assert ": group consensus" in line and "5 groups {C1} {C2} {C3} {C4} {C5}" in line
+    m = re.search(r"at h = ([0-9.]+) s", _sampled_line(out, "delta = 2.5 leaves"))
+    assert float(m.group(1)) == pytest.approx(0.3346, abs=1e-4)
+
+
+def test_paper_dt_0_1_delta_2_5_works(capsys):
+    rc, out, _ = run(capsys, ["paper", "--dt", "0.1", "--no-figures"])
+    assert rc == 0
+    m = re.search(r"\(0, (\S+)\)$", _sampled_line(out, "exact admissible delta, group"))
+    assert float(m.group(1)) == pytest.approx(SAMPLED_UPPER[0.1], abs=2e-6)
+    line = _sampled_line(out, "delta = 2.5 (eq. (23))")
+    assert ": group consensus" in line and "3 groups {C1,C2,C4} {C3} {C5}" in line
+
+
+def test_paper_dt_json(capsys):
+    rc, out, _ = run(capsys, ["paper", "--dt", "0.5", "--json", "--no-figures"])
+    d = json.loads(out)
+    assert rc == 0 and d["dt"] == 0.5 and d["exit_status"] == 0
+    assert d["discrete"]["group_upper"] == pytest.approx(SAMPLED_UPPER[0.5], abs=2e-6)
+    assert [r["group_consensus"] for r in d["discrete"]["deltas"]] == [False, True]
+
+
+def test_paper_dt_writes_the_sampled_figures(capsys, tmp_path):
+    rc, out, _ = run(capsys, ["paper", "--dt", "0.1", "--out", tmp_path / "figs"])
+    assert rc == 0
+    for name in FIGURES + SAMPLED_FIGURES:
+        data = (tmp_path / "figs" / name).read_bytes()
+        assert data.startswith(PNG_MAGIC) and len(data) > 20000, name
+        assert name in out
+
+
+def test_paper_without_dt_writes_no_sampled_figure(capsys, tmp_path):
+    rc, out, _ = run(capsys, ["paper", "--out", tmp_path / "figs"])
+    assert rc == 0 and "Sampled agents" not in out
+    assert not any((tmp_path / "figs" / n).exists() for n in SAMPLED_FIGURES)
+
+
+@pytest.mark.parametrize("value", ["0", "-0.1", "abc", "nan", "inf", "50", ""])
+def test_paper_bad_dt_is_an_argparse_error(capsys, value):
+    with pytest.raises(SystemExit) as ei:
+        main(["paper", "--dt", value, "--no-figures"])
+    assert ei.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --dt" in err and "Traceback" not in err

@@ -33,7 +33,7 @@ def run_example(name, *args, cwd):
 def test_every_example_is_tested():
     assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(
         ["paper_example.py", "custom_network.py", "compose_control.py",
-         "beyond_the_paper.py", "equitable_refinement.py"])
+         "beyond_the_paper.py", "equitable_refinement.py", "discrete_time.py"])
 
 
 def test_paper_example(tmp_path):
@@ -121,7 +121,7 @@ def test_compose_control(tmp_path):
 
 @pytest.mark.parametrize("name", ["paper_example.py", "custom_network.py",
                                   "compose_control.py", "beyond_the_paper.py",
-                                  "equitable_refinement.py"])
+                                  "equitable_refinement.py", "discrete_time.py"])
 def test_examples_are_importable_without_running(name):
     """Importing an example (e.g. by a doc tool) must not run it."""
     code = (f"import runpy, sys; sys.argv = ['x']; "
@@ -288,3 +288,49 @@ def test_beyond_the_paper_ring_threshold_and_groups(beyond_output):
     pngs = sorted(p.name for p in (cwd / "figures").glob("*.png"))
     assert pngs == ["admissible_coupling.png", "consensus_region.png",
                     "pattern_vs_coupling.png"]
+
+
+# ---------------------------------------------------------------------------
+# discrete_time.py: the sampled example, re-derived with scipy only
+# ---------------------------------------------------------------------------
+
+def _zoh_dare(h):
+    """ZOH sampling (expm of [[A, B], [0, 0]] h) and the discrete Riccati gain
+    K = (R + B'PB)^-1 B'PA, Q = I, R = 1."""
+    M = np.zeros((3, 3))
+    M[:2, :2], M[:2, 2:] = A_OSC, B_OSC
+    E = sla.expm(M * h)
+    Ad, Bd = E[:2, :2], E[:2, 2:]
+    P = sla.solve_discrete_are(Ad, Bd, np.eye(2), np.eye(1))
+    return Ad, Bd, np.linalg.solve(np.eye(1) + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+
+
+def _radius(h, delta):
+    Ad, Bd, K = _zoh_dare(h)
+    red = np.linalg.eigvals(ref_reduced_laplacian(paper_adjacency(), PAPER_CLUSTERS))
+    return max(max(abs(np.linalg.eigvals(Ad - delta * lam * Bd @ K))) for lam in red)
+
+
+def test_discrete_time(tmp_path):
+    out = run_example("discrete_time.py", tmp_path / "figs", cwd=tmp_path)
+    Ad, Bd, K = _zoh_dare(0.5)
+    k = [float(v) for v in _line(out, r"^K = .* = \[([^\]]*)\]").group(1).split(",")]
+    assert k == pytest.approx(K.ravel(), abs=1e-6)
+    upper = float(_line(out, r"^group consensus for delta in \(0, ([0-9.]+)\)").group(1))
+    assert upper == pytest.approx(1.828722, abs=1e-5)          # reference number
+    assert _radius(0.5, upper * (1 - 1e-6)) < 1 < _radius(0.5, upper * (1 + 1e-6))
+    assert "Theorem 3 pattern for delta in (0, 1.82872" in out
+    r25 = float(_line(out, r"^delta = 2.5 .*: NO group consensus \(spectral radius of "
+                           r"the error modes ([0-9.]+)\)").group(1))
+    assert r25 == pytest.approx(_radius(0.5, 2.5), abs=1e-4)
+    r04 = float(_line(out, r"^delta = 0.4587 .*: group consensus \(spectral radius of "
+                           r"the error modes ([0-9.]+)\)").group(1))
+    assert r04 == pytest.approx(_radius(0.5, 0.4587), abs=1e-4) and r04 < 1
+    assert re.search(r"^simulated delta = 2.5 .*: diverges", out, re.M)
+    assert "simulated delta = 0.4587 (eq. (17)): 5 groups at t = 40 s" in out
+    for hk, u in re.findall(r"^  h = ([0-9.]+) s: delta < ([0-9.]+)$", out, re.M):
+        hk, u = float(hk), float(u)
+        assert _radius(hk, u * (1 - 1e-3)) < 1 < _radius(hk, u * (1 + 1e-3)), hk
+    pngs = sorted(p.name for p in (tmp_path / "figs").glob("*.png"))
+    assert pngs == ["coupling_vs_sampling.png", "sampled_trajectories.png"]
+    assert all((tmp_path / "figs" / p).stat().st_size > 10000 for p in pngs)

@@ -865,7 +865,7 @@ def _sampling_figure(cmp):
     ax.axvline(h, color="tab:purple", linewidth=1.0, linestyle=":",
                label=f"h = {h:g} s (this run): group set {_ivs_plain(sd['group_set'])}")
     handles, labels = ax.get_legend_handles_labels()
-    ax.legend(handles, labels, loc="lower left", fontsize="small")
+    ax.legend(handles, labels, loc="upper right", fontsize="small")
     return fig
 
 
