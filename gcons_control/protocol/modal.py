@@ -26,8 +26,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import _core
-from .._validation import check_closed_loop_args, check_tol, warn_if_hurwitz
-from ..exceptions import ConvergenceError
+from .._progress import check_progress
+from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
+from ..exceptions import ConvergenceError, ParameterError
 from ._common import check_choice, fold_conjugates, json_complex, readonly
 from ..graph.spectral import (
     laplacian_eigenvalues,
@@ -106,6 +107,12 @@ class ModalStability:
     tol: float
     method: str = "dense"
     complete: bool = True
+    dt: object = 0
+
+    @property
+    def discrete(self):
+        """True for discrete-time agents (``dt`` a period or True)."""
+        return is_discrete(self.dt)
 
     def plot(self, ax=None, **kwargs):
         """Draw the poles of every mode; see
@@ -176,6 +183,7 @@ class ModalStability:
             "tol": float(self.tol),
             "method": self.method,
             "complete": bool(self.complete),
+            "dt": self.dt if self.dt is True else float(self.dt),
         }
 
 
@@ -234,21 +242,160 @@ def _spectrum(net, which, nonzero, method, dense_limit):
     return np.array([lam[g[0]] for g in groups], dtype=complex), False
 
 
-def _mode_eigenvalues(net, modes, method, dense_limit):
-    """``(eigenvalues, n_zero, route, complete)`` of the chosen spectrum."""
+
+# ---------------------------------------------------------------------------
+# the sparse route: rightmost (or largest) eigenvalues of the mode operator
+# ---------------------------------------------------------------------------
+
+#: ARPACK's own convergence tolerance (relative to each Ritz value) on the
+#: mode operator; every returned pair is then checked against
+#: ``_core.ARPACK_RTOL`` times a bound of the operator's norm.
+OPERATOR_ARPACK_TOL = 1e-9
+
+
+def _reduced_matrix(net):
+    """L-hat for repeated products: the sparse matrix when its fill-in is
+    small (at most 4 times the parts of :func:`reduced_laplacian_parts`),
+    else the sparse-plus-rank-N operator ``L~ v - R (Gamma v)``; with a
+    bound of ``||L-hat||_2`` (``sqrt(||.||_1 ||.||_inf)`` of the parts)."""
+    from ..graph.quotient import reduced_laplacian_parts
+
+    Lt, G, R = reduced_laplacian_parts(net)
+    sizes = np.bincount(np.asarray(net.labels)[net.nonrepresentatives],
+                        minlength=net.n_clusters)
+    fill = int(Lt.nnz + np.dot(sizes, np.diff(sp.csr_array(G).indptr)))
+    parts = Lt.nnz + G.nnz + R.nnz
+    absL = abs(sp.csr_array(Lt)) + abs(sp.csr_array(R)) @ abs(sp.csr_array(G))
+    n1 = float(absL.sum(axis=0).max()) if absL.nnz else 0.0
+    ninf = float(absL.sum(axis=1).max()) if absL.nnz else 0.0
+    norm = math.sqrt(n1 * ninf)
+    if fill <= 4 * max(parts, 1):
+        return sp.csr_array(net.reduced_laplacian_sparse()), norm
+    return net.reduced_laplacian_operator(), norm
+
+
+def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True):
+    r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
+    the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
+    size ``(L - N) x n`` (``vec`` row-major: ``T = I (x) A - delta L-hat (x)
+    BK``, the state matrix of the error system (9)), by ARPACK
+    (``which="LR"`` / ``"LM"``), with L-hat applied sparse (never dense).
+
+    Every eigenvector ``X = v w^T`` of ``T`` is rank one with ``L-hat v =
+    lambda v`` and ``(A - delta lambda BK) w = mu w`` (Kronecker product of
+    eigenvectors); ``lambda`` is recovered as the Rayleigh quotient of the
+    dominant left singular vector of ``X`` and checked by its residual, so
+    the decision is taken on the mode matrix ``A - delta lambda BK`` itself
+    (:func:`gcons_control._core.stability_batch`).
+
+    Returns ``(lambdas, mus, lam_accuracy)``: the recovered eigenvalues of
+    L-hat (one per computed pair), the operator's eigenvalues and the
+    accuracy to which the ``lambdas`` are known (``ARPACK_RTOL ||L-hat||``).
+    """
+    from .._progress import progress_bar
+
+    Lh, normL = _reduced_matrix(net)
+    m, n = Lh.shape[0], A.shape[0]
+    size = m * n
+    At, BKt = np.ascontiguousarray(A.T), np.ascontiguousarray(BK.T)
+    norm_T = float(np.linalg.norm(A, 2)) + delta * normL * float(np.linalg.norm(BK, 2))
+    k = max(1, min(ARPACK_K + extra, size - 2))
+    ncv = min(size, max(2 * k + 1, 40))
+    which = "LM" if discrete else "LR"
+    with progress_bar(None, desc=f"ARPACK ({which}) on the {size} x {size} error "
+                                 "system", unit="matvec", enabled=progress) as bar:
+        def matvec(x):
+            bar.update(1)
+            X = np.asarray(x).reshape(m, n)
+            return (X @ At - delta * ((Lh @ X) @ BKt)).ravel()
+
+        op = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
+        try:
+            mu, V = spla.eigs(op, k=k, which=which, ncv=ncv,
+                              tol=OPERATOR_ARPACK_TOL, maxiter=max(1000, 20 * size))
+        except spla.ArpackNoConvergence as exc:
+            raise ConvergenceError(
+                f"ARPACK (scipy.sparse.linalg.eigs, which={which!r}, k={k}) did "
+                f"not converge on the {size} x {size} mode operator I (x) A - "
+                f"delta L-hat (x) BK ({exc}); retry with method='dense' if it "
+                "fits") from None
+    # residual of each pair, relative to the operator's norm
+    res = np.linalg.norm(op.matmat(V) - V * mu[None, :], axis=0) / np.linalg.norm(V, axis=0)
+    bad = res > _core.ARPACK_RTOL * max(norm_T, np.finfo(float).tiny)
+    if np.any(bad):
+        raise ConvergenceError(
+            f"ARPACK eigenpair residual {res.max():.3g} exceeds ARPACK_RTOL * "
+            f"||T|| = {_core.ARPACK_RTOL * norm_T:.3g} on the mode operator; "
+            "retry with method='dense' if it fits")
+    acc = _core.ARPACK_RTOL * normL
+    lams = np.empty(mu.size, dtype=complex)
+    for j in range(mu.size):
+        X = V[:, j].reshape(m, n)
+        U, s, _ = np.linalg.svd(X, full_matrices=False)
+        u = U[:, 0]
+        Lu = Lh @ u
+        lam = complex(np.vdot(u, Lu))
+        if np.linalg.norm(Lu - lam * u) > acc * 10:
+            raise ConvergenceError(
+                f"the eigenvector of the operator eigenvalue {mu[j]:.6g} is not a "
+                "single mode of L-hat (two eigenvalues of L-hat give the same "
+                "pole); retry with method='dense' if it fits")
+        lams[j] = lam
+    return lams, mu, acc
+
+
+def _fold_recovered(lams, acc):
+    """Distinct recovered eigenvalues of L-hat, one per conjugate pair
+    (``Im >= 0``; real when ``|Im| <= acc``), as a complex array with
+    conjugates restored so that :func:`fold_conjugates` pairs them."""
+    z = np.asarray(lams, dtype=complex)
+    z = np.where(np.abs(z.imag) <= acc, z.real + 0j, z)
+    z = np.where(z.imag < 0, np.conj(z), z)
+    groups = _core.group_close(z, acc) if z.size else []
+    reps = [z[g[0]] for g in groups]
+    out = []
+    for r in reps:
+        out.append(r)
+        if r.imag != 0:
+            out.append(np.conj(r))
+    return np.array(out, dtype=complex)
+
+
+def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
+                      progress):
+    """``(eigenvalues, n_zero, route, complete)`` of the chosen spectrum.
+
+    Dense route: every eigenvalue (zeros exact, by their Lemma-1 count).
+    Sparse route for ``"reduced"`` and ``"laplacian"``: the intra-cluster
+    modes are those of the operator of :func:`_operator_modes` (its
+    rightmost, or in discrete time largest, eigenvalues: the ones that
+    decide), the quotient modes of ``"laplacian"`` come from the dense
+    ``N x N`` sigma(L_G) with its ``f_G`` zeros removed by count.
+    """
     n_zero = zero_eigenvalue_count(net, which=modes, method="combinatorial")
     route = _core.dense_route(method, _SIZE[modes](net), dense_limit=dense_limit)
     if route == "dense" or modes == "quotient":
         ev, complete = _spectrum(net, modes, modes != "reduced", method, dense_limit)
-    elif modes == "reduced":
-        ev, complete = _spectrum(net, "reduced", False, method, dense_limit)
-        if n_zero:      # known exactly (Lemma 2): ARPACK cannot see a null space
+        return ev, n_zero, "dense" if complete else "sparse", complete
+    z = zero_eigenvalue_count(net, which="reduced", method="combinatorial")
+    extra = 0 if modes == "reduced" else z * A.shape[0]
+    if extra > 4 * ARPACK_K:
+        raise ParameterError(
+            f"modes='laplacian' with method='sparse' on a network whose L-hat has "
+            f"{z} zero eigenvalues (not group consensusable, f - f_G = {z}) is not "
+            "supported: their modes (copies of A) hide the others; use "
+            "modes='reduced', or method='dense' if it fits")
+    lams, _, acc = _operator_modes(A, BK, net, delta, discrete=discrete, extra=extra,
+                                   progress=progress)
+    ev = _fold_recovered(lams, acc)
+    if z:     # the zeros of L-hat are known exactly (Lemma 2): mode A itself
+        ev = ev[np.abs(ev) > acc]
+        if modes == "reduced":
             ev = np.r_[np.zeros(1, complex), ev]
-    else:               # Lemma 2: sigma(L) = sigma(L_G) U sigma(L-hat)
-        evq, cq = _spectrum(net, "quotient", True, "auto", dense_limit)
-        evr, cr = _spectrum(net, "reduced", True, method, dense_limit)
-        ev, complete = np.r_[evq, evr], cq and cr
-    return ev, n_zero, "dense" if complete else "sparse", complete
+    if modes == "laplacian":
+        evq, _ = _spectrum(net, "quotient", True, "auto", dense_limit)
+        ev = np.r_[evq, ev]
+    return ev, n_zero, "sparse", False
 
 
 def _mode_matrices(A, BK, delta, lam, pair):
@@ -267,7 +414,7 @@ def _mode_matrices(A, BK, delta, lam, pair):
 
 
 def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=None,
-                    dense_limit=None):
+                    dense_limit=None, dt=None, progress=True):
     r"""Stability of ``A - delta lambda BK`` for every eigenvalue ``lambda``.
 
     By the Kronecker property (proof of Theorem 1), ``I (x) A - delta M (x)
@@ -373,31 +520,35 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     >>> modal_stability(A, B, K, net, 0.6, modes="laplacian").is_stable
     False
     """
-    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
+    A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
     check_choice(modes, "modes", _MODES)
     check_choice(method, "method", ("auto", "dense", "sparse"))
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
-    warn_if_hurwitz(A, tol)
+    progress = check_progress(progress)
+    discrete = is_discrete(dt)
+    warn_if_stable(A, dt, tol)
+    BK = B @ K
 
-    eigs, n_zero, route, complete = _mode_eigenvalues(net, modes, method, dense_limit)
+    eigs, n_zero, route, complete = _mode_eigenvalues(
+        net, modes, method, dense_limit, A, BK, delta, discrete, progress)
     _, lam, pair = fold_conjugates(eigs)
     order = np.lexsort((lam.imag, lam.real))
     lam, pair = lam[order], pair[order]
 
-    Mr, Mp = _mode_matrices(A, B @ K, delta, lam, pair)
+    Mr, Mp = _mode_matrices(A, BK, delta, lam, pair)
     hur = np.zeros(lam.size, dtype=bool)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
     for sel, Ms in ((~pair, Mr), (pair, Mp)):
         idx = np.flatnonzero(sel)
         if idx.size:
-            hur[idx], absc[idx] = _core.hurwitz_batch(Ms, tol)
+            hur[idx], absc[idx] = _core.stability_batch(Ms, tol, discrete=discrete)
             for k, p in zip(idx, np.linalg.eigvals(Ms)):
                 poles[k] = p.astype(complex)
     readonly(lam, pair, absc, hur, *poles)
+    worst = float(np.max(absc)) if absc.size else (0.0 if discrete else -math.inf)
     return ModalStability(
         modes=modes, delta=delta, eigenvalues=lam, conjugate_pair=pair,
         poles=tuple(poles), abscissas=absc, hurwitz=hur,
-        is_stable=bool(np.all(hur)),
-        abscissa=float(np.max(absc)) if absc.size else -math.inf,
-        n_zero=int(n_zero), tol=tol, method=route, complete=bool(complete))
+        is_stable=bool(np.all(hur)), abscissa=worst,
+        n_zero=int(n_zero), tol=tol, method=route, complete=bool(complete), dt=dt)
