@@ -70,7 +70,7 @@ def main(out_dir="figures"):
     for name, delta in PAPER_DELTAS.items():
         ms = gc.modal_stability(agent.A, agent.B, K, net, delta, modes="reduced", dt=h)
         print(f"{name}: {'group consensus' if delta in adm.group else 'NO group consensus'}"
-              f" (spectral radius of the error modes {ms.radius:.4f})")
+              f" (spectral radius of the error modes {ms.abscissa:.4f})")
 
     # 3. simulate the sampled network: time points are multiples of h
     x0 = gc.random_initial_state(net, 2, seed=0)

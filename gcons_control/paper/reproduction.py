@@ -624,7 +624,7 @@ def _sampled_design(net, A, B, h):
     """
     Ad, Bd = _sampled_agent(A, B, h)
     K, P = consensus_gain(Ad, Bd, dt=h)
-    adm = admissible_coupling(Ad, Bd, K, net, dt=h)
+    adm = admissible_coupling(Ad, Bd, K, net, dt=h, progress=False)
     bound = _discrete_bound(net, Ad, Bd, K, P, h)
     return {"A": Ad, "B": Bd, "K": K, "P": P, "admissible": adm, "bound": bound}
 
@@ -642,8 +642,8 @@ def _sampled_modes(Ad, Bd, K, net, delta, h):
     ``delta``, from :func:`modal_stability` with ``dt=h``."""
     out = []
     for modes in ("reduced", "laplacian"):
-        ms = modal_stability(Ad, Bd, K, net, delta, modes=modes, dt=h)
-        out.append((bool(ms.is_stable), float(ms.radius)))
+        ms = modal_stability(Ad, Bd, K, net, delta, modes=modes, dt=h, progress=False)
+        out.append((bool(ms.is_stable), float(ms.abscissa)))   # the radius in discrete time
     return out
 
 
