@@ -704,21 +704,25 @@ def test_paper_dt_prints_the_reference_numbers(capsys):
     rc, out, err = run(capsys, ["paper", "--dt", "0.5", "--no-figures"])
     assert rc == 0, err
     assert "Sampled agents, h = 0.5 s" in out
-    for start in ("exact admissible delta, group consensus",
-                  "exact admissible delta, Theorem 3 pattern"):
+    for start in ("group consensus, lambda in sigma(L-hat):",
+                  "Theorem 3 pattern, nonzero lambda in sigma(L):"):
         m = re.search(r"\((\S+), (\S+)\)$", _sampled_line(out, start))
         assert float(m.group(1)) == 0.0
         assert float(m.group(2)) == pytest.approx(SAMPLED_UPPER[0.5], abs=2e-6)
-    m = re.search(r"delta in \((\S+), (\S+)\) suffices", _sampled_line(out, "discrete bound"))
+    m = re.search(r"^group consensus: \((\S+), (\S+)\);",
+                  _sampled_line(out, "group consensus: ("))
     assert (float(m.group(1)), float(m.group(2))) == pytest.approx((0.2687, 0.8091),
                                                                    abs=1e-4)
+    assert "r = 0.7071 suffices" in out                  # 1/sqrt(2)
     line = _sampled_line(out, "delta = 2.5 (eq. (23))")
     assert "NO group consensus" in line
-    assert float(re.search(r"spectral radius ([0-9.]+)", line).group(1)) == \
-        pytest.approx(1.724, abs=5e-4)
-    assert "diverges" in line
+    assert float(re.search(r"spectral radius of the error modes ([0-9.]+)",
+                           line).group(1)) == pytest.approx(1.724, abs=5e-4)
+    assert re.search(r"delta = 2.5 \(eq. \(23\)\).*\n\s+sampled simulation: diverges", out)
     line = _sampled_line(out, "delta = 0.4587 (eq. (17))")
-    assert ": group consensus" in line and "5 groups {C1} {C2} {C3} {C4} {C5}" in line
+    assert ": group consensus:" in line
+    assert re.search(r"delta = 0.4587 \(eq. \(17\)\).*\n\s+sampled simulation: 5 groups "
+                     r"\{C1\} \{C2\} \{C3\} \{C4\} \{C5\}", out)
     m = re.search(r"at h = ([0-9.]+) s", _sampled_line(out, "delta = 2.5 leaves"))
     assert float(m.group(1)) == pytest.approx(0.3346, abs=1e-4)
 
@@ -726,10 +730,12 @@ def test_paper_dt_prints_the_reference_numbers(capsys):
 def test_paper_dt_0_1_delta_2_5_works(capsys):
     rc, out, _ = run(capsys, ["paper", "--dt", "0.1", "--no-figures"])
     assert rc == 0
-    m = re.search(r"\(0, (\S+)\)$", _sampled_line(out, "exact admissible delta, group"))
+    m = re.search(r"\(0, (\S+)\)$", _sampled_line(out, "group consensus, lambda in"))
     assert float(m.group(1)) == pytest.approx(SAMPLED_UPPER[0.1], abs=2e-6)
     line = _sampled_line(out, "delta = 2.5 (eq. (23))")
-    assert ": group consensus" in line and "3 groups {C1,C2,C4} {C3} {C5}" in line
+    assert ": group consensus:" in line
+    assert re.search(r"delta = 2.5 \(eq. \(23\)\).*\n\s+sampled simulation: 3 groups "
+                     r"\{C1,C2,C4\} \{C3\} \{C5\}", out)
 
 
 def test_paper_dt_json(capsys):

@@ -158,9 +158,14 @@ def test_discrete_bound(cmp05, cmp01):
         got = c.discrete["bound"]
         assert got == pytest.approx([lo, hi], rel=1e-6)
         assert got == pytest.approx(BOUND, abs=1e-4)
+        assert c.discrete["bound_radius"] == pytest.approx(r, rel=1e-9)
         # sufficient: every delta in the band is in the exact set
         (glo, ghi), = c.discrete["group_set"]["intervals"]
         assert glo <= got[0] and got[1] <= ghi
+        # over the nonzero eigenvalues of L (0.2 among them) the disc gives nothing
+        lap = np.sort(np.linalg.eigvals(ref_laplacian(paper_adjacency())).real)[2:]
+        assert max((1 - r) / lap) >= min((1 + r) / lap)
+        assert c.discrete["bound_pattern_set"]["intervals"] == []
 
 
 def test_sweep_matches_brute_force(cmp05):
@@ -193,7 +198,7 @@ def test_published_rows_unchanged_and_text(cmp05):
     assert "Sampled agents, h = 0.5 s" in text
     assert "(0, 1.828722)" in text
     assert "delta = 2.5 leaves the group-consensus set at h = 0.3346 s" in text
-    assert "NO group consensus, spectral radius 1.7244 >= 1" in text
+    assert "NO group consensus: spectral radius of the error modes 1.7244 >= 1" in text
 
 
 def test_to_dict_is_strict_json(cmp05):

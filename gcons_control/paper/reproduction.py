@@ -625,15 +625,19 @@ def _sampled_design(net, A, B, h):
     Ad, Bd = _sampled_agent(A, B, h)
     K, P = consensus_gain(Ad, Bd, dt=h)
     adm = admissible_coupling(Ad, Bd, K, net, dt=h, progress=False)
-    bound = _discrete_bound(net, Ad, Bd, K, P, h)
-    return {"A": Ad, "B": Bd, "K": K, "P": P, "admissible": adm, "bound": bound}
+    bound, cb = _discrete_bound(net, Ad, Bd, K, P, h)
+    return {"A": Ad, "B": Bd, "K": K, "P": P, "admissible": adm, "bound": bound,
+            "coupling_bounds": cb}
 
 
 def _discrete_bound(net, Ad, Bd, K, P, h):
-    """The discrete sufficient interval ``(lo, hi)`` of Hengster-Movric et
-    al. (2013), from :func:`coupling_bounds` with ``dt=h``."""
-    b = coupling_bounds(net, A=Ad, B=Bd, dt=h)
-    return (float(b.discrete[0]), float(b.discrete[1]))
+    """The discrete sufficient intervals of Hengster-Movric et al. (2013),
+    from :func:`coupling_bounds` with ``dt=h``: ``((lo, hi), bounds)`` with
+    ``(lo, hi)`` the group-consensus interval (``(nan, nan)`` when empty)."""
+    b = coupling_bounds(net, Ad, Bd, dt=h)
+    s = b.group_interval
+    lohi = (math.nan, math.nan) if s.is_empty else (float(s.infimum), float(s.supremum))
+    return lohi, b
 
 
 def _sampled_modes(Ad, Bd, K, net, delta, h):
@@ -720,7 +724,9 @@ def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
         "A": Ad.tolist(), "B": Bd.tolist(), "K": np.ravel(K).tolist(),
         "group_set": adm.group.set.to_dict(), "pattern_set": adm.pattern.set.to_dict(),
         "group_upper": _upper(adm.group.set), "pattern_upper": _upper(adm.pattern.set),
-        "bound": list(d["bound"]), "deltas": rows, "crossings": crossings,
+        "bound": list(d["bound"]), "bound_radius": float(d["coupling_bounds"].radius),
+        "bound_pattern_set": d["coupling_bounds"].pattern_interval.to_dict(),
+        "deltas": rows, "crossings": crossings,
         "sweep": {"h": sweep["h"].tolist(), "group_upper": sweep["group_upper"].tolist(),
                   "pattern_upper": sweep["pattern_upper"].tolist(),
                   "bound": [b.tolist() for b in sweep["bound"]]},
@@ -741,27 +747,28 @@ def _sampled_text(sd):
         f"Sampled agents, h = {h:g} s (zero-order hold, control.c2d; not in the paper):",
         f"  K = (R + B_h^T P B_h)^-1 B_h^T P A_h (discrete Riccati equation, Q = I, "
         f"R = 1) = [{k}]",
-        "  exact admissible delta, group consensus (A_h - delta lambda B_h K Schur, "
-        f"lambda in sigma(L-hat)): {_ivs_plain(sd['group_set'])}",
-        "  exact admissible delta, Theorem 3 pattern (nonzero lambda in sigma(L)): "
+        "  exact admissible delta (A_h - delta lambda B_h K Schur):",
+        f"    group consensus, lambda in sigma(L-hat):        {_ivs_plain(sd['group_set'])}",
+        "    Theorem 3 pattern, nonzero lambda in sigma(L):  "
         f"{_ivs_plain(sd['pattern_set'])}",
-        "  discrete bound (Hengster-Movric, You, Lewis & Xie 2013): delta in "
-        f"({lo:.4f}, {hi:.4f}) suffices",
+        "  discrete bound (Hengster-Movric, You, Lewis & Xie 2013: |1 - delta lambda| < "
+        f"r = {sd['bound_radius']:.4f} suffices):",
+        "    group consensus: " + (f"({lo:.4f}, {hi:.4f})" if math.isfinite(lo) else "empty")
+        + f"; Theorem 3 pattern: {_ivs_plain(sd['bound_pattern_set'])}",
     ]
     for r in sd["deltas"]:
-        verdict = ("group consensus" if r["group_consensus"] else "NO group consensus")
+        verdict = "group consensus" if r["group_consensus"] else "NO group consensus"
         cmp_ = "<" if r["group_consensus"] else ">="
-        gr = _cluster_set(r["groups"])
-        sim = (f"{len(r['groups'])} groups {gr} at t = {r['time']:g} s"
-               if r["intra_cluster_consensus"] else
-               f"diverges: no intra-cluster consensus at t = {r['time']:g} s")
-        out.append(f"  delta = {r['delta']:.4g} ({r['which']}): {verdict}, spectral radius "
-                   f"{r['spectral_radius']:.4f} {cmp_} 1 (error modes); sampled "
-                   f"simulation: {sim}")
+        sim = (f"{len(r['groups'])} groups {_cluster_set(r['groups'])} at "
+               f"t = {r['time']:g} s" if r["intra_cluster_consensus"] else
+               f"diverges (no intra-cluster consensus at t = {r['time']:g} s)")
+        out.append(f"  delta = {r['delta']:.4g} ({r['which']}): {verdict}: spectral radius "
+                   f"of the error modes {r['spectral_radius']:.4f} {cmp_} 1")
+        out.append(f"    sampled simulation: {sim}")
+    hs = sd["sweep"]["h"]
     for dlt, hc in sd["crossings"].items():
-        hs = sd["sweep"]["h"]
-        out.append(f"  delta = {dlt} leaves the group-consensus set at h = {hc:.4f} s"
-                   if hc is not None else
+        out.append(f"  delta = {dlt} leaves the group-consensus set at h = {hc:.4f} s "
+                   f"(admissible for h < {hc:.4f} s)" if hc is not None else
                    f"  delta = {dlt} stays in the group-consensus set for every h of "
                    f"{hs[0]:g} .. {hs[-1]:g} s")
     return out
