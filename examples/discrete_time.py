@@ -89,7 +89,7 @@ def main(out_dir="figures"):
     upper = np.array([sampled_design(A, B, net, hk)[2].group.set.supremum for hk in hs])
     print("upper end of the group-consensus set:")
     for hk, u in zip(hs[::6], upper[::6]):
-        print(f"  h = {hk:.3f} s: delta < {u:.4f}")
+        print(f"  h = {hk:.6g} s: delta < {u:.6g}")
     out = plot_coupling_vs_sampling(hs, upper, deltas=PAPER_DELTAS)
     path = os.path.join(out_dir, "coupling_vs_sampling.png")
     out.figure.savefig(path, dpi=110)

@@ -72,7 +72,7 @@ def test_public_surface():
                             "plot_consensus_groups"},
                "spectra": {"plot_spectrum", "plot_modal_poles"},
                "coupling": {"plot_consensus_region", "plot_pattern_vs_coupling",
-                            "plot_admissible_coupling"}}
+                            "plot_admissible_coupling", "plot_coupling_vs_sampling"}}
     for mod, names in modules.items():
         m = importlib.import_module(f"gcons_control.plotting.{mod}")
         assert set(m.__all__) == names, mod
