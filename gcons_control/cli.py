@@ -275,7 +275,8 @@ def _cmd_paper(args):
     text = [str(cmp)]
     if figures:
         text += ["", f"figures written to {args.out}:"]
-        text += [f"  {os.path.basename(p):<14} {w}" for p, w in figures]
+        width = max(len(os.path.basename(p)) for p, _ in figures) + 1
+        text += [f"  {os.path.basename(p):<{width}} {w}" for p, w in figures]
     text += ["", f"done in {elapsed:.1f} s"]
     return "\n".join(text), status
 

@@ -982,6 +982,18 @@ def write_paper_figures(cmp, out_dir):
     return written
 
 
+def _symlog_axis(a):
+    """A symmetric log y-axis (linear in [-1, 1]) with a few decades as ticks."""
+    top = max((np.nanmax(np.abs(ln.get_ydata())) for ln in a.get_lines()), default=1.0)
+    E = max(int(math.ceil(math.log10(max(top, 10.0)))), 1)
+    exps = np.unique(np.round(np.linspace(E / 3, E, 3)).astype(int))
+    ticks = [-(10.0 ** e) for e in exps[::-1]] + [0.0] + [10.0 ** e for e in exps]
+    a.set_yscale("symlog", linthresh=1.0)
+    a.set_yticks(ticks, [("-" if t < 0 else "") + (f"1e{int(round(math.log10(abs(t))))}"
+                                                   if t else "0") for t in ticks])
+    a.set_ylim(-(10.0 ** E), 10.0 ** E)
+
+
 def _write_sampled_figures(cmp, save):
     """``sampled_coupling.png``, ``fig3_sampled.png``, ``fig4_sampled.png``."""
     sd, sm, net = cmp.discrete, cmp.data["sampled"], cmp.data["net"]
@@ -993,10 +1005,14 @@ def _write_sampled_figures(cmp, save):
                                    ("fig4_sampled.png", 4, "r_group", sd["deltas"][1])):
         delta, T = row["delta"], row["time"]
         verdict = (f"{len(row['groups'])} groups {_cluster_set(row['groups'])} at "
-                   f"t = {T:g} s" if row["intra_cluster_consensus"] else
-                   f"no group consensus: spectral radius {row['spectral_radius']:.3f} > 1")
+                   f"t = {T:g} s" if row["group_consensus"] else
+                   f"diverges, spectral radius {row['spectral_radius']:.3f} > 1 "
+                   "(symlog axes)")
         fig = _trajectory_figure(
-            sm[key], net, f"Fig. {fig_no} sampled at h = {h:g} s: delta = {delta:.4g}, "
-                          f"{verdict} (seed {cmp.seed})")
+            sm[key], net, f"Fig. {fig_no} sampled at h = {h:g} s, delta = {delta:.4g}: "
+                          f"{verdict}; seed {cmp.seed}")
+        if not row["group_consensus"]:           # divergent: a readable growth
+            for a in fig.axes:
+                _symlog_axis(a)
         save(fig, name, f"sampled trajectories (h = {h:g} s) at delta = {delta:.4g} "
                         f"over {T:g} s")
