@@ -79,6 +79,11 @@ def brute_upper(h):
 
 
 @pytest.fixture(scope="module")
+def cmp005():
+    return paper_comparison(dt=0.05)
+
+
+@pytest.fixture(scope="module")
 def cmp05():
     return paper_comparison(dt=0.5)
 
@@ -92,9 +97,9 @@ def cmp01():
 # the numbers
 # ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("h", [0.1, 0.5])
-def test_sampled_sets_are_the_reference_intervals(h, cmp05, cmp01):
-    d = {0.1: cmp01, 0.5: cmp05}[h].discrete
+@pytest.mark.parametrize("h", [0.05, 0.1, 0.5])
+def test_sampled_sets_are_the_reference_intervals(h, cmp005, cmp05, cmp01):
+    d = {0.05: cmp005, 0.1: cmp01, 0.5: cmp05}[h].discrete
     for key in ("group_set", "pattern_set"):
         (lo, hi), = d[key]["intervals"]
         assert lo == 0.0
@@ -144,12 +149,12 @@ def test_crossing_of_delta_2_5(cmp05):
     assert error_radius(1.0, 0.4587) < 1
 
 
-def test_discrete_bound(cmp05, cmp01):
+def test_discrete_bound(cmp05, cmp01, cmp005):
     """|1 - delta lambda| < r = 1/sqrt(sigma_max(A'PB (B'PB + R)^-1 B'PA)) for
     every lambda in sigma(L-hat) (Q = I), recomputed from its formula."""
     Lh = ref_reduced_laplacian(paper_adjacency(), CLUSTERS)
     lam = np.linalg.eigvals(Lh).real                  # real spectrum here
-    for h, c in ((0.5, cmp05), (0.1, cmp01)):
+    for h, c in ((0.5, cmp05), (0.1, cmp01), (0.05, cmp005)):
         Ad, Bd, K, P = dare_gain(h)
         G = Ad.T @ P @ Bd @ np.linalg.inv(Bd.T @ P @ Bd + np.eye(1)) @ Bd.T @ P @ Ad
         r = 1 / math.sqrt(max(np.linalg.eigvalsh(G)))

@@ -7,7 +7,19 @@
   returns a :class:`PaperComparison` (``str`` is the table printed by
   ``gcons-control paper``, ``to_dict()`` its JSON);
 * :func:`write_paper_figures` -- ``fig1.png`` ... ``fig4_long.png`` from a
-  comparison.
+  comparison (with a sampled comparison also ``sampled_coupling.png``,
+  ``fig3_sampled.png`` and ``fig4_sampled.png``).
+
+``paper_comparison(dt=h)`` (``gcons-control paper --dt H``) adds the example
+sampled with a zero-order hold at period ``h`` (issue 13): the discrete
+Riccati gain, the exact admissible coupling sets (bounded in discrete time),
+the discrete sufficient interval of Hengster-Movric et al. (2013), the
+paper's ``delta = 2.5`` and ``0.4587`` judged at this ``h`` (spectral radius
+of the error modes) with sampled simulations, and the admissible interval
+against ``h`` on :data:`SAMPLING_PERIODS` -- all from the package's public
+functions with ``dt=h`` (`control.c2d`, ``consensus_gain``,
+``admissible_coupling``, ``coupling_bounds``, ``modal_stability``,
+``simulate``).
 
 The network is :func:`~gcons_control.paper.example.paper_network`, a
 reconstruction of the paper's Fig. 2 (the drawing is not in the paper's
@@ -17,6 +29,10 @@ References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
 Nonnegative Directed Graphs", Section IV-B, Figs. 1-4.
+
+K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+discrete-time multi-agent systems on graphs using Riccati design",
+Automatica 49(2):414-423, 2013.
 """
 
 import math
