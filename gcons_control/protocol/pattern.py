@@ -98,8 +98,12 @@ from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
 from .. import _core
-from .._validation import check_delta, check_network, check_system, check_tol, warn_if_hurwitz
+from .._progress import check_progress, progress_bar
+from .._validation import (check_agent, check_delta, check_network, check_system, check_tol,
+                           is_discrete, warn_if_stable)
 from ..exceptions import ParameterError, ParameterTypeError
+from ..graph.spectral import zero_eigenvalue_count
+from .modal import _fold_recovered, _operator_modes
 from ._common import (
     fmt_complex as _fmt_complex,
     json_complex as _json_complex,
@@ -334,6 +338,11 @@ class AsymptoticPattern:
         consensusable.
     tol, cluster_tol, row_tol : float
         Tolerances used (``cluster_tol`` None for the default rule).
+    dt : 0, True or float
+        Time domain (python-control's meaning).  In discrete time
+        "Hurwitz" reads "Schur", ``abscissas`` are spectral radii and the
+        rates are ``-ln(radius) / h`` (per second; per step for
+        ``dt=True``).
     """
 
     delta: float
@@ -352,6 +361,7 @@ class AsymptoticPattern:
     tol: float
     cluster_tol: object
     row_tol: float
+    dt: object = 0
 
     @property
     def n_groups(self):
@@ -447,27 +457,80 @@ class AsymptoticPattern:
                                 else [list(g) for g in self.theorem3_groups]),
             "tol": self.tol,
             "cluster_tol": self.cluster_tol, "row_tol": self.row_tol,
+            "dt": self.dt if self.dt is True else float(self.dt),
         }
 
 
-class _PatternEngine:
-    """Everything delta-independent, shared by a sweep."""
+_memo = _core.NetworkMemo()
 
-    def __init__(self, A, B, K, net, tol, cluster_tol, row_tol):
+
+def _rate(value, discrete, dt):
+    """Decay rate of a mode from its abscissa (continuous: ``-abscissa``) or
+    spectral radius (discrete: ``-ln(radius) / h``, per step for
+    ``dt=True``)."""
+    if not discrete:
+        return float(-value)
+    h = 1.0 if dt is True else float(dt)
+    return float(-np.log(value) / h) if value > 0 else math.inf
+
+
+class _PatternEngine:
+    """Everything delta-independent, shared by a sweep.
+
+    The quotient modes (one Schur form of ``L_G``) are kept per network and
+    ``cluster_tol`` (:class:`gcons_control._core.NetworkMemo`), so repeated
+    calls reuse them.  The intra-cluster modes: dense sigma(L-hat) once (and
+    kept per network) on the dense route; on the sparse route the decaying
+    test of :func:`gcons_control.protocol.modal.modal_stability`'s operator
+    at each delta, never sigma(L-hat) in full.
+    """
+
+    def __init__(self, A, B, K, net, tol, cluster_tol, row_tol, dt=0, method="auto",
+                 dense_limit=None, progress=True):
         self.A, self.BK = A, B @ K
+        self.net = net
         self.tol, self.cluster_tol, self.row_tol = tol, cluster_tol, row_tol
-        self.qm = _QuotientModes(net, cluster_tol)
-        w = spectrum_with_condition(net, "reduced")[0]
-        self.red_modes = fold_conjugates(w)[1]       # zeros exact, kept
+        self.dt, self.discrete = dt, is_discrete(dt)
+        self.progress = progress
+        self.qm = _memo.get(net, ("quotient_modes", cluster_tol),
+                            lambda: _QuotientModes(net, cluster_tol))
+        m = net.nonrepresentatives.size
+        self.route = _core.dense_route(method, m, dense_limit=dense_limit)
+        if self.route == "dense":
+            self.red_modes = _memo.get(
+                net, "reduced_modes",
+                lambda: fold_conjugates(spectrum_with_condition(
+                    net, "reduced", dense_limit=dense_limit)[0])[1])   # zeros exact, kept
+            self.red_zero = 0
+        else:
+            self.red_modes = None
+            self.red_zero = zero_eigenvalue_count(net, which="reduced",
+                                                  method="combinatorial")
         self.theorem3 = net.final_state_groups() if net.is_consensusable() else None
         self._jordan = {}
 
     def _modes(self, lams, delta):
-        """Hurwitz flags and abscissas of ``A - delta lambda BK``
-        (:func:`gcons_control._core.hurwitz_batch`; ``lambda = 0`` is ``A``)."""
+        """Stability flags and abscissas (spectral radii in discrete time) of
+        ``A - delta lambda BK`` (:func:`gcons_control._core.stability_batch`;
+        ``lambda = 0`` is ``A``)."""
         lams = np.asarray(lams, dtype=complex)
         M = self.A[None] - (delta * lams)[:, None, None] * self.BK[None]
-        return _core.hurwitz_batch(M, self.tol)
+        return _core.stability_batch(M, self.tol, discrete=self.discrete)
+
+    def _group_consensus(self, delta):
+        """``(all intra-cluster modes decay, worst abscissa / radius)``."""
+        if self.route == "dense":
+            if not self.red_modes.size:
+                return True, None
+            rh, ra = self._modes(self.red_modes, delta)
+            return bool(np.all(rh)), float(np.max(ra))
+        lams, _, acc = _operator_modes(self.A, self.BK, self.net, delta,
+                                       discrete=self.discrete, progress=False)
+        ev = _fold_recovered(lams, acc)
+        if self.red_zero:
+            ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
+        rh, ra = self._modes(ev, delta)
+        return bool(np.all(rh)), float(np.max(ra))
 
     def jordan(self, k):
         if k not in self._jordan:
@@ -482,7 +545,7 @@ class _PatternEngine:
         persisting = ~hur
         Pu = qm.projector(np.flatnonzero(persisting))
         groups = _equal_rows(Pu, self.row_tol)
-        # merge time scales: slowest distinguishing Hurwitz mode per group
+        # merge time scales: slowest distinguishing decaying mode per group
         decaying = sorted(np.flatnonzero(hur), key=lambda k: -absc[k])
         rates, lams, jidx = [], [], []
         for g in groups:
@@ -497,14 +560,11 @@ class _PatternEngine:
                 lams.append(complex("nan"))
                 jidx.append(0)
             else:
-                rates.append(float(-absc[found]))
+                rates.append(_rate(absc[found], self.discrete, self.dt))
                 lams.append(complex(qm.centers[found]))
                 jidx.append(int(self.jordan(found)))
-        if self.red_modes.size:
-            rh, ra = self._modes(self.red_modes, delta)
-            gc, gc_rate = bool(np.all(rh)), float(-np.max(ra))
-        else:
-            gc, gc_rate = True, math.inf
+        gc, worst = self._group_consensus(delta)
+        gc_rate = math.inf if worst is None else _rate(worst, self.discrete, self.dt)
         centers = qm.centers.copy()
         mult = qm.mult.copy()
         readonly(absc, persisting, Pu, centers, mult)
@@ -515,7 +575,7 @@ class _PatternEngine:
             quotient_eigenvalues=centers, multiplicities=mult, abscissas=absc,
             persisting=persisting, persisting_projector=Pu,
             theorem3_groups=self.theorem3, tol=self.tol,
-            cluster_tol=self.cluster_tol, row_tol=self.row_tol)
+            cluster_tol=self.cluster_tol, row_tol=self.row_tol, dt=self.dt)
 
 
 def _tolerances(tol, cluster_tol, row_tol):
@@ -525,7 +585,7 @@ def _tolerances(tol, cluster_tol, row_tol):
 
 
 def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
-                       row_tol=None):
+                       row_tol=None, dt=None, method="auto", dense_limit=None):
     r"""Which clusters share a state as ``t -> inf``, for any ``delta > 0``.
 
     Clusters ``i`` and ``j`` end at the same state for every initial
@@ -598,12 +658,15 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
     >>> round(pat.slowest_merge_rate, 4), pat.merge_jordan_index[0]
     (0.062, 3)
     """
+    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     check_network(net)
     delta = check_delta(delta)
     tols = _tolerances(tol, cluster_tol, row_tol)
-    warn_if_hurwitz(A, tols[0])
-    return _PatternEngine(A, B, K, net, *tols).at(delta)
+    _core.dense_route(method, 0)        # validates method
+    warn_if_stable(A, dt, tols[0])
+    return _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
+                          dense_limit=dense_limit).at(delta)
 
 
 # ---------------------------------------------------------------------------
@@ -700,7 +763,8 @@ class PatternSweep:
 
 
 def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
-                        row_tol=None):
+                        row_tol=None, dt=None, method="auto", dense_limit=None,
+                        progress=True):
     r"""The asymptotic pattern (:func:`asymptotic_pattern`) over a delta grid.
 
     The eigenvalue clusters and spectral projectors of ``L_G`` do not depend
@@ -742,8 +806,11 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     >>> sw.group_consensus.tolist()[:3]
     [True, True, True]
     """
+    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     check_network(net)
+    _core.dense_route(method, 0)        # validates method
+    progress = check_progress(progress)
     try:
         d = np.array(deltas, dtype=float).ravel()
     except (TypeError, ValueError):
@@ -754,10 +821,17 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
         raise ParameterError("deltas (coupling strengths) must all be finite and > 0, "
                          f"got min {np.nanmin(d)!r}")
     tols = _tolerances(tol, cluster_tol, row_tol)
-    warn_if_hurwitz(A, tols[0])
-    eng = _PatternEngine(A, B, K, net, *tols)
-    pats = tuple(eng.at(float(x)) for x in d)
-    gb, pb, _, _ = paper_bounds(net)
+    warn_if_stable(A, dt, tols[0])
+    eng = _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
+                         dense_limit=dense_limit)
+    pats = []
+    with progress_bar(d.size, desc="asymptotic pattern over delta", unit="delta",
+                      enabled=progress) as bar:
+        for x in d:
+            pats.append(eng.at(float(x)))
+            bar.update(1)
+    pats = tuple(pats)
+    gb, pb, _, _ = paper_bounds(net, dense_limit=dense_limit)
     arrays = dict(
         n_groups=np.array([p.n_groups for p in pats], dtype=int),
         slowest_merge_rate=np.array([p.slowest_merge_rate for p in pats], dtype=float),
