@@ -12,6 +12,38 @@ consensus manifold (``M = L_G``) and the final-state pattern (nonzero
 and the zero eigenvalues known by their number (Lemma 1), never by a
 threshold.
 
+Discrete time (``dt`` a period or True; e.g. agents sampled by
+`control.c2d`).  The closed loop is ``x(k+1) = (I_L (x) A - delta L (x) BK)
+x(k)`` and the error system (9) ``e(k+1) = (I (x) A - delta L-hat (x) BK)
+e(k)``.  **Theorem (discrete Theorem 1).** Under Assumption 1 the network
+reaches group consensus for every ``x(0)`` iff ``A - delta lambda BK`` is
+Schur for every ``lambda`` in ``sigma(L-hat)``.  *Argument*: Lemma 2's
+transform splits the closed loop into the quotient part (``L_G``) and the
+error part (``L-hat``), as in continuous time (the transform does not
+involve time); a Schur triangularization ``L-hat = U T U^H`` makes ``I (x)
+A - delta T (x) BK`` block upper triangular with diagonal blocks ``A -
+delta lambda BK``, so its spectral radius is below 1 iff every block's is
+-- the argument of Theorem 1 with the unit circle in place of the imaginary
+axis.  The same of sigma(L_G) without its zeros gives the pattern, and of
+sigma(L) without its ``f`` zeros Theorem 3's pattern, whose final states
+are ``(Pi (x) A^k) x(0)`` (eq. (24) with ``e^{At}`` replaced by ``A^k``).
+Every decision is :func:`gcons_control._core.stability_batch` (Schur:
+``radius < 1 - tol ||M||_2``, relative to the mode matrix).
+
+The sparse route (``method="sparse"``, and ``"auto"`` above the dense
+size) never forms L-hat densely: the modes that decide are the rightmost
+(continuous time; the largest in modulus in discrete time) eigenvalues of
+the operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of size
+``(L - N) x n`` (``T`` is the state matrix of (9)), computed by ARPACK with
+L-hat applied as a sparse matrix (or as sparse-plus-rank-``N``,
+``L~ - R Gamma``, when that fill-in is large), each eigenpair checked by
+its residual against ``ARPACK_RTOL`` times a bound of ``||T||``.  An
+eigenvector of ``T`` is ``v w^T`` with ``L-hat v = lambda v``: ``lambda``
+is recovered (Rayleigh quotient, residual-checked) and the decision taken
+on ``A - delta lambda BK`` by the same rule as on the dense route.  The
+quotient modes come from the dense ``N x N`` sigma(L_G), its ``f_G`` zeros
+removed by count.
+
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
@@ -69,16 +101,20 @@ class ModalStability:
     poles : tuple of ndarray
         Poles of each mode (``n`` for a real eigenvalue, ``2n`` for a pair).
     abscissas : ndarray of float
-        Spectral abscissa ``max Re`` of each mode's poles.
+        Spectral abscissa ``max Re`` of each mode's poles (in discrete
+        time the spectral radius ``max |.|``).
     hurwitz : ndarray of bool
         ``abscissa < -tol * ||M||_2`` per mode (``M`` the mode's matrix),
-        the rule of :func:`gcons_control._core.hurwitz_margin`.
+        the rule of :func:`gcons_control._core.hurwitz_margin`; in discrete
+        time Schur, ``radius < 1 - tol * ||M||_2``
+        (:func:`gcons_control._core.schur_margin`).
     is_stable : bool
         Every mode Hurwitz (True when there are no modes).  For a partial
         spectrum (``complete=False``): every *computed* mode.
     abscissa : float
-        Largest abscissa over the modes (``-inf`` when there are none); a
-        lower bound of the true one when ``complete`` is False.
+        Largest abscissa (discrete: spectral radius) over the modes
+        (``-inf``, discrete 0, when there are none).  On the sparse route
+        it is the abscissa of the rightmost pole found by ARPACK.
     n_zero : int
         Number of zero eigenvalues (Lemma 1: ``f - f_G``, ``f_G`` or ``f``):
         left out for ``"quotient"`` and ``"laplacian"`` (their mode is ``A``
@@ -90,8 +126,11 @@ class ModalStability:
     complete : bool
         True when every eigenvalue was used, so the poles are the whole
         spectrum of the Kronecker matrix; False for ``method="sparse"``,
-        which uses the eigenvalues of smallest real part and of largest
-        modulus only (the ones that decide for the Riccati gain, eq. (18)).
+        which uses the modes of the rightmost (discrete: largest) poles of
+        the error system only -- the ones that decide ``is_stable`` and
+        ``abscissa``.
+    dt : 0, True or float
+        Time domain (python-control's meaning).
     """
 
     modes: str
@@ -150,11 +189,13 @@ class ModalStability:
     def __str__(self):
         verdict = "stable" if self.is_stable else "NOT stable"
         part = "" if self.complete else ", partial spectrum (ARPACK)"
+        what, rule = ("radius", "Schur") if self.discrete else ("abscissa", "Hurwitz")
+        dom = f", discrete time dt={self.dt}" if self.discrete else ""
         head = (f"Modal stability of A - delta*lambda*BK over {self.modes} "
-                f"modes, delta = {self.delta:.6g}: {verdict} "
-                f"(abscissa {self.abscissa:.6g}{part})")
-        lines = [head, f"{'lambda':>24} {'pair':>5} {'abscissa':>12} "
-                       f"{'Hurwitz':>8}"]
+                f"modes, delta = {self.delta:.6g}{dom}: {verdict} "
+                f"({what} {self.abscissa:.6g}{part})")
+        lines = [head, f"{'lambda':>24} {'pair':>5} {what:>12} "
+                       f"{rule:>8}"]
         for lam, pair, a, h in zip(self.eigenvalues, self.conjugate_pair,
                                    self.abscissas, self.hurwitz):
             lam_s = (f"{lam.real:.6g}" if not pair
@@ -460,17 +501,30 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
         number, never by a threshold, and counted in ``n_zero``.
     method : {"auto", "dense", "sparse"}, optional
         ``"dense"``: every eigenvalue by LAPACK (``DenseTooLargeError``
-        above ``dense_limit``).  ``"sparse"``: ARPACK (iterative) for the
-        eigenvalues of smallest real part and of largest modulus only, a
-        *partial* spectrum (``complete=False``; with the Riccati gain these
-        decide, eq. (18)); L_G is used dense when it is small.
-        ``"auto"``: dense up to ``gcons_control._core.AUTO_DENSE_SIZE =
-        1500`` eigenvalues, sparse above.
+        above ``dense_limit``).  ``"sparse"``: the intra-cluster modes from
+        the rightmost (discrete: largest-modulus) eigenvalues of the mode
+        operator ``X -> X A^T - delta L-hat X (BK)^T`` by ARPACK (module
+        docstring): the modes that decide the verdict and the abscissa, not
+        the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
+        the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
+        to ``gcons_control._core.AUTO_DENSE_SIZE = 1500`` eigenvalues,
+        sparse above.  ``modes="quotient"`` is dense up to the dense size
+        (ARPACK on L_G above it, a partial spectrum).
     tol : float, optional
-        Hurwitz margin relative to each mode matrix (default
-        ``gcons_control._core.HURWITZ_RTOL = 1e-12``).
+        Stability margin relative to each mode matrix (default
+        ``gcons_control._core.HURWITZ_RTOL = 1e-12``): Hurwitz ``max Re <
+        -tol ||M||_2``, Schur ``max |.| < 1 - tol ||M||_2``.
     dense_limit : int, optional
         The dense-size guard (default ``gcons_control._core.DENSE_LIMIT``).
+    dt : None, 0, True or float, optional
+        Time domain with python-control's meaning: 0 continuous (Hurwitz),
+        ``True`` or a period ``h > 0`` discrete (Schur; ``abscissa`` and
+        ``abscissas`` are then spectral radii).  Default: the agent's
+        ``dt`` when ``A`` is a python-control ``StateSpace`` agent model
+        (then ``B`` must be None; a given ``dt`` must agree), else 0.
+    progress : bool, optional
+        Progress bar (matrix-vector products of ARPACK) on the sparse
+        route, shown after a few seconds; False for none.
 
     Returns
     -------
@@ -484,12 +538,13 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
         As :func:`gcons_control.protocol.closedloop.closed_loop`;
         ParameterError also for an unknown ``modes`` or ``method``.
     ConvergenceError
-        ARPACK did not converge (``method="sparse"``).
+        ARPACK did not converge, or an eigenpair failed its residual check
+        (``method="sparse"``).
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz.
+        If ``A`` is Hurwitz (in discrete time: Schur).
 
     See Also
     --------
@@ -519,6 +574,18 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     True
     >>> modal_stability(A, B, K, net, 0.6, modes="laplacian").is_stable
     False
+
+    A sampled agent carries its ``dt`` (``control.c2d``, zero-order hold);
+    the paper's ``delta = 2.5`` fails at ``h = 0.5``:
+
+    >>> import control
+    >>> from gcons_control import paper_network, harmonic_oscillator
+    >>> Ad = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
+    >>> P = control.dare(Ad.A, Ad.B, np.eye(2), np.eye(1))[0]
+    >>> Kd = np.linalg.solve(1 + Ad.B.T @ P @ Ad.B, Ad.B.T @ P @ Ad.A)
+    >>> ms = modal_stability(Ad, None, Kd, paper_network(), 2.5)
+    >>> ms.is_stable, round(ms.abscissa, 3)
+    (False, 1.724)
     """
     A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
     check_choice(modes, "modes", _MODES)
