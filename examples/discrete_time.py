@@ -63,6 +63,8 @@ def main(out_dir="figures"):
     print(f"h = {h} s: A_h = {np.round(agent.A, 4).tolist()}, "
           f"B_h = {np.round(agent.B, 4).ravel().tolist()}")
     print(f"K = (R + B_h^T P B_h)^-1 B_h^T P A_h = {np.round(K, 6).ravel().tolist()}")
+    K_sys, _ = gc.consensus_gain(agent)             # a discrete StateSpace carries its dt
+    print(f"same gain from the StateSpace (its dt = {agent.dt}): {np.allclose(K_sys, K)}")
 
     # 2. the exact admissible set and the paper's couplings
     print(f"group consensus for delta in {adm.group.set}")

@@ -320,6 +320,7 @@ def test_discrete_time(tmp_path):
     assert upper == pytest.approx(1.828722, abs=1e-5)          # reference number
     assert _radius(0.5, upper * (1 - 1e-6)) < 1 < _radius(0.5, upper * (1 + 1e-6))
     assert "Theorem 3 pattern for delta in (0, 1.82872" in out
+    assert "same gain from the StateSpace (its dt = 0.5): True" in out
     r25 = float(_line(out, r"^delta = 2.5 .*: NO group consensus \(spectral radius of "
                            r"the error modes ([0-9.]+)\)").group(1))
     assert r25 == pytest.approx(_radius(0.5, 2.5), abs=1e-4)
