@@ -641,12 +641,12 @@ def _sampled_design(net, A, B, h):
     Ad, Bd = _sampled_agent(A, B, h)
     K, P = consensus_gain(Ad, Bd, dt=h)
     adm = admissible_coupling(Ad, Bd, K, net, dt=h, progress=False)
-    bound, cb = _discrete_bound(net, Ad, Bd, K, P, h)
+    bound, cb = _discrete_bound(net, Ad, Bd, h)
     return {"A": Ad, "B": Bd, "K": K, "P": P, "admissible": adm, "bound": bound,
             "coupling_bounds": cb}
 
 
-def _discrete_bound(net, Ad, Bd, K, P, h):
+def _discrete_bound(net, Ad, Bd, h):
     """The discrete sufficient intervals of Hengster-Movric et al. (2013),
     from :func:`coupling_bounds` with ``dt=h``: ``((lo, hi), bounds)`` with
     ``(lo, hi)`` the group-consensus interval (``(nan, nan)`` when empty)."""
