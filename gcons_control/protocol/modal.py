@@ -12,6 +12,38 @@ consensus manifold (``M = L_G``) and the final-state pattern (nonzero
 and the zero eigenvalues known by their number (Lemma 1), never by a
 threshold.
 
+Discrete time (``dt`` a period or True; e.g. agents sampled by
+`control.c2d`).  The closed loop is ``x(k+1) = (I_L (x) A - delta L (x) BK)
+x(k)`` and the error system (9) ``e(k+1) = (I (x) A - delta L-hat (x) BK)
+e(k)``.  **Theorem (discrete Theorem 1).** Under Assumption 1 the network
+reaches group consensus for every ``x(0)`` iff ``A - delta lambda BK`` is
+Schur for every ``lambda`` in ``sigma(L-hat)``.  *Argument*: Lemma 2's
+transform splits the closed loop into the quotient part (``L_G``) and the
+error part (``L-hat``), as in continuous time (the transform does not
+involve time); a Schur triangularization ``L-hat = U T U^H`` makes ``I (x)
+A - delta T (x) BK`` block upper triangular with diagonal blocks ``A -
+delta lambda BK``, so its spectral radius is below 1 iff every block's is
+-- the argument of Theorem 1 with the unit circle in place of the imaginary
+axis.  The same of sigma(L_G) without its zeros gives the pattern, and of
+sigma(L) without its ``f`` zeros Theorem 3's pattern, whose final states
+are ``(Pi (x) A^k) x(0)`` (eq. (24) with ``e^{At}`` replaced by ``A^k``).
+Every decision is :func:`gcons_control._core.stability_batch` (Schur:
+``radius < 1 - tol ||M||_2``, relative to the mode matrix).
+
+The sparse route (``method="sparse"``, and ``"auto"`` above the dense
+size) never forms L-hat densely: the modes that decide are the rightmost
+(continuous time; the largest in modulus in discrete time) eigenvalues of
+the operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of size
+``(L - N) x n`` (``T`` is the state matrix of (9)), computed by ARPACK with
+L-hat applied as a sparse matrix (or as sparse-plus-rank-``N``,
+``L~ - R Gamma``, when that fill-in is large), each eigenpair checked by
+its residual against ``ARPACK_RTOL`` times a bound of ``||T||``.  An
+eigenvector of ``T`` is ``v w^T`` with ``L-hat v = lambda v``: ``lambda``
+is recovered (Rayleigh quotient, residual-checked) and the decision taken
+on ``A - delta lambda BK`` by the same rule as on the dense route.  The
+quotient modes come from the dense ``N x N`` sigma(L_G), its ``f_G`` zeros
+removed by count.
+
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
@@ -26,8 +58,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import _core
-from .._validation import check_closed_loop_args, check_tol, warn_if_hurwitz
-from ..exceptions import ConvergenceError
+from .._progress import check_progress
+from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
+from ..exceptions import ConvergenceError, ParameterError
 from ._common import check_choice, fold_conjugates, json_complex, readonly
 from ..graph.spectral import (
     laplacian_eigenvalues,
@@ -68,16 +101,20 @@ class ModalStability:
     poles : tuple of ndarray
         Poles of each mode (``n`` for a real eigenvalue, ``2n`` for a pair).
     abscissas : ndarray of float
-        Spectral abscissa ``max Re`` of each mode's poles.
+        Spectral abscissa ``max Re`` of each mode's poles (in discrete
+        time the spectral radius ``max |.|``).
     hurwitz : ndarray of bool
         ``abscissa < -tol * ||M||_2`` per mode (``M`` the mode's matrix),
-        the rule of :func:`gcons_control._core.hurwitz_margin`.
+        the rule of :func:`gcons_control._core.hurwitz_margin`; in discrete
+        time Schur, ``radius < 1 - tol * ||M||_2``
+        (:func:`gcons_control._core.schur_margin`).
     is_stable : bool
         Every mode Hurwitz (True when there are no modes).  For a partial
         spectrum (``complete=False``): every *computed* mode.
     abscissa : float
-        Largest abscissa over the modes (``-inf`` when there are none); a
-        lower bound of the true one when ``complete`` is False.
+        Largest abscissa (discrete: spectral radius) over the modes
+        (``-inf``, discrete 0, when there are none).  On the sparse route
+        it is the abscissa of the rightmost pole found by ARPACK.
     n_zero : int
         Number of zero eigenvalues (Lemma 1: ``f - f_G``, ``f_G`` or ``f``):
         left out for ``"quotient"`` and ``"laplacian"`` (their mode is ``A``
@@ -89,8 +126,11 @@ class ModalStability:
     complete : bool
         True when every eigenvalue was used, so the poles are the whole
         spectrum of the Kronecker matrix; False for ``method="sparse"``,
-        which uses the eigenvalues of smallest real part and of largest
-        modulus only (the ones that decide for the Riccati gain, eq. (18)).
+        which uses the modes of the rightmost (discrete: largest) poles of
+        the error system only -- the ones that decide ``is_stable`` and
+        ``abscissa``.
+    dt : 0, True or float
+        Time domain (python-control's meaning).
     """
 
     modes: str
@@ -106,6 +146,12 @@ class ModalStability:
     tol: float
     method: str = "dense"
     complete: bool = True
+    dt: object = 0
+
+    @property
+    def discrete(self):
+        """True for discrete-time agents (``dt`` a period or True)."""
+        return is_discrete(self.dt)
 
     def plot(self, ax=None, **kwargs):
         """Draw the poles of every mode; see
@@ -143,11 +189,13 @@ class ModalStability:
     def __str__(self):
         verdict = "stable" if self.is_stable else "NOT stable"
         part = "" if self.complete else ", partial spectrum (ARPACK)"
+        what, rule = ("radius", "Schur") if self.discrete else ("abscissa", "Hurwitz")
+        dom = f", discrete time dt={self.dt}" if self.discrete else ""
         head = (f"Modal stability of A - delta*lambda*BK over {self.modes} "
-                f"modes, delta = {self.delta:.6g}: {verdict} "
-                f"(abscissa {self.abscissa:.6g}{part})")
-        lines = [head, f"{'lambda':>24} {'pair':>5} {'abscissa':>12} "
-                       f"{'Hurwitz':>8}"]
+                f"modes, delta = {self.delta:.6g}{dom}: {verdict} "
+                f"({what} {self.abscissa:.6g}{part})")
+        lines = [head, f"{'lambda':>24} {'pair':>5} {what:>12} "
+                       f"{rule:>8}"]
         for lam, pair, a, h in zip(self.eigenvalues, self.conjugate_pair,
                                    self.abscissas, self.hurwitz):
             lam_s = (f"{lam.real:.6g}" if not pair
@@ -176,6 +224,7 @@ class ModalStability:
             "tol": float(self.tol),
             "method": self.method,
             "complete": bool(self.complete),
+            "dt": self.dt if self.dt is True else float(self.dt),
         }
 
 
@@ -234,21 +283,160 @@ def _spectrum(net, which, nonzero, method, dense_limit):
     return np.array([lam[g[0]] for g in groups], dtype=complex), False
 
 
-def _mode_eigenvalues(net, modes, method, dense_limit):
-    """``(eigenvalues, n_zero, route, complete)`` of the chosen spectrum."""
+
+# ---------------------------------------------------------------------------
+# the sparse route: rightmost (or largest) eigenvalues of the mode operator
+# ---------------------------------------------------------------------------
+
+#: ARPACK's own convergence tolerance (relative to each Ritz value) on the
+#: mode operator; every returned pair is then checked against
+#: ``_core.ARPACK_RTOL`` times a bound of the operator's norm.
+OPERATOR_ARPACK_TOL = 1e-9
+
+
+def _reduced_matrix(net):
+    """L-hat for repeated products: the sparse matrix when its fill-in is
+    small (at most 4 times the parts of :func:`reduced_laplacian_parts`),
+    else the sparse-plus-rank-N operator ``L~ v - R (Gamma v)``; with a
+    bound of ``||L-hat||_2`` (``sqrt(||.||_1 ||.||_inf)`` of the parts)."""
+    from ..graph.quotient import reduced_laplacian_parts
+
+    Lt, G, R = reduced_laplacian_parts(net)
+    sizes = np.bincount(np.asarray(net.labels)[net.nonrepresentatives],
+                        minlength=net.n_clusters)
+    fill = int(Lt.nnz + np.dot(sizes, np.diff(sp.csr_array(G).indptr)))
+    parts = Lt.nnz + G.nnz + R.nnz
+    absL = abs(sp.csr_array(Lt)) + abs(sp.csr_array(R)) @ abs(sp.csr_array(G))
+    n1 = float(absL.sum(axis=0).max()) if absL.nnz else 0.0
+    ninf = float(absL.sum(axis=1).max()) if absL.nnz else 0.0
+    norm = math.sqrt(n1 * ninf)
+    if fill <= 4 * max(parts, 1):
+        return sp.csr_array(net.reduced_laplacian_sparse()), norm
+    return net.reduced_laplacian_operator(), norm
+
+
+def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True):
+    r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
+    the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
+    size ``(L - N) x n`` (``vec`` row-major: ``T = I (x) A - delta L-hat (x)
+    BK``, the state matrix of the error system (9)), by ARPACK
+    (``which="LR"`` / ``"LM"``), with L-hat applied sparse (never dense).
+
+    Every eigenvector ``X = v w^T`` of ``T`` is rank one with ``L-hat v =
+    lambda v`` and ``(A - delta lambda BK) w = mu w`` (Kronecker product of
+    eigenvectors); ``lambda`` is recovered as the Rayleigh quotient of the
+    dominant left singular vector of ``X`` and checked by its residual, so
+    the decision is taken on the mode matrix ``A - delta lambda BK`` itself
+    (:func:`gcons_control._core.stability_batch`).
+
+    Returns ``(lambdas, mus, lam_accuracy)``: the recovered eigenvalues of
+    L-hat (one per computed pair), the operator's eigenvalues and the
+    accuracy to which the ``lambdas`` are known (``ARPACK_RTOL ||L-hat||``).
+    """
+    from .._progress import progress_bar
+
+    Lh, normL = _reduced_matrix(net)
+    m, n = Lh.shape[0], A.shape[0]
+    size = m * n
+    At, BKt = np.ascontiguousarray(A.T), np.ascontiguousarray(BK.T)
+    norm_T = float(np.linalg.norm(A, 2)) + delta * normL * float(np.linalg.norm(BK, 2))
+    k = max(1, min(ARPACK_K + extra, size - 2))
+    ncv = min(size, max(2 * k + 1, 40))
+    which = "LM" if discrete else "LR"
+    with progress_bar(None, desc=f"ARPACK ({which}) on the {size} x {size} error "
+                                 "system", unit="matvec", enabled=progress) as bar:
+        def matvec(x):
+            bar.update(1)
+            X = np.asarray(x).reshape(m, n)
+            return (X @ At - delta * ((Lh @ X) @ BKt)).ravel()
+
+        op = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
+        try:
+            mu, V = spla.eigs(op, k=k, which=which, ncv=ncv,
+                              tol=OPERATOR_ARPACK_TOL, maxiter=max(1000, 20 * size))
+        except spla.ArpackNoConvergence as exc:
+            raise ConvergenceError(
+                f"ARPACK (scipy.sparse.linalg.eigs, which={which!r}, k={k}) did "
+                f"not converge on the {size} x {size} mode operator I (x) A - "
+                f"delta L-hat (x) BK ({exc}); retry with method='dense' if it "
+                "fits") from None
+    # residual of each pair, relative to the operator's norm
+    res = np.linalg.norm(op.matmat(V) - V * mu[None, :], axis=0) / np.linalg.norm(V, axis=0)
+    bad = res > _core.ARPACK_RTOL * max(norm_T, np.finfo(float).tiny)
+    if np.any(bad):
+        raise ConvergenceError(
+            f"ARPACK eigenpair residual {res.max():.3g} exceeds ARPACK_RTOL * "
+            f"||T|| = {_core.ARPACK_RTOL * norm_T:.3g} on the mode operator; "
+            "retry with method='dense' if it fits")
+    acc = _core.ARPACK_RTOL * normL
+    lams = np.empty(mu.size, dtype=complex)
+    for j in range(mu.size):
+        X = V[:, j].reshape(m, n)
+        U, s, _ = np.linalg.svd(X, full_matrices=False)
+        u = U[:, 0]
+        Lu = Lh @ u
+        lam = complex(np.vdot(u, Lu))
+        if np.linalg.norm(Lu - lam * u) > acc * 10:
+            raise ConvergenceError(
+                f"the eigenvector of the operator eigenvalue {mu[j]:.6g} is not a "
+                "single mode of L-hat (two eigenvalues of L-hat give the same "
+                "pole); retry with method='dense' if it fits")
+        lams[j] = lam
+    return lams, mu, acc
+
+
+def _fold_recovered(lams, acc):
+    """Distinct recovered eigenvalues of L-hat, one per conjugate pair
+    (``Im >= 0``; real when ``|Im| <= acc``), as a complex array with
+    conjugates restored so that :func:`fold_conjugates` pairs them."""
+    z = np.asarray(lams, dtype=complex)
+    z = np.where(np.abs(z.imag) <= acc, z.real + 0j, z)
+    z = np.where(z.imag < 0, np.conj(z), z)
+    groups = _core.group_close(z, acc) if z.size else []
+    reps = [z[g[0]] for g in groups]
+    out = []
+    for r in reps:
+        out.append(r)
+        if r.imag != 0:
+            out.append(np.conj(r))
+    return np.array(out, dtype=complex)
+
+
+def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
+                      progress):
+    """``(eigenvalues, n_zero, route, complete)`` of the chosen spectrum.
+
+    Dense route: every eigenvalue (zeros exact, by their Lemma-1 count).
+    Sparse route for ``"reduced"`` and ``"laplacian"``: the intra-cluster
+    modes are those of the operator of :func:`_operator_modes` (its
+    rightmost, or in discrete time largest, eigenvalues: the ones that
+    decide), the quotient modes of ``"laplacian"`` come from the dense
+    ``N x N`` sigma(L_G) with its ``f_G`` zeros removed by count.
+    """
     n_zero = zero_eigenvalue_count(net, which=modes, method="combinatorial")
     route = _core.dense_route(method, _SIZE[modes](net), dense_limit=dense_limit)
     if route == "dense" or modes == "quotient":
         ev, complete = _spectrum(net, modes, modes != "reduced", method, dense_limit)
-    elif modes == "reduced":
-        ev, complete = _spectrum(net, "reduced", False, method, dense_limit)
-        if n_zero:      # known exactly (Lemma 2): ARPACK cannot see a null space
+        return ev, n_zero, "dense" if complete else "sparse", complete
+    z = zero_eigenvalue_count(net, which="reduced", method="combinatorial")
+    extra = 0 if modes == "reduced" else z * A.shape[0]
+    if extra > 4 * ARPACK_K:
+        raise ParameterError(
+            f"modes='laplacian' with method='sparse' on a network whose L-hat has "
+            f"{z} zero eigenvalues (not group consensusable, f - f_G = {z}) is not "
+            "supported: their modes (copies of A) hide the others; use "
+            "modes='reduced', or method='dense' if it fits")
+    lams, _, acc = _operator_modes(A, BK, net, delta, discrete=discrete, extra=extra,
+                                   progress=progress)
+    ev = _fold_recovered(lams, acc)
+    if z:     # the zeros of L-hat are known exactly (Lemma 2): mode A itself
+        ev = ev[np.abs(ev) > acc]
+        if modes == "reduced":
             ev = np.r_[np.zeros(1, complex), ev]
-    else:               # Lemma 2: sigma(L) = sigma(L_G) U sigma(L-hat)
-        evq, cq = _spectrum(net, "quotient", True, "auto", dense_limit)
-        evr, cr = _spectrum(net, "reduced", True, method, dense_limit)
-        ev, complete = np.r_[evq, evr], cq and cr
-    return ev, n_zero, "dense" if complete else "sparse", complete
+    if modes == "laplacian":
+        evq, _ = _spectrum(net, "quotient", True, "auto", dense_limit)
+        ev = np.r_[evq, ev]
+    return ev, n_zero, "sparse", False
 
 
 def _mode_matrices(A, BK, delta, lam, pair):
@@ -267,7 +455,7 @@ def _mode_matrices(A, BK, delta, lam, pair):
 
 
 def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=None,
-                    dense_limit=None):
+                    dense_limit=None, dt=None, progress=True):
     r"""Stability of ``A - delta lambda BK`` for every eigenvalue ``lambda``.
 
     By the Kronecker property (proof of Theorem 1), ``I (x) A - delta M (x)
@@ -313,17 +501,30 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
         number, never by a threshold, and counted in ``n_zero``.
     method : {"auto", "dense", "sparse"}, optional
         ``"dense"``: every eigenvalue by LAPACK (``DenseTooLargeError``
-        above ``dense_limit``).  ``"sparse"``: ARPACK (iterative) for the
-        eigenvalues of smallest real part and of largest modulus only, a
-        *partial* spectrum (``complete=False``; with the Riccati gain these
-        decide, eq. (18)); L_G is used dense when it is small.
-        ``"auto"``: dense up to ``gcons_control._core.AUTO_DENSE_SIZE =
-        1500`` eigenvalues, sparse above.
+        above ``dense_limit``).  ``"sparse"``: the intra-cluster modes from
+        the rightmost (discrete: largest-modulus) eigenvalues of the mode
+        operator ``X -> X A^T - delta L-hat X (BK)^T`` by ARPACK (module
+        docstring): the modes that decide the verdict and the abscissa, not
+        the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
+        the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
+        to ``gcons_control._core.AUTO_DENSE_SIZE = 1500`` eigenvalues,
+        sparse above.  ``modes="quotient"`` is dense up to the dense size
+        (ARPACK on L_G above it, a partial spectrum).
     tol : float, optional
-        Hurwitz margin relative to each mode matrix (default
-        ``gcons_control._core.HURWITZ_RTOL = 1e-12``).
+        Stability margin relative to each mode matrix (default
+        ``gcons_control._core.HURWITZ_RTOL = 1e-12``): Hurwitz ``max Re <
+        -tol ||M||_2``, Schur ``max |.| < 1 - tol ||M||_2``.
     dense_limit : int, optional
         The dense-size guard (default ``gcons_control._core.DENSE_LIMIT``).
+    dt : None, 0, True or float, optional
+        Time domain with python-control's meaning: 0 continuous (Hurwitz),
+        ``True`` or a period ``h > 0`` discrete (Schur; ``abscissa`` and
+        ``abscissas`` are then spectral radii).  Default: the agent's
+        ``dt`` when ``A`` is a python-control ``StateSpace`` agent model
+        (then ``B`` must be None; a given ``dt`` must agree), else 0.
+    progress : bool, optional
+        Progress bar (matrix-vector products of ARPACK) on the sparse
+        route, shown after a few seconds; False for none.
 
     Returns
     -------
@@ -337,12 +538,13 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
         As :func:`gcons_control.protocol.closedloop.closed_loop`;
         ParameterError also for an unknown ``modes`` or ``method``.
     ConvergenceError
-        ARPACK did not converge (``method="sparse"``).
+        ARPACK did not converge, or an eigenpair failed its residual check
+        (``method="sparse"``).
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz.
+        If ``A`` is Hurwitz (in discrete time: Schur).
 
     See Also
     --------
@@ -372,32 +574,48 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     True
     >>> modal_stability(A, B, K, net, 0.6, modes="laplacian").is_stable
     False
+
+    A sampled agent carries its ``dt`` (``control.c2d``, zero-order hold);
+    the paper's ``delta = 2.5`` fails at ``h = 0.5``:
+
+    >>> import control
+    >>> from gcons_control import paper_network, harmonic_oscillator
+    >>> Ad = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
+    >>> P = control.dare(Ad.A, Ad.B, np.eye(2), np.eye(1))[0]
+    >>> Kd = np.linalg.solve(1 + Ad.B.T @ P @ Ad.B, Ad.B.T @ P @ Ad.A)
+    >>> ms = modal_stability(Ad, None, Kd, paper_network(), 2.5)
+    >>> ms.is_stable, round(ms.abscissa, 3)
+    (False, 1.724)
     """
-    A, B, K, delta = check_closed_loop_args(A, B, K, net, delta)
+    A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
     check_choice(modes, "modes", _MODES)
     check_choice(method, "method", ("auto", "dense", "sparse"))
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
-    warn_if_hurwitz(A, tol)
+    progress = check_progress(progress)
+    discrete = is_discrete(dt)
+    warn_if_stable(A, dt, tol)
+    BK = B @ K
 
-    eigs, n_zero, route, complete = _mode_eigenvalues(net, modes, method, dense_limit)
+    eigs, n_zero, route, complete = _mode_eigenvalues(
+        net, modes, method, dense_limit, A, BK, delta, discrete, progress)
     _, lam, pair = fold_conjugates(eigs)
     order = np.lexsort((lam.imag, lam.real))
     lam, pair = lam[order], pair[order]
 
-    Mr, Mp = _mode_matrices(A, B @ K, delta, lam, pair)
+    Mr, Mp = _mode_matrices(A, BK, delta, lam, pair)
     hur = np.zeros(lam.size, dtype=bool)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
     for sel, Ms in ((~pair, Mr), (pair, Mp)):
         idx = np.flatnonzero(sel)
         if idx.size:
-            hur[idx], absc[idx] = _core.hurwitz_batch(Ms, tol)
+            hur[idx], absc[idx] = _core.stability_batch(Ms, tol, discrete=discrete)
             for k, p in zip(idx, np.linalg.eigvals(Ms)):
                 poles[k] = p.astype(complex)
     readonly(lam, pair, absc, hur, *poles)
+    worst = float(np.max(absc)) if absc.size else (0.0 if discrete else -math.inf)
     return ModalStability(
         modes=modes, delta=delta, eigenvalues=lam, conjugate_pair=pair,
         poles=tuple(poles), abscissas=absc, hurwitz=hur,
-        is_stable=bool(np.all(hur)),
-        abscissa=float(np.max(absc)) if absc.size else -math.inf,
-        n_zero=int(n_zero), tol=tol, method=route, complete=bool(complete))
+        is_stable=bool(np.all(hur)), abscissa=worst,
+        n_zero=int(n_zero), tol=tol, method=route, complete=bool(complete), dt=dt)
