@@ -29,7 +29,9 @@ python-control's range syntax selects one agent: ``x_<node>[j]`` (states),
 6. draws the Bode plot of a cluster mean against a leader input
    (``closed_loop(..., inputs="clusters", outputs="cluster_means")``) and
    checks it against the quotient system (I (x) A - delta L_G (x) BK),
-7. samples the agents (``control.c2d``, h = 0.1 s, K from ``control.dlqr``)
+7. samples the agents (``control.c2d``, h = 0.1 s, K from the discrete
+   Riccati equation: ``consensus_gain`` of the discrete agent, which
+   carries its ``dt``; the same K as ``control.dlqr``)
    and simulates the discrete closed loop, against python-control's own
    ``initial_response`` of the discrete ``closed_loop``.
 
@@ -169,7 +171,8 @@ def main(out_dir="figures"):
     # 7. sampled agents: control.c2d, the discrete Riccati gain, dt carried along
     h = 0.1
     agent_d = ct.c2d(ct.ss(A, B, np.eye(n), 0), h)
-    Kd = ct.dlqr(agent_d.A, agent_d.B, np.eye(n), 1.0)[0]
+    Kd, _ = gc.consensus_gain(agent_d)           # control.dare: (R + B'PB)^-1 B'PA
+    assert np.allclose(Kd, ct.dlqr(agent_d.A, agent_d.B, np.eye(n), 1.0)[0])
     sys_d = gc.closed_loop(agent_d, None, Kd, net, delta, inputs=None)
     radius = np.sort(np.abs(sys_d.poles()))[::-1]
     Td = np.arange(0, 601) * h

@@ -222,7 +222,7 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
     A sampled agent (python-control's `control.c2d`) carries its ``dt``:
 
     >>> agent = ct.c2d(ct.ss(A, B, [[1.0, 0.0]], 0), 0.1)
-    >>> Kd = ct.dlqr(agent.A, agent.B, np.eye(2), 1.0)[0]   # K = (R + B^T P B)^-1 B^T P A
+    >>> Kd, _ = gc.consensus_gain(agent)  # discrete Riccati: K = (R + B^T P B)^-1 B^T P A
     >>> gc.closed_loop(agent, None, Kd, net, 0.5, inputs=None).dt
     0.1
     """
