@@ -569,6 +569,18 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
         ok = _core.stability_margin(A, tol, discrete=discrete)[0]
         ivs = CouplingIntervals(((0.0, math.inf),) if ok else ())
         return ModeCouplingSet(lam, mult, ivs, (), (), "constant")
+    if abs(lam) != 1.0:
+        # A - d lam BK depends on d |lam| and lam / |lam| only: the set of
+        # lam is that of the unit lam / |lam| divided by |lam|.  Every
+        # decision is then taken on matrices that a scaling of the weights
+        # leaves unchanged (the Stein pencil's coefficients, quadratic in
+        # d lam, would otherwise spread by |lam|^2 and QZ lose its roots).
+        unit = complex(lam / abs(lam))
+        if unit.imag == 0:
+            unit = complex(unit.real)
+        base = _mode_set(A, B, K, BK, unit, mult, tol=tol, imag_tol=imag_tol,
+                         method=method, discrete=discrete)
+        return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
     dmin, dmax = DELTA_SEARCH_FLOOR * s, DELTA_SEARCH_RANGE * s
@@ -589,10 +601,10 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
 
 
 def _divided(base, lam, mult):
-    """The mode set of a real ``lam > 0`` from that of ``lam = 1``:
-    ``{d : A - d lam BK stable} = {d : A - d BK stable} / lam`` (every
+    """The mode set of ``lam`` from that of the unit ``u = lam / |lam|``:
+    ``{d : A - d lam BK stable} = {d : A - d u BK stable} / |lam|`` (every
     decision of the classification is taken on the same matrices)."""
-    c = float(lam.real)
+    c = float(abs(lam))
     ivs = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.set.intervals))
     return ModeCouplingSet(lam, mult, ivs, tuple(x / c for x in base.crossings),
                            tuple(x / c for x in base.candidates), base.method)

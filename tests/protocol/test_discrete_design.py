@@ -662,3 +662,44 @@ def test_real_modes_by_division_equal_direct_mode_sets():
         assert len(direct.intervals) == len(m.intervals)
         for a, b in zip(direct.intervals, m.intervals):
             assert b == pytest.approx(a, rel=1e-12)
+
+
+def _scalar_schur_set(a, k, lams):
+    """Exact {d > 0 : |a - d k lam| < 1 for every lam}, by hand: each lam
+    gives k^2 |lam|^2 d^2 - 2 a k Re(lam) d + a^2 - 1 < 0, an interval
+    between the roots of that quadratic (intersected over lam)."""
+    lo, hi = 0.0, math.inf
+    for lam in lams:
+        qa, qb, qc = k * k * abs(lam) ** 2, -2 * a * k * lam.real, a * a - 1
+        disc = qb * qb - 4 * qa * qc
+        assert disc > 0
+        r1, r2 = (-qb - math.sqrt(disc)) / (2 * qa), (-qb + math.sqrt(disc)) / (2 * qa)
+        lo, hi = max(lo, r1), min(hi, r2)
+    return lo, hi
+
+
+@pytest.mark.parametrize("c", [1e-12, 1e-8, 1.0, 1e8, 1e12])
+def test_discrete_sets_scale_with_complex_modes(c):
+    """Found by an independent brute-force review: with complex eigenvalues
+    of L-hat the Stein pencil of c*lam lost its roots at c = 1e8.  The
+    reference is the scalar agent's exact set, from the eigenvalues of a
+    dense L-hat built here (rows of L minus the representative's row)."""
+    from gcons_control import random_equitable_network
+    net = random_equitable_network(3, [3, 4, 3], seed=9520, spanning="cycle")
+    W = net.adjacency.toarray()
+    C = [list(x) for x in net.clusters]
+    L = np.diag(W.sum(axis=1)) - W
+    rows = [v for cl in C for v in cl[1:]]
+    reps = [cl[0] for cl in C for _ in cl[1:]]
+    Lhat = (L[rows] - L[reps])[:, rows]
+    lams = np.linalg.eigvals(Lhat)
+    assert np.abs(lams.imag).max() > 0.1          # complex modes: the case that broke
+    a = 1.2
+    K, _ = consensus_gain([[a]], [[1.0]], dt=0.1)
+    k = float(K[0, 0])
+    lo, hi = _scalar_schur_set(a, k, lams)
+    res = admissible_coupling([[a]], [[1.0]], K, ClusteredNetwork(c * W, C), dt=0.1,
+                              progress=False)
+    ((x, y),) = res.group.set.intervals
+    assert x * c == pytest.approx(lo, rel=1e-8)
+    assert y * c == pytest.approx(hi, rel=1e-8)
