@@ -270,3 +270,35 @@ def test_asymptotic_pattern_groups_are_scale_and_label_free(case):
     assert renamed == pat.groups
     assert pat.group_consensus == pat2.group_consensus
     np.testing.assert_array_equal(np.sort(pat.multiplicities), np.sort(pat2.multiplicities))
+
+
+def _sampled(case, h=0.1):
+    """The instance's agent sampled by ZOH (exact: the matrix exponential of
+    the augmented [[A, B], [0, 0]] h), with the discrete Riccati gain."""
+    A, B = case["A"], case["B"]
+    n, m = B.shape
+    E = sla.expm(np.block([[A, B], [np.zeros((m, n + m))]]) * h)
+    Ad, Bd = E[:n, :n], E[:n, n:]
+    return Ad, Bd, gc.consensus_gain(Ad, Bd, dt=h)[0], h
+
+
+@settings(max_examples=150, **SETTINGS)
+@given(instances())
+def test_discrete_admissible_sets_scale_by_one_over_c(case):
+    """Discrete time (issue 13): the bounded sets scale by 1/c and are free
+    of the labelling, with complex modes and weights over 16 decades."""
+    ref = spectra(case)
+    for key in ("reduced", "quotient"):
+        assume(well_conditioned(*ref[key], 1e-8))
+    Ad, Bd, Kd, h = _sampled(case)
+    net, net2 = networks(case)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = gc.admissible_coupling(Ad, Bd, Kd, net, dt=h, progress=False)
+        res2 = gc.admissible_coupling(Ad, Bd, Kd, net2, dt=h, progress=False)
+    c = case["c"]
+    for s, s2 in ((res.group, res2.group), (res.pattern, res2.pattern)):
+        e, e2 = _endpoints(s.set), _endpoints(s2.set)
+        assert len(e) == len(e2), (s.set, s2.set)
+        for x, y in zip(e, e2):
+            assert (x == y == 0) or (x == y == np.inf) or abs(y * c / x - 1) <= 1e-6, (x, y)
