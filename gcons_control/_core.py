@@ -41,6 +41,8 @@ Krylov invariant subspace  ``||p||`` after orthogonalizing ``p = M v``,         
 Krylov accuracy            a posteriori error estimate per window                ``rtol * ||x(t)||`` per        ``1e-10``    ``rtol``
                                                                                  unit time over the horizon
 ARPACK residual            ``||M v - lambda v|| / ||v||``                        ``1e-6 * ||M||``               --           --
+M-matrix solve (Theorem 3  ``||b - M x||_inf`` per strong-component block        ``SOLVE_RTOL * (||M||_inf      ``1e-12``    --
+final states)              (direct or GMRES, ``graph/_msolve.py``)               ||x||_inf + ||b||_inf)``
 dense size                 side ``n`` of a dense matrix the package forms        ``DENSE_LIMIT = 3000``         3000         ``dense_limit``
 Jordan index (nilpotent)   ``||N^q||_2`` of ``N = T11 - c I`` (a cluster's       ``1e-8 * ||M||_2^q`` (``M``    ``1e-8``     --
                            Schur block minus its centre)                         the matrix)
@@ -179,6 +181,11 @@ PATTERN_ROW_RTOL = 1e-7
 #: Default ``group_tol`` of ``consensus_groups`` (cluster states relative
 #: to the largest agent state).
 GROUP_RTOL = 1e-3
+
+#: M-matrix solves of Theorem 3's final states (``graph/_msolve.py``): the
+#: normwise backward error ``||b - M x||_inf / (||M||_inf ||x||_inf +
+#: ||b||_inf)`` of every strong-component block's solve must be at most this.
+SOLVE_RTOL = 1e-12
 
 
 # ---------------------------------------------------------------------------
@@ -430,9 +437,11 @@ def groups_from_labels(labels):
     if n == 0:
         return ()
     order = np.lexsort((np.arange(n), lab))
-    cuts = np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1
-    groups = [tuple(g.tolist()) for g in np.split(order, cuts)]
-    return tuple(sorted(groups))
+    bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
+    # disjoint sorted groups: ordered by their smallest (first) member
+    rank = np.argsort(order[bounds[:-1]], kind="stable")
+    flat, lo, hi = order.tolist(), bounds[:-1][rank].tolist(), bounds[1:][rank].tolist()
+    return tuple(tuple(flat[a:b]) for a, b in zip(lo, hi))
 
 
 def labels_from_groups(groups, n):

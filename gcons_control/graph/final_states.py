@@ -16,10 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from .._core import (
-    AUTO_DENSE_SIZE,
     ROW_RTOL,
     NetworkMemo,
     check_dense_size,
@@ -27,8 +25,10 @@ from .._core import (
     first_node_of,
     group_close,
 )
+from .._progress import check_progress
 from ..exceptions import NotConsensusableError
 from . import topology
+from ._msolve import msolve
 
 __all__ = ["Reaches", "reaches", "final_state_factors", "final_state_matrix",
            "final_state_groups"]
@@ -136,11 +136,13 @@ def _check_theorem3(net):
             "no final-state matrix of eq. (24) exists")
 
 
-def _cluster_weights(net):
+def _cluster_weights(net, progress=True):
     """``U-bar`` (N, m): column p is 1 on ``V_p``, 0 on the other exclusive
     parts and ``-L_G,F^{-1} L_G,FR 1_p`` on the common part F -- eq. (24b) at
     the cluster level (for ``y`` solving the quotient system, ``L_F (H_F y) =
-    -L_FR H_R 1_p`` by Assumption 1; ``L_G,F`` is nonsingular, Lemma 7)."""
+    -L_FR H_R 1_p`` by Assumption 1; ``L_G,F`` is a nonsingular M-matrix,
+    Lemma 7), solved through the block-triangular form of ``L_G,F``
+    (:func:`gcons_control.graph._msolve.msolve`)."""
     _check_theorem3(net)
     r = reaches(net)
     N, m = net.n_clusters, r.n_reaches
@@ -150,45 +152,51 @@ def _cluster_weights(net):
     F = np.asarray(r.common, dtype=np.intp)
     if F.size:
         Lq = net.csr.quotient_laplacian
-        R = np.setdiff1d(np.arange(N), F)
-        LF = sp.csc_array(Lq[F][:, F])
-        rhs = -(Lq[F][:, R] @ Ub[R])
-        if F.size <= AUTO_DENSE_SIZE:
-            Ub[F] = np.linalg.solve(LF.toarray(), rhs)
-        else:
-            # L_G,F is a nonsingular M-matrix: elimination on the diagonal
-            # after a fill-reducing permutation is stable
-            Ub[F] = spla.splu(LF, permc_spec="COLAMD", diag_pivot_thresh=0.0,
-                              options={"SymmetricMode": True}).solve(rhs)
+        inF = np.zeros(N, dtype=bool)
+        inF[F] = True
+        rowsF = sp.csr_array(Lq[F])
+        LF = sp.csr_array(rowsF[:, F])
+        # rows of Pi sum to one (L_G 1 = 0): the last column is 1 minus the
+        # others, and its residual is minus the sum of theirs
+        k = max(m - 1, 1)
+        rhs = -(rowsF[:, np.flatnonzero(~inF)] @ Ub[~inF, :k])
+        Ub[F, :k] = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common "
+                           "part F)", progress=progress)
+        if m > 1:
+            Ub[F, m - 1] = 1.0 - Ub[F, :k].sum(axis=1)
     Ub.setflags(write=False)
     return Ub
 
 
-def _left_null_vector(Ls):
+def _left_null_vector(Ls, progress=True):
     """nu with nu^T Ls = 0, sum(nu) = 1, for an irreducible Laplacian block.
 
     ``Ls`` is a singular irreducible M-matrix, so its leading principal
     block is a nonsingular M-matrix and ``nu > 0``: fix ``nu[-1] = 1``,
-    solve ``Ls[:-1, :-1]^T nu[:-1] = -Ls[-1, :-1]^T`` (LU on the diagonal
-    after a fill-reducing permutation, stable for M-matrices), normalise.
+    solve ``Ls[:-1, :-1]^T nu[:-1] = -Ls[-1, :-1]^T`` (through its
+    block-triangular form, :func:`gcons_control.graph._msolve.msolve`),
+    normalise.
     """
     s = Ls.shape[0]
     if s == 1:
         return np.ones(1)
-    LT = sp.csc_array(Ls.T)
-    A = sp.csc_array(LT[:s - 1][:, :s - 1])
-    rhs = -LT[:s - 1][:, [s - 1]].toarray().ravel()
-    if s <= 64:
-        head = np.linalg.solve(A.toarray(), rhs)
-    else:
-        head = spla.splu(A, permc_spec="COLAMD", diag_pivot_thresh=0.0,
-                         options={"SymmetricMode": True}).solve(rhs)
+    LT = sp.csr_array(sp.csr_array(Ls).T)
+    head_rows = sp.csr_array(LT[:s - 1])
+    A = sp.csr_array(head_rows[:, :s - 1])
+    rhs = -head_rows[:, [s - 1]].toarray().ravel()
+    head = msolve(A, rhs, what="Theorem 3 left null vector of a source component",
+                  progress=progress)
     nu = np.r_[head, 1.0]
     return nu / nu.sum()
 
 
-def _factors(net):
-    Ub = _memo.get(net, "cluster_weights", lambda: _cluster_weights(net))
+def _weights(net, progress):
+    check_progress(progress)
+    return _memo.get(net, "cluster_weights", lambda: _cluster_weights(net, progress))
+
+
+def _factors(net, progress):
+    Ub = _weights(net, progress)
     r = reaches(net)
     n, m = net.n_agents, r.n_reaches
     n_comp, comp, is_src = topology.condensation(net)
@@ -205,13 +213,14 @@ def _factors(net):
     L = net.csr.laplacian
     for s, p in zip(sources.tolist(), block.tolist()):
         S = by_comp[bounds[s]:bounds[s + 1]]
-        V[S, p] = _left_null_vector(sp.csr_array(L[S][:, S]))   # a source hears only itself
+        V[S, p] = _left_null_vector(sp.csr_array(L[S][:, S]),    # a source hears only itself
+                                    progress)
     U.setflags(write=False)
     V.setflags(write=False)
     return U, V
 
 
-def final_state_factors(net):
+def final_state_factors(net, *, progress=True):
     r"""Factors ``(U, V)`` of Theorem 3's final-state matrix, ``Pi = U @ V.T``.
 
     Column p of ``V`` is ``nu_p`` (the left zero-eigenvector of the block
@@ -221,9 +230,17 @@ def final_state_factors(net):
     (eq. (24b)), computed at the cluster level.  Memory O(L m) for m
     reaches; read-only arrays.
 
+    Both solves are with nonsingular M-matrices, through their
+    block-triangular form (strong components in topological order): small
+    blocks directly, large strongly connected ones by GMRES with a Jacobi
+    (then incomplete-LU) preconditioner, every block's backward error
+    checked against ``SOLVE_RTOL = 1e-12``.
+
     Parameters
     ----------
     net : ClusteredNetwork
+    progress : bool
+        Show a progress bar on long solves (default True).
 
     Returns
     -------
@@ -232,6 +249,8 @@ def final_state_factors(net):
     Raises
     ------
     NotEquitableError, NotConsensusableError
+    ConvergenceError
+        A block's iterative solve misses its backward-error target.
 
     Examples
     --------
@@ -242,10 +261,11 @@ def final_state_factors(net):
     >>> U.ravel(), V.ravel()
     (array([1., 1., 1., 1.]), array([0.5, 0.5, 0. , 0. ]))
     """
-    return _memo.get(net, "factors", lambda: _factors(net))
+    check_progress(progress)
+    return _memo.get(net, "factors", lambda: _factors(net, progress))
 
 
-def final_state_groups(net, *, row_tol=None):
+def final_state_groups(net, *, row_tol=None, progress=True):
     """Clusters that share a final consensus state under Theorem 3.
 
     Two nodes end at the same state for every ``x(0)`` iff their rows of
@@ -258,6 +278,8 @@ def final_state_groups(net, *, row_tol=None):
     ----------
     net : ClusteredNetwork
     row_tol : float, optional
+    progress : bool
+        Show a progress bar on long solves (default True).
 
     Returns
     -------
@@ -279,11 +301,11 @@ def final_state_groups(net, *, row_tol=None):
     ((0,), (1,), (2,))
     """
     row_tol = check_tol(row_tol, "row_tol", ROW_RTOL)
-    Ub = _memo.get(net, "cluster_weights", lambda: _cluster_weights(net))
+    Ub = _weights(net, progress)
     return group_close(Ub, row_tol * float(np.abs(Ub).max(initial=0.0)))
 
 
-def final_state_matrix(net, *, dense_limit=None):
+def final_state_matrix(net, *, dense_limit=None, progress=True):
     r"""Theorem 3's ``Pi``: ``x(t) -> (Pi (x) e^{At}) x(0)``, eq. (24).
 
     In the user's node order; ``Pi`` is idempotent, ``L @ Pi == 0`` and its
@@ -295,6 +317,8 @@ def final_state_matrix(net, *, dense_limit=None):
     ----------
     net : ClusteredNetwork
     dense_limit : int, optional
+    progress : bool
+        Show a progress bar on long solves (default True).
 
     Returns
     -------
@@ -317,5 +341,5 @@ def final_state_matrix(net, *, dense_limit=None):
     """
     check_dense_size(net.n_agents, what="final_state_matrix()",
                      alternative="net.final_state_factors()", dense_limit=dense_limit)
-    U, V = final_state_factors(net)
+    U, V = final_state_factors(net, progress=progress)
     return U @ V.T

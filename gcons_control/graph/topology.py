@@ -245,8 +245,8 @@ def _unspanned(net):
     N, off, order, lab = net.n_clusters, net.cluster_offsets, net.cluster_order, net.labels
     starts = off[:-1]
     comp_by_pos = comp[order]
-    spanned = (np.minimum.reduceat(comp_by_pos, starts)
-               == np.maximum.reduceat(comp_by_pos, starts))   # inside one component
+    lowest = np.minimum.reduceat(comp_by_pos, starts)
+    spanned = lowest == np.maximum.reduceat(comp_by_pos, starts)   # inside one component
     if spanned.all():
         return ()
     # source components a cluster touches: only they can span it
@@ -258,6 +258,13 @@ def _unspanned(net):
     candidate = np.full(N, -1, dtype=np.int64)
     candidate[kc] = ks                               # valid where touched == 1
     undecided = ~spanned & (n_touched <= 1)
+    if undecided.any():
+        # a touched source is the only possible root of the cluster's tree;
+        # else its most upstream component (csgraph numbers components in a
+        # topological order), which some source reaches
+        spanned |= _spanned_inside(net, undecided, np.where(n_touched == 1, candidate, lowest),
+                                   comp)
+        undecided &= ~spanned
     if undecided.any():
         needed = np.unique(candidate[undecided & (n_touched == 1)])
         if (undecided & (n_touched == 0)).any():
@@ -275,6 +282,38 @@ def _unspanned(net):
             if not undecided.any():
                 break
     return tuple(np.flatnonzero(~spanned).tolist())
+
+
+def _spanned_inside(net, todo, candidate, comp):
+    """Clusters (of ``todo``) whose nodes in the strong component
+    ``candidate[i]`` reach all of cluster i along the cluster's own edges
+    (then every source component that reaches ``candidate[i]`` spans it).
+    One breadth-first search over the intra-cluster edges of all of them at
+    once, from a virtual node joined to each cluster's start nodes (the
+    clusters are disjoint there, so the searches do not mix).  A sufficient
+    test; what it leaves open needs paths through other clusters."""
+    N = net.n_clusters
+    ok = np.zeros(N, dtype=bool)
+    if not todo.any():
+        return ok
+    lab, order, off = net.labels, net.cluster_order, net.cluster_offsets
+    ids = np.flatnonzero(todo)
+    sizes = off[ids + 1] - off[ids]
+    pos = np.repeat(off[ids] - np.r_[0, np.cumsum(sizes)[:-1]], sizes) + np.arange(sizes.sum())
+    nodes = order[pos]                               # the nodes of the todo clusters
+    k = nodes.size
+    sub = sp.csr_array(net.csr.adjacency[nodes][:, nodes]).tocoo()
+    keep = lab[nodes[sub.row]] == lab[nodes[sub.col]]
+    start = np.flatnonzero(comp[nodes] == candidate[lab[nodes]])
+    # csgraph reads (i, j) as i -> j: the paper's edge col -> row, plus the
+    # virtual node k -> every start node
+    G = sp.csr_array((np.ones(int(keep.sum()) + start.size),
+                      (np.r_[sub.col[keep], np.full(start.size, k)],
+                       np.r_[sub.row[keep], start])), shape=(k + 1, k + 1))
+    reached = csgraph.breadth_first_order(G, k, directed=True, return_predecessors=False)
+    reached = reached[reached < k]
+    ok[ids] = np.bincount(lab[nodes[reached]], minlength=N)[ids] == sizes
+    return ok
 
 
 def weak_component_count(net):

@@ -1,0 +1,317 @@
+"""Linear solves with nonsingular M-matrices through their block-triangular form (private).
+
+Theorem 3's final states need two kinds of solve, both with a nonsingular
+M-matrix ``M`` (a principal submatrix of a Laplacian that drops at least one
+node of every source component):
+
+* ``L_G,F U_F = -L_G,FR U_R`` on the common part F (eq. (24b) at the
+  cluster level), and
+* ``Ls[:-1, :-1]^T nu = -Ls[-1, :-1]^T`` for the left null vector of a
+  source component's block.
+
+:func:`msolve` numbers the strong components of ``M``'s digraph in a
+topological order, which makes ``M`` block lower triangular, and solves
+block row by block row:
+
+* consecutive blocks of at most :data:`DIRECT_BLOCK` rows are solved
+  together directly (dense LAPACK for a few rows, otherwise SuperLU in the
+  natural block-triangular order with diagonal pivots: the fill stays inside
+  the small blocks, and Gaussian elimination on the diagonal of an M-matrix
+  is stable);
+* a larger block (a strongly connected part of a random quotient, say) by
+  restarted GMRES with a Jacobi preconditioner, then an incomplete-LU one
+  (``spilu``) if that does not converge -- no fill-reducing ordering of a
+  random graph, which is what made ``splu`` slow.
+
+Every block's solution is checked: the normwise backward error
+``||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf)`` must be at most
+``SOLVE_RTOL`` (:data:`gcons_control._core.SOLVE_RTOL`, ``1e-12``), else
+:class:`~gcons_control.exceptions.ConvergenceError` names the block's size
+and the residual reached.  The tolerance is relative, so scaling ``M`` and
+``b`` changes no decision.
+
+This module imports numpy and scipy only.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .._core import SOLVE_RTOL, strong_components, topological_components
+from .._progress import progress_bar
+from ..exceptions import ConvergenceError
+
+__all__ = []
+
+#: Strong-component blocks up to this many rows are solved directly.
+DIRECT_BLOCK = 256
+
+#: A run of direct blocks up to this many rows is solved by dense LAPACK.
+_DENSE_ROWS = 64
+
+#: BiCGSTAB iterations per sweep (three sweeps, then ILU-GMRES); a column
+#: stops at ``_AIM * rtol`` or after ``_STAGNATION`` iterations without
+#: halving its residual.
+_BICGSTAB_ITER = 400
+_AIM = 0.01
+_STAGNATION = 25
+_CHECK_EVERY = 4
+
+#: ILU-GMRES restart length and largest number of restart cycles.
+_RESTART = 40
+_MAX_CYCLES = 60
+
+
+def topological_order(M):
+    """Strong components of ``M``'s digraph (``M[l, k] != 0``: edge k -> l)
+    in a topological order: ``(n_blocks, labels)``, every edge between two
+    blocks going from a smaller to a larger label.
+
+    scipy's strong-component labels (Pearce's algorithm) usually come in such
+    an order already; that is verified in one O(E) pass, and only otherwise
+    are the components sorted by :func:`gcons_control._core.topological_components`.
+    """
+    M = sp.csr_array(M)
+    nb, lab = strong_components(M)
+    if nb <= 1:
+        return nb, lab
+    rows = np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
+    a, b = lab[M.indices], lab[rows]
+    if np.all(a <= b):
+        return nb, lab
+    if np.all(a >= b):
+        return nb, (nb - 1) - lab
+    return topological_components(M)
+
+
+def _backward_error(M, x, b, norm_M):
+    r = b - M @ x
+    den = norm_M * np.abs(x).max(initial=0.0) + np.abs(b).max(initial=0.0)
+    num = np.abs(r).max(initial=0.0)
+    return 0.0 if num == 0.0 else (num / den if den > 0 else np.inf)
+
+
+def _inf_norm(M):
+    return float(abs(M).sum(axis=1).max(initial=0.0)) if M.shape[0] else 0.0
+
+
+def _direct(A, B):
+    """Solve a run of small blocks (block lower triangular as given)."""
+    n = A.shape[0]
+    if n <= _DENSE_ROWS:
+        return np.linalg.solve(A.toarray(), B)
+    lu = spla.splu(sp.csc_array(A), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                   options={"SymmetricMode": True})
+    return lu.solve(B)
+
+
+def _safe_div(a, b):
+    out = np.zeros_like(a)
+    np.divide(a, b, out=out, where=b != 0)
+    return out
+
+
+def _bicgstab(As, b, x, d, norm_A, rtol, maxiter):
+    """BiCGSTAB on the Jacobi-scaled system ``As = D^-1 A`` for several
+    right-hand sides at once, stored as rows: ``b``, ``x`` are ``(k, n)``
+    (in the scaled system), ``d`` the diagonal of ``A``.  A right-hand side
+    stops once its residual in A's scaling is ``_AIM`` times below the
+    backward-error target ``rtol`` (as a direct solve would be), or when it
+    stagnates; the caller checks ``rtol``."""
+    k = b.shape[0]
+
+    def apply(V, out):
+        for j in range(k):
+            out[j] = As @ V[j]
+        return out
+
+    def dots(a, c):
+        return np.einsum("ij,ij->i", a, c)[:, None]
+
+    x = x.copy()
+    r = b - apply(x, np.empty_like(b))
+    rhat = r.copy()
+    rho = np.ones((k, 1))
+    alpha = np.ones((k, 1))
+    omega = np.ones((k, 1))
+    v = np.zeros_like(b)
+    p = np.zeros_like(b)
+    s = np.empty_like(b)
+    t = np.empty_like(b)
+    tmp = np.empty_like(b)
+    db = np.abs(d * b).max(axis=1)
+
+    def size():
+        # ||D r||_inf / (||A||_inf ||x||_inf + ||b||_inf), per right-hand side
+        return np.abs(d * r).max(axis=1) / (norm_A * np.abs(x).max(axis=1) + db)
+
+    eta = size()
+    best, since = eta.copy(), np.zeros(k, dtype=np.intp)
+    active = ~(eta <= _AIM * rtol)
+    for it in range(1, maxiter + 1):
+        if not active.any():
+            break
+        on = active[:, None]
+        rho_new = dots(rhat, r)
+        beta = _safe_div(rho_new, rho) * _safe_div(alpha, omega) * on
+        np.multiply(v, omega, out=tmp)
+        p -= tmp
+        p *= beta
+        p += r
+        apply(p, v)
+        alpha = _safe_div(rho_new, dots(rhat, v)) * on
+        np.multiply(v, alpha, out=tmp)
+        np.subtract(r, tmp, out=s)
+        apply(s, t)
+        omega = _safe_div(dots(t, s), dots(t, t)) * on
+        np.multiply(p, alpha, out=tmp)
+        x += tmp
+        np.multiply(s, omega, out=tmp)
+        x += tmp
+        np.multiply(t, omega, out=tmp)
+        np.subtract(s, tmp, out=r)
+        rho = np.where(on, rho_new, rho)
+        # a breakdown (rho or omega at 0) freezes a column: the check decides
+        active &= (rho_new[:, 0] != 0) & (omega[:, 0] != 0)
+        if it % _CHECK_EVERY == 0 or not active.any():
+            if not np.all(np.isfinite(x)):
+                break
+            eta = size()
+            better = eta < 0.5 * best
+            best = np.where(better, eta, best)
+            since = np.where(better, 0, since + _CHECK_EVERY)
+            active &= ~(eta <= _AIM * rtol) & (since < _STAGNATION)
+    return x
+
+
+def _ilu_gmres(A, b, x, norm_A, rtol):
+    """Fallback: restarted GMRES with an incomplete-LU preconditioner."""
+    n = A.shape[0]
+    try:
+        ilu = spla.spilu(sp.csc_array(A), drop_tol=1e-6, fill_factor=20,
+                         permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                         options={"SymmetricMode": True})
+    except RuntimeError:            # singular incomplete factor
+        return x
+    P = spla.LinearOperator((n, n), matvec=ilu.solve, dtype=np.float64)
+    out = x.copy()
+    for j in range(b.shape[1]):
+        bj, xj = b[:, j], out[:, j]
+        for _ in range(3):
+            atol = rtol * (norm_A * float(np.abs(xj).max(initial=0.0))
+                           + float(np.abs(bj).max(initial=0.0)))
+            xj, _info = spla.gmres(A, bj, x0=xj, rtol=0.0, atol=atol,
+                                   restart=min(n, _RESTART), maxiter=_MAX_CYCLES, M=P)
+            if _backward_error(A, xj, bj, norm_A) <= rtol:
+                break
+        out[:, j] = xj
+    return out
+
+
+def _krylov(A, B, rtol, what):
+    """A strongly connected block, every column of ``B`` at once, checked."""
+    n = A.shape[0]
+    norm_A = _inf_norm(A)
+    d = A.diagonal()
+    As = sp.csr_array(sp.diags_array(1.0 / d) @ A)
+    bs = np.ascontiguousarray((B / d[:, None]).T)        # (k, n): one row per rhs
+    x = bs.copy()
+    for _ in range(3):
+        x = _bicgstab(As, bs, x, d, norm_A, rtol, _BICGSTAB_ITER)
+        eta = _backward_error(A, x.T, B, norm_A)
+        if eta <= rtol:
+            return x.T
+        if not np.all(np.isfinite(x)):
+            x = bs.copy()
+            break
+    x = x.T
+    name = "Jacobi-BiCGSTAB"
+    if not eta <= rtol:
+        x = _ilu_gmres(A, B, x, norm_A, rtol)
+        eta = _backward_error(A, x, B, norm_A)
+        name = "ILU-GMRES"
+        if eta <= rtol:
+            return x
+    err = ConvergenceError(
+        f"{what}: the iterative solve (Jacobi-BiCGSTAB, then ILU-GMRES) did not reach "
+        f"the backward error SOLVE_RTOL = {rtol:g} on a strongly connected block of "
+        f"{n} rows: ||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf) = {eta:.3g} "
+        f"after {name}")
+    err.block_size, err.residual = n, float(eta)
+    raise err
+
+
+def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True):
+    """Solve ``M X = B`` for a nonsingular M-matrix ``M`` (sparse, square).
+
+    Parameters
+    ----------
+    M : (n, n) sparse matrix
+        Nonsingular M-matrix (positive diagonal, nonpositive off-diagonal);
+        every diagonal block of its strong components is then nonsingular.
+    B : (n,) or (n, k) array_like
+    what : str
+        The caller's name for the solve (error messages, progress bar).
+    rtol : float, optional
+        Backward-error target per block (default :data:`SOLVE_RTOL`).
+    direct_block : int, optional
+        Largest block solved directly (default :data:`DIRECT_BLOCK`); blocks
+        above it go to GMRES.
+    progress : bool
+        A progress bar over the rows solved.
+
+    Returns
+    -------
+    ndarray, the shape of ``B``
+
+    Raises
+    ------
+    ConvergenceError
+        A block's solve misses ``rtol`` (attributes ``block_size`` and
+        ``residual``).
+    """
+    rtol = SOLVE_RTOL if rtol is None else float(rtol)
+    direct_block = DIRECT_BLOCK if direct_block is None else int(direct_block)
+    M = sp.csr_array(M, dtype=np.float64)
+    B = np.asarray(B, dtype=np.float64)
+    n = M.shape[0]
+    B2 = B.reshape(n, -1)
+    X = np.zeros_like(B2)
+    if n == 0:
+        return X.reshape(B.shape)
+    nb, lab = topological_order(M)
+    order = np.argsort(lab, kind="stable")
+    sizes = np.bincount(lab, minlength=nb)
+    Mp = sp.csr_array(M[order][:, order])
+    Bp = B2[order]
+    bounds = np.r_[0, np.cumsum(sizes)]
+    big = sizes > direct_block
+    # segments: each large block alone, runs of small blocks together
+    cut = np.flatnonzero(big | np.r_[True, big[:-1]])
+    seg_lo = bounds[cut]
+    seg_hi = np.r_[seg_lo[1:], n]
+    seg_big = big[cut]
+    Xp = np.zeros_like(B2)
+    with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
+        for lo, hi, is_big in zip(seg_lo.tolist(), seg_hi.tolist(), seg_big.tolist()):
+            rows = Mp[lo:hi]
+            A = sp.csr_array(rows[:, lo:hi])
+            rhs = Bp[lo:hi]
+            if lo:
+                rhs = rhs - rows[:, :lo] @ Xp[:lo]
+            if is_big:
+                x = _krylov(A, rhs, rtol, what)
+            else:
+                x = _direct(A, rhs)
+                eta = _backward_error(A, x, rhs, _inf_norm(A))
+                if not eta <= rtol:
+                    err = ConvergenceError(
+                        f"{what}: the direct solve of a block-triangular run of "
+                        f"{hi - lo} rows has backward error {eta:.3g} > SOLVE_RTOL = "
+                        f"{rtol:g} (is the matrix a nonsingular M-matrix?)")
+                    err.block_size, err.residual = hi - lo, float(eta)
+                    raise err
+            Xp[lo:hi] = x
+            bar.update(hi - lo)
+    X[order] = Xp
+    return X.reshape(B.shape)
