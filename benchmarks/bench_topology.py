@@ -22,6 +22,25 @@ Cases (each the median of 3 interleaved runs):
 Peak memory: true peak RSS (``ru_maxrss``) of a fresh process that generates
 the 1e6-agent network, constructs it and runs ``analyze`` once.
 
+Many small clusters (issue 11): 1e6 agents in 1e5 clusters of 10 (``--quick``:
+1e5 in 1e4), lifted from a quotient of one of three shapes, each with 3 root
+clusters so that the common part F of Theorem 3 is every other cluster:
+
+* random: every non-root cluster hears 4 uniformly random clusters (one giant
+  strongly connected block of L_G restricted to F: the Krylov path);
+* chain: cluster i hears cluster i - 1 and root i mod 3 (F is a chain of
+  1x1 blocks: the direct block-triangular path);
+* tree: cluster i hears a uniformly random earlier cluster and root i mod 3.
+
+``analyze(net)`` (fresh caches) is timed against
+``csgraph.connected_components(W, connection="strong")`` on the same graph,
+interleaved; the final-state weights (eq. (24b)) are compared with the old
+route (``splu`` of L_G restricted to F, COLAMD) on the chain and the tree at
+full size and on the random shape at 4000 clusters (``--quick``: 2000),
+where it still runs (it took 20 s at 1e4 clusters); the peak RSS of a
+fresh process that builds the random 1e6-agent network and runs
+``analyze`` is measured too.
+
 Usage: ``python benchmarks/bench_topology.py [--quick|--full]``
 (``--quick``: 1e5 agents everywhere).
 """
@@ -39,8 +58,11 @@ import numpy as np  # noqa: E402
 from scipy.sparse import csgraph  # noqa: E402
 import scipy.sparse as sp  # noqa: E402
 
+import scipy.sparse.linalg as spla  # noqa: E402
+
 import _bench  # noqa: E402
 from gcons_control import ClusteredNetwork, analyze  # noqa: E402
+from gcons_control.graph import final_states  # noqa: E402
 from gcons_control.graph.generators import random_equitable_network  # noqa: E402
 
 GEN = dict(quotient_degree=0.6, inter_degree=2, intra_degree=2, seed=0,
@@ -101,6 +123,120 @@ def time_analyze_and_scipy(W, labels, src, dst, L, repeat):
     return res
 
 
+# ---------------------------------------------------------------------------
+# many small clusters (issue 11)
+# ---------------------------------------------------------------------------
+SHAPES = ("random", "chain", "tree")
+
+
+def small_quotient(N, shape, seed=0, roots=3, hears=4):
+    """Quotient weights (N, N) of the many-small-clusters shapes (see the
+    module docstring): clusters 0 .. roots-1 are the roots."""
+    rng = np.random.default_rng(seed)
+    i = np.arange(roots, N)
+    if shape == "random":
+        rows = np.repeat(i, hears)
+        cols = rng.integers(0, N - 1, size=rows.size)
+        cols = cols + (cols >= rows)
+    else:
+        parent = i - 1 if shape == "chain" else (rng.random(i.size) * i).astype(np.int64)
+        rows, cols = np.r_[i, i], np.r_[parent, i % roots]
+    A = sp.csr_array((rng.uniform(0.5, 2.0, rows.size), (rows, cols)), shape=(N, N))
+    A.sum_duplicates()
+    return A
+
+
+def make_small(N, shape, seed=0):
+    W, labels = random_equitable_network(None, 10, quotient=small_quotient(N, shape, seed),
+                                         seed=seed, return_arrays=True)
+    return W, labels
+
+
+def old_cluster_weights(net):
+    """The first release's route: splu (COLAMD) of L_G restricted to F."""
+    r = net.reaches()
+    N, m = net.n_clusters, r.n_reaches
+    Ub = np.zeros((N, m))
+    for p, v in enumerate(r.exclusive):
+        Ub[list(v), p] = 1.0
+    F = np.asarray(r.common, dtype=np.intp)
+    Lq = net.csr.quotient_laplacian
+    R = np.setdiff1d(np.arange(N), F)
+    LF = sp.csc_array(Lq[F][:, F])
+    Ub[F] = spla.splu(LF, permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                      options={"SymmetricMode": True}).solve(-(Lq[F][:, R] @ Ub[R]))
+    return Ub
+
+
+def small_clusters(args):
+    big = 10_000 if args.quick else 100_000
+    cmp_random = 2000 if args.quick else 4000
+    rows, targets = [], []
+    for shape in SHAPES:
+        W, labels = make_small(big, shape)
+        nets = [ClusteredNetwork(W, labels) for _ in range(args.repeat)]
+        it = iter(nets)
+        res = _bench.interleaved_medians(
+            {"scc": lambda: csgraph.connected_components(W, directed=True,
+                                                         connection="strong")[0],
+             "analyze": lambda: analyze(next(it), progress=False)}, args.repeat)
+        rep = res["analyze"][2]
+        ratio = res["analyze"][0] / res["scc"][0]
+        label = f"{W.shape[0]:.0e} agents / {big:.0e} clusters of 10, {shape} quotient"
+        rows.append([label, "scipy connected_components(strong)", _bench.fmt_s(res["scc"][0]),
+                     "1", ""])
+        rows.append(["", "analyze(net) (fresh caches)", _bench.fmt_s(res["analyze"][0]),
+                     f"{ratio:.1f}", f"{len(rep.reaches['common'])} clusters in F, "
+                     f"{len(rep.final_state_groups)} final groups"])
+        targets.append((f"analyze <= 5x scipy SCC call, {big:.0e} clusters of 10, {shape}",
+                        ratio <= 5.0, f"{ratio:.1f}x", "speed"))
+        # the answers against the old route, where it runs
+        if shape != "random":
+            net_c = nets[0]
+        else:
+            Wc, lc = make_small(cmp_random, shape)
+            net_c = ClusteredNetwork(Wc, lc)
+        N_c = net_c.n_clusters
+        t = _bench.interleaved_medians(
+            {"old": lambda: old_cluster_weights(net_c),
+             "new": lambda: final_states._cluster_weights(net_c, False)}, 1)
+        diff = float(np.abs(t["old"][2] - t["new"][2]).max())
+        rows.append([f"{N_c} clusters, {shape}: final-state weights (24b)",
+                     "old splu (COLAMD) of L_G on F", _bench.fmt_s(t["old"][0]), "", ""])
+        rows.append(["", "block-triangular solve (new)", _bench.fmt_s(t["new"][0]),
+                     f"{t['old'][0] / t['new'][0]:.1f}x faster", f"max |diff| {diff:.1e}"])
+        targets.append((f"final-state weights = old splu route, {N_c} clusters, {shape}",
+                        diff <= 1e-9, f"max |diff| {diff:.1e}"))
+        del W, labels, nets, net_c
+    child = run_peak_small(big)
+    rows.append([f"{10 * big:.0e} agents / {big:.0e} clusters, random",
+                 "peak RSS: generate + construct + analyze (subprocess)",
+                 f"{child['peak_mb']:.0f} MB",
+                 f"analyze alone there: {_bench.fmt_s(child['analyze_s'])}"])
+    targets.append((f"peak RSS < 2 GB, {big:.0e} clusters of 10", child["peak_mb"] < 2048,
+                    f"{child['peak_mb']:.0f} MB", "memory"))
+    return rows, targets
+
+
+def run_peak_small(N):
+    code = (
+        "import runpy
+"
+        f"mod = runpy.run_path({os.path.abspath(__file__)!r}, run_name='bench_child')
+"
+        "from gcons_control import ClusteredNetwork, analyze
+"
+        f"W, lab = mod['make_small']({N}, 'random')
+"
+        "net = ClusteredNetwork(W, lab)
+"
+        "t0 = _T(); analyze(net, progress=False); t1 = _T()
+"
+        "print(json.dumps({'peak_mb': _peak_mb(), 'analyze_s': t1 - t0}))
+")
+    return _bench.run_child(code)
+
+
 def main():
     args = _bench.parse_args(__doc__.splitlines()[0])
     big = 100_000 if args.quick else 1_000_000
@@ -150,6 +286,9 @@ def main():
     rows.append([f"{big:.0e}", "peak RSS: generate + construct + analyze (subprocess)",
                  f"{child['peak_mb']:.0f} MB", f"analyze alone there: {_bench.fmt_s(child['analyze_s'])}"])
     print(_bench.table(["agents / edges", "case", "median of 3", "ratio to scipy"], rows))
+    small_rows, small_targets = small_clusters(args)
+    print("\nMany small clusters (issue 11):\n")
+    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], small_rows))
     ratio = res["analyze"][0] / res["scipy"][0]
     targets = [
         (f"analyze <= 5x scipy SCC call at {big:.0e}", ratio <= 5.0, f"{ratio:.1f}x", "speed"),
@@ -158,7 +297,7 @@ def main():
         (f"analyze >= 20x faster than networkx at {nx_size:.0e}", t_nx / an_small >= 20,
          f"{t_nx / an_small:.0f}x", "speed"),
         ("peak RSS < 2 GB", child["peak_mb"] < 2048, f"{child['peak_mb']:.0f} MB", "memory"),
-    ]
+    ] + small_targets
     status = _bench.report(targets, quick=args.quick)
     if max(ratio, ratio_m) > 5.0:
         print("\nanalyze misses its target; cProfile of one analyze(net) "

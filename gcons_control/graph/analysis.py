@@ -16,8 +16,9 @@ import warnings
 
 import numpy as np
 
-from . import spectral, topology
+from . import final_states, spectral, topology
 from .._core import AUTO_DENSE_SIZE, coupling_bound, first_node_of
+from .._progress import check_progress
 from ..exceptions import (
     DenseTooLargeError,
     GconsWarning,
@@ -144,7 +145,8 @@ def _jsonable(x):
     return x
 
 
-def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=True):
+def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=True,
+            progress=True):
     """Check every graph condition of the paper on ``net``.
 
     Parameters
@@ -165,6 +167,9 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     suggest_refinement : bool
         When Assumption 1 fails, compute the coarsest equitable refinement
         of the clustering as the suggested fix.
+    progress : bool
+        Show progress bars on the long steps (Theorem 3's solves, ARPACK);
+        a bar appears only after a few seconds.  False: quiet.
 
     Returns
     -------
@@ -188,6 +193,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     --------
     ClusteredNetwork.is_consensusable, gcons_control.graph.spectral.lambda_underline
     """
+    check_progress(progress)
     if not isinstance(net, ClusteredNetwork):
         hint = (" (build one with ClusteredNetwork.from_networkx)"
                 if type(net).__module__.startswith("networkx") else "")
@@ -228,7 +234,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reach = r.to_dict()
         no_root = _reaches_without_single_root(net, r)
         if cons:
-            groups = [list(g) for g in net.final_state_groups()]
+            groups = list(map(list, final_states.final_state_groups(net, progress=progress)))
         else:
             reasons.append(
                 f"the spanning forest of G needs {fg} trees but that of the quotient "
@@ -246,8 +252,8 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     if spectral_quantities:
         alg = _algebraic_counts(net, equitable, zero_tol, reasons)
     if spectral_quantities and equitable:
-        s1 = spectral.min_re_reduced_eigenvalue(net)
-        s2 = spectral.lambda_underline(net)
+        s1 = spectral.min_re_reduced_eigenvalue(net, progress=progress)
+        s2 = spectral.lambda_underline(net, progress=progress)
         mre, lam, method = float(s1), float(s2), s1.method
         if cons:
             gb, pb = coupling_bound(mre), coupling_bound(lam)

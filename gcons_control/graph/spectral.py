@@ -53,8 +53,9 @@ from .._core import (
     first_node_of,
     strong_components,
 )
+from .._progress import check_progress
 from ..exceptions import ConvergenceError, GconsWarning, ParameterError
-from . import quotient, topology
+from . import _invariant, quotient, topology
 
 __all__ = [
     "SpectralValue",
@@ -493,6 +494,22 @@ def _least_real(net, which, method, dense_limit):
     return _memo.get(net, ("least_real", which, sparse_ids), compute)
 
 
+def _least_real_reduced(net, method, dense_limit, progress):
+    """``min Re lambda(L-hat)`` without zeros: the blocks that a lower bound
+    (:mod:`gcons_control.graph._invariant`) cannot exclude, dense or by
+    ARPACK on their union.  Kept per network and per choice of routes."""
+    b = _blocks(net, "reduced")
+    dense = _invariant.routes(method, b.sizes, dense_limit)
+    key = ("least_real_reduced", tuple(np.flatnonzero(~dense).tolist()))
+
+    def compute():
+        q = topology.quotient_condensation(net)
+        lower = _invariant.quotient_lower_bounds(net, q.labels, q.n_components)
+        return _invariant.pruned_least_real(b, lower, dense, _dense_eigenvalues,
+                                            progress=progress)
+    return _memo.get(net, key, compute)
+
+
 def _check_method(method):
     if method not in ("auto", "dense", "sparse"):
         raise ParameterError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
@@ -504,7 +521,7 @@ def _guard_dense(net, which, method, dense_limit, what):
                dense_limit)
 
 
-def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None):
+def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=True):
     """``min Re lambda(L-hat)``: positive iff group consensus is possible (Lemma 2).
 
     Sets the bound (17): ``delta >= 1 / (2 min Re lambda(L-hat))``.  When
@@ -554,17 +571,18 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None):
     Nonnegative Directed Graphs", Lemma 2 and eq. (17).
     """
     _check_method(method)
+    check_progress(progress)
     b = _blocks(net, "reduced")
     if b.block.size == 0:
         return SpectralValue(math.inf, complex(math.nan), "dense", 0.0, "reduced")
     if b.zeros.sum():
         return SpectralValue(0.0, 0j, "combinatorial", 0.0, "reduced")
     _guard_dense(net, "reduced", method, dense_limit, "min_re_reduced_eigenvalue")
-    val, ev, res, how = _least_real(net, "reduced", method, dense_limit)
+    val, ev, res, how = _least_real_reduced(net, method, dense_limit, progress)
     return SpectralValue(val, ev, how, res, "reduced")
 
 
-def lambda_underline(net, *, method="auto", dense_limit=None):
+def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     r"""``lambda_underline = min{Re lambda(L) : lambda != 0}`` of eq. (23).
 
     Sets the pattern bound (23): ``delta >= 1 / (2 lambda_underline)``.
@@ -607,12 +625,14 @@ def lambda_underline(net, *, method="auto", dense_limit=None):
     Nonnegative Directed Graphs", eq. (23).
     """
     _check_method(method)
+    check_progress(progress)
     f, f_q = topology.forest_sizes(net)
     if net.is_equitable():
         _guard_dense(net, "quotient", method, dense_limit, "lambda_underline")
         _guard_dense(net, "reduced", method, dense_limit, "lambda_underline")
         if f == f_q:
-            red = min_re_reduced_eigenvalue(net, method=method, dense_limit=dense_limit)
+            red = min_re_reduced_eigenvalue(net, method=method, dense_limit=dense_limit,
+                                            progress=progress)
             red = (float(red), red.eigenvalue, red.residual, red.method)
         else:
             red = _least_real(net, "reduced", method, dense_limit)

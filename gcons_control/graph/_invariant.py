@@ -1,0 +1,183 @@
+"""``min Re lambda(L-hat)`` at scale: exact pruning of L-hat's blocks (private).
+
+L-hat is block triangular over the strong components of its own pattern
+(:mod:`gcons_control.graph.spectral`), so ``min Re lambda(L-hat)`` is the
+least over the blocks of each block's least real part.  Most blocks of a
+large network cannot attain it, and this module proves so without an
+eigenvalue computation:
+
+**Lower bound per block.**  Let ``T`` be the quotient's strong component
+holding a block and ``C_T`` the agents of its clusters.  Under Assumption 1
+the rows of ``L[C_T, C_T]`` have, per cluster, the same in-weight from each
+cluster, so the similarity of Lemma 2 applies to it: ``sigma(L[C_T, C_T])
+= sigma(L_G,T + Delta_T) U sigma(L-hat_TT)``, where ``L-hat_TT`` (the rows
+and columns of L-hat at the non-representatives of ``T``) holds the block.
+Equivalently, L^T maps the invariant subspace {y : the entries of y sum to
+0 on every cluster} into itself and has there the spectrum of L-hat.  By
+Gershgorin on the rows of ``L[C_T, C_T]`` (centre ``d_l``, radius the
+in-weight of l from inside ``C_T``), every eigenvalue of the block has
+
+    Re lambda >= g_T = min over clusters i of T of sum_{j not in T} alpha_ij,
+
+the least in-weight from outside ``T`` (exact arithmetic on the data; no
+tolerance is involved).  A block with ``g_T >=`` the best value found so far
+is skipped: it cannot attain a smaller real part.
+
+**Order.**  Blocks of at most :data:`SMALL_BLOCK` rows go first, all at once
+by batched LAPACK.  The others are taken in increasing order of ``g_T``, in
+batches of at most :data:`BATCH_ROWS` rows, each batch dropping the blocks
+the best value so far already excludes; a batch is solved densely (LAPACK
+per block) or, as one block-diagonal sparse matrix, by ARPACK
+``eigs(which="SR")`` with the eigenpair residual checked against
+``ARPACK_RTOL * ||batch||_inf`` (the union's spectrum is the union of the
+blocks').
+
+This module imports numpy and scipy only.
+"""
+
+import math
+import warnings
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .._core import ARPACK_RTOL, dense_route
+from .._progress import progress_bar
+from ..exceptions import ConvergenceError
+
+__all__ = []
+
+#: Dense blocks up to this many rows: batched LAPACK first, never pruned.
+SMALL_BLOCK = 64
+
+#: Largest number of rows of one ARPACK batch (a larger block is alone).
+BATCH_ROWS = 200_000
+
+#: ``method="auto"``: blocks above SMALL_BLOCK rows stay dense (up to
+#: ``AUTO_DENSE_SIZE``) only while the sum of their cubed sizes -- the dense
+#: work, about 1 s per 1e9 on one core -- stays below this.
+DENSE_WORK = 2e10
+
+
+def routes(method, sizes, dense_limit):
+    """Dense (True) or ARPACK (False) per block."""
+    dense = np.array([dense_route(method, int(s), dense_limit=dense_limit) == "dense"
+                      for s in sizes.tolist()], dtype=bool)
+    if method == "auto":
+        mid = dense & (sizes > SMALL_BLOCK)
+        if float((sizes[mid].astype(float) ** 3).sum()) > DENSE_WORK:
+            dense &= ~mid
+    return dense
+
+
+def quotient_lower_bounds(net, q_labels, n_groups):
+    """``g_T`` (n_groups,): for each strong component T of the quotient, the
+    least in-weight a cluster of T receives from clusters outside T (a lower
+    bound on Re lambda for every eigenvalue of L-hat's blocks inside T)."""
+    A = net.csr.quotient_adjacency.tocoo()
+    outside = q_labels[A.row] != q_labels[A.col]
+    w = np.bincount(A.row[outside], weights=A.data[outside], minlength=net.n_clusters)
+    g = np.full(n_groups, np.inf)
+    np.minimum.at(g, q_labels, w)
+    return g
+
+
+def _arpack_union(M):
+    """Least real part of the block-diagonal ``M[rows][:, rows]`` (only the
+    entries inside a block kept by the caller) by ARPACK, residual-checked."""
+    n = M.shape[0]
+    scale = float(abs(M).sum(axis=1).max(initial=0.0))
+    k = min(12, n - 2)
+    last = None
+    for attempt in range(3):
+        ncv = min(n, 40 * (attempt + 1))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                vals, vecs = spla.eigs(M, k=k, which="SR", ncv=ncv, tol=1e-10,
+                                       maxiter=50 * n)
+        except spla.ArpackNoConvergence as exc:
+            last = exc
+            continue
+        i = int(np.argmin(vals.real))
+        v = vecs[:, i]
+        res = float(np.linalg.norm(M @ v - vals[i] * v) / np.linalg.norm(v))
+        if not res <= ARPACK_RTOL * scale:
+            last = f"eigenpair residual {res:.3g} > {ARPACK_RTOL:g} x {scale:.3g}"
+            continue
+        return float(vals[i].real), complex(vals[i]), res
+    raise ConvergenceError(
+        f"ARPACK (eigs, which='SR') did not converge on a {n} x {n} union of L-hat's "
+        f"blocks after 3 attempts ({last}); retry with method='dense' if the blocks "
+        f"fit in memory")
+
+
+def pruned_least_real(b, lower, dense, dense_eigenvalues, *,
+                      progress=True, desc="min Re lambda(L-hat)"):
+    """Least real part over the blocks of ``b`` (a ``spectral._Blocks`` of a
+    matrix without zero eigenvalues), skipping the blocks whose lower bound
+    ``lower[group]`` excludes them; ``dense`` (n_blocks,) bool is the route
+    of each block (:func:`routes`).
+
+    Returns ``(value, eigenvalue, residual, route)``, ``route`` ``"dense"``
+    or ``"sparse"`` (the route of the attaining block).
+    """
+    sizes = b.sizes
+    nb = sizes.size
+    best = (math.inf, complex(math.nan), 0.0, "dense")
+    g = lower[b.group]
+    small = dense & (sizes <= SMALL_BLOCK)
+    with progress_bar(int(sizes.sum()), desc=desc, unit="rows", enabled=progress) as bar:
+        if small.any():
+            ev, _, _ = dense_eigenvalues(b, small)
+            if ev.size:
+                i = int(np.argmin(ev.real))
+                best = (float(ev[i].real), complex(ev[i]), 0.0, "dense")
+            bar.update(int(sizes[small].sum()))
+        order = np.flatnonzero(~small)
+        order = order[np.argsort(g[order], kind="stable")]
+        M = None
+        pos = 0
+        while pos < order.size:
+            order_left = order[pos:]
+            keep = g[order_left] < best[0]
+            bar.update(int(sizes[order_left[~keep]].sum()))
+            order = np.r_[order[:pos], order_left[keep]]
+            if pos >= order.size:
+                break
+            first = order[pos]
+            is_dense = bool(dense[first])
+            # a batch: consecutive blocks (by bound) of the same route, up to BATCH_ROWS
+            end = pos + 1
+            total = int(sizes[first])
+            while end < order.size:
+                k = order[end]
+                if bool(dense[k]) != is_dense or total + int(sizes[k]) > BATCH_ROWS:
+                    break
+                total += int(sizes[k])
+                end += 1
+            batch = order[pos:end]
+            pos = end
+            if is_dense:
+                sel = np.zeros(nb, dtype=bool)
+                sel[batch] = True
+                ev, _, _ = dense_eigenvalues(b, sel)
+                i = int(np.argmin(ev.real))
+                cand = (float(ev[i].real), complex(ev[i]), 0.0, "dense")
+            else:
+                if M is None:
+                    M = b.matrix.tocoo()
+                    inside = b.block[M.row] == b.block[M.col]
+                    M = sp.csr_array((M.data[inside], (M.row[inside], M.col[inside])),
+                                     shape=M.shape)
+                in_batch = np.zeros(nb, dtype=bool)
+                in_batch[batch] = True
+                rows = np.flatnonzero(in_batch[b.block])
+                val, ev, res = _arpack_union(sp.csr_array(M[rows][:, rows]))
+                cand = (val, ev, res, "sparse")
+            if cand[0] < best[0]:
+                best = cand
+            bar.update(total)
+            bar.set_postfix_str(f"min so far {best[0]:.6g}")
+    return best
