@@ -143,7 +143,10 @@ def _bicgstab(As, b, x, d, norm_A, rtol, maxiter):
 
     def size():
         # ||D r||_inf / (||A||_inf ||x||_inf + ||b||_inf), per right-hand side
-        return np.abs(d * r).max(axis=1) / (norm_A * np.abs(x).max(axis=1) + db)
+        num = np.abs(d * r).max(axis=1)
+        out = np.where(num > 0, np.inf, 0.0)
+        return np.divide(num, norm_A * np.abs(x).max(axis=1) + db, out=out,
+                         where=num > 0)
 
     eta = size()
     best, since = eta.copy(), np.zeros(k, dtype=np.intp)
