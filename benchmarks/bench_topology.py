@@ -220,20 +220,13 @@ def small_clusters(args):
 
 def run_peak_small(N):
     code = (
-        "import runpy
-"
-        f"mod = runpy.run_path({os.path.abspath(__file__)!r}, run_name='bench_child')
-"
-        "from gcons_control import ClusteredNetwork, analyze
-"
-        f"W, lab = mod['make_small']({N}, 'random')
-"
-        "net = ClusteredNetwork(W, lab)
-"
-        "t0 = _T(); analyze(net, progress=False); t1 = _T()
-"
-        "print(json.dumps({'peak_mb': _peak_mb(), 'analyze_s': t1 - t0}))
-")
+        "import runpy\n"
+        f"mod = runpy.run_path({os.path.abspath(__file__)!r}, run_name='bench_child')\n"
+        "from gcons_control import ClusteredNetwork, analyze\n"
+        f"W, lab = mod['make_small']({N}, 'random')\n"
+        "net = ClusteredNetwork(W, lab)\n"
+        "t0 = _T(); analyze(net, progress=False); t1 = _T()\n"
+        "print(json.dumps({'peak_mb': _peak_mb(), 'analyze_s': t1 - t0}))\n")
     return _bench.run_child(code)
 
 

@@ -258,7 +258,17 @@ def _unspanned(net):
     candidate = np.full(N, -1, dtype=np.int64)
     candidate[kc] = ks                               # valid where touched == 1
     undecided = ~spanned & (n_touched <= 1)
-    if undecided.any():
+
+    def needed_sources():
+        if (undecided & (n_touched == 0)).any():
+            return np.flatnonzero(is_src)
+        return np.unique(candidate[undecided & (n_touched == 1)])
+
+    # one search over the undecided clusters' own edges decides most of them
+    # at once; it costs one pass over their rows, so it is skipped when those
+    # are most of the graph and only a few global searches remain
+    if undecided.any() and (net.cluster_sizes[undecided].sum() <= net.n_agents // 4
+                            or needed_sources().size > _FEW_SEARCHES):
         # a touched source is the only possible root of the cluster's tree;
         # else its most upstream component (csgraph numbers components in a
         # topological order), which some source reaches
@@ -266,9 +276,7 @@ def _unspanned(net):
                                    comp)
         undecided &= ~spanned
     if undecided.any():
-        needed = np.unique(candidate[undecided & (n_touched == 1)])
-        if (undecided & (n_touched == 0)).any():
-            needed = np.flatnonzero(is_src)
+        needed = needed_sources()
         WT, sizes = _transpose(net), net.cluster_sizes
         for s, node in zip(needed.tolist(), first_node_of(comp, needed).tolist()):
             todo = undecided & ((candidate == s) | (n_touched == 0))
@@ -282,6 +290,11 @@ def _unspanned(net):
             if not undecided.any():
                 break
     return tuple(np.flatnonzero(~spanned).tolist())
+
+
+#: At most this many global searches are cheaper than the local pass over
+#: most of the graph's rows (:func:`_unspanned`).
+_FEW_SEARCHES = 4
 
 
 def _spanned_inside(net, todo, candidate, comp):
@@ -302,14 +315,21 @@ def _spanned_inside(net, todo, candidate, comp):
     pos = np.repeat(off[ids] - np.r_[0, np.cumsum(sizes)[:-1]], sizes) + np.arange(sizes.sum())
     nodes = order[pos]                               # the nodes of the todo clusters
     k = nodes.size
-    sub = sp.csr_array(net.csr.adjacency[nodes][:, nodes]).tocoo()
-    keep = lab[nodes[sub.row]] == lab[nodes[sub.col]]
+    W = net.csr.adjacency
+    ptr = W.indptr
+    counts = ptr[nodes + 1] - ptr[nodes]
+    row = np.repeat(np.arange(k), counts)            # local row of each entry
+    at = np.repeat(ptr[nodes] - np.r_[0, np.cumsum(counts)[:-1]], counts) + np.arange(row.size)
+    col = W.indices[at]
+    keep = lab[col] == lab[nodes[row]]               # intra-cluster edges only
+    local = np.full(W.shape[0], -1, dtype=np.intp)
+    local[nodes] = np.arange(k)
     start = np.flatnonzero(comp[nodes] == candidate[lab[nodes]])
     # csgraph reads (i, j) as i -> j: the paper's edge col -> row, plus the
     # virtual node k -> every start node
     G = sp.csr_array((np.ones(int(keep.sum()) + start.size),
-                      (np.r_[sub.col[keep], np.full(start.size, k)],
-                       np.r_[sub.row[keep], start])), shape=(k + 1, k + 1))
+                      (np.r_[local[col[keep]], np.full(start.size, k)],
+                       np.r_[row[keep], start])), shape=(k + 1, k + 1))
     reached = csgraph.breadth_first_order(G, k, directed=True, return_predecessors=False)
     reached = reached[reached < k]
     ok[ids] = np.bincount(lab[nodes[reached]], minlength=N)[ids] == sizes

@@ -16,7 +16,7 @@ from scipy.linalg import expm, null_space
 
 from gcons_control import ClusteredNetwork, analyze
 from gcons_control.exceptions import ConvergenceError, ParameterTypeError
-from gcons_control.graph import _invariant, _msolve, final_states, spectral
+from gcons_control.graph import _invariant, _msolve, final_states, spectral, topology
 from gcons_control.graph.generators import random_equitable_network
 
 from conftest import quotient_lift, ref_laplacian, ref_reduced_laplacian, ref_unspanned
@@ -271,7 +271,7 @@ def test_block_lower_bounds_hold(seed):
     W, lab = random_equitable_network(10, 6, seed=seed, return_arrays=True)
     net = ClusteredNetwork(W, lab)
     b = spectral._blocks(net, "reduced")
-    q = spectral.topology.quotient_condensation(net)
+    q = topology.quotient_condensation(net)
     g = _invariant.quotient_lower_bounds(net, q.labels, q.n_components)
     ev, owner, _ = spectral._dense_eigenvalues(b)
     assert np.all(ev.real >= g[b.group[owner]] - 1e-12 * np.abs(ev).max())
@@ -291,8 +291,11 @@ def test_min_re_scales_with_the_weights(c, monkeypatch):
 # ---------------------------------------------------------------------------
 # cluster spanning trees on many small clusters
 # ---------------------------------------------------------------------------
+@pytest.mark.parametrize("local", [False, True])
 @pytest.mark.parametrize("seed", range(6))
-def test_unspanned_clusters_match_brute_force(seed):
+def test_unspanned_clusters_match_brute_force(seed, local, monkeypatch):
+    if local:                       # always the one local search first
+        monkeypatch.setattr(topology, "_FEW_SEARCHES", -1)
     rng = np.random.default_rng(seed)
     N, n = 12, 36
     lab = rng.integers(0, N, n)
@@ -300,5 +303,18 @@ def test_unspanned_clusters_match_brute_force(seed):
     W = (rng.random((n, n)) < 0.06) * rng.uniform(0.5, 1.5, (n, n))
     np.fill_diagonal(W, 0.0)
     clusters = [np.flatnonzero(lab == i).tolist() for i in range(N)]
+    net = ClusteredNetwork(W, clusters)
+    assert net.unspanned_clusters() == ref_unspanned(W, clusters)
+
+
+@pytest.mark.parametrize("local", [False, True])
+def test_unspanned_on_many_small_tree_clusters(local, monkeypatch):
+    if local:
+        monkeypatch.setattr(topology, "_FEW_SEARCHES", -1)
+    rng = np.random.default_rng(3)
+    alpha = shape_quotient(20, "random", rng)
+    W, clusters = quotient_lift(alpha, [3] * 20, rng=rng)
+    W[1, 0] = 0.0                      # break the path inside root cluster 0: 0 -/-> 1
+    W[1, 2] = 1.0                      # node 1 now hears node 2 of its own cluster
     net = ClusteredNetwork(W, clusters)
     assert net.unspanned_clusters() == ref_unspanned(W, clusters)
