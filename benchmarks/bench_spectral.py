@@ -19,6 +19,16 @@ and dense vs ARPACK min Re lambda(L-hat).
    (ARPACK only; the dense time there is *estimated* as (L / 3000)^3 times the
    L = 3000 one, marked "est.").
 
+3. ``min Re lambda(L-hat)`` at scale (issue 11): ``random_equitable_network(C,
+   1000, seed=1)`` with C = 1000 clusters of 1000 (1e6 agents; ``--quick``: 30
+   clusters), the default route (``min_re_reduced_eigenvalue(net)``: L-hat's
+   blocks that the quotient's Gershgorin bound cannot exclude, dense or by
+   ARPACK on their union, graph/_invariant.py) against the first release's
+   route (every block: dense LAPACK up to 1500 rows, ARPACK ``eigs(which="SR",
+   k=6, ncv=20, tol=0)`` above), run once each on fresh networks.  The
+   first release's route is measured at 100 clusters of 1000 in the default
+   mode and at the full size with ``--full`` (about 4 minutes).
+
 Every timed figure is a median of 3 interleaved runs unless marked.
 
 Usage: ``python benchmarks/bench_spectral.py [--quick|--full]``.
@@ -128,8 +138,56 @@ def main():
             targets.append((f"ARPACK converged with small residual, L={L}",
                             vs.residual <= 1e-8 * net.max_in_degree,
                             f"residual {vs.residual:.1e}"))
+    scale_rows, scale_targets = min_re_at_scale(args)
+    rows += scale_rows
+    targets += scale_targets
     print(_bench.table(["case", "method", "median of 3", "ratio", "check"], rows))
     return _bench.report(targets, quick=args.quick)
+
+
+def first_release_min_re(net):
+    """The first release's route: every strong-component block of L-hat,
+    dense up to 1500 rows, ARPACK which="SR" above."""
+    from gcons_control.graph import spectral
+    return spectral._least_real(net, "reduced", "auto", None)[0]
+
+
+def min_re_at_scale(args):
+    big = 30 if args.quick else 1000
+    base = big if (args.quick or args.full) else 100
+    rows, targets = [], []
+    net = random_equitable_network(big, 1000, seed=1)
+    t = _bench.interleaved_medians(
+        {"new": lambda: min_re_reduced_eigenvalue(net, progress=False)}, 1)
+    tn, v = t["new"][0], t["new"][2]
+    rows.append([f"min Re lambda(L-hat), {net.n_agents:.0e} agents, {big} clusters of 1000",
+                 "pruned blocks + ARPACK on their union (default)", _bench.fmt_s(tn),
+                 "", f"value {float(v):.10g}, {v.method}, residual {v.residual:.1e}"])
+    targets.append((f"min Re lambda(L-hat) at {net.n_agents:.0e} agents in under 60 s",
+                    tn < 60.0, _bench.fmt_s(tn), "speed"))
+    net_b = random_equitable_network(base, 1000, seed=1)
+    tb = _bench.interleaved_medians({"old": lambda: first_release_min_re(net_b)}, 1)
+    vb = tb["old"][2]
+    if base == big:
+        vn, tn_b = float(v), tn
+    else:
+        tt = _bench.interleaved_medians(
+            {"new": lambda: min_re_reduced_eigenvalue(random_equitable_network(
+                base, 1000, seed=1), progress=False)}, 1)
+        vn, tn_b = float(tt["new"][2]), tt["new"][0]
+        rows.append([f"min Re lambda(L-hat), {net_b.n_agents:.0e} agents, {base} clusters "
+                     "of 1000", "pruned blocks + ARPACK on their union (default)",
+                     _bench.fmt_s(tn_b), "", f"value {vn:.10g}"])
+    diff = abs(vn - vb)
+    rows.append(["" if base == big else "", "first release: every block, dense <= 1500 "
+                 "rows, ARPACK SR above (1 run)", _bench.fmt_s(tb["old"][0]),
+                 f"{tb['old'][0] / tn_b:.1f}x slower", f"value {vb:.10g}, |diff| {diff:.1e}"])
+    targets.append((f"min Re lambda(L-hat): same value as the first release's route, "
+                    f"{net_b.n_agents:.0e} agents", diff <= 1e-8 * abs(vb), f"diff {diff:.1e}"))
+    targets.append((f"min Re lambda(L-hat): faster than the first release's route, "
+                    f"{net_b.n_agents:.0e} agents", tn_b < tb["old"][0],
+                    f"{tb['old'][0] / tn_b:.1f}x", "speed"))
+    return rows, targets
 
 
 if __name__ == "__main__":

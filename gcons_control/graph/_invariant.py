@@ -51,6 +51,9 @@ __all__ = []
 #: Dense blocks up to this many rows: batched LAPACK first, never pruned.
 SMALL_BLOCK = 64
 
+#: ARPACK basis size of the first attempt (doubled, then tripled, on failure).
+_NCV = 40
+
 #: Largest number of rows of one ARPACK batch (a larger block is alone).
 BATCH_ROWS = 200_000
 
@@ -88,10 +91,12 @@ def _arpack_union(M):
     entries inside a block kept by the caller) by ARPACK, residual-checked."""
     n = M.shape[0]
     scale = float(abs(M).sum(axis=1).max(initial=0.0))
-    k = min(12, n - 2)
+    # two wanted Ritz values (a conjugate pair, or the least and the next)
+    # and 40 basis vectors: measured fastest on blocks of 1e3 - 3e5 rows
+    k = min(2, n - 2)
     last = None
     for attempt in range(3):
-        ncv = min(n, 40 * (attempt + 1))
+        ncv = min(n, _NCV * (attempt + 1))
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
