@@ -46,7 +46,7 @@ import control  # noqa: E402
 
 import _bench  # noqa: E402
 from gcons_control import (  # noqa: E402
-    closed_loop_operator, consensus_gain, min_re_reduced_eigenvalue, modal_stability,
+    ClusteredNetwork, closed_loop_operator, consensus_gain, min_re_reduced_eigenvalue, modal_stability,
     random_equitable_network)
 
 OSC = (np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]))
@@ -109,12 +109,16 @@ def main():
     t_dense_small = None
     for L in sizes:
         net = random_equitable_network(10, L // 10, seed=1)
-        cases = {"sparse": lambda: min_re_reduced_eigenvalue(net, method="sparse")}
+        W_, lab_ = net.adjacency, net.labels
+
+        def fresh():                     # the network keeps its results: time fresh copies
+            return ClusteredNetwork(W_, lab_)
+        cases = {"sparse": lambda: min_re_reduced_eigenvalue(fresh(), method="sparse")}
         res = _bench.interleaved_medians(cases, args.repeat)
         ts, vs = res["sparse"][0], res["sparse"][2]
         if L == sizes[0]:
             rd = _bench.interleaved_medians(
-                {"dense": lambda: min_re_reduced_eigenvalue(net, method="dense")}, dense_rep)
+                {"dense": lambda: min_re_reduced_eigenvalue(fresh(), method="dense")}, dense_rep)
             td, vd = rd["dense"][0], rd["dense"][2]
             t_dense_small = td
             diff = abs(float(vd) - float(vs))

@@ -51,8 +51,15 @@ __all__ = []
 #: Dense blocks up to this many rows: batched LAPACK first, never pruned.
 SMALL_BLOCK = 64
 
-#: ARPACK basis size of the first attempt (doubled, then tripled, on failure).
+#: ARPACK basis size of the first attempt (doubled, then tripled, on failure)
+#: and its stopping tolerance (``||r|| <= tol |theta|``: ``_TOL`` up to
+#: ``_TOL_ROWS`` rows, ``_TOL_LARGE`` above, where it halves the time); the
+#: eigenpair's residual is checked afterwards against ``ARPACK_RTOL *
+#: ||batch||_inf``.
 _NCV = 40
+_TOL = 1e-10
+_TOL_ROWS = 100_000
+_TOL_LARGE = 1e-8
 
 #: Largest number of rows of one ARPACK batch (a larger block is alone).
 BATCH_ROWS = 200_000
@@ -100,7 +107,8 @@ def _arpack_union(M):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                vals, vecs = spla.eigs(M, k=k, which="SR", ncv=ncv, tol=1e-10,
+                vals, vecs = spla.eigs(M, k=k, which="SR", ncv=ncv,
+                                       tol=_TOL if n <= _TOL_ROWS else _TOL_LARGE,
                                        maxiter=50 * n)
         except spla.ArpackNoConvergence as exc:
             last = exc
