@@ -101,7 +101,10 @@ class StabilizabilityError(GconsError, ValueError):
 
 
 class ConvergenceError(GconsError, RuntimeError):
-    """An iterative eigenvalue computation (ARPACK) did not converge."""
+    """An iterative eigenvalue computation (ARPACK) or linear solve (the
+    M-matrix solves of Theorem 3's final states) did not converge; for a
+    solve, the attributes ``block_size`` and ``residual`` give the size of
+    the strong-component block and the backward error reached."""
 
 
 class DenseTooLargeError(GconsError, ValueError):

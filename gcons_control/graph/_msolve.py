@@ -272,6 +272,17 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     ConvergenceError
         A block's solve misses ``rtol`` (attributes ``block_size`` and
         ``residual``).
+
+    Examples
+    --------
+    A 2-block lower-triangular M-matrix, the second block solved by Jacobi-BiCGSTAB
+    when forced (``direct_block=1``):
+
+    >>> import numpy as np, scipy.sparse as sp
+    >>> M = sp.csr_array(np.array([[2., 0, 0], [-1, 3, -1], [0, -1, 3]]))
+    >>> x = msolve(M, np.array([2., 1, 2]), direct_block=1, progress=False)
+    >>> np.allclose(M @ x, [2, 1, 2])
+    True
     """
     rtol = SOLVE_RTOL if rtol is None else float(rtol)
     direct_block = DIRECT_BLOCK if direct_block is None else int(direct_block)

@@ -30,6 +30,16 @@ by Brauer's deflation ``B + c 1 e_1^T`` (which moves the eigenvalue 0 of
 the right eigenvector ``1`` to ``c`` and keeps the others), and a residual
 check; L-hat is never densified on that path.
 
+``min Re lambda(L-hat)`` at scale skips most blocks without computing
+anything: every eigenvalue of a block inside the quotient's strong
+component ``T`` has real part at least the least in-weight a cluster of
+``T`` receives from outside ``T`` (Gershgorin on ``L[C_T, C_T]``, whose
+spectrum holds the block's by Lemma 2; equivalently L^T restricted to the
+invariant subspace {y : y sums to 0 on every cluster}), so blocks whose
+bound is not below the best value found so far are dropped, and the rest
+go, many at once, to one ARPACK run on their block-diagonal union
+(:mod:`gcons_control.graph._invariant`).
+
 This module imports numpy and scipy only.
 """
 
@@ -535,15 +545,23 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     net : ClusteredNetwork
     method : {"auto", "dense", "sparse"}
         Per block: ``"dense"`` LAPACK (exact up to round-off); ``"sparse"``
-        ARPACK ``eigs(which="SR")`` on the block of L-hat as a
-        LinearOperator (a sparse matrix plus a rank-N update; blocks under 8
-        rows stay dense), the eigenpair's residual checked against
-        ``1e-6 ||block||`` and reported; three failed attempts with growing
-        Krylov spaces raise :class:`ConvergenceError`.  ``"auto"``: dense up
-        to 1500 rows per block (and ``dense_limit``), sparse above.
+        ARPACK ``eigs(which="SR")`` on the blocks of L-hat (blocks under 8
+        rows stay dense), many blocks at once as one block-diagonal sparse
+        matrix, the eigenpair's residual checked against ``1e-6 ||blocks||``
+        and reported; three failed attempts with growing Krylov spaces raise
+        :class:`ConvergenceError`.  ``"auto"``: dense up to 1500 rows per
+        block (and ``dense_limit``), sparse above, and sparse for the blocks
+        above 64 rows too when their dense work (the sum of their cubed
+        sizes) exceeds ``2e10``.  In every case a block whose lower bound
+        (the least in-weight from outside its quotient component, see the
+        module docstring) is not below the best value so far is skipped:
+        it cannot attain the minimum.
     dense_limit : int, optional
         Largest block formed densely (``method="dense"`` raises above it,
         ``"auto"`` switches to ARPACK).
+    progress : bool
+        Show a progress bar (rows of L-hat settled) on long computations;
+        False: quiet.
 
     Returns
     -------
@@ -597,7 +615,7 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     Parameters
     ----------
     net : ClusteredNetwork
-    method, dense_limit
+    method, dense_limit, progress
         As in :func:`min_re_reduced_eigenvalue` (per block).
 
     Returns
