@@ -19,9 +19,10 @@ block row by block row:
   the small blocks, and Gaussian elimination on the diagonal of an M-matrix
   is stable);
 * a larger block (a strongly connected part of a random quotient, say) by
-  restarted GMRES with a Jacobi preconditioner, then an incomplete-LU one
-  (``spilu``) if that does not converge -- no fill-reducing ordering of a
-  random graph, which is what made ``splu`` slow.
+  BiCGSTAB on the Jacobi-scaled system, every right-hand side at once, and,
+  if that does not converge, restarted GMRES with an incomplete-LU
+  preconditioner (``spilu``) -- no fill-reducing ordering of a random graph,
+  which is what made ``splu`` slow.
 
 Every block's solution is checked: the normwise backward error
 ``||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf)`` must be at most

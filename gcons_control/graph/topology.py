@@ -219,9 +219,14 @@ def unspanned_clusters(net):
 
     A cluster is spanned iff one source component of the condensation
     reaches all its nodes: clusters inside one strong component, or
-    touching two source components, are decided without search, and only
-    the remaining candidates' sources are searched (worst case
-    O(m (V + E)) for m source components).
+    touching two source components, are decided without search; the others
+    by one breadth-first search over their own edges at once, from the
+    source component they touch (the only possible root) or else from their
+    most upstream component, which decides every cluster spanned along its
+    own edges (skipped when those clusters are most of the graph and at
+    most four global searches remain); and only what is left by a search
+    from each candidate source (worst case O(m (V + E)) for m source
+    components).
 
     Returns
     -------
