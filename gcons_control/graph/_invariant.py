@@ -25,8 +25,9 @@ is skipped: it cannot attain a smaller real part.
 
 **Order.**  Blocks of at most :data:`SMALL_BLOCK` rows go first, all at once
 by batched LAPACK.  The others are taken in increasing order of ``g_T``, in
-batches of at most :data:`BATCH_ROWS` rows, each batch dropping the blocks
-the best value so far already excludes; a batch is solved densely (LAPACK
+batches of at most :data:`BATCH_ROWS` rows (dense batches: about a second of
+LAPACK work), each batch dropping the blocks the best value so far already
+excludes; a batch is solved densely (LAPACK
 per block) or, as one block-diagonal sparse matrix, by ARPACK
 ``eigs(which="SR")`` with the eigenpair residual checked against
 ``ARPACK_RTOL * ||batch||_inf`` (the union's spectrum is the union of the
@@ -63,6 +64,10 @@ _TOL_LARGE = 1e-8
 
 #: Largest number of rows of one ARPACK batch (a larger block is alone).
 BATCH_ROWS = 200_000
+
+#: A dense batch holds blocks up to this sum of cubed sizes (about a
+#: second), so that pruning acts between them.
+_DENSE_BATCH_WORK = 1e9
 
 #: ``method="auto"``: blocks above SMALL_BLOCK rows stay dense (up to
 #: ``AUTO_DENSE_SIZE``) only while the sum of their cubed sizes -- the dense
@@ -164,11 +169,15 @@ def pruned_least_real(b, lower, dense, dense_eigenvalues, *,
             # a batch: consecutive blocks (by bound) of the same route, up to BATCH_ROWS
             end = pos + 1
             total = int(sizes[first])
+            work = float(sizes[first]) ** 3
             while end < order.size:
                 k = order[end]
                 if bool(dense[k]) != is_dense or total + int(sizes[k]) > BATCH_ROWS:
                     break
+                if is_dense and work + float(sizes[k]) ** 3 > _DENSE_BATCH_WORK:
+                    break
                 total += int(sizes[k])
+                work += float(sizes[k]) ** 3
                 end += 1
             batch = order[pos:end]
             pos = end
