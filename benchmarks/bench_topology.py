@@ -217,8 +217,8 @@ def small_clusters(args):
     rows.append([f"{10 * big:.0e} agents / {big:.0e} clusters, random",
                  "peak RSS: load + construct + analyze (subprocess)",
                  f"{child['peak_mb']:.0f} MB",
-                 f"tracemalloc peak of analyze {child['traced_mb']:.0f} MB "
-                 f"(analyze under tracemalloc {_bench.fmt_s(child['analyze_s'])})"])
+                 f"analyze alone there {_bench.fmt_s(child['analyze_s'])}; tracemalloc "
+                 f"peak of analyze {child['traced_mb']:.0f} MB (separate process)"])
     targets.append((f"peak RSS < 2 GB, {big:.0e} clusters of 10", child["peak_mb"] < 2048,
                     f"{child['peak_mb']:.0f} MB", "memory"))
     return rows, targets
@@ -238,7 +238,7 @@ def run_peak_small(N):
             f"W, lab = mod['make_small']({N}, 'random')\n"
             f"np.savez({path!r}, data=W.data, indices=W.indices, indptr=W.indptr, lab=lab)\n"
             "print(json.dumps({}))\n")
-        code = (
+        load = (
             "import numpy as np, scipy.sparse as sp, tracemalloc\n"
             "from gcons_control import ClusteredNetwork, analyze\n"
             f"z = np.load({path!r})\n"
@@ -246,14 +246,17 @@ def run_peak_small(N):
             "W = sp.csr_array((z['data'], z['indices'], z['indptr']), shape=(n, n))\n"
             "lab = z['lab']\n"
             "del z\n"
-            "net = ClusteredNetwork(W, lab)\n"
-            "tracemalloc.start()\n"
+            "net = ClusteredNetwork(W, lab)\n")
+        out = _bench.run_child(load + (
             "t0 = _T(); analyze(net, progress=False); t1 = _T()\n"
+            "print(json.dumps({'peak_mb': _peak_mb(), 'analyze_s': t1 - t0}))\n"))
+        # tracemalloc's own bookkeeping is large: in a process of its own
+        out.update(_bench.run_child(load + (
+            "tracemalloc.start()\n"
+            "analyze(net, progress=False)\n"
             "peak = tracemalloc.get_traced_memory()[1] / 2**20\n"
-            "tracemalloc.stop()\n"
-            "print(json.dumps({'peak_mb': _peak_mb(), 'traced_mb': peak, "
-            "'analyze_s': t1 - t0}))\n")
-        return _bench.run_child(code)
+            "print(json.dumps({'traced_mb': peak}))\n")))
+        return out
 
 
 def main():

@@ -438,6 +438,8 @@ def groups_from_labels(labels):
         return ()
     order = np.lexsort((np.arange(n), lab))
     bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
+    if bounds.size == n + 1:                 # every item alone
+        return tuple(zip(range(n)))
     # disjoint sorted groups: ordered by their smallest (first) member
     rank = np.argsort(order[bounds[:-1]], kind="stable")
     flat, lo, hi = order.tolist(), bounds[:-1][rank].tolist(), bounds[1:][rank].tolist()
