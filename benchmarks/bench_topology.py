@@ -43,7 +43,9 @@ size and on the random shape at 4000 clusters (``--quick``: 2000), where it
 still runs (it took 20 s at 1e4 clusters).  Memory: the peak RSS of a
 fresh process that loads the random 1e6-agent network (written by another
 process, so the generator's peak is not counted), constructs it and runs
-``analyze`` (target < 2 GB), and tracemalloc's peak during ``analyze``.
+``analyze`` (target < 2 GB; read from ``/proc/self/status`` VmHWM, since
+``ru_maxrss`` of a child inherits the benchmark parent's peak through fork +
+exec), and tracemalloc's peak during ``analyze``.
 
 Usage: ``python benchmarks/bench_topology.py [--quick|--full]``
 (``--quick``: 1e5 agents everywhere).
@@ -247,9 +249,14 @@ def run_peak_small(N):
             "lab = z['lab']\n"
             "del z\n"
             "net = ClusteredNetwork(W, lab)\n")
+        # VmHWM, the high-water mark of this process's own memory map: unlike
+        # ru_maxrss it does not inherit the (large) benchmark parent's peak
+        # through fork + exec
         out = _bench.run_child(load + (
             "t0 = _T(); analyze(net, progress=False); t1 = _T()\n"
-            "print(json.dumps({'peak_mb': _peak_mb(), 'analyze_s': t1 - t0}))\n"))
+            "hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')]\n"
+            "peak = int(hwm[0].split()[1]) / 1024 if hwm else _peak_mb()\n"
+            "print(json.dumps({'peak_mb': peak, 'analyze_s': t1 - t0}))\n"))
         # tracemalloc's own bookkeeping is large: in a process of its own
         out.update(_bench.run_child(load + (
             "tracemalloc.start()\n"
