@@ -483,6 +483,17 @@ def _candidate_pairs(points, radius):
     return np.concatenate(out)
 
 
+def _unique_rows(X):
+    """``np.unique(X, axis=0, return_inverse=True)`` by one lexicographic sort
+    (the same rows, order and inverse; several times faster on many rows)."""
+    o = np.lexsort(X.T[::-1])
+    Xs = X[o]
+    new = np.r_[True, np.any(Xs[1:] != Xs[:-1], axis=1)]
+    inv = np.empty(X.shape[0], dtype=np.intp)
+    inv[o] = np.cumsum(new) - 1
+    return Xs[new], inv
+
+
 def group_close(points, atol, *, norm="inf"):
     """Single-linkage groups of rows of ``points`` within ``atol``.
 
@@ -505,8 +516,7 @@ def group_close(points, atol, *, norm="inf"):
         return (tuple(range(n)),)
     # identical rows are one group whatever atol: collapse them first, so a
     # large group of equal rows costs O(n log n), not O(n^2) candidate pairs
-    U, inv = np.unique(X, axis=0, return_inverse=True)
-    inv = inv.ravel()
+    U, inv = _unique_rows(X)
     # |u . (x - y)| <= ||u||_1 ||x - y||_inf = ||x - y||_inf <= ||x - y||_2
     cand = _candidate_pairs(U, atol)
     if cand.size:
