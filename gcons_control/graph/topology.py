@@ -219,9 +219,14 @@ def unspanned_clusters(net):
 
     A cluster is spanned iff one source component of the condensation
     reaches all its nodes: clusters inside one strong component, or
-    touching two source components, are decided without search, and only
-    the remaining candidates' sources are searched (worst case
-    O(m (V + E)) for m source components).
+    touching two source components, are decided without search; the others
+    by one breadth-first search over their own edges at once, from the
+    source component they touch (the only possible root) or else from their
+    most upstream component, which decides every cluster spanned along its
+    own edges (skipped when those clusters are most of the graph and at
+    most four global searches remain); and only what is left by a search
+    from each candidate source (worst case O(m (V + E)) for m source
+    components).
 
     Returns
     -------
@@ -245,8 +250,8 @@ def _unspanned(net):
     N, off, order, lab = net.n_clusters, net.cluster_offsets, net.cluster_order, net.labels
     starts = off[:-1]
     comp_by_pos = comp[order]
-    spanned = (np.minimum.reduceat(comp_by_pos, starts)
-               == np.maximum.reduceat(comp_by_pos, starts))   # inside one component
+    lowest = np.minimum.reduceat(comp_by_pos, starts)
+    spanned = lowest == np.maximum.reduceat(comp_by_pos, starts)   # inside one component
     if spanned.all():
         return ()
     # source components a cluster touches: only they can span it
@@ -258,10 +263,25 @@ def _unspanned(net):
     candidate = np.full(N, -1, dtype=np.int64)
     candidate[kc] = ks                               # valid where touched == 1
     undecided = ~spanned & (n_touched <= 1)
-    if undecided.any():
-        needed = np.unique(candidate[undecided & (n_touched == 1)])
+
+    def needed_sources():
         if (undecided & (n_touched == 0)).any():
-            needed = np.flatnonzero(is_src)
+            return np.flatnonzero(is_src)
+        return np.unique(candidate[undecided & (n_touched == 1)])
+
+    # one search over the undecided clusters' own edges decides most of them
+    # at once; it costs one pass over their rows, so it is skipped when those
+    # are most of the graph and only a few global searches remain
+    if undecided.any() and (net.cluster_sizes[undecided].sum() <= net.n_agents // 4
+                            or needed_sources().size > _FEW_SEARCHES):
+        # a touched source is the only possible root of the cluster's tree;
+        # else its most upstream component (csgraph numbers components in a
+        # topological order), which some source reaches
+        spanned |= _spanned_inside(net, undecided, np.where(n_touched == 1, candidate, lowest),
+                                   comp)
+        undecided &= ~spanned
+    if undecided.any():
+        needed = needed_sources()
         WT, sizes = _transpose(net), net.cluster_sizes
         for s, node in zip(needed.tolist(), first_node_of(comp, needed).tolist()):
             todo = undecided & ((candidate == s) | (n_touched == 0))
@@ -275,6 +295,50 @@ def _unspanned(net):
             if not undecided.any():
                 break
     return tuple(np.flatnonzero(~spanned).tolist())
+
+
+#: At most this many global searches are cheaper than the local pass over
+#: most of the graph's rows (:func:`_unspanned`).
+_FEW_SEARCHES = 4
+
+
+def _spanned_inside(net, todo, candidate, comp):
+    """Clusters (of ``todo``) whose nodes in the strong component
+    ``candidate[i]`` reach all of cluster i along the cluster's own edges
+    (then every source component that reaches ``candidate[i]`` spans it).
+    One breadth-first search over the intra-cluster edges of all of them at
+    once, from a virtual node joined to each cluster's start nodes (the
+    clusters are disjoint there, so the searches do not mix).  A sufficient
+    test; what it leaves open needs paths through other clusters."""
+    N = net.n_clusters
+    ok = np.zeros(N, dtype=bool)
+    if not todo.any():
+        return ok
+    lab, order, off = net.labels, net.cluster_order, net.cluster_offsets
+    ids = np.flatnonzero(todo)
+    sizes = off[ids + 1] - off[ids]
+    pos = np.repeat(off[ids] - np.r_[0, np.cumsum(sizes)[:-1]], sizes) + np.arange(sizes.sum())
+    nodes = order[pos]                               # the nodes of the todo clusters
+    k = nodes.size
+    W = net.csr.adjacency
+    ptr = W.indptr
+    counts = ptr[nodes + 1] - ptr[nodes]
+    row = np.repeat(np.arange(k), counts)            # local row of each entry
+    at = np.repeat(ptr[nodes] - np.r_[0, np.cumsum(counts)[:-1]], counts) + np.arange(row.size)
+    col = W.indices[at]
+    keep = lab[col] == lab[nodes[row]]               # intra-cluster edges only
+    local = np.full(W.shape[0], -1, dtype=np.intp)
+    local[nodes] = np.arange(k)
+    start = np.flatnonzero(comp[nodes] == candidate[lab[nodes]])
+    # csgraph reads (i, j) as i -> j: the paper's edge col -> row, plus the
+    # virtual node k -> every start node
+    G = sp.csr_array((np.ones(int(keep.sum()) + start.size),
+                      (np.r_[local[col[keep]], np.full(start.size, k)],
+                       np.r_[row[keep], start])), shape=(k + 1, k + 1))
+    reached = csgraph.breadth_first_order(G, k, directed=True, return_predecessors=False)
+    reached = reached[reached < k]
+    ok[ids] = np.bincount(lab[nodes[reached]], minlength=N)[ids] == sizes
+    return ok
 
 
 def weak_component_count(net):
