@@ -232,7 +232,12 @@ class TestMinRe:
         assert v.value == pytest.approx(ref_case.min_re_hat, abs=1e-12)
         lam = lambda_underline(net)
         assert lam.value == pytest.approx(ref_case.lambda_under, rel=1e-12)
-        assert lam.value == pytest.approx(ref_lambda_underline(ref_case.W), rel=1e-12)
+        # numpy's eig of L is accurate to eps ||L|| on a simple eigenvalue but
+        # only to about sqrt(eps) ||L|| on a defective one (the chain's 0.5 is a
+        # 2 x 2 Jordan block); the hand value above is held to 1e-12
+        scale = np.abs(ref_laplacian(ref_case.W)).sum(axis=1).max()
+        assert lam.value == pytest.approx(ref_lambda_underline(ref_case.W),
+                                          abs=4 * np.sqrt(np.finfo(float).eps) * scale)
 
     def test_zero_is_reported_as_zero(self):
         # not consensusable: the answer of Lemma 2 is exactly 0, not +-1e-17
