@@ -131,9 +131,8 @@ def main(out_dir=None):
         print("coupling_bounds refuses:")
         for line in str(exc).splitlines():
             print(f"  {line.strip()}")
-    if rep.suggested_clusters is not None:
-        named = [[bad.nodes[k] for k in c] for c in rep.suggested_clusters]
-        print(f"suggested equitable clusters: {named}")
+    if rep.suggested_clusters is not None:              # in the graph's node names
+        print(f"suggested equitable clusters: {rep.suggested_clusters}")
 
     section("5. No cluster spanning trees: squad D's members are not linked")
     broken = gc.ClusteredNetwork.from_networkx(build_graph(d_linked=False), clusters)

@@ -261,7 +261,8 @@ def test_analyze_json_parses(capsys, files, fmt):
     assert rc == 0, err
     d = json.loads(out)
     assert d["analysis"]["consensusable"] is True
-    assert d["analysis"]["final_state_groups"] == [[0, 1, 3], [2], [4]]
+    # the paper's groups {C1, C2, C4} {C3} {C5}, in the file's cluster names
+    assert d["analysis"]["final_state_groups"] == [["C1", "C2", "C4"], ["C3"], ["C5"]]
     assert d["nodes"][0] == "a1"
     assert np.allclose(d["gain"]["K"], [[0.41421356, 1.35219345]])
     assert d["bounds"]["pattern"] == pytest.approx(2.5)

@@ -42,6 +42,13 @@ class GroupConsensusReport:
     (exact); ``algebraic_zero_counts`` holds the algebraic cross-check
     (``{"laplacian": k, "quotient": k_G, "reduced": k_hat}``) for small
     networks, and a disagreement is noted in ``reasons``.
+
+    Clusters and nodes appear by the user's names (``net.cluster_names``,
+    ``net.nodes``: the labels given, a networkx attribute, a clusters file)
+    in every field, in ``str`` and in ``to_dict``; for a network built from
+    a matrix and a list of clusters these are the indices.  Answers are
+    "yes" / "no"; a verdict that does not exist (a theorem when Assumption
+    1 fails) is "not determined".
     """
 
     n_agents: int
@@ -83,10 +90,10 @@ class GroupConsensusReport:
         return json.dumps(self.to_dict(), **kwargs)
 
     def __str__(self):
-        yes = {True: "yes", False: "no", None: "-"}
+        yes = {True: "yes", False: "no", None: "not determined"}
 
         def num(x, fmt=".6g"):
-            return "-" if x is None else format(x, fmt)
+            return "not computed" if x is None else format(x, fmt)
 
         alg = self.algebraic_zero_counts
         check = ("" if alg is None else " (algebraic check: "
@@ -111,19 +118,27 @@ class GroupConsensusReport:
             ("group bound 1/(2 min Re lambda(L-hat)), eq. (17)", num(self.group_bound)),
             ("pattern bound 1/(2 lambda_underline), eq. (23)", num(self.pattern_bound)),
         ]
+        def group(g):
+            return "{" + ", ".join(map(str, g)) + "}"
+
+        def groups(gs):
+            return " ".join(map(group, gs)) if gs else "none"
+
         if self.reaches is not None:
-            rows.append(("reaches R_p (clusters)", str(self.reaches["reaches"])))
-            rows.append(("exclusive parts V_p", str(self.reaches["exclusive"])))
-            rows.append(("common part F", str(self.reaches["common"])))
+            rows.append(("reaches R_p (clusters)", groups(self.reaches["reaches"])))
+            rows.append(("exclusive parts V_p", groups(self.reaches["exclusive"])))
+            rows.append(("common part F", group(self.reaches["common"])))
         if self.final_state_groups is not None:
-            rows.append(("final groups (Theorem 3)", str(self.final_state_groups)))
+            rows.append(("final groups (Theorem 3)", groups(self.final_state_groups)))
+        if self.unspanned_clusters:
+            rows.append(("clusters no single tree spans", group(self.unspanned_clusters)))
         width = max(len(r[0]) for r in rows)
         out = ["Group consensus analysis (Liu & Wong)", "=" * (width + 20)]
         out += [f"{k:<{width}}  {v}" for k, v in rows]
         if self.reasons:
             out.append("")
-            out.append("Why not group consensusable:" if self.consensusable is False
-                       else "Notes:")
+            out.append("Why not group consensusable:"
+                       if self.consensusable is False or not self.equitable else "Notes:")
             out += [f"  - {r}" for r in self.reasons]
         return "\n".join(out)
 
@@ -202,25 +217,38 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     if spectral_quantities is None:
         spectral_quantities = net.n_agents <= AUTO_DENSE_SIZE
     reasons = []
+    cname = [_plain(c) for c in net.cluster_names]
+    nname = [_plain(v) for v in net.nodes]
+
+    def clusters_named(ids):
+        return [cname[i] for i in ids]
+
     equitable = net.is_equitable()
     violations, suggested = [], None
     if not equitable:
+        transposed = False
         try:
             net.check_equitable()
         except NotEquitableError as exc:
-            violations = [[v["i"], v["j"]] for v in exc.violations]
+            violations = [[cname[v["i"]], cname[v["j"]]] for v in exc.violations]
+            transposed = exc.transposed
         reasons.append(
             f"Assumption 1 fails for {len(violations)} pair(s) of clusters (i, j) "
             f"{violations[:10]}: nodes of cluster i receive unequal in-weights from "
             "cluster j, so the group consensus manifold is not invariant")
+        if transposed:
+            reasons.append(
+                "the transpose of the adjacency matrix satisfies Assumption 1: it looks "
+                "like networkx's convention (M[k, l] for the edge k -> l); this package "
+                "reads adjacency[l, k] as the edge k -> l")
         if suggest_refinement:
-            suggested = [list(c) for c in coarsest_equitable_refinement(net)]
+            suggested = [[nname[v] for v in c] for c in coarsest_equitable_refinement(net)]
             reasons.append(
                 f"the coarsest equitable refinement of the clustering has "
                 f"{len(suggested)} clusters: {suggested[:10]}"
                 + (" ..." if len(suggested) > 10 else ""))
     fg, fq_all = topology.forest_sizes(net)
-    unspanned = list(net.unspanned_clusters())
+    unspanned = clusters_named(net.unspanned_clusters())
     cst = not unspanned
     fq = th1 = th2 = prop = cons = reach = groups = None
     no_root = []
@@ -231,10 +259,14 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         prop = th1 == th2
         cons = th1
         r = net.reaches()
-        reach = r.to_dict()
+        reach = {"reaches": [clusters_named(x) for x in r.reaches],
+                 "exclusive": [clusters_named(x) for x in r.exclusive],
+                 "common": clusters_named(r.common),
+                 "roots": [clusters_named(x) for x in r.roots]}
         no_root = _reaches_without_single_root(net, r)
         if cons:
-            groups = list(map(list, final_states.final_state_groups(net, progress=progress)))
+            groups = [clusters_named(g)
+                      for g in final_states.final_state_groups(net, progress=progress)]
         else:
             reasons.append(
                 f"the spanning forest of G needs {fg} trees but that of the quotient "
@@ -244,7 +276,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
                 "(Theorem 2)")
             for p, k in no_root:
                 reasons.append(
-                    f"the exclusive part V_{p} = {list(r.exclusive[p])} of reach R_{p} "
+                    f"the exclusive part V_{p} = {reach['exclusive'][p]} of reach R_{p} "
                     f"is fed by {k} root components of G instead of one (Lemma 6)")
         if not prop:
             reasons.append("Proposition 1 check FAILED: Theorem 1 and Theorem 2 disagree")
@@ -263,8 +295,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     return GroupConsensusReport(
         n_agents=net.n_agents, n_clusters=net.n_clusters, n_edges=net.n_edges,
         cluster_sizes=net.cluster_sizes.tolist(),
-        cluster_names=[c if isinstance(c, (str, int, float, bool)) else str(c)
-                       for c in net.cluster_names],
+        cluster_names=cname,
         weakly_connected=weak, equitable=equitable,
         eep_violations=violations, suggested_clusters=suggested,
         spanning_forest_size=fg, quotient_spanning_forest_size=fq,
@@ -275,6 +306,17 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reaches=reach, reaches_without_single_root=[p for p, _ in no_root],
         final_state_groups=groups, min_re_reduced=mre, lambda_underline=lam,
         group_bound=gb, pattern_bound=pb, spectral_method=method, reasons=reasons)
+
+
+def _plain(x):
+    """A node or cluster name as JSON-safe plain data (its ``str`` otherwise)."""
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x)
+    return x if isinstance(x, str) else str(x)
 
 
 def _algebraic_counts(net, equitable, zero_tol, reasons):

@@ -305,3 +305,42 @@ class TestSparseNotDensified:
         assert rep.min_re_reduced is None
 
 
+
+
+class TestReportInTheUsersNames:
+    """Issue 12: clusters and nodes by the names given, "yes"/"no"."""
+
+    NAMES = ["alpha", "bravo", "charlie", "delta", "echo"]
+
+    def named(self, W=None):
+        net = paper_network()
+        W = np.asarray(net.adjacency) if W is None else W
+        labels = [self.NAMES[int(c)] for c in net.labels]
+        return ClusteredNetwork(W, labels, nodes=[f"n{v}" for v in range(10)])
+
+    def test_groups_reaches_by_name(self):
+        rep = analyze(self.named())
+        # the paper's Theorem 3 groups {C1, C2, C4} {C3} {C5}, by name
+        assert rep.final_state_groups == [["alpha", "bravo", "delta"], ["charlie"], ["echo"]]
+        assert rep.reaches["common"] == ["echo"]
+        assert rep.cluster_names == self.NAMES
+        text = str(rep)
+        assert "{alpha, bravo, delta} {charlie} {echo}" in text
+        d = json.loads(rep.to_json())
+        assert d["reaches"]["exclusive"] == [["alpha", "bravo", "delta"], ["charlie"]]
+
+    def test_violations_and_refinement_by_name(self):
+        W = np.asarray(paper_network().adjacency).copy()
+        nz = np.argwhere(W > 0)
+        l, k = next((l, k) for l, k in nz if paper_network().labels[l] != paper_network().labels[k])
+        W[l, k] *= 3.0                       # one inter-cluster edge heavier
+        rep = analyze(self.named(W))
+        assert not rep.equitable
+        for i, j in rep.eep_violations:
+            assert i in self.NAMES and j in self.NAMES
+        assert all(isinstance(v, str) and v.startswith("n")
+                   for c in rep.suggested_clusters for v in c)
+        text = str(rep)
+        assert "not determined" in text
+        assert not any(line.rstrip().endswith("  -") for line in text.splitlines())
+        assert "Why not group consensusable:" in text
