@@ -189,14 +189,22 @@ def _make_blocks(net, which):
     return _Blocks(M, np.asarray(blk, dtype=np.intp), sizes, group, zeros)
 
 
-def _blocks(net, which):
+def strong_component_blocks(net, which):
+    """The diagonal blocks of ``L``, ``L_G`` or ``L-hat`` in strong-component
+    order, with Lemma 1's zero count per group of blocks (cached per network).
+
+    The spectrum of a matrix is the union of those of its diagonal blocks
+    in this order (block-triangular form), so every spectral routine of
+    both layers works block by block from this one decomposition.
+    """
     _check_which(which)
     if which == "reduced":
         net.check_equitable()       # L-hat's zero count is Lemma 2's (Assumption 1)
     return _memo.get(net, ("blocks", which), lambda: _make_blocks(net, which))
 
 
-def _guard(b, what, alternative, dense_limit):
+def check_block_size(b, what, alternative, dense_limit):
+    """The dense-size guard on the largest block of :func:`strong_component_blocks`."""
     if b.sizes.size:
         check_dense_size(int(b.sizes.max()), what=f"{what} (largest strong-component block)",
                          alternative=alternative, dense_limit=dense_limit)
@@ -249,7 +257,7 @@ def _dense_eigenvalues(b, selected=None):
 def _spectrum(net, which):
     """All eigenvalues (sorted, the Lemma-1 zeros exactly 0) and the zero mask."""
     def compute():
-        b = _blocks(net, which)
+        b = strong_component_blocks(net, which)
         ev, owner, _ = _dense_eigenvalues(b)
         zero = deflate_zeros_grouped(ev, b.group[owner], b.zeros)
         ev[zero] = 0.0
@@ -262,7 +270,7 @@ def _spectrum(net, which):
 
 
 def _eigenvalues(net, which, nonzero, dense_limit, what):
-    _guard(_blocks(net, which), what, "min_re_reduced_eigenvalue(net, method='sparse') "
+    check_block_size(strong_component_blocks(net, which), what, "min_re_reduced_eigenvalue(net, method='sparse') "
                                       "or lambda_underline(net, method='sparse')", dense_limit)
     ev, zero = _spectrum(net, which)
     return ev[~zero] if nonzero else ev.copy()
@@ -393,7 +401,7 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     """
     if method not in ("combinatorial", "algebraic"):
         raise ParameterError(f"method must be 'combinatorial' or 'algebraic', got {method!r}")
-    b = _blocks(net, which)
+    b = strong_component_blocks(net, which)
     exact = int(b.zeros.sum())
     if method == "combinatorial":
         if zero_tol is not None:
@@ -401,7 +409,7 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
                                  "combinatorial count is exact)")
         return exact
     zero_tol = check_tol(zero_tol, "zero_tol", ZERO_RTOL)
-    _guard(b, f"zero_eigenvalue_count(which={which!r}, method='algebraic')",
+    check_block_size(b, f"zero_eigenvalue_count(which={which!r}, method='algebraic')",
            "method='combinatorial'", None)
     ev, owner, norms = _dense_eigenvalues(b)
     count = algebraic_zero_count(ev, norms[owner], zero_tol)
@@ -478,7 +486,7 @@ def _least_real(net, which, method, dense_limit):
     Kept per network and per choice of the blocks that go to ARPACK (so
     ``"auto"`` and ``"dense"`` share a result when every block is dense).
     """
-    b = _blocks(net, which)
+    b = strong_component_blocks(net, which)
     dense = np.array([dense_route(method, int(s), dense_limit=dense_limit) == "dense"
                       for s in b.sizes.tolist()], dtype=bool)
     sparse_ids = tuple(np.flatnonzero(~dense).tolist())
@@ -508,7 +516,7 @@ def _least_real_reduced(net, method, dense_limit, progress):
     """``min Re lambda(L-hat)`` without zeros: the blocks that a lower bound
     (:mod:`gcons_control.graph._invariant`) cannot exclude, dense or by
     ARPACK on their union.  Kept per network and per choice of routes."""
-    b = _blocks(net, "reduced")
+    b = strong_component_blocks(net, "reduced")
     dense = _invariant.routes(method, b.sizes, dense_limit)
     key = ("least_real_reduced", tuple(np.flatnonzero(~dense).tolist()))
 
@@ -527,7 +535,7 @@ def _check_method(method):
 
 def _guard_dense(net, which, method, dense_limit, what):
     if method == "dense":
-        _guard(_blocks(net, which), f"{what}(method='dense')", "method='sparse'",
+        check_block_size(strong_component_blocks(net, which), f"{what}(method='dense')", "method='sparse'",
                dense_limit)
 
 
@@ -590,7 +598,7 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     """
     _check_method(method)
     check_progress(progress)
-    b = _blocks(net, "reduced")
+    b = strong_component_blocks(net, "reduced")
     if b.block.size == 0:
         return SpectralValue(math.inf, complex(math.nan), "dense", 0.0, "reduced")
     if b.zeros.sum():

@@ -138,7 +138,7 @@ from .._validation import (
     warn_if_stable,
 )
 from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
-from ..graph import spectral as _spectral
+from ..graph import spectral as _spectral  # the strong-component blocks
 from ._common import (
     check_choice,
     distinct_modes,
@@ -985,7 +985,7 @@ def _block_spectrum(net, which, progress=False):
     (:func:`gcons_control._core.deflate_zeros_grouped`).  Kept per network.
     """
     def compute():
-        b = _spectral._blocks(net, which)
+        b = _spectral.strong_component_blocks(net, which)
         M = b.matrix.tocsr()
         order = np.argsort(b.block, kind="stable")
         bounds = np.r_[0, np.cumsum(b.sizes)]
@@ -1028,7 +1028,7 @@ def _check_size(net, n, dense_limit):
     """The stated size limit of the group part: the largest strong-component
     block of L-hat (default ``dense_limit = 3000`` rows, as every dense
     route of the package)."""
-    b = _spectral._blocks(net, "reduced")
+    b = _spectral.strong_component_blocks(net, "reduced")
     limit = _core.DENSE_LIMIT if dense_limit is None else int(dense_limit)
     big = int(b.sizes.max()) if b.sizes.size else 0
     if big > limit:
@@ -1238,8 +1238,9 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     n = A.shape[0]
     net.check_equitable()
     _check_size(net, n, dense_limit)
-    _spectral._guard(_spectral._blocks(net, "quotient"), "admissible_coupling: sigma(L_G)",
-                     "coupling_bounds(net)", dense_limit)
+    _spectral.check_block_size(_spectral.strong_component_blocks(net, "quotient"),
+                               "admissible_coupling: sigma(L_G)", "coupling_bounds(net)",
+                               dense_limit)
     BK = B @ K
     g_bound, p_bound, _, _ = (paper_bounds(net) if not discrete
                               else (math.nan, math.nan, None, None))
