@@ -56,6 +56,20 @@ c)`` are those of ``(W, delta)``.  Merging two genuinely distinct close
 eigenvalues would be harmless for the row test (rows of ``P_1 + P_2``
 coincide iff rows of both do).
 
+Discrete time (``dt`` a period ``h`` or True).  The quotient system is
+``x-bar(k+1) = (I_N (x) A - delta L_G (x) BK) x-bar(k)`` and its ``k``-th
+power splits over the spectral projectors of ``L_G`` exactly as the
+exponential does above, the ``lambda`` term being ``(P_lambda (x) I) (I (x)
+(A - delta lambda BK) - delta N_lambda (x) BK)^k``, Schur iff ``A - delta
+lambda BK`` is.  The proof carries over with "a sequence ``sum p_j(k)
+mu_j^k`` with ``|mu_j| >= 1`` tends to 0 only if it vanishes" in place of
+the exponential polynomial: clusters i and j merge iff rows i and j of
+``P_u`` coincide, ``P_u`` now the projector onto the eigenvalues with ``A -
+delta lambda BK`` not Schur.  ``lambda = 0`` (mode ``A``, not Schur) always
+persists, and when only it persists the final states are Theorem 3's
+``(Pi (x) A^k) x(0)``.  Group consensus needs ``A - delta lambda BK`` Schur
+for every ``lambda`` in sigma(L-hat).  Rates are ``-ln(radius) / h``.
+
 Time scale of a merge: for a group with several clusters, the rate is
 ``min -max Re sigma(A - delta lambda BK)`` over the Hurwitz ``lambda`` whose
 projector rows differ between the group's clusters: on the manifold their
@@ -609,6 +623,23 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
         docstring.  The zero eigenvalues of ``L_G`` are known by count
         (Lemma 1), so the groups of ``(c W, delta / c)`` are those of
         ``(W, delta)``.
+    dt : None, 0, True or float, optional
+        Time domain, python-control's meaning (0 continuous; ``True`` or a
+        period ``h > 0`` discrete: Schur in place of Hurwitz, see the
+        module docstring).  Default: the agent's ``dt`` when ``A`` is a
+        python-control ``StateSpace`` (then ``B`` is None), else 0.
+    method : {"auto", "dense", "sparse"}, optional
+        How the intra-cluster modes (``group_consensus``) are decided:
+        ``"dense"`` from sigma(L-hat) in full (computed once per network
+        and kept), ``"sparse"`` from the rightmost (discrete: largest)
+        poles of the error system by ARPACK, as
+        :func:`gcons_control.protocol.modal.modal_stability`, without
+        forming L-hat densely; ``"auto"`` dense up to
+        ``gcons_control._core.AUTO_DENSE_SIZE`` non-representative agents.
+        The groups never need sigma(L-hat): they come from the ``N x N``
+        ``L_G`` alone.
+    dense_limit : int, optional
+        The dense-size guard (``L_G`` and, on the dense route, L-hat).
 
     Returns
     -------
@@ -768,7 +799,10 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     r"""The asymptotic pattern (:func:`asymptotic_pattern`) over a delta grid.
 
     The eigenvalue clusters and spectral projectors of ``L_G`` do not depend
-    on ``delta`` and are computed once.
+    on ``delta``: one Schur form of ``L_G`` serves every delta (and is kept
+    per network for later calls).  On the dense route sigma(L-hat) is
+    computed once too; on the sparse route each delta costs one ARPACK run
+    on the error system's operator.
 
     Parameters
     ----------
@@ -776,8 +810,11 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
         As in :func:`asymptotic_pattern`.
     deltas : array_like of float
         Nonempty 1-D coupling strengths, each finite and > 0.
-    tol, cluster_tol, row_tol : float, optional
+    tol, cluster_tol, row_tol, dt, method, dense_limit : optional
         As in :func:`asymptotic_pattern`.
+    progress : bool, optional
+        Progress bar over the deltas (default True, shown after a few
+        seconds); False for none.
 
     Returns
     -------
