@@ -291,7 +291,7 @@ def _spectrum(net, which, nonzero, method, dense_limit):
 #: ARPACK's own convergence tolerance (relative to each Ritz value) on the
 #: mode operator; every returned pair is then checked against
 #: ``_core.ARPACK_RTOL`` times a bound of the operator's norm.
-OPERATOR_ARPACK_TOL = 1e-9
+OPERATOR_ARPACK_TOL = 1e-11
 
 
 def _reduced_matrix(net):
@@ -315,74 +315,120 @@ def _reduced_matrix(net):
     return net.reduced_laplacian_operator(), norm
 
 
-def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True):
+def _mode_score(A, BK, delta, theta, discrete):
+    """``max Re`` (continuous) or ``max |.|`` (discrete) of the poles of
+    ``A - delta theta BK`` for each ``theta`` (complex)."""
+    theta = np.asarray(theta, dtype=complex)
+    ev = np.linalg.eigvals(A[None] - (delta * theta)[:, None, None] * BK[None])
+    return (np.abs(ev) if discrete else ev.real).max(axis=1), ev
+
+
+def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=None):
     r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
     the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
     size ``(L - N) x n`` (``vec`` row-major: ``T = I (x) A - delta L-hat (x)
-    BK``, the state matrix of the error system (9)), by ARPACK
-    (``which="LR"`` / ``"LM"``), with L-hat applied sparse (never dense).
+    BK``, the state matrix of the error system (9)), with L-hat applied
+    sparse (never dense).
 
-    Every eigenvector ``X = v w^T`` of ``T`` is rank one with ``L-hat v =
-    lambda v`` and ``(A - delta lambda BK) w = mu w`` (Kronecker product of
-    eigenvectors); ``lambda`` is recovered as the Rayleigh quotient of the
-    dominant left singular vector of ``X`` and checked by its residual, so
-    the decision is taken on the mode matrix ``A - delta lambda BK`` itself
-    (:func:`gcons_control._core.stability_batch`).
+    The Krylov space of ``T`` from a start ``v (x) w`` lies in ``K_p(L-hat,
+    v) (x) R^n``, and on it ``T`` is ``I (x) A - delta H_p (x) BK`` with
+    ``H_p`` the Arnoldi matrix of L-hat: the Ritz values of ``T`` are the
+    poles of ``A - delta theta BK`` over the Ritz values ``theta`` of
+    L-hat.  So ``T`` is solved by a Krylov-Schur iteration on L-hat (size
+    ``L - N``, not ``(L - N) n``) whose restarts keep the ``ARPACK_K``
+    Ritz values ``theta`` with the rightmost (largest) poles -- ARPACK's
+    ``which="LR"`` (``"LM"``) on ``T`` with the Kronecker structure used.
+    Each kept eigenpair is checked by its residual: ``||L-hat y - theta
+    y|| <= ARPACK_RTOL ||L-hat||``, so ``(y (x) w, mu)`` has residual at
+    most ``delta ||BK|| ARPACK_RTOL ||L-hat||`` on ``T``.
 
-    Returns ``(lambdas, mus, lam_accuracy)``: the recovered eigenvalues of
-    L-hat (one per computed pair), the operator's eigenvalues and the
-    accuracy to which the ``lambdas`` are known (``ARPACK_RTOL ||L-hat||``).
+    Returns ``(lambdas, mus, lam_accuracy, vector)``: the eigenvalues of
+    L-hat of the kept modes, their critical poles, the accuracy
+    ``ARPACK_RTOL ||L-hat||`` and a start vector for a later call.
     """
+    from scipy.linalg import lapack
+    import scipy.linalg as sla
+
     from .._progress import progress_bar
 
     Lh, normL = _reduced_matrix(net)
-    m, n = Lh.shape[0], A.shape[0]
-    size = m * n
-    At, BKt = np.ascontiguousarray(A.T), np.ascontiguousarray(BK.T)
-    norm_T = float(np.linalg.norm(A, 2)) + delta * normL * float(np.linalg.norm(BK, 2))
-    k = max(1, min(ARPACK_K + extra, size - 2))
-    ncv = min(size, max(2 * k + 1, 40))
-    which = "LM" if discrete else "LR"
-    with progress_bar(None, desc=f"ARPACK ({which}) on the {size} x {size} error "
-                                 "system", unit="matvec", enabled=progress) as bar:
-        def matvec(x):
+    m = Lh.shape[0]
+    k = max(1, min(ARPACK_K + extra, m - 2))
+    p = min(m, max(2 * k + 10, 30))
+    conv_tol = OPERATOR_ARPACK_TOL * max(normL, np.finfo(float).tiny)
+    V = np.zeros((m, p + 1), dtype=complex)
+    H = np.zeros((p + 1, p), dtype=complex)
+    if v0 is None:
+        v0 = np.random.default_rng(0).standard_normal(m)
+    V[:, 0] = v0 / np.linalg.norm(v0)
+    j0 = 0
+    maxit = max(300, 10 * m // p)
+    with progress_bar(None, desc=f"Krylov-Schur on the {m * A.shape[0]}-state error "
+                                 "system", unit="restart", enabled=progress) as bar:
+        for it in range(maxit):
+            for j in range(j0, p):
+                w = Lh @ V[:, j]
+                for _ in range(2):          # classical Gram-Schmidt, twice
+                    c = V[:, :j + 1].conj().T @ w
+                    w = w - V[:, :j + 1] @ c
+                    H[:j + 1, j] += c
+                beta = np.linalg.norm(w)
+                H[j + 1, j] = beta
+                if beta <= conv_tol * 1e-3:     # invariant subspace: exact Ritz values
+                    p_eff = j + 1
+                    break
+                V[:, j + 1] = w / beta
+            else:
+                p_eff = p
+            S, Q = sla.schur(H[:p_eff, :p_eff], output="complex")
+            theta = np.diag(S)
+            score, _ = _mode_score(A, BK, delta, theta, discrete)
+            order = np.argsort(-score, kind="stable")
+            kk = min(k, p_eff)
+            select = np.zeros(p_eff, dtype=np.int32)
+            select[order[:kk]] = 1
+            if 0 < kk < p_eff:
+                S, Q, _, mm, _, _, info = lapack.ztrsen(select, S, Q, job="N")
+                if info != 0:       # pragma: no cover - LAPACK failure
+                    raise ConvergenceError(f"ztrsen failed (info={info})")
+            b = H[p_eff, p_eff - 1] * Q[p_eff - 1, :kk] if p_eff == p else np.zeros(kk)
             bar.update(1)
-            X = np.asarray(x).reshape(m, n)
-            return (X @ At - delta * ((Lh @ X) @ BKt)).ravel()
-
-        op = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
-        try:
-            mu, V = spla.eigs(op, k=k, which=which, ncv=ncv,
-                              tol=OPERATOR_ARPACK_TOL, maxiter=max(1000, 20 * size))
-        except spla.ArpackNoConvergence as exc:
+            if p_eff < p or np.all(np.abs(b) <= conv_tol):
+                break
+            # Krylov-Schur restart: keep the k wanted Schur vectors
+            Vk = V[:, :p] @ Q[:, :kk]
+            vnext = V[:, p].copy()
+            V[:] = 0
+            H[:] = 0
+            V[:, :kk] = Vk
+            V[:, kk] = vnext
+            H[:kk, :kk] = S[:kk, :kk]
+            H[kk, :kk] = b
+            j0 = kk
+        else:
             raise ConvergenceError(
-                f"ARPACK (scipy.sparse.linalg.eigs, which={which!r}, k={k}) did "
-                f"not converge on the {size} x {size} mode operator I (x) A - "
-                f"delta L-hat (x) BK ({exc}); retry with method='dense' if it "
-                "fits") from None
-    # residual of each pair, relative to the operator's norm
-    res = np.linalg.norm(op.matmat(V) - V * mu[None, :], axis=0) / np.linalg.norm(V, axis=0)
-    bad = res > _core.ARPACK_RTOL * max(norm_T, np.finfo(float).tiny)
-    if np.any(bad):
+                f"the Krylov-Schur iteration on L-hat ({m} x {m}) for the "
+                f"{'largest' if discrete else 'rightmost'} poles of the error system "
+                f"did not converge in {maxit} restarts; retry with method='dense' if "
+                "it fits")
+    # eigenpairs of the kept block, each checked by its true residual
+    Sk = S[:kk, :kk]
+    theta = np.diag(Sk).copy()
+    _, X = sla.eig(Sk)
+    Y = V[:, :p_eff] @ (Q[:, :kk] @ X)
+    Y /= np.linalg.norm(Y, axis=0)
+    res = np.linalg.norm(Lh @ Y - Y * theta[None, :], axis=0)
+    if np.any(res > _core.ARPACK_RTOL * normL):
         raise ConvergenceError(
-            f"ARPACK eigenpair residual {res.max():.3g} exceeds ARPACK_RTOL * "
-            f"||T|| = {_core.ARPACK_RTOL * norm_T:.3g} on the mode operator; "
-            "retry with method='dense' if it fits")
-    acc = _core.ARPACK_RTOL * normL
-    lams = np.empty(mu.size, dtype=complex)
-    for j in range(mu.size):
-        X = V[:, j].reshape(m, n)
-        U, s, _ = np.linalg.svd(X, full_matrices=False)
-        u = U[:, 0]
-        Lu = Lh @ u
-        lam = complex(np.vdot(u, Lu))
-        if np.linalg.norm(Lu - lam * u) > acc * 10:
-            raise ConvergenceError(
-                f"the eigenvector of the operator eigenvalue {mu[j]:.6g} is not a "
-                "single mode of L-hat (two eigenvalues of L-hat give the same "
-                "pole); retry with method='dense' if it fits")
-        lams[j] = lam
-    return lams, mu, acc
+            f"eigenpair residual {res.max():.3g} of L-hat exceeds ARPACK_RTOL * "
+            f"||L-hat|| = {_core.ARPACK_RTOL * normL:.3g}; retry with method='dense' "
+            "if it fits")
+    # refine each theta by its Rayleigh quotient (exact for the Ritz pair)
+    score, ev = _mode_score(A, BK, delta, theta, discrete)
+    key = np.abs(ev) if discrete else ev.real
+    mus = ev[np.arange(theta.size), key.argmax(axis=1)]
+    start = Y[:, int(np.argmax(score))]
+    return theta, mus, _core.ARPACK_RTOL * normL, start
 
 
 def _fold_recovered(lams, acc):
@@ -426,8 +472,8 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
             f"{z} zero eigenvalues (not group consensusable, f - f_G = {z}) is not "
             "supported: their modes (copies of A) hide the others; use "
             "modes='reduced', or method='dense' if it fits")
-    lams, _, acc = _operator_modes(A, BK, net, delta, discrete=discrete, extra=extra,
-                                   progress=progress)
+    lams, _, acc, _ = _operator_modes(A, BK, net, delta, discrete=discrete,
+                                      extra=extra, progress=progress)
     ev = _fold_recovered(lams, acc)
     if z:     # the zeros of L-hat are known exactly (Lemma 2): mode A itself
         ev = ev[np.abs(ev) > acc]
