@@ -323,6 +323,29 @@ def _mode_score(A, BK, delta, theta, discrete):
     return (np.abs(ev) if discrete else ev.real).max(axis=1), ev
 
 
+def _triangular_eigenvectors(S, idx):
+    """Unit eigenvectors of the upper triangular ``S`` for its diagonal
+    entries ``idx`` (back substitution; a repeated diagonal entry gets the
+    nearest nonsingular perturbation of the shifted block)."""
+    import scipy.linalg as sla
+
+    p = S.shape[0]
+    X = np.zeros((p, len(idx)), dtype=complex)
+    tiny = np.finfo(float).eps * max(np.abs(S).max(initial=0.0), np.finfo(float).tiny)
+    for c, j in enumerate(idx):
+        j = int(j)
+        x = np.zeros(p, dtype=complex)
+        x[j] = 1.0
+        if j:
+            T = S[:j, :j] - S[j, j] * np.eye(j)
+            d = np.diag(T).copy()
+            d[np.abs(d) < tiny] = tiny
+            T[np.diag_indices(j)] = d
+            x[:j] = sla.solve_triangular(T, -S[:j, j])
+        X[:, c] = x / np.linalg.norm(x)
+    return X
+
+
 def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=None):
     r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
     the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
@@ -385,16 +408,27 @@ def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=N
             score, _ = _mode_score(A, BK, delta, theta, discrete)
             order = np.argsort(-score, kind="stable")
             kk = min(k, p_eff)
+            # residuals of the k wanted Ritz pairs: |h_{p+1,p}| |last entry|
+            if p_eff == p:
+                Xs = _triangular_eigenvectors(S, order[:kk])
+                last = (Q[p_eff - 1:p_eff, :] @ Xs)[0]
+                done = bool(np.all(np.abs(H[p_eff, p_eff - 1] * last) <= conv_tol))
+            else:
+                done = True
+            bar.update(1)
+            # keep the wanted ones and a buffer (so that no wanted conjugate
+            # pair or near tie is cut at the boundary)
+            keep = min(p_eff - 1, kk + max(4, kk)) if not done else kk
             select = np.zeros(p_eff, dtype=np.int32)
-            select[order[:kk]] = 1
-            if 0 < kk < p_eff:
+            select[order[:keep]] = 1
+            if 0 < keep < p_eff:
                 S, Q, _, mm, _, _, info = lapack.ztrsen(select, S, Q, job="N")
                 if info != 0:       # pragma: no cover - LAPACK failure
                     raise ConvergenceError(f"ztrsen failed (info={info})")
-            b = H[p_eff, p_eff - 1] * Q[p_eff - 1, :kk] if p_eff == p else np.zeros(kk)
-            bar.update(1)
-            if p_eff < p or np.all(np.abs(b) <= conv_tol):
+            if done:
                 break
+            b = H[p_eff, p_eff - 1] * Q[p_eff - 1, :keep]
+            kk = keep
             # Krylov-Schur restart: keep the k wanted Schur vectors
             Vk = V[:, :p] @ Q[:, :kk]
             vnext = V[:, p].copy()
@@ -414,7 +448,7 @@ def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=N
     # eigenpairs of the kept block, each checked by its true residual
     Sk = S[:kk, :kk]
     theta = np.diag(Sk).copy()
-    _, X = sla.eig(Sk)
+    X = _triangular_eigenvectors(Sk, np.arange(kk))
     Y = V[:, :p_eff] @ (Q[:, :kk] @ X)
     Y /= np.linalg.norm(Y, axis=0)
     res = np.linalg.norm(Lh @ Y - Y * theta[None, :], axis=0)
