@@ -365,9 +365,13 @@ def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=N
     y|| <= ARPACK_RTOL ||L-hat||``, so ``(y (x) w, mu)`` has residual at
     most ``delta ||BK|| ARPACK_RTOL ||L-hat||`` on ``T``.
 
+    The start is a fixed generic (seeded random) vector: its Krylov space
+    is the cyclic subspace of L-hat, which holds every distinct eigenvalue,
+    so an early breakdown (an invariant subspace) gives them all exactly.
+
     Returns ``(lambdas, mus, lam_accuracy, vector)``: the eigenvalues of
     L-hat of the kept modes, their critical poles, the accuracy
-    ``ARPACK_RTOL ||L-hat||`` and a start vector for a later call.
+    ``ARPACK_RTOL ||L-hat||`` and the critical Ritz vector.
     """
     from scipy.linalg import lapack
     import scipy.linalg as sla

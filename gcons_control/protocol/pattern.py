@@ -538,9 +538,10 @@ class _PatternEngine:
                 return True, None
             rh, ra = self._modes(self.red_modes, delta)
             return bool(np.all(rh)), float(np.max(ra))
-        lams, _, acc, self._v0 = _operator_modes(
-            self.A, self.BK, self.net, delta, discrete=self.discrete, progress=False,
-            v0=getattr(self, "_v0", None))
+        # a fresh generic start each delta (an eigenvector of L-hat from the
+        # previous delta would span an invariant subspace and hide the rest)
+        lams, _, acc, _ = _operator_modes(self.A, self.BK, self.net, delta,
+                                          discrete=self.discrete, progress=False)
         ev = _fold_recovered(lams, acc)
         if self.red_zero:
             ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
