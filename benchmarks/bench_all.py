@@ -11,6 +11,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPTS = ["bench_topology.py", "bench_spectral.py", "bench_simulation.py",
            "bench_refinement.py"]
+SCRIPTS.append("bench_modal.py")
 
 
 def main():

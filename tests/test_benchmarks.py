@@ -22,6 +22,7 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 SCRIPTS = ["bench_topology.py", "bench_spectral.py", "bench_simulation.py",
            "bench_refinement.py"]
+SCRIPTS.append("bench_modal.py")
 
 
 def _bench_module():
