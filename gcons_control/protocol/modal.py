@@ -34,13 +34,21 @@ The sparse route (``method="sparse"``, and ``"auto"`` above the dense
 size) never forms L-hat densely: the modes that decide are the rightmost
 (continuous time; the largest in modulus in discrete time) eigenvalues of
 the operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of size
-``(L - N) x n`` (``T`` is the state matrix of (9)), computed by ARPACK with
-L-hat applied as a sparse matrix (or as sparse-plus-rank-``N``,
-``L~ - R Gamma``, when that fill-in is large), each eigenpair checked by
-its residual against ``ARPACK_RTOL`` times a bound of ``||T||``.  An
-eigenvector of ``T`` is ``v w^T`` with ``L-hat v = lambda v``: ``lambda``
-is recovered (Rayleigh quotient, residual-checked) and the decision taken
-on ``A - delta lambda BK`` by the same rule as on the dense route.  The
+``(L - N) x n`` (``T`` is the state matrix of (9)), with L-hat applied as a
+sparse matrix (or as sparse-plus-rank-``N``, ``L~ - R Gamma``, when that
+fill-in is large).  The Krylov space of ``T`` from ``v (x) w`` lies in
+``K_p(L-hat, v) (x) R^n``, on which ``T`` acts as ``I (x) A - delta H_p
+(x) BK`` (``H_p`` the Arnoldi matrix of L-hat): so the iteration
+(implicitly restarted Krylov-Schur, ARPACK's ``which="LR"`` / ``"LM"`` on
+``T``) runs on L-hat itself, restarting on the Ritz values ``theta`` whose
+mode ``A - delta theta BK`` has the rightmost (largest) poles.  Each kept
+eigenpair ``(theta, y)`` is checked by its residual, ``||L-hat y - theta
+y|| <= ARPACK_RTOL ||L-hat||`` (then ``y (x) w`` has residual at most
+``delta ||BK||`` times that on ``T``), and the decision is taken on ``A -
+delta theta BK`` by the same rule as on the dense route.  Krylov methods
+find exterior eigenvalues best; an interior critical eigenvalue is found
+too (tests), but convergence is slower there, and a failure is a
+``ConvergenceError``, never a silent answer.  The
 quotient modes come from the dense ``N x N`` sigma(L_G), its ``f_G`` zeros
 removed by count.
 
@@ -73,8 +81,9 @@ __all__ = ["modal_stability", "ModalStability"]
 
 _MODES = ("reduced", "quotient", "laplacian")
 
-#: Eigenvalues per ARPACK run of ``method="sparse"`` (smallest real parts,
-#: and largest moduli), beyond the zero eigenvalues to skip.
+#: Modes kept by the sparse route of ``method="sparse"``: the eigenvalues of
+#: L-hat whose poles are the rightmost (discrete: largest) -- and, for
+#: ``modes="quotient"`` above the dense size, ARPACK's count per run.
 ARPACK_K = 6
 
 
@@ -288,9 +297,9 @@ def _spectrum(net, which, nonzero, method, dense_limit):
 # the sparse route: rightmost (or largest) eigenvalues of the mode operator
 # ---------------------------------------------------------------------------
 
-#: ARPACK's own convergence tolerance (relative to each Ritz value) on the
-#: mode operator; every returned pair is then checked against
-#: ``_core.ARPACK_RTOL`` times a bound of the operator's norm.
+#: Convergence tolerance of the Krylov-Schur iteration (Ritz residuals
+#: relative to a bound of ``||L-hat||``); every returned pair is then
+#: checked against ``_core.ARPACK_RTOL`` times that bound.
 OPERATOR_ARPACK_TOL = 1e-11
 
 
@@ -587,8 +596,8 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
         ``"dense"``: every eigenvalue by LAPACK (``DenseTooLargeError``
         above ``dense_limit``).  ``"sparse"``: the intra-cluster modes from
         the rightmost (discrete: largest-modulus) eigenvalues of the mode
-        operator ``X -> X A^T - delta L-hat X (BK)^T`` by ARPACK (module
-        docstring): the modes that decide the verdict and the abscissa, not
+        operator ``X -> X A^T - delta L-hat X (BK)^T`` by an implicitly
+        restarted Krylov method on L-hat (module docstring): the modes that decide the verdict and the abscissa, not
         the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
         the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
         to ``gcons_control._core.AUTO_DENSE_SIZE = 1500`` eigenvalues,

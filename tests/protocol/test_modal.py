@@ -251,3 +251,33 @@ def test_hurwitz_margin_is_relative_to_the_mode_matrix():
     assert modal_stability([[1.0]], [[1.0]], [[1.0]], net, d0 * (1 + 1e-9)).is_stable
     # a margin larger than 1 can never be met (abscissa >= -||M||)
     assert not modal_stability([[1.0]], [[1.0]], [[1.0]], net, 10.0, tol=1.0).is_stable
+
+
+@pytest.mark.filterwarnings("ignore::gcons_control.exceptions.HurwitzWarning")
+def test_sparse_route_finds_an_interior_critical_mode():
+    """A gain for which A - sigma BK is unstable only for sigma in
+    (0.338, 0.995): the critical eigenvalues of L-hat are interior (neither
+    of smallest real part nor of largest modulus); the sparse route's
+    abscissa is still that of the error system (brute force)."""
+    A = np.array([[-0.1, 1.0], [-1.0, -0.1]])
+    B = np.eye(2)
+    K = np.array([[0.0, 3.0], [-1.0, 0.0]])
+    net = random_equitable_network(12, 10, seed=0)
+    d = 0.25
+    E = error_system(A, B, K, net, d).A
+    brute = np.linalg.eigvals(E).real.max()
+    ms = modal_stability(A, B, K, net, d, method="sparse", progress=False)
+    assert ms.abscissa == pytest.approx(brute, abs=1e-9) and not ms.is_stable
+    lam = np.linalg.eigvals(np.asarray(net.reduced_laplacian))
+    crit = ms.critical_eigenvalue
+    by_re = np.sort(lam.real)
+    by_mod = np.sort(abs(lam))
+    assert by_re[6] < crit.real < by_re[-7] and abs(crit) < by_mod[-7]
+
+
+def test_sparse_route_progress_flag():
+    net = random_equitable_network(5, 12, seed=1)
+    with pytest.raises(TypeError, match="progress"):
+        modal_stability(OSC_A, OSC_B, OSC_K, net, 1.0, method="sparse", progress="no")
+    ms = modal_stability(OSC_A, OSC_B, OSC_K, net, 1.0, method="sparse", progress=False)
+    assert ms.method == "sparse" and ms.dt == 0 and not ms.discrete

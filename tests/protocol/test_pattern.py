@@ -475,3 +475,33 @@ def test_paper_jordan_block_and_merge_rate_at_every_scale(c):
                                atol=1e-6)
     # Theorem 3's weights (rows of Pi at the representatives), held here
     np.testing.assert_allclose(P[4], [0.25, 0, 0.5, 0.25, 0], atol=1e-6)
+
+
+def test_sweep_reuses_one_quotient_decomposition(monkeypatch):
+    """pattern_vs_coupling: one Schur form of L_G for every delta, kept per
+    network for later calls; the sparse route never forms L-hat densely."""
+    import gcons_control.protocol.pattern as pattern_mod
+    from gcons_control.graph.generators import random_equitable_network
+
+    calls = []
+    orig = pattern_mod._QuotientModes.__init__
+
+    def counting(self, *a, **k):
+        calls.append(1)
+        orig(self, *a, **k)
+
+    monkeypatch.setattr(pattern_mod._QuotientModes, "__init__", counting)
+    net = random_equitable_network(8, 10, seed=3, n_roots=2)
+    A = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    K = B.T @ sla.solve_continuous_are(A, B, np.eye(2), np.eye(1))
+    sw = pattern_mod.pattern_vs_coupling(A, B, K, net, np.geomspace(0.01, 10, 7),
+                                         method="sparse", progress=False)
+    pattern_mod.asymptotic_pattern(A, B, K, net, 0.3, method="sparse")
+    assert len(calls) == 1 and len(sw) == 7
+
+    def no_dense(*a, **k):
+        raise AssertionError("dense L-hat formed")
+
+    monkeypatch.setattr(pattern_mod, "spectrum_with_condition", no_dense)
+    pattern_mod.asymptotic_pattern(A, B, K, net, 0.3, method="sparse")
