@@ -123,7 +123,8 @@ class ModalStability:
     abscissa : float
         Largest abscissa (discrete: spectral radius) over the modes
         (``-inf``, discrete 0, when there are none).  On the sparse route
-        it is the abscissa of the rightmost pole found by ARPACK.
+        it is that of the rightmost (largest) pole found by the Krylov
+        iteration.
     n_zero : int
         Number of zero eigenvalues (Lemma 1: ``f - f_G``, ``f_G`` or ``f``):
         left out for ``"quotient"`` and ``"laplacian"`` (their mode is ``A``
@@ -131,7 +132,8 @@ class ModalStability:
     tol : float
         Hurwitz margin used.
     method : str
-        ``"dense"`` (every eigenvalue, LAPACK) or ``"sparse"`` (ARPACK).
+        ``"dense"`` (every eigenvalue, LAPACK) or ``"sparse"`` (iterative:
+        the modes of the rightmost, or largest, poles).
     complete : bool
         True when every eigenvalue was used, so the poles are the whole
         spectrum of the Kronecker matrix; False for ``method="sparse"``,
@@ -197,7 +199,7 @@ class ModalStability:
 
     def __str__(self):
         verdict = "stable" if self.is_stable else "NOT stable"
-        part = "" if self.complete else ", partial spectrum (ARPACK)"
+        part = "" if self.complete else ", partial spectrum: the deciding modes"
         what, rule = ("radius", "Schur") if self.discrete else ("abscissa", "Hurwitz")
         dom = f", discrete time dt={self.dt}" if self.discrete else ""
         head = (f"Modal stability of A - delta*lambda*BK over {self.modes} "

@@ -116,7 +116,7 @@ from .._progress import check_progress, progress_bar
 from .._validation import (check_agent, check_delta, check_network, check_system, check_tol,
                            is_discrete, warn_if_stable)
 from ..exceptions import ParameterError, ParameterTypeError
-from ..graph.spectral import zero_eigenvalue_count
+from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
 from .modal import _fold_recovered, _operator_modes
 from ._common import (
     fmt_complex as _fmt_complex,
@@ -511,10 +511,9 @@ class _PatternEngine:
         m = net.nonrepresentatives.size
         self.route = _core.dense_route(method, m, dense_limit=dense_limit)
         if self.route == "dense":
-            self.red_modes = _memo.get(
-                net, "reduced_modes",
-                lambda: fold_conjugates(spectrum_with_condition(
-                    net, "reduced", dense_limit=dense_limit)[0])[1])   # zeros exact, kept
+            # every eigenvalue (no eigenvectors needed), zeros exact and kept
+            self.red_modes = fold_conjugates(
+                reduced_eigenvalues(net, dense_limit=dense_limit))[1]
             self.red_zero = 0
         else:
             self.red_modes = None
