@@ -328,3 +328,23 @@ def test_pattern_sparse_route_same_groups(dt):
         assert bool(flag) == (bool(abs(ev).max() < 1) if dt else bool(ev.real.max() < 0))
     p = asymptotic_pattern(A, B, K, net, 0.4, dt=dt, method="sparse")
     assert p.groups == s2.groups[1]
+
+
+@pytest.mark.parametrize("dt", [0, 0.1])
+def test_pattern_sparse_route_scale_invariance(dt):
+    net = random_equitable_network(6, 10, seed=9, n_roots=2)
+    W, clusters = net_arrays(net)
+    if dt:
+        _, A, B, K = sampled(dt)
+    else:
+        A, B, K = OSC_A, OSC_B, care_gain(OSC_A, OSC_B)
+    deltas = np.array([0.03, 0.3, 3.0, 30.0])
+    ref = pattern_vs_coupling(A, B, K, net, deltas, dt=dt, method="sparse",
+                              progress=False)
+    for c in (1e-4, 1e4):
+        sc = pattern_vs_coupling(A, B, K, ClusteredNetwork(c * W, clusters), deltas / c,
+                                 dt=dt, method="sparse", progress=False)
+        assert sc.groups == ref.groups
+        np.testing.assert_array_equal(sc.group_consensus, ref.group_consensus)
+        np.testing.assert_allclose(sc.group_consensus_rate, ref.group_consensus_rate,
+                                   rtol=1e-7)
