@@ -68,7 +68,7 @@ import scipy.sparse.linalg as spla
 from .. import _core
 from .._progress import check_progress
 from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
-from ..exceptions import ConvergenceError, ParameterError
+from ..exceptions import ConvergenceError
 from ._common import check_choice, fold_conjugates, json_complex, readonly
 from ..graph.spectral import (
     laplacian_eigenvalues,
@@ -514,13 +514,9 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
         ev, complete = _spectrum(net, modes, modes != "reduced", method, dense_limit)
         return ev, n_zero, "dense" if complete else "sparse", complete
     z = zero_eigenvalue_count(net, which="reduced", method="combinatorial")
-    extra = 0 if modes == "reduced" else z * A.shape[0]
-    if extra > 4 * ARPACK_K:
-        raise ParameterError(
-            f"modes='laplacian' with method='sparse' on a network whose L-hat has "
-            f"{z} zero eigenvalues (not group consensusable, f - f_G = {z}) is not "
-            "supported: their modes (copies of A) hide the others; use "
-            "modes='reduced', or method='dense' if it fits")
+    # the Krylov space of L-hat holds one Jordan chain per distinct eigenvalue,
+    # so the f - f_G zeros take a few Ritz values, whatever their number
+    extra = 0 if (modes == "reduced" or not z) else 2
     lams, _, acc, _ = _operator_modes(A, BK, net, delta, discrete=discrete,
                                       extra=extra, progress=progress)
     ev = _fold_recovered(lams, acc)

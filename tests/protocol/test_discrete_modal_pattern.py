@@ -348,3 +348,21 @@ def test_pattern_sparse_route_scale_invariance(dt):
         np.testing.assert_array_equal(sc.group_consensus, ref.group_consensus)
         np.testing.assert_allclose(sc.group_consensus_rate, ref.group_consensus_rate,
                                    rtol=1e-7)
+
+
+def test_sparse_laplacian_modes_without_cluster_spanning_trees():
+    """f - f_G = 5 zero eigenvalues of L-hat are left out of the laplacian
+    modes by their count (f = 6), on the sparse route too."""
+    net = random_equitable_network(5, 6, seed=0, ensure_cluster_spanning_trees=False,
+                                   intra_degree=0, inter_degree=1)
+    assert net.zero_eigenvalue_count(which="reduced") == 5
+    K = care_gain(OSC_A, OSC_B)
+    L = ref_laplacian(as_dense(net.adjacency))
+    M = np.kron(np.eye(L.shape[0]), OSC_A) - 0.3 * np.kron(L, OSC_B @ K)
+    ev = np.linalg.eigvals(M)
+    # brute force: drop the f copies of sigma(A) = {+-i} (the 2f poles nearest +-i)
+    rest = ev[np.argsort(np.minimum(abs(ev - 1j), abs(ev + 1j)))[2 * 6:]]
+    a = modal_stability(OSC_A, OSC_B, K, net, 0.3, modes="laplacian", method="sparse",
+                        progress=False)
+    assert a.n_zero == 6
+    assert a.abscissa == pytest.approx(rest.real.max(), abs=1e-8)
