@@ -357,6 +357,44 @@ def _triangular_eigenvectors(S, idx):
     return X
 
 
+def _cluster_means(S, kk, Q, beta, res_tol, theta):
+    """The kept Ritz values ``theta`` (the first ``kk`` of the Schur form
+    ``S``) replaced by the mean of their cluster of numerically equal Ritz
+    values (:func:`gcons_control._core.eigenvalue_groups`); only Ritz
+    values with residual ``<= res_tol`` take part."""
+    p = S.shape[0]
+    X = _triangular_eigenvectors(S, np.arange(p))
+    res = np.abs(beta * (Q[p - 1:p, :p] @ X)[0]) if beta else np.zeros(p)
+    ok = np.flatnonzero(res <= res_tol)
+    ok = np.union1d(ok, np.arange(kk))
+    diag = np.diag(S)[ok]
+    w, cond = _core.eigenvalue_condition(_sub(S, ok))
+    # eigenvalue_condition returns LAPACK's order: match it to diag(S)[ok]
+    from scipy.optimize import linear_sum_assignment
+
+    r, c = linear_sum_assignment(np.abs(diag[:, None] - w[None, :]))
+    label = np.empty(ok.size, dtype=np.intp)
+    groups = _core.eigenvalue_groups(w, cond, float(np.linalg.norm(S)))
+    glabel = np.empty(w.size, dtype=np.intp)
+    for g, members in enumerate(groups):
+        glabel[list(members)] = g
+    label[r] = glabel[c]
+    out = theta.copy()
+    for j in range(kk):
+        pos = int(np.flatnonzero(ok == j)[0])
+        members = np.flatnonzero(label == label[pos])
+        if members.size > 1:
+            out[j] = complex(diag[members].mean())
+    return out
+
+
+def _sub(S, idx):
+    """The Ritz values ``diag(S)[idx]`` as the diagonal of a triangular
+    matrix with the couplings of ``S`` among them (a principal submatrix of
+    a triangular matrix has exactly those eigenvalues)."""
+    return S[np.ix_(idx, idx)]
+
+
 def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=None):
     r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
     the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
@@ -472,7 +510,13 @@ def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=N
             f"eigenpair residual {res.max():.3g} of L-hat exceeds ARPACK_RTOL * "
             f"||L-hat|| = {_core.ARPACK_RTOL * normL:.3g}; retry with method='dense' "
             "if it fits")
-    # refine each theta by its Rayleigh quotient (exact for the Ritz pair)
+    # a defective eigenvalue of L-hat (a k x k Jordan block) appears as a
+    # tight cluster of k Ritz values, each only ~eps^(1/k) accurate; their
+    # mean is accurate.  Clusters by the one rule of _core.eigenvalue_groups
+    # (relative to the Ritz values' condition), among the Ritz values that
+    # pass the residual check.
+    theta = _cluster_means(S[:p_eff, :p_eff], kk, Q, H[p_eff, p_eff - 1] if p_eff == p
+                           else 0.0, _core.ARPACK_RTOL * normL, theta)
     score, ev = _mode_score(A, BK, delta, theta, discrete)
     key = np.abs(ev) if discrete else ev.real
     mus = ev[np.arange(theta.size), key.argmax(axis=1)]
