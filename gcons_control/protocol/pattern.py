@@ -79,6 +79,15 @@ polynomial factors too).  Off the manifold the intra-cluster errors (9) add
 terms decaying at the group-consensus rate ``min -max Re sigma(A - delta
 lambda BK)`` over ``sigma(L-hat)`` (reported as ``group_consensus_rate``).
 
+At scale.  The groups need only the ``N x N`` ``L_G`` (one complex Schur
+form, kept per network and reused for every delta of a sweep); whether the
+intra-cluster errors (9) decay (``group_consensus``) is decided on the dense
+route from sigma(L-hat) (computed once), on the sparse route (``method=
+"sparse"``, and ``"auto"`` above ``AUTO_DENSE_SIZE``) from the rightmost
+(discrete: largest) poles of the error system, by the Krylov iteration of
+:func:`gcons_control.protocol.modal.modal_stability` -- never from
+sigma(L-hat) in full.
+
 Tolerances (defaults; each a keyword; the rules are those of
 :mod:`gcons_control._core`)
 -------------------------------------------------------------------------
@@ -321,7 +330,7 @@ class AsymptoticPattern:
         ``x(0)``.  Sorted, ordered by first cluster.
     group_consensus : bool
         Every ``A - delta lambda BK``, ``lambda`` in ``sigma(L-hat)``, is
-        Hurwitz (Theorem 1's condition).  When False the groups describe
+        Hurwitz (Theorem 1's condition; Schur in discrete time).  When False the groups describe
         the motion on the (invariant) group-consensus manifold only.
     group_consensus_rate : float
         ``min -max Re sigma(A - delta lambda BK)`` over ``sigma(L-hat)``
