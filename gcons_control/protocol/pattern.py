@@ -209,6 +209,7 @@ class _QuotientModes:
             pos_label = np.zeros(0, dtype=np.intp)
         self._T, self._Z, self._pos_label = T, Z, pos_label
         self._cache = {}
+        self._vec = {}
 
     def assign(self, x):
         """The cluster whose centre is nearest ``x``."""
@@ -246,6 +247,37 @@ class _QuotientModes:
         if np.all(np.isin(np.conj(w[chosen]), w[chosen])):
             return P.real.copy()        # exact in exact arithmetic
         return P
+
+    def rows_differ(self, k, rows, row_tol):
+        """Whether rows ``rows`` of the projector onto cluster ``k`` differ
+        (more than one group under :func:`_equal_rows`).
+
+        For a simple eigenvalue ``P_k = v w^H / (w^H v)``, so rows i and j
+        differ by ``|v_i - v_j| ||w|| / |w^H v|`` and the largest of their
+        row norms is ``max |v_l| ||w|| / |w^H v|``: the rule reads on the right
+        eigenvector ``v`` alone, which one back substitution in the Schur
+        form gives (``O(N^2)``, no reordering, no Sylvester equation).
+        Multiple eigenvalue clusters use the projector itself."""
+        pos = np.flatnonzero(self._pos_label == k)
+        if pos.size != 1:
+            P = self.projector([k])
+            return len(_equal_rows(P[list(rows)], row_tol)) > 1
+        if k not in self._vec:
+            j = int(pos[0])
+            T = self._T
+            x = np.zeros(self.N, dtype=complex)
+            x[j] = 1.0
+            if j:
+                M = T[:j, :j] - T[j, j] * np.eye(j)
+                d = np.diag(M).copy()
+                tiny = np.finfo(float).eps * max(self.norm, np.finfo(float).tiny)
+                d[np.abs(d) < tiny] = tiny
+                M[np.diag_indices(j)] = d
+                x[:j] = sla.solve_triangular(M, -T[:j, j])
+            self._vec[k] = self._Z @ x
+        v = self._vec[k][list(rows)]
+        scale = float(np.max(np.abs(v)))
+        return len(_core.group_close(v[:, None], row_tol * scale, norm="2")) > 1
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
@@ -576,7 +608,7 @@ class _PatternEngine:
             found = None
             if len(g) > 1:
                 for k in decaying:
-                    if len(_equal_rows(qm.projector([k])[list(g)], self.row_tol)) > 1:
+                    if qm.rows_differ(k, g, self.row_tol):
                         found = k
                         break
             if found is None:   # a single cluster (rows of I always differ)
