@@ -2,7 +2,8 @@
 sparse (operator / quotient) route vs the dense sigma(L-hat) route (issue 11, items 2-3).
 
 Network: many small clusters (``random_equitable_network(N, 10)``: N clusters
-of 10 agents, a random quotient with 3 root clusters), harmonic oscillator agents, ``K`` from
+of 10 agents, a random quotient in which every cluster hears 4 clusters on average,
+3 root clusters), harmonic oscillator agents, ``K`` from
 ``consensus_gain``, ``delta = 2.5`` (and a 6-point delta grid for the sweep).
 
 * ``modal_stability(..., method="sparse")``: the rightmost poles of the
@@ -71,7 +72,7 @@ def main():
     A, B = OSC
     K = consensus_gain(A, B)[0]
     n_clusters = 100 if args.quick else 1000
-    net = random_equitable_network(n_clusters, 10, seed=1, n_roots=3)
+    net = random_equitable_network(n_clusters, 10, seed=1, n_roots=3, quotient_degree=4)
     L = net.n_agents
     dl = dict(dense_limit=net.nonrepresentatives.size + 1)
     rows, targets = [], []
@@ -145,7 +146,7 @@ def main():
 
     # 5. --full: 10^5 agents, sparse only
     if args.full:
-        big = random_equitable_network(10_000, 10, seed=1)
+        big = random_equitable_network(10_000, 10, seed=1, n_roots=3, quotient_degree=4)
         tb, mb = once(lambda: modal_stability(A, B, K, big, DELTA, method="sparse",
                                               progress=False))
         rows.append([f"modal_stability, L={big.n_agents}", "sparse (1 run)",

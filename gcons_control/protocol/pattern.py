@@ -258,10 +258,20 @@ class _QuotientModes:
         eigenvector ``v`` alone, which one back substitution in the Schur
         form gives (``O(N^2)``, no reordering, no Sylvester equation).
         Multiple eigenvalue clusters use the projector itself."""
-        pos = np.flatnonzero(self._pos_label == k)
-        if pos.size != 1:
+        v = self.vector(k)
+        if v is None:
             P = self.projector([k])
             return len(_equal_rows(P[list(rows)], row_tol)) > 1
+        v = v[list(rows)]
+        scale = float(np.max(np.abs(v)))
+        return len(_core.group_close(v[:, None], row_tol * scale, norm="2")) > 1
+
+    def vector(self, k):
+        """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
+        a multiple one), by back substitution in the Schur form."""
+        pos = np.flatnonzero(self._pos_label == k)
+        if pos.size != 1:
+            return None
         if k not in self._vec:
             j = int(pos[0])
             T = self._T
@@ -275,9 +285,7 @@ class _QuotientModes:
                 M[np.diag_indices(j)] = d
                 x[:j] = sla.solve_triangular(M, -T[:j, j])
             self._vec[k] = self._Z @ x
-        v = self._vec[k][list(rows)]
-        scale = float(np.max(np.abs(v)))
-        return len(_core.group_close(v[:, None], row_tol * scale, norm="2")) > 1
+        return self._vec[k]
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
@@ -588,6 +596,40 @@ class _PatternEngine:
         rh, ra = self._modes(ev, delta)
         return bool(np.all(rh)), float(np.max(ra))
 
+    def _merge_modes(self, groups, decaying):
+        """``{group index: the first mode of decaying whose projector rows
+        differ on the group}`` for the groups of several clusters.
+
+        All groups are scanned together mode by mode.  For a simple
+        eigenvalue the rows are read on its right eigenvector (see
+        :meth:`_QuotientModes.rows_differ`): a group whose entries all lie
+        within ``row_tol`` times their largest modulus of the first one is
+        one group under single linkage, which settles the common case
+        vectorized; the others are decided by the rule itself."""
+        qm = self.qm
+        todo = [gi for gi, g in enumerate(groups) if len(g) > 1]
+        found = {}
+        for k in decaying:
+            if not todo:
+                break
+            vec = qm.vector(k)
+            if vec is None:
+                cand = todo
+            else:
+                rows = np.concatenate([groups[gi] for gi in todo])
+                starts = np.cumsum([0] + [len(groups[gi]) for gi in todo])[:-1]
+                v = vec[rows]
+                first = np.repeat(v[starts], np.diff(np.r_[starts, rows.size]))
+                dist = np.maximum.reduceat(np.abs(v - first), starts)
+                scale = np.maximum.reduceat(np.abs(v), starts)
+                cand = [gi for gi, dd, sc in zip(todo, dist, scale)
+                        if dd > self.row_tol * sc]
+            hit = {gi for gi in cand if qm.rows_differ(k, groups[gi], self.row_tol)}
+            for gi in hit:
+                found[gi] = k
+            todo = [gi for gi in todo if gi not in hit]
+        return found
+
     def jordan(self, k):
         if k not in self._jordan:
             self._jordan[k] = self.qm.jordan_index(k)
@@ -603,22 +645,18 @@ class _PatternEngine:
         groups = _equal_rows(Pu, self.row_tol)
         # merge time scales: slowest distinguishing decaying mode per group
         decaying = sorted(np.flatnonzero(hur), key=lambda k: -absc[k])
+        found = self._merge_modes(groups, decaying)
         rates, lams, jidx = [], [], []
-        for g in groups:
-            found = None
-            if len(g) > 1:
-                for k in decaying:
-                    if qm.rows_differ(k, g, self.row_tol):
-                        found = k
-                        break
-            if found is None:   # a single cluster (rows of I always differ)
+        for gi in range(len(groups)):
+            k = found.get(gi)
+            if k is None:   # a single cluster (rows of I always differ)
                 rates.append(math.nan)
                 lams.append(complex("nan"))
                 jidx.append(0)
             else:
-                rates.append(_rate(absc[found], self.discrete, self.dt))
-                lams.append(complex(qm.centers[found]))
-                jidx.append(int(self.jordan(found)))
+                rates.append(_rate(absc[k], self.discrete, self.dt))
+                lams.append(complex(qm.centers[k]))
+                jidx.append(int(self.jordan(k)))
         gc, worst = self._group_consensus(delta)
         gc_rate = math.inf if worst is None else _rate(worst, self.discrete, self.dt)
         centers = qm.centers.copy()
