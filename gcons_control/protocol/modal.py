@@ -445,7 +445,7 @@ def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=N
             for j in range(j0, p):
                 w = Lh @ V[:, j]
                 for _ in range(2):          # classical Gram-Schmidt, twice
-                    c = V[:, :j + 1].conj().T @ w
+                    c = (w.conj() @ V[:, :j + 1]).conj()     # V^H w, no copy of V
                     w = w - V[:, :j + 1] @ c
                     H[:j + 1, j] += c
                 beta = np.linalg.norm(w)

@@ -209,7 +209,8 @@ class _QuotientModes:
             pos_label = np.zeros(0, dtype=np.intp)
         self._T, self._Z, self._pos_label = T, Z, pos_label
         self._cache = {}
-        self._vec = {}
+        self._proj = {}
+        self._Lq, self._V = Lq, None
 
     def assign(self, x):
         """The cluster whose centre is nearest ``x``."""
@@ -231,7 +232,16 @@ class _QuotientModes:
 
     def projector(self, sel):
         """Spectral projector onto the clusters ``sel`` (real when the
-        selection is closed under conjugation)."""
+        selection is closed under conjugation); kept per selection (a sweep
+        over delta meets few distinct persisting sets)."""
+        key = frozenset(int(k) for k in sel)
+        if key not in self._proj:
+            self._proj[key] = self._projector(key)
+            if isinstance(self._proj[key], np.ndarray):
+                self._proj[key].setflags(write=False)
+        return self._proj[key]
+
+    def _projector(self, sel):
         T, Z, k = self._reordered(sel)
         N = self.N
         if k == 0:
@@ -255,8 +265,8 @@ class _QuotientModes:
         For a simple eigenvalue ``P_k = v w^H / (w^H v)``, so rows i and j
         differ by ``|v_i - v_j| ||w|| / |w^H v|`` and the largest of their
         row norms is ``max |v_l| ||w|| / |w^H v|``: the rule reads on the right
-        eigenvector ``v`` alone, which one back substitution in the Schur
-        form gives (``O(N^2)``, no reordering, no Sylvester equation).
+        eigenvector ``v`` alone (:meth:`vector`; no reordering, no
+        Sylvester equation).
         Multiple eigenvalue clusters use the projector itself."""
         v = self.vector(k)
         if v is None:
@@ -268,24 +278,21 @@ class _QuotientModes:
 
     def vector(self, k):
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
-        a multiple one), by back substitution in the Schur form."""
+        a multiple one).  All of them come from one LAPACK eigen-
+        decomposition of ``L_G`` (computed on first use, kept), the column
+        of ``k`` being the one of its eigenvalue (one-to-one matching with
+        the clusters' eigenvalues)."""
         pos = np.flatnonzero(self._pos_label == k)
         if pos.size != 1:
             return None
-        if k not in self._vec:
-            j = int(pos[0])
-            T = self._T
-            x = np.zeros(self.N, dtype=complex)
-            x[j] = 1.0
-            if j:
-                M = T[:j, :j] - T[j, j] * np.eye(j)
-                d = np.diag(M).copy()
-                tiny = np.finfo(float).eps * max(self.norm, np.finfo(float).tiny)
-                d[np.abs(d) < tiny] = tiny
-                M[np.diag_indices(j)] = d
-                x[:j] = sla.solve_triangular(M, -T[:j, j])
-            self._vec[k] = self._Z @ x
-        return self._vec[k]
+        if self._V is None:
+            w2, V = np.linalg.eig(self._Lq)
+            r, c = linear_sum_assignment(np.abs(self._w[:, None] - w2[None, :]))
+            col = np.empty(w2.size, dtype=np.intp)
+            col[r] = c
+            self._V, self._col = V, col
+        idx = np.flatnonzero(self._eig_label == k)
+        return self._V[:, self._col[int(idx[0])]]
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
@@ -349,7 +356,7 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
     cluster_tol = check_tol(cluster_tol, "cluster_tol", None)
     qm = _QuotientModes(net, cluster_tol)
     sel = {qm.assign(complex(z)) for z in np.atleast_1d(eigenvalues)}
-    return qm.projector(sel)
+    return qm.projector(sel).copy()
 
 
 # ---------------------------------------------------------------------------
