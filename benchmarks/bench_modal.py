@@ -1,9 +1,9 @@
 """Design tools at scale: modal_stability, asymptotic_pattern and pattern_vs_coupling,
 sparse (operator / quotient) route vs the dense sigma(L-hat) route (issue 11, items 2-3).
 
-Network: many small clusters (``random_equitable_network(N, 10)``: N clusters
-of 10 agents, a random quotient in which every cluster hears 4 clusters on average,
-3 root clusters), harmonic oscillator agents, ``K`` from
+Network: many small clusters (``random_equitable_network(N, 10, n_roots=3,
+quotient_degree=4)``: N clusters of 10 agents, a random quotient in which
+every cluster hears 4 clusters on average, 3 root clusters), harmonic oscillator agents, ``K`` from
 ``consensus_gain``, ``delta = 2.5`` (and a 6-point delta grid for the sweep).
 
 * ``modal_stability(..., method="sparse")``: the rightmost poles of the
@@ -22,6 +22,11 @@ figures are medians of ``--repeat`` runs.  Sizes: ``--quick`` 1000 agents
 (accuracy only judged); default 10^4 agents (the issue's size: target 20x);
 ``--full`` adds ``modal_stability`` at 10^5 agents (sparse only; target
 under 60 s).
+
+Measured (default mode, 2 shared cores, load ~3): modal_stability 211 s
+dense vs 0.11 s sparse; asymptotic_pattern 213 s vs 6.2 s (34x);
+pattern_vs_coupling 178 s vs 6.0 s (30x); 10^5 agents modal_stability
+sparse 5.5 s.
 
 Usage: ``python benchmarks/bench_modal.py [--quick|--full]``.
 """
