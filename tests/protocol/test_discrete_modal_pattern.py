@@ -366,3 +366,28 @@ def test_sparse_laplacian_modes_without_cluster_spanning_trees():
                         progress=False)
     assert a.n_zero == 6
     assert a.abscissa == pytest.approx(rest.real.max(), abs=1e-8)
+
+
+def test_predicted_trajectory_discrete_matches_matrix_powers():
+    """predicted_trajectory(dt=h): (Pi (x) A^k) x(0), Pi the spectral
+    projector of L at 0 by brute force; and the closed loop M^k x(0)
+    approaches it at delta = 0.4587 (Schur at h = 0.1)."""
+    from gcons_control.protocol.simulation import predicted_trajectory
+
+    net = paper_network()
+    h = 0.1
+    sysd, Ad, Bd, Kd = sampled(h)
+    W, clusters = net_arrays(net)
+    L = ref_laplacian(W)
+    w, V = np.linalg.eig(L)
+    zero = np.argsort(abs(w))[:net.spanning_forest_size()]
+    Pi = (V[:, zero] @ np.linalg.inv(V)[zero]).real
+    x0 = np.random.default_rng(3).standard_normal(2 * L.shape[0])
+    steps = np.array([0, 1, 7, 500, 8000])
+    pred = predicted_trajectory(sysd, net, x0, steps * h)
+    for col, k in enumerate(steps):
+        ref = np.kron(Pi, np.linalg.matrix_power(Ad, int(k))) @ x0
+        np.testing.assert_allclose(pred.states[:, col], ref, atol=1e-9)
+    _, M = disagreement_matrix(W, clusters, Ad, Bd @ Kd, 0.4587)
+    xk = np.linalg.matrix_power(M, 8000) @ x0
+    assert np.linalg.norm(xk - pred.states[:, -1]) < 1e-6 * np.linalg.norm(xk)
