@@ -34,13 +34,21 @@ The sparse route (``method="sparse"``, and ``"auto"`` above the dense
 size) never forms L-hat densely: the modes that decide are the rightmost
 (continuous time; the largest in modulus in discrete time) eigenvalues of
 the operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of size
-``(L - N) x n`` (``T`` is the state matrix of (9)), computed by ARPACK with
-L-hat applied as a sparse matrix (or as sparse-plus-rank-``N``,
-``L~ - R Gamma``, when that fill-in is large), each eigenpair checked by
-its residual against ``ARPACK_RTOL`` times a bound of ``||T||``.  An
-eigenvector of ``T`` is ``v w^T`` with ``L-hat v = lambda v``: ``lambda``
-is recovered (Rayleigh quotient, residual-checked) and the decision taken
-on ``A - delta lambda BK`` by the same rule as on the dense route.  The
+``(L - N) x n`` (``T`` is the state matrix of (9)), with L-hat applied as a
+sparse matrix (or as sparse-plus-rank-``N``, ``L~ - R Gamma``, when that
+fill-in is large).  The Krylov space of ``T`` from ``v (x) w`` lies in
+``K_p(L-hat, v) (x) R^n``, on which ``T`` acts as ``I (x) A - delta H_p
+(x) BK`` (``H_p`` the Arnoldi matrix of L-hat): so the iteration
+(implicitly restarted Krylov-Schur, ARPACK's ``which="LR"`` / ``"LM"`` on
+``T``) runs on L-hat itself, restarting on the Ritz values ``theta`` whose
+mode ``A - delta theta BK`` has the rightmost (largest) poles.  Each kept
+eigenpair ``(theta, y)`` is checked by its residual, ``||L-hat y - theta
+y|| <= ARPACK_RTOL ||L-hat||`` (then ``y (x) w`` has residual at most
+``delta ||BK||`` times that on ``T``), and the decision is taken on ``A -
+delta theta BK`` by the same rule as on the dense route.  Krylov methods
+find exterior eigenvalues best; an interior critical eigenvalue is found
+too (tests), but convergence is slower there, and a failure is a
+``ConvergenceError``, never a silent answer.  The
 quotient modes come from the dense ``N x N`` sigma(L_G), its ``f_G`` zeros
 removed by count.
 
@@ -60,7 +68,7 @@ import scipy.sparse.linalg as spla
 from .. import _core
 from .._progress import check_progress
 from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
-from ..exceptions import ConvergenceError, ParameterError
+from ..exceptions import ConvergenceError
 from ._common import check_choice, fold_conjugates, json_complex, readonly
 from ..graph.spectral import (
     laplacian_eigenvalues,
@@ -73,8 +81,9 @@ __all__ = ["modal_stability", "ModalStability"]
 
 _MODES = ("reduced", "quotient", "laplacian")
 
-#: Eigenvalues per ARPACK run of ``method="sparse"`` (smallest real parts,
-#: and largest moduli), beyond the zero eigenvalues to skip.
+#: Modes kept by the sparse route of ``method="sparse"``: the eigenvalues of
+#: L-hat whose poles are the rightmost (discrete: largest) -- and, for
+#: ``modes="quotient"`` above the dense size, ARPACK's count per run.
 ARPACK_K = 6
 
 
@@ -114,7 +123,8 @@ class ModalStability:
     abscissa : float
         Largest abscissa (discrete: spectral radius) over the modes
         (``-inf``, discrete 0, when there are none).  On the sparse route
-        it is the abscissa of the rightmost pole found by ARPACK.
+        it is that of the rightmost (largest) pole found by the Krylov
+        iteration.
     n_zero : int
         Number of zero eigenvalues (Lemma 1: ``f - f_G``, ``f_G`` or ``f``):
         left out for ``"quotient"`` and ``"laplacian"`` (their mode is ``A``
@@ -122,7 +132,8 @@ class ModalStability:
     tol : float
         Hurwitz margin used.
     method : str
-        ``"dense"`` (every eigenvalue, LAPACK) or ``"sparse"`` (ARPACK).
+        ``"dense"`` (every eigenvalue, LAPACK) or ``"sparse"`` (iterative:
+        the modes of the rightmost, or largest, poles).
     complete : bool
         True when every eigenvalue was used, so the poles are the whole
         spectrum of the Kronecker matrix; False for ``method="sparse"``,
@@ -188,7 +199,7 @@ class ModalStability:
 
     def __str__(self):
         verdict = "stable" if self.is_stable else "NOT stable"
-        part = "" if self.complete else ", partial spectrum (ARPACK)"
+        part = "" if self.complete else ", partial spectrum: the deciding modes"
         what, rule = ("radius", "Schur") if self.discrete else ("abscissa", "Hurwitz")
         dom = f", discrete time dt={self.dt}" if self.discrete else ""
         head = (f"Modal stability of A - delta*lambda*BK over {self.modes} "
@@ -288,10 +299,10 @@ def _spectrum(net, which, nonzero, method, dense_limit):
 # the sparse route: rightmost (or largest) eigenvalues of the mode operator
 # ---------------------------------------------------------------------------
 
-#: ARPACK's own convergence tolerance (relative to each Ritz value) on the
-#: mode operator; every returned pair is then checked against
-#: ``_core.ARPACK_RTOL`` times a bound of the operator's norm.
-OPERATOR_ARPACK_TOL = 1e-9
+#: Convergence tolerance of the Krylov-Schur iteration (Ritz residuals
+#: relative to a bound of ``||L-hat||``); every returned pair is then
+#: checked against ``_core.ARPACK_RTOL`` times that bound.
+OPERATOR_ARPACK_TOL = 1e-11
 
 
 def _reduced_matrix(net):
@@ -315,74 +326,202 @@ def _reduced_matrix(net):
     return net.reduced_laplacian_operator(), norm
 
 
-def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True):
+def _mode_score(A, BK, delta, theta, discrete):
+    """``max Re`` (continuous) or ``max |.|`` (discrete) of the poles of
+    ``A - delta theta BK`` for each ``theta`` (complex)."""
+    theta = np.asarray(theta, dtype=complex)
+    ev = np.linalg.eigvals(A[None] - (delta * theta)[:, None, None] * BK[None])
+    return (np.abs(ev) if discrete else ev.real).max(axis=1), ev
+
+
+def _triangular_eigenvectors(S, idx):
+    """Unit eigenvectors of the upper triangular ``S`` for its diagonal
+    entries ``idx`` (back substitution; a repeated diagonal entry gets the
+    nearest nonsingular perturbation of the shifted block)."""
+    import scipy.linalg as sla
+
+    p = S.shape[0]
+    X = np.zeros((p, len(idx)), dtype=complex)
+    tiny = np.finfo(float).eps * max(np.abs(S).max(initial=0.0), np.finfo(float).tiny)
+    for c, j in enumerate(idx):
+        j = int(j)
+        x = np.zeros(p, dtype=complex)
+        x[j] = 1.0
+        if j:
+            T = S[:j, :j] - S[j, j] * np.eye(j)
+            d = np.diag(T).copy()
+            d[np.abs(d) < tiny] = tiny
+            T[np.diag_indices(j)] = d
+            x[:j] = sla.solve_triangular(T, -S[:j, j])
+        X[:, c] = x / np.linalg.norm(x)
+    return X
+
+
+def _cluster_means(S, kk, Q, beta, res_tol, theta):
+    """The kept Ritz values ``theta`` (the first ``kk`` of the Schur form
+    ``S``) replaced by the mean of their cluster of numerically equal Ritz
+    values (:func:`gcons_control._core.eigenvalue_groups`); only Ritz
+    values with residual ``<= res_tol`` take part."""
+    p = S.shape[0]
+    X = _triangular_eigenvectors(S, np.arange(p))
+    res = np.abs(beta * (Q[p - 1:p, :p] @ X)[0]) if beta else np.zeros(p)
+    ok = np.flatnonzero(res <= res_tol)
+    ok = np.union1d(ok, np.arange(kk))
+    diag = np.diag(S)[ok]
+    w, cond = _core.eigenvalue_condition(_sub(S, ok))
+    # eigenvalue_condition returns LAPACK's order: match it to diag(S)[ok]
+    from scipy.optimize import linear_sum_assignment
+
+    r, c = linear_sum_assignment(np.abs(diag[:, None] - w[None, :]))
+    label = np.empty(ok.size, dtype=np.intp)
+    groups = _core.eigenvalue_groups(w, cond, float(np.linalg.norm(S)))
+    glabel = np.empty(w.size, dtype=np.intp)
+    for g, members in enumerate(groups):
+        glabel[list(members)] = g
+    label[r] = glabel[c]
+    out = theta.copy()
+    for j in range(kk):
+        pos = int(np.flatnonzero(ok == j)[0])
+        members = np.flatnonzero(label == label[pos])
+        if members.size > 1:
+            out[j] = complex(diag[members].mean())
+    return out
+
+
+def _sub(S, idx):
+    """The Ritz values ``diag(S)[idx]`` as the diagonal of a triangular
+    matrix with the couplings of ``S`` among them (a principal submatrix of
+    a triangular matrix has exactly those eigenvalues)."""
+    return S[np.ix_(idx, idx)]
+
+
+def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=None):
     r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
     the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
     size ``(L - N) x n`` (``vec`` row-major: ``T = I (x) A - delta L-hat (x)
-    BK``, the state matrix of the error system (9)), by ARPACK
-    (``which="LR"`` / ``"LM"``), with L-hat applied sparse (never dense).
+    BK``, the state matrix of the error system (9)), with L-hat applied
+    sparse (never dense).
 
-    Every eigenvector ``X = v w^T`` of ``T`` is rank one with ``L-hat v =
-    lambda v`` and ``(A - delta lambda BK) w = mu w`` (Kronecker product of
-    eigenvectors); ``lambda`` is recovered as the Rayleigh quotient of the
-    dominant left singular vector of ``X`` and checked by its residual, so
-    the decision is taken on the mode matrix ``A - delta lambda BK`` itself
-    (:func:`gcons_control._core.stability_batch`).
+    The Krylov space of ``T`` from a start ``v (x) w`` lies in ``K_p(L-hat,
+    v) (x) R^n``, and on it ``T`` is ``I (x) A - delta H_p (x) BK`` with
+    ``H_p`` the Arnoldi matrix of L-hat: the Ritz values of ``T`` are the
+    poles of ``A - delta theta BK`` over the Ritz values ``theta`` of
+    L-hat.  So ``T`` is solved by a Krylov-Schur iteration on L-hat (size
+    ``L - N``, not ``(L - N) n``) whose restarts keep the ``ARPACK_K``
+    Ritz values ``theta`` with the rightmost (largest) poles -- ARPACK's
+    ``which="LR"`` (``"LM"``) on ``T`` with the Kronecker structure used.
+    Each kept eigenpair is checked by its residual: ``||L-hat y - theta
+    y|| <= ARPACK_RTOL ||L-hat||``, so ``(y (x) w, mu)`` has residual at
+    most ``delta ||BK|| ARPACK_RTOL ||L-hat||`` on ``T``.
 
-    Returns ``(lambdas, mus, lam_accuracy)``: the recovered eigenvalues of
-    L-hat (one per computed pair), the operator's eigenvalues and the
-    accuracy to which the ``lambdas`` are known (``ARPACK_RTOL ||L-hat||``).
+    The start is a fixed generic (seeded random) vector: its Krylov space
+    is the cyclic subspace of L-hat, which holds every distinct eigenvalue,
+    so an early breakdown (an invariant subspace) gives them all exactly.
+
+    Returns ``(lambdas, mus, lam_accuracy, vector)``: the eigenvalues of
+    L-hat of the kept modes, their critical poles, the accuracy
+    ``ARPACK_RTOL ||L-hat||`` and the critical Ritz vector.
     """
+    from scipy.linalg import lapack
+    import scipy.linalg as sla
+
     from .._progress import progress_bar
 
     Lh, normL = _reduced_matrix(net)
-    m, n = Lh.shape[0], A.shape[0]
-    size = m * n
-    At, BKt = np.ascontiguousarray(A.T), np.ascontiguousarray(BK.T)
-    norm_T = float(np.linalg.norm(A, 2)) + delta * normL * float(np.linalg.norm(BK, 2))
-    k = max(1, min(ARPACK_K + extra, size - 2))
-    ncv = min(size, max(2 * k + 1, 40))
-    which = "LM" if discrete else "LR"
-    with progress_bar(None, desc=f"ARPACK ({which}) on the {size} x {size} error "
-                                 "system", unit="matvec", enabled=progress) as bar:
-        def matvec(x):
+    m = Lh.shape[0]
+    k = max(1, min(ARPACK_K + extra, m - 2))
+    p = min(m, max(2 * k + 10, 30))
+    conv_tol = OPERATOR_ARPACK_TOL * max(normL, np.finfo(float).tiny)
+    V = np.zeros((m, p + 1), dtype=complex)
+    H = np.zeros((p + 1, p), dtype=complex)
+    if v0 is None:
+        v0 = np.random.default_rng(0).standard_normal(m)
+    V[:, 0] = v0 / np.linalg.norm(v0)
+    j0 = 0
+    maxit = max(300, 10 * m // p)
+    with progress_bar(None, desc=f"Krylov-Schur on the {m * A.shape[0]}-state error "
+                                 "system", unit="restart", enabled=progress) as bar:
+        for it in range(maxit):
+            for j in range(j0, p):
+                w = Lh @ V[:, j]
+                for _ in range(2):          # classical Gram-Schmidt, twice
+                    c = (w.conj() @ V[:, :j + 1]).conj()     # V^H w, no copy of V
+                    w = w - V[:, :j + 1] @ c
+                    H[:j + 1, j] += c
+                beta = np.linalg.norm(w)
+                H[j + 1, j] = beta
+                if beta <= conv_tol * 1e-3:     # invariant subspace: exact Ritz values
+                    p_eff = j + 1
+                    break
+                V[:, j + 1] = w / beta
+            else:
+                p_eff = p
+            S, Q = sla.schur(H[:p_eff, :p_eff], output="complex")
+            theta = np.diag(S)
+            score, _ = _mode_score(A, BK, delta, theta, discrete)
+            order = np.argsort(-score, kind="stable")
+            kk = min(k, p_eff)
+            # residuals of the k wanted Ritz pairs: |h_{p+1,p}| |last entry|
+            if p_eff == p:
+                Xs = _triangular_eigenvectors(S, order[:kk])
+                last = (Q[p_eff - 1:p_eff, :] @ Xs)[0]
+                done = bool(np.all(np.abs(H[p_eff, p_eff - 1] * last) <= conv_tol))
+            else:
+                done = True
             bar.update(1)
-            X = np.asarray(x).reshape(m, n)
-            return (X @ At - delta * ((Lh @ X) @ BKt)).ravel()
-
-        op = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
-        try:
-            mu, V = spla.eigs(op, k=k, which=which, ncv=ncv,
-                              tol=OPERATOR_ARPACK_TOL, maxiter=max(1000, 20 * size))
-        except spla.ArpackNoConvergence as exc:
+            # keep the wanted ones and a buffer (so that no wanted conjugate
+            # pair or near tie is cut at the boundary)
+            keep = min(p_eff - 1, kk + max(4, kk)) if not done else kk
+            select = np.zeros(p_eff, dtype=np.int32)
+            select[order[:keep]] = 1
+            if 0 < keep < p_eff:
+                S, Q, _, mm, _, _, info = lapack.ztrsen(select, S, Q, job="N")
+                if info != 0:       # pragma: no cover - LAPACK failure
+                    raise ConvergenceError(f"ztrsen failed (info={info})")
+            if done:
+                break
+            b = H[p_eff, p_eff - 1] * Q[p_eff - 1, :keep]
+            kk = keep
+            # Krylov-Schur restart: keep the k wanted Schur vectors
+            Vk = V[:, :p] @ Q[:, :kk]
+            vnext = V[:, p].copy()
+            V[:] = 0
+            H[:] = 0
+            V[:, :kk] = Vk
+            V[:, kk] = vnext
+            H[:kk, :kk] = S[:kk, :kk]
+            H[kk, :kk] = b
+            j0 = kk
+        else:
             raise ConvergenceError(
-                f"ARPACK (scipy.sparse.linalg.eigs, which={which!r}, k={k}) did "
-                f"not converge on the {size} x {size} mode operator I (x) A - "
-                f"delta L-hat (x) BK ({exc}); retry with method='dense' if it "
-                "fits") from None
-    # residual of each pair, relative to the operator's norm
-    res = np.linalg.norm(op.matmat(V) - V * mu[None, :], axis=0) / np.linalg.norm(V, axis=0)
-    bad = res > _core.ARPACK_RTOL * max(norm_T, np.finfo(float).tiny)
-    if np.any(bad):
+                f"the Krylov-Schur iteration on L-hat ({m} x {m}) for the "
+                f"{'largest' if discrete else 'rightmost'} poles of the error system "
+                f"did not converge in {maxit} restarts; retry with method='dense' if "
+                "it fits")
+    # eigenpairs of the kept block, each checked by its true residual
+    Sk = S[:kk, :kk]
+    theta = np.diag(Sk).copy()
+    X = _triangular_eigenvectors(Sk, np.arange(kk))
+    Y = V[:, :p_eff] @ (Q[:, :kk] @ X)
+    Y /= np.linalg.norm(Y, axis=0)
+    res = np.linalg.norm(Lh @ Y - Y * theta[None, :], axis=0)
+    if np.any(res > _core.ARPACK_RTOL * normL):
         raise ConvergenceError(
-            f"ARPACK eigenpair residual {res.max():.3g} exceeds ARPACK_RTOL * "
-            f"||T|| = {_core.ARPACK_RTOL * norm_T:.3g} on the mode operator; "
-            "retry with method='dense' if it fits")
-    acc = _core.ARPACK_RTOL * normL
-    lams = np.empty(mu.size, dtype=complex)
-    for j in range(mu.size):
-        X = V[:, j].reshape(m, n)
-        U, s, _ = np.linalg.svd(X, full_matrices=False)
-        u = U[:, 0]
-        Lu = Lh @ u
-        lam = complex(np.vdot(u, Lu))
-        if np.linalg.norm(Lu - lam * u) > acc * 10:
-            raise ConvergenceError(
-                f"the eigenvector of the operator eigenvalue {mu[j]:.6g} is not a "
-                "single mode of L-hat (two eigenvalues of L-hat give the same "
-                "pole); retry with method='dense' if it fits")
-        lams[j] = lam
-    return lams, mu, acc
+            f"eigenpair residual {res.max():.3g} of L-hat exceeds ARPACK_RTOL * "
+            f"||L-hat|| = {_core.ARPACK_RTOL * normL:.3g}; retry with method='dense' "
+            "if it fits")
+    # a defective eigenvalue of L-hat (a k x k Jordan block) appears as a
+    # tight cluster of k Ritz values, each only ~eps^(1/k) accurate; their
+    # mean is accurate.  Clusters by the one rule of _core.eigenvalue_groups
+    # (relative to the Ritz values' condition), among the Ritz values that
+    # pass the residual check.
+    theta = _cluster_means(S[:p_eff, :p_eff], kk, Q, H[p_eff, p_eff - 1] if p_eff == p
+                           else 0.0, _core.ARPACK_RTOL * normL, theta)
+    score, ev = _mode_score(A, BK, delta, theta, discrete)
+    key = np.abs(ev) if discrete else ev.real
+    mus = ev[np.arange(theta.size), key.argmax(axis=1)]
+    start = Y[:, int(np.argmax(score))]
+    return theta, mus, _core.ARPACK_RTOL * normL, start
 
 
 def _fold_recovered(lams, acc):
@@ -419,15 +558,11 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
         ev, complete = _spectrum(net, modes, modes != "reduced", method, dense_limit)
         return ev, n_zero, "dense" if complete else "sparse", complete
     z = zero_eigenvalue_count(net, which="reduced", method="combinatorial")
-    extra = 0 if modes == "reduced" else z * A.shape[0]
-    if extra > 4 * ARPACK_K:
-        raise ParameterError(
-            f"modes='laplacian' with method='sparse' on a network whose L-hat has "
-            f"{z} zero eigenvalues (not group consensusable, f - f_G = {z}) is not "
-            "supported: their modes (copies of A) hide the others; use "
-            "modes='reduced', or method='dense' if it fits")
-    lams, _, acc = _operator_modes(A, BK, net, delta, discrete=discrete, extra=extra,
-                                   progress=progress)
+    # the Krylov space of L-hat holds one Jordan chain per distinct eigenvalue,
+    # so the f - f_G zeros take a few Ritz values, whatever their number
+    extra = 0 if (modes == "reduced" or not z) else 2
+    lams, _, acc, _ = _operator_modes(A, BK, net, delta, discrete=discrete,
+                                      extra=extra, progress=progress)
     ev = _fold_recovered(lams, acc)
     if z:     # the zeros of L-hat are known exactly (Lemma 2): mode A itself
         ev = ev[np.abs(ev) > acc]
@@ -503,8 +638,8 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
         ``"dense"``: every eigenvalue by LAPACK (``DenseTooLargeError``
         above ``dense_limit``).  ``"sparse"``: the intra-cluster modes from
         the rightmost (discrete: largest-modulus) eigenvalues of the mode
-        operator ``X -> X A^T - delta L-hat X (BK)^T`` by ARPACK (module
-        docstring): the modes that decide the verdict and the abscissa, not
+        operator ``X -> X A^T - delta L-hat X (BK)^T`` by an implicitly
+        restarted Krylov method on L-hat (module docstring): the modes that decide the verdict and the abscissa, not
         the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
         the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
         to ``gcons_control._core.AUTO_DENSE_SIZE = 1500`` eigenvalues,

@@ -56,6 +56,20 @@ c)`` are those of ``(W, delta)``.  Merging two genuinely distinct close
 eigenvalues would be harmless for the row test (rows of ``P_1 + P_2``
 coincide iff rows of both do).
 
+Discrete time (``dt`` a period ``h`` or True).  The quotient system is
+``x-bar(k+1) = (I_N (x) A - delta L_G (x) BK) x-bar(k)`` and its ``k``-th
+power splits over the spectral projectors of ``L_G`` exactly as the
+exponential does above, the ``lambda`` term being ``(P_lambda (x) I) (I (x)
+(A - delta lambda BK) - delta N_lambda (x) BK)^k``, Schur iff ``A - delta
+lambda BK`` is.  The proof carries over with "a sequence ``sum p_j(k)
+mu_j^k`` with ``|mu_j| >= 1`` tends to 0 only if it vanishes" in place of
+the exponential polynomial: clusters i and j merge iff rows i and j of
+``P_u`` coincide, ``P_u`` now the projector onto the eigenvalues with ``A -
+delta lambda BK`` not Schur.  ``lambda = 0`` (mode ``A``, not Schur) always
+persists, and when only it persists the final states are Theorem 3's
+``(Pi (x) A^k) x(0)``.  Group consensus needs ``A - delta lambda BK`` Schur
+for every ``lambda`` in sigma(L-hat).  Rates are ``-ln(radius) / h``.
+
 Time scale of a merge: for a group with several clusters, the rate is
 ``min -max Re sigma(A - delta lambda BK)`` over the Hurwitz ``lambda`` whose
 projector rows differ between the group's clusters: on the manifold their
@@ -64,6 +78,15 @@ eigenvalue, reported; the Jordan structure of ``A - delta lambda BK`` can add
 polynomial factors too).  Off the manifold the intra-cluster errors (9) add
 terms decaying at the group-consensus rate ``min -max Re sigma(A - delta
 lambda BK)`` over ``sigma(L-hat)`` (reported as ``group_consensus_rate``).
+
+At scale.  The groups need only the ``N x N`` ``L_G`` (one complex Schur
+form, kept per network and reused for every delta of a sweep); whether the
+intra-cluster errors (9) decay (``group_consensus``) is decided on the dense
+route from sigma(L-hat) (computed once), on the sparse route (``method=
+"sparse"``, and ``"auto"`` above ``AUTO_DENSE_SIZE``) from the rightmost
+(discrete: largest) poles of the error system, by the Krylov iteration of
+:func:`gcons_control.protocol.modal.modal_stability` -- never from
+sigma(L-hat) in full.
 
 Tolerances (defaults; each a keyword; the rules are those of
 :mod:`gcons_control._core`)
@@ -102,7 +125,7 @@ from .._progress import check_progress, progress_bar
 from .._validation import (check_agent, check_delta, check_network, check_system, check_tol,
                            is_discrete, warn_if_stable)
 from ..exceptions import ParameterError, ParameterTypeError
-from ..graph.spectral import zero_eigenvalue_count
+from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
 from .modal import _fold_recovered, _operator_modes
 from ._common import (
     fmt_complex as _fmt_complex,
@@ -186,6 +209,8 @@ class _QuotientModes:
             pos_label = np.zeros(0, dtype=np.intp)
         self._T, self._Z, self._pos_label = T, Z, pos_label
         self._cache = {}
+        self._proj = {}
+        self._Lq, self._V = Lq, None
 
     def assign(self, x):
         """The cluster whose centre is nearest ``x``."""
@@ -207,7 +232,16 @@ class _QuotientModes:
 
     def projector(self, sel):
         """Spectral projector onto the clusters ``sel`` (real when the
-        selection is closed under conjugation)."""
+        selection is closed under conjugation); kept per selection (a sweep
+        over delta meets few distinct persisting sets)."""
+        key = frozenset(int(k) for k in sel)
+        if key not in self._proj:
+            self._proj[key] = self._projector(key)
+            if isinstance(self._proj[key], np.ndarray):
+                self._proj[key].setflags(write=False)
+        return self._proj[key]
+
+    def _projector(self, sel):
         T, Z, k = self._reordered(sel)
         N = self.N
         if k == 0:
@@ -223,6 +257,42 @@ class _QuotientModes:
         if np.all(np.isin(np.conj(w[chosen]), w[chosen])):
             return P.real.copy()        # exact in exact arithmetic
         return P
+
+    def rows_differ(self, k, rows, row_tol):
+        """Whether rows ``rows`` of the projector onto cluster ``k`` differ
+        (more than one group under :func:`_equal_rows`).
+
+        For a simple eigenvalue ``P_k = v w^H / (w^H v)``, so rows i and j
+        differ by ``|v_i - v_j| ||w|| / |w^H v|`` and the largest of their
+        row norms is ``max |v_l| ||w|| / |w^H v|``: the rule reads on the right
+        eigenvector ``v`` alone (:meth:`vector`; no reordering, no
+        Sylvester equation).
+        Multiple eigenvalue clusters use the projector itself."""
+        v = self.vector(k)
+        if v is None:
+            P = self.projector([k])
+            return len(_equal_rows(P[list(rows)], row_tol)) > 1
+        v = v[list(rows)]
+        scale = float(np.max(np.abs(v)))
+        return len(_core.group_close(v[:, None], row_tol * scale, norm="2")) > 1
+
+    def vector(self, k):
+        """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
+        a multiple one).  All of them come from one LAPACK eigen-
+        decomposition of ``L_G`` (computed on first use, kept), the column
+        of ``k`` being the one of its eigenvalue (one-to-one matching with
+        the clusters' eigenvalues)."""
+        pos = np.flatnonzero(self._pos_label == k)
+        if pos.size != 1:
+            return None
+        if self._V is None:
+            w2, V = np.linalg.eig(self._Lq)
+            r, c = linear_sum_assignment(np.abs(self._w[:, None] - w2[None, :]))
+            col = np.empty(w2.size, dtype=np.intp)
+            col[r] = c
+            self._V, self._col = V, col
+        idx = np.flatnonzero(self._eig_label == k)
+        return self._V[:, self._col[int(idx[0])]]
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
@@ -286,7 +356,7 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
     cluster_tol = check_tol(cluster_tol, "cluster_tol", None)
     qm = _QuotientModes(net, cluster_tol)
     sel = {qm.assign(complex(z)) for z in np.atleast_1d(eigenvalues)}
-    return qm.projector(sel)
+    return qm.projector(sel).copy()
 
 
 # ---------------------------------------------------------------------------
@@ -307,7 +377,7 @@ class AsymptoticPattern:
         ``x(0)``.  Sorted, ordered by first cluster.
     group_consensus : bool
         Every ``A - delta lambda BK``, ``lambda`` in ``sigma(L-hat)``, is
-        Hurwitz (Theorem 1's condition).  When False the groups describe
+        Hurwitz (Theorem 1's condition; Schur in discrete time).  When False the groups describe
         the motion on the (invariant) group-consensus manifold only.
     group_consensus_rate : float
         ``min -max Re sigma(A - delta lambda BK)`` over ``sigma(L-hat)``
@@ -497,10 +567,9 @@ class _PatternEngine:
         m = net.nonrepresentatives.size
         self.route = _core.dense_route(method, m, dense_limit=dense_limit)
         if self.route == "dense":
-            self.red_modes = _memo.get(
-                net, "reduced_modes",
-                lambda: fold_conjugates(spectrum_with_condition(
-                    net, "reduced", dense_limit=dense_limit)[0])[1])   # zeros exact, kept
+            # every eigenvalue (no eigenvectors needed), zeros exact and kept
+            self.red_modes = fold_conjugates(
+                reduced_eigenvalues(net, dense_limit=dense_limit))[1]
             self.red_zero = 0
         else:
             self.red_modes = None
@@ -524,13 +593,49 @@ class _PatternEngine:
                 return True, None
             rh, ra = self._modes(self.red_modes, delta)
             return bool(np.all(rh)), float(np.max(ra))
-        lams, _, acc = _operator_modes(self.A, self.BK, self.net, delta,
-                                       discrete=self.discrete, progress=False)
+        # a fresh generic start each delta (an eigenvector of L-hat from the
+        # previous delta would span an invariant subspace and hide the rest)
+        lams, _, acc, _ = _operator_modes(self.A, self.BK, self.net, delta,
+                                          discrete=self.discrete, progress=False)
         ev = _fold_recovered(lams, acc)
         if self.red_zero:
             ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
         rh, ra = self._modes(ev, delta)
         return bool(np.all(rh)), float(np.max(ra))
+
+    def _merge_modes(self, groups, decaying):
+        """``{group index: the first mode of decaying whose projector rows
+        differ on the group}`` for the groups of several clusters.
+
+        All groups are scanned together mode by mode.  For a simple
+        eigenvalue the rows are read on its right eigenvector (see
+        :meth:`_QuotientModes.rows_differ`): a group whose entries all lie
+        within ``row_tol`` times their largest modulus of the first one is
+        one group under single linkage, which settles the common case
+        vectorized; the others are decided by the rule itself."""
+        qm = self.qm
+        todo = [gi for gi, g in enumerate(groups) if len(g) > 1]
+        found = {}
+        for k in decaying:
+            if not todo:
+                break
+            vec = qm.vector(k)
+            if vec is None:
+                cand = todo
+            else:
+                rows = np.concatenate([groups[gi] for gi in todo])
+                starts = np.cumsum([0] + [len(groups[gi]) for gi in todo])[:-1]
+                v = vec[rows]
+                first = np.repeat(v[starts], np.diff(np.r_[starts, rows.size]))
+                dist = np.maximum.reduceat(np.abs(v - first), starts)
+                scale = np.maximum.reduceat(np.abs(v), starts)
+                cand = [gi for gi, dd, sc in zip(todo, dist, scale)
+                        if dd > self.row_tol * sc]
+            hit = {gi for gi in cand if qm.rows_differ(k, groups[gi], self.row_tol)}
+            for gi in hit:
+                found[gi] = k
+            todo = [gi for gi in todo if gi not in hit]
+        return found
 
     def jordan(self, k):
         if k not in self._jordan:
@@ -547,22 +652,18 @@ class _PatternEngine:
         groups = _equal_rows(Pu, self.row_tol)
         # merge time scales: slowest distinguishing decaying mode per group
         decaying = sorted(np.flatnonzero(hur), key=lambda k: -absc[k])
+        found = self._merge_modes(groups, decaying)
         rates, lams, jidx = [], [], []
-        for g in groups:
-            found = None
-            if len(g) > 1:
-                for k in decaying:
-                    if len(_equal_rows(qm.projector([k])[list(g)], self.row_tol)) > 1:
-                        found = k
-                        break
-            if found is None:   # a single cluster (rows of I always differ)
+        for gi in range(len(groups)):
+            k = found.get(gi)
+            if k is None:   # a single cluster (rows of I always differ)
                 rates.append(math.nan)
                 lams.append(complex("nan"))
                 jidx.append(0)
             else:
-                rates.append(_rate(absc[found], self.discrete, self.dt))
-                lams.append(complex(qm.centers[found]))
-                jidx.append(int(self.jordan(found)))
+                rates.append(_rate(absc[k], self.discrete, self.dt))
+                lams.append(complex(qm.centers[k]))
+                jidx.append(int(self.jordan(k)))
         gc, worst = self._group_consensus(delta)
         gc_rate = math.inf if worst is None else _rate(worst, self.discrete, self.dt)
         centers = qm.centers.copy()
@@ -609,6 +710,23 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
         docstring.  The zero eigenvalues of ``L_G`` are known by count
         (Lemma 1), so the groups of ``(c W, delta / c)`` are those of
         ``(W, delta)``.
+    dt : None, 0, True or float, optional
+        Time domain, python-control's meaning (0 continuous; ``True`` or a
+        period ``h > 0`` discrete: Schur in place of Hurwitz, see the
+        module docstring).  Default: the agent's ``dt`` when ``A`` is a
+        python-control ``StateSpace`` (then ``B`` is None), else 0.
+    method : {"auto", "dense", "sparse"}, optional
+        How the intra-cluster modes (``group_consensus``) are decided:
+        ``"dense"`` from sigma(L-hat) in full (computed once per network
+        and kept), ``"sparse"`` from the rightmost (discrete: largest)
+        poles of the error system by ARPACK, as
+        :func:`gcons_control.protocol.modal.modal_stability`, without
+        forming L-hat densely; ``"auto"`` dense up to
+        ``gcons_control._core.AUTO_DENSE_SIZE`` non-representative agents.
+        The groups never need sigma(L-hat): they come from the ``N x N``
+        ``L_G`` alone.
+    dense_limit : int, optional
+        The dense-size guard (``L_G`` and, on the dense route, L-hat).
 
     Returns
     -------
@@ -768,7 +886,10 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     r"""The asymptotic pattern (:func:`asymptotic_pattern`) over a delta grid.
 
     The eigenvalue clusters and spectral projectors of ``L_G`` do not depend
-    on ``delta`` and are computed once.
+    on ``delta``: one Schur form of ``L_G`` serves every delta (and is kept
+    per network for later calls).  On the dense route sigma(L-hat) is
+    computed once too; on the sparse route each delta costs one ARPACK run
+    on the error system's operator.
 
     Parameters
     ----------
@@ -776,8 +897,11 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
         As in :func:`asymptotic_pattern`.
     deltas : array_like of float
         Nonempty 1-D coupling strengths, each finite and > 0.
-    tol, cluster_tol, row_tol : float, optional
+    tol, cluster_tol, row_tol, dt, method, dense_limit : optional
         As in :func:`asymptotic_pattern`.
+    progress : bool, optional
+        Progress bar over the deltas (default True, shown after a few
+        seconds); False for none.
 
     Returns
     -------
