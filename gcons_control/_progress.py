@@ -27,7 +27,7 @@ def check_progress(progress):
     return bool(progress)
 
 
-class _NoBar:
+class NoBar:
     """The bar when progress is off (or tqdm is missing)."""
 
     n = 0
@@ -62,7 +62,7 @@ def progress_bar(total=None, *, desc, unit="it", enabled=True):
     enabled : bool
         False: no output at all.
     """
-    bar = _NoBar()
+    bar = NoBar()
     if check_progress(enabled):
         try:
             from tqdm.auto import tqdm

@@ -96,6 +96,33 @@ def test_every_public_name_resolves_and_comes_from_its_layer():
                                          "exceptions", "io"}, (name, mod)
 
 
+def _private(name):
+    return name.startswith("_") and not name.startswith("__")
+
+
+@pytest.mark.parametrize("path", sorted(PKG.rglob("*.py")), ids=lambda p: str(p.relative_to(PKG)))
+def test_no_module_reaches_into_another_modules_private_names(path):
+    """Private *modules* (``_core``, ``_validation``, ``_progress``, a
+    layer's ``_common``) are the shared helpers and may be imported; a
+    private *name* of another module may not (``from .modal import _x``,
+    ``spectral._x``), nor another object's private state (``net._W``)."""
+    tree = ast.parse(path.read_text())
+    bad = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            bad += [f"from {'.' * node.level}{mod} import {a.name}" for a in node.names
+                    if _private(a.name) and not (node.level and not mod)]
+            # "from .. import _core" imports a private module: allowed
+            bad = [b for b in bad if not any(b.endswith(f"import {m}") for m in
+                                             ("_core", "_validation", "_progress", "_common",
+                                              "_integrators", "_invariant", "_msolve"))]
+        elif isinstance(node, ast.Attribute) and _private(node.attr) \
+                and isinstance(node.value, ast.Name) and node.value.id not in ("self", "cls"):
+            bad.append(f"line {node.lineno}: {node.value.id}.{node.attr}")
+    assert not bad, bad
+
+
 def test_unknown_attribute_raises_attribute_error():
     with pytest.raises(AttributeError, match="nope"):
         gc.nope

@@ -386,9 +386,9 @@ def krylov_run(op, X0, t, out, rtol, m, stats, forcing=None, bar=None):
 
 
 def _progress_none():
-    from .._progress import _NoBar
+    from .._progress import NoBar
 
-    return _NoBar()
+    return NoBar()
 
 
 def _expm_points(op, v, t, j, e, chunk, traceA, stats):

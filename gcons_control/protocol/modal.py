@@ -395,7 +395,7 @@ def _sub(S, idx):
     return S[np.ix_(idx, idx)]
 
 
-def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=None):
+def operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=None):
     r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
     the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
     size ``(L - N) x n`` (``vec`` row-major: ``T = I (x) A - delta L-hat (x)
@@ -524,7 +524,7 @@ def _operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=N
     return theta, mus, _core.ARPACK_RTOL * normL, start
 
 
-def _fold_recovered(lams, acc):
+def fold_recovered(lams, acc):
     """Distinct recovered eigenvalues of L-hat, one per conjugate pair
     (``Im >= 0``; real when ``|Im| <= acc``), as a complex array with
     conjugates restored so that :func:`fold_conjugates` pairs them."""
@@ -547,7 +547,7 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
 
     Dense route: every eigenvalue (zeros exact, by their Lemma-1 count).
     Sparse route for ``"reduced"`` and ``"laplacian"``: the intra-cluster
-    modes are those of the operator of :func:`_operator_modes` (its
+    modes are those of the operator of :func:`operator_modes` (its
     rightmost, or in discrete time largest, eigenvalues: the ones that
     decide), the quotient modes of ``"laplacian"`` come from the dense
     ``N x N`` sigma(L_G) with its ``f_G`` zeros removed by count.
@@ -561,9 +561,9 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
     # the Krylov space of L-hat holds one Jordan chain per distinct eigenvalue,
     # so the f - f_G zeros take a few Ritz values, whatever their number
     extra = 0 if (modes == "reduced" or not z) else 2
-    lams, _, acc, _ = _operator_modes(A, BK, net, delta, discrete=discrete,
+    lams, _, acc, _ = operator_modes(A, BK, net, delta, discrete=discrete,
                                       extra=extra, progress=progress)
-    ev = _fold_recovered(lams, acc)
+    ev = fold_recovered(lams, acc)
     if z:     # the zeros of L-hat are known exactly (Lemma 2): mode A itself
         ev = ev[np.abs(ev) > acc]
         if modes == "reduced":

@@ -126,7 +126,7 @@ from .._validation import (check_agent, check_delta, check_network, check_system
                            is_discrete, warn_if_stable)
 from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
-from .modal import _fold_recovered, _operator_modes
+from .modal import fold_recovered, operator_modes
 from ._common import (
     fmt_complex as _fmt_complex,
     json_complex as _json_complex,
@@ -595,9 +595,9 @@ class _PatternEngine:
             return bool(np.all(rh)), float(np.max(ra))
         # a fresh generic start each delta (an eigenvector of L-hat from the
         # previous delta would span an invariant subspace and hide the rest)
-        lams, _, acc, _ = _operator_modes(self.A, self.BK, self.net, delta,
+        lams, _, acc, _ = operator_modes(self.A, self.BK, self.net, delta,
                                           discrete=self.discrete, progress=False)
-        ev = _fold_recovered(lams, acc)
+        ev = fold_recovered(lams, acc)
         if self.red_zero:
             ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
         rh, ra = self._modes(ev, delta)
