@@ -217,8 +217,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     if spectral_quantities is None:
         spectral_quantities = net.n_agents <= AUTO_DENSE_SIZE
     reasons = []
-    cname = [_plain(c) for c in net.cluster_names]
-    nname = [_plain(v) for v in net.nodes]
+    cname = _plain_names(net.cluster_names)
 
     def clusters_named(ids):
         return [cname[i] for i in ids]
@@ -242,7 +241,9 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
                 "like networkx's convention (M[k, l] for the edge k -> l); this package "
                 "reads adjacency[l, k] as the edge k -> l")
         if suggest_refinement:
-            suggested = [[nname[v] for v in c] for c in coarsest_equitable_refinement(net)]
+            nodes = net.nodes
+            suggested = [[_plain(nodes[v]) for v in c]
+                         for c in coarsest_equitable_refinement(net)]
             reasons.append(
                 f"the coarsest equitable refinement of the clustering has "
                 f"{len(suggested)} clusters: {suggested[:10]}"
@@ -306,6 +307,13 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reaches=reach, reaches_without_single_root=[p for p, _ in no_root],
         final_state_groups=groups, min_re_reduced=mre, lambda_underline=lam,
         group_bound=gb, pattern_bound=pb, spectral_method=method, reasons=reasons)
+
+
+def _plain_names(names):
+    """:func:`_plain` of every name (one pass when they are all ints)."""
+    if all(type(x) is int for x in names):
+        return list(names)
+    return [_plain(x) for x in names]
 
 
 def _plain(x):
