@@ -365,6 +365,22 @@ def _delta_scale(A, BK, lam):
     return (a if a > 0 else 1.0) / g
 
 
+def _real_candidates(M0, M1, imag_tol, dmin, dmax):
+    """Real finite generalized eigenvalues ``d`` of the pencil ``(M0, M1)``
+    (QZ, homogeneous, so an infinite one is dropped, not divided by zero)
+    with ``|Im d| <= imag_tol |d|``, within ``[dmin, dmax]``, sorted."""
+    with np.errstate(all="ignore"):
+        ab = sla.eig(M0, M1, right=False, homogeneous_eigvals=True)
+        alpha, beta = ab[0], ab[1]
+        ok = beta != 0
+        d = np.full(alpha.shape, np.nan, dtype=complex)
+        d[ok] = alpha[ok] / beta[ok]
+    d = d[np.isfinite(d)]
+    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
+            & (d.real <= dmax))
+    return np.sort(d[keep].real)
+
+
 def _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax):
     """Real positive finite generalized eigenvalues of (P0, -P1)."""
     n = A.shape[0]
@@ -374,16 +390,7 @@ def _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax):
         P1 = -lam.real * (np.kron(BK, I) + np.kron(I, BK))
     else:
         P1 = -(lam * np.kron(BK, I) + np.conj(lam) * np.kron(I, BK))
-    with np.errstate(all="ignore"):
-        ab = sla.eig(P0, -P1, right=False, homogeneous_eigvals=True)
-        alpha, beta = ab[0], ab[1]
-        ok = beta != 0
-        d = np.full(alpha.shape, np.nan, dtype=complex)
-        d[ok] = alpha[ok] / beta[ok]
-    d = d[np.isfinite(d)]
-    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
-            & (d.real <= dmax))
-    return np.sort(d[keep].real)
+    return _real_candidates(P0, -P1, imag_tol, dmin, dmax)
 
 
 def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
@@ -414,16 +421,7 @@ def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
     Z = np.zeros((N, N), dtype=C1.dtype)
     Lp = np.block([[Z, I.astype(C1.dtype)], [C0.astype(C1.dtype), C1]])
     Rp = np.block([[I.astype(C1.dtype), Z], [Z, -C2]])
-    with np.errstate(all="ignore"):
-        ab = sla.eig(Lp, Rp, right=False, homogeneous_eigvals=True)
-        alpha, beta = ab[0], ab[1]
-        ok = beta != 0
-        d = np.full(alpha.shape, np.nan, dtype=complex)
-        d[ok] = alpha[ok] / beta[ok]
-    d = d[np.isfinite(d)]
-    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
-            & (d.real <= dmax))
-    return np.sort(d[keep].real)
+    return _real_candidates(Lp, Rp, imag_tol, dmin, dmax)
 
 
 def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):

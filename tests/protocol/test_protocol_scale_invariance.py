@@ -223,6 +223,14 @@ def _endpoints(s):
     return [e for iv in s.intervals for e in iv]
 
 
+def assert_endpoints_scaled(s, s2, c):
+    """The endpoints of ``s2`` are those of ``s`` divided by ``c``."""
+    e, e2 = _endpoints(s), _endpoints(s2)
+    assert len(e) == len(e2), (s, s2)
+    for x, y in zip(e, e2):
+        assert (x == y == 0) or (x == y == np.inf) or abs(y * c / x - 1) <= 1e-6, (x, y)
+
+
 @settings(max_examples=250, **SETTINGS)
 @given(instances())
 def test_admissible_sets_scale_by_one_over_c(case):
@@ -237,10 +245,7 @@ def test_admissible_sets_scale_by_one_over_c(case):
         res2 = gc.admissible_coupling(A, B, K, net2)
     c = case["c"]
     for s, s2 in ((res.group, res2.group), (res.pattern, res2.pattern)):
-        e, e2 = _endpoints(s.set), _endpoints(s2.set)
-        assert len(e) == len(e2), (s.set, s2.set)
-        for x, y in zip(e, e2):
-            assert (x == y == 0) or (x == y == np.inf) or abs(y * c / x - 1) <= 1e-6, (x, y)
+        assert_endpoints_scaled(s.set, s2.set, c)
         assert (s.paper_bound == s2.paper_bound == 0) or \
             abs(s2.paper_bound * c / s.paper_bound - 1) <= 1e-7
         # membership of the delta of the instance matches modal_stability
@@ -298,7 +303,4 @@ def test_discrete_admissible_sets_scale_by_one_over_c(case):
         res2 = gc.admissible_coupling(Ad, Bd, Kd, net2, dt=h, progress=False)
     c = case["c"]
     for s, s2 in ((res.group, res2.group), (res.pattern, res2.pattern)):
-        e, e2 = _endpoints(s.set), _endpoints(s2.set)
-        assert len(e) == len(e2), (s.set, s2.set)
-        for x, y in zip(e, e2):
-            assert (x == y == 0) or (x == y == np.inf) or abs(y * c / x - 1) <= 1e-6, (x, y)
+        assert_endpoints_scaled(s.set, s2.set, c)
