@@ -270,8 +270,9 @@ def _spectrum(net, which):
 
 
 def _eigenvalues(net, which, nonzero, dense_limit, what):
-    check_block_size(strong_component_blocks(net, which), what, "min_re_reduced_eigenvalue(net, method='sparse') "
-                                      "or lambda_underline(net, method='sparse')", dense_limit)
+    check_block_size(strong_component_blocks(net, which), what,
+                     "min_re_reduced_eigenvalue(net, method='sparse') "
+                     "or lambda_underline(net, method='sparse')", dense_limit)
     ev, zero = _spectrum(net, which)
     return ev[~zero] if nonzero else ev.copy()
 
@@ -305,6 +306,17 @@ _EIG_DOC = """All eigenvalues of {matrix}, sorted by real part, then imaginary p
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
     >>> {example}
+
+    See Also
+    --------
+    laplacian_eigenvalues, quotient_eigenvalues, reduced_eigenvalues,
+    zero_eigenvalue_count, min_re_reduced_eigenvalue, lambda_underline
+
+    References
+    ----------
+    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+    Nonnegative Directed Graphs", Lemmas 1 and 2 (sigma(L) = sigma(L_G) U
+    sigma(L-hat)).
     """
 
 
@@ -394,6 +406,10 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     >>> zero_eigenvalue_count(net, method="algebraic")
     2
 
+    See Also
+    --------
+    gcons_control.ClusteredNetwork.spanning_forest_size, laplacian_eigenvalues
+
     References
     ----------
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
@@ -410,7 +426,7 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
         return exact
     zero_tol = check_tol(zero_tol, "zero_tol", ZERO_RTOL)
     check_block_size(b, f"zero_eigenvalue_count(which={which!r}, method='algebraic')",
-           "method='combinatorial'", None)
+                     "method='combinatorial'", None)
     ev, owner, norms = _dense_eigenvalues(b)
     count = algebraic_zero_count(ev, norms[owner], zero_tol)
     if count != exact:
@@ -535,8 +551,8 @@ def _check_method(method):
 
 def _guard_dense(net, which, method, dense_limit, what):
     if method == "dense":
-        check_block_size(strong_component_blocks(net, which), f"{what}(method='dense')", "method='sparse'",
-               dense_limit)
+        check_block_size(strong_component_blocks(net, which), f"{what}(method='dense')",
+                         "method='sparse'", dense_limit)
 
 
 def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=True):
@@ -591,6 +607,11 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     >>> float(v), 1 / (2 * v)
     (2.0, 0.25)
 
+    See Also
+    --------
+    lambda_underline, reduced_eigenvalues,
+    gcons_control.protocol.design.coupling_bounds
+
     References
     ----------
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
@@ -644,6 +665,11 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     >>> v = lambda_underline(ClusteredNetwork(W, [[0, 1], [2, 3]]))
     >>> float(v), v.source, 1 / (2 * v)
     (0.5, 'quotient', 1.0)
+
+    See Also
+    --------
+    min_re_reduced_eigenvalue, quotient_eigenvalues,
+    gcons_control.protocol.design.coupling_bounds
 
     References
     ----------

@@ -929,6 +929,16 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     [3, 3, 3, 3, 3, 3, 3, 3, 3]
     >>> sw.group_consensus.tolist()[:3]
     [True, True, True]
+
+    See Also
+    --------
+    asymptotic_pattern, gcons_control.protocol.admissible.admissible_coupling,
+    gcons_control.plotting.plot_pattern_vs_coupling
+
+    References
+    ----------
+    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+    Nonnegative Directed Graphs", Theorem 3 and eq. (23).
     """
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
