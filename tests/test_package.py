@@ -183,3 +183,26 @@ def test_bad_arguments_raise_the_packages_own_errors(case):
     with pytest.raises(gc.GconsError) as info:
         _bad_calls()[case]()
     assert isinstance(info.value, (ValueError, TypeError))
+
+
+def _public_functions():
+    import gcons_control.plotting as gp
+    seen = {}
+    for mod in (gc, gp):
+        for name in mod.__all__:
+            obj = getattr(mod, name)
+            if callable(obj) and not isinstance(obj, type) and hasattr(obj, "__code__"):
+                seen[name] = obj
+    return sorted(seen.items())
+
+
+@pytest.mark.parametrize("name,fn", _public_functions(), ids=lambda x: x if isinstance(x, str) else "")
+def test_public_functions_have_numpydoc_sections(name, fn):
+    """Issue 12: a full numpydoc docstring on every public function."""
+    import inspect
+    doc = inspect.getdoc(fn) or ""
+    need = ["Returns", "Examples", "See Also"]
+    if inspect.signature(fn).parameters:
+        need.append("Parameters")
+    missing = [s for s in need if f"{s}\n{'-' * len(s)}" not in doc]
+    assert not missing, f"{name}: no {missing} section"
