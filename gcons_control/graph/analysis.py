@@ -219,8 +219,12 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     reasons = []
     cname = _plain_names(net.cluster_names)
 
-    def clusters_named(ids):
-        return [cname[i] for i in ids]
+    if cname == list(range(len(cname))):     # named by their indices: no lookup
+        def clusters_named(ids):
+            return list(ids)
+    else:
+        def clusters_named(ids):
+            return [cname[i] for i in ids]
 
     equitable = net.is_equitable()
     violations, suggested = [], None
