@@ -9,7 +9,7 @@ every cluster hears 4 clusters on average, 3 root clusters), harmonic oscillator
 * ``modal_stability(..., method="sparse")``: the rightmost poles of the
   error system ``I (x) A - delta L-hat (x) BK`` (Krylov-Schur on L-hat,
   L-hat applied sparse) vs ``method="dense"`` (every eigenvalue of the
-  dense L-hat).  Same verdict, abscissa within ``1e-9 (1 + |abscissa|)``.
+  dense L-hat).  Same verdict, abscissa within ``1e-9 |abscissa|``.
 * ``asymptotic_pattern`` and ``pattern_vs_coupling`` with ``method="sparse"``
   (groups from the N x N ``L_G`` only, group consensus from the sparse
   modal test) vs ``method="dense"``.  Same groups and verdicts.
@@ -20,7 +20,7 @@ Every dense figure is measured on its own fresh copy of the network (no
 cache shared between the routes), once (it is the slow side); the sparse
 figures are medians of ``--repeat`` runs.  Sizes: ``--quick`` 1000 agents
 (accuracy only judged); default 10^4 agents (the issue's size: target 20x);
-``--full`` adds ``modal_stability`` at 10^5 agents (sparse only; target
+The default and ``--full`` modes add ``modal_stability`` at 10^5 agents (sparse only; target
 under 60 s).
 
 Measured (default mode, 2 shared cores, load ~3): modal_stability 211 s
@@ -97,8 +97,8 @@ def main():
               f"{td / ts:.0f}x faster", f"diff {diff:.1e}"]]
     targets += [(f"modal_stability: same verdict, L={L}",
                  ms_s.is_stable == ms_d.is_stable, str(ms_s.is_stable)),
-                (f"modal_stability: abscissa diff <= 1e-9 (1 + abs(abscissa)), L={L}",
-                 diff <= 1e-9 * (1 + abs(ms_d.abscissa)), f"{diff:.1e}"),
+                (f"modal_stability: abscissa diff <= 1e-9 abs(abscissa), L={L}",
+                 diff <= 1e-9 * abs(ms_d.abscissa), f"{diff:.1e}"),
                 (f"modal_stability sparse >= 20x faster than dense, L={L}",
                  td >= 20 * ts, f"{td / ts:.0f}x", "speed")]
 
@@ -149,8 +149,8 @@ def main():
                 ("discrete: spectral radius rel diff <= 1e-9", worst <= 1e-9,
                  f"{worst:.1e}")]
 
-    # 5. --full: 10^5 agents, sparse only
-    if args.full:
+    # 5. 10^5 agents, sparse only (not in --quick)
+    if not args.quick:
         big = random_equitable_network(10_000, 10, seed=1, n_roots=3, quotient_degree=4)
         tb, mb = once(lambda: modal_stability(A, B, K, big, DELTA, method="sparse",
                                               progress=False))
