@@ -270,7 +270,7 @@ def test_block_lower_bounds_hold(seed):
     # every eigenvalue of every L-hat block has Re >= the quotient bound g_T
     W, lab = random_equitable_network(10, 6, seed=seed, return_arrays=True)
     net = ClusteredNetwork(W, lab)
-    b = spectral._blocks(net, "reduced")
+    b = spectral.strong_component_blocks(net, "reduced")
     q = topology.quotient_condensation(net)
     g = _invariant.quotient_lower_bounds(net, q.labels, q.n_components)
     ev, owner, _ = spectral._dense_eigenvalues(b)
