@@ -25,7 +25,7 @@ from ..exceptions import (
     NotEquitableError,
     ParameterTypeError,
 )
-from .equitable import coarsest_equitable_refinement
+from .equitable import TRANSPOSE_HINT, coarsest_equitable_refinement
 from .network import ClusteredNetwork
 
 __all__ = ["GroupConsensusReport", "analyze"]
@@ -240,10 +240,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
             f"{violations[:10]}: nodes of cluster i receive unequal in-weights from "
             "cluster j, so the group consensus manifold is not invariant")
         if transposed:
-            reasons.append(
-                "the transpose of the adjacency matrix satisfies Assumption 1: it looks "
-                "like networkx's convention (M[k, l] for the edge k -> l); this package "
-                "reads adjacency[l, k] as the edge k -> l")
+            reasons.append(TRANSPOSE_HINT)
         if suggest_refinement:
             nodes = net.nodes
             suggested = [[_plain(nodes[v]) for v in c]

@@ -147,9 +147,18 @@ def _violations(net, M=None):
 def _transpose_is_equitable(net):
     """Whether the clustering would satisfy Assumption 1 for ``W^T`` (the
     matrix read with networkx's convention, ``M[k, l]`` the edge k -> l)."""
-    M = sp.csr_array(sp.csr_array(net.csr.adjacency.T) @ net.csr.indicator)
-    M.sum_duplicates()
+    M = cluster_in_weights(sp.csr_array(net.csr.adjacency.T), net.labels, net.n_clusters,
+                           net.csr.indicator)
     return _violations(net, M)[0].size == 0
+
+
+#: What :func:`check_equitable` (and ``analyze``) say when the transpose of
+#: the adjacency matrix satisfies Assumption 1.
+TRANSPOSE_HINT = (
+    "the transpose of the adjacency matrix satisfies Assumption 1: it looks like "
+    "networkx's convention (nx.to_numpy_array puts the edge k -> l at M[k, l]); this "
+    "package reads adjacency[l, k] as the edge k -> l, so pass the transpose (or build "
+    "the network with ClusteredNetwork.from_networkx)")
 
 
 def is_equitable(net):
@@ -244,11 +253,7 @@ def check_equitable(net):
     if gi.size > _MAX_MESSAGE_PAIRS:
         lines.append(f"  ... and {gi.size - _MAX_MESSAGE_PAIRS} more pair(s) (see the "
                      f"exception's .violations)")
-    hint = ("\nthe transpose of the adjacency matrix satisfies Assumption 1: it looks "
-            "like networkx's convention (nx.to_numpy_array puts the edge k -> l at "
-            "M[k, l]); this package reads adjacency[l, k] as the edge k -> l, so pass "
-            "the transpose (or build the network with ClusteredNetwork.from_networkx)"
-            if _transpose_is_equitable(net) else "")
+    hint = "\n" + TRANSPOSE_HINT if _transpose_is_equitable(net) else ""
     raise NotEquitableError(
         f"Assumption 1 fails for {gi.size} pair(s) of clusters (i, j) (the in-weights "
         f"of the nodes of C_i from C_j spread by more than eep_tol={tol:.3g} times "
