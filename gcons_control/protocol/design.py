@@ -198,7 +198,7 @@ def _check_weight(M, size, name, weight_tol):
 def _verify_solution(A, B, Q, R, P, K, discrete=False):
     """P symmetric positive definite, small relative residual, A - BK stable
     (Hurwitz, or Schur in discrete time)."""
-    eq = "the discrete Riccati equation" if discrete else "the Riccati equation (16)"
+    eq = _riccati_name(discrete)
     why = None
     if not np.all(np.isfinite(P)):
         why = "P is not finite"
@@ -356,6 +356,17 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     True
     """
     A, B, dt = check_agent(A, B, dt)
+    K, P, _, _ = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
+    return K, P
+
+
+def _riccati_name(discrete):
+    return "the discrete Riccati equation" if discrete else "the Riccati equation (16)"
+
+
+def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
+    """The body of :func:`consensus_gain` on checked ``A``, ``B``, ``dt``:
+    ``(K, P, Q, R)`` with the checked weights (default identities)."""
     discrete = is_discrete(dt)
     n, m = B.shape
     pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
@@ -363,7 +374,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     Q = np.eye(n) if Q is None else _check_weight(Q, n, "Q", weight_tol)
     R = np.eye(m) if R is None else _check_weight(R, m, "R", weight_tol)
     bad = _uncontrollable_unstable_modes(A, B, pbh_tol, discrete)
-    eq = "the discrete Riccati equation" if discrete else "the Riccati equation (16)"
+    eq = _riccati_name(discrete)
     if bad:
         modes = ", ".join(f"{z:.6g}" for z in bad)
         where = "on or outside the unit circle" if discrete \
@@ -372,7 +383,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
             f"(A, B) is not stabilizable: the eigenvalue(s) {modes} of A "
             f"{where} fail the PBH rank test rank [A - lambda I, B] = n, so "
             f"{eq} has no stabilizing solution")
-    warn_if_stable(A, dt)
+    warn_if_stable(A, dt, stacklevel=4)
     try:
         if discrete:
             P, _, _ = control.dare(A, B, Q, R)
@@ -388,7 +399,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     else:
         K = np.linalg.solve(R, B.T @ P)
     _verify_solution(A, B, Q, R, P, K, discrete)
-    return K, P
+    return K, P, Q, R
 
 
 # ---------------------------------------------------------------------------
@@ -627,15 +638,13 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     """
     check_network(net)
     check_choice(method, "method", ("auto", "dense", "sparse"))
-    discrete = False
     if A is not None:
         A, B, dt = check_agent(A, B, dt)
-        discrete = is_discrete(dt)
     else:
         dt = check_dt(dt)
-        discrete = is_discrete(dt)
-        if discrete:
-            raise ParameterError(
+    discrete = is_discrete(dt)
+    if discrete and A is None:
+        raise ParameterError(
                 "coupling_bounds with a discrete dt needs the agent model A, B (or "
                 "a discrete control.StateSpace as A): the discrete bound depends on "
                 "the Riccati solution")
@@ -644,17 +653,12 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
             "method='sparse' is not available in discrete time: the discrete bound "
             "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
     if discrete:
-        K, P = consensus_gain(A, B, Q, R, dt=dt, pbh_tol=pbh_tol,
-                              weight_tol=weight_tol)
+        K, P, Qm, Rm = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
     group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit)
     extra = {}
     if discrete:
-        n, m = B.shape
-        wt = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
-        Qm = np.eye(n) if Q is None else _check_weight(Q, n, "Q", wt)
-        Rm = np.eye(m) if R is None else _check_weight(R, m, "R", wt)
         radius = _disc_radius(A, B, Qm, Rm, P)
         lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)
         lam_quo = quotient_eigenvalues(net, nonzero=True, dense_limit=dense_limit)
