@@ -48,9 +48,12 @@ y|| <= ARPACK_RTOL ||L-hat||`` (then ``y (x) w`` has residual at most
 delta theta BK`` by the same rule as on the dense route.  Krylov methods
 find exterior eigenvalues best; an interior critical eigenvalue is found
 too (tests), but convergence is slower there, and a failure is a
-``ConvergenceError``, never a silent answer.  The
-quotient modes come from the dense ``N x N`` sigma(L_G), its ``f_G`` zeros
-removed by count.
+``ConvergenceError``, never a silent answer.  The iteration starts in
+the range of L-hat, so its ``f - f_G`` zero eigenvalues (Lemma 1) never
+enter it.  The quotient modes come from the dense ``N x N`` sigma(L_G), its
+``f_G`` zeros removed by count; above the dense size from ARPACK on L_G
+with those zeros first moved out of its way by Brauer's deflation of each
+source component of the quotient graph.
 
 References
 ----------
@@ -70,6 +73,7 @@ from .._progress import check_progress
 from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
 from ..exceptions import ConvergenceError
 from ._common import check_choice, fold_conjugates, json_complex, readonly
+from ..graph import topology
 from ..graph.spectral import (
     laplacian_eigenvalues,
     quotient_eigenvalues,
@@ -266,33 +270,58 @@ def _spectrum(net, which, nonzero, method, dense_limit):
     """``(eigenvalues, complete)`` of L-hat, L_G or L.
 
     Dense (every eigenvalue, zeros exact by count) on the dense route;
-    otherwise ARPACK's 'SR' and 'LM' runs, a partial spectrum.  With
-    ``nonzero`` the zero eigenvalues (their number from Lemma 1) are
-    removed by count from the 'SR' run, the values nearest 0 -- ARPACK
-    returns a multiple eigenvalue at most as often as its Krylov space
-    resolves it, so this is as partial as the spectrum.  Values of the two
-    runs within ARPACK's accepted residual (``ARPACK_RTOL`` times a bound
-    of ``||M||``) of each other are one.
+    otherwise (only ``which="quotient"``, ``nonzero=True`` takes it) the
+    partial nonzero spectrum of L_G by :func:`_quotient_arpack`.
     """
     size = _SIZE[which](net)
     if _core.dense_route(method, size, dense_limit=dense_limit) == "dense":
         return _DENSE[which](net, nonzero=nonzero, dense_limit=dense_limit), True
-    if which == "reduced":
-        op = net.reduced_laplacian_operator()
-        lap = sp.csr_array(net.laplacian)
-        # rows of L-hat are differences of rows of L: ||L-hat||_inf <= 2 ||L||_inf
-        norm = 2.0 * float(abs(lap).sum(axis=1).max()) if lap.nnz else 0.0
-    else:
-        op = sp.csr_array(net.laplacian if which == "laplacian" else net.quotient_laplacian)
-        norm = float(abs(op).sum(axis=0).max()) if op.nnz else 0.0
-    n_zero = zero_eigenvalue_count(net, which=which, method="combinatorial") if nonzero else 0
-    sr = _arpack(op, size, ARPACK_K + n_zero, "SR")
-    if n_zero:
-        sr = sr[_core.deflate_zeros(sr, min(n_zero, sr.size))[1]]
-    lam = np.concatenate([sr, _arpack(op, size, ARPACK_K, "LM")])
-    groups = _core.group_close(lam, _core.ARPACK_RTOL * norm)
-    return np.array([lam[g[0]] for g in groups], dtype=complex), False
+    return _quotient_arpack(net), False
 
+
+def _source_shift(net, c):
+    """``c E``: Brauer's deflation of every source component of the quotient.
+
+    A source component ``S`` of the quotient graph receives no edge from
+    outside, so its rows of L_G are zero outside its columns: L_G is block
+    triangular with ``L_G[S, S]`` a diagonal block, whose one zero
+    eigenvalue (Lemma 1) has the right eigenvector ``1_S``.  Adding ``c 1_S
+    e_r^T`` (``r`` the first cluster of ``S``) keeps that block form and
+    moves this zero to ``c e_r^T 1_S = c`` (Brauer), every other eigenvalue
+    unchanged: ``L_G + c E`` has the nonzero spectrum of L_G and ``f_G``
+    copies of ``c``.
+    """
+    q = topology.quotient_condensation(net)
+    rows = np.flatnonzero(q.is_source[q.labels])
+    first = np.full(q.n_components, -1, dtype=np.intp)
+    first[q.labels[rows[::-1]]] = rows[::-1]
+    N = net.n_clusters
+    return sp.csr_array((np.full(rows.size, float(c)), (rows, first[q.labels[rows]])),
+                        shape=(N, N))
+
+
+def _quotient_arpack(net):
+    """Nonzero eigenvalues of L_G by ARPACK's 'SR' and 'LM' runs (partial).
+
+    The ``f_G`` zeros (Lemma 1) are moved out of the way before ARPACK
+    runs, so nothing is removed from its output: 'SR' runs on ``L_G + c E``
+    (:func:`_source_shift`, ``c = 2 ||L_G||_1``, right of every eigenvalue),
+    'LM' on L_G itself (the zeros are its smallest in modulus), each asking
+    for at most the ``N - f_G`` nonzero eigenvalues.  Values of the two
+    runs within ARPACK's accepted residual (``ARPACK_RTOL ||L_G||_1``) of
+    each other are one.
+    """
+    size = net.n_clusters
+    Lq = sp.csr_array(net.quotient_laplacian)
+    norm = float(abs(Lq).sum(axis=0).max()) if Lq.nnz else 0.0   # >= |lambda|
+    k = min(ARPACK_K, size - zero_eigenvalue_count(net, which="quotient",
+                                                   method="combinatorial"))
+    if k <= 0:
+        return np.zeros(0, dtype=complex)
+    sr = _arpack(sp.csr_array(Lq + _source_shift(net, 2.0 * norm)), size, k, "SR")
+    lam = np.concatenate([sr, _arpack(Lq, size, k, "LM")])
+    groups = _core.group_close(lam, _core.ARPACK_RTOL * norm)
+    return np.array([lam[g[0]] for g in groups], dtype=complex)
 
 
 # ---------------------------------------------------------------------------
@@ -395,7 +424,7 @@ def _sub(S, idx):
     return S[np.ix_(idx, idx)]
 
 
-def operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=None):
+def operator_modes(A, BK, net, delta, *, discrete, progress=True, v0=None):
     r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
     the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
     size ``(L - N) x n`` (``vec`` row-major: ``T = I (x) A - delta L-hat (x)
@@ -414,9 +443,16 @@ def operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=No
     y|| <= ARPACK_RTOL ||L-hat||``, so ``(y (x) w, mu)`` has residual at
     most ``delta ||BK|| ARPACK_RTOL ||L-hat||`` on ``T``.
 
-    The start is a fixed generic (seeded random) vector: its Krylov space
-    is the cyclic subspace of L-hat, which holds every distinct eigenvalue,
-    so an early breakdown (an invariant subspace) gives them all exactly.
+    The start is ``L-hat g`` for a fixed generic (seeded random) ``g``: it
+    lies in the range of L-hat, which is the invariant complement of the
+    null space (0 is a semisimple eigenvalue of L-hat, as of L: the
+    minimal polynomial of L-hat divides that of L, Lemma 2), so the Krylov
+    space is the cyclic subspace of L-hat there.  It holds every distinct
+    nonzero eigenvalue and none of the ``f - f_G`` zeros (Lemma 1), which
+    therefore never take a Ritz value and are never removed from the
+    output; an early breakdown (an invariant subspace) gives the nonzero
+    eigenvalues exactly.  When L-hat is zero there is no nonzero
+    eigenvalue and the result is empty.
 
     Returns ``(lambdas, mus, lam_accuracy, vector)``: the eigenvalues of
     L-hat of the kept modes, their critical poles, the accuracy
@@ -429,13 +465,16 @@ def operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=No
 
     Lh, normL = _reduced_matrix(net)
     m = Lh.shape[0]
-    k = max(1, min(ARPACK_K + extra, m - 2))
+    if v0 is None:
+        v0 = Lh @ np.random.default_rng(0).standard_normal(m)
+    if not np.any(v0):
+        empty = np.zeros(0, dtype=complex)
+        return empty, empty, _core.ARPACK_RTOL * normL, np.zeros(m, dtype=complex)
+    k = max(1, min(ARPACK_K, m - 2))
     p = min(m, max(2 * k + 10, 30))
     conv_tol = OPERATOR_ARPACK_TOL * max(normL, np.finfo(float).tiny)
     V = np.zeros((m, p + 1), dtype=complex)
     H = np.zeros((p + 1, p), dtype=complex)
-    if v0 is None:
-        v0 = np.random.default_rng(0).standard_normal(m)
     V[:, 0] = v0 / np.linalg.norm(v0)
     j0 = 0
     maxit = max(300, 10 * m // p)
@@ -549,25 +588,22 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
     Sparse route for ``"reduced"`` and ``"laplacian"``: the intra-cluster
     modes are those of the operator of :func:`operator_modes` (its
     rightmost, or in discrete time largest, eigenvalues: the ones that
-    decide), the quotient modes of ``"laplacian"`` come from the dense
-    ``N x N`` sigma(L_G) with its ``f_G`` zeros removed by count.
+    decide), the quotient modes of ``"laplacian"`` from sigma(L_G)
+    without its ``f_G`` zeros (:func:`_spectrum`).
     """
     n_zero = zero_eigenvalue_count(net, which=modes, method="combinatorial")
     route = _core.dense_route(method, _SIZE[modes](net), dense_limit=dense_limit)
     if route == "dense" or modes == "quotient":
         ev, complete = _spectrum(net, modes, modes != "reduced", method, dense_limit)
         return ev, n_zero, "dense" if complete else "sparse", complete
-    z = zero_eigenvalue_count(net, which="reduced", method="combinatorial")
-    # the Krylov space of L-hat holds one Jordan chain per distinct eigenvalue,
-    # so the f - f_G zeros take a few Ritz values, whatever their number
-    extra = 0 if (modes == "reduced" or not z) else 2
+    # the Krylov iteration runs in the range of L-hat: no zero eigenvalue
+    # among its output, whose f - f_G zeros (Lemma 1) are known by count
     lams, _, acc, _ = operator_modes(A, BK, net, delta, discrete=discrete,
-                                      extra=extra, progress=progress)
+                                      progress=progress)
     ev = fold_recovered(lams, acc)
-    if z:     # the zeros of L-hat are known exactly (Lemma 2): mode A itself
-        ev = ev[np.abs(ev) > acc]
-        if modes == "reduced":
-            ev = np.r_[np.zeros(1, complex), ev]
+    if modes == "reduced" and zero_eigenvalue_count(net, which="reduced",
+                                                    method="combinatorial"):
+        ev = np.r_[np.zeros(1, complex), ev]      # their mode is A itself
     if modes == "laplacian":
         evq, _ = _spectrum(net, "quotient", True, "auto", dense_limit)
         ev = np.r_[evq, ev]
