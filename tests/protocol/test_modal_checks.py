@@ -117,6 +117,31 @@ def test_quotient_arpack_several_roots_no_zero_mode(seed):
     assert ms.abscissa == pytest.approx(_mode_abscissa(nonzero, delta), rel=1e-8)
 
 
+def test_quotient_arpack_small_quotient_every_nonzero_eigenvalue():
+    # N = 9 clusters, three root components (a slow 3-cycle of clusters and
+    # two single clusters): ARPACK's Krylov space is the whole space, so on
+    # L_G itself it would return the three zeros; every nonzero eigenvalue
+    # is asked for, the cycle's among the smallest
+    Q = np.zeros((9, 9))
+    Q[0, 2] = Q[1, 0] = Q[2, 1] = 0.05
+    Q[5, 0], Q[5, 3], Q[6, 4], Q[6, 5] = 1.0, 0.5, 2.0, 0.7
+    Q[7, 6], Q[8, 7], Q[8, 3] = 1.3, 0.45, 0.9
+    net = random_equitable_network(None, 2, quotient=Q, seed=0)
+    _, LG, _ = _matrices(net)
+    lg = np.linalg.eigvals(LG)
+    lg = lg[np.argsort(np.abs(lg))][3:]
+    assert np.abs(lg).min() > 1e-2
+    expected = np.sort_complex(lg[lg.imag >= 0])        # one per conjugate pair
+    delta = 1.0
+    ms = modal_stability(AU, BU, KU, net, delta, modes="quotient", method="sparse",
+                         progress=False)
+    assert ms.method == "sparse" and ms.n_zero == 3
+    got = np.sort_complex(ms.eigenvalues)
+    assert got.size == expected.size
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+    assert ms.abscissa == pytest.approx(_mode_abscissa(lg, delta), rel=1e-8)
+
+
 def test_quotient_arpack_only_zeros():
     # every eigenvalue of L_G is zero (no inter-cluster edge): no mode at all
     W = np.zeros((20, 20))
@@ -200,3 +225,16 @@ def test_final_eigenpair_residual_check_fires(monkeypatch):
     monkeypatch.setattr(modal, "OPERATOR_ARPACK_TOL", 1e-1)
     with pytest.raises(ConvergenceError, match="eigenpair residual"):
         modal_stability(AU, BU, KU, net, 0.3, method="sparse", progress=False)
+
+
+def test_arpack_no_convergence_is_a_convergence_error(monkeypatch):
+    import scipy.sparse.linalg as spla
+
+    def fails(*args, **kwargs):
+        raise spla.ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((0, 0)))
+
+    net = random_equitable_network(30, 2, seed=1)
+    monkeypatch.setattr(modal.spla, "eigs", fails)
+    with pytest.raises(ConvergenceError, match="ARPACK"):
+        modal_stability(AU, BU, KU, net, 0.2, modes="quotient", method="sparse",
+                        progress=False)
