@@ -445,14 +445,17 @@ def operator_modes(A, BK, net, delta, *, discrete, progress=True, v0=None):
 
     The start is ``L-hat g`` for a fixed generic (seeded random) ``g``: it
     lies in the range of L-hat, which is the invariant complement of the
-    null space (0 is a semisimple eigenvalue of L-hat, as of L: the
-    minimal polynomial of L-hat divides that of L, Lemma 2), so the Krylov
-    space is the cyclic subspace of L-hat there.  It holds every distinct
+    null space (0 is a semisimple eigenvalue of L -- its ``f`` zeros have
+    ``f`` independent right null vectors, one per source component -- and
+    so of L-hat, whose minimal polynomial divides that of L by the block
+    triangular form of Lemma 2), so the Krylov space is the cyclic
+    subspace of L-hat there.  It holds every distinct
     nonzero eigenvalue and none of the ``f - f_G`` zeros (Lemma 1), which
     therefore never take a Ritz value and are never removed from the
     output; an early breakdown (an invariant subspace) gives the nonzero
     eigenvalues exactly.  When L-hat is zero there is no nonzero
-    eigenvalue and the result is empty.
+    eigenvalue and the result is empty.  A start ``v0`` given by the
+    caller should lie in that range too.
 
     Returns ``(lambdas, mus, lam_accuracy, vector)``: the eigenvalues of
     L-hat of the kept modes, their critical poles, the accuracy
