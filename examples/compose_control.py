@@ -68,7 +68,7 @@ def main(out_dir="figures"):
     net = gc.paper_network()
     A, B = gc.harmonic_oscillator()
     n, L = A.shape[0], net.n_agents
-    K, _ = gc.consensus_gain(A, B)
+    K, _, _ = gc.consensus_gain(A, B)
     delta = 2.5
     x0 = gc.random_initial_state(net, n, seed=0).ravel()
     T = np.linspace(0, 60, 1201)
@@ -171,7 +171,7 @@ def main(out_dir="figures"):
     # 7. sampled agents: control.c2d, the discrete Riccati gain, dt carried along
     h = 0.1
     agent_d = ct.c2d(ct.ss(A, B, np.eye(n), 0), h)
-    Kd, _ = gc.consensus_gain(agent_d)           # control.dare: (R + B'PB)^-1 B'PA
+    Kd, _, _ = gc.consensus_gain(agent_d)           # control.dare: (R + B'PB)^-1 B'PA
     assert np.allclose(Kd, ct.dlqr(agent_d.A, agent_d.B, np.eye(n), 1.0)[0])
     sys_d = gc.closed_loop(agent_d, None, Kd, net, delta, inputs=None)
     radius = np.sort(np.abs(sys_d.poles()))[::-1]

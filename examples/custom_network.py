@@ -106,7 +106,7 @@ def main(out_dir=None):
     section("3. Double-integrator robots: gain, bounds, simulation")
     A = np.array([[0.0, 1.0], [0.0, 0.0]])
     B = np.array([[0.0], [1.0]])
-    K, _ = gc.consensus_gain(A, B)
+    K, _, _ = gc.consensus_gain(A, B)
     b = gc.coupling_bounds(net)
     print(f"K = {np.round(K, 4).tolist()}")
     print(b)

@@ -47,7 +47,7 @@ PAPER_DELTAS = {"delta = 2.5 (eq. (23))": 2.5, "delta = 0.4587 (eq. (17))": 0.45
 def sampled_design(A, B, net, h):
     """ZOH sampling, the discrete Riccati gain and the exact admissible sets."""
     agent = control.c2d(control.ss(A, B, np.eye(2), 0), h)        # zero-order hold
-    K, _ = gc.consensus_gain(agent.A, agent.B, dt=h)               # DARE, Q = I, R = 1
+    K, _, _ = gc.consensus_gain(agent.A, agent.B, dt=h)               # DARE, Q = I, R = 1
     adm = gc.admissible_coupling(agent.A, agent.B, K, net, dt=h)
     return agent, K, adm
 
@@ -63,7 +63,7 @@ def main(out_dir="figures"):
     print(f"h = {h} s: A_h = {np.round(agent.A, 4).tolist()}, "
           f"B_h = {np.round(agent.B, 4).ravel().tolist()}")
     print(f"K = (R + B_h^T P B_h)^-1 B_h^T P A_h = {np.round(K, 6).ravel().tolist()}")
-    K_sys, _ = gc.consensus_gain(agent)             # a discrete StateSpace carries its dt
+    K_sys, _, _ = gc.consensus_gain(agent)             # a discrete StateSpace carries its dt
     print(f"same gain from the StateSpace (its dt = {agent.dt}): {np.allclose(K_sys, K)}")
 
     # 2. the exact admissible set and the paper's couplings

@@ -44,7 +44,7 @@ def main(out_dir="figures"):
 
     # --- the agents (harmonic oscillators, eq. (33)) and the gain of eq. (16)
     A, B = gc.harmonic_oscillator()
-    K, P = gc.consensus_gain(A, B)                 # Q = I, R = 1
+    K, P, _ = gc.consensus_gain(A, B)                 # Q = I, R = 1
     print(f"K = B^T P = {np.round(K.ravel(), 4).tolist()}   (paper: [0.4142, 1.3522])")
 
     # --- the coupling bounds (17) and (23)

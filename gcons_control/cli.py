@@ -331,7 +331,7 @@ def _dynamics(args, net, text, result):
     from .protocol.modal import modal_stability
 
     try:
-        K, P = consensus_gain(args.A, args.B, args.Q, args.R)
+        K, P, _ = consensus_gain(args.A, args.B, args.Q, args.R)
     except (GconsError, ValueError) as exc:   # a bad --A/--B/--Q/--R
         raise _CLIError(f"--A/--B/--Q/--R: {exc}") from None
     result["gain"] = {"K": K.tolist(), "P": P.tolist()}

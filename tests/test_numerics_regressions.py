@@ -355,6 +355,6 @@ def test_item7_semidefinite_q():
     # a positive definite Q, however small, is accepted: P = 1 + sqrt(1 + q)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        K_, P_ = gc.consensus_gain([[1.0]], [[1.0]], Q=[[1e-6]])
+        K_, P_, _ = gc.consensus_gain([[1.0]], [[1.0]], Q=[[1e-6]])
     assert P_[0, 0] == pytest.approx(1 + np.sqrt(1 + 1e-6), rel=1e-9)
     assert 1.0 - K_[0, 0] / 2 < 0                 # A - BK/2 Hurwitz, eq. (18)

@@ -595,7 +595,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     h = _check_run(seed, horizon, long_horizon, dt)
     net = paper_network()
     A, B = harmonic_oscillator()
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     bounds = coupling_bounds(net)
     mre = float(min_re_reduced_eigenvalue(net))
     lam = float(lambda_underline(net))
@@ -639,7 +639,7 @@ def _sampled_design(net, A, B, h):
     ``coupling_bounds(dt=h)``.
     """
     Ad, Bd = _sampled_agent(A, B, h)
-    K, P = consensus_gain(Ad, Bd, dt=h)
+    K, P, _ = consensus_gain(Ad, Bd, dt=h)
     adm = admissible_coupling(Ad, Bd, K, net, dt=h, progress=False)
     bound, cb = _discrete_bound(net, Ad, Bd, h)
     return {"A": Ad, "B": Bd, "K": K, "P": P, "admissible": adm, "bound": bound,
@@ -650,7 +650,7 @@ def _discrete_bound(net, Ad, Bd, h):
     """The discrete sufficient intervals of Hengster-Movric et al. (2013),
     from :func:`coupling_bounds` with ``dt=h``: ``((lo, hi), bounds)`` with
     ``(lo, hi)`` the group-consensus interval (``(nan, nan)`` when empty)."""
-    b = coupling_bounds(net, Ad, Bd, dt=h)
+    b = coupling_bounds(Ad, Bd, net, dt=h)
     s = b.group_interval
     lohi = (math.nan, math.nan) if s.is_empty else (float(s.infimum), float(s.supremum))
     return lohi, b

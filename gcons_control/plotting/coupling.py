@@ -287,7 +287,7 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     a logarithmic ``delta`` axis, and the paper's sufficient sets
     ``[bound, inf)`` as thinner bands below them.  In discrete time
     (``result.dt``) the sets are bounded and the paper's bounds do not
-    apply; pass ``bounds=coupling_bounds(net, A, B, dt=h)`` to draw the
+    apply; pass ``bounds=coupling_bounds(A, B, net, dt=h)`` to draw the
     discrete sufficient intervals (Hengster-Movric et al. 2013) instead.
 
     Parameters
@@ -341,9 +341,9 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
 
     >>> from gcons_control import consensus_gain, coupling_bounds
     >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, _ = consensus_gain(agent)
+    >>> Kd, _, _ = consensus_gain(agent)
     >>> res = admissible_coupling(agent, None, Kd, paper_network())
-    >>> out = res.plot(bounds=coupling_bounds(paper_network(), agent))
+    >>> out = res.plot(bounds=coupling_bounds(agent, paper_network()))
     >>> len(out.artists["group"]), len(out.artists["paper"])
     (1, 1)
     >>> plt.close(out.figure)

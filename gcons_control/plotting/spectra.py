@@ -325,7 +325,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     >>> import matplotlib.pyplot as plt
     >>> from gcons_control import paper_network, harmonic_oscillator, consensus_gain
     >>> from gcons_control import modal_stability
-    >>> A, B = harmonic_oscillator(); K, _ = consensus_gain(A, B)
+    >>> A, B = harmonic_oscillator(); K, _, _ = consensus_gain(A, B)
     >>> out = modal_stability(A, B, K, paper_network(), 0.4587).plot()
     >>> sum(len(ln.get_xdata()) for ln in out.artists["modes"])     # 5 modes x 2
     10

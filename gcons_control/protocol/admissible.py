@@ -1216,7 +1216,7 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
 
     >>> from gcons_control import consensus_gain
     >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, _ = consensus_gain(agent)
+    >>> Kd, _, _ = consensus_gain(agent)
     >>> res = admissible_coupling(agent, None, Kd, paper_network())
     >>> print(res.group.set, "|", res.pattern.set)
     (0, 1.82872) | (0, 1.82872)
@@ -1579,7 +1579,7 @@ def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
 
     >>> from gcons_control import consensus_gain
     >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, _ = consensus_gain(agent)
+    >>> Kd, _, _ = consensus_gain(agent)
     >>> reg = consensus_region(agent, None, Kd, n=21)
     >>> reg.contains(1.0), reg.contains(3.8), reg.contains(3.9), reg.contains(-0.1)
     (True, True, False, False)

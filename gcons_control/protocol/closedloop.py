@@ -201,7 +201,7 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
     >>> import gcons_control as gc
     >>> net = gc.paper_network()
     >>> A, B = gc.harmonic_oscillator()
-    >>> K, _ = gc.consensus_gain(A, B)
+    >>> K, _, _ = gc.consensus_gain(A, B)
     >>> sys = gc.closed_loop(A, B, K, net, 2.5)
     >>> sys.nstates, sys.ninputs, sys.noutputs
     (20, 20, 20)
@@ -222,7 +222,7 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
     A sampled agent (python-control's `control.c2d`) carries its ``dt``:
 
     >>> agent = ct.c2d(ct.ss(A, B, [[1.0, 0.0]], 0), 0.1)
-    >>> Kd, _ = gc.consensus_gain(agent)  # discrete Riccati: K = (R + B^T P B)^-1 B^T P A
+    >>> Kd, _, _ = gc.consensus_gain(agent)  # discrete Riccati: K = (R + B^T P B)^-1 B^T P A
     >>> gc.closed_loop(agent, None, Kd, net, 0.5, inputs=None).dt
     0.1
     """

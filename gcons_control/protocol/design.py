@@ -45,7 +45,12 @@ from .._validation import (
     shape_error,
     warn_if_stable,
 )
-from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
+from ..exceptions import (
+    NotConsensusableError,
+    ParameterError,
+    ParameterTypeError,
+    StabilizabilityError,
+)
 from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
 from ._common import (
     check_choice,
@@ -285,9 +290,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     K : ndarray, shape (n_u, n)
         Controller gain ``R^{-1} B^T P`` (discrete time:
         ``(R + B^T P B)^{-1} B^T P A``).
-    P : ndarray, shape (n, n)
-        Symmetric positive definite stabilizing solution of eq. (16) (of
-        the discrete Riccati equation when ``dt`` is discrete).
+    S : ndarray, shape (n, n)
+        Symmetric positive definite stabilizing solution ``P`` of eq. (16)
+        (of the discrete Riccati equation when ``dt`` is discrete).
+    E : ndarray, shape (n,)
+        Eigenvalues of ``A - B K`` (Hurwitz; Schur in discrete time).
+        ``K, S, E`` is what `control.lqr` (`control.dlqr`) returns for
+        the same ``A, B, Q, R``.
 
     Raises
     ------
@@ -329,9 +338,11 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     >>> from gcons_control.protocol.design import consensus_gain
     >>> A = np.array([[0.0, 1.0], [-1.0, 0.0]])   # harmonic oscillator
     >>> B = np.array([[0.0], [1.0]])
-    >>> K, P = consensus_gain(A, B)
+    >>> K, P, E = consensus_gain(A, B)
     >>> K.round(5)
     array([[0.41421, 1.35219]])
+    >>> bool(np.allclose(np.sort_complex(E), np.sort_complex(np.linalg.eigvals(A - B @ K))))
+    True
     >>> bool(np.allclose(A.T @ P + P @ A - P @ B @ B.T @ P + np.eye(2), 0))
     True
 
@@ -348,7 +359,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
 
     >>> import control
     >>> sysd = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, Pd = consensus_gain(sysd)
+    >>> Kd, Pd, _ = consensus_gain(sysd)
     >>> Ad, Bd = sysd.A, sysd.B
     >>> bool(np.allclose(Kd, np.linalg.solve(1 + Bd.T @ Pd @ Bd, Bd.T @ Pd @ Ad)))
     True
@@ -357,7 +368,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     """
     A, B, dt = check_agent(A, B, dt)
     K, P, _, _ = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
-    return K, P
+    return K, P, np.linalg.eigvals(A - B @ K)
 
 
 def _riccati_name(discrete):
@@ -451,8 +462,9 @@ class CouplingBounds:
         (``sigma(L-hat)`` and the nonzero ``sigma(L_G)``): the final states
         of Theorem 3 (often empty when ``L_G`` has a small eigenvalue).
     gain : ndarray or None
-        Discrete time: the gain ``K = (R + B^T P B)^{-1} B^T P A`` the
-        intervals are for (from :func:`consensus_gain`).
+        The gain of :func:`consensus_gain` for the agent given (discrete
+        time: ``K = (R + B^T P B)^{-1} B^T P A``, the gain the intervals are
+        for); None when only the network was given.
     """
 
     group: float
@@ -514,12 +526,20 @@ class CouplingBounds:
         }
 
 
-def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="auto",
-                    dense_limit=None, pbh_tol=None, weight_tol=None):
+def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
+                    method="auto", dense_limit=None, pbh_tol=None, weight_tol=None):
     r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
     ``1 / (2 x)`` by :func:`gcons_control._core.coupling_bound` for ``x =
-    min Re lambda(L-hat)`` and ``x = lambda_underline``.  The zero
+    min Re lambda(L-hat)`` and ``x = lambda_underline``.  The agent comes
+    first, as in every design function: ``coupling_bounds(A, B, net)`` or
+    ``coupling_bounds(sys, net)``.  In continuous time the bounds (17) and
+    (23) hold for the gain of :func:`consensus_gain` with any ``Q > 0``,
+    ``R > 0`` and depend on the network only, so the network alone may be
+    given, ``coupling_bounds(net)``; with an agent the gain is designed
+    too (it is checked and returned in ``.gain``).  The old order
+    ``coupling_bounds(net, A, B)`` is refused with a message naming the
+    new one.  The zero
     eigenvalues of L are known exactly (their number is the spanning-forest
     size, Lemma 1), never by a threshold, so the bounds scale exactly as
     ``1 / c`` when every weight is scaled by ``c``.
@@ -553,13 +573,18 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
 
     Parameters
     ----------
+    sys_or_A : array_like, shape (n, n), control.StateSpace or ClusteredNetwork
+        The agent: its state matrix ``A`` (then ``B`` is its input matrix),
+        or a `control.StateSpace` agent model (then the network is the
+        second argument and the model's ``dt`` is used).  A
+        `ClusteredNetwork` alone gives the continuous-time bounds, which
+        need no agent.  The agent is required in discrete time.
+    B : array_like, shape (n, n_u), optional
+        The agent input matrix when ``sys_or_A`` is an array.
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
-    A, B : array_like or control.StateSpace, optional
-        The agent model, needed in discrete time only (``B`` None when
-        ``A`` is a `control.StateSpace`, whose ``dt`` is then used).
     Q, R : array_like, optional
-        Riccati weights of the discrete gain (default identities), as in
+        Riccati weights of the gain (default identities), as in
         :func:`consensus_gain`.
     dt : None, 0, True or float, optional
         Sampling time with python-control's meaning (default 0:
@@ -578,7 +603,8 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
         ``.group = 1 / (2 min Re lambda(L-hat))`` and
         ``.pattern = 1 / (2 lambda_underline)`` with the eigenvalues that
         set them.  The bounds hold for the gain of :func:`consensus_gain`
-        (any ``Q > 0``, ``R > 0``).  In discrete time ``.group_interval``,
+        (any ``Q > 0``, ``R > 0``), which is ``.gain`` when an agent was
+        given.  In discrete time ``.group_interval``,
         ``.pattern_interval``, ``.radius`` and ``.gain`` hold the
         discrete analog (``.group``, ``.pattern`` are nan).
 
@@ -591,8 +617,11 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
         by the forest sizes): ``L-hat`` has a zero eigenvalue and no
         coupling strength works, so no bound exists.
     ParameterError
-        In discrete time without ``A``, ``B``, or with ``method="sparse"``;
+        In discrete time without an agent, or with ``method="sparse"``;
+        with the network before the agent (``coupling_bounds(net, A, B)``);
         the errors of :func:`consensus_gain`.
+    ParameterTypeError
+        If no network is given, or ``net`` is not a `ClusteredNetwork`.
 
     See Also
     --------
@@ -632,10 +661,11 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     >>> import control
     >>> from gcons_control import harmonic_oscillator, paper_network
     >>> agent = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
-    >>> bd = coupling_bounds(paper_network(), agent)
+    >>> bd = coupling_bounds(agent, paper_network())
     >>> round(bd.radius, 6), str(bd.group_interval), str(bd.pattern_interval)
     (0.707107, '(0.268685, 0.809093)', 'empty')
     """
+    A, B, net = _agent_and_network(sys_or_A, B, net)
     check_network(net)
     check_choice(method, "method", ("auto", "dense", "sparse"))
     if A is not None:
@@ -646,27 +676,60 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     if discrete and A is None:
         raise ParameterError(
                 "coupling_bounds with a discrete dt needs the agent model A, B (or "
-                "a discrete control.StateSpace as A): the discrete bound depends on "
-                "the Riccati solution")
+                "a discrete control.StateSpace): the discrete bound depends on "
+                "the Riccati solution; call coupling_bounds(A, B, net, dt=h) or "
+                "coupling_bounds(sys, net)")
     if discrete and method == "sparse":
         raise ParameterError(
             "method='sparse' is not available in discrete time: the discrete bound "
             "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
-    if discrete:
+    K = radius = None
+    if A is not None:
         K, P, Qm, Rm = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
+        if discrete:
+            radius = _disc_radius(A, B, Qm, Rm, P)
+    return _network_bounds(net, dt, radius, K, method, dense_limit)
+
+
+def _agent_and_network(agent, B, net):
+    """``(A, B, net)`` from the agent-first call forms of :func:`coupling_bounds`:
+    ``(A, B, net)``, ``(sys, net)`` or ``(net,)`` alone."""
+    def is_net(x):
+        return hasattr(x, "check_equitable") and hasattr(x, "laplacian")
+
+    if is_net(agent):
+        if B is not None or net is not None:
+            raise ParameterError(
+                "coupling_bounds takes the agent first, as every design function: "
+                "coupling_bounds(A, B, net) or coupling_bounds(sys, net); got the "
+                "network as the first argument followed by more arguments")
+        return None, None, agent
+    if net is None and is_net(B):
+        B, net = None, B
+    if net is None:
+        raise ParameterTypeError(
+            "coupling_bounds needs the network: coupling_bounds(A, B, net), "
+            "coupling_bounds(sys, net) or, in continuous time, coupling_bounds(net); "
+            "net must be a gcons_control.ClusteredNetwork")
+    return agent, B, net
+
+
+def _network_bounds(net, dt, radius, gain, method, dense_limit):
+    """The :class:`CouplingBounds` of a checked network: the bounds (17) and
+    (23) and, when ``dt`` is discrete, the intervals ``|1 - delta lambda| <
+    radius`` over ``sigma(L-hat)`` and the nonzero ``sigma(L)``.  ``radius``
+    is that of the mode's disc (the gain's: :func:`_disc_radius`)."""
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
     group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit)
-    extra = {}
-    if discrete:
-        radius = _disc_radius(A, B, Qm, Rm, P)
+    extra = {} if gain is None else {"gain": gain}
+    if is_discrete(dt):
         lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)
         lam_quo = quotient_eigenvalues(net, nonzero=True, dense_limit=dense_limit)
         g_iv = _disc_interval(lam_red, radius)
         p_iv = g_iv.intersection(_disc_interval(lam_quo, radius))
         group = pattern = math.nan
-        extra = dict(dt=dt, radius=radius, group_interval=g_iv, pattern_interval=p_iv,
-                     gain=K)
+        extra.update(dt=dt, radius=radius, group_interval=g_iv, pattern_interval=p_iv)
     return CouplingBounds(
         group=group,
         pattern=pattern,

@@ -526,7 +526,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     >>> import gcons_control as gc
     >>> net = gc.paper_network()
     >>> A, B = gc.harmonic_oscillator()
-    >>> K, _ = gc.consensus_gain(A, B)
+    >>> K, _, _ = gc.consensus_gain(A, B)
     >>> x0 = gc.random_initial_state(net, 2, seed=0)
     >>> t = np.linspace(0, 40, 401)
     >>> resp = gc.simulate(A, B, K, net, 2.5, x0, t)

@@ -105,7 +105,7 @@ def test_modal_stability_plot_draws_every_pole():
     from gcons_control import consensus_gain, modal_stability
 
     A, B = harmonic_oscillator()
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     ms = modal_stability(A, B, K, paper_network(), 0.4587)
     out = ms.plot()
     try:

@@ -70,7 +70,7 @@ def test_riccati_residual(label, A, B, Q, R):
     n, m = B.shape
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HurwitzWarning)
-        K, P = consensus_gain(A, B, Q, R)
+        K, P, _ = consensus_gain(A, B, Q, R)
     Qm = np.eye(n) if Q is None else np.asarray(Q, float)
     Rm = np.eye(m) if R is None else np.atleast_2d(np.asarray(R, float))
     res = A.T @ P + P @ A - P @ B @ np.linalg.solve(Rm, B.T @ P) + Qm
@@ -87,19 +87,19 @@ def test_riccati_residual(label, A, B, Q, R):
 
 
 def test_oscillator_gain_matches_paper():
-    K, P = consensus_gain(OSC_A, OSC_B)
+    K, P, _ = consensus_gain(OSC_A, OSC_B)
     np.testing.assert_allclose(K, [[0.41421, 1.35219]], atol=5e-6)
     np.testing.assert_allclose(K[0, 0], np.sqrt(2) - 1, rtol=1e-12)
 
 
 def test_scalar_closed_form():
-    K, P = consensus_gain([[1.0]], [[1.0]])
+    K, P, _ = consensus_gain([[1.0]], [[1.0]])
     np.testing.assert_allclose(P, [[1 + np.sqrt(2)]], rtol=1e-12)
 
 
 def test_gain_margin_eq18():
     # Re c >= 1/2 keeps A - c B K Hurwitz (eq. (18)), also for complex c
-    K, _ = consensus_gain(OSC_A, OSC_B)
+    K, _, _ = consensus_gain(OSC_A, OSC_B)
     for c in [0.5, 0.5 + 3j, 0.5 - 10j, 2.0 + 1j, 50.0]:
         assert np.max(np.linalg.eigvals(OSC_A - c * OSC_B @ K).real) < 0
 
@@ -119,7 +119,7 @@ def test_stabilizable_not_controllable_is_fine():
     A = [[-1.0, 0.0], [0.0, 1.0]]
     B = [[0.0], [1.0]]
     assert is_stabilizable(A, B)
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     assert np.max(np.linalg.eigvals(np.array(A) - np.array(B) @ K).real) < 0
 
 
@@ -153,7 +153,7 @@ def test_semidefinite_q_refused_issue10_item7():
     # weight_tol sets the definiteness margin relative to ||Q||
     with pytest.raises(ParameterError, match="positive definite"):
         consensus_gain(OSC_A, OSC_B, Q=np.diag([1.0, 1e-9]), weight_tol=1e-8)
-    K, _ = consensus_gain(OSC_A, OSC_B, Q=np.diag([1.0, 1e-9]), weight_tol=1e-10)
+    K, _, _ = consensus_gain(OSC_A, OSC_B, Q=np.diag([1.0, 1e-9]), weight_tol=1e-10)
     assert np.all(np.isfinite(K))
 
 
@@ -163,7 +163,7 @@ def test_scalar_riccati_closed_form_at_every_scale(a, q):
     """Scalar agent x' = a x + u: 2 a p - p^2 + q = 0, p = a + sqrt(a^2 + q).
     The verification of P is relative to the terms, so no scale is refused
     (``control.care`` itself is accurate to about 1e-9 when q << a^2)."""
-    K, P = consensus_gain([[a]], [[1.0]], Q=[[q]])
+    K, P, _ = consensus_gain([[a]], [[1.0]], Q=[[q]])
     p = a + np.sqrt(a * a + q)
     np.testing.assert_allclose(P, [[p]], rtol=1e-8)
     np.testing.assert_allclose(K, [[p]], rtol=1e-8)
@@ -211,7 +211,7 @@ def test_tolerance_keywords():
 
 def test_nearly_symmetric_q_is_symmetrized():
     Q = np.eye(2) + np.array([[0.0, 1e-13], [0.0, 0.0]])
-    K, P = consensus_gain(OSC_A, OSC_B, Q)
+    K, P, _ = consensus_gain(OSC_A, OSC_B, Q)
     np.testing.assert_allclose(K, consensus_gain(OSC_A, OSC_B)[0], atol=1e-12)
 
 
@@ -236,7 +236,7 @@ def test_nonfinite_and_complex_rejected():
 
 def test_hurwitz_warns_but_returns():
     with pytest.warns(HurwitzWarning):
-        K, P = consensus_gain([[-1.0, 0.0], [0.0, -2.0]], [[1.0], [1.0]])
+        K, P, _ = consensus_gain([[-1.0, 0.0], [0.0, -2.0]], [[1.0], [1.0]])
     assert np.all(np.isfinite(K))
 
 
@@ -288,7 +288,7 @@ def test_bounds_on_random_networks(seed):
     assert b.pattern >= b.group * (1 - 1e-12) > 0
     lhat = np.linalg.eigvals(np.asarray(net.reduced_laplacian))
     assert b.min_re_reduced == pytest.approx(lhat.real.min(), rel=1e-9)
-    K, _ = consensus_gain(OSC_A, OSC_B)
+    K, _, _ = consensus_gain(OSC_A, OSC_B)
     for lam in lhat:
         M = OSC_A - b.group * lam * OSC_B @ K
         assert np.max(np.linalg.eigvals(M).real) < 0
@@ -332,3 +332,61 @@ def test_sparse_method_agrees_with_dense():
     assert s.method == "sparse" and d.method == "dense"
     assert s.group == pytest.approx(d.group, rel=1e-6)
     assert s.pattern == pytest.approx(d.pattern, rel=1e-6)
+
+
+# ---------------------------------------------------------------------------
+# calling conventions: consensus_gain returns what control.lqr returns; the
+# agent comes first in coupling_bounds
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("dt", [0, 0.5])
+def test_consensus_gain_unpacks_like_lqr(dt):
+    """``K, S, E`` equal control.lqr's (control.dlqr's) for the same weights:
+    python-control solves the same Riccati equation by its own route."""
+    import control
+    A, B = OSC_A, OSC_B
+    if dt:
+        sysd = control.c2d(control.ss(A, B, np.eye(2), 0), dt)
+        A, B = sysd.A, sysd.B
+    Q, R = np.diag([2.0, 0.5]), np.array([[3.0]])
+    K, S, E = consensus_gain(A, B, Q, R, dt=dt)
+    lqr = control.dlqr if dt else control.lqr
+    K2, S2, E2 = lqr(A, B, Q, R)
+    np.testing.assert_allclose(K, K2, rtol=1e-8)
+    np.testing.assert_allclose(S, S2, rtol=1e-8)
+    np.testing.assert_allclose(np.sort_complex(E), np.sort_complex(E2), rtol=1e-8)
+    # E are the eigenvalues of A - B K themselves
+    np.testing.assert_allclose(np.sort_complex(E),
+                               np.sort_complex(np.linalg.eigvals(A - B @ K)), rtol=1e-10)
+
+
+def test_coupling_bounds_call_forms_agent_first():
+    import control
+    import math
+    net = paper_network()
+    b_net = coupling_bounds(net)
+    b_arr = coupling_bounds(OSC_A, OSC_B, net)
+    b_sys = coupling_bounds(control.ss(OSC_A, OSC_B, np.eye(2), 0), net)
+    b_kw = coupling_bounds(OSC_A, OSC_B, net=net)
+    for b in (b_arr, b_sys, b_kw):
+        assert b.group == b_net.group and b.pattern == b_net.pattern
+        # with an agent the Riccati gain is designed and returned
+        np.testing.assert_allclose(b.gain, [[np.sqrt(2) - 1, 1.3521934]], rtol=1e-6)
+    assert b_net.gain is None
+    # discrete: the agent first, as a sampled StateSpace or as arrays with dt
+    sysd = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), 0.5)
+    bd = coupling_bounds(sysd, net)
+    bd2 = coupling_bounds(sysd.A, sysd.B, net, dt=0.5)
+    assert bd.radius == pytest.approx(1 / math.sqrt(2), rel=1e-6)
+    assert bd.group_interval == bd2.group_interval
+
+
+def test_coupling_bounds_refuses_network_first_and_missing_network():
+    from gcons_control.exceptions import ParameterTypeError
+    net = paper_network()
+    with pytest.raises(ParameterError, match="agent first"):
+        coupling_bounds(net, OSC_A, OSC_B)
+    with pytest.raises(ParameterTypeError, match="needs the network"):
+        coupling_bounds(OSC_A, OSC_B)
+    with pytest.raises(ParameterTypeError, match="ClusteredNetwork"):
+        coupling_bounds(OSC_A, OSC_B, np.eye(10))

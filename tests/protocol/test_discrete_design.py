@@ -56,7 +56,7 @@ def riccati_recursion(A, B, Q, R, iters=20000):
 @pytest.mark.parametrize("h", [0.05, 0.1, 0.5])
 def test_gain_of_sampled_oscillator_matches_riccati_recursion(h):
     Ad, Bd = sampled_oscillator(h)
-    K, P = consensus_gain(Ad, Bd, dt=h)
+    K, P, _ = consensus_gain(Ad, Bd, dt=h)
     Kr, Pr = riccati_recursion(Ad, Bd, np.eye(2), np.eye(1))
     np.testing.assert_allclose(P, Pr, rtol=1e-9)
     np.testing.assert_allclose(K, Kr, rtol=1e-9, atol=1e-12)
@@ -68,9 +68,9 @@ def test_statespace_agent_carries_dt():
     sysd = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), 0.5)
     Ad, Bd = sampled_oscillator(0.5)
     np.testing.assert_allclose(sysd.A, Ad, atol=1e-12)
-    K1, P1 = consensus_gain(sysd)
-    K2, P2 = consensus_gain(Ad, Bd, dt=0.5)
-    K3, _ = consensus_gain(Ad, Bd, dt=True)
+    K1, P1, _ = consensus_gain(sysd)
+    K2, P2, _ = consensus_gain(Ad, Bd, dt=0.5)
+    K3, _, _ = consensus_gain(Ad, Bd, dt=True)
     np.testing.assert_allclose(K1, K2, rtol=1e-10)
     np.testing.assert_allclose(K2, K3, rtol=0, atol=0)
     # consistent explicit dt is accepted, a different one is refused
@@ -80,7 +80,7 @@ def test_statespace_agent_carries_dt():
     with pytest.raises(ParameterError, match="B must be None"):
         consensus_gain(sysd, Bd)
     # a continuous model is continuous: the paper's K
-    K, _ = consensus_gain(control.ss(OSC_A, OSC_B, np.eye(2), 0))
+    K, _, _ = consensus_gain(control.ss(OSC_A, OSC_B, np.eye(2), 0))
     np.testing.assert_allclose(K, [[0.414214, 1.352193]], atol=1e-6)
 
 
@@ -91,7 +91,7 @@ def test_scalar_closed_form(a, b, q, r):
     c1 = r - a * a * r - q * b * b
     p = (-c1 + np.sqrt(c1 * c1 + 4 * b * b * q * r)) / (2 * b * b)
     k = b * p * a / (r + b * b * p)
-    K, P = consensus_gain([[a]], [[b]], Q=[[q]], R=[[r]], dt=1.0)
+    K, P, _ = consensus_gain([[a]], [[b]], Q=[[q]], R=[[r]], dt=1.0)
     np.testing.assert_allclose(P, [[p]], rtol=1e-9)
     np.testing.assert_allclose(K, [[k]], rtol=1e-9)
 
@@ -105,7 +105,7 @@ def test_random_agents_match_recursion():
         M = rng.normal(size=(n, n))
         Q = M @ M.T + 0.5 * np.eye(n)
         R = np.diag(rng.uniform(0.5, 2.0, m))
-        K, P = consensus_gain(A, B, Q, R, dt=0.2)
+        K, P, _ = consensus_gain(A, B, Q, R, dt=0.2)
         Kr, Pr = riccati_recursion(A, B, Q, R)
         np.testing.assert_allclose(P, Pr, rtol=1e-8)
         np.testing.assert_allclose(K, Kr, rtol=1e-8, atol=1e-10)
@@ -139,7 +139,7 @@ def test_discrete_stabilizability_is_the_unit_circle():
     A = np.diag([0.5, -2.0])
     assert not is_stabilizable(A, B)
     assert is_stabilizable(A, B, dt=True)
-    K, P = consensus_gain(A, B, dt=True)
+    K, P, _ = consensus_gain(A, B, dt=True)
     assert np.max(np.abs(np.linalg.eigvals(A - B @ K))) < 1
     # a unit-circle mode z = 1 uncontrollable is not stabilizable
     with pytest.raises(StabilizabilityError):
@@ -157,8 +157,8 @@ def test_schur_agent_warns_in_discrete_time():
 def test_gain_is_unchanged_by_weight_scale():
     # Q, R -> c Q, c R leaves K unchanged and scales P by c
     Ad, Bd = sampled_oscillator(0.3)
-    K1, P1 = consensus_gain(Ad, Bd, dt=0.3)
-    K2, P2 = consensus_gain(Ad, Bd, Q=1e6 * np.eye(2), R=[[1e6]], dt=0.3)
+    K1, P1, _ = consensus_gain(Ad, Bd, dt=0.3)
+    K2, P2, _ = consensus_gain(Ad, Bd, Q=1e6 * np.eye(2), R=[[1e6]], dt=0.3)
     np.testing.assert_allclose(K2, K1, rtol=1e-9)
     np.testing.assert_allclose(P2, 1e6 * P1, rtol=1e-9)
 
@@ -261,7 +261,7 @@ def assert_same_intervals(got, want, rtol=1e-6):
 
 def sampled_agent(h):
     Ad, Bd = sampled_oscillator(h)
-    K, _ = consensus_gain(Ad, Bd, dt=h)
+    K, _, _ = consensus_gain(Ad, Bd, dt=h)
     return Ad, Bd, K
 
 
@@ -272,7 +272,7 @@ def sampled_agent(h):
 @pytest.mark.parametrize("h,sup", [(0.05, 14.39226), (0.1, 7.387540), (0.5, 1.828722)])
 def test_sampled_paper_example_reference_intervals(h, sup):
     agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), h)
-    K, _ = consensus_gain(agent)
+    K, _, _ = consensus_gain(agent)
     res = admissible_coupling(agent, None, K, paper_network())
     for part in (res.group, res.pattern):
         assert len(part.intervals) == 1
@@ -312,7 +312,7 @@ def _random_discrete_agent(rng, n, m, riccati):
     A = rng.normal(size=(n, n))
     A *= rng.uniform(1.0, 1.3) / max(abs(np.linalg.eigvals(A)))
     B = rng.normal(size=(n, m))
-    K, _ = consensus_gain(A, B, dt=True)
+    K, _, _ = consensus_gain(A, B, dt=True)
     if not riccati:     # a perturbed gain: not the Riccati design
         K = K * (1 + 0.4 * rng.normal(size=K.shape))
     return A, B, K
@@ -385,8 +385,8 @@ def test_discrete_sets_scale_by_one_over_c(c):
         for (a, b), (x, y) in zip(p1.intervals, p2.intervals):
             assert x == pytest.approx(a / c, rel=1e-9, abs=0)
             assert y == pytest.approx(b / c, rel=1e-9)
-    b1 = coupling_bounds(net, A, B, dt=1.0)
-    b2 = coupling_bounds(net_c, A, B, dt=1.0)
+    b1 = coupling_bounds(A, B, net, dt=1.0)
+    b2 = coupling_bounds(A, B, net_c, dt=1.0)
     for i1, i2 in [(b1.group_interval, b2.group_interval),
                    (b1.pattern_interval, b2.pattern_interval)]:
         for (a, b), (x, y) in zip(i1.intervals, i2.intervals):
@@ -429,7 +429,7 @@ def ref_radius(A, B, Q, R):
 @pytest.mark.parametrize("h", [0.05, 0.1, 0.5])
 def test_discrete_bound_of_the_sampled_paper_example(h):
     agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), h)
-    b = coupling_bounds(paper_network(), agent)
+    b = coupling_bounds(agent, paper_network())
     assert b.radius == pytest.approx(1 / np.sqrt(2), rel=1e-9)
     assert b.dt == h and math.isnan(b.group) and math.isnan(b.pattern)
     (lo, hi), = b.group_interval.intervals
@@ -460,7 +460,7 @@ def test_discrete_bound_inside_exact_set_random(seed):
     M = rng.normal(size=(n, n))
     Q = M @ M.T + np.eye(n)
     R = np.diag(rng.uniform(0.5, 2, m))
-    b = coupling_bounds(net, A, B, Q=Q, R=R, dt=0.2)
+    b = coupling_bounds(A, B, net, Q=Q, R=R, dt=0.2)
     assert b.radius == pytest.approx(ref_radius(A, B, Q, R), rel=1e-7)
     # the interval by brute force over the spectrum (numpy eig of L-hat, L)
     lam_g = np.linalg.eigvals(ref_reduced_laplacian(W, clusters))
@@ -496,7 +496,7 @@ def test_discrete_bound_complex_spectrum_and_errors():
     W[3, 0] = W[3, 1] = W[3, 2] = 1.0 / 3
     net = ClusteredNetwork(W, [[0, 1, 2], [3]])
     Ad, Bd = sampled_oscillator(0.1)
-    b = coupling_bounds(net, Ad, Bd, dt=0.1)
+    b = coupling_bounds(Ad, Bd, net, dt=0.1)
     lam = np.linalg.eigvals(ref_reduced_laplacian(W, [[0, 1, 2], [3]]))
     assert np.abs(lam.imag).max() > 0.5
     grid = np.linspace(1e-4, 2, 40001)
@@ -507,17 +507,17 @@ def test_discrete_bound_complex_spectrum_and_errors():
     with pytest.raises(ParameterError, match="agent model"):
         coupling_bounds(net, dt=0.1)
     with pytest.raises(ParameterError, match="sparse"):
-        coupling_bounds(net, Ad, Bd, dt=0.1, method="sparse")
+        coupling_bounds(Ad, Bd, net, dt=0.1, method="sparse")
     # continuous time: unchanged paper bounds, no discrete fields
     bc = coupling_bounds(paper_network())
     assert bc.dt == 0 and bc.group_interval is None and math.isnan(bc.radius)
     assert bc.group == pytest.approx(0.4586743, rel=1e-6)
-    bc2 = coupling_bounds(paper_network(), OSC_A, OSC_B)
+    bc2 = coupling_bounds(OSC_A, OSC_B, paper_network())
     assert bc2.group == bc.group and bc2.group_interval is None
     W2 = np.zeros((4, 4))
     W2[2, 0] = W2[3, 1] = 1.0
     with pytest.raises(NotConsensusableError):
-        coupling_bounds(ClusteredNetwork(W2, [[0, 1], [2, 3]]), Ad, Bd, dt=0.1)
+        coupling_bounds(Ad, Bd, ClusteredNetwork(W2, [[0, 1], [2, 3]]), dt=0.1)
 
 
 # ---------------------------------------------------------------------------
@@ -614,13 +614,13 @@ def test_discrete_plots_headless():
     from gcons_control.protocol.admissible import consensus_region
 
     agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), 0.5)
-    K, _ = consensus_gain(agent)
+    K, _, _ = consensus_gain(agent)
     out = consensus_region(agent, None, K, n=31).plot(net=paper_network(), delta=1.5)
     assert "discrete" in out.axes[0, 0].get_title()
     assert len(out.artists["reduced"].get_xdata()) == 5
     plt.close(out.figure)
     res = admissible_coupling(agent, None, K, paper_network())
-    out = res.plot(bounds=coupling_bounds(paper_network(), agent))
+    out = res.plot(bounds=coupling_bounds(agent, paper_network()))
     assert len(out.artists["group"]) == 1 and len(out.artists["paper"]) == 1
     lo, hi = out.axes[0, 0].get_xlim()
     assert lo < 0.2687 and hi > 1.8287
@@ -695,7 +695,7 @@ def test_discrete_sets_scale_with_complex_modes(c):
     lams = np.linalg.eigvals(Lhat)
     assert np.abs(lams.imag).max() > 0.1          # complex modes: the case that broke
     a = 1.2
-    K, _ = consensus_gain([[a]], [[1.0]], dt=0.1)
+    K, _, _ = consensus_gain([[a]], [[1.0]], dt=0.1)
     k = float(K[0, 0])
     lo, hi = _scalar_schur_set(a, k, lams)
     res = admissible_coupling([[a]], [[1.0]], K, ClusteredNetwork(c * W, C), dt=0.1,

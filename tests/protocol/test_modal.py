@@ -207,7 +207,7 @@ def test_threshold_below_group_bound_and_unstable_below():
     # agent with a real unstable eigenvalue: real modes can be destabilised
     A = np.array([[0.5, 1.0], [0.0, 1.0]])
     B = np.array([[0.0], [1.0]])
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     net = paper_network()
     b = coupling_bounds(net)
     d_star = _stability_threshold(A, B, K, net)

@@ -350,7 +350,7 @@ def test_unstable_mode_gives_growing_intra_cluster_error():
     the simulated intra-cluster error grows; above it, it decays."""
     A = np.array([[0.5, 1.0], [0.0, 1.0]])
     B = np.array([[0.0], [1.0]])
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     net = paper_network()
     lo, hi = 1e-3, coupling_bounds(net).group
     assert modal_stability(A, B, K, net, hi).is_stable
