@@ -33,7 +33,8 @@ def run_example(name, *args, cwd):
 def test_every_example_is_tested():
     assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(
         ["paper_example.py", "custom_network.py", "compose_control.py",
-         "beyond_the_paper.py", "equitable_refinement.py", "discrete_time.py"])
+         "beyond_the_paper.py", "equitable_refinement.py", "discrete_time.py",
+         "output_feedback.py"])   # tested in test_output_feedback_example.py
 
 
 def test_paper_example(tmp_path):
