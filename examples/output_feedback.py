@@ -25,12 +25,12 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")                       # headless: no display needed
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import control
+import matplotlib.pyplot as plt
+import numpy as np
 
-import gcons_control as gc  # noqa: E402
-from gcons_control.plotting import plot_trajectories  # noqa: E402
+import gcons_control as gc
+from gcons_control.plotting import plot_trajectories
 
 
 def names(groups):
@@ -55,6 +55,8 @@ def main(out_dir="figures"):
     print(obs)
     print(f"agent: {sys_obs.nstates} states {sys_obs.state_labels}, "
           f"port {list(obs.port_inputs)} -> {list(obs.port_outputs)}")
+    print(f"poles of A - BK: {np.round(np.linalg.eigvals(A - B @ K), 4)}, "
+          f"of A - FC: {np.round(np.linalg.eigvals(A - F @ C), 4)}")
     print()
     K_full, _, _ = gc.consensus_gain(A, B)
     full = (A, B, K_full)

@@ -14,7 +14,6 @@ import re
 import control
 import numpy as np
 import pytest
-
 from conftest import PAPER_CLUSTERS, paper_adjacency, ref_reduced_laplacian
 from test_examples import run_example
 
@@ -103,7 +102,6 @@ def test_sampled_sets_and_radius(output):
     assert number(out, r"error mode Schur for \|1 - sigma\| < ([\d.]+)")[0] == \
         pytest.approx(r, abs=5e-7)
     lam = lhat_eigs()
-    Z = np.zeros((2, 2))
 
     def obs_mode(s):       # [x; v]: x+ = A x - B K v, v+ = (A - BK) v + s F C (x - v)
         return np.block([[Ad, -Bd @ K], [s * F @ Cd, Ad - Bd @ K - s * F @ Cd]])
