@@ -12,9 +12,7 @@ from .simulation import *  # noqa: F401,F403
 from .groups import *  # noqa: F401,F403
 from .admissible import *  # noqa: F401,F403
 from .pattern import *  # noqa: F401,F403
-from .observer import *  # noqa: F401,F403
-from . import design, closedloop, modal, simulation, groups, admissible, pattern, observer
+from . import design, closedloop, modal, simulation, groups, admissible, pattern
 
-__all__ = [n for m in (design, closedloop, modal, simulation, groups, admissible, pattern,
-                          observer)
+__all__ = [n for m in (design, closedloop, modal, simulation, groups, admissible, pattern)
            for n in m.__all__ if not n.isupper()]

@@ -1,4 +1,4 @@
-"""Tests of gcons_control.protocol.observer: observer-based output feedback.
+"""Tests of gcons_control.protocol.design.observer_protocol: observer-based output feedback.
 
 Expected values come from computations written here: the observer equations
 of Li, Duan, Chen & Huang (2010) assembled by hand into the full ``2 n N``
