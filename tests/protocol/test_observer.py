@@ -348,3 +348,27 @@ def test_caller_arrays_not_mutated_and_result_frozen():
     d = json.loads(json.dumps(obs.to_dict()))
     assert d["bounds"]["pattern"] == pytest.approx(2.5)
     assert "Re sigma >= 1/2" in str(obs) and "(17)" in str(obs)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_discrete_radius_on_random_plants(seed):
+    """The disc |1 - sigma| < r of the error mode, r from dlqe's Riccati
+    solution by its formula; random samples of the disc are Schur, and the
+    radius is the observer's, not the controller's (they differ here)."""
+    rng = np.random.default_rng(10 + seed)
+    A, B, C = random_plant(rng, n=3, m=1, p=2)
+    A = 1.1 * A / max(abs(np.linalg.eigvals(A)))          # spectral radius 1.1
+    QN, RN = np.diag([1.0, 2.0, 0.5]), np.diag([1.0, 3.0])
+    obs = gc.observer_protocol(A, B, C, QN=QN, RN=RN, dt=1.0)
+    F, S, _ = control.dlqe(A, np.eye(3), C, QN, RN)
+    np.testing.assert_allclose(obs.F, F, rtol=1e-7, atol=1e-9)
+    w, V = np.linalg.eigh(QN)
+    Qih = (V / np.sqrt(w)) @ V.T
+    H = Qih @ A @ S @ C.T @ np.linalg.solve(C @ S @ C.T + RN, C @ S @ A.T) @ Qih
+    r = 1 / math.sqrt(np.linalg.eigvalsh(0.5 * (H + H.T)).max())
+    assert obs.radius == pytest.approx(r, rel=1e-8)
+    r_ctrl = gc.coupling_bounds(A, B, gc.paper_network(), dt=1.0).radius
+    assert abs(r_ctrl - r) > 1e-3 * r
+    for _ in range(200):
+        s = 1 + r * math.sqrt(rng.random()) * np.exp(2j * math.pi * rng.random())
+        assert max(abs(np.linalg.eigvals(A - s * F @ C))) < 1
