@@ -17,6 +17,11 @@ B)^{-1} B^T P A``, and :func:`coupling_bounds` gives the sufficient
 interval ``|1 - delta lambda| < r`` of Hengster-Movric, You, Lewis & Xie
 (Automatica 49(2):414-423, 2013) instead of (17) and (23).
 
+Agents that measure only ``y = C x`` get the observer-based protocol of Li,
+Duan, Chen & Huang (2010) from :func:`observer_protocol`: the agent with
+its local observer as a `control.StateSpace`, both Riccati gains and the
+bounds analogous to (17) and (23).
+
 The argument checks (``A``, ``B``, ``K``, ``delta``, the network) are
 those of :mod:`gcons_control._validation`, shared by the whole protocol
 layer; every numerical decision is :mod:`gcons_control._core`'s.
@@ -28,6 +33,7 @@ Directed Graphs".
 """
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,7 +51,13 @@ from .._validation import (
     shape_error,
     warn_if_stable,
 )
-from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
+from ..exceptions import (
+    HurwitzWarning,
+    NotConsensusableError,
+    ParameterError,
+    ParameterTypeError,
+    StabilizabilityError,
+)
 from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
 from ._common import (
     check_choice,
@@ -60,6 +72,8 @@ __all__ = [
     "coupling_bounds",
     "CouplingBounds",
     "is_stabilizable",
+    "observer_protocol",
+    "ObserverProtocol",
 ]
 
 #: Relative tolerance of the PBH rank test (``pbh_tol``): a
@@ -285,9 +299,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     K : ndarray, shape (n_u, n)
         Controller gain ``R^{-1} B^T P`` (discrete time:
         ``(R + B^T P B)^{-1} B^T P A``).
-    P : ndarray, shape (n, n)
-        Symmetric positive definite stabilizing solution of eq. (16) (of
-        the discrete Riccati equation when ``dt`` is discrete).
+    S : ndarray, shape (n, n)
+        Symmetric positive definite stabilizing solution ``P`` of eq. (16)
+        (of the discrete Riccati equation when ``dt`` is discrete).
+    E : ndarray, shape (n,)
+        Eigenvalues of ``A - B K`` (Hurwitz; Schur in discrete time).
+        ``K, S, E`` is what `control.lqr` (`control.dlqr`) returns for
+        the same ``A, B, Q, R``.
 
     Raises
     ------
@@ -329,9 +347,11 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     >>> from gcons_control.protocol.design import consensus_gain
     >>> A = np.array([[0.0, 1.0], [-1.0, 0.0]])   # harmonic oscillator
     >>> B = np.array([[0.0], [1.0]])
-    >>> K, P = consensus_gain(A, B)
+    >>> K, P, E = consensus_gain(A, B)
     >>> K.round(5)
     array([[0.41421, 1.35219]])
+    >>> bool(np.allclose(np.sort_complex(E), np.sort_complex(np.linalg.eigvals(A - B @ K))))
+    True
     >>> bool(np.allclose(A.T @ P + P @ A - P @ B @ B.T @ P + np.eye(2), 0))
     True
 
@@ -348,7 +368,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
 
     >>> import control
     >>> sysd = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, Pd = consensus_gain(sysd)
+    >>> Kd, Pd, _ = consensus_gain(sysd)
     >>> Ad, Bd = sysd.A, sysd.B
     >>> bool(np.allclose(Kd, np.linalg.solve(1 + Bd.T @ Pd @ Bd, Bd.T @ Pd @ Ad)))
     True
@@ -357,7 +377,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     """
     A, B, dt = check_agent(A, B, dt)
     K, P, _, _ = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
-    return K, P
+    return K, P, np.linalg.eigvals(A - B @ K)
 
 
 def _riccati_name(discrete):
@@ -451,8 +471,9 @@ class CouplingBounds:
         (``sigma(L-hat)`` and the nonzero ``sigma(L_G)``): the final states
         of Theorem 3 (often empty when ``L_G`` has a small eigenvalue).
     gain : ndarray or None
-        Discrete time: the gain ``K = (R + B^T P B)^{-1} B^T P A`` the
-        intervals are for (from :func:`consensus_gain`).
+        The gain of :func:`consensus_gain` for the agent given (discrete
+        time: ``K = (R + B^T P B)^{-1} B^T P A``, the gain the intervals are
+        for); None when only the network was given.
     """
 
     group: float
@@ -514,12 +535,20 @@ class CouplingBounds:
         }
 
 
-def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="auto",
-                    dense_limit=None, pbh_tol=None, weight_tol=None):
+def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
+                    method="auto", dense_limit=None, pbh_tol=None, weight_tol=None):
     r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
     ``1 / (2 x)`` by :func:`gcons_control._core.coupling_bound` for ``x =
-    min Re lambda(L-hat)`` and ``x = lambda_underline``.  The zero
+    min Re lambda(L-hat)`` and ``x = lambda_underline``.  The agent comes
+    first, as in every design function: ``coupling_bounds(A, B, net)`` or
+    ``coupling_bounds(sys, net)``.  In continuous time the bounds (17) and
+    (23) hold for the gain of :func:`consensus_gain` with any ``Q > 0``,
+    ``R > 0`` and depend on the network only, so the network alone may be
+    given, ``coupling_bounds(net)``; with an agent the gain is designed
+    too (it is checked and returned in ``.gain``).  The old order
+    ``coupling_bounds(net, A, B)`` is refused with a message naming the
+    new one.  The zero
     eigenvalues of L are known exactly (their number is the spanning-forest
     size, Lemma 1), never by a threshold, so the bounds scale exactly as
     ``1 / c`` when every weight is scaled by ``c``.
@@ -553,13 +582,18 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
 
     Parameters
     ----------
+    sys_or_A : array_like, shape (n, n), control.StateSpace or ClusteredNetwork
+        The agent: its state matrix ``A`` (then ``B`` is its input matrix),
+        or a `control.StateSpace` agent model (then the network is the
+        second argument and the model's ``dt`` is used).  A
+        `ClusteredNetwork` alone gives the continuous-time bounds, which
+        need no agent.  The agent is required in discrete time.
+    B : array_like, shape (n, n_u), optional
+        The agent input matrix when ``sys_or_A`` is an array.
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
-    A, B : array_like or control.StateSpace, optional
-        The agent model, needed in discrete time only (``B`` None when
-        ``A`` is a `control.StateSpace`, whose ``dt`` is then used).
     Q, R : array_like, optional
-        Riccati weights of the discrete gain (default identities), as in
+        Riccati weights of the gain (default identities), as in
         :func:`consensus_gain`.
     dt : None, 0, True or float, optional
         Sampling time with python-control's meaning (default 0:
@@ -578,7 +612,8 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
         ``.group = 1 / (2 min Re lambda(L-hat))`` and
         ``.pattern = 1 / (2 lambda_underline)`` with the eigenvalues that
         set them.  The bounds hold for the gain of :func:`consensus_gain`
-        (any ``Q > 0``, ``R > 0``).  In discrete time ``.group_interval``,
+        (any ``Q > 0``, ``R > 0``), which is ``.gain`` when an agent was
+        given.  In discrete time ``.group_interval``,
         ``.pattern_interval``, ``.radius`` and ``.gain`` hold the
         discrete analog (``.group``, ``.pattern`` are nan).
 
@@ -591,8 +626,11 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
         by the forest sizes): ``L-hat`` has a zero eigenvalue and no
         coupling strength works, so no bound exists.
     ParameterError
-        In discrete time without ``A``, ``B``, or with ``method="sparse"``;
+        In discrete time without an agent, or with ``method="sparse"``;
+        with the network before the agent (``coupling_bounds(net, A, B)``);
         the errors of :func:`consensus_gain`.
+    ParameterTypeError
+        If no network is given, or ``net`` is not a `ClusteredNetwork`.
 
     See Also
     --------
@@ -632,10 +670,11 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     >>> import control
     >>> from gcons_control import harmonic_oscillator, paper_network
     >>> agent = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
-    >>> bd = coupling_bounds(paper_network(), agent)
+    >>> bd = coupling_bounds(agent, paper_network())
     >>> round(bd.radius, 6), str(bd.group_interval), str(bd.pattern_interval)
     (0.707107, '(0.268685, 0.809093)', 'empty')
     """
+    A, B, net = _agent_and_network(sys_or_A, B, net)
     check_network(net)
     check_choice(method, "method", ("auto", "dense", "sparse"))
     if A is not None:
@@ -646,27 +685,60 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     if discrete and A is None:
         raise ParameterError(
                 "coupling_bounds with a discrete dt needs the agent model A, B (or "
-                "a discrete control.StateSpace as A): the discrete bound depends on "
-                "the Riccati solution")
+                "a discrete control.StateSpace): the discrete bound depends on "
+                "the Riccati solution; call coupling_bounds(A, B, net, dt=h) or "
+                "coupling_bounds(sys, net)")
     if discrete and method == "sparse":
         raise ParameterError(
             "method='sparse' is not available in discrete time: the discrete bound "
             "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
-    if discrete:
+    K = radius = None
+    if A is not None:
         K, P, Qm, Rm = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
+        if discrete:
+            radius = _disc_radius(A, B, Qm, Rm, P)
+    return _network_bounds(net, dt, radius, K, method, dense_limit)
+
+
+def _agent_and_network(agent, B, net):
+    """``(A, B, net)`` from the agent-first call forms of :func:`coupling_bounds`:
+    ``(A, B, net)``, ``(sys, net)`` or ``(net,)`` alone."""
+    def is_net(x):
+        return hasattr(x, "check_equitable") and hasattr(x, "laplacian")
+
+    if is_net(agent):
+        if B is not None or net is not None:
+            raise ParameterError(
+                "coupling_bounds takes the agent first, as every design function: "
+                "coupling_bounds(A, B, net) or coupling_bounds(sys, net); got the "
+                "network as the first argument followed by more arguments")
+        return None, None, agent
+    if net is None and is_net(B):
+        B, net = None, B
+    if net is None:
+        raise ParameterTypeError(
+            "coupling_bounds needs the network: coupling_bounds(A, B, net), "
+            "coupling_bounds(sys, net) or, in continuous time, coupling_bounds(net); "
+            "net must be a gcons_control.ClusteredNetwork")
+    return agent, B, net
+
+
+def _network_bounds(net, dt, radius, gain, method, dense_limit):
+    """The :class:`CouplingBounds` of a checked network: the bounds (17) and
+    (23) and, when ``dt`` is discrete, the intervals ``|1 - delta lambda| <
+    radius`` over ``sigma(L-hat)`` and the nonzero ``sigma(L)``.  ``radius``
+    is that of the mode's disc (the gain's: :func:`_disc_radius`)."""
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
     group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit)
-    extra = {}
-    if discrete:
-        radius = _disc_radius(A, B, Qm, Rm, P)
+    extra = {} if gain is None else {"gain": gain}
+    if is_discrete(dt):
         lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)
         lam_quo = quotient_eigenvalues(net, nonzero=True, dense_limit=dense_limit)
         g_iv = _disc_interval(lam_red, radius)
         p_iv = g_iv.intersection(_disc_interval(lam_quo, radius))
         group = pattern = math.nan
-        extra = dict(dt=dt, radius=radius, group_interval=g_iv, pattern_interval=p_iv,
-                     gain=K)
+        extra.update(dt=dt, radius=radius, group_interval=g_iv, pattern_interval=p_iv)
     return CouplingBounds(
         group=group,
         pattern=pattern,
@@ -718,3 +790,339 @@ def _disc_interval(lams, r):
     lo = np.maximum(c / (a * hi), 0.0)
     lo_all, hi_all = float(lo.max()), float(hi.min())
     return CouplingIntervals(((lo_all, hi_all),) if lo_all < hi_all else ())
+
+
+# ---------------------------------------------------------------------------
+# Observer-based output feedback (Li, Duan, Chen & Huang 2010)
+# ---------------------------------------------------------------------------
+#
+# The agent x' = A x + B u, y = C x + D u runs v' = A v + B u - F w, u = -K v
+# and sends z = y - C v - D u = C (x - v); the network closes
+# w_l = delta sum_k w_lk (z_k - z_l).  In the coordinates (x, e = x - v) the
+# mode of sigma = delta lambda is [[A - BK, BK], [0, A - sigma F C]]: the
+# separation that makes K a design for the agent alone and leaves the
+# network only the error mode A - sigma F C, the dual of A - sigma B K.
+
+@dataclass(frozen=True, eq=False)
+class ObserverProtocol:
+    """An observer-based consensus agent, its gains and its coupling bounds.
+
+    Unpacks as ``sys, K, F = observer_protocol(...)``, as `control.lqr`'s
+    result unpacks into its gain, Riccati solution and eigenvalues.
+
+    Attributes
+    ----------
+    sys : control.StateSpace
+        The agent: states ``x[i]`` (the plant) and ``v[i]`` (the observer),
+        port inputs ``w[i]``, port outputs ``z[i] = y[i] - (C v + D u)[i]``
+        and the measured outputs ``y[j]``; ``dt`` of the plant.  Its
+        network port is ``inputs=port_inputs, outputs=port_outputs``.
+    K : ndarray, shape (n_u, n)
+        State-feedback gain, ``u = -K v``; ``A - B K`` is Hurwitz (Schur
+        for ``dt > 0``).  The gain of :func:`consensus_gain` (`control.lqr`
+        with ``Q``, ``R``).
+    F : ndarray, shape (n, n_y)
+        Observer gain: the network sees the error mode ``A - sigma F C``.
+        ``F = S C^T RN^{-1}`` (discrete: ``A S C^T (RN + C S C^T)^{-1}``),
+        ``F^T`` the gain of :func:`consensus_gain` for the dual pair
+        ``(A^T, C^T)`` with ``QN``, ``RN``.
+    P : ndarray, shape (n, n)
+        Stabilizing solution of the control Riccati equation.
+    S : ndarray, shape (n, n)
+        Stabilizing solution of the filter Riccati equation
+        ``A S + S A^T - S C^T RN^{-1} C S + QN = 0`` (discrete:
+        ``A S A^T - S - A S C^T (RN + C S C^T)^{-1} C S A^T + QN = 0``).
+    E : ndarray, shape (n,)
+        Eigenvalues of ``A - B K`` (every mode has them).
+    E_obs : ndarray, shape (n,)
+        Eigenvalues of ``A - F C`` (the error mode at ``sigma = 1``).
+    dt : 0, True or float
+        Sampling time (python-control's meaning).
+    radius : float
+        Discrete time: ``A - sigma F C`` is Schur for every complex
+        ``sigma`` with ``|1 - sigma| < radius``; nan in continuous time,
+        where the region is ``Re sigma >= 1/2``.
+    bounds : CouplingBounds or None
+        The coupling bounds on the network ``net`` (None without one):
+        continuous time ``.group = 1 / (2 min Re lambda(L-hat))`` and
+        ``.pattern = 1 / (2 lambda_underline)`` (the same numbers as (17)
+        and (23)); discrete time the intervals ``|1 - delta lambda| <
+        radius``.
+    port_inputs, port_outputs : tuple of str
+        The names of the port signals ``w[i]`` and ``z[i]`` in ``sys``.
+    """
+
+    sys: object
+    K: np.ndarray
+    F: np.ndarray
+    P: np.ndarray = field(repr=False)
+    S: np.ndarray = field(repr=False)
+    E: np.ndarray = field(repr=False)
+    E_obs: np.ndarray = field(repr=False)
+    dt: object = 0
+    radius: float = math.nan
+    bounds: object = None
+    port_inputs: tuple = ()
+    port_outputs: tuple = ()
+
+    def __iter__(self):
+        return iter((self.sys, self.K, self.F))
+
+    @property
+    def port_matrices(self):
+        """``(A_agent, B_w, C_z)``: the agent in the form ``(A, B, K)`` of
+        the static protocol, whose closed loop ``I (x) A_agent - delta L (x)
+        B_w C_z`` is this agent's, so every ``(A, B, K)`` tool applies
+        (``gc.simulate(*obs.port_matrices, net, delta, x0, timepts)``)."""
+        sys = self.sys
+        n2, p = sys.nstates, len(self.port_inputs)
+        return (np.array(sys.A), np.array(sys.B[:, :p]), np.array(sys.C[:p, :n2]))
+
+    def mode(self, sigma):
+        """The mode ``M(sigma) = A_agent - sigma B_w C_z`` (``2n x 2n``,
+        complex for complex ``sigma``)."""
+        A, Bw, Cz = self.port_matrices
+        return A - sigma * (Bw @ Cz)
+
+    def error_mode(self, sigma):
+        """The observer error mode ``A - sigma F C`` (``n x n``)."""
+        n = self.K.shape[1]
+        A = np.array(self.sys.A[:n, :n])
+        C = -np.array(self.sys.C[:len(self.port_outputs), n:])
+        return A - sigma * (self.F @ C)
+
+    def __str__(self):
+        kind = "discrete-time" if self.dt else "continuous-time"
+        rnd = lambda M: np.array2string(np.asarray(M), precision=5, separator=", ")
+        out = [f"Observer-based consensus agent ({kind}; Li, Duan, Chen & Huang 2010)",
+               (f"  {self.sys.nstates} states [x; v], port w -> z = y - C v, "
+                f"{self.sys.noutputs - len(self.port_outputs)} measured outputs y"),
+               f"  K = {rnd(self.K)}   (u = -K v)",
+               f"  F = {rnd(self.F.T)}^T   (error mode A - sigma F C)",
+               ("  error mode Schur for |1 - sigma| < " f"{self.radius:.6g}" if self.dt
+                else "  error mode Hurwitz for Re sigma >= 1/2")]
+        if self.bounds is not None:
+            out += ["", str(self.bounds)]
+        return "\n".join(out)
+
+    def to_dict(self):
+        """JSON-safe plain data (complex numbers as ``[re, im]``)."""
+        def cplx(z):
+            return [[float(v.real), float(v.imag)] for v in np.asarray(z)]
+
+        return {
+            "dt": self.dt if self.dt is True else float(self.dt),
+            "K": np.asarray(self.K).tolist(), "F": np.asarray(self.F).tolist(),
+            "P": np.asarray(self.P).tolist(), "S": np.asarray(self.S).tolist(),
+            "E": cplx(self.E), "E_obs": cplx(self.E_obs),
+            "radius": json_float(self.radius),
+            "port_inputs": list(self.port_inputs), "port_outputs": list(self.port_outputs),
+            "bounds": None if self.bounds is None else self.bounds.to_dict(),
+        }
+
+
+def _plant(sys_or_A, B, C, dt):
+    """``(A, B, C, D, dt)`` as float arrays from a StateSpace or arrays."""
+    if isinstance(sys_or_A, control.TransferFunction):
+        sys_or_A = control.tf2ss(sys_or_A)
+    if isinstance(sys_or_A, control.InputOutputSystem) and \
+            not isinstance(sys_or_A, control.StateSpace):
+        raise ParameterTypeError(
+            "observer_protocol needs a linear agent (control.StateSpace or "
+            f"TransferFunction); got {type(sys_or_A).__name__}: the theory is linear")
+    if isinstance(sys_or_A, control.StateSpace):
+        if C is not None:
+            raise ParameterError(
+                "C must be None when the agent is a StateSpace (its C is used)")
+        sys = sys_or_A
+        A, B, dt = check_agent(sys, None, dt)
+        C = np.array(sys.C, dtype=float)
+        D = np.array(sys.D, dtype=float)
+    else:
+        A, B, dt = check_agent(sys_or_A, B, dt)
+        if C is None:
+            raise ParameterError(
+                "C (the measurement matrix, y = C x) is required: observer_protocol "
+                "is output feedback")
+        C = as_matrix(C, "C", vector="row")
+        D = np.zeros((C.shape[0], B.shape[1]))
+    if C.shape[1] != A.shape[0]:
+        raise shape_error("C", (C.shape[0], A.shape[0]), C.shape)
+    return A, B, C, D, dt
+
+
+def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=None,
+                      RN=None, dt=None, method="auto", dense_limit=None, pbh_tol=None,
+                      weight_tol=None):
+    r"""Observer-based consensus agent for outputs ``y = C x``: gains and bounds.
+
+    Designs the protocol of Li, Duan, Chen & Huang (2010) for agents that
+    measure ``y = C x + D u`` only: each agent runs the observer ``v' = A v
+    + B u - F w`` with ``u = -K v`` and sends ``z = y - C v - D u = C (x -
+    v)`` over the network, which returns ``w_l = delta sum_k w_lk (z_k -
+    z_l)``.  ``K`` is the Riccati gain of the agent alone
+    (:func:`consensus_gain`, `control.care`), ``F^T`` the Riccati gain of
+    the dual pair ``(A^T, C^T)`` (`control.care(A.T, C.T, QN, RN)`), so
+    ``F = S C^T RN^{-1}`` with ``A S + S A^T - S C^T RN^{-1} C S + QN = 0``.
+
+    **Mode separation.**  With ``e = x - v`` the mode of the network
+    eigenvalue ``lambda`` (``sigma = delta lambda``) is
+    ``[[A - BK, BK], [0, A - sigma F C]]``: its eigenvalues are those of
+    ``A - BK`` (Hurwitz, whatever ``sigma``) and of the error mode ``A -
+    sigma F C``.
+
+    **Bounds, continuous time.**  For every complex ``sigma`` with ``Re
+    sigma >= 1/2`` the error mode is Hurwitz: with ``M = A - sigma F C``,
+
+    .. math::
+        M S + S M^H = -QN - (2 \operatorname{Re}\sigma - 1)\,
+        S C^T RN^{-1} C S \prec 0,
+
+    and for a left eigenvector ``u^H M = mu u^H``, ``2 Re(mu) u^H S u =
+    u^H (M S + S M^H) u < 0`` with ``S > 0``, so ``Re mu < 0`` (the dual of
+    eq. (18)).  Hence the bounds of (17) and (23) hold unchanged: any
+    ``delta >= 1 / (2 min Re lambda(L-hat))`` gives group consensus, any
+    ``delta >= 1 / (2 lambda_underline)`` also the final states of Theorem
+    3, ``x_l(t) - sum_k Pi_lk e^{At} (x_k(0) - v_k(0)) -> 0`` with ``v_l ->
+    0`` (the consensus mode ``sigma = 0`` has ``e' = A e`` and ``x - e ->
+    0``; eq. (24) with ``x(0) - v(0)`` for ``x(0)``).
+
+    **Discrete time** (``dt > 0`` or ``True``, or a discrete StateSpace):
+    ``u = -K v`` with the discrete Riccati gain of :func:`consensus_gain`
+    and the predictor observer ``v(k+1) = A v + B u - F w`` with ``F = A S
+    C^T (RN + C S C^T)^{-1}``, ``S`` from `control.dare(A.T, C.T, QN, RN)`.
+    ``A - sigma F C`` is the transpose of the dual mode ``A^T - sigma C^T
+    F^T``, so the disc of Hengster-Movric et al. (2013) applies to the dual
+    pair: Schur for ``|1 - sigma| < r`` with ``r = 1 / sqrt(sigma_max(
+    QN^{-1/2} A S C^T (C S C^T + RN)^{-1} C S A^T QN^{-1/2}))``, and the
+    intervals of ``delta`` are those of :func:`coupling_bounds` with this
+    radius.
+
+    Parameters
+    ----------
+    sys_or_A : control.StateSpace, control.TransferFunction or array_like
+        The agent ``x' = A x + B u``, ``y = C x + D u``: a StateSpace
+        (continuous or discrete; a TransferFunction is converted with
+        `control.tf2ss`), or its state matrix ``A``.
+    B, C : array_like, optional
+        Input and measurement matrices when ``sys_or_A`` is ``A``
+        (``D = 0``); None with a StateSpace.
+    net : ClusteredNetwork, optional
+        When given, ``.bounds`` holds the coupling bounds on it.
+    Q, R : array_like, optional
+        Weights of the control Riccati equation (default identities).
+    QN, RN : array_like, optional
+        Weights of the filter Riccati equation, python-control's names of
+        `control.lqe` (default identities).
+    dt : None, 0, True or float, optional
+        Sampling time with python-control's meaning (default: the
+        StateSpace's, else 0).
+    method, dense_limit : optional
+        Passed to the graph layer's spectral routines for the bounds (as in
+        :func:`coupling_bounds`).
+    pbh_tol, weight_tol : float, optional
+        Tolerances of the stabilizability / detectability test and of the
+        weight checks, as in :func:`consensus_gain`.
+
+    Returns
+    -------
+    ObserverProtocol
+        Unpacks as ``sys, K, F``; also ``.P``, ``.S``, ``.E``, ``.E_obs``,
+        ``.radius``, ``.bounds``, ``.port_inputs``, ``.port_outputs`` and
+        ``.port_matrices``.
+
+    Raises
+    ------
+    StabilizabilityError
+        If ``(A, B)`` is not stabilizable or ``(A, C)`` not detectable (the
+        message names the failing modes).
+    ParameterError
+        If ``C`` is missing, given with a StateSpace, a weight is not
+        symmetric positive definite, or a Riccati solution fails its
+        verification.
+    ParameterTypeError
+        If the agent is a nonlinear system (the theory is linear), or
+        ``net`` is not a `ClusteredNetwork`.
+    DimensionError
+        If a matrix has the wrong shape.
+
+    See Also
+    --------
+    consensus_gain, coupling_bounds, control.lqr, control.lqe
+
+    References
+    ----------
+    Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems
+    and synchronization of complex networks: a unified viewpoint", IEEE
+    Trans. Circuits Syst. I 57(1):213-224, 2010.
+
+    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+    Nonnegative Directed Graphs", eqs. (16)-(18), (23), (24).
+
+    Examples
+    --------
+    The paper's oscillators measuring their position only:
+
+    >>> import numpy as np
+    >>> import gcons_control as gc
+    >>> A, B = gc.harmonic_oscillator()
+    >>> obs = gc.observer_protocol(A, B, [[1.0, 0.0]], gc.paper_network())
+    >>> sys, K, F = obs
+    >>> sys.nstates, sys.input_labels, sys.output_labels
+    (4, ['w[0]'], ['z[0]', 'y[0]'])
+    >>> K.round(4), F.T.round(4)
+    (array([[0.4142, 1.3522]]), array([[1.3522, 0.4142]]))
+    >>> round(obs.bounds.group, 4), round(obs.bounds.pattern, 4)
+    (0.4587, 2.5)
+    >>> M = obs.mode(0.7 + 2j)                    # Re sigma >= 1/2: Hurwitz
+    >>> bool(np.linalg.eigvals(M).real.max() < 0)
+    True
+    """
+    A, B, C, D, dt = _plant(sys_or_A, B, C, dt)
+    check_choice(method, "method", ("auto", "dense", "sparse"))
+    if net is not None:
+        check_network(net)
+    discrete = is_discrete(dt)
+    if discrete and method == "sparse":
+        raise ParameterError(
+            "method='sparse' is not available in discrete time: the discrete bound "
+            "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
+    n, p = A.shape[0], C.shape[0]
+    pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
+    weight_tol = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
+    QN = np.eye(n) if QN is None else _check_weight(QN, n, "QN", weight_tol)
+    RN = np.eye(p) if RN is None else _check_weight(RN, p, "RN", weight_tol)
+    bad = _uncontrollable_unstable_modes(A.T, C.T, pbh_tol, discrete)
+    if bad:
+        modes = ", ".join(f"{z:.6g}" for z in bad)
+        raise StabilizabilityError(
+            f"(A, C) is not detectable: the eigenvalue(s) {modes} of A fail the PBH "
+            "rank test rank [A - lambda I; C] = n, so no observer gain F makes the "
+            "error mode A - sigma F C stable")
+    K, P, _, _ = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
+    with warnings.catch_warnings():
+        # A^T is as stable as A: the control design has already warned
+        warnings.simplefilter("ignore", HurwitzWarning)
+        Kd, S, QN, RN = _riccati_gain(A.T, C.T, QN, RN, dt, pbh_tol, weight_tol)
+    F = Kd.T
+    radius = _disc_radius(A.T, C.T, QN, RN, S) if discrete else math.nan
+    bounds = None
+    if net is not None:
+        bounds = _network_bounds(net, dt, radius, None, method, dense_limit)
+
+    Z = np.zeros((n, n))
+    A_ag = np.block([[A, -B @ K], [Z, A - B @ K]])
+    B_w = np.vstack([np.zeros((n, p)), -F])
+    C_z = np.hstack([C, -C])
+    C_y = np.hstack([C, -D @ K])
+    inputs = tuple(f"w[{i}]" for i in range(p))
+    outputs = tuple(f"z[{i}]" for i in range(p))
+    sys = control.ss(A_ag, B_w, np.vstack([C_z, C_y]), np.zeros((2 * p, p)),
+                     dt=dt if discrete else 0, inputs=list(inputs),
+                     outputs=list(outputs) + [f"y[{j}]" for j in range(p)],
+                     states=[f"x[{i}]" for i in range(n)] + [f"v[{i}]" for i in range(n)],
+                     name="observer_agent")
+    return ObserverProtocol(
+        sys=sys, K=K, F=F, P=P, S=S, E=np.linalg.eigvals(A - B @ K),
+        E_obs=np.linalg.eigvals(A - F @ C), dt=dt, radius=radius, bounds=bounds,
+        port_inputs=inputs, port_outputs=outputs)
