@@ -14,7 +14,7 @@ Times ``simulate(..., method="initial_response")`` (python-control's dense
 Each figure is the median CPU time (``time.process_time``) of interleaved
 runs, with one BLAS thread (set ``OPENBLAS_NUM_THREADS=1``; on a shared
 machine multithreaded BLAS on tiny matrices measures the load, not the
-methods).  The result is ``gcons_control._core.AUTO_SIMULATION_STATES``:
+methods).  The result is ``gcons_control._tolerances.AUTO_SIMULATION_STATES``:
 the state counts ``lo <= n L <= hi`` where the dense route is faster.
 
 Usage: ``OPENBLAS_NUM_THREADS=1 python benchmarks/measure_simulate_crossover.py
@@ -22,7 +22,7 @@ Usage: ``OPENBLAS_NUM_THREADS=1 python benchmarks/measure_simulate_crossover.py
 the small end of the other agents).  Not part of ``bench_all.py``: it measures a constant,
 it has no target.
 
-``--inputs`` measures ``gcons_control._core.AUTO_FORCED_STATES`` instead:
+``--inputs`` measures ``gcons_control._tolerances.AUTO_FORCED_STATES`` instead:
 the same cases with an exogenous input per agent (``inputs="agents"``),
 ``u_l(t) = sin(w_l t)`` (a new linear piece at every time point, the
 Krylov integrator's worst case: one augmented Arnoldi process per

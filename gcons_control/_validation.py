@@ -5,8 +5,8 @@ Each check runs before any computation, raises a class from
 caller's data (copies are made where data is kept).
 
 Graph layer: :func:`as_adjacency`.  Tolerance arguments are checked by
-:func:`gcons_control._core.check_tol` (re-exported here), the dense-size
-guard is :func:`gcons_control._core.check_dense_size`.  Protocol layer (design, closedloop, modal,
+:func:`gcons_control._tolerances.check_tol` (re-exported here), the dense-size
+guard is :func:`gcons_control._routes.check_dense_size`.  Protocol layer (design, closedloop, modal,
 simulation, groups, admissible, pattern): the agent model and gain
 (:func:`check_plant`, :func:`check_system`), the coupling strength
 (:func:`check_delta`), the network (:func:`check_network`), initial states
@@ -23,7 +23,9 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
-from ._core import check_tol, hurwitz_margin, uniform_step  # noqa: F401 (check_tol re-exported)
+from ._routes import uniform_step
+from ._stability import hurwitz_margin
+from ._tolerances import check_tol  # noqa: F401 (check_tol re-exported)
 from .exceptions import (
     AdjacencyError,
     DenseTooLargeError,
@@ -340,7 +342,7 @@ def check_x0(x0, L, n, name="x0"):
 
 def check_timepts(timepts, *, equal=False):
     """Float copy of strictly increasing 1-D time points (equally spaced
-    too with ``equal``, by :func:`gcons_control._core.uniform_step`, as
+    too with ``equal``, by :func:`gcons_control._routes.uniform_step`, as
     ``control.initial_response`` requires)."""
     t = as_float_array(timepts, "timepts")
     if t.ndim != 1 or t.size < 1:
@@ -359,7 +361,7 @@ def check_timepts(timepts, *, equal=False):
 
 def warn_if_hurwitz(A, tol=None, *, stacklevel=3):
     """Issue HurwitzWarning when A is Hurwitz (paper Section II-C), by the
-    one Hurwitz rule :func:`gcons_control._core.hurwitz_margin`.
+    one Hurwitz rule :func:`gcons_control._stability.hurwitz_margin`.
 
     ``stacklevel=3`` points at the caller of the public function that calls
     this directly.  Returns whether it warned.
@@ -394,11 +396,11 @@ def check_closed_loop(A, B, K, net, delta, dt=None):
 def warn_if_stable(A, dt=0, tol=None, *, stacklevel=3):
     """:func:`warn_if_hurwitz` in continuous time; in discrete time the
     same :class:`~gcons_control.exceptions.HurwitzWarning` when ``A`` is
-    Schur (:func:`gcons_control._core.schur_margin`): every agent then
+    Schur (:func:`gcons_control._stability.schur_margin`): every agent then
     converges to zero without coupling.  Returns whether it warned."""
     if not is_discrete(dt):
         return warn_if_hurwitz(A, tol, stacklevel=stacklevel + 1)
-    from ._core import schur_margin
+    from ._stability import schur_margin
 
     schur, radius = schur_margin(A, tol)
     if schur:

@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._core import parse_clusters
+from ._clusters import parse_clusters
 from .exceptions import ClusteringError, FileFormatError, ParameterError, ParameterTypeError
 from .graph.network import ClusteredNetwork
 
@@ -784,7 +784,7 @@ def _partition_from_file(cl, g):
 
     Names are matched to graph nodes here (exactly, else by ``str``);
     whether the result partitions the graph's nodes is decided by
-    :func:`gcons_control._core.parse_clusters`, the package's one parser,
+    :func:`gcons_control._clusters.parse_clusters`, the package's one parser,
     and a refusal is reported in the file's terms (line, names).
     """
     idx = _NodeIndex(g.nodes)

@@ -286,17 +286,17 @@ def test_clusters_naming_one_graph_node_twice(tmp_path):
     assert "node '0' matches graph node 0, which is already assigned" in msg
 
 
-def test_partition_check_is_the_core_parser(tmp_path, monkeypatch):
-    """io asks gcons_control._core.parse_clusters whether the file's
+def test_partition_check_is_the_one_parser(tmp_path, monkeypatch):
+    """io asks gcons_control._clusters.parse_clusters whether the file's
     clusters partition the nodes (one parser in the package)."""
-    import gcons_control._core as core
+    import gcons_control._clusters as clusters_module
     import gcons_control.io as gio
 
     calls = []
 
     def spy(clusters, n, nodes=None, *, name="clusters"):
         calls.append((clusters, n))
-        return core.parse_clusters(clusters, n, nodes, name=name)
+        return clusters_module.parse_clusters(clusters, n, nodes, name=name)
 
     monkeypatch.setattr(gio, "parse_clusters", spy)
     g = write(tmp_path / "edges.csv", GOOD_EDGES)

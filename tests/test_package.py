@@ -22,7 +22,9 @@ LAYERS = {
     "paper": ({"graph", "protocol", "plotting", "paper"},
               {"numpy", "scipy", "networkx", "control", "matplotlib"}),
 }
-SHARED = {"_core", "_validation", "exceptions", "_progress"}
+#: The shared private modules every layer may import (numpy and scipy only).
+SHARED = {"_tolerances", "_stability", "_grouping", "_clusters", "_components", "_routes",
+          "_riccati", "_memo", "_validation", "exceptions", "_progress"}
 
 
 def _imports(path):
@@ -102,8 +104,8 @@ def _private(name):
 
 @pytest.mark.parametrize("path", sorted(PKG.rglob("*.py")), ids=lambda p: str(p.relative_to(PKG)))
 def test_no_module_reaches_into_another_modules_private_names(path):
-    """Private *modules* (``_core``, ``_validation``, ``_progress``, a
-    layer's ``_common``) are the shared helpers and may be imported; a
+    """Private *modules* (the shared helpers of ``SHARED``, a layer's
+    private modules) are the shared helpers and may be imported; a
     private *name* of another module may not (``from .modal import _x``,
     ``spectral._x``), nor another object's private state (``net._W``)."""
     tree = ast.parse(path.read_text())
@@ -113,10 +115,10 @@ def test_no_module_reaches_into_another_modules_private_names(path):
             mod = node.module or ""
             bad += [f"from {'.' * node.level}{mod} import {a.name}" for a in node.names
                     if _private(a.name) and not (node.level and not mod)]
-            # "from .. import _core" imports a private module: allowed
+            # "from .. import _routes" imports a private module: allowed
             bad = [b for b in bad if not any(b.endswith(f"import {m}") for m in
-                                             ("_core", "_validation", "_progress", "_common",
-                                              "_integrators", "_invariant", "_msolve"))]
+                                             SHARED | {"_common", "_integrators", "_invariant",
+                                                       "_msolve"})]
         elif isinstance(node, ast.Attribute) and _private(node.attr) \
                 and isinstance(node.value, ast.Name) and node.value.id not in ("self", "cls"):
             bad.append(f"line {node.lineno}: {node.value.id}.{node.attr}")

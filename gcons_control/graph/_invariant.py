@@ -43,7 +43,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._core import ARPACK_RTOL, dense_route
+from .._routes import dense_route
+from .._tolerances import ARPACK_RTOL
 from .._progress import progress_bar
 from ..exceptions import ConvergenceError
 

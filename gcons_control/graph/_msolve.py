@@ -26,7 +26,7 @@ block row by block row:
 
 Every block's solution is checked: the normwise backward error
 ``||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf)`` must be at most
-``SOLVE_RTOL`` (:data:`gcons_control._core.SOLVE_RTOL`, ``1e-12``), else
+``SOLVE_RTOL`` (:data:`gcons_control._tolerances.SOLVE_RTOL`, ``1e-12``), else
 :class:`~gcons_control.exceptions.ConvergenceError` names the block's size
 and the residual reached.  The tolerance is relative, so scaling ``M`` and
 ``b`` changes no decision.
@@ -38,7 +38,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._core import SOLVE_RTOL, strong_components, topological_components
+from .._components import strong_components, topological_components
+from .._tolerances import SOLVE_RTOL
 from .._progress import progress_bar
 from ..exceptions import ConvergenceError
 
@@ -70,7 +71,7 @@ def topological_order(M):
 
     scipy's strong-component labels (Pearce's algorithm) usually come in such
     an order already; that is verified in one O(E) pass, and only otherwise
-    are the components sorted by :func:`gcons_control._core.topological_components`.
+    are the components sorted by :func:`gcons_control._components.topological_components`.
     """
     M = sp.csr_array(M)
     nb, lab = strong_components(M)

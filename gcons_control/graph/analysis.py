@@ -17,7 +17,9 @@ import warnings
 import numpy as np
 
 from . import final_states, spectral, topology
-from .._core import AUTO_DENSE_SIZE, coupling_bound, first_node_of
+from .._components import first_node_of
+from .._riccati import coupling_bound
+from .._tolerances import AUTO_DENSE_SIZE
 from .._progress import check_progress
 from ..exceptions import (
     DenseTooLargeError,

@@ -18,7 +18,7 @@ import numbers
 import numpy as np
 import scipy.sparse as sp
 
-from .._core import is_partition_form
+from .._clusters import is_partition_form
 from ..exceptions import AdjacencyError, ClusteringError, DimensionError, GraphTypeError
 
 __all__ = []

@@ -20,7 +20,7 @@ The rule (per pair)
 For the pair ``(i, j)``, ``i != j``, the in-weights ``w(l, C_j)`` of the
 nodes ``l`` of ``C_i`` (0 for a node without an edge from ``C_j``) are
 equal when their spread is at most ``eep_tol`` times the largest of them
-(:func:`gcons_control._core.spread_exceeds`, default ``eep_tol = 1e-9``).
+(:func:`gcons_control._grouping.spread_exceeds`, default ``eep_tol = 1e-9``).
 The scale is the pair's own in-weights, so heavy edges elsewhere in the
 network can neither mask a violation nor create one, and scaling every
 weight by ``c`` changes no decision.  Each ``w(l, C_j)`` is a sum of
@@ -40,7 +40,7 @@ refinement, as in the ``O(m log n)`` Markov-chain lumping algorithms [3]_
 [4]_.  Both values are computed as sums of positive weights -- ``w(v, S)``
 over the edges leaving ``S``, ``w(v, V \\ S)`` over the edges entering it --
 never as the difference ``deg(v) - w(v, S)``, and compared with the
-relative rule above (consecutive sorted values, :func:`gcons_control._core.
+relative rule above (consecutive sorted values, :func:`gcons_control._grouping.
 split_sorted_runs`).  Splitters are processed in batches, one vectorised
 round per batch; a round costs ``O(k log k)`` for the ``k`` edges incident
 to its splitters, and every node lies in a processed splitter at most
@@ -80,14 +80,10 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
-from .._core import (
-    EEP_RTOL,
-    NetworkMemo,
-    check_tol,
-    parse_clusters,
-    split_sorted_runs,
-    spread_exceeds,
-)
+from .._clusters import parse_clusters
+from .._grouping import split_sorted_runs, spread_exceeds
+from .._memo import NetworkMemo
+from .._tolerances import EEP_RTOL, check_tol
 from .._validation import as_adjacency
 from ..exceptions import ClusteringError, GconsWarning, NotEquitableError
 from .network import ClusteredNetwork, cluster_in_weights
@@ -451,7 +447,7 @@ def _value_codes(rows, keys, vals, row_cls, rtol, n):
     positive in-weight ``vals[e]``; nodes without an entry for a splitter
     have 0.  Within each (cluster of the node, splitter) segment the values,
     plus a virtual 0, are sorted and cut by the relative rule
-    (:func:`~gcons_control._core.split_sorted_runs`).  Returns the entries
+    (:func:`~gcons_control._grouping.split_sorted_runs`).  Returns the entries
     whose group does not contain the 0 (those nodes differ from the nodes
     without an entry) and their group code, a globally unique int that also
     encodes the segment.

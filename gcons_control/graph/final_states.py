@@ -17,14 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .._core import (
-    ROW_RTOL,
-    NetworkMemo,
-    check_dense_size,
-    check_tol,
-    first_node_of,
-    group_close,
-)
+from .._components import first_node_of
+from .._grouping import group_close
+from .._memo import NetworkMemo
+from .._routes import check_dense_size
+from .._tolerances import ROW_RTOL, check_tol
 from .._progress import check_progress
 from ..exceptions import NotConsensusableError
 from . import topology
@@ -271,7 +268,7 @@ def final_state_groups(net, *, row_tol=None, progress=True):
     Two nodes end at the same state for every ``x(0)`` iff their rows of
     ``Pi`` coincide, iff their rows of ``U`` do (the ``nu_p`` have disjoint
     supports).  The clusters' rows (``U-bar``, entries in [0, 1]) are
-    grouped by single linkage (:func:`gcons_control._core.group_close`)
+    grouped by single linkage (:func:`gcons_control._grouping.group_close`)
     within ``row_tol`` times the largest row norm (default ``1e-9``).
 
     Parameters

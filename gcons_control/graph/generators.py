@@ -27,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .._core import check_tol
+from .._tolerances import check_tol
 from ..exceptions import (
     AdjacencyError,
     ClusteringError,

@@ -33,7 +33,9 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from .._core import EEP_RTOL, check_dense_size, check_tol, parse_clusters
+from .._clusters import parse_clusters
+from .._routes import check_dense_size
+from .._tolerances import EEP_RTOL, check_tol
 from .._validation import as_adjacency
 from ..exceptions import ClusteringError, TrivialClusteringError
 from . import convert, final_states, quotient, spectral, topology

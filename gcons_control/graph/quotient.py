@@ -22,7 +22,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._core import NetworkMemo, check_dense_size
+from .._memo import NetworkMemo
+from .._routes import check_dense_size
 
 __all__ = ["Lemma2Transform", "quotient_graph", "reduced_laplacian_parts",
            "reduced_laplacian_sparse", "reduced_laplacian_operator", "lemma2_transform"]

@@ -22,7 +22,7 @@ Every routine here works on these blocks: each block's eigenvalues are
 computed on their own (so a heavy part of a network never swamps a light
 one), and the zero eigenvalues are those Lemma 1 counts -- the computed
 eigenvalues nearest 0 in each block are set to exactly 0
-(:func:`gcons_control._core.deflate_zeros_grouped`), never decided by a
+(:func:`gcons_control._grouping.deflate_zeros_grouped`), never decided by a
 threshold.  A block is dense LAPACK up to ``AUTO_DENSE_SIZE`` (1500) rows
 under ``method="auto"``; larger ones use ARPACK (``eigs(which="SR")``) on
 the block as an operator, with a source block's zero moved out of the way
@@ -51,18 +51,11 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._core import (
-    ARPACK_RTOL,
-    NetworkMemo,
-    ZERO_RTOL,
-    algebraic_zero_count,
-    check_dense_size,
-    check_tol,
-    deflate_zeros_grouped,
-    dense_route,
-    first_node_of,
-    strong_components,
-)
+from .._components import first_node_of, strong_components
+from .._grouping import algebraic_zero_count, deflate_zeros_grouped
+from .._memo import NetworkMemo
+from .._routes import check_dense_size, dense_route
+from .._tolerances import ARPACK_RTOL, ZERO_RTOL, check_tol
 from .._progress import check_progress
 from ..exceptions import ConvergenceError, GconsWarning, ParameterError
 from . import _invariant, quotient, topology

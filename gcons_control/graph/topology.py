@@ -21,13 +21,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from .._core import (
-    NetworkMemo,
-    first_node_of,
-    linked_groups,
-    source_components,
-    strong_components,
-)
+from .._components import first_node_of, source_components, strong_components
+from .._grouping import linked_groups
+from .._memo import NetworkMemo
 
 __all__ = [
     "Condensation",

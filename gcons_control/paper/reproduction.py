@@ -43,7 +43,7 @@ import numpy as np
 
 import control
 
-from .._core import IMAG_RTOL
+from .._tolerances import IMAG_RTOL
 from ..exceptions import ParameterError
 from ..graph import (ClusteredNetwork, laplacian_eigenvalues, lambda_underline,
                      min_re_reduced_eigenvalue)

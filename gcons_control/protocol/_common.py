@@ -7,9 +7,9 @@
   (conjugate pairs once), exact, without a tolerance;
 * :func:`spectrum_with_condition` and :func:`distinct_modes` -- eigenvalues
   of L-hat, L_G or L with their zero eigenvalues set by count (Lemma 1)
-  and grouped into numerically distinct ones by :mod:`gcons_control._core`;
+  and grouped into numerically distinct ones by :mod:`gcons_control._grouping`;
 * :func:`paper_bounds` -- the bounds (17) and (23) through
-  :func:`gcons_control._core.coupling_bound`;
+  :func:`gcons_control._riccati.coupling_bound`;
 * formatting and JSON helpers.
 """
 
@@ -21,7 +21,7 @@ import scipy.sparse as sp
 
 import control
 
-from .. import _core
+from .. import _grouping, _memo, _riccati, _routes
 from ..exceptions import ParameterError
 from ..graph.spectral import lambda_underline, min_re_reduced_eigenvalue, zero_eigenvalue_count
 
@@ -86,7 +86,7 @@ def readonly(*arrays):
 # ---------------------------------------------------------------------------
 
 _IDENTIFIER = re.compile(r"\w+")
-_labels_memo = _core.NetworkMemo()
+_labels_memo = _memo.NetworkMemo()
 
 
 def label_keys(names):
@@ -395,8 +395,8 @@ def dense_matrix(net, which, *, dense_limit=None):
     """Dense L-hat, L_G or L of ``net`` (after the dense-size guard)."""
     size = {"reduced": net.nonrepresentatives.size, "quotient": net.n_clusters,
             "laplacian": net.n_agents}[which]
-    _core.check_dense_size(size, what=f"the dense {which} Laplacian",
-                           alternative="method='sparse'", dense_limit=dense_limit)
+    _routes.check_dense_size(size, what=f"the dense {which} Laplacian",
+                             alternative="method='sparse'", dense_limit=dense_limit)
     if size == 0:
         return np.zeros((0, 0))
     M = {"reduced": net.reduced_laplacian_sparse, "quotient": lambda: net.quotient_laplacian,
@@ -409,23 +409,23 @@ def spectrum_with_condition(net, which, *, dense_limit=None):
 
     The zero eigenvalues -- ``f - f_G``, ``f_G`` and ``f`` of them (Lemma 1;
     Lemma 2 for L-hat) -- are the ones nearest 0
-    (:func:`gcons_control._core.deflate_zeros`) and are set to exactly 0.
+    (:func:`gcons_control._grouping.deflate_zeros`) and are set to exactly 0.
 
     Returns
     -------
     eigenvalues : complex ndarray
     condition : float ndarray
-        ``s_i`` of :func:`gcons_control._core.eigenvalue_condition`.
+        ``s_i`` of :func:`gcons_control._grouping.eigenvalue_condition`.
     zero : bool ndarray
         The zero eigenvalues.
     norm : float
         Frobenius norm of the matrix.
     """
     M = dense_matrix(net, which, dense_limit=dense_limit)
-    w, s = _core.eigenvalue_condition(M)
+    w, s = _grouping.eigenvalue_condition(M)
     zero = np.zeros(w.size, dtype=bool)
     if w.size:
-        zero[_core.deflate_zeros(w, zero_eigenvalue_count(net, which=which))[0]] = True
+        zero[_grouping.deflate_zeros(w, zero_eigenvalue_count(net, which=which))[0]] = True
         w = np.where(zero, 0.0, w)
     return w, s, zero, float(np.linalg.norm(M)) if M.size else 0.0
 
@@ -438,7 +438,7 @@ def distinct_modes(parts, *, cluster_tol=None, keep_zero=True):
     parts : sequence of tuples
         :func:`spectrum_with_condition` results.
     cluster_tol : float, optional
-        Passed to :func:`gcons_control._core.eigenvalue_groups`.
+        Passed to :func:`gcons_control._grouping.eigenvalue_groups`.
     keep_zero : bool
         Keep the zero eigenvalues as one mode ``0`` (first), or drop them.
 
@@ -467,7 +467,7 @@ def distinct_modes(parts, *, cluster_tol=None, keep_zero=True):
     s = np.concatenate(conds) if conds else np.zeros(0)
     wt = np.concatenate(weights) if weights else np.zeros(0, int)
     modes, mult = [], []
-    for g in _core.eigenvalue_groups(v, s, big, cluster_tol=cluster_tol):
+    for g in _grouping.eigenvalue_groups(v, s, big, cluster_tol=cluster_tol):
         g = list(g)
         z = v[g]
         real = z.imag == 0
@@ -495,13 +495,13 @@ def paper_bounds(net, *, method="auto", dense_limit=None):
 
     ``group = 1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``pattern =
     1 / (2 lambda_underline)`` (eq. (23)) by
-    :func:`gcons_control._core.coupling_bound` (0 for an empty spectrum,
+    :func:`gcons_control._riccati.coupling_bound` (0 for an empty spectrum,
     ``inf`` when L-hat has a zero eigenvalue); the last two are the graph
     layer's ``SpectralValue`` objects.
     """
     red = min_re_reduced_eigenvalue(net, method=method, dense_limit=dense_limit)
     low = lambda_underline(net, method=method, dense_limit=dense_limit)
-    return _core.coupling_bound(red), _core.coupling_bound(low), red, low
+    return _riccati.coupling_bound(red), _riccati.coupling_bound(low), red, low
 
 
 def not_consensusable_message(net):

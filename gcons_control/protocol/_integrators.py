@@ -36,7 +36,7 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .. import _core
+from .. import _routes, _tolerances
 from ..exceptions import ConvergenceError
 
 __all__ = []
@@ -84,7 +84,7 @@ def _arnoldi(apply_flat, v, m, anorm, stop=None):
             h += h2
             pn = float(np.linalg.norm(p))
         H[:k + 1, k] = h
-        if pn <= _core.BREAKDOWN_RTOL * anorm:  # invariant subspace: exact
+        if pn <= _tolerances.BREAKDOWN_RTOL * anorm:  # invariant subspace: exact
             return V[:k + 1], H[:k + 1, :k + 1], 0.0, beta
         H[k + 1, k] = pn
         V[k + 1] = p / pn
@@ -125,7 +125,7 @@ class _ReducedExp:
         try:
             mu, W = np.linalg.eig(H)
             c = np.linalg.solve(W, np.eye(H.shape[0], 1)[:, 0].astype(complex))
-            if (np.linalg.cond(W) * _EPS <= _core.KRYLOV_EIG_SAFETY * rtol
+            if (np.linalg.cond(W) * _EPS <= _tolerances.KRYLOV_EIG_SAFETY * rtol
                     and np.all(np.isfinite(c))):
                 self.eig = (mu, W, c)
         except np.linalg.LinAlgError:  # pragma: no cover - defective H
@@ -394,7 +394,7 @@ def _progress_none():
 def _expm_points(op, v, t, j, e, chunk, traceA, stats):
     """``expm_multiply`` of ``op`` from ``v`` at ``t[j - 1]`` to the points
     ``t[j..e]``: yields ``(c0, X)`` blocks (``X`` (k, len(v)) at ``t[c0:c0+k]``)."""
-    h = _core.uniform_step(t[j - 1:e + 1])
+    h = _routes.uniform_step(t[j - 1:e + 1])
     while j <= e:
         c1 = min(e, j + chunk - 1)
         if h is not None or c1 == j:
@@ -470,7 +470,7 @@ def modal_run(A, B, K, delta, lap_perm, X0, t, out, stats, forcing=None, bar=Non
     lam, Vec = scipy.linalg.eig(lap_perm.toarray())
     cond = np.linalg.cond(Vec)
     stats["cond"] = float(cond)
-    if not np.isfinite(cond) or cond > _core.MODAL_COND_LIMIT:
+    if not np.isfinite(cond) or cond > _tolerances.MODAL_COND_LIMIT:
         return False
     Y = np.linalg.solve(Vec, X0.astype(complex))            # (L, n)
     BK = B @ K
@@ -478,7 +478,7 @@ def modal_run(A, B, K, delta, lap_perm, X0, t, out, stats, forcing=None, bar=Non
     if forcing is not None:
         _modal_forced(Vec, Y, Mk, X0, t, out, forcing, bar)
         return True
-    h = _core.uniform_step(t)
+    h = _routes.uniform_step(t)
     T = t.size
     chunk = max(1, CHUNK_NUMBERS // (L * n))
     Ys = np.empty((L, n, min(chunk, T)), dtype=complex)
@@ -507,7 +507,7 @@ def _modal_forced(Vec, Y, Mk, X0, t, out, forcing, bar):
     """The modal coordinates with an input, step by step (first-order hold)."""
     L, n = X0.shape
     T = t.size
-    h = _core.uniform_step(t)
+    h = _routes.uniform_step(t)
     foh = _foh_matrices(Mk, h) if h is not None and T > 1 else None
     chunk = max(1, CHUNK_NUMBERS // (L * n))
     for c0 in range(0, T, chunk):

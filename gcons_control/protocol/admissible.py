@@ -74,13 +74,13 @@ crossing.  That matrix is quadratic in ``d`` (``C0 + d C1 + d^2 C2``, see
 ``_stein_candidates``), and its roots are the finite generalized
 eigenvalues of a ``2 n^2`` companion pencil; the same filter, Newton
 refinement (on ``|mu| - 1``) and classification (one Schur test per
-interval, :func:`gcons_control._core.schur_margin`) follow.  The sets are
+interval, :func:`gcons_control._stability.schur_margin`) follow.  The sets are
 bounded in general.  :func:`consensus_region` traces ``det(e^{j theta} I
 - A + sigma BK) = 0``.
 
 The modes: the eigenvalues of ``L-hat`` (and ``L_G``) with their zero
 eigenvalues set by count (Lemma 1), grouped into numerically distinct ones
-by :func:`gcons_control._core.eigenvalue_groups` (relative to their
+by :func:`gcons_control._grouping.eigenvalue_groups` (relative to their
 magnitude and conditioning, so a defective eigenvalue is one mode and
 distinct ones stay apart at every scale of the weights).
 
@@ -92,7 +92,7 @@ with a progress bar over blocks and over modes, and a size error above
 ``dense_limit`` rows in one block.
 
 Tolerances (defaults; each a keyword; the rules are those of
-:mod:`gcons_control._core`)
+:mod:`gcons_control._tolerances`)
 -------------------------------------------------------------------------
 ``tol``
     Hurwitz decisions: ``max Re lambda(M) < -tol * ||M||_2``
@@ -127,7 +127,7 @@ import scipy.linalg as sla
 
 import control
 
-from .. import _core
+from .. import _grouping, _memo, _stability, _tolerances
 from .._progress import check_progress, progress_bar
 from .._validation import (
     check_agent,
@@ -537,10 +537,10 @@ def _classify(A, G, cands, tol, s, discrete=False):
             continue
         pts.append(float(c))
     edges = [0.0] + pts + [math.inf]
-    stable = [_core.stability_margin(A - _interior(lo, hi, s) * G, tol,
-                                     discrete=discrete)[0]
+    stable = [_stability.stability_margin(A - _interior(lo, hi, s) * G, tol,
+                                          discrete=discrete)[0]
               for lo, hi in zip(edges[:-1], edges[1:])]
-    at_pt = [_core.stability_margin(A - c * G, tol, discrete=discrete)[0] for c in pts]
+    at_pt = [_stability.stability_margin(A - c * G, tol, discrete=discrete)[0] for c in pts]
     out = []
     cur = None
     for k, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
@@ -564,7 +564,7 @@ def _classify(A, G, cands, tol, s, discrete=False):
 
 def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
     if lam == 0 or not np.any(BK):
-        ok = _core.stability_margin(A, tol, discrete=discrete)[0]
+        ok = _stability.stability_margin(A, tol, discrete=discrete)[0]
         ivs = CouplingIntervals(((0.0, math.inf),) if ok else ())
         return ModeCouplingSet(lam, mult, ivs, (), (), "constant")
     if abs(lam) != 1.0:
@@ -628,7 +628,7 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
     (a quadratic eigenvalue problem in ``delta``, see the module
     docstring), refined by Newton steps on ``|mu| - 1``, and each interval
     between them is classified by one Schur test
-    (:func:`gcons_control._core.schur_margin`).  The set is then bounded in
+    (:func:`gcons_control._stability.schur_margin`).  The set is then bounded in
     general: for large ``delta`` the eigenvalues of ``A - delta lambda BK``
     not attracted to the zeros of ``K (zI - A)^{-1} B`` leave the disc.
 
@@ -699,8 +699,8 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     lam = _check_eigenvalue(lam)
-    tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
-    imag_tol = check_tol(imag_tol, "imag_tol", _core.IMAG_RTOL)
+    tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
+    imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     discrete = is_discrete(dt)
     _check_method(method, B, discrete)
     if lam.imag < 0:
@@ -954,7 +954,7 @@ def _network_set(kind, results, paper_bound, dt=0):
 # the spectra, block by block (issue 11): once per network
 # ---------------------------------------------------------------------------
 
-_memo = _core.NetworkMemo()
+_memo = _memo.NetworkMemo()
 
 #: Measured cost model of :func:`admissible_coupling` (seconds), for the
 #: time estimate of its progress bar and of its size error: a dense
@@ -978,9 +978,9 @@ def _block_spectrum(net, which, progress=False):
     blocks of its strong-component (block-triangular) form -- the blocks of
     :mod:`gcons_control.graph.spectral`, whose union of spectra is the
     spectrum -- with each block's condition numbers
-    (:func:`gcons_control._core.eigenvalue_condition`) and the Lemma-1 zero
+    (:func:`gcons_control._grouping.eigenvalue_condition`) and the Lemma-1 zero
     counts per group of blocks
-    (:func:`gcons_control._core.deflate_zeros_grouped`).  Kept per network.
+    (:func:`gcons_control._grouping.deflate_zeros_grouped`).  Kept per network.
     """
     def compute():
         b = _spectral.strong_component_blocks(net, which)
@@ -1005,10 +1005,10 @@ def _block_spectrum(net, which, progress=False):
                     ev[lo] = diag[idx[0]]
                     continue
                 sub = M[idx][:, idx].toarray()
-                ev[lo:hi], cond[lo:hi] = _core.eigenvalue_condition(sub)
+                ev[lo:hi], cond[lo:hi] = _grouping.eigenvalue_condition(sub)
         zero = np.zeros(ev.size, dtype=bool)
         if ev.size:
-            zero = _core.deflate_zeros_grouped(ev, b.group[owner], b.zeros)
+            zero = _grouping.deflate_zeros_grouped(ev, b.group[owner], b.zeros)
             ev = np.where(zero, 0.0, ev)
         norm = float(sp_norm(M)) if M.nnz else 0.0
         for a in (ev, cond, zero):
@@ -1027,7 +1027,7 @@ def _check_size(net, n, dense_limit):
     block of L-hat (default ``dense_limit = 3000`` rows, as every dense
     route of the package)."""
     b = _spectral.strong_component_blocks(net, "reduced")
-    limit = _core.DENSE_LIMIT if dense_limit is None else int(dense_limit)
+    limit = _tolerances.DENSE_LIMIT if dense_limit is None else int(dense_limit)
     big = int(b.sizes.max()) if b.sizes.size else 0
     if big > limit:
         est = _estimate_seconds(b.sizes, int(b.sizes.sum()), n)
@@ -1120,10 +1120,10 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
         time (Schur modes).
     tol : float, optional
         Hurwitz margin ``max Re < -tol * ||M||_2`` relative to each mode
-        matrix (default ``gcons_control._core.HURWITZ_RTOL = 1e-12``).
+        matrix (default ``gcons_control._tolerances.HURWITZ_RTOL = 1e-12``).
     cluster_tol : float, optional
         Eigenvalues of ``L-hat`` and ``L_G`` are the same mode when
-        :func:`gcons_control._core.eigenvalue_groups` says so (relative
+        :func:`gcons_control._grouping.eigenvalue_groups` says so (relative
         part, default 1e-9).  The zero eigenvalues are known by count
         (Lemma 1), never by a tolerance, so the sets of ``(c W)`` are those
         of ``W`` scaled by ``1 / c``.
@@ -1226,9 +1226,9 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     check_network(net)
-    tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
+    tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     cluster_tol = check_tol(cluster_tol, "cluster_tol", None)
-    imag_tol = check_tol(imag_tol, "imag_tol", _core.IMAG_RTOL)
+    imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     progress = check_progress(progress)
     discrete = is_discrete(dt)
     _check_method(method, B, discrete)
@@ -1400,14 +1400,14 @@ def _region_scale(A, BK):
 
 def _region_mask(A, BK, sigmas, tol, chunk=20000, discrete=False):
     """Hurwitz flags and abscissas of A - sigma BK for a 1-D array of sigma
-    (:func:`gcons_control._core.hurwitz_batch`); Schur flags and spectral
-    radii in discrete time (:func:`gcons_control._core.schur_batch`)."""
+    (:func:`gcons_control._stability.hurwitz_batch`); Schur flags and spectral
+    radii in discrete time (:func:`gcons_control._stability.schur_batch`)."""
     flags = np.zeros(sigmas.size, dtype=bool)
     absc = np.zeros(sigmas.size)
     for k in range(0, sigmas.size, chunk):
         s = sigmas[k:k + chunk]
         M = A[None, :, :] - s[:, None, None] * BK[None, :, :]
-        flags[k:k + chunk], absc[k:k + chunk] = _core.stability_batch(
+        flags[k:k + chunk], absc[k:k + chunk] = _stability.stability_batch(
             M, tol, discrete=discrete)
     return flags, absc
 
@@ -1589,7 +1589,7 @@ def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
     """
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
-    tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
+    tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     discrete = is_discrete(dt)
     BK = B @ K
     if extent is None:

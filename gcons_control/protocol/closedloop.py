@@ -46,7 +46,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .. import _core
+from .. import _routes
 from .._validation import check_closed_loop, warn_if_stable
 from ..exceptions import ParameterError
 from ._common import (
@@ -69,7 +69,7 @@ __all__ = [
 
 
 def _check_states(nstates, what, dense_limit):
-    _core.check_dense_size(
+    _routes.check_dense_size(
         nstates, what=f"{what} (state matrix)",
         alternative="modal_stability() for stability (n x n matrices, mode by "
                     "mode), closed_loop_operator() or simulate() (never dense)",
@@ -149,7 +149,7 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
         System name (python-control's default ``sys[i]`` if None).
     dense_limit : int, optional
         Largest number of states ``n L`` accepted (default
-        ``gcons_control._core.DENSE_LIMIT = 3000``).
+        ``gcons_control._tolerances.DENSE_LIMIT = 3000``).
     dt : None, 0, True or float, optional
         Sampling time, python-control's meaning: 0 continuous time, True
         or ``h > 0`` discrete time.  Default: the agent model's ``dt``
@@ -265,7 +265,7 @@ def error_system(A, B, K, net, delta, *, inputs="states", name=None, dense_limit
         System name.
     dense_limit : int, optional
         Largest number of states ``n (L - N)`` accepted (default
-        ``gcons_control._core.DENSE_LIMIT``).
+        ``gcons_control._tolerances.DENSE_LIMIT``).
     dt : None, 0, True or float, optional
         Sampling time, as in :func:`closed_loop`.
 
@@ -450,7 +450,7 @@ class KroneckerOperator(spla.LinearOperator):
         Parameters
         ----------
         dense_limit : int, optional
-            Largest side accepted (default ``gcons_control._core.DENSE_LIMIT``).
+            Largest side accepted (default ``gcons_control._tolerances.DENSE_LIMIT``).
 
         Returns
         -------
@@ -461,9 +461,9 @@ class KroneckerOperator(spla.LinearOperator):
         DenseTooLargeError
             Above ``dense_limit`` states.
         """
-        _core.check_dense_size(self.shape[0], what="KroneckerOperator.todense()",
-                               alternative="the operator itself or .tocsr()",
-                               dense_limit=dense_limit)
+        _routes.check_dense_size(self.shape[0], what="KroneckerOperator.todense()",
+                                 alternative="the operator itself or .tocsr()",
+                                 dense_limit=dense_limit)
         return self.tocsr().toarray()
 
     def onenorm_bound(self):

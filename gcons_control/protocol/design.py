@@ -19,7 +19,7 @@ interval ``|1 - delta lambda| < r`` of Hengster-Movric, You, Lewis & Xie
 
 The argument checks (``A``, ``B``, ``K``, ``delta``, the network) are
 those of :mod:`gcons_control._validation`, shared by the whole protocol
-layer; every numerical decision is :mod:`gcons_control._core`'s.
+layer; every tolerance default is :mod:`gcons_control._tolerances`'s.
 
 References
 ----------
@@ -34,7 +34,7 @@ import numpy as np
 
 import control
 
-from .. import _core
+from .. import _riccati, _stability, _tolerances
 from .._validation import (
     as_matrix,
     check_agent,
@@ -83,7 +83,7 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
 
     Unstable means the closed right half-plane (continuous time) or
     ``|z| >= 1`` (discrete time), each with the margin of
-    :mod:`gcons_control._core` relative to ``||A||_2``.
+    :mod:`gcons_control._stability` relative to ``||A||_2``.
     ``rank [A - lambda I, B]`` does not change when ``B`` is scaled, so ``B``
     is scaled to the size of ``A`` first (``c = ||A||_2 / ||B||_2``): the
     numerical rank is then unchanged by the units of the input and of time.
@@ -91,7 +91,7 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
     n = A.shape[0]
     eig = np.linalg.eigvals(A)
     na, nb = np.linalg.norm(A, 2), np.linalg.norm(B, 2)
-    margin = _core.HURWITZ_RTOL * na
+    margin = _tolerances.HURWITZ_RTOL * na
     if discrete:
         unstable = eig[np.abs(eig) >= 1.0 - margin]
     else:
@@ -127,7 +127,7 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     pbh_tol : float, optional
         Relative rank tolerance: an unstable eigenvalue ``lambda`` of ``A``
         (continuous time: ``Re lambda >= -1e-12 ||A||_2``, the Hurwitz
-        margin of :mod:`gcons_control._core`) is declared uncontrollable when the
+        margin of :mod:`gcons_control._stability`) is declared uncontrollable when the
         smallest singular value of ``[A - lambda I, c B]`` is at most
         ``pbh_tol * ||[A, c B]||_2``, with ``c = ||A||_2 / ||B||_2`` (the
         rank does not depend on ``c``; this choice makes the test
@@ -205,15 +205,15 @@ def _verify_solution(A, B, Q, R, P, K, discrete=False):
     else:
         lam_min = float(np.linalg.eigvalsh(P)[0])
         if discrete:
-            res = _core.dare_residual(A, B, Q, R, P)
+            res = _riccati.dare_residual(A, B, Q, R, P)
         else:
-            res = _core.riccati_residual(A, B, Q, R, P)
-        stable, absc = _core.stability_margin(A - B @ K, discrete=discrete)
+            res = _riccati.riccati_residual(A, B, Q, R, P)
+        stable, absc = _stability.stability_margin(A - B @ K, discrete=discrete)
         if not lam_min > 0:
             why = f"P is not positive definite (smallest eigenvalue {lam_min:.3g})"
-        elif not res <= _core.RICCATI_RTOL:
+        elif not res <= _tolerances.RICCATI_RTOL:
             why = (f"the relative Riccati residual {res:.3g} exceeds "
-                   f"{_core.RICCATI_RTOL:g}")
+                   f"{_tolerances.RICCATI_RTOL:g}")
         elif not stable:
             why = (f"A - B K is not Schur (spectral radius {absc:.3g})" if discrete
                    else f"A - B K is not Hurwitz (spectral abscissa {absc:.3g})")
@@ -236,7 +236,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     ``Q`` and ``R`` positive definite, so both are required to be.  The
     solution is verified before it is returned: ``P`` symmetric positive
     definite, the Riccati residual small relative to the terms
-    (:func:`gcons_control._core.riccati_residual` ``<= 1e-8``) and
+    (:func:`gcons_control._riccati.riccati_residual` ``<= 1e-8``) and
     ``A - B K`` Hurwitz.
 
     **Discrete time** (``dt`` positive or ``True``, or a discrete
@@ -249,7 +249,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     the unit circle in place of the imaginary axis: stabilizability by the
     PBH test at the eigenvalues with ``|z| >= 1``, ``P`` symmetric positive
     definite, the relative residual
-    (:func:`gcons_control._core.dare_residual`, at least ``||P||_F`` in
+    (:func:`gcons_control._riccati.dare_residual`, at least ``||P||_F`` in
     the denominator) ``<= 1e-8`` and ``A - B K`` Schur.  The discrete
     guarantee is the disc of :func:`coupling_bounds` with ``dt``.
 
@@ -518,7 +518,7 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
                     dense_limit=None, pbh_tol=None, weight_tol=None):
     r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
-    ``1 / (2 x)`` by :func:`gcons_control._core.coupling_bound` for ``x =
+    ``1 / (2 x)`` by :func:`gcons_control._riccati.coupling_bound` for ``x =
     min Re lambda(L-hat)`` and ``x = lambda_underline``.  The zero
     eigenvalues of L are known exactly (their number is the spanning-forest
     size, Lemma 1), never by a threshold, so the bounds scale exactly as

@@ -3,7 +3,7 @@
 :func:`consensus_groups` reads the end of a response (or final states) and
 finds which clusters agree -- the groups of the paper's Figs. 3-4 -- by the
 one grouping rule of the package
-(:func:`gcons_control._core.group_close`, single linkage, relative to the
+(:func:`gcons_control._grouping.group_close`, single linkage, relative to the
 states' magnitude).  The groups Theorem 3 predicts are
 ``net.final_state_groups()`` (graph layer), and those for any coupling
 strength :func:`gcons_control.protocol.pattern.asymptotic_pattern`; all three
@@ -24,7 +24,7 @@ import numpy as np
 
 import control
 
-from .. import _core
+from .. import _grouping, _tolerances
 from .._validation import as_float_array, check_network, check_tol
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._common import Signals, readonly
@@ -292,7 +292,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     states.  Two clusters are in the same group when their consensus states
     are within ``group_tol * scale`` (Euclidean norm); groups are the
     connected components of this relation (single linkage,
-    :func:`gcons_control._core.group_close`).  Intra-cluster consensus
+    :func:`gcons_control._grouping.group_close`).  Intra-cluster consensus
     holds when every agent is within ``group_tol * scale`` of its cluster
     mean.  The default ``scale`` is the state magnitude
     ``max_l ||x_l(T)||_2``, so the test is invariant to scaling the states;
@@ -329,7 +329,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         The network (its clusters); default the response's ``.net``
         (required for other inputs).
     group_tol : float, optional
-        Relative tolerance (default ``gcons_control._core.GROUP_RTOL =
+        Relative tolerance (default ``gcons_control._tolerances.GROUP_RTOL =
         1e-3``).
     scale : float, optional
         Reference magnitude replacing ``max_l ||x_l(T)||_2`` (the largest
@@ -396,7 +396,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         raise ParameterError(
             "the response was simulated on another network (different agents or "
             "clusters) than net; pass its own network or none")
-    group_tol = check_tol(group_tol, "group_tol", _core.GROUP_RTOL)
+    group_tol = check_tol(group_tol, "group_tol", _tolerances.GROUP_RTOL)
     note = ""
     if is_resp:
         source, C, errs, own_scale, time, note = _read_response(obj, net)
@@ -405,8 +405,8 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         C, errs, own_scale, _ = _from_agents(X, net, np.arange(net.n_agents))
     scale = own_scale if scale is None else check_tol(scale, "scale", None)
     thr = group_tol * scale
-    groups = _core.group_close(C, thr, norm="2")
-    labels = _core.labels_from_groups(groups, net.n_clusters)
+    groups = _grouping.group_close(C, thr, norm="2")
+    labels = _grouping.labels_from_groups(groups, net.n_clusters)
     if errs is None:
         errs, icc = np.full(net.n_clusters, np.nan), None
     else:

@@ -8,7 +8,7 @@ delta M (x) BK`` is Hurwitz iff ``A - delta lambda BK`` is Hurwitz for every
 way -- group consensus (``M = L-hat``, Theorem 1), the motion on the group
 consensus manifold (``M = L_G``) and the final-state pattern (nonzero
 ``sigma(L)``, Theorem 3) -- with one Hurwitz rule
-(:func:`gcons_control._core.hurwitz_batch`, relative to each mode matrix)
+(:func:`gcons_control._stability.hurwitz_batch`, relative to each mode matrix)
 and the zero eigenvalues known by their number (Lemma 1), never by a
 threshold.
 
@@ -27,7 +27,7 @@ delta lambda BK``, so its spectral radius is below 1 iff every block's is
 axis.  The same of sigma(L_G) without its zeros gives the pattern, and of
 sigma(L) without its ``f`` zeros Theorem 3's pattern, whose final states
 are ``(Pi (x) A^k) x(0)`` (eq. (24) with ``e^{At}`` replaced by ``A^k``).
-Every decision is :func:`gcons_control._core.stability_batch` (Schur:
+Every decision is :func:`gcons_control._stability.stability_batch` (Schur:
 ``radius < 1 - tol ||M||_2``, relative to the mode matrix).
 
 The sparse route (``method="sparse"``, and ``"auto"`` above the dense
@@ -65,7 +65,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .. import _core
+from .. import _grouping, _routes, _stability, _tolerances
 from .._progress import check_progress
 from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
 from ..exceptions import ConvergenceError
@@ -114,9 +114,9 @@ class ModalStability:
         time the spectral radius ``max |.|``).
     hurwitz : ndarray of bool
         ``abscissa < -tol * ||M||_2`` per mode (``M`` the mode's matrix),
-        the rule of :func:`gcons_control._core.hurwitz_margin`; in discrete
+        the rule of :func:`gcons_control._stability.hurwitz_margin`; in discrete
         time Schur, ``radius < 1 - tol * ||M||_2``
-        (:func:`gcons_control._core.schur_margin`).
+        (:func:`gcons_control._stability.schur_margin`).
     is_stable : bool
         Every mode Hurwitz (True when there are no modes).  For a partial
         spectrum (``complete=False``): every *computed* mode.
@@ -275,7 +275,7 @@ def _spectrum(net, which, nonzero, method, dense_limit):
     of ``||M||``) of each other are one.
     """
     size = _SIZE[which](net)
-    if _core.dense_route(method, size, dense_limit=dense_limit) == "dense":
+    if _routes.dense_route(method, size, dense_limit=dense_limit) == "dense":
         return _DENSE[which](net, nonzero=nonzero, dense_limit=dense_limit), True
     if which == "reduced":
         op = net.reduced_laplacian_operator()
@@ -288,9 +288,9 @@ def _spectrum(net, which, nonzero, method, dense_limit):
     n_zero = zero_eigenvalue_count(net, which=which, method="combinatorial") if nonzero else 0
     sr = _arpack(op, size, ARPACK_K + n_zero, "SR")
     if n_zero:
-        sr = sr[_core.deflate_zeros(sr, min(n_zero, sr.size))[1]]
+        sr = sr[_grouping.deflate_zeros(sr, min(n_zero, sr.size))[1]]
     lam = np.concatenate([sr, _arpack(op, size, ARPACK_K, "LM")])
-    groups = _core.group_close(lam, _core.ARPACK_RTOL * norm)
+    groups = _grouping.group_close(lam, _tolerances.ARPACK_RTOL * norm)
     return np.array([lam[g[0]] for g in groups], dtype=complex), False
 
 
@@ -301,7 +301,7 @@ def _spectrum(net, which, nonzero, method, dense_limit):
 
 #: Convergence tolerance of the Krylov-Schur iteration (Ritz residuals
 #: relative to a bound of ``||L-hat||``); every returned pair is then
-#: checked against ``_core.ARPACK_RTOL`` times that bound.
+#: checked against ``_tolerances.ARPACK_RTOL`` times that bound.
 OPERATOR_ARPACK_TOL = 1e-11
 
 
@@ -360,7 +360,7 @@ def _triangular_eigenvectors(S, idx):
 def _cluster_means(S, kk, Q, beta, res_tol, theta):
     """The kept Ritz values ``theta`` (the first ``kk`` of the Schur form
     ``S``) replaced by the mean of their cluster of numerically equal Ritz
-    values (:func:`gcons_control._core.eigenvalue_groups`); only Ritz
+    values (:func:`gcons_control._grouping.eigenvalue_groups`); only Ritz
     values with residual ``<= res_tol`` take part."""
     p = S.shape[0]
     X = _triangular_eigenvectors(S, np.arange(p))
@@ -368,13 +368,13 @@ def _cluster_means(S, kk, Q, beta, res_tol, theta):
     ok = np.flatnonzero(res <= res_tol)
     ok = np.union1d(ok, np.arange(kk))
     diag = np.diag(S)[ok]
-    w, cond = _core.eigenvalue_condition(_sub(S, ok))
+    w, cond = _grouping.eigenvalue_condition(_sub(S, ok))
     # eigenvalue_condition returns LAPACK's order: match it to diag(S)[ok]
     from scipy.optimize import linear_sum_assignment
 
     r, c = linear_sum_assignment(np.abs(diag[:, None] - w[None, :]))
     label = np.empty(ok.size, dtype=np.intp)
-    groups = _core.eigenvalue_groups(w, cond, float(np.linalg.norm(S)))
+    groups = _grouping.eigenvalue_groups(w, cond, float(np.linalg.norm(S)))
     glabel = np.empty(w.size, dtype=np.intp)
     for g, members in enumerate(groups):
         glabel[list(members)] = g
@@ -505,23 +505,23 @@ def operator_modes(A, BK, net, delta, *, discrete, extra=0, progress=True, v0=No
     Y = V[:, :p_eff] @ (Q[:, :kk] @ X)
     Y /= np.linalg.norm(Y, axis=0)
     res = np.linalg.norm(Lh @ Y - Y * theta[None, :], axis=0)
-    if np.any(res > _core.ARPACK_RTOL * normL):
+    if np.any(res > _tolerances.ARPACK_RTOL * normL):
         raise ConvergenceError(
             f"eigenpair residual {res.max():.3g} of L-hat exceeds ARPACK_RTOL * "
-            f"||L-hat|| = {_core.ARPACK_RTOL * normL:.3g}; retry with method='dense' "
+            f"||L-hat|| = {_tolerances.ARPACK_RTOL * normL:.3g}; retry with method='dense' "
             "if it fits")
     # a defective eigenvalue of L-hat (a k x k Jordan block) appears as a
     # tight cluster of k Ritz values, each only ~eps^(1/k) accurate; their
-    # mean is accurate.  Clusters by the one rule of _core.eigenvalue_groups
+    # mean is accurate.  Clusters by the one rule of _grouping.eigenvalue_groups
     # (relative to the Ritz values' condition), among the Ritz values that
     # pass the residual check.
     theta = _cluster_means(S[:p_eff, :p_eff], kk, Q, H[p_eff, p_eff - 1] if p_eff == p
-                           else 0.0, _core.ARPACK_RTOL * normL, theta)
+                           else 0.0, _tolerances.ARPACK_RTOL * normL, theta)
     score, ev = _mode_score(A, BK, delta, theta, discrete)
     key = np.abs(ev) if discrete else ev.real
     mus = ev[np.arange(theta.size), key.argmax(axis=1)]
     start = Y[:, int(np.argmax(score))]
-    return theta, mus, _core.ARPACK_RTOL * normL, start
+    return theta, mus, _tolerances.ARPACK_RTOL * normL, start
 
 
 def fold_recovered(lams, acc):
@@ -531,7 +531,7 @@ def fold_recovered(lams, acc):
     z = np.asarray(lams, dtype=complex)
     z = np.where(np.abs(z.imag) <= acc, z.real + 0j, z)
     z = np.where(z.imag < 0, np.conj(z), z)
-    groups = _core.group_close(z, acc) if z.size else []
+    groups = _grouping.group_close(z, acc) if z.size else []
     reps = [z[g[0]] for g in groups]
     out = []
     for r in reps:
@@ -553,7 +553,7 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
     ``N x N`` sigma(L_G) with its ``f_G`` zeros removed by count.
     """
     n_zero = zero_eigenvalue_count(net, which=modes, method="combinatorial")
-    route = _core.dense_route(method, _SIZE[modes](net), dense_limit=dense_limit)
+    route = _routes.dense_route(method, _SIZE[modes](net), dense_limit=dense_limit)
     if route == "dense" or modes == "quotient":
         ev, complete = _spectrum(net, modes, modes != "reduced", method, dense_limit)
         return ev, n_zero, "dense" if complete else "sparse", complete
@@ -611,7 +611,7 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     (``error_system(...).poles()`` for ``modes="reduced"``).
 
     Each mode is Hurwitz when its abscissa is ``< -tol * ||M||_2``
-    (:func:`gcons_control._core.hurwitz_batch`): relative to the mode
+    (:func:`gcons_control._stability.hurwitz_batch`): relative to the mode
     matrix itself, so the verdict is the same for ``(c W, delta / c)`` as
     for ``(W, delta)``, and the paper's example is stable for every delta
     in ``[1e-10, 1e10]``.
@@ -642,15 +642,15 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
         restarted Krylov method on L-hat (module docstring): the modes that decide the verdict and the abscissa, not
         the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
         the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
-        to ``gcons_control._core.AUTO_DENSE_SIZE = 1500`` eigenvalues,
+        to ``gcons_control._tolerances.AUTO_DENSE_SIZE = 1500`` eigenvalues,
         sparse above.  ``modes="quotient"`` is dense up to the dense size
         (ARPACK on L_G above it, a partial spectrum).
     tol : float, optional
         Stability margin relative to each mode matrix (default
-        ``gcons_control._core.HURWITZ_RTOL = 1e-12``): Hurwitz ``max Re <
+        ``gcons_control._tolerances.HURWITZ_RTOL = 1e-12``): Hurwitz ``max Re <
         -tol ||M||_2``, Schur ``max |.| < 1 - tol ||M||_2``.
     dense_limit : int, optional
-        The dense-size guard (default ``gcons_control._core.DENSE_LIMIT``).
+        The dense-size guard (default ``gcons_control._tolerances.DENSE_LIMIT``).
     dt : None, 0, True or float, optional
         Time domain with python-control's meaning: 0 continuous (Hurwitz),
         ``True`` or a period ``h > 0`` discrete (Schur; ``abscissa`` and
@@ -725,7 +725,7 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
     check_choice(modes, "modes", _MODES)
     check_choice(method, "method", ("auto", "dense", "sparse"))
-    tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
+    tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     progress = check_progress(progress)
     discrete = is_discrete(dt)
     warn_if_stable(A, dt, tol)
@@ -744,7 +744,7 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     for sel, Ms in ((~pair, Mr), (pair, Mp)):
         idx = np.flatnonzero(sel)
         if idx.size:
-            hur[idx], absc[idx] = _core.stability_batch(Ms, tol, discrete=discrete)
+            hur[idx], absc[idx] = _stability.stability_batch(Ms, tol, discrete=discrete)
             for k, p in zip(idx, np.linalg.eigvals(Ms)):
                 poles[k] = p.astype(complex)
     readonly(lam, pair, absc, hur, *poles)

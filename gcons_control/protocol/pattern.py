@@ -46,7 +46,7 @@ The projectors come from one complex Schur form of ``L_G``, reordered
 Sylvester equation each (``T11 R - R T22 = -T12``, ``P = Z [[I, -R], [0,
 0]] Z^H``), never from a possibly ill-conditioned eigenvector matrix.  The
 ``f_G`` zero eigenvalues of ``L_G`` (Lemma 1) are one cluster, by count;
-the others are grouped by :func:`gcons_control._core.eigenvalue_groups`
+the others are grouped by :func:`gcons_control._grouping.eigenvalue_groups`
 (relative to their magnitude and first-order error bounds): a defective
 eigenvalue is computed as a tight cluster of ill-conditioned ones (``~
 eps^(1/k)`` for a ``k x k`` Jordan block), which is one group, and the
@@ -89,14 +89,14 @@ route from sigma(L-hat) (computed once), on the sparse route (``method=
 sigma(L-hat) in full.
 
 Tolerances (defaults; each a keyword; the rules are those of
-:mod:`gcons_control._core`)
+:mod:`gcons_control._tolerances`)
 -------------------------------------------------------------------------
 ``tol``
     Hurwitz decisions, ``max Re < -tol * ||M||_2`` relative to each mode
     matrix (1e-12).
 ``cluster_tol``
     Relative part of the equal-eigenvalue rule of
-    :func:`gcons_control._core.eigenvalue_groups` (1e-9).
+    :func:`gcons_control._grouping.eigenvalue_groups` (1e-9).
 ``row_tol``
     Rows of a projector ``P`` coincide when within ``row_tol`` times its
     largest row norm (single linkage, 1e-7).
@@ -120,8 +120,9 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
-from .. import _core
+from .. import _grouping, _memo, _routes, _stability
 from .._progress import check_progress, progress_bar
+from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_agent, check_delta, check_network, check_system, check_tol,
                            is_discrete, warn_if_stable)
 from ..exceptions import ParameterError, ParameterTypeError
@@ -153,9 +154,9 @@ __all__ = [
 
 def _equal_rows(P, row_tol):
     """Groups of rows of ``P`` within ``row_tol`` times its largest row norm
-    (:func:`gcons_control._core.group_close`, single linkage)."""
+    (:func:`gcons_control._grouping.group_close`, single linkage)."""
     scale = float(np.max(np.linalg.norm(P, axis=1), initial=0.0))
-    return _core.group_close(P, row_tol * scale, norm="2")
+    return _grouping.group_close(P, row_tol * scale, norm="2")
 
 
 class _QuotientModes:
@@ -163,7 +164,7 @@ class _QuotientModes:
 
     Cluster 0 is the zero eigenvalue (its ``f_G`` copies, by count) when
     there is one; the others are the groups of
-    :func:`gcons_control._core.eigenvalue_groups`.  Each position of the
+    :func:`gcons_control._grouping.eigenvalue_groups`.  Each position of the
     complex Schur form ``Lq = Z T Z^H`` is assigned to a cluster by a
     one-to-one matching of ``diag(T)`` with the eigenvalues the clusters
     were formed from.
@@ -179,8 +180,8 @@ class _QuotientModes:
         if zero.any():
             members.append(np.flatnonzero(zero))
         rest = np.flatnonzero(~zero)
-        for g in _core.eigenvalue_groups(w[rest], s[rest], np.linalg.norm(Lq),
-                                         cluster_tol=cluster_tol):
+        for g in _grouping.eigenvalue_groups(w[rest], s[rest], np.linalg.norm(Lq),
+                                             cluster_tol=cluster_tol):
             members.append(rest[list(g)])
         centers = []
         for k, idx in enumerate(members):
@@ -274,7 +275,7 @@ class _QuotientModes:
             return len(_equal_rows(P[list(rows)], row_tol)) > 1
         v = v[list(rows)]
         scale = float(np.max(np.abs(v)))
-        return len(_core.group_close(v[:, None], row_tol * scale, norm="2")) > 1
+        return len(_grouping.group_close(v[:, None], row_tol * scale, norm="2")) > 1
 
     def vector(self, k):
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
@@ -296,10 +297,10 @@ class _QuotientModes:
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
-        by :func:`gcons_control._core.nilpotency_index` relative to ``||L_G||``."""
+        by :func:`gcons_control._stability.nilpotency_index` relative to ``||L_G||``."""
         T, _, m = self._reordered({k})
         T11 = T[:m, :m]
-        return _core.nilpotency_index(T11 - self.centers[k] * np.eye(m), self.norm)
+        return _stability.nilpotency_index(T11 - self.centers[k] * np.eye(m), self.norm)
 
 
 def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
@@ -531,7 +532,7 @@ class AsymptoticPattern:
         }
 
 
-_memo = _core.NetworkMemo()
+_memo = _memo.NetworkMemo()
 
 
 def _rate(value, discrete, dt):
@@ -548,7 +549,7 @@ class _PatternEngine:
     """Everything delta-independent, shared by a sweep.
 
     The quotient modes (one Schur form of ``L_G``) are kept per network and
-    ``cluster_tol`` (:class:`gcons_control._core.NetworkMemo`), so repeated
+    ``cluster_tol`` (:class:`gcons_control._memo.NetworkMemo`), so repeated
     calls reuse them.  The intra-cluster modes: dense sigma(L-hat) once (and
     kept per network) on the dense route; on the sparse route the decaying
     test of :func:`gcons_control.protocol.modal.modal_stability`'s operator
@@ -565,7 +566,7 @@ class _PatternEngine:
         self.qm = _memo.get(net, ("quotient_modes", cluster_tol),
                             lambda: _QuotientModes(net, cluster_tol))
         m = net.nonrepresentatives.size
-        self.route = _core.dense_route(method, m, dense_limit=dense_limit)
+        self.route = _routes.dense_route(method, m, dense_limit=dense_limit)
         if self.route == "dense":
             # every eigenvalue (no eigenvectors needed), zeros exact and kept
             self.red_modes = fold_conjugates(
@@ -580,11 +581,11 @@ class _PatternEngine:
 
     def _modes(self, lams, delta):
         """Stability flags and abscissas (spectral radii in discrete time) of
-        ``A - delta lambda BK`` (:func:`gcons_control._core.stability_batch`;
+        ``A - delta lambda BK`` (:func:`gcons_control._stability.stability_batch`;
         ``lambda = 0`` is ``A``)."""
         lams = np.asarray(lams, dtype=complex)
         M = self.A[None] - (delta * lams)[:, None, None] * self.BK[None]
-        return _core.stability_batch(M, self.tol, discrete=self.discrete)
+        return _stability.stability_batch(M, self.tol, discrete=self.discrete)
 
     def _group_consensus(self, delta):
         """``(all intra-cluster modes decay, worst abscissa / radius)``."""
@@ -680,9 +681,9 @@ class _PatternEngine:
 
 
 def _tolerances(tol, cluster_tol, row_tol):
-    return (check_tol(tol, "tol", _core.HURWITZ_RTOL),
+    return (check_tol(tol, "tol", HURWITZ_RTOL),
             check_tol(cluster_tol, "cluster_tol", None),
-            check_tol(row_tol, "row_tol", _core.PATTERN_ROW_RTOL))
+            check_tol(row_tol, "row_tol", PATTERN_ROW_RTOL))
 
 
 def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
@@ -722,7 +723,7 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
         poles of the error system by ARPACK, as
         :func:`gcons_control.protocol.modal.modal_stability`, without
         forming L-hat densely; ``"auto"`` dense up to
-        ``gcons_control._core.AUTO_DENSE_SIZE`` non-representative agents.
+        ``gcons_control._tolerances.AUTO_DENSE_SIZE`` non-representative agents.
         The groups never need sigma(L-hat): they come from the ``N x N``
         ``L_G`` alone.
     dense_limit : int, optional
@@ -781,7 +782,7 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
     check_network(net)
     delta = check_delta(delta)
     tols = _tolerances(tol, cluster_tol, row_tol)
-    _core.dense_route(method, 0)        # validates method
+    _routes.dense_route(method, 0)        # validates method
     warn_if_stable(A, dt, tols[0])
     return _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
                           dense_limit=dense_limit).at(delta)
@@ -943,7 +944,7 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     check_network(net)
-    _core.dense_route(method, 0)        # validates method
+    _routes.dense_route(method, 0)        # validates method
     progress = check_progress(progress)
     try:
         d = np.array(deltas, dtype=float).ravel()

@@ -7,7 +7,7 @@
   :func:`scipy.sparse.linalg.expm_multiply` or the modal decomposition of
   L; in discrete time (``dt=h``) ``x(k+1) = M x(k) + B_cl u(k)`` by the
   sparse recursion.  ``method="auto"`` takes the fastest exact one for the
-  size (:func:`gcons_control._core.simulation_route`, ``forced_route``,
+  size (:func:`gcons_control._routes.simulation_route`, ``forced_route``,
   ``discrete_route``).  Outputs can be reduced on the fly to per-cluster
   means and spreads or to chosen agents, so a 1e5-agent run never holds
   ``n L x T`` numbers.  The result is a :class:`ConsensusResponse`, a
@@ -22,7 +22,7 @@ labelled ``x_<node>[j]`` as in
 :func:`gcons_control.protocol.closedloop.closed_loop`.
 
 The measured crossovers of ``method="auto"``
-(``gcons_control._core.AUTO_SIMULATION_STATES = (24, 200)``, measured by
+(``gcons_control._tolerances.AUTO_SIMULATION_STATES = (24, 200)``, measured by
 ``benchmarks/measure_simulate_crossover.py``: agents with n = 1, 2, 3, 6
 states, 1001 time points, L = 2 .. 1000, median CPU time of interleaved
 runs): python-control's dense route is faster only for closed loops of 24
@@ -48,7 +48,7 @@ import scipy.sparse as sp
 
 import control
 
-from .. import _core
+from .. import _routes, _tolerances
 from .._progress import check_progress, progress_bar
 from .._validation import (
     as_float_array,
@@ -341,7 +341,7 @@ def _check_input_signal(U, ins, T):
 def _discrete_steps(t, dt):
     """Step numbers of the time points (each a multiple of the period)."""
     h = 1.0 if dt is True else float(dt)
-    steps, bad = _core.sample_steps(t, h)
+    steps, bad = _routes.sample_steps(t, h)
     if steps is None:
         raise ParameterError(
             f"timepts[{bad}] = {float(t[bad])!r} is not a multiple of the sampling period "
@@ -423,10 +423,10 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         and ``n x n`` exponentials per mode; error about ``cond(V)`` times
         round-off.
         ``"auto"`` (default): the fastest exact method for the size,
-        :func:`gcons_control._core.simulation_route`: ``"initial_response"``
+        :func:`gcons_control._routes.simulation_route`: ``"initial_response"``
         for ``24 <= n L <= 200`` states on a uniform grid (the measured
         range where it is faster, see the module docstring), ``"krylov"``
-        otherwise; with a nonzero ``U`` (``_core.forced_route``) the dense
+        otherwise; with a nonzero ``U`` (``_routes.forced_route``) the dense
         ``forced_response`` up to 500 states on a uniform grid (measured
         with an input that changes at every time point, the Krylov
         integrator's worst case: one augmented Arnoldi process per
@@ -439,7 +439,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         discrete ``closed_loop``, uniform grid);
         ``"auto"``: the dense route for up to 100 states on a uniform grid
         (where it is faster: dense / recursion time 0.6-1.0 there, 7 at 400
-        states, 85 at 2000; ``_core.discrete_route``), the recursion
+        states, 85 at 2000; ``_routes.discrete_route``), the recursion
         otherwise.
     outputs : str or sequence of agents
         ``"states"``: every state, ``(n L, T)`` (also in ``.states``), rows
@@ -460,7 +460,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         Spread statistic (see `outputs`).
     rtol : float, optional
         Accuracy target of ``"krylov"``, relative to the state norm
-        (default ``gcons_control._core.KRYLOV_RTOL = 1e-10``): the tests
+        (default ``gcons_control._tolerances.KRYLOV_RTOL = 1e-10``): the tests
         check the relative error against `scipy.linalg.expm`, on unstable
         agents and for ``x0`` scaled by 1e-12 .. 1e12.
     krylov_dim : int, optional
@@ -469,7 +469,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         ``sysname`` of the response (and name of the dense system).
     dense_limit : int, optional
         The dense-size guard of ``"initial_response"`` (``n L`` states) and
-        ``"modal"`` (``L``); default ``gcons_control._core.DENSE_LIMIT``.
+        ``"modal"`` (``L``); default ``gcons_control._tolerances.DENSE_LIMIT``.
     dt : None, 0, True or float, optional
         Sampling time, python-control's meaning (0 continuous; ``h > 0`` or
         True discrete, True meaning one step per time unit); default the
@@ -560,28 +560,28 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     X0 = check_x0(x0, L, n)
     t = check_timepts(timepts, equal=method == "initial_response")
     steps, h = _discrete_steps(t, dt) if discrete else (None, None)
-    rtol = check_tol(rtol, "rtol", _core.KRYLOV_RTOL)
+    rtol = check_tol(rtol, "rtol", _tolerances.KRYLOV_RTOL)
     m = _check_krylov_dim(krylov_dim)
     ins = InputMap(net, B, n, inputs)
     U = _check_input_signal(U, ins, t.size)
     forced = U is not None and bool(np.any(U))       # (a zero U is kept as .inputs)
     out = _Outputs(net, n, t.size, outputs, spread)      # validated before any work
     how = method
-    uniform = _core.uniform_step(t) is not None
+    uniform = _routes.uniform_step(t) is not None
     if method == "auto":
         if discrete:
-            how = _core.discrete_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.discrete_route(n * L, uniform, dense_limit=dense_limit)
         elif forced:
-            how = _core.forced_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.forced_route(n * L, uniform, dense_limit=dense_limit)
         else:
-            how = _core.simulation_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.simulation_route(n * L, uniform, dense_limit=dense_limit)
     if how == "initial_response":
-        _core.check_dense_size(n * L, what="simulate(method='initial_response')",
-                               alternative="method='recursion'" if discrete
-                               else "method='krylov'", dense_limit=dense_limit)
+        _routes.check_dense_size(n * L, what="simulate(method='initial_response')",
+                                 alternative="method='recursion'" if discrete
+                                 else "method='krylov'", dense_limit=dense_limit)
     elif how == "modal":
-        _core.check_dense_size(L, what="simulate(method='modal') (the Laplacian)",
-                               alternative="method='krylov'", dense_limit=dense_limit)
+        _routes.check_dense_size(L, what="simulate(method='modal') (the Laplacian)",
+                                 alternative="method='krylov'", dense_limit=dense_limit)
     warn_if_stable(A, dt)
     out.allocate()
     sysname = name or "closed_loop"
@@ -613,7 +613,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         elif not modal_run(A, B, K, delta, lap_perm, Xp, t, out, stats, forcing, bar):
             raise ParameterError(
                 f"method='modal' needs a well-conditioned eigenvector matrix of L; "
-                f"cond = {stats['cond']:.3g} > {_core.MODAL_COND_LIMIT:g} (L may be "
+                f"cond = {stats['cond']:.3g} > {_tolerances.MODAL_COND_LIMIT:g} (L may be "
                 "defective); use method='krylov'")
     return out.response(t, sysname, title, stats, **finish)
 

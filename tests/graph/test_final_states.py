@@ -318,7 +318,7 @@ def test_row_grouping_brute_force_with_many_equal_rows():
     # and near duplicates
     import networkx as nx
 
-    from gcons_control._core import group_close
+    from gcons_control._grouping import group_close
 
     rng = np.random.default_rng(0)
     for _ in range(20):

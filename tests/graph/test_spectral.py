@@ -213,7 +213,7 @@ class TestZeroCounts:
         net = ClusteredNetwork(W, (np.arange(3200) % 2).tolist(), eep_tol=1e6)
         assert net.spanning_forest_size() == 2 == net.zero_eigenvalue_count()
         # the algebraic cross-check forms each block densely, under the limit
-        import gcons_control._core as core
+        import gcons_control._routes as core
         monkeypatch.setattr(core, "DENSE_LIMIT", 1000)
         with pytest.raises(DenseTooLargeError, match="method='combinatorial'") as info:
             net.zero_eigenvalue_count(method="algebraic")
@@ -375,7 +375,7 @@ class TestErrors:
         chain = ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters)
         assert laplacian_eigenvalues(chain, dense_limit=2).size == 6
         # the global limit guards the dense L-hat property
-        import gcons_control._core as core
+        import gcons_control._routes as core
         monkeypatch.setattr(core, "DENSE_LIMIT", 1)
         with pytest.raises(DenseTooLargeError, match="reduced_laplacian_operator"):
             ClusteredNetwork(case.W, case.clusters).reduced_laplacian
@@ -447,7 +447,7 @@ def test_sparse_route_deflates_a_source_block_by_brauer():
 def test_deflation_by_count_per_block():
     # the numerical core's rule: in each block the `count` eigenvalues nearest
     # 0 are the zeros (ties by position), whatever their size
-    from gcons_control._core import deflate_zeros, deflate_zeros_grouped
+    from gcons_control._grouping import deflate_zeros, deflate_zeros_grouped
 
     ev = np.array([1.0, -1e-3, 5e-9, 3.0, -2e-9, 0.0])
     groups = np.array([0, 0, 1, 1, 1, 2])

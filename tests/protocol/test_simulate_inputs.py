@@ -410,32 +410,32 @@ def test_progress_bar_is_shown_and_silenced(net, monkeypatch, capsys):
 
 
 # ---------------------------------------------------------------------------
-# the measured routes and the sampled-grid rule (gcons_control._core)
+# the measured routes and the sampled-grid rule (gcons_control._routes)
 # ---------------------------------------------------------------------------
 
 def test_routes_are_the_measured_crossovers():
-    from gcons_control import _core
+    from gcons_control import _routes, _tolerances
 
-    lo, hi = _core.AUTO_DISCRETE_STATES
-    assert _core.discrete_route(hi, True) == "initial_response"
-    assert _core.discrete_route(hi + 1, True) == "recursion"
-    assert _core.discrete_route(lo, False) == "recursion"              # non-uniform grid
-    assert _core.discrete_route(hi, True, dense_limit=hi - 1) == "recursion"
-    lo, hi = _core.AUTO_FORCED_STATES
-    assert _core.forced_route(hi, True) == "initial_response"
-    assert _core.forced_route(hi + 1, True) == "krylov"
-    assert _core.forced_route(lo, False) == "krylov"
+    lo, hi = _tolerances.AUTO_DISCRETE_STATES
+    assert _routes.discrete_route(hi, True) == "initial_response"
+    assert _routes.discrete_route(hi + 1, True) == "recursion"
+    assert _routes.discrete_route(lo, False) == "recursion"              # non-uniform grid
+    assert _routes.discrete_route(hi, True, dense_limit=hi - 1) == "recursion"
+    lo, hi = _tolerances.AUTO_FORCED_STATES
+    assert _routes.forced_route(hi, True) == "initial_response"
+    assert _routes.forced_route(hi + 1, True) == "krylov"
+    assert _routes.forced_route(lo, False) == "krylov"
 
 
 @pytest.mark.parametrize("c", [1e-6, 1.0, 1e6])
 def test_sample_steps_rule_is_relative(c):
-    from gcons_control import _core
+    from gcons_control import _routes, _tolerances
 
     h = 0.1 * c
     t = np.arange(0, 10001) * h                       # products k h, round-off ~ k eps
-    steps, bad = _core.sample_steps(t, h)
+    steps, bad = _routes.sample_steps(t, h)
     assert bad is None and np.array_equal(steps, np.arange(10001))
-    steps, bad = _core.sample_steps(np.r_[0.0, 1.0, 2.5] * h, h)
+    steps, bad = _routes.sample_steps(np.r_[0.0, 1.0, 2.5] * h, h)
     assert steps is None and bad == 2
-    steps, bad = _core.sample_steps(np.r_[0.0, 1e-9] * h, h)     # far above round-off
+    steps, bad = _routes.sample_steps(np.r_[0.0, 1e-9] * h, h)     # far above round-off
     assert bad == 1

@@ -12,7 +12,7 @@ import scipy.sparse as sp
 
 import control
 
-from gcons_control import _core
+from gcons_control import _routes, _tolerances
 from gcons_control.exceptions import (
     DenseTooLargeError,
     DimensionError,
@@ -125,7 +125,7 @@ def test_paper_network_against_expm():
     (100, False, "krylov"),           # non-uniform grids: Krylov only
 ])
 def test_auto_route_is_the_measured_crossover(states, uniform, expected):
-    assert _core.simulation_route(states, uniform) == expected
+    assert _routes.simulation_route(states, uniform) == expected
 
 
 def test_auto_picks_krylov_for_large_and_nonuniform(medium_net, small_net):
@@ -160,7 +160,7 @@ def test_krylov_medium_and_nonuniform(medium_net, krylov_dim):
 
 def test_krylov_expm_fallback_path(small_net, monkeypatch):
     """Force the scalar-expm path of the reduced exponentials."""
-    monkeypatch.setattr(_core, "KRYLOV_EIG_SAFETY", 0.0)
+    monkeypatch.setattr(_tolerances, "KRYLOV_EIG_SAFETY", 0.0)
     t = np.linspace(0, 8, 81)
     x0 = np.random.default_rng(3).uniform(-1, 1, (small_net.n_agents, 2))
     M = dense_M(OSC_A, OSC_B, OSC_K, small_net, 2.0)

@@ -1,0 +1,197 @@
+"""Clusterings (private): the one parser of a clustering (eq. (5)).
+
+A clustering is a partition (clusters of nodes, in any order) or one
+label per node; :func:`parse_clusters` reads both.
+"""
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from .exceptions import ClusteringError
+
+__all__ = []
+
+
+def _is_scalar_label(x):
+    if isinstance(x, (str, bytes)):
+        return True
+    try:
+        iter(x)
+    except TypeError:
+        return True
+    return False
+
+
+def is_partition_form(clusters):
+    """True if ``clusters`` lists clusters (sequences of nodes), not labels."""
+    if isinstance(clusters, np.ndarray):
+        return clusters.ndim == 2 or (clusters.dtype == object and clusters.size > 0
+                                      and not _is_scalar_label(clusters.flat[0]))
+    return len(clusters) > 0 and all(not _is_scalar_label(c) for c in clusters)
+
+
+def _index_array(members, what):
+    try:
+        arr = np.asarray(members)
+    except ValueError:
+        arr = np.asarray(members, dtype=object)
+    if arr.ndim != 1:
+        raise ClusteringError(f"{what} must be a flat sequence of nodes, got "
+                              f"{list(members)[:5]!r}")
+    if arr.size and arr.dtype.kind not in "iu":
+        if arr.dtype.kind == "f" and np.all(np.mod(arr, 1) == 0):
+            arr = arr.astype(np.intp)
+        elif arr.dtype.kind == "b" or arr.dtype == object and any(
+                isinstance(x, (bool, np.bool_)) for x in arr.tolist()):
+            raise ClusteringError(f"{what} must hold node indices, got booleans "
+                                  f"{list(members)[:5]!r}")
+        else:
+            raise ClusteringError(
+                f"{what} must hold integer node indices, got {list(members)[:5]!r}")
+    return arr.astype(np.intp)
+
+
+def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
+    """Read a clustering of ``n`` nodes: the one parser of the package.
+
+    Parameters
+    ----------
+    clusters : sequence of sequences, or sequence of labels
+        Either a partition (each cluster a sequence of nodes: indices, or
+        node names when ``nodes`` is given) -- clusters keep their order,
+        nodes their listed order -- or one hashable label per node: clusters
+        are numbered in sorted label order (first appearance when labels
+        cannot be sorted), nodes in increasing index.
+    n : int
+        Number of nodes.
+    nodes : sequence, optional
+        Node names; a partition may then name nodes.
+    name : str
+        The argument's name in error messages.
+
+    Returns
+    -------
+    labels : (n,) int array
+        Cluster index of every node.
+    order : (n,) int array
+        The nodes cluster by cluster (eq. (5)).
+    offsets : (N + 1,) int array
+        Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``.
+    names : tuple
+        The cluster names: the labels (label form) or ``0..N-1``.
+
+    Raises
+    ------
+    ClusteringError
+        Not a partition: overlap, missing or unknown node, empty cluster,
+        wrong number of labels, non-integer index, unhashable label.
+    """
+    if clusters is None or isinstance(clusters, (str, bytes)):
+        raise ClusteringError(
+            f"{name} must be a sequence of clusters (each a sequence of nodes) "
+            f"or one label per node, got {clusters!r}")
+    if isinstance(clusters, Mapping):
+        raise ClusteringError(
+            f"{name} is a mapping; pass one label per node in node order, or a "
+            "list of clusters (each a list of nodes); a {node: label} mapping is "
+            "read by ClusteredNetwork.from_networkx")
+    try:
+        iter(clusters)
+    except TypeError:
+        raise ClusteringError(
+            f"{name} must be a sequence, got {type(clusters).__name__}") from None
+    if not isinstance(clusters, np.ndarray):
+        clusters = list(clusters)
+    if len(clusters) == 0:
+        raise ClusteringError(f"{name} is empty; expected a partition of {n} nodes")
+    if is_partition_form(clusters):
+        return _parse_partition(clusters, n, nodes, name)
+    if not isinstance(clusters, np.ndarray) and any(not _is_scalar_label(c)
+                                                     for c in clusters):
+        raise ClusteringError(f"{name} mixes labels and clusters; pass either one "
+                              "label per node or a sequence of node sequences")
+    return _parse_labels(clusters, n, name)
+
+
+def _parse_partition(clusters, n, nodes, name):
+    index = None if nodes is None else {v: i for i, v in enumerate(nodes)}
+    parts = []
+    for c, members in enumerate(clusters):
+        members = list(members)
+        if not members:
+            raise ClusteringError(f"{name}[{c}] is empty; clusters must be non-empty")
+        if index is not None:
+            unknown = [v for v in members if v not in index]
+            if unknown:
+                raise ClusteringError(
+                    f"{name}[{c}] names node(s) not in the graph: {unknown[:5]!r}")
+            members = [index[v] for v in members]
+        parts.append(_index_array(members, f"{name}[{c}]"))
+    order = np.concatenate(parts)
+    bad = (order < 0) | (order >= n)
+    if bad.any():
+        raise ClusteringError(
+            f"{name} names node(s) {np.unique(order[bad])[:10].tolist()} that do not "
+            f"exist (the network has nodes 0..{n - 1})")
+    count = np.bincount(order, minlength=n)
+    if (count > 1).any():
+        dup = np.flatnonzero(count > 1)
+        raise ClusteringError(
+            f"{name} overlap: node(s) {dup[:10].tolist()} belong to more than one "
+            "cluster (or are listed twice)")
+    if (count == 0).any():
+        miss = np.flatnonzero(count == 0)
+        more = f" and {miss.size - 10} more" if miss.size > 10 else ""
+        raise ClusteringError(
+            f"{name} miss node(s) {miss[:10].tolist()}{more}; every agent must "
+            "belong to exactly one cluster")
+    sizes = np.array([p.size for p in parts])
+    offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
+    labels = np.empty(n, dtype=np.intp)
+    labels[order] = np.repeat(np.arange(len(parts)), sizes)
+    return labels, order.astype(np.intp), offsets, tuple(range(len(parts)))
+
+
+def _parse_labels(clusters, n, name):
+    if len(clusters) != n:
+        raise ClusteringError(
+            f"{name} as labels must have one label per agent ({n}), got "
+            f"{len(clusters)}; to list clusters, pass a sequence of node sequences")
+    if isinstance(clusters, np.ndarray):
+        arr = clusters
+    else:
+        try:
+            arr = np.asarray(clusters)
+        except ValueError:
+            arr = np.array(clusters, dtype=object)
+    fast = arr.ndim == 1 and (
+        arr.dtype.kind in "iub"
+        or (arr.dtype.kind in "US" and (isinstance(clusters, np.ndarray)
+                                       or all(isinstance(c, str) for c in clusters))))
+    if fast:
+        uniq, inv = np.unique(arr, return_inverse=True)
+        labels = inv.ravel().astype(np.intp)
+        names = tuple(uniq.tolist())
+    else:
+        items = clusters.tolist() if isinstance(clusters, np.ndarray) else list(clusters)
+        try:
+            uniq = sorted(set(items))
+        except TypeError:           # unhashable or not mutually sortable
+            uniq = None
+        if uniq is not None:
+            rank = {c: i for i, c in enumerate(uniq)}
+            labels = np.fromiter((rank[c] for c in items), dtype=np.intp, count=n)
+            names = tuple(uniq)
+        else:
+            mapping = {}
+            try:
+                labels = np.fromiter((mapping.setdefault(c, len(mapping)) for c in items),
+                                     dtype=np.intp, count=n)
+            except TypeError as exc:
+                raise ClusteringError(f"{name} labels must be hashable: {exc}") from None
+            names = tuple(mapping)
+    order = np.argsort(labels, kind="stable").astype(np.intp)
+    sizes = np.bincount(labels)
+    offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
+    return labels, order, offsets, names

@@ -1,0 +1,84 @@
+"""Strong and source components (private): the condensation of Lemma 1(c).
+
+``W[l, k]`` is the weight of the edge k -> l (in-adjacency).
+"""
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+
+__all__ = []
+
+
+def _as_csr(W):
+    return W if isinstance(W, sp.csr_array) else sp.csr_array(W)
+
+
+def strong_components(W):
+    """Strong components of the digraph with in-adjacency ``W`` (``W[l, k]``:
+    edge k -> l): ``(n_components, labels)``, O(V + E) by csgraph."""
+    n, labels = csgraph.connected_components(_as_csr(W), directed=True,
+                                             connection="strong")
+    return int(n), labels.astype(np.intp, copy=False)
+
+
+def source_components(W, labels=None, n_components=None):
+    """Which strong components receive no edge from another one (the
+    sources of the condensation); ``(n_components,)`` bool array."""
+    W = _as_csr(W)
+    if labels is None:
+        n_components, labels = strong_components(W)
+    target = labels[np.repeat(np.arange(W.shape[0]), np.diff(W.indptr))]
+    source = labels[W.indices]
+    has_in = np.zeros(n_components, dtype=bool)
+    has_in[target[target != source]] = True
+    return ~has_in
+
+
+def first_node_of(labels, components):
+    """The smallest node index of each listed component."""
+    labels = np.asarray(labels)
+    n_comp = int(labels.max()) + 1 if labels.size else 0
+    first = np.full(n_comp, -1, dtype=np.intp)
+    idx = np.arange(labels.size)[::-1]
+    first[labels[idx]] = idx
+    return first[np.asarray(components, dtype=np.intp)]
+
+
+def topological_components(W):
+    """Strong components numbered in a topological order of the condensation.
+
+    Returns ``(n_components, labels)`` with every edge k -> l between
+    components going from a smaller to a larger label, so that ``L`` (and
+    any matrix with ``W``'s pattern) permuted by ``argsort(labels)`` is block
+    lower triangular with the strong components as diagonal blocks.
+    """
+    W = _as_csr(W)
+    n, lab = strong_components(W)
+    if n <= 1:
+        return n, lab
+    rows = np.repeat(np.arange(W.shape[0]), np.diff(W.indptr))
+    a, b = lab[W.indices], lab[rows]                 # component edge a -> b
+    keep = a != b
+    C = sp.csr_array((np.ones(int(keep.sum())), (a[keep], b[keep])), shape=(n, n))
+    C.sum_duplicates()
+    indeg = np.diff(sp.csc_array(C).indptr).astype(np.int64)
+    order = np.empty(n, dtype=np.intp)
+    frontier = np.flatnonzero(indeg == 0)
+    pos = 0
+    Cp, Ci = C.indptr, C.indices
+    while frontier.size:
+        order[pos:pos + frontier.size] = frontier
+        pos += frontier.size
+        starts, ends = Cp[frontier], Cp[frontier + 1]
+        counts = ends - starts
+        if counts.sum() == 0:
+            break
+        idx = np.repeat(starts - np.r_[0, np.cumsum(counts)[:-1]], counts) + np.arange(counts.sum())
+        succ = Ci[idx]
+        np.subtract.at(indeg, succ, 1)
+        cand = np.unique(succ)
+        frontier = cand[indeg[cand] == 0]
+    rank = np.empty(n, dtype=np.intp)
+    rank[order] = np.arange(n)
+    return n, rank[lab]

@@ -1,0 +1,307 @@
+"""Zero and equal values (private): which computed numbers are one.
+
+Zero eigenvalues by Lemma 1's count, never by a threshold
+(:func:`deflate_zeros`); canonical groups from pairs or labels
+(:func:`linked_groups`); single-linkage groups of close rows
+(:func:`group_close`); groups of numerically equal eigenvalues from their
+condition numbers (:func:`eigenvalue_groups`); the spread rule of
+Assumption 1 (:func:`spread_exceeds`).
+"""
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+
+from ._tolerances import EEP_RTOL, EIG_COND_FACTOR, EIG_RTOL, ZERO_RTOL
+from .exceptions import ParameterError
+
+__all__ = []
+
+
+_EPS = float(np.finfo(float).eps)
+
+
+def deflate_zeros(eigenvalues, count):
+    """Split ``eigenvalues`` into the ``count`` nearest 0 and the others.
+
+    Lemma 1 gives the multiplicity of the zero eigenvalue exactly; the
+    ``count`` computed eigenvalues of smallest modulus are those zeros.
+
+    Returns
+    -------
+    zero_index, other_index : int ndarrays
+        Positions in ``eigenvalues`` (the others in their original order).
+    """
+    ev = np.asarray(eigenvalues).ravel()
+    zero = deflate_zeros_grouped(ev, np.zeros(ev.size, dtype=np.intp), [int(count)])
+    return np.flatnonzero(zero), np.flatnonzero(~zero)
+
+
+def deflate_zeros_grouped(eigenvalues, groups, counts):
+    """:func:`deflate_zeros` in every group at once (one count per block).
+
+    ``groups[k]`` is the block of ``eigenvalues[k]`` (``0..G-1``); in block
+    ``g`` the ``counts[g]`` eigenvalues of smallest modulus (ties by
+    position) are the zeros.  Returns a boolean mask, True at the zeros.
+    Used with the strong-component blocks of a Laplacian, whose zero counts
+    Lemma 1 gives block by block.
+    """
+    ev = np.asarray(eigenvalues).ravel()
+    groups = np.asarray(groups, dtype=np.intp).ravel()
+    counts = np.asarray(counts, dtype=np.intp).ravel()
+    sizes = np.bincount(groups, minlength=counts.size)[:counts.size]
+    bad = (counts < 0) | (counts > sizes)
+    if bad.any() or groups.size != ev.size:
+        g = int(np.flatnonzero(bad)[0]) if bad.any() else 0
+        raise ParameterError(f"cannot deflate {int(counts[g])} zero eigenvalue(s) from "
+                             f"{int(sizes[g])} eigenvalue(s)")
+    order = np.lexsort((np.arange(ev.size), np.abs(ev), groups))
+    starts = np.r_[0, np.cumsum(sizes)[:-1]].astype(np.intp)
+    rank = np.empty(ev.size, dtype=np.intp)
+    rank[order] = np.arange(ev.size) - starts[groups[order]]
+    return rank < counts[groups]
+
+
+def algebraic_zero_count(eigenvalues, scale, zero_tol=None):
+    """Cross-check count: eigenvalues with ``|lambda| <= zero_tol * scale``.
+
+    ``scale`` is the 1-norm of the block the eigenvalues belong to.
+    """
+    zero_tol = ZERO_RTOL if zero_tol is None else zero_tol
+    ev = np.asarray(eigenvalues)
+    return int(np.count_nonzero(np.abs(ev) <= zero_tol * scale))
+
+
+def linked_groups(n, pairs):
+    """Canonical groups (connected components) of ``range(n)`` joined by ``pairs``.
+
+    Each group sorted, groups ordered by their smallest member.
+
+    Examples
+    --------
+    >>> linked_groups(5, [(3, 1), (4, 0)])
+    ((0, 4), (1, 3), (2,))
+    """
+    n = int(n)
+    if n == 0:
+        return ()
+    pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
+    G = sp.csr_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, lab = csgraph.connected_components(G, directed=False)
+    return groups_from_labels(lab)
+
+
+def groups_from_labels(labels):
+    """Canonical groups from one label per item (same form as :func:`linked_groups`)."""
+    lab = np.asarray(labels)
+    n = lab.size
+    if n == 0:
+        return ()
+    order = np.lexsort((np.arange(n), lab))
+    bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
+    if bounds.size == n + 1:                 # every item alone
+        return tuple(zip(range(n)))
+    # disjoint sorted groups: ordered by their smallest (first) member
+    rank = np.argsort(order[bounds[:-1]], kind="stable")
+    flat, lo, hi = order.tolist(), bounds[:-1][rank].tolist(), bounds[1:][rank].tolist()
+    return tuple(tuple(flat[a:b]) for a, b in zip(lo, hi))
+
+
+def labels_from_groups(groups, n):
+    """Inverse of :func:`groups_from_labels`: group index of each item."""
+    lab = np.empty(int(n), dtype=np.intp)
+    for g, members in enumerate(groups):
+        lab[list(members)] = g
+    return lab
+
+
+def _candidate_pairs(points, radius):
+    """Candidate pairs ``(i, j)`` of rows within ``radius``.
+
+    Rows are projected on a fixed pseudo-random direction ``u`` with
+    ``||u||_1 = 1``; since ``|u . (x - y)| <= ||x - y||_inf <= ||x - y||_2``,
+    every pair within ``radius`` (in either norm) has projections within
+    ``radius``: the returned pairs are a superset, to be checked exactly.
+    """
+    n = points.shape[0]
+    rng = np.random.default_rng(0x5EED)
+    u = rng.standard_normal(points.shape[1])
+    u /= np.abs(u).sum()                 # |u . x| <= ||x||_inf
+    p = points @ u
+    order = np.argsort(p, kind="stable")
+    ps = p[order]
+    out = []
+    # window: for each i, the run of j > i with ps[j] - ps[i] <= radius
+    hi = np.searchsorted(ps, ps + radius, side="right")
+    for k in range(1, int((hi - np.arange(n)).max(initial=1))):
+        ok = np.arange(n) + k < hi
+        if not ok.any():
+            break
+        i = np.flatnonzero(ok)
+        out.append(np.column_stack([order[i], order[i + k]]))
+    if not out:
+        return np.zeros((0, 2), dtype=np.intp)
+    return np.concatenate(out)
+
+
+def _unique_rows(X):
+    """``np.unique(X, axis=0, return_inverse=True)`` by one lexicographic sort
+    (the same rows, order and inverse; several times faster on many rows)."""
+    o = np.lexsort(X.T[::-1])
+    Xs = X[o]
+    new = np.r_[True, np.any(Xs[1:] != Xs[:-1], axis=1)]
+    inv = np.empty(X.shape[0], dtype=np.intp)
+    inv[o] = np.cumsum(new) - 1
+    return Xs[new], inv
+
+
+def group_close(points, atol, *, norm="inf"):
+    """Single-linkage groups of rows of ``points`` within ``atol``.
+
+    Rows ``i`` and ``j`` are linked when ``||points[i] - points[j]|| <=
+    atol`` (``norm`` ``"inf"`` or ``"2"``); groups are the connected
+    components, in the canonical form of :func:`linked_groups`.  Complex
+    rows are compared as their real and imaginary parts side by side.
+    Callers choose ``atol`` relative to their quantity (see the table).
+    """
+    X = np.asarray(points)
+    if X.ndim == 1:
+        X = X[:, None]
+    if np.iscomplexobj(X):
+        X = np.concatenate([X.real, X.imag], axis=1)
+    X = np.asarray(X, dtype=float)
+    n = X.shape[0]
+    if n == 0:
+        return ()
+    if X.shape[1] == 0:
+        return (tuple(range(n)),)
+    # identical rows are one group whatever atol: collapse them first, so a
+    # large group of equal rows costs O(n log n), not O(n^2) candidate pairs
+    U, inv = _unique_rows(X)
+    # |u . (x - y)| <= ||u||_1 ||x - y||_inf = ||x - y||_inf <= ||x - y||_2
+    cand = _candidate_pairs(U, atol)
+    if cand.size:
+        D = U[cand[:, 0]] - U[cand[:, 1]]
+        d = np.abs(D).max(axis=1) if norm == "inf" else np.linalg.norm(D, axis=1)
+        cand = cand[d <= atol]
+    first = np.full(U.shape[0], -1, dtype=np.intp)
+    first[inv[::-1]] = np.arange(n)[::-1]                 # one row of each unique row
+    same = np.column_stack([np.arange(n), first[inv]])
+    return linked_groups(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
+
+
+def eigenvalue_condition(M, eigenvalues=None):
+    """Eigenvalues of ``M`` and their reciprocal condition numbers ``s_i``.
+
+    ``s_i = |y_i^H x_i| / (||y_i|| ||x_i||)`` with ``x_i``, ``y_i`` the right
+    and left eigenvectors (``scipy.linalg.eig``); small ``s_i`` means an
+    ill-conditioned (nearly defective) eigenvalue.
+    """
+    import scipy.linalg as sla
+
+    M = np.asarray(M)
+    if M.size == 0:
+        return np.zeros(0, complex), np.zeros(0)
+    w, vl, vr = sla.eig(M, left=True, right=True)
+    num = np.abs(np.sum(vl.conj() * vr, axis=0))
+    den = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(den > 0, num / den, 0.0)
+    return w.astype(complex), s
+
+
+def _cap_defective_errors(ev, err, norm):
+    """The Hoelder cap of :func:`eigenvalue_groups` (see there): for an
+    eigenvalue whose first-order disk holds other computed eigenvalues, the
+    smallest ``k >= 2`` whose disk of radius ``100 eps^(1/k) norm`` holds at
+    least ``k`` of them (itself included) -- a cluster of ``k`` eigenvalues
+    as close as a ``k``-fold defective one computed in double precision."""
+    err = err.copy()
+    floor = EIG_COND_FACTOR * _EPS * norm
+    for i in np.flatnonzero(err > floor):
+        d = np.abs(ev - ev[i])
+        if np.count_nonzero(d <= err[i]) <= 1:
+            continue                      # isolated: the first-order bound holds
+        for k in range(2, ev.size + 1):
+            cap = EIG_COND_FACTOR * _EPS ** (1.0 / k) * norm
+            if cap >= err[i]:
+                break
+            if np.count_nonzero(d <= cap) >= k:
+                err[i] = cap
+                break
+    return err
+
+
+def eigenvalue_groups(eigenvalues, condition, norm, *, cluster_tol=None):
+    """Groups of computed eigenvalues that are numerically one eigenvalue.
+
+    ``lambda_i`` and ``lambda_j`` are equal when ``|lambda_i - lambda_j| <=
+    cluster_tol * max(|lambda_i|, |lambda_j|) + 100 eps norm (1/s_i +
+    1/s_j)`` -- relative to their own magnitude and to their first-order
+    error bounds (``s`` the reciprocal condition numbers of
+    :func:`eigenvalue_condition`, ``norm`` the Frobenius norm of the
+    matrix), so a defective eigenvalue, computed as a tight cluster of
+    ill-conditioned ones, is one group, while well-conditioned distinct
+    eigenvalues stay apart at every scale.  Single linkage.
+
+    The first-order bound ``eps norm / s`` overstates the error of a
+    defective eigenvalue whose copies came out (nearly) equal, with ``s``
+    near ``eps`` (it would then reach every eigenvalue of the matrix): an
+    eigenvalue whose first-order disk holds other computed eigenvalues
+    belongs to a cluster of some algebraic multiplicity ``k``, whose
+    perturbation is of order ``eps^(1/k) norm`` (Hoelder): its error is
+    capped at ``100 eps^(1/k) norm`` for the smallest ``k >= 2`` whose
+    disk of that radius holds at least ``k`` computed eigenvalues.
+    """
+    rtol = EIG_RTOL if cluster_tol is None else cluster_tol
+    ev = np.asarray(eigenvalues, dtype=complex).ravel()
+    n = ev.size
+    if n == 0:
+        return ()
+    s = np.asarray(condition, dtype=float).ravel()
+    with np.errstate(divide="ignore"):
+        err = np.where(s > 0, EIG_COND_FACTOR * _EPS * float(norm) / s, np.inf)
+    err = np.where(np.isfinite(err), err, float(norm) if norm > 0 else 0.0)
+    err = _cap_defective_errors(ev, err, float(norm))
+    mag = np.abs(ev)
+    radius = float(2 * err.max() + rtol * mag.max())
+    cand = _candidate_pairs(np.column_stack([ev.real, ev.imag]), radius)
+    if cand.size:
+        i, j = cand[:, 0], cand[:, 1]
+        ok = np.abs(ev[i] - ev[j]) <= rtol * np.maximum(mag[i], mag[j]) + err[i] + err[j]
+        cand = cand[ok]
+    return linked_groups(n, cand)
+
+
+def spread_exceeds(vmin, vmax, eep_tol=None):
+    """Assumption 1 rule: ``vmax - vmin > eep_tol * max(|vmin|, |vmax|)``.
+
+    ``vmin`` and ``vmax`` are the smallest and largest in-weight from
+    cluster j over the nodes of cluster i (nonnegative; a node without an
+    edge from ``C_j`` counts 0).  Relative to the compared in-weights only,
+    so heavy edges elsewhere can neither mask a violation nor create one.
+    Vectorized over arrays of pairs.
+    """
+    eep_tol = EEP_RTOL if eep_tol is None else eep_tol
+    vmin = np.asarray(vmin, dtype=float)
+    vmax = np.asarray(vmax, dtype=float)
+    return (vmax - vmin) > eep_tol * np.maximum(np.abs(vmin), np.abs(vmax))
+
+
+def split_sorted_runs(segment, values, rtol):
+    """Cut points of sorted values within segments under the relative rule.
+
+    ``segment`` and ``values`` are sorted by ``(segment, value)``; a new run
+    starts at a new segment or where ``values[k] - values[k-1] >
+    rtol * max(|values[k-1]|, |values[k]|)`` (consecutive values; the
+    Assumption-1 rule applied to neighbours).  Returns a boolean array,
+    True where a run starts.
+    """
+    segment = np.asarray(segment)
+    values = np.asarray(values, dtype=float)
+    cut = np.empty(values.size, dtype=bool)
+    if values.size == 0:
+        return cut
+    cut[0] = True
+    cut[1:] = (segment[1:] != segment[:-1]) | spread_exceeds(values[:-1], values[1:], rtol)
+    return cut
