@@ -10,21 +10,13 @@ if it cannot be imported the bar is silently a no-op.
 """
 
 import contextlib
-import numbers
 
-from .exceptions import ParameterTypeError
+from ._validation import check_progress
 
 __all__ = []
 
 #: Seconds of work before a bar is shown.
 DELAY = 2.0
-
-
-def check_progress(progress):
-    """``progress`` must be a bool."""
-    if not isinstance(progress, (bool, numbers.Integral)) or progress not in (0, 1):
-        raise ParameterTypeError(f"progress must be True or False, got {progress!r}")
-    return bool(progress)
 
 
 class NoBar:

@@ -69,10 +69,6 @@ simulate(U=..., "auto")    the number of states ``n L`` (a route): dense        
 This module imports the standard library only.
 """
 
-import math
-
-from .exceptions import ParameterError
-
 __all__ = []
 
 
@@ -169,20 +165,7 @@ GROUP_RTOL = 1e-3
 SOLVE_RTOL = 1e-12
 
 
-def check_tol(tol, name, default):
-    """Validated nonnegative finite tolerance, or ``default`` for None."""
-    import numbers
 
-    from .exceptions import ParameterTypeError
-
-    if tol is None:
-        return default
-    if isinstance(tol, bool) or not isinstance(tol, numbers.Real):
-        raise ParameterTypeError(f"{name} must be a real number, got {type(tol).__name__}")
-    tol = float(tol)
-    if not math.isfinite(tol) or tol < 0:
-        raise ParameterError(f"{name} must be finite and >= 0, got {tol!r}")
-    return tol
 
 
 #: Measured crossover of ``simulate(dt=h, method="auto")`` (see

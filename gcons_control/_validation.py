@@ -1,23 +1,28 @@
-"""Argument checks shared by every layer (private).
+"""Argument checks shared by every layer (private): one rule per kind of argument.
 
 Each check runs before any computation, raises a class from
 :mod:`gcons_control.exceptions` naming the argument, and never modifies the
 caller's data (copies are made where data is kept).
 
-Graph layer: :func:`as_adjacency`.  Tolerance arguments are checked by
-:func:`gcons_control._tolerances.check_tol` (re-exported here), the dense-size
-guard is :func:`gcons_control._routes.check_dense_size`.  Protocol layer (design, closedloop, modal,
-simulation, groups, admissible, pattern): the agent model and gain
-(:func:`check_plant`, :func:`check_system`), the coupling strength
-(:func:`check_delta`), the network (:func:`check_network`), initial states
-and time points (:func:`check_x0`, :func:`check_timepts`) and the
-:class:`~gcons_control.exceptions.HurwitzWarning` (:func:`warn_if_hurwitz`).
+Scalars, one rule each: a real number (:func:`check_real`; a ``str`` or a
+``bool`` is never a number), a positive real (:func:`check_positive`; the
+coupling strength :func:`check_delta`), a tolerance (:func:`check_tol`), an
+integer (:func:`check_int`), a switch (:func:`check_bool`; ``progress`` by
+:func:`check_progress`), one of a few strings (:func:`check_choice`), a range
+``(low, high)`` (:func:`check_range`) and a random seed (:func:`check_seed`).
+Graph layer: :func:`as_adjacency`; the dense-size guard is
+:func:`gcons_control._routes.check_dense_size`.  Protocol layer: the agent
+model and gain (:func:`check_plant`, :func:`check_system`,
+:func:`check_agent`), the network (:func:`check_network`), initial states and
+time points (:func:`check_x0`, :func:`check_timepts`) and the
+:class:`~gcons_control.exceptions.HurwitzWarning` (:func:`warn_if_stable`).
 This module imports numpy and scipy only, never ``control`` or
 ``matplotlib``.
 """
 
 import math
 import numbers
+import operator
 import warnings
 
 import numpy as np
@@ -25,17 +30,130 @@ import scipy.sparse as sp
 
 from ._routes import uniform_step
 from ._stability import hurwitz_margin
-from ._tolerances import check_tol  # noqa: F401 (check_tol re-exported)
 from .exceptions import (
     AdjacencyError,
-    DenseTooLargeError,
     DimensionError,
     GraphTypeError,
     HurwitzWarning,
+    ParameterError,
+    ParameterTypeError,
 )
-from .exceptions import ParameterError, ParameterTypeError  # noqa: E402
 
 __all__ = []
+
+
+# ---------------------------------------------------------------------------
+# scalars: one rule per kind of argument
+# ---------------------------------------------------------------------------
+
+def _real_number(value, name):
+    """``value`` as a float if it is a real number, else ParameterTypeError.
+
+    Python and numpy reals and 0-d real arrays are numbers; a ``bool`` (a
+    switch) and a ``str`` (text, even ``"2.5"``) are not.
+    """
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value.item()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ParameterTypeError(f"{name} must be a real number, got {value!r} "
+                                 f"({type(value).__name__})")
+    return float(value)
+
+
+def check_real(value, name, *, minimum=None, maximum=None):
+    """``value`` as a finite float within ``[minimum, maximum]`` (either optional)."""
+    value = _real_number(value, name)
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} must be finite, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ParameterError(f"{name} must be >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ParameterError(f"{name} must be <= {maximum}, got {value!r}")
+    return value
+
+
+def check_positive(value, name):
+    """``value`` as a finite float > 0 (a real number as in :func:`check_real`)."""
+    value = _real_number(value, name)
+    if not math.isfinite(value) or value <= 0:
+        raise ParameterError(f"{name} must be finite and > 0, got {value!r}")
+    return value
+
+
+def check_tol(tol, name, default):
+    """A tolerance: ``default`` for None, else a finite float >= 0."""
+    if tol is None:
+        return default
+    tol = _real_number(tol, name)
+    if not math.isfinite(tol) or tol < 0:
+        raise ParameterError(f"{name} must be finite and >= 0, got {tol!r}")
+    return tol
+
+
+def check_int(value, name, *, minimum=None, optional=False, error=ParameterError):
+    """``value`` as a Python int >= ``minimum`` (None passes with ``optional``).
+
+    A ``bool`` and a float (even ``2.0``) are not integers
+    (ParameterTypeError); below ``minimum`` raises ``error``.
+    """
+    if optional and value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        none = " or None" if optional else ""
+        raise ParameterTypeError(f"{name} must be an integer{none}, got {value!r} "
+                                 f"({type(value).__name__})")
+    value = operator.index(value)
+    if minimum is not None and value < minimum:
+        raise error(f"{name} must be >= {minimum}, got {value}")
+    return value
+
+
+def check_bool(value, name):
+    """``value`` as a bool: True or False (Python or numpy), nothing else."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterTypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def check_progress(progress):
+    """The ``progress`` switch of every long call (:func:`check_bool`)."""
+    return check_bool(progress, "progress")
+
+
+def check_choice(value, name, choices):
+    """``value`` if it is one of the strings ``choices``, else a ParameterError naming it."""
+    if not isinstance(value, str) or value not in choices:
+        raise ParameterError(f"{name} must be one of {', '.join(map(repr, choices))}; "
+                             f"got {value!r}")
+    return value
+
+
+def check_range(value, name):
+    """A pair ``(low, high)`` of finite reals with ``0 < low <= high``."""
+    try:
+        low, high = value
+    except (TypeError, ValueError):
+        raise ParameterTypeError(f"{name} must be a pair (low, high), got {value!r}") from None
+    low = check_real(low, f"{name}[0]")
+    high = check_real(high, f"{name}[1]")
+    if not 0.0 < low <= high:
+        raise ParameterError(f"{name} must satisfy 0 < low <= high, got ({low}, {high})")
+    return low, high
+
+
+def check_seed(seed, name="seed"):
+    """A ``numpy.random.Generator`` from ``seed`` (None, an int >= 0, a
+    ``SeedSequence`` or a Generator; a bool is refused)."""
+    if isinstance(seed, (bool, np.bool_)):
+        raise ParameterTypeError(
+            f"{name} must be None, an int or a numpy.random.Generator, got {seed!r}")
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError) as exc:
+        raise ParameterTypeError(
+            f"{name} must be None, a non-negative int or a numpy.random.Generator, "
+            f"got {seed!r} ({exc})") from None
+
 
 def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     """Validate an adjacency matrix.
@@ -273,21 +391,9 @@ def check_system(A, B, K, *, strict_dtype=False):
 
 
 def check_delta(delta):
-    """Return ``delta`` as a float; it must be a finite real number > 0."""
-    if isinstance(delta, bool) or not isinstance(delta, numbers.Real):
-        if isinstance(delta, np.ndarray) and delta.ndim == 0 \
-                and np.isrealobj(delta) and delta.dtype != bool:
-            delta = delta.item()
-        else:
-            raise ParameterTypeError(
-                f"delta (the coupling strength) must be a real number, got "
-                f"{type(delta).__name__}")
-    delta = float(delta)
-    if not math.isfinite(delta) or delta <= 0:
-        raise ParameterError(
-            f"delta (the coupling strength of eq. (2)) must be finite and "
-            f"> 0, got {delta!r}")
-    return delta
+    """Return ``delta`` as a float; it must be a finite real number > 0
+    (:func:`check_positive`)."""
+    return check_positive(delta, "delta (the coupling strength of eq. (2))")
 
 
 def check_network(net, *, equitable=True, name="net"):
@@ -378,8 +484,7 @@ def warn_if_hurwitz(A, tol=None, *, stacklevel=3):
 
 
 # ---------------------------------------------------------------------------
-# phase B (issues 12, 13) -- added block: the closed loop with its time
-# domain, and the trivial-case warning in either time domain
+# the closed loop with its time domain; the trivial-case warning in either
 # ---------------------------------------------------------------------------
 
 def check_closed_loop(A, B, K, net, delta, dt=None):

@@ -38,6 +38,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ._progress import progress_bar
+from ._validation import check_int
 from .exceptions import ParameterError, ParameterTypeError, SweepTaskError
 
 __all__ = ["sweep", "grid_product", "to_structured", "SweepResult"]
@@ -265,14 +266,6 @@ def _check_executor(executor):
                                  f"submit), got {type(executor).__name__}")
 
 
-def _check_count(x, name, optional):
-    if optional and x is None:
-        return
-    if isinstance(x, bool) or not isinstance(x, numbers.Integral) or x < 1:
-        raise ParameterError(f"{name} must be an int >= 1{' or None' if optional else ''}, "
-                             f"got {x!r}")
-
-
 def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None,
           chunksize=1, desc="sweep"):
     """Run ``fn`` over a parameter grid on an executor; reproducible, in grid order.
@@ -374,8 +367,8 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     """
     if not callable(fn):
         raise ParameterTypeError(f"fn must be callable, got {type(fn).__name__}")
-    _check_count(chunksize, "chunksize", optional=False)
-    _check_count(max_workers, "max_workers", optional=True)
+    check_int(chunksize, "chunksize", minimum=1)
+    check_int(max_workers, "max_workers", minimum=1, optional=True)
     _check_executor(executor)
     tasks = _normalize_grid(grid)
     root = np.random.SeedSequence(seed)

@@ -24,7 +24,7 @@ LAYERS = {
 }
 #: The shared private modules every layer may import (numpy and scipy only).
 SHARED = {"_tolerances", "_stability", "_grouping", "_clusters", "_components", "_routes",
-          "_riccati", "_memo", "_validation", "exceptions", "_progress"}
+          "_riccati", "_memo", "_results", "_validation", "exceptions", "_progress"}
 
 
 def _imports(path):
@@ -117,8 +117,8 @@ def test_no_module_reaches_into_another_modules_private_names(path):
                     if _private(a.name) and not (node.level and not mod)]
             # "from .. import _routes" imports a private module: allowed
             bad = [b for b in bad if not any(b.endswith(f"import {m}") for m in
-                                             SHARED | {"_common", "_integrators", "_invariant",
-                                                       "_msolve"})]
+                                             SHARED | {"_signals", "_spectra", "_figure",
+                                                       "_integrators", "_invariant", "_msolve"})]
         elif isinstance(node, ast.Attribute) and _private(node.attr) \
                 and isinstance(node.value, ast.Name) and node.value.id not in ("self", "cls"):
             bad.append(f"line {node.lineno}: {node.value.id}.{node.attr}")

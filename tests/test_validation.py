@@ -450,3 +450,114 @@ def test_a_non_network_is_a_type_error_naming_clustered_network(name, call):
         call(G)
     with raises(ParameterTypeError, "net must be a gcons_control.ClusteredNetwork, got str"):
         call("paper")
+
+
+# ---------------------------------------------------------------------------
+# one rule per kind of argument: every layer refuses the same inputs alike
+# ---------------------------------------------------------------------------
+
+def _paper_system():
+    import gcons_control as gc
+
+    A, B = gc.harmonic_oscillator()
+    return gc.paper_network(), A, B, np.array([[0.41421356, 1.35219345]])
+
+
+@pytest.mark.parametrize("delta,exc", [("2.5", "type"), (True, "type"), (np.bool_(True), "type"),
+                                       (0.0, "value"), (-1.0, "value"), (np.inf, "value"),
+                                       (np.nan, "value")])
+def test_delta_is_refused_alike_by_analysis_and_plotting(delta, exc):
+    """A str is text and a bool a switch, never a coupling strength: the
+    pole figure, the overlay figure and the modal analysis refuse them with
+    the same error class and message."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import gcons_control as gc
+    from gcons_control.exceptions import ParameterError, ParameterTypeError
+    from gcons_control.plotting import plot_spectrum
+
+    net, A, B, K = _paper_system()
+    cls = ParameterTypeError if exc == "type" else ParameterError
+    messages = []
+    for call in (lambda: gc.modal_stability(A, B, K, net, delta),
+                 lambda: plot_spectrum(net, delta=delta),
+                 lambda: plot_spectrum(net, delta=delta, A=A, B=B, K=K)):
+        with raises(cls, "delta") as info:
+            call()
+        messages.append(str(info.value))
+    assert len(set(messages)) == 1, messages
+
+
+def test_a_numpy_scalar_delta_is_a_number_everywhere():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import gcons_control as gc
+    from gcons_control.plotting import plot_spectrum
+
+    net, A, B, K = _paper_system()
+    for delta in (np.float32(1.5), np.array(1.5), 2):
+        assert gc.modal_stability(A, B, K, net, delta).delta == float(delta)
+        plt.close(plot_spectrum(net, delta=delta).figure)
+
+
+@pytest.mark.parametrize("value", [1, 0, "yes", None, 1.0])
+def test_switches_take_only_true_or_false(value):
+    """``progress`` and the generators' switches share one rule (1 and 0
+    are integers, not switches)."""
+    from gcons_control import random_equitable_network
+    from gcons_control.exceptions import ParameterTypeError
+
+    net = ClusteredNetwork(W4(), C2)
+    with raises(ParameterTypeError, "progress"):
+        analyze(net, progress=value)
+    with raises(ParameterTypeError, "shuffle"):
+        random_equitable_network(2, 3, shuffle=value, seed=0)
+
+
+@pytest.mark.parametrize("value,exc", [(2.0, "type"), (True, "type"), ("2", "type"),
+                                       (0, "value"), (-3, "value")])
+def test_counts_share_one_integer_rule(value, exc):
+    """A sweep's chunksize and a generator's degree: a float, a bool or a
+    str is a TypeError, a count below the minimum a ValueError."""
+    from gcons_control import random_equitable_network, sweep
+    from gcons_control.exceptions import ParameterError, ParameterTypeError
+
+    cls = ParameterTypeError if exc == "type" else ParameterError
+    with raises(cls, "chunksize"):
+        sweep(len, [{"x": 1}], executor="serial", chunksize=value, progress=False)
+    with raises(cls, "inter_degree"):
+        random_equitable_network(2, 3, inter_degree=value, seed=0)
+    if value != 0:                       # max_workers=None is allowed, 0 is not
+        with raises(cls, "max_workers"):
+            sweep(len, [{"x": 1}], executor="thread", max_workers=value, progress=False)
+
+
+def test_choices_are_refused_with_one_message():
+    """An unknown method of the protocol layer and an unknown option of the
+    generators: the same ParameterError wording, listing the choices."""
+    import gcons_control as gc
+    from gcons_control import random_equitable_network
+    from gcons_control.exceptions import ParameterError
+
+    net, A, B, K = _paper_system()
+    with raises(ParameterError, "method must be one of 'auto', 'dense', 'sparse'; got 'eig'"):
+        gc.modal_stability(A, B, K, net, 1.0, method="eig")
+    with raises(ParameterError, "spanning must be one of 'tree', 'cycle'; got 'ring'"):
+        random_equitable_network(2, 3, spanning="ring", seed=0)
+
+
+@pytest.mark.parametrize("tol", ["1e-9", True])
+def test_tolerances_refuse_text_and_switches(tol):
+    from gcons_control.exceptions import ParameterTypeError
+
+    with raises(ParameterTypeError, "eep_tol"):
+        ClusteredNetwork(W4(), C2, eep_tol=tol)
+
+
+def test_tolerances_accept_a_zero_dimensional_array():
+    net = ClusteredNetwork(W4(), C2, eep_tol=np.array(1e-6))
+    assert net.is_equitable()

@@ -20,7 +20,7 @@ from . import final_states, spectral, topology
 from .._components import first_node_of
 from .._riccati import coupling_bound
 from .._tolerances import AUTO_DENSE_SIZE
-from .._progress import check_progress
+from .._validation import check_progress
 from ..exceptions import (
     DenseTooLargeError,
     GconsWarning,

@@ -83,8 +83,8 @@ import scipy.sparse as sp
 from .._clusters import parse_clusters
 from .._grouping import split_sorted_runs, spread_exceeds
 from .._memo import NetworkMemo
-from .._tolerances import EEP_RTOL, check_tol
-from .._validation import as_adjacency
+from .._tolerances import EEP_RTOL
+from .._validation import as_adjacency, check_tol
 from ..exceptions import ClusteringError, GconsWarning, NotEquitableError
 from .network import ClusteredNetwork, cluster_in_weights
 

@@ -21,8 +21,8 @@ from .._components import first_node_of
 from .._grouping import group_close
 from .._memo import NetworkMemo
 from .._routes import check_dense_size
-from .._tolerances import ROW_RTOL, check_tol
-from .._progress import check_progress
+from .._tolerances import ROW_RTOL
+from .._validation import check_progress, check_tol
 from ..exceptions import NotConsensusableError
 from . import topology
 from ._msolve import msolve

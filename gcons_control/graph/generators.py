@@ -27,7 +27,6 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from .._tolerances import check_tol
 from ..exceptions import (
     AdjacencyError,
     ClusteringError,
@@ -36,6 +35,15 @@ from ..exceptions import (
     TrivialClusteringError,
 )
 from ..exceptions import ParameterError, ParameterTypeError  # noqa: E402
+from .._validation import (
+    check_bool,
+    check_choice,
+    check_int,
+    check_range,
+    check_real,
+    check_seed,
+    check_tol,
+)
 
 __all__ = ["random_equitable_network", "random_quotient"]
 
@@ -48,73 +56,11 @@ _SPANNING = ("tree", "cycle")
 # ---------------------------------------------------------------------------
 
 
-def _as_int(value, name, *, minimum=None, error=ValueError):
-    """Return ``value`` as a Python int (bools and non-integers refused)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
-        raise ParameterTypeError(f"{name} must be an integer, got {value!r} "
-                        f"({type(value).__name__})")
-    value = operator.index(value)
-    if minimum is not None and value < minimum:
-        raise error(f"{name} must be >= {minimum}, got {value}")
-    return value
-
-
-def _as_real(value, name, *, minimum=None, maximum=None):
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ParameterTypeError(f"{name} must be a real number, got {value!r} "
-                        f"({type(value).__name__})")
-    value = float(value)
-    if not np.isfinite(value):
-        raise ParameterError(f"{name} must be finite, got {value}")
-    if minimum is not None and value < minimum:
-        raise ParameterError(f"{name} must be >= {minimum}, got {value}")
-    if maximum is not None and value > maximum:
-        raise ParameterError(f"{name} must be <= {maximum}, got {value}")
-    return value
-
-
-def _as_range(value, name):
-    """A pair ``(low, high)`` of finite reals with ``0 < low <= high``."""
-    try:
-        low, high = value
-    except (TypeError, ValueError):
-        raise ParameterTypeError(f"{name} must be a pair (low, high), got {value!r}") from None
-    low = _as_real(low, f"{name}[0]")
-    high = _as_real(high, f"{name}[1]")
-    if not 0.0 < low <= high:
-        raise ParameterError(f"{name} must satisfy 0 < low <= high, got ({low}, {high})")
-    return low, high
-
-
-def _as_bool(value, name):
-    if not isinstance(value, (bool, np.bool_)):
-        raise ParameterTypeError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
-def _as_choice(value, name, choices):
-    if not isinstance(value, str) or value not in choices:
-        raise ParameterError(f"{name} must be one of {', '.join(map(repr, choices))}; "
-                         f"got {value!r}")
-    return value
-
-
 def _is_default(value, default):
     try:
         return bool(np.array_equal(np.asarray(value, dtype=object), np.asarray(default, dtype=object)))
     except Exception:  # pragma: no cover - unusual objects
         return False
-
-
-def _as_rng(seed):
-    if isinstance(seed, (bool, np.bool_)):
-        raise ParameterTypeError(f"seed must be None, an int or a numpy.random.Generator, got {seed!r}")
-    try:
-        return np.random.default_rng(seed)
-    except (TypeError, ValueError) as exc:
-        raise ParameterTypeError(
-            f"seed must be None, a non-negative int or a numpy.random.Generator, "
-            f"got {seed!r} ({exc})") from None
 
 
 def _as_sizes(cluster_sizes, n_clusters, default_n=None):
@@ -367,9 +313,9 @@ def _random_quotient_edges(n, mean_degree, n_roots, alpha_range, weakly_connecte
 
 
 def _check_quotient_options(n, mean_degree, n_roots, weakly_connected, degree_name):
-    mean_degree = _as_real(mean_degree, degree_name, minimum=0.0)
+    mean_degree = check_real(mean_degree, degree_name, minimum=0.0)
     if n_roots is not None:
-        n_roots = _as_int(n_roots, "n_roots", minimum=1)
+        n_roots = check_int(n_roots, "n_roots", minimum=1)
         if n_roots > n:
             raise ParameterError(f"n_roots must be <= the number of clusters ({n}), got {n_roots}")
         if weakly_connected and 2 <= n_roots == n:
@@ -469,13 +415,13 @@ def random_quotient(n_clusters, *, mean_degree=1.5, n_roots=1, alpha_range=(0.5,
     >>> int(np.sum(np.abs(np.linalg.eigvals(L_G)) < 1e-9))
     2
     """
-    n = _as_int(n_clusters, "n_clusters", minimum=1, error=ClusteringError)
-    weakly_connected = _as_bool(weakly_connected, "weakly_connected")
+    n = check_int(n_clusters, "n_clusters", minimum=1, error=ClusteringError)
+    weakly_connected = check_bool(weakly_connected, "weakly_connected")
     mean_degree, n_roots = _check_quotient_options(n, mean_degree, n_roots,
                                                    weakly_connected, "mean_degree")
-    alpha_range = _as_range(alpha_range, "alpha_range")
-    sparse = _as_bool(sparse, "sparse")
-    rng = _as_rng(seed)
+    alpha_range = check_range(alpha_range, "alpha_range")
+    sparse = check_bool(sparse, "sparse")
+    rng = check_seed(seed)
     rows, cols, vals = _random_quotient_edges(n, mean_degree, n_roots, alpha_range,
                                               weakly_connected, rng)
     alpha = sp.csr_array((vals, (rows, cols)), shape=(n, n))
@@ -650,7 +596,7 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     """
     # ---- validation (before any work) ------------------------------------
     if n_clusters is not None:
-        n_clusters = _as_int(n_clusters, "n_clusters", minimum=1, error=ClusteringError)
+        n_clusters = check_int(n_clusters, "n_clusters", minimum=1, error=ClusteringError)
     q_edges = None
     if quotient is not None:
         if not (_is_default(quotient_degree, 1.5) and _is_default(n_roots, 1)
@@ -668,23 +614,23 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     if q_edges is None:
         quotient_degree, n_roots = _check_quotient_options(
             n, quotient_degree, n_roots, True, "quotient_degree")
-        alpha_range = _as_range(alpha_range, "alpha_range")
-    inter_degree = _as_int(inter_degree, "inter_degree", minimum=1)
-    intra_degree = _as_int(intra_degree, "intra_degree", minimum=0)
-    inter_split = _as_choice(inter_split, "inter_split", _INTER_SPLITS)
-    spanning = _as_choice(spanning, "spanning", _SPANNING)
-    low, high = _as_range(weight_range, "weight_range")
-    ensure = _as_bool(ensure_cluster_spanning_trees, "ensure_cluster_spanning_trees")
-    shuffle = _as_bool(shuffle, "shuffle")
-    return_arrays = _as_bool(return_arrays, "return_arrays")
-    allow_trivial = _as_bool(allow_trivial, "allow_trivial")
+        alpha_range = check_range(alpha_range, "alpha_range")
+    inter_degree = check_int(inter_degree, "inter_degree", minimum=1)
+    intra_degree = check_int(intra_degree, "intra_degree", minimum=0)
+    inter_split = check_choice(inter_split, "inter_split", _INTER_SPLITS)
+    spanning = check_choice(spanning, "spanning", _SPANNING)
+    low, high = check_range(weight_range, "weight_range")
+    ensure = check_bool(ensure_cluster_spanning_trees, "ensure_cluster_spanning_trees")
+    shuffle = check_bool(shuffle, "shuffle")
+    return_arrays = check_bool(return_arrays, "return_arrays")
+    allow_trivial = check_bool(allow_trivial, "allow_trivial")
     check_tol(eep_tol, "eep_tol", None)
     if not return_arrays and not allow_trivial and (n == 1 or np.all(sizes == 1)):
         raise TrivialClusteringError(
             f"the requested clustering is trivial ({n} cluster(s) of sizes "
             f"{sizes.min()}..{sizes.max()}): the paper excludes one cluster and "
             f"all-singleton clusters; pass allow_trivial=True to accept it")
-    rng = _as_rng(seed)
+    rng = check_seed(seed)
 
     # ---- quotient -------------------------------------------------------
     if q_edges is None:

@@ -35,8 +35,8 @@ import scipy.sparse as sp
 
 from .._clusters import parse_clusters
 from .._routes import check_dense_size
-from .._tolerances import EEP_RTOL, check_tol
-from .._validation import as_adjacency
+from .._tolerances import EEP_RTOL
+from .._validation import as_adjacency, check_tol
 from ..exceptions import ClusteringError, TrivialClusteringError
 from . import convert, final_states, quotient, spectral, topology
 

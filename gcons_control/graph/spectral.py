@@ -55,8 +55,8 @@ from .._components import first_node_of, strong_components
 from .._grouping import algebraic_zero_count, deflate_zeros_grouped
 from .._memo import NetworkMemo
 from .._routes import check_dense_size, dense_route
-from .._tolerances import ARPACK_RTOL, ZERO_RTOL, check_tol
-from .._progress import check_progress
+from .._tolerances import ARPACK_RTOL, ZERO_RTOL
+from .._validation import check_progress, check_tol
 from ..exceptions import ConvergenceError, GconsWarning, ParameterError
 from . import _invariant, quotient, topology
 

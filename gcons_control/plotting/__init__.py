@@ -25,7 +25,7 @@ calls ``plt.show()`` and works on any backend; time axes read
 ``"Time [s]"`` as in python-control.
 """
 
-from ._common import ConsensusPlot, cluster_colors, cluster_labels
+from ._figure import ConsensusPlot, cluster_colors, cluster_labels
 from .graphs import *  # noqa: F401,F403
 from .timeresp import *  # noqa: F401,F403
 from .spectra import *  # noqa: F401,F403

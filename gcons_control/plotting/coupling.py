@@ -33,7 +33,8 @@ import math
 import numpy as np
 
 from ..exceptions import ParameterError
-from ._common import ConsensusPlot, check_positive, figure_and_axes, line_array
+from .._validation import check_delta, check_positive
+from ._figure import ConsensusPlot, figure_and_axes, line_array
 
 __all__ = [
     "plot_consensus_region",
@@ -123,7 +124,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     if (net is None) != (delta is None):
         raise ParameterError("the overlays need both net and delta")
     if net is not None:
-        delta = check_positive(delta, "delta")
+        delta = check_delta(delta)
         red, quo = _overlay_points(net, delta)
         pts = np.concatenate([red, quo])
         x0, x1, y0, y1 = region.extent
@@ -529,7 +530,7 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     ['admissible', 'bound', 'crossings', 'deltas', 'pattern', 'upper']
     >>> plt.close(out.figure)
     """
-    from ._common import ConsensusPlot, figure_and_axes, line_array
+    from ._figure import ConsensusPlot, figure_and_axes, line_array
 
     hs, up, pat, band = _sampling_arrays(h, upper, pattern_upper, bound)
     deltas = dict(deltas or {})

@@ -23,7 +23,7 @@ import scipy.sparse as sp
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
 
 from ..exceptions import DimensionError, ParameterError
-from ._common import (ConsensusPlot, cluster_colors, cluster_labels, cluster_legend,
+from ._figure import (ConsensusPlot, cluster_colors, cluster_labels, cluster_legend,
                       figure_and_axes, line_array, text_color)
 
 __all__ = ["network_layout", "plot_network", "plot_quotient"]

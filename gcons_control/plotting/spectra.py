@@ -24,8 +24,9 @@ from functools import lru_cache
 import numpy as np
 
 from ..exceptions import ParameterError, ParameterTypeError
-from ._common import (ConsensusPlot, axes_array, check_abk, check_positive,
-                      figure_and_axes, line_array, symmetric_imaginary_axis)
+from .._validation import check_delta, check_system
+from ._figure import (ConsensusPlot, axes_array, figure_and_axes, line_array,
+                      symmetric_imaginary_axis)
 
 __all__ = ["plot_spectrum", "plot_modal_poles"]
 
@@ -185,9 +186,9 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
             missing = [n for n, v in zip(("A", "B", "K", "delta"), (A, B, K, delta)) if v is None]
             raise ParameterError(f"the pole panel needs A, B, K and delta; missing: "
                              f"{', '.join(missing)}")
-        A, B, K = check_abk(A, B, K)
+        A, B, K = check_system(A, B, K)
     if delta is not None:
-        delta = check_positive(delta, "delta")
+        delta = check_delta(delta)
     pole_panel = poles is not None or all(abk)
     npanel = 2 if pole_panel else 1
     if ax is not None:

@@ -42,7 +42,7 @@ from matplotlib.patches import Circle, Patch
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
-from ._common import (TIME_LABEL, ConsensusPlot, cluster_colors, cluster_key,
+from ._figure import (TIME_LABEL, ConsensusPlot, cluster_colors, cluster_key,
                       cluster_labels, figure_and_axes, line_array)
 
 __all__ = ["plot_trajectories", "plot_cluster_separation", "plot_consensus_groups"]

@@ -128,27 +128,27 @@ import scipy.linalg as sla
 import control
 
 from .. import _grouping, _memo, _stability, _tolerances
-from .._progress import check_progress, progress_bar
+from .._progress import progress_bar
 from .._validation import (
     check_agent,
+    check_choice,
     check_network,
+    check_progress,
     check_system,
     check_tol,
     is_discrete,
     warn_if_stable,
 )
-from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
-from ..graph import spectral as _spectral  # the strong-component blocks
-from ._common import (
-    check_choice,
-    distinct_modes,
+from .._results import (
     fmt as _fmt,
     fmt_complex as _fmt_complex,
     json_complex as _json_complex,
     json_float as _json_float,
-    paper_bounds,
     readonly,
 )
+from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
+from ..graph import spectral as _spectral  # the strong-component blocks
+from ._spectra import distinct_modes, paper_bounds
 
 __all__ = [
     "CouplingIntervals",

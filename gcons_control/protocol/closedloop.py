@@ -13,7 +13,7 @@ r"""Closed-loop systems of the group consensus protocol.
   networks (simulation, iterative eigenvalues).
 
 Signal labels (one builder for the whole package,
-``gcons_control.protocol._common.Signals``): every signal of one agent
+``gcons_control.protocol._signals.Signals``): every signal of one agent
 shares one base indexed ``[0..n-1]``, so python-control's range syntax
 (``"x_3[0:2]"`` or the base ``"x_3"``, e.g. in ``control.interconnect``)
 selects one agent:
@@ -47,14 +47,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import _routes
-from .._validation import check_closed_loop, warn_if_stable
+from .._validation import check_choice, check_closed_loop, warn_if_stable
 from ..exceptions import ParameterError
-from ._common import (
+from ._signals import (
     InputMap,
     OutputMap,
     Signals,
     autonomous_ss,
-    check_choice,
     closed_loop_ss,
     state_matrix,
     state_space,

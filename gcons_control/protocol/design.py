@@ -38,6 +38,7 @@ from .. import _riccati, _stability, _tolerances
 from .._validation import (
     as_matrix,
     check_agent,
+    check_choice,
     check_dt,
     check_network,
     check_tol,
@@ -45,15 +46,10 @@ from .._validation import (
     shape_error,
     warn_if_stable,
 )
+from .._results import json_complex, json_float
 from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
 from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
-from ._common import (
-    check_choice,
-    json_complex,
-    json_float,
-    not_consensusable_message,
-    paper_bounds,
-)
+from ._spectra import not_consensusable_message, paper_bounds
 
 __all__ = [
     "consensus_gain",

@@ -26,8 +26,9 @@ import control
 
 from .. import _grouping, _tolerances
 from .._validation import as_float_array, check_network, check_tol
+from .._results import readonly
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
-from ._common import Signals, readonly
+from ._signals import Signals
 
 __all__ = ["consensus_groups", "ConsensusGroups"]
 

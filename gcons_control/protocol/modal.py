@@ -66,16 +66,23 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import _grouping, _routes, _stability, _tolerances
-from .._progress import check_progress
-from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
+from .._validation import (
+    check_choice,
+    check_closed_loop,
+    check_progress,
+    check_tol,
+    is_discrete,
+    warn_if_stable,
+)
+from .._results import json_complex, readonly
 from ..exceptions import ConvergenceError
-from ._common import check_choice, fold_conjugates, json_complex, readonly
 from ..graph.spectral import (
     laplacian_eigenvalues,
     quotient_eigenvalues,
     reduced_eigenvalues,
     zero_eigenvalue_count,
 )
+from ._spectra import fold_conjugates
 
 __all__ = ["modal_stability", "ModalStability"]
 

@@ -121,23 +121,20 @@ from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
 from .. import _grouping, _memo, _routes, _stability
-from .._progress import check_progress, progress_bar
+from .._progress import progress_bar
 from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
-from .._validation import (check_agent, check_delta, check_network, check_system, check_tol,
-                           is_discrete, warn_if_stable)
-from ..exceptions import ParameterError, ParameterTypeError
-from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
-from .modal import fold_recovered, operator_modes
-from ._common import (
+from .._validation import (check_agent, check_delta, check_network, check_progress, check_system,
+                           check_tol, is_discrete, warn_if_stable)
+from .._results import (
     fmt_complex as _fmt_complex,
     json_complex as _json_complex,
     json_float as _json_float,
-    dense_matrix,
-    fold_conjugates,
-    paper_bounds,
     readonly,
-    spectrum_with_condition,
 )
+from ..exceptions import ParameterError, ParameterTypeError
+from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
+from .modal import fold_recovered, operator_modes
+from ._spectra import dense_matrix, fold_conjugates, paper_bounds, spectrum_with_condition
 
 __all__ = [
     "AsymptoticPattern",

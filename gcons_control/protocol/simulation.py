@@ -49,12 +49,14 @@ import scipy.sparse as sp
 import control
 
 from .. import _routes, _tolerances
-from .._progress import check_progress, progress_bar
+from .._progress import progress_bar
 from .._validation import (
     as_float_array,
     check_agent,
+    check_choice,
     check_closed_loop,
     check_network,
+    check_progress,
     check_timepts,
     check_tol,
     check_x0,
@@ -62,14 +64,6 @@ from .._validation import (
     warn_if_stable,
 )
 from ..exceptions import DenseTooLargeError, DimensionError, ParameterError
-from ._common import (
-    InputMap,
-    Signals,
-    agent_positions,
-    check_choice,
-    closed_loop_ss,
-    dense,
-)
 from ._integrators import (
     CHUNK_NUMBERS,
     Forcing,
@@ -79,6 +73,8 @@ from ._integrators import (
     recursion_run,
 )
 from .closedloop import KroneckerOperator
+from ._signals import InputMap, Signals, agent_positions, closed_loop_ss
+from ._spectra import dense
 
 __all__ = [
     "simulate",

@@ -84,9 +84,9 @@ class TestPlotSpectrum:
             plot_spectrum(net, delta=1.0, A=A, B=B)
         with pytest.raises(ValueError, match="delta"):
             plot_spectrum(net, A=A, B=B, K=K_OSC)
-        with pytest.raises(DimensionError, match="K must have shape"):
+        with pytest.raises(DimensionError, match="Incompatible dimensions of K matrix"):
             plot_spectrum(net, delta=1.0, A=A, B=B, K=[[1.0, 2.0, 3.0]])
-        with pytest.raises(ValueError, match="positive"):
+        with pytest.raises(ValueError, match="delta .* must be finite and > 0"):
             plot_spectrum(net, delta=-1.0)
         _, ax = plt.subplots()
         with pytest.raises(ValueError, match="needs 2 axes"):

@@ -1,6 +1,6 @@
 """Tests of the numerical rules the protocol layer uses (gcons_control._grouping,
 _stability, _riccati, _routes)
-and of its private helpers (gcons_control.protocol._common).
+and of the protocol layer's spectra (gcons_control.protocol._spectra).
 
 Expected values are by hand: Jordan blocks, exact conjugate pairs, the
 paper's sigma(L-hat) = {1.6 -+ sqrt(0.26), 1.2, 1.2, 2}.
@@ -12,7 +12,7 @@ import scipy.linalg as sla
 
 from gcons_control import _grouping, _riccati, _routes, _stability
 from gcons_control.paper.example import paper_network
-from gcons_control.protocol import _common
+from gcons_control.protocol import _spectra
 
 
 def jordan(lam, k, c=1.0):
@@ -100,31 +100,31 @@ def test_uniform_step_is_relative_to_the_step(c):
 
 
 # ---------------------------------------------------------------------------
-# _common: exact conjugate folding, distinct modes with zeros by count
+# _spectra: exact conjugate folding, distinct modes with zeros by count
 # ---------------------------------------------------------------------------
 
 def test_fold_conjugates_is_exact():
     rng = np.random.default_rng(2)
     M = rng.standard_normal((9, 9))
     ev = np.linalg.eigvals(M)
-    idx, vals, pair = _common.fold_conjugates(ev)
+    idx, vals, pair = _spectra.fold_conjugates(ev)
     assert pair.sum() == np.count_nonzero(ev.imag > 0) == np.count_nonzero(ev.imag < 0)
     assert (~pair).sum() == np.count_nonzero(ev.imag == 0)
     assert np.all(vals.imag >= 0)
     # an unmatched lower member (not from one real matrix) is its own pair
-    idx, vals, pair = _common.fold_conjugates([1 + 2j, 1 - 2j, 3 - 1j, 4.0])
+    idx, vals, pair = _spectra.fold_conjugates([1 + 2j, 1 - 2j, 3 - 1j, 4.0])
     assert vals.tolist() == [1 + 2j, 3 + 1j, 4 + 0j] and pair.tolist() == [True, True, False]
 
 
 def test_distinct_modes_zeros_by_count_and_multiplicities():
     net = paper_network()
-    red = _common.spectrum_with_condition(net, "reduced")
-    quo = _common.spectrum_with_condition(net, "quotient")
+    red = _spectra.spectrum_with_condition(net, "reduced")
+    quo = _spectra.spectrum_with_condition(net, "quotient")
     assert not red[2].any() and quo[2].sum() == 2         # f = f_G = 2 (Lemma 1)
     assert np.all(quo[0][quo[2]] == 0)                      # exactly 0
-    modes, mult = _common.distinct_modes([quo, red], keep_zero=False)
+    modes, mult = _spectra.distinct_modes([quo, red], keep_zero=False)
     np.testing.assert_allclose(np.real(modes), [0.2, 1.6 - np.sqrt(0.26), 1.2, 2.0,
                                                 1.6 + np.sqrt(0.26)], rtol=1e-6)
     assert mult == [3, 1, 2, 1, 1]                          # 8 = 10 minus 2 zeros
-    modes, mult = _common.distinct_modes([quo], keep_zero=True)
+    modes, mult = _spectra.distinct_modes([quo], keep_zero=True)
     assert modes[0] == 0 and mult == [2, 3]

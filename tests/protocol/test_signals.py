@@ -16,7 +16,7 @@ import scipy.linalg
 import control as ct
 
 from gcons_control import ClusteredNetwork, closed_loop, error_system, paper_network
-from gcons_control.protocol._common import Signals, label_keys
+from gcons_control.protocol._signals import Signals, label_keys
 
 from conftest import (
     PAPER_CLUSTERS,

@@ -5,16 +5,13 @@
 * :func:`cluster_colors`, :func:`cluster_labels` -- the colour and the name
   that keep a cluster recognisable across figures;
 * figure and axes handling (``ax=None`` creates a figure, a given ``ax`` is
-  checked), legends, the time-axis label and the argument checks shared by
-  the drawing modules.
+  checked), legends and the time-axis label.
 
 Conventions follow python-control 0.10's plotting functions: each function
 takes ``ax=None`` (a new figure is created when it is None), never calls
 ``plt.show()``, works on any backend (Agg included) and returns a
 :class:`ConsensusPlot`.
 """
-
-import math
 
 import matplotlib as mpl
 import matplotlib.colors as mcolors
@@ -24,7 +21,7 @@ from matplotlib.patches import Patch
 
 from control import ControlPlot
 
-from ..exceptions import DimensionError, ParameterError, ParameterTypeError
+from ..exceptions import ParameterError, ParameterTypeError
 
 __all__ = ["ConsensusPlot", "cluster_colors", "cluster_labels", "TIME_LABEL",
            "MAX_LEGEND_CLUSTERS"]
@@ -315,39 +312,6 @@ def legend_above(ax, handles, names):
     return ax.legend(handles, names, loc="lower center", bbox_to_anchor=(0.5, 1.0),
                      ncol=min(len(names), 6), frameon=False, fontsize="small",
                      borderaxespad=0.2)
-
-
-# ---------------------------------------------------------------------------
-# argument checks shared by the drawing modules
-# ---------------------------------------------------------------------------
-
-def check_positive(x, name):
-    """``x`` as a finite float > 0."""
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        raise ParameterTypeError(f"{name} must be a positive number, got {x!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ParameterError(f"{name} must be a positive number, got {x!r}")
-    return v
-
-
-def check_abk(A, B, K):
-    """Agent matrices and gain as float arrays of consistent shapes."""
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    K = np.asarray(K, dtype=float)
-    if A.ndim != 2 or A.shape[0] != A.shape[1]:
-        raise DimensionError(f"A must be square (n, n), got shape {A.shape}")
-    n = A.shape[0]
-    if B.ndim == 1:
-        B = B.reshape(n, -1) if B.size % max(n, 1) == 0 else B
-    if B.ndim != 2 or B.shape[0] != n:
-        raise DimensionError(f"B must have shape ({n}, m), got {B.shape}")
-    K = np.atleast_2d(K)
-    if K.shape != (B.shape[1], n):
-        raise DimensionError(f"K must have shape ({B.shape[1]}, {n}), got {K.shape}")
-    return A, B, K
 
 
 def symmetric_imaginary_axis(ax, z):

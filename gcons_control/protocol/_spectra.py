@@ -1,0 +1,199 @@
+"""Spectra of L-hat, L_G and L for the protocol layer (private).
+
+:func:`fold_conjugates` gives one entry per mode of a real matrix's
+spectrum (conjugate pairs once), exactly, without a tolerance;
+:func:`spectrum_with_condition` and :func:`distinct_modes` give the
+eigenvalues with their zero eigenvalues set by count (Lemma 1) and grouped
+into numerically distinct ones by :mod:`gcons_control._grouping`;
+:func:`paper_bounds` gives the bounds (17) and (23) through
+:func:`gcons_control._riccati.coupling_bound`.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+
+from .. import _grouping, _riccati, _routes
+from ..graph.spectral import lambda_underline, min_re_reduced_eigenvalue, zero_eigenvalue_count
+
+__all__ = []
+
+
+def dense(M):
+    """Dense ndarray of a dense or scipy.sparse matrix."""
+    return M.toarray() if sp.issparse(M) else np.asarray(M)
+
+
+# ---------------------------------------------------------------------------
+# spectra: zero eigenvalues by count, conjugate pairs exactly
+# ---------------------------------------------------------------------------
+
+def fold_conjugates(eigs):
+    """One entry per mode of the spectrum of a real matrix.
+
+    LAPACK's ``dgeev`` returns the real eigenvalues of a real matrix with
+    imaginary part exactly 0 and the complex ones in exactly conjugate
+    pairs, so no tolerance is needed: real eigenvalues are kept, each pair
+    is represented by its member with positive imaginary part.  A member
+    with negative imaginary part whose exact conjugate is absent (only
+    possible for eigenvalues not computed from one real matrix) stands for
+    its own pair.
+
+    Returns
+    -------
+    index : int ndarray
+        Positions in ``eigs`` of the kept entries (unmatched lower members
+        included).
+    values : complex ndarray
+        The entries, lower members conjugated into the upper half-plane.
+    pair : bool ndarray
+        True where an entry stands for a conjugate pair.
+    """
+    ev = np.asarray(eigs, dtype=complex).ravel()
+    real = ev.imag == 0
+    upper = np.flatnonzero(ev.imag > 0)
+    avail = {}
+    for i in upper:
+        avail[ev[i]] = avail.get(ev[i], 0) + 1
+    unmatched = []
+    for i in np.flatnonzero(ev.imag < 0):
+        z = np.conj(ev[i])
+        if avail.get(z, 0):
+            avail[z] -= 1
+        else:
+            unmatched.append(i)
+    index = np.sort(np.r_[np.flatnonzero(real), upper,
+                          np.asarray(unmatched, dtype=np.intp)]).astype(np.intp)
+    values = ev[index]
+    values = np.where(values.imag < 0, np.conj(values), values)
+    return index, values, ~real[index]
+
+
+_WHICH = ("reduced", "quotient", "laplacian")
+
+
+def dense_matrix(net, which, *, dense_limit=None):
+    """Dense L-hat, L_G or L of ``net`` (after the dense-size guard)."""
+    size = {"reduced": net.nonrepresentatives.size, "quotient": net.n_clusters,
+            "laplacian": net.n_agents}[which]
+    _routes.check_dense_size(size, what=f"the dense {which} Laplacian",
+                             alternative="method='sparse'", dense_limit=dense_limit)
+    if size == 0:
+        return np.zeros((0, 0))
+    M = {"reduced": net.reduced_laplacian_sparse, "quotient": lambda: net.quotient_laplacian,
+         "laplacian": lambda: net.laplacian}[which]()
+    return np.asarray(dense(M), dtype=float)
+
+
+def spectrum_with_condition(net, which, *, dense_limit=None):
+    """Eigenvalues of L-hat, L_G or L with their reciprocal condition numbers.
+
+    The zero eigenvalues -- ``f - f_G``, ``f_G`` and ``f`` of them (Lemma 1;
+    Lemma 2 for L-hat) -- are the ones nearest 0
+    (:func:`gcons_control._grouping.deflate_zeros`) and are set to exactly 0.
+
+    Returns
+    -------
+    eigenvalues : complex ndarray
+    condition : float ndarray
+        ``s_i`` of :func:`gcons_control._grouping.eigenvalue_condition`.
+    zero : bool ndarray
+        The zero eigenvalues.
+    norm : float
+        Frobenius norm of the matrix.
+    """
+    M = dense_matrix(net, which, dense_limit=dense_limit)
+    w, s = _grouping.eigenvalue_condition(M)
+    zero = np.zeros(w.size, dtype=bool)
+    if w.size:
+        zero[_grouping.deflate_zeros(w, zero_eigenvalue_count(net, which=which))[0]] = True
+        w = np.where(zero, 0.0, w)
+    return w, s, zero, float(np.linalg.norm(M)) if M.size else 0.0
+
+
+def distinct_modes(parts, *, cluster_tol=None, keep_zero=True):
+    """Distinct modes of one or more spectra of real matrices.
+
+    Parameters
+    ----------
+    parts : sequence of tuples
+        :func:`spectrum_with_condition` results.
+    cluster_tol : float, optional
+        Passed to :func:`gcons_control._grouping.eigenvalue_groups`.
+    keep_zero : bool
+        Keep the zero eigenvalues as one mode ``0`` (first), or drop them.
+
+    Returns
+    -------
+    modes : list of complex
+        One per group of numerically equal eigenvalues, conjugate pairs
+        once (the member with ``Im > 0``); a group containing a real
+        eigenvalue is represented by a real number.  Sorted by real, then
+        imaginary part; 0 first.
+    multiplicities : list of int
+        How many eigenvalues of the spectra each mode stands for (both
+        members of a pair).
+    """
+    vals, conds, weights, n_zero = [], [], [], 0
+    norms = [p[3] for p in parts]
+    big = max(norms, default=0.0)
+    for (w, s, zero, norm) in parts:
+        n_zero += int(zero.sum())
+        idx, v, pair = fold_conjugates(w[~zero])
+        vals.append(v)
+        # per-matrix error bounds eps ||M_k|| / s_i under one norm: rescale s
+        conds.append(s[~zero][idx] * (big / norm if norm > 0 else 1.0))
+        weights.append(np.where(pair, 2, 1))
+    v = np.concatenate(vals) if vals else np.zeros(0, complex)
+    s = np.concatenate(conds) if conds else np.zeros(0)
+    wt = np.concatenate(weights) if weights else np.zeros(0, int)
+    modes, mult = [], []
+    for g in _grouping.eigenvalue_groups(v, s, big, cluster_tol=cluster_tol):
+        g = list(g)
+        z = v[g]
+        real = z.imag == 0
+        # a group with a real member is real (its weighted mean real part:
+        # the trace of the cluster); else the mean of its upper members
+        rep = (complex(np.average(z.real, weights=wt[g]), 0.0) if real.any()
+               else complex(z.mean()))
+        modes.append(rep)
+        mult.append(int(wt[g].sum()))
+    order = sorted(range(len(modes)), key=lambda k: (modes[k].real, modes[k].imag))
+    modes = [modes[k] for k in order]
+    mult = [mult[k] for k in order]
+    if keep_zero and n_zero:
+        modes.insert(0, 0j)
+        mult.insert(0, n_zero)
+    return modes, mult
+
+
+# ---------------------------------------------------------------------------
+# the paper's bounds (17) and (23)
+# ---------------------------------------------------------------------------
+
+def paper_bounds(net, *, method="auto", dense_limit=None):
+    """``(group, pattern, min_re_reduced, lambda_underline)``.
+
+    ``group = 1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``pattern =
+    1 / (2 lambda_underline)`` (eq. (23)) by
+    :func:`gcons_control._riccati.coupling_bound` (0 for an empty spectrum,
+    ``inf`` when L-hat has a zero eigenvalue); the last two are the graph
+    layer's ``SpectralValue`` objects.
+    """
+    red = min_re_reduced_eigenvalue(net, method=method, dense_limit=dense_limit)
+    low = lambda_underline(net, method=method, dense_limit=dense_limit)
+    return _riccati.coupling_bound(red), _riccati.coupling_bound(low), red, low
+
+
+def not_consensusable_message(net):
+    """Why no coupling strength gives group consensus (Theorems 1 and 2)."""
+    f_g = net.spanning_forest_size()
+    f_q = net.quotient_spanning_forest_size()
+    parts = [f"the spanning forest of G needs {f_g} directed trees but that of the "
+             f"quotient graph only {f_q} (Theorem 1)"]
+    unspanned = tuple(net.unspanned_clusters())
+    if unspanned:
+        parts.append(f"cluster(s) {list(unspanned)} are not spanned by a directed tree "
+                     "of G (Theorem 2)")
+    return ("the network is not group consensusable: " + "; ".join(parts)
+            + ". L-hat then has a zero eigenvalue, A - delta*0*BK = A is not Hurwitz "
+            "for any delta, so no coupling bound exists")
