@@ -1,13 +1,132 @@
-"""What every result object shares (private): text and JSON of its numbers.
+"""What every result object shares (private): its text, its JSON, its repr.
 
-:func:`fmt` and :func:`fmt_complex` write numbers in the ``__str__`` tables;
-:func:`json_float` and :func:`json_complex` encode them for ``to_dict``;
-:func:`readonly` freezes a result's arrays.
+Every result is a frozen dataclass deriving from :class:`Result`:
+``to_dict()`` is built from its fields (a class lists the fields it leaves
+out, the properties it adds, and converts a field only where plain data
+needs it) by :func:`to_json`, the one encoding of the package's JSON:
+
+=====================  =====================================================
+Python value           JSON data
+=====================  =====================================================
+finite float           the number
+``inf`` / ``-inf``     the strings ``"inf"`` / ``"-inf"`` (an unbounded
+                       interval, a bound that no coupling strength meets)
+``nan``                ``null`` (not defined, not computed)
+complex ``z``          ``[re, im]`` (each part as a float); ``null`` if nan
+numpy scalar / array   the Python number / nested lists
+tuple, list            list;  dict: dict with ``str`` keys
+a result               its ``to_dict()``
+=====================  =====================================================
+
+so ``json.dumps(result.to_dict(), allow_nan=False)`` always succeeds.  The
+same base gives a short ``repr`` (class name and a few key fields),
+``_repr_pretty_`` (IPython shows the ``str`` table) and ``_repr_html_``
+(Jupyter shows the ``str`` table in ``<pre>``).  :func:`fmt` and
+:func:`fmt_complex` write numbers in the ``str`` tables; :func:`readonly`
+freezes a result's arrays.
 """
 
+import cmath
+import dataclasses
+import html
 import math
+import numbers
+
+import numpy as np
 
 __all__ = []
+
+#: Longest ``str`` table shown whole by ``_repr_html_``; longer tables are
+#: cut to their first lines (``str(result)`` gives everything).
+HTML_MAX_LINES = 60
+
+
+def json_number(x):
+    """A float as JSON data: the number, ``"inf"`` / ``"-inf"``, or None for nan."""
+    x = float(x)
+    if math.isfinite(x):
+        return x
+    if math.isnan(x):
+        return None
+    return "inf" if x > 0 else "-inf"
+
+
+def to_json(x):
+    """Plain JSON data of ``x`` by the package's one encoding (the table above)."""
+    if x is None or isinstance(x, str):
+        return x
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (numbers.Integral, np.integer)):
+        return int(x)
+    if isinstance(x, (numbers.Real, np.floating)):
+        return json_number(x)
+    if isinstance(x, (numbers.Complex, np.complexfloating)):
+        z = complex(x)
+        return None if cmath.isnan(z) else [json_number(z.real), json_number(z.imag)]
+    if isinstance(x, np.ndarray):
+        return to_json(x.tolist()) if x.dtype != object else [to_json(v) for v in x]
+    if isinstance(x, dict):
+        return {str(k): to_json(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [to_json(v) for v in x]
+    if hasattr(x, "to_dict"):
+        return x.to_dict()
+    return str(x)                  # a hashable name (node, cluster) of another type
+
+
+class Result:
+    """Base of every result dataclass: ``to_dict``, ``repr`` and rich display.
+
+    Class attributes a result sets: ``_dict_omit`` (fields left out of
+    ``to_dict``), ``_dict_add`` (properties appended to it), ``_repr_fields``
+    (the fields its ``repr`` shows; the first three fields by default).
+    ``_to_dict(d)`` may convert entries of the field dictionary ``d``
+    (still Python values; :func:`to_json` encodes the result).
+    """
+
+    __slots__ = ()
+    _dict_omit = ()
+    _dict_add = ()
+    _repr_fields = None
+
+    def _to_dict(self, d):
+        return d
+
+    def to_dict(self):
+        """Plain JSON-safe data of the result (the fields, by the package's
+        JSON encoding: ``"inf"`` / ``"-inf"`` for infinite values, None for
+        nan, complex numbers as ``[re, im]``)."""
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+             if f.name not in self._dict_omit}
+        d.update((name, getattr(self, name)) for name in self._dict_add)
+        return to_json(self._to_dict(d))
+
+    def __repr__(self):
+        names = self._repr_fields
+        if names is None:
+            names = [f.name for f in dataclasses.fields(self)][:3]
+        parts = []
+        for name in names:
+            v = getattr(self, name)
+            if isinstance(v, np.ndarray):
+                text = f"<{v.dtype} array {'x'.join(map(str, v.shape))}>"
+            else:
+                text = repr(v)
+                if len(text) > 60:
+                    text = text[:57] + "..."
+            parts.append(f"{name}={text}")
+        return f"{type(self).__name__}({', '.join(parts)})"
+
+    def _repr_pretty_(self, p, cycle):
+        p.text(repr(self) if cycle else str(self))
+
+    def _repr_html_(self):
+        lines = str(self).splitlines()
+        if len(lines) > HTML_MAX_LINES:
+            cut = len(lines) - HTML_MAX_LINES
+            lines = lines[:HTML_MAX_LINES] + [f"... ({cut} more lines: str(result))"]
+        return f"<pre>{html.escape(chr(10).join(lines))}</pre>"
 
 
 def fmt(x):
@@ -26,18 +145,6 @@ def fmt_complex(z):
         return fmt(z.real)
     sign = "+" if z.imag > 0 else "-"
     return f"{z.real:.6g}{sign}{abs(z.imag):.6g}j"
-
-
-def json_float(x):
-    """A finite float, or None (JSON has no inf or nan)."""
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def json_complex(z):
-    """``[re, im]``."""
-    z = complex(z)
-    return [z.real, z.imag]
 
 
 def readonly(*arrays):

@@ -64,6 +64,7 @@ import warnings
 
 import numpy as np
 
+from ._results import to_json
 from .exceptions import GconsError, NotConsensusableError, NotEquitableError, ParameterError
 from .paper.reproduction import (DEFAULT_SEED, PAPER_HORIZON, paper_comparison,
                                  write_paper_figures)
@@ -401,23 +402,11 @@ def _cmd_analyze(args):
     result["checks_failed"] = failed
     result["exit_status"] = status
     if args.json:
-        return json.dumps(result, indent=2, default=_json_default), status
+        return json.dumps(to_json(result), indent=2), status
     text += ["", ("verdict: passes every check" if not failed
                   else "verdict: fails: " + "; ".join(failed))
              + f" (exit status {status})"]
     return "\n".join(text), status
-
-
-def _json_default(x):
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, complex):
-        return [x.real, x.imag]
-    return str(x)
 
 
 # ----------------------------------------------------------------------

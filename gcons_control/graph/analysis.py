@@ -10,7 +10,7 @@ final-state groups and the spectral quantities behind the bounds (17) and
 This module imports numpy and scipy only (no control, no matplotlib).
 """
 
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field
 import json
 import warnings
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from . import final_states, spectral, topology
 from .._components import first_node_of
+from .._results import Result
 from .._riccati import coupling_bound
 from .._tolerances import AUTO_DENSE_SIZE
 from .._validation import check_progress
@@ -33,8 +34,8 @@ from .network import ClusteredNetwork
 __all__ = ["GroupConsensusReport", "analyze"]
 
 
-@dataclass(frozen=True)
-class GroupConsensusReport:
+@dataclass(frozen=True, repr=False)
+class GroupConsensusReport(Result):
     """Everything :func:`analyze` found, as plain data.
 
     ``str(report)`` is a readable table, ``report.to_dict()`` plain data for
@@ -83,9 +84,7 @@ class GroupConsensusReport:
     spectral_method: str | None
     reasons: list = field(default_factory=list)
 
-    def to_dict(self):
-        """Plain data (ints, floats, bools, lists, dicts; JSON-safe)."""
-        return _jsonable(asdict(self))
+    _repr_fields = ("n_agents", "n_clusters", "equitable", "consensusable")
 
     def to_json(self, **kwargs):
         """JSON text of :meth:`to_dict`."""
@@ -143,23 +142,6 @@ class GroupConsensusReport:
                        if self.consensusable is False or not self.equitable else "Notes:")
             out += [f"  - {r}" for r in self.reasons]
         return "\n".join(out)
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.floating, float)):
-        x = float(x)
-        return x if np.isfinite(x) else (None if np.isnan(x) else ("inf" if x > 0 else "-inf"))
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    return x
 
 
 def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=True,

@@ -20,6 +20,7 @@ import scipy.sparse as sp
 from .._components import first_node_of
 from .._grouping import group_close
 from .._memo import NetworkMemo
+from .._results import Result
 from .._routes import check_dense_size
 from .._tolerances import ROW_RTOL
 from .._validation import check_progress, check_tol
@@ -33,8 +34,8 @@ __all__ = ["Reaches", "reaches", "final_state_factors", "final_state_matrix",
 _memo = NetworkMemo()
 
 
-@dataclass(frozen=True)
-class Reaches:
+@dataclass(frozen=True, repr=False)
+class Reaches(Result):
     """Reaches of the quotient graph (Section III-B, Caughman & Veerman).
 
     Attributes
@@ -63,17 +64,13 @@ class Reaches:
     frobenius_order: np.ndarray
     blocks: tuple
 
+    _dict_omit = ("frobenius_order", "blocks")
+    _repr_fields = ("reaches", "common")
+
     @property
     def n_reaches(self):
         """m, the number of reaches (= quotient spanning forest size)."""
         return len(self.reaches)
-
-    def to_dict(self):
-        """Plain data (lists of ints)."""
-        return {"reaches": [list(r) for r in self.reaches],
-                "exclusive": [list(v) for v in self.exclusive],
-                "common": list(self.common),
-                "roots": [list(r) for r in self.roots]}
 
 
 def reaches(net):

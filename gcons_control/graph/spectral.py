@@ -54,6 +54,7 @@ import scipy.sparse.linalg as spla
 from .._components import first_node_of, strong_components
 from .._grouping import algebraic_zero_count, deflate_zeros_grouped
 from .._memo import NetworkMemo
+from .._results import to_json
 from .._routes import check_dense_size, dense_route
 from .._tolerances import ARPACK_RTOL, ZERO_RTOL
 from .._validation import check_progress, check_tol
@@ -132,11 +133,10 @@ class SpectralValue(float):
                 f"source={self._source!r})")
 
     def to_dict(self):
-        """Plain data (JSON-safe except ``inf``/``nan`` floats)."""
-        ev = self._eigenvalue
-        return {"value": float(self), "eigenvalue": [ev.real, ev.imag],
-                "method": self._method, "residual": self._residual,
-                "source": self._source}
+        """Plain JSON-safe data (the package's JSON encoding)."""
+        return to_json({"value": float(self), "eigenvalue": self._eigenvalue,
+                        "method": self._method, "residual": self._residual,
+                        "source": self._source})
 
 
 # ---------------------------------------------------------------------------

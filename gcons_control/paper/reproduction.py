@@ -43,6 +43,7 @@ import numpy as np
 
 import control
 
+from .._results import Result
 from .._tolerances import IMAG_RTOL
 from ..exceptions import ParameterError
 from ..graph import (ClusteredNetwork, laplacian_eigenvalues, lambda_underline,
@@ -119,8 +120,8 @@ def _fmt(x, d=4):
     return f"{x:.{d}f}".rstrip("0").rstrip(".") if d else f"{x:.0f}"
 
 
-@dataclass(frozen=True)
-class PaperComparison:
+@dataclass(frozen=True, repr=False)
+class PaperComparison(Result):
     """Result of :func:`paper_comparison`.
 
     Attributes
@@ -180,6 +181,10 @@ class PaperComparison:
     data: dict = field(default_factory=dict, repr=False)
     dt: float = 0.0
     discrete: dict = None
+
+    _dict_omit = ("data",)
+    _dict_add = ("all_match",)
+    _repr_fields = ("all_match", "seed", "horizon", "dt")
 
     @property
     def all_match(self):
@@ -244,20 +249,14 @@ class PaperComparison:
         >>> json.loads(json.dumps(d))["rows"][0]["values"]
         [0.41, 1.35]
         """
-        out = {
-            "network": "gcons_control.paper.example.paper_network() (a reconstruction "
-                       "of the paper's Fig. 2 consistent with every published number)",
-            "seed": self.seed,
-            "horizon": self.horizon,
-            "long_horizon": self.long_horizon,
-            "all_match": self.all_match,
-            "rows": [dict(r) for r in self.rows],
-            "notes": [dict(n) for n in self.notes],
-        }
-        if self.discrete is not None:
-            out["dt"] = self.dt
-            out["discrete"] = _json_safe(self.discrete)
-        return out
+        return super().to_dict()
+
+    def _to_dict(self, d):
+        d["network"] = ("gcons_control.paper.example.paper_network() (a reconstruction "
+                        "of the paper's Fig. 2 consistent with every published number)")
+        if self.discrete is None:
+            del d["dt"], d["discrete"]
+        return d
 
     def __str__(self):
         head = ("quantity", "published", "computed", "check")
@@ -293,17 +292,6 @@ class PaperComparison:
             out.append("")
             out += _sampled_text(self.discrete)
         return "\n".join(out)
-
-
-def _json_safe(x):
-    """Plain data with non-finite floats as None (strict JSON)."""
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
 
 
 def _fig1_network():

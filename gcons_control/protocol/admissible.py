@@ -139,13 +139,7 @@ from .._validation import (
     is_discrete,
     warn_if_stable,
 )
-from .._results import (
-    fmt as _fmt,
-    fmt_complex as _fmt_complex,
-    json_complex as _json_complex,
-    json_float as _json_float,
-    readonly,
-)
+from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex, readonly
 from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
 from ..graph import spectral as _spectral  # the strong-component blocks
 from ._spectra import distinct_modes, paper_bounds
@@ -200,8 +194,8 @@ def _check_eigenvalue(lam, name="lam"):
 # interval sets
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class CouplingIntervals:
+@dataclass(frozen=True, repr=False)
+class CouplingIntervals(Result):
     """A finite union of disjoint open intervals of ``(0, inf)``.
 
     Attributes
@@ -223,6 +217,8 @@ class CouplingIntervals:
     """
 
     intervals: tuple = ()
+
+    _repr_fields = ("intervals",)
 
     def __post_init__(self):
         ivs = tuple((float(lo), float(hi)) for lo, hi in self.intervals)
@@ -292,18 +288,17 @@ class CouplingIntervals:
             return "empty"
         return " U ".join(f"({_fmt(lo)}, {_fmt(hi)})" for lo, hi in self.intervals)
 
-    def to_dict(self):
-        """Plain data: ``{"intervals": [[lo, hi-or-None], ...], "text": str}``."""
-        return {"intervals": [[lo, _json_float(hi)] for lo, hi in self.intervals],
-                "text": str(self)}
+    def _to_dict(self, d):
+        d["text"] = str(self)
+        return d
 
 
 # ---------------------------------------------------------------------------
 # one mode
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ModeCouplingSet:
+@dataclass(frozen=True, repr=False)
+class ModeCouplingSet(Result):
     """``{delta > 0 : A - delta lambda BK Hurwitz}`` for one eigenvalue.
 
     Attributes
@@ -333,6 +328,8 @@ class ModeCouplingSet:
     candidates: tuple
     method: str
 
+    _repr_fields = ("eigenvalue", "multiplicity", "set")
+
     @property
     def intervals(self):
         """``self.set.intervals``."""
@@ -345,14 +342,6 @@ class ModeCouplingSet:
         return (f"lambda = {_fmt_complex(self.eigenvalue)} (x{self.multiplicity}): "
                 f"{self.set}")
 
-    def to_dict(self):
-        """Plain data."""
-        return {"eigenvalue": _json_complex(self.eigenvalue),
-                "multiplicity": int(self.multiplicity),
-                "set": self.set.to_dict(),
-                "crossings": [float(c) for c in self.crossings],
-                "candidates": [float(c) for c in self.candidates],
-                "method": self.method}
 
 
 def _delta_scale(A, BK, lam):
@@ -713,8 +702,8 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
 # the two network sets
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class AdmissibleSet:
+@dataclass(frozen=True, repr=False)
+class AdmissibleSet(Result):
     r"""The exact coupling set over one spectrum, beside the paper's bound.
 
     Attributes
@@ -770,6 +759,9 @@ class AdmissibleSet:
     exact_bound: float
     conservatism: float
     dt: object = 0
+
+    _dict_add = ("conservatism_note",)
+    _repr_fields = ("kind", "set", "paper_bound", "conservatism")
 
     @property
     def intervals(self):
@@ -828,26 +820,10 @@ class AdmissibleSet:
             lines.append(f"  boundary {_fmt(d)} set by lambda = {_fmt_complex(lam)}")
         return "\n".join(lines)
 
-    def to_dict(self):
-        """Plain JSON-safe data (``conservatism``: a float, ``"inf"`` or
-        None for nan; infinite bounds as None)."""
-        return {"kind": self.kind,
-                "set": self.set.to_dict(),
-                "modes": [m.to_dict() for m in self.modes],
-                "boundaries": [[float(d), _json_complex(lam)]
-                               for d, lam in self.boundaries],
-                "paper_bound": _json_float(self.paper_bound),
-                "paper_bound_valid": bool(self.paper_bound_valid),
-                "exact_bound": _json_float(self.exact_bound),
-                "conservatism": (None if math.isnan(self.conservatism)
-                                 else (float(self.conservatism)
-                                       if math.isfinite(self.conservatism) else "inf")),
-                "conservatism_note": self.conservatism_note,
-                "dt": self.dt if self.dt is True else float(self.dt)}
 
 
-@dataclass(frozen=True)
-class AdmissibleCoupling:
+@dataclass(frozen=True, repr=False)
+class AdmissibleCoupling(Result):
     """Exact coupling sets of a network: group consensus and Theorem 3's pattern.
 
     ``delta in result``, ``result.intervals``, ``result.paper_bound`` and
@@ -877,6 +853,8 @@ class AdmissibleCoupling:
     imag_tol: float
     dt: object = 0
 
+    _repr_fields = ("group", "pattern", "method")
+
     @property
     def intervals(self):
         """Intervals of the group-consensus set."""
@@ -900,12 +878,6 @@ class AdmissibleCoupling:
         return (f"Exact admissible coupling strengths (A - delta*lambda*BK {what})\n"
                 f"{self.group}\n{self.pattern}")
 
-    def to_dict(self):
-        """Plain JSON-safe data."""
-        return {"group": self.group.to_dict(), "pattern": self.pattern.to_dict(),
-                "method": self.method, "tol": self.tol,
-                "cluster_tol": self.cluster_tol, "imag_tol": self.imag_tol,
-                "dt": self.dt if self.dt is True else float(self.dt)}
 
     def plot(self, ax=None, **kwargs):
         """Draw both sets on a delta axis with the paper's bounds.
@@ -1277,8 +1249,8 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
 # consensus region
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True, eq=False)
-class ConsensusRegion:
+@dataclass(frozen=True, eq=False, repr=False)
+class ConsensusRegion(Result):
     r"""The consensus region ``S = {sigma in C : A - sigma BK Hurwitz}``.
 
     ``A - delta lambda BK`` is Hurwitz iff ``delta lambda`` lies in ``S``:
@@ -1333,6 +1305,10 @@ class ConsensusRegion:
     tol: float
     dt: object = 0
 
+    _dict_omit = ("abscissa",)
+    _dict_add = ("extent",)
+    _repr_fields = ("extent", "boundary_kind", "dt")
+
     @property
     def extent(self):
         """``(re_min, re_max, im_min, im_max)`` of the grid."""
@@ -1372,14 +1348,6 @@ class ConsensusRegion:
                 f"of the grid inside; boundary: {len(self.boundary)} "
                 f"{self.boundary_kind} points")
 
-    def to_dict(self):
-        """Plain data (the grid mask as nested lists of bool)."""
-        return {"extent": list(self.extent), "re": self.re.tolist(),
-                "im": self.im.tolist(), "mask": self.mask.tolist(),
-                "boundary": [_json_complex(z) for z in self.boundary],
-                "boundary_omega": self.boundary_omega.tolist(),
-                "boundary_kind": self.boundary_kind, "tol": self.tol,
-                "dt": self.dt if self.dt is True else float(self.dt)}
 
     def plot(self, ax=None, net=None, delta=None, **kwargs):
         """Draw the region, its boundary and ``delta * sigma(L-hat)``,

@@ -46,7 +46,7 @@ from .._validation import (
     shape_error,
     warn_if_stable,
 )
-from .._results import json_complex, json_float
+from .._results import Result
 from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
 from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
 from ._spectra import not_consensusable_message, paper_bounds
@@ -402,8 +402,8 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
 # Coupling bounds (17) and (23)
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class CouplingBounds:
+@dataclass(frozen=True, repr=False)
+class CouplingBounds(Result):
     """Lower bounds on the coupling strength delta (Theorems 1 and 3).
 
     Attributes
@@ -464,6 +464,8 @@ class CouplingBounds:
     pattern_interval: object = None
     gain: object = field(default=None, compare=False, repr=False)
 
+    _repr_fields = ("group", "pattern", "method", "dt")
+
     def __str__(self):
         if self.dt:
             out = [f"Discrete-time coupling intervals (Hengster-Movric et al. 2013), "
@@ -485,29 +487,11 @@ class CouplingBounds:
             out.append(f"{what:<30} {by:<22} {val:>10.5g} {bound:>10.5g}")
         return "\n".join(out)
 
-    def to_dict(self):
-        """JSON-safe plain data (complex numbers as ``[re, im]``, infinite
-        values as ``None``)."""
-        disc = {}
-        if self.dt:
-            disc = {"dt": self.dt if self.dt is True else float(self.dt),
-                    "radius": json_float(self.radius),
-                    "group_interval": self.group_interval.to_dict(),
-                    "pattern_interval": self.pattern_interval.to_dict(),
-                    "gain": np.asarray(self.gain).tolist()}
-        return disc | {
-            "group": json_float(self.group),
-            "pattern": json_float(self.pattern),
-            "min_re_reduced": json_float(self.min_re_reduced),
-            "lambda_underline": json_float(self.lambda_underline),
-            "min_re_reduced_eigenvalue": (
-                json_complex(self.min_re_reduced_eigenvalue)
-                if math.isfinite(self.min_re_reduced) else None),
-            "lambda_underline_eigenvalue": (
-                json_complex(self.lambda_underline_eigenvalue)
-                if math.isfinite(self.lambda_underline) else None),
-            "method": str(self.method),
-        }
+    def _to_dict(self, d):
+        if not self.dt:              # the discrete-time fields are undefined
+            for name in ("dt", "radius", "group_interval", "pattern_interval", "gain"):
+                del d[name]
+        return d
 
 
 def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="auto",

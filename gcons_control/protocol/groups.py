@@ -16,7 +16,6 @@ Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
 Directed Graphs", Definition 1, Theorem 3 and Figs. 3-4.
 """
 
-import math
 from dataclasses import dataclass
 import numbers
 
@@ -26,7 +25,7 @@ import control
 
 from .. import _grouping, _tolerances
 from .._validation import as_float_array, check_network, check_tol
-from .._results import readonly
+from .._results import Result, readonly
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._signals import Signals
 
@@ -49,8 +48,8 @@ def _json_name(v):
     return v if isinstance(v, str) else str(v)
 
 
-@dataclass(frozen=True, eq=False)
-class ConsensusGroups:
+@dataclass(frozen=True, eq=False, repr=False)
+class ConsensusGroups(Result):
     """Which clusters share a consensus state at one time instant.
 
     Attributes
@@ -101,6 +100,9 @@ class ConsensusGroups:
     cluster_names: tuple = None
     source: str = "states"
     note: str = ""
+
+    _dict_add = ("group_names",)
+    _repr_fields = ("groups", "intra_cluster_consensus", "time")
 
     @property
     def n_groups(self):
@@ -158,25 +160,11 @@ class ConsensusGroups:
             lines.append(f"note: {self.note}")
         return "\n".join(lines)
 
-    def to_dict(self):
-        """JSON-safe plain data (cluster names as given, NaN as None)."""
+    def _to_dict(self, d):
         names = [_json_name(v) for v in self._names()]
-        errs = [None if math.isnan(e) else float(e) for e in self.intra_cluster_errors]
-        icc = self.intra_cluster_consensus
-        return {
-            "groups": [list(map(int, g)) for g in self.groups],
-            "group_names": [[names[i] for i in g] for g in self.groups],
-            "cluster_names": names,
-            "labels": [int(i) for i in self.labels],
-            "cluster_states": np.asarray(self.cluster_states).tolist(),
-            "intra_cluster_errors": errs,
-            "intra_cluster_consensus": None if icc is None else bool(icc),
-            "scale": float(self.scale),
-            "group_tol": float(self.group_tol),
-            "time": None if self.time is None else float(self.time),
-            "source": self.source,
-            "note": self.note,
-        }
+        d["cluster_names"] = names
+        d["group_names"] = [[names[i] for i in g] for g in self.groups]
+        return d
 
 
 # ---------------------------------------------------------------------------

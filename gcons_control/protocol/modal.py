@@ -74,7 +74,7 @@ from .._validation import (
     is_discrete,
     warn_if_stable,
 )
-from .._results import json_complex, readonly
+from .._results import Result, readonly
 from ..exceptions import ConvergenceError
 from ..graph.spectral import (
     laplacian_eigenvalues,
@@ -94,8 +94,8 @@ _MODES = ("reduced", "quotient", "laplacian")
 ARPACK_K = 6
 
 
-@dataclass(frozen=True, eq=False)
-class ModalStability:
+@dataclass(frozen=True, eq=False, repr=False)
+class ModalStability(Result):
     """Stability of ``A - delta lambda BK`` for every mode ``lambda``.
 
     Attributes
@@ -166,6 +166,8 @@ class ModalStability:
     complete: bool = True
     dt: object = 0
 
+    _repr_fields = ("modes", "delta", "is_stable", "abscissa")
+
     @property
     def discrete(self):
         """True for discrete-time agents (``dt`` a period or True)."""
@@ -225,25 +227,6 @@ class ModalStability:
                          "mode is A itself)")
         return "\n".join(lines)
 
-    def to_dict(self):
-        """JSON-safe plain data (complex numbers as ``[re, im]``)."""
-        return {
-            "modes": self.modes,
-            "delta": float(self.delta),
-            "eigenvalues": [json_complex(z) for z in self.eigenvalues],
-            "conjugate_pair": [bool(b) for b in self.conjugate_pair],
-            "poles": [[json_complex(z) for z in p] for p in self.poles],
-            "abscissas": [float(a) for a in self.abscissas],
-            "hurwitz": [bool(h) for h in self.hurwitz],
-            "is_stable": bool(self.is_stable),
-            "abscissa": (float(self.abscissa) if math.isfinite(self.abscissa)
-                         else None),
-            "n_zero": int(self.n_zero),
-            "tol": float(self.tol),
-            "method": self.method,
-            "complete": bool(self.complete),
-            "dt": self.dt if self.dt is True else float(self.dt),
-        }
 
 
 # ---------------------------------------------------------------------------

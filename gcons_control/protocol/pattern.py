@@ -125,12 +125,7 @@ from .._progress import progress_bar
 from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_agent, check_delta, check_network, check_progress, check_system,
                            check_tol, is_discrete, warn_if_stable)
-from .._results import (
-    fmt_complex as _fmt_complex,
-    json_complex as _json_complex,
-    json_float as _json_float,
-    readonly,
-)
+from .._results import Result, fmt_complex as _fmt_complex, readonly
 from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
 from .modal import fold_recovered, operator_modes
@@ -361,8 +356,8 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
 # the pattern at one delta
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True, eq=False)
-class AsymptoticPattern:
+@dataclass(frozen=True, eq=False, repr=False)
+class AsymptoticPattern(Result):
     r"""Which clusters end at a common state, for one coupling strength.
 
     Attributes
@@ -430,6 +425,9 @@ class AsymptoticPattern:
     cluster_tol: object
     row_tol: float
     dt: object = 0
+
+    _dict_add = ("n_groups", "slowest_merge_rate")
+    _repr_fields = ("delta", "groups", "group_consensus")
 
     @property
     def n_groups(self):
@@ -503,30 +501,6 @@ class AsymptoticPattern:
                          f"{'persists' if p else 'decays':>10}")
         return "\n".join(lines)
 
-    def to_dict(self):
-        """Plain JSON-safe data."""
-        return {
-            "delta": self.delta,
-            "groups": [list(g) for g in self.groups],
-            "n_groups": self.n_groups,
-            "group_consensus": bool(self.group_consensus),
-            "group_consensus_rate": _json_float(self.group_consensus_rate),
-            "merge_rates": [_json_float(r) for r in self.merge_rates],
-            "merge_eigenvalues": [None if np.isnan(complex(z)) else _json_complex(z)
-                                  for z in self.merge_eigenvalues],
-            "merge_jordan_index": [int(q) for q in self.merge_jordan_index],
-            "slowest_merge_rate": _json_float(self.slowest_merge_rate),
-            "quotient_eigenvalues": [_json_complex(z) for z in self.quotient_eigenvalues],
-            "multiplicities": self.multiplicities.tolist(),
-            "abscissas": self.abscissas.tolist(),
-            "persisting": self.persisting.tolist(),
-            "persisting_projector": self.persisting_projector.tolist(),
-            "theorem3_groups": (None if self.theorem3_groups is None
-                                else [list(g) for g in self.theorem3_groups]),
-            "tol": self.tol,
-            "cluster_tol": self.cluster_tol, "row_tol": self.row_tol,
-            "dt": self.dt if self.dt is True else float(self.dt),
-        }
 
 
 _memo = _memo.NetworkMemo()
@@ -789,8 +763,8 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
 # sweep over delta
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True, eq=False)
-class PatternSweep:
+@dataclass(frozen=True, eq=False, repr=False)
+class PatternSweep(Result):
     """The asymptotic pattern over a grid of coupling strengths.
 
     Attributes
@@ -828,6 +802,9 @@ class PatternSweep:
     paper_pattern_bound: float
     theorem3_n_groups: object
 
+    _dict_omit = ("patterns",)
+    _repr_fields = ("deltas", "n_groups", "paper_group_bound")
+
     def __len__(self):
         return len(self.deltas)
 
@@ -854,19 +831,6 @@ class PatternSweep:
                 start = i
         return "\n".join(lines)
 
-    def to_dict(self):
-        """Plain JSON-safe data (without the per-delta patterns)."""
-        return {
-            "deltas": self.deltas.tolist(),
-            "n_groups": self.n_groups.tolist(),
-            "slowest_merge_rate": [_json_float(r) for r in self.slowest_merge_rate],
-            "group_consensus": self.group_consensus.tolist(),
-            "group_consensus_rate": [_json_float(r) for r in self.group_consensus_rate],
-            "groups": [[list(g) for g in gs] for gs in self.groups],
-            "paper_group_bound": _json_float(self.paper_group_bound),
-            "paper_pattern_bound": _json_float(self.paper_pattern_bound),
-            "theorem3_n_groups": self.theorem3_n_groups,
-        }
 
     def plot(self, axes=None, **kwargs):
         """Number of groups and decay rates against delta.

@@ -355,7 +355,7 @@ def test_coupling_intervals_api():
     assert len(s) == 2 and list(s) == [(0.31, 2.4), (5.1, math.inf)]
     assert str(CouplingIntervals()) == "empty" and CouplingIntervals().is_empty
     assert math.isnan(CouplingIntervals().infimum)
-    assert s.to_dict() == {"intervals": [[0.31, 2.4], [5.1, None]],
+    assert s.to_dict() == {"intervals": [[0.31, 2.4], [5.1, "inf"]],
                            "text": "(0.31, 2.4) U (5.1, inf)"}
     assert s.contains([0.1, 1, 3, 6]).tolist() == [False, True, False, True]
     with pytest.raises(ValueError):
