@@ -125,6 +125,59 @@ def test_no_module_reaches_into_another_modules_private_names(path):
     assert not bad, bad
 
 
+def _module_edges():
+    """Module -> imported package modules (every import statement, at module
+    level or in a function, except a result's ``.plot()`` delegation)."""
+    names = {".".join(p.relative_to(PKG.parent).with_suffix("").parts): p
+             for p in PKG.rglob("*.py")}
+    names = {(k[:-len(".__init__")] if k.endswith(".__init__") else k): p
+             for k, p in names.items()}
+    edges = {}
+    for mod, path in names.items():
+        tree = ast.parse(path.read_text())
+        skip = {id(n) for fn in ast.walk(tree) if isinstance(fn, ast.FunctionDef)
+                and fn.name == "plot" for n in ast.walk(fn)}
+        package = mod if path.name == "__init__.py" else mod.rsplit(".", 1)[0]
+        out = set()
+        for node in ast.walk(tree):
+            if id(node) in skip or not isinstance(node, (ast.Import, ast.ImportFrom)):
+                continue
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1] if node.level else []
+                base = ".".join(base + ([node.module] if node.module else []))
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in names else base
+                           for a in node.names]
+            out |= {t for t in targets if t in names and t != mod}
+        edges[mod] = out
+    return edges
+
+
+def test_no_import_cycle_between_modules():
+    """Modules import each other one way only (package ``__init__`` files,
+    which import everything, aside)."""
+    edges = _module_edges()
+    inits = {m for m in edges if (PKG.parent / m.replace(".", "/") / "__init__.py").exists()}
+    graph = {m: e - inits for m, e in edges.items() if m not in inits}
+    state, cycles = {}, []
+
+    def visit(m, stack):
+        state[m] = "open"
+        for n in sorted(graph[m]):
+            if state.get(n) == "open":
+                cycles.append(stack[stack.index(n):] + [n])
+            elif n not in state:
+                visit(n, stack + [n])
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert not cycles, cycles
+
+
 def test_unknown_attribute_raises_attribute_error():
     with pytest.raises(AttributeError, match="nope"):
         gc.nope

@@ -86,7 +86,6 @@ from .._memo import NetworkMemo
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
 from ..exceptions import ClusteringError, GconsWarning, NotEquitableError
-from .network import ClusteredNetwork, cluster_in_weights
 
 __all__ = ["is_equitable", "check_equitable", "coarsest_equitable_refinement"]
 
@@ -97,6 +96,22 @@ _MIX2 = np.uint64(0x94D049BB133111EB)
 
 _MAX_MESSAGE_PAIRS = 20
 _MAX_MESSAGE_NODES = 12
+
+
+def indicator(labels, n_clusters):
+    """``H[l, i] = 1`` iff node l is in cluster i, ``(L, N)`` ``csr_array``."""
+    n = labels.size
+    return sp.csr_array((np.ones(n), (np.arange(n), labels)), shape=(n, n_clusters))
+
+
+def cluster_in_weights(W, labels, n_clusters, H=None):
+    """``M = W H``: ``M[l, j] = sum_{k in C_j} w_lk`` (``csr_array``, canonical)
+    for the in-adjacency ``W`` and cluster ``labels``; each entry a sum of
+    positive weights."""
+    M = sp.csr_array(W @ (indicator(labels, n_clusters) if H is None else H))
+    M.sum_duplicates()
+    return M
+
 
 _memo = NetworkMemo()
 
@@ -378,7 +393,8 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     >>> fixed.clusters, fixed.is_equitable()
     (((0,), (1,), (2, 3, 4)), True)
     """
-    if isinstance(adjacency_or_net, ClusteredNetwork):
+    if hasattr(adjacency_or_net, "csr") and hasattr(adjacency_or_net, "eep_tol"):
+        # a ClusteredNetwork (duck-typed: this module is beneath network.py)
         net = adjacency_or_net
         A, n = net.csr.adjacency, net.n_agents
         default_tol, nodes = net.eep_tol, net.nodes

@@ -38,24 +38,10 @@ from .._routes import check_dense_size
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
 from ..exceptions import ClusteringError, TrivialClusteringError
-from . import convert, final_states, quotient, spectral, topology
+from . import convert, equitable, final_states, quotient, spectral, topology
+from .equitable import cluster_in_weights, indicator
 
 __all__ = ["ClusteredNetwork", "SparseMatrices"]
-
-
-def indicator(labels, n_clusters):
-    """``H[l, i] = 1`` iff node l is in cluster i, ``(L, N)`` ``csr_array``."""
-    n = labels.size
-    return sp.csr_array((np.ones(n), (np.arange(n), labels)), shape=(n, n_clusters))
-
-
-def cluster_in_weights(W, labels, n_clusters, H=None):
-    """``M = W H``: ``M[l, j] = sum_{k in C_j} w_lk`` (``csr_array``, canonical)
-    for the in-adjacency ``W`` and cluster ``labels``; each entry a sum of
-    positive weights."""
-    M = sp.csr_array(W @ (indicator(labels, n_clusters) if H is None else H))
-    M.sum_duplicates()
-    return M
 
 
 def _read_only(a):
@@ -464,9 +450,7 @@ class ClusteredNetwork:
     # delegations: Assumption 1 (equitable)
     def is_equitable(self):
         """Whether Assumption 1 holds: :func:`~gcons_control.graph.equitable.is_equitable`."""
-        from .equitable import is_equitable
-
-        return is_equitable(self)
+        return equitable.is_equitable(self)
 
     def check_equitable(self):
         """Raise :class:`~gcons_control.exceptions.NotEquitableError` unless
@@ -481,9 +465,7 @@ class ClusteredNetwork:
         ...
         gcons_control.exceptions.NotEquitableError: Assumption 1 fails for 1 pair(s) of clusters (i, j) ...
         """
-        from .equitable import check_equitable
-
-        check_equitable(self)
+        equitable.check_equitable(self)
 
     # delegations: quotient and Lemma 2
     def quotient_graph(self):
