@@ -60,7 +60,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     Parameters
     ----------
     region : ConsensusRegion
-        From :func:`gcons_control.protocol.admissible.consensus_region`.
+        From :func:`gcons_control.protocol.region.consensus_region`.
     ax : matplotlib Axes, optional
         Axes to draw in (new figure if None).
     net : ClusteredNetwork, optional
@@ -93,7 +93,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
 
     See Also
     --------
-    gcons_control.protocol.admissible.consensus_region, plot_spectrum
+    gcons_control.protocol.region.consensus_region, plot_spectrum
 
     References
     ----------
@@ -110,7 +110,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     >>> import matplotlib.pyplot as plt
     >>> import control, numpy as np
     >>> from gcons_control import paper_network, harmonic_oscillator
-    >>> from gcons_control.protocol.admissible import consensus_region
+    >>> from gcons_control.protocol.region import consensus_region
     >>> A, B = harmonic_oscillator(); K = control.care(A, B, np.eye(2))[2]
     >>> out = consensus_region(A, B, K, n=41).plot(net=paper_network(), delta=2.5)
     >>> len(out.artists["reduced"].get_xdata())

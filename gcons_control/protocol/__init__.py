@@ -11,8 +11,10 @@ from .modal import *  # noqa: F401,F403
 from .simulation import *  # noqa: F401,F403
 from .groups import *  # noqa: F401,F403
 from .admissible import *  # noqa: F401,F403
+from .region import *  # noqa: F401,F403
 from .pattern import *  # noqa: F401,F403
-from . import design, closedloop, modal, simulation, groups, admissible, pattern
+from . import design, closedloop, modal, simulation, groups, admissible, region, pattern
 
-__all__ = [n for m in (design, closedloop, modal, simulation, groups, admissible, pattern)
+__all__ = [n for m in (design, closedloop, modal, simulation, groups, admissible, region,
+                       pattern)
            for n in m.__all__ if not n.isupper()]

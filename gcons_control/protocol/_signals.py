@@ -12,14 +12,14 @@ import scipy.sparse as sp
 
 import control
 
-from .. import _memo
+from .._memo import NetworkMemo
 from ..exceptions import ParameterError
 from ._spectra import dense
 
 __all__ = []
 
 _IDENTIFIER = re.compile(r"\w+")
-_labels_memo = _memo.NetworkMemo()
+_labels_memo = NetworkMemo()
 
 
 def label_keys(names):

@@ -1,4 +1,4 @@
-r"""Exact coupling sets and consensus regions, beyond the paper's bounds.
+r"""Exact coupling sets, beyond the paper's bounds.
 
 Liu & Wong give *sufficient* coupling strengths for the Riccati gain
 ``K = B^T P`` of eq. (16): ``delta >= 1 / (2 min Re lambda(L-hat))``
@@ -14,10 +14,10 @@ computes, for any gain ``K``,
   ``sigma(L-hat)`` (group consensus) and over the nonzero eigenvalues of
   ``L`` (the final-state pattern of Theorem 3), set beside the paper's
   bounds;
-* :func:`mode_coupling_set` -- the same for one eigenvalue ``lambda``;
-* :func:`consensus_region` -- the consensus region ``S = {sigma in C :
-  A - sigma BK Hurwitz}`` of Li, Duan, Chen & Huang (2010), on a grid and
-  with its boundary curve ``{sigma : det(j omega I - A + sigma BK) = 0}``.
+* :func:`mode_coupling_set` -- the same for one eigenvalue ``lambda``.
+
+The consensus region of the same modes, ``{sigma : A - sigma BK Hurwitz}``,
+is :func:`gcons_control.protocol.region.consensus_region`.
 
 Method (exact boundaries, not a grid)
 -------------------------------------
@@ -75,8 +75,7 @@ crossing.  That matrix is quadratic in ``d`` (``C0 + d C1 + d^2 C2``, see
 eigenvalues of a ``2 n^2`` companion pencil; the same filter, Newton
 refinement (on ``|mu| - 1``) and classification (one Schur test per
 interval, :func:`gcons_control._stability.schur_margin`) follow.  The sets are
-bounded in general.  :func:`consensus_region` traces ``det(e^{j theta} I
-- A + sigma BK) = 0``.
+bounded in general.
 
 The modes: the eigenvalues of ``L-hat`` (and ``L_G``) with their zero
 eigenvalues set by count (Lemma 1), grouped into numerically distinct ones
@@ -109,10 +108,6 @@ Tolerances (defaults; each a keyword; the rules are those of
 
 References
 ----------
-Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
-synchronization of complex networks: a unified viewpoint", IEEE Trans.
-Circuits Syst. I, 57(1):213-224, 2010 (consensus region).
-
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
 Directed Graphs", eqs. (9), (16), (17), (23); Theorems 1 and 3.
 """
@@ -127,7 +122,8 @@ import scipy.linalg as sla
 
 import control
 
-from .. import _grouping, _memo, _stability, _tolerances
+from .. import _grouping, _stability, _tolerances
+from .._memo import NetworkMemo
 from .._progress import progress_bar
 from .._validation import (
     check_agent,
@@ -139,7 +135,7 @@ from .._validation import (
     is_discrete,
     warn_if_stable,
 )
-from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex, readonly
+from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex
 from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
 from ..graph import spectral as _spectral  # the strong-component blocks
 from ._spectra import distinct_modes, paper_bounds
@@ -149,10 +145,8 @@ __all__ = [
     "ModeCouplingSet",
     "AdmissibleSet",
     "AdmissibleCoupling",
-    "ConsensusRegion",
     "admissible_coupling",
     "mode_coupling_set",
-    "consensus_region",
 ]
 
 #: Candidates above ``DELTA_SEARCH_RANGE * d_scale`` are not searched, with
@@ -657,7 +651,7 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
 
     See Also
     --------
-    admissible_coupling, consensus_region
+    admissible_coupling, gcons_control.protocol.region.consensus_region
 
     References
     ----------
@@ -926,7 +920,7 @@ def _network_set(kind, results, paper_bound, dt=0):
 # the spectra, block by block (issue 11): once per network
 # ---------------------------------------------------------------------------
 
-_memo = _memo.NetworkMemo()
+_memo = NetworkMemo()
 
 #: Measured cost model of :func:`admissible_coupling` (seconds), for the
 #: time estimate of its progress bar and of its size error: a dense
@@ -1140,7 +1134,8 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
 
     See Also
     --------
-    mode_coupling_set, consensus_region, gcons_control.protocol.pattern.asymptotic_pattern,
+    mode_coupling_set, gcons_control.protocol.region.consensus_region,
+    gcons_control.protocol.pattern.asymptotic_pattern,
     gcons_control.protocol.design.coupling_bounds
 
     References
@@ -1243,334 +1238,3 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     group = _network_set("group", g_res, g_bound, dt)
     pattern = _network_set("pattern", p_res, p_bound, dt)
     return AdmissibleCoupling(group, pattern, method, tol, cluster_tol, imag_tol, dt)
-
-
-# ---------------------------------------------------------------------------
-# consensus region
-# ---------------------------------------------------------------------------
-
-@dataclass(frozen=True, eq=False, repr=False)
-class ConsensusRegion(Result):
-    r"""The consensus region ``S = {sigma in C : A - sigma BK Hurwitz}``.
-
-    ``A - delta lambda BK`` is Hurwitz iff ``delta lambda`` lies in ``S``:
-    group consensus at ``delta`` iff ``delta sigma(L-hat) subset S``
-    (Li, Duan, Chen & Huang 2010 for global consensus).  ``S`` is symmetric
-    about the real axis for real ``A, B, K``.
-
-    Attributes
-    ----------
-    A, B, K : ndarray
-        Read-only copies of the agent model and gain.
-    re, im : ndarray
-        Grid axes (real and imaginary parts).
-    mask : ndarray of bool, shape (len(im), len(re))
-        ``mask[i, j]``: ``re[j] + 1j * im[i]`` is in ``S`` (Hurwitz test
-        with tolerance ``tol``).
-    abscissa : ndarray of float, same shape
-        Spectral abscissa of ``A - sigma BK`` on the grid (its spectral
-        radius in discrete time).
-    boundary : ndarray of complex
-        Points of the curve ``{sigma : A - sigma BK has an eigenvalue j
-        omega}``, which contains the boundary of ``S``: for ``n_u = 1``
-        ``sigma(omega) = -1 / G(j omega)``, ``G = K (sI - A)^{-1} B``
-        evaluated by python-control, ordered by ``omega`` (a curve); for
-        ``n_u > 1`` ``sigma = -1 / mu`` for every eigenvalue ``mu`` of
-        ``G(j omega)`` (the characteristic loci, equivalently the finite
-        eigenvalues of the pencil ``(j omega I - A, -BK)``), unordered
-        points.  At an imaginary pole of ``G`` the curve passes through 0.
-    boundary_omega : ndarray of float
-        The frequency of each boundary point.
-    boundary_kind : str
-        ``"curve"`` (``n_u = 1``) or ``"points"``.
-    tol : float
-        Hurwitz tolerance.
-    dt : 0, True or float
-        Sampling time: 0 for the Hurwitz region above; otherwise the
-        discrete region ``{sigma : A - sigma BK Schur}``, whose boundary
-        curve is ``{sigma : det(e^{j theta} I - A + sigma BK) = 0}``
-        (``boundary_omega`` then holds the angles ``theta``).
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    K: np.ndarray
-    re: np.ndarray
-    im: np.ndarray
-    mask: np.ndarray
-    abscissa: np.ndarray
-    boundary: np.ndarray
-    boundary_omega: np.ndarray
-    boundary_kind: str
-    tol: float
-    dt: object = 0
-
-    _dict_omit = ("abscissa",)
-    _dict_add = ("extent",)
-    _repr_fields = ("extent", "boundary_kind", "dt")
-
-    @property
-    def extent(self):
-        """``(re_min, re_max, im_min, im_max)`` of the grid."""
-        return (float(self.re[0]), float(self.re[-1]), float(self.im[0]),
-                float(self.im[-1]))
-
-    def contains(self, sigma):
-        """Exact membership (eigenvalue test, not the grid) of ``sigma``.
-
-        Returns a bool for a scalar, a boolean array otherwise.
-        """
-        s = np.asarray(sigma, dtype=complex)
-        out = _region_mask(self.A, self.B @ self.K, s.ravel(), self.tol,
-                           discrete=is_discrete(self.dt))[0]
-        return bool(out[0]) if s.ndim == 0 else out.reshape(s.shape)
-
-    def __contains__(self, sigma):
-        return self.contains(complex(sigma))
-
-    def with_grid(self, extent=None, n=None):
-        """The same region on another grid (the boundary is kept)."""
-        ext = self.extent if extent is None else extent
-        n = (len(self.re), len(self.im)) if n is None else n
-        re, im, mask, absc = _grid(self.A, self.B @ self.K, ext, n, self.tol,
-                                   is_discrete(self.dt))
-        return ConsensusRegion(self.A, self.B, self.K, re, im, mask, absc,
-                               self.boundary, self.boundary_omega,
-                               self.boundary_kind, self.tol, self.dt)
-
-    def __str__(self):
-        frac = float(self.mask.mean()) if self.mask.size else 0.0
-        e = self.extent
-        what = f"Schur, dt = {self.dt}" if is_discrete(self.dt) else "Hurwitz"
-        return (f"Consensus region {{sigma : A - sigma*BK {what}}} on "
-                f"[{e[0]:.3g}, {e[1]:.3g}] x [{e[2]:.3g}, {e[3]:.3g}]j "
-                f"({len(self.re)} x {len(self.im)} grid): {100 * frac:.1f}% "
-                f"of the grid inside; boundary: {len(self.boundary)} "
-                f"{self.boundary_kind} points")
-
-
-    def plot(self, ax=None, net=None, delta=None, **kwargs):
-        """Draw the region, its boundary and ``delta * sigma(L-hat)``,
-        ``delta * sigma(L_G)`` when ``net`` and ``delta`` are given.
-
-        Delegates to :func:`gcons_control.plotting.coupling.plot_consensus_region`.
-        """
-        from ..plotting.coupling import plot_consensus_region
-
-        return plot_consensus_region(self, ax=ax, net=net, delta=delta, **kwargs)
-
-
-def _region_scale(A, BK):
-    """``2 ||A||_2 / ||BK||_2`` (see :func:`consensus_region`)."""
-    a, b = np.linalg.norm(A, 2), np.linalg.norm(BK, 2)
-    return 2.0 * (a if a > 0 else 1.0) / (b if b > 0 else 1.0)
-
-
-def _region_mask(A, BK, sigmas, tol, chunk=20000, discrete=False):
-    """Hurwitz flags and abscissas of A - sigma BK for a 1-D array of sigma
-    (:func:`gcons_control._stability.hurwitz_batch`); Schur flags and spectral
-    radii in discrete time (:func:`gcons_control._stability.schur_batch`)."""
-    flags = np.zeros(sigmas.size, dtype=bool)
-    absc = np.zeros(sigmas.size)
-    for k in range(0, sigmas.size, chunk):
-        s = sigmas[k:k + chunk]
-        M = A[None, :, :] - s[:, None, None] * BK[None, :, :]
-        flags[k:k + chunk], absc[k:k + chunk] = _stability.stability_batch(
-            M, tol, discrete=discrete)
-    return flags, absc
-
-
-def _grid(A, BK, extent, n, tol, discrete=False):
-    try:
-        x0, x1, y0, y1 = (float(v) for v in extent)
-    except (TypeError, ValueError):
-        raise ParameterError("extent must be (re_min, re_max, im_min, im_max), got "
-                         f"{extent!r}") from None
-    if not (x0 < x1 and y0 < y1) or not all(map(math.isfinite, (x0, x1, y0, y1))):
-        raise ParameterError(f"extent must be finite with min < max, got {extent!r}")
-    nx, ny = (n, n) if isinstance(n, numbers.Integral) else n
-    nx, ny = int(nx), int(ny)
-    if nx < 2 or ny < 2:
-        raise ParameterError(f"n must be >= 2 points per axis, got {n!r}")
-    re = np.linspace(x0, x1, nx)
-    im = np.linspace(y0, y1, ny)
-    S = re[None, :] + 1j * im[:, None]
-    flags, absc = _region_mask(A, BK, S.ravel(), tol, discrete=discrete)
-    return re, im, flags.reshape(S.shape), absc.reshape(S.shape)
-
-
-def _default_omega(A, BK):
-    """Sampling frequencies of the boundary curve.
-
-    The crossings ``j omega`` of ``A - sigma BK`` for ``sigma`` in the
-    default window have ``|omega| <= ||A|| + |sigma| ||BK|| <= 7 ||A||``;
-    the grid is linear up to ``10 s`` and logarithmic from ``1e-3`` times
-    the smallest eigenvalue modulus of ``A`` (those numerically nonzero,
-    ``> eps s``) to ``1e3 s``, with ``s = ||A||_2`` (``||BK||_2`` or 1 for
-    ``A = 0``): a sampling relative to the agent's own time scale.
-    """
-    s = float(np.linalg.norm(A, 2)) or float(np.linalg.norm(BK, 2)) or 1.0
-    mags = np.abs(np.linalg.eigvals(A))
-    nz = mags[mags > np.finfo(float).eps * s]
-    lo = 1e-3 * min(s, float(nz.min()) if nz.size else s)
-    pos = np.unique(np.concatenate([np.geomspace(lo, 1e3 * s, 1500),
-                                    np.linspace(0.0, 10.0 * s, 1501)[1:]]))
-    return np.concatenate([-pos[::-1], [0.0], pos])
-
-
-def _default_theta(A):
-    """Angles of the discrete boundary curve: a uniform grid of the unit
-    circle, refined geometrically around the angles of A's eigenvalues
-    (where ``G(e^{j theta})`` has its poles when they lie on the circle)."""
-    base = np.linspace(-np.pi, np.pi, 4001)
-    ang = np.angle(np.linalg.eigvals(A))
-    off = np.geomspace(1e-6, 1e-2, 200)
-    near = (ang[:, None] + np.concatenate([-off[::-1], off])[None, :]).ravel()
-    near = (near + np.pi) % (2 * np.pi) - np.pi
-    return np.unique(np.concatenate([base, near, ang]))
-
-
-def _boundary(A, B, K, omega, discrete=False):
-    m = B.shape[1]
-    sys = control.ss(A, B, K, np.zeros((m, m)), True if discrete else 0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        with np.errstate(all="ignore"):
-            pts = np.exp(1j * omega) if discrete else 1j * omega
-            G = np.asarray(sys(pts), dtype=complex)
-            if m == 1:
-                G = G.reshape(-1)
-                sig = -1.0 / G
-                sig = np.where(np.isfinite(sig), sig, 0.0)   # imaginary pole
-                return sig, omega.copy(), "curve"
-            G = np.moveaxis(G.reshape(m, m, -1), -1, 0)
-            mu = np.linalg.eigvals(np.where(np.isfinite(G), G, 0.0))
-            sig = -1.0 / mu
-    w = np.repeat(omega, m)
-    sig = sig.reshape(-1)
-    keep = np.isfinite(sig)
-    return sig[keep], w[keep], "points"
-
-
-def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
-                     tol=None):
-    r"""The consensus region ``{sigma in C : A - sigma BK Hurwitz}``.
-
-    Computed on a grid of the complex plane (Hurwitz test per point) and
-    with the curve ``{sigma : det(j omega I - A + sigma BK) = 0}`` traced
-    exactly over ``omega`` (it contains the region's boundary): for
-    single-input agents ``1 + sigma G(j omega) = 0``, i.e. ``sigma(omega) =
-    -1 / G(j omega)`` with ``G = K (sI - A)^{-1} B`` evaluated by
-    python-control (``control.ss(A, B, K, 0)``); for ``n_u > 1``
-    ``det(I + sigma G(j omega)) = 0``, ``sigma = -1 / mu(G(j omega))`` for
-    each eigenvalue ``mu``.
-
-    In discrete time (``dt``, or a discrete `control.StateSpace` agent) the
-    region is ``{sigma : A - sigma BK Schur}`` (group consensus at
-    ``delta`` iff ``delta sigma(L-hat)`` lies in it) and the curve is
-    ``{sigma : det(e^{j theta} I - A + sigma BK) = 0}``: ``sigma(theta) =
-    -1 / G(e^{j theta})``, ``G(z) = K (zI - A)^{-1} B``, over ``theta`` in
-    ``[-pi, pi]``.  It is bounded in general.
-
-    Parameters
-    ----------
-    A, B, K : array_like
-        Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).  ``A``
-        may be a `control.StateSpace` agent (then ``B`` is None and its
-        ``dt`` is used).
-    dt : None, 0, True or float, optional
-        Sampling time, python-control's meaning (default 0: continuous).
-    extent : (float, float, float, float), optional
-        Grid window ``(re_min, re_max, im_min, im_max)``.  Default
-        ``(-w, 3 w, -2 w, 2 w)`` with ``w = 2 ||A||_2 / ||BK||_2``, the
-        scale where ``sigma BK`` matches ``A`` (no absolute floor: a slow
-        agent gets a small window); ``2 / ||BK||_2`` when ``A = 0`` (the
-        region is then a cone) and 2 when ``BK = 0``.
-    n : int or (int, int), optional
-        Grid points along the real and imaginary axes (default (241, 201)).
-    omega : array_like, optional
-        Frequencies for the boundary (default: 0, and +-omega on a
-        log-spaced plus a linear grid around the eigenvalues of ``A``);
-        in discrete time the angles ``theta`` (default: 4001 uniform
-        angles in ``[-pi, pi]``, refined near the angles of ``A``'s
-        eigenvalues).
-    tol : float, optional
-        Hurwitz margin relative to ``||A - sigma BK||_2`` (default 1e-12).
-
-    Returns
-    -------
-    ConsensusRegion
-        ``.contains(sigma)`` (exact test), ``.mask`` on ``.re``/``.im``,
-        ``.boundary`` points, ``.plot(ax=None, net=None, delta=None)``.
-
-    Raises
-    ------
-    DimensionError
-        If ``A``, ``B`` or ``K`` has an incompatible shape (named).
-    ValueError
-        For a bad ``extent``, ``n``, ``omega`` or ``tol``.
-
-    See Also
-    --------
-    admissible_coupling, mode_coupling_set
-
-    References
-    ----------
-    Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems
-    and synchronization of complex networks: a unified viewpoint", IEEE
-    Trans. Circuits Syst. I, 57(1):213-224, 2010.
-
-    Examples
-    --------
-    For the paper's oscillator with ``K = B^T P`` the region contains the
-    positive real axis, but not the whole right half-plane:
-
-    >>> import control
-    >>> import numpy as np
-    >>> from gcons_control import harmonic_oscillator
-    >>> A, B = harmonic_oscillator()
-    >>> K = control.care(A, B, np.eye(2))[2]
-    >>> reg = consensus_region(A, B, K, n=21)
-    >>> reg.contains(0.01), reg.contains(100.0), reg.contains(0.1 + 3j)
-    (True, True, False)
-
-    Every boundary point puts an eigenvalue of ``A - sigma BK`` on the
-    imaginary axis:
-
-    >>> M = A - reg.boundary[::50, None, None] * (B @ K)
-    >>> float(np.abs(np.linalg.eigvals(M).real).min(axis=1).max()) < 1e-9
-    True
-
-    Sampled at ``h = 0.5`` with the discrete Riccati gain, the region is
-    bounded; on the real axis it is ``(0, 3.858)`` (``1.8287 x 2.1099``,
-    the largest eigenvalue of ``L-hat`` times the admissible bound):
-
-    >>> from gcons_control import consensus_gain
-    >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, _ = consensus_gain(agent)
-    >>> reg = consensus_region(agent, None, Kd, n=21)
-    >>> reg.contains(1.0), reg.contains(3.8), reg.contains(3.9), reg.contains(-0.1)
-    (True, True, False, False)
-    >>> M = agent.A - reg.boundary[::200, None, None] * (agent.B @ Kd)
-    >>> float(np.abs(np.abs(np.linalg.eigvals(M)) - 1).min(axis=1).max()) < 1e-9
-    True
-    """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
-    tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
-    discrete = is_discrete(dt)
-    BK = B @ K
-    if extent is None:
-        w = _region_scale(A, BK)
-        extent = (-w, 3 * w, -2 * w, 2 * w)
-    if omega is None:
-        omega = _default_theta(A) if discrete else _default_omega(A, BK)
-    else:
-        omega = np.asarray(omega, dtype=float).ravel()
-        if omega.size == 0 or not np.all(np.isfinite(omega)):
-            raise ParameterError("omega must be a nonempty array of finite frequencies")
-        omega = np.sort(omega)
-    re, im, mask, absc = _grid(A, BK, extent, n, tol, discrete)
-    sig, w, kind = _boundary(A, B, K, omega, discrete)
-    readonly(A, B, K, re, im, mask, absc, sig, w)
-    return ConsensusRegion(A, B, K, re, im, mask, absc, sig, w, kind, tol, dt)

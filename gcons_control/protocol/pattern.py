@@ -120,7 +120,8 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
-from .. import _grouping, _memo, _routes, _stability
+from .. import _grouping, _routes, _stability
+from .._memo import NetworkMemo
 from .._progress import progress_bar
 from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_agent, check_delta, check_network, check_progress, check_system,
@@ -503,7 +504,7 @@ class AsymptoticPattern(Result):
 
 
 
-_memo = _memo.NetworkMemo()
+_memo = NetworkMemo()
 
 
 def _rate(value, discrete, dt):

@@ -21,9 +21,9 @@ from gcons_control.protocol.admissible import (  # noqa: E402
     AdmissibleCoupling,
     CouplingIntervals,
     admissible_coupling,
-    consensus_region,
     mode_coupling_set,
 )
+from gcons_control.protocol.region import consensus_region  # noqa: E402
 from gcons_control.exceptions import (  # noqa: E402
     DimensionError,
     HurwitzWarning,

@@ -563,7 +563,7 @@ def test_progress_off_is_quiet(capsys):
 # ---------------------------------------------------------------------------
 
 def test_discrete_consensus_region_against_brute_force():
-    from gcons_control.protocol.admissible import consensus_region
+    from gcons_control.protocol.region import consensus_region
 
     Ad, Bd, K = sampled_agent(0.5)
     BK = Bd @ K
@@ -597,7 +597,7 @@ def test_discrete_consensus_region_against_brute_force():
 
 
 def test_discrete_multi_input_region_boundary_points():
-    from gcons_control.protocol.admissible import consensus_region
+    from gcons_control.protocol.region import consensus_region
 
     rng = np.random.default_rng(8)
     A, B, K = _random_discrete_agent(rng, 3, 2, riccati=True)
@@ -611,7 +611,7 @@ def test_discrete_plots_headless():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from gcons_control.protocol.admissible import consensus_region
+    from gcons_control.protocol.region import consensus_region
 
     agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), 0.5)
     K, _ = consensus_gain(agent)
