@@ -104,7 +104,7 @@ def main():
     rows, targets = [], []
     agent, K = agent_and_gain()
 
-    # the sampled paper example (reference numbers of issue 13)
+    # the sampled paper example (reference numbers of examples/discrete_time.py)
     res = admissible_coupling(agent_and_gain(0.5)[0], None, agent_and_gain(0.5)[1],
                               paper_network(), progress=False)
     sup = res.group.set.supremum

@@ -1,5 +1,5 @@
 """Design tools at scale: modal_stability, asymptotic_pattern and pattern_vs_coupling,
-sparse (operator / quotient) route vs the dense sigma(L-hat) route (issue 11, items 2-3).
+sparse (operator / quotient) route vs the dense sigma(L-hat) route.
 
 Network: many small clusters (``random_equitable_network(N, 10, n_roots=3,
 quotient_degree=4)``: N clusters of 10 agents, a random quotient in which

@@ -1,4 +1,4 @@
-"""Coarsest equitable refinement at scale (issue 6, part 3).
+"""Coarsest equitable refinement at scale.
 
 No other library computes external equitable partitions of weighted
 digraphs, so the baseline is the cheapest related pass on the same graph: one

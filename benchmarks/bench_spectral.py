@@ -19,7 +19,7 @@ and dense vs ARPACK min Re lambda(L-hat).
    (ARPACK only; the dense time there is *estimated* as (L / 3000)^3 times the
    L = 3000 one, marked "est.").
 
-3. ``min Re lambda(L-hat)`` at scale (issue 11): ``random_equitable_network(C,
+3. ``min Re lambda(L-hat)`` at scale: ``random_equitable_network(C,
    1000, seed=1)`` with C = 1000 clusters of 1000 (1e6 agents; ``--quick``: 30
    clusters), the default route (``min_re_reduced_eigenvalue(net)``: L-hat's
    blocks that the quotient's Gershgorin bound cannot exclude, dense or by

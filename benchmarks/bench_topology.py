@@ -22,7 +22,7 @@ Cases (each the median of 3 interleaved runs):
 Peak memory: true peak RSS (``ru_maxrss``) of a fresh process that generates
 the 1e6-agent network, constructs it and runs ``analyze`` once.
 
-Many small clusters (issue 11): 1e6 agents in 1e5 clusters of 10 (``--quick``:
+Many small clusters: 1e6 agents in 1e5 clusters of 10 (``--quick``:
 1e5 in 1e4), lifted from a quotient of one of three shapes, each with 3 root
 clusters so that the common part F of Theorem 3 is every other cluster:
 
@@ -130,7 +130,7 @@ def time_analyze_and_scipy(W, labels, src, dst, L, repeat):
 
 
 # ---------------------------------------------------------------------------
-# many small clusters (issue 11)
+# many small clusters
 # ---------------------------------------------------------------------------
 SHAPES = ("random", "chain", "tree")
 
@@ -316,7 +316,7 @@ def main():
                  f"{child['peak_mb']:.0f} MB", f"analyze alone there: {_bench.fmt_s(child['analyze_s'])}"])
     print(_bench.table(["agents / edges", "case", "median of 3", "ratio to scipy"], rows))
     small_rows, small_targets = small_clusters(args)
-    print("\nMany small clusters (issue 11):\n")
+    print("\nMany small clusters:\n")
     print(_bench.table(["network", "case", "median of 3", "ratio", "check"], small_rows))
     ratio = res["analyze"][0] / res["scipy"][0]
     targets = [

@@ -127,11 +127,10 @@ def parse_matrix(text):
     --------
     gcons_control.protocol.design.consensus_gain
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (1) (the agent matrices A, B) and
-    eq. (16) (the Riccati weights Q, R).
+    Notes
+    -----
+    In the paper: eq. (1) (the agent matrices A, B) and eq. (16) (the Riccati
+    weights Q, R).
 
     Examples
     --------
@@ -423,10 +422,9 @@ def build_parser():
     --------
     main
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B (``paper``).
+    Notes
+    -----
+    In the paper: Section IV-B (``paper``).
 
     Examples
     --------
@@ -579,11 +577,9 @@ def main(argv=None):
     --------
     build_parser, gcons_control.paper.paper_comparison, gcons_control.analyze
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Sections II-C, IV-B, Assumption 1,
-    Theorems 1-2.
+    Notes
+    -----
+    In the paper: Sections II-C, IV-B, Assumption 1, Theorems 1-2.
 
     Examples
     --------

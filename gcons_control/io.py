@@ -734,10 +734,9 @@ def read_clusters(path, *, format=None):
     --------
     read_network, write_network
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section II (the clusters G_1, ..., G_N).
+    Notes
+    -----
+    In the paper: Section II (the clusters G_1, ..., G_N).
 
     Examples
     --------
@@ -1014,10 +1013,9 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     --------
     write_network, read_clusters, gcons_control.ClusteredNetwork.from_edges
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (2) (edge direction), Assumption 1.
+    Notes
+    -----
+    In the paper: eq. (2) (edge direction), Assumption 1.
 
     Examples
     --------
@@ -1234,10 +1232,7 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     --------
     read_network, read_clusters, gcons_control.ClusteredNetwork.to_networkx
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (2) (edge direction).
+    In the paper: eq. (2) (edge direction).
 
     Examples
     --------

@@ -135,11 +135,6 @@ def grid_product(**axes):
     --------
     sweep, itertools.product
 
-    References
-    ----------
-    Python documentation, :func:`itertools.product` (the order of the
-    points).
-
     Examples
     --------
     >>> grid_product(n=[1, 2], delta=[0.5, 1.0])
@@ -338,12 +333,6 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     See Also
     --------
     grid_product, to_structured, SweepResult
-
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs" (the Monte Carlo studies of random
-    equitable networks in ``examples/`` sweep its bounds (17), (23)).
 
     Examples
     --------

@@ -73,6 +73,8 @@ References
    lumping in Markov chains", Inf. Process. Lett. 87(6), 309-315 (2003).
 .. [4] A. Valmari and G. Franceschinis, "Simple O(m log n) time Markov chain
    lumping", TACAS 2010, LNCS 6015, 38-52.
+.. [5] Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+   Nonnegative Directed Graphs" (Assumption 1).
 """
 
 import warnings
@@ -352,12 +354,14 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     ignores edge weights and computes full (not external) equitable
     partitions; networkx has no equitable-partition routine.
 
+    Notes
+    -----
+    In the paper: Assumption 1.
+
     References
     ----------
     O'Clery et al. (2013), Schaub et al. (2016), Derisavi et al. (2003) and
     Valmari & Franceschinis (2010); full entries in the module docstring.
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Assumption 1.
 
     Examples
     --------

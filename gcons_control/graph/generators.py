@@ -18,6 +18,15 @@ of 10^6 agents and several 10^6 edges build in a few seconds.
 Conventions are the package's: ``adjacency[l, k] = w_lk`` is the weight of
 the edge ``k -> l`` and ``alpha[i, j]`` is the weight of the quotient edge
 ``j -> i`` (the in-weight of each agent of cluster ``i`` from cluster ``j``).
+
+References
+----------
+Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+Nonnegative Directed Graphs".
+
+N. O'Clery, Y. Yuan, G.-B. Stan and M. Barahona, "Observability and
+coarse graining of consensus dynamics through the external equitable
+partition", Phys. Rev. E 88, 042805 (2013).
 """
 
 import numbers
@@ -391,13 +400,15 @@ def random_quotient(n_clusters, *, mean_degree=1.5, n_roots=1, alpha_range=(0.5,
     --------
     random_equitable_network : lift a quotient to an EEP network.
 
+    Notes
+    -----
+    In the paper: Definition 2, Lemma 1.
+
     References
     ----------
-    .. [1] Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-       Nonnegative Directed Graphs", Definition 2, Lemma 1.
-    .. [2] N. O'Clery, Y. Yuan, G.-B. Stan and M. Barahona, "Observability and
-       coarse graining of consensus dynamics through the external equitable
-       partition", Phys. Rev. E 88, 042805 (2013).
+    N. O'Clery, Y. Yuan, G.-B. Stan and M. Barahona, "Observability and
+    coarse graining of consensus dynamics through the external equitable
+    partition", Phys. Rev. E 88, 042805 (2013).
 
     Examples
     --------
@@ -557,13 +568,15 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     distinct neighbours, so the degrees are meant to be small.  All agents of
     a cluster have the same number of in-edges from each other cluster.
 
+    Notes
+    -----
+    In the paper: Assumption 1, Definition 2, Theorem 2.
+
     References
     ----------
-    .. [1] Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-       Nonnegative Directed Graphs", Assumption 1, Definition 2, Theorem 2.
-    .. [2] N. O'Clery, Y. Yuan, G.-B. Stan and M. Barahona, "Observability and
-       coarse graining of consensus dynamics through the external equitable
-       partition", Phys. Rev. E 88, 042805 (2013).
+    N. O'Clery, Y. Yuan, G.-B. Stan and M. Barahona, "Observability and
+    coarse graining of consensus dynamics through the external equitable
+    partition", Phys. Rev. E 88, 042805 (2013).
 
     Examples
     --------

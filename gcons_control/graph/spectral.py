@@ -41,6 +41,11 @@ go, many at once, to one ARPACK run on their block-diagonal union
 (:mod:`gcons_control.graph._invariant`).
 
 This module imports numpy and scipy only.
+
+References
+----------
+Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+Nonnegative Directed Graphs".
 """
 
 import math
@@ -305,11 +310,9 @@ _EIG_DOC = """All eigenvalues of {matrix}, sorted by real part, then imaginary p
     laplacian_eigenvalues, quotient_eigenvalues, reduced_eigenvalues,
     zero_eigenvalue_count, min_re_reduced_eigenvalue, lambda_underline
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemmas 1 and 2 (sigma(L) = sigma(L_G) U
-    sigma(L-hat)).
+    Notes
+    -----
+    In the paper: Lemmas 1 and 2 (sigma(L) = sigma(L_G) U sigma(L-hat)).
     """
 
 
@@ -403,10 +406,9 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     --------
     gcons_control.ClusteredNetwork.spanning_forest_size, laplacian_eigenvalues
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemmas 1 and 2.
+    Notes
+    -----
+    In the paper: Lemmas 1 and 2.
     """
     if method not in ("combinatorial", "algebraic"):
         raise ParameterError(f"method must be 'combinatorial' or 'algebraic', got {method!r}")
@@ -605,10 +607,9 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     lambda_underline, reduced_eigenvalues,
     gcons_control.protocol.design.coupling_bounds
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemma 2 and eq. (17).
+    Notes
+    -----
+    In the paper: Lemma 2 and eq. (17).
     """
     _check_method(method)
     check_progress(progress)
@@ -664,10 +665,9 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     min_re_reduced_eigenvalue, quotient_eigenvalues,
     gcons_control.protocol.design.coupling_bounds
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (23).
+    Notes
+    -----
+    In the paper: eq. (23).
     """
     _check_method(method)
     check_progress(progress)

@@ -73,10 +73,9 @@ def paper_network(*, sparse=False):
     --------
     harmonic_oscillator, gcons_control.paper.reproduction.paper_comparison
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B, Fig. 2.
+    Notes
+    -----
+    In the paper: Section IV-B, Fig. 2.
 
     Examples
     --------
@@ -116,10 +115,9 @@ def harmonic_oscillator():
     --------
     paper_network
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (33).
+    Notes
+    -----
+    In the paper: eq. (33).
 
     Examples
     --------

@@ -11,7 +11,7 @@
   ``fig3_sampled.png`` and ``fig4_sampled.png``).
 
 ``paper_comparison(dt=h)`` (``gcons-control paper --dt H``) adds the example
-sampled with a zero-order hold at period ``h`` (issue 13): the discrete
+sampled with a zero-order hold at period ``h``: the discrete
 Riccati gain, the exact admissible coupling sets (bounded in discrete time),
 the discrete sufficient interval of Hengster-Movric et al. (2013), the
 paper's ``delta = 2.5`` and ``0.4587`` judged at this ``h`` (spectral radius
@@ -158,10 +158,9 @@ class PaperComparison(Result):
     --------
     paper_comparison, write_paper_figures
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B.
+    Notes
+    -----
+    In the paper: Section IV-B.
 
     Examples
     --------
@@ -200,10 +199,9 @@ class PaperComparison(Result):
         --------
         paper_comparison, gcons_control.cli.main
 
-        References
-        ----------
-        Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-        Nonnegative Directed Graphs", Section IV-B.
+        Notes
+        -----
+        In the paper: Section IV-B.
 
         Examples
         --------
@@ -232,10 +230,9 @@ class PaperComparison(Result):
         --------
         paper_comparison
 
-        References
-        ----------
-        Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-        Nonnegative Directed Graphs", Section IV-B.
+        Notes
+        -----
+        In the paper: Section IV-B.
 
         Examples
         --------
@@ -504,7 +501,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     what the paper does not say: the decay rate of the inter-cluster modes
     at the group bound and the groups after ``long_horizon``.
 
-    With ``dt=h`` the example is also **sampled** (issue 13): the agents
+    With ``dt=h`` the example is also **sampled**: the agents
     (33) with a zero-order hold at period ``h`` (`control.c2d`), ``x_l(k+1)
     = A_h x_l(k) + B_h u_l(k)`` with the same coupling.  Group consensus
     holds iff ``A_h - delta lambda B_h K`` is Schur for every ``lambda`` in
@@ -552,12 +549,12 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     --------
     write_paper_figures, gcons_control.paper.example.paper_network
 
+    Notes
+    -----
+    In the paper: Section IV-B, eqs. (16), (17), (23), Theorem 3, Figs. 3-4.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B, eqs. (16), (17), (23),
-    Theorem 3, Figs. 3-4.
-
     K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
     discrete-time multi-agent systems on graphs using Riccati design",
     Automatica 49(2):414-423, 2013 (the discrete bound).
@@ -611,7 +608,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
 
 
 # ----------------------------------------------------------------------
-# sampled agents (issue 13): the example with a zero-order hold at period h
+# sampled agents: the example with a zero-order hold at period h
 def _sampled_agent(A, B, h):
     """``(A_h, B_h)``: the agents (33) sampled with a zero-order hold at
     period ``h`` (`control.c2d`)."""
@@ -926,10 +923,9 @@ def write_paper_figures(cmp, out_dir):
     OSError
         ``out_dir`` cannot be created or written.
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B, Figs. 1-4.
+    Notes
+    -----
+    In the paper: Section IV-B, Figs. 1-4.
 
     Examples
     --------

@@ -11,6 +11,11 @@ Conventions follow python-control 0.10's plotting functions: each function
 takes ``ax=None`` (a new figure is created when it is None), never calls
 ``plt.show()``, works on any backend (Agg included) and returns a
 :class:`ConsensusPlot`.
+
+References
+----------
+Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+Nonnegative Directed Graphs".
 """
 
 import matplotlib as mpl
@@ -122,10 +127,9 @@ def cluster_colors(n_clusters, cmap=None):
     --------
     cluster_labels
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Figs. 1-4 (one colour per cluster).
+    Notes
+    -----
+    In the paper: Figs. 1-4 (one colour per cluster).
 
     Examples
     --------
@@ -190,10 +194,9 @@ def cluster_labels(net, *, one_based=False, labels=None):
     --------
     cluster_colors
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B (clusters C1, ..., C5).
+    Notes
+    -----
+    In the paper: Section IV-B (clusters C1, ..., C5).
 
     Examples
     --------

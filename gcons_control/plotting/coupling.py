@@ -40,6 +40,7 @@ __all__ = [
     "plot_consensus_region",
     "plot_pattern_vs_coupling",
     "plot_admissible_coupling",
+    "plot_coupling_vs_sampling",
 ]
 
 
@@ -95,11 +96,12 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     --------
     gcons_control.protocol.region.consensus_region, plot_spectrum
 
+    Notes
+    -----
+    In the paper: Theorem 1, eqs. (17), (23).
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 1, eqs. (17), (23).
-
     Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems
     and synchronization of complex networks: a unified viewpoint", IEEE
     Trans. Circuits Syst. I, 57(1):213-224, 2010.
@@ -214,10 +216,9 @@ def plot_pattern_vs_coupling(sweep, axes=None, *, logx=True, bounds=True,
     --------
     gcons_control.protocol.pattern.pattern_vs_coupling, plot_admissible_coupling
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (17), (23), Theorem 3.
+    Notes
+    -----
+    In the paper: eqs. (17), (23), Theorem 3.
 
     Examples
     --------
@@ -320,10 +321,9 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     --------
     gcons_control.protocol.admissible.admissible_coupling, plot_pattern_vs_coupling
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", bounds (17) and (23).
+    Notes
+    -----
+    In the paper: bounds (17) and (23).
 
     Examples
     --------
@@ -403,7 +403,7 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
 
 
 # ---------------------------------------------------------------------------
-# discrete time: the admissible coupling against the sampling period (issue 13)
+# discrete time: the admissible coupling against the sampling period
 # ---------------------------------------------------------------------------
 
 def _sampling_arrays(h, upper, pattern_upper, bound):
@@ -507,13 +507,15 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     plot_admissible_coupling, gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.paper.reproduction.paper_comparison
 
+    Notes
+    -----
+    In the paper: Theorem 1 and eq. (9), here with Schur in place of Hurwitz.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 1 and eq. (9) (here with Schur in
-    place of Hurwitz).  K. Hengster-Movric, K. You, F. L. Lewis and L. Xie,
-    "Synchronization of discrete-time multi-agent systems on graphs using
-    Riccati design", Automatica 49(2):414-423, 2013.
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013.
 
     Examples
     --------
@@ -530,8 +532,6 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     ['admissible', 'bound', 'crossings', 'deltas', 'pattern', 'upper']
     >>> plt.close(out.figure)
     """
-    from ._figure import ConsensusPlot, figure_and_axes, line_array
-
     hs, up, pat, band = _sampling_arrays(h, upper, pattern_upper, bound)
     deltas = dict(deltas or {})
     for k, v in deltas.items():
@@ -603,6 +603,3 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     a.grid(True, which="both", alpha=0.25)
     leg = a.legend(loc="best", fontsize="small") if legend else None
     return ConsensusPlot(lines, axs, fig, leg, art)
-
-
-__all__ += ["plot_coupling_vs_sampling"]  # noqa: F822 (issue 13, appended)

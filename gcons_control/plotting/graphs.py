@@ -173,10 +173,9 @@ def network_layout(net, layout="clusters", *, seed=0):
     --------
     plot_network, plot_quotient
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Figs. 1-2.
+    Notes
+    -----
+    In the paper: Figs. 1-2.
 
     Examples
     --------
@@ -408,10 +407,9 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     --------
     plot_quotient, network_layout, cluster_colors
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (2) (edge k -> l weighs w_lk), Fig. 1(a), Fig. 2.
+    Notes
+    -----
+    In the paper: eq. (2) (edge k -> l weighs w_lk), Fig. 1(a), Fig. 2.
 
     Examples
     --------
@@ -536,10 +534,9 @@ def plot_quotient(net, ax=None, *, pos=None, layout="clusters", seed=0,
     --------
     plot_network, gcons_control.ClusteredNetwork.quotient_graph
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Definition 2, eq. (6), Fig. 1(b).
+    Notes
+    -----
+    In the paper: Definition 2, eq. (6), Fig. 1(b).
 
     Examples
     --------

@@ -157,10 +157,9 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     plot_modal_poles, gcons_control.graph.spectral.min_re_reduced_eigenvalue,
     gcons_control.graph.spectral.lambda_underline
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemma 2, eqs. (4), (17), (23), Theorems 1 and 3.
+    Notes
+    -----
+    In the paper: Lemma 2, eqs. (4), (17), (23), Theorems 1 and 3.
 
     Examples
     --------
@@ -316,10 +315,9 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     --------
     plot_spectrum, gcons_control.protocol.closedloop.modal_stability
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (9), (17), (23), Theorems 1 and 3.
+    Notes
+    -----
+    In the paper: eqs. (9), (17), (23), Theorems 1 and 3.
 
     Examples
     --------

@@ -439,10 +439,9 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     plot_cluster_separation, plot_consensus_groups,
     gcons_control.protocol.simulation.simulate, control.time_response_plot
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (4), (9), Figs. 3-4.
+    Notes
+    -----
+    In the paper: eqs. (4), (9), Figs. 3-4.
 
     Examples
     --------
@@ -622,10 +621,9 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
     --------
     plot_trajectories, gcons_control.protocol.modal.modal_stability
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Definition 1, eqs. (9), (24), Theorem 3.
+    Notes
+    -----
+    In the paper: Definition 1, eqs. (9), (24), Theorem 3.
 
     Examples
     --------
@@ -772,11 +770,9 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     --------
     gcons_control.protocol.groups.consensus_groups, plot_trajectories
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Definition 1 (group consensus at one
-    instant), Figs. 3-4.
+    Notes
+    -----
+    In the paper: Definition 1 (group consensus at one instant), Figs. 3-4.
 
     Examples
     --------

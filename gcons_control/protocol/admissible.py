@@ -64,7 +64,7 @@ K (sI - A)^{-1} B`` (python-control): a crossing at ``j omega`` means
 of all its roots are tried; the realness filter acts on ``d``); this
 independent route is a cross-check of the pencil.
 
-Discrete time (``dt``, issue 13): ``x_l(k+1) = A x_l(k) + B u_l(k)`` with
+Discrete time (``dt``): ``x_l(k+1) = A x_l(k) + B u_l(k)`` with
 the same protocol.  The Kronecker argument is unchanged with the unit
 circle as the boundary: group consensus iff ``A - delta lambda BK`` is
 Schur for every ``lambda`` in ``sigma(L-hat)``.  A crossing now means an
@@ -917,7 +917,7 @@ def _network_set(kind, results, paper_bound, dt=0):
 
 
 # ---------------------------------------------------------------------------
-# the spectra, block by block (issue 11): once per network
+# the spectra, block by block: once per network
 # ---------------------------------------------------------------------------
 
 _memo = NetworkMemo()
@@ -1058,7 +1058,7 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     bounds (17), (23) do not apply (``paper_bound`` is nan; the discrete
     sufficient interval is :func:`coupling_bounds` with ``dt``).
 
-    **At scale** (issue 11): the pattern part needs only ``sigma(L_G)``
+    **At scale**: the pattern part needs only ``sigma(L_G)``
     (``N x N``) on top of the group part (the nonzero spectrum of ``L`` is
     ``sigma(L_G) U sigma(L-hat)`` minus the zeros, Lemma 2, so the pattern
     set is the group set intersected with the ``L_G`` modes' sets, none
@@ -1138,11 +1138,12 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     gcons_control.protocol.pattern.asymptotic_pattern,
     gcons_control.protocol.design.coupling_bounds
 
+    Notes
+    -----
+    In the paper: eqs. (9), (17), (23); Theorems 1 and 3.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (9), (17), (23); Theorems 1 and 3.
-
     Li, Duan, Chen & Huang, "Consensus of multiagent systems and
     synchronization of complex networks: a unified viewpoint", IEEE TCAS-I
     57(1):213-224, 2010.

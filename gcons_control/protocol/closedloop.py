@@ -188,10 +188,9 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
     error_system, closed_loop_operator, gcons_control.protocol.modal.modal_stability,
     gcons_control.protocol.simulation.simulate, control.interconnect
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (3)-(4), (9).
+    Notes
+    -----
+    In the paper: eqs. (3)-(4), (9).
 
     Examples
     --------
@@ -289,10 +288,9 @@ def error_system(A, B, K, net, delta, *, inputs="states", name=None, dense_limit
     --------
     closed_loop, gcons_control.protocol.modal.modal_stability
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (8)-(13) and Theorem 1.
+    Notes
+    -----
+    In the paper: eqs. (8)-(13) and Theorem 1.
 
     Examples
     --------
@@ -524,10 +522,9 @@ def closed_loop_operator(A, B, K, net, delta, *, kind="operator"):
     --------
     closed_loop : the dense `control.StateSpace`.
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (4).
+    Notes
+    -----
+    In the paper: eq. (4).
 
     Examples
     --------

@@ -160,10 +160,9 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     --------
     consensus_gain
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section II (``(A, B)`` stabilizable).
+    Notes
+    -----
+    In the paper: Section II (``(A, B)`` stabilizable).
     """
     A, B, dt = check_agent(A, B, dt)
     pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
@@ -309,12 +308,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     --------
     coupling_bounds, control.care, control.dare, control.lqr, control.dlqr
 
+    Notes
+    -----
+    In the paper: eqs. (16) and (18); the harmonic-oscillator example of
+    Section IV-B gives ``K = [0.4142, 1.3522]``.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (16) and (18); the harmonic-oscillator
-    example of Section IV-B gives ``K = [0.4142, 1.3522]``.
-
     K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
     discrete-time multi-agent systems on graphs using Riccati design",
     Automatica 49(2):414-423, 2013 (the discrete gain).
@@ -579,13 +579,14 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     consensus_gain, gcons_control.protocol.modal.modal_stability,
     gcons_control.protocol.admissible.admissible_coupling
 
+    Notes
+    -----
+    In the paper: eqs. (17), (23); Theorems 1 and 3. For the 10-agent example
+    of Section IV-B: ``min Re lambda(L-hat) = 1.09``, ``lambda_underline =
+    0.2``, bounds 0.4587 and 2.5.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (17), (23); Theorems 1 and 3.
-    For the 10-agent example of Section IV-B: ``min Re lambda(L-hat) = 1.09``,
-    ``lambda_underline = 0.2``, bounds 0.4587 and 2.5.
-
     K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
     discrete-time multi-agent systems on graphs using Riccati design",
     Automatica 49(2):414-423, 2013 (the discrete-time condition

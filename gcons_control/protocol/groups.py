@@ -350,10 +350,9 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     gcons_control.protocol.pattern.asymptotic_pattern,
     gcons_control.graph.network.ClusteredNetwork.final_state_groups
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Definition 1 and Figs. 3-4.
+    Notes
+    -----
+    In the paper: Definition 1 and Figs. 3-4.
 
     Examples
     --------

@@ -677,11 +677,9 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     gcons_control.protocol.design.coupling_bounds,
     gcons_control.protocol.admissible.admissible_coupling
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (9), (17), (18), (23); Theorems 1
-    and 3.
+    Notes
+    -----
+    In the paper: eqs. (9), (17), (18), (23); Theorems 1 and 3.
 
     Examples
     --------

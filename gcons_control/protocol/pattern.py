@@ -327,10 +327,9 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
     --------
     asymptotic_pattern
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (7), (24).
+    Notes
+    -----
+    In the paper: eqs. (7), (24).
 
     Examples
     --------
@@ -726,10 +725,9 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
     pattern_vs_coupling, gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.graph.network.ClusteredNetwork.final_state_groups
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 3, eq. (24), Section IV-B.
+    Notes
+    -----
+    In the paper: Theorem 3, eq. (24), Section IV-B.
 
     Examples
     --------
@@ -898,10 +896,9 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     asymptotic_pattern, gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.plotting.plot_pattern_vs_coupling
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 3 and eq. (23).
+    Notes
+    -----
+    In the paper: Theorem 3 and eq. (23).
     """
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)

@@ -510,11 +510,10 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     gcons_control.protocol.closedloop.closed_loop_operator,
     control.initial_response, control.forced_response
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (4) and Section IV-B.  Saad (1992);
-    Sidje (1998) (module docstring).
+    Notes
+    -----
+    In the paper: eq. (4) and Section IV-B. Saad (1992); Sidje (1998) (module
+    docstring).
 
     Examples
     --------
@@ -719,10 +718,9 @@ def predicted_trajectory(A, net, x0, timepts, *, dt=None):
     simulate, gcons_control.graph.network.ClusteredNetwork.final_state_groups,
     gcons_control.protocol.design.coupling_bounds
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (24) and Theorem 3.
+    Notes
+    -----
+    In the paper: eq. (24) and Theorem 3.
 
     Examples
     --------
@@ -799,11 +797,9 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
     --------
     simulate
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B ("randomly generated initial
-    states").
+    Notes
+    -----
+    In the paper: Section IV-B ("randomly generated initial states").
 
     Examples
     --------
