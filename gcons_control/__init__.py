@@ -3,7 +3,8 @@
 A python-control extension implementing Liu & Wong, "Group Consensus of
 Linear Multi-agent Systems under Nonnegative Directed Graphs".
 
-Layers (each imports only the ones above it; see ``docs/architecture.md``):
+Layers, from the bottom up (each imports only the layers listed before it and
+the shared private modules beneath them all; see ``docs/architecture.md``):
 
 * :mod:`gcons_control.graph` -- the paper's graph algebra (numpy, scipy,
   networkx only);
@@ -12,8 +13,9 @@ Layers (each imports only the ones above it; see ``docs/architecture.md``):
   patterns, admissible couplings;
 * :mod:`gcons_control.plotting` -- every figure (matplotlib);
 * :mod:`gcons_control.paper` -- the paper's example and its reproduction;
-* :mod:`gcons_control.io`, :mod:`gcons_control.sweeps`,
-  :mod:`gcons_control.cli` and :mod:`gcons_control.exceptions` at the top.
+* :mod:`gcons_control.io`, :mod:`gcons_control.sweeps` and
+  :mod:`gcons_control.cli` on top; :mod:`gcons_control.exceptions` beneath
+  every layer.
 """
 
 from .exceptions import *  # noqa: F401,F403

@@ -8,66 +8,15 @@ every weight by ``c`` and ``delta`` by ``1 / c`` changes no decision, and
 what combinatorics knows exactly (the number of zero eigenvalues, Lemma 1)
 is never re-decided by a threshold.
 
-Tolerance rules
----------------
-=========================  ====================================================  =============================  ===========  ==============
-decision                   what is compared                                      against (scale)                default      keyword
-=========================  ====================================================  =============================  ===========  ==============
-Assumption 1 (equitable)   spread ``max - min`` of the in-weights                ``eep_tol *`` the largest of   ``1e-9``     ``eep_tol``
-                           ``w(l, C_j)`` over the nodes ``l`` of ``C_i``         those in-weights (per pair)
-                           (a node without an edge from ``C_j`` counts 0)
-zero eigenvalue            never by a threshold: Lemma 1 gives the count          --                             exact        --
-                           (spanning-forest sizes); the ``k`` eigenvalues
-                           nearest 0 are the zero ones (:func:`deflate_zeros`;
-                           per block :func:`deflate_zeros_grouped`)
-zero (cross-check only)    ``|lambda|`` of each eigenvalue of a strong           ``zero_tol * ||block||_1``     ``1e-8``     ``zero_tol``
-                           component's diagonal block                            of that block
-equal eigenvalues          ``|lambda_i - lambda_j|``                             ``eig_tol * max(|lambda_i|,    ``1e-9``     ``cluster_tol``
-                                                                                 |lambda_j|) + 100 eps ||M||_F
-                                                                                 (1/s_i + 1/s_j)``, ``s`` the
-                                                                                 reciprocal condition numbers;
-                                                                                 ``100 eps^(1/k) ||M||_F`` at
-                                                                                 most for a cluster of ``k``
-Hurwitz                    ``max Re sigma(M)``                                   ``< -tol * ||M||_2``           ``1e-12``    ``tol``
-Schur (discrete time)      ``max |sigma(M)|``                                    ``< 1 - tol * ||M||_2``        ``1e-12``    ``tol``
-equal rows (final states)  ``||u_i - u_j||_inf`` of Theorem 3's cluster         ``row_tol *`` the largest      ``1e-9``     ``row_tol``
-                           weights (single linkage)                              row norm
-real generalized           ``|Im d|``                                            ``imag_tol * |d|``             ``1e-6``     ``imag_tol``
-eigenvalue (candidates)
-Krylov invariant subspace  ``||p||`` after orthogonalizing ``p = M v``,          ``1e-13 * ||M||_1``            --           --
-                           ``||v|| = 1``
-Krylov accuracy            a posteriori error estimate per window                ``rtol * ||x(t)||`` per        ``1e-10``    ``rtol``
-                                                                                 unit time over the horizon
-ARPACK residual            ``||M v - lambda v|| / ||v||``                        ``1e-6 * ||M||``               --           --
-M-matrix solve (Theorem 3  ``||b - M x||_inf`` per strong-component block        ``SOLVE_RTOL * (||M||_inf      ``1e-12``    --
-final states)              (direct or GMRES, ``graph/_msolve.py``)               ||x||_inf + ||b||_inf)``
-dense size                 side ``n`` of a dense matrix the package forms        ``DENSE_LIMIT = 3000``         3000         ``dense_limit``
-Jordan index (nilpotent)   ``||N^q||_2`` of ``N = T11 - c I`` (a cluster's       ``1e-8 * ||M||_2^q`` (``M``    ``1e-8``     --
-                           Schur block minus its centre)                         the matrix)
-Riccati solution           ``||A^T P + P A - P B R^-1 B^T P + Q||_F``            ``1e-8 *`` the sum of the      ``1e-8``     --
-                                                                                 terms' Frobenius norms; and
-                                                                                 ``lambda_min(P) > 0``
-uniform time grid          ``max |t_{k+1} - t_k - h|``, ``h`` the mean step      ``1e-10 * h``                  ``1e-10``    --
-Krylov small exponential   ``cond(W)`` of the eigenvectors of the Hessenberg     ``KRYLOV_EIG_SAFETY * rtol     ``0.01``     --
-(eigendecomposition)       ``H`` (else one ``expm`` per time)                    / eps``
-modal simulation           ``cond(V)`` of the eigenvectors of ``L``              ``MODAL_COND_LIMIT``           ``1e5``      --
-simulate(method="auto")    the number of states ``n L`` (a route, not a          ``AUTO_SIMULATION_STATES``     (24, 200)    ``method``
-                           tolerance): dense ``initial_response`` inside the
-                           measured range on a uniform grid, Krylov otherwise
-equal projector rows       as "equal rows" (``asymptotic_pattern``)              largest row norm               ``1e-7``     ``row_tol``
-equal cluster states       as "equal rows" (``consensus_groups``)                ``max_l ||x_l(T)||_2``         ``1e-3``     ``group_tol``
-sampled time point         ``|t / h - k|``, ``k = round(t / h)``                 ``GRID_RTOL * max(|k|, 1)``    ``1e-10``    --
-(discrete time)            (:func:`sample_steps`)                                (in units of ``h``)
-simulate(dt=h, "auto")     the number of states ``n L`` (a route): dense         ``AUTO_DISCRETE_STATES``       (1, 100)     ``method``
-                           python-control inside the range on a uniform grid,
-                           the sparse recursion otherwise
-simulate(U=..., "auto")    the number of states ``n L`` (a route): dense         ``AUTO_FORCED_STATES``         (1, 500)     ``method``
-                           ``forced_response`` inside the range on a uniform
-                           grid, Krylov with the input otherwise
-=========================  ====================================================  =============================  ===========  ==============
+The table of every tolerance -- its keyword, its constant and default, the
+rule -- is :data:`TOLERANCES` (``tolerance_table()`` writes it as the
+Markdown table of README's *Conventions*, which a test keeps equal to it);
+it also lists the thresholds that live beside the code that uses them.
 
 This module imports the standard library only.
 """
+
+from typing import NamedTuple
 
 __all__ = []
 
@@ -75,6 +24,17 @@ __all__ = []
 #: Assumption 1: the spread of the in-weights from cluster j over the nodes
 #: of cluster i must be at most ``EEP_RTOL`` times the largest of them.
 EEP_RTOL = 1e-9
+
+#: Relative tolerance of the PBH rank test (``pbh_tol``): a
+#: closed-right-half-plane eigenvalue ``lambda`` of ``A`` is uncontrollable
+#: when ``sigma_min([A - lambda I, c B]) <= pbh_tol * ||[A, c B]||_2``,
+#: ``c = ||A||_2 / ||B||_2``.
+PBH_RTOL = 1e-8
+
+#: Relative tolerance of the symmetry and definiteness checks of ``Q`` and
+#: ``R`` (``weight_tol``): asymmetry above ``weight_tol * ||M||_2``, or a
+#: smallest eigenvalue at most ``weight_tol * ||M||_2``, is an error.
+WEIGHT_RTOL = 1e-8
 
 #: Cross-check only: an eigenvalue of a strong component's block counts as
 #: zero when ``|lambda| <= ZERO_RTOL * ||block||_1``.
@@ -192,3 +152,125 @@ AUTO_DISCRETE_STATES = (1, 100)
 #: 400, 1.0 at 500 (n = 2) and 1.05 at 600 (n = 6), 4.8 at 1000, 9.3 at
 #: 1400 (and 15x at 2000 in ``bench_simulation.py``).
 AUTO_FORCED_STATES = (1, 500)
+
+
+class Tolerance(NamedTuple):
+    """One row of :data:`TOLERANCES`."""
+
+    decision: str        #: what is decided
+    rule: str            #: what is compared against what
+    constant: str        #: the default's name, ``module.NAME`` outside this module
+    default: object      #: its value
+    keyword: str         #: the keyword that overrides it ("" when none does)
+
+
+#: Every tolerance of the package: the user's keywords first (README's
+#: *Conventions* table is :func:`tolerance_table` of these), then the fixed
+#: rules of the solvers and the automatic routes.
+TOLERANCES = (
+    Tolerance("zero eigenvalues", "Lemma 1's count (spanning-forest sizes): the `k` "
+              "eigenvalues nearest 0 are the zeros", "", "exact", ""),
+    Tolerance("zero (cross-check only)", "`abs(lambda) <= zero_tol * norm(block, 1)` per "
+              "strong component; a disagreement with Lemma 1 is a warning",
+              "ZERO_RTOL", ZERO_RTOL, "zero_tol"),
+    Tolerance("Assumption 1", "spread of the in-weights from cluster j over the nodes of "
+              "cluster i `<= eep_tol *` the largest of them (per pair of clusters)",
+              "EEP_RTOL", EEP_RTOL, "eep_tol"),
+    Tolerance("equal eigenvalues", "`abs(l_i - l_j) <= cluster_tol * max(abs(l_i), "
+              "abs(l_j))` plus their first-order error bounds (condition numbers)",
+              "EIG_RTOL", EIG_RTOL, "cluster_tol"),
+    Tolerance("Hurwitz", "`max Re sigma(M) < -tol * norm(M, 2)`, `M = A - sigma*BK`",
+              "HURWITZ_RTOL", HURWITZ_RTOL, "tol"),
+    Tolerance("Schur (discrete time)", "`max abs(sigma(M)) < 1 - tol * norm(M, 2)`",
+              "HURWITZ_RTOL", HURWITZ_RTOL, "tol"),
+    Tolerance("equal final states (Theorem 3)", "rows of the cluster weights `U` "
+              "(`Pi = U V^T`) within `row_tol *` the largest row norm",
+              "ROW_RTOL", ROW_RTOL, "row_tol"),
+    Tolerance("equal projector rows (`asymptotic_pattern`)", "same rule",
+              "PATTERN_ROW_RTOL", PATTERN_ROW_RTOL, "row_tol"),
+    Tolerance("same consensus state (simulation)", "cluster states within "
+              "`group_tol * max_l norm(x_l(T))`", "GROUP_RTOL", GROUP_RTOL, "group_tol"),
+    Tolerance("real crossing candidate", "`abs(Im d) <= imag_tol * abs(d)`",
+              "IMAG_RTOL", IMAG_RTOL, "imag_tol"),
+    Tolerance("Krylov accuracy", "a posteriori error estimate `<= rtol * norm(x(t))` per "
+              "unit time", "KRYLOV_RTOL", KRYLOV_RTOL, "rtol"),
+    Tolerance("uncontrollable eigenvalue (PBH)", "`sigma_min([A - lambda I, c B]) <= "
+              "pbh_tol * norm([A, c B], 2)`, `c = norm(A, 2) / norm(B, 2)`",
+              "PBH_RTOL", PBH_RTOL, "pbh_tol"),
+    Tolerance("`Q`, `R` symmetric positive definite", "asymmetry `> weight_tol * "
+              "norm(M, 2)` or smallest eigenvalue `<= weight_tol * norm(M, 2)` is an "
+              "error", "WEIGHT_RTOL", WEIGHT_RTOL, "weight_tol"),
+    Tolerance("dense size", "side of a dense matrix the package forms `<= dense_limit`",
+              "DENSE_LIMIT", DENSE_LIMIT, "dense_limit"),
+    # fixed rules (no keyword)
+    Tolerance("equal eigenvalues (error bound)", "multiple of the first-order bound "
+              "`eps * norm(M, 'fro') / s_i` (`100 eps^(1/k) norm(M, 'fro')` at most for a "
+              "cluster of `k`)", "EIG_COND_FACTOR", EIG_COND_FACTOR, ""),
+    Tolerance("Krylov invariant subspace", "`norm(p) <= 1e-13 * norm(M, 1)` after "
+              "orthogonalizing `p = M v`", "BREAKDOWN_RTOL", BREAKDOWN_RTOL, ""),
+    Tolerance("Krylov small exponential", "eigendecomposition of `H` only when "
+              "`cond(W) * eps <= 0.01 * rtol`", "KRYLOV_EIG_SAFETY", KRYLOV_EIG_SAFETY, ""),
+    Tolerance("ARPACK eigenpair", "residual `<= 1e-6 * norm(M)`",
+              "ARPACK_RTOL", ARPACK_RTOL, ""),
+    Tolerance("M-matrix solve (Theorem 3)", "backward error `norm(b - M x, inf) / "
+              "(norm(M, inf) norm(x, inf) + norm(b, inf)) <= 1e-12` per block",
+              "SOLVE_RTOL", SOLVE_RTOL, ""),
+    Tolerance("Jordan index (nilpotent)", "`norm(N^q, 2) <= 1e-8 * norm(M, 2)^q`",
+              "NILPOTENT_RTOL", NILPOTENT_RTOL, ""),
+    Tolerance("Riccati solution", "relative residual `<= 1e-8` and `lambda_min(P) > 0`",
+              "RICCATI_RTOL", RICCATI_RTOL, ""),
+    Tolerance("uniform time grid / sampled time point", "every step within `1e-10 * h` "
+              "of the mean step; `abs(t / h - k) <= 1e-10 * max(abs(k), 1)`",
+              "GRID_RTOL", GRID_RTOL, ""),
+    Tolerance("modal simulation", "`cond(V) <= 1e5` for the eigenvectors of `L`",
+              "MODAL_COND_LIMIT", MODAL_COND_LIMIT, ""),
+    Tolerance("dense spectra (`method=\"auto\"`)", "dense LAPACK up to this many rows",
+              "AUTO_DENSE_SIZE", AUTO_DENSE_SIZE, "method"),
+    Tolerance("`simulate(method=\"auto\")`", "dense python-control for `lo <= n L <= hi` "
+              "states on a uniform grid, Krylov otherwise", "AUTO_SIMULATION_STATES",
+              AUTO_SIMULATION_STATES, "method"),
+    Tolerance("`simulate(dt=h, method=\"auto\")`", "dense python-control for "
+              "`lo <= n L <= hi` states on a uniform grid, the recursion otherwise",
+              "AUTO_DISCRETE_STATES", AUTO_DISCRETE_STATES, "method"),
+    Tolerance("`simulate(U=..., method=\"auto\")`", "dense `forced_response` for "
+              "`lo <= n L <= hi` states on a uniform grid, Krylov otherwise",
+              "AUTO_FORCED_STATES", AUTO_FORCED_STATES, "method"),
+    Tolerance("coupling search window", "candidate crossings above `1e6 * d_scale` "
+              "are not searched", "protocol.admissible.DELTA_SEARCH_RANGE", 1e6, ""),
+    Tolerance("coupling search floor", "candidate crossings below `1e-9 * d_scale` "
+              "are dropped", "protocol.admissible.DELTA_SEARCH_FLOOR", 1e-9, ""),
+    Tolerance("one crossing", "refined candidates within a relative `1e-9` merge",
+              "protocol.admissible._MERGE_RTOL", 1e-9, ""),
+    Tolerance("Krylov-Schur convergence (modal operator route)", "Ritz residuals "
+              "`<= 1e-11 *` a bound of `norm(L-hat)`",
+              "protocol.modal.OPERATOR_ARPACK_TOL", 1e-11, ""),
+    Tolerance("ARPACK stopping (strong-component spectra)", "`norm(r) <= 1e-10 "
+              "abs(theta)` up to 100 000 rows", "graph._invariant._TOL", 1e-10, ""),
+    Tolerance("ARPACK stopping (large blocks)", "`norm(r) <= 1e-8 abs(theta)` above "
+              "100 000 rows", "graph._invariant._TOL_LARGE", 1e-8, ""),
+)
+
+
+def _text(value):
+    if isinstance(value, str):
+        return value
+    if isinstance(value, tuple):
+        return "(" + ", ".join(map(_text, value)) + ")"
+    mantissa, _, exponent = f"{value:g}".partition("e")
+    return mantissa + (f"e{int(exponent)}" if exponent else "")
+
+
+def tolerance_table():
+    """The user's tolerances (rows of :data:`TOLERANCES` with a ``*tol``
+    keyword, and the exact zero count) as the Markdown table of README's
+    *Conventions*."""
+    rows = ["| decision | rule | default | keyword |", "|---|---|---|---|"]
+    for t in TOLERANCES:
+        if t.keyword and not t.keyword.endswith("tol"):
+            continue
+        if not t.keyword and t.constant:
+            continue
+        key = f"`{t.keyword}`" if t.keyword else "--"
+        default = t.default if t.default == "exact" else f"`{_text(t.default)}`"
+        rows.append(f"| {t.decision} | {t.rule} | {default} | {key} |")
+    return "\n".join(rows) + "\n"

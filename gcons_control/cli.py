@@ -1,9 +1,13 @@
 """The ``gcons-control`` console script (also ``python -m gcons_control``).
 
-This module only parses arguments, calls the package and prints: the
-``paper`` report is :func:`gcons_control.paper.paper_comparison` and
+This module parses the arguments (including the agent matrices given as
+text, :func:`parse_matrix`), runs the workflow of each subcommand on the
+package's functions and prints its report: the ``paper`` report is
+:func:`gcons_control.paper.paper_comparison` and
 :func:`gcons_control.paper.write_paper_figures`, the ``analyze`` report
-:func:`gcons_control.analyze` on :func:`gcons_control.io.read_network`.
+:func:`gcons_control.analyze` on :func:`gcons_control.io.read_network`,
+with the gain, the bounds and the modal stability when agent matrices are
+given.
 
 Subcommands
 -----------

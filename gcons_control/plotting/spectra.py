@@ -5,7 +5,7 @@
   (bound (23)), and optionally the poles of ``A - delta lambda BK`` for
   every mode;
 * :func:`plot_modal_poles` -- the poles per mode of a
-  :func:`~gcons_control.protocol.closedloop.modal_stability` result
+  :func:`~gcons_control.protocol.modal.modal_stability` result
   (``ModalStability.plot()`` delegates here).
 
 The only computation done here is, in :func:`plot_spectrum`, the ``n x n``
@@ -125,7 +125,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     poles : array_like, mapping or ModalStability, optional
         Precomputed poles for the right panel: a complex array, a mapping
         ``{legend label: poles}``, or objects with ``all_poles()`` (e.g.
-        ``gcons_control.protocol.closedloop.modal_stability`` results). Overrides
+        ``gcons_control.protocol.modal.modal_stability`` results). Overrides
         ``A, B, K``.
     legend : bool
     legend_loc : str
@@ -293,7 +293,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     Parameters
     ----------
     result : ModalStability
-        The output of :func:`gcons_control.protocol.closedloop.modal_stability`.
+        The output of :func:`gcons_control.protocol.modal.modal_stability`.
     ax : Axes, optional
     max_modes : int
         Modes drawn with a legend entry of their own.
@@ -313,7 +313,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
 
     See Also
     --------
-    plot_spectrum, gcons_control.protocol.closedloop.modal_stability
+    plot_spectrum, gcons_control.protocol.modal.modal_stability
 
     Notes
     -----

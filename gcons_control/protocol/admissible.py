@@ -1035,41 +1035,17 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
       projector of ``L`` at 0, equal to Theorem 3's ``Pi`` of eq. (24)
       under cluster spanning trees): the final states are Theorem 3's;
 
-    each as a finite union of open intervals with exact (refined) endpoints,
-    beside the paper's bound.  The algorithm is described in the module
-    docstring: candidate crossings are the real positive generalized
-    eigenvalues of the Kronecker-sum pencil, each interval between them is
-    classified by one Hurwitz test.
+    each as a finite union of open intervals with exact endpoints, beside
+    the paper's bound (the method is in the module docstring).
 
-    **Discrete time** (``dt``, or a discrete `control.StateSpace` agent):
-    the agents are ``x_l(k+1) = A x_l(k) + B u_l(k)`` with the same coupling
-    ``u_l(k) = delta K sum_k w_lk (x_k(k) - x_l(k))``, so the closed loop is
-    ``x(k+1) = (I (x) A - delta L (x) BK) x(k)``, and the error system (9)
-    is ``e(k+1) = (I (x) A - delta L-hat (x) BK) e(k)``.  The argument of
-    Theorem 1 goes through with the unit circle in place of the imaginary
-    axis: Lemma 2's similarity makes ``L-hat`` (hence ``I (x) A - delta
-    L-hat (x) BK``) block triangular by a Schur form ``U^H L-hat U``, whose
-    diagonal blocks are ``A - delta lambda BK``; so group consensus holds
-    for every ``x(0)`` iff ``A - delta lambda BK`` is **Schur** for every
-    ``lambda`` in ``sigma(L-hat)``, and the final states are Theorem 3's
-    (``x(k) - (Pi_0 (x) A^k) x(0) -> 0``) iff the same holds for every
-    nonzero ``lambda`` of ``L``.  The sets are found with the Stein pencil
-    of :func:`mode_coupling_set` and are bounded in general; the paper's
-    bounds (17), (23) do not apply (``paper_bound`` is nan; the discrete
-    sufficient interval is :func:`coupling_bounds` with ``dt``).
+    In **discrete time** (``dt``, or a discrete `control.StateSpace` agent)
+    the same sets hold with "Schur" in place of "Hurwitz"; they are bounded
+    in general, and the paper's bounds (17), (23) do not apply
+    (``paper_bound`` is nan; a sufficient discrete interval is
+    :func:`~gcons_control.protocol.design.coupling_bounds` with ``dt``).
 
-    **At scale**: the pattern part needs only ``sigma(L_G)``
-    (``N x N``) on top of the group part (the nonzero spectrum of ``L`` is
-    ``sigma(L_G) U sigma(L-hat)`` minus the zeros, Lemma 2, so the pattern
-    set is the group set intersected with the ``L_G`` modes' sets, none
-    computed twice).  ``sigma(L-hat)`` is computed once per network and
-    kept (weakly, with the network): block by block over the strong
-    components of ``L-hat``'s pattern, the block-triangular form of
-    :mod:`gcons_control.graph.spectral` (its spectrum is the union of the
-    diagonal blocks' spectra), each block with its eigenvalue condition
-    numbers.  A progress bar with the time left runs over the modes.  Above
-    ``dense_limit`` rows in one block a :class:`DenseTooLargeError` names
-    the size, the time estimate and the alternatives.
+    ``sigma(L-hat)`` is computed once per network and kept with it; the
+    pattern set costs only the ``N x N`` quotient ``L_G`` on top (Lemma 2).
 
     Parameters
     ----------
@@ -1191,6 +1167,21 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     >>> 2.5 in res, 0.4587 in res
     (False, True)
     """
+    # Discrete time: the closed loop is x(k+1) = (I (x) A - delta L (x) BK) x(k)
+    # and the error system (9) e(k+1) = (I (x) A - delta L-hat (x) BK) e(k);
+    # Lemma 2's similarity and a Schur form U^H L-hat U make it block
+    # triangular with diagonal blocks A - delta lambda BK, so group consensus
+    # holds iff every such block is Schur (Theorem 1's argument with the unit
+    # circle for the imaginary axis); the sets come from the Stein pencil of
+    # mode_coupling_set.
+    # At scale: the nonzero spectrum of L is sigma(L_G) U sigma(L-hat) minus
+    # the zeros (Lemma 2), so the pattern set is the group set intersected
+    # with the L_G modes' sets, none computed twice.  sigma(L-hat) is computed
+    # block by block over the strong components of L-hat's pattern (the
+    # block-triangular form of graph/spectral.py), with condition numbers, and
+    # memoized per network; a progress bar runs over the modes, and above
+    # dense_limit rows in one block DenseTooLargeError names the size, the
+    # time estimate and the alternatives.
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     check_network(net)

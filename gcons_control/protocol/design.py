@@ -35,6 +35,7 @@ import numpy as np
 import control
 
 from .. import _riccati, _stability, _tolerances
+from .._tolerances import PBH_RTOL, WEIGHT_RTOL
 from .._validation import (
     as_matrix,
     check_agent,
@@ -57,17 +58,6 @@ __all__ = [
     "CouplingBounds",
     "is_stabilizable",
 ]
-
-#: Relative tolerance of the PBH rank test (``pbh_tol``): a
-#: closed-right-half-plane eigenvalue ``lambda`` of ``A`` is uncontrollable
-#: when ``sigma_min([A - lambda I, c B]) <= pbh_tol * ||[A, c B]||_2``,
-#: ``c = ||A||_2 / ||B||_2``.
-DEFAULT_PBH_RTOL = 1e-8
-
-#: Relative tolerance of the symmetry and definiteness checks of ``Q`` and
-#: ``R`` (``weight_tol``): asymmetry above ``weight_tol * ||M||_2``, or a
-#: smallest eigenvalue at most ``weight_tol * ||M||_2``, is an error.
-DEFAULT_WEIGHT_RTOL = 1e-8
 
 
 # ---------------------------------------------------------------------------
@@ -128,7 +118,7 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
         ``pbh_tol * ||[A, c B]||_2``, with ``c = ||A||_2 / ||B||_2`` (the
         rank does not depend on ``c``; this choice makes the test
         independent of the units of the input).  Default
-        ``DEFAULT_PBH_RTOL = 1e-8``.
+        ``gcons_control._tolerances.PBH_RTOL = 1e-8``.
 
     Returns
     -------
@@ -165,7 +155,7 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     In the paper: Section II (``(A, B)`` stabilizable).
     """
     A, B, dt = check_agent(A, B, dt)
-    pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
+    pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
     return not _uncontrollable_unstable_modes(A, B, pbh_tol, is_discrete(dt))
 
 
@@ -365,8 +355,8 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
     ``(K, P, Q, R)`` with the checked weights (default identities)."""
     discrete = is_discrete(dt)
     n, m = B.shape
-    pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
-    weight_tol = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
+    pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
+    weight_tol = check_tol(weight_tol, "weight_tol", WEIGHT_RTOL)
     Q = np.eye(n) if Q is None else _check_weight(Q, n, "Q", weight_tol)
     R = np.eye(m) if R is None else _check_weight(R, m, "R", weight_tol)
     bad = _uncontrollable_unstable_modes(A, B, pbh_tol, discrete)

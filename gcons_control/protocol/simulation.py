@@ -394,49 +394,22 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     method : str
         Continuous time: {"auto", "initial_response", "krylov",
         "expm_multiply", "modal"}.  ``"initial_response"``: python-control's
-        dense route, `control.initial_response` (with ``U``:
-        `control.forced_response`) of
-        :func:`~gcons_control.protocol.closedloop.closed_loop` (``n L`` up
-        to ``dense_limit``, uniform grid).
-        ``"krylov"``: restarted Arnoldi on the Kronecker operator (never
-        dense). One Krylov basis of dimension `krylov_dim` at ``x(t_now)``
-        serves every output time of a window ``[t_now, t_now + tau]``;
-        ``tau`` is the longest run of grid points for which the a
-        posteriori estimate ``beta h_{m+1,m} tau |e_m^T phi_1(tau H_m)
-        e_1|`` (Saad 1992) stays below ``rtol * ||x(t_now)|| * tau /
-        (t_end - t_0)``: relative to the state propagated, so the relative
-        accuracy is the same for ``x0`` of any size and for growing states.
-        With ``U``: the exponential integrator with phi-functions, by the
-        augmented-matrix trick -- on each run of intervals where the input
-        is one linear polynomial ``f_0 + tau f_1``, the Arnoldi block of
-        ``[[M, f_1/eta, f_0/eta], [0, 0, 1], [0, 0, 0]]`` from ``[x; 0;
-        eta]`` carries the input's coefficients (Saad 1992; Sidje 1998).
-        ``"expm_multiply"``: :func:`scipy.sparse.linalg.expm_multiply` on the
-        sparse Kronecker matrix (augmented likewise with ``U``), in chunks
-        of time points.
-        ``"modal"``: dense eigendecomposition ``L = V Lambda V^{-1}`` (L up
-        to ``dense_limit``; needs ``cond(V) <= 1e5``, else ParameterError)
-        and ``n x n`` exponentials per mode; error about ``cond(V)`` times
-        round-off.
-        ``"auto"`` (default): the fastest exact method for the size,
-        :func:`gcons_control._routes.simulation_route`: ``"initial_response"``
-        for ``24 <= n L <= 200`` states on a uniform grid (the measured
-        range where it is faster, see the module docstring), ``"krylov"``
-        otherwise; with a nonzero ``U`` (``_routes.forced_route``) the dense
-        ``forced_response`` up to 500 states on a uniform grid (measured
-        with an input that changes at every time point, the Krylov
-        integrator's worst case: one augmented Arnoldi process per
-        interval), ``"krylov"`` above (4.8x faster at 1000 states).
-        Discrete time: {"auto", "initial_response", "recursion"}:
-        ``"recursion"`` applies the sparse operator ``M`` step by step
-        (exact at every size, memory O(nnz(L) + n L));
-        ``"initial_response"`` python-control's dense route
-        (`control.initial_response` / `control.forced_response` of the
-        discrete ``closed_loop``, uniform grid);
-        ``"auto"``: the dense route for up to 100 states on a uniform grid
-        (where it is faster: dense / recursion time 0.6-1.0 there, 7 at 400
-        states, 85 at 2000; ``_routes.discrete_route``), the recursion
-        otherwise.
+        `control.initial_response` (with ``U``: `control.forced_response`)
+        of the dense :func:`~gcons_control.protocol.closedloop.closed_loop`
+        (``n L`` up to ``dense_limit``, uniform grid).  ``"krylov"``:
+        restarted Arnoldi on the sparse Kronecker operator, to the accuracy
+        ``rtol`` (never dense; the route for large networks and non-uniform
+        grids).  ``"expm_multiply"``: :func:`scipy.sparse.linalg.expm_multiply`
+        on the sparse closed-loop matrix.  ``"modal"``: the eigendecomposition
+        of ``L`` (``L`` up to ``dense_limit``; ParameterError when its
+        eigenvectors are ill-conditioned).  ``"expm_multiply"`` and
+        ``"modal"`` are independent routes, for cross-checks.
+        Discrete time: {"auto", "initial_response", "recursion"};
+        ``"recursion"`` applies the sparse ``M`` step by step (any size),
+        ``"initial_response"`` python-control's dense route.
+        ``"auto"`` (default): the fastest exact method for the size -- the
+        dense python-control route for a few hundred states on a uniform
+        grid, ``"krylov"`` (``"recursion"`` in discrete time) otherwise.
     outputs : str or sequence of agents
         ``"states"``: every state, ``(n L, T)`` (also in ``.states``), rows
         ``x_<node>[j]``.
@@ -455,10 +428,8 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     spread : {"max", "rms"}
         Spread statistic (see `outputs`).
     rtol : float, optional
-        Accuracy target of ``"krylov"``, relative to the state norm
-        (default ``gcons_control._tolerances.KRYLOV_RTOL = 1e-10``): the tests
-        check the relative error against `scipy.linalg.expm`, on unstable
-        agents and for ``x0`` scaled by 1e-12 .. 1e12.
+        Accuracy target of ``"krylov"``, relative to the norm of the state
+        (default ``1e-10``).
     krylov_dim : int, optional
         Krylov dimension m (default 30).
     name : str, optional
