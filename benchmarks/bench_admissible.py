@@ -32,15 +32,15 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import control  # noqa: E402
+import control
 
-import _bench  # noqa: E402
-from gcons_control import (  # noqa: E402
+import _bench
+from gcons_control import (
     ClusteredNetwork, admissible_coupling, consensus_gain, harmonic_oscillator,
     paper_network, random_equitable_network)
-from gcons_control.protocol.admissible import (  # noqa: E402
+from gcons_control.protocol.admissible import (
     CouplingIntervals, mode_coupling_set)
 
 H = 0.1

@@ -38,12 +38,12 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import control  # noqa: E402
+import control
 
-import _bench  # noqa: E402
-from gcons_control import (  # noqa: E402
+import _bench
+from gcons_control import (
     ClusteredNetwork, asymptotic_pattern, consensus_gain, modal_stability,
     pattern_vs_coupling, random_equitable_network)
 

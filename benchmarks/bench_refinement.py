@@ -17,10 +17,10 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import _bench  # noqa: E402
-from gcons_control import (  # noqa: E402
+import _bench
+from gcons_control import (
     ClusteredNetwork, coarsest_equitable_refinement, random_equitable_network)
 
 

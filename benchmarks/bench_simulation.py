@@ -46,13 +46,13 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
-import scipy.linalg  # noqa: E402
+import numpy as np
+import scipy.linalg
 
-import control  # noqa: E402
+import control
 
-import _bench  # noqa: E402
-from gcons_control import (  # noqa: E402
+import _bench
+from gcons_control import (
     closed_loop, closed_loop_operator, consensus_gain, random_equitable_network, simulate)
 
 A = np.array([[0.0, 1.0], [-1.0, 0.0]])

@@ -60,16 +60,16 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
-from scipy.sparse import csgraph  # noqa: E402
-import scipy.sparse as sp  # noqa: E402
+import numpy as np
+from scipy.sparse import csgraph
+import scipy.sparse as sp
 
-import scipy.sparse.linalg as spla  # noqa: E402
+import scipy.sparse.linalg as spla
 
-import _bench  # noqa: E402
-from gcons_control import ClusteredNetwork, analyze  # noqa: E402
-from gcons_control.graph import final_states  # noqa: E402
-from gcons_control.graph.generators import random_equitable_network  # noqa: E402
+import _bench
+from gcons_control import ClusteredNetwork, analyze
+from gcons_control.graph import final_states
+from gcons_control.graph.generators import random_equitable_network
 
 GEN = dict(quotient_degree=0.6, inter_degree=2, intra_degree=2, seed=0,
            return_arrays=True)
@@ -183,8 +183,8 @@ def small_clusters(args):
         nets = [ClusteredNetwork(W, labels) for _ in range(args.repeat)]
         it = iter(nets)
         res = _bench.interleaved_medians(
-            {"scc": lambda: csgraph.connected_components(W, directed=True,
-                                                         connection="strong")[0],
+            {"scc": lambda W=W: csgraph.connected_components(W, directed=True,
+                                                             connection="strong")[0],
              "analyze": lambda: analyze(next(it), progress=False)}, args.repeat)
         rep = res["analyze"][2]
         ratio = res["analyze"][0] / res["scc"][0]
@@ -205,8 +205,8 @@ def small_clusters(args):
             net_c = ClusteredNetwork(Wc, lc)
         N_c = net_c.n_clusters
         t = _bench.interleaved_medians(
-            {"old": lambda: old_cluster_weights(net_c),
-             "new": lambda: final_states._cluster_weights(net_c, False)}, 1)
+            {"old": lambda net_c=net_c: old_cluster_weights(net_c),
+             "new": lambda net_c=net_c: final_states._cluster_weights(net_c, False)}, 1)
         diff = float(np.abs(t["old"][2] - t["new"][2]).max())
         rows.append([f"{N_c} clusters, {shape}: final-state weights (24b)",
                      "old splu (COLAMD) of L_G on F", _bench.fmt_s(t["old"][0]), "", ""])

@@ -40,10 +40,10 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import gcons_control as gc  # noqa: E402
-from gcons_control.graph.generators import random_equitable_network  # noqa: E402
+import gcons_control as gc
+from gcons_control.graph.generators import random_equitable_network
 
 
 def agent(n):

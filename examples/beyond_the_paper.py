@@ -27,12 +27,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import scipy.linalg as sla  # noqa: E402
+import control
+import matplotlib.pyplot as plt
+import numpy as np
+import scipy.linalg as sla
 
-from gcons_control import (  # noqa: E402
+from gcons_control import (
     ClusteredNetwork, admissible_coupling, asymptotic_pattern, consensus_region,
     harmonic_oscillator, paper_network, pattern_vs_coupling)
 

@@ -33,12 +33,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import control
+import matplotlib.pyplot as plt
+import numpy as np
 
-import gcons_control as gc  # noqa: E402
-from gcons_control.plotting import plot_coupling_vs_sampling  # noqa: E402
+import gcons_control as gc
+from gcons_control.plotting import plot_coupling_vs_sampling
 
 #: The paper's coupling strengths: bounds (23) and (17).
 PAPER_DELTAS = {"delta = 2.5 (eq. (23))": 2.5, "delta = 0.4587 (eq. (17))": 0.4587}

@@ -22,11 +22,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-import gcons_control as gc  # noqa: E402
-from gcons_control.plotting import plot_network  # noqa: E402
+import gcons_control as gc
+from gcons_control.plotting import plot_network
 
 
 def broken_paper_network():

@@ -20,11 +20,11 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")                       # headless: no display needed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-import gcons_control as gc  # noqa: E402
-from gcons_control.plotting import (  # noqa: E402
+import gcons_control as gc
+from gcons_control.plotting import (
     plot_cluster_separation, plot_network, plot_quotient, plot_spectrum,
     plot_trajectories)
 

@@ -18,12 +18,12 @@ the shared private modules beneath them all; see ``docs/architecture.md``):
   every layer.
 """
 
-from .exceptions import *  # noqa: F401,F403
-from .graph import *  # noqa: F401,F403
-from .protocol import *  # noqa: F401,F403
-from .paper import paper_network, harmonic_oscillator  # noqa: F401
-from .sweeps import *  # noqa: F401,F403
-from .io import read_network, read_clusters, write_network  # noqa: F401
+from .exceptions import *  # noqa: F403
+from .graph import *  # noqa: F403
+from .protocol import *  # noqa: F403
+from .paper import paper_network, harmonic_oscillator
+from .sweeps import *  # noqa: F403
+from .io import read_network, read_clusters, write_network
 from . import exceptions, graph, protocol, plotting, paper, io, sweeps  # noqa: F401
 from .graph import topology  # noqa: F401
 

@@ -131,7 +131,7 @@ def _detect_format(path, table, what, fmt):
             return name
     known = ", ".join(f"{s} ({name})" for name, ss in table.items() for s in ss)
     fix = (f"pass format={sorted(table)}" if what == "graph" else
-           f"rename the file with one of these suffixes")
+           "rename the file with one of these suffixes")
     raise _error(path, None,
                  f"cannot tell the {what} format from the suffix "
                  f"{suffix or '(none)'!r}; known suffixes: {known}; {fix}")

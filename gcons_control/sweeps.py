@@ -198,13 +198,13 @@ def _run_chunk(fn, items):
                 raise ParameterError(f"fn returned keys {clash!r} that are also parameter "
                                  "names; rename them")
             out.append((index, True, res))
-        except Exception as exc:  # noqa: BLE001 - reported with the params
+        except Exception as exc:
             tb = traceback.format_exc()
             desc = f"{type(exc).__name__}: {exc}"
             try:
                 pickle.dumps(exc)
                 sendable = exc
-            except Exception:  # noqa: BLE001
+            except Exception:
                 sendable = None
             out.append((index, False, (sendable, desc, tb)))
             break
@@ -218,7 +218,7 @@ class _SerialExecutor(cf.Executor):
         f = cf.Future()
         try:
             f.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001
+        except BaseException as exc:
             f.set_exception(exc)
         return f
 
@@ -233,7 +233,7 @@ def _check_picklable(fn, tasks):
     cannot be sent to a worker process (checked before any worker starts)."""
     try:
         pickle.dumps(fn)
-    except Exception as exc:  # noqa: BLE001 - PicklingError, TypeError, AttributeError
+    except Exception as exc:
         name = getattr(fn, "__qualname__", type(fn).__name__)
         raise ParameterTypeError(
             f"fn {name!r} cannot be sent to the worker processes of a process pool "
@@ -241,7 +241,7 @@ def _check_picklable(fn, tasks):
     for i, p in enumerate(tasks):
         try:
             pickle.dumps(p)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             raise ParameterTypeError(
                 f"grid[{i}] = {p!r} cannot be sent to the worker processes of a "
                 f"process pool ({type(exc).__name__}: {exc}); pass plain data "
@@ -493,7 +493,7 @@ def to_structured(records):
         fields.append((k, dt, shape) if shape else (k, dt))
     out = np.empty(len(records), dtype=fields)
     for k in keys:
-        if out.dtype[k] == object:
+        if out.dtype[k].kind == "O":
             col = np.empty(len(records), dtype=object)
             col[:] = [r[k] for r in records]
             out[k] = col

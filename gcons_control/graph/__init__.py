@@ -22,12 +22,12 @@ only -- never ``control``, ``matplotlib`` or another subpackage.
 from .network import ClusteredNetwork
 from .quotient import Lemma2Transform
 from .final_states import Reaches
-from .spectral import *  # noqa: F401,F403
-from .analysis import *  # noqa: F401,F403
+from .spectral import *  # noqa: F403
+from .analysis import *  # noqa: F403
 from .equitable import coarsest_equitable_refinement
-from .generators import *  # noqa: F401,F403
-from . import (network, convert, topology, equitable, quotient, spectral, final_states,
-               analysis, generators)
+from .generators import *  # noqa: F403
+from . import (network, convert, topology, equitable, quotient, spectral,  # noqa: F401
+               final_states, analysis, generators)  # (the submodules, as attributes)
 
 __all__ = (["ClusteredNetwork", "Lemma2Transform", "Reaches"] + list(spectral.__all__)
            + list(analysis.__all__) + ["coarsest_equitable_refinement"]

@@ -41,9 +41,10 @@ from ..exceptions import (
     ClusteringError,
     DimensionError,
     GraphTypeError,
+    ParameterError,
+    ParameterTypeError,
     TrivialClusteringError,
 )
-from ..exceptions import ParameterError, ParameterTypeError  # noqa: E402
 from .._validation import (
     check_bool,
     check_choice,

@@ -9,8 +9,8 @@
 ``gcons-control paper`` prints a comparison and writes the figures.
 """
 
-from .example import *  # noqa: F401,F403
-from .reproduction import *  # noqa: F401,F403
+from .example import *  # noqa: F403
+from .reproduction import *  # noqa: F403
 from . import example, reproduction
 
 __all__ = list(example.__all__) + list(reproduction.__all__)

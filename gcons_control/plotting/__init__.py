@@ -26,10 +26,10 @@ calls ``plt.show()`` and works on any backend; time axes read
 """
 
 from ._figure import ConsensusPlot, cluster_colors, cluster_labels
-from .graphs import *  # noqa: F401,F403
-from .timeresp import *  # noqa: F401,F403
-from .spectra import *  # noqa: F401,F403
-from .coupling import *  # noqa: F401,F403
+from .graphs import *  # noqa: F403
+from .timeresp import *  # noqa: F403
+from .spectra import *  # noqa: F403
+from .coupling import *  # noqa: F403
 from . import graphs, timeresp, spectra, coupling
 
 __all__ = (["ConsensusPlot", "cluster_colors", "cluster_labels"]

@@ -5,14 +5,14 @@ pattern, admissible couplings and consensus regions.
 Imports the graph layer and python-control.
 """
 
-from .design import *  # noqa: F401,F403
-from .closedloop import *  # noqa: F401,F403
-from .modal import *  # noqa: F401,F403
-from .simulation import *  # noqa: F401,F403
-from .groups import *  # noqa: F401,F403
-from .admissible import *  # noqa: F401,F403
-from .region import *  # noqa: F401,F403
-from .pattern import *  # noqa: F401,F403
+from .design import *  # noqa: F403
+from .closedloop import *  # noqa: F403
+from .modal import *  # noqa: F403
+from .simulation import *  # noqa: F403
+from .groups import *  # noqa: F403
+from .admissible import *  # noqa: F403
+from .region import *  # noqa: F403
+from .pattern import *  # noqa: F403
 from . import design, closedloop, modal, simulation, groups, admissible, region, pattern
 
 __all__ = [n for m in (design, closedloop, modal, simulation, groups, admissible, region,
