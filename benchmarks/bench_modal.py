@@ -1,5 +1,5 @@
 """Design tools at scale: modal_stability, asymptotic_pattern and pattern_vs_coupling,
-sparse (operator / quotient) route vs the dense sigma(L-hat) route (issue 11, items 2-3).
+sparse (operator / quotient) route vs the dense sigma(L-hat) route.
 
 Network: many small clusters (``random_equitable_network(N, 10, n_roots=3,
 quotient_degree=4)``: N clusters of 10 agents, a random quotient in which
@@ -38,12 +38,12 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import control  # noqa: E402
+import control
 
-import _bench  # noqa: E402
-from gcons_control import (  # noqa: E402
+import _bench
+from gcons_control import (
     ClusteredNetwork, asymptotic_pattern, consensus_gain, modal_stability,
     pattern_vs_coupling, random_equitable_network)
 

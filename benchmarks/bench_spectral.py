@@ -19,7 +19,7 @@ and dense vs ARPACK min Re lambda(L-hat).
    (ARPACK only; the dense time there is *estimated* as (L / 3000)^3 times the
    L = 3000 one, marked "est.").
 
-3. ``min Re lambda(L-hat)`` at scale (issue 11): ``random_equitable_network(C,
+3. ``min Re lambda(L-hat)`` at scale: ``random_equitable_network(C,
    1000, seed=1)`` with C = 1000 clusters of 1000 (1e6 agents; ``--quick``: 30
    clusters), the default route (``min_re_reduced_eigenvalue(net)``: L-hat's
    blocks that the quotient's Gershgorin bound cannot exclude, dense or by
@@ -40,12 +40,12 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-import control  # noqa: E402
+import control
 
-import _bench  # noqa: E402
-from gcons_control import (  # noqa: E402
+import _bench
+from gcons_control import (
     ClusteredNetwork, closed_loop_operator, consensus_gain, min_re_reduced_eigenvalue, modal_stability,
     random_equitable_network)
 

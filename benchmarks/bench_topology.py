@@ -22,7 +22,7 @@ Cases (each the median of 3 interleaved runs):
 Peak memory: true peak RSS (``ru_maxrss``) of a fresh process that generates
 the 1e6-agent network, constructs it and runs ``analyze`` once.
 
-Many small clusters (issue 11): 1e6 agents in 1e5 clusters of 10 (``--quick``:
+Many small clusters: 1e6 agents in 1e5 clusters of 10 (``--quick``:
 1e5 in 1e4), lifted from a quotient of one of three shapes, each with 3 root
 clusters so that the common part F of Theorem 3 is every other cluster:
 
@@ -60,16 +60,16 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
-from scipy.sparse import csgraph  # noqa: E402
-import scipy.sparse as sp  # noqa: E402
+import numpy as np
+from scipy.sparse import csgraph
+import scipy.sparse as sp
 
-import scipy.sparse.linalg as spla  # noqa: E402
+import scipy.sparse.linalg as spla
 
-import _bench  # noqa: E402
-from gcons_control import ClusteredNetwork, analyze  # noqa: E402
-from gcons_control.graph import final_states  # noqa: E402
-from gcons_control.graph.generators import random_equitable_network  # noqa: E402
+import _bench
+from gcons_control import ClusteredNetwork, analyze
+from gcons_control.graph import final_states
+from gcons_control.graph.generators import random_equitable_network
 
 GEN = dict(quotient_degree=0.6, inter_degree=2, intra_degree=2, seed=0,
            return_arrays=True)
@@ -130,7 +130,7 @@ def time_analyze_and_scipy(W, labels, src, dst, L, repeat):
 
 
 # ---------------------------------------------------------------------------
-# many small clusters (issue 11)
+# many small clusters
 # ---------------------------------------------------------------------------
 SHAPES = ("random", "chain", "tree")
 
@@ -183,8 +183,8 @@ def small_clusters(args):
         nets = [ClusteredNetwork(W, labels) for _ in range(args.repeat)]
         it = iter(nets)
         res = _bench.interleaved_medians(
-            {"scc": lambda: csgraph.connected_components(W, directed=True,
-                                                         connection="strong")[0],
+            {"scc": lambda W=W: csgraph.connected_components(W, directed=True,
+                                                             connection="strong")[0],
              "analyze": lambda: analyze(next(it), progress=False)}, args.repeat)
         rep = res["analyze"][2]
         ratio = res["analyze"][0] / res["scc"][0]
@@ -205,8 +205,8 @@ def small_clusters(args):
             net_c = ClusteredNetwork(Wc, lc)
         N_c = net_c.n_clusters
         t = _bench.interleaved_medians(
-            {"old": lambda: old_cluster_weights(net_c),
-             "new": lambda: final_states._cluster_weights(net_c, False)}, 1)
+            {"old": lambda net_c=net_c: old_cluster_weights(net_c),
+             "new": lambda net_c=net_c: final_states._cluster_weights(net_c, False)}, 1)
         diff = float(np.abs(t["old"][2] - t["new"][2]).max())
         rows.append([f"{N_c} clusters, {shape}: final-state weights (24b)",
                      "old splu (COLAMD) of L_G on F", _bench.fmt_s(t["old"][0]), "", ""])
@@ -316,7 +316,7 @@ def main():
                  f"{child['peak_mb']:.0f} MB", f"analyze alone there: {_bench.fmt_s(child['analyze_s'])}"])
     print(_bench.table(["agents / edges", "case", "median of 3", "ratio to scipy"], rows))
     small_rows, small_targets = small_clusters(args)
-    print("\nMany small clusters (issue 11):\n")
+    print("\nMany small clusters:\n")
     print(_bench.table(["network", "case", "median of 3", "ratio", "check"], small_rows))
     ratio = res["analyze"][0] / res["scipy"][0]
     targets = [

@@ -1,4 +1,4 @@
-"""Beyond the paper: exact coupling sets and asymptotic patterns (issue 6).
+"""Beyond the paper: exact coupling sets and asymptotic patterns.
 
 For the 10-agent example of Liu & Wong, Section IV-B (harmonic oscillators,
 Riccati gain K = B^T P with Q = I), this script prints the paper's
@@ -27,12 +27,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import scipy.linalg as sla  # noqa: E402
+import control
+import matplotlib.pyplot as plt
+import numpy as np
+import scipy.linalg as sla
 
-from gcons_control import (  # noqa: E402
+from gcons_control import (
     ClusteredNetwork, admissible_coupling, asymptotic_pattern, consensus_region,
     harmonic_oscillator, paper_network, pattern_vs_coupling)
 

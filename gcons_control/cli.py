@@ -1,9 +1,13 @@
 """The ``gcons-control`` console script (also ``python -m gcons_control``).
 
-This module only parses arguments, calls the package and prints: the
-``paper`` report is :func:`gcons_control.paper.paper_comparison` and
+This module parses the arguments (including the agent matrices given as
+text, :func:`parse_matrix`), runs the workflow of each subcommand on the
+package's functions and prints its report: the ``paper`` report is
+:func:`gcons_control.paper.paper_comparison` and
 :func:`gcons_control.paper.write_paper_figures`, the ``analyze`` report
-:func:`gcons_control.analyze` on :func:`gcons_control.io.read_network`.
+:func:`gcons_control.analyze` on :func:`gcons_control.io.read_network`,
+with the gain, the bounds and the modal stability when agent matrices are
+given.
 
 Subcommands
 -----------
@@ -64,6 +68,7 @@ import warnings
 
 import numpy as np
 
+from ._results import to_json
 from .exceptions import GconsError, NotConsensusableError, NotEquitableError, ParameterError
 from .paper.reproduction import (DEFAULT_SEED, PAPER_HORIZON, paper_comparison,
                                  write_paper_figures)
@@ -126,11 +131,10 @@ def parse_matrix(text):
     --------
     gcons_control.protocol.design.consensus_gain
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (1) (the agent matrices A, B) and
-    eq. (16) (the Riccati weights Q, R).
+    Notes
+    -----
+    In the paper: eq. (1) (the agent matrices A, B) and eq. (16) (the Riccati
+    weights Q, R).
 
     Examples
     --------
@@ -401,23 +405,11 @@ def _cmd_analyze(args):
     result["checks_failed"] = failed
     result["exit_status"] = status
     if args.json:
-        return json.dumps(result, indent=2, default=_json_default), status
+        return json.dumps(to_json(result), indent=2), status
     text += ["", ("verdict: passes every check" if not failed
                   else "verdict: fails: " + "; ".join(failed))
              + f" (exit status {status})"]
     return "\n".join(text), status
-
-
-def _json_default(x):
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, complex):
-        return [x.real, x.imag]
-    return str(x)
 
 
 # ----------------------------------------------------------------------
@@ -434,10 +426,9 @@ def build_parser():
     --------
     main
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B (``paper``).
+    Notes
+    -----
+    In the paper: Section IV-B (``paper``).
 
     Examples
     --------
@@ -590,11 +581,9 @@ def main(argv=None):
     --------
     build_parser, gcons_control.paper.paper_comparison, gcons_control.analyze
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Sections II-C, IV-B, Assumption 1,
-    Theorems 1-2.
+    Notes
+    -----
+    In the paper: Sections II-C, IV-B, Assumption 1, Theorems 1-2.
 
     Examples
     --------

@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._core import parse_clusters
+from ._clusters import parse_clusters
 from .exceptions import ClusteringError, FileFormatError, ParameterError, ParameterTypeError
 from .graph.network import ClusteredNetwork
 
@@ -131,7 +131,7 @@ def _detect_format(path, table, what, fmt):
             return name
     known = ", ".join(f"{s} ({name})" for name, ss in table.items() for s in ss)
     fix = (f"pass format={sorted(table)}" if what == "graph" else
-           f"rename the file with one of these suffixes")
+           "rename the file with one of these suffixes")
     raise _error(path, None,
                  f"cannot tell the {what} format from the suffix "
                  f"{suffix or '(none)'!r}; known suffixes: {known}; {fix}")
@@ -734,10 +734,9 @@ def read_clusters(path, *, format=None):
     --------
     read_network, write_network
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section II (the clusters G_1, ..., G_N).
+    Notes
+    -----
+    In the paper: Section II (the clusters G_1, ..., G_N).
 
     Examples
     --------
@@ -784,7 +783,7 @@ def _partition_from_file(cl, g):
 
     Names are matched to graph nodes here (exactly, else by ``str``);
     whether the result partitions the graph's nodes is decided by
-    :func:`gcons_control._core.parse_clusters`, the package's one parser,
+    :func:`gcons_control._clusters.parse_clusters`, the package's one parser,
     and a refusal is reported in the file's terms (line, names).
     """
     idx = _NodeIndex(g.nodes)
@@ -1014,10 +1013,9 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     --------
     write_network, read_clusters, gcons_control.ClusteredNetwork.from_edges
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (2) (edge direction), Assumption 1.
+    Notes
+    -----
+    In the paper: eq. (2) (edge direction), Assumption 1.
 
     Examples
     --------
@@ -1234,10 +1232,7 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     --------
     read_network, read_clusters, gcons_control.ClusteredNetwork.to_networkx
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (2) (edge direction).
+    In the paper: eq. (2) (edge direction).
 
     Examples
     --------

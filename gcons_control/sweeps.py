@@ -38,6 +38,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ._progress import progress_bar
+from ._validation import check_int
 from .exceptions import ParameterError, ParameterTypeError, SweepTaskError
 
 __all__ = ["sweep", "grid_product", "to_structured", "SweepResult"]
@@ -134,11 +135,6 @@ def grid_product(**axes):
     --------
     sweep, itertools.product
 
-    References
-    ----------
-    Python documentation, :func:`itertools.product` (the order of the
-    points).
-
     Examples
     --------
     >>> grid_product(n=[1, 2], delta=[0.5, 1.0])
@@ -202,13 +198,13 @@ def _run_chunk(fn, items):
                 raise ParameterError(f"fn returned keys {clash!r} that are also parameter "
                                  "names; rename them")
             out.append((index, True, res))
-        except Exception as exc:  # noqa: BLE001 - reported with the params
+        except Exception as exc:
             tb = traceback.format_exc()
             desc = f"{type(exc).__name__}: {exc}"
             try:
                 pickle.dumps(exc)
                 sendable = exc
-            except Exception:  # noqa: BLE001
+            except Exception:
                 sendable = None
             out.append((index, False, (sendable, desc, tb)))
             break
@@ -222,7 +218,7 @@ class _SerialExecutor(cf.Executor):
         f = cf.Future()
         try:
             f.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001
+        except BaseException as exc:
             f.set_exception(exc)
         return f
 
@@ -237,7 +233,7 @@ def _check_picklable(fn, tasks):
     cannot be sent to a worker process (checked before any worker starts)."""
     try:
         pickle.dumps(fn)
-    except Exception as exc:  # noqa: BLE001 - PicklingError, TypeError, AttributeError
+    except Exception as exc:
         name = getattr(fn, "__qualname__", type(fn).__name__)
         raise ParameterTypeError(
             f"fn {name!r} cannot be sent to the worker processes of a process pool "
@@ -245,7 +241,7 @@ def _check_picklable(fn, tasks):
     for i, p in enumerate(tasks):
         try:
             pickle.dumps(p)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             raise ParameterTypeError(
                 f"grid[{i}] = {p!r} cannot be sent to the worker processes of a "
                 f"process pool ({type(exc).__name__}: {exc}); pass plain data "
@@ -263,14 +259,6 @@ def _check_executor(executor):
     elif not hasattr(executor, "submit"):
         raise ParameterTypeError("executor must be a concurrent.futures.Executor (with "
                                  f"submit), got {type(executor).__name__}")
-
-
-def _check_count(x, name, optional):
-    if optional and x is None:
-        return
-    if isinstance(x, bool) or not isinstance(x, numbers.Integral) or x < 1:
-        raise ParameterError(f"{name} must be an int >= 1{' or None' if optional else ''}, "
-                             f"got {x!r}")
 
 
 def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None,
@@ -346,12 +334,6 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     --------
     grid_product, to_structured, SweepResult
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs" (the Monte Carlo studies of random
-    equitable networks in ``examples/`` sweep its bounds (17), (23)).
-
     Examples
     --------
     >>> from concurrent.futures import ThreadPoolExecutor
@@ -374,8 +356,8 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     """
     if not callable(fn):
         raise ParameterTypeError(f"fn must be callable, got {type(fn).__name__}")
-    _check_count(chunksize, "chunksize", optional=False)
-    _check_count(max_workers, "max_workers", optional=True)
+    check_int(chunksize, "chunksize", minimum=1)
+    check_int(max_workers, "max_workers", minimum=1, optional=True)
     _check_executor(executor)
     tasks = _normalize_grid(grid)
     root = np.random.SeedSequence(seed)
@@ -511,7 +493,7 @@ def to_structured(records):
         fields.append((k, dt, shape) if shape else (k, dt))
     out = np.empty(len(records), dtype=fields)
     for k in keys:
-        if out.dtype[k] == object:
+        if out.dtype[k].kind == "O":
             col = np.empty(len(records), dtype=object)
             col[:] = [r[k] for r in records]
             out[k] = col

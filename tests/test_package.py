@@ -22,7 +22,9 @@ LAYERS = {
     "paper": ({"graph", "protocol", "plotting", "paper"},
               {"numpy", "scipy", "networkx", "control", "matplotlib"}),
 }
-SHARED = {"_core", "_validation", "exceptions", "_progress"}
+#: The shared private modules every layer may import (numpy and scipy only).
+SHARED = {"_tolerances", "_stability", "_grouping", "_clusters", "_components", "_routes",
+          "_riccati", "_memo", "_results", "_validation", "exceptions", "_progress"}
 
 
 def _imports(path):
@@ -102,8 +104,8 @@ def _private(name):
 
 @pytest.mark.parametrize("path", sorted(PKG.rglob("*.py")), ids=lambda p: str(p.relative_to(PKG)))
 def test_no_module_reaches_into_another_modules_private_names(path):
-    """Private *modules* (``_core``, ``_validation``, ``_progress``, a
-    layer's ``_common``) are the shared helpers and may be imported; a
+    """Private *modules* (the shared helpers of ``SHARED``, a layer's
+    private modules) are the shared helpers and may be imported; a
     private *name* of another module may not (``from .modal import _x``,
     ``spectral._x``), nor another object's private state (``net._W``)."""
     tree = ast.parse(path.read_text())
@@ -113,14 +115,67 @@ def test_no_module_reaches_into_another_modules_private_names(path):
             mod = node.module or ""
             bad += [f"from {'.' * node.level}{mod} import {a.name}" for a in node.names
                     if _private(a.name) and not (node.level and not mod)]
-            # "from .. import _core" imports a private module: allowed
+            # "from .. import _routes" imports a private module: allowed
             bad = [b for b in bad if not any(b.endswith(f"import {m}") for m in
-                                             ("_core", "_validation", "_progress", "_common",
-                                              "_integrators", "_invariant", "_msolve"))]
+                                             SHARED | {"_signals", "_spectra", "_figure",
+                                                       "_integrators", "_invariant", "_msolve"})]
         elif isinstance(node, ast.Attribute) and _private(node.attr) \
                 and isinstance(node.value, ast.Name) and node.value.id not in ("self", "cls"):
             bad.append(f"line {node.lineno}: {node.value.id}.{node.attr}")
     assert not bad, bad
+
+
+def _module_edges():
+    """Module -> imported package modules (every import statement, at module
+    level or in a function, except a result's ``.plot()`` delegation)."""
+    names = {".".join(p.relative_to(PKG.parent).with_suffix("").parts): p
+             for p in PKG.rglob("*.py")}
+    names = {(k[:-len(".__init__")] if k.endswith(".__init__") else k): p
+             for k, p in names.items()}
+    edges = {}
+    for mod, path in names.items():
+        tree = ast.parse(path.read_text())
+        skip = {id(n) for fn in ast.walk(tree) if isinstance(fn, ast.FunctionDef)
+                and fn.name == "plot" for n in ast.walk(fn)}
+        package = mod if path.name == "__init__.py" else mod.rsplit(".", 1)[0]
+        out = set()
+        for node in ast.walk(tree):
+            if id(node) in skip or not isinstance(node, (ast.Import, ast.ImportFrom)):
+                continue
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            else:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1] if node.level else []
+                base = ".".join(base + ([node.module] if node.module else []))
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in names else base
+                           for a in node.names]
+            out |= {t for t in targets if t in names and t != mod}
+        edges[mod] = out
+    return edges
+
+
+def test_no_import_cycle_between_modules():
+    """Modules import each other one way only (package ``__init__`` files,
+    which import everything, aside)."""
+    edges = _module_edges()
+    inits = {m for m in edges if (PKG.parent / m.replace(".", "/") / "__init__.py").exists()}
+    graph = {m: e - inits for m, e in edges.items() if m not in inits}
+    state, cycles = {}, []
+
+    def visit(m, stack):
+        state[m] = "open"
+        for n in sorted(graph[m]):
+            if state.get(n) == "open":
+                cycles.append(stack[stack.index(n):] + [n])
+            elif n not in state:
+                visit(n, stack + [n])
+        state[m] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert not cycles, cycles
 
 
 def test_unknown_attribute_raises_attribute_error():
@@ -198,7 +253,7 @@ def _public_functions():
 
 @pytest.mark.parametrize("name,fn", _public_functions(), ids=lambda x: x if isinstance(x, str) else "")
 def test_public_functions_have_numpydoc_sections(name, fn):
-    """Issue 12: a full numpydoc docstring on every public function."""
+    """A full numpydoc docstring on every public function."""
     import inspect
     doc = inspect.getdoc(fn) or ""
     need = ["Returns", "Examples", "See Also"]

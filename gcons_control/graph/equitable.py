@@ -20,7 +20,7 @@ The rule (per pair)
 For the pair ``(i, j)``, ``i != j``, the in-weights ``w(l, C_j)`` of the
 nodes ``l`` of ``C_i`` (0 for a node without an edge from ``C_j``) are
 equal when their spread is at most ``eep_tol`` times the largest of them
-(:func:`gcons_control._core.spread_exceeds`, default ``eep_tol = 1e-9``).
+(:func:`gcons_control._grouping.spread_exceeds`, default ``eep_tol = 1e-9``).
 The scale is the pair's own in-weights, so heavy edges elsewhere in the
 network can neither mask a violation nor create one, and scaling every
 weight by ``c`` changes no decision.  Each ``w(l, C_j)`` is a sum of
@@ -40,7 +40,7 @@ refinement, as in the ``O(m log n)`` Markov-chain lumping algorithms [3]_
 [4]_.  Both values are computed as sums of positive weights -- ``w(v, S)``
 over the edges leaving ``S``, ``w(v, V \\ S)`` over the edges entering it --
 never as the difference ``deg(v) - w(v, S)``, and compared with the
-relative rule above (consecutive sorted values, :func:`gcons_control._core.
+relative rule above (consecutive sorted values, :func:`gcons_control._grouping.
 split_sorted_runs`).  Splitters are processed in batches, one vectorised
 round per batch; a round costs ``O(k log k)`` for the ``k`` edges incident
 to its splitters, and every node lies in a processed splitter at most
@@ -73,6 +73,8 @@ References
    lumping in Markov chains", Inf. Process. Lett. 87(6), 309-315 (2003).
 .. [4] A. Valmari and G. Franceschinis, "Simple O(m log n) time Markov chain
    lumping", TACAS 2010, LNCS 6015, 38-52.
+.. [5] Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+   Nonnegative Directed Graphs" (Assumption 1).
 """
 
 import warnings
@@ -80,17 +82,12 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
-from .._core import (
-    EEP_RTOL,
-    NetworkMemo,
-    check_tol,
-    parse_clusters,
-    split_sorted_runs,
-    spread_exceeds,
-)
-from .._validation import as_adjacency
+from .._clusters import parse_clusters
+from .._grouping import split_sorted_runs, spread_exceeds
+from .._memo import NetworkMemo
+from .._tolerances import EEP_RTOL
+from .._validation import as_adjacency, check_tol
 from ..exceptions import ClusteringError, GconsWarning, NotEquitableError
-from .network import ClusteredNetwork, cluster_in_weights
 
 __all__ = ["is_equitable", "check_equitable", "coarsest_equitable_refinement"]
 
@@ -101,6 +98,22 @@ _MIX2 = np.uint64(0x94D049BB133111EB)
 
 _MAX_MESSAGE_PAIRS = 20
 _MAX_MESSAGE_NODES = 12
+
+
+def indicator(labels, n_clusters):
+    """``H[l, i] = 1`` iff node l is in cluster i, ``(L, N)`` ``csr_array``."""
+    n = labels.size
+    return sp.csr_array((np.ones(n), (np.arange(n), labels)), shape=(n, n_clusters))
+
+
+def cluster_in_weights(W, labels, n_clusters, H=None):
+    """``M = W H``: ``M[l, j] = sum_{k in C_j} w_lk`` (``csr_array``, canonical)
+    for the in-adjacency ``W`` and cluster ``labels``; each entry a sum of
+    positive weights."""
+    M = sp.csr_array(W @ (indicator(labels, n_clusters) if H is None else H))
+    M.sum_duplicates()
+    return M
+
 
 _memo = NetworkMemo()
 
@@ -341,12 +354,14 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     ignores edge weights and computes full (not external) equitable
     partitions; networkx has no equitable-partition routine.
 
+    Notes
+    -----
+    In the paper: Assumption 1.
+
     References
     ----------
     O'Clery et al. (2013), Schaub et al. (2016), Derisavi et al. (2003) and
     Valmari & Franceschinis (2010); full entries in the module docstring.
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Assumption 1.
 
     Examples
     --------
@@ -382,7 +397,8 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     >>> fixed.clusters, fixed.is_equitable()
     (((0,), (1,), (2, 3, 4)), True)
     """
-    if isinstance(adjacency_or_net, ClusteredNetwork):
+    if hasattr(adjacency_or_net, "csr") and hasattr(adjacency_or_net, "eep_tol"):
+        # a ClusteredNetwork (duck-typed: this module is beneath network.py)
         net = adjacency_or_net
         A, n = net.csr.adjacency, net.n_agents
         default_tol, nodes = net.eep_tol, net.nodes
@@ -451,7 +467,7 @@ def _value_codes(rows, keys, vals, row_cls, rtol, n):
     positive in-weight ``vals[e]``; nodes without an entry for a splitter
     have 0.  Within each (cluster of the node, splitter) segment the values,
     plus a virtual 0, are sorted and cut by the relative rule
-    (:func:`~gcons_control._core.split_sorted_runs`).  Returns the entries
+    (:func:`~gcons_control._grouping.split_sorted_runs`).  Returns the entries
     whose group does not contain the 0 (those nodes differ from the nodes
     without an entry) and their group code, a globally unique int that also
     encodes the segment.

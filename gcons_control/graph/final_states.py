@@ -17,15 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .._core import (
-    ROW_RTOL,
-    NetworkMemo,
-    check_dense_size,
-    check_tol,
-    first_node_of,
-    group_close,
-)
-from .._progress import check_progress
+from .._components import first_node_of
+from .._grouping import group_close
+from .._memo import NetworkMemo
+from .._results import Result
+from .._routes import check_dense_size
+from .._tolerances import ROW_RTOL
+from .._validation import check_progress, check_tol
 from ..exceptions import NotConsensusableError
 from . import topology
 from ._msolve import msolve
@@ -36,8 +34,8 @@ __all__ = ["Reaches", "reaches", "final_state_factors", "final_state_matrix",
 _memo = NetworkMemo()
 
 
-@dataclass(frozen=True)
-class Reaches:
+@dataclass(frozen=True, repr=False)
+class Reaches(Result):
     """Reaches of the quotient graph (Section III-B, Caughman & Veerman).
 
     Attributes
@@ -66,17 +64,13 @@ class Reaches:
     frobenius_order: np.ndarray
     blocks: tuple
 
+    _dict_omit = ("frobenius_order", "blocks")
+    _repr_fields = ("reaches", "common")
+
     @property
     def n_reaches(self):
         """m, the number of reaches (= quotient spanning forest size)."""
         return len(self.reaches)
-
-    def to_dict(self):
-        """Plain data (lists of ints)."""
-        return {"reaches": [list(r) for r in self.reaches],
-                "exclusive": [list(v) for v in self.exclusive],
-                "common": list(self.common),
-                "roots": [list(r) for r in self.roots]}
 
 
 def reaches(net):
@@ -271,7 +265,7 @@ def final_state_groups(net, *, row_tol=None, progress=True):
     Two nodes end at the same state for every ``x(0)`` iff their rows of
     ``Pi`` coincide, iff their rows of ``U`` do (the ``nu_p`` have disjoint
     supports).  The clusters' rows (``U-bar``, entries in [0, 1]) are
-    grouped by single linkage (:func:`gcons_control._core.group_close`)
+    grouped by single linkage (:func:`gcons_control._grouping.group_close`)
     within ``row_tol`` times the largest row norm (default ``1e-9``).
 
     Parameters

@@ -22,7 +22,7 @@ Every routine here works on these blocks: each block's eigenvalues are
 computed on their own (so a heavy part of a network never swamps a light
 one), and the zero eigenvalues are those Lemma 1 counts -- the computed
 eigenvalues nearest 0 in each block are set to exactly 0
-(:func:`gcons_control._core.deflate_zeros_grouped`), never decided by a
+(:func:`gcons_control._grouping.deflate_zeros_grouped`), never decided by a
 threshold.  A block is dense LAPACK up to ``AUTO_DENSE_SIZE`` (1500) rows
 under ``method="auto"``; larger ones use ARPACK (``eigs(which="SR")``) on
 the block as an operator, with a source block's zero moved out of the way
@@ -41,6 +41,11 @@ go, many at once, to one ARPACK run on their block-diagonal union
 (:mod:`gcons_control.graph._invariant`).
 
 This module imports numpy and scipy only.
+
+References
+----------
+Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+Nonnegative Directed Graphs".
 """
 
 import math
@@ -51,19 +56,13 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._core import (
-    ARPACK_RTOL,
-    NetworkMemo,
-    ZERO_RTOL,
-    algebraic_zero_count,
-    check_dense_size,
-    check_tol,
-    deflate_zeros_grouped,
-    dense_route,
-    first_node_of,
-    strong_components,
-)
-from .._progress import check_progress
+from .._components import first_node_of, strong_components
+from .._grouping import algebraic_zero_count, deflate_zeros_grouped
+from .._memo import NetworkMemo
+from .._results import to_json
+from .._routes import check_dense_size, dense_route
+from .._tolerances import ARPACK_RTOL, ZERO_RTOL
+from .._validation import check_progress, check_tol
 from ..exceptions import ConvergenceError, GconsWarning, ParameterError
 from . import _invariant, quotient, topology
 
@@ -139,11 +138,10 @@ class SpectralValue(float):
                 f"source={self._source!r})")
 
     def to_dict(self):
-        """Plain data (JSON-safe except ``inf``/``nan`` floats)."""
-        ev = self._eigenvalue
-        return {"value": float(self), "eigenvalue": [ev.real, ev.imag],
-                "method": self._method, "residual": self._residual,
-                "source": self._source}
+        """Plain JSON-safe data (the package's JSON encoding)."""
+        return to_json({"value": float(self), "eigenvalue": self._eigenvalue,
+                        "method": self._method, "residual": self._residual,
+                        "source": self._source})
 
 
 # ---------------------------------------------------------------------------
@@ -312,11 +310,9 @@ _EIG_DOC = """All eigenvalues of {matrix}, sorted by real part, then imaginary p
     laplacian_eigenvalues, quotient_eigenvalues, reduced_eigenvalues,
     zero_eigenvalue_count, min_re_reduced_eigenvalue, lambda_underline
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemmas 1 and 2 (sigma(L) = sigma(L_G) U
-    sigma(L-hat)).
+    Notes
+    -----
+    In the paper: Lemmas 1 and 2 (sigma(L) = sigma(L_G) U sigma(L-hat)).
     """
 
 
@@ -410,10 +406,9 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     --------
     gcons_control.ClusteredNetwork.spanning_forest_size, laplacian_eigenvalues
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemmas 1 and 2.
+    Notes
+    -----
+    In the paper: Lemmas 1 and 2.
     """
     if method not in ("combinatorial", "algebraic"):
         raise ParameterError(f"method must be 'combinatorial' or 'algebraic', got {method!r}")
@@ -612,10 +607,9 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     lambda_underline, reduced_eigenvalues,
     gcons_control.protocol.design.coupling_bounds
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemma 2 and eq. (17).
+    Notes
+    -----
+    In the paper: Lemma 2 and eq. (17).
     """
     _check_method(method)
     check_progress(progress)
@@ -671,10 +665,9 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     min_re_reduced_eigenvalue, quotient_eigenvalues,
     gcons_control.protocol.design.coupling_bounds
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (23).
+    Notes
+    -----
+    In the paper: eq. (23).
     """
     _check_method(method)
     check_progress(progress)

@@ -11,7 +11,7 @@
   ``fig3_sampled.png`` and ``fig4_sampled.png``).
 
 ``paper_comparison(dt=h)`` (``gcons-control paper --dt H``) adds the example
-sampled with a zero-order hold at period ``h`` (issue 13): the discrete
+sampled with a zero-order hold at period ``h``: the discrete
 Riccati gain, the exact admissible coupling sets (bounded in discrete time),
 the discrete sufficient interval of Hengster-Movric et al. (2013), the
 paper's ``delta = 2.5`` and ``0.4587`` judged at this ``h`` (spectral radius
@@ -43,7 +43,8 @@ import numpy as np
 
 import control
 
-from .._core import IMAG_RTOL
+from .._results import Result
+from .._tolerances import IMAG_RTOL
 from ..exceptions import ParameterError
 from ..graph import (ClusteredNetwork, laplacian_eigenvalues, lambda_underline,
                      min_re_reduced_eigenvalue)
@@ -119,8 +120,8 @@ def _fmt(x, d=4):
     return f"{x:.{d}f}".rstrip("0").rstrip(".") if d else f"{x:.0f}"
 
 
-@dataclass(frozen=True)
-class PaperComparison:
+@dataclass(frozen=True, repr=False)
+class PaperComparison(Result):
     """Result of :func:`paper_comparison`.
 
     Attributes
@@ -157,10 +158,9 @@ class PaperComparison:
     --------
     paper_comparison, write_paper_figures
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B.
+    Notes
+    -----
+    In the paper: Section IV-B.
 
     Examples
     --------
@@ -181,6 +181,10 @@ class PaperComparison:
     dt: float = 0.0
     discrete: dict = None
 
+    _dict_omit = ("data",)
+    _dict_add = ("all_match",)
+    _repr_fields = ("all_match", "seed", "horizon", "dt")
+
     @property
     def all_match(self):
         """Every published quantity matches.
@@ -195,10 +199,9 @@ class PaperComparison:
         --------
         paper_comparison, gcons_control.cli.main
 
-        References
-        ----------
-        Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-        Nonnegative Directed Graphs", Section IV-B.
+        Notes
+        -----
+        In the paper: Section IV-B.
 
         Examples
         --------
@@ -227,10 +230,9 @@ class PaperComparison:
         --------
         paper_comparison
 
-        References
-        ----------
-        Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-        Nonnegative Directed Graphs", Section IV-B.
+        Notes
+        -----
+        In the paper: Section IV-B.
 
         Examples
         --------
@@ -244,20 +246,14 @@ class PaperComparison:
         >>> json.loads(json.dumps(d))["rows"][0]["values"]
         [0.41, 1.35]
         """
-        out = {
-            "network": "gcons_control.paper.example.paper_network() (a reconstruction "
-                       "of the paper's Fig. 2 consistent with every published number)",
-            "seed": self.seed,
-            "horizon": self.horizon,
-            "long_horizon": self.long_horizon,
-            "all_match": self.all_match,
-            "rows": [dict(r) for r in self.rows],
-            "notes": [dict(n) for n in self.notes],
-        }
-        if self.discrete is not None:
-            out["dt"] = self.dt
-            out["discrete"] = _json_safe(self.discrete)
-        return out
+        return super().to_dict()
+
+    def _to_dict(self, d):
+        d["network"] = ("gcons_control.paper.example.paper_network() (a reconstruction "
+                        "of the paper's Fig. 2 consistent with every published number)")
+        if self.discrete is None:
+            del d["dt"], d["discrete"]
+        return d
 
     def __str__(self):
         head = ("quantity", "published", "computed", "check")
@@ -293,17 +289,6 @@ class PaperComparison:
             out.append("")
             out += _sampled_text(self.discrete)
         return "\n".join(out)
-
-
-def _json_safe(x):
-    """Plain data with non-finite floats as None (strict JSON)."""
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
 
 
 def _fig1_network():
@@ -516,7 +501,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     what the paper does not say: the decay rate of the inter-cluster modes
     at the group bound and the groups after ``long_horizon``.
 
-    With ``dt=h`` the example is also **sampled** (issue 13): the agents
+    With ``dt=h`` the example is also **sampled**: the agents
     (33) with a zero-order hold at period ``h`` (`control.c2d`), ``x_l(k+1)
     = A_h x_l(k) + B_h u_l(k)`` with the same coupling.  Group consensus
     holds iff ``A_h - delta lambda B_h K`` is Schur for every ``lambda`` in
@@ -564,12 +549,12 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     --------
     write_paper_figures, gcons_control.paper.example.paper_network
 
+    Notes
+    -----
+    In the paper: Section IV-B, eqs. (16), (17), (23), Theorem 3, Figs. 3-4.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B, eqs. (16), (17), (23),
-    Theorem 3, Figs. 3-4.
-
     K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
     discrete-time multi-agent systems on graphs using Riccati design",
     Automatica 49(2):414-423, 2013 (the discrete bound).
@@ -623,7 +608,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
 
 
 # ----------------------------------------------------------------------
-# sampled agents (issue 13): the example with a zero-order hold at period h
+# sampled agents: the example with a zero-order hold at period h
 def _sampled_agent(A, B, h):
     """``(A_h, B_h)``: the agents (33) sampled with a zero-order hold at
     period ``h`` (`control.c2d`)."""
@@ -938,10 +923,9 @@ def write_paper_figures(cmp, out_dir):
     OSError
         ``out_dir`` cannot be created or written.
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B, Figs. 1-4.
+    Notes
+    -----
+    In the paper: Section IV-B, Figs. 1-4.
 
     Examples
     --------

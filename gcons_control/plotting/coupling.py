@@ -33,12 +33,14 @@ import math
 import numpy as np
 
 from ..exceptions import ParameterError
-from ._common import ConsensusPlot, check_positive, figure_and_axes, line_array
+from .._validation import check_delta, check_positive
+from ._figure import ConsensusPlot, figure_and_axes, line_array
 
 __all__ = [
     "plot_consensus_region",
     "plot_pattern_vs_coupling",
     "plot_admissible_coupling",
+    "plot_coupling_vs_sampling",
 ]
 
 
@@ -59,7 +61,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     Parameters
     ----------
     region : ConsensusRegion
-        From :func:`gcons_control.protocol.admissible.consensus_region`.
+        From :func:`gcons_control.protocol.region.consensus_region`.
     ax : matplotlib Axes, optional
         Axes to draw in (new figure if None).
     net : ClusteredNetwork, optional
@@ -92,13 +94,15 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
 
     See Also
     --------
-    gcons_control.protocol.admissible.consensus_region, plot_spectrum
+    gcons_control.protocol.region.consensus_region,
+    gcons_control.plotting.spectra.plot_spectrum
+
+    Notes
+    -----
+    In the paper: Theorem 1, eqs. (17), (23).
 
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 1, eqs. (17), (23).
-
     Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems
     and synchronization of complex networks: a unified viewpoint", IEEE
     Trans. Circuits Syst. I, 57(1):213-224, 2010.
@@ -109,7 +113,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     >>> import matplotlib.pyplot as plt
     >>> import control, numpy as np
     >>> from gcons_control import paper_network, harmonic_oscillator
-    >>> from gcons_control.protocol.admissible import consensus_region
+    >>> from gcons_control.protocol.region import consensus_region
     >>> A, B = harmonic_oscillator(); K = control.care(A, B, np.eye(2))[2]
     >>> out = consensus_region(A, B, K, n=41).plot(net=paper_network(), delta=2.5)
     >>> len(out.artists["reduced"].get_xdata())
@@ -123,7 +127,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
     if (net is None) != (delta is None):
         raise ParameterError("the overlays need both net and delta")
     if net is not None:
-        delta = check_positive(delta, "delta")
+        delta = check_delta(delta)
         red, quo = _overlay_points(net, delta)
         pts = np.concatenate([red, quo])
         x0, x1, y0, y1 = region.extent
@@ -213,10 +217,9 @@ def plot_pattern_vs_coupling(sweep, axes=None, *, logx=True, bounds=True,
     --------
     gcons_control.protocol.pattern.pattern_vs_coupling, plot_admissible_coupling
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (17), (23), Theorem 3.
+    Notes
+    -----
+    In the paper: eqs. (17), (23), Theorem 3.
 
     Examples
     --------
@@ -319,10 +322,9 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     --------
     gcons_control.protocol.admissible.admissible_coupling, plot_pattern_vs_coupling
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", bounds (17) and (23).
+    Notes
+    -----
+    In the paper: bounds (17) and (23).
 
     Examples
     --------
@@ -402,7 +404,7 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
 
 
 # ---------------------------------------------------------------------------
-# discrete time: the admissible coupling against the sampling period (issue 13)
+# discrete time: the admissible coupling against the sampling period
 # ---------------------------------------------------------------------------
 
 def _sampling_arrays(h, upper, pattern_upper, bound):
@@ -506,13 +508,15 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     plot_admissible_coupling, gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.paper.reproduction.paper_comparison
 
+    Notes
+    -----
+    In the paper: Theorem 1 and eq. (9), here with Schur in place of Hurwitz.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 1 and eq. (9) (here with Schur in
-    place of Hurwitz).  K. Hengster-Movric, K. You, F. L. Lewis and L. Xie,
-    "Synchronization of discrete-time multi-agent systems on graphs using
-    Riccati design", Automatica 49(2):414-423, 2013.
+    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+    discrete-time multi-agent systems on graphs using Riccati design",
+    Automatica 49(2):414-423, 2013.
 
     Examples
     --------
@@ -529,8 +533,6 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     ['admissible', 'bound', 'crossings', 'deltas', 'pattern', 'upper']
     >>> plt.close(out.figure)
     """
-    from ._common import ConsensusPlot, figure_and_axes, line_array
-
     hs, up, pat, band = _sampling_arrays(h, upper, pattern_upper, bound)
     deltas = dict(deltas or {})
     for k, v in deltas.items():
@@ -602,6 +604,3 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     a.grid(True, which="both", alpha=0.25)
     leg = a.legend(loc="best", fontsize="small") if legend else None
     return ConsensusPlot(lines, axs, fig, leg, art)
-
-
-__all__ += ["plot_coupling_vs_sampling"]  # noqa: F822 (issue 13, appended)

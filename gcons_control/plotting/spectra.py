@@ -5,7 +5,7 @@
   (bound (23)), and optionally the poles of ``A - delta lambda BK`` for
   every mode;
 * :func:`plot_modal_poles` -- the poles per mode of a
-  :func:`~gcons_control.protocol.closedloop.modal_stability` result
+  :func:`~gcons_control.protocol.modal.modal_stability` result
   (``ModalStability.plot()`` delegates here).
 
 The only computation done here is, in :func:`plot_spectrum`, the ``n x n``
@@ -24,8 +24,9 @@ from functools import lru_cache
 import numpy as np
 
 from ..exceptions import ParameterError, ParameterTypeError
-from ._common import (ConsensusPlot, axes_array, check_abk, check_positive,
-                      figure_and_axes, line_array, symmetric_imaginary_axis)
+from .._validation import check_delta, check_system
+from ._figure import (ConsensusPlot, axes_array, figure_and_axes, line_array,
+                      symmetric_imaginary_axis)
 
 __all__ = ["plot_spectrum", "plot_modal_poles"]
 
@@ -124,7 +125,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     poles : array_like, mapping or ModalStability, optional
         Precomputed poles for the right panel: a complex array, a mapping
         ``{legend label: poles}``, or objects with ``all_poles()`` (e.g.
-        ``gcons_control.protocol.closedloop.modal_stability`` results). Overrides
+        ``gcons_control.protocol.modal.modal_stability`` results). Overrides
         ``A, B, K``.
     legend : bool
     legend_loc : str
@@ -156,10 +157,9 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     plot_modal_poles, gcons_control.graph.spectral.min_re_reduced_eigenvalue,
     gcons_control.graph.spectral.lambda_underline
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Lemma 2, eqs. (4), (17), (23), Theorems 1 and 3.
+    Notes
+    -----
+    In the paper: Lemma 2, eqs. (4), (17), (23), Theorems 1 and 3.
 
     Examples
     --------
@@ -185,9 +185,9 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
             missing = [n for n, v in zip(("A", "B", "K", "delta"), (A, B, K, delta)) if v is None]
             raise ParameterError(f"the pole panel needs A, B, K and delta; missing: "
                              f"{', '.join(missing)}")
-        A, B, K = check_abk(A, B, K)
+        A, B, K = check_system(A, B, K)
     if delta is not None:
-        delta = check_positive(delta, "delta")
+        delta = check_delta(delta)
     pole_panel = poles is not None or all(abk)
     npanel = 2 if pole_panel else 1
     if ax is not None:
@@ -293,7 +293,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     Parameters
     ----------
     result : ModalStability
-        The output of :func:`gcons_control.protocol.closedloop.modal_stability`.
+        The output of :func:`gcons_control.protocol.modal.modal_stability`.
     ax : Axes, optional
     max_modes : int
         Modes drawn with a legend entry of their own.
@@ -313,12 +313,11 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
 
     See Also
     --------
-    plot_spectrum, gcons_control.protocol.closedloop.modal_stability
+    plot_spectrum, gcons_control.protocol.modal.modal_stability
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (9), (17), (23), Theorems 1 and 3.
+    Notes
+    -----
+    In the paper: eqs. (9), (17), (23), Theorems 1 and 3.
 
     Examples
     --------

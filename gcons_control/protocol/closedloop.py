@@ -13,7 +13,7 @@ r"""Closed-loop systems of the group consensus protocol.
   networks (simulation, iterative eigenvalues).
 
 Signal labels (one builder for the whole package,
-``gcons_control.protocol._common.Signals``): every signal of one agent
+``gcons_control.protocol._signals.Signals``): every signal of one agent
 shares one base indexed ``[0..n-1]``, so python-control's range syntax
 (``"x_3[0:2]"`` or the base ``"x_3"``, e.g. in ``control.interconnect``)
 selects one agent:
@@ -46,15 +46,14 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .. import _core
-from .._validation import check_closed_loop, warn_if_stable
+from .. import _routes
+from .._validation import check_choice, check_closed_loop, warn_if_stable
 from ..exceptions import ParameterError
-from ._common import (
+from ._signals import (
     InputMap,
     OutputMap,
     Signals,
     autonomous_ss,
-    check_choice,
     closed_loop_ss,
     state_matrix,
     state_space,
@@ -69,7 +68,7 @@ __all__ = [
 
 
 def _check_states(nstates, what, dense_limit):
-    _core.check_dense_size(
+    _routes.check_dense_size(
         nstates, what=f"{what} (state matrix)",
         alternative="modal_stability() for stability (n x n matrices, mode by "
                     "mode), closed_loop_operator() or simulate() (never dense)",
@@ -149,7 +148,7 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
         System name (python-control's default ``sys[i]`` if None).
     dense_limit : int, optional
         Largest number of states ``n L`` accepted (default
-        ``gcons_control._core.DENSE_LIMIT = 3000``).
+        ``gcons_control._tolerances.DENSE_LIMIT = 3000``).
     dt : None, 0, True or float, optional
         Sampling time, python-control's meaning: 0 continuous time, True
         or ``h > 0`` discrete time.  Default: the agent model's ``dt``
@@ -189,10 +188,9 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
     error_system, closed_loop_operator, gcons_control.protocol.modal.modal_stability,
     gcons_control.protocol.simulation.simulate, control.interconnect
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (3)-(4), (9).
+    Notes
+    -----
+    In the paper: eqs. (3)-(4), (9).
 
     Examples
     --------
@@ -265,7 +263,7 @@ def error_system(A, B, K, net, delta, *, inputs="states", name=None, dense_limit
         System name.
     dense_limit : int, optional
         Largest number of states ``n (L - N)`` accepted (default
-        ``gcons_control._core.DENSE_LIMIT``).
+        ``gcons_control._tolerances.DENSE_LIMIT``).
     dt : None, 0, True or float, optional
         Sampling time, as in :func:`closed_loop`.
 
@@ -290,10 +288,9 @@ def error_system(A, B, K, net, delta, *, inputs="states", name=None, dense_limit
     --------
     closed_loop, gcons_control.protocol.modal.modal_stability
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (8)-(13) and Theorem 1.
+    Notes
+    -----
+    In the paper: eqs. (8)-(13) and Theorem 1.
 
     Examples
     --------
@@ -450,7 +447,7 @@ class KroneckerOperator(spla.LinearOperator):
         Parameters
         ----------
         dense_limit : int, optional
-            Largest side accepted (default ``gcons_control._core.DENSE_LIMIT``).
+            Largest side accepted (default ``gcons_control._tolerances.DENSE_LIMIT``).
 
         Returns
         -------
@@ -461,9 +458,9 @@ class KroneckerOperator(spla.LinearOperator):
         DenseTooLargeError
             Above ``dense_limit`` states.
         """
-        _core.check_dense_size(self.shape[0], what="KroneckerOperator.todense()",
-                               alternative="the operator itself or .tocsr()",
-                               dense_limit=dense_limit)
+        _routes.check_dense_size(self.shape[0], what="KroneckerOperator.todense()",
+                                 alternative="the operator itself or .tocsr()",
+                                 dense_limit=dense_limit)
         return self.tocsr().toarray()
 
     def onenorm_bound(self):
@@ -525,10 +522,9 @@ def closed_loop_operator(A, B, K, net, delta, *, kind="operator"):
     --------
     closed_loop : the dense `control.StateSpace`.
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (4).
+    Notes
+    -----
+    In the paper: eq. (4).
 
     Examples
     --------

@@ -24,7 +24,7 @@ bounds analogous to (17) and (23).
 
 The argument checks (``A``, ``B``, ``K``, ``delta``, the network) are
 those of :mod:`gcons_control._validation`, shared by the whole protocol
-layer; every numerical decision is :mod:`gcons_control._core`'s.
+layer; every tolerance default is :mod:`gcons_control._tolerances`'s.
 
 References
 ----------
@@ -40,10 +40,12 @@ import numpy as np
 
 import control
 
-from .. import _core
+from .. import _riccati, _stability, _tolerances
+from .._tolerances import PBH_RTOL, WEIGHT_RTOL
 from .._validation import (
     as_matrix,
     check_agent,
+    check_choice,
     check_dt,
     check_network,
     check_tol,
@@ -51,6 +53,7 @@ from .._validation import (
     shape_error,
     warn_if_stable,
 )
+from .._results import Result
 from ..exceptions import (
     HurwitzWarning,
     NotConsensusableError,
@@ -59,13 +62,7 @@ from ..exceptions import (
     StabilizabilityError,
 )
 from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
-from ._common import (
-    check_choice,
-    json_complex,
-    json_float,
-    not_consensusable_message,
-    paper_bounds,
-)
+from ._spectra import not_consensusable_message, paper_bounds
 
 __all__ = [
     "consensus_gain",
@@ -75,17 +72,6 @@ __all__ = [
     "observer_protocol",
     "ObserverProtocol",
 ]
-
-#: Relative tolerance of the PBH rank test (``pbh_tol``): a
-#: closed-right-half-plane eigenvalue ``lambda`` of ``A`` is uncontrollable
-#: when ``sigma_min([A - lambda I, c B]) <= pbh_tol * ||[A, c B]||_2``,
-#: ``c = ||A||_2 / ||B||_2``.
-DEFAULT_PBH_RTOL = 1e-8
-
-#: Relative tolerance of the symmetry and definiteness checks of ``Q`` and
-#: ``R`` (``weight_tol``): asymmetry above ``weight_tol * ||M||_2``, or a
-#: smallest eigenvalue at most ``weight_tol * ||M||_2``, is an error.
-DEFAULT_WEIGHT_RTOL = 1e-8
 
 
 # ---------------------------------------------------------------------------
@@ -97,7 +83,7 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
 
     Unstable means the closed right half-plane (continuous time) or
     ``|z| >= 1`` (discrete time), each with the margin of
-    :mod:`gcons_control._core` relative to ``||A||_2``.
+    :mod:`gcons_control._stability` relative to ``||A||_2``.
     ``rank [A - lambda I, B]`` does not change when ``B`` is scaled, so ``B``
     is scaled to the size of ``A`` first (``c = ||A||_2 / ||B||_2``): the
     numerical rank is then unchanged by the units of the input and of time.
@@ -105,7 +91,7 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
     n = A.shape[0]
     eig = np.linalg.eigvals(A)
     na, nb = np.linalg.norm(A, 2), np.linalg.norm(B, 2)
-    margin = _core.HURWITZ_RTOL * na
+    margin = _tolerances.HURWITZ_RTOL * na
     if discrete:
         unstable = eig[np.abs(eig) >= 1.0 - margin]
     else:
@@ -141,12 +127,12 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     pbh_tol : float, optional
         Relative rank tolerance: an unstable eigenvalue ``lambda`` of ``A``
         (continuous time: ``Re lambda >= -1e-12 ||A||_2``, the Hurwitz
-        margin of :mod:`gcons_control._core`) is declared uncontrollable when the
+        margin of :mod:`gcons_control._stability`) is declared uncontrollable when the
         smallest singular value of ``[A - lambda I, c B]`` is at most
         ``pbh_tol * ||[A, c B]||_2``, with ``c = ||A||_2 / ||B||_2`` (the
         rank does not depend on ``c``; this choice makes the test
         independent of the units of the input).  Default
-        ``DEFAULT_PBH_RTOL = 1e-8``.
+        ``gcons_control._tolerances.PBH_RTOL = 1e-8``.
 
     Returns
     -------
@@ -178,13 +164,12 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     --------
     consensus_gain
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section II (``(A, B)`` stabilizable).
+    Notes
+    -----
+    In the paper: Section II (``(A, B)`` stabilizable).
     """
     A, B, dt = check_agent(A, B, dt)
-    pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
+    pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
     return not _uncontrollable_unstable_modes(A, B, pbh_tol, is_discrete(dt))
 
 
@@ -219,15 +204,15 @@ def _verify_solution(A, B, Q, R, P, K, discrete=False):
     else:
         lam_min = float(np.linalg.eigvalsh(P)[0])
         if discrete:
-            res = _core.dare_residual(A, B, Q, R, P)
+            res = _riccati.dare_residual(A, B, Q, R, P)
         else:
-            res = _core.riccati_residual(A, B, Q, R, P)
-        stable, absc = _core.stability_margin(A - B @ K, discrete=discrete)
+            res = _riccati.riccati_residual(A, B, Q, R, P)
+        stable, absc = _stability.stability_margin(A - B @ K, discrete=discrete)
         if not lam_min > 0:
             why = f"P is not positive definite (smallest eigenvalue {lam_min:.3g})"
-        elif not res <= _core.RICCATI_RTOL:
+        elif not res <= _tolerances.RICCATI_RTOL:
             why = (f"the relative Riccati residual {res:.3g} exceeds "
-                   f"{_core.RICCATI_RTOL:g}")
+                   f"{_tolerances.RICCATI_RTOL:g}")
         elif not stable:
             why = (f"A - B K is not Schur (spectral radius {absc:.3g})" if discrete
                    else f"A - B K is not Hurwitz (spectral abscissa {absc:.3g})")
@@ -250,7 +235,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     ``Q`` and ``R`` positive definite, so both are required to be.  The
     solution is verified before it is returned: ``P`` symmetric positive
     definite, the Riccati residual small relative to the terms
-    (:func:`gcons_control._core.riccati_residual` ``<= 1e-8``) and
+    (:func:`gcons_control._riccati.riccati_residual` ``<= 1e-8``) and
     ``A - B K`` Hurwitz.
 
     **Discrete time** (``dt`` positive or ``True``, or a discrete
@@ -263,7 +248,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     the unit circle in place of the imaginary axis: stabilizability by the
     PBH test at the eigenvalues with ``|z| >= 1``, ``P`` symmetric positive
     definite, the relative residual
-    (:func:`gcons_control._core.dare_residual`, at least ``||P||_F`` in
+    (:func:`gcons_control._riccati.dare_residual`, at least ``||P||_F`` in
     the denominator) ``<= 1e-8`` and ``A - B K`` Schur.  The discrete
     guarantee is the disc of :func:`coupling_bounds` with ``dt``.
 
@@ -331,12 +316,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     --------
     coupling_bounds, control.care, control.dare, control.lqr, control.dlqr
 
+    Notes
+    -----
+    In the paper: eqs. (16) and (18); the harmonic-oscillator example of
+    Section IV-B gives ``K = [0.4142, 1.3522]``.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (16) and (18); the harmonic-oscillator
-    example of Section IV-B gives ``K = [0.4142, 1.3522]``.
-
     K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
     discrete-time multi-agent systems on graphs using Riccati design",
     Automatica 49(2):414-423, 2013 (the discrete gain).
@@ -389,8 +375,8 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
     ``(K, P, Q, R)`` with the checked weights (default identities)."""
     discrete = is_discrete(dt)
     n, m = B.shape
-    pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
-    weight_tol = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
+    pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
+    weight_tol = check_tol(weight_tol, "weight_tol", WEIGHT_RTOL)
     Q = np.eye(n) if Q is None else _check_weight(Q, n, "Q", weight_tol)
     R = np.eye(m) if R is None else _check_weight(R, m, "R", weight_tol)
     bad = _uncontrollable_unstable_modes(A, B, pbh_tol, discrete)
@@ -426,8 +412,8 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
 # Coupling bounds (17) and (23)
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class CouplingBounds:
+@dataclass(frozen=True, repr=False)
+class CouplingBounds(Result):
     """Lower bounds on the coupling strength delta (Theorems 1 and 3).
 
     Attributes
@@ -489,6 +475,8 @@ class CouplingBounds:
     pattern_interval: object = None
     gain: object = field(default=None, compare=False, repr=False)
 
+    _repr_fields = ("group", "pattern", "method", "dt")
+
     def __str__(self):
         if self.dt:
             out = [f"Discrete-time coupling intervals (Hengster-Movric et al. 2013), "
@@ -510,36 +498,18 @@ class CouplingBounds:
             out.append(f"{what:<30} {by:<22} {val:>10.5g} {bound:>10.5g}")
         return "\n".join(out)
 
-    def to_dict(self):
-        """JSON-safe plain data (complex numbers as ``[re, im]``, infinite
-        values as ``None``)."""
-        disc = {}
-        if self.dt:
-            disc = {"dt": self.dt if self.dt is True else float(self.dt),
-                    "radius": json_float(self.radius),
-                    "group_interval": self.group_interval.to_dict(),
-                    "pattern_interval": self.pattern_interval.to_dict(),
-                    "gain": np.asarray(self.gain).tolist()}
-        return disc | {
-            "group": json_float(self.group),
-            "pattern": json_float(self.pattern),
-            "min_re_reduced": json_float(self.min_re_reduced),
-            "lambda_underline": json_float(self.lambda_underline),
-            "min_re_reduced_eigenvalue": (
-                json_complex(self.min_re_reduced_eigenvalue)
-                if math.isfinite(self.min_re_reduced) else None),
-            "lambda_underline_eigenvalue": (
-                json_complex(self.lambda_underline_eigenvalue)
-                if math.isfinite(self.lambda_underline) else None),
-            "method": str(self.method),
-        }
+    def _to_dict(self, d):
+        if not self.dt:              # the discrete-time fields are undefined
+            for name in ("dt", "radius", "group_interval", "pattern_interval", "gain"):
+                del d[name]
+        return d
 
 
 def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
                     method="auto", dense_limit=None, pbh_tol=None, weight_tol=None):
     r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
-    ``1 / (2 x)`` by :func:`gcons_control._core.coupling_bound` for ``x =
+    ``1 / (2 x)`` by :func:`gcons_control._riccati.coupling_bound` for ``x =
     min Re lambda(L-hat)`` and ``x = lambda_underline``.  The agent comes
     first, as in every design function: ``coupling_bounds(A, B, net)`` or
     ``coupling_bounds(sys, net)``.  In continuous time the bounds (17) and
@@ -637,13 +607,14 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
     consensus_gain, gcons_control.protocol.modal.modal_stability,
     gcons_control.protocol.admissible.admissible_coupling
 
+    Notes
+    -----
+    In the paper: eqs. (17), (23); Theorems 1 and 3. For the 10-agent example
+    of Section IV-B: ``min Re lambda(L-hat) = 1.09``, ``lambda_underline =
+    0.2``, bounds 0.4587 and 2.5.
+
     References
     ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (17), (23); Theorems 1 and 3.
-    For the 10-agent example of Section IV-B: ``min Re lambda(L-hat) = 1.09``,
-    ``lambda_underline = 0.2``, bounds 0.4587 and 2.5.
-
     K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
     discrete-time multi-agent systems on graphs using Riccati design",
     Automatica 49(2):414-423, 2013 (the discrete-time condition
@@ -803,8 +774,8 @@ def _disc_interval(lams, r):
 # separation that makes K a design for the agent alone and leaves the
 # network only the error mode A - sigma F C, the dual of A - sigma B K.
 
-@dataclass(frozen=True, eq=False)
-class ObserverProtocol:
+@dataclass(frozen=True, eq=False, repr=False)
+class ObserverProtocol(Result):
     """An observer-based consensus agent, its gains and its coupling bounds.
 
     Unpacks as ``sys, K, F = observer_protocol(...)``, as `control.lqr`'s
@@ -865,6 +836,9 @@ class ObserverProtocol:
     port_inputs: tuple = ()
     port_outputs: tuple = ()
 
+    _dict_omit = ("sys",)
+    _repr_fields = ("K", "F", "dt")
+
     def __iter__(self):
         return iter((self.sys, self.K, self.F))
 
@@ -893,7 +867,9 @@ class ObserverProtocol:
 
     def __str__(self):
         kind = "discrete-time" if self.dt else "continuous-time"
-        rnd = lambda M: np.array2string(np.asarray(M), precision=5, separator=", ")
+        def rnd(M):
+            return np.array2string(np.asarray(M), precision=5, separator=", ")
+
         out = [f"Observer-based consensus agent ({kind}; Li, Duan, Chen & Huang 2010)",
                (f"  {self.sys.nstates} states [x; v], port w -> z = y - C v, "
                 f"{self.sys.noutputs - len(self.port_outputs)} measured outputs y"),
@@ -904,21 +880,6 @@ class ObserverProtocol:
         if self.bounds is not None:
             out += ["", str(self.bounds)]
         return "\n".join(out)
-
-    def to_dict(self):
-        """JSON-safe plain data (complex numbers as ``[re, im]``)."""
-        def cplx(z):
-            return [[float(v.real), float(v.imag)] for v in np.asarray(z)]
-
-        return {
-            "dt": self.dt if self.dt is True else float(self.dt),
-            "K": np.asarray(self.K).tolist(), "F": np.asarray(self.F).tolist(),
-            "P": np.asarray(self.P).tolist(), "S": np.asarray(self.S).tolist(),
-            "E": cplx(self.E), "E_obs": cplx(self.E_obs),
-            "radius": json_float(self.radius),
-            "port_inputs": list(self.port_inputs), "port_outputs": list(self.port_outputs),
-            "bounds": None if self.bounds is None else self.bounds.to_dict(),
-        }
 
 
 def _plant(sys_or_A, B, C, dt):
@@ -1088,8 +1049,8 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
             "method='sparse' is not available in discrete time: the discrete bound "
             "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
     n, p = A.shape[0], C.shape[0]
-    pbh_tol = check_tol(pbh_tol, "pbh_tol", DEFAULT_PBH_RTOL)
-    weight_tol = check_tol(weight_tol, "weight_tol", DEFAULT_WEIGHT_RTOL)
+    pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
+    weight_tol = check_tol(weight_tol, "weight_tol", WEIGHT_RTOL)
     QN = np.eye(n) if QN is None else _check_weight(QN, n, "QN", weight_tol)
     RN = np.eye(p) if RN is None else _check_weight(RN, p, "RN", weight_tol)
     bad = _uncontrollable_unstable_modes(A.T, C.T, pbh_tol, discrete)

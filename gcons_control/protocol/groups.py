@@ -3,7 +3,7 @@
 :func:`consensus_groups` reads the end of a response (or final states) and
 finds which clusters agree -- the groups of the paper's Figs. 3-4 -- by the
 one grouping rule of the package
-(:func:`gcons_control._core.group_close`, single linkage, relative to the
+(:func:`gcons_control._grouping.group_close`, single linkage, relative to the
 states' magnitude).  The groups Theorem 3 predicts are
 ``net.final_state_groups()`` (graph layer), and those for any coupling
 strength :func:`gcons_control.protocol.pattern.asymptotic_pattern`; all three
@@ -16,7 +16,6 @@ Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
 Directed Graphs", Definition 1, Theorem 3 and Figs. 3-4.
 """
 
-import math
 from dataclasses import dataclass
 import numbers
 
@@ -24,10 +23,11 @@ import numpy as np
 
 import control
 
-from .. import _core
+from .. import _grouping, _tolerances
 from .._validation import as_float_array, check_network, check_tol
+from .._results import Result, readonly
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
-from ._common import Signals, readonly
+from ._signals import Signals
 
 __all__ = ["consensus_groups", "ConsensusGroups"]
 
@@ -48,8 +48,8 @@ def _json_name(v):
     return v if isinstance(v, str) else str(v)
 
 
-@dataclass(frozen=True, eq=False)
-class ConsensusGroups:
+@dataclass(frozen=True, eq=False, repr=False)
+class ConsensusGroups(Result):
     """Which clusters share a consensus state at one time instant.
 
     Attributes
@@ -100,6 +100,9 @@ class ConsensusGroups:
     cluster_names: tuple = None
     source: str = "states"
     note: str = ""
+
+    _dict_add = ("group_names",)
+    _repr_fields = ("groups", "intra_cluster_consensus", "time")
 
     @property
     def n_groups(self):
@@ -157,25 +160,11 @@ class ConsensusGroups:
             lines.append(f"note: {self.note}")
         return "\n".join(lines)
 
-    def to_dict(self):
-        """JSON-safe plain data (cluster names as given, NaN as None)."""
+    def _to_dict(self, d):
         names = [_json_name(v) for v in self._names()]
-        errs = [None if math.isnan(e) else float(e) for e in self.intra_cluster_errors]
-        icc = self.intra_cluster_consensus
-        return {
-            "groups": [list(map(int, g)) for g in self.groups],
-            "group_names": [[names[i] for i in g] for g in self.groups],
-            "cluster_names": names,
-            "labels": [int(i) for i in self.labels],
-            "cluster_states": np.asarray(self.cluster_states).tolist(),
-            "intra_cluster_errors": errs,
-            "intra_cluster_consensus": None if icc is None else bool(icc),
-            "scale": float(self.scale),
-            "group_tol": float(self.group_tol),
-            "time": None if self.time is None else float(self.time),
-            "source": self.source,
-            "note": self.note,
-        }
+        d["cluster_names"] = names
+        d["group_names"] = [[names[i] for i in g] for g in self.groups]
+        return d
 
 
 # ---------------------------------------------------------------------------
@@ -292,7 +281,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     states.  Two clusters are in the same group when their consensus states
     are within ``group_tol * scale`` (Euclidean norm); groups are the
     connected components of this relation (single linkage,
-    :func:`gcons_control._core.group_close`).  Intra-cluster consensus
+    :func:`gcons_control._grouping.group_close`).  Intra-cluster consensus
     holds when every agent is within ``group_tol * scale`` of its cluster
     mean.  The default ``scale`` is the state magnitude
     ``max_l ||x_l(T)||_2``, so the test is invariant to scaling the states;
@@ -329,7 +318,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         The network (its clusters); default the response's ``.net``
         (required for other inputs).
     group_tol : float, optional
-        Relative tolerance (default ``gcons_control._core.GROUP_RTOL =
+        Relative tolerance (default ``gcons_control._tolerances.GROUP_RTOL =
         1e-3``).
     scale : float, optional
         Reference magnitude replacing ``max_l ||x_l(T)||_2`` (the largest
@@ -361,10 +350,9 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     gcons_control.protocol.pattern.asymptotic_pattern,
     gcons_control.graph.network.ClusteredNetwork.final_state_groups
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Definition 1 and Figs. 3-4.
+    Notes
+    -----
+    In the paper: Definition 1 and Figs. 3-4.
 
     Examples
     --------
@@ -396,7 +384,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         raise ParameterError(
             "the response was simulated on another network (different agents or "
             "clusters) than net; pass its own network or none")
-    group_tol = check_tol(group_tol, "group_tol", _core.GROUP_RTOL)
+    group_tol = check_tol(group_tol, "group_tol", _tolerances.GROUP_RTOL)
     note = ""
     if is_resp:
         source, C, errs, own_scale, time, note = _read_response(obj, net)
@@ -405,8 +393,8 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         C, errs, own_scale, _ = _from_agents(X, net, np.arange(net.n_agents))
     scale = own_scale if scale is None else check_tol(scale, "scale", None)
     thr = group_tol * scale
-    groups = _core.group_close(C, thr, norm="2")
-    labels = _core.labels_from_groups(groups, net.n_clusters)
+    groups = _grouping.group_close(C, thr, norm="2")
+    labels = _grouping.labels_from_groups(groups, net.n_clusters)
     if errs is None:
         errs, icc = np.full(net.n_clusters, np.nan), None
     else:

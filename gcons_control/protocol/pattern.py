@@ -46,7 +46,7 @@ The projectors come from one complex Schur form of ``L_G``, reordered
 Sylvester equation each (``T11 R - R T22 = -T12``, ``P = Z [[I, -R], [0,
 0]] Z^H``), never from a possibly ill-conditioned eigenvector matrix.  The
 ``f_G`` zero eigenvalues of ``L_G`` (Lemma 1) are one cluster, by count;
-the others are grouped by :func:`gcons_control._core.eigenvalue_groups`
+the others are grouped by :func:`gcons_control._grouping.eigenvalue_groups`
 (relative to their magnitude and first-order error bounds): a defective
 eigenvalue is computed as a tight cluster of ill-conditioned ones (``~
 eps^(1/k)`` for a ``k x k`` Jordan block), which is one group, and the
@@ -89,14 +89,14 @@ route from sigma(L-hat) (computed once), on the sparse route (``method=
 sigma(L-hat) in full.
 
 Tolerances (defaults; each a keyword; the rules are those of
-:mod:`gcons_control._core`)
+:mod:`gcons_control._tolerances`)
 -------------------------------------------------------------------------
 ``tol``
     Hurwitz decisions, ``max Re < -tol * ||M||_2`` relative to each mode
     matrix (1e-12).
 ``cluster_tol``
     Relative part of the equal-eigenvalue rule of
-    :func:`gcons_control._core.eigenvalue_groups` (1e-9).
+    :func:`gcons_control._grouping.eigenvalue_groups` (1e-9).
 ``row_tol``
     Rows of a projector ``P`` coincide when within ``row_tol`` times its
     largest row norm (single linkage, 1e-7).
@@ -120,23 +120,17 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.optimize import linear_sum_assignment
 
-from .. import _core
-from .._progress import check_progress, progress_bar
-from .._validation import (check_agent, check_delta, check_network, check_system, check_tol,
-                           is_discrete, warn_if_stable)
+from .. import _grouping, _routes, _stability
+from .._memo import NetworkMemo
+from .._progress import progress_bar
+from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
+from .._validation import (check_agent, check_delta, check_network, check_progress, check_system,
+                           check_tol, is_discrete, warn_if_stable)
+from .._results import Result, fmt_complex as _fmt_complex, readonly
 from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
 from .modal import fold_recovered, operator_modes
-from ._common import (
-    fmt_complex as _fmt_complex,
-    json_complex as _json_complex,
-    json_float as _json_float,
-    dense_matrix,
-    fold_conjugates,
-    paper_bounds,
-    readonly,
-    spectrum_with_condition,
-)
+from ._spectra import dense_matrix, fold_conjugates, paper_bounds, spectrum_with_condition
 
 __all__ = [
     "AsymptoticPattern",
@@ -153,9 +147,9 @@ __all__ = [
 
 def _equal_rows(P, row_tol):
     """Groups of rows of ``P`` within ``row_tol`` times its largest row norm
-    (:func:`gcons_control._core.group_close`, single linkage)."""
+    (:func:`gcons_control._grouping.group_close`, single linkage)."""
     scale = float(np.max(np.linalg.norm(P, axis=1), initial=0.0))
-    return _core.group_close(P, row_tol * scale, norm="2")
+    return _grouping.group_close(P, row_tol * scale, norm="2")
 
 
 class _QuotientModes:
@@ -163,7 +157,7 @@ class _QuotientModes:
 
     Cluster 0 is the zero eigenvalue (its ``f_G`` copies, by count) when
     there is one; the others are the groups of
-    :func:`gcons_control._core.eigenvalue_groups`.  Each position of the
+    :func:`gcons_control._grouping.eigenvalue_groups`.  Each position of the
     complex Schur form ``Lq = Z T Z^H`` is assigned to a cluster by a
     one-to-one matching of ``diag(T)`` with the eigenvalues the clusters
     were formed from.
@@ -179,8 +173,8 @@ class _QuotientModes:
         if zero.any():
             members.append(np.flatnonzero(zero))
         rest = np.flatnonzero(~zero)
-        for g in _core.eigenvalue_groups(w[rest], s[rest], np.linalg.norm(Lq),
-                                         cluster_tol=cluster_tol):
+        for g in _grouping.eigenvalue_groups(w[rest], s[rest], np.linalg.norm(Lq),
+                                             cluster_tol=cluster_tol):
             members.append(rest[list(g)])
         centers = []
         for k, idx in enumerate(members):
@@ -274,7 +268,7 @@ class _QuotientModes:
             return len(_equal_rows(P[list(rows)], row_tol)) > 1
         v = v[list(rows)]
         scale = float(np.max(np.abs(v)))
-        return len(_core.group_close(v[:, None], row_tol * scale, norm="2")) > 1
+        return len(_grouping.group_close(v[:, None], row_tol * scale, norm="2")) > 1
 
     def vector(self, k):
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
@@ -296,10 +290,10 @@ class _QuotientModes:
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
-        by :func:`gcons_control._core.nilpotency_index` relative to ``||L_G||``."""
+        by :func:`gcons_control._stability.nilpotency_index` relative to ``||L_G||``."""
         T, _, m = self._reordered({k})
         T11 = T[:m, :m]
-        return _core.nilpotency_index(T11 - self.centers[k] * np.eye(m), self.norm)
+        return _stability.nilpotency_index(T11 - self.centers[k] * np.eye(m), self.norm)
 
 
 def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
@@ -333,10 +327,9 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
     --------
     asymptotic_pattern
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (7), (24).
+    Notes
+    -----
+    In the paper: eqs. (7), (24).
 
     Examples
     --------
@@ -363,8 +356,8 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
 # the pattern at one delta
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True, eq=False)
-class AsymptoticPattern:
+@dataclass(frozen=True, eq=False, repr=False)
+class AsymptoticPattern(Result):
     r"""Which clusters end at a common state, for one coupling strength.
 
     Attributes
@@ -432,6 +425,9 @@ class AsymptoticPattern:
     cluster_tol: object
     row_tol: float
     dt: object = 0
+
+    _dict_add = ("n_groups", "slowest_merge_rate")
+    _repr_fields = ("delta", "groups", "group_consensus")
 
     @property
     def n_groups(self):
@@ -505,33 +501,9 @@ class AsymptoticPattern:
                          f"{'persists' if p else 'decays':>10}")
         return "\n".join(lines)
 
-    def to_dict(self):
-        """Plain JSON-safe data."""
-        return {
-            "delta": self.delta,
-            "groups": [list(g) for g in self.groups],
-            "n_groups": self.n_groups,
-            "group_consensus": bool(self.group_consensus),
-            "group_consensus_rate": _json_float(self.group_consensus_rate),
-            "merge_rates": [_json_float(r) for r in self.merge_rates],
-            "merge_eigenvalues": [None if np.isnan(complex(z)) else _json_complex(z)
-                                  for z in self.merge_eigenvalues],
-            "merge_jordan_index": [int(q) for q in self.merge_jordan_index],
-            "slowest_merge_rate": _json_float(self.slowest_merge_rate),
-            "quotient_eigenvalues": [_json_complex(z) for z in self.quotient_eigenvalues],
-            "multiplicities": self.multiplicities.tolist(),
-            "abscissas": self.abscissas.tolist(),
-            "persisting": self.persisting.tolist(),
-            "persisting_projector": self.persisting_projector.tolist(),
-            "theorem3_groups": (None if self.theorem3_groups is None
-                                else [list(g) for g in self.theorem3_groups]),
-            "tol": self.tol,
-            "cluster_tol": self.cluster_tol, "row_tol": self.row_tol,
-            "dt": self.dt if self.dt is True else float(self.dt),
-        }
 
 
-_memo = _core.NetworkMemo()
+_memo = NetworkMemo()
 
 
 def _rate(value, discrete, dt):
@@ -548,7 +520,7 @@ class _PatternEngine:
     """Everything delta-independent, shared by a sweep.
 
     The quotient modes (one Schur form of ``L_G``) are kept per network and
-    ``cluster_tol`` (:class:`gcons_control._core.NetworkMemo`), so repeated
+    ``cluster_tol`` (:class:`gcons_control._memo.NetworkMemo`), so repeated
     calls reuse them.  The intra-cluster modes: dense sigma(L-hat) once (and
     kept per network) on the dense route; on the sparse route the decaying
     test of :func:`gcons_control.protocol.modal.modal_stability`'s operator
@@ -565,7 +537,7 @@ class _PatternEngine:
         self.qm = _memo.get(net, ("quotient_modes", cluster_tol),
                             lambda: _QuotientModes(net, cluster_tol))
         m = net.nonrepresentatives.size
-        self.route = _core.dense_route(method, m, dense_limit=dense_limit)
+        self.route = _routes.dense_route(method, m, dense_limit=dense_limit)
         if self.route == "dense":
             # every eigenvalue (no eigenvectors needed), zeros exact and kept
             self.red_modes = fold_conjugates(
@@ -580,11 +552,11 @@ class _PatternEngine:
 
     def _modes(self, lams, delta):
         """Stability flags and abscissas (spectral radii in discrete time) of
-        ``A - delta lambda BK`` (:func:`gcons_control._core.stability_batch`;
+        ``A - delta lambda BK`` (:func:`gcons_control._stability.stability_batch`;
         ``lambda = 0`` is ``A``)."""
         lams = np.asarray(lams, dtype=complex)
         M = self.A[None] - (delta * lams)[:, None, None] * self.BK[None]
-        return _core.stability_batch(M, self.tol, discrete=self.discrete)
+        return _stability.stability_batch(M, self.tol, discrete=self.discrete)
 
     def _group_consensus(self, delta):
         """``(all intra-cluster modes decay, worst abscissa / radius)``."""
@@ -680,9 +652,9 @@ class _PatternEngine:
 
 
 def _tolerances(tol, cluster_tol, row_tol):
-    return (check_tol(tol, "tol", _core.HURWITZ_RTOL),
+    return (check_tol(tol, "tol", HURWITZ_RTOL),
             check_tol(cluster_tol, "cluster_tol", None),
-            check_tol(row_tol, "row_tol", _core.PATTERN_ROW_RTOL))
+            check_tol(row_tol, "row_tol", PATTERN_ROW_RTOL))
 
 
 def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
@@ -722,7 +694,7 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
         poles of the error system by ARPACK, as
         :func:`gcons_control.protocol.modal.modal_stability`, without
         forming L-hat densely; ``"auto"`` dense up to
-        ``gcons_control._core.AUTO_DENSE_SIZE`` non-representative agents.
+        ``gcons_control._tolerances.AUTO_DENSE_SIZE`` non-representative agents.
         The groups never need sigma(L-hat): they come from the ``N x N``
         ``L_G`` alone.
     dense_limit : int, optional
@@ -753,10 +725,9 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
     pattern_vs_coupling, gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.graph.network.ClusteredNetwork.final_state_groups
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 3, eq. (24), Section IV-B.
+    Notes
+    -----
+    In the paper: Theorem 3, eq. (24), Section IV-B.
 
     Examples
     --------
@@ -781,7 +752,7 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
     check_network(net)
     delta = check_delta(delta)
     tols = _tolerances(tol, cluster_tol, row_tol)
-    _core.dense_route(method, 0)        # validates method
+    _routes.dense_route(method, 0)        # validates method
     warn_if_stable(A, dt, tols[0])
     return _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
                           dense_limit=dense_limit).at(delta)
@@ -791,8 +762,8 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
 # sweep over delta
 # ---------------------------------------------------------------------------
 
-@dataclass(frozen=True, eq=False)
-class PatternSweep:
+@dataclass(frozen=True, eq=False, repr=False)
+class PatternSweep(Result):
     """The asymptotic pattern over a grid of coupling strengths.
 
     Attributes
@@ -830,6 +801,9 @@ class PatternSweep:
     paper_pattern_bound: float
     theorem3_n_groups: object
 
+    _dict_omit = ("patterns",)
+    _repr_fields = ("deltas", "n_groups", "paper_group_bound")
+
     def __len__(self):
         return len(self.deltas)
 
@@ -856,19 +830,6 @@ class PatternSweep:
                 start = i
         return "\n".join(lines)
 
-    def to_dict(self):
-        """Plain JSON-safe data (without the per-delta patterns)."""
-        return {
-            "deltas": self.deltas.tolist(),
-            "n_groups": self.n_groups.tolist(),
-            "slowest_merge_rate": [_json_float(r) for r in self.slowest_merge_rate],
-            "group_consensus": self.group_consensus.tolist(),
-            "group_consensus_rate": [_json_float(r) for r in self.group_consensus_rate],
-            "groups": [[list(g) for g in gs] for gs in self.groups],
-            "paper_group_bound": _json_float(self.paper_group_bound),
-            "paper_pattern_bound": _json_float(self.paper_pattern_bound),
-            "theorem3_n_groups": self.theorem3_n_groups,
-        }
 
     def plot(self, axes=None, **kwargs):
         """Number of groups and decay rates against delta.
@@ -935,15 +896,14 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     asymptotic_pattern, gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.plotting.plot_pattern_vs_coupling
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 3 and eq. (23).
+    Notes
+    -----
+    In the paper: Theorem 3 and eq. (23).
     """
     A, B, dt = check_agent(A, B, dt, strict_dtype=True)
     A, B, K = check_system(A, B, K, strict_dtype=True)
     check_network(net)
-    _core.dense_route(method, 0)        # validates method
+    _routes.dense_route(method, 0)        # validates method
     progress = check_progress(progress)
     try:
         d = np.array(deltas, dtype=float).ravel()

@@ -7,7 +7,7 @@
   :func:`scipy.sparse.linalg.expm_multiply` or the modal decomposition of
   L; in discrete time (``dt=h``) ``x(k+1) = M x(k) + B_cl u(k)`` by the
   sparse recursion.  ``method="auto"`` takes the fastest exact one for the
-  size (:func:`gcons_control._core.simulation_route`, ``forced_route``,
+  size (:func:`gcons_control._routes.simulation_route`, ``forced_route``,
   ``discrete_route``).  Outputs can be reduced on the fly to per-cluster
   means and spreads or to chosen agents, so a 1e5-agent run never holds
   ``n L x T`` numbers.  The result is a :class:`ConsensusResponse`, a
@@ -22,7 +22,7 @@ labelled ``x_<node>[j]`` as in
 :func:`gcons_control.protocol.closedloop.closed_loop`.
 
 The measured crossovers of ``method="auto"``
-(``gcons_control._core.AUTO_SIMULATION_STATES = (24, 200)``, measured by
+(``gcons_control._tolerances.AUTO_SIMULATION_STATES = (24, 200)``, measured by
 ``benchmarks/measure_simulate_crossover.py``: agents with n = 1, 2, 3, 6
 states, 1001 time points, L = 2 .. 1000, median CPU time of interleaved
 runs): python-control's dense route is faster only for closed loops of 24
@@ -48,13 +48,15 @@ import scipy.sparse as sp
 
 import control
 
-from .. import _core
-from .._progress import check_progress, progress_bar
+from .. import _routes, _tolerances
+from .._progress import progress_bar
 from .._validation import (
     as_float_array,
     check_agent,
+    check_choice,
     check_closed_loop,
     check_network,
+    check_progress,
     check_timepts,
     check_tol,
     check_x0,
@@ -62,14 +64,6 @@ from .._validation import (
     warn_if_stable,
 )
 from ..exceptions import DenseTooLargeError, DimensionError, ParameterError
-from ._common import (
-    InputMap,
-    Signals,
-    agent_positions,
-    check_choice,
-    closed_loop_ss,
-    dense,
-)
 from ._integrators import (
     CHUNK_NUMBERS,
     Forcing,
@@ -79,6 +73,8 @@ from ._integrators import (
     recursion_run,
 )
 from .closedloop import KroneckerOperator
+from ._signals import InputMap, Signals, agent_positions, closed_loop_ss
+from ._spectra import dense
 
 __all__ = [
     "simulate",
@@ -341,7 +337,7 @@ def _check_input_signal(U, ins, T):
 def _discrete_steps(t, dt):
     """Step numbers of the time points (each a multiple of the period)."""
     h = 1.0 if dt is True else float(dt)
-    steps, bad = _core.sample_steps(t, h)
+    steps, bad = _routes.sample_steps(t, h)
     if steps is None:
         raise ParameterError(
             f"timepts[{bad}] = {float(t[bad])!r} is not a multiple of the sampling period "
@@ -398,49 +394,22 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     method : str
         Continuous time: {"auto", "initial_response", "krylov",
         "expm_multiply", "modal"}.  ``"initial_response"``: python-control's
-        dense route, `control.initial_response` (with ``U``:
-        `control.forced_response`) of
-        :func:`~gcons_control.protocol.closedloop.closed_loop` (``n L`` up
-        to ``dense_limit``, uniform grid).
-        ``"krylov"``: restarted Arnoldi on the Kronecker operator (never
-        dense). One Krylov basis of dimension `krylov_dim` at ``x(t_now)``
-        serves every output time of a window ``[t_now, t_now + tau]``;
-        ``tau`` is the longest run of grid points for which the a
-        posteriori estimate ``beta h_{m+1,m} tau |e_m^T phi_1(tau H_m)
-        e_1|`` (Saad 1992) stays below ``rtol * ||x(t_now)|| * tau /
-        (t_end - t_0)``: relative to the state propagated, so the relative
-        accuracy is the same for ``x0`` of any size and for growing states.
-        With ``U``: the exponential integrator with phi-functions, by the
-        augmented-matrix trick -- on each run of intervals where the input
-        is one linear polynomial ``f_0 + tau f_1``, the Arnoldi block of
-        ``[[M, f_1/eta, f_0/eta], [0, 0, 1], [0, 0, 0]]`` from ``[x; 0;
-        eta]`` carries the input's coefficients (Saad 1992; Sidje 1998).
-        ``"expm_multiply"``: :func:`scipy.sparse.linalg.expm_multiply` on the
-        sparse Kronecker matrix (augmented likewise with ``U``), in chunks
-        of time points.
-        ``"modal"``: dense eigendecomposition ``L = V Lambda V^{-1}`` (L up
-        to ``dense_limit``; needs ``cond(V) <= 1e5``, else ParameterError)
-        and ``n x n`` exponentials per mode; error about ``cond(V)`` times
-        round-off.
-        ``"auto"`` (default): the fastest exact method for the size,
-        :func:`gcons_control._core.simulation_route`: ``"initial_response"``
-        for ``24 <= n L <= 200`` states on a uniform grid (the measured
-        range where it is faster, see the module docstring), ``"krylov"``
-        otherwise; with a nonzero ``U`` (``_core.forced_route``) the dense
-        ``forced_response`` up to 500 states on a uniform grid (measured
-        with an input that changes at every time point, the Krylov
-        integrator's worst case: one augmented Arnoldi process per
-        interval), ``"krylov"`` above (4.8x faster at 1000 states).
-        Discrete time: {"auto", "initial_response", "recursion"}:
-        ``"recursion"`` applies the sparse operator ``M`` step by step
-        (exact at every size, memory O(nnz(L) + n L));
-        ``"initial_response"`` python-control's dense route
-        (`control.initial_response` / `control.forced_response` of the
-        discrete ``closed_loop``, uniform grid);
-        ``"auto"``: the dense route for up to 100 states on a uniform grid
-        (where it is faster: dense / recursion time 0.6-1.0 there, 7 at 400
-        states, 85 at 2000; ``_core.discrete_route``), the recursion
-        otherwise.
+        `control.initial_response` (with ``U``: `control.forced_response`)
+        of the dense :func:`~gcons_control.protocol.closedloop.closed_loop`
+        (``n L`` up to ``dense_limit``, uniform grid).  ``"krylov"``:
+        restarted Arnoldi on the sparse Kronecker operator, to the accuracy
+        ``rtol`` (never dense; the route for large networks and non-uniform
+        grids).  ``"expm_multiply"``: :func:`scipy.sparse.linalg.expm_multiply`
+        on the sparse closed-loop matrix.  ``"modal"``: the eigendecomposition
+        of ``L`` (``L`` up to ``dense_limit``; ParameterError when its
+        eigenvectors are ill-conditioned).  ``"expm_multiply"`` and
+        ``"modal"`` are independent routes, for cross-checks.
+        Discrete time: {"auto", "initial_response", "recursion"};
+        ``"recursion"`` applies the sparse ``M`` step by step (any size),
+        ``"initial_response"`` python-control's dense route.
+        ``"auto"`` (default): the fastest exact method for the size -- the
+        dense python-control route for a few hundred states on a uniform
+        grid, ``"krylov"`` (``"recursion"`` in discrete time) otherwise.
     outputs : str or sequence of agents
         ``"states"``: every state, ``(n L, T)`` (also in ``.states``), rows
         ``x_<node>[j]``.
@@ -459,17 +428,15 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     spread : {"max", "rms"}
         Spread statistic (see `outputs`).
     rtol : float, optional
-        Accuracy target of ``"krylov"``, relative to the state norm
-        (default ``gcons_control._core.KRYLOV_RTOL = 1e-10``): the tests
-        check the relative error against `scipy.linalg.expm`, on unstable
-        agents and for ``x0`` scaled by 1e-12 .. 1e12.
+        Accuracy target of ``"krylov"``, relative to the norm of the state
+        (default ``1e-10``).
     krylov_dim : int, optional
         Krylov dimension m (default 30).
     name : str, optional
         ``sysname`` of the response (and name of the dense system).
     dense_limit : int, optional
         The dense-size guard of ``"initial_response"`` (``n L`` states) and
-        ``"modal"`` (``L``); default ``gcons_control._core.DENSE_LIMIT``.
+        ``"modal"`` (``L``); default ``gcons_control._tolerances.DENSE_LIMIT``.
     dt : None, 0, True or float, optional
         Sampling time, python-control's meaning (0 continuous; ``h > 0`` or
         True discrete, True meaning one step per time unit); default the
@@ -514,11 +481,10 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     gcons_control.protocol.closedloop.closed_loop_operator,
     control.initial_response, control.forced_response
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (4) and Section IV-B.  Saad (1992);
-    Sidje (1998) (module docstring).
+    Notes
+    -----
+    In the paper: eq. (4) and Section IV-B. Saad (1992); Sidje (1998) (module
+    docstring).
 
     Examples
     --------
@@ -560,28 +526,28 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     X0 = check_x0(x0, L, n)
     t = check_timepts(timepts, equal=method == "initial_response")
     steps, h = _discrete_steps(t, dt) if discrete else (None, None)
-    rtol = check_tol(rtol, "rtol", _core.KRYLOV_RTOL)
+    rtol = check_tol(rtol, "rtol", _tolerances.KRYLOV_RTOL)
     m = _check_krylov_dim(krylov_dim)
     ins = InputMap(net, B, n, inputs)
     U = _check_input_signal(U, ins, t.size)
     forced = U is not None and bool(np.any(U))       # (a zero U is kept as .inputs)
     out = _Outputs(net, n, t.size, outputs, spread)      # validated before any work
     how = method
-    uniform = _core.uniform_step(t) is not None
+    uniform = _routes.uniform_step(t) is not None
     if method == "auto":
         if discrete:
-            how = _core.discrete_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.discrete_route(n * L, uniform, dense_limit=dense_limit)
         elif forced:
-            how = _core.forced_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.forced_route(n * L, uniform, dense_limit=dense_limit)
         else:
-            how = _core.simulation_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.simulation_route(n * L, uniform, dense_limit=dense_limit)
     if how == "initial_response":
-        _core.check_dense_size(n * L, what="simulate(method='initial_response')",
-                               alternative="method='recursion'" if discrete
-                               else "method='krylov'", dense_limit=dense_limit)
+        _routes.check_dense_size(n * L, what="simulate(method='initial_response')",
+                                 alternative="method='recursion'" if discrete
+                                 else "method='krylov'", dense_limit=dense_limit)
     elif how == "modal":
-        _core.check_dense_size(L, what="simulate(method='modal') (the Laplacian)",
-                               alternative="method='krylov'", dense_limit=dense_limit)
+        _routes.check_dense_size(L, what="simulate(method='modal') (the Laplacian)",
+                                 alternative="method='krylov'", dense_limit=dense_limit)
     warn_if_stable(A, dt)
     out.allocate()
     sysname = name or "closed_loop"
@@ -613,7 +579,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         elif not modal_run(A, B, K, delta, lap_perm, Xp, t, out, stats, forcing, bar):
             raise ParameterError(
                 f"method='modal' needs a well-conditioned eigenvector matrix of L; "
-                f"cond = {stats['cond']:.3g} > {_core.MODAL_COND_LIMIT:g} (L may be "
+                f"cond = {stats['cond']:.3g} > {_tolerances.MODAL_COND_LIMIT:g} (L may be "
                 "defective); use method='krylov'")
     return out.response(t, sysname, title, stats, **finish)
 
@@ -723,10 +689,9 @@ def predicted_trajectory(A, net, x0, timepts, *, dt=None):
     simulate, gcons_control.graph.network.ClusteredNetwork.final_state_groups,
     gcons_control.protocol.design.coupling_bounds
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eq. (24) and Theorem 3.
+    Notes
+    -----
+    In the paper: eq. (24) and Theorem 3.
 
     Examples
     --------
@@ -803,11 +768,9 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
     --------
     simulate
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Section IV-B ("randomly generated initial
-    states").
+    Notes
+    -----
+    In the paper: Section IV-B ("randomly generated initial states").
 
     Examples
     --------

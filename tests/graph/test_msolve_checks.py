@@ -13,7 +13,7 @@ import scipy.sparse as sp
 from gcons_control.exceptions import ConvergenceError
 from gcons_control.graph._msolve import msolve
 
-SOLVE_RTOL = 1e-12          # the documented target (gcons_control._core.SOLVE_RTOL)
+SOLVE_RTOL = 1e-12          # the documented target (gcons_control._tolerances.SOLVE_RTOL)
 
 
 def _backward_error(M, x, b):

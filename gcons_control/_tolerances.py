@@ -1,0 +1,276 @@
+"""The tolerance rules (private): every default tolerance, once, and its table.
+
+Every decision the package makes about numbers -- *equal?*, *zero?*,
+*Hurwitz?*, *Schur?*, *equitable?*, *too large to be dense?* -- uses a
+default defined here.  Each tolerance is relative to the quantity it
+compares; none has an absolute floor such as ``max(1, .)``, so scaling
+every weight by ``c`` and ``delta`` by ``1 / c`` changes no decision, and
+what combinatorics knows exactly (the number of zero eigenvalues, Lemma 1)
+is never re-decided by a threshold.
+
+The table of every tolerance -- its keyword, its constant and default, the
+rule -- is :data:`TOLERANCES` (``tolerance_table()`` writes it as the
+Markdown table of README's *Conventions*, which a test keeps equal to it);
+it also lists the thresholds that live beside the code that uses them.
+
+This module imports the standard library only.
+"""
+
+from typing import NamedTuple
+
+__all__ = []
+
+
+#: Assumption 1: the spread of the in-weights from cluster j over the nodes
+#: of cluster i must be at most ``EEP_RTOL`` times the largest of them.
+EEP_RTOL = 1e-9
+
+#: Relative tolerance of the PBH rank test (``pbh_tol``): a
+#: closed-right-half-plane eigenvalue ``lambda`` of ``A`` is uncontrollable
+#: when ``sigma_min([A - lambda I, c B]) <= pbh_tol * ||[A, c B]||_2``,
+#: ``c = ||A||_2 / ||B||_2``.
+PBH_RTOL = 1e-8
+
+#: Relative tolerance of the symmetry and definiteness checks of ``Q`` and
+#: ``R`` (``weight_tol``): asymmetry above ``weight_tol * ||M||_2``, or a
+#: smallest eigenvalue at most ``weight_tol * ||M||_2``, is an error.
+WEIGHT_RTOL = 1e-8
+
+#: Cross-check only: an eigenvalue of a strong component's block counts as
+#: zero when ``|lambda| <= ZERO_RTOL * ||block||_1``.
+ZERO_RTOL = 1e-8
+
+#: Equal eigenvalues: relative part of the rule of :func:`eigenvalue_groups`.
+EIG_RTOL = 1e-9
+
+#: Equal eigenvalues: multiple of the first-order error bound
+#: ``eps ||M||_F / s_i`` (``s_i`` the reciprocal condition number).
+EIG_COND_FACTOR = 100.0
+
+#: Hurwitz / Schur margin relative to the matrix norm.
+HURWITZ_RTOL = 1e-12
+
+#: Realness of a generalized eigenvalue (candidate crossings).
+IMAG_RTOL = 1e-6
+
+#: Krylov: ``||p|| <= BREAKDOWN_RTOL * ||M||_1`` for the product of M with a
+#: unit vector after orthogonalization means an invariant subspace.
+BREAKDOWN_RTOL = 1e-13
+
+#: Krylov accuracy target (relative to the propagated state).
+KRYLOV_RTOL = 1e-10
+
+#: ARPACK: accepted eigenpair residual relative to the operator's norm.
+ARPACK_RTOL = 1e-6
+
+#: Largest side of a dense matrix the package forms (and the largest
+#: number of states of a dense ``control.StateSpace``); overridable per
+#: call with ``dense_limit=``.
+DENSE_LIMIT = 3000
+
+#: ``method="auto"`` spectral routines use dense LAPACK up to this size.
+AUTO_DENSE_SIZE = 1500
+
+#: Equal rows of Theorem 3's final-state weights (entries in [0, 1]):
+#: ``||u_i - u_j||_inf <= ROW_RTOL *`` the largest row norm.
+ROW_RTOL = 1e-9
+
+#: Jordan index: ``||(T11 - c I)^q||_2 <= NILPOTENT_RTOL * ||M||_2^q`` ends
+#: the powers (:func:`nilpotency_index`).
+NILPOTENT_RTOL = 1e-8
+
+#: Riccati solution check (:func:`riccati_residual`): relative residual.
+RICCATI_RTOL = 1e-8
+
+#: A time grid is uniform when every step is within ``GRID_RTOL * h`` of
+#: the mean step ``h`` (:func:`uniform_step`).
+GRID_RTOL = 1e-10
+
+#: Krylov: the small exponential ``e^{tau H} e_1`` is evaluated by an
+#: eigendecomposition ``H = W diag(mu) W^-1`` only when
+#: ``cond(W) * eps <= KRYLOV_EIG_SAFETY * rtol`` (its round-off then stays a
+#: hundredth of the accuracy target), else by ``expm`` per time.
+KRYLOV_EIG_SAFETY = 0.01
+
+#: ``simulate(method="modal")`` needs ``cond(V) <= MODAL_COND_LIMIT`` for
+#: the eigenvectors ``V`` of ``L`` (its error is about ``cond(V) eps``).
+MODAL_COND_LIMIT = 1e5
+
+#: Measured crossovers of ``simulate(method="auto")`` (see
+#: :func:`simulation_route`): python-control's dense ``initial_response``
+#: is faster than the Krylov integrator only for ``lo <= n L <= hi``
+#: states on a uniform grid.  Measured with ``benchmarks/
+#: measure_simulate_crossover.py`` (1-state agents, harmonic oscillators
+#: n = 2, a 3-state agent, a 6-state chain of oscillators; 1001 points on
+#: [0, 20]; L = 2 .. 1000; median CPU time of 7-15 interleaved runs, one
+#: BLAS thread): up to 20 states one exact Krylov window (the whole space,
+#: ``n L <= krylov_dim``) beats python-control's overhead (1.6x at 8-10
+#: states, 1.07x at 20, 0.95x at 24); the dense route wins from 24 up to
+#: 200 states (n = 2: dense / Krylov time 0.88 at 200, 1.7 at 300; n = 6:
+#: 0.82 at 240, 1.2 at 300); above, the Krylov integrator wins by 22x at
+#: 1000 and 83x at 2000 states.
+AUTO_SIMULATION_STATES = (24, 200)
+
+#: Default ``row_tol`` of ``asymptotic_pattern`` (rows of a spectral
+#: projector, relative to its largest row norm).
+PATTERN_ROW_RTOL = 1e-7
+
+#: Default ``group_tol`` of ``consensus_groups`` (cluster states relative
+#: to the largest agent state).
+GROUP_RTOL = 1e-3
+
+#: M-matrix solves of Theorem 3's final states (``graph/_msolve.py``): the
+#: normwise backward error ``||b - M x||_inf / (||M||_inf ||x||_inf +
+#: ||b||_inf)`` of every strong-component block's solve must be at most this.
+SOLVE_RTOL = 1e-12
+
+
+
+
+
+#: Measured crossover of ``simulate(dt=h, method="auto")`` (see
+#: :func:`discrete_route`): python-control's dense ``initial_response`` /
+#: ``forced_response`` (``scipy.signal.dlsim``, a Python loop of dense
+#: ``(n L)^2`` products) against the recursion ``x(k+1) = M x(k)`` with the
+#: sparse Kronecker operator.  ``(lo, hi)``: the dense route is faster
+#: only for ``lo <= n L <= hi`` states on a uniform grid.  Measured with
+#: ``benchmarks/measure_simulate_crossover.py --discrete`` (agents n = 1,
+#: 2, 3, 6 sampled by ``control.c2d``, 1000 steps, one BLAS thread): dense
+#: / recursion time 0.6-0.75 up to 60 states, 0.94-0.99 at 90-100, 1.4 at
+#: 150-180, 7 at 400, 85 at 2000.
+AUTO_DISCRETE_STATES = (1, 100)
+
+#: Measured crossover of ``simulate(U=..., method="auto")`` with an
+#: exogenous input (see :func:`forced_route`): python-control's dense
+#: ``forced_response`` against the Krylov integrator with the input's
+#: coefficients appended to the Arnoldi block.  ``(lo, hi)`` as for
+#: :data:`AUTO_SIMULATION_STATES`.  Measured with
+#: ``benchmarks/measure_simulate_crossover.py --inputs`` (an input per
+#: agent, ``sin(w_l t)``: a new linear piece at every one of the 1001 time
+#: points, the Krylov integrator's worst case; n = 1, 2, 3, 6; one BLAS
+#: thread): dense / Krylov time 0.02 at 20 states, 0.12 at 200, 0.57 at
+#: 400, 1.0 at 500 (n = 2) and 1.05 at 600 (n = 6), 4.8 at 1000, 9.3 at
+#: 1400 (and 15x at 2000 in ``bench_simulation.py``).
+AUTO_FORCED_STATES = (1, 500)
+
+
+class Tolerance(NamedTuple):
+    """One row of :data:`TOLERANCES`."""
+
+    decision: str        #: what is decided
+    rule: str            #: what is compared against what
+    constant: str        #: the default's name, ``module.NAME`` outside this module
+    default: object      #: its value
+    keyword: str         #: the keyword that overrides it ("" when none does)
+
+
+#: Every tolerance of the package: the user's keywords first (README's
+#: *Conventions* table is :func:`tolerance_table` of these), then the fixed
+#: rules of the solvers and the automatic routes.
+TOLERANCES = (
+    Tolerance("zero eigenvalues", "Lemma 1's count (spanning-forest sizes): the `k` "
+              "eigenvalues nearest 0 are the zeros", "", "exact", ""),
+    Tolerance("zero (cross-check only)", "`abs(lambda) <= zero_tol * norm(block, 1)` per "
+              "strong component; a disagreement with Lemma 1 is a warning",
+              "ZERO_RTOL", ZERO_RTOL, "zero_tol"),
+    Tolerance("Assumption 1", "spread of the in-weights from cluster j over the nodes of "
+              "cluster i `<= eep_tol *` the largest of them (per pair of clusters)",
+              "EEP_RTOL", EEP_RTOL, "eep_tol"),
+    Tolerance("equal eigenvalues", "`abs(l_i - l_j) <= cluster_tol * max(abs(l_i), "
+              "abs(l_j))` plus their first-order error bounds (condition numbers)",
+              "EIG_RTOL", EIG_RTOL, "cluster_tol"),
+    Tolerance("Hurwitz", "`max Re sigma(M) < -tol * norm(M, 2)`, `M = A - sigma*BK`",
+              "HURWITZ_RTOL", HURWITZ_RTOL, "tol"),
+    Tolerance("Schur (discrete time)", "`max abs(sigma(M)) < 1 - tol * norm(M, 2)`",
+              "HURWITZ_RTOL", HURWITZ_RTOL, "tol"),
+    Tolerance("equal final states (Theorem 3)", "rows of the cluster weights `U` "
+              "(`Pi = U V^T`) within `row_tol *` the largest row norm",
+              "ROW_RTOL", ROW_RTOL, "row_tol"),
+    Tolerance("equal projector rows (`asymptotic_pattern`)", "same rule",
+              "PATTERN_ROW_RTOL", PATTERN_ROW_RTOL, "row_tol"),
+    Tolerance("same consensus state (simulation)", "cluster states within "
+              "`group_tol * max_l norm(x_l(T))`", "GROUP_RTOL", GROUP_RTOL, "group_tol"),
+    Tolerance("real crossing candidate", "`abs(Im d) <= imag_tol * abs(d)`",
+              "IMAG_RTOL", IMAG_RTOL, "imag_tol"),
+    Tolerance("Krylov accuracy", "a posteriori error estimate `<= rtol * norm(x(t))` per "
+              "unit time", "KRYLOV_RTOL", KRYLOV_RTOL, "rtol"),
+    Tolerance("uncontrollable eigenvalue (PBH)", "`sigma_min([A - lambda I, c B]) <= "
+              "pbh_tol * norm([A, c B], 2)`, `c = norm(A, 2) / norm(B, 2)`",
+              "PBH_RTOL", PBH_RTOL, "pbh_tol"),
+    Tolerance("`Q`, `R` symmetric positive definite", "asymmetry `> weight_tol * "
+              "norm(M, 2)` or smallest eigenvalue `<= weight_tol * norm(M, 2)` is an "
+              "error", "WEIGHT_RTOL", WEIGHT_RTOL, "weight_tol"),
+    Tolerance("dense size", "side of a dense matrix the package forms `<= dense_limit`",
+              "DENSE_LIMIT", DENSE_LIMIT, "dense_limit"),
+    # fixed rules (no keyword)
+    Tolerance("equal eigenvalues (error bound)", "multiple of the first-order bound "
+              "`eps * norm(M, 'fro') / s_i` (`100 eps^(1/k) norm(M, 'fro')` at most for a "
+              "cluster of `k`)", "EIG_COND_FACTOR", EIG_COND_FACTOR, ""),
+    Tolerance("Krylov invariant subspace", "`norm(p) <= 1e-13 * norm(M, 1)` after "
+              "orthogonalizing `p = M v`", "BREAKDOWN_RTOL", BREAKDOWN_RTOL, ""),
+    Tolerance("Krylov small exponential", "eigendecomposition of `H` only when "
+              "`cond(W) * eps <= 0.01 * rtol`", "KRYLOV_EIG_SAFETY", KRYLOV_EIG_SAFETY, ""),
+    Tolerance("ARPACK eigenpair", "residual `<= 1e-6 * norm(M)`",
+              "ARPACK_RTOL", ARPACK_RTOL, ""),
+    Tolerance("M-matrix solve (Theorem 3)", "backward error `norm(b - M x, inf) / "
+              "(norm(M, inf) norm(x, inf) + norm(b, inf)) <= 1e-12` per block",
+              "SOLVE_RTOL", SOLVE_RTOL, ""),
+    Tolerance("Jordan index (nilpotent)", "`norm(N^q, 2) <= 1e-8 * norm(M, 2)^q`",
+              "NILPOTENT_RTOL", NILPOTENT_RTOL, ""),
+    Tolerance("Riccati solution", "relative residual `<= 1e-8` and `lambda_min(P) > 0`",
+              "RICCATI_RTOL", RICCATI_RTOL, ""),
+    Tolerance("uniform time grid / sampled time point", "every step within `1e-10 * h` "
+              "of the mean step; `abs(t / h - k) <= 1e-10 * max(abs(k), 1)`",
+              "GRID_RTOL", GRID_RTOL, ""),
+    Tolerance("modal simulation", "`cond(V) <= 1e5` for the eigenvectors of `L`",
+              "MODAL_COND_LIMIT", MODAL_COND_LIMIT, ""),
+    Tolerance("dense spectra (`method=\"auto\"`)", "dense LAPACK up to this many rows",
+              "AUTO_DENSE_SIZE", AUTO_DENSE_SIZE, "method"),
+    Tolerance("`simulate(method=\"auto\")`", "dense python-control for `lo <= n L <= hi` "
+              "states on a uniform grid, Krylov otherwise", "AUTO_SIMULATION_STATES",
+              AUTO_SIMULATION_STATES, "method"),
+    Tolerance("`simulate(dt=h, method=\"auto\")`", "dense python-control for "
+              "`lo <= n L <= hi` states on a uniform grid, the recursion otherwise",
+              "AUTO_DISCRETE_STATES", AUTO_DISCRETE_STATES, "method"),
+    Tolerance("`simulate(U=..., method=\"auto\")`", "dense `forced_response` for "
+              "`lo <= n L <= hi` states on a uniform grid, Krylov otherwise",
+              "AUTO_FORCED_STATES", AUTO_FORCED_STATES, "method"),
+    Tolerance("coupling search window", "candidate crossings above `1e6 * d_scale` "
+              "are not searched", "protocol.admissible.DELTA_SEARCH_RANGE", 1e6, ""),
+    Tolerance("coupling search floor", "candidate crossings below `1e-9 * d_scale` "
+              "are dropped", "protocol.admissible.DELTA_SEARCH_FLOOR", 1e-9, ""),
+    Tolerance("one crossing", "refined candidates within a relative `1e-9` merge",
+              "protocol.admissible._MERGE_RTOL", 1e-9, ""),
+    Tolerance("Krylov-Schur convergence (modal operator route)", "Ritz residuals "
+              "`<= 1e-11 *` a bound of `norm(L-hat)`",
+              "protocol.modal.OPERATOR_ARPACK_TOL", 1e-11, ""),
+    Tolerance("ARPACK stopping (strong-component spectra)", "`norm(r) <= 1e-10 "
+              "abs(theta)` up to 100 000 rows", "graph._invariant._TOL", 1e-10, ""),
+    Tolerance("ARPACK stopping (large blocks)", "`norm(r) <= 1e-8 abs(theta)` above "
+              "100 000 rows", "graph._invariant._TOL_LARGE", 1e-8, ""),
+)
+
+
+def _text(value):
+    if isinstance(value, str):
+        return value
+    if isinstance(value, tuple):
+        return "(" + ", ".join(map(_text, value)) + ")"
+    mantissa, _, exponent = f"{value:g}".partition("e")
+    return mantissa + (f"e{int(exponent)}" if exponent else "")
+
+
+def tolerance_table():
+    """The user's tolerances (rows of :data:`TOLERANCES` with a ``*tol``
+    keyword, and the exact zero count) as the Markdown table of README's
+    *Conventions*."""
+    rows = ["| decision | rule | default | keyword |", "|---|---|---|---|"]
+    for t in TOLERANCES:
+        if t.keyword and not t.keyword.endswith("tol"):
+            continue
+        if not t.keyword and t.constant:
+            continue
+        key = f"`{t.keyword}`" if t.keyword else "--"
+        default = t.default if t.default == "exact" else f"`{_text(t.default)}`"
+        rows.append(f"| {t.decision} | {t.rule} | {default} | {key} |")
+    return "\n".join(rows) + "\n"
