@@ -30,7 +30,7 @@ def _results():
         "GroupConsensusReport": gc.analyze(net, progress=False),
         "Reaches": reaches(net),
         "CouplingBounds": gc.coupling_bounds(net),
-        "CouplingBounds (discrete)": gc.coupling_bounds(net, Ad, B, dt=0.1),
+        "CouplingBounds (discrete)": gc.coupling_bounds(Ad, B, net, dt=0.1),
         "ConsensusGroups": gc.consensus_groups(x, net),
         "ModalStability": gc.modal_stability(A, B, K, net, 2.0),
         "AsymptoticPattern": gc.asymptotic_pattern(A, B, K, net, 2.0),
