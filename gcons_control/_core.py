@@ -212,17 +212,20 @@ def check_tol(tol, name, default):
 # dense-size guard
 # ---------------------------------------------------------------------------
 
-def check_dense_size(n, *, what, alternative, dense_limit=None):
+def check_dense_size(n, *, what, alternative, dense_limit=None, m=None):
     """Raise :class:`DenseTooLargeError` if a dense ``n x n`` object exceeds the limit.
 
     The one guard of every dense route (eigenvalues, state matrices,
     ``Pi``); the message names the size, the memory and the alternative.
+    A rectangular ``n x m`` object (``m=``) may hold as many entries as a
+    ``dense_limit x dense_limit`` one.
     """
     limit = DENSE_LIMIT if dense_limit is None else int(dense_limit)
-    if n > limit:
-        gib = n * n * 8 / 2**30
+    m = n if m is None else int(m)
+    if n * m > limit * limit:
+        gib = n * m * 8 / 2**30
         raise DenseTooLargeError(
-            f"{what} would form a dense {n} x {n} matrix ({gib:.2g} GiB), above "
+            f"{what} would form a dense {n} x {m} matrix ({gib:.2g} GiB), above "
             f"dense_limit={limit}; use {alternative} instead, or pass a larger "
             f"dense_limit")
 
@@ -502,7 +505,11 @@ def group_close(points, atol, *, norm="inf"):
     components, in the canonical form of :func:`linked_groups`.  Complex
     rows are compared as their real and imaginary parts side by side.
     Callers choose ``atol`` relative to their quantity (see the table).
+    A scipy.sparse ``points`` (real) is compared row by row in its sparse
+    form: the same rule, memory O(nnz).
     """
+    if sp.issparse(points):
+        return _group_close_sparse(points, atol, norm)
     X = np.asarray(points)
     if X.ndim == 1:
         X = X[:, None]
@@ -525,6 +532,60 @@ def group_close(points, atol, *, norm="inf"):
         cand = cand[d <= atol]
     first = np.full(U.shape[0], -1, dtype=np.intp)
     first[inv[::-1]] = np.arange(n)[::-1]                 # one row of each unique row
+    same = np.column_stack([np.arange(n), first[inv]])
+    return linked_groups(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
+
+
+def _unique_sparse_rows(X):
+    """:func:`_unique_rows` of a canonical CSR matrix (sorted indices, no
+    explicit zeros): rows of equal length sorted lexicographically by their
+    column indices, then values."""
+    n = X.shape[0]
+    nnz = np.diff(X.indptr)
+    key = np.empty(n, dtype=np.intp)
+    reps, base = [], 0
+    for k in np.unique(nnz).tolist():
+        r = np.flatnonzero(nnz == k)
+        at = X.indptr[r][:, None] + np.arange(k)
+        cols, vals = X.indices[at], X.data[at]
+        o = np.lexsort(np.concatenate([cols, vals], axis=1).T[::-1]) if k else \
+            np.arange(r.size)
+        new = np.r_[True, np.any((cols[o][1:] != cols[o][:-1])
+                                 | (vals[o][1:] != vals[o][:-1]), axis=1)]
+        ids = np.empty(r.size, dtype=np.intp)
+        ids[o] = np.cumsum(new) - 1
+        key[r] = base + ids
+        reps.append(r[o][new])
+        base += int(new.sum())
+    reps = np.concatenate(reps) if reps else np.zeros(0, np.intp)
+    return sp.csr_array(X[reps]), key
+
+
+def _group_close_sparse(points, atol, norm):
+    X = sp.csr_array(points, dtype=float, copy=True)
+    X.sum_duplicates()
+    X.eliminate_zeros()
+    X.sort_indices()
+    n = X.shape[0]
+    if n == 0:
+        return ()
+    if X.shape[1] == 0:
+        return (tuple(range(n)),)
+    U, inv = _unique_sparse_rows(X)
+    cand = _candidate_pairs(U, atol)
+    if cand.size:
+        D = sp.csr_array(U[cand[:, 0]] - U[cand[:, 1]])
+        a = np.abs(D.data) if norm == "inf" else D.data * D.data
+        has = np.flatnonzero(np.diff(D.indptr))
+        d = np.zeros(cand.shape[0])
+        if has.size:
+            red = np.maximum if norm == "inf" else np.add
+            d[has] = red.reduceat(a, D.indptr[has])
+        if norm != "inf":
+            d = np.sqrt(d)
+        cand = cand[d <= atol]
+    first = np.full(U.shape[0], -1, dtype=np.intp)
+    first[inv[::-1]] = np.arange(n)[::-1]
     same = np.column_stack([np.arange(n), first[inv]])
     return linked_groups(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
 

@@ -253,7 +253,10 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     M : (n, n) sparse matrix
         Nonsingular M-matrix (positive diagonal, nonpositive off-diagonal);
         every diagonal block of its strong components is then nonsingular.
-    B : (n,) or (n, k) array_like
+    B : (n,) or (n, k) array_like, or (n, k) sparse matrix
+        A sparse ``B`` gives a sparse ``X``: every block is solved only for
+        the columns of ``B`` that reach it, so the work and memory are
+        those of the nonzeros of ``X``.
     what : str
         The caller's name for the solve (error messages, progress bar).
     rtol : float, optional
@@ -266,7 +269,7 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
 
     Returns
     -------
-    ndarray, the shape of ``B``
+    ndarray, the shape of ``B`` (CSR array for a sparse ``B``)
 
     Raises
     ------
@@ -284,10 +287,20 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     >>> x = msolve(M, np.array([2., 1, 2]), direct_block=1, progress=False)
     >>> np.allclose(M @ x, [2, 1, 2])
     True
+
+    A sparse right-hand side: the first block is not reached by column 1
+
+    >>> X = msolve(M, sp.csr_array(np.array([[2., 0], [0, 1], [0, 2]])), progress=False)
+    >>> X.toarray().round(12)
+    array([[1.   , 0.   ],
+           [0.375, 0.625],
+           [0.125, 0.875]])
     """
     rtol = SOLVE_RTOL if rtol is None else float(rtol)
     direct_block = DIRECT_BLOCK if direct_block is None else int(direct_block)
     M = sp.csr_array(M, dtype=np.float64)
+    if sp.issparse(B):
+        return _msolve_sparse(M, B, what, rtol, direct_block, progress)
     B = np.asarray(B, dtype=np.float64)
     n = M.shape[0]
     B2 = B.reshape(n, -1)
@@ -330,3 +343,167 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
             bar.update(hi - lo)
     X[order] = Xp
     return X.reshape(B.shape)
+
+
+# ---------------------------------------------------------------------------
+# sparse right-hand sides: each block solved for the columns that reach it
+# ---------------------------------------------------------------------------
+
+#: A run of small blocks is solved for all its active columns at once (one
+#: direct solve with a dense right-hand side) when that dense block holds at
+#: most this many times the nonzeros of its right-hand side; otherwise level
+#: by level of its block DAG, each level for its own columns.
+_DENSE_FILL = 4
+
+#: ... or when the dense block is this small anyway.
+_DENSE_ENTRIES = 1 << 16
+
+
+def _csr_max(X):
+    return float(np.abs(X.data).max(initial=0.0)) if X.nnz else 0.0
+
+
+def _sparse_backward_error(A, X, B, norm_A):
+    """:func:`_backward_error` for sparse ``X`` and ``B`` (the same norms)."""
+    R = sp.csr_array(B - A @ X)
+    num = _csr_max(R)
+    den = norm_A * _csr_max(X) + _csr_max(B)
+    return 0.0 if num == 0.0 else (num / den if den > 0 else np.inf)
+
+
+def _dense_on_columns(solve, rhs):
+    """``solve`` applied to the dense restriction of sparse ``rhs`` to its
+    nonzero columns; the result scattered back as CSR."""
+    rhs = sp.csr_array(rhs)
+    n, k = rhs.shape
+    act = np.unique(rhs.indices)
+    if act.size == 0:
+        return sp.csr_array((n, k))
+    x = solve(rhs[:, act].toarray())
+    r, c = np.nonzero(x)
+    return sp.csr_array((x[r, c], (r, act[c])), shape=(n, k))
+
+
+def block_levels(A, lab, nb):
+    """Levels of the block DAG of a block lower-triangular ``A`` (block labels
+    ``lab`` in topological order): level 0 hears no other block, level k only
+    levels below k.  Returns the level of each block."""
+    rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+    a, b = lab[A.indices], lab[rows]          # edge block a -> block b, a <= b
+    keep = a < b
+    a, b = a[keep], b[keep]
+    level = np.zeros(nb, dtype=np.intp)
+    if a.size == 0:
+        return level
+    # Kahn's peeling, one vectorised pass per level: each edge touched once
+    D = sp.csr_array((np.ones(a.size), (a, b)), shape=(nb, nb))
+    D.sum_duplicates()
+    indeg = np.bincount(D.indices, minlength=nb)
+    frontier = np.flatnonzero(indeg == 0)
+    k = 0
+    while frontier.size:
+        level[frontier] = k
+        lo, hi = D.indptr[frontier], D.indptr[frontier + 1]
+        cnt = hi - lo
+        if cnt.sum() == 0:
+            break
+        idx = np.repeat(lo - np.cumsum(np.r_[0, cnt[:-1]]), cnt) + np.arange(cnt.sum())
+        tgt = D.indices[idx]
+        indeg -= np.bincount(tgt, minlength=nb)
+        frontier = np.unique(tgt[indeg[tgt] == 0])
+        k += 1
+    return level
+
+
+def _run_by_levels(A, rhs):
+    """A run of small blocks (``A`` block lower triangular, sparse ``rhs``),
+    level by level of its block DAG: 1 x 1 blocks of a level by one division,
+    larger ones each by a dense solve on its own columns."""
+    nb, lab = topological_order(A)
+    level = block_levels(A, lab, nb)
+    node_level = level[lab]
+    order = np.argsort(node_level, kind="stable")
+    bounds = np.searchsorted(node_level[order], np.arange(level.max(initial=0) + 2))
+    sizes = np.bincount(lab, minlength=nb)
+    d = A.diagonal()
+    A = sp.csr_array(A)
+    X = sp.csr_array(rhs.shape)
+    for lo, hi in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+        rows = order[lo:hi]
+        sub = sp.csr_array(A[rows])
+        r = sp.csr_array(rhs[rows])
+        if lo:
+            r = sp.csr_array(r - sub @ X)
+        single = sizes[lab[rows]] == 1
+        # 1 x 1 blocks: x = r / a_ll (a row scaling of the sparse rhs)
+        xs = sp.csr_array(sp.diags_array(np.where(single, 1.0 / d[rows], 0.0)) @ r)
+        pieces = [sp.coo_array(xs)]
+        if not single.all():
+            blocks = np.unique(lab[rows[~single]])
+            for blk in blocks.tolist():
+                loc = np.flatnonzero(lab[rows] == blk)
+                Ab = sub[loc][:, rows[loc]].toarray()
+                xb = sp.coo_array(_dense_on_columns(lambda b, Ab=Ab: np.linalg.solve(Ab, b),
+                                                    r[loc]))
+                pieces.append(sp.coo_array((xb.data, (loc[xb.row], xb.col)), shape=r.shape))
+        xl = sp.coo_array(sp.csr_array(sum(pieces[1:], pieces[0]) if len(pieces) > 1
+                                       else pieces[0]))
+        part = sp.coo_array((xl.data, (rows[xl.row], xl.col)), shape=rhs.shape)
+        X = sp.csr_array(X + part)
+    return X
+
+
+def _msolve_sparse(M, B, what, rtol, direct_block, progress):
+    """:func:`msolve` for a sparse ``B``: the same block-triangular segments,
+    each solved only for the columns of its right-hand side (after the
+    solved blocks' contribution), so only the nonzeros of ``X`` are formed."""
+    n = M.shape[0]
+    B = sp.csr_array(B, dtype=np.float64)
+    if B.ndim != 2 or B.shape[0] != n:
+        raise ValueError(f"B must have {n} rows, got shape {B.shape}")
+    k = B.shape[1]
+    if n == 0:
+        return sp.csr_array((0, k))
+    nb, lab = topological_order(M)
+    order = np.argsort(lab, kind="stable")
+    sizes = np.bincount(lab, minlength=nb)
+    Mp = sp.csr_array(M[order][:, order])
+    Bp = sp.csr_array(B[order])
+    bounds = np.r_[0, np.cumsum(sizes)]
+    big = sizes > direct_block
+    cut = np.flatnonzero(big | np.r_[True, big[:-1]])
+    seg_lo = bounds[cut]
+    seg_hi = np.r_[seg_lo[1:], n]
+    seg_big = big[cut]
+    solved = []                      # CSR blocks of X (permuted), one per segment
+    Xp = sp.csr_array((0, k))
+    with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
+        for lo, hi, is_big in zip(seg_lo.tolist(), seg_hi.tolist(), seg_big.tolist()):
+            rows = Mp[lo:hi]
+            A = sp.csr_array(rows[:, lo:hi])
+            rhs = sp.csr_array(Bp[lo:hi])
+            if lo:
+                rhs = sp.csr_array(rhs - rows[:, :lo] @ Xp)
+            rhs.eliminate_zeros()
+            if is_big:
+                x = _dense_on_columns(lambda b: _krylov(A, b, rtol, what), rhs)
+            else:
+                active = np.unique(rhs.indices).size
+                if (hi - lo) * active <= max(_DENSE_FILL * rhs.nnz, _DENSE_ENTRIES):
+                    x = _dense_on_columns(lambda b: _direct(A, b), rhs)
+                else:
+                    x = _run_by_levels(A, rhs)
+                eta = _sparse_backward_error(A, x, rhs, _inf_norm(A))
+                if not eta <= rtol:
+                    err = ConvergenceError(
+                        f"{what}: the direct solve of a block-triangular run of "
+                        f"{hi - lo} rows has backward error {eta:.3g} > SOLVE_RTOL = "
+                        f"{rtol:g} (is the matrix a nonsingular M-matrix?)")
+                    err.block_size, err.residual = hi - lo, float(eta)
+                    raise err
+            solved.append(sp.csr_array(x))
+            Xp = sp.csr_array(sp.vstack(solved, format="csr"))
+            bar.update(hi - lo)
+    inv = np.empty(n, dtype=np.intp)
+    inv[order] = np.arange(n)
+    return sp.csr_array(Xp[inv])

@@ -12,13 +12,15 @@ final-state weights of the clusters, from one N x N solve.
 This module imports numpy and scipy only.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse import csgraph
 
 from .._core import (
     ROW_RTOL,
+    SOLVE_RTOL,
     NetworkMemo,
     check_dense_size,
     check_tol,
@@ -26,9 +28,9 @@ from .._core import (
     group_close,
 )
 from .._progress import check_progress
-from ..exceptions import NotConsensusableError
+from ..exceptions import ConvergenceError, NotConsensusableError, ParameterTypeError
 from . import topology
-from ._msolve import msolve
+from ._msolve import block_levels, msolve, topological_order
 
 __all__ = ["Reaches", "reaches", "final_state_factors", "final_state_matrix",
            "final_state_groups"]
@@ -57,6 +59,9 @@ class Reaches:
     blocks : tuple of (k,) int ndarray
         Node indices of each block ``C-bar_p`` of eq. (20), in
         ``frobenius_order`` (the last entry is ``F``'s nodes, possibly empty).
+    membership : (N, m) bool scipy.sparse.csr_array
+        ``membership[i, p]``: cluster i lies in ``R_p`` (the sparsity
+        pattern of Theorem 3's cluster weights).
     """
 
     reaches: tuple
@@ -65,6 +70,7 @@ class Reaches:
     roots: tuple
     frobenius_order: np.ndarray
     blocks: tuple
+    membership: object = field(default=None, repr=False, compare=False)
 
     @property
     def n_reaches(self):
@@ -106,26 +112,92 @@ def reaches(net):
     return _memo.get(net, "reaches", lambda: _reaches(net))
 
 
+#: Reaches by one breadth-first search per root while that costs at most
+#: this many node and edge visits; above it (many roots) by one pass over
+#: the levels of the quotient's condensation, O(nnz of the reach sets).
+_BFS_WORK = 20_000_000
+
+
+def _reach_matrix(A, comp, sources):
+    """(N, m) boolean CSR: cluster ``i`` lies in the reach of ``sources[p]``."""
+    N, m = A.shape[0], sources.size
+    if m * (N + A.nnz) <= _BFS_WORK:
+        AT = sp.csr_array(A.T)
+        hit = [csgraph.breadth_first_order(AT, int(v), directed=True,
+                                           return_predecessors=False)
+               for v in first_node_of(comp, sources)]
+        rows = np.concatenate(hit) if hit else np.zeros(0, np.intp)
+        cols = np.repeat(np.arange(m), [h.size for h in hit])
+    else:
+        # the reach sets of a component are the union of those of the
+        # components it hears: one sparse product per level of the DAG
+        nb, lab = topological_order(A)
+        level = block_levels(A, lab, nb)
+        rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
+        a, b = lab[A.indices], lab[rows_A]
+        keep = a < b
+        D = sp.csr_array((np.ones(int(keep.sum())), (b[keep], a[keep])), shape=(nb, nb))
+        src_block = lab[first_node_of(comp, sources)]
+        seed = sp.csr_array((np.ones(m), (src_block, np.arange(m))), shape=(nb, m))
+        order = np.argsort(level, kind="stable")
+        bounds = np.searchsorted(level[order], np.arange(level.max(initial=0) + 2))
+        Rb = sp.csr_array(seed)
+        for lo, hi in zip(bounds[1:-1].tolist(), bounds[2:].tolist()):
+            blk = order[lo:hi]
+            part = sp.coo_array(D[blk] @ Rb)
+            Rb = sp.csr_array(Rb + sp.coo_array((np.ones(part.nnz), (blk[part.row], part.col)),
+                                                shape=(nb, m)))
+        R = sp.csr_array(Rb[lab])
+        R.sort_indices()
+        rows = np.repeat(np.arange(N), np.diff(R.indptr))
+        cols = R.indices
+    R = sp.csr_array((np.ones(rows.size, dtype=bool), (rows, cols)), shape=(N, m))
+    R.sum_duplicates()
+    return R
+
+
 def _reaches(net):
     A = net.csr.quotient_adjacency
     _, comp, is_src = topology.quotient_condensation(net)
-    counts, masks, sources = topology.reaching_source_counts(A, comp, is_src)
+    sources = np.flatnonzero(is_src)
     rank = np.argsort(first_node_of(comp, sources), kind="stable")   # by root cluster
-    masks = [masks[p] for p in rank]
-    reach = tuple(tuple(np.flatnonzero(m).tolist()) for m in masks)
-    excl = tuple(tuple(np.flatnonzero(m & (counts == 1)).tolist()) for m in masks)
+    sources = sources[rank]
+    N, m = net.n_clusters, sources.size
+    R = _reach_matrix(sp.csr_array(A), comp, sources)
+    counts = np.diff(R.indptr)
+    excl_rows = counts == 1
+    reach = _columns(R, m)
+    excl = _columns(sp.csr_array(R * excl_rows[:, None]), m)
     common = tuple(np.flatnonzero(counts >= 2).tolist())
-    roots = tuple(tuple(np.flatnonzero(comp == s).tolist()) for s in sources[rank])
+    roots = _roots(comp, sources)
+    # the block of each cluster: its reach if exclusive, m for F
+    blk = np.full(N, m, dtype=np.intp)
+    ex_rows = np.flatnonzero(excl_rows)
+    blk[ex_rows] = R.indices[R.indptr[ex_rows]]
     order = net.cluster_order
-    lab_pos = net.labels[order]
-    blocks = []
-    for v in excl + (common,):
-        sel = np.zeros(net.n_clusters, dtype=bool)
-        sel[list(v)] = True
-        blocks.append(order[sel[lab_pos]])
-    frob = np.concatenate(blocks) if blocks else np.zeros(0, np.intp)
+    node_blk = blk[net.labels[order]]
+    by = np.argsort(node_blk, kind="stable")
+    frob = np.asarray(order[by], dtype=np.intp)
+    cuts = np.cumsum(np.bincount(node_blk, minlength=m + 1))[:-1]
+    blocks = tuple(np.split(frob, cuts))
+    R.data.setflags(write=False)
     return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
-                   frobenius_order=frob, blocks=tuple(blocks))
+                   frobenius_order=frob, blocks=blocks, membership=R)
+
+
+def _columns(R, m):
+    """The row indices of each column of a sparse matrix, as tuples."""
+    C = sp.csc_array(R)
+    C.eliminate_zeros()
+    C.sort_indices()
+    return tuple(tuple(x.tolist()) for x in np.split(C.indices, C.indptr[1:-1])) if m else ()
+
+
+def _roots(comp, sources):
+    """The clusters of each source component, in the order of ``sources``."""
+    by = np.argsort(comp, kind="stable")
+    bounds = np.r_[0, np.cumsum(np.bincount(comp))]
+    return tuple(tuple(by[bounds[s]:bounds[s + 1]].tolist()) for s in sources.tolist())
 
 
 def _check_theorem3(net):
@@ -136,36 +208,71 @@ def _check_theorem3(net):
             "no final-state matrix of eq. (24) exists")
 
 
-def _cluster_weights(net, progress=True):
-    """``U-bar`` (N, m): column p is 1 on ``V_p``, 0 on the other exclusive
+def _sparse_cluster_weights(net, progress=True):
+    """``U-bar`` (N, m) as a CSR array: row i is nonzero only on the reaches
+    that hold cluster i.  Column p is 1 on ``V_p``, 0 on the other exclusive
     parts and ``-L_G,F^{-1} L_G,FR 1_p`` on the common part F -- eq. (24b) at
     the cluster level (for ``y`` solving the quotient system, ``L_F (H_F y) =
     -L_FR H_R 1_p`` by Assumption 1; ``L_G,F`` is a nonsingular M-matrix,
     Lemma 7), solved through the block-triangular form of ``L_G,F``
-    (:func:`gcons_control.graph._msolve.msolve`)."""
+    (:func:`gcons_control.graph._msolve.msolve`), each block for the reaches
+    that reach it only."""
     _check_theorem3(net)
     r = reaches(net)
     N, m = net.n_clusters, r.n_reaches
-    Ub = np.zeros((N, m))
-    for p, v in enumerate(r.exclusive):
-        Ub[list(v), p] = 1.0
+    R = r.membership
+    counts = np.diff(R.indptr)
+    ex = np.flatnonzero(counts == 1)
+    ex_col = R.indices[R.indptr[ex]]
     F = np.asarray(r.common, dtype=np.intp)
+    rows, cols, vals = [ex], [ex_col], [np.ones(ex.size)]
     if F.size:
         Lq = net.csr.quotient_laplacian
         inF = np.zeros(N, dtype=bool)
         inF[F] = True
         rowsF = sp.csr_array(Lq[F])
         LF = sp.csr_array(rowsF[:, F])
-        # rows of Pi sum to one (L_G 1 = 0): the last column is 1 minus the
-        # others, and its residual is minus the sum of theirs
-        k = max(m - 1, 1)
-        rhs = -(rowsF[:, np.flatnonzero(~inF)] @ Ub[~inF, :k])
-        Ub[F, :k] = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common "
-                           "part F)", progress=progress)
-        if m > 1:
-            Ub[F, m - 1] = 1.0 - Ub[F, :k].sum(axis=1)
+        # the exclusive clusters' weights: the indicator of their reach
+        E = sp.csr_array((np.ones(ex.size), (np.arange(ex.size), ex_col)), shape=(ex.size, m))
+        rhs = -sp.csr_array(rowsF[:, ex] @ E)
+        X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
+                   progress=progress)
+        X.eliminate_zeros()
+        X.sort_indices()
+        # rows of Pi sum to one (L_G 1 = 0): each row's last weight is 1 minus
+        # the others (exactly 1 for a cluster a single reach reaches)
+        nz = np.diff(X.indptr)
+        has = np.flatnonzero(nz)
+        last = X.indptr[has + 1] - 1
+        tot = np.add.reduceat(X.data, X.indptr[has]) if X.nnz else np.zeros(0)
+        X.data[last] = 1.0 - (tot - X.data[last])
+        Xc = sp.coo_array(X)
+        rows.append(F[Xc.row])
+        cols.append(Xc.col)
+        vals.append(Xc.data)
+    Ub = sp.csr_array((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(N, m))
+    Ub.sum_duplicates()
+    Ub.sort_indices()
+    _freeze(Ub)
+    return Ub
+
+
+def _freeze(S):
+    for a in (S.data, S.indices, S.indptr):
+        a.setflags(write=False)
+
+
+def _cluster_weights(net, progress=True):
+    """``U-bar`` as a dense read-only (N, m) array (small networks)."""
+    Ub = _weights(net, progress).toarray()
     Ub.setflags(write=False)
     return Ub
+
+
+#: Source components of G up to this size get their left null vectors by
+#: one batched dense solve per size; larger ones one by one.
+_BATCH_SOURCE = 32
 
 
 def _left_null_vector(Ls, progress=True):
@@ -190,65 +297,134 @@ def _left_null_vector(Ls, progress=True):
     return nu / nu.sum()
 
 
+def _batched_null_vectors(Ls):
+    """:func:`_left_null_vector` of a stack ``Ls`` (k, s, s) of small blocks by
+    one batched dense solve, each block's backward error checked."""
+    k, s, _ = Ls.shape
+    if s == 1:
+        return np.ones((k, 1))
+    A = np.transpose(Ls[:, :s - 1, :s - 1], (0, 2, 1))
+    b = -Ls[:, s - 1, :s - 1]
+    head = np.linalg.solve(A, b[..., None])[..., 0]
+    res = np.abs(b - np.einsum("kij,kj->ki", A, head)).max(axis=1)
+    den = (np.abs(A).sum(axis=2).max(axis=1) * np.abs(head).max(axis=1)
+           + np.abs(b).max(axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(res == 0, 0.0, res / den)
+    if not np.all(eta <= SOLVE_RTOL):
+        worst = float(np.nanmax(np.where(np.isfinite(eta), eta, np.inf)))
+        err = ConvergenceError(
+            "Theorem 3 left null vector of a source component: the direct solve of a "
+            f"block of {s - 1} rows has backward error {worst:.3g} > SOLVE_RTOL = "
+            f"{SOLVE_RTOL:g}")
+        err.block_size, err.residual = s - 1, worst
+        raise err
+    nu = np.concatenate([head, np.ones((k, 1))], axis=1)
+    return nu / nu.sum(axis=1, keepdims=True)
+
+
 def _weights(net, progress):
     check_progress(progress)
-    return _memo.get(net, "cluster_weights", lambda: _cluster_weights(net, progress))
+    return _memo.get(net, "cluster_weights", lambda: _sparse_cluster_weights(net, progress))
 
 
-def _factors(net, progress):
+def _sparse_factors(net, progress):
     Ub = _weights(net, progress)
     r = reaches(net)
     n, m = net.n_agents, r.n_reaches
     n_comp, comp, is_src = topology.condensation(net)
-    U = Ub[net.labels]
-    V = np.zeros((n, m))
+    U = sp.csr_array(Ub[net.labels])
     # nu_p lives on the unique source component of G inside block p
+    R = r.membership
+    counts = np.diff(R.indptr)
     block_of_cluster = np.full(net.n_clusters, -1, dtype=np.intp)
-    for p, v in enumerate(r.exclusive):
-        block_of_cluster[list(v)] = p
+    ex = np.flatnonzero(counts == 1)
+    block_of_cluster[ex] = R.indices[R.indptr[ex]]
     sources = np.flatnonzero(is_src)
     block = block_of_cluster[net.labels[first_node_of(comp, sources)]]
     by_comp = np.argsort(comp, kind="stable")
-    bounds = np.r_[0, np.cumsum(np.bincount(comp, minlength=n_comp))]
+    size = np.bincount(comp, minlength=n_comp)
+    bounds = np.r_[0, np.cumsum(size)]
+    pos = np.empty(n, dtype=np.intp)
+    pos[by_comp] = np.arange(n) - bounds[comp[by_comp]]
     L = net.csr.laplacian
-    for s, p in zip(sources.tolist(), block.tolist()):
-        S = by_comp[bounds[s]:bounds[s + 1]]
-        V[S, p] = _left_null_vector(sp.csr_array(L[S][:, S]),    # a source hears only itself
-                                    progress)
-    U.setflags(write=False)
-    V.setflags(write=False)
+    rows, cols, vals = [], [], []
+    small = sources[size[sources] <= _BATCH_SOURCE]
+    if small.size:
+        # the entries of L inside the small source components (a source hears
+        # only itself), gathered into one dense stack per component size
+        Lc = sp.coo_array(L)
+        keep = (comp[Lc.row] == comp[Lc.col]) & is_src[comp[Lc.row]] \
+            & (size[comp[Lc.row]] <= _BATCH_SOURCE)
+        er, ec, ev = Lc.row[keep], Lc.col[keep], Lc.data[keep]
+        for s in np.unique(size[small]).tolist():
+            grp = small[size[small] == s]
+            slot = np.full(n_comp, -1, dtype=np.intp)
+            slot[grp] = np.arange(grp.size)
+            stack = np.zeros((grp.size, s, s))
+            sel = slot[comp[er]] >= 0
+            np.add.at(stack, (slot[comp[er[sel]]], pos[er[sel]], pos[ec[sel]]), ev[sel])
+            nu = _batched_null_vectors(stack)
+            nodes = by_comp[bounds[grp][:, None] + np.arange(s)]
+            rows.append(nodes.ravel())
+            cols.append(np.repeat(block[np.searchsorted(sources, grp)], s))
+            vals.append(nu.ravel())
+    for sc in sources[size[sources] > _BATCH_SOURCE].tolist():
+        S = by_comp[bounds[sc]:bounds[sc + 1]]
+        nu = _left_null_vector(sp.csr_array(L[S][:, S]), progress)
+        rows.append(S)
+        cols.append(np.full(S.size, block[np.searchsorted(sources, sc)]))
+        vals.append(nu)
+    cat = (lambda x, t: np.concatenate(x) if x else np.zeros(0, t))
+    V = sp.csr_array((cat(vals, float), (cat(rows, np.intp), cat(cols, np.intp))),
+                     shape=(n, m))
+    V.sort_indices()
+    _freeze(U)
+    _freeze(V)
     return U, V
 
 
-def final_state_factors(net, *, progress=True):
+def final_state_factors(net, *, sparse=False, dense_limit=None, progress=True):
     r"""Factors ``(U, V)`` of Theorem 3's final-state matrix, ``Pi = U @ V.T``.
 
     Column p of ``V`` is ``nu_p`` (the left zero-eigenvector of the block
     ``L_p`` of eq. (20), ``nu_p^T 1 = 1``; it vanishes off the root strong
     component of G inside the block); column p of ``U`` is ``mu_p = 1`` on
     the block's nodes and ``-L_F^{-1} L_{F,p} 1`` on the common part ``F``
-    (eq. (24b)), computed at the cluster level.  Memory O(L m) for m
-    reaches; read-only arrays.
+    (eq. (24b)), computed at the cluster level.  Row l of ``U`` is nonzero
+    only on the reaches that hold agent l's cluster, so the sparse form
+    needs memory O(nnz) (one entry per agent of a root cluster, one per
+    reach upstream of a common cluster's agent), the dense form O(L m) for
+    m reaches; read-only arrays either way.
 
     Both solves are with nonsingular M-matrices, through their
-    block-triangular form (strong components in topological order): small
-    blocks directly, large strongly connected ones by GMRES with a Jacobi
-    (then incomplete-LU) preconditioner, every block's backward error
+    block-triangular form (strong components in topological order), each
+    block solved only for the reaches that reach it: small blocks directly,
+    large strongly connected ones by BiCGSTAB with a Jacobi (then GMRES
+    with an incomplete-LU) preconditioner, every block's backward error
     checked against ``SOLVE_RTOL = 1e-12``.
 
     Parameters
     ----------
     net : ClusteredNetwork
+    sparse : bool
+        Return ``scipy.sparse.csr_array`` factors (any number of reaches);
+        default False: dense ndarrays, within ``dense_limit``.
+    dense_limit : int, optional
+        The dense factors may hold at most ``dense_limit**2`` entries
+        (default :data:`gcons_control._core.DENSE_LIMIT`).
     progress : bool
         Show a progress bar on long solves (default True).
 
     Returns
     -------
-    U, V : (L, m) ndarray
+    U, V : (L, m) ndarray, or csr_array with ``sparse=True``
 
     Raises
     ------
     NotEquitableError, NotConsensusableError
+    DenseTooLargeError
+        Dense factors above ``dense_limit`` (use ``sparse=True``).
     ConvergenceError
         A block's iterative solve misses its backward-error target.
 
@@ -260,9 +436,27 @@ def final_state_factors(net, *, progress=True):
     >>> U, V = final_state_factors(ClusteredNetwork(W, [[0, 1], [2, 3]]))
     >>> U.ravel(), V.ravel()
     (array([1., 1., 1., 1.]), array([0.5, 0.5, 0. , 0. ]))
+    >>> U, V = final_state_factors(ClusteredNetwork(W, [[0, 1], [2, 3]]), sparse=True)
+    >>> U.nnz, V.nnz
+    (4, 2)
+
+    See Also
+    --------
+    final_state_matrix, final_state_groups
     """
     check_progress(progress)
-    return _memo.get(net, "factors", lambda: _factors(net, progress))
+    if not isinstance(sparse, (bool, np.bool_)):
+        raise ParameterTypeError(f"sparse must be True or False, got {sparse!r}")
+    factors = _memo.get(net, "factors", lambda: _sparse_factors(net, progress))
+    if sparse:
+        return factors
+    check_dense_size(net.n_agents, m=factors[0].shape[1], what="final_state_factors()",
+                     alternative="final_state_factors(net, sparse=True)",
+                     dense_limit=dense_limit)
+    U, V = (f.toarray() for f in factors)
+    U.setflags(write=False)
+    V.setflags(write=False)
+    return U, V
 
 
 def final_state_groups(net, *, row_tol=None, progress=True):
@@ -270,9 +464,10 @@ def final_state_groups(net, *, row_tol=None, progress=True):
 
     Two nodes end at the same state for every ``x(0)`` iff their rows of
     ``Pi`` coincide, iff their rows of ``U`` do (the ``nu_p`` have disjoint
-    supports).  The clusters' rows (``U-bar``, entries in [0, 1]) are
-    grouped by single linkage (:func:`gcons_control._core.group_close`)
-    within ``row_tol`` times the largest row norm (default ``1e-9``).
+    supports).  The clusters' rows (``U-bar``, entries in [0, 1], sparse:
+    nonzero on the reaches that hold the cluster) are grouped by single
+    linkage (:func:`gcons_control._core.group_close`, on the sparse rows)
+    within ``row_tol`` times the largest entry (default ``1e-9``).
 
     Parameters
     ----------
@@ -302,7 +497,8 @@ def final_state_groups(net, *, row_tol=None, progress=True):
     """
     row_tol = check_tol(row_tol, "row_tol", ROW_RTOL)
     Ub = _weights(net, progress)
-    return group_close(Ub, row_tol * float(np.abs(Ub).max(initial=0.0)))
+    top = float(np.abs(Ub.data).max(initial=0.0))
+    return group_close(Ub, row_tol * top)
 
 
 def final_state_matrix(net, *, dense_limit=None, progress=True):
@@ -310,8 +506,8 @@ def final_state_matrix(net, *, dense_limit=None, progress=True):
 
     In the user's node order; ``Pi`` is idempotent, ``L @ Pi == 0`` and its
     rows sum to one; for single integrators it is ``lim_{t->inf}
-    expm(-L t)``.  Dense ``(L, L)``; use :func:`final_state_factors` for
-    large networks.
+    expm(-L t)``.  Dense ``(L, L)``, formed from the sparse factors; use
+    :func:`final_state_factors` (``sparse=True``) for large networks.
 
     Parameters
     ----------
@@ -341,5 +537,5 @@ def final_state_matrix(net, *, dense_limit=None, progress=True):
     """
     check_dense_size(net.n_agents, what="final_state_matrix()",
                      alternative="net.final_state_factors()", dense_limit=dense_limit)
-    U, V = final_state_factors(net, progress=progress)
-    return U @ V.T
+    U, V = final_state_factors(net, sparse=True, progress=progress)
+    return sp.csr_array(U @ V.T).toarray()
