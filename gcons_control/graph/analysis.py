@@ -30,6 +30,13 @@ from .network import ClusteredNetwork
 
 __all__ = ["GroupConsensusReport", "analyze"]
 
+#: ``str(report)`` lists up to this many reaches / groups (and clusters of
+#: one set) in full; more are summarised (count, sizes, the largest).
+SUMMARY_ITEMS = 20
+
+#: How many of the largest sets a summary shows.
+SUMMARY_LARGEST = 5
+
 
 @dataclass(frozen=True)
 class GroupConsensusReport:
@@ -89,6 +96,53 @@ class GroupConsensusReport:
         """JSON text of :meth:`to_dict`."""
         return json.dumps(self.to_dict(), **kwargs)
 
+    def write_groups(self, path):
+        """Write the reaches and the final-state groups in full, one set a line.
+
+        ``str(report)`` summarises more than :data:`SUMMARY_ITEMS` sets (their
+        count, sizes and the largest); this file lists every one: lines
+        ``group<TAB>k<TAB>names...`` for the final-state groups (Theorem 3),
+        then ``reach<TAB>p<TAB>names...``, ``exclusive<TAB>p<TAB>...`` and
+        ``common<TAB>names...``, names tab-separated.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+
+        Returns
+        -------
+        int
+            The number of lines written.
+
+        Examples
+        --------
+        >>> import os, tempfile
+        >>> import numpy as np
+        >>> from gcons_control import ClusteredNetwork, analyze
+        >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
+        >>> rep = analyze(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+        >>> path = os.path.join(tempfile.mkdtemp(), "groups.tsv")
+        >>> rep.write_groups(path)
+        4
+        >>> print(open(path).read(), end="")
+        group	0	0	1
+        reach	0	0	1
+        exclusive	0	0	1
+        common
+        """
+        lines = []
+        if self.final_state_groups is not None:
+            lines += ["\t".join(["group", str(k)] + [str(x) for x in g])
+                      for k, g in enumerate(self.final_state_groups)]
+        if self.reaches is not None:
+            for kind, key in (("reach", "reaches"), ("exclusive", "exclusive")):
+                lines += ["\t".join([kind, str(p)] + [str(x) for x in g])
+                          for p, g in enumerate(self.reaches[key])]
+            lines.append("\t".join(["common"] + [str(x) for x in self.reaches["common"]]))
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write("".join(ln + "\n" for ln in lines))
+        return len(lines)
+
     def __str__(self):
         yes = {True: "yes", False: "no", None: "not determined"}
 
@@ -119,10 +173,22 @@ class GroupConsensusReport:
             ("pattern bound 1/(2 lambda_underline), eq. (23)", num(self.pattern_bound)),
         ]
         def group(g):
+            if len(g) > SUMMARY_ITEMS:
+                return ("{" + ", ".join(map(str, g[:SUMMARY_ITEMS]))
+                        + f", ... ({len(g)} clusters)}}")
             return "{" + ", ".join(map(str, g)) + "}"
 
         def groups(gs):
-            return " ".join(map(group, gs)) if gs else "none"
+            if not gs:
+                return "none"
+            if len(gs) <= SUMMARY_ITEMS:
+                return " ".join(map(group, gs))
+            # many: the count, the sizes, and the largest ones
+            sizes = np.array([len(g) for g in gs])
+            top = np.argsort(-sizes, kind="stable")[:SUMMARY_LARGEST]
+            return (f"{len(gs)} sets of {sizes.min()} to {sizes.max()} clusters; largest: "
+                    + " ".join(group(gs[i]) for i in top.tolist())
+                    + " (all of them: report.write_groups(path) or to_json())")
 
         if self.reaches is not None:
             rows.append(("reaches R_p (clusters)", groups(self.reaches["reaches"])))
@@ -219,12 +285,17 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     reasons = []
     cname = _plain_names(net.cluster_names)
 
-    if cname == list(range(len(cname))):     # named by their indices: no lookup
+    by_index = cname == list(range(len(cname)))   # named by their indices: no lookup
+    if by_index:
         def clusters_named(ids):
             return list(ids)
     else:
         def clusters_named(ids):
             return [cname[i] for i in ids]
+
+    def all_named(seqs):
+        with final_states.gc_paused():
+            return list(map(list, seqs)) if by_index else [clusters_named(x) for x in seqs]
 
     equitable = net.is_equitable()
     violations, suggested = [], None
@@ -261,14 +332,13 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         prop = th1 == th2
         cons = th1
         r = net.reaches()
-        reach = {"reaches": [clusters_named(x) for x in r.reaches],
-                 "exclusive": [clusters_named(x) for x in r.exclusive],
+        reach = {"reaches": all_named(r.reaches),
+                 "exclusive": all_named(r.exclusive),
                  "common": clusters_named(r.common),
-                 "roots": [clusters_named(x) for x in r.roots]}
+                 "roots": all_named(r.roots)}
         no_root = _reaches_without_single_root(net, r)
         if cons:
-            groups = [clusters_named(g)
-                      for g in final_states.final_state_groups(net, progress=progress)]
+            groups = all_named(final_states.final_state_groups(net, progress=progress))
         else:
             reasons.append(
                 f"the spanning forest of G needs {fg} trees but that of the quotient "
@@ -356,9 +426,11 @@ _NAMES = {"laplacian": "L", "quotient": "L_G", "reduced": "L-hat"}
 def _reaches_without_single_root(net, r):
     """(p, k) for reaches whose exclusive block holds k != 1 root components of G."""
     _, comp, is_src = topology.condensation(net)
-    block_of = np.full(net.n_agents, -1, dtype=np.intp)
-    for p, b in enumerate(r.blocks[:-1]):
-        block_of[b] = p
-    owner = block_of[first_node_of(comp, np.flatnonzero(is_src))]
+    R = r.membership
+    counts = np.diff(R.indptr)
+    block_of_cluster = np.full(net.n_clusters, -1, dtype=np.intp)
+    ex = np.flatnonzero(counts == 1)
+    block_of_cluster[ex] = R.indices[R.indptr[ex]]
+    owner = block_of_cluster[net.labels[first_node_of(comp, np.flatnonzero(is_src))]]
     counts = np.bincount(owner[owner >= 0], minlength=r.n_reaches)
     return [(p, int(k)) for p, k in enumerate(counts.tolist()) if k != 1]

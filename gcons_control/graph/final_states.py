@@ -12,7 +12,9 @@ final-state weights of the clusters, from one N x N solve.
 This module imports numpy and scipy only.
 """
 
+import contextlib
 from dataclasses import dataclass, field
+import gc
 
 import numpy as np
 import scipy.sparse as sp
@@ -109,7 +111,24 @@ def reaches(net):
     >>> r.reaches, r.exclusive, r.common
     (((0, 2), (1, 2)), ((0,), (1,)), (2,))
     """
-    return _memo.get(net, "reaches", lambda: _reaches(net))
+    def build():
+        with gc_paused():
+            return _reaches(net)
+    return _memo.get(net, "reaches", build)
+
+
+@contextlib.contextmanager
+def gc_paused():
+    """Pause the cyclic garbage collector while many small tuples or lists
+    are built (they hold no cycles; its passes over them would cost more
+    than building them)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 #: Reaches by one breadth-first search per root while that costs at most
@@ -178,8 +197,8 @@ def _reaches(net):
     node_blk = blk[net.labels[order]]
     by = np.argsort(node_blk, kind="stable")
     frob = np.asarray(order[by], dtype=np.intp)
-    cuts = np.cumsum(np.bincount(node_blk, minlength=m + 1))[:-1]
-    blocks = tuple(np.split(frob, cuts))
+    cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))].tolist()
+    blocks = tuple(frob[a:b] for a, b in zip(cuts[:-1], cuts[1:]))
     R.data.setflags(write=False)
     return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
                    frobenius_order=frob, blocks=blocks, membership=R)
@@ -190,14 +209,17 @@ def _columns(R, m):
     C = sp.csc_array(R)
     C.eliminate_zeros()
     C.sort_indices()
-    return tuple(tuple(x.tolist()) for x in np.split(C.indices, C.indptr[1:-1])) if m else ()
+    flat, ptr = C.indices.tolist(), C.indptr.tolist()
+    return tuple(tuple(flat[a:b]) for a, b in zip(ptr[:-1], ptr[1:]))
 
 
 def _roots(comp, sources):
     """The clusters of each source component, in the order of ``sources``."""
     by = np.argsort(comp, kind="stable")
     bounds = np.r_[0, np.cumsum(np.bincount(comp))]
-    return tuple(tuple(by[bounds[s]:bounds[s + 1]].tolist()) for s in sources.tolist())
+    flat = by.tolist()
+    return tuple(tuple(flat[a:b]) for a, b in zip(bounds[sources].tolist(),
+                                                   bounds[sources + 1].tolist()))
 
 
 def _check_theorem3(net):
@@ -497,8 +519,12 @@ def final_state_groups(net, *, row_tol=None, progress=True):
     """
     row_tol = check_tol(row_tol, "row_tol", ROW_RTOL)
     Ub = _weights(net, progress)
-    top = float(np.abs(Ub.data).max(initial=0.0))
-    return group_close(Ub, row_tol * top)
+
+    def build():
+        top = float(np.abs(Ub.data).max(initial=0.0))
+        with gc_paused():
+            return group_close(Ub, row_tol * top)
+    return _memo.get(net, ("groups", row_tol), build)
 
 
 def final_state_matrix(net, *, dense_limit=None, progress=True):
