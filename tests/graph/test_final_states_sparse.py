@@ -1,0 +1,267 @@
+"""Theorem 3's final states at many reaches: the sparse factors, the solves
+with sparse right-hand sides, groups by sparse rows, the summarised report.
+
+Expected values: brute force (the groups of a network of pairs counted from
+its construction: every root cluster alone, followers by their distinct
+normalised in-weights), dense numpy solves of eq. (24b) and of the left
+null vectors, networkx components for the row grouping, and
+``lim expm(-L t)`` from null spaces.
+"""
+
+import networkx as nx
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given
+from scipy.linalg import null_space
+
+from gcons_control import ClusteredNetwork, analyze
+from gcons_control._core import group_close
+from gcons_control.exceptions import ConvergenceError, DenseTooLargeError, ParameterTypeError
+from gcons_control.graph import _msolve, final_states
+
+from conftest import PROPERTY_SETTINGS, multi_root_lifts, ref_alpha, ref_laplacian, ref_reaches
+
+
+# ---------------------------------------------------------------------------
+# the issue's shape: root pairs, followers hearing two roots
+# ---------------------------------------------------------------------------
+def pairs_network(n_roots, n_followers, seed, ratios=(1.0, 2.0, 0.5)):
+    """Clusters of 2 (a bidirected pair); clusters ``n_roots..`` each hear two
+    random roots p, q with weights 1 and r (r from ``ratios``).  Returns W
+    (dense), the labels and the followers' (p, q, r)."""
+    rng = np.random.default_rng(seed)
+    N = n_roots + n_followers
+    W = np.zeros((2 * N, 2 * N))
+    for c in range(N):
+        W[2 * c, 2 * c + 1] = W[2 * c + 1, 2 * c] = 1.0
+    follow = []
+    for f in range(n_roots, N):
+        p, q = rng.choice(n_roots, size=2, replace=False).tolist()
+        r = float(rng.choice(ratios))
+        for k in (0, 1):
+            W[2 * f + k, 2 * p + k] = 1.0
+            W[2 * f + k, 2 * q + k] = r
+        follow.append((p, q, r))
+    return W, np.repeat(np.arange(N), 2), follow
+
+
+def brute_force_groups(n_roots, follow):
+    """Root clusters alone; a follower of p (weight 1) and q (weight r) ends
+    at (x_p + r x_q) / (1 + r): followers with the same weights on the same
+    roots (in either order) share a group."""
+    groups = {("root", p): [p] for p in range(n_roots)}
+    for k, (p, q, r) in enumerate(follow):
+        key = tuple(sorted([(p, 1.0 / (1.0 + r)), (q, r / (1.0 + r))]))
+        key = tuple((a, round(w, 12)) for a, w in key)
+        groups.setdefault(key, []).append(n_roots + k)
+    return tuple(sorted(tuple(sorted(g)) for g in groups.values()))
+
+
+@pytest.mark.parametrize("bfs_work", [None, 0], ids=["auto", "levels"])
+def test_groups_equal_the_brute_force_count(bfs_work, monkeypatch):
+    if bfs_work is not None:              # the DAG-level route of the reaches
+        monkeypatch.setattr(final_states, "_BFS_WORK", bfs_work)
+    W, lab, follow = pairs_network(60, 150, seed=1)
+    net = ClusteredNetwork(sp.csr_array(W), lab)
+    got = final_states.final_state_groups(net, progress=False)
+    ref = brute_force_groups(60, follow)
+    assert got == ref
+    assert len(got) < 60 + 150          # some followers do share a state
+    rep = analyze(net, progress=False)
+    assert rep.final_state_groups == [list(g) for g in ref]
+
+
+def test_sparse_factors_match_eq_24b_by_numpy(monkeypatch):
+    # many reaches: U from -L_F^-1 L_FR U_R (dense numpy), V from the null
+    # spaces of the root pairs; the sparse U has one entry per reach upstream
+    monkeypatch.setattr(final_states, "_BFS_WORK", 0)
+    W, lab, follow = pairs_network(12, 20, seed=4, ratios=(0.3, 1.0, 3.0))
+    net = ClusteredNetwork(W, lab)
+    U, V = final_states.final_state_factors(net, sparse=True, progress=False)
+    assert sp.issparse(U) and sp.issparse(V)
+    L = ref_laplacian(W)
+    n, m = L.shape[0], 12
+    R, F = np.arange(24), np.arange(24, n)
+    Ur = np.zeros((24, m))
+    Ur[R, lab[R]] = 1.0
+    Uf = -np.linalg.solve(L[np.ix_(F, F)], L[np.ix_(F, R)] @ Ur)
+    np.testing.assert_allclose(U.toarray(), np.vstack([Ur, Uf]), atol=1e-13)
+    assert U.nnz == 24 + 2 * 2 * 20              # roots 1, followers 2 reaches each
+    Vr = np.zeros((n, m))
+    for p in range(m):
+        S = [2 * p, 2 * p + 1]
+        nu = null_space(L[np.ix_(S, S)].T)[:, 0]
+        Vr[S, p] = nu / nu.sum()
+    np.testing.assert_allclose(V.toarray(), Vr, atol=1e-14)
+    assert not U.data.flags.writeable and not V.data.flags.writeable
+    Ud, Vd = final_states.final_state_factors(net, progress=False)
+    np.testing.assert_array_equal(Ud, U.toarray())
+    np.testing.assert_array_equal(Vd, V.toarray())
+
+
+@PROPERTY_SETTINGS
+@given(multi_root_lifts())
+def test_sparse_factors_pattern_is_the_reaches(lift):
+    # U's nonzeros are exactly the (cluster, reach) memberships (brute force
+    # with networkx), and U V^T is lim expm(-L t) from null spaces
+    net = ClusteredNetwork(lift.W, lift.clusters)
+    U, V = final_states.final_state_factors(net, sparse=True, progress=False)
+    reaches, _, _ = ref_reaches(ref_alpha(lift.W, lift.clusters))
+    got = sorted(tuple(sorted(r)) for r in net.reaches().reaches)
+    assert got == reaches
+    r = net.reaches()
+    Ub = final_states._weights(net, False)
+    member = np.zeros((net.n_clusters, r.n_reaches), bool)
+    for p, reach in enumerate(r.reaches):
+        member[list(reach), p] = True
+    assert np.array_equal(Ub.toarray() > 0, member)
+    L = ref_laplacian(lift.W)
+    Rn, Ln = null_space(L), null_space(L.T)
+    Pi = Rn @ np.linalg.solve(Ln.T @ Rn, Ln.T)
+    np.testing.assert_allclose((U @ V.T).toarray(), Pi, atol=1e-10)
+
+
+def test_dense_factors_guard_and_keyword():
+    W, lab, _ = pairs_network(30, 10, seed=0)
+    net = ClusteredNetwork(W, lab)
+    with pytest.raises(DenseTooLargeError, match="sparse=True"):
+        final_states.final_state_factors(net, dense_limit=20, progress=False)  # 80 x 30 > 400
+    U, V = final_states.final_state_factors(net, sparse=True, dense_limit=20, progress=False)
+    assert U.shape == (80, 30)
+    with pytest.raises(ParameterTypeError, match="sparse"):
+        final_states.final_state_factors(net, sparse="yes")
+
+
+def test_isolated_pairs_every_cluster_its_own_group():
+    n = 400
+    W = sp.csr_array((np.ones(2 * n), (np.r_[0:2 * n:2, 1:2 * n:2],
+                                        np.r_[1:2 * n:2, 0:2 * n:2])), shape=(2 * n, 2 * n))
+    net = ClusteredNetwork(W, np.repeat(np.arange(n), 2))
+    assert final_states.final_state_groups(net, progress=False) == tuple((i,) for i in range(n))
+    U, V = final_states.final_state_factors(net, sparse=True, progress=False)
+    assert U.nnz == 2 * n and V.nnz == 2 * n
+    np.testing.assert_allclose(V.toarray().sum(axis=0), 1.0)
+    np.testing.assert_allclose(V.data, 0.5)
+
+
+def test_batched_null_vectors_of_small_sources():
+    # source components of sizes 2-6 with random weights: the batched solve
+    # against numpy's null space, one stack per size
+    rng = np.random.default_rng(3)
+    blocks, sizes = [], [2, 3, 3, 5, 6, 6, 6]
+    off = 0
+    n = sum(sizes) + 2
+    W = np.zeros((n, n))
+    for s in sizes:
+        idx = np.arange(off, off + s)
+        for i in range(s):                               # a ring plus chords
+            W[idx[(i + 1) % s], idx[i]] = rng.uniform(0.2, 3.0)
+            W[idx[rng.integers(s)], idx[i]] += rng.uniform(0, 1) * (rng.random() < 0.5)
+        blocks.append(idx)
+        off += s
+    np.fill_diagonal(W, 0.0)
+    W[n - 2, 0] = W[n - 1, 0] = 1.0        # one follower pair hears the first source
+    W[n - 2, n - 1] = W[n - 1, n - 2] = 1.0
+    clusters = [list(b) for b in blocks] + [[n - 2, n - 1]]
+    net = ClusteredNetwork(W, clusters)
+    _, V = final_states.final_state_factors(net, sparse=True, progress=False)
+    L = ref_laplacian(W)
+    for p, idx in enumerate(blocks):
+        nu = null_space(L[np.ix_(idx, idx)].T)[:, 0]
+        np.testing.assert_allclose(V.toarray()[idx, p], nu / nu.sum(), rtol=1e-12)
+
+
+# ---------------------------------------------------------------------------
+# msolve with sparse right-hand sides
+# ---------------------------------------------------------------------------
+def random_m_matrix(rng, n, p, block=1):
+    """A nonsingular M-matrix: strictly lower-triangular random couplings
+    between groups of ``block`` rows, dense couplings inside each group,
+    diagonal above the row sums."""
+    A = np.zeros((n, n))
+    g = np.arange(n) // block
+    mask = (rng.random((n, n)) < p) & (g[:, None] > g[None, :])
+    A[mask] = rng.uniform(0.1, 1.0, mask.sum())
+    inside = (g[:, None] == g[None, :]) & ~np.eye(n, dtype=bool)
+    A[inside] = rng.uniform(0.1, 1.0, inside.sum())
+    perm = rng.permutation(n)
+    A = A[np.ix_(perm, perm)]
+    return np.diag(A.sum(axis=1) + rng.uniform(0.1, 1.0, n)) - A
+
+
+@pytest.mark.parametrize("block", [1, 3])
+@pytest.mark.parametrize("route", ["auto", "levels", "krylov"])
+def test_msolve_sparse_rhs_matches_numpy(block, route, monkeypatch):
+    rng = np.random.default_rng(block)
+    n, k = 90, 40
+    M = random_m_matrix(rng, n, 0.03, block)
+    B = sp.random(n, k, density=0.02, random_state=2, format="csr") * 3.0
+    kw = {}
+    if route == "levels":
+        monkeypatch.setattr(_msolve, "_DENSE_FILL", 0)
+        monkeypatch.setattr(_msolve, "_DENSE_ENTRIES", 0)
+    elif route == "krylov":
+        kw = {"direct_block": 1 if block > 1 else 0}
+    X = _msolve.msolve(sp.csr_array(M), B, progress=False, **kw)
+    assert sp.issparse(X)
+    ref = np.linalg.solve(M, B.toarray())
+    np.testing.assert_allclose(X.toarray(), ref, atol=1e-12 * np.abs(ref).max())
+    # only the columns that reach a row are stored there: never more than
+    # the exact solution's nonzeros
+    assert X.nnz <= np.count_nonzero(np.abs(ref) > 0)
+
+
+def test_msolve_sparse_rhs_backward_error_is_checked():
+    # an unreachable backward-error target: the iterative block solve and
+    # the direct runs report it, as with a dense right-hand side
+    rng = np.random.default_rng(0)
+    M = sp.csr_array(random_m_matrix(rng, 30, 0.1, 30))     # one strong block
+    B = sp.random(30, 4, density=0.2, random_state=1, format="csr")
+    with pytest.raises(ConvergenceError) as exc:
+        _msolve.msolve(M, B, rtol=1e-300, direct_block=0, progress=False)
+    assert exc.value.block_size == 30
+    M2 = sp.csr_array(random_m_matrix(rng, 30, 0.1, 1))
+    with pytest.raises(ConvergenceError, match="direct solve"):
+        _msolve.msolve(M2, B, rtol=0.0, progress=False)
+
+
+# ---------------------------------------------------------------------------
+# groups of sparse rows: the same single-linkage rule
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("norm", ["inf", "2"])
+def test_group_close_on_sparse_rows_brute_force(norm):
+    rng = np.random.default_rng(5)
+    for trial in range(10):
+        base = sp.random(5, 30, density=0.1, random_state=trial).toarray()
+        X = base[rng.integers(0, 5, 80)]
+        X = X + rng.choice([0.0, 0.0, 1e-12, 1e-6], (80, 1)) * (X > 0)
+        X[rng.integers(0, 80, 5), rng.integers(0, 30, 5)] += 1e-11   # new tiny entries
+        atol = 1e-9
+        G = nx.Graph()
+        G.add_nodes_from(range(80))
+        D = X[:, None, :] - X[None, :, :]
+        d = np.abs(D).max(axis=2) if norm == "inf" else np.sqrt((D * D).sum(axis=2))
+        G.add_edges_from(zip(*np.nonzero(d <= atol)))
+        ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+        assert group_close(sp.csr_array(X), atol, norm=norm) == ref
+        assert group_close(X, atol, norm=norm) == ref
+
+
+# ---------------------------------------------------------------------------
+# the report on many reaches
+# ---------------------------------------------------------------------------
+def test_report_summarises_many_groups_and_writes_them_all(tmp_path):
+    W, lab, follow = pairs_network(40, 30, seed=2)
+    rep = analyze(ClusteredNetwork(W, lab), progress=False)
+    text = str(rep)
+    n_groups = len(brute_force_groups(40, follow))
+    assert f"{n_groups} sets of 1 to" in text and "write_groups" in text
+    assert len(text) < 4000                         # not every group printed
+    path = tmp_path / "groups.tsv"
+    assert rep.write_groups(path) == n_groups + 40 + 40 + 1
+    lines = path.read_text().splitlines()
+    groups = [tuple(int(x) for x in ln.split("\t")[2:]) for ln in lines
+              if ln.startswith("group\t")]
+    assert tuple(groups) == brute_force_groups(40, follow)
+    assert sum(ln.startswith("reach\t") for ln in lines) == 40
