@@ -199,7 +199,7 @@ class _QuotientModes:
         self.mult = np.array([len(members[k]) for k in order], dtype=int)
         self._eig_label = rank[label] if label.size else label
         self._w = w
-        T, Z = sla.schur(Lq.astype(complex), output="complex")
+        T, Z = _complex_schur(Lq)
         t = np.diag(T)
         if t.size:
             r, c = linear_sum_assignment(np.abs(t[:, None] - w[None, :]))
@@ -249,7 +249,7 @@ class _QuotientModes:
         if k == N:
             return np.eye(N)
         T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
-        R = sla.solve_sylvester(T11, -T22, -T12)
+        R = _triangular_sylvester(T11, T22, T12)
         Z1, Z2 = Z[:, :k], Z[:, k:]
         P = Z1 @ (Z1.conj().T - R @ Z2.conj().T)
         chosen = np.isin(self._eig_label, list(sel))
@@ -278,21 +278,27 @@ class _QuotientModes:
 
     def vector(self, k):
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
-        a multiple one).  All of them come from one LAPACK eigen-
-        decomposition of ``L_G`` (computed on first use, kept), the column
-        of ``k`` being the one of its eigenvalue (one-to-one matching with
-        the clusters' eigenvalues)."""
-        pos = np.flatnonzero(self._pos_label == k)
-        if pos.size != 1:
-            return None
+        a multiple one), from the Schur form: ``k`` sits at one position
+        ``j`` of ``T``, and ``v = Z y`` with ``y`` solving the leading
+        triangular system ``(T[:j, :j] - t_j I) y = -T[:j, j]``, ``y_j =
+        1`` (O(N^2); kept per cluster)."""
         if self._V is None:
-            w2, V = np.linalg.eig(self._Lq)
-            r, c = linear_sum_assignment(np.abs(self._w[:, None] - w2[None, :]))
-            col = np.empty(w2.size, dtype=np.intp)
-            col[r] = c
-            self._V, self._col = V, col
-        idx = np.flatnonzero(self._eig_label == k)
-        return self._V[:, self._col[int(idx[0])]]
+            self._V = {}
+        if k not in self._V:
+            pos = np.flatnonzero(self._pos_label == k)
+            v = None
+            if pos.size == 1:
+                j = int(pos[0])
+                T = self._T
+                y = np.zeros(self.N, dtype=complex)
+                y[j] = 1.0
+                if j:
+                    Tj = T[:j, :j] - T[j, j] * np.eye(j)
+                    with np.errstate(all="ignore"):
+                        y[:j] = sla.solve_triangular(Tj, -T[:j, j], check_finite=False)
+                v = self._Z @ y if np.all(np.isfinite(y)) else None
+            self._V[k] = v
+        return self._V[k]
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
@@ -300,6 +306,27 @@ class _QuotientModes:
         T, _, m = self._reordered({k})
         T11 = T[:m, :m]
         return _core.nilpotency_index(T11 - self.centers[k] * np.eye(m), self.norm)
+
+
+def _complex_schur(M):
+    """Complex Schur form ``M = Z T Z^H`` of a real matrix: the real Schur
+    form (LAPACK ``dgees``) and its 2 x 2 blocks split by Givens rotations
+    (``rsf2csf``, O(N^2)) -- the same form as a complex ``zgees``, at the
+    cost of a real one."""
+    if M.shape[0] == 0:
+        return np.zeros((0, 0), complex), np.zeros((0, 0), complex)
+    T, Z = sla.schur(np.asarray(M, dtype=float), output="real")
+    return sla.rsf2csf(T, Z)
+
+
+def _triangular_sylvester(T11, T22, T12):
+    """``R`` with ``T11 R - R T22 = -T12`` for upper-triangular ``T11``,
+    ``T22`` (blocks of one Schur form): LAPACK ``ztrsyl`` directly, no
+    further Schur decompositions."""
+    x, scale, info = lapack.ztrsyl(T11, T22, -T12, isgn=-1)
+    if info < 0:  # pragma: no cover - LAPACK argument error
+        raise RuntimeError(f"ztrsyl failed (info={info})")
+    return x / scale
 
 
 def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
