@@ -279,26 +279,16 @@ class _QuotientModes:
     def vector(self, k):
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
         a multiple one), from the Schur form: ``k`` sits at one position
-        ``j`` of ``T``, and ``v = Z y`` with ``y`` solving the leading
-        triangular system ``(T[:j, :j] - t_j I) y = -T[:j, j]``, ``y_j =
-        1`` (O(N^2); kept per cluster)."""
+        ``j`` of ``T`` and its vector is column j of ``Z Y``, ``Y`` the
+        unit upper-triangular eigenvector matrix of ``T`` (computed on
+        first use by back substitution, one row at a time, and kept)."""
+        pos = np.flatnonzero(self._pos_label == k)
+        if pos.size != 1:
+            return None
         if self._V is None:
-            self._V = {}
-        if k not in self._V:
-            pos = np.flatnonzero(self._pos_label == k)
-            v = None
-            if pos.size == 1:
-                j = int(pos[0])
-                T = self._T
-                y = np.zeros(self.N, dtype=complex)
-                y[j] = 1.0
-                if j:
-                    Tj = T[:j, :j] - T[j, j] * np.eye(j)
-                    with np.errstate(all="ignore"):
-                        y[:j] = sla.solve_triangular(Tj, -T[:j, j], check_finite=False)
-                v = self._Z @ y if np.all(np.isfinite(y)) else None
-            self._V[k] = v
-        return self._V[k]
+            self._V = self._Z @ _triangular_eigenvectors(self._T)
+        v = self._V[:, int(pos[0])]
+        return v if np.all(np.isfinite(v)) else None
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
@@ -317,6 +307,20 @@ def _complex_schur(M):
         return np.zeros((0, 0), complex), np.zeros((0, 0), complex)
     T, Z = sla.schur(np.asarray(M, dtype=float), output="real")
     return sla.rsf2csf(T, Z)
+
+
+def _triangular_eigenvectors(T):
+    """``Y`` unit upper triangular with ``T Y = Y diag(T)`` (``T`` upper
+    triangular): row i from the rows below it, ``y_ij = -T[i, i+1:] Y[i+1:,
+    j] / (t_i - t_j)`` for all ``j > i`` at once (a column with an equal
+    eigenvalue above it is not finite: the eigenvalue is not simple)."""
+    N = T.shape[0]
+    t = np.diag(T)
+    Y = np.eye(N, dtype=complex)
+    with np.errstate(all="ignore"):
+        for i in range(N - 2, -1, -1):
+            Y[i, i + 1:] = -(T[i, i + 1:] @ Y[i + 1:, i + 1:]) / (t[i] - t[i + 1:])
+    return Y
 
 
 def _triangular_sylvester(T11, T22, T12):
