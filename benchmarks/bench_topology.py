@@ -226,6 +226,131 @@ def small_clusters(args):
     return rows, targets
 
 
+# ---------------------------------------------------------------------------
+# many root clusters: Theorem 3's factors sparse in the reaches
+# ---------------------------------------------------------------------------
+RATIOS = (1.0, 2.0, 0.5, 3.0)
+
+
+def pairs_network(n_roots, n_followers, seed=0):
+    """Clusters of 2 agents (a bidirected pair, unit weights); clusters
+    ``n_roots..`` each hear two roots p (random) and q = p + 1 (mod the
+    number of roots), agent k of the pair from agent k of p (weight 1) and
+    of q (weight r from ``RATIOS``), so that many followers share a final
+    state.  Returns the CSR adjacency, the labels and the followers' (p, q,
+    r)."""
+    rng = np.random.default_rng(seed)
+    N = n_roots + n_followers
+    a = 2 * np.arange(N)
+    f = np.arange(n_roots, N)
+    p = rng.integers(0, n_roots, f.size)
+    q = (p + 1) % n_roots
+    r = np.asarray(RATIOS)[rng.integers(0, len(RATIOS), f.size)]
+    rows = np.concatenate([a, a + 1] + [2 * f + k for k in (0, 1) for _ in (0, 1)])
+    cols = np.concatenate([a + 1, a] + [2 * x + k for k in (0, 1) for x in (p, q)])
+    w = np.concatenate([np.ones(2 * N)] + [v for _ in (0, 1) for v in (np.ones(f.size), r)])
+    W = sp.csr_array((w, (rows, cols)), shape=(2 * N, 2 * N))
+    return W, np.repeat(np.arange(N), 2), (p, q, r)
+
+
+def brute_force_group_count(n_roots, follow):
+    """Roots alone, plus one group per distinct (root pair, weight ratio) of
+    the followers: follower (p, q, r) ends at (x_p + r x_q) / (1 + r), the
+    same state as (q, p, 1 / r)."""
+    p, q, r = follow
+    swap = p > q
+    lo, hi = np.where(swap, q, p), np.where(swap, p, q)
+    w_lo = np.where(swap, r / (1 + r), 1 / (1 + r))
+    keys = np.unique(np.column_stack([lo, hi, np.round(w_lo, 12)]), axis=0)
+    return n_roots + keys.shape[0]
+
+
+def dense_route_groups(net):
+    """The dense route: ``U-bar`` (N x m) dense by splu on L_G restricted to
+    F (:func:`old_cluster_weights`), rows grouped by the dense rule."""
+    from gcons_control._core import ROW_RTOL, group_close
+
+    Ub = old_cluster_weights(net)
+    return group_close(Ub, ROW_RTOL * float(np.abs(Ub).max()))
+
+
+def pipeline(W, labels):
+    net = ClusteredNetwork(W, labels)
+    analyze(net, progress=False)
+    return final_states.final_state_groups(net, progress=False)
+
+
+def many_roots(args):
+    """The pairs shapes side by side with scipy's strong components, with
+    their peak memory in child processes and the answers checked."""
+    half = 5_000 if args.quick else 50_000
+    pairs = 50_000 if args.quick else 500_000
+    shapes = [(f"{4 * half:.0e} agents / {2 * half:.0e} clusters of 2: {half:.0e} roots + "
+               f"{half:.0e} followers of two roots", half, half),
+              (f"{2 * pairs:.0e} agents of isolated pairs ({pairs:.0e} root clusters)",
+               pairs, 0)]
+    rows, targets = [], []
+    for label, n_roots, n_follow in shapes:
+        W, labels, follow = pairs_network(n_roots, n_follow)
+        res = _bench.interleaved_medians(
+            {"scc": lambda: csgraph.connected_components(W, directed=True,
+                                                         connection="strong")[0],
+             "pipeline": lambda: pipeline(W, labels)}, args.repeat)
+        groups = res["pipeline"][2]
+        ratio = res["pipeline"][0] / res["scc"][0]
+        ref = brute_force_group_count(n_roots, follow) if n_follow else n_roots
+        child = run_peak_pairs(n_roots, n_follow)
+        rows.append([label, "scipy connected_components(strong)", _bench.fmt_s(res["scc"][0]),
+                     "1", ""])
+        rows.append(["", "ClusteredNetwork + analyze + final_state_groups",
+                     _bench.fmt_s(res["pipeline"][0]), f"{ratio:.1f}",
+                     f"{len(groups)} groups (brute force {ref}); peak RSS "
+                     f"{child['peak_mb']:.0f} MB"])
+        targets += [(f"groups = brute-force count, {label}", len(groups) == ref,
+                     f"{len(groups)} / {ref}"),
+                    (f"pipeline <= 20x scipy SCC call, {label}", ratio <= 20.0,
+                     f"{ratio:.1f}x", "speed"),
+                    (f"peak RSS < 2 GB, {label}", child["peak_mb"] < 2048,
+                     f"{child['peak_mb']:.0f} MB", "memory")]
+        del W, labels, follow
+    # the answers against the dense route, where it still runs
+    n_small = 1000 if args.quick else 2000
+    W, labels, follow = pairs_network(n_small, n_small, seed=3)
+    net = ClusteredNetwork(W, labels)
+    t = _bench.interleaved_medians(
+        {"dense": lambda: dense_route_groups(ClusteredNetwork(W, labels)),
+         "sparse": lambda: pipeline(W, labels)}, 1)
+    same = t["dense"][2] == t["sparse"][2]
+    rows.append([f"{4 * n_small} agents, {n_small} roots + {n_small} followers",
+                 "dense route (U-bar N x m, splu)", _bench.fmt_s(t["dense"][0]), "", ""])
+    rows.append(["", "sparse factors (this release)", _bench.fmt_s(t["sparse"][0]), "",
+                 f"same groups: {same}"])
+    targets.append((f"groups = the dense route's, {n_small} roots", same, str(same)))
+    del net
+    return rows, targets
+
+
+def run_peak_pairs(n_roots, n_follow):
+    """Peak RSS (VmHWM) of a fresh process that builds the pairs network and
+    runs ClusteredNetwork + analyze + final_state_groups."""
+    return _bench.run_child(
+        "import runpy\n"
+        f"mod = runpy.run_path({os.path.abspath(__file__)!r}, run_name='bench_child')\n"
+        f"W, lab, _ = mod['pairs_network']({n_roots}, {n_follow})\n"
+        "t0 = _T(); mod['pipeline'](W, lab); t1 = _T()\n"
+        "hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')]\n"
+        "peak = int(hwm[0].split()[1]) / 1024 if hwm else _peak_mb()\n"
+        "print(json.dumps({'peak_mb': peak, 'seconds': t1 - t0}))\n")
+
+
+def many_roots_main():
+    """Only the many-roots section (``python -c`` entry for a short run)."""
+    args = _bench.parse_args(__doc__.splitlines()[0])
+    rows, targets = many_roots(args)
+    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], rows))
+    return _bench.report(targets, quick=args.quick)
+
+
 def run_peak_small(N):
     """Peak RSS of a fresh process that loads the network (written to disk by
     another process, so the generator's own peak is not counted), constructs
@@ -318,6 +443,9 @@ def main():
     small_rows, small_targets = small_clusters(args)
     print("\nMany small clusters (issue 11):\n")
     print(_bench.table(["network", "case", "median of 3", "ratio", "check"], small_rows))
+    root_rows, root_targets = many_roots(args)
+    print("\nMany root clusters (Theorem 3's factors sparse in the reaches):\n")
+    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], root_rows))
     ratio = res["analyze"][0] / res["scipy"][0]
     targets = [
         (f"analyze <= 5x scipy SCC call at {big:.0e}", ratio <= 5.0, f"{ratio:.1f}x", "speed"),
@@ -326,7 +454,7 @@ def main():
         (f"analyze >= 20x faster than networkx at {nx_size:.0e}", t_nx / an_small >= 20,
          f"{t_nx / an_small:.0f}x", "speed"),
         ("peak RSS < 2 GB", child["peak_mb"] < 2048, f"{child['peak_mb']:.0f} MB", "memory"),
-    ] + small_targets
+    ] + small_targets + root_targets
     status = _bench.report(targets, quick=args.quick)
     if max(ratio, ratio_m) > 5.0:
         print("\nanalyze misses its target; cProfile of one analyze(net) "

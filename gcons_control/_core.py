@@ -465,11 +465,15 @@ def _candidate_pairs(points, radius):
     every pair within ``radius`` (in either norm) has projections within
     ``radius``: the returned pairs are a superset, to be checked exactly.
     """
-    n = points.shape[0]
     rng = np.random.default_rng(0x5EED)
     u = rng.standard_normal(points.shape[1])
     u /= np.abs(u).sum()                 # |u . x| <= ||x||_inf
-    p = points @ u
+    return _window_pairs(points @ u, radius)
+
+
+def _window_pairs(p, radius):
+    """Pairs ``(i, j)`` of indices with ``|p_i - p_j| <= radius``."""
+    n = p.size
     order = np.argsort(p, kind="stable")
     ps = p[order]
     out = []
@@ -572,7 +576,13 @@ def _group_close_sparse(points, atol, norm):
     if X.shape[1] == 0:
         return (tuple(range(n)),)
     U, inv = _unique_sparse_rows(X)
-    cand = _candidate_pairs(U, atol)
+    # the difference of two rows has at most 2 k nonzeros (k the most in a
+    # row), so |u . (x - y)| <= 2 k max|u| ||x - y||_inf: a projection with
+    # entries of order one keeps distinct sparse rows apart in any dimension
+    # (the dense rule's ||u||_1 = 1 would crowd them in a window of many)
+    k = int(np.diff(U.indptr).max(initial=0))
+    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, U.shape[1])
+    cand = _window_pairs(U @ u, 2 * k * atol)
     if cand.size:
         D = sp.csr_array(U[cand[:, 0]] - U[cand[:, 1]])
         a = np.abs(D.data) if norm == "inf" else D.data * D.data

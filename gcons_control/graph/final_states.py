@@ -209,7 +209,15 @@ def _columns(R, m):
     C = sp.csc_array(R)
     C.eliminate_zeros()
     C.sort_indices()
-    flat, ptr = C.indices.tolist(), C.indptr.tolist()
+    return _slices(C.indices, C.indptr)
+
+
+def _slices(flat, ptr):
+    """``tuple(tuple(flat[ptr[i]:ptr[i + 1]]) ...)``, with the one-item case
+    (every set a single cluster) in one C-level pass."""
+    if flat.size == ptr.size - 1 and np.all(np.diff(ptr) == 1):
+        return tuple(zip(flat.tolist()))
+    flat, ptr = flat.tolist(), ptr.tolist()
     return tuple(tuple(flat[a:b]) for a, b in zip(ptr[:-1], ptr[1:]))
 
 
@@ -217,9 +225,10 @@ def _roots(comp, sources):
     """The clusters of each source component, in the order of ``sources``."""
     by = np.argsort(comp, kind="stable")
     bounds = np.r_[0, np.cumsum(np.bincount(comp))]
-    flat = by.tolist()
-    return tuple(tuple(flat[a:b]) for a, b in zip(bounds[sources].tolist(),
-                                                   bounds[sources + 1].tolist()))
+    lo, hi = bounds[sources], bounds[sources + 1]
+    cnt = hi - lo
+    idx = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+    return _slices(by[idx], np.r_[0, np.cumsum(cnt)])
 
 
 def _check_theorem3(net):
