@@ -285,17 +285,17 @@ def many_roots(args):
     their peak memory in child processes and the answers checked."""
     half = 5_000 if args.quick else 50_000
     pairs = 50_000 if args.quick else 500_000
-    shapes = [(f"{4 * half:.0e} agents / {2 * half:.0e} clusters of 2: {half:.0e} roots + "
-               f"{half:.0e} followers of two roots", half, half),
+    shapes = [((f"{4 * half:.0e} agents / {2 * half:.0e} clusters of 2: {half:.0e} roots + "
+                f"{half:.0e} followers of two roots"), half, half),
               (f"{2 * pairs:.0e} agents of isolated pairs ({pairs:.0e} root clusters)",
                pairs, 0)]
     rows, targets = [], []
     for label, n_roots, n_follow in shapes:
         W, labels, follow = pairs_network(n_roots, n_follow)
         res = _bench.interleaved_medians(
-            {"scc": lambda: csgraph.connected_components(W, directed=True,
-                                                         connection="strong")[0],
-             "pipeline": lambda: pipeline(W, labels)}, args.repeat)
+            {"scc": lambda W=W: csgraph.connected_components(W, directed=True,
+                                                             connection="strong")[0],
+             "pipeline": lambda W=W, labels=labels: pipeline(W, labels)}, args.repeat)
         groups = res["pipeline"][2]
         ratio = res["pipeline"][0] / res["scc"][0]
         ref = brute_force_group_count(n_roots, follow) if n_follow else n_roots
@@ -304,8 +304,8 @@ def many_roots(args):
                      "1", ""])
         rows.append(["", "ClusteredNetwork + analyze + final_state_groups",
                      _bench.fmt_s(res["pipeline"][0]), f"{ratio:.1f}",
-                     f"{len(groups)} groups (brute force {ref}); peak RSS "
-                     f"{child['peak_mb']:.0f} MB"])
+                     (f"{len(groups)} groups (brute force {ref}); peak RSS "
+                      f"{child['peak_mb']:.0f} MB")])
         targets += [(f"groups = brute-force count, {label}", len(groups) == ref,
                      f"{len(groups)} / {ref}"),
                     (f"pipeline <= 20x scipy SCC call, {label}", ratio <= 20.0,
@@ -315,8 +315,7 @@ def many_roots(args):
         del W, labels, follow
     # the answers against the dense route, where it still runs
     n_small = 1000 if args.quick else 2000
-    W, labels, follow = pairs_network(n_small, n_small, seed=3)
-    net = ClusteredNetwork(W, labels)
+    W, labels, _ = pairs_network(n_small, n_small, seed=3)
     t = _bench.interleaved_medians(
         {"dense": lambda: dense_route_groups(ClusteredNetwork(W, labels)),
          "sparse": lambda: pipeline(W, labels)}, 1)
@@ -326,7 +325,6 @@ def many_roots(args):
     rows.append(["", "sparse factors (this release)", _bench.fmt_s(t["sparse"][0]), "",
                  f"same groups: {same}"])
     targets.append((f"groups = the dense route's, {n_small} roots", same, str(same)))
-    del net
     return rows, targets
 
 

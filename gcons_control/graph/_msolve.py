@@ -486,11 +486,11 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
                 rhs = sp.csr_array(rhs - rows[:, :lo] @ Xp)
             rhs.eliminate_zeros()
             if is_big:
-                x = _dense_on_columns(lambda b: _krylov(A, b, rtol, what), rhs)
+                x = _dense_on_columns(lambda b, A=A: _krylov(A, b, rtol, what), rhs)
             else:
                 active = np.unique(rhs.indices).size
                 if (hi - lo) * active <= max(_DENSE_FILL * rhs.nnz, _DENSE_ENTRIES):
-                    x = _dense_on_columns(lambda b: _direct(A, b), rhs)
+                    x = _dense_on_columns(lambda b, A=A: _direct(A, b), rhs)
                 else:
                     x = _run_by_levels(A, rhs)
                 eta = _sparse_backward_error(A, x, rhs, _inf_norm(A))

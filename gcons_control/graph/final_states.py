@@ -13,8 +13,9 @@ This module imports numpy and scipy only.
 """
 
 import contextlib
-from dataclasses import dataclass, field
 import gc
+import itertools
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -198,7 +199,7 @@ def _reaches(net):
     by = np.argsort(node_blk, kind="stable")
     frob = np.asarray(order[by], dtype=np.intp)
     cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))].tolist()
-    blocks = tuple(frob[a:b] for a, b in zip(cuts[:-1], cuts[1:]))
+    blocks = tuple(frob[a:b] for a, b in itertools.pairwise(cuts))
     R.data.setflags(write=False)
     return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
                    frobenius_order=frob, blocks=blocks, membership=R)
@@ -218,7 +219,7 @@ def _slices(flat, ptr):
     if flat.size == ptr.size - 1 and np.all(np.diff(ptr) == 1):
         return tuple(zip(flat.tolist()))
     flat, ptr = flat.tolist(), ptr.tolist()
-    return tuple(tuple(flat[a:b]) for a, b in zip(ptr[:-1], ptr[1:]))
+    return tuple(tuple(flat[a:b]) for a, b in itertools.pairwise(ptr))
 
 
 def _roots(comp, sources):
@@ -268,6 +269,10 @@ def _sparse_cluster_weights(net, progress=True):
         rhs = -sp.csr_array(rowsF[:, ex] @ E)
         X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
                    progress=progress)
+        # a run of blocks solved together for all its columns leaves rounding
+        # (~eps) where a reach does not reach: the exact weights vanish off
+        # the reaches' membership
+        X = sp.csr_array(X.multiply(R[F]))
         X.eliminate_zeros()
         X.sort_indices()
         # rows of Pi sum to one (L_G 1 = 0): each row's last weight is 1 minus

@@ -12,15 +12,24 @@ import networkx as nx
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from conftest import (
+    PROPERTY_SETTINGS,
+    multi_root_lifts,
+    ref_alpha,
+    ref_laplacian,
+    ref_reaches,
+)
 from hypothesis import given
 from scipy.linalg import null_space
 
 from gcons_control import ClusteredNetwork, analyze
 from gcons_control._core import group_close
-from gcons_control.exceptions import ConvergenceError, DenseTooLargeError, ParameterTypeError
+from gcons_control.exceptions import (
+    ConvergenceError,
+    DenseTooLargeError,
+    ParameterTypeError,
+)
 from gcons_control.graph import _msolve, final_states
-
-from conftest import PROPERTY_SETTINGS, multi_root_lifts, ref_alpha, ref_laplacian, ref_reaches
 
 
 # ---------------------------------------------------------------------------
@@ -76,7 +85,7 @@ def test_sparse_factors_match_eq_24b_by_numpy(monkeypatch):
     # many reaches: U from -L_F^-1 L_FR U_R (dense numpy), V from the null
     # spaces of the root pairs; the sparse U has one entry per reach upstream
     monkeypatch.setattr(final_states, "_BFS_WORK", 0)
-    W, lab, follow = pairs_network(12, 20, seed=4, ratios=(0.3, 1.0, 3.0))
+    W, lab, _ = pairs_network(12, 20, seed=4, ratios=(0.3, 1.0, 3.0))
     net = ClusteredNetwork(W, lab)
     U, V = final_states.final_state_factors(net, sparse=True, progress=False)
     assert sp.issparse(U) and sp.issparse(V)
@@ -127,7 +136,7 @@ def test_dense_factors_guard_and_keyword():
     net = ClusteredNetwork(W, lab)
     with pytest.raises(DenseTooLargeError, match="sparse=True"):
         final_states.final_state_factors(net, dense_limit=20, progress=False)  # 80 x 30 > 400
-    U, V = final_states.final_state_factors(net, sparse=True, dense_limit=20, progress=False)
+    U, _ = final_states.final_state_factors(net, sparse=True, dense_limit=20, progress=False)
     assert U.shape == (80, 30)
     with pytest.raises(ParameterTypeError, match="sparse"):
         final_states.final_state_factors(net, sparse="yes")
@@ -235,7 +244,9 @@ def test_group_close_on_sparse_rows_brute_force(norm):
     for trial in range(10):
         base = sp.random(5, 30, density=0.1, random_state=trial).toarray()
         X = base[rng.integers(0, 5, 80)]
-        X = X + rng.choice([0.0, 0.0, 1e-12, 1e-6], (80, 1)) * (X > 0)
+        # offsets within atol (also close to it: the candidate window must
+        # hold them), far outside it, and tiny
+        X = X + rng.choice([0.0, 0.0, 1e-12, 0.9e-9, -0.9e-9, 1e-6], (80, 1)) * (X > 0)
         X[rng.integers(0, 80, 5), rng.integers(0, 30, 5)] += 1e-11   # new tiny entries
         atol = 1e-9
         G = nx.Graph()
