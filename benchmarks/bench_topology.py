@@ -47,6 +47,17 @@ process, so the generator's peak is not counted), constructs it and runs
 ``ru_maxrss`` of a child inherits the benchmark parent's peak through fork +
 exec), and tracemalloc's peak during ``analyze``.
 
+Many root clusters (Theorem 3's factors sparse in the reaches): clusters of
+2 agents, (a) 2e5 agents, 5e4 root clusters and 5e4 followers each hearing
+two roots (``--quick``: 2e4), (b) 1e6 agents of isolated pairs (``--quick``:
+1e5). ``ClusteredNetwork`` + ``analyze`` + ``final_state_groups`` against
+``csgraph.connected_components(W, connection="strong")``, interleaved
+(target <= 20x), the peak RSS (VmHWM) of a child process doing the same
+(target < 2 GB), the number of groups against the brute-force count (roots
+plus distinct (root pair, weight ratio) of the followers), and the groups at
+2000 roots (``--quick``: 1000) against the dense route (``U-bar`` N x m by
+``splu``, dense row grouping).  ``many_roots_main()`` runs this section alone.
+
 Usage: ``python benchmarks/bench_topology.py [--quick|--full]``
 (``--quick``: 1e5 agents everywhere).
 """
