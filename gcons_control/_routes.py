@@ -22,17 +22,20 @@ from .exceptions import DenseTooLargeError, ParameterError
 __all__ = []
 
 
-def check_dense_size(n, *, what, alternative, dense_limit=None):
+def check_dense_size(n, *, what, alternative, dense_limit=None, m=None):
     """Raise :class:`DenseTooLargeError` if a dense ``n x n`` object exceeds the limit.
 
     The one guard of every dense route (eigenvalues, state matrices,
     ``Pi``); the message names the size, the memory and the alternative.
+    A rectangular ``n x m`` object (``m=``) may hold as many entries as a
+    ``dense_limit x dense_limit`` one.
     """
     limit = DENSE_LIMIT if dense_limit is None else int(dense_limit)
-    if n > limit:
-        gib = n * n * 8 / 2**30
+    m = n if m is None else int(m)
+    if n * m > limit * limit:
+        gib = n * m * 8 / 2**30
         raise DenseTooLargeError(
-            f"{what} would form a dense {n} x {n} matrix ({gib:.2g} GiB), above "
+            f"{what} would form a dense {n} x {m} matrix ({gib:.2g} GiB), above "
             f"dense_limit={limit}; use {alternative} instead, or pass a larger "
             f"dense_limit")
 

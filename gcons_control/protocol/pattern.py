@@ -193,7 +193,7 @@ class _QuotientModes:
         self.mult = np.array([len(members[k]) for k in order], dtype=int)
         self._eig_label = rank[label] if label.size else label
         self._w = w
-        T, Z = sla.schur(Lq.astype(complex), output="complex")
+        T, Z = _complex_schur(Lq)
         t = np.diag(T)
         if t.size:
             r, c = linear_sum_assignment(np.abs(t[:, None] - w[None, :]))
@@ -243,7 +243,7 @@ class _QuotientModes:
         if k == N:
             return np.eye(N)
         T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
-        R = sla.solve_sylvester(T11, -T22, -T12)
+        R = _triangular_sylvester(T11, T22, T12)
         Z1, Z2 = Z[:, :k], Z[:, k:]
         P = Z1 @ (Z1.conj().T - R @ Z2.conj().T)
         chosen = np.isin(self._eig_label, list(sel))
@@ -272,21 +272,17 @@ class _QuotientModes:
 
     def vector(self, k):
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
-        a multiple one).  All of them come from one LAPACK eigen-
-        decomposition of ``L_G`` (computed on first use, kept), the column
-        of ``k`` being the one of its eigenvalue (one-to-one matching with
-        the clusters' eigenvalues)."""
+        a multiple one), from the Schur form: ``k`` sits at one position
+        ``j`` of ``T`` and its vector is column j of ``Z Y``, ``Y`` the
+        unit upper-triangular eigenvector matrix of ``T`` (computed on
+        first use by back substitution, one row at a time, and kept)."""
         pos = np.flatnonzero(self._pos_label == k)
         if pos.size != 1:
             return None
         if self._V is None:
-            w2, V = np.linalg.eig(self._Lq)
-            r, c = linear_sum_assignment(np.abs(self._w[:, None] - w2[None, :]))
-            col = np.empty(w2.size, dtype=np.intp)
-            col[r] = c
-            self._V, self._col = V, col
-        idx = np.flatnonzero(self._eig_label == k)
-        return self._V[:, self._col[int(idx[0])]]
+            self._V = self._Z @ _triangular_eigenvectors(self._T)
+        v = self._V[:, int(pos[0])]
+        return v if np.all(np.isfinite(v)) else None
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
@@ -294,6 +290,41 @@ class _QuotientModes:
         T, _, m = self._reordered({k})
         T11 = T[:m, :m]
         return _stability.nilpotency_index(T11 - self.centers[k] * np.eye(m), self.norm)
+
+
+def _complex_schur(M):
+    """Complex Schur form ``M = Z T Z^H`` of a real matrix: the real Schur
+    form (LAPACK ``dgees``) and its 2 x 2 blocks split by Givens rotations
+    (``rsf2csf``, O(N^2)) -- the same form as a complex ``zgees``, at the
+    cost of a real one."""
+    if M.shape[0] == 0:
+        return np.zeros((0, 0), complex), np.zeros((0, 0), complex)
+    T, Z = sla.schur(np.asarray(M, dtype=float), output="real")
+    return sla.rsf2csf(T, Z)
+
+
+def _triangular_eigenvectors(T):
+    """``Y`` unit upper triangular with ``T Y = Y diag(T)`` (``T`` upper
+    triangular): row i from the rows below it, ``y_ij = -T[i, i+1:] Y[i+1:,
+    j] / (t_i - t_j)`` for all ``j > i`` at once (a column with an equal
+    eigenvalue above it is not finite: the eigenvalue is not simple)."""
+    N = T.shape[0]
+    t = np.diag(T)
+    Y = np.eye(N, dtype=complex)
+    with np.errstate(all="ignore"):
+        for i in range(N - 2, -1, -1):
+            Y[i, i + 1:] = -(T[i, i + 1:] @ Y[i + 1:, i + 1:]) / (t[i] - t[i + 1:])
+    return Y
+
+
+def _triangular_sylvester(T11, T22, T12):
+    """``R`` with ``T11 R - R T22 = -T12`` for upper-triangular ``T11``,
+    ``T22`` (blocks of one Schur form): LAPACK ``ztrsyl`` directly, no
+    further Schur decompositions."""
+    x, scale, info = lapack.ztrsyl(T11, T22, -T12, isgn=-1)
+    if info < 0:  # pragma: no cover - LAPACK argument error
+        raise RuntimeError(f"ztrsyl failed (info={info})")
+    return x / scale
 
 
 def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
