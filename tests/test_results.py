@@ -128,3 +128,27 @@ def test_infinite_fields_are_the_string_inf_everywhere(results):
     assert adm.group.set.supremum == math.inf
     assert adm.to_dict()["group"]["set"]["intervals"][-1][1] == "inf"
     assert adm.group.to_dict()["set"] == adm.group.set.to_dict()
+
+
+@pytest.mark.parametrize("name,keys", [
+    ("Reaches", {"reaches", "exclusive", "common", "roots"}),
+    ("PaperComparison", {"network", "seed", "horizon", "long_horizon", "all_match",
+                         "rows", "notes"}),
+    ("CouplingBounds", {"group", "pattern", "min_re_reduced", "lambda_underline",
+                        "min_re_reduced_eigenvalue", "lambda_underline_eigenvalue",
+                        "method"}),
+    ("CouplingIntervals", {"intervals", "text"}),
+])
+def test_to_dict_keys_are_the_documented_ones(results, name, keys):
+    """Large or undefined fields stay out (the Frobenius order, the
+    per-delta data, the discrete fields of a continuous-time bound)."""
+    assert set(results[name].to_dict()) == keys
+
+
+def test_to_dict_adds_properties_and_leaves_out_heavy_fields(results):
+    region = results["ConsensusRegion"].to_dict()
+    assert "abscissa" not in region and region["extent"] == list(results["ConsensusRegion"].extent)
+    sweep = results["PatternSweep"].to_dict()
+    assert "patterns" not in sweep and sweep["n_groups"] == results["PatternSweep"].n_groups.tolist()
+    pattern = results["AsymptoticPattern"]
+    assert pattern.to_dict()["n_groups"] == len(pattern.groups)
