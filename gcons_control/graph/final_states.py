@@ -124,8 +124,12 @@ def _reaches(net):
         sel[list(v)] = True
         blocks.append(order[sel[lab_pos]])
     frob = np.concatenate(blocks) if blocks else np.zeros(0, np.intp)
+    # memoized per network: read-only, so editing a result cannot change later ones
+    from .network import _read_only
+
     return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
-                   frobenius_order=frob, blocks=tuple(blocks))
+                   frobenius_order=_read_only(frob),
+                   blocks=tuple(_read_only(b) for b in blocks))
 
 
 def _check_theorem3(net):

@@ -56,11 +56,47 @@ def cluster_in_weights(W, labels, n_clusters, H=None):
     return M
 
 
+def _locked(buf):
+    """A read-only copy of the ndarray ``buf`` that no ``setflags(write=True)``
+    can make writeable: its memory is an immutable ``bytes`` object (one
+    copy), so neither the array nor any ``.base`` reaches writeable data."""
+    if not buf.flags.writeable and isinstance(_owner(buf), bytes):
+        return buf
+    out = np.frombuffer(np.ascontiguousarray(buf).tobytes(), dtype=buf.dtype)
+    return out.reshape(buf.shape)
+
+
+def _owner(buf):
+    while isinstance(buf, np.ndarray) and buf.base is not None:
+        buf = buf.base
+    return buf
+
+
 def _read_only(a):
-    """``a`` (ndarray or compressed sparse array) with non-writeable buffers."""
-    for buf in ((a.data, a.indices, a.indptr) if sp.issparse(a) else (a,)):
-        buf.setflags(write=False)
-    return a
+    """``a`` (ndarray or compressed sparse array) with locked, non-writeable
+    buffers (:func:`_locked`); a sparse array is locked in place, an ndarray
+    is returned as its locked copy."""
+    if sp.issparse(a):
+        a.data, a.indices, a.indptr = _locked(a.data), _locked(a.indices), _locked(a.indptr)
+        return a
+    return _locked(a)
+
+
+def _lock_state(value):
+    """``value`` with every ndarray / sparse array in it (also inside dicts,
+    tuples and :class:`SparseMatrices`) locked again: pickling drops the
+    read-only flags, unpickling restores them here."""
+    if isinstance(value, np.ndarray):
+        return _locked(value)
+    if sp.issparse(value) and hasattr(value, "indptr"):
+        return _read_only(value)
+    if isinstance(value, dict):
+        return {k: _lock_state(v) for k, v in value.items()}
+    if isinstance(value, tuple):
+        return tuple(_lock_state(v) for v in value)
+    if isinstance(value, SparseMatrices):
+        value.__dict__.update(_lock_state(dict(value.__dict__)))
+    return value
 
 
 def _check_nodes(nodes, n):
@@ -72,6 +108,23 @@ def _check_nodes(nodes, n):
     if len(set(nodes)) != n:
         raise ClusteringError("nodes must be distinct names")
     return nodes
+
+
+def _check_cluster_names(names, N):
+    if isinstance(names, (str, bytes)) or not hasattr(names, "__len__"):
+        raise ClusteringError(f"cluster_names must be a sequence of {N} names, got "
+                              f"{type(names).__name__}")
+    names = tuple(names)
+    if len(names) != N:
+        raise ClusteringError(f"cluster_names must name the {N} clusters, got "
+                              f"{len(names)} names")
+    try:
+        distinct = len(set(names)) == N
+    except TypeError:
+        raise ClusteringError("cluster_names must be hashable") from None
+    if not distinct:
+        raise ClusteringError("cluster_names must be distinct")
+    return names
 
 
 def _check_nontrivial(N, n):
@@ -111,6 +164,9 @@ class SparseMatrices:
         self._in_degree = in_degree
         self._labels = labels
         self._sizes = sizes
+
+    def __setstate__(self, state):
+        self.__dict__.update(_lock_state(state))
 
     @cached_property
     def laplacian(self):
@@ -171,6 +227,10 @@ class ClusteredNetwork:
         default (Section II).
     nodes : sequence of hashable, optional
         Distinct node names, in position order (default ``0..L-1``).
+    cluster_names : sequence of hashable, optional
+        Distinct names of the clusters, in cluster order (``net.clusters``),
+        used by every report.  Default: the labels (label form) or
+        ``0..N-1`` (partition form).
 
     Raises
     ------
@@ -179,7 +239,8 @@ class ClusteredNetwork:
         self-loop with ``self_loops="raise"``.
     ClusteringError
         Overlapping clusters, missing or unknown nodes, empty cluster,
-        labels of the wrong length, repeated node names.
+        labels of the wrong length, repeated node names, ``cluster_names``
+        not one distinct name per cluster.
     TrivialClusteringError
         One cluster or all singletons without ``allow_trivial=True``.
 
@@ -189,7 +250,9 @@ class ClusteredNetwork:
     returned as fresh copies (ndarrays for a dense network, sparse arrays
     for a sparse one), and :attr:`csr` gives them as read-only
     ``csr_array`` s.  ``adjacency`` of a dense network is a read-only copy
-    of the input; the caller's arrays are never modified.
+    of the input; the caller's arrays are never modified.  The network owns
+    its data: no ``setflags(write=True)`` makes a read-only array of it
+    writeable (copy it to edit), and an unpickled network is read-only too.
 
     Examples
     --------
@@ -216,20 +279,26 @@ class ClusteredNetwork:
     """
 
     def __init__(self, adjacency, clusters, *, eep_tol=None, self_loops="raise",
-                 allow_trivial=False, nodes=None):
+                 allow_trivial=False, nodes=None, cluster_names=None):
         self._eep_tol = check_tol(eep_tol, "eep_tol", EEP_RTOL)
         W, dense = as_adjacency(adjacency, self_loops=self_loops)
         nodes = _check_nodes(nodes, W.shape[0])
         labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes)
+        if cluster_names is not None:
+            names = _check_cluster_names(cluster_names, offsets.size - 1)
         if not allow_trivial:
             _check_nontrivial(offsets.size - 1, W.shape[0])
         self._W = _read_only(W)
-        self._dense = dense
+        self._dense = None if dense is None else _read_only(dense)
         self._nodes = nodes
         self._labels = _read_only(labels)
         self._order = _read_only(order)
         self._offsets = _read_only(offsets)
         self._cluster_names = names
+
+    def __setstate__(self, state):
+        # pickle does not keep the read-only flags: lock every array again
+        self.__dict__.update(_lock_state(state))
 
     # ------------------------------------------------------------------
     # constructors and conversion (gcons_control.graph.convert)
@@ -279,8 +348,13 @@ class ClusteredNetwork:
 
     def to_networkx(self):
         """A :class:`networkx.DiGraph`: nodes :attr:`nodes` with attribute
-        ``cluster`` (the cluster name), edges k -> l with ``weight``;
-        ``from_networkx(G, "cluster")`` gives the network back.
+        ``cluster`` (the cluster name), edges k -> l with ``weight``.
+
+        ``from_networkx(G, "cluster")`` gives back the same graph and the
+        same clusters as node sets; it numbers them in the label form
+        (sorted names, the lowest node as representative), so a network
+        built from a partition may come back with its clusters in another
+        order or other representatives.
 
         Examples
         --------
