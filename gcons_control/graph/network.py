@@ -3,7 +3,8 @@
 A :class:`ClusteredNetwork` holds a nonnegative weighted digraph, a
 clustering of its nodes, the node and cluster names, and the paper's
 matrices as cached properties (computed once; returned as copies, and as
-read-only ``csr_array`` s through :attr:`ClusteredNetwork.csr`): the Laplacian ``L`` (under
+read-only ``csr_array`` s through :attr:`ClusteredNetwork.csr`; the network
+owns its data, and no ``setflags(write=True)`` or unpickling makes it writeable): the Laplacian ``L`` (under
 eq. (3)), the in-weights ``M`` from each cluster, the quotient graph's
 weights ``alpha_ij`` (Definition 2, eq. (6)) and Laplacian ``L_G`` (eq. (7))
 and the reduced Laplacian ``L-hat`` (eqs. (10)-(13)).  The algorithms live
@@ -110,7 +111,9 @@ def _check_nodes(nodes, n):
     return nodes
 
 
-def _check_cluster_names(names, N):
+def _check_cluster_names(names, N, default):
+    if names is None:
+        return default
     if isinstance(names, (str, bytes)) or not hasattr(names, "__len__"):
         raise ClusteringError(f"cluster_names must be a sequence of {N} names, got "
                               f"{type(names).__name__}")
@@ -136,7 +139,14 @@ def _check_nontrivial(N, n):
             f"(Section II); pass allow_trivial=True to accept it")
 
 
-class SparseMatrices:
+class _LockedOnUnpickle:
+    """Pickle does not keep the read-only flags: lock every array again."""
+
+    def __setstate__(self, state):
+        self.__dict__.update(_lock_state(state))
+
+
+class SparseMatrices(_LockedOnUnpickle):
     """The network's matrices as read-only ``csr_array`` s, whatever the input.
 
     ``net.csr`` is one of these; its attributes are computed once, on first
@@ -164,9 +174,6 @@ class SparseMatrices:
         self._in_degree = in_degree
         self._labels = labels
         self._sizes = sizes
-
-    def __setstate__(self, state):
-        self.__dict__.update(_lock_state(state))
 
     @cached_property
     def laplacian(self):
@@ -198,7 +205,7 @@ class SparseMatrices:
         return _read_only(sp.csr_array(sp.diags_array(np.asarray(A.sum(axis=1)).ravel()) - A))
 
 
-class ClusteredNetwork:
+class ClusteredNetwork(_LockedOnUnpickle):
     r"""A nonnegative weighted digraph with a clustering of its agents.
 
     Parameters
@@ -228,9 +235,7 @@ class ClusteredNetwork:
     nodes : sequence of hashable, optional
         Distinct node names, in position order (default ``0..L-1``).
     cluster_names : sequence of hashable, optional
-        Distinct names of the clusters, in cluster order (``net.clusters``),
-        used by every report.  Default: the labels (label form) or
-        ``0..N-1`` (partition form).
+        Distinct cluster names, in cluster order (default: labels or ``0..N-1``).
 
     Raises
     ------
@@ -239,8 +244,7 @@ class ClusteredNetwork:
         self-loop with ``self_loops="raise"``.
     ClusteringError
         Overlapping clusters, missing or unknown nodes, empty cluster,
-        labels of the wrong length, repeated node names, ``cluster_names``
-        not one distinct name per cluster.
+        labels of the wrong length, repeated node or cluster names.
     TrivialClusteringError
         One cluster or all singletons without ``allow_trivial=True``.
 
@@ -250,9 +254,7 @@ class ClusteredNetwork:
     returned as fresh copies (ndarrays for a dense network, sparse arrays
     for a sparse one), and :attr:`csr` gives them as read-only
     ``csr_array`` s.  ``adjacency`` of a dense network is a read-only copy
-    of the input; the caller's arrays are never modified.  The network owns
-    its data: no ``setflags(write=True)`` makes a read-only array of it
-    writeable (copy it to edit), and an unpickled network is read-only too.
+    of the input; the caller's arrays are never modified.
 
     Examples
     --------
@@ -261,10 +263,7 @@ class ClusteredNetwork:
 
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
-    >>> W = np.array([[0, 1, 0, 0],
-    ...               [1, 0, 0, 0],
-    ...               [.5, 0, 0, 1],
-    ...               [0, .5, 1, 0]])
+    >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
     >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
     >>> net.is_equitable()
     True
@@ -284,8 +283,6 @@ class ClusteredNetwork:
         W, dense = as_adjacency(adjacency, self_loops=self_loops)
         nodes = _check_nodes(nodes, W.shape[0])
         labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes)
-        if cluster_names is not None:
-            names = _check_cluster_names(cluster_names, offsets.size - 1)
         if not allow_trivial:
             _check_nontrivial(offsets.size - 1, W.shape[0])
         self._W = _read_only(W)
@@ -294,11 +291,7 @@ class ClusteredNetwork:
         self._labels = _read_only(labels)
         self._order = _read_only(order)
         self._offsets = _read_only(offsets)
-        self._cluster_names = names
-
-    def __setstate__(self, state):
-        # pickle does not keep the read-only flags: lock every array again
-        self.__dict__.update(_lock_state(state))
+        self._cluster_names = _check_cluster_names(cluster_names, offsets.size - 1, names)
 
     # ------------------------------------------------------------------
     # constructors and conversion (gcons_control.graph.convert)
@@ -348,13 +341,9 @@ class ClusteredNetwork:
 
     def to_networkx(self):
         """A :class:`networkx.DiGraph`: nodes :attr:`nodes` with attribute
-        ``cluster`` (the cluster name), edges k -> l with ``weight``.
-
-        ``from_networkx(G, "cluster")`` gives back the same graph and the
-        same clusters as node sets; it numbers them in the label form
-        (sorted names, the lowest node as representative), so a network
-        built from a partition may come back with its clusters in another
-        order or other representatives.
+        ``cluster`` (the cluster name), edges k -> l with ``weight``;
+        ``from_networkx(G, "cluster")`` gives the graph and clusters back in
+        label form (the cluster order and representatives may differ).
 
         Examples
         --------
