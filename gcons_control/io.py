@@ -43,7 +43,6 @@ Directed Graphs".
 
 import csv
 import errno
-import html
 import json
 import math
 import os
@@ -55,16 +54,21 @@ from pathlib import Path
 import numpy as np
 
 from ._core import parse_clusters
-from .exceptions import ClusteringError, FileFormatError, ParameterError, ParameterTypeError
+from .exceptions import (
+    ClusteringError,
+    FileFormatError,
+    ParameterError,
+    ParameterTypeError,
+)
 from .graph.network import ClusteredNetwork
 
 __all__ = [
-    "read_network",
-    "write_network",
-    "read_clusters",
-    "GRAPH_FORMATS",
     "CLUSTER_FORMATS",
     "DEFAULT_CLUSTER_ATTRIBUTE",
+    "GRAPH_FORMATS",
+    "read_clusters",
+    "read_network",
+    "write_network",
 ]
 
 #: Graph file formats and the suffixes that select them when ``format=None``.
@@ -89,7 +93,10 @@ _MAX_SHOWN = 5
 # ----------------------------------------------------------------------
 # small helpers
 def _error(path, line, what):
-    """A FileFormatError whose message is ``"<path>, line <n>: <what>"``."""
+    """A FileFormatError whose message is ``"<path>, line <n>: <what>"``;
+    ``line`` may be a function that finds it (called only here, for an error)."""
+    if callable(line):
+        line = line()
     where = f"{path}" if line is None else f"{path}, line {line}"
     return FileFormatError(f"{where}: {what}", path=str(path), line=line)
 
@@ -131,29 +138,57 @@ def _detect_format(path, table, what, fmt):
             return name
     known = ", ".join(f"{s} ({name})" for name, ss in table.items() for s in ss)
     fix = (f"pass format={sorted(table)}" if what == "graph" else
-           f"rename the file with one of these suffixes")
+           "rename the file with one of these suffixes")
     raise _error(path, None,
                  f"cannot tell the {what} format from the suffix "
                  f"{suffix or '(none)'!r}; known suffixes: {known}; {fix}")
 
 
-def _parse_weight(text):
-    """float of a weight field, or raise ValueError with the reason."""
-    if isinstance(text, bool):
-        raise ParameterError(f"weight {text!r} is a boolean, not a number")
-    if isinstance(text, (int, float)):
-        w = float(text)
-    else:
-        s = str(text).strip()
+#: A number as CSV and GraphML (XML Schema ``double``) write it: ASCII
+#: digits, an optional fraction and exponent -- no ``0_5``, no ``0x1p3``,
+#: no full-width digits (all of which :func:`float` accepts).
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+_NONFINITE = re.compile(r"[+-]?(?:inf|infinity|nan)\Z", re.IGNORECASE)
+#: The longest integer a JSON or GraphML file may hold (Python's own default
+#: limit of int/str conversion).
+MAX_INT_DIGITS = 4300
+#: The deepest nesting of a JSON file that is read (node-link files need 4).
+MAX_JSON_DEPTH = 100
+
+
+def _shown(text, limit=40):
+    s = str(text)
+    return repr(s if len(s) <= limit else s[:limit] + "...")
+
+
+def _parse_weight(value):
+    """float of a weight (a number, or the text of one), or raise
+    ParameterError (a ValueError) with the reason."""
+    if isinstance(value, bool):
+        raise ParameterError(f"weight {value!r} is a boolean, not a number")
+    if isinstance(value, int):
         try:
-            w = float(s)
-        except ValueError:
-            raise ParameterError(f"weight {s!r} is not a number") from None
+            w = float(value)
+        except OverflowError:
+            raise ParameterError(f"weight {_shown(value)} overflows a 64-bit float "
+                                 "(largest 1.8e308)") from None
+    elif isinstance(value, float):
+        w = value
+    else:
+        s = str(value).strip()
+        if _NONFINITE.match(s):
+            raise ParameterError(f"weight {s!r} is not finite")
+        if not _NUMBER.match(s):
+            raise ParameterError(f"weight {_shown(s)} is not a number")
+        w = float(s)
+        if not math.isfinite(w):
+            raise ParameterError(f"weight {_shown(s)} overflows a 64-bit float "
+                                 "(largest 1.8e308)")
     if not math.isfinite(w):
-        raise ParameterError(f"weight {text!r} is not finite")
+        raise ParameterError(f"weight {value!r} is not finite")
     if w < 0:
         raise ParameterError(
-            f"weight {text!r} is negative (the paper's graphs are nonnegative)")
+            f"weight {value!r} is negative (the paper's graphs are nonnegative)")
     return w
 
 
@@ -187,12 +222,13 @@ def _add_edge(g, seen, index, u, v, w, line, self_loops, describe):
             g.nodes.append(name)
     key = (index[u], index[v])
     if key in seen:
-        first = seen[key]
-        where = f" (first on line {first})" if first is not None else ""
+        first_line, first_what = seen[key]
+        where = (f" (first on line {first_line})" if first_line is not None else
+                 f" (first as {first_what})" if first_what else "")
         raise _error(g.path, line,
                      f"{prefix}duplicate edge {u!r} -> {v!r}{where}; give "
                      "each edge once with its total weight")
-    seen[key] = line
+    seen[key] = (line, describe)
     g.src.append(key[0])
     g.dst.append(key[1])
     g.weights.append(w)
@@ -204,6 +240,10 @@ def _header_columns(fields, names, expected, path, lineno):
     """Positions of the required columns ``names`` in a header row, or a
     FileFormatError naming the first missing one."""
     low = [f.lower() for f in fields]
+    repeated = next((f for i, f in enumerate(fields) if f.lower() in low[:i]), None)
+    if repeated is not None:
+        raise _error(path, lineno, f"header {','.join(fields)!r} names the column "
+                                   f"{repeated!r} twice; name each column once")
     missing = [c for c in names if c not in low]
     if missing:
         raise _error(path, lineno,
@@ -215,36 +255,46 @@ def _header_columns(fields, names, expected, path, lineno):
 def _split_rows(text, path):
     """Yield (line_number, fields) for every non-blank, non-comment row.
 
-    The delimiter is taken from the first content line: a comma, else a tab,
-    else runs of whitespace. Comma/tab files are read with :mod:`csv`
-    (quoted fields allowed).
+    A row ends at a line feed (CRLF accepted).  The delimiter is taken from
+    the first content line: a comma, else a tab, else runs of whitespace.
+    Comma/tab files are read with :mod:`csv` (quoted fields allowed, on one
+    line); a comment is a line whose first non-blank character is an
+    unquoted ``#``.  Fields are stripped of surrounding whitespace.
     """
-    lines = text.splitlines()
+    lines = text.split("\n")
     first = next((ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")),
                  None)
     if first is None:
         return
-    if "," in first or "\t" in first:
-        delim = "," if "," in first else "\t"
-        reader = csv.reader(text.splitlines(keepends=True), delimiter=delim, strict=True)
-        start = 1
-        try:
-            for row in reader:
-                lineno = start
-                start = reader.line_num + 1
-                if not row or all(not f.strip() for f in row):
-                    continue
-                if row[0].lstrip().startswith("#"):
-                    continue
-                yield lineno, [f.strip() for f in row]
-        except csv.Error as exc:
-            raise _error(path, reader.line_num, f"malformed CSV: {exc}") from None
-    else:
+    if "," not in first and "\t" not in first:
         for lineno, ln in enumerate(lines, 1):
             s = ln.strip()
-            if not s or s.startswith("#"):
-                continue
-            yield lineno, s.split()
+            if s and not s.startswith("#"):
+                yield lineno, s.split()
+        return
+    numbers = []
+
+    def content():
+        for lineno, ln in enumerate(lines, 1):
+            ln = ln.removesuffix("\r")
+            s = ln.strip()
+            if s and not s.startswith("#"):
+                numbers.append(lineno)
+                yield ln
+
+    reader = csv.reader(content(), delimiter="," if "," in first else "\t", strict=True)
+    done = 0
+    try:
+        for row in reader:
+            lineno = numbers[done]
+            if reader.line_num != done + 1:
+                raise _error(path, lineno, "a quoted field runs past the end of its "
+                                           "line (a name cannot hold a line break)")
+            done = reader.line_num
+            yield lineno, [f.strip() for f in row]
+    except csv.Error as exc:
+        line = numbers[done] if done < len(numbers) else None
+        raise _error(path, line, f"malformed CSV: {exc}") from None
 
 
 _NO_WEIGHT_FIX = ("give every edge its weight, or pass weight=None for unit weights "
@@ -311,6 +361,12 @@ class _CSVWeights:
         return fields[2] if has else ""
 
 
+def _field_count(fields, header, header_line):
+    return (f"{len(fields)} field(s), but the header (line {header_line}) names "
+            f"{len(header)} columns ({','.join(header)}); give every row one field "
+            "per column")
+
+
 def _read_csv_graph(path, weight, self_loops):
     text = _read_text(path)
     g = _Graph(path=str(path), nodes=[], kind="csv")
@@ -324,6 +380,7 @@ def _read_csv_graph(path, weight, self_loops):
         if k == 0 and ("source" in low or "target" in low):
             cols = _header_columns(fields, ("source", "target"),
                                    "source,target[,weight]", path, lineno)
+            header, header_line = fields, lineno
             weights.column = _csv_weight_column(fields, weight, path, lineno)
             continue
         if cols is None:
@@ -335,10 +392,8 @@ def _read_csv_graph(path, weight, self_loops):
                              f"{len(fields)}{hint}")
             u, v = fields[0], fields[1]
         else:
-            if len(fields) < max(cols) + 1:
-                raise _error(path, lineno,
-                             f"expected at least {max(cols) + 1} fields "
-                             f"(source and target), found {len(fields)}")
+            if len(fields) != len(header):
+                raise _error(path, lineno, _field_count(fields, header, header_line))
             u, v = fields[cols[0]], fields[cols[1]]
         if not u or not v:
             which = "source" if not u else "target"
@@ -359,97 +414,393 @@ def _read_csv_graph(path, weight, self_loops):
 
 
 # ----------------------------------------------------------------------
-# GraphML
-_EDGE_TAG = re.compile(r"<(?:\w+:)?edge\b[^>]*>", re.S)
-_NODE_TAG = re.compile(r"<(?:\w+:)?node\b[^>]*>", re.S)
-_GRAPH_TAG = re.compile(r"<(?:\w+:)?graph\b[^>]*>", re.S)
-_ATTR = re.compile(r"""\b(\w+)\s*=\s*(?:"([^"]*)"|'([^']*)')""")
+# GraphML (read with expat, one pass: every element knows its line)
+_GRAPHML_NS = "http://graphml.graphdrawing.org/xmlns"
+_GRAPHML_TYPES = ("boolean", "int", "long", "float", "double", "string")
+_INTEGER = re.compile(r"[+-]?[0-9]+\Z")
 
 
-def _tag_attrs(tag):
-    return {m.group(1): html.unescape(m.group(2) if m.group(2) is not None else m.group(3))
-            for m in _ATTR.finditer(tag)}
+@dataclass
+class _Key:
+    domain: str
+    name: str
+    type: str
+    line: int
+    default: object = None
+    has_default: bool = False
 
 
-class _GraphMLLines:
-    """Best-effort line numbers of GraphML elements, from the raw text."""
+def _graphml_value(text, key, path, line):
+    """The value of a <data>/<default> text of ``key``'s attr.type."""
+    s = text.strip()
+    what = f"value {_shown(s)} of key {key.name!r} (attr.type {key.type!r})"
+    if key.type == "string":
+        return text
+    if key.type == "boolean":
+        low = s.lower()
+        if low in ("true", "1"):
+            return True
+        if low in ("false", "0"):
+            return False
+        raise _error(path, line, f"{what} is not a boolean (true/false)")
+    if key.type in ("int", "long"):
+        if not _INTEGER.match(s):
+            raise _error(path, line, f"{what} is not an integer")
+        if len(s.lstrip("+-")) > MAX_INT_DIGITS:
+            raise _error(path, line, f"{what} has more than {MAX_INT_DIGITS} digits")
+        return int(s)
+    if _NONFINITE.match(s):
+        return float(s.lower().replace("infinity", "inf"))
+    if not _NUMBER.match(s):
+        raise _error(path, line, f"{what} is not a number")
+    return float(s)
+
+
+class _GraphMLParser:
+    """The one <graph> of a GraphML file: keys (with their <default>),
+    nodes and edges in file order, each with its line."""
 
     def __init__(self, path):
         self.path = path
-        self._text = None
+        self.keys = {}                 # id -> _Key
+        self.key_names = {}            # (domain, name) -> id
+        self.graph_line = None
+        self.directed = None
+        self.nodes = {}                # id -> (line, attrs)
+        self.edges = []                # (source, target, line, attrs)
+        self.stack = []                # open GraphML elements (local names)
+        self.skip = 0                  # depth inside a foreign element
+        self.data = None               # (key, attrs dict, line, [text]) of an open <data>
+        self.default = None            # (key, line, [text]) of an open <default>
+        self.owner = None              # attrs dict of the open node/edge/graph
 
-    @property
-    def text(self):
-        if self._text is None:
+    def fail(self, line, what):
+        raise _error(self.path, line, what)
+
+    def start(self, name, attrs, line):
+        uri, _, local = name.rpartition("}")
+        if self.skip or (uri and uri != _GRAPHML_NS):
+            self.skip += 1
+            return
+        parent = self.stack[-1] if self.stack else None
+        self.stack.append(local)
+        if parent is None:
+            if local != "graphml":
+                self.fail(line, f"the root element is <{local}>, not <graphml>")
+            return
+        if parent in ("data", "default", "desc"):
+            self.fail(line, f"<{local}> inside <{parent}>")
+        getattr(self, "_" + local, self._other)(attrs, line, parent)
+
+    def _other(self, attrs, line, parent):
+        if self.stack[-1] in ("hyperedge", "port", "endpoint"):
+            self.fail(line, f"<{self.stack[-1]}> (hyperedges and ports) is not "
+                            "supported: a network is nodes and directed edges")
+        if self.stack[-1] not in ("desc", "locator"):
+            self.fail(line, f"unknown GraphML element <{self.stack[-1]}>")
+
+    def _key(self, attrs, line, parent):
+        if parent != "graphml":
+            self.fail(line, "<key> outside <graphml>")
+        kid = attrs.get("id")
+        if kid is None:
+            self.fail(line, "<key> without an id")
+        if kid in self.keys:
+            self.fail(line, f"key id {kid!r} is declared twice (first on line "
+                            f"{self.keys[kid].line})")
+        domain = attrs.get("for", "all")
+        name = attrs.get("attr.name", kid)
+        typ = attrs.get("attr.type", "string")
+        if typ not in _GRAPHML_TYPES:
+            self.fail(line, f"key {kid!r} has attr.type {typ!r}; GraphML types are "
+                            f"{', '.join(_GRAPHML_TYPES)}")
+        for d in ((domain,) if domain != "all" else ("node", "edge", "graph")):
+            other = self.key_names.get((d, name)) or self.key_names.get(("all", name))
+            if other is not None:
+                self.fail(line, f"two keys name the {d} attribute {name!r} ({other!r} "
+                                f"on line {self.keys[other].line} and {kid!r})")
+        self.key_names[(domain, name)] = kid
+        self.keys[kid] = _Key(domain, name, typ, line)
+
+    def _default(self, attrs, line, parent):
+        if parent != "key":
+            self.fail(line, "<default> outside <key>")
+        self.default = (self.keys[list(self.keys)[-1]], line, [])
+
+    def _graph(self, attrs, line, parent):
+        if parent != "graphml":
+            self.fail(line, f"<graph> inside <{parent}>: a file holds one graph, "
+                            "directly in <graphml> (nested graphs are not supported)")
+        if self.graph_line is not None:
+            self.fail(line, f"a second <graph> (the first is on line {self.graph_line}); "
+                            "a file holds one network: write each graph to its own file")
+        self.graph_line = line
+        edgedefault = attrs.get("edgedefault")
+        if edgedefault not in ("directed", "undirected"):
+            self.fail(line, f'<graph> has edgedefault={edgedefault!r}; GraphML needs '
+                            '"directed" or "undirected"')
+        self.directed = edgedefault == "directed"
+        self.owner = {}
+
+    def _node(self, attrs, line, parent):
+        if parent != "graph":
+            self.fail(line, "<node> outside <graph>")
+        v = attrs.get("id")
+        if v is None:
+            self.fail(line, "<node> without an id")
+        if v in self.nodes:
+            self.fail(line, f"node {v!r} is listed twice (first on line "
+                            f"{self.nodes[v][0]}); list each node once")
+        self.owner = {}
+        self.nodes[v] = (line, self.owner)
+
+    def _edge(self, attrs, line, parent):
+        if parent != "graph":
+            self.fail(line, "<edge> outside <graph>")
+        u, v = attrs.get("source"), attrs.get("target")
+        if u is None or v is None:
+            self.fail(line, "<edge> without a source and a target")
+        directed = attrs.get("directed")
+        if directed not in (None, "true", "false"):
+            self.fail(line, f"<edge> has directed={directed!r} (true or false)")
+        if directed == "false" and self.directed:
+            self.fail(line, f"edge {u!r} -> {v!r} is undirected; group consensus "
+                            'needs a digraph: write it with edgedefault="directed" '
+                            "(networkx: G.to_directed()) so that each undirected edge "
+                            "becomes two directed edges")
+        self.owner = {}
+        self.edges.append((u, v, line, self.owner))
+
+    def _data(self, attrs, line, parent):
+        if parent not in ("node", "edge", "graph"):
+            self.fail(line, f"<data> inside <{parent}>")
+        kid = attrs.get("key")
+        key = self.keys.get(kid)
+        if key is None:
+            self.fail(line, f"<data key={kid!r}> refers to no declared <key>")
+        if key.domain not in ("all", parent):
+            self.fail(line, f"key {kid!r} is declared for={key.domain!r}, used in <{parent}>")
+        if key.name in self.owner:
+            self.fail(line, f"the {parent} has two values of {key.name!r}; give each "
+                            "attribute once")
+        self.data = (key, self.owner, line, [])
+
+    def text(self, s):
+        if self.skip:
+            return
+        if self.data is not None:
+            self.data[3].append(s)
+        elif self.default is not None:
+            self.default[2].append(s)
+
+    def end(self, name):
+        if self.skip:
+            self.skip -= 1
+            return
+        local = self.stack.pop()
+        if local == "data":
+            key, owner, line, parts = self.data
+            owner[key.name] = _graphml_value("".join(parts), key, self.path, line)
+            self.data = None
+        elif local == "default":
+            key, line, parts = self.default
+            key.default, key.has_default = (
+                _graphml_value("".join(parts), key, self.path, line), True)
+            self.default = None
+        elif local in ("node", "edge"):
+            self.owner = {}
+
+    def parse(self, raw):
+        from xml.parsers import expat
+
+        p = expat.ParserCreate(namespace_separator="}")
+        p.StartElementHandler = lambda n, a: self.start(n, a, p.CurrentLineNumber)
+        p.EndElementHandler = self.end
+        p.CharacterDataHandler = self.text
+
+        def no_dtd(*_):
+            self.fail(p.CurrentLineNumber, "a document type declaration (<!DOCTYPE>) "
+                                           "has no place in GraphML")
+
+        p.StartDoctypeDeclHandler = no_dtd
+        p.EntityDeclHandler = no_dtd
+        try:
+            p.Parse(raw, True)
+        except expat.ExpatError as exc:
+            raise _error(self.path, exc.lineno,
+                         f"invalid XML: {expat.errors.messages[exc.code]}") from None
+        if self.graph_line is None:
+            self.fail(None, "no <graph> element")
+        # <default> values of the keys apply wherever the attribute is absent
+        for key in self.keys.values():
+            if not key.has_default:
+                continue
+            if key.domain in ("node", "all"):
+                for _, attrs in self.nodes.values():
+                    attrs.setdefault(key.name, key.default)
+            if key.domain in ("edge", "all"):
+                for *_, attrs in self.edges:
+                    attrs.setdefault(key.name, key.default)
+        return self
+
+
+def _missing_weight(u, v, weight, names):
+    """What is wrong when the edge u -> v has no attribute ``weight``."""
+    names = sorted(names)
+    found = (f"the edges' attributes are {', '.join(map(repr, names))}" if names
+             else "the file's edges carry no attributes")
+    return (f"edge {u!r} -> {v!r} has no weight attribute {weight!r} ({found}); name "
+            "the attribute holding the weights with weight=, or pass weight=None for "
+            "unit weights")
+
+
+def _edges_into(g, edges, weight, self_loops, nodes_known, where):
+    """Add the ``(u, v, line, attrs, describe)`` edges of a GraphML/JSON file to
+    ``g``, with their weights (shared by both readers)."""
+    index, seen = {v: i for i, v in enumerate(g.nodes)}, {}
+    for u, v, line, attrs, describe in edges:
+        what = describe or f"edge {u!r} -> {v!r}"
+        for end, name in (("source", u), ("target", v)):
+            if name not in nodes_known:
+                raise _error(g.path, line, f"{what}: {end} {name!r}, which is not "
+                                           f"listed in {where}")
+        if weight is None:
+            w = 1.0
+        elif weight not in attrs:
+            names = {k for *_, a, _ in edges for k in a}
+            raise _error(g.path, line, _missing_weight(u, v, weight, names))
+        else:
+            value = attrs[weight]
             try:
-                self._text = _read_text(self.path)
-            except (OSError, FileFormatError):
-                self._text = ""
-        return self._text
-
-    def graph(self):
-        m = _GRAPH_TAG.search(self.text)
-        return None if m is None else _line_of(self.text, m.start())
-
-    def edges(self, u, v):
-        """Lines of every <edge> element u -> v."""
-        out = []
-        for m in _EDGE_TAG.finditer(self.text):
-            a = _tag_attrs(m.group(0))
-            if a.get("source") == str(u) and a.get("target") == str(v):
-                out.append(_line_of(self.text, m.start()))
-        return out
-
-    def value(self, exc):
-        """Line of the <data> element whose text a conversion error quotes."""
-        m = re.search(r"could not convert string to \w+: '(.*)'$", str(exc))
-        if m is None:
-            m = re.search(r"invalid literal for int\(\) with base 10: '(.*)'$", str(exc))
-        if m is None:
-            return None
-        return _find_line(self.text, r">\s*" + re.escape(html.escape(m.group(1), quote=False))
-                          + r"\s*</(?:\w+:)?data>")
-
-    def node(self, v):
-        for m in _NODE_TAG.finditer(self.text):
-            if _tag_attrs(m.group(0)).get("id") == str(v):
-                return _line_of(self.text, m.start())
-        return None
+                if g.kind == "json" and isinstance(value, str):
+                    raise ParameterError(f"weight {_shown(value)} is a JSON string, "
+                                         "not a number")
+                w = _parse_weight(value)
+            except ValueError as exc:
+                raise _error(g.path, line, f"{what}: {exc}") from None
+        _add_edge(g, seen, index, u, v, w, line, self_loops, describe)
 
 
 def _read_graphml_graph(path, weight, self_loops):
-    import xml.etree.ElementTree as ET
-
-    import networkx as nx
-
-    lines = _GraphMLLines(path)
-    if not os.path.exists(path):
-        raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), str(path))
-    try:
-        G = nx.read_graphml(path)
-    except ET.ParseError as exc:
-        line = exc.position[0] if getattr(exc, "position", None) else None
-        raise _error(path, line, f"invalid XML: {exc}") from None
-    except (nx.NetworkXError, ValueError, KeyError, TypeError) as exc:
-        raise _error(path, lines.value(exc), f"invalid GraphML: {exc}") from None
-    if not G.is_directed():
-        raise _error(path, lines.graph(),
+    with open(path, "rb") as fh:
+        raw = fh.read()
+    p = _GraphMLParser(str(path)).parse(raw)
+    if not p.directed:
+        raise _error(path, p.graph_line,
                      'the GraphML graph is undirected (edgedefault="undirected"); '
                      'group consensus needs a digraph: write it with '
                      'edgedefault="directed" (networkx: G.to_directed()) so that '
                      "each undirected edge becomes two directed edges")
-    return _graph_from_nx(G, path, weight, self_loops, "graphml", lines)
+    g = _Graph(path=str(path), nodes=list(p.nodes), kind="graphml")
+    if not g.nodes:
+        raise _error(path, p.graph_line, "the graph has no nodes")
+    g.node_attrs = {v: attrs for v, (_, attrs) in p.nodes.items()}
+    g.node_line = lambda v: p.nodes[v][0] if v in p.nodes else None
+    _edges_into(g, [(u, v, line, attrs, None) for u, v, line, attrs in p.edges],
+                weight, self_loops, p.nodes, "GraphML <node> elements")
+    return g
 
 
 # ----------------------------------------------------------------------
-# JSON node-link
+# JSON (node-link graphs and clusters files)
+class _JSONRefusal(Exception):
+    """Raised inside :func:`json.loads` hooks; turned into a FileFormatError
+    with a line by :func:`_load_json`."""
+
+    def __init__(self, what, key=None, digits=None):
+        super().__init__(what)
+        self.what, self.key, self.digits = what, key, digits
+
+
+def _json_object(pairs):
+    d = dict(pairs)
+    if len(d) != len(pairs):
+        seen = set()
+        dup = next(k for k, _ in pairs if k in seen or seen.add(k))
+        raise _JSONRefusal(f"the key {dup!r} appears twice in one JSON object; a "
+                           "key is given once", key=dup)
+    return d
+
+
+def _json_int(s):
+    if len(s) > MAX_INT_DIGITS + (s[0] == "-"):
+        raise _JSONRefusal(f"an integer of {len(s.lstrip('-'))} digits (the limit is "
+                           f"{MAX_INT_DIGITS})", digits=s)
+    return int(s)
+
+
+def _json_constant(s):
+    raise _JSONRefusal(f"{s} is not a JSON value (JSON numbers are finite)", key=s)
+
+
+_JSON_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?|[\[\]{}]|-?[0-9]{'
+                         + str(MAX_INT_DIGITS + 1) + ",}")
+
+
+def _json_locate(text, *, key=None, depth=None, digits=False):
+    """Line of the first repeated ``key`` of one object, of the first bracket
+    deeper than ``depth``, or of the first over-long integer: one scan of the
+    text, made only when an error is reported."""
+    stack = []
+    for m in _JSON_TOKEN.finditer(text):
+        tok = m.group(0)
+        if tok in "[{":
+            stack.append(set() if tok == "{" else None)
+            if depth is not None and len(stack) > depth:
+                return _line_of(text, m.start())
+        elif tok in "]}":
+            if stack:
+                stack.pop()
+        elif tok[0] != '"':
+            if digits:
+                return _line_of(text, m.start())
+        elif m.group(1) and key is not None and stack and stack[-1] is not None:
+            try:
+                name = json.loads(tok[:tok.rindex('"') + 1])
+            except ValueError:
+                continue
+            if name == key and name in stack[-1]:
+                return _line_of(text, m.start())
+            stack[-1].add(name)
+    return None
+
+
 def _load_json(path):
+    """The parsed JSON of ``path`` and its text.  Refused: invalid JSON,
+    a repeated key in an object, NaN/Infinity, an integer longer than
+    MAX_INT_DIGITS digits, nesting deeper than MAX_JSON_DEPTH."""
     text = _read_text(path)
     try:
-        return json.loads(text), text
+        data = json.loads(text, object_pairs_hook=_json_object, parse_int=_json_int,
+                          parse_constant=_json_constant)
     except json.JSONDecodeError as exc:
         raise _error(path, exc.lineno, f"invalid JSON: {exc.msg} (column "
                                        f"{exc.colno})") from None
+    except _JSONRefusal as exc:
+        if exc.digits is not None:
+            line = _json_locate(text, digits=True)
+        elif exc.key in ("NaN", "Infinity", "-Infinity"):
+            line = _find_line(text, re.escape(exc.key))
+        else:
+            line = _json_locate(text, key=exc.key)
+        raise _error(path, line, exc.what) from None
+    except RecursionError:
+        data = None
+    if data is None or _too_deep(data):
+        line = _json_locate(text, depth=MAX_JSON_DEPTH)
+        raise _error(path, line, f"JSON nested more than {MAX_JSON_DEPTH} levels deep")
+    return data, text
+
+
+def _too_deep(data):
+    """Whether ``data`` nests more than MAX_JSON_DEPTH lists/objects (iterative)."""
+    level = [data]
+    for _ in range(MAX_JSON_DEPTH):
+        level = [x for v in level if isinstance(v, (list, dict))
+                 for x in (v.values() if isinstance(v, dict) else v)]
+        if not level:
+            return False
+    return any(isinstance(v, (list, dict)) for v in level)
 
 
 def _find_line(text, pattern):
@@ -457,9 +808,15 @@ def _find_line(text, pattern):
     return None if m is None else _line_of(text, m.start())
 
 
-def _read_json_graph(path, weight, self_loops):
-    import networkx as nx
+def _json_id(x):
+    return isinstance(x, (str, int)) and not isinstance(x, bool)
 
+
+#: Keys of a node-link edge object that are not attributes.
+_LINK_KEYS = ("source", "target", "key")
+
+
+def _read_json_graph(path, weight, self_loops):
     data, text = _load_json(path)
     if not isinstance(data, dict):
         raise _error(path, 1, f"expected a JSON object in node-link form "
@@ -467,9 +824,13 @@ def _read_json_graph(path, weight, self_loops):
                               f"[...]}}), found a JSON {type(data).__name__}")
     if "nodes" not in data:
         raise _error(path, None, 'node-link JSON has no "nodes" list')
-    edges_key = "edges" if "edges" in data else "links" if "links" in data else None
-    if edges_key is None:
+    keys = [k for k in ("edges", "links") if k in data]
+    if not keys:
         raise _error(path, None, 'node-link JSON has no "edges" (or "links") list')
+    if len(keys) == 2:
+        raise _error(path, None, 'node-link JSON has both "edges" and "links"; give '
+                                 "the edges once")
+    edges_key = keys[0]
     if "directed" not in data:
         raise _error(path, None,
                      'node-link JSON does not say "directed": true; group consensus '
@@ -480,78 +841,43 @@ def _read_json_graph(path, weight, self_loops):
                      f"{json.dumps(data['directed'])}); group consensus needs a "
                      "digraph: convert it with G.to_directed() so that each "
                      "undirected edge becomes two directed edges")
+    if weight in _LINK_KEYS:
+        raise ParameterError(f"weight={weight!r} names the key of an edge's {weight} in "
+                             "node-link JSON, not an attribute")
     nodes, links = data["nodes"], data[edges_key]
     if not isinstance(nodes, list) or not isinstance(links, list):
         raise _error(path, None, f'"nodes" and "{edges_key}" must be JSON lists')
-    ids = set()
+    g = _Graph(path=str(path), nodes=[], kind="json")
+    first = {}
     for i, nd in enumerate(nodes):
         if not isinstance(nd, dict) or "id" not in nd:
             raise _error(path, None, f'nodes[{i}] is not an object with an "id"')
-        if not isinstance(nd["id"], (str, int)) or isinstance(nd["id"], bool):
-            raise _error(path, None, f'nodes[{i}] has id {nd["id"]!r}; node ids must '
-                                     "be strings or integers")
-        ids.add(nd["id"])
-    for i, e in enumerate(links):
-        if not isinstance(e, dict) or "source" not in e or "target" not in e:
-            raise _error(path, None, f'{edges_key}[{i}] is not an object with '
-                                     '"source" and "target"')
-        for end in ("source", "target"):
-            if e[end] not in ids:
-                raise _error(path, None, f"{edges_key}[{i}] has {end} {e[end]!r}, "
-                                         'which is not listed in "nodes"')
-    try:
-        G = nx.node_link_graph(data, edges=edges_key)
-    except (nx.NetworkXError, ValueError, KeyError, TypeError) as exc:
-        raise _error(path, None, f"invalid node-link JSON: {exc}") from None
-    return _graph_from_nx(G, path, weight, self_loops, "json", None)
-
-
-def _missing_weight(G, u, v, weight):
-    """What is wrong when the edge u -> v has no attribute ``weight``."""
-    names = sorted({str(k) for *_, d in G.edges(data=True) for k in d})
-    found = (f"the edges' attributes are {', '.join(map(repr, names))}" if names
-             else "the file's edges carry no attributes")
-    return (f"edge {u!r} -> {v!r} has no weight attribute {weight!r} ({found}); name "
-            "the attribute holding the weights with weight=, or pass weight=None for "
-            "unit weights")
-
-
-def _graph_from_nx(G, path, weight, self_loops, kind, lines):
-    g = _Graph(path=str(path), nodes=[], kind=kind)
-    if G.is_multigraph():
-        for u, v in G.edges():
-            if G.number_of_edges(u, v) > 1:
-                ln = lines.edges(u, v) if lines is not None else []
-                raise _error(path, ln[1] if len(ln) > 1 else None,
-                             f"parallel edges {u!r} -> {v!r}; eq. (2) has one "
-                             "weight per ordered pair: give each edge once with "
-                             "its total weight")
-    index, seen = {}, {}
-    for v in G.nodes:
-        index[v] = len(g.nodes)
+        v = nd["id"]
+        if not _json_id(v):
+            raise _error(path, None, f"nodes[{i}].id is {json.dumps(v)[:40]}; node ids "
+                                     "must be strings or integers")
+        if v in first:
+            raise _error(path, None, f"nodes[{i}] repeats the id {v!r} of "
+                                     f"nodes[{first[v]}]; list each node once")
+        first[v] = i
         g.nodes.append(v)
-        g.node_attrs[v] = dict(G.nodes[v])
+        g.node_attrs[v] = {k: x for k, x in nd.items() if k != "id"}
     if not g.nodes:
-        raise _error(path, lines.graph() if lines is not None else None,
-                     "the graph has no nodes")
-    def line_of(u, v):      # looked up only for an error (a scan of the text)
-        found = lines.edges(u, v) if lines is not None else []
-        return found[0] if found else None
-
-    for u, v, d in G.edges(data=True):
-        if weight is None:
-            w = 1.0
-        elif weight not in d:
-            raise _error(path, line_of(u, v), _missing_weight(G, u, v, weight))
-        else:
-            try:
-                w = _parse_weight(d[weight])
-            except ValueError as exc:
-                raise _error(path, line_of(u, v), f"edge {u!r} -> {v!r}: {exc}") from None
-        _add_edge(g, seen, index, u, v, w, line_of(u, v) if u == v else None,
-                  self_loops, f"edge {u!r} -> {v!r}")
-    if lines is not None:
-        g.node_line = lines.node
+        raise _error(path, None, "the graph has no nodes")
+    edges = []
+    for i, e in enumerate(links):
+        where = f"{edges_key}[{i}]"
+        if not isinstance(e, dict) or "source" not in e or "target" not in e:
+            raise _error(path, None, f'{where} is not an object with "source" and '
+                                     '"target"')
+        for end in ("source", "target"):
+            if not _json_id(e[end]):
+                raise _error(path, None, f"{where}.{end} is {json.dumps(e[end])[:40]}; "
+                                         "a node id is a string or an integer")
+        attrs = {k: x for k, x in e.items() if k not in _LINK_KEYS}
+        edges.append((e["source"], e["target"], None, attrs,
+                      f"{where} ({e['source']!r} -> {e['target']!r})"))
+    _edges_into(g, edges, weight, self_loops, first, 'the "nodes" list')
     return g
 
 
@@ -579,6 +905,7 @@ def _read_csv_clusters(path):
         if k == 0 and ("node" in low or "cluster" in low):
             cols = _header_columns(fields, ("node", "cluster"), "node,cluster",
                                    path, lineno)
+            header, header_line = fields, lineno
             continue
         if cols is None:
             if len(fields) != 2:
@@ -586,10 +913,8 @@ def _read_csv_clusters(path):
                              f"expected 2 fields (node,cluster), found {len(fields)}")
             node, label = fields
         else:
-            if len(fields) <= max(cols):
-                raise _error(path, lineno,
-                             f"expected at least {max(cols) + 1} fields (node and "
-                             f"cluster), found {len(fields)}")
+            if len(fields) != len(header):
+                raise _error(path, lineno, _field_count(fields, header, header_line))
             node, label = fields[cols[0]], fields[cols[1]]
         if not node:
             raise _error(path, lineno, "empty node name")
@@ -612,34 +937,34 @@ def _is_name(x):
     return isinstance(x, (str, int)) and not isinstance(x, bool)
 
 
-class _JSONCursor:
-    """Line numbers of successive string tokens of a JSON text.
+_JSON_SCALAR = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?|[\[\]{}]|[^\s,:\[\]{}"]+')
 
-    The entries of a clusters file are visited in text order, so each
-    token is searched from just after the previous one found; an integer
-    name (ambiguous in the text) gets no line.
-    """
 
-    def __init__(self, text):
-        self.text = text
-        self.pos = 0
-
-    def line(self, name, key=False):
-        if not isinstance(name, str):
-            return None
-        pattern = re.escape(json.dumps(name)) + (r"\s*:" if key else r"(?!\s*:)")
-        m = re.compile(pattern).search(self.text, self.pos)
-        if m is None:
-            return None
-        self.pos = m.end()
-        return _line_of(self.text, m.start())
+def _json_entry_line(text, k, kind):
+    """Line of the k-th object key (``kind="key"``) or of the k-th value inside
+    a list inside the top-level value (``kind="member"``) of a JSON text:
+    one scan, made only when an error names the entry."""
+    depth, n = 0, -1
+    for m in _JSON_SCALAR.finditer(text):
+        tok = m.group(0)
+        if tok in "[{":
+            depth += 1
+        elif tok in "]}":
+            depth -= 1
+        elif (m.group(1) is not None) == (kind == "key") and (kind == "key" or depth == 2):
+            n += 1
+            if n == k:
+                return _line_of(text, m.start())
+    return None
 
 
 def _read_json_clusters(path):
     data, text = _load_json(path)
     groups = {}
     where = {}
-    cur = _JSONCursor(text)
+
+    def place(k, kind):
+        return lambda: _json_entry_line(text, k, kind)
 
     def add(label, node, line):
         if node in where:
@@ -650,43 +975,46 @@ def _read_json_clusters(path):
         where[node] = label
         groups.setdefault(label, []).append((node, line))
 
+    k = 0
     if isinstance(data, list):
         if not data:
             raise _error(path, 1, "the list of clusters is empty")
         for c, members in enumerate(data):
             if not isinstance(members, list):
                 raise _error(path, None,
-                             f"clusters[{c}] is {json.dumps(members)}, not a list of "
+                             f"clusters[{c}] is {json.dumps(members)[:40]}, not a list of "
                              "nodes (expected [[node, ...], ...] or {node: cluster})")
             if not members:
                 raise _error(path, None, f"clusters[{c}] is empty")
             for v in members:
                 if not _is_name(v):
-                    raise _error(path, None, f"clusters[{c}] has node {v!r}; node "
-                                             "names must be strings or integers")
-                add(c, v, cur.line(v))
+                    raise _error(path, place(k, "member"),
+                                 f"clusters[{c}] has node {json.dumps(v)[:40]}; node "
+                                 "names must be strings or integers")
+                add(c, v, place(k, "member"))
+                k += 1
     elif isinstance(data, dict):
         if not data:
             raise _error(path, 1, "the clusters object is empty")
         values = list(data.values())
         if all(isinstance(x, list) for x in values):        # {cluster: [nodes]}
-            for label, members in data.items():
-                key_line = cur.line(label, key=True)
+            for c, (label, members) in enumerate(data.items()):
                 if not members:
-                    raise _error(path, key_line, f"cluster {label!r} is empty")
+                    raise _error(path, place(c, "key"), f"cluster {label!r} is empty")
                 for v in members:
                     if not _is_name(v):
-                        raise _error(path, key_line,
-                                     f"cluster {label!r} has node {v!r}; node names "
-                                     "must be strings or integers")
-                    add(label, v, cur.line(v))
+                        raise _error(path, place(k, "member"),
+                                     f"cluster {label!r} has node {json.dumps(v)[:40]}; "
+                                     "node names must be strings or integers")
+                    add(label, v, place(k, "member"))
+                    k += 1
         elif all(_is_name(x) for x in values):                # {node: cluster}
-            for node, label in data.items():
-                add(label, node, cur.line(node, key=True))
+            for k, (node, label) in enumerate(data.items()):
+                add(label, node, place(k, "key"))
         else:
-            bad = next(k for k, x in data.items() if not _is_name(x))
-            raise _error(path, _JSONCursor(text).line(bad, key=True),
-                         f"entry {bad!r}: {json.dumps(data[bad])} is neither a "
+            c, bad = next((c, b) for c, b in enumerate(data) if not _is_name(data[b]))
+            raise _error(path, place(c, "key"),
+                         f"entry {bad!r}: {json.dumps(data[bad])[:40]} is neither a "
                          "cluster label (string/integer) nor a list of nodes; "
                          "expected {node: cluster}, {cluster: [nodes]} or "
                          "[[nodes], ...]")
@@ -911,31 +1239,6 @@ def _cluster_spec(clusters, g):
 
 
 # ----------------------------------------------------------------------
-class _FileClusteredNetwork(ClusteredNetwork):
-    """A ClusteredNetwork whose clusters keep the labels of a clusters file.
-
-    A clusters file gives the clusters in its order, each with its first
-    listed node as representative: the constructor's partition form, which
-    numbers the clusters ``0..N-1``.  This subclass only adds the file's
-    labels as :attr:`cluster_names` (everything else is the base class);
-    :meth:`with_clusters` returns a network named by its new clusters.
-    """
-
-    def __init__(self, adjacency, clusters, *, cluster_names=None, **kwargs):
-        super().__init__(adjacency, clusters, **kwargs)
-        if cluster_names is not None and len(cluster_names) != self.n_clusters:
-            raise ClusteringError(f"cluster_names must name the {self.n_clusters} "
-                                  f"clusters, got {len(cluster_names)} names")
-        self._file_cluster_names = None if cluster_names is None else tuple(cluster_names)
-
-    @property
-    def cluster_names(self):
-        """The labels of the clusters file, in the file's order."""
-        names = self._file_cluster_names
-        return super().cluster_names if names is None else names
-
-
-# ----------------------------------------------------------------------
 def read_network(graph_path, clusters=None, *, weight="weight", format=None,
                  **net_kwargs):
     """Read a clustered network from a graph file and a clustering.
@@ -1053,10 +1356,9 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
               "json": _read_json_graph}[fmt]
     g = reader(path, weight, self_loops)
     spec, names = _resolve_clusters(clusters, g)
-    kind = ClusteredNetwork
-    if names is not None and names != tuple(range(len(names))):
-        kind, net_kwargs = _FileClusteredNetwork, dict(net_kwargs, cluster_names=names)
-    return kind.from_edges(
+    if names is not None:
+        net_kwargs = dict(net_kwargs, cluster_names=names)
+    return ClusteredNetwork.from_edges(
         np.asarray(g.src, dtype=np.intp), np.asarray(g.dst, dtype=np.intp),
         np.asarray(g.weights, dtype=float), spec, n_agents=len(g.nodes),
         nodes=list(g.nodes), **net_kwargs)

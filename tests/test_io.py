@@ -141,7 +141,6 @@ MISSING_WEIGHTS = [
     ("a,b\nb,a,2\n", 2, "has a weight but the first edge (line 1) has none"),
     # a header with a weight column: every row needs it
     ("source,target,weight\na,b,1\nb,a,\n", 3, "no weight in column 'weight'"),
-    ("source,target,weight\na,b,1\nb,a\n", 3, "no weight in column 'weight'"),
 ]
 
 
@@ -387,6 +386,10 @@ GOOD_EDGES = "a,b\nb,a\nc,d\nd,c\na,c\nb,d\n"
     ("a,b,1\nb,b,1\n", 2, "self-loop"),
     ("a,b,1\nb,a,1\na,b,2\n", 3, "duplicate edge 'a' -> 'b' (first on line 1)"),
     ("source,target\nx,\"y\n", 2, "malformed CSV"),             # unterminated quote
+    # every row has one field per header column, whatever weight= says
+    ("source,target,weight\na,b,1\nb,a\n", 3,
+     "2 field(s), but the header (line 1) names 3 columns"),
+    ("source,target\na,b,1\n", 2, "3 field(s), but the header (line 1) names 2 columns"),
 ] + MISSING_WEIGHTS)
 def test_malformed_csv_graph(tmp_path, text, line, what):
     g = write(tmp_path / "edges.csv", text)
@@ -485,11 +488,17 @@ def test_malformed_graphml(tmp_path):
         read_network(g)
     assert "undirected" in expect_error(ei, g, _line_containing(und, "<graph "))
     # invalid XML
-    bad = good.replace("</graph>", "<graph>")
+    bad = good.replace("</graphml>", "</graph>")
     g = write(tmp_path / "xml.graphml", bad)
     with pytest.raises(FileFormatError) as ei:
         read_network(g)
-    assert "invalid XML" in expect_error(ei, g, _line_containing(bad, "</graphml>"))
+    assert "invalid XML" in expect_error(ei, g, len(bad.splitlines()))
+    # a <graph> where the closing tag should be: refused where it opens
+    bad = good.replace("</graph>", "<graph>")
+    g = write(tmp_path / "nested.graphml", bad)
+    with pytest.raises(FileFormatError) as ei:
+        read_network(g)
+    assert "<graph> inside <graph>" in expect_error(ei, g, _line_containing(bad, "<graph>"))
     # non-numeric weight declared as double: line of the <data> element
     first = _line_containing(good, "<edge ")
     lines = good.splitlines()
@@ -530,7 +539,8 @@ def test_graphml_parallel_edges(tmp_path):
         read_network(g)
     first = _line_containing(text, '<edge source="a1" target="a2"')
     second = _line_containing(text, '<edge source="a1" target="a2"', first)
-    assert "parallel edges" in expect_error(ei, g, second)
+    # the rule of every format: a repeated edge is refused, naming both lines
+    assert f"duplicate edge 'a1' -> 'a2' (first on line {first})" in expect_error(ei, g, second)
 
 
 def test_missing_files_and_unknown_clusters_argument(tmp_path):
