@@ -1417,11 +1417,12 @@ def _check_names(names, what, formats):
     return out
 
 
-def _write_csv(path, header, rows):
-    with open(path, "w", encoding="utf-8", newline="") as fh:
+def _csv_writer(header, rows):
+    def write(fh):
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(header)
         w.writerows(rows)
+    return write
 
 
 def _edges_by_source(net):
@@ -1432,38 +1433,107 @@ def _edges_by_source(net):
     return zip(W.col[order].tolist(), W.row[order].tolist(), W.data[order].tolist())
 
 
-def _write_graph(net, path, fmt, weight, nodes, cnames):
+def _json_writer(data):
+    def write(fh):
+        for chunk in json.JSONEncoder(indent=1, ensure_ascii=False).iterencode(data):
+            fh.write(chunk)
+        fh.write("\n")
+    return write
+
+
+def _graph_writer(net, fmt, weight, nodes, cnames):
+    """A function writing the graph file to an open text file (every check
+    made before: nothing is written for a network the file cannot hold)."""
     if fmt == "csv":
-        _write_csv(path, ["source", "target", weight],
-                   ([nodes[k], nodes[l], repr(w)] for k, l, w in _edges_by_source(net)))
-        return
+        return _csv_writer(["source", "target", weight],
+                           ([nodes[k], nodes[l], repr(w)] for k, l, w in _edges_by_source(net)))
     import networkx as nx
 
     G = net.to_networkx()
     if weight != "weight":
         for *_, d in G.edges(data=True):
             d[weight] = d.pop("weight")
-    if fmt == "graphml":
-        if len({type(c) for c in cnames}) > 1:
-            raise ParameterError(
-                "GraphML types an attribute once: the cluster names mix strings and "
-                f"integers ({_fmt_names(cnames)}); use one type, or a JSON file")
-        nx.write_graphml(G, path)
-    else:
-        with open(path, "w", encoding="utf-8") as fh:
-            json.dump(nx.node_link_data(G, edges="edges"), fh, indent=1,
-                      ensure_ascii=False)
-            fh.write("\n")
+    if fmt == "json":
+        return _json_writer(nx.node_link_data(G, edges="edges"))
+    if len({type(c) for c in cnames}) > 1:
+        raise ParameterError(
+            "GraphML types an attribute once: the cluster names mix strings and "
+            f"integers ({_fmt_names(cnames)}); use one type, or a JSON file")
+
+    def write(fh):
+        fh.write("<?xml version='1.0' encoding='utf-8'?>\n")
+        for line in nx.generate_graphml(G):
+            fh.write(line + "\n")
+    return write
 
 
-def _write_clusters(net, path, fmt, nodes, cnames):
+def _clusters_writer(net, fmt, nodes, cnames):
     members = [(nodes[k], cnames[i]) for i, c in enumerate(net.clusters) for k in c]
     if fmt == "csv":
-        _write_csv(path, ["node", "cluster"], members)
-    else:                            # {node: cluster}, cluster by cluster
-        with open(path, "w", encoding="utf-8") as fh:
-            json.dump({str(v): c for v, c in members}, fh, indent=1, ensure_ascii=False)
-            fh.write("\n")
+        return _csv_writer(["node", "cluster"], members)
+    return _json_writer({str(v): c for v, c in members})   # {node: cluster}, in order
+
+
+def _open_temp(path):
+    """The text file a writer fills (a temporary file next to its target)."""
+    return open(path, "w", encoding="utf-8", newline="")
+
+
+def _file_mode(path):
+    """Permissions for a file replacing ``path``: the old file's, else the
+    ones a new file gets (0666 less the umask)."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        mask = os.umask(0)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
+def _write_files(jobs):
+    """Write every ``(path, write)`` of ``jobs`` to a temporary file in the
+    target's folder, then, once all are complete and on disk, rename them
+    over their targets in order.  A failure or an interrupt at any point
+    before the renames leaves every old file as it was (and no temporary
+    file behind)."""
+    import tempfile
+
+    temps = []
+    try:
+        for path, write in jobs:
+            folder, name = os.path.split(os.path.abspath(path))
+            fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
+            os.close(fd)
+            temps.append(tmp)
+            with _open_temp(tmp) as fh:
+                write(fh)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.chmod(tmp, _file_mode(path))
+        for (path, _), tmp in zip(jobs, list(temps)):
+            os.replace(tmp, path)
+            temps.remove(tmp)
+    finally:
+        for tmp in temps:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+
+
+def _same_file(a, b):
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+#: Keys a weight attribute cannot be named in each graph format (they hold
+#: the edge's ends, or the file's structure).
+_RESERVED_WEIGHT_NAMES = {"csv": ("source", "target"), "json": _LINK_KEYS,
+                          "graphml": ()}
 
 
 def write_network(net, graph_path, clusters_path=None, *, format=None, weight="weight"):
@@ -1513,13 +1583,23 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
         (not a string or integer; two names with the same text; in CSV an
         empty name, leading or trailing whitespace, a leading ``#``, a line
         break; in GraphML a control character; cluster names mixing
-        strings and integers in GraphML); ``weight`` naming a CSV column
-        ``source`` or ``target``.
+        strings and integers in GraphML); ``weight`` naming the edges'
+        ``source`` or ``target`` (CSV, JSON; also ``key`` in JSON) or not a
+        valid CSV column name; ``graph_path`` and ``clusters_path`` the
+        same file.
     OSError
-        A file cannot be written.
+        A file cannot be written (e.g. a full disk): the old files are then
+        left as they were.
 
     Notes
     -----
+    Every file is written to a temporary file in its folder and renamed
+    over its target only when complete and flushed to disk, so a failed
+    or interrupted write leaves the old file intact, never a truncated
+    one.  Both temporary files are complete before either is renamed, and
+    the clusters file is renamed first: a failure before the renames
+    leaves the old pair, never a new graph with old clusters.
+
     Round trip: ``read_network(graph_path, clusters_path, weight=weight)``
     returns the same weights bit for bit, the same clusters in the same
     order with the same representatives, and the same node and cluster
@@ -1578,14 +1658,21 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     if clusters_path is not None:
         cpath = os.fspath(clusters_path)
         cfmt = _detect_format(cpath, CLUSTER_FORMATS, "clusters", None)
+    if cpath is not None and _same_file(path, cpath):
+        raise ParameterError(f"graph_path and clusters_path are the same file "
+                             f"({path!r}): the clusters would overwrite the graph")
+    if (weight.lower() if fmt == "csv" else weight) in _RESERVED_WEIGHT_NAMES[fmt]:
+        raise ParameterError(f"weight={weight!r} would name the {fmt.upper()} key of "
+                             "the edges' source or target, not an attribute: choose "
+                             "another name")
     if fmt == "csv":
         if cpath is None:
             raise ParameterError(
                 "a CSV edge list has no place for the clusters: pass clusters_path= "
                 "a clusters file (.csv or .json), or write GraphML or JSON")
-        if weight.lower() in ("source", "target"):
-            raise ParameterError(f"weight={weight!r} would name the CSV column of the "
-                                 "edges' source or target")
+        why = _name_problem(weight, "csv")
+        if why is not None:
+            raise ParameterError(f"weight={weight!r} cannot name a CSV column: {why}")
         degree = np.diff(net.csr.adjacency.indptr) + np.bincount(
             net.csr.adjacency.indices, minlength=net.n_agents)
         if (degree == 0).any():
@@ -1595,6 +1682,7 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
                 "hold them: write GraphML or JSON")
     nodes = _check_names(net.nodes, "node", {fmt, cfmt} - {None})
     cnames = _check_names(net.cluster_names, "cluster", {fmt, cfmt} - {None})
-    _write_graph(net, path, fmt, weight, nodes, cnames)
-    if cpath is not None:
-        _write_clusters(net, cpath, cfmt, nodes, cnames)
+    jobs = [(path, _graph_writer(net, fmt, weight, nodes, cnames))]
+    if cpath is not None:      # the clusters are in place before the graph is
+        jobs.insert(0, (cpath, _clusters_writer(net, cfmt, nodes, cnames)))
+    _write_files(jobs)
