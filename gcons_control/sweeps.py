@@ -205,8 +205,8 @@ def _run_chunk(fn, items):
         except Exception as exc:  # noqa: BLE001 - reported with the params
             tb = traceback.format_exc()
             desc = f"{type(exc).__name__}: {exc}"
-            try:
-                pickle.dumps(exc)
+            try:                 # it must also unpickle in the parent
+                pickle.loads(pickle.dumps(exc))
                 sendable = exc
             except Exception:  # noqa: BLE001
                 sendable = None
@@ -216,15 +216,46 @@ def _run_chunk(fn, items):
 
 
 class _SerialExecutor(cf.Executor):
-    """Runs each task at submit time, in the calling process."""
+    """Runs each task at submit time, in the calling process (an interrupt,
+    ``KeyboardInterrupt`` or ``SystemExit``, propagates at once)."""
 
     def submit(self, fn, /, *args, **kwargs):
         f = cf.Future()
         try:
             f.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001
             f.set_exception(exc)
         return f
+
+
+def _stop(executor, own, futures):
+    """After a failure or an interrupt: cancel every task not started and
+    return at once -- a pool this call created is shut down without waiting,
+    and its worker processes (busy with tasks whose result is no longer
+    wanted) are ended."""
+    for f in futures:
+        f.cancel()
+    if not own:
+        return
+    executor.shutdown(wait=False, cancel_futures=True)
+    for proc in list((getattr(executor, "_processes", None) or {}).values()):
+        try:
+            proc.terminate()
+        except (OSError, AttributeError, ValueError):
+            pass
+
+
+def _chunks_done(executor, fn, chunks, futures, processes):
+    """Yield the records of each chunk as it finishes.  Serially, a chunk
+    runs only once the one before it is handled, so a failure stops the
+    sweep before the next task starts."""
+    if isinstance(executor, _SerialExecutor):
+        for c in chunks:
+            yield _run_chunk(fn, c)
+        return
+    futures.extend(executor.submit(_run_chunk, fn, c) for c in chunks)
+    for fut in cf.as_completed(futures):
+        yield _chunk_result(fut, processes)
 
 
 _PICKLE_FIX = ("define fn at module level (not a lambda, a closure or a function "
@@ -330,9 +361,14 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     SweepTaskError
         A task raised (or returned something other than a mapping, or a
         result key clashing with a parameter): the message names the task's
-        index, params and the original exception; the remaining tasks are
-        cancelled; the original exception is the ``__cause__`` when
-        picklable.
+        index, params and the original exception (its type, message and
+        traceback in the worker, also when it cannot be sent back from a
+        worker process); the original exception is the ``__cause__`` when
+        it can.  The sweep stops at the first failure: tasks not started
+        are cancelled, and a pool this call created is shut down without
+        waiting for the running ones.
+    KeyboardInterrupt
+        Ctrl-C stops the sweep the same way (also a serial one, at once).
     ParameterTypeError
         For a process pool, ``fn`` or a grid point that cannot be pickled
         (a lambda, a closure, a function defined inside another; raised
@@ -399,11 +435,10 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     chunks = [items[k:k + chunksize] for k in range(0, len(items), chunksize)]
     records = [None] * len(tasks)
     futures = []
+    finished = False
     try:
         with progress_bar(len(tasks), desc=desc, unit="task", enabled=progress) as bar:
-            futures = [executor.submit(_run_chunk, fn, c) for c in chunks]
-            for fut in cf.as_completed(futures):
-                done = _chunk_result(fut, processes)
+            for done in _chunks_done(executor, fn, chunks, futures, processes):
                 for index, ok, payload in done:
                     if not ok:
                         exc, text, tb = payload
@@ -414,13 +449,12 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
                         ) from exc
                     records[index] = {**tasks[index], **payload}
                 bar.update(len(done))
-    except BaseException:
-        for f in futures:
-            f.cancel()
-        raise
+        finished = True
     finally:
-        if own:
-            executor.shutdown(wait=True, cancel_futures=True)
+        if not finished:             # a task failed, or Ctrl-C: stop now
+            _stop(executor, own, futures)
+        elif own:
+            executor.shutdown(wait=True)
     result.extend(records)
     result.elapsed = time.perf_counter() - t0
     return result
