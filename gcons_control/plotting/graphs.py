@@ -16,6 +16,7 @@ Nonnegative Directed Graphs", Definition 2, Figs. 1-2.
 
 from collections.abc import Mapping
 import itertools
+import numbers
 
 import matplotlib.colors as mcolors
 import numpy as np
@@ -325,13 +326,31 @@ def _finish_graph_axes(ax, boxes):
 # graphs
 # ---------------------------------------------------------------------------
 
+#: Default size guard of :func:`plot_network`.
+MAX_DRAWN_NODES = 2_000
+MAX_DRAWN_EDGES = 20_000
+
+
+def _check_drawable(net, max_nodes, max_edges):
+    for value, name in ((max_nodes, "max_nodes"), (max_edges, "max_edges")):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+            raise ParameterError(f"{name} must be a positive integer, got {value!r}")
+    if net.n_agents > max_nodes or net.n_edges > max_edges:
+        raise ParameterError(
+            f"the network has {net.n_agents} nodes and {net.n_edges} edges, above "
+            f"max_nodes={max_nodes} / max_edges={max_edges}: a drawing with one "
+            "artist per node and edge would take very long and be unreadable; "
+            "draw the quotient graph (plot_quotient), or pass larger max_nodes= "
+            "and max_edges= to draw it anyway")
+
+
 def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
                  node_labels=True, one_based=False, cmap=None, labels=None,
                  cluster_shape="hull", cluster_names=True, node_size=300,
                  edge_width=(0.6, 2.0), edge_color="0.2", arrow_size=11,
                  curvature=0.2, edge_labels=False, edge_label_fmt="{:.3g}",
                  font_size=8, legend=False, legend_loc="upper right",
-                 figsize=None):
+                 figsize=None, max_nodes=MAX_DRAWN_NODES, max_edges=MAX_DRAWN_EDGES):
     """Draw the clustered digraph: Fig. 1(a) and Fig. 2 (left) of the paper.
 
     Nodes are filled with their cluster's colour (:func:`cluster_colors`),
@@ -384,6 +403,12 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     legend_loc : str
     figsize : (float, float), optional
         Size of the new figure (ignored when ``ax`` is given).
+    max_nodes, max_edges : int
+        The largest network drawn (default 2,000 nodes and 20,000 edges:
+        one artist per node and per edge, so the cost and a readable
+        figure end well before 10^5 agents).  A larger network raises
+        before anything is computed; raise the limits to draw it anyway,
+        or draw the quotient graph (:func:`plot_quotient`).
 
     Returns
     -------
@@ -402,7 +427,8 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     DimensionError
         ``pos`` of the wrong shape.
     ParameterError
-        Unknown ``layout`` or ``cluster_shape``, wrong number of labels.
+        Unknown ``layout`` or ``cluster_shape``, wrong number of labels, a
+        network above ``max_nodes`` or ``max_edges``.
 
     See Also
     --------
@@ -425,6 +451,7 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     ['C1', 'C2', 'C3', 'C4', 'C5']
     >>> plt.close(out.figure)
     """
+    _check_drawable(net, max_nodes, max_edges)
     if cluster_shape not in ("hull", "box", None):
         raise ParameterError(f"cluster_shape must be 'hull', 'box' or None, got {cluster_shape!r}")
     P = network_layout(net, layout, seed=seed) if pos is None else _as_positions(pos, net)
