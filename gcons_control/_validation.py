@@ -92,9 +92,26 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
             np.fill_diagonal(dense, 0.0)
     csr.eliminate_zeros()
     csr.sort_indices()
+    _check_in_degrees(csr, name)
     if dense is not None:
         dense.setflags(write=False)
     return csr, dense
+
+
+def _check_in_degrees(csr, name):
+    """Finite weights whose sum in a row (an in-degree, the diagonal of L)
+    overflows to inf: refused, as no matrix of the paper is then finite."""
+    rows = np.flatnonzero(np.diff(csr.indptr))
+    if not rows.size:
+        return
+    with np.errstate(over="ignore"):
+        degree = np.add.reduceat(csr.data, csr.indptr[rows])
+    bad = rows[~np.isfinite(degree)]
+    if bad.size:
+        raise AdjacencyError(
+            f"{name}: the in-degree (sum of in-weights) of node {int(bad[0])} overflows "
+            f"a 64-bit float ({bad.size} node(s)); rescale the weights (scaling every "
+            "weight by c and delta by 1/c changes no result)")
 
 
 def _check_square(shape, name):

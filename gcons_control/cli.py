@@ -37,11 +37,15 @@ Exit status
 1     ``paper``: a published number does not match.  ``analyze``: the
       network was read and analysed, and fails one of those checks (the
       report says which and why).
-2     Bad input: a bad argument, an unreadable or malformed file, matrices
-      ``--A``/``--B``/``--Q``/``--R`` without a gain.  One line
+2     Bad input: a bad argument, an unreadable or malformed file (every
+      reader error), weights whose sums overflow, matrices
+      ``--A``/``--B``/``--Q``/``--R`` without a gain, a report that the
+      standard output cannot encode.  One line
       ``gcons-control: error: <file>, line <n>: <what is wrong>`` on
       stderr, in the command line's terms (``--clusters FILE``,
       ``--weight NAME``), no traceback.
+3     Internal error (a bug): one line naming the exception and where to
+      report it on stderr; the traceback only with ``--debug``.
 ====  =================================================================
 
 Output into a pipe that closes early (``gcons-control analyze g.csv |
@@ -68,7 +72,8 @@ from .exceptions import GconsError, NotConsensusableError, NotEquitableError, Pa
 from .paper.reproduction import (DEFAULT_SEED, PAPER_HORIZON, paper_comparison,
                                  write_paper_figures)
 
-__all__ = ["main", "build_parser", "parse_matrix", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT"]
+__all__ = ["main", "build_parser", "parse_matrix", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT",
+           "EXIT_INTERNAL"]
 
 PROG = "gcons-control"
 
@@ -78,6 +83,13 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 #: Exit status: bad input (argument or file); one line on stderr.
 EXIT_BAD_INPUT = 2
+#: Exit status: an internal error (a bug); one line on stderr, the
+#: traceback with ``--debug``.
+EXIT_INTERNAL = 3
+
+#: Where an internal error is to be reported.
+REPORT_TO = ("please report it to the gcons_control maintainers with the command "
+             "line and its input files")
 
 EXIT_STATUS_HELP = """exit status:
   0  paper: every published number matches; analyze: the network passes
@@ -86,8 +98,11 @@ EXIT_STATUS_HELP = """exit status:
      delta examined)
   1  paper: a mismatch; analyze: the network was analysed and fails a
      check (the report and its last line say which)
-  2  bad input: a bad argument or a malformed or unreadable file (one
-     line on stderr)"""
+  2  bad input: a bad argument, a malformed or unreadable file, weights
+     whose sums overflow, or a report stdout cannot encode (one line on
+     stderr)
+  3  internal error: a bug (one line on stderr; the traceback with
+     --debug)"""
 
 
 class _CLIError(Exception):
@@ -150,13 +165,18 @@ def parse_matrix(text):
     if not s:
         raise ParameterError("empty matrix")
     if s.startswith("[") and ";" not in s and "," in s or s.startswith("[["):
+        if len(s) - len(s.lstrip("[")) > 2:
+            raise ParameterError("JSON matrix must be 1-D or 2-D (it opens with "
+                                 f"{len(s) - len(s.lstrip('['))} brackets)")
         try:
             data = json.loads(s)
         except json.JSONDecodeError as exc:
             raise ParameterError(f"invalid JSON matrix: {exc.msg} (column {exc.colno})") from None
+        except (ValueError, RecursionError) as exc:     # integer digits, nesting
+            raise ParameterError(f"invalid JSON matrix: {exc}") from None
         try:
             arr = np.array(data, dtype=float)
-        except (ValueError, TypeError):
+        except (ValueError, TypeError, OverflowError, RecursionError):
             raise ParameterError("JSON matrix must be a list of equal-length lists of "
                              "numbers") from None
         if arr.ndim not in (1, 2) or arr.size == 0:
@@ -195,7 +215,8 @@ def _matrix_arg(text):
     try:
         return parse_matrix(text)
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"invalid matrix {text!r}: {exc}") from None
+        shown = text if len(text) <= 60 else text[:60] + "..."
+        raise argparse.ArgumentTypeError(f"invalid matrix {shown!r}: {exc}") from None
 
 
 def _positive_float(text):
@@ -342,6 +363,15 @@ def _dynamics(args, net, text, result):
         bounds = coupling_bounds(net)
     except (NotConsensusableError, NotEquitableError) as exc:
         why = str(exc)
+    if bounds is not None and not (math.isfinite(bounds.group)
+                                   and math.isfinite(bounds.pattern)):
+        # 1 / (2 lambda) of eqs. (17), (23) beyond the largest float: weights
+        # so small (e.g. subnormal) that no delta can be printed or examined
+        raise _CLIError(
+            f"the coupling bounds of eqs. (17), (23) overflow a 64-bit float (group "
+            f"{bounds.group:.6g}, pattern {bounds.pattern:.6g}): the weights are too "
+            "small; rescale them (weights times c and delta divided by c change no "
+            "result)")
     result["bounds"] = None if bounds is None else bounds.to_dict()
     if bounds is None:
         result["bounds_error"] = why
@@ -455,6 +485,8 @@ def build_parser():
         description="Group consensus of linear multi-agent systems over weighted "
                     "digraphs (Liu & Wong).", **kw)
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    debug_help = "on an internal error (exit status 3), print the traceback"
+    p.add_argument("--debug", action="store_true", help=debug_help)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -473,6 +505,8 @@ def build_parser():
                          "sampled_coupling.png, fig3_sampled.png, fig4_sampled.png")
     pp.add_argument("--no-figures", action="store_true", help="do not write figures")
     pp.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    pp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                    help=debug_help)
     pp.set_defaults(func=_cmd_paper, subparser=pp)
 
     pa = sub.add_parser(
@@ -508,6 +542,8 @@ def build_parser():
                     help="coupling strength for the modal stability (default: both "
                          "bounds); needs --A and --B")
     pa.add_argument("--json", action="store_true", help="print JSON")
+    pa.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                    help=debug_help)
     pa.set_defaults(func=_cmd_analyze, subparser=pa)
     return p
 
@@ -520,6 +556,25 @@ def _check_analyze_args(args):
         args.subparser.error("--delta, --Q and --R need --A and --B")
     if args.weight is not None and args.weight.lower() == "none":
         args.weight = None
+
+
+def _unencodable(text, stream):
+    """The error line when ``stream`` cannot encode ``text`` (e.g. non-ASCII
+    node names on an ASCII terminal), else None; checked before anything
+    is written, so the output is never cut halfway."""
+    encoding = getattr(stream, "encoding", None)
+    if not text or not encoding:
+        return None
+    try:
+        text.encode(encoding, getattr(stream, "errors", None) or "strict")
+    except UnicodeEncodeError as exc:
+        bad = exc.object[exc.start:exc.end]
+        return (f"{PROG}: error: the standard output ({encoding}) cannot encode "
+                f"{bad!a} in the report; set PYTHONIOENCODING=utf-8 (or a UTF-8 "
+                "locale), or use --json")
+    except LookupError:
+        return None
+    return None
 
 
 def _emit(text, stream):
@@ -554,6 +609,16 @@ def _run(args):
             where = f"{exc.filename}: " if exc.filename else ""
             text, status = None, EXIT_BAD_INPUT
             print(f"{PROG}: error: {where}{what}", file=sys.stderr)
+        except Exception as exc:  # noqa: BLE001 - a bug: status 3, never 1
+            text, status = None, EXIT_INTERNAL
+            if getattr(args, "debug", False):
+                import traceback
+
+                traceback.print_exc(file=sys.stderr)
+            first = " ".join(str(exc).split())[:300]
+            print(f"{PROG}: internal error: {type(exc).__name__}: {first}; {REPORT_TO}"
+                  + ("" if getattr(args, "debug", False)
+                     else " (rerun with --debug for the traceback)"), file=sys.stderr)
     shown = []
     for w in caught:
         if issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning)):
@@ -577,8 +642,10 @@ def main(argv=None):
         The exit status: ``0`` (:data:`EXIT_OK`) every check passed
         (``paper``: every number matches), ``1`` (:data:`EXIT_FAILED`) the
         network was analysed and fails a check (``paper``: a mismatch),
-        ``2`` (:data:`EXIT_BAD_INPUT`) a bad argument or a malformed file
-        (one line on stderr in command-line terms, no traceback).
+        ``2`` (:data:`EXIT_BAD_INPUT`) a bad argument, a malformed file or
+        a report the standard output cannot encode (one line on stderr in
+        command-line terms, no traceback), ``3`` (:data:`EXIT_INTERNAL`)
+        an internal error (one line; the traceback with ``--debug``).
 
     Raises
     ------
@@ -617,6 +684,10 @@ def main(argv=None):
         return 130
     for msg in shown:
         print(msg, file=sys.stderr)
+    problem = _unencodable(text, sys.stdout)
+    if problem is not None:
+        print(problem, file=sys.stderr)
+        return EXIT_BAD_INPUT
     _emit(text, sys.stdout)
     return status
 
