@@ -176,9 +176,9 @@ def _parse_weight(value):
         w = value
     else:
         s = str(value).strip()
-        if _NONFINITE.match(s):
-            raise ParameterError(f"weight {s!r} is not finite")
         if not _NUMBER.match(s):
+            if _NONFINITE.match(s):
+                raise ParameterError(f"weight {s!r} is not finite")
             raise ParameterError(f"weight {_shown(s)} is not a number")
         w = float(s)
         if not math.isfinite(w):
@@ -885,11 +885,18 @@ def _read_json_graph(path, weight, self_loops):
 # clusters files
 @dataclass
 class _Clusters:
-    """Clusters read from a file: ``{label: [(name, line), ...]}`` in order."""
+    """Clusters read from a file: ``{label: [(name, ref), ...]}`` in order;
+    ``ref`` is the line (CSV), or the entry's number in the file, whose line
+    ``locate(ref)`` finds by a scan of the text (JSON: only for an error)."""
 
     path: str
     groups: dict
     text: str = ""
+    locate: object = None
+
+    def line(self, ref):
+        """The line of an entry, or a function finding it (see :func:`_error`)."""
+        return ref if self.locate is None else (lambda: self.locate(ref))
 
     def as_dict(self):
         return {c: [n for n, _ in members] for c, members in self.groups.items()}
@@ -966,14 +973,18 @@ def _read_json_clusters(path):
     def place(k, kind):
         return lambda: _json_entry_line(text, k, kind)
 
-    def add(label, node, line):
+    # an entry keeps its number k; its line is looked up only for an error
+    kind = "key" if isinstance(data, dict) and not all(
+        isinstance(x, list) for x in data.values()) else "member"
+
+    def add(label, node, k):
         if node in where:
-            raise _error(path, line,
+            raise _error(path, place(k, kind),
                          f"node {node!r} is assigned to two clusters "
                          f"({where[node]!r} and {label!r}); every node belongs to "
                          "one cluster")
         where[node] = label
-        groups.setdefault(label, []).append((node, line))
+        groups.setdefault(label, []).append((node, k))
 
     k = 0
     if isinstance(data, list):
@@ -991,7 +1002,7 @@ def _read_json_clusters(path):
                     raise _error(path, place(k, "member"),
                                  f"clusters[{c}] has node {json.dumps(v)[:40]}; node "
                                  "names must be strings or integers")
-                add(c, v, place(k, "member"))
+                add(c, v, k)
                 k += 1
     elif isinstance(data, dict):
         if not data:
@@ -1006,11 +1017,11 @@ def _read_json_clusters(path):
                         raise _error(path, place(k, "member"),
                                      f"cluster {label!r} has node {json.dumps(v)[:40]}; "
                                      "node names must be strings or integers")
-                    add(label, v, place(k, "member"))
+                    add(label, v, k)
                     k += 1
         elif all(_is_name(x) for x in values):                # {node: cluster}
             for k, (node, label) in enumerate(data.items()):
-                add(label, node, place(k, "key"))
+                add(label, node, k)
         else:
             c, bad = next((c, b) for c, b in enumerate(data) if not _is_name(data[b]))
             raise _error(path, place(c, "key"),
@@ -1021,7 +1032,7 @@ def _read_json_clusters(path):
     else:
         raise _error(path, 1, f"expected a JSON object {{node: cluster}} or a list "
                               f"of node lists, found a JSON {type(data).__name__}")
-    return _Clusters(str(path), groups, text)
+    return _Clusters(str(path), groups, text, lambda k: _json_entry_line(text, k, kind))
 
 
 def _read_clusters_file(path, fmt=None):
@@ -1123,7 +1134,7 @@ def _partition_from_file(cl, g):
         for name, line in members:
             v = idx.find(name)
             if v is None:
-                raise _error(cl.path, line,
+                raise _error(cl.path, cl.line(line),
                              f"unknown node {name!r} in cluster {label!r}: it is not "
                              f"a node of the graph file {g.path}")
             part.append(v)
@@ -1145,7 +1156,7 @@ def _file_partition_error(cl, g, entries, exc):
     seen = set()
     for i, name, v, line in entries:
         if count[i] > 1 and i in seen:
-            return _error(cl.path, line, f"node {name!r} matches graph node {v!r}, which "
+            return _error(cl.path, cl.line(line), f"node {name!r} matches graph node {v!r}, which "
                                          "is already assigned to a cluster")
         seen.add(i)
     missing = [g.nodes[i] for i in np.flatnonzero(count == 0)]
