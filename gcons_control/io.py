@@ -515,7 +515,8 @@ class _GraphMLParser:
             self.fail(line, f"key {kid!r} has attr.type {typ!r}; GraphML types are "
                             f"{', '.join(_GRAPHML_TYPES)}")
         for d in ((domain,) if domain != "all" else ("node", "edge", "graph")):
-            other = self.key_names.get((d, name)) or self.key_names.get(("all", name))
+            other = next((self.key_names[c] for c in ((d, name), ("all", name))
+                          if c in self.key_names), None)
             if other is not None:
                 self.fail(line, f"two keys name the {d} attribute {name!r} ({other!r} "
                                 f"on line {self.keys[other].line} and {kid!r})")
@@ -525,7 +526,10 @@ class _GraphMLParser:
     def _default(self, attrs, line, parent):
         if parent != "key":
             self.fail(line, "<default> outside <key>")
-        self.default = (self.keys[list(self.keys)[-1]], line, [])
+        key = self.keys[next(reversed(self.keys))]         # the enclosing <key>
+        if key.has_default:
+            self.fail(line, f"key {key.name!r} has two <default> values; give it once")
+        self.default = (key, line, [])
 
     def _graph(self, attrs, line, parent):
         if parent != "graphml":
@@ -629,6 +633,8 @@ class _GraphMLParser:
         except expat.ExpatError as exc:
             raise _error(self.path, exc.lineno,
                          f"invalid XML: {expat.errors.messages[exc.code]}") from None
+        except LookupError as exc:           # <?xml encoding="..."?> unknown to Python
+            raise _error(self.path, 1, f"invalid XML: {exc}") from None
         if self.graph_line is None:
             self.fail(None, "no <graph> element")
         # <default> values of the keys apply wherever the attribute is absent
