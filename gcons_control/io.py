@@ -376,7 +376,7 @@ def _read_csv_graph(path, weight, self_loops):
     weights = _CSVWeights(weight)
     n_rows = 0
     for k, (lineno, fields) in enumerate(rows):
-        low = [f.lower() for f in fields]
+        low = [f.lower() for f in fields] if k == 0 else ()
         if k == 0 and ("source" in low or "target" in low):
             cols = _header_columns(fields, ("source", "target"),
                                    "source,target[,weight]", path, lineno)
@@ -914,7 +914,7 @@ def _read_csv_clusters(path):
     cols = None
     n_rows = 0
     for k, (lineno, fields) in enumerate(_split_rows(text, path)):
-        low = [f.lower() for f in fields]
+        low = [f.lower() for f in fields] if k == 0 else ()
         if k == 0 and ("node" in low or "cluster" in low):
             cols = _header_columns(fields, ("node", "cluster"), "node,cluster",
                                    path, lineno)
@@ -1107,13 +1107,9 @@ class _NodeIndex:
     """Look up a name among the graph's nodes: exactly, else by str()."""
 
     def __init__(self, nodes):
-        self.exact = {}
-        for v in nodes:
-            self.exact.setdefault(v, v)
-        by_str = {}
-        for v in nodes:
-            by_str.setdefault(str(v), []).append(v)
-        self.by_str = {s: vs[0] for s, vs in by_str.items() if len(vs) == 1}
+        self.nodes = nodes
+        self.exact = dict(zip(nodes, nodes))      # node names are distinct
+        self.by_str = None                        # built at the first inexact name
 
     def find(self, name):
         try:
@@ -1121,6 +1117,11 @@ class _NodeIndex:
                 return self.exact[name]
         except TypeError:
             return None
+        if self.by_str is None:
+            by_str = {}
+            for v in self.nodes:
+                by_str.setdefault(str(v), []).append(v)
+            self.by_str = {s: vs[0] for s, vs in by_str.items() if len(vs) == 1}
         return self.by_str.get(str(name))
 
 
