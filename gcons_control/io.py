@@ -15,9 +15,24 @@ error naming the edge or line; unit weights only with ``weight=None`` (or
 a CSV edge list without any weight column).
 
 Every malformed file raises :class:`~gcons_control.exceptions.FileFormatError`
-whose message names the file, the line when it is known (always for CSV, for
-JSON syntax errors, and for GraphML elements located in the text) and what
-is wrong; ``exc.path`` and ``exc.line`` hold the same information.
+whose message names the file, the line when it is known (always for CSV and
+GraphML; for JSON syntax errors, repeated keys and entries of a clusters
+file) or the JSON path (``edges[3].source``), and what is wrong; ``exc.path``
+and ``exc.line`` hold the same information.
+
+The readers accept what the formats define and nothing else, with one rule
+for every format: an edge, a node or a key given twice is an error (never
+"the last one wins", never summed).  Numbers are written as the formats
+write them (CSV and GraphML: ASCII digits with an optional fraction and
+exponent -- no ``0_5``; JSON: JSON numbers, not strings); a weight that
+overflows a 64-bit float, a JSON integer of more than
+:data:`MAX_INT_DIGITS` digits and JSON nested more than
+:data:`MAX_JSON_DEPTH` levels are refused.  Comments are CSV lines whose
+first character is an unquoted ``#``.  The cost of every reader is linear
+in the file (lines are looked up only when an error is reported).
+
+Writing is atomic: :func:`write_network` writes temporary files next to
+their targets and renames them only when complete.
 
 Edge direction
 --------------
@@ -66,6 +81,8 @@ __all__ = [
     "CLUSTER_FORMATS",
     "DEFAULT_CLUSTER_ATTRIBUTE",
     "GRAPH_FORMATS",
+    "MAX_INT_DIGITS",
+    "MAX_JSON_DEPTH",
     "read_clusters",
     "read_network",
     "write_network",
@@ -1269,16 +1286,19 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         * **CSV edge list** (``.csv``, ``.tsv``, ``.txt``, ``.edges``,
           ``.edgelist``): one edge ``source,target[,weight]`` per row; the
           delimiter is a comma, a tab or whitespace (read from the first
-          row); an optional header row naming the columns ``source``,
-          ``target`` and the weight column (``weight`` by default; other
-          columns are ignored); blank lines and ``#`` comments are
-          skipped.  A file with a weight column (in the header, or a third
+          row; fields may be quoted, on one line, and are stripped of
+          surrounding blanks); an optional header row naming the columns
+          ``source``, ``target`` and the weight column (``weight`` by
+          default; other columns are ignored, each named once), and then
+          every row has one field per header column; blank lines and
+          lines starting with an unquoted ``#`` are skipped.  A file with a weight column (in the header, or a third
           field on the first edge row) needs a weight on every row: a row
           without one is an error naming its line.  A file without any
           weight column (every row ``source,target``, or a header naming
           only those two) is an unweighted edge list: every edge weighs 1.
-        * **GraphML** (``.graphml``, ``.xml``) read by
-          :func:`networkx.read_graphml`; it must be directed.
+        * **GraphML** (``.graphml``, ``.xml``): one directed ``<graph>``;
+          ``<key>`` types and ``<default>`` values are applied; hyperedges,
+          ports, nested graphs and a document type declaration are refused.
         * **JSON node-link** (``.json``), as written by
           :func:`networkx.node_link_data` (``"edges"`` or the older
           ``"links"`` key); it must say ``"directed": true``.
@@ -1320,11 +1340,15 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         A malformed graph or clusters file: a non-numeric, negative or
         infinite weight, a missing weight (a CSV row of a weighted edge
         list, a GraphML/JSON edge without the ``weight`` attribute), a
-        missing column, a wrong number of fields, a
-        duplicate edge or self-loop, an undirected GraphML/JSON graph,
-        invalid XML/JSON, an unknown node in the clusters file, a node
-        without a cluster. The message names the file, the line (always
-        for CSV; when it can be located for GraphML/JSON) and the problem.
+        missing column, a wrong number of fields, a repeated edge, node,
+        key or column, a self-loop, an undirected GraphML/JSON graph, a
+        second GraphML graph, invalid XML/JSON, an over-long integer or too
+        deep JSON, an unknown node in the clusters file, a node without a
+        cluster. The message names the file, the line (always for CSV and
+        GraphML; when it can be located for JSON, else the JSON path) and
+        the problem.
+    ParameterError
+        ``weight`` naming the edges' ``source``/``target``/``key`` in JSON.
     ClusteringError, AdjacencyError
         The clustering or graph is invalid for other reasons (e.g. a
         trivial clustering), as raised by ``ClusteredNetwork``.
