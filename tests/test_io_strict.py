@@ -511,3 +511,24 @@ def test_every_reader_error_is_typed(tmp_path):
     g = write(tmp_path / "g.graphml", "<!DOCTYPE x [<!ENTITY a 'b'>]><graphml/>")
     with pytest.raises(GconsError, match="DOCTYPE"):
         read_network(g)
+
+
+def test_clusters_are_in_place_before_the_graph_is_replaced(tmp_path, monkeypatch):
+    """If the last step (a rename) fails, the graph on disk is still the old
+    one: the clusters file is renamed first."""
+    g, c = tmp_path / "g.json", tmp_path / "c.json"
+    write_network(paper_like_net(), g, c)
+    old_graph = g.read_bytes()
+    real, calls = os.replace, []
+
+    def replace_once(src, dst):
+        calls.append(os.path.basename(dst))
+        if len(calls) == 2:
+            raise OSError(errno.EIO, "rename failed")
+        return real(src, dst)
+
+    monkeypatch.setattr(gcons_control.io.os, "replace", replace_once)
+    with pytest.raises(OSError):
+        write_network(other_net(), g, c)
+    assert calls == ["c.json", "g.json"] and g.read_bytes() == old_graph
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.json", "g.json"]
