@@ -125,11 +125,11 @@ def _reaches(net):
         blocks.append(order[sel[lab_pos]])
     frob = np.concatenate(blocks) if blocks else np.zeros(0, np.intp)
     # memoized per network: read-only, so editing a result cannot change later ones
-    from .network import _read_only
+    from .network import read_only
 
     return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
-                   frobenius_order=_read_only(frob),
-                   blocks=tuple(_read_only(b) for b in blocks))
+                   frobenius_order=read_only(frob),
+                   blocks=tuple(read_only(b) for b in blocks))
 
 
 def _check_theorem3(net):

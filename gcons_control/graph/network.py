@@ -73,7 +73,7 @@ def _owner(buf):
     return buf
 
 
-def _read_only(a):
+def read_only(a):
     """``a`` (ndarray or compressed sparse array) with locked, non-writeable
     buffers (:func:`_locked`); a sparse array is locked in place, an ndarray
     is returned as its locked copy."""
@@ -90,7 +90,7 @@ def _lock_state(value):
     if isinstance(value, np.ndarray):
         return _locked(value)
     if sp.issparse(value) and hasattr(value, "indptr"):
-        return _read_only(value)
+        return read_only(value)
     if isinstance(value, dict):
         return {k: _lock_state(v) for k, v in value.items()}
     if isinstance(value, tuple):
@@ -177,15 +177,15 @@ class SparseMatrices(_LockedOnUnpickle):
 
     @cached_property
     def laplacian(self):
-        return _read_only(sp.csr_array(sp.diags_array(self._in_degree) - self.adjacency))
+        return read_only(sp.csr_array(sp.diags_array(self._in_degree) - self.adjacency))
 
     @cached_property
     def indicator(self):
-        return _read_only(indicator(self._labels, self._sizes.size))
+        return read_only(indicator(self._labels, self._sizes.size))
 
     @cached_property
     def cluster_in_weights(self):
-        return _read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
+        return read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
                                              self.indicator))
 
     @cached_property
@@ -197,12 +197,12 @@ class SparseMatrices(_LockedOnUnpickle):
         S.eliminate_zeros()
         A = sp.csr_array(sp.diags_array(1.0 / self._sizes) @ S)
         A.sum_duplicates()
-        return _read_only(A)
+        return read_only(A)
 
     @cached_property
     def quotient_laplacian(self):
         A = self.quotient_adjacency
-        return _read_only(sp.csr_array(sp.diags_array(np.asarray(A.sum(axis=1)).ravel()) - A))
+        return read_only(sp.csr_array(sp.diags_array(np.asarray(A.sum(axis=1)).ravel()) - A))
 
 
 class ClusteredNetwork(_LockedOnUnpickle):
@@ -285,12 +285,12 @@ class ClusteredNetwork(_LockedOnUnpickle):
         labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes)
         if not allow_trivial:
             _check_nontrivial(offsets.size - 1, W.shape[0])
-        self._W = _read_only(W)
-        self._dense = None if dense is None else _read_only(dense)
+        self._W = read_only(W)
+        self._dense = None if dense is None else read_only(dense)
         self._nodes = nodes
-        self._labels = _read_only(labels)
-        self._order = _read_only(order)
-        self._offsets = _read_only(offsets)
+        self._labels = read_only(labels)
+        self._order = read_only(order)
+        self._offsets = read_only(offsets)
         self._cluster_names = _check_cluster_names(cluster_names, offsets.size - 1, names)
 
     # ------------------------------------------------------------------
@@ -436,24 +436,24 @@ class ClusteredNetwork(_LockedOnUnpickle):
     @cached_property
     def cluster_sizes(self):
         """``l_i``, the size of each cluster, read-only ``(N,)`` int array."""
-        return _read_only(np.diff(self._offsets))
+        return read_only(np.diff(self._offsets))
 
     @cached_property
     def representatives(self):
         """The first listed node of each cluster (``rho_i + 1`` in the paper)."""
-        return _read_only(self._order[self._offsets[:-1]])
+        return read_only(self._order[self._offsets[:-1]])
 
     @cached_property
     def nonrepresentatives(self):
         """Node of each row of L-hat: the non-first nodes, cluster by cluster."""
         keep = np.ones(self.n_agents, dtype=bool)
         keep[self._offsets[:-1]] = False
-        return _read_only(self._order[keep])
+        return read_only(self._order[keep])
 
     @cached_property
     def in_degree(self):
         """In-degree ``sum_k w_lk`` of each node (the diagonal of L)."""
-        return _read_only(self._W @ np.ones(self.n_agents))
+        return read_only(self._W @ np.ones(self.n_agents))
 
     @property
     def max_in_degree(self):
@@ -478,7 +478,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
             return getattr(self.csr, name).copy()
         cache = self.__dict__.setdefault("_dense_cache", {})
         if name not in cache:
-            cache[name] = _read_only(getattr(self.csr, name).toarray())
+            cache[name] = read_only(getattr(self.csr, name).toarray())
         return cache[name].copy()
 
     @property
@@ -518,7 +518,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
             check_dense_size(self.nonrepresentatives.size, what="reduced_laplacian",
                              alternative="net.reduced_laplacian_operator() or "
                                          "net.reduced_laplacian_sparse()")
-            cache["reduced"] = _read_only(quotient.reduced_laplacian_sparse(self).toarray())
+            cache["reduced"] = read_only(quotient.reduced_laplacian_sparse(self).toarray())
         return cache["reduced"].copy()
 
     # ------------------------------------------------------------------
