@@ -532,3 +532,15 @@ def test_clusters_are_in_place_before_the_graph_is_replaced(tmp_path, monkeypatc
         write_network(other_net(), g, c)
     assert calls == ["c.json", "g.json"] and g.read_bytes() == old_graph
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.json", "g.json"]
+
+
+def test_to_networkx_round_trip_is_as_documented():
+    """to_networkx + from_networkx(G, "cluster") gives the same graph and the
+    same clusters as node sets, renumbered in label form."""
+    net = other_net()                                # partition form, reps b and d
+    back = ClusteredNetwork.from_networkx(net.to_networkx(), "cluster")
+    assert weights_by_name(back) == weights_by_name(net)
+    as_sets = lambda n: {frozenset(n.nodes[k] for k in c) for c in n.clusters}  # noqa: E731
+    assert as_sets(back) == as_sets(net) == {frozenset("ab"), frozenset("cd")}
+    assert [back.nodes[k] for k in back.representatives] == ["a", "c"]   # lowest node
+    assert [net.nodes[k] for k in net.representatives] == ["b", "d"]
