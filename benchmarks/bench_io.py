@@ -133,7 +133,8 @@ def measure(n, repeat, folder):
 def main():
     args = _bench.parse_args(__doc__.splitlines()[0])
     n = 20_000 if args.quick else 100_000
-    print(f"# File readers ({_bench.machine_note()})\n")
+    mode = "quick" if args.quick else "full" if args.full else "default"
+    print(f"# bench_io: file readers ({mode} mode; {_bench.machine_note()})\n")
     with tempfile.TemporaryDirectory() as folder:
         big = measure(n, args.repeat, folder)
         small = measure(n // 10, args.repeat, folder)
