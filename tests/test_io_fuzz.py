@@ -69,7 +69,7 @@ class Edges:
         if not self.nodes:
             raise Bad
         indeg = {}
-        for (u, v), w in self.w.items():
+        for (_, v), w in self.w.items():
             indeg[v] = indeg.get(v, 0.0) + w
         if any(not math.isfinite(x) for x in indeg.values()):
             raise Bad
