@@ -33,6 +33,7 @@ import math
 import numbers
 
 import numpy as np
+import scipy.sparse as sp
 
 __all__ = []
 
@@ -151,3 +152,29 @@ def readonly(*arrays):
     """Mark ndarrays read-only (results are immutable)."""
     for a in arrays:
         a.setflags(write=False)
+
+
+def locked(buf):
+    """A read-only copy of the ndarray ``buf`` that no ``setflags(write=True)``
+    can make writeable: its memory is an immutable ``bytes`` object (one
+    copy), so neither the array nor any ``.base`` reaches writeable data."""
+    if not buf.flags.writeable and isinstance(owner(buf), bytes):
+        return buf
+    out = np.frombuffer(np.ascontiguousarray(buf).tobytes(), dtype=buf.dtype)
+    return out.reshape(buf.shape)
+
+
+def owner(buf):
+    while isinstance(buf, np.ndarray) and buf.base is not None:
+        buf = buf.base
+    return buf
+
+
+def read_only(a):
+    """``a`` (ndarray or compressed sparse array) with locked, non-writeable
+    buffers (:func:`locked`); a sparse array is locked in place, an ndarray
+    is returned as its locked copy."""
+    if sp.issparse(a):
+        a.data, a.indices, a.indptr = locked(a.data), locked(a.indices), locked(a.indptr)
+        return a
+    return locked(a)

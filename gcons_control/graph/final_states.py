@@ -24,7 +24,7 @@ from scipy.sparse import csgraph
 from .._components import first_node_of
 from .._grouping import group_close
 from .._memo import NetworkMemo
-from .._results import Result
+from .._results import Result, read_only
 from .._routes import check_dense_size
 from .._tolerances import ROW_RTOL, SOLVE_RTOL
 from .._validation import check_progress, check_tol
@@ -72,7 +72,7 @@ class Reaches(Result):
     blocks: tuple
     membership: object = field(default=None, repr=False, compare=False)
 
-    _dict_omit = ("frobenius_order", "blocks")
+    _dict_omit = ("frobenius_order", "blocks", "membership")
     _repr_fields = ("reaches", "common")
 
     @property
@@ -193,9 +193,10 @@ def _reaches(net):
     frob = np.asarray(order[by], dtype=np.intp)
     cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))].tolist()
     blocks = tuple(frob[a:b] for a, b in itertools.pairwise(cuts))
-    R.data.setflags(write=False)
+    # memoized per network: read-only, so editing a result cannot change later ones
     return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
-                   frobenius_order=frob, blocks=blocks, membership=R)
+                   frobenius_order=read_only(frob),
+                   blocks=tuple(read_only(b) for b in blocks), membership=read_only(R))
 
 
 def _columns(R, m):

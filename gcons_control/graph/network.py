@@ -3,7 +3,8 @@
 A :class:`ClusteredNetwork` holds a nonnegative weighted digraph, a
 clustering of its nodes, the node and cluster names, and the paper's
 matrices as cached properties (computed once; returned as copies, and as
-read-only ``csr_array`` s through :attr:`ClusteredNetwork.csr`): the Laplacian ``L`` (under
+read-only ``csr_array`` s through :attr:`ClusteredNetwork.csr`; the network
+owns its data, and no ``setflags(write=True)`` or unpickling makes it writeable): the Laplacian ``L`` (under
 eq. (3)), the in-weights ``M`` from each cluster, the quotient graph's
 weights ``alpha_ij`` (Definition 2, eq. (6)) and Laplacian ``L_G`` (eq. (7))
 and the reduced Laplacian ``L-hat`` (eqs. (10)-(13)).  The algorithms live
@@ -34,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._clusters import parse_clusters
+from .._results import locked, read_only
 from .._routes import check_dense_size
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
@@ -44,11 +46,21 @@ from .equitable import cluster_in_weights, indicator
 __all__ = ["ClusteredNetwork", "SparseMatrices"]
 
 
-def _read_only(a):
-    """``a`` (ndarray or compressed sparse array) with non-writeable buffers."""
-    for buf in ((a.data, a.indices, a.indptr) if sp.issparse(a) else (a,)):
-        buf.setflags(write=False)
-    return a
+def _lock_state(value):
+    """``value`` with every ndarray / sparse array in it (also inside dicts,
+    tuples and :class:`SparseMatrices`) locked again: pickling drops the
+    read-only flags, unpickling restores them here."""
+    if isinstance(value, np.ndarray):
+        return locked(value)
+    if sp.issparse(value) and hasattr(value, "indptr"):
+        return read_only(value)
+    if isinstance(value, dict):
+        return {k: _lock_state(v) for k, v in value.items()}
+    if isinstance(value, tuple):
+        return tuple(_lock_state(v) for v in value)
+    if isinstance(value, SparseMatrices):
+        value.__dict__.update(_lock_state(dict(value.__dict__)))
+    return value
 
 
 def _check_nodes(nodes, n):
@@ -62,6 +74,25 @@ def _check_nodes(nodes, n):
     return nodes
 
 
+def _check_cluster_names(names, N, default):
+    if names is None:
+        return default
+    if isinstance(names, (str, bytes)) or not hasattr(names, "__len__"):
+        raise ClusteringError(f"cluster_names must be a sequence of {N} names, got "
+                              f"{type(names).__name__}")
+    names = tuple(names)
+    if len(names) != N:
+        raise ClusteringError(f"cluster_names must name the {N} clusters, got "
+                              f"{len(names)} names")
+    try:
+        distinct = len(set(names)) == N
+    except TypeError:
+        raise ClusteringError("cluster_names must be hashable") from None
+    if not distinct:
+        raise ClusteringError("cluster_names must be distinct")
+    return names
+
+
 def _check_nontrivial(N, n):
     if N == 1 or N == n:
         kind = ("a single cluster (group consensus is then global consensus)" if N == 1
@@ -71,7 +102,14 @@ def _check_nontrivial(N, n):
             f"(Section II); pass allow_trivial=True to accept it")
 
 
-class SparseMatrices:
+class _LockedOnUnpickle:
+    """Pickle does not keep the read-only flags: lock every array again."""
+
+    def __setstate__(self, state):
+        self.__dict__.update(_lock_state(state))
+
+
+class SparseMatrices(_LockedOnUnpickle):
     """The network's matrices as read-only ``csr_array`` s, whatever the input.
 
     ``net.csr`` is one of these; its attributes are computed once, on first
@@ -102,15 +140,15 @@ class SparseMatrices:
 
     @cached_property
     def laplacian(self):
-        return _read_only(sp.csr_array(sp.diags_array(self._in_degree) - self.adjacency))
+        return read_only(sp.csr_array(sp.diags_array(self._in_degree) - self.adjacency))
 
     @cached_property
     def indicator(self):
-        return _read_only(indicator(self._labels, self._sizes.size))
+        return read_only(indicator(self._labels, self._sizes.size))
 
     @cached_property
     def cluster_in_weights(self):
-        return _read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
+        return read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
                                              self.indicator))
 
     @cached_property
@@ -122,15 +160,15 @@ class SparseMatrices:
         S.eliminate_zeros()
         A = sp.csr_array(sp.diags_array(1.0 / self._sizes) @ S)
         A.sum_duplicates()
-        return _read_only(A)
+        return read_only(A)
 
     @cached_property
     def quotient_laplacian(self):
         A = self.quotient_adjacency
-        return _read_only(sp.csr_array(sp.diags_array(np.asarray(A.sum(axis=1)).ravel()) - A))
+        return read_only(sp.csr_array(sp.diags_array(np.asarray(A.sum(axis=1)).ravel()) - A))
 
 
-class ClusteredNetwork:
+class ClusteredNetwork(_LockedOnUnpickle):
     r"""A nonnegative weighted digraph with a clustering of its agents.
 
     Parameters
@@ -159,6 +197,8 @@ class ClusteredNetwork:
         default (Section II).
     nodes : sequence of hashable, optional
         Distinct node names, in position order (default ``0..L-1``).
+    cluster_names : sequence of hashable, optional
+        Distinct cluster names, in cluster order (default: labels or ``0..N-1``).
 
     Raises
     ------
@@ -167,7 +207,7 @@ class ClusteredNetwork:
         self-loop with ``self_loops="raise"``.
     ClusteringError
         Overlapping clusters, missing or unknown nodes, empty cluster,
-        labels of the wrong length, repeated node names.
+        labels of the wrong length, repeated node or cluster names.
     TrivialClusteringError
         One cluster or all singletons without ``allow_trivial=True``.
 
@@ -186,10 +226,7 @@ class ClusteredNetwork:
 
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
-    >>> W = np.array([[0, 1, 0, 0],
-    ...               [1, 0, 0, 0],
-    ...               [.5, 0, 0, 1],
-    ...               [0, .5, 1, 0]])
+    >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
     >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
     >>> net.is_equitable()
     True
@@ -204,20 +241,20 @@ class ClusteredNetwork:
     """
 
     def __init__(self, adjacency, clusters, *, eep_tol=None, self_loops="raise",
-                 allow_trivial=False, nodes=None):
+                 allow_trivial=False, nodes=None, cluster_names=None):
         self._eep_tol = check_tol(eep_tol, "eep_tol", EEP_RTOL)
         W, dense = as_adjacency(adjacency, self_loops=self_loops)
         nodes = _check_nodes(nodes, W.shape[0])
         labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes)
         if not allow_trivial:
             _check_nontrivial(offsets.size - 1, W.shape[0])
-        self._W = _read_only(W)
-        self._dense = dense
+        self._W = read_only(W)
+        self._dense = None if dense is None else read_only(dense)
         self._nodes = nodes
-        self._labels = _read_only(labels)
-        self._order = _read_only(order)
-        self._offsets = _read_only(offsets)
-        self._cluster_names = names
+        self._labels = read_only(labels)
+        self._order = read_only(order)
+        self._offsets = read_only(offsets)
+        self._cluster_names = _check_cluster_names(cluster_names, offsets.size - 1, names)
 
     # ------------------------------------------------------------------
     # constructors and conversion (gcons_control.graph.convert)
@@ -268,7 +305,8 @@ class ClusteredNetwork:
     def to_networkx(self):
         """A :class:`networkx.DiGraph`: nodes :attr:`nodes` with attribute
         ``cluster`` (the cluster name), edges k -> l with ``weight``;
-        ``from_networkx(G, "cluster")`` gives the network back.
+        ``from_networkx(G, "cluster")`` gives the graph and clusters back in
+        label form (the cluster order and representatives may differ).
 
         Examples
         --------
@@ -361,24 +399,24 @@ class ClusteredNetwork:
     @cached_property
     def cluster_sizes(self):
         """``l_i``, the size of each cluster, read-only ``(N,)`` int array."""
-        return _read_only(np.diff(self._offsets))
+        return read_only(np.diff(self._offsets))
 
     @cached_property
     def representatives(self):
         """The first listed node of each cluster (``rho_i + 1`` in the paper)."""
-        return _read_only(self._order[self._offsets[:-1]])
+        return read_only(self._order[self._offsets[:-1]])
 
     @cached_property
     def nonrepresentatives(self):
         """Node of each row of L-hat: the non-first nodes, cluster by cluster."""
         keep = np.ones(self.n_agents, dtype=bool)
         keep[self._offsets[:-1]] = False
-        return _read_only(self._order[keep])
+        return read_only(self._order[keep])
 
     @cached_property
     def in_degree(self):
         """In-degree ``sum_k w_lk`` of each node (the diagonal of L)."""
-        return _read_only(self._W @ np.ones(self.n_agents))
+        return read_only(self._W @ np.ones(self.n_agents))
 
     @property
     def max_in_degree(self):
@@ -403,7 +441,7 @@ class ClusteredNetwork:
             return getattr(self.csr, name).copy()
         cache = self.__dict__.setdefault("_dense_cache", {})
         if name not in cache:
-            cache[name] = _read_only(getattr(self.csr, name).toarray())
+            cache[name] = read_only(getattr(self.csr, name).toarray())
         return cache[name].copy()
 
     @property
@@ -443,7 +481,7 @@ class ClusteredNetwork:
             check_dense_size(self.nonrepresentatives.size, what="reduced_laplacian",
                              alternative="net.reduced_laplacian_operator() or "
                                          "net.reduced_laplacian_sparse()")
-            cache["reduced"] = _read_only(quotient.reduced_laplacian_sparse(self).toarray())
+            cache["reduced"] = read_only(quotient.reduced_laplacian_sparse(self).toarray())
         return cache["reduced"].copy()
 
     # ------------------------------------------------------------------
