@@ -88,8 +88,8 @@ def _mode_poles(A, B, K, delta, eigenvalues):
 
 
 
-def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=None,
-                  legend=True, legend_loc="best", figsize=None):
+def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=None,
+                  poles=None, legend=True, legend_loc="best", figsize=None):
     r"""Eigenvalues of L, L_G and L-hat, and (optionally) the closed-loop poles.
 
     Left panel: ``sigma(L)`` (open circles), ``sigma(L_G)`` (squares) and
@@ -121,6 +121,10 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     A, B, K : array_like, optional
         Agent dynamics (n x n, n x m) and gain (m x n); all three with
         ``delta`` to draw the pole panel.
+    agent : control.StateSpace, control.TransferFunction or AgentPort, optional
+        Instead of ``A, B, K``: an agent with its network port
+        (:func:`gcons_control.agent_port`); the poles are those of
+        ``A - delta lambda B_w C_z``.
     poles : array_like, mapping or ModalStability, optional
         Precomputed poles for the right panel: a complex array, a mapping
         ``{legend label: poles}``, or objects with ``all_poles()`` (e.g.
@@ -179,6 +183,13 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, poles=Non
     """
     from ..graph import spectral
 
+    if agent is not None:
+        from ..protocol.agent import agent_port
+
+        if any(v is not None for v in (A, B, K)):
+            raise ParameterError("pass either agent or A, B, K, not both")
+        port = agent_port(agent)
+        A, B, K = port.A, port.B_w, port.C_z
     abk = [v is not None for v in (A, B, K)]
     if poles is None and any(abk):
         if not all(abk) or delta is None:

@@ -5,6 +5,7 @@ pattern, admissible couplings and consensus regions.
 Imports the graph layer and python-control.
 """
 
+from .agent import *  # noqa: F401,F403
 from .design import *  # noqa: F401,F403
 from .closedloop import *  # noqa: F401,F403
 from .modal import *  # noqa: F401,F403
@@ -12,7 +13,7 @@ from .simulation import *  # noqa: F401,F403
 from .groups import *  # noqa: F401,F403
 from .admissible import *  # noqa: F401,F403
 from .pattern import *  # noqa: F401,F403
-from . import design, closedloop, modal, simulation, groups, admissible, pattern
+from . import agent, design, closedloop, modal, simulation, groups, admissible, pattern
 
-__all__ = [n for m in (design, closedloop, modal, simulation, groups, admissible, pattern)
+__all__ = [n for m in (agent, design, closedloop, modal, simulation, groups, admissible, pattern)
            for n in m.__all__ if not n.isupper()]

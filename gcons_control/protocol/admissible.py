@@ -130,15 +130,14 @@ import control
 from .. import _core
 from .._progress import check_progress, progress_bar
 from .._validation import (
-    check_agent,
     check_network,
-    check_system,
     check_tol,
     is_discrete,
     warn_if_stable,
 )
 from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
 from ..graph import spectral as _spectral  # the strong-component blocks
+from .agent import agent_arguments
 from ._common import (
     check_choice,
     distinct_modes,
@@ -618,7 +617,7 @@ def _check_method(method, B, discrete=False):
                          f"got B with {B.shape[1]} columns; use method='pencil'")
 
 
-def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
+def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
                       method="pencil"):
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
 
@@ -696,8 +695,9 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
     >>> print(mode_coupling_set([[2.0]], [[1.0]], [[1.0]], 1.0, dt=1).set)
     (1, 3)
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (lam,) = agent_arguments(args, ("lam",), "mode_coupling_set", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     lam = _check_eigenvalue(lam)
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
     imag_tol = check_tol(imag_tol, "imag_tol", _core.IMAG_RTOL)
@@ -1052,7 +1052,7 @@ def _fmt_seconds(t):
     return f"{t / 3600:.1f} h"
 
 
-def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
+def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
                         imag_tol=None, method="pencil", dense_limit=None,
                         progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
@@ -1223,8 +1223,9 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     >>> 2.5 in res, 0.4587 in res
     (False, True)
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (net,) = agent_arguments(args, ("net",), "admissible_coupling", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
     cluster_tol = check_tol(cluster_tol, "cluster_tol", None)
@@ -1484,7 +1485,7 @@ def _boundary(A, B, K, omega, discrete=False):
     return sig[keep], w[keep], "points"
 
 
-def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
+def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
                      tol=None):
     r"""The consensus region ``{sigma in C : A - sigma BK Hurwitz}``.
 
@@ -1587,8 +1588,8 @@ def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
     >>> float(np.abs(np.abs(np.linalg.eigvals(M)) - 1).min(axis=1).max()) < 1e-9
     True
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, _ = agent_arguments(args, (), "consensus_region", dt=dt, strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)
     discrete = is_discrete(dt)
     BK = B @ K

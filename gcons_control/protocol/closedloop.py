@@ -46,8 +46,10 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+import control
+
 from .. import _core
-from .._validation import check_closed_loop, warn_if_stable
+from .._validation import check_delta, check_network, warn_if_stable
 from ..exceptions import ParameterError
 from ._common import (
     InputMap,
@@ -59,6 +61,7 @@ from ._common import (
     state_matrix,
     state_space,
 )
+from .agent import agent_arguments
 
 __all__ = [
     "closed_loop",
@@ -76,8 +79,8 @@ def _check_states(nstates, what, dense_limit):
         dense_limit=dense_limit)
 
 
-def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=None,
-                dense_limit=None, dt=None):
+def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit=None,
+                dt=None):
     r"""Closed-loop network of eq. (4) as a `control.StateSpace`.
 
     ``x' = (I_L (x) A - delta L (x) BK) x + B_cl u`` and ``y = C x`` (``D =
@@ -226,17 +229,59 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
     >>> gc.closed_loop(agent, None, Kd, net, 0.5, inputs=None).dt
     0.1
     """
-    A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
+    port, (net, delta) = agent_arguments(args, ("net", "delta"), "closed_loop", dt=dt)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
+    delta = check_delta(delta)
+    check_network(net)
     n = A.shape[0]
     ins = InputMap(net, B, n, inputs)
     outs = OutputMap(net, n, outputs)
     _check_states(n * net.n_agents, "closed_loop", dense_limit)
     warn_if_stable(A, dt)
-    return closed_loop_ss(A, B, K, net, delta, inputs=ins, outputs=outs, name=name, dt=dt)
+    sys = closed_loop_ss(A, B, K, net, delta, inputs=ins, outputs=outs, name=name, dt=dt)
+    if port.B_d.shape[1] or port.C_y.shape[0]:
+        sys = _with_exogenous(sys, port, net, delta, ins, name)
+    return sys
 
 
-def error_system(A, B, K, net, delta, *, inputs="states", name=None, dense_limit=None,
-                 dt=None):
+def _with_exogenous(sys, port, net, delta, ins, name):
+    """Add the agent's exogenous inputs ``d_<node>[k]`` and outputs
+    ``y_<node>[j]`` to the closed loop ``sys`` (port ``D_zw = 0``).
+
+    With ``w = -delta (L (x) I) z + u`` (``u`` the chosen inputs at the
+    port, zero for ``inputs="states"``) and ``z = (I (x) C_z) x + (I (x)
+    D_zd) d``: ``B_d,cl = I (x) B_d - delta L (x) B_w D_zd``, ``C_y,cl = I
+    (x) C_y - delta L (x) D_yw C_z``, ``D_yd,cl = I (x) D_yd - delta L (x)
+    D_yw D_zd``, and ``D_yu = E (x) D_yw`` for the port inputs ``u``.
+    """
+    L = net.n_agents
+    lap = np.asarray(net.laplacian.toarray() if sp.issparse(net.laplacian)
+                     else net.laplacian, dtype=float)
+    eye = np.eye(L)
+    Bd = np.kron(eye, port.B_d) - delta * np.kron(lap, port.B_w @ port.D_zd)
+    Cy = np.kron(eye, port.C_y) - delta * np.kron(lap, port.D_yw @ port.C_z)
+    Dyd = np.kron(eye, port.D_yd) - delta * np.kron(lap, port.D_yw @ port.D_zd)
+    m = len(ins.labels)
+    if ins.kind in (None, "states"):
+        Dyu = np.zeros((Cy.shape[0], m))
+    else:
+        Dyu = np.kron(ins._selector().toarray(), port.D_yw)
+    sig = Signals(net)
+    d_labels = [f"d_{sig.node_keys[l]}[{k}]" for l in range(L)
+                for k in range(port.B_d.shape[1])]
+    y_labels = [f"y_{sig.node_keys[l]}[{j}]" for l in range(L)
+                for j in range(port.C_y.shape[0])]
+    B = np.hstack([np.asarray(sys.B).reshape(sys.nstates, -1), Bd])
+    C = np.vstack([np.asarray(sys.C), Cy])
+    D = np.block([[np.zeros((sys.noutputs, m)), np.zeros((sys.noutputs, Bd.shape[1]))],
+                  [Dyu, Dyd]])
+    kw = {} if name is None else {"name": name}
+    return control.StateSpace(sys.A, B, C, D, sys.dt, states=sys.state_labels,
+                              inputs=list(sys.input_labels[:m]) + d_labels,
+                              outputs=list(sys.output_labels) + y_labels, **kw)
+
+
+def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     r"""Intra-cluster error system of eq. (9) as a `control.StateSpace`.
 
     ``e_l = x_l - x_{r(l)}`` for every non-representative node ``l``
@@ -306,7 +351,10 @@ def error_system(A, B, K, net, delta, *, inputs="states", name=None, dense_limit
     >>> bool(np.all(err.poles().real < 0))       # Theorem 1: delta = 0.5 > 0.4587
     True
     """
-    A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
+    port, (net, delta) = agent_arguments(args, ("net", "delta"), "error_system", dt=dt)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
+    delta = check_delta(delta)
+    check_network(net)
     if inputs not in ("states", None):
         raise ParameterError(f"inputs must be 'states' or None, got {inputs!r}")
     n = A.shape[0]
@@ -492,7 +540,7 @@ class KroneckerOperator(spla.LinearOperator):
         return float(abs(M).sum(axis=0).max()) if M.nnz else 0.0
 
 
-def closed_loop_operator(A, B, K, net, delta, *, kind="operator"):
+def closed_loop_operator(*args, kind="operator"):
     r"""The closed-loop matrix of eq. (4), ``I_L (x) A - delta L (x) BK``, never dense.
 
     Parameters
@@ -546,6 +594,9 @@ def closed_loop_operator(A, B, K, net, delta, *, kind="operator"):
     True
     """
     check_choice(kind, "kind", ("operator", "csr"))
-    A, B, K, delta, _ = check_closed_loop(A, B, K, net, delta)
+    port, (net, delta) = agent_arguments(args, ("net", "delta"), "closed_loop_operator")
+    A, B, K = port.A, port.B_w, port.C_z
+    delta = check_delta(delta)
+    check_network(net)
     op = KroneckerOperator(A, B, K, sp.csr_array(net.laplacian, dtype=np.float64), delta)
     return op if kind == "operator" else op.tocsr()

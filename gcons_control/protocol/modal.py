@@ -67,9 +67,10 @@ import scipy.sparse.linalg as spla
 
 from .. import _core
 from .._progress import check_progress
-from .._validation import check_closed_loop, check_tol, is_discrete, warn_if_stable
+from .._validation import check_delta, check_network, check_tol, is_discrete, warn_if_stable
 from ..exceptions import ConvergenceError
 from ._common import check_choice, fold_conjugates, json_complex, readonly
+from .agent import agent_arguments
 from ..graph.spectral import (
     laplacian_eigenvalues,
     quotient_eigenvalues,
@@ -589,8 +590,8 @@ def _mode_matrices(A, BK, delta, lam, pair):
     return Mr, Mp
 
 
-def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=None,
-                    dense_limit=None, dt=None, progress=True):
+def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit=None,
+                    dt=None, progress=True):
     r"""Stability of ``A - delta lambda BK`` for every eigenvalue ``lambda``.
 
     By the Kronecker property (proof of Theorem 1), ``I (x) A - delta M (x)
@@ -722,7 +723,10 @@ def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=
     >>> ms.is_stable, round(ms.abscissa, 3)
     (False, 1.724)
     """
-    A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
+    port, (net, delta) = agent_arguments(args, ("net", "delta"), "modal_stability", dt=dt)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
+    delta = check_delta(delta)
+    check_network(net)
     check_choice(modes, "modes", _MODES)
     check_choice(method, "method", ("auto", "dense", "sparse"))
     tol = check_tol(tol, "tol", _core.HURWITZ_RTOL)

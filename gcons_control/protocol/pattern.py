@@ -122,10 +122,11 @@ from scipy.optimize import linear_sum_assignment
 
 from .. import _core
 from .._progress import check_progress, progress_bar
-from .._validation import (check_agent, check_delta, check_network, check_system, check_tol,
+from .._validation import (check_delta, check_network, check_tol,
                            is_discrete, warn_if_stable)
 from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
+from .agent import agent_arguments
 from .modal import fold_recovered, operator_modes
 from ._common import (
     fmt_complex as _fmt_complex,
@@ -685,7 +686,7 @@ def _tolerances(tol, cluster_tol, row_tol):
             check_tol(row_tol, "row_tol", _core.PATTERN_ROW_RTOL))
 
 
-def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
+def asymptotic_pattern(*args, tol=None, cluster_tol=None,
                        row_tol=None, dt=None, method="auto", dense_limit=None):
     r"""Which clusters share a state as ``t -> inf``, for any ``delta > 0``.
 
@@ -776,8 +777,9 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
     >>> round(pat.slowest_merge_rate, 4), pat.merge_jordan_index[0]
     (0.062, 3)
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (net, delta) = agent_arguments(args, ("net", "delta"), "asymptotic_pattern", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     delta = check_delta(delta)
     tols = _tolerances(tol, cluster_tol, row_tol)
@@ -880,7 +882,7 @@ class PatternSweep:
         return plot_pattern_vs_coupling(self, axes=axes, **kwargs)
 
 
-def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
+def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
                         row_tol=None, dt=None, method="auto", dense_limit=None,
                         progress=True):
     r"""The asymptotic pattern (:func:`asymptotic_pattern`) over a delta grid.
@@ -940,8 +942,9 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
     Nonnegative Directed Graphs", Theorem 3 and eq. (23).
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (net, deltas) = agent_arguments(args, ("net", "deltas"), "pattern_vs_coupling", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     _core.dense_route(method, 0)        # validates method
     progress = check_progress(progress)

@@ -53,7 +53,7 @@ from .._progress import check_progress, progress_bar
 from .._validation import (
     as_float_array,
     check_agent,
-    check_closed_loop,
+    check_delta,
     check_network,
     check_timepts,
     check_tol,
@@ -70,6 +70,7 @@ from ._common import (
     closed_loop_ss,
     dense,
 )
+from .agent import AgentPort, agent_arguments
 from ._integrators import (
     CHUNK_NUMBERS,
     Forcing,
@@ -350,7 +351,7 @@ def _discrete_steps(t, dt):
     return steps, h
 
 
-def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
+def simulate(*args, U=None, inputs="states",
              method="auto", outputs="states", spread="max", rtol=None,
              krylov_dim=None, name=None, dense_limit=None, dt=None, progress=True):
     r"""Simulate the closed-loop network (4) from ``x0``, with an optional input.
@@ -552,7 +553,11 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     >>> d.dt, d.params["method"], d.params["steps"]
     (0.5, 'recursion', 10)
     """
-    A, B, K, delta, dt = check_closed_loop(A, B, K, net, delta, dt)
+    port, (net, delta, x0, timepts) = agent_arguments(
+        args, ("net", "delta", "x0", "timepts"), "simulate", dt=dt)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
+    delta = check_delta(delta)
+    check_network(net)
     discrete = is_discrete(dt)
     check_choice(method, "method", _DISCRETE if discrete else _CONTINUOUS)
     progress = check_progress(progress)
@@ -747,6 +752,9 @@ def predicted_trajectory(A, net, x0, timepts, *, dt=None):
     >>> np.asarray(d.states)[8:10, 2].round(12)      # A^5 [0, 1]
     array([0.5, 1. ])
     """
+    if isinstance(A, (AgentPort, control.TransferFunction)):
+        port, _ = agent_arguments((A,), (), "predicted_trajectory", dt=dt)
+        A, dt = port.A, port.dt
     A, _, dt = check_agent(A, None, dt, need_B=False)
     check_network(net)
     n, L = A.shape[0], net.n_agents

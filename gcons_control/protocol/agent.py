@@ -1,0 +1,333 @@
+r"""Agents as python-control systems with a network port.
+
+An agent is a linear `control.StateSpace` (continuous or discrete time)
+
+.. math::
+    x' = A x + B_w w + B_d d, \qquad
+    z = C_z x + D_{zw} w + D_{zd} d, \qquad
+    y = C_y x + D_{yw} w + D_{yd} d,
+
+whose *port* -- a set of inputs ``w`` and as many outputs ``z`` -- is closed
+by the network as ``w_l = delta sum_k w_lk (z_k - z_l)``; every other input
+``d`` and output ``y`` stays a per-agent exogenous signal of the closed loop.
+By Lemma 2 the closed loop splits into the modes ``M(sigma) = A - sigma
+B_w C_z`` (``sigma = delta lambda``, ``lambda`` an eigenvalue of L-hat, L_G
+or L), each of the agent's own dimension.  The paper's protocol (2) is the
+agent ``control.ss(A, B, K, 0)``: port input ``u``, port output ``K x``.
+
+* :class:`AgentPort` -- the agent split into its port and exogenous blocks;
+* :func:`agent_port` -- builds one from a `control.StateSpace` (or a
+  `control.TransferFunction`, through `control.tf2ss`) and a choice of port
+  signals;
+* :func:`agent_arguments` (private) -- the one parser of the two calling
+  forms every protocol function accepts: an agent first, or the paper's
+  three arrays ``(A, B, K)`` (as `control.lqr` accepts ``(sys, Q, R)`` and
+  ``(A, B, Q, R)``).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import control
+
+from .._validation import check_agent, check_dt, check_system, is_discrete
+from ..exceptions import DimensionError, ParameterError, ParameterTypeError
+
+__all__ = ["AgentPort", "agent_port"]
+
+
+@dataclass(frozen=True, eq=False)
+class AgentPort:
+    r"""A linear agent split into its network port and its exogenous signals.
+
+    Built by :func:`agent_port`.  The port is closed by the network as
+    ``w_l = delta sum_k w_lk (z_k - z_l)``; the mode of an eigenvalue
+    ``lambda`` of the network is ``M(sigma) = A - sigma B_w C_z`` with
+    ``sigma = delta lambda`` (:meth:`mode_matrix`).
+
+    Attributes
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix.
+    B_w, C_z, D_zw : ndarray
+        Port blocks: ``B_w`` (n, m), ``C_z`` (m, n), ``D_zw`` (m, m).
+    B_d, C_y, D_yd, D_yw, D_zd : ndarray
+        Exogenous blocks (``n_d`` inputs ``d``, ``n_y`` outputs ``y``); empty
+        when the agent has none.
+    dt : 0, True or float
+        Time domain, python-control's meaning (0 continuous time).
+    port_inputs, port_outputs, exogenous_inputs, exogenous_outputs : tuple of str
+        The agent's signal names in each block.
+    sys : control.StateSpace
+        The agent (after `control.tf2ss` for a transfer function).
+    """
+
+    A: np.ndarray
+    B_w: np.ndarray
+    C_z: np.ndarray
+    D_zw: np.ndarray
+    B_d: np.ndarray
+    C_y: np.ndarray
+    D_yd: np.ndarray
+    D_yw: np.ndarray
+    D_zd: np.ndarray
+    dt: object
+    port_inputs: tuple
+    port_outputs: tuple
+    exogenous_inputs: tuple
+    exogenous_outputs: tuple
+    sys: object = field(repr=False)
+
+    @property
+    def n_states(self):
+        """Number of agent states ``n``."""
+        return self.A.shape[0]
+
+    @property
+    def n_port(self):
+        """Number of port signals ``m`` (inputs ``w`` = outputs ``z``)."""
+        return self.B_w.shape[1]
+
+    @property
+    def discrete(self):
+        """True for a discrete-time agent."""
+        return is_discrete(self.dt)
+
+    def mode_matrix(self, sigma):
+        """``A - sigma B_w C_z``, the mode of ``sigma = delta lambda``
+        (complex for a complex ``sigma``)."""
+        return self.A - sigma * (self.B_w @ self.C_z)
+
+    def port_system(self):
+        """The port loop ``w -> z`` as a `control.StateSpace`,
+        ``(A, B_w, C_z, D_zw, dt)``: its negative feedback by the gain
+        ``sigma`` is the mode ``M(sigma)`` (see `control.root_locus_map`)."""
+        return control.StateSpace(self.A, self.B_w, self.C_z, self.D_zw, self.dt,
+                                  inputs=list(self.port_inputs),
+                                  outputs=list(self.port_outputs))
+
+    def __str__(self):
+        dom = f"discrete time, dt = {self.dt}" if self.discrete else "continuous time"
+        return (f"Agent with {self.n_states} states ({dom}): port inputs "
+                f"{list(self.port_inputs)}, port outputs {list(self.port_outputs)}, "
+                f"exogenous inputs {list(self.exogenous_inputs)}, exogenous outputs "
+                f"{list(self.exogenous_outputs)}")
+
+
+def _as_statespace(sys, name="agent"):
+    """A `control.StateSpace` of ``sys`` (``tf2ss`` for a transfer function)."""
+    if isinstance(sys, control.StateSpace):
+        return sys
+    if isinstance(sys, control.TransferFunction):
+        return control.tf2ss(sys)
+    if isinstance(sys, control.InputOutputSystem):
+        raise ParameterTypeError(
+            f"{name} is a {type(sys).__name__}: the group consensus theory (Lemma 2, "
+            "the modes A - sigma B_w C_z) is linear, so an agent must be a "
+            "control.StateSpace or control.TransferFunction; linearize it first "
+            "(control.linearize(sys, xeq, ueq))")
+    raise ParameterTypeError(
+        f"{name} must be a control.StateSpace, control.TransferFunction or AgentPort, "
+        f"got {type(sys).__name__}")
+
+
+def _select(spec, labels, find, what, name):
+    """Positions of the signals chosen by ``spec`` (None: all)."""
+    count = len(labels)
+    if spec is None:
+        return list(range(count))
+    items = [spec] if isinstance(spec, (str, int, np.integer)) else list(spec)
+    if not items:
+        raise ParameterError(f"{name} selects no {what} (an empty sequence)")
+    pos = []
+    for item in items:
+        if isinstance(item, (bool, np.bool_)):
+            raise ParameterError(f"{name} must name {what}s or give their indices, "
+                                 f"got {item!r}")
+        if isinstance(item, (int, np.integer)):
+            if not 0 <= int(item) < count:
+                raise ParameterError(f"{name}: {what} index {int(item)} is outside "
+                                     f"range({count})")
+            pos.append(int(item))
+            continue
+        if not isinstance(item, str):
+            raise ParameterError(f"{name} must name {what}s (str) or give their "
+                                 f"indices (int), got {item!r}")
+        found = find(item)
+        if not found:
+            raise ParameterError(f"{name}: the agent has no {what} {item!r} (its "
+                                 f"{what}s are {labels})")
+        pos.extend(int(i) for i in found)
+    if len(set(pos)) != len(pos):
+        raise ParameterError(f"{name} selects a {what} twice: {spec!r}")
+    return pos
+
+
+def agent_port(sys, inputs=None, outputs=None):
+    r"""The network port of a linear agent.
+
+    The port inputs ``w`` and port outputs ``z`` are closed by the network as
+    ``w_l = delta sum_k w_lk (z_k - z_l)``; every other input and output of
+    the agent stays an exogenous per-agent signal of the closed loop.
+
+    Parameters
+    ----------
+    sys : control.StateSpace, control.TransferFunction or AgentPort
+        The agent, continuous or discrete time.  A transfer function is
+        converted by `control.tf2ss` (its states are then that
+        realization's).  An AgentPort is returned as it is when no port is
+        chosen.
+    inputs, outputs : str, int or sequence of them, optional
+        The port inputs ``w`` and port outputs ``z``: signal names (a base
+        name such as ``"w"`` selects all of ``w[0], w[1], ...``; python-control's
+        range syntax ``"u[0:2]"`` works) or indices.  Default: every input,
+        and every output.  Their numbers must be equal.
+
+    Returns
+    -------
+    AgentPort
+
+    Raises
+    ------
+    ParameterTypeError
+        If ``sys`` is not a linear python-control system (a nonlinear
+        ``control.NonlinearIOSystem``: the theory is linear).
+    ParameterError
+        If a signal is unknown or selected twice.
+    DimensionError
+        If the port has different numbers of inputs and outputs, or none.
+
+    See Also
+    --------
+    closed_loop, modal_stability, control.interconnect
+
+    References
+    ----------
+    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+    Nonnegative Directed Graphs", eqs. (1)-(2) and Lemma 2.
+
+    Examples
+    --------
+    A double integrator measuring its position, with a disturbance input:
+
+    >>> import numpy as np
+    >>> import control as ct
+    >>> import gcons_control as gc
+    >>> agent = ct.ss([[0, 1], [0, 0]], [[0, 0], [1, 1]], [[1, 0], [1, 0]], 0,
+    ...               inputs=["w[0]", "d[0]"], outputs=["z[0]", "y[0]"])
+    >>> port = gc.agent_port(agent, inputs="w", outputs="z")
+    >>> port.port_inputs, port.exogenous_inputs, port.exogenous_outputs
+    (('w[0]',), ('d[0]',), ('y[0]',))
+    >>> port.mode_matrix(2.0)
+    array([[ 0.,  1.],
+           [-2.,  0.]])
+    """
+    if isinstance(sys, AgentPort):
+        if inputs is None and outputs is None:
+            return sys
+        sys = sys.sys
+    ss = _as_statespace(sys)
+    if ss.ninputs == 0 or ss.noutputs == 0:
+        raise DimensionError(
+            f"the agent has {ss.ninputs} inputs and {ss.noutputs} outputs; a network "
+            "port needs at least one of each")
+    ins = _select(inputs, ss.input_labels, ss.find_inputs, "input", "inputs")
+    outs = _select(outputs, ss.output_labels, ss.find_outputs, "output", "outputs")
+    if len(ins) != len(outs):
+        raise DimensionError(
+            f"the port needs as many inputs w as outputs z (w_l = delta sum_k w_lk "
+            f"(z_k - z_l)); got {len(ins)} inputs {[ss.input_labels[i] for i in ins]} "
+            f"and {len(outs)} outputs {[ss.output_labels[i] for i in outs]}")
+    ex_in = [i for i in range(ss.ninputs) if i not in set(ins)]
+    ex_out = [j for j in range(ss.noutputs) if j not in set(outs)]
+    A = np.array(ss.A, dtype=float)
+    B = np.array(ss.B, dtype=float).reshape(A.shape[0], ss.ninputs)
+    C = np.array(ss.C, dtype=float).reshape(ss.noutputs, A.shape[0])
+    D = np.array(ss.D, dtype=float).reshape(ss.noutputs, ss.ninputs)
+    for M, what in ((A, "A"), (B, "B"), (C, "C"), (D, "D")):
+        if not np.all(np.isfinite(M)):
+            raise ParameterError(f"the agent's {what} matrix must be finite")
+    blocks = dict(A=A, B_w=B[:, ins], C_z=C[outs], D_zw=D[np.ix_(outs, ins)],
+                  B_d=B[:, ex_in], C_y=C[ex_out], D_yd=D[np.ix_(ex_out, ex_in)],
+                  D_yw=D[np.ix_(ex_out, ins)], D_zd=D[np.ix_(outs, ex_in)])
+    for M in blocks.values():
+        M.setflags(write=False)
+    return AgentPort(
+        **blocks, dt=check_dt(ss.dt, "the agent's dt"),
+        port_inputs=tuple(ss.input_labels[i] for i in ins),
+        port_outputs=tuple(ss.output_labels[j] for j in outs),
+        exogenous_inputs=tuple(ss.input_labels[i] for i in ex_in),
+        exogenous_outputs=tuple(ss.output_labels[j] for j in ex_out), sys=ss)
+
+
+def _paper_port(A, B, K, dt):
+    """The AgentPort of the paper's protocol: ``ss(A, B, K, 0)`` (arrays checked)."""
+    m, n = K.shape
+    empty = {k: np.zeros(s) for k, s in (("B_d", (n, 0)), ("C_y", (0, n)),
+                                         ("D_yd", (0, 0)), ("D_yw", (0, m)),
+                                         ("D_zd", (m, 0)))}
+    blocks = dict(A=A, B_w=B, C_z=K, D_zw=np.zeros((m, m)), **empty)
+    for M in blocks.values():
+        M.setflags(write=False)
+    labels_u = tuple(f"u[{i}]" for i in range(m))
+    labels_z = tuple(f"z[{i}]" for i in range(m))
+    sys = control.StateSpace(A, B, K, np.zeros((m, m)), dt, inputs=list(labels_u),
+                             outputs=list(labels_z))
+    return AgentPort(**blocks, dt=dt, port_inputs=labels_u, port_outputs=labels_z,
+                     exogenous_inputs=(), exogenous_outputs=(), sys=sys)
+
+
+def _is_agent(x):
+    return isinstance(x, (AgentPort, control.InputOutputSystem))
+
+
+def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthrough=False):
+    """Split a protocol function's positional arguments into ``(port, rest)``.
+
+    The two calling forms (python-control style overloading by the first
+    argument):
+
+    * ``func(agent, *rest)`` with ``agent`` a `control.StateSpace`,
+      `control.TransferFunction` or :class:`AgentPort` (port: every input and
+      output, see :func:`agent_port`); its ``dt`` is used, a given ``dt``
+      must agree;
+    * ``func(A, B, K, *rest)``, the paper's arrays (the agent ``ss(A, B, K,
+      0)``), also ``func(plant, None, K, *rest)`` with the plant's ``A`` and
+      ``B`` (``K x`` coupled, the plant's ``C`` and ``D`` unused, as
+      `control.lqr` reads a system).
+
+    ``rest`` names the remaining positional arguments (for the error
+    message).  Unless ``feedthrough``, a port with ``D_zw != 0`` is refused.
+    Returns ``(AgentPort, tuple)``.
+    """
+    args = tuple(args)
+    k = len(rest)
+    forms = (f"{func}(agent, {', '.join(rest)}) or {func}(A, B, K, {', '.join(rest)})"
+             if rest else f"{func}(agent) or {func}(A, B, K)")
+    first = args[0] if args else None
+    legacy = isinstance(first, control.InputOutputSystem) and len(args) == k + 3
+    if _is_agent(first) and not legacy:
+        if len(args) != k + 1:
+            raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} "
+                                     "positional arguments with an agent first")
+        port = agent_port(first)
+        if dt is not None and check_dt(dt) != port.dt:
+            raise ParameterError(
+                f"dt={dt!r} disagrees with the agent model's dt={port.sys.dt!r}; pass one")
+        if not feedthrough and np.any(port.D_zw):
+            raise ParameterError(
+                "the agent's port has direct feedthrough D_zw != 0 (from its port inputs "
+                f"{list(port.port_inputs)} to its port outputs {list(port.port_outputs)}): "
+                "the network loop is then algebraic, w = -delta (L (x) I)(I + delta L (x) "
+                "D_zw)^-1 (L (x) C_z) x, and the modes A - sigma B_w (I + sigma D_zw)^-1 "
+                "C_z are not affine in sigma, which the exact sets and patterns rely on; "
+                "choose a strictly proper port (D_zw = 0), e.g. by a filter on z")
+        return port, args[1:]
+    if len(args) != k + 3:
+        raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} positional "
+                                 "arguments")
+    A, B, K = args[:3]
+    A, B, dt = check_agent(A, B, dt, strict_dtype=strict_dtype)
+    A, B, K = check_system(A, B, K, strict_dtype=strict_dtype)
+    return _paper_port(A, B, K, dt), args[3:]
