@@ -1,0 +1,241 @@
+"""Agents as python-control systems with a network port (gcons_control.protocol.agent).
+
+Expected values come from computations independent of the package's modal
+route: the full closed loop assembled in the test with numpy.kron (or by
+control.interconnect of L copies of the agent), its dense eigenvalues,
+scipy.linalg.expm, and brute-force scans of delta.
+"""
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import control as ct
+
+import gcons_control as gc
+from gcons_control.exceptions import DimensionError, ParameterError, ParameterTypeError
+from gcons_control.protocol.agent import agent_arguments
+
+from conftest import PAPER_CLUSTERS, paper_adjacency, ref_laplacian, ref_reduced_laplacian
+
+
+def _filtered_pd_agent(a=2.0, c=1.5, dt=0):
+    """A double integrator driven through a first-order filter (state q) by
+    the coupling, coupled through the PD output z = p + c v: 3 states, a
+    port of 1 signal, a dynamic protocol (no static gain K)."""
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -a]])
+    Bw = np.array([[0.0], [0.0], [a]])
+    Cz = np.array([[1.0, c, 0.0]])
+    sys = ct.ss(A, Bw, Cz, 0, inputs="w", outputs="z")
+    return sys if not dt else ct.c2d(sys, dt)
+
+
+def _exogenous_agent():
+    """3 states, port w -> z (D_zw = 0), a disturbance d and a measurement
+    y with every feedthrough the closed loop has to carry."""
+    A = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+    B = np.array([[0.0, 0.0], [1.0, 0.3], [0.5, 1.0]])        # columns: w, d
+    C = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 2.0]])          # rows: z, y
+    D = np.array([[0.0, 0.4], [0.7, 0.2]])                    # D_zw = 0
+    return ct.ss(A, B, C, D, inputs=["w[0]", "d[0]"], outputs=["z[0]", "y[0]"])
+
+
+def _hurwitz(M):
+    return bool(np.linalg.eigvals(M).real.max() < -1e-9)
+
+
+def _schur(M):
+    return bool(np.abs(np.linalg.eigvals(M)).max() < 1 - 1e-9)
+
+
+# ---------------------------------------------------------------------------
+# item 1: the port
+# ---------------------------------------------------------------------------
+
+def test_agent_port_selects_by_base_name_range_and_index():
+    sys = ct.ss(np.eye(3), np.arange(9.0).reshape(3, 3), np.arange(6.0).reshape(2, 3),
+                0, inputs=["w[0]", "d[0]", "d[1]"], outputs=["z[0]", "y[0]"])
+    p = gc.agent_port(sys, inputs="w", outputs="z")
+    assert p.port_inputs == ("w[0]",) and p.exogenous_inputs == ("d[0]", "d[1]")
+    np.testing.assert_array_equal(p.B_w, np.arange(9.0).reshape(3, 3)[:, [0]])
+    np.testing.assert_array_equal(p.B_d, np.arange(9.0).reshape(3, 3)[:, [1, 2]])
+    np.testing.assert_array_equal(p.C_y, np.arange(6.0).reshape(2, 3)[[1]])
+    q = gc.agent_port(sys, inputs=["d[0:2]"], outputs=[0, 1])
+    assert q.port_inputs == ("d[0]", "d[1]") and q.port_outputs == ("z[0]", "y[0]")
+    assert q.exogenous_inputs == ("w[0]",) and q.exogenous_outputs == ()
+
+
+def test_agent_port_errors():
+    sys = _exogenous_agent()
+    assert gc.agent_port(sys).n_port == 2              # 2 inputs, 2 outputs
+    with pytest.raises(DimensionError, match="as many inputs"):
+        gc.agent_port(sys, inputs="w")
+    with pytest.raises(ParameterError, match="no input 'v'"):
+        gc.agent_port(sys, inputs="v", outputs="z")
+    with pytest.raises(ParameterError, match="twice"):
+        gc.agent_port(sys, inputs=["w", 0], outputs=["z", "y"])
+    nl = ct.nlsys(lambda t, x, u, p: -x + u, lambda t, x, u, p: x, states=1, inputs=1,
+                  outputs=1)
+    with pytest.raises(TypeError, match="linear"):
+        gc.agent_port(nl)
+    with pytest.raises(TypeError, match="linear"):
+        gc.modal_stability(nl, gc.paper_network(), 1.0)
+
+
+def test_feedthrough_port_is_refused_with_the_reason():
+    A, B = gc.harmonic_oscillator()
+    sys = ct.ss(A, B, [[1.0, 1.0]], [[0.5]])
+    with pytest.raises(ParameterError, match="D_zw"):
+        gc.modal_stability(sys, gc.paper_network(), 1.0)
+    with pytest.raises(ParameterError, match="algebraic"):
+        gc.closed_loop(sys, gc.paper_network(), 1.0)
+
+
+def test_argument_forms_and_their_errors():
+    A, B = gc.harmonic_oscillator()
+    net = gc.paper_network()
+    with pytest.raises(ParameterTypeError, match="agent, net, delta"):
+        gc.closed_loop(ct.ss(A, B, [[1.0, 1.0]], 0), net)
+    with pytest.raises(ParameterTypeError, match="A, B, K, net, delta"):
+        gc.closed_loop(A, B, net, 1.0)
+    with pytest.raises(ParameterError, match="disagrees"):
+        gc.modal_stability(_filtered_pd_agent(dt=0.1), net, 1.0, dt=0.2)
+    port, rest = agent_arguments((A, B, [[1.0, 2.0]], net), ("net",), "f")
+    assert rest == (net,) and port.port_inputs == ("u[0]",)
+    np.testing.assert_array_equal(port.mode_matrix(2.0), A - 2.0 * B @ [[1.0, 2.0]])
+
+
+def test_transfer_function_agent_modes_are_the_roots_of_the_loop():
+    # G(s) = (s + 1) / s^2 closed by sigma: s^2 + sigma s + sigma = 0
+    G = ct.tf([1.0, 1.0], [1.0, 0.0, 0.0])
+    net = gc.paper_network()
+    delta = 0.7
+    ms = gc.modal_stability(G, net, delta)
+    lhat = np.linalg.eigvals(ref_reduced_laplacian(paper_adjacency(), PAPER_CLUSTERS))
+    expected = np.sort_complex(np.concatenate(
+        [np.roots([1.0, delta * lam, delta * lam]) for lam in lhat]))
+    got = np.sort_complex(ms.all_poles())
+    # conjugate pairs of lambda are folded: compare the union with conjugates
+    got = np.sort_complex(np.concatenate([got, np.conj(got[np.iscomplex(got)])]))
+    exp = np.sort_complex(np.concatenate([expected, np.conj(expected[np.iscomplex(expected)])]))
+    assert got.size == exp.size
+    np.testing.assert_allclose(np.sort(got.real), np.sort(exp.real), atol=1e-8)
+    assert ms.is_stable == all(np.roots([1, delta * lam, delta * lam]).real.max() < 0
+                               for lam in lhat)
+
+
+# ---------------------------------------------------------------------------
+# item 2: every tool takes the agent
+# ---------------------------------------------------------------------------
+
+def test_paper_arrays_and_the_paper_agent_agree():
+    A, B, K = gc.harmonic_oscillator() + (np.array([[0.41421356, 1.35219345]]),)
+    net = gc.paper_network()
+    agent = ct.ss(A, B, K, 0)
+    s1, s2 = gc.closed_loop(A, B, K, net, 2.5), gc.closed_loop(agent, net, 2.5)
+    np.testing.assert_array_equal(s1.A, s2.A)
+    m1, m2 = gc.modal_stability(A, B, K, net, 2.5), gc.modal_stability(agent, net, 2.5)
+    np.testing.assert_array_equal(m1.abscissas, m2.abscissas)
+    r1, r2 = gc.admissible_coupling(A, B, K, net), gc.admissible_coupling(agent, net)
+    assert r1.group.intervals == r2.group.intervals
+    p1, p2 = gc.asymptotic_pattern(A, B, K, net, 2.5), gc.asymptotic_pattern(agent, net, 2.5)
+    assert p1.groups == p2.groups
+
+
+def test_closed_loop_with_exogenous_signals_matches_interconnect():
+    net = gc.paper_network()
+    W = paper_adjacency()
+    L, delta = W.shape[0], 0.8
+    agent = _exogenous_agent()
+    port = gc.agent_port(agent, inputs="w", outputs="z")
+    sys = gc.closed_loop(port, net, delta, inputs=None)
+    # reference: L copies of the agent and one static coupling block
+    # w_l = delta sum_k w_lk (z_k - z_l), wired by control.interconnect
+    copies = [ct.ss(agent.A, agent.B, agent.C, agent.D, inputs=["w", "d"],
+                    outputs=["z", "y"], name=f"a{l}") for l in range(L)]
+    lap = ref_laplacian(W)
+    coupling = ct.ss([], [], [], -delta * lap, inputs=[f"z{l}" for l in range(L)],
+                     outputs=[f"w{l}" for l in range(L)], name="net")
+    conns = [[f"a{l}.w", f"net.w{l}"] for l in range(L)] + \
+            [[f"net.z{l}", f"a{l}.z"] for l in range(L)]
+    ref = ct.interconnect(copies + [coupling], connections=conns,
+                          inplist=[f"a{l}.d" for l in range(L)],
+                          outlist=[f"a{l}.{s}" for s in ("y",) for l in range(L)])
+    # states of the reference are agent by agent, as in closed_loop
+    ny = L                                          # one y per agent
+    np.testing.assert_allclose(sys.A, ref.A, atol=1e-12)
+    np.testing.assert_allclose(sys.B, ref.B, atol=1e-12)
+    np.testing.assert_allclose(sys.C[-ny:], ref.C, atol=1e-12)
+    np.testing.assert_allclose(sys.D[-ny:], ref.D, atol=1e-12)
+    assert sys.input_labels[:2] == ["d_0[0]", "d_1[0]"]
+    assert sys.output_labels[-L:][:2] == ["y_0[0]", "y_1[0]"]
+    assert sys.noutputs == 3 * L + L                # states, then y
+
+
+@pytest.mark.parametrize("dt", [0, 0.2])
+def test_dynamic_protocol_modal_stability_matches_the_dense_closed_loop(dt):
+    net = gc.paper_network()
+    W = paper_adjacency()
+    agent = _filtered_pd_agent(dt=dt)
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    lhat = ref_reduced_laplacian(W, PAPER_CLUSTERS)
+    stable = _schur if dt else _hurwitz
+    for delta in (0.05, 0.3, 1.0, 3.0, 10.0):
+        E = np.kron(np.eye(lhat.shape[0]), A) - delta * np.kron(lhat, Bw @ Cz)
+        ms = gc.modal_stability(agent, net, delta)
+        assert ms.is_stable == stable(E), delta
+        ev = np.linalg.eigvals(E)
+        edge = (np.abs(ev).max() if dt else ev.real.max())
+        np.testing.assert_allclose(ms.abscissa, edge, rtol=1e-8, atol=1e-10)
+
+
+@pytest.mark.parametrize("dt", [0, 0.2])
+def test_dynamic_protocol_admissible_set_matches_a_delta_scan(dt):
+    net = gc.paper_network()
+    agent = _filtered_pd_agent(dt=dt)
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    lhat = ref_reduced_laplacian(paper_adjacency(), PAPER_CLUSTERS)
+    res = gc.admissible_coupling(agent, net)
+    stable = _schur if dt else _hurwitz
+    scan = np.geomspace(1e-3, 30.0, 300)
+    flags = [stable(np.kron(np.eye(lhat.shape[0]), A) - d * np.kron(lhat, Bw @ Cz))
+             for d in scan]
+    assert any(flags)
+    if dt:
+        assert not all(flags)                       # sampled: a bounded set
+    ends = [x for iv in res.group.intervals for x in iv]
+    for d, f in zip(scan, flags):
+        if min(abs(d - e) for e in ends) > 1e-3 * d:   # away from the interval ends
+            assert (d in res.group) == f, d
+
+
+def test_dynamic_protocol_simulate_matches_expm():
+    net = gc.paper_network()
+    W = paper_adjacency()
+    L = W.shape[0]
+    agent = _filtered_pd_agent()
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    delta = 0.6
+    M = np.kron(np.eye(L), A) - delta * np.kron(ref_laplacian(W), Bw @ Cz)
+    x0 = np.random.default_rng(3).standard_normal(3 * L)
+    t = np.linspace(0.0, 4.0, 9)
+    r = gc.simulate(agent, net, delta, x0, t)
+    X = np.column_stack([scipy.linalg.expm(M * tk) @ x0 for tk in t])
+    np.testing.assert_allclose(np.asarray(r.states), X, rtol=1e-7, atol=1e-9)
+    op = gc.closed_loop_operator(agent, net, delta)
+    np.testing.assert_allclose(op @ x0, M @ x0, atol=1e-12)
+
+
+def test_dynamic_protocol_region_and_mode_set_match_the_mode_matrix():
+    agent = _filtered_pd_agent()
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    region = gc.consensus_region(agent, n=(31, 21))
+    for sigma in (0.2, 1.0 + 0.5j, 3.0, 0.5 + 2.0j):
+        assert region.contains(sigma) == _hurwitz(A - sigma * Bw @ Cz), sigma
+    lam = 1.3
+    s = gc.mode_coupling_set(agent, lam)
+    for d in np.geomspace(1e-2, 20.0, 60):
+        ok = _hurwitz(A - d * lam * Bw @ Cz)
+        ends = [x for iv in s.intervals for x in iv]
+        if min(abs(d - e) for e in ends) > 1e-3 * d:
+            assert (d in s) == ok, d
