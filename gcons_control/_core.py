@@ -268,6 +268,18 @@ def _norm2(M):
     return float(np.linalg.norm(M, 2)) if M.size else 0.0
 
 
+def pole_stability(extreme, norm, tol=None, *, discrete=False):
+    """The one stability rule on computed poles (scalar or arrays).
+
+    ``extreme`` is ``max Re`` (continuous) or ``max |.|`` (discrete) of a
+    mode's poles and ``norm`` the 2-norm of its matrix: Hurwitz when
+    ``extreme < -tol * norm``, Schur when ``extreme < 1 - tol * norm``
+    (``tol`` default :data:`HURWITZ_RTOL`).
+    """
+    tol = HURWITZ_RTOL if tol is None else tol
+    return extreme < (1.0 if discrete else 0.0) - tol * norm
+
+
 def hurwitz_margin(M, tol=None):
     """``(is_hurwitz, abscissa)`` of one mode matrix (the one Hurwitz rule).
 
@@ -278,7 +290,7 @@ def hurwitz_margin(M, tol=None):
     tol = HURWITZ_RTOL if tol is None else tol
     M = np.asarray(M)
     a = spectral_abscissa(M)
-    return bool(a < -tol * _norm2(M)), a
+    return bool(pole_stability(a, _norm2(M), tol)), a
 
 
 def is_hurwitz(M, tol=None):
@@ -294,7 +306,7 @@ def hurwitz_batch(Ms, tol=None):
         return np.zeros(0, bool), np.zeros(0)
     a = np.linalg.eigvals(Ms).real.max(axis=1)
     norms = np.linalg.norm(Ms, 2, axis=(1, 2))
-    return a < -tol * norms, a
+    return pole_stability(a, norms, tol), a
 
 
 def nilpotency_index(N, scale, rtol=None):
@@ -328,7 +340,7 @@ def schur_margin(M, tol=None):
     tol = HURWITZ_RTOL if tol is None else tol
     M = np.asarray(M)
     r = spectral_radius(M)
-    return bool(r < 1.0 - tol * _norm2(M)), r
+    return bool(pole_stability(r, _norm2(M), tol, discrete=True)), r
 
 
 def schur_batch(Ms, tol=None):
@@ -339,7 +351,7 @@ def schur_batch(Ms, tol=None):
         return np.zeros(0, bool), np.zeros(0)
     r = np.abs(np.linalg.eigvals(Ms)).max(axis=1)
     norms = np.linalg.norm(Ms, 2, axis=(1, 2))
-    return r < 1.0 - tol * norms, r
+    return pole_stability(r, norms, tol, discrete=True), r
 
 
 def stability_margin(M, tol=None, *, discrete=False):

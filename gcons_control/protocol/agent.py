@@ -261,6 +261,29 @@ def agent_port(sys, inputs=None, outputs=None):
         exogenous_outputs=tuple(ss.output_labels[j] for j in ex_out), sys=ss)
 
 
+def mode_system(port, sigma):
+    r"""The mode of ``sigma = delta lambda`` as a `control.StateSpace`.
+
+    For a real ``sigma`` the port loop closed by the gain ``sigma``,
+    ``control.feedback(P, sigma I)`` with ``P = (A, B_w, C_z, 0)``: state
+    matrix ``A - sigma B_w C_z``.  For a complex ``sigma`` the real ``2n x
+    2n`` realization of the conjugate pair: ``control.feedback(P (+) P, G)``
+    with ``G = [[Re sigma I, -Im sigma I], [Im sigma I, Re sigma I]]``,
+    state matrix ``[[A - Re(s) B_w C_z, Im(s) B_w C_z], [-Im(s) B_w C_z,
+    A - Re(s) B_w C_z]]`` whose poles are those of ``M(sigma)`` and of
+    ``M(conj sigma)``.  Inputs: a reference added at the port inputs;
+    outputs: the port outputs.
+    """
+    sigma = complex(sigma)
+    P = port.port_system()
+    m = port.n_port
+    if sigma.imag == 0:
+        return control.feedback(P, sigma.real * np.eye(m))
+    I = np.eye(m)
+    G = np.block([[sigma.real * I, -sigma.imag * I], [sigma.imag * I, sigma.real * I]])
+    return control.feedback(control.append(P, P), G)
+
+
 def _paper_port(A, B, K, dt):
     """The AgentPort of the paper's protocol: ``ss(A, B, K, 0)`` (arrays checked)."""
     m, n = K.shape

@@ -59,18 +59,20 @@ Directed Graphs", eqs. (4), (9), (17), (18), (23); Theorems 1 and 3.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+import control
 
 from .. import _core
 from .._progress import check_progress
 from .._validation import check_delta, check_network, check_tol, is_discrete, warn_if_stable
 from ..exceptions import ConvergenceError
 from ._common import check_choice, fold_conjugates, json_complex, readonly
-from .agent import agent_arguments
+from .agent import agent_arguments, mode_system
 from ..graph.spectral import (
     laplacian_eigenvalues,
     quotient_eigenvalues,
@@ -81,6 +83,12 @@ from ..graph.spectral import (
 __all__ = ["modal_stability", "ModalStability"]
 
 _MODES = ("reduced", "quotient", "laplacian")
+
+#: Up to this many modes the verdict comes from python-control: each mode
+#: as a `control.StateSpace` (:meth:`ModalStability.mode`) and its
+#: ``poles()``; above it one batched ``numpy.linalg.eigvals`` of the stacked
+#: mode matrices (the same rule, :func:`gcons_control._core.pole_stability`).
+POLES_MODES = 32
 
 #: Modes kept by the sparse route of ``method="sparse"``: the eigenvalues of
 #: L-hat whose poles are the rightmost (discrete: largest) -- and, for
@@ -143,6 +151,9 @@ class ModalStability:
         ``abscissa``.
     dt : 0, True or float
         Time domain (python-control's meaning).
+    port : AgentPort
+        The agent and its port (:func:`gcons_control.agent_port`); the
+        mode of any ``lambda`` is :meth:`mode`.
     """
 
     modes: str
@@ -159,6 +170,47 @@ class ModalStability:
     method: str = "dense"
     complete: bool = True
     dt: object = 0
+    port: object = field(default=None, repr=False)
+
+    def mode(self, lam):
+        r"""The mode of the eigenvalue ``lam`` as a `control.StateSpace`.
+
+        The agent's port loop closed by the gain ``delta * lam``
+        (`control.feedback`): state matrix ``A - delta lam B_w C_z``; for a
+        complex ``lam`` the real ``2n x 2n`` realization of the pair ``lam,
+        conj lam``.  ``lam`` may be any number, not only an eigenvalue of
+        the network.
+
+        Parameters
+        ----------
+        lam : complex
+
+        Returns
+        -------
+        control.StateSpace
+            Inputs: a reference added at the port inputs; outputs: the
+            port outputs; the agent's ``dt``.
+
+        Examples
+        --------
+        >>> import gcons_control as gc
+        >>> A, B = gc.harmonic_oscillator()
+        >>> ms = gc.modal_stability(A, B, [[1.0, 1.0]], gc.paper_network(), 2.0)
+        >>> ms.mode(0.5).poles().round(4)     # s^2 + s + 2: A - 2 * 0.5 * BK
+        array([-0.5+1.3229j, -0.5-1.3229j])
+        """
+        return mode_system(self.port, self.delta * complex(lam))
+
+    def damp(self):
+        """Natural frequency, damping ratio and poles of every mode, as
+        `control.damp` defines them (discrete poles through ``log(p) / dt``).
+
+        Returns
+        -------
+        list of (wn, zeta, poles)
+            One `control.damp` triple per entry of ``eigenvalues``.
+        """
+        return [control.damp(self.mode(lam), doprint=False) for lam in self.eigenvalues]
 
     @property
     def discrete(self):
@@ -741,6 +793,41 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     order = np.lexsort((lam.imag, lam.real))
     lam, pair = lam[order], pair[order]
 
+    if lam.size <= POLES_MODES:
+        hur, absc, poles = _poles_verdict(port, delta, lam, tol, discrete)
+    else:
+        hur, absc, poles = _batched_verdict(A, BK, delta, lam, pair, tol, discrete)
+    readonly(lam, pair, absc, hur, *poles)
+    worst = float(np.max(absc)) if absc.size else (0.0 if discrete else -math.inf)
+    return ModalStability(
+        modes=modes, delta=delta, eigenvalues=lam, conjugate_pair=pair,
+        poles=tuple(poles), abscissas=absc, hurwitz=hur,
+        is_stable=bool(np.all(hur)), abscissa=worst,
+        n_zero=int(n_zero), tol=tol, method=route, complete=bool(complete), dt=dt,
+        port=port)
+
+
+def _poles_verdict(port, delta, lam, tol, discrete):
+    """Per-mode verdicts from python-control: each mode's
+    `control.StateSpace` (:func:`gcons_control.protocol.agent.mode_system`)
+    and its ``poles()``, judged by :func:`gcons_control._core.pole_stability`
+    against the 2-norm of its state matrix."""
+    hur = np.zeros(lam.size, dtype=bool)
+    absc = np.zeros(lam.size)
+    poles = [None] * lam.size
+    for k, z in enumerate(lam):
+        sys = mode_system(port, delta * z)
+        p = np.asarray(sys.poles(), dtype=complex)
+        absc[k] = np.abs(p).max() if discrete else p.real.max()
+        hur[k] = _core.pole_stability(absc[k], np.linalg.norm(sys.A, 2), tol,
+                                      discrete=discrete)
+        poles[k] = p
+    return hur, absc, poles
+
+
+def _batched_verdict(A, BK, delta, lam, pair, tol, discrete):
+    """Per-mode verdicts from one batched eigenvalue call on the stacked
+    mode matrices (:func:`gcons_control._core.stability_batch`)."""
     Mr, Mp = _mode_matrices(A, BK, delta, lam, pair)
     hur = np.zeros(lam.size, dtype=bool)
     absc = np.zeros(lam.size)
@@ -751,10 +838,4 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
             hur[idx], absc[idx] = _core.stability_batch(Ms, tol, discrete=discrete)
             for k, p in zip(idx, np.linalg.eigvals(Ms)):
                 poles[k] = p.astype(complex)
-    readonly(lam, pair, absc, hur, *poles)
-    worst = float(np.max(absc)) if absc.size else (0.0 if discrete else -math.inf)
-    return ModalStability(
-        modes=modes, delta=delta, eigenvalues=lam, conjugate_pair=pair,
-        poles=tuple(poles), abscissas=absc, hurwitz=hur,
-        is_stable=bool(np.all(hur)), abscissa=worst,
-        n_zero=int(n_zero), tol=tol, method=route, complete=bool(complete), dt=dt)
+    return hur, absc, poles
