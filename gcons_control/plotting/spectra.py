@@ -27,7 +27,7 @@ from ..exceptions import ParameterError, ParameterTypeError
 from ._common import (ConsensusPlot, axes_array, check_abk, check_positive,
                       figure_and_axes, line_array, symmetric_imaginary_axis)
 
-__all__ = ["plot_spectrum", "plot_modal_poles"]
+__all__ = ["plot_spectrum", "plot_modal_poles", "plot_port_root_locus"]
 
 #: Marker style of each spectrum in :func:`plot_spectrum` (fixed so that the
 #: figure does not depend on the active property cycle).
@@ -388,3 +388,103 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     a.set_title(f"{result.modes} modes, delta = {result.delta:.4g}: {verdict}")
     leg = a.legend(loc=legend_loc, fontsize="x-small") if legend and sets else None
     return ConsensusPlot(lines, axs, fig, leg, artists)
+
+
+# ---------------------------------------------------------------------------
+# the root locus of the port loop (delegated to by PortRootLocus.plot)
+# ---------------------------------------------------------------------------
+
+def plot_port_root_locus(result, ax=None, *, legend=True, legend_loc="best", figsize=None):
+    r"""Root locus of the port loop with the network's real modes on it.
+
+    The branches of `control.root_locus_map` (grey where the gain ``k`` is
+    outside the stable gains, solid where ``A - k B_w C_z`` is Hurwitz or
+    Schur), the stability boundary (imaginary axis, or unit circle for
+    ``dt > 0``) and, when ``result.delta`` is set, the poles at the gains
+    ``delta lambda`` for the real eigenvalues ``lambda`` of L-hat.  The
+    title gives the admissible ``delta`` of the real modes.
+
+    Parameters
+    ----------
+    result : PortRootLocus
+        From :func:`gcons_control.port_root_locus`.
+    ax : Axes, optional
+    legend : bool
+    legend_loc : str
+    figsize : (float, float), optional
+
+    Returns
+    -------
+    ConsensusPlot
+        ``artists["stable"]``, ``artists["unstable"]`` (Line2D lists of the
+        branches), ``artists["modes"]`` (one Line2D per marked real mode),
+        ``artists["boundary"]``.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``result`` is not a PortRootLocus.
+
+    See Also
+    --------
+    gcons_control.port_root_locus, control.root_locus_plot, plot_modal_poles
+
+    References
+    ----------
+    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+    Nonnegative Directed Graphs", Theorem 1 and Lemma 2.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> import gcons_control as gc
+    >>> A, B = gc.harmonic_oscillator()
+    >>> rl = gc.port_root_locus(A, B, [[-0.5, 1.0]], net=gc.paper_network(), delta=0.5)
+    >>> out = rl.plot()
+    >>> len(out.artists["modes"]) == rl.eigenvalues.size
+    True
+    >>> plt.close(out.figure)
+    """
+    if not hasattr(result, "locus") or not hasattr(result, "stable_gains"):
+        raise ParameterTypeError("result must be a PortRootLocus (from port_root_locus), "
+                                 f"got {type(result).__name__}")
+    gains = np.asarray(result.locus.gains, dtype=float)
+    loci = np.asarray(result.locus.loci, dtype=complex)          # (gains, branches)
+    inside = result.stable_gains.contains(gains)
+    fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.8, 3.8), "plot_port_root_locus")
+    a = axs[0, 0]
+    lines = line_array(axs.shape)
+    stable, unstable = [], []
+    for b in range(loci.shape[1] if loci.ndim == 2 else 0):
+        z = loci[:, b]
+        for mask, store, style in ((inside, stable, {"color": "C0", "linewidth": 1.4}),
+                                   (~inside, unstable, {"color": "0.6", "linewidth": 0.9,
+                                                        "linestyle": ":"})):
+            zz = np.where(mask, z, np.nan)
+            (ln,) = a.plot(zz.real, zz.imag, **style,
+                           label=(("stable gains" if store is stable else "unstable gains")
+                                  if b == 0 else None))
+            store.append(ln)
+            lines[0, 0].append(ln)
+    if result.discrete:
+        th = np.linspace(0.0, 2 * np.pi, 361)
+        (bd,) = a.plot(np.cos(th), np.sin(th), color="0.45", linewidth=0.8, zorder=0)
+    else:
+        bd = a.axvline(0.0, color="0.45", linewidth=0.8, zorder=0)
+    a.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
+    modes = []
+    for k, (lam, p) in enumerate(zip(result.eigenvalues, result.marked_poles)):
+        p = np.asarray(p, dtype=complex)
+        (ln,) = a.plot(p.real, p.imag, linestyle="none",
+                       label=rf"$\delta\lambda$, $\lambda$ = {lam:.4g}",
+                       **_POLE_STYLE[k % len(_POLE_STYLE)])
+        modes.append(ln)
+        lines[0, 0].append(ln)
+    a.set_xlabel("Re")
+    a.set_ylabel("Im")
+    if result.eigenvalues.size:
+        a.set_title(f"real modes: delta in {result.real_set}", fontsize="small")
+    leg = a.legend(loc=legend_loc, fontsize="x-small") if legend else None
+    return ConsensusPlot(lines, axs, fig, leg,
+                         artists={"stable": stable, "unstable": unstable, "modes": modes,
+                                  "boundary": bd})

@@ -13,7 +13,10 @@ from .simulation import *  # noqa: F401,F403
 from .groups import *  # noqa: F401,F403
 from .admissible import *  # noqa: F401,F403
 from .pattern import *  # noqa: F401,F403
+from .locus import *  # noqa: F401,F403
 from . import agent, design, closedloop, modal, simulation, groups, admissible, pattern
+from . import locus
 
-__all__ = [n for m in (agent, design, closedloop, modal, simulation, groups, admissible, pattern)
+__all__ = [n for m in (agent, design, closedloop, modal, simulation, groups, admissible,
+                       pattern, locus)
            for n in m.__all__ if not n.isupper()]

@@ -203,9 +203,8 @@ def test_dynamic_protocol_admissible_set_matches_a_delta_scan(dt):
     assert any(flags)
     if dt:
         assert not all(flags)                       # sampled: a bounded set
-    ends = [x for iv in res.group.intervals for x in iv]
     for d, f in zip(scan, flags):
-        if min(abs(d - e) for e in ends) > 1e-3 * d:   # away from the interval ends
+        if _away_from(d, res.group.intervals):        # away from the interval ends
             assert (d in res.group) == f, d
 
 
@@ -236,6 +235,134 @@ def test_dynamic_protocol_region_and_mode_set_match_the_mode_matrix():
     s = gc.mode_coupling_set(agent, lam)
     for d in np.geomspace(1e-2, 20.0, 60):
         ok = _hurwitz(A - d * lam * Bw @ Cz)
-        ends = [x for iv in s.intervals for x in iv]
-        if min(abs(d - e) for e in ends) > 1e-3 * d:
+        if _away_from(d, s.intervals):
             assert (d in s) == ok, d
+
+
+# ---------------------------------------------------------------------------
+# item 3: modes through python-control
+# ---------------------------------------------------------------------------
+
+def _assert_same_points(a, b, atol):
+    """The multisets a and b agree to atol (matched by assignment)."""
+    from scipy.optimize import linear_sum_assignment
+
+    a, b = np.ravel(a).astype(complex), np.ravel(b).astype(complex)
+    assert a.size == b.size
+    r, c = linear_sum_assignment(np.abs(a[:, None] - b[None, :]))
+    assert np.abs(a[r] - b[c]).max(initial=0.0) <= atol, (a, b)
+
+
+def _away_from(x, intervals, rel=1e-3):
+    ends = [e for iv in intervals for e in iv if np.isfinite(e) and e > 0]
+    return all(abs(x - e) > rel * x for e in ends)
+
+
+@pytest.mark.parametrize("dt", [0, 0.2])
+def test_mode_of_any_lambda_is_the_closed_port(dt):
+    agent = _filtered_pd_agent(dt=dt)
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    ms = gc.modal_stability(agent, gc.paper_network(), 0.9)
+    for lam in list(ms.eigenvalues) + [0.3, 1.1 + 0.4j]:
+        sys = ms.mode(lam)
+        assert isinstance(sys, ct.StateSpace) and sys.dt == agent.dt
+        expected = np.linalg.eigvals(A - 0.9 * lam * Bw @ Cz)
+        if complex(lam).imag:
+            expected = np.concatenate([expected, np.conj(expected)])
+        _assert_same_points(sys.poles(), expected, 1e-9)
+
+
+@pytest.mark.parametrize("dt", [0, 0.2])
+def test_damp_follows_control_damp_definitions(dt):
+    agent = _filtered_pd_agent(dt=dt)
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    ms = gc.modal_stability(agent, gc.paper_network(), 0.9)
+    for lam, (wn, zeta, p) in zip(ms.eigenvalues, ms.damp()):
+        ev = np.linalg.eigvals(A - 0.9 * lam * Bw @ Cz)
+        if complex(lam).imag:
+            ev = np.concatenate([ev, np.conj(ev)])
+        s = np.log(ev.astype(complex)) / dt if dt else ev
+        # pair each computed pole with its natural frequency and damping
+        for pk, wk, zk in zip(p, wn, zeta):
+            j = int(np.argmin(np.abs(ev - pk)))
+            assert abs(ev[j] - pk) < 1e-8
+            np.testing.assert_allclose(wk, abs(s[j]), rtol=1e-8)
+            np.testing.assert_allclose(zk, -s[j].real / abs(s[j]), rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("dt", [0, 0.5])
+def test_batched_route_agrees_with_python_control_poles(dt):
+    from gcons_control.protocol import modal
+
+    net = gc.paper_network()
+    A, B = gc.harmonic_oscillator()
+    for agent in (_filtered_pd_agent(dt=dt), ct.ss(A, B, [[0.41421356, 1.35219345]], 0)):
+        if dt and agent.dt == 0:
+            agent = ct.c2d(agent, dt)
+        port = gc.agent_port(agent)
+        BK = port.B_w @ port.C_z
+        lam = np.array([0.0, 0.4, 1.0 + 0.7j, 2.1, 3.0 + 1.0j])
+        pair = lam.imag != 0
+        for delta in (0.05, 0.5, 2.5, 20.0):
+            h1, a1, p1 = modal._poles_verdict(port, delta, lam, None, bool(dt))
+            h2, a2, p2 = modal._batched_verdict(port.A, BK, delta, lam, pair, None, bool(dt))
+            np.testing.assert_array_equal(h1, h2)
+            np.testing.assert_allclose(a1, a2, rtol=1e-9, atol=1e-12)
+            for x, y in zip(p1, p2):
+                _assert_same_points(x, y, 1e-9)
+
+
+def test_many_modes_take_the_batched_route_and_match_the_dense_error_system():
+    from conftest import consensusable_lift
+    from gcons_control.protocol.modal import POLES_MODES
+
+    W, clusters = consensusable_lift(np.random.default_rng(5), (10, 9, 11, 8))
+    net = gc.ClusteredNetwork(W, clusters)
+    assert net.n_agents - net.n_clusters > POLES_MODES
+    agent = _filtered_pd_agent()
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    lhat = ref_reduced_laplacian(W, clusters)
+    for delta in (0.02, 0.3, 3.0):
+        E = np.kron(np.eye(lhat.shape[0]), A) - delta * np.kron(lhat, Bw @ Cz)
+        ms = gc.modal_stability(agent, net, delta, method="dense")
+        assert ms.is_stable == _hurwitz(E)
+        np.testing.assert_allclose(ms.abscissa, np.linalg.eigvals(E).real.max(),
+                                   rtol=1e-7, atol=1e-9)
+
+
+def test_port_root_locus_sets_match_scans():
+    net = gc.paper_network()
+    A, B = gc.harmonic_oscillator()
+    Cz = np.array([[-0.5, 1.0]])                      # stable gains: a bounded set
+    agent = ct.ss(A, B, Cz, 0)
+    rl = gc.port_root_locus(agent, net=net, delta=0.4, gains=np.geomspace(1e-2, 1e2, 50))
+    assert rl.stable_gains.is_bounded and not rl.stable_gains.is_empty
+    for k in np.geomspace(1e-3, 1e2, 200):
+        if _away_from(k, rl.stable_gains.intervals):
+            assert (k in rl.stable_gains) == _hurwitz(A - k * B @ Cz), k
+    lhat = np.linalg.eigvals(ref_reduced_laplacian(paper_adjacency(), PAPER_CLUSTERS))
+    real = np.sort(lhat[np.abs(lhat.imag) < 1e-12].real)
+    np.testing.assert_allclose(rl.eigenvalues, real, rtol=1e-9)
+    assert rl.n_complex == lhat.size - real.size
+    for d in np.geomspace(1e-3, 1e2, 200):
+        ok = all(_hurwitz(A - d * x * B @ Cz) for x in real)
+        if _away_from(d, rl.real_set.intervals):
+            assert (d in rl.real_set) == ok, d
+    # the locus is the closed port's poles at each gain
+    for g, row in zip(rl.locus.gains, rl.locus.loci):
+        _assert_same_points(row, np.linalg.eigvals(A - g * B @ Cz), 1e-6 * max(1.0, g))
+    for x, p in zip(real, rl.marked_poles):
+        _assert_same_points(p, np.linalg.eigvals(A - 0.4 * x * B @ Cz), 1e-9)
+    with pytest.raises(DimensionError, match="single-signal"):
+        gc.port_root_locus(ct.ss(A, np.eye(2), np.eye(2), 0), net=net)
+
+
+def test_port_root_locus_plot_draws_every_marked_mode():
+    import matplotlib.pyplot as plt
+
+    rl = gc.port_root_locus(_filtered_pd_agent(), net=gc.paper_network(), delta=0.4)
+    out = rl.plot()
+    assert len(out.artists["modes"]) == rl.eigenvalues.size
+    for ln, p in zip(out.artists["modes"], rl.marked_poles):
+        np.testing.assert_allclose(ln.get_xdata(), np.asarray(p).real)
+    plt.close(out.figure)
