@@ -15,8 +15,8 @@ run (interleaved medians of 3).
    differs from expm by <= 1e-8.
 2. The same network with an exogenous input per agent, ``u_l(t) = sin(w_l
    t)`` (linear between the time points): ``control.forced_response`` of
-   ``closed_loop(..., inputs="agents")`` vs ``simulate(U=U,
-   inputs="agents")``; max abs difference between the two (both exact for
+   ``closed_loop(..., inputs="agents")`` vs ``simulate(inputs=U,
+   input_kind="agents")``; max abs difference between the two (both exact for
    an input linear between the points).
 3. Discrete time (agents sampled by ``control.c2d``, h = 0.02 s, K from
    ``control.dlqr``, 1000 steps): at L = 1000 python-control's dense
@@ -76,7 +76,7 @@ def continuous(net, K, t, repeat):
     res = _bench.interleaved_medians({
         "initial_response": lambda: control.initial_response(
             sys_cl, timepts=t, initial_state=x0).states,
-        "auto": lambda: simulate(A, B, K, net, DELTA, x0, t, progress=False),
+        "auto": lambda: simulate(A, B, K, net, DELTA, t, x0, progress=False),
     }, repeat)
     M = closed_loop_operator(A, B, K, net, DELTA, kind="csr").toarray()
     idx = [1, 10, 100, 333, 700, 1000]
@@ -97,7 +97,7 @@ def forced(net, K, t, repeat):
     res = _bench.interleaved_medians({
         "forced_response": lambda: control.forced_response(
             sys_u, timepts=t, inputs=U, initial_state=x0).states,
-        "auto": lambda: simulate(A, B, K, net, DELTA, x0, t, U=U, inputs="agents",
+        "auto": lambda: simulate(A, B, K, net, DELTA, t, x0, inputs=U, input_kind="agents",
                                  progress=False),
     }, repeat)
     ref = np.asarray(res["forced_response"][2])
@@ -122,7 +122,7 @@ def discrete_small(net, repeat):
     res = _bench.interleaved_medians({
         "initial_response": lambda: control.initial_response(
             sys_d, timepts=t, initial_state=x0).states,
-        "recursion": lambda: simulate(Ad, Bd, Kd, net, DELTA, x0, t, dt=H,
+        "recursion": lambda: simulate(Ad, Bd, Kd, net, DELTA, t, x0, dt=H,
                                       progress=False),
     }, repeat)
     M = np.asarray(sys_d.A)
@@ -152,7 +152,7 @@ def discrete_large(L, repeat):
 
     res = _bench.interleaved_medians({
         "csr": csr_loop,
-        "recursion": lambda: simulate(Ad, Bd, Kd, net, DELTA, x0, t, dt=H, progress=False),
+        "recursion": lambda: simulate(Ad, Bd, Kd, net, DELTA, t, x0, dt=H, progress=False),
     }, repeat)
     ref = res["csr"][2]
     rel = float(np.max(np.abs(np.asarray(res["recursion"][2].states) - ref))
@@ -190,11 +190,11 @@ def main():
     t_fr, t_f, d_f, params = forced(net, K, t, args.repeat)
     case = f"L={L1}, input per agent sin(w_l t), {t.size} pts"
     rows += [[case, "control.forced_response (dense)", _bench.fmt_s(t_fr), "1", "-"],
-             [case, f'simulate(U=U) default (-> {params["method"]})', _bench.fmt_s(t_f),
+             [case, f'simulate(inputs=U) default (-> {params["method"]})', _bench.fmt_s(t_f),
               f"{t_fr / t_f:.1f}x faster", f"{d_f:.1e} (relative, vs forced_response)"]]
-    targets += [(f"simulate(U=U) matches forced_response to 1e-8 (relative) at L={L1}",
+    targets += [(f"simulate(inputs=U) matches forced_response to 1e-8 (relative) at L={L1}",
                  d_f <= 1e-8, f"{d_f:.1e}"),
-                (f"simulate(U=U) not slower than forced_response at L={L1}",
+                (f"simulate(inputs=U) not slower than forced_response at L={L1}",
                  t_f <= t_fr, f"{t_fr / t_f:.1f}x", "speed")]
     t_dd, t_dr, d_dd, d_dr, _ = discrete_small(net, args.repeat)
     case = f"L={L1}, discrete (c2d h={H}), 1000 steps"
@@ -253,7 +253,7 @@ def run_big(N, size):
         f"t0 = _T(); net = random_equitable_network({N}, {size}{quotient}, seed=0); t1 = _T()\n"
         f"x0 = np.random.default_rng(1).uniform(-1, 1, {2 * L})\n"
         "t = np.linspace(0.0, 20.0, 1001)\n"
-        f"t2 = _T(); r = simulate(A, B, K, net, {DELTA}, x0, t, outputs='cluster_stats', "
+        f"t2 = _T(); r = simulate(A, B, K, net, {DELTA}, t, x0, outputs='cluster_stats', "
         "progress=False)\n"
         "t3 = _T()\n"
         "N = net.n_clusters\n"

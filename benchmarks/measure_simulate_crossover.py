@@ -88,7 +88,7 @@ def measure(n, L, repeat, mode="initial"):
         K = control.dlqr(A, B, np.eye(n), np.eye(B.shape[1]))[0]
         t = np.arange(1001) * h
         kw, fast = dict(dt=h), "recursion"
-    calls = {m: (lambda m=m: gc.simulate(A, B, K, net, 2.0, x0, t, method=m,
+    calls = {m: (lambda m=m: gc.simulate(A, B, K, net, 2.0, t, x0, method=m,
                                          dense_limit=10**5, progress=False, **kw))
              for m in ("initial_response", fast)}
     for fn in calls.values():

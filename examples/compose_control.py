@@ -176,7 +176,7 @@ def main(out_dir="figures"):
     sys_d = gc.closed_loop(agent_d, None, Kd, net, delta, inputs=None)
     radius = np.sort(np.abs(sys_d.poles()))[::-1]
     Td = np.arange(0, 601) * h
-    resp_d = gc.simulate(agent_d, None, Kd, net, delta, x0, Td)
+    resp_d = gc.simulate(agent_d, None, Kd, net, delta, Td, x0)
     ref_d = ct.initial_response(sys_d, Td, x0)
     same = np.allclose(resp_d.states, ref_d.states, atol=1e-9)
     cg = gc.consensus_groups(resp_d)

@@ -112,7 +112,7 @@ def main(out_dir=None):
     print(b)
     delta = b.pattern
     x0 = gc.random_initial_state(net, 2, seed=1)
-    resp = gc.simulate(A, B, K, net, delta, x0, np.linspace(0, 60, 1201))
+    resp = gc.simulate(A, B, K, net, delta, np.linspace(0, 60, 1201), x0)
     cg = gc.consensus_groups(resp, net)
     pred = net.final_state_groups()
     print(f"delta = {delta:.4g}: simulated groups {squad_names(net, cg.groups)}; "

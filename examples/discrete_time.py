@@ -78,7 +78,7 @@ def main(out_dir="figures"):
     x0 = gc.random_initial_state(net, 2, seed=0)
     t = h * np.arange(81)                                          # 0 .. 40 s
     for name, delta in PAPER_DELTAS.items():
-        resp = gc.simulate(agent.A, agent.B, K, net, delta, x0, t, dt=h)
+        resp = gc.simulate(agent.A, agent.B, K, net, delta, t, x0, dt=h)
         groups = gc.consensus_groups(resp)
         size = np.abs(resp.states[:, -1]).max()
         if groups.intra_cluster_consensus:
@@ -98,7 +98,7 @@ def main(out_dir="figures"):
     plt.close(out.figure)
 
     agent, K, _ = sampled_design(A, B, net, 0.1)
-    resp = gc.simulate(agent.A, agent.B, K, net, 2.5, x0, 0.1 * np.arange(401), dt=0.1)
+    resp = gc.simulate(agent.A, agent.B, K, net, 2.5, 0.1 * np.arange(401), x0, dt=0.1)
     plot = resp.plot(one_based=True)
     plot.figure.suptitle("delta = 2.5 sampled at h = 0.1 s: "
                          f"{gc.consensus_groups(resp).n_groups} groups")

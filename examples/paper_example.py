@@ -60,7 +60,7 @@ def main(out_dir="figures"):
     x0 = gc.random_initial_state(net, 2, seed=0)
     t = np.linspace(0, 40, 801)
     for delta in (b.pattern, b.group):
-        resp = gc.simulate(A, B, K, net, delta, x0, t)
+        resp = gc.simulate(A, B, K, net, delta, t, x0)
         cg = gc.consensus_groups(resp, net)
         print(f"delta = {delta:.4f}: {cg.n_groups} groups at t = {t[-1]:g} s: "
               f"{names(cg.groups)}")
@@ -75,7 +75,7 @@ def main(out_dir="figures"):
     print(f"delta = {b.group:.4f}: inter-cluster modes stable, decay rate "
           f"{rate:.4f} 1/s (lambda = {ms.critical_eigenvalue.real:.3g} in sigma(L_G))")
     t_long = np.linspace(0, 300, 6001)
-    resp = gc.simulate(A, B, K, net, b.group, x0, t_long)
+    resp = gc.simulate(A, B, K, net, b.group, t_long, x0)
     cg = gc.consensus_groups(resp, net)
     print(f"delta = {b.group:.4f}: {cg.n_groups} groups at t = {t_long[-1]:g} s: "
           f"{names(cg.groups)}  (the five groups merge as t -> infinity)")

@@ -63,7 +63,7 @@ sampled time point         ``|t / h - k|``, ``k = round(t / h)``                
 simulate(dt=h, "auto")     the number of states ``n L`` (a route): dense         ``AUTO_DISCRETE_STATES``       (1, 100)     ``method``
                            python-control inside the range on a uniform grid,
                            the sparse recursion otherwise
-simulate(U=..., "auto")    the number of states ``n L`` (a route): dense         ``AUTO_FORCED_STATES``         (1, 500)     ``method``
+simulate(inputs=u, "auto") the number of states ``n L`` (a route): dense         ``AUTO_FORCED_STATES``         (1, 500)     ``method``
                            ``forced_response`` inside the range on a uniform
                            grid, Krylov with the input otherwise
 =========================  ====================================================  =============================  ===========  ==============
@@ -1074,7 +1074,7 @@ def sample_steps(t, h):
 #: 150-180, 7 at 400, 85 at 2000.
 AUTO_DISCRETE_STATES = (1, 100)
 
-#: Measured crossover of ``simulate(U=..., method="auto")`` with an
+#: Measured crossover of ``simulate(inputs=..., method="auto")`` with an
 #: exogenous input (see :func:`forced_route`): python-control's dense
 #: ``forced_response`` against the Krylov integrator with the input's
 #: coefficients appended to the Arnoldi block.  ``(lo, hi)`` as for

@@ -254,7 +254,7 @@ def test_item5_the_issue_case():
     net = gc.paper_network()
     x0 = 1e12 * gc.random_initial_state(net, 2, seed=0)
     t = np.linspace(0, 10, 101)
-    r = gc.simulate(A, B, K, net, 2.5, x0, t, method="krylov")
+    r = gc.simulate(A, B, K, net, 2.5, t, x0, method="krylov")
     M = _closed_loop_matrix(A, B, K, net, 2.5)
     ref = np.column_stack([scipy.linalg.expm(M * tk) @ x0.ravel() for tk in t])
     rel = np.linalg.norm(r.states - ref, axis=0) / np.linalg.norm(ref, axis=0)
@@ -265,10 +265,10 @@ def test_item5_invariant_under_scaling_x0():
     net = gc.random_equitable_network(4, 10, seed=3)
     x0 = np.random.default_rng(0).standard_normal((net.n_agents, 2))
     t = np.linspace(0, 10, 51)
-    base = gc.simulate(A, B, K, net, 2.5, x0, t, method="krylov", krylov_dim=8)
+    base = gc.simulate(A, B, K, net, 2.5, t, x0, method="krylov", krylov_dim=8)
     assert base.params["restarts"] > 1
     for s in (1e-12, 1e-6, 1e6, 1e12):
-        r = gc.simulate(A, B, K, net, 2.5, s * x0, t, method="krylov", krylov_dim=8)
+        r = gc.simulate(A, B, K, net, 2.5, t, s * x0, method="krylov", krylov_dim=8)
         assert (r.params["restarts"], r.params["matvecs"]) == \
             (base.params["restarts"], base.params["matvecs"])
         diff = np.linalg.norm(r.states / s - base.states, axis=0)
@@ -295,7 +295,7 @@ def test_item5_rtol_is_delivered_on_unstable_agents(seed, rtol, krylov_dim):
     idx = np.arange(0, 81, 4)
     ref = np.column_stack([scipy.linalg.expm(M * t[k]) @ x0.ravel() for k in idx])
     assert np.linalg.norm(ref[:, -1]) > 3 * np.linalg.norm(ref[:, 0])     # it grows
-    r = gc.simulate(A_, B_, K_, net, delta, x0, t, method="krylov", rtol=rtol,
+    r = gc.simulate(A_, B_, K_, net, delta, t, x0, method="krylov", rtol=rtol,
                     krylov_dim=krylov_dim)
     assert r.params["restarts"] > 1 or krylov_dim == 30
     rel = np.linalg.norm(r.states[:, idx] - ref, axis=0) / np.linalg.norm(ref, axis=0)

@@ -426,9 +426,9 @@ def _protocol_calls():
         ("closed_loop", lambda net: closed_loop(A, B, K, net, 1.0)),
         ("error_system", lambda net: error_system(A, B, K, net, 1.0)),
         ("closed_loop_operator", lambda net: closed_loop_operator(A, B, K, net, 1.0)),
-        ("simulate", lambda net: simulate(A, B, K, net, 1.0, np.zeros(8), [0.0, 1.0])),
-        ("predicted_trajectory", lambda net: predicted_trajectory(A, net, np.zeros(8),
-                                                                  [0.0, 1.0])),
+        ("simulate", lambda net: simulate(A, B, K, net, 1.0, [0.0, 1.0], np.zeros(8))),
+        ("predicted_trajectory", lambda net: predicted_trajectory(A, net, [0.0, 1.0],
+                                                                  np.zeros(8))),
         ("random_initial_state", lambda net: random_initial_state(net, 2)),
         ("consensus_groups", lambda net: consensus_groups(np.zeros((4, 2)), net)),
     ]

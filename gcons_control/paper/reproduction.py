@@ -600,9 +600,9 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     mre = float(min_re_reduced_eigenvalue(net))
     lam = float(lambda_underline(net))
     x0 = random_initial_state(net, A.shape[0], seed=seed)
-    r_pat = simulate(A, B, K, net, bounds.pattern, x0, _timepts(horizon))
-    r_grp = simulate(A, B, K, net, bounds.group, x0, _timepts(horizon))
-    r_long = simulate(A, B, K, net, bounds.group, x0, _timepts(long_horizon))
+    r_pat = simulate(A, B, K, net, bounds.pattern, _timepts(horizon), x0)
+    r_grp = simulate(A, B, K, net, bounds.group, _timepts(horizon), x0)
+    r_long = simulate(A, B, K, net, bounds.group, _timepts(long_horizon), x0)
     g_pat, g_grp, g_long = (consensus_groups(r, net) for r in (r_pat, r_grp, r_long))
     rows = _published_rows(net, K, mre, lam, bounds, g_pat, g_grp, _between(net, r_pat),
                            horizon)
@@ -719,7 +719,7 @@ def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
     for key, which, delta in (("pattern", "eq. (23)", bounds.pattern),
                               ("group", "eq. (17)", bounds.group)):
         (g_ok, g_rho), (p_ok, p_rho) = _sampled_modes(Ad, Bd, K, net, delta, h)
-        resp = simulate(Ad, Bd, K, net, delta, x0, t, dt=h, progress=False)
+        resp = simulate(Ad, Bd, K, net, delta, t, x0, dt=h, progress=False)
         cg = consensus_groups(resp, net)
         sims[key] = (resp, cg)
         rows.append({"delta": float(delta), "which": which,

@@ -636,7 +636,7 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
     >>> net = gc.paper_network(); A, B = gc.harmonic_oscillator()
     >>> K, _ = gc.consensus_gain(A, B)
     >>> x0 = gc.random_initial_state(net, 2, seed=1)
-    >>> resp = gc.simulate(A, B, K, net, 2.5, x0, np.linspace(0, 60, 601))
+    >>> resp = gc.simulate(A, B, K, net, 2.5, np.linspace(0, 60, 601), x0)
     >>> out = plot_cluster_separation(resp, net, one_based=True)
     >>> len(out.artists["separation"]), out.axes[0, 0].get_yscale()
     (5, 'log')

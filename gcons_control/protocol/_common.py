@@ -212,7 +212,7 @@ class InputMap:
             self.labels = sig.agents("u", self.positions.tolist(), n_u)
         self.m = len(self.labels)
 
-    def _selector(self):
+    def selector(self):
         """The agent-level matrix E with ``B_cl = E (x) B`` (not for "states")."""
         L = self.net.n_agents
         if self.kind == "agents":
@@ -230,7 +230,7 @@ class InputMap:
             return np.zeros((n * L, 0))
         if self.kind == "states":
             return np.eye(n * L)
-        return np.kron(self._selector().toarray(), self.B)
+        return np.kron(self.selector().toarray(), self.B)
 
     def forcing(self, U):
         """``B_cl u`` on the agent layout: ``(L, n, k)`` for ``U`` ``(m, k)``."""

@@ -305,7 +305,8 @@ def _is_agent(x):
     return isinstance(x, (AgentPort, control.InputOutputSystem))
 
 
-def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthrough=False):
+def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthrough=False,
+                    optional=0):
     """Split a protocol function's positional arguments into ``(port, rest)``.
 
     The two calling forms (python-control style overloading by the first
@@ -321,17 +322,23 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
       `control.lqr` reads a system).
 
     ``rest`` names the remaining positional arguments (for the error
-    message).  Unless ``feedthrough``, a port with ``D_zw != 0`` is refused.
-    Returns ``(AgentPort, tuple)``.
+    message), the last ``optional`` of which may be left out (returned as
+    None).  Unless ``feedthrough``, a port with ``D_zw != 0`` is refused.
+    Returns ``(AgentPort, tuple)``, the tuple of length ``len(rest)``.
     """
     args = tuple(args)
     k = len(rest)
     forms = (f"{func}(agent, {', '.join(rest)}) or {func}(A, B, K, {', '.join(rest)})"
              if rest else f"{func}(agent) or {func}(A, B, K)")
     first = args[0] if args else None
-    legacy = isinstance(first, control.InputOutputSystem) and len(args) == k + 3
+    counts = range(k + 1 - optional, k + 2)
+    # (plant, None, K, ...): the plant's A and B with the gain K; the second
+    # argument of the agent form is the network (or the rest), never None
+    legacy = (isinstance(first, control.InputOutputSystem) and len(args) - 2 in counts
+              and (args[1] is None or (k > 0 and not hasattr(args[1], "laplacian"))))
+    pad = (None,) * (k + 1 - len(args)) if not legacy else (None,) * (k + 3 - len(args))
     if _is_agent(first) and not legacy:
-        if len(args) != k + 1:
+        if len(args) not in counts:
             raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} "
                                      "positional arguments with an agent first")
         port = agent_port(first)
@@ -346,11 +353,11 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
                 "D_zw)^-1 (L (x) C_z) x, and the modes A - sigma B_w (I + sigma D_zw)^-1 "
                 "C_z are not affine in sigma, which the exact sets and patterns rely on; "
                 "choose a strictly proper port (D_zw = 0), e.g. by a filter on z")
-        return port, args[1:]
-    if len(args) != k + 3:
+        return port, args[1:] + pad
+    if len(args) - 2 not in counts:
         raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} positional "
                                  "arguments")
     A, B, K = args[:3]
     A, B, dt = check_agent(A, B, dt, strict_dtype=strict_dtype)
     A, B, K = check_system(A, B, K, strict_dtype=strict_dtype)
-    return _paper_port(A, B, K, dt), args[3:]
+    return _paper_port(A, B, K, dt), args[3:] + pad

@@ -265,7 +265,7 @@ def _with_exogenous(sys, port, net, delta, ins, name):
     if ins.kind in (None, "states"):
         Dyu = np.zeros((Cy.shape[0], m))
     else:
-        Dyu = np.kron(ins._selector().toarray(), port.D_yw)
+        Dyu = np.kron(ins.selector().toarray(), port.D_yw)
     sig = Signals(net)
     d_labels = [f"d_{sig.node_keys[l]}[{k}]" for l in range(L)
                 for k in range(port.B_d.shape[1])]

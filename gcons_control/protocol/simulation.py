@@ -61,7 +61,8 @@ from .._validation import (
     is_discrete,
     warn_if_stable,
 )
-from ..exceptions import DenseTooLargeError, DimensionError, ParameterError
+from ..exceptions import (DenseTooLargeError, DimensionError, ParameterError,
+                          ParameterTypeError)
 from ._common import (
     InputMap,
     Signals,
@@ -323,9 +324,9 @@ def _check_input_signal(U, ins, T):
     if U is None:
         return None
     if ins.kind is None:
-        raise ParameterError("U is given but inputs=None (no input channels); choose "
-                             "inputs='states', 'agents', 'clusters' or agents")
-    arr = as_float_array(U, "U")
+        raise ParameterError("inputs is given but input_kind=None (no input channels); "
+                             "choose input_kind='states', 'agents', 'clusters' or agents")
+    arr = as_float_array(U, "inputs")
     m = ins.m
     if arr.ndim == 0:
         return np.full((m, T), float(arr))
@@ -334,9 +335,35 @@ def _check_input_signal(U, ins, T):
     if m == 1 and arr.shape == (T,):
         return arr.reshape(1, T)
     raise DimensionError(
-        f"Incompatible dimensions of U; expected ({m}, {T}) (one row per input "
-        f"of inputs={ins.kind if ins.kind != 'chosen' else 'agents list'!r}: "
+        f"Incompatible dimensions of inputs; expected ({m}, {T}) (one row per input "
+        f"of input_kind={ins.kind if ins.kind != 'chosen' else 'agents list'!r}: "
         f"{ins.labels[0]}, ...; one column per time point) but found {arr.shape}")
+
+
+def _one_of(positional, keyword, name, alias=None):
+    """The argument given once, positionally or by keyword (or its alias)."""
+    if positional is not None and keyword is not None:
+        raise ParameterTypeError(
+            f"{name} is given twice ({'as ' + alias + ' and ' if alias else ''}"
+            f"{'positionally and by keyword' if not alias else name})")
+    value = keyword if positional is None else positional
+    if value is None and alias is None:
+        raise ParameterTypeError(f"{name} is required")
+    return value
+
+
+def _check_initial_state(x0, timepts, L, n):
+    """``check_x0`` with a hint when the time points and the initial state
+    look exchanged (the order is python-control's: timepts first)."""
+    try:
+        return check_x0(x0, L, n, name="initial_state")
+    except DimensionError:
+        if np.shape(timepts) in ((L, n), (L * n,)):
+            raise DimensionError(
+                f"initial_state has shape {np.shape(x0)} and timepts {np.shape(timepts)}: "
+                "they look exchanged; simulate takes timepts before initial_state, as "
+                "control.initial_response(sys, timepts, initial_state) does") from None
+        raise
 
 
 def _discrete_steps(t, dt):
@@ -351,10 +378,16 @@ def _discrete_steps(t, dt):
     return steps, h
 
 
-def simulate(*args, U=None, inputs="states",
-             method="auto", outputs="states", spread="max", rtol=None,
+def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
+             input_kind="states", method="auto", outputs="states", spread="max", rtol=None,
              krylov_dim=None, name=None, dense_limit=None, dt=None, progress=True):
-    r"""Simulate the closed-loop network (4) from ``x0``, with an optional input.
+    r"""Simulate the closed-loop network (4) from ``initial_state``, with an optional input.
+
+    ``simulate(agent, net, delta, initial_state, timepts)`` or
+    ``simulate(A, B, K, net, delta, initial_state, timepts)``: time points
+    before the initial state and python-control's names, as in
+    ``control.initial_response(sys, timepts, initial_state)`` and
+    ``control.forced_response(sys, timepts, inputs, initial_state)``.
 
     Continuous time: ``x(t) = e^{M (t - t_0)} x(t_0) + int_{t_0}^t e^{M (t -
     s)} B_cl u(s) ds`` with ``M = I_L (x) A - delta L (x) BK``; discrete
@@ -364,26 +397,32 @@ def simulate(*args, U=None, inputs="states",
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`);
+        exogenous inputs of the agent are held at zero (use
+        :func:`gcons_control.closed_loop` and `control.forced_response` to
+        drive them).  Or, in its place, the paper's arrays
     A, B, K : array_like
-        Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n);
-        ``A`` may be a python-control agent model (e.g. from `control.c2d`,
-        then ``B`` is None and its ``dt`` is used).
+        Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n)
+        (the agent ``control.ss(A, B, K, 0)``).
     net : ClusteredNetwork
         Equitable clustered network (dense or sparse).
     delta : float
         Coupling strength, finite and > 0.
-    x0 : array_like, shape (n L,) or (L, n)
-        Initial state at ``timepts[0]``: entries ``l*n:(l+1)*n`` (or row
-        ``l``) are agent ``l``'s state.  Not modified.
     timepts : array_like, 1-D
         Strictly increasing time points (equally spaced for
         ``method="initial_response"``; in discrete time each a multiple
         ``k h`` of the sampling period, not necessarily consecutive).
-    U : array_like, shape (m, len(timepts)), optional
+        Positional or keyword.
+    initial_state : array_like, shape (n L,) or (L, n)
+        Initial state at ``timepts[0]``: entries ``l*n:(l+1)*n`` (or row
+        ``l``) are agent ``l``'s state.  Not modified.  Positional or
+        keyword; ``X0`` is an alias, as in python-control.
+    inputs : array_like, shape (m, len(timepts)), optional
         The exogenous input at the time points (a scalar: constant; shape
-        ``(len(timepts),)`` when ``m = 1``), one row per input of
-        ``inputs`` in the order of ``closed_loop(..., inputs=inputs)``'s
-        ``input_labels``.  Between time points the input is **linear**
+        ``(len(timepts),)`` when ``m = 1``), as `control.forced_response`'s
+        ``inputs``: one row per input of ``input_kind``, in the order of
+        ``closed_loop(..., inputs=input_kind)``'s ``input_labels``.  Between time points the input is **linear**
         (first-order hold), as `control.forced_response` assumes, in both
         time domains (in discrete time ``u(k)`` at the steps between two
         time points is interpolated linearly, as python-control's
@@ -391,15 +430,15 @@ def simulate(*args, U=None, inputs="states",
         value).  A step input is thus a ramp over the interval where it
         jumps (refine the grid there for a sharp step).  Every method
         accepts it.
-    inputs : {"states", "agents", "clusters"} or sequence of agents
-        Where ``U`` enters, as in
+    input_kind : {"states", "agents", "clusters"} or sequence of agents
+        Where ``inputs`` enter, as ``inputs=`` of
         :func:`gcons_control.protocol.closedloop.closed_loop` (default
         ``"states"``, ``B_cl = I``; ``"agents"`` through ``B``;
         ``"clusters"`` a leader input per cluster into every member).
     method : str
         Continuous time: {"auto", "initial_response", "krylov",
         "expm_multiply", "modal"}.  ``"initial_response"``: python-control's
-        dense route, `control.initial_response` (with ``U``:
+        dense route, `control.initial_response` (with ``inputs``:
         `control.forced_response`) of
         :func:`~gcons_control.protocol.closedloop.closed_loop` (``n L`` up
         to ``dense_limit``, uniform grid).
@@ -411,13 +450,13 @@ def simulate(*args, U=None, inputs="states",
         e_1|`` (Saad 1992) stays below ``rtol * ||x(t_now)|| * tau /
         (t_end - t_0)``: relative to the state propagated, so the relative
         accuracy is the same for ``x0`` of any size and for growing states.
-        With ``U``: the exponential integrator with phi-functions, by the
+        With ``inputs``: the exponential integrator with phi-functions, by the
         augmented-matrix trick -- on each run of intervals where the input
         is one linear polynomial ``f_0 + tau f_1``, the Arnoldi block of
         ``[[M, f_1/eta, f_0/eta], [0, 0, 1], [0, 0, 0]]`` from ``[x; 0;
         eta]`` carries the input's coefficients (Saad 1992; Sidje 1998).
         ``"expm_multiply"``: :func:`scipy.sparse.linalg.expm_multiply` on the
-        sparse Kronecker matrix (augmented likewise with ``U``), in chunks
+        sparse Kronecker matrix (augmented likewise with ``inputs``), in chunks
         of time points.
         ``"modal"``: dense eigendecomposition ``L = V Lambda V^{-1}`` (L up
         to ``dense_limit``; needs ``cond(V) <= 1e5``, else ParameterError)
@@ -427,7 +466,7 @@ def simulate(*args, U=None, inputs="states",
         :func:`gcons_control._core.simulation_route`: ``"initial_response"``
         for ``24 <= n L <= 200`` states on a uniform grid (the measured
         range where it is faster, see the module docstring), ``"krylov"``
-        otherwise; with a nonzero ``U`` (``_core.forced_route``) the dense
+        otherwise; with nonzero ``inputs`` (``_core.forced_route``) the dense
         ``forced_response`` up to 500 states on a uniform grid (measured
         with an input that changes at every time point, the Krylov
         integrator's worst case: one augmented Arnoldi process per
@@ -485,7 +524,7 @@ def simulate(*args, U=None, inputs="states",
         A `control.TimeResponseData`: ``.time`` and ``.outputs`` (rows
         labelled as above); ``.states`` is ``.outputs`` for
         ``outputs="states"``, else an empty ``(0, T)`` array (nothing of
-        size ``n L x T`` is kept); ``.inputs`` is ``U`` (labelled as
+        size ``n L x T`` is kept); ``.inputs`` is ``inputs`` (labelled as
         ``closed_loop``'s inputs) when given; ``.params["method"]`` is the
         method used (plus work counters); ``.net``, ``.outputs_kind``,
         ``.agents``, ``.n_agent_states``, ``.dt`` and ``.plot()`` as
@@ -496,7 +535,8 @@ def simulate(*args, U=None, inputs="states",
     DimensionError, ParameterError, ParameterTypeError, NotEquitableError
         Bad arguments (checked before any work), e.g. a time point that is
         not a multiple of the sampling period (named in the message), a
-        method of the other time domain, ``U`` of the wrong shape.
+        method of the other time domain, ``inputs`` of the wrong shape,
+        ``timepts`` and ``initial_state`` exchanged.
     DenseTooLargeError
         ``outputs`` would exceed :data:`OUTPUT_LIMIT_BYTES`, or a dense
         method above ``dense_limit``.
@@ -530,31 +570,34 @@ def simulate(*args, U=None, inputs="states",
     >>> K, _ = gc.consensus_gain(A, B)
     >>> x0 = gc.random_initial_state(net, 2, seed=0)
     >>> t = np.linspace(0, 40, 401)
-    >>> resp = gc.simulate(A, B, K, net, 2.5, x0, t)
+    >>> resp = gc.simulate(A, B, K, net, 2.5, t, x0)
     >>> resp.states.shape, resp.output_labels[:2]
     ((20, 401), ['x_0[0]', 'x_0[1]'])
     >>> gc.consensus_groups(resp).groups            # Fig. 3
     ((0, 1, 3), (2,), (4,))
-    >>> kry = gc.simulate(A, B, K, net, 2.5, x0, t, method="krylov")
+    >>> kry = gc.simulate(A, B, K, net, 2.5, t, x0, method="krylov")
     >>> bool(np.allclose(kry.states, resp.states, atol=1e-8))
     True
-    >>> r = gc.simulate(A, B, K, net, 2.5, x0, t, outputs="cluster_stats")
+    >>> r = gc.simulate(A, B, K, net, 2.5, t, x0, outputs="cluster_stats")
     >>> r.outputs.shape, r.output_labels[:2], r.outputs_kind
     ((20, 401), ['mean_0[0]', 'mean_0[1]'], 'cluster_stats')
 
-    A leader input into cluster C1 (``inputs="clusters"``: one row per
+    A leader input into cluster C1 (``input_kind="clusters"``: one row per
     cluster), and a sampled agent (``dt``):
 
     >>> U = np.zeros((5, t.size)); U[0] = 1.0
-    >>> f = gc.simulate(A, B, K, net, 2.5, x0, t, U=U, inputs="clusters")
+    >>> f = gc.simulate(A, B, K, net, 2.5, t, x0, inputs=U, input_kind="clusters")
     >>> f.input_labels[:2]
     ['u_0[0]', 'u_1[0]']
-    >>> d = gc.simulate(A, B, K, net, 0.5, x0, [0.0, 0.5, 1.0, 5.0], dt=0.5)
+    >>> d = gc.simulate(A, B, K, net, 0.5, [0.0, 0.5, 1.0, 5.0], x0, dt=0.5)
     >>> d.dt, d.params["method"], d.params["steps"]
     (0.5, 'recursion', 10)
     """
-    port, (net, delta, x0, timepts) = agent_arguments(
-        args, ("net", "delta", "x0", "timepts"), "simulate", dt=dt)
+    port, (net, delta, t_pos, x_pos) = agent_arguments(
+        args, ("net", "delta", "timepts", "initial_state"), "simulate", dt=dt, optional=2)
+    timepts = _one_of(t_pos, timepts, "timepts")
+    x0 = _one_of(x_pos, _one_of(initial_state, X0, "initial_state", alias="X0"),
+                 "initial_state")
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     delta = check_delta(delta)
     check_network(net)
@@ -562,13 +605,13 @@ def simulate(*args, U=None, inputs="states",
     check_choice(method, "method", _DISCRETE if discrete else _CONTINUOUS)
     progress = check_progress(progress)
     n, L = A.shape[0], net.n_agents
-    X0 = check_x0(x0, L, n)
+    X0 = _check_initial_state(x0, timepts, L, n)
     t = check_timepts(timepts, equal=method == "initial_response")
     steps, h = _discrete_steps(t, dt) if discrete else (None, None)
     rtol = check_tol(rtol, "rtol", _core.KRYLOV_RTOL)
     m = _check_krylov_dim(krylov_dim)
-    ins = InputMap(net, B, n, inputs)
-    U = _check_input_signal(U, ins, t.size)
+    ins = InputMap(net, B, n, input_kind, name="input_kind")
+    U = _check_input_signal(inputs, ins, t.size)
     forced = U is not None and bool(np.any(U))       # (a zero U is kept as .inputs)
     out = _Outputs(net, n, t.size, outputs, spread)      # validated before any work
     how = method
@@ -668,7 +711,7 @@ def _power_batch(A, k):
     return out
 
 
-def predicted_trajectory(A, net, x0, timepts, *, dt=None):
+def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, dt=None):
     r"""Final-state prediction of Theorem 3: ``(Pi (x) e^{A t}) x(0)``, eq. (24).
 
     Agent ``l`` is predicted at ``e^{A t} sum_k Pi_lk x_k(0)``, with ``Pi =
@@ -689,17 +732,18 @@ def predicted_trajectory(A, net, x0, timepts, *, dt=None):
 
     Parameters
     ----------
-    A : array_like, shape (n, n), or control.StateSpace
-        Agent dynamics matrix, or a python-control agent model (its ``dt``
-        is used).
+    A : array_like, shape (n, n), or an agent
+        Agent dynamics matrix, or a python-control agent (control.StateSpace,
+        control.TransferFunction or AgentPort; its ``A`` and ``dt`` are used).
     net : ClusteredNetwork
         Equitable, group-consensusable clustered network.
-    x0 : array_like, shape (n L,) or (L, n)
-        Initial state, the state at ``timepts[0]`` (the prediction uses
-        ``e^{A (t - timepts[0])}``, matching `control.initial_response`).
     timepts : array_like, 1-D
         Strictly increasing time points (need not be equally spaced; in
         discrete time multiples of the sampling period).
+    initial_state : array_like, shape (n L,) or (L, n)
+        Initial state, the state at ``timepts[0]`` (the prediction uses
+        ``e^{A (t - timepts[0])}``, matching `control.initial_response`);
+        ``X0`` is an alias.
     dt : None, 0, True or float, optional
         Sampling time, python-control's meaning (as in :func:`simulate`).
 
@@ -740,7 +784,7 @@ def predicted_trajectory(A, net, x0, timepts, *, dt=None):
     >>> net = gc.paper_network()
     >>> A, _ = gc.harmonic_oscillator()
     >>> x0 = np.zeros((10, 2)); x0[4] = x0[5] = [1.0, 0.0]
-    >>> pred = gc.predicted_trajectory(A, net, x0, [0.0, np.pi / 2])
+    >>> pred = gc.predicted_trajectory(A, net, [0.0, np.pi / 2], x0)
     >>> X = np.asarray(pred.states)          # (n L, len(timepts))
     >>> X[8:12, 0]                           # C3 = {4, 5} (a root) keeps its state
     array([1., 0., 1., 0.])
@@ -748,7 +792,7 @@ def predicted_trajectory(A, net, x0, timepts, *, dt=None):
     array([ 0., -1.])
     >>> Ad = np.array([[1.0, 0.1], [0.0, 1.0]])
     >>> x0[4] = x0[5] = [0.0, 1.0]
-    >>> d = gc.predicted_trajectory(Ad, net, x0, [0.0, 0.2, 0.5], dt=0.1)
+    >>> d = gc.predicted_trajectory(Ad, net, [0.0, 0.2, 0.5], x0, dt=0.1)
     >>> np.asarray(d.states)[8:10, 2].round(12)      # A^5 [0, 1]
     array([0.5, 1. ])
     """
@@ -757,8 +801,11 @@ def predicted_trajectory(A, net, x0, timepts, *, dt=None):
         A, dt = port.A, port.dt
     A, _, dt = check_agent(A, None, dt, need_B=False)
     check_network(net)
+    timepts = _one_of(None, timepts, "timepts")
+    x0 = _one_of(None, _one_of(initial_state, X0, "initial_state", alias="X0"),
+                 "initial_state")
     n, L = A.shape[0], net.n_agents
-    X0 = check_x0(x0, L, n)
+    X0 = _check_initial_state(x0, timepts, L, n)
     t = check_timepts(timepts)
     if is_discrete(dt):
         steps, _ = _discrete_steps(t, dt)

@@ -218,7 +218,7 @@ def test_dynamic_protocol_simulate_matches_expm():
     M = np.kron(np.eye(L), A) - delta * np.kron(ref_laplacian(W), Bw @ Cz)
     x0 = np.random.default_rng(3).standard_normal(3 * L)
     t = np.linspace(0.0, 4.0, 9)
-    r = gc.simulate(agent, net, delta, x0, t)
+    r = gc.simulate(agent, net, delta, t, x0)
     X = np.column_stack([scipy.linalg.expm(M * tk) @ x0 for tk in t])
     np.testing.assert_allclose(np.asarray(r.states), X, rtol=1e-7, atol=1e-9)
     op = gc.closed_loop_operator(agent, net, delta)

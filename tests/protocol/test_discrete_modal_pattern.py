@@ -384,7 +384,7 @@ def test_predicted_trajectory_discrete_matches_matrix_powers():
     Pi = (V[:, zero] @ np.linalg.inv(V)[zero]).real
     x0 = np.random.default_rng(3).standard_normal(2 * L.shape[0])
     steps = np.array([0, 1, 7, 500, 8000])
-    pred = predicted_trajectory(sysd, net, x0, steps * h)
+    pred = predicted_trajectory(sysd, net, steps * h, x0)
     for col, k in enumerate(steps):
         ref = np.kron(Pi, np.linalg.matrix_power(Ad, int(k))) @ x0
         np.testing.assert_allclose(pred.states[:, col], ref, atol=1e-9)

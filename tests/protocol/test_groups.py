@@ -27,7 +27,7 @@ def test_paper_groups_at_pattern_bound():
     net = paper_network()
     assert net.final_state_groups() == PAPER_GROUPS_PATTERN
     x0 = random_initial_state(net, 2, seed=11)
-    resp = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, x0, np.linspace(0, 60, 601))
+    resp = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, np.linspace(0, 60, 601), x0)
     cg = consensus_groups(resp, net)
     assert isinstance(cg, ConsensusGroups)
     assert cg.groups == PAPER_GROUPS_PATTERN and cg.n_groups == 3
@@ -47,8 +47,8 @@ def test_paper_groups_at_group_bound_finite_time():
     net = paper_network()
     delta = coupling_bounds(net).group
     x0 = random_initial_state(net, 2, seed=11)
-    resp = simulate(OSC_A, OSC_B, OSC_K, net, delta, x0,
-                    np.linspace(0, 40, 401))
+    resp = simulate(OSC_A, OSC_B, OSC_K, net, delta, np.linspace(0, 40, 401),
+                    x0)
     cg = consensus_groups(resp, net)
     assert cg.intra_cluster_consensus
     assert cg.groups == ((0,), (1,), (2,), (3,), (4,))
@@ -131,7 +131,7 @@ def test_group_tol_keyword_and_validation():
 def _paper_run(outputs, *, delta=2.5, T=60.0, spread="max"):
     net = paper_network()
     x0 = random_initial_state(net, 2, seed=11)
-    return net, simulate(OSC_A, OSC_B, OSC_K, net, delta, x0, np.linspace(0, T, 601),
+    return net, simulate(OSC_A, OSC_B, OSC_K, net, delta, np.linspace(0, T, 601), x0,
                          outputs=outputs, spread=spread)
 
 
@@ -195,7 +195,7 @@ def test_reports_name_clusters_by_the_users_names():
     net = ClusteredNetwork(W, [names[l // 2] for l in range(10)])
     assert net.cluster_names == ("alpha", "beta", "delta", "eps", "gamma")
     x0 = random_initial_state(net, 2, seed=11)
-    resp = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, x0, np.linspace(0, 60, 601),
+    resp = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, np.linspace(0, 60, 601), x0,
                     outputs="cluster_stats")
     cg = consensus_groups(resp)
     # C1, C2, C4 merge: alpha, beta, delta (indices 0, 1, 2 in sorted-name order)
@@ -216,7 +216,7 @@ def test_response_with_states_as_outputs_only():
 
     net = paper_network()
     x0 = random_initial_state(net, 2, seed=1)
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, x0, np.linspace(0, 1, 5))
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, np.linspace(0, 1, 5), x0)
     y_only = control.TimeResponseData(r.time, r.outputs, None, None, issiso=False,
                                       output_labels=r.output_labels)
     assert consensus_groups(y_only, net).groups == consensus_groups(r, net).groups

@@ -83,7 +83,7 @@ def test_forced_response_on_every_method(net, kind, method):
     M = ref_closed_loop_matrix(net.adjacency, OSC_A, OSC_B, OSC_K, 2.0)
     sys = control.ss(M, Bcl, np.eye(M.shape[0]), 0)
     ref = control.forced_response(sys, t, U, x0).states
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, x0, t, U=U, inputs=kind, method=method)
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, inputs=U, input_kind=kind, method=method)
     assert isinstance(r, ConsensusResponse) and r.params["method"] == method
     scale = np.abs(ref).max()
     assert np.max(np.abs(np.asarray(r.states) - ref)) <= 1e-9 * scale
@@ -100,16 +100,16 @@ def test_forced_nonuniform_grid_zero_state_and_reduced_outputs(net, method):
     M = ref_closed_loop_matrix(net.adjacency, OSC_A, OSC_B, OSC_K, 2.0)
     x0 = np.zeros(M.shape[0])
     ref = ref_foh_response(M, Bcl, x0, t, U)
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, x0, t, U=U, inputs="clusters",
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, inputs=U, input_kind="clusters",
                  method=method)
     assert np.max(np.abs(np.asarray(r.states) - ref)) <= 1e-9 * np.abs(ref).max()
     # cluster means (the Krylov path projects the basis) and chosen agents
     X = ref.reshape(net.n_agents, 2, -1)
     means = np.stack([X[list(c)].mean(axis=0) for c in net.clusters]).reshape(-1, t.size)
-    rm = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, x0, t, U=U, inputs="clusters",
+    rm = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, inputs=U, input_kind="clusters",
                   method=method, outputs="cluster_means")
     assert np.max(np.abs(rm.outputs - means)) <= 1e-9 * np.abs(ref).max()
-    ra = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, x0, t, U=U, inputs="clusters",
+    ra = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, inputs=U, input_kind="clusters",
                   method=method, outputs=[3, 8])
     assert np.max(np.abs(ra.outputs - X[[3, 8]].reshape(4, -1))) <= 1e-9 * np.abs(ref).max()
 
@@ -122,7 +122,7 @@ def test_forced_krylov_relative_accuracy_at_any_input_scale(net, scale):
     U = scale * _signal(net.n_agents, t, 3)
     M = ref_closed_loop_matrix(net.adjacency, OSC_A, OSC_B, OSC_K, 2.0)
     ref = ref_foh_response(M, Bcl, x0, t, U)
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, x0, t, U=U, inputs="agents",
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, inputs=U, input_kind="agents",
                  method="krylov")
     assert np.max(np.abs(np.asarray(r.states) - ref)) <= 1e-9 * np.abs(ref).max()
 
@@ -136,7 +136,7 @@ def test_forced_krylov_substeps_on_a_coarse_grid():
     x0 = np.random.default_rng(0).uniform(-1, 1, 300)
     M = ref_closed_loop_matrix(net.adjacency, OSC_A, OSC_B, OSC_K, 3.0)
     ref = ref_foh_response(M, _input_matrix(net, OSC_B, "clusters"), x0, t, U)
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 3.0, x0, t, U=U, inputs="clusters",
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 3.0, t, x0, inputs=U, input_kind="clusters",
                  method="krylov", krylov_dim=10)
     assert r.params["restarts"] > 3 * 10                   # sub-steps were taken
     assert np.max(np.abs(np.asarray(r.states) - ref)) <= 1e-9 * np.abs(ref).max()
@@ -154,7 +154,7 @@ def test_krylov_step_input_spans_windows_over_many_points():
     M = ref_closed_loop_matrix(net.adjacency, OSC_A, OSC_B, OSC_K, 1.0)
     dense = control.ss(M, _input_matrix(net, OSC_B, "clusters"), np.eye(300), 0)
     ref = control.forced_response(dense, t, U, x0).states
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=U, inputs="clusters",
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=U, input_kind="clusters",
                  method="krylov")
     assert np.max(np.abs(np.asarray(r.states) - ref)) <= 1e-9 * np.abs(ref).max()
     assert r.params["restarts"] < 100
@@ -164,26 +164,26 @@ def test_auto_route_with_an_input(net):
     t = np.linspace(0, 2, 21)
     x0 = np.ones(net.n_agents * 2)
     U = np.ones((3, t.size))
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=U, inputs="clusters")
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=U, input_kind="clusters")
     assert r.params["method"] == "initial_response"         # 30 states, uniform grid
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, np.r_[0.0, 0.5, 2.0],
-                 U=np.ones((3, 3)), inputs="clusters")
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.r_[0.0, 0.5, 2.0], x0,
+                 inputs=np.ones((3, 3)), input_kind="clusters")
     assert r.params["method"] == "krylov"
 
 
 def test_input_argument_errors(net):
     t = np.linspace(0, 1, 11)
     x0 = np.zeros(net.n_agents * 2)
-    with pytest.raises(DimensionError, match=r"U; expected \(3, 11\)"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=np.zeros((2, 11)),
-                 inputs="clusters")
-    with pytest.raises(ParameterError, match="inputs=None"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=np.zeros((2, 11)), inputs=None)
+    with pytest.raises(DimensionError, match=r"inputs; expected \(3, 11\)"):
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.zeros((2, 11)),
+                 input_kind="clusters")
+    with pytest.raises(ParameterError, match="input_kind=None"):
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.zeros((2, 11)), input_kind=None)
     with pytest.raises(ValueError, match="inputs"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=1.0, inputs="leaders")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=1.0, input_kind="leaders")
     # a scalar is a constant input; (T,) for one input
-    r1 = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=0.5, inputs=[2])
-    r2 = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=np.full(11, 0.5), inputs=[2])
+    r1 = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=0.5, input_kind=[2])
+    r2 = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.full(11, 0.5), input_kind=[2])
     np.testing.assert_array_equal(r1.outputs, r2.outputs)
     assert np.any(r1.outputs)
 
@@ -211,8 +211,8 @@ def test_discrete_recursion_against_matrix_powers(net, kind):
         Bcl = _input_matrix(net, Bd, kind)
         U = _signal(Bcl.shape[1], t, 2)
     ref = ref_discrete_response(M, Bcl, x0, steps, U)
-    r = simulate(agent, None, Kd, net, 1.5, x0, t, U=U,
-                 inputs=kind if kind is not None else "states")
+    r = simulate(agent, None, Kd, net, 1.5, t, x0, inputs=U,
+                 input_kind=kind if kind is not None else "states")
     assert r.dt == h and r.params["method"] == "recursion"
     assert r.params["steps"] == 60
     np.testing.assert_allclose(np.asarray(r.states), ref, rtol=1e-12,
@@ -238,7 +238,7 @@ def test_discrete_against_control_on_the_dense_system(net, forced):
         U = None
         ref = control.initial_response(dsys, t, x0).states
     for method in ("recursion", "initial_response", "auto"):
-        r = simulate(Ad, Bd, Kd, net, 2.0, x0, t, U=U, inputs="agents", dt=h,
+        r = simulate(Ad, Bd, Kd, net, 2.0, t, x0, inputs=U, input_kind="agents", dt=h,
                      method=method)
         np.testing.assert_allclose(np.asarray(r.states), ref, rtol=1e-10,
                                    atol=1e-10 * np.abs(ref).max())
@@ -251,7 +251,7 @@ def test_discrete_outputs_true_period_and_errors(net):
     x0 = np.random.default_rng(5).uniform(-1, 1, M.shape[0])
     ref = ref_discrete_response(M, None, x0, np.arange(0, 21))
     # dt=True: the time points are the step numbers
-    r = simulate(Ad, Bd, Kd, net, 1.0, x0, np.arange(0, 21), dt=True,
+    r = simulate(Ad, Bd, Kd, net, 1.0, np.arange(0, 21), x0, dt=True,
                  outputs="cluster_stats")
     X = ref.reshape(net.n_agents, 2, -1)
     means = np.stack([X[list(c)].mean(axis=0) for c in net.clusters])
@@ -261,15 +261,15 @@ def test_discrete_outputs_true_period_and_errors(net):
                                atol=1e-12)
     assert r.dt is True and r.outputs_kind == "cluster_stats"
     with pytest.raises(ParameterError, match=r"timepts\[2\] = 0\.25 is not a multiple"):
-        simulate(agent, None, Kd, net, 1.0, x0, [0.0, 0.1, 0.25])
+        simulate(agent, None, Kd, net, 1.0, [0.0, 0.1, 0.25], x0)
     with pytest.raises(ParameterError, match="method"):
-        simulate(agent, None, Kd, net, 1.0, x0, [0.0, 0.1], method="krylov")
+        simulate(agent, None, Kd, net, 1.0, [0.0, 0.1], x0, method="krylov")
     with pytest.raises(ParameterError, match="method"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, [0.0, 0.1], method="recursion")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, [0.0, 0.1], x0, method="recursion")
     with pytest.warns(HurwitzWarning, match="Schur"):
-        simulate(0.5 * np.eye(2), Bd, Kd, net, 1.0, x0, [0.0, 0.1], dt=0.1)
+        simulate(0.5 * np.eye(2), Bd, Kd, net, 1.0, [0.0, 0.1], x0, dt=0.1)
     # multiples of the period, in floating point
-    r = simulate(agent, None, Kd, net, 1.0, x0, np.arange(0, 31) * 0.1)
+    r = simulate(agent, None, Kd, net, 1.0, np.arange(0, 31) * 0.1, x0)
     np.testing.assert_allclose(np.asarray(r.states)[:, 20], ref[:, 20], atol=1e-12)
 
 
@@ -283,7 +283,7 @@ def test_discrete_prediction_is_pi_times_powers_of_A():
         L = net.n_agents
         x0 = np.random.default_rng(0).standard_normal(2 * L)
         steps = np.array([0, 1, 4, 7])
-        pred = predicted_trajectory(Ad, net, x0, steps * 0.2, dt=0.2)
+        pred = predicted_trajectory(Ad, net, steps * 0.2, x0, dt=0.2)
         Y0 = case.Pi @ x0.reshape(L, 2)
         for i, k in enumerate(steps):
             np.testing.assert_allclose(np.asarray(pred.states)[:, i].reshape(L, 2),
@@ -301,8 +301,8 @@ def test_discrete_simulation_approaches_the_prediction():
     M = ref_closed_loop_matrix(paper_adjacency(), Ad, np.asarray(agent.B), Kd, 2.5)
     x0 = random_initial_state(net, 2, seed=3)
     steps = np.arange(0, 6001, 10)
-    sim = np.asarray(simulate(agent, None, Kd, net, 2.5, x0, steps * 0.1).states)
-    pred = np.asarray(predicted_trajectory(agent, net, x0, steps * 0.1).states)
+    sim = np.asarray(simulate(agent, None, Kd, net, 2.5, steps * 0.1, x0).states)
+    pred = np.asarray(predicted_trajectory(agent, net, steps * 0.1, x0).states)
     # the non-zero modes decay when M restricted to them is Schur: check here
     lam = np.abs(np.linalg.eigvals(M))
     assert np.sum(lam > 1 - 1e-9) == 4                 # 2 zero eigenvalues of L x 2
@@ -318,18 +318,18 @@ def test_consensus_response_interface(net, monkeypatch):
     L, N = net.n_agents, net.n_clusters
     t = np.linspace(0, 3, 31)
     x0 = np.random.default_rng(6).uniform(-1, 1, 2 * L)
-    full = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t)
+    full = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0)
     assert isinstance(full, control.TimeResponseData)
     assert full.net is net and full.outputs_kind == "states" and full.agents is None
     assert full.n_agent_states == 2 and full.dt == 0
     assert full.states is not None and full.x is full.y        # one array, not copied
     # rows: agent by agent
     np.testing.assert_array_equal(full.outputs[2 * 7 + 1], full.outputs["x_7[1]"])
-    ag = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, outputs=[5, 2])
+    ag = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, outputs=[5, 2])
     np.testing.assert_array_equal(ag.agents, [5, 2])
     np.testing.assert_allclose(ag.outputs[[0, 1, 2, 3]],
                                np.asarray(full.states)[[10, 11, 4, 5]], atol=1e-9)
-    st = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, outputs="cluster_stats")
+    st = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, outputs="cluster_stats")
     assert st.outputs.shape == (4 * N, t.size) and st.states.shape == (0, t.size)
     assert st.output_labels[2 * N] == "spread_0[0]"
     # python-control's own methods keep working
@@ -358,8 +358,8 @@ def test_consensus_response_interface(net, monkeypatch):
     assert drawn is not None
     # python-control's generic plot: one panel per output (and per input)
     assert control.time_response_plot(st).lines.shape == (4 * N, 1)
-    forced = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, U=np.ones((N, t.size)),
-                      inputs="clusters", outputs="cluster_means")
+    forced = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.ones((N, t.size)),
+                      input_kind="clusters", outputs="cluster_means")
     assert control.time_response_plot(forced).lines.shape == (2 * N + N, 1)
     plt.close("all")
 
@@ -387,11 +387,11 @@ def test_progress_bar_counts_time_points(net, method, monkeypatch, capsys):
     t = np.linspace(0, 3, 31)
     x0 = np.ones(2 * net.n_agents)
     monkeypatch.setattr(simulation, "progress_bar", recording_bar)
-    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method=method)
-    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method=method, progress=False,
-             U=np.ones((3, 31)), inputs="clusters")
+    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method=method)
+    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method=method, progress=False,
+             inputs=np.ones((3, 31)), input_kind="clusters")
     agent, Kd = _sampled(0.1)
-    simulate(agent, None, Kd, net, 1.0, x0, np.r_[0.0, 0.5, 3.0])
+    simulate(agent, None, Kd, net, 1.0, np.r_[0.0, 0.5, 3.0], x0)
     assert seen == [(31, 31, "simulate", "time point", True),
                     (31, 31, "simulate", "time point", False),
                     (30, 30, "simulate", "step", True)]
@@ -401,12 +401,12 @@ def test_progress_bar_is_shown_and_silenced(net, monkeypatch, capsys):
     monkeypatch.setattr(_progress, "DELAY", 0.0)
     t = np.linspace(0, 3, 31)
     x0 = np.ones(2 * net.n_agents)
-    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method="krylov")
+    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="krylov")
     assert "simulate" in capsys.readouterr().err
-    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method="krylov", progress=False)
+    simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="krylov", progress=False)
     assert capsys.readouterr().err == ""
     with pytest.raises(TypeError, match="progress"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, progress="yes")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, progress="yes")
 
 
 # ---------------------------------------------------------------------------

@@ -89,7 +89,7 @@ def test_every_method_matches_expm(small_net, method):
     x0 = np.random.default_rng(1).uniform(-1, 1, (small_net.n_agents, 2))
     M = dense_M(OSC_A, OSC_B, OSC_K, small_net, 2.0)
     idx = [0, 1, 7, 40, 100, 200]
-    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, x0, t, method=method)
+    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, t, x0, method=method)
     assert isinstance(r, control.TimeResponseData)
     X = _states(r)
     assert X.shape == (30, 201)
@@ -107,12 +107,12 @@ def test_paper_network_against_expm():
     t = np.linspace(0.0, 12.0, 121)
     M = dense_M(OSC_A, OSC_B, OSC_K, net, 1.3)
     for method in ("initial_response", "krylov", "expm_multiply"):
-        X = _states(simulate(OSC_A, OSC_B, OSC_K, net, 1.3, x0, t, method=method))
+        X = _states(simulate(OSC_A, OSC_B, OSC_K, net, 1.3, t, x0, method=method))
         np.testing.assert_allclose(X[:, [0, 40, 120]], reference(M, x0, t, [0, 40, 120]),
                                    rtol=1e-9, atol=1e-9)
     # the paper's L has a 3 x 3 Jordan block at 0.2: no modal decomposition
     with pytest.raises(ValueError, match="well-conditioned eigenvector matrix"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.3, x0, t, method="modal")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.3, t, x0, method="modal")
 
 
 @pytest.mark.parametrize("states,uniform,expected", [
@@ -132,15 +132,15 @@ def test_auto_picks_krylov_for_large_and_nonuniform(medium_net, small_net):
     L = medium_net.n_agents                                 # 150 agents, 300 states
     x0 = np.random.default_rng(7).uniform(-1, 1, (L, 2))
     t = np.linspace(0, 2, 21)
-    assert simulate(OSC_A, OSC_B, OSC_K, medium_net, 2.0, x0, t).params["method"] == "krylov"
+    assert simulate(OSC_A, OSC_B, OSC_K, medium_net, 2.0, t, x0).params["method"] == "krylov"
     x1 = np.ones((small_net.n_agents, 2))
     tn = np.r_[0.0, 0.3, 1.0, 4.0]
-    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, x1, tn)
+    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, tn, x1)
     assert r.params["method"] == "krylov"
     M = dense_M(OSC_A, OSC_B, OSC_K, small_net, 2.0)
     np.testing.assert_allclose(_states(r), reference(M, x1, tn), atol=1e-9)
     # the dense route is never taken above dense_limit
-    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, x1, t, dense_limit=25)
+    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, t, x1, dense_limit=25)
     assert r.params["method"] == "krylov"
 
 
@@ -151,7 +151,7 @@ def test_krylov_medium_and_nonuniform(medium_net, krylov_dim):
     x0 = rng.uniform(-1, 1, (medium_net.n_agents, 3))
     M = dense_M(A3, B3, K3, medium_net, 1.5)
     idx = [0, 5, 30, 60]
-    r = simulate(A3, B3, K3, medium_net, 1.5, x0.ravel(), t, method="krylov",
+    r = simulate(A3, B3, K3, medium_net, 1.5, t, x0.ravel(), method="krylov",
                  krylov_dim=krylov_dim)
     ref = reference(M, x0, t, idx)
     assert np.max(np.abs(_states(r)[:, idx] - ref)) <= 1e-9 * np.abs(ref).max()
@@ -164,7 +164,7 @@ def test_krylov_expm_fallback_path(small_net, monkeypatch):
     t = np.linspace(0, 8, 81)
     x0 = np.random.default_rng(3).uniform(-1, 1, (small_net.n_agents, 2))
     M = dense_M(OSC_A, OSC_B, OSC_K, small_net, 2.0)
-    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, x0, t, method="krylov",
+    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 2.0, t, x0, method="krylov",
                  krylov_dim=10)
     assert r.params["eig_windows"] == 0 and r.params["restarts"] > 1
     ref = reference(M, x0, t, [0, 9, 40, 80])
@@ -176,11 +176,11 @@ def test_time_offset_single_point_and_zero_state(small_net, method):
     x0 = np.ones((small_net.n_agents, 2))
     t = np.linspace(5.0, 7.0, 11)
     M = dense_M(OSC_A, OSC_B, OSC_K, small_net, 1.0)
-    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, x0, t, method=method)
+    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, t, x0, method=method)
     assert np.max(np.abs(_states(r)[:, [0, 10]] - reference(M, x0, t, [0, 10]))) <= 1e-8
-    r1 = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, x0, [3.0], method=method)
+    r1 = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, [3.0], x0, method=method)
     np.testing.assert_array_equal(_states(r1)[:, 0], x0.ravel())
-    z = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, 0 * x0, t, method=method)
+    z = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, t, 0 * x0, method=method)
     assert not np.any(_states(z))
 
 
@@ -202,7 +202,7 @@ def test_output_modes_consistent_with_states(small_net, mode, method):
                        for i, c in enumerate(net.clusters)])
     agents = [3, 0, L - 1, 7]
     outputs = agents if mode == "agents" else mode
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, x0, t, outputs=outputs, method=method)
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, outputs=outputs, method=method)
     assert isinstance(r, control.TimeResponseData)
     assert r.nstates == 0 and r.states.shape == (0, t.size)
     Y = r.outputs
@@ -227,7 +227,7 @@ def test_rms_spread(small_net):
     t = np.linspace(0, 3, 31)
     x0 = np.random.default_rng(5).uniform(-1, 1, (L, n))
     X = reference(dense_M(OSC_A, OSC_B, OSC_K, net, 2.0), x0, t).reshape(L, n, -1)
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, x0, t, outputs="cluster_spread",
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, outputs="cluster_spread",
                  spread="rms", method="krylov")
     exp = np.stack([np.sqrt(((X[list(c)] - X[list(c)].mean(axis=0)) ** 2).mean(axis=0))
                     for c in net.clusters])
@@ -237,7 +237,7 @@ def test_rms_spread(small_net):
 def test_group_consensus_spread_vanishes(medium_net):
     delta = 2.0 * coupling_bounds(medium_net).group
     x0 = np.random.default_rng(6).uniform(-1, 1, (medium_net.n_agents, 2))
-    r = simulate(OSC_A, OSC_B, OSC_K, medium_net, delta, x0, np.linspace(0, 40, 81),
+    r = simulate(OSC_A, OSC_B, OSC_K, medium_net, delta, np.linspace(0, 40, 81), x0,
                  outputs="cluster_spread")
     assert r.outputs[:, 0].max() > 0.1
     assert r.outputs[:, -1].max() < 1e-5
@@ -246,14 +246,14 @@ def test_group_consensus_spread_vanishes(medium_net):
 def test_response_names_and_params(small_net):
     L = small_net.n_agents
     t = np.linspace(0, 2, 21)
-    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, np.ones((L, 2)), t, name="big",
+    r = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, t, np.ones((L, 2)), name="big",
                  method="krylov")
     assert r.states.shape == r.outputs.shape == (2 * L, 21)
     assert r.output_labels == r.state_labels
     assert r.sysname == "big"
     np.testing.assert_array_equal(r.time, t)
     assert r.params["matvecs"] > 0 and r.params["rtol"] == 1e-10
-    d = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, np.ones((L, 2)), t, name="big",
+    d = simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, t, np.ones((L, 2)), name="big",
                  method="initial_response")
     assert d.sysname == "big" and d.state_labels == r.state_labels
 
@@ -264,27 +264,27 @@ def test_dense_too_large_errors():
     x0 = np.zeros((L, 2))
     t = np.linspace(0, 1, 3)
     with pytest.raises(DenseTooLargeError, match=r"3200 x 3200.*method='krylov'"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method="initial_response")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="initial_response")
     with pytest.raises(DenseTooLargeError, match=r"1600 x 1600.*method='krylov'"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method="modal", dense_limit=1000)
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="modal", dense_limit=1000)
 
 
 def test_output_too_large_is_refused_before_work(monkeypatch):
     net = random_equitable_network(4, 300, seed=1)
     monkeypatch.setattr(simulation, "OUTPUT_LIMIT_BYTES", 10_000)
     with pytest.raises(DenseTooLargeError, match="cluster_stats"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.zeros((1200, 2)),
-                 np.linspace(0, 1, 101))
-    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.zeros((1200, 2)),
-                 np.linspace(0, 1, 101), outputs="cluster_means")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.linspace(0, 1, 101),
+                 np.zeros((1200, 2)))
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.linspace(0, 1, 101),
+                 np.zeros((1200, 2)), outputs="cluster_means")
     assert r.outputs.shape == (8, 101)
 
 
 @pytest.mark.parametrize("x0", [np.zeros((10, 3)), np.zeros(19), np.zeros((2, 10)),
                                 np.zeros((10, 2, 1))])
 def test_simulate_bad_x0(x0):
-    with pytest.raises(DimensionError, match="x0"):
-        simulate(OSC_A, OSC_B, OSC_K, paper_network(), 1.0, x0, np.linspace(0, 1, 11))
+    with pytest.raises(DimensionError, match="initial_state"):
+        simulate(OSC_A, OSC_B, OSC_K, paper_network(), 1.0, np.linspace(0, 1, 11), x0)
 
 
 def test_simulate_bad_arguments(small_net):
@@ -292,31 +292,31 @@ def test_simulate_bad_arguments(small_net):
     x0 = np.zeros((10, 2))
     t = np.linspace(0, 1, 11)
     with pytest.raises(ValueError, match="equally spaced"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, [0, 0.1, 0.3],
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, [0, 0.1, 0.3], x0,
                  method="initial_response")
     with pytest.raises(ValueError, match="increasing"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, [0, 0.2, 0.1])
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, [0, 0.2, 0.1], x0)
     with pytest.raises(ValueError, match="delta"):
-        simulate(OSC_A, OSC_B, OSC_K, net, -1.0, x0, t)
+        simulate(OSC_A, OSC_B, OSC_K, net, -1.0, t, x0)
     with pytest.raises(DimensionError, match="K matrix"):
-        simulate(OSC_A, OSC_B, [[1.0]], net, 1.0, x0, t)
+        simulate(OSC_A, OSC_B, [[1.0]], net, 1.0, t, x0)
     W = paper_adjacency()
     W[0, 6] = 0.3
     with pytest.raises(NotEquitableError):
-        simulate(OSC_A, OSC_B, OSC_K, ClusteredNetwork(W, PAPER_CLUSTERS), 1.0, x0, t)
+        simulate(OSC_A, OSC_B, OSC_K, ClusteredNetwork(W, PAPER_CLUSTERS), 1.0, t, x0)
     with pytest.raises(ValueError, match="outputs"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, outputs="nope")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, outputs="nope")
     with pytest.raises(ValueError, match="outside"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, outputs=[0, 10])
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, outputs=[0, 10])
     with pytest.raises(ValueError, match="method"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method="rk45")
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="rk45")
     with pytest.raises(ValueError, match="spread"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, outputs="cluster_spread",
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, outputs="cluster_spread",
                  spread="mean")
     with pytest.raises(ValueError, match="krylov_dim"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, krylov_dim=1)
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, krylov_dim=1)
     with pytest.raises(ValueError, match="rtol"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, rtol=-1e-3)
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, rtol=-1e-3)
 
 
 def test_modal_method_refuses_a_defective_laplacian():
@@ -326,7 +326,7 @@ def test_modal_method_refuses_a_defective_laplacian():
     W[3, 0] = W[4, 1] = W[5, 2] = 0.5
     net = ClusteredNetwork(W, [[0, 1, 2], [3, 4, 5]])
     with pytest.raises(ValueError, match="cond"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.ones((6, 2)), np.linspace(0, 1, 5),
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.linspace(0, 1, 5), np.ones((6, 2)),
                  method="modal")
 
 
@@ -336,12 +336,12 @@ def test_inputs_not_mutated(small_net):
     t = np.linspace(0, 1, 5)
     keep_t = t.copy()
     for method in METHODS:
-        simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, x0, t, method=method)
+        simulate(OSC_A, OSC_B, OSC_K, small_net, 1.0, t, x0, method=method)
     np.testing.assert_array_equal(x0, keep)
     np.testing.assert_array_equal(t, keep_t)
-    r = simulate(OSC_A, OSC_B, OSC_K, paper_network(), 1.0, x0[:10].ravel().tolist(), t)
+    r = simulate(OSC_A, OSC_B, OSC_K, paper_network(), 1.0, t, x0[:10].ravel().tolist())
     np.testing.assert_array_equal(_states(r)[:, 0], x0[:10].ravel())
-    r = simulate(OSC_A, OSC_B, OSC_K, paper_network(), 1.0, x0[:10], t)      # (L, n)
+    r = simulate(OSC_A, OSC_B, OSC_K, paper_network(), 1.0, t, x0[:10])      # (L, n)
     np.testing.assert_array_equal(_states(r)[:, 0], x0[:10].ravel())
 
 
@@ -362,7 +362,7 @@ def test_unstable_mode_gives_growing_intra_cluster_error():
     t = np.linspace(0, 30, 301)
 
     def intra_error(delta):
-        X = _states(simulate(A, B, K, net, delta, x0, t)).reshape(10, 2, -1)
+        X = _states(simulate(A, B, K, net, delta, t, x0)).reshape(10, 2, -1)
         return np.max([np.linalg.norm(X[c[1]] - X[c[0]], axis=0)
                        for c in PAPER_CLUSTERS], axis=0)
 
@@ -389,8 +389,8 @@ def test_prediction_agrees_with_simulation_paper_pattern_bound():
     delta = coupling_bounds(net).pattern           # 2.5
     x0 = random_initial_state(net, 2, seed=3)
     t = np.linspace(0, 60, 1201)
-    sim = _states(simulate(OSC_A, OSC_B, OSC_K, net, delta, x0, t))
-    pred_resp = predicted_trajectory(OSC_A, net, x0, t)
+    sim = _states(simulate(OSC_A, OSC_B, OSC_K, net, delta, t, x0))
+    pred_resp = predicted_trajectory(OSC_A, net, t, x0)
     pred = _states(pred_resp)
     assert pred_resp.state_labels == [f"x_{l}[{j}]" for l in range(10)
                                       for j in range(2)]
@@ -420,9 +420,9 @@ def test_prediction_and_groups_on_random_networks(seed):
     T = min(18.0 / -ms.abscissa, 1500.0)
     t = np.linspace(0, T, int(T / 0.1) + 1)
     x0 = random_initial_state(net, 2, seed=seed)
-    resp = simulate(OSC_A, OSC_B, OSC_K, net, delta, x0, t)
+    resp = simulate(OSC_A, OSC_B, OSC_K, net, delta, t, x0)
     sim = _states(resp)[:, -1]
-    pred = _states(predicted_trajectory(OSC_A, net, x0, t))[:, -1]
+    pred = _states(predicted_trajectory(OSC_A, net, t, x0))[:, -1]
     assert np.abs(sim - pred).max() <= 1e-5 * np.abs(sim).max()
     cg = consensus_groups(resp, net)
     assert cg.intra_cluster_consensus
@@ -435,7 +435,7 @@ def test_prediction_initial_value_and_flow():
     x0 = random_initial_state(net, 2, seed=9)
     Pi = net.final_state_matrix()
     t = np.array([0.0, 0.3, 1.7, 10.0])             # not equally spaced
-    X = _states(predicted_trajectory(OSC_A, net, x0.ravel(), t))
+    X = _states(predicted_trajectory(OSC_A, net, t, x0.ravel()))
     X0 = x0.reshape(10, 2)
     np.testing.assert_allclose(X[:, 0], (Pi @ X0).ravel(), atol=1e-14)
     for k in range(1, t.size):
@@ -450,8 +450,8 @@ def test_prediction_initial_value_and_flow():
 def test_prediction_time_origin_is_first_time_point():
     net = paper_network()
     x0 = random_initial_state(net, 2, seed=4)
-    a = _states(predicted_trajectory(OSC_A, net, x0, [0.0, 1.0]))
-    b = _states(predicted_trajectory(OSC_A, net, x0, [5.0, 6.0]))
+    a = _states(predicted_trajectory(OSC_A, net, [0.0, 1.0], x0))
+    b = _states(predicted_trajectory(OSC_A, net, [5.0, 6.0], x0))
     np.testing.assert_allclose(a, b, atol=1e-14)
 
 
@@ -462,7 +462,7 @@ def test_prediction_long_horizon_defective_A():
     A = np.array([[0.0, 1.0], [0.0, 0.0]])
     x0 = random_initial_state(net, 2, seed=8)
     t = np.array([0.0, 1e3, 1e5])
-    X = _states(predicted_trajectory(A, net, x0, t))
+    X = _states(predicted_trajectory(A, net, t, x0))
     Y0 = net.final_state_matrix() @ x0.reshape(10, 2)
     for k, tk in enumerate(t):
         ref = Y0 @ np.array([[1.0, tk], [0.0, 1.0]]).T
@@ -471,15 +471,15 @@ def test_prediction_long_horizon_defective_A():
 
 def test_prediction_errors():
     net = paper_network()
-    with pytest.raises(DimensionError, match="x0"):
-        predicted_trajectory(OSC_A, net, np.zeros(7), [0.0, 1.0])
+    with pytest.raises(DimensionError, match="initial_state"):
+        predicted_trajectory(OSC_A, net, [0.0, 1.0], np.zeros(7))
     with pytest.raises(DimensionError, match="A matrix"):
-        predicted_trajectory([[0.0, 1.0]], net, np.zeros(20), [0.0, 1.0])
+        predicted_trajectory([[0.0, 1.0]], net, [0.0, 1.0], np.zeros(20))
     with pytest.raises(ValueError, match="increasing"):
-        predicted_trajectory(OSC_A, net, np.zeros(20), [1.0, 0.0])
+        predicted_trajectory(OSC_A, net, [1.0, 0.0], np.zeros(20))
     with pytest.raises(NotConsensusableError):
         predicted_trajectory(OSC_A, not_consensusable_network(),
-                             np.zeros((4, 2)), [0.0, 1.0])
+                             [0.0, 1.0], np.zeros((4, 2)))
 
 
 # ---------------------------------------------------------------------------
@@ -500,7 +500,7 @@ def test_random_initial_state():
     x0 = random_initial_state(net, 2, seed=3)
     t = np.linspace(0, 5, 51)
     ref = control.initial_response(closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5), t, x0)
-    np.testing.assert_allclose(_states(simulate(OSC_A, OSC_B, OSC_K, net, 2.5, x0, t)),
+    np.testing.assert_allclose(_states(simulate(OSC_A, OSC_B, OSC_K, net, 2.5, t, x0)),
                                ref.states, atol=1e-9)
     # the same numbers as one row per agent (the seed's stream is unchanged)
     np.testing.assert_array_equal(
