@@ -422,8 +422,8 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         The exogenous input at the time points (a scalar: constant; shape
         ``(len(timepts),)`` when ``m = 1``), as `control.forced_response`'s
         ``inputs``: one row per input of ``input_kind``, in the order of
-        ``closed_loop(..., inputs=input_kind)``'s ``input_labels``.  Between time points the input is **linear**
-        (first-order hold), as `control.forced_response` assumes, in both
+        ``closed_loop(..., inputs=input_kind)``'s ``input_labels``.  Between
+        time points the input is **linear** (first-order hold), as `control.forced_response` assumes, in both
         time domains (in discrete time ``u(k)`` at the steps between two
         time points is interpolated linearly, as python-control's
         ``scipy.signal.dlsim`` does; at a time point it is the given

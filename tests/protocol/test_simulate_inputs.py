@@ -178,12 +178,14 @@ def test_input_argument_errors(net):
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.zeros((2, 11)),
                  input_kind="clusters")
     with pytest.raises(ParameterError, match="input_kind=None"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.zeros((2, 11)), input_kind=None)
-    with pytest.raises(ValueError, match="inputs"):
+        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.zeros((2, 11)),
+                 input_kind=None)
+    with pytest.raises(ValueError, match="input_kind"):
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=1.0, input_kind="leaders")
     # a scalar is a constant input; (T,) for one input
     r1 = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=0.5, input_kind=[2])
-    r2 = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.full(11, 0.5), input_kind=[2])
+    r2 = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, inputs=np.full(11, 0.5),
+                  input_kind=[2])
     np.testing.assert_array_equal(r1.outputs, r2.outputs)
     assert np.any(r1.outputs)
 
