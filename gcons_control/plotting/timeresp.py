@@ -48,7 +48,8 @@ from ._common import (TIME_LABEL, ConsensusPlot, cluster_colors, cluster_key,
 __all__ = ["plot_trajectories", "plot_cluster_separation", "plot_consensus_groups"]
 
 #: The ``outputs_kind`` values of a ``ConsensusResponse`` (what its rows hold).
-OUTPUT_KINDS = ("states", "cluster_means", "cluster_spread", "cluster_stats", "agents")
+OUTPUT_KINDS = ("states", "cluster_means", "cluster_errors", "cluster_spread", "cluster_stats",
+                "agents")
 
 #: ``envelope="auto"`` draws envelopes when the plotted window holds more
 #: than this many oscillation periods (local maxima per line).
@@ -157,9 +158,11 @@ def _read_curves(response, net, trace, what):
     if kind not in OUTPUT_KINDS:
         raise ParameterError(f"outputs_kind must be one of {OUTPUT_KINDS}, got {kind!r}")
     n = int(response.n_agent_states)
-    agents = (np.arange(L) if kind != "agents"
-              else np.asarray(response.agents, dtype=np.intp).ravel())
-    rows = {"states": L, "agents": agents.size, "cluster_means": N,
+    agents = (np.asarray(response.agents, dtype=np.intp).ravel() if kind == "agents"
+              else np.asarray(net.nonrepresentatives, dtype=np.intp)
+              if kind == "cluster_errors" else np.arange(L))
+    rows = {"states": L, "agents": agents.size, "cluster_errors": agents.size,
+            "cluster_means": N,
             "cluster_spread": N, "cluster_stats": 2 * N}[kind]
     if m != rows * n:
         raise DimensionError(
@@ -167,6 +170,7 @@ def _read_curves(response, net, trace, what):
             f"{N} clusters and {n} states per agent has {rows * n} rows, got {m}")
     Y = y.reshape(rows, n, t.size)
     parts = {"states": dict(states=Y), "agents": dict(states=Y),
+             "cluster_errors": dict(states=Y),
              "cluster_means": dict(means=Y), "cluster_spread": dict(spreads=Y),
              "cluster_stats": dict(means=Y[:N], spreads=Y[N:])}[kind]
     return _Curves(kind, net, t, n, dt, agents, **parts)
@@ -269,7 +273,7 @@ def _panel_series(curves, j, mask):
     """What one panel of component ``j`` draws: (rows (r, T'), cluster of
     each row, half-widths (r, T') or None)."""
     kind, labels = curves.kind, np.asarray(curves.net.labels)
-    if kind in ("states", "agents"):
+    if kind in ("states", "agents", "cluster_errors"):
         return curves.states[:, j][:, mask], labels[curves.agents], None
     clusters = np.arange(curves.net.n_clusters)
     if kind == "cluster_spread":
@@ -281,6 +285,7 @@ def _panel_series(curves, j, mask):
 def _default_ylabel(kind, j, one_based):
     k = j + (1 if one_based else 0)
     return {"states": f"$x_{{{k}l}}(t)$", "agents": f"$x_{{{k}l}}(t)$",
+            "cluster_errors": f"$x_{{{k}l}}(t) - x_{{{k}r(l)}}(t)$",
             "cluster_means": f"cluster mean $\\bar x_{{{k}}}(t)$",
             "cluster_stats": f"$\\bar x_{{{k}}}(t)$ ± spread",
             "cluster_spread": f"spread of $x_{{{k}}}$"}[kind]

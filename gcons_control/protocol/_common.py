@@ -176,7 +176,17 @@ INPUT_KINDS = ("states", "agents", "clusters")
 OUTPUT_KINDS = ("states", "cluster_means", "cluster_errors")
 
 
+#: Output statistics of :func:`gcons_control.simulate` that are not linear in
+#: the states, so no ``C`` of a `control.StateSpace` gives them.
+NONLINEAR_OUTPUTS = ("cluster_spread", "cluster_stats")
+
+
 def _kind(value, name, kinds, net, *, none=""):
+    if isinstance(value, str) and value in NONLINEAR_OUTPUTS and kinds is OUTPUT_KINDS:
+        raise ParameterError(
+            f"{name}={value!r} is a spread (max or rms over a cluster), not a linear "
+            "output y = C x of the closed loop; simulate(..., outputs="
+            f"{value!r}) computes it, closed_loop offers {OUTPUT_KINDS} or agents")
     if isinstance(value, str):
         if value not in kinds:
             raise ParameterError(f"{name} must be one of {kinds}, a sequence of agents "

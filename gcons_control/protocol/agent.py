@@ -336,8 +336,8 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
     # argument of the agent form is the network (or the rest), never None
     legacy = (isinstance(first, control.InputOutputSystem) and len(args) - 2 in counts
               and (args[1] is None or (k > 0 and not hasattr(args[1], "laplacian"))))
-    pad = (None,) * (k + 1 - len(args)) if not legacy else (None,) * (k + 3 - len(args))
     if _is_agent(first) and not legacy:
+        pad = (None,) * (k + 1 - len(args))
         if len(args) not in counts:
             raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} "
                                      "positional arguments with an agent first")
@@ -357,6 +357,7 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
     if len(args) - 2 not in counts:
         raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} positional "
                                  "arguments")
+    pad = (None,) * (k + 3 - len(args))
     A, B, K = args[:3]
     A, B, dt = check_agent(A, B, dt, strict_dtype=strict_dtype)
     A, B, K = check_system(A, B, K, strict_dtype=strict_dtype)

@@ -64,6 +64,7 @@ from .._validation import (
 from ..exceptions import (DenseTooLargeError, DimensionError, ParameterError,
                           ParameterTypeError)
 from ._common import (
+    OUTPUT_KINDS,
     InputMap,
     Signals,
     agent_positions,
@@ -95,8 +96,10 @@ __all__ = [
 #: it a ``DenseTooLargeError`` suggests a reduced ``outputs``.
 OUTPUT_LIMIT_BYTES = 2 * 2**30
 
-#: The named output modes of :func:`simulate` (besides chosen agents).
-OUTPUT_MODES = ("states", "cluster_means", "cluster_spread", "cluster_stats")
+#: The named output modes of :func:`simulate` (besides chosen agents): the
+#: vocabulary of ``closed_loop(outputs=...)`` plus the statistics that are
+#: not linear in the states.
+OUTPUT_MODES = OUTPUT_KINDS + ("cluster_spread", "cluster_stats")
 
 _CONTINUOUS = ("auto", "initial_response", "krylov", "expm_multiply", "modal")
 _DISCRETE = ("auto", "initial_response", "recursion")
@@ -209,7 +212,15 @@ class _Outputs:
             self.mode, self.agents = outputs, None
         else:
             self.mode, self.agents = "agents", agent_positions(net, outputs, "outputs")
+        self.nonrep = np.asarray(net.nonrepresentatives, dtype=np.intp)
+        self.rep = np.asarray(net.representatives, dtype=np.intp)[
+            np.asarray(net.labels)[self.nonrep]]
+        if self.mode == "cluster_errors" and self.nonrep.size == 0:
+            raise ParameterError(
+                "outputs='cluster_errors': every cluster of net is a singleton (L = N), "
+                "so there is no intra-cluster error (eq. (9))")
         rows = {"states": L, "agents": 0 if self.agents is None else self.agents.size,
+                "cluster_errors": self.nonrep.size,
                 "cluster_means": self.N, "cluster_spread": self.N,
                 "cluster_stats": 2 * self.N}[self.mode]
         nbytes = rows * n * T * 8
@@ -236,6 +247,9 @@ class _Outputs:
             return
         if mode == "agents":
             self.data[:, :, cols] = S[self.inv[self.agents]]
+            return
+        if mode == "cluster_errors":
+            self.data[:, :, cols] = S[self.inv[self.nonrep]] - S[self.inv[self.rep]]
             return
         reduce = self._reducer(S)
         mean = reduce(np.add, S) / self.sizes[:, None, None]
@@ -266,7 +280,7 @@ class _Outputs:
         """True when the outputs are a linear map of the states (means,
         chosen agents): the Krylov basis is then projected once per window
         instead of materializing every state."""
-        return self.mode in ("cluster_means", "agents")
+        return self.mode in ("cluster_means", "cluster_errors", "agents")
 
     def project(self, V):
         """Apply the linear output map to each basis row: (m, L*n) ->
@@ -275,6 +289,8 @@ class _Outputs:
         V3 = V.reshape(m, self.L, self.n)
         if self.mode == "agents":
             return V3[:, self.inv[self.agents], :]
+        if self.mode == "cluster_errors":
+            return V3[:, self.inv[self.nonrep], :] - V3[:, self.inv[self.rep], :]
         return (np.add.reduceat(V3, self.offsets[:-1], axis=1)
                 / self.sizes[None, :, None])
 
@@ -289,6 +305,8 @@ class _Outputs:
             return sig.agents("x", range(self.L), n)
         if self.mode == "agents":
             return sig.agents("x", self.agents.tolist(), n)
+        if self.mode == "cluster_errors":
+            return sig.agents("e", self.nonrep.tolist(), n)
         mean = sig.clusters("mean", range(self.N), n)
         spr = sig.clusters("spread", range(self.N), n)
         return {"cluster_means": mean, "cluster_spread": spr,
@@ -492,6 +510,10 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         root-mean-square distance; it tends to 0 exactly when cluster i
         reaches consensus in component j.
         ``"cluster_stats"``: means then spreads, ``(2 n N, T)``.
+        ``"cluster_errors"``: ``e_<node>[j] = x_l - x_{r(l)}`` for the
+        non-representative nodes ``l`` (eq. (9)), ``(n (L - N), T)``, as in
+        :func:`gcons_control.closed_loop`: the names shared with
+        ``closed_loop(outputs=...)`` mean the same outputs there.
         A sequence of agents (integers: node positions; other labels: node
         names): their states ``x_<node>[j]``, ``(n k, T)``.
         Only these are stored (states are materialized in chunks of at most

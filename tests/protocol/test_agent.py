@@ -366,3 +366,51 @@ def test_port_root_locus_plot_draws_every_marked_mode():
     for ln, p in zip(out.artists["modes"], rl.marked_poles):
         np.testing.assert_allclose(ln.get_xdata(), np.asarray(p).real)
     plt.close(out.figure)
+
+
+# ---------------------------------------------------------------------------
+# item 5: python-control's calling conventions
+# ---------------------------------------------------------------------------
+
+def test_simulate_takes_timepts_then_initial_state_with_python_control_names():
+    net = gc.paper_network()
+    A, B = gc.harmonic_oscillator()
+    K = np.array([[0.41421356, 1.35219345]])
+    x0 = np.random.default_rng(1).standard_normal(20)
+    t = np.linspace(0.0, 2.0, 5)
+    M = np.kron(np.eye(10), A) - 1.5 * np.kron(ref_laplacian(paper_adjacency()), B @ K)
+    X = np.column_stack([scipy.linalg.expm(M * tk) @ x0 for tk in t])
+    for r in (gc.simulate(A, B, K, net, 1.5, t, x0),
+              gc.simulate(A, B, K, net, 1.5, timepts=t, initial_state=x0),
+              gc.simulate(A, B, K, net, 1.5, t, X0=x0),
+              gc.simulate(ct.ss(A, B, K, 0), net, 1.5, t, x0)):
+        np.testing.assert_allclose(np.asarray(r.states), X, rtol=1e-8, atol=1e-10)
+    tt, yy = gc.simulate(A, B, K, net, 1.5, t, x0)      # unpacks like TimeResponseData
+    np.testing.assert_array_equal(tt, t)
+    with pytest.raises(DimensionError, match="exchanged"):
+        gc.simulate(A, B, K, net, 1.5, x0, t)
+    with pytest.raises(ParameterTypeError, match="twice"):
+        gc.simulate(A, B, K, net, 1.5, t, x0, initial_state=x0)
+    with pytest.raises(ParameterTypeError, match="initial_state is required"):
+        gc.simulate(A, B, K, net, 1.5, t)
+
+
+@pytest.mark.parametrize("method", ["initial_response", "krylov"])
+def test_cluster_errors_mean_the_same_in_closed_loop_and_simulate(method):
+    net = gc.paper_network()
+    W = paper_adjacency()
+    agent = _filtered_pd_agent()
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    M = np.kron(np.eye(10), A) - 0.7 * np.kron(ref_laplacian(W), Bw @ Cz)
+    x0 = np.random.default_rng(2).standard_normal(30)
+    t = np.linspace(0.0, 3.0, 7)
+    X = np.stack([(scipy.linalg.expm(M * tk) @ x0).reshape(10, 3) for tk in t], axis=2)
+    # e_l = x_l - x_{first node of l's cluster}, from the clusters themselves
+    E = np.concatenate([X[c[1:]] - X[c[0]] for c in PAPER_CLUSTERS]).reshape(-1, t.size)
+    r = gc.simulate(agent, net, 0.7, t, x0, outputs="cluster_errors", method=method)
+    np.testing.assert_allclose(np.asarray(r.outputs), E, rtol=1e-8, atol=1e-9)
+    sys = gc.closed_loop(agent, net, 0.7, inputs=None, outputs="cluster_errors")
+    assert r.output_labels == sys.output_labels
+    np.testing.assert_allclose(sys.C @ x0, E[:, 0], atol=1e-12)
+    with pytest.raises(ParameterError, match="not a linear"):
+        gc.closed_loop(agent, net, 0.7, outputs="cluster_spread")
