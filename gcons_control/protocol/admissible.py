@@ -633,6 +633,12 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model (eq. (1)) and gain: shapes (n, n), (n, n_u), (n_u, n).
         ``A`` may be a `control.StateSpace` agent model (then ``B`` is
@@ -1107,6 +1113,12 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
         Any ``K``; the paper's bounds are guarantees only for ``K = B^T P``.
@@ -1507,6 +1519,12 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).  ``A``
         may be a `control.StateSpace` agent (then ``B`` is None and its

@@ -104,6 +104,12 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A : array_like, shape (n, n), or control.StateSpace
         Agent dynamics matrix of eq. (1), or a python-control agent model
         (e.g. from `control.c2d`; then ``B`` must be None and its ``dt`` is
@@ -294,6 +300,12 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like (A also a control.StateSpace agent model)
         Agent model and gain, as in :func:`closed_loop`.
     net : ClusteredNetwork
@@ -545,6 +557,12 @@ def closed_loop_operator(*args, kind="operator"):
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n);
         ``A`` may be a python-control agent model (then ``B`` is None).  In

@@ -699,6 +699,12 @@ def asymptotic_pattern(*args, tol=None, cluster_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork
@@ -895,6 +901,12 @@ def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K, net
         As in :func:`asymptotic_pattern`.
     deltas : array_like of float

@@ -70,7 +70,7 @@ def test_public_surface():
     modules = {"graphs": {"network_layout", "plot_network", "plot_quotient"},
                "timeresp": {"plot_trajectories", "plot_cluster_separation",
                             "plot_consensus_groups"},
-               "spectra": {"plot_spectrum", "plot_modal_poles"},
+               "spectra": {"plot_spectrum", "plot_modal_poles", "plot_port_root_locus"},
                "coupling": {"plot_consensus_region", "plot_pattern_vs_coupling",
                             "plot_admissible_coupling", "plot_coupling_vs_sampling"}}
     for mod, names in modules.items():
