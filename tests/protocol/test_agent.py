@@ -414,3 +414,43 @@ def test_cluster_errors_mean_the_same_in_closed_loop_and_simulate(method):
     np.testing.assert_allclose(sys.C @ x0, E[:, 0], atol=1e-12)
     with pytest.raises(ParameterError, match="not a linear"):
         gc.closed_loop(agent, net, 0.7, outputs="cluster_spread")
+
+
+def test_cluster_errors_on_interleaved_clusters():
+    perm = np.random.default_rng(7).permutation(10)
+    W = paper_adjacency()[np.ix_(perm, perm)]
+    inv = np.argsort(perm)
+    clusters = [sorted(int(inv[i]) for i in c) for c in PAPER_CLUSTERS]
+    net = gc.ClusteredNetwork(W, clusters)
+    assert list(net.cluster_order) != list(range(10))          # clusters interleave
+    agent = _filtered_pd_agent()
+    A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))
+    M = np.kron(np.eye(10), A) - 0.7 * np.kron(ref_laplacian(W), Bw @ Cz)
+    x0 = np.random.default_rng(2).standard_normal(30)
+    t = np.linspace(0.0, 2.0, 5)
+    X = np.stack([(scipy.linalg.expm(M * tk) @ x0).reshape(10, 3) for tk in t], axis=2)
+    rows = {i: X[i] - X[c[0]] for c in clusters for i in c[1:]}
+    E = np.concatenate([rows[int(i)] for i in net.nonrepresentatives]).reshape(-1, t.size)
+    for method in ("initial_response", "krylov"):
+        r = gc.simulate(agent, net, 0.7, t, x0, outputs="cluster_errors", method=method)
+        np.testing.assert_allclose(np.asarray(r.outputs), E, rtol=1e-8, atol=1e-9)
+    sys = gc.closed_loop(agent, net, 0.7, inputs=None, outputs="cluster_errors")
+    np.testing.assert_allclose(sys.C @ x0, E[:, 0], atol=1e-12)
+
+
+def test_few_modes_take_their_poles_from_python_control(monkeypatch):
+    from gcons_control.protocol import modal
+
+    built = []
+
+    def counting(port, sigma):
+        built.append(sigma)
+        return mode_system(port, sigma)
+
+    from gcons_control.protocol.agent import mode_system
+
+    monkeypatch.setattr(modal, "mode_system", counting)
+    ms = gc.modal_stability(_filtered_pd_agent(), gc.paper_network(), 0.9)
+    assert ms.n_modes <= modal.POLES_MODES and len(built) == ms.n_modes
+    for lam, p in zip(ms.eigenvalues, ms.poles):
+        np.testing.assert_array_equal(p, ms.mode(lam).poles())
