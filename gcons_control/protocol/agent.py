@@ -277,11 +277,17 @@ def mode_system(port, sigma):
     sigma = complex(sigma)
     P = port.port_system()
     m = port.n_port
+    ins, outs = list(port.port_inputs), list(port.port_outputs)
     if sigma.imag == 0:
-        return control.feedback(P, sigma.real * np.eye(m))
-    I = np.eye(m)
-    G = np.block([[sigma.real * I, -sigma.imag * I], [sigma.imag * I, sigma.real * I]])
-    return control.feedback(control.append(P, P), G)
+        S = control.feedback(P, sigma.real * np.eye(m))
+    else:
+        I = np.eye(m)
+        G = np.block([[sigma.real * I, -sigma.imag * I], [sigma.imag * I, sigma.real * I]])
+        S = control.feedback(control.append(P, P), G)
+        # the real and imaginary parts of the complex signals
+        ins = [f"re_{v}" for v in ins] + [f"im_{v}" for v in ins]
+        outs = [f"re_{v}" for v in outs] + [f"im_{v}" for v in outs]
+    return control.StateSpace(S.A, S.B, S.C, S.D, S.dt, inputs=ins, outputs=outs)
 
 
 def _paper_port(A, B, K, dt):
