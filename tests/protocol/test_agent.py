@@ -294,7 +294,6 @@ def test_damp_follows_control_damp_definitions(dt):
 def test_batched_route_agrees_with_python_control_poles(dt):
     from gcons_control.protocol import modal
 
-    net = gc.paper_network()
     A, B = gc.harmonic_oscillator()
     for agent in (_filtered_pd_agent(dt=dt), ct.ss(A, B, [[0.41421356, 1.35219345]], 0)):
         if dt and agent.dt == 0:
