@@ -453,3 +453,18 @@ def test_few_modes_take_their_poles_from_python_control(monkeypatch):
     assert ms.n_modes <= modal.POLES_MODES and len(built) == ms.n_modes
     for lam, p in zip(ms.eigenvalues, ms.poles):
         np.testing.assert_array_equal(p, ms.mode(lam).poles())
+
+
+def test_predicted_trajectory_takes_the_agent():
+    net = gc.paper_network()
+    agent = _filtered_pd_agent()
+    x0 = np.random.default_rng(4).standard_normal(30)
+    t = np.array([0.0, 0.5, 2.0])
+    U, V = net.final_state_factors()
+    Pi = np.asarray(U.toarray() if hasattr(U, "toarray") else U) @ \
+        np.asarray(V.toarray() if hasattr(V, "toarray") else V).T
+    expected = np.column_stack([np.kron(Pi, scipy.linalg.expm(np.asarray(agent.A) * tk)) @ x0
+                                for tk in t])
+    for a in (agent, gc.agent_port(agent), np.asarray(agent.A)):
+        pred = gc.predicted_trajectory(a, net, t, x0)
+        np.testing.assert_allclose(np.asarray(pred.states), expected, atol=1e-12)
