@@ -140,7 +140,7 @@ SOLVE_RTOL = 1e-12
 #: 150-180, 7 at 400, 85 at 2000.
 AUTO_DISCRETE_STATES = (1, 100)
 
-#: Measured crossover of ``simulate(U=..., method="auto")`` with an
+#: Measured crossover of ``simulate(inputs=..., method="auto")`` with an
 #: exogenous input (see :func:`forced_route`): python-control's dense
 #: ``forced_response`` against the Krylov integrator with the input's
 #: coefficients appended to the Arnoldi block.  ``(lo, hi)`` as for
@@ -232,7 +232,7 @@ TOLERANCES = (
     Tolerance("`simulate(dt=h, method=\"auto\")`", "dense python-control for "
               "`lo <= n L <= hi` states on a uniform grid, the recursion otherwise",
               "AUTO_DISCRETE_STATES", AUTO_DISCRETE_STATES, "method"),
-    Tolerance("`simulate(U=..., method=\"auto\")`", "dense `forced_response` for "
+    Tolerance("`simulate(inputs=..., method=\"auto\")`", "dense `forced_response` for "
               "`lo <= n L <= hi` states on a uniform grid, Krylov otherwise",
               "AUTO_FORCED_STATES", AUTO_FORCED_STATES, "method"),
     Tolerance("coupling search window", "candidate crossings above `1e6 * d_scale` "

@@ -109,7 +109,17 @@ INPUT_KINDS = ("states", "agents", "clusters")
 OUTPUT_KINDS = ("states", "cluster_means", "cluster_errors")
 
 
+#: Output statistics of :func:`gcons_control.simulate` that are not linear in
+#: the states, so no ``C`` of a `control.StateSpace` gives them.
+NONLINEAR_OUTPUTS = ("cluster_spread", "cluster_stats")
+
+
 def _kind(value, name, kinds, net, *, none=""):
+    if isinstance(value, str) and value in NONLINEAR_OUTPUTS and kinds is OUTPUT_KINDS:
+        raise ParameterError(
+            f"{name}={value!r} is a spread (max or rms over a cluster), not a linear "
+            "output y = C x of the closed loop; simulate(..., outputs="
+            f"{value!r}) computes it, closed_loop offers {OUTPUT_KINDS} or agents")
     if isinstance(value, str):
         if value not in kinds:
             raise ParameterError(f"{name} must be one of {kinds}, a sequence of agents "
@@ -145,7 +155,7 @@ class InputMap:
             self.labels = sig.agents("u", self.positions.tolist(), n_u)
         self.m = len(self.labels)
 
-    def _selector(self):
+    def selector(self):
         """The agent-level matrix E with ``B_cl = E (x) B`` (not for "states")."""
         L = self.net.n_agents
         if self.kind == "agents":
@@ -163,7 +173,7 @@ class InputMap:
             return np.zeros((n * L, 0))
         if self.kind == "states":
             return np.eye(n * L)
-        return np.kron(self._selector().toarray(), self.B)
+        return np.kron(self.selector().toarray(), self.B)
 
     def forcing(self, U):
         """``B_cl u`` on the agent layout: ``(L, n, k)`` for ``U`` ``(m, k)``."""

@@ -126,11 +126,9 @@ from .. import _grouping, _stability, _tolerances
 from .._memo import NetworkMemo
 from .._progress import progress_bar
 from .._validation import (
-    check_agent,
     check_choice,
     check_network,
     check_progress,
-    check_system,
     check_tol,
     is_discrete,
     warn_if_stable,
@@ -138,6 +136,7 @@ from .._validation import (
 from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex
 from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
 from ..graph import spectral as _spectral  # the strong-component blocks
+from .agent import agent_arguments
 from ._spectra import distinct_modes, paper_bounds
 
 __all__ = [
@@ -601,7 +600,7 @@ def _check_method(method, B, discrete=False):
                          f"got B with {B.shape[1]} columns; use method='pencil'")
 
 
-def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
+def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
                       method="pencil"):
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
 
@@ -617,6 +616,12 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model (eq. (1)) and gain: shapes (n, n), (n, n_u), (n_u, n).
         ``A`` may be a `control.StateSpace` agent model (then ``B`` is
@@ -679,8 +684,9 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
     >>> print(mode_coupling_set([[2.0]], [[1.0]], [[1.0]], 1.0, dt=1).set)
     (1, 3)
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (lam,) = agent_arguments(args, ("lam",), "mode_coupling_set", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     lam = _check_eigenvalue(lam)
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
@@ -1018,7 +1024,7 @@ def _fmt_seconds(t):
     return f"{t / 3600:.1f} h"
 
 
-def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
+def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
                         imag_tol=None, method="pencil", dense_limit=None,
                         progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
@@ -1049,6 +1055,12 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
         Any ``K``; the paper's bounds are guarantees only for ``K = B^T P``.
@@ -1182,8 +1194,9 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     # memoized per network; a progress bar runs over the modes, and above
     # dense_limit rows in one block DenseTooLargeError names the size, the
     # time estimate and the alternatives.
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (net,) = agent_arguments(args, ("net",), "admissible_coupling", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     cluster_tol = check_tol(cluster_tol, "cluster_tol", None)

@@ -124,11 +124,11 @@ from .. import _grouping, _routes, _stability
 from .._memo import NetworkMemo
 from .._progress import progress_bar
 from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
-from .._validation import (check_agent, check_delta, check_network, check_progress, check_system,
-                           check_tol, is_discrete, warn_if_stable)
+from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
 from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
+from .agent import agent_arguments
 from .modal import fold_recovered, operator_modes
 from ._spectra import dense_matrix, fold_conjugates, paper_bounds, spectrum_with_condition
 
@@ -688,7 +688,7 @@ def _tolerances(tol, cluster_tol, row_tol):
             check_tol(row_tol, "row_tol", PATTERN_ROW_RTOL))
 
 
-def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
+def asymptotic_pattern(*args, tol=None, cluster_tol=None,
                        row_tol=None, dt=None, method="auto", dense_limit=None):
     r"""Which clusters share a state as ``t -> inf``, for any ``delta > 0``.
 
@@ -701,6 +701,12 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork
@@ -778,8 +784,9 @@ def asymptotic_pattern(A, B, K, net, delta, *, tol=None, cluster_tol=None,
     >>> round(pat.slowest_merge_rate, 4), pat.merge_jordan_index[0]
     (0.062, 3)
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (net, delta) = agent_arguments(args, ("net", "delta"), "asymptotic_pattern", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     delta = check_delta(delta)
     tols = _tolerances(tol, cluster_tol, row_tol)
@@ -872,7 +879,7 @@ class PatternSweep(Result):
         return plot_pattern_vs_coupling(self, axes=axes, **kwargs)
 
 
-def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
+def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
                         row_tol=None, dt=None, method="auto", dense_limit=None,
                         progress=True):
     r"""The asymptotic pattern (:func:`asymptotic_pattern`) over a delta grid.
@@ -885,6 +892,12 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K, net
         As in :func:`asymptotic_pattern`.
     deltas : array_like of float
@@ -931,8 +944,9 @@ def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
     -----
     In the paper: Theorem 3 and eq. (23).
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, (net, deltas) = agent_arguments(args, ("net", "deltas"), "pattern_vs_coupling", dt=dt,
+                                   strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     _routes.dense_route(method, 0)        # validates method
     progress = check_progress(progress)

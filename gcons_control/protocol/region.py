@@ -30,7 +30,8 @@ import control
 
 from .. import _stability, _tolerances
 from .._results import Result, readonly
-from .._validation import check_agent, check_system, check_tol, is_discrete
+from .._validation import check_tol, is_discrete
+from .agent import agent_arguments
 from ..exceptions import ParameterError
 
 __all__ = ["ConsensusRegion", "consensus_region"]
@@ -239,7 +240,7 @@ def _boundary(A, B, K, omega, discrete=False):
     return sig[keep], w[keep], "points"
 
 
-def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
+def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
                      tol=None):
     r"""The consensus region ``{sigma in C : A - sigma BK Hurwitz}``.
 
@@ -261,6 +262,12 @@ def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
 
     Parameters
     ----------
+    agent : control.StateSpace, control.TransferFunction or AgentPort
+        The agent with its network port (:func:`gcons_control.agent_port`;
+        a system's port is every input and output), as the first argument
+        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
+        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
+        below).
     A, B, K : array_like
         Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).  ``A``
         may be a `control.StateSpace` agent (then ``B`` is None and its
@@ -343,8 +350,8 @@ def consensus_region(A, B, K, *, dt=None, extent=None, n=(241, 201), omega=None,
     >>> float(np.abs(np.abs(np.linalg.eigvals(M)) - 1).min(axis=1).max()) < 1e-9
     True
     """
-    A, B, dt = check_agent(A, B, dt, strict_dtype=True)
-    A, B, K = check_system(A, B, K, strict_dtype=True)
+    port, _ = agent_arguments(args, (), "consensus_region", dt=dt, strict_dtype=True)
+    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     discrete = is_discrete(dt)
     BK = B @ K
