@@ -79,8 +79,8 @@ def main(out_dir="figures"):
     side, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True, sharey=True,
                               layout="constrained")
     for row, delta in enumerate((b.pattern, b.group)):
-        r_full = gc.simulate(*full, net, delta, x0, t, progress=False)
-        r_obs = gc.simulate(*port, net, delta, X0, t, progress=False)
+        r_full = gc.simulate(*full, net, delta, t, x0, progress=False)
+        r_obs = gc.simulate(*port, net, delta, t, X0, progress=False)
         plot_trajectories(r_full, net, ax=[axes[row, 0]], components=[0], one_based=True,
                           legend=row == 0, legend_loc="upper right")
         plot_trajectories(r_obs, net, ax=[axes[row, 1]], components=[0], one_based=True,
@@ -91,7 +91,7 @@ def main(out_dir="figures"):
     side.savefig(os.path.join(out_dir, "observer_vs_full.png"), dpi=110)
     plt.close(side)
     for fig_no, delta in ((3, b.pattern), (4, b.group)):
-        resp = gc.simulate(*port, net, delta, X0, t, progress=False)
+        resp = gc.simulate(*port, net, delta, t, X0, progress=False)
         cg = gc.consensus_groups(resp, net)
         print(f"delta = {delta:.4f}: {cg.n_groups} groups at t = {t[-1]:g} s: "
               f"{names(cg.groups)}")
@@ -130,7 +130,7 @@ def main(out_dir="figures"):
     (lo, hi), = bd.group_interval.intervals
     delta_d = 0.5 * (lo + hi)
     k = np.arange(0, 401)
-    resp = gc.simulate(*obs_d.port_matrices, net, delta_d, X0, k * h, dt=h,
+    resp = gc.simulate(*obs_d.port_matrices, net, delta_d, k * h, X0, dt=h,
                        progress=False)
     cg = gc.consensus_groups(resp, net)
     print(f"  delta = {delta_d:.4f}: {cg.n_groups} groups at t = {k[-1] * h:g} s: "

@@ -847,7 +847,7 @@ class ObserverProtocol(Result):
         """``(A_agent, B_w, C_z)``: the agent in the form ``(A, B, K)`` of
         the static protocol, whose closed loop ``I (x) A_agent - delta L (x)
         B_w C_z`` is this agent's, so every ``(A, B, K)`` tool applies
-        (``gc.simulate(*obs.port_matrices, net, delta, x0, timepts)``)."""
+        (``gc.simulate(*obs.port_matrices, net, delta, timepts, x0)``)."""
         sys = self.sys
         n2, p = sys.nstates, len(self.port_inputs)
         return (np.array(sys.A), np.array(sys.B[:, :p]), np.array(sys.C[:p, :n2]))

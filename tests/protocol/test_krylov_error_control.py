@@ -50,7 +50,7 @@ def test_krylov_relative_to_the_state(heavy, size):
     ref, normM = _reference(net, 2.0, x0, t)
     if heavy:
         assert normM > 1e3
-    r = simulate(A, B, K, net, 2.0, x0, t, method="krylov", krylov_dim=12, progress=False)
+    r = simulate(A, B, K, net, 2.0, t, x0, method="krylov", krylov_dim=12, progress=False)
     X = r.states.T
     err = np.linalg.norm(X - ref, axis=1)
     assert err.max() <= 1e-8 * np.linalg.norm(ref, axis=1).max()

@@ -105,7 +105,7 @@ def test_simulate_pattern_from_x0_minus_v0(port):
     x0, v0 = rng.normal(size=(10, 2)), rng.normal(size=(10, 2))
     X0 = np.hstack([x0, v0])
     t = np.linspace(0, 80, 401)
-    resp = gc.simulate(p, net, 2.5, X0, t, progress=False)
+    resp = gc.simulate(p, net, 2.5, t, X0, progress=False)
     XT = np.asarray(resp.states)[:, -1].reshape(10, 4)
     expect = (Pi @ (x0 - v0)) @ sla.expm(A * t[-1]).T
     np.testing.assert_allclose(XT[:, :2], expect, atol=1e-6)

@@ -93,7 +93,7 @@ def test_cluster_means(shape, method):
     net = NETS[shape]()
     _check_nets(net)
     X = _truth(net)
-    r = simulate(A, B, K, net, DELTA, _x0(net), T, method=method, outputs="cluster_means",
+    r = simulate(A, B, K, net, DELTA, T, _x0(net), method=method, outputs="cluster_means",
                  progress=False)
     assert r.outputs.shape == (2 * net.n_clusters, T.size)
     _compare(r, _reduce(net, X, "mean"), X)
@@ -106,7 +106,7 @@ def test_cluster_spread(shape, spread, method):
     net = NETS[shape]()
     _check_nets(net)
     X = _truth(net)
-    r = simulate(A, B, K, net, DELTA, _x0(net), T, method=method, outputs="cluster_spread",
+    r = simulate(A, B, K, net, DELTA, T, _x0(net), method=method, outputs="cluster_spread",
                  spread=spread, progress=False)
     assert r.outputs.shape == (2 * net.n_clusters, T.size)
     _compare(r, _reduce(net, X, spread), X)
@@ -117,7 +117,7 @@ def test_cluster_spread(shape, spread, method):
 def test_cluster_stats(shape, method):
     net = NETS[shape]()
     X = _truth(net)
-    r = simulate(A, B, K, net, DELTA, _x0(net), T, method=method, outputs="cluster_stats",
+    r = simulate(A, B, K, net, DELTA, T, _x0(net), method=method, outputs="cluster_stats",
                  spread="rms", progress=False)
     N = net.n_clusters
     assert r.outputs.shape == (4 * N, T.size)
@@ -133,7 +133,7 @@ def test_chosen_agents(shape, method):
     net = NETS[shape]()
     X = _truth(net)
     agents = [7, 0, 4, 5]                       # unsorted, across clusters
-    r = simulate(A, B, K, net, DELTA, _x0(net), T, method=method, outputs=agents,
+    r = simulate(A, B, K, net, DELTA, T, _x0(net), method=method, outputs=agents,
                  progress=False)
     expected = X[:, agents, :].transpose(1, 2, 0)        # (k, n, T)
     _compare(r, expected, X)
@@ -157,7 +157,7 @@ def test_discrete_reductions(shape, method, outputs):
     net = NETS[shape]()
     X = _truth(net, discrete=True)
     agents = [8, 3, 1]
-    r = simulate(AD, BD, KD, net, DELTA, _x0(net), np.arange(T.size), method=method,
+    r = simulate(AD, BD, KD, net, DELTA, np.arange(T.size), _x0(net), method=method,
                  outputs=agents if outputs == "agents" else outputs, dt=1, progress=False)
     if outputs == "agents":
         expected = X[:, agents, :].transpose(1, 2, 0)
