@@ -1,8 +1,8 @@
 """Tests of the gcons-control console script (gcons_control.cli)."""
 
 import json
-import re
 import os
+import re
 import subprocess
 import sys
 
@@ -150,7 +150,7 @@ def test_paper_json_values_are_the_papers_numbers(capsys, tmp_path):
     paper's numbers; and they agree with a brute-force recomputation."""
     import scipy.linalg as sla
 
-    from conftest import paper_adjacency, ref_reduced_laplacian
+    from tests.references import paper_adjacency, ref_reduced_laplacian
 
     rc, out, err = run(capsys, ["paper", "--json", "--no-figures", "--out", tmp_path / "f"])
     assert rc == 0, err

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from conftest import paper_adjacency, ref_laplacian, ref_reduced_laplacian
+from tests.references import paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -15,7 +15,6 @@ from gcons_control.exceptions import (
 )
 from gcons_control.io import read_clusters, read_network
 
-
 # ---------------------------------------------------------------------------
 # helpers
 # ---------------------------------------------------------------------------
@@ -599,9 +598,9 @@ def _named_paper(partition=True):
     """The paper's network with string nodes, named clusters, the clusters
     out of name order and non-first representatives (partition form), or
     in label form."""
-    from gcons_control import ClusteredNetwork
-
     import tempfile
+
+    from gcons_control import ClusteredNetwork
 
     ref = paper_network()
     nodes = [f"agent {i + 1}" for i in range(ref.n_agents)]

@@ -31,9 +31,14 @@ import gcons_control as gc
 from gcons_control import ClusteredNetwork, coarsest_equitable_refinement
 from gcons_control.exceptions import NotEquitableError, ParameterError
 from gcons_control.graph import spectral
-
-from conftest import (PAPER_CLUSTERS, paper_adjacency, ref_forest_size, ref_laplacian,
-                      ref_reduced_laplacian, riccati_oscillator)
+from tests.references import (
+    PAPER_CLUSTERS,
+    paper_adjacency,
+    ref_forest_size,
+    ref_laplacian,
+    ref_reduced_laplacian,
+    riccati_oscillator,
+)
 
 A, B, K = riccati_oscillator()
 K1, K2 = K.ravel()

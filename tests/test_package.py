@@ -1,14 +1,13 @@
 """The package's layers import downwards only; the import surface."""
 
 import ast
-from pathlib import Path
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 import gcons_control as gc
-
 
 PKG = Path(gc.__file__).parent
 

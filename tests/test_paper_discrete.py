@@ -8,7 +8,7 @@ independently), and recomputations here with scipy only -- ZOH sampling by
 ``scipy.linalg.expm`` of the augmented matrix, the gain from
 ``scipy.linalg.solve_discrete_are``, spectral radii of ``I (x) A_h - delta
 L-hat (x) B_h K`` with ``L-hat`` from the paper's formulas
-(``conftest.ref_reduced_laplacian``), trajectories by matrix powers of
+(``tests.references.ref_reduced_laplacian``), trajectories by matrix powers of
 ``I (x) A_h - delta L (x) B_h K``.
 """
 
@@ -20,11 +20,9 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from conftest import paper_adjacency, ref_laplacian, ref_reduced_laplacian
-
 from gcons_control.exceptions import DimensionError, ParameterError
-from gcons_control.paper import (SAMPLING_PERIODS, paper_comparison,
-                                 write_paper_figures)
+from gcons_control.paper import SAMPLING_PERIODS, paper_comparison, write_paper_figures
+from tests.references import paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
 matplotlib.use("Agg")
 

@@ -1,7 +1,7 @@
 """README.md's quick start is what CI runs."""
 
-from pathlib import Path
 import re
+from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 

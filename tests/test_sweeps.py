@@ -178,7 +178,7 @@ def test_to_structured(serial_result):
     np.testing.assert_array_equal(arr["delta"], [g["delta"] for g in GRID])
     mixed = to_structured([{"a": np.arange(3), "b": None, "c": 1 + 2j},
                            {"a": np.arange(3) + 1, "b": [1], "c": 2.0}])
-    assert mixed["a"].shape == (2, 3) and mixed.dtype["b"] == object
+    assert mixed["a"].shape == (2, 3) and mixed.dtype["b"] == np.dtype(object)
     assert mixed["c"].dtype == np.complex128
     with pytest.raises(ValueError, match="same keys"):
         to_structured([{"a": 1}, {"b": 2}])

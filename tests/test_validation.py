@@ -10,7 +10,6 @@ import pytest
 import scipy.sparse as sp
 
 from gcons_control import ClusteredNetwork, analyze
-from gcons_control.graph import spectral
 from gcons_control.exceptions import (
     AdjacencyError,
     ClusteringError,
@@ -20,8 +19,8 @@ from gcons_control.exceptions import (
     NotEquitableError,
     TrivialClusteringError,
 )
-
-from conftest import REF_CASES, as_dense, ref_laplacian
+from gcons_control.graph import spectral
+from tests.references import REF_CASES, as_dense, ref_laplacian
 
 C2 = [[0, 1], [2, 3]]
 
@@ -417,9 +416,15 @@ _OSC = (np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]),
 
 
 def _protocol_calls():
-    from gcons_control import (closed_loop, closed_loop_operator, consensus_groups,
-                               error_system, predicted_trajectory, random_initial_state,
-                               simulate)
+    from gcons_control import (
+        closed_loop,
+        closed_loop_operator,
+        consensus_groups,
+        error_system,
+        predicted_trajectory,
+        random_initial_state,
+        simulate,
+    )
 
     A, B, K = _OSC
     return [

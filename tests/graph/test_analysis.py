@@ -11,8 +11,7 @@ from hypothesis import given
 from gcons_control import ClusteredNetwork, analyze
 from gcons_control.graph.analysis import GroupConsensusReport
 from gcons_control.paper.example import paper_network
-
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     REF_CASES,
     equitable_lifts,
@@ -22,7 +21,6 @@ from conftest import (
     ref_unspanned,
     split_root_sparse,
 )
-
 
 
 # ---------------------------------------------------------------------------

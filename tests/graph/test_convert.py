@@ -13,8 +13,7 @@ from hypothesis import given
 
 from gcons_control import ClusteredNetwork
 from gcons_control.exceptions import AdjacencyError, ClusteringError, GraphTypeError
-
-from conftest import PROPERTY_SETTINGS, as_dense, equitable_lifts
+from tests.references import PROPERTY_SETTINGS, as_dense, equitable_lifts
 
 
 def _named_graph():

@@ -11,22 +11,26 @@ import contextlib
 import itertools
 import warnings
 
+import networkx as nx
 import numpy as np
 import pytest
 import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import networkx as nx
-
 import gcons_control.graph.equitable as ref
+from gcons_control.exceptions import (
+    AdjacencyError,
+    ClusteringError,
+    GconsError,
+    GconsWarning,
+    GraphTypeError,
+    NotEquitableError,
+)
 from gcons_control.graph import equitable
-from gcons_control.exceptions import (AdjacencyError, ClusteringError, GconsError,
-                                      GconsWarning, GraphTypeError, NotEquitableError)
 from gcons_control.graph.equitable import coarsest_equitable_refinement as cer
 from gcons_control.graph.network import ClusteredNetwork
-
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     REF_CASES,
     equitable_lifts,

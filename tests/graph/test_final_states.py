@@ -1,7 +1,7 @@
 """gcons_control.graph.final_states: the reaches of Section III-B, the
 Frobenius form of eqs. (19)-(20) and Theorem 3's final states (eq. (24)).
 
-Expected values: hand computation (conftest's reference cases), brute force
+Expected values: hand computation (the reference cases of tests.references), brute force
 with networkx (reaches), ``scipy.linalg.expm(-L t)`` for large t (Pi).
 """
 
@@ -18,8 +18,7 @@ from gcons_control.exceptions import (
 )
 from gcons_control.graph import final_states
 from gcons_control.paper.example import paper_network
-
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     REF_CASES,
     as_dense,
@@ -280,7 +279,10 @@ class TestPaperExample:
         assert net.is_consensusable()
 
     def test_published_numbers(self, net):
-        from gcons_control.graph.spectral import lambda_underline, min_re_reduced_eigenvalue
+        from gcons_control.graph.spectral import (
+            lambda_underline,
+            min_re_reduced_eigenvalue,
+        )
         Lh = net.reduced_laplacian
         assert round(np.linalg.eigvals(Lh).real.min(), 4) == 1.0901
         ev = np.linalg.eigvals(ref_laplacian(as_dense(net.adjacency)))

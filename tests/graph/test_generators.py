@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
 
 from gcons_control.exceptions import (
@@ -14,7 +15,6 @@ from gcons_control.exceptions import (
     TrivialClusteringError,
 )
 from gcons_control.graph.generators import random_equitable_network, random_quotient
-
 
 # ---------------------------------------------------------------------------
 # helpers: plain numpy / scipy checks, independent of ClusteredNetwork

@@ -1,14 +1,14 @@
 """Scale and relabelling invariance of the graph layer's decisions (issue 10).
 
 On random equitable networks whose weights spread over 16 decades inside one
-network (conftest.spread_lifts: a factor 10^U(-8, 8) per cluster and per pair
+network (tests.references.spread_lifts: a factor 10^U(-8, 8) per cluster and per pair
 of clusters), scaling every weight by c in [1e-12, 1e12] and relabelling the
 nodes and the clusters changes no decision -- Assumption 1 (and its failure
 under a relative perturbation), Lemma 1's zero counts, Theorems 1-2,
 the reaches, Theorem 3's groups, the coarsest equitable refinement -- and
 multiplies the eigenvalues and the bounds' quantities by exactly c, within
 rounding.  The decisions are also checked against the brute-force references
-of conftest.py (networkx forest sizes, reachability), and the spectra against
+of tests/references.py (networkx forest sizes, reachability), and the spectra against
 numpy/scipy on the reference matrices, block by block over the strong
 components of their patterns (networkx), with the first-order rounding bound
 ``eps ||B||_F / s`` of each eigenvalue (``s`` its reciprocal condition number
@@ -21,20 +21,20 @@ import os
 import networkx as nx
 import numpy as np
 import scipy.linalg as sla
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
 from gcons_control import ClusteredNetwork, coarsest_equitable_refinement
 from gcons_control.graph import spectral
-
-from conftest import (
+from tests.references import (
     ref_alpha,
     ref_forest_size,
     ref_is_equitable,
     ref_laplacian,
     ref_quotient_laplacian,
-    ref_reduced_laplacian,
     ref_reaches,
+    ref_reduced_laplacian,
     ref_unspanned,
     spread_lifts,
 )

@@ -1,9 +1,9 @@
 """ClusteredNetwork, the data: conventions, clusterings, dense vs sparse, the
 paper's matrices as read-only cached properties, and the delegations.
 
-Expected values come from hand computation (the docstrings of conftest's
-reference cases) or from the independent reference implementations in
-conftest.py, never from the code under test.
+Expected values come from hand computation (the docstrings of the
+reference cases) or from the independent reference implementations of
+tests/references.py, never from the code under test.
 """
 
 import inspect
@@ -16,8 +16,7 @@ import scipy.sparse as sp
 import gcons_control
 from gcons_control import ClusteredNetwork
 from gcons_control.exceptions import ClusteringError, TrivialClusteringError
-
-from conftest import (
+from tests.references import (
     as_dense,
     random_equitable_lift,
     ref_alpha,

@@ -3,7 +3,7 @@ the reduced Laplacian L-hat in its three forms (eqs. (10)-(13)) and Lemma 2's
 transform (eqs. (14)-(15)).
 
 Expected values come from hand computation or from the reference
-implementations in conftest.py (built block by block from the paper's
+implementations in tests/references.py (built block by block from the paper's
 formulas), never from the code under test.
 """
 
@@ -15,8 +15,7 @@ from hypothesis import given
 
 from gcons_control import ClusteredNetwork
 from gcons_control.graph import quotient
-
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     REF_CASES,
     as_dense,

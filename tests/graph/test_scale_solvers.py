@@ -6,7 +6,7 @@ Expected values from independent derivations: the spectral projector on the
 kernel of L from SVD null spaces (``scipy.linalg.null_space`` of L and L^T,
 ``Pi = R (Lf^T R)^-1 Lf^T``), ``expm(-L t)`` at large t, ``np.linalg.solve``
 of the same M-matrix, dense ``np.linalg.eigvals`` of L-hat built by
-conftest's reference, brute-force reachability (networkx).
+tests.references, brute-force reachability (networkx).
 """
 
 import numpy as np
@@ -18,8 +18,12 @@ from gcons_control import ClusteredNetwork, analyze
 from gcons_control.exceptions import ConvergenceError, ParameterTypeError
 from gcons_control.graph import _invariant, _msolve, final_states, spectral, topology
 from gcons_control.graph.generators import random_equitable_network
-
-from conftest import quotient_lift, ref_laplacian, ref_reduced_laplacian, ref_unspanned
+from tests.references import (
+    quotient_lift,
+    ref_laplacian,
+    ref_reduced_laplacian,
+    ref_unspanned,
+)
 
 
 # ---------------------------------------------------------------------------

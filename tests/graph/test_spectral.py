@@ -4,8 +4,8 @@ counts (combinatorial and the algebraic cross-check), min Re lambda(L-hat)
 (bound (17)), lambda_underline (bound (23)), SpectralValue as a number, the
 dense (LAPACK) and sparse (ARPACK) routes and the error paths.
 
-Reference values: hand computation (conftest.REF_CASES), numpy.linalg on the
-reference matrices of conftest.py, networkx for forest sizes.
+Reference values: hand computation (tests.references.REF_CASES), numpy.linalg on the
+reference matrices of tests/references.py, networkx for forest sizes.
 """
 
 import json
@@ -35,8 +35,7 @@ from gcons_control.graph.spectral import (
     zero_eigenvalue_count,
 )
 from gcons_control.paper.example import paper_network
-
-from conftest import (
+from tests.references import (
     REF_CASES,
     large_equitable_sparse,
     non_equitable_W,

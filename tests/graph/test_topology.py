@@ -12,8 +12,7 @@ import scipy.sparse as sp
 from hypothesis import given
 
 from gcons_control import ClusteredNetwork, topology
-
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     REF_CASES,
     equitable_lifts,

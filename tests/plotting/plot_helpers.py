@@ -1,30 +1,19 @@
-"""Shared fixtures and independent references of the plotting tests.
+"""Independent references of the plotting tests.
 
 Responses are computed here with ``numpy.kron`` and
 ``control.initial_response`` from eq. (4) (independent of
-gcons_control's closed loop and simulators).
+gcons_control's closed loop and simulators). The fixtures built on them
+are in ``tests/plotting/conftest.py``.
 """
 
-import matplotlib
+import control
+import numpy as np
 
-matplotlib.use("Agg")
-
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from gcons_control import harmonic_oscillator, paper_network  # noqa: E402
+from gcons_control import harmonic_oscillator
 
 K_OSC = np.array([[0.41421356, 1.35219345]])   # control.care(A, B, I)[2]
 DELTA_PATTERN = 2.5                            # 1 / (2 lambda_underline)
 DELTA_GROUP = 0.4587                           # 1 / (2 min Re lambda(L-hat))
-
-
-@pytest.fixture(autouse=True)
-def close_figures():
-    yield
-    plt.close("all")
 
 
 def closed_loop_states(net, delta, x0, t):
@@ -50,16 +39,6 @@ def closed_loop_response(net, delta, *, t_end=30.0, n_t=601, seed=3, state_names
                       states=names)
     x0 = np.random.default_rng(seed).uniform(-2.0, 2.0, nL)
     return control.initial_response(sys_, np.linspace(0.0, t_end, n_t), x0)
-
-
-@pytest.fixture(scope="module")
-def net():
-    return paper_network()
-
-
-@pytest.fixture(scope="module")
-def response(net):
-    return closed_loop_response(net, DELTA_PATTERN)
 
 
 def assert_same_multiset(a, b, atol):

@@ -1,21 +1,22 @@
 """Tests of what every figure shares: ConsensusPlot, colours, names, axes handling."""
 
-import matplotlib
+import control
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
 
-matplotlib.use("Agg")
-
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from matplotlib.colors import to_rgba  # noqa: E402
-
-from gcons_control import ClusteredNetwork, harmonic_oscillator  # noqa: E402
-from gcons_control.plotting import (  # noqa: E402
-    ConsensusPlot, cluster_colors, cluster_labels, plot_network, plot_quotient,
-    plot_spectrum, plot_trajectories)
-
-from plot_helpers import K_OSC, close_figures, net, response  # noqa: E402,F401
+from gcons_control import ClusteredNetwork, harmonic_oscillator
+from gcons_control.plotting import (
+    ConsensusPlot,
+    cluster_colors,
+    cluster_labels,
+    plot_network,
+    plot_quotient,
+    plot_spectrum,
+    plot_trajectories,
+)
+from tests.plotting.plot_helpers import K_OSC
 
 
 class TestHelpers:

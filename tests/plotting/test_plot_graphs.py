@@ -5,22 +5,21 @@ agent, one arrow per edge in the direction k -> l, one outline per cluster,
 the quotient weights alpha_ij (Definition 2) on the quotient edges.
 """
 
-import matplotlib
+import control
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
-
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from gcons_control import ClusteredNetwork, paper_network  # noqa: E402
-from gcons_control.exceptions import DimensionError  # noqa: E402
-from gcons_control.plotting import (  # noqa: E402
-    ConsensusPlot, cluster_colors, cluster_labels, network_layout, plot_network,
-    plot_quotient)
-
-from plot_helpers import close_figures, net  # noqa: E402,F401
+from gcons_control import ClusteredNetwork, paper_network
+from gcons_control.exceptions import DimensionError
+from gcons_control.plotting import (
+    ConsensusPlot,
+    cluster_colors,
+    cluster_labels,
+    network_layout,
+    plot_network,
+    plot_quotient,
+)
 
 
 class TestLayout:

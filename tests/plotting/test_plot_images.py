@@ -38,23 +38,20 @@ import sys
 from pathlib import Path
 
 import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from matplotlib import ft2font  # noqa: E402
-from matplotlib.testing import (  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib import ft2font
+from matplotlib.testing import (
     set_font_settings_for_testing,
     set_reproducibility_for_testing,
 )
-from matplotlib.testing.compare import compare_images  # noqa: E402
+from matplotlib.testing.compare import compare_images
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from gcons_control import consensus_groups, harmonic_oscillator, paper_network  # noqa: E402
-from gcons_control.plotting import (  # noqa: E402
+from gcons_control import consensus_groups, harmonic_oscillator, paper_network
+from gcons_control.plotting import (
     plot_cluster_separation,
     plot_consensus_groups,
     plot_network,
@@ -62,9 +59,13 @@ from gcons_control.plotting import (  # noqa: E402
     plot_spectrum,
     plot_trajectories,
 )
-
-from plot_helpers import (DELTA_GROUP, DELTA_PATTERN, K_OSC, close_figures,  # noqa: E402,F401
-                          closed_loop_response, stand_in)
+from tests.plotting.plot_helpers import (
+    DELTA_GROUP,
+    DELTA_PATTERN,
+    K_OSC,
+    closed_loop_response,
+    stand_in,
+)
 
 BASELINE_DIR = Path(__file__).parent / "baseline"
 PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"

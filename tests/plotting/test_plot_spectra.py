@@ -4,21 +4,20 @@ Marker positions are the eigenvalues; the pole panel is compared with the
 dense eigenvalues of eq. (4)'s numpy.kron matrix.
 """
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from gcons_control import ClusteredNetwork, harmonic_oscillator, paper_network  # noqa: E402
-from gcons_control.exceptions import DimensionError  # noqa: E402
-from gcons_control.graph import spectral  # noqa: E402
-from gcons_control.plotting import plot_modal_poles, plot_spectrum  # noqa: E402
-
-from plot_helpers import (DELTA_GROUP, DELTA_PATTERN, K_OSC, assert_same_multiset,  # noqa: E402,F401
-                          close_figures, net)
+from gcons_control import ClusteredNetwork, harmonic_oscillator, paper_network
+from gcons_control.exceptions import DimensionError
+from gcons_control.graph import spectral
+from gcons_control.plotting import plot_modal_poles, plot_spectrum
+from tests.plotting.plot_helpers import (
+    DELTA_GROUP,
+    DELTA_PATTERN,
+    K_OSC,
+    assert_same_multiset,
+)
 
 
 class TestPlotSpectrum:

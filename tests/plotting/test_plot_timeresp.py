@@ -9,25 +9,30 @@ eigenvalues of ``A - delta lambda BK`` (decay rates).
 
 import math
 
-import matplotlib
+import control
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
 
-matplotlib.use("Agg")
-
-import control  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from matplotlib.colors import to_rgba  # noqa: E402
-
-from gcons_control import ClusteredNetwork, consensus_groups, harmonic_oscillator  # noqa: E402
-from gcons_control.exceptions import DimensionError  # noqa: E402
-from gcons_control.plotting import (  # noqa: E402
-    cluster_colors, cluster_labels, plot_cluster_separation, plot_consensus_groups,
-    plot_trajectories)
-
-from plot_helpers import (DELTA_GROUP, DELTA_PATTERN, K_OSC, close_figures,  # noqa: E402,F401
-                          StandInResponse, closed_loop_response, closed_loop_states, net,
-                          reductions, response, stand_in)
+from gcons_control import ClusteredNetwork, consensus_groups, harmonic_oscillator
+from gcons_control.exceptions import DimensionError
+from gcons_control.plotting import (
+    cluster_colors,
+    cluster_labels,
+    plot_cluster_separation,
+    plot_consensus_groups,
+    plot_trajectories,
+)
+from tests.plotting.plot_helpers import (
+    DELTA_GROUP,
+    DELTA_PATTERN,
+    K_OSC,
+    StandInResponse,
+    closed_loop_response,
+    closed_loop_states,
+    stand_in,
+)
 
 
 class TestPlotTrajectories:
@@ -491,7 +496,7 @@ class TestEveryOutputsKind:
 
 class TestReducedSeparation:
     def test_from_means_and_stats(self, net, response):
-        t, X = np.asarray(response.time), np.asarray(response.states).reshape(10, 2, -1)
+        X = np.asarray(response.states).reshape(10, 2, -1)
         sep, spread = _brute_separation(X, net.clusters)
         means = plot_cluster_separation(stand_in(response, net, "cluster_means"))
         assert means.artists["spread"] == []              # the response has none

@@ -17,6 +17,11 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from gcons_control import ClusteredNetwork, paper_network  # noqa: E402
+from gcons_control.exceptions import (  # noqa: E402
+    DimensionError,
+    HurwitzWarning,
+    NotEquitableError,
+)
 from gcons_control.protocol.admissible import (  # noqa: E402
     AdmissibleCoupling,
     CouplingIntervals,
@@ -24,19 +29,13 @@ from gcons_control.protocol.admissible import (  # noqa: E402
     consensus_region,
     mode_coupling_set,
 )
-from gcons_control.exceptions import (  # noqa: E402
-    DimensionError,
-    HurwitzWarning,
-    NotEquitableError,
-)
 
 try:
     from gcons_control.graph.generators import random_equitable_network
 except ImportError:  # pragma: no cover
     random_equitable_network = None
 
-from conftest import quotient_lift, riccati_oscillator  # noqa: E402
-
+from tests.references import quotient_lift, riccati_oscillator  # noqa: E402
 
 # ---------------------------------------------------------------------------
 # fixtures and oracles

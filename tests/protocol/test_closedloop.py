@@ -1,14 +1,21 @@
 """Tests of gcons_control.protocol.closedloop: eqs. (4), (9) and the Kronecker operator."""
 
+import control
 import networkx as nx
 import numpy as np
 import pytest
 import scipy.linalg
 import scipy.sparse as sp
 
-import control
-
+from gcons_control.exceptions import (
+    DenseTooLargeError,
+    DimensionError,
+    HurwitzWarning,
+    NotEquitableError,
+)
 from gcons_control.graph.generators import random_equitable_network
+from gcons_control.graph.network import ClusteredNetwork
+from gcons_control.paper.example import paper_network
 from gcons_control.protocol.closedloop import (
     KroneckerOperator,
     closed_loop,
@@ -17,16 +24,7 @@ from gcons_control.protocol.closedloop import (
 )
 from gcons_control.protocol.design import consensus_gain
 from gcons_control.protocol.modal import modal_stability
-from gcons_control.paper.example import paper_network
-from gcons_control.exceptions import (
-    DenseTooLargeError,
-    DimensionError,
-    HurwitzWarning,
-    NotEquitableError,
-)
-from gcons_control.graph.network import ClusteredNetwork
-
-from conftest import (
+from tests.references import (
     PAPER_CLUSTERS,
     assert_same_spectrum,
     paper_adjacency,

@@ -6,13 +6,6 @@ import warnings
 import numpy as np
 import pytest
 
-from gcons_control.protocol.design import (
-    CouplingBounds,
-    consensus_gain,
-    coupling_bounds,
-    is_stabilizable,
-)
-from gcons_control.paper.example import paper_network
 from gcons_control.exceptions import (
     DimensionError,
     HurwitzWarning,
@@ -22,8 +15,14 @@ from gcons_control.exceptions import (
     StabilizabilityError,
 )
 from gcons_control.graph.network import ClusteredNetwork
-
-from conftest import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
+from gcons_control.paper.example import paper_network
+from gcons_control.protocol.design import (
+    CouplingBounds,
+    consensus_gain,
+    coupling_bounds,
+    is_stabilizable,
+)
+from tests.references import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
 
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])

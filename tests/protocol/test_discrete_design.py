@@ -11,17 +11,17 @@ couplings, refined by bisection).
 
 import warnings
 
+import control
 import numpy as np
 import pytest
-import control
 
-from gcons_control.protocol.design import consensus_gain, is_stabilizable
 from gcons_control.exceptions import (
     DimensionError,
     HurwitzWarning,
     ParameterError,
     StabilizabilityError,
 )
+from gcons_control.protocol.design import consensus_gain, is_stabilizable
 
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])
@@ -170,16 +170,15 @@ def test_gain_is_unchanged_by_weight_scale():
 import math  # noqa: E402
 
 from gcons_control import ClusteredNetwork, paper_network  # noqa: E402
+from gcons_control.exceptions import DenseTooLargeError, NotConsensusableError  # noqa: E402
 from gcons_control.protocol.admissible import (  # noqa: E402
     admissible_coupling,
     mode_coupling_set,
 )
 from gcons_control.protocol.design import coupling_bounds  # noqa: E402
-from gcons_control.exceptions import DenseTooLargeError, NotConsensusableError  # noqa: E402
-
-from conftest import (  # noqa: E402
-    paper_adjacency,
+from tests.references import (  # noqa: E402
     PAPER_CLUSTERS,
+    paper_adjacency,
     random_consensusable_network,
     ref_forest_size,
     ref_laplacian,
@@ -534,7 +533,7 @@ def test_block_spectrum_cached_and_equal_to_dense():
     ev2 = adm._block_spectrum(net, "reduced")
     assert ev1 is ev2                                # computed once per network
     ref = np.linalg.eigvals(ref_reduced_laplacian(W, [list(c) for c in net.clusters]))
-    from conftest import assert_same_spectrum
+    from tests.references import assert_same_spectrum
     assert_same_spectrum(ev1[0], ref, rtol=1e-9)
 
 
@@ -611,6 +610,7 @@ def test_discrete_plots_headless():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from gcons_control.protocol.admissible import consensus_region
 
     agent = control.c2d(control.ss(OSC_A, OSC_B, np.eye(2), 0), 0.5)

@@ -21,9 +21,12 @@ from gcons_control.paper.example import harmonic_oscillator, paper_network
 from gcons_control.protocol.closedloop import error_system
 from gcons_control.protocol.modal import modal_stability
 from gcons_control.protocol.pattern import asymptotic_pattern, pattern_vs_coupling
-
-from conftest import (as_dense, random_consensusable_network, ref_laplacian,
-                      ref_quotient_laplacian)
+from tests.references import (
+    as_dense,
+    random_consensusable_network,
+    ref_laplacian,
+    ref_quotient_laplacian,
+)
 
 OSC_A, OSC_B = (np.asarray(M, dtype=float) for M in harmonic_oscillator())
 

@@ -14,8 +14,7 @@ from gcons_control.paper.example import paper_network
 from gcons_control.protocol.closedloop import error_system
 from gcons_control.protocol.design import consensus_gain, coupling_bounds
 from gcons_control.protocol.modal import ModalStability, modal_stability
-
-from conftest import (
+from tests.references import (
     assert_same_spectrum,
     random_consensusable_network,
     ref_forest_size,

@@ -23,6 +23,7 @@ from gcons_control.exceptions import (  # noqa: E402
     HurwitzWarning,
     NotEquitableError,
 )
+from gcons_control.graph.spectral import lambda_underline, min_re_reduced_eigenvalue  # noqa: E402
 from gcons_control.protocol.pattern import (  # noqa: E402
     AsymptoticPattern,
     PatternSweep,
@@ -30,14 +31,13 @@ from gcons_control.protocol.pattern import (  # noqa: E402
     pattern_vs_coupling,
     quotient_spectral_projector,
 )
-from gcons_control.graph.spectral import lambda_underline, min_re_reduced_eigenvalue  # noqa: E402
 
 try:
     from gcons_control.graph.generators import random_equitable_network
 except ImportError:  # pragma: no cover
     random_equitable_network = None
 
-from conftest import quotient_lift, riccati_oscillator  # noqa: E402
+from tests.references import quotient_lift, riccati_oscillator  # noqa: E402
 
 A_OSC, B_OSC, K_RIC = riccati_oscillator()
 
@@ -47,7 +47,7 @@ A_OSC, B_OSC, K_RIC = riccati_oscillator()
 # ---------------------------------------------------------------------------
 
 def _lift(alpha, sizes, intra=1.5, rng=None):
-    """conftest.quotient_lift as a network: alpha_ij split over random
+    """tests.references.quotient_lift as a network: alpha_ij split over random
     weights of cluster j's nodes (``rng`` default seed 0), intra-cluster path."""
     rng = np.random.default_rng(0) if rng is None else rng
     return ClusteredNetwork(*quotient_lift(alpha, sizes, intra=intra, rng=rng))

@@ -17,18 +17,23 @@ reference decision would change under a perturbation of the eigenvalues
 within their first-order error bound (``eps ||M|| / s``, computed here with
 numpy/scipy) is discarded with ``assume`` -- the package is never asked to
 decide what double precision cannot.  Everything the comparison needs is
-computed here independently (numpy, scipy, networkx via conftest).
+computed here independently (numpy, scipy, networkx via tests.references).
 """
 
 import warnings
 
 import numpy as np
 import scipy.linalg as sla
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 import gcons_control as gc
-
-from conftest import ref_forest_size, ref_laplacian, ref_quotient_laplacian, ref_reduced_laplacian
+from tests.references import (
+    ref_forest_size,
+    ref_laplacian,
+    ref_quotient_laplacian,
+    ref_reduced_laplacian,
+)
 
 EPS = np.finfo(float).eps
 SETTINGS = dict(deadline=None, derandomize=True,

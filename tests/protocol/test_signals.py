@@ -8,22 +8,18 @@ adjacency (the Laplacian, the indicator, the Kronecker products), never
 from the package's own output.
 """
 
-import networkx as nx
+import control as ct
 import numpy as np
 import pytest
 import scipy.linalg
 
-import control as ct
-
 from gcons_control import ClusteredNetwork, closed_loop, error_system, paper_network
 from gcons_control.protocol._common import Signals, label_keys
-
-from conftest import (
+from tests.references import (
     PAPER_CLUSTERS,
     paper_adjacency,
     ref_closed_loop_matrix,
     ref_indicator,
-    ref_laplacian,
     ref_quotient_laplacian,
     riccati_oscillator,
 )

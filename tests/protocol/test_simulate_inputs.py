@@ -3,17 +3,16 @@ its ConsensusResponse (issues 12, 13).
 
 References: python-control's own ``forced_response`` / ``initial_response``
 of a dense system built here with numpy, the first-order-hold recursion of
-``tests/conftest.py`` (``ref_foh_response``: block exponentials, any grid)
+``tests/references.py`` (``ref_foh_response``: block exponentials, any grid)
 and matrix powers (``ref_discrete_response``).
 """
 
 import sys
 import types
 
+import control
 import numpy as np
 import pytest
-
-import control
 
 from gcons_control import _progress, plotting
 from gcons_control.exceptions import DimensionError, HurwitzWarning, ParameterError
@@ -26,8 +25,7 @@ from gcons_control.protocol.simulation import (
     random_initial_state,
     simulate,
 )
-
-from conftest import (
+from tests.references import (
     REF_CASES,
     paper_adjacency,
     ref_closed_loop_matrix,

@@ -5,12 +5,11 @@ Every trajectory is compared with ``scipy.linalg.expm`` of the dense
 Kronecker matrix built here with numpy.
 """
 
+import control
 import numpy as np
 import pytest
 import scipy.linalg
 import scipy.sparse as sp
-
-import control
 
 from gcons_control import _core
 from gcons_control.exceptions import (
@@ -23,17 +22,16 @@ from gcons_control.graph.generators import random_equitable_network
 from gcons_control.graph.network import ClusteredNetwork
 from gcons_control.paper.example import paper_network
 from gcons_control.protocol import simulation
+from gcons_control.protocol.closedloop import closed_loop
 from gcons_control.protocol.design import consensus_gain, coupling_bounds
 from gcons_control.protocol.groups import consensus_groups
 from gcons_control.protocol.modal import modal_stability
-from gcons_control.protocol.closedloop import closed_loop
 from gcons_control.protocol.simulation import (
     predicted_trajectory,
     random_initial_state,
     simulate,
 )
-
-from conftest import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
+from tests.references import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
 
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])
