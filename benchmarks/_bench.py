@@ -103,8 +103,9 @@ def report(targets, *, quick=False):
 
     ``targets`` are ``(name, ok, measured)`` (accuracy) or ``(name, ok,
     measured, kind)`` tuples, ``kind`` in :data:`KINDS`; with ``quick``
-    the speed and memory verdicts read ``"PASS"`` or ``"not met (quick
-    mode, not judged)"``.
+    the speed and memory verdicts read ``"met (quick mode, not judged)"``
+    or ``"not met (quick mode, not judged)"``, so that the ``PASS`` and
+    ``FAIL`` rows of a quick run are exactly its accuracy targets.
     """
     rows, judged = [], []
     for t in targets:
@@ -113,7 +114,8 @@ def report(targets, *, quick=False):
         if kind not in KINDS:
             raise ValueError(f"unknown target kind {kind!r}")
         if quick and kind != "accuracy":
-            rows.append([name, measured, "PASS" if ok else "not met (quick mode, not judged)"])
+            rows.append([name, measured,
+                         f"{'met' if ok else 'not met'} (quick mode, not judged)"])
         else:
             rows.append([name, measured, verdict(ok)])
             judged.append(ok)

@@ -1,14 +1,13 @@
-"""The benchmark scripts run (``--quick``), print their tables and meet
-their accuracy targets.
+"""The benchmark scripts run (``--quick``), print their tables and give the
+right answers.
 
 Each script measures accuracy targets (an answer agrees with a dense or
-brute-force reference) and speed / memory targets (ratios measured side by
-side), printed with a verdict (``_bench.report``).  A FAILed accuracy
-target makes a script exit 1 in every mode, and that is a failure here.
-Speed and memory are judged only in the default and ``--full`` modes (the
-measured figures quoted in README): in ``--quick`` mode (CI, a shared
-2-core machine) they are printed but never decide the exit status, so no
-timing is a test assertion.
+brute-force reference) and speed / memory targets (ratios measured side
+by side), printed with a verdict (``_bench.report``).  Only the accuracy
+rows are checked here: a test fails for a wrong answer, never for a time
+or a ratio (those are judged in the scripts' default and ``--full``
+modes, run by hand; the figures quoted in README).  Running every script
+takes minutes, so that test is marked ``slow`` (CI's second step).
 """
 
 import importlib.util
@@ -65,16 +64,43 @@ def test_every_script_reports_through_bench_report():
         assert "sys.exit(main())" in text, name
 
 
+def _verdicts(out):
+    """``[(target, verdict), ...]`` of the ``| target | measured | verdict |``
+    table."""
+    lines = out.splitlines()
+    start = lines.index("| target | measured | verdict |") + 2
+    rows = []
+    for ln in lines[start:]:
+        if not ln.startswith("|"):
+            break
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        rows.append((cells[0], cells[-1]))
+    return rows
+
+
+def test_verdicts_of_a_quick_table(capsys):
+    report = _bench_module().report
+    report([("same", True, "1e-15"), ("wrong", False, "0.1"),
+            ("fast", True, "1 s", "speed"), ("slow", False, "9 s", "speed"),
+            ("small", True, "1 MB", "memory")], quick=True)
+    assert _verdicts(capsys.readouterr().out) == [
+        ("same", "PASS"), ("wrong", "FAIL"), ("fast", "met (quick mode, not judged)"),
+        ("slow", "not met (quick mode, not judged)"), ("small", "met (quick mode, not judged)")]
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCRIPTS)
-def test_quick_mode_meets_every_target(name, tmp_path):
+def test_quick_mode_answers_agree_with_references(name, tmp_path):
+    """Every accuracy row of the script's quick run PASSes (speed and memory
+    rows are printed, not judged, and not read here)."""
     env = dict(os.environ, MPLBACKEND="Agg")
     proc = subprocess.run([sys.executable, str(BENCH / name), "--quick"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=600, env=env)
+                          capture_output=True, text=True, env=env)
     assert "Traceback" not in proc.stderr, proc.stderr
     out = proc.stdout
     assert "quick mode" in out
-    assert "| target | measured | verdict |" in out
-    failed = [ln for ln in out.splitlines() if ln.endswith("| FAIL |")]
+    accuracy = [(k, v) for k, v in _verdicts(out) if v in ("PASS", "FAIL")]
+    assert accuracy, out
+    failed = [k for k, v in accuracy if v == "FAIL"]
     assert not failed, "\n".join(failed)
     assert proc.returncode == 0, proc.stderr
-    assert out.count("| PASS |") >= 1

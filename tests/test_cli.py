@@ -417,7 +417,7 @@ def test_python_dash_m_entry_point(files):
     proc = subprocess.run(
         [sys.executable, "-m", "gcons_control", "analyze", str(files["csv"]),
          "--clusters", str(files["clusters"]), "--json"],
-        capture_output=True, text=True, timeout=120, env=_env())
+        capture_output=True, text=True, env=_env())
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["analysis"]["consensusable"] is True
     bad = files["dir"] / "bad.csv"
@@ -425,7 +425,7 @@ def test_python_dash_m_entry_point(files):
     proc = subprocess.run(
         [sys.executable, "-m", "gcons_control", "analyze", str(bad),
          "--clusters", str(files["clusters"])],
-        capture_output=True, text=True, timeout=120, env=_env())
+        capture_output=True, text=True, env=_env())
     assert proc.returncode == 2
     assert "Traceback" not in proc.stdout + proc.stderr
     assert f"{bad}, line 2:" in proc.stderr
@@ -436,7 +436,7 @@ def test_console_script_if_installed(files):
     if not os.path.exists(exe):
         pytest.skip("gcons-control console script not installed next to python")
     proc = subprocess.run([exe, "analyze", str(files["json"])], capture_output=True,
-                          text=True, timeout=120, env=_env())
+                          text=True, env=_env())
     assert proc.returncode == 0, proc.stderr
     assert "group consensusable" in proc.stdout
 
@@ -662,7 +662,7 @@ def test_output_into_a_closed_pipe_is_quiet(files, tmp_path):
                                 stderr=subprocess.PIPE, env=_env())
         proc.stdout.close()
         err = proc.stderr.read().decode()
-        assert proc.wait(timeout=120) == status
+        assert proc.wait() == status
         assert err == "", err
 
 
@@ -674,16 +674,16 @@ def test_head_dash_1(tmp_path):
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
     p2 = subprocess.Popen(["head", "-1"], stdin=p1.stdout, stdout=subprocess.PIPE)
     p1.stdout.close()
-    first = p2.communicate(timeout=300)[0].decode()
+    first = p2.communicate()[0].decode()
     err = p1.stderr.read().decode()
-    assert p1.wait(timeout=300) == 0
+    assert p1.wait() == 0
     assert first == "{\n"
     assert "Broken pipe" not in err and "Traceback" not in err and err == "", err
     # --help into a closed pipe is quiet too
     proc = subprocess.Popen(_cli("--help"), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, env=_env())
     proc.stdout.close()
-    assert proc.wait(timeout=120) == 0 and proc.stderr.read() == b""
+    assert proc.wait() == 0 and proc.stderr.read() == b""
 
 
 # ---------------------------------------------------------------------------

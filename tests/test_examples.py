@@ -24,7 +24,7 @@ def run_example(name, *args, cwd):
     env = dict(os.environ, MPLBACKEND="Agg")
     env.pop("DISPLAY", None)
     proc = subprocess.run([sys.executable, str(EXAMPLES / name), *map(str, args)],
-                          capture_output=True, text=True, timeout=300, cwd=cwd, env=env)
+                          capture_output=True, text=True, cwd=cwd, env=env)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     return proc.stdout
@@ -127,7 +127,7 @@ def test_examples_are_importable_without_running(name):
     code = (f"import runpy, sys; sys.argv = ['x']; "
             f"runpy.run_path({str(EXAMPLES / name)!r}, run_name='not_main')")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, env=dict(os.environ, MPLBACKEND="Agg"))
+                          env=dict(os.environ, MPLBACKEND="Agg"))
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == ""
 

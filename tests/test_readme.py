@@ -1,7 +1,10 @@
 """README.md's quick start is what CI runs."""
 
 import re
+import subprocess
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,3 +27,31 @@ def test_ci_runs_the_readme_test_command_verbatim():
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     test_cmd = _quick_start_commands()[1].strip()
     assert test_cmd in [line.strip() for line in ci]
+
+
+def _ci_after_readme_command():
+    """The lines of .ci/run after README's test command (CI's later steps)."""
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    test_cmd = _quick_start_commands()[1].strip()
+    return ci[[line.strip() for line in ci].index(test_cmd) + 1:]
+
+
+def test_ci_runs_the_slow_tests_second():
+    steps = [ln.strip() for ln in _ci_after_readme_command()
+             if ln.strip() and not ln.lstrip().startswith("#")]
+    assert any(s.startswith(".venv/bin/python -m pytest -m slow") for s in steps), steps
+
+
+@pytest.mark.parametrize("pytest_status, ci_status", [(0, 0), (5, 0), (1, 1), (2, 2)])
+def test_ci_slow_step_exit_status(tmp_path, pytest_status, ci_status):
+    """Exit status 5 of the slow step (no test selected) passes CI; any other
+    failure of pytest fails it. The step runs against a stand-in python that
+    exits with ``pytest_status``."""
+    python = tmp_path / ".venv" / "bin" / "python"
+    python.parent.mkdir(parents=True)
+    python.write_text(f"#!/bin/sh\nexit {pytest_status}\n")
+    python.chmod(0o755)
+    script = "set -euo pipefail\n" + "\n".join(_ci_after_readme_command()) + "\n"
+    proc = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True)
+    assert proc.returncode == ci_status, proc.stderr

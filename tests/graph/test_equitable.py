@@ -798,6 +798,7 @@ def planted_eep(rng, n_clusters, size, inter_per_node, intra_edges):
     return A, labels
 
 
+@pytest.mark.slow
 def test_scale_planted_partition_1e5_nodes_1e6_edges():
     rng = np.random.default_rng(0)
     A, planted = planted_eep(rng, n_clusters=1000, size=100, inter_per_node=3,
@@ -810,6 +811,7 @@ def test_scale_planted_partition_1e5_nodes_1e6_edges():
     assert ClusteredNetwork(A, out, self_loops="ignore").is_equitable()
 
 
+@pytest.mark.slow
 def test_scale_random_graph_shatters():
     rng = np.random.default_rng(1)
     n, m = 100_000, 1_000_000

@@ -447,6 +447,7 @@ def test_random_quotient_argument_errors(kwargs, match):
 # ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_hundred_thousand_agents():
     A, labels = arrays(200, 500, seed=0, shuffle=True)
     assert A.shape == (100_000, 100_000) and labels.shape == (100_000,)

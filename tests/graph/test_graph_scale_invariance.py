@@ -20,6 +20,7 @@ import os
 
 import networkx as nx
 import numpy as np
+import pytest
 import scipy.linalg as sla
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -122,6 +123,7 @@ def assert_least_real(value, got, ref, bound, c, n_zero):
         assert abs(float(value) - c * ref[j].real) <= c * (1e-9 * abs(ref[j]) + 1e3 * bound[j])
 
 
+@pytest.mark.slow
 @SCALE_SETTINGS
 @given(spread_lifts(), st.floats(-12, 12), st.randoms(use_true_random=False))
 def test_decisions_scale_and_relabelling_invariant(lift, log_c, rnd):

@@ -215,6 +215,7 @@ class TestRandomGraphs:
         assert net.zero_eigenvalue_count(which="quotient") == fq
         assert net.zero_eigenvalue_count(which="quotient", method="algebraic") == fq
 
+    @pytest.mark.slow
     def test_large_sparse_topology(self):
         # speed is measured in benchmarks/bench_topology.py, not here
         W, clusters = large_equitable_sparse(3, 20_000, 5)       # 100 000 agents

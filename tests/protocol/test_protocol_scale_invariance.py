@@ -23,6 +23,7 @@ computed here independently (numpy, scipy, networkx via tests.references).
 import warnings
 
 import numpy as np
+import pytest
 import scipy.linalg as sla
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -183,6 +184,7 @@ def well_conditioned(lams, errs, rel):
 # the properties
 # ---------------------------------------------------------------------------
 
+@pytest.mark.slow
 @settings(max_examples=600, **SETTINGS)
 @given(instances())
 def test_modal_stability_verdicts_are_scale_and_label_free(case):
@@ -206,6 +208,7 @@ def test_modal_stability_verdicts_are_scale_and_label_free(case):
                 * np.linalg.norm(B @ K, 2))
 
 
+@pytest.mark.slow
 @settings(max_examples=500, **SETTINGS)
 @given(instances())
 def test_coupling_bounds_scale_by_one_over_c(case):
@@ -236,6 +239,7 @@ def assert_endpoints_scaled(s, s2, c):
         assert (x == y == 0) or (x == y == np.inf) or abs(y * c / x - 1) <= 1e-6, (x, y)
 
 
+@pytest.mark.slow
 @settings(max_examples=250, **SETTINGS)
 @given(instances())
 def test_admissible_sets_scale_by_one_over_c(case):
@@ -261,6 +265,7 @@ def test_admissible_sets_scale_by_one_over_c(case):
             assert (case["delta"] / c in s2) == all(verdict)
 
 
+@pytest.mark.slow
 @settings(max_examples=500, **SETTINGS)
 @given(instances())
 def test_asymptotic_pattern_groups_are_scale_and_label_free(case):
@@ -292,6 +297,7 @@ def _sampled(case, h=0.1):
     return Ad, Bd, gc.consensus_gain(Ad, Bd, dt=h)[0], h
 
 
+@pytest.mark.slow
 @settings(max_examples=150, **SETTINGS)
 @given(instances())
 def test_discrete_admissible_sets_scale_by_one_over_c(case):
