@@ -404,7 +404,7 @@ def test_parse_matrix_errors(text):
 
 
 # ---------------------------------------------------------------------------
-# entry points
+# entry points (each test starts fresh interpreters: seconds each, marked slow)
 # ---------------------------------------------------------------------------
 
 def _env():
@@ -413,6 +413,7 @@ def _env():
     return env
 
 
+@pytest.mark.slow
 def test_python_dash_m_entry_point(files):
     proc = subprocess.run(
         [sys.executable, "-m", "gcons_control", "analyze", str(files["csv"]),
@@ -431,6 +432,7 @@ def test_python_dash_m_entry_point(files):
     assert f"{bad}, line 2:" in proc.stderr
 
 
+@pytest.mark.slow
 def test_console_script_if_installed(files):
     exe = os.path.join(os.path.dirname(sys.executable), "gcons-control")
     if not os.path.exists(exe):
@@ -649,6 +651,7 @@ def _cli(*args):
     return [sys.executable, "-m", "gcons_control", *map(str, args)]
 
 
+@pytest.mark.slow
 def test_output_into_a_closed_pipe_is_quiet(files, tmp_path):
     """The reader is gone before anything is written (EPIPE on the first
     write, whatever the pipe's capacity): the exit status is the analysis',
@@ -666,6 +669,7 @@ def test_output_into_a_closed_pipe_is_quiet(files, tmp_path):
         assert err == "", err
 
 
+@pytest.mark.slow
 def test_head_dash_1(tmp_path):
     """`gcons-control analyze ... --json | head -1`: head reads one line of a
     ~1 MB output and exits."""
@@ -747,6 +751,7 @@ def test_paper_dt_json(capsys):
     assert [r["group_consensus"] for r in d["discrete"]["deltas"]] == [False, True]
 
 
+@pytest.mark.slow
 def test_paper_dt_writes_the_sampled_figures(capsys, tmp_path):
     rc, out, _ = run(capsys, ["paper", "--dt", "0.1", "--out", tmp_path / "figs"])
     assert rc == 0
@@ -756,6 +761,7 @@ def test_paper_dt_writes_the_sampled_figures(capsys, tmp_path):
         assert name in out
 
 
+@pytest.mark.slow
 def test_paper_without_dt_writes_no_sampled_figure(capsys, tmp_path):
     rc, out, _ = run(capsys, ["paper", "--out", tmp_path / "figs"])
     assert rc == 0 and "Sampled agents" not in out

@@ -5,6 +5,7 @@ facts derived here independently (brute force with numpy/scipy: dense
 eigenvalues of ``A - delta lambda BK``, ``scipy.linalg.expm`` of eq. (4)).
 """
 
+import json
 import os
 import re
 import subprocess
@@ -18,6 +19,8 @@ import scipy.linalg as sla
 from tests.references import paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLE_NAMES = ["paper_example.py", "custom_network.py", "compose_control.py",
+                 "beyond_the_paper.py", "equitable_refinement.py", "discrete_time.py"]
 
 
 def run_example(name, *args, cwd):
@@ -31,11 +34,10 @@ def run_example(name, *args, cwd):
 
 
 def test_every_example_is_tested():
-    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(
-        ["paper_example.py", "custom_network.py", "compose_control.py",
-         "beyond_the_paper.py", "equitable_refinement.py", "discrete_time.py"])
+    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(EXAMPLE_NAMES)
 
 
+@pytest.mark.slow
 def test_paper_example(tmp_path):
     out_dir = tmp_path / "figs"
     out = run_example("paper_example.py", out_dir, cwd=tmp_path)
@@ -58,11 +60,13 @@ def test_paper_example(tmp_path):
     assert all((out_dir / p).stat().st_size > 1000 for p in pngs)
 
 
+@pytest.mark.slow
 def test_paper_example_default_directory(tmp_path):
     run_example("paper_example.py", cwd=tmp_path)
     assert (tmp_path / "figures" / "network.png").is_file()
 
 
+@pytest.mark.slow
 def test_equitable_refinement(tmp_path):
     out = run_example("equitable_refinement.py", tmp_path / "figs", cwd=tmp_path)
     for line in (
@@ -77,6 +81,7 @@ def test_equitable_refinement(tmp_path):
     assert (tmp_path / "figs" / "refinement.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_custom_network(tmp_path):
     out = run_example("custom_network.py", tmp_path / "files", cwd=tmp_path)
     for line in (
@@ -103,6 +108,7 @@ def test_custom_network(tmp_path):
                  "--B", "0; 1"]) == 0
 
 
+@pytest.mark.slow
 def test_compose_control(tmp_path):
     out = run_example("compose_control.py", cwd=tmp_path)
     for line in (
@@ -119,17 +125,41 @@ def test_compose_control(tmp_path):
     assert len(errors) == 5 and max(errors) < 1e-8
 
 
-@pytest.mark.parametrize("name", ["paper_example.py", "custom_network.py",
-                                  "compose_control.py", "beyond_the_paper.py",
-                                  "equitable_refinement.py", "discrete_time.py"])
-def test_examples_are_importable_without_running(name):
-    """Importing an example (e.g. by a doc tool) must not run it."""
-    code = (f"import runpy, sys; sys.argv = ['x']; "
-            f"runpy.run_path({str(EXAMPLES / name)!r}, run_name='not_main')")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          env=dict(os.environ, MPLBACKEND="Agg"))
+_IMPORT_EACH = """
+import contextlib, io, json, runpy, sys, traceback
+found, paths = {}, sys.argv[1:]
+for path in paths:
+    sys.argv = ["x"]
+    out = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out):
+            runpy.run_path(path, run_name="not_main")
+        err = None
+    except BaseException:
+        err = traceback.format_exc()
+    found[path] = [out.getvalue(), err]
+print(json.dumps(found))
+"""
+
+
+@pytest.fixture(scope="module")
+def imported_examples():
+    """Every example imported (``run_name != "__main__"``) in one fresh
+    interpreter: ``{path: [what it printed, traceback or None]}``; the
+    interpreter prints nothing else."""
+    paths = [str(EXAMPLES / name) for name in EXAMPLE_NAMES]
+    proc = subprocess.run([sys.executable, "-c", _IMPORT_EACH, *paths], capture_output=True,
+                          text=True, env=dict(os.environ, MPLBACKEND="Agg"))
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout == ""
+    return json.loads(proc.stdout)
+
+
+@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+def test_examples_are_importable_without_running(name, imported_examples):
+    """Importing an example (e.g. by a doc tool) must not run it."""
+    printed, err = imported_examples[str(EXAMPLES / name)]
+    assert err is None, err
+    assert printed == ""
 
 
 # ---------------------------------------------------------------------------
@@ -207,6 +237,7 @@ def beyond_output(tmp_path_factory):
     return out, cwd
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_riccati_gain_works_for_every_delta(beyond_output):
     out, _ = beyond_output
     K = _riccati_gain()
@@ -223,6 +254,7 @@ def test_beyond_the_paper_riccati_gain_works_for_every_delta(beyond_output):
         pytest.approx(1 / (2 * min(lap.real)), abs=5e-5)          # 2.5, eq. (23)
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_non_riccati_gain_has_a_bounded_set(beyond_output):
     out, _ = beyond_output
     K2 = np.array([[-0.5, 1.0]])
@@ -238,6 +270,7 @@ def test_beyond_the_paper_non_riccati_gain_has_a_bounded_set(beyond_output):
     assert abs(_abscissa(K2, d_star, crit)) < 1e-5
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_merge_rates_are_the_quotient_mode_rates(beyond_output):
     """The group (C1, C2, C4) merges at -max Re eig(A - delta 0.2 BK):
     lambda = 0.2 is the nonzero eigenvalue of L_G."""
@@ -252,6 +285,7 @@ def test_beyond_the_paper_merge_rates_are_the_quotient_mode_rates(beyond_output)
         assert float(tau) == pytest.approx(1 / expected, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_three_groups_for_every_delta(beyond_output):
     out, _ = beyond_output
     m = _line(out, r"groups for every delta in \[([0-9.]+), ([0-9.]+)\]: \[(\d+)\]")
@@ -263,6 +297,7 @@ def test_beyond_the_paper_three_groups_for_every_delta(beyond_output):
         assert _asymptotic_groups(W, PAPER_CLUSTERS, K, delta, T) == [[0, 1, 3], [2], [4]]
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_ring_threshold_and_groups(beyond_output):
     out, cwd = beyond_output
     K = _riccati_gain()
@@ -311,6 +346,7 @@ def _radius(h, delta):
     return max(max(abs(np.linalg.eigvals(Ad - delta * lam * Bd @ K))) for lam in red)
 
 
+@pytest.mark.slow
 def test_discrete_time(tmp_path):
     out = run_example("discrete_time.py", tmp_path / "figs", cwd=tmp_path)
     Ad, Bd, K = _zoh_dare(0.5)

@@ -205,3 +205,44 @@ def test_public_functions_have_numpydoc_sections(name, fn):
         need.append("Parameters")
     missing = [s for s in need if f"{s}\n{'-' * len(s)}" not in doc]
     assert not missing, f"{name}: no {missing} section"
+
+
+# ---------------------------------------------------------------------------
+# the test suite's own rules
+# ---------------------------------------------------------------------------
+TESTS = Path(__file__).resolve().parent
+CLOCKS = {"time", "perf_counter", "monotonic", "process_time", "time_ns", "perf_counter_ns",
+          "monotonic_ns"}
+
+
+def _test_sources():
+    return sorted(p for p in TESTS.rglob("*.py") if "baseline" not in p.parts)
+
+
+@pytest.mark.parametrize("path", _test_sources(), ids=lambda p: str(p.relative_to(TESTS)))
+def test_tests_import_references_not_conftest(path):
+    """Shared references are a module (tests/references.py); conftest.py
+    files hold fixtures and are never imported."""
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                 [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+        assert not any(n.split(".")[-1] == "conftest" for n in names), \
+            f"{path.name}:{node.lineno} imports conftest"
+
+
+@pytest.mark.parametrize("path", _test_sources(), ids=lambda p: str(p.relative_to(TESTS)))
+def test_no_wall_clock_limit_in_tests(path):
+    """A test fails only for a wrong answer: no subprocess or wait timeout,
+    no hypothesis deadline, no clock read (speed lives in benchmarks/)."""
+    for node in ast.walk(ast.parse(path.read_text())):
+        where = f"{path.name}:{getattr(node, 'lineno', '?')}"
+        if isinstance(node, ast.Call):
+            for kw in node.keywords:
+                assert kw.arg != "timeout", f"{where}: timeout="
+                assert kw.arg != "deadline" or (isinstance(kw.value, ast.Constant)
+                                                and kw.value.value is None), f"{where}: deadline"
+        if isinstance(node, ast.Attribute) and node.attr in CLOCKS:
+            assert not (isinstance(node.value, ast.Name) and node.value.id == "time"), \
+                f"{where}: time.{node.attr}"
+        if isinstance(node, ast.ImportFrom) and node.module == "time":
+            assert not {a.name for a in node.names} & CLOCKS, f"{where}: from time import"

@@ -232,6 +232,7 @@ def test_sweep_extends_to_cover_h():
 # figures
 # ---------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_sampled_figures_written(cmp01, tmp_path):
     import matplotlib.image as mpimg
 

@@ -11,7 +11,12 @@ from gcons_control._validation import check_agent, check_dt, is_discrete
 from gcons_control.exceptions import ParameterError, ParameterTypeError
 
 
-def test_bar_is_silent_for_short_work(capsys):
+def test_bar_is_silent_for_short_work(capsys, monkeypatch):
+    import gcons_control._progress as prog
+
+    # work that ends before the delay prints nothing; the delay is made long
+    # so that the verdict does not depend on how busy the machine is
+    monkeypatch.setattr(prog, "DELAY", 1e6)
     with progress_bar(10, desc="short") as bar:
         for _ in range(10):
             bar.update()

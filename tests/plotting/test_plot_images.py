@@ -23,7 +23,7 @@ dpi, ``svg.hashsalt`` set, no random data (fixed seeds).
 Regenerating the baselines (after an intended change of a figure, or a
 deliberate bump of the pin; look at the new PNGs before committing them)::
 
-    python tests/plotting/test_plot_images.py --regenerate
+    python -m tests.plotting.test_plot_images --regenerate
     # or
     GCONS_REGENERATE_BASELINES=1 python -m pytest tests/plotting/test_plot_images.py
 
@@ -204,7 +204,7 @@ def baseline(name):
     path = BASELINE_DIR / f"{name}.png"
     if not path.exists():
         pytest.fail(f"missing baseline {path}; create it with "
-                    f"`python tests/plotting/test_plot_images.py --regenerate`")
+                    f"`python -m tests.plotting.test_plot_images --regenerate`")
     with Image.open(path) as im:
         return path, im.text.get(RENDER_KEY)
 
