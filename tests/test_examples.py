@@ -130,14 +130,14 @@ import contextlib, io, json, runpy, sys, traceback
 found, paths = {}, sys.argv[1:]
 for path in paths:
     sys.argv = ["x"]
-    out = io.StringIO()
+    out, names = io.StringIO(), {}
     try:
         with contextlib.redirect_stdout(out):
-            runpy.run_path(path, run_name="not_main")
+            names = runpy.run_path(path, run_name="not_main")
         err = None
     except BaseException:
         err = traceback.format_exc()
-    found[path] = [out.getvalue(), err]
+    found[path] = [out.getvalue(), err, callable(names.get("main"))]
 print(json.dumps(found))
 """
 
@@ -145,8 +145,8 @@ print(json.dumps(found))
 @pytest.fixture(scope="module")
 def imported_examples():
     """Every example imported (``run_name != "__main__"``) in one fresh
-    interpreter: ``{path: [what it printed, traceback or None]}``; the
-    interpreter prints nothing else."""
+    interpreter: ``{path: [what it printed, traceback or None, whether it
+    defines main()]}``; the interpreter prints nothing else."""
     paths = [str(EXAMPLES / name) for name in EXAMPLE_NAMES]
     proc = subprocess.run([sys.executable, "-c", _IMPORT_EACH, *paths], capture_output=True,
                           text=True, env=dict(os.environ, MPLBACKEND="Agg"))
@@ -157,9 +157,9 @@ def imported_examples():
 @pytest.mark.parametrize("name", EXAMPLE_NAMES)
 def test_examples_are_importable_without_running(name, imported_examples):
     """Importing an example (e.g. by a doc tool) must not run it."""
-    printed, err = imported_examples[str(EXAMPLES / name)]
+    printed, err, has_main = imported_examples[str(EXAMPLES / name)]
     assert err is None, err
-    assert printed == ""
+    assert printed == "" and has_main
 
 
 # ---------------------------------------------------------------------------
