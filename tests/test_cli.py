@@ -691,7 +691,7 @@ def test_head_dash_1(tmp_path):
 
 
 # ---------------------------------------------------------------------------
-# paper --dt H: the example sampled (issue 13).  Reference numbers verified
+# paper --dt H: the example sampled.  Reference numbers verified
 # independently (brute force over delta, spectral radius of the error modes
 # of the ZOH-sampled oscillators with the discrete Riccati gain, Q = I, R = 1).
 # ---------------------------------------------------------------------------

@@ -1,6 +1,6 @@
-"""Regression tests of issue 10 (numerics at every scale): its seven cases.
+"""Regression tests of the numerics at every scale: seven cases.
 
-Setup of the issue: ``net = paper_network()``, the harmonic oscillators
+Setup: ``net = paper_network()``, the harmonic oscillators
 with the Riccati gain (Q = I), ``W = adjacency``, ``C = clusters``.  Every
 expected value is a hand computation or the paper's printed number held
 here: for the oscillator and a real eigenvalue ``lambda > 0`` the mode

@@ -197,7 +197,7 @@ def _public_functions():
 
 @pytest.mark.parametrize("name,fn", _public_functions(), ids=lambda x: x if isinstance(x, str) else "")
 def test_public_functions_have_numpydoc_sections(name, fn):
-    """Issue 12: a full numpydoc docstring on every public function."""
+    """A full numpydoc docstring on every public function."""
     import inspect
     doc = inspect.getdoc(fn) or ""
     need = ["Returns", "Examples", "See Also"]

@@ -1,4 +1,4 @@
-"""The paper's example sampled (issue 13): ``paper_comparison(dt=h)``,
+"""The paper's example sampled: ``paper_comparison(dt=h)``,
 ``write_paper_figures`` of a sampled comparison and
 ``plot_coupling_vs_sampling``.
 

@@ -408,7 +408,7 @@ def test_from_networkx_rejects_non_numeric_weights(bad):
 
 
 # ---------------------------------------------------------------------------
-# phase B (issue 12): a non-network where a ClusteredNetwork is expected
+# a non-network where a ClusteredNetwork is expected
 # ---------------------------------------------------------------------------
 
 _OSC = (np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]),

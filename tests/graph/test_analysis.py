@@ -306,7 +306,7 @@ class TestSparseNotDensified:
 
 
 class TestReportInTheUsersNames:
-    """Issue 12: clusters and nodes by the names given, "yes"/"no"."""
+    """Clusters and nodes by the names given, "yes"/"no"."""
 
     NAMES = ["alpha", "bravo", "charlie", "delta", "echo"]
 

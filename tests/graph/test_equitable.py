@@ -221,7 +221,7 @@ class TestAssumption1:
             assert ref_is_equitable(V, REF_CASES[2].clusters, tol) is verdict
 
     def test_heavy_edge_elsewhere_neither_masks_nor_creates(self):
-        # issue 10, case 4: C2 = {2, 3} hears .01 and .02 from C0 = {0}; a
+        # C2 = {2, 3} hears .01 and .02 from C0 = {0}; a
         # 1e8 edge inside C3 = {4, 5} must not hide it
         W = np.zeros((6, 6))
         W[2, 0], W[3, 0] = .01, .02
@@ -476,7 +476,7 @@ def test_values_are_cancellation_free():
 
 
 def test_heavy_edge_elsewhere_splits_the_light_cluster():
-    # issue 10, case 4: a relative rule per pair, not a global in-degree scale
+    # a relative rule per pair, not a global in-degree scale
     W = np.zeros((6, 6))
     W[2, 0], W[3, 0] = .01, .02
     W[2, 1] = W[3, 1] = .01
@@ -834,7 +834,7 @@ def test_long_chain_many_rounds():
 
 
 # --------------------------------------------------------------------------
-# the networkx-convention hint (issue 12): a transposed matrix is named
+# the networkx-convention hint: a transposed matrix is named
 # --------------------------------------------------------------------------
 def _row_sums_equal(W, clusters):
     """Assumption 1 by brute force: every node of C_i, the same total

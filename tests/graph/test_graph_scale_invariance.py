@@ -1,4 +1,4 @@
-"""Scale and relabelling invariance of the graph layer's decisions (issue 10).
+"""Scale and relabelling invariance of the graph layer's decisions.
 
 On random equitable networks whose weights spread over 16 decades inside one
 network (tests.references.spread_lifts: a factor 10^U(-8, 8) per cluster and per pair

@@ -269,7 +269,7 @@ class TestData:
         assert calls == [(net, "AX", {"one_based": True})]
 
     def test_class_holds_data_only(self):
-        # the redesign's size rule (issue 9): no class over about 400 lines
+        # the size rule: no class over about 400 lines
         lines, _ = inspect.getsourcelines(ClusteredNetwork)
         assert len(lines) <= 420
         public = [m for m in vars(ClusteredNetwork) if not m.startswith("_")]

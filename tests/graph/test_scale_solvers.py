@@ -1,4 +1,4 @@
-"""Issue 11: Theorem 3's final states through the block-triangular solver
+"""Theorem 3's final states through the block-triangular solver
 (graph/_msolve.py), min Re lambda(L-hat) by pruned blocks (graph/_invariant.py)
 and the unspanned-cluster search on many small clusters.
 

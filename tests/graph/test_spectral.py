@@ -93,7 +93,7 @@ class TestSpectra:
                           np.linalg.eigvals(ref_reduced_laplacian(lift.W, lift.clusters)), 1e-8)
 
     def test_heavy_and_light_parts_apart(self):
-        # issue 10, case 3: L-hat's eigenvalues are exactly 3e-3 and 2e8
+        # L-hat's eigenvalues are exactly 3e-3 and 2e8
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3
@@ -258,7 +258,7 @@ class TestMinRe:
         assert lam.source in ("quotient", "reduced")           # Lemma 2, zeros deflated
 
     def test_heavy_and_light_parts(self):
-        # issue 10, case 3: min Re lambda(L-hat) = 3e-3 next to a 2e8 eigenvalue
+        # min Re lambda(L-hat) = 3e-3 next to a 2e8 eigenvalue
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3

@@ -177,7 +177,7 @@ def test_closed_loop_bad_inputs_and_outputs():
 
 
 # ---------------------------------------------------------------------------
-# discrete time (issue 13)
+# discrete time
 # ---------------------------------------------------------------------------
 
 def _sampled_oscillator(h):

@@ -143,7 +143,7 @@ def test_bad_weights(Q, R, match):
         consensus_gain(OSC_A, OSC_B, Q, R)
 
 
-def test_semidefinite_q_refused_issue10_item7():
+def test_semidefinite_q_refused():
     """With Q = 0 the scalar agent x' = x + u would get K = 2 (P = 2), and at
     the bound (17) the mode A - BK/2 = 0 is only marginally stable: eq. (18)
     needs Q > 0, so Q = 0 is refused, naming the smallest eigenvalue."""

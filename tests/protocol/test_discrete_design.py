@@ -1,4 +1,4 @@
-"""Discrete time (issue 13) in the design layer: the gain from the discrete
+"""Discrete time in the design layer: the gain from the discrete
 Riccati equation, the discrete coupling bounds (Hengster-Movric et al. 2013)
 and the exact admissible sets (Schur instead of Hurwitz).
 

@@ -1,5 +1,5 @@
-"""Discrete-time modal stability and asymptotic pattern (issue 13), and the
-sparse (operator) route of modal_stability / asymptotic_pattern (issue 11).
+"""Discrete-time modal stability and asymptotic pattern, and the
+sparse (operator) route of modal_stability / asymptotic_pattern.
 
 Expected values come from brute force: dense eigenvalues of the full
 Kronecker matrix ``I (x) A - delta L (x) BK`` restricted (by an orthonormal

@@ -1,4 +1,4 @@
-"""Property tests (issue 10): the protocol's decisions do not depend on the
+"""Property tests: the protocol's decisions do not depend on the
 units of the weights, nor on how nodes and clusters are numbered.
 
 For a random equitable network ``W`` (weights ``10^U(-8, 8)``: 16 decades
@@ -301,7 +301,7 @@ def _sampled(case, h=0.1):
 @settings(max_examples=150, **SETTINGS)
 @given(instances())
 def test_discrete_admissible_sets_scale_by_one_over_c(case):
-    """Discrete time (issue 13): the bounded sets scale by 1/c and are free
+    """Discrete time: the bounded sets scale by 1/c and are free
     of the labelling, with complex modes and weights over 16 decades."""
     ref = spectra(case)
     for key in ("reduced", "quotient"):

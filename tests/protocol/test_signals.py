@@ -1,4 +1,4 @@
-"""Signal labels of the systems the package builds (issue 12): python-control's
+"""Signal labels of the systems the package builds: python-control's
 range syntax selects one agent, node and cluster names appear where they are
 identifiers, and ``control.interconnect`` composes on agent, cluster-mean,
 error and cluster-input signals.
