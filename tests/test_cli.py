@@ -1,8 +1,8 @@
 """Tests of the gcons-control console script (gcons_control.cli)."""
 
 import json
-import re
 import os
+import re
 import subprocess
 import sys
 
@@ -150,7 +150,7 @@ def test_paper_json_values_are_the_papers_numbers(capsys, tmp_path):
     paper's numbers; and they agree with a brute-force recomputation."""
     import scipy.linalg as sla
 
-    from conftest import paper_adjacency, ref_reduced_laplacian
+    from tests.references import paper_adjacency, ref_reduced_laplacian
 
     rc, out, err = run(capsys, ["paper", "--json", "--no-figures", "--out", tmp_path / "f"])
     assert rc == 0, err
@@ -404,7 +404,7 @@ def test_parse_matrix_errors(text):
 
 
 # ---------------------------------------------------------------------------
-# entry points
+# entry points (each test starts fresh interpreters: seconds each, marked slow)
 # ---------------------------------------------------------------------------
 
 def _env():
@@ -413,11 +413,12 @@ def _env():
     return env
 
 
+@pytest.mark.slow
 def test_python_dash_m_entry_point(files):
     proc = subprocess.run(
         [sys.executable, "-m", "gcons_control", "analyze", str(files["csv"]),
          "--clusters", str(files["clusters"]), "--json"],
-        capture_output=True, text=True, timeout=120, env=_env())
+        capture_output=True, text=True, env=_env())
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["analysis"]["consensusable"] is True
     bad = files["dir"] / "bad.csv"
@@ -425,18 +426,19 @@ def test_python_dash_m_entry_point(files):
     proc = subprocess.run(
         [sys.executable, "-m", "gcons_control", "analyze", str(bad),
          "--clusters", str(files["clusters"])],
-        capture_output=True, text=True, timeout=120, env=_env())
+        capture_output=True, text=True, env=_env())
     assert proc.returncode == 2
     assert "Traceback" not in proc.stdout + proc.stderr
     assert f"{bad}, line 2:" in proc.stderr
 
 
+@pytest.mark.slow
 def test_console_script_if_installed(files):
     exe = os.path.join(os.path.dirname(sys.executable), "gcons-control")
     if not os.path.exists(exe):
         pytest.skip("gcons-control console script not installed next to python")
     proc = subprocess.run([exe, "analyze", str(files["json"])], capture_output=True,
-                          text=True, timeout=120, env=_env())
+                          text=True, env=_env())
     assert proc.returncode == 0, proc.stderr
     assert "group consensusable" in proc.stdout
 
@@ -649,6 +651,7 @@ def _cli(*args):
     return [sys.executable, "-m", "gcons_control", *map(str, args)]
 
 
+@pytest.mark.slow
 def test_output_into_a_closed_pipe_is_quiet(files, tmp_path):
     """The reader is gone before anything is written (EPIPE on the first
     write, whatever the pipe's capacity): the exit status is the analysis',
@@ -662,10 +665,11 @@ def test_output_into_a_closed_pipe_is_quiet(files, tmp_path):
                                 stderr=subprocess.PIPE, env=_env())
         proc.stdout.close()
         err = proc.stderr.read().decode()
-        assert proc.wait(timeout=120) == status
+        assert proc.wait() == status
         assert err == "", err
 
 
+@pytest.mark.slow
 def test_head_dash_1(tmp_path):
     """`gcons-control analyze ... --json | head -1`: head reads one line of a
     ~1 MB output and exits."""
@@ -674,20 +678,20 @@ def test_head_dash_1(tmp_path):
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
     p2 = subprocess.Popen(["head", "-1"], stdin=p1.stdout, stdout=subprocess.PIPE)
     p1.stdout.close()
-    first = p2.communicate(timeout=300)[0].decode()
+    first = p2.communicate()[0].decode()
     err = p1.stderr.read().decode()
-    assert p1.wait(timeout=300) == 0
+    assert p1.wait() == 0
     assert first == "{\n"
     assert "Broken pipe" not in err and "Traceback" not in err and err == "", err
     # --help into a closed pipe is quiet too
     proc = subprocess.Popen(_cli("--help"), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, env=_env())
     proc.stdout.close()
-    assert proc.wait(timeout=120) == 0 and proc.stderr.read() == b""
+    assert proc.wait() == 0 and proc.stderr.read() == b""
 
 
 # ---------------------------------------------------------------------------
-# paper --dt H: the example sampled (issue 13).  Reference numbers verified
+# paper --dt H: the example sampled.  Reference numbers verified
 # independently (brute force over delta, spectral radius of the error modes
 # of the ZOH-sampled oscillators with the discrete Riccati gain, Q = I, R = 1).
 # ---------------------------------------------------------------------------
@@ -747,6 +751,7 @@ def test_paper_dt_json(capsys):
     assert [r["group_consensus"] for r in d["discrete"]["deltas"]] == [False, True]
 
 
+@pytest.mark.slow
 def test_paper_dt_writes_the_sampled_figures(capsys, tmp_path):
     rc, out, _ = run(capsys, ["paper", "--dt", "0.1", "--out", tmp_path / "figs"])
     assert rc == 0
@@ -756,6 +761,7 @@ def test_paper_dt_writes_the_sampled_figures(capsys, tmp_path):
         assert name in out
 
 
+@pytest.mark.slow
 def test_paper_without_dt_writes_no_sampled_figure(capsys, tmp_path):
     rc, out, _ = run(capsys, ["paper", "--out", tmp_path / "figs"])
     assert rc == 0 and "Sampled agents" not in out

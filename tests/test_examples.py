@@ -5,6 +5,7 @@ facts derived here independently (brute force with numpy/scipy: dense
 eigenvalues of ``A - delta lambda BK``, ``scipy.linalg.expm`` of eq. (4)).
 """
 
+import json
 import os
 import re
 import subprocess
@@ -15,28 +16,29 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from conftest import paper_adjacency, ref_laplacian, ref_reduced_laplacian
+from tests.references import paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLE_NAMES = ["paper_example.py", "custom_network.py", "compose_control.py",
+                 "beyond_the_paper.py", "equitable_refinement.py", "discrete_time.py",
+                 "output_feedback.py"]   # output_feedback: tests/test_output_feedback_example.py
 
 
 def run_example(name, *args, cwd):
     env = dict(os.environ, MPLBACKEND="Agg")
     env.pop("DISPLAY", None)
     proc = subprocess.run([sys.executable, str(EXAMPLES / name), *map(str, args)],
-                          capture_output=True, text=True, timeout=300, cwd=cwd, env=env)
+                          capture_output=True, text=True, cwd=cwd, env=env)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     return proc.stdout
 
 
 def test_every_example_is_tested():
-    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(
-        ["paper_example.py", "custom_network.py", "compose_control.py",
-         "beyond_the_paper.py", "equitable_refinement.py", "discrete_time.py",
-         "output_feedback.py"])   # tested in test_output_feedback_example.py
+    assert sorted(p.name for p in EXAMPLES.glob("*.py")) == sorted(EXAMPLE_NAMES)
 
 
+@pytest.mark.slow
 def test_paper_example(tmp_path):
     out_dir = tmp_path / "figs"
     out = run_example("paper_example.py", out_dir, cwd=tmp_path)
@@ -59,11 +61,13 @@ def test_paper_example(tmp_path):
     assert all((out_dir / p).stat().st_size > 1000 for p in pngs)
 
 
+@pytest.mark.slow
 def test_paper_example_default_directory(tmp_path):
     run_example("paper_example.py", cwd=tmp_path)
     assert (tmp_path / "figures" / "network.png").is_file()
 
 
+@pytest.mark.slow
 def test_equitable_refinement(tmp_path):
     out = run_example("equitable_refinement.py", tmp_path / "figs", cwd=tmp_path)
     for line in (
@@ -78,6 +82,7 @@ def test_equitable_refinement(tmp_path):
     assert (tmp_path / "figs" / "refinement.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_custom_network(tmp_path):
     out = run_example("custom_network.py", tmp_path / "files", cwd=tmp_path)
     for line in (
@@ -104,6 +109,7 @@ def test_custom_network(tmp_path):
                  "--B", "0; 1"]) == 0
 
 
+@pytest.mark.slow
 def test_compose_control(tmp_path):
     out = run_example("compose_control.py", cwd=tmp_path)
     for line in (
@@ -120,17 +126,41 @@ def test_compose_control(tmp_path):
     assert len(errors) == 5 and max(errors) < 1e-8
 
 
-@pytest.mark.parametrize("name", ["paper_example.py", "custom_network.py",
-                                  "compose_control.py", "beyond_the_paper.py",
-                                  "equitable_refinement.py", "discrete_time.py"])
-def test_examples_are_importable_without_running(name):
-    """Importing an example (e.g. by a doc tool) must not run it."""
-    code = (f"import runpy, sys; sys.argv = ['x']; "
-            f"runpy.run_path({str(EXAMPLES / name)!r}, run_name='not_main')")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, env=dict(os.environ, MPLBACKEND="Agg"))
+_IMPORT_EACH = """
+import contextlib, io, json, runpy, sys, traceback
+found, paths = {}, sys.argv[1:]
+for path in paths:
+    sys.argv = ["x"]
+    out, names = io.StringIO(), {}
+    try:
+        with contextlib.redirect_stdout(out):
+            names = runpy.run_path(path, run_name="not_main")
+        err = None
+    except BaseException:
+        err = traceback.format_exc()
+    found[path] = [out.getvalue(), err, callable(names.get("main"))]
+print(json.dumps(found))
+"""
+
+
+@pytest.fixture(scope="module")
+def imported_examples():
+    """Every example imported (``run_name != "__main__"``) in one fresh
+    interpreter: ``{path: [what it printed, traceback or None, whether it
+    defines main()]}``; the interpreter prints nothing else."""
+    paths = [str(EXAMPLES / name) for name in EXAMPLE_NAMES]
+    proc = subprocess.run([sys.executable, "-c", _IMPORT_EACH, *paths], capture_output=True,
+                          text=True, env=dict(os.environ, MPLBACKEND="Agg"))
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout == ""
+    return json.loads(proc.stdout)
+
+
+@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+def test_examples_are_importable_without_running(name, imported_examples):
+    """Importing an example (e.g. by a doc tool) must not run it."""
+    printed, err, has_main = imported_examples[str(EXAMPLES / name)]
+    assert err is None, err
+    assert printed == "" and has_main
 
 
 # ---------------------------------------------------------------------------
@@ -208,6 +238,7 @@ def beyond_output(tmp_path_factory):
     return out, cwd
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_riccati_gain_works_for_every_delta(beyond_output):
     out, _ = beyond_output
     K = _riccati_gain()
@@ -224,6 +255,7 @@ def test_beyond_the_paper_riccati_gain_works_for_every_delta(beyond_output):
         pytest.approx(1 / (2 * min(lap.real)), abs=5e-5)          # 2.5, eq. (23)
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_non_riccati_gain_has_a_bounded_set(beyond_output):
     out, _ = beyond_output
     K2 = np.array([[-0.5, 1.0]])
@@ -239,6 +271,7 @@ def test_beyond_the_paper_non_riccati_gain_has_a_bounded_set(beyond_output):
     assert abs(_abscissa(K2, d_star, crit)) < 1e-5
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_merge_rates_are_the_quotient_mode_rates(beyond_output):
     """The group (C1, C2, C4) merges at -max Re eig(A - delta 0.2 BK):
     lambda = 0.2 is the nonzero eigenvalue of L_G."""
@@ -253,6 +286,7 @@ def test_beyond_the_paper_merge_rates_are_the_quotient_mode_rates(beyond_output)
         assert float(tau) == pytest.approx(1 / expected, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_three_groups_for_every_delta(beyond_output):
     out, _ = beyond_output
     m = _line(out, r"groups for every delta in \[([0-9.]+), ([0-9.]+)\]: \[(\d+)\]")
@@ -264,6 +298,7 @@ def test_beyond_the_paper_three_groups_for_every_delta(beyond_output):
         assert _asymptotic_groups(W, PAPER_CLUSTERS, K, delta, T) == [[0, 1, 3], [2], [4]]
 
 
+@pytest.mark.slow
 def test_beyond_the_paper_ring_threshold_and_groups(beyond_output):
     out, cwd = beyond_output
     K = _riccati_gain()
@@ -312,6 +347,7 @@ def _radius(h, delta):
     return max(max(abs(np.linalg.eigvals(Ad - delta * lam * Bd @ K))) for lam in red)
 
 
+@pytest.mark.slow
 def test_discrete_time(tmp_path):
     out = run_example("discrete_time.py", tmp_path / "figs", cwd=tmp_path)
     Ad, Bd, K = _zoh_dare(0.5)

@@ -1,6 +1,6 @@
-"""Regression tests of issue 10 (numerics at every scale): its seven cases.
+"""Regression tests of the numerics at every scale: seven cases.
 
-Setup of the issue: ``net = paper_network()``, the harmonic oscillators
+Setup: ``net = paper_network()``, the harmonic oscillators
 with the Riccati gain (Q = I), ``W = adjacency``, ``C = clusters``.  Every
 expected value is a hand computation or the paper's printed number held
 here: for the oscillator and a real eigenvalue ``lambda > 0`` the mode
@@ -31,9 +31,14 @@ import gcons_control as gc
 from gcons_control import ClusteredNetwork, coarsest_equitable_refinement
 from gcons_control.exceptions import NotEquitableError, ParameterError
 from gcons_control.graph import spectral
-
-from conftest import (PAPER_CLUSTERS, paper_adjacency, ref_forest_size, ref_laplacian,
-                      ref_reduced_laplacian, riccati_oscillator)
+from tests.references import (
+    PAPER_CLUSTERS,
+    paper_adjacency,
+    ref_forest_size,
+    ref_laplacian,
+    ref_reduced_laplacian,
+    riccati_oscillator,
+)
 
 A, B, K = riccati_oscillator()
 K1, K2 = K.ravel()

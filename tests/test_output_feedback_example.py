@@ -14,7 +14,7 @@ import re
 import control
 import numpy as np
 import pytest
-from conftest import PAPER_CLUSTERS, paper_adjacency, ref_reduced_laplacian
+from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_reduced_laplacian
 from test_examples import run_example
 
 A = np.array([[0.0, 1.0], [-1.0, 0.0]])

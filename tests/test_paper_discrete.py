@@ -1,4 +1,4 @@
-"""The paper's example sampled (issue 13): ``paper_comparison(dt=h)``,
+"""The paper's example sampled: ``paper_comparison(dt=h)``,
 ``write_paper_figures`` of a sampled comparison and
 ``plot_coupling_vs_sampling``.
 
@@ -8,7 +8,7 @@ independently), and recomputations here with scipy only -- ZOH sampling by
 ``scipy.linalg.expm`` of the augmented matrix, the gain from
 ``scipy.linalg.solve_discrete_are``, spectral radii of ``I (x) A_h - delta
 L-hat (x) B_h K`` with ``L-hat`` from the paper's formulas
-(``conftest.ref_reduced_laplacian``), trajectories by matrix powers of
+(``tests.references.ref_reduced_laplacian``), trajectories by matrix powers of
 ``I (x) A_h - delta L (x) B_h K``.
 """
 
@@ -20,11 +20,9 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from conftest import paper_adjacency, ref_laplacian, ref_reduced_laplacian
-
 from gcons_control.exceptions import DimensionError, ParameterError
-from gcons_control.paper import (SAMPLING_PERIODS, paper_comparison,
-                                 write_paper_figures)
+from gcons_control.paper import SAMPLING_PERIODS, paper_comparison, write_paper_figures
+from tests.references import paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
 matplotlib.use("Agg")
 
@@ -234,6 +232,7 @@ def test_sweep_extends_to_cover_h():
 # figures
 # ---------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_sampled_figures_written(cmp01, tmp_path):
     import matplotlib.image as mpimg
 

@@ -11,8 +11,7 @@ from hypothesis import given
 from gcons_control import ClusteredNetwork, analyze
 from gcons_control.graph.analysis import GroupConsensusReport
 from gcons_control.paper.example import paper_network
-
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     REF_CASES,
     equitable_lifts,
@@ -22,7 +21,6 @@ from conftest import (
     ref_unspanned,
     split_root_sparse,
 )
-
 
 
 # ---------------------------------------------------------------------------
@@ -308,7 +306,7 @@ class TestSparseNotDensified:
 
 
 class TestReportInTheUsersNames:
-    """Issue 12: clusters and nodes by the names given, "yes"/"no"."""
+    """Clusters and nodes by the names given, "yes"/"no"."""
 
     NAMES = ["alpha", "bravo", "charlie", "delta", "echo"]
 

@@ -11,22 +11,26 @@ import contextlib
 import itertools
 import warnings
 
+import networkx as nx
 import numpy as np
 import pytest
 import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import networkx as nx
-
 import gcons_control.graph.equitable as ref
+from gcons_control.exceptions import (
+    AdjacencyError,
+    ClusteringError,
+    GconsError,
+    GconsWarning,
+    GraphTypeError,
+    NotEquitableError,
+)
 from gcons_control.graph import equitable
-from gcons_control.exceptions import (AdjacencyError, ClusteringError, GconsError,
-                                      GconsWarning, GraphTypeError, NotEquitableError)
 from gcons_control.graph.equitable import coarsest_equitable_refinement as cer
 from gcons_control.graph.network import ClusteredNetwork
-
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     REF_CASES,
     equitable_lifts,
@@ -217,7 +221,7 @@ class TestAssumption1:
             assert ref_is_equitable(V, REF_CASES[2].clusters, tol) is verdict
 
     def test_heavy_edge_elsewhere_neither_masks_nor_creates(self):
-        # issue 10, case 4: C2 = {2, 3} hears .01 and .02 from C0 = {0}; a
+        # C2 = {2, 3} hears .01 and .02 from C0 = {0}; a
         # 1e8 edge inside C3 = {4, 5} must not hide it
         W = np.zeros((6, 6))
         W[2, 0], W[3, 0] = .01, .02
@@ -472,7 +476,7 @@ def test_values_are_cancellation_free():
 
 
 def test_heavy_edge_elsewhere_splits_the_light_cluster():
-    # issue 10, case 4: a relative rule per pair, not a global in-degree scale
+    # a relative rule per pair, not a global in-degree scale
     W = np.zeros((6, 6))
     W[2, 0], W[3, 0] = .01, .02
     W[2, 1] = W[3, 1] = .01
@@ -794,6 +798,7 @@ def planted_eep(rng, n_clusters, size, inter_per_node, intra_edges):
     return A, labels
 
 
+@pytest.mark.slow
 def test_scale_planted_partition_1e5_nodes_1e6_edges():
     rng = np.random.default_rng(0)
     A, planted = planted_eep(rng, n_clusters=1000, size=100, inter_per_node=3,
@@ -806,6 +811,7 @@ def test_scale_planted_partition_1e5_nodes_1e6_edges():
     assert ClusteredNetwork(A, out, self_loops="ignore").is_equitable()
 
 
+@pytest.mark.slow
 def test_scale_random_graph_shatters():
     rng = np.random.default_rng(1)
     n, m = 100_000, 1_000_000
@@ -828,7 +834,7 @@ def test_long_chain_many_rounds():
 
 
 # --------------------------------------------------------------------------
-# the networkx-convention hint (issue 12): a transposed matrix is named
+# the networkx-convention hint: a transposed matrix is named
 # --------------------------------------------------------------------------
 def _row_sums_equal(W, clusters):
     """Assumption 1 by brute force: every node of C_i, the same total

@@ -12,7 +12,7 @@ import networkx as nx
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from conftest import (
+from tests.references import (
     PROPERTY_SETTINGS,
     multi_root_lifts,
     ref_alpha,

@@ -4,8 +4,8 @@ counts (combinatorial and the algebraic cross-check), min Re lambda(L-hat)
 (bound (17)), lambda_underline (bound (23)), SpectralValue as a number, the
 dense (LAPACK) and sparse (ARPACK) routes and the error paths.
 
-Reference values: hand computation (conftest.REF_CASES), numpy.linalg on the
-reference matrices of conftest.py, networkx for forest sizes.
+Reference values: hand computation (tests.references.REF_CASES), numpy.linalg on the
+reference matrices of tests/references.py, networkx for forest sizes.
 """
 
 import json
@@ -35,8 +35,7 @@ from gcons_control.graph.spectral import (
     zero_eigenvalue_count,
 )
 from gcons_control.paper.example import paper_network
-
-from conftest import (
+from tests.references import (
     REF_CASES,
     large_equitable_sparse,
     non_equitable_W,
@@ -94,7 +93,7 @@ class TestSpectra:
                           np.linalg.eigvals(ref_reduced_laplacian(lift.W, lift.clusters)), 1e-8)
 
     def test_heavy_and_light_parts_apart(self):
-        # issue 10, case 3: L-hat's eigenvalues are exactly 3e-3 and 2e8
+        # L-hat's eigenvalues are exactly 3e-3 and 2e8
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3
@@ -259,7 +258,7 @@ class TestMinRe:
         assert lam.source in ("quotient", "reduced")           # Lemma 2, zeros deflated
 
     def test_heavy_and_light_parts(self):
-        # issue 10, case 3: min Re lambda(L-hat) = 3e-3 next to a 2e8 eigenvalue
+        # min Re lambda(L-hat) = 3e-3 next to a 2e8 eigenvalue
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3

@@ -71,7 +71,9 @@ def test_network_group_set_endpoints():
     net = ClusteredNetwork(W, [[0, 1], [2, 3]])
     L = np.diag(W.sum(axis=1)) - W
     Lhat = L[np.ix_([1, 3], [1, 3])] - L[np.ix_([0, 2], [1, 3])]   # eqs. (10)-(13)
-    E = lambda d: np.kron(np.eye(2), A) - d * np.kron(Lhat, B @ K)  # error system (9)
+    def E(d):                                                       # error system (9)
+        return np.kron(np.eye(2), A) - d * np.kron(Lhat, B @ K)
+
     truth = _truth(lambda d: np.abs(np.linalg.eigvals(E(d))).max(), lo=1e-2, hi=1e2)
     res = admissible_coupling(A, B, K, net, dt=h, progress=False)
     _assert_same(res.group.set.intervals, truth)

@@ -16,7 +16,7 @@ import gcons_control as gc
 from gcons_control.exceptions import DimensionError, ParameterError, ParameterTypeError
 from gcons_control.protocol.agent import agent_arguments
 
-from conftest import PAPER_CLUSTERS, paper_adjacency, ref_laplacian, ref_reduced_laplacian
+from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
 
 def _filtered_pd_agent(a=2.0, c=1.5, dt=0):
@@ -312,7 +312,7 @@ def test_batched_route_agrees_with_python_control_poles(dt):
 
 
 def test_many_modes_take_the_batched_route_and_match_the_dense_error_system():
-    from conftest import consensusable_lift
+    from tests.references import consensusable_lift
     from gcons_control.protocol.modal import POLES_MODES
 
     W, clusters = consensusable_lift(np.random.default_rng(5), (10, 9, 11, 8))

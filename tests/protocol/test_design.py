@@ -6,13 +6,6 @@ import warnings
 import numpy as np
 import pytest
 
-from gcons_control.protocol.design import (
-    CouplingBounds,
-    consensus_gain,
-    coupling_bounds,
-    is_stabilizable,
-)
-from gcons_control.paper.example import paper_network
 from gcons_control.exceptions import (
     DimensionError,
     HurwitzWarning,
@@ -22,8 +15,14 @@ from gcons_control.exceptions import (
     StabilizabilityError,
 )
 from gcons_control.graph.network import ClusteredNetwork
-
-from conftest import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
+from gcons_control.paper.example import paper_network
+from gcons_control.protocol.design import (
+    CouplingBounds,
+    consensus_gain,
+    coupling_bounds,
+    is_stabilizable,
+)
+from tests.references import PAPER_CLUSTERS, consensusable_lift, paper_adjacency
 
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])
@@ -144,7 +143,7 @@ def test_bad_weights(Q, R, match):
         consensus_gain(OSC_A, OSC_B, Q, R)
 
 
-def test_semidefinite_q_refused_issue10_item7():
+def test_semidefinite_q_refused():
     """With Q = 0 the scalar agent x' = x + u would get K = 2 (P = 2), and at
     the bound (17) the mode A - BK/2 = 0 is only marginally stable: eq. (18)
     needs Q > 0, so Q = 0 is refused, naming the smallest eigenvalue."""

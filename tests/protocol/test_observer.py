@@ -14,7 +14,7 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from conftest import PAPER_CLUSTERS, paper_adjacency, ref_laplacian
+from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_laplacian
 
 import gcons_control as gc
 from gcons_control.exceptions import (

@@ -14,7 +14,7 @@ import scipy.linalg as sla
 
 import gcons_control as gc
 
-from conftest import PAPER_CLUSTERS, paper_adjacency, ref_laplacian, ref_reduced_laplacian
+from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
 pytestmark = pytest.mark.skipif(
     not hasattr(gc, "agent_port"),

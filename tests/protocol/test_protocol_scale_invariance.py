@@ -1,4 +1,4 @@
-"""Property tests (issue 10): the protocol's decisions do not depend on the
+"""Property tests: the protocol's decisions do not depend on the
 units of the weights, nor on how nodes and clusters are numbered.
 
 For a random equitable network ``W`` (weights ``10^U(-8, 8)``: 16 decades
@@ -17,18 +17,24 @@ reference decision would change under a perturbation of the eigenvalues
 within their first-order error bound (``eps ||M|| / s``, computed here with
 numpy/scipy) is discarded with ``assume`` -- the package is never asked to
 decide what double precision cannot.  Everything the comparison needs is
-computed here independently (numpy, scipy, networkx via conftest).
+computed here independently (numpy, scipy, networkx via tests.references).
 """
 
 import warnings
 
 import numpy as np
+import pytest
 import scipy.linalg as sla
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 import gcons_control as gc
-
-from conftest import ref_forest_size, ref_laplacian, ref_quotient_laplacian, ref_reduced_laplacian
+from tests.references import (
+    ref_forest_size,
+    ref_laplacian,
+    ref_quotient_laplacian,
+    ref_reduced_laplacian,
+)
 
 EPS = np.finfo(float).eps
 SETTINGS = dict(deadline=None, derandomize=True,
@@ -178,6 +184,7 @@ def well_conditioned(lams, errs, rel):
 # the properties
 # ---------------------------------------------------------------------------
 
+@pytest.mark.slow
 @settings(max_examples=600, **SETTINGS)
 @given(instances())
 def test_modal_stability_verdicts_are_scale_and_label_free(case):
@@ -201,6 +208,7 @@ def test_modal_stability_verdicts_are_scale_and_label_free(case):
                 * np.linalg.norm(B @ K, 2))
 
 
+@pytest.mark.slow
 @settings(max_examples=500, **SETTINGS)
 @given(instances())
 def test_coupling_bounds_scale_by_one_over_c(case):
@@ -231,6 +239,7 @@ def assert_endpoints_scaled(s, s2, c):
         assert (x == y == 0) or (x == y == np.inf) or abs(y * c / x - 1) <= 1e-6, (x, y)
 
 
+@pytest.mark.slow
 @settings(max_examples=250, **SETTINGS)
 @given(instances())
 def test_admissible_sets_scale_by_one_over_c(case):
@@ -256,6 +265,7 @@ def test_admissible_sets_scale_by_one_over_c(case):
             assert (case["delta"] / c in s2) == all(verdict)
 
 
+@pytest.mark.slow
 @settings(max_examples=500, **SETTINGS)
 @given(instances())
 def test_asymptotic_pattern_groups_are_scale_and_label_free(case):
@@ -287,10 +297,11 @@ def _sampled(case, h=0.1):
     return Ad, Bd, gc.consensus_gain(Ad, Bd, dt=h)[0], h
 
 
+@pytest.mark.slow
 @settings(max_examples=150, **SETTINGS)
 @given(instances())
 def test_discrete_admissible_sets_scale_by_one_over_c(case):
-    """Discrete time (issue 13): the bounded sets scale by 1/c and are free
+    """Discrete time: the bounded sets scale by 1/c and are free
     of the labelling, with complex modes and weights over 16 decades."""
     ref = spectra(case)
     for key in ("reduced", "quotient"):

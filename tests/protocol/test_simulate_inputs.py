@@ -3,17 +3,16 @@ its ConsensusResponse (issues 12, 13).
 
 References: python-control's own ``forced_response`` / ``initial_response``
 of a dense system built here with numpy, the first-order-hold recursion of
-``tests/conftest.py`` (``ref_foh_response``: block exponentials, any grid)
+``tests/references.py`` (``ref_foh_response``: block exponentials, any grid)
 and matrix powers (``ref_discrete_response``).
 """
 
 import sys
 import types
 
+import control
 import numpy as np
 import pytest
-
-import control
 
 from gcons_control import _progress, plotting
 from gcons_control.exceptions import DimensionError, HurwitzWarning, ParameterError
@@ -26,8 +25,7 @@ from gcons_control.protocol.simulation import (
     random_initial_state,
     simulate,
 )
-
-from conftest import (
+from tests.references import (
     REF_CASES,
     paper_adjacency,
     ref_closed_loop_matrix,
@@ -191,7 +189,7 @@ def test_input_argument_errors(net):
 
 
 # ---------------------------------------------------------------------------
-# discrete time (issue 13)
+# discrete time
 # ---------------------------------------------------------------------------
 
 def _sampled(h):
@@ -431,7 +429,7 @@ def test_routes_are_the_measured_crossovers():
 
 @pytest.mark.parametrize("c", [1e-6, 1.0, 1e6])
 def test_sample_steps_rule_is_relative(c):
-    from gcons_control import _routes, _tolerances
+    from gcons_control import _routes
 
     h = 0.1 * c
     t = np.arange(0, 10001) * h                       # products k h, round-off ~ k eps
