@@ -19,6 +19,7 @@ import numpy as np
 
 import control
 
+from .._results import Result
 from .._validation import check_delta, check_network, is_discrete
 from ..exceptions import DimensionError
 from ..graph.spectral import reduced_eigenvalues
@@ -28,8 +29,8 @@ from .agent import agent_arguments
 __all__ = ["port_root_locus", "PortRootLocus"]
 
 
-@dataclass(frozen=True, eq=False)
-class PortRootLocus:
+@dataclass(frozen=True, eq=False, repr=False)
+class PortRootLocus(Result):
     """The root locus of the port loop and the network's real modes on it.
 
     Attributes
@@ -67,6 +68,9 @@ class PortRootLocus:
     marked_poles: tuple
     n_complex: int
     dt: object = 0
+
+    _dict_omit = ("locus",)
+    _repr_fields = ("stable_gains", "real_set", "delta")
 
     @property
     def discrete(self):
