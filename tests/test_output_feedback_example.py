@@ -15,7 +15,7 @@ import control
 import numpy as np
 import pytest
 from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_reduced_laplacian
-from test_examples import run_example
+from tests.test_examples import run_example
 
 A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 B = np.array([[0.0], [1.0]])
