@@ -45,12 +45,16 @@ def test_ci_runs_the_slow_tests_second():
 @pytest.mark.parametrize("pytest_status, ci_status", [(0, 0), (5, 0), (1, 1), (2, 2)])
 def test_ci_slow_step_exit_status(tmp_path, pytest_status, ci_status):
     """Exit status 5 of the slow step (no test selected) passes CI; any other
-    failure of pytest fails it. The step runs against a stand-in python that
-    exits with ``pytest_status``."""
-    python = tmp_path / ".venv" / "bin" / "python"
-    python.parent.mkdir(parents=True)
-    python.write_text(f"#!/bin/sh\nexit {pytest_status}\n")
-    python.chmod(0o755)
+    failure of pytest fails it. The steps run against stand-ins: a python whose
+    ``-m pytest`` exits with ``pytest_status`` (every other use succeeds), and a
+    pip and a ruff that succeed (the later lint and docs steps)."""
+    bin_dir = tmp_path / ".venv" / "bin"
+    bin_dir.mkdir(parents=True)
+    stand_ins = {"python": f'#!/bin/sh\n[ "$1 $2" = "-m pytest" ] && exit {pytest_status}\nexit 0\n',
+                 "pip": "#!/bin/sh\nexit 0\n", "ruff": "#!/bin/sh\nexit 0\n"}
+    for name, text in stand_ins.items():
+        (bin_dir / name).write_text(text)
+        (bin_dir / name).chmod(0o755)
     script = "set -euo pipefail\n" + "\n".join(_ci_after_readme_command()) + "\n"
     proc = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True,
                           text=True)
