@@ -110,8 +110,10 @@ EIG_RTOL = 1e-9
 #: ``eps ||M||_F / s_i`` (``s_i`` the reciprocal condition number).
 EIG_COND_FACTOR = 100.0
 
-#: Hurwitz / Schur margin relative to the matrix norm.
-HURWITZ_RTOL = 1e-12
+#: Hurwitz / Schur margin: multiple of each eigenvalue's first-order error
+#: bound ``||M||_F / s_i`` in the balanced realization (``s_i`` the
+#: reciprocal condition number), the factor of the equal-eigenvalue rule.
+HURWITZ_RTOL = EIG_COND_FACTOR * _EPS
 
 #: Realness of a generalized eigenvalue (candidate crossings).
 IMAG_RTOL = 1e-6
@@ -248,6 +250,112 @@ def dense_route(method, n, *, dense_limit=None, small=8):
 # Hurwitz and Schur
 # ---------------------------------------------------------------------------
 
+def balance_stack(Ms):
+    """Diagonal similarity by powers of 2 balancing each matrix of a stack.
+
+    The rule of LAPACK's ``gebal`` (``scipy.linalg.matrix_balance`` without
+    permutation), vectorized over a stack ``(k, m, m)``: sweeps scale row
+    and column ``i`` by ``f = 2^p`` when that lowers ``c_i + r_i`` (the
+    off-diagonal 2-norms of column and row ``i``) by 5 % or more.  Powers of
+    2 are exact, so the eigenvalues are unchanged to the last bit; the
+    result does not depend on the diagonal similarity (the choice of state
+    units) the stack was given in.  Returns ``(Mb, d)`` with ``Mb =
+    D^{-1} M D``, ``d`` the diagonals ``(k, m)``.
+    """
+    Ms = np.array(Ms, copy=True)
+    k, m = Ms.shape[0], Ms.shape[-1]
+    d = np.ones((k, m))
+    if m < 2 or k == 0:
+        return Ms, d
+    absM = np.abs(Ms)
+    off = ~np.eye(m, dtype=bool)
+    for _ in range(100):
+        changed = False
+        for i in range(m):
+            c = np.sqrt(np.sum((absM[:, :, i] * off[:, i]) ** 2, axis=1))
+            r = np.sqrt(np.sum((absM[:, i, :] * off[i, :]) ** 2, axis=1))
+            ok = (c > 0) & (r > 0) & np.isfinite(c) & np.isfinite(r)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                p = np.where(ok, np.round(0.5 * np.log2(np.where(ok, r / c, 1.0))), 0.0)
+            f = np.exp2(p)
+            go = ok & (p != 0) & (c * f + r / f < 0.95 * (c + r))
+            if not go.any():
+                continue
+            changed = True
+            f = np.where(go, f, 1.0)
+            # column i times f, row i divided by f: D^{-1} M D with d_i *= f
+            Ms[:, :, i] *= f[:, None]
+            Ms[:, i, :] /= f[:, None]
+            absM[:, :, i] *= f[:, None]
+            absM[:, i, :] /= f[:, None]
+            d[:, i] *= f
+        if not changed:
+            break
+    return Ms, d
+
+
+def eigenvalue_margins(Ms, tol=None):
+    """Eigenvalues of a stack of mode matrices and each one's error margin.
+
+    Each matrix is balanced (:func:`balance_stack`); with ``s_i`` the
+    reciprocal condition number of eigenvalue ``mu_i`` there (right and
+    left eigenvectors) and ``||M||_F`` the balanced matrix's Frobenius norm,
+    the margin is ``tol ||M||_F / s_i`` (``tol`` default
+    :data:`HURWITZ_RTOL` ``= 100 eps``: the first-order error bound of the
+    computed eigenvalue with the factor of :func:`eigenvalue_groups`).  An
+    eigenvalue whose margin disk holds other computed eigenvalues is a
+    cluster of some multiplicity ``k`` (a defective eigenvalue computed
+    apart): its margin is capped at ``(tol / eps) eps^(1/k) ||M||_F`` for
+    the smallest ``k >= 2`` whose disk of that radius holds ``k`` of them
+    (Hoelder), as :func:`eigenvalue_groups` caps its error bounds.
+    Returns ``(mu, margin)``, both ``(k, m)``.
+    """
+    tol = HURWITZ_RTOL if tol is None else tol
+    Ms = np.asarray(Ms)
+    k, m = Ms.shape[0], Ms.shape[-1]
+    if k == 0 or m == 0:
+        return np.zeros((k, m), complex), np.zeros((k, m))
+    Mb, _ = balance_stack(Ms)
+    norm = np.sqrt(np.sum(np.abs(Mb) ** 2, axis=(1, 2)))
+    mu, V = np.linalg.eig(Mb)
+    s = np.zeros((k, m))
+    try:
+        W = np.linalg.inv(V)
+        s = 1.0 / (np.linalg.norm(V, axis=1) * np.linalg.norm(W, axis=2))
+    except np.linalg.LinAlgError:
+        for j in range(k):
+            try:
+                Wj = np.linalg.inv(V[j])
+            except np.linalg.LinAlgError:
+                continue                  # exactly defective: s = 0
+            s[j] = 1.0 / (np.linalg.norm(V[j], axis=0) * np.linalg.norm(Wj, axis=1))
+    s = np.where(np.isfinite(s), np.minimum(s, 1.0), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margin = np.where(s > 0, tol * norm[:, None] / s, np.inf)
+    base = tol * norm
+    for j in np.flatnonzero(np.any(margin > base[:, None], axis=1)):
+        margin[j] = _holder_cap(mu[j], margin[j], tol, norm[j])
+    return mu.astype(complex), margin
+
+
+def _holder_cap(ev, margin, tol, norm):
+    """Cap the margins of clustered eigenvalues (see :func:`eigenvalue_margins`)."""
+    margin = margin.copy()
+    factor = tol / _EPS
+    for i in np.flatnonzero(margin > tol * norm):
+        dist = np.abs(ev - ev[i])
+        if np.count_nonzero(dist <= margin[i]) <= 1:
+            continue                      # isolated: the first-order bound holds
+        for k in range(2, ev.size + 1):
+            cap = factor * _EPS ** (1.0 / k) * norm
+            if cap >= margin[i]:
+                break
+            if np.count_nonzero(dist <= cap) >= k:
+                margin[i] = cap
+                break
+    return margin
+
+
 def spectral_abscissa(M):
     """``max Re lambda(M)`` (``-inf`` for an empty matrix)."""
     M = np.asarray(M)
@@ -271,14 +379,19 @@ def _norm2(M):
 def hurwitz_margin(M, tol=None):
     """``(is_hurwitz, abscissa)`` of one mode matrix (the one Hurwitz rule).
 
-    Hurwitz when ``max Re lambda(M) < -tol * ||M||_2``
-    (``tol`` default :data:`HURWITZ_RTOL`): relative to the mode matrix
-    itself, so it is unchanged by the scalings ``(c W, delta / c)``.
+    Hurwitz when every eigenvalue is left of the imaginary axis by more than
+    its own error margin, ``Re mu_i + tol ||M||_F / s_i < 0`` in the
+    balanced realization (:func:`eigenvalue_margins`; ``tol`` default
+    :data:`HURWITZ_RTOL` ``= 100 eps``): a mode whose eigenvalues are
+    certified negative by their error bounds is Hurwitz, however large
+    ``||M||`` is beside them, and no decision depends on the units of the
+    state (a diagonal similarity) or on the scalings ``(c W, delta / c)``.
     """
-    tol = HURWITZ_RTOL if tol is None else tol
     M = np.asarray(M)
-    a = spectral_abscissa(M)
-    return bool(a < -tol * _norm2(M)), a
+    if M.size == 0:
+        return True, -math.inf
+    flags, a = hurwitz_batch(M[None], tol)
+    return bool(flags[0]), float(a[0])
 
 
 def is_hurwitz(M, tol=None):
@@ -287,14 +400,13 @@ def is_hurwitz(M, tol=None):
 
 
 def hurwitz_batch(Ms, tol=None):
-    """Hurwitz flags and abscissas of a stack ``(k, m, m)`` of mode matrices."""
-    tol = HURWITZ_RTOL if tol is None else tol
+    """Hurwitz flags and abscissas of a stack ``(k, m, m)`` of mode matrices
+    (the rule of :func:`hurwitz_margin`)."""
     Ms = np.asarray(Ms)
     if Ms.shape[0] == 0:
         return np.zeros(0, bool), np.zeros(0)
-    a = np.linalg.eigvals(Ms).real.max(axis=1)
-    norms = np.linalg.norm(Ms, 2, axis=(1, 2))
-    return a < -tol * norms, a
+    mu, margin = eigenvalue_margins(Ms, tol)
+    return np.max(mu.real + margin, axis=1) < 0, mu.real.max(axis=1)
 
 
 def nilpotency_index(N, scale, rtol=None):
@@ -319,27 +431,26 @@ def nilpotency_index(N, scale, rtol=None):
 
 
 def schur_margin(M, tol=None):
-    """``(is_schur, radius)``: ``max |lambda(M)| < 1 - tol * ||M||_2``.
+    """``(is_schur, radius)``: every ``|mu_i| + tol ||M||_F / s_i < 1``.
 
-    The discrete-time counterpart of :func:`hurwitz_margin`: the margin to
-    the unit circle is relative to the mode matrix (the size of the
-    round-off in its computed eigenvalues).
+    The discrete-time counterpart of :func:`hurwitz_margin`: each
+    eigenvalue inside the unit circle by more than its own error margin in
+    the balanced realization (:func:`eigenvalue_margins`).
     """
-    tol = HURWITZ_RTOL if tol is None else tol
     M = np.asarray(M)
-    r = spectral_radius(M)
-    return bool(r < 1.0 - tol * _norm2(M)), r
+    if M.size == 0:
+        return True, 0.0
+    flags, r = schur_batch(M[None], tol)
+    return bool(flags[0]), float(r[0])
 
 
 def schur_batch(Ms, tol=None):
     """Schur flags and spectral radii of a stack ``(k, m, m)``."""
-    tol = HURWITZ_RTOL if tol is None else tol
     Ms = np.asarray(Ms)
     if Ms.shape[0] == 0:
         return np.zeros(0, bool), np.zeros(0)
-    r = np.abs(np.linalg.eigvals(Ms)).max(axis=1)
-    norms = np.linalg.norm(Ms, 2, axis=(1, 2))
-    return r < 1.0 - tol * norms, r
+    mu, margin = eigenvalue_margins(Ms, tol)
+    return np.max(np.abs(mu) + margin, axis=1) < 1.0, np.abs(mu).max(axis=1)
 
 
 def stability_margin(M, tol=None, *, discrete=False):

@@ -168,12 +168,6 @@ __all__ = [
 #: crossings.
 DELTA_SEARCH_RANGE = 1e6
 
-#: Candidates below ``DELTA_SEARCH_FLOOR * d_scale`` are dropped: when ``A``
-#: has eigenvalues on the imaginary axis, ``d = 0`` is a generalized
-#: eigenvalue of the pencil and comes out of the QZ as a tiny number of
-#: either sign; a crossing that close to 0 is indistinguishable from it.
-DELTA_SEARCH_FLOOR = 1e-9
-
 #: Refined candidates within this relative distance are one crossing.
 _MERGE_RTOL = 1e-9
 
@@ -355,14 +349,50 @@ class ModeCouplingSet:
                 "method": self.method}
 
 
+def _balanced_agent(A, B, K):
+    """The agent in the balanced realization every decision about a mode is
+    taken in: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D`` diagonal (powers of
+    2, exact), the balancing of :func:`gcons_control._core.balance_stack`
+    applied to ``|A| / ||A||_F + |BK| / ||BK||_F`` (repeated with the
+    balanced norms until ``D`` is fixed).  A diagonal change of state units
+    ``x -> S x`` gives the same balanced matrices up to powers of 2, so the
+    sets do not depend on it.  Returns ``(A, B, K, BK)``."""
+    BK = B @ K
+    d = np.ones(A.shape[0])
+    Ab, BKb = A, BK
+    for _ in range(4):
+        na, nb = np.linalg.norm(Ab), np.linalg.norm(BKb)
+        X = (np.abs(Ab) / (na if na > 0 else 1.0)
+             + np.abs(BKb) / (nb if nb > 0 else 1.0))
+        _, step = _core.balance_stack(X[None])
+        step = step[0]
+        if np.all(step == 1.0):
+            break
+        d = d * step
+        Ab = A * (d[None, :] / d[:, None])
+        BKb = BK * (d[None, :] / d[:, None])
+    return Ab, B / d[:, None], K * d[None, :], BKb
+
+
 def _delta_scale(A, BK, lam):
-    """``||A||_2 / (|lambda| ||BK||_2)``: the coupling where the two terms of
-    ``A - d lambda BK`` are of one size (``1 / (|lambda| ||BK||)`` for
-    ``A = 0``, whose modes scale with ``d``); no absolute floor, so it moves
-    with every scaling of the weights or of the agents' time."""
+    """``||A||_2 / (|lambda| ||BK||_2)`` in the balanced realization: the
+    coupling where the two terms of ``A - d lambda BK`` are of one size
+    (``1 / (|lambda| ||BK||)`` for ``A = 0``, whose modes scale with
+    ``d``); it places the interior test points and the search range, and
+    moves with every scaling of the weights or of the agents' time."""
     g = abs(lam) * np.linalg.norm(BK, 2)
     a = np.linalg.norm(A, 2)
     return (a if a > 0 else 1.0) / g
+
+
+def _zero_floor(A, G, tol):
+    """Couplings ``d`` with ``||d G||_2 <= tol ||A||_F`` (the round-off
+    margin of every eigenvalue of ``A``, :func:`gcons_control._core.eigenvalue_margins`)
+    move no eigenvalue of ``A`` by more than its own error bound: a
+    candidate there is ``d = 0`` (a generalized eigenvalue of the pencil
+    whenever ``A`` has eigenvalues on the boundary)."""
+    g = float(np.linalg.norm(G, 2))
+    return (tol * float(np.linalg.norm(A)) / g) if g > 0 else 0.0
 
 
 def _real_candidates(M0, M1, imag_tol, dmin, dmax):
@@ -428,10 +458,13 @@ def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     """Crossings from the loop transfer function (single input only).
 
     ``d lambda G(j w) = -1`` with ``G = N / D``: real roots ``w`` of
-    ``Im(lambda N(jw) conj(D(jw)))`` (a polynomial in ``w / ||A||_2``), then
-    ``d = -1 / (lambda G(jw))`` with ``G`` evaluated by python-control.
-    Returns None when that polynomial vanishes identically (the caller falls
-    back to the pencil).
+    ``Im(lambda N(jw) conj(D(jw)))`` (a polynomial in ``w / ||A||_2``, the
+    agent balanced by the caller), then ``d = -1 / (lambda G(jw))`` with
+    ``G`` evaluated by python-control.  Every coefficient is kept (a small
+    one may carry a slow crossing beside a fast mode; a spurious root only
+    adds a candidate that the confirmation removes).  Returns None when
+    that polynomial vanishes identically (the caller falls back to the
+    pencil).
     """
     sys = control.ss(A, B, K, np.zeros((1, 1)))
     tf = control.ss2tf(sys)
@@ -448,19 +481,16 @@ def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     Dw = at_jw(den)
     Dw_conj = np.conj(Dw)
     prod = np.polymul(lam * Nw, Dw_conj)
-    # in the agent's own frequency unit w = w0 nu (w0 = ||A||_2): the
-    # coefficients are then of one size and the relative tests below mean
-    # the same for a slow or a fast agent
+    # in the agent's own frequency unit w = w0 nu (w0 = ||A||_2)
     w0 = float(np.linalg.norm(A, 2)) or 1.0
     prod = prod * w0 ** np.arange(prod.size - 1, -1, -1)
     q = np.imag(prod)
-    scale = np.max(np.abs(prod)) if prod.size else 0.0
-    if scale == 0 or np.all(np.abs(q) <= 1e-12 * scale):
+    if not np.any(q):
         return None
-    q = np.trim_zeros(np.where(np.abs(q) <= 1e-14 * scale, 0.0, q), "f")
+    q = np.trim_zeros(q, "f")
     roots = np.roots(q) if q.size > 1 else np.zeros(0)
     # every root's real part is tried (a spurious one gives a complex or
-    # non-crossing d, removed below or by the classification)
+    # non-crossing d, removed below or by the confirmation)
     w = w0 * np.unique(np.concatenate([roots.real, [0.0]]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -471,6 +501,22 @@ def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
             & (d.real <= dmax))
     return np.sort(d[keep].real)
+
+
+def _gap(mu, discrete):
+    """Signed distance of eigenvalues to the boundary: ``Re mu`` or ``|mu| - 1``."""
+    return np.abs(mu) - 1.0 if discrete else mu.real
+
+
+def _boundary_eigenvalue(M, tol, discrete):
+    """``(gap, margin)`` of the eigenvalue of ``M`` nearest the boundary
+    relative to its own error margin (balanced,
+    :func:`gcons_control._core.eigenvalue_margins`)."""
+    mu, margin = _core.eigenvalue_margins(M[None], tol)
+    g = _gap(mu[0], discrete)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = int(np.argmin(np.abs(g) / np.where(margin[0] > 0, margin[0], np.inf)))
+    return float(g[k]), float(margin[0][k])
 
 
 def _refine(A, G, d0, discrete=False):
@@ -519,32 +565,84 @@ def _refine(A, G, d0, discrete=False):
     return best
 
 
-def _interior(lo, hi, s):
-    """A test point well inside (lo, hi), near the natural scale s if possible."""
+#: A refined candidate is a crossing when the eigenvalue nearest the
+#: boundary is within this many of its own error margins of it.
+_CONFIRM_MARGINS = 10.0
+
+
+def _confirmed(A, G, d, tol, discrete):
+    """Whether ``A - d G`` has an eigenvalue on the boundary within its
+    error margin (a crossing or a touch point, not a spurious pair)."""
+    g, margin = _boundary_eigenvalue(A - d * G, tol, discrete)
+    return abs(g) <= _CONFIRM_MARGINS * margin
+
+
+def _interior_points(lo, hi, s):
+    """Test points inside ``(lo, hi)``: near the natural scale ``s`` where
+    possible, three of them (geometrically spread) so that a crossing
+    hidden between two candidates shows as a disagreement."""
     if hi == math.inf:
-        return max(s, 2.0 * lo)
+        p = max(s, 2.0 * lo)
+        return (p, 4.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p)
     if lo == 0:
-        return min(s, 0.5 * hi)
-    return math.sqrt(lo * hi)
+        p = min(s, 0.5 * hi)
+        return (p, 0.25 * p, 0.5 * (p + hi))
+    r = hi / lo
+    return tuple(lo * r ** f for f in (0.5, 0.2, 0.8))
+
+
+def _bisect_crossing(A, G, a, b, sa, tol, discrete):
+    """A point between ``a < b`` where the verdict changes (``sa`` the
+    verdict at ``a``), by geometric bisection to ``1e-12`` relative."""
+    for _ in range(200):
+        if b - a <= 1e-12 * b:
+            break
+        m = math.sqrt(a * b) if a > 0 else 0.5 * b
+        if _core.stability_margin(A - m * G, tol, discrete=discrete)[0] == sa:
+            a = m
+        else:
+            b = m
+    return 0.5 * (a + b)
 
 
 def _classify(A, G, cands, tol, s, discrete=False):
     """Open intervals of (0, inf) between candidates where A - d G is Hurwitz
-    (Schur in discrete time)."""
-    pts = []
-    for c in sorted(cands):
-        if pts and c - pts[-1] <= _MERGE_RTOL * c:
-            continue
-        pts.append(float(c))
-    edges = [0.0] + pts + [math.inf]
-    stable = [_core.stability_margin(A - _interior(lo, hi, s) * G, tol,
-                                     discrete=discrete)[0]
-              for lo, hi in zip(edges[:-1], edges[1:])]
-    at_pt = [_core.stability_margin(A - c * G, tol, discrete=discrete)[0] for c in pts]
+    (Schur in discrete time).
+
+    Each interval is tested at three interior points; if they disagree a
+    crossing was missed there, found by bisection on the verdict, refined
+    and added, and the intervals are tested again."""
+    def merged(cs):
+        pts = []
+        for c in sorted(cs):
+            if pts and c - pts[-1] <= _MERGE_RTOL * c:
+                continue
+            pts.append(float(c))
+        return pts
+
+    def stable(d):
+        return _core.stability_margin(A - d * G, tol, discrete=discrete)[0]
+
+    pts = merged(cands)
+    for _ in range(2 * len(pts) + 8):
+        edges = [0.0] + pts + [math.inf]
+        verdicts, found = [], []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            tp = sorted(_interior_points(lo, hi, s))
+            v = [stable(d) for d in tp]
+            verdicts.append(v[len(v) // 2])
+            for (a, va), (b, vb) in zip(zip(tp, v), zip(tp[1:], v[1:])):
+                if va != vb:
+                    found.append(_refine(A, G, _bisect_crossing(A, G, a, b, va, tol,
+                                                                discrete), discrete))
+        if not found:
+            break
+        pts = merged(pts + found)
+    at_pt = [stable(c) for c in pts]
     out = []
     cur = None
     for k, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-        if not stable[k]:
+        if not verdicts[k]:
             if cur is not None:
                 out.append(cur)
                 cur = None
@@ -563,6 +661,7 @@ def _classify(A, G, cands, tol, s, discrete=False):
 
 
 def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
+    # A, B, K, BK: the balanced agent (_balanced_agent)
     if lam == 0 or not np.any(BK):
         ok = _core.stability_margin(A, tol, discrete=discrete)[0]
         ivs = CouplingIntervals(((0.0, math.inf),) if ok else ())
@@ -581,7 +680,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
         return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
-    dmin, dmax = DELTA_SEARCH_FLOOR * s, DELTA_SEARCH_RANGE * s
+    dmin, dmax = _zero_floor(A, G, tol), DELTA_SEARCH_RANGE * s
     used = method
     cands = None
     if discrete:
@@ -594,6 +693,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
             used = "pencil"
             cands = _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax)
     refined = [_refine(A, G, float(c), discrete) for c in cands]
+    refined = [c for c in refined if c > dmin and _confirmed(A, G, c, tol, discrete)]
     ivs, crossings, pts = _classify(A, G, refined, tol, s, discrete)
     return ModeCouplingSet(lam, mult, ivs, crossings, pts, used)
 
@@ -705,7 +805,8 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
     _check_method(method, B, discrete)
     if lam.imag < 0:
         lam = lam.conjugate()
-    return _mode_set(A, B, K, B @ K, lam, 1, tol=tol, imag_tol=imag_tol,
+    A, B, K, BK = _balanced_agent(A, B, K)
+    return _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol,
                      method=method, discrete=discrete)
 
 
@@ -1239,7 +1340,7 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
     _spectral.check_block_size(_spectral.strong_component_blocks(net, "quotient"),
                                "admissible_coupling: sigma(L_G)", "coupling_bounds(net)",
                                dense_limit)
-    BK = B @ K
+    A, B, K, BK = _balanced_agent(A, B, K)
     g_bound, p_bound, _, _ = (paper_bounds(net) if not discrete
                               else (math.nan, math.nan, None, None))
     red = _block_spectrum(net, "reduced", progress)

@@ -498,7 +498,7 @@ def test_tolerance_keywords():
         admissible_coupling(A_OSC, B_OSC, K_RIC, net, zero_tol=1e-8)
     res = admissible_coupling(A_OSC, B_OSC, K_RIC, net, cluster_tol=1e-6)
     d = res.to_dict()
-    assert d["cluster_tol"] == 1e-6 and d["tol"] == 1e-12 and "zero_tol" not in d
+    assert d["cluster_tol"] == 1e-6 and d["tol"] == 100 * np.finfo(float).eps and "zero_tol" not in d
     with pytest.raises(ValueError, match="cluster_tol"):
         admissible_coupling(A_OSC, B_OSC, K_RIC, net, cluster_tol=-1.0)
 
