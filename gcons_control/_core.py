@@ -253,45 +253,30 @@ def dense_route(method, n, *, dense_limit=None, small=8):
 def balance_stack(Ms):
     """Diagonal similarity by powers of 2 balancing each matrix of a stack.
 
-    The rule of LAPACK's ``gebal`` (``scipy.linalg.matrix_balance`` without
-    permutation), vectorized over a stack ``(k, m, m)``: sweeps scale row
-    and column ``i`` by ``f = 2^p`` when that lowers ``c_i + r_i`` (the
-    off-diagonal 2-norms of column and row ``i``) by 5 % or more.  Powers of
-    2 are exact, so the eigenvalues are unchanged to the last bit; the
-    result does not depend on the diagonal similarity (the choice of state
-    units) the stack was given in.  Returns ``(Mb, d)`` with ``Mb =
-    D^{-1} M D``, ``d`` the diagonals ``(k, m)``.
+    LAPACK's ``gebal`` without permutation (the balancing of
+    ``scipy.linalg.matrix_balance(M, permute=False)``) on each matrix of a
+    stack ``(k, m, m)``: row and column ``i`` are scaled by a power of 2
+    while that lowers the sum of their off-diagonal norms.  Powers of 2 are
+    exact, so the eigenvalues are unchanged to the last bit, and the result
+    hardly depends on the diagonal similarity (the choice of state units)
+    the stack was given in.  Returns ``(Mb, d)`` with ``Mb = D^{-1} M D``,
+    ``d`` the diagonals ``(k, m)``.
     """
-    Ms = np.array(Ms, copy=True)
+    from scipy.linalg import lapack
+
+    Ms = np.asarray(Ms)
     k, m = Ms.shape[0], Ms.shape[-1]
+    cplx = np.iscomplexobj(Ms)
+    Mb = np.array(Ms, dtype=complex if cplx else float, copy=True)
     d = np.ones((k, m))
-    if m < 2 or k == 0:
-        return Ms, d
-    absM = np.abs(Ms)
-    off = ~np.eye(m, dtype=bool)
-    for _ in range(100):
-        changed = False
-        for i in range(m):
-            c = np.sqrt(np.sum((absM[:, :, i] * off[:, i]) ** 2, axis=1))
-            r = np.sqrt(np.sum((absM[:, i, :] * off[i, :]) ** 2, axis=1))
-            ok = (c > 0) & (r > 0) & np.isfinite(c) & np.isfinite(r)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                p = np.where(ok, np.round(0.5 * np.log2(np.where(ok, r / c, 1.0))), 0.0)
-            f = np.exp2(p)
-            go = ok & (p != 0) & (c * f + r / f < 0.95 * (c + r))
-            if not go.any():
-                continue
-            changed = True
-            f = np.where(go, f, 1.0)
-            # column i times f, row i divided by f: D^{-1} M D with d_i *= f
-            Ms[:, :, i] *= f[:, None]
-            Ms[:, i, :] /= f[:, None]
-            absM[:, :, i] *= f[:, None]
-            absM[:, i, :] /= f[:, None]
-            d[:, i] *= f
-        if not changed:
-            break
-    return Ms, d
+    if m < 2 or k == 0 or not np.all(np.isfinite(Ms)):
+        return Mb, d
+    gebal = lapack.zgebal if cplx else lapack.dgebal
+    for j in range(k):
+        ba, _, _, scale, info = gebal(Mb[j], scale=1, permute=0)
+        if info == 0:
+            Mb[j], d[j] = ba, scale
+    return Mb, d
 
 
 def eigenvalue_margins(Ms, tol=None):
