@@ -119,7 +119,9 @@ HURWITZ_RTOL = EIG_COND_FACTOR * _EPS
 IMAG_RTOL = 1e-6
 
 #: Krylov: ``||p|| <= BREAKDOWN_RTOL * ||M||_1`` for the product of M with a
-#: unit vector after orthogonalization means an invariant subspace.
+#: unit vector after orthogonalization ends the basis early (a nearly
+#: invariant subspace); the residual ``||p||`` stays in the error estimate,
+#: and the basis is built in full when that estimate rejects the window.
 BREAKDOWN_RTOL = 1e-13
 
 #: Krylov accuracy target (relative to the propagated state).

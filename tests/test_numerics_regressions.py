@@ -20,6 +20,7 @@ The property tests of the same rules over random draws are in
 ``tests/protocol/test_protocol_scale_invariance.py``.
 """
 
+import math
 import warnings
 
 import numpy as np
@@ -267,10 +268,13 @@ def test_item5_invariant_under_scaling_x0():
     t = np.linspace(0, 10, 51)
     base = gc.simulate(A, B, K, net, 2.5, x0, t, method="krylov", krylov_dim=8)
     assert base.params["restarts"] > 1
-    for s in (1e-12, 1e-6, 1e6, 1e12):
+    # a power of 2 scales every quantity of the run exactly: the same steps;
+    # another factor rounds x0 itself, so only the states are compared
+    for s in (2.0 ** -40, 2.0 ** -20, 2.0 ** 20, 2.0 ** 40, 1e-12, 1e-6, 1e6, 1e12):
         r = gc.simulate(A, B, K, net, 2.5, s * x0, t, method="krylov", krylov_dim=8)
-        assert (r.params["restarts"], r.params["matvecs"]) == \
-            (base.params["restarts"], base.params["matvecs"])
+        if math.frexp(s)[0] == 0.5:
+            assert (r.params["restarts"], r.params["matvecs"]) == \
+                (base.params["restarts"], base.params["matvecs"])
         diff = np.linalg.norm(r.states / s - base.states, axis=0)
         assert np.all(diff <= 1e-10 * np.linalg.norm(base.states, axis=0))
 

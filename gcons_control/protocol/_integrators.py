@@ -51,20 +51,25 @@ _EPS = float(np.finfo(float).eps)
 _STOP_CHECKS = frozenset((4, 6, 9, 13, 18, 24, 30, 40, 50))
 
 
-def _arnoldi(apply_flat, v, m, anorm, stop=None):
+def _arnoldi(apply_flat, v, m, anorm, stop=None, breakdown=True):
     """Arnoldi with classical Gram-Schmidt and selective reorthogonalization.
 
-    The basis vectors have norm 1, so the invariant-subspace (happy
-    breakdown) test compares the residual ``||p||`` of ``M V[k]`` with
-    ``BREAKDOWN_RTOL * ||M||`` (``anorm``), never with the state's norm:
-    the basis, and hence the steps, do not change when ``v`` is scaled.
+    The basis vectors have norm 1, so the nearly-invariant-subspace test
+    compares the residual ``||p||`` of ``M V[k]`` with ``BREAKDOWN_RTOL *
+    ||M||`` (``anorm``), never with the state's norm: the basis, and hence
+    the steps, do not change when ``v`` is scaled.  Below that (with
+    ``breakdown``) the basis ends there, the residual ``h_next = ||p||``
+    kept for the error estimate; ``p = 0`` exactly is an invariant
+    subspace (``h_next = 0``).
 
-    ``stop(H, h_next, beta)``, if given, is asked at the dimensions of
-    :data:`_STOP_CHECKS` whether the basis built so far is enough (True
-    ends the process there).
+    ``stop(H, h_next, beta, v_next)``, if given, is asked at the
+    dimensions of :data:`_STOP_CHECKS` whether the basis built so far is
+    enough (True ends the process there).
 
-    Returns (V (k, N) orthonormal rows, H (k, k), h_next, beta); k < m only
-    at a happy breakdown (then h_next = 0) or when ``stop`` said so.
+    Returns (V (k, N) orthonormal rows, H (k, k), h_next, beta, v_next);
+    k < m only at a (near) breakdown (``h_next = 0`` and ``v_next`` None
+    when exact) or when ``stop`` said so; ``v_next`` is the next basis
+    vector ``v_{k+1}``.
     """
     N = v.size
     beta = float(np.linalg.norm(v))
@@ -84,32 +89,46 @@ def _arnoldi(apply_flat, v, m, anorm, stop=None):
             h += h2
             pn = float(np.linalg.norm(p))
         H[:k + 1, k] = h
-        if pn <= _core.BREAKDOWN_RTOL * anorm:  # invariant subspace: exact
-            return V[:k + 1], H[:k + 1, :k + 1], 0.0, beta
+        if pn == 0.0:                           # invariant subspace: exact
+            return V[:k + 1], H[:k + 1, :k + 1], 0.0, beta, None
         H[k + 1, k] = pn
         V[k + 1] = p / pn
+        if breakdown and k + 1 < m and pn <= _core.BREAKDOWN_RTOL * anorm:
+            return V[:k + 1], H[:k + 1, :k + 1], pn, beta, V[k + 1]
         if stop is not None and k + 1 < m and k + 1 in _STOP_CHECKS \
-                and stop(H[:k + 1, :k + 1], pn, beta):
-            return V[:k + 1], H[:k + 1, :k + 1], pn, beta
-    return V[:m], H[:m, :m], float(H[m, m - 1]), beta
+                and stop(H[:k + 1, :k + 1], pn, beta, V[k + 1]):
+            return V[:k + 1], H[:k + 1, :k + 1], pn, beta, V[k + 1]
+    return V[:m], H[:m, :m], float(H[m, m - 1]), beta, V[m]
 
 
-def _krylov_solution_and_error(H, h_next, beta, taus):
+def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
     """``beta e^{tau H} e1`` ((m, k), one column per tau) and the error
-    estimates ``beta h_next tau |e_m^T phi_1(tau H) e1|`` ((k,); Saad 1992,
-    the generalized residual), from one exponential of the (m+1)-augmented
-    matrix per tau (scipy's batched `scipy.linalg.expm`)."""
+    estimates ((k,)) of :class:`_ReducedExp`, from one exponential of the
+    (m+2)-augmented matrix per tau (scipy's batched `scipy.linalg.expm`):
+    its last two columns hold ``tau phi_1(tau H) e1`` and ``tau^2
+    phi_2(tau H) e1`` (Sidje 1998)."""
     taus = np.atleast_1d(np.asarray(taus, dtype=float))
     m = H.shape[0]
-    Aug = np.zeros((taus.size, m + 1, m + 1))
+    Aug = np.zeros((taus.size, m + 2, m + 2))
     Aug[:, :m, :m] = taus[:, None, None] * H[None]
     Aug[:, 0, m] = taus
+    Aug[:, m, m + 1] = taus
     E = scipy.linalg.expm(Aug)
-    return beta * E[:, :m, 0].T, beta * h_next * np.abs(E[:, m - 1, m])
+    err = beta * h_next * (np.abs(E[:, m - 1, m]) + avnorm * np.abs(E[:, m - 1, m + 1]))
+    return beta * E[:, :m, 0].T, err
 
 
 class _ReducedExp:
     """``beta e^{tau H} e1`` and its error estimate for many ``tau`` at once.
+
+    The error of the Krylov approximation is ``beta h_{m+1,m} sum_{k >= 1}
+    (e_m^T tau^k phi_k(tau H) e1) M^{k-1} v_{m+1}`` (Saad 1992, Theorem
+    5.1); the estimate is its first two terms in norm, ``beta h_{m+1,m}
+    (tau |e_m^T phi_1(tau H) e1| + ||M v_{m+1}|| tau^2 |e_m^T phi_2(tau
+    H) e1|)`` (``avnorm = ||M v_{m+1}||``, one product more per basis).
+    The first term alone (the generalized residual) under-estimates the
+    error of a stiff operator, whose ``||M|| tau`` is large, by the ratio
+    of the second to it.
 
     When the small Hessenberg matrix H has an eigenvector matrix with
     ``cond(W) eps <= KRYLOV_EIG_SAFETY * rtol`` (its round-off then stays
@@ -119,8 +138,8 @@ class _ReducedExp:
     augmented (m+1) x (m+1) matrix (batched over the taus).
     """
 
-    def __init__(self, H, h_next, beta, rtol):
-        self.H, self.h_next, self.beta = H, h_next, beta
+    def __init__(self, H, h_next, beta, rtol, avnorm=0.0):
+        self.H, self.h_next, self.beta, self.avnorm = H, h_next, beta, avnorm
         self.eig = None
         try:
             mu, W = np.linalg.eig(H)
@@ -136,20 +155,35 @@ class _ReducedExp:
         if self.h_next == 0.0:
             return np.zeros(taus.size)
         if self.eig is None:
-            return _krylov_solution_and_error(self.H, self.h_next, self.beta, taus)[1]
+            return _krylov_solution_and_error(self.H, self.h_next, self.beta, taus,
+                                              self.avnorm)[1]
         mu, W, c = self.eig
         z = np.outer(mu, taus)                               # (m, k)
-        small = np.abs(z) < 1e-8
+        small = np.abs(z) < 1e-3
         zs = np.where(small, 1.0, z)
-        phi = np.where(small, 1.0 + z / 2.0, np.expm1(zs) / zs)
-        last = W[-1] @ (phi * (c[:, None] * taus[None, :]))
-        return self.beta * self.h_next * np.abs(last)
+        em1 = np.expm1(zs)
+        phi1 = np.where(small, 1.0 + z / 2.0 + z * z / 6.0, em1 / zs)
+        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (em1 - zs) / (zs * zs))
+        ct = c[:, None] * taus[None, :]
+        first = np.abs(W[-1] @ (phi1 * ct))
+        second = np.abs(W[-1] @ (phi2 * ct * taus[None, :]))
+        return self.beta * self.h_next * (first + self.avnorm * second)
+
+    def allowed(self, taus, rate):
+        """The accepted local errors at ``taus``: ``rate * tau *
+        max(||v||, ||x(t_now + tau)||)`` -- relative to the larger of the
+        state the window starts from and the state it reaches (a growing
+        state amplifies the errors made along the window with it)."""
+        taus = np.atleast_1d(np.asarray(taus, dtype=float))
+        reach = np.linalg.norm(self.solution(taus), axis=0)
+        return rate * taus * np.maximum(self.beta, reach)
 
     def solution(self, taus):
         """(m, k) array of ``beta e^{tau_i H} e1``."""
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
         if self.eig is None:
-            return _krylov_solution_and_error(self.H, self.h_next, self.beta, taus)[0]
+            return _krylov_solution_and_error(self.H, self.h_next, self.beta, taus,
+                                              self.avnorm)[0]
         mu, W, c = self.eig
         Y = W @ (np.exp(np.outer(mu, taus)) * c[:, None])
         return self.beta * Y.real
@@ -251,9 +285,10 @@ class _Krylov:
         v = np.concatenate([x, [0.0, eta]])
         return self.window(apply, v, anorm, j, e, t_now, self.t[e] - t_now)
 
-    def _accepted(self, red, j, e, t_now, per_time):
+    def _accepted(self, red, j, e, t_now, rate):
         """The longest run of grid points ``j..`` (at most to ``e``) whose
-        error estimate is at most ``per_time * tau``."""
+        error estimate is within :meth:`_ReducedExp.allowed` (``rate`` the
+        relative error per unit time)."""
         t, avail = self.t, e - j + 1
         if red.eig is not None or red.h_next == 0.0:
             # vectorized look-ahead, doubled while every point passes
@@ -261,7 +296,7 @@ class _Krylov:
             while True:
                 hi = min(avail, n_ok + look)
                 taus = t[j + n_ok:j + hi] - t_now
-                good = red.error(taus) <= per_time * taus
+                good = red.error(taus) <= red.allowed(taus, rate)
                 if not good.all():
                     n_ok += int(np.argmin(good))
                     break
@@ -272,7 +307,7 @@ class _Krylov:
             self.prev = max(1, n_ok)
             return n_ok
         # scalar errors (one small expm each): doubling, then bisection
-        ok = lambda c: red.error([t[j + c - 1] - t_now])[0] <= per_time * (t[j + c - 1] - t_now)  # noqa: E731
+        ok = lambda c: red.error([t[j + c - 1] - t_now])[0] <= red.allowed([t[j + c - 1] - t_now], rate)[0]  # noqa: E731
         n_ok, step, hi = 0, 1, None
         while n_ok < avail:
             cand = min(avail, n_ok + step)
@@ -309,7 +344,7 @@ class _Krylov:
         self.bar.update(last - j + 1)
         return x
 
-    def window(self, apply, v, anorm, j, e, t_now, target):
+    def window(self, apply, v, anorm, j, e, t_now, target, breakdown=True):
         """One Arnoldi basis at ``v``; emit the grid points it reaches.
 
         Returns ``(j, t_now, x)`` after the window (``x`` the first ``N``
@@ -321,23 +356,35 @@ class _Krylov:
         N, rtol = self.N, self.rtol
         stop, met = None, {}
         if target is not None and target > 0:
-            def stop(H, h_next, beta):
-                y, err = _krylov_solution_and_error(H, h_next, beta, target)
-                if err[0] <= rtol * beta * target / self.span:
+            def stop(H, h_next, beta, v_next):
+                av = float(np.linalg.norm(apply(v_next)))
+                self.stats["matvecs"] += 1
+                y, err = _krylov_solution_and_error(H, h_next, beta, target, av)
+                reach = float(np.linalg.norm(y[:, 0]))
+                if err[0] <= rtol * max(beta, reach) * target / self.span:
                     met["y"] = y
                     return True
                 return False
-        V, H, h_next, beta = _arnoldi(apply, v, self.m, anorm, stop)
+        V, H, h_next, beta, v_next = _arnoldi(apply, v, self.m, anorm, stop, breakdown)
         self.stats["matvecs"] += V.shape[0]
         self.stats["restarts"] += 1
         if "y" in met and met["y"].shape[0] == V.shape[0] and j == e:
             return e + 1, self.t[e], self._emit(V[:, :N], met["y"], j, e, t_now)
-        red = _ReducedExp(H, h_next, beta, rtol)
+        avnorm = 0.0
+        if v_next is not None and h_next > 0:
+            avnorm = float(np.linalg.norm(apply(v_next)))
+            self.stats["matvecs"] += 1
+        red = _ReducedExp(H, h_next, beta, rtol, avnorm)
         self.stats["eig_windows"] += red.eig is not None
-        # allowed local error: rtol * |v| per unit time of the horizon
-        per_time = rtol * beta / self.span
-        n_ok = self._accepted(red, j, e, t_now, per_time)
+        # allowed local error: rtol per unit time of the horizon, relative
+        # to the larger of |v| and the state reached
+        rate = rtol / self.span
+        n_ok = self._accepted(red, j, e, t_now, rate)
         t = self.t
+        if n_ok == 0 and breakdown and h_next > 0 and V.shape[0] < self.m:
+            # the early end of the basis left too large a residual: the
+            # whole basis
+            return self.window(apply, v, anorm, j, e, t_now, target, breakdown=False)
         if n_ok >= 1:
             last = j + n_ok - 1
             return last + 1, t[last], self._emit(V[:, :N], red, j, last, t_now)
@@ -345,7 +392,7 @@ class _Krylov:
         tau = t[j] - t_now
         for _ in range(60):
             tau *= 0.5
-            if red.error([tau])[0] <= per_time * tau:
+            if red.error([tau])[0] <= red.allowed([tau], rate)[0]:
                 break
         else:  # pragma: no cover - pathological
             raise ConvergenceError(
