@@ -118,6 +118,20 @@ def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
     return beta * E[:, :m, 0].T, err
 
 
+def _estimate_floor(H, h_next, beta, taus, avnorm=0.0):
+    """The round-off level of the estimates of :func:`_krylov_solution_and_error`
+    (``m eps`` times the size of the columns the entries come from)."""
+    taus = np.atleast_1d(np.asarray(taus, dtype=float))
+    m = H.shape[0]
+    Aug = np.zeros((taus.size, m + 2, m + 2))
+    Aug[:, :m, :m] = taus[:, None, None] * H[None]
+    Aug[:, 0, m] = taus
+    Aug[:, m, m + 1] = taus
+    E = np.abs(scipy.linalg.expm(Aug))
+    size = E[:, :m, m].max(axis=1) + avnorm * E[:, :m, m + 1].max(axis=1)
+    return beta * h_next * m * _EPS * size
+
+
 class _ReducedExp:
     """``beta e^{tau H} e1`` and its error estimate for many ``tau`` at once.
 
@@ -169,14 +183,38 @@ class _ReducedExp:
         second = np.abs(W[-1] @ (phi2 * ct * taus[None, :]))
         return self.beta * self.h_next * (first + self.avnorm * second)
 
+    def floor(self, taus):
+        """The round-off level of :meth:`error` (``m eps`` times the sum of
+        the magnitudes it cancels): below it the truncation error is not
+        resolved in double precision."""
+        taus = np.atleast_1d(np.asarray(taus, dtype=float))
+        if self.h_next == 0.0:
+            return np.zeros(taus.size)
+        if self.eig is None:
+            return _estimate_floor(self.H, self.h_next, self.beta, taus, self.avnorm)
+        mu, W, c = self.eig
+        z = np.outer(mu, taus)
+        small = np.abs(z) < 1e-3
+        zs = np.where(small, 1.0, z)
+        em1 = np.expm1(zs)
+        phi1 = np.where(small, 1.0 + z / 2.0 + z * z / 6.0, em1 / zs)
+        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (em1 - zs) / (zs * zs))
+        ct = np.abs(c[:, None] * taus[None, :])
+        aw = np.abs(W[-1])
+        size = aw @ (np.abs(phi1) * ct) + self.avnorm * (aw @ (np.abs(phi2) * ct * taus[None, :]))
+        return self.beta * self.h_next * W.shape[0] * _EPS * size
+
     def allowed(self, taus, rate):
         """The accepted local errors at ``taus``: ``rate * tau *
         max(||v||, ||x(t_now + tau)||)`` -- relative to the larger of the
         state the window starts from and the state it reaches (a growing
-        state amplifies the errors made along the window with it)."""
+        state amplifies the errors made along the window with it) -- or
+        the estimate's own round-off level (:meth:`floor`) when larger."""
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
         reach = np.linalg.norm(self.solution(taus), axis=0)
-        return rate * taus * np.maximum(self.beta, reach)
+        # an estimate at its own round-off level cannot be resolved further
+        # (``eps ||M|| (t_end - t_0)`` above ``rtol``): it is accepted there
+        return np.maximum(rate * taus * np.maximum(self.beta, reach), self.floor(taus))
 
     def solution(self, taus):
         """(m, k) array of ``beta e^{tau_i H} e1``."""

@@ -168,6 +168,10 @@ __all__ = [
 #: crossings.
 DELTA_SEARCH_RANGE = 1e6
 
+#: Generalized eigenvalues with ``|Im d| <= NEAR_REAL_RTOL |d|`` are also
+#: tried (refined, then kept only when the mode confirms a crossing there).
+NEAR_REAL_RTOL = 0.05
+
 #: Refined candidates within this relative distance are one crossing.
 _MERGE_RTOL = 1e-9
 
@@ -410,7 +414,11 @@ def _real_candidates(M0, M1, imag_tol, dmin, dmax):
         d = np.full(alpha.shape, np.nan, dtype=complex)
         d[ok] = alpha[ok] / beta[ok]
     d = d[np.isfinite(d)]
-    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
+    # near-real ones too (|Im d| <= NEAR_REAL_RTOL |d|): an ill-conditioned
+    # realization moves a real root off the axis; each is refined and kept
+    # only if the mode confirms it (_confirmed)
+    tol = max(imag_tol, NEAR_REAL_RTOL)
+    keep = ((d.real >= dmin) & (np.abs(d.imag) <= tol * np.abs(d))
             & (d.real <= dmax))
     return np.sort(d[keep].real)
 

@@ -1,0 +1,344 @@
+"""Exact sets in any state units: the admissible couplings, the modal verdicts
+and the simulator do not depend on how the agent is realized.
+
+Every expected value is computed here independently: brute-force scans of
+``delta`` with ``np.linalg.eigvals`` of each ``n x n`` mode (each change of
+verdict bisected to 1e-12), Routh conditions worked by hand, and
+``scipy.linalg.expm`` of the full closed loop.  The changes of state
+coordinates ``x -> T x`` give the agent ``(T A T^-1, T B, K T^-1)``, whose
+modes have the same eigenvalues in exact arithmetic.
+"""
+
+import math
+import warnings
+
+import control
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from gcons_control import (
+    ClusteredNetwork, admissible_coupling, asymptotic_pattern, consensus_gain,
+    coupling_bounds, modal_stability, mode_coupling_set, random_equitable_network,
+    simulate)
+
+SETTINGS = dict(deadline=None, derandomize=True,
+                suppress_health_check=[HealthCheck.too_slow])
+
+
+# ---------------------------------------------------------------------------
+# brute force (independent of the package)
+# ---------------------------------------------------------------------------
+
+def _stable(A, BK, lam, d, discrete):
+    mu = np.linalg.eigvals(A - d * lam * BK)
+    return bool(np.max(np.abs(mu)) < 1.0) if discrete else bool(np.max(mu.real) < 0.0)
+
+
+def brute_set(A, BK, lam, discrete, lo=1e-4, hi=1e4, n=2500):
+    """The set ``{d : A - d lam BK stable}`` from a log scan of
+    ``[lo, hi]``, each change of verdict bisected to 1e-12 relative; the
+    first interval starts at 0 when ``lo`` is stable, the last one ends at
+    inf when ``hi`` is."""
+    ds = np.geomspace(lo, hi, n)
+    v = [_stable(A, BK, lam, d, discrete) for d in ds]
+    out, start = [], (0.0 if v[0] else None)
+    for k in range(n - 1):
+        if v[k] == v[k + 1]:
+            continue
+        a, b = ds[k], ds[k + 1]
+        while b - a > 1e-12 * b:
+            m = math.sqrt(a * b)
+            a, b = (m, b) if _stable(A, BK, lam, m, discrete) == v[k] else (a, m)
+        e = 0.5 * (a + b)
+        if v[k + 1]:
+            start = e
+        else:
+            out.append((start, e))
+            start = None
+    if start is not None:
+        out.append((start, math.inf))
+    return out
+
+
+def assert_same_set(got, expected, rtol):
+    got = list(got.intervals) if hasattr(got, "intervals") else list(got)
+    assert len(got) == len(expected), (got, expected)
+    for (a, b), (c, d) in zip(got, expected):
+        assert a == pytest.approx(c, rel=rtol, abs=0), (got, expected)
+        assert (b == d == math.inf) or b == pytest.approx(d, rel=rtol), (got, expected)
+
+
+def change_units(A, B, K, T):
+    Ti = np.linalg.inv(T)
+    return T @ A @ Ti, T @ B, K @ Ti
+
+
+def error_system_stable(A, B, K, net, delta, discrete):
+    """Brute-force verdict: the dense error system's spectrum (9)."""
+    Lh = np.asarray(net.reduced_laplacian.toarray() if hasattr(net.reduced_laplacian, "toarray")
+                    else net.reduced_laplacian)
+    E = np.kron(np.eye(Lh.shape[0]), A) - delta * np.kron(Lh, B @ K)
+    mu = np.linalg.eigvals(E)
+    return bool(np.max(np.abs(mu)) < 1) if discrete else bool(np.max(mu.real) < 0)
+
+
+# ---------------------------------------------------------------------------
+# the agents of the regression cases
+# ---------------------------------------------------------------------------
+
+A3 = np.array([[0.0, 1, 0], [0, 0, 1], [2, 0, 0]])
+B3 = np.array([[0.0], [0], [1]])
+K3 = np.array([[3.0, 1, 1]])
+
+A5 = np.diag(np.ones(4), 1)
+A5[4] = [2.8, 1.9, 1.7, -0.8, -2.4]
+B5 = np.eye(5)[:, [4]]
+K5 = np.array([[1.3, 2.5, 3.6, 2.8, 2.4]])
+
+W4 = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]], float)
+NET4 = ClusteredNetwork(W4, [[0, 1], [2, 3]])
+
+
+def sampled_chain(h):
+    """Four integrators in a chain, zero-order hold at ``h``, poles placed
+    at 0.2, 0.4, 0.6 +- 0.3j."""
+    ag = control.c2d(control.ss(np.diag(np.ones(3), 1), np.eye(4)[:, [3]], np.eye(4), 0), h)
+    K = control.place(ag.A, ag.B, [0.2, 0.4, 0.6 + 0.3j, 0.6 - 0.3j])
+    return np.asarray(ag.A), np.asarray(ag.B), np.asarray(K)
+
+
+# ---------------------------------------------------------------------------
+# the regression cases
+# ---------------------------------------------------------------------------
+
+def test_discrete_chain_badly_scaled_modes():
+    A, B, K = sampled_chain(0.01)
+    ms = mode_coupling_set(A, B, K, 1.0, dt=0.01)
+    truth = brute_set(A, B @ K, 1.0, True, 1e-3, 1e3)
+    assert_same_set(ms.set, truth, 1e-7)
+    assert ms.set.supremum == pytest.approx(1.385521, rel=1e-6)
+    assert 1.5 not in ms.set          # spectral radius 1.279 there
+    assert np.max(np.abs(np.linalg.eigvals(A - 1.5 * B @ K))) > 1
+
+
+def test_discrete_chain_network_agrees_with_modal_stability():
+    A, B, K = sampled_chain(0.01)
+    res = admissible_coupling(A, B, K, NET4, dt=0.01, progress=False)
+    for d in (0.3, 0.5, 0.7, 1.0, 1.3):
+        truth = error_system_stable(A, B, K, NET4, d, True)
+        assert (d in res) == truth
+        assert modal_stability(A, B, K, NET4, d, dt=0.01).is_stable == truth
+    assert 0.7 not in res
+
+
+def test_discrete_companion_in_other_units():
+    ag = control.c2d(control.ss(A3, B3, np.eye(3), 0), 0.1)
+    A, B = np.asarray(ag.A), np.asarray(ag.B)
+    truth = brute_set(A, B @ K3, 1.0, True, 1e-3, 1e3)
+    assert len(truth) == 2 and math.isfinite(truth[-1][1])
+    base = mode_coupling_set(A, B, K3, 1.0, dt=0.1)
+    assert_same_set(base.set, truth, 1e-7)
+    At, Bt, Kt = change_units(A, B, K3, np.diag([1.0, 300.0, 300.0 ** 2]))
+    assert_same_set(mode_coupling_set(At, Bt, Kt, 1.0, dt=0.1).set, truth, 1e-7)
+    # and on the network, against the dense error system
+    r0 = admissible_coupling(A, B, K3, NET4, dt=0.1, progress=False)
+    r1 = admissible_coupling(At, Bt, Kt, NET4, dt=0.1, progress=False)
+    assert_same_set(r1.group.set, list(r0.group.set.intervals), 1e-7)
+    assert r1.group.set.is_bounded
+
+
+def test_continuous_companion_other_units_keeps_the_last_interval():
+    truth = brute_set(A5, B5 @ K5, 1.0, False, 1e-2, 1e5)
+    assert len(truth) == 2 and truth[-1][1] == math.inf
+    for T in (np.eye(5), np.diag(10.0 ** np.arange(5))):
+        At, Bt, Kt = change_units(A5, B5, K5, T)
+        ms = mode_coupling_set(At, Bt, Kt, 1.0)
+        assert_same_set(ms.set, truth, 1e-7)
+        assert 500.0 in ms.set
+        assert_same_set(mode_coupling_set(At, Bt, Kt, 1.0, method="frequency").set,
+                        truth, 1e-7)
+
+
+def test_riccati_gain_velocity_in_other_units():
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    K, _ = consensus_gain(A, B)
+    W = np.zeros((4, 4))
+    W[1, 0] = W[2, 1] = W[0, 2] = 1.0     # a directed 3-cycle
+    W[3, 0] = 1.0                         # one follower
+    net = ClusteredNetwork(W, [[0, 1, 2], [3]])
+    lam = 1.5 + 0.5j * math.sqrt(3)
+    truth = brute_set(A, B @ K, lam, False, 1e-4, 1e4)
+    assert truth[0][0] == pytest.approx(1 / 18, rel=1e-6)   # about 0.0556
+    At, Bt, Kt = change_units(A, B, K, np.diag([1.0, 1e4]))
+    for a, b, k in ((A, B, K), (At, Bt, Kt)):
+        res = admissible_coupling(a, b, k, net, progress=False)
+        assert_same_set(res.group.set, truth, 1e-7)
+        assert modal_stability(a, b, k, net, 1.0).is_stable
+
+
+def test_margin_follows_each_eigenvalues_error_bound():
+    """Weights over 11 decades: ``delta lambda BK`` at 4e11 beside a slow
+    eigenvalue -0.306.  Each mode is the 2 x 2 companion of ``s^2 + a s +
+    b`` with ``a = c k_2``, ``b = 1 + c k_1`` (``c = delta lambda``), both
+    positive: Hurwitz by Routh."""
+    A = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    K, _ = consensus_gain(A, B)
+    W = np.zeros((5, 5))
+    W[0, 1] = W[1, 0] = 3e7
+    W[2, 3] = W[3, 2] = W[4, 3] = W[2, 4] = 2e-4
+    net = ClusteredNetwork(W, [[0, 1], [2, 3, 4]])
+    delta = 6250.0
+    lam = np.linalg.eigvals(np.asarray(net.reduced_laplacian.toarray()))
+    assert lam.real.max() / lam.real.min() > 1e11
+    c = delta * lam.real
+    assert np.all(c * K[0, 1] > 0) and np.all(1 + c * K[0, 0] > 0)
+    ms = modal_stability(A, B, K, net, delta)
+    assert ms.is_stable
+    assert ms.abscissa == pytest.approx(-(1 + c.max() * K[0, 0]) / (c.max() * K[0, 1]), rel=1e-4)
+    assert delta in admissible_coupling(A, B, K, net, progress=False)
+
+
+def test_frequency_route_with_a_fast_damped_mode():
+    """The companion agent plus an unobservable damped mode at 1e4 rad/s:
+    ``A - d BK`` is block triangular, so the set is the companion's,
+    ``(2/3, 1) U (2, inf)`` by Routh."""
+    w = 1e4
+    A = np.zeros((5, 5))
+    A[:3, :3] = A3
+    A[3:, 3:] = [[0, 1], [-w * w, -w]]
+    B = np.array([[0.0], [0], [1], [0], [1]])
+    K = np.array([[3.0, 1, 1, 0, 0]])
+    for T in (np.eye(5), np.diag([1, 1, 1, 1e-3, 1e-7]), np.diag([1e3, 1, 1e-2, 1, 1e4])):
+        At, Bt, Kt = change_units(A, B, K, T)
+        for method in ("frequency", "pencil"):
+            s = mode_coupling_set(At, Bt, Kt, 1.0, method=method).set
+            assert_same_set(s, [(2 / 3, 1.0), (2.0, math.inf)], 1e-9)
+
+
+def test_no_floor_relative_to_the_norm():
+    """``A - d lam BK = [[1e-4 - d lam, 0], [-d lam, -1e6]]``: Hurwitz iff
+    ``d lam > 1e-4``."""
+    A = np.diag([1e-4, -1e6])
+    B = np.array([[1.0], [1.0]])
+    K = np.array([[1.0, 0.0]])
+    lam = np.linalg.eigvals(np.asarray(NET4.reduced_laplacian.toarray()))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = admissible_coupling(A, B, K, NET4, progress=False)
+    assert_same_set(res.group.set, [(1e-4 / lam.real.min(), math.inf)], 1e-9)
+    assert 4e-5 not in res and 6e-5 in res
+
+
+# ---------------------------------------------------------------------------
+# invariance under changes of state coordinates (property tests)
+# ---------------------------------------------------------------------------
+
+def _agents():
+    out = [("continuous", A3, B3, K3, None), ("continuous", A5, B5, K5, None)]
+    for h in (1e-3, 1e-2, 0.1):
+        ag = control.c2d(control.ss(A3, B3, np.eye(3), 0), h)
+        out.append(("sampled", np.asarray(ag.A), np.asarray(ag.B), K3, h))
+        out.append(("chain",) + sampled_chain(h) + (h,))
+    return out
+
+
+AGENTS = _agents()
+
+
+def _diagonal(n, log_cond, seed):
+    rng = np.random.default_rng(seed)
+    e = rng.uniform(0.0, log_cond, n)
+    e[rng.integers(n)] = 0.0
+    e[rng.integers(n)] = log_cond
+    return np.diag(10.0 ** e)
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(st.integers(0, len(AGENTS) - 1), st.floats(0.0, 6.0), st.integers(0, 2**31),
+       st.sampled_from([1.0, 1.5 + 0.8j, 0.4]))
+def test_diagonal_units_change_no_mode_set(k, log_cond, seed, lam):
+    _, A, B, K, dt = AGENTS[k]
+    base = mode_coupling_set(A, B, K, lam, dt=dt).set
+    truth = brute_set(A, B @ K, lam, dt is not None, 1e-3, 1e4, 1500)
+    assert_same_set(base, truth, 1e-6)
+    At, Bt, Kt = change_units(A, B, K, _diagonal(A.shape[0], log_cond, seed))
+    assert_same_set(mode_coupling_set(At, Bt, Kt, lam, dt=dt).set,
+                    list(base.intervals), 1e-7)
+
+
+@settings(max_examples=12, **SETTINGS)
+@given(st.integers(0, len(AGENTS) - 1), st.floats(0.0, 6.0), st.integers(0, 2**31))
+def test_diagonal_units_change_no_network_result(k, log_cond, seed):
+    _, A, B, K, dt = AGENTS[k]
+    At, Bt, Kt = change_units(A, B, K, _diagonal(A.shape[0], log_cond, seed))
+    r0 = admissible_coupling(A, B, K, NET4, dt=dt, progress=False)
+    r1 = admissible_coupling(At, Bt, Kt, NET4, dt=dt, progress=False)
+    for s0, s1 in ((r0.group, r1.group), (r0.pattern, r1.pattern)):
+        assert_same_set(s1.set, list(s0.set.intervals), 1e-7)
+    inner = [math.sqrt(lo * hi) if math.isfinite(hi) and lo > 0 else 2 * lo + 1
+             for lo, hi in r0.group.set.intervals] + [1e-3, 50.0]
+    for d in inner:
+        truth = error_system_stable(A, B, K, NET4, d, dt is not None)
+        m0 = modal_stability(A, B, K, NET4, d, dt=dt)
+        m1 = modal_stability(At, Bt, Kt, NET4, d, dt=dt)
+        assert m0.is_stable == m1.is_stable == truth
+        p0 = asymptotic_pattern(A, B, K, NET4, d, dt=dt)
+        p1 = asymptotic_pattern(At, Bt, Kt, NET4, d, dt=dt)
+        assert str(p0.groups) == str(p1.groups)
+    if dt is not None:
+        b0 = coupling_bounds(NET4, A, B, dt=dt)
+        b1 = coupling_bounds(NET4, At, Bt, dt=dt)
+        assert str(b0) == str(b1)
+
+
+def _well_conditioned(n, log_cond, seed):
+    rng = np.random.default_rng(seed)
+    U, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    V, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return U @ np.diag(np.geomspace(1.0, 10.0 ** -log_cond, n)) @ V
+
+
+@settings(max_examples=30, **SETTINGS)
+@given(st.integers(0, 3), st.floats(0.0, 2.0), st.integers(0, 2**31),
+       st.sampled_from([1.0, 1.5 + 0.8j]))
+def test_full_change_of_coordinates_changes_no_mode_set(k, log_cond, seed, lam):
+    """Dense ``T`` (orthogonal factors, ``cond(T)`` up to 1e2) on the
+    companion agents, continuous and sampled at ``h = 1e-3, 1e-2``."""
+    _, A, B, K, dt = [AGENTS[i] for i in (0, 1, 2, 4)][k]
+    base = mode_coupling_set(A, B, K, lam, dt=dt).set
+    At, Bt, Kt = change_units(A, B, K, _well_conditioned(A.shape[0], log_cond, seed))
+    assert_same_set(mode_coupling_set(At, Bt, Kt, lam, dt=dt).set,
+                    list(base.intervals), 1e-6)
+
+
+# ---------------------------------------------------------------------------
+# the simulator on stiff and growing networks
+# ---------------------------------------------------------------------------
+
+def _closed_loop(A, B, K, net, delta):
+    L = net.laplacian.toarray()
+    return np.kron(np.eye(L.shape[0]), A) - delta * np.kron(L, B @ K)
+
+
+@pytest.mark.parametrize("delta,times", [
+    (100.0, np.linspace(0, 40, 401)), (100.0, np.array([0.0, 40.0])),
+    (1000.0, np.linspace(0, 40, 81)), (10.0, np.linspace(0, 60, 6001))])
+def test_krylov_meets_rtol_on_stiff_growing_networks(delta, times):
+    net = random_equitable_network(8, 8, seed=103, quotient_degree=2.0)
+    rng = np.random.default_rng(103)
+    A = rng.standard_normal((4, 4))
+    B = rng.standard_normal((4, 1))
+    K, _ = consensus_gain(A, B)
+    assert np.linalg.eigvals(A).real.max() > 0          # unstable agents
+    x0 = rng.uniform(-1, 1, (net.n_agents, 4))
+    r = simulate(A, B, K, net, delta, x0, times, progress=False)
+    assert r.params["method"] == "krylov"
+    M = _closed_loop(A, B, K, net, delta)
+    for i in (1, times.size // 2, times.size - 1):
+        ref = sla.expm(M * times[i]) @ x0.reshape(-1)
+        err = np.linalg.norm(np.asarray(r.states)[:, i] - ref) / np.linalg.norm(ref)
+        assert err <= 1e-10, (times[i], err)
