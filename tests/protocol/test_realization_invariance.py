@@ -70,6 +70,10 @@ def assert_same_set(got, expected, rtol):
         assert (b == d == math.inf) or b == pytest.approx(d, rel=rtol), (got, expected)
 
 
+def dense(M):
+    return M.toarray() if hasattr(M, "toarray") else np.asarray(M)
+
+
 def change_units(A, B, K, T):
     Ti = np.linalg.inv(T)
     return T @ A @ Ti, T @ B, K @ Ti
@@ -77,8 +81,7 @@ def change_units(A, B, K, T):
 
 def error_system_stable(A, B, K, net, delta, discrete):
     """Brute-force verdict: the dense error system's spectrum (9)."""
-    Lh = np.asarray(net.reduced_laplacian.toarray() if hasattr(net.reduced_laplacian, "toarray")
-                    else net.reduced_laplacian)
+    Lh = dense(net.reduced_laplacian)
     E = np.kron(np.eye(Lh.shape[0]), A) - delta * np.kron(Lh, B @ K)
     mu = np.linalg.eigvals(E)
     return bool(np.max(np.abs(mu)) < 1) if discrete else bool(np.max(mu.real) < 0)
@@ -192,7 +195,7 @@ def test_margin_follows_each_eigenvalues_error_bound():
     W[2, 3] = W[3, 2] = W[4, 3] = W[2, 4] = 2e-4
     net = ClusteredNetwork(W, [[0, 1], [2, 3, 4]])
     delta = 6250.0
-    lam = np.linalg.eigvals(np.asarray(net.reduced_laplacian.toarray()))
+    lam = np.linalg.eigvals(dense(net.reduced_laplacian))
     assert lam.real.max() / lam.real.min() > 1e11
     c = delta * lam.real
     assert np.all(c * K[0, 1] > 0) and np.all(1 + c * K[0, 0] > 0)
@@ -225,7 +228,7 @@ def test_no_floor_relative_to_the_norm():
     A = np.diag([1e-4, -1e6])
     B = np.array([[1.0], [1.0]])
     K = np.array([[1.0, 0.0]])
-    lam = np.linalg.eigvals(np.asarray(NET4.reduced_laplacian.toarray()))
+    lam = np.linalg.eigvals(dense(NET4.reduced_laplacian))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = admissible_coupling(A, B, K, NET4, progress=False)
@@ -289,9 +292,14 @@ def test_diagonal_units_change_no_network_result(k, log_cond, seed):
         p0 = asymptotic_pattern(A, B, K, NET4, d, dt=dt)
         p1 = asymptotic_pattern(At, Bt, Kt, NET4, d, dt=dt)
         assert str(p0.groups) == str(p1.groups)
-    if dt is not None:
+    if dt is not None and log_cond <= 4.0:
+        # the disc bound of the DARE design with Q = I, and in the new
+        # coordinates the same cost, Q = T^-T T^-1 (positive definite by
+        # the design's own rule up to cond(Q) = 1e8)
+        T = _diagonal(A.shape[0], log_cond, seed)
+        Ti = np.linalg.inv(T)
         b0 = coupling_bounds(NET4, A, B, dt=dt)
-        b1 = coupling_bounds(NET4, At, Bt, dt=dt)
+        b1 = coupling_bounds(NET4, At, Bt, Q=Ti.T @ Ti, dt=dt)
         assert str(b0) == str(b1)
 
 
@@ -320,13 +328,15 @@ def test_full_change_of_coordinates_changes_no_mode_set(k, log_cond, seed, lam):
 # ---------------------------------------------------------------------------
 
 def _closed_loop(A, B, K, net, delta):
-    L = net.laplacian.toarray()
+    L = dense(net.laplacian)
     return np.kron(np.eye(L.shape[0]), A) - delta * np.kron(L, B @ K)
 
 
 @pytest.mark.parametrize("delta,times", [
     (100.0, np.linspace(0, 40, 401)), (100.0, np.array([0.0, 40.0])),
-    (1000.0, np.linspace(0, 40, 81)), (10.0, np.linspace(0, 60, 6001))])
+    (10.0, np.linspace(0, 60, 6001)),
+    pytest.param(1000.0, np.linspace(0, 40, 81), marks=pytest.mark.slow),
+    pytest.param(300.0, np.linspace(0, 40, 4001), marks=pytest.mark.slow)])
 def test_krylov_meets_rtol_on_stiff_growing_networks(delta, times):
     net = random_equitable_network(8, 8, seed=103, quotient_degree=2.0)
     rng = np.random.default_rng(103)
