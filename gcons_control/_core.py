@@ -306,16 +306,17 @@ def eigenvalue_margins(Ms, tol=None):
     norm = np.sqrt(np.sum(np.abs(Mb) ** 2, axis=(1, 2)))
     mu, V = np.linalg.eig(Mb)
     s = np.zeros((k, m))
-    try:
-        W = np.linalg.inv(V)
-        s = 1.0 / (np.linalg.norm(V, axis=1) * np.linalg.norm(W, axis=2))
-    except np.linalg.LinAlgError:
-        for j in range(k):
-            try:
-                Wj = np.linalg.inv(V[j])
-            except np.linalg.LinAlgError:
-                continue                  # exactly defective: s = 0
-            s[j] = 1.0 / (np.linalg.norm(V[j], axis=0) * np.linalg.norm(Wj, axis=1))
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        try:
+            W = np.linalg.inv(V)
+            s = 1.0 / (np.linalg.norm(V, axis=1) * np.linalg.norm(W, axis=2))
+        except np.linalg.LinAlgError:
+            for j in range(k):
+                try:
+                    Wj = np.linalg.inv(V[j])
+                except np.linalg.LinAlgError:
+                    continue              # exactly defective: s = 0
+                s[j] = 1.0 / (np.linalg.norm(V[j], axis=0) * np.linalg.norm(Wj, axis=1))
     s = np.where(np.isfinite(s), np.minimum(s, 1.0), 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = np.where(s > 0, tol * norm[:, None] / s, np.inf)

@@ -450,7 +450,7 @@ def test_tolerance_keywords():
         asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 1.0, zero_tol=1e-8)
     pat = asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 1.0, cluster_tol=1e-7, row_tol=1e-6)
     d = pat.to_dict()
-    assert d["cluster_tol"] == 1e-7 and d["row_tol"] == 1e-6 and d["tol"] == 1e-12
+    assert d["cluster_tol"] == 1e-7 and d["row_tol"] == 1e-6 and d["tol"] == 100 * np.finfo(float).eps
     assert "zero_tol" not in d
     with pytest.raises(ValueError, match="cluster_tol"):
         quotient_spectral_projector(net, [0.0], cluster_tol=-1.0)
