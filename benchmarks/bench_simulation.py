@@ -32,6 +32,16 @@ run (interleaved medians of 3).
    simulates; time = median of the simulate calls, peak = the largest
    ``ru_maxrss``.  Targets: < 20 s and < 2 GB.
 
+5. Stiff and growing: ``random_equitable_network(8, 8, seed=103,
+   quotient_degree=2.0)`` (64 agents), a random unstable 4-state agent
+   (``default_rng(103)``) with its Riccati gain, ``delta`` = 100 and 1000
+   (``||M||_1`` up to 3e5), t in [0, 40] on a coarse (41 points) and a
+   fine (401 points; 4001 outside ``--quick``) grid and ``[0, 40]``
+   alone: the default ``simulate()`` against ``scipy.linalg.expm(M t)
+   x0`` at 3 times, relative to ``||x(t)||``.  Target: <= ``rtol =
+   1e-10``; time beside dense ``expm(M h)`` products on the coarse grid
+   (``expm_multiply`` takes 30 s at ``delta = 100`` and minutes at 1000).
+
 Accuracy targets are judged in every mode, speed and memory outside
 ``--quick``.
 
@@ -40,6 +50,7 @@ L = 300 for cases 1-3, 1000 for the large discrete run, 1e4 for case 4,
 one run each there).
 """
 
+import math
 import os
 import sys
 
@@ -160,6 +171,37 @@ def discrete_large(L, repeat):
     return res["csr"][0], res["recursion"][0], rel
 
 
+def stiff(delta, t, repeat):
+    """Case 5: relative error of the default simulate() against expm."""
+    net = random_equitable_network(8, 8, seed=103, quotient_degree=2.0)
+    rng = np.random.default_rng(103)
+    A4 = rng.standard_normal((4, 4))
+    B4 = rng.standard_normal((4, 1))
+    K4 = consensus_gain(A4, B4)[0]
+    x0 = rng.uniform(-1, 1, (net.n_agents, 4))
+    Ms = closed_loop_operator(A4, B4, K4, net, delta, kind="csr")
+    M = Ms.toarray()
+    def dense_steps():
+        # the dense route of a small network: one expm per distinct step
+        out, x = [x0.reshape(-1)], x0.reshape(-1)
+        for h in np.diff(t):
+            x = scipy.linalg.expm(M * h) @ x
+            out.append(x)
+        return out
+
+    res = _bench.interleaved_medians({
+        "auto": lambda: simulate(A4, B4, K4, net, delta, x0, t, progress=False),
+        "dense": dense_steps if t.size <= 41 else (lambda: None),
+    }, repeat)
+    X = np.asarray(res["auto"][2].states)
+    err = 0.0
+    for i in sorted({1, t.size // 2, t.size - 1}):
+        ref = scipy.linalg.expm(M * t[i]) @ x0.reshape(-1)
+        err = max(err, float(np.linalg.norm(X[:, i] - ref) / np.linalg.norm(ref)))
+    t_dense = res["dense"][0] if t.size <= 41 else math.nan
+    return res["auto"][0], t_dense, err, float(abs(Ms).sum(axis=0).max())
+
+
 def main():
     args = _bench.parse_args(__doc__.splitlines()[0])
     K = consensus_gain(A, B)[0]
@@ -236,6 +278,21 @@ def main():
                      _bench.fmt_s(t_b), "speed"),
                     (f"L={L4:.0e} {label}: peak RSS < 2 GB", peak < 2048, f"{peak:.0f} MB",
                      "memory")]
+    fine = 401 if args.quick else 4001
+    for delta in (100.0, 1000.0):
+        for label, ts in (("41 pts", np.linspace(0, 40, 41)),
+                          (f"{fine} pts", np.linspace(0, 40, fine)),
+                          ("[0, 40]", np.array([0.0, 40.0]))):
+            t_a, t_e, err, norm1 = stiff(delta, ts, 1 if args.quick else args.repeat)
+            case = (f"stiff: L=64, unstable 4-state agent, delta={delta:g} "
+                    f"(||M||_1 = {norm1:.1e}), t in [0, 40], {label}")
+            rows += [[case, "simulate() default", _bench.fmt_s(t_a), "1",
+                      f"{err:.1e} (relative, vs expm)"],
+                     [case, "dense expm(M h) per step (256 x 256)",
+                      "-" if math.isnan(t_e) else _bench.fmt_s(t_e),
+                      "-" if math.isnan(t_e) else f"{t_e / t_a:.2f}", "-"]]
+            targets.append((f"stiff delta={delta:g}, {label}: within rtol = 1e-10 "
+                            "relative to ||x(t)||", err <= 1e-10, f"{err:.1e}"))
     print(_bench.table(["case", "method", "median of 3", "ratio", "accuracy"], rows))
     for line in details:
         print(line)

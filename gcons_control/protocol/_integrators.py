@@ -211,10 +211,14 @@ class _ReducedExp:
         state amplifies the errors made along the window with it) -- or
         the estimate's own round-off level (:meth:`floor`) when larger."""
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
-        reach = np.linalg.norm(self.solution(taus), axis=0)
-        # an estimate at its own round-off level cannot be resolved further
-        # (``eps ||M|| (t_end - t_0)`` above ``rtol``): it is accepted there
-        return np.maximum(rate * taus * np.maximum(self.beta, reach), self.floor(taus))
+        with np.errstate(over="ignore", invalid="ignore"):
+            reach = np.linalg.norm(self.solution(taus), axis=0)
+            # an estimate at its own round-off level cannot be resolved
+            # further (``eps ||M|| (t_end - t_0)`` above ``rtol``): it is
+            # accepted there; an overflowing window never is
+            ok = rate * taus * np.maximum(self.beta, reach)
+            out = np.maximum(ok, self.floor(taus))
+        return np.where(np.isfinite(reach) & np.isfinite(out), out, -1.0)
 
     def solution(self, taus):
         """(m, k) array of ``beta e^{tau_i H} e1``."""
