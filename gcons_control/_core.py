@@ -30,16 +30,20 @@ equal eigenvalues          ``|lambda_i - lambda_j|``                            
                                                                                  reciprocal condition numbers;
                                                                                  ``100 eps^(1/k) ||M||_F`` at
                                                                                  most for a cluster of ``k``
-Hurwitz                    ``max Re sigma(M)``                                   ``< -tol * ||M||_2``           ``1e-12``    ``tol``
-Schur (discrete time)      ``max |sigma(M)|``                                    ``< 1 - tol * ||M||_2``        ``1e-12``    ``tol``
+Hurwitz                    ``Re mu_i`` of each eigenvalue of the balanced ``M``  ``< -tol ||M||_F / s_i`` (its  ``100 eps``   ``tol``
+                           (:func:`balance_stack`, :func:`eigenvalue_margins`)   own error bound; Hoelder cap
+                                                                                 for a cluster, as above)
+Schur (discrete time)      ``|mu_i|`` of each eigenvalue of the balanced ``M``   ``< 1 - tol ||M||_F / s_i``    ``100 eps``  ``tol``
 equal rows (final states)  ``||u_i - u_j||_inf`` of Theorem 3's cluster         ``row_tol *`` the largest      ``1e-9``     ``row_tol``
                            weights (single linkage)                              row norm
 real generalized           ``|Im d|``                                            ``imag_tol * |d|``             ``1e-6``     ``imag_tol``
 eigenvalue (candidates)
-Krylov invariant subspace  ``||p||`` after orthogonalizing ``p = M v``,          ``1e-13 * ||M||_1``            --           --
-                           ``||v|| = 1``
-Krylov accuracy            a posteriori error estimate per window                ``rtol * ||x(t)||`` per        ``1e-10``    ``rtol``
-                                                                                 unit time over the horizon
+Krylov early basis end     ``||p||`` after orthogonalizing ``p = M v``,          ``1e-13 * ||M||_1`` (the       --           --
+                           ``||v|| = 1``                                         residual stays in the estimate)
+Krylov accuracy            a posteriori estimate per window (``phi_1`` and       ``rtol * max(||x(t_now)||,     ``1e-10``    ``rtol``
+                           ``||M v_{m+1}|| phi_2`` terms)                        ||x(t)||)`` per unit time over
+                                                                                 the horizon, or the estimate's
+                                                                                 own round-off level
 ARPACK residual            ``||M v - lambda v|| / ||v||``                        ``1e-6 * ||M||``               --           --
 M-matrix solve (Theorem 3  ``||b - M x||_inf`` per strong-component block        ``SOLVE_RTOL * (||M||_inf      ``1e-12``    --
 final states)              (direct or GMRES, ``graph/_msolve.py``)               ||x||_inf + ||b||_inf)``

@@ -35,19 +35,32 @@ has the eigenvalues ``mu_i + conj(mu_j)`` (``mu`` the eigenvalues of
 -- which includes every eigenvalue on the imaginary axis (``i = j``).  The
 crossings are therefore among the real positive finite generalized
 eigenvalues of the pencil ``(P_0, -P_1)`` (``scipy.linalg.eig``, QZ):
-those are the *candidates*.  They are filtered (``|Im d| <= imag_tol *
-|d|``, ``1e-9 d_scale <= d <= 1e6 d_scale`` with ``d_scale = ||A||_2 /
-(|lambda| ||BK||_2)`` -- the coupling at which the two terms of ``A - d
-lambda BK`` have the same size, so the search range moves with the
-scalings ``(c W, delta / c)`` and ``A -> c A, BK -> c BK``; ``1 /
-(|lambda| ||BK||_2)`` when ``A = 0`` -- infinite eigenvalues of a singular
-``P_1`` dropped), refined by Newton steps on ``Re mu(d)`` of the eigenvalue
-closest to the axis (first-order eigenvalue perturbation, left and right
-eigenvectors), and the open intervals between consecutive candidates are
-classified by one Hurwitz test at an interior point each (exact, because
-the abscissa has constant sign between crossings).  Candidates that are not
-crossings (spurious pairs ``mu_i = -conj(mu_j)`` off the axis) are merged
-away; a candidate where ``M`` touches the axis without crossing stays as an
+those are the *candidates*.  Every decision is taken in the **balanced
+realization** of the agent: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D``
+diagonal (powers of 2, exact), LAPACK's balancing (as
+``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, ``c = ||A||_F /
+||BK||_F`` in the balanced coordinates, so a change of state units ``x
+-> S x`` (``S`` diagonal) changes no set.  The candidates are filtered
+(``|Im d| <= imag_tol * |d|``, and the near-real ones ``|Im d| <= 0.05
+|d|`` that an ill-conditioned realization moves off the axis; ``d <= 1e6
+d_scale`` with ``d_scale = ||A||_2 / (|lambda| ||BK||_2)`` -- the coupling
+at which the two terms of ``A - d lambda BK`` have the same size,
+``1 / (|lambda| ||BK||_2)`` when ``A = 0``; infinite eigenvalues of a
+singular ``P_1`` dropped; and ``d`` above the round-off floor ``||d
+lambda BK||_2 > tol ||A||_F``, below which no eigenvalue of ``A`` moves by
+more than its own error margin, so such a ``d`` is the root ``d = 0`` of
+a boundary eigenvalue of ``A``), refined by Newton steps on ``Re mu(d)``
+of the eigenvalue closest to the axis (first-order eigenvalue
+perturbation, left and right eigenvectors), and **confirmed**: kept only
+if the mode ``A - d lambda BK`` then has an eigenvalue on the axis within
+10 of its own error margins (:func:`gcons_control._core.eigenvalue_margins`).
+The open intervals between consecutive confirmed candidates are
+classified by the Hurwitz test at three interior points each; if they
+disagree a crossing was missed there, located by bisection on the
+verdict, refined and added, and the intervals are tested again (the
+abscissa has constant sign between crossings).  Candidates that are not
+crossings (spurious pairs ``mu_i = -conj(mu_j)`` off the axis) are dropped
+by the confirmation or merged away; a candidate where ``M`` touches the axis without crossing stays as an
 excluded point.  If the pencil is singular (``det(P_0 + d P_1) = 0`` for all
 ``d``), every ``M(d)`` has a pair ``mu_i = -conj(mu_j)``, hence an
 eigenvalue with ``Re >= 0``: the set is empty, which the interior tests
@@ -95,8 +108,10 @@ Tolerances (defaults; each a keyword; the rules are those of
 :mod:`gcons_control._core`)
 -------------------------------------------------------------------------
 ``tol``
-    Hurwitz decisions: ``max Re lambda(M) < -tol * ||M||_2``
-    (``HURWITZ_RTOL = 1e-12``, as everywhere in the package).
+    Hurwitz decisions: every eigenvalue of the balanced mode matrix left of
+    the axis by more than its own error margin, ``Re mu_i < -tol ||M||_F /
+    s_i`` (``s_i`` its reciprocal condition number; ``HURWITZ_RTOL = 100
+    eps``, as everywhere in the package, :func:`gcons_control._core.hurwitz_margin`).
 ``cluster_tol``
     Two eigenvalues are the same mode (``EIG_RTOL = 1e-9`` relative, plus
     their first-order error bounds).  Zero eigenvalues are never decided by
@@ -756,8 +771,10 @@ def mode_coupling_set(A, B, K, lam, *, dt=None, tol=None, imag_tol=None,
         Sampling time, python-control's meaning (0: continuous, the
         default; ``True`` or a period: discrete, Schur instead of Hurwitz).
     tol : float, optional
-        Hurwitz margin, ``max Re < -tol * ||M||_2`` (default 1e-12); in
-        discrete time the Schur margin ``max |mu| < 1 - tol * ||M||_2``.
+        Hurwitz margin: every eigenvalue of the balanced mode matrix with
+        ``Re mu_i < -tol ||M||_F / s_i`` (its own first-order error bound,
+        default ``100 eps``, :func:`gcons_control._core.hurwitz_margin`); in
+        discrete time ``|mu_i| < 1 - tol ||M||_F / s_i``.
     imag_tol : float, optional
         Realness filter of the candidates, ``|Im d| <= imag_tol * |d|``
         (default 1e-6).
@@ -1232,8 +1249,9 @@ def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
         continuous time (Hurwitz modes), ``True`` or a period for discrete
         time (Schur modes).
     tol : float, optional
-        Hurwitz margin ``max Re < -tol * ||M||_2`` relative to each mode
-        matrix (default ``gcons_control._core.HURWITZ_RTOL = 1e-12``).
+        Hurwitz margin relative to each eigenvalue's own error bound,
+        ``Re mu_i < -tol ||M||_F / s_i`` in the balanced mode matrix
+        (default ``gcons_control._core.HURWITZ_RTOL = 100 eps``).
     cluster_tol : float, optional
         Eigenvalues of ``L-hat`` and ``L_G`` are the same mode when
         :func:`gcons_control._core.eigenvalue_groups` says so (relative

@@ -406,10 +406,17 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         dense). One Krylov basis of dimension `krylov_dim` at ``x(t_now)``
         serves every output time of a window ``[t_now, t_now + tau]``;
         ``tau`` is the longest run of grid points for which the a
-        posteriori estimate ``beta h_{m+1,m} tau |e_m^T phi_1(tau H_m)
-        e_1|`` (Saad 1992) stays below ``rtol * ||x(t_now)|| * tau /
-        (t_end - t_0)``: relative to the state propagated, so the relative
-        accuracy is the same for ``x0`` of any size and for growing states.
+        posteriori estimate ``beta h_{m+1,m} (tau |e_m^T phi_1(tau H_m)
+        e_1| + ||M v_{m+1}|| tau^2 |e_m^T phi_2(tau H_m) e_1|)`` (the first
+        two terms of the error series, Saad 1992; the first alone
+        under-estimates a stiff window) stays below ``rtol *
+        max(||x(t_now)||, ||x(t_now + tau)||) * tau / (t_end - t_0)``:
+        relative to the state propagated, so the relative accuracy is the
+        same for ``x0`` of any size and for growing states.  Where ``eps
+        ||M|| (t_end - t_0)`` exceeds ``rtol`` the estimate reaches its own
+        round-off level first; a window is then accepted at that level
+        (measured: relative error 1e-11 to 2e-10 against
+        `scipy.linalg.expm` at ``||M||_1 = 3e5`` over 40 s).
         With ``U``: the exponential integrator with phi-functions, by the
         augmented-matrix trick -- on each run of intervals where the input
         is one linear polynomial ``f_0 + tau f_1``, the Arnoldi block of
