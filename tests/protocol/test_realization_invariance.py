@@ -352,3 +352,47 @@ def test_krylov_meets_rtol_on_stiff_growing_networks(delta, times):
         ref = sla.expm(M * times[i]) @ x0.reshape(-1)
         err = np.linalg.norm(np.asarray(r.states)[:, i] - ref) / np.linalg.norm(ref)
         assert err <= 1e-10, (times[i], err)
+
+
+# ---------------------------------------------------------------------------
+# the two rules underneath
+# ---------------------------------------------------------------------------
+
+def test_eigenvalue_margin_is_the_first_order_error_bound():
+    """``M = [[gamma - r, beta], [-beta, -gamma - r]]`` with ``beta^2 =
+    gamma^2 - delta^2`` has the eigenvalues ``-r +- delta`` and is balanced
+    (``|m_12| = |m_21|``), its eigenvalues ill-conditioned (``s`` about
+    ``delta / gamma``).  The margin is ``100 eps ||M||_F / s_i`` with
+    ``s_i`` from scipy's left and right eigenvectors; a Hurwitz ``M`` whose
+    largest eigenvalue ``-g`` lies within it is not certified, one beyond
+    it is."""
+    from gcons_control import _core
+
+    eps = np.finfo(float).eps
+    gamma, delta = 1.0, 1e-3
+    beta = math.sqrt(gamma ** 2 - delta ** 2)
+    for g, certified in ((1e-12, False), (1e-9, True)):
+        r = delta + g
+        M = np.array([[gamma - r, beta], [-beta, -gamma - r]])
+        w, vl, vr = sla.eig(M, left=True, right=True)
+        s = np.abs(np.sum(vl.conj() * vr, axis=0)) / (
+            np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0))
+        expected = 100 * eps * np.linalg.norm(M) / s
+        assert expected.min() > 1e-12 and expected.max() < 1e-9
+        mu, got = _core.eigenvalue_margins(M[None])
+        order = [int(np.argmin(abs(mu[0] - x))) for x in w]
+        assert got[0][order] == pytest.approx(expected, rel=1e-3)
+        assert _core.hurwitz_margin(M)[0] is certified
+
+
+def test_a_crossing_missing_from_the_candidates_is_found():
+    """With no candidate at all, the interior tests of ``(0, inf)`` disagree
+    and the crossing at ``d = 2`` of ``s^3 + d s^2 + d s + 3d - 2`` (Routh:
+    ``d^2 = 3d - 2``) is found by bisection."""
+    from gcons_control.protocol import admissible as adm
+
+    A, B, K, BK = adm._balanced_agent(A3, B3, K3)
+    ivs, _, _ = adm._classify(A, BK, [], 100 * np.finfo(float).eps,
+                              adm._delta_scale(A, BK, 1.0))
+    assert ivs.intervals[-1][1] == math.inf
+    assert ivs.intervals[-1][0] == pytest.approx(2.0, rel=1e-9)
