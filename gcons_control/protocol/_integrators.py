@@ -120,7 +120,7 @@ def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
 
 def _estimate_floor(H, h_next, beta, taus, avnorm=0.0):
     """The round-off level of the estimates of :func:`_krylov_solution_and_error`
-    (``m eps`` times the size of the columns the entries come from)."""
+    (``eps`` times the size of the columns the entries come from)."""
     taus = np.atleast_1d(np.asarray(taus, dtype=float))
     m = H.shape[0]
     Aug = np.zeros((taus.size, m + 2, m + 2))
@@ -129,7 +129,7 @@ def _estimate_floor(H, h_next, beta, taus, avnorm=0.0):
     Aug[:, m, m + 1] = taus
     E = np.abs(scipy.linalg.expm(Aug))
     size = E[:, :m, m].max(axis=1) + avnorm * E[:, :m, m + 1].max(axis=1)
-    return beta * h_next * m * _EPS * size
+    return beta * h_next * _EPS * size
 
 
 class _ReducedExp:
@@ -184,7 +184,7 @@ class _ReducedExp:
         return self.beta * self.h_next * (first + self.avnorm * second)
 
     def floor(self, taus):
-        """The round-off level of :meth:`error` (``m eps`` times the sum of
+        """The round-off level of :meth:`error` (``eps`` times the sum of
         the magnitudes it cancels): below it the truncation error is not
         resolved in double precision."""
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
@@ -202,7 +202,7 @@ class _ReducedExp:
         ct = np.abs(c[:, None] * taus[None, :])
         aw = np.abs(W[-1])
         size = aw @ (np.abs(phi1) * ct) + self.avnorm * (aw @ (np.abs(phi2) * ct * taus[None, :]))
-        return self.beta * self.h_next * W.shape[0] * _EPS * size
+        return self.beta * self.h_next * _EPS * size
 
     def allowed(self, taus, rate):
         """The accepted local errors at ``taus``: ``rate * tau *

@@ -415,7 +415,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         same for ``x0`` of any size and for growing states.  Where ``eps
         ||M|| (t_end - t_0)`` exceeds ``rtol`` the estimate reaches its own
         round-off level first; a window is then accepted at that level
-        (measured: relative error 1e-11 to 2e-10 against
+        (measured: relative error 1e-11 to 5e-11 against
         `scipy.linalg.expm` at ``||M||_1 = 3e5`` over 40 s).
         With ``U``: the exponential integrator with phi-functions, by the
         augmented-matrix trick -- on each run of intervals where the input
