@@ -177,7 +177,7 @@ class _ReducedExp:
         zs = np.where(small, 1.0, z)
         em1 = np.expm1(zs)
         phi1 = np.where(small, 1.0 + z / 2.0 + z * z / 6.0, em1 / zs)
-        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (em1 - zs) / (zs * zs))
+        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (phi1 - 1.0) / zs)
         ct = c[:, None] * taus[None, :]
         first = np.abs(W[-1] @ (phi1 * ct))
         second = np.abs(W[-1] @ (phi2 * ct * taus[None, :]))
@@ -198,27 +198,36 @@ class _ReducedExp:
         zs = np.where(small, 1.0, z)
         em1 = np.expm1(zs)
         phi1 = np.where(small, 1.0 + z / 2.0 + z * z / 6.0, em1 / zs)
-        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (em1 - zs) / (zs * zs))
+        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (phi1 - 1.0) / zs)
         ct = np.abs(c[:, None] * taus[None, :])
         aw = np.abs(W[-1])
         size = aw @ (np.abs(phi1) * ct) + self.avnorm * (aw @ (np.abs(phi2) * ct * taus[None, :]))
         return self.beta * self.h_next * _EPS * size
 
-    def allowed(self, taus, rate):
-        """The accepted local errors at ``taus``: ``rate * tau *
-        max(||v||, ||x(t_now + tau)||)`` -- relative to the larger of the
-        state the window starts from and the state it reaches (a growing
-        state amplifies the errors made along the window with it) -- or
-        the estimate's own round-off level (:meth:`floor`) when larger."""
+    def accepts(self, taus, rate):
+        """Whether the error estimate at each of ``taus`` is accepted: at
+        most ``rate * tau * max(||v||, ||x(t_now + tau)||)`` -- relative to
+        the larger of the state the window starts from and the state it
+        reaches (a growing state amplifies the errors made along the window
+        with it) -- or at most the estimate's own round-off level
+        (:meth:`floor`; ``eps ||M|| (t_end - t_0)`` above ``rtol``: the
+        truncation error is not resolved further).  An overflowing window
+        is never accepted.  The norms and the round-off level are computed
+        only where the first test fails."""
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
         with np.errstate(over="ignore", invalid="ignore"):
-            reach = np.linalg.norm(self.solution(taus), axis=0)
-            # an estimate at its own round-off level cannot be resolved
-            # further (``eps ||M|| (t_end - t_0)`` above ``rtol``): it is
-            # accepted there; an overflowing window never is
-            ok = rate * taus * np.maximum(self.beta, reach)
-            out = np.maximum(ok, self.floor(taus))
-        return np.where(np.isfinite(reach) & np.isfinite(out), out, -1.0)
+            err = self.error(taus)
+            good = err <= rate * taus * self.beta
+            rest = np.flatnonzero(~good & np.isfinite(err))
+            if rest.size:
+                reach = np.linalg.norm(self.solution(taus[rest]), axis=0)
+                fine = np.isfinite(reach)
+                ok = fine & (err[rest] <= rate * taus[rest] * reach)
+                left = ~ok & fine
+                if left.any():
+                    ok[left] = err[rest][left] <= self.floor(taus[rest][left])
+                good[rest] = ok
+        return good
 
     def solution(self, taus):
         """(m, k) array of ``beta e^{tau_i H} e1``."""
@@ -329,7 +338,7 @@ class _Krylov:
 
     def _accepted(self, red, j, e, t_now, rate):
         """The longest run of grid points ``j..`` (at most to ``e``) whose
-        error estimate is within :meth:`_ReducedExp.allowed` (``rate`` the
+        error estimate :meth:`_ReducedExp.accepts` (``rate`` the
         relative error per unit time)."""
         t, avail = self.t, e - j + 1
         if red.eig is not None or red.h_next == 0.0:
@@ -338,7 +347,7 @@ class _Krylov:
             while True:
                 hi = min(avail, n_ok + look)
                 taus = t[j + n_ok:j + hi] - t_now
-                good = red.error(taus) <= red.allowed(taus, rate)
+                good = red.accepts(taus, rate)
                 if not good.all():
                     n_ok += int(np.argmin(good))
                     break
@@ -349,7 +358,7 @@ class _Krylov:
             self.prev = max(1, n_ok)
             return n_ok
         # scalar errors (one small expm each): doubling, then bisection
-        ok = lambda c: red.error([t[j + c - 1] - t_now])[0] <= red.allowed([t[j + c - 1] - t_now], rate)[0]  # noqa: E731
+        ok = lambda c: bool(red.accepts([t[j + c - 1] - t_now], rate)[0])  # noqa: E731
         n_ok, step, hi = 0, 1, None
         while n_ok < avail:
             cand = min(avail, n_ok + step)
@@ -434,7 +443,7 @@ class _Krylov:
         tau = t[j] - t_now
         for _ in range(60):
             tau *= 0.5
-            if red.error([tau])[0] <= red.allowed([tau], rate)[0]:
+            if red.accepts([tau], rate)[0]:
                 break
         else:  # pragma: no cover - pathological
             raise ConvergenceError(
