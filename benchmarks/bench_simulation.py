@@ -291,8 +291,8 @@ def main():
                      [case, "dense expm(M h) per step (256 x 256)",
                       "-" if math.isnan(t_e) else _bench.fmt_s(t_e),
                       "-" if math.isnan(t_e) else f"{t_e / t_a:.2f}", "-"]]
-            targets.append((f"stiff delta={delta:g}, {label}: within rtol = 1e-10 "
-                            "relative to ||x(t)||", err <= 1e-10, f"{err:.1e}"))
+            targets.append(((f"stiff delta={delta:g}, {label}: within rtol = 1e-10 "
+                             "relative to ||x(t)||"), err <= 1e-10, f"{err:.1e}"))
     print(_bench.table(["case", "method", "median of 3", "ratio", "accuracy"], rows))
     for line in details:
         print(line)

@@ -16,12 +16,20 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from gcons_control import (
-    ClusteredNetwork, admissible_coupling, asymptotic_pattern, consensus_gain,
-    coupling_bounds, modal_stability, mode_coupling_set, random_equitable_network,
-    simulate)
+    ClusteredNetwork,
+    admissible_coupling,
+    asymptotic_pattern,
+    consensus_gain,
+    coupling_bounds,
+    modal_stability,
+    mode_coupling_set,
+    random_equitable_network,
+    simulate,
+)
 
 SETTINGS = dict(deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow])
@@ -391,7 +399,7 @@ def test_a_crossing_missing_from_the_candidates_is_found():
     ``d^2 = 3d - 2``) is found by bisection."""
     from gcons_control.protocol import admissible as adm
 
-    A, B, K, BK = adm._balanced_agent(A3, B3, K3)
+    A, _, _, BK = adm._balanced_agent(A3, B3, K3)
     ivs, _, _ = adm._classify(A, BK, [], 100 * np.finfo(float).eps,
                               adm._delta_scale(A, BK, 1.0))
     assert ivs.intervals[-1][1] == math.inf
