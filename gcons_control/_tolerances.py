@@ -16,6 +16,7 @@ it also lists the thresholds that live beside the code that uses them.
 This module imports the standard library only.
 """
 
+import sys
 from typing import NamedTuple
 
 __all__ = []
@@ -47,14 +48,21 @@ EIG_RTOL = 1e-9
 #: ``eps ||M||_F / s_i`` (``s_i`` the reciprocal condition number).
 EIG_COND_FACTOR = 100.0
 
-#: Hurwitz / Schur margin relative to the matrix norm.
-HURWITZ_RTOL = 1e-12
+#: Machine epsilon of float64.
+_EPS = sys.float_info.epsilon
+
+#: Hurwitz / Schur margin: multiple of each eigenvalue's first-order error
+#: bound ``||M||_F / s_i`` in the balanced realization (``s_i`` the
+#: reciprocal condition number), the factor of the equal-eigenvalue rule.
+HURWITZ_RTOL = EIG_COND_FACTOR * _EPS
 
 #: Realness of a generalized eigenvalue (candidate crossings).
 IMAG_RTOL = 1e-6
 
 #: Krylov: ``||p|| <= BREAKDOWN_RTOL * ||M||_1`` for the product of M with a
-#: unit vector after orthogonalization means an invariant subspace.
+#: unit vector after orthogonalization ends the basis early (a nearly
+#: invariant subspace); the residual ``||p||`` stays in the error estimate,
+#: and the basis is built in full when that estimate rejects the window.
 BREAKDOWN_RTOL = 1e-13
 
 #: Krylov accuracy target (relative to the propagated state).
@@ -179,9 +187,12 @@ TOLERANCES = (
     Tolerance("equal eigenvalues", "`abs(l_i - l_j) <= cluster_tol * max(abs(l_i), "
               "abs(l_j))` plus their first-order error bounds (condition numbers)",
               "EIG_RTOL", EIG_RTOL, "cluster_tol"),
-    Tolerance("Hurwitz", "`max Re sigma(M) < -tol * norm(M, 2)`, `M = A - sigma*BK`",
+    Tolerance("Hurwitz", "every eigenvalue `mu_i` of the balanced `M = A - sigma*BK`: "
+              "`Re mu_i < -tol * norm(M, 'fro') / s_i` (its own error bound; Hoelder cap "
+              "for a cluster)",
               "HURWITZ_RTOL", HURWITZ_RTOL, "tol"),
-    Tolerance("Schur (discrete time)", "`max abs(sigma(M)) < 1 - tol * norm(M, 2)`",
+    Tolerance("Schur (discrete time)", "every eigenvalue of the balanced `M`: "
+              "`abs(mu_i) < 1 - tol * norm(M, 'fro') / s_i`",
               "HURWITZ_RTOL", HURWITZ_RTOL, "tol"),
     Tolerance("equal final states (Theorem 3)", "rows of the cluster weights `U` "
               "(`Pi = U V^T`) within `row_tol *` the largest row norm",
@@ -192,8 +203,9 @@ TOLERANCES = (
               "`group_tol * max_l norm(x_l(T))`", "GROUP_RTOL", GROUP_RTOL, "group_tol"),
     Tolerance("real crossing candidate", "`abs(Im d) <= imag_tol * abs(d)`",
               "IMAG_RTOL", IMAG_RTOL, "imag_tol"),
-    Tolerance("Krylov accuracy", "a posteriori error estimate `<= rtol * norm(x(t))` per "
-              "unit time", "KRYLOV_RTOL", KRYLOV_RTOL, "rtol"),
+    Tolerance("Krylov accuracy", "a posteriori estimate (`phi_1` and `phi_2` terms) `<= rtol "
+              "* max(norm(x(t_now)), norm(x(t)))` per unit time, or the estimate's own "
+              "round-off level", "KRYLOV_RTOL", KRYLOV_RTOL, "rtol"),
     Tolerance("uncontrollable eigenvalue (PBH)", "`sigma_min([A - lambda I, c B]) <= "
               "pbh_tol * norm([A, c B], 2)`, `c = norm(A, 2) / norm(B, 2)`",
               "PBH_RTOL", PBH_RTOL, "pbh_tol"),
@@ -206,8 +218,8 @@ TOLERANCES = (
     Tolerance("equal eigenvalues (error bound)", "multiple of the first-order bound "
               "`eps * norm(M, 'fro') / s_i` (`100 eps^(1/k) norm(M, 'fro')` at most for a "
               "cluster of `k`)", "EIG_COND_FACTOR", EIG_COND_FACTOR, ""),
-    Tolerance("Krylov invariant subspace", "`norm(p) <= 1e-13 * norm(M, 1)` after "
-              "orthogonalizing `p = M v`", "BREAKDOWN_RTOL", BREAKDOWN_RTOL, ""),
+    Tolerance("Krylov early basis end", "`norm(p) <= 1e-13 * norm(M, 1)` after "
+              "orthogonalizing `p = M v` (the residual stays in the estimate)", "BREAKDOWN_RTOL", BREAKDOWN_RTOL, ""),
     Tolerance("Krylov small exponential", "eigendecomposition of `H` only when "
               "`cond(W) * eps <= 0.01 * rtol`", "KRYLOV_EIG_SAFETY", KRYLOV_EIG_SAFETY, ""),
     Tolerance("ARPACK eigenpair", "residual `<= 1e-6 * norm(M)`",
@@ -237,8 +249,9 @@ TOLERANCES = (
               "AUTO_FORCED_STATES", AUTO_FORCED_STATES, "method"),
     Tolerance("coupling search window", "candidate crossings above `1e6 * d_scale` "
               "are not searched", "protocol.admissible.DELTA_SEARCH_RANGE", 1e6, ""),
-    Tolerance("coupling search floor", "candidate crossings below `1e-9 * d_scale` "
-              "are dropped", "protocol.admissible.DELTA_SEARCH_FLOOR", 1e-9, ""),
+    Tolerance("near-real crossing candidate", "generalized eigenvalues with `abs(Im d) <= "
+              "0.05 * abs(d)` are refined and kept only where the mode confirms a crossing",
+              "protocol.admissible.NEAR_REAL_RTOL", 0.05, ""),
     Tolerance("one crossing", "refined candidates within a relative `1e-9` merge",
               "protocol.admissible._MERGE_RTOL", 1e-9, ""),
     Tolerance("Krylov-Schur convergence (modal operator route)", "Ritz residuals "

@@ -35,19 +35,32 @@ has the eigenvalues ``mu_i + conj(mu_j)`` (``mu`` the eigenvalues of
 -- which includes every eigenvalue on the imaginary axis (``i = j``).  The
 crossings are therefore among the real positive finite generalized
 eigenvalues of the pencil ``(P_0, -P_1)`` (``scipy.linalg.eig``, QZ):
-those are the *candidates*.  They are filtered (``|Im d| <= imag_tol *
-|d|``, ``1e-9 d_scale <= d <= 1e6 d_scale`` with ``d_scale = ||A||_2 /
-(|lambda| ||BK||_2)`` -- the coupling at which the two terms of ``A - d
-lambda BK`` have the same size, so the search range moves with the
-scalings ``(c W, delta / c)`` and ``A -> c A, BK -> c BK``; ``1 /
-(|lambda| ||BK||_2)`` when ``A = 0`` -- infinite eigenvalues of a singular
-``P_1`` dropped), refined by Newton steps on ``Re mu(d)`` of the eigenvalue
-closest to the axis (first-order eigenvalue perturbation, left and right
-eigenvectors), and the open intervals between consecutive candidates are
-classified by one Hurwitz test at an interior point each (exact, because
-the abscissa has constant sign between crossings).  Candidates that are not
-crossings (spurious pairs ``mu_i = -conj(mu_j)`` off the axis) are merged
-away; a candidate where ``M`` touches the axis without crossing stays as an
+those are the *candidates*.  Every decision is taken in the **balanced
+realization** of the agent: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D``
+diagonal (powers of 2, exact), LAPACK's balancing (as
+``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, ``c = ||A||_F /
+||BK||_F`` in the balanced coordinates, so a change of state units ``x
+-> S x`` (``S`` diagonal) changes no set.  The candidates are filtered
+(``|Im d| <= imag_tol * |d|``, and the near-real ones ``|Im d| <= 0.05
+|d|`` that an ill-conditioned realization moves off the axis; ``d <= 1e6
+d_scale`` with ``d_scale = ||A||_2 / (|lambda| ||BK||_2)`` -- the coupling
+at which the two terms of ``A - d lambda BK`` have the same size,
+``1 / (|lambda| ||BK||_2)`` when ``A = 0``; infinite eigenvalues of a
+singular ``P_1`` dropped; and ``d`` above the round-off floor ``||d
+lambda BK||_2 > tol ||A||_F``, below which no eigenvalue of ``A`` moves by
+more than its own error margin, so such a ``d`` is the root ``d = 0`` of
+a boundary eigenvalue of ``A``), refined by Newton steps on ``Re mu(d)``
+of the eigenvalue closest to the axis (first-order eigenvalue
+perturbation, left and right eigenvectors), and **confirmed**: kept only
+if the mode ``A - d lambda BK`` then has an eigenvalue on the axis within
+10 of its own error margins (:func:`gcons_control._stability.eigenvalue_margins`).
+The open intervals between consecutive confirmed candidates are
+classified by the Hurwitz test at three interior points each; if they
+disagree a crossing was missed there, located by bisection on the
+verdict, refined and added, and the intervals are tested again (the
+abscissa has constant sign between crossings).  Candidates that are not
+crossings (spurious pairs ``mu_i = -conj(mu_j)`` off the axis) are dropped
+by the confirmation or merged away; a candidate where ``M`` touches the axis without crossing stays as an
 excluded point.  If the pencil is singular (``det(P_0 + d P_1) = 0`` for all
 ``d``), every ``M(d)`` has a pair ``mu_i = -conj(mu_j)``, hence an
 eigenvalue with ``Re >= 0``: the set is empty, which the interior tests
@@ -94,8 +107,10 @@ Tolerances (defaults; each a keyword; the rules are those of
 :mod:`gcons_control._tolerances`)
 -------------------------------------------------------------------------
 ``tol``
-    Hurwitz decisions: ``max Re lambda(M) < -tol * ||M||_2``
-    (``HURWITZ_RTOL = 1e-12``, as everywhere in the package).
+    Hurwitz decisions: every eigenvalue of the balanced mode matrix left of
+    the axis by more than its own error margin, ``Re mu_i < -tol ||M||_F /
+    s_i`` (``s_i`` its reciprocal condition number; ``HURWITZ_RTOL = 100
+    eps``, as everywhere in the package, :func:`gcons_control._stability.hurwitz_margin`).
 ``cluster_tol``
     Two eigenvalues are the same mode (``EIG_RTOL = 1e-9`` relative, plus
     their first-order error bounds).  Zero eigenvalues are never decided by
@@ -155,11 +170,9 @@ __all__ = [
 #: crossings.
 DELTA_SEARCH_RANGE = 1e6
 
-#: Candidates below ``DELTA_SEARCH_FLOOR * d_scale`` are dropped: when ``A``
-#: has eigenvalues on the imaginary axis, ``d = 0`` is a generalized
-#: eigenvalue of the pencil and comes out of the QZ as a tiny number of
-#: either sign; a crossing that close to 0 is indistinguishable from it.
-DELTA_SEARCH_FLOOR = 1e-9
+#: Generalized eigenvalues with ``|Im d| <= NEAR_REAL_RTOL |d|`` are also
+#: tried (refined, then kept only when the mode confirms a crossing there).
+NEAR_REAL_RTOL = 0.05
 
 #: Refined candidates within this relative distance are one crossing.
 _MERGE_RTOL = 1e-9
@@ -337,14 +350,54 @@ class ModeCouplingSet(Result):
 
 
 
+def _balanced_agent(A, B, K):
+    """The agent in the balanced realization every decision about a mode is
+    taken in: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D`` diagonal (powers of
+    2, exact), LAPACK's balancing (:func:`gcons_control._stability.balance_stack`,
+    as ``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, the magnitudes
+    of ``A - d BK`` at the coupling ``c = ||A||_F / ||BK||_F`` where its two
+    terms are of one size, repeated with the balanced norms until ``D`` is
+    fixed.  A change of state units ``x -> S x`` (``S`` diagonal) maps
+    ``|A| + c |BK|`` by the same similarity, so the balanced agent, hence
+    every set, does not depend on it.  Returns ``(A, B, K, BK)``."""
+    BK = B @ K
+    d = np.ones(A.shape[0])
+    Ab, BKb = A, BK
+    c = 1.0
+    for _ in range(8):
+        X = np.abs(Ab) + c * np.abs(BKb)
+        _, step = _stability.balance_stack(X[None])
+        step = step[0]
+        d = d * step
+        Ab = A * (d[None, :] / d[:, None])
+        BKb = BK * (d[None, :] / d[:, None])
+        na, nb = float(np.linalg.norm(Ab)), float(np.linalg.norm(BKb))
+        c_new = na / nb if na > 0 and nb > 0 else 1.0
+        if np.all(step == 1.0) and abs(c_new - c) <= 0.25 * c:
+            break
+        c = c_new
+    return Ab, B / d[:, None], K * d[None, :], BKb
+
+
 def _delta_scale(A, BK, lam):
-    """``||A||_2 / (|lambda| ||BK||_2)``: the coupling where the two terms of
-    ``A - d lambda BK`` are of one size (``1 / (|lambda| ||BK||)`` for
-    ``A = 0``, whose modes scale with ``d``); no absolute floor, so it moves
-    with every scaling of the weights or of the agents' time."""
+    """``||A||_2 / (|lambda| ||BK||_2)`` in the balanced realization: the
+    coupling where the two terms of ``A - d lambda BK`` are of one size
+    (``1 / (|lambda| ||BK||)`` for ``A = 0``, whose modes scale with
+    ``d``); it places the interior test points and the search range, and
+    moves with every scaling of the weights or of the agents' time."""
     g = abs(lam) * np.linalg.norm(BK, 2)
     a = np.linalg.norm(A, 2)
     return (a if a > 0 else 1.0) / g
+
+
+def _zero_floor(A, G, tol):
+    """Couplings ``d`` with ``||d G||_2 <= tol ||A||_F`` (the round-off
+    margin of every eigenvalue of ``A``, :func:`gcons_control._stability.eigenvalue_margins`)
+    move no eigenvalue of ``A`` by more than its own error bound: a
+    candidate there is ``d = 0`` (a generalized eigenvalue of the pencil
+    whenever ``A`` has eigenvalues on the boundary)."""
+    g = float(np.linalg.norm(G, 2))
+    return (tol * float(np.linalg.norm(A)) / g) if g > 0 else 0.0
 
 
 def _real_candidates(M0, M1, imag_tol, dmin, dmax):
@@ -358,7 +411,11 @@ def _real_candidates(M0, M1, imag_tol, dmin, dmax):
         d = np.full(alpha.shape, np.nan, dtype=complex)
         d[ok] = alpha[ok] / beta[ok]
     d = d[np.isfinite(d)]
-    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
+    # near-real ones too (|Im d| <= NEAR_REAL_RTOL |d|): an ill-conditioned
+    # realization moves a real root off the axis; each is refined and kept
+    # only if the mode confirms it (_confirmed)
+    tol = max(imag_tol, NEAR_REAL_RTOL)
+    keep = ((d.real >= dmin) & (np.abs(d.imag) <= tol * np.abs(d))
             & (d.real <= dmax))
     return np.sort(d[keep].real)
 
@@ -410,10 +467,13 @@ def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     """Crossings from the loop transfer function (single input only).
 
     ``d lambda G(j w) = -1`` with ``G = N / D``: real roots ``w`` of
-    ``Im(lambda N(jw) conj(D(jw)))`` (a polynomial in ``w / ||A||_2``), then
-    ``d = -1 / (lambda G(jw))`` with ``G`` evaluated by python-control.
-    Returns None when that polynomial vanishes identically (the caller falls
-    back to the pencil).
+    ``Im(lambda N(jw) conj(D(jw)))`` (a polynomial in ``w / ||A||_2``, the
+    agent balanced by the caller), then ``d = -1 / (lambda G(jw))`` with
+    ``G`` evaluated by python-control.  Every coefficient is kept (a small
+    one may carry a slow crossing beside a fast mode; a spurious root only
+    adds a candidate that the confirmation removes).  Returns None when
+    that polynomial vanishes identically (the caller falls back to the
+    pencil).
     """
     sys = control.ss(A, B, K, np.zeros((1, 1)))
     tf = control.ss2tf(sys)
@@ -430,19 +490,16 @@ def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     Dw = at_jw(den)
     Dw_conj = np.conj(Dw)
     prod = np.polymul(lam * Nw, Dw_conj)
-    # in the agent's own frequency unit w = w0 nu (w0 = ||A||_2): the
-    # coefficients are then of one size and the relative tests below mean
-    # the same for a slow or a fast agent
+    # in the agent's own frequency unit w = w0 nu (w0 = ||A||_2)
     w0 = float(np.linalg.norm(A, 2)) or 1.0
     prod = prod * w0 ** np.arange(prod.size - 1, -1, -1)
     q = np.imag(prod)
-    scale = np.max(np.abs(prod)) if prod.size else 0.0
-    if scale == 0 or np.all(np.abs(q) <= 1e-12 * scale):
+    if not np.any(q):
         return None
-    q = np.trim_zeros(np.where(np.abs(q) <= 1e-14 * scale, 0.0, q), "f")
+    q = np.trim_zeros(q, "f")
     roots = np.roots(q) if q.size > 1 else np.zeros(0)
     # every root's real part is tried (a spurious one gives a complex or
-    # non-crossing d, removed below or by the classification)
+    # non-crossing d, removed below or by the confirmation)
     w = w0 * np.unique(np.concatenate([roots.real, [0.0]]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -453,6 +510,22 @@ def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
     keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
             & (d.real <= dmax))
     return np.sort(d[keep].real)
+
+
+def _gap(mu, discrete):
+    """Signed distance of eigenvalues to the boundary: ``Re mu`` or ``|mu| - 1``."""
+    return np.abs(mu) - 1.0 if discrete else mu.real
+
+
+def _boundary_eigenvalue(M, tol, discrete):
+    """``(gap, margin)`` of the eigenvalue of ``M`` nearest the boundary
+    relative to its own error margin (balanced,
+    :func:`gcons_control._stability.eigenvalue_margins`)."""
+    mu, margin = _stability.eigenvalue_margins(M[None], tol)
+    g = _gap(mu[0], discrete)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = int(np.argmin(np.abs(g) / np.where(margin[0] > 0, margin[0], np.inf)))
+    return float(g[k]), float(margin[0][k])
 
 
 def _refine(A, G, d0, discrete=False):
@@ -501,32 +574,84 @@ def _refine(A, G, d0, discrete=False):
     return best
 
 
-def _interior(lo, hi, s):
-    """A test point well inside (lo, hi), near the natural scale s if possible."""
+#: A refined candidate is a crossing when the eigenvalue nearest the
+#: boundary is within this many of its own error margins of it.
+_CONFIRM_MARGINS = 10.0
+
+
+def _confirmed(A, G, d, tol, discrete):
+    """Whether ``A - d G`` has an eigenvalue on the boundary within its
+    error margin (a crossing or a touch point, not a spurious pair)."""
+    g, margin = _boundary_eigenvalue(A - d * G, tol, discrete)
+    return abs(g) <= _CONFIRM_MARGINS * margin
+
+
+def _interior_points(lo, hi, s):
+    """Test points inside ``(lo, hi)``: near the natural scale ``s`` where
+    possible, three of them (geometrically spread) so that a crossing
+    hidden between two candidates shows as a disagreement."""
     if hi == math.inf:
-        return max(s, 2.0 * lo)
+        p = max(s, 2.0 * lo)
+        return (p, 4.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p)
     if lo == 0:
-        return min(s, 0.5 * hi)
-    return math.sqrt(lo * hi)
+        p = min(s, 0.5 * hi)
+        return (p, 0.25 * p, 0.5 * (p + hi))
+    r = hi / lo
+    return tuple(lo * r ** f for f in (0.5, 0.2, 0.8))
+
+
+def _bisect_crossing(A, G, a, b, sa, tol, discrete):
+    """A point between ``a < b`` where the verdict changes (``sa`` the
+    verdict at ``a``), by geometric bisection to ``1e-12`` relative."""
+    for _ in range(200):
+        if b - a <= 1e-12 * b:
+            break
+        m = math.sqrt(a * b) if a > 0 else 0.5 * b
+        if _stability.stability_margin(A - m * G, tol, discrete=discrete)[0] == sa:
+            a = m
+        else:
+            b = m
+    return 0.5 * (a + b)
 
 
 def _classify(A, G, cands, tol, s, discrete=False):
     """Open intervals of (0, inf) between candidates where A - d G is Hurwitz
-    (Schur in discrete time)."""
-    pts = []
-    for c in sorted(cands):
-        if pts and c - pts[-1] <= _MERGE_RTOL * c:
-            continue
-        pts.append(float(c))
-    edges = [0.0] + pts + [math.inf]
-    stable = [_stability.stability_margin(A - _interior(lo, hi, s) * G, tol,
-                                          discrete=discrete)[0]
-              for lo, hi in zip(edges[:-1], edges[1:])]
-    at_pt = [_stability.stability_margin(A - c * G, tol, discrete=discrete)[0] for c in pts]
+    (Schur in discrete time).
+
+    Each interval is tested at three interior points; if they disagree a
+    crossing was missed there, found by bisection on the verdict, refined
+    and added, and the intervals are tested again."""
+    def merged(cs):
+        pts = []
+        for c in sorted(cs):
+            if pts and c - pts[-1] <= _MERGE_RTOL * c:
+                continue
+            pts.append(float(c))
+        return pts
+
+    def stable(d):
+        return _stability.stability_margin(A - d * G, tol, discrete=discrete)[0]
+
+    pts = merged(cands)
+    for _ in range(2 * len(pts) + 8):
+        edges = [0.0] + pts + [math.inf]
+        verdicts, found = [], []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            tp = sorted(_interior_points(lo, hi, s))
+            v = [stable(d) for d in tp]
+            verdicts.append(v[len(v) // 2])
+            for (a, va), (b, vb) in zip(zip(tp, v), zip(tp[1:], v[1:])):
+                if va != vb:
+                    found.append(_refine(A, G, _bisect_crossing(A, G, a, b, va, tol,
+                                                                discrete), discrete))
+        if not found:
+            break
+        pts = merged(pts + found)
+    at_pt = [stable(c) for c in pts]
     out = []
     cur = None
     for k, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-        if not stable[k]:
+        if not verdicts[k]:
             if cur is not None:
                 out.append(cur)
                 cur = None
@@ -545,6 +670,7 @@ def _classify(A, G, cands, tol, s, discrete=False):
 
 
 def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
+    # A, B, K, BK: the balanced agent (_balanced_agent)
     if lam == 0 or not np.any(BK):
         ok = _stability.stability_margin(A, tol, discrete=discrete)[0]
         ivs = CouplingIntervals(((0.0, math.inf),) if ok else ())
@@ -563,7 +689,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
         return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
-    dmin, dmax = DELTA_SEARCH_FLOOR * s, DELTA_SEARCH_RANGE * s
+    dmin, dmax = _zero_floor(A, G, tol), DELTA_SEARCH_RANGE * s
     used = method
     cands = None
     if discrete:
@@ -576,6 +702,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
             used = "pencil"
             cands = _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax)
     refined = [_refine(A, G, float(c), discrete) for c in cands]
+    refined = [c for c in refined if c > dmin and _confirmed(A, G, c, tol, discrete)]
     ivs, crossings, pts = _classify(A, G, refined, tol, s, discrete)
     return ModeCouplingSet(lam, mult, ivs, crossings, pts, used)
 
@@ -632,8 +759,10 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
         Sampling time, python-control's meaning (0: continuous, the
         default; ``True`` or a period: discrete, Schur instead of Hurwitz).
     tol : float, optional
-        Hurwitz margin, ``max Re < -tol * ||M||_2`` (default 1e-12); in
-        discrete time the Schur margin ``max |mu| < 1 - tol * ||M||_2``.
+        Hurwitz margin: every eigenvalue of the balanced mode matrix with
+        ``Re mu_i < -tol ||M||_F / s_i`` (its own first-order error bound,
+        default ``100 eps``, :func:`gcons_control._stability.hurwitz_margin`); in
+        discrete time ``|mu_i| < 1 - tol ||M||_F / s_i``.
     imag_tol : float, optional
         Realness filter of the candidates, ``|Im d| <= imag_tol * |d|``
         (default 1e-6).
@@ -694,7 +823,8 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     _check_method(method, B, discrete)
     if lam.imag < 0:
         lam = lam.conjugate()
-    return _mode_set(A, B, K, B @ K, lam, 1, tol=tol, imag_tol=imag_tol,
+    A, B, K, BK = _balanced_agent(A, B, K)
+    return _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol,
                      method=method, discrete=discrete)
 
 
@@ -1073,8 +1203,9 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
         continuous time (Hurwitz modes), ``True`` or a period for discrete
         time (Schur modes).
     tol : float, optional
-        Hurwitz margin ``max Re < -tol * ||M||_2`` relative to each mode
-        matrix (default ``gcons_control._tolerances.HURWITZ_RTOL = 1e-12``).
+        Hurwitz margin relative to each eigenvalue's own error bound,
+        ``Re mu_i < -tol ||M||_F / s_i`` in the balanced mode matrix
+        (default ``gcons_control._tolerances.HURWITZ_RTOL = 100 eps``).
     cluster_tol : float, optional
         Eigenvalues of ``L-hat`` and ``L_G`` are the same mode when
         :func:`gcons_control._grouping.eigenvalue_groups` says so (relative
@@ -1211,7 +1342,7 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     _spectral.check_block_size(_spectral.strong_component_blocks(net, "quotient"),
                                "admissible_coupling: sigma(L_G)", "coupling_bounds(net)",
                                dense_limit)
-    BK = B @ K
+    A, B, K, BK = _balanced_agent(A, B, K)
     g_bound, p_bound, _, _ = (paper_bounds(net) if not discrete
                               else (math.nan, math.nan, None, None))
     red = _block_spectrum(net, "reduced", progress)

@@ -98,8 +98,8 @@ _MODES = ("reduced", "quotient", "laplacian")
 
 #: Up to this many modes the verdict comes from python-control: each mode
 #: as a `control.StateSpace` (:meth:`ModalStability.mode`) and its
-#: ``poles()``; above it one batched ``numpy.linalg.eigvals`` of the stacked
-#: mode matrices (the same rule, :func:`gcons_control._stability.pole_stability`).
+#: ``poles()``; above it one batched eigendecomposition of the stacked
+#: mode matrices (the same rule: :func:`gcons_control._stability.eigenvalue_margins`).
 POLES_MODES = 32
 
 #: Modes kept by the sparse route of ``method="sparse"``: the eigenvalues of
@@ -845,7 +845,7 @@ def _poles_verdict(port, delta, lam, tol, discrete):
     """Per-mode verdicts from python-control: each mode's
     `control.StateSpace` (:func:`gcons_control.protocol.agent.mode_system`)
     and its ``poles()``, judged by :func:`gcons_control._stability.pole_stability`
-    against the 2-norm of its state matrix."""
+    (each pole against its own error margin, as every stability decision)."""
     hur = np.zeros(lam.size, dtype=bool)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
@@ -853,8 +853,7 @@ def _poles_verdict(port, delta, lam, tol, discrete):
         sys = mode_system(port, delta * z)
         p = np.asarray(sys.poles(), dtype=complex)
         absc[k] = np.abs(p).max() if discrete else p.real.max()
-        hur[k] = _stability.pole_stability(absc[k], np.linalg.norm(sys.A, 2), tol,
-                                      discrete=discrete)
+        hur[k] = _stability.pole_stability(p, sys.A, tol, discrete=discrete)
         poles[k] = p
     return hur, absc, poles
 
