@@ -190,7 +190,7 @@ def stiff(delta, t, repeat):
         return out
 
     res = _bench.interleaved_medians({
-        "auto": lambda: simulate(A4, B4, K4, net, delta, x0, t, progress=False),
+        "auto": lambda: simulate(A4, B4, K4, net, delta, t, x0, progress=False),
         "dense": dense_steps if t.size <= 41 else (lambda: None),
     }, repeat)
     X = np.asarray(res["auto"][2].states)

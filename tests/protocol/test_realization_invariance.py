@@ -175,7 +175,7 @@ def test_continuous_companion_other_units_keeps_the_last_interval():
 def test_riccati_gain_velocity_in_other_units():
     A = np.array([[0.0, 1.0], [0.0, 0.0]])
     B = np.array([[0.0], [1.0]])
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     W = np.zeros((4, 4))
     W[1, 0] = W[2, 1] = W[0, 2] = 1.0     # a directed 3-cycle
     W[3, 0] = 1.0                         # one follower
@@ -197,7 +197,7 @@ def test_margin_follows_each_eigenvalues_error_bound():
     positive: Hurwitz by Routh."""
     A = np.array([[0.0, 1.0], [-1.0, 0.0]])
     B = np.array([[0.0], [1.0]])
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     W = np.zeros((5, 5))
     W[0, 1] = W[1, 0] = 3e7
     W[2, 3] = W[3, 2] = W[4, 3] = W[2, 4] = 2e-4
@@ -306,8 +306,8 @@ def test_diagonal_units_change_no_network_result(k, log_cond, seed):
         # the design's own rule up to cond(Q) = 1e8)
         T = _diagonal(A.shape[0], log_cond, seed)
         Ti = np.linalg.inv(T)
-        b0 = coupling_bounds(NET4, A, B, dt=dt)
-        b1 = coupling_bounds(NET4, At, Bt, Q=Ti.T @ Ti, dt=dt)
+        b0 = coupling_bounds(A, B, NET4, dt=dt)
+        b1 = coupling_bounds(At, Bt, NET4, Q=Ti.T @ Ti, dt=dt)
         assert str(b0) == str(b1)
 
 
@@ -350,10 +350,10 @@ def test_krylov_meets_rtol_on_stiff_growing_networks(delta, times):
     rng = np.random.default_rng(103)
     A = rng.standard_normal((4, 4))
     B = rng.standard_normal((4, 1))
-    K, _ = consensus_gain(A, B)
+    K, _, _ = consensus_gain(A, B)
     assert np.linalg.eigvals(A).real.max() > 0          # unstable agents
     x0 = rng.uniform(-1, 1, (net.n_agents, 4))
-    r = simulate(A, B, K, net, delta, x0, times, progress=False)
+    r = simulate(A, B, K, net, delta, times, x0, progress=False)
     assert r.params["method"] == "krylov"
     M = _closed_loop(A, B, K, net, delta)
     for i in (1, times.size // 2, times.size - 1):
