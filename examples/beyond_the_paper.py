@@ -1,4 +1,5 @@
-"""Beyond the paper: exact coupling sets and asymptotic patterns.
+"""Beyond the paper: exact coupling sets and asymptotic patterns
+=============================================================
 
 For the 10-agent example of Liu & Wong, Section IV-B (harmonic oscillators,
 Riccati gain K = B^T P with Q = I), this script prints the paper's

@@ -1,4 +1,5 @@
-"""Compose gcons_control's closed loop with python-control.
+"""Compose gcons_control's closed loop with python-control
+=======================================================
 
 Usage::
 

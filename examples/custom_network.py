@@ -1,4 +1,5 @@
-"""Your own network, from scratch: build it, check it, fix it, control it.
+"""Your own network, from scratch: build it, check it, fix it, control it
+======================================================================
 
 Usage::
 

@@ -1,4 +1,5 @@
-"""Discrete-time agents: the paper's example, sampled.
+"""Discrete-time agents: the paper's example, sampled
+==================================================
 
 Controllers run on computers.  Here each harmonic oscillator of Liu & Wong's
 Section IV-B (eq. (33)) is sampled with a zero-order hold (``control.c2d``)

@@ -1,4 +1,5 @@
-"""Beyond the paper: the coarsest equitable refinement of a weighted digraph.
+"""Beyond the paper: the coarsest equitable refinement of a weighted digraph
+=========================================================================
 
 Assumption 1 asks every node of a cluster to receive the same total weight
 from every other cluster (an external equitable partition).  When a

@@ -1,4 +1,5 @@
-"""Observer-based output feedback on the paper's example: measuring position only.
+"""Observer-based output feedback on the paper's example: measuring position only
+==============================================================================
 
 Usage::
 

@@ -1,4 +1,5 @@
-"""The simulation example of Liu & Wong, Section IV-B, with the package API.
+"""The simulation example of Liu & Wong, Section IV-B, with the package API
+========================================================================
 
 Usage::
 

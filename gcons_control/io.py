@@ -1228,11 +1228,11 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     (:class:`ClusteredNetwork`'s label form): the same network when it was
     built from labels.
 
+    In the paper: eq. (2) (edge direction).
+
     See Also
     --------
     read_network, read_clusters, gcons_control.ClusteredNetwork.to_networkx
-
-    In the paper: eq. (2) (edge direction).
 
     Examples
     --------

@@ -1,6 +1,6 @@
 """Assumption 1 (external equitable partitions) and the coarsest refinement.
 
-Assumption 1 of Liu & Wong asks that every block ``L_ij`` (``i != j``) of the
+Assumption 1 of Liu & Wong [5]_ asks that every block ``L_ij`` (``i != j``) of the
 in-degree Laplacian have constant row sums: every agent of cluster ``C_i``
 receives the same total in-weight ``w(l, C_j) = sum_{k in C_j} w_lk`` from
 every *other* cluster ``C_j``.  Such a clustering is an *external equitable
@@ -354,8 +354,6 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     ignores edge weights and computes full (not external) equitable
     partitions; networkx has no equitable-partition routine.
 
-    Notes
-    -----
     In the paper: Assumption 1.
 
     References

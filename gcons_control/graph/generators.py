@@ -569,8 +569,6 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     distinct neighbours, so the degrees are meant to be small.  All agents of
     a cluster have the same number of in-edges from each other cluster.
 
-    Notes
-    -----
     In the paper: Assumption 1, Definition 2, Theorem 2.
 
     References

@@ -90,9 +90,11 @@ components (the block-triangular form of :mod:`gcons_control.graph.spectral`),
 with a progress bar over blocks and over modes, and a size error above
 ``dense_limit`` rows in one block.
 
-Tolerances (defaults; each a keyword; the rules are those of
-:mod:`gcons_control._tolerances`)
--------------------------------------------------------------------------
+Tolerances
+----------
+Defaults; each a keyword; the rules are those of
+:mod:`gcons_control._tolerances`.
+
 ``tol``
     Hurwitz decisions: ``max Re lambda(M) < -tol * ||M||_2``
     (``HURWITZ_RTOL = 1e-12``, as everywhere in the package).

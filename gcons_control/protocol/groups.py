@@ -294,17 +294,17 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     What each response of :func:`gcons_control.protocol.simulation.simulate`
     tells (its ``outputs_kind``):
 
-    ===================  ====================================================
-    ``"states"``         everything
-    ``"cluster_stats"``  groups (the means) and intra-cluster consensus (the
-                         spreads: error ``sqrt(sum_j spread_ij^2)``)
-    ``"cluster_means"``  groups only: ``intra_cluster_consensus`` is None
-                         (unknown) and ``note`` says so
-    ``"agents"``         groups and intra-cluster consensus among the chosen
-                         agents, if every cluster has one (else
-                         ParameterError)
-    ``"cluster_spread"`` nothing about groups: ParameterError
-    ===================  ====================================================
+    ====================  ====================================================
+    ``"states"``          everything
+    ``"cluster_stats"``   groups (the means) and intra-cluster consensus (the
+                          spreads: error ``sqrt(sum_j spread_ij^2)``)
+    ``"cluster_means"``   groups only: ``intra_cluster_consensus`` is None
+                          (unknown) and ``note`` says so
+    ``"agents"``          groups and intra-cluster consensus among the chosen
+                          agents, if every cluster has one (else
+                          ParameterError)
+    ``"cluster_spread"``  nothing about groups: ParameterError
+    ====================  ====================================================
 
     Parameters
     ----------

@@ -88,9 +88,11 @@ route from sigma(L-hat) (computed once), on the sparse route (``method=
 :func:`gcons_control.protocol.modal.modal_stability` -- never from
 sigma(L-hat) in full.
 
-Tolerances (defaults; each a keyword; the rules are those of
-:mod:`gcons_control._tolerances`)
--------------------------------------------------------------------------
+Tolerances
+----------
+Defaults; each a keyword; the rules are those of
+:mod:`gcons_control._tolerances`.
+
 ``tol``
     Hurwitz decisions, ``max Re < -tol * ||M||_2`` relative to each mode
     matrix (1e-12).
