@@ -10,7 +10,7 @@ is never re-decided by a threshold.
 
 The table of every tolerance -- its keyword, its constant and default, the
 rule -- is :data:`TOLERANCES` (``tolerance_table()`` writes it as the
-Markdown table of README's *Conventions*, which a test keeps equal to it);
+Markdown table of the documentation's *Conventions* page, generated from it);
 it also lists the thresholds that live beside the code that uses them.
 
 This module imports the standard library only.
@@ -164,8 +164,8 @@ class Tolerance(NamedTuple):
     keyword: str         #: the keyword that overrides it ("" when none does)
 
 
-#: Every tolerance of the package: the user's keywords first (README's
-#: *Conventions* table is :func:`tolerance_table` of these), then the fixed
+#: Every tolerance of the package: the user's keywords first (the
+#: documentation's *Conventions* table is :func:`tolerance_table` of these), then the fixed
 #: rules of the solvers and the automatic routes.
 TOLERANCES = (
     Tolerance("zero eigenvalues", "Lemma 1's count (spanning-forest sizes): the `k` "
@@ -262,8 +262,8 @@ def _text(value):
 
 def tolerance_table():
     """The user's tolerances (rows of :data:`TOLERANCES` with a ``*tol``
-    keyword, and the exact zero count) as the Markdown table of README's
-    *Conventions*."""
+    keyword, and the exact zero count) as the Markdown table of the
+    documentation's *Conventions* page."""
     rows = ["| decision | rule | default | keyword |", "|---|---|---|---|"]
     for t in TOLERANCES:
         if t.keyword and not t.keyword.endswith("tol"):

@@ -1,5 +1,6 @@
 """The one tolerance table (gcons_control._tolerances.TOLERANCES) against
-the code, README's Conventions table and docs/architecture.md."""
+the code and docs/architecture.md (the documentation's Conventions tables
+are generated from it: tests/test_docs.py)."""
 
 import importlib
 import inspect
@@ -11,7 +12,7 @@ import pytest
 import gcons_control as gc
 import gcons_control.plotting as gp
 from gcons_control import _tolerances
-from gcons_control._tolerances import TOLERANCES, tolerance_table
+from gcons_control._tolerances import TOLERANCES
 
 ROOT = Path(gc.__file__).parent.parent
 KEYWORDS = {t.keyword for t in TOLERANCES if t.keyword.endswith("tol")}
@@ -19,13 +20,6 @@ KEYWORDS = {t.keyword for t in TOLERANCES if t.keyword.endswith("tol")}
 
 def _is_tolerance_keyword(name):
     return name in ("tol", "rtol") or name.endswith("_tol")
-
-
-def test_readme_conventions_table_is_the_generated_one():
-    readme = (ROOT / "README.md").read_text()
-    start = readme.index("| decision | rule | default | keyword |")
-    end = readme.index("\n\n", start) + 1
-    assert readme[start:end] == tolerance_table()
 
 
 def test_architecture_names_every_tolerance_keyword_and_no_other():
