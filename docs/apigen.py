@@ -139,7 +139,7 @@ def index_page(modules):
            "the first page lists what that namespace holds, grouped by subpackage; the "
            "other pages hold what only a subpackage or module exports (the figures of "
            ":mod:`gcons_control.plotting`, the paper's constants, the graph algorithms).",
-           "", ".. toctree::", "   :maxdepth: 1", ""]
+           "", ".. toctree::", "   :maxdepth: 1", "   :hidden:", ""]
     out += [f"   {m}" for m in modules]
     out += ["", ".. list-table::", "   :header-rows: 1", "   :widths: 30 70", "",
             "   * - module", "     - what it holds"]
@@ -203,3 +203,25 @@ def write_tolerances(outdir):
     _write(paths[0], keywords)
     _write(paths[1], fixed)
     return paths
+
+
+def aliases(package=PACKAGE):
+    """``{other dotted path: documented path}`` for every documented object.
+
+    A docstring may name an object by the module that defines it
+    (``gcons_control.protocol.simulation.simulate``) or by any module that
+    re-exports it; the reference documents it once.  ``conf.py`` resolves
+    such cross-references to the documented page with this map.
+    """
+    out = {}
+    for modname, rows in api_entries(package).items():
+        mod = importlib.import_module(modname)
+        for name, home in rows:
+            obj = getattr(mod, name)
+            paths = {f"{modname}.{name}"}
+            qual = getattr(obj, "__qualname__", None)
+            if inspect.isclass(obj) or inspect.isfunction(obj):
+                paths.add(f"{obj.__module__}.{qual}")
+            for path in paths - {home}:
+                out.setdefault(path, home)
+    return out

@@ -96,12 +96,42 @@ sphinx_gallery_conf = {
     "abort_on_example_error": True,
 }
 
+# -- cross-references to an object by another of its public paths -------------
+_ALIASES = apigen.aliases()
+
+
+def _resolve_alias(app, env, node, contnode):
+    """Resolve ``gcons_control.protocol.simulation.simulate`` (say) to the
+    page of ``gcons_control.simulate``, where it is documented."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node.get("reftarget", "")
+    module = node.get("py:module")
+    for path in [target] + ([f"{module}.{target}"] if module else []):
+        head, _, attr = path.rpartition(".")
+        home = _ALIASES.get(path)
+        if home is None and head in _ALIASES:      # a method or attribute
+            home = f"{_ALIASES[head]}.{attr}"
+        if home is not None:
+            break
+    else:
+        return None
+    py = env.get_domain("py")
+    return py.resolve_xref(env, node.get("refdoc"), app.builder, node.get("reftype"),
+                           home, node, contnode)
+
+
+def setup(app):
+    app.connect("missing-reference", _resolve_alias)
+
+
 # -- HTML -------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = f"gcons_control {release}"
 html_static_path = []
 html_theme_options = {
     "navigation_with_keys": False,
+    "header_links_before_dropdown": 5,
     "show_toc_level": 2,
     "secondary_sidebar_items": ["page-toc"],
 }
