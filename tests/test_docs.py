@@ -181,3 +181,44 @@ def test_every_example_has_a_gallery_title(path):
 
 def test_gallery_header_exists():
     assert (EXAMPLES / "GALLERY_HEADER.rst").is_file()
+
+
+def test_aliases_point_to_the_documented_page(apigen):
+    aliases = apigen.aliases()
+    assert aliases["gcons_control.protocol.simulation.simulate"] == "gcons_control.simulate"
+    assert aliases["gcons_control.protocol.simulate"] == "gcons_control.simulate"
+    assert (aliases["gcons_control.plotting.graphs.plot_network"]
+            == "gcons_control.plotting.plot_network")
+    assert "gcons_control.simulate" not in aliases        # the home is no alias
+
+
+def test_gallery_shows_the_figures_an_example_writes(tmp_path, monkeypatch):
+    pytest.importorskip("sphinx_gallery")                 # the docs extra
+    gs = _load(DOCS / "_ext" / "gallery_support.py", "gcons_docs_gallery_support")
+    monkeypatch.setattr(gs, "OUTPUT", tmp_path / "out")
+    src = str(EXAMPLES / "paper_example.py")
+    argv = gs.example_argv({}, {"src_file": src})
+    out = Path(argv[0])
+    assert argv == [str(tmp_path / "out" / "paper_example")] and not any(out.iterdir())
+    (out / "b.png").write_bytes(b"\x89PNG first")
+    (out / "a.png").write_bytes(b"\x89PNG second")
+    (out / "data.csv").write_text("not a figure")
+    targets = [tmp_path / f"sphx_glr_paper_example_{i:03d}.png" for i in (1, 2, 3)]
+    block_vars = {"src_file": src, "image_path_iterator": iter(targets)}
+    rst = gs.written_figures(None, block_vars, {"src_dir": str(tmp_path)})
+    assert targets[0].is_file() and targets[1].is_file() and not targets[2].exists()
+    assert {targets[0].read_bytes(), targets[1].read_bytes()} == {b"\x89PNG first",
+                                                                 b"\x89PNG second"}
+    assert "sphx_glr_paper_example_001.png" in rst and "002" in rst
+    # nothing new written: nothing shown twice
+    again = gs.written_figures(None, {"src_file": src, "image_path_iterator": iter(targets[2:])},
+                               {"src_dir": str(tmp_path)})
+    assert again == "" and not targets[2].exists()
+    # a new run starts from an empty folder
+    assert gs.example_argv({}, {"src_file": src}) == argv and not any(out.iterdir())
+
+
+def test_gallery_order_names_every_example():
+    text = (DOCS / "_ext" / "gallery_support.py").read_text()
+    order = ast.literal_eval(text.split("ORDER = ", 1)[1].split(")\n", 1)[0] + ")")
+    assert sorted(order) == sorted(p.name for p in EXAMPLES.glob("*.py"))
