@@ -190,6 +190,9 @@ def test_aliases_point_to_the_documented_page(apigen):
     assert (aliases["gcons_control.plotting.graphs.plot_network"]
             == "gcons_control.plotting.plot_network")
     assert "gcons_control.simulate" not in aliases        # the home is no alias
+    # by the (private) module that defines it, as a docstring may name it
+    assert (aliases["gcons_control.plotting._figure.ConsensusPlot"]
+            == "gcons_control.plotting.ConsensusPlot")
 
 
 def test_gallery_shows_the_figures_an_example_writes(tmp_path, monkeypatch):
