@@ -103,9 +103,11 @@ components (the block-triangular form of :mod:`gcons_control.graph.spectral`),
 with a progress bar over blocks and over modes, and a size error above
 ``dense_limit`` rows in one block.
 
-Tolerances (defaults; each a keyword; the rules are those of
-:mod:`gcons_control._tolerances`)
--------------------------------------------------------------------------
+Tolerances
+----------
+Defaults; each a keyword; the rules are those of
+:mod:`gcons_control._tolerances`.
+
 ``tol``
     Hurwitz decisions: every eigenvalue of the balanced mode matrix left of
     the axis by more than its own error margin, ``Re mu_i < -tol ||M||_F /
