@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ._tolerances import _EPS, HURWITZ_RTOL, NILPOTENT_RTOL
+from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
 
 __all__ = []
 
@@ -111,13 +111,13 @@ def eigenvalue_margins(Ms, tol=None):
 def _holder_cap(ev, margin, tol, norm):
     """Cap the margins of clustered eigenvalues (see :func:`eigenvalue_margins`)."""
     margin = margin.copy()
-    factor = tol / _EPS
+    factor = tol / EPS
     for i in np.flatnonzero(margin > tol * norm):
         dist = np.abs(ev - ev[i])
         if np.count_nonzero(dist <= margin[i]) <= 1:
             continue                      # isolated: the first-order bound holds
         for k in range(2, ev.size + 1):
-            cap = factor * _EPS ** (1.0 / k) * norm
+            cap = factor * EPS ** (1.0 / k) * norm
             if cap >= margin[i]:
                 break
             if np.count_nonzero(dist <= cap) >= k:

@@ -49,12 +49,12 @@ EIG_RTOL = 1e-9
 EIG_COND_FACTOR = 100.0
 
 #: Machine epsilon of float64.
-_EPS = sys.float_info.epsilon
+EPS = sys.float_info.epsilon
 
 #: Hurwitz / Schur margin: multiple of each eigenvalue's first-order error
 #: bound ``||M||_F / s_i`` in the balanced realization (``s_i`` the
 #: reciprocal condition number), the factor of the equal-eigenvalue rule.
-HURWITZ_RTOL = EIG_COND_FACTOR * _EPS
+HURWITZ_RTOL = EIG_COND_FACTOR * EPS
 
 #: Realness of a generalized eigenvalue (candidate crossings).
 IMAG_RTOL = 1e-6
