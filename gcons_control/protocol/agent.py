@@ -25,6 +25,7 @@ agent ``control.ss(A, B, K, 0)``: port input ``u``, port output ``K x``.
   ``(A, B, Q, R)``).
 """
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,7 +33,7 @@ import numpy as np
 import control
 
 from .._validation import check_agent, check_dt, check_system, is_discrete
-from ..exceptions import DimensionError, ParameterError, ParameterTypeError
+from ..exceptions import DimensionError, GconsWarning, ParameterError, ParameterTypeError
 
 __all__ = ["AgentPort", "agent_port"]
 
@@ -311,6 +312,13 @@ def _is_agent(x):
     return isinstance(x, (AgentPort, control.InputOutputSystem))
 
 
+def _has_output_map(sys):
+    """True when a plant's outputs are not its state (``C != I`` or ``D != 0``)."""
+    C, D = np.asarray(sys.C), np.asarray(sys.D)
+    return C.shape != (sys.nstates, sys.nstates) or not np.array_equal(C, np.eye(sys.nstates)) \
+        or bool(np.any(D))
+
+
 def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthrough=False,
                     optional=0):
     """Split a protocol function's positional arguments into ``(port, rest)``.
@@ -325,7 +333,8 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
     * ``func(A, B, K, *rest)``, the paper's arrays (the agent ``ss(A, B, K,
       0)``), also ``func(plant, None, K, *rest)`` with the plant's ``A`` and
       ``B`` (``K x`` coupled, the plant's ``C`` and ``D`` unused, as
-      `control.lqr` reads a system).
+      `control.lqr` reads a system; a plant whose outputs are not its state,
+      ``C != I`` or ``D != 0``, gets a :class:`GconsWarning` saying so).
 
     ``rest`` names the remaining positional arguments (for the error
     message), the last ``optional`` of which may be left out (returned as
@@ -365,6 +374,14 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
                                  "arguments")
     pad = (None,) * (k + 3 - len(args))
     A, B, K = args[:3]
+    if legacy and isinstance(first, control.StateSpace) and _has_output_map(first):
+        warnings.warn(
+            f"{func}(plant, None, K, ...) couples the plant's full state by K (the paper's "
+            "protocol (2)); the plant's C and D are not used. To couple through the "
+            "plant's outputs, give the agent with its port: "
+            f"{func}(gc.agent_port(agent, inputs=..., outputs=...), ...), or "
+            "gc.observer_protocol for an observer-based protocol",
+            GconsWarning, stacklevel=3)
     A, B, dt = check_agent(A, B, dt, strict_dtype=strict_dtype)
     A, B, K = check_system(A, B, K, strict_dtype=strict_dtype)
     return _paper_port(A, B, K, dt), args[3:] + pad

@@ -468,3 +468,25 @@ def test_predicted_trajectory_takes_the_agent():
     for a in (agent, gc.agent_port(agent), np.asarray(agent.A)):
         pred = gc.predicted_trajectory(a, net, t, x0)
         np.testing.assert_allclose(np.asarray(pred.states), expected, atol=1e-12)
+
+
+def test_plant_with_outputs_in_the_paper_form_says_c_and_d_are_unused():
+    """simulate(ct.ss(A, B, C, D), None, K, ...) couples the full state: a plant
+    whose outputs are not its state gets a warning naming the port form; a
+    plant with C = I, D = 0 (the state is its output) does not."""
+    import warnings as _w
+
+    from gcons_control.exceptions import GconsWarning
+
+    A, B = gc.harmonic_oscillator()
+    K = gc.consensus_gain(A, B)[0]
+    net = gc.paper_network()
+    t = np.linspace(0, 1, 11)
+    x0 = gc.random_initial_state(net, 2, seed=0)
+    with pytest.warns(GconsWarning, match="C and D are not used"):
+        r = gc.simulate(ct.ss(A, B, [[1.0, 0.0]], 0), None, K, net, 2.5, t, x0)
+    ref = gc.simulate(A, B, K, net, 2.5, t, x0)
+    np.testing.assert_allclose(r.states, ref.states)       # the full-state protocol
+    with _w.catch_warnings():
+        _w.simplefilter("error", GconsWarning)
+        gc.simulate(ct.ss(A, B, np.eye(2), 0), None, K, net, 2.5, t, x0)
