@@ -109,9 +109,21 @@ def indicator(labels, n_clusters):
 def cluster_in_weights(W, labels, n_clusters, H=None):
     """``M = W H``: ``M[l, j] = sum_{k in C_j} w_lk`` (``csr_array``, canonical)
     for the in-adjacency ``W`` and cluster ``labels``; each entry a sum of
-    positive weights."""
-    M = sp.csr_array(W @ (indicator(labels, n_clusters) if H is None else H))
+    positive weights.  ``H``, the indicator, is not needed (accepted from
+    callers that hold it)."""
+    # no product: row l of W with each column k relabelled to its cluster,
+    # the entries of one (l, j) summed (a per-row sort, O(E log d) for rows
+    # of d entries), on copies of W's buffers
+    W = sp.csr_array(W)
+    if not W.has_canonical_format:
+        W = W.copy()
+        W.sum_duplicates()
+    cols = np.asarray(labels)[W.indices].astype(W.indices.dtype, copy=False)
+    M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()),
+                     shape=(W.shape[0], int(n_clusters)))
     M.sum_duplicates()
+    if M.nnz and not M.data.all():
+        M.eliminate_zeros()
     return M
 
 
@@ -131,7 +143,9 @@ def _pair_extremes(M, labels, order, sizes):
     without an entry in column ``j`` counts 0.  Returns ``(i, j, vmin,
     vmax)`` arrays ordered by ``(j, i)``.
     """
-    Mp = sp.csc_array(M[order])
+    # nodes already numbered cluster by cluster: no row permutation
+    in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
+    Mp = sp.csc_array(M if in_order else M[order])
     cj = np.repeat(np.arange(Mp.shape[1], dtype=np.intp), np.diff(Mp.indptr))
     ci = labels[order][Mp.indices]
     off = ci != cj

@@ -876,3 +876,33 @@ def test_violation_message_uses_the_cluster_names():
     net = ClusteredNetwork(W, ["lead", "team", "team"])
     with pytest.raises(NotEquitableError, match="cluster 'team' receive from cluster 'lead'"):
         net.check_equitable()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_cluster_in_weights_equals_dense_product(seed):
+    # M = W H against the dense product, with labels in no particular order,
+    # a non-canonical input (duplicates, unsorted columns) and the caller's
+    # buffers left as they were
+    rng = np.random.default_rng(seed)
+    n, N = 60, 7
+    labels = rng.integers(0, N, n)
+    labels[:N] = np.arange(N)
+    rows, cols = rng.integers(0, n, 400), rng.integers(0, n, 400)
+    vals = rng.uniform(0.1, 2.0, 400)
+    # CSR buffers by row only: columns unsorted, duplicate (l, k) entries kept
+    by_row = np.argsort(rows, kind="stable")
+    indptr = np.r_[0, np.cumsum(np.bincount(rows, minlength=n))]
+    W_raw = sp.csr_array((vals[by_row], cols[by_row], indptr), shape=(n, n))
+    assert not W_raw.has_canonical_format
+    perm = rng.permutation(vals.size)
+    before = [a.copy() for a in (W_raw.data, W_raw.indices, W_raw.indptr)]
+    H = np.zeros((n, N))
+    H[np.arange(n), labels] = 1.0
+    dense = sp.coo_array((vals, (rows, cols)), shape=(n, n)).toarray()
+    for Win in (W_raw, sp.coo_array((vals[perm], (rows[perm], cols[perm])), shape=(n, n))):
+        M = equitable.cluster_in_weights(Win, labels, N)
+        assert M.has_canonical_format
+        np.testing.assert_allclose(M.toarray(), dense @ H, rtol=1e-14, atol=0)
+        assert np.all(M.data > 0)
+    for a, b in zip(before, (W_raw.data, W_raw.indices, W_raw.indptr)):
+        np.testing.assert_array_equal(a, b)
