@@ -82,29 +82,61 @@ def linked_groups(n, pairs):
     >>> linked_groups(5, [(3, 1), (4, 0)])
     ((0, 4), (1, 3), (2,))
     """
+    return groups_from_labels(linked_labels(n, pairs))
+
+
+def linked_labels(n, pairs):
+    """One component label per item of ``range(n)`` joined by ``pairs``
+    (the labels behind :func:`linked_groups`)."""
     n = int(n)
     if n == 0:
-        return ()
+        return np.zeros(0, dtype=np.intp)
     pairs = np.asarray(pairs, dtype=np.intp).reshape(-1, 2)
     G = sp.csr_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, lab = csgraph.connected_components(G, directed=False)
-    return groups_from_labels(lab)
+    return csgraph.connected_components(G, directed=False)[1]
 
 
 def groups_from_labels(labels):
     """Canonical groups from one label per item (same form as :func:`linked_groups`)."""
+    return tuples_from_sets(*sets_from_labels(labels))
+
+
+def sets_from_labels(labels):
+    """The canonical groups of :func:`groups_from_labels` as arrays ``(flat,
+    offsets)``: group g is ``flat[offsets[g]:offsets[g + 1]]`` (sorted,
+    groups ordered by their smallest member), no Python object per group."""
     lab = np.asarray(labels)
     n = lab.size
     if n == 0:
-        return ()
-    order = np.lexsort((np.arange(n), lab))
+        return np.zeros(0, dtype=np.intp), np.zeros(1, dtype=np.intp)
+    order = np.argsort(lab, kind="stable")         # by label, then by item
     bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
     if bounds.size == n + 1:                 # every item alone
-        return tuple(zip(range(n)))
+        return np.arange(n), np.arange(n + 1)
     # disjoint sorted groups: ordered by their smallest (first) member
     rank = np.argsort(order[bounds[:-1]], kind="stable")
-    flat, lo, hi = order.tolist(), bounds[:-1][rank].tolist(), bounds[1:][rank].tolist()
-    return tuple(tuple(flat[a:b]) for a, b in zip(lo, hi))
+    lo, size = bounds[:-1][rank], np.diff(bounds)[rank]
+    ptr = np.r_[0, np.cumsum(size)]
+    return order[np.repeat(lo - ptr[:-1], size) + np.arange(n)], ptr
+
+
+def tuples_from_sets(flat, ptr):
+    """``tuple(tuple(flat[ptr[g]:ptr[g + 1]]) for each g)`` of int arrays,
+    with the one-item case (every set a single item) in one C-level pass."""
+    if flat.size == ptr.size - 1 and np.all(np.diff(ptr) == 1):
+        return tuple(zip(flat.tolist()))
+    flat, ptr = flat.tolist(), ptr.tolist()
+    return tuple(tuple(flat[a:b]) for a, b in zip(ptr, ptr[1:]))
+
+
+def lists_from_sets(flat, ptr, names=None):
+    """The sets ``(flat, ptr)`` as a list of lists, each item ``names[i]``
+    (an object array) when given, else the int ``i``."""
+    fl = flat.tolist() if names is None else names[flat].tolist()
+    if flat.size == ptr.size - 1 and np.all(np.diff(ptr) == 1):
+        return [[x] for x in fl]
+    ptr = ptr.tolist()
+    return [fl[a:b] for a, b in zip(ptr, ptr[1:])]
 
 
 def labels_from_groups(groups, n):
@@ -170,8 +202,14 @@ def group_close(points, atol, *, norm="inf"):
     A scipy.sparse ``points`` (real) is compared row by row in its sparse
     form: the same rule, memory O(nnz).
     """
+    return groups_from_labels(close_labels(points, atol, norm=norm))
+
+
+def close_labels(points, atol, *, norm="inf"):
+    """One label per row of ``points``: the single-linkage components of
+    :func:`group_close` (its rule, as labels)."""
     if sp.issparse(points):
-        return _group_close_sparse(points, atol, norm)
+        return _close_labels_sparse(points, atol, norm)
     X = np.asarray(points)
     if X.ndim == 1:
         X = X[:, None]
@@ -179,10 +217,8 @@ def group_close(points, atol, *, norm="inf"):
         X = np.concatenate([X.real, X.imag], axis=1)
     X = np.asarray(X, dtype=float)
     n = X.shape[0]
-    if n == 0:
-        return ()
-    if X.shape[1] == 0:
-        return (tuple(range(n)),)
+    if n == 0 or X.shape[1] == 0:
+        return np.zeros(n, dtype=np.intp)
     # identical rows are one group whatever atol: collapse them first, so a
     # large group of equal rows costs O(n log n), not O(n^2) candidate pairs
     U, inv = _unique_rows(X)
@@ -195,7 +231,7 @@ def group_close(points, atol, *, norm="inf"):
     first = np.full(U.shape[0], -1, dtype=np.intp)
     first[inv[::-1]] = np.arange(n)[::-1]                 # one row of each unique row
     same = np.column_stack([np.arange(n), first[inv]])
-    return linked_groups(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
+    return linked_labels(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
 
 
 def _unique_sparse_rows(X):
@@ -223,16 +259,14 @@ def _unique_sparse_rows(X):
     return sp.csr_array(X[reps]), key
 
 
-def _group_close_sparse(points, atol, norm):
+def _close_labels_sparse(points, atol, norm):
     X = sp.csr_array(points, dtype=float, copy=True)
     X.sum_duplicates()
     X.eliminate_zeros()
     X.sort_indices()
     n = X.shape[0]
-    if n == 0:
-        return ()
-    if X.shape[1] == 0:
-        return (tuple(range(n)),)
+    if n == 0 or X.shape[1] == 0:
+        return np.zeros(n, dtype=np.intp)
     U, inv = _unique_sparse_rows(X)
     # the difference of two rows has at most 2 k nonzeros (k the most in a
     # row), so |u . (x - y)| <= 2 k max|u| ||x - y||_inf: a projection with
@@ -255,7 +289,7 @@ def _group_close_sparse(points, atol, norm):
     first = np.full(U.shape[0], -1, dtype=np.intp)
     first[inv[::-1]] = np.arange(n)[::-1]
     same = np.column_stack([np.arange(n), first[inv]])
-    return linked_groups(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
+    return linked_labels(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
 
 
 def eigenvalue_condition(M, eigenvalues=None):

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import final_states, spectral, topology
 from .._components import first_node_of
+from .._grouping import lists_from_sets
 from .._results import Result
 from .._riccati import coupling_bound
 from .._tolerances import AUTO_DENSE_SIZE
@@ -277,9 +278,12 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         def clusters_named(ids):
             return [cname[i] for i in ids]
 
-    def all_named(seqs):
+    names = None if by_index else np.array(cname + [None], dtype=object)[:-1]
+
+    def all_named(sets):
+        # lists of names straight from the sets' arrays (flat, offsets)
         with final_states.gc_paused():
-            return list(map(list, seqs)) if by_index else [clusters_named(x) for x in seqs]
+            return lists_from_sets(*sets, names=names)
 
     equitable = net.is_equitable()
     violations, suggested = [], None
@@ -316,13 +320,14 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         prop = th1 == th2
         cons = th1
         r = net.reaches()
-        reach = {"reaches": all_named(r.reaches),
-                 "exclusive": all_named(r.exclusive),
-                 "common": clusters_named(r.common),
-                 "roots": all_named(r.roots)}
+        reach = {"reaches": all_named(r.sets("reaches")),
+                 "exclusive": all_named(r.sets("exclusive")),
+                 "common": all_named(r.sets("common"))[0],
+                 "roots": all_named(r.sets("roots"))}
         no_root = _reaches_without_single_root(net, r)
         if cons:
-            groups = all_named(final_states.final_state_groups(net, progress=progress))
+            groups = all_named(final_states.final_state_groups(net, outputs="arrays",
+                                                               progress=progress))
         else:
             reasons.append(
                 f"the spanning forest of G needs {fg} trees but that of the quotient "

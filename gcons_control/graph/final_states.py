@@ -16,18 +16,19 @@ import contextlib
 import gc
 import itertools
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._components import first_node_of
-from .._grouping import group_close
+from .._grouping import close_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
 from .._results import Result
 from .._routes import check_dense_size
 from .._tolerances import ROW_RTOL, SOLVE_RTOL
-from .._validation import check_progress, check_tol
+from .._validation import check_choice, check_progress, check_tol
 from ..exceptions import ConvergenceError, NotConsensusableError, ParameterTypeError
 from . import topology
 from ._msolve import block_levels, msolve, topological_order
@@ -64,21 +65,83 @@ class Reaches(Result):
         pattern of Theorem 3's cluster weights).
     """
 
-    reaches: tuple
-    exclusive: tuple
-    common: tuple
-    roots: tuple
     frobenius_order: np.ndarray
     blocks: tuple
-    membership: object = field(default=None, repr=False, compare=False)
+    membership: object = field(repr=False, compare=False)
+    # the clusters of each root, flat, and where each root's run starts
+    root_sets: tuple = field(repr=False, compare=False)
 
-    _dict_omit = ("frobenius_order", "blocks")
+    _dict_omit = ("frobenius_order", "blocks", "root_sets")
+    _dict_add = ("reaches", "exclusive", "common", "roots")
     _repr_fields = ("reaches", "common")
+
+    def _to_dict(self, d):
+        return {k: d[k] for k in ("reaches", "exclusive", "common", "roots", "membership")}
+
+    def sets(self, kind):
+        """One kind of set as arrays, without a Python object per set.
+
+        Parameters
+        ----------
+        kind : {"reaches", "exclusive", "common", "roots"}
+
+        Returns
+        -------
+        flat, offsets : int ndarray
+            Set p is ``flat[offsets[p]:offsets[p + 1]]`` (the same clusters,
+            in the same order, as the attribute of that name; ``"common"``
+            is one set).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from gcons_control import ClusteredNetwork
+        >>> W = np.zeros((6, 6))
+        >>> W[0, 1] = W[1, 0] = W[2, 3] = W[3, 2] = W[4, 5] = W[5, 4] = 1
+        >>> W[4, 0] = W[5, 1] = W[4, 2] = W[5, 3] = .5
+        >>> r = reaches(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]]))
+        >>> flat, offsets = r.sets("reaches")
+        >>> flat.tolist(), offsets.tolist()
+        ([0, 2, 1, 2], [0, 2, 4])
+        """
+        check_choice(kind, "kind", ("reaches", "exclusive", "common", "roots"))
+        R = self.membership
+        if kind == "roots":
+            return self.root_sets
+        if kind == "common":
+            F = np.flatnonzero(np.diff(R.indptr) >= 2)
+            return F, np.array([0, F.size])
+        if kind == "exclusive":
+            R = sp.csr_array(R.multiply((np.diff(R.indptr) == 1)[:, None]))
+        C = sp.csc_array(R)
+        C.eliminate_zeros()
+        C.sort_indices()
+        return C.indices, C.indptr
+
+    # the tuples are built from the arrays on first use only
+    @cached_property
+    def reaches(self):
+        with gc_paused():
+            return tuples_from_sets(*self.sets("reaches"))
+
+    @cached_property
+    def exclusive(self):
+        with gc_paused():
+            return tuples_from_sets(*self.sets("exclusive"))
+
+    @cached_property
+    def common(self):
+        return tuple(self.sets("common")[0].tolist())
+
+    @cached_property
+    def roots(self):
+        with gc_paused():
+            return tuples_from_sets(*self.root_sets)
 
     @property
     def n_reaches(self):
         """m, the number of reaches (= quotient spanning forest size)."""
-        return len(self.reaches)
+        return self.membership.shape[1]
 
 
 def reaches(net):
@@ -179,10 +242,6 @@ def _reaches(net):
     R = _reach_matrix(sp.csr_array(A), comp, sources)
     counts = np.diff(R.indptr)
     excl_rows = counts == 1
-    reach = _columns(R, m)
-    excl = _columns(sp.csr_array(R * excl_rows[:, None]), m)
-    common = tuple(np.flatnonzero(counts >= 2).tolist())
-    roots = _roots(comp, sources)
     # the block of each cluster: its reach if exclusive, m for F
     blk = np.full(N, m, dtype=np.intp)
     ex_rows = np.flatnonzero(excl_rows)
@@ -194,25 +253,10 @@ def _reaches(net):
     cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))].tolist()
     blocks = tuple(frob[a:b] for a, b in itertools.pairwise(cuts))
     R.data.setflags(write=False)
-    return Reaches(reaches=reach, exclusive=excl, common=common, roots=roots,
-                   frobenius_order=frob, blocks=blocks, membership=R)
-
-
-def _columns(R, m):
-    """The row indices of each column of a sparse matrix, as tuples."""
-    C = sp.csc_array(R)
-    C.eliminate_zeros()
-    C.sort_indices()
-    return _slices(C.indices, C.indptr)
-
-
-def _slices(flat, ptr):
-    """``tuple(tuple(flat[ptr[i]:ptr[i + 1]]) ...)``, with the one-item case
-    (every set a single cluster) in one C-level pass."""
-    if flat.size == ptr.size - 1 and np.all(np.diff(ptr) == 1):
-        return tuple(zip(flat.tolist()))
-    flat, ptr = flat.tolist(), ptr.tolist()
-    return tuple(tuple(flat[a:b]) for a, b in itertools.pairwise(ptr))
+    root_sets = _roots(comp, sources)
+    for a in root_sets:
+        a.setflags(write=False)
+    return Reaches(frobenius_order=frob, blocks=blocks, membership=R, root_sets=root_sets)
 
 
 def _roots(comp, sources):
@@ -222,7 +266,7 @@ def _roots(comp, sources):
     lo, hi = bounds[sources], bounds[sources + 1]
     cnt = hi - lo
     idx = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
-    return _slices(by[idx], np.r_[0, np.cumsum(cnt)])
+    return by[idx], np.r_[0, np.cumsum(cnt)]
 
 
 def _check_theorem3(net):
@@ -249,7 +293,7 @@ def _sparse_cluster_weights(net, progress=True):
     counts = np.diff(R.indptr)
     ex = np.flatnonzero(counts == 1)
     ex_col = R.indices[R.indptr[ex]]
-    F = np.asarray(r.common, dtype=np.intp)
+    F = r.sets("common")[0]
     rows, cols, vals = [ex], [ex_col], [np.ones(ex.size)]
     if F.size:
         Lq = net.csr.quotient_laplacian
@@ -490,7 +534,7 @@ def final_state_factors(net, *, sparse=False, dense_limit=None, progress=True):
     return U, V
 
 
-def final_state_groups(net, *, row_tol=None, progress=True):
+def final_state_groups(net, *, row_tol=None, outputs="tuples", progress=True):
     """Clusters that share a final consensus state under Theorem 3.
 
     Two nodes end at the same state for every ``x(0)`` iff their rows of
@@ -504,13 +548,19 @@ def final_state_groups(net, *, row_tol=None, progress=True):
     ----------
     net : ClusteredNetwork
     row_tol : float, optional
+    outputs : {"tuples", "arrays"}
+        ``"tuples"`` (default): a tuple of groups; ``"arrays"``: the same
+        groups as two int arrays ``(flat, offsets)``, group g being
+        ``flat[offsets[g]:offsets[g + 1]]`` (no Python object per group,
+        for networks of very many clusters).
     progress : bool
         Show a progress bar on long solves (default True).
 
     Returns
     -------
     tuple of tuple of int
-        Groups of cluster indices, each sorted, ordered by first cluster.
+        Groups of cluster indices, each sorted, ordered by first cluster;
+        ``(flat, offsets)`` arrays with ``outputs="arrays"``.
 
     Raises
     ------
@@ -527,13 +577,29 @@ def final_state_groups(net, *, row_tol=None, progress=True):
     ((0,), (1,), (2,))
     """
     row_tol = check_tol(row_tol, "row_tol", ROW_RTOL)
+    check_choice(outputs, "outputs", ("tuples", "arrays"))
+    sets = _group_sets(net, row_tol, progress)
+    if outputs == "arrays":
+        return sets
+
+    def build():
+        with gc_paused():
+            return tuples_from_sets(*sets)
+    return _memo.get(net, ("groups", row_tol), build)
+
+
+def _group_sets(net, row_tol, progress):
+    """The groups of :func:`final_state_groups` as arrays ``(flat, offsets)``
+    (:func:`gcons_control._grouping.sets_from_labels`)."""
     Ub = _weights(net, progress)
 
     def build():
         top = float(np.abs(Ub.data).max(initial=0.0))
-        with gc_paused():
-            return group_close(Ub, row_tol * top)
-    return _memo.get(net, ("groups", row_tol), build)
+        sets = sets_from_labels(close_labels(Ub, row_tol * top))
+        for a in sets:
+            a.setflags(write=False)
+        return sets
+    return _memo.get(net, ("group sets", row_tol), build)
 
 
 def final_state_matrix(net, *, dense_limit=None, progress=True):

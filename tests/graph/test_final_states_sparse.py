@@ -27,6 +27,7 @@ from gcons_control._grouping import group_close
 from gcons_control.exceptions import (
     ConvergenceError,
     DenseTooLargeError,
+    ParameterError,
     ParameterTypeError,
 )
 from gcons_control.graph import _msolve, final_states
@@ -79,6 +80,57 @@ def test_groups_equal_the_brute_force_count(bfs_work, monkeypatch):
     assert len(got) < 60 + 150          # some followers do share a state
     rep = analyze(net, progress=False)
     assert rep.final_state_groups == [list(g) for g in ref]
+
+
+@pytest.mark.parametrize("bfs_work", [None, 0], ids=["auto", "levels"])
+def test_array_forms_equal_the_tuples_and_brute_force(bfs_work, monkeypatch):
+    # groups and reaches as (flat, offsets) arrays: the brute-force groups,
+    # the brute-force reaches (networkx), read-only where they are cached;
+    # the report's named lists built from them
+    if bfs_work is not None:
+        monkeypatch.setattr(final_states, "_BFS_WORK", bfs_work)
+    W, lab, follow = pairs_network(25, 60, seed=7)
+    net = ClusteredNetwork(sp.csr_array(W), lab)
+    flat, ptr = final_states.final_state_groups(net, outputs="arrays", progress=False)
+    got = tuple(tuple(flat[a:b].tolist()) for a, b in zip(ptr[:-1], ptr[1:]))
+    assert got == brute_force_groups(25, follow)
+    assert not flat.flags.writeable and not ptr.flags.writeable
+    assert final_states.final_state_groups(net, progress=False) == got
+    r = net.reaches()
+    reaches, _, _ = ref_reaches(ref_alpha(W, [[2 * c, 2 * c + 1] for c in range(85)]))
+    for kind in ("reaches", "exclusive", "roots"):
+        flat, ptr = r.sets(kind)
+        sets = [flat[a:b].tolist() for a, b in zip(ptr[:-1], ptr[1:])]
+        assert sets == [list(x) for x in getattr(r, kind)]
+    flat, ptr = r.sets("reaches")
+    assert sorted(tuple(sorted(flat[a:b].tolist())) for a, b in zip(ptr[:-1], ptr[1:])) \
+        == reaches
+    # roots: each root pair alone; followers are the common part
+    assert r.roots == tuple((p,) for p in range(25))
+    assert r.common == tuple(range(25, 85))
+    assert r.sets("common")[0].tolist() == list(range(25, 85))
+    with pytest.raises(ParameterError, match="kind"):
+        r.sets("groups")
+    with pytest.raises(ParameterError, match="outputs"):
+        final_states.final_state_groups(net, outputs="lists", progress=False)
+    rep = analyze(ClusteredNetwork(sp.csr_array(W), lab), progress=False)
+    assert rep.final_state_groups == [list(g) for g in got]
+    assert rep.reaches["roots"] == [[p] for p in range(25)]
+    assert rep.reaches["common"] == list(range(25, 85))
+
+
+def test_report_lists_carry_the_cluster_names():
+    # named clusters: every set in the report by name, built from the arrays
+    W, lab, follow = pairs_network(4, 6, seed=2)
+    names = [f"c{i}" for i in range(10)]
+    net = ClusteredNetwork(sp.csr_array(W), [names[i] for i in lab])
+    rep = analyze(net, progress=False)
+    idx = {n: i for i, n in enumerate(net.cluster_names)}
+    ref = brute_force_groups(4, follow)
+    got = sorted(tuple(sorted(idx[x] for x in g)) for g in rep.final_state_groups)
+    assert got == sorted(ref)
+    assert all(isinstance(x, str) for g in rep.final_state_groups for x in g)
+    assert sorted(idx[x] for x in rep.reaches["common"]) == list(range(4, 10))
 
 
 def test_sparse_factors_match_eq_24b_by_numpy(monkeypatch):
