@@ -14,7 +14,6 @@ This module imports numpy and scipy only.
 
 import contextlib
 import gc
-import itertools
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -66,12 +65,13 @@ class Reaches(Result):
     """
 
     frobenius_order: np.ndarray
-    blocks: tuple
     membership: object = field(repr=False, compare=False)
     # the clusters of each root, flat, and where each root's run starts
     root_sets: tuple = field(repr=False, compare=False)
+    # where each block of eq. (20) starts in frobenius_order (and its end)
+    block_offsets: np.ndarray = field(repr=False, compare=False)
 
-    _dict_omit = ("frobenius_order", "blocks", "root_sets")
+    _dict_omit = ("frobenius_order", "root_sets", "block_offsets")
     _dict_add = ("reaches", "exclusive", "common", "roots")
     _repr_fields = ("reaches", "common")
 
@@ -137,6 +137,11 @@ class Reaches(Result):
     def roots(self):
         with gc_paused():
             return tuples_from_sets(*self.root_sets)
+
+    @cached_property
+    def blocks(self):
+        cuts = self.block_offsets.tolist()
+        return tuple(self.frobenius_order[a:b] for a, b in zip(cuts, cuts[1:]))
 
     @property
     def n_reaches(self):
@@ -250,13 +255,12 @@ def _reaches(net):
     node_blk = blk[net.labels[order]]
     by = np.argsort(node_blk, kind="stable")
     frob = np.asarray(order[by], dtype=np.intp)
-    cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))].tolist()
-    blocks = tuple(frob[a:b] for a, b in itertools.pairwise(cuts))
+    cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))]
     R.data.setflags(write=False)
     root_sets = _roots(comp, sources)
-    for a in root_sets:
+    for a in (*root_sets, frob, cuts):
         a.setflags(write=False)
-    return Reaches(frobenius_order=frob, blocks=blocks, membership=R, root_sets=root_sets)
+    return Reaches(frobenius_order=frob, membership=R, root_sets=root_sets, block_offsets=cuts)
 
 
 def _roots(comp, sources):
