@@ -146,18 +146,26 @@ def _pair_extremes(M, labels, order, sizes):
     # nodes already numbered cluster by cluster: no row permutation
     in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
     Mp = sp.csc_array(M if in_order else M[order])
-    cj = np.repeat(np.arange(Mp.shape[1], dtype=np.intp), np.diff(Mp.indptr))
-    ci = labels[order][Mp.indices]
-    off = ci != cj
-    ci, cj, val = ci[off], cj[off], Mp.data[off]
+    val = Mp.data
     if val.size == 0:
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty, np.zeros(0), np.zeros(0)
-    starts = np.flatnonzero(np.r_[True, (ci[1:] != ci[:-1]) | (cj[1:] != cj[:-1])])
-    vmin = np.minimum.reduceat(val, starts)
-    vmax = np.maximum.reduceat(val, starts)
-    gi, gj = ci[starts], cj[starts]
-    partial = np.diff(np.r_[starts, val.size]) < sizes[gi]
+    ci = (labels if in_order else labels[order])[Mp.indices]
+    # a run starts at each column's first entry and where the cluster
+    # changes; the runs (i, i) of the diagonal are dropped afterwards
+    new = np.empty(val.size, dtype=bool)
+    new[0] = True
+    np.not_equal(ci[1:], ci[:-1], out=new[1:])
+    new[Mp.indptr[:-1][np.diff(Mp.indptr) > 0]] = True
+    starts = np.flatnonzero(new)
+    gi = ci[starts]
+    gj = np.searchsorted(Mp.indptr, starts, side="right") - 1
+    count = np.diff(np.r_[starts, val.size])
+    off = gi != gj
+    vmin = np.minimum.reduceat(val, starts)[off]
+    vmax = np.maximum.reduceat(val, starts)[off]
+    gi, gj, count = gi[off], gj[off], count[off]
+    partial = count < sizes[gi]
     return gi, gj, np.where(partial, 0.0, vmin), vmax
 
 

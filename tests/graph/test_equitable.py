@@ -906,3 +906,33 @@ def test_cluster_in_weights_equals_dense_product(seed):
         assert np.all(M.data > 0)
     for a, b in zip(before, (W_raw.data, W_raw.indices, W_raw.indptr)):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_pair_extremes_equal_brute_force(seed):
+    # smallest and largest in-weight per pair (i, j != i) against loops over
+    # the dense W H, nodes numbered cluster by cluster (seed 0, 1) or not
+    rng = np.random.default_rng(seed)
+    n, N = 40, 6
+    labels = np.sort(rng.integers(0, N, n)) if seed < 2 else rng.integers(0, N, n)
+    labels[rng.permutation(n)[:N]] = np.arange(N)
+    W = sp.random_array((n, n), density=0.15, random_state=rng, format="csr")
+    W.setdiag(0)
+    W.eliminate_zeros()
+    net = ClusteredNetwork(W, labels)
+    M = equitable.cluster_in_weights(net.csr.adjacency, net.labels, net.n_clusters)
+    gi, gj, vmin, vmax = equitable._pair_extremes(M, net.labels, net.cluster_order,
+                                                  net.cluster_sizes)
+    Md = M.toarray()
+    ref = {}
+    for i in range(N):
+        rows = np.flatnonzero(net.labels == i)
+        for j in range(N):
+            col = Md[rows, j]
+            if i != j and np.any(col > 0):
+                ref[(i, j)] = (col.min(), col.max())
+    got = {(a, b): (lo, hi) for a, b, lo, hi in zip(gi.tolist(), gj.tolist(),
+                                                     vmin.tolist(), vmax.tolist())}
+    assert got.keys() == ref.keys()
+    for k, (lo, hi) in ref.items():
+        assert got[k] == pytest.approx((lo, hi), rel=1e-14, abs=0)
