@@ -28,10 +28,16 @@ def source_components(W, labels=None, n_components=None):
     W = _as_csr(W)
     if labels is None:
         n_components, labels = strong_components(W)
-    target = labels[np.repeat(np.arange(W.shape[0]), np.diff(W.indptr))]
-    source = labels[W.indices]
     has_in = np.zeros(n_components, dtype=bool)
-    has_in[target[target != source]] = True
+    if W.nnz:
+        # row l hears another component iff the smallest or the largest
+        # component among its in-neighbours is not its own
+        rows = np.flatnonzero(np.diff(W.indptr))
+        source = labels[W.indices]
+        lo = np.minimum.reduceat(source, W.indptr[rows])
+        hi = np.maximum.reduceat(source, W.indptr[rows])
+        own = labels[rows]
+        has_in[own[(lo != own) | (hi != own)]] = True
     return ~has_in
 
 

@@ -242,3 +242,27 @@ def test_linked_groups_equal_networkx_components(seed):
     expected = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
     assert linked_groups(n, pairs) == expected
     assert linked_groups(0, []) == ()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_source_components_equal_networkx_condensation(seed):
+    # random sparse digraphs (isolated nodes and empty rows included): the
+    # source components against networkx's condensation of the edges k -> l
+    import networkx as nx
+    from gcons_control._components import source_components, strong_components
+
+    rng = np.random.default_rng(seed)
+    n = 80
+    W = sp.random_array((n, n), density=0.02 + 0.01 * seed, random_state=rng, format="csr")
+    W.setdiag(0)
+    W.eliminate_zeros()
+    n_comp, lab = strong_components(W)
+    got = source_components(W, lab, n_comp)
+    G = nx.DiGraph()
+    G.add_nodes_from(range(n))
+    rows, cols = W.nonzero()
+    G.add_edges_from(zip(cols.tolist(), rows.tolist()))          # W[l, k]: k -> l
+    C = nx.condensation(G)
+    ref = sorted(sorted(C.nodes[c]["members"]) for c in C if C.in_degree(c) == 0)
+    mine = sorted(sorted(np.flatnonzero(lab == c).tolist()) for c in np.flatnonzero(got))
+    assert mine == ref
