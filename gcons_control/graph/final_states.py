@@ -308,25 +308,31 @@ def _sparse_cluster_weights(net, progress=True):
         # the exclusive clusters' weights: the indicator of their reach
         E = sp.csr_array((np.ones(ex.size), (np.arange(ex.size), ex_col)), shape=(ex.size, m))
         rhs = -sp.csr_array(rowsF[:, ex] @ E)
-        X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
-                   progress=progress)
+        # rows of Pi sum to one (L_G 1 = 0): the reach holding the most
+        # clusters of F is not solved for, its weight being 1 minus the
+        # others where it reaches
+        RF = sp.csr_array(R[F])
+        drop = int(np.argmax(np.bincount(RF.indices, minlength=m)))
+        keep = np.flatnonzero(np.arange(m) != drop)
+        X = msolve(LF, sp.csr_array(rhs[:, keep]),
+                   what="Theorem 3 final states (L_G on the common part F)", progress=progress)
         # a run of blocks solved together for all its columns leaves rounding
         # (~eps) where a reach does not reach: the exact weights vanish off
         # the reaches' membership
-        X = sp.csr_array(X.multiply(R[F]))
+        X = sp.csr_array(X.multiply(RF[:, keep]))
         X.eliminate_zeros()
         X.sort_indices()
-        # rows of Pi sum to one (L_G 1 = 0): each row's last weight is 1 minus
-        # the others (exactly 1 for a cluster a single reach reaches)
-        nz = np.diff(X.indptr)
-        has = np.flatnonzero(nz)
-        last = X.indptr[has + 1] - 1
-        tot = np.add.reduceat(X.data, X.indptr[has]) if X.nnz else np.zeros(0)
-        X.data[last] = 1.0 - (tot - X.data[last])
+        tot = np.asarray(X.sum(axis=1)).ravel()
+        has_drop = RF[:, [drop]].toarray().ravel().astype(bool)
+        # a row without that reach: its last weight is 1 minus its others
+        fix = np.flatnonzero(~has_drop & (np.diff(X.indptr) > 0))
+        last = X.indptr[fix + 1] - 1
+        X.data[last] = 1.0 - (tot[fix] - X.data[last])
         Xc = sp.coo_array(X)
-        rows.append(F[Xc.row])
-        cols.append(Xc.col)
-        vals.append(Xc.data)
+        d = np.flatnonzero(has_drop)
+        rows += [F[Xc.row], F[d]]
+        cols += [keep[Xc.col], np.full(d.size, drop)]
+        vals += [Xc.data, 1.0 - tot[d]]
     Ub = sp.csr_array((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(N, m))
     Ub.sum_duplicates()
