@@ -34,7 +34,7 @@ clusters so that the common part F of Theorem 3 is every other cluster:
 
 ``analyze(net)`` (fresh caches) is timed against
 ``csgraph.connected_components(W, connection="strong")`` on the same graph,
-interleaved (target <= 5x on the random quotient; on the chain and the
+interleaved (target <= 3x on the random quotient; on the chain and the
 tree, whose edges are local in the node numbering, scipy's search is
 several times faster than on the random graph, and the ratio is printed
 only).  The final-state weights (eq. (24b)) are compared with the old route
@@ -56,7 +56,8 @@ two roots (``--quick``: 2e4), (b) 1e6 agents of isolated pairs (``--quick``:
 (target < 2 GB), the number of groups against the brute-force count (roots
 plus distinct (root pair, weight ratio) of the followers), and the groups at
 2000 roots (``--quick``: 1000) against the dense route (``U-bar`` N x m by
-``splu``, dense row grouping).  ``many_roots_main()`` runs this section alone.
+``splu``, dense row grouping).  ``many_roots_main()`` runs this section alone (``small_clusters_main()``
+the many-small-clusters one).
 
 Usage: ``python benchmarks/bench_topology.py [--quick|--full]``
 (``--quick``: 1e5 agents everywhere).
@@ -206,8 +207,8 @@ def small_clusters(args):
                      f"{ratio:.1f}", f"{len(rep.reaches['common'])} clusters in F, "
                      f"{len(rep.final_state_groups)} final groups"])
         if shape == "random":          # the issue's target; chain and tree are printed
-            targets.append((f"analyze <= 5x scipy SCC call, {big:.0e} clusters of 10, {shape}",
-                            ratio <= 5.0, f"{ratio:.1f}x", "speed"))
+            targets.append((f"analyze <= 3x scipy SCC call, {big:.0e} clusters of 10, {shape}",
+                            ratio <= 3.0, f"{ratio:.1f}x", "speed"))
         # the answers against the old route, where it runs
         if shape != "random":
             net_c = nets[0]
@@ -357,6 +358,14 @@ def many_roots_main():
     """Only the many-roots section (``python -c`` entry for a short run)."""
     args = _bench.parse_args(__doc__.splitlines()[0])
     rows, targets = many_roots(args)
+    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], rows))
+    return _bench.report(targets, quick=args.quick)
+
+
+def small_clusters_main():
+    """Only the many-small-clusters section (``python -c`` entry for a short run)."""
+    args = _bench.parse_args(__doc__.splitlines()[0])
+    rows, targets = small_clusters(args)
     print(_bench.table(["network", "case", "median of 3", "ratio", "check"], rows))
     return _bench.report(targets, quick=args.quick)
 

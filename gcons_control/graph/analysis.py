@@ -371,7 +371,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
 
 def _plain_names(names):
     """:func:`_plain` of every name (one pass when they are all ints)."""
-    if all(type(x) is int for x in names):
+    if set(map(type, names)) <= {int}:          # every one a plain int (C-level pass)
         return list(names)
     return [_plain(x) for x in names]
 
