@@ -104,7 +104,14 @@ def groups_from_labels(labels):
 def sets_from_labels(labels):
     """The canonical groups of :func:`groups_from_labels` as arrays ``(flat,
     offsets)``: group g is ``flat[offsets[g]:offsets[g + 1]]`` (sorted,
-    groups ordered by their smallest member), no Python object per group."""
+    groups ordered by their smallest member), no Python object per group.
+
+    Examples
+    --------
+    >>> flat, offsets = sets_from_labels([2, 0, 2, 1, 0])
+    >>> flat.tolist(), offsets.tolist()
+    ([0, 2, 1, 4, 3], [0, 2, 4, 5])
+    """
     lab = np.asarray(labels)
     n = lab.size
     if n == 0:

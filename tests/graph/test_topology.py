@@ -257,6 +257,8 @@ def test_source_components_equal_networkx_condensation(seed):
     W.setdiag(0)
     W.eliminate_zeros()
     n_comp, lab = strong_components(W)
+    # any numbering of the components (not only scipy's)
+    lab = rng.permutation(n_comp)[lab]
     got = source_components(W, lab, n_comp)
     G = nx.DiGraph()
     G.add_nodes_from(range(n))
@@ -266,3 +268,20 @@ def test_source_components_equal_networkx_condensation(seed):
     ref = sorted(sorted(C.nodes[c]["members"]) for c in C if C.in_degree(c) == 0)
     mine = sorted(sorted(np.flatnonzero(lab == c).tolist()) for c in np.flatnonzero(got))
     assert mine == ref
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_groups_from_labels_any_label_order(seed):
+    # labels in any order: groups sorted, ordered by their smallest member,
+    # against a dictionary of the items of each label
+    from gcons_control._grouping import groups_from_labels, sets_from_labels
+
+    rng = np.random.default_rng(seed)
+    lab = rng.integers(0, 9, 50) * 7 - 20
+    by = {}
+    for i, x in enumerate(lab.tolist()):
+        by.setdefault(x, []).append(i)
+    ref = tuple(sorted(tuple(v) for v in by.values()))
+    assert groups_from_labels(lab) == ref
+    flat, ptr = sets_from_labels(lab)
+    assert tuple(tuple(flat[a:b].tolist()) for a, b in zip(ptr[:-1], ptr[1:])) == ref
