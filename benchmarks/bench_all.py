@@ -10,7 +10,8 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPTS = ["bench_topology.py", "bench_spectral.py", "bench_simulation.py",
-           "bench_refinement.py", "bench_admissible.py", "bench_modal.py", "bench_io.py"]
+           "bench_refinement.py", "bench_admissible.py", "bench_modal.py", "bench_io.py",
+           "bench_agent.py"]
 
 
 def main():

@@ -20,7 +20,8 @@ import pytest
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 SCRIPTS = ["bench_topology.py", "bench_spectral.py", "bench_simulation.py",
-           "bench_refinement.py", "bench_admissible.py", "bench_modal.py", "bench_io.py"]
+           "bench_refinement.py", "bench_admissible.py", "bench_modal.py", "bench_io.py",
+           "bench_agent.py"]
 
 
 def _bench_module():
