@@ -239,7 +239,10 @@ def agent_port(sys, inputs=None, outputs=None):
         raise DimensionError(
             f"the port needs as many inputs w as outputs z (w_l = delta sum_k w_lk "
             f"(z_k - z_l)); got {len(ins)} inputs {[ss.input_labels[i] for i in ins]} "
-            f"and {len(outs)} outputs {[ss.output_labels[i] for i in outs]}")
+            f"and {len(outs)} outputs {[ss.output_labels[i] for i in outs]}"
+            + ("" if inputs is not None or outputs is not None else
+               "; choose the port: agent_port(sys, inputs=..., outputs=...) by signal "
+               "name or index"))
     ex_in = [i for i in range(ss.ninputs) if i not in set(ins)]
     ex_out = [j for j in range(ss.noutputs) if j not in set(outs)]
     A = np.array(ss.A, dtype=float)
@@ -309,7 +312,8 @@ def _paper_port(A, B, K, dt):
 
 
 def _is_agent(x):
-    return isinstance(x, (AgentPort, control.InputOutputSystem))
+    return isinstance(x, (AgentPort, control.InputOutputSystem)) or \
+        isinstance(getattr(x, "port", None), AgentPort)
 
 
 def _has_output_map(sys):
@@ -356,7 +360,8 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
         if len(args) not in counts:
             raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} "
                                      "positional arguments with an agent first")
-        port = agent_port(first)
+        port = agent_port(first if not isinstance(getattr(first, "port", None), AgentPort)
+                          else first.port)
         if dt is not None and check_dt(dt) != port.dt:
             raise ParameterError(
                 f"dt={dt!r} disagrees with the agent model's dt={port.sys.dt!r}; pass one")

@@ -54,6 +54,7 @@ from .._validation import (
     warn_if_stable,
 )
 from .._results import Result
+from .agent import agent_port
 from ..exceptions import (
     HurwitzWarning,
     NotConsensusableError,
@@ -361,6 +362,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     >>> bool(max(abs(np.linalg.eigvals(Ad - Bd @ Kd))) < 1)
     True
     """
+    if isinstance(A, control.InputOutputSystem) and B is not None:
+        # consensus_gain(sys, Q, R), as control.lqr(sys, Q, R)
+        if R is not None:
+            raise ParameterTypeError(
+                "consensus_gain takes consensus_gain(A, B, Q, R) or consensus_gain(sys, Q, "
+                "R); got a system and three more arguments")
+        B, Q, R = None, B, Q
     A, B, dt = check_agent(A, B, dt)
     K, P, _, _ = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
     return K, P, np.linalg.eigvals(A - B @ K)
@@ -841,6 +849,20 @@ class ObserverProtocol(Result):
 
     def __iter__(self):
         return iter((self.sys, self.K, self.F))
+
+    def __getitem__(self, index):
+        return (self.sys, self.K, self.F)[index]
+
+    def __len__(self):
+        return 3
+
+    @property
+    def port(self):
+        """The agent with its network port (``inputs="w"``, ``outputs="z"``), an
+        :class:`~gcons_control.protocol.agent.AgentPort`: every tool takes
+        this result (or ``.port``) in place of an agent."""
+        return agent_port(self.sys, inputs=list(self.port_inputs),
+                          outputs=list(self.port_outputs))
 
     @property
     def port_matrices(self):

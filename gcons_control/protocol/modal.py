@@ -134,9 +134,11 @@ class ModalStability(Result):
         Spectral abscissa ``max Re`` of each mode's poles (in discrete
         time the spectral radius ``max |.|``).
     hurwitz : ndarray of bool
-        ``abscissa < -tol * ||M||_2`` per mode (``M`` the mode's matrix),
-        the rule of :func:`gcons_control._stability.hurwitz_margin`; in discrete
-        time Schur, ``radius < 1 - tol * ||M||_2``
+        Every eigenvalue ``mu_i`` of the mode left of the imaginary axis by
+        more than its own error margin, ``Re mu_i < -tol ||M||_F / s_i`` in
+        the balanced mode matrix ``M`` (``s_i`` its reciprocal condition
+        number), the rule of :func:`gcons_control._stability.hurwitz_margin`;
+        in discrete time Schur, ``|mu_i| < 1 - tol ||M||_F / s_i``
         (:func:`gcons_control._stability.schur_margin`).
     is_stable : bool
         Every mode Hurwitz (True when there are no modes).  For a partial
@@ -693,9 +695,10 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     modes' poles is therefore the spectrum of the Kronecker system
     (``error_system(...).poles()`` for ``modes="reduced"``).
 
-    Each mode is Hurwitz when its abscissa is ``< -tol * ||M||_2``
-    (:func:`gcons_control._stability.hurwitz_batch`): relative to the mode
-    matrix itself, so the verdict is the same for ``(c W, delta / c)`` as
+    Each mode is Hurwitz when each of its eigenvalues is left of the
+    imaginary axis by more than its own error bound in the balanced mode
+    matrix (:func:`gcons_control._stability.hurwitz_batch`): relative to the
+    mode matrix itself and independent of the state units, so the verdict is the same for ``(c W, delta / c)`` as
     for ``(W, delta)``, and the paper's example is stable for every delta
     in ``[1e-10, 1e10]``.
 
@@ -735,9 +738,10 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         sparse above.  ``modes="quotient"`` is dense up to the dense size
         (ARPACK on L_G above it, a partial spectrum).
     tol : float, optional
-        Stability margin relative to each mode matrix (default
-        ``gcons_control._tolerances.HURWITZ_RTOL = 1e-12``): Hurwitz ``max Re <
-        -tol ||M||_2``, Schur ``max |.| < 1 - tol ||M||_2``.
+        Stability margin, a multiple of each eigenvalue's first-order error
+        bound (default ``gcons_control._tolerances.HURWITZ_RTOL = 100 eps``):
+        Hurwitz ``Re mu_i < -tol ||M||_F / s_i``, Schur ``|mu_i| < 1 - tol
+        ||M||_F / s_i``, in the balanced mode matrix.
     dense_limit : int, optional
         The dense-size guard (default ``gcons_control._tolerances.DENSE_LIMIT``).
     dt : None, 0, True or float, optional

@@ -395,8 +395,8 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
              krylov_dim=None, name=None, dense_limit=None, dt=None, progress=True):
     r"""Simulate the closed-loop network (4) from ``initial_state``, with an optional input.
 
-    ``simulate(agent, net, delta, initial_state, timepts)`` or
-    ``simulate(A, B, K, net, delta, initial_state, timepts)``: time points
+    ``simulate(agent, net, delta, timepts, initial_state)`` or
+    ``simulate(A, B, K, net, delta, timepts, initial_state)``: time points
     before the initial state and python-control's names, as in
     ``control.initial_response(sys, timepts, initial_state)`` and
     ``control.forced_response(sys, timepts, inputs, initial_state)``.

@@ -16,10 +16,6 @@ import gcons_control as gc
 
 from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_laplacian, ref_reduced_laplacian
 
-pytestmark = pytest.mark.skipif(
-    not hasattr(gc, "agent_port"),
-    reason="needs gc.agent_port (agents with a network port), not in this branch yet")
-
 A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 B = np.array([[0.0], [1.0]])
 C = np.array([[1.0, 0.0]])
@@ -110,3 +106,40 @@ def test_simulate_pattern_from_x0_minus_v0(port):
     expect = (Pi @ (x0 - v0)) @ sla.expm(A * t[-1]).T
     np.testing.assert_allclose(XT[:, :2], expect, atol=1e-6)
     np.testing.assert_allclose(XT[:, 2:], 0, atol=1e-6)
+
+
+def test_every_tool_takes_the_observer_result_itself():
+    """The result of observer_protocol stands for its agent (its port w -> z)
+    wherever an agent goes, indexes like the tuple it unpacks into, and the
+    default port of its system (1 input, 2 outputs) is refused with the fix."""
+    import control as ct
+
+    from gcons_control.exceptions import DimensionError
+
+    A, B = gc.harmonic_oscillator()
+    obs = gc.observer_protocol(A, B, [[1.0, 0.0]])
+    net = gc.paper_network()
+    t = np.linspace(0, 2, 21)
+    x0 = np.random.default_rng(0).standard_normal(4 * net.n_agents)
+    by_result = gc.simulate(obs, net, 2.5, t, x0)
+    by_matrices = gc.simulate(*obs.port_matrices, net, 2.5, t, x0)
+    np.testing.assert_array_equal(by_result.states, by_matrices.states)
+    assert gc.modal_stability(obs, net, 2.5).is_stable
+    assert obs[0] is obs.sys and np.array_equal(obs[1], obs.K) and len(obs) == 3
+    with pytest.raises(DimensionError, match="agent_port"):
+        gc.simulate(obs.sys, net, 2.5, t, x0)
+    assert isinstance(obs.sys, ct.StateSpace)
+
+
+def test_consensus_gain_takes_a_system_and_weights_as_lqr_does():
+    """consensus_gain(sys, Q, R) is consensus_gain(A, B, Q, R), as
+    control.lqr(sys, Q, R) is control.lqr(A, B, Q, R)."""
+    import control as ct
+
+    A, B = gc.harmonic_oscillator()
+    Q, R = np.diag([2.0, 1.0]), np.array([[3.0]])
+    K, S, E = gc.consensus_gain(ct.ss(A, B, np.eye(2), 0), Q, R)
+    K_ref, S_ref, E_ref = ct.lqr(A, B, Q, R)
+    np.testing.assert_allclose(K, K_ref, rtol=1e-10)
+    np.testing.assert_allclose(S, S_ref, rtol=1e-10)
+    np.testing.assert_allclose(np.sort_complex(E), np.sort_complex(E_ref), rtol=1e-10)
