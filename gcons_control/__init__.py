@@ -24,6 +24,7 @@ from .protocol import *  # noqa: F403
 from .paper import paper_network, harmonic_oscillator
 from .sweeps import *  # noqa: F403
 from .io import read_network, read_clusters, write_network
+from ._progress import set_progress, get_progress
 from . import exceptions, graph, protocol, plotting, paper, io, sweeps  # noqa: F401
 from .graph import topology  # noqa: F401
 
@@ -31,4 +32,5 @@ __version__ = "0.1.0"
 
 __all__ = (list(exceptions.__all__) + list(graph.__all__) + list(protocol.__all__)
            + list(sweeps.__all__) + ["paper_network", "harmonic_oscillator"]
-           + ["read_network", "read_clusters", "write_network"])
+           + ["read_network", "read_clusters", "write_network"]
+           + ["set_progress", "get_progress"])

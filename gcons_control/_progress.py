@@ -5,18 +5,220 @@ Every call that can run longer than a few seconds at 10^4-10^6 agents takes
 a :mod:`tqdm` bar on standard error that appears only once the work has
 lasted :data:`DELAY` seconds (so small problems print nothing), with the
 rate and an estimate of the time left when the total is known.
-``progress=False`` keeps it quiet.  tqdm is a dependency of the package;
-if it cannot be imported the bar is silently a no-op.
+
+Three things must all allow a bar:
+
+* the call's own ``progress`` switch, and that of every call it was made
+  from (``progress=False`` on an outer call silences every inner bar:
+  :func:`honours_progress` wraps each public call that takes ``progress``);
+* the global setting, :func:`gcons_control.set_progress` or, before any
+  call of it, the environment variable ``GCONS_PROGRESS``: ``"auto"``
+  (default: bars only when standard error is a terminal or a notebook),
+  ``"always"`` (also into files and pipes), ``"never"``;
+* in ``"auto"`` mode, a terminal (or a Jupyter kernel) on standard error,
+  so ``gcons-control paper > out.txt 2>&1`` writes no ``\\r`` fragments.
+
+tqdm is a dependency of the package; if it cannot be imported the bar is
+silently a no-op.
 """
 
 import contextlib
+import contextvars
+import functools
+import inspect
+import os
+import sys
 
 from ._validation import check_progress
+from .exceptions import ParameterError
 
-__all__ = []
+__all__ = ["set_progress", "get_progress"]
 
 #: Seconds of work before a bar is shown.
 DELAY = 2.0
+
+#: Name of the environment variable read when no setting was made.
+ENV_VAR = "GCONS_PROGRESS"
+
+_MODES = ("auto", "always", "never")
+_ALIASES = {"auto": "auto", "always": "always", "never": "never",
+            "1": "always", "true": "always", "on": "always", "yes": "always",
+            "0": "never", "false": "never", "off": "never", "no": "never"}
+_setting = None          # set_progress's value; None: read ENV_VAR
+_quiet = contextvars.ContextVar("gcons_control_quiet", default=False)
+
+
+def _mode_of(value, name):
+    if value is True:
+        return "always"
+    if value is False:
+        return "never"
+    if isinstance(value, str) and value.strip().lower() in _ALIASES:
+        return _ALIASES[value.strip().lower()]
+    raise ParameterError(f"{name} must be one of {_MODES} (or True / False), got {value!r}")
+
+
+def set_progress(mode):
+    """Set the global progress-bar switch of every long call.
+
+    Parameters
+    ----------
+    mode : {"auto", "always", "never"} or bool or None
+        ``"auto"`` (the default): a bar only when standard error is a
+        terminal or a notebook; ``"always"`` (or True): also into files and
+        pipes; ``"never"`` (or False): no bar at all, whatever a call's
+        ``progress=`` says.  None: back to the environment variable
+        ``GCONS_PROGRESS`` (same values), else ``"auto"``.
+
+    Returns
+    -------
+    str
+        The previous mode, so ``set_progress(old)`` restores it.
+
+    Raises
+    ------
+    ParameterError
+        ``mode`` is none of these.
+
+    Examples
+    --------
+    >>> import gcons_control as gc
+    >>> old = gc.set_progress("never")
+    >>> gc.get_progress()
+    'never'
+    >>> _ = gc.set_progress(old)
+
+    See Also
+    --------
+    get_progress
+    """
+    global _setting
+    new = None if mode is None else _mode_of(mode, "mode")
+    old = get_progress()
+    _setting = new
+    return old
+
+
+def get_progress():
+    """The global progress-bar mode: ``"auto"``, ``"always"`` or ``"never"``.
+
+    Returns
+    -------
+    str
+        :func:`set_progress`'s value, else the environment variable
+        ``GCONS_PROGRESS``, else ``"auto"``.
+
+    Raises
+    ------
+    ParameterError
+        ``GCONS_PROGRESS`` holds none of the accepted values.
+
+    Examples
+    --------
+    >>> import gcons_control as gc
+    >>> gc.get_progress() in ("auto", "always", "never")
+    True
+
+    See Also
+    --------
+    set_progress
+    """
+    if _setting is not None:
+        return _setting
+    env = os.environ.get(ENV_VAR)
+    if env is None or not env.strip():
+        return "auto"
+    return _mode_of(env, f"the environment variable {ENV_VAR}")
+
+
+def _interactive_stderr():
+    err = sys.stderr
+    if err is None:
+        return False
+    try:
+        if err.isatty():
+            return True
+    except (AttributeError, ValueError):
+        return False
+    # a Jupyter kernel's stderr is not a terminal, but tqdm.auto draws a widget there
+    return type(err).__module__.startswith("ipykernel")
+
+
+def bars_allowed():
+    """True if a bar may be drawn now (global mode, outer calls, terminal)."""
+    if _quiet.get():
+        return False
+    mode = get_progress()
+    if mode == "never":
+        return False
+    return mode == "always" or _interactive_stderr()
+
+
+@contextlib.contextmanager
+def quiet(enabled=True):
+    """Within the block, no bar is drawn (if ``enabled``)."""
+    if not enabled:
+        yield
+        return
+    token = _quiet.set(True)
+    try:
+        yield
+    finally:
+        _quiet.reset(token)
+
+
+def honours_progress(func):
+    """Decorate a public call that takes ``progress``: with ``progress=False``
+    nothing it calls draws a bar."""
+    sig = inspect.signature(func)
+    default = sig.parameters["progress"].default
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        progress = kwargs.get("progress", default)
+        if "progress" not in kwargs and len(args) > list(sig.parameters).index("progress"):
+            progress = sig.bind(*args, **kwargs).arguments.get("progress", default)
+        with quiet(progress is False):
+            return func(*args, **kwargs)
+
+    return wrapper
+
+
+def _readable_unit(unit):
+    # tqdm prints f"{rate:.2f}{unit}/s": "212.00 points/s", not "212.00points/s"
+    return unit if unit.startswith(" ") else " " + unit
+
+
+@contextlib.contextmanager
+def progress_bar(total=None, *, desc, unit="it", enabled=True):
+    """A progress bar (context manager) with ``update(k)`` and
+    ``set_postfix_str(s)``.
+
+    Parameters
+    ----------
+    total : int, optional
+        Number of steps (then tqdm shows the time left); None for an
+        open-ended count (e.g. ARPACK matrix-vector products).
+    desc : str
+        What is being done, in the user's words ("eigenvalues of L-hat").
+    unit : str
+        Name of one step, in the plural ("rows", "points").
+    enabled : bool
+        False: no output at all.  True: a bar if :func:`bars_allowed`.
+    """
+    bar = NoBar()
+    if check_progress(enabled) and bars_allowed():
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            tqdm = None
+        if tqdm is not None:
+            bar = tqdm(total=total, desc=desc, unit=_readable_unit(unit), delay=DELAY,
+                       leave=False, dynamic_ncols=True, file=sys.stderr)
+    try:
+        yield bar
+    finally:
+        bar.close()
 
 
 class NoBar:
@@ -35,35 +237,3 @@ class NoBar:
 
     def close(self):
         pass
-
-
-@contextlib.contextmanager
-def progress_bar(total=None, *, desc, unit="it", enabled=True):
-    """A progress bar (context manager) with ``update(k)`` and
-    ``set_postfix_str(s)``.
-
-    Parameters
-    ----------
-    total : int, optional
-        Number of steps (then tqdm shows the time left); None for an
-        open-ended count (e.g. ARPACK matrix-vector products).
-    desc : str
-        What is being done, in the user's words ("eigenvalues of L-hat").
-    unit : str
-        Name of one step.
-    enabled : bool
-        False: no output at all.
-    """
-    bar = NoBar()
-    if check_progress(enabled):
-        try:
-            from tqdm.auto import tqdm
-        except ImportError:  # pragma: no cover - tqdm is a dependency
-            tqdm = None
-        if tqdm is not None:
-            bar = tqdm(total=total, desc=desc, unit=unit, delay=DELAY, leave=False,
-                       dynamic_ncols=True)
-    try:
-        yield bar
-    finally:
-        bar.close()

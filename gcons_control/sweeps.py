@@ -37,7 +37,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ._progress import progress_bar
+from ._progress import honours_progress, progress_bar
 from ._validation import check_int
 from .exceptions import ParameterError, ParameterTypeError, SweepTaskError
 
@@ -261,6 +261,7 @@ def _check_executor(executor):
                                  f"submit), got {type(executor).__name__}")
 
 
+@honours_progress
 def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None,
           chunksize=1, desc="sweep"):
     """Run ``fn`` over a parameter grid on an executor; reproducible, in grid order.

@@ -95,7 +95,7 @@ def test_every_public_name_resolves_and_comes_from_its_layer():
         mod = getattr(obj, "__module__", "") or ""
         if callable(obj) and mod.startswith("gcons_control"):
             assert mod.split(".")[1] in {"graph", "protocol", "paper", "sweeps",
-                                         "exceptions", "io"}, (name, mod)
+                                         "exceptions", "io", "_progress"}, (name, mod)
 
 
 def _private(name):

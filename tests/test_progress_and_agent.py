@@ -22,6 +22,7 @@ def test_bar_appears_after_the_delay(capsys, monkeypatch):
     import gcons_control._progress as prog
 
     monkeypatch.setattr(prog, "DELAY", 0.0)
+    monkeypatch.setattr(prog, "_setting", "always")     # capsys is not a terminal
     with progress_bar(3, desc="eigenvalues of L-hat", unit="block") as bar:
         for _ in range(3):
             time.sleep(0.05)

@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from .._progress import honours_progress
 from . import final_states, spectral, topology
 from .._components import first_node_of
 from .._results import Result
@@ -144,6 +145,7 @@ class GroupConsensusReport(Result):
         return "\n".join(out)
 
 
+@honours_progress
 def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=True,
             progress=True):
     """Check every graph condition of the paper on ``net``.

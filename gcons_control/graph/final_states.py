@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from .._progress import honours_progress
 from .._components import first_node_of
 from .._grouping import group_close
 from .._memo import NetworkMemo
@@ -214,6 +215,7 @@ def _factors(net, progress):
     return U, V
 
 
+@honours_progress
 def final_state_factors(net, *, progress=True):
     r"""Factors ``(U, V)`` of Theorem 3's final-state matrix, ``Pi = U @ V.T``.
 
@@ -259,6 +261,7 @@ def final_state_factors(net, *, progress=True):
     return _memo.get(net, "factors", lambda: _factors(net, progress))
 
 
+@honours_progress
 def final_state_groups(net, *, row_tol=None, progress=True):
     """Clusters that share a final consensus state under Theorem 3.
 
@@ -299,6 +302,7 @@ def final_state_groups(net, *, row_tol=None, progress=True):
     return group_close(Ub, row_tol * float(np.abs(Ub).max(initial=0.0)))
 
 
+@honours_progress
 def final_state_matrix(net, *, dense_limit=None, progress=True):
     r"""Theorem 3's ``Pi``: ``x(t) -> (Pi (x) e^{At}) x(0)``, eq. (24).
 

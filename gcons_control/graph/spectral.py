@@ -56,6 +56,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._progress import honours_progress
 from .._components import first_node_of, strong_components
 from .._grouping import algebraic_zero_count, deflate_zeros_grouped
 from .._memo import NetworkMemo
@@ -550,6 +551,7 @@ def _guard_dense(net, which, method, dense_limit, what):
                          "method='sparse'", dense_limit)
 
 
+@honours_progress
 def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=True):
     """``min Re lambda(L-hat)``: positive iff group consensus is possible (Lemma 2).
 
@@ -623,6 +625,7 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     return SpectralValue(val, ev, how, res, "reduced")
 
 
+@honours_progress
 def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     r"""``lambda_underline = min{Re lambda(L) : lambda != 0}`` of eq. (23).
 

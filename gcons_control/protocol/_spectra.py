@@ -170,7 +170,7 @@ def distinct_modes(parts, *, cluster_tol=None, keep_zero=True):
 # the paper's bounds (17) and (23)
 # ---------------------------------------------------------------------------
 
-def paper_bounds(net, *, method="auto", dense_limit=None):
+def paper_bounds(net, *, method="auto", dense_limit=None, progress=True):
     """``(group, pattern, min_re_reduced, lambda_underline)``.
 
     ``group = 1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``pattern =
@@ -179,8 +179,9 @@ def paper_bounds(net, *, method="auto", dense_limit=None):
     ``inf`` when L-hat has a zero eigenvalue); the last two are the graph
     layer's ``SpectralValue`` objects.
     """
-    red = min_re_reduced_eigenvalue(net, method=method, dense_limit=dense_limit)
-    low = lambda_underline(net, method=method, dense_limit=dense_limit)
+    red = min_re_reduced_eigenvalue(net, method=method, dense_limit=dense_limit,
+                                    progress=progress)
+    low = lambda_underline(net, method=method, dense_limit=dense_limit, progress=progress)
     return _riccati.coupling_bound(red), _riccati.coupling_bound(low), red, low
 
 

@@ -124,7 +124,7 @@ import control
 
 from .. import _grouping, _stability, _tolerances
 from .._memo import NetworkMemo
-from .._progress import progress_bar
+from .._progress import honours_progress, progress_bar
 from .._validation import (
     check_agent,
     check_choice,
@@ -1018,6 +1018,7 @@ def _fmt_seconds(t):
     return f"{t / 3600:.1f} h"
 
 
+@honours_progress
 def admissible_coupling(A, B, K, net, *, dt=None, tol=None, cluster_tol=None,
                         imag_tol=None, method="pencil", dense_limit=None,
                         progress=True):

@@ -42,11 +42,13 @@ from .._validation import (
     check_choice,
     check_dt,
     check_network,
+    check_progress,
     check_tol,
     is_discrete,
     shape_error,
     warn_if_stable,
 )
+from .._progress import honours_progress
 from .._results import Result
 from ..exceptions import NotConsensusableError, ParameterError, StabilizabilityError
 from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
@@ -484,8 +486,9 @@ class CouplingBounds(Result):
         return d
 
 
+@honours_progress
 def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="auto",
-                    dense_limit=None, pbh_tol=None, weight_tol=None):
+                    dense_limit=None, pbh_tol=None, weight_tol=None, progress=True):
     r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
     ``1 / (2 x)`` by :func:`gcons_control._riccati.coupling_bound` for ``x =
@@ -541,6 +544,9 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
         The dense-size guard of those functions.
     pbh_tol, weight_tol : float, optional
         Passed to :func:`consensus_gain` (discrete time).
+    progress : bool, optional
+        Show progress bars on the long eigenvalue computations (default
+        True; see :func:`gcons_control.set_progress` for the global switch).
 
     Returns
     -------
@@ -609,6 +615,7 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
     """
     check_network(net)
     check_choice(method, "method", ("auto", "dense", "sparse"))
+    check_progress(progress)
     if A is not None:
         A, B, dt = check_agent(A, B, dt)
     else:
@@ -627,7 +634,8 @@ def coupling_bounds(net, A=None, B=None, *, Q=None, R=None, dt=None, method="aut
         K, P, Qm, Rm = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
-    group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit)
+    group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit,
+                                            progress=progress)
     extra = {}
     if discrete:
         radius = _disc_radius(A, B, Qm, Rm, P)

@@ -65,6 +65,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._progress import honours_progress
 from .. import _grouping, _routes, _stability, _tolerances
 from .._validation import (
     check_choice,
@@ -579,6 +580,7 @@ def _mode_matrices(A, BK, delta, lam, pair):
     return Mr, Mp
 
 
+@honours_progress
 def modal_stability(A, B, K, net, delta, *, modes="reduced", method="auto", tol=None,
                     dense_limit=None, dt=None, progress=True):
     r"""Stability of ``A - delta lambda BK`` for every eigenvalue ``lambda``.

@@ -122,7 +122,7 @@ from scipy.optimize import linear_sum_assignment
 
 from .. import _grouping, _routes, _stability
 from .._memo import NetworkMemo
-from .._progress import progress_bar
+from .._progress import honours_progress, progress_bar
 from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_agent, check_delta, check_network, check_progress, check_system,
                            check_tol, is_discrete, warn_if_stable)
@@ -841,6 +841,7 @@ class PatternSweep(Result):
         return plot_pattern_vs_coupling(self, axes=axes, **kwargs)
 
 
+@honours_progress
 def pattern_vs_coupling(A, B, K, net, deltas, *, tol=None, cluster_tol=None,
                         row_tol=None, dt=None, method="auto", dense_limit=None,
                         progress=True):

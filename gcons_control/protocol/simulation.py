@@ -49,7 +49,7 @@ import scipy.sparse as sp
 import control
 
 from .. import _routes, _tolerances
-from .._progress import progress_bar
+from .._progress import honours_progress, progress_bar
 from .._validation import (
     as_float_array,
     check_agent,
@@ -346,6 +346,7 @@ def _discrete_steps(t, dt):
     return steps, h
 
 
+@honours_progress
 def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
              method="auto", outputs="states", spread="max", rtol=None,
              krylov_dim=None, name=None, dense_limit=None, dt=None, progress=True):
@@ -565,7 +566,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     stats = {"method": how}
     op = KroneckerOperator(A, B, K, lap_perm, delta)
     total = int(steps[-1] - steps[0]) if discrete else t.size
-    unit = "step" if discrete else "time point"
+    unit = "steps" if discrete else "points"
     with progress_bar(total, desc="simulate", unit=unit, enabled=progress) as bar:
         if how == "recursion":
             stats.update(steps=0)
