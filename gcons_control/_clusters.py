@@ -57,12 +57,15 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
 
     Parameters
     ----------
-    clusters : sequence of sequences, or sequence of labels
-        Either a partition (each cluster a sequence of nodes: indices, or
-        node names when ``nodes`` is given) -- clusters keep their order,
-        nodes their listed order -- or one hashable label per node: clusters
-        are numbered in sorted label order (first appearance when labels
-        cannot be sorted), nodes in increasing index.
+    clusters : sequence of sequences, sequence of labels, or mapping
+        A partition (each cluster a sequence of nodes: indices, or node
+        names when ``nodes`` is given) -- clusters keep their order, nodes
+        their listed order; a ``{cluster name: [nodes]}`` mapping is the
+        same, named by its keys -- or one hashable label per node (a
+        sequence in node order, or a ``{node: label}`` mapping): clusters
+        are numbered by first appearance in node order (integer labels
+        that are exactly ``0..N-1`` keep their numbers), nodes in
+        increasing index.
     n : int
         Number of nodes.
     nodes : sequence, optional
@@ -79,7 +82,8 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
     offsets : (N + 1,) int array
         Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``.
     names : tuple
-        The cluster names: the labels (label form) or ``0..N-1``.
+        The cluster names: the labels (label form), the keys (mapping of
+        clusters) or ``0..N-1``.
 
     Raises
     ------
@@ -92,10 +96,7 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
             f"{name} must be a sequence of clusters (each a sequence of nodes) "
             f"or one label per node, got {clusters!r}")
     if isinstance(clusters, Mapping):
-        raise ClusteringError(
-            f"{name} is a mapping; pass one label per node in node order, or a "
-            "list of clusters (each a list of nodes); a {node: label} mapping is "
-            "read by ClusteredNetwork.from_networkx")
+        return _parse_mapping(clusters, n, nodes, name)
     try:
         iter(clusters)
     except TypeError:
@@ -112,6 +113,38 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
         raise ClusteringError(f"{name} mixes labels and clusters; pass either one "
                               "label per node or a sequence of node sequences")
     return _parse_labels(clusters, n, name)
+
+
+def is_cluster_mapping(clusters):
+    """True for a ``{cluster: [nodes]}`` mapping, False for ``{node: label}``."""
+    values = list(clusters.values())
+    return bool(values) and all(not _is_scalar_label(v) for v in values)
+
+
+def _parse_mapping(clusters, n, nodes, name):
+    if not clusters:
+        raise ClusteringError(f"{name} is empty; expected a partition of {n} nodes")
+    values = list(clusters.values())
+    scalar = [_is_scalar_label(v) for v in values]
+    if not any(scalar):                       # {cluster: [nodes]}
+        labels, order, offsets, _ = _parse_partition(values, n, nodes, name)
+        return labels, order, offsets, tuple(clusters)
+    if not all(scalar):
+        raise ClusteringError(
+            f"{name} mixes the two mapping forms; pass {{cluster: [nodes]}} (every "
+            "value a list of nodes) or {node: label} (every value one label)")
+    keys = tuple(range(n)) if nodes is None else tuple(nodes)
+    missing = [v for v in keys if v not in clusters]
+    if missing:
+        raise ClusteringError(
+            f"{name} mapping has no label for {len(missing)} node(s), e.g. "
+            f"{missing[:5]!r}; a {{node: label}} mapping needs every node, a "
+            "{cluster: [nodes]} mapping lists nodes (e.g. {'C1': [0, 1]})")
+    extra = [v for v in clusters if v not in set(keys)]
+    if extra:
+        raise ClusteringError(
+            f"{name} mapping names node(s) not in the graph: {extra[:5]!r}")
+    return _parse_labels([clusters[v] for v in keys], n, name)
 
 
 def _parse_partition(clusters, n, nodes, name):
@@ -169,28 +202,31 @@ def _parse_labels(clusters, n, name):
         arr.dtype.kind in "iub"
         or (arr.dtype.kind in "US" and (isinstance(clusters, np.ndarray)
                                        or all(isinstance(c, str) for c in clusters))))
-    if fast:
+    # clusters are numbered by the first appearance of their label in node
+    # order, except integer labels that are exactly 0..N-1: they are the numbers
+    if fast and arr.dtype.kind in "iu":
         uniq, inv = np.unique(arr, return_inverse=True)
-        labels = inv.ravel().astype(np.intp)
-        names = tuple(uniq.tolist())
+        if uniq[0] == 0 and uniq[-1] == uniq.size - 1:
+            labels = inv.ravel().astype(np.intp)
+            order = np.argsort(labels, kind="stable").astype(np.intp)
+            offsets = np.r_[0, np.cumsum(np.bincount(labels))].astype(np.intp)
+            return labels, order, offsets, tuple(uniq.tolist())
+    if fast:
+        uniq, first, inv = np.unique(arr, return_index=True, return_inverse=True)
+        by_first = np.argsort(first, kind="stable")
+        rank = np.empty(uniq.size, dtype=np.intp)
+        rank[by_first] = np.arange(uniq.size)
+        labels = rank[inv.ravel()].astype(np.intp)
+        names = tuple(uniq[by_first].tolist())
     else:
         items = clusters.tolist() if isinstance(clusters, np.ndarray) else list(clusters)
+        mapping = {}
         try:
-            uniq = sorted(set(items))
-        except TypeError:           # unhashable or not mutually sortable
-            uniq = None
-        if uniq is not None:
-            rank = {c: i for i, c in enumerate(uniq)}
-            labels = np.fromiter((rank[c] for c in items), dtype=np.intp, count=n)
-            names = tuple(uniq)
-        else:
-            mapping = {}
-            try:
-                labels = np.fromiter((mapping.setdefault(c, len(mapping)) for c in items),
-                                     dtype=np.intp, count=n)
-            except TypeError as exc:
-                raise ClusteringError(f"{name} labels must be hashable: {exc}") from None
-            names = tuple(mapping)
+            labels = np.fromiter((mapping.setdefault(c, len(mapping)) for c in items),
+                                 dtype=np.intp, count=n)
+        except TypeError as exc:
+            raise ClusteringError(f"{name} labels must be hashable: {exc}") from None
+        names = tuple(mapping)
     order = np.argsort(labels, kind="stable").astype(np.intp)
     sizes = np.bincount(labels)
     offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)

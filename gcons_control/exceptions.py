@@ -24,6 +24,9 @@ __all__ = [
     "SweepTaskError",
     "GconsWarning",
     "HurwitzWarning",
+    "EdgeDirectionWarning",
+    "SamplingWarning",
+    "DivergenceWarning",
 ]
 
 
@@ -157,3 +160,20 @@ class GconsWarning(UserWarning):
 class HurwitzWarning(GconsWarning):
     """A is Hurwitz: every agent converges to zero on its own, which the paper
     excludes as trivial (Section II-C)."""
+
+
+class EdgeDirectionWarning(GconsWarning):
+    """An asymmetric adjacency matrix whose transpose also satisfies
+    Assumption 1 with another quotient graph: the two edge directions give
+    different answers.  Say which one the matrix uses (``convention="in"``
+    or ``"out"``) to silence it."""
+
+
+class SamplingWarning(GconsWarning):
+    """Bare matrices with ``dt`` look continuous (or matrices without ``dt``
+    look sampled): the arrays must already be the sampled ``A_d, B_d``."""
+
+
+class DivergenceWarning(GconsWarning, RuntimeWarning):
+    """A simulated run grows without bound: some mode the package already
+    knows is unstable."""

@@ -983,9 +983,10 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     format : {"csv", "graphml", "json"}, optional
         Default: from the suffix of ``graph_path``.
     **net_kwargs
-        ``tol``, ``self_loops`` (``"raise"``: a self-loop in the file is an
-        error naming its line; ``"ignore"``: dropped), ``allow_trivial``, as
-        in :class:`~gcons_control.ClusteredNetwork`.
+        ``eep_tol`` (also spelled ``tol``), ``self_loops`` (``"raise"``: a
+        self-loop in the file is an error naming its line; ``"ignore"``:
+        dropped), ``allow_trivial``, as in
+        :class:`~gcons_control.ClusteredNetwork`.
 
     Returns
     -------
@@ -1043,6 +1044,15 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     path = os.fspath(graph_path)
     if weight is not None and not isinstance(weight, str):
         raise ParameterTypeError(f"weight must be a string or None, got {weight!r}")
+    if "tol" in net_kwargs:
+        if "eep_tol" in net_kwargs:
+            raise ParameterTypeError("pass eep_tol or tol (the same tolerance), not both")
+        net_kwargs["eep_tol"] = net_kwargs.pop("tol")
+    unknown = sorted(set(net_kwargs) - {"eep_tol", "self_loops", "allow_trivial"})
+    if unknown:
+        raise ParameterTypeError(
+            f"read_network got unexpected keyword(s) {unknown}; it takes weight, format, "
+            "eep_tol (or tol), self_loops and allow_trivial")
     self_loops = net_kwargs.get("self_loops", "raise")
     if self_loops not in ("raise", "ignore"):
         raise ParameterError(f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")

@@ -135,7 +135,9 @@ class GroupConsensusReport(Result):
         if self.unspanned_clusters:
             rows.append(("clusters no single tree spans", group(self.unspanned_clusters)))
         width = max(len(r[0]) for r in rows)
-        out = ["Group consensus analysis (Liu & Wong)", "=" * (width + 20)]
+        out = ["Group consensus analysis (Liu & Wong)",
+               "edges read as adjacency[l, k] = weight of k -> l (row l = in-weights)",
+               "=" * (width + 20)]
         out += [f"{k:<{width}}  {v}" for k, v in rows]
         if self.reasons:
             out.append("")
@@ -228,9 +230,8 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         if transposed:
             reasons.append(TRANSPOSE_HINT)
         if suggest_refinement:
-            nodes = net.nodes
-            suggested = [[_plain(nodes[v]) for v in c]
-                         for c in coarsest_equitable_refinement(net)]
+            # node names for a named network, as the refinement returns them
+            suggested = [[_plain(v) for v in c] for c in coarsest_equitable_refinement(net)]
             reasons.append(
                 f"the coarsest equitable refinement of the clustering has "
                 f"{len(suggested)} clusters: {suggested[:10]}"

@@ -18,7 +18,8 @@ import numbers
 import numpy as np
 import scipy.sparse as sp
 
-from .._clusters import is_partition_form
+from .._clusters import is_cluster_mapping, is_partition_form
+from .._validation import check_choice
 from ..exceptions import AdjacencyError, ClusteringError, DimensionError, GraphTypeError
 
 __all__ = []
@@ -71,6 +72,8 @@ def _networkx_clusters(G, nodes, clusters):
                 f"{len(missing)} node(s) lack it, e.g. {missing[:5]!r}")
         return [G.nodes[v][clusters] for v in nodes]
     if isinstance(clusters, Mapping):
+        if is_cluster_mapping(clusters):     # {cluster: [nodes]}: the parser reads it
+            return clusters
         missing = [v for v in nodes if v not in clusters]
         if missing:
             raise ClusteringError(
@@ -78,6 +81,17 @@ def _networkx_clusters(G, nodes, clusters):
                 f"e.g. {missing[:5]!r}")
         return [clusters[v] for v in nodes]
     return clusters
+
+
+def oriented(W, dense, convention):
+    """``(W, dense)`` of :func:`~gcons_control._validation.as_adjacency` in the
+    package's convention (row l = in-weights): transposed for ``"out"``."""
+    if convention is None or check_choice(convention, "convention", ("in", "out")) == "in":
+        return W, dense
+    dense = None if dense is None else np.ascontiguousarray(dense.T)
+    if dense is not None:
+        dense.setflags(write=False)
+    return sp.csr_array(W.T), dense
 
 
 def network_from_networkx(cls, G, clusters, weight="weight", **kwargs):
@@ -122,6 +136,8 @@ def _as_index_array(x, name):
 
 
 def _default_n_agents(src, dst, clusters):
+    if isinstance(clusters, Mapping) and is_cluster_mapping(clusters):
+        clusters = list(clusters.values())
     if isinstance(clusters, (Mapping, str, bytes)) or not is_partition_form(clusters):
         return len(clusters)
     # a partition of range(L) names every node, isolated ones too

@@ -87,7 +87,7 @@ from .._grouping import split_sorted_runs, spread_exceeds
 from .._memo import NetworkMemo
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
-from ..exceptions import ClusteringError, GconsWarning, NotEquitableError
+from ..exceptions import ClusteringError, EdgeDirectionWarning, GconsWarning, NotEquitableError
 
 __all__ = ["is_equitable", "check_equitable", "coarsest_equitable_refinement"]
 
@@ -163,6 +163,52 @@ def _transpose_is_equitable(net):
     M = cluster_in_weights(sp.csr_array(net.csr.adjacency.T), net.labels, net.n_clusters,
                            net.csr.indicator)
     return _violations(net, M)[0].size == 0
+
+
+def transpose_ambiguity(net):
+    """Pairs ``(i, j)`` whose quotient weight ``alpha_ij`` (eq. (6)) changes when
+    the adjacency is transposed, if both ``W`` and ``W^T`` satisfy
+    Assumption 1; empty when the direction of the edges is not in doubt.
+
+    Both readings are compared with the rule of Assumption 1
+    (:func:`~gcons_control._grouping.spread_exceeds`, ``net.eep_tol``), so
+    scaling every weight changes nothing.
+    """
+    A = net.csr.adjacency
+    if A.shape[0] == 0 or abs(A - A.T).max() == 0 or not is_equitable(net):
+        return []
+    MT = cluster_in_weights(sp.csr_array(A.T), net.labels, net.n_clusters,
+                            net.csr.indicator)
+    if _violations(net, MT)[0].size:
+        return []
+    H = net.csr.indicator
+    sizes = net.cluster_sizes.astype(float)
+    a = (sp.csr_array(H.T) @ net.csr.cluster_in_weights).toarray() / sizes[:, None]
+    b = (sp.csr_array(H.T) @ MT).toarray() / sizes[:, None]
+    np.fill_diagonal(a, 0.0)
+    np.fill_diagonal(b, 0.0)
+    differ = spread_exceeds(np.minimum(a, b), np.maximum(a, b), net.eep_tol)
+    return [(int(i), int(j)) for i, j in zip(*np.nonzero(differ))]
+
+
+def warn_if_direction_ambiguous(net, stacklevel=3):
+    """Warn (:class:`~gcons_control.exceptions.EdgeDirectionWarning`) when
+    :func:`transpose_ambiguity` finds pairs: both edge directions pass
+    Assumption 1 and give different quotient graphs."""
+    pairs = transpose_ambiguity(net)
+    if pairs:
+        names = net.cluster_names
+        shown = ", ".join(f"({names[i]!r}, {names[j]!r})" for i, j in pairs[:6])
+        warnings.warn(
+            "adjacency is asymmetric and both it and its transpose satisfy Assumption "
+            f"1, with different quotient weights alpha_ij for cluster pairs {shown}"
+            f"{' ...' if len(pairs) > 6 else ''}: the two edge directions give different "
+            "answers.  This package reads adjacency[l, k] as the edge k -> l (row l = "
+            "agent l's in-weights); nx.to_numpy_array and scipy.sparse.csgraph put the "
+            "edge k -> l at [k, l], the transpose.  Say which one the matrix uses: "
+            "convention='in' (rows are in-weights) or convention='out' (networkx's), or "
+            "build it with ClusteredNetwork.from_edges(sources, targets, weights, clusters)",
+            EdgeDirectionWarning, stacklevel=stacklevel)
 
 
 #: What :func:`check_equitable` (and ``analyze``) say when the transpose of
@@ -312,12 +358,12 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
 
     Returns
     -------
-    clusters : tuple of tuple of int
-        The refined clusters as node indices (positions ``0..L-1``), numbered
-        by first appearance in node order, each listing its nodes in
-        increasing order -- the form of ``net.clusters``.  For a network,
-        ``net.with_clusters(clusters)`` is the refined network (for a network
-        with node names, pass ``[[net.nodes[v] for v in c] for c in clusters]``).
+    clusters : tuple of tuple
+        The refined clusters, numbered by first appearance in node order,
+        each listing its nodes in position order: node indices (positions
+        ``0..L-1``, the form of ``net.clusters``), or node names for a
+        network with node names.  For a network, ``net.with_clusters(clusters)``
+        is the refined network.
 
     Raises
     ------
@@ -415,7 +461,11 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
         labels = net.labels
     else:
         labels = parse_clusters(partition, n, nodes, name="partition")[0]
-    return _labels_to_clusters(_refine(A, _canonical(labels), rtol))
+    refined = _labels_to_clusters(_refine(A, _canonical(labels), rtol))
+    if nodes is not None and tuple(nodes) != tuple(range(n)):
+        # a named network: the clusters in its names, as its constructor reads them
+        refined = tuple(tuple(nodes[v] for v in c) for c in refined)
+    return refined
 
 
 # --------------------------------------------------------------------------

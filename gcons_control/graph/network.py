@@ -133,19 +133,26 @@ class SparseMatrices:
 class ClusteredNetwork:
     r"""A nonnegative weighted digraph with a clustering of its agents.
 
+    Edge direction: ``adjacency[l, k]`` is the weight of the edge **k -> l**
+    (row l = agent l's in-weights), the transpose of ``nx.to_numpy_array``.
+    Unambiguous: :meth:`from_edges` ``(sources, targets, weights, clusters)``.
+
     Parameters
     ----------
     adjacency : (L, L) array_like or scipy.sparse matrix
         ``adjacency[l, k] = w_lk >= 0`` is the weight of the edge from agent
         k to agent l (row l holds agent l's **in**-weights), the convention
-        of the paper's coupling law (2).
-    clusters : sequence of sequences, or sequence of labels
+        of the paper's coupling law (2); with ``convention="out"``,
+        ``adjacency[k, l]`` (networkx's and scipy.sparse.csgraph's).
+    clusters : sequence of sequences, sequence of labels, or mapping
         Either a partition of ``range(L)`` (clusters in any order, nodes in
         any order; the first listed node of each cluster is its
-        representative; with ``nodes``, nodes may be named), or one
-        hashable label per node (clusters numbered in sorted label order --
-        first appearance when labels cannot be sorted --, nodes within a
-        cluster in increasing index, ``cluster_names`` keeps the labels).
+        representative; with ``nodes``, nodes are named), also as a
+        ``{cluster name: [nodes]}`` mapping; or one hashable label per node,
+        in node order or as a ``{node: label}`` mapping (clusters numbered
+        by first appearance in node order -- integer labels that are
+        exactly ``0..N-1`` keep their numbers --, nodes within a cluster in
+        increasing index, ``cluster_names`` keeps the labels).
     eep_tol : float, optional
         Relative tolerance of Assumption 1 (default ``1e-9``): the in-weights
         of the nodes of ``C_i`` from ``C_j`` may spread by ``eep_tol`` times
@@ -159,6 +166,10 @@ class ClusteredNetwork:
         default (Section II).
     nodes : sequence of hashable, optional
         Distinct node names, in position order (default ``0..L-1``).
+    convention : {None, "in", "out"}
+        Rows are in- or out-weights.  None: ``"in"``, warning
+        (``EdgeDirectionWarning``) if the transpose of a dense matrix also
+        satisfies Assumption 1 with another quotient graph.
 
     Raises
     ------
@@ -204,9 +215,10 @@ class ClusteredNetwork:
     """
 
     def __init__(self, adjacency, clusters, *, eep_tol=None, self_loops="raise",
-                 allow_trivial=False, nodes=None):
+                 allow_trivial=False, nodes=None, convention=None):
         self._eep_tol = check_tol(eep_tol, "eep_tol", EEP_RTOL)
-        W, dense = as_adjacency(adjacency, self_loops=self_loops)
+        W, dense = convert.oriented(*as_adjacency(adjacency, self_loops=self_loops),
+                                    convention)
         nodes = _check_nodes(nodes, W.shape[0])
         labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes)
         if not allow_trivial:
@@ -218,6 +230,8 @@ class ClusteredNetwork:
         self._order = _read_only(order)
         self._offsets = _read_only(offsets)
         self._cluster_names = names
+        if convention is None and dense is not None:
+            equitable.warn_if_direction_ambiguous(self)
 
     # ------------------------------------------------------------------
     # constructors and conversion (gcons_control.graph.convert)
@@ -225,8 +239,9 @@ class ClusteredNetwork:
     def from_networkx(cls, G, clusters, weight="weight", **kwargs):
         """Build from a :class:`networkx.DiGraph`: edge ``(k, l)`` is k -> l.
 
-        ``clusters``: a node-attribute name, a ``{node: label}`` mapping,
-        clusters of node names, or one label per node in ``G.nodes`` order
+        ``clusters``: a node-attribute name, a ``{node: label}`` or
+        ``{cluster: [nodes]}`` mapping, clusters of node names, or one label
+        per node in ``G.nodes`` order
         (the node order, kept in :attr:`nodes`).  ``weight``: the edge
         attribute holding the weight, required on every edge (an
         ``AdjacencyError`` names the first edge without it); ``None`` for
@@ -285,6 +300,7 @@ class ClusteredNetwork:
         kept unless given); ``clusters`` as in the constructor."""
         kwargs.setdefault("eep_tol", self._eep_tol)
         kwargs.setdefault("nodes", self._nodes)
+        kwargs.setdefault("convention", "in")
         adj = self._dense if self._dense is not None else self._W
         return type(self)(adj, clusters, **kwargs)
 

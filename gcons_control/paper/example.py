@@ -100,7 +100,7 @@ def paper_network(*, sparse=False):
         import scipy.sparse as sp
 
         W = sp.csr_array(W)
-    return ClusteredNetwork(W, clusters)
+    return ClusteredNetwork(W, clusters, convention="in")
 
 
 def harmonic_oscillator():

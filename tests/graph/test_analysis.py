@@ -171,7 +171,7 @@ class TestReport:
 
     def test_cluster_names_and_type_errors(self, small_W):
         rep = analyze(ClusteredNetwork(small_W, ["b", "b", "a", "a"]))
-        assert rep.cluster_names == ["a", "b"]
+        assert rep.cluster_names == ["b", "a"]            # first appearance
         from gcons_control.exceptions import ParameterTypeError
         with pytest.raises(ParameterTypeError, match="ClusteredNetwork"):
             analyze(small_W)

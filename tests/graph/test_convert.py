@@ -155,5 +155,7 @@ class TestFromEdges:
             ClusteredNetwork.from_edges([0], [5], None, [0, 0, 1, 1])
         with pytest.raises(ClusteringError, match="required"):
             ClusteredNetwork.from_edges([0], [1])
-        with pytest.raises(ClusteringError, match="mapping"):
-            ClusteredNetwork.from_edges([0], [1], None, {0: 0, 1: 1}, n_agents=2)
+        with pytest.raises(ClusteringError, match="mapping has no label"):
+            ClusteredNetwork.from_edges([0], [1], None, {0: 0, 1: 1}, n_agents=3)
+        with pytest.raises(ClusteringError, match="mixes the two mapping forms"):
+            ClusteredNetwork.from_edges([0], [1], None, {0: 0, "C": [1, 2]}, n_agents=3)

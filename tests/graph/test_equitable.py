@@ -742,14 +742,17 @@ def test_network_with_node_names():
     net = ClusteredNetwork.from_networkx(G, [["a", "b"], ["s", "t", "u"]])
     order = list(G.nodes)                         # s, a, t, b, u
     assert net.is_equitable()
-    out = cer(net)
-    assert as_setpart(out) == as_setpart(net.clusters)
+    out = cer(net)                                    # a named network: node names
+    assert {frozenset(c) for c in out} == {frozenset("ab"), frozenset("stu")}
+    assert as_setpart(net.with_clusters(out).clusters) == as_setpart(net.clusters)
     split = cer(net, [["a", "b", "s"], ["t", "u"]])   # names accepted
-    named = [[order[v] for v in c] for c in split]    # positions back to names
     # b hears 2 from {t, u}, a and s hear 0; the edge s -> a stays internal
-    assert {frozenset(c) for c in named} == {frozenset("as"), frozenset("b"),
+    assert {frozenset(c) for c in split} == {frozenset("as"), frozenset("b"),
                                              frozenset("tu")}
-    assert net.with_clusters(named).is_equitable()
+    # numbered by first appearance in node order s, a, t, b, u; nodes in that order
+    assert split == (("s", "a"), ("t", "u"), ("b",))
+    assert net.with_clusters(split).is_equitable()
+    assert order == ["s", "a", "t", "b", "u"]
 
 
 def test_paper_network_is_its_own_refinement():
