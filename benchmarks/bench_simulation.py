@@ -32,6 +32,14 @@ run (interleaved medians of 3).
    simulates; time = median of the simulate calls, peak = the largest
    ``ru_maxrss``.  Targets: < 20 s and < 2 GB.
 
+5. The paper's example (Section IV-B: 10 agents, a defective Laplacian,
+   the oscillator, delta = 2.5, 1001 points on [0, 40]): the default
+   ``simulate()`` beside ``control.initial_response`` of the built
+   ``closed_loop`` (construction included, and excluded) and beside
+   ``method="krylov"``, 15 interleaved runs.  Targets: the default takes
+   the dense route, matches ``initial_response`` to 1e-10 (relative), and is
+   within 1.25x of ``initial_response`` with the construction included.
+
 Accuracy targets are judged in every mode, speed and memory outside
 ``--quick``.
 
@@ -160,6 +168,30 @@ def discrete_large(L, repeat):
     return res["csr"][0], res["recursion"][0], rel
 
 
+def paper_case(repeat):
+    """Case 5: the paper's own 20-state example (a defective Laplacian)."""
+    from gcons_control import harmonic_oscillator, paper_network, random_initial_state
+
+    Ao, Bo = harmonic_oscillator()
+    Ko = consensus_gain(Ao, Bo)[0]
+    net = paper_network()
+    x0 = random_initial_state(net, 2, seed=0)
+    t = np.linspace(0.0, 40.0, 1001)
+    built = closed_loop(Ao, Bo, Ko, net, 2.5)
+    res = _bench.interleaved_medians({
+        "built": lambda: control.initial_response(built, t, x0).states,
+        "build+run": lambda: control.initial_response(
+            closed_loop(Ao, Bo, Ko, net, 2.5), t, x0).states,
+        "auto": lambda: simulate(Ao, Bo, Ko, net, 2.5, x0, t, progress=False),
+        "krylov": lambda: simulate(Ao, Bo, Ko, net, 2.5, x0, t, method="krylov",
+                                   progress=False),
+    }, max(repeat, 15))
+    ref = np.asarray(res["built"][2])
+    auto = res["auto"][2]
+    rel = float(np.max(np.abs(np.asarray(auto.states) - ref)) / np.max(np.abs(ref)))
+    return {k: v[0] for k, v in res.items()}, auto.params["method"], rel
+
+
 def main():
     args = _bench.parse_args(__doc__.splitlines()[0])
     K = consensus_gain(A, B)[0]
@@ -236,6 +268,23 @@ def main():
                      _bench.fmt_s(t_b), "speed"),
                     (f"L={L4:.0e} {label}: peak RSS < 2 GB", peak < 2048, f"{peak:.0f} MB",
                      "memory")]
+    tp, how_p, rel_p = paper_case(args.repeat)
+    case = "paper's example (L=10, defective L), n=2, 1001 pts"
+    rows += [[case, "control.initial_response (built closed_loop)", _bench.fmt_s(tp["built"]),
+              "1", "reference"],
+             [case, "control.initial_response(closed_loop(...)) (building it too)",
+              _bench.fmt_s(tp["build+run"]), f"{tp['built'] / tp['build+run']:.2f}x", "-"],
+             [case, f'simulate() default (method="auto" -> {how_p})', _bench.fmt_s(tp["auto"]),
+              f"{tp['built'] / tp['auto']:.2f}x", f"{rel_p:.1e} (relative)"],
+             [case, 'simulate(method="krylov")', _bench.fmt_s(tp["krylov"]),
+              f"{tp['built'] / tp['krylov']:.2f}x", "-"]]
+    targets += [("paper's example: the default takes the dense route", how_p ==
+                 "initial_response", how_p),
+                ("paper's example: default matches initial_response to 1e-10", rel_p <= 1e-10,
+                 f"{rel_p:.1e}"),
+                ("paper's example: default within 1.25x of initial_response(closed_loop(...))",
+                 tp["auto"] <= 1.25 * tp["build+run"],
+                 f"{tp['auto'] / tp['build+run']:.2f}x", "speed")]
     print(_bench.table(["case", "method", "median of 3", "ratio", "accuracy"], rows))
     for line in details:
         print(line)

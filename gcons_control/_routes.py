@@ -72,18 +72,25 @@ def uniform_step(t):
     return float(h) if ok else None
 
 
-def simulation_route(n_states, uniform, *, dense_limit=None):
+def simulation_route(n_states, uniform, *, dense_limit=None, defective=None):
     """``"initial_response"`` or ``"krylov"`` for ``simulate(method="auto")``.
 
     The dense python-control route when the grid is ``uniform`` and the
     closed loop has ``lo <= n_states <= hi`` states
     (:data:`AUTO_SIMULATION_STATES`, never above ``dense_limit``); the
     restarted Krylov integrator otherwise: it is faster outside that
-    measured range, and the only route for non-uniform grids.
+    measured range, and the only route for non-uniform grids.  Below
+    ``lo`` the Krylov window is the whole space and wins by its
+    eigendecomposition; ``defective`` (a callable, asked only there) says
+    whether the Laplacian is defective, where that eigendecomposition fails
+    and the dense route is faster (the paper's example: about 18x).
     """
     lo, hi = AUTO_SIMULATION_STATES
     if dense_limit is not None:
         hi = min(hi, int(dense_limit))
+    if uniform and n_states < lo and n_states <= hi and defective is not None \
+            and defective():
+        return "initial_response"
     return "initial_response" if uniform and lo <= n_states <= hi else "krylov"
 
 

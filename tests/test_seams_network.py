@@ -79,7 +79,7 @@ def test_edge_list_constructor_states_direction():
     first = gc.ClusteredNetwork.__doc__.strip().splitlines()[:5]
     assert any("k -> l" in line for line in first)
     assert any("from_edges" in line for line in first)
-    assert "k -> l" in str(gc.analyze(net)).splitlines()[1]
+    assert "k -> l" in str(gc.analyze(net)).splitlines()[0]
 
 
 def test_cluster_mapping_form_everywhere():

@@ -135,9 +135,8 @@ class GroupConsensusReport(Result):
         if self.unspanned_clusters:
             rows.append(("clusters no single tree spans", group(self.unspanned_clusters)))
         width = max(len(r[0]) for r in rows)
-        out = ["Group consensus analysis (Liu & Wong)",
-               "edges read as adjacency[l, k] = weight of k -> l (row l = in-weights)",
-               "=" * (width + 20)]
+        out = ["Group consensus analysis (Liu & Wong; edges k -> l read as "
+               "adjacency[l, k], row l = in-weights)", "=" * (width + 20)]
         out += [f"{k:<{width}}  {v}" for k, v in rows]
         if self.reasons:
             out.append("")

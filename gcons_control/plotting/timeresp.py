@@ -25,9 +25,13 @@ What a response holds is read from it, never from its signal labels:
   ``"cluster_stats"``: the ``N*n`` mean rows, then the ``N*n`` spread rows;
   ``"agents"``: row ``k*n + j`` = component j of agent ``agents[k]``;
 * any other :class:`control.TimeResponseData` (e.g.
-  ``control.initial_response(closed_loop(...))``) or a ``(time, states)``
-  pair holds the stacked states, **agent-major**: row ``l*n + j`` is
-  component j of agent l (the order of ``I_L (x) A`` in eq. (4)).
+  ``control.initial_response(closed_loop(...))``, or of an ``interconnect``
+  holding the team) is read through its state labels: the agents' states
+  are those labelled ``x_<node>[j]`` (or ``<subsystem>_x_<node>[j]``), the
+  others are ignored;
+* a ``(time, states)`` pair holds the stacked states, **agent-major**: row
+  ``l*n + j`` is component j of agent l (the order of ``I_L (x) A`` in
+  eq. (4)).
 
 References
 ----------
@@ -42,6 +46,7 @@ from matplotlib.patches import Circle, Patch
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
+from ..protocol._signals import agent_state_rows
 from ._figure import (TIME_LABEL, ConsensusPlot, cluster_colors, cluster_key,
                       cluster_labels, figure_and_axes, line_array)
 
@@ -147,6 +152,12 @@ def _read_curves(response, net, trace, what):
     kind = getattr(response, "outputs_kind", None)
     dt = getattr(response, "dt", 0) if kind is not None else 0
     dt = float(dt) if dt not in (None, False) else 0.0
+    if kind is None and getattr(response, "state_labels", None) is not None \
+            and getattr(response, "x", None) is not None:
+        # a python-control response: the agents' states by their labels x_<node>[j]
+        rows = agent_state_rows(response.state_labels, net, f"{what}: response")
+        return _Curves("states", net, t, rows.shape[1], dt, np.arange(L),
+                       states=y[rows.ravel()].reshape(L, rows.shape[1], t.size))
     if kind is None:
         if m == 0 or m % L:
             raise DimensionError(

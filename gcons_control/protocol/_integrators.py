@@ -458,6 +458,15 @@ def _foh_matrices(Mk, h):
     return E[:, :n, :n], E[:, :n, n:2 * n] - P1, P1
 
 
+def laplacian_eigenbasis(lap):
+    """``(lambda, V, ok)`` of the dense Laplacian ``lap``: ``ok`` when its
+    eigenvectors are well conditioned, ``cond(V) <= MODAL_COND_LIMIT`` (the
+    one test of a defective or nearly defective ``L``)."""
+    lam, Vec = scipy.linalg.eig(lap.toarray() if hasattr(lap, "toarray") else lap)
+    cond = float(np.linalg.cond(Vec))
+    return lam, Vec, cond, bool(np.isfinite(cond) and cond <= _tolerances.MODAL_COND_LIMIT)
+
+
 def modal_run(A, B, K, delta, lap_perm, X0, t, out, stats, forcing=None, bar=None):
     """Eigendecomposition ``L = V diag(lambda) V^{-1}`` (dense, well
     conditioned: ``cond(V) <= MODAL_COND_LIMIT``, else False is returned
@@ -467,10 +476,9 @@ def modal_run(A, B, K, delta, lap_perm, X0, t, out, stats, forcing=None, bar=Non
     ``forced_response``, ``g = V^{-1} B_cl u``)."""
     bar = _progress_none() if bar is None else bar
     L, n = X0.shape
-    lam, Vec = scipy.linalg.eig(lap_perm.toarray())
-    cond = np.linalg.cond(Vec)
-    stats["cond"] = float(cond)
-    if not np.isfinite(cond) or cond > _tolerances.MODAL_COND_LIMIT:
+    lam, Vec, cond, ok = laplacian_eigenbasis(lap_perm)
+    stats["cond"] = cond
+    if not ok:
         return False
     Y = np.linalg.solve(Vec, X0.astype(complex))            # (L, n)
     BK = B @ K

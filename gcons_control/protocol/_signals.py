@@ -13,7 +13,7 @@ import scipy.sparse as sp
 import control
 
 from .._memo import NetworkMemo
-from ..exceptions import ParameterError
+from ..exceptions import DimensionError, ParameterError
 from ._spectra import dense
 
 __all__ = []
@@ -61,6 +61,70 @@ class Signals:
     def clusters(self, prefix, clusters, n):
         """``prefix_<cluster>[j]`` for the clusters (indices) listed, ``j < n``."""
         return self._labels(prefix, self.cluster_keys, clusters, n)
+
+
+_AGENT_STATE = re.compile(r"(?:(?P<sys>.*)_)?x_(?P<key>.+)\[(?P<j>\d+)\]\Z")
+
+
+def agent_state_rows(labels, net, what="response"):
+    """Rows ``(L, n)`` of the agents' states among signals named ``labels``.
+
+    The agents' states are the signals labelled ``x_<node>[j]``, as
+    :class:`Signals` names them, also inside a python-control interconnect
+    (``<subsystem>_x_<node>[j]``); every other signal is ignored.  Raises
+    :class:`~gcons_control.exceptions.DimensionError` when the labels do not
+    say which signals are the agents' states: none or only some of the
+    agents found, components missing, or two subsystems with such labels.
+    The number of signals is never used to guess.
+    """
+    keys = {k: i for i, k in enumerate(Signals(net).node_keys)}
+    L = net.n_agents
+    found = {}                  # subsystem prefix -> {(position, j): row}
+    for row, label in enumerate(map(str, labels)):
+        m = _AGENT_STATE.match(label)
+        if m is None:
+            continue
+        # the key may itself hold "_x_": try every split, keep those naming a node
+        for sys_, key in _splits(label, m):
+            if key in keys:
+                found.setdefault(sys_, {})[(keys[key], int(m["j"]))] = row
+                break
+    hint = ("label the agents' states x_<node>[j] (closed_loop and simulate do), "
+            "or pass the agents' final states as an (L, n) array")
+    if not found:
+        shown = ", ".join(map(str, list(labels)[:4]))
+        raise DimensionError(
+            f"{what}: no signal is labelled x_<node>[j] for a node of net (signals "
+            f"{shown}{', ...' if len(labels) > 4 else ''}), so which of the "
+            f"{len(labels)} are the {L} agents' states is not known; {hint}")
+    if len(found) > 1:
+        raise DimensionError(
+            f"{what}: the subsystems {sorted(p or '(top level)' for p in found)} all "
+            f"have states x_<node>[j]; pass the agents' subsystem's states alone")
+    (prefix, rows), = found.items()
+    n = 1 + max(j for _, j in rows)
+    missing = [(v, j) for v in range(L) for j in range(n) if (v, j) not in rows]
+    if missing:
+        v, j = missing[0]
+        raise DimensionError(
+            f"{what}: the agents' states x_<node>[j] are incomplete: {len(missing)} of "
+            f"{L} x {n} missing, e.g. x_{Signals(net).node_keys[v]}[{j}]"
+            + (f" (subsystem {prefix!r})" if prefix else "") + f"; {hint}")
+    return np.array([[rows[(v, j)] for j in range(n)] for v in range(L)], dtype=np.intp)
+
+
+def _splits(label, m):
+    """``(subsystem, key)`` readings of an ``..._x_<key>[j]`` label, outermost first."""
+    body = label[:label.rindex("[")]
+    if body.startswith("x_"):
+        yield None, body[2:]
+    start = 0
+    while True:
+        i = body.find("_x_", start)
+        if i < 0:
+            return
+        yield body[:i], body[i + 3:]
+        start = i + 1
 
 
 def agent_positions(net, agents, name):

@@ -17,6 +17,7 @@ Directed Graphs", Definition 1, Theorem 3 and Figs. 3-4.
 """
 
 from dataclasses import dataclass
+import math
 import numbers
 
 import numpy as np
@@ -27,7 +28,7 @@ from .. import _grouping, _tolerances
 from .._validation import as_float_array, check_network, check_tol
 from .._results import Result, readonly
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
-from ._signals import Signals
+from ._signals import agent_state_rows
 
 __all__ = ["consensus_groups", "ConsensusGroups"]
 
@@ -87,6 +88,11 @@ class ConsensusGroups(Result):
         ``"cluster_means"`` or ``"cluster_stats"``.
     note : str
         What the source could not tell (empty when it told everything).
+    growth : float or None
+        ``||x(T)|| / ||x(t0)||`` of what was read (the agents' states, or the
+        cluster means) from a response's first to its last time point: a
+        run that diverges shows it here and in the headline; None for raw
+        final states (``inf`` from a zero initial state).
     """
 
     groups: tuple
@@ -100,6 +106,7 @@ class ConsensusGroups(Result):
     cluster_names: tuple = None
     source: str = "states"
     note: str = ""
+    growth: float = None
 
     _dict_add = ("group_names",)
     _repr_fields = ("groups", "intra_cluster_consensus", "time")
@@ -151,9 +158,11 @@ class ConsensusGroups(Result):
             e = "unknown" if np.all(np.isnan(err)) else f"{float(np.nanmax(err)):.3g}"
             rows.append((g, txt, e))
         width = max([24] + [len(r[1]) for r in rows])
+        grew = ("" if self.growth is None
+                else f"; state norm x {self.growth:.3g} since the start")
         lines = [f"{self.n_groups} consensus group(s){at} "
                  f"(group_tol {self.group_tol:g} x scale {self.scale:.4g}); "
-                 f"intra-cluster consensus {verdict}",
+                 f"intra-cluster consensus {verdict}{grew}",
                  f"{'group':>5}  {'clusters':<{width}} {'max intra-cluster error':>24}"]
         lines += [f"{g:>5}  {txt:<{width}} {e:>24}" for g, txt, e in rows]
         if self.note:
@@ -171,7 +180,7 @@ class ConsensusGroups(Result):
 # reading a response
 # ---------------------------------------------------------------------------
 
-def _last_column(Y, what):
+def _last_column(Y, what, col=-1):
     Y = np.asarray(Y, dtype=float)
     if Y.ndim == 3:
         raise DimensionError(
@@ -179,21 +188,15 @@ def _last_column(Y, what):
             "final states")
     if Y.ndim == 1:  # a single signal
         Y = Y[None, :]
-    return Y[:, -1]
+    return Y[:, col]
 
 
-def _check_outputs_are_states(resp, Y, net):
-    """Outputs stand for the states only when they are all ``x_<node>[j]``."""
-    L = net.n_agents
-    rows = Y.shape[0] if Y.ndim > 1 else 1
-    if rows % L == 0 and list(resp.output_labels) == Signals(net).agents(
-            "x", range(L), rows // L):
-        return
-    raise DimensionError(
-        "response has no states and its outputs are not the agents' states "
-        f"x_<node>[j] (outputs {list(resp.output_labels)[:3]}...); simulate with "
-        "outputs='states' (or another outputs= that consensus_groups reads) to find "
-        "consensus groups")
+def _growth(first, last):
+    """``||last|| / ||first||`` (inf from zero, None when both are zero)."""
+    a, b = float(np.linalg.norm(first)), float(np.linalg.norm(last))
+    if a == 0:
+        return None if b == 0 else math.inf
+    return b / a
 
 
 def _same_network(resp_net, net):
@@ -224,17 +227,19 @@ def _from_agents(X, net, positions):
 
 
 def _read_response(resp, net):
-    """``(source, C, errs or None, scale, time, note)`` of a ConsensusResponse."""
+    """``(source, C, errs or None, scale, time, note, growth)`` of a ConsensusResponse."""
     kind, n, N = resp.outputs_kind, resp.n_agent_states, net.n_clusters
     y = _last_column(resp.y, "outputs")
+    y0 = _last_column(resp.y, "outputs", 0)
     time = float(np.asarray(resp.t)[-1])
     if kind == "states":
         X = y.reshape(net.n_agents, n)
-        return ("states",) + _from_agents(X, net, np.arange(net.n_agents)) [:3] + (time, "")
+        return (("states",) + _from_agents(X, net, np.arange(net.n_agents))[:3]
+                + (time, "", _growth(y0, y)))
     if kind == "agents":
         X = y.reshape(-1, n)
         C, errs, scale, note = _from_agents(X, net, np.asarray(resp.agents))
-        return "agents", C, errs, scale, time, note
+        return "agents", C, errs, scale, time, note, _growth(y0, y)
     if kind == "cluster_spread":
         raise ParameterError(
             "a response with outputs='cluster_spread' holds no cluster means, so the "
@@ -242,36 +247,47 @@ def _read_response(resp, net):
             "and spreads), 'cluster_means' or 'states'")
     C = y[:N * n].reshape(N, n)
     scale = float(np.max(np.linalg.norm(C, axis=1)))
+    grew = _growth(y0[:N * n], y[:N * n])
     if kind == "cluster_means":
-        return "cluster_means", C, None, scale, time, _UNKNOWN_INTRA
+        return "cluster_means", C, None, scale, time, _UNKNOWN_INTRA, grew
     S = y[N * n:].reshape(N, n)
-    return "cluster_stats", C, np.linalg.norm(S, axis=1), scale, time, ""
+    return "cluster_stats", C, np.linalg.norm(S, axis=1), scale, time, "", grew
 
 
 def _end_states(obj, net):
-    """``(source, X (L, n) final states, time)`` of a python-control response
-    or an array of final states."""
+    """``(source, X (L, n) final states, time, growth)`` of a python-control
+    response or an array of final states."""
     L = net.n_agents
     if isinstance(obj, control.TimeResponseData):
+        # the agents' states by their labels x_<node>[j]: never by their count
         has_x = obj.x is not None and np.size(obj.x)
-        if not has_x:
-            _check_outputs_are_states(obj, np.asarray(obj.y), net)
+        if has_x:
+            rows = agent_state_rows(obj.state_labels, net, "response's states")
+        else:
+            try:
+                rows = agent_state_rows(obj.output_labels, net, "response's outputs")
+            except DimensionError as exc:
+                raise DimensionError(
+                    f"response has no states and its outputs are not the agents' states "
+                    f"x_<node>[j]: {exc}; simulate with outputs='states' (or another "
+                    "outputs= that consensus_groups reads)") from None
         x_end = _last_column(obj.x if has_x else obj.y, "states")
+        x_0 = _last_column(obj.x if has_x else obj.y, "states", 0)
         time = float(np.asarray(obj.t)[-1])
-        if x_end.size % L:
-            raise DimensionError(
-                f"response has {x_end.size} states, not a multiple of the "
-                f"{L} agents of net")
-        return "states", x_end.reshape(L, x_end.size // L).copy(), time
+        return "states", x_end[rows].copy(), time, _growth(x_0[rows], x_end[rows])
     arr = as_float_array(obj, "response_or_states")
     if arr.ndim == 2 and arr.shape[0] == L:
-        return "array", arr.copy(), None
-    if arr.ndim == 1 and arr.size % L == 0 and arr.size > 0:
-        return "array", arr.reshape(L, arr.size // L).copy(), None
+        return "array", arr.copy(), None, None
+    if arr.ndim == 1 and arr.size == L:
+        return "array", arr[:, None].copy(), None, None
+    flat = (f"; a flat vector of {arr.size} numbers does not say which are the agents' "
+            f"states (e.g. {arr.size // L} per agent, or the agents' and others'): pass "
+            "them as an (L, n) array, X.reshape(L, n) for agent-major stacking"
+            if arr.ndim == 1 else "")
     raise DimensionError(
         f"Incompatible dimensions of response_or_states; expected the final "
-        f"states as ({L}, n) or (n*{L},) (for a trajectory pass "
-        f"states[:, -1]) but found {arr.shape}")
+        f"states as ({L}, n) (for a trajectory pass states[:, -1] reshaped) but found "
+        f"{arr.shape}{flat}")
 
 
 def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None):
@@ -310,10 +326,13 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     ----------
     response_or_states : ConsensusResponse, control.TimeResponseData or array_like
         A response of :func:`~gcons_control.protocol.simulation.simulate`
-        (read as in the table; its last time point), a python-control
-        response of :func:`~gcons_control.protocol.closedloop.closed_loop`
-        (its states, or its outputs when they are the states
-        ``x_<node>[j]``), or final states of shape (L, n) or (n L,).
+        (read as in the table; its last time point), any python-control
+        response whose states (else outputs) include the agents' states,
+        found by their labels ``x_<node>[j]`` (as
+        :func:`~gcons_control.protocol.closedloop.closed_loop` names them,
+        also inside an ``interconnect``: ``<name>_x_<node>[j]``; other
+        states are ignored), or final states of shape (L, n) (a flat
+        vector only for one state per agent, ``(L,)``).
     net : ClusteredNetwork, optional
         The network (its clusters); default the response's ``.net``
         (required for other inputs).
@@ -335,8 +354,8 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     Raises
     ------
     DimensionError
-        If the states do not have ``L`` rows / a multiple of ``L`` entries,
-        or a plain response holds no agent states.
+        If the states do not have ``L`` rows, or the labels of a
+        python-control response do not say which states are the agents'.
     ParameterError
         A response whose outputs cannot tell the groups (``"cluster_spread"``,
         agents that miss a cluster), a response of another network, a bad
@@ -359,15 +378,15 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     >>> import numpy as np
     >>> import gcons_control as gc
     >>> net = gc.ClusteredNetwork(np.array([[0, 1, 0, 0], [1, 0, 0, 0],
-    ...                                     [.5, 0, 0, 1], [0, .5, 1, 0]]),
+    ...                                     [.5, 0, 0, 1], [.5, 0, 1, 0]]),
     ...                           ["leaders", "leaders", "followers", "followers"])
     >>> net.cluster_names
-    ('followers', 'leaders')
+    ('leaders', 'followers')
     >>> cg = gc.consensus_groups([[1.0], [1.0], [1.0], [1.0]], net)
     >>> cg.groups, cg.group_names, cg.intra_cluster_consensus
-    (((0, 1),), (('followers', 'leaders'),), True)
+    (((0, 1),), (('leaders', 'followers'),), True)
     >>> gc.consensus_groups([[1.0], [1.0], [2.0], [2.0]], net).group_names
-    (('followers',), ('leaders',))
+    (('leaders',), ('followers',))
     """
     from .simulation import ConsensusResponse
 
@@ -387,9 +406,9 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     group_tol = check_tol(group_tol, "group_tol", _tolerances.GROUP_RTOL)
     note = ""
     if is_resp:
-        source, C, errs, own_scale, time, note = _read_response(obj, net)
+        source, C, errs, own_scale, time, note, growth = _read_response(obj, net)
     else:
-        source, X, time = _end_states(obj, net)
+        source, X, time, growth = _end_states(obj, net)
         C, errs, own_scale, _ = _from_agents(X, net, np.arange(net.n_agents))
     scale = own_scale if scale is None else check_tol(scale, "scale", None)
     thr = group_tol * scale
@@ -404,4 +423,4 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     return ConsensusGroups(
         groups=groups, labels=labels, cluster_states=C, intra_cluster_errors=errs,
         intra_cluster_consensus=icc, scale=scale, group_tol=group_tol, time=time,
-        cluster_names=tuple(net.cluster_names), source=source, note=note)
+        cluster_names=tuple(net.cluster_names), source=source, note=note, growth=growth)

@@ -49,6 +49,7 @@ import scipy.sparse as sp
 import control
 
 from .. import _routes, _tolerances
+from .._memo import NetworkMemo
 from .._progress import honours_progress, progress_bar
 from .._validation import (
     as_float_array,
@@ -69,6 +70,7 @@ from ._integrators import (
     Forcing,
     expm_multiply_run,
     krylov_run,
+    laplacian_eigenbasis,
     modal_run,
     recursion_run,
 )
@@ -95,6 +97,7 @@ OUTPUT_MODES = ("states", "cluster_means", "cluster_spread", "cluster_stats")
 _CONTINUOUS = ("auto", "initial_response", "krylov", "expm_multiply", "modal")
 _DISCRETE = ("auto", "initial_response", "recursion")
 _DEFAULT_KRYLOV_DIM = 30
+_memo = NetworkMemo()         # per network: is L defective (the auto route)
 _EXPM_CHUNK = 256
 
 
@@ -541,7 +544,11 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         elif forced:
             how = _routes.forced_route(n * L, uniform, dense_limit=dense_limit)
         else:
-            how = _routes.simulation_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.simulation_route(
+                n * L, uniform, dense_limit=dense_limit,
+                defective=lambda: _memo.get(
+                    net, "laplacian_defective",
+                    lambda: not laplacian_eigenbasis(net.laplacian)[3]))
     if how == "initial_response":
         _routes.check_dense_size(n * L, what="simulate(method='initial_response')",
                                  alternative="method='recursion'" if discrete

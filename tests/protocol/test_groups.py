@@ -64,7 +64,8 @@ def test_consensus_groups_on_arrays():
     assert cg.groups == ((0, 1, 3), (2,), (4,))
     np.testing.assert_array_equal(cg.labels, [0, 0, 1, 0, 2])
     assert cg.time is None
-    assert consensus_groups(X.ravel(), net).groups == cg.groups
+    with pytest.raises(DimensionError, match="flat vector"):   # 20 = 2 per agent?
+        consensus_groups(X.ravel(), net)
     # scale invariance
     assert consensus_groups(1e8 * X, net).groups == cg.groups
     assert consensus_groups(1e-8 * X, net).groups == cg.groups
@@ -192,20 +193,20 @@ def test_outputs_kinds_that_cannot_tell_the_groups():
 def test_reports_name_clusters_by_the_users_names():
     W = paper_network().adjacency
     names = ["alpha", "beta", "gamma", "delta", "eps"]
-    net = ClusteredNetwork(W, [names[l // 2] for l in range(10)])
-    assert net.cluster_names == ("alpha", "beta", "delta", "eps", "gamma")
+    net = ClusteredNetwork(W, [names[l // 2] for l in range(10)], convention="in")
+    assert net.cluster_names == ("alpha", "beta", "gamma", "delta", "eps")
     x0 = random_initial_state(net, 2, seed=11)
     resp = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, x0, np.linspace(0, 60, 601),
                     outputs="cluster_stats")
     cg = consensus_groups(resp)
-    # C1, C2, C4 merge: alpha, beta, delta (indices 0, 1, 2 in sorted-name order)
-    assert cg.groups == ((0, 1, 2), (3,), (4,))
-    assert cg.group_names == (("alpha", "beta", "delta"), ("eps",), ("gamma",))
+    # C1, C2, C4 merge: alpha, beta, delta (indices 0, 1, 3 by first appearance)
+    assert cg.groups == ((0, 1, 3), (2,), (4,))
+    assert cg.group_names == (("alpha", "beta", "delta"), ("gamma",), ("eps",))
     s = str(cg)
-    assert "alpha, beta, delta  (index 0, 1, 2)" in s and "gamma  (index 4)" in s
+    assert "alpha, beta, delta  (index 0, 1, 3)" in s and "gamma  (index 2)" in s
     d = json.loads(json.dumps(cg.to_dict()))
-    assert d["group_names"] == [["alpha", "beta", "delta"], ["eps"], ["gamma"]]
-    assert d["cluster_names"] == ["alpha", "beta", "delta", "eps", "gamma"]
+    assert d["group_names"] == [["alpha", "beta", "delta"], ["gamma"], ["eps"]]
+    assert d["cluster_names"] == ["alpha", "beta", "gamma", "delta", "eps"]
 
 
 def test_response_with_states_as_outputs_only():
