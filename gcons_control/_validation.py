@@ -37,6 +37,7 @@ from .exceptions import (
     HurwitzWarning,
     ParameterError,
     ParameterTypeError,
+    SamplingWarning,
 )
 
 __all__ = []
@@ -367,14 +368,53 @@ def check_agent(A, B=None, dt=None, *, strict_dtype=False, need_B=True):
             raise ParameterError(
                 f"dt={dt!r} disagrees with the agent model's dt={sys.dt!r}; pass one")
         A, B, dt = np.asarray(sys.A), np.asarray(sys.B), sys_dt
+        bare = False
     else:
-        dt = check_dt(dt)
+        bare, explicit, dt = True, dt is not None, check_dt(dt)
     if need_B and B is None:
         raise ParameterTypeError("B (the agent input matrix) is required")
     if B is None:
-        return check_state_matrix(A, strict_dtype=strict_dtype), None, dt
-    A, B = check_plant(A, B, strict_dtype=strict_dtype)
+        A = check_state_matrix(A, strict_dtype=strict_dtype)
+    else:
+        A, B = check_plant(A, B, strict_dtype=strict_dtype)
+    if bare:
+        warn_if_sampling_slip(A, dt, explicit)
     return A, B, dt
+
+
+def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
+    """Warn (:class:`~gcons_control.exceptions.SamplingWarning`) when bare
+    matrices do not look like the time domain ``dt`` says.
+
+    With a discrete ``dt`` the arrays must already be the sampled ``A_d``;
+    an eigenvalue ``mu`` of a sampling fine enough to follow every mode has
+    ``mu != 0``, ``|arg mu| <= 1`` (at least ``2 pi`` samples per period) and
+    ``log |mu| <= 1`` (growth below ``e`` per step).  An eigenvalue
+    outside that (e.g. the continuous oscillator's ``+-i``, an integrator's
+    0, a stable real pole's negative value) marks continuous-time arrays.
+    The reverse slip: without ``dt`` (not even ``dt=0``), arrays whose every
+    eigenvalue lies in that region and in the open right half-plane (every
+    mode unstable read as continuous) look sampled.
+    """
+    mu = np.linalg.eigvals(A)
+    ok = (mu != 0) & (np.abs(np.angle(mu)) <= 1) & (np.log(np.abs(mu) + (mu == 0)) <= 1)
+    if is_discrete(dt) and not ok.all():
+        bad = mu[~ok][:3]
+        warnings.warn(
+            f"A is read as the sampled matrix of x[k+1] = A x[k] + B u[k] (dt={dt!r}), but "
+            f"its eigenvalue(s) {np.round(bad, 4).tolist()} cannot come from a sampling "
+            "that follows every mode (0, an angle above 1 rad per step, or growth above "
+            "e per step): these look like continuous-time matrices.  Bare arrays with dt "
+            "must already be the sampled ones; sample first: "
+            "agent = control.c2d(control.ss(A, B, C, D), dt), and pass agent",
+            SamplingWarning, stacklevel=stacklevel)
+    elif not is_discrete(dt) and not explicit and ok.all() and np.all(mu.real > 0):
+        warnings.warn(
+            f"A is read as continuous time (x' = A x + B u, no dt), but its eigenvalues "
+            f"{np.round(mu[:3], 4).tolist()} all lie near +1 in the right half-plane, as "
+            "a sampled matrix's do: if these are sampled matrices pass dt=h (or a "
+            "discrete control.StateSpace); pass dt=0 to say they are continuous",
+            SamplingWarning, stacklevel=stacklevel)
 
 
 def check_system(A, B, K, *, strict_dtype=False):

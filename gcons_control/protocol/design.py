@@ -226,9 +226,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     (:func:`gcons_control._riccati.riccati_residual` ``<= 1e-8``) and
     ``A - B K`` Hurwitz.
 
-    **Discrete time** (``dt`` positive or ``True``, or a discrete
-    `control.StateSpace` agent such as a `control.c2d` result, whose ``dt``
-    is carried): the agent is ``x(k+1) = A x(k) + B u(k)`` and the gain
+    **Discrete time**: pass the sampled agent as a discrete
+    `control.StateSpace`, ``consensus_gain(control.c2d(agent, h))``, whose
+    ``dt`` is carried.  Bare arrays with ``dt`` positive or ``True`` must
+    already be the sampled matrices ``A_d, B_d`` (``dt`` does not sample
+    them); arrays that look continuous with ``dt``, or sampled without it,
+    give a :class:`~gcons_control.exceptions.SamplingWarning`.  The agent
+    is ``x(k+1) = A x(k) + B u(k)`` and the gain
     comes from the discrete Riccati equation
     :math:`A^T P A - P - A^T P B (R + B^T P B)^{-1} B^T P A + Q = 0`
     (`control.dare`), :math:`K = (R + B^T P B)^{-1} B^T P A`, the Riccati
@@ -256,7 +260,8 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
         Sampling time with python-control's meaning: 0 or None (default,
         unless ``A`` is a discrete `control.StateSpace`) for continuous
         time (`control.care`), ``True`` or a positive period for discrete
-        time (`control.dare`).  Given together with a `control.StateSpace`
+        time (`control.dare`): then bare ``A``, ``B`` are the already
+        sampled matrices.  Given together with a `control.StateSpace`
         agent, the two must agree.
     pbh_tol : float, optional
         Relative tolerance of the PBH stabilizability test (see
@@ -295,6 +300,11 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     HurwitzWarning
         If ``A`` is Hurwitz (Schur in discrete time), the trivial case the
         paper excludes.
+    SamplingWarning
+        Bare arrays with ``dt`` whose eigenvalues cannot be those of a
+        sampled agent (e.g. the continuous oscillator's ``+-i``), or
+        arrays without ``dt`` that look sampled (pass ``dt=0`` to say
+        they are continuous).
 
     See Also
     --------

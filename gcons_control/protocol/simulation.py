@@ -41,6 +41,7 @@ package for computing matrix exponentials", ACM TOMS 24 (1998).
 
 import math
 import numbers
+import warnings
 
 import numpy as np
 import scipy.linalg
@@ -64,7 +65,7 @@ from .._validation import (
     is_discrete,
     warn_if_stable,
 )
-from ..exceptions import DenseTooLargeError, DimensionError, ParameterError
+from ..exceptions import DenseTooLargeError, DimensionError, DivergenceWarning, ParameterError
 from ._integrators import (
     CHUNK_NUMBERS,
     Forcing,
@@ -169,6 +170,43 @@ class ConsensusResponse(control.TimeResponseData):
         self.agents = agents
         self.n_agent_states = int(n_agent_states)
         self.dt = dt
+
+    @property
+    def growth(self):
+        """``||y(T)|| / ||y(t0)||`` of the agents' states (the cluster means
+        for cluster outputs, the spreads for ``"cluster_spread"``): a run
+        that diverges shows it here (``inf`` from zero, None when both are
+        zero or there is one time point)."""
+        y = np.asarray(self.y)
+        if y.ndim != 2 or y.shape[1] < 2:
+            return None
+        if self.outputs_kind == "cluster_stats":
+            y = y[:y.shape[0] // 2]
+        a, b = float(np.linalg.norm(y[:, 0])), float(np.linalg.norm(y[:, -1]))
+        if a == 0:
+            return None if b == 0 else math.inf
+        return b / a
+
+    def __str__(self):
+        t = np.asarray(self.time)
+        grew = self.growth
+        return (f"ConsensusResponse: {self.net.n_agents} agents in {self.net.n_clusters} "
+                f"clusters, outputs {self.outputs_kind!r}, t = {t[0]:.4g} .. {t[-1]:.4g} "
+                f"({t.size} points{', dt = ' + str(self.dt) if self.dt else ''})"
+                + ("" if grew is None else f"; state norm x {grew:.3g} since the start"))
+
+    def to_dict(self):
+        """A JSON-ready summary (not the arrays): sizes, outputs kind, time
+        span, method and ``growth``."""
+        from .._results import to_json
+
+        t = np.asarray(self.time)
+        params = self.params if isinstance(self.params, dict) else {}
+        return to_json({"n_agents": self.net.n_agents, "n_clusters": self.net.n_clusters,
+                        "outputs_kind": self.outputs_kind,
+                        "n_agent_states": self.n_agent_states, "dt": self.dt,
+                        "t0": float(t[0]), "t_end": float(t[-1]), "n_points": int(t.size),
+                        "method": params.get("method"), "growth": self.growth})
 
     def plot(self, **kwargs):
         """Plot the response: :func:`gcons_control.plotting.plot_trajectories`
@@ -306,6 +344,23 @@ class _Outputs:
 # ---------------------------------------------------------------------------
 # simulate
 # ---------------------------------------------------------------------------
+
+def _warn_if_diverging(A, B, K, net, delta, dt):
+    """DivergenceWarning when the error modes ``A - delta lambda BK``
+    (``lambda`` in sigma(L-hat), eq. (12)) are unstable: known cheaply on
+    the dense routes (the spectrum of L-hat is memoized per network)."""
+    from .modal import modal_stability
+
+    ms = modal_stability(A, B, K, net, delta, dt=dt if is_discrete(dt) else None,
+                         progress=False)
+    if not ms.is_stable:
+        kind = "spectral radius" if is_discrete(dt) else "abscissa"
+        warnings.warn(
+            f"the error modes A - delta*lambda*BK (lambda in sigma(L-hat)) are unstable "
+            f"at delta={delta:g} ({kind} {ms.abscissa:.4g}): the states leave the group "
+            "consensus manifold and grow without bound; admissible_coupling(...) gives "
+            "the coupling strengths that work", DivergenceWarning, stacklevel=3)
+
 
 def _check_krylov_dim(krylov_dim):
     if krylov_dim is None:
@@ -557,6 +612,8 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
         _routes.check_dense_size(L, what="simulate(method='modal') (the Laplacian)",
                                  alternative="method='krylov'", dense_limit=dense_limit)
     warn_if_stable(A, dt)
+    if how in ("initial_response", "modal") and net.is_consensusable():
+        _warn_if_diverging(A, B, K, net, delta, dt)
     out.allocate()
     sysname = name or "closed_loop"
     title = "Closed loop (4)" + (f", dt = {dt}" if discrete else "")

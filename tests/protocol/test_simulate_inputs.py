@@ -392,13 +392,14 @@ def test_progress_bar_counts_time_points(net, method, monkeypatch, capsys):
              U=np.ones((3, 31)), inputs="clusters")
     agent, Kd = _sampled(0.1)
     simulate(agent, None, Kd, net, 1.0, x0, np.r_[0.0, 0.5, 3.0])
-    assert seen == [(31, 31, "simulate", "time point", True),
-                    (31, 31, "simulate", "time point", False),
-                    (30, 30, "simulate", "step", True)]
+    assert seen == [(31, 31, "simulate", "points", True),
+                    (31, 31, "simulate", "points", False),
+                    (30, 30, "simulate", "steps", True)]
 
 
 def test_progress_bar_is_shown_and_silenced(net, monkeypatch, capsys):
     monkeypatch.setattr(_progress, "DELAY", 0.0)
+    monkeypatch.setattr(_progress, "_setting", "always")     # capsys is no terminal
     t = np.linspace(0, 3, 31)
     x0 = np.ones(2 * net.n_agents)
     simulate(OSC_A, OSC_B, OSC_K, net, 1.0, x0, t, method="krylov")

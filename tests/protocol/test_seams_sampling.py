@@ -1,0 +1,87 @@
+"""Sampling slips and divergence are said, not guessed.
+
+References: python-control's c2d (zero-order hold) and dare, dense matrix
+powers of the closed loop, the exact admissible set (0, 1.8287) of the
+sampled example at h = 0.5 (README, Discrete-time agents)."""
+
+import json
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+
+import gcons_control as gc
+from gcons_control.exceptions import DivergenceWarning, SamplingWarning
+
+A, B = gc.harmonic_oscillator()
+
+
+def _agent(h):
+    return ct.c2d(ct.ss(A, B, np.eye(2), 0), h)
+
+
+def test_continuous_arrays_with_dt_warn():
+    with pytest.warns(SamplingWarning, match="c2d"):
+        gc.consensus_gain(A, B, dt=0.5)
+    with pytest.warns(SamplingWarning, match="continuous-time"):
+        gc.consensus_gain([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], dt=0.1)   # eigenvalue 0
+
+
+def test_sampled_forms_are_quiet_and_agree():
+    ag = _agent(0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        K1 = gc.consensus_gain(ag)[0]
+        K2 = gc.consensus_gain(ag.A, ag.B, dt=0.5)[0]
+        gc.consensus_gain(A, B)                                # continuous, continuous
+    Kref = ct.dlqr(ag.A, ag.B, np.eye(2), np.eye(1))[0]       # python-control's gain
+    np.testing.assert_allclose(K1, Kref, rtol=1e-8)
+    np.testing.assert_allclose(K2, Kref, rtol=1e-8)
+
+
+def test_sampled_arrays_without_dt_warn_unless_dt0():
+    ag = _agent(0.5)
+    with pytest.warns(SamplingWarning, match="dt=h"):
+        gc.consensus_gain(ag.A, ag.B)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gc.consensus_gain(ag.A, ag.B, dt=0)                    # said: continuous
+
+
+def test_diverging_sampled_run_is_said():
+    ag = _agent(0.5)
+    Kd = gc.consensus_gain(ag)[0]
+    net = gc.paper_network()
+    x0 = gc.random_initial_state(net, 2, seed=0)
+    t = np.arange(0, 201) * 0.5
+    with pytest.warns(DivergenceWarning, match="admissible_coupling"):
+        resp = gc.simulate(ag, None, Kd, net, 2.5, x0, t)      # 2.5 outside (0, 1.8287)
+    # independent: dense powers of the closed loop
+    M = gc.closed_loop(ag, None, Kd, net, 2.5).A
+    ref = np.linalg.matrix_power(M, 200) @ x0
+    growth = np.linalg.norm(ref) / np.linalg.norm(x0)
+    assert growth > 1e6
+    assert resp.growth == pytest.approx(growth, rel=1e-6)
+    cg = gc.consensus_groups(resp)
+    assert cg.growth == pytest.approx(growth, rel=1e-6)
+    head = str(cg).splitlines()[0]
+    assert "state norm x" in head and f"{growth:.3g}" in head
+    assert json.loads(json.dumps(cg.to_dict()))["growth"] == pytest.approx(growth, rel=1e-6)
+    assert "state norm x" in str(resp)
+    assert json.loads(json.dumps(resp.to_dict()))["growth"] == pytest.approx(growth,
+                                                                          rel=1e-6)
+
+
+def test_converging_run_is_quiet():
+    ag = _agent(0.5)
+    Kd = gc.consensus_gain(ag)[0]
+    net = gc.paper_network()
+    x0 = gc.random_initial_state(net, 2, seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DivergenceWarning)
+        resp = gc.simulate(ag, None, Kd, net, 1.0, x0, np.arange(0, 201) * 0.5)
+    M = gc.closed_loop(ag, None, Kd, net, 1.0).A
+    ref = np.linalg.matrix_power(M, 200) @ x0
+    assert resp.growth == pytest.approx(np.linalg.norm(ref) / np.linalg.norm(x0), rel=1e-6)
+    assert gc.consensus_groups(np.ones((10, 2)), net).growth is None
