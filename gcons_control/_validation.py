@@ -393,10 +393,11 @@ def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
     outside that (e.g. the continuous oscillator's ``+-i``, an integrator's
     0, a stable real pole's negative value) marks continuous-time arrays.
     The reverse slip: without ``dt`` (not even ``dt=0``), arrays whose every
-    eigenvalue lies in that region and in the open right half-plane (every
-    mode unstable read as continuous) look sampled.
+    eigenvalue lies in that region, ``|log mu| <= 1``, and not all inside
+    the unit circle (a sampled agent that is not trivially Schur) look
+    sampled: read as continuous, every mode is unstable at rate about 1.
     """
-    mu = np.linalg.eigvals(A)
+    mu = np.linalg.eigvals(A).astype(complex)
     ok = (mu != 0) & (np.abs(np.angle(mu)) <= 1) & (np.log(np.abs(mu) + (mu == 0)) <= 1)
     if is_discrete(dt) and not ok.all():
         bad = mu[~ok][:3]
@@ -408,7 +409,8 @@ def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
             "must already be the sampled ones; sample first: "
             "agent = control.c2d(control.ss(A, B, C, D), dt), and pass agent",
             SamplingWarning, stacklevel=stacklevel)
-    elif not is_discrete(dt) and not explicit and ok.all() and np.all(mu.real > 0):
+    elif not is_discrete(dt) and not explicit and np.all(np.abs(np.log(mu + (mu == 0))) <= 1) \
+            and np.any(np.abs(mu) >= 1):
         warnings.warn(
             f"A is read as continuous time (x' = A x + B u, no dt), but its eigenvalues "
             f"{np.round(mu[:3], 4).tolist()} all lie near +1 in the right half-plane, as "

@@ -793,12 +793,12 @@ def _figure(figsize):
     return Figure(figsize=figsize, layout="constrained")
 
 
-def _network_figure(net, title, labels=None):
+def _network_figure(net, title, labels=None, edge_labels=False):
     from ..plotting import plot_network, plot_quotient
 
     fig = _figure((10, 4.2))
     a1, a2 = fig.subplots(1, 2)
-    plot_network(net, ax=a1, one_based=True, labels=labels)
+    plot_network(net, ax=a1, one_based=True, labels=labels, edge_labels=edge_labels)
     plot_quotient(net, ax=a2, one_based=True, labels=labels)
     fig.suptitle(title, fontsize="medium")
     return fig, (a1, a2)
@@ -812,6 +812,23 @@ def _trajectory_figure(resp, net, title):
     plot_trajectories(resp, net, ax=axs, one_based=True, envelope=False)
     fig.suptitle(title, fontsize="medium")
     return fig
+
+
+def _amplitude_panel(ax, resp, net):
+    """``||mean_i(t)||_2`` per cluster (earlier clusters wider, so merged ones show)."""
+    from ..plotting import cluster_colors
+
+    X = np.asarray(resp.states).reshape(net.n_agents, resp.n_agent_states, -1)
+    lab, N = np.asarray(net.labels), net.n_clusters
+    colors = cluster_colors(N)
+    t = np.asarray(resp.time)
+    for i in range(N):
+        amp = np.linalg.norm(X[lab == i].mean(axis=0), axis=0)
+        ax.plot(t, amp, color=colors[i], linewidth=1.0 + 1.5 * (N - 1 - i) / max(N - 1, 1),
+                label=f"C{i + 1}")
+    ax.set_xlim(t[0], t[-1])
+    ax.set_ylabel("amplitude")
+    ax.set_xlabel("Time [s]")
 
 
 def _long_figure(cmp):
@@ -838,14 +855,16 @@ def _long_figure(cmp):
                            fontsize="small", loc="left")
     axs["last"].set_title(f"last {win:g} s: {len(g_long)} groups {_cluster_set(g_long)}",
                           fontsize="small", loc="left")
-    plot_trajectories(resp, net, ax=axs["all"], components=[0], envelope=True,
-                      one_based=True, legend=False)
+    # the whole run at a glance: each cluster's amplitude, the radius ||mean_i(t)|| of
+    # the oscillator's rotation (smooth, unlike a running max over a period)
+    _amplitude_panel(axs["all"], resp, net)
     for t0, t1 in ((0, win), (T - win, T)):
-        axs["all"].axvspan(t0, t1, color="0.85", zorder=0)
-    axs["all"].set_title(f"the whole {T:g} s: envelope of each cluster's oscillation "
+        axs["all"].axvspan(t0, t1, color="0.9", zorder=0)
+    axs["all"].set_title(f"the whole {T:g} s: amplitude ||mean of the cluster's states|| "
                          "(shaded: the windows above)", fontsize="small", loc="left")
-    plot_cluster_separation(resp, net, ax=axs["sep"], one_based=True, rates={
-        "inter-cluster modes": rate, "intra-cluster modes": d["intra_cluster_decay_rate"]})
+    plot_cluster_separation(resp, net, ax=axs["sep"], one_based=True, legend_loc="outside",
+                            rates={"inter-cluster modes": rate,
+                                   "intra-cluster modes": d["intra_cluster_decay_rate"]})
     fig.suptitle(f"delta = {delta:.4g} over {T:g} s: the inter-cluster modes decay "
                  f"at {rate:.3f} 1/s, so the {n_short} groups at t = {cmp.horizon:g} s "
                  f"become {len(g_long)} at t = {T:g} s", fontsize="medium")
@@ -949,16 +968,16 @@ def write_paper_figures(cmp, out_dir):
         written.append((path, what))
 
     fig, (a1, a2) = _network_figure(
-        _fig1_network(), "Fig. 1-like example (illustrative; the paper's drawing is not "
-                         "in its source)", labels=["G1", "G2", "G3"])
+        _fig1_network(), "Fig. 1-like example", labels=["G1", "G2", "G3"])
     a1.set_title("(a) a graph G partitioned into G1, G2, G3")
     a2.set_title("(b) the quotient graph of G")
     save(fig, "fig1.png", "a small Fig.-1-like 3-cluster example (illustrative, not "
                           "the paper's drawing) and its quotient graph")
 
     fig, (a1, a2) = _network_figure(
-        net, "Fig. 2: the example's network (paper_network(), a reconstruction)")
-    a1.set_title("G: intra-cluster weights 1, inter-cluster 0.1")
+        net, "Fig. 2: the example's network (paper_network(), a reconstruction)",
+        edge_labels=True)
+    a1.set_title("G with its weights: intra-cluster 1, inter-cluster 0.1")
     a2.set_title("quotient graph")
     save(fig, "fig2.png", "the example's network (paper_network()) and its quotient")
 

@@ -337,7 +337,7 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
                       envelope="auto", envelope_window=None, legend=True,
                       legend_loc=None, trace=None, one_based=False, cmap=None,
                       labels=None, component_labels=None, xlabel=TIME_LABEL,
-                      linewidth=1.0, figsize=None, **line_kw):
+                      linewidth=1.0, figsize=None, title=None, label=None, **line_kw):
     r"""Plot a response against time, one colour per cluster: Figs. 3-4.
 
     One panel per state component ``j`` (the paper's ``x_{1l}``,
@@ -372,10 +372,12 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     ----------
     response : ConsensusResponse, control.TimeResponseData or (time, states)
         A ``ConsensusResponse`` of :func:`~gcons_control.protocol.simulation.simulate`
-        (any ``outputs=``; ``net`` taken from it), or stacked agent-major
-        states of shape ``(n L, T)``: row ``l*n + j`` is component j of
-        agent l (eq. (4), :func:`gcons_control.protocol.closedloop.closed_loop`),
-        ``n = nstates / net.n_agents``.
+        (any ``outputs=``; ``net`` taken from it), a python-control response
+        whose agents' states are labelled ``x_<node>[j]`` (as
+        :func:`gcons_control.protocol.closedloop.closed_loop` names them;
+        other states are ignored), or a ``(time, states)`` pair of stacked
+        agent-major states of shape ``(n L, T)``: row ``l*n + j`` is
+        component j of agent l (eq. (4)).
     net : ClusteredNetwork, optional
         Default ``response.net``; needed for any other response.
     ax : Axes or array_like of Axes, optional
@@ -415,6 +417,11 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     linewidth : float
     figsize : (float, float), optional
         Size of the new figure (default 6.4 wide, 1.9 per panel + 0.6).
+    title : str, optional
+        Figure title (``suptitle``), as in `control.time_response_plot`.
+    label : str or sequence of str, optional
+        python-control's name for the legend labels: one per cluster (the
+        same as ``labels``; give one of the two).
     **line_kw
         Passed to every ``Axes.plot`` call.
 
@@ -464,7 +471,8 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     >>> K = control.care(A, B, np.eye(2))[2]
     >>> L = np.asarray(net.laplacian)
     >>> Acl = np.kron(np.eye(10), A) - 2.5 * np.kron(L, B @ K)       # eq. (4)
-    >>> sys = control.ss(Acl, np.zeros((20, 1)), np.eye(20), 0)
+    >>> sys = control.ss(Acl, np.zeros((20, 1)), np.eye(20), 0,
+    ...                  states=[f"x_{l}[{j}]" for l in range(10) for j in range(2)])
     >>> x0 = np.random.default_rng(1).uniform(-1, 1, 20)
     >>> resp = control.initial_response(sys, np.linspace(0, 20, 201), x0)
     >>> out = plot_trajectories(resp, net, one_based=True)
@@ -476,6 +484,13 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     'Time [s]'
     >>> plt.close(out.figure)
     """
+    if label is not None:
+        if labels is not None:
+            raise ParameterError("give the cluster labels once: label= (python-control's "
+                                 "name) or labels=, not both")
+        labels = [label] if isinstance(label, str) else list(label)
+    if title is not None and not isinstance(title, str):
+        raise ParameterTypeError(f"title must be a string, got {type(title).__name__}")
     curves = _read_curves(response, net, trace, "plot_trajectories")
     net, kind = curves.net, curves.kind
     comps = _components(components, curves.n)
@@ -517,6 +532,8 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     shown = sorted(handles)
     leg, cbar = (cluster_key(fig, axs, axs[idxs[0]], colors, cnames, handles, shown,
                              legend_loc) if legend else (None, None))
+    if title is not None:
+        fig.suptitle(title)
     return ConsensusPlot(lines, axs, fig, leg, artists={
         "kind": kind, "components": comps, "clusters": shown,
         "legend_handles": [handles[i] for i in shown], "envelope": env is not None,
@@ -602,12 +619,16 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
         Draw the intra-cluster spreads (dashed).  Default: when the
         response holds them (not for ``"cluster_means"``).
     rates : mapping {label: rate}, optional
-        Reference lines ``c exp(-rate t)`` (dotted, grey), each anchored at
-        the largest plotted value at the first time point; e.g.
-        ``{"inter-cluster modes": 0.062}``.
-    trace, one_based, cmap, labels, legend, legend_loc, xlabel, linewidth,
-    figsize
-        As in :func:`plot_trajectories`.
+        Reference lines ``c exp(-rate t)`` (grey, each its own dash
+        pattern and shade), each anchored at the largest plotted value at
+        the first time point; e.g. ``{"inter-cluster modes": 0.062}``.
+    legend_loc : str
+        Location of the legend in the axes, or ``"outside"``: to the right
+        of the axes, clear of the curves.
+    trace, one_based, cmap, labels, legend, xlabel, linewidth, figsize
+        As in :func:`plot_trajectories`.  Up to 12 clusters, earlier
+        clusters are drawn wider, so that two clusters at the same distance
+        from each other (merging ones) both stay visible.
 
     Returns
     -------
@@ -674,8 +695,11 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
     a = axs[0, 0]
     lines = line_array(axs.shape)
     sep_lines, spread_lines, rate_lines = [], [], []
+    # merging clusters are each other's nearest: equal curves; wider first ones show both
+    widths = (linewidth * (1 + 1.5 * (N - 1 - np.arange(N)) / max(N - 1, 1)) if N <= 12
+              else np.full(N, linewidth))
     for i in range(N):
-        (ln,) = a.plot(tw, sep[i], color=colors[i], linewidth=linewidth,
+        (ln,) = a.plot(tw, sep[i], color=colors[i], linewidth=widths[i],
                        label=f"{cnames[i]}: to nearest cluster")
         sep_lines.append(ln)
         if spreads is not None:
@@ -685,9 +709,11 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
     vals = np.concatenate([sep.ravel()] + ([] if spreads is None else [spreads.ravel()]))
     vals = vals[np.isfinite(vals) & (vals > 0)]
     top = float(vals.max()) if vals.size else 1.0
-    for name, r in ref.items():
-        (ln,) = a.plot(tw, top * np.exp(-r * (tw - tw[0])), color="0.35", linestyle=":",
-                       linewidth=1.0, label=f"exp(-{r:.3g} t): {name}")
+    styles = [(":", "0.1"), ("-.", "0.45"), ((0, (6, 2)), "0.3"), ((0, (1, 3)), "0.6")]
+    for k, (name, r) in enumerate(ref.items()):
+        dash, shade = styles[k % len(styles)]
+        (ln,) = a.plot(tw, top * np.exp(-r * (tw - tw[0])), color=shade, linestyle=dash,
+                       linewidth=1.4, label=f"exp(-{r:.3g} t): {name}")
         rate_lines.append(ln)
     lines[0, 0] = sep_lines + spread_lines + rate_lines
     a.set_yscale("log")
@@ -702,9 +728,11 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
     leg = None
     if legend:
         handles = sep_lines + rate_lines
+        where = (dict(loc="upper left", bbox_to_anchor=(1.01, 1.0), ncol=1)
+                 if legend_loc == "outside" else
+                 dict(loc=legend_loc, ncol=2 if len(handles) > 4 else 1))
         leg = a.legend(handles, [h.get_label().replace(": to nearest cluster", "")
-                                 for h in handles], loc=legend_loc, fontsize="small",
-                       ncol=2 if len(handles) > 4 else 1)
+                                 for h in handles], fontsize="small", **where)
     return ConsensusPlot(lines, axs, fig, leg, artists={
         "separation": sep_lines, "spread": spread_lines, "rates": rate_lines})
 

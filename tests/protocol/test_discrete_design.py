@@ -19,6 +19,7 @@ from gcons_control.protocol.design import consensus_gain, is_stabilizable
 from gcons_control.exceptions import (
     DimensionError,
     HurwitzWarning,
+    SamplingWarning,
     ParameterError,
     StabilizabilityError,
 )
@@ -150,8 +151,10 @@ def test_schur_agent_warns_in_discrete_time():
     with pytest.warns(HurwitzWarning, match="Schur"):
         consensus_gain([[0.5]], [[1.0]], dt=1.0)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        consensus_gain([[-1.5]], [[1.0]], dt=1.0)   # Hurwitz but not Schur
+        warnings.simplefilter("error", HurwitzWarning)
+        # Hurwitz but not Schur; a negative real eigenvalue is no sampled real pole
+        with pytest.warns(SamplingWarning, match="continuous-time"):
+            consensus_gain([[-1.5]], [[1.0]], dt=1.0)
 
 
 def test_gain_is_unchanged_by_weight_scale():

@@ -241,6 +241,8 @@ def test_admissible_sets_scale_by_one_over_c(case):
     net, net2 = networks(case)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        # random continuous agents may look sampled (every |log lambda| <= 1): said, not wrong
+        warnings.simplefilter("ignore", gc.SamplingWarning)
         res = gc.admissible_coupling(A, B, K, net)
         res2 = gc.admissible_coupling(A, B, K, net2)
     c = case["c"]
@@ -299,6 +301,8 @@ def test_discrete_admissible_sets_scale_by_one_over_c(case):
     net, net2 = networks(case)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        # random continuous agents may look sampled (every |log lambda| <= 1): said, not wrong
+        warnings.simplefilter("ignore", gc.SamplingWarning)
         res = gc.admissible_coupling(Ad, Bd, Kd, net, dt=h, progress=False)
         res2 = gc.admissible_coupling(Ad, Bd, Kd, net2, dt=h, progress=False)
     c = case["c"]

@@ -94,3 +94,23 @@ def test_plot_reads_the_labels(team):
     assert curves.states.shape == (10, 2, 51)
     np.testing.assert_array_equal(curves.states[:, :, -1],
                                   resp.x[:20, -1].reshape(10, 2))
+
+
+def test_plot_takes_python_controls_title_and_label(team):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    A, B, K, net = team
+    resp = gc.simulate(A, B, K, net, 2.5, gc.random_initial_state(net, 2, seed=0),
+                       np.linspace(0, 5, 51), outputs="cluster_means")
+    names = ["a", "b", "c", "d", "e"]
+    out = resp.plot(title="my run", label=names)
+    assert out.figure._suptitle.get_text() == "my run"
+    assert [t.get_text() for t in out.legend.get_texts()] == names
+    plt.close(out.figure)
+    with pytest.raises(gc.ParameterError, match="label"):
+        resp.plot(label=names, labels=names)
+    with pytest.raises(gc.ParameterTypeError, match="title"):
+        resp.plot(title=3)
+    plt.close("all")
