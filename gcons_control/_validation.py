@@ -393,9 +393,11 @@ def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
     outside that (e.g. the continuous oscillator's ``+-i``, an integrator's
     0, a stable real pole's negative value) marks continuous-time arrays.
     The reverse slip: without ``dt`` (not even ``dt=0``), arrays whose every
-    eigenvalue lies in that region, ``|log mu| <= 1``, and not all inside
-    the unit circle (a sampled agent that is not trivially Schur) look
-    sampled: read as continuous, every mode is unstable at rate about 1.
+    eigenvalue lies in that region, ``|log mu| <= 1``, not all inside the
+    unit circle (a sampled agent that is not trivially Schur) and not all
+    real (a sampled oscillation ``exp(+-i w h)``) look sampled: read as
+    continuous, every mode is unstable at rate about 1.  (Real spectra such
+    as ``x' = x + u`` are not questioned: there the eigenvalues cannot tell.)
     """
     mu = np.linalg.eigvals(A).astype(complex)
     ok = (mu != 0) & (np.abs(np.angle(mu)) <= 1) & (np.log(np.abs(mu) + (mu == 0)) <= 1)
@@ -410,7 +412,7 @@ def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
             "agent = control.c2d(control.ss(A, B, C, D), dt), and pass agent",
             SamplingWarning, stacklevel=stacklevel)
     elif not is_discrete(dt) and not explicit and np.all(np.abs(np.log(mu + (mu == 0))) <= 1) \
-            and np.any(np.abs(mu) >= 1):
+            and np.any(np.abs(mu) >= 1) and np.any(mu.imag != 0):
         warnings.warn(
             f"A is read as continuous time (x' = A x + B u, no dt), but its eigenvalues "
             f"{np.round(mu[:3], 4).tolist()} all lie near +1 in the right half-plane, as "

@@ -46,6 +46,7 @@ from matplotlib.patches import Circle, Patch
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
+from .._validation import check_int
 from ..protocol._signals import agent_state_rows
 from ._figure import (TIME_LABEL, ConsensusPlot, cluster_colors, cluster_key,
                       cluster_labels, figure_and_axes, line_array)
@@ -337,7 +338,8 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
                       envelope="auto", envelope_window=None, legend=True,
                       legend_loc=None, trace=None, one_based=False, cmap=None,
                       labels=None, component_labels=None, xlabel=TIME_LABEL,
-                      linewidth=1.0, figsize=None, title=None, label=None, **line_kw):
+                      linewidth=1.0, figsize=None, title=None, label=None, max_clusters=20,
+                      **line_kw):
     r"""Plot a response against time, one colour per cluster: Figs. 3-4.
 
     One panel per state component ``j`` (the paper's ``x_{1l}``,
@@ -422,6 +424,12 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     label : str or sequence of str, optional
         python-control's name for the legend labels: one per cluster (the
         same as ``labels``; give one of the two).
+    max_clusters : int or None
+        Above this many clusters (default 20) only an evenly spaced sample
+        of ``max_clusters`` clusters is drawn (a block of hundreds of
+        curves reads as nothing), and the legend's title says so;
+        None draws every cluster.  For the spread of every cluster, use
+        :func:`plot_cluster_separation` or ``outputs="cluster_spread"``.
     **line_kw
         Passed to every ``Axes.plot`` call.
 
@@ -509,6 +517,16 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
         raise ParameterError("envelope=True does not apply to spreads "
                              "(outputs_kind='cluster_spread', drawn on a log scale)")
     series = [_panel_series(curves, j, mask) for j in comps]
+    sample_note = None
+    if max_clusters is not None and net.n_clusters > check_int(max_clusters, "max_clusters",
+                                                               minimum=1):
+        keep = np.unique(np.linspace(0, net.n_clusters - 1, max_clusters).round()
+                         .astype(np.intp))
+        series = [(Y[np.isin(owner, keep)], owner[np.isin(owner, keep)],
+                   None if half is None else half[np.isin(owner, keep)])
+                  for Y, owner, half in series]
+        sample_note = (f"{keep.size} of {net.n_clusters} clusters shown, evenly spaced "
+                       "(max_clusters=None draws all)")
     env = None if kind == "cluster_spread" else _envelope_width(
         tw, np.concatenate([Y for Y, _, _ in series]), envelope, envelope_window)
     fig, axs = figure_and_axes(ax, len(comps), 1, figsize or (6.4, 0.6 + 1.9 * len(comps)),
@@ -532,6 +550,10 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     shown = sorted(handles)
     leg, cbar = (cluster_key(fig, axs, axs[idxs[0]], colors, cnames, handles, shown,
                              legend_loc) if legend else (None, None))
+    if sample_note is not None and leg is not None:
+        leg.set_title(sample_note, prop={"size": "small"})
+    elif sample_note is not None:
+        axs[idxs[0]].set_title(sample_note, fontsize="small", loc="left")
     if title is not None:
         fig.suptitle(title)
     return ConsensusPlot(lines, axs, fig, leg, artists={

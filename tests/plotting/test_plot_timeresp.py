@@ -98,7 +98,10 @@ class TestPlotTrajectories:
         out = plot_trajectories((response.time, response.states), net)
         np.testing.assert_array_equal(out.lines[1, 0][3].get_ydata(), response.states[7])
         unnamed = closed_loop_response(net, DELTA_PATTERN, state_names=False, n_t=51)
-        assert len(plot_trajectories(unnamed, net).lines[0, 0]) == 10
+        with pytest.raises(DimensionError, match="x_<node>"):     # labels x[i] say nothing
+            plot_trajectories(unnamed, net)
+        pair = (unnamed.time, unnamed.states)                    # a pair: stacked states
+        assert len(plot_trajectories(pair, net).lines[0, 0]) == 10
 
     def test_bad_shapes(self, net, response):
         with pytest.raises(DimensionError, match="multiple of the 10 agents"):
@@ -110,16 +113,21 @@ class TestPlotTrajectories:
         with pytest.raises(ValueError, match="needs net="):
             plot_trajectories(response)                 # a plain response has no net
 
-    def test_signal_labels_are_not_read(self, net):
-        """A plain TimeResponseData is the stacked states (row l*n + j),
-        whatever its signals are called."""
-        names = [f"q{j}_{l}" for j in range(2) for l in range(10)]
+    def test_signal_labels_are_read(self, net):
+        """A python-control response is read by its state labels x_<node>[j]
+        (in any order); signals named otherwise say nothing, an error."""
+        names = [f"x_{l}[{j}]" for j in range(2) for l in range(10)]   # component-major
         X0 = np.arange(20.0)
         sys_ = control.ss(-np.eye(20), np.zeros((20, 1)), np.eye(20), 0, states=names)
         r = control.initial_response(sys_, np.linspace(0, 1, 5), X0)
         out = plot_trajectories(r, net, components=[1])
         np.testing.assert_allclose([ln.get_ydata()[0] for ln in out.lines[0, 0]],
-                                   X0[1::2])
+                                   X0[10:])                  # x_l[1] is row 10 + l
+        other = control.ss(-np.eye(20), np.zeros((20, 1)), np.eye(20), 0,
+                           states=[f"q{j}_{l}" for j in range(2) for l in range(10)])
+        r2 = control.initial_response(other, np.linspace(0, 1, 5), X0)
+        with pytest.raises(DimensionError, match="x_<node>"):
+            plot_trajectories(r2, net)
 
 
 

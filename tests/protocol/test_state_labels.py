@@ -114,3 +114,26 @@ def test_plot_takes_python_controls_title_and_label(team):
     with pytest.raises(gc.ParameterTypeError, match="title"):
         resp.plot(title=3)
     plt.close("all")
+
+
+def test_many_clusters_are_sampled_with_a_note():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from gcons_control.graph.generators import random_equitable_network
+
+    A, B = gc.harmonic_oscillator()
+    K = gc.consensus_gain(A, B)[0]
+    net = random_equitable_network(60, 2, seed=0)
+    x0 = np.random.default_rng(0).uniform(-1, 1, 2 * net.n_agents)
+    r = gc.simulate(A, B, K, net, 2.0, x0, np.linspace(0, 2, 21), outputs="cluster_means",
+                    progress=False)
+    out = r.plot()
+    shown = out.artists["clusters"]
+    assert len(shown) == 20 and shown[0] == 0 and shown[-1] == 59
+    assert len(out.lines[0, 0]) == 20                       # one line per drawn cluster
+    assert "20 of 60 clusters" in out.legend.get_title().get_text()
+    plt.close(out.figure)
+    full = r.plot(max_clusters=None)
+    assert len(full.artists["clusters"]) == 60
+    plt.close("all")
