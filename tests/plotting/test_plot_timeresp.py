@@ -489,7 +489,10 @@ class TestEveryOutputsKind:
         spread = np.exp(-t)[None, None, :] * np.ones((100, 2, 1))
         r = StandInResponse(t, np.concatenate([mean, spread]).reshape(-1, t.size),
                             net=big, kind="cluster_stats", n=2)
-        out = plot_trajectories(r)
+        sampled = plot_trajectories(r)          # by default an evenly spaced sample of 20
+        assert len(sampled.lines[0, 0]) == 20 and sampled.artists["clusters"][-1] == 99
+        assert "20 of 100 clusters" in sampled.legend.get_title().get_text()
+        out = plot_trajectories(r, max_clusters=None)
         assert out.axes.shape == (2, 1) and len(out.figure.axes) == 3   # + colour bar
         assert out.legend is None and out.artists["colorbar"] is not None
         ticks = [tk.get_text() for tk in out.artists["colorbar"].ax.get_yticklabels()]
