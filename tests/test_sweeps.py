@@ -204,6 +204,8 @@ def test_progress_bar_counts_every_task(monkeypatch):
             self.closed = True
 
     monkeypatch.setattr(tqdm_auto, "tqdm", Recorder)
+    import gcons_control._progress as prog
+    monkeypatch.setattr(prog, "_setting", "always")      # pytest's stderr is no terminal
     grid = [{"i": i} for i in range(7)]
     sweep(slow_reversed_task, grid, executor="serial",
           progress=True, seed=1, desc="mc")

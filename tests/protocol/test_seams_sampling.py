@@ -85,3 +85,24 @@ def test_converging_run_is_quiet():
     ref = np.linalg.matrix_power(M, 200) @ x0
     assert resp.growth == pytest.approx(np.linalg.norm(ref) / np.linalg.norm(x0), rel=1e-6)
     assert gc.consensus_groups(np.ones((10, 2)), net).growth is None
+
+
+def test_auto_route_of_the_papers_defective_example():
+    # the paper's Laplacian is defective: its eigenvector matrix is singular (numpy)
+    net = gc.paper_network()
+    _, V = np.linalg.eig(np.asarray(net.laplacian))
+    assert np.linalg.cond(V) > 1e10
+    K = gc.consensus_gain(A, B)[0]
+    x0 = gc.random_initial_state(net, 2, seed=0)
+    t = np.linspace(0, 40, 101)
+    r = gc.simulate(A, B, K, net, 2.5, x0, t)
+    assert r.params["method"] == "initial_response"
+    ref = gc.simulate(A, B, K, net, 2.5, x0, t, method="krylov")
+    np.testing.assert_allclose(r.states, ref.states, rtol=1e-7, atol=1e-9)
+    # a small diagonalizable network keeps the one-window Krylov route
+    from gcons_control.graph.generators import random_equitable_network
+    small = random_equitable_network(2, 3, seed=0)
+    _, V = np.linalg.eig(np.asarray(small.laplacian))
+    assert np.linalg.cond(V) < 1e3
+    r2 = gc.simulate(A, B, K, small, 1.0, np.ones(12), t)
+    assert r2.params["method"] == "krylov"
