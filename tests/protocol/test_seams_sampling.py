@@ -102,7 +102,7 @@ def test_auto_route_of_the_papers_defective_example():
     # a small diagonalizable network keeps the one-window Krylov route
     from gcons_control.graph.generators import random_equitable_network
     small = random_equitable_network(2, 3, seed=0)
-    _, V = np.linalg.eig(np.asarray(small.laplacian))
+    _, V = np.linalg.eig(small.laplacian.toarray())           # a sparse network
     assert np.linalg.cond(V) < 1e3
     r2 = gc.simulate(A, B, K, small, 1.0, np.ones(12), t)
     assert r2.params["method"] == "krylov"
