@@ -131,3 +131,15 @@ def test_read_network_tol_keyword(tmp_path):
     assert gc.read_network(g, c, eep_tol=1e-7).eep_tol == 1e-7
     with pytest.raises(ParameterTypeError, match="eep_tol"):
         gc.read_network(g, c, tolerance=1e-6)
+
+
+def test_notebook_display_of_the_transform_and_a_response():
+    net = gc.paper_network()
+    t = net.lemma2_transform()
+    assert len(repr(t)) < 200 and "Lemma2Transform" in repr(t)
+    assert t._repr_html_().startswith("<pre>Lemma 2 transform")
+    assert "L-hat (5x5)" in str(t)                        # N = 5 clusters, L - N = 5
+    A, B = gc.harmonic_oscillator()
+    K = gc.consensus_gain(A, B)[0]
+    r = gc.simulate(A, B, K, net, 2.5, np.ones(20), np.linspace(0, 1, 11))
+    assert len(repr(r)) < 120 and r._repr_html_().startswith("<pre>ConsensusResponse")

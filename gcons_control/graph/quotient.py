@@ -23,6 +23,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._memo import NetworkMemo
+from .._results import Result
 from .._routes import check_dense_size
 
 __all__ = ["Lemma2Transform", "quotient_graph", "reduced_laplacian_parts",
@@ -31,8 +32,8 @@ __all__ = ["Lemma2Transform", "quotient_graph", "reduced_laplacian_parts",
 _memo = NetworkMemo()
 
 
-@dataclass(frozen=True)
-class Lemma2Transform:
+@dataclass(frozen=True, repr=False)
+class Lemma2Transform(Result):
     """The similarity transform of Lemma 2 and the matrices it produces.
 
     With ``order`` the cluster-by-cluster node order of eq. (5) and
@@ -64,6 +65,23 @@ class Lemma2Transform:
     coupling_block: object
     reduced_block: object
     lower_left_block: object
+
+    _repr_fields = ("order",)
+
+    def __str__(self):
+        def shape(M):
+            return "x".join(map(str, np.shape(M)))
+
+        low = self.lower_left_block
+        low = abs(low).max() if np.size(low) else 0.0
+        return (f"Lemma 2 transform (eqs. (14)-(15)) of a {shape(self.partitioned)} Laplacian: "
+                f"T_inv L T = [[L_G ({shape(self.quotient_block)}), Gamma "
+                f"({shape(self.coupling_block)})], [0, L-hat ({shape(self.reduced_block)})]]; "
+                f"largest |entry| of the lower-left block {float(low):.3g}")
+
+    def _to_dict(self, d):
+        # the matrices are large: their shapes (the arrays are the attributes)
+        return {k: list(np.shape(v)) for k, v in d.items()}
 
 
 def quotient_graph(net):

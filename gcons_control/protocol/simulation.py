@@ -195,6 +195,19 @@ class ConsensusResponse(control.TimeResponseData):
                 f"({t.size} points{', dt = ' + str(self.dt) if self.dt else ''})"
                 + ("" if grew is None else f"; state norm x {grew:.3g} since the start"))
 
+    def __repr__(self):
+        t = np.asarray(self.time)
+        return (f"ConsensusResponse(outputs_kind={self.outputs_kind!r}, "
+                f"n_agents={self.net.n_agents}, points={t.size})")
+
+    def _repr_pretty_(self, p, cycle):
+        p.text(repr(self) if cycle else str(self))
+
+    def _repr_html_(self):
+        import html
+
+        return f"<pre>{html.escape(str(self))}</pre>"
+
     def to_dict(self):
         """A JSON-ready summary (not the arrays): sizes, outputs kind, time
         span, method and ``growth``."""
