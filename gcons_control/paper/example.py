@@ -100,7 +100,9 @@ def paper_network(*, sparse=False):
         import scipy.sparse as sp
 
         W = sp.csr_array(W)
-    return ClusteredNetwork(W, clusters, convention="in")
+    # the paper's cluster names C1..C5 (signals mean_C1[j], reports, groups' names)
+    named = {f"C{i + 1}": c for i, c in enumerate(clusters)}
+    return ClusteredNetwork(W, named, convention="in")
 
 
 def harmonic_oscillator():

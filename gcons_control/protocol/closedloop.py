@@ -210,12 +210,12 @@ def closed_loop(A, B, K, net, delta, *, inputs="states", outputs="states", name=
 
     A leader input into every cluster and the cluster means as outputs: the
     Bode plot of cluster C5's mean position against C1's leader input is
-    ``ct.bode_plot(leader["mean_4[0]", "u_0[0]"])``.
+    ``ct.bode_plot(leader["mean_C5[0]", "u_C1[0]"])``.
 
     >>> leader = gc.closed_loop(A, B, K, net, 2.5, inputs="clusters",
     ...                         outputs="cluster_means")
     >>> leader.input_labels[:2], leader.output_labels[:2]
-    (['u_0[0]', 'u_1[0]'], ['mean_0[0]', 'mean_0[1]'])
+    (['u_C1[0]', 'u_C2[0]'], ['mean_C1[0]', 'mean_C1[1]'])
 
     A sampled agent (python-control's `control.c2d`) carries its ``dt``:
 

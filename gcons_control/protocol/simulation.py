@@ -112,7 +112,7 @@ class ConsensusResponse(control.TimeResponseData):
     Returned by :func:`simulate` and :func:`predicted_trajectory`; every
     attribute and method of python-control's class works as usual
     (``.time``, ``.outputs`` and ``.states`` with label indexing such as
-    ``resp.outputs["mean_0[0]"]``, ``t, y = resp``, ``resp[0]``, calling
+    ``resp.outputs["mean_C1[0]"]``, ``t, y = resp``, ``resp[0]``, calling
     ``resp(squeeze=...)`` (a copy that keeps the attributes below),
     ``to_pandas()`` when pandas is installed, and
     `control.time_response_plot`, which draws python-control's generic
@@ -577,7 +577,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     True
     >>> r = gc.simulate(A, B, K, net, 2.5, x0, t, outputs="cluster_stats")
     >>> r.outputs.shape, r.output_labels[:2], r.outputs_kind
-    ((20, 401), ['mean_0[0]', 'mean_0[1]'], 'cluster_stats')
+    ((20, 401), ['mean_C1[0]', 'mean_C1[1]'], 'cluster_stats')
 
     A leader input into cluster C1 (``inputs="clusters"``: one row per
     cluster), and a sampled agent (``dt``):
@@ -585,7 +585,7 @@ def simulate(A, B, K, net, delta, x0, timepts, *, U=None, inputs="states",
     >>> U = np.zeros((5, t.size)); U[0] = 1.0
     >>> f = gc.simulate(A, B, K, net, 2.5, x0, t, U=U, inputs="clusters")
     >>> f.input_labels[:2]
-    ['u_0[0]', 'u_1[0]']
+    ['u_C1[0]', 'u_C2[0]']
     >>> d = gc.simulate(A, B, K, net, 0.5, x0, [0.0, 0.5, 1.0, 5.0], dt=0.5)
     >>> d.dt, d.params["method"], d.params["steps"]
     (0.5, 'recursion', 10)

@@ -80,14 +80,14 @@ class TestReport:
     def test_paper_example(self):
         rep = analyze(paper_network())
         assert rep.consensusable and rep.equitable and rep.cluster_spanning_trees
-        assert rep.final_state_groups == [[0, 1, 3], [2], [4]]
+        assert rep.final_state_groups == [["C1", "C2", "C4"], ["C3"], ["C5"]]
         assert round(rep.min_re_reduced, 4) == 1.0901
         assert round(rep.lambda_underline, 4) == 0.2
         assert rep.group_bound == pytest.approx(0.4587, abs=1e-4)
         assert rep.pattern_bound == pytest.approx(2.5)
         assert rep.spanning_forest_size == rep.quotient_spanning_forest_size == 2
-        assert sorted(map(tuple, rep.reaches["reaches"])) == [(0, 1, 3, 4), (2, 4)]
-        assert rep.reaches["common"] == [4]
+        assert sorted(map(tuple, rep.reaches["reaches"])) == [("C1", "C2", "C4", "C5"), ("C3", "C5")]
+        assert rep.reaches["common"] == ["C5"]
 
     def test_spectral_quantities_off(self):
         rep = analyze(paper_network(), spectral_quantities=False)
@@ -95,7 +95,7 @@ class TestReport:
         assert rep.algebraic_zero_counts is None and rep.group_bound is None
         # the zero counts are Lemma 1's, always available
         assert rep.zero_eigenvalue_count == rep.quotient_zero_eigenvalue_count == 2
-        assert rep.consensusable is True and rep.final_state_groups == [[0, 1, 3], [2], [4]]
+        assert rep.consensusable is True and rep.final_state_groups == [["C1", "C2", "C4"], ["C3"], ["C5"]]
         assert "-" in str(rep)
 
     def test_str_is_a_table_with_verdict(self):

@@ -45,8 +45,12 @@ class TestHelpers:
             cluster_colors(2.5)
 
     def test_cluster_labels(self, net):
-        assert cluster_labels(net) == ["C0", "C1", "C2", "C3", "C4"]
+        # the paper's network names its clusters C1..C5; an unnamed one is numbered
+        assert cluster_labels(net) == ["C1", "C2", "C3", "C4", "C5"]
         assert cluster_labels(net, one_based=True) == ["C1", "C2", "C3", "C4", "C5"]
+        plain = net.with_clusters(net.clusters)
+        assert cluster_labels(plain) == ["C0", "C1", "C2", "C3", "C4"]
+        assert cluster_labels(plain, one_based=True) == ["C1", "C2", "C3", "C4", "C5"]
         W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
         named = ClusteredNetwork(W, ["left", "left", "right", "right"])
         assert cluster_labels(named, one_based=True) == ["left", "right"]

@@ -112,7 +112,7 @@ def test_closed_loop_input_kinds_against_kronecker():
     H[np.arange(10), np.arange(10) // 2] = 1.0
     cl = closed_loop(OSC_A, B, K, net, 1.0, inputs="clusters")
     np.testing.assert_array_equal(cl.B, np.kron(H, B))
-    assert cl.input_labels == [f"u_{i}[{k}]" for i in range(5) for k in range(2)]
+    assert cl.input_labels == [f"u_C{i}[{k}]" for i in range(1, 6) for k in range(2)]
     ch = closed_loop(OSC_A, B, K, net, 1.0, inputs=[7, 2])
     E = np.zeros((10, 2))
     E[7, 0] = E[2, 1] = 1.0
@@ -135,7 +135,7 @@ def test_closed_loop_output_kinds():
     H = np.zeros((10, 5))
     H[np.arange(10), np.arange(10) // 2] = 1.0
     np.testing.assert_allclose(sys.C, np.kron(H.T / 2.0, np.eye(2)), atol=0)
-    assert sys.output_labels[-1] == "mean_4[1]"
+    assert sys.output_labels[-1] == "mean_C5[1]"
     ag = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, outputs=[9, 0])
     assert ag.output_labels == ["x_9[0]", "x_9[1]", "x_0[0]", "x_0[1]"]
     np.testing.assert_array_equal(ag.C, np.eye(20)[[18, 19, 0, 1]])

@@ -112,7 +112,7 @@ def test_consensus_groups_str_dict_matches():
     assert "intra-cluster consensus holds" in s
     d = json.loads(json.dumps(cg.to_dict()))
     assert d["groups"] == [[0, 1, 3], [2], [4]]
-    assert d["group_names"] == [[0, 1, 3], [2], [4]]
+    assert d["group_names"] == [["C1", "C2", "C4"], ["C3"], ["C5"]]   # the paper's names
     assert d["intra_cluster_consensus"] is True and d["source"] == "array"
     assert cg.matches([(3, 1, 0), (4,), (2,)])
     assert not cg.matches(((0, 1, 2, 3, 4),))
@@ -179,7 +179,7 @@ def test_outputs_kinds_that_cannot_tell_the_groups():
     with pytest.raises(ParameterError, match="cluster_spread.*cluster_stats"):
         consensus_groups(spread, net)
     _, ag = _paper_run([0, 1, 2, 3, 4], T=1.0)      # clusters C4, C5 unrepresented
-    with pytest.raises(ParameterError, match=r"cluster\(s\) \[3, 4\]"):
+    with pytest.raises(ParameterError, match=r"cluster\(s\) \['C4', 'C5'\] \(index \[3, 4\]\)"):
         consensus_groups(ag, net)
     with pytest.raises(TypeError, match="net"):
         consensus_groups(np.zeros((10, 2)))

@@ -87,7 +87,7 @@ def test_label_keys():
     assert label_keys(["é", "ß"]) == ["é", "ß"]         # \w is unicode in python-control too
     net = paper_network()
     assert Signals(net).agents("x", [3], 2) == ["x_3[0]", "x_3[1]"]
-    assert Signals(net).clusters("mean", [4], 1) == ["mean_4[0]"]
+    assert Signals(net).clusters("mean", [4], 1) == ["mean_C5[0]"]
 
 
 # ---------------------------------------------------------------------------
@@ -124,7 +124,7 @@ def test_interconnect_cluster_mean_and_error_signals():
     x0 = np.random.default_rng(1).standard_normal(20)
     t = np.linspace(0, 4, 41)
     X = _expm_states(M, x0, t).reshape(10, 2, -1)
-    ic_m = ct.interconnect([means], inplist=[], outlist=["means.mean_2[0:2]"],
+    ic_m = ct.interconnect([means], inplist=[], outlist=["means.mean_C3[0:2]"],
                            outputs=2)
     np.testing.assert_allclose(ct.initial_response(ic_m, t, x0).outputs,
                                0.5 * (X[4] + X[5]), atol=1e-9)
@@ -147,9 +147,9 @@ def test_feedback_through_a_cluster_input():
     ctrl = ct.ss([], [], [], [[-k, 0.0]], inputs=["m[0]", "m[1]"], outputs=["v[0]"],
                  name="ctrl")
     ic = ct.interconnect([plant, ctrl],
-                         connections=[["plant.u_0", "ctrl.v"], ["ctrl.m", "plant.mean_0"]],
-                         inplist=["plant.u_4"], inputs=["r"],
-                         outlist=["plant.mean_0", "plant.mean_4"], outputs=4)
+                         connections=[["plant.u_C1", "ctrl.v"], ["ctrl.m", "plant.mean_C1"]],
+                         inplist=["plant.u_C5"], inputs=["r"],
+                         outlist=["plant.mean_C1", "plant.mean_C5"], outputs=4)
     H = ref_indicator(PAPER_LABELS, 5)
     M = ref_closed_loop_matrix(W, OSC_A, OSC_B, OSC_K, 2.5)
     B0 = np.kron(H[:, [0]], OSC_B)
@@ -178,7 +178,7 @@ def test_cluster_mean_response_is_the_quotient_system():
         G_ref = np.linalg.solve(s * np.eye(10) - Aq, Bq)
         np.testing.assert_allclose(sys(s), G_ref, atol=1e-10)
     # the README one-liner's SISO piece: C5's mean position from C1's leader
-    siso = sys["mean_4[0]", "u_0[0]"]
+    siso = sys["mean_C5[0]", "u_C1[0]"]
     w = np.logspace(-2, 1, 8)
     mag = ct.frequency_response(siso, w).magnitude.ravel()
     ref = [abs(np.linalg.solve(1j * wk * np.eye(10) - Aq, Bq)[8, 0]) for wk in w]
