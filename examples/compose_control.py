@@ -148,7 +148,7 @@ def main(out_dir="figures"):
 
     # 6. a cluster-mean Bode plot: C5's mean position from C1's leader input
     means = gc.closed_loop(A, B, K, net, delta, inputs="clusters", outputs="cluster_means")
-    siso = means["mean_4[0]", "u_0[0]"]
+    siso = means["mean_C5[0]", "u_C1[0]"]
     w = np.logspace(-2, 1, 401)                 # (w = 1 rad/s, the agents' pole, avoided)
     fr = ct.frequency_response(siso, w)
     os.makedirs(out_dir, exist_ok=True)
@@ -163,7 +163,7 @@ def main(out_dir="figures"):
     G_q = np.array([np.linalg.solve(1j * wk * np.eye(Aq.shape[0]) - Aq, Bq)[8, 0] for wk in w])
     mag = fr.magnitude.ravel()
     g = [abs(complex(np.squeeze(siso(1j * wk)))) for wk in (0.1, 3.0)]
-    print(f"6. Bode of mean_4[0] from u_0[0] ({path}): |G| = {g[0]:.4g} at 0.1 rad/s, "
+    print(f"6. Bode of mean_C5[0] from u_C1[0] ({path}): |G| = {g[0]:.4g} at 0.1 rad/s, "
           f"{g[1]:.4g} at 3 rad/s, a resonance at 1 rad/s (the agents' own motion, "
           f"which the group follows); equals the quotient system's: "
           f"{bool(np.allclose(mag, np.abs(G_q), rtol=1e-8))}")
