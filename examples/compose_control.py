@@ -109,11 +109,12 @@ def main(out_dir="figures"):
     #    leader input u_<cluster>[0] (inputs="clusters")
     leader = gc.closed_loop(A, B, K, net, delta, inputs="clusters", name="leaders")
     cluster = int(net.labels[agent])
+    name = net.cluster_names[cluster]                   # the paper's C1..C5
     U = np.zeros((leader.ninputs, T.size))
-    U[leader.find_input(f"u_{cluster}[0]"), T >= 10] = 0.5
+    U[leader.find_input(f"u_{name}[0]"), T >= 10] = 0.5
     resp = ct.forced_response(leader, T, U, x0)
     errs = intra_cluster_errors(resp.states, net, n)
-    show_errors(f"3. step 0.5 into all of C{cluster + 1} (leader input u_{cluster}[0]), "
+    show_errors(f"3. step 0.5 into all of {name} (leader input u_{name}[0]), "
                 "intra-cluster errors", errs)
     print(f"   largest error {max(errs):.1e}: a cluster-wise input keeps the group "
           "consensus manifold invariant")
