@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 
+from .._progress import honours_progress
 from . import final_states, spectral, topology
 from .._components import first_node_of
 from .._grouping import lists_from_sets
@@ -201,7 +202,8 @@ class GroupConsensusReport(Result):
         if self.unspanned_clusters:
             rows.append(("clusters no single tree spans", group(self.unspanned_clusters)))
         width = max(len(r[0]) for r in rows)
-        out = ["Group consensus analysis (Liu & Wong)", "=" * (width + 20)]
+        out = ["Group consensus analysis (Liu & Wong; edges k -> l read as "
+               "adjacency[l, k], row l = in-weights)", "=" * (width + 20)]
         out += [f"{k:<{width}}  {v}" for k, v in rows]
         if self.reasons:
             out.append("")
@@ -211,6 +213,7 @@ class GroupConsensusReport(Result):
         return "\n".join(out)
 
 
+@honours_progress
 def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=True,
             progress=True):
     """Check every graph condition of the paper on ``net``.
@@ -301,9 +304,8 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         if transposed:
             reasons.append(TRANSPOSE_HINT)
         if suggest_refinement:
-            nodes = net.nodes
-            suggested = [[_plain(nodes[v]) for v in c]
-                         for c in coarsest_equitable_refinement(net)]
+            # node names for a named network, as the refinement returns them
+            suggested = [[_plain(v) for v in c] for c in coarsest_equitable_refinement(net)]
             reasons.append(
                 f"the coarsest equitable refinement of the clustering has "
                 f"{len(suggested)} clusters: {suggested[:10]}"

@@ -21,6 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
+from .._progress import honours_progress
 from .._components import first_node_of
 from .._grouping import close_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
@@ -468,6 +469,7 @@ def _sparse_factors(net, progress):
     return U, V
 
 
+@honours_progress
 def final_state_factors(net, *, sparse=False, dense_limit=None, progress=True):
     r"""Factors ``(U, V)`` of Theorem 3's final-state matrix, ``Pi = U @ V.T``.
 
@@ -543,6 +545,7 @@ def final_state_factors(net, *, sparse=False, dense_limit=None, progress=True):
     return U, V
 
 
+@honours_progress
 def final_state_groups(net, *, row_tol=None, outputs="tuples", progress=True):
     """Clusters that share a final consensus state under Theorem 3.
 
@@ -611,6 +614,7 @@ def _group_sets(net, row_tol, progress):
     return _memo.get(net, ("group sets", row_tol), build)
 
 
+@honours_progress
 def final_state_matrix(net, *, dense_limit=None, progress=True):
     r"""Theorem 3's ``Pi``: ``x(t) -> (Pi (x) e^{At}) x(0)``, eq. (24).
 

@@ -141,7 +141,7 @@ import control
 
 from .. import _grouping, _stability, _tolerances
 from .._memo import NetworkMemo
-from .._progress import progress_bar
+from .._progress import honours_progress, progress_bar
 from .._validation import (
     check_choice,
     check_network,
@@ -1156,6 +1156,7 @@ def _fmt_seconds(t):
     return f"{t / 3600:.1f} h"
 
 
+@honours_progress
 def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
                         imag_tol=None, method="pencil", dense_limit=None,
                         progress=True):

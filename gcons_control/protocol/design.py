@@ -48,11 +48,13 @@ from .._validation import (
     check_choice,
     check_dt,
     check_network,
+    check_progress,
     check_tol,
     is_discrete,
     shape_error,
     warn_if_stable,
 )
+from .._progress import honours_progress
 from .._results import Result
 from .agent import agent_port
 from ..exceptions import (
@@ -239,9 +241,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     (:func:`gcons_control._riccati.riccati_residual` ``<= 1e-8``) and
     ``A - B K`` Hurwitz.
 
-    **Discrete time** (``dt`` positive or ``True``, or a discrete
-    `control.StateSpace` agent such as a `control.c2d` result, whose ``dt``
-    is carried): the agent is ``x(k+1) = A x(k) + B u(k)`` and the gain
+    **Discrete time**: pass the sampled agent as a discrete
+    `control.StateSpace`, ``consensus_gain(control.c2d(agent, h))``, whose
+    ``dt`` is carried.  Bare arrays with ``dt`` positive or ``True`` must
+    already be the sampled matrices ``A_d, B_d`` (``dt`` does not sample
+    them); arrays that look continuous with ``dt``, or sampled without it,
+    give a :class:`~gcons_control.exceptions.SamplingWarning`.  The agent
+    is ``x(k+1) = A x(k) + B u(k)`` and the gain
     comes from the discrete Riccati equation
     :math:`A^T P A - P - A^T P B (R + B^T P B)^{-1} B^T P A + Q = 0`
     (`control.dare`), :math:`K = (R + B^T P B)^{-1} B^T P A`, the Riccati
@@ -269,7 +275,8 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
         Sampling time with python-control's meaning: 0 or None (default,
         unless ``A`` is a discrete `control.StateSpace`) for continuous
         time (`control.care`), ``True`` or a positive period for discrete
-        time (`control.dare`).  Given together with a `control.StateSpace`
+        time (`control.dare`): then bare ``A``, ``B`` are the already
+        sampled matrices.  Given together with a `control.StateSpace`
         agent, the two must agree.
     pbh_tol : float, optional
         Relative tolerance of the PBH stabilizability test (see
@@ -312,6 +319,11 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     HurwitzWarning
         If ``A`` is Hurwitz (Schur in discrete time), the trivial case the
         paper excludes.
+    SamplingWarning
+        Bare arrays with ``dt`` whose eigenvalues cannot be those of a
+        sampled agent (e.g. the continuous oscillator's ``+-i``), or
+        arrays without ``dt`` that look sampled (pass ``dt=0`` to say
+        they are continuous).
 
     See Also
     --------
@@ -513,8 +525,10 @@ class CouplingBounds(Result):
         return d
 
 
+@honours_progress
 def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
-                    method="auto", dense_limit=None, pbh_tol=None, weight_tol=None):
+                    method="auto", dense_limit=None, pbh_tol=None, weight_tol=None,
+                    progress=True):
     r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
     ``1 / (2 x)`` by :func:`gcons_control._riccati.coupling_bound` for ``x =
@@ -583,6 +597,9 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
         The dense-size guard of those functions.
     pbh_tol, weight_tol : float, optional
         Passed to :func:`consensus_gain` (discrete time).
+    progress : bool, optional
+        Show progress bars on the long eigenvalue computations (default
+        True; see :func:`gcons_control.set_progress` for the global switch).
 
     Returns
     -------
@@ -656,6 +673,7 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
     A, B, net = _agent_and_network(sys_or_A, B, net)
     check_network(net)
     check_choice(method, "method", ("auto", "dense", "sparse"))
+    check_progress(progress)
     if A is not None:
         A, B, dt = check_agent(A, B, dt)
     else:
@@ -676,7 +694,7 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
         K, P, Qm, Rm = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
         if discrete:
             radius = _disc_radius(A, B, Qm, Rm, P)
-    return _network_bounds(net, dt, radius, K, method, dense_limit)
+    return _network_bounds(net, dt, radius, K, method, dense_limit, progress)
 
 
 def _agent_and_network(agent, B, net):
@@ -702,14 +720,15 @@ def _agent_and_network(agent, B, net):
     return agent, B, net
 
 
-def _network_bounds(net, dt, radius, gain, method, dense_limit):
+def _network_bounds(net, dt, radius, gain, method, dense_limit, progress=True):
     """The :class:`CouplingBounds` of a checked network: the bounds (17) and
     (23) and, when ``dt`` is discrete, the intervals ``|1 - delta lambda| <
     radius`` over ``sigma(L-hat)`` and the nonzero ``sigma(L)``.  ``radius``
     is that of the mode's disc (the gain's: :func:`_disc_radius`)."""
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
-    group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit)
+    group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit,
+                                            progress=progress)
     extra = {} if gain is None else {"gain": gain}
     if is_discrete(dt):
         lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)

@@ -70,6 +70,7 @@ import scipy.sparse.linalg as spla
 
 import control
 
+from .._progress import honours_progress
 from .. import _grouping, _routes, _stability, _tolerances
 from .._validation import (
     check_choice,
@@ -674,6 +675,7 @@ def _mode_matrices(A, BK, delta, lam, pair):
     return Mr, Mp
 
 
+@honours_progress
 def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit=None,
                     dt=None, progress=True):
     r"""Stability of ``A - delta lambda BK`` for every eigenvalue ``lambda``.

@@ -124,7 +124,7 @@ from scipy.optimize import linear_sum_assignment
 
 from .. import _grouping, _routes, _stability
 from .._memo import NetworkMemo
-from .._progress import progress_bar
+from .._progress import honours_progress, progress_bar
 from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
@@ -881,6 +881,7 @@ class PatternSweep(Result):
         return plot_pattern_vs_coupling(self, axes=axes, **kwargs)
 
 
+@honours_progress
 def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
                         row_tol=None, dt=None, method="auto", dense_limit=None,
                         progress=True):

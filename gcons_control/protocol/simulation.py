@@ -41,6 +41,7 @@ package for computing matrix exponentials", ACM TOMS 24 (1998).
 
 import math
 import numbers
+import warnings
 
 import numpy as np
 import scipy.linalg
@@ -49,7 +50,8 @@ import scipy.sparse as sp
 import control
 
 from .. import _routes, _tolerances
-from .._progress import progress_bar
+from .._memo import NetworkMemo
+from .._progress import honours_progress, progress_bar
 from .._validation import (
     as_float_array,
     check_agent,
@@ -63,13 +65,15 @@ from .._validation import (
     is_discrete,
     warn_if_stable,
 )
-from ..exceptions import DenseTooLargeError, DimensionError, ParameterError, ParameterTypeError
+from ..exceptions import (DenseTooLargeError, DimensionError, DivergenceWarning, ParameterError,
+                          ParameterTypeError)
 from .agent import AgentPort, agent_arguments
 from ._integrators import (
     CHUNK_NUMBERS,
     Forcing,
     expm_multiply_run,
     krylov_run,
+    laplacian_eigenbasis,
     modal_run,
     recursion_run,
 )
@@ -98,6 +102,7 @@ OUTPUT_MODES = OUTPUT_KINDS + NONLINEAR_OUTPUTS
 _CONTINUOUS = ("auto", "initial_response", "krylov", "expm_multiply", "modal")
 _DISCRETE = ("auto", "initial_response", "recursion")
 _DEFAULT_KRYLOV_DIM = 30
+_memo = NetworkMemo()         # per network: is L defective (the auto route)
 _EXPM_CHUNK = 256
 
 
@@ -111,7 +116,7 @@ class ConsensusResponse(control.TimeResponseData):
     Returned by :func:`simulate` and :func:`predicted_trajectory`; every
     attribute and method of python-control's class works as usual
     (``.time``, ``.outputs`` and ``.states`` with label indexing such as
-    ``resp.outputs["mean_0[0]"]``, ``t, y = resp``, ``resp[0]``, calling
+    ``resp.outputs["mean_C1[0]"]``, ``t, y = resp``, ``resp[0]``, calling
     ``resp(squeeze=...)`` (a copy that keeps the attributes below),
     ``to_pandas()`` when pandas is installed, and
     `control.time_response_plot`, which draws python-control's generic
@@ -169,6 +174,56 @@ class ConsensusResponse(control.TimeResponseData):
         self.agents = agents
         self.n_agent_states = int(n_agent_states)
         self.dt = dt
+
+    @property
+    def growth(self):
+        """``||y(T)|| / ||y(t0)||`` of the agents' states (the cluster means
+        for cluster outputs, the spreads for ``"cluster_spread"``): a run
+        that diverges shows it here (``inf`` from zero, None when both are
+        zero or there is one time point)."""
+        y = np.asarray(self.y)
+        if y.ndim != 2 or y.shape[1] < 2:
+            return None
+        if self.outputs_kind == "cluster_stats":
+            y = y[:y.shape[0] // 2]
+        a, b = float(np.linalg.norm(y[:, 0])), float(np.linalg.norm(y[:, -1]))
+        if a == 0:
+            return None if b == 0 else math.inf
+        return b / a
+
+    def __str__(self):
+        t = np.asarray(self.time)
+        grew = self.growth
+        return (f"ConsensusResponse: {self.net.n_agents} agents in {self.net.n_clusters} "
+                f"clusters, outputs {self.outputs_kind!r}, t = {t[0]:.4g} .. {t[-1]:.4g} "
+                f"({t.size} points{', dt = ' + str(self.dt) if self.dt else ''})"
+                + ("" if grew is None else f"; state norm x {grew:.3g} since the start"))
+
+    def __repr__(self):
+        t = np.asarray(self.time)
+        return (f"ConsensusResponse(outputs_kind={self.outputs_kind!r}, "
+                f"n_agents={self.net.n_agents}, points={t.size})")
+
+    def _repr_pretty_(self, p, cycle):
+        p.text(repr(self) if cycle else str(self))
+
+    def _repr_html_(self):
+        import html
+
+        return f"<pre>{html.escape(str(self))}</pre>"
+
+    def to_dict(self):
+        """A JSON-ready summary (not the arrays): sizes, outputs kind, time
+        span, method and ``growth``."""
+        from .._results import to_json
+
+        t = np.asarray(self.time)
+        params = self.params if isinstance(self.params, dict) else {}
+        return to_json({"n_agents": self.net.n_agents, "n_clusters": self.net.n_clusters,
+                        "outputs_kind": self.outputs_kind,
+                        "n_agent_states": self.n_agent_states, "dt": self.dt,
+                        "t0": float(t[0]), "t_end": float(t[-1]), "n_points": int(t.size),
+                        "method": params.get("method"), "growth": self.growth})
 
     def plot(self, **kwargs):
         """Plot the response: :func:`gcons_control.plotting.plot_trajectories`
@@ -322,6 +377,23 @@ class _Outputs:
 # simulate
 # ---------------------------------------------------------------------------
 
+def _warn_if_diverging(A, B, K, net, delta, dt):
+    """DivergenceWarning when the error modes ``A - delta lambda BK``
+    (``lambda`` in sigma(L-hat), eq. (12)) are unstable: known cheaply on
+    the dense routes (the spectrum of L-hat is memoized per network)."""
+    from .modal import modal_stability
+
+    ms = modal_stability(A, B, K, net, delta, dt=dt if is_discrete(dt) else None,
+                         progress=False)
+    if not ms.is_stable:
+        kind = "spectral radius" if is_discrete(dt) else "abscissa"
+        warnings.warn(
+            f"the error modes A - delta*lambda*BK (lambda in sigma(L-hat)) are unstable "
+            f"at delta={delta:g} ({kind} {ms.abscissa:.4g}): the states leave the group "
+            "consensus manifold and grow without bound; admissible_coupling(...) gives "
+            "the coupling strengths that work", DivergenceWarning, stacklevel=3)
+
+
 def _check_krylov_dim(krylov_dim):
     if krylov_dim is None:
         return _DEFAULT_KRYLOV_DIM
@@ -390,6 +462,7 @@ def _discrete_steps(t, dt):
     return steps, h
 
 
+@honours_progress
 def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
              input_kind="states", method="auto", outputs="states", spread="max", rtol=None,
              krylov_dim=None, name=None, dense_limit=None, dt=None, progress=True):
@@ -566,7 +639,7 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     True
     >>> r = gc.simulate(A, B, K, net, 2.5, t, x0, outputs="cluster_stats")
     >>> r.outputs.shape, r.output_labels[:2], r.outputs_kind
-    ((20, 401), ['mean_0[0]', 'mean_0[1]'], 'cluster_stats')
+    ((20, 401), ['mean_C1[0]', 'mean_C1[1]'], 'cluster_stats')
 
     A leader input into cluster C1 (``input_kind="clusters"``: one row per
     cluster), and a sampled agent (``dt``):
@@ -574,7 +647,7 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     >>> U = np.zeros((5, t.size)); U[0] = 1.0
     >>> f = gc.simulate(A, B, K, net, 2.5, t, x0, inputs=U, input_kind="clusters")
     >>> f.input_labels[:2]
-    ['u_0[0]', 'u_1[0]']
+    ['u_C1[0]', 'u_C2[0]']
     >>> d = gc.simulate(A, B, K, net, 0.5, [0.0, 0.5, 1.0, 5.0], x0, dt=0.5)
     >>> d.dt, d.params["method"], d.params["steps"]
     (0.5, 'recursion', 10)
@@ -608,7 +681,11 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         elif forced:
             how = _routes.forced_route(n * L, uniform, dense_limit=dense_limit)
         else:
-            how = _routes.simulation_route(n * L, uniform, dense_limit=dense_limit)
+            how = _routes.simulation_route(
+                n * L, uniform, dense_limit=dense_limit,
+                defective=lambda: _memo.get(
+                    net, "laplacian_defective",
+                    lambda: not laplacian_eigenbasis(net.laplacian)[3]))
     if how == "initial_response":
         _routes.check_dense_size(n * L, what="simulate(method='initial_response')",
                                  alternative="method='recursion'" if discrete
@@ -617,6 +694,8 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         _routes.check_dense_size(L, what="simulate(method='modal') (the Laplacian)",
                                  alternative="method='krylov'", dense_limit=dense_limit)
     warn_if_stable(A, dt)
+    if how in ("initial_response", "modal") and net.is_consensusable():
+        _warn_if_diverging(A, B, K, net, delta, dt)
     out.allocate()
     sysname = name or "closed_loop"
     title = "Closed loop (4)" + (f", dt = {dt}" if discrete else "")
@@ -633,7 +712,7 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     stats = {"method": how}
     op = KroneckerOperator(A, B, K, lap_perm, delta)
     total = int(steps[-1] - steps[0]) if discrete else t.size
-    unit = "step" if discrete else "time point"
+    unit = "steps" if discrete else "points"
     with progress_bar(total, desc="simulate", unit=unit, enabled=progress) as bar:
         if how == "recursion":
             stats.update(steps=0)
