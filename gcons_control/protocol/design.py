@@ -380,6 +380,12 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
             raise ParameterTypeError(
                 "consensus_gain takes consensus_gain(A, B, Q, R) or consensus_gain(sys, Q, "
                 "R); got a system and three more arguments")
+        n = A.nstates
+        if np.ndim(B) != 2 or np.shape(B) != (n, n):
+            raise ParameterError(
+                f"B must be None when A is a StateSpace agent model (its B is the "
+                f"system's); consensus_gain(sys, Q, R) reads the second argument as Q, "
+                f"which must be {n} x {n}, got shape {np.shape(B)}")
         B, Q, R = None, B, Q
     A, B, dt = check_agent(A, B, dt)
     K, P, _, _ = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
