@@ -319,20 +319,20 @@ def eigenvalue_condition(M, eigenvalues=None):
     return w.astype(complex), s
 
 
-def _cap_defective_errors(ev, err, norm):
+def cap_clustered_errors(ev, err, norm, factor=EIG_COND_FACTOR):
     """The Hoelder cap of :func:`eigenvalue_groups` (see there): for an
     eigenvalue whose first-order disk holds other computed eigenvalues, the
     smallest ``k >= 2`` whose disk of radius ``100 eps^(1/k) norm`` holds at
     least ``k`` of them (itself included) -- a cluster of ``k`` eigenvalues
     as close as a ``k``-fold defective one computed in double precision."""
     err = err.copy()
-    floor = EIG_COND_FACTOR * _EPS * norm
+    floor = factor * _EPS * norm
     for i in np.flatnonzero(err > floor):
         d = np.abs(ev - ev[i])
         if np.count_nonzero(d <= err[i]) <= 1:
             continue                      # isolated: the first-order bound holds
         for k in range(2, ev.size + 1):
-            cap = EIG_COND_FACTOR * _EPS ** (1.0 / k) * norm
+            cap = factor * _EPS ** (1.0 / k) * norm
             if cap >= err[i]:
                 break
             if np.count_nonzero(d <= cap) >= k:
@@ -371,7 +371,7 @@ def eigenvalue_groups(eigenvalues, condition, norm, *, cluster_tol=None):
     with np.errstate(divide="ignore"):
         err = np.where(s > 0, EIG_COND_FACTOR * _EPS * float(norm) / s, np.inf)
     err = np.where(np.isfinite(err), err, float(norm) if norm > 0 else 0.0)
-    err = _cap_defective_errors(ev, err, float(norm))
+    err = cap_clustered_errors(ev, err, float(norm))
     mag = np.abs(ev)
     radius = float(2 * err.max() + rtol * mag.max())
     cand = _candidate_pairs(np.column_stack([ev.real, ev.imag]), radius)

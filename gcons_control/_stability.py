@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ._grouping import cap_clustered_errors
 from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
 
 __all__ = []
@@ -104,26 +105,8 @@ def eigenvalue_margins(Ms, tol=None):
         margin = np.where(s > 0, tol * norm[:, None] / s, np.inf)
     base = tol * norm
     for j in np.flatnonzero(np.any(margin > base[:, None], axis=1)):
-        margin[j] = _holder_cap(mu[j], margin[j], tol, norm[j])
+        margin[j] = cap_clustered_errors(mu[j], margin[j], norm[j], factor=tol / EPS)
     return mu.astype(complex), margin
-
-
-def _holder_cap(ev, margin, tol, norm):
-    """Cap the margins of clustered eigenvalues (see :func:`eigenvalue_margins`)."""
-    margin = margin.copy()
-    factor = tol / EPS
-    for i in np.flatnonzero(margin > tol * norm):
-        dist = np.abs(ev - ev[i])
-        if np.count_nonzero(dist <= margin[i]) <= 1:
-            continue                      # isolated: the first-order bound holds
-        for k in range(2, ev.size + 1):
-            cap = factor * EPS ** (1.0 / k) * norm
-            if cap >= margin[i]:
-                break
-            if np.count_nonzero(dist <= cap) >= k:
-                margin[i] = cap
-                break
-    return margin
 
 
 def pole_stability(poles, M, tol=None, *, discrete=False):

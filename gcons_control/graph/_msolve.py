@@ -246,6 +246,17 @@ def _krylov(A, B, rtol, what):
     raise err
 
 
+def _check_direct(eta, rtol, what, rows):
+    """ConvergenceError unless a direct run's backward error ``eta`` meets ``rtol``."""
+    if not eta <= rtol:
+        err = ConvergenceError(
+            f"{what}: the direct solve of a block-triangular run of {rows} rows has "
+            f"backward error {eta:.3g} > SOLVE_RTOL = {rtol:g} (is the matrix a "
+            "nonsingular M-matrix?)")
+        err.block_size, err.residual = rows, float(eta)
+        raise err
+
+
 def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True):
     """Solve ``M X = B`` for a nonsingular M-matrix ``M`` (sparse, square).
 
@@ -332,14 +343,7 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
                 x = _krylov(A, rhs, rtol, what)
             else:
                 x = _direct(A, rhs)
-                eta = _backward_error(A, x, rhs, _inf_norm(A))
-                if not eta <= rtol:
-                    err = ConvergenceError(
-                        f"{what}: the direct solve of a block-triangular run of "
-                        f"{hi - lo} rows has backward error {eta:.3g} > SOLVE_RTOL = "
-                        f"{rtol:g} (is the matrix a nonsingular M-matrix?)")
-                    err.block_size, err.residual = hi - lo, float(eta)
-                    raise err
+                _check_direct(_backward_error(A, x, rhs, _inf_norm(A)), rtol, what, hi - lo)
             Xp[lo:hi] = x
             bar.update(hi - lo)
     X[order] = Xp
@@ -494,14 +498,8 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
                     x = _dense_on_columns(lambda b, A=A: _direct(A, b), rhs)
                 else:
                     x = _run_by_levels(A, rhs)
-                eta = _sparse_backward_error(A, x, rhs, _inf_norm(A))
-                if not eta <= rtol:
-                    err = ConvergenceError(
-                        f"{what}: the direct solve of a block-triangular run of "
-                        f"{hi - lo} rows has backward error {eta:.3g} > SOLVE_RTOL = "
-                        f"{rtol:g} (is the matrix a nonsingular M-matrix?)")
-                    err.block_size, err.residual = hi - lo, float(eta)
-                    raise err
+                _check_direct(_sparse_backward_error(A, x, rhs, _inf_norm(A)), rtol, what,
+                              hi - lo)
             solved.append(sp.csr_array(x))
             Xp = sp.csr_array(sp.vstack(solved, format="csr"))
             bar.update(hi - lo)
