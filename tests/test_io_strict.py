@@ -22,6 +22,7 @@ from gcons_control.cli import main
 from gcons_control.exceptions import (AdjacencyError, ClusteringError, FileFormatError,
                                       GconsError, ParameterError, SweepTaskError)
 from gcons_control.io import read_clusters, read_network, write_network
+from gcons_control.graph.final_states import final_state_factors, final_state_groups
 from gcons_control.sweeps import sweep
 
 # a, b form cluster A, c, d cluster B; c hears 0.3 from a, d hears 0.7 from b:
@@ -471,6 +472,10 @@ def test_cached_arrays_cannot_be_reopened():
                   net.csr.adjacency.indices]
         if not net.is_sparse:
             arrays.append(net.adjacency)
+        # Theorem 3's memoized factors and groups (sparse and as arrays)
+        U, V = final_state_factors(net, sparse=True)
+        arrays += [U.data, U.indices, V.data, V.indptr,
+                   *final_state_groups(net, outputs="arrays")]
         for a in arrays:
             for target in (a, a.base):
                 if isinstance(target, np.ndarray):

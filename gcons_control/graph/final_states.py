@@ -337,13 +337,7 @@ def _sparse_cluster_weights(net, progress=True):
                       shape=(N, m))
     Ub.sum_duplicates()
     Ub.sort_indices()
-    _freeze(Ub)
-    return Ub
-
-
-def _freeze(S):
-    for a in (S.data, S.indices, S.indptr):
-        a.setflags(write=False)
+    return read_only(Ub)              # memoized per network
 
 
 def _cluster_weights(net, progress=True):
@@ -464,9 +458,7 @@ def _sparse_factors(net, progress):
     V = sp.csr_array((cat(vals, float), (cat(rows, np.intp), cat(cols, np.intp))),
                      shape=(n, m))
     V.sort_indices()
-    _freeze(U)
-    _freeze(V)
-    return U, V
+    return read_only(U), read_only(V)  # memoized per network
 
 
 @honours_progress
@@ -607,10 +599,7 @@ def _group_sets(net, row_tol, progress):
 
     def build():
         top = float(np.abs(Ub.data).max(initial=0.0))
-        sets = sets_from_labels(close_labels(Ub, row_tol * top))
-        for a in sets:
-            a.setflags(write=False)
-        return sets
+        return tuple(read_only(a) for a in sets_from_labels(close_labels(Ub, row_tol * top)))
     return _memo.get(net, ("group sets", row_tol), build)
 
 
