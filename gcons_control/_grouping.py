@@ -12,13 +12,12 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ._tolerances import EEP_RTOL, EIG_COND_FACTOR, EIG_RTOL, ZERO_RTOL
+from ._tolerances import EEP_RTOL, EIG_COND_FACTOR, EIG_RTOL, EPS, ZERO_RTOL
 from .exceptions import ParameterError
 
 __all__ = []
 
 
-_EPS = float(np.finfo(float).eps)
 
 
 def deflate_zeros(eigenvalues, count):
@@ -326,13 +325,13 @@ def cap_clustered_errors(ev, err, norm, factor=EIG_COND_FACTOR):
     least ``k`` of them (itself included) -- a cluster of ``k`` eigenvalues
     as close as a ``k``-fold defective one computed in double precision."""
     err = err.copy()
-    floor = factor * _EPS * norm
+    floor = factor * EPS * norm
     for i in np.flatnonzero(err > floor):
         d = np.abs(ev - ev[i])
         if np.count_nonzero(d <= err[i]) <= 1:
             continue                      # isolated: the first-order bound holds
         for k in range(2, ev.size + 1):
-            cap = factor * _EPS ** (1.0 / k) * norm
+            cap = factor * EPS ** (1.0 / k) * norm
             if cap >= err[i]:
                 break
             if np.count_nonzero(d <= cap) >= k:
@@ -369,7 +368,7 @@ def eigenvalue_groups(eigenvalues, condition, norm, *, cluster_tol=None):
         return ()
     s = np.asarray(condition, dtype=float).ravel()
     with np.errstate(divide="ignore"):
-        err = np.where(s > 0, EIG_COND_FACTOR * _EPS * float(norm) / s, np.inf)
+        err = np.where(s > 0, EIG_COND_FACTOR * EPS * float(norm) / s, np.inf)
     err = np.where(np.isfinite(err), err, float(norm) if norm > 0 else 0.0)
     err = cap_clustered_errors(ev, err, float(norm))
     mag = np.abs(ev)

@@ -37,6 +37,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import _routes, _tolerances
+from .._tolerances import EPS
 from ..exceptions import ConvergenceError
 
 __all__ = []
@@ -44,7 +45,6 @@ __all__ = []
 #: At most this many states are materialized at once (32 MB).
 CHUNK_NUMBERS = 2**22
 
-_EPS = float(np.finfo(float).eps)
 
 #: Dimensions at which an Arnoldi process with a known target step asks
 #: whether its basis is already enough (:func:`_arnoldi`'s ``stop``).
@@ -129,7 +129,7 @@ def _estimate_floor(H, h_next, beta, taus, avnorm=0.0):
     Aug[:, m, m + 1] = taus
     E = np.abs(scipy.linalg.expm(Aug))
     size = E[:, :m, m].max(axis=1) + avnorm * E[:, :m, m + 1].max(axis=1)
-    return beta * h_next * _EPS * size
+    return beta * h_next * EPS * size
 
 
 class _ReducedExp:
@@ -158,7 +158,7 @@ class _ReducedExp:
         try:
             mu, W = np.linalg.eig(H)
             c = np.linalg.solve(W, np.eye(H.shape[0], 1)[:, 0].astype(complex))
-            if (np.linalg.cond(W) * _EPS <= _tolerances.KRYLOV_EIG_SAFETY * rtol
+            if (np.linalg.cond(W) * EPS <= _tolerances.KRYLOV_EIG_SAFETY * rtol
                     and np.all(np.isfinite(c))):
                 self.eig = (mu, W, c)
         except np.linalg.LinAlgError:  # pragma: no cover - defective H
@@ -202,7 +202,7 @@ class _ReducedExp:
         ct = np.abs(c[:, None] * taus[None, :])
         aw = np.abs(W[-1])
         size = aw @ (np.abs(phi1) * ct) + self.avnorm * (aw @ (np.abs(phi2) * ct * taus[None, :]))
-        return self.beta * self.h_next * _EPS * size
+        return self.beta * self.h_next * EPS * size
 
     def accepts(self, taus, rate):
         """Whether the error estimate at each of ``taus`` is accepted: at
