@@ -60,7 +60,7 @@ from .._progress import honours_progress
 from .._components import first_node_of, strong_components
 from .._grouping import algebraic_zero_count, deflate_zeros_grouped
 from .._memo import NetworkMemo
-from .._results import to_json
+from .._results import read_only, to_json
 from .._routes import check_dense_size, dense_route
 from .._tolerances import ARPACK_RTOL, ZERO_RTOL
 from .._validation import check_progress, check_tol
@@ -261,10 +261,7 @@ def _spectrum(net, which):
         zero = deflate_zeros_grouped(ev, b.group[owner], b.zeros)
         ev[zero] = 0.0
         o = np.lexsort((ev.imag, ev.real))
-        ev, zero = ev[o], zero[o]
-        ev.setflags(write=False)
-        zero.setflags(write=False)
-        return ev, zero
+        return read_only(ev[o]), read_only(zero[o])      # memoized per network
     return _memo.get(net, ("spectrum", which), compute)
 
 

@@ -24,6 +24,7 @@ from scipy.sparse import csgraph
 from .._components import first_node_of, source_components, strong_components
 from .._grouping import linked_groups
 from .._memo import NetworkMemo
+from .._results import read_only
 
 __all__ = [
     "Condensation",
@@ -64,9 +65,7 @@ class Condensation(NamedTuple):
 def _condense(W):
     n, labels = strong_components(W)
     src = source_components(W, labels, n)
-    labels.setflags(write=False)
-    src.setflags(write=False)
-    return Condensation(n, labels, src)
+    return Condensation(n, read_only(labels), read_only(src))   # memoized per network
 
 
 # ---------------------------------------------------------------------------
