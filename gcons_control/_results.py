@@ -149,7 +149,12 @@ def fmt_complex(z):
 
 
 def readonly(*arrays):
-    """Mark ndarrays read-only (results are immutable)."""
+    """Mark ndarrays read-only (results are immutable).
+
+    For a result's own fresh arrays, which nothing else holds.  Arrays that
+    a per-network cache keeps and hands out again are locked by
+    :func:`read_only` instead, so that no ``setflags(write=True)`` on them,
+    or on their base, can change a later answer."""
     for a in arrays:
         a.setflags(write=False)
 
