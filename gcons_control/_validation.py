@@ -31,9 +31,7 @@ import scipy.sparse as sp
 from ._routes import uniform_step
 from ._stability import hurwitz_margin
 from .exceptions import (
-    AdjacencyError,
     DimensionError,
-    GraphTypeError,
     HurwitzWarning,
     ParameterError,
     ParameterTypeError,
@@ -168,9 +166,9 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
             f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
     if sp.issparse(adjacency):
         if adjacency.ndim != 2:
-            raise AdjacencyError(f"{name} must be 2-D, got {adjacency.ndim}-D")
+            raise DimensionError(f"{name} must be 2-D, got {adjacency.ndim}-D")
         if adjacency.dtype.kind not in "biuf":  # (dok has no .data)
-            raise AdjacencyError(
+            raise ParameterError(
                 f"{name} must have real numeric weights, got dtype {adjacency.dtype}")
         shape = adjacency.shape
         _check_square(shape, name)
@@ -180,18 +178,18 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         dense = None
     else:
         if isinstance(adjacency, (str, bytes)) or adjacency is None:
-            raise GraphTypeError(
+            raise ParameterTypeError(
                 f"{name} must be an array_like or a scipy.sparse matrix, "
                 f"got {type(adjacency).__name__}")
         try:
             arr = np.array(adjacency, copy=True)
         except Exception as exc:  # ragged lists and the like
-            raise AdjacencyError(f"{name} is not a rectangular array: {exc}") from None
+            raise ParameterError(f"{name} is not a rectangular array: {exc}") from None
         if arr.dtype.kind not in "biuf":
-            raise AdjacencyError(
+            raise ParameterError(
                 f"{name} must have real numeric weights, got dtype {arr.dtype}")
         if arr.ndim != 2:
-            raise AdjacencyError(
+            raise DimensionError(
                 f"{name} must be 2-D (L, L), got {arr.ndim}-D with shape {arr.shape}")
         _check_square(arr.shape, name)
         arr = arr.astype(np.float64, copy=False)
@@ -204,7 +202,7 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         if self_loops == "raise":
             shown = ", ".join(str(int(i)) for i in loops[:10])
             more = f" and {loops.size - 10} more" if loops.size > 10 else ""
-            raise AdjacencyError(
+            raise ParameterError(
                 f"{name} has nonzero diagonal entries (self-loops) at nodes "
                 f"{shown}{more}; a self-loop w_ll multiplies x_l - x_l = 0 in "
                 f"eq. (2), so pass self_loops='ignore' to drop them")
@@ -229,7 +227,7 @@ def _check_in_degrees(csr, name):
         degree = np.add.reduceat(csr.data, csr.indptr[rows])
     bad = rows[~np.isfinite(degree)]
     if bad.size:
-        raise AdjacencyError(
+        raise ParameterError(
             f"{name}: the in-degree (sum of in-weights) of node {int(bad[0])} overflows "
             f"a 64-bit float ({bad.size} node(s)); rescale the weights (scaling every "
             "weight by c and delta by 1/c changes no result)")
@@ -237,9 +235,9 @@ def _check_in_degrees(csr, name):
 
 def _check_square(shape, name):
     if len(shape) != 2 or shape[0] != shape[1]:
-        raise AdjacencyError(f"{name} must be square (L, L), got shape {tuple(shape)}")
+        raise DimensionError(f"{name} must be square (L, L), got shape {tuple(shape)}")
     if shape[0] == 0:
-        raise AdjacencyError(f"{name} must have at least one node, got shape {tuple(shape)}")
+        raise ParameterError(f"{name} must have at least one node, got shape {tuple(shape)}")
 
 
 def _check_values(values, name):
@@ -247,10 +245,10 @@ def _check_values(values, name):
         return
     bad = ~np.isfinite(values)
     if bad.any():
-        raise AdjacencyError(f"{name} contains {int(bad.sum())} NaN or infinite weight(s)")
+        raise ParameterError(f"{name} contains {int(bad.sum())} NaN or infinite weight(s)")
     neg = values < 0
     if neg.any():
-        raise AdjacencyError(
+        raise ParameterError(
             f"{name} contains {int(neg.sum())} negative weight(s) (min "
             f"{values.min():g}); the paper's graphs are nonnegative")
 

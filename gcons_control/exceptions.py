@@ -10,14 +10,10 @@ __all__ = [
     "GconsError",
     "ParameterError",
     "ParameterTypeError",
-    "AdjacencyError",
     "ClusteringError",
-    "TrivialClusteringError",
-    "GraphTypeError",
     "NotEquitableError",
     "NotConsensusableError",
     "DimensionError",
-    "StabilizabilityError",
     "ConvergenceError",
     "DenseTooLargeError",
     "FileFormatError",
@@ -35,32 +31,21 @@ class GconsError(Exception):
 
 
 class ParameterError(GconsError, ValueError):
-    """An argument has an invalid value (out of range, not finite, not
-    positive, unknown option); the message names the argument."""
+    """An argument has an invalid value: out of range, not finite, not
+    positive, an unknown option, a malformed adjacency matrix (NaN, negative
+    weight, self-loop), an unstabilizable pair ``(A, B)``; the message names
+    the argument."""
 
 
 class ParameterTypeError(GconsError, TypeError):
-    """An argument has the wrong type; the message names the argument."""
-
-
-class AdjacencyError(GconsError, ValueError):
-    """The adjacency matrix is malformed (shape, NaN/inf, negative weight,
-    self-loop)."""
+    """An argument has the wrong type (also an undirected networkx graph or
+    a multigraph); the message names the argument."""
 
 
 class ClusteringError(GconsError, ValueError):
     """The clustering is not a partition of the agents (overlap, missing or
-    unknown node, empty cluster)."""
-
-
-class TrivialClusteringError(ClusteringError):
-    """The clustering is trivial in the paper's sense (one cluster, or every
-    cluster a singleton); pass ``allow_trivial=True`` to accept it."""
-
-
-class GraphTypeError(GconsError, TypeError):
-    """An input graph or array has the wrong type (for instance an undirected
-    networkx graph or a multigraph)."""
+    unknown node, empty cluster), or is trivial in the paper's sense (one
+    cluster, or every cluster a singleton) without ``allow_trivial=True``."""
 
 
 class NotEquitableError(GconsError, ValueError):
@@ -98,14 +83,10 @@ class NotConsensusableError(GconsError, ValueError):
     requested quantity (a coupling bound, the final states) does not exist."""
 
 
-class DimensionError(GconsError, ValueError):
+class DimensionError(ParameterError):
     """A matrix or vector has the wrong shape (named, with expected and found
-    shapes), like ``control.ControlDimension``."""
-
-
-class StabilizabilityError(GconsError, ValueError):
-    """The pair (A, B) is not stabilizable, so the Riccati equation (16) has
-    no stabilizing solution."""
+    shapes), like ``control.ControlDimension``; a kind of
+    :class:`ParameterError`."""
 
 
 class ConvergenceError(GconsError, RuntimeError):

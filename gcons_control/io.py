@@ -1343,10 +1343,12 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         GraphML; when it can be located for JSON, else the JSON path) and
         the problem.
     ParameterError
-        ``weight`` naming the edges' ``source``/``target``/``key`` in JSON.
-    ClusteringError, AdjacencyError
-        The clustering or graph is invalid for other reasons (e.g. a
-        trivial clustering), as raised by ``ClusteredNetwork``.
+        ``weight`` naming the edges' ``source``/``target``/``key`` in JSON,
+        or a graph invalid for other reasons, as raised by
+        ``ClusteredNetwork``.
+    ClusteringError
+        The clustering is invalid for other reasons (e.g. trivial), as
+        raised by ``ClusteredNetwork``.
     OSError
         A file cannot be read (e.g. FileNotFoundError).
 

@@ -8,10 +8,9 @@ import pytest
 
 from gcons_control import paper_network
 from gcons_control.exceptions import (
-    ClusteringError,
     FileFormatError,
     GconsError,
-    TrivialClusteringError,
+    ClusteringError,
 )
 from gcons_control.io import read_clusters, read_network
 
@@ -329,7 +328,7 @@ def test_python_clusters_are_accepted(tmp_path):
 def test_net_kwargs_are_passed(tmp_path):
     g = write(tmp_path / "e.csv", "a,b\nb,a\n")
     c = write(tmp_path / "c.csv", "a,1\nb,1\n")
-    with pytest.raises(TrivialClusteringError):
+    with pytest.raises(ClusteringError):
         read_network(g, c)
     net = read_network(g, c, allow_trivial=True)
     assert net.n_clusters == 1

@@ -19,7 +19,7 @@ import scipy.sparse as sp
 import gcons_control
 from gcons_control import ClusteredNetwork
 from gcons_control.cli import main
-from gcons_control.exceptions import (AdjacencyError, ClusteringError, FileFormatError,
+from gcons_control.exceptions import (ClusteringError, FileFormatError,
                                       GconsError, ParameterError, SweepTaskError)
 from gcons_control.io import read_clusters, read_network, write_network
 from gcons_control.graph.final_states import final_state_factors, final_state_groups
@@ -328,7 +328,7 @@ def test_hostile_files_exit_2(tmp_path, capsys, name, text, needle):
 
 def test_in_degree_overflow_is_an_adjacency_error():
     W = np.array([[0, 1e308, 1e308], [1, 0, 0], [1, 0, 0]])
-    with pytest.raises(AdjacencyError, match="in-degree .* of node 0 overflows"):
+    with pytest.raises(ParameterError, match="in-degree .* of node 0 overflows"):
         ClusteredNetwork(W, [[0], [1, 2]])
     W[0, 2] = 1e307                                # sums to 1.1e308: finite, accepted
     assert ClusteredNetwork(W, [[0], [1, 2]]).max_in_degree == 1e308 + 1e307

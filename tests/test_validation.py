@@ -11,13 +11,12 @@ import scipy.sparse as sp
 
 from gcons_control import ClusteredNetwork, analyze
 from gcons_control.exceptions import (
-    AdjacencyError,
-    ClusteringError,
+    ParameterError,
     DimensionError,
     GconsError,
-    GraphTypeError,
+    ParameterTypeError,
     NotEquitableError,
-    TrivialClusteringError,
+    ClusteringError,
 )
 from gcons_control.graph import spectral
 from tests.references import REF_CASES, as_dense, ref_laplacian
@@ -54,11 +53,11 @@ class TestAdjacency:
         ([[0, 1], [1]], "adjacency"),
     ])
     def test_shape(self, A, token):
-        with raises(AdjacencyError, "adjacency", token):
+        with raises(ParameterError, "adjacency", token):
             ClusteredNetwork(A, [0, 1])
 
     def test_sparse_shape(self):
-        with raises(AdjacencyError, "adjacency", "(3, 4)"):
+        with raises(ParameterError, "adjacency", "(3, 4)"):
             ClusteredNetwork(sp.csr_array(np.ones((3, 4))), [0, 1, 1])
 
     @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
@@ -66,14 +65,14 @@ class TestAdjacency:
     def test_nan_inf(self, bad, sparse):
         A = W4()
         A[2, 0] = bad
-        with raises(AdjacencyError, "adjacency", "NaN or infinite"):
+        with raises(ParameterError, "adjacency", "NaN or infinite"):
             ClusteredNetwork(sp.csr_array(A) if sparse else A, C2)
 
     @pytest.mark.parametrize("sparse", [False, True])
     def test_negative(self, sparse):
         A = W4()
         A[2, 0] = -0.5
-        with raises(AdjacencyError, "adjacency", "negative", "-0.5"):
+        with raises(ParameterError, "adjacency", "negative", "-0.5"):
             ClusteredNetwork(sp.csr_array(A) if sparse else A, C2)
 
     @pytest.mark.parametrize("sparse", [False, True])
@@ -81,7 +80,7 @@ class TestAdjacency:
         A = W4()
         A[1, 1] = 2.0
         A[3, 3] = 1.0
-        with raises(AdjacencyError, "adjacency", "self-loop", "1, 3", "self_loops='ignore'"):
+        with raises(ParameterError, "adjacency", "self-loop", "1, 3", "self_loops='ignore'"):
             ClusteredNetwork(sp.csr_array(A) if sparse else A, C2)
 
     @pytest.mark.parametrize("sparse", [False, True])
@@ -111,13 +110,13 @@ class TestAdjacency:
         sp.csr_array(W4().astype(complex)),
     ], ids=["complex", "str", "object", "sparse-complex"])
     def test_dtype(self, A):
-        with raises(AdjacencyError, "adjacency", "dtype"):
+        with raises(ParameterError, "adjacency", "dtype"):
             ClusteredNetwork(A, [0, 0, 1, 1] if A.shape[0] == 4 else [0, 1],
                              allow_trivial=True)
 
     @pytest.mark.parametrize("A", [None, "W", b"W"])
     def test_not_an_array(self, A):
-        with raises(GraphTypeError, "adjacency"):
+        with raises(ParameterTypeError, "adjacency"):
             ClusteredNetwork(A, C2)
 
     def test_accepted_dtypes(self):
@@ -166,11 +165,11 @@ class TestClusters:
             assert net.is_equitable()
 
     def test_trivial_single_cluster(self):
-        with raises(TrivialClusteringError, "single cluster", "allow_trivial=True"):
+        with raises(ClusteringError, "single cluster", "allow_trivial=True"):
             ClusteredNetwork(W4(), [[0, 1, 2, 3]])
-        with raises(TrivialClusteringError, "single cluster"):
+        with raises(ClusteringError, "single cluster"):
             ClusteredNetwork(W4(), [7, 7, 7, 7])
-        assert issubclass(TrivialClusteringError, ClusteringError)
+        assert issubclass(ClusteringError, ClusteringError)
         net = ClusteredNetwork(W4(), [[0, 1, 2, 3]], allow_trivial=True)
         Lq = as_dense(net.quotient_laplacian)
         assert Lq.shape == (1, 1) and Lq[0, 0] == 0.0                 # 1 x 1 zero
@@ -184,9 +183,9 @@ class TestClusters:
         np.testing.assert_allclose(np.sort(ev.real), np.sort(full.real)[1:], atol=1e-12)
 
     def test_trivial_all_singletons(self):
-        with raises(TrivialClusteringError, "all-singleton", "allow_trivial=True"):
+        with raises(ClusteringError, "all-singleton", "allow_trivial=True"):
             ClusteredNetwork(W4(), [[0], [1], [2], [3]])
-        with raises(TrivialClusteringError, "all-singleton"):
+        with raises(ClusteringError, "all-singleton"):
             ClusteredNetwork(W4(), [0, 1, 2, 3])
         for A in (W4(), sp.csr_array(W4())):
             net = ClusteredNetwork(A, [[0], [1], [2], [3]], allow_trivial=True)
@@ -204,7 +203,7 @@ class TestClusters:
             analyze(net)
 
     def test_single_node(self):
-        with raises(TrivialClusteringError):
+        with raises(ClusteringError):
             ClusteredNetwork(np.zeros((1, 1)), [[0]])
         net = ClusteredNetwork(np.zeros((1, 1)), [[0]], allow_trivial=True)
         assert net.spanning_forest_size() == 1 and net.reduced_laplacian.shape == (0, 0)
@@ -221,18 +220,18 @@ class TestConstructors:
         return G
 
     def test_undirected(self):
-        with raises(GraphTypeError, "undirected", "to_directed"):
+        with raises(ParameterTypeError, "undirected", "to_directed"):
             ClusteredNetwork.from_networkx(nx.Graph(self._digraph()), C2)
 
     @pytest.mark.parametrize("cls", [nx.MultiDiGraph, nx.MultiGraph])
     def test_multigraph(self, cls):
-        with raises(GraphTypeError, "multigraph"):
+        with raises(ParameterTypeError, "multigraph"):
             ClusteredNetwork.from_networkx(cls(self._digraph()), C2)
 
     def test_not_a_graph(self):
-        with raises(GraphTypeError, "G", "DiGraph"):
+        with raises(ParameterTypeError, "G", "DiGraph"):
             ClusteredNetwork.from_networkx(W4(), C2)
-        with raises(GraphTypeError, "no nodes"):
+        with raises(ParameterTypeError, "no nodes"):
             ClusteredNetwork.from_networkx(nx.DiGraph(), C2)
 
     def test_cluster_attribute_missing(self):
@@ -248,7 +247,7 @@ class TestConstructors:
     def test_networkx_self_loop(self):
         G = self._digraph()
         G.add_edge(2, 2, weight=3.0)
-        with raises(AdjacencyError, "self-loop"):
+        with raises(ParameterError, "self-loop"):
             ClusteredNetwork.from_networkx(G, C2)
         net = ClusteredNetwork.from_networkx(G, C2, self_loops="ignore")
         np.testing.assert_allclose(as_dense(net.laplacian), ref_laplacian(W4()))
@@ -260,7 +259,7 @@ class TestConstructors:
         ([0, 1, 2], [1, -2, 3], ("targets", "-2")),
     ])
     def test_from_edges_out_of_range(self, src, dst, tokens):
-        with raises(AdjacencyError, *tokens):
+        with raises(ParameterError, *tokens):
             ClusteredNetwork.from_edges(src, dst, None, C2, n_agents=4)
 
     def test_from_edges_other_errors(self):
@@ -268,13 +267,13 @@ class TestConstructors:
             ClusteredNetwork.from_edges([0, 1], [1, 0, 2], None, C2)
         with raises(DimensionError, "weights", "length 2"):
             ClusteredNetwork.from_edges([0, 1], [1, 0], [1.0], C2)
-        with raises(AdjacencyError, "sources", "integer"):
+        with raises(ParameterError, "sources", "integer"):
             ClusteredNetwork.from_edges([0, 1.5], [1, 0], None, C2)
         with raises(DimensionError, "targets", "1-D"):
             ClusteredNetwork.from_edges([0, 1], [[1, 0]], None, C2)
-        with raises(AdjacencyError, "weights", "real"):
+        with raises(ParameterError, "weights", "real"):
             ClusteredNetwork.from_edges([0, 1], [1, 0], ["a", "b"], C2)
-        with raises(AdjacencyError, "negative"):
+        with raises(ParameterError, "negative"):
             ClusteredNetwork.from_edges([0, 1], [1, 0], [1.0, -1.0], C2)
         with raises(ClusteringError, "clusters"):
             ClusteredNetwork.from_edges([0, 1], [1, 0], None, None)
@@ -404,7 +403,7 @@ def test_from_networkx_rejects_non_numeric_weights(bad):
     G = nx.DiGraph()
     G.add_edge("a", "b", weight=bad)
     G.add_edge("b", "a", weight=1.0)
-    with pytest.raises(AdjacencyError, match=r"edge 'a' -> 'b' has weight="):
+    with pytest.raises(ParameterError, match=r"edge 'a' -> 'b' has weight="):
         ClusteredNetwork.from_networkx(G, [["a"], ["b"]], allow_trivial=True)
 
 

@@ -20,7 +20,7 @@ import scipy.sparse as sp
 
 from .._clusters import is_cluster_mapping, is_partition_form
 from .._validation import check_choice
-from ..exceptions import AdjacencyError, ClusteringError, DimensionError, GraphTypeError
+from ..exceptions import ParameterError, ClusteringError, DimensionError, ParameterTypeError
 
 __all__ = []
 
@@ -29,17 +29,17 @@ def _check_digraph(G):
     import networkx as nx
 
     if not isinstance(G, nx.Graph):
-        raise GraphTypeError(f"G must be a networkx.DiGraph, got {type(G).__name__}")
+        raise ParameterTypeError(f"G must be a networkx.DiGraph, got {type(G).__name__}")
     if G.is_multigraph():
-        raise GraphTypeError(
+        raise ParameterTypeError(
             "G is a multigraph; parallel edges have no meaning in eq. (2): "
             "combine them into one weighted edge (e.g. nx.DiGraph with summed weights)")
     if not G.is_directed():
-        raise GraphTypeError(
+        raise ParameterTypeError(
             "G is undirected; convert it with G.to_directed() so that every "
             "edge becomes two directed edges")
     if G.number_of_nodes() == 0:
-        raise GraphTypeError("G has no nodes")
+        raise ParameterTypeError("G has no nodes")
 
 
 def _edge_weights(G, weight):
@@ -49,13 +49,13 @@ def _edge_weights(G, weight):
     out = []
     for u, v, d in G.edges(data=True):
         if weight not in d:
-            raise AdjacencyError(
+            raise ParameterError(
                 f"G: edge {u!r} -> {v!r} has no {weight!r} attribute; give every "
                 f"edge a weight, or pass weight=None for unit weights")
         w = d[weight]
         if (not isinstance(w, (numbers.Real, np.number))
                 or isinstance(w, (complex, np.complexfloating))):
-            raise AdjacencyError(
+            raise ParameterError(
                 f"G: edge {u!r} -> {v!r} has {weight}={w!r}; edge weights must be "
                 f"real numbers")
         out.append(float(w))
@@ -130,7 +130,7 @@ def _as_index_array(x, name):
         if arr.dtype.kind == "f" and np.all(np.mod(arr, 1) == 0):
             arr = arr.astype(np.intp)
         else:
-            raise AdjacencyError(
+            raise ParameterError(
                 f"{name} must hold integer node indices, got dtype {arr.dtype}")
     return arr.astype(np.intp, copy=False)
 
@@ -164,7 +164,7 @@ def network_from_edges(cls, sources, targets, weights, clusters, *, n_agents=Non
     else:
         w = np.asarray(weights)
         if w.dtype.kind not in "biuf":
-            raise AdjacencyError(f"weights must be real numbers, got dtype {w.dtype}")
+            raise ParameterError(f"weights must be real numbers, got dtype {w.dtype}")
         w = w.astype(float)
         if w.ndim != 1 or w.size != src.size:
             raise DimensionError(
@@ -174,7 +174,7 @@ def network_from_edges(cls, sources, targets, weights, clusters, *, n_agents=Non
     n_agents = int(_default_n_agents(src, dst, clusters) if n_agents is None else n_agents)
     for name, arr in (("sources", src), ("targets", dst)):
         if arr.size and (arr.min() < 0 or arr.max() >= n_agents):
-            raise AdjacencyError(
+            raise ParameterError(
                 f"{name} must lie in range(n_agents={n_agents}), found "
                 f"{int(arr.min())}..{int(arr.max())}")
     W = sp.coo_array((w, (dst, src)), shape=(n_agents, n_agents)).tocsr()

@@ -389,16 +389,16 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
 
     Raises
     ------
-    AdjacencyError
-        The adjacency is not 2-D and square, is empty, or has NaN/inf,
-        negative or non-real weights.
-    GraphTypeError
-        The adjacency is a string or None.
+    DimensionError
+        The adjacency is not 2-D and square.
+    ParameterError
+        The adjacency is empty or has NaN/inf, negative or non-real
+        weights; ``eep_tol`` is negative or not finite.
+    ParameterTypeError
+        The adjacency is a string or None; ``eep_tol`` is not a real number.
     ClusteringError
         ``partition`` is missing (for an adjacency) or not a partition of
         the ``L`` nodes.
-    ParameterError, ParameterTypeError
-        ``eep_tol`` is negative, not finite or not a real number.
 
     Warns
     -----

@@ -37,13 +37,10 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from ..exceptions import (
-    AdjacencyError,
-    ClusteringError,
     DimensionError,
-    GraphTypeError,
     ParameterError,
     ParameterTypeError,
-    TrivialClusteringError,
+    ClusteringError,
 )
 from .._validation import (
     check_bool,
@@ -114,7 +111,7 @@ def _quotient_edges_from_matrix(quotient, n_clusters):
     """Edge list ``(i, j, alpha_ij)`` of a user quotient, sorted by (i, j)."""
     if sp.issparse(quotient):
         if quotient.dtype.kind not in "biuf":
-            raise GraphTypeError(f"quotient must have real numeric entries, got dtype "
+            raise ParameterTypeError(f"quotient must have real numeric entries, got dtype "
                                  f"{quotient.dtype}")
         q = sp.coo_array(quotient)
         q.sum_duplicates()
@@ -124,13 +121,13 @@ def _quotient_edges_from_matrix(quotient, n_clusters):
         try:
             dense = np.asarray(quotient)
         except Exception as exc:  # pragma: no cover - exotic inputs
-            raise GraphTypeError(f"quotient must be an array-like or scipy.sparse matrix "
+            raise ParameterTypeError(f"quotient must be an array-like or scipy.sparse matrix "
                                  f"({exc})") from None
         if dense.dtype == object or not (np.issubdtype(dense.dtype, np.number)
                                          or dense.dtype == np.bool_):
-            raise GraphTypeError(f"quotient must be numeric, got dtype {dense.dtype}")
+            raise ParameterTypeError(f"quotient must be numeric, got dtype {dense.dtype}")
         if np.iscomplexobj(dense):
-            raise GraphTypeError("quotient must be real, got a complex array")
+            raise ParameterTypeError("quotient must be real, got a complex array")
         shape = dense.shape
         if dense.ndim == 2:
             rows, cols = np.nonzero(dense)
@@ -143,14 +140,14 @@ def _quotient_edges_from_matrix(quotient, n_clusters):
         raise DimensionError(f"quotient has shape {shape} but n_clusters is {n_clusters}")
     vals = np.asarray(vals, dtype=np.float64)
     if not np.all(np.isfinite(vals)):
-        raise AdjacencyError("quotient contains NaN or infinite entries")
+        raise ParameterError("quotient contains NaN or infinite entries")
     if np.any(vals < 0):
-        raise AdjacencyError(f"quotient must be nonnegative, found minimum {vals.min()}")
+        raise ParameterError(f"quotient must be nonnegative, found minimum {vals.min()}")
     keep = vals > 0
     rows, cols, vals = rows[keep], cols[keep], vals[keep]
     if np.any(rows == cols):
         i = int(rows[rows == cols][0])
-        raise AdjacencyError(
+        raise ParameterError(
             f"quotient[{i}, {i}] is nonzero: the quotient diagonal must be zero "
             f"(intra-cluster weights are set by intra_degree and weight_range)")
     order = np.lexsort((cols, rows))
@@ -542,15 +539,14 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     Raises
     ------
     ClusteringError
-        If `n_clusters` or `cluster_sizes` is invalid or inconsistent.
-    TrivialClusteringError
-        If the clustering is trivial and neither `allow_trivial` nor
+        If `n_clusters` or `cluster_sizes` is invalid or inconsistent, or
+        the clustering is trivial and neither `allow_trivial` nor
         `return_arrays` is set (checked before any work).
     DimensionError
         If `quotient` is not square or does not match `n_clusters`.
-    AdjacencyError
+    ParameterError
         If `quotient` has NaN/infinite, negative or diagonal entries.
-    GraphTypeError
+    ParameterTypeError
         If `quotient` is not numeric.
     TypeError, ValueError
         For other arguments of wrong type or out of range (the message
@@ -638,7 +634,7 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     allow_trivial = check_bool(allow_trivial, "allow_trivial")
     check_tol(eep_tol, "eep_tol", None)
     if not return_arrays and not allow_trivial and (n == 1 or np.all(sizes == 1)):
-        raise TrivialClusteringError(
+        raise ClusteringError(
             f"the requested clustering is trivial ({n} cluster(s) of sizes "
             f"{sizes.min()}..{sizes.max()}): the paper excludes one cluster and "
             f"all-singleton clusters; pass allow_trivial=True to accept it")

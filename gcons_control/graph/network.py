@@ -39,7 +39,7 @@ from .._results import locked, read_only
 from .._routes import check_dense_size
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
-from ..exceptions import ClusteringError, TrivialClusteringError
+from ..exceptions import ClusteringError
 from . import convert, equitable, final_states, quotient, spectral, topology
 from .equitable import cluster_in_weights, indicator
 
@@ -97,7 +97,7 @@ def _check_nontrivial(N, n):
     if N == 1 or N == n:
         kind = ("a single cluster (group consensus is then global consensus)" if N == 1
                 else "all-singleton clusters (group consensus then holds vacuously)")
-        raise TrivialClusteringError(
+        raise ClusteringError(
             f"clusters is {kind}; the paper assumes a nontrivial partition "
             f"(Section II); pass allow_trivial=True to accept it")
 
@@ -200,7 +200,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         rejected by default, dropped with ``"ignore"``.
     allow_trivial : bool
         Accept the trivial partitions (one cluster; all singletons), which
-        raise :class:`~gcons_control.exceptions.TrivialClusteringError` by
+        raise :class:`~gcons_control.exceptions.ClusteringError` by
         default (Section II).
     nodes : sequence of hashable, optional
         Distinct node names, in position order (default ``0..L-1``).
@@ -213,14 +213,14 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     Raises
     ------
-    AdjacencyError
-        Non-2-D or non-square adjacency, NaN/inf, negative weight,
-        self-loop with ``self_loops="raise"``.
+    DimensionError
+        Non-2-D or non-square adjacency.
+    ParameterError
+        NaN/inf, negative weight, self-loop with ``self_loops="raise"``.
     ClusteringError
         Overlapping clusters, missing or unknown nodes, empty cluster,
-        labels of the wrong length, repeated node or cluster names.
-    TrivialClusteringError
-        One cluster or all singletons without ``allow_trivial=True``.
+        labels of the wrong length, repeated node or cluster names; one
+        cluster or all singletons without ``allow_trivial=True``.
 
     Notes
     -----
@@ -281,9 +281,9 @@ class ClusteredNetwork(_LockedOnUnpickle):
         per node in ``G.nodes`` order
         (the node order, kept in :attr:`nodes`).  ``weight``: the edge
         attribute holding the weight, required on every edge (an
-        ``AdjacencyError`` names the first edge without it); ``None`` for
+        ``ParameterError`` names the first edge without it); ``None`` for
         unit weights.  ``**kwargs``: ``eep_tol``, ``self_loops``,
-        ``allow_trivial``.  Raises ``GraphTypeError`` for an undirected,
+        ``allow_trivial``.  Raises ``ParameterTypeError`` for an undirected,
         multi- or empty graph.
 
         Examples

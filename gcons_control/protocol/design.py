@@ -60,9 +60,8 @@ from .agent import agent_port
 from ..exceptions import (
     HurwitzWarning,
     NotConsensusableError,
-    ParameterError,
     ParameterTypeError,
-    StabilizabilityError,
+    ParameterError,
 )
 from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
 from ._spectra import not_consensusable_message, paper_bounds
@@ -304,12 +303,10 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     ------
     DimensionError
         If a matrix has the wrong shape (the message names it).
-    StabilizabilityError
+    ParameterError
         If ``(A, B)`` is not stabilizable (names the uncontrollable
         closed-right-half-plane eigenvalues, or those with ``|z| >= 1`` in
-        discrete time).
-    ParameterError
-        If ``Q`` or ``R`` is not symmetric positive definite (the message
+        discrete time), if ``Q`` or ``R`` is not symmetric positive definite (the message
         names the matrix and its smallest eigenvalue), the computed
         solution fails its verification, or ``dt`` is invalid or disagrees
         with the agent model's.
@@ -411,7 +408,7 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
         modes = ", ".join(f"{z:.6g}" for z in bad)
         where = "on or outside the unit circle" if discrete \
             else "in the closed right half-plane"
-        raise StabilizabilityError(
+        raise ParameterError(
             f"(A, B) is not stabilizable: the eigenvalue(s) {modes} of A "
             f"{where} fail the PBH rank test rank [A - lambda I, B] = n, so "
             f"{eq} has no stabilizing solution")
@@ -1041,11 +1038,9 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
 
     Raises
     ------
-    StabilizabilityError
-        If ``(A, B)`` is not stabilizable or ``(A, C)`` not detectable (the
-        message names the failing modes).
     ParameterError
-        If ``C`` is missing, given with a StateSpace, a weight is not
+        If ``(A, B)`` is not stabilizable or ``(A, C)`` not detectable (the
+        message names the failing modes), if ``C`` is missing, given with a StateSpace, a weight is not
         symmetric positive definite, or a Riccati solution fails its
         verification.
     ParameterTypeError
@@ -1103,7 +1098,7 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
     bad = _uncontrollable_unstable_modes(A.T, C.T, pbh_tol, discrete)
     if bad:
         modes = ", ".join(f"{z:.6g}" for z in bad)
-        raise StabilizabilityError(
+        raise ParameterError(
             f"(A, C) is not detectable: the eigenvalue(s) {modes} of A fail the PBH "
             "rank test rank [A - lambda I; C] = n, so no observer gain F makes the "
             "error mode A - sigma F C stable")

@@ -12,7 +12,7 @@ import scipy.sparse as sp
 from hypothesis import given
 
 from gcons_control import ClusteredNetwork
-from gcons_control.exceptions import AdjacencyError, ClusteringError, GraphTypeError
+from gcons_control.exceptions import ParameterError, ClusteringError, ParameterTypeError
 from tests.references import PROPERTY_SETTINGS, as_dense, equitable_lifts
 
 
@@ -63,12 +63,12 @@ class TestFromNetworkx:
     def test_missing_weight_is_an_error_naming_attribute_and_edge(self):
         G = _named_graph()
         G.add_edge("b", "z")                        # no weight attribute
-        with pytest.raises(AdjacencyError) as info:
+        with pytest.raises(ParameterError) as info:
             ClusteredNetwork.from_networkx(G, [["z", "a"], ["m", "b"]])
         msg = str(info.value)
         assert "'weight'" in msg and "'b' -> 'z'" in msg and "weight=None" in msg
         # another attribute name, absent everywhere
-        with pytest.raises(AdjacencyError, match="'w'"):
+        with pytest.raises(ParameterError, match="'w'"):
             ClusteredNetwork.from_networkx(_named_graph(), [["z", "a"], ["m", "b"]],
                                            weight="w")
         # unit weights only when asked for explicitly
@@ -78,7 +78,7 @@ class TestFromNetworkx:
     def test_non_real_weight(self):
         G = _named_graph()
         G["z"]["a"]["weight"] = "heavy"
-        with pytest.raises(AdjacencyError, match="real"):
+        with pytest.raises(ParameterError, match="real"):
             ClusteredNetwork.from_networkx(G, [["z", "a"], ["m", "b"]])
 
     def test_cluster_forms(self):
@@ -109,7 +109,7 @@ class TestFromNetworkx:
         (np.eye(2), "networkx"),
     ])
     def test_wrong_graph_types(self, G, match):
-        with pytest.raises(GraphTypeError, match=match):
+        with pytest.raises(ParameterTypeError, match=match):
             ClusteredNetwork.from_networkx(G, [0, 1])
 
 
@@ -150,7 +150,7 @@ class TestFromEdges:
     def test_n_agents_default_and_errors(self):
         assert ClusteredNetwork.from_edges([0], [1], None, [0, 0, 1, 1]).n_agents == 4
         assert ClusteredNetwork.from_edges([0], [1], None, [[0, 1], [2, 3]]).n_agents == 4
-        with pytest.raises(AdjacencyError, match="range"):
+        with pytest.raises(ParameterError, match="range"):
             ClusteredNetwork.from_edges([0], [5], None, [0, 0, 1, 1])
         with pytest.raises(ClusteringError, match="required"):
             ClusteredNetwork.from_edges([0], [1])

@@ -20,11 +20,11 @@ from hypothesis import strategies as st
 
 import gcons_control.graph.equitable as ref
 from gcons_control.exceptions import (
-    AdjacencyError,
+    ParameterError,
     ClusteringError,
     GconsError,
     GconsWarning,
-    GraphTypeError,
+    ParameterTypeError,
     NotEquitableError,
 )
 from gcons_control.graph import equitable
@@ -646,7 +646,7 @@ def test_inputs_not_mutated():
     (np.zeros((0, 0)), "at least one"),
 ])
 def test_bad_adjacency(adj, match):
-    with pytest.raises(AdjacencyError, match=match) as info:
+    with pytest.raises(ParameterError, match=match) as info:
         cer(adj, None)
     assert "adjacency" in str(info.value)
 
@@ -677,9 +677,9 @@ def test_partition_forms_and_wrong_types():
     assert cer(C, np.array([True, False, True, False])) == ((0, 2), (1, 3))
     assert cer(C, [0.5, 1.5, 0.5, 1.5]) == ((0, 2), (1, 3))     # hashable labels
     assert cer(C, (range(0, 4, 2), range(1, 4, 2))) == ((0, 2), (1, 3))
-    with pytest.raises(GraphTypeError, match="adjacency"):
+    with pytest.raises(ParameterTypeError, match="adjacency"):
         cer(None)
-    with pytest.raises(AdjacencyError, match="adjacency"):
+    with pytest.raises(ParameterError, match="adjacency"):
         cer([[0, 1], [1]])
 
 

@@ -8,11 +8,10 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
 
 from gcons_control.exceptions import (
-    AdjacencyError,
-    ClusteringError,
+    ParameterError,
     DimensionError,
-    GraphTypeError,
-    TrivialClusteringError,
+    ParameterTypeError,
+    ClusteringError,
 )
 from gcons_control.graph.generators import random_equitable_network, random_quotient
 
@@ -381,19 +380,19 @@ def test_random_quotient_options():
     ((2, 3), dict(return_arrays=None), TypeError, "return_arrays"),
     ((2, 3), dict(seed=1.5), TypeError, "seed"),
     ((2, 3), dict(seed=-1), TypeError, "seed"),
-    ((1, 5), {}, TrivialClusteringError, "allow_trivial"),
-    ((4, 1), {}, TrivialClusteringError, "allow_trivial"),
+    ((1, 5), {}, ClusteringError, "allow_trivial"),
+    ((4, 1), {}, ClusteringError, "allow_trivial"),
     ((2, 3), dict(quotient=np.zeros((3, 3))), DimensionError, "n_clusters"),
     ((None, [2, 2]), dict(quotient=np.zeros((3, 3))), DimensionError, "cluster_sizes"),
     ((None, 2), dict(quotient=np.zeros((2, 3))), DimensionError, "square"),
     ((None, 2), dict(quotient=np.zeros(4)), DimensionError, "square"),
-    ((None, 2), dict(quotient=[[0, -1], [1, 0]]), AdjacencyError, "nonnegative"),
-    ((None, 2), dict(quotient=[[0, np.nan], [1, 0]]), AdjacencyError, "NaN"),
-    ((None, 2), dict(quotient=[[1, 1], [1, 0]]), AdjacencyError, "diagonal"),
-    ((None, 2), dict(quotient=[["a", "b"], ["c", "d"]]), GraphTypeError, "numeric"),
-    ((None, 2), dict(quotient=np.eye(2) * 1j), GraphTypeError, "real"),
-    ((None, 2), dict(quotient=sp.csr_array(np.eye(2) * 1j)), GraphTypeError, "real"),
-    ((None, 2), dict(quotient=sp.csr_array([[0, 1], [-1, 0]])), AdjacencyError,
+    ((None, 2), dict(quotient=[[0, -1], [1, 0]]), ParameterError, "nonnegative"),
+    ((None, 2), dict(quotient=[[0, np.nan], [1, 0]]), ParameterError, "NaN"),
+    ((None, 2), dict(quotient=[[1, 1], [1, 0]]), ParameterError, "diagonal"),
+    ((None, 2), dict(quotient=[["a", "b"], ["c", "d"]]), ParameterTypeError, "numeric"),
+    ((None, 2), dict(quotient=np.eye(2) * 1j), ParameterTypeError, "real"),
+    ((None, 2), dict(quotient=sp.csr_array(np.eye(2) * 1j)), ParameterTypeError, "real"),
+    ((None, 2), dict(quotient=sp.csr_array([[0, 1], [-1, 0]])), ParameterError,
      "nonnegative"),
     ((2, 3), dict(eep_tol=-1.0), ValueError, "eep_tol"),
     ((2, 3), dict(eep_tol="small"), TypeError, "eep_tol"),

@@ -15,7 +15,7 @@ import scipy.sparse as sp
 
 import gcons_control
 from gcons_control import ClusteredNetwork
-from gcons_control.exceptions import ClusteringError, TrivialClusteringError
+from gcons_control.exceptions import ClusteringError
 from tests.references import (
     as_dense,
     random_equitable_lift,
@@ -246,7 +246,7 @@ class TestData:
 
     def test_trivial_clusterings(self, small_W):
         for clusters in ([[0, 1, 2, 3]], [[0], [1], [2], [3]]):
-            with pytest.raises(TrivialClusteringError, match="allow_trivial"):
+            with pytest.raises(ClusteringError, match="allow_trivial"):
                 ClusteredNetwork(small_W, clusters)
             assert ClusteredNetwork(small_W, clusters, allow_trivial=True).n_agents == 4
 

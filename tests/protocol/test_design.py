@@ -12,7 +12,6 @@ from gcons_control.exceptions import (
     NotConsensusableError,
     NotEquitableError,
     ParameterError,
-    StabilizabilityError,
 )
 from gcons_control.graph.network import ClusteredNetwork
 from gcons_control.paper.example import paper_network
@@ -110,7 +109,7 @@ def test_gain_margin_eq18():
 ])
 def test_unstabilizable_raises(A, B):
     assert not is_stabilizable(A, B)
-    with pytest.raises(StabilizabilityError, match="not stabilizable"):
+    with pytest.raises(ParameterError, match="not stabilizable"):
         consensus_gain(A, B)
 
 
@@ -204,7 +203,7 @@ def test_tolerance_keywords():
     B = np.array([[1e-6], [1.0]])
     assert is_stabilizable(A, B)
     assert not is_stabilizable(A, B, pbh_tol=1e-3)
-    with pytest.raises(StabilizabilityError):
+    with pytest.raises(ParameterError):
         consensus_gain(A, B, pbh_tol=1e-3)
 
 

@@ -20,7 +20,6 @@ from gcons_control.exceptions import (
     HurwitzWarning,
     SamplingWarning,
     ParameterError,
-    StabilizabilityError,
 )
 from gcons_control.protocol.design import consensus_gain, is_stabilizable
 
@@ -134,7 +133,7 @@ def test_discrete_stabilizability_is_the_unit_circle():
     A = np.diag([-1.0, 0.5])
     assert is_stabilizable(A, B)                  # continuous: -1 is stable
     assert not is_stabilizable(A, B, dt=0.1)
-    with pytest.raises(StabilizabilityError, match="unit circle"):
+    with pytest.raises(ParameterError, match="unit circle"):
         consensus_gain(A, B, dt=0.1)
     # z = 0.5 uncontrollable: stable in discrete time, unstable in continuous
     A = np.diag([0.5, -2.0])
@@ -143,7 +142,7 @@ def test_discrete_stabilizability_is_the_unit_circle():
     K, P, _ = consensus_gain(A, B, dt=True)
     assert np.max(np.abs(np.linalg.eigvals(A - B @ K))) < 1
     # a unit-circle mode z = 1 uncontrollable is not stabilizable
-    with pytest.raises(StabilizabilityError):
+    with pytest.raises(ParameterError):
         consensus_gain(np.diag([1.0, 2.0]), B, dt=1.0)
 
 

@@ -19,9 +19,8 @@ from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_laplacian
 import gcons_control as gc
 from gcons_control.exceptions import (
     DimensionError,
-    ParameterError,
     ParameterTypeError,
-    StabilizabilityError,
+    ParameterError,
 )
 
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
@@ -320,9 +319,9 @@ def test_bad_inputs_raise_named_errors():
         gc.observer_protocol(control.ss(OSC_A, OSC_B, POS_C, 0), None, POS_C)
     with pytest.raises(DimensionError, match="C"):
         gc.observer_protocol(OSC_A, OSC_B, [[1.0, 0.0, 0.0]])
-    with pytest.raises(StabilizabilityError, match="not detectable"):
+    with pytest.raises(ParameterError, match="not detectable"):
         gc.observer_protocol(np.diag([1.0, -1.0]), [[1.0], [1.0]], [[0.0, 1.0]])
-    with pytest.raises(StabilizabilityError, match=r"\(A, B\) is not stabilizable"):
+    with pytest.raises(ParameterError, match=r"\(A, B\) is not stabilizable"):
         gc.observer_protocol(np.diag([1.0, -1.0]), [[0.0], [1.0]], [[1.0, 1.0]])
     with pytest.raises(ParameterError, match="QN must be positive definite"):
         gc.observer_protocol(OSC_A, OSC_B, POS_C, QN=np.diag([1.0, 0.0]))
