@@ -162,9 +162,9 @@ def main():
         else:
             nb = make_big()
             # modes of the dense route at 10^4: one per eigenvalue with Im >= 0
-            from gcons_control.graph.spectral import quotient_eigenvalues, reduced_eigenvalues
-            modes_big = int(np.count_nonzero(reduced_eigenvalues(nb).imag >= 0)
-                            + np.count_nonzero(quotient_eigenvalues(nb, nonzero=True).imag >= 0))
+            from gcons_control.graph.spectral import eigenvalues
+            modes_big = int(np.count_nonzero(eigenvalues(nb, "reduced").imag >= 0)
+                            + np.count_nonzero(eigenvalues(nb, "quotient", nonzero=True).imag >= 0))
             n_small, n_big = small * 9, big * 9
             t_modes_small = td - t_eig_small
             t_dense = (t_eig_small * (n_big / n_small) ** 3

@@ -477,10 +477,10 @@ def test_cached_arrays_cannot_be_reopened():
         arrays += [U.data, U.indices, V.data, V.indptr,
                    *final_state_groups(net, outputs="arrays"),
                    gcons_control.graph.topology.condensation(net).labels]
-        ev = gcons_control.laplacian_eigenvalues(net)      # the caller's own copy
+        ev = gcons_control.eigenvalues(net)      # the caller's own copy
         before = ev.copy()
         ev[:] = 99.0
-        np.testing.assert_array_equal(gcons_control.laplacian_eigenvalues(net), before)
+        np.testing.assert_array_equal(gcons_control.eigenvalues(net), before)
         for a in arrays:
             for target in (a, a.base):
                 if isinstance(target, np.ndarray):

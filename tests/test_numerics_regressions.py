@@ -188,15 +188,15 @@ class TestCase3:
     def test_spectra(self, c):
         W, C = case3()
         net = ClusteredNetwork(c * W, C)
-        np.testing.assert_allclose(spectral.reduced_eigenvalues(net).real,
+        np.testing.assert_allclose(spectral.eigenvalues(net, "reduced").real,
                                    [3e-3 * c, 2e8 * c], rtol=1e-12)
-        np.testing.assert_array_equal(spectral.reduced_eigenvalues(net).imag, 0)
+        np.testing.assert_array_equal(spectral.eigenvalues(net, "reduced").imag, 0)
         assert spectral.min_re_reduced_eigenvalue(net) == pytest.approx(3e-3 * c, rel=1e-12)
         assert spectral.lambda_underline(net) == pytest.approx(1e-3 * c, rel=1e-12)
-        np.testing.assert_allclose(spectral.quotient_eigenvalues(net).real, [0, 1e-3 * c],
+        np.testing.assert_allclose(spectral.eigenvalues(net, "quotient").real, [0, 1e-3 * c],
                                    rtol=1e-12, atol=0)
         # sigma(L) = sigma(L_G) u sigma(L-hat) and the exact zero
-        ev = spectral.laplacian_eigenvalues(net)
+        ev = spectral.eigenvalues(net)
         assert ev[0] == 0
         np.testing.assert_allclose(ev[1:].real, np.array([1e-3, 3e-3, 2e8]) * c, rtol=1e-12)
         # the bound (17): 1 / (2 * 3e-3)

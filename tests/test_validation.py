@@ -315,12 +315,12 @@ def _exercise(net):
            net.unspanned_clusters(), net.is_weakly_connected(), net.reaches(),
            net.cluster_in_weights, net.in_degree, net.labels, net.clusters,
            net.representatives, net.nonrepresentatives, net.cluster_order,
-           spectral.laplacian_eigenvalues(net), spectral.quotient_eigenvalues(net),
+           spectral.eigenvalues(net), spectral.eigenvalues(net, "quotient"),
            spectral.lambda_underline(net), analyze(net), repr(net),
            net.with_clusters(net.labels.tolist())]
     try:
         net.check_equitable()
-        out += [spectral.reduced_eigenvalues(net), spectral.min_re_reduced_eigenvalue(net)]
+        out += [spectral.eigenvalues(net, "reduced"), spectral.min_re_reduced_eigenvalue(net)]
         if net.is_consensusable():
             out += [net.final_state_matrix(), net.final_state_factors(),
                     net.final_state_groups()]

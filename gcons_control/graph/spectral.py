@@ -69,9 +69,7 @@ from . import _invariant, quotient, topology
 
 __all__ = [
     "SpectralValue",
-    "laplacian_eigenvalues",
-    "quotient_eigenvalues",
-    "reduced_eigenvalues",
+    "eigenvalues",
     "zero_eigenvalue_count",
     "min_re_reduced_eigenvalue",
     "lambda_underline",
@@ -265,23 +263,21 @@ def _spectrum(net, which):
     return _memo.get(net, ("spectrum", which), compute)
 
 
-def _eigenvalues(net, which, nonzero, dense_limit, what):
-    check_block_size(strong_component_blocks(net, which), what,
-                     "min_re_reduced_eigenvalue(net, method='sparse') "
-                     "or lambda_underline(net, method='sparse')", dense_limit)
-    ev, zero = _spectrum(net, which)
-    return ev[~zero] if nonzero else ev.copy()
+def eigenvalues(net, which="laplacian", *, nonzero=False, dense_limit=None):
+    """All eigenvalues of L, L_G or L-hat, sorted by real part, then imaginary part.
 
-
-_EIG_DOC = """All eigenvalues of {matrix}, sorted by real part, then imaginary part.
-
-    Computed block by block over the strong components (see the module
-    docstring){how}; the zero eigenvalues -- exactly {count} of them (Lemma
-    1{lemma}) -- are set to exactly 0.
+    Computed block by block over the strong components (of L-hat's own
+    pattern for ``"reduced"``, see the module docstring); the zero
+    eigenvalues -- exactly as many as Lemma 1 counts -- are set to exactly 0.
 
     Parameters
     ----------
     net : ClusteredNetwork
+    which : {"laplacian", "quotient", "reduced"}
+        The Laplacian L (under eq. (3)), the quotient Laplacian L_G (eq. (7))
+        or the reduced Laplacian L-hat (eqs. (10)-(13)); the zero counts are
+        ``net.spanning_forest_size()``, ``net.quotient_spanning_forest_size()``
+        and their difference ``f - f_G``.
     nonzero : bool
         Drop the zero eigenvalues (by their count, never by a threshold).
     dense_limit : int, optional
@@ -293,57 +289,40 @@ _EIG_DOC = """All eigenvalues of {matrix}, sorted by real part, then imaginary p
 
     Raises
     ------
+    ParameterError
+        Unknown ``which``.
     DenseTooLargeError
-        A block is larger than ``dense_limit``.{raises}
+        A block is larger than ``dense_limit``.
+    NotEquitableError
+        ``which="reduced"`` and Assumption 1 fails (Lemma 2 does not apply).
 
     Examples
     --------
     >>> import numpy as np
-    >>> from gcons_control import ClusteredNetwork
+    >>> from gcons_control import ClusteredNetwork, eigenvalues
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> {example}
+    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    >>> eigenvalues(net).real
+    array([0. , 0.5, 2. , 2.5])
+    >>> eigenvalues(net, "quotient").real
+    array([0. , 0.5])
+    >>> eigenvalues(net, "reduced").real
+    array([2. , 2.5])
 
     See Also
     --------
-    laplacian_eigenvalues, quotient_eigenvalues, reduced_eigenvalues,
     zero_eigenvalue_count, min_re_reduced_eigenvalue, lambda_underline
 
     Notes
     -----
     In the paper: Lemmas 1 and 2 (sigma(L) = sigma(L_G) U sigma(L-hat)).
     """
-
-
-def laplacian_eigenvalues(net, *, nonzero=False, dense_limit=None):
-    return _eigenvalues(net, "laplacian", nonzero, dense_limit, "laplacian_eigenvalues()")
-
-
-def quotient_eigenvalues(net, *, nonzero=False, dense_limit=None):
-    return _eigenvalues(net, "quotient", nonzero, dense_limit, "quotient_eigenvalues()")
-
-
-def reduced_eigenvalues(net, *, nonzero=False, dense_limit=None):
-    return _eigenvalues(net, "reduced", nonzero, dense_limit, "reduced_eigenvalues()")
-
-
-laplacian_eigenvalues.__doc__ = _EIG_DOC.format(
-    matrix="the Laplacian L (under eq. (3))", count="``net.spanning_forest_size()``",
-    lemma="(b)", raises="", how="",
-    example="laplacian_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]])).real\n"
-            "    array([0. , 0.5, 2. , 2.5])")
-quotient_eigenvalues.__doc__ = _EIG_DOC.format(
-    matrix="the quotient Laplacian L_G (eq. (7))",
-    count="``net.quotient_spanning_forest_size()``", lemma="(b) on the quotient graph",
-    raises="", how="",
-    example="quotient_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]])).real\n"
-            "    array([0. , 0.5])")
-reduced_eigenvalues.__doc__ = _EIG_DOC.format(
-    matrix="the reduced Laplacian L-hat (eqs. (10)-(13))",
-    count="``f - f_G``, the difference of the forest sizes", lemma=" and Lemma 2",
-    how=" of L-hat's own pattern, grouped by the quotient's for the zero counts",
-    raises="\n    NotEquitableError\n        Assumption 1 fails (Lemma 2 does not apply).",
-    example="reduced_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]])).real\n"
-            "    array([2. , 2.5])")
+    _check_which(which)
+    check_block_size(strong_component_blocks(net, which), f"eigenvalues(which={which!r})",
+                     "min_re_reduced_eigenvalue(net, method='sparse') "
+                     "or lambda_underline(net, method='sparse')", dense_limit)
+    ev, zero = _spectrum(net, which)
+    return ev[~zero] if nonzero else ev.copy()
 
 
 # ---------------------------------------------------------------------------
@@ -402,7 +381,7 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
 
     See Also
     --------
-    gcons_control.ClusteredNetwork.spanning_forest_size, laplacian_eigenvalues
+    gcons_control.ClusteredNetwork.spanning_forest_size, eigenvalues
 
     Notes
     -----
@@ -603,7 +582,7 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
 
     See Also
     --------
-    lambda_underline, reduced_eigenvalues,
+    lambda_underline, eigenvalues,
     gcons_control.protocol.design.coupling_bounds
 
     Notes
@@ -662,7 +641,7 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
 
     See Also
     --------
-    min_re_reduced_eigenvalue, quotient_eigenvalues,
+    min_re_reduced_eigenvalue, eigenvalues,
     gcons_control.protocol.design.coupling_bounds
 
     Notes

@@ -46,7 +46,7 @@ import control
 from .._results import Result
 from .._tolerances import IMAG_RTOL
 from ..exceptions import ParameterError
-from ..graph import (ClusteredNetwork, laplacian_eigenvalues, lambda_underline,
+from ..graph import (ClusteredNetwork, eigenvalues, lambda_underline,
                      min_re_reduced_eigenvalue)
 from ..protocol import (admissible_coupling, consensus_gain, consensus_groups,
                         coupling_bounds, modal_stability, random_initial_state, simulate)
@@ -410,7 +410,7 @@ def _every_delta_note(net, A, B, K):
     d0 = float(np.linalg.det(A))
     c1 = float(np.linalg.det(A - BK)) - d0
     always = tr0 <= 0 and tr1 > 0 and d0 > 0 and c1 >= 0
-    nz = laplacian_eigenvalues(net, nonzero=True)
+    nz = eigenvalues(net, nonzero=True)
     real_pos = bool(np.all(np.abs(nz.imag) <= IMAG_RTOL * np.abs(nz)) and np.all(nz.real > 0))
     if not (always and real_pos):
         return None

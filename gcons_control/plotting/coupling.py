@@ -47,9 +47,9 @@ __all__ = [
 def _overlay_points(net, delta):
     from ..graph import spectral
 
-    red = (spectral.reduced_eigenvalues(net) if net.nonrepresentatives.size
+    red = (spectral.eigenvalues(net, "reduced") if net.nonrepresentatives.size
            else np.zeros(0, complex))
-    quo = spectral.quotient_eigenvalues(net)
+    quo = spectral.eigenvalues(net, "quotient")
     return delta * np.asarray(red, complex), delta * np.asarray(quo, complex)
 
 

@@ -206,10 +206,10 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
 
     # --- everything computed before anything is drawn
     equitable = net.is_equitable()
-    sets = [("laplacian", r"$\sigma(L)$", spectral.laplacian_eigenvalues(net))]
+    sets = [("laplacian", r"$\sigma(L)$", spectral.eigenvalues(net))]
     if equitable:
-        sets += [("quotient", r"$\sigma(L_G)$", spectral.quotient_eigenvalues(net)),
-                 ("reduced", r"$\sigma(\hat{L})$", spectral.reduced_eigenvalues(net))]
+        sets += [("quotient", r"$\sigma(L_G)$", spectral.eigenvalues(net, "quotient")),
+                 ("reduced", r"$\sigma(\hat{L})$", spectral.eigenvalues(net, "reduced"))]
     spectra = {key: ev for key, _, ev in sets}
     lam_label = (r"$\underline{\lambda}$" if _mathtext_ok(r"$\underline{\lambda}$")
                  else r"$\lambda_{\min}$")

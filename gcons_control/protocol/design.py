@@ -63,7 +63,7 @@ from ..exceptions import (
     ParameterTypeError,
     ParameterError,
 )
-from ..graph.spectral import quotient_eigenvalues, reduced_eigenvalues
+from ..graph.spectral import eigenvalues
 from ._spectra import not_consensusable_message, paper_bounds
 
 __all__ = [
@@ -734,8 +734,8 @@ def _network_bounds(net, dt, radius, gain, method, dense_limit, progress=True):
                                             progress=progress)
     extra = {} if gain is None else {"gain": gain}
     if is_discrete(dt):
-        lam_red = reduced_eigenvalues(net, dense_limit=dense_limit)
-        lam_quo = quotient_eigenvalues(net, nonzero=True, dense_limit=dense_limit)
+        lam_red = eigenvalues(net, "reduced", dense_limit=dense_limit)
+        lam_quo = eigenvalues(net, "quotient", nonzero=True, dense_limit=dense_limit)
         g_iv = _disc_interval(lam_red, radius)
         p_iv = g_iv.intersection(_disc_interval(lam_quo, radius))
         group = pattern = math.nan

@@ -22,7 +22,7 @@ import control
 from .._results import Result
 from .._validation import check_delta, check_network, is_discrete
 from ..exceptions import DimensionError
-from ..graph.spectral import reduced_eigenvalues
+from ..graph.spectral import eigenvalues
 from .admissible import CouplingIntervals, mode_coupling_set
 from .agent import agent_arguments
 
@@ -162,7 +162,7 @@ def port_root_locus(*args, net=None, delta=None, gains=None, dt=None):
     n_complex = 0
     if net is not None:
         check_network(net)
-        ev = np.asarray(reduced_eigenvalues(net, nonzero=True), dtype=complex)
+        ev = np.asarray(eigenvalues(net, "reduced", nonzero=True), dtype=complex)
         real = ev.imag == 0
         lam = np.sort(ev[real].real)
         n_complex = int((~real).sum())

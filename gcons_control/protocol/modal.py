@@ -85,12 +85,7 @@ from .._results import Result, readonly
 from ..exceptions import ConvergenceError
 from ..graph import topology
 from .agent import agent_arguments, mode_system
-from ..graph.spectral import (
-    laplacian_eigenvalues,
-    quotient_eigenvalues,
-    reduced_eigenvalues,
-    zero_eigenvalue_count,
-)
+from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from ._spectra import fold_conjugates
 
 __all__ = ["modal_stability", "ModalStability"]
@@ -297,8 +292,6 @@ class ModalStability(Result):
 _SIZE = {"reduced": lambda net: net.nonrepresentatives.size,
          "quotient": lambda net: net.n_clusters,
          "laplacian": lambda net: net.n_agents}
-_DENSE = {"reduced": reduced_eigenvalues, "quotient": quotient_eigenvalues,
-          "laplacian": laplacian_eigenvalues}
 
 
 def _arpack(op, size, k, which):
@@ -322,7 +315,7 @@ def _spectrum(net, which, nonzero, method, dense_limit):
     """
     size = _SIZE[which](net)
     if _routes.dense_route(method, size, dense_limit=dense_limit) == "dense":
-        return _DENSE[which](net, nonzero=nonzero, dense_limit=dense_limit), True
+        return eigenvalues(net, which, nonzero=nonzero, dense_limit=dense_limit), True
     return _quotient_arpack(net), False
 
 

@@ -129,7 +129,7 @@ from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
 from ..exceptions import ParameterError, ParameterTypeError
-from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
+from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
 from .modal import fold_recovered, operator_modes
 from ._spectra import dense_matrix, fold_conjugates, paper_bounds, spectrum_with_condition
@@ -574,7 +574,7 @@ class _PatternEngine:
         if self.route == "dense":
             # every eigenvalue (no eigenvectors needed), zeros exact and kept
             self.red_modes = fold_conjugates(
-                reduced_eigenvalues(net, dense_limit=dense_limit))[1]
+                eigenvalues(net, "reduced", dense_limit=dense_limit))[1]
             self.red_zero = 0
         else:
             self.red_modes = None

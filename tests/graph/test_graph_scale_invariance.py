@@ -199,12 +199,12 @@ def test_decisions_scale_and_relabelling_invariant(lift, log_c, rnd):
             assert f_(net, nonzero=True).size == got.size - zeros[which]
             assert_matches(got, *ref_block_spectrum(R), scale)
     for net, which, scale in ((base, 0, 1.0), (other, 1, c)):
-        red = spectral.reduced_eigenvalues(net)
+        red = spectral.eigenvalues(net, "reduced")
         red_ref = ref_block_spectrum(refs["reduced"][which])
         if cons:
             assert_least_real(spectral.min_re_reduced_eigenvalue(net), red, *red_ref, scale, 0)
         # Assumption 1: lambda_underline from sigma(L_G) u sigma(L-hat) (Lemma 2)
-        both = np.r_[spectral.quotient_eigenvalues(net), red]
+        both = np.r_[spectral.eigenvalues(net, "quotient"), red]
         quo_ref = ref_block_spectrum(refs["quotient"][which])
         assert_least_real(spectral.lambda_underline(net), both,
                           np.r_[quo_ref[0], red_ref[0]], np.r_[quo_ref[1], red_ref[1]],

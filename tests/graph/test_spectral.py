@@ -27,11 +27,9 @@ from gcons_control.exceptions import (
 )
 from gcons_control.graph.spectral import (
     SpectralValue,
+    eigenvalues,
     lambda_underline,
-    laplacian_eigenvalues,
     min_re_reduced_eigenvalue,
-    quotient_eigenvalues,
-    reduced_eigenvalues,
     zero_eigenvalue_count,
 )
 from gcons_control.paper.example import paper_network
@@ -65,19 +63,19 @@ def ref_lambda_underline(W, rtol=1e-9):
 class TestSpectra:
     def test_reference_cases(self, ref_case):
         net = ClusteredNetwork(ref_case.W, ref_case.clusters)
-        ev = laplacian_eigenvalues(net)
+        ev = eigenvalues(net)
         spectra_match(ev, ref_case.spectrum, 1e-12)
-        union = np.r_[quotient_eigenvalues(net), reduced_eigenvalues(net)]
+        union = np.r_[eigenvalues(net, "quotient"), eigenvalues(net, "reduced")]
         spectra_match(union, ref_case.spectrum, 1e-12)                 # Lemma 2
         assert np.all(np.diff(ev.real) >= 0)                           # sorted by Re
-        assert quotient_eigenvalues(net).size == len(ref_case.clusters)
-        assert reduced_eigenvalues(net).size == ref_case.W.shape[0] - len(ref_case.clusters)
+        assert eigenvalues(net, "quotient").size == len(ref_case.clusters)
+        assert eigenvalues(net, "reduced").size == ref_case.W.shape[0] - len(ref_case.clusters)
         # the zeros are exactly zero, as many as Lemma 1 says
         assert np.count_nonzero(ev == 0) == ref_case.forest
-        assert np.count_nonzero(quotient_eigenvalues(net) == 0) == ref_case.quotient_forest
-        assert np.count_nonzero(reduced_eigenvalues(net) == 0) \
+        assert np.count_nonzero(eigenvalues(net, "quotient") == 0) == ref_case.quotient_forest
+        assert np.count_nonzero(eigenvalues(net, "reduced") == 0) \
             == ref_case.forest - ref_case.quotient_forest
-        nz = laplacian_eigenvalues(net, nonzero=True)
+        nz = eigenvalues(net, nonzero=True)
         spectra_match(nz, [x for x in ref_case.spectrum if x != 0], 1e-12)
 
     def test_random_lift_against_numpy(self):
@@ -85,11 +83,11 @@ class TestSpectra:
                                      quotient_density=0.5, intra_density=0.6)
         for A in (lift.W, lift.sparse()):
             net = ClusteredNetwork(A, lift.clusters)
-            spectra_match(laplacian_eigenvalues(net),
+            spectra_match(eigenvalues(net),
                           np.linalg.eigvals(ref_laplacian(lift.W)), 1e-8)
-            spectra_match(quotient_eigenvalues(net),
+            spectra_match(eigenvalues(net, "quotient"),
                           np.linalg.eigvals(ref_quotient_laplacian(lift.W, lift.clusters)), 1e-8)
-            spectra_match(reduced_eigenvalues(net),
+            spectra_match(eigenvalues(net, "reduced"),
                           np.linalg.eigvals(ref_reduced_laplacian(lift.W, lift.clusters)), 1e-8)
 
     def test_heavy_and_light_parts_apart(self):
@@ -98,33 +96,56 @@ class TestSpectra:
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3
         net = ClusteredNetwork(W, [[0, 1], [2, 3]])
-        np.testing.assert_allclose(reduced_eigenvalues(net).real, [3e-3, 2e8], rtol=1e-12)
+        np.testing.assert_allclose(eigenvalues(net, "reduced").real, [3e-3, 2e8], rtol=1e-12)
         # sigma(L) = {0, 2e8} u {1e-3, 3e-3} (hand: the light block is
         # [[2e-3, -1e-3], [-1e-3, 2e-3]])
-        np.testing.assert_allclose(laplacian_eigenvalues(net).real,
+        np.testing.assert_allclose(eigenvalues(net).real,
                                    [0, 1e-3, 3e-3, 2e8], rtol=1e-12, atol=0)
-        assert laplacian_eigenvalues(net)[0] == 0
+        assert eigenvalues(net)[0] == 0
 
     def test_not_equitable(self):
         net = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]])
-        spectra_match(laplacian_eigenvalues(net),
+        spectra_match(eigenvalues(net),
                       np.linalg.eigvals(ref_laplacian(non_equitable_W())), 1e-12)
         with pytest.raises(NotEquitableError):
-            reduced_eigenvalues(net)
+            eigenvalues(net, "reduced")
         with pytest.raises(NotEquitableError):
             min_re_reduced_eigenvalue(net)
 
     def test_all_singletons_empty_reduced_spectrum(self, small_W):
         net = ClusteredNetwork(small_W, [[0], [1], [2], [3]], allow_trivial=True)
-        assert reduced_eigenvalues(net).shape == (0,)
+        assert eigenvalues(net, "reduced").shape == (0,)
         v = min_re_reduced_eigenvalue(net)
         assert v.value == np.inf and np.isnan(v.eigenvalue.real)
 
+    def test_which_by_hand(self):
+        # W of the docstring: L, L_G and L-hat built by hand from eqs. (3),
+        # (7) and (10)-(13); the clusters {0, 1}, {2, 3}, representatives 0, 2
+        W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
+        L = np.diag(W.sum(1)) - W
+        LG = np.array([[0.0, 0.0], [-0.5, 0.5]])     # alpha_21 = 0.5
+        # L-hat = L[nonrep, nonrep] - 1 L[rep, nonrep] per cluster (Lemma 2):
+        # rows/columns {1, 3}
+        Lhat = np.array([[L[1, 1] - L[0, 1], L[1, 3] - L[0, 3]],
+                         [L[3, 1] - L[2, 1], L[3, 3] - L[2, 3]]])
+        net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
+        for which, M in (("laplacian", L), ("quotient", LG), ("reduced", Lhat)):
+            spectra_match(eigenvalues(net, which), np.linalg.eigvals(M), 1e-12)
+            spectra_match(eigenvalues(net, which=which), np.linalg.eigvals(M), 1e-12)
+        spectra_match(eigenvalues(net), np.linalg.eigvals(L), 1e-12)
+        spectra_match(eigenvalues(net, "quotient", nonzero=True), [0.5], 1e-12)
+        for bad in ("Laplacian", "L", None, 0):
+            with pytest.raises(ParameterError, match="which"):
+                eigenvalues(net, bad)
+        import gcons_control
+        for old in ("laplacian_eigenvalues", "quotient_eigenvalues", "reduced_eigenvalues"):
+            assert not hasattr(gcons_control, old)
+
     def test_returned_arrays_are_fresh(self, small_W):
         net = ClusteredNetwork(small_W, [[0, 1], [2, 3]])
-        ev = laplacian_eigenvalues(net)
+        ev = eigenvalues(net)
         ev[:] = 7
-        assert laplacian_eigenvalues(net)[0] == 0
+        assert eigenvalues(net)[0] == 0
 
 
 # ---------------------------------------------------------------------------
@@ -195,7 +216,7 @@ class TestZeroCounts:
         assert net.spanning_forest_size() == 40 == ref_forest_size(W)
         assert net.zero_eigenvalue_count() == 40
         assert net.zero_eigenvalue_count(method="algebraic") == 40
-        assert np.count_nonzero(laplacian_eigenvalues(net) == 0) == 40
+        assert np.count_nonzero(eigenvalues(net) == 0) == 40
 
     def test_large_strong_components(self, monkeypatch):
         # two disjoint strongly connected 1600-node digraphs: exactly 2 zeros
@@ -353,10 +374,10 @@ class TestErrors:
         net = ClusteredNetwork(case.W, case.clusters)
         bad = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]])   # one 5 x 5 block
         calls = [
-            (lambda: laplacian_eigenvalues(net, dense_limit=3), "4 x 4"),
-            (lambda: laplacian_eigenvalues(bad, dense_limit=4), "5 x 5"),
+            (lambda: eigenvalues(net, dense_limit=3), "4 x 4"),
+            (lambda: eigenvalues(bad, dense_limit=4), "5 x 5"),
             (lambda: lambda_underline(bad, method="dense", dense_limit=4), "5 x 5"),
-            (lambda: reduced_eigenvalues(net, dense_limit=1), "2 x 2"),
+            (lambda: eigenvalues(net, "reduced", dense_limit=1), "2 x 2"),
             (lambda: min_re_reduced_eigenvalue(net, method="dense", dense_limit=1), "2 x 2"),
             (lambda: lambda_underline(net, method="dense", dense_limit=1), "2 x 2"),
             (lambda: net.lemma2_transform(dense_limit=3), "4 x 4"),
@@ -369,10 +390,10 @@ class TestErrors:
             assert size in msg and "dense_limit" in msg and "instead" in msg
             assert isinstance(info.value, ValueError)
         with pytest.raises(DenseTooLargeError, match="method='sparse'"):
-            reduced_eigenvalues(net, dense_limit=1)
+            eigenvalues(net, "reduced", dense_limit=1)
         # blocks, not the whole matrix: the chain case has 2 x 2 blocks only
         chain = ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters)
-        assert laplacian_eigenvalues(chain, dense_limit=2).size == 6
+        assert eigenvalues(chain, dense_limit=2).size == 6
         # the global limit guards the dense L-hat property
         import gcons_control._routes as core
         monkeypatch.setattr(core, "DENSE_LIMIT", 1)

@@ -24,19 +24,17 @@ class TestPlotSpectrum:
     def test_markers_are_the_eigenvalues(self, net):
         out = plot_spectrum(net)
         assert out.axes.shape == (1, 1)
-        for key, fn in (("laplacian", spectral.laplacian_eigenvalues),
-                        ("quotient", spectral.quotient_eigenvalues),
-                        ("reduced", spectral.reduced_eigenvalues)):
+        for key in ("laplacian", "quotient", "reduced"):
             ln = out.artists[key]
-            ev = fn(net)
+            ev = spectral.eigenvalues(net, key)
             np.testing.assert_allclose(ln.get_xdata(), ev.real)
             np.testing.assert_allclose(ln.get_ydata(), ev.imag)
             assert ln.get_linestyle() == "None"
         markers = {out.artists[k].get_marker() for k in ("laplacian", "quotient", "reduced")}
         assert len(markers) == 3
         # Lemma 2: sigma(L) = sigma(L_G) U sigma(L-hat)
-        union = np.r_[spectral.quotient_eigenvalues(net), spectral.reduced_eigenvalues(net)]
-        assert_same_multiset(union, spectral.laplacian_eigenvalues(net), atol=1e-9)
+        union = np.r_[spectral.eigenvalues(net, "quotient"), spectral.eigenvalues(net, "reduced")]
+        assert_same_multiset(union, spectral.eigenvalues(net), atol=1e-9)
 
     def test_vertical_lines(self, net):
         out = plot_spectrum(net, delta=DELTA_GROUP)
