@@ -82,9 +82,9 @@ def main(out_dir="figures"):
     for row, delta in enumerate((b.pattern, b.group)):
         r_full = gc.simulate(*full, net, delta, t, x0, progress=False)
         r_obs = gc.simulate(*port, net, delta, t, X0, progress=False)
-        plot_trajectories(r_full, net, ax=[axes[row, 0]], components=[0], one_based=True,
+        plot_trajectories(r_full, net=net, ax=[axes[row, 0]], components=[0], one_based=True,
                           legend=row == 0, legend_loc="upper right")
-        plot_trajectories(r_obs, net, ax=[axes[row, 1]], components=[0], one_based=True,
+        plot_trajectories(r_obs, net=net, ax=[axes[row, 1]], components=[0], one_based=True,
                           legend=False)
         axes[row, 0].set_title(f"full state, delta = {delta:.4g}")
         axes[row, 1].set_title(f"position measured only (observer), delta = {delta:.4g}")
@@ -96,7 +96,7 @@ def main(out_dir="figures"):
         cg = gc.consensus_groups(resp, net)
         print(f"delta = {delta:.4f}: {cg.n_groups} groups at t = {t[-1]:g} s: "
               f"{names(cg.groups)}")
-        out = plot_trajectories(resp, net, components=[0, 1], one_based=True)
+        out = plot_trajectories(resp, net=net, components=[0, 1], one_based=True)
         out.figure.suptitle(f"Observer-based output feedback (y = x1), delta = "
                             f"{delta:.4g}: cf. Fig. {fig_no}")
         out.figure.savefig(os.path.join(out_dir, f"observer_fig{fig_no}.png"), dpi=110)
@@ -142,7 +142,7 @@ def main(out_dir="figures"):
                                   progress=False)) / h
     print(f"  slowest group-consensus rate at delta = {delta_d:.4f}: full state "
           f"{r_f:.4f}, output feedback {r_o:.4f} (1/s), ratio {r_o / r_f:.3f}")
-    out = plot_trajectories(resp, net, components=[0, 1], one_based=True,
+    out = plot_trajectories(resp, net=net, components=[0, 1], one_based=True,
                             time_window=(0, 40))
     out.figure.suptitle(f"Sampled (h = {h}) output feedback, delta = {delta_d:.4g}")
     out.figure.savefig(os.path.join(out_dir, "observer_fig3_sampled.png"), dpi=110)

@@ -65,7 +65,7 @@ def main(out_dir="figures"):
         cg = gc.consensus_groups(resp, net)
         print(f"delta = {delta:.4f}: {cg.n_groups} groups at t = {t[-1]:g} s: "
               f"{names(cg.groups)}")
-        out = plot_trajectories(resp, net, one_based=True)
+        out = plot_trajectories(resp, net=net, one_based=True)
         out.figure.suptitle(f"delta = {delta:.4g}")
         out.figure.savefig(os.path.join(out_dir, f"delta_{delta:.4g}.png"), dpi=110)
         plt.close(out.figure)
@@ -84,8 +84,8 @@ def main(out_dir="figures"):
     # each cluster's envelope instead; the distances between the clusters
     # (log scale) show the merge at the decay rate
     fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), layout="constrained")
-    plot_trajectories(resp, net, ax=[a1, a2], one_based=True)
-    plot_cluster_separation(resp, net, ax=a3, one_based=True,
+    plot_trajectories(resp, net=net, ax=[a1, a2], one_based=True)
+    plot_cluster_separation(resp, net=net, ax=a3, one_based=True,
                             rates={"inter-cluster modes": rate})
     fig.suptitle(f"delta = {b.group:.4g} over 300 s")
     fig.savefig(os.path.join(out_dir, f"delta_{b.group:.4g}_long.png"), dpi=110)

@@ -295,7 +295,7 @@ def test_plotting_a_huge_network_is_refused_before_any_work():
     src = np.arange(n)
     net = ClusteredNetwork.from_edges(src, (src + 1) % n, None,
                                       (src >= n // 2).astype(int), n_agents=n)
-    with pytest.raises(ParameterError, match="max_nodes=2000"):
+    with pytest.raises(ParameterError, match=r"max_size=\(2000, 20000\)"):
         net.plot()
 
 

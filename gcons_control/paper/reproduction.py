@@ -798,8 +798,9 @@ def _network_figure(net, title, labels=None, edge_labels=False):
 
     fig = _figure((10, 4.2))
     a1, a2 = fig.subplots(1, 2)
-    plot_network(net, ax=a1, one_based=True, labels=labels, edge_labels=edge_labels)
-    plot_quotient(net, ax=a2, one_based=True, labels=labels)
+    plot_network(net, ax=a1, one_based=True, cluster_kw={"names": labels or True},
+                 edge_kw={"labels": edge_labels})
+    plot_quotient(net, ax=a2, one_based=True, cluster_kw={"names": labels or True})
     fig.suptitle(title, fontsize="medium")
     return fig, (a1, a2)
 
@@ -809,7 +810,7 @@ def _trajectory_figure(resp, net, title):
 
     fig = _figure((8, 5))
     axs = fig.subplots(2, 1, sharex=True)
-    plot_trajectories(resp, net, ax=axs, one_based=True, envelope=False)
+    plot_trajectories(resp, net=net, ax=axs, one_based=True, envelope=False)
     fig.suptitle(title, fontsize="medium")
     return fig
 
@@ -846,10 +847,10 @@ def _long_figure(cmp):
     axs = fig.subplot_mosaic([["first", "last"], ["all", "all"], ["sep", "sep"]],
                              height_ratios=[1, 0.75, 1.2])
     axs["last"].sharey(axs["first"])
-    plot_trajectories(resp, net, ax=axs["first"], components=[0], time_window=(0, win),
+    plot_trajectories(resp, net=net, ax=axs["first"], components=[0], time_window=(0, win),
                       envelope=False, one_based=True, legend_loc="lower right")
     axs["first"].get_legend().set_ncols(net.n_clusters)
-    plot_trajectories(resp, net, ax=axs["last"], components=[0], time_window=(T - win, T),
+    plot_trajectories(resp, net=net, ax=axs["last"], components=[0], time_window=(T - win, T),
                       envelope=False, one_based=True, legend=False)
     axs["first"].set_title(f"first {win:g} s: {n_short} groups at t = {win:g} s",
                            fontsize="small", loc="left")
@@ -862,7 +863,7 @@ def _long_figure(cmp):
         axs["all"].axvspan(t0, t1, color="0.9", zorder=0)
     axs["all"].set_title(f"the whole {T:g} s: amplitude ||mean of the cluster's states|| "
                          "(shaded: the windows above)", fontsize="small", loc="left")
-    plot_cluster_separation(resp, net, ax=axs["sep"], one_based=True, legend_loc="outside",
+    plot_cluster_separation(resp, net=net, ax=axs["sep"], one_based=True, legend_loc="outside",
                             rates={"inter-cluster modes": rate,
                                    "intra-cluster modes": d["intra_cluster_decay_rate"]})
     fig.suptitle(f"delta = {delta:.4g} over {T:g} s: the inter-cluster modes decay "

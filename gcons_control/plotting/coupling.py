@@ -53,7 +53,7 @@ def _overlay_points(net, delta):
     return delta * np.asarray(red, complex), delta * np.asarray(quo, complex)
 
 
-def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
+def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
                           color="tab:green", alpha=0.3, boundary=True,
                           legend=True, figsize=None):
     r"""Draw a consensus region, its boundary and ``delta sigma`` overlays.
@@ -180,7 +180,7 @@ def plot_consensus_region(region, ax=None, net=None, delta=None, *, regrid=True,
                           "quotient": ql})
 
 
-def plot_pattern_vs_coupling(sweep, axes=None, *, logx=True, bounds=True,
+def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True,
                              legend=True, figsize=None):
     r"""Number of asymptotic groups and decay rates against ``delta``.
 
@@ -194,7 +194,8 @@ def plot_pattern_vs_coupling(sweep, axes=None, *, logx=True, bounds=True,
     ----------
     sweep : PatternSweep
         From :func:`gcons_control.protocol.pattern.pattern_vs_coupling`.
-    axes : sequence of two Axes, optional
+    ax : sequence of two Axes, optional
+        The top and bottom panels (new figure if None).
     logx : bool
         Logarithmic delta axis.
     bounds : bool
@@ -211,7 +212,7 @@ def plot_pattern_vs_coupling(sweep, axes=None, *, logx=True, bounds=True,
     Raises
     ------
     ParameterError
-        ``axes`` does not hold two Axes.
+        ``ax`` does not hold two Axes.
 
     See Also
     --------
@@ -235,7 +236,7 @@ def plot_pattern_vs_coupling(sweep, axes=None, *, logx=True, bounds=True,
     [3, 3, 3, 3, 3]
     >>> plt.close(out.figure)
     """
-    fig, axs = figure_and_axes(axes, 2, 1, figsize or (6.4, 5.6), "plot_pattern_vs_coupling",
+    fig, axs = figure_and_axes(ax, 2, 1, figsize or (6.4, 5.6), "plot_pattern_vs_coupling",
                                sharex=True)
     lines = line_array(axs.shape)
     order = np.argsort(sweep.deltas, kind="stable")
@@ -445,8 +446,8 @@ def _sampling_arrays(h, upper, pattern_upper, bound):
     return hs, up, pat, band
 
 
-def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
-                              deltas=None, crossings=None, ax=None, legend=True,
+def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=None,
+                              deltas=None, crossings=None, legend=True,
                               title=None, figsize=None):
     r"""The admissible coupling strengths against the sampling period.
 
@@ -469,6 +470,8 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     upper : array_like, shape (m,)
         Upper end of the group-consensus set at each ``h`` (``inf``:
         unbounded, not drawn; ``nan``: empty).
+    ax : matplotlib Axes, optional
+        Axes to draw in (new figure if None).
     pattern_upper : array_like, shape (m,), optional
         Upper end of the pattern set (dashed).
     bound : (array_like, array_like), optional
@@ -479,8 +482,6 @@ def plot_coupling_vs_sampling(h, upper, *, pattern_upper=None, bound=None,
     crossings : dict of str to (float, float), optional
         Points ``{label: (h, delta)}`` marked and annotated (e.g. where a
         coupling of ``deltas`` leaves the set).
-    ax : matplotlib Axes, optional
-        Axes to draw in (new figure if None).
     legend : bool
     title : str, optional
         Axes title (default: a description of the set).

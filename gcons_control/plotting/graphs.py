@@ -19,11 +19,13 @@ import itertools
 import numbers
 
 import matplotlib.colors as mcolors
+from matplotlib.artist import ArtistInspector
+from matplotlib.collections import PathCollection
 import numpy as np
 import scipy.sparse as sp
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
 
-from ..exceptions import DimensionError, ParameterError
+from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._figure import (ConsensusPlot, cluster_colors, cluster_labels, cluster_legend,
                       figure_and_axes, line_array, text_color)
 
@@ -263,40 +265,93 @@ def _edge_widths(weights, edge_width):
     return lo + (hi - lo) * w / (wmax if wmax > 0 else 1.0)
 
 
-def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_size,
-                  edge_width, edge_color, arrow_size, curvature, edge_labels,
-                  edge_label_fmt, font_size, node_edgecolor="0.1"):
+def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fontsize):
     """Draw nodes at P and the edges (source, target, weight); return the
-    node collection, arrow list, node texts and edge-label texts."""
-    nodes = ax.scatter(P[:, 0], P[:, 1], s=node_size, c=node_colors,
-                       edgecolors=node_edgecolor, linewidths=1.0, zorder=3)
-    radius_pt = np.sqrt(node_size) / 2
+    node collection, arrow list, node texts and edge-label texts.
+
+    ``node_kw`` goes to ``Axes.scatter``; ``edge_kw`` holds this package's
+    ``linewidth`` (constant or ``(w_min, w_max)``), ``rad``, ``labels`` and
+    ``fmt`` and, under ``"artist"``, the remaining FancyArrowPatch keywords."""
+    scatter = {"c": node_colors, "edgecolors": "0.1", "linewidths": 1.0, "zorder": 3,
+               **node_kw}
+    nodes = ax.scatter(P[:, 0], P[:, 1], **scatter)
+    radius_pt = np.sqrt(scatter["s"]) / 2
     pairs = {(s, t) for s, t, _ in edges}
-    widths = _edge_widths([w for *_, w in edges], edge_width)
+    widths = _edge_widths([w for *_, w in edges], edge_kw["linewidth"])
     arrows, labels = [], []
     for (s, t, w), lw in zip(edges, widths):
-        rad = curvature if (t, s) in pairs else 0.0
-        arrow = FancyArrowPatch(
-            tuple(P[s]), tuple(P[t]), arrowstyle="-|>", mutation_scale=arrow_size,
-            linewidth=lw, color=edge_color, connectionstyle=f"arc3,rad={rad}",
-            shrinkA=radius_pt + 1.0, shrinkB=radius_pt + 1.5, zorder=2)
+        rad = edge_kw["rad"] if (t, s) in pairs else 0.0
+        arrow = FancyArrowPatch(tuple(P[s]), tuple(P[t]), **{
+            "arrowstyle": "-|>", "shrinkA": radius_pt + 1.0, "shrinkB": radius_pt + 1.5,
+            "zorder": 2, "connectionstyle": f"arc3,rad={rad}", **edge_kw["artist"],
+            "linewidth": lw})
         ax.add_patch(arrow)
         arrows.append(arrow)
-        if edge_labels:
+        if edge_kw["labels"]:
             # midpoint of matplotlib's arc3 quadratic Bezier (exact for an
             # equal-aspect axes): mid + rad/2 * (dy, -dx)
             d = P[t] - P[s]
             xy = (P[s] + P[t]) / 2 + 0.5 * rad * np.array([d[1], -d[0]])
             labels.append(ax.text(
-                xy[0], xy[1], edge_label_fmt.format(w), fontsize=font_size,
+                xy[0], xy[1], edge_kw["fmt"].format(w), fontsize=fontsize,
                 ha="center", va="center", zorder=4,
                 bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85)))
     texts = []
     if node_texts is not None:
         for (x, y), text, col in zip(P, node_texts, node_colors):
             texts.append(ax.text(x, y, text, ha="center", va="center",
-                                 fontsize=font_size, color=text_color(col), zorder=5))
+                                 fontsize=fontsize, color=text_color(col), zorder=5))
     return nodes, arrows, texts, labels
+
+
+def _artist_keys(cls):
+    """The keywords an artist of class ``cls`` takes (setters and aliases)."""
+    ins = ArtistInspector(cls)
+    return set(ins.get_setters()) | {a for al in ins.aliasd.values() for a in al}
+
+
+#: Axes.scatter's own keywords besides the PathCollection properties.
+_SCATTER_KEYS = {"s", "c", "marker", "cmap", "norm", "vmin", "vmax", "linewidths",
+                 "edgecolors", "plotnonfinite", "colorizer"}
+
+
+def _split_kw(kw, name, own, artist_keys):
+    """``kw`` (a mapping or None) split into this package's keys ``own``
+    (their defaults filled in) and, under ``"artist"``, the keywords passed
+    on to matplotlib; an unknown key raises, naming ``name``."""
+    if kw is None:
+        kw = {}
+    if not isinstance(kw, Mapping):
+        raise ParameterTypeError(f"{name} must be a dict of keywords, got {type(kw).__name__}")
+    kw = dict(kw)
+    if "lw" in kw and "linewidth" in own:
+        kw["linewidth"] = kw.pop("lw")
+    bad = sorted(str(k) for k in kw if k not in own and k not in artist_keys)
+    if bad:
+        raise ParameterError(
+            f"{name} has unknown key(s) {bad}: it takes {sorted(own)} and the "
+            "keywords of the matplotlib artist it styles")
+    out = {k: kw.pop(k, v) for k, v in own.items()}
+    out["artist"] = kw
+    return out
+
+
+def _names(net, one_based, names, name):
+    """Cluster names of ``cluster_kw["names"]`` (True / False / a sequence):
+    the names, and whether they are written on the figure."""
+    if isinstance(names, (bool, np.bool_)):
+        return cluster_labels(net, one_based=one_based), bool(names)
+    if isinstance(names, str):
+        raise ParameterTypeError(f"{name} must be True, False or one name per cluster, "
+                                 f"got the string {names!r}")
+    return cluster_labels(net, one_based=one_based, labels=names), True
+
+
+def _positions(net, pos, seed):
+    """``pos`` (a layout name, an (L, 2) array or a node mapping) as (L, 2)."""
+    if pos is None or isinstance(pos, str):
+        return network_layout(net, "clusters" if pos is None else pos, seed=seed)
+    return _as_positions(pos, net)
 
 
 def _points_per_unit(ax, box):
@@ -330,26 +385,29 @@ MAX_DRAWN_NODES = 2_000
 MAX_DRAWN_EDGES = 20_000
 
 
-def _check_drawable(net, max_nodes, max_edges):
-    for value, name in ((max_nodes, "max_nodes"), (max_edges, "max_edges")):
+def _check_drawable(net, max_size):
+    try:
+        max_nodes, max_edges = max_size
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"max_size must be a pair (nodes, edges), got {max_size!r}") from None
+    for value in max_size:
         if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-            raise ParameterError(f"{name} must be a positive integer, got {value!r}")
+            raise ParameterError(
+                f"max_size must be two positive integers (nodes, edges), got {max_size!r}")
     if net.n_agents > max_nodes or net.n_edges > max_edges:
         raise ParameterError(
             f"the network has {net.n_agents} nodes and {net.n_edges} edges, above "
-            f"max_nodes={max_nodes} / max_edges={max_edges}: a drawing with one "
+            f"max_size=({max_nodes}, {max_edges}): a drawing with one "
             "artist per node and edge would take very long and be unreadable; "
-            "draw the quotient graph (plot_quotient), or pass larger max_nodes= "
-            "and max_edges= to draw it anyway")
+            "draw the quotient graph (plot_quotient), or pass a larger "
+            "max_size=(nodes, edges) to draw it anyway")
 
 
-def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
-                 node_labels=True, one_based=False, cmap=None, labels=None,
-                 cluster_shape="hull", cluster_names=True, node_size=300,
-                 edge_width=(0.6, 2.0), edge_color="0.2", arrow_size=11,
-                 curvature=0.2, edge_labels=False, edge_label_fmt="{:.3g}",
-                 font_size=8, legend=False, legend_loc="upper right",
-                 figsize=None, max_nodes=MAX_DRAWN_NODES, max_edges=MAX_DRAWN_EDGES):
+def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=None,
+                 edge_kw=None, cluster_kw=None, fontsize=8, legend=False,
+                 legend_loc="upper right", figsize=None,
+                 max_size=(MAX_DRAWN_NODES, MAX_DRAWN_EDGES)):
     """Draw the clustered digraph: Fig. 1(a) and Fig. 2 (left) of the paper.
 
     Nodes are filled with their cluster's colour (:func:`cluster_colors`),
@@ -363,48 +421,43 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     net : ClusteredNetwork
     ax : matplotlib.axes.Axes, optional
         Axes to draw in; a new figure is created when None.
-    pos : (L, 2) array_like or mapping node -> (x, y), optional
-        Node positions (a mapping is keyed by ``net.nodes``); default
-        :func:`network_layout` ``(net, layout, seed=seed)``.
-    layout : {"clusters", "spring"}
-        Layout when ``pos`` is None (see :func:`network_layout`).
+    pos : {"clusters", "spring"}, (L, 2) array_like or mapping node -> (x, y), optional
+        Node positions (a mapping is keyed by ``net.nodes``), or the name
+        of a :func:`network_layout` (default ``"clusters"``).
     seed : int
-        Seed of the spring layout.
-    node_labels : bool, mapping or sequence of str
-        True: ``net.nodes`` (indices, or indices + 1 with ``one_based``);
-        False: none; or one label per node / a ``{node: label}`` mapping.
+        Seed of the ``"spring"`` layout.
     one_based : bool
         Number nodes and clusters from 1, as the paper does.
-    cmap : optional
-        Cluster colours, see :func:`cluster_colors`.
-    labels : sequence of str, optional
-        Cluster names (default :func:`cluster_labels`).
-    cluster_shape : {"hull", "box", None}
-        Outline of each cluster: its convex hull grown by a margin
-        (rounded), an axis-aligned rounded rectangle, or none.
-    cluster_names : bool
-        Write each cluster's name next to its outline.
-    node_size : float
-        Marker area in points^2 (as in ``Axes.scatter``).
-    edge_width : float or (float, float)
-        Constant line width, or ``(w_min, w_max)``: an edge of weight w is
-        ``w_min + (w_max - w_min) * w / max_weight`` points wide.
-    edge_color : color
-    arrow_size : float
-        Arrow head mutation scale (points).
-    curvature : float
-        ``arc3`` radius of reciprocal edges (0: straight, overlapping).
-    edge_labels : bool
-        Write every edge's weight (``edge_label_fmt.format(w)``) on it.
-    font_size : float
+    node_kw : dict, optional
+        Keywords of ``Axes.scatter`` (default ``s=300``, ``edgecolors="0.1"``,
+        ``linewidths=1.0``), and ``labels``: True (default, ``net.nodes``, or
+        indices + 1 with ``one_based``), False, one label per node or a
+        ``{node: label}`` mapping.
+    edge_kw : dict, optional
+        Keywords of ``FancyArrowPatch`` (default ``color="0.2"``,
+        ``mutation_scale=11``, the arrow head size), and ``linewidth``: a
+        constant, or ``(w_min, w_max)`` (default ``(0.6, 2.0)``), an edge of
+        weight w then being ``w_min + (w_max - w_min) * w / max_weight``
+        points wide; ``rad``: the ``arc3`` radius of reciprocal edges
+        (default 0.2); ``labels``: write every weight (default False), as
+        ``fmt.format(w)`` (default ``fmt="{:.3g}"``).
+    cluster_kw : dict, optional
+        Keywords of the outline patches (``Polygon`` / ``FancyBboxPatch``:
+        ``facecolor``, ``edgecolor``, ``linewidth``, ...), and ``shape``:
+        ``"hull"`` (default, each cluster's convex hull grown by a margin),
+        ``"box"`` (a rounded rectangle) or None; ``names``: True (default,
+        :func:`cluster_labels`), False (none written) or one name per
+        cluster; ``cmap``: the cluster colours (:func:`cluster_colors`).
+    fontsize : float
+        Size of the node and edge labels (cluster names: one point more).
     legend : bool
         Add a legend with one entry per cluster.
     legend_loc : str
     figsize : (float, float), optional
         Size of the new figure (ignored when ``ax`` is given).
-    max_nodes, max_edges : int
-        The largest network drawn (default 2,000 nodes and 20,000 edges:
-        one artist per node and per edge, so the cost and a readable
+    max_size : (int, int)
+        The largest network drawn, ``(nodes, edges)`` (default 2,000 and
+        20,000: one artist per node and per edge, so the cost and a readable
         figure end well before 10^5 agents).  A larger network raises
         before anything is computed; raise the limits to draw it anyway,
         or draw the quotient graph (:func:`plot_quotient`).
@@ -426,8 +479,11 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     DimensionError
         ``pos`` of the wrong shape.
     ParameterError
-        Unknown ``layout`` or ``cluster_shape``, wrong number of labels, a
-        network above ``max_nodes`` or ``max_edges``.
+        Unknown layout, ``shape`` or key of ``node_kw`` / ``edge_kw`` /
+        ``cluster_kw``, wrong number of labels, a network above
+        ``max_size``.
+    ParameterTypeError
+        ``node_kw``, ``edge_kw`` or ``cluster_kw`` not a dict.
 
     See Also
     --------
@@ -442,29 +498,40 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     >>> import matplotlib.pyplot as plt
     >>> from gcons_control import paper_network
     >>> from gcons_control.plotting import plot_network
-    >>> out = plot_network(paper_network(), one_based=True)
+    >>> out = plot_network(paper_network(), one_based=True,
+    ...                    edge_kw={"color": "tab:gray", "labels": True})
     >>> len(out.artists["nodes"].get_offsets()), len(out.artists["edges"])
     (10, 19)
     >>> [t.get_text() for t in out.artists["cluster_names"]]
     ['C1', 'C2', 'C3', 'C4', 'C5']
     >>> plt.close(out.figure)
     """
-    _check_drawable(net, max_nodes, max_edges)
-    if cluster_shape not in ("hull", "box", None):
-        raise ParameterError(f"cluster_shape must be 'hull', 'box' or None, got {cluster_shape!r}")
-    P = network_layout(net, layout, seed=seed) if pos is None else _as_positions(pos, net)
-    colors = cluster_colors(net.n_clusters, cmap)
-    names = cluster_labels(net, one_based=one_based, labels=labels)
-    node_texts = _node_label_texts(net, node_labels, one_based)
+    _check_drawable(net, max_size)
+    node = _split_kw(node_kw, "node_kw", {"labels": True, "s": 300},
+                     _SCATTER_KEYS | _artist_keys(PathCollection))
+    edge = _split_kw(edge_kw, "edge_kw", {"linewidth": (0.6, 2.0), "rad": 0.2,
+                                          "labels": False, "fmt": "{:.3g}"},
+                     _artist_keys(FancyArrowPatch))
+    clus = _split_kw(cluster_kw, "cluster_kw", {"shape": "hull", "names": True, "cmap": None},
+                     _artist_keys(Polygon) | _artist_keys(FancyBboxPatch))
+    shape = clus["shape"]
+    if shape not in ("hull", "box", None):
+        raise ParameterError(
+            f"cluster_kw['shape'] must be 'hull', 'box' or None, got {shape!r}")
+    P = _positions(net, pos, seed)
+    colors = cluster_colors(net.n_clusters, clus["cmap"])
+    names, write_names = _names(net, one_based, clus["names"], "cluster_kw['names']")
+    node_texts = _node_label_texts(net, node.pop("labels"), one_based)
+    node_size = node["s"]
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.5, 4.5), "plot_network")
     ax = axs[0, 0]
     edges = _edge_triples(net.adjacency)
     node_colors = colors[np.asarray(net.labels)]
     nodes, arrows, texts, elabels = _draw_digraph(
         ax, P, edges, node_colors=node_colors, node_texts=node_texts,
-        node_size=node_size, edge_width=edge_width, edge_color=edge_color,
-        arrow_size=arrow_size, curvature=curvature, edge_labels=edge_labels,
-        edge_label_fmt=edge_label_fmt, font_size=font_size)
+        node_kw={"s": node_size, **node.pop("artist")},
+        edge_kw={**edge, "artist": {"color": "0.2", "mutation_scale": 11, **edge["artist"]}},
+        fontsize=fontsize)
 
     s = _typical_spacing(P)
     # margin of the cluster outlines: 0.42 node spacings, but at least the
@@ -476,19 +543,18 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     middle = P.mean(axis=0)
     for i, members in enumerate(net.clusters):
         Q = P[list(members)]
-        face = mcolors.to_rgba(colors[i], 0.14)
-        edge = mcolors.to_rgba(colors[i], 0.9)
-        if cluster_shape == "hull":
-            patch = Polygon(_rounded_hull(Q, pad), closed=True, facecolor=face,
-                            edgecolor=edge, linewidth=1.2, zorder=1)
-        elif cluster_shape == "box":
+        edge_color = mcolors.to_rgba(colors[i], 0.9)
+        style = {"facecolor": mcolors.to_rgba(colors[i], 0.14), "edgecolor": edge_color,
+                 "linewidth": 1.2, "zorder": 1, **clus["artist"]}
+        if shape == "hull":
+            patch = Polygon(_rounded_hull(Q, pad), closed=True, **style)
+        elif shape == "box":
             lo, hi = Q.min(axis=0), Q.max(axis=0)
-            patch = FancyBboxPatch(tuple(lo), *(hi - lo), boxstyle=f"round,pad={pad}",
-                                   facecolor=face, edgecolor=edge, linewidth=1.2, zorder=1)
-        if cluster_shape is not None:
+            patch = FancyBboxPatch(tuple(lo), *(hi - lo), boxstyle=f"round,pad={pad}", **style)
+        if shape is not None:
             ax.add_patch(patch)
             patches.append(patch)
-        if cluster_names:
+        if write_names:
             c = Q.mean(axis=0)
             u = c - middle
             nu = float(np.hypot(*u))
@@ -498,7 +564,7 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
             ha = "left" if u[0] > 0.35 else "right" if u[0] < -0.35 else "center"
             va = "bottom" if u[1] > 0.35 else "top" if u[1] < -0.35 else "center"
             name_texts.append(ax.text(xy[0], xy[1], names[i], ha=ha, va=va,
-                                      fontsize=font_size + 1, color=edge, zorder=5))
+                                      fontsize=fontsize + 1, color=edge_color, zorder=5))
             boxes.append(np.r_[xy - 0.6 * s, xy + 0.6 * s])
     _finish_graph_axes(ax, boxes)
     leg = cluster_legend(ax, colors, names, legend_loc) if legend else None
@@ -510,12 +576,9 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
         "positions": P})
 
 
-def plot_quotient(net, ax=None, *, pos=None, layout="clusters", seed=0,
-                  one_based=False, cmap=None, labels=None, node_size=650,
-                  edge_width=(0.8, 2.2), edge_color="0.2", arrow_size=12,
-                  curvature=0.2, edge_labels=True, edge_label_fmt="{:.3g}",
-                  font_size=8, legend=False, legend_loc="upper right",
-                  figsize=None):
+def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=None,
+                  edge_kw=None, cluster_kw=None, fontsize=8, legend=False,
+                  legend_loc="upper right", figsize=None):
     """Draw the quotient graph (Definition 2): Fig. 1(b), Fig. 2 (right).
 
     Node i is cluster C_i, in its :func:`cluster_colors` colour (the same
@@ -528,20 +591,21 @@ def plot_quotient(net, ax=None, *, pos=None, layout="clusters", seed=0,
         Must satisfy Assumption 1 (``net.quotient_adjacency`` raises
         otherwise).
     ax : matplotlib.axes.Axes, optional
-    pos : (N, 2) array_like or mapping cluster index -> (x, y), optional
+    pos : {"clusters", "spring"}, (N, 2) array_like or mapping cluster index -> (x, y), optional
         Default: the centre (mean position) of each cluster in
-        :func:`network_layout` ``(net, layout, seed=seed)``, so the quotient
-        graph matches the network drawn next to it.
-    layout, seed
+        :func:`network_layout` ``(net, pos or "clusters", seed=seed)``, so
+        the quotient graph matches the network drawn next to it.
+    seed, one_based, fontsize, legend, legend_loc, figsize
         As in :func:`plot_network`.
-    one_based, cmap, labels
-        Cluster numbering, colours and names (:func:`cluster_labels`).
-    node_size, edge_width, edge_color, arrow_size, curvature, font_size,
-    legend, legend_loc, figsize
-        As in :func:`plot_network`.
-    edge_labels : bool
-        Write ``edge_label_fmt.format(alpha_ij)`` on every edge.
-    edge_label_fmt : str
+    node_kw : dict, optional
+        Keywords of ``Axes.scatter`` (default ``s=650``).
+    edge_kw : dict, optional
+        As in :func:`plot_network`, with the defaults ``linewidth=(0.8,
+        2.2)``, ``mutation_scale=12`` and ``labels=True`` (``alpha_ij``
+        written as ``fmt.format(alpha_ij)``).
+    cluster_kw : dict, optional
+        ``names`` (the node labels: True, False or one name per cluster) and
+        ``cmap``, as in :func:`plot_network`.
 
     Returns
     -------
@@ -556,6 +620,8 @@ def plot_quotient(net, ax=None, *, pos=None, layout="clusters", seed=0,
     ------
     NotEquitableError
         The clustering violates Assumption 1.
+    DimensionError, ParameterError, ParameterTypeError
+        As in :func:`plot_network`.
 
     See Also
     --------
@@ -574,10 +640,16 @@ def plot_quotient(net, ax=None, *, pos=None, layout="clusters", seed=0,
     ['0.1', '0.2']
     >>> plt.close(out.figure)
     """
+    node = _split_kw(node_kw, "node_kw", {"s": 650},
+                     _SCATTER_KEYS | _artist_keys(PathCollection))
+    edge = _split_kw(edge_kw, "edge_kw", {"linewidth": (0.8, 2.2), "rad": 0.2,
+                                          "labels": True, "fmt": "{:.3g}"},
+                     _artist_keys(FancyArrowPatch))
+    clus = _split_kw(cluster_kw, "cluster_kw", {"names": True, "cmap": None}, set())
     alpha = net.quotient_adjacency
     N = net.n_clusters
-    if pos is None:
-        P_nodes = network_layout(net, layout, seed=seed)
+    if pos is None or isinstance(pos, str):
+        P_nodes = _positions(net, pos, seed)
         P = np.array([P_nodes[list(c)].mean(axis=0) for c in net.clusters])
     else:
         if isinstance(pos, Mapping):
@@ -586,16 +658,16 @@ def plot_quotient(net, ax=None, *, pos=None, layout="clusters", seed=0,
         if P.shape != (N, 2):
             raise DimensionError(
                 f"pos must have shape ({N}, 2) (one (x, y) per cluster), got {P.shape}")
-    colors = cluster_colors(N, cmap)
-    names = cluster_labels(net, one_based=one_based, labels=labels)
+    colors = cluster_colors(N, clus["cmap"])
+    names, write_names = _names(net, one_based, clus["names"], "cluster_kw['names']")
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.0, 4.0), "plot_quotient")
     ax = axs[0, 0]
     edges = _edge_triples(alpha)
     nodes, arrows, texts, elabels = _draw_digraph(
-        ax, P, edges, node_colors=colors, node_texts=names, node_size=node_size,
-        edge_width=edge_width, edge_color=edge_color, arrow_size=arrow_size,
-        curvature=curvature, edge_labels=edge_labels, edge_label_fmt=edge_label_fmt,
-        font_size=font_size)
+        ax, P, edges, node_colors=colors, node_texts=names if write_names else None,
+        node_kw={"s": node["s"], **node["artist"]},
+        edge_kw={**edge, "artist": {"color": "0.2", "mutation_scale": 12, **edge["artist"]}},
+        fontsize=fontsize)
     s = _typical_spacing(P)
     _finish_graph_axes(ax, [np.r_[P.min(axis=0) - 0.35 * s, P.max(axis=0) + 0.35 * s]])
     leg = cluster_legend(ax, colors, names, legend_loc) if legend else None

@@ -339,7 +339,7 @@ def _draw_panel(a, tw, Y, owner, half, colors, env, style, linewidth, line_kw):
     return lines, bands, handles
 
 
-def plot_trajectories(response, net=None, ax=None, *, components=None, time_window=None,
+def plot_trajectories(response, ax=None, *, net=None, components=None, time_window=None,
                       envelope="auto", envelope_window=None, legend=True,
                       legend_loc=None, trace=None, one_based=False, cmap=None,
                       labels=None, component_labels=None, xlabel=TIME_LABEL,
@@ -385,11 +385,11 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
         other states are ignored), or a ``(time, states)`` pair of stacked
         agent-major states of shape ``(n L, T)``: row ``l*n + j`` is
         component j of agent l (eq. (4)).
-    net : ClusteredNetwork, optional
-        Default ``response.net``; needed for any other response.
     ax : Axes or array_like of Axes, optional
         One axes per plotted component; new stacked panels (shared time
         axis) when None.
+    net : ClusteredNetwork, optional
+        Default ``response.net``; needed for any other response.
     components : sequence of int, optional
         Components j to plot (zero-based), default all ``range(n)``.
     time_window : (float or None, float or None), optional
@@ -488,7 +488,7 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     ...                  states=[f"x_{l}[{j}]" for l in range(10) for j in range(2)])
     >>> x0 = np.random.default_rng(1).uniform(-1, 1, 20)
     >>> resp = control.initial_response(sys, np.linspace(0, 20, 201), x0)
-    >>> out = plot_trajectories(resp, net, one_based=True)
+    >>> out = plot_trajectories(resp, net=net, one_based=True)
     >>> out.axes.shape, len(out.lines[0, 0]), out.artists["kind"]
     ((2, 1), 10, 'states')
     >>> [t.get_text() for t in out.legend.get_texts()]
@@ -611,7 +611,7 @@ def _check_rates(rates):
     return ref
 
 
-def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
+def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
                             spread=None, rates=None, trace=None, one_based=False,
                             cmap=None, labels=None, legend=True, legend_loc="lower left",
                             xlabel=TIME_LABEL, linewidth=1.2, figsize=None):
@@ -638,9 +638,9 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
         Anything that holds the cluster means: states (as for
         :func:`plot_trajectories`), or a ``ConsensusResponse`` with
         ``outputs_kind`` ``"cluster_means"`` or ``"cluster_stats"``.
+    ax : Axes, optional
     net : ClusteredNetwork, optional
         At least two clusters; default ``response.net``.
-    ax : Axes, optional
     time_window : (float or None, float or None), optional
     spread : bool, optional
         Draw the intra-cluster spreads (dashed).  Default: when the
@@ -694,7 +694,7 @@ def plot_cluster_separation(response, net=None, ax=None, *, time_window=None,
     >>> K, _, _ = gc.consensus_gain(A, B)
     >>> x0 = gc.random_initial_state(net, 2, seed=1)
     >>> resp = gc.simulate(A, B, K, net, 2.5, np.linspace(0, 60, 601), x0)
-    >>> out = plot_cluster_separation(resp, net, one_based=True)
+    >>> out = plot_cluster_separation(resp, net=net, one_based=True)
     >>> len(out.artists["separation"]), out.axes[0, 0].get_yscale()
     (5, 'log')
     >>> plt.close(out.figure)

@@ -871,14 +871,14 @@ class PatternSweep(Result):
         return "\n".join(lines)
 
 
-    def plot(self, axes=None, **kwargs):
+    def plot(self, ax=None, **kwargs):
         """Number of groups and decay rates against delta.
 
         Delegates to :func:`gcons_control.plotting.coupling.plot_pattern_vs_coupling`.
         """
         from ..plotting.coupling import plot_pattern_vs_coupling
 
-        return plot_pattern_vs_coupling(self, axes=axes, **kwargs)
+        return plot_pattern_vs_coupling(self, ax=ax, **kwargs)
 
 
 @honours_progress

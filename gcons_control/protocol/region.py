@@ -137,7 +137,7 @@ class ConsensusRegion(Result):
                 f"{self.boundary_kind} points")
 
 
-    def plot(self, ax=None, net=None, delta=None, **kwargs):
+    def plot(self, ax=None, *, net=None, delta=None, **kwargs):
         """Draw the region, its boundary and ``delta * sigma(L-hat)``,
         ``delta * sigma(L_G)`` when ``net`` and ``delta`` are given.
 

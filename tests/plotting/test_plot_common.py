@@ -95,7 +95,7 @@ def test_bad_axes_are_refused(net, response):
     with pytest.raises(ValueError, match="needs 1 axes, but ax holds 3"):
         plot_network(net, ax=axs)
     with pytest.raises(TypeError, match="Axes only"):
-        plot_trajectories(response, net, ax=[axs[0], "not an axes"])
+        plot_trajectories(response, net=net, ax=[axs[0], "not an axes"])
     with pytest.raises(ValueError, match="1-D/2-D"):
         plot_network(net, ax=np.array(axs).reshape(1, 1, 3))
 
@@ -118,6 +118,30 @@ def test_never_calls_show(monkeypatch, net, response):
     A, B = harmonic_oscillator()
     plot_network(net)
     plot_quotient(net)
-    plot_trajectories(response, net)
+    plot_trajectories(response, net=net)
     plot_spectrum(net, delta=1.0, A=A, B=B, K=K_OSC)
 
+
+
+def test_one_plotting_signature():
+    """Every plot_* takes what it draws first, then ``ax=None``, then
+    keywords only (plot_coupling_vs_sampling draws two arrays, h and upper)."""
+    import inspect
+
+    import gcons_control.plotting as P
+
+    kinds = inspect.Parameter
+    for name in P.__all__:
+        if not name.startswith("plot_"):
+            continue
+        params = list(inspect.signature(getattr(P, name)).parameters.values())
+        data = 2 if name == "plot_coupling_vs_sampling" else 1
+        assert all(p.kind is kinds.POSITIONAL_OR_KEYWORD and p.default is kinds.empty
+                   for p in params[:data]), name
+        ax = params[data]
+        assert (ax.name, ax.default, ax.kind) == ("ax", None, kinds.POSITIONAL_OR_KEYWORD), name
+        assert all(p.kind in (kinds.KEYWORD_ONLY, kinds.VAR_KEYWORD)
+                   for p in params[data + 1:]), name
+        assert len(params) <= 22, name
+    assert len(inspect.signature(P.plot_network).parameters) <= 13
+    assert len(inspect.signature(P.plot_quotient).parameters) <= 12

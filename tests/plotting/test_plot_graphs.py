@@ -6,12 +6,13 @@ the quotient weights alpha_ij (Definition 2) on the quotient edges.
 """
 
 import control
+import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
 from gcons_control import ClusteredNetwork, paper_network
-from gcons_control.exceptions import DimensionError
+from gcons_control.exceptions import DimensionError, ParameterError, ParameterTypeError
 from gcons_control.plotting import (
     ConsensusPlot,
     cluster_colors,
@@ -96,19 +97,19 @@ class TestPlotNetwork:
             others = [k for k in range(net.n_agents) if k not in members]
             assert not path.contains_points(P[others]).any()
             np.testing.assert_allclose(patch.get_edgecolor()[:3], colors[i][:3])
-        box = plot_network(net, cluster_shape="box").artists["clusters"]
+        box = plot_network(net, cluster_kw={"shape": "box"}).artists["clusters"]
         assert len(box) == net.n_clusters
-        assert plot_network(net, cluster_shape=None).artists["clusters"] == []
+        assert plot_network(net, cluster_kw={"shape": None}).artists["clusters"] == []
 
     def test_labels(self, net):
         out = plot_network(net, one_based=True)
         assert [t.get_text() for t in out.artists["node_labels"]] == [str(i) for i in range(1, 11)]
         names = [t.get_text() for t in out.artists["cluster_names"]]
         assert names == cluster_labels(net, one_based=True)
-        assert plot_network(net, node_labels=False).artists["node_labels"] == []
-        custom = plot_network(net, node_labels=list("abcdefghij"))
+        assert plot_network(net, node_kw={"labels": False}).artists["node_labels"] == []
+        custom = plot_network(net, node_kw={"labels": list("abcdefghij")})
         assert [t.get_text() for t in custom.artists["node_labels"]] == list("abcdefghij")
-        el = plot_network(net, edge_labels=True).artists
+        el = plot_network(net, edge_kw={"labels": True}).artists
         assert ([t.get_text() for t in el["edge_labels"]]
                 == [f"{w:.3g}" for *_, w in el["edge_list"]])
 
@@ -128,8 +129,8 @@ class TestPlotNetwork:
             plot_network(net, pos=P[:5])
         with pytest.raises(ValueError, match="no position"):
             plot_network(net, pos={0: (0, 0)})
-        with pytest.raises(ValueError, match="cluster_shape"):
-            plot_network(net, cluster_shape="circle")
+        with pytest.raises(ValueError, match="shape"):
+            plot_network(net, cluster_kw={"shape": "circle"})
 
     def test_networkx_node_names(self):
         import networkx as nx
@@ -169,9 +170,9 @@ class TestPlotQuotient:
             np.testing.assert_allclose(arrow._posA_posB[1], P[i])
 
     def test_label_format(self, net):
-        out = plot_quotient(net, edge_label_fmt="{:.2f}")
+        out = plot_quotient(net, edge_kw={"fmt": "{:.2f}"})
         assert {t.get_text() for t in out.artists["edge_labels"]} == {"0.10", "0.20"}
-        assert plot_quotient(net, edge_labels=False).artists["edge_labels"] == []
+        assert plot_quotient(net, edge_kw={"labels": False}).artists["edge_labels"] == []
 
     def test_colours_and_positions_match_network(self, net):
         q = plot_quotient(net)
@@ -190,3 +191,45 @@ class TestPlotQuotient:
         with pytest.raises(DimensionError, match=r"\(5, 2\)"):
             plot_quotient(net, pos=P[:3])
 
+
+
+class TestStyleDicts:
+    def test_matplotlib_keywords_pass_through(self, net):
+        out = plot_network(net, node_kw={"s": 100, "marker": "s", "linewidths": 2.5},
+                           edge_kw={"color": "red", "linewidth": 1.5, "rad": 0.4},
+                           cluster_kw={"linewidth": 3.0, "cmap": "viridis"})
+        assert out.artists["nodes"].get_sizes().tolist() == [100]
+        assert out.artists["nodes"].get_linewidths()[0] == 2.5
+        red = matplotlib.colors.to_rgba("red")
+        for arrow in out.artists["edges"]:
+            assert arrow.get_edgecolor() == red and arrow.get_linewidth() == 1.5
+            assert float(arrow.get_connectionstyle().rad) in (0.0, 0.4)
+        assert {p.get_linewidth() for p in out.artists["clusters"]} == {3.0}
+        np.testing.assert_allclose(out.artists["nodes"].get_facecolors(),
+                                   cluster_colors(net.n_clusters, "viridis")[net.labels])
+
+    def test_cluster_names(self, net):
+        names = ["a", "b", "c", "d", "e"]
+        out = plot_network(net, cluster_kw={"names": names}, legend=True)
+        assert [t.get_text() for t in out.artists["cluster_names"]] == names
+        assert [t.get_text() for t in out.legend.get_texts()] == names
+        assert plot_network(net, cluster_kw={"names": False}).artists["cluster_names"] == []
+        q = plot_quotient(net, cluster_kw={"names": names})
+        assert [t.get_text() for t in q.artists["node_labels"]] == names
+
+    def test_bad_style_dicts(self, net):
+        with pytest.raises(ParameterError, match=r"edge_kw.*'colour'"):
+            plot_network(net, edge_kw={"colour": "red"})
+        with pytest.raises(ParameterError, match=r"node_kw.*'rad'"):
+            plot_network(net, node_kw={"rad": 1})
+        with pytest.raises(ParameterTypeError, match="cluster_kw"):
+            plot_quotient(net, cluster_kw="hull")
+        with pytest.raises(ParameterError, match="max_size"):
+            plot_network(net, max_size=10)
+        with pytest.raises(ParameterError, match="layout"):
+            plot_network(net, pos="circle")
+
+    def test_layout_by_name(self, net):
+        out = plot_network(net, pos="spring", seed=3)
+        np.testing.assert_allclose(out.artists["positions"],
+                                   network_layout(net, "spring", seed=3))

@@ -127,7 +127,7 @@ def figure_quotient():
 
 def figure_trajectories():
     net = paper_network()
-    return plot_trajectories(closed_loop_response(net, DELTA_PATTERN), net,
+    return plot_trajectories(closed_loop_response(net, DELTA_PATTERN), net=net,
                              one_based=True, figsize=(6.0, 4.2)).figure
 
 
@@ -135,7 +135,7 @@ def figure_trajectories_long():
     """300 s at the group bound: drawn as per-cluster envelopes."""
     net = paper_network()
     return plot_trajectories(closed_loop_response(net, DELTA_GROUP, t_end=300.0, n_t=3001),
-                             net, one_based=True, figsize=(7.0, 4.2)).figure
+                             net=net, one_based=True, figsize=(7.0, 4.2)).figure
 
 
 def figure_cluster_stats():
@@ -152,7 +152,7 @@ def figure_separation():
     A, B = harmonic_oscillator()
     rate = -max(np.linalg.eigvals(A - DELTA_GROUP * 0.2 * B @ K_OSC).real)
     return plot_cluster_separation(
-        closed_loop_response(net, DELTA_GROUP, t_end=300.0, n_t=3001), net,
+        closed_loop_response(net, DELTA_GROUP, t_end=300.0, n_t=3001), net=net,
         one_based=True, rates={"inter-cluster modes": rate}, figsize=(6.4, 3.6)).figure
 
 

@@ -37,7 +37,7 @@ from tests.plotting.plot_helpers import (
 
 class TestPlotTrajectories:
     def test_lines_hold_the_response(self, net, response):
-        out = plot_trajectories(response, net)
+        out = plot_trajectories(response, net=net)
         X = response.states
         assert out.axes.shape == (2, 1) and out.lines.shape == (2, 1)
         for j in range(2):
@@ -49,7 +49,7 @@ class TestPlotTrajectories:
                 np.testing.assert_array_equal(ln.get_ydata(), X[l * 2 + j])
 
     def test_colours_per_cluster(self, net, response):
-        out = plot_trajectories(response, net)
+        out = plot_trajectories(response, net=net)
         colors = cluster_colors(net.n_clusters)
         for lines in out.lines.flat:
             for l, ln in enumerate(lines):
@@ -58,7 +58,7 @@ class TestPlotTrajectories:
         assert len(first) == net.n_clusters
 
     def test_one_legend_entry_per_cluster(self, net, response):
-        out = plot_trajectories(response, net, one_based=True)
+        out = plot_trajectories(response, net=net, one_based=True)
         texts = [t.get_text() for t in out.legend.get_texts()]
         assert texts == cluster_labels(net, one_based=True) == ["C1", "C2", "C3", "C4", "C5"]
         colors = cluster_colors(net.n_clusters)
@@ -66,55 +66,55 @@ class TestPlotTrajectories:
         for h, c in zip(handles, colors):
             assert to_rgba(h.get_color()) == tuple(c)
         assert out.axes[1, 0].get_legend() is None
-        assert plot_trajectories(response, net, legend=False).legend is None
-        inside = plot_trajectories(response, net, legend_loc="upper right")
+        assert plot_trajectories(response, net=net, legend=False).legend is None
+        inside = plot_trajectories(response, net=net, legend_loc="upper right")
         assert len(inside.legend.get_texts()) == 5
 
     def test_components_window_and_given_axes(self, net, response):
         t = response.time
-        out = plot_trajectories(response, net, components=[1], time_window=(10, 20))
+        out = plot_trajectories(response, net=net, components=[1], time_window=(10, 20))
         assert out.axes.shape == (1, 1)
         mask = (t >= 10) & (t <= 20)
         for l, ln in enumerate(out.lines[0, 0]):
             np.testing.assert_array_equal(ln.get_xdata(), t[mask])
             np.testing.assert_array_equal(ln.get_ydata(), response.states[2 * l + 1, mask])
         fig, axs = plt.subplots(1, 2)
-        out = plot_trajectories(response, net, ax=axs)
+        out = plot_trajectories(response, net=net, ax=axs)
         assert out.figure is fig and out.axes.shape == (2, 1)
         assert len(axs[1].get_lines()) == 10
         _, ax1 = plt.subplots()
-        out = plot_trajectories(response, net, ax=ax1, components=0)
+        out = plot_trajectories(response, net=net, ax=ax1, components=0)
         assert len(ax1.get_lines()) == 10
         with pytest.raises(ValueError, match="needs 2 axes"):
-            plot_trajectories(response, net, ax=ax1)
+            plot_trajectories(response, net=net, ax=ax1)
         with pytest.raises(ValueError, match="components"):
-            plot_trajectories(response, net, components=[2])
+            plot_trajectories(response, net=net, components=[2])
         with pytest.raises(ValueError, match="time_window"):
-            plot_trajectories(response, net, time_window=(40, None))
+            plot_trajectories(response, net=net, time_window=(40, None))
 
     def test_axis_labels(self, net, response):
-        out = plot_trajectories(response, net, one_based=True)
+        out = plot_trajectories(response, net=net, one_based=True)
         assert [a.get_ylabel() for a in out.axes[:, 0]] == ["$x_{1l}(t)$", "$x_{2l}(t)$"]
         assert out.axes[1, 0].get_xlabel() == "Time [s]"       # as python-control
-        out = plot_trajectories(response, net, component_labels=["p", "v"])
+        out = plot_trajectories(response, net=net, component_labels=["p", "v"])
         assert [a.get_ylabel() for a in out.axes[:, 0]] == ["p", "v"]
 
     def test_other_inputs(self, net, response):
-        out = plot_trajectories((response.time, response.states), net)
+        out = plot_trajectories((response.time, response.states), net=net)
         np.testing.assert_array_equal(out.lines[1, 0][3].get_ydata(), response.states[7])
         unnamed = closed_loop_response(net, DELTA_PATTERN, state_names=False, n_t=51)
         with pytest.raises(DimensionError, match="x_<node>"):     # labels x[i] say nothing
-            plot_trajectories(unnamed, net)
+            plot_trajectories(unnamed, net=net)
         pair = (unnamed.time, unnamed.states)                    # a pair: stacked states
-        assert len(plot_trajectories(pair, net).lines[0, 0]) == 10
+        assert len(plot_trajectories(pair, net=net).lines[0, 0]) == 10
 
     def test_bad_shapes(self, net, response):
         with pytest.raises(DimensionError, match="multiple of the 10 agents"):
-            plot_trajectories((response.time, response.states[:15]), net)
+            plot_trajectories((response.time, response.states[:15]), net=net)
         with pytest.raises(DimensionError, match="one column per time"):
-            plot_trajectories((response.time[:-1], response.states), net)
+            plot_trajectories((response.time[:-1], response.states), net=net)
         with pytest.raises(TypeError, match="TimeResponseData"):
-            plot_trajectories(response.states, net)
+            plot_trajectories(response.states, net=net)
         with pytest.raises(ValueError, match="needs net="):
             plot_trajectories(response)                 # a plain response has no net
 
@@ -125,14 +125,14 @@ class TestPlotTrajectories:
         X0 = np.arange(20.0)
         sys_ = control.ss(-np.eye(20), np.zeros((20, 1)), np.eye(20), 0, states=names)
         r = control.initial_response(sys_, np.linspace(0, 1, 5), X0)
-        out = plot_trajectories(r, net, components=[1])
+        out = plot_trajectories(r, net=net, components=[1])
         np.testing.assert_allclose([ln.get_ydata()[0] for ln in out.lines[0, 0]],
                                    X0[10:])                  # x_l[1] is row 10 + l
         other = control.ss(-np.eye(20), np.zeros((20, 1)), np.eye(20), 0,
                            states=[f"q{j}_{l}" for j in range(2) for l in range(10)])
         r2 = control.initial_response(other, np.linspace(0, 1, 5), X0)
         with pytest.raises(DimensionError, match="x_<node>"):
-            plot_trajectories(r2, net)
+            plot_trajectories(r2, net=net)
 
 
 
@@ -161,26 +161,26 @@ class TestEnvelopes:
 
     def test_auto_draws_lines_on_a_few_periods_and_envelopes_on_many(self):
         net = _two_cluster_net()
-        short = plot_trajectories(self._response(40.0)[:2], net)      # 8 periods
+        short = plot_trajectories(self._response(40.0)[:2], net=net)      # 8 periods
         assert not short.artists["envelope"] and len(short.lines[0, 0]) == 4
-        long = plot_trajectories(self._response(300.0)[:2], net)      # 60 periods
+        long = plot_trajectories(self._response(300.0)[:2], net=net)      # 60 periods
         assert long.artists["envelope"]
         assert len(long.lines[0, 0]) == 2 * net.n_clusters           # upper, lower each
         assert len(long.artists["bands"][0]) == net.n_clusters
-        forced = plot_trajectories(self._response(40.0)[:2], net, envelope=True)
+        forced = plot_trajectories(self._response(40.0)[:2], net=net, envelope=True)
         assert forced.artists["envelope"]
-        never = plot_trajectories(self._response(300.0)[:2], net, envelope=False)
+        never = plot_trajectories(self._response(300.0)[:2], net=net, envelope=False)
         assert len(never.lines[0, 0]) == 4
 
     def test_window_is_the_oscillation_period(self):
-        out = plot_trajectories(self._response(300.0)[:2], _two_cluster_net())
+        out = plot_trajectories(self._response(300.0)[:2], net=_two_cluster_net())
         assert out.artists["envelope_window"] == pytest.approx(5.0, abs=0.05)
 
     def test_envelope_follows_the_analytic_amplitude(self):
         rate = 0.01
         t, x, amps = self._response(300.0, rate=rate)
         net = _two_cluster_net()
-        out = plot_trajectories((t, x), net, envelope=True)
+        out = plot_trajectories((t, x), net=net, envelope=True)
         interior = (t > 10) & (t < 290)
         for i, members in enumerate(net.clusters):
             upper, lower = out.lines[0, 0][2 * i], out.lines[0, 0][2 * i + 1]
@@ -195,10 +195,10 @@ class TestEnvelopes:
         t = np.linspace(0, 300, 3001)
         x = np.array([np.exp(-0.01 * t) * c for c in (1.0, 1.1, 2.0, 2.2)])
         net = _two_cluster_net()
-        assert not plot_trajectories((t, x), net).artists["envelope"]
-        out = plot_trajectories((t, x), net, envelope=True)
+        assert not plot_trajectories((t, x), net=net).artists["envelope"]
+        out = plot_trajectories((t, x), net=net, envelope=True)
         assert out.artists["envelope_window"] == pytest.approx(3.0)     # span / 100
-        out = plot_trajectories((t, x), net, envelope=True, envelope_window=10.0)
+        out = plot_trajectories((t, x), net=net, envelope=True, envelope_window=10.0)
         assert out.artists["envelope_window"] == 10.0
         # the band of a non-oscillating cluster holds its agents' lines
         # (up to the averaging over one window of a slow exponential)
@@ -210,13 +210,13 @@ class TestEnvelopes:
     def test_bad_envelope_arguments(self):
         data = self._response(40.0)[:2]
         with pytest.raises(ValueError, match="envelope must be"):
-            plot_trajectories(data, _two_cluster_net(), envelope="yes")
+            plot_trajectories(data, net=_two_cluster_net(), envelope="yes")
         with pytest.raises(ValueError, match="envelope_window"):
-            plot_trajectories(data, _two_cluster_net(), envelope=True, envelope_window=-1)
+            plot_trajectories(data, net=_two_cluster_net(), envelope=True, envelope_window=-1)
 
     def test_paper_long_horizon_is_drawn_as_envelopes(self, net):
         r = closed_loop_response(net, DELTA_GROUP, t_end=300.0, n_t=6001)
-        out = plot_trajectories(r, net, one_based=True)
+        out = plot_trajectories(r, net=net, one_based=True)
         assert out.artists["envelope"]
         # harmonic oscillators: consensus motion exp(At) has period 2 pi
         assert out.artists["envelope_window"] == pytest.approx(2 * np.pi, abs=0.1)
@@ -245,7 +245,7 @@ def _brute_separation(X, clusters):
 
 class TestClusterSeparation:
     def test_lines_are_the_distances(self, net, response):
-        out = plot_cluster_separation(response, net, one_based=True)
+        out = plot_cluster_separation(response, net=net, one_based=True)
         X = np.asarray(response.states).reshape(net.n_agents, 2, -1)
         sep, spread = _brute_separation(X, net.clusters)
         assert out.axes[0, 0].get_yscale() == "log"
@@ -259,7 +259,7 @@ class TestClusterSeparation:
                                           response.time)
         texts = [t.get_text() for t in out.legend.get_texts()]
         assert texts == cluster_labels(net, one_based=True)
-        assert plot_cluster_separation(response, net, spread=False).artists["spread"] == []
+        assert plot_cluster_separation(response, net=net, spread=False).artists["spread"] == []
 
     def test_merging_clusters_decay_at_the_inter_cluster_rate(self, net):
         """At delta = 0.4587 C1, C2, C4 merge at the rate of the slowest
@@ -270,7 +270,7 @@ class TestClusterSeparation:
         t = np.linspace(0, 300, 3001)
         x0 = np.random.default_rng(0).normal(size=20)
         X = closed_loop_states(net, DELTA_GROUP, x0, t)
-        out = plot_cluster_separation((t, X), net, rates={"inter-cluster": rate})
+        out = plot_cluster_separation((t, X), net=net, rates={"inter-cluster": rate})
         late = (t >= 150) & (t <= 300)
         # lambda = 0.2 is a triple eigenvalue of L_G: the distances decay like
         # t^m exp(-rate t) with m <= 2; fit log y = a + m log t - c t
@@ -288,17 +288,17 @@ class TestClusterSeparation:
                                    math.exp(-rate * 300), rtol=1e-9)
 
     def test_time_window_and_errors(self, net, response):
-        out = plot_cluster_separation(response, net, time_window=(10, 20))
+        out = plot_cluster_separation(response, net=net, time_window=(10, 20))
         t = response.time
         np.testing.assert_array_equal(out.artists["separation"][0].get_xdata(),
                                       t[(t >= 10) & (t <= 20)])
         one = ClusteredNetwork(np.array([[0, 1.0], [1, 0]]), [[0, 1]], allow_trivial=True)
         with pytest.raises(ValueError, match="at least two clusters"):
-            plot_cluster_separation((np.arange(3.0), np.zeros((2, 3))), one)
+            plot_cluster_separation((np.arange(3.0), np.zeros((2, 3))), net=one)
         with pytest.raises(ValueError, match="rates"):
-            plot_cluster_separation(response, net, rates={"x": "fast"})
+            plot_cluster_separation(response, net=net, rates={"x": "fast"})
         with pytest.raises(DimensionError, match="multiple of the 10 agents"):
-            plot_cluster_separation((response.time, response.states[:3]), net)
+            plot_cluster_separation((response.time, response.states[:3]), net=net)
 
 
 # ---------------------------------------------------------------------------
