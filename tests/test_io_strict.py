@@ -516,6 +516,25 @@ def test_read_network_names_clusters_with_the_keyword(tmp_path):
     assert [[net.nodes[k] for k in c] for c in net.clusters] == [["d", "c"], ["a", "b"]]
 
 
+@pytest.mark.parametrize("fmt", ["csv", "graphml", "json"])
+def test_read_network_returns_a_plain_clustered_network(tmp_path, fmt):
+    """Every reader returns the public class itself (no private subclass):
+    names, nodes, equality, pickling and with_clusters behave as for a
+    network built in memory."""
+    W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
+    built = ClusteredNetwork(W, [["p", "q"], ["r", "s"]], nodes=["p", "q", "r", "s"],
+                             cluster_names=["left", "right"], convention="in")
+    graph = tmp_path / f"g.{fmt}"
+    clusters = tmp_path / ("c.json" if fmt == "json" else "c.csv")
+    write_network(built, graph, clusters)
+    net = read_network(graph, clusters)
+    assert type(net) is ClusteredNetwork
+    assert type(pickle.loads(pickle.dumps(net))) is ClusteredNetwork
+    assert type(net.with_clusters([["p", "q", "r", "s"]], allow_trivial=True)) is ClusteredNetwork
+    assert net.nodes == built.nodes and net.cluster_names == ("left", "right")
+    np.testing.assert_array_equal(net.csr.adjacency.toarray(), W)
+
+
 def test_every_reader_error_is_typed(tmp_path):
     """What the CLI relies on: a bad file raises a GconsError or an OSError."""
     g = write(tmp_path / "g.graphml", "<!DOCTYPE x [<!ENTITY a 'b'>]><graphml/>")
