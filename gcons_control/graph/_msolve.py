@@ -257,6 +257,22 @@ def _check_direct(eta, rtol, what, rows):
         raise err
 
 
+def _segments(M, direct_block):
+    """``M`` in a topological order of its strong components (``order``, the
+    permuted ``Mp``) and its segments ``(lo, hi, big)``: each block larger
+    than ``direct_block`` alone, runs of small blocks together."""
+    nb, lab = topological_order(M)
+    order = np.argsort(lab, kind="stable")
+    sizes = np.bincount(lab, minlength=nb)
+    bounds = np.r_[0, np.cumsum(sizes)]
+    big = sizes > direct_block
+    cut = np.flatnonzero(big | np.r_[True, big[:-1]])
+    lo = bounds[cut]
+    hi = np.r_[lo[1:], M.shape[0]]
+    return order, sp.csr_array(M[order][:, order]), list(zip(lo.tolist(), hi.tolist(),
+                                                             big[cut].tolist()))
+
+
 def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True):
     """Solve ``M X = B`` for a nonsingular M-matrix ``M`` (sparse, square).
 
@@ -319,21 +335,11 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     X = np.zeros_like(B2)
     if n == 0:
         return X.reshape(B.shape)
-    nb, lab = topological_order(M)
-    order = np.argsort(lab, kind="stable")
-    sizes = np.bincount(lab, minlength=nb)
-    Mp = sp.csr_array(M[order][:, order])
+    order, Mp, segments = _segments(M, direct_block)
     Bp = B2[order]
-    bounds = np.r_[0, np.cumsum(sizes)]
-    big = sizes > direct_block
-    # segments: each large block alone, runs of small blocks together
-    cut = np.flatnonzero(big | np.r_[True, big[:-1]])
-    seg_lo = bounds[cut]
-    seg_hi = np.r_[seg_lo[1:], n]
-    seg_big = big[cut]
     Xp = np.zeros_like(B2)
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
-        for lo, hi, is_big in zip(seg_lo.tolist(), seg_hi.tolist(), seg_big.tolist()):
+        for lo, hi, is_big in segments:
             rows = Mp[lo:hi]
             A = sp.csr_array(rows[:, lo:hi])
             rhs = Bp[lo:hi]
@@ -469,21 +475,12 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
     k = B.shape[1]
     if n == 0:
         return sp.csr_array((0, k))
-    nb, lab = topological_order(M)
-    order = np.argsort(lab, kind="stable")
-    sizes = np.bincount(lab, minlength=nb)
-    Mp = sp.csr_array(M[order][:, order])
+    order, Mp, segments = _segments(M, direct_block)
     Bp = sp.csr_array(B[order])
-    bounds = np.r_[0, np.cumsum(sizes)]
-    big = sizes > direct_block
-    cut = np.flatnonzero(big | np.r_[True, big[:-1]])
-    seg_lo = bounds[cut]
-    seg_hi = np.r_[seg_lo[1:], n]
-    seg_big = big[cut]
     solved = []                      # CSR blocks of X (permuted), one per segment
     Xp = sp.csr_array((0, k))
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
-        for lo, hi, is_big in zip(seg_lo.tolist(), seg_hi.tolist(), seg_big.tolist()):
+        for lo, hi, is_big in segments:
             rows = Mp[lo:hi]
             A = sp.csr_array(rows[:, lo:hi])
             rhs = sp.csr_array(Bp[lo:hi])
