@@ -26,40 +26,12 @@ network can neither mask a violation nor create one, and scaling every
 weight by ``c`` changes no decision.  Each ``w(l, C_j)`` is a sum of
 positive terms, computed without cancellation.
 
-Algorithm of the refinement
----------------------------
-A clustering is an EEP iff the span of its indicator vectors is invariant
-under ``L = diag(A 1) - A`` [1]_, i.e. iff for all clusters ``X, S``
-(``X == S`` included) the sum ``sum_{k in S} L_vk`` is the same for every
-``v in X``.  For ``v`` outside ``S`` that sum is ``-w(v, S)``; for ``v`` in
-``S`` it is ``w(v, V \\ S)``, the in-weight from outside ``S`` (constant on
-an EEP's cluster because it is the sum of the external in-weights).  The
-condition is additive over unions of clusters, which the external condition
-is not, and admits Hopcroft's "process all but the largest piece" colour
-refinement, as in the ``O(m log n)`` Markov-chain lumping algorithms [3]_
-[4]_.  Both values are computed as sums of positive weights -- ``w(v, S)``
-over the edges leaving ``S``, ``w(v, V \\ S)`` over the edges entering it --
-never as the difference ``deg(v) - w(v, S)``, and compared with the
-relative rule above (consecutive sorted values, :func:`gcons_control._grouping.
-split_sorted_runs`).  Splitters are processed in batches, one vectorised
-round per batch; a round costs ``O(k log k)`` for the ``k`` edges incident
-to its splitters, and every node lies in a processed splitter at most
-``O(log L)`` times, so the total is ``O(E log E log L)`` at worst and one
-or a few passes over the edges on typical graphs.  A final direct check of
-Assumption 1 with the per-pair rule guards the tolerance arithmetic; if it
-finds a cluster to split, plain colour-refinement rounds continue until it
-does not.
-
-Caveat: "within the tolerance" is not transitive, so consecutive values
-each within ``eep_tol`` of the next can span more than the rule allows
-(in-weights that genuinely differ at the tolerance level).  The output is
-then a fixed point of the rule but fails the strict per-pair check (a
-:class:`~gcons_control.exceptions.GconsWarning` says so), and, because the
-Hopcroft rounds also compare the in-weights from outside a splitter, it may
-be finer than the rule strictly needs.  Neither happens when distinct
-in-weights differ relatively by more than ``2 * eep_tol`` and equal ones
-agree to rounding error, the usual situation.  With exactly representable
-weights ``eep_tol=0`` compares exactly.
+The refinement is a Hopcroft-style colour refinement in ``O(E log E log
+L)`` at worst (its algorithm: ``docs/architecture.md``, *Algorithms*).
+"Within the tolerance" is not transitive: in-weights that genuinely differ
+at the ``eep_tol`` level can leave a result that fails the strict per-pair
+check (a :class:`~gcons_control.exceptions.GconsWarning` says so).  With
+exactly representable weights ``eep_tol=0`` compares exactly.
 
 References
 ----------

@@ -4,41 +4,11 @@
 ``lambda_underline = min{Re lambda(L) : lambda != 0}`` the pattern bound
 (23).
 
-Block by block, zeros by count
-------------------------------
-Numbered in a topological order of its strong components, a Laplacian is
-block lower triangular with the components' principal submatrices on the
-diagonal, so its spectrum is the union of theirs.  A source component's
-block is the Laplacian of a strongly connected digraph: exactly one zero
-eigenvalue, of right eigenvector ``1``; any other block is a nonsingular
-M-matrix (Lemma 1).  L-hat (eqs. (10)-(13)) has the block pattern of the
-quotient graph, so the quotient's strong components make it block
-triangular too; under Assumption 1 the block of a source component ``T``
-of the quotient holds ``f_T - 1`` zero eigenvalues (``f_T`` the source
-components of G inside ``T``, Lemmas 1-2 on the subnetwork ``T``), the
-other blocks none, ``f - f_G`` in all.
-
-Every routine here works on these blocks: each block's eigenvalues are
-computed on their own (so a heavy part of a network never swamps a light
-one), and the zero eigenvalues are those Lemma 1 counts -- the computed
-eigenvalues nearest 0 in each block are set to exactly 0
-(:func:`gcons_control._grouping.deflate_zeros_grouped`), never decided by a
-threshold.  A block is dense LAPACK up to ``AUTO_DENSE_SIZE`` (1500) rows
-under ``method="auto"``; larger ones use ARPACK (``eigs(which="SR")``) on
-the block as an operator, with a source block's zero moved out of the way
-by Brauer's deflation ``B + c 1 e_1^T`` (which moves the eigenvalue 0 of
-the right eigenvector ``1`` to ``c`` and keeps the others), and a residual
-check; L-hat is never densified on that path.
-
-``min Re lambda(L-hat)`` at scale skips most blocks without computing
-anything: every eigenvalue of a block inside the quotient's strong
-component ``T`` has real part at least the least in-weight a cluster of
-``T`` receives from outside ``T`` (Gershgorin on ``L[C_T, C_T]``, whose
-spectrum holds the block's by Lemma 2; equivalently L^T restricted to the
-invariant subspace {y : y sums to 0 on every cluster}), so blocks whose
-bound is not below the best value found so far are dropped, and the rest
-go, many at once, to one ARPACK run on their block-diagonal union
-(:mod:`gcons_control.graph._invariant`).
+Every routine works block by block over the strong components (the
+zero eigenvalues are those Lemma 1 counts, set to exactly 0, never decided
+by a threshold); blocks up to ``AUTO_DENSE_SIZE`` (1500) rows are dense
+LAPACK under ``method="auto"``, larger ones ARPACK with a residual check
+(how: ``docs/architecture.md``, *Algorithms*).
 
 This module imports numpy and scipy only.
 

@@ -19,10 +19,21 @@ agent ``control.ss(A, B, K, 0)``: port input ``u``, port output ``K x``.
 * :func:`agent_port` -- builds one from a `control.StateSpace` (or a
   `control.TransferFunction`, through `control.tf2ss`) and a choice of port
   signals;
-* :func:`agent_arguments` (private) -- the one parser of the two calling
-  forms every protocol function accepts: an agent first, or the paper's
-  three arrays ``(A, B, K)`` (as `control.lqr` accepts ``(sys, Q, R)`` and
-  ``(A, B, Q, R)``).
+* :func:`agent_arguments` (private) -- the one parser of the calling forms.
+
+Calling forms
+-------------
+Every protocol function takes the agent first, in one of two forms (as
+`control.lqr` accepts ``(sys, Q, R)`` and ``(A, B, Q, R)``):
+
+* ``func(agent, ...)``: a `control.StateSpace`, `control.TransferFunction`
+  or :class:`AgentPort` (a system's port is every input and output; choose
+  it with :func:`agent_port`).  The agent carries its ``dt`` (a given
+  ``dt=`` must agree), and the modes are ``A - delta lambda B_w C_z``:
+  ``B_w C_z`` stands where the paper writes ``BK``.
+* ``func(A, B, K, ...)``: the paper's arrays, shapes (n, n), (n, n_u),
+  (n_u, n) -- the agent ``control.ss(A, B, K, 0)`` -- also ``func(plant,
+  None, K, ...)`` with a plant's ``A`` and ``B`` (and its ``dt``).
 """
 
 import warnings

@@ -88,27 +88,15 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
     (x) BK) x(k) + B_cl u(k)``, agents ``x_l(k+1) = A x_l(k) + B u_l(k)``
     with the same coupling law (2).
 
-    Signal labels: every signal of one agent shares one base indexed
-    ``[0..n-1]``, so python-control's range syntax selects one agent
+    Signal labels (table in the module docstring) give one base per agent,
+    so python-control's range syntax selects one agent
     (``sys.find_states("x_3")``, ``outlist=["plant.x_3[0:2]"]`` in
-    `control.interconnect`): states ``x_<node>[j]``; inputs ``w_<node>[j]``
-    (``inputs="states"``), ``u_<node>[k]`` (``"agents"`` or chosen agents)
-    or ``u_<cluster>[k]`` (``"clusters"``); outputs ``x_<node>[j]``
-    (``"states"``, chosen agents), ``mean_<cluster>[j]``
-    (``"cluster_means"``) or ``e_<node>[j]`` (``"cluster_errors"``).
-    ``<node>`` is ``str`` of the user's node name (``net.nodes``) when every
-    one is a valid identifier (``\w+``) and no two coincide, else the
-    node's position ``0..L-1`` for all; ``<cluster>`` likewise from
-    ``net.cluster_names``.
+    `control.interconnect`).
 
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A : array_like, shape (n, n), or control.StateSpace
         Agent dynamics matrix of eq. (1), or a python-control agent model
         (e.g. from `control.c2d`; then ``B`` must be None and its ``dt`` is
@@ -126,14 +114,11 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
 
         * ``"states"`` (default): an input on every state equation,
           ``x_l' = A x_l + B u_l + w_l``, ``B_cl = I_{nL}``, labels
-          ``w_<node>[j]``.  The default because it makes the system square
-          (``n L`` inputs and outputs): python-control computes the zeros
-          of a non-square system only with slycot, so
-          `control.pole_zero_plot` (which computes them) works with
-          default arguments on this system; it has no transmission zeros,
-          so the map shows the poles ``sigma(A - delta lambda BK)``,
-          ``lambda in sigma(L)``, alone.  `control.step_response` then
-          shows the response to a constant disturbance on each state.
+          ``w_<node>[j]``: a square system without transmission zeros,
+          so `control.pole_zero_plot` works without slycot and shows the
+          poles ``sigma(A - delta lambda BK)``, ``lambda in sigma(L)``;
+          `control.step_response` gives the response to a constant
+          disturbance on each state.
         * ``"agents"``: ``u_<node>[k]`` (``n_u`` per agent) through ``B``
           next to the protocol, ``x_l' = A x_l + B (u_l + u_ext,l)``,
           ``B_cl = I_L (x) B``.
@@ -299,11 +284,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like (A also a control.StateSpace agent model)
         Agent model and gain, as in :func:`closed_loop`.
     net : ClusteredNetwork
@@ -555,11 +536,7 @@ def closed_loop_operator(*args, kind="operator"):
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n);
         ``A`` may be a python-control agent model (then ``B`` is None).  In

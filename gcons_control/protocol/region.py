@@ -263,11 +263,7 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
         Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).  ``A``
         may be a `control.StateSpace` agent (then ``B`` is None and its
