@@ -485,15 +485,6 @@ def check_network(net, *, equitable=True, name="net"):
     return net
 
 
-def check_closed_loop_args(A, B, K, net, delta):
-    """The arguments of the closed loop (4): ``(A, B, K, delta)`` validated
-    (:func:`check_system`, :func:`check_delta`), ``net`` equitable."""
-    A, B, K = check_system(A, B, K)
-    delta = check_delta(delta)
-    check_network(net)
-    return A, B, K, delta
-
-
 def check_x0(x0, L, n, name="x0"):
     """Float copy, shape (L, n) (agent by agent), of an initial state given
     as (L, n) or stacked (n L,)."""
@@ -543,19 +534,8 @@ def warn_if_hurwitz(A, tol=None, *, stacklevel=3):
 
 
 # ---------------------------------------------------------------------------
-# the closed loop with its time domain; the trivial-case warning in either
+# the trivial-case warning
 # ---------------------------------------------------------------------------
-
-def check_closed_loop(A, B, K, net, delta, dt=None):
-    """:func:`check_closed_loop_args` with the agent read by
-    :func:`check_agent` (a python-control ``StateSpace`` agent carries its
-    ``dt``): returns ``(A, B, K, delta, dt)``."""
-    A, B, dt = check_agent(A, B, dt)
-    A, B, K = check_system(A, B, K)
-    delta = check_delta(delta)
-    check_network(net)
-    return A, B, K, delta, dt
-
 
 def warn_if_stable(A, dt=0, tol=None, *, stacklevel=3):
     """:func:`warn_if_hurwitz` in continuous time; in discrete time the

@@ -230,33 +230,19 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
 
     Solves :math:`A^T P + P A - P B R^{-1} B^T P + Q = 0` for the
     stabilizing solution ``P`` with `control.care` and returns
-    :math:`K = R^{-1} B^T P`.  With ``R = I`` this is the paper's
-    ``K = B^T P`` (eq. (16)).  Then ``A - c B K`` is Hurwitz for every
-    complex ``c`` with ``Re c >= 1/2`` (eq. (18)), which is what turns the
-    spectral bounds of :func:`coupling_bounds` into guarantees; (18) needs
-    ``Q`` and ``R`` positive definite, so both are required to be.  The
-    solution is verified before it is returned: ``P`` symmetric positive
-    definite, the Riccati residual small relative to the terms
-    (:func:`gcons_control._riccati.riccati_residual` ``<= 1e-8``) and
-    ``A - B K`` Hurwitz.
+    :math:`K = R^{-1} B^T P` (with ``R = I`` the paper's ``K = B^T P``).
+    Then ``A - c B K`` is Hurwitz for every complex ``c`` with ``Re c >=
+    1/2`` (eq. (18), which needs ``Q`` and ``R`` positive definite), which
+    turns the bounds of :func:`coupling_bounds` into guarantees.  ``P`` is
+    verified (symmetric positive definite, relative Riccati residual at
+    most 1e-8, ``A - B K`` Hurwitz) before it is returned.
 
-    **Discrete time**: pass the sampled agent as a discrete
-    `control.StateSpace`, ``consensus_gain(control.c2d(agent, h))``, whose
-    ``dt`` is carried.  Bare arrays with ``dt`` positive or ``True`` must
-    already be the sampled matrices ``A_d, B_d`` (``dt`` does not sample
-    them); arrays that look continuous with ``dt``, or sampled without it,
-    give a :class:`~gcons_control.exceptions.SamplingWarning`.  The agent
-    is ``x(k+1) = A x(k) + B u(k)`` and the gain
-    comes from the discrete Riccati equation
-    :math:`A^T P A - P - A^T P B (R + B^T P B)^{-1} B^T P A + Q = 0`
-    (`control.dare`), :math:`K = (R + B^T P B)^{-1} B^T P A`, the Riccati
-    design of Hengster-Movric et al. (2013).  The same checks apply, with
-    the unit circle in place of the imaginary axis: stabilizability by the
-    PBH test at the eigenvalues with ``|z| >= 1``, ``P`` symmetric positive
-    definite, the relative residual
-    (:func:`gcons_control._riccati.dare_residual`, at least ``||P||_F`` in
-    the denominator) ``<= 1e-8`` and ``A - B K`` Schur.  The discrete
-    guarantee is the disc of :func:`coupling_bounds` with ``dt``.
+    **Discrete time** (a discrete `control.StateSpace`, e.g.
+    ``control.c2d(agent, h)``, or bare sampled arrays with ``dt``): the
+    discrete Riccati equation :math:`A^T P A - P - A^T P B (R + B^T P
+    B)^{-1} B^T P A + Q = 0` (`control.dare`), :math:`K = (R + B^T P B)^{-1}
+    B^T P A`, the design of Hengster-Movric et al. (2013), with the same
+    checks on the unit circle.  ``dt`` does not sample bare arrays.
 
     Parameters
     ----------
@@ -534,46 +520,31 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
                     progress=True):
     r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
-    ``1 / (2 x)`` by :func:`gcons_control._riccati.coupling_bound` for ``x =
-    min Re lambda(L-hat)`` and ``x = lambda_underline``.  The agent comes
-    first, as in every design function: ``coupling_bounds(A, B, net)`` or
-    ``coupling_bounds(sys, net)``.  In continuous time the bounds (17) and
-    (23) hold for the gain of :func:`consensus_gain` with any ``Q > 0``,
-    ``R > 0`` and depend on the network only, so the network alone may be
-    given, ``coupling_bounds(net)``; with an agent the gain is designed
-    too (it is checked and returned in ``.gain``).  The old order
-    ``coupling_bounds(net, A, B)`` is refused with a message naming the
-    new one.  The zero
-    eigenvalues of L are known exactly (their number is the spanning-forest
-    size, Lemma 1), never by a threshold, so the bounds scale exactly as
-    ``1 / c`` when every weight is scaled by ``c``.
+    ``1 / (2 x)`` for ``x = min Re lambda(L-hat)`` and ``x =
+    lambda_underline``.  The agent comes first: ``coupling_bounds(A, B,
+    net)`` or ``coupling_bounds(sys, net)``; in continuous time the bounds
+    hold for the gain of :func:`consensus_gain` with any ``Q > 0``, ``R >
+    0`` and depend on the network only, so ``coupling_bounds(net)`` is
+    enough (with an agent the gain is designed too, in ``.gain``).  The
+    zero eigenvalues of L are counted (Lemma 1), never thresholded, so the
+    bounds scale exactly as ``1 / c`` when every weight is scaled by ``c``.
 
-    **Discrete time** (``dt`` positive or ``True``, or ``A`` a discrete
-    `control.StateSpace` agent): the continuous bounds have no analog (the
-    admissible set is bounded), and the published sufficient condition of
-    Hengster-Movric, You, Lewis & Xie (2013) is used instead.  With the
-    discrete Riccati gain ``K = (R + B^T P B)^{-1} B^T P A`` of
-    :func:`consensus_gain` (same ``Q``, ``R``), ``A - sigma B K`` is Schur
-    for every complex ``sigma`` with ``|1 - sigma| < r``,
+    **Discrete time** (``dt`` positive or ``True``, or a discrete agent):
+    the admissible set is bounded, and the sufficient condition of
+    Hengster-Movric et al. (2013) is used.  With the discrete Riccati gain
+    of :func:`consensus_gain` (same ``Q``, ``R``), ``A - sigma B K`` is
+    Schur for every complex ``sigma`` with ``|1 - sigma| < r``,
 
     .. math::
         r = 1 / \sqrt{\sigma_{max}(Q^{-1/2} A^T P B (B^T P B + R)^{-1}
-        B^T P A Q^{-1/2})}
+        B^T P A Q^{-1/2})},
 
-    (with the Riccati equation, ``(A - sigma BK)^H P (A - sigma BK) - P
-    <= -Q + |1 - sigma|^2 K^T (B^T P B + R) K``).  Hence group consensus
-    holds for every ``delta`` with ``|1 - delta lambda| < r`` for all
-    ``lambda`` in ``sigma(L-hat)``, and the final states of Theorem 3 for
-    all nonzero ``lambda`` of ``L``.  For each ``lambda``
-    ``|1 - delta lambda|^2 < r^2`` is the quadratic inequality
-    ``|lambda|^2 delta^2 - 2 Re(lambda) delta + 1 - r^2 < 0``: an open
-    interval of ``delta`` (empty when its discriminant is not positive);
-    the intervals are intersected over the spectrum and may be empty (then
-    ``group_interval`` or ``pattern_interval`` prints ``empty``).  These
-    need the whole spectra (block by block, :mod:`gcons_control.graph.spectral`),
-    so ``method="sparse"`` is refused in discrete time.  The intervals lie
-    inside the exact sets of
-    :func:`~gcons_control.protocol.admissible.admissible_coupling` (tested).
+    so group consensus holds for every ``delta`` with ``|1 - delta lambda|
+    < r`` for all ``lambda`` in ``sigma(L-hat)`` (the final states of
+    Theorem 3: all nonzero ``lambda`` of ``L``).  For each ``lambda`` this
+    is an open interval of ``delta``; their intersection may be empty
+    (printed ``empty``).  It needs the whole spectra, so ``method="sparse"``
+    is refused in discrete time.
 
     Parameters
     ----------
@@ -970,38 +941,19 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
     the dual pair ``(A^T, C^T)`` (`control.care(A.T, C.T, QN, RN)`), so
     ``F = S C^T RN^{-1}`` with ``A S + S A^T - S C^T RN^{-1} C S + QN = 0``.
 
-    **Mode separation.**  With ``e = x - v`` the mode of the network
-    eigenvalue ``lambda`` (``sigma = delta lambda``) is
-    ``[[A - BK, BK], [0, A - sigma F C]]``: its eigenvalues are those of
-    ``A - BK`` (Hurwitz, whatever ``sigma``) and of the error mode ``A -
-    sigma F C``.
-
-    **Bounds, continuous time.**  For every complex ``sigma`` with ``Re
-    sigma >= 1/2`` the error mode is Hurwitz: with ``M = A - sigma F C``,
-
-    .. math::
-        M S + S M^H = -QN - (2 \operatorname{Re}\sigma - 1)\,
-        S C^T RN^{-1} C S \prec 0,
-
-    and for a left eigenvector ``u^H M = mu u^H``, ``2 Re(mu) u^H S u =
-    u^H (M S + S M^H) u < 0`` with ``S > 0``, so ``Re mu < 0`` (the dual of
-    eq. (18)).  Hence the bounds of (17) and (23) hold unchanged: any
-    ``delta >= 1 / (2 min Re lambda(L-hat))`` gives group consensus, any
-    ``delta >= 1 / (2 lambda_underline)`` also the final states of Theorem
-    3, ``x_l(t) - sum_k Pi_lk e^{At} (x_k(0) - v_k(0)) -> 0`` with ``v_l ->
-    0`` (the consensus mode ``sigma = 0`` has ``e' = A e`` and ``x - e ->
-    0``; eq. (24) with ``x(0) - v(0)`` for ``x(0)``).
+    With ``e = x - v`` the mode of the network eigenvalue ``lambda``
+    (``sigma = delta lambda``) is ``[[A - BK, BK], [0, A - sigma F C]]``,
+    and ``A - sigma F C`` is Hurwitz for every ``Re sigma >= 1/2`` (the dual
+    of eq. (18); proof in the *Output feedback* page), so the bounds (17)
+    and (23) hold unchanged; the final states are eq. (24) applied to
+    ``x(0) - v(0)``.
 
     **Discrete time** (``dt > 0`` or ``True``, or a discrete StateSpace):
-    ``u = -K v`` with the discrete Riccati gain of :func:`consensus_gain`
-    and the predictor observer ``v(k+1) = A v + B u - F w`` with ``F = A S
-    C^T (RN + C S C^T)^{-1}``, ``S`` from `control.dare(A.T, C.T, QN, RN)`.
-    ``A - sigma F C`` is the transpose of the dual mode ``A^T - sigma C^T
-    F^T``, so the disc of Hengster-Movric et al. (2013) applies to the dual
-    pair: Schur for ``|1 - sigma| < r`` with ``r = 1 / sqrt(sigma_max(
-    QN^{-1/2} A S C^T (C S C^T + RN)^{-1} C S A^T QN^{-1/2}))``, and the
-    intervals of ``delta`` are those of :func:`coupling_bounds` with this
-    radius.
+    the discrete Riccati gain ``K`` and the predictor observer ``v(k+1) = A
+    v + B u - F w`` with ``F = A S C^T (RN + C S C^T)^{-1}``, ``S`` from
+    `control.dare(A.T, C.T, QN, RN)`; the disc of Hengster-Movric et al.
+    (2013) applies to the dual pair, and the intervals of ``delta`` are
+    those of :func:`coupling_bounds` with its radius.
 
     Parameters
     ----------
