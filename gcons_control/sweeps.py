@@ -62,11 +62,6 @@ class SweepResult(list):
     --------
     sweep, to_structured
 
-    References
-    ----------
-    NumPy, "Random Generator: seeding and entropy"
-    (``numpy.random.SeedSequence``), for the reproducibility from
-    ``seed_entropy``.
 
     Examples
     --------
@@ -502,9 +497,6 @@ def to_structured(records):
     --------
     sweep, SweepResult.to_structured
 
-    References
-    ----------
-    NumPy, "Structured arrays".
 
     Examples
     --------

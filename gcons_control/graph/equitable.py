@@ -388,9 +388,9 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     updated with the vector of its in-weights from the current clusters
     other than its own; it is unique, refines ``partition``, is invariant
     under relabelling of the nodes and of the input labels and under scaling
-    of the weights, and the function is idempotent.  See the module
-    docstring for the algorithm (Hopcroft-style, near ``O(E log L)``) and
-    the tolerance rule.  SageMath's ``Graph.coarsest_equitable_refinement``
+    of the weights, and the function is idempotent (algorithm:
+    ``docs/architecture.md``, *Algorithms*; tolerance rule: the module
+    docstring).  SageMath's ``Graph.coarsest_equitable_refinement``
     ignores edge weights and computes full (not external) equitable
     partitions; networkx has no equitable-partition routine.
 

@@ -402,11 +402,6 @@ def random_quotient(n_clusters, *, mean_degree=1.5, n_roots=1, alpha_range=(0.5,
     -----
     In the paper: Definition 2, Lemma 1.
 
-    References
-    ----------
-    N. O'Clery, Y. Yuan, G.-B. Stan and M. Barahona, "Observability and
-    coarse graining of consensus dynamics through the external equitable
-    partition", Phys. Rev. E 88, 042805 (2013).
 
     Examples
     --------
@@ -567,11 +562,6 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
 
     In the paper: Assumption 1, Definition 2, Theorem 2.
 
-    References
-    ----------
-    N. O'Clery, Y. Yuan, G.-B. Stan and M. Barahona, "Observability and
-    coarse graining of consensus dynamics through the external equitable
-    partition", Phys. Rev. E 88, 042805 (2013).
 
     Examples
     --------

@@ -553,11 +553,6 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     -----
     In the paper: Section IV-B, eqs. (16), (17), (23), Theorem 3, Figs. 3-4.
 
-    References
-    ----------
-    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
-    discrete-time multi-agent systems on graphs using Riccati design",
-    Automatica 49(2):414-423, 2013 (the discrete bound).
 
     Examples
     --------

@@ -101,11 +101,6 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
     -----
     In the paper: Theorem 1, eqs. (17), (23).
 
-    References
-    ----------
-    Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems
-    and synchronization of complex networks: a unified viewpoint", IEEE
-    Trans. Circuits Syst. I, 57(1):213-224, 2010.
 
     Examples
     --------

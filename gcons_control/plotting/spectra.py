@@ -428,10 +428,9 @@ def plot_port_root_locus(result, ax=None, *, legend=True, legend_loc="best", fig
     --------
     gcons_control.port_root_locus, control.root_locus_plot, plot_modal_poles
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 1 and Lemma 2.
+    Notes
+    -----
+    In the paper: Theorem 1 and Lemma 2.
 
     Examples
     --------

@@ -214,10 +214,9 @@ def agent_port(sys, inputs=None, outputs=None):
     --------
     closed_loop, modal_stability, control.interconnect
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (1)-(2) and Lemma 2.
+    Notes
+    -----
+    In the paper: eqs. (1)-(2) and Lemma 2.
 
     Examples
     --------

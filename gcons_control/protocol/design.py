@@ -14,8 +14,8 @@ In discrete time (``dt`` with python-control's meaning, or a discrete
 `control.StateSpace` agent such as a `control.c2d` result) the gain comes
 from the discrete Riccati equation (`control.dare`), ``K = (R + B^T P
 B)^{-1} B^T P A``, and :func:`coupling_bounds` gives the sufficient
-interval ``|1 - delta lambda| < r`` of Hengster-Movric, You, Lewis & Xie
-(Automatica 49(2):414-423, 2013) instead of (17) and (23).
+interval ``|1 - delta lambda| < r`` of Hengster-Movric et al. (2013)
+instead of (17) and (23).
 
 Agents that measure only ``y = C x`` get the observer-based protocol of Li,
 Duan, Chen & Huang (2010) from :func:`observer_protocol`: the agent with
@@ -30,6 +30,14 @@ References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
 Directed Graphs".
+
+K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+discrete-time multi-agent systems on graphs using Riccati design",
+Automatica 49(2):414-423, 2013 (the discrete gain and condition).
+
+Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
+synchronization of complex networks: a unified viewpoint", IEEE Trans.
+Circuits Syst. I 57(1):213-224, 2010 (the observer-based protocol).
 """
 
 import math
@@ -317,11 +325,6 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
     In the paper: eqs. (16) and (18); the harmonic-oscillator example of
     Section IV-B gives ``K = [0.4142, 1.3522]``.
 
-    References
-    ----------
-    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
-    discrete-time multi-agent systems on graphs using Riccati design",
-    Automatica 49(2):414-423, 2013 (the discrete gain).
 
     Examples
     --------
@@ -612,12 +615,6 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
     of Section IV-B: ``min Re lambda(L-hat) = 1.09``, ``lambda_underline =
     0.2``, bounds 0.4587 and 2.5.
 
-    References
-    ----------
-    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
-    discrete-time multi-agent systems on graphs using Riccati design",
-    Automatica 49(2):414-423, 2013 (the discrete-time condition
-    ``|1 - delta lambda| < r``).
 
     Examples
     --------
@@ -1005,14 +1002,6 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
     --------
     consensus_gain, coupling_bounds, control.lqr, control.lqe
 
-    References
-    ----------
-    Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems
-    and synchronization of complex networks: a unified viewpoint", IEEE
-    Trans. Circuits Syst. I 57(1):213-224, 2010.
-
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", eqs. (16)-(18), (23), (24).
 
     Examples
     --------

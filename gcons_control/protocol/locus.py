@@ -132,10 +132,9 @@ def port_root_locus(*args, net=None, delta=None, gains=None, dt=None):
     control.root_locus_map, mode_coupling_set, admissible_coupling,
     gcons_control.plotting.plot_port_root_locus
 
-    References
-    ----------
-    Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-    Nonnegative Directed Graphs", Theorem 1 and Lemma 2.
+    Notes
+    -----
+    In the paper: Theorem 1 and Lemma 2.
 
     Examples
     --------

@@ -305,11 +305,6 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
     gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.protocol.admissible.mode_coupling_set
 
-    References
-    ----------
-    Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems
-    and synchronization of complex networks: a unified viewpoint", IEEE
-    Trans. Circuits Syst. I, 57(1):213-224, 2010.
 
     Examples
     --------
