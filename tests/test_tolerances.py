@@ -38,12 +38,27 @@ def test_every_listed_default_is_the_codes(row):
     assert getattr(module, name) == row.default
 
 
+def _public_modules():
+    import pkgutil
+
+    yield gc
+    for info in pkgutil.walk_packages(gc.__path__, "gcons_control."):
+        if not any(part.startswith("_") for part in info.name.split(".")[1:]):
+            yield importlib.import_module(info.name)
+
+
 def _public_callables():
-    for mod in (gc, gp):
-        for name in mod.__all__:
+    """Every public function, class and public method of a public class, in
+    every public module (signatures read by inspect)."""
+    for mod in _public_modules():
+        for name in getattr(mod, "__all__", ()):
             obj = getattr(mod, name)
             if callable(obj):
-                yield name, obj
+                yield f"{mod.__name__}.{name}", obj
+            if inspect.isclass(obj):
+                for attr, member in vars(obj).items():
+                    if not attr.startswith("_") and callable(member):
+                        yield f"{mod.__name__}.{name}.{attr}", member
 
 
 def test_every_tolerance_keyword_of_the_api_is_in_the_table():
@@ -58,6 +73,9 @@ def test_every_tolerance_keyword_of_the_api_is_in_the_table():
                 assert p in KEYWORDS, (name, p)
                 seen.add(p)
     assert seen == KEYWORDS
+    # methods carry keywords too (net.zero_eigenvalue_count(zero_tol=...))
+    methods = {n for n, _ in _public_callables() if n.count(".") >= 3}
+    assert "gcons_control.graph.network.ClusteredNetwork.zero_eigenvalue_count" in methods
 
 
 def test_every_tolerance_constant_of_the_package_is_in_the_table():
