@@ -19,114 +19,26 @@ computes, for any gain ``K``,
 The consensus region of the same modes, ``{sigma : A - sigma BK Hurwitz}``,
 is :func:`gcons_control.protocol.region.consensus_region`.
 
-Method (exact boundaries, not a grid)
--------------------------------------
-For one ``lambda`` let ``M(d) = A - d lambda BK``.  Its spectral abscissa
-can change sign only where ``M(d)`` has an eigenvalue ``j omega`` on the
-imaginary axis.  With ``conj`` the entrywise conjugate,
-
-.. math::
-    M(d) \oplus \overline{M(d)} = M \otimes I + I \otimes \overline{M}
-    = P_0 + d P_1,\quad P_0 = A \otimes I + I \otimes A,\quad
-    P_1 = -(\lambda BK \otimes I + \bar\lambda I \otimes BK)
-
-has the eigenvalues ``mu_i + conj(mu_j)`` (``mu`` the eigenvalues of
-``M``), so it is singular iff two eigenvalues satisfy ``mu_i = -conj(mu_j)``
--- which includes every eigenvalue on the imaginary axis (``i = j``).  The
-crossings are therefore among the real positive finite generalized
-eigenvalues of the pencil ``(P_0, -P_1)`` (``scipy.linalg.eig``, QZ):
-those are the *candidates*.  Every decision is taken in the **balanced
-realization** of the agent: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D``
-diagonal (powers of 2, exact), LAPACK's balancing (as
-``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, ``c = ||A||_F /
-||BK||_F`` in the balanced coordinates, so a change of state units ``x
--> S x`` (``S`` diagonal) changes no set.  The candidates are filtered
-(``|Im d| <= imag_tol * |d|``, and the near-real ones ``|Im d| <= 0.05
-|d|`` that an ill-conditioned realization moves off the axis; ``d <= 1e6
-d_scale`` with ``d_scale = ||A||_2 / (|lambda| ||BK||_2)`` -- the coupling
-at which the two terms of ``A - d lambda BK`` have the same size,
-``1 / (|lambda| ||BK||_2)`` when ``A = 0``; infinite eigenvalues of a
-singular ``P_1`` dropped; and ``d`` above the round-off floor ``||d
-lambda BK||_2 > tol ||A||_F``, below which no eigenvalue of ``A`` moves by
-more than its own error margin, so such a ``d`` is the root ``d = 0`` of
-a boundary eigenvalue of ``A``), refined by Newton steps on ``Re mu(d)``
-of the eigenvalue closest to the axis (first-order eigenvalue
-perturbation, left and right eigenvectors), and **confirmed**: kept only
-if the mode ``A - d lambda BK`` then has an eigenvalue on the axis within
-10 of its own error margins (:func:`gcons_control._stability.eigenvalue_margins`).
-The open intervals between consecutive confirmed candidates are
-classified by the Hurwitz test at three interior points each; if they
-disagree a crossing was missed there, located by bisection on the
-verdict, refined and added, and the intervals are tested again (the
-abscissa has constant sign between crossings).  Candidates that are not
-crossings (spurious pairs ``mu_i = -conj(mu_j)`` off the axis) are dropped
-by the confirmation or merged away; a candidate where ``M`` touches the axis without crossing stays as an
-excluded point.  If the pencil is singular (``det(P_0 + d P_1) = 0`` for all
-``d``), every ``M(d)`` has a pair ``mu_i = -conj(mu_j)``, hence an
-eigenvalue with ``Re >= 0``: the set is empty, which the interior tests
-find without special casing.  Fixed (uncontrollable or unobservable)
-eigenvalues of ``A`` need no special case either.  ``lambda = 0`` gives
-``M = A``: the set is ``(0, inf)`` if ``A`` is Hurwitz, empty otherwise (the
-paper assumes the latter).  Conjugate eigenvalues give the same set for real
-``A, B, K`` (``M(d)`` for ``conj(lambda)`` is the conjugate matrix), so one
-of each pair is computed.  For single-input agents ``method="frequency"``
-finds the candidates instead from the loop transfer function ``G(s) =
-K (sI - A)^{-1} B`` (python-control): a crossing at ``j omega`` means
-``d lambda G(j omega) = -1``, i.e. ``Im(lambda N(j omega) conj(D(j omega)))
-= 0`` for ``G = N / D``, a real polynomial in ``omega`` (the real parts
-of all its roots are tried; the realness filter acts on ``d``); this
-independent route is a cross-check of the pencil.
-
-Discrete time (``dt``): ``x_l(k+1) = A x_l(k) + B u_l(k)`` with
-the same protocol.  The Kronecker argument is unchanged with the unit
-circle as the boundary: group consensus iff ``A - delta lambda BK`` is
-Schur for every ``lambda`` in ``sigma(L-hat)``.  A crossing now means an
-eigenvalue ``mu`` with ``|mu| = 1``; ``M(d) (x) conj(M(d))`` has the
-eigenvalues ``mu_i conj(mu_j)``, so ``det(M (x) conj(M) - I) = 0`` at every
-crossing.  That matrix is quadratic in ``d`` (``C0 + d C1 + d^2 C2``, see
-``_stein_candidates``), and its roots are the finite generalized
-eigenvalues of a ``2 n^2`` companion pencil; the same filter, Newton
-refinement (on ``|mu| - 1``) and classification (one Schur test per
-interval, :func:`gcons_control._stability.schur_margin`) follow.  The sets are
-bounded in general.
-
-The modes: the eigenvalues of ``L-hat`` (and ``L_G``) with their zero
-eigenvalues set by count (Lemma 1), grouped into numerically distinct ones
-by :func:`gcons_control._grouping.eigenvalue_groups` (relative to their
-magnitude and conditioning, so a defective eigenvalue is one mode and
-distinct ones stay apart at every scale of the weights).
-
-Cost: one ``n^2 x n^2`` QZ per distinct mode (``2 n^2`` in discrete time,
-``O(n^6)``), plus ``O(n^3)`` per candidate.  The eigenvalues of ``L-hat``
-and ``L_G`` are computed once per network, block by block over the strong
-components (the block-triangular form of :mod:`gcons_control.graph.spectral`),
-with a progress bar over blocks and over modes, and a size error above
-``dense_limit`` rows in one block.
-
-Tolerances
-----------
-Defaults; each a keyword; the rules are those of
-:mod:`gcons_control._tolerances`.
-
-``tol``
-    Hurwitz decisions: every eigenvalue of the balanced mode matrix left of
-    the axis by more than its own error margin, ``Re mu_i < -tol ||M||_F /
-    s_i`` (``s_i`` its reciprocal condition number; ``HURWITZ_RTOL = 100
-    eps``, as everywhere in the package, :func:`gcons_control._stability.hurwitz_margin`).
-``cluster_tol``
-    Two eigenvalues are the same mode (``EIG_RTOL = 1e-9`` relative, plus
-    their first-order error bounds).  Zero eigenvalues are never decided by
-    a tolerance: Lemma 1 gives their number.
-``imag_tol``
-    A generalized eigenvalue ``d`` is a real candidate when ``|Im d| <=
-    imag_tol * |d|`` (default ``1e-6``; extra candidates are harmless, a
-    missed crossing is not, so it is loose).  Refined candidates closer than
-    ``1e-9 * d`` are merged.
+The boundaries are exact, not a grid: the crossings of the imaginary axis
+(the unit circle in discrete time) are the real positive generalized
+eigenvalues of a Kronecker pencil, refined by Newton steps, confirmed
+against each mode's error margin, and the intervals between them classified
+by the Hurwitz (Schur) test, every decision in a balanced realization so
+that a change of state units changes no set (algorithm and cost:
+``docs/architecture.md``, *Algorithms*).  The modes are the eigenvalues of
+``L-hat`` (and ``L_G``), the zeros set by count (Lemma 1), grouped by
+:func:`gcons_control._grouping.eigenvalue_groups`.  ``tol`` (Hurwitz
+margin), ``cluster_tol`` (equal eigenvalues) and ``imag_tol`` (realness of
+a candidate) are the rules of the tolerance table (:mod:`gcons_control._tolerances`).
 
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
 Directed Graphs", eqs. (9), (16), (17), (23); Theorems 1 and 3.
+
+Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
+synchronization of complex networks: a unified viewpoint", IEEE Trans.
+Circuits Syst. I 57(1):213-224, 2010 (the consensus region).
 """
 
 import math
@@ -734,23 +646,14 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
 
     In discrete time (``dt``) the set is ``{delta > 0 : A - delta lambda BK
-    Schur}``, found the same way with the unit circle as the boundary: the
-    candidates are the real positive roots of ``det(M (x) conj(M) - I) = 0``
-    (a quadratic eigenvalue problem in ``delta``, see the module
-    docstring), refined by Newton steps on ``|mu| - 1``, and each interval
-    between them is classified by one Schur test
-    (:func:`gcons_control._stability.schur_margin`).  The set is then bounded in
-    general: for large ``delta`` the eigenvalues of ``A - delta lambda BK``
-    not attracted to the zeros of ``K (zI - A)^{-1} B`` leave the disc.
+    Schur}``, bounded in general: for large ``delta`` the eigenvalues of ``A
+    - delta lambda BK`` not attracted to the zeros of ``K (zI - A)^{-1} B``
+    leave the disc.
 
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
         Agent model (eq. (1)) and gain: shapes (n, n), (n, n_u), (n_u, n).
         ``A`` may be a `control.StateSpace` agent model (then ``B`` is
@@ -789,11 +692,6 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     --------
     admissible_coupling, gcons_control.protocol.region.consensus_region
 
-    References
-    ----------
-    Li, Duan, Chen & Huang, "Consensus of multiagent systems and
-    synchronization of complex networks: a unified viewpoint", IEEE TCAS-I
-    57(1), 2010.
 
     Examples
     --------
@@ -1175,7 +1073,7 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
       under cluster spanning trees): the final states are Theorem 3's;
 
     each as a finite union of open intervals with exact endpoints, beside
-    the paper's bound (the method is in the module docstring).
+    the paper's bound.
 
     In **discrete time** (``dt``, or a discrete `control.StateSpace` agent)
     the same sets hold with "Schur" in place of "Hurwitz"; they are bounded
@@ -1189,11 +1087,7 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
         Any ``K``; the paper's bounds are guarantees only for ``K = B^T P``.
@@ -1264,15 +1158,6 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     -----
     In the paper: eqs. (9), (17), (23); Theorems 1 and 3.
 
-    References
-    ----------
-    Li, Duan, Chen & Huang, "Consensus of multiagent systems and
-    synchronization of complex networks: a unified viewpoint", IEEE TCAS-I
-    57(1):213-224, 2010.
-
-    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
-    discrete-time multi-agent systems on graphs using Riccati design",
-    Automatica 49(2):414-423, 2013 (discrete time).
 
     Examples
     --------

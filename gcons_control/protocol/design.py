@@ -133,11 +133,11 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
         Sampling time with python-control's meaning: 0 (default) for
         continuous time, ``True`` or a positive period for discrete time,
         where the unstable eigenvalues tested are those with
-        ``|z| >= 1 - 1e-12 ||A||_2``.
+        ``|z| >= 1 - 100 eps ||A||_2``.
     pbh_tol : float, optional
         Relative rank tolerance: an unstable eigenvalue ``lambda`` of ``A``
-        (continuous time: ``Re lambda >= -1e-12 ||A||_2``, the Hurwitz
-        margin of :mod:`gcons_control._stability`) is declared uncontrollable when the
+        (continuous time: ``Re lambda >= -100 eps ||A||_2``,
+        ``HURWITZ_RTOL = 100 eps`` relative to ``||A||_2``) is declared uncontrollable when the
         smallest singular value of ``[A - lambda I, c B]`` is at most
         ``pbh_tol * ||[A, c B]||_2``, with ``c = ||A||_2 / ||B||_2`` (the
         rank does not depend on ``c``; this choice makes the test

@@ -700,11 +700,7 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork

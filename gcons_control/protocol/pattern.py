@@ -24,84 +24,22 @@ plus any nonzero ``lambda`` with ``A - delta lambda BK`` not Hurwitz)
 persist.  **Clusters i and j end at the same state for every initial
 condition iff rows i and j of** ``P_u = sum_{lambda persisting} P_lambda``
 **coincide** -- the spectral projector of ``L_G`` onto its persisting
-eigenvalues.  Proof sketch: ``x-bar_i - x-bar_j = ((e_i - e_j)^T (x) I)
-x-bar`` tends to 0 for all ``x-bar(0)`` iff this output annihilates the
-unstable (``Re >= 0``) invariant subspace ``X_u`` of the quotient system (an
-exponential polynomial with exponents of real part ``>= 0`` tends to 0 only
-if it vanishes).  ``X_u`` splits over the generalized eigenspaces of
-``L_G``; on the one of ``lambda``, if ``w^T = (e_i - e_j)^T P_lambda != 0``
-take the smallest ``k`` with ``w`` nonzero on ``ker (L_G - lambda)^k``: on
-the quotient ``ker^k / ker^{k-1}`` the system acts as ``I (x) (A - delta
-lambda BK)``, whose unstable subspace is all of ``(ker^k / ker^{k-1}) (x)
-X_u(A - delta lambda BK)``, and ``w`` does not vanish on it.  So the
-criterion is also right for a defective (Jordan) ``L_G`` -- the paper's
-example has a 3 x 3 Jordan block at ``lambda = 0.2``.  For generic
-``x(0)`` clusters in different groups stay apart.  ``lambda = 0`` always
-persists, so the groups refine Theorem 3's (:meth:`ClusteredNetwork.
-final_state_groups`) and equal them when every nonzero mode of ``L_G`` is
-Hurwitz.
+eigenvalues. The criterion holds also for a defective (Jordan) ``L_G`` -- the
+paper's example has a 3 x 3 Jordan block at ``lambda = 0.2`` -- and for
+generic ``x(0)`` clusters in different groups stay apart.  ``lambda = 0``
+always persists, so the groups refine Theorem 3's
+(:meth:`ClusteredNetwork.final_state_groups`) and equal them when every
+nonzero mode of ``L_G`` is Hurwitz.
 
-The projectors come from one complex Schur form of ``L_G``, reordered
-(LAPACK ``ztrsen``) to bring the selected eigenvalues first, and one
-Sylvester equation each (``T11 R - R T22 = -T12``, ``P = Z [[I, -R], [0,
-0]] Z^H``), never from a possibly ill-conditioned eigenvector matrix.  The
-``f_G`` zero eigenvalues of ``L_G`` (Lemma 1) are one cluster, by count;
-the others are grouped by :func:`gcons_control._grouping.eigenvalue_groups`
-(relative to their magnitude and first-order error bounds): a defective
-eigenvalue is computed as a tight cluster of ill-conditioned ones (``~
-eps^(1/k)`` for a ``k x k`` Jordan block), which is one group, and the
-projector onto the whole cluster is well conditioned; distinct eigenvalues
-stay apart at every scale of the weights, so the groups of ``(c W, delta /
-c)`` are those of ``(W, delta)``.  Merging two genuinely distinct close
-eigenvalues would be harmless for the row test (rows of ``P_1 + P_2``
-coincide iff rows of both do).
-
-Discrete time (``dt`` a period ``h`` or True).  The quotient system is
-``x-bar(k+1) = (I_N (x) A - delta L_G (x) BK) x-bar(k)`` and its ``k``-th
-power splits over the spectral projectors of ``L_G`` exactly as the
-exponential does above, the ``lambda`` term being ``(P_lambda (x) I) (I (x)
-(A - delta lambda BK) - delta N_lambda (x) BK)^k``, Schur iff ``A - delta
-lambda BK`` is.  The proof carries over with "a sequence ``sum p_j(k)
-mu_j^k`` with ``|mu_j| >= 1`` tends to 0 only if it vanishes" in place of
-the exponential polynomial: clusters i and j merge iff rows i and j of
-``P_u`` coincide, ``P_u`` now the projector onto the eigenvalues with ``A -
-delta lambda BK`` not Schur.  ``lambda = 0`` (mode ``A``, not Schur) always
-persists, and when only it persists the final states are Theorem 3's
-``(Pi (x) A^k) x(0)``.  Group consensus needs ``A - delta lambda BK`` Schur
-for every ``lambda`` in sigma(L-hat).  Rates are ``-ln(radius) / h``.
-
-Time scale of a merge: for a group with several clusters, the rate is
-``min -max Re sigma(A - delta lambda BK)`` over the Hurwitz ``lambda`` whose
-projector rows differ between the group's clusters: on the manifold their
-differences are ``O(t^{q-1} e^{-rate t})`` (``q`` the Jordan index of that
-eigenvalue, reported; the Jordan structure of ``A - delta lambda BK`` can add
-polynomial factors too).  Off the manifold the intra-cluster errors (9) add
-terms decaying at the group-consensus rate ``min -max Re sigma(A - delta
-lambda BK)`` over ``sigma(L-hat)`` (reported as ``group_consensus_rate``).
-
-At scale.  The groups need only the ``N x N`` ``L_G`` (one complex Schur
-form, kept per network and reused for every delta of a sweep); whether the
-intra-cluster errors (9) decay (``group_consensus``) is decided on the dense
-route from sigma(L-hat) (computed once), on the sparse route (``method=
-"sparse"``, and ``"auto"`` above ``AUTO_DENSE_SIZE``) from the rightmost
-(discrete: largest) poles of the error system, by the Krylov iteration of
-:func:`gcons_control.protocol.modal.modal_stability` -- never from
-sigma(L-hat) in full.
-
-Tolerances
-----------
-Defaults; each a keyword; the rules are those of
-:mod:`gcons_control._tolerances`.
-
-``tol``
-    Hurwitz decisions, ``max Re < -tol * ||M||_2`` relative to each mode
-    matrix (1e-12).
-``cluster_tol``
-    Relative part of the equal-eigenvalue rule of
-    :func:`gcons_control._grouping.eigenvalue_groups` (1e-9).
-``row_tol``
-    Rows of a projector ``P`` coincide when within ``row_tol`` times its
-    largest row norm (single linkage, 1e-7).
+In discrete time (``dt``) the same holds with "Schur" for "Hurwitz"
+(rates ``-ln(radius) / h``).  A merge happens at the rate ``min -max Re
+sigma(A - delta lambda BK)`` over the Hurwitz ``lambda`` whose projector
+rows differ between the group's clusters; the intra-cluster errors (9)
+decay at ``group_consensus_rate``.  The groups need only the ``N x N``
+``L_G`` (one Schur form per network, reused for every ``delta``).  Proof,
+computation and cost: ``docs/architecture.md``, *Algorithms*; ``tol``,
+``cluster_tol`` and ``row_tol`` follow the tolerance table
+(:mod:`gcons_control._tolerances`).
 
 References
 ----------
@@ -704,11 +642,7 @@ def asymptotic_pattern(*args, tol=None, cluster_tol=None,
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork
@@ -716,7 +650,8 @@ def asymptotic_pattern(*args, tol=None, cluster_tol=None,
     delta : float
         Coupling strength, finite and > 0.
     tol, cluster_tol, row_tol : float, optional
-        Hurwitz margin (1e-12), relative part of the equal-eigenvalue rule
+        Hurwitz margin (``100 eps``, per eigenvalue, as in the tolerance
+        table), relative part of the equal-eigenvalue rule
         (1e-9) and projector-row tolerance (1e-7), see the module
         docstring.  The zero eigenvalues of ``L_G`` are known by count
         (Lemma 1), so the groups of ``(c W, delta / c)`` are those of
@@ -896,11 +831,7 @@ def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`;
-        a system's port is every input and output), as the first argument
-        in place of ``A, B, K``; it carries its ``dt``.  The modes are then
-        ``A - delta lambda B_w C_z`` (``B_w C_z`` in place of ``BK``
-        below).
+        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K, net
         As in :func:`asymptotic_pattern`.
     deltas : array_like of float

@@ -285,7 +285,9 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
         angles in ``[-pi, pi]``, refined near the angles of ``A``'s
         eigenvalues).
     tol : float, optional
-        Hurwitz margin relative to ``||A - sigma BK||_2`` (default 1e-12).
+        Hurwitz margin relative to each eigenvalue's own error bound in the
+        balanced ``A - sigma BK`` (default ``HURWITZ_RTOL = 100 eps``, the
+        rule of the tolerance table).
 
     Returns
     -------
