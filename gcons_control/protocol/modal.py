@@ -12,48 +12,18 @@ consensus manifold (``M = L_G``) and the final-state pattern (nonzero
 and the zero eigenvalues known by their number (Lemma 1), never by a
 threshold.
 
-Discrete time (``dt`` a period or True; e.g. agents sampled by
-`control.c2d`).  The closed loop is ``x(k+1) = (I_L (x) A - delta L (x) BK)
-x(k)`` and the error system (9) ``e(k+1) = (I (x) A - delta L-hat (x) BK)
-e(k)``.  **Theorem (discrete Theorem 1).** Under Assumption 1 the network
-reaches group consensus for every ``x(0)`` iff ``A - delta lambda BK`` is
-Schur for every ``lambda`` in ``sigma(L-hat)``.  *Argument*: Lemma 2's
-transform splits the closed loop into the quotient part (``L_G``) and the
-error part (``L-hat``), as in continuous time (the transform does not
-involve time); a Schur triangularization ``L-hat = U T U^H`` makes ``I (x)
-A - delta T (x) BK`` block upper triangular with diagonal blocks ``A -
-delta lambda BK``, so its spectral radius is below 1 iff every block's is
--- the argument of Theorem 1 with the unit circle in place of the imaginary
-axis.  The same of sigma(L_G) without its zeros gives the pattern, and of
-sigma(L) without its ``f`` zeros Theorem 3's pattern, whose final states
-are ``(Pi (x) A^k) x(0)`` (eq. (24) with ``e^{At}`` replaced by ``A^k``).
-Every decision is :func:`gcons_control._stability.stability_batch` (Schur:
-``radius < 1 - tol ||M||_2``, relative to the mode matrix).
-
-The sparse route (``method="sparse"``, and ``"auto"`` above the dense
-size) never forms L-hat densely: the modes that decide are the rightmost
-(continuous time; the largest in modulus in discrete time) eigenvalues of
-the operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of size
-``(L - N) x n`` (``T`` is the state matrix of (9)), with L-hat applied as a
-sparse matrix (or as sparse-plus-rank-``N``, ``L~ - R Gamma``, when that
-fill-in is large).  The Krylov space of ``T`` from ``v (x) w`` lies in
-``K_p(L-hat, v) (x) R^n``, on which ``T`` acts as ``I (x) A - delta H_p
-(x) BK`` (``H_p`` the Arnoldi matrix of L-hat): so the iteration
-(implicitly restarted Krylov-Schur, ARPACK's ``which="LR"`` / ``"LM"`` on
-``T``) runs on L-hat itself, restarting on the Ritz values ``theta`` whose
-mode ``A - delta theta BK`` has the rightmost (largest) poles.  Each kept
-eigenpair ``(theta, y)`` is checked by its residual, ``||L-hat y - theta
-y|| <= ARPACK_RTOL ||L-hat||`` (then ``y (x) w`` has residual at most
-``delta ||BK||`` times that on ``T``), and the decision is taken on ``A -
-delta theta BK`` by the same rule as on the dense route.  Krylov methods
-find exterior eigenvalues best; an interior critical eigenvalue is found
-too (tests), but convergence is slower there, and a failure is a
-``ConvergenceError``, never a silent answer.  The iteration starts in
-the range of L-hat, so its ``f - f_G`` zero eigenvalues (Lemma 1) never
-enter it.  The quotient modes come from the dense ``N x N`` sigma(L_G), its
-``f_G`` zeros removed by count; above the dense size from ARPACK on L_G
-with those zeros first moved out of its way by Brauer's deflation of each
-source component of the quotient graph.
+In discrete time (``dt`` a period or True; e.g. agents sampled by
+`control.c2d`) the same holds with the unit circle in place of the
+imaginary axis: under Assumption 1 the network reaches group consensus for
+every ``x(0)`` iff ``A - delta lambda BK`` is Schur for every ``lambda`` in
+``sigma(L-hat)`` (a discrete Theorem 1), and Theorem 3's final states are
+``(Pi (x) A^k) x(0)``.  Every decision is
+:func:`gcons_control._stability.stability_batch` (the tolerance table's
+rule).  The sparse route (``method="sparse"``, and ``"auto"`` above the
+dense size) never forms L-hat densely: a Krylov-Schur iteration on L-hat
+keeps the Ritz values whose modes are rightmost, each checked by its
+residual, and a failure is a ``ConvergenceError``, never a silent answer
+(argument and algorithm: ``docs/architecture.md``, *Algorithms*).
 
 References
 ----------
@@ -675,27 +645,15 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
 
     By the Kronecker property (proof of Theorem 1), ``I (x) A - delta M (x)
     BK`` is Hurwitz iff ``A - delta lambda BK`` is Hurwitz for every
-    ``lambda`` in ``sigma(M)``.  A complex ``lambda`` is handled through
-    the real ``2n x 2n`` realization
-
-    .. math::
-        \begin{bmatrix} A - \delta\,\mathrm{Re}\lambda\,BK &
-        \delta\,\mathrm{Im}\lambda\,BK \\ -\delta\,\mathrm{Im}\lambda\,BK &
-        A - \delta\,\mathrm{Re}\lambda\,BK \end{bmatrix},
-
-    whose spectrum is ``eig(M) U conj(eig(M))`` with ``M = A - delta lambda
-    BK``: it is the mode of the conjugate *pair*, so pairs are reported
-    once (LAPACK returns the eigenvalues of a real matrix in exact
-    conjugate pairs, so pairing needs no tolerance).  The union of all
-    modes' poles is therefore the spectrum of the Kronecker system
-    (``error_system(...).poles()`` for ``modes="reduced"``).
-
-    Each mode is Hurwitz when each of its eigenvalues is left of the
-    imaginary axis by more than its own error bound in the balanced mode
-    matrix (:func:`gcons_control._stability.hurwitz_batch`): relative to the
-    mode matrix itself and independent of the state units, so the verdict is the same for ``(c W, delta / c)`` as
-    for ``(W, delta)``, and the paper's example is stable for every delta
-    in ``[1e-10, 1e10]``.
+    ``lambda`` in ``sigma(M)``.  A conjugate pair ``lambda, conj(lambda)``
+    is one mode, reported once, with the real ``2n x 2n`` realization
+    ``[[A - delta Re(lambda) BK, delta Im(lambda) BK], [-delta Im(lambda)
+    BK, A - delta Re(lambda) BK]]``; the union of the modes' poles is the
+    spectrum of the Kronecker system (``error_system(...).poles()`` for
+    ``modes="reduced"``).  Each eigenvalue of a mode must be left of the
+    axis by more than its own error bound in the balanced mode matrix, so
+    the verdict does not depend on the state units and is the same for
+    ``(c W, delta / c)`` as for ``(W, delta)``.
 
     Parameters
     ----------
@@ -722,8 +680,8 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         above ``dense_limit``).  ``"sparse"``: the intra-cluster modes from
         the rightmost (discrete: largest-modulus) eigenvalues of the mode
         operator ``X -> X A^T - delta L-hat X (BK)^T`` by an implicitly
-        restarted Krylov method on L-hat (module docstring): the modes that decide the verdict and the abscissa, not
-        the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
+        restarted Krylov method on L-hat: the modes that decide the verdict
+        and the abscissa, not the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
         the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
         to ``gcons_control._tolerances.AUTO_DENSE_SIZE = 1500`` eigenvalues,
         sparse above.  ``modes="quotient"`` is dense up to the dense size
