@@ -21,14 +21,8 @@ States are stacked agent by agent, ``x = [x_0^T, ..., x_{L-1}^T]^T``, and
 labelled ``x_<node>[j]`` as in
 :func:`gcons_control.protocol.closedloop.closed_loop`.
 
-The measured crossovers of ``method="auto"``
-(``gcons_control._tolerances.AUTO_SIMULATION_STATES = (24, 200)``, measured by
-``benchmarks/measure_simulate_crossover.py``: agents with n = 1, 2, 3, 6
-states, 1001 time points, L = 2 .. 1000, median CPU time of interleaved
-runs): python-control's dense route is faster only for closed loops of 24
-to 200 states; below, one exact Krylov window (the whole space) beats
-python-control's overhead; above, the Krylov integrator wins (22x at 1000
-states, 83x at 2000).  Non-uniform grids always go to Krylov.
+The routes and their measured crossovers: ``docs/architecture.md``,
+*Simulation routes*.
 
 References
 ----------
@@ -508,13 +502,9 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         ``(len(timepts),)`` when ``m = 1``), as `control.forced_response`'s
         ``inputs``: one row per input of ``input_kind``, in the order of
         ``closed_loop(..., inputs=input_kind)``'s ``input_labels``.  Between
-        time points the input is **linear** (first-order hold), as `control.forced_response` assumes, in both
-        time domains (in discrete time ``u(k)`` at the steps between two
-        time points is interpolated linearly, as python-control's
-        ``scipy.signal.dlsim`` does; at a time point it is the given
-        value).  A step input is thus a ramp over the interval where it
-        jumps (refine the grid there for a sharp step).  Every method
-        accepts it.
+        time points the input is linear (first-order hold), as in
+        `control.forced_response` (and ``scipy.signal.dlsim`` in discrete
+        time): a step is a ramp over the interval where it jumps.
     input_kind : {"states", "agents", "clusters"} or sequence of agents
         Where ``inputs`` enter, as ``inputs=`` of
         :func:`gcons_control.protocol.closedloop.closed_loop` (default
@@ -527,12 +517,11 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         of the dense :func:`~gcons_control.protocol.closedloop.closed_loop`
         (``n L`` up to ``dense_limit``, uniform grid).  ``"krylov"``:
         restarted Arnoldi on the sparse Kronecker operator, to the accuracy
-        ``rtol`` (never dense; the route for large networks and non-uniform
-        grids).  ``"expm_multiply"``: :func:`scipy.sparse.linalg.expm_multiply`
-        on the sparse closed-loop matrix.  ``"modal"``: the eigendecomposition
-        of ``L`` (``L`` up to ``dense_limit``; ParameterError when its
-        eigenvectors are ill-conditioned).  ``"expm_multiply"`` and
-        ``"modal"`` are independent routes, for cross-checks.
+        ``rtol`` (never dense; large networks, non-uniform grids).
+        ``"expm_multiply"`` (:func:`scipy.sparse.linalg.expm_multiply`) and
+        ``"modal"`` (the eigendecomposition of ``L``; ParameterError when
+        its eigenvectors are ill-conditioned) are independent cross-check
+        routes.
         Discrete time: {"auto", "initial_response", "recursion"};
         ``"recursion"`` applies the sparse ``M`` step by step (any size),
         ``"initial_response"`` python-control's dense route.
@@ -556,8 +545,7 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         ``closed_loop(outputs=...)`` mean the same outputs there.
         A sequence of agents (integers: node positions; other labels: node
         names): their states ``x_<node>[j]``, ``(n k, T)``.
-        Only these are stored (states are materialized in chunks of at most
-        32 MB).
+        Only these are stored.
     spread : {"max", "rms"}
         Spread statistic (see `outputs`).
     rtol : float, optional
