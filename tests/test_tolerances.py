@@ -10,7 +10,6 @@ import re
 import pytest
 
 import gcons_control as gc
-import gcons_control.plotting as gp
 from gcons_control import _tolerances
 from gcons_control._tolerances import TOLERANCES
 
