@@ -1,6 +1,6 @@
 """Assumption 1 (external equitable partitions) and the coarsest refinement.
 
-Assumption 1 of Liu & Wong [5]_ asks that every block ``L_ij`` (``i != j``) of the
+Assumption 1 of Liu & Wong [3]_ asks that every block ``L_ij`` (``i != j``) of the
 in-degree Laplacian have constant row sums: every agent of cluster ``C_i``
 receives the same total in-weight ``w(l, C_j) = sum_{k in C_j} w_lk`` from
 every *other* cluster ``C_j``.  Such a clustering is an *external equitable
@@ -41,11 +41,7 @@ References
 .. [2] M. T. Schaub, N. O'Clery, Y. N. Billeh, J.-C. Delvenne, R. Lambiotte
    and M. Barahona, "Graph partitions and cluster synchronization in
    networks of oscillators", Chaos 26, 094821 (2016).
-.. [3] S. Derisavi, H. Hermanns and W. H. Sanders, "Optimal state-space
-   lumping in Markov chains", Inf. Process. Lett. 87(6), 309-315 (2003).
-.. [4] A. Valmari and G. Franceschinis, "Simple O(m log n) time Markov chain
-   lumping", TACAS 2010, LNCS 6015, 38-52.
-.. [5] Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
+.. [3] Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
    Nonnegative Directed Graphs" (Assumption 1).
 """
 
@@ -398,8 +394,9 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
 
     References
     ----------
-    O'Clery et al. (2013), Schaub et al. (2016), Derisavi et al. (2003) and
-    Valmari & Franceschinis (2010); full entries in the module docstring.
+    O'Clery et al. (2013), Schaub et al. (2016) (module docstring);
+    Derisavi et al. (2003), Valmari & Franceschinis (2010) for the algorithm
+    (``docs/architecture.md``).
 
     Examples
     --------
