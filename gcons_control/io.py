@@ -1640,12 +1640,8 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
 
     Notes
     -----
-    Every file is written to a temporary file in its folder and renamed
-    over its target only when complete and flushed to disk, so a failed
-    or interrupted write leaves the old file intact, never a truncated
-    one.  Both temporary files are complete before either is renamed, and
-    the clusters file is renamed first: a failure before the renames
-    leaves the old pair, never a new graph with old clusters.
+    A failed or interrupted write leaves the old files intact (never a
+    truncated file, nor a new graph with old clusters).
 
     Round trip: ``read_network(graph_path, clusters_path, weight=weight)``
     returns the same weights bit for bit, the same clusters in the same
