@@ -147,6 +147,10 @@ def _parse_mapping(clusters, n, nodes, name):
     return _parse_labels([clusters[v] for v in keys], n, name)
 
 
+def _shown_names(nodes):
+    return ", ".join(map(repr, nodes[:4])) + (", ..." if len(nodes) > 4 else "")
+
+
 def _parse_partition(clusters, n, nodes, name):
     index = None if nodes is None else {v: i for i, v in enumerate(nodes)}
     parts = []
@@ -158,7 +162,10 @@ def _parse_partition(clusters, n, nodes, name):
             unknown = [v for v in members if v not in index]
             if unknown:
                 raise ClusteringError(
-                    f"{name}[{c}] names node(s) not in the graph: {unknown[:5]!r}")
+                    f"{name}[{c}] names node(s) not in the graph: {unknown[:5]!r}; the "
+                    f"nodes have names ({_shown_names(nodes)}) and clusters list those "
+                    "names, never positions (net.clusters gives them by name, "
+                    "net.cluster_positions by position)")
             members = [index[v] for v in members]
         parts.append(_index_array(members, f"{name}[{c}]"))
     order = np.concatenate(parts)
@@ -166,7 +173,8 @@ def _parse_partition(clusters, n, nodes, name):
     if bad.any():
         raise ClusteringError(
             f"{name} names node(s) {np.unique(order[bad])[:10].tolist()} that do not "
-            f"exist (the network has nodes 0..{n - 1})")
+            f"exist (the network has nodes 0..{n - 1}: without nodes=, the nodes are "
+            "named by their positions; pass nodes= to give them other names)")
     count = np.bincount(order, minlength=n)
     if (count > 1).any():
         dup = np.flatnonzero(count > 1)

@@ -418,7 +418,7 @@ def _cmd_analyze(args):
     net = _read(args)
     report = analyze(net)
     names = [str(c) for c in net.cluster_names]
-    members = [[net.nodes[k] for k in c] for c in net.clusters]
+    members = [list(c) for c in net.clusters]
     source = (f"from {args.clusters}" if args.clusters else
               "from the node attribute 'cluster'")
     text = [f"graph {args.graph}: {net.n_agents} agents, {net.n_clusters} clusters "

@@ -68,7 +68,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._clusters import parse_clusters
+from ._clusters import is_cluster_mapping, parse_clusters
 from .exceptions import ClusteringError, FileFormatError, ParameterError, ParameterTypeError
 from .graph.network import ClusteredNetwork
 
@@ -1187,6 +1187,19 @@ def _file_partition_error(cl, g, entries, exc):
 
 def _partition_from_mapping(mapping, g):
     idx = _NodeIndex(g.nodes)
+    if is_cluster_mapping(mapping):            # {cluster: [nodes]}
+        out = {}
+        for label, members in mapping.items():
+            part = []
+            for name in members:
+                v = idx.find(name)
+                if v is None:
+                    raise ClusteringError(
+                        f"clusters[{label!r}] names node {name!r}, which is not a node "
+                        f"of {g.path}")
+                part.append(v)
+            out[label] = part
+        return out
     labels = {}
     for name, label in mapping.items():
         v = idx.find(name)
@@ -1306,9 +1319,9 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
           are numbered as :class:`~gcons_control.ClusteredNetwork` numbers
           labels, and kept in ``net.cluster_names``);
         * None: the node attribute ``"cluster"`` if the graph has one;
-        * a ``{node: label}`` mapping, a sequence of node-name sequences or
-          one label per node (in ``net.nodes`` order), as in
-          :meth:`ClusteredNetwork.from_networkx`.
+        * a ``{node: label}`` or ``{cluster: [nodes]}`` mapping, a sequence
+          of node-name sequences or one label per node (in ``net.nodes``
+          order), as in :meth:`ClusteredNetwork.from_networkx`.
     weight : str or None
         The edge attribute (GraphML/JSON) or CSV header column holding the
         weights (default ``"weight"``).  Every GraphML/JSON edge must carry
@@ -1372,7 +1385,7 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     >>> _ = open(c, "w").write("a,A\\nb,A\\nc,B\\nd,B\\n")
     >>> net = read_network(g, c)
     >>> net.nodes, net.clusters, net.cluster_names
-    (('a', 'b', 'c', 'd'), ((0, 1), (2, 3)), ('A', 'B'))
+    (('a', 'b', 'c', 'd'), (('a', 'b'), ('c', 'd')), ('A', 'B'))
     >>> net.is_equitable(), float(net.adjacency[2, 0])   # edge a -> c
     (True, 0.5)
     >>> _ = open(g, "a").write("d,a,lots\\n")
@@ -1513,7 +1526,7 @@ def _graph_writer(net, fmt, weight, nodes, cnames):
 
 
 def _clusters_writer(net, fmt, nodes, cnames):
-    members = [(nodes[k], cnames[i]) for i, c in enumerate(net.clusters) for k in c]
+    members = [(nodes[k], cnames[i]) for i, c in enumerate(net.cluster_positions) for k in c]
     if fmt == "csv":
         return _csv_writer(["node", "cluster"], members)
     return _json_writer({str(v): c for v, c in members})   # {node: cluster}, in order
@@ -1669,7 +1682,7 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 2], [0, .5, 2, 0]])
-    >>> net = ClusteredNetwork(W, [["b", "a"], ["c", "d"]], nodes=list("abcd"))
+    >>> net = ClusteredNetwork(W, [["b", "a"], ["c", "d"]], nodes=list("abcd"), convention="in")
     >>> d = tempfile.mkdtemp()
     >>> write_network(net, os.path.join(d, "net.csv"), os.path.join(d, "clusters.csv"))
     >>> print(open(os.path.join(d, "net.csv")).read().strip())
@@ -1681,8 +1694,8 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     c,d,2.0
     d,c,2.0
     >>> back = read_network(os.path.join(d, "net.csv"), os.path.join(d, "clusters.csv"))
-    >>> [[back.nodes[k] for k in c] for c in back.clusters]
-    [['b', 'a'], ['c', 'd']]
+    >>> back.clusters
+    (('b', 'a'), ('c', 'd'))
     >>> write_network(net, os.path.join(d, "net.json"), os.path.join(d, "clusters.json"))
     >>> back = read_network(os.path.join(d, "net.json"), os.path.join(d, "clusters.json"))
     >>> back.nodes == net.nodes, back.clusters == net.clusters

@@ -45,12 +45,12 @@ def assert_same_as_paper(net, names=None):
     pos = {v: i for i, v in enumerate(names)}
     perm = [pos[v] for v in net.nodes]      # file position -> paper index
     np.testing.assert_array_equal(dense(net), dense(ref)[np.ix_(perm, perm)])
-    got = sorted(sorted(perm[k] for k in c) for c in net.clusters)
-    assert got == sorted(sorted(c) for c in ref.clusters)
+    got = sorted(sorted(perm[k] for k in c) for c in net.cluster_positions)
+    assert got == sorted(sorted(c) for c in ref.cluster_positions)
     assert net.is_equitable() and net.is_consensusable()
     # Theorem 3 groups, mapped back to the paper's clusters
     groups = net.final_state_groups()
-    paper_of = {i: ref.labels[perm[net.clusters[i][0]]] for i in range(net.n_clusters)}
+    paper_of = {i: ref.labels[perm[net.cluster_positions[i][0]]] for i in range(net.n_clusters)}
     assert sorted(sorted(paper_of[i] for i in g) for g in groups) == [[0, 1, 3], [2], [4]]
 
 
@@ -266,7 +266,7 @@ def test_json_integer_nodes_match_string_cluster_names(tmp_path):
     assert net.nodes == tuple(range(10))
     np.testing.assert_array_equal(dense(net), dense(paper_network()))
     cj = write(tmp_path / "c.json", json.dumps({str(v): d["cluster"] for v, d in G.nodes(data=True)}))
-    assert read_network(g, cj).clusters == paper_network().clusters
+    assert read_network(g, cj).cluster_positions == paper_network().cluster_positions
 
 
 def test_clusters_naming_one_graph_node_twice(tmp_path):
@@ -299,7 +299,7 @@ def test_partition_check_is_the_one_parser(tmp_path, monkeypatch):
     monkeypatch.setattr(gio, "parse_clusters", spy)
     g = write(tmp_path / "edges.csv", GOOD_EDGES)
     c = write(tmp_path / "c.csv", GOOD_CLUSTERS)
-    assert read_network(g, c).clusters == ((0, 1), (2, 3))
+    assert read_network(g, c).clusters == (("a", "b"), ("c", "d"))
     assert calls == [([[0, 1], [2, 3]], 4)]
 
 
@@ -360,7 +360,7 @@ def test_clusters_file_order_sets_cluster_order_and_representatives(tmp_path):
     g = write(tmp_path / "e.csv", "a,b\nb,a\nc,d\nd,c\na,c\nb,d\n")
     c = write(tmp_path / "c.json", json.dumps([["d", "c"], ["b", "a"]]))
     net = read_network(g, c)
-    assert [[net.nodes[k] for k in cl] for cl in net.clusters] == [["d", "c"], ["b", "a"]]
+    assert net.clusters == (("d", "c"), ("b", "a"))
 
 
 # ---------------------------------------------------------------------------
@@ -578,7 +578,7 @@ def test_clusters_file_labels_are_the_cluster_names(tmp_path):
     c = write(tmp_path / "c.csv", "node,cluster\nd,beta\nc,beta\nb,alpha\na,alpha\n")
     net = read_network(g, c)
     assert net.cluster_names == ("beta", "alpha")
-    assert [[net.nodes[k] for k in cl] for cl in net.clusters] == [["d", "c"], ["b", "a"]]
+    assert net.clusters == (("d", "c"), ("b", "a"))
     assert isinstance(net, gc_ClusteredNetwork())
     cj = write(tmp_path / "c.json", json.dumps({"x": ["a", "b"], "y": ["c", "d"]}))
     assert read_network(g, cj).cluster_names == ("x", "y")
@@ -616,7 +616,7 @@ def _named_paper(partition=True):
     nodes = [f"agent {i + 1}" for i in range(ref.n_agents)]
     if not partition:
         return ClusteredNetwork(ref.adjacency, [f"C{i + 1}" for i in ref.labels],
-                                nodes=nodes)
+                                nodes=nodes, convention="in")
     # named clusters in file order come from a clusters file (read_network)
     G = nx.DiGraph()
     G.add_nodes_from(nodes)
@@ -627,7 +627,7 @@ def _named_paper(partition=True):
     with open(g, "w") as fh:
         json.dump(nx.node_link_data(G), fh)
     with open(c, "w") as fh:
-        json.dump({f"C{i + 1}": [nodes[k] for k in reversed(ref.clusters[i])]
+        json.dump({f"C{i + 1}": [nodes[k] for k in reversed(ref.cluster_positions[i])]
                    for i in reversed(range(ref.n_clusters))}, fh)
     net = read_network(g, c)
     assert net.cluster_names == ("C5", "C4", "C3", "C2", "C1")
@@ -643,7 +643,7 @@ def _by_name(net):
     W = net.csr.adjacency.tocoo()
     edges = {(str(net.nodes[k]), str(net.nodes[l])): w
              for k, l, w in zip(W.col.tolist(), W.row.tolist(), W.data.tolist())}
-    clusters = [[str(net.nodes[k]) for k in c] for c in net.clusters]
+    clusters = [[str(v) for v in c] for c in net.clusters]
     return edges, clusters, [str(c) for c in net.cluster_names]
 
 
@@ -704,7 +704,7 @@ def test_write_network_csv_text(tmp_path):
     W[1, 0] = W[0, 1] = 0.1 + 0.2          # 0.30000000000000004
     W[3, 2] = W[2, 3] = 1e-300
     W[2, 0] = W[3, 1] = 7.0
-    net = ClusteredNetwork(W, [["b", "a,1"], ['c "x"', "d"]], nodes=["a,1", "b", 'c "x"', "d"])
+    net = ClusteredNetwork(W, [["b", "a,1"], ['c "x"', "d"]], nodes=["a,1", "b", 'c "x"', "d"], convention="in")
     write_network(net, tmp_path / "g.csv", tmp_path / "c.csv")
     assert (tmp_path / "g.csv").read_text() == (
         "source,target,weight\n"
@@ -729,7 +729,7 @@ def test_write_network_refuses_what_the_files_cannot_hold(tmp_path):
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
 
     def named(nodes, clusters=((0, 1), (2, 3))):
-        return ClusteredNetwork(W, [[nodes[k] for k in c] for c in clusters], nodes=nodes)
+        return ClusteredNetwork(W, [[nodes[k] for k in c] for c in clusters], nodes=nodes, convention="in")
 
     g, c = tmp_path / "g.csv", tmp_path / "c.csv"
     cases = [
@@ -742,7 +742,7 @@ def test_write_network_refuses_what_the_files_cannot_hold(tmp_path):
         (named([("a",), "b", "c", "d"]), tmp_path / "g.json", None, "strings or integers"),
         (named(list("abcd")), g, None, "clusters_path"),
         (named(list("abcd")), tmp_path / "g.xls", c, "suffix"),
-        (ClusteredNetwork(W, ["x", "x", 2, 2]), tmp_path / "g.graphml", None, "mix"),
+        (ClusteredNetwork(W, ["x", "x", 2, 2], convention="in"), tmp_path / "g.graphml", None, "mix"),
     ]
     for net, gp, cp, what in cases:
         with pytest.raises(GconsError, match=what):
@@ -798,13 +798,13 @@ def random_networks(draw):
     if draw(st.booleans()):                  # partition form: order and representatives
         parts = [[nodes[k] for k in range(L) if labels[k] == c] for c in used]
         parts = [draw(st.permutations(p)) for p in draw(st.permutations(parts))]
-        net = ClusteredNetwork(W, parts, nodes=nodes, allow_trivial=True)
+        net = ClusteredNetwork(W, parts, nodes=nodes, allow_trivial=True, convention="in")
         # the clusters file carries names; partition form numbers them
         return net, None
     if len({type(n) for n in names}) > 1:
         names = [str(n) for n in names]      # one type: sortable labels
     rename = dict(zip(used, names))
-    net = ClusteredNetwork(W, [rename[c] for c in labels], nodes=nodes, allow_trivial=True)
+    net = ClusteredNetwork(W, [rename[c] for c in labels], nodes=nodes, allow_trivial=True, convention="in")
     return net, tuple(net.cluster_names)
 
 
@@ -846,7 +846,8 @@ def test_write_network_round_trip_text_formats(example, graph):
     assert _by_name(back)[:2] == _by_name(net)[:2]
     assert back.cluster_names == net.cluster_names
     if graph.endswith(".graphml"):
-        assert back.nodes == tuple(map(str, net.nodes)) and back.clusters == net.clusters
+        assert back.nodes == tuple(map(str, net.nodes))
+        assert back.clusters == tuple(tuple(map(str, c)) for c in net.clusters)
         np.testing.assert_array_equal(dense(back), dense(net))
 
 

@@ -178,12 +178,12 @@ def test_quoted_hash_is_a_name_not_a_comment(tmp_path):
 
 def paper_like_net():
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 2], [0, .5, 2, 0]])
-    return ClusteredNetwork(W, [["a", "b"], ["c", "d"]], nodes=list("abcd"))
+    return ClusteredNetwork(W, [["a", "b"], ["c", "d"]], nodes=list("abcd"), convention="in")
 
 
 def other_net():
     W = np.array([[0, 3, 0, 0], [3, 0, 0, 0], [.25, 0, 0, 1], [0, .25, 1, 0]])
-    return ClusteredNetwork(W, [["b", "a"], ["d", "c"]], nodes=list("abcd"))
+    return ClusteredNetwork(W, [["b", "a"], ["d", "c"]], nodes=list("abcd"), convention="in")
 
 
 def failing_open(after_chars, exc, fail_on=None):
@@ -464,7 +464,7 @@ def test_process_pool_reports_the_first_failure_without_waiting(tmp_path):
 
 def test_cached_arrays_cannot_be_reopened():
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    for net in (ClusteredNetwork(W, [[0, 1], [2, 3]]),
+    for net in (ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"),
                 ClusteredNetwork(sp.csr_array(W), [[0, 1], [2, 3]])):
         r = net.reaches()
         arrays = [r.frobenius_order, *r.blocks, net.labels, net.cluster_order,
@@ -499,10 +499,10 @@ def test_cached_arrays_cannot_be_reopened():
 
 def test_cluster_names_keyword():
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    net = ClusteredNetwork(W, [[1, 0], [2, 3]], cluster_names=["left", "right"])
+    net = ClusteredNetwork(W, [[1, 0], [2, 3]], cluster_names=["left", "right"], convention="in")
     assert net.cluster_names == ("left", "right") and net.clusters == ((1, 0), (2, 3))
-    assert ClusteredNetwork(W, [[1, 0], [2, 3]]).cluster_names == (0, 1)
-    assert ClusteredNetwork(W, ["x", "x", "y", "y"]).cluster_names == ("x", "y")
+    assert ClusteredNetwork(W, [[1, 0], [2, 3]], convention="in").cluster_names == (0, 1)
+    assert ClusteredNetwork(W, ["x", "x", "y", "y"], convention="in").cluster_names == ("x", "y")
     for bad in (["one"], ["s", "s"], "ab", [["u"], "v"]):
         with pytest.raises(ClusteringError, match="cluster_names"):
             ClusteredNetwork(W, [[0, 1], [2, 3]], cluster_names=bad)
@@ -513,7 +513,7 @@ def test_read_network_names_clusters_with_the_keyword(tmp_path):
     g = write(tmp_path / "g.csv", "source,target,weight\n" + EDGES)
     net = read_network(g, write(tmp_path / "c.csv", "d,B\nc,B\na,A\nb,A\n"))
     assert type(net) is ClusteredNetwork and net.cluster_names == ("B", "A")
-    assert [[net.nodes[k] for k in c] for c in net.clusters] == [["d", "c"], ["a", "b"]]
+    assert net.clusters == (("d", "c"), ("a", "b"))
 
 
 def test_every_reader_error_is_typed(tmp_path):
@@ -550,7 +550,7 @@ def test_to_networkx_round_trip_is_as_documented():
     net = other_net()                                # partition form, reps b and d
     back = ClusteredNetwork.from_networkx(net.to_networkx(), "cluster")
     assert weights_by_name(back) == weights_by_name(net)
-    as_sets = lambda n: {frozenset(n.nodes[k] for k in c) for c in n.clusters}  # noqa: E731
+    as_sets = lambda n: {frozenset(c) for c in n.clusters}  # noqa: E731
     assert as_sets(back) == as_sets(net) == {frozenset("ab"), frozenset("cd")}
     assert [back.nodes[k] for k in back.representatives] == ["a", "c"]   # lowest node
     assert [net.nodes[k] for k in net.representatives] == ["b", "d"]

@@ -55,7 +55,7 @@ def mode_abscissa(delta, lam):
 
 
 def scaled(c):
-    return gc.ClusteredNetwork(c * paper_adjacency(), PAPER_CLUSTERS)
+    return gc.ClusteredNetwork(c * paper_adjacency(), PAPER_CLUSTERS, convention="in")
 
 
 # ---------------------------------------------------------------------------
@@ -75,7 +75,7 @@ def test_item1_asymptotic_pattern_scaled_weights(c):
 
 def test_item1_the_issue_case():
     W = paper_adjacency()
-    net = gc.ClusteredNetwork(1e-5 * W, PAPER_CLUSTERS)
+    net = gc.ClusteredNetwork(1e-5 * W, PAPER_CLUSTERS, convention="in")
     assert gc.asymptotic_pattern(A, B, K, net, 1e5).groups == PAPER_GROUPS
     assert gc.asymptotic_pattern(A, B, K, gc.paper_network(), 1.0).groups == PAPER_GROUPS
 
@@ -101,7 +101,7 @@ def test_item2_admissible_coupling_scaled_weights(c):
 
 
 def test_item2_the_issue_case():
-    net = gc.ClusteredNetwork(1e-9 * paper_adjacency(), PAPER_CLUSTERS)
+    net = gc.ClusteredNetwork(1e-9 * paper_adjacency(), PAPER_CLUSTERS, convention="in")
     res = gc.admissible_coupling(A, B, K, net)
     assert not res.group.is_empty and str(res.group.set) == "(0, inf)"
     assert res.paper_bound == pytest.approx(4.587e8, rel=1e-3)
@@ -131,7 +131,7 @@ def case4():
 
 def four_node_network():
     W, C = case3()
-    return gc.ClusteredNetwork(W, C), W
+    return gc.ClusteredNetwork(W, C, convention="in"), W
 
 
 def test_item3_reference_spectrum_by_hand():
@@ -173,7 +173,7 @@ class TestCase3:
     @pytest.mark.parametrize("c", [1e-12, 1.0, 1e12])
     def test_zero_counts(self, c):
         W, C = case3()
-        net = ClusteredNetwork(c * W, C)
+        net = ClusteredNetwork(c * W, C, convention="in")
         assert ref_forest_size(W) == 1
         assert net.spanning_forest_size() == net.zero_eigenvalue_count() == 1
         assert net.zero_eigenvalue_count(which="quotient") == 1
@@ -187,7 +187,7 @@ class TestCase3:
     @pytest.mark.parametrize("c", [1e-12, 1.0, 1e12])
     def test_spectra(self, c):
         W, C = case3()
-        net = ClusteredNetwork(c * W, C)
+        net = ClusteredNetwork(c * W, C, convention="in")
         np.testing.assert_allclose(spectral.reduced_eigenvalues(net).real,
                                    [3e-3 * c, 2e8 * c], rtol=1e-12)
         np.testing.assert_array_equal(spectral.reduced_eigenvalues(net).imag, 0)
@@ -231,7 +231,7 @@ class TestCase4:
         W, C = case4()
         refined = coarsest_equitable_refinement(W, C)
         assert refined == ((0,), (1,), (2,), (3,), (4, 5))
-        net = ClusteredNetwork(W, refined, allow_trivial=True)
+        net = ClusteredNetwork(W, refined, allow_trivial=True, convention="in")
         assert net.is_equitable() and net.is_consensusable()
         Pi = net.final_state_matrix()
         # by hand: x2 -> (.01 x0 + .01 x1) / .02, x3 -> (.02 x0 + .01 x1) / .03,

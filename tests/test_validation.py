@@ -91,11 +91,11 @@ class TestAdjacency:
         A[2, 2] = 7.0
         given = sp.csr_array(A) if sparse else A
         copy = given.copy()
-        net = ClusteredNetwork(given, C2, self_loops="ignore")
+        net = ClusteredNetwork(given, C2, self_loops="ignore", convention="in")
         np.testing.assert_array_equal(as_dense(net.laplacian), ref_laplacian(W4()))
         np.testing.assert_array_equal(np.diag(as_dense(net.adjacency)), 0.0)
         np.testing.assert_array_equal(net.in_degree, W4().sum(axis=1))
-        base = ClusteredNetwork(W4(), C2)
+        base = ClusteredNetwork(W4(), C2, convention="in")
         np.testing.assert_array_equal(net.reduced_laplacian, base.reduced_laplacian)
         assert net.spanning_forest_size() == base.spanning_forest_size()
         np.testing.assert_array_equal(as_dense(given), as_dense(copy))   # untouched
@@ -123,7 +123,7 @@ class TestAdjacency:
     def test_accepted_dtypes(self):
         for A in (W4() > 0, (W4() * 2).astype(np.int64), W4().astype(np.float32),
                   W4().tolist()):
-            net = ClusteredNetwork(A, C2, eep_tol=1e-6)
+            net = ClusteredNetwork(A, C2, eep_tol=1e-6, convention="in")
             assert net.adjacency.dtype == np.float64
 
 
@@ -161,7 +161,7 @@ class TestClusters:
         for clusters in ([(0, 1), (2, 3)], ((3, 2), [1, 0]), np.array([[0, 1], [2, 3]]),
                          [np.array([2, 3]), np.array([0, 1])], [[0.0, 1.0], [2.0, 3.0]],
                          [range(2), range(2, 4)]):
-            net = ClusteredNetwork(W4(), clusters)
+            net = ClusteredNetwork(W4(), clusters, convention="in")
             assert sorted(map(sorted, net.clusters)) == [[0, 1], [2, 3]]
             assert net.is_equitable()
 
@@ -189,7 +189,7 @@ class TestClusters:
         with raises(TrivialClusteringError, "all-singleton"):
             ClusteredNetwork(W4(), [0, 1, 2, 3])
         for A in (W4(), sp.csr_array(W4())):
-            net = ClusteredNetwork(A, [[0], [1], [2], [3]], allow_trivial=True)
+            net = ClusteredNetwork(A, [[0], [1], [2], [3]], allow_trivial=True, convention="in")
             assert net.reduced_laplacian.shape == (0, 0)                # 0 x 0 L-hat
             assert net.reduced_laplacian_sparse().shape == (0, 0)
             assert net.nonrepresentatives.size == 0
@@ -350,7 +350,7 @@ class TestNoMutation:
         before = A.copy()
         raw = {k: getattr(A, k).copy() for k in ("data", "row", "col", "indices", "indptr")
                if hasattr(A, k) and isinstance(getattr(A, k), np.ndarray)}
-        net = ClusteredNetwork(A, clusters)
+        net = ClusteredNetwork(A, clusters, convention="in")
         _exercise(net)
         np.testing.assert_array_equal(as_dense(A), as_dense(before))
         for k, v in raw.items():
@@ -373,14 +373,14 @@ class TestNoMutation:
         before = W.copy()
         S = sp.csr_array(W)
         sbefore = S.copy()
-        _exercise(ClusteredNetwork(W, C2, self_loops="ignore"))
+        _exercise(ClusteredNetwork(W, C2, self_loops="ignore", convention="in"))
         _exercise(ClusteredNetwork(S, C2, self_loops="ignore"))
         np.testing.assert_array_equal(W, before)
         np.testing.assert_array_equal(S.toarray(), sbefore.toarray())
 
     def test_adjacency_is_read_only_copy(self):
         W = W4()
-        net = ClusteredNetwork(W, C2)
+        net = ClusteredNetwork(W, C2, convention="in")
         A = net.adjacency
         assert isinstance(A, np.ndarray) and not A.flags.writeable
         with pytest.raises(ValueError):
@@ -517,7 +517,7 @@ def test_switches_take_only_true_or_false(value):
     from gcons_control import random_equitable_network
     from gcons_control.exceptions import ParameterTypeError
 
-    net = ClusteredNetwork(W4(), C2)
+    net = ClusteredNetwork(W4(), C2, convention="in")
     with raises(ParameterTypeError, "progress"):
         analyze(net, progress=value)
     with raises(ParameterTypeError, "shuffle"):
@@ -565,5 +565,5 @@ def test_tolerances_refuse_text_and_switches(tol):
 
 
 def test_tolerances_accept_a_zero_dimensional_array():
-    net = ClusteredNetwork(W4(), C2, eep_tol=np.array(1e-6))
+    net = ClusteredNetwork(W4(), C2, eep_tol=np.array(1e-6), convention="in")
     assert net.is_equitable()

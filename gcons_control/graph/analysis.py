@@ -123,7 +123,7 @@ class GroupConsensusReport(Result):
         >>> import numpy as np
         >>> from gcons_control import ClusteredNetwork, analyze
         >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-        >>> rep = analyze(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+        >>> rep = analyze(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
         >>> path = os.path.join(tempfile.mkdtemp(), "groups.tsv")
         >>> rep.write_groups(path)
         4
@@ -254,7 +254,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork, analyze
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> rep = analyze(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> rep = analyze(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> rep.consensusable, rep.group_bound, rep.pattern_bound
     (True, 0.25, 1.0)
 

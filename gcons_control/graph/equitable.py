@@ -263,7 +263,7 @@ def is_equitable(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> is_equitable(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> is_equitable(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     True
     >>> is_equitable(ClusteredNetwork(W, [[0, 3], [1, 2]]))
     False
@@ -319,7 +319,7 @@ def check_equitable(net):
     violations, lines = [], []
     for shown, (i, j, lo, hi) in enumerate(zip(gi.tolist(), gj.tolist(), vmin.tolist(),
                                                vmax.tolist())):
-        members = list(net.clusters[i])
+        members = list(net.cluster_positions[i])
         w = [weights[shown].get(v, 0.0) for v in members]
         names = [nodes[v] for v in members]
         violations.append({"i": i, "j": j, "nodes": names, "in_weights": w,
@@ -382,9 +382,9 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     -------
     clusters : tuple of tuple
         The refined clusters, numbered by first appearance in node order,
-        each listing its nodes in position order: node indices (positions
-        ``0..L-1``, the form of ``net.clusters``), or node names for a
-        network with node names.  For a network, ``net.with_clusters(clusters)``
+        each listing its nodes in position order, by name (``net.nodes``;
+        positions ``0..L-1`` for an adjacency matrix): the form of
+        ``net.clusters``.  For a network, ``net.with_clusters(clusters)``
         is the refined network.
 
     Raises

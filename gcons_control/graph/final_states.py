@@ -100,7 +100,7 @@ class Reaches(Result):
         >>> W = np.zeros((6, 6))
         >>> W[0, 1] = W[1, 0] = W[2, 3] = W[3, 2] = W[4, 5] = W[5, 4] = 1
         >>> W[4, 0] = W[5, 1] = W[4, 2] = W[5, 3] = .5
-        >>> r = reaches(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]]))
+        >>> r = reaches(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]], convention="in"))
         >>> flat, offsets = r.sets("reaches")
         >>> flat.tolist(), offsets.tolist()
         ([0, 2, 1, 2], [0, 2, 4])
@@ -170,7 +170,7 @@ def reaches(net):
     >>> W = np.zeros((6, 6))
     >>> W[0, 1] = W[1, 0] = W[2, 3] = W[3, 2] = W[4, 5] = W[5, 4] = 1
     >>> W[4, 0] = W[5, 1] = W[4, 2] = W[5, 3] = .5
-    >>> r = reaches(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]]))
+    >>> r = reaches(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]], convention="in"))
     >>> r.reaches, r.exclusive, r.common
     (((0, 2), (1, 2)), ((0,), (1,)), (2,))
     """
@@ -511,10 +511,10 @@ def final_state_factors(net, *, sparse=False, dense_limit=None, progress=True):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> U, V = final_state_factors(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> U, V = final_state_factors(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> U.ravel(), V.ravel()
     (array([1., 1., 1., 1.]), array([0.5, 0.5, 0. , 0. ]))
-    >>> U, V = final_state_factors(ClusteredNetwork(W, [[0, 1], [2, 3]]), sparse=True)
+    >>> U, V = final_state_factors(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"), sparse=True)
     >>> U.nnz, V.nnz
     (4, 2)
 
@@ -577,7 +577,7 @@ def final_state_groups(net, *, row_tol=None, outputs="tuples", progress=True):
     >>> W = np.zeros((6, 6))
     >>> W[0, 1] = W[1, 0] = W[2, 3] = W[3, 2] = W[4, 5] = W[5, 4] = 1
     >>> W[4, 0] = W[5, 1] = W[4, 2] = W[5, 3] = .5
-    >>> final_state_groups(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]]))
+    >>> final_state_groups(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]], convention="in"))
     ((0,), (1,), (2,))
     """
     row_tol = check_tol(row_tol, "row_tol", ROW_RTOL)
@@ -632,7 +632,7 @@ def final_state_matrix(net, *, dense_limit=None, progress=True):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> final_state_matrix(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> final_state_matrix(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     array([[0.5, 0.5, 0. , 0. ],
            [0.5, 0.5, 0. , 0. ],
            [0.5, 0.5, 0. , 0. ],

@@ -183,9 +183,9 @@ class ClusteredNetwork(_LockedOnUnpickle):
         of the paper's coupling law (2); with ``convention="out"``,
         ``adjacency[k, l]`` (networkx's and scipy.sparse.csgraph's).
     clusters : sequence of sequences, sequence of labels, or mapping
-        Either a partition of ``range(L)`` (clusters in any order, nodes in
-        any order; the first listed node of each cluster is its
-        representative; with ``nodes``, nodes are named), also as a
+        Either a partition of the nodes by name (``nodes``, default
+        ``0..L-1``; clusters and nodes in any order, the first listed node
+        of each cluster its representative), also as a
         ``{cluster name: [nodes]}`` mapping; or one hashable label per node,
         in node order or as a ``{node: label}`` mapping (clusters numbered
         by first appearance in node order -- integer labels that are
@@ -203,7 +203,9 @@ class ClusteredNetwork(_LockedOnUnpickle):
         raise :class:`~gcons_control.exceptions.TrivialClusteringError` by
         default (Section II).
     nodes : sequence of hashable, optional
-        Distinct node names, in position order (default ``0..L-1``).
+        Distinct node names in position order (default ``0..L-1``), taken by
+        every argument naming nodes (an integer is a name, never a position)
+        and shown everywhere; array data (:attr:`labels`, rows) are positional.
     cluster_names : sequence of hashable, optional
         Distinct cluster names, in cluster order (default: labels or ``0..N-1``).
     convention : {None, "in", "out"}
@@ -238,7 +240,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     >>> net.is_equitable()
     True
     >>> net.quotient_laplacian
@@ -278,8 +280,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
         ``clusters``: a node-attribute name, a ``{node: label}`` or
         ``{cluster: [nodes]}`` mapping, clusters of node names, or one label
-        per node in ``G.nodes`` order
-        (the node order, kept in :attr:`nodes`).  ``weight``: the edge
+        per node in ``G.nodes`` order (the node order, kept in :attr:`nodes`).  ``weight``: the edge
         attribute holding the weight, required on every edge (an
         ``AdjacencyError`` names the first edge without it); ``None`` for
         unit weights.  ``**kwargs``: ``eep_tol``, ``self_loops``,
@@ -326,7 +327,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         Examples
         --------
         >>> import numpy as np
-        >>> net = ClusteredNetwork(np.array([[0, 1.], [2, 0]]), ["x", "y"],
+        >>> net = ClusteredNetwork(np.array([[0, 1.], [2, 0]]), ["x", "y"], convention="in",
         ...                        allow_trivial=True)
         >>> sorted(net.to_networkx().edges(data="weight"))
         [(0, 1, 2.0), (1, 0, 1.0)]
@@ -398,7 +399,14 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     @cached_property
     def clusters(self):
-        """The clusters as a tuple of tuples of node indices, order as given."""
+        """The clusters as tuples of node **names** (:attr:`nodes`), order as
+        given, as ``with_clusters`` takes them; by position: :attr:`cluster_positions`."""
+        nodes = self.nodes
+        return tuple(tuple(nodes[k] for k in c) for c in self.cluster_positions)
+
+    @cached_property
+    def cluster_positions(self):
+        """The clusters as tuples of node positions ``0..L-1`` (matrix rows)."""
         order, off = self._order.tolist(), self._offsets.tolist()
         return tuple(tuple(order[off[i]:off[i + 1]]) for i in range(len(off) - 1))
 

@@ -106,17 +106,16 @@ def quotient_graph(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> Q = quotient_graph(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> Q = quotient_graph(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> list(Q.edges(data="weight"))
     [(0, 1, 0.5)]
     """
     import networkx as nx
 
     Q = nx.DiGraph()
-    names, nodes = net.cluster_names, net.nodes
+    names = net.cluster_names
     for i, members in enumerate(net.clusters):
-        Q.add_node(i, members=tuple(nodes[k] for k in members), size=len(members),
-                   label=names[i])
+        Q.add_node(i, members=members, size=len(members), label=names[i])
     coo = net.csr.quotient_adjacency.tocoo()
     Q.add_weighted_edges_from(zip(coo.col.tolist(), coo.row.tolist(), coo.data.tolist()))
     return Q
@@ -145,7 +144,7 @@ def reduced_laplacian_parts(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> Lt, G, R = reduced_laplacian_parts(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> Lt, G, R = reduced_laplacian_parts(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> (Lt - R @ G).toarray()
     array([[ 2. ,  0. ],
            [-0.5,  2.5]])
@@ -167,7 +166,7 @@ def reduced_laplacian_sparse(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> reduced_laplacian_sparse(ClusteredNetwork(W, [[0, 1], [2, 3]])).toarray()
+    >>> reduced_laplacian_sparse(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")).toarray()
     array([[ 2. ,  0. ],
            [-0.5,  2.5]])
     """
@@ -189,7 +188,7 @@ def reduced_laplacian_operator(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> reduced_laplacian_operator(ClusteredNetwork(W, [[0, 1], [2, 3]])) @ np.ones(2)
+    >>> reduced_laplacian_operator(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")) @ np.ones(2)
     array([2., 2.])
     """
     return parts_operator(*reduced_laplacian_parts(net))
@@ -232,7 +231,7 @@ def lemma2_transform(net, *, dense_limit=None):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> lemma2_transform(ClusteredNetwork(W, [[0, 1], [2, 3]])).block_triangular
+    >>> lemma2_transform(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")).block_triangular
     array([[ 0. ,  0. , -1. ,  0. ],
            [-0.5,  0.5,  0. , -1. ],
            [ 0. ,  0. ,  2. ,  0. ],

@@ -329,20 +329,23 @@ def reduced_eigenvalues(net, *, nonzero=False, dense_limit=None):
 laplacian_eigenvalues.__doc__ = _EIG_DOC.format(
     matrix="the Laplacian L (under eq. (3))", count="``net.spanning_forest_size()``",
     lemma="(b)", raises="", how="",
-    example="laplacian_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]])).real\n"
+    example="laplacian_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]],\n"
+            "    ...     convention='in')).real\n"
             "    array([0. , 0.5, 2. , 2.5])")
 quotient_eigenvalues.__doc__ = _EIG_DOC.format(
     matrix="the quotient Laplacian L_G (eq. (7))",
     count="``net.quotient_spanning_forest_size()``", lemma="(b) on the quotient graph",
     raises="", how="",
-    example="quotient_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]])).real\n"
+    example="quotient_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]],\n"
+            "    ...     convention='in')).real\n"
             "    array([0. , 0.5])")
 reduced_eigenvalues.__doc__ = _EIG_DOC.format(
     matrix="the reduced Laplacian L-hat (eqs. (10)-(13))",
     count="``f - f_G``, the difference of the forest sizes", lemma=" and Lemma 2",
     how=" of L-hat's own pattern, grouped by the quotient's for the zero counts",
     raises="\n    NotEquitableError\n        Assumption 1 fails (Lemma 2 does not apply).",
-    example="reduced_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]])).real\n"
+    example="reduced_eigenvalues(ClusteredNetwork(W, [[0, 1], [2, 3]],\n"
+            "    ...     convention='in')).real\n"
             "    array([2. , 2.5])")
 
 
@@ -394,7 +397,7 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.zeros((4, 4)); W[2, 3] = W[3, 2] = 1; W[2, 0] = W[3, 1] = .5
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     >>> [zero_eigenvalue_count(net, which=w) for w in ("laplacian", "quotient", "reduced")]
     [2, 1, 1]
     >>> zero_eigenvalue_count(net, method="algebraic")
@@ -597,7 +600,7 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> v = min_re_reduced_eigenvalue(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> v = min_re_reduced_eigenvalue(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> float(v), 1 / (2 * v)
     (2.0, 0.25)
 
@@ -656,7 +659,7 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> v = lambda_underline(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> v = lambda_underline(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> float(v), v.source, 1 / (2 * v)
     (0.5, 'quotient', 1.0)
 

@@ -175,7 +175,7 @@ def condensation(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> c = condensation(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> c = condensation(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> c.n_components, int(c.is_source.sum())
     (2, 1)
     """
@@ -198,7 +198,7 @@ def forest_sizes(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.zeros((4, 4)); W[2, 3] = W[3, 2] = 1; W[2, 0] = W[3, 1] = .5
-    >>> forest_sizes(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> forest_sizes(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     (2, 1)
     """
     return (int(condensation(net).is_source.sum()),
@@ -232,7 +232,7 @@ def unspanned_clusters(net):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.zeros((4, 4)); W[2, 3] = W[3, 2] = 1; W[2, 0] = W[3, 1] = .5
-    >>> unspanned_clusters(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> unspanned_clusters(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     (0,)
     """
     return _memo.get(net, "unspanned", lambda: _unspanned(net))

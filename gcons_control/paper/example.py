@@ -49,7 +49,9 @@ def paper_network(*, sparse=False):
     merge while C3 and C5 stay distinct, with C5 between C1 and C3. It is
     not the authors' drawing.
 
-    Nodes are numbered 0-9 here (paper's agent ``l`` is node ``l - 1``):
+    Nodes are named 1-10 as in the paper (``net.nodes``; positions, the
+    rows of every matrix, are ``0..9``), clusters C1-C5
+    (``net.cluster_names``):
 
     * weight 1: 1->2, 3->4, 5->6, 6->5, 7->8, 8->7, 9->10
     * weight 0.1: 7->1, 8->2, 1->7, 2->8, 7->3, 7->4, 8->3, 8->4, 5->9,
@@ -85,7 +87,9 @@ def paper_network(*, sparse=False):
     (True, True)
     >>> round(float(min_re_reduced_eigenvalue(net)), 4), round(float(lambda_underline(net)), 4)
     (1.0901, 0.2)
-    >>> net.final_state_groups()
+    >>> net.nodes[:3], net.cluster_names[:2]
+    ((1, 2, 3), ('C1', 'C2'))
+    >>> net.final_state_groups()                # clusters by index: C1, C2, C4 | C3 | C5
     ((0, 1, 3), (2,), (4,))
     """
     if not isinstance(sparse, (bool, np.bool_)):
@@ -95,14 +99,13 @@ def paper_network(*, sparse=False):
         W[l - 1, k - 1] = 1.0
     for (k, l) in PAPER_INTER_EDGES:
         W[l - 1, k - 1] = 0.1
-    clusters = [[k - 1 for k in c] for c in PAPER_CLUSTERS]
     if sparse:
         import scipy.sparse as sp
 
         W = sp.csr_array(W)
-    # the paper's cluster names C1..C5 (signals mean_C1[j], reports, groups' names)
-    named = {f"C{i + 1}": c for i, c in enumerate(clusters)}
-    return ClusteredNetwork(W, named, convention="in")
+    # the paper's names: nodes 1..10 (signals x_1[j]), clusters C1..C5 (mean_C1[j])
+    named = {f"C{i + 1}": list(c) for i, c in enumerate(PAPER_CLUSTERS)}
+    return ClusteredNetwork(W, named, nodes=range(1, 11), convention="in")
 
 
 def harmonic_oscillator():

@@ -305,7 +305,7 @@ def _fig1_network():
     W[3, 0] = W[4, 1] = 0.5                  # G1 -> G2
     W[5, 3] = W[6, 4] = W[7, 3] = 0.3        # G2 -> G3
     W[5, 2] = W[6, 2] = W[7, 2] = 0.2        # G1 -> G3
-    return ClusteredNetwork(W, [[0, 1, 2], [3, 4], [5, 6, 7]])
+    return ClusteredNetwork(W, [[0, 1, 2], [3, 4], [5, 6, 7]], convention="in")
 
 
 def _timepts(T):
@@ -327,7 +327,7 @@ def _between(net, resp, tail_fraction=0.25):
     t = np.asarray(resp.time)
     L = net.n_agents
     X = np.asarray(resp.states).reshape(L, -1, t.size)
-    m = np.stack([X[list(c)].mean(axis=0) for c in net.clusters])
+    m = np.stack([X[list(c)].mean(axis=0) for c in net.cluster_positions])
     tail = t >= t[-1] * (1 - tail_fraction)
     D = (m[0] - m[2])[:, tail]
     E = (m[4] - m[2])[:, tail]

@@ -106,7 +106,7 @@ def _cluster_ring(net, spacing=1.0, pad=0.35, gap=1.0):
     circle around its centre, its first node (the representative) facing
     the middle."""
     order = _ring_order(net)
-    sizes = np.asarray([len(net.clusters[c]) for c in order])
+    sizes = np.asarray([len(net.cluster_positions[c]) for c in order])
     N = sizes.size
     radii = np.where(sizes > 1, spacing / (2 * np.sin(np.pi / np.maximum(sizes, 2))), 0.0)
     if N == 1:
@@ -120,7 +120,7 @@ def _cluster_ring(net, spacing=1.0, pad=0.35, gap=1.0):
     centres = R * np.column_stack([np.cos(theta), np.sin(theta)])
     P = np.zeros((net.n_agents, 2))
     for c, cluster in enumerate(order):
-        members = net.clusters[cluster]
+        members = net.cluster_positions[cluster]
         m = len(members)
         phi = theta[c] + np.pi + 2 * np.pi * np.arange(m) / m
         P[list(members)] = centres[c] + radii[c] * np.column_stack([np.cos(phi), np.sin(phi)])
@@ -197,7 +197,7 @@ def network_layout(net, layout="clusters", *, seed=0):
         G.add_nodes_from(range(net.n_agents))
         for s, t, _ in _edge_triples(net.adjacency):
             G.add_edge(s, t, weight=1.0)
-        for members in net.clusters:
+        for members in net.cluster_positions:
             m = len(members)
             for a in range(m):
                 for b in range(a + 1, m):
@@ -474,7 +474,7 @@ def plot_network(net, ax=None, *, pos=None, layout="clusters", seed=0,
     pad = max(0.42 * s, (np.sqrt(node_size) / 2 + 4.0) / _points_per_unit(ax, rough))
     patches, name_texts, boxes = [], [], [np.r_[P.min(axis=0) - pad, P.max(axis=0) + pad]]
     middle = P.mean(axis=0)
-    for i, members in enumerate(net.clusters):
+    for i, members in enumerate(net.cluster_positions):
         Q = P[list(members)]
         face = mcolors.to_rgba(colors[i], 0.14)
         edge = mcolors.to_rgba(colors[i], 0.9)
@@ -578,7 +578,7 @@ def plot_quotient(net, ax=None, *, pos=None, layout="clusters", seed=0,
     N = net.n_clusters
     if pos is None:
         P_nodes = network_layout(net, layout, seed=seed)
-        P = np.array([P_nodes[list(c)].mean(axis=0) for c in net.clusters])
+        P = np.array([P_nodes[list(c)].mean(axis=0) for c in net.cluster_positions])
     else:
         if isinstance(pos, Mapping):
             pos = [pos[i] for i in range(N)]

@@ -308,6 +308,9 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     ax : Axes, optional
     max_modes : int
         Modes drawn with a legend entry of their own.
+    legend : bool
+    legend_loc : str
+    figsize : (float, float), optional
 
     Returns
     -------

@@ -128,39 +128,32 @@ def _splits(label, m):
 
 
 def agent_positions(net, agents, name):
-    """Validated positions (int ndarray) of chosen agents.
+    """Validated positions (int ndarray) of chosen agents, given by name.
 
-    Integers are node positions ``0..L-1``; any other label is a node name
-    (``net.nodes``).  Non-empty, 1-D, no repeats.
+    Every item is a node name (``net.nodes``; by default ``0..L-1``, the
+    positions themselves): an integer is a name like any other, never
+    reinterpreted as a position.  Non-empty, 1-D, no repeats.
     """
     if isinstance(agents, (str, bytes)) or not hasattr(agents, "__iter__"):
         raise ParameterError(f"{name} as agents must be a non-empty sequence of node "
-                             f"positions or names, got {agents!r}")
+                             f"names, got {agents!r}")
     items = list(np.asarray(agents).tolist() if isinstance(agents, np.ndarray) else agents)
     if not items:
         raise ParameterError(f"{name} names no agent (an empty sequence)")
-    index = None
+    index = _labels_memo.get(net, "node_index",
+                             lambda: {v: i for i, v in enumerate(net.nodes)})
     pos = []
     for a in items:
         if isinstance(a, (bool, np.bool_)):
             raise ParameterError(f"{name} must list agents, got a boolean {a!r}")
-        if isinstance(a, (int, np.integer)):
-            pos.append(int(a))
-            continue
-        if index is None:
-            index = {v: i for i, v in enumerate(net.nodes)}
         try:
             pos.append(index[a])
         except (KeyError, TypeError):
-            raise ParameterError(f"{name} names {a!r}, which is not a node of net "
-                                 "(integers are node positions 0..L-1, other "
-                                 "labels node names)") from None
+            shown = ", ".join(map(repr, net.nodes[:3])) + (", ..." if net.n_agents > 3
+                                                           else "")
+            raise ParameterError(f"{name} names {a!r}, which is not a node of net (the "
+                                 f"agents are named by net.nodes: {shown})") from None
     pos = np.asarray(pos, dtype=np.intp)
-    L = net.n_agents
-    bad = (pos < 0) | (pos >= L)
-    if bad.any():
-        raise ParameterError(f"{name} names agent(s) outside range({L}): "
-                             f"{pos[bad][:10].tolist()}")
     if np.unique(pos).size != pos.size:
         raise ParameterError(f"{name} lists an agent twice: {items!r}")
     return pos
@@ -187,7 +180,7 @@ def _kind(value, name, kinds, net, *, none=""):
     if isinstance(value, str):
         if value not in kinds:
             raise ParameterError(f"{name} must be one of {kinds}, a sequence of agents "
-                                 f"(node positions or names){none}, got {value!r}")
+                                 f"(node names, net.nodes){none}, got {value!r}")
         return value, None
     return "chosen", agent_positions(net, value, name)
 

@@ -289,7 +289,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     r"""Intra-cluster error system of eq. (9) as a `control.StateSpace`.
 
     ``e_l = x_l - x_{r(l)}`` for every non-representative node ``l``
-    (``r(l) = net.clusters[i][0]`` the representative of its cluster),
+    (``r(l) = net.cluster_positions[i][0]`` the representative of its cluster),
     stacked in the order of ``net.nonrepresentatives``; the state matrix is
     :math:`I_{L-N} \otimes A - \delta \hat L \otimes BK`.  Group consensus
     holds for every initial state iff this matrix is Hurwitz (Theorem 1;
@@ -598,7 +598,7 @@ def closed_loop_operator(*args, kind="operator"):
     >>> from gcons_control import ClusteredNetwork
     >>> from gcons_control.protocol.closedloop import closed_loop_operator
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     >>> A, B, K = [[0., 1.], [-1., 0.]], [[0.], [1.]], [[0.4, 1.4]]
     >>> M = closed_loop_operator(A, B, K, net, 2.0)
     >>> M.shape

@@ -28,7 +28,7 @@ from tests.references import (
 # ---------------------------------------------------------------------------
 class TestReport:
     def test_reference_cases(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         rep = analyze(net)
         assert isinstance(rep, GroupConsensusReport)
         n = ref_case.W.shape[0]
@@ -72,7 +72,7 @@ class TestReport:
         rep = analyze(ClusteredNetwork(case.W, case.clusters))
         assert rep.weakly_connected is False
         assert any("weakly connected" in r for r in rep.reasons)
-        rep = analyze(ClusteredNetwork(REF_CASES[0].W, REF_CASES[0].clusters))
+        rep = analyze(ClusteredNetwork(REF_CASES[0].W, REF_CASES[0].clusters, convention="in"))
         assert rep.weakly_connected is True
 
     def test_paper_example(self):
@@ -112,13 +112,13 @@ class TestReport:
         common = [c for c in range(2, width)
                   if all(len(l) > c and l[c - 2:c] == "  " and l[c] != " " for l in table)]
         assert common, table
-        bad = str(analyze(ClusteredNetwork(REF_CASES[3].W, REF_CASES[3].clusters)))
+        bad = str(analyze(ClusteredNetwork(REF_CASES[3].W, REF_CASES[3].clusters, convention="in")))
         row = next(l for l in bad.splitlines() if l.startswith("group consensusable"))
         assert row.split()[-1] == "no"
         assert "Why not group consensusable" in bad
 
     def test_to_dict_json(self, ref_case):
-        rep = analyze(ClusteredNetwork(ref_case.W, ref_case.clusters))
+        rep = analyze(ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in"))
         d = rep.to_dict()
         text = json.dumps(d)
         back = json.loads(text)
@@ -136,14 +136,14 @@ class TestReport:
 
     def test_to_dict_json_infinite_values(self, small_W):
         # all singletons: L-hat is empty, min Re lambda(L-hat) = inf
-        rep = analyze(ClusteredNetwork(small_W, [[0], [1], [2], [3]], allow_trivial=True))
+        rep = analyze(ClusteredNetwork(small_W, [[0], [1], [2], [3]], allow_trivial=True, convention="in"))
         assert rep.min_re_reduced == np.inf
         d = json.loads(json.dumps(rep.to_dict(), allow_nan=False))
         assert d["min_re_reduced"] in ("inf", None)
 
     def test_reasons_not_consensusable(self):
         case = REF_CASES[3]                     # C0 internally split
-        rep = analyze(ClusteredNetwork(case.W, case.clusters))
+        rep = analyze(ClusteredNetwork(case.W, case.clusters, convention="in"))
         assert rep.consensusable is False
         text = " ".join(rep.reasons)
         assert "clusters [0] cannot be spanned" in text
@@ -159,7 +159,7 @@ class TestReport:
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = W[2, 3] = W[3, 2] = 1.0
         W[2, 0] = W[3, 1] = 1e-6
-        net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
         assert analyze(net).algebraic_zero_counts["laplacian"] == 1
         rep = analyze(net, zero_tol=1e-3)
         assert rep.zero_eigenvalue_count == 1
@@ -168,7 +168,7 @@ class TestReport:
         assert "algebraic check: 2" in str(rep)
 
     def test_cluster_names_and_type_errors(self, small_W):
-        rep = analyze(ClusteredNetwork(small_W, ["b", "b", "a", "a"]))
+        rep = analyze(ClusteredNetwork(small_W, ["b", "b", "a", "a"], convention="in"))
         assert rep.cluster_names == ["b", "a"]            # first appearance
         from gcons_control.exceptions import ParameterTypeError
         with pytest.raises(ParameterTypeError, match="ClusteredNetwork"):
@@ -207,7 +207,7 @@ class TestReport:
     @PROPERTY_SETTINGS
     @given(equitable_lifts())
     def test_random_lifts(self, lift):
-        rep = analyze(ClusteredNetwork(lift.W, lift.clusters))
+        rep = analyze(ClusteredNetwork(lift.W, lift.clusters, convention="in"))
         unspanned = ref_unspanned(lift.W, lift.clusters)
         assert rep.proposition1_holds is True
         assert rep.consensusable is (not unspanned)
@@ -314,7 +314,7 @@ class TestReportInTheUsersNames:
         net = paper_network()
         W = np.asarray(net.adjacency) if W is None else W
         labels = [self.NAMES[int(c)] for c in net.labels]
-        return ClusteredNetwork(W, labels, nodes=[f"n{v}" for v in range(10)])
+        return ClusteredNetwork(W, labels, nodes=[f"n{v}" for v in range(10)], convention="in")
 
     def test_groups_reaches_by_name(self):
         rep = analyze(self.named())

@@ -38,7 +38,8 @@ class TestFromNetworkx:
         for u, v, d in G.edges(data=True):
             assert A[pos[v], pos[u]] == d["weight"]
         assert A.sum() == pytest.approx(7.0)
-        assert net.clusters == ((0, 1), (2, 3))
+        assert net.clusters == (('z', 'a'), ('m', 'b'))        # by name
+        assert net.cluster_positions == ((0, 1), (2, 3))
         assert net.is_equitable()
         # networkx's own matrix is the transpose of the paper's convention
         np.testing.assert_array_equal(nx.to_numpy_array(G, nodelist=list(G.nodes)).T, A)
@@ -93,7 +94,8 @@ class TestFromNetworkx:
         by_labels = ClusteredNetwork.from_networkx(G, ["x", "y", "x", "y"])
         for net in (by_attr, by_map, by_names, by_labels):
             assert net.nodes == (10, 20, 30, 40)
-            assert net.clusters == ((0, 2), (1, 3))
+            assert net.cluster_positions == ((0, 2), (1, 3))
+            assert set(net.clusters) == {(10, 30), (20, 40)}
             np.testing.assert_allclose(as_dense(net.quotient_laplacian),
                                        [[0, 0], [-.3, .3]])
         assert by_attr.cluster_names == ("x", "y")
@@ -129,7 +131,7 @@ class TestToNetworkx:
     @PROPERTY_SETTINGS
     @given(equitable_lifts())
     def test_round_trip_random(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         H = net.to_networkx()
         # independent check of the edge convention: W[l, k] is the edge k -> l
         ls, ks = np.nonzero(lift.W)

@@ -154,7 +154,7 @@ HYP = settings(max_examples=150, deadline=None,
 # ---------------------------------------------------------------------------
 class TestAssumption1:
     def test_equitable_examples(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         assert net.is_equitable()
         net.check_equitable()          # does not raise
 
@@ -202,12 +202,12 @@ class TestAssumption1:
         W[0, 1] = 5.0
         W[1, 0] = 0.1
         W[2, 0] = W[3, 1] = 1.0
-        assert ClusteredNetwork(W, [[0, 1], [2, 3]]).is_equitable()
+        assert ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in").is_equitable()
 
     @pytest.mark.parametrize("scale", [1e-12, 1e-6, 1.0, 1e6, 1e12])
     def test_scale_invariant_verdict(self, scale):
-        ok = ClusteredNetwork(REF_CASES[2].W * scale, REF_CASES[2].clusters)
-        bad = ClusteredNetwork(non_equitable_W() * scale, [[0, 1], [2, 3, 4]])
+        ok = ClusteredNetwork(REF_CASES[2].W * scale, REF_CASES[2].clusters, convention="in")
+        bad = ClusteredNetwork(non_equitable_W() * scale, [[0, 1], [2, 3, 4]], convention="in")
         assert ok.is_equitable() and not bad.is_equitable()
         # a perturbation relative to the pair's own in-weights (node 4 and 5
         # hear 0.3 * scale from C0): below eep_tol passes, above fails
@@ -216,7 +216,7 @@ class TestAssumption1:
         for factor, verdict in ((0.3, True), (3.0, False)):
             V = W.copy()
             V[4, 0] += factor * tol * 0.3 * scale       # node 4 hears more from C0
-            net = ClusteredNetwork(V, REF_CASES[2].clusters)
+            net = ClusteredNetwork(V, REF_CASES[2].clusters, convention="in")
             assert net.is_equitable() is verdict, (scale, factor)
             assert ref_is_equitable(V, REF_CASES[2].clusters, tol) is verdict
 
@@ -239,18 +239,18 @@ class TestAssumption1:
         V = W.copy()
         V[3, 0] = .01
         V[4, 0], V[5, 0] = 1e8, 1e8 * (1 + 4e-16)
-        assert ClusteredNetwork(V, [[0], [1], [2, 3], [4, 5]]).is_equitable()
+        assert ClusteredNetwork(V, [[0], [1], [2, 3], [4, 5]], convention="in").is_equitable()
         V[3, 0] = .01 * (1 + 1e-7)                      # 1e-7 relative: a violation
-        assert not ClusteredNetwork(V, [[0], [1], [2, 3], [4, 5]]).is_equitable()
+        assert not ClusteredNetwork(V, [[0], [1], [2, 3], [4, 5]], convention="in").is_equitable()
 
     def test_user_tolerance(self):
         W = REF_CASES[0].W.copy()
         W[2, 0] += 1e-4                         # node 2 hears 0.5001, node 3 0.5
         assert not ClusteredNetwork(W, [[0, 1], [2, 3]]).is_equitable()
-        loose = ClusteredNetwork(W, [[0, 1], [2, 3]], eep_tol=1e-3)
+        loose = ClusteredNetwork(W, [[0, 1], [2, 3]], eep_tol=1e-3, convention="in")
         assert loose.eep_tol == 1e-3 and loose.is_equitable()
         assert not ClusteredNetwork(W, [[0, 1], [2, 3]], eep_tol=1e-5).is_equitable()
-        exact = ClusteredNetwork(REF_CASES[0].W, [[0, 1], [2, 3]], eep_tol=0)
+        exact = ClusteredNetwork(REF_CASES[0].W, [[0, 1], [2, 3]], eep_tol=0, convention="in")
         assert exact.is_equitable()
 
     def test_module_functions(self, small_W):
@@ -271,7 +271,7 @@ class TestAssumption1:
             W[a, b] = W[b, a] = 1
             d = (2 * c + 2) % n
             W[a, d] = 0.5
-        net = ClusteredNetwork(W, [[2 * c, 2 * c + 1] for c in range(30)])
+        net = ClusteredNetwork(W, [[2 * c, 2 * c + 1] for c in range(30)], convention="in")
         with pytest.raises(NotEquitableError) as info:
             net.check_equitable()
         assert len(info.value.violations) == 30
@@ -280,7 +280,7 @@ class TestAssumption1:
     @PROPERTY_SETTINGS
     @given(equitable_lifts())
     def test_lifts_are_equitable_and_perturbation_breaks(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         assert net.is_equitable()
         lab = lift.labels
         inter = np.argwhere((lift.W > 0) & (lab[:, None] != lab[None, :]))
@@ -292,7 +292,7 @@ class TestAssumption1:
             return                     # a singleton cluster cannot be unequal
         V = lift.W.copy()
         V[l, k] += 0.05
-        bad = ClusteredNetwork(V, lift.clusters)
+        bad = ClusteredNetwork(V, lift.clusters, convention="in")
         assert not bad.is_equitable()
         with pytest.raises(NotEquitableError) as info:
             bad.check_equitable()
@@ -709,7 +709,7 @@ def test_result_is_equitable_for_clustered_network():
         for _ in range(10):
             A, labels = random_case(rng, n)
             out = cer(A, labels)
-            net = ClusteredNetwork(A, out, allow_trivial=True)
+            net = ClusteredNetwork(A, out, allow_trivial=True, convention="in")
             assert net.is_equitable()
             net.check_equitable()
             # the lead's check and the brute-force statement agree
@@ -748,7 +748,8 @@ def test_network_with_node_names():
     assert net.is_equitable()
     out = cer(net)                                    # a named network: node names
     assert {frozenset(c) for c in out} == {frozenset("ab"), frozenset("stu")}
-    assert as_setpart(net.with_clusters(out).clusters) == as_setpart(net.clusters)
+    # with_clusters takes the names as they are (numbered by first appearance: s first)
+    assert net.with_clusters(out).clusters == (('s', 't', 'u'), ('a', 'b'))
     split = cer(net, [["a", "b", "s"], ["t", "u"]])   # names accepted
     # b hears 2 from {t, u}, a and s hear 0; the edge s -> a stays internal
     assert {frozenset(c) for c in split} == {frozenset("as"), frozenset("b"),
@@ -768,7 +769,11 @@ def test_paper_network_is_its_own_refinement():
         # merging C1 and C2 is refined back into the paper's clusters
         merged = [list(net.clusters[0]) + list(net.clusters[1])] + \
             [list(c) for c in net.clusters[2:]]
-        assert as_setpart(cer(net.adjacency, merged)) == as_setpart(net.clusters)
+        assert as_setpart(cer(net, merged)) == as_setpart(net.clusters)
+        # the bare matrix has no names: its nodes are the positions
+        pos = net.cluster_positions
+        merged = [list(pos[0]) + list(pos[1])] + [list(c) for c in pos[2:]]
+        assert as_setpart(cer(net.adjacency, merged)) == as_setpart(pos)
 
 
 # ---------------------------------------------------------------------------

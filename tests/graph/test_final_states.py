@@ -41,7 +41,7 @@ def _sorted_reaches(r):
 
 class TestReaches:
     def test_reaches(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         r = net.reaches()
         assert _sorted_reaches(r) == (ref_case.reaches, ref_case.exclusive)
         assert r.common == ref_case.common
@@ -55,7 +55,7 @@ class TestReaches:
             assert set(root) <= set(ex) <= set(reach)
 
     def test_two_roots_roots(self):
-        net = ClusteredNetwork(REF_CASES[2].W, REF_CASES[2].clusters)
+        net = ClusteredNetwork(REF_CASES[2].W, REF_CASES[2].clusters, convention="in")
         assert sorted(net.reaches().roots) == [(0,), (1,)]
 
     def test_chain_with_permuted_nodes(self):
@@ -65,7 +65,7 @@ class TestReaches:
         P[perm, np.arange(6)] = 1
         W = P @ case.W @ P.T
         clusters = [[int(perm[v]) for v in c] for c in case.clusters][::-1]  # C2, C1, C0
-        net = ClusteredNetwork(W, clusters)
+        net = ClusteredNetwork(W, clusters, convention="in")
         assert net.spanning_forest_size() == 1 and net.quotient_spanning_forest_size() == 1
         assert net.has_cluster_spanning_trees() and net.is_consensusable()
         r = net.reaches()
@@ -74,14 +74,14 @@ class TestReaches:
     @PROPERTY_SETTINGS
     @given(equitable_lifts(max_clusters=6))
     def test_reaches_brute_force(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         reaches, excl, common = ref_reaches(lift.alpha)
         got_r, got_e = _sorted_reaches(net.reaches())
         assert list(got_r) == reaches and list(got_e) == excl
         assert net.reaches().common == common
 
     def test_module_function_is_the_method(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         assert final_states.reaches(net) is net.reaches()          # kept per network
 
 
@@ -114,13 +114,13 @@ def _check_frobenius(net, W):
 
 class TestFrobenius:
     def test_reference_cases(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         _check_frobenius(net, ref_case.W)
 
     @PROPERTY_SETTINGS
     @given(equitable_lifts(max_clusters=6))
     def test_random_lifts(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         blocks, P, offs = _check_frobenius(net, lift.W)
         if net.has_cluster_spanning_trees():
             # Lemma 7: each L_p has exactly one zero eigenvalue, L_F is
@@ -161,7 +161,7 @@ def _check_pi(net, W):
 
 class TestFinalState:
     def test_reference_cases(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         if not ref_case.consensusable:
             with pytest.raises(NotConsensusableError):
                 net.final_state_matrix()
@@ -173,19 +173,19 @@ class TestFinalState:
         assert net.final_state_groups() == ref_case.final_groups
 
     def test_not_equitable_raises(self):
-        net = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]])
+        net = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]], convention="in")
         with pytest.raises(NotEquitableError):
             net.final_state_matrix()
 
     def test_dense_limit(self):
-        net = ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters)
+        net = ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters, convention="in")
         with pytest.raises(DenseTooLargeError, match="final_state_factors"):
             net.final_state_matrix(dense_limit=5)
 
     @PROPERTY_SETTINGS
     @given(equitable_lifts(spanning=True))
     def test_pi_properties_with_cluster_spanning_trees(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         assert net.is_consensusable()
         Pi = _check_pi(net, lift.W)
         # group consensus: rows of one cluster coincide
@@ -206,7 +206,7 @@ class TestFinalState:
     @given(multi_root_lifts())
     def test_pi_with_several_reaches(self, lift):
         # Theorem 3 with m > 1 reaches: eq. (24b) on the common part F
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         assert net.is_consensusable()
         r = net.reaches()
         assert r.n_reaches >= 2
@@ -224,7 +224,7 @@ class TestFinalState:
     @PROPERTY_SETTINGS
     @given(equitable_lifts(spanning=False))
     def test_no_final_state_without_cluster_spanning_trees(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         assert not net.is_consensusable()
         with pytest.raises(NotConsensusableError):
             net.final_state_factors()
@@ -242,7 +242,7 @@ class TestFinalState:
         W[4, 2] = W[5, 3] = 0.1
         W[6, 0] = W[7, 1] = 0.3 + eps
         W[6, 2] = W[7, 3] = 0.1
-        net = ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5], [6, 7]])
+        net = ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5], [6, 7]], convention="in")
         assert net.final_state_groups() == ((0,), (1,), (2,), (3,))
         assert net.final_state_groups(row_tol=1e-4) == ((0,), (1,), (2, 3))
         assert final_states.final_state_groups(net, row_tol=1e-4) == ((0,), (1,), (2, 3))
@@ -255,7 +255,8 @@ class TestFinalState:
     @pytest.mark.parametrize("scale", [1e-12, 1.0, 1e12])
     def test_groups_scale_invariant(self, scale):
         net = paper_network()
-        scaled = ClusteredNetwork(np.asarray(net.adjacency) * scale, net.clusters)
+        scaled = ClusteredNetwork(np.asarray(net.adjacency) * scale, net.clusters,
+                                  nodes=net.nodes, convention="in")
         assert scaled.final_state_groups() == ((0, 1, 3), (2,), (4,))
         np.testing.assert_allclose(scaled.final_state_matrix(), net.final_state_matrix(),
                                    rtol=1e-12, atol=1e-15)
@@ -268,7 +269,9 @@ class TestPaperExample:
 
     def test_structure(self, net):
         assert net.n_agents == 10 and net.n_clusters == 5
-        assert net.clusters == ((0, 1), (2, 3), (4, 5), (6, 7), (8, 9))
+        # the paper's C1 = {1, 2}, ..., C5 = {9, 10} (Section IV-B), rows 0..9
+        assert net.clusters == ((1, 2), (3, 4), (5, 6), (7, 8), (9, 10))
+        assert net.cluster_positions == ((0, 1), (2, 3), (4, 5), (6, 7), (8, 9))
         A = as_dense(net.adjacency)
         assert set(np.unique(A)) == {0.0, 0.1, 1.0}
         lab = net.labels

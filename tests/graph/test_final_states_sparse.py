@@ -138,7 +138,7 @@ def test_sparse_factors_match_eq_24b_by_numpy(monkeypatch):
     # spaces of the root pairs; the sparse U has one entry per reach upstream
     monkeypatch.setattr(final_states, "_BFS_WORK", 0)
     W, lab, _ = pairs_network(12, 20, seed=4, ratios=(0.3, 1.0, 3.0))
-    net = ClusteredNetwork(W, lab)
+    net = ClusteredNetwork(W, lab, convention="in")
     U, V = final_states.final_state_factors(net, sparse=True, progress=False)
     assert sp.issparse(U) and sp.issparse(V)
     L = ref_laplacian(W)
@@ -166,7 +166,7 @@ def test_sparse_factors_match_eq_24b_by_numpy(monkeypatch):
 def test_sparse_factors_pattern_is_the_reaches(lift):
     # U's nonzeros are exactly the (cluster, reach) memberships (brute force
     # with networkx), and U V^T is lim expm(-L t) from null spaces
-    net = ClusteredNetwork(lift.W, lift.clusters)
+    net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
     U, V = final_states.final_state_factors(net, sparse=True, progress=False)
     reaches, _, _ = ref_reaches(ref_alpha(lift.W, lift.clusters))
     got = sorted(tuple(sorted(r)) for r in net.reaches().reaches)
@@ -185,7 +185,7 @@ def test_sparse_factors_pattern_is_the_reaches(lift):
 
 def test_dense_factors_guard_and_keyword():
     W, lab, _ = pairs_network(30, 10, seed=0)
-    net = ClusteredNetwork(W, lab)
+    net = ClusteredNetwork(W, lab, convention="in")
     with pytest.raises(DenseTooLargeError, match="sparse=True"):
         final_states.final_state_factors(net, dense_limit=20, progress=False)  # 80 x 30 > 400
     U, _ = final_states.final_state_factors(net, sparse=True, dense_limit=20, progress=False)
@@ -316,7 +316,7 @@ def test_group_close_on_sparse_rows_brute_force(norm):
 # ---------------------------------------------------------------------------
 def test_report_summarises_many_groups_and_writes_them_all(tmp_path):
     W, lab, follow = pairs_network(40, 30, seed=2)
-    rep = analyze(ClusteredNetwork(W, lab), progress=False)
+    rep = analyze(ClusteredNetwork(W, lab, convention="in"), progress=False)
     text = str(rep)
     n_groups = len(brute_force_groups(40, follow))
     assert f"{n_groups} sets of 1 to" in text and "write_groups" in text

@@ -132,7 +132,7 @@ def test_decisions_scale_and_relabelling_invariant(lift, log_c, rnd):
     n, N = W.shape[0], len(C)
     W2, C2, p, q = relabelled(W, C, rnd)
     base = ClusteredNetwork(W, C)
-    other = ClusteredNetwork(c * W2, C2)
+    other = ClusteredNetwork(c * W2, C2, convention="in")
 
     # Assumption 1 holds at every scale (the lift is equitable by construction)
     assert base.is_equitable() and other.is_equitable()
@@ -147,8 +147,8 @@ def test_decisions_scale_and_relabelling_invariant(lift, log_c, rnd):
         V[l, k] *= 1 + 1e-6
         V2 = np.zeros_like(V)
         V2[np.ix_(p, p)] = V
-        assert not ClusteredNetwork(V, C).is_equitable()
-        assert not ClusteredNetwork(c * V2, C2).is_equitable()
+        assert not ClusteredNetwork(V, C, convention="in").is_equitable()
+        assert not ClusteredNetwork(c * V2, C2, convention="in").is_equitable()
         assert not ref_is_equitable(V, C)
 
     # Lemma 1: zero counts from the forest sizes (networkx), exactly

@@ -41,7 +41,7 @@ class TestConventions:
         assert A.sum() == pytest.approx(2.7)
 
     def test_laplacian_in_degree_convention(self, small_W):
-        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in")
         L = np.asarray(net.laplacian)
         np.testing.assert_allclose(np.diag(L), small_W.sum(axis=1))   # in-degree
         np.testing.assert_allclose(L @ np.ones(4), 0.0, atol=1e-15)   # row sums zero
@@ -61,7 +61,7 @@ class TestConventions:
         P[p, np.arange(4)] = 1
         W = P @ small_W @ P.T
         # old clusters [[0, 1], [2, 3]] -> [[3, 0], [1, 2]]; list them reversed
-        net = ClusteredNetwork(W, [[1, 2], [3, 0]])
+        net = ClusteredNetwork(W, [[1, 2], [3, 0]], convention="in")
         assert net.clusters == ((1, 2), (3, 0))
         np.testing.assert_array_equal(net.labels, [1, 0, 0, 1])
         np.testing.assert_array_equal(net.representatives, [1, 3])   # first listed
@@ -77,13 +77,13 @@ class TestConventions:
 
     def test_labels_form(self, small_W):
         # clusters are numbered by first appearance, nodes in index order
-        net = ClusteredNetwork(small_W, ["b", "b", "a", "a"])
+        net = ClusteredNetwork(small_W, ["b", "b", "a", "a"], convention="in")
         assert net.clusters == ((0, 1), (2, 3))
         assert net.cluster_names == ("b", "a")
         np.testing.assert_array_equal(net.labels, [0, 0, 1, 1])
-        net2 = ClusteredNetwork(small_W, np.array([7, 7, 3, 3]))
+        net2 = ClusteredNetwork(small_W, np.array([7, 7, 3, 3]), convention="in")
         assert net2.clusters == ((0, 1), (2, 3)) and net2.cluster_names == (7, 3)
-        net2b = ClusteredNetwork(small_W, np.array([3, 3, 7, 7]))
+        net2b = ClusteredNetwork(small_W, np.array([3, 3, 7, 7]), convention="in")
         assert net2b.cluster_names == (3, 7)
         # integer labels 0..N-1 keep their numbers
         W = np.zeros((4, 4))
@@ -96,14 +96,14 @@ class TestConventions:
         net4 = ClusteredNetwork(W, ["x", 2, "x", 2])
         assert net4.clusters == ((0, 2), (1, 3)) and net4.cluster_names == ("x", 2)
         # the label form and the partition form give the same network
-        same = ClusteredNetwork(small_W, [[0, 1], [2, 3]])
+        same = ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in")
         np.testing.assert_array_equal(as_dense(net.quotient_laplacian),
                                       as_dense(same.quotient_laplacian))
         np.testing.assert_array_equal(net.reduced_laplacian, same.reduced_laplacian)
 
     def test_representative_is_first_listed(self, small_W):
-        a = ClusteredNetwork(small_W, [[0, 1], [2, 3]])
-        b = ClusteredNetwork(small_W, [[1, 0], [3, 2]])
+        a = ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in")
+        b = ClusteredNetwork(small_W, [[1, 0], [3, 2]], convention="in")
         np.testing.assert_array_equal(b.representatives, [1, 3])
         np.testing.assert_array_equal(b.nonrepresentatives, [0, 2])
         np.testing.assert_allclose(b.reduced_laplacian,
@@ -118,14 +118,14 @@ class TestConventions:
         lift = random_equitable_lift(np.random.default_rng(3), [3, 2, 2],
                                      quotient_density=1.0, intra_density=0.7)
         clusters = [[c[2], c[0], c[1]] if len(c) == 3 else c[::-1] for c in lift.clusters]
-        net = ClusteredNetwork(lift.W, clusters)
+        net = ClusteredNetwork(lift.W, clusters, convention="in")
         expect_rows = [v for c in clusters for v in c[1:]]
         np.testing.assert_array_equal(net.nonrepresentatives, expect_rows)
         np.testing.assert_allclose(net.reduced_laplacian,
                                    ref_reduced_laplacian(lift.W, clusters), atol=1e-14)
 
     def test_repr(self, small_W):
-        r = repr(ClusteredNetwork(small_W, [[0, 1], [2, 3]]))
+        r = repr(ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in"))
         assert "4 agents" in r and "2 clusters" in r and "dense" in r
 
 
@@ -137,7 +137,7 @@ class TestDenseSparse:
     @pytest.mark.parametrize("fmt", ["dense", "csr", "csc", "coo", "lil", "dok"])
     def test_types(self, small_W, fmt):
         A = small_W if fmt == "dense" else getattr(sp, f"{fmt}_array")(small_W)
-        net = ClusteredNetwork(A, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(A, [[0, 1], [2, 3]], convention="in")
         want_sparse = fmt != "dense"
         assert net.is_sparse is want_sparse
         for name in ("adjacency", "laplacian", "quotient_laplacian", "quotient_adjacency"):
@@ -166,7 +166,7 @@ class TestDenseSparse:
     def test_dense_and_sparse_agree(self):
         lift = random_equitable_lift(np.random.default_rng(11), [2, 3, 1, 4],
                                      quotient_density=0.6, intra_density=0.4)
-        d = ClusteredNetwork(lift.W, lift.clusters)
+        d = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         s = ClusteredNetwork(lift.sparse(), lift.clusters)
         for name in ("laplacian", "quotient_laplacian", "quotient_adjacency"):
             np.testing.assert_allclose(as_dense(getattr(d, name)),
@@ -182,10 +182,10 @@ class TestDenseSparse:
 # ---------------------------------------------------------------------------
 class TestData:
     def test_counts_and_names(self, small_W):
-        net = ClusteredNetwork(small_W, ["b", "b", "a", "a"])
+        net = ClusteredNetwork(small_W, ["b", "b", "a", "a"], convention="in")
         assert (net.n_agents, net.n_clusters, net.n_edges) == (4, 2, 6)
         assert net.nodes == (0, 1, 2, 3) and net.cluster_names == ("b", "a")
-        named = ClusteredNetwork(small_W, [0, 0, 1, 1], nodes="pqrs")
+        named = ClusteredNetwork(small_W, [0, 0, 1, 1], nodes="pqrs", convention="in")
         assert named.nodes == tuple("pqrs")
         with pytest.raises(ClusteringError, match="distinct"):
             ClusteredNetwork(small_W, [0, 0, 1, 1], nodes="pqrr")
@@ -194,13 +194,14 @@ class TestData:
         with pytest.raises(ClusteringError, match="not in the graph"):
             ClusteredNetwork(small_W, [[0, 1], [2, 3]], nodes="pqrs")
         # a partition may name nodes when names are given
-        byname = ClusteredNetwork(small_W, [["r", "s"], ["p", "q"]], nodes="pqrs")
-        assert byname.clusters == ((2, 3), (0, 1))
+        byname = ClusteredNetwork(small_W, [["r", "s"], ["p", "q"]], nodes="pqrs", convention="in")
+        assert byname.clusters == (('r', 's'), ('p', 'q'))
+        assert byname.cluster_positions == ((2, 3), (0, 1))
 
     @pytest.mark.parametrize("sparse", [False, True])
     def test_matrices_cached_and_safe(self, small_W, sparse):
         A = sp.csr_array(small_W) if sparse else small_W.copy()
-        net = ClusteredNetwork(A, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(A, [[0, 1], [2, 3]], convention="in")
         for arr in (net.labels, net.cluster_order, net.cluster_sizes, net.in_degree,
                     net.representatives, net.nonrepresentatives):
             assert not arr.flags.writeable
@@ -239,7 +240,7 @@ class TestData:
     def test_caller_arrays_untouched(self, small_W):
         A = small_W.copy()
         labels = np.array([0, 0, 1, 1])
-        net = ClusteredNetwork(A, labels)
+        net = ClusteredNetwork(A, labels, convention="in")
         A[0, 1] = 7.0
         labels[0] = 1
         assert net.adjacency[0, 1] == 1.0 and net.labels[0] == 0
@@ -248,13 +249,14 @@ class TestData:
         for clusters in ([[0, 1, 2, 3]], [[0], [1], [2], [3]]):
             with pytest.raises(TrivialClusteringError, match="allow_trivial"):
                 ClusteredNetwork(small_W, clusters)
-            assert ClusteredNetwork(small_W, clusters, allow_trivial=True).n_agents == 4
+            assert ClusteredNetwork(small_W, clusters, allow_trivial=True, convention="in").n_agents == 4
 
     def test_with_clusters_keeps_graph_names_and_eep_tol(self, small_W):
-        net = ClusteredNetwork(small_W, [0, 0, 1, 1], nodes="pqrs", eep_tol=1e-4)
+        net = ClusteredNetwork(small_W, [0, 0, 1, 1], nodes="pqrs", eep_tol=1e-4, convention="in")
         other = net.with_clusters([["p", "r"], ["q", "s"]])
         assert other.nodes == net.nodes and other.eep_tol == 1e-4
-        assert other.clusters == ((0, 2), (1, 3))
+        assert other.clusters == (('p', 'r'), ('q', 's'))
+        assert other.cluster_positions == ((0, 2), (1, 3))
         np.testing.assert_array_equal(as_dense(other.adjacency), small_W)
         assert net.with_clusters([0, 0, 1, 1], eep_tol=0.0).eep_tol == 0.0
 
@@ -266,7 +268,7 @@ class TestData:
             return "drawn"
 
         monkeypatch.setattr(gcons_control.plotting, "plot_network", fake)
-        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in")
         assert net.plot("AX", one_based=True) == "drawn"
         assert calls == [(net, "AX", {"one_based": True})]
 

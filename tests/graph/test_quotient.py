@@ -64,7 +64,7 @@ class TestQuotient:
 
     def test_quotient_graph_attributes(self):
         case = REF_CASES[2]
-        net = ClusteredNetwork(case.W, case.clusters)
+        net = ClusteredNetwork(case.W, case.clusters, convention="in")
         Q = net.quotient_graph()
         assert isinstance(Q, nx.DiGraph) and sorted(Q.nodes) == [0, 1, 2]
         assert Q.nodes[2]["members"] == (4, 5) and Q.nodes[2]["size"] == 2
@@ -79,7 +79,7 @@ class TestQuotient:
         assert as_dense(net.quotient_adjacency)[1, 0] == pytest.approx((0.5 + 0.5 + 0.9) / 3)
 
     def test_quotient_laplacian_rows(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         Lq = as_dense(net.quotient_laplacian)
         np.testing.assert_allclose(Lq, ref_quotient_laplacian(ref_case.W, ref_case.clusters))
         np.testing.assert_allclose(Lq.sum(axis=1), 0.0, atol=1e-15)
@@ -88,7 +88,7 @@ class TestQuotient:
     @PROPERTY_SETTINGS
     @given(equitable_lifts())
     def test_LH_equals_HLG(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         H = indicator(lift.clusters, lift.n)
         L = ref_laplacian(lift.W)
         LG = as_dense(net.quotient_laplacian)
@@ -124,7 +124,7 @@ def _expected_similar(W, clusters):
 
 class TestLemma2:
     def _check(self, W, clusters, sparse=False):
-        net = ClusteredNetwork(sp.csr_array(W) if sparse else W, clusters)
+        net = ClusteredNetwork(sp.csr_array(W) if sparse else W, clusters, convention="in")
         L = ref_laplacian(W)
         n, N = L.shape[0], len(clusters)
         tr = net.lemma2_transform()
@@ -165,13 +165,13 @@ class TestLemma2:
             self._check(ref_case.W, ref_case.clusters, sparse)
 
     def test_hand_computed_reduced_laplacian(self):
-        net = ClusteredNetwork(REF_CASES[0].W, REF_CASES[0].clusters)
+        net = ClusteredNetwork(REF_CASES[0].W, REF_CASES[0].clusters, convention="in")
         np.testing.assert_allclose(net.reduced_laplacian, [[2.25, -0.25], [-0.5, 2.5]])
         np.testing.assert_allclose(as_dense(net.quotient_laplacian),
                                    [[0.25, -0.25], [-0.5, 0.5]])
 
     def test_spectrum_union_reference_cases(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         union = np.r_[np.linalg.eigvals(as_dense(net.quotient_laplacian)),
                       np.linalg.eigvals(net.reduced_laplacian)]
         spectra_match(union, ref_case.spectrum, 1e-6)
@@ -181,7 +181,7 @@ class TestLemma2:
         lift = random_equitable_lift(np.random.default_rng(5), [3, 1, 4, 2],
                                      quotient_density=0.7, intra_density=0.5)
         for A in (lift.W, lift.sparse()):
-            net = ClusteredNetwork(A, lift.clusters)
+            net = ClusteredNetwork(A, lift.clusters, convention="in")
             dense = net.reduced_laplacian
             m = dense.shape[0]
             assert m == lift.n - len(lift.clusters)
@@ -218,7 +218,7 @@ class TestLemma2:
         perm = np.random.default_rng(seed).permutation(6)
         W, clusters = permuted_case(case, perm)
         net = self._check(W, clusters)
-        base = ClusteredNetwork(case.W, case.clusters)
+        base = ClusteredNetwork(case.W, case.clusters, convention="in")
         np.testing.assert_allclose(net.reduced_laplacian, base.reduced_laplacian)
         np.testing.assert_allclose(as_dense(net.quotient_laplacian),
                                    as_dense(base.quotient_laplacian))
@@ -226,7 +226,7 @@ class TestLemma2:
     def test_parts_and_operator(self):
         lift = random_equitable_lift(np.random.default_rng(8), [3, 2, 4],
                                      quotient_density=0.8, intra_density=0.5)
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         Lt, G, R = quotient.reduced_laplacian_parts(net)
         L = ref_laplacian(lift.W)
         nr = [v for c in lift.clusters for v in c[1:]]

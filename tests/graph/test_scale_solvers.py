@@ -79,7 +79,7 @@ SHAPES = ["chain", "tree", "random"]
 @pytest.mark.parametrize("seed", [0, 1])
 def test_final_state_matrix_matches_null_space_projector(shape, seed):
     W, clusters = shape_network(14, shape, seed)
-    net = ClusteredNetwork(W, clusters)
+    net = ClusteredNetwork(W, clusters, convention="in")
     Pi = final_states.final_state_matrix(net, progress=False)
     np.testing.assert_allclose(Pi, ref_projector(W), atol=1e-10)
 
@@ -87,14 +87,14 @@ def test_final_state_matrix_matches_null_space_projector(shape, seed):
 @pytest.mark.parametrize("shape", SHAPES)
 def test_krylov_path_matches_null_space_projector(shape, krylov_everywhere):
     W, clusters = shape_network(16, shape, 3)
-    net = ClusteredNetwork(W, clusters)
+    net = ClusteredNetwork(W, clusters, convention="in")
     Pi = final_states.final_state_matrix(net, progress=False)
     np.testing.assert_allclose(Pi, ref_projector(W), atol=1e-10)
 
 
 def test_final_state_matrix_matches_expm_at_large_t(krylov_everywhere):
     W, clusters = shape_network(8, "random", 5, sizes=[2] * 8)
-    net = ClusteredNetwork(W, clusters)
+    net = ClusteredNetwork(W, clusters, convention="in")
     L = ref_laplacian(W)
     ev = np.linalg.eigvals(L)
     t = 60.0 / np.min(ev.real[np.abs(ev) > 1e-9])
@@ -117,7 +117,7 @@ def test_large_strongly_connected_source_null_vector(krylov_everywhere):
     W[n + 2:, 0] = 0.0
     W[n + 2:, 1] = 1.0
     clusters = [list(range(n)), [n, n + 1], [n + 2, n + 3]]
-    net = ClusteredNetwork(W, clusters)
+    net = ClusteredNetwork(W, clusters, convention="in")
     U, V = final_states.final_state_factors(net, progress=False)
     np.testing.assert_allclose(U @ V.T, ref_projector(W), atol=1e-10)
 
@@ -125,12 +125,12 @@ def test_large_strongly_connected_source_null_vector(krylov_everywhere):
 @pytest.mark.parametrize("c", [1e-6, 1e6])
 def test_scaling_the_weights_changes_no_final_state(c, krylov_everywhere):
     W, clusters = shape_network(15, "random", 11)
-    ref = final_states.final_state_matrix(ClusteredNetwork(W, clusters), progress=False)
-    scaled = ClusteredNetwork(W * c, clusters)
+    ref = final_states.final_state_matrix(ClusteredNetwork(W, clusters, convention="in"), progress=False)
+    scaled = ClusteredNetwork(W * c, clusters, convention="in")
     np.testing.assert_allclose(final_states.final_state_matrix(scaled, progress=False),
                                ref, atol=1e-10)
     assert (final_states.final_state_groups(scaled, progress=False)
-            == final_states.final_state_groups(ClusteredNetwork(W, clusters)))
+            == final_states.final_state_groups(ClusteredNetwork(W, clusters, convention="in")))
 
 
 def test_many_small_clusters_match_the_direct_solve():
@@ -144,7 +144,7 @@ def test_many_small_clusters_match_the_direct_solve():
     Q = sp.csr_array((rng.uniform(0.5, 2, rows.size), (rows, cols)), shape=(N, N))
     Q.sum_duplicates()
     W, lab = random_equitable_network(None, 2, quotient=Q, seed=0, return_arrays=True)
-    net = ClusteredNetwork(W, lab)
+    net = ClusteredNetwork(W, lab, convention="in")
     Ub = final_states._cluster_weights(net, False)
     r = net.reaches()
     F = np.asarray(r.common)
@@ -225,7 +225,7 @@ def test_non_convergence_is_a_convergence_error(monkeypatch):
 
 def test_progress_false_is_quiet_and_progress_is_checked(capsys):
     W, clusters = shape_network(10, "random", 0)
-    net = ClusteredNetwork(W, clusters)
+    net = ClusteredNetwork(W, clusters, convention="in")
     analyze(net, progress=False)
     assert capsys.readouterr().err == ""
     with pytest.raises(ParameterTypeError, match="progress"):
@@ -251,21 +251,21 @@ def test_min_re_matches_dense_eig_on_random_equitable_networks(seed, monkeypatch
     clusters = [np.flatnonzero(lab == i).tolist() for i in range(12)]
     ref = dense_min_re(W, clusters)
     for method in ("auto", "dense", "sparse"):
-        v = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, clusters), method=method,
+        v = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, clusters, convention="in"), method=method,
                                                progress=False)
         assert float(v) == pytest.approx(ref, rel=1e-8), method
     # ARPACK on unions of blocks from the first non-tiny block on
     monkeypatch.setattr(_invariant, "SMALL_BLOCK", 0)
     monkeypatch.setattr(_invariant, "DENSE_WORK", 0.0)
     monkeypatch.setattr(_invariant, "BATCH_ROWS", 20)
-    v = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, clusters), progress=False)
+    v = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, clusters, convention="in"), progress=False)
     assert float(v) == pytest.approx(ref, rel=1e-8)
 
 
 @pytest.mark.parametrize("shape", SHAPES)
 def test_min_re_matches_dense_eig_on_shapes(shape):
     W, clusters = shape_network(12, shape, 1, sizes=[3] * 12)
-    v = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, clusters), progress=False)
+    v = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, clusters, convention="in"), progress=False)
     assert float(v) == pytest.approx(dense_min_re(W, clusters), rel=1e-9)
 
 
@@ -273,7 +273,7 @@ def test_min_re_matches_dense_eig_on_shapes(shape):
 def test_block_lower_bounds_hold(seed):
     # every eigenvalue of every L-hat block has Re >= the quotient bound g_T
     W, lab = random_equitable_network(10, 6, seed=seed, return_arrays=True)
-    net = ClusteredNetwork(W, lab)
+    net = ClusteredNetwork(W, lab, convention="in")
     b = spectral.strong_component_blocks(net, "reduced")
     q = topology.quotient_condensation(net)
     g = _invariant.quotient_lower_bounds(net, q.labels, q.n_components)
@@ -287,8 +287,8 @@ def test_block_lower_bounds_hold(seed):
 def test_min_re_scales_with_the_weights(c, monkeypatch):
     monkeypatch.setattr(_invariant, "DENSE_WORK", 0.0)
     W, lab = random_equitable_network(6, 30, seed=3, return_arrays=True)
-    base = float(spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, lab), progress=False))
-    scaled = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W * c, lab), progress=False)
+    base = float(spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W, lab, convention="in"), progress=False))
+    scaled = spectral.min_re_reduced_eigenvalue(ClusteredNetwork(W * c, lab, convention="in"), progress=False)
     assert float(scaled) == pytest.approx(c * base, rel=1e-8)
 
 
@@ -307,7 +307,7 @@ def test_unspanned_clusters_match_brute_force(seed, local, monkeypatch):
     W = (rng.random((n, n)) < 0.06) * rng.uniform(0.5, 1.5, (n, n))
     np.fill_diagonal(W, 0.0)
     clusters = [np.flatnonzero(lab == i).tolist() for i in range(N)]
-    net = ClusteredNetwork(W, clusters)
+    net = ClusteredNetwork(W, clusters, convention="in")
     assert net.unspanned_clusters() == ref_unspanned(W, clusters)
 
 
@@ -320,5 +320,5 @@ def test_unspanned_on_many_small_tree_clusters(local, monkeypatch):
     W, clusters = quotient_lift(alpha, [3] * 20, rng=rng)
     W[1, 0] = 0.0                      # break the path inside root cluster 0: 0 -/-> 1
     W[1, 2] = 1.0                      # node 1 now hears node 2 of its own cluster
-    net = ClusteredNetwork(W, clusters)
+    net = ClusteredNetwork(W, clusters, convention="in")
     assert net.unspanned_clusters() == ref_unspanned(W, clusters)

@@ -64,7 +64,7 @@ def ref_lambda_underline(W, rtol=1e-9):
 # ---------------------------------------------------------------------------
 class TestSpectra:
     def test_reference_cases(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         ev = laplacian_eigenvalues(net)
         spectra_match(ev, ref_case.spectrum, 1e-12)
         union = np.r_[quotient_eigenvalues(net), reduced_eigenvalues(net)]
@@ -84,7 +84,7 @@ class TestSpectra:
         lift = random_equitable_lift(np.random.default_rng(2), [3, 2, 4, 1, 2],
                                      quotient_density=0.5, intra_density=0.6)
         for A in (lift.W, lift.sparse()):
-            net = ClusteredNetwork(A, lift.clusters)
+            net = ClusteredNetwork(A, lift.clusters, convention="in")
             spectra_match(laplacian_eigenvalues(net),
                           np.linalg.eigvals(ref_laplacian(lift.W)), 1e-8)
             spectra_match(quotient_eigenvalues(net),
@@ -97,7 +97,7 @@ class TestSpectra:
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3
-        net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
         np.testing.assert_allclose(reduced_eigenvalues(net).real, [3e-3, 2e8], rtol=1e-12)
         # sigma(L) = {0, 2e8} u {1e-3, 3e-3} (hand: the light block is
         # [[2e-3, -1e-3], [-1e-3, 2e-3]])
@@ -106,7 +106,7 @@ class TestSpectra:
         assert laplacian_eigenvalues(net)[0] == 0
 
     def test_not_equitable(self):
-        net = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]])
+        net = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]], convention="in")
         spectra_match(laplacian_eigenvalues(net),
                       np.linalg.eigvals(ref_laplacian(non_equitable_W())), 1e-12)
         with pytest.raises(NotEquitableError):
@@ -115,13 +115,13 @@ class TestSpectra:
             min_re_reduced_eigenvalue(net)
 
     def test_all_singletons_empty_reduced_spectrum(self, small_W):
-        net = ClusteredNetwork(small_W, [[0], [1], [2], [3]], allow_trivial=True)
+        net = ClusteredNetwork(small_W, [[0], [1], [2], [3]], allow_trivial=True, convention="in")
         assert reduced_eigenvalues(net).shape == (0,)
         v = min_re_reduced_eigenvalue(net)
         assert v.value == np.inf and np.isnan(v.eigenvalue.real)
 
     def test_returned_arrays_are_fresh(self, small_W):
-        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in")
         ev = laplacian_eigenvalues(net)
         ev[:] = 7
         assert laplacian_eigenvalues(net)[0] == 0
@@ -134,7 +134,7 @@ class TestZeroCounts:
     @pytest.mark.parametrize("scale", [1e-12, 1e-6, 1.0, 1e6, 1e12])
     def test_scale_invariant(self, scale):
         case = REF_CASES[2]            # two roots: 2 zero eigenvalues
-        net = ClusteredNetwork(case.W * scale, case.clusters)
+        net = ClusteredNetwork(case.W * scale, case.clusters, convention="in")
         for method in ("combinatorial", "algebraic"):
             assert zero_eigenvalue_count(net, method=method) == 2
             assert zero_eigenvalue_count(net, which="quotient", method=method) == 2
@@ -146,7 +146,7 @@ class TestZeroCounts:
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3
-        net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
         assert net.spanning_forest_size() == 1 == ref_forest_size(W)
         assert net.zero_eigenvalue_count() == 1
         with warnings.catch_warnings():
@@ -162,7 +162,7 @@ class TestZeroCounts:
         W[0, 1] = W[1, 0] = 1.0
         W[2, 3] = W[3, 2] = 1.0
         W[2, 0] = W[3, 1] = 1e-6
-        net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
         assert net.zero_eigenvalue_count() == 1
         assert net.zero_eigenvalue_count(method="algebraic") == 1
         with pytest.warns(GconsWarning, match="disagrees with Lemma 1"):
@@ -181,7 +181,7 @@ class TestZeroCounts:
         with pytest.raises(ParameterError, match="zero_tol"):
             zero_eigenvalue_count(net, zero_tol=1e-3)
         with pytest.raises(NotEquitableError):
-            zero_eigenvalue_count(ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]]),
+            zero_eigenvalue_count(ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]], convention="in"),
                                   which="reduced")
 
     def test_many_sources(self):
@@ -224,7 +224,7 @@ class TestZeroCounts:
 # ---------------------------------------------------------------------------
 class TestMinRe:
     def test_reference_cases(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         v = min_re_reduced_eigenvalue(net)
         assert isinstance(v, SpectralValue) and v.source == "reduced"
         assert v.method == ("dense" if ref_case.consensusable else "combinatorial")
@@ -241,7 +241,7 @@ class TestMinRe:
     def test_zero_is_reported_as_zero(self):
         # not consensusable: the answer of Lemma 2 is exactly 0, not +-1e-17
         for case in REF_CASES[3:]:
-            v = min_re_reduced_eigenvalue(ClusteredNetwork(case.W, case.clusters))
+            v = min_re_reduced_eigenvalue(ClusteredNetwork(case.W, case.clusters, convention="in"))
             assert v.value == 0.0 and v.eigenvalue == 0 and v.method == "combinatorial"
 
     @pytest.mark.parametrize("method", ["dense", "sparse"])
@@ -262,7 +262,7 @@ class TestMinRe:
         W = np.zeros((4, 4))
         W[0, 1] = W[1, 0] = 1e8
         W[2, 3] = W[3, 2] = W[2, 0] = W[3, 1] = 1e-3
-        net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
         assert net.is_consensusable()
         assert min_re_reduced_eigenvalue(net) == pytest.approx(3e-3, rel=1e-12)
         # hand: sigma(L_G) = {0, 1e-3}, sigma(L-hat) = {3e-3, 2e8}
@@ -320,7 +320,7 @@ class TestMinRe:
         assert min_re_reduced_eigenvalue(net).method == "dense"
 
     def test_invalid_method(self, small_W):
-        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]])
+        net = ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in")
         for f in (min_re_reduced_eigenvalue, lambda_underline):
             with pytest.raises(ValueError, match="method"):
                 f(net, method="lanczos")
@@ -328,7 +328,7 @@ class TestMinRe:
 
 class TestSpectralValue:
     def test_is_a_number(self, small_W):
-        v = lambda_underline(ClusteredNetwork(small_W, [[0, 1], [2, 3]]))
+        v = lambda_underline(ClusteredNetwork(small_W, [[0, 1], [2, 3]], convention="in"))
         assert isinstance(v, float) and float(v) == v.value == 0.5
         assert 1 / (2 * v) == 1.0 and type(1 / (2 * v)) is float
         assert v < 1 and v + 1 == 1.5 and np.isclose(v, 0.5)
@@ -350,8 +350,8 @@ class TestSpectralValue:
 class TestErrors:
     def test_dense_too_large(self, monkeypatch):
         case = REF_CASES[0]                      # strongly connected: one 4 x 4 block
-        net = ClusteredNetwork(case.W, case.clusters)
-        bad = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]])   # one 5 x 5 block
+        net = ClusteredNetwork(case.W, case.clusters, convention="in")
+        bad = ClusteredNetwork(non_equitable_W(), [[0, 1], [2, 3, 4]], convention="in")   # one 5 x 5 block
         calls = [
             (lambda: laplacian_eigenvalues(net, dense_limit=3), "4 x 4"),
             (lambda: laplacian_eigenvalues(bad, dense_limit=4), "5 x 5"),
@@ -371,13 +371,13 @@ class TestErrors:
         with pytest.raises(DenseTooLargeError, match="method='sparse'"):
             reduced_eigenvalues(net, dense_limit=1)
         # blocks, not the whole matrix: the chain case has 2 x 2 blocks only
-        chain = ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters)
+        chain = ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters, convention="in")
         assert laplacian_eigenvalues(chain, dense_limit=2).size == 6
         # the global limit guards the dense L-hat property
         import gcons_control._routes as core
         monkeypatch.setattr(core, "DENSE_LIMIT", 1)
         with pytest.raises(DenseTooLargeError, match="reduced_laplacian_operator"):
-            ClusteredNetwork(case.W, case.clusters).reduced_laplacian
+            ClusteredNetwork(case.W, case.clusters, convention="in").reduced_laplacian
 
     def test_arpack_no_convergence(self, monkeypatch):
         W, clusters = large_equitable_sparse(2, 30, 3, ring=True)   # one 60-row block

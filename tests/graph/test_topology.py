@@ -72,7 +72,7 @@ class TestTopologyModule:
 # ---------------------------------------------------------------------------
 class TestReferenceCases:
     def test_forest_counts(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         assert net.spanning_forest_size() == ref_case.forest == ref_forest_size(ref_case.W)
         assert net.quotient_spanning_forest_size() == ref_case.quotient_forest
         assert ref_forest_size(ref_alpha(ref_case.W, ref_case.clusters)) == ref_case.quotient_forest
@@ -89,7 +89,7 @@ class TestReferenceCases:
         assert sum(abs(x) < 1e-12 for x in ref_case.spectrum) == ref_case.forest
 
     def test_network_functions(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         assert topology.forest_sizes(net) == (ref_case.forest, ref_case.quotient_forest)
         assert topology.unspanned_clusters(net) == ref_case.unspanned
         c = topology.condensation(net)
@@ -105,20 +105,20 @@ class TestReferenceCases:
         assert topology.weak_component_count(net) == weak
 
     def test_cluster_spanning_trees(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         assert net.has_cluster_spanning_trees() is ref_case.cluster_spanning
         assert net.unspanned_clusters() == ref_case.unspanned
         assert ref_unspanned(ref_case.W, ref_case.clusters) == ref_case.unspanned
 
     def test_consensusable(self, ref_case):
-        net = ClusteredNetwork(ref_case.W, ref_case.clusters)
+        net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
         assert net.is_consensusable() is ref_case.consensusable
         # Theorem 1 and Theorem 2 / Proposition 1 agree
         assert (net.spanning_forest_size() == net.quotient_spanning_forest_size()) \
             is net.has_cluster_spanning_trees()
 
     def test_weak_connectivity(self):
-        assert ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters).is_weakly_connected()
+        assert ClusteredNetwork(REF_CASES[1].W, REF_CASES[1].clusters, convention="in").is_weakly_connected()
         # two disjoint 2-cycles
         case = REF_CASES[4]
         assert not ClusteredNetwork(case.W, case.clusters).is_weakly_connected()
@@ -146,7 +146,7 @@ class TestProperties:
     @PROPERTY_SETTINGS
     @given(equitable_lifts())
     def test_forest_counts_combinatorial_equals_algebraic(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         f, fq = net.spanning_forest_size(), net.quotient_spanning_forest_size()
         assert f == ref_forest_size(lift.W)
         assert fq == ref_forest_size(lift.alpha)
@@ -162,7 +162,7 @@ class TestProperties:
     @PROPERTY_SETTINGS
     @given(equitable_lifts())
     def test_theorem1_equals_proposition1(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         thm1 = net.spanning_forest_size() == net.quotient_spanning_forest_size()
         cst = net.has_cluster_spanning_trees()
         assert thm1 == cst == (not ref_unspanned(lift.W, lift.clusters))
@@ -172,7 +172,7 @@ class TestProperties:
     @PROPERTY_SETTINGS
     @given(equitable_lifts(spanning=False))
     def test_without_cluster_spanning_trees(self, lift):
-        net = ClusteredNetwork(lift.W, lift.clusters)
+        net = ClusteredNetwork(lift.W, lift.clusters, convention="in")
         assert net.unspanned_clusters()
         assert net.spanning_forest_size() > net.quotient_spanning_forest_size()
         assert not net.is_consensusable()

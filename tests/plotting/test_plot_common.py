@@ -104,7 +104,7 @@ def test_bad_axes_are_refused(net, response):
                          ids=["one-cluster", "singletons"])
 def test_trivial_clusterings_draw(clusters):
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    net = ClusteredNetwork(W, clusters, allow_trivial=True)
+    net = ClusteredNetwork(W, clusters, allow_trivial=True, convention="in")
     assert len(plot_network(net).artists["clusters"]) == net.n_clusters
     assert len(plot_quotient(net).artists["nodes"].get_offsets()) == net.n_clusters
     assert "laplacian" in plot_spectrum(net).artists

@@ -142,7 +142,7 @@ class TestPlotTrajectories:
 
 def _two_cluster_net():
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    return ClusteredNetwork(W, [[0, 1], [2, 3]])
+    return ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
 
 
 def _decaying_sines(t, amps, rate, omega, phases):

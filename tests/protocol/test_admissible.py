@@ -59,7 +59,7 @@ def _random_network(seed, n_clusters=4, spanning="cycle"):
     alpha = rng.uniform(0.5, 2, (n_clusters, n_clusters)) * \
         (rng.random((n_clusters, n_clusters)) < 0.5)
     np.fill_diagonal(alpha, 0)
-    return ClusteredNetwork(*quotient_lift(alpha, sizes, cycle=True))
+    return ClusteredNetwork(*quotient_lift(alpha, sizes, cycle=True), convention="in")
 
 
 def _abscissas(Ms):
@@ -190,7 +190,7 @@ def test_network_with_complex_spectrum_threshold_and_conservatism():
     alpha = np.zeros((N, N))
     for i in range(N):
         alpha[(i + 1) % N, i] = 1.0
-    net = ClusteredNetwork(*quotient_lift(alpha, [3] * N, intra=1.0, cycle=True))
+    net = ClusteredNetwork(*quotient_lift(alpha, [3] * N, intra=1.0, cycle=True), convention="in")
     red = np.linalg.eigvals(net.reduced_laplacian)
     assert np.abs(red.imag).max() > 0.5
     res = admissible_coupling(A_OSC, B_OSC, K_RIC, net)
@@ -325,7 +325,7 @@ def test_not_consensusable_network_group_set_empty():
     W = np.zeros((4, 4))
     W[2, 0] = W[2, 1] = W[3, 0] = W[3, 1] = 0.5
     W[2, 3] = W[3, 2] = 1.0
-    net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     assert not net.is_consensusable()
     res = admissible_coupling(A_OSC, B_OSC, K_RIC, net)
     assert res.group.is_empty and res.paper_bound == math.inf
@@ -523,7 +523,7 @@ def test_network_sets_scale_by_one_over_c(c):
     W = np.asarray(net.adjacency)
     res = admissible_coupling(A_CS, B_CS, K_CS, net)
     res_c = admissible_coupling(A_CS, B_CS, K_CS,
-                                ClusteredNetwork(c * W, [list(x) for x in net.clusters]))
+                                ClusteredNetwork(c * W, [list(x) for x in net.clusters], convention="in"))
     for s, sc in ((res.group, res_c.group), (res.pattern, res_c.pattern)):
         assert len(s.intervals) == len(sc.intervals) >= 2
         np.testing.assert_allclose(np.array(sc.intervals) * c, np.array(s.intervals),

@@ -68,7 +68,7 @@ def test_network_group_set_endpoints():
     h = 0.03
     A, B, K = _agent(h)
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]], float)
-    net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     L = np.diag(W.sum(axis=1)) - W
     Lhat = L[np.ix_([1, 3], [1, 3])] - L[np.ix_([0, 2], [1, 3])]   # eqs. (10)-(13)
     def E(d):                                                       # error system (9)

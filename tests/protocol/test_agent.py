@@ -420,7 +420,7 @@ def test_cluster_errors_on_interleaved_clusters():
     W = paper_adjacency()[np.ix_(perm, perm)]
     inv = np.argsort(perm)
     clusters = [sorted(int(inv[i]) for i in c) for c in PAPER_CLUSTERS]
-    net = gc.ClusteredNetwork(W, clusters)
+    net = gc.ClusteredNetwork(W, clusters, convention="in")
     assert list(net.cluster_order) != list(range(10))          # clusters interleave
     agent = _filtered_pd_agent()
     A, Bw, Cz = (np.asarray(agent.A), np.asarray(agent.B), np.asarray(agent.C))

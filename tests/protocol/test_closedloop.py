@@ -302,7 +302,7 @@ def test_dense_limit():
 def test_inputs_not_mutated():
     A, B, K = OSC_A.copy(), OSC_B.copy(), OSC_K.copy()
     W = paper_adjacency()
-    net = ClusteredNetwork(W, PAPER_CLUSTERS)
+    net = ClusteredNetwork(W, PAPER_CLUSTERS, convention="in")
     for fn in (closed_loop, error_system, modal_stability):
         fn(A, B, K, net, 1.0)
     np.testing.assert_array_equal(A, OSC_A)
@@ -369,7 +369,7 @@ def test_error_system_names():
 def test_error_system_single_state():
     # n = 1 and a single non-representative: a one-state system
     W = np.array([[0, 1.0, 0], [1.0, 0, 0], [0.5, 0.5, 0]])
-    net = ClusteredNetwork(W, [(0, 1), (2,)])
+    net = ClusteredNetwork(W, [(0, 1), (2,)], convention="in")
     err = error_system([[1.0]], [[1.0]], [[2.0]], net, 1.0, inputs=None)
     assert (err.nstates, err.ninputs, err.noutputs) == (1, 0, 1)
     np.testing.assert_allclose(err.A, [[1.0 - 2.0 * 2.0]])
@@ -438,7 +438,7 @@ def test_operator_matches_dense_kronecker(small_net, system):
 
 def test_operator_dense_network_and_no_mutation():
     W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]], float)
-    net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     A, B, K = OSC_A.copy(), OSC_B.copy(), OSC_K.copy()
     op = closed_loop_operator(A, B, K, net, 2.0)
     x = np.arange(8.0)

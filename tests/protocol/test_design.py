@@ -33,7 +33,7 @@ def not_consensusable_network():
     W = np.zeros((4, 4))
     W[2, 0] = W[3, 1] = 1.0
     W[3, 2] = 0.5
-    return ClusteredNetwork(W, [(0, 1), (2, 3)])
+    return ClusteredNetwork(W, [(0, 1), (2, 3)], convention="in")
 
 
 # ---------------------------------------------------------------------------

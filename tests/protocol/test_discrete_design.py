@@ -365,7 +365,7 @@ def test_disconnected_mode_set_built_by_hand():
     W[1, 0] = 1.0
     W[0, 1] = 0.0
     W[3, 2] = 0.0
-    net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     lam = np.sort(np.linalg.eigvals(ref_reduced_laplacian(W, [[0, 1], [2, 3]])).real)
     res = admissible_coupling(A, B, K, net, dt=1.0)
     big = lambda d: group_radius(A, BK, W, [[0, 1], [2, 3]], d)  # noqa: E731
@@ -379,7 +379,7 @@ def test_discrete_sets_scale_by_one_over_c(c):
     net, rng = random_consensusable_network(11, sizes=(2, 3, 2))
     A, B, K = _random_discrete_agent(rng, 2, 1, riccati=True)
     W = net.adjacency
-    net_c = ClusteredNetwork(W * c, [list(x) for x in net.clusters])
+    net_c = ClusteredNetwork(W * c, [list(x) for x in net.clusters], convention="in")
     r1 = admissible_coupling(A, B, K, net, dt=1.0)
     r2 = admissible_coupling(A, B, K, net_c, dt=1.0)
     for p1, p2 in [(r1.group, r2.group), (r1.pattern, r2.pattern)]:
@@ -496,7 +496,7 @@ def test_discrete_bound_complex_spectrum_and_errors():
     W = np.zeros((4, 4))
     W[1, 0] = W[2, 1] = W[0, 2] = 1.0
     W[3, 0] = W[3, 1] = W[3, 2] = 1.0 / 3
-    net = ClusteredNetwork(W, [[0, 1, 2], [3]])
+    net = ClusteredNetwork(W, [[0, 1, 2], [3]], convention="in")
     Ad, Bd = sampled_oscillator(0.1)
     b = coupling_bounds(Ad, Bd, net, dt=0.1)
     lam = np.linalg.eigvals(ref_reduced_laplacian(W, [[0, 1, 2], [3]]))
@@ -519,7 +519,7 @@ def test_discrete_bound_complex_spectrum_and_errors():
     W2 = np.zeros((4, 4))
     W2[2, 0] = W2[3, 1] = 1.0
     with pytest.raises(NotConsensusableError):
-        coupling_bounds(Ad, Bd, ClusteredNetwork(W2, [[0, 1], [2, 3]]), dt=0.1)
+        coupling_bounds(Ad, Bd, ClusteredNetwork(W2, [[0, 1], [2, 3]], convention="in"), dt=0.1)
 
 
 # ---------------------------------------------------------------------------
@@ -701,7 +701,7 @@ def test_discrete_sets_scale_with_complex_modes(c):
     K, _, _ = consensus_gain([[a]], [[1.0]], dt=0.1)
     k = float(K[0, 0])
     lo, hi = _scalar_schur_set(a, k, lams)
-    res = admissible_coupling([[a]], [[1.0]], K, ClusteredNetwork(c * W, C), dt=0.1,
+    res = admissible_coupling([[a]], [[1.0]], K, ClusteredNetwork(c * W, C, convention="in"), dt=0.1,
                               progress=False)
     ((x, y),) = res.group.set.intervals
     assert x * c == pytest.approx(lo, rel=1e-8)

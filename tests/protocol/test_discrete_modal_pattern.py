@@ -291,7 +291,7 @@ def test_sparse_route_scale_invariance(c):
     net = random_equitable_network(6, 10, seed=7)
     K = care_gain(OSC_A, OSC_B)
     W, clusters = net_arrays(net)
-    net_c = ClusteredNetwork(c * W, clusters)
+    net_c = ClusteredNetwork(c * W, clusters, convention="in")
     for delta in (0.05, 0.5, 3.0):
         a = modal_stability(OSC_A, OSC_B, K, net, delta, method="sparse", progress=False)
         b = modal_stability(OSC_A, OSC_B, K, net_c, delta / c, method="sparse",
@@ -345,7 +345,7 @@ def test_pattern_sparse_route_scale_invariance(dt):
     ref = pattern_vs_coupling(A, B, K, net, deltas, dt=dt, method="sparse",
                               progress=False)
     for c in (1e-4, 1e4):
-        sc = pattern_vs_coupling(A, B, K, ClusteredNetwork(c * W, clusters), deltas / c,
+        sc = pattern_vs_coupling(A, B, K, ClusteredNetwork(c * W, clusters, convention="in"), deltas / c,
                                  dt=dt, method="sparse", progress=False)
         assert sc.groups == ref.groups
         np.testing.assert_array_equal(sc.group_consensus, ref.group_consensus)

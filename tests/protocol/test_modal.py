@@ -176,7 +176,7 @@ def test_not_consensusable_keeps_the_zero_mode():
     W = np.zeros((4, 4))
     W[2, 0] = W[3, 1] = 1.0
     W[3, 2] = 0.5
-    net = ClusteredNetwork(W, [(0, 1), (2, 3)])
+    net = ClusteredNetwork(W, [(0, 1), (2, 3)], convention="in")
     ms = modal_stability(OSC_A, OSC_B, OSC_K, net, 100.0)
     # Lemma 1: f = 2, f_G = 1, so L-hat has exactly one zero eigenvalue
     assert ms.n_zero == 1 and not ms.is_stable

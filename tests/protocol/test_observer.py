@@ -202,7 +202,7 @@ def test_paper_bounds_and_brute_force_group_set():
     40-state loop, and the scan's group set agrees with admissible_coupling
     on the agent's port matrices."""
     W = paper_adjacency()
-    net = gc.ClusteredNetwork(W, PAPER_CLUSTERS)
+    net = gc.ClusteredNetwork(W, PAPER_CLUSTERS, convention="in")
     obs = gc.observer_protocol(OSC_A, OSC_B, POS_C, net)
     lhat_min = 1.6 - math.sqrt(0.26)          # smallest eigenvalue of [[1.1,-.1],[-.1,2.1]]
     assert obs.bounds.group == pytest.approx(1 / (2 * lhat_min), rel=1e-10)
@@ -231,7 +231,7 @@ def test_discrete_radius_and_intervals():
     h = 0.5
     sysd = control.c2d(control.ss(OSC_A, OSC_B, POS_C, 0), h)
     W = paper_adjacency()
-    net = gc.ClusteredNetwork(W, PAPER_CLUSTERS)
+    net = gc.ClusteredNetwork(W, PAPER_CLUSTERS, convention="in")
     obs = gc.observer_protocol(sysd, net=net)
     Ad, Cd = sysd.A, sysd.C
     F = control.dlqe(Ad, np.eye(2), Cd, np.eye(2), 1)[0]
@@ -260,10 +260,10 @@ def test_discrete_radius_and_intervals():
 def test_bounds_scale_with_weights():
     """Weights times c: bounds times 1 / c, radius unchanged (no absolute floor)."""
     W = paper_adjacency()
-    b1 = gc.observer_protocol(OSC_A, OSC_B, POS_C, gc.ClusteredNetwork(W, PAPER_CLUSTERS))
+    b1 = gc.observer_protocol(OSC_A, OSC_B, POS_C, gc.ClusteredNetwork(W, PAPER_CLUSTERS, convention="in"))
     for c in (1e-3, 1e4):
         b2 = gc.observer_protocol(OSC_A, OSC_B, POS_C,
-                                  gc.ClusteredNetwork(c * W, PAPER_CLUSTERS))
+                                  gc.ClusteredNetwork(c * W, PAPER_CLUSTERS, convention="in"))
         assert b2.bounds.group == pytest.approx(b1.bounds.group / c, rel=1e-10)
         assert b2.bounds.pattern == pytest.approx(b1.bounds.pattern / c, rel=1e-10)
 
@@ -276,7 +276,7 @@ def test_paper_pattern_by_expm():
     """delta = 2.5 (the pattern bound): x(T) -> (Pi (x) e^{AT}) (x0 - v0),
     v(T) -> 0, three groups; Pi from the null spaces of L."""
     W = paper_adjacency()
-    net = gc.ClusteredNetwork(W, PAPER_CLUSTERS)
+    net = gc.ClusteredNetwork(W, PAPER_CLUSTERS, convention="in")
     obs = gc.observer_protocol(OSC_A, OSC_B, POS_C, net)
     L = ref_laplacian(W)
     R0, L0 = sla.null_space(L), sla.null_space(L.T).T

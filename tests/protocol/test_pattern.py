@@ -50,7 +50,7 @@ def _lift(alpha, sizes, intra=1.5, rng=None):
     """tests.references.quotient_lift as a network: alpha_ij split over random
     weights of cluster j's nodes (``rng`` default seed 0), intra-cluster path."""
     rng = np.random.default_rng(0) if rng is None else rng
-    return ClusteredNetwork(*quotient_lift(alpha, sizes, intra=intra, rng=rng))
+    return ClusteredNetwork(*quotient_lift(alpha, sizes, intra=intra, rng=rng), convention="in")
 
 
 def _lifted_random(alpha, sizes, seed):
@@ -462,7 +462,7 @@ def test_paper_jordan_block_and_merge_rate_at_every_scale(c):
     At delta = 0.4587 / c the three groups merge through lambda = 0.2 c at
     the rate of A - 0.4587 * 0.2 BK, with Jordan index 3 -- whatever c."""
     W = np.asarray(paper_network().adjacency)
-    net = ClusteredNetwork(c * W, [list(x) for x in paper_network().clusters])
+    net = ClusteredNetwork(c * W, [list(x) for x in paper_network().clusters], convention="in")
     pat = asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 0.4587 / c)
     assert pat.groups == ((0, 1, 3), (2,), (4,))
     np.testing.assert_array_equal(pat.multiplicities, [2, 3])

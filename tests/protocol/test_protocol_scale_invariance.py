@@ -119,8 +119,8 @@ def instances(draw):
 
 
 def networks(case):
-    return (gc.ClusteredNetwork(case["W"], case["clusters"]),
-            gc.ClusteredNetwork(case["W2"], case["clusters2"]))
+    return (gc.ClusteredNetwork(case["W"], case["clusters"], convention="in"),
+            gc.ClusteredNetwork(case["W2"], case["clusters2"], convention="in"))
 
 
 # ---------------------------------------------------------------------------

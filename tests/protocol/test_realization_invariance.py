@@ -109,7 +109,7 @@ B5 = np.eye(5)[:, [4]]
 K5 = np.array([[1.3, 2.5, 3.6, 2.8, 2.4]])
 
 W4 = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]], float)
-NET4 = ClusteredNetwork(W4, [[0, 1], [2, 3]])
+NET4 = ClusteredNetwork(W4, [[0, 1], [2, 3]], convention="in")
 
 
 def sampled_chain(h):

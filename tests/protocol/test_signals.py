@@ -53,7 +53,7 @@ def test_node_and_cluster_names_are_used_when_they_are_identifiers():
     W = paper_adjacency()
     names = [f"n{l + 1}" for l in range(10)]
     labels = [f"C{l // 2 + 1}" for l in range(10)]
-    net = ClusteredNetwork(W, labels, nodes=names)
+    net = ClusteredNetwork(W, labels, nodes=names, convention="in")
     sys = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, inputs="clusters",
                       outputs="cluster_means")
     assert sys.state_labels[:4] == ["x_n1[0]", "x_n1[1]", "x_n2[0]", "x_n2[1]"]
@@ -70,7 +70,7 @@ def test_node_and_cluster_names_are_used_when_they_are_identifiers():
     [1, "1"] + [f"v{i}" for i in range(8)],                    # equal as text
 ])
 def test_positions_for_all_when_a_name_is_unusable(names):
-    net = ClusteredNetwork(paper_adjacency(), PAPER_LABELS.tolist(), nodes=names)
+    net = ClusteredNetwork(paper_adjacency(), PAPER_LABELS.tolist(), nodes=names, convention="in")
     sys = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, inputs="agents")
     assert sys.state_labels[::2] == [f"x_{l}[0]" for l in range(10)]
     assert sys.input_labels == [f"u_{l}[0]" for l in range(10)]
@@ -189,7 +189,7 @@ def test_python_control_tools_with_default_arguments():
     import matplotlib.pyplot as plt
 
     W = np.array([[0, 1, 0], [1, 0, 0], [0.5, 0.5, 0.0]])
-    net = ClusteredNetwork(W, [[0, 1], [2]])
+    net = ClusteredNetwork(W, [[0, 1], [2]], convention="in")
     A, B, K = np.array([[0.2]]), np.array([[1.0]]), np.array([[1.0]])
     sys = closed_loop(A, B, K, net, 1.5)
     M = ref_closed_loop_matrix(W, A, B, K, 1.5)

@@ -279,7 +279,7 @@ def test_discrete_prediction_is_pi_times_powers_of_A():
     for case in REF_CASES:
         if case.Pi is None:
             continue
-        net = ClusteredNetwork(case.W, case.clusters)
+        net = ClusteredNetwork(case.W, case.clusters, convention="in")
         L = net.n_agents
         x0 = np.random.default_rng(0).standard_normal(2 * L)
         steps = np.array([0, 1, 4, 7])

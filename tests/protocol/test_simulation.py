@@ -47,7 +47,7 @@ def not_consensusable_network():
     W = np.zeros((4, 4))
     W[2, 0] = W[3, 1] = 1.0
     W[3, 2] = 0.5
-    return ClusteredNetwork(W, [(0, 1), (2, 3)])
+    return ClusteredNetwork(W, [(0, 1), (2, 3)], convention="in")
 
 
 def _states(resp):
@@ -322,7 +322,7 @@ def test_modal_method_refuses_a_defective_laplacian():
     W = np.zeros((6, 6))
     W[1, 0] = W[2, 1] = W[4, 3] = W[5, 4] = 1.0
     W[3, 0] = W[4, 1] = W[5, 2] = 0.5
-    net = ClusteredNetwork(W, [[0, 1, 2], [3, 4, 5]])
+    net = ClusteredNetwork(W, [[0, 1, 2], [3, 4, 5]], convention="in")
     with pytest.raises(ValueError, match="cond"):
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.linspace(0, 1, 5), np.ones((6, 2)),
                  method="modal")
