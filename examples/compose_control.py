@@ -24,7 +24,7 @@ python-control's range syntax selects one agent: ``x_<node>[j]`` (states),
    is invariant (Assumption 1), so intra-cluster consensus survives,
 4. shapes the disturbance with a first-order filter through
    ``control.interconnect``, selecting two agents' states by their signal
-   ranges (``"team.x_6[0:2]"``),
+   ranges (``"team.x_7[0:2]"``),
 5. runs the intra-cluster error system (9) with ``control.initial_response``
    and checks its poles against ``modal_stability``,
 6. draws the Bode plot of a cluster mean against a leader input
@@ -58,7 +58,7 @@ def intra_cluster_errors(states, net, n):
     """max_l ||x_l - mean of its cluster|| at the last time, per cluster."""
     X = np.asarray(states)[:, -1].reshape(net.n_agents, n)
     return [float(np.max(np.linalg.norm(X[list(c)] - X[list(c)].mean(axis=0), axis=1)))
-            for c in net.clusters]
+            for c in net.cluster_positions]
 
 
 def show_errors(title, errs):
@@ -78,38 +78,39 @@ def main(out_dir="figures"):
     sys = gc.closed_loop(A, B, K, net, delta, inputs="agents", name="team")
     print(f"closed loop: {sys.nstates} states, {sys.ninputs} inputs "
           f"({sys.input_labels[0]}, ...), {sys.noutputs} outputs")
-    positions = sys[[f"x_{l}[0]" for l in range(L)], :]
+    positions = sys[[f"x_{l}[0]" for l in net.nodes], :]       # agents by name, 1..10
     resp = ct.initial_response(positions, T, x0)
     final = np.asarray(resp.outputs)[:, -1]
     groups = gc.consensus_groups(final[:, None], net)
     print(f"1. initial_response of the {positions.noutputs} positions: "
           f"{groups.n_groups} groups {[[f'C{i + 1}' for i in g] for g in groups.groups]}")
 
-    # 2. a step disturbance on one agent (the paper's agent 7, node 6, in C4)
-    agent = 6
+    # 2. a step disturbance on one agent (the paper's agent 7, in C4; row 6)
+    agent = 7
+    row = net.nodes.index(agent)
     U = np.zeros((sys.ninputs, T.size))
-    U[agent * B.shape[1], T >= 10] = 0.5
+    U[sys.find_input(f"u_{agent}[0]"), T >= 10] = 0.5
     resp = ct.forced_response(sys, T, U, x0)
     errs = intra_cluster_errors(resp.states, net, n)
-    show_errors(f"2. step 0.5 into agent {agent + 1} only, intra-cluster errors at "
+    show_errors(f"2. step 0.5 into agent {agent} only, intra-cluster errors at "
                 f"t = {T[-1]:g} s", errs)
     # which agents can the disturbance reach? (csgraph entry (i, j) = edge i -> j)
     W = sp.csr_array(net.adjacency)
-    reached = set(breadth_first_order(W.T, agent, directed=True,
+    reached = set(breadth_first_order(W.T, row, directed=True,
                                       return_predecessors=False).tolist())
     tol = 1e-6 * np.abs(np.asarray(resp.states)[:, -1]).max()
     fmt = lambda cs: ", ".join(f"C{i + 1}" for i in cs) or "none"  # noqa: E731
     split = [i for i, e in enumerate(errs) if e > tol]
-    unreached = [i for i, c in enumerate(net.clusters) if not reached & set(c)]
+    unreached = [i for i, c in enumerate(net.cluster_positions) if not reached & set(c)]
     intact = [i for i in range(net.n_clusters) if i not in split and i not in unreached]
-    print(f"   split: {fmt(split)}; not reachable from agent {agent + 1}: "
+    print(f"   split: {fmt(split)}; not reachable from agent {agent}: "
           f"{fmt(unreached)}; reached but intact: {fmt(intact)} (the disturbance "
           "reaches all their members equally)")
 
     # 3. the same disturbance on every agent of the cluster of agent 7: its
     #    leader input u_<cluster>[0] (inputs="clusters")
     leader = gc.closed_loop(A, B, K, net, delta, inputs="clusters", name="leaders")
-    cluster = int(net.labels[agent])
+    cluster = int(net.labels[row])
     name = net.cluster_names[cluster]                   # the paper's C1..C5
     U = np.zeros((leader.ninputs, T.size))
     U[leader.find_input(f"u_{name}[0]"), T >= 10] = 0.5
@@ -133,7 +134,7 @@ def main(out_dir="figures"):
     gap = y[0] - y[2]                            # x_1 of agent 7 minus agent 8
     print(f"4. interconnect: {ic.nstates} states, outputs {ic.noutputs} "
           f"(team.x_{agent}[0:2], team.x_{agent + 1}[0:2]); unit step through 1/(s+1) "
-          f"into agent {agent + 1}: final gap x_1,7 - x_1,8 = {gap[-1]:.4f}")
+          f"into agent {agent}: final gap x_1,7 - x_1,8 = {gap[-1]:.4f}")
 
     # 5. the error system (9) and its poles
     err_sys = gc.error_system(A, B, K, net, delta)

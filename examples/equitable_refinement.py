@@ -33,9 +33,11 @@ from gcons_control.plotting import plot_network
 def broken_paper_network():
     """The paper's network with the edge 5 -> 9 weighing 0.3 instead of 0.1:
     agents 9 and 10 (cluster C5) now hear 0.3 and 0.1 from C3."""
-    W = np.array(gc.paper_network().adjacency)
-    W[8, 4] = 0.3
-    return gc.ClusteredNetwork(W, gc.paper_network().clusters)
+    net = gc.paper_network()
+    W = np.array(net.adjacency)
+    W[8, 4] = 0.3                        # row 8 = agent 9, column 4 = agent 5
+    return gc.ClusteredNetwork(W, dict(zip(net.cluster_names, net.clusters)),
+                               nodes=net.nodes, convention="in")
 
 
 def weights_matter():

@@ -213,7 +213,7 @@ def _bad_calls():
         "delta=0": lambda: gc.closed_loop(A, B, K, net, 0.0),
         "delta=nan": lambda: gc.modal_stability(A, B, K, net, float("nan")),
         "delta str": lambda: gc.error_system(A, B, K, net, "1"),
-        "tol<0": lambda: gc.ClusteredNetwork(np.array(net.adjacency), net.clusters, eep_tol=-1),
+        "tol<0": lambda: gc.ClusteredNetwork(np.array(net.adjacency), net.cluster_positions, eep_tol=-1),
         "Q not PSD": lambda: gc.consensus_gain(A, B, Q=-np.eye(2)),
         "Q only semidefinite": lambda: gc.consensus_gain(A, B, Q=np.diag([1.0, 0.0])),
         "weight_tol<0": lambda: gc.consensus_gain(A, B, weight_tol=-1.0),

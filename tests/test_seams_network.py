@@ -27,7 +27,7 @@ def paper_out():
 def test_transposed_paper_matrix_warns_with_the_fix(paper_out):
     net, M = paper_out
     with pytest.warns(EdgeDirectionWarning, match="convention='out'") as rec:
-        wrong = gc.ClusteredNetwork(M, net.clusters)
+        wrong = gc.ClusteredNetwork(M, net.cluster_positions)
     assert "k -> l" in str(rec[0].message) and "from_edges" in str(rec[0].message)
     # the silent wrong answer the warning is about: pattern bound 8.54, not 2.5
     assert gc.coupling_bounds(wrong, progress=False).pattern > 8
@@ -37,15 +37,15 @@ def test_saying_the_convention_silences_and_reads_it(paper_out):
     net, M = paper_out
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        out = gc.ClusteredNetwork(M, net.clusters, convention="out")
-        same = gc.ClusteredNetwork(M.T, net.clusters, convention="in")
+        out = gc.ClusteredNetwork(M, net.cluster_positions, convention="out")
+        same = gc.ClusteredNetwork(M.T, net.cluster_positions, convention="in")
         out.with_clusters(out.clusters)                  # no second warning
     np.testing.assert_array_equal(out.adjacency, net.adjacency)
     np.testing.assert_array_equal(same.adjacency, net.adjacency)
     assert gc.coupling_bounds(out, progress=False).pattern == pytest.approx(2.5)
     assert len(out.final_state_groups()) == 3
     with pytest.raises(ParameterError, match="convention"):
-        gc.ClusteredNetwork(M, net.clusters, convention="rows")
+        gc.ClusteredNetwork(M, net.cluster_positions, convention="rows")
     assert not M.flags.writeable or M[0, 0] == 0      # caller's array untouched
 
 
@@ -61,7 +61,7 @@ def test_no_warning_where_the_direction_is_not_in_doubt():
     net = gc.paper_network()
     for c in (1e-6, 1e6):
         with pytest.warns(EdgeDirectionWarning):
-            gc.ClusteredNetwork(c * net.adjacency.T, net.clusters)
+            gc.ClusteredNetwork(c * net.adjacency.T, net.cluster_positions)
 
 
 def test_small_two_cluster_example_is_ambiguous():
@@ -75,7 +75,7 @@ def test_edge_list_constructor_states_direction():
     net = gc.ClusteredNetwork.from_edges([0, 1, 0, 1, 2, 3], [1, 0, 2, 3, 3, 2],
                                          [1, 1, .5, .5, 1, 1], {"X": [0, 1], "Y": [2, 3]})
     assert float(net.adjacency[2, 0]) == 0.5 and float(net.adjacency[0, 2]) == 0
-    assert net.cluster_names == ("X", "Y") and net.clusters == ((0, 1), (2, 3))
+    assert net.cluster_names == ("X", "Y") and net.cluster_positions == ((0, 1), (2, 3))
     first = gc.ClusteredNetwork.__doc__.strip().splitlines()[:5]
     assert any("k -> l" in line for line in first)
     assert any("from_edges" in line for line in first)
@@ -87,7 +87,7 @@ def test_cluster_mapping_form_everywhere():
     G.add_weighted_edges_from([("a", "b", 1), ("b", "a", 1), ("a", "c", .5), ("b", "d", .5),
                                ("c", "d", 2), ("d", "c", 2)])
     net = gc.ClusteredNetwork.from_networkx(G, {"X": ["a", "b"], "Y": ["c", "d"]})
-    assert net.cluster_names == ("X", "Y") and net.clusters == ((0, 1), (2, 3))
+    assert net.cluster_names == ("X", "Y") and net.cluster_positions == ((0, 1), (2, 3))
     assert net.is_equitable()
     W = nx.to_numpy_array(G).T                       # rows = in-weights
     by_map = gc.ClusteredNetwork(W, {"X": [0, 1], "Y": [2, 3]}, convention="in")
@@ -107,7 +107,7 @@ def test_first_appearance_numbering_of_mapping_labels():
     net = gc.ClusteredNetwork.from_networkx(G, {"p": "zeta", "q": "zeta", "r": "alpha",
                                                 "s": "alpha"}, weight=None)
     assert net.cluster_names == ("zeta", "alpha")
-    assert net.clusters == ((0, 1), (2, 3))
+    assert net.cluster_positions == ((0, 1), (2, 3))
 
 
 def test_with_clusters_takes_the_refinement_of_a_named_network():

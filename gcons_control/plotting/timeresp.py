@@ -485,7 +485,7 @@ def plot_trajectories(response, net=None, ax=None, *, components=None, time_wind
     >>> L = np.asarray(net.laplacian)
     >>> Acl = np.kron(np.eye(10), A) - 2.5 * np.kron(L, B @ K)       # eq. (4)
     >>> sys = control.ss(Acl, np.zeros((20, 1)), np.eye(20), 0,
-    ...                  states=[f"x_{l}[{j}]" for l in range(10) for j in range(2)])
+    ...                  states=[f"x_{l}[{j}]" for l in net.nodes for j in range(2)])
     >>> x0 = np.random.default_rng(1).uniform(-1, 1, 20)
     >>> resp = control.initial_response(sys, np.linspace(0, 20, 201), x0)
     >>> out = plot_trajectories(resp, net, one_based=True)

@@ -212,10 +212,10 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
     >>> sys = gc.closed_loop(A, B, K, net, 2.5)
     >>> sys.nstates, sys.ninputs, sys.noutputs
     (20, 20, 20)
-    >>> sys.state_labels[:3]
-    ['x_0[0]', 'x_0[1]', 'x_1[0]']
+    >>> sys.state_labels[:3]              # the paper's agents 1..10
+    ['x_1[0]', 'x_1[1]', 'x_2[0]']
     >>> sys.find_states("x_3")            # agent 3, by python-control's range syntax
-    [6, 7]
+    [4, 5]
 
     A leader input into every cluster and the cluster means as outputs: the
     Bode plot of cluster C5's mean position against C1's leader input is
@@ -356,7 +356,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     >>> A, B = gc.harmonic_oscillator()
     >>> err = gc.error_system(A, B, gc.consensus_gain(A, B)[0], gc.paper_network(), 0.5)
     >>> err.nstates, err.state_labels[:3]
-    (10, ['e_1[0]', 'e_1[1]', 'e_3[0]'])
+    (10, ['e_2[0]', 'e_2[1]', 'e_4[0]'])
     >>> bool(np.all(err.poles().real < 0))       # Theorem 1: delta = 0.5 > 0.4587
     True
     """

@@ -631,7 +631,7 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     >>> t = np.linspace(0, 40, 401)
     >>> resp = gc.simulate(A, B, K, net, 2.5, t, x0)
     >>> resp.states.shape, resp.output_labels[:2]
-    ((20, 401), ['x_0[0]', 'x_0[1]'])
+    ((20, 401), ['x_1[0]', 'x_1[1]'])
     >>> gc.consensus_groups(resp).groups            # Fig. 3
     ((0, 1, 3), (2,), (4,))
     >>> kry = gc.simulate(A, B, K, net, 2.5, t, x0, method="krylov")

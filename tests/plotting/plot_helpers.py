@@ -33,7 +33,7 @@ def closed_loop_response(net, delta, *, t_end=30.0, n_t=601, seed=3, state_names
     L = np.asarray(net.laplacian)
     nL = 2 * net.n_agents
     Acl = np.kron(np.eye(net.n_agents), A) - delta * np.kron(L, B @ K_OSC)
-    names = ([f"x_{l}[{j}]" for l in range(net.n_agents) for j in range(2)]
+    names = ([f"x_{l}[{j}]" for l in net.nodes for j in range(2)]
              if state_names else None)
     sys_ = control.ss(Acl, np.zeros((nL, 1)), np.eye(nL), np.zeros((nL, 1)),
                       states=names)
@@ -97,7 +97,7 @@ def stand_in(response, net, kind, agents=None, dt=0):
     t = np.asarray(response.time)
     X = np.asarray(response.states).reshape(net.n_agents, -1, t.size)
     n = X.shape[1]
-    mean, spread = reductions(X, net.clusters)
+    mean, spread = reductions(X, net.cluster_positions)
     rows = {"states": X, "cluster_means": mean, "cluster_spread": spread,
             "cluster_stats": None if kind != "cluster_stats"
             else np.concatenate([mean, spread]),

@@ -53,7 +53,7 @@ class TestHelpers:
         assert cluster_labels(plain) == ["C0", "C1", "C2", "C3", "C4"]
         assert cluster_labels(plain, one_based=True) == ["C1", "C2", "C3", "C4", "C5"]
         W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-        named = ClusteredNetwork(W, ["left", "left", "right", "right"])
+        named = ClusteredNetwork(W, ["left", "left", "right", "right"], convention="in")
         assert cluster_labels(named, one_based=True) == ["left", "right"]
         assert cluster_labels(net, labels="abcde") == list("abcde")
         with pytest.raises(ValueError, match="one entry per cluster"):

@@ -30,7 +30,7 @@ class TestLayout:
         # each cluster's nodes are closer to each other than to any other node
         D = np.linalg.norm(P[:, None] - P[None], axis=-1)
         lab = np.asarray(net.labels)
-        for members in net.clusters:
+        for members in net.cluster_positions:
             a, b = members
             others = D[a][lab != lab[a]].min()
             assert D[a, b] < others
@@ -90,7 +90,7 @@ class TestPlotNetwork:
         assert len(patches) == net.n_clusters
         P = out.artists["positions"]
         colors = cluster_colors(net.n_clusters)
-        for i, (patch, members) in enumerate(zip(patches, net.clusters)):
+        for i, (patch, members) in enumerate(zip(patches, net.cluster_positions)):
             path = patch.get_path()
             assert path.contains_points(P[list(members)]).all()
             others = [k for k in range(net.n_agents) if k not in members]
@@ -122,7 +122,7 @@ class TestPlotNetwork:
         out = plot_network(net, ax=ax, pos=P)
         assert out.axes[0, 0] is ax and out.figure is fig
         np.testing.assert_allclose(out.artists["nodes"].get_offsets(), P)
-        out2 = plot_network(net, pos={v: P[v] for v in net.nodes})
+        out2 = plot_network(net, pos={v: P[k] for k, v in enumerate(net.nodes)})   # by name
         np.testing.assert_allclose(out2.artists["nodes"].get_offsets(), P)
         with pytest.raises(DimensionError, match=r"\(10, 2\)"):
             plot_network(net, pos=P[:5])
@@ -179,7 +179,7 @@ class TestPlotQuotient:
         colors = cluster_colors(net.n_clusters)
         np.testing.assert_allclose(q.artists["nodes"].get_facecolors(), colors)
         Pn = n.artists["positions"]
-        centres = np.array([Pn[list(c)].mean(axis=0) for c in net.clusters])
+        centres = np.array([Pn[list(c)].mean(axis=0) for c in net.cluster_positions])
         np.testing.assert_allclose(q.artists["nodes"].get_offsets(), centres)
         assert [t.get_text() for t in q.artists["node_labels"]] == cluster_labels(net)
 

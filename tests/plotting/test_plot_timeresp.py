@@ -54,7 +54,7 @@ class TestPlotTrajectories:
         for lines in out.lines.flat:
             for l, ln in enumerate(lines):
                 assert to_rgba(ln.get_color()) == tuple(colors[net.labels[l]])
-        first = {to_rgba(out.lines[0, 0][c[0]].get_color()) for c in net.clusters}
+        first = {to_rgba(out.lines[0, 0][c[0]].get_color()) for c in net.cluster_positions}
         assert len(first) == net.n_clusters
 
     def test_one_legend_entry_per_cluster(self, net, response):
@@ -121,7 +121,7 @@ class TestPlotTrajectories:
     def test_signal_labels_are_read(self, net):
         """A python-control response is read by its state labels x_<node>[j]
         (in any order); signals named otherwise say nothing, an error."""
-        names = [f"x_{l}[{j}]" for j in range(2) for l in range(10)]   # component-major
+        names = [f"x_{l}[{j}]" for j in range(2) for l in net.nodes]  # component-major
         X0 = np.arange(20.0)
         sys_ = control.ss(-np.eye(20), np.zeros((20, 1)), np.eye(20), 0, states=names)
         r = control.initial_response(sys_, np.linspace(0, 1, 5), X0)
@@ -182,7 +182,7 @@ class TestEnvelopes:
         net = _two_cluster_net()
         out = plot_trajectories((t, x), net, envelope=True)
         interior = (t > 10) & (t < 290)
-        for i, members in enumerate(net.clusters):
+        for i, members in enumerate(net.cluster_positions):
             upper, lower = out.lines[0, 0][2 * i], out.lines[0, 0][2 * i + 1]
             np.testing.assert_array_equal(upper.get_xdata(), t)
             a = max(amps[l] for l in members) * np.exp(-rate * t)
@@ -247,7 +247,7 @@ class TestClusterSeparation:
     def test_lines_are_the_distances(self, net, response):
         out = plot_cluster_separation(response, net, one_based=True)
         X = np.asarray(response.states).reshape(net.n_agents, 2, -1)
-        sep, spread = _brute_separation(X, net.clusters)
+        sep, spread = _brute_separation(X, net.cluster_positions)
         assert out.axes[0, 0].get_yscale() == "log"
         assert out.axes[0, 0].get_xlabel() == "Time [s]"
         for i in range(net.n_clusters):
@@ -320,7 +320,7 @@ class TestConsensusGroups:
         cg = consensus_groups(X, net)
         assert cg.groups == ((0, 1, 3), (2,), (4,))
         out = plot_consensus_groups(cg, net=net, one_based=True)
-        means = np.array([X[list(c)].mean(axis=0) for c in net.clusters])
+        means = np.array([X[list(c)].mean(axis=0) for c in net.cluster_positions])
         np.testing.assert_allclose(out.artists["states"].get_offsets(), means)
         radii = [c.get_radius() for c in out.artists["errors"]]
         np.testing.assert_allclose(radii, [0.0, 0.0, 0.1, 0.0, 0.0], atol=1e-12)
@@ -340,13 +340,13 @@ class TestConsensusGroups:
         X3 = np.column_stack([self._states(), np.arange(10.0)])
         cg = consensus_groups(X3, net)
         out = plot_consensus_groups(cg, components=(2, 0), labels=list("abcde"))
-        means = np.array([X3[list(c)].mean(axis=0) for c in net.clusters])
+        means = np.array([X3[list(c)].mean(axis=0) for c in net.cluster_positions])
         np.testing.assert_allclose(out.artists["states"].get_offsets(), means[:, [2, 0]])
         assert out.artists["group_labels"][0].get_text().startswith("a")
         x1 = self._states()[:, :1]
         out = plot_consensus_groups(consensus_groups(x1, net), net=net)
         np.testing.assert_allclose(out.artists["states"].get_offsets()[:, 1],
-                                   [x1[list(c), 0].mean() for c in net.clusters])
+                                   [x1[list(c), 0].mean() for c in net.cluster_positions])
         assert [t.get_text() for t in out.axes[0, 0].get_xticklabels()] == \
             cluster_labels(net)
 
@@ -398,7 +398,7 @@ class TestEveryOutputsKind:
         colors = cluster_colors(5)
         for j in range(2):
             assert len(out.lines[j, 0]) == 5
-            for i, c in enumerate(net.clusters):
+            for i, c in enumerate(net.cluster_positions):
                 ln = out.lines[j, 0][i]
                 np.testing.assert_allclose(ln.get_ydata(), X[list(c), j].mean(axis=0),
                                            rtol=1e-13, atol=1e-15)
@@ -413,7 +413,7 @@ class TestEveryOutputsKind:
         assert out.artists["kind"] == "cluster_stats" and not out.artists["envelope"]
         for j in range(2):
             assert len(out.lines[j, 0]) == 5 and len(out.artists["bands"][j]) == 5
-            for i, c in enumerate(net.clusters):
+            for i, c in enumerate(net.cluster_positions):
                 m = X[list(c), j].mean(axis=0)
                 s = np.abs(X[list(c), j] - m).max(axis=0)
                 np.testing.assert_allclose(out.lines[j, 0][i].get_ydata(), m, atol=1e-13)
@@ -426,7 +426,7 @@ class TestEveryOutputsKind:
         t, X = self._states(response, net)
         out = plot_trajectories(stand_in(response, net, "cluster_spread"))
         assert out.axes[0, 0].get_yscale() == "log"
-        for i, c in enumerate(net.clusters):
+        for i, c in enumerate(net.cluster_positions):
             s = np.abs(X[list(c), 0] - X[list(c), 0].mean(axis=0)).max(axis=0)
             np.testing.assert_allclose(out.lines[0, 0][i].get_ydata(),
                                        np.where(s > 0, s, np.nan), rtol=1e-12)
@@ -465,7 +465,7 @@ class TestEveryOutputsKind:
         # the stats envelope holds mean +- spread of every cluster
         out = plot_trajectories(stand_in(r, net, "cluster_stats"))
         inner = slice(100, -100)
-        for i, c in enumerate(net.clusters):
+        for i, c in enumerate(net.cluster_positions):
             m = X[list(c), 0].mean(axis=0)
             s = np.abs(X[list(c), 0] - m).max(axis=0)
             upper, lower = out.lines[0, 0][2 * i].get_ydata(), out.lines[0, 0][2 * i + 1].get_ydata()
@@ -508,11 +508,11 @@ class TestEveryOutputsKind:
 class TestReducedSeparation:
     def test_from_means_and_stats(self, net, response):
         X = np.asarray(response.states).reshape(10, 2, -1)
-        sep, spread = _brute_separation(X, net.clusters)
+        sep, spread = _brute_separation(X, net.cluster_positions)
         means = plot_cluster_separation(stand_in(response, net, "cluster_means"))
         assert means.artists["spread"] == []              # the response has none
         stats = plot_cluster_separation(stand_in(response, net, "cluster_stats"))
-        for i, c in enumerate(net.clusters):
+        for i, c in enumerate(net.cluster_positions):
             for out in (means, stats):
                 np.testing.assert_allclose(out.artists["separation"][i].get_ydata(),
                                            sep[i], rtol=1e-12, atol=1e-15)

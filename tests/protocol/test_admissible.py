@@ -523,7 +523,7 @@ def test_network_sets_scale_by_one_over_c(c):
     W = np.asarray(net.adjacency)
     res = admissible_coupling(A_CS, B_CS, K_CS, net)
     res_c = admissible_coupling(A_CS, B_CS, K_CS,
-                                ClusteredNetwork(c * W, [list(x) for x in net.clusters], convention="in"))
+                                ClusteredNetwork(c * W, [list(x) for x in net.cluster_positions], convention="in"))
     for s, sc in ((res.group, res_c.group), (res.pattern, res_c.pattern)):
         assert len(s.intervals) == len(sc.intervals) >= 2
         np.testing.assert_allclose(np.array(sc.intervals) * c, np.array(s.intervals),

@@ -167,8 +167,8 @@ def test_closed_loop_with_exogenous_signals_matches_interconnect():
     np.testing.assert_allclose(sys.B, ref.B, atol=1e-12)
     np.testing.assert_allclose(sys.C[-ny:], ref.C, atol=1e-12)
     np.testing.assert_allclose(sys.D[-ny:], ref.D, atol=1e-12)
-    assert sys.input_labels[:2] == ["d_0[0]", "d_1[0]"]
-    assert sys.output_labels[-L:][:2] == ["y_0[0]", "y_1[0]"]
+    assert sys.input_labels[:2] == ["d_1[0]", "d_2[0]"]         # the paper's agents 1, 2
+    assert sys.output_labels[-L:][:2] == ["y_1[0]", "y_2[0]"]
     assert sys.noutputs == 3 * L + L                # states, then y
 
 

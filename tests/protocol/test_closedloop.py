@@ -84,15 +84,16 @@ def test_closed_loop_signals_and_inputs():
     assert sys.name == "paper"
     # default: an input on every state equation (a square system, B_cl = I)
     assert (sys.nstates, sys.ninputs, sys.noutputs) == (20, 20, 20)
-    assert sys.state_labels[:4] == ["x_0[0]", "x_0[1]", "x_1[0]", "x_1[1]"]
+    # the paper's agents 1..10 (Section IV-B)
+    assert sys.state_labels[:4] == ["x_1[0]", "x_1[1]", "x_2[0]", "x_2[1]"]
     assert sys.output_labels == sys.state_labels
-    assert sys.input_labels[:2] == ["w_0[0]", "w_0[1]"]
+    assert sys.input_labels[:2] == ["w_1[0]", "w_1[1]"]
     np.testing.assert_array_equal(sys.C, np.eye(20))
     np.testing.assert_array_equal(sys.B, np.eye(20))
-    assert sys.find_state("x_7[1]") == 15
+    assert sys.find_state("x_8[1]") == 15             # agent 8 is row 7
     sys_u = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, inputs="agents")
     assert sys_u.ninputs == 10
-    assert sys_u.input_labels[:2] == ["u_0[0]", "u_1[0]"]
+    assert sys_u.input_labels[:2] == ["u_1[0]", "u_2[0]"]
     np.testing.assert_array_equal(sys_u.B, np.kron(np.eye(10), OSC_B))
     np.testing.assert_array_equal(sys_u.A, sys.A)
     np.testing.assert_array_equal(sys_u.D, np.zeros((20, 10)))
@@ -111,13 +112,13 @@ def test_closed_loop_input_kinds_against_kronecker():
     cl = closed_loop(OSC_A, B, K, net, 1.0, inputs="clusters")
     np.testing.assert_array_equal(cl.B, np.kron(H, B))
     assert cl.input_labels == [f"u_C{i}[{k}]" for i in range(1, 6) for k in range(2)]
-    ch = closed_loop(OSC_A, B, K, net, 1.0, inputs=[7, 2])
+    ch = closed_loop(OSC_A, B, K, net, 1.0, inputs=[7, 2])     # agents 7 and 2, by name
     E = np.zeros((10, 2))
-    E[7, 0] = E[2, 1] = 1.0
+    E[6, 0] = E[1, 1] = 1.0                          # their rows: 6 and 1
     np.testing.assert_array_equal(ch.B, np.kron(E, B))
     assert ch.input_labels == ["u_7[0]", "u_7[1]", "u_2[0]", "u_2[1]"]
     # agents by name (a networkx graph with named nodes)
-    G = nx.relabel_nodes(net.to_networkx(), {l: f"a{l}" for l in range(10)})
+    G = nx.relabel_nodes(net.to_networkx(), {l: f"a{l}" for l in net.nodes})
     named = ClusteredNetwork.from_networkx(G, "cluster")
     sn = closed_loop(OSC_A, B, K, named, 1.0, inputs=["a7", "a2"], outputs=["a3"])
     assert sn.input_labels[0] == "u_a7[0]" and sn.output_labels == ["x_a3[0]", "x_a3[1]"]
@@ -134,8 +135,8 @@ def test_closed_loop_output_kinds():
     H[np.arange(10), np.arange(10) // 2] = 1.0
     np.testing.assert_allclose(sys.C, np.kron(H.T / 2.0, np.eye(2)), atol=0)
     assert sys.output_labels[-1] == "mean_C5[1]"
-    ag = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, outputs=[9, 0])
-    assert ag.output_labels == ["x_9[0]", "x_9[1]", "x_0[0]", "x_0[1]"]
+    ag = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, outputs=[10, 1])
+    assert ag.output_labels == ["x_10[0]", "x_10[1]", "x_1[0]", "x_1[1]"]
     np.testing.assert_array_equal(ag.C, np.eye(20)[[18, 19, 0, 1]])
 
 
@@ -149,7 +150,7 @@ def test_cluster_errors_output_obeys_eq_9(seed):
     K = rng.standard_normal((1, 2))
     sys = closed_loop(A, B, K, net, 1.3, outputs="cluster_errors")
     np.testing.assert_array_equal(sys.C, _difference_map(net, 2))
-    lhat = ref_reduced_laplacian(np.asarray(net.adjacency), [list(c) for c in net.clusters])
+    lhat = ref_reduced_laplacian(np.asarray(net.adjacency), [list(c) for c in net.cluster_positions])
     A_err = np.kron(np.eye(lhat.shape[0]), A) - 1.3 * np.kron(lhat, B @ K)
     np.testing.assert_allclose(sys.C @ sys.A, A_err @ sys.C, atol=1e-12)
     nr = [int(l) for l in net.nonrepresentatives]
@@ -162,8 +163,8 @@ def test_closed_loop_bad_inputs_and_outputs():
         closed_loop(OSC_A, OSC_B, OSC_K, net, 1.0, inputs="all")
     with pytest.raises(ValueError, match="outputs"):
         closed_loop(OSC_A, OSC_B, OSC_K, net, 1.0, outputs="cluster_spread")
-    with pytest.raises(ValueError, match="outside"):
-        closed_loop(OSC_A, OSC_B, OSC_K, net, 1.0, inputs=[3, 10])
+    with pytest.raises(ValueError, match="0, which is not a node"):   # names 1..10
+        closed_loop(OSC_A, OSC_B, OSC_K, net, 1.0, inputs=[3, 0])
     with pytest.raises(ValueError, match="twice"):
         closed_loop(OSC_A, OSC_B, OSC_K, net, 1.0, outputs=[3, 3])
     with pytest.raises(ValueError, match="not a node"):
@@ -325,7 +326,7 @@ def test_sparse_network():
 def _difference_map(net, n):
     """E with e = E x: e_l = x_l - x_rep(l), rows ordered as L-hat."""
     L = net.n_agents
-    rep = {l: c[0] for c in net.clusters for l in c}
+    rep = {l: c[0] for c in net.cluster_positions for l in c}
     nr = np.asarray(net.nonrepresentatives)
     E = np.zeros((nr.size * n, L * n))
     for r, l in enumerate(nr):

@@ -325,7 +325,7 @@ def test_random_networks_and_agents_against_brute_force(seed):
     net, rng = random_consensusable_network(seed, sizes=(3, 2, 2, 1))
     W = np.asarray(net.adjacency.toarray() if hasattr(net.adjacency, "toarray")
                    else net.adjacency)
-    clusters = [list(c) for c in net.clusters]
+    clusters = [list(c) for c in net.cluster_positions]
     n, m = [(2, 1), (3, 1), (3, 2)][seed % 3]
     A, B, K = _random_discrete_agent(rng, n, m, riccati=seed % 2 == 0)
     res = admissible_coupling(A, B, K, net, dt=0.1, progress=False)
@@ -379,7 +379,7 @@ def test_discrete_sets_scale_by_one_over_c(c):
     net, rng = random_consensusable_network(11, sizes=(2, 3, 2))
     A, B, K = _random_discrete_agent(rng, 2, 1, riccati=True)
     W = net.adjacency
-    net_c = ClusteredNetwork(W * c, [list(x) for x in net.clusters], convention="in")
+    net_c = ClusteredNetwork(W * c, [list(x) for x in net.cluster_positions], convention="in")
     r1 = admissible_coupling(A, B, K, net, dt=1.0)
     r2 = admissible_coupling(A, B, K, net_c, dt=1.0)
     for p1, p2 in [(r1.group, r2.group), (r1.pattern, r2.pattern)]:
@@ -454,7 +454,7 @@ def test_discrete_bound_inside_exact_set_random(seed):
     net, rng = random_consensusable_network(40 + seed, sizes=(2, 3, 2, 2))
     W = np.asarray(net.adjacency.toarray() if hasattr(net.adjacency, "toarray")
                    else net.adjacency)
-    clusters = [list(c) for c in net.clusters]
+    clusters = [list(c) for c in net.cluster_positions]
     n, m = [(2, 1), (3, 2), (4, 1), (3, 1), (2, 2)][seed]
     A = rng.normal(size=(n, n))
     A *= 1.05 / max(abs(np.linalg.eigvals(A)))
@@ -535,7 +535,7 @@ def test_block_spectrum_cached_and_equal_to_dense():
     ev1 = adm._block_spectrum(net, "reduced")
     ev2 = adm._block_spectrum(net, "reduced")
     assert ev1 is ev2                                # computed once per network
-    ref = np.linalg.eigvals(ref_reduced_laplacian(W, [list(c) for c in net.clusters]))
+    ref = np.linalg.eigvals(ref_reduced_laplacian(W, [list(c) for c in net.cluster_positions]))
     from tests.references import assert_same_spectrum
     assert_same_spectrum(ev1[0], ref, rtol=1e-9)
 
@@ -690,7 +690,7 @@ def test_discrete_sets_scale_with_complex_modes(c):
     from gcons_control import random_equitable_network
     net = random_equitable_network(3, [3, 4, 3], seed=9520, spanning="cycle")
     W = net.adjacency.toarray()
-    C = [list(x) for x in net.clusters]
+    C = [list(x) for x in net.cluster_positions]
     L = np.diag(W.sum(axis=1)) - W
     rows = [v for cl in C for v in cl[1:]]
     reps = [cl[0] for cl in C for _ in cl[1:]]

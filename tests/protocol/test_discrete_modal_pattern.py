@@ -64,7 +64,7 @@ def disagreement_matrix(W, clusters, A, BK, delta):
 
 
 def net_arrays(net):
-    return as_dense(net.adjacency), [list(c) for c in net.clusters]
+    return as_dense(net.adjacency), [list(c) for c in net.cluster_positions]
 
 
 # ---------------------------------------------------------------------------

@@ -151,7 +151,7 @@ def test_every_outputs_kind_that_tells_the_groups(spread):
     np.testing.assert_allclose(cg.cluster_states, ref.cluster_states, atol=1e-9)
     # errors from the spreads: an upper bound (max) or the rms distance
     dev = [np.linalg.norm(X[list(c)] - X[list(c)].mean(axis=0), axis=1)
-           for c in net.clusters]
+           for c in net.cluster_positions]
     expect = [d.max() for d in dev] if spread == "max" else \
         [np.sqrt(np.mean(d ** 2)) for d in dev]
     if spread == "max":
@@ -167,7 +167,7 @@ def test_every_outputs_kind_that_tells_the_groups(spread):
     assert "intra-cluster consensus unknown" in str(cm)
     d = json.loads(json.dumps(cm.to_dict()))
     assert d["intra_cluster_consensus"] is None and d["intra_cluster_errors"][0] is None
-    _, ag = _paper_run([9, 0, 2, 4, 6])             # one agent of every cluster
+    _, ag = _paper_run([10, 1, 3, 5, 7])            # agents by name: one of every cluster
     ca = consensus_groups(ag, net)
     assert ca.groups == PAPER_GROUPS_PATTERN and ca.intra_cluster_consensus
     assert "5 simulated agents" in ca.note
@@ -178,7 +178,7 @@ def test_outputs_kinds_that_cannot_tell_the_groups():
     net, spread = _paper_run("cluster_spread", T=1.0)
     with pytest.raises(ParameterError, match="cluster_spread.*cluster_stats"):
         consensus_groups(spread, net)
-    _, ag = _paper_run([0, 1, 2, 3, 4], T=1.0)      # clusters C4, C5 unrepresented
+    _, ag = _paper_run([1, 2, 3, 4, 5], T=1.0)      # clusters C4, C5 unrepresented
     with pytest.raises(ParameterError, match=r"cluster\(s\) \['C4', 'C5'\] \(index \[3, 4\]\)"):
         consensus_groups(ag, net)
     with pytest.raises(TypeError, match="net"):

@@ -26,11 +26,11 @@ def _stiff_network(heavy):
     W = net.adjacency
     W = np.asarray(W.toarray() if sp.issparse(W) else W, dtype=float).copy()
     # heavy intra-cluster edges: fast (stiff) intra-cluster modes
-    for c in net.clusters:
+    for c in net.cluster_positions:
         c = list(c)
         W[c[1], c[0]] += heavy
         W[c[2], c[1]] += heavy
-    return ClusteredNetwork(W, [list(c) for c in net.clusters])
+    return ClusteredNetwork(W, [list(c) for c in net.cluster_positions])
 
 
 def _reference(net, delta, x0, t):

@@ -89,7 +89,7 @@ def test_modes_laplacian_and_quotient_zero_modes_by_count():
     d = 1.1
     W = np.asarray(net.adjacency)
     L = np.asarray(net.laplacian)
-    Lq = ref_quotient_laplacian(W, [list(c) for c in net.clusters])
+    Lq = ref_quotient_laplacian(W, [list(c) for c in net.cluster_positions])
     f = ref_forest_size(W)
     f_q = ref_forest_size(Lq * (Lq < 0) * -1.0)
     ms_l = modal_stability(A, OSC_B, OSC_K, net, d, modes="laplacian")

@@ -35,7 +35,7 @@ def _matrices(net):
     """``L``, ``L_G`` and ``L-hat`` from their definitions (eqs. (3), (7), (10)-(13))."""
     W = _dense(net.adjacency)
     L = np.diag(W.sum(axis=1)) - W
-    clusters = [np.asarray(c) for c in net.clusters]
+    clusters = [np.asarray(c) for c in net.cluster_positions]
     N = len(clusters)
     LG = np.zeros((N, N))
     for i, ci in enumerate(clusters):
@@ -58,7 +58,7 @@ def _mode_abscissa(lams, delta):
 def test_representatives_are_first_members():
     # _matrices takes the smallest member of each cluster as its representative
     net = random_equitable_network(6, 3, seed=0)
-    assert [int(r) for r in net.representatives] == [int(min(c)) for c in net.clusters]
+    assert [int(r) for r in net.representatives] == [int(min(c)) for c in net.cluster_positions]
 
 
 def test_quotient_arpack_keeps_the_critical_eigenvalue():
@@ -159,12 +159,12 @@ def _rank_n_network():
     net0 = random_equitable_network(12, 30, inter_degree=1, intra_degree=1, n_roots=3,
                                     seed=5)
     W = _dense(net0.adjacency).copy()
-    for c in net0.clusters:
+    for c in net0.cluster_positions:
         r = min(c)
         for k in c:
             if k != r:
                 W[r, k] += 0.3
-    return ClusteredNetwork(W, [list(c) for c in net0.clusters])
+    return ClusteredNetwork(W, [list(c) for c in net0.cluster_positions])
 
 
 def test_operator_route_needs_its_rank_n_term():

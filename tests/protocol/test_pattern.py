@@ -93,7 +93,7 @@ def _final_distances(A, B, K, net, delta, T, n_x0=3, seed=0):
     out = np.zeros((net.n_clusters, net.n_clusters))
     for x in XT.T:
         X = x.reshape(net.n_agents, n)
-        cs = np.array([X[list(c)].mean(axis=0) for c in net.clusters])
+        cs = np.array([X[list(c)].mean(axis=0) for c in net.cluster_positions])
         D = np.linalg.norm(cs[:, None] - cs[None], axis=2) / np.linalg.norm(x)
         out = np.maximum(out, D)
     return out
@@ -195,7 +195,7 @@ def test_paper_example_simulation_slow_merge():
         X[k] = x
         x = E1 @ x
     cs = X.reshape(ts.size, net.n_agents, 2)
-    cs = np.stack([cs[:, list(c)].mean(axis=1) for c in net.clusters], axis=1)
+    cs = np.stack([cs[:, list(c)].mean(axis=1) for c in net.cluster_positions], axis=1)
     spread = np.linalg.norm(cs[:, [1, 3]] - cs[:, [0]], axis=2).max(axis=1)
     apart = min(np.linalg.norm(cs[-1, i] - cs[-1, j])
                 for i, j in ((0, 2), (0, 4), (2, 4)))
@@ -462,7 +462,7 @@ def test_paper_jordan_block_and_merge_rate_at_every_scale(c):
     At delta = 0.4587 / c the three groups merge through lambda = 0.2 c at
     the rate of A - 0.4587 * 0.2 BK, with Jordan index 3 -- whatever c."""
     W = np.asarray(paper_network().adjacency)
-    net = ClusteredNetwork(c * W, [list(x) for x in paper_network().clusters], convention="in")
+    net = ClusteredNetwork(c * W, [list(x) for x in paper_network().cluster_positions], convention="in")
     pat = asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 0.4587 / c)
     assert pat.groups == ((0, 1, 3), (2,), (4,))
     np.testing.assert_array_equal(pat.multiplicities, [2, 3])

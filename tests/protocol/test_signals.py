@@ -39,14 +39,15 @@ def _expm_states(M, x0, t):
 
 def test_labels_of_the_paper_closed_loop():
     sys = closed_loop(OSC_A, OSC_B, OSC_K, paper_network(), 2.5)
-    assert sys.state_labels == [f"x_{l}[{j}]" for l in range(10) for j in range(2)]
+    # the paper's agents 1..10 (Section IV-B); agent a is row a - 1
+    assert sys.state_labels == [f"x_{a}[{j}]" for a in range(1, 11) for j in range(2)]
     assert sys.output_labels == sys.state_labels
-    assert sys.input_labels == [f"w_{l}[{j}]" for l in range(10) for j in range(2)]
-    # one agent's states are one python-control signal range
-    for l in range(10):
-        assert sys.find_states(f"x_{l}") == [2 * l, 2 * l + 1]
-        assert sys.find_states(f"x_{l}[0:2]") == [2 * l, 2 * l + 1]
-        assert sys.find_outputs(f"x_{l}[1:]") == [2 * l + 1]
+    assert sys.input_labels == [f"w_{a}[{j}]" for a in range(1, 11) for j in range(2)]
+    # one agent's states are one python-control signal range (x_1 is not x_10)
+    for a in range(1, 11):
+        assert sys.find_states(f"x_{a}") == [2 * a - 2, 2 * a - 1]
+        assert sys.find_states(f"x_{a}[0:2]") == [2 * a - 2, 2 * a - 1]
+        assert sys.find_outputs(f"x_{a}[1:]") == [2 * a - 1]
 
 
 def test_node_and_cluster_names_are_used_when_they_are_identifiers():
@@ -82,7 +83,7 @@ def test_label_keys():
     assert label_keys([2, "2"]) == ["0", "1"]
     assert label_keys(["é", "ß"]) == ["é", "ß"]         # \w is unicode in python-control too
     net = paper_network()
-    assert Signals(net).agents("x", [3], 2) == ["x_3[0]", "x_3[1]"]
+    assert Signals(net).agents("x", [3], 2) == ["x_4[0]", "x_4[1]"]     # row 3: agent 4
     assert Signals(net).clusters("mean", [4], 1) == ["mean_C5[0]"]
 
 
@@ -94,8 +95,9 @@ def test_interconnect_selects_one_agent_by_a_range():
     net = paper_network()
     W = paper_adjacency()
     plant = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, name="plant")
-    ic = ct.interconnect([plant], inplist=["plant.w_3[0:2]"], inputs=["w[0]", "w[1]"],
-                         outlist=["plant.x_3[0:2]"], outputs=["y[0]", "y[1]"])
+    # the paper's agent 4 (row 3)
+    ic = ct.interconnect([plant], inplist=["plant.w_4[0:2]"], inputs=["w[0]", "w[1]"],
+                         outlist=["plant.x_4[0:2]"], outputs=["y[0]", "y[1]"])
     M = ref_closed_loop_matrix(W, OSC_A, OSC_B, OSC_K, 2.5)
     np.testing.assert_allclose(ic.A, M, atol=1e-14)
     E = np.zeros((2, 20))
@@ -115,7 +117,8 @@ def test_interconnect_cluster_mean_and_error_signals():
                         name="means")
     errs = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, outputs="cluster_errors",
                        name="errs")
-    assert errs.output_labels == [f"e_{l}[{j}]" for l in (1, 3, 5, 7, 9) for j in range(2)]
+    # e_l = x_l - x_rep for the paper's agents 2, 4, 6, 8, 10 (rows 1, 3, 5, 7, 9)
+    assert errs.output_labels == [f"e_{a}[{j}]" for a in (2, 4, 6, 8, 10) for j in range(2)]
     M = ref_closed_loop_matrix(W, OSC_A, OSC_B, OSC_K, 2.5)
     x0 = np.random.default_rng(1).standard_normal(20)
     t = np.linspace(0, 4, 41)
@@ -124,12 +127,12 @@ def test_interconnect_cluster_mean_and_error_signals():
                            outputs=2)
     np.testing.assert_allclose(ct.initial_response(ic_m, t, x0).outputs,
                                0.5 * (X[4] + X[5]), atol=1e-9)
-    ic_e = ct.interconnect([errs], inplist=[], outlist=["errs.e_3"], outputs=2)
+    ic_e = ct.interconnect([errs], inplist=[], outlist=["errs.e_4"], outputs=2)
     np.testing.assert_allclose(ct.initial_response(ic_e, t, x0).outputs,
                                X[3] - X[2], atol=1e-9)
     # the error system's own states, by range
     es = error_system(OSC_A, OSC_B, OSC_K, net, 2.5, name="es")
-    assert es.find_states("e_7") == [6, 7]
+    assert es.find_states("e_8") == [6, 7]
 
 
 def test_feedback_through_a_cluster_input():

@@ -103,7 +103,7 @@ def test_forced_nonuniform_grid_zero_state_and_reduced_outputs(net, method):
     assert np.max(np.abs(np.asarray(r.states) - ref)) <= 1e-9 * np.abs(ref).max()
     # cluster means (the Krylov path projects the basis) and chosen agents
     X = ref.reshape(net.n_agents, 2, -1)
-    means = np.stack([X[list(c)].mean(axis=0) for c in net.clusters]).reshape(-1, t.size)
+    means = np.stack([X[list(c)].mean(axis=0) for c in net.cluster_positions]).reshape(-1, t.size)
     rm = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, inputs=U, input_kind="clusters",
                   method=method, outputs="cluster_means")
     assert np.max(np.abs(rm.outputs - means)) <= 1e-9 * np.abs(ref).max()
@@ -254,9 +254,9 @@ def test_discrete_outputs_true_period_and_errors(net):
     r = simulate(Ad, Bd, Kd, net, 1.0, np.arange(0, 21), x0, dt=True,
                  outputs="cluster_stats")
     X = ref.reshape(net.n_agents, 2, -1)
-    means = np.stack([X[list(c)].mean(axis=0) for c in net.clusters])
+    means = np.stack([X[list(c)].mean(axis=0) for c in net.cluster_positions])
     spread = np.stack([np.abs(X[list(c)] - means[i]).max(axis=0)
-                       for i, c in enumerate(net.clusters)])
+                       for i, c in enumerate(net.cluster_positions)])
     np.testing.assert_allclose(r.outputs, np.concatenate([means, spread]).reshape(-1, 21),
                                atol=1e-12)
     assert r.dt is True and r.outputs_kind == "cluster_stats"

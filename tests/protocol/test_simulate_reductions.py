@@ -58,7 +58,7 @@ def _truth(net, discrete=False):
 def _reduce(net, X, kind):
     """(N, n, T) per-cluster reductions of the (T, L, n) states."""
     out = []
-    for c in net.clusters:
+    for c in net.cluster_positions:
         Xc = X[:, list(c), :]                      # (T, |C|, n)
         mean = Xc.mean(axis=1)
         if kind == "mean":
@@ -72,9 +72,9 @@ def _reduce(net, X, kind):
 
 
 def _check_nets(net):
-    sizes = [len(c) for c in net.clusters]
+    sizes = [len(c) for c in net.cluster_positions]
     # not contiguous: some cluster's members are not consecutive positions
-    assert any(max(c) - min(c) + 1 != len(c) for c in net.clusters)
+    assert any(max(c) - min(c) + 1 != len(c) for c in net.cluster_positions)
     return sizes
 
 

@@ -195,9 +195,9 @@ def test_output_modes_consistent_with_states(small_net, mode, method):
     t = np.linspace(0, 10, 101)
     x0 = np.random.default_rng(4).uniform(-1, 1, (L, n))
     X = reference(dense_M(OSC_A, OSC_B, OSC_K, net, 2.0), x0, t).reshape(L, n, t.size)
-    means = np.stack([X[list(c)].mean(axis=0) for c in net.clusters])  # (N, n, T)
+    means = np.stack([X[list(c)].mean(axis=0) for c in net.cluster_positions])  # (N, n, T)
     spread = np.stack([np.abs(X[list(c)] - means[i]).max(axis=0)
-                       for i, c in enumerate(net.clusters)])
+                       for i, c in enumerate(net.cluster_positions)])
     agents = [3, 0, L - 1, 7]
     outputs = agents if mode == "agents" else mode
     r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, outputs=outputs, method=method)
@@ -228,7 +228,7 @@ def test_rms_spread(small_net):
     r = simulate(OSC_A, OSC_B, OSC_K, net, 2.0, t, x0, outputs="cluster_spread",
                  spread="rms", method="krylov")
     exp = np.stack([np.sqrt(((X[list(c)] - X[list(c)].mean(axis=0)) ** 2).mean(axis=0))
-                    for c in net.clusters])
+                    for c in net.cluster_positions])
     np.testing.assert_allclose(r.outputs, exp.reshape(-1, t.size), atol=1e-9)
 
 
@@ -304,7 +304,7 @@ def test_simulate_bad_arguments(small_net):
         simulate(OSC_A, OSC_B, OSC_K, ClusteredNetwork(W, PAPER_CLUSTERS), 1.0, t, x0)
     with pytest.raises(ValueError, match="outputs"):
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, outputs="nope")
-    with pytest.raises(ValueError, match="outside"):
+    with pytest.raises(ValueError, match="0, which is not a node"):    # agents 1..10
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, outputs=[0, 10])
     with pytest.raises(ValueError, match="method"):
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="rk45")
@@ -390,7 +390,7 @@ def test_prediction_agrees_with_simulation_paper_pattern_bound():
     sim = _states(simulate(OSC_A, OSC_B, OSC_K, net, delta, t, x0))
     pred_resp = predicted_trajectory(OSC_A, net, t, x0)
     pred = _states(pred_resp)
-    assert pred_resp.state_labels == [f"x_{l}[{j}]" for l in range(10)
+    assert pred_resp.state_labels == [f"x_{a}[{j}]" for a in range(1, 11)
                                       for j in range(2)]
     mag = np.abs(sim).max()
     late = t >= 50

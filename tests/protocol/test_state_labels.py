@@ -21,12 +21,12 @@ def team():
 def _with_filters(A, B, K, net):
     """The team and ten first-order filters, one on each agent's first state."""
     team = gc.closed_loop(A, B, K, net, 2.5, name="team")
-    filt = [ct.ss(-1.0, 1.0, 1.0, 0, name=f"f{i}") for i in range(net.n_agents)]
+    filt = [ct.ss(-1.0, 1.0, 1.0, 0, name=f"f{a}") for a in net.nodes]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")            # python-control: unused signals
         return ct.interconnect(
-            [team] + filt, inplist=[], outlist=[f"f{i}.y[0]" for i in range(10)],
-            connections=[[f"f{i}.u[0]", f"team.x_{i}[0]"] for i in range(10)])
+            [team] + filt, inplist=[], outlist=[f"f{a}.y[0]" for a in net.nodes],
+            connections=[[f"f{a}.u[0]", f"team.x_{a}[0]"] for a in net.nodes])
 
 
 def test_interconnect_of_team_and_filters(team):
@@ -76,7 +76,7 @@ def test_incomplete_or_two_teams_are_refused(team):
     with pytest.raises(DimensionError, match="subsystems"):
         gc.consensus_groups(resp, net)
     half = ct.ss(-np.eye(3), np.zeros((3, 1)), np.eye(3), 0,
-                 states=["x_0[0]", "x_0[1]", "x_1[0]"])
+                 states=["x_1[0]", "x_1[1]", "x_2[0]"])
     r = ct.initial_response(half, np.linspace(0, 1, 3), np.ones(3))
     with pytest.raises(DimensionError, match="incomplete"):
         gc.consensus_groups(r, net)
