@@ -174,7 +174,9 @@ def _parse_partition(clusters, n, nodes, name):
         raise ClusteringError(
             f"{name} names node(s) {np.unique(order[bad])[:10].tolist()} that do not "
             f"exist (the network has nodes 0..{n - 1}: without nodes=, the nodes are "
-            "named by their positions; pass nodes= to give them other names)")
+            "named by their positions; pass nodes= to give them other names, or "
+            "build a networkx graph with ClusteredNetwork.from_networkx, which keeps "
+            "its node names and edge direction)")
     count = np.bincount(order, minlength=n)
     if (count > 1).any():
         dup = np.flatnonzero(count > 1)

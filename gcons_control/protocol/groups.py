@@ -160,9 +160,15 @@ class ConsensusGroups(Result):
         width = max([24] + [len(r[1]) for r in rows])
         grew = ("" if self.growth is None
                 else f"; state norm x {self.growth:.3g} since the start")
-        lines = [f"{self.n_groups} consensus group(s){at} "
-                 f"(group_tol {self.group_tol:g} x scale {self.scale:.4g}); "
-                 f"intra-cluster consensus {verdict}{grew}",
+        tol = f"(group_tol {self.group_tol:g} x scale {self.scale:.4g})"
+        if self.intra_cluster_consensus is False:
+            # the verdict first: groups of cluster means say nothing without it
+            head = (f"NO group consensus{at}: intra-cluster consensus does NOT hold"
+                    f"{grew}; the cluster means form {self.n_groups} group(s) {tol}")
+        else:
+            head = (f"{self.n_groups} consensus group(s){at} {tol}; "
+                    f"intra-cluster consensus {verdict}{grew}")
+        lines = [head,
                  f"{'group':>5}  {'clusters':<{width}} {'max intra-cluster error':>24}"]
         lines += [f"{g:>5}  {txt:<{width}} {e:>24}" for g, txt, e in rows]
         if self.note:
