@@ -72,8 +72,9 @@ def test_equitable_refinement(tmp_path):
     out = run_example("equitable_refinement.py", tmp_path / "figs", cwd=tmp_path)
     for line in (
         "Assumption 1 holds: False",
-        "Assumption 1 fails for 1 pair(s) of clusters (i, j) [[4, 2]]",
-        "refined clustering: ((0, 1), (2, 3), (4, 5), (6, 7), (8,), (9,)) "
+        # in the paper's names: C5 = {9, 10} hears unequally from C3; 9 and 10 split
+        "Assumption 1 fails for 1 pair(s) of clusters (i, j) [['C5', 'C3']]",
+        "refined clustering: ((1, 2), (3, 4), (5, 6), (7, 8), (9,), (10,)) "
         "(equitable: True, group consensusable: True)",
         "weighted refinement:   ((0, 1), (2, 3))",
         "unweighted refinement: ((0, 1), (2,), (3,))",
