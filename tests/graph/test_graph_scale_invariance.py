@@ -131,7 +131,7 @@ def test_decisions_scale_and_relabelling_invariant(lift, log_c, rnd):
     W, C = lift.W, lift.clusters
     n, N = W.shape[0], len(C)
     W2, C2, p, q = relabelled(W, C, rnd)
-    base = ClusteredNetwork(W, C)
+    base = ClusteredNetwork(W, C, convention="in")
     other = ClusteredNetwork(c * W2, C2, convention="in")
 
     # Assumption 1 holds at every scale (the lift is equitable by construction)
