@@ -141,8 +141,8 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
           every member through ``B`` (a leader input), ``B_cl = H (x) B``
           (``H`` the ``L x N`` cluster indicator).  It keeps the group
           consensus manifold invariant (Assumption 1).
-        * a sequence of agents (integers: node positions; other labels:
-          node names): ``u_<node>[k]`` into those agents only.
+        * a sequence of agents by node name (``net.nodes``; an integer is a
+          name, never a position): ``u_<node>[k]`` into those agents only.
         * None: no inputs (the autonomous system of the paper).
     outputs : {"states", "cluster_means", "cluster_errors"} or sequence of agents
         ``y = C x``: ``"states"`` (default, ``C = I``, labels

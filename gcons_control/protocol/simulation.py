@@ -257,7 +257,7 @@ class _Outputs:
             if outputs not in OUTPUT_MODES:
                 raise ParameterError(
                     f"outputs must be one of {OUTPUT_MODES} or a sequence of agents "
-                    f"(node positions or names), got {outputs!r}")
+                    f"(node names, net.nodes), got {outputs!r}")
             self.mode, self.agents = outputs, None
         else:
             self.mode, self.agents = "agents", agent_positions(net, outputs, "outputs")
@@ -554,8 +554,8 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         non-representative nodes ``l`` (eq. (9)), ``(n (L - N), T)``, as in
         :func:`gcons_control.closed_loop`: the names shared with
         ``closed_loop(outputs=...)`` mean the same outputs there.
-        A sequence of agents (integers: node positions; other labels: node
-        names): their states ``x_<node>[j]``, ``(n k, T)``.
+        A sequence of agents by node name (``net.nodes``; an integer is a
+        name, never a position): their states ``x_<node>[j]``, ``(n k, T)``.
         Only these are stored (states are materialized in chunks of at most
         32 MB).
     spread : {"max", "rms"}
