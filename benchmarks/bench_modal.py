@@ -44,7 +44,7 @@ import control
 
 import _bench
 from gcons_control import (
-    ClusteredNetwork, asymptotic_pattern, consensus_gain, modal_stability,
+    asymptotic_pattern, consensus_gain, modal_stability,
     pattern_vs_coupling, random_equitable_network)
 
 OSC = (np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]]))
@@ -54,7 +54,7 @@ DELTAS = [0.05, 0.2, 0.5, 1.0, 2.5, 10.0]
 
 def fresh(net):
     """A new network object with the same data (no cached spectra)."""
-    return ClusteredNetwork(net.adjacency, [list(c) for c in net.clusters])
+    return net.with_clusters(net.clusters)
 
 
 def once(fn):
