@@ -343,7 +343,7 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.zeros((4, 4)); W[2, 3] = W[3, 2] = 1; W[2, 0] = W[3, 1] = .5
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     >>> [zero_eigenvalue_count(net, which=w) for w in ("laplacian", "quotient", "reduced")]
     [2, 1, 1]
     >>> zero_eigenvalue_count(net, method="algebraic")
@@ -546,7 +546,7 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> v = min_re_reduced_eigenvalue(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> v = min_re_reduced_eigenvalue(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> float(v), 1 / (2 * v)
     (2.0, 0.25)
 
@@ -605,7 +605,7 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> v = lambda_underline(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    >>> v = lambda_underline(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     >>> float(v), v.source, 1 / (2 * v)
     (0.5, 'quotient', 1.0)
 

@@ -126,8 +126,8 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
           every member through ``B`` (a leader input), ``B_cl = H (x) B``
           (``H`` the ``L x N`` cluster indicator).  It keeps the group
           consensus manifold invariant (Assumption 1).
-        * a sequence of agents (integers: node positions; other labels:
-          node names): ``u_<node>[k]`` into those agents only.
+        * a sequence of agents by node name (``net.nodes``; an integer is a
+          name, never a position): ``u_<node>[k]`` into those agents only.
         * None: no inputs (the autonomous system of the paper).
     outputs : {"states", "cluster_means", "cluster_errors"} or sequence of agents
         ``y = C x``: ``"states"`` (default, ``C = I``, labels
@@ -197,10 +197,10 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
     >>> sys = gc.closed_loop(A, B, K, net, 2.5)
     >>> sys.nstates, sys.ninputs, sys.noutputs
     (20, 20, 20)
-    >>> sys.state_labels[:3]
-    ['x_0[0]', 'x_0[1]', 'x_1[0]']
+    >>> sys.state_labels[:3]              # the paper's agents 1..10
+    ['x_1[0]', 'x_1[1]', 'x_2[0]']
     >>> sys.find_states("x_3")            # agent 3, by python-control's range syntax
-    [6, 7]
+    [4, 5]
 
     A leader input into every cluster and the cluster means as outputs: the
     Bode plot of cluster C5's mean position against C1's leader input is
@@ -274,7 +274,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     r"""Intra-cluster error system of eq. (9) as a `control.StateSpace`.
 
     ``e_l = x_l - x_{r(l)}`` for every non-representative node ``l``
-    (``r(l) = net.clusters[i][0]`` the representative of its cluster),
+    (``r(l) = net.cluster_positions[i][0]`` the representative of its cluster),
     stacked in the order of ``net.nonrepresentatives``; the state matrix is
     :math:`I_{L-N} \otimes A - \delta \hat L \otimes BK`.  Group consensus
     holds for every initial state iff this matrix is Hurwitz (Theorem 1;
@@ -337,7 +337,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     >>> A, B = gc.harmonic_oscillator()
     >>> err = gc.error_system(A, B, gc.consensus_gain(A, B)[0], gc.paper_network(), 0.5)
     >>> err.nstates, err.state_labels[:3]
-    (10, ['e_1[0]', 'e_1[1]', 'e_3[0]'])
+    (10, ['e_2[0]', 'e_2[1]', 'e_4[0]'])
     >>> bool(np.all(err.poles().real < 0))       # Theorem 1: delta = 0.5 > 0.4587
     True
     """
@@ -575,7 +575,7 @@ def closed_loop_operator(*args, kind="operator"):
     >>> from gcons_control import ClusteredNetwork
     >>> from gcons_control.protocol.closedloop import closed_loop_operator
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     >>> A, B, K = [[0., 1.], [-1., 0.]], [[0.], [1.]], [[0.4, 1.4]]
     >>> M = closed_loop_operator(A, B, K, net, 2.0)
     >>> M.shape

@@ -251,7 +251,7 @@ class _Outputs:
             if outputs not in OUTPUT_MODES:
                 raise ParameterError(
                     f"outputs must be one of {OUTPUT_MODES} or a sequence of agents "
-                    f"(node positions or names), got {outputs!r}")
+                    f"(node names, net.nodes), got {outputs!r}")
             self.mode, self.agents = outputs, None
         else:
             self.mode, self.agents = "agents", agent_positions(net, outputs, "outputs")
@@ -543,9 +543,10 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         non-representative nodes ``l`` (eq. (9)), ``(n (L - N), T)``, as in
         :func:`gcons_control.closed_loop`: the names shared with
         ``closed_loop(outputs=...)`` mean the same outputs there.
-        A sequence of agents (integers: node positions; other labels: node
-        names): their states ``x_<node>[j]``, ``(n k, T)``.
-        Only these are stored.
+        A sequence of agents by node name (``net.nodes``; an integer is a
+        name, never a position): their states ``x_<node>[j]``, ``(n k, T)``.
+        Only these are stored (states are materialized in chunks of at most
+        32 MB).
     spread : {"max", "rms"}
         Spread statistic (see `outputs`).
     rtol : float, optional
@@ -619,7 +620,7 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     >>> t = np.linspace(0, 40, 401)
     >>> resp = gc.simulate(A, B, K, net, 2.5, t, x0)
     >>> resp.states.shape, resp.output_labels[:2]
-    ((20, 401), ['x_0[0]', 'x_0[1]'])
+    ((20, 401), ['x_1[0]', 'x_1[1]'])
     >>> gc.consensus_groups(resp).groups            # Fig. 3
     ((0, 1, 3), (2,), (4,))
     >>> kry = gc.simulate(A, B, K, net, 2.5, t, x0, method="krylov")

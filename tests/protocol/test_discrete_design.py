@@ -324,7 +324,7 @@ def test_random_networks_and_agents_against_brute_force(seed):
     net, rng = random_consensusable_network(seed, sizes=(3, 2, 2, 1))
     W = np.asarray(net.adjacency.toarray() if hasattr(net.adjacency, "toarray")
                    else net.adjacency)
-    clusters = [list(c) for c in net.clusters]
+    clusters = [list(c) for c in net.cluster_positions]
     n, m = [(2, 1), (3, 1), (3, 2)][seed % 3]
     A, B, K = _random_discrete_agent(rng, n, m, riccati=seed % 2 == 0)
     res = admissible_coupling(A, B, K, net, dt=0.1, progress=False)
@@ -364,7 +364,7 @@ def test_disconnected_mode_set_built_by_hand():
     W[1, 0] = 1.0
     W[0, 1] = 0.0
     W[3, 2] = 0.0
-    net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     lam = np.sort(np.linalg.eigvals(ref_reduced_laplacian(W, [[0, 1], [2, 3]])).real)
     res = admissible_coupling(A, B, K, net, dt=1.0)
     big = lambda d: group_radius(A, BK, W, [[0, 1], [2, 3]], d)  # noqa: E731
@@ -378,7 +378,7 @@ def test_discrete_sets_scale_by_one_over_c(c):
     net, rng = random_consensusable_network(11, sizes=(2, 3, 2))
     A, B, K = _random_discrete_agent(rng, 2, 1, riccati=True)
     W = net.adjacency
-    net_c = ClusteredNetwork(W * c, [list(x) for x in net.clusters])
+    net_c = ClusteredNetwork(W * c, [list(x) for x in net.cluster_positions], convention="in")
     r1 = admissible_coupling(A, B, K, net, dt=1.0)
     r2 = admissible_coupling(A, B, K, net_c, dt=1.0)
     for p1, p2 in [(r1.group, r2.group), (r1.pattern, r2.pattern)]:
@@ -453,7 +453,7 @@ def test_discrete_bound_inside_exact_set_random(seed):
     net, rng = random_consensusable_network(40 + seed, sizes=(2, 3, 2, 2))
     W = np.asarray(net.adjacency.toarray() if hasattr(net.adjacency, "toarray")
                    else net.adjacency)
-    clusters = [list(c) for c in net.clusters]
+    clusters = [list(c) for c in net.cluster_positions]
     n, m = [(2, 1), (3, 2), (4, 1), (3, 1), (2, 2)][seed]
     A = rng.normal(size=(n, n))
     A *= 1.05 / max(abs(np.linalg.eigvals(A)))
@@ -495,7 +495,7 @@ def test_discrete_bound_complex_spectrum_and_errors():
     W = np.zeros((4, 4))
     W[1, 0] = W[2, 1] = W[0, 2] = 1.0
     W[3, 0] = W[3, 1] = W[3, 2] = 1.0 / 3
-    net = ClusteredNetwork(W, [[0, 1, 2], [3]])
+    net = ClusteredNetwork(W, [[0, 1, 2], [3]], convention="in")
     Ad, Bd = sampled_oscillator(0.1)
     b = coupling_bounds(Ad, Bd, net, dt=0.1)
     lam = np.linalg.eigvals(ref_reduced_laplacian(W, [[0, 1, 2], [3]]))
@@ -518,7 +518,7 @@ def test_discrete_bound_complex_spectrum_and_errors():
     W2 = np.zeros((4, 4))
     W2[2, 0] = W2[3, 1] = 1.0
     with pytest.raises(NotConsensusableError):
-        coupling_bounds(Ad, Bd, ClusteredNetwork(W2, [[0, 1], [2, 3]]), dt=0.1)
+        coupling_bounds(Ad, Bd, ClusteredNetwork(W2, [[0, 1], [2, 3]], convention="in"), dt=0.1)
 
 
 # ---------------------------------------------------------------------------
@@ -534,7 +534,7 @@ def test_block_spectrum_cached_and_equal_to_dense():
     ev1 = adm._block_spectrum(net, "reduced")
     ev2 = adm._block_spectrum(net, "reduced")
     assert ev1 is ev2                                # computed once per network
-    ref = np.linalg.eigvals(ref_reduced_laplacian(W, [list(c) for c in net.clusters]))
+    ref = np.linalg.eigvals(ref_reduced_laplacian(W, [list(c) for c in net.cluster_positions]))
     from tests.references import assert_same_spectrum
     assert_same_spectrum(ev1[0], ref, rtol=1e-9)
 
@@ -689,7 +689,7 @@ def test_discrete_sets_scale_with_complex_modes(c):
     from gcons_control import random_equitable_network
     net = random_equitable_network(3, [3, 4, 3], seed=9520, spanning="cycle")
     W = net.adjacency.toarray()
-    C = [list(x) for x in net.clusters]
+    C = [list(x) for x in net.cluster_positions]
     L = np.diag(W.sum(axis=1)) - W
     rows = [v for cl in C for v in cl[1:]]
     reps = [cl[0] for cl in C for _ in cl[1:]]
@@ -700,7 +700,7 @@ def test_discrete_sets_scale_with_complex_modes(c):
     K, _, _ = consensus_gain([[a]], [[1.0]], dt=0.1)
     k = float(K[0, 0])
     lo, hi = _scalar_schur_set(a, k, lams)
-    res = admissible_coupling([[a]], [[1.0]], K, ClusteredNetwork(c * W, C), dt=0.1,
+    res = admissible_coupling([[a]], [[1.0]], K, ClusteredNetwork(c * W, C, convention="in"), dt=0.1,
                               progress=False)
     ((x, y),) = res.group.set.intervals
     assert x * c == pytest.approx(lo, rel=1e-8)

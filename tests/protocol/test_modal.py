@@ -89,7 +89,7 @@ def test_modes_laplacian_and_quotient_zero_modes_by_count():
     d = 1.1
     W = np.asarray(net.adjacency)
     L = np.asarray(net.laplacian)
-    Lq = ref_quotient_laplacian(W, [list(c) for c in net.clusters])
+    Lq = ref_quotient_laplacian(W, [list(c) for c in net.cluster_positions])
     f = ref_forest_size(W)
     f_q = ref_forest_size(Lq * (Lq < 0) * -1.0)
     ms_l = modal_stability(A, OSC_B, OSC_K, net, d, modes="laplacian")
@@ -176,7 +176,7 @@ def test_not_consensusable_keeps_the_zero_mode():
     W = np.zeros((4, 4))
     W[2, 0] = W[3, 1] = 1.0
     W[3, 2] = 0.5
-    net = ClusteredNetwork(W, [(0, 1), (2, 3)])
+    net = ClusteredNetwork(W, [(0, 1), (2, 3)], convention="in")
     ms = modal_stability(OSC_A, OSC_B, OSC_K, net, 100.0)
     # Lemma 1: f = 2, f_G = 1, so L-hat has exactly one zero eigenvalue
     assert ms.n_zero == 1 and not ms.is_stable
