@@ -271,7 +271,7 @@ def eigenvalues(net, which="laplacian", *, nonzero=False, dense_limit=None):
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork, eigenvalues
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     >>> eigenvalues(net).real
     array([0. , 0.5, 2. , 2.5])
     >>> eigenvalues(net, "quotient").real
