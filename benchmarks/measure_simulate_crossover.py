@@ -18,7 +18,7 @@ methods).  The result is ``gcons_control._tolerances.AUTO_SIMULATION_STATES``:
 the state counts ``lo <= n L <= hi`` where the dense route is faster.
 
 Usage: ``OPENBLAS_NUM_THREADS=1 python benchmarks/measure_simulate_crossover.py
-[--inputs | --discrete] [--few]`` (about 5 minutes; ``--few``: n = 2 and
+[--inputs | --discrete | --defective] [--few]`` (about 5 minutes; ``--few``: n = 2 and
 the small end of the other agents).  Not part of ``bench_all.py``: it measures a constant,
 it has no target.
 
@@ -31,6 +31,16 @@ integrator.  ``--discrete`` measures ``AUTO_DISCRETE_STATES``: the agents
 sampled with ``control.c2d`` (h = 0.02), K from ``control.dlqr``, 1001
 steps, python-control's dense ``initial_response`` (``scipy.signal.dlsim``)
 against the sparse recursion.
+
+``--defective`` measures the same two routes on defective Laplacians, where
+the Krylov window's small eigendecomposition fails and every time point
+needs its own ``expm``: the paper's network (``paper_network()``, delta =
+2.5, the user's case) and ``k`` disjoint copies of it (L = 10 k), and
+cluster chains (clusters of 2, ``a -> b`` inside each, both nodes of a
+cluster hearing 0.5 from the first node of the one before: Jordan blocks
+of L of the chain's length); n = 1, 2, 6, 8 .. 600 states.  Each row says
+whether ``L`` is defective by the route's own test
+(``laplacian_eigenbasis``: ``cond(V) > MODAL_COND_LIMIT``).
 """
 
 import os
@@ -70,9 +80,36 @@ def network(L):
     return random_equitable_network(5, L // 5, seed=0)
 
 
-def measure(n, L, repeat, mode="initial"):
+def paper_copies(k):
+    """``k`` disjoint copies of the paper's network (one cluster set each)."""
+    base = gc.paper_network()
+    W = np.kron(np.eye(k), base.adjacency)
+    clusters = [[10 * c + p for p in cl] for c in range(k) for cl in base.cluster_positions]
+    return gc.ClusteredNetwork(W, clusters, convention="in")
+
+
+def cluster_chain(L):
+    """Clusters {2c, 2c+1}, ``2c -> 2c+1`` weight 1 inside each, both nodes of
+    cluster c hearing 0.5 from node 2(c-1): equitable, defective."""
+    P = L // 2
+    src = [2 * c for c in range(P)]
+    dst = [2 * c + 1 for c in range(P)]
+    wts = [1.0] * P
+    for c in range(1, P):
+        src += [2 * (c - 1)] * 2
+        dst += [2 * c, 2 * c + 1]
+        wts += [0.5, 0.5]
+    return gc.ClusteredNetwork.from_edges(src, dst, wts, [c // 2 for c in range(2 * P)])
+
+
+def defective_network(shape, L):
+    return paper_copies(L // 10) if shape == "paper" else cluster_chain(L)
+
+
+def measure(n, L, repeat, mode="initial", shape=None):
     A, B, K = agent(n)
-    net = network(L)
+    net = network(L) if shape is None else defective_network(shape, L)
+    delta = 2.5 if shape == "paper" else 2.0
     t = np.linspace(0.0, 20.0, 1001)
     x0 = np.random.default_rng(1).uniform(-1, 1, (net.n_agents, n))
     kw, fast = {}, "krylov"
@@ -88,7 +125,7 @@ def measure(n, L, repeat, mode="initial"):
         K = control.dlqr(A, B, np.eye(n), np.eye(B.shape[1]))[0]
         t = np.arange(1001) * h
         kw, fast = dict(dt=h), "recursion"
-    calls = {m: (lambda m=m: gc.simulate(A, B, K, net, 2.0, t, x0, method=m,
+    calls = {m: (lambda m=m: gc.simulate(A, B, K, net, delta, t, x0, method=m,
                                          dense_limit=10**5, progress=False, **kw))
              for m in ("initial_response", fast)}
     for fn in calls.values():
@@ -106,6 +143,9 @@ def measure(n, L, repeat, mode="initial"):
 def main():
     mode = ("inputs" if "--inputs" in sys.argv else
             "discrete" if "--discrete" in sys.argv else "initial")
+    if "--defective" in sys.argv:
+        defective_main()
+        return
     other = "recursion" if mode == "discrete" else "krylov"
     print(f"# mode: {mode}")
     print(f"| n | L | states | initial_response | {other} | dense / {other} |")
@@ -121,6 +161,26 @@ def main():
         L, td, tk = measure(n, L, rep, mode)
         print(f"| {n} | {L} | {n * L} | {td * 1e3:.3g} ms | {tk * 1e3:.3g} ms | "
               f"{td / tk:.2f} |", flush=True)
+
+
+def defective_main():
+    from gcons_control.protocol._integrators import laplacian_eigenbasis
+
+    print("# mode: defective")
+    print("| shape | n | L | states | defective | initial_response | krylov | dense / krylov |")
+    print("|---|---|---|---|---|---|---|---|")
+    cases = ([("paper", n, 10 * k) for n in (1, 2, 6) for k in (1, 2, 3, 5, 10, 15, 20, 30)]
+             + [("chain", n, L) for n in (1, 2, 6)
+                for L in (4, 6, 10, 12, 16, 20, 30, 50, 100, 150, 200, 300)])
+    if "--few" in sys.argv:
+        cases = [c for c in cases if c[1] == 2]
+    for shape, n, L in cases:
+        if n * L > 600:
+            continue
+        defective = not laplacian_eigenbasis(defective_network(shape, L).laplacian)[3]
+        L, td, tk = measure(n, L, 9 if n * L <= 300 else 5, shape=shape)
+        print(f"| {shape} | {n} | {L} | {n * L} | {defective} | {td * 1e3:.3g} ms | "
+              f"{tk * 1e3:.3g} ms | {td / tk:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

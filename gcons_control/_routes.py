@@ -86,7 +86,8 @@ def simulation_route(n_states, uniform, *, dense_limit=None, defective=None):
     ``lo`` the Krylov window is the whole space and wins by its
     eigendecomposition; ``defective`` (a callable, asked only there) says
     whether the Laplacian is defective, where that eigendecomposition fails
-    and the dense route is faster (the paper's example: about 18x).
+    and the dense route is faster (the paper's example: about 8x, see
+    :data:`AUTO_SIMULATION_STATES`).
     """
     lo, hi = AUTO_SIMULATION_STATES
     if dense_limit is not None:

@@ -116,7 +116,20 @@ MODAL_COND_LIMIT = 1e5
 #: states, 1.07x at 20, 0.95x at 24); the dense route wins from 24 up to
 #: 200 states (n = 2: dense / Krylov time 0.88 at 200, 1.7 at 300; n = 6:
 #: 0.82 at 240, 1.2 at 300); above, the Krylov integrator wins by 22x at
-#: 1000 and 83x at 2000 states.
+#: 1000 and 83x at 2000 states.  Below ``lo`` a defective Laplacian takes
+#: the dense route (:func:`simulation_route`'s ``defective``): the Krylov
+#: window's eigendecomposition fails there and every time point needs its
+#: own ``expm``.  Measured with ``OPENBLAS_NUM_THREADS=1 python benchmarks/
+#: measure_simulate_crossover.py --defective`` (the paper's network at
+#: delta = 2.5 and up to 30 disjoint copies of it, cluster chains; n = 1,
+#: 2, 6; 8 .. 600 states; median CPU time of 5-9 interleaved runs):
+#: dense / Krylov time 0.12 on the paper's example (20 states: 8.2 ms
+#: against 66 ms), 0.13-0.29 up to 60 states, 0.2-0.7 up to 200 (n = 1, 2),
+#: 1.2-2.3 at 300; n = 6: 0.5-0.8 up to 120, 1.1-1.3 at 180, 2.3-2.7 at 300:
+#: the same crossover as for diagonalizable Laplacians, so ``hi`` holds for
+#: both.  The dense figures include ``simulate``'s divergence check
+#: (``modal_stability``, about 4 ms for the paper's 5 modes); without it the
+#: dense route would be 0.7-1.2x Krylov's time below 24 states too.
 AUTO_SIMULATION_STATES = (24, 200)
 
 #: Default ``row_tol`` of ``asymptotic_pattern`` (rows of a spectral

@@ -126,6 +126,29 @@ def test_auto_route_is_the_measured_crossover(states, uniform, expected):
     assert _routes.simulation_route(states, uniform) == expected
 
 
+@pytest.mark.parametrize("states,expected", [
+    (8, "initial_response"), (20, "initial_response"),    # defective: dense below 24
+    (100, "initial_response"), (202, "krylov"),           # the same range above
+])
+def test_auto_route_of_a_defective_laplacian(states, expected):
+    assert _routes.simulation_route(states, True, defective=lambda: True) == expected
+    assert _routes.simulation_route(states, False, defective=lambda: True) == "krylov"
+
+
+def test_auto_route_of_the_paper_example():
+    """The paper's example (20 states; L has a Jordan block at 0.2) takes
+    python-control's dense route, and agrees with expm of the closed loop."""
+    net = paper_network()
+    t = np.linspace(0.0, 20.0, 1001)
+    x0 = np.random.default_rng(3).uniform(-1, 1, (10, 2))
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 2.5, t, x0, progress=False)
+    assert r.params["method"] == "initial_response"
+    M = dense_M(OSC_A, OSC_B, OSC_K, net, 2.5)
+    ts = t[[0, 500, 1000]]
+    np.testing.assert_allclose(_states(r)[:, [0, 500, 1000]], reference(M, x0, ts),
+                               rtol=1e-9, atol=1e-9)
+
+
 def test_auto_picks_krylov_for_large_and_nonuniform(medium_net, small_net):
     L = medium_net.n_agents                                 # 150 agents, 300 states
     x0 = np.random.default_rng(7).uniform(-1, 1, (L, 2))
