@@ -811,17 +811,18 @@ def _trajectory_figure(resp, net, title):
 
 
 def _amplitude_panel(ax, resp, net):
-    """``||mean_i(t)||_2`` per cluster (earlier clusters wider, so merged ones show)."""
+    """``||mean_i(t)||_2`` per cluster (merged clusters' equal curves all visible)."""
     from ..plotting import cluster_colors
+    from ..plotting.timeresp import coinciding_styles
 
     X = np.asarray(resp.states).reshape(net.n_agents, resp.n_agent_states, -1)
     lab, N = np.asarray(net.labels), net.n_clusters
     colors = cluster_colors(N)
     t = np.asarray(resp.time)
+    styles = coinciding_styles(N, t.size, 1.0)
     for i in range(N):
         amp = np.linalg.norm(X[lab == i].mean(axis=0), axis=0)
-        ax.plot(t, amp, color=colors[i], linewidth=1.0 + 1.5 * (N - 1 - i) / max(N - 1, 1),
-                label=f"C{i + 1}")
+        ax.plot(t, amp, color=colors[i], **styles[i], label=f"C{i + 1}")
     ax.set_xlim(t[0], t[-1])
     ax.set_ylabel("amplitude")
     ax.set_xlabel("Time [s]")
@@ -831,7 +832,9 @@ def _long_figure(cmp):
     """``delta = 0.4587`` over the long horizon, readable: the first and
     last windows as lines, the whole run as per-cluster envelopes, and the
     distances between clusters on a log scale with the two decay rates."""
-    from ..plotting import plot_cluster_separation, plot_trajectories
+    from matplotlib.lines import Line2D
+
+    from ..plotting import cluster_colors, plot_cluster_separation, plot_trajectories
 
     d = cmp.data
     net, resp = d["net"], d["r_long"]
@@ -842,11 +845,15 @@ def _long_figure(cmp):
     axs = fig.subplot_mosaic([["first", "last"], ["all", "all"], ["sep", "sep"]],
                              height_ratios=[1, 0.75, 1.2])
     axs["last"].sharey(axs["first"])
+    # one legend for both windows, right of the last one (beside the separation
+    # panel's), where it covers no curve
     plot_trajectories(resp, net=net, ax=axs["first"], components=[0], time_window=(0, win),
-                      envelope=False, one_based=True, legend_loc="lower right")
-    axs["first"].get_legend().set_ncols(net.n_clusters)
+                      envelope=False, one_based=True, legend=False)
     plot_trajectories(resp, net=net, ax=axs["last"], components=[0], time_window=(T - win, T),
                       envelope=False, one_based=True, legend=False)
+    axs["last"].legend([Line2D([], [], color=c) for c in cluster_colors(net.n_clusters)],
+                       [f"C{i + 1}" for i in range(net.n_clusters)], loc="upper left",
+                       bbox_to_anchor=(1.01, 1.0), fontsize="small")
     axs["first"].set_title(f"first {win:g} s: {n_short} groups at t = {win:g} s",
                            fontsize="small", loc="left")
     axs["last"].set_title(f"last {win:g} s: {len(g_long)} groups {_cluster_set(g_long)}",

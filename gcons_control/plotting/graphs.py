@@ -21,6 +21,7 @@ import numbers
 import matplotlib.colors as mcolors
 from matplotlib.artist import ArtistInspector
 from matplotlib.collections import PathCollection
+from matplotlib.font_manager import FontProperties
 import numpy as np
 import scipy.sparse as sp
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
@@ -265,6 +266,31 @@ def _edge_widths(weights, edge_width):
     return lo + (hi - lo) * w / (wmax if wmax > 0 else 1.0)
 
 
+def _edge_label(ax, a, b, rad, text, fontsize):
+    """The weight ``text`` of the edge ``a -> b`` drawn with ``arc3`` radius ``rad``.
+
+    At the midpoint of the arc (matplotlib's quadratic Bezier, exact for an
+    equal-aspect axes: ``mid + rad/2 * (dy, -dx)``); a curved edge's label
+    moves further out, by half its own extent across the edge (in points),
+    so the two labels of a short reciprocal pair stand apart on either side.
+    """
+    d = b - a
+    perp = np.array([d[1], -d[0]])
+    xy = (a + b) / 2 + 0.5 * rad * perp
+    offset = (0.0, 0.0)
+    norm = float(np.hypot(*perp))
+    if rad and norm > 0:
+        u = np.sign(rad) * perp / norm
+        size = FontProperties(size=fontsize).get_size_in_points()
+        extent = abs(u[0]) * 0.62 * size * len(text) + abs(u[1]) * size
+        r = 0.5 * extent + 0.3 * size
+        offset = (r * u[0], r * u[1])
+    return ax.annotate(text, xy=tuple(xy), xytext=offset, textcoords="offset points",
+                       fontsize=fontsize, ha="center", va="center", zorder=4,
+                       bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none",
+                                 alpha=0.85))
+
+
 def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fontsize):
     """Draw nodes at P and the edges (source, target, weight); return the
     node collection, arrow list, node texts and edge-label texts.
@@ -288,14 +314,8 @@ def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fo
         ax.add_patch(arrow)
         arrows.append(arrow)
         if edge_kw["labels"]:
-            # midpoint of matplotlib's arc3 quadratic Bezier (exact for an
-            # equal-aspect axes): mid + rad/2 * (dy, -dx)
-            d = P[t] - P[s]
-            xy = (P[s] + P[t]) / 2 + 0.5 * rad * np.array([d[1], -d[0]])
-            labels.append(ax.text(
-                xy[0], xy[1], edge_kw["fmt"].format(w), fontsize=fontsize,
-                ha="center", va="center", zorder=4,
-                bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85)))
+            labels.append(_edge_label(ax, P[s], P[t], rad, edge_kw["fmt"].format(w),
+                                      fontsize))
     texts = []
     if node_texts is not None:
         for (x, y), text, col in zip(P, node_texts, node_colors):

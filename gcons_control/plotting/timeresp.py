@@ -57,6 +57,28 @@ __all__ = ["plot_trajectories", "plot_cluster_separation", "plot_consensus_group
 OUTPUT_KINDS = ("states", "cluster_means", "cluster_errors", "cluster_spread", "cluster_stats",
                 "agents")
 
+#: Markers of :func:`coinciding_styles`, one per cluster (cycled).
+_MARKERS = "os^vDP*Xph<>"
+
+
+def coinciding_styles(N, T, linewidth, *, marks=12, max_clusters=12):
+    """Line styles of ``N`` per-cluster curves of ``T`` points that may coincide.
+
+    Merging clusters draw equal curves (each is the other's nearest, or
+    their means agree); so that every colour stays visible, earlier curves
+    are wider and each curve carries ``marks`` markers shifted by ``i / N``
+    of their spacing, interleaved with the other curves' markers.  Above
+    ``max_clusters`` plain lines of ``linewidth``.
+    """
+    if N > max_clusters:
+        return [dict(linewidth=linewidth)] * N
+    step = max(T // marks, 1)
+    return [dict(linewidth=linewidth * (1 + 1.5 * (N - 1 - i) / max(N - 1, 1)),
+                 marker=_MARKERS[i % len(_MARKERS)], markersize=3 + 2.5 * (N - 1 - i)
+                 / max(N - 1, 1), markevery=(i * step // N, step))
+            for i in range(N)]
+
+
 #: ``envelope="auto"`` draws envelopes when the plotted window holds more
 #: than this many oscillation periods (local maxima per line).
 AUTO_ENVELOPE_PERIODS = 20
@@ -722,11 +744,9 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
     a = axs[0, 0]
     lines = line_array(axs.shape)
     sep_lines, spread_lines, rate_lines = [], [], []
-    # merging clusters are each other's nearest: equal curves; wider first ones show both
-    widths = (linewidth * (1 + 1.5 * (N - 1 - np.arange(N)) / max(N - 1, 1)) if N <= 12
-              else np.full(N, linewidth))
+    styles = coinciding_styles(N, tw.size, linewidth)
     for i in range(N):
-        (ln,) = a.plot(tw, sep[i], color=colors[i], linewidth=widths[i],
+        (ln,) = a.plot(tw, sep[i], color=colors[i], **styles[i],
                        label=f"{cnames[i]}: to nearest cluster")
         sep_lines.append(ln)
         if spreads is not None:
