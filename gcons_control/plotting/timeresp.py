@@ -814,7 +814,10 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     from a reduced response without spreads (``outputs="cluster_means"``)
     have no intra-cluster errors (None or NaN): the points are drawn
     without circles, and the title and legend say that the errors are not
-    in the response.  ``ConsensusGroups.plot()`` delegates here.
+    in the response.  The title is the result's verdict
+    (``ConsensusGroups.headline``: NO group consensus first when
+    intra-cluster consensus fails, and the growth of the state norm over a
+    response).  ``ConsensusGroups.plot()`` delegates here.
 
     Parameters
     ----------
@@ -879,7 +882,7 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     ['C1', 'C2']
     >>> plt.close(out.figure)
     """
-    need = ("groups", "cluster_states", "intra_cluster_errors")
+    need = ("groups", "cluster_states", "intra_cluster_errors", "headline")
     if not all(hasattr(result, k) for k in need):
         raise ParameterTypeError("result must be a ConsensusGroups (from consensus_groups), "
                                  f"got {type(result).__name__}")
@@ -943,10 +946,8 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
         handles.append(Patch(facecolor=colors[g[0]], edgecolor="0.1",
                              label=f"{{{','.join(names[i] for i in g)}}}: {what}"))
     lines[0, 0] += texts
-    time = getattr(result, "time", None)
-    at = "" if time is None else f" at t = {float(time):.4g} s"
     note = "" if known.all() else "\n(intra-cluster errors not in the response)"
-    a.set_title(f"{len(groups)} consensus group(s){at}{note}", fontsize="medium")
+    a.set_title(result.headline(brief=True) + note, fontsize="medium")
     a.margins(0.15)
     leg = a.legend(handles=handles, loc=legend_loc, fontsize="small") if legend else None
     return ConsensusPlot(lines, axs, fig, leg, artists={

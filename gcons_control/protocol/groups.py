@@ -141,12 +141,46 @@ class ConsensusGroups(Result):
 
         return plot_consensus_groups(self, ax=ax, **kwargs)
 
-    def __str__(self):
-        at = "" if self.time is None else f" at t = {self.time:.6g}"
-        if self.intra_cluster_consensus is None:
-            verdict = "unknown"
+    def headline(self, *, brief=False):
+        """The verdict line of ``str(self)``.
+
+        The number of groups, or NO group consensus first when
+        intra-cluster consensus fails, and the growth of the state norm (a
+        diverging run says so here).
+
+        Parameters
+        ----------
+        brief : bool
+            Without the tolerance, one part per line (the title of :meth:`plot`).
+
+        Returns
+        -------
+        str
+
+        Examples
+        --------
+        >>> import numpy as np, gcons_control as gc
+        >>> X = np.repeat([[1.0, 0.0], [1.0, 0.0], [0.0, 2.0], [1.0, 0.0], [-1.0, 1.0]],
+        ...               2, axis=0)
+        >>> print(gc.consensus_groups(X, gc.paper_network()).headline(brief=True))
+        3 consensus group(s)
+        """
+        at = ("" if self.time is None else
+              f" at t = {self.time:.4g} s" if brief else f" at t = {self.time:.6g}")
+        tol = "" if brief else f" (group_tol {self.group_tol:g} x scale {self.scale:.4g})"
+        grew = ("" if self.growth is None
+                else f"state norm x {self.growth:.3g} since the start")
+        if self.intra_cluster_consensus is False:
+            # the verdict first: groups of cluster means say nothing without it
+            parts = [f"NO group consensus{at}: intra-cluster consensus does NOT hold", grew,
+                     f"the cluster means form {self.n_groups} group(s){tol}"]
         else:
-            verdict = "holds" if self.intra_cluster_consensus else "does NOT hold"
+            verdict = ("unknown" if self.intra_cluster_consensus is None else "holds")
+            parts = [f"{self.n_groups} consensus group(s){at}{tol}",
+                     "" if brief else f"intra-cluster consensus {verdict}", grew]
+        return ("\n" if brief else "; ").join(p for p in parts if p)
+
+    def __str__(self):
         names = self._names()
         named = tuple(names) != tuple(range(len(names)))
         rows = []
@@ -158,16 +192,7 @@ class ConsensusGroups(Result):
             e = "unknown" if np.all(np.isnan(err)) else f"{float(np.nanmax(err)):.3g}"
             rows.append((g, txt, e))
         width = max([24] + [len(r[1]) for r in rows])
-        grew = ("" if self.growth is None
-                else f"; state norm x {self.growth:.3g} since the start")
-        tol = f"(group_tol {self.group_tol:g} x scale {self.scale:.4g})"
-        if self.intra_cluster_consensus is False:
-            # the verdict first: groups of cluster means say nothing without it
-            head = (f"NO group consensus{at}: intra-cluster consensus does NOT hold"
-                    f"{grew}; the cluster means form {self.n_groups} group(s) {tol}")
-        else:
-            head = (f"{self.n_groups} consensus group(s){at} {tol}; "
-                    f"intra-cluster consensus {verdict}{grew}")
+        head = self.headline()
         lines = [head,
                  f"{'group':>5}  {'clusters':<{width}} {'max intra-cluster error':>24}"]
         lines += [f"{g:>5}  {txt:<{width}} {e:>24}" for g, txt, e in rows]

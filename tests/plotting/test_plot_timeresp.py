@@ -287,6 +287,21 @@ class TestClusterSeparation:
         np.testing.assert_allclose(ref.get_ydata()[-1] / ref.get_ydata()[0],
                                    math.exp(-rate * 300), rtol=1e-9)
 
+    def test_coinciding_curves_all_show(self, net, response):
+        """Merging clusters draw equal curves: each keeps a marker of its own,
+        at points no other curve marks, and earlier curves are wider."""
+        out = plot_cluster_separation(response, net=net)
+        lines = out.artists["separation"]
+        T = response.time.size
+        marked = [set(range(ln.get_markevery()[0], T, ln.get_markevery()[1]))
+                  for ln in lines]
+        for i in range(len(lines)):
+            for j in range(i):
+                assert not marked[i] & marked[j]
+        assert len({ln.get_marker() for ln in lines}) == len(lines)
+        widths = [ln.get_linewidth() for ln in lines]
+        assert widths == sorted(widths, reverse=True) and widths[0] > widths[-1]
+
     def test_time_window_and_errors(self, net, response):
         out = plot_cluster_separation(response, net=net, time_window=(10, 20))
         t = response.time
@@ -334,7 +349,10 @@ class TestConsensusGroups:
             ["C1, C2, C4", "C3", "C5"]
         texts = [t.get_text() for t in out.legend.get_texts()]
         assert texts[0].startswith("{C1,C2,C4}") and "0.1" in texts[1]
-        assert out.axes[0, 0].get_title() == "3 consensus group(s)"
+        # C3's agents are 0.1 apart: the title says so first, as str(cg) does
+        assert out.axes[0, 0].get_title() == ("NO group consensus: intra-cluster consensus "
+                                              "does NOT hold\nthe cluster means form 3 "
+                                              "group(s)")
 
     def test_components_names_and_one_state(self, net):
         X3 = np.column_stack([self._states(), np.arange(10.0)])
@@ -349,6 +367,27 @@ class TestConsensusGroups:
                                    [x1[list(c), 0].mean() for c in net.cluster_positions])
         assert [t.get_text() for t in out.axes[0, 0].get_xticklabels()] == \
             cluster_labels(net)
+
+    def test_title_of_a_diverging_run(self, net):
+        """Sampled agents at h = 0.5 s and delta = 2.5 (outside the admissible
+        set): the title leads with the verdict and the growth, the ratio of
+        the norms of dense matrix powers of the closed loop."""
+        from gcons_control import closed_loop, consensus_gain, random_initial_state, simulate
+        from gcons_control.exceptions import DivergenceWarning
+
+        A, B = harmonic_oscillator()
+        ag = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
+        Kd = consensus_gain(ag)[0]
+        x0 = random_initial_state(net, 2, seed=0)
+        with pytest.warns(DivergenceWarning):
+            resp = simulate(ag, None, Kd, net, 2.5, np.arange(0, 201) * 0.5, x0)
+        M = np.asarray(closed_loop(ag, None, Kd, net, 2.5).A)
+        growth = (np.linalg.norm(np.linalg.matrix_power(M, 200) @ x0.ravel())
+                  / np.linalg.norm(x0))
+        title = plot_consensus_groups(consensus_groups(resp), net=net).axes[0, 0].get_title()
+        assert title.startswith("NO group consensus at t = 100 s")
+        assert f"state norm x {growth:.3g}" in title
+        assert "consensus group(s)" not in title
 
     def test_time_in_title_from_a_response(self, net, response):
         cg = consensus_groups(response, net)
