@@ -605,10 +605,9 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
 # ----------------------------------------------------------------------
 # sampled agents: the example with a zero-order hold at period h
 def _sampled_agent(A, B, h):
-    """``(A_h, B_h)``: the agents (33) sampled with a zero-order hold at
-    period ``h`` (`control.c2d`)."""
-    sysd = control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), h, method="zoh")
-    return np.asarray(sysd.A, dtype=float), np.asarray(sysd.B, dtype=float)
+    """The agents (33) sampled with a zero-order hold at period ``h``
+    (`control.c2d`): a discrete `control.StateSpace`, which says it is sampled."""
+    return control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), h, method="zoh")
 
 
 def _sampled_design(net, A, B, h):
@@ -618,31 +617,32 @@ def _sampled_design(net, A, B, h):
     equation, ``Q = I``, ``R = 1``), ``admissible_coupling(dt=h)`` and
     ``coupling_bounds(dt=h)``.
     """
-    Ad, Bd = _sampled_agent(A, B, h)
-    K, P, _ = consensus_gain(Ad, Bd, dt=h)
-    adm = admissible_coupling(Ad, Bd, K, net, dt=h, progress=False)
-    bound, cb = _discrete_bound(net, Ad, Bd, h)
-    return {"A": Ad, "B": Bd, "K": K, "P": P, "admissible": adm, "bound": bound,
-            "coupling_bounds": cb}
+    ag = _sampled_agent(A, B, h)
+    K, P, _ = consensus_gain(ag)
+    adm = admissible_coupling(ag, None, K, net, progress=False)
+    bound, cb = _discrete_bound(net, ag)
+    return {"agent": ag, "A": np.asarray(ag.A, dtype=float),
+            "B": np.asarray(ag.B, dtype=float), "K": K, "P": P, "admissible": adm,
+            "bound": bound, "coupling_bounds": cb}
 
 
-def _discrete_bound(net, Ad, Bd, h):
+def _discrete_bound(net, ag):
     """The discrete sufficient intervals of Hengster-Movric et al. (2013),
-    from :func:`coupling_bounds` with ``dt=h``: ``((lo, hi), bounds)`` with
+    from :func:`coupling_bounds` of the sampled agent ``ag``: ``((lo, hi), bounds)`` with
     ``(lo, hi)`` the group-consensus interval (``(nan, nan)`` when empty)."""
-    b = coupling_bounds(Ad, Bd, net, dt=h)
+    b = coupling_bounds(ag, net=net)
     s = b.group_interval
     lohi = (math.nan, math.nan) if s.is_empty else (float(s.infimum), float(s.supremum))
     return lohi, b
 
 
-def _sampled_modes(Ad, Bd, K, net, delta, h):
+def _sampled_modes(ag, K, net, delta):
     """``(stable, spectral radius)`` of the group-consensus modes
     (``sigma(L-hat)``) and of the pattern modes (nonzero ``sigma(L)``) at
-    ``delta``, from :func:`modal_stability` with ``dt=h``."""
+    ``delta``, from :func:`modal_stability` of the sampled agent ``ag``."""
     out = []
     for modes in ("reduced", "laplacian"):
-        ms = modal_stability(Ad, Bd, K, net, delta, modes=modes, dt=h, progress=False)
+        ms = modal_stability(ag, None, K, net, delta, modes=modes, progress=False)
         out.append((bool(ms.is_stable), float(ms.abscissa)))   # the radius in discrete time
     return out
 
@@ -693,13 +693,13 @@ def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
     """The numbers of ``paper --dt H``: plain data and the objects of the
     figures."""
     d = _sampled_design(net, A, B, h)
-    Ad, Bd, K, adm = d["A"], d["B"], d["K"], d["admissible"]
+    ag, K, adm = d["agent"], d["K"], d["admissible"]
     t = _sampled_timepts(horizon, h)
     rows, sims = [], {}
     for key, which, delta in (("pattern", "eq. (23)", bounds.pattern),
                               ("group", "eq. (17)", bounds.group)):
-        (g_ok, g_rho), (p_ok, p_rho) = _sampled_modes(Ad, Bd, K, net, delta, h)
-        resp = simulate(Ad, Bd, K, net, delta, t, x0, dt=h, progress=False)
+        (g_ok, g_rho), (p_ok, p_rho) = _sampled_modes(ag, K, net, delta)
+        resp = simulate(ag, None, K, net, delta, t, x0, progress=False)
         cg = consensus_groups(resp, net)
         sims[key] = (resp, cg)
         rows.append({"delta": float(delta), "which": which,
@@ -717,7 +717,7 @@ def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
                  for delta in (bounds.pattern, bounds.group)}
     plain = {
         "dt": float(h), "method": "zoh (control.c2d)",
-        "A": Ad.tolist(), "B": Bd.tolist(), "K": np.ravel(K).tolist(),
+        "A": d["A"].tolist(), "B": d["B"].tolist(), "K": np.ravel(K).tolist(),
         "group_set": adm.group.set.to_dict(), "pattern_set": adm.pattern.set.to_dict(),
         "group_upper": _upper(adm.group.set), "pattern_upper": _upper(adm.pattern.set),
         "bound": list(d["bound"]), "bound_radius": float(d["coupling_bounds"].radius),

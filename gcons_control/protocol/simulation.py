@@ -60,7 +60,7 @@ from .._validation import (
     warn_if_stable,
 )
 from ..exceptions import (DenseTooLargeError, DimensionError, DivergenceWarning, ParameterError,
-                          ParameterTypeError)
+                          ParameterTypeError, SamplingWarning)
 from .agent import AgentPort, agent_arguments
 from ._integrators import (
     CHUNK_NUMBERS,
@@ -377,8 +377,10 @@ def _warn_if_diverging(A, B, K, net, delta, dt):
     the dense routes (the spectrum of L-hat is memoized per network)."""
     from .modal import modal_stability
 
-    ms = modal_stability(A, B, K, net, delta, dt=dt if is_discrete(dt) else None,
-                         progress=False)
+    with warnings.catch_warnings():     # the agent's arrays were checked by simulate
+        warnings.simplefilter("ignore", SamplingWarning)
+        ms = modal_stability(A, B, K, net, delta, dt=dt if is_discrete(dt) else None,
+                             progress=False)
     if not ms.is_stable:
         kind = "spectral radius" if is_discrete(dt) else "abscissa"
         warnings.warn(
