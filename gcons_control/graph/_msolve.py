@@ -469,6 +469,13 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
     k = B.shape[1]
     if n == 0:
         return sp.csr_array((0, k))
+    d = M.diagonal()
+    if np.count_nonzero(M.data) == np.count_nonzero(d) and d.all():
+        # a diagonal M (every block 1 x 1, no edge between them): one row scaling
+        X = sp.csr_array(sp.diags_array(1.0 / d) @ B)
+        X.eliminate_zeros()
+        _check_direct(_sparse_backward_error(M, X, B, _inf_norm(M)), rtol, what, n)
+        return X
     nb, lab = topological_order(M)
     order = np.argsort(lab, kind="stable")
     sizes = np.bincount(lab, minlength=nb)

@@ -10,6 +10,7 @@ final-state groups and the spectral quantities behind the bounds (17) and
 This module imports numpy and scipy only (no control, no matplotlib).
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import json
 import warnings
@@ -33,7 +34,7 @@ from ..exceptions import (
 from .equitable import TRANSPOSE_HINT, coarsest_equitable_refinement
 from .network import ClusteredNetwork
 
-__all__ = ["GroupConsensusReport", "analyze"]
+__all__ = ["GroupConsensusReport", "SetList", "analyze"]
 
 #: ``str(report)`` lists up to this many reaches / groups (and clusters of
 #: one set) in full; more are summarised (count, sizes, the largest).
@@ -41,6 +42,92 @@ SUMMARY_ITEMS = 20
 
 #: How many of the largest sets a summary shows.
 SUMMARY_LARGEST = 5
+
+
+class SetList(Sequence):
+    """A list of sets of names, kept as two arrays until a set is read.
+
+    Behaves as the list of lists it stands for (``len``, indexing, slicing,
+    iteration, ``==`` with a list, ``repr``); :meth:`tolist` gives that list
+    (built once, on first use), :meth:`sizes` the size of every set without
+    building it.  :func:`analyze` reports reaches and final-state groups
+    this way, so a network of very many sets costs no Python object per set
+    until one is asked for.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = SetList(np.array([0, 2, 1]), np.array([0, 2, 3]))
+    >>> s, len(s), s[1], s.sizes().tolist()
+    ([[0, 2], [1]], 2, [1], [2, 1])
+    >>> s == [[0, 2], [1]]
+    True
+    """
+
+    __slots__ = ("_flat", "_ptr", "_names", "_list")
+
+    def __init__(self, flat, ptr, names=None):
+        self._flat, self._ptr, self._names = flat, ptr, names
+        self._list = None
+
+    def __getstate__(self):
+        return (self._flat, self._ptr, self._names)
+
+    def __setstate__(self, state):
+        self._flat, self._ptr, self._names = state
+        self._list = None
+
+    def tolist(self):
+        """The sets as a new list of lists of names."""
+        if self._list is None:
+            with final_states.gc_paused():
+                self._list = lists_from_sets(self._flat, self._ptr, names=self._names)
+        return [list(g) for g in self._list]
+
+    def _lists(self):
+        if self._list is None:
+            self.tolist()
+        return self._list
+
+    def sizes(self):
+        """The size of each set, ``(len(self),)`` int array."""
+        return np.diff(self._ptr)
+
+    def _one(self, k):
+        part = self._flat[self._ptr[k]:self._ptr[k + 1]]
+        return (part if self._names is None else self._names[part]).tolist()
+
+    def __len__(self):
+        return self._ptr.size - 1
+
+    def __getitem__(self, k):
+        if self._list is not None:
+            return self._list[k]
+        if isinstance(k, slice):
+            return [self._one(i) for i in range(*k.indices(len(self)))]
+        n = len(self)
+        k = int(k) if isinstance(k, (int, np.integer)) else k
+        if not isinstance(k, int):
+            raise TypeError(f"SetList indices must be integers or slices, not "
+                            f"{type(k).__name__}")
+        if not -n <= k < n:
+            raise IndexError("SetList index out of range")
+        return self._one(k % n)
+
+    def __iter__(self):
+        return iter(self._lists())
+
+    def __eq__(self, other):
+        if isinstance(other, SetList):
+            return self._lists() == other._lists()
+        if isinstance(other, list):
+            return self._lists() == other
+        return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(self._lists())
 
 
 @dataclass(frozen=True, repr=False)
@@ -61,6 +148,10 @@ class GroupConsensusReport(Result):
     a matrix and a list of clusters these are the indices.  Answers are
     "yes" / "no"; a verdict that does not exist (a theorem when Assumption
     1 fails) is "not determined".
+
+    ``final_state_groups`` and the ``"reaches"``, ``"exclusive"`` and
+    ``"roots"`` entries of ``reaches`` are :class:`SetList` s (lists of
+    lists of names, built when read); ``reaches["common"]`` is a list.
     """
 
     n_agents: int
@@ -94,6 +185,12 @@ class GroupConsensusReport(Result):
     reasons: list = field(default_factory=list)
 
     _repr_fields = ("n_agents", "n_clusters", "equitable", "consensusable")
+
+    def _to_dict(self, d):
+        if d["reaches"] is not None:
+            d["reaches"] = {k: _as_lists(v) for k, v in d["reaches"].items()}
+        d["final_state_groups"] = _as_lists(d["final_state_groups"])
+        return d
 
     def to_json(self, **kwargs):
         """JSON text of :meth:`to_dict`."""
@@ -182,12 +279,13 @@ class GroupConsensusReport(Result):
             return "{" + ", ".join(map(str, g)) + "}"
 
         def groups(gs):
-            if not gs:
+            if not len(gs):
                 return "none"
             if len(gs) <= SUMMARY_ITEMS:
                 return " ".join(map(group, gs))
             # many: the count, the sizes, and the largest ones
-            sizes = np.array([len(g) for g in gs])
+            sizes = (gs.sizes() if isinstance(gs, SetList)
+                     else np.array([len(g) for g in gs]))
             top = np.argsort(-sizes, kind="stable")[:SUMMARY_LARGEST]
             return (f"{len(gs)} sets of {sizes.min()} to {sizes.max()} clusters; largest: "
                     + " ".join(group(gs[i]) for i in top.tolist())
@@ -284,9 +382,8 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     names = None if by_index else np.array(cname + [None], dtype=object)[:-1]
 
     def all_named(sets):
-        # lists of names straight from the sets' arrays (flat, offsets)
-        with final_states.gc_paused():
-            return lists_from_sets(*sets, names=names)
+        # the sets' arrays (flat, offsets), named when read
+        return SetList(*sets, names=names)
 
     equitable = net.is_equitable()
     violations, suggested = [], None
@@ -371,6 +468,10 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         group_bound=gb, pattern_bound=pb, spectral_method=method, reasons=reasons)
 
 
+def _as_lists(sets):
+    return sets.tolist() if isinstance(sets, SetList) else sets
+
+
 def _plain_names(names):
     """:func:`_plain` of every name (one pass when they are all ints)."""
     if set(map(type, names)) <= {int}:          # every one a plain int (C-level pass)
@@ -424,4 +525,5 @@ def _reaches_without_single_root(net, r):
     block_of_cluster[ex] = R.indices[R.indptr[ex]]
     owner = block_of_cluster[net.labels[first_node_of(comp, np.flatnonzero(is_src))]]
     counts = np.bincount(owner[owner >= 0], minlength=r.n_reaches)
-    return [(p, int(k)) for p, k in enumerate(counts.tolist()) if k != 1]
+    bad = np.flatnonzero(counts != 1)
+    return list(zip(bad.tolist(), counts[bad].tolist()))

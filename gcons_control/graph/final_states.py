@@ -23,7 +23,7 @@ from scipy.sparse import csgraph
 
 from .._progress import honours_progress
 from .._components import first_node_of
-from .._grouping import close_labels, sets_from_labels, tuples_from_sets
+from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
 from .._results import Result, read_only
 from .._routes import check_dense_size
@@ -599,8 +599,56 @@ def _group_sets(net, row_tol, progress):
 
     def build():
         top = float(np.abs(Ub.data).max(initial=0.0))
-        return tuple(read_only(a) for a in sets_from_labels(close_labels(Ub, row_tol * top)))
+        lab = _group_labels(Ub, reaches(net).membership, row_tol * top)
+        return tuple(read_only(a) for a in sets_from_labels(lab))
     return _memo.get(net, ("group sets", row_tol), build)
+
+
+def _group_labels(Ub, R, atol):
+    """Single-linkage labels of the rows of ``U-bar`` within ``atol`` in the
+    inf-norm (:func:`gcons_control._grouping.close_labels`'s rule).
+
+    The row of a cluster in one reach only (``R``, the membership) is exactly
+    ``e_p``; for ``atol < 1/2`` two such rows are linked iff they share p, and
+    a row ``x`` of the common part is within ``atol`` of ``e_p`` only for p
+    its largest entry, at distance ``max(|1 - x_p|, max_{q != p} |x_q|)``.
+    So only the common part's rows go through ``close_labels``; each
+    exclusive part is one label, joined to the common rows near its ``e_p``.
+    """
+    N, m = Ub.shape
+    counts = np.diff(R.indptr)
+    ex = counts == 1
+    if not atol < 0.5:
+        return close_labels(Ub, atol)
+    lab = np.empty(N, dtype=np.intp)
+    lab[ex] = R.indices[R.indptr[:-1][ex]]            # label p for the clusters of V_p
+    F = np.flatnonzero(~ex)
+    if not F.size:
+        return lab
+    X = sp.csr_array(Ub[F])
+    labF = close_labels(X, atol)
+    # the common rows near some e_p: distance to e_p for p at the row's first
+    # largest entry
+    has = np.flatnonzero(np.diff(X.indptr))
+    row = np.repeat(np.arange(F.size), np.diff(X.indptr))
+    top = np.full(F.size, -np.inf)
+    top[has] = np.maximum.reduceat(X.data, X.indptr[has])
+    first = np.unique(row[X.data == top[row]], return_index=True)[1]
+    at = np.flatnonzero(X.data == top[row])[first]      # entry of each row's first maximum
+    diff = np.abs(X.data)
+    diff[at] = np.abs(1.0 - X.data[at])
+    dist = np.full(F.size, np.inf)
+    dist[has] = np.maximum.reduceat(diff, X.indptr[has])
+    near = np.flatnonzero(dist <= atol)
+    near_p = np.empty(F.size, dtype=np.intp)
+    near_p[row[at]] = X.indices[at]
+    # components of the exclusive labels 0..m-1 and the common rows' m + labF
+    pairs = np.column_stack([np.r_[m + labF, m + labF[near]],
+                             np.r_[m + labF, near_p[near]]])
+    comp = linked_labels(m + int(labF.max(initial=-1)) + 1, pairs)
+    lab[ex] = comp[lab[ex]]
+    lab[F] = comp[m + labF]
+    return lab
 
 
 @honours_progress

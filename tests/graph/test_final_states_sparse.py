@@ -328,3 +328,58 @@ def test_report_summarises_many_groups_and_writes_them_all(tmp_path):
               if ln.startswith("group\t")]
     assert tuple(groups) == brute_force_groups(40, follow)
     assert sum(ln.startswith("reach\t") for ln in lines) == 40
+
+
+@pytest.mark.parametrize("row_tol", [None, 1e-6, 0.6])
+def test_groups_of_followers_near_a_root_single_linkage(row_tol):
+    # followers hearing root 0 with weight 1 and root 1 with a tiny weight
+    # end within row_tol of root 0's row e_0: single linkage puts them (and
+    # the chain of them) in root 0's group.  Reference: U-bar by a dense
+    # numpy solve of eq. (24b) and single linkage by networkx on every pair
+    tiny = [1e-12, 2e-12, 3e-10, 5e-7, 0.25, 1.0]
+    n_roots, N = 3, 3 + len(tiny) + 1
+    W = np.zeros((2 * N, 2 * N))
+    for c in range(N):
+        W[2 * c, 2 * c + 1] = W[2 * c + 1, 2 * c] = 1.0
+    for f, r in enumerate(tiny, start=n_roots):
+        for k in (0, 1):
+            W[2 * f + k, k] = 1.0
+            W[2 * f + k, 2 + k] = r
+    for k in (0, 1):                                # the last one hears roots 1 and 2
+        W[2 * (N - 1) + k, 2 + k] = W[2 * (N - 1) + k, 4 + k] = 1.0
+    net = ClusteredNetwork(sp.csr_array(W), np.repeat(np.arange(N), 2))
+    Lq = ref_laplacian(ref_alpha(W, [[2 * c, 2 * c + 1] for c in range(N)]))
+    R, F = np.arange(n_roots), np.arange(n_roots, N)
+    Ub = np.zeros((N, n_roots))
+    Ub[R, R] = 1.0
+    Ub[F] = -np.linalg.solve(Lq[np.ix_(F, F)], Lq[np.ix_(F, R)] @ Ub[R])
+    atol = (1e-9 if row_tol is None else row_tol) * np.abs(Ub).max()
+    d = np.abs(Ub[:, None, :] - Ub[None, :, :]).max(axis=2)
+    G = nx.Graph()
+    G.add_nodes_from(range(N))
+    G.add_edges_from(zip(*np.nonzero(d <= atol)))
+    ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+    got = final_states.final_state_groups(net, row_tol=row_tol, progress=False)
+    assert got == ref
+    if row_tol is None:
+        assert ref[0] == (0, 3, 4, 5)             # weights 1e-12 to 3e-10 join root 0
+
+
+def test_report_set_lists_behave_as_lists():
+    W, lab, follow = pairs_network(6, 9, seed=3)
+    rep = analyze(ClusteredNetwork(W, lab), progress=False)
+    ref = [list(g) for g in brute_force_groups(6, follow)]
+    g = rep.final_state_groups
+    assert len(g) == len(ref) and g == ref and ref == g and g != ref[:-1]
+    assert g[0] == ref[0] and g[-1] == ref[-1] and g[1:3] == ref[1:3]
+    assert list(g) == ref and g.tolist() == ref and repr(g) == repr(ref)
+    assert g.sizes().tolist() == [len(x) for x in ref]
+    with pytest.raises(IndexError):
+        g[len(ref)]
+    d = rep.to_dict()
+    assert d["final_state_groups"] == ref and type(d["final_state_groups"]) is list
+    assert d["reaches"]["roots"] == [[p] for p in range(6)]
+    import json
+    import pickle
+    assert json.loads(rep.to_json())["final_state_groups"] == ref
+    assert pickle.loads(pickle.dumps(rep)).final_state_groups == ref
