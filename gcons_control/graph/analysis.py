@@ -119,7 +119,7 @@ class SetList(Sequence):
 
     def __eq__(self, other):
         if isinstance(other, SetList):
-            return self._lists() == other._lists()
+            return self._lists() == list(other)
         if isinstance(other, list):
             return self._lists() == other
         return NotImplemented

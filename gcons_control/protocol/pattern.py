@@ -120,19 +120,19 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
-from scipy.optimize import linear_sum_assignment
 
 from .. import _grouping, _routes, _stability
 from .._memo import NetworkMemo
 from .._progress import honours_progress, progress_bar
-from .._tolerances import HURWITZ_RTOL, PATTERN_ROW_RTOL
+from .._tolerances import EPS, HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
 from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import reduced_eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
 from .modal import fold_recovered, operator_modes
-from ._spectra import dense_matrix, fold_conjugates, paper_bounds, spectrum_with_condition
+from ._spectra import dense_matrix, fold_conjugates, paper_bounds
+from ._spectra import spectrum_with_condition  # noqa: F401  (not called here; name kept for patching)
 
 __all__ = [
     "AsymptoticPattern",
@@ -166,16 +166,30 @@ class _QuotientModes:
     """
 
     def __init__(self, net, cluster_tol):
-        w, s, zero, _ = spectrum_with_condition(net, "quotient")
         Lq = dense_matrix(net, "quotient")
         self.N = Lq.shape[0]
-        self.norm = float(np.linalg.norm(Lq, 2)) if self.N else 0.0
+        fro = float(np.linalg.norm(Lq)) if self.N else 0.0
+        # one real Schur form gives the eigenvalues (conjugate pairs exact),
+        # the complex Schur form Lq = Z T Z^H (w[j] sits at T[j, j]) and, from
+        # T's triangular eigenvectors, the condition numbers: no second
+        # decomposition
+        T, Z, w = _complex_schur(Lq, eigenvalues=True)
+        Y, Yl = _triangular_eigenvectors(T, floor=EPS * fro, left=True)
+        with np.errstate(over="ignore", invalid="ignore"):
+            # x_j = Y[:, j], y_j = Yl[:, j] meet at index j only, where both are 1
+            s = 1.0 / (np.linalg.norm(Y, axis=0) * np.linalg.norm(Yl, axis=0))
+        s = np.where(np.isfinite(s), s, 0.0)
+        zero = np.zeros(w.size, dtype=bool)
+        if w.size:
+            zero[_grouping.deflate_zeros(
+                w, zero_eigenvalue_count(net, which="quotient"))[0]] = True
+            w = np.where(zero, 0.0, w)
         label = np.full(w.size, -1, dtype=np.intp)
         members = []
         if zero.any():
             members.append(np.flatnonzero(zero))
         rest = np.flatnonzero(~zero)
-        for g in _grouping.eigenvalue_groups(w[rest], s[rest], np.linalg.norm(Lq),
+        for g in _grouping.eigenvalue_groups(w[rest], s[rest], fro,
                                              cluster_tol=cluster_tol):
             members.append(rest[list(g)])
         centers = []
@@ -183,7 +197,7 @@ class _QuotientModes:
             label[idx] = k
             z = w[idx]
             # a cluster with a real member, or closed under conjugation, is
-            # real (w comes in exact conjugate pairs, see fold_conjugates)
+            # real (w comes in exact conjugate pairs)
             real = bool(np.any(z.imag == 0)) or bool(np.isin(np.conj(z), z).all())
             c = 0j if zero[idx[0]] else complex(z.mean())
             centers.append(complex(c.real, 0.0) if real else c)
@@ -195,18 +209,17 @@ class _QuotientModes:
         self.mult = np.array([len(members[k]) for k in order], dtype=int)
         self._eig_label = rank[label] if label.size else label
         self._w = w
-        T, Z = _complex_schur(Lq)
-        t = np.diag(T)
-        if t.size:
-            r, c = linear_sum_assignment(np.abs(t[:, None] - w[None, :]))
-            pos_label = np.empty(t.size, dtype=np.intp)
-            pos_label[r] = self._eig_label[c]
-        else:
-            pos_label = np.zeros(0, dtype=np.intp)
-        self._T, self._Z, self._pos_label = T, Z, pos_label
+        self._T, self._Z, self._pos_label = T, Z, self._eig_label
         self._cache = {}
         self._proj = {}
-        self._Lq, self._V = Lq, None
+        self._Lq, self._Y, self._V = Lq, Y, None
+
+    @property
+    def norm(self):
+        """``||L_G||_2`` (computed on first use)."""
+        if not hasattr(self, "_norm2"):
+            self._norm2 = float(np.linalg.norm(self._Lq, 2)) if self.N else 0.0
+        return self._norm2
 
     def assign(self, x):
         """The cluster whose centre is nearest ``x``."""
@@ -276,46 +289,101 @@ class _QuotientModes:
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
         a multiple one), from the Schur form: ``k`` sits at one position
         ``j`` of ``T`` and its vector is column j of ``Z Y``, ``Y`` the
-        unit upper-triangular eigenvector matrix of ``T`` (computed on
-        first use by back substitution, one row at a time, and kept)."""
-        pos = np.flatnonzero(self._pos_label == k)
-        if pos.size != 1:
-            return None
+        unit upper-triangular eigenvector matrix of ``T`` (from the blocked
+        back substitution that gave the condition numbers)."""
         if self._V is None:
-            self._V = self._Z @ _triangular_eigenvectors(self._T)
-        v = self._V[:, int(pos[0])]
-        return v if np.all(np.isfinite(v)) else None
+            self._V = self._Z @ self._Y
+            # the position of each simple cluster (-1 for a multiple one or a
+            # vector that is not finite)
+            n = self.mult.size
+            count = np.bincount(self._pos_label, minlength=n)
+            pos = np.full(n, -1, dtype=np.intp)
+            pos[self._pos_label] = np.arange(self.N)
+            ok = np.all(np.isfinite(self._V), axis=0)
+            self._simple = np.where((count == 1) & ok[np.maximum(pos, 0)], pos, -1)
+        j = int(self._simple[k])
+        return None if j < 0 else self._V[:, j]
 
     def jordan_index(self, k):
         """Index of eigenvalue cluster k (size of its largest Jordan block),
-        by :func:`gcons_control._stability.nilpotency_index` relative to ``||L_G||``."""
+        by :func:`gcons_control._stability.nilpotency_index` relative to ``||L_G||``
+        (1 for a simple eigenvalue)."""
+        if self.mult[k] == 1:
+            return 1
         T, _, m = self._reordered({k})
         T11 = T[:m, :m]
         return _stability.nilpotency_index(T11 - self.centers[k] * np.eye(m), self.norm)
 
 
-def _complex_schur(M):
+def _complex_schur(M, eigenvalues=False):
     """Complex Schur form ``M = Z T Z^H`` of a real matrix: the real Schur
     form (LAPACK ``dgees``) and its 2 x 2 blocks split by Givens rotations
     (``rsf2csf``, O(N^2)) -- the same form as a complex ``zgees``, at the
-    cost of a real one."""
-    if M.shape[0] == 0:
-        return np.zeros((0, 0), complex), np.zeros((0, 0), complex)
-    T, Z = sla.schur(np.asarray(M, dtype=float), output="real")
-    return sla.rsf2csf(T, Z)
+    cost of a real one.  With ``eigenvalues``, also ``w`` with ``w[j]`` the
+    eigenvalue at ``T[j, j]``, read from the real form: a real eigenvalue
+    exactly real, a standardised block ``[[a, b], [c, a]]`` the exact pair
+    ``a +- i sqrt(|b c|)`` (as ``dgees`` returns them), each member placed at
+    the diagonal entry of ``T`` nearer it."""
+    N = M.shape[0]
+    if N == 0:
+        e = np.zeros((0, 0), complex)
+        return (e, e, np.zeros(0, complex)) if eigenvalues else (e, e)
+    Tr, Zr = sla.schur(np.asarray(M, dtype=float), output="real")
+    T, Z = sla.rsf2csf(Tr, Zr)
+    if not eigenvalues:
+        return T, Z
+    w = np.diag(Tr).astype(complex)
+    sub = np.flatnonzero(np.diag(Tr, -1) != 0)           # block (j, j + 1)
+    a = np.diag(Tr)[sub]
+    im = np.sqrt(np.abs(Tr[sub, sub + 1])) * np.sqrt(np.abs(Tr[sub + 1, sub]))
+    up, lo = a + 1j * im, a - 1j * im
+    t = np.diag(T)
+    flip = np.abs(t[sub] - lo) + np.abs(t[sub + 1] - up) < \
+        np.abs(t[sub] - up) + np.abs(t[sub + 1] - lo)
+    w[sub] = np.where(flip, lo, up)
+    w[sub + 1] = np.where(flip, up, lo)
+    return T, Z, w
 
 
-def _triangular_eigenvectors(T):
+def _triangular_eigenvectors(T, floor=0.0, left=False):
     """``Y`` unit upper triangular with ``T Y = Y diag(T)`` (``T`` upper
     triangular): row i from the rows below it, ``y_ij = -T[i, i+1:] Y[i+1:,
-    j] / (t_i - t_j)`` for all ``j > i`` at once (a column with an equal
-    eigenvalue above it is not finite: the eigenvalue is not simple)."""
+    j] / (t_i - t_j)`` for all ``j > i`` at once.  A divisor below
+    ``floor`` in modulus is replaced by ``floor`` (LAPACK ``ztrevc``'s
+    perturbation: a finite vector for an equal eigenvalue, huge for a
+    defective one); with ``floor = 0`` such a column is not finite.  With
+    ``left``, also ``Yl``: column j the left eigenvector of ``T[j, j]``
+    (``Yl[:, j]^H T = t_j Yl[:, j]^H``), unit lower triangular."""
+    Y = _upper_eigenvectors(T, floor)
+    if not left:
+        return Y
+    # left eigenvectors of T: right ones of T^H, upper triangular once reversed
+    Yr = _upper_eigenvectors(T.conj().T[::-1, ::-1], floor)
+    return Y, Yr[::-1, ::-1]
+
+
+#: Rows of T per block of the blocked back substitution (one matrix
+#: product with the rows below a block, then the block row by row).
+_EIG_BLOCK = 64
+
+
+def _upper_eigenvectors(T, floor):
     N = T.shape[0]
     t = np.diag(T)
     Y = np.eye(N, dtype=complex)
     with np.errstate(all="ignore"):
-        for i in range(N - 2, -1, -1):
-            Y[i, i + 1:] = -(T[i, i + 1:] @ Y[i + 1:, i + 1:]) / (t[i] - t[i + 1:])
+        for hi in range(N, 0, -_EIG_BLOCK):
+            lo = max(0, hi - _EIG_BLOCK)
+            # the rows below the block, for the columns right of its first row
+            G = T[lo:hi, hi:] @ Y[hi:, lo + 1:]
+            for i in range(hi - 1, lo - 1, -1):
+                if i == N - 1:
+                    continue
+                acc = G[i - lo, i - lo:] + T[i, i + 1:hi] @ Y[i + 1:hi, i + 1:]
+                den = t[i] - t[i + 1:]
+                if floor > 0:
+                    den = np.where(np.abs(den) < floor, floor, den)
+                Y[i, i + 1:] = -acc / den
     return Y
 
 
