@@ -204,13 +204,14 @@ def _parse_labels(clusters, n, name):
                                        or all(isinstance(c, str) for c in clusters))))
     # clusters are numbered by the first appearance of their label in node
     # order, except integer labels that are exactly 0..N-1: they are the numbers
-    if fast and arr.dtype.kind in "iu":
-        uniq, inv = np.unique(arr, return_inverse=True)
-        if uniq[0] == 0 and uniq[-1] == uniq.size - 1:
-            labels = inv.ravel().astype(np.intp)
-            order = np.argsort(labels, kind="stable").astype(np.intp)
-            offsets = np.r_[0, np.cumsum(np.bincount(labels))].astype(np.intp)
-            return labels, order, offsets, tuple(uniq.tolist())
+    if fast and arr.dtype.kind in "iu" and n and arr.min() == 0 and arr.max() < n:
+        # exactly 0..N-1 when every number up to the largest occurs: one count
+        sizes = np.bincount(arr.astype(np.intp, copy=False))
+        if sizes.all():
+            labels = arr.astype(np.intp, copy=True)
+            order = np.argsort(labels, kind="stable").astype(np.intp, copy=False)
+            offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
+            return labels, order, offsets, tuple(range(sizes.size))
     if fast:
         uniq, first, inv = np.unique(arr, return_index=True, return_inverse=True)
         by_first = np.argsort(first, kind="stable")

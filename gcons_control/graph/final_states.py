@@ -106,14 +106,26 @@ class Reaches(Result):
         ([0, 2, 1, 2], [0, 2, 4])
         """
         check_choice(kind, "kind", ("reaches", "exclusive", "common", "roots"))
-        R = self.membership
         if kind == "roots":
             return self.root_sets
+        cache = self.__dict__.setdefault("_set_cache", {})   # read-only arrays, once
+        if kind not in cache:
+            cache[kind] = tuple(read_only(a) for a in self._sets(kind))
+        return cache[kind]
+
+    def _sets(self, kind):
+        R = self.membership
+        counts = np.diff(R.indptr)
         if kind == "common":
-            F = np.flatnonzero(np.diff(R.indptr) >= 2)
+            F = np.flatnonzero(counts >= 2)
             return F, np.array([0, F.size])
-        if kind == "exclusive":
-            R = sp.csr_array(R.multiply((np.diff(R.indptr) == 1)[:, None]))
+        m = R.shape[1]
+        if kind == "exclusive" or (kind == "reaches" and counts.max(initial=0) <= 1):
+            # one reach per cluster: the clusters sorted by it (stable: in order)
+            ex = np.flatnonzero(counts == 1)
+            col = R.indices[R.indptr[ex]]
+            return ex[np.argsort(col, kind="stable")], \
+                np.r_[0, np.cumsum(np.bincount(col, minlength=m))]
         C = sp.csc_array(R)
         C.eliminate_zeros()
         C.sort_indices()
