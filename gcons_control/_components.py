@@ -41,6 +41,18 @@ def source_components(W, labels=None, n_components=None):
     return ~has_in
 
 
+def unique_ints(x):
+    """The sorted distinct values of an integer array (``np.unique(x)``) by
+    one sort, several times faster than numpy's hashing route for int arrays."""
+    x = np.sort(np.asarray(x).ravel())
+    if x.size < 2:
+        return x
+    keep = np.empty(x.size, dtype=bool)
+    keep[0] = True
+    np.not_equal(x[1:], x[:-1], out=keep[1:])
+    return x[keep]
+
+
 def first_node_of(labels, components):
     """The smallest node index of each listed component."""
     labels = np.asarray(labels)
@@ -83,7 +95,7 @@ def topological_components(W):
         idx = np.repeat(starts - np.r_[0, np.cumsum(counts)[:-1]], counts) + np.arange(counts.sum())
         succ = Ci[idx]
         np.subtract.at(indeg, succ, 1)
-        cand = np.unique(succ)
+        cand = unique_ints(succ)
         frontier = cand[indeg[cand] == 0]
     rank = np.empty(n, dtype=np.intp)
     rank[order] = np.arange(n)

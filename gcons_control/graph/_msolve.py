@@ -38,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._components import strong_components, topological_components
+from .._components import strong_components, topological_components, unique_ints
 from .._tolerances import SOLVE_RTOL
 from .._progress import progress_bar
 from ..exceptions import ConvergenceError
@@ -381,7 +381,7 @@ def _dense_on_columns(solve, rhs):
     nonzero columns; the result scattered back as CSR."""
     rhs = sp.csr_array(rhs)
     n, k = rhs.shape
-    act = np.unique(rhs.indices)
+    act = unique_ints(rhs.indices)
     if act.size == 0:
         return sp.csr_array((n, k))
     x = solve(rhs[:, act].toarray())
@@ -389,14 +389,18 @@ def _dense_on_columns(solve, rhs):
     return sp.csr_array((x[r, c], (r, act[c])), shape=(n, k))
 
 
-def block_levels(A, lab, nb):
+def block_levels(A, lab, nb, edges=None):
     """Levels of the block DAG of a block lower-triangular ``A`` (block labels
     ``lab`` in topological order): level 0 hears no other block, level k only
-    levels below k.  Returns the level of each block."""
-    rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-    a, b = lab[A.indices], lab[rows]          # edge block a -> block b, a <= b
-    keep = a < b
-    a, b = a[keep], b[keep]
+    levels below k.  Returns the level of each block.  ``edges``: the
+    caller's ``(a, b)`` arrays of the edges between blocks, ``a < b``."""
+    if edges is None:
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        a, b = lab[A.indices], lab[rows]          # edge block a -> block b, a <= b
+        keep = a < b
+        a, b = a[keep], b[keep]
+    else:
+        a, b = edges
     level = np.zeros(nb, dtype=np.intp)
     if a.size == 0:
         return level
@@ -415,7 +419,7 @@ def block_levels(A, lab, nb):
         idx = np.repeat(lo - np.cumsum(np.r_[0, cnt[:-1]]), cnt) + np.arange(cnt.sum())
         tgt = D.indices[idx]
         indeg -= np.bincount(tgt, minlength=nb)
-        frontier = np.unique(tgt[indeg[tgt] == 0])
+        frontier = unique_ints(tgt[indeg[tgt] == 0])
         k += 1
     return level
 
@@ -444,7 +448,7 @@ def _run_by_levels(A, rhs):
         xs = sp.csr_array(sp.diags_array(np.where(single, 1.0 / d[rows], 0.0)) @ r)
         pieces = [sp.coo_array(xs)]
         if not single.all():
-            blocks = np.unique(lab[rows[~single]])
+            blocks = unique_ints(lab[rows[~single]])
             for blk in blocks.tolist():
                 loc = np.flatnonzero(lab[rows] == blk)
                 Ab = sub[loc][:, rows[loc]].toarray()
@@ -500,7 +504,7 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
             if is_big:
                 x = _dense_on_columns(lambda b, A=A: _krylov(A, b, rtol, what), rhs)
             else:
-                active = np.unique(rhs.indices).size
+                active = unique_ints(rhs.indices).size
                 if (hi - lo) * active <= max(_DENSE_FILL * rhs.nnz, _DENSE_ENTRIES):
                     x = _dense_on_columns(lambda b, A=A: _direct(A, b), rhs)
                 else:

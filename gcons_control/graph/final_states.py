@@ -224,13 +224,19 @@ def _reach_matrix(A, comp, sources):
         cols = np.repeat(np.arange(m), [h.size for h in hit])
     else:
         # the reach sets of a component are the union of those of the
-        # components it hears: one sparse product per level of the DAG
-        nb, lab = topological_order(A)
-        level = block_levels(A, lab, nb)
+        # components it hears: one sparse product per level of the DAG (the
+        # quotient's components, renumbered topologically if need be)
+        nb = int(comp.max(initial=-1)) + 1
         rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
-        a, b = lab[A.indices], lab[rows_A]
+        a, b = comp[A.indices], comp[rows_A]
+        lab = comp
+        if not np.all(a <= b):
+            nb, lab = topological_order(A)
+            a, b = lab[A.indices], lab[rows_A]
         keep = a < b
-        D = sp.csr_array((np.ones(int(keep.sum())), (b[keep], a[keep])), shape=(nb, nb))
+        a, b = a[keep], b[keep]
+        level = block_levels(A, lab, nb, edges=(a, b))
+        D = sp.csr_array((np.ones(a.size), (b, a)), shape=(nb, nb))
         src_block = lab[first_node_of(comp, sources)]
         seed = sp.csr_array((np.ones(m), (src_block, np.arange(m))), shape=(nb, m))
         order = np.argsort(level, kind="stable")
@@ -645,8 +651,8 @@ def _group_labels(Ub, R, atol):
     row = np.repeat(np.arange(F.size), np.diff(X.indptr))
     top = np.full(F.size, -np.inf)
     top[has] = np.maximum.reduceat(X.data, X.indptr[has])
-    first = np.unique(row[X.data == top[row]], return_index=True)[1]
-    at = np.flatnonzero(X.data == top[row])[first]      # entry of each row's first maximum
+    at = np.flatnonzero(X.data == top[row])
+    at = at[np.r_[True, row[at][1:] != row[at][:-1]]]    # each row's first maximum
     diff = np.abs(X.data)
     diff[at] = np.abs(1.0 - X.data[at])
     dist = np.full(F.size, np.inf)

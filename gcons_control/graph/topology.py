@@ -21,7 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from .._components import first_node_of, source_components, strong_components
+from .._components import first_node_of, source_components, strong_components, unique_ints
 from .._grouping import linked_groups
 from .._memo import NetworkMemo
 from .._results import read_only
@@ -252,7 +252,7 @@ def _unspanned(net):
     # source components a cluster touches: only they can span it
     lab_pos = lab[order]
     src_pos = is_src[comp_by_pos] & ~spanned[lab_pos]
-    key = np.unique(lab_pos[src_pos].astype(np.int64) * n_comp + comp_by_pos[src_pos])
+    key = unique_ints(lab_pos[src_pos].astype(np.int64) * n_comp + comp_by_pos[src_pos])
     kc, ks = key // n_comp, key % n_comp
     n_touched = np.bincount(kc, minlength=N)
     candidate = np.full(N, -1, dtype=np.int64)
@@ -262,7 +262,7 @@ def _unspanned(net):
     def needed_sources():
         if (undecided & (n_touched == 0)).any():
             return np.flatnonzero(is_src)
-        return np.unique(candidate[undecided & (n_touched == 1)])
+        return unique_ints(candidate[undecided & (n_touched == 1)])
 
     # one search over the undecided clusters' own edges decides most of them
     # at once; it costs one pass over their rows, so it is skipped when those
