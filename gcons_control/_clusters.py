@@ -209,7 +209,10 @@ def _parse_labels(clusters, n, name):
         sizes = np.bincount(arr.astype(np.intp, copy=False))
         if sizes.all():
             labels = arr.astype(np.intp, copy=True)
-            order = np.argsort(labels, kind="stable").astype(np.intp, copy=False)
+            if np.all(labels[1:] >= labels[:-1]):      # nodes already cluster by cluster
+                order = np.arange(n, dtype=np.intp)
+            else:
+                order = np.argsort(labels, kind="stable").astype(np.intp, copy=False)
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
             return labels, order, offsets, tuple(range(sizes.size))
     if fast:

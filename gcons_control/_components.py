@@ -30,14 +30,10 @@ def source_components(W, labels=None, n_components=None):
         n_components, labels = strong_components(W)
     has_in = np.zeros(n_components, dtype=bool)
     if W.nnz:
-        # row l hears another component iff the smallest or the largest
-        # component among its in-neighbours is not its own
-        rows = np.flatnonzero(np.diff(W.indptr))
-        source = labels[W.indices]
-        lo = np.minimum.reduceat(source, W.indptr[rows])
-        hi = np.maximum.reduceat(source, W.indptr[rows])
-        own = labels[rows]
-        has_in[own[(lo != own) | (hi != own)]] = True
+        # the component of each edge's head and tail: an edge between two
+        # components marks the head's as heard
+        own = np.repeat(labels, np.diff(W.indptr))
+        has_in[own[labels[W.indices] != own]] = True
     return ~has_in
 
 

@@ -371,7 +371,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     reasons = []
     cname = _plain_names(net.cluster_names)
 
-    by_index = cname == list(range(len(cname)))   # named by their indices: no lookup
+    by_index = _is_range(cname)                    # named by their indices: no lookup
     if by_index:
         def clusters_named(ids):
             return list(ids)
@@ -466,6 +466,21 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reaches=reach, reaches_without_single_root=[p for p, _ in no_root],
         final_state_groups=groups, min_re_reduced=mre, lambda_underline=lam,
         group_bound=gb, pattern_bound=pb, spectral_method=method, reasons=reasons)
+
+
+def _is_range(names):
+    """Whether the plain names are ``0, 1, ..., N - 1`` (``== list(range(N))``),
+    by one numpy comparison."""
+    n = len(names)
+    if n == 0:
+        return True
+    if not (names[0] == 0 and names[-1] == n - 1):
+        return False
+    try:
+        values = np.fromiter(names, dtype=float, count=n)
+    except (TypeError, ValueError):
+        return False
+    return bool(np.array_equal(values, np.arange(n)))
 
 
 def _as_lists(sets):

@@ -212,14 +212,15 @@ def gc_paused():
 _BFS_WORK = 20_000_000
 
 
-def _reach_matrix(A, comp, sources):
-    """(N, m) boolean CSR: cluster ``i`` lies in the reach of ``sources[p]``."""
+def _reach_matrix(A, comp, sources, first):
+    """(N, m) boolean CSR: cluster ``i`` lies in the reach of ``sources[p]``
+    (``first``: the smallest cluster of each)."""
     N, m = A.shape[0], sources.size
     if m * (N + A.nnz) <= _BFS_WORK:
         AT = sp.csr_array(A.T)
         hit = [csgraph.breadth_first_order(AT, int(v), directed=True,
                                            return_predecessors=False)
-               for v in first_node_of(comp, sources)]
+               for v in first.tolist()]
         rows = np.concatenate(hit) if hit else np.zeros(0, np.intp)
         cols = np.repeat(np.arange(m), [h.size for h in hit])
     else:
@@ -237,7 +238,7 @@ def _reach_matrix(A, comp, sources):
         a, b = a[keep], b[keep]
         level = block_levels(A, lab, nb, edges=(a, b))
         D = sp.csr_array((np.ones(a.size), (b, a)), shape=(nb, nb))
-        src_block = lab[first_node_of(comp, sources)]
+        src_block = lab[first]
         seed = sp.csr_array((np.ones(m), (src_block, np.arange(m))), shape=(nb, m))
         order = np.argsort(level, kind="stable")
         bounds = np.searchsorted(level[order], np.arange(level.max(initial=0) + 2))
@@ -260,10 +261,11 @@ def _reaches(net):
     A = net.csr.quotient_adjacency
     _, comp, is_src = topology.quotient_condensation(net)
     sources = np.flatnonzero(is_src)
-    rank = np.argsort(first_node_of(comp, sources), kind="stable")   # by root cluster
-    sources = sources[rank]
+    first = first_node_of(comp, sources)
+    rank = np.argsort(first, kind="stable")                          # by root cluster
+    sources, first = sources[rank], first[rank]
     N, m = net.n_clusters, sources.size
-    R = _reach_matrix(sp.csr_array(A), comp, sources)
+    R = _reach_matrix(sp.csr_array(A), comp, sources, first)
     counts = np.diff(R.indptr)
     excl_rows = counts == 1
     # the block of each cluster: its reach if exclusive, m for F
