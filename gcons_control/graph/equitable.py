@@ -146,13 +146,14 @@ def _pair_extremes(M, labels, order, sizes):
     # nodes already numbered cluster by cluster: no row permutation
     in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
     Mr = sp.csr_array(M if in_order else M[order])
-    # the entries (i, i) of a node's own cluster take no part: dropped first
-    own = np.repeat(labels if in_order else labels[order], np.diff(Mr.indptr))
-    keep = Mr.indices != own
-    if not keep.all():
-        rows = np.repeat(np.arange(Mr.shape[0]), np.diff(Mr.indptr))[keep]
-        ptr = np.r_[0, np.cumsum(np.bincount(rows, minlength=Mr.shape[0]))]
-        Mr = sp.csr_array((Mr.data[keep], Mr.indices[keep], ptr), shape=Mr.shape)
+    if Mr.nnz <= 2 * Mr.shape[0]:
+        # few entries per node, so those (i, i) of its own cluster, which take
+        # no part, may be most of them: dropped before the CSC pass
+        own = np.repeat(labels if in_order else labels[order], np.diff(Mr.indptr))
+        keep = Mr.indices != own
+        if not keep.all():
+            ptr = np.r_[0, np.cumsum(keep)][Mr.indptr]
+            Mr = sp.csr_array((Mr.data[keep], Mr.indices[keep], ptr), shape=Mr.shape)
     Mp = sp.csc_array(Mr)
     val = Mp.data
     if val.size == 0:
