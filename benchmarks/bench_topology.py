@@ -210,12 +210,15 @@ def small_clusters(args):
         if shape == "random":          # the target; chain and tree are printed
             targets.append((f"analyze <= 3x scipy SCC call, {big:.0e} clusters of 10, {shape}",
                             ratio <= 3.0, f"{ratio:.1f}x", "speed"))
-        # the answers against the old route, where it runs
+        # the answers against the old route, where it runs, on a fresh
+        # network whose reaches and Theorem 2 check both routes share
         if shape != "random":
-            net_c = nets[0]
+            net_c = ClusteredNetwork(W, labels)
         else:
             Wc, lc = make_small(cmp_random, shape)
             net_c = ClusteredNetwork(Wc, lc)
+        net_c.is_consensusable()
+        net_c.reaches()
         N_c = net_c.n_clusters
         t = _bench.interleaved_medians(
             {"old": lambda net_c=net_c: old_cluster_weights(net_c),

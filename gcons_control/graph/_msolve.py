@@ -64,7 +64,7 @@ _RESTART = 40
 _MAX_CYCLES = 60
 
 
-def topological_order(M):
+def topological_order(M, components=None):
     """Strong components of ``M``'s digraph (``M[l, k] != 0``: edge k -> l)
     in a topological order: ``(n_blocks, labels)``, every edge between two
     blocks going from a smaller to a larger label.
@@ -72,9 +72,11 @@ def topological_order(M):
     scipy's strong-component labels (Pearce's algorithm) usually come in such
     an order already; that is verified in one O(E) pass, and only otherwise
     are the components sorted by :func:`gcons_control._components.topological_components`.
+    ``components``: the caller's ``(n_blocks, labels)`` of the strong
+    components, if known (not searched again).
     """
     M = sp.csr_array(M)
-    nb, lab = strong_components(M)
+    nb, lab = strong_components(M) if components is None else components
     if nb <= 1:
         return nb, lab
     rows = np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
@@ -257,7 +259,8 @@ def _check_direct(eta, rtol, what, rows):
         raise err
 
 
-def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True):
+def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True,
+           components=None):
     """Solve ``M X = B`` for a nonsingular M-matrix ``M`` (sparse, square).
 
     Parameters
@@ -278,6 +281,9 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
         above it go to GMRES.
     progress : bool
         A progress bar over the rows solved.
+    components : (int, ndarray), optional
+        The strong components of ``M``'s digraph, ``(n_blocks, labels)``,
+        when the caller has them.
 
     Returns
     -------
@@ -312,14 +318,14 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     direct_block = DIRECT_BLOCK if direct_block is None else int(direct_block)
     M = sp.csr_array(M, dtype=np.float64)
     if sp.issparse(B):
-        return _msolve_sparse(M, B, what, rtol, direct_block, progress)
+        return _msolve_sparse(M, B, what, rtol, direct_block, progress, components)
     B = np.asarray(B, dtype=np.float64)
     n = M.shape[0]
     B2 = B.reshape(n, -1)
     X = np.zeros_like(B2)
     if n == 0:
         return X.reshape(B.shape)
-    nb, lab = topological_order(M)
+    nb, lab = topological_order(M, components)
     order = np.argsort(lab, kind="stable")
     sizes = np.bincount(lab, minlength=nb)
     Mp = sp.csr_array(M[order][:, order])
@@ -462,7 +468,7 @@ def _run_by_levels(A, rhs):
     return X
 
 
-def _msolve_sparse(M, B, what, rtol, direct_block, progress):
+def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     """:func:`msolve` for a sparse ``B``: the same block-triangular segments,
     each solved only for the columns of its right-hand side (after the
     solved blocks' contribution), so only the nonzeros of ``X`` are formed."""
@@ -480,7 +486,7 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
         X.eliminate_zeros()
         _check_direct(_sparse_backward_error(M, X, B, _inf_norm(M)), rtol, what, n)
         return X
-    nb, lab = topological_order(M)
+    nb, lab = topological_order(M, components)
     order = np.argsort(lab, kind="stable")
     sizes = np.bincount(lab, minlength=nb)
     Mp = sp.csr_array(M[order][:, order])

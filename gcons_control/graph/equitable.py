@@ -118,7 +118,7 @@ def cluster_in_weights(W, labels, n_clusters, H=None):
     if not W.has_canonical_format:
         W = W.copy()
         W.sum_duplicates()
-    cols = np.asarray(labels)[W.indices].astype(W.indices.dtype, copy=False)
+    cols = np.asarray(labels).astype(W.indices.dtype, copy=False)[W.indices]
     M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()),
                      shape=(W.shape[0], int(n_clusters)))
     M.sum_duplicates()
@@ -159,7 +159,8 @@ def _pair_extremes(M, labels, order, sizes):
     if val.size == 0:
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty, np.zeros(0), np.zeros(0)
-    ci = (labels if in_order else labels[order])[Mp.indices]
+    rows_lab = (labels if in_order else labels[order]).astype(Mp.indices.dtype, copy=False)
+    ci = rows_lab[Mp.indices]
     # a run starts at each column's first entry and where the cluster
     # changes; the runs (i, i) of the diagonal are dropped afterwards
     new = np.empty(val.size, dtype=bool)
@@ -173,7 +174,7 @@ def _pair_extremes(M, labels, order, sizes):
     off = gi != gj
     vmin = np.minimum.reduceat(val, starts)[off]
     vmax = np.maximum.reduceat(val, starts)[off]
-    gi, gj, count = gi[off], gj[off], count[off]
+    gi, gj, count = gi[off].astype(np.intp), gj[off], count[off]
     partial = count < sizes[gi]
     return gi, gj, np.where(partial, 0.0, vmin), vmax
 

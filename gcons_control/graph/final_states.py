@@ -22,7 +22,7 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._progress import honours_progress
-from .._components import first_node_of
+from .._components import first_node_of, unique_ints
 from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
 from .._results import Result, read_only
@@ -334,8 +334,12 @@ def _sparse_cluster_weights(net, progress=True):
         RF = sp.csr_array(R[F])
         drop = int(np.argmax(np.bincount(RF.indices, minlength=m)))
         keep = np.flatnonzero(np.arange(m) != drop)
+        # F is a union of strong components of the quotient: theirs, renumbered
+        comp_F = topology.quotient_condensation(net).labels[F]
+        blocks = unique_ints(comp_F)
         X = msolve(LF, sp.csr_array(rhs[:, keep]),
-                   what="Theorem 3 final states (L_G on the common part F)", progress=progress)
+                   what="Theorem 3 final states (L_G on the common part F)", progress=progress,
+                   components=(blocks.size, np.searchsorted(blocks, comp_F)))
         # a run of blocks solved together for all its columns leaves rounding
         # (~eps) where a reach does not reach: the exact weights vanish off
         # the reaches' membership

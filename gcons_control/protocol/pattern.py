@@ -79,8 +79,11 @@ polynomial factors too).  Off the manifold the intra-cluster errors (9) add
 terms decaying at the group-consensus rate ``min -max Re sigma(A - delta
 lambda BK)`` over ``sigma(L-hat)`` (reported as ``group_consensus_rate``).
 
-At scale.  The groups need only the ``N x N`` ``L_G`` (one complex Schur
-form, kept per network and reused for every delta of a sweep); whether the
+At scale.  The groups need only the ``N x N`` ``L_G``: one real Schur form,
+kept per network and reused for every group and every delta of a sweep,
+gives its eigenvalues (conjugate pairs exact), their condition numbers
+(from the triangular eigenvectors of the complex form) and the projectors
+(a reordering and a Sylvester equation each); whether the
 intra-cluster errors (9) decay (``group_consensus``) is decided on the dense
 route from sigma(L-hat) (computed once), on the sparse route (``method=
 "sparse"``, and ``"auto"`` above ``AUTO_DENSE_SIZE``) from the rightmost
