@@ -23,10 +23,10 @@ figures are medians of ``--repeat`` runs.  Sizes: ``--quick`` 1000 agents
 The default and ``--full`` modes add ``modal_stability`` at 10^5 agents (sparse only; target
 under 60 s).
 
-Measured (default mode, 2 shared cores, load ~3): modal_stability 211 s
-dense vs 0.11 s sparse; asymptotic_pattern 213 s vs 6.2 s (34x);
-pattern_vs_coupling 178 s vs 6.0 s (30x); 10^5 agents modal_stability
-sparse 5.5 s.
+Measured (``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_modal.py --repeat 1``,
+2 shared cores, load average 4-7): modal_stability 389 s dense vs 0.275 s
+sparse; asymptotic_pattern 531 s vs 5.57 s (95x); pattern_vs_coupling
+472 s vs 6.1 s (77x); 10^5 agents modal_stability sparse 24.5 s.
 
 Usage: ``python benchmarks/bench_modal.py [--quick|--full]``.
 """

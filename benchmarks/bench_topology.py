@@ -380,7 +380,7 @@ def many_roots_main():
     """Only the many-roots section (``python -c`` entry for a short run)."""
     args = _bench.parse_args(__doc__.splitlines()[0])
     rows, targets = many_roots(args)
-    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], rows))
+    print(_bench.table(["network", "case", f"median of {args.repeat}", "ratio", "check"], rows))
     return _bench.report(targets, quick=args.quick)
 
 
@@ -388,7 +388,7 @@ def small_clusters_main():
     """Only the many-small-clusters section (``python -c`` entry for a short run)."""
     args = _bench.parse_args(__doc__.splitlines()[0])
     rows, targets = small_clusters(args)
-    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], rows))
+    print(_bench.table(["network", "case", f"median of {args.repeat}", "ratio", "check"], rows))
     return _bench.report(targets, quick=args.quick)
 
 
@@ -480,13 +480,13 @@ def main():
     child = run_peak(big)
     rows.append([f"{big:.0e}", "peak RSS: generate + construct + analyze (subprocess)",
                  f"{child['peak_mb']:.0f} MB", f"analyze alone there: {_bench.fmt_s(child['analyze_s'])}"])
-    print(_bench.table(["agents / edges", "case", "median of 3", "ratio to scipy"], rows))
+    print(_bench.table(["agents / edges", "case", f"median of {args.repeat}", "ratio to scipy"], rows))
     small_rows, small_targets = small_clusters(args)
     print("\nMany small clusters:\n")
-    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], small_rows))
+    print(_bench.table(["network", "case", f"median of {args.repeat}", "ratio", "check"], small_rows))
     root_rows, root_targets = many_roots(args)
     print("\nMany root clusters (Theorem 3's factors sparse in the reaches):\n")
-    print(_bench.table(["network", "case", "median of 3", "ratio", "check"], root_rows))
+    print(_bench.table(["network", "case", f"median of {args.repeat}", "ratio", "check"], root_rows))
     ratio = res["analyze"][0] / res["scipy"][0]
     targets = [
         (f"analyze <= 5x scipy SCC call at {big:.0e}", ratio <= 5.0, f"{ratio:.1f}x", "speed"),
