@@ -383,3 +383,33 @@ def test_report_set_lists_behave_as_lists():
     import pickle
     assert json.loads(rep.to_json())["final_state_groups"] == ref
     assert pickle.loads(pickle.dumps(rep)).final_state_groups == ref
+
+
+def test_msolve_diagonal_and_given_components_match_numpy():
+    # a diagonal M (every block 1 x 1, no edge between them) by one row
+    # scaling; the caller's strong components give the same answer as the
+    # search (reference: numpy's dense solve)
+    rng = np.random.default_rng(11)
+    n, k = 50, 6
+    d = rng.uniform(0.5, 3.0, n)
+    B = sp.random(n, k, density=0.2, random_state=3, format="csr")
+    X = _msolve.msolve(sp.csr_array(sp.diags_array(d)), B, progress=False)
+    np.testing.assert_allclose(X.toarray(), B.toarray() / d[:, None], rtol=1e-15)
+    M = random_m_matrix(rng, 80, 0.05, 3)
+    B = sp.random(80, k, density=0.1, random_state=4, format="csr")
+    from gcons_control._components import strong_components
+    comps = strong_components(sp.csr_array(M))
+    X1 = _msolve.msolve(sp.csr_array(M), B, progress=False, components=comps)
+    ref = np.linalg.solve(M, B.toarray())
+    np.testing.assert_allclose(X1.toarray(), ref, atol=1e-12 * np.abs(ref).max())
+    x = _msolve.msolve(sp.csr_array(M), B.toarray()[:, 0], progress=False,
+                       components=comps)
+    np.testing.assert_allclose(x, ref[:, 0], atol=1e-12 * np.abs(ref).max())
+
+
+def test_unique_ints_is_numpy_unique():
+    from gcons_control._components import unique_ints
+    rng = np.random.default_rng(0)
+    for x in (np.zeros(0, np.intp), np.array([3]), rng.integers(-5, 50, 300),
+              np.arange(10)[::-1]):
+        np.testing.assert_array_equal(unique_ints(x), np.unique(x))
