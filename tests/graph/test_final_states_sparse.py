@@ -413,3 +413,23 @@ def test_unique_ints_is_numpy_unique():
     for x in (np.zeros(0, np.intp), np.array([3]), rng.integers(-5, 50, 300),
               np.arange(10)[::-1]):
         np.testing.assert_array_equal(unique_ints(x), np.unique(x))
+
+
+def test_rows_alone_settled_first_equal_single_linkage_brute_force():
+    # most rows far apart (settled by their projection alone), a few
+    # planted within atol of another, some identical: the labels give
+    # networkx's components of the pairs within atol (inf-norm)
+    rng = np.random.default_rng(9)
+    for trial in range(6):
+        X = sp.random(120, 8, density=0.3, random_state=trial).toarray()
+        near = rng.integers(0, 120, 10)
+        X[near[:5]] = X[near[5:]] + rng.choice([0.0, 0.5e-9, 2e-9], (5, 1)) * (X[near[5:]] > 0)
+        atol = 1e-9
+        G = nx.Graph()
+        G.add_nodes_from(range(120))
+        d = np.abs(X[:, None, :] - X[None, :, :]).max(axis=2)
+        G.add_edges_from(zip(*np.nonzero(d <= atol)))
+        ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+        lab = final_states._isolated_first(sp.csr_array(X), atol)
+        from gcons_control._grouping import groups_from_labels
+        assert groups_from_labels(lab) == ref
