@@ -632,15 +632,16 @@ def _isolated_first(X, atol):
     """:func:`gcons_control._grouping.close_labels` of the rows of ``X``
     (inf-norm), with the rows that no other row can reach settled first: two
     rows of at most k nonzeros each differ in at most 2k entries, so
-    ``|u . (x - y)| <= 2 k max|u| ||x - y||_inf``; a row whose projection on
-    ``u`` has no other within ``2 k max|u| atol`` is alone, and only the
-    others go through the pairwise rule."""
+    ``|u . (x - y)| <= 2 k max|u| ||x - y||_inf`` (``|u_c| <= 1``); a row
+    whose projection on ``u`` has no other within ``2 k atol`` (the window of
+    ``close_labels``'s own candidates) is alone, and only the others go
+    through the pairwise rule."""
     n = X.shape[0]
     k = int(np.diff(X.indptr).max(initial=0))
     u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
     proj = X @ u
     order = np.argsort(proj, kind="stable")
-    gap = np.diff(proj[order]) > 2 * k * float(np.abs(u).max(initial=0.0)) * atol
+    gap = np.diff(proj[order]) > 2 * k * atol
     alone = np.zeros(n, dtype=bool)
     alone[order] = np.r_[True, gap] & np.r_[gap, True]
     rest = np.flatnonzero(~alone)
