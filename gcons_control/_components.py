@@ -30,15 +30,24 @@ def source_components(W, labels=None, n_components=None):
         n_components, labels = strong_components(W)
     has_in = np.zeros(n_components, dtype=bool)
     if W.nnz:
-        # row l hears another component iff the smallest or the largest
-        # component among its in-neighbours is not its own
-        rows = np.flatnonzero(np.diff(W.indptr))
-        source = labels[W.indices]
-        lo = np.minimum.reduceat(source, W.indptr[rows])
-        hi = np.maximum.reduceat(source, W.indptr[rows])
-        own = labels[rows]
-        has_in[own[(lo != own) | (hi != own)]] = True
+        # the component of each edge's head and tail: an edge between two
+        # components marks the head's as heard (32-bit labels: half the traffic)
+        lab = labels.astype(np.int32) if n_components < 2**31 else labels
+        own = np.repeat(lab, np.diff(W.indptr))
+        has_in[own[lab[W.indices] != own]] = True
     return ~has_in
+
+
+def unique_ints(x):
+    """The sorted distinct values of an integer array (``np.unique(x)``) by
+    one sort, several times faster than numpy's hashing route for int arrays."""
+    x = np.sort(np.asarray(x).ravel())
+    if x.size < 2:
+        return x
+    keep = np.empty(x.size, dtype=bool)
+    keep[0] = True
+    np.not_equal(x[1:], x[:-1], out=keep[1:])
+    return x[keep]
 
 
 def first_node_of(labels, components):
@@ -83,7 +92,7 @@ def topological_components(W):
         idx = np.repeat(starts - np.r_[0, np.cumsum(counts)[:-1]], counts) + np.arange(counts.sum())
         succ = Ci[idx]
         np.subtract.at(indeg, succ, 1)
-        cand = np.unique(succ)
+        cand = unique_ints(succ)
         frontier = cand[indeg[cand] == 0]
     rank = np.empty(n, dtype=np.intp)
     rank[order] = np.arange(n)

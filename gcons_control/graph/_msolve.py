@@ -38,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._components import strong_components, topological_components
+from .._components import strong_components, topological_components, unique_ints
 from .._tolerances import SOLVE_RTOL
 from .._progress import progress_bar
 from ..exceptions import ConvergenceError
@@ -64,7 +64,7 @@ _RESTART = 40
 _MAX_CYCLES = 60
 
 
-def topological_order(M):
+def topological_order(M, components=None):
     """Strong components of ``M``'s digraph (``M[l, k] != 0``: edge k -> l)
     in a topological order: ``(n_blocks, labels)``, every edge between two
     blocks going from a smaller to a larger label.
@@ -72,9 +72,11 @@ def topological_order(M):
     scipy's strong-component labels (Pearce's algorithm) usually come in such
     an order already; that is verified in one O(E) pass, and only otherwise
     are the components sorted by :func:`gcons_control._components.topological_components`.
+    ``components``: the caller's ``(n_blocks, labels)`` of the strong
+    components, if known (not searched again).
     """
     M = sp.csr_array(M)
-    nb, lab = strong_components(M)
+    nb, lab = strong_components(M) if components is None else components
     if nb <= 1:
         return nb, lab
     rows = np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
@@ -257,11 +259,11 @@ def _check_direct(eta, rtol, what, rows):
         raise err
 
 
-def _segments(M, direct_block):
+def _segments(M, direct_block, components=None):
     """``M`` in a topological order of its strong components (``order``, the
     permuted ``Mp``) and its segments ``(lo, hi, big)``: each block larger
     than ``direct_block`` alone, runs of small blocks together."""
-    nb, lab = topological_order(M)
+    nb, lab = topological_order(M, components)
     order = np.argsort(lab, kind="stable")
     sizes = np.bincount(lab, minlength=nb)
     bounds = np.r_[0, np.cumsum(sizes)]
@@ -273,7 +275,8 @@ def _segments(M, direct_block):
                                                              big[cut].tolist()))
 
 
-def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True):
+def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True,
+           components=None):
     """Solve ``M X = B`` for a nonsingular M-matrix ``M`` (sparse, square).
 
     Parameters
@@ -294,6 +297,9 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
         above it go to GMRES.
     progress : bool
         A progress bar over the rows solved.
+    components : (int, ndarray), optional
+        The strong components of ``M``'s digraph, ``(n_blocks, labels)``,
+        when the caller has them.
 
     Returns
     -------
@@ -328,14 +334,14 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     direct_block = DIRECT_BLOCK if direct_block is None else int(direct_block)
     M = sp.csr_array(M, dtype=np.float64)
     if sp.issparse(B):
-        return _msolve_sparse(M, B, what, rtol, direct_block, progress)
+        return _msolve_sparse(M, B, what, rtol, direct_block, progress, components)
     B = np.asarray(B, dtype=np.float64)
     n = M.shape[0]
     B2 = B.reshape(n, -1)
     X = np.zeros_like(B2)
     if n == 0:
         return X.reshape(B.shape)
-    order, Mp, segments = _segments(M, direct_block)
+    order, Mp, segments = _segments(M, direct_block, components)
     Bp = B2[order]
     Xp = np.zeros_like(B2)
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
@@ -387,7 +393,7 @@ def _dense_on_columns(solve, rhs):
     nonzero columns; the result scattered back as CSR."""
     rhs = sp.csr_array(rhs)
     n, k = rhs.shape
-    act = np.unique(rhs.indices)
+    act = unique_ints(rhs.indices)
     if act.size == 0:
         return sp.csr_array((n, k))
     x = solve(rhs[:, act].toarray())
@@ -395,14 +401,18 @@ def _dense_on_columns(solve, rhs):
     return sp.csr_array((x[r, c], (r, act[c])), shape=(n, k))
 
 
-def block_levels(A, lab, nb):
+def block_levels(A, lab, nb, edges=None):
     """Levels of the block DAG of a block lower-triangular ``A`` (block labels
     ``lab`` in topological order): level 0 hears no other block, level k only
-    levels below k.  Returns the level of each block."""
-    rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-    a, b = lab[A.indices], lab[rows]          # edge block a -> block b, a <= b
-    keep = a < b
-    a, b = a[keep], b[keep]
+    levels below k.  Returns the level of each block.  ``edges``: the
+    caller's ``(a, b)`` arrays of the edges between blocks, ``a < b``."""
+    if edges is None:
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        a, b = lab[A.indices], lab[rows]          # edge block a -> block b, a <= b
+        keep = a < b
+        a, b = a[keep], b[keep]
+    else:
+        a, b = edges
     level = np.zeros(nb, dtype=np.intp)
     if a.size == 0:
         return level
@@ -421,7 +431,7 @@ def block_levels(A, lab, nb):
         idx = np.repeat(lo - np.cumsum(np.r_[0, cnt[:-1]]), cnt) + np.arange(cnt.sum())
         tgt = D.indices[idx]
         indeg -= np.bincount(tgt, minlength=nb)
-        frontier = np.unique(tgt[indeg[tgt] == 0])
+        frontier = unique_ints(tgt[indeg[tgt] == 0])
         k += 1
     return level
 
@@ -450,7 +460,7 @@ def _run_by_levels(A, rhs):
         xs = sp.csr_array(sp.diags_array(np.where(single, 1.0 / d[rows], 0.0)) @ r)
         pieces = [sp.coo_array(xs)]
         if not single.all():
-            blocks = np.unique(lab[rows[~single]])
+            blocks = unique_ints(lab[rows[~single]])
             for blk in blocks.tolist():
                 loc = np.flatnonzero(lab[rows] == blk)
                 Ab = sub[loc][:, rows[loc]].toarray()
@@ -464,7 +474,7 @@ def _run_by_levels(A, rhs):
     return X
 
 
-def _msolve_sparse(M, B, what, rtol, direct_block, progress):
+def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     """:func:`msolve` for a sparse ``B``: the same block-triangular segments,
     each solved only for the columns of its right-hand side (after the
     solved blocks' contribution), so only the nonzeros of ``X`` are formed."""
@@ -475,7 +485,14 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
     k = B.shape[1]
     if n == 0:
         return sp.csr_array((0, k))
-    order, Mp, segments = _segments(M, direct_block)
+    d = M.diagonal()
+    if np.count_nonzero(M.data) == np.count_nonzero(d) and d.all():
+        # a diagonal M (every block 1 x 1, no edge between them): one row scaling
+        X = sp.csr_array(sp.diags_array(1.0 / d) @ B)
+        X.eliminate_zeros()
+        _check_direct(_sparse_backward_error(M, X, B, _inf_norm(M)), rtol, what, n)
+        return X
+    order, Mp, segments = _segments(M, direct_block, components)
     Bp = sp.csr_array(B[order])
     solved = []                      # CSR blocks of X (permuted), one per segment
     Xp = sp.csr_array((0, k))
@@ -490,7 +507,7 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress):
             if is_big:
                 x = _dense_on_columns(lambda b, A=A: _krylov(A, b, rtol, what), rhs)
             else:
-                active = np.unique(rhs.indices).size
+                active = unique_ints(rhs.indices).size
                 if (hi - lo) * active <= max(_DENSE_FILL * rhs.nnz, _DENSE_ENTRIES):
                     x = _dense_on_columns(lambda b, A=A: _direct(A, b), rhs)
                 else:

@@ -86,7 +86,7 @@ def cluster_in_weights(W, labels, n_clusters, H=None):
     if not W.has_canonical_format:
         W = W.copy()
         W.sum_duplicates()
-    cols = np.asarray(labels)[W.indices].astype(W.indices.dtype, copy=False)
+    cols = np.asarray(labels).astype(W.indices.dtype, copy=False)[W.indices]
     M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()),
                      shape=(W.shape[0], int(n_clusters)))
     M.sum_duplicates()
@@ -113,12 +113,22 @@ def _pair_extremes(M, labels, order, sizes):
     """
     # nodes already numbered cluster by cluster: no row permutation
     in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
-    Mp = sp.csc_array(M if in_order else M[order])
+    Mr = sp.csr_array(M if in_order else M[order])
+    if Mr.nnz <= 2 * Mr.shape[0]:
+        # few entries per node, so those (i, i) of its own cluster, which take
+        # no part, may be most of them: dropped before the CSC pass
+        own = np.repeat(labels if in_order else labels[order], np.diff(Mr.indptr))
+        keep = Mr.indices != own
+        if not keep.all():
+            ptr = np.r_[0, np.cumsum(keep)][Mr.indptr]
+            Mr = sp.csr_array((Mr.data[keep], Mr.indices[keep], ptr), shape=Mr.shape)
+    Mp = sp.csc_array(Mr)
     val = Mp.data
     if val.size == 0:
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty, np.zeros(0), np.zeros(0)
-    ci = (labels if in_order else labels[order])[Mp.indices]
+    rows_lab = (labels if in_order else labels[order]).astype(Mp.indices.dtype, copy=False)
+    ci = rows_lab[Mp.indices]
     # a run starts at each column's first entry and where the cluster
     # changes; the runs (i, i) of the diagonal are dropped afterwards
     new = np.empty(val.size, dtype=bool)
@@ -132,7 +142,7 @@ def _pair_extremes(M, labels, order, sizes):
     off = gi != gj
     vmin = np.minimum.reduceat(val, starts)[off]
     vmax = np.maximum.reduceat(val, starts)[off]
-    gi, gj, count = gi[off], gj[off], count[off]
+    gi, gj, count = gi[off].astype(np.intp), gj[off], count[off]
     partial = count < sizes[gi]
     return gi, gj, np.where(partial, 0.0, vmin), vmax
 

@@ -22,8 +22,8 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._progress import honours_progress
-from .._components import first_node_of
-from .._grouping import close_labels, sets_from_labels, tuples_from_sets
+from .._components import first_node_of, unique_ints
+from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
 from .._results import Result, read_only
 from .._routes import check_dense_size
@@ -106,14 +106,26 @@ class Reaches(Result):
         ([0, 2, 1, 2], [0, 2, 4])
         """
         check_choice(kind, "kind", ("reaches", "exclusive", "common", "roots"))
-        R = self.membership
         if kind == "roots":
             return self.root_sets
+        cache = self.__dict__.setdefault("_set_cache", {})   # read-only arrays, once
+        if kind not in cache:
+            cache[kind] = tuple(read_only(a) for a in self._sets(kind))
+        return cache[kind]
+
+    def _sets(self, kind):
+        R = self.membership
+        counts = np.diff(R.indptr)
         if kind == "common":
-            F = np.flatnonzero(np.diff(R.indptr) >= 2)
+            F = np.flatnonzero(counts >= 2)
             return F, np.array([0, F.size])
-        if kind == "exclusive":
-            R = sp.csr_array(R.multiply((np.diff(R.indptr) == 1)[:, None]))
+        m = R.shape[1]
+        if kind == "exclusive" or (kind == "reaches" and counts.max(initial=0) <= 1):
+            # one reach per cluster: the clusters sorted by it (stable: in order)
+            ex = np.flatnonzero(counts == 1)
+            col = R.indices[R.indptr[ex]]
+            return ex[np.argsort(col, kind="stable")], \
+                np.r_[0, np.cumsum(np.bincount(col, minlength=m))]
         C = sp.csc_array(R)
         C.eliminate_zeros()
         C.sort_indices()
@@ -200,26 +212,33 @@ def gc_paused():
 _BFS_WORK = 20_000_000
 
 
-def _reach_matrix(A, comp, sources):
-    """(N, m) boolean CSR: cluster ``i`` lies in the reach of ``sources[p]``."""
+def _reach_matrix(A, comp, sources, first):
+    """(N, m) boolean CSR: cluster ``i`` lies in the reach of ``sources[p]``
+    (``first``: the smallest cluster of each)."""
     N, m = A.shape[0], sources.size
     if m * (N + A.nnz) <= _BFS_WORK:
         AT = sp.csr_array(A.T)
         hit = [csgraph.breadth_first_order(AT, int(v), directed=True,
                                            return_predecessors=False)
-               for v in first_node_of(comp, sources)]
+               for v in first.tolist()]
         rows = np.concatenate(hit) if hit else np.zeros(0, np.intp)
         cols = np.repeat(np.arange(m), [h.size for h in hit])
     else:
         # the reach sets of a component are the union of those of the
-        # components it hears: one sparse product per level of the DAG
-        nb, lab = topological_order(A)
-        level = block_levels(A, lab, nb)
+        # components it hears: one sparse product per level of the DAG (the
+        # quotient's components, renumbered topologically if need be)
+        nb = int(comp.max(initial=-1)) + 1
         rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
-        a, b = lab[A.indices], lab[rows_A]
+        a, b = comp[A.indices], comp[rows_A]
+        lab = comp
+        if not np.all(a <= b):
+            nb, lab = topological_order(A)
+            a, b = lab[A.indices], lab[rows_A]
         keep = a < b
-        D = sp.csr_array((np.ones(int(keep.sum())), (b[keep], a[keep])), shape=(nb, nb))
-        src_block = lab[first_node_of(comp, sources)]
+        a, b = a[keep], b[keep]
+        level = block_levels(A, lab, nb, edges=(a, b))
+        D = sp.csr_array((np.ones(a.size), (b, a)), shape=(nb, nb))
+        src_block = lab[first]
         seed = sp.csr_array((np.ones(m), (src_block, np.arange(m))), shape=(nb, m))
         order = np.argsort(level, kind="stable")
         bounds = np.searchsorted(level[order], np.arange(level.max(initial=0) + 2))
@@ -242,10 +261,11 @@ def _reaches(net):
     A = net.csr.quotient_adjacency
     _, comp, is_src = topology.quotient_condensation(net)
     sources = np.flatnonzero(is_src)
-    rank = np.argsort(first_node_of(comp, sources), kind="stable")   # by root cluster
-    sources = sources[rank]
+    first = first_node_of(comp, sources)
+    rank = np.argsort(first, kind="stable")                          # by root cluster
+    sources, first = sources[rank], first[rank]
     N, m = net.n_clusters, sources.size
-    R = _reach_matrix(sp.csr_array(A), comp, sources)
+    R = _reach_matrix(sp.csr_array(A), comp, sources, first)
     counts = np.diff(R.indptr)
     excl_rows = counts == 1
     # the block of each cluster: its reach if exclusive, m for F
@@ -314,8 +334,12 @@ def _sparse_cluster_weights(net, progress=True):
         RF = sp.csr_array(R[F])
         drop = int(np.argmax(np.bincount(RF.indices, minlength=m)))
         keep = np.flatnonzero(np.arange(m) != drop)
+        # F is a union of strong components of the quotient: theirs, renumbered
+        comp_F = topology.quotient_condensation(net).labels[F]
+        blocks = unique_ints(comp_F)
         X = msolve(LF, sp.csr_array(rhs[:, keep]),
-                   what="Theorem 3 final states (L_G on the common part F)", progress=progress)
+                   what="Theorem 3 final states (L_G on the common part F)", progress=progress,
+                   components=(blocks.size, np.searchsorted(blocks, comp_F)))
         # a run of blocks solved together for all its columns leaves rounding
         # (~eps) where a reach does not reach: the exact weights vanish off
         # the reaches' membership
@@ -599,8 +623,82 @@ def _group_sets(net, row_tol, progress):
 
     def build():
         top = float(np.abs(Ub.data).max(initial=0.0))
-        return tuple(read_only(a) for a in sets_from_labels(close_labels(Ub, row_tol * top)))
+        lab = _group_labels(Ub, reaches(net).membership, row_tol * top)
+        return tuple(read_only(a) for a in sets_from_labels(lab))
     return _memo.get(net, ("group sets", row_tol), build)
+
+
+def _isolated_first(X, atol):
+    """:func:`gcons_control._grouping.close_labels` of the rows of ``X``
+    (inf-norm), with the rows that no other row can reach settled first: two
+    rows of at most k nonzeros each differ in at most 2k entries, so
+    ``|u . (x - y)| <= 2 k max|u| ||x - y||_inf`` (``|u_c| <= 1``); a row
+    whose projection on ``u`` has no other within ``2 k atol`` (the window of
+    ``close_labels``'s own candidates) is alone, and only the others go
+    through the pairwise rule."""
+    n = X.shape[0]
+    k = int(np.diff(X.indptr).max(initial=0))
+    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
+    proj = X @ u
+    order = np.argsort(proj, kind="stable")
+    gap = np.diff(proj[order]) > 2 * k * atol
+    alone = np.zeros(n, dtype=bool)
+    alone[order] = np.r_[True, gap] & np.r_[gap, True]
+    rest = np.flatnonzero(~alone)
+    if 2 * rest.size > n:
+        return close_labels(X, atol)             # close rows: no gain in splitting
+    lab = np.empty(n, dtype=np.intp)
+    lab[alone] = np.arange(n - rest.size)
+    if rest.size:
+        lab[rest] = n - rest.size + close_labels(sp.csr_array(X[rest]), atol)
+    return lab
+
+
+def _group_labels(Ub, R, atol):
+    """Single-linkage labels of the rows of ``U-bar`` within ``atol`` in the
+    inf-norm (:func:`gcons_control._grouping.close_labels`'s rule).
+
+    The row of a cluster in one reach only (``R``, the membership) is exactly
+    ``e_p``; for ``atol < 1/2`` two such rows are linked iff they share p, and
+    a row ``x`` of the common part is within ``atol`` of ``e_p`` only for p
+    its largest entry, at distance ``max(|1 - x_p|, max_{q != p} |x_q|)``.
+    So only the common part's rows go through ``close_labels``; each
+    exclusive part is one label, joined to the common rows near its ``e_p``.
+    """
+    N, m = Ub.shape
+    counts = np.diff(R.indptr)
+    ex = counts == 1
+    if not atol < 0.5:
+        return close_labels(Ub, atol)
+    lab = np.empty(N, dtype=np.intp)
+    lab[ex] = R.indices[R.indptr[:-1][ex]]            # label p for the clusters of V_p
+    F = np.flatnonzero(~ex)
+    if not F.size:
+        return lab
+    X = sp.csr_array(Ub[F])
+    labF = _isolated_first(X, atol)
+    # the common rows near some e_p: distance to e_p for p at the row's first
+    # largest entry
+    has = np.flatnonzero(np.diff(X.indptr))
+    row = np.repeat(np.arange(F.size), np.diff(X.indptr))
+    top = np.full(F.size, -np.inf)
+    top[has] = np.maximum.reduceat(X.data, X.indptr[has])
+    at = np.flatnonzero(X.data == top[row])
+    at = at[np.r_[True, row[at][1:] != row[at][:-1]]]    # each row's first maximum
+    diff = np.abs(X.data)
+    diff[at] = np.abs(1.0 - X.data[at])
+    dist = np.full(F.size, np.inf)
+    dist[has] = np.maximum.reduceat(diff, X.indptr[has])
+    near = np.flatnonzero(dist <= atol)
+    near_p = np.empty(F.size, dtype=np.intp)
+    near_p[row[at]] = X.indices[at]
+    # components of the exclusive labels 0..m-1 and the common rows' m + labF
+    pairs = np.column_stack([np.r_[m + labF, m + labF[near]],
+                             np.r_[m + labF, near_p[near]]])
+    comp = linked_labels(m + int(labF.max(initial=-1)) + 1, pairs)
+    lab[ex] = comp[lab[ex]]
+    lab[F] = comp[m + labF]
+    return lab
 
 
 @honours_progress
