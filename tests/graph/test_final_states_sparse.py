@@ -367,7 +367,7 @@ def test_groups_of_followers_near_a_root_single_linkage(row_tol):
 
 def test_report_set_lists_behave_as_lists():
     W, lab, follow = pairs_network(6, 9, seed=3)
-    rep = analyze(ClusteredNetwork(W, lab), progress=False)
+    rep = analyze(ClusteredNetwork(W, lab, convention="in"), progress=False)
     ref = [list(g) for g in brute_force_groups(6, follow)]
     g = rep.final_state_groups
     assert len(g) == len(ref) and g == ref and ref == g and g != ref[:-1]
