@@ -109,19 +109,103 @@ def eigenvalue_margins(Ms, tol=None):
     return mu.astype(complex), margin
 
 
-def pole_stability(poles, M, tol=None, *, discrete=False):
-    """The rule of :func:`hurwitz_margin` (``discrete``: :func:`schur_margin`)
-    on poles computed elsewhere, python-control's ``poles()`` of the mode's
-    `control.StateSpace` with state matrix ``M``: each pole gets the error
-    margin of the nearest eigenvalue of the balanced ``M``
-    (:func:`eigenvalue_margins`).  Returns a bool."""
+#: The three verdicts of :func:`stability_states`.
+STABLE, UNCERTAIN, UNSTABLE = 1, 0, -1
+
+
+def _states(gap, margin):
+    """Per matrix: ``STABLE`` when every eigenvalue is inside the boundary by
+    more than its margin, ``UNSTABLE`` when one is outside it by more than
+    its margin, else ``UNCERTAIN`` (rows of ``gap`` and ``margin``)."""
+    stable = np.all(gap + margin < 0, axis=-1)
+    unstable = np.any(gap - margin > 0, axis=-1)
+    return np.where(stable, STABLE, np.where(unstable, UNSTABLE, UNCERTAIN))
+
+
+def boundary_eigenvalues(A, tol=None, *, discrete=False):
+    """The eigenvalues of ``A`` within their own error margin of the boundary
+    (the imaginary axis; discrete: the unit circle), with those margins
+    (:func:`eigenvalue_margins`): ``(mu, margin)``, 1-D."""
+    A = np.asarray(A)
+    if A.size == 0:
+        return np.zeros(0, complex), np.zeros(0)
+    mu, m = eigenvalue_margins(A[None], tol)
+    gap = np.abs(mu[0]) - 1.0 if discrete else mu[0].real
+    on = np.abs(gap) <= m[0]
+    return mu[0][on], m[0][on]
+
+
+def _pin_fixed(state, mu, margin, gap, fixed):
+    """``UNCERTAIN`` rows whose undecided eigenvalues all coincide (within
+    both margins) with a boundary eigenvalue of the agent's ``A`` (``fixed``,
+    from :func:`boundary_eigenvalues`) become ``UNSTABLE``: an eigenvalue on
+    the boundary that the coupling leaves where it is, as an oscillator's or
+    an integrator's fixed mode, is on it exactly (not asymptotically
+    stable), not undecided."""
+    if fixed is None or fixed[0].size == 0:
+        return state
+    f_mu, f_m = fixed
+    for j in np.flatnonzero(state == UNCERTAIN):
+        und = np.abs(gap[j]) <= margin[j]
+        d = np.abs(mu[j][und][:, None] - f_mu[None, :])
+        if np.all(np.any(d <= margin[j][und][:, None] + f_m[None, :], axis=1)):
+            state[j] = UNSTABLE
+    return state
+
+
+def stability_states(Ms, tol=None, *, discrete=False, fixed=None):
+    """Three-valued verdicts and abscissas (discrete: radii) of a stack
+    ``(k, m, m)`` of mode matrices.
+
+    Each eigenvalue ``mu_i`` of the balanced matrix carries its error margin
+    (:func:`eigenvalue_margins`): the matrix is ``STABLE`` (1) when every
+    ``Re mu_i + margin_i < 0`` (discrete ``|mu_i| + margin_i < 1``),
+    ``UNSTABLE`` (-1) when some ``Re mu_i - margin_i > 0`` (``|mu_i| -
+    margin_i > 1``), and ``UNCERTAIN`` (0) otherwise: an eigenvalue within
+    its own error bound of the boundary, which double precision cannot
+    place on either side.  ``fixed`` (:func:`boundary_eigenvalues` of the
+    agent's ``A``): an undecided eigenvalue that is one of them counts as on
+    the boundary (``UNSTABLE``).
+    """
+    Ms = np.asarray(Ms)
+    if Ms.shape[0] == 0:
+        return np.zeros(0, int), np.zeros(0)
+    if Ms.shape[-1] == 0:
+        return np.full(Ms.shape[0], STABLE), np.full(Ms.shape[0], 0.0 if discrete else -math.inf)
+    mu, margin = eigenvalue_margins(Ms, tol)
+    gap = np.abs(mu) - 1.0 if discrete else mu.real
+    extreme = np.abs(mu).max(axis=1) if discrete else mu.real.max(axis=1)
+    return _pin_fixed(_states(gap, margin), mu, margin, gap, fixed), extreme
+
+
+def stability_state(M, tol=None, *, discrete=False, fixed=None):
+    """:func:`stability_states` of one matrix: ``STABLE``, ``UNCERTAIN`` or
+    ``UNSTABLE``."""
+    M = np.asarray(M)
+    if M.size == 0:
+        return STABLE
+    return int(stability_states(M[None], tol, discrete=discrete, fixed=fixed)[0][0])
+
+
+def pole_state(poles, M, tol=None, *, discrete=False, fixed=None):
+    """The rule of :func:`stability_states` on poles computed elsewhere,
+    python-control's ``poles()`` of the mode's `control.StateSpace` with
+    state matrix ``M``: each pole gets the error margin of the nearest
+    eigenvalue of the balanced ``M`` (:func:`eigenvalue_margins`).  Returns
+    ``STABLE``, ``UNCERTAIN`` or ``UNSTABLE``."""
     p = np.asarray(poles, dtype=complex).ravel()
     if p.size == 0:
-        return True
+        return STABLE
     mu, margin = eigenvalue_margins(np.asarray(M)[None], tol)
     near = np.abs(p[:, None] - mu[0][None, :]).argmin(axis=1)
-    extreme = (np.abs(p) if discrete else p.real) + margin[0][near]
-    return bool(extreme.max() < (1.0 if discrete else 0.0))
+    gap = (np.abs(p) - 1.0 if discrete else p.real)[None]
+    m = margin[0][near][None]
+    return int(_pin_fixed(_states(gap, m), p[None], m, gap, fixed)[0])
+
+
+def pole_stability(poles, M, tol=None, *, discrete=False):
+    """Whether :func:`pole_state` certifies the poles stable (a bool)."""
+    return pole_state(poles, M, tol, discrete=discrete) == STABLE
 
 
 def hurwitz_margin(M, tol=None):

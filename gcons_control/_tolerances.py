@@ -56,6 +56,13 @@ EPS = sys.float_info.epsilon
 #: reciprocal condition number), the factor of the equal-eigenvalue rule.
 HURWITZ_RTOL = EIG_COND_FACTOR * EPS
 
+#: Couplings that double precision cannot decide (a mode's eigenvalue
+#: within its own error bound of the boundary) are reported as such when
+#: they span more than ``ENDPOINT_RTOL`` relative; a narrower range beside
+#: a crossing is that endpoint's own error (the sets keep only certified
+#: couplings either way).
+ENDPOINT_RTOL = 1e-5
+
 #: Realness of a generalized eigenvalue (candidate crossings).
 IMAG_RTOL = 1e-6
 
@@ -252,6 +259,9 @@ TOLERANCES = (
     Tolerance("near-real crossing candidate", "generalized eigenvalues with `abs(Im d) <= "
               "0.05 * abs(d)` are refined and kept only where the mode confirms a crossing",
               "protocol.admissible.NEAR_REAL_RTOL", 0.05, ""),
+    Tolerance("undecided couplings", "a range where some mode is within its error "
+              "bound of the boundary is reported (`.uncertain`, PrecisionWarning) when "
+              "wider than `1e-5` relative (a narrower one is the endpoint's own error)", "ENDPOINT_RTOL", ENDPOINT_RTOL, ""),
     Tolerance("one crossing", "refined candidates within a relative `1e-9` merge",
               "protocol.admissible._MERGE_RTOL", 1e-9, ""),
     Tolerance("Krylov-Schur convergence (modal operator route)", "Ritz residuals "

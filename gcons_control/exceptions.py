@@ -27,6 +27,7 @@ __all__ = [
     "EdgeDirectionWarning",
     "SamplingWarning",
     "DivergenceWarning",
+    "PrecisionWarning",
 ]
 
 
@@ -177,3 +178,9 @@ class SamplingWarning(GconsWarning):
 class DivergenceWarning(GconsWarning, RuntimeWarning):
     """A simulated run grows without bound: some mode the package already
     knows is unstable."""
+
+
+class PrecisionWarning(GconsWarning, RuntimeWarning):
+    """A stability verdict or a coupling range that double precision cannot
+    decide in the given realization: an eigenvalue within its own error
+    bound of the boundary."""

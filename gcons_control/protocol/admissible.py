@@ -132,7 +132,7 @@ Directed Graphs", eqs. (9), (16), (17), (23); Theorems 1 and 3.
 import math
 import numbers
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -151,7 +151,8 @@ from .._validation import (
     warn_if_stable,
 )
 from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex
-from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
+from ..exceptions import (DenseTooLargeError, ParameterError, ParameterTypeError,
+                          PrecisionWarning)
 from ..graph import spectral as _spectral  # the strong-component blocks
 from .agent import agent_arguments
 from ._spectra import distinct_modes, paper_bounds
@@ -325,8 +326,13 @@ class ModeCouplingSet(Result):
     candidates : tuple of float
         Every filtered, refined candidate (crossings and spurious ones).
     method : str
-        ``"pencil"``, ``"frequency"`` or ``"constant"`` (``lambda = 0`` or
-        ``BK = 0``: ``M`` does not depend on ``delta``).
+        ``"pencil"`` or ``"constant"`` (``lambda = 0`` or ``BK = 0``: ``M``
+        does not depend on ``delta``).
+    uncertain : CouplingIntervals
+        Couplings that double precision cannot decide in the given
+        realization: the mode has an eigenvalue within its own error bound
+        of the boundary there (empty for a well-conditioned realization,
+        apart from the endpoints themselves).  Not part of ``set``.
     """
 
     eigenvalue: complex
@@ -335,6 +341,7 @@ class ModeCouplingSet(Result):
     crossings: tuple
     candidates: tuple
     method: str
+    uncertain: CouplingIntervals = field(default_factory=CouplingIntervals)
 
     _repr_fields = ("eigenvalue", "multiplicity", "set")
 
@@ -348,7 +355,8 @@ class ModeCouplingSet(Result):
 
     def __str__(self):
         return (f"lambda = {_fmt_complex(self.eigenvalue)} (x{self.multiplicity}): "
-                f"{self.set}")
+                f"{self.set}" + (f" (undecided in double precision: {self.uncertain})"
+                                 if self.uncertain else ""))
 
 
 
@@ -392,14 +400,23 @@ def _delta_scale(A, BK, lam):
     return (a if a > 0 else 1.0) / g
 
 
-def _zero_floor(A, G, tol):
-    """Couplings ``d`` with ``||d G||_2 <= tol ||A||_F`` (the round-off
-    margin of every eigenvalue of ``A``, :func:`gcons_control._stability.eigenvalue_margins`)
-    move no eigenvalue of ``A`` by more than its own error bound: a
-    candidate there is ``d = 0`` (a generalized eigenvalue of the pencil
-    whenever ``A`` has eigenvalues on the boundary)."""
-    g = float(np.linalg.norm(G, 2))
-    return (tol * float(np.linalg.norm(A)) / g) if g > 0 else 0.0
+def _root_at_zero(A, G, d, tol, discrete):
+    """Whether the candidate ``d`` is the root ``d = 0`` of a boundary
+    eigenvalue of ``A``: ``A`` has an eigenvalue within its own error margin
+    of the boundary, and the eigenvalue of ``A - d G`` nearest the boundary
+    lies within the two error margins of it (relative to the eigenvalues'
+    own error bounds, :func:`gcons_control._stability.eigenvalue_margins`,
+    not to a norm)."""
+    mu0, m0 = _stability.eigenvalue_margins(A[None], tol)
+    mu0, m0 = mu0[0], m0[0]
+    on = np.abs(_gap(mu0, discrete)) <= m0
+    if not on.any():
+        return False
+    mu, m = _stability.eigenvalue_margins((A - d * G)[None], tol)
+    g = _gap(mu[0], discrete)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = int(np.argmin(np.abs(g) / np.where(m[0] > 0, m[0], np.inf)))
+    return bool(np.any(np.abs(mu[0][k] - mu0[on]) <= m0[on] + m[0][k]))
 
 
 def _real_candidates(M0, M1, imag_tol, dmin, dmax):
@@ -590,39 +607,65 @@ def _confirmed(A, G, d, tol, discrete):
 
 def _interior_points(lo, hi, s):
     """Test points inside ``(lo, hi)``: near the natural scale ``s`` where
-    possible, three of them (geometrically spread) so that a crossing
+    possible, five of them (geometrically spread) so that a crossing
     hidden between two candidates shows as a disagreement."""
     if hi == math.inf:
         p = max(s, 2.0 * lo)
-        return (p, 4.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p)
+        return (p, 4.0 * p, 64.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p,
+                0.75 * lo + 0.25 * p if lo > 0 else 0.0625 * p)
     if lo == 0:
         p = min(s, 0.5 * hi)
-        return (p, 0.25 * p, 0.5 * (p + hi))
+        return (p, 0.25 * p, 0.0625 * p, 0.5 * (p + hi), 0.125 * p + 0.875 * hi)
     r = hi / lo
-    return tuple(lo * r ** f for f in (0.5, 0.2, 0.8))
+    return tuple(lo * r ** f for f in (0.5, 0.1, 0.3, 0.7, 0.9))
 
 
-def _bisect_crossing(A, G, a, b, sa, tol, discrete):
-    """A point between ``a < b`` where the verdict changes (``sa`` the
+def _bisect_change(state, a, b, sa):
+    """A point between ``a < b`` where the verdict changes from ``sa`` (the
     verdict at ``a``), by geometric bisection to ``1e-12`` relative."""
     for _ in range(200):
         if b - a <= 1e-12 * b:
             break
         m = math.sqrt(a * b) if a > 0 else 0.5 * b
-        if _stability.stability_margin(A - m * G, tol, discrete=discrete)[0] == sa:
+        if state(m) == sa:
             a = m
         else:
             b = m
     return 0.5 * (a + b)
 
 
-def _classify(A, G, cands, tol, s, discrete=False):
-    """Open intervals of (0, inf) between candidates where A - d G is Hurwitz
-    (Schur in discrete time).
+def _bisect_edge(state, a, b, label):
+    """The edge of the region where the verdict is ``label`` between ``a``
+    (verdict not ``label``) and ``b`` (verdict ``label``), geometric
+    bisection to ``1e-12`` relative; returns the ``label`` side."""
+    for _ in range(200):
+        if abs(b - a) <= 1e-12 * max(a, b):
+            break
+        m = math.sqrt(a * b)
+        if state(m) == label:
+            b = m
+        else:
+            a = m
+    return b
 
-    Each interval is tested at three interior points; if they disagree a
-    crossing was missed there, found by bisection on the verdict, refined
-    and added, and the intervals are tested again."""
+
+_STABLE, _UNCERTAIN, _UNSTABLE = _stability.STABLE, _stability.UNCERTAIN, _stability.UNSTABLE
+
+
+def _classify(A, G, cands, tol, s, discrete=False):
+    """Open intervals of (0, inf) between candidates where A - d G is
+    certified Hurwitz (Schur in discrete time), and those where double
+    precision cannot decide.
+
+    Each interval is tested at five interior points with the three-valued
+    verdict of :func:`gcons_control._stability.stability_states`; where two
+    of them disagree a change was missed there, found by bisection on the
+    verdict (refined by Newton steps when it is a crossing) and added, and
+    the intervals are tested again.  Returns ``(set, crossings, points,
+    uncertain)``: an interval is in ``set`` when every test point is
+    certified stable, in ``uncertain`` when none is certified unstable but
+    not all are certified stable (or the points still disagree when the
+    search ends)."""
     def merged(cs):
         pts = []
         for c in sorted(cs):
@@ -631,52 +674,87 @@ def _classify(A, G, cands, tol, s, discrete=False):
             pts.append(float(c))
         return pts
 
-    def stable(d):
-        return _stability.stability_margin(A - d * G, tol, discrete=discrete)[0]
+    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete)
+
+    def state(d):
+        return _stability.stability_state(A - d * G, tol, discrete=discrete, fixed=fixed)
 
     pts = merged(cands)
     for _ in range(2 * len(pts) + 8):
         edges = [0.0] + pts + [math.inf]
-        verdicts, found = [], []
+        found = []
         for lo, hi in zip(edges[:-1], edges[1:]):
             tp = sorted(_interior_points(lo, hi, s))
-            v = [stable(d) for d in tp]
-            verdicts.append(v[len(v) // 2])
+            v = [state(d) for d in tp]
             for (a, va), (b, vb) in zip(zip(tp, v), zip(tp[1:], v[1:])):
                 if va != vb:
-                    found.append(_refine(A, G, _bisect_crossing(A, G, a, b, va, tol,
-                                                                discrete), discrete))
+                    x = _bisect_change(state, a, b, va)
+                    if _UNCERTAIN not in (va, vb):
+                        x = _refine(A, G, x, discrete)
+                    found.append(x)
         if not found:
             break
         pts = merged(pts + found)
-    at_pt = [stable(c) for c in pts]
-    out = []
-    cur = None
-    for k, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-        if not verdicts[k]:
-            if cur is not None:
-                out.append(cur)
-                cur = None
-            continue
-        if cur is not None and at_pt[k - 1]:
-            cur = (cur[0], hi)          # spurious candidate: merge
+    edges = [0.0] + pts + [math.inf]
+    pieces = []                          # (lo, hi, label), trimmed to certified edges
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        tp = sorted(_interior_points(lo, hi, s))
+        v = [state(d) for d in tp]
+        label = v[0] if len(set(v)) == 1 else _UNCERTAIN
+        if label != _UNCERTAIN:
+            # the verdict holds from where it is certified: between an end and
+            # the nearest test point the eigenvalues may lie within their
+            # error bounds of the boundary (an endpoint known only so well)
+            # (its own error when narrower than ENDPOINT_RTOL: the refined
+            # crossing is kept as the endpoint)
+            lo_t = lo if lo == 0 or state(lo) == label else _bisect_edge(state, lo, tp[0], label)
+            hi_t = hi if hi == math.inf or state(hi) == label else _bisect_edge(state, hi, tp[-1], label)
+            if lo_t - lo <= _tolerances.ENDPOINT_RTOL * lo_t:
+                lo_t = lo
+            if hi - hi_t <= _tolerances.ENDPOINT_RTOL * hi:
+                hi_t = hi
+            pieces.append((lo_t, hi_t, label))
         else:
-            if cur is not None:
-                out.append(cur)         # touch point: keep it excluded
-            cur = (lo, hi)
-    if cur is not None:
-        out.append(cur)
+            pieces.append((lo, hi, _UNCERTAIN))
+    out, unc = [], []
+
+    def add_unc(lo, hi):
+        if hi <= lo or (0 < lo and hi < math.inf and hi - lo <= _tolerances.ENDPOINT_RTOL * hi):
+            return                       # an endpoint's own error
+        if unc and unc[-1][1] >= lo:
+            unc[-1] = (unc[-1][0], max(hi, unc[-1][1]))
+        else:
+            unc.append((lo, hi))
+
+    prev_hi, prev_label = 0.0, None
+    for k, (lo, hi, label) in enumerate(pieces):
+        if label == _UNCERTAIN:
+            add_unc(lo, hi)
+        elif prev_label is not None and lo > prev_hi:
+            # the gap around a candidate between two certified verdicts
+            if not (prev_label == label == _STABLE and state(edges[k]) == _STABLE):
+                add_unc(prev_hi, lo)
+        if label == _STABLE:
+            if out and out[-1][1] == edges[k] and lo == edges[k] and state(edges[k]) == _STABLE:
+                out[-1] = (out[-1][0], hi)   # spurious candidate: merge
+            else:
+                out.append((lo, hi))         # a touch point stays excluded
+        prev_hi, prev_label = hi, label
     ivs = CouplingIntervals(tuple(out))
     ends = sorted({e for iv in ivs for e in iv if 0 < e < math.inf})
-    return ivs, tuple(ends), tuple(pts)
+    return ivs, tuple(ends), tuple(pts), _difference(CouplingIntervals(tuple(unc)), ivs)
 
 
 def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
     # A, B, K, BK: the balanced agent (_balanced_agent)
     if lam == 0 or not np.any(BK):
-        ok = _stability.stability_margin(A, tol, discrete=discrete)[0]
-        ivs = CouplingIntervals(((0.0, math.inf),) if ok else ())
-        return ModeCouplingSet(lam, mult, ivs, (), (), "constant")
+        st = _stability.stability_state(
+            A, tol, discrete=discrete,
+            fixed=_stability.boundary_eigenvalues(A, tol, discrete=discrete))
+        full = CouplingIntervals(((0.0, math.inf),))
+        return ModeCouplingSet(lam, mult, full if st == _STABLE else CouplingIntervals(),
+                               (), (), "constant",
+                               full if st == _UNCERTAIN else CouplingIntervals())
     if abs(lam) != 1.0:
         # A - d lam BK depends on d |lam| and lam / |lam| only: the set of
         # lam is that of the unit lam / |lam| divided by |lam|.  Every
@@ -691,7 +769,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
         return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
-    dmin, dmax = _zero_floor(A, G, tol), DELTA_SEARCH_RANGE * s
+    dmin, dmax = 0.0, DELTA_SEARCH_RANGE * s
     used = method
     cands = None
     if discrete:
@@ -704,9 +782,10 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
             used = "pencil"
             cands = _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax)
     refined = [_refine(A, G, float(c), discrete) for c in cands]
-    refined = [c for c in refined if c > dmin and _confirmed(A, G, c, tol, discrete)]
-    ivs, crossings, pts = _classify(A, G, refined, tol, s, discrete)
-    return ModeCouplingSet(lam, mult, ivs, crossings, pts, used)
+    refined = [c for c in refined if c > 0 and _confirmed(A, G, c, tol, discrete)
+               and not _root_at_zero(A, G, c, tol, discrete)]
+    ivs, crossings, pts, unc = _classify(A, G, refined, tol, s, discrete)
+    return ModeCouplingSet(lam, mult, ivs, crossings, pts, used, unc)
 
 
 def _divided(base, lam, mult):
@@ -715,8 +794,20 @@ def _divided(base, lam, mult):
     decision of the classification is taken on the same matrices)."""
     c = float(abs(lam))
     ivs = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.set.intervals))
+    unc = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.uncertain.intervals))
     return ModeCouplingSet(lam, mult, ivs, tuple(x / c for x in base.crossings),
-                           tuple(x / c for x in base.candidates), base.method)
+                           tuple(x / c for x in base.candidates), base.method, unc)
+
+
+def _warn_uncertain(who, unc, discrete):
+    if unc:
+        warnings.warn(
+            f"{who}: {unc} undecided in double precision: there a mode has an "
+            f"eigenvalue within its own error bound of the "
+            f"{'unit circle' if discrete else 'imaginary axis'} in the agent's "
+            "realization; these couplings are left out of the set (see .uncertain). "
+            "A better-conditioned realization of the agent decides them",
+            PrecisionWarning, stacklevel=3)
 
 
 def _check_method(method, B, discrete=False):
@@ -826,8 +917,10 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     if lam.imag < 0:
         lam = lam.conjugate()
     A, B, K, BK = _balanced_agent(A, B, K)
-    return _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol,
-                     method=method, discrete=discrete)
+    res = _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol,
+                    method=method, discrete=discrete)
+    _warn_uncertain("mode_coupling_set", res.uncertain, discrete)
+    return res
 
 
 # ---------------------------------------------------------------------------
@@ -866,6 +959,10 @@ class AdmissibleSet(Result):
         defining real part is ``<= 0``, 0 when the spectrum is empty.  It is
         a guarantee only for the Riccati gain ``K = R^{-1} B^T P`` of eq.
         (16).
+    uncertain : CouplingIntervals
+        Couplings outside ``set`` that double precision cannot decide: some
+        mode is undecided there and none is certainly unstable (see
+        :attr:`ModeCouplingSet.uncertain`).
     paper_bound_valid : bool
         ``[paper_bound, inf)`` lies inside ``set`` (always True for the
         Riccati gain with ``R = I``; may fail for other gains).
@@ -891,6 +988,7 @@ class AdmissibleSet(Result):
     exact_bound: float
     conservatism: float
     dt: object = 0
+    uncertain: CouplingIntervals = field(default_factory=CouplingIntervals)
 
     _dict_add = ("conservatism_note",)
     _repr_fields = ("kind", "set", "paper_bound", "conservatism")
@@ -950,6 +1048,8 @@ class AdmissibleSet(Result):
                      f"({self.conservatism_note})"]
         for d, lam in self.boundaries:
             lines.append(f"  boundary {_fmt(d)} set by lambda = {_fmt_complex(lam)}")
+        if self.uncertain:
+            lines.append(f"  undecided in double precision: {self.uncertain}")
         return "\n".join(lines)
 
 
@@ -1021,12 +1121,44 @@ class AdmissibleCoupling(Result):
         return plot_admissible_coupling(self, ax=ax, **kwargs)
 
 
+def _union(a, b):
+    """Union of two interval sets (touching intervals joined)."""
+    out = []
+    for lo, hi in sorted(a.intervals + b.intervals):
+        if out and lo <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], hi))
+        else:
+            out.append((lo, hi))
+    return CouplingIntervals(tuple(out))
+
+
+def _difference(a, b):
+    """``a`` minus ``b`` (open intervals; the endpoints of ``b`` dropped)."""
+    out = []
+    for lo, hi in a.intervals:
+        cur = lo
+        for c, d in b.intervals:
+            if d <= cur or c >= hi:
+                continue
+            if c > cur:
+                out.append((cur, c))
+            cur = max(cur, d)
+            if cur >= hi:
+                break
+        if cur < hi:
+            out.append((cur, hi))
+    return CouplingIntervals(tuple(out))
+
+
 def _network_set(kind, results, paper_bound, dt=0):
     """Intersect per-mode sets; compare with the paper's bound (continuous
     time only: (17) and (23) are not discrete-time results)."""
     total = CouplingIntervals(((0.0, math.inf),))
+    maybe = total
     for r in results:
         total = total.intersection(r.set)
+        maybe = maybe.intersection(_union(r.set, r.uncertain))
+    unc = _difference(maybe, total)
     bounds = []
     for e in sorted({e for iv in total for e in iv if 0 < e < math.inf}):
         lam = next((r.eigenvalue for r in results
@@ -1034,7 +1166,7 @@ def _network_set(kind, results, paper_bound, dt=0):
         bounds.append((e, lam))
     if is_discrete(dt):
         return AdmissibleSet(kind, total, tuple(results), tuple(bounds), math.nan,
-                             False, math.nan, math.nan, dt)
+                             False, math.nan, math.nan, dt, unc)
     b = paper_bound
     last = total.intervals[-1] if total.intervals else None
     valid = (math.isinf(b) or
@@ -1051,7 +1183,7 @@ def _network_set(kind, results, paper_bound, dt=0):
     else:
         exact, cons = math.nan, math.nan
     return AdmissibleSet(kind, total, tuple(results), tuple(bounds), float(b),
-                         bool(valid), float(exact), float(cons))
+                         bool(valid), float(exact), float(cons), 0, unc)
 
 
 # ---------------------------------------------------------------------------
@@ -1376,4 +1508,6 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     p_res = [r for r in g_res if r.eigenvalue != 0] + results[len(g_modes):]
     group = _network_set("group", g_res, g_bound, dt)
     pattern = _network_set("pattern", p_res, p_bound, dt)
+    _warn_uncertain("admissible_coupling", _union(group.uncertain, pattern.uncertain),
+                    discrete)
     return AdmissibleCoupling(group, pattern, method, tol, cluster_tol, imag_tol, dt)

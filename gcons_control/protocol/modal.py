@@ -62,6 +62,7 @@ Directed Graphs", eqs. (4), (9), (17), (18), (23); Theorems 1 and 3.
 """
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -81,8 +82,8 @@ from .._validation import (
     is_discrete,
     warn_if_stable,
 )
-from .._results import Result, readonly
-from ..exceptions import ConvergenceError
+from .._results import Result, fmt_complex as _fmt_complex, readonly
+from ..exceptions import ConvergenceError, PrecisionWarning
 from ..graph import topology
 from .agent import agent_arguments, mode_system
 from ..graph.spectral import (
@@ -144,6 +145,12 @@ class ModalStability(Result):
     is_stable : bool
         Every mode Hurwitz (True when there are no modes).  For a partial
         spectrum (``complete=False``): every *computed* mode.
+    uncertain : ndarray of bool
+        Modes that double precision cannot decide: an eigenvalue within
+        its own error margin of the boundary (neither certified inside nor
+        outside; :func:`gcons_control._stability.stability_states`).  They
+        count as not Hurwitz, and a ``PrecisionWarning`` says so when no
+        other mode is certainly unstable.
     abscissa : float
         Largest abscissa (discrete: spectral radius) over the modes
         (``-inf``, discrete 0, when there are none).  On the sparse route
@@ -186,6 +193,7 @@ class ModalStability(Result):
     complete: bool = True
     dt: object = 0
     port: object = field(default=None, repr=False)
+    uncertain: np.ndarray = None
 
     def mode(self, lam):
         r"""The mode of the eigenvalue ``lam`` as a `control.StateSpace`.
@@ -269,6 +277,9 @@ class ModalStability(Result):
 
     def __str__(self):
         verdict = "stable" if self.is_stable else "NOT stable"
+        unc = self.uncertain if self.uncertain is not None else np.zeros(self.n_modes, bool)
+        if not self.is_stable and np.all(self.hurwitz | unc):
+            verdict = "undecided in double precision"
         part = "" if self.complete else ", partial spectrum: the deciding modes"
         what, rule = ("radius", "Schur") if self.discrete else ("abscissa", "Hurwitz")
         dom = f", discrete time dt={self.dt}" if self.discrete else ""
@@ -277,12 +288,13 @@ class ModalStability(Result):
                 f"({what} {self.abscissa:.6g}{part})")
         lines = [head, f"{'lambda':>24} {'pair':>5} {what:>12} "
                        f"{rule:>8}"]
-        for lam, pair, a, h in zip(self.eigenvalues, self.conjugate_pair,
-                                   self.abscissas, self.hurwitz):
+        for lam, pair, a, h, u in zip(self.eigenvalues, self.conjugate_pair,
+                                      self.abscissas, self.hurwitz, unc):
             lam_s = (f"{lam.real:.6g}" if not pair
                      else f"{lam.real:.6g}±{abs(lam.imag):.6g}j")
             lines.append(f"{lam_s:>24} {('yes' if pair else ''):>5} "
-                         f"{a:>12.6g} {('yes' if h else 'no'):>8}")
+                         f"{a:>12.6g} {('yes' if h else 'no'):>8}"
+                         + ("  (within the error bound)" if not h and u else ""))
         if self.n_zero and self.modes != "reduced":
             lines.append(f"({self.n_zero} zero eigenvalue(s) left out: their "
                          "mode is A itself)")
@@ -833,48 +845,61 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     order = np.lexsort((lam.imag, lam.real))
     lam, pair = lam[order], pair[order]
 
+    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete)
     if lam.size <= POLES_MODES:
-        hur, absc, poles = _poles_verdict(port, delta, lam, tol, discrete)
+        state, absc, poles = _poles_verdict(port, delta, lam, tol, discrete, fixed)
     else:
-        hur, absc, poles = _batched_verdict(A, BK, delta, lam, pair, tol, discrete)
-    readonly(lam, pair, absc, hur, *poles)
+        state, absc, poles = _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed)
+    hur = state == _stability.STABLE
+    uncertain = state == _stability.UNCERTAIN
+    readonly(lam, pair, absc, hur, uncertain, *poles)
+    if uncertain.any() and not np.any(state == _stability.UNSTABLE):
+        warnings.warn(
+            f"modal_stability at delta = {delta:.6g}: undecided in double precision: "
+            f"{int(uncertain.sum())} mode(s) have an eigenvalue within its own error "
+            f"bound of the {'unit circle' if discrete else 'imaginary axis'} (e.g. "
+            f"lambda = {_fmt_complex(lam[uncertain][0])}); is_stable is False, "
+            "uncertain marks them.  A better-conditioned realization of the agent "
+            "(or a delta further from the boundary) decides it", PrecisionWarning,
+            stacklevel=3)
     worst = float(np.max(absc)) if absc.size else (0.0 if discrete else -math.inf)
     return ModalStability(
         modes=modes, delta=delta, eigenvalues=lam, conjugate_pair=pair,
         poles=tuple(poles), abscissas=absc, hurwitz=hur,
         is_stable=bool(np.all(hur)), abscissa=worst,
         n_zero=int(n_zero), tol=tol, method=route, complete=bool(complete), dt=dt,
-        port=port)
+        port=port, uncertain=uncertain)
 
 
-def _poles_verdict(port, delta, lam, tol, discrete):
+def _poles_verdict(port, delta, lam, tol, discrete, fixed=None):
     """Per-mode verdicts from python-control: each mode's
     `control.StateSpace` (:func:`gcons_control.protocol.agent.mode_system`)
     and its ``poles()``, judged by :func:`gcons_control._stability.pole_stability`
     (each pole against its own error margin, as every stability decision)."""
-    hur = np.zeros(lam.size, dtype=bool)
+    state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
     for k, z in enumerate(lam):
         sys = mode_system(port, delta * z)
         p = np.asarray(sys.poles(), dtype=complex)
         absc[k] = np.abs(p).max() if discrete else p.real.max()
-        hur[k] = _stability.pole_stability(p, sys.A, tol, discrete=discrete)
+        state[k] = _stability.pole_state(p, sys.A, tol, discrete=discrete, fixed=fixed)
         poles[k] = p
-    return hur, absc, poles
+    return state, absc, poles
 
 
-def _batched_verdict(A, BK, delta, lam, pair, tol, discrete):
+def _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed=None):
     """Per-mode verdicts from one batched eigenvalue call on the stacked
     mode matrices (:func:`gcons_control._stability.stability_batch`)."""
     Mr, Mp = _mode_matrices(A, BK, delta, lam, pair)
-    hur = np.zeros(lam.size, dtype=bool)
+    state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
     for sel, Ms in ((~pair, Mr), (pair, Mp)):
         idx = np.flatnonzero(sel)
         if idx.size:
-            hur[idx], absc[idx] = _stability.stability_batch(Ms, tol, discrete=discrete)
+            state[idx], absc[idx] = _stability.stability_states(Ms, tol, discrete=discrete,
+                                                                fixed=fixed)
             for k, p in zip(idx, np.linalg.eigvals(Ms)):
                 poles[k] = p.astype(complex)
-    return hur, absc, poles
+    return state, absc, poles

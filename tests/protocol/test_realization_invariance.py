@@ -400,7 +400,7 @@ def test_a_crossing_missing_from_the_candidates_is_found():
     from gcons_control.protocol import admissible as adm
 
     A, _, _, BK = adm._balanced_agent(A3, B3, K3)
-    ivs, _, _ = adm._classify(A, BK, [], 100 * np.finfo(float).eps,
+    ivs, _, _, _ = adm._classify(A, BK, [], 100 * np.finfo(float).eps,
                               adm._delta_scale(A, BK, 1.0))
     assert ivs.intervals[-1][1] == math.inf
     assert ivs.intervals[-1][0] == pytest.approx(2.0, rel=1e-9)
