@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ._grouping import cap_clustered_errors
-from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
+from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL, PBH_RTOL
 
 __all__ = []
 
@@ -80,11 +80,16 @@ def eigenvalue_margins(Ms, tol=None):
     (Hoelder), as :func:`eigenvalue_groups` caps its error bounds.
     Returns ``(mu, margin)``, both ``(k, m)``.
     """
+    return _margins_and_norms(Ms, tol)[:2]
+
+
+def _margins_and_norms(Ms, tol=None):
+    """:func:`eigenvalue_margins` and the balanced matrices' Frobenius norms."""
     tol = HURWITZ_RTOL if tol is None else tol
     Ms = np.asarray(Ms)
     k, m = Ms.shape[0], Ms.shape[-1]
     if k == 0 or m == 0:
-        return np.zeros((k, m), complex), np.zeros((k, m))
+        return np.zeros((k, m), complex), np.zeros((k, m)), np.zeros(k)
     Mb, _ = balance_stack(Ms)
     norm = np.sqrt(np.sum(np.abs(Mb) ** 2, axis=(1, 2)))
     mu, V = np.linalg.eig(Mb)
@@ -106,7 +111,7 @@ def eigenvalue_margins(Ms, tol=None):
     base = tol * norm
     for j in np.flatnonzero(np.any(margin > base[:, None], axis=1)):
         margin[j] = cap_clustered_errors(mu[j], margin[j], norm[j], factor=tol / EPS)
-    return mu.astype(complex), margin
+    return mu.astype(complex), margin, norm
 
 
 #: The three verdicts of :func:`stability_states`.
@@ -122,33 +127,55 @@ def _states(gap, margin):
     return np.where(stable, STABLE, np.where(unstable, UNSTABLE, UNCERTAIN))
 
 
-def boundary_eigenvalues(A, tol=None, *, discrete=False):
+def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
     """The eigenvalues of ``A`` within their own error margin of the boundary
-    (the imaginary axis; discrete: the unit circle), with those margins
-    (:func:`eigenvalue_margins`): ``(mu, margin)``, 1-D."""
+    (the imaginary axis; discrete: the unit circle) that no coupling moves:
+    with ``G`` (the loop ``BK`` of the modes ``A - d G``) only those that
+    are uncontrollable or unobservable through it, by the PBH rule
+    (``sigma_min([A - mu I, c G]) <= PBH_RTOL ||[A, c G]||_2``, ``c =
+    ||A||_2 / ||G||_2``, and the same for the stacked ``[A - mu I; c
+    G]``); without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
+    eigenvalues, their margins (:func:`eigenvalue_margins`) and the
+    balanced ``A``'s Frobenius norm."""
     A = np.asarray(A)
     if A.size == 0:
-        return np.zeros(0, complex), np.zeros(0)
-    mu, m = eigenvalue_margins(A[None], tol)
+        return np.zeros(0, complex), np.zeros(0), 0.0
+    mu, m, norm = _margins_and_norms(A[None], tol)
     gap = np.abs(mu[0]) - 1.0 if discrete else mu[0].real
     on = np.abs(gap) <= m[0]
-    return mu[0][on], m[0][on]
+    if G is not None and on.any():
+        G = np.asarray(G)
+        na, ng = _norm2(A), _norm2(G)
+        if ng > 0:
+            c = (na / ng) if na > 0 else 1.0
+            I = np.eye(A.shape[0])
+            ref_c = _norm2(np.hstack([A, c * G]))
+            ref_o = _norm2(np.vstack([A, c * G]))
+            for i in np.flatnonzero(on):
+                X = A - mu[0][i] * I
+                sc = np.linalg.svd(np.hstack([X, c * G]), compute_uv=False)[-1]
+                so = np.linalg.svd(np.vstack([X, c * G]), compute_uv=False)[-1]
+                on[i] = sc <= PBH_RTOL * ref_c or so <= PBH_RTOL * ref_o
+    return mu[0][on], m[0][on], float(norm[0])
 
 
-def _pin_fixed(state, mu, margin, gap, fixed):
+def _pin_fixed(state, mu, margin, gap, fixed, norms):
     """``UNCERTAIN`` rows whose undecided eigenvalues all coincide (within
     both margins) with a boundary eigenvalue of the agent's ``A`` (``fixed``,
-    from :func:`boundary_eigenvalues`) become ``UNSTABLE``: an eigenvalue on
-    the boundary that the coupling leaves where it is, as an oscillator's or
-    an integrator's fixed mode, is on it exactly (not asymptotically
-    stable), not undecided."""
-    if fixed is None or fixed[0].size == 0:
+    from :func:`boundary_eigenvalues`), each no worse conditioned than 100
+    times that eigenvalue of ``A`` (margin over norm), become ``UNSTABLE``:
+    an eigenvalue on the boundary that the coupling leaves where it is, as
+    an oscillator's or an integrator's fixed mode, is on it exactly (not
+    asymptotically stable), not undecided."""
+    if fixed is None or fixed[0].size == 0 or not fixed[2] > 0:
         return state
-    f_mu, f_m = fixed
+    f_mu, f_m, f_norm = fixed
     for j in np.flatnonzero(state == UNCERTAIN):
         und = np.abs(gap[j]) <= margin[j]
+        mj = margin[j][und][:, None]
         d = np.abs(mu[j][und][:, None] - f_mu[None, :])
-        if np.all(np.any(d <= margin[j][und][:, None] + f_m[None, :], axis=1)):
+        same = (d <= mj + f_m[None, :]) & (mj <= 100.0 * f_m[None, :] * norms[j] / f_norm)
+        if np.all(np.any(same, axis=1)):
             state[j] = UNSTABLE
     return state
 
@@ -172,10 +199,10 @@ def stability_states(Ms, tol=None, *, discrete=False, fixed=None):
         return np.zeros(0, int), np.zeros(0)
     if Ms.shape[-1] == 0:
         return np.full(Ms.shape[0], STABLE), np.full(Ms.shape[0], 0.0 if discrete else -math.inf)
-    mu, margin = eigenvalue_margins(Ms, tol)
+    mu, margin, norms = _margins_and_norms(Ms, tol)
     gap = np.abs(mu) - 1.0 if discrete else mu.real
     extreme = np.abs(mu).max(axis=1) if discrete else mu.real.max(axis=1)
-    return _pin_fixed(_states(gap, margin), mu, margin, gap, fixed), extreme
+    return _pin_fixed(_states(gap, margin), mu, margin, gap, fixed, norms), extreme
 
 
 def stability_state(M, tol=None, *, discrete=False, fixed=None):
@@ -196,11 +223,11 @@ def pole_state(poles, M, tol=None, *, discrete=False, fixed=None):
     p = np.asarray(poles, dtype=complex).ravel()
     if p.size == 0:
         return STABLE
-    mu, margin = eigenvalue_margins(np.asarray(M)[None], tol)
+    mu, margin, norms = _margins_and_norms(np.asarray(M)[None], tol)
     near = np.abs(p[:, None] - mu[0][None, :]).argmin(axis=1)
     gap = (np.abs(p) - 1.0 if discrete else p.real)[None]
     m = margin[0][near][None]
-    return int(_pin_fixed(_states(gap, m), p[None], m, gap, fixed)[0])
+    return int(_pin_fixed(_states(gap, m), p[None], m, gap, fixed, norms)[0])
 
 
 def pole_stability(poles, M, tol=None, *, discrete=False):

@@ -605,19 +605,58 @@ def _confirmed(A, G, d, tol, discrete):
     return abs(g) <= _CONFIRM_MARGINS * margin
 
 
-def _interior_points(lo, hi, s):
+#: Besides the candidates' intervals' own test points, every interval is
+#: tested on a log grid of ``GRID_PER_DECADE`` points per decade over the
+#: search window (:func:`_search_window`): a
+#: crossing pair that the pencil lost (an ill-conditioned realization)
+#: shows as a disagreement there.
+GRID_PER_DECADE = 4
+
+
+def _search_window(A, BK, lam, s):
+    """``(lo, hi)``: the couplings searched, ``DELTA_SEARCH_RANGE`` either
+    side of ``s`` (:func:`_delta_scale`) and of ``rho(A) / (|lambda|
+    rho(BK))`` -- spectral radii, which no change of state coordinates
+    moves, where ``rho(BK) = rho(K B)`` is not negligible beside
+    ``||BK||``: a realization that the balancing cannot make well-scaled
+    (states of very different sizes mixed) shrinks ``s`` but not that
+    ratio."""
+    scales = [s]
+    with np.errstate(all="ignore"):
+        rb = float(np.max(np.abs(np.linalg.eigvals(BK)))) if BK.size else 0.0
+        ra = float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+    if rb > 1e3 * _tolerances.EPS * float(np.linalg.norm(BK)) and ra > 0:
+        scales.append(ra / (abs(lam) * rb))
+    return min(scales) / DELTA_SEARCH_RANGE, max(scales) * DELTA_SEARCH_RANGE
+
+
+def _interior_points(lo, hi, s, window=None):
     """Test points inside ``(lo, hi)``: near the natural scale ``s`` where
-    possible, five of them (geometrically spread) so that a crossing
-    hidden between two candidates shows as a disagreement."""
+    possible, five of them (up to seven for the unbounded interval, out to
+    the search range ``DELTA_SEARCH_RANGE * s``), spread geometrically,
+    plus the points of the log grid (:data:`GRID_PER_DECADE`) inside the
+    interval, so that a crossing hidden between two candidates shows as a
+    disagreement."""
     if hi == math.inf:
         p = max(s, 2.0 * lo)
-        return (p, 4.0 * p, 64.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p,
-                0.75 * lo + 0.25 * p if lo > 0 else 0.0625 * p)
-    if lo == 0:
+        # out to the search range (DELTA_SEARCH_RANGE s): a crossing the
+        # candidates missed far out shows as a disagreement
+        top = DELTA_SEARCH_RANGE * s if window is None else window[1]
+        far = tuple(x for x in (4096.0 * p, 2.0 ** 20 * p) if x <= top)
+        own = (p, 4.0 * p, 64.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p,
+               0.75 * lo + 0.25 * p if lo > 0 else 0.0625 * p) + far
+    elif lo == 0:
         p = min(s, 0.5 * hi)
-        return (p, 0.25 * p, 0.0625 * p, 0.5 * (p + hi), 0.125 * p + 0.875 * hi)
-    r = hi / lo
-    return tuple(lo * r ** f for f in (0.5, 0.1, 0.3, 0.7, 0.9))
+        own = (p, 0.25 * p, 0.0625 * p, 0.5 * (p + hi), 0.125 * p + 0.875 * hi)
+    else:
+        r = hi / lo
+        own = tuple(lo * r ** f for f in (0.5, 0.1, 0.3, 0.7, 0.9))
+    wlo, whi = (s / DELTA_SEARCH_RANGE, s * DELTA_SEARCH_RANGE) if window is None else window
+    k0 = math.floor(math.log10(wlo) * GRID_PER_DECADE)
+    k1 = math.ceil(math.log10(whi) * GRID_PER_DECADE)
+    grid = 10.0 ** (np.arange(k0, k1 + 1) / GRID_PER_DECADE)
+    grid = grid[(grid > lo * (1 + 1e-6)) & (grid < hi * (1 - 1e-6))]
+    return tuple(sorted(set(own) | set(grid.tolist())))
 
 
 def _bisect_change(state, a, b, sa):
@@ -652,12 +691,12 @@ def _bisect_edge(state, a, b, label):
 _STABLE, _UNCERTAIN, _UNSTABLE = _stability.STABLE, _stability.UNCERTAIN, _stability.UNSTABLE
 
 
-def _classify(A, G, cands, tol, s, discrete=False):
+def _classify(A, G, cands, tol, s, discrete=False, window=None):
     """Open intervals of (0, inf) between candidates where A - d G is
     certified Hurwitz (Schur in discrete time), and those where double
     precision cannot decide.
 
-    Each interval is tested at five interior points with the three-valued
+    Each interval is tested at its interior points (:func:`_interior_points`) with the three-valued
     verdict of :func:`gcons_control._stability.stability_states`; where two
     of them disagree a change was missed there, found by bisection on the
     verdict (refined by Newton steps when it is a crossing) and added, and
@@ -674,17 +713,22 @@ def _classify(A, G, cands, tol, s, discrete=False):
             pts.append(float(c))
         return pts
 
-    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete)
+    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete, G=G)
+
+    seen = {}
 
     def state(d):
-        return _stability.stability_state(A - d * G, tol, discrete=discrete, fixed=fixed)
+        if d not in seen:
+            seen[d] = _stability.stability_state(A - d * G, tol, discrete=discrete,
+                                                 fixed=fixed)
+        return seen[d]
 
     pts = merged(cands)
     for _ in range(2 * len(pts) + 8):
         edges = [0.0] + pts + [math.inf]
         found = []
         for lo, hi in zip(edges[:-1], edges[1:]):
-            tp = sorted(_interior_points(lo, hi, s))
+            tp = sorted(_interior_points(lo, hi, s, window))
             v = [state(d) for d in tp]
             for (a, va), (b, vb) in zip(zip(tp, v), zip(tp[1:], v[1:])):
                 if va != vb:
@@ -698,7 +742,7 @@ def _classify(A, G, cands, tol, s, discrete=False):
     edges = [0.0] + pts + [math.inf]
     pieces = []                          # (lo, hi, label), trimmed to certified edges
     for lo, hi in zip(edges[:-1], edges[1:]):
-        tp = sorted(_interior_points(lo, hi, s))
+        tp = sorted(_interior_points(lo, hi, s, window))
         v = [state(d) for d in tp]
         label = v[0] if len(set(v)) == 1 else _UNCERTAIN
         if label != _UNCERTAIN:
@@ -769,7 +813,8 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
         return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
-    dmin, dmax = 0.0, DELTA_SEARCH_RANGE * s
+    window = _search_window(A, BK, lam, s)
+    dmin, dmax = 0.0, window[1]
     used = method
     cands = None
     if discrete:
@@ -784,7 +829,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
     refined = [_refine(A, G, float(c), discrete) for c in cands]
     refined = [c for c in refined if c > 0 and _confirmed(A, G, c, tol, discrete)
                and not _root_at_zero(A, G, c, tol, discrete)]
-    ivs, crossings, pts, unc = _classify(A, G, refined, tol, s, discrete)
+    ivs, crossings, pts, unc = _classify(A, G, refined, tol, s, discrete, window)
     return ModeCouplingSet(lam, mult, ivs, crossings, pts, used, unc)
 
 

@@ -845,7 +845,7 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     order = np.lexsort((lam.imag, lam.real))
     lam, pair = lam[order], pair[order]
 
-    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete)
+    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete, G=BK)
     if lam.size <= POLES_MODES:
         state, absc, poles = _poles_verdict(port, delta, lam, tol, discrete, fixed)
     else:

@@ -232,15 +232,23 @@ def test_frequency_route_with_a_fast_damped_mode():
 
 def test_no_floor_relative_to_the_norm():
     """``A - d lam BK = [[1e-4 - d lam, 0], [-d lam, -1e6]]``: Hurwitz iff
-    ``d lam > 1e-4``."""
+    ``d lam > 1e-4``.  The slow eigenvalue's normwise error bound, ``100 eps
+    ||M||_F`` about 2.2e-8, leaves ``d lam`` in ``(1e-4, 1e-4 + 2.2e-8)``
+    undecided (and as much below it): the set starts at most that far above
+    ``1e-4 / lam``, and the band around it is reported undecided."""
     A = np.diag([1e-4, -1e6])
     B = np.array([[1.0], [1.0]])
     K = np.array([[1.0, 0.0]])
     lam = np.linalg.eigvals(dense(NET4.reduced_laplacian))
+    exact = 1e-4 / lam.real.min()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = admissible_coupling(A, B, K, NET4, progress=False)
-    assert_same_set(res.group.set, [(1e-4 / lam.real.min(), math.inf)], 1e-9)
+    (lo, hi), = res.group.set.intervals
+    assert hi == math.inf and exact <= lo <= exact * (1 + 1e-3)
+    if lo > exact * (1 + 1e-9):
+        (ulo, uhi), = res.group.uncertain.intervals
+        assert exact * (1 - 1e-3) <= ulo <= exact and uhi == lo
     assert 4e-5 not in res and 6e-5 in res
 
 
@@ -312,23 +320,158 @@ def test_diagonal_units_change_no_network_result(k, log_cond, seed):
 
 
 def _well_conditioned(n, log_cond, seed):
+    """``T = Q1 diag(s) Q2``, ``Q1, Q2`` random orthogonal, ``s`` spread
+    geometrically over ``log_cond`` decades (``cond(T) = 10^log_cond``)."""
     rng = np.random.default_rng(seed)
     U, _ = np.linalg.qr(rng.standard_normal((n, n)))
     V, _ = np.linalg.qr(rng.standard_normal((n, n)))
     return U @ np.diag(np.geomspace(1.0, 10.0 ** -log_cond, n)) @ V
 
 
-@settings(max_examples=30, **SETTINGS)
-@given(st.integers(0, 3), st.floats(0.0, 2.0), st.integers(0, 2**31),
-       st.sampled_from([1.0, 1.5 + 0.8j]))
-def test_full_change_of_coordinates_changes_no_mode_set(k, log_cond, seed, lam):
-    """Dense ``T`` (orthogonal factors, ``cond(T)`` up to 1e2) on the
-    companion agents, continuous and sampled at ``h = 1e-3, 1e-2``."""
-    _, A, B, K, dt = [AGENTS[i] for i in (0, 1, 2, 4)][k]
-    base = mode_coupling_set(A, B, K, lam, dt=dt).set
+def _certain_verdict(M, discrete):
+    """Brute-force verdict of one mode with scipy's left and right
+    eigenvectors: each eigenvalue's first-order error bound ``eps ||M||_F /
+    s_i`` times 1e3; None when one of them reaches the boundary (double
+    precision cannot tell), else True / False."""
+    mu, vl, vr = sla.eig(M, left=True, right=True)
+    s = np.abs(np.sum(vl.conj() * vr, axis=0)) / (
+        np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0))
+    err = 1e3 * np.finfo(float).eps * np.linalg.norm(M) / np.maximum(s, 1e-300)
+    g = np.abs(mu) - 1.0 if discrete else mu.real
+    if not np.all(np.isfinite(mu)) or np.any(np.abs(g) <= err):
+        return None
+    return bool(np.max(g) < 0)
+
+
+def placed_chain(h, seed):
+    """The chain of integrators at ``h`` with random placed poles (two real,
+    a complex pair inside the unit disc)."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(0.05, 0.9, 2)
+    rr, th = rng.uniform(0.1, 0.9), rng.uniform(0.05, 1.0)
+    ag = control.c2d(control.ss(np.diag(np.ones(3), 1), np.eye(4)[:, [3]], np.eye(4), 0), h)
+    K = control.place(ag.A, ag.B, [r[0], r[1], rr * np.exp(1j * th), rr * np.exp(-1j * th)])
+    return np.asarray(ag.A), np.asarray(ag.B), np.asarray(K), h
+
+
+def _dense_case(k, log_cond, seed):
+    if k < len(AGENTS):
+        _, A, B, K, dt = AGENTS[k]
+    else:
+        A, B, K, dt = placed_chain((1e-3, 1e-2, 0.1)[seed % 3], seed)
     At, Bt, Kt = change_units(A, B, K, _well_conditioned(A.shape[0], log_cond, seed))
-    assert_same_set(mode_coupling_set(At, Bt, Kt, lam, dt=dt).set,
-                    list(base.intervals), 1e-6)
+    return (A, B, K), (At, Bt, Kt), dt
+
+
+def _check_against_brute(res, A, BK, lam, dt, points):
+    """Every coupling the package decides agrees with the brute force
+    wherever double precision can tell: in ``set`` -> stable, outside
+    ``set`` and ``uncertain`` -> unstable.  Returns how many points were
+    decided by both."""
+    n = 0
+    for d in points:
+        truth = _certain_verdict(A - d * lam * BK, dt is not None)
+        if truth is None or any(lo * (1 - 1e-9) <= d <= hi * (1 + 1e-9) and
+                                hi > lo for lo, hi in res.uncertain.intervals):
+            continue
+        assert (d in res.set) == truth, (d, res.set, res.uncertain)
+        n += 1
+    return n
+
+
+def _points(*sets):
+    """Test couplings: a log grid plus the midpoints and near-ends of every
+    interval of the given sets."""
+    pts = list(np.geomspace(1e-3, 1e4, 60))
+    for s in sets:
+        for lo, hi in s.intervals:
+            if math.isfinite(hi):
+                pts += [math.sqrt(lo * hi) if lo > 0 else hi / 2, hi * (1 - 1e-4),
+                        hi * (1 + 1e-4)]
+            if lo > 0:
+                pts += [lo * (1 + 1e-4), lo * (1 - 1e-4)]
+    return pts
+
+
+def _dense_T_mode_sets(k, log_cond, seed, lam):
+    (A, B, K), (At, Bt, Kt), dt = _dense_case(k, log_cond, seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r0 = mode_coupling_set(A, B, K, lam, dt=dt)
+        r1 = mode_coupling_set(At, Bt, Kt, lam, dt=dt)
+    # the sets of the user's matrices (At, Bt, Kt) against their own brute force
+    pts = _points(r0.set, r1.set, r1.uncertain)
+    _check_against_brute(r1, At, Bt @ Kt, lam, dt, pts)
+    _check_against_brute(r0, A, B @ K, lam, dt, pts)
+    # invariance: a realization in which every coupling is decided gives the
+    # original set (endpoints to the precision the two brute forces agree)
+    if not r1.uncertain and not r0.uncertain:
+        assert_same_set(r1.set, list(r0.set.intervals), 1e-6)
+    return bool(r1.uncertain)
+
+
+N_DENSE = len(AGENTS) + 6
+
+
+@settings(max_examples=20, **SETTINGS)
+@given(st.integers(0, N_DENSE - 1), st.floats(0.0, 6.0), st.integers(0, 2**31),
+       st.sampled_from([1.0, 1.5 + 0.8j, 0.4]))
+def test_dense_change_of_coordinates_mode_sets(k, log_cond, seed, lam):
+    """Dense ``T`` with ``cond(T)`` up to 1e6 on the several-interval
+    agents (companions, sampled at ``h = 1e-3, 1e-2, 0.1``, placed poles):
+    no coupling is decided wrongly, and where the realization leaves
+    nothing undecided the set is the original one."""
+    _dense_T_mode_sets(k, log_cond, seed, lam)
+
+
+@pytest.mark.slow
+@settings(max_examples=300, **SETTINGS)
+@given(st.integers(0, N_DENSE - 1), st.floats(0.0, 6.0), st.integers(0, 2**31),
+       st.sampled_from([1.0, 1.5 + 0.8j, 0.4]))
+def test_dense_change_of_coordinates_mode_sets_many(k, log_cond, seed, lam):
+    _dense_T_mode_sets(k, log_cond, seed, lam)
+
+
+def _dense_T_network(k, log_cond, seed):
+    (A, B, K), (At, Bt, Kt), dt = _dense_case(k, log_cond, seed)
+    disc = dt is not None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r0 = admissible_coupling(A, B, K, NET4, dt=dt, progress=False)
+        r1 = admissible_coupling(At, Bt, Kt, NET4, dt=dt, progress=False)
+        if not r1.group.uncertain and not r0.group.uncertain:
+            assert_same_set(r1.group.set, list(r0.group.set.intervals), 1e-6)
+            assert_same_set(r1.pattern.set, list(r0.pattern.set.intervals), 1e-6)
+        for d in _points(r1.group.set, r1.group.uncertain)[::3]:
+            m1 = modal_stability(At, Bt, Kt, NET4, d, dt=dt)
+            if any(lo <= d <= hi for lo, hi in r1.group.uncertain.intervals):
+                continue
+            truth = error_system_stable(At, Bt, Kt, NET4, d, disc)
+            # the modal verdict and the set agree; an undecided mode is
+            # never reported stable
+            assert m1.is_stable == (d in r1.group)
+            if m1.is_stable:
+                assert truth
+            elif not m1.uncertain.any():
+                Lh = dense(NET4.reduced_laplacian)
+                assert not truth or _certain_verdict(
+                    np.kron(np.eye(Lh.shape[0]), At) - d * np.kron(Lh, Bt @ Kt), disc) is None
+
+
+@settings(max_examples=6, **SETTINGS)
+@given(st.integers(0, N_DENSE - 1), st.floats(0.0, 6.0), st.integers(0, 2**31))
+def test_dense_change_of_coordinates_network(k, log_cond, seed):
+    """The network sets and the modal verdicts of ``(T A T^-1, T B, K
+    T^-1)``: the same as the original ones where nothing is undecided,
+    consistent with each other and with the dense error system always."""
+    _dense_T_network(k, log_cond, seed)
+
+
+@pytest.mark.slow
+@settings(max_examples=60, **SETTINGS)
+@given(st.integers(0, N_DENSE - 1), st.floats(0.0, 6.0), st.integers(0, 2**31))
+def test_dense_change_of_coordinates_network_many(k, log_cond, seed):
+    _dense_T_network(k, log_cond, seed)
 
 
 # ---------------------------------------------------------------------------
