@@ -69,13 +69,7 @@ eigenvalues of ``A`` need no special case either.  ``lambda = 0`` gives
 ``M = A``: the set is ``(0, inf)`` if ``A`` is Hurwitz, empty otherwise (the
 paper assumes the latter).  Conjugate eigenvalues give the same set for real
 ``A, B, K`` (``M(d)`` for ``conj(lambda)`` is the conjugate matrix), so one
-of each pair is computed.  For single-input agents ``method="frequency"``
-finds the candidates instead from the loop transfer function ``G(s) =
-K (sI - A)^{-1} B`` (python-control): a crossing at ``j omega`` means
-``d lambda G(j omega) = -1``, i.e. ``Im(lambda N(j omega) conj(D(j omega)))
-= 0`` for ``G = N / D``, a real polynomial in ``omega`` (the real parts
-of all its roots are tried; the realness filter acts on ``d``); this
-independent route is a cross-check of the pencil.
+of each pair is computed.
 
 Discrete time (``dt``): ``x_l(k+1) = A x_l(k) + B u_l(k)`` with
 the same protocol.  The Kronecker argument is unchanged with the unit
@@ -137,13 +131,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-import control
 
 from .. import _grouping, _stability, _tolerances
 from .._memo import NetworkMemo
 from .._progress import honours_progress, progress_bar
 from .._validation import (
-    check_choice,
     check_network,
     check_progress,
     check_tol,
@@ -179,8 +171,6 @@ NEAR_REAL_RTOL = 0.05
 
 #: Refined candidates within this relative distance are one crossing.
 _MERGE_RTOL = 1e-9
-
-_METHODS = ("pencil", "frequency")
 
 
 # ---------------------------------------------------------------------------
@@ -482,55 +472,6 @@ def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
     return _real_candidates(Lp, Rp, imag_tol, dmin, dmax)
 
 
-def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
-    """Crossings from the loop transfer function (single input only).
-
-    ``d lambda G(j w) = -1`` with ``G = N / D``: real roots ``w`` of
-    ``Im(lambda N(jw) conj(D(jw)))`` (a polynomial in ``w / ||A||_2``, the
-    agent balanced by the caller), then ``d = -1 / (lambda G(jw))`` with
-    ``G`` evaluated by python-control.  Every coefficient is kept (a small
-    one may carry a slow crossing beside a fast mode; a spurious root only
-    adds a candidate that the confirmation removes).  Returns None when
-    that polynomial vanishes identically (the caller falls back to the
-    pencil).
-    """
-    sys = control.ss(A, B, K, np.zeros((1, 1)))
-    tf = control.ss2tf(sys)
-    num = np.atleast_1d(np.squeeze(tf.num[0][0])).astype(float)
-    den = np.atleast_1d(np.squeeze(tf.den[0][0])).astype(float)
-
-    def at_jw(c):
-        # c: coefficients highest power first; return coefficients of c(j w)
-        # as a polynomial in w (highest first)
-        deg = len(c) - 1
-        return np.array([c[k] * (1j) ** (deg - k) for k in range(len(c))])
-
-    Nw = at_jw(num)
-    Dw = at_jw(den)
-    Dw_conj = np.conj(Dw)
-    prod = np.polymul(lam * Nw, Dw_conj)
-    # in the agent's own frequency unit w = w0 nu (w0 = ||A||_2)
-    w0 = float(np.linalg.norm(A, 2)) or 1.0
-    prod = prod * w0 ** np.arange(prod.size - 1, -1, -1)
-    q = np.imag(prod)
-    if not np.any(q):
-        return None
-    q = np.trim_zeros(q, "f")
-    roots = np.roots(q) if q.size > 1 else np.zeros(0)
-    # every root's real part is tried (a spurious one gives a complex or
-    # non-crossing d, removed below or by the confirmation)
-    w = w0 * np.unique(np.concatenate([roots.real, [0.0]]))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        with np.errstate(all="ignore"):
-            g = np.atleast_1d(np.asarray(sys(1j * w), dtype=complex))
-            d = -1.0 / (lam * g)
-    d = d[np.isfinite(d)]
-    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
-            & (d.real <= dmax))
-    return np.sort(d[keep].real)
-
-
 def _gap(mu, discrete):
     """Signed distance of eigenvalues to the boundary: ``Re mu`` or ``|mu| - 1``."""
     return np.abs(mu) - 1.0 if discrete else mu.real
@@ -607,10 +548,14 @@ def _confirmed(A, G, d, tol, discrete):
 
 #: Besides the candidates' intervals' own test points, every interval is
 #: tested on a log grid of ``GRID_PER_DECADE`` points per decade over the
-#: search window (:func:`_search_window`): a
+#: search window (:func:`_search_window`) up to ``GRID_TOP`` above its scale: a
 #: crossing pair that the pencil lost (an ill-conditioned realization)
 #: shows as a disagreement there.
 GRID_PER_DECADE = 4
+
+#: The grid stops ``GRID_TOP`` above the natural scale (the candidates and
+#: the far test points of the unbounded interval go on to the window's top).
+GRID_TOP = 1e3
 
 
 def _search_window(A, BK, lam, s):
@@ -652,6 +597,7 @@ def _interior_points(lo, hi, s, window=None):
         r = hi / lo
         own = tuple(lo * r ** f for f in (0.5, 0.1, 0.3, 0.7, 0.9))
     wlo, whi = (s / DELTA_SEARCH_RANGE, s * DELTA_SEARCH_RANGE) if window is None else window
+    whi = whi / DELTA_SEARCH_RANGE * GRID_TOP
     k0 = math.floor(math.log10(wlo) * GRID_PER_DECADE)
     k1 = math.ceil(math.log10(whi) * GRID_PER_DECADE)
     grid = 10.0 ** (np.arange(k0, k1 + 1) / GRID_PER_DECADE)
@@ -789,7 +735,7 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
     return ivs, tuple(ends), tuple(pts), _difference(CouplingIntervals(tuple(unc)), ivs)
 
 
-def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
+def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, discrete=False):
     # A, B, K, BK: the balanced agent (_balanced_agent)
     if lam == 0 or not np.any(BK):
         st = _stability.stability_state(
@@ -809,23 +755,26 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
         if unit.imag == 0:
             unit = complex(unit.real)
         base = _mode_set(A, B, K, BK, unit, mult, tol=tol, imag_tol=imag_tol,
-                         method=method, discrete=discrete)
+                         discrete=discrete)
         return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
     window = _search_window(A, BK, lam, s)
     dmin, dmax = 0.0, window[1]
-    used = method
-    cands = None
-    if discrete:
-        used = "pencil"
-        cands = _stein_candidates(A, BK, lam, imag_tol, dmin, dmax)
-    else:
-        if method == "frequency":
-            cands = _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax)
-        if cands is None:
-            used = "pencil"
-            cands = _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax)
+    used = "pencil"
+    pencil = _stein_candidates if discrete else _pencil_candidates
+    cands = list(pencil(A, BK, lam, imag_tol, dmin, dmax))
+    # the same pencil in the balanced real Schur basis of A (an orthogonal
+    # change of coordinates): where the states of very different sizes are
+    # mixed, no diagonal balancing makes the realization well scaled, but
+    # the triangular form often can; its candidates are only tried (each is
+    # refined and confirmed in the realization above, where every decision
+    # is taken)
+    S, Q = sla.schur(A, output="real")
+    A2, _, _, BK2 = _balanced_agent(S, Q.T @ B, K @ Q)
+    s2 = _delta_scale(A2, BK2, lam)
+    cands += list(pencil(A2, BK2, lam, imag_tol, 0.0,
+                         max(dmax, _search_window(A2, BK2, lam, s2)[1])))
     refined = [_refine(A, G, float(c), discrete) for c in cands]
     refined = [c for c in refined if c > 0 and _confirmed(A, G, c, tol, discrete)
                and not _root_at_zero(A, G, c, tol, discrete)]
@@ -855,18 +804,7 @@ def _warn_uncertain(who, unc, discrete):
             PrecisionWarning, stacklevel=3)
 
 
-def _check_method(method, B, discrete=False):
-    check_choice(method, "method", _METHODS)
-    if method == "frequency" and discrete:
-        raise ParameterError("method='frequency' is the continuous-time loop-transfer "
-                             "route; in discrete time (dt given) use method='pencil'")
-    if method == "frequency" and B.shape[1] != 1:
-        raise ParameterError("method='frequency' needs a single-input agent (n_u = 1), "
-                         f"got B with {B.shape[1]} columns; use method='pencil'")
-
-
-def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
-                      method="pencil"):
+def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None):
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
 
     In discrete time (``dt``) the set is ``{delta > 0 : A - delta lambda BK
@@ -904,11 +842,6 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     imag_tol : float, optional
         Realness filter of the candidates, ``|Im d| <= imag_tol * |d|``
         (default 1e-6).
-    method : {"pencil", "frequency"}
-        Where the candidate crossings come from: the Kronecker-sum pencil
-        (any ``n_u``) or the loop transfer function (``n_u = 1``; falls back
-        to the pencil when the crossing polynomial vanishes identically).
-        Discrete time: ``"pencil"`` only.
 
     Returns
     -------
@@ -919,7 +852,13 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     DimensionError
         If ``A``, ``B`` or ``K`` has an incompatible shape (named).
     ValueError, TypeError
-        For a non-finite ``lam``, an unknown ``method`` or bad tolerances.
+        For a non-finite ``lam`` or bad tolerances.
+
+    Warns
+    -----
+    PrecisionWarning
+        When some couplings cannot be decided in double precision in the
+        given realization (``.uncertain``; they are left out of ``.set``).
 
     See Also
     --------
@@ -942,7 +881,7 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     >>> K = [[3, 1, 1]]
     >>> print(mode_coupling_set(A, B, K, 1.0))
     lambda = 1 (x1): (0.666667, 1) U (2, inf)
-    >>> print(mode_coupling_set(A, B, K, 2.0, method="frequency").set)
+    >>> print(mode_coupling_set(A, B, K, 2.0).set)
     (0.333333, 0.5) U (1, inf)
 
     Discrete time: the scalar agent ``x(k+1) = 2 x(k) + u(k)`` with ``K = 1``
@@ -958,12 +897,10 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     discrete = is_discrete(dt)
-    _check_method(method, B, discrete)
     if lam.imag < 0:
         lam = lam.conjugate()
     A, B, K, BK = _balanced_agent(A, B, K)
-    res = _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol,
-                    method=method, discrete=discrete)
+    res = _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol, discrete=discrete)
     _warn_uncertain("mode_coupling_set", res.uncertain, discrete)
     return res
 
@@ -1113,8 +1050,6 @@ class AdmissibleCoupling(Result):
         Over ``sigma(L-hat)`` (Theorem 1's condition).
     pattern : AdmissibleSet
         Over the nonzero eigenvalues of ``L`` (Theorem 3's final states).
-    method : str
-        Candidate source used (``"pencil"`` or ``"frequency"``).
     tol, cluster_tol, imag_tol : float
         Tolerances used (``cluster_tol`` None for the default rule).
     dt : 0, True or float
@@ -1124,13 +1059,12 @@ class AdmissibleCoupling(Result):
 
     group: AdmissibleSet
     pattern: AdmissibleSet
-    method: str
     tol: float
     cluster_tol: object
     imag_tol: float
     dt: object = 0
 
-    _repr_fields = ("group", "pattern", "method")
+    _repr_fields = ("group", "pattern")
 
     @property
     def intervals(self):
@@ -1335,8 +1269,7 @@ def _fmt_seconds(t):
 
 @honours_progress
 def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
-                        imag_tol=None, method="pencil", dense_limit=None,
-                        progress=True):
+                        imag_tol=None, dense_limit=None, progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
 
     The paper's bounds (17) and (23) are sufficient; the conditions behind
@@ -1394,9 +1327,6 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
         of ``W`` scaled by ``1 / c``.
     imag_tol : float, optional
         Realness filter of the candidates (default 1e-6).
-    method : {"pencil", "frequency"}
-        Candidate source (see :func:`mode_coupling_set`; discrete time:
-        ``"pencil"`` only).
     dense_limit : int, optional
         Largest strong-component block of ``L-hat`` (or ``L_G``) whose
         eigenvalues are computed densely (default 3000).
@@ -1423,13 +1353,17 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
         time and the alternatives (:func:`coupling_bounds`,
         :func:`~gcons_control.protocol.modal.modal_stability`).
     TypeError, ValueError
-        For a non-network ``net``, bad tolerances, ``method`` or ``dt``.
+        For a non-network ``net``, bad tolerances or ``dt``.
 
     Warns
     -----
     HurwitzWarning
         If ``A`` is Hurwitz (Schur in discrete time), the case the paper
         excludes.
+    PrecisionWarning
+        When some couplings cannot be decided in double precision in the
+        given realization (``.group.uncertain``, ``.pattern.uncertain``;
+        they are left out of the sets).
 
     See Also
     --------
@@ -1514,7 +1448,6 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     progress = check_progress(progress)
     discrete = is_discrete(dt)
-    _check_method(method, B, discrete)
     warn_if_stable(A, dt, tol)
     n = A.shape[0]
     net.check_equitable()
@@ -1531,7 +1464,7 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     q_modes, q_mult = distinct_modes([quo], cluster_tol=cluster_tol, keep_zero=False)
     if not discrete and not (q_modes or any(m != 0 for m in g_modes)):
         p_bound = 0.0
-    common = dict(tol=tol, imag_tol=imag_tol, method=method, discrete=discrete)
+    common = dict(tol=tol, imag_tol=imag_tol, discrete=discrete)
     todo = list(zip(g_modes, g_mult)) + list(zip(q_modes, q_mult))
     est = _estimate_seconds([], len(todo), n)
     results = []
@@ -1555,4 +1488,4 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     pattern = _network_set("pattern", p_res, p_bound, dt)
     _warn_uncertain("admissible_coupling", _union(group.uncertain, pattern.uncertain),
                     discrete)
-    return AdmissibleCoupling(group, pattern, method, tol, cluster_tol, imag_tol, dt)
+    return AdmissibleCoupling(group, pattern, tol, cluster_tol, imag_tol, dt)

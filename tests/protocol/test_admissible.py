@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from tests.protocol.frequency_oracle import frequency_set  # noqa: E402
 from gcons_control import ClusteredNetwork, paper_network  # noqa: E402
 from gcons_control.exceptions import (  # noqa: E402
     DimensionError,
@@ -154,10 +155,10 @@ def test_paper_example_non_riccati_gain_bounded():
 # one mode: analytic answers, both candidate sources
 # ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("method", ["pencil", "frequency"])
 @pytest.mark.parametrize("lam", [0.5, 1.0, 3.0])
-def test_conditionally_stable_mode_two_intervals(method, lam):
-    r = mode_coupling_set(A_CS, B_CS, K_CS, lam, method=method)
+def test_conditionally_stable_mode_two_intervals(lam):
+    r = mode_coupling_set(A_CS, B_CS, K_CS, lam)
+    assert len(frequency_set(A_CS, B_CS, K_CS, lam)) == 2
     expect = ((2 / 3 / lam, 1 / lam), (2 / lam, math.inf))
     assert len(r.intervals) == 2
     for (lo, hi), (elo, ehi) in zip(r.intervals, expect):
@@ -228,10 +229,12 @@ def test_random_networks_several_intervals_against_brute_force(seed):
     # the pattern set is inside the group set (sigma(L-hat) subset sigma(L)\0)
     inside = res.pattern.set.contains(DELTAS)
     assert np.all(res.group.set.contains(DELTAS)[inside])
-    fr = admissible_coupling(A_CS, B_CS, K_CS, net, method="frequency")
-    for a, b in ((res.group, fr.group), (res.pattern, fr.pattern)):
-        assert len(a.intervals) == len(b.intervals)
-        assert np.allclose(np.array(a.intervals), np.array(b.intervals), rtol=1e-8)
+    # the frequency-response oracle, mode by mode
+    for m in res.group.modes + res.pattern.modes:
+        if m.eigenvalue != 0:
+            f = frequency_set(A_CS, B_CS, K_CS, m.eigenvalue)
+            assert len(f) == len(m.intervals)
+            assert np.allclose(np.array(f), np.array(m.intervals), rtol=1e-8)
 
 
 def _two_cluster_network():
@@ -283,10 +286,9 @@ def test_random_systems_pencil_frequency_and_brute_force_agree():
         absc = _abscissas(A[None] - grid[:, None, None] * lam * (B @ K)[None])
         _check_against(r.set, grid, absc, r.crossings)
         if m == 1:
-            f = mode_coupling_set(A, B, K, lam, method="frequency")
-            assert len(f.intervals) == len(r.intervals)
-            assert np.allclose(np.array(f.intervals), np.array(r.intervals),
-                               rtol=1e-7)
+            f = frequency_set(A, B, K, lam)
+            assert len(f) == len(r.intervals)
+            assert np.allclose(np.array(f), np.array(r.intervals), rtol=1e-7)
 
 
 # ---------------------------------------------------------------------------
@@ -377,10 +379,8 @@ def test_validation_errors_name_the_matrix():
         admissible_coupling(A_OSC, B_OSC, np.ones((1, 3)), net)
     with pytest.raises(DimensionError, match="K"):
         consensus_region(A_OSC, B_OSC, np.ones((2, 2)))
-    with pytest.raises(ValueError, match="method"):
-        admissible_coupling(A_OSC, B_OSC, K_RIC, net, method="grid")
-    with pytest.raises(ValueError, match="single-input"):
-        mode_coupling_set(np.eye(2), np.eye(2), np.eye(2), 1.0, method="frequency")
+    with pytest.raises(TypeError, match="method"):
+        admissible_coupling(A_OSC, B_OSC, K_RIC, net, method="frequency")
     with pytest.raises(ValueError):
         mode_coupling_set(A_OSC, B_OSC, K_RIC, complex("nan"))
     with pytest.raises(ValueError):
@@ -503,14 +503,13 @@ def test_tolerance_keywords():
 
 
 @pytest.mark.parametrize("s", [1e-6, 1.0, 1e6])
-@pytest.mark.parametrize("method", ["pencil", "frequency"])
-def test_mode_set_is_free_of_the_time_unit(s, method):
+def test_mode_set_is_free_of_the_time_unit(s):
     """(s A, B, s K): the mode matrices are s (A - d lambda BK), Hurwitz
     exactly when the unscaled ones are, so the set is the same -- Routh
     gives (2/3, 1) U (2, inf) for the conditionally stable agent at lambda = 1
     -- for agents a million times slower or faster (no search window or
     realness filter with a floor of 1)."""
-    r = mode_coupling_set(s * A_CS, B_CS, s * K_CS, 1.0, method=method)
+    r = mode_coupling_set(s * A_CS, B_CS, s * K_CS, 1.0)
     np.testing.assert_allclose([e for iv in r.intervals for e in iv],
                                [2 / 3, 1, 2, math.inf], rtol=1e-9)
 

@@ -24,12 +24,11 @@ K0 = np.array([[3.0, 1.0, 1.0]])
 
 
 @pytest.mark.parametrize("stiff", [1e6, 1e7])
-@pytest.mark.parametrize("method", ["pencil", "frequency"])
-def test_endpoints_beside_a_stiff_mode(stiff, method):
+def test_endpoints_beside_a_stiff_mode(stiff):
     A = sla.block_diag(A0, [[-stiff]])
     B = np.r_[B0, [[0.0]]]
     K = np.c_[K0, [[0.0]]]
-    iv = mode_coupling_set(A, B, K, 1.0, method=method).set.intervals
+    iv = mode_coupling_set(A, B, K, 1.0).set.intervals
     assert len(iv) == 2 and iv[1][1] == np.inf
     assert iv[0][0] == pytest.approx(2.0 / 3.0, rel=RTOL)
     assert iv[0][1] == pytest.approx(1.0, rel=RTOL)

@@ -398,8 +398,6 @@ def test_discrete_sets_scale_by_one_over_c(c):
 
 def test_discrete_mode_set_checks():
     Ad, Bd, K = sampled_agent(0.1)
-    with pytest.raises(ParameterError, match="frequency"):
-        mode_coupling_set(Ad, Bd, K, 1.0, dt=0.1, method="frequency")
     with pytest.raises(ParameterError, match="dt"):
         mode_coupling_set(Ad, Bd, K, 1.0, dt=-1)
     # lambda = 0: constant A, not Schur (on the unit circle)

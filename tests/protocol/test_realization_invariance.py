@@ -30,6 +30,7 @@ from gcons_control import (
     random_equitable_network,
     simulate,
 )
+from tests.protocol.frequency_oracle import frequency_set
 
 SETTINGS = dict(deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow])
@@ -168,8 +169,7 @@ def test_continuous_companion_other_units_keeps_the_last_interval():
         ms = mode_coupling_set(At, Bt, Kt, 1.0)
         assert_same_set(ms.set, truth, 1e-7)
         assert 500.0 in ms.set
-        assert_same_set(mode_coupling_set(At, Bt, Kt, 1.0, method="frequency").set,
-                        truth, 1e-7)
+        assert_same_set(frequency_set(At, Bt, Kt, 1.0), truth, 1e-7)
 
 
 def test_riccati_gain_velocity_in_other_units():
@@ -225,9 +225,9 @@ def test_frequency_route_with_a_fast_damped_mode():
     K = np.array([[3.0, 1, 1, 0, 0]])
     for T in (np.eye(5), np.diag([1, 1, 1, 1e-3, 1e-7]), np.diag([1e3, 1, 1e-2, 1, 1e4])):
         At, Bt, Kt = change_units(A, B, K, T)
-        for method in ("frequency", "pencil"):
-            s = mode_coupling_set(At, Bt, Kt, 1.0, method=method).set
-            assert_same_set(s, [(2 / 3, 1.0), (2.0, math.inf)], 1e-9)
+        assert_same_set(frequency_set(At, Bt, Kt, 1.0), [(2 / 3, 1.0), (2.0, math.inf)], 1e-9)
+        assert_same_set(mode_coupling_set(At, Bt, Kt, 1.0).set,
+                        [(2 / 3, 1.0), (2.0, math.inf)], 1e-9)
 
 
 def test_no_floor_relative_to_the_norm():
