@@ -109,7 +109,11 @@ def _margins_and_norms(Ms, tol=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = np.where(s > 0, tol * norm[:, None] / s, np.inf)
     base = tol * norm
-    for j in np.flatnonzero(np.any(margin > base[:, None], axis=1)):
+    # only a margin disk that holds another computed eigenvalue is capped
+    with np.errstate(invalid="ignore"):
+        near = np.abs(mu[:, :, None] - mu[:, None, :]) <= margin[:, :, None]
+    clustered = np.any((near.sum(axis=2) > 1) & (margin > base[:, None]), axis=1)
+    for j in np.flatnonzero(clustered):
         margin[j] = cap_clustered_errors(mu[j], margin[j], norm[j], factor=tol / EPS)
     return mu.astype(complex), margin, norm
 

@@ -663,11 +663,16 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
 
     seen = {}
 
+    def states(ds):
+        new = [d for d in dict.fromkeys(ds) if d not in seen]
+        if new:
+            Ms = A[None] - np.asarray(new)[:, None, None] * G[None]
+            st, _ = _stability.stability_states(Ms, tol, discrete=discrete, fixed=fixed)
+            seen.update(zip(new, st.tolist()))
+        return [seen[d] for d in ds]
+
     def state(d):
-        if d not in seen:
-            seen[d] = _stability.stability_state(A - d * G, tol, discrete=discrete,
-                                                 fixed=fixed)
-        return seen[d]
+        return states([d])[0]
 
     pts = merged(cands)
     for _ in range(2 * len(pts) + 8):
@@ -675,7 +680,7 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
         found = []
         for lo, hi in zip(edges[:-1], edges[1:]):
             tp = sorted(_interior_points(lo, hi, s, window))
-            v = [state(d) for d in tp]
+            v = states(tp)
             for (a, va), (b, vb) in zip(zip(tp, v), zip(tp[1:], v[1:])):
                 if va != vb:
                     x = _bisect_change(state, a, b, va)
@@ -689,7 +694,7 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
     pieces = []                          # (lo, hi, label), trimmed to certified edges
     for lo, hi in zip(edges[:-1], edges[1:]):
         tp = sorted(_interior_points(lo, hi, s, window))
-        v = [state(d) for d in tp]
+        v = states(tp)
         label = v[0] if len(set(v)) == 1 else _UNCERTAIN
         if label != _UNCERTAIN:
             # the verdict holds from where it is certified: between an end and
@@ -697,12 +702,18 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
             # error bounds of the boundary (an endpoint known only so well)
             # (its own error when narrower than ENDPOINT_RTOL: the refined
             # crossing is kept as the endpoint)
-            lo_t = lo if lo == 0 or state(lo) == label else _bisect_edge(state, lo, tp[0], label)
-            hi_t = hi if hi == math.inf or state(hi) == label else _bisect_edge(state, hi, tp[-1], label)
-            if lo_t - lo <= _tolerances.ENDPOINT_RTOL * lo_t:
+            r = _tolerances.ENDPOINT_RTOL
+            lo_t = hi_t = None
+            if lo == 0 or state(lo) == label or lo * (1 + r) >= tp[0] or \
+                    state(lo * (1 + r)) == label:
                 lo_t = lo
-            if hi - hi_t <= _tolerances.ENDPOINT_RTOL * hi:
+            if hi == math.inf or state(hi) == label or hi * (1 - r) <= tp[-1] or \
+                    state(hi * (1 - r)) == label:
                 hi_t = hi
+            if lo_t is None:
+                lo_t = _bisect_edge(state, lo, tp[0], label)
+            if hi_t is None:
+                hi_t = _bisect_edge(state, hi, tp[-1], label)
             pieces.append((lo_t, hi_t, label))
         else:
             pieces.append((lo, hi, _UNCERTAIN))
@@ -769,12 +780,15 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, discrete=False):
     # mixed, no diagonal balancing makes the realization well scaled, but
     # the triangular form often can; its candidates are only tried (each is
     # refined and confirmed in the realization above, where every decision
-    # is taken)
+    # is taken); tried when that basis is better scaled (the product of the
+    # two norms at least 10 times smaller)
     S, Q = sla.schur(A, output="real")
     A2, _, _, BK2 = _balanced_agent(S, Q.T @ B, K @ Q)
-    s2 = _delta_scale(A2, BK2, lam)
-    cands += list(pencil(A2, BK2, lam, imag_tol, 0.0,
-                         max(dmax, _search_window(A2, BK2, lam, s2)[1])))
+    if (np.linalg.norm(A2) * np.linalg.norm(BK2)
+            < 0.1 * np.linalg.norm(A) * np.linalg.norm(BK)):
+        s2 = _delta_scale(A2, BK2, lam)
+        cands += list(pencil(A2, BK2, lam, imag_tol, 0.0,
+                             max(dmax, _search_window(A2, BK2, lam, s2)[1])))
     refined = [_refine(A, G, float(c), discrete) for c in cands]
     refined = [c for c in refined if c > 0 and _confirmed(A, G, c, tol, discrete)
                and not _root_at_zero(A, G, c, tol, discrete)]
