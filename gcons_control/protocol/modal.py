@@ -850,6 +850,12 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         state, absc, poles = _poles_verdict(port, delta, lam, tol, discrete, fixed)
     else:
         state, absc, poles = _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed)
+    # the mode of lambda = 0 is A itself: every boundary eigenvalue of A is
+    # one that no coupling moves
+    z = (lam == 0) & (state == _stability.UNCERTAIN)
+    if z.any():
+        state[z] = _stability.stability_state(
+            A, tol, discrete=discrete, fixed=_stability.boundary_eigenvalues(A, tol, discrete=discrete))
     hur = state == _stability.STABLE
     uncertain = state == _stability.UNCERTAIN
     readonly(lam, pair, absc, hur, uncertain, *poles)

@@ -332,7 +332,10 @@ def _certain_verdict(M, discrete):
     """Brute-force verdict of one mode with scipy's left and right
     eigenvectors: each eigenvalue's first-order error bound ``eps ||M||_F /
     s_i`` times 1e3; None when one of them reaches the boundary (double
-    precision cannot tell), else True / False."""
+    precision cannot tell), else True / False.  ``M`` is first balanced by
+    ``scipy.linalg.matrix_balance`` (a diagonal similarity by powers of 2:
+    the same eigenvalues exactly)."""
+    M = sla.matrix_balance(M, permute=False, separate=False)[0]
     mu, vl, vr = sla.eig(M, left=True, right=True)
     s = np.abs(np.sum(vl.conj() * vr, axis=0)) / (
         np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0))
@@ -547,3 +550,38 @@ def test_a_crossing_missing_from_the_candidates_is_found():
                               adm._delta_scale(A, BK, 1.0))
     assert ivs.intervals[-1][1] == math.inf
     assert ivs.intervals[-1][0] == pytest.approx(2.0, rel=1e-9)
+
+
+def test_undecided_couplings_are_reported_not_guessed():
+    """The chain of integrators at ``h = 1e-3`` (poles placed at 0.2, 0.4,
+    0.6 +- 0.3j) in coordinates mixed by a random orthogonal ``T``: the
+    states' sizes differ by ``h^-3 = 1e9``, so the mode matrices of ``(T A
+    T^T, T B, K T^T)`` have eigenvalues that double precision cannot place
+    against the unit circle (the brute force's error bounds reach it) over
+    the original set ``(0.5115, 1.3855)``.  The package says so -- a
+    ``PrecisionWarning`` and ``.uncertain`` covering those couplings --
+    instead of calling them unstable; ``modal_stability`` there marks the
+    mode undecided."""
+    from gcons_control.exceptions import PrecisionWarning
+
+    A, B, K = sampled_chain(1e-3)
+    T = _well_conditioned(4, 0.0, 0)
+    At, Bt, Kt = change_units(A, B, K, T)
+    d = 1.0
+    assert _certain_verdict(A - d * B @ K, True) is True
+    assert _certain_verdict(At - d * Bt @ Kt, True) is None
+    with pytest.warns(PrecisionWarning, match="undecided"):
+        r = mode_coupling_set(At, Bt, Kt, 1.0, dt=1e-3)
+    assert d not in r.set
+    assert any(lo < d < hi for lo, hi in r.uncertain.intervals)
+    # sigma(L-hat) = {1, 1.5}: both modes at d = 1 inside the undecided range
+    W = np.zeros((4, 4))
+    W[1, 0] = W[3, 2] = 1.0
+    W[2, 0] = W[3, 0] = 0.5
+    net = ClusteredNetwork(W, [[0, 1], [2, 3]])
+    assert np.allclose(np.sort(np.linalg.eigvals(dense(net.reduced_laplacian))), [1.0, 1.5])
+    assert all(any(lo < d * lam < hi for lo, hi in r.uncertain.intervals) for lam in (1, 1.5))
+    with pytest.warns(PrecisionWarning, match="undecided"):
+        ms = modal_stability(At, Bt, Kt, net, d, dt=1e-3)
+    assert not ms.is_stable and ms.uncertain.all()
+    assert "undecided in double precision" in str(ms)
