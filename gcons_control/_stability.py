@@ -64,6 +64,35 @@ def balance_stack(Ms):
     return Mb, d
 
 
+def balanced_agent(A, B, K):
+    """The agent in the balanced realization every decision about a mode is
+    taken in: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D`` diagonal (powers of
+    2, exact), LAPACK's balancing (:func:`balance_stack`,
+    as ``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, the magnitudes
+    of ``A - d BK`` at the coupling ``c = ||A||_F / ||BK||_F`` where its two
+    terms are of one size, repeated with the balanced norms until ``D`` is
+    fixed.  A change of state units ``x -> S x`` (``S`` diagonal) maps
+    ``|A| + c |BK|`` by the same similarity, so the balanced agent, hence
+    every set, does not depend on it.  Returns ``(A, B, K, BK)``."""
+    BK = B @ K
+    d = np.ones(A.shape[0])
+    Ab, BKb = A, BK
+    c = 1.0
+    for _ in range(8):
+        X = np.abs(Ab) + c * np.abs(BKb)
+        _, step = balance_stack(X[None])
+        step = step[0]
+        d = d * step
+        Ab = A * (d[None, :] / d[:, None])
+        BKb = BK * (d[None, :] / d[:, None])
+        na, nb = float(np.linalg.norm(Ab)), float(np.linalg.norm(BKb))
+        c_new = na / nb if na > 0 and nb > 0 else 1.0
+        if np.all(step == 1.0) and abs(c_new - c) <= 0.25 * c:
+            break
+        c = c_new
+    return Ab, B / d[:, None], K * d[None, :], BKb
+
+
 def eigenvalue_margins(Ms, tol=None):
     """Eigenvalues of a stack of mode matrices and each one's error margin.
 

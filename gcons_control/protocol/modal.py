@@ -845,17 +845,21 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     order = np.lexsort((lam.imag, lam.real))
     lam, pair = lam[order], pair[order]
 
-    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete, G=BK)
+    Ab, _, _, BKb = _stability.balanced_agent(A, B, K)
+    fixed = _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
     if lam.size <= POLES_MODES:
-        state, absc, poles = _poles_verdict(port, delta, lam, tol, discrete, fixed)
+        state, absc, poles = _poles_verdict(port, delta, lam, pair, tol, discrete, fixed,
+                                            (Ab, BKb))
     else:
-        state, absc, poles = _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed)
+        state, absc, poles = _batched_verdict(Ab, BKb, delta, lam, pair, tol, discrete,
+                                              fixed)
     # the mode of lambda = 0 is A itself: every boundary eigenvalue of A is
     # one that no coupling moves
     z = (lam == 0) & (state == _stability.UNCERTAIN)
     if z.any():
         state[z] = _stability.stability_state(
-            A, tol, discrete=discrete, fixed=_stability.boundary_eigenvalues(A, tol, discrete=discrete))
+            Ab, tol, discrete=discrete,
+            fixed=_stability.boundary_eigenvalues(Ab, tol, discrete=discrete))
     hur = state == _stability.STABLE
     uncertain = state == _stability.UNCERTAIN
     readonly(lam, pair, absc, hur, uncertain, *poles)
@@ -877,7 +881,7 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         port=port, uncertain=uncertain)
 
 
-def _poles_verdict(port, delta, lam, tol, discrete, fixed=None):
+def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=None):
     """Per-mode verdicts from python-control: each mode's
     `control.StateSpace` (:func:`gcons_control.protocol.agent.mode_system`)
     and its ``poles()``, judged by :func:`gcons_control._stability.pole_stability`
@@ -885,11 +889,16 @@ def _poles_verdict(port, delta, lam, tol, discrete, fixed=None):
     state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
+    Ab, BKb = balanced
     for k, z in enumerate(lam):
         sys = mode_system(port, delta * z)
         p = np.asarray(sys.poles(), dtype=complex)
         absc[k] = np.abs(p).max() if discrete else p.real.max()
-        state[k] = _stability.pole_state(p, sys.A, tol, discrete=discrete, fixed=fixed)
+        # each pole's margin from the mode in the agent's balanced realization
+        # (the one admissible_coupling decides in)
+        Mr, Mp = _mode_matrices(Ab, BKb, delta, lam[k:k + 1], pair[k:k + 1])
+        M = (Mp if pair[k] else Mr)[0]
+        state[k] = _stability.pole_state(p, M, tol, discrete=discrete, fixed=fixed)
         poles[k] = p
     return state, absc, poles
 

@@ -407,10 +407,24 @@ def _dense_T_mode_sets(k, log_cond, seed, lam):
     _check_against_brute(r1, At, Bt @ Kt, lam, dt, pts)
     _check_against_brute(r0, A, B @ K, lam, dt, pts)
     # invariance: a realization in which every coupling is decided gives the
-    # original set (endpoints to the precision the two brute forces agree)
-    if not r1.uncertain and not r0.uncertain:
-        assert_same_set(r1.set, list(r0.set.intervals), 1e-6)
-    return bool(r1.uncertain)
+    # original set (endpoints to the precision the two brute forces agree),
+    # unless rounding the user's T A T^-1 changed the exact set itself: then
+    # the brute force of (At, Bt, Kt) sides with the package at a coupling
+    # where the two sets differ
+    if not r1.uncertain and not r0.uncertain and not _same(r1.set, r0.set, 1e-6):
+        differ = [d for d in pts if (d in r1.set) != (d in r0.set)]
+        assert any(_certain_verdict(At - d * lam * Bt @ Kt, dt is not None)
+                   == (d in r1.set) for d in differ), (r0.set, r1.set)
+        return "changed"
+    return "undecided" if r1.uncertain else "same"
+
+
+def _same(a, b, rtol):
+    try:
+        assert_same_set(a, list(b.intervals), rtol)
+    except AssertionError:
+        return False
+    return True
 
 
 N_DENSE = len(AGENTS) + 6
@@ -442,9 +456,19 @@ def _dense_T_network(k, log_cond, seed):
         warnings.simplefilter("ignore")
         r0 = admissible_coupling(A, B, K, NET4, dt=dt, progress=False)
         r1 = admissible_coupling(At, Bt, Kt, NET4, dt=dt, progress=False)
-        if not r1.group.uncertain and not r0.group.uncertain:
-            assert_same_set(r1.group.set, list(r0.group.set.intervals), 1e-6)
-            assert_same_set(r1.pattern.set, list(r0.pattern.set.intervals), 1e-6)
+        if not (r1.group.uncertain or r0.group.uncertain or r1.pattern.uncertain
+                or r0.pattern.uncertain):
+            for s0, s1 in ((r0.group, r1.group), (r0.pattern, r1.pattern)):
+                if not _same(s1.set, s0.set, 1e-6):
+                    # the rounded realization's own exact set (brute force)
+                    lams = [m.eigenvalue for m in s1.modes]
+                    differ = [d for d in _points(s0.set, s1.set)
+                              if (d in s1.set) != (d in s0.set)]
+                    assert any(all(_certain_verdict(At - d * lam * Bt @ Kt, disc) is not None
+                                   for lam in lams) and
+                               all(_certain_verdict(At - d * lam * Bt @ Kt, disc) is not False
+                                   for lam in lams) == (d in s1.set)
+                               for d in differ), (s0.set, s1.set)
         for d in _points(r1.group.set, r1.group.uncertain)[::3]:
             m1 = modal_stability(At, Bt, Kt, NET4, d, dt=dt)
             if any(lo <= d <= hi for lo, hi in r1.group.uncertain.intervals):
