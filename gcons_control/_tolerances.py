@@ -262,6 +262,9 @@ TOLERANCES = (
     Tolerance("undecided couplings", "a range where some mode is within its error "
               "bound of the boundary is reported (`.uncertain`, PrecisionWarning) when "
               "wider than `1e-5` relative (a narrower one is the endpoint's own error)", "ENDPOINT_RTOL", ENDPOINT_RTOL, ""),
+    Tolerance("coupling test grid", "every interval also tested on 4 points per decade "
+              "over the search window, up to `1e3` above its scale",
+              "protocol.admissible.GRID_PER_DECADE", 4, ""),
     Tolerance("one crossing", "refined candidates within a relative `1e-9` merge",
               "protocol.admissible._MERGE_RTOL", 1e-9, ""),
     Tolerance("Krylov-Schur convergence (modal operator route)", "Ritz residuals "

@@ -19,8 +19,8 @@ computes, for any gain ``K``,
 The consensus region of the same modes, ``{sigma : A - sigma BK Hurwitz}``,
 is :func:`gcons_control.protocol.region.consensus_region`.
 
-Method (exact boundaries, not a grid)
--------------------------------------
+Method (exact boundaries; a grid only as a safety net)
+------------------------------------------------------
 For one ``lambda`` let ``M(d) = A - d lambda BK``.  Its spectral abscissa
 can change sign only where ``M(d)`` has an eigenvalue ``j omega`` on the
 imaginary axis.  With ``conj`` the entrywise conjugate,
@@ -42,23 +42,35 @@ diagonal (powers of 2, exact), LAPACK's balancing (as
 ||BK||_F`` in the balanced coordinates, so a change of state units ``x
 -> S x`` (``S`` diagonal) changes no set.  The candidates are filtered
 (``|Im d| <= imag_tol * |d|``, and the near-real ones ``|Im d| <= 0.05
-|d|`` that an ill-conditioned realization moves off the axis; ``d <= 1e6
-d_scale`` with ``d_scale = ||A||_2 / (|lambda| ||BK||_2)`` -- the coupling
-at which the two terms of ``A - d lambda BK`` have the same size,
-``1 / (|lambda| ||BK||_2)`` when ``A = 0``; infinite eigenvalues of a
-singular ``P_1`` dropped; and ``d`` above the round-off floor ``||d
-lambda BK||_2 > tol ||A||_F``, below which no eigenvalue of ``A`` moves by
-more than its own error margin, so such a ``d`` is the root ``d = 0`` of
-a boundary eigenvalue of ``A``), refined by Newton steps on ``Re mu(d)``
+|d|`` that an ill-conditioned realization moves off the axis; ``d`` up
+to the top of the search window, ``1e6`` times the larger of ``d_scale =
+||A||_2 / (|lambda| ||BK||_2)`` -- the coupling at which the two terms of
+``A - d lambda BK`` have the same size -- and ``rho(A) / (|lambda|
+rho(BK))``, which no change of coordinates moves; infinite eigenvalues of a
+singular ``P_1`` dropped; a ``d`` next to 0 dropped only when it is the root
+``d = 0`` of a boundary eigenvalue of ``A``, judged by the eigenvalues' own
+error bounds, never by a floor relative to a norm).  The pencil of the
+balanced real Schur basis of ``A`` adds its candidates when that basis is
+better scaled (states of very different sizes mixed by the user's
+coordinates).  Each candidate is refined by Newton steps on ``Re mu(d)``
 of the eigenvalue closest to the axis (first-order eigenvalue
 perturbation, left and right eigenvectors), and **confirmed**: kept only
 if the mode ``A - d lambda BK`` then has an eigenvalue on the axis within
 10 of its own error margins (:func:`gcons_control._stability.eigenvalue_margins`).
 The open intervals between consecutive confirmed candidates are
-classified by the Hurwitz test at three interior points each; if they
-disagree a crossing was missed there, located by bisection on the
-verdict, refined and added, and the intervals are tested again (the
-abscissa has constant sign between crossings).  Candidates that are not
+classified by the three-valued verdict of
+:func:`gcons_control._stability.stability_states` -- certified stable,
+certified unstable, or undecided (an eigenvalue within its own error
+bound of the boundary) -- at five or more interior points each and at the
+points of a log grid (4 per decade) over the search window; where two
+disagree a change was missed there, located by bisection on the verdict,
+refined and added, and the intervals are tested again.  An interval is in
+the set when all its points are certified stable; each end is then moved
+in to where the verdict is certified, and a band wider than
+``ENDPOINT_RTOL = 1e-5`` relative around a crossing, or an interval whose
+points are undecided, goes to ``.uncertain`` (``PrecisionWarning``): a
+coupling is never reported stable or unstable when double precision
+cannot tell in the given realization.  Candidates that are not
 crossings (spurious pairs ``mu_i = -conj(mu_j)`` off the axis) are dropped
 by the confirmation or merged away; a candidate where ``M`` touches the axis without crossing stays as an
 excluded point.  If the pencil is singular (``det(P_0 + d P_1) = 0`` for all
