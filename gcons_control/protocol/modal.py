@@ -882,10 +882,11 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
 
 
 def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=None):
-    """Per-mode verdicts from python-control: each mode's
-    `control.StateSpace` (:func:`gcons_control.protocol.agent.mode_system`)
-    and its ``poles()``, judged by :func:`gcons_control._stability.pole_stability`
-    (each pole against its own error margin, as every stability decision)."""
+    """Per-mode poles from python-control: each mode's `control.StateSpace`
+    (:func:`gcons_control.protocol.agent.mode_system`) and its ``poles()``;
+    the verdicts by :func:`gcons_control._stability.stability_state` on the
+    same mode in the agent's balanced realization (each eigenvalue against
+    its own error margin, as every stability decision)."""
     state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
@@ -894,11 +895,12 @@ def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=N
         sys = mode_system(port, delta * z)
         p = np.asarray(sys.poles(), dtype=complex)
         absc[k] = np.abs(p).max() if discrete else p.real.max()
-        # each pole's margin from the mode in the agent's balanced realization
-        # (the one admissible_coupling decides in)
+        # the verdict from the mode in the agent's balanced realization (the
+        # one admissible_coupling decides in; python-control's poles of the
+        # user's realization may be less accurate than their margins there)
         Mr, Mp = _mode_matrices(Ab, BKb, delta, lam[k:k + 1], pair[k:k + 1])
         M = (Mp if pair[k] else Mr)[0]
-        state[k] = _stability.pole_state(p, M, tol, discrete=discrete, fixed=fixed)
+        state[k] = _stability.stability_state(M, tol, discrete=discrete, fixed=fixed)
         poles[k] = p
     return state, absc, poles
 
