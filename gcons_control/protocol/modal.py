@@ -890,7 +890,10 @@ def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=N
     state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
-    Ab, BKb = balanced
+    if balanced is None:
+        Ab, _, _, BKb = _stability.balanced_agent(port.A, port.B_w, port.C_z)
+    else:
+        Ab, BKb = balanced
     for k, z in enumerate(lam):
         sys = mode_system(port, delta * z)
         p = np.asarray(sys.poles(), dtype=complex)

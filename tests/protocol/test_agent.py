@@ -303,7 +303,7 @@ def test_batched_route_agrees_with_python_control_poles(dt):
         lam = np.array([0.0, 0.4, 1.0 + 0.7j, 2.1, 3.0 + 1.0j])
         pair = lam.imag != 0
         for delta in (0.05, 0.5, 2.5, 20.0):
-            h1, a1, p1 = modal._poles_verdict(port, delta, lam, None, bool(dt))
+            h1, a1, p1 = modal._poles_verdict(port, delta, lam, pair, None, bool(dt))
             h2, a2, p2 = modal._batched_verdict(port.A, BK, delta, lam, pair, None, bool(dt))
             np.testing.assert_array_equal(h1, h2)
             np.testing.assert_allclose(a1, a2, rtol=1e-9, atol=1e-12)
