@@ -476,6 +476,11 @@ def _dense_T_network(k, log_cond, seed):
                    for lo, hi in r1.group.uncertain.intervals):
                 continue
             m1 = modal_stability(At, Bt, Kt, NET4, d, dt=dt)
+            if m1.is_stable and d in r0.group and not r0.group.uncertain:
+                # the same Theorem-3 pattern in both realizations
+                p0 = asymptotic_pattern(A, B, K, NET4, d, dt=dt)
+                p1 = asymptotic_pattern(At, Bt, Kt, NET4, d, dt=dt)
+                assert str(p0.groups) == str(p1.groups)
             truth = error_system_stable(At, Bt, Kt, NET4, d, disc)
             # the modal verdict and the set agree; an undecided mode is
             # never reported stable
