@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ._grouping import cap_clustered_errors
-from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
+from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL, PBH_RTOL
 
 __all__ = []
 
@@ -64,6 +64,35 @@ def balance_stack(Ms):
     return Mb, d
 
 
+def balanced_agent(A, B, K):
+    """The agent in the balanced realization every decision about a mode is
+    taken in: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D`` diagonal (powers of
+    2, exact), LAPACK's balancing (:func:`balance_stack`,
+    as ``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, the magnitudes
+    of ``A - d BK`` at the coupling ``c = ||A||_F / ||BK||_F`` where its two
+    terms are of one size, repeated with the balanced norms until ``D`` is
+    fixed.  A change of state units ``x -> S x`` (``S`` diagonal) maps
+    ``|A| + c |BK|`` by the same similarity, so the balanced agent, hence
+    every set, does not depend on it.  Returns ``(A, B, K, BK)``."""
+    BK = B @ K
+    d = np.ones(A.shape[0])
+    Ab, BKb = A, BK
+    c = 1.0
+    for _ in range(8):
+        X = np.abs(Ab) + c * np.abs(BKb)
+        _, step = balance_stack(X[None])
+        step = step[0]
+        d = d * step
+        Ab = A * (d[None, :] / d[:, None])
+        BKb = BK * (d[None, :] / d[:, None])
+        na, nb = float(np.linalg.norm(Ab)), float(np.linalg.norm(BKb))
+        c_new = na / nb if na > 0 and nb > 0 else 1.0
+        if np.all(step == 1.0) and abs(c_new - c) <= 0.25 * c:
+            break
+        c = c_new
+    return Ab, B / d[:, None], K * d[None, :], BKb
+
+
 def eigenvalue_margins(Ms, tol=None):
     """Eigenvalues of a stack of mode matrices and each one's error margin.
 
@@ -80,11 +109,16 @@ def eigenvalue_margins(Ms, tol=None):
     (Hoelder), as :func:`eigenvalue_groups` caps its error bounds.
     Returns ``(mu, margin)``, both ``(k, m)``.
     """
+    return _margins_and_norms(Ms, tol)[:2]
+
+
+def _margins_and_norms(Ms, tol=None):
+    """:func:`eigenvalue_margins` and the balanced matrices' Frobenius norms."""
     tol = HURWITZ_RTOL if tol is None else tol
     Ms = np.asarray(Ms)
     k, m = Ms.shape[0], Ms.shape[-1]
     if k == 0 or m == 0:
-        return np.zeros((k, m), complex), np.zeros((k, m))
+        return np.zeros((k, m), complex), np.zeros((k, m)), np.zeros(k)
     Mb, _ = balance_stack(Ms)
     norm = np.sqrt(np.sum(np.abs(Mb) ** 2, axis=(1, 2)))
     mu, V = np.linalg.eig(Mb)
@@ -104,24 +138,134 @@ def eigenvalue_margins(Ms, tol=None):
     with np.errstate(divide="ignore", invalid="ignore"):
         margin = np.where(s > 0, tol * norm[:, None] / s, np.inf)
     base = tol * norm
-    for j in np.flatnonzero(np.any(margin > base[:, None], axis=1)):
+    # only a margin disk that holds another computed eigenvalue is capped
+    with np.errstate(invalid="ignore"):
+        near = np.abs(mu[:, :, None] - mu[:, None, :]) <= margin[:, :, None]
+    clustered = np.any((near.sum(axis=2) > 1) & (margin > base[:, None]), axis=1)
+    for j in np.flatnonzero(clustered):
         margin[j] = cap_clustered_errors(mu[j], margin[j], norm[j], factor=tol / EPS)
-    return mu.astype(complex), margin
+    return mu.astype(complex), margin, norm
+
+
+#: The three verdicts of :func:`stability_states`.
+STABLE, UNCERTAIN, UNSTABLE = 1, 0, -1
+
+
+def _states(gap, margin):
+    """Per matrix: ``STABLE`` when every eigenvalue is inside the boundary by
+    more than its margin, ``UNSTABLE`` when one is outside it by more than
+    its margin, else ``UNCERTAIN`` (rows of ``gap`` and ``margin``)."""
+    stable = np.all(gap + margin < 0, axis=-1)
+    unstable = np.any(gap - margin > 0, axis=-1)
+    return np.where(stable, STABLE, np.where(unstable, UNSTABLE, UNCERTAIN))
+
+
+def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
+    """The eigenvalues of ``A`` within their own error margin of the boundary
+    (the imaginary axis; discrete: the unit circle) that no coupling moves:
+    with ``G`` (the loop ``BK`` of the modes ``A - d G``) only those that
+    are uncontrollable or unobservable through it, by the PBH rule
+    (``sigma_min([A - mu I, c G]) <= PBH_RTOL ||[A, c G]||_2``, ``c =
+    ||A||_2 / ||G||_2``, and the same for the stacked ``[A - mu I; c
+    G]``); without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
+    eigenvalues, their margins (:func:`eigenvalue_margins`) and the
+    balanced ``A``'s Frobenius norm."""
+    A = np.asarray(A)
+    if A.size == 0:
+        return np.zeros(0, complex), np.zeros(0), 0.0
+    mu, m, norm = _margins_and_norms(A[None], tol)
+    gap = np.abs(mu[0]) - 1.0 if discrete else mu[0].real
+    on = np.abs(gap) <= m[0]
+    if G is not None and on.any():
+        G = np.asarray(G)
+        na, ng = _norm2(A), _norm2(G)
+        if ng > 0:
+            c = (na / ng) if na > 0 else 1.0
+            I = np.eye(A.shape[0])
+            ref_c = _norm2(np.hstack([A, c * G]))
+            ref_o = _norm2(np.vstack([A, c * G]))
+            for i in np.flatnonzero(on):
+                X = A - mu[0][i] * I
+                sc = np.linalg.svd(np.hstack([X, c * G]), compute_uv=False)[-1]
+                so = np.linalg.svd(np.vstack([X, c * G]), compute_uv=False)[-1]
+                on[i] = sc <= PBH_RTOL * ref_c or so <= PBH_RTOL * ref_o
+    return mu[0][on], m[0][on], float(norm[0])
+
+
+def _pin_fixed(state, mu, margin, gap, fixed, norms):
+    """``UNCERTAIN`` rows whose undecided eigenvalues all coincide (within
+    both margins) with a boundary eigenvalue of the agent's ``A`` (``fixed``,
+    from :func:`boundary_eigenvalues`), each no worse conditioned than 100
+    times that eigenvalue of ``A`` (margin over norm), become ``UNSTABLE``:
+    an eigenvalue on the boundary that the coupling leaves where it is, as
+    an oscillator's or an integrator's fixed mode, is on it exactly (not
+    asymptotically stable), not undecided."""
+    if fixed is None or fixed[0].size == 0 or not fixed[2] > 0:
+        return state
+    f_mu, f_m, f_norm = fixed
+    for j in np.flatnonzero(state == UNCERTAIN):
+        und = np.abs(gap[j]) <= margin[j]
+        mj = margin[j][und][:, None]
+        d = np.abs(mu[j][und][:, None] - f_mu[None, :])
+        same = (d <= mj + f_m[None, :]) & (mj <= 100.0 * f_m[None, :] * norms[j] / f_norm)
+        if np.all(np.any(same, axis=1)):
+            state[j] = UNSTABLE
+    return state
+
+
+def stability_states(Ms, tol=None, *, discrete=False, fixed=None):
+    """Three-valued verdicts and abscissas (discrete: radii) of a stack
+    ``(k, m, m)`` of mode matrices.
+
+    Each eigenvalue ``mu_i`` of the balanced matrix carries its error margin
+    (:func:`eigenvalue_margins`): the matrix is ``STABLE`` (1) when every
+    ``Re mu_i + margin_i < 0`` (discrete ``|mu_i| + margin_i < 1``),
+    ``UNSTABLE`` (-1) when some ``Re mu_i - margin_i > 0`` (``|mu_i| -
+    margin_i > 1``), and ``UNCERTAIN`` (0) otherwise: an eigenvalue within
+    its own error bound of the boundary, which double precision cannot
+    place on either side.  ``fixed`` (:func:`boundary_eigenvalues` of the
+    agent's ``A``): an undecided eigenvalue that is one of them counts as on
+    the boundary (``UNSTABLE``).
+    """
+    Ms = np.asarray(Ms)
+    if Ms.shape[0] == 0:
+        return np.zeros(0, int), np.zeros(0)
+    if Ms.shape[-1] == 0:
+        return np.full(Ms.shape[0], STABLE), np.full(Ms.shape[0], 0.0 if discrete else -math.inf)
+    mu, margin, norms = _margins_and_norms(Ms, tol)
+    gap = np.abs(mu) - 1.0 if discrete else mu.real
+    extreme = np.abs(mu).max(axis=1) if discrete else mu.real.max(axis=1)
+    return _pin_fixed(_states(gap, margin), mu, margin, gap, fixed, norms), extreme
+
+
+def stability_state(M, tol=None, *, discrete=False, fixed=None):
+    """:func:`stability_states` of one matrix: ``STABLE``, ``UNCERTAIN`` or
+    ``UNSTABLE``."""
+    M = np.asarray(M)
+    if M.size == 0:
+        return STABLE
+    return int(stability_states(M[None], tol, discrete=discrete, fixed=fixed)[0][0])
+
+
+def pole_state(poles, M, tol=None, *, discrete=False, fixed=None):
+    """The rule of :func:`stability_states` on poles computed elsewhere,
+    python-control's ``poles()`` of the mode's `control.StateSpace` with
+    state matrix ``M``: each pole gets the error margin of the nearest
+    eigenvalue of the balanced ``M`` (:func:`eigenvalue_margins`).  Returns
+    ``STABLE``, ``UNCERTAIN`` or ``UNSTABLE``."""
+    p = np.asarray(poles, dtype=complex).ravel()
+    if p.size == 0:
+        return STABLE
+    mu, margin, norms = _margins_and_norms(np.asarray(M)[None], tol)
+    near = np.abs(p[:, None] - mu[0][None, :]).argmin(axis=1)
+    gap = (np.abs(p) - 1.0 if discrete else p.real)[None]
+    m = margin[0][near][None]
+    return int(_pin_fixed(_states(gap, m), p[None], m, gap, fixed, norms)[0])
 
 
 def pole_stability(poles, M, tol=None, *, discrete=False):
-    """The rule of :func:`hurwitz_margin` (``discrete``: :func:`schur_margin`)
-    on poles computed elsewhere, python-control's ``poles()`` of the mode's
-    `control.StateSpace` with state matrix ``M``: each pole gets the error
-    margin of the nearest eigenvalue of the balanced ``M``
-    (:func:`eigenvalue_margins`).  Returns a bool."""
-    p = np.asarray(poles, dtype=complex).ravel()
-    if p.size == 0:
-        return True
-    mu, margin = eigenvalue_margins(np.asarray(M)[None], tol)
-    near = np.abs(p[:, None] - mu[0][None, :]).argmin(axis=1)
-    extreme = (np.abs(p) if discrete else p.real) + margin[0][near]
-    return bool(extreme.max() < (1.0 if discrete else 0.0))
+    """Whether :func:`pole_state` certifies the poles stable (a bool)."""
+    return pole_state(poles, M, tol, discrete=discrete) == STABLE
 
 
 def hurwitz_margin(M, tol=None):

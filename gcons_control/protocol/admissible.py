@@ -23,7 +23,9 @@ The boundaries are exact, not a grid: the crossings of the imaginary axis
 (the unit circle in discrete time) are the real positive generalized
 eigenvalues of a Kronecker pencil, refined by Newton steps, confirmed
 against each mode's error margin, and the intervals between them classified
-by the Hurwitz (Schur) test, every decision in a balanced realization so
+by a three-valued verdict (certified stable, certified unstable, or undecided
+in double precision: reported in ``.uncertain`` with a ``PrecisionWarning``,
+never guessed), every decision in a balanced realization so
 that a change of state units changes no set (algorithm and cost:
 ``docs/architecture.md``, *Algorithms*).  The modes are the eigenvalues of
 ``L-hat`` (and ``L_G``), the zeros set by count (Lemma 1), grouped by
@@ -44,18 +46,16 @@ Circuits Syst. I 57(1):213-224, 2010 (the consensus region).
 import math
 import numbers
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
 
-import control
 
 from .. import _grouping, _stability, _tolerances
 from .._memo import NetworkMemo
 from .._progress import honours_progress, progress_bar
 from .._validation import (
-    check_choice,
     check_network,
     check_progress,
     check_tol,
@@ -63,7 +63,8 @@ from .._validation import (
     warn_if_stable,
 )
 from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex
-from ..exceptions import DenseTooLargeError, ParameterError, ParameterTypeError
+from ..exceptions import (DenseTooLargeError, ParameterError, ParameterTypeError,
+                          PrecisionWarning)
 from ..graph import spectral as _spectral  # the strong-component blocks
 from .agent import agent_arguments
 from ._spectra import distinct_modes, paper_bounds
@@ -90,8 +91,6 @@ NEAR_REAL_RTOL = 0.05
 
 #: Refined candidates within this relative distance are one crossing.
 _MERGE_RTOL = 1e-9
-
-_METHODS = ("pencil", "frequency")
 
 
 # ---------------------------------------------------------------------------
@@ -237,8 +236,13 @@ class ModeCouplingSet(Result):
     candidates : tuple of float
         Every filtered, refined candidate (crossings and spurious ones).
     method : str
-        ``"pencil"``, ``"frequency"`` or ``"constant"`` (``lambda = 0`` or
-        ``BK = 0``: ``M`` does not depend on ``delta``).
+        ``"pencil"`` or ``"constant"`` (``lambda = 0`` or ``BK = 0``: ``M``
+        does not depend on ``delta``).
+    uncertain : CouplingIntervals
+        Couplings that double precision cannot decide in the given
+        realization: the mode has an eigenvalue within its own error bound
+        of the boundary there (empty for a well-conditioned realization,
+        apart from the endpoints themselves).  Not part of ``set``.
     """
 
     eigenvalue: complex
@@ -247,6 +251,7 @@ class ModeCouplingSet(Result):
     crossings: tuple
     candidates: tuple
     method: str
+    uncertain: CouplingIntervals = field(default_factory=CouplingIntervals)
 
     _repr_fields = ("eigenvalue", "multiplicity", "set")
 
@@ -260,37 +265,15 @@ class ModeCouplingSet(Result):
 
     def __str__(self):
         return (f"lambda = {_fmt_complex(self.eigenvalue)} (x{self.multiplicity}): "
-                f"{self.set}")
+                f"{self.set}" + (f" (undecided in double precision: {self.uncertain})"
+                                 if self.uncertain else ""))
 
 
 
 def _balanced_agent(A, B, K):
-    """The agent in the balanced realization every decision about a mode is
-    taken in: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D`` diagonal (powers of
-    2, exact), LAPACK's balancing (:func:`gcons_control._stability.balance_stack`,
-    as ``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, the magnitudes
-    of ``A - d BK`` at the coupling ``c = ||A||_F / ||BK||_F`` where its two
-    terms are of one size, repeated with the balanced norms until ``D`` is
-    fixed.  A change of state units ``x -> S x`` (``S`` diagonal) maps
-    ``|A| + c |BK|`` by the same similarity, so the balanced agent, hence
-    every set, does not depend on it.  Returns ``(A, B, K, BK)``."""
-    BK = B @ K
-    d = np.ones(A.shape[0])
-    Ab, BKb = A, BK
-    c = 1.0
-    for _ in range(8):
-        X = np.abs(Ab) + c * np.abs(BKb)
-        _, step = _stability.balance_stack(X[None])
-        step = step[0]
-        d = d * step
-        Ab = A * (d[None, :] / d[:, None])
-        BKb = BK * (d[None, :] / d[:, None])
-        na, nb = float(np.linalg.norm(Ab)), float(np.linalg.norm(BKb))
-        c_new = na / nb if na > 0 and nb > 0 else 1.0
-        if np.all(step == 1.0) and abs(c_new - c) <= 0.25 * c:
-            break
-        c = c_new
-    return Ab, B / d[:, None], K * d[None, :], BKb
+    """:func:`gcons_control._stability.balanced_agent` (the realization every
+    decision about a mode is taken in)."""
+    return _stability.balanced_agent(A, B, K)
 
 
 def _delta_scale(A, BK, lam):
@@ -304,14 +287,23 @@ def _delta_scale(A, BK, lam):
     return (a if a > 0 else 1.0) / g
 
 
-def _zero_floor(A, G, tol):
-    """Couplings ``d`` with ``||d G||_2 <= tol ||A||_F`` (the round-off
-    margin of every eigenvalue of ``A``, :func:`gcons_control._stability.eigenvalue_margins`)
-    move no eigenvalue of ``A`` by more than its own error bound: a
-    candidate there is ``d = 0`` (a generalized eigenvalue of the pencil
-    whenever ``A`` has eigenvalues on the boundary)."""
-    g = float(np.linalg.norm(G, 2))
-    return (tol * float(np.linalg.norm(A)) / g) if g > 0 else 0.0
+def _root_at_zero(A, G, d, tol, discrete):
+    """Whether the candidate ``d`` is the root ``d = 0`` of a boundary
+    eigenvalue of ``A``: ``A`` has an eigenvalue within its own error margin
+    of the boundary, and the eigenvalue of ``A - d G`` nearest the boundary
+    lies within the two error margins of it (relative to the eigenvalues'
+    own error bounds, :func:`gcons_control._stability.eigenvalue_margins`,
+    not to a norm)."""
+    mu0, m0 = _stability.eigenvalue_margins(A[None], tol)
+    mu0, m0 = mu0[0], m0[0]
+    on = np.abs(_gap(mu0, discrete)) <= m0
+    if not on.any():
+        return False
+    mu, m = _stability.eigenvalue_margins((A - d * G)[None], tol)
+    g = _gap(mu[0], discrete)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = int(np.argmin(np.abs(g) / np.where(m[0] > 0, m[0], np.inf)))
+    return bool(np.any(np.abs(mu[0][k] - mu0[on]) <= m0[on] + m[0][k]))
 
 
 def _real_candidates(M0, M1, imag_tol, dmin, dmax):
@@ -375,55 +367,6 @@ def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
     Lp = np.block([[Z, I.astype(C1.dtype)], [C0.astype(C1.dtype), C1]])
     Rp = np.block([[I.astype(C1.dtype), Z], [Z, -C2]])
     return _real_candidates(Lp, Rp, imag_tol, dmin, dmax)
-
-
-def _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax):
-    """Crossings from the loop transfer function (single input only).
-
-    ``d lambda G(j w) = -1`` with ``G = N / D``: real roots ``w`` of
-    ``Im(lambda N(jw) conj(D(jw)))`` (a polynomial in ``w / ||A||_2``, the
-    agent balanced by the caller), then ``d = -1 / (lambda G(jw))`` with
-    ``G`` evaluated by python-control.  Every coefficient is kept (a small
-    one may carry a slow crossing beside a fast mode; a spurious root only
-    adds a candidate that the confirmation removes).  Returns None when
-    that polynomial vanishes identically (the caller falls back to the
-    pencil).
-    """
-    sys = control.ss(A, B, K, np.zeros((1, 1)))
-    tf = control.ss2tf(sys)
-    num = np.atleast_1d(np.squeeze(tf.num[0][0])).astype(float)
-    den = np.atleast_1d(np.squeeze(tf.den[0][0])).astype(float)
-
-    def at_jw(c):
-        # c: coefficients highest power first; return coefficients of c(j w)
-        # as a polynomial in w (highest first)
-        deg = len(c) - 1
-        return np.array([c[k] * (1j) ** (deg - k) for k in range(len(c))])
-
-    Nw = at_jw(num)
-    Dw = at_jw(den)
-    Dw_conj = np.conj(Dw)
-    prod = np.polymul(lam * Nw, Dw_conj)
-    # in the agent's own frequency unit w = w0 nu (w0 = ||A||_2)
-    w0 = float(np.linalg.norm(A, 2)) or 1.0
-    prod = prod * w0 ** np.arange(prod.size - 1, -1, -1)
-    q = np.imag(prod)
-    if not np.any(q):
-        return None
-    q = np.trim_zeros(q, "f")
-    roots = np.roots(q) if q.size > 1 else np.zeros(0)
-    # every root's real part is tried (a spurious one gives a complex or
-    # non-crossing d, removed below or by the confirmation)
-    w = w0 * np.unique(np.concatenate([roots.real, [0.0]]))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        with np.errstate(all="ignore"):
-            g = np.atleast_1d(np.asarray(sys(1j * w), dtype=complex))
-            d = -1.0 / (lam * g)
-    d = d[np.isfinite(d)]
-    keep = ((d.real >= dmin) & (np.abs(d.imag) <= imag_tol * np.abs(d))
-            & (d.real <= dmax))
-    return np.sort(d[keep].real)
 
 
 def _gap(mu, discrete):
@@ -500,41 +443,111 @@ def _confirmed(A, G, d, tol, discrete):
     return abs(g) <= _CONFIRM_MARGINS * margin
 
 
-def _interior_points(lo, hi, s):
+#: Besides the candidates' intervals' own test points, every interval is
+#: tested on a log grid of ``GRID_PER_DECADE`` points per decade over the
+#: search window (:func:`_search_window`) up to ``GRID_TOP`` above its scale: a
+#: crossing pair that the pencil lost (an ill-conditioned realization)
+#: shows as a disagreement there.
+GRID_PER_DECADE = 4
+
+#: The grid stops ``GRID_TOP`` above the natural scale (the candidates and
+#: the far test points of the unbounded interval go on to the window's top).
+GRID_TOP = 1e3
+
+
+def _search_window(A, BK, lam, s):
+    """``(lo, hi)``: the couplings searched, ``DELTA_SEARCH_RANGE`` either
+    side of ``s`` (:func:`_delta_scale`) and of ``rho(A) / (|lambda|
+    rho(BK))`` -- spectral radii, which no change of state coordinates
+    moves, where ``rho(BK) = rho(K B)`` is not negligible beside
+    ``||BK||``: a realization that the balancing cannot make well-scaled
+    (states of very different sizes mixed) shrinks ``s`` but not that
+    ratio."""
+    scales = [s]
+    with np.errstate(all="ignore"):
+        rb = float(np.max(np.abs(np.linalg.eigvals(BK)))) if BK.size else 0.0
+        ra = float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
+    if rb > 1e3 * _tolerances.EPS * float(np.linalg.norm(BK)) and ra > 0:
+        scales.append(ra / (abs(lam) * rb))
+    return min(scales) / DELTA_SEARCH_RANGE, max(scales) * DELTA_SEARCH_RANGE
+
+
+def _interior_points(lo, hi, s, window=None):
     """Test points inside ``(lo, hi)``: near the natural scale ``s`` where
-    possible, three of them (geometrically spread) so that a crossing
-    hidden between two candidates shows as a disagreement."""
+    possible, five of them (up to seven for the unbounded interval, out to
+    the search range ``DELTA_SEARCH_RANGE * s``), spread geometrically,
+    plus the points of the log grid (:data:`GRID_PER_DECADE`) inside the
+    interval, so that a crossing hidden between two candidates shows as a
+    disagreement."""
     if hi == math.inf:
         p = max(s, 2.0 * lo)
-        return (p, 4.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p)
-    if lo == 0:
+        # out to the search range (DELTA_SEARCH_RANGE s): a crossing the
+        # candidates missed far out shows as a disagreement
+        top = DELTA_SEARCH_RANGE * s if window is None else window[1]
+        far = tuple(x for x in (4096.0 * p, 2.0 ** 20 * p) if x <= top)
+        own = (p, 4.0 * p, 64.0 * p, 0.5 * (lo + p) if lo > 0 else 0.25 * p,
+               0.75 * lo + 0.25 * p if lo > 0 else 0.0625 * p) + far
+    elif lo == 0:
         p = min(s, 0.5 * hi)
-        return (p, 0.25 * p, 0.5 * (p + hi))
-    r = hi / lo
-    return tuple(lo * r ** f for f in (0.5, 0.2, 0.8))
+        own = (p, 0.25 * p, 0.0625 * p, 0.5 * (p + hi), 0.125 * p + 0.875 * hi)
+    else:
+        r = hi / lo
+        own = tuple(lo * r ** f for f in (0.5, 0.1, 0.3, 0.7, 0.9))
+    wlo, whi = (s / DELTA_SEARCH_RANGE, s * DELTA_SEARCH_RANGE) if window is None else window
+    whi = whi / DELTA_SEARCH_RANGE * GRID_TOP
+    k0 = math.floor(math.log10(wlo) * GRID_PER_DECADE)
+    k1 = math.ceil(math.log10(whi) * GRID_PER_DECADE)
+    grid = 10.0 ** (np.arange(k0, k1 + 1) / GRID_PER_DECADE)
+    grid = grid[(grid > lo * (1 + 1e-6)) & (grid < hi * (1 - 1e-6))]
+    return tuple(sorted(set(own) | set(grid.tolist())))
 
 
-def _bisect_crossing(A, G, a, b, sa, tol, discrete):
-    """A point between ``a < b`` where the verdict changes (``sa`` the
+def _bisect_change(state, a, b, sa):
+    """A point between ``a < b`` where the verdict changes from ``sa`` (the
     verdict at ``a``), by geometric bisection to ``1e-12`` relative."""
     for _ in range(200):
         if b - a <= 1e-12 * b:
             break
         m = math.sqrt(a * b) if a > 0 else 0.5 * b
-        if _stability.stability_margin(A - m * G, tol, discrete=discrete)[0] == sa:
+        if state(m) == sa:
             a = m
         else:
             b = m
     return 0.5 * (a + b)
 
 
-def _classify(A, G, cands, tol, s, discrete=False):
-    """Open intervals of (0, inf) between candidates where A - d G is Hurwitz
-    (Schur in discrete time).
+def _bisect_edge(state, a, b, label):
+    """The edge of the region where the verdict is ``label`` between ``a``
+    (verdict not ``label``) and ``b`` (verdict ``label``), geometric
+    bisection to ``1e-12`` relative; returns the ``label`` side."""
+    for _ in range(200):
+        if abs(b - a) <= 1e-12 * max(a, b):
+            break
+        m = math.sqrt(a * b)
+        if state(m) == label:
+            b = m
+        else:
+            a = m
+    return b
 
-    Each interval is tested at three interior points; if they disagree a
-    crossing was missed there, found by bisection on the verdict, refined
-    and added, and the intervals are tested again."""
+
+_STABLE, _UNCERTAIN, _UNSTABLE = _stability.STABLE, _stability.UNCERTAIN, _stability.UNSTABLE
+
+
+def _classify(A, G, cands, tol, s, discrete=False, window=None):
+    """Open intervals of (0, inf) between candidates where A - d G is
+    certified Hurwitz (Schur in discrete time), and those where double
+    precision cannot decide.
+
+    Each interval is tested at its interior points (:func:`_interior_points`) with the three-valued
+    verdict of :func:`gcons_control._stability.stability_states`; where two
+    of them disagree a change was missed there, found by bisection on the
+    verdict (refined by Newton steps when it is a crossing) and added, and
+    the intervals are tested again.  Returns ``(set, crossings, points,
+    uncertain)``: an interval is in ``set`` when every test point is
+    certified stable, in ``uncertain`` when none is certified unstable but
+    not all are certified stable (or the points still disagree when the
+    search ends)."""
     def merged(cs):
         pts = []
         for c in sorted(cs):
@@ -543,52 +556,103 @@ def _classify(A, G, cands, tol, s, discrete=False):
             pts.append(float(c))
         return pts
 
-    def stable(d):
-        return _stability.stability_margin(A - d * G, tol, discrete=discrete)[0]
+    fixed = _stability.boundary_eigenvalues(A, tol, discrete=discrete, G=G)
+
+    seen = {}
+
+    def states(ds):
+        new = [d for d in dict.fromkeys(ds) if d not in seen]
+        if new:
+            Ms = A[None] - np.asarray(new)[:, None, None] * G[None]
+            st, _ = _stability.stability_states(Ms, tol, discrete=discrete, fixed=fixed)
+            seen.update(zip(new, st.tolist()))
+        return [seen[d] for d in ds]
+
+    def state(d):
+        return states([d])[0]
 
     pts = merged(cands)
     for _ in range(2 * len(pts) + 8):
         edges = [0.0] + pts + [math.inf]
-        verdicts, found = [], []
+        found = []
         for lo, hi in zip(edges[:-1], edges[1:]):
-            tp = sorted(_interior_points(lo, hi, s))
-            v = [stable(d) for d in tp]
-            verdicts.append(v[len(v) // 2])
+            tp = sorted(_interior_points(lo, hi, s, window))
+            v = states(tp)
             for (a, va), (b, vb) in zip(zip(tp, v), zip(tp[1:], v[1:])):
                 if va != vb:
-                    found.append(_refine(A, G, _bisect_crossing(A, G, a, b, va, tol,
-                                                                discrete), discrete))
+                    x = _bisect_change(state, a, b, va)
+                    if _UNCERTAIN not in (va, vb):
+                        x = _refine(A, G, x, discrete)
+                    found.append(x)
         if not found:
             break
         pts = merged(pts + found)
-    at_pt = [stable(c) for c in pts]
-    out = []
-    cur = None
-    for k, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-        if not verdicts[k]:
-            if cur is not None:
-                out.append(cur)
-                cur = None
-            continue
-        if cur is not None and at_pt[k - 1]:
-            cur = (cur[0], hi)          # spurious candidate: merge
+    edges = [0.0] + pts + [math.inf]
+    pieces = []                          # (lo, hi, label), trimmed to certified edges
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        tp = sorted(_interior_points(lo, hi, s, window))
+        v = states(tp)
+        label = v[0] if len(set(v)) == 1 else _UNCERTAIN
+        if label != _UNCERTAIN:
+            # the verdict holds from where it is certified: between an end and
+            # the nearest test point the eigenvalues may lie within their
+            # error bounds of the boundary (an endpoint known only so well)
+            # (its own error when narrower than ENDPOINT_RTOL: the refined
+            # crossing is kept as the endpoint)
+            r = _tolerances.ENDPOINT_RTOL
+            lo_t = hi_t = None
+            if lo == 0 or state(lo) == label or lo * (1 + r) >= tp[0] or \
+                    state(lo * (1 + r)) == label:
+                lo_t = lo
+            if hi == math.inf or state(hi) == label or hi * (1 - r) <= tp[-1] or \
+                    state(hi * (1 - r)) == label:
+                hi_t = hi
+            if lo_t is None:
+                lo_t = _bisect_edge(state, lo, tp[0], label)
+            if hi_t is None:
+                hi_t = _bisect_edge(state, hi, tp[-1], label)
+            pieces.append((lo_t, hi_t, label))
         else:
-            if cur is not None:
-                out.append(cur)         # touch point: keep it excluded
-            cur = (lo, hi)
-    if cur is not None:
-        out.append(cur)
+            pieces.append((lo, hi, _UNCERTAIN))
+    out, unc = [], []
+
+    def add_unc(lo, hi):
+        if hi <= lo or (0 < lo and hi < math.inf and hi - lo <= _tolerances.ENDPOINT_RTOL * hi):
+            return                       # an endpoint's own error
+        if unc and unc[-1][1] >= lo:
+            unc[-1] = (unc[-1][0], max(hi, unc[-1][1]))
+        else:
+            unc.append((lo, hi))
+
+    prev_hi, prev_label = 0.0, None
+    for k, (lo, hi, label) in enumerate(pieces):
+        if label == _UNCERTAIN:
+            add_unc(lo, hi)
+        elif prev_label is not None and lo > prev_hi:
+            # the gap around a candidate between two certified verdicts
+            if not (prev_label == label == _STABLE and state(edges[k]) == _STABLE):
+                add_unc(prev_hi, lo)
+        if label == _STABLE:
+            if out and out[-1][1] == edges[k] and lo == edges[k] and state(edges[k]) == _STABLE:
+                out[-1] = (out[-1][0], hi)   # spurious candidate: merge
+            else:
+                out.append((lo, hi))         # a touch point stays excluded
+        prev_hi, prev_label = hi, label
     ivs = CouplingIntervals(tuple(out))
     ends = sorted({e for iv in ivs for e in iv if 0 < e < math.inf})
-    return ivs, tuple(ends), tuple(pts)
+    return ivs, tuple(ends), tuple(pts), _difference(CouplingIntervals(tuple(unc)), ivs)
 
 
-def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
+def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, discrete=False):
     # A, B, K, BK: the balanced agent (_balanced_agent)
     if lam == 0 or not np.any(BK):
-        ok = _stability.stability_margin(A, tol, discrete=discrete)[0]
-        ivs = CouplingIntervals(((0.0, math.inf),) if ok else ())
-        return ModeCouplingSet(lam, mult, ivs, (), (), "constant")
+        st = _stability.stability_state(
+            A, tol, discrete=discrete,
+            fixed=_stability.boundary_eigenvalues(A, tol, discrete=discrete))
+        full = CouplingIntervals(((0.0, math.inf),))
+        return ModeCouplingSet(lam, mult, full if st == _STABLE else CouplingIntervals(),
+                               (), (), "constant",
+                               full if st == _UNCERTAIN else CouplingIntervals())
     if abs(lam) != 1.0:
         # A - d lam BK depends on d |lam| and lam / |lam| only: the set of
         # lam is that of the unit lam / |lam| divided by |lam|.  Every
@@ -599,26 +663,34 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, method, discrete=False):
         if unit.imag == 0:
             unit = complex(unit.real)
         base = _mode_set(A, B, K, BK, unit, mult, tol=tol, imag_tol=imag_tol,
-                         method=method, discrete=discrete)
+                         discrete=discrete)
         return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
-    dmin, dmax = _zero_floor(A, G, tol), DELTA_SEARCH_RANGE * s
-    used = method
-    cands = None
-    if discrete:
-        used = "pencil"
-        cands = _stein_candidates(A, BK, lam, imag_tol, dmin, dmax)
-    else:
-        if method == "frequency":
-            cands = _frequency_candidates(A, B, K, lam, imag_tol, dmin, dmax)
-        if cands is None:
-            used = "pencil"
-            cands = _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax)
+    window = _search_window(A, BK, lam, s)
+    dmin, dmax = 0.0, window[1]
+    used = "pencil"
+    pencil = _stein_candidates if discrete else _pencil_candidates
+    cands = list(pencil(A, BK, lam, imag_tol, dmin, dmax))
+    # the same pencil in the balanced real Schur basis of A (an orthogonal
+    # change of coordinates): where the states of very different sizes are
+    # mixed, no diagonal balancing makes the realization well scaled, but
+    # the triangular form often can; its candidates are only tried (each is
+    # refined and confirmed in the realization above, where every decision
+    # is taken); tried when that basis is better scaled (the product of the
+    # two norms at least 10 times smaller)
+    S, Q = sla.schur(A, output="real")
+    A2, _, _, BK2 = _balanced_agent(S, Q.T @ B, K @ Q)
+    if (np.linalg.norm(A2) * np.linalg.norm(BK2)
+            < 0.1 * np.linalg.norm(A) * np.linalg.norm(BK)):
+        s2 = _delta_scale(A2, BK2, lam)
+        cands += list(pencil(A2, BK2, lam, imag_tol, 0.0,
+                             max(dmax, _search_window(A2, BK2, lam, s2)[1])))
     refined = [_refine(A, G, float(c), discrete) for c in cands]
-    refined = [c for c in refined if c > dmin and _confirmed(A, G, c, tol, discrete)]
-    ivs, crossings, pts = _classify(A, G, refined, tol, s, discrete)
-    return ModeCouplingSet(lam, mult, ivs, crossings, pts, used)
+    refined = [c for c in refined if c > 0 and _confirmed(A, G, c, tol, discrete)
+               and not _root_at_zero(A, G, c, tol, discrete)]
+    ivs, crossings, pts, unc = _classify(A, G, refined, tol, s, discrete, window)
+    return ModeCouplingSet(lam, mult, ivs, crossings, pts, used, unc)
 
 
 def _divided(base, lam, mult):
@@ -627,22 +699,23 @@ def _divided(base, lam, mult):
     decision of the classification is taken on the same matrices)."""
     c = float(abs(lam))
     ivs = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.set.intervals))
+    unc = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.uncertain.intervals))
     return ModeCouplingSet(lam, mult, ivs, tuple(x / c for x in base.crossings),
-                           tuple(x / c for x in base.candidates), base.method)
+                           tuple(x / c for x in base.candidates), base.method, unc)
 
 
-def _check_method(method, B, discrete=False):
-    check_choice(method, "method", _METHODS)
-    if method == "frequency" and discrete:
-        raise ParameterError("method='frequency' is the continuous-time loop-transfer "
-                             "route; in discrete time (dt given) use method='pencil'")
-    if method == "frequency" and B.shape[1] != 1:
-        raise ParameterError("method='frequency' needs a single-input agent (n_u = 1), "
-                         f"got B with {B.shape[1]} columns; use method='pencil'")
+def _warn_uncertain(who, unc, discrete):
+    if unc:
+        warnings.warn(
+            f"{who}: {unc} undecided in double precision: there a mode has an "
+            f"eigenvalue within its own error bound of the "
+            f"{'unit circle' if discrete else 'imaginary axis'} in the agent's "
+            "realization; these couplings are left out of the set (see .uncertain). "
+            "A better-conditioned realization of the agent decides them",
+            PrecisionWarning, stacklevel=3)
 
 
-def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
-                      method="pencil"):
+def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None):
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
 
     In discrete time (``dt``) the set is ``{delta > 0 : A - delta lambda BK
@@ -671,11 +744,6 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     imag_tol : float, optional
         Realness filter of the candidates, ``|Im d| <= imag_tol * |d|``
         (default 1e-6).
-    method : {"pencil", "frequency"}
-        Where the candidate crossings come from: the Kronecker-sum pencil
-        (any ``n_u``) or the loop transfer function (``n_u = 1``; falls back
-        to the pencil when the crossing polynomial vanishes identically).
-        Discrete time: ``"pencil"`` only.
 
     Returns
     -------
@@ -686,7 +754,13 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     DimensionError
         If ``A``, ``B`` or ``K`` has an incompatible shape (named).
     ValueError, TypeError
-        For a non-finite ``lam``, an unknown ``method`` or bad tolerances.
+        For a non-finite ``lam`` or bad tolerances.
+
+    Warns
+    -----
+    PrecisionWarning
+        When some couplings cannot be decided in double precision in the
+        given realization (``.uncertain``; they are left out of ``.set``).
 
     See Also
     --------
@@ -704,7 +778,7 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     >>> K = [[3, 1, 1]]
     >>> print(mode_coupling_set(A, B, K, 1.0))
     lambda = 1 (x1): (0.666667, 1) U (2, inf)
-    >>> print(mode_coupling_set(A, B, K, 2.0, method="frequency").set)
+    >>> print(mode_coupling_set(A, B, K, 2.0).set)
     (0.333333, 0.5) U (1, inf)
 
     Discrete time: the scalar agent ``x(k+1) = 2 x(k) + u(k)`` with ``K = 1``
@@ -720,12 +794,12 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None,
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     discrete = is_discrete(dt)
-    _check_method(method, B, discrete)
     if lam.imag < 0:
         lam = lam.conjugate()
     A, B, K, BK = _balanced_agent(A, B, K)
-    return _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol,
-                     method=method, discrete=discrete)
+    res = _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol, discrete=discrete)
+    _warn_uncertain("mode_coupling_set", res.uncertain, discrete)
+    return res
 
 
 # ---------------------------------------------------------------------------
@@ -764,6 +838,10 @@ class AdmissibleSet(Result):
         defining real part is ``<= 0``, 0 when the spectrum is empty.  It is
         a guarantee only for the Riccati gain ``K = R^{-1} B^T P`` of eq.
         (16).
+    uncertain : CouplingIntervals
+        Couplings outside ``set`` that double precision cannot decide: some
+        mode is undecided there and none is certainly unstable (see
+        :attr:`ModeCouplingSet.uncertain`).
     paper_bound_valid : bool
         ``[paper_bound, inf)`` lies inside ``set`` (always True for the
         Riccati gain with ``R = I``; may fail for other gains).
@@ -789,6 +867,7 @@ class AdmissibleSet(Result):
     exact_bound: float
     conservatism: float
     dt: object = 0
+    uncertain: CouplingIntervals = field(default_factory=CouplingIntervals)
 
     _dict_add = ("conservatism_note",)
     _repr_fields = ("kind", "set", "paper_bound", "conservatism")
@@ -848,6 +927,8 @@ class AdmissibleSet(Result):
                      f"({self.conservatism_note})"]
         for d, lam in self.boundaries:
             lines.append(f"  boundary {_fmt(d)} set by lambda = {_fmt_complex(lam)}")
+        if self.uncertain:
+            lines.append(f"  undecided in double precision: {self.uncertain}")
         return "\n".join(lines)
 
 
@@ -866,8 +947,6 @@ class AdmissibleCoupling(Result):
         Over ``sigma(L-hat)`` (Theorem 1's condition).
     pattern : AdmissibleSet
         Over the nonzero eigenvalues of ``L`` (Theorem 3's final states).
-    method : str
-        Candidate source used (``"pencil"`` or ``"frequency"``).
     tol, cluster_tol, imag_tol : float
         Tolerances used (``cluster_tol`` None for the default rule).
     dt : 0, True or float
@@ -877,13 +956,12 @@ class AdmissibleCoupling(Result):
 
     group: AdmissibleSet
     pattern: AdmissibleSet
-    method: str
     tol: float
     cluster_tol: object
     imag_tol: float
     dt: object = 0
 
-    _repr_fields = ("group", "pattern", "method")
+    _repr_fields = ("group", "pattern")
 
     @property
     def intervals(self):
@@ -919,12 +997,44 @@ class AdmissibleCoupling(Result):
         return plot_admissible_coupling(self, ax=ax, **kwargs)
 
 
+def _union(a, b):
+    """Union of two interval sets (touching intervals joined)."""
+    out = []
+    for lo, hi in sorted(a.intervals + b.intervals):
+        if out and lo <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], hi))
+        else:
+            out.append((lo, hi))
+    return CouplingIntervals(tuple(out))
+
+
+def _difference(a, b):
+    """``a`` minus ``b`` (open intervals; the endpoints of ``b`` dropped)."""
+    out = []
+    for lo, hi in a.intervals:
+        cur = lo
+        for c, d in b.intervals:
+            if d <= cur or c >= hi:
+                continue
+            if c > cur:
+                out.append((cur, c))
+            cur = max(cur, d)
+            if cur >= hi:
+                break
+        if cur < hi:
+            out.append((cur, hi))
+    return CouplingIntervals(tuple(out))
+
+
 def _network_set(kind, results, paper_bound, dt=0):
     """Intersect per-mode sets; compare with the paper's bound (continuous
     time only: (17) and (23) are not discrete-time results)."""
     total = CouplingIntervals(((0.0, math.inf),))
+    maybe = total
     for r in results:
         total = total.intersection(r.set)
+        maybe = maybe.intersection(_union(r.set, r.uncertain))
+    unc = _difference(maybe, total)
     bounds = []
     for e in sorted({e for iv in total for e in iv if 0 < e < math.inf}):
         lam = next((r.eigenvalue for r in results
@@ -932,7 +1042,7 @@ def _network_set(kind, results, paper_bound, dt=0):
         bounds.append((e, lam))
     if is_discrete(dt):
         return AdmissibleSet(kind, total, tuple(results), tuple(bounds), math.nan,
-                             False, math.nan, math.nan, dt)
+                             False, math.nan, math.nan, dt, unc)
     b = paper_bound
     last = total.intervals[-1] if total.intervals else None
     valid = (math.isinf(b) or
@@ -949,7 +1059,7 @@ def _network_set(kind, results, paper_bound, dt=0):
     else:
         exact, cons = math.nan, math.nan
     return AdmissibleSet(kind, total, tuple(results), tuple(bounds), float(b),
-                         bool(valid), float(exact), float(cons))
+                         bool(valid), float(exact), float(cons), 0, unc)
 
 
 # ---------------------------------------------------------------------------
@@ -1056,8 +1166,7 @@ def _fmt_seconds(t):
 
 @honours_progress
 def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
-                        imag_tol=None, method="pencil", dense_limit=None,
-                        progress=True):
+                        imag_tol=None, dense_limit=None, progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
 
     The paper's bounds (17) and (23) are sufficient; the conditions behind
@@ -1111,9 +1220,6 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
         of ``W`` scaled by ``1 / c``.
     imag_tol : float, optional
         Realness filter of the candidates (default 1e-6).
-    method : {"pencil", "frequency"}
-        Candidate source (see :func:`mode_coupling_set`; discrete time:
-        ``"pencil"`` only).
     dense_limit : int, optional
         Largest strong-component block of ``L-hat`` (or ``L_G``) whose
         eigenvalues are computed densely (default 3000).
@@ -1140,13 +1246,17 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
         time and the alternatives (:func:`coupling_bounds`,
         :func:`~gcons_control.protocol.modal.modal_stability`).
     TypeError, ValueError
-        For a non-network ``net``, bad tolerances, ``method`` or ``dt``.
+        For a non-network ``net``, bad tolerances or ``dt``.
 
     Warns
     -----
     HurwitzWarning
         If ``A`` is Hurwitz (Schur in discrete time), the case the paper
         excludes.
+    PrecisionWarning
+        When some couplings cannot be decided in double precision in the
+        given realization (``.group.uncertain``, ``.pattern.uncertain``;
+        they are left out of the sets).
 
     See Also
     --------
@@ -1222,7 +1332,6 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     progress = check_progress(progress)
     discrete = is_discrete(dt)
-    _check_method(method, B, discrete)
     warn_if_stable(A, dt, tol)
     n = A.shape[0]
     net.check_equitable()
@@ -1239,7 +1348,7 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     q_modes, q_mult = distinct_modes([quo], cluster_tol=cluster_tol, keep_zero=False)
     if not discrete and not (q_modes or any(m != 0 for m in g_modes)):
         p_bound = 0.0
-    common = dict(tol=tol, imag_tol=imag_tol, method=method, discrete=discrete)
+    common = dict(tol=tol, imag_tol=imag_tol, discrete=discrete)
     todo = list(zip(g_modes, g_mult)) + list(zip(q_modes, q_mult))
     est = _estimate_seconds([], len(todo), n)
     results = []
@@ -1261,4 +1370,6 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     p_res = [r for r in g_res if r.eigenvalue != 0] + results[len(g_modes):]
     group = _network_set("group", g_res, g_bound, dt)
     pattern = _network_set("pattern", p_res, p_bound, dt)
-    return AdmissibleCoupling(group, pattern, method, tol, cluster_tol, imag_tol, dt)
+    _warn_uncertain("admissible_coupling", _union(group.uncertain, pattern.uncertain),
+                    discrete)
+    return AdmissibleCoupling(group, pattern, tol, cluster_tol, imag_tol, dt)
