@@ -340,11 +340,11 @@ def cap_clustered_errors(ev, err, norm, factor=EIG_COND_FACTOR):
     return err
 
 
-def eigenvalue_groups(eigenvalues, condition, norm, *, cluster_tol=None):
+def eigenvalue_groups(eigenvalues, condition, norm, *, eig_tol=None):
     """Groups of computed eigenvalues that are numerically one eigenvalue.
 
     ``lambda_i`` and ``lambda_j`` are equal when ``|lambda_i - lambda_j| <=
-    cluster_tol * max(|lambda_i|, |lambda_j|) + 100 eps norm (1/s_i +
+    eig_tol * max(|lambda_i|, |lambda_j|) + 100 eps norm (1/s_i +
     1/s_j)`` -- relative to their own magnitude and to their first-order
     error bounds (``s`` the reciprocal condition numbers of
     :func:`eigenvalue_condition`, ``norm`` the Frobenius norm of the
@@ -361,7 +361,7 @@ def eigenvalue_groups(eigenvalues, condition, norm, *, cluster_tol=None):
     capped at ``100 eps^(1/k) norm`` for the smallest ``k >= 2`` whose
     disk of that radius holds at least ``k`` computed eigenvalues.
     """
-    rtol = EIG_RTOL if cluster_tol is None else cluster_tol
+    rtol = EIG_RTOL if eig_tol is None else eig_tol
     ev = np.asarray(eigenvalues, dtype=complex).ravel()
     n = ev.size
     if n == 0:

@@ -139,7 +139,7 @@ MODAL_COND_LIMIT = 1e5
 #: dense route would be 0.7-1.2x Krylov's time below 24 states too.
 AUTO_SIMULATION_STATES = (24, 200)
 
-#: Default ``row_tol`` of ``asymptotic_pattern`` (rows of a spectral
+#: Default ``group_tol`` of ``asymptotic_pattern`` (rows of a spectral
 #: projector, relative to its largest row norm).
 PATTERN_ROW_RTOL = 1e-7
 
@@ -204,9 +204,9 @@ TOLERANCES = (
     Tolerance("Assumption 1", "spread of the in-weights from cluster j over the nodes of "
               "cluster i `<= eep_tol *` the largest of them (per pair of clusters)",
               "EEP_RTOL", EEP_RTOL, "eep_tol"),
-    Tolerance("equal eigenvalues", "`abs(l_i - l_j) <= cluster_tol * max(abs(l_i), "
+    Tolerance("equal eigenvalues", "`abs(l_i - l_j) <= eig_tol * max(abs(l_i), "
               "abs(l_j))` plus their first-order error bounds (condition numbers)",
-              "EIG_RTOL", EIG_RTOL, "cluster_tol"),
+              "EIG_RTOL", EIG_RTOL, "eig_tol"),
     Tolerance("Hurwitz", "every eigenvalue `mu_i` of the balanced `M = A - sigma*BK`: "
               "`Re mu_i < -tol * norm(M, 'fro') / s_i` (its own error bound; Hoelder cap "
               "for a cluster)",
@@ -215,10 +215,10 @@ TOLERANCES = (
               "`abs(mu_i) < 1 - tol * norm(M, 'fro') / s_i`",
               "HURWITZ_RTOL", HURWITZ_RTOL, "tol"),
     Tolerance("equal final states (Theorem 3)", "rows of the cluster weights `U` "
-              "(`Pi = U V^T`) within `row_tol *` the largest row norm",
-              "ROW_RTOL", ROW_RTOL, "row_tol"),
+              "(`Pi = U V^T`) within `group_tol *` the largest row norm",
+              "ROW_RTOL", ROW_RTOL, "group_tol"),
     Tolerance("equal projector rows (`asymptotic_pattern`)", "same rule",
-              "PATTERN_ROW_RTOL", PATTERN_ROW_RTOL, "row_tol"),
+              "PATTERN_ROW_RTOL", PATTERN_ROW_RTOL, "group_tol"),
     Tolerance("same consensus state (simulation)", "cluster states within "
               "`group_tol * max_l norm(x_l(T))`", "GROUP_RTOL", GROUP_RTOL, "group_tol"),
     Tolerance("real crossing candidate", "`abs(Im d) <= imag_tol * abs(d)`",

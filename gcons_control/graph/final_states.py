@@ -562,7 +562,7 @@ def final_state_factors(net, *, sparse=False, dense_limit=None, progress=True):
 
 
 @honours_progress
-def final_state_groups(net, *, row_tol=None, outputs="tuples", progress=True):
+def final_state_groups(net, *, group_tol=None, outputs="tuples", progress=True):
     """Clusters that share a final consensus state under Theorem 3.
 
     Two nodes end at the same state for every ``x(0)`` iff their rows of
@@ -570,12 +570,12 @@ def final_state_groups(net, *, row_tol=None, outputs="tuples", progress=True):
     supports).  The clusters' rows (``U-bar``, entries in [0, 1], sparse:
     nonzero on the reaches that hold the cluster) are grouped by single
     linkage (:func:`gcons_control._grouping.group_close`, on the sparse rows)
-    within ``row_tol`` times the largest entry (default ``1e-9``).
+    within ``group_tol`` times the largest entry (default ``1e-9``).
 
     Parameters
     ----------
     net : ClusteredNetwork
-    row_tol : float, optional
+    group_tol : float, optional
     outputs : {"tuples", "arrays"}
         ``"tuples"`` (default): a tuple of groups; ``"arrays"``: the same
         groups as two int arrays ``(flat, offsets)``, group g being
@@ -604,28 +604,28 @@ def final_state_groups(net, *, row_tol=None, outputs="tuples", progress=True):
     >>> final_state_groups(ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5]], convention="in"))
     ((0,), (1,), (2,))
     """
-    row_tol = check_tol(row_tol, "row_tol", ROW_RTOL)
+    group_tol = check_tol(group_tol, "group_tol", ROW_RTOL)
     check_choice(outputs, "outputs", ("tuples", "arrays"))
-    sets = _group_sets(net, row_tol, progress)
+    sets = _group_sets(net, group_tol, progress)
     if outputs == "arrays":
         return sets
 
     def build():
         with gc_paused():
             return tuples_from_sets(*sets)
-    return _memo.get(net, ("groups", row_tol), build)
+    return _memo.get(net, ("groups", group_tol), build)
 
 
-def _group_sets(net, row_tol, progress):
+def _group_sets(net, group_tol, progress):
     """The groups of :func:`final_state_groups` as arrays ``(flat, offsets)``
     (:func:`gcons_control._grouping.sets_from_labels`)."""
     Ub = _weights(net, progress)
 
     def build():
         top = float(np.abs(Ub.data).max(initial=0.0))
-        lab = _group_labels(Ub, reaches(net).membership, row_tol * top)
+        lab = _group_labels(Ub, reaches(net).membership, group_tol * top)
         return tuple(read_only(a) for a in sets_from_labels(lab))
-    return _memo.get(net, ("group sets", row_tol), build)
+    return _memo.get(net, ("group sets", group_tol), build)
 
 
 def _isolated_first(X, atol):

@@ -604,7 +604,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         :func:`~gcons_control.graph.final_states.final_state_matrix`."""
         return final_states.final_state_matrix(self, dense_limit=dense_limit)
 
-    def final_state_groups(self, *, row_tol=None):
+    def final_state_groups(self, *, group_tol=None):
         """Clusters with one final state under Theorem 3:
         :func:`~gcons_control.graph.final_states.final_state_groups`."""
-        return final_states.final_state_groups(self, row_tol=row_tol)
+        return final_states.final_state_groups(self, group_tol=group_tol)

@@ -110,14 +110,14 @@ def spectrum_with_condition(net, which, *, dense_limit=None):
     return w, s, zero, float(np.linalg.norm(M)) if M.size else 0.0
 
 
-def distinct_modes(parts, *, cluster_tol=None, keep_zero=True):
+def distinct_modes(parts, *, eig_tol=None, keep_zero=True):
     """Distinct modes of one or more spectra of real matrices.
 
     Parameters
     ----------
     parts : sequence of tuples
         :func:`spectrum_with_condition` results.
-    cluster_tol : float, optional
+    eig_tol : float, optional
         Passed to :func:`gcons_control._grouping.eigenvalue_groups`.
     keep_zero : bool
         Keep the zero eigenvalues as one mode ``0`` (first), or drop them.
@@ -147,7 +147,7 @@ def distinct_modes(parts, *, cluster_tol=None, keep_zero=True):
     s = np.concatenate(conds) if conds else np.zeros(0)
     wt = np.concatenate(weights) if weights else np.zeros(0, int)
     modes, mult = [], []
-    for g in _grouping.eigenvalue_groups(v, s, big, cluster_tol=cluster_tol):
+    for g in _grouping.eigenvalue_groups(v, s, big, eig_tol=eig_tol):
         g = list(g)
         z = v[g]
         real = z.imag == 0

@@ -30,7 +30,7 @@ that a change of state units changes no set (algorithm and cost:
 ``docs/architecture.md``, *Algorithms*).  The modes are the eigenvalues of
 ``L-hat`` (and ``L_G``), the zeros set by count (Lemma 1), grouped by
 :func:`gcons_control._grouping.eigenvalue_groups`.  ``tol`` (Hurwitz
-margin), ``cluster_tol`` (equal eigenvalues) and ``imag_tol`` (realness of
+margin), ``eig_tol`` (equal eigenvalues) and ``imag_tol`` (realness of
 a candidate) are the rules of the tolerance table (:mod:`gcons_control._tolerances`).
 
 References
@@ -947,8 +947,8 @@ class AdmissibleCoupling(Result):
         Over ``sigma(L-hat)`` (Theorem 1's condition).
     pattern : AdmissibleSet
         Over the nonzero eigenvalues of ``L`` (Theorem 3's final states).
-    tol, cluster_tol, imag_tol : float
-        Tolerances used (``cluster_tol`` None for the default rule).
+    tol, eig_tol, imag_tol : float
+        Tolerances used (``eig_tol`` None for the default rule).
     dt : 0, True or float
         Sampling time (0: continuous time, Hurwitz modes; otherwise
         discrete time, Schur modes).
@@ -957,7 +957,7 @@ class AdmissibleCoupling(Result):
     group: AdmissibleSet
     pattern: AdmissibleSet
     tol: float
-    cluster_tol: object
+    eig_tol: object
     imag_tol: float
     dt: object = 0
 
@@ -1165,7 +1165,7 @@ def _fmt_seconds(t):
 
 
 @honours_progress
-def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
+def admissible_coupling(*args, dt=None, tol=None, eig_tol=None,
                         imag_tol=None, dense_limit=None, progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
 
@@ -1212,7 +1212,7 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
         Hurwitz margin relative to each eigenvalue's own error bound,
         ``Re mu_i < -tol ||M||_F / s_i`` in the balanced mode matrix
         (default ``gcons_control._tolerances.HURWITZ_RTOL = 100 eps``).
-    cluster_tol : float, optional
+    eig_tol : float, optional
         Eigenvalues of ``L-hat`` and ``L_G`` are the same mode when
         :func:`gcons_control._grouping.eigenvalue_groups` says so (relative
         part, default 1e-9).  The zero eigenvalues are known by count
@@ -1328,7 +1328,7 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
-    cluster_tol = check_tol(cluster_tol, "cluster_tol", None)
+    eig_tol = check_tol(eig_tol, "eig_tol", None)
     imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     progress = check_progress(progress)
     discrete = is_discrete(dt)
@@ -1344,8 +1344,8 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
                               else (math.nan, math.nan, None, None))
     red = _block_spectrum(net, "reduced", progress)
     quo = _block_spectrum(net, "quotient", progress)
-    g_modes, g_mult = distinct_modes([red], cluster_tol=cluster_tol)
-    q_modes, q_mult = distinct_modes([quo], cluster_tol=cluster_tol, keep_zero=False)
+    g_modes, g_mult = distinct_modes([red], eig_tol=eig_tol)
+    q_modes, q_mult = distinct_modes([quo], eig_tol=eig_tol, keep_zero=False)
     if not discrete and not (q_modes or any(m != 0 for m in g_modes)):
         p_bound = 0.0
     common = dict(tol=tol, imag_tol=imag_tol, discrete=discrete)
@@ -1372,4 +1372,4 @@ def admissible_coupling(*args, dt=None, tol=None, cluster_tol=None,
     pattern = _network_set("pattern", p_res, p_bound, dt)
     _warn_uncertain("admissible_coupling", _union(group.uncertain, pattern.uncertain),
                     discrete)
-    return AdmissibleCoupling(group, pattern, tol, cluster_tol, imag_tol, dt)
+    return AdmissibleCoupling(group, pattern, tol, eig_tol, imag_tol, dt)

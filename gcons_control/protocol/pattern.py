@@ -38,7 +38,7 @@ rows differ between the group's clusters; the intra-cluster errors (9)
 decay at ``group_consensus_rate``.  The groups need only the ``N x N``
 ``L_G`` (one Schur form per network, reused for every ``delta``).  Proof,
 computation and cost: ``docs/architecture.md``, *Algorithms*; ``tol``,
-``cluster_tol`` and ``row_tol`` follow the tolerance table
+``eig_tol`` and ``group_tol`` follow the tolerance table
 (:mod:`gcons_control._tolerances`).
 
 References
@@ -85,11 +85,11 @@ __all__ = [
 # spectral projectors of L_G
 # ---------------------------------------------------------------------------
 
-def _equal_rows(P, row_tol):
-    """Groups of rows of ``P`` within ``row_tol`` times its largest row norm
+def _equal_rows(P, group_tol):
+    """Groups of rows of ``P`` within ``group_tol`` times its largest row norm
     (:func:`gcons_control._grouping.group_close`, single linkage)."""
     scale = float(np.max(np.linalg.norm(P, axis=1), initial=0.0))
-    return _grouping.group_close(P, row_tol * scale, norm="2")
+    return _grouping.group_close(P, group_tol * scale, norm="2")
 
 
 class _QuotientModes:
@@ -103,7 +103,7 @@ class _QuotientModes:
     were formed from.
     """
 
-    def __init__(self, net, cluster_tol):
+    def __init__(self, net, eig_tol):
         Lq = dense_matrix(net, "quotient")
         self.N = Lq.shape[0]
         fro = float(np.linalg.norm(Lq)) if self.N else 0.0
@@ -128,7 +128,7 @@ class _QuotientModes:
             members.append(np.flatnonzero(zero))
         rest = np.flatnonzero(~zero)
         for g in _grouping.eigenvalue_groups(w[rest], s[rest], fro,
-                                             cluster_tol=cluster_tol):
+                                             eig_tol=eig_tol):
             members.append(rest[list(g)])
         centers = []
         for k, idx in enumerate(members):
@@ -205,7 +205,7 @@ class _QuotientModes:
             return P.real.copy()        # exact in exact arithmetic
         return P
 
-    def rows_differ(self, k, rows, row_tol):
+    def rows_differ(self, k, rows, group_tol):
         """Whether rows ``rows`` of the projector onto cluster ``k`` differ
         (more than one group under :func:`_equal_rows`).
 
@@ -218,10 +218,10 @@ class _QuotientModes:
         v = self.vector(k)
         if v is None:
             P = self.projector([k])
-            return len(_equal_rows(P[list(rows)], row_tol)) > 1
+            return len(_equal_rows(P[list(rows)], group_tol)) > 1
         v = v[list(rows)]
         scale = float(np.max(np.abs(v)))
-        return len(_grouping.group_close(v[:, None], row_tol * scale, norm="2")) > 1
+        return len(_grouping.group_close(v[:, None], group_tol * scale, norm="2")) > 1
 
     def vector(self, k):
         """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
@@ -335,7 +335,7 @@ def _triangular_sylvester(T11, T22, T12):
     return x / scale
 
 
-def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
+def quotient_spectral_projector(net, eigenvalues, *, eig_tol=None):
     r"""Spectral projector of ``L_G`` onto the generalized eigenspaces of
     the given eigenvalues (along the others).
 
@@ -349,7 +349,7 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
     eigenvalues : sequence of complex
         Eigenvalues of ``L_G`` to project onto; each selects the nearest
         eigenvalue cluster of ``L_G`` (with its whole multiplicity).
-    cluster_tol : float, optional
+    eig_tol : float, optional
         As in :func:`asymptotic_pattern`.
 
     Returns
@@ -385,8 +385,8 @@ def quotient_spectral_projector(net, eigenvalues, *, cluster_tol=None):
            [0.25, 0.  , 0.5 , 0.25, 0.  ]])
     """
     check_network(net)
-    cluster_tol = check_tol(cluster_tol, "cluster_tol", None)
-    qm = _QuotientModes(net, cluster_tol)
+    eig_tol = check_tol(eig_tol, "eig_tol", None)
+    qm = _QuotientModes(net, eig_tol)
     sel = {qm.assign(complex(z)) for z in np.atleast_1d(eigenvalues)}
     return qm.projector(sel).copy()
 
@@ -438,8 +438,8 @@ class AsymptoticPattern(Result):
         :meth:`ClusteredNetwork.final_state_groups` (Theorem 3's pattern,
         the coarsest possible), None when the network is not group
         consensusable.
-    tol, cluster_tol, row_tol : float
-        Tolerances used (``cluster_tol`` None for the default rule).
+    tol, eig_tol, group_tol : float
+        Tolerances used (``eig_tol`` None for the default rule).
     dt : 0, True or float
         Time domain (python-control's meaning).  In discrete time
         "Hurwitz" reads "Schur", ``abscissas`` are spectral radii and the
@@ -461,8 +461,8 @@ class AsymptoticPattern(Result):
     persisting_projector: np.ndarray
     theorem3_groups: object
     tol: float
-    cluster_tol: object
-    row_tol: float
+    eig_tol: object
+    group_tol: float
     dt: object = 0
 
     _dict_add = ("n_groups", "slowest_merge_rate")
@@ -559,22 +559,22 @@ class _PatternEngine:
     """Everything delta-independent, shared by a sweep.
 
     The quotient modes (one Schur form of ``L_G``) are kept per network and
-    ``cluster_tol`` (:class:`gcons_control._memo.NetworkMemo`), so repeated
+    ``eig_tol`` (:class:`gcons_control._memo.NetworkMemo`), so repeated
     calls reuse them.  The intra-cluster modes: dense sigma(L-hat) once (and
     kept per network) on the dense route; on the sparse route the decaying
     test of :func:`gcons_control.protocol.modal.modal_stability`'s operator
     at each delta, never sigma(L-hat) in full.
     """
 
-    def __init__(self, A, B, K, net, tol, cluster_tol, row_tol, dt=0, method="auto",
+    def __init__(self, A, B, K, net, tol, eig_tol, group_tol, dt=0, method="auto",
                  dense_limit=None, progress=True):
         self.A, self.BK = A, B @ K
         self.net = net
-        self.tol, self.cluster_tol, self.row_tol = tol, cluster_tol, row_tol
+        self.tol, self.eig_tol, self.group_tol = tol, eig_tol, group_tol
         self.dt, self.discrete = dt, is_discrete(dt)
         self.progress = progress
-        self.qm = _memo.get(net, ("quotient_modes", cluster_tol),
-                            lambda: _QuotientModes(net, cluster_tol))
+        self.qm = _memo.get(net, ("quotient_modes", eig_tol),
+                            lambda: _QuotientModes(net, eig_tol))
         m = net.nonrepresentatives.size
         self.route = _routes.dense_route(method, m, dense_limit=dense_limit)
         if self.route == "dense":
@@ -621,7 +621,7 @@ class _PatternEngine:
         All groups are scanned together mode by mode.  For a simple
         eigenvalue the rows are read on its right eigenvector (see
         :meth:`_QuotientModes.rows_differ`): a group whose entries all lie
-        within ``row_tol`` times their largest modulus of the first one is
+        within ``group_tol`` times their largest modulus of the first one is
         one group under single linkage, which settles the common case
         vectorized; the others are decided by the rule itself."""
         qm = self.qm
@@ -641,8 +641,8 @@ class _PatternEngine:
                 dist = np.maximum.reduceat(np.abs(v - first), starts)
                 scale = np.maximum.reduceat(np.abs(v), starts)
                 cand = [gi for gi, dd, sc in zip(todo, dist, scale)
-                        if dd > self.row_tol * sc]
-            hit = {gi for gi in cand if qm.rows_differ(k, groups[gi], self.row_tol)}
+                        if dd > self.group_tol * sc]
+            hit = {gi for gi in cand if qm.rows_differ(k, groups[gi], self.group_tol)}
             for gi in hit:
                 found[gi] = k
             todo = [gi for gi in todo if gi not in hit]
@@ -660,7 +660,7 @@ class _PatternEngine:
         absc = np.asarray(absc, dtype=float)
         persisting = ~hur
         Pu = qm.projector(np.flatnonzero(persisting))
-        groups = _equal_rows(Pu, self.row_tol)
+        groups = _equal_rows(Pu, self.group_tol)
         # merge time scales: slowest distinguishing decaying mode per group
         decaying = sorted(np.flatnonzero(hur), key=lambda k: -absc[k])
         found = self._merge_modes(groups, decaying)
@@ -687,17 +687,17 @@ class _PatternEngine:
             quotient_eigenvalues=centers, multiplicities=mult, abscissas=absc,
             persisting=persisting, persisting_projector=Pu,
             theorem3_groups=self.theorem3, tol=self.tol,
-            cluster_tol=self.cluster_tol, row_tol=self.row_tol, dt=self.dt)
+            eig_tol=self.eig_tol, group_tol=self.group_tol, dt=self.dt)
 
 
-def _tolerances(tol, cluster_tol, row_tol):
+def _tolerances(tol, eig_tol, group_tol):
     return (check_tol(tol, "tol", HURWITZ_RTOL),
-            check_tol(cluster_tol, "cluster_tol", None),
-            check_tol(row_tol, "row_tol", PATTERN_ROW_RTOL))
+            check_tol(eig_tol, "eig_tol", None),
+            check_tol(group_tol, "group_tol", PATTERN_ROW_RTOL))
 
 
-def asymptotic_pattern(*args, tol=None, cluster_tol=None,
-                       row_tol=None, dt=None, method="auto", dense_limit=None):
+def asymptotic_pattern(*args, tol=None, eig_tol=None,
+                       group_tol=None, dt=None, method="auto", dense_limit=None):
     r"""Which clusters share a state as ``t -> inf``, for any ``delta > 0``.
 
     Clusters ``i`` and ``j`` end at the same state for every initial
@@ -717,7 +717,7 @@ def asymptotic_pattern(*args, tol=None, cluster_tol=None,
         Equitable clustered network (Assumption 1).
     delta : float
         Coupling strength, finite and > 0.
-    tol, cluster_tol, row_tol : float, optional
+    tol, eig_tol, group_tol : float, optional
         Hurwitz margin (``100 eps``, per eigenvalue, as in the tolerance
         table), relative part of the equal-eigenvalue rule
         (1e-9) and projector-row tolerance (1e-7), see the module
@@ -794,7 +794,7 @@ def asymptotic_pattern(*args, tol=None, cluster_tol=None,
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     check_network(net)
     delta = check_delta(delta)
-    tols = _tolerances(tol, cluster_tol, row_tol)
+    tols = _tolerances(tol, eig_tol, group_tol)
     _routes.dense_route(method, 0)        # validates method
     warn_if_stable(A, dt, tols[0])
     return _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
@@ -885,8 +885,8 @@ class PatternSweep(Result):
 
 
 @honours_progress
-def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
-                        row_tol=None, dt=None, method="auto", dense_limit=None,
+def pattern_vs_coupling(*args, tol=None, eig_tol=None,
+                        group_tol=None, dt=None, method="auto", dense_limit=None,
                         progress=True):
     r"""The asymptotic pattern (:func:`asymptotic_pattern`) over a delta grid.
 
@@ -904,7 +904,7 @@ def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
         As in :func:`asymptotic_pattern`.
     deltas : array_like of float
         Nonempty 1-D coupling strengths, each finite and > 0.
-    tol, cluster_tol, row_tol, dt, method, dense_limit : optional
+    tol, eig_tol, group_tol, dt, method, dense_limit : optional
         As in :func:`asymptotic_pattern`.
     progress : bool, optional
         Progress bar over the deltas (default True, shown after a few
@@ -961,7 +961,7 @@ def pattern_vs_coupling(*args, tol=None, cluster_tol=None,
     if not np.all(np.isfinite(d)) or np.any(d <= 0):
         raise ParameterError("deltas (coupling strengths) must all be finite and > 0, "
                          f"got min {np.nanmin(d)!r}")
-    tols = _tolerances(tol, cluster_tol, row_tol)
+    tols = _tolerances(tol, eig_tol, group_tol)
     warn_if_stable(A, dt, tols[0])
     eng = _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
                          dense_limit=dense_limit)

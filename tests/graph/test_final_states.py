@@ -244,10 +244,10 @@ class TestFinalState:
         W[6, 2] = W[7, 3] = 0.1
         net = ClusteredNetwork(W, [[0, 1], [2, 3], [4, 5], [6, 7]], convention="in")
         assert net.final_state_groups() == ((0,), (1,), (2,), (3,))
-        assert net.final_state_groups(row_tol=1e-4) == ((0,), (1,), (2, 3))
-        assert final_states.final_state_groups(net, row_tol=1e-4) == ((0,), (1,), (2, 3))
-        with pytest.raises(ValueError, match="row_tol"):
-            net.final_state_groups(row_tol=-1)
+        assert net.final_state_groups(group_tol=1e-4) == ((0,), (1,), (2, 3))
+        assert final_states.final_state_groups(net, group_tol=1e-4) == ((0,), (1,), (2, 3))
+        with pytest.raises(ValueError, match="group_tol"):
+            net.final_state_groups(group_tol=-1)
         U, _ = net.final_state_factors()
         np.testing.assert_allclose(U[4], [.75, .25], rtol=1e-12)
         assert not U.flags.writeable

@@ -330,10 +330,10 @@ def test_report_summarises_many_groups_and_writes_them_all(tmp_path):
     assert sum(ln.startswith("reach\t") for ln in lines) == 40
 
 
-@pytest.mark.parametrize("row_tol", [None, 1e-6, 0.6])
-def test_groups_of_followers_near_a_root_single_linkage(row_tol):
+@pytest.mark.parametrize("group_tol", [None, 1e-6, 0.6])
+def test_groups_of_followers_near_a_root_single_linkage(group_tol):
     # followers hearing root 0 with weight 1 and root 1 with a tiny weight
-    # end within row_tol of root 0's row e_0: single linkage puts them (and
+    # end within group_tol of root 0's row e_0: single linkage puts them (and
     # the chain of them) in root 0's group.  Reference: U-bar by a dense
     # numpy solve of eq. (24b) and single linkage by networkx on every pair
     tiny = [1e-12, 2e-12, 3e-10, 5e-7, 0.25, 1.0]
@@ -353,15 +353,15 @@ def test_groups_of_followers_near_a_root_single_linkage(row_tol):
     Ub = np.zeros((N, n_roots))
     Ub[R, R] = 1.0
     Ub[F] = -np.linalg.solve(Lq[np.ix_(F, F)], Lq[np.ix_(F, R)] @ Ub[R])
-    atol = (1e-9 if row_tol is None else row_tol) * np.abs(Ub).max()
+    atol = (1e-9 if group_tol is None else group_tol) * np.abs(Ub).max()
     d = np.abs(Ub[:, None, :] - Ub[None, :, :]).max(axis=2)
     G = nx.Graph()
     G.add_nodes_from(range(N))
     G.add_edges_from(zip(*np.nonzero(d <= atol)))
     ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
-    got = final_states.final_state_groups(net, row_tol=row_tol, progress=False)
+    got = final_states.final_state_groups(net, group_tol=group_tol, progress=False)
     assert got == ref
-    if row_tol is None:
+    if group_tol is None:
         assert ref[0] == (0, 3, 4, 5)             # weights 1e-12 to 3e-10 join root 0
 
 

@@ -495,11 +495,11 @@ def test_tolerance_keywords():
     net = paper_network()
     with pytest.raises(TypeError, match="zero_tol"):
         admissible_coupling(A_OSC, B_OSC, K_RIC, net, zero_tol=1e-8)
-    res = admissible_coupling(A_OSC, B_OSC, K_RIC, net, cluster_tol=1e-6)
+    res = admissible_coupling(A_OSC, B_OSC, K_RIC, net, eig_tol=1e-6)
     d = res.to_dict()
-    assert d["cluster_tol"] == 1e-6 and d["tol"] == 100 * np.finfo(float).eps and "zero_tol" not in d
-    with pytest.raises(ValueError, match="cluster_tol"):
-        admissible_coupling(A_OSC, B_OSC, K_RIC, net, cluster_tol=-1.0)
+    assert d["eig_tol"] == 1e-6 and d["tol"] == 100 * np.finfo(float).eps and "zero_tol" not in d
+    with pytest.raises(ValueError, match="eig_tol"):
+        admissible_coupling(A_OSC, B_OSC, K_RIC, net, eig_tol=-1.0)
 
 
 @pytest.mark.parametrize("s", [1e-6, 1.0, 1e6])

@@ -56,8 +56,8 @@ def test_close_distinct_well_conditioned_eigenvalues_stay_apart(c):
     M = c * np.diag([1.0, 1.0 + 1e-7, 5.0])
     w, s = _grouping.eigenvalue_condition(M)
     assert len(_grouping.eigenvalue_groups(w, s, np.linalg.norm(M))) == 3
-    # within cluster_tol relative: one eigenvalue
-    assert len(_grouping.eigenvalue_groups(w, s, np.linalg.norm(M), cluster_tol=1e-6)) == 2
+    # within eig_tol relative: one eigenvalue
+    assert len(_grouping.eigenvalue_groups(w, s, np.linalg.norm(M), eig_tol=1e-6)) == 2
 
 
 # ---------------------------------------------------------------------------

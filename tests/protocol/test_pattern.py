@@ -429,7 +429,7 @@ def test_validation():
     with pytest.raises(ValueError):
         pattern_vs_coupling(A_OSC, B_OSC, K_RIC, net, [])
     with pytest.raises(ValueError):
-        asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 1.0, row_tol=-1)
+        asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 1.0, group_tol=-1)
     W = np.zeros((4, 4))
     W[1, 0] = W[3, 2] = 1.0
     W[2, 0] = 1.0
@@ -448,12 +448,12 @@ def test_tolerance_keywords():
     net = paper_network()
     with pytest.raises(TypeError, match="zero_tol"):
         asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 1.0, zero_tol=1e-8)
-    pat = asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 1.0, cluster_tol=1e-7, row_tol=1e-6)
+    pat = asymptotic_pattern(A_OSC, B_OSC, K_RIC, net, 1.0, eig_tol=1e-7, group_tol=1e-6)
     d = pat.to_dict()
-    assert d["cluster_tol"] == 1e-7 and d["row_tol"] == 1e-6 and d["tol"] == 100 * np.finfo(float).eps
+    assert d["eig_tol"] == 1e-7 and d["group_tol"] == 1e-6 and d["tol"] == 100 * np.finfo(float).eps
     assert "zero_tol" not in d
-    with pytest.raises(ValueError, match="cluster_tol"):
-        quotient_spectral_projector(net, [0.0], cluster_tol=-1.0)
+    with pytest.raises(ValueError, match="eig_tol"):
+        quotient_spectral_projector(net, [0.0], eig_tol=-1.0)
 
 
 @pytest.mark.parametrize("c", [1e-8, 1.0, 1e8])

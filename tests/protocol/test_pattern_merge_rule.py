@@ -10,8 +10,8 @@ eigenvector vanishes on the roots), computed here in closed form: the
 smaller one, ``lambda_1``, has the right eigenvector ``(e, s2 + e -
 lambda_1)``, whose two entries differ by about ``eta / (2 e)`` relative to
 the larger.  The group's merge mode is the slowest decaying mode whose
-follower rows differ by more than ``row_tol`` times the larger: ``lambda_1``
-when that relative difference is above ``row_tol``, else ``lambda_2`` (whose
+follower rows differ by more than ``group_tol`` times the larger: ``lambda_1``
+when that relative difference is above ``group_tol``, else ``lambda_2`` (whose
 eigenvector has entries of opposite signs).  Which mode decays slower is
 read from ``numpy.linalg.eigvals`` of ``A - delta lambda BK``.  Pinned at
 half and twice the tolerance, at every scale of the weights (``c W`` with
@@ -67,16 +67,16 @@ def _rate(g):
 
 
 @pytest.mark.parametrize("c", [1e-6, 1.0, 1e6])
-@pytest.mark.parametrize("row_tol", [None, 1e-5])
+@pytest.mark.parametrize("group_tol", [None, 1e-5])
 @pytest.mark.parametrize("factor", [0.5, 2.0])
-def test_merge_mode_inside_and_outside(c, row_tol, factor):
-    tol = 1e-7 if row_tol is None else row_tol          # the documented default
+def test_merge_mode_inside_and_outside(c, group_tol, factor):
+    tol = 1e-7 if group_tol is None else group_tol          # the documented default
     eta = _eta_for(factor * tol)
     lam1, lam2, rel = _follower_modes(eta)
     assert rel == pytest.approx(factor * tol, rel=1e-6)
     assert 0 < _rate(DELTA * lam1) < _rate(DELTA * lam2)   # lambda_1 decays slower
     net = _network(eta, c)
-    pat = asymptotic_pattern(A, B, K, net, DELTA / c, row_tol=row_tol)
+    pat = asymptotic_pattern(A, B, K, net, DELTA / c, group_tol=group_tol)
     assert pat.groups == ((0,), (1,), (2, 3))
     g = pat.groups.index((2, 3))
     expected = lam1 if factor > 1 else lam2

@@ -7,7 +7,7 @@ state of a follower is that convex combination of the roots'), and unit
 root rows, so the largest row norm is 1 and the two follower rows are
 ``sqrt(2) |p_2 - p_3|`` apart -- known by hand.  For a large delta every
 nonzero mode decays and only the zero eigenvalue persists.  The followers
-are one group exactly when that distance is within ``row_tol``, at every
+are one group exactly when that distance is within ``group_tol``, at every
 scale of the weights (``c W`` with ``delta / c``).
 """
 
@@ -38,12 +38,12 @@ def _network(gap, c):
 
 
 @pytest.mark.parametrize("c", [1e-6, 1.0, 1e6])
-@pytest.mark.parametrize("row_tol", [None, 1e-5])
+@pytest.mark.parametrize("group_tol", [None, 1e-5])
 @pytest.mark.parametrize("factor, merged", [(0.5, True), (2.0, False)])
-def test_projector_rows_inside_and_outside(c, row_tol, factor, merged):
-    tol = 1e-7 if row_tol is None else row_tol         # the documented default
+def test_projector_rows_inside_and_outside(c, group_tol, factor, merged):
+    tol = 1e-7 if group_tol is None else group_tol         # the documented default
     net = _network(factor * tol, c)
-    pat = asymptotic_pattern(A, B, K, net, 20.0 / c, row_tol=row_tol)
+    pat = asymptotic_pattern(A, B, K, net, 20.0 / c, group_tol=group_tol)
     assert int(np.count_nonzero(pat.persisting)) == 1     # only lambda = 0
     expected = ((0,), (1,), (2, 3)) if merged else ((0,), (1,), (2,), (3,))
     assert pat.groups == expected
