@@ -828,6 +828,22 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         port=port, uncertain=uncertain)
 
 
+def unstable_error_modes(A, B, K, net, delta, discrete):
+    """``(unstable, abscissa)`` of the error modes ``A - delta lambda BK``,
+    ``lambda`` in sigma(L-hat) (eq. (12)), by the batched verdict of
+    :func:`modal_stability` (no python-control system per mode): the cheap
+    check of :func:`gcons_control.protocol.simulation.simulate`.
+    ``unstable`` counts only certified-unstable modes."""
+    tol = _tolerances.HURWITZ_RTOL
+    eigs, _, _, _ = _mode_eigenvalues(net, "reduced", "auto", None, A, B @ K, delta,
+                                      discrete, False)
+    _, lam, pair = fold_conjugates(eigs)
+    Ab, _, _, BKb = _stability.balanced_agent(A, B, K)
+    fixed = _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
+    state, absc, _ = _batched_verdict(Ab, BKb, delta, lam, pair, tol, discrete, fixed)
+    return bool(np.any(state == _stability.UNSTABLE)), float(np.max(absc, initial=-np.inf))
+
+
 def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=None):
     """Per-mode poles from python-control: each mode's `control.StateSpace`
     (:func:`gcons_control.protocol.agent.mode_system`) and its ``poles()``;

@@ -60,7 +60,7 @@ from .._validation import (
     warn_if_stable,
 )
 from ..exceptions import (DenseTooLargeError, DimensionError, DivergenceWarning, ParameterError,
-                          ParameterTypeError, SamplingWarning)
+                          ParameterTypeError)
 from .agent import AgentPort, agent_arguments
 from ._integrators import (
     CHUNK_NUMBERS,
@@ -375,17 +375,14 @@ def _warn_if_diverging(A, B, K, net, delta, dt):
     """DivergenceWarning when the error modes ``A - delta lambda BK``
     (``lambda`` in sigma(L-hat), eq. (12)) are unstable: known cheaply on
     the dense routes (the spectrum of L-hat is memoized per network)."""
-    from .modal import modal_stability
+    from .modal import unstable_error_modes
 
-    with warnings.catch_warnings():     # the agent's arrays were checked by simulate
-        warnings.simplefilter("ignore", SamplingWarning)
-        ms = modal_stability(A, B, K, net, delta, dt=dt if is_discrete(dt) else None,
-                             progress=False)
-    if not ms.is_stable:
+    unstable, abscissa = unstable_error_modes(A, B, K, net, delta, is_discrete(dt))
+    if unstable:
         kind = "spectral radius" if is_discrete(dt) else "abscissa"
         warnings.warn(
             f"the error modes A - delta*lambda*BK (lambda in sigma(L-hat)) are unstable "
-            f"at delta={delta:g} ({kind} {ms.abscissa:.4g}): the states leave the group "
+            f"at delta={delta:g} ({kind} {abscissa:.4g}): the states leave the group "
             "consensus manifold and grow without bound; admissible_coupling(...) gives "
             "the coupling strengths that work", DivergenceWarning, stacklevel=3)
 
