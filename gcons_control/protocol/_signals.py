@@ -24,13 +24,17 @@ _labels_memo = NetworkMemo()
 
 def label_keys(names):
     r"""The key of each name in a signal label: ``str(name)`` when every name
-    is a valid identifier (``\w+``) and no two coincide, else the positions
-    ``0..len-1`` for all (python-control's range syntax ``base[i:j]`` needs
-    a base of word characters only)."""
+    is a valid identifier (``\w+``) and no two coincide, else ``p<position>``
+    for all (python-control's range syntax ``base[i:j]`` needs a base of word
+    characters only; the ``p`` repeated until no key is some name's text, so a
+    position never reads as a name)."""
     keys = [str(v) for v in names]
     if len(set(keys)) == len(keys) and all(_IDENTIFIER.fullmatch(k) for k in keys):
         return keys
-    return [str(i) for i in range(len(keys))]
+    prefix, taken = "p", set(keys)
+    while any(f"{prefix}{i}" in taken for i in range(len(keys))):
+        prefix += "p"
+    return [f"{prefix}{i}" for i in range(len(keys))]
 
 
 class Signals:
@@ -40,7 +44,7 @@ class Signals:
     ``<prefix>_<key>`` and is indexed ``[0..n-1]``, so python-control's
     range syntax (``"x_3[0:2]"``, or the base ``"x_3"``) selects one agent;
     ``key`` is the node (cluster) name where :func:`label_keys` allows it,
-    else its position.  Prefixes: ``x`` states, ``e`` error coordinates of
+    else ``p<position>``.  Prefixes: ``x`` states, ``e`` error coordinates of
     eq. (9), ``u`` inputs through B (per agent or per cluster), ``w``
     state inputs, ``mean`` / ``spread`` cluster statistics.
     """

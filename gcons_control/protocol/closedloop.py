@@ -30,8 +30,8 @@ selects one agent:
 ==========================  ==============================================
 
 ``<node>`` is the user's node name (``net.nodes``) when every ``str(name)``
-is a valid identifier (``\w+``) and no two coincide, else the node's
-position ``0..L-1`` for all; ``<cluster>`` likewise from
+is a valid identifier (``\w+``) and no two coincide, else ``p<position>``
+(``p0 .. p<L-1>``, never a name's text) for all; ``<cluster>`` likewise from
 ``net.cluster_names``.  States are stacked agent by agent,
 ``x = [x_0^T, ..., x_{L-1}^T]^T`` (row-major ``(L, n)`` array ``X`` with
 ``x = X.ravel()``); then ``M x`` is ``X A^T - delta L X (BK)^T``.

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from gcons_control import ClusteredNetwork, closed_loop, error_system, paper_network
+from gcons_control import ClusteredNetwork, closed_loop, error_system, paper_network, simulate
 from gcons_control.protocol._signals import Signals, label_keys
 from tests.references import (
     PAPER_CLUSTERS,
@@ -73,14 +73,28 @@ def test_node_and_cluster_names_are_used_when_they_are_identifiers():
 def test_positions_for_all_when_a_name_is_unusable(names):
     net = ClusteredNetwork(paper_adjacency(), PAPER_LABELS.tolist(), nodes=names, convention="in")
     sys = closed_loop(OSC_A, OSC_B, OSC_K, net, 2.5, inputs="agents")
-    assert sys.state_labels[::2] == [f"x_{l}[0]" for l in range(10)]
-    assert sys.input_labels == [f"u_{l}[0]" for l in range(10)]
+    assert sys.state_labels[::2] == [f"x_p{l}[0]" for l in range(10)]
+    assert sys.input_labels == [f"u_p{l}[0]" for l in range(10)]
+
+
+def test_position_keys_never_read_as_names():
+    # integer names with a negative one: "-1" is no identifier, so every key is a
+    # position; "x_1" must then not be a label at all (node 1 is at position 2)
+    W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
+    net = ClusteredNetwork(W, [[-1, 0], [1, 2]], nodes=[-1, 0, 1, 2], convention="in")
+    sys = closed_loop(OSC_A, OSC_B, OSC_K, net, 1.0)
+    assert sys.state_labels[::2] == ["x_p0[0]", "x_p1[0]", "x_p2[0]", "x_p3[0]"]
+    t = np.linspace(0, 1, 3)
+    r = simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, np.arange(8.0), outputs=[1])
+    assert r.output_labels == ["x_p2[0]", "x_p2[1]"]          # node named 1, position 2
+    np.testing.assert_array_equal(r.outputs[:, 0], [4.0, 5.0])
+    assert label_keys(["p0", "a b"]) == ["pp0", "pp1"]        # a name "p0" is never a key
 
 
 def test_label_keys():
     assert label_keys(["a", "b_2", 7]) == ["a", "b_2", "7"]
-    assert label_keys(["a", "a.b"]) == ["0", "1"]
-    assert label_keys([2, "2"]) == ["0", "1"]
+    assert label_keys(["a", "a.b"]) == ["p0", "p1"]
+    assert label_keys([2, "2"]) == ["p0", "p1"]
     assert label_keys(["é", "ß"]) == ["é", "ß"]         # \w is unicode in python-control too
     net = paper_network()
     assert Signals(net).agents("x", [3], 2) == ["x_4[0]", "x_4[1]"]     # row 3: agent 4
