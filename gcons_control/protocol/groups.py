@@ -72,8 +72,11 @@ class ConsensusGroups(Result):
         NaN where unknown (``"cluster_means"``).
     intra_cluster_consensus : bool or None
         Every cluster's error is ``<= group_tol * scale`` (Definition 1 at
-        this instant); None when the input holds no intra-cluster
-        information (``"cluster_means"``).
+        this instant) and, for a response, the largest error has not grown
+        since the first time point beyond ``group_tol`` times the scale there
+        (errors that diverge more slowly than the states are no consensus);
+        None when the input holds no intra-cluster information
+        (``"cluster_means"``).
     scale : float
         Reference magnitude ``max_l ||x_l||_2`` (the largest cluster state
         for cluster outputs), or the ``scale`` given.
@@ -93,6 +96,9 @@ class ConsensusGroups(Result):
         cluster means) from a response's first to its last time point: a
         run that diverges shows it here and in the headline; None for raw
         final states (``inf`` from a zero initial state).
+    error_growth : float or None
+        Largest intra-cluster error at the last time point over the largest
+        at the first (a response only; ``inf`` from errors that were zero).
     """
 
     groups: tuple
@@ -107,6 +113,7 @@ class ConsensusGroups(Result):
     source: str = "states"
     note: str = ""
     growth: float = None
+    error_growth: float = None
 
     _dict_add = ("group_names",)
     _repr_fields = ("groups", "intra_cluster_consensus", "time")
@@ -170,6 +177,9 @@ class ConsensusGroups(Result):
         tol = "" if brief else f" (group_tol {self.group_tol:g} x scale {self.scale:.4g})"
         grew = ("" if self.growth is None
                 else f"state norm x {self.growth:.3g} since the start")
+        if self.error_growth is not None and self.error_growth > 1:
+            grew += (", " if grew else "") + (
+                f"intra-cluster errors x {self.error_growth:.3g}")
         if self.intra_cluster_consensus is False:
             # the verdict first: groups of cluster means say nothing without it
             parts = [f"NO group consensus{at}: intra-cluster consensus does NOT hold", grew,
@@ -258,19 +268,18 @@ def _from_agents(X, net, positions):
 
 
 def _read_response(resp, net):
-    """``(source, C, errs or None, scale, time, note, growth)`` of a ConsensusResponse."""
+    """``(source, C, errs or None, scale, time, note, growth, (errs0, scale0) or
+    None)`` of a ConsensusResponse: the last time point, and the errors and
+    scale at the first."""
     kind, n, N = resp.outputs_kind, resp.n_agent_states, net.n_clusters
     y = _last_column(resp.y, "outputs")
     y0 = _last_column(resp.y, "outputs", 0)
     time = float(np.asarray(resp.t)[-1])
-    if kind == "states":
-        X = y.reshape(net.n_agents, n)
-        return (("states",) + _from_agents(X, net, np.arange(net.n_agents))[:3]
-                + (time, "", _growth(y0, y)))
-    if kind == "agents":
-        X = y.reshape(-1, n)
-        C, errs, scale, note = _from_agents(X, net, np.asarray(resp.agents))
-        return "agents", C, errs, scale, time, note, _growth(y0, y)
+    if kind in ("states", "agents"):
+        pos = (np.arange(net.n_agents) if kind == "states" else np.asarray(resp.agents))
+        C, errs, scale, note = _from_agents(y.reshape(-1, n), net, pos)
+        _, errs0, scale0, _ = _from_agents(y0.reshape(-1, n), net, pos)
+        return kind, C, errs, scale, time, note, _growth(y0, y), (errs0, scale0)
     if kind == "cluster_spread":
         raise ParameterError(
             "a response with outputs='cluster_spread' holds no cluster means, so the "
@@ -280,14 +289,18 @@ def _read_response(resp, net):
     scale = float(np.max(np.linalg.norm(C, axis=1)))
     grew = _growth(y0[:N * n], y[:N * n])
     if kind == "cluster_means":
-        return "cluster_means", C, None, scale, time, _UNKNOWN_INTRA, grew
+        return "cluster_means", C, None, scale, time, _UNKNOWN_INTRA, grew, None
     S = y[N * n:].reshape(N, n)
-    return "cluster_stats", C, np.linalg.norm(S, axis=1), scale, time, "", grew
+    S0 = y0[N * n:].reshape(N, n)
+    scale0 = float(np.max(np.linalg.norm(y0[:N * n].reshape(N, n), axis=1)))
+    return ("cluster_stats", C, np.linalg.norm(S, axis=1), scale, time, "", grew,
+            (np.linalg.norm(S0, axis=1), scale0))
 
 
 def _end_states(obj, net):
-    """``(source, X (L, n) final states, time, growth)`` of a python-control
-    response or an array of final states."""
+    """``(source, X (L, n) final states, time, growth, X0 or None)`` of a
+    python-control response (``X0`` its first states) or an array of final
+    states."""
     L = net.n_agents
     if isinstance(obj, control.TimeResponseData):
         # the agents' states by their labels x_<node>[j]: never by their count
@@ -305,12 +318,14 @@ def _end_states(obj, net):
         x_end = _last_column(obj.x if has_x else obj.y, "states")
         x_0 = _last_column(obj.x if has_x else obj.y, "states", 0)
         time = float(np.asarray(obj.t)[-1])
-        return "states", x_end[rows].copy(), time, _growth(x_0[rows], x_end[rows])
+        n = rows.size // L
+        return ("states", x_end[rows].reshape(L, n).copy(), time,
+                _growth(x_0[rows], x_end[rows]), x_0[rows].reshape(L, n))
     arr = as_float_array(obj, "response_or_states")
     if arr.ndim == 2 and arr.shape[0] == L:
-        return "array", arr.copy(), None, None
+        return "array", arr.copy(), None, None, None
     if arr.ndim == 1 and arr.size == L:
-        return "array", arr[:, None].copy(), None, None
+        return "array", arr[:, None].copy(), None, None, None
     flat = (f"; a flat vector of {arr.size} numbers does not say which are the agents' "
             f"states (e.g. {arr.size // L} per agent, or the agents' and others'): pass "
             "them as an (L, n) array, X.reshape(L, n) for agent-major stacking"
@@ -437,21 +452,31 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     group_tol = check_tol(group_tol, "group_tol", _tolerances.GROUP_RTOL)
     note = ""
     if is_resp:
-        source, C, errs, own_scale, time, note, growth = _read_response(obj, net)
+        source, C, errs, own_scale, time, note, growth, start = _read_response(obj, net)
     else:
-        source, X, time, growth = _end_states(obj, net)
+        source, X, time, growth, X0 = _end_states(obj, net)
         C, errs, own_scale, _ = _from_agents(X, net, np.arange(net.n_agents))
+        start = None if X0 is None else _from_agents(X0, net, np.arange(net.n_agents))[1:3]
     scale = own_scale if scale is None else check_tol(scale, "scale", None)
     thr = group_tol * scale
     groups = _grouping.group_close(C, thr, norm="2")
     labels = _grouping.labels_from_groups(groups, net.n_clusters)
+    error_growth = None
     if errs is None:
         errs, icc = np.full(net.n_clusters, np.nan), None
     else:
         icc = bool(np.all(errs <= thr))
+        if start is not None:
+            errs0, scale0 = start
+            e0, e1 = float(np.max(errs0, initial=0.0)), float(np.max(errs, initial=0.0))
+            error_growth = (e1 / e0 if e0 > 0 else (math.inf if e1 > 0 else None))
+            # errors that grew beyond the start's own tolerance are no consensus,
+            # however fast the states themselves grow
+            icc = icc and e1 <= max(e0, group_tol * scale0)
     C, errs = np.array(C, dtype=float), np.array(errs, dtype=float)
     readonly(labels, C, errs)
     return ConsensusGroups(
         groups=groups, labels=labels, cluster_states=C, intra_cluster_errors=errs,
         intra_cluster_consensus=icc, scale=scale, group_tol=group_tol, time=time,
-        cluster_names=tuple(net.cluster_names), source=source, note=note, growth=growth)
+        cluster_names=tuple(net.cluster_names), source=source, note=note, growth=growth,
+        error_growth=error_growth)
