@@ -28,7 +28,7 @@ from .._memo import NetworkMemo
 from .._results import Result, read_only
 from .._routes import check_dense_size
 from .._tolerances import ROW_RTOL, SOLVE_RTOL
-from .._validation import check_choice, check_progress, check_tol
+from .._validation import check_choice, check_progress, check_tol, check_network
 from ..exceptions import ConvergenceError, NotConsensusableError, ParameterTypeError
 from . import topology
 from ._msolve import block_levels, msolve, topological_order
@@ -736,6 +736,7 @@ def final_state_matrix(net, *, dense_limit=None, progress=True):
            [0.5, 0.5, 0. , 0. ],
            [0.5, 0.5, 0. , 0. ]])
     """
+    check_network(net, equitable=False)
     check_dense_size(net.n_agents, what="final_state_matrix()",
                      alternative="net.final_state_factors()", dense_limit=dense_limit)
     U, V = final_state_factors(net, sparse=True, progress=progress)

@@ -320,6 +320,9 @@ def _random_quotient_edges(n, mean_degree, n_roots, alpha_range, weakly_connecte
 
 
 def _check_quotient_options(n, mean_degree, n_roots, weakly_connected, degree_name):
+    # random_quotient has the switch; random_equitable_network (degree_name
+    # quotient_degree) always builds a weakly connected quotient
+    alt = ", or weakly_connected=False" if degree_name == "mean_degree" else ""
     mean_degree = check_real(mean_degree, degree_name, minimum=0.0)
     if n_roots is not None:
         n_roots = check_int(n_roots, "n_roots", minimum=1)
@@ -329,7 +332,7 @@ def _check_quotient_options(n, mean_degree, n_roots, weakly_connected, degree_na
             raise ParameterError(
                 f"n_roots = {n_roots} equals the number of clusters: a weakly connected "
                 f"quotient with more than one root needs at least one non-root cluster "
-                f"(use n_roots < {n}, or weakly_connected=False)")
+                f"(use n_roots < {n}{alt})")
     return mean_degree, n_roots
 
 

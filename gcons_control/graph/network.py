@@ -69,7 +69,11 @@ def _check_nodes(nodes, n):
     nodes = tuple(nodes)
     if len(nodes) != n:
         raise ClusteringError(f"nodes must have one name per agent ({n}), got {len(nodes)}")
-    if len(set(nodes)) != n:
+    try:
+        distinct = len(set(nodes)) == n
+    except TypeError:
+        raise ClusteringError("nodes must be hashable names (e.g. int or str)") from None
+    if not distinct:
         raise ClusteringError("nodes must be distinct names")
     return nodes
 

@@ -25,6 +25,7 @@ import scipy.sparse.linalg as spla
 from .._memo import NetworkMemo
 from .._results import Result
 from .._routes import check_dense_size
+from .._validation import check_network
 
 __all__ = ["Lemma2Transform", "quotient_graph", "reduced_laplacian_parts",
            "reduced_laplacian_sparse", "reduced_laplacian_operator", "lemma2_transform"]
@@ -110,6 +111,7 @@ def quotient_graph(net):
     >>> list(Q.edges(data="weight"))
     [(0, 1, 0.5)]
     """
+    check_network(net, equitable=False)
     import networkx as nx
 
     Q = nx.DiGraph()
@@ -237,6 +239,7 @@ def lemma2_transform(net, *, dense_limit=None):
            [ 0. ,  0. ,  2. ,  0. ],
            [ 0. ,  0. , -0.5,  2.5]])
     """
+    check_network(net, equitable=False)
     if not net.is_sparse:
         check_dense_size(net.n_agents, what="lemma2_transform()",
                          alternative="a sparse network", dense_limit=dense_limit)

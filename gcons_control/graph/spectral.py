@@ -33,7 +33,7 @@ from .._memo import NetworkMemo
 from .._results import read_only, to_json
 from .._routes import check_dense_size, dense_route
 from .._tolerances import ARPACK_RTOL, ZERO_RTOL
-from .._validation import check_progress, check_tol
+from .._validation import check_progress, check_tol, check_network
 from ..exceptions import ConvergenceError, GconsWarning, ParameterError
 from . import _invariant, quotient, topology
 
@@ -559,6 +559,7 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     -----
     In the paper: Lemma 2 and eq. (17).
     """
+    check_network(net, equitable=False)
     _check_method(method)
     check_progress(progress)
     b = strong_component_blocks(net, "reduced")
