@@ -445,6 +445,8 @@ class AsymptoticPattern(Result):
         "Hurwitz" reads "Schur", ``abscissas`` are spectral radii and the
         rates are ``-ln(radius) / h`` (per second; per step for
         ``dt=True``).
+    cluster_names : tuple or None
+        The user's cluster names (``net.cluster_names``), by index.
     """
 
     delta: float
@@ -464,8 +466,9 @@ class AsymptoticPattern(Result):
     eig_tol: object
     group_tol: float
     dt: object = 0
+    cluster_names: tuple = None
 
-    _dict_add = ("n_groups", "slowest_merge_rate")
+    _dict_add = ("n_groups", "slowest_merge_rate", "group_names")
     _repr_fields = ("delta", "groups", "group_consensus")
 
     @property
@@ -506,12 +509,25 @@ class AsymptoticPattern(Result):
             return None
         return tuple(self.groups) == tuple(self.theorem3_groups)
 
+    def _names(self):
+        return (tuple(range(self.n_clusters)) if self.cluster_names is None
+                else tuple(self.cluster_names))
+
+    @property
+    def group_names(self):
+        """``groups`` with the user's cluster names in place of indices."""
+        names = self._names()
+        return tuple(tuple(names[i] for i in g) for g in self.groups)
+
     def group_of(self, cluster):
-        """Index of the group containing ``cluster``."""
-        for k, g in enumerate(self.groups):
-            if cluster in g:
-                return k
-        raise ParameterError(f"cluster {cluster!r} is not in 0..{self.n_clusters - 1}")
+        """Index of the group containing ``cluster`` (a cluster name, as in
+        ``net.cluster_names``)."""
+        names = self._names()
+        if cluster in names:
+            i = names.index(cluster)
+            return next(k for k, g in enumerate(self.groups) if i in g)
+        raise ParameterError(f"cluster {cluster!r} is not one of the cluster names "
+                             f"{list(names[:10])}{' ...' if len(names) > 10 else ''}")
 
     def __str__(self):
         gc = ("yes" if self.group_consensus else "NO") + \
@@ -525,8 +541,10 @@ class AsymptoticPattern(Result):
                          f" {self.theorem3_groups}")
         lines.append(f"{'group':<28} {'merge rate':>11} {'time const':>11} "
                      f"{'lambda(L_G)':>16} {'Jordan':>6}")
+        names = self._names()
         for g, r, lam, q in zip(self.groups, self.merge_rates,
                                 self.merge_eigenvalues, self.merge_jordan_index):
+            g = "{" + ", ".join(str(names[i]) for i in g) + "}"
             if math.isnan(r):
                 lines.append(f"{str(g):<28} {'-':>11} {'-':>11} {'-':>16} {'-':>6}")
             else:
@@ -687,7 +705,8 @@ class _PatternEngine:
             quotient_eigenvalues=centers, multiplicities=mult, abscissas=absc,
             persisting=persisting, persisting_projector=Pu,
             theorem3_groups=self.theorem3, tol=self.tol,
-            eig_tol=self.eig_tol, group_tol=self.group_tol, dt=self.dt)
+            eig_tol=self.eig_tol, group_tol=self.group_tol, dt=self.dt,
+            cluster_names=tuple(self.net.cluster_names))
 
 
 def _tolerances(tol, eig_tol, group_tol):

@@ -75,3 +75,17 @@ def test_final_states_alone_have_no_error_growth():
     X = np.repeat([[1.0, 0.0], [1.0, 0.0], [0.0, 2.0], [1.0, 0.0], [-1.0, 1.0]], 2, axis=0)
     cg = gc.consensus_groups(X, gc.paper_network())
     assert cg.error_growth is None and cg.intra_cluster_consensus is True
+
+
+def test_pattern_speaks_the_cluster_names():
+    # the paper's three groups at delta = 2.5 (Section IV-B), in its names
+    net = gc.paper_network()
+    A, B = gc.harmonic_oscillator()
+    K = ct.care(A, B, np.eye(2))[2]
+    pat = gc.asymptotic_pattern(A, B, K, net, 2.5)
+    assert pat.group_names == (("C1", "C2", "C4"), ("C3",), ("C5",))
+    assert pat.group_of("C4") == pat.group_of("C1") != pat.group_of("C5")
+    assert "{C1, C2, C4}" in str(pat)
+    assert pat.to_dict()["group_names"] == [["C1", "C2", "C4"], ["C3"], ["C5"]]
+    with pytest.raises(gc.ParameterError, match="cluster names"):
+        pat.group_of(0)
