@@ -40,7 +40,7 @@ cluster chains (clusters of 2, ``a -> b`` inside each, both nodes of a
 cluster hearing 0.5 from the first node of the one before: Jordan blocks
 of L of the chain's length); n = 1, 2, 6, 8 .. 600 states.  Each row says
 whether ``L`` is defective by the route's own test
-(``laplacian_eigenbasis``: ``cond(V) > MODAL_COND_LIMIT``).
+(``_routes.laplacian_defective``: ``cond(V) > DEFECTIVE_COND_LIMIT``).
 """
 
 import os
@@ -164,7 +164,7 @@ def main():
 
 
 def defective_main():
-    from gcons_control.protocol._integrators import laplacian_eigenbasis
+    from gcons_control._routes import laplacian_defective
 
     print("# mode: defective")
     print("| shape | n | L | states | defective | initial_response | krylov | dense / krylov |")
@@ -177,7 +177,7 @@ def defective_main():
     for shape, n, L in cases:
         if n * L > 600:
             continue
-        defective = not laplacian_eigenbasis(defective_network(shape, L).laplacian)[3]
+        defective = laplacian_defective(defective_network(shape, L).laplacian)
         L, td, tk = measure(n, L, 9 if n * L <= 300 else 5, shape=shape)
         print(f"| {shape} | {n} | {L} | {n * L} | {defective} | {td * 1e3:.3g} ms | "
               f"{tk * 1e3:.3g} ms | {td / tk:.2f} |", flush=True)

@@ -3,17 +3,19 @@
 The dense-size guard (:func:`check_dense_size`), the ``method="auto"``
 choice of the spectral routines (:func:`dense_route`), time grids
 (:func:`uniform_step`, :func:`sample_steps`) and the measured routes of
-``simulate`` (:func:`simulation_route`, :func:`discrete_route`,
-:func:`forced_route`).
+``simulate`` (:func:`simulation_route` with :func:`laplacian_defective`,
+:func:`discrete_route`, :func:`forced_route`).
 """
 
 import numpy as np
+import scipy.linalg
 
 from ._tolerances import (
     AUTO_DENSE_SIZE,
     AUTO_DISCRETE_STATES,
     AUTO_FORCED_STATES,
     AUTO_SIMULATION_STATES,
+    DEFECTIVE_COND_LIMIT,
     DENSE_LIMIT,
     GRID_RTOL,
 )
@@ -96,6 +98,16 @@ def simulation_route(n_states, uniform, *, dense_limit=None, defective=None):
             and defective():
         return "initial_response"
     return "initial_response" if uniform and lo <= n_states <= hi else "krylov"
+
+
+def laplacian_defective(lap):
+    """True when the Laplacian ``lap`` (dense or sparse) is defective or
+    nearly so: its eigenvector matrix ``V`` has ``cond(V) >
+    DEFECTIVE_COND_LIMIT`` (or an infinite one).  The condition number is
+    invariant under scaling ``lap``."""
+    _, V = scipy.linalg.eig(lap.toarray() if hasattr(lap, "toarray") else lap)
+    cond = float(np.linalg.cond(V))
+    return not (np.isfinite(cond) and cond <= DEFECTIVE_COND_LIMIT)
 
 
 def sample_steps(t, h):

@@ -107,9 +107,10 @@ GRID_RTOL = 1e-10
 #: hundredth of the accuracy target), else by ``expm`` per time.
 KRYLOV_EIG_SAFETY = 0.01
 
-#: ``simulate(method="modal")`` needs ``cond(V) <= MODAL_COND_LIMIT`` for
-#: the eigenvectors ``V`` of ``L`` (its error is about ``cond(V) eps``).
-MODAL_COND_LIMIT = 1e5
+#: ``simulate(method="auto")`` counts ``L`` as defective (or nearly so)
+#: when its eigenvector matrix ``V`` has ``cond(V) > DEFECTIVE_COND_LIMIT``
+#: (``_routes.laplacian_defective``).
+DEFECTIVE_COND_LIMIT = 1e5
 
 #: Measured crossovers of ``simulate(method="auto")`` (see
 #: :func:`simulation_route`): python-control's dense ``initial_response``
@@ -124,7 +125,8 @@ MODAL_COND_LIMIT = 1e5
 #: 200 states (n = 2: dense / Krylov time 0.88 at 200, 1.7 at 300; n = 6:
 #: 0.82 at 240, 1.2 at 300); above, the Krylov integrator wins by 22x at
 #: 1000 and 83x at 2000 states.  Below ``lo`` a defective Laplacian takes
-#: the dense route (:func:`simulation_route`'s ``defective``): the Krylov
+#: the dense route (:func:`simulation_route`'s ``defective``,
+#: ``_routes.laplacian_defective``): the Krylov
 #: window's eigendecomposition fails there and every time point needs its
 #: own ``expm``.  Measured with ``OPENBLAS_NUM_THREADS=1 python benchmarks/
 #: measure_simulate_crossover.py --defective`` (the paper's network at
@@ -254,8 +256,8 @@ TOLERANCES = (
     Tolerance("uniform time grid / sampled time point", "every step within `1e-10 * h` "
               "of the mean step; `abs(t / h - k) <= 1e-10 * max(abs(k), 1)`",
               "GRID_RTOL", GRID_RTOL, ""),
-    Tolerance("modal simulation", "`cond(V) <= 1e5` for the eigenvectors of `L`",
-              "MODAL_COND_LIMIT", MODAL_COND_LIMIT, ""),
+    Tolerance("defective Laplacian (`simulate(method=\"auto\")`)", "`cond(V) > 1e5` for "
+              "the eigenvectors of `L`", "DEFECTIVE_COND_LIMIT", DEFECTIVE_COND_LIMIT, ""),
     Tolerance("dense spectra (`method=\"auto\"`)", "dense LAPACK up to this many rows",
               "AUTO_DENSE_SIZE", AUTO_DENSE_SIZE, "method"),
     Tolerance("`simulate(method=\"auto\")`", "dense python-control for `lo <= n L <= hi` "

@@ -16,11 +16,6 @@ points (python-control's ``forced_response`` convention), :class:`Forcing`:
   linear system ``[[M, f_1/eta, f_0/eta], [0, 0, 1], [0, 0, 0]]``, whose
   Arnoldi block thus carries the input's coefficients (Saad 1992, sec. 5;
   Sidje 1998, ``phiv``);
-* :func:`expm_multiply_run` -- :func:`scipy.sparse.linalg.expm_multiply`
-  in time chunks (the same augmented operator with an input);
-* :func:`modal_run` -- the eigendecomposition of L (small, well
-  conditioned networks); with an input the first-order-hold recursion of
-  ``forced_response`` mode by mode;
 * :func:`recursion_run` -- discrete time: ``x(k+1) = M x(k) + B_cl u(k)``
   by repeated application of the sparse operator (exact).
 
@@ -33,10 +28,8 @@ exponential operator", SIAM J. Numer. Anal. 29 (1992); R. B. Sidje,
 
 import numpy as np
 import scipy.linalg
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from .. import _routes, _tolerances
+from .. import _tolerances
 from .._tolerances import EPS
 from ..exceptions import ConvergenceError
 
@@ -449,7 +442,7 @@ class _Krylov:
             raise ConvergenceError(
                 "the Krylov integrator could not meet its error estimate "
                 f"(rtol={rtol:g}) even with a step of {tau:.3g}; raise "
-                "krylov_dim or rtol, or use method='expm_multiply'")
+                "krylov_dim or rtol")
         return j, t_now + tau, (V.T @ red.solution([tau])[:, 0])[:N]
 
 
@@ -487,153 +480,6 @@ def _progress_none():
     from .._progress import NoBar
 
     return NoBar()
-
-
-def _expm_points(op, v, t, j, e, chunk, traceA, stats):
-    """``expm_multiply`` of ``op`` from ``v`` at ``t[j - 1]`` to the points
-    ``t[j..e]``: yields ``(c0, X)`` blocks (``X`` (k, len(v)) at ``t[c0:c0+k]``)."""
-    h = _routes.uniform_step(t[j - 1:e + 1])
-    while j <= e:
-        c1 = min(e, j + chunk - 1)
-        if h is not None or c1 == j:
-            Xs = spla.expm_multiply(op, v, start=0.0, stop=t[c1] - t[j - 1],
-                                    num=c1 - j + 2, endpoint=True, traceA=traceA)[1:]
-        else:
-            Xs = np.empty((c1 - j + 1, v.size))
-            w = v
-            for i in range(j, c1 + 1):
-                w = spla.expm_multiply((t[i] - t[i - 1]) * op, w,
-                                       traceA=traceA * (t[i] - t[i - 1]))
-                Xs[i - j] = w
-        stats["calls"] += 1
-        yield j, Xs
-        v = Xs[-1].copy()
-        j = c1 + 1
-
-
-def expm_multiply_run(Mcsr, X0, t, out, stats, forcing=None, bar=None):
-    """scipy's expm_multiply in time chunks (uniform grid) or per interval;
-    with a :class:`Forcing`, on the augmented sparse matrix of each run of
-    intervals where the input is one linear polynomial."""
-    bar = _progress_none() if bar is None else bar
-    L, n = X0.shape
-    N = L * n
-    x = X0.reshape(-1).copy()
-    out.add(X0[:, :, None], 0)
-    bar.update(1)
-    T = t.size
-    chunk = max(2, CHUNK_NUMBERS // N)
-    traceA = float(Mcsr.diagonal().sum())
-    for j, e in ([(1, T - 1)] if forcing is None or T < 2 else forcing.segments()):
-        if forcing is None or forcing.zero_on(j, e):
-            op, v = Mcsr, x
-        else:
-            f0, f1 = forcing.value(t[j - 1], j - 1), forcing.slope(j - 1)
-            eta = _augmented(f0, f1, t[e] - t[j - 1])
-            cols = sp.csr_array(np.column_stack([f1, f0]) / eta)
-            tail = sp.csr_array(([1.0], ([0], [N + 1])), shape=(2, N + 2))
-            op = sp.vstack([sp.hstack([Mcsr, cols]), tail], format="csr")
-            v = np.concatenate([x, [0.0, eta]])
-        for c0, Xs in _expm_points(op, v, t, j, e, chunk, traceA, stats):
-            out.add(np.moveaxis(Xs[:, :N].reshape(-1, L, n), 0, 2), c0)
-            bar.update(Xs.shape[0])
-            x = Xs[-1, :N].copy()
-
-
-def _foh_matrices(Mk, h):
-    """``(E, P0, P1)`` of the first-order hold over a step ``h`` for each
-    mode matrix of the stack ``Mk`` (k, n, n): ``y(h) = E y(0) + P0 g(0) +
-    P1 g(h)`` for ``y' = M y + g`` with ``g`` linear, from one exponential
-    of the block matrix python-control's ``forced_response`` uses (with
-    ``B = I``)."""
-    k, n, _ = Mk.shape
-    Z = np.zeros((k, 3 * n, 3 * n), dtype=Mk.dtype)
-    Z[:, :n, :n] = h * Mk
-    Z[:, :n, n:2 * n] = h * np.eye(n)
-    Z[:, n:2 * n, 2 * n:] = np.eye(n)
-    E = scipy.linalg.expm(Z)
-    P1 = E[:, :n, 2 * n:]
-    return E[:, :n, :n], E[:, :n, n:2 * n] - P1, P1
-
-
-def laplacian_eigenbasis(lap):
-    """``(lambda, V, ok)`` of the dense Laplacian ``lap``: ``ok`` when its
-    eigenvectors are well conditioned, ``cond(V) <= MODAL_COND_LIMIT`` (the
-    one test of a defective or nearly defective ``L``)."""
-    lam, Vec = scipy.linalg.eig(lap.toarray() if hasattr(lap, "toarray") else lap)
-    cond = float(np.linalg.cond(Vec))
-    return lam, Vec, cond, bool(np.isfinite(cond) and cond <= _tolerances.MODAL_COND_LIMIT)
-
-
-def modal_run(A, B, K, delta, lap_perm, X0, t, out, stats, forcing=None, bar=None):
-    """Eigendecomposition ``L = V diag(lambda) V^{-1}`` (dense, well
-    conditioned: ``cond(V) <= MODAL_COND_LIMIT``, else False is returned
-    before any work): row k of ``Y = V^{-1} X`` obeys ``y_k' = (A - delta
-    lambda_k BK) y_k (+ g_k)``, propagated with batched n x n exponentials
-    (with a :class:`Forcing`: the first-order-hold recursion of
-    ``forced_response``, ``g = V^{-1} B_cl u``)."""
-    bar = _progress_none() if bar is None else bar
-    L, n = X0.shape
-    lam, Vec, cond, ok = laplacian_eigenbasis(lap_perm)
-    stats["cond"] = cond
-    if not ok:
-        return False
-    Y = np.linalg.solve(Vec, X0.astype(complex))            # (L, n)
-    BK = B @ K
-    Mk = A[None, :, :] - delta * lam[:, None, None] * BK[None, :, :]
-    if forcing is not None:
-        _modal_forced(Vec, Y, Mk, X0, t, out, forcing, bar)
-        return True
-    h = _routes.uniform_step(t)
-    T = t.size
-    chunk = max(1, CHUNK_NUMBERS // (L * n))
-    Ys = np.empty((L, n, min(chunk, T)), dtype=complex)
-    c0 = 0
-    E_h = scipy.linalg.expm(h * Mk) if h is not None else None
-    for i in range(T):
-        if i == 0:
-            Yi = Y
-        elif E_h is not None and i % 64:
-            Yi = np.einsum("kij,kj->ki", E_h, Yi)
-        else:
-            Yi = np.einsum("kij,kj->ki", scipy.linalg.expm((t[i] - t[0]) * Mk), Y)
-        Ys[:, :, i - c0] = Yi
-        if i - c0 + 1 == Ys.shape[2] or i == T - 1:
-            k = i - c0 + 1
-            S = (Vec @ Ys[:, :, :k].reshape(L, n * k)).real.reshape(L, n, k)
-            if c0 == 0:
-                S[:, :, 0] = X0                 # x(t_0) = x0 exactly
-            out.add(S, c0)
-            bar.update(k)
-            c0 = i + 1
-    return True
-
-
-def _modal_forced(Vec, Y, Mk, X0, t, out, forcing, bar):
-    """The modal coordinates with an input, step by step (first-order hold)."""
-    L, n = X0.shape
-    T = t.size
-    h = _routes.uniform_step(t)
-    foh = _foh_matrices(Mk, h) if h is not None and T > 1 else None
-    chunk = max(1, CHUNK_NUMBERS // (L * n))
-    for c0 in range(0, T, chunk):
-        c1 = min(T, c0 + chunk)
-        lo = max(c0 - 1, 0)
-        G = np.linalg.solve(Vec, forcing.at(slice(lo, c1)).reshape(L, -1).astype(complex))
-        G = G.reshape(L, n, c1 - lo)
-        Ys = np.empty((L, n, c1 - c0), dtype=complex)
-        for i in range(c0, c1):
-            if i > 0:
-                E, P0, P1 = foh if foh is not None else _foh_matrices(Mk, t[i] - t[i - 1])
-                g0, g1 = G[:, :, i - 1 - lo], G[:, :, i - lo]
-                Y = (np.einsum("kij,kj->ki", E, Y) + np.einsum("kij,kj->ki", P0, g0)
-                     + np.einsum("kij,kj->ki", P1, g1))
-            Ys[:, :, i - c0] = Y
-        S = (Vec @ Ys.reshape(L, -1)).real.reshape(L, n, c1 - c0)
-        if c0 == 0:
-            S[:, :, 0] = X0
-        out.add(S, c0)
-        bar.update(c1 - c0)
 
 
 def recursion_run(op, X0, steps, out, stats, forcing=None, bar=None):

@@ -3,9 +3,7 @@
 * :func:`simulate` -- ``x(t) = e^{M (t - t_0)} x(0) + int e^{M (t - s)} B_cl
   u(s) ds``, ``M = I_L (x) A - delta L (x) BK``, by python-control's dense
   `control.initial_response` / `control.forced_response` or, without any
-  dense matrix, by a restarted Krylov integrator,
-  :func:`scipy.sparse.linalg.expm_multiply` or the modal decomposition of
-  L; in discrete time (``dt=h``) ``x(k+1) = M x(k) + B_cl u(k)`` by the
+  dense matrix, by a restarted Krylov integrator; in discrete time (``dt=h``) ``x(k+1) = M x(k) + B_cl u(k)`` by the
   sparse recursion.  ``method="auto"`` takes the fastest exact one for the
   size (:func:`gcons_control._routes.simulation_route`, ``forced_route``,
   ``discrete_route``).  Outputs can be reduced on the fly to per-cluster
@@ -65,10 +63,7 @@ from .agent import AgentPort, agent_arguments
 from ._integrators import (
     CHUNK_NUMBERS,
     Forcing,
-    expm_multiply_run,
     krylov_run,
-    laplacian_eigenbasis,
-    modal_run,
     recursion_run,
 )
 from .closedloop import KroneckerOperator
@@ -93,7 +88,7 @@ OUTPUT_LIMIT_BYTES = 2 * 2**30
 #: not linear in the states.
 OUTPUT_MODES = OUTPUT_KINDS + NONLINEAR_OUTPUTS
 
-_CONTINUOUS = ("auto", "initial_response", "krylov", "expm_multiply", "modal")
+_CONTINUOUS = ("auto", "initial_response", "krylov")
 _DISCRETE = ("auto", "initial_response", "recursion")
 _DEFAULT_KRYLOV_DIM = 30
 _memo = NetworkMemo()         # per network: is L defective (the auto route)
@@ -510,17 +505,13 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         ``"states"``, ``B_cl = I``; ``"agents"`` through ``B``;
         ``"clusters"`` a leader input per cluster into every member).
     method : str
-        Continuous time: {"auto", "initial_response", "krylov",
-        "expm_multiply", "modal"}.  ``"initial_response"``: python-control's
+        Continuous time: {"auto", "initial_response", "krylov"}.
+        ``"initial_response"``: python-control's
         `control.initial_response` (with ``inputs``: `control.forced_response`)
         of the dense :func:`~gcons_control.protocol.closedloop.closed_loop`
         (``n L`` up to ``dense_limit``, uniform grid).  ``"krylov"``:
         restarted Arnoldi on the sparse Kronecker operator, to the accuracy
         ``rtol`` (never dense; large networks, non-uniform grids).
-        ``"expm_multiply"`` (:func:`scipy.sparse.linalg.expm_multiply`) and
-        ``"modal"`` (the eigendecomposition of ``L``; ParameterError when
-        its eigenvectors are ill-conditioned) are independent cross-check
-        routes.
         Discrete time: {"auto", "initial_response", "recursion"};
         ``"recursion"`` applies the sparse ``M`` step by step (any size),
         ``"initial_response"`` python-control's dense route.
@@ -556,8 +547,8 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     name : str, optional
         ``sysname`` of the response (and name of the dense system).
     dense_limit : int, optional
-        The dense-size guard of ``"initial_response"`` (``n L`` states) and
-        ``"modal"`` (``L``); default ``gcons_control._tolerances.DENSE_LIMIT``.
+        The dense-size guard of ``"initial_response"`` (``n L`` states);
+        default ``gcons_control._tolerances.DENSE_LIMIT``.
     dt : None, 0, True or float, optional
         Sampling time, python-control's meaning (0 continuous; ``h > 0`` or
         True discrete, True meaning one step per time unit); default the
@@ -673,16 +664,13 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
                 n * L, uniform, dense_limit=dense_limit,
                 defective=lambda: _memo.get(
                     net, "laplacian_defective",
-                    lambda: not laplacian_eigenbasis(net.laplacian)[3]))
+                    lambda: _routes.laplacian_defective(net.laplacian)))
     if how == "initial_response":
         _routes.check_dense_size(n * L, what="simulate(method='initial_response')",
                                  alternative="method='recursion'" if discrete
                                  else "method='krylov'", dense_limit=dense_limit)
-    elif how == "modal":
-        _routes.check_dense_size(L, what="simulate(method='modal') (the Laplacian)",
-                                 alternative="method='krylov'", dense_limit=dense_limit)
     warn_if_stable(A, dt)
-    if how in ("initial_response", "modal") and net.is_consensusable():
+    if how == "initial_response" and net.is_consensusable():
         _warn_if_diverging(A, B, K, net, delta, dt)
     out.allocate()
     sysname = name or "closed_loop"
@@ -705,17 +693,9 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
         if how == "recursion":
             stats.update(steps=0)
             recursion_run(op, Xp, steps, out, stats, forcing, bar)
-        elif how == "krylov":
+        else:
             stats.update(matvecs=0, restarts=0, eig_windows=0, krylov_dim=m, rtol=rtol)
             krylov_run(op, Xp, t, out, rtol, m, stats, forcing, bar)
-        elif how == "expm_multiply":
-            stats.update(calls=0)
-            expm_multiply_run(op.tocsr(), Xp, t, out, stats, forcing, bar)
-        elif not modal_run(A, B, K, delta, lap_perm, Xp, t, out, stats, forcing, bar):
-            raise ParameterError(
-                f"method='modal' needs a well-conditioned eigenvector matrix of L; "
-                f"cond = {stats['cond']:.3g} > {_tolerances.MODAL_COND_LIMIT:g} (L may be "
-                "defective); use method='krylov'")
     return out.response(t, sysname, title, stats, **finish)
 
 

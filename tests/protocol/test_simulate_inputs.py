@@ -36,7 +36,7 @@ from tests.references import (
 )
 
 OSC_A, OSC_B, OSC_K = riccati_oscillator()        # the paper's agents, eq. (33), (16)
-METHODS = ["initial_response", "krylov", "expm_multiply", "modal"]
+METHODS = ["initial_response", "krylov"]
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +89,7 @@ def test_forced_response_on_every_method(net, kind, method):
     assert len(r.input_labels) == Bcl.shape[1]
 
 
-@pytest.mark.parametrize("method", ["krylov", "expm_multiply", "modal"])
+@pytest.mark.parametrize("method", ["krylov"])
 def test_forced_nonuniform_grid_zero_state_and_reduced_outputs(net, method):
     rng = np.random.default_rng(7)
     t = np.sort(np.r_[0.0, rng.uniform(0, 6, 40), 6.0])

@@ -84,7 +84,7 @@ def _compare(resp, expected, X):
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-8 * scale)
 
 
-CONTINUOUS = ["krylov", "expm_multiply", "modal", "initial_response"]
+CONTINUOUS = ["krylov", "initial_response"]
 
 
 @pytest.mark.parametrize("shape", sorted(NETS))

@@ -40,7 +40,7 @@ A3 = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-0.5, -1.0, 0.2]])
 B3 = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
 K3 = consensus_gain(A3, B3)[0]
 
-METHODS = ["initial_response", "krylov", "expm_multiply", "modal"]
+METHODS = ["initial_response", "krylov"]
 
 
 def not_consensusable_network():
@@ -104,13 +104,10 @@ def test_paper_network_against_expm():
     x0 = random_initial_state(net, 2, seed=5)
     t = np.linspace(0.0, 12.0, 121)
     M = dense_M(OSC_A, OSC_B, OSC_K, net, 1.3)
-    for method in ("initial_response", "krylov", "expm_multiply"):
+    for method in METHODS:
         X = _states(simulate(OSC_A, OSC_B, OSC_K, net, 1.3, t, x0, method=method))
         np.testing.assert_allclose(X[:, [0, 40, 120]], reference(M, x0, t, [0, 40, 120]),
                                    rtol=1e-9, atol=1e-9)
-    # the paper's L has a 3 x 3 Jordan block at 0.2: no modal decomposition
-    with pytest.raises(ValueError, match="well-conditioned eigenvector matrix"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.3, t, x0, method="modal")
 
 
 @pytest.mark.parametrize("states,uniform,expected", [
@@ -192,7 +189,7 @@ def test_krylov_expm_fallback_path(small_net, monkeypatch):
     assert np.max(np.abs(_states(r)[:, [0, 9, 40, 80]] - ref)) <= 1e-9
 
 
-@pytest.mark.parametrize("method", ["krylov", "expm_multiply", "modal"])
+@pytest.mark.parametrize("method", ["krylov"])
 def test_time_offset_single_point_and_zero_state(small_net, method):
     x0 = np.ones((small_net.n_agents, 2))
     t = np.linspace(5.0, 7.0, 11)
@@ -286,8 +283,10 @@ def test_dense_too_large_errors():
     t = np.linspace(0, 1, 3)
     with pytest.raises(DenseTooLargeError, match=r"3200 x 3200.*method='krylov'"):
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="initial_response")
-    with pytest.raises(DenseTooLargeError, match=r"1600 x 1600.*method='krylov'"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, method="modal", dense_limit=1000)
+    small = random_equitable_network(3, [4, 5, 6], seed=3)      # 30 states
+    with pytest.raises(DenseTooLargeError, match=r"30 x 30.*method='krylov'"):
+        simulate(OSC_A, OSC_B, OSC_K, small, 1.0, t, np.zeros((15, 2)),
+                 method="initial_response", dense_limit=25)
 
 
 def test_output_too_large_is_refused_before_work(monkeypatch):
@@ -340,15 +339,40 @@ def test_simulate_bad_arguments(small_net):
         simulate(OSC_A, OSC_B, OSC_K, net, 1.0, t, x0, rtol=-1e-3)
 
 
-def test_modal_method_refuses_a_defective_laplacian():
-    # a directed path inside each cluster: L has a Jordan block
+@pytest.mark.parametrize("method", ["expm_multiply", "modal"])
+def test_only_the_documented_methods_are_accepted(method):
+    with pytest.raises(ValueError, match=r"method.*'auto', 'initial_response', 'krylov'"):
+        simulate(OSC_A, OSC_B, OSC_K, paper_network(), 1.0, np.linspace(0, 1, 5),
+                 np.ones((10, 2)), method=method)
+
+
+def _defective_by_ranks(lap):
+    """Brute force: some eigenvalue's geometric multiplicity (the nullity of
+    ``L - lambda I`` by an SVD rank) is below its algebraic one (the number
+    of computed eigenvalues within ``1e-6 ||L||`` of it)."""
+    lap = lap.toarray() if sp.issparse(lap) else np.asarray(lap, dtype=float)
+    lam = np.linalg.eigvals(lap)
+    scale = np.linalg.norm(lap, 2)
+    for mu in lam:
+        alg = int(np.sum(np.abs(lam - mu) <= 1e-6 * scale))
+        geo = lap.shape[0] - np.linalg.matrix_rank(lap - mu * np.eye(lap.shape[0]),
+                                                   tol=1e-6 * scale)
+        if geo < alg:
+            return True
+    return False
+
+
+@pytest.mark.parametrize("c", [1e-6, 1.0, 1e6])
+def test_the_auto_routes_defective_test(small_net, c):
+    # a directed path inside each cluster: L has a 2 x 2 Jordan block at 1
     W = np.zeros((6, 6))
     W[1, 0] = W[2, 1] = W[4, 3] = W[5, 4] = 1.0
     W[3, 0] = W[4, 1] = W[5, 2] = 0.5
-    net = ClusteredNetwork(W, [[0, 1, 2], [3, 4, 5]], convention="in")
-    with pytest.raises(ValueError, match="cond"):
-        simulate(OSC_A, OSC_B, OSC_K, net, 1.0, np.linspace(0, 1, 5), np.ones((6, 2)),
-                 method="modal")
+    path = ClusteredNetwork(c * W, [[0, 1, 2], [3, 4, 5]], convention="in")
+    scaled = ClusteredNetwork(c * small_net.adjacency, small_net.clusters, convention="in")
+    for net, expected in ((path, True), (paper_network(), True), (scaled, False)):
+        assert _defective_by_ranks(net.laplacian) is expected
+        assert _routes.laplacian_defective(net.laplacian) is expected
 
 
 def test_inputs_not_mutated(small_net):
