@@ -5,7 +5,9 @@
 * :func:`cluster_colors`, :func:`cluster_labels` -- the colour and the name
   that keep a cluster recognisable across figures;
 * figure and axes handling (``ax=None`` creates a figure, a given ``ax`` is
-  checked), legends and the time-axis label.
+  checked), legends and the time-axis label;
+* :func:`split_kw` -- the one check of a style dict (``node_kw=``,
+  ``line_kw=``, ...): this package's keys and the matplotlib artist's.
 
 Conventions follow python-control 0.10's plotting functions: each function
 takes ``ax=None`` (a new figure is created when it is None), never calls
@@ -18,8 +20,11 @@ Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
 Nonnegative Directed Graphs".
 """
 
+from collections.abc import Mapping
+
 import matplotlib as mpl
 import matplotlib.colors as mcolors
+from matplotlib.artist import ArtistInspector
 import numpy as np
 from matplotlib.cm import ScalarMappable
 from matplotlib.patches import Patch
@@ -217,6 +222,34 @@ def cluster_labels(net, *, one_based=False, labels=None):
         off = 1 if one_based else 0
         return [f"C{i + off}" for i in range(N)]
     return [str(s) for s in names]
+
+
+def artist_keys(cls):
+    """The keywords an artist of class ``cls`` takes (setters and aliases)."""
+    ins = ArtistInspector(cls)
+    return set(ins.get_setters()) | {a for al in ins.aliasd.values() for a in al}
+
+
+def split_kw(kw, name, own, allowed):
+    """``kw`` (a mapping or None) split into this package's keys ``own``
+    (their defaults filled in) and, under ``"artist"``, the keywords passed
+    on to matplotlib (those in ``allowed``, e.g. :func:`artist_keys`); an
+    unknown key raises ParameterError naming the dict ``name``."""
+    if kw is None:
+        kw = {}
+    if not isinstance(kw, Mapping):
+        raise ParameterTypeError(f"{name} must be a dict of keywords, got {type(kw).__name__}")
+    kw = dict(kw)
+    if "lw" in kw and "linewidth" in own:
+        kw["linewidth"] = kw.pop("lw")
+    bad = sorted(str(k) for k in kw if k not in own and k not in allowed)
+    if bad:
+        raise ParameterError(
+            f"{name} has unknown key(s) {bad}: it takes {sorted(own)} and the "
+            "keywords of the matplotlib artist it styles")
+    out = {k: kw.pop(k, v) for k, v in own.items()}
+    out["artist"] = kw
+    return out
 
 
 def text_color(rgba):

@@ -19,7 +19,6 @@ import itertools
 import numbers
 
 import matplotlib.colors as mcolors
-from matplotlib.artist import ArtistInspector
 from matplotlib.collections import PathCollection
 from matplotlib.font_manager import FontProperties
 import numpy as np
@@ -27,8 +26,8 @@ import scipy.sparse as sp
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
-from ._figure import (ConsensusPlot, cluster_colors, cluster_labels, cluster_legend,
-                      figure_and_axes, line_array, text_color)
+from ._figure import (ConsensusPlot, artist_keys, cluster_colors, cluster_labels,
+                      cluster_legend, figure_and_axes, line_array, split_kw, text_color)
 
 __all__ = ["network_layout", "plot_network", "plot_quotient"]
 
@@ -324,36 +323,9 @@ def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fo
     return nodes, arrows, texts, labels
 
 
-def _artist_keys(cls):
-    """The keywords an artist of class ``cls`` takes (setters and aliases)."""
-    ins = ArtistInspector(cls)
-    return set(ins.get_setters()) | {a for al in ins.aliasd.values() for a in al}
-
-
 #: Axes.scatter's own keywords besides the PathCollection properties.
 _SCATTER_KEYS = {"s", "c", "marker", "cmap", "norm", "vmin", "vmax", "linewidths",
                  "edgecolors", "plotnonfinite", "colorizer"}
-
-
-def _split_kw(kw, name, own, artist_keys):
-    """``kw`` (a mapping or None) split into this package's keys ``own``
-    (their defaults filled in) and, under ``"artist"``, the keywords passed
-    on to matplotlib; an unknown key raises, naming ``name``."""
-    if kw is None:
-        kw = {}
-    if not isinstance(kw, Mapping):
-        raise ParameterTypeError(f"{name} must be a dict of keywords, got {type(kw).__name__}")
-    kw = dict(kw)
-    if "lw" in kw and "linewidth" in own:
-        kw["linewidth"] = kw.pop("lw")
-    bad = sorted(str(k) for k in kw if k not in own and k not in artist_keys)
-    if bad:
-        raise ParameterError(
-            f"{name} has unknown key(s) {bad}: it takes {sorted(own)} and the "
-            "keywords of the matplotlib artist it styles")
-    out = {k: kw.pop(k, v) for k, v in own.items()}
-    out["artist"] = kw
-    return out
 
 
 def _names(net, one_based, names, name):
@@ -527,13 +499,13 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
     >>> plt.close(out.figure)
     """
     _check_drawable(net, max_size)
-    node = _split_kw(node_kw, "node_kw", {"labels": True, "s": 300},
-                     _SCATTER_KEYS | _artist_keys(PathCollection))
-    edge = _split_kw(edge_kw, "edge_kw", {"linewidth": (0.6, 2.0), "rad": 0.2,
-                                          "labels": False, "fmt": "{:.3g}"},
-                     _artist_keys(FancyArrowPatch))
-    clus = _split_kw(cluster_kw, "cluster_kw", {"shape": "hull", "names": True, "cmap": None},
-                     _artist_keys(Polygon) | _artist_keys(FancyBboxPatch))
+    node = split_kw(node_kw, "node_kw", {"labels": True, "s": 300},
+                    _SCATTER_KEYS | artist_keys(PathCollection))
+    edge = split_kw(edge_kw, "edge_kw", {"linewidth": (0.6, 2.0), "rad": 0.2,
+                                         "labels": False, "fmt": "{:.3g}"},
+                    artist_keys(FancyArrowPatch))
+    clus = split_kw(cluster_kw, "cluster_kw", {"shape": "hull", "names": True, "cmap": None},
+                    artist_keys(Polygon) | artist_keys(FancyBboxPatch))
     shape = clus["shape"]
     if shape not in ("hull", "box", None):
         raise ParameterError(
@@ -660,12 +632,12 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=No
     ['0.1', '0.2']
     >>> plt.close(out.figure)
     """
-    node = _split_kw(node_kw, "node_kw", {"s": 650},
-                     _SCATTER_KEYS | _artist_keys(PathCollection))
-    edge = _split_kw(edge_kw, "edge_kw", {"linewidth": (0.8, 2.2), "rad": 0.2,
+    node = split_kw(node_kw, "node_kw", {"s": 650},
+                    _SCATTER_KEYS | artist_keys(PathCollection))
+    edge = split_kw(edge_kw, "edge_kw", {"linewidth": (0.8, 2.2), "rad": 0.2,
                                           "labels": True, "fmt": "{:.3g}"},
-                     _artist_keys(FancyArrowPatch))
-    clus = _split_kw(cluster_kw, "cluster_kw", {"names": True, "cmap": None}, set())
+                    artist_keys(FancyArrowPatch))
+    clus = split_kw(cluster_kw, "cluster_kw", {"names": True, "cmap": None}, set())
     alpha = net.quotient_adjacency
     N = net.n_clusters
     if pos is None or isinstance(pos, str):
