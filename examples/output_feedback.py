@@ -83,9 +83,9 @@ def main(out_dir="figures"):
         r_full = gc.simulate(*full, net, delta, t, x0, progress=False)
         r_obs = gc.simulate(*port, net, delta, t, X0, progress=False)
         plot_trajectories(r_full, net=net, ax=[axes[row, 0]], components=[0], one_based=True,
-                          legend=row == 0, legend_loc="upper right")
+                          legend_loc="upper right" if row == 0 else False)
         plot_trajectories(r_obs, net=net, ax=[axes[row, 1]], components=[0], one_based=True,
-                          legend=False)
+                          legend_loc=False)
         axes[row, 0].set_title(f"full state, delta = {delta:.4g}")
         axes[row, 1].set_title(f"position measured only (observer), delta = {delta:.4g}")
     side.suptitle("Figs. 3-4: full-state protocol beside observer-based output feedback")

@@ -40,16 +40,18 @@ Nonnegative Directed Graphs", Definition 1, eqs. (4), (9), Figs. 3-4.
 """
 
 from dataclasses import dataclass
+import numbers
 
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from .._validation import check_int
 from ..protocol._signals import agent_state_rows
-from ._figure import (TIME_LABEL, ConsensusPlot, cluster_colors, cluster_key,
-                      cluster_labels, figure_and_axes, line_array)
+from ._figure import (TIME_LABEL, ConsensusPlot, artist_keys, cluster_colors, cluster_key,
+                      cluster_labels, figure_and_axes, line_array, split_kw)
 
 __all__ = ["plot_trajectories", "plot_cluster_separation", "plot_consensus_groups"]
 
@@ -279,8 +281,20 @@ def _envelope(lo, hi, width):
     return out
 
 
+def _check_envelope(envelope):
+    """The envelope window (s) of ``envelope=`` when it is a length, else None."""
+    if envelope is True or envelope is False or (isinstance(envelope, str)
+                                                  and envelope == "auto"):
+        return None
+    if isinstance(envelope, numbers.Real) and np.isfinite(envelope) and envelope > 0:
+        return float(envelope)
+    raise ParameterError(f"envelope must be True, False, 'auto' or a positive window "
+                         f"length (s), got {envelope!r}")
+
+
 def _envelope_width(tw, Y, envelope, window):
-    """Window (samples, seconds) of the envelopes, or None for lines."""
+    """Window (samples, seconds) of the envelopes, or None for lines
+    (``window``: the length given, else None)."""
     if envelope is False or tw.size < 3:
         return None
     span = float(tw[-1] - tw[0])
@@ -291,10 +305,6 @@ def _envelope_width(tw, Y, envelope, window):
                                    or span < AUTO_ENVELOPE_PERIODS * period):
             return None
         window = period if period is not None else span / 100
-    else:
-        window = float(window)
-        if not np.isfinite(window) or window <= 0:
-            raise ParameterError(f"envelope_window must be a positive time, got {window!r}")
     width = int(np.ceil(window / dt)) if dt > 0 else 1
     return (width | 1), window
 
@@ -362,11 +372,8 @@ def _draw_panel(a, tw, Y, owner, half, colors, env, style, linewidth, line_kw):
 
 
 def plot_trajectories(response, ax=None, *, net=None, components=None, time_window=None,
-                      envelope="auto", envelope_window=None, legend=True,
-                      legend_loc=None, trace=None, one_based=False, cmap=None,
-                      labels=None, component_labels=None, xlabel=TIME_LABEL,
-                      linewidth=1.0, figsize=None, title=None, label=None, max_clusters=20,
-                      **line_kw):
+                      trace=None, envelope="auto", one_based=False, label=None, title=None,
+                      legend_loc=None, figsize=None, line_kw=None, cluster_kw=None):
     r"""Plot a response against time, one colour per cluster: Figs. 3-4.
 
     One panel per state component ``j`` (the paper's ``x_{1l}``,
@@ -395,7 +402,8 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     keeps one band; two clusters whose bands coincide oscillate with the
     same amplitude.  A discrete-time response (``dt > 0``) is drawn as
     steps held over each sampling period (``drawstyle="steps-post"``;
-    override with ``drawstyle=``).
+    override with ``line_kw={"drawstyle": ...}``).  Axis labels, limits
+    and titles of the panels are set on the returned ``axes`` as usual.
 
     Parameters
     ----------
@@ -417,48 +425,42 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     time_window : (float or None, float or None), optional
         Only plot ``t0 <= t <= t1`` (None: open end); the lines hold only
         those samples.
-    envelope : {"auto", True, False}
-        ``False``: the lines (and bands) themselves.  ``True``: one
-        envelope band per cluster.  ``"auto"`` (default): envelopes when
-        the window holds more than :data:`AUTO_ENVELOPE_PERIODS` (20)
-        oscillation periods (the median time between successive local
-        maxima of the lines), else lines.  Spreads (``"cluster_spread"``)
-        are never enveloped.
-    envelope_window : float, optional
-        Length (s) of the window of the envelopes; default the oscillation
-        period measured as above (1/100 of the window when the lines do
-        not oscillate).
-    legend : bool
-        One legend, above the first panel, one entry per cluster drawn.
-    legend_loc : str, optional
-        Put the legend inside the first panel at this location instead.
     trace : int, optional
         Trace to plot when the response holds several.
+    envelope : {"auto", True, False} or float
+        ``False``: the lines (and bands) themselves.  ``True``: one
+        envelope band per cluster, over a window of one oscillation period
+        (the median time between successive local maxima of the lines;
+        1/100 of the plotted window when they do not oscillate).  A
+        positive float: envelopes over a window of that length (s).
+        ``"auto"`` (default): envelopes when the plotted window holds more
+        than :data:`AUTO_ENVELOPE_PERIODS` (20) oscillation periods, else
+        lines.  Spreads (``"cluster_spread"``) are never enveloped.
     one_based : bool
         Paper numbering: clusters ``C1..``, components ``x_{1l}, x_{2l}``.
-    cmap, labels
-        Cluster colours (:func:`cluster_colors`) and names
-        (:func:`cluster_labels`).
-    component_labels : sequence of str, optional
-        y-axis labels (default from the kind, e.g. ``"$x_{jl}(t)$"``).
-    xlabel : str
-        Label of the (bottom) time axis, default ``"Time [s]"``.
-    linewidth : float
-    figsize : (float, float), optional
-        Size of the new figure (default 6.4 wide, 1.9 per panel + 0.6).
+    label : str or sequence of str, optional
+        Legend labels, one per cluster (default :func:`cluster_labels`), as
+        python-control's ``label=``.
     title : str, optional
         Figure title (``suptitle``), as in `control.time_response_plot`.
-    label : str or sequence of str, optional
-        python-control's name for the legend labels: one per cluster (the
-        same as ``labels``; give one of the two).
-    max_clusters : int or None
-        Above this many clusters (default 20) only an evenly spaced sample
-        of ``max_clusters`` clusters is drawn (a block of hundreds of
-        curves reads as nothing), and the legend's title says so;
-        None draws every cluster.  For the spread of every cluster, use
-        :func:`plot_cluster_separation` or ``outputs="cluster_spread"``.
-    **line_kw
-        Passed to every ``Axes.plot`` call.
+    legend_loc : str, int or False, optional
+        As in `control.time_response_plot`: a matplotlib location puts the
+        legend inside the first panel; False draws no legend; None
+        (default) one legend row above the first panel, one entry per
+        cluster drawn (a colour bar of the cluster index above 20 clusters).
+    figsize : (float, float), optional
+        Size of the new figure (default 6.4 wide, 1.9 per panel + 0.6).
+    line_kw : dict, optional
+        Keywords of every line (`matplotlib.lines.Line2D`: ``linewidth``,
+        default 1.0, ``linestyle``, ``drawstyle``, ``alpha``, ...).
+    cluster_kw : dict, optional
+        ``cmap``: the cluster colours (:func:`cluster_colors`);
+        ``max_drawn``: above this many clusters (default 20) only an
+        evenly spaced sample of ``max_drawn`` clusters is drawn (a block
+        of hundreds of curves reads as nothing) and the legend's title
+        says so; None draws every cluster.  For the spread of every
+        cluster, use :func:`plot_cluster_separation` or
+        ``outputs="cluster_spread"``.
 
     Returns
     -------
@@ -483,9 +485,11 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     ParameterError
         No ``net`` for a response that does not carry one, a bad component
         index, an empty time window, a wrong number of axes, an unknown
-        ``envelope`` (or ``envelope=True`` for spreads).
+        ``envelope`` (or envelopes asked for spreads), an unknown key of
+        ``line_kw`` or ``cluster_kw``.
     ParameterTypeError
-        ``response`` is not a time response.
+        ``response`` is not a time response; ``line_kw`` or ``cluster_kw``
+        not a dict.
 
     See Also
     --------
@@ -519,43 +523,36 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     'Time [s]'
     >>> plt.close(out.figure)
     """
-    if label is not None:
-        if labels is not None:
-            raise ParameterError("give the cluster labels once: label= (python-control's "
-                                 "name) or labels=, not both")
-        labels = [label] if isinstance(label, str) else list(label)
     if title is not None and not isinstance(title, str):
         raise ParameterTypeError(f"title must be a string, got {type(title).__name__}")
+    line = split_kw(line_kw, "line_kw", {"linewidth": 1.0}, artist_keys(Line2D))
+    clus = split_kw(cluster_kw, "cluster_kw", {"cmap": None, "max_drawn": 20}, set())
+    max_drawn = clus["max_drawn"]
+    window = _check_envelope(envelope)
     curves = _read_curves(response, net, trace, "plot_trajectories")
     net, kind = curves.net, curves.kind
     comps = _components(components, curves.n)
     mask = _time_mask(curves.time, time_window)
     tw = curves.time[mask]
-    colors = cluster_colors(net.n_clusters, cmap)
-    cnames = cluster_labels(net, one_based=one_based, labels=labels)
-    if component_labels is None:
-        component_labels = [_default_ylabel(kind, j, one_based) for j in comps]
-    elif len(component_labels) != len(comps):
-        raise ParameterError(f"component_labels must have {len(comps)} entries, "
-                             f"got {len(component_labels)}")
-    if envelope not in (True, False, "auto"):
-        raise ParameterError(f"envelope must be True, False or 'auto', got {envelope!r}")
-    if kind == "cluster_spread" and envelope is True:
-        raise ParameterError("envelope=True does not apply to spreads "
+    colors = cluster_colors(net.n_clusters, clus["cmap"])
+    cnames = cluster_labels(net, one_based=one_based,
+                            labels=[label] if isinstance(label, str) else label)
+    if kind == "cluster_spread" and envelope not in (False, "auto"):
+        raise ParameterError(f"envelope={envelope!r} does not apply to spreads "
                              "(outputs_kind='cluster_spread', drawn on a log scale)")
     series = [_panel_series(curves, j, mask) for j in comps]
     sample_note = None
-    if max_clusters is not None and net.n_clusters > check_int(max_clusters, "max_clusters",
-                                                               minimum=1):
-        keep = np.unique(np.linspace(0, net.n_clusters - 1, max_clusters).round()
+    if max_drawn is not None and net.n_clusters > check_int(
+            max_drawn, "cluster_kw['max_drawn']", minimum=1):
+        keep = np.unique(np.linspace(0, net.n_clusters - 1, max_drawn).round()
                          .astype(np.intp))
         series = [(Y[np.isin(owner, keep)], owner[np.isin(owner, keep)],
                    None if half is None else half[np.isin(owner, keep)])
                   for Y, owner, half in series]
         sample_note = (f"{keep.size} of {net.n_clusters} clusters shown, evenly spaced "
-                       "(max_clusters=None draws all)")
+                       "(cluster_kw={'max_drawn': None} draws all)")
     env = None if kind == "cluster_spread" else _envelope_width(
-        tw, np.concatenate([Y for Y, _, _ in series]), envelope, envelope_window)
+        tw, np.concatenate([Y for Y, _, _ in series]), envelope, window)
     fig, axs = figure_and_axes(ax, len(comps), 1, figsize or (6.4, 0.6 + 1.9 * len(comps)),
                                "plot_trajectories", sharex=True)
     lines = line_array(axs.shape)
@@ -565,18 +562,18 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     for p, (idx, (Y, owner, half)) in enumerate(zip(idxs, series)):
         a = axs[idx]
         lines[idx], panel, h = _draw_panel(a, tw, Y, owner, half, colors, env, style,
-                                           linewidth, line_kw)
+                                           line["linewidth"], line["artist"])
         bands.append(panel)
         for i, artist in h.items():
             handles.setdefault(i, artist)
         if style["log"]:
             a.set_yscale("log")
-        a.set_ylabel(component_labels[p])
+        a.set_ylabel(_default_ylabel(kind, comps[p], one_based))
         a.set_xlim(tw[0], tw[-1])
-    axs[idxs[-1]].set_xlabel(xlabel)
+    axs[idxs[-1]].set_xlabel(TIME_LABEL)
     shown = sorted(handles)
     leg, cbar = (cluster_key(fig, axs, axs[idxs[0]], colors, cnames, handles, shown,
-                             legend_loc) if legend else (None, None))
+                             legend_loc) if legend_loc is not False else (None, None))
     if sample_note is not None and leg is not None:
         leg.set_title(sample_note, prop={"size": "small"})
     elif sample_note is not None:

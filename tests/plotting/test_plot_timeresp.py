@@ -66,9 +66,15 @@ class TestPlotTrajectories:
         for h, c in zip(handles, colors):
             assert to_rgba(h.get_color()) == tuple(c)
         assert out.axes[1, 0].get_legend() is None
-        assert plot_trajectories(response, net=net, legend=False).legend is None
+        assert plot_trajectories(response, net=net, legend_loc=False).legend is None
         inside = plot_trajectories(response, net=net, legend_loc="upper right")
         assert len(inside.legend.get_texts()) == 5
+        assert inside.legend is inside.axes[0, 0].get_legend()
+        # python-control's label=: one name per cluster
+        named = plot_trajectories(response, net=net, label=list("abcde"))
+        assert [t.get_text() for t in named.legend.get_texts()] == list("abcde")
+        with pytest.raises(ValueError, match="labels"):
+            plot_trajectories(response, net=net, label=["a", "b"])
 
     def test_components_window_and_given_axes(self, net, response):
         t = response.time
@@ -96,8 +102,26 @@ class TestPlotTrajectories:
         out = plot_trajectories(response, net=net, one_based=True)
         assert [a.get_ylabel() for a in out.axes[:, 0]] == ["$x_{1l}(t)$", "$x_{2l}(t)$"]
         assert out.axes[1, 0].get_xlabel() == "Time [s]"       # as python-control
-        out = plot_trajectories(response, net=net, component_labels=["p", "v"])
-        assert [a.get_ylabel() for a in out.axes[:, 0]] == ["p", "v"]
+
+    def test_line_and_cluster_dicts(self, net, response):
+        out = plot_trajectories(response, net=net, line_kw={"lw": 2.5, "linestyle": "--"},
+                                cluster_kw={"cmap": "tab10"})
+        assert {ln.get_linewidth() for ln in out.lines[0, 0]} == {2.5}
+        assert {ln.get_linestyle() for ln in out.lines[0, 0]} == {"--"}
+        colors = cluster_colors(net.n_clusters, "tab10")
+        owner = np.asarray(net.labels)
+        for ln, i in zip(out.lines[0, 0], owner):
+            assert to_rgba(ln.get_color()) == tuple(colors[i])
+        assert {ln.get_linewidth() for ln in plot_trajectories(response, net=net)
+                .lines[0, 0]} == {1.0}
+        with pytest.raises(ValueError, match=r"line_kw has unknown key\(s\) \['colour'\]"):
+            plot_trajectories(response, net=net, line_kw={"colour": "k"})
+        with pytest.raises(ValueError, match=r"cluster_kw has unknown key\(s\) \['names'\]"):
+            plot_trajectories(response, net=net, cluster_kw={"names": True})
+        with pytest.raises(TypeError, match="line_kw must be a dict"):
+            plot_trajectories(response, net=net, line_kw=2.0)
+        with pytest.raises(ValueError, match="max_drawn"):
+            plot_trajectories(response, net=net, cluster_kw={"max_drawn": 0})
 
     def test_other_inputs(self, net, response):
         out = plot_trajectories((response.time, response.states), net=net)
@@ -198,8 +222,8 @@ class TestEnvelopes:
         assert not plot_trajectories((t, x), net=net).artists["envelope"]
         out = plot_trajectories((t, x), net=net, envelope=True)
         assert out.artists["envelope_window"] == pytest.approx(3.0)     # span / 100
-        out = plot_trajectories((t, x), net=net, envelope=True, envelope_window=10.0)
-        assert out.artists["envelope_window"] == 10.0
+        out = plot_trajectories((t, x), net=net, envelope=10.0)
+        assert out.artists["envelope"] and out.artists["envelope_window"] == 10.0
         # the band of a non-oscillating cluster holds its agents' lines
         # (up to the averaging over one window of a slow exponential)
         upper, lower = out.lines[0, 0][2].get_ydata(), out.lines[0, 0][3].get_ydata()
@@ -211,8 +235,9 @@ class TestEnvelopes:
         data = self._response(40.0)[:2]
         with pytest.raises(ValueError, match="envelope must be"):
             plot_trajectories(data, net=_two_cluster_net(), envelope="yes")
-        with pytest.raises(ValueError, match="envelope_window"):
-            plot_trajectories(data, net=_two_cluster_net(), envelope=True, envelope_window=-1)
+        for bad in (-1.0, 0, np.inf, np.nan):
+            with pytest.raises(ValueError, match="positive window length"):
+                plot_trajectories(data, net=_two_cluster_net(), envelope=bad)
 
     def test_paper_long_horizon_is_drawn_as_envelopes(self, net):
         r = closed_loop_response(net, DELTA_GROUP, t_end=300.0, n_t=6001)
@@ -469,8 +494,9 @@ class TestEveryOutputsKind:
             s = np.abs(X[list(c), 0] - X[list(c), 0].mean(axis=0)).max(axis=0)
             np.testing.assert_allclose(out.lines[0, 0][i].get_ydata(),
                                        np.where(s > 0, s, np.nan), rtol=1e-12)
-        with pytest.raises(ValueError, match="envelope=True does not apply"):
-            plot_trajectories(stand_in(response, net, "cluster_spread"), envelope=True)
+        for env in (True, 5.0):
+            with pytest.raises(ValueError, match=f"envelope={env!r} does not apply"):
+                plot_trajectories(stand_in(response, net, "cluster_spread"), envelope=env)
 
     def test_chosen_agents_coloured_by_cluster(self, net, response):
         t, X = self._states(response, net)
@@ -517,7 +543,7 @@ class TestEveryOutputsKind:
         r = stand_in(response, net, "cluster_stats", dt=0.05)
         out = plot_trajectories(r)
         assert all(ln.get_drawstyle() == "steps-post" for ln in out.lines[0, 0])
-        out = plot_trajectories(r, drawstyle="default")
+        out = plot_trajectories(r, line_kw={"drawstyle": "default"})
         assert out.lines[0, 0][0].get_drawstyle() == "default"
         assert plot_trajectories(stand_in(response, net, "states")).lines[0, 0][0] \
             .get_drawstyle() == "default"
@@ -536,7 +562,7 @@ class TestEveryOutputsKind:
         sampled = plot_trajectories(r)          # by default an evenly spaced sample of 20
         assert len(sampled.lines[0, 0]) == 20 and sampled.artists["clusters"][-1] == 99
         assert "20 of 100 clusters" in sampled.legend.get_title().get_text()
-        out = plot_trajectories(r, max_clusters=None)
+        out = plot_trajectories(r, cluster_kw={"max_drawn": None})
         assert out.axes.shape == (2, 1) and len(out.figure.axes) == 3   # + colour bar
         assert out.legend is None and out.artists["colorbar"] is not None
         ticks = [tk.get_text() for tk in out.artists["colorbar"].ax.get_yticklabels()]

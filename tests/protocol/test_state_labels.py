@@ -109,7 +109,7 @@ def test_plot_takes_python_controls_title_and_label(team):
     assert out.figure._suptitle.get_text() == "my run"
     assert [t.get_text() for t in out.legend.get_texts()] == names
     plt.close(out.figure)
-    with pytest.raises(gc.ParameterError, match="label"):
+    with pytest.raises(TypeError, match="labels"):       # python-control's label= only
         resp.plot(label=names, labels=names)
     with pytest.raises(gc.ParameterTypeError, match="title"):
         resp.plot(title=3)
@@ -134,6 +134,6 @@ def test_many_clusters_are_sampled_with_a_note():
     assert len(out.lines[0, 0]) == 20                       # one line per drawn cluster
     assert "20 of 60 clusters" in out.legend.get_title().get_text()
     plt.close(out.figure)
-    full = r.plot(max_clusters=None)
+    full = r.plot(cluster_kw={"max_drawn": None})
     assert len(full.artists["clusters"]) == 60
     plt.close("all")
