@@ -167,7 +167,9 @@ def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
     are uncontrollable or unobservable through it, by the PBH rule
     (``sigma_min([A - mu I, c G]) <= PBH_RTOL ||[A, c G]||_2``, ``c =
     ||A||_2 / ||G||_2``, and the same for the stacked ``[A - mu I; c
-    G]``); without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
+    G]``) and still an eigenvalue of ``A - c G`` within both error margins
+    (which, unlike the PBH residuals, no change of coordinates moves);
+    without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
     eigenvalues, their margins (:func:`eigenvalue_margins`) and the
     balanced ``A``'s Frobenius norm."""
     A = np.asarray(A)
@@ -189,6 +191,14 @@ def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
                 sc = np.linalg.svd(np.hstack([X, c * G]), compute_uv=False)[-1]
                 so = np.linalg.svd(np.vstack([X, c * G]), compute_uv=False)[-1]
                 on[i] = sc <= PBH_RTOL * ref_c or so <= PBH_RTOL * ref_o
+            if on.any():
+                # the PBH residuals change with a dense change of coordinates
+                # (by up to its condition number), the eigenvalues of the
+                # coupled A - c G do not: a fixed eigenvalue is also one of
+                # them, within both error margins
+                mc, m_c, _ = _margins_and_norms((A - c * G)[None], tol)
+                for i in np.flatnonzero(on):
+                    on[i] = bool(np.any(np.abs(mc[0] - mu[0][i]) <= m_c[0] + m[0][i]))
     return mu[0][on], m[0][on], float(norm[0])
 
 

@@ -627,7 +627,8 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
     prev_hi, prev_label = 0.0, None
     for k, (lo, hi, label) in enumerate(pieces):
         if label == _UNCERTAIN:
-            add_unc(lo, hi)
+            # with the gap left by trimming the certified piece before it
+            add_unc(prev_hi if prev_label is not None and prev_hi < lo else lo, hi)
         elif prev_label is not None and lo > prev_hi:
             # the gap around a candidate between two certified verdicts
             if not (prev_label == label == _STABLE and state(edges[k]) == _STABLE):
