@@ -167,8 +167,9 @@ def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
     are uncontrollable or unobservable through it, by the PBH rule
     (``sigma_min([A - mu I, c G]) <= PBH_RTOL ||[A, c G]||_2``, ``c =
     ||A||_2 / ||G||_2``, and the same for the stacked ``[A - mu I; c
-    G]``) and still an eigenvalue of ``A - c G`` within both error margins
-    (which, unlike the PBH residuals, no change of coordinates moves);
+    G]``) and still an eigenvalue of ``A - d G`` for ``d = c, 10 c, 100 c``
+    within both error margins (which, unlike the PBH residuals, no change of
+    coordinates moves);
     without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
     eigenvalues, their margins (:func:`eigenvalue_margins`) and the
     balanced ``A``'s Frobenius norm."""
@@ -194,11 +195,14 @@ def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
             if on.any():
                 # the PBH residuals change with a dense change of coordinates
                 # (by up to its condition number), the eigenvalues of the
-                # coupled A - c G do not: a fixed eigenvalue is also one of
-                # them, within both error margins
-                mc, m_c, _ = _margins_and_norms((A - c * G)[None], tol)
+                # coupled A - d G do not: a fixed eigenvalue is also one of
+                # them at every d, within both error margins (one that the
+                # coupling moves coincides with one at isolated d only)
+                ds = c * np.array([1.0, 10.0, 100.0])
+                mc, m_c, _ = _margins_and_norms(A[None] - ds[:, None, None] * G[None], tol)
                 for i in np.flatnonzero(on):
-                    on[i] = bool(np.any(np.abs(mc[0] - mu[0][i]) <= m_c[0] + m[0][i]))
+                    on[i] = bool(np.all(np.any(np.abs(mc - mu[0][i]) <= m_c + m[0][i],
+                                               axis=1)))
     return mu[0][on], m[0][on], float(norm[0])
 
 
