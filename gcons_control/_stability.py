@@ -167,7 +167,10 @@ def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
     are uncontrollable or unobservable through it, by the PBH rule
     (``sigma_min([A - mu I, c G]) <= PBH_RTOL ||[A, c G]||_2``, ``c =
     ||A||_2 / ||G||_2``, and the same for the stacked ``[A - mu I; c
-    G]``); without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
+    G]``) and still an eigenvalue of ``A - d G`` for ``d = c, 10 c, 100 c``
+    within both error margins (which, unlike the PBH residuals, no change of
+    coordinates moves);
+    without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
     eigenvalues, their margins (:func:`eigenvalue_margins`) and the
     balanced ``A``'s Frobenius norm."""
     A = np.asarray(A)
@@ -189,6 +192,17 @@ def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
                 sc = np.linalg.svd(np.hstack([X, c * G]), compute_uv=False)[-1]
                 so = np.linalg.svd(np.vstack([X, c * G]), compute_uv=False)[-1]
                 on[i] = sc <= PBH_RTOL * ref_c or so <= PBH_RTOL * ref_o
+            if on.any():
+                # the PBH residuals change with a dense change of coordinates
+                # (by up to its condition number), the eigenvalues of the
+                # coupled A - d G do not: a fixed eigenvalue is also one of
+                # them at every d, within both error margins (one that the
+                # coupling moves coincides with one at isolated d only)
+                ds = c * np.array([1.0, 10.0, 100.0])
+                mc, m_c, _ = _margins_and_norms(A[None] - ds[:, None, None] * G[None], tol)
+                for i in np.flatnonzero(on):
+                    on[i] = bool(np.all(np.any(np.abs(mc - mu[0][i]) <= m_c + m[0][i],
+                                               axis=1)))
     return mu[0][on], m[0][on], float(norm[0])
 
 
