@@ -101,59 +101,58 @@ _memo = NetworkMemo()
 # --------------------------------------------------------------------------
 # Assumption 1: the per-pair check
 # --------------------------------------------------------------------------
-def _pair_extremes(M, labels, order, sizes):
-    """Smallest and largest in-weight of each pair ``(i, j != i)`` with an edge.
+def pair_in_weights(M, labels, order, sizes):
+    """Smallest, largest and total in-weight of each pair ``(i, j != i)`` with an edge.
 
-    ``M`` is the ``(L, N)`` in-weight matrix (``csr_array``), ``order`` the
-    nodes cluster by cluster.  Rows permuted into ``order`` and converted
-    to CSC list each column's entries by position, hence grouped by
-    cluster: every pair is a contiguous run (no sort).  A node of ``C_i``
-    without an entry in column ``j`` counts 0.  Returns ``(i, j, vmin,
-    vmax)`` arrays ordered by ``(j, i)``.
+    ``M`` is the ``(L, N)`` in-weight matrix (``csr_array``, canonical),
+    ``order`` the nodes cluster by cluster.  A node of ``C_i`` without an
+    entry in column ``j`` counts 0 for the smallest.  Returns ``(i, j, vmin,
+    vmax, vsum)`` arrays ordered by ``(i, j)``, ``vsum`` the sum of
+    ``w(l, C_j)`` over the nodes ``l`` of ``C_i``.
     """
-    # nodes already numbered cluster by cluster: no row permutation
+    # the rows of one cluster, in cluster order, read as one row of an
+    # (N, N) matrix and its entries sorted by column (a sort per cluster, of
+    # that cluster's entries only): every pair is a contiguous run
+    N = sizes.size
     in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
     Mr = sp.csr_array(M if in_order else M[order])
-    if Mr.nnz <= 2 * Mr.shape[0]:
-        # few entries per node, so those (i, i) of its own cluster, which take
-        # no part, may be most of them: dropped before the CSC pass
-        own = np.repeat(labels if in_order else labels[order], np.diff(Mr.indptr))
-        keep = Mr.indices != own
-        if not keep.all():
-            ptr = np.r_[0, np.cumsum(keep)][Mr.indptr]
-            Mr = sp.csr_array((Mr.data[keep], Mr.indices[keep], ptr), shape=Mr.shape)
-    Mp = sp.csc_array(Mr)
-    val = Mp.data
+    ptr = Mr.indptr[np.r_[0, np.cumsum(sizes.astype(np.intp))]]
+    K = sp.csr_array((Mr.data.copy(), Mr.indices.copy(), ptr), shape=(N, N))
+    K.has_sorted_indices = False
+    K.sort_indices()
+    val, gj = K.data, K.indices
     if val.size == 0:
         empty = np.zeros(0, dtype=np.intp)
-        return empty, empty, np.zeros(0), np.zeros(0)
-    rows_lab = (labels if in_order else labels[order]).astype(Mp.indices.dtype, copy=False)
-    ci = rows_lab[Mp.indices]
-    # a run starts at each column's first entry and where the cluster
-    # changes; the runs (i, i) of the diagonal are dropped afterwards
+        return empty, empty, np.zeros(0), np.zeros(0), np.zeros(0)
+    gi = np.repeat(np.arange(N, dtype=gj.dtype), np.diff(K.indptr))
+    # a run starts at each cluster's first entry and where the column changes
     new = np.empty(val.size, dtype=bool)
     new[0] = True
-    np.not_equal(ci[1:], ci[:-1], out=new[1:])
-    new[Mp.indptr[:-1][np.diff(Mp.indptr) > 0]] = True
+    np.not_equal(gj[1:], gj[:-1], out=new[1:])
+    new[K.indptr[:-1][np.diff(K.indptr) > 0]] = True
     starts = np.flatnonzero(new)
-    gi = ci[starts]
-    gj = np.searchsorted(Mp.indptr, starts, side="right") - 1
-    count = np.diff(np.r_[starts, val.size])
-    off = gi != gj
+    gi, gj = gi[starts], gj[starts]
+    off = gi != gj                                 # runs (i, i): not a pair
+    count = np.diff(np.r_[starts, val.size])[off]
     vmin = np.minimum.reduceat(val, starts)[off]
     vmax = np.maximum.reduceat(val, starts)[off]
-    gi, gj, count = gi[off].astype(np.intp), gj[off], count[off]
-    partial = count < sizes[gi]
-    return gi, gj, np.where(partial, 0.0, vmin), vmax
+    vsum = np.add.reduceat(val, starts)[off]
+    gi, gj = gi[off].astype(np.intp), gj[off].astype(np.intp)
+    return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum
+
+
+def _pair_extremes(M, labels, order, sizes):
+    """``(i, j, vmin, vmax)`` of :func:`pair_in_weights` for the ``(L, N)``
+    in-weight matrix ``M``."""
+    return pair_in_weights(M, labels, order, sizes)[:4]
 
 
 def _violations(net, M=None):
     """``(i, j, vmin, vmax)`` of the pairs violating Assumption 1, by ``(i, j)``
     (``M`` the in-weight matrix, default ``net``'s)."""
-    M = net.csr.cluster_in_weights if M is None else M
-    gi, gj, vmin, vmax = _pair_extremes(M, net.labels, net.cluster_order, net.cluster_sizes)
-    bad = np.flatnonzero(spread_exceeds(vmin, vmax, net.eep_tol))
-    bad = bad[np.lexsort((gj[bad], gi[bad]))]
+    gi, gj, vmin, vmax = (net.csr.pair_in_weights[:4] if M is None else
+                          _pair_extremes(M, net.labels, net.cluster_order, net.cluster_sizes))
+    bad = np.flatnonzero(spread_exceeds(vmin, vmax, net.eep_tol))     # by (i, j)
     return gi[bad], gj[bad], vmin[bad], vmax[bad]
 
 

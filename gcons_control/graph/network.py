@@ -132,11 +132,12 @@ class SparseMatrices(_LockedOnUnpickle):
         ``L_G`` of eq. (7).
     """
 
-    def __init__(self, adjacency, in_degree, labels, sizes):
+    def __init__(self, adjacency, in_degree, labels, sizes, order):
         self.adjacency = adjacency
         self._in_degree = in_degree
         self._labels = labels
         self._sizes = sizes
+        self._order = order
 
     @cached_property
     def laplacian(self):
@@ -148,19 +149,23 @@ class SparseMatrices(_LockedOnUnpickle):
 
     @cached_property
     def cluster_in_weights(self):
-        return read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
-                                             self.indicator))
+        return read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size))
+
+    @cached_property
+    def pair_in_weights(self):
+        # (i, j, smallest, largest, total in-weight of C_i's nodes from C_j)
+        # per pair i != j with an edge: Assumption 1's check and eq. (6)
+        return tuple(read_only(a) for a in equitable.pair_in_weights(
+            self.cluster_in_weights, self._labels, self._order, self._sizes))
 
     @cached_property
     def quotient_adjacency(self):
-        # sum over the nodes of C_i of their in-weights from C_j, per node of
-        # C_i, without the diagonal (intra-cluster edges collapse)
-        S = sp.csr_array(sp.csr_array(self.indicator.T) @ self.cluster_in_weights)
-        S = sp.csr_array(S - sp.diags_array(S.diagonal()))
-        S.eliminate_zeros()
-        A = sp.csr_array(sp.diags_array(1.0 / self._sizes) @ S)
-        A.sum_duplicates()
-        return read_only(A)
+        # eq. (6) from the pairs' totals, listed by (i, j): the CSR form
+        gi, gj, _, _, total = self.pair_in_weights
+        N = self._sizes.size
+        ptr = np.r_[0, np.cumsum(np.bincount(gi, minlength=N))]
+        return read_only(sp.csr_array((total * (1.0 / self._sizes)[gi], gj, ptr),
+                                      shape=(N, N)))
 
     @cached_property
     def quotient_laplacian(self):
@@ -451,7 +456,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
     def csr(self):
         """The matrices as read-only ``csr_array`` s: :class:`SparseMatrices`."""
         return SparseMatrices(self._W, self.in_degree, self._labels,
-                              self.cluster_sizes.astype(float))
+                              self.cluster_sizes.astype(float), self._order)
 
     def __repr__(self):
         return (f"<ClusteredNetwork: {self.n_agents} agents, {self.n_clusters} clusters, "
