@@ -101,14 +101,15 @@ _memo = NetworkMemo()
 # --------------------------------------------------------------------------
 # Assumption 1: the per-pair check
 # --------------------------------------------------------------------------
-def pair_in_weights(M, labels, order, sizes):
+def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
     """Smallest, largest and total in-weight of each pair ``(i, j != i)`` with an edge.
 
     ``M`` is the ``(L, N)`` in-weight matrix (``csr_array``, canonical),
     ``order`` the nodes cluster by cluster.  A node of ``C_i`` without an
     entry in column ``j`` counts 0 for the smallest.  Returns ``(i, j, vmin,
     vmax, vsum)`` arrays ordered by ``(i, j)``, ``vsum`` the sum of
-    ``w(l, C_j)`` over the nodes ``l`` of ``C_i``.
+    ``w(l, C_j)`` over the nodes ``l`` of ``C_i``.  ``overwrite``: ``M``'s
+    buffers may be reordered in place (a private ``M``, no copy).
     """
     # the rows of one cluster, in cluster order, read as one row of an
     # (N, N) matrix and its entries sorted by column (a sort per cluster, of
@@ -117,7 +118,9 @@ def pair_in_weights(M, labels, order, sizes):
     in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
     Mr = sp.csr_array(M if in_order else M[order])
     ptr = Mr.indptr[np.r_[0, np.cumsum(sizes.astype(np.intp))]]
-    K = sp.csr_array((Mr.data.copy(), Mr.indices.copy(), ptr), shape=(N, N))
+    own = overwrite or Mr is not M
+    K = sp.csr_array((Mr.data if own else Mr.data.copy(),
+                      Mr.indices if own else Mr.indices.copy(), ptr), shape=(N, N))
     K.has_sorted_indices = False
     K.sort_indices()
     val, gj = K.data, K.indices

@@ -155,16 +155,19 @@ class SparseMatrices(_LockedOnUnpickle):
     def pair_in_weights(self):
         # (i, j, smallest, largest, total in-weight of C_i's nodes from C_j)
         # per pair i != j with an edge: Assumption 1's check and eq. (6)
+        # on a private M (not kept: the pairs are what the checks need)
+        M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size)
         return tuple(read_only(a) for a in equitable.pair_in_weights(
-            self.cluster_in_weights, self._labels, self._order, self._sizes))
+            M, self._labels, self._order, self._sizes, overwrite=True))
 
     @cached_property
     def quotient_adjacency(self):
         # eq. (6) from the pairs' totals, listed by (i, j): the CSR form
         gi, gj, _, _, total = self.pair_in_weights
         N = self._sizes.size
-        ptr = np.r_[0, np.cumsum(np.bincount(gi, minlength=N))]
-        return read_only(sp.csr_array((total * (1.0 / self._sizes)[gi], gj, ptr),
+        idx = np.int32 if max(N, gi.size) < 2**31 else np.int64
+        ptr = np.r_[0, np.cumsum(np.bincount(gi, minlength=N))].astype(idx)
+        return read_only(sp.csr_array((total * (1.0 / self._sizes)[gi], gj.astype(idx), ptr),
                                       shape=(N, N)))
 
     @cached_property
