@@ -12,6 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
+from ._components import unique_ints
 from ._tolerances import EEP_RTOL, EIG_COND_FACTOR, EIG_RTOL, EPS, ZERO_RTOL
 from .exceptions import ParameterError
 
@@ -248,14 +249,14 @@ def _unique_sparse_rows(X):
     nnz = np.diff(X.indptr)
     key = np.empty(n, dtype=np.intp)
     reps, base = [], 0
-    for k in np.unique(nnz).tolist():
+    for k in unique_ints(nnz).tolist():
         r = np.flatnonzero(nnz == k)
         at = X.indptr[r][:, None] + np.arange(k)
         cols, vals = X.indices[at], X.data[at]
         o = np.lexsort(np.concatenate([cols, vals], axis=1).T[::-1]) if k else \
             np.arange(r.size)
-        new = np.r_[True, np.any((cols[o][1:] != cols[o][:-1])
-                                 | (vals[o][1:] != vals[o][:-1]), axis=1)]
+        cols, vals = cols[o], vals[o]
+        new = np.r_[True, np.any((cols[1:] != cols[:-1]) | (vals[1:] != vals[:-1]), axis=1)]
         ids = np.empty(r.size, dtype=np.intp)
         ids[o] = np.cumsum(new) - 1
         key[r] = base + ids

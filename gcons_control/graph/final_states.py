@@ -458,7 +458,7 @@ def _sparse_factors(net, progress):
         keep = (comp[Lc.row] == comp[Lc.col]) & is_src[comp[Lc.row]] \
             & (size[comp[Lc.row]] <= _BATCH_SOURCE)
         er, ec, ev = Lc.row[keep], Lc.col[keep], Lc.data[keep]
-        for s in np.unique(size[small]).tolist():
+        for s in unique_ints(size[small]).tolist():
             grp = small[size[small] == s]
             slot = np.full(n_comp, -1, dtype=np.intp)
             slot[grp] = np.arange(grp.size)

@@ -27,7 +27,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._progress import honours_progress
-from .._components import first_node_of, strong_components
+from .._components import first_node_of, strong_components, unique_ints
 from .._grouping import algebraic_zero_count, deflate_zeros_grouped
 from .._memo import NetworkMemo
 from .._results import read_only, to_json
@@ -205,7 +205,7 @@ def _dense_eigenvalues(b, selected=None):
     np.add.at(diag, eb[sizes[eb] == 1], v[sizes[eb] == 1])
     ev[start[one]] = diag[one]
     norms[one] = np.abs(diag[one])
-    for s in np.unique(sizes[sel & (sizes > 1)]).tolist():
+    for s in unique_ints(sizes[sel & (sizes > 1)]).tolist():
         ids = np.flatnonzero(sel & (sizes == s))
         step = max(1, _STACK_ENTRIES // (s * s))
         for lo in range(0, ids.size, step):
@@ -391,7 +391,7 @@ def _block_operator(net, b, which, k):
         Mk = sp.csr_array(b.matrix[rows][:, rows])
         return spla.aslinearoperator(Mk), float(abs(Mk).sum(axis=1).max())
     A, Bm, R = quotient.reduced_laplacian_parts(net)
-    clusters = np.unique(net.labels[net.nonrepresentatives[rows]])
+    clusters = unique_ints(net.labels[net.nonrepresentatives[rows]])
     Ak, Bk = sp.csr_array(A[rows][:, rows]), sp.csr_array(Bm[clusters][:, rows])
     op = quotient.parts_operator(Ak, Bk, sp.csr_array(R[rows][:, clusters]))
     return op, float(abs(Ak).sum(axis=1).max() + abs(Bk).sum(axis=1).max())
