@@ -120,6 +120,8 @@ class SparseMatrices(_LockedOnUnpickle):
     ----------
     adjacency : (L, L) csr_array
         ``W``, ``W[l, k] = w_lk`` for the edge k -> l.
+    in_degree : (L,) ndarray
+        ``W 1``, the in-degree of each node.
     laplacian : (L, L) csr_array
         ``L = diag(W 1) - W``.
     cluster_in_weights : (L, N) csr_array
@@ -130,18 +132,26 @@ class SparseMatrices(_LockedOnUnpickle):
         ``alpha_ij`` of eq. (6) (edge j -> i), zero diagonal.
     quotient_laplacian : (N, N) csr_array
         ``L_G`` of eq. (7).
+    pair_in_weights : tuple of ndarray
+        ``(i, j, vmin, vmax, vsum)`` per pair ``i != j`` with an edge from
+        ``C_j`` into ``C_i``: the smallest, largest and total in-weight of
+        the nodes of ``C_i`` from ``C_j``
+        (:func:`~gcons_control.graph.equitable.pair_in_weights`).
     """
 
-    def __init__(self, adjacency, in_degree, labels, sizes, order):
+    def __init__(self, adjacency, labels, sizes, order):
         self.adjacency = adjacency
-        self._in_degree = in_degree
         self._labels = labels
         self._sizes = sizes
         self._order = order
 
     @cached_property
+    def in_degree(self):
+        return read_only(self.adjacency @ np.ones(self.adjacency.shape[0]))
+
+    @cached_property
     def laplacian(self):
-        return read_only(sp.csr_array(sp.diags_array(self._in_degree) - self.adjacency))
+        return read_only(sp.csr_array(sp.diags_array(self.in_degree) - self.adjacency))
 
     @cached_property
     def indicator(self):
@@ -448,7 +458,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
     @cached_property
     def in_degree(self):
         """In-degree ``sum_k w_lk`` of each node (the diagonal of L)."""
-        return read_only(self._W @ np.ones(self.n_agents))
+        return self.csr.in_degree
 
     @property
     def max_in_degree(self):
@@ -458,8 +468,8 @@ class ClusteredNetwork(_LockedOnUnpickle):
     @cached_property
     def csr(self):
         """The matrices as read-only ``csr_array`` s: :class:`SparseMatrices`."""
-        return SparseMatrices(self._W, self.in_degree, self._labels,
-                              self.cluster_sizes.astype(float), self._order)
+        return SparseMatrices(self._W, self._labels, self.cluster_sizes.astype(float),
+                              self._order)
 
     def __repr__(self):
         return (f"<ClusteredNetwork: {self.n_agents} agents, {self.n_clusters} clusters, "
