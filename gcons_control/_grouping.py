@@ -243,18 +243,39 @@ def close_labels(points, atol, *, norm="inf"):
 
 def _unique_sparse_rows(X):
     """:func:`_unique_rows` of a canonical CSR matrix (sorted indices, no
-    explicit zeros): rows of equal length sorted lexicographically by their
-    column indices, then values."""
+    explicit zeros): the distinct rows (in no particular order) and the
+    index of each row's among them.  Rows of equal length are sorted by one
+    hash of their columns and values (identical rows hash alike); only runs
+    of equal hashes are compared entry by entry (a lexicographic sort)."""
     n = X.shape[0]
     nnz = np.diff(X.indptr)
     key = np.empty(n, dtype=np.intp)
     reps, base = [], 0
+    rng = np.random.default_rng(0x5EED)
     for k in unique_ints(nnz).tolist():
         r = np.flatnonzero(nnz == k)
         at = X.indptr[r][:, None] + np.arange(k)
         cols, vals = X.indices[at], X.data[at]
-        o = np.lexsort(np.concatenate([cols, vals], axis=1).T[::-1]) if k else \
-            np.arange(r.size)
+        if k:
+            # elementwise, column by column: the same rounding for equal rows
+            wv, wc = rng.uniform(0.5, 1.5, k), rng.uniform(0.5, 1.5, k)
+            h = np.zeros(r.size)
+            for c in range(k):
+                h += vals[:, c] * wv[c]
+                h += cols[:, c] * wc[c]
+            o = np.argsort(h, kind="stable")
+            hs = h[o]
+            tie = np.zeros(r.size, dtype=bool)
+            tie[1:] = hs[1:] == hs[:-1]
+            tie[:-1] |= tie[1:]
+            if tie.any():
+                # equal hashes: sorted by (hash, columns, values) exactly
+                t = np.flatnonzero(tie)
+                sub = np.lexsort(np.concatenate([cols[o[t]], vals[o[t]]], axis=1).T[::-1])
+                sub = sub[np.argsort(hs[t][sub], kind="stable")]
+                o[t] = o[t][sub]
+        else:
+            o = np.arange(r.size)
         cols, vals = cols[o], vals[o]
         new = np.r_[True, np.any((cols[1:] != cols[:-1]) | (vals[1:] != vals[:-1]), axis=1)]
         ids = np.empty(r.size, dtype=np.intp)
