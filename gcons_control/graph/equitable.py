@@ -123,24 +123,23 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
                       Mr.indices if own else Mr.indices.copy(), ptr), shape=(N, N))
     K.has_sorted_indices = False
     K.sort_indices()
-    val, gj = K.data, K.indices
+    gi = np.repeat(np.arange(N, dtype=K.indices.dtype), np.diff(K.indptr))
+    ext = K.indices != gi                          # entries (i, i): not a pair
+    val, gi, gj = K.data[ext], gi[ext], K.indices[ext]
     if val.size == 0:
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty, np.zeros(0), np.zeros(0), np.zeros(0)
-    gi = np.repeat(np.arange(N, dtype=gj.dtype), np.diff(K.indptr))
-    # a run starts at each cluster's first entry and where the column changes
+    # a run starts where the cluster or the column changes
     new = np.empty(val.size, dtype=bool)
     new[0] = True
     np.not_equal(gj[1:], gj[:-1], out=new[1:])
-    new[K.indptr[:-1][np.diff(K.indptr) > 0]] = True
+    new[1:] |= gi[1:] != gi[:-1]
     starts = np.flatnonzero(new)
-    gi, gj = gi[starts], gj[starts]
-    off = gi != gj                                 # runs (i, i): not a pair
-    count = np.diff(np.r_[starts, val.size])[off]
-    vmin = np.minimum.reduceat(val, starts)[off]
-    vmax = np.maximum.reduceat(val, starts)[off]
-    vsum = np.add.reduceat(val, starts)[off]
-    gi, gj = gi[off].astype(np.intp), gj[off].astype(np.intp)
+    count = np.diff(np.r_[starts, val.size])
+    vmin = np.minimum.reduceat(val, starts)
+    vmax = np.maximum.reduceat(val, starts)
+    vsum = np.add.reduceat(val, starts)
+    gi, gj = gi[starts].astype(np.intp), gj[starts].astype(np.intp)
     return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum
 
 

@@ -249,9 +249,8 @@ def _reach_matrix(A, comp, sources, first):
             Rb = sp.csr_array(Rb + sp.coo_array((np.ones(part.nnz), (blk[part.row], part.col)),
                                                 shape=(nb, m)))
         R = sp.csr_array(Rb[lab])
-        R.sort_indices()
-        rows = np.repeat(np.arange(N), np.diff(R.indptr))
-        cols = R.indices
+        R.sum_duplicates()                 # canonical: the pattern is the membership
+        return sp.csr_array((np.ones(R.nnz, dtype=bool), R.indices, R.indptr), shape=(N, m))
     R = sp.csr_array((np.ones(rows.size, dtype=bool), (rows, cols)), shape=(N, m))
     R.sum_duplicates()
     return R
