@@ -249,9 +249,8 @@ def _reach_matrix(A, comp, sources, first):
             Rb = sp.csr_array(Rb + sp.coo_array((np.ones(part.nnz), (blk[part.row], part.col)),
                                                 shape=(nb, m)))
         R = sp.csr_array(Rb[lab])
-        R.sort_indices()
-        rows = np.repeat(np.arange(N), np.diff(R.indptr))
-        cols = R.indices
+        R.sum_duplicates()                 # canonical: the pattern is the membership
+        return sp.csr_array((np.ones(R.nnz, dtype=bool), R.indices, R.indptr), shape=(N, m))
     R = sp.csr_array((np.ones(rows.size, dtype=bool), (rows, cols)), shape=(N, m))
     R.sum_duplicates()
     return R
@@ -458,7 +457,7 @@ def _sparse_factors(net, progress):
         keep = (comp[Lc.row] == comp[Lc.col]) & is_src[comp[Lc.row]] \
             & (size[comp[Lc.row]] <= _BATCH_SOURCE)
         er, ec, ev = Lc.row[keep], Lc.col[keep], Lc.data[keep]
-        for s in np.unique(size[small]).tolist():
+        for s in unique_ints(size[small]).tolist():
             grp = small[size[small] == s]
             slot = np.full(n_comp, -1, dtype=np.intp)
             slot[grp] = np.arange(grp.size)

@@ -124,6 +124,8 @@ class SparseMatrices(_LockedOnUnpickle):
     ----------
     adjacency : (L, L) csr_array
         ``W``, ``W[l, k] = w_lk`` for the edge k -> l.
+    in_degree : (L,) ndarray
+        ``W 1``, the in-degree of each node.
     laplacian : (L, L) csr_array
         ``L = diag(W 1) - W``.
     cluster_in_weights : (L, N) csr_array
@@ -134,17 +136,26 @@ class SparseMatrices(_LockedOnUnpickle):
         ``alpha_ij`` of eq. (6) (edge j -> i), zero diagonal.
     quotient_laplacian : (N, N) csr_array
         ``L_G`` of eq. (7).
+    pair_in_weights : tuple of ndarray
+        ``(i, j, vmin, vmax, vsum)`` per pair ``i != j`` with an edge from
+        ``C_j`` into ``C_i``: the smallest, largest and total in-weight of
+        the nodes of ``C_i`` from ``C_j``
+        (:func:`~gcons_control.graph.equitable.pair_in_weights`).
     """
 
-    def __init__(self, adjacency, in_degree, labels, sizes):
+    def __init__(self, adjacency, labels, sizes, order):
         self.adjacency = adjacency
-        self._in_degree = in_degree
         self._labels = labels
         self._sizes = sizes
+        self._order = order
+
+    @cached_property
+    def in_degree(self):
+        return read_only(self.adjacency @ np.ones(self.adjacency.shape[0]))
 
     @cached_property
     def laplacian(self):
-        return read_only(sp.csr_array(sp.diags_array(self._in_degree) - self.adjacency))
+        return read_only(sp.csr_array(sp.diags_array(self.in_degree) - self.adjacency))
 
     @cached_property
     def indicator(self):
@@ -152,19 +163,26 @@ class SparseMatrices(_LockedOnUnpickle):
 
     @cached_property
     def cluster_in_weights(self):
-        return read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
-                                             self.indicator))
+        return read_only(cluster_in_weights(self.adjacency, self._labels, self._sizes.size))
+
+    @cached_property
+    def pair_in_weights(self):
+        # (i, j, smallest, largest, total in-weight of C_i's nodes from C_j)
+        # per pair i != j with an edge: Assumption 1's check and eq. (6)
+        # on a private M (not kept: the pairs are what the checks need)
+        M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size)
+        return tuple(read_only(a) for a in equitable.pair_in_weights(
+            M, self._labels, self._order, self._sizes, overwrite=True))
 
     @cached_property
     def quotient_adjacency(self):
-        # sum over the nodes of C_i of their in-weights from C_j, per node of
-        # C_i, without the diagonal (intra-cluster edges collapse)
-        S = sp.csr_array(sp.csr_array(self.indicator.T) @ self.cluster_in_weights)
-        S = sp.csr_array(S - sp.diags_array(S.diagonal()))
-        S.eliminate_zeros()
-        A = sp.csr_array(sp.diags_array(1.0 / self._sizes) @ S)
-        A.sum_duplicates()
-        return read_only(A)
+        # eq. (6) from the pairs' totals, listed by (i, j): the CSR form
+        gi, gj, _, _, total = self.pair_in_weights
+        N = self._sizes.size
+        idx = np.int32 if max(N, gi.size) < 2**31 else np.int64
+        ptr = np.r_[0, np.cumsum(np.bincount(gi, minlength=N))].astype(idx)
+        return read_only(sp.csr_array((total * (1.0 / self._sizes)[gi], gj.astype(idx), ptr),
+                                      shape=(N, N)))
 
     @cached_property
     def quotient_laplacian(self):
@@ -444,7 +462,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
     @cached_property
     def in_degree(self):
         """In-degree ``sum_k w_lk`` of each node (the diagonal of L)."""
-        return read_only(self._W @ np.ones(self.n_agents))
+        return self.csr.in_degree
 
     @property
     def max_in_degree(self):
@@ -454,8 +472,8 @@ class ClusteredNetwork(_LockedOnUnpickle):
     @cached_property
     def csr(self):
         """The matrices as read-only ``csr_array`` s: :class:`SparseMatrices`."""
-        return SparseMatrices(self._W, self.in_degree, self._labels,
-                              self.cluster_sizes.astype(float))
+        return SparseMatrices(self._W, self._labels, self.cluster_sizes.astype(float),
+                              self._order)
 
     def __repr__(self):
         return (f"<ClusteredNetwork: {self.n_agents} agents, {self.n_clusters} clusters, "
