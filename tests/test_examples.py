@@ -279,7 +279,7 @@ def test_beyond_the_paper_merge_rates_are_the_quotient_mode_rates(beyond_output)
     out, _ = beyond_output
     K = _riccati_gain()
     red = np.linalg.eigvals(ref_reduced_laplacian(paper_adjacency(), PAPER_CLUSTERS))
-    rows = re.findall(r"^\(0, 1, 3\)\s+([0-9.]+)\s+([0-9.]+)\s+0\.2\s+3$", out, re.M)
+    rows = re.findall(r"^\{C1, C2, C4\}\s+([0-9.]+)\s+([0-9.]+)\s+0\.2\s+3$", out, re.M)
     assert len(rows) == 2                                     # delta = 0.4587 and 2.5
     for (rate, tau), delta in zip(rows, (1 / (2 * min(red.real)), 2.5)):
         expected = -_abscissa(K, delta, 0.2)

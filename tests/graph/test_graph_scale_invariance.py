@@ -190,7 +190,8 @@ def test_decisions_scale_and_relabelling_invariant(lift, log_c, rnd):
             "laplacian": (ref_laplacian(W), ref_laplacian(W2))}
     zeros = {"quotient": fq, "reduced": f - fq, "laplacian": f}
     for which, (M, M2) in refs.items():
-        f_ = getattr(spectral, f"{which}_eigenvalues")
+        def f_(net, which=which, **kw):
+            return spectral.eigenvalues(net, which, **kw)
         for net, R, scale in ((base, M, 1.0), (other, M2, c)):
             got = f_(net)
             # Lemma 1's zeros are exact zeros; an eigenvalue below the
