@@ -63,18 +63,23 @@ def _lock_state(value):
     return value
 
 
+def _check_distinct(names, what):
+    """``names`` hashable and distinct, else a ClusteringError naming ``what``."""
+    try:
+        distinct = len(set(names)) == len(names)
+    except TypeError:
+        raise ClusteringError(f"{what} must be hashable names (e.g. int or str)") from None
+    if not distinct:
+        raise ClusteringError(f"{what} must be distinct names")
+
+
 def _check_nodes(nodes, n):
     if nodes is None:
         return None
     nodes = tuple(nodes)
     if len(nodes) != n:
         raise ClusteringError(f"nodes must have one name per agent ({n}), got {len(nodes)}")
-    try:
-        distinct = len(set(nodes)) == n
-    except TypeError:
-        raise ClusteringError("nodes must be hashable names (e.g. int or str)") from None
-    if not distinct:
-        raise ClusteringError("nodes must be distinct names")
+    _check_distinct(nodes, "nodes")
     return nodes
 
 
@@ -88,12 +93,7 @@ def _check_cluster_names(names, N, default):
     if len(names) != N:
         raise ClusteringError(f"cluster_names must name the {N} clusters, got "
                               f"{len(names)} names")
-    try:
-        distinct = len(set(names)) == N
-    except TypeError:
-        raise ClusteringError("cluster_names must be hashable") from None
-    if not distinct:
-        raise ClusteringError("cluster_names must be distinct")
+    _check_distinct(names, "cluster_names")
     return names
 
 

@@ -94,19 +94,27 @@ def _arnoldi(apply_flat, v, m, anorm, stop=None, breakdown=True):
     return V[:m], H[:m, :m], float(H[m, m - 1]), beta, V[m]
 
 
-def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
-    """``beta e^{tau H} e1`` ((m, k), one column per tau) and the error
-    estimates ((k,)) of :class:`_ReducedExp`, from one exponential of the
-    (m+2)-augmented matrix per tau (scipy's batched `scipy.linalg.expm`):
-    its last two columns hold ``tau phi_1(tau H) e1`` and ``tau^2
-    phi_2(tau H) e1`` (Sidje 1998)."""
+def _augmented_expm(H, taus):
+    """``expm`` of the (m+2)-augmented matrix ``[[tau H, tau e1, 0], [0, 0,
+    tau], [0, 0, 0]]`` per tau, batched: columns ``m`` and ``m+1`` hold ``tau
+    phi_1(tau H) e1`` and ``tau^2 phi_2(tau H) e1`` (Sidje 1998)."""
     taus = np.atleast_1d(np.asarray(taus, dtype=float))
     m = H.shape[0]
     Aug = np.zeros((taus.size, m + 2, m + 2))
     Aug[:, :m, :m] = taus[:, None, None] * H[None]
     Aug[:, 0, m] = taus
     Aug[:, m, m + 1] = taus
-    E = scipy.linalg.expm(Aug)
+    return scipy.linalg.expm(Aug)
+
+
+def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
+    """``beta e^{tau H} e1`` ((m, k), one column per tau) and the error
+    estimates ((k,)) of :class:`_ReducedExp`, from one exponential of the
+    (m+2)-augmented matrix per tau (scipy's batched `scipy.linalg.expm`):
+    its last two columns hold ``tau phi_1(tau H) e1`` and ``tau^2
+    phi_2(tau H) e1`` (Sidje 1998)."""
+    m = H.shape[0]
+    E = _augmented_expm(H, taus)
     err = beta * h_next * (np.abs(E[:, m - 1, m]) + avnorm * np.abs(E[:, m - 1, m + 1]))
     return beta * E[:, :m, 0].T, err
 
@@ -114,13 +122,8 @@ def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
 def _estimate_floor(H, h_next, beta, taus, avnorm=0.0):
     """The round-off level of the estimates of :func:`_krylov_solution_and_error`
     (``eps`` times the size of the columns the entries come from)."""
-    taus = np.atleast_1d(np.asarray(taus, dtype=float))
     m = H.shape[0]
-    Aug = np.zeros((taus.size, m + 2, m + 2))
-    Aug[:, :m, :m] = taus[:, None, None] * H[None]
-    Aug[:, 0, m] = taus
-    Aug[:, m, m + 1] = taus
-    E = np.abs(scipy.linalg.expm(Aug))
+    E = np.abs(_augmented_expm(H, taus))
     size = E[:, :m, m].max(axis=1) + avnorm * E[:, :m, m + 1].max(axis=1)
     return beta * h_next * EPS * size
 
@@ -157,6 +160,18 @@ class _ReducedExp:
         except np.linalg.LinAlgError:  # pragma: no cover - defective H
             self.eig = None
 
+    def _phis(self, taus):
+        """``(W, phi_1(z), phi_2(z), c tau)`` with ``z = mu tau`` ((m, k) each)
+        on the eigendecomposition route (series near 0, where ``expm1 / z``
+        cancels)."""
+        mu, W, c = self.eig
+        z = np.outer(mu, taus)                               # (m, k)
+        small = np.abs(z) < 1e-3
+        zs = np.where(small, 1.0, z)
+        phi1 = np.where(small, 1.0 + z / 2.0 + z * z / 6.0, np.expm1(zs) / zs)
+        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (phi1 - 1.0) / zs)
+        return W, phi1, phi2, c[:, None] * taus[None, :]
+
     def error(self, taus):
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
         if self.h_next == 0.0:
@@ -164,14 +179,7 @@ class _ReducedExp:
         if self.eig is None:
             return _krylov_solution_and_error(self.H, self.h_next, self.beta, taus,
                                               self.avnorm)[1]
-        mu, W, c = self.eig
-        z = np.outer(mu, taus)                               # (m, k)
-        small = np.abs(z) < 1e-3
-        zs = np.where(small, 1.0, z)
-        em1 = np.expm1(zs)
-        phi1 = np.where(small, 1.0 + z / 2.0 + z * z / 6.0, em1 / zs)
-        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (phi1 - 1.0) / zs)
-        ct = c[:, None] * taus[None, :]
+        W, phi1, phi2, ct = self._phis(taus)
         first = np.abs(W[-1] @ (phi1 * ct))
         second = np.abs(W[-1] @ (phi2 * ct * taus[None, :]))
         return self.beta * self.h_next * (first + self.avnorm * second)
@@ -185,14 +193,8 @@ class _ReducedExp:
             return np.zeros(taus.size)
         if self.eig is None:
             return _estimate_floor(self.H, self.h_next, self.beta, taus, self.avnorm)
-        mu, W, c = self.eig
-        z = np.outer(mu, taus)
-        small = np.abs(z) < 1e-3
-        zs = np.where(small, 1.0, z)
-        em1 = np.expm1(zs)
-        phi1 = np.where(small, 1.0 + z / 2.0 + z * z / 6.0, em1 / zs)
-        phi2 = np.where(small, 0.5 + z / 6.0 + z * z / 24.0, (phi1 - 1.0) / zs)
-        ct = np.abs(c[:, None] * taus[None, :])
+        W, phi1, phi2, ct = self._phis(taus)
+        ct = np.abs(ct)
         aw = np.abs(W[-1])
         size = aw @ (np.abs(phi1) * ct) + self.avnorm * (aw @ (np.abs(phi2) * ct * taus[None, :]))
         return self.beta * self.h_next * EPS * size
