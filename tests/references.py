@@ -43,6 +43,19 @@ def as_dense(A):
     return A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float)
 
 
+#: the documented target of the M-matrix solves (gcons_control._tolerances.SOLVE_RTOL)
+SOLVE_RTOL = 1e-12
+
+
+def ref_backward_error(M, x, b):
+    """Normwise backward error ``||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf)``
+    of a solve, from the dense matrix."""
+    M = as_dense(M)
+    r = b - M @ x
+    return np.abs(r).max() / (np.abs(M).sum(axis=1).max() * np.abs(x).max()
+                              + np.abs(b).max())
+
+
 def ref_laplacian(W):
     """The Laplacian defined under eq. (3): l_ll = sum_k w_lk, l_lk = -w_lk."""
     W = as_dense(W)

@@ -19,14 +19,7 @@ from gcons_control.exceptions import ConvergenceError
 from gcons_control.graph import _msolve
 from gcons_control.graph._msolve import msolve
 
-SOLVE_RTOL = 1e-12          # the documented target (gcons_control._tolerances.SOLVE_RTOL)
-
-
-def _backward_error(M, x, b):
-    M = M.toarray()
-    r = b - M @ x
-    return np.abs(r).max() / (np.abs(M).sum(axis=1).max() * np.abs(x).max()
-                              + np.abs(b).max())
+from tests.references import SOLVE_RTOL, ref_backward_error as _backward_error
 
 
 def _random_m_matrix(n=1500, eps=1e-3):
