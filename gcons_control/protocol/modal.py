@@ -784,16 +784,8 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     progress = check_progress(progress)
     discrete = is_discrete(dt)
     warn_if_stable(A, dt, tol)
-    BK = B @ K
-
-    eigs, n_zero, route, complete = _mode_eigenvalues(
-        net, modes, method, dense_limit, A, BK, delta, discrete, progress)
-    _, lam, pair = fold_conjugates(eigs)
-    order = np.lexsort((lam.imag, lam.real))
-    lam, pair = lam[order], pair[order]
-
-    Ab, _, _, BKb = _stability.balanced_agent(A, B, K)
-    fixed = _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
+    (lam, pair, n_zero, route, complete), (Ab, BKb, fixed) = _modes_and_agent(
+        net, modes, method, dense_limit, A, B, K, delta, discrete, tol, progress)
     if lam.size <= POLES_MODES:
         state, absc, poles = _poles_verdict(port, delta, lam, pair, tol, discrete, fixed,
                                             (Ab, BKb))
@@ -828,6 +820,21 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         port=port, uncertain=uncertain)
 
 
+def _modes_and_agent(net, modes, method, dense_limit, A, B, K, delta, discrete, tol,
+                     progress):
+    """What every verdict of this module starts from: the modes ``(lam, pair,
+    n_zero, route, complete)`` (one of each conjugate pair, sorted) and the
+    agent's balanced realization with its fixed boundary eigenvalues
+    ``(Ab, BKb, fixed)``."""
+    eigs, n_zero, route, complete = _mode_eigenvalues(
+        net, modes, method, dense_limit, A, B @ K, delta, discrete, progress)
+    _, lam, pair = fold_conjugates(eigs)
+    order = np.lexsort((lam.imag, lam.real))
+    Ab, _, _, BKb = _stability.balanced_agent(A, B, K)
+    fixed = _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
+    return (lam[order], pair[order], n_zero, route, complete), (Ab, BKb, fixed)
+
+
 def unstable_error_modes(A, B, K, net, delta, discrete):
     """``(unstable, abscissa)`` of the error modes ``A - delta lambda BK``,
     ``lambda`` in sigma(L-hat) (eq. (12)), by the batched verdict of
@@ -835,11 +842,8 @@ def unstable_error_modes(A, B, K, net, delta, discrete):
     check of :func:`gcons_control.protocol.simulation.simulate`.
     ``unstable`` counts only certified-unstable modes."""
     tol = _tolerances.HURWITZ_RTOL
-    eigs, _, _, _ = _mode_eigenvalues(net, "reduced", "auto", None, A, B @ K, delta,
-                                      discrete, False)
-    _, lam, pair = fold_conjugates(eigs)
-    Ab, _, _, BKb = _stability.balanced_agent(A, B, K)
-    fixed = _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
+    (lam, pair, *_), (Ab, BKb, fixed) = _modes_and_agent(
+        net, "reduced", "auto", None, A, B, K, delta, discrete, tol, False)
     state, absc, _ = _batched_verdict(Ab, BKb, delta, lam, pair, tol, discrete, fixed)
     return bool(np.any(state == _stability.UNSTABLE)), float(np.max(absc, initial=-np.inf))
 
