@@ -28,7 +28,7 @@ from ._progress import set_progress, get_progress
 from . import exceptions, graph, protocol, plotting, paper, io, sweeps  # noqa: F401
 from .graph import topology  # noqa: F401
 
-__version__ = "0.1.0"
+__version__ = "0.2.0.dev0"
 
 __all__ = (list(exceptions.__all__) + list(graph.__all__) + list(protocol.__all__)
            + list(sweeps.__all__) + ["paper_network", "harmonic_oscillator"]

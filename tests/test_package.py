@@ -301,3 +301,14 @@ def test_no_wall_clock_limit_in_tests(path):
                 f"{where}: time.{node.attr}"
         if isinstance(node, ast.ImportFrom) and node.module == "time":
             assert not {a.name for a in node.names} & CLOCKS, f"{where}: from time import"
+
+
+def test_version_is_the_changelogs_newest_entry():
+    """``__version__`` is written once; the newest CHANGELOG heading names its release."""
+    import re
+    text = (Path(__file__).resolve().parents[1] / "CHANGELOG.md").read_text()
+    newest = re.search(r"^## (\d+\.\d+\.\d+)(?: \((unreleased)\))?", text, re.M)
+    assert newest is not None
+    release, unreleased = newest.group(1), newest.group(2)
+    expected = release + (".dev0" if unreleased else "")
+    assert gc.__version__ == expected
