@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ._grouping import cap_clustered_errors
-from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL, PBH_RTOL
+from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
 
 __all__ = []
 
@@ -160,63 +160,83 @@ def _states(gap, margin):
     return np.where(stable, STABLE, np.where(unstable, UNSTABLE, UNCERTAIN))
 
 
+#: The couplings, as multiples of ``||A||_2 / ||G||_2``, at which a fixed
+#: boundary eigenvalue of ``A`` is confirmed in the modes ``A - d G``.
+_FIXED_PROBES = (1e-3, 1e-1, 1.0, 10.0, 100.0)
+
+
 def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
     """The eigenvalues of ``A`` within their own error margin of the boundary
-    (the imaginary axis; discrete: the unit circle) that no coupling moves:
-    with ``G`` (the loop ``BK`` of the modes ``A - d G``) only those that
-    are uncontrollable or unobservable through it, by the PBH rule
-    (``sigma_min([A - mu I, c G]) <= PBH_RTOL ||[A, c G]||_2``, ``c =
-    ||A||_2 / ||G||_2``, and the same for the stacked ``[A - mu I; c
-    G]``) and still an eigenvalue of ``A - d G`` for ``d = c, 10 c, 100 c``
-    within both error margins (which, unlike the PBH residuals, no change of
-    coordinates moves);
-    without ``G`` all of them.  Returns ``(mu, margin, norm)``: the
-    eigenvalues, their margins (:func:`eigenvalue_margins`) and the
-    balanced ``A``'s Frobenius norm."""
+    (the imaginary axis; discrete: the unit circle) that no coupling moves.
+
+    Without ``G`` all of them.  With ``G`` (the loop ``BK`` of the modes
+    ``A - d G``) only those that are certified fixed:
+
+    * the PBH residual ``min(sigma_min([A - mu I, c G]), sigma_min([A - mu
+      I; c G]))`` (``c = ||A||_2 / ||G||_2``) is within the eigenvalue's own
+      error margin (an uncontrollable or unobservable eigenvalue leaves a
+      residual of at most its distance to the computed ``mu``; a larger
+      one certifies that the coupling moves it), and
+    * the modes ``A - d G`` at ``d / c = 1e-3 ... 100`` each have an
+      eigenvalue near ``mu``, and these agree with one another within
+      their own error margins (a moving eigenvalue, even one that starts
+      near a loop zero, does not stay put over five decades of ``d``).
+
+    Returns ``(mu, margin, norm)``: the best-known value of each fixed
+    eigenvalue (the computed one with the smallest margin), its margin
+    (:func:`eigenvalue_margins`) and the Frobenius norm of the balanced
+    matrix it was computed from (arrays of one length)."""
     A = np.asarray(A)
     if A.size == 0:
-        return np.zeros(0, complex), np.zeros(0), 0.0
+        return np.zeros(0, complex), np.zeros(0), np.zeros(0)
+    tol = HURWITZ_RTOL if tol is None else tol
     mu, m, norm = _margins_and_norms(A[None], tol)
-    gap = np.abs(mu[0]) - 1.0 if discrete else mu[0].real
-    on = np.abs(gap) <= m[0]
-    if G is not None and on.any():
-        G = np.asarray(G)
-        na, ng = _norm2(A), _norm2(G)
-        if ng > 0:
-            c = (na / ng) if na > 0 else 1.0
-            I = np.eye(A.shape[0])
-            ref_c = _norm2(np.hstack([A, c * G]))
-            ref_o = _norm2(np.vstack([A, c * G]))
-            for i in np.flatnonzero(on):
-                X = A - mu[0][i] * I
-                sc = np.linalg.svd(np.hstack([X, c * G]), compute_uv=False)[-1]
-                so = np.linalg.svd(np.vstack([X, c * G]), compute_uv=False)[-1]
-                on[i] = sc <= PBH_RTOL * ref_c or so <= PBH_RTOL * ref_o
-            if on.any():
-                # the PBH residuals change with a dense change of coordinates
-                # (by up to its condition number), the eigenvalues of the
-                # coupled A - d G do not: a fixed eigenvalue is also one of
-                # them at every d, within both error margins (one that the
-                # coupling moves coincides with one at isolated d only)
-                ds = c * np.array([1.0, 10.0, 100.0])
-                mc, m_c, _ = _margins_and_norms(A[None] - ds[:, None, None] * G[None], tol)
-                for i in np.flatnonzero(on):
-                    on[i] = bool(np.all(np.any(np.abs(mc - mu[0][i]) <= m_c + m[0][i],
-                                               axis=1)))
-    return mu[0][on], m[0][on], float(norm[0])
+    mu, m = mu[0], m[0]
+    gap = np.abs(mu) - 1.0 if discrete else mu.real
+    on = np.abs(gap) <= m
+    nrm = np.full(mu.size, float(norm[0]))
+    G = None if G is None else np.asarray(G)
+    if G is None or not on.any() or not _norm2(G) > 0:
+        return mu[on], m[on], nrm[on]
+    na, ng = _norm2(A), _norm2(G)
+    c = na / ng if na > 0 else 1.0
+    I = np.eye(A.shape[0])
+    slack = tol * _norm2(np.hstack([A, c * G]))
+    for i in np.flatnonzero(on):
+        X = A - mu[i] * I
+        sc = np.linalg.svd(np.hstack([X, c * G]), compute_uv=False)[-1]
+        so = np.linalg.svd(np.vstack([X, c * G]), compute_uv=False)[-1]
+        on[i] = min(sc, so) <= m[i] + slack
+    if on.any():
+        ds = c * np.asarray(_FIXED_PROBES)
+        mc, m_c, n_c = _margins_and_norms(A[None] - ds[:, None, None] * G[None], tol)
+        rows = np.arange(ds.size)
+        for i in np.flatnonzero(on):
+            j = np.abs(mc - mu[i]).argmin(axis=1)
+            nu, r = np.r_[mu[i], mc[rows, j]], np.r_[m[i], m_c[rows, j]]
+            agree = np.abs(nu[:, None] - nu[None, :]) <= r[:, None] + r[None, :]
+            on[i] = bool(np.all(agree))
+            if on[i]:
+                best = int(np.argmin(r))
+                mu[i], m[i] = nu[best], r[best]
+                nrm[i] = float(norm[0]) if best == 0 else float(n_c[best - 1])
+    return mu[on], m[on], nrm[on]
 
 
 def _pin_fixed(state, mu, margin, gap, fixed, norms):
     """``UNCERTAIN`` rows whose undecided eigenvalues all coincide (within
-    both margins) with a boundary eigenvalue of the agent's ``A`` (``fixed``,
-    from :func:`boundary_eigenvalues`), each no worse conditioned than 100
-    times that eigenvalue of ``A`` (margin over norm), become ``UNSTABLE``:
-    an eigenvalue on the boundary that the coupling leaves where it is, as
-    an oscillator's or an integrator's fixed mode, is on it exactly (not
-    asymptotically stable), not undecided."""
-    if fixed is None or fixed[0].size == 0 or not fixed[2] > 0:
+    both margins) with a fixed boundary eigenvalue of the agent's ``A``
+    (``fixed``, from :func:`boundary_eigenvalues`), each no worse
+    conditioned than 100 times that eigenvalue (margin over norm), become
+    ``UNSTABLE``: an eigenvalue on the boundary that the coupling leaves
+    where it is, as an oscillator's or an integrator's fixed mode, is on it
+    exactly (not asymptotically stable), not undecided."""
+    if fixed is None or fixed[0].size == 0:
         return state
     f_mu, f_m, f_norm = fixed
+    f_norm = np.broadcast_to(f_norm, f_mu.shape)
+    if not np.all(f_norm > 0):
+        return state
     for j in np.flatnonzero(state == UNCERTAIN):
         und = np.abs(gap[j]) <= margin[j]
         mj = margin[j][und][:, None]

@@ -385,8 +385,6 @@ def test_a_trimmed_certified_edge_leaves_the_gap_undecided():
         assert d in res.group.set or _undecided(d, res.group), (d, res.group)
 
 
-@pytest.mark.xfail(strict=True, reason="an ill-conditioned defective boundary eigenvalue of "
-                   "A near a transmission zero is still taken as fixed (pinned unstable)")
 def test_boundary_eigenvalue_near_a_zero_is_not_pinned():
     """The filtered double integrator sampled at ``h = 0.01`` in coordinates
     with ``cond(T)`` near 7e5: its double eigenvalue 1 is controllable and
@@ -402,6 +400,39 @@ def test_boundary_eigenvalue_near_a_zero_is_not_pinned():
         warnings.simplefilter("ignore")
         ms = modal_stability(p1, NET4, d)
     assert ms.is_stable or ms.uncertain.all()
+
+
+def test_an_uncontrollable_oscillator_stays_fixed():
+    """``A = diag([[0, 1], [-1, 0]], 1)`` with ``B = e3``, ``K = [0, 0, 2]``:
+    the oscillator's ``+-i`` are uncontrollable, so every mode ``A - d lam
+    B K`` keeps them (block diagonal: exactly ``+-i``, ``np.linalg.eigvals``
+    of each mode agrees), and the third eigenvalue is ``1 - 2 d lam``.  In
+    the given coordinates the verdict is certain: not stable.  In dense
+    coordinates it is never "stable"; where the oscillator is coupled
+    (``B = [0, 1, 1]^T``) its eigenvalues move and a stabilizing coupling
+    is not pinned."""
+    A = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    B = np.array([[0.0], [0.0], [1.0]])
+    K = np.array([[0.0, 0.0, 2.0]])
+    for lam in LAM_GROUP:
+        mu = np.sort_complex(np.linalg.eigvals(A - 1.0 * lam * B @ K))
+        np.testing.assert_allclose(mu, [1 - 2 * lam, -1j, 1j], atol=1e-15)
+    ms = modal_stability(A, B, K, NET4, 1.0)
+    assert not ms.is_stable and not ms.uncertain.any()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for log_cond in (2.0, 4.0):
+            At, Bt, Kt = change_units(A, B, K, _well_conditioned(3, log_cond, 5))
+            assert not modal_stability(At, Bt, Kt, NET4, 1.0).is_stable
+    Bc = np.array([[0.0], [1.0], [1.0]])
+    Kc = np.array([[0.0, 1.0, 2.0]])
+    # det(sI - A + d BK) = s^3 + (3 d - 1) s^2 + (1 - d) s + 2 d - 1 (d =
+    # delta lam): Routh holds at d = 0.52 and 0.65 (delta = 0.26), e.g.
+    # 0.95 * 0.35 = 0.3325 > 0.3
+    for lam in LAM_GROUP:
+        assert exact_stable(A, Bc @ Kc, 0.26 * lam, False)
+    ms = modal_stability(A, Bc, Kc, NET4, 0.26)
+    assert ms.is_stable, ms
 
 
 @settings(max_examples=8, **SETTINGS)
