@@ -7,9 +7,9 @@ delta M (x) BK`` is Hurwitz iff ``A - delta lambda BK`` is Hurwitz for every
 :func:`modal_stability` answers the stability questions of the paper this
 way -- group consensus (``M = L-hat``, Theorem 1), the motion on the group
 consensus manifold (``M = L_G``) and the final-state pattern (nonzero
-``sigma(L)``, Theorem 3) -- with one Hurwitz rule
-(:func:`gcons_control._stability.hurwitz_batch`, relative to each mode matrix)
-and the zero eigenvalues known by their number (Lemma 1), never by a
+``sigma(L)``, Theorem 3) -- with one three-valued rule
+(:func:`gcons_control._stability.stability_states`: stable, unstable or
+undecided, each eigenvalue against its own error bound) and the zero eigenvalues known by their number (Lemma 1), never by a
 threshold.
 
 In discrete time (``dt`` a period or True; e.g. agents sampled by
@@ -17,9 +17,7 @@ In discrete time (``dt`` a period or True; e.g. agents sampled by
 imaginary axis: under Assumption 1 the network reaches group consensus for
 every ``x(0)`` iff ``A - delta lambda BK`` is Schur for every ``lambda`` in
 ``sigma(L-hat)`` (a discrete Theorem 1), and Theorem 3's final states are
-``(Pi (x) A^k) x(0)``.  Every decision is
-:func:`gcons_control._stability.stability_batch` (the tolerance table's
-rule).  The sparse route (``method="sparse"``, and ``"auto"`` above the
+``(Pi (x) A^k) x(0)``.  The sparse route (``method="sparse"``, and ``"auto"`` above the
 dense size) never forms L-hat densely: a Krylov-Schur iteration on L-hat
 keeps the Ritz values whose modes are rightmost, each checked by its
 residual, and a failure is a ``ConvergenceError``, never a silent answer
@@ -792,13 +790,7 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     else:
         state, absc, poles = _batched_verdict(Ab, BKb, delta, lam, pair, tol, discrete,
                                               fixed)
-    # the mode of lambda = 0 is A itself: every boundary eigenvalue of A is
-    # one that no coupling moves
-    z = (lam == 0) & (state == _stability.UNCERTAIN)
-    if z.any():
-        state[z] = _stability.stability_state(
-            Ab, tol, discrete=discrete,
-            fixed=_stability.boundary_eigenvalues(Ab, tol, discrete=discrete))
+    state = _zero_modes(state, lam, Ab, tol, discrete)
     hur = state == _stability.STABLE
     uncertain = state == _stability.UNCERTAIN
     readonly(lam, pair, absc, hur, uncertain, *poles)
@@ -830,9 +822,41 @@ def _modes_and_agent(net, modes, method, dense_limit, A, B, K, delta, discrete, 
         net, modes, method, dense_limit, A, B @ K, delta, discrete, progress)
     _, lam, pair = fold_conjugates(eigs)
     order = np.lexsort((lam.imag, lam.real))
+    return (lam[order], pair[order], n_zero, route, complete), balanced_modes(A, B, K, tol,
+                                                                          discrete)
+
+
+def balanced_modes(A, B, K, tol, discrete):
+    """``(Ab, BKb, fixed)``: the agent's balanced realization
+    (:func:`gcons_control._stability.balanced_agent`) and its fixed boundary
+    eigenvalues (:func:`gcons_control._stability.boundary_eigenvalues`),
+    where every verdict on a mode is taken."""
     Ab, _, _, BKb = _stability.balanced_agent(A, B, K)
-    fixed = _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
-    return (lam[order], pair[order], n_zero, route, complete), (Ab, BKb, fixed)
+    return Ab, BKb, _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
+
+
+def mode_states(balanced, delta, lams, tol, discrete):
+    """Three-valued verdicts (``_stability.STABLE``, ``UNCERTAIN``,
+    ``UNSTABLE``) and abscissas (discrete: radii) of ``A - delta lam BK``
+    for each of ``lams`` (a complex one stands for its conjugate pair), by
+    the rule of :func:`modal_stability` in the balanced realization
+    ``balanced`` of :func:`balanced_modes`."""
+    Ab, BKb, fixed = balanced
+    lam = np.asarray(lams, dtype=complex).ravel()
+    state, absc, _ = _batched_verdict(Ab, BKb, delta, lam, lam.imag != 0, tol, discrete,
+                                      fixed, with_poles=False)
+    return _zero_modes(state, lam, Ab, tol, discrete), absc
+
+
+def _zero_modes(state, lam, Ab, tol, discrete):
+    """The mode of ``lambda = 0`` is ``A`` itself: every boundary eigenvalue
+    of ``A`` is one that no coupling moves."""
+    z = (lam == 0) & (state == _stability.UNCERTAIN)
+    if z.any():
+        state[z] = _stability.stability_state(
+            Ab, tol, discrete=discrete,
+            fixed=_stability.boundary_eigenvalues(Ab, tol, discrete=discrete))
+    return state
 
 
 def unstable_error_modes(A, B, K, net, delta, discrete):
@@ -875,9 +899,10 @@ def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=N
     return state, absc, poles
 
 
-def _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed=None):
+def _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed=None, with_poles=True):
     """Per-mode verdicts from one batched eigenvalue call on the stacked
-    mode matrices (:func:`gcons_control._stability.stability_batch`)."""
+    mode matrices (:func:`gcons_control._stability.stability_states`); the
+    poles of the given realization too when ``with_poles``."""
     Mr, Mp = _mode_matrices(A, BK, delta, lam, pair)
     state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)
@@ -887,6 +912,7 @@ def _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed=None):
         if idx.size:
             state[idx], absc[idx] = _stability.stability_states(Ms, tol, discrete=discrete,
                                                                 fixed=fixed)
-            for k, p in zip(idx, np.linalg.eigvals(Ms)):
-                poles[k] = p.astype(complex)
+            if with_poles:
+                for k, p in zip(idx, np.linalg.eigvals(Ms)):
+                    poles[k] = p.astype(complex)
     return state, absc, poles

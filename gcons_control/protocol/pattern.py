@@ -53,6 +53,7 @@ Circuits Syst. I, 57(1):213-224, 2010.
 """
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,10 +66,10 @@ from .._progress import honours_progress, progress_bar
 from .._tolerances import EPS, HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
-from ..exceptions import ParameterError, ParameterTypeError
+from ..exceptions import ParameterError, ParameterTypeError, PrecisionWarning
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
-from .modal import fold_recovered, operator_modes
+from .modal import balanced_modes, fold_recovered, mode_states, operator_modes
 from ._spectra import dense_matrix, fold_conjugates, paper_bounds
 from ._spectra import spectrum_with_condition  # noqa: F401  (not called here; name kept for patching)
 
@@ -411,6 +412,10 @@ class AsymptoticPattern(Result):
         Every ``A - delta lambda BK``, ``lambda`` in ``sigma(L-hat)``, is
         Hurwitz (Theorem 1's condition; Schur in discrete time).  When False the groups describe
         the motion on the (invariant) group-consensus manifold only.
+    group_consensus_uncertain : bool
+        Some of those modes are undecided in double precision (an
+        eigenvalue within its own error bound of the boundary; then
+        ``group_consensus`` is False).
     group_consensus_rate : float
         ``min -max Re sigma(A - delta lambda BK)`` over ``sigma(L-hat)``
         (negative when group consensus fails, ``inf`` without ``L-hat``).
@@ -430,7 +435,13 @@ class AsymptoticPattern(Result):
     abscissas : ndarray of float
         ``max Re sigma(A - delta lambda BK)`` per distinct eigenvalue.
     persisting : ndarray of bool
-        ``A - delta lambda BK`` not Hurwitz (the mode persists).
+        ``A - delta lambda BK`` not certified Hurwitz (the mode persists,
+        or is undecided: see ``uncertain``).
+    uncertain : ndarray of bool
+        The modes that double precision cannot decide (the verdict of
+        :func:`~gcons_control.protocol.modal.modal_stability`).  They count
+        as persisting: clusters of one group merge whatever they do, but
+        clusters of different groups may still merge if one of them decays.
     persisting_projector : ndarray, shape (N, N)
         ``P_u``, spectral projector of ``L_G`` onto the persisting
         eigenvalues; clusters merge iff their rows coincide.
@@ -467,6 +478,8 @@ class AsymptoticPattern(Result):
     group_tol: float
     dt: object = 0
     cluster_names: tuple = None
+    uncertain: np.ndarray = None
+    group_consensus_uncertain: bool = False
 
     _dict_add = ("n_groups", "slowest_merge_rate", "group_names")
     _repr_fields = ("delta", "groups", "group_consensus")
@@ -552,10 +565,12 @@ class AsymptoticPattern(Result):
                 lines.append(f"{str(g):<28} {r:>11.4g} {tc:>11} "
                              f"{_fmt_complex(lam):>16} {q:>6d}")
         lines.append(f"{'lambda(L_G)':>16} {'mult':>4} {'abscissa':>11} {'mode':>10}")
-        for lam, m, a, p in zip(self.quotient_eigenvalues, self.multiplicities,
-                                self.abscissas, self.persisting):
-            lines.append(f"{_fmt_complex(lam):>16} {m:>4d} {a:>11.4g} "
-                         f"{'persists' if p else 'decays':>10}")
+        unc = (np.zeros(len(self.persisting), bool) if self.uncertain is None
+               else self.uncertain)
+        for lam, m, a, p, u in zip(self.quotient_eigenvalues, self.multiplicities,
+                                   self.abscissas, self.persisting, unc):
+            mode = "undecided" if u else ("persists" if p else "decays")
+            lines.append(f"{_fmt_complex(lam):>16} {m:>4d} {a:>11.4g} {mode:>10}")
         return "\n".join(lines)
 
 
@@ -587,6 +602,7 @@ class _PatternEngine:
     def __init__(self, A, B, K, net, tol, eig_tol, group_tol, dt=0, method="auto",
                  dense_limit=None, progress=True):
         self.A, self.BK = A, B @ K
+        self.balanced = balanced_modes(A, B, K, tol, is_discrete(dt))
         self.net = net
         self.tol, self.eig_tol, self.group_tol = tol, eig_tol, group_tol
         self.dt, self.discrete = dt, is_discrete(dt)
@@ -608,20 +624,20 @@ class _PatternEngine:
         self._jordan = {}
 
     def _modes(self, lams, delta):
-        """Stability flags and abscissas (spectral radii in discrete time) of
-        ``A - delta lambda BK`` (:func:`gcons_control._stability.stability_batch`;
-        ``lambda = 0`` is ``A``)."""
-        lams = np.asarray(lams, dtype=complex)
-        M = self.A[None] - (delta * lams)[:, None, None] * self.BK[None]
-        return _stability.stability_batch(M, self.tol, discrete=self.discrete)
+        """Three-valued verdicts and abscissas (spectral radii in discrete
+        time) of ``A - delta lambda BK``, those of
+        :func:`gcons_control.protocol.modal.modal_stability`."""
+        return mode_states(self.balanced, delta, lams, self.tol, self.discrete)
 
     def _group_consensus(self, delta):
-        """``(all intra-cluster modes decay, worst abscissa / radius)``."""
+        """``(all intra-cluster modes decay, worst abscissa / radius, some
+        undecided)``."""
         if self.route == "dense":
             if not self.red_modes.size:
-                return True, None
-            rh, ra = self._modes(self.red_modes, delta)
-            return bool(np.all(rh)), float(np.max(ra))
+                return True, None, False
+            st, ra = self._modes(self.red_modes, delta)
+            return (bool(np.all(st == _stability.STABLE)), float(np.max(ra)),
+                    bool(np.any(st == _stability.UNCERTAIN)))
         # a fresh generic start each delta (an eigenvector of L-hat from the
         # previous delta would span an invariant subspace and hide the rest)
         lams, _, acc, _ = operator_modes(self.A, self.BK, self.net, delta,
@@ -629,8 +645,9 @@ class _PatternEngine:
         ev = fold_recovered(lams, acc)
         if self.red_zero:
             ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
-        rh, ra = self._modes(ev, delta)
-        return bool(np.all(rh)), float(np.max(ra))
+        st, ra = self._modes(ev, delta)
+        return (bool(np.all(st == _stability.STABLE)), float(np.max(ra)),
+                bool(np.any(st == _stability.UNCERTAIN)))
 
     def _merge_modes(self, groups, decaying):
         """``{group index: the first mode of decaying whose projector rows
@@ -673,9 +690,9 @@ class _PatternEngine:
 
     def at(self, delta):
         qm = self.qm
-        hur, absc = self._modes(qm.centers, delta)
-        hur = np.asarray(hur, dtype=bool)
-        absc = np.asarray(absc, dtype=float)
+        state, absc = self._modes(qm.centers, delta)
+        hur = state == _stability.STABLE
+        uncertain = state == _stability.UNCERTAIN
         persisting = ~hur
         Pu = qm.projector(np.flatnonzero(persisting))
         groups = _equal_rows(Pu, self.group_tol)
@@ -693,11 +710,11 @@ class _PatternEngine:
                 rates.append(_rate(absc[k], self.discrete, self.dt))
                 lams.append(complex(qm.centers[k]))
                 jidx.append(int(self.jordan(k)))
-        gc, worst = self._group_consensus(delta)
+        gc, worst, gc_unc = self._group_consensus(delta)
         gc_rate = math.inf if worst is None else _rate(worst, self.discrete, self.dt)
         centers = qm.centers.copy()
         mult = qm.mult.copy()
-        readonly(absc, persisting, Pu, centers, mult)
+        readonly(absc, persisting, uncertain, Pu, centers, mult)
         return AsymptoticPattern(
             delta=float(delta), groups=groups, group_consensus=gc,
             group_consensus_rate=gc_rate, merge_rates=tuple(rates),
@@ -706,7 +723,23 @@ class _PatternEngine:
             persisting=persisting, persisting_projector=Pu,
             theorem3_groups=self.theorem3, tol=self.tol,
             eig_tol=self.eig_tol, group_tol=self.group_tol, dt=self.dt,
-            cluster_names=tuple(self.net.cluster_names))
+            cluster_names=tuple(self.net.cluster_names), uncertain=uncertain,
+            group_consensus_uncertain=gc_unc)
+
+
+def _warn_undecided(pats):
+    """One PrecisionWarning for the patterns with undecided modes."""
+    bad = [p for p in pats if p.uncertain.any() or p.group_consensus_uncertain]
+    if bad:
+        p = bad[0]
+        warnings.warn(
+            f"asymptotic_pattern: undecided in double precision at {len(bad)} coupling "
+            f"strength(s) (e.g. delta = {p.delta:.6g}): a mode has an eigenvalue within its "
+            "own error bound of the "
+            f"{'unit circle' if is_discrete(p.dt) else 'imaginary axis'}; it counts as "
+            "persisting (uncertain marks it), so clusters of different groups may still "
+            "merge.  A better-conditioned realization of the agent decides it",
+            PrecisionWarning, stacklevel=3)
 
 
 def _tolerances(tol, eig_tol, group_tol):
@@ -816,8 +849,10 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     tols = _tolerances(tol, eig_tol, group_tol)
     _routes.dense_route(method, 0)        # validates method
     warn_if_stable(A, dt, tols[0])
-    return _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
-                          dense_limit=dense_limit).at(delta)
+    pat = _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
+                         dense_limit=dense_limit).at(delta)
+    _warn_undecided([pat])
+    return pat
 
 
 # ---------------------------------------------------------------------------
@@ -940,6 +975,11 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
     DimensionError, NotEquitableError, TypeError, ValueError
         As :func:`asymptotic_pattern`; ValueError for a bad ``deltas``.
 
+    Warns
+    -----
+    HurwitzWarning, PrecisionWarning
+        As :func:`asymptotic_pattern` (one warning for the whole grid).
+
     Examples
     --------
     For the paper's example the pattern is Theorem 3's three groups for
@@ -991,6 +1031,7 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
             pats.append(eng.at(float(x)))
             bar.update(1)
     pats = tuple(pats)
+    _warn_undecided(pats)
     gb, pb, _, _ = paper_bounds(net, dense_limit=dense_limit)
     arrays = dict(
         n_groups=np.array([p.n_groups for p in pats], dtype=int),

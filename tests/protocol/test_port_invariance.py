@@ -33,10 +33,10 @@ from gcons_control import (
     coupling_bounds,
     modal_stability,
 )
-from gcons_control.exceptions import ParameterError
+from gcons_control.exceptions import ParameterError, PrecisionWarning
 from tests.protocol.test_realization_invariance import (
     A3, B3, NET4, SETTINGS, _certain_verdict, _points, _same, _well_conditioned, change_units,
-    dense)
+    check_pattern, dense)
 
 
 # ---------------------------------------------------------------------------
@@ -301,19 +301,46 @@ def _port_case(k, log_cond, seed):
                 assert m1.is_stable == truth, (k, log_cond, seed, d, m1)
             elif m1.is_stable:
                 raise AssertionError("an undecided mode reported stable")
-            # the same pattern where both are stable and every quotient mode is
-            # decided by the brute force in both realizations
-            decided = all(_certain_verdict(p.A - d * lam * p.B_w @ p.C_z, disc) is not None
-                          for p in (p0, p1) for lam in LAM_PATTERN)
-            if d in r0.pattern.set and d in r1.pattern.set and decided:
-                g0 = asymptotic_pattern(p0, NET4, d).groups
-                g1 = asymptotic_pattern(p1, NET4, d).groups
-                assert str(g0) == str(g1)
+            # each quotient mode of the pattern as exact arithmetic says or
+            # flagged undecided; where both are decided, the same pattern
+            pats = [check_pattern((p,), NET4, d, None, exact=_exact_mode(p, d))
+                    for p in (p0, p1)]
+            if pats[0][1] and pats[1][1]:
+                assert str(pats[0][0].groups) == str(pats[1][0].groups)
     if r1.group.uncertain or r1.pattern.uncertain:
         return "undecided"
     if _same(r1.group.set, r0.group.set, 1e-6) and _same(r1.pattern.set, r0.pattern.set, 1e-6):
         return "unchanged"
     return "changed"
+
+
+def _exact_mode(p, d):
+    """Exact verdict of the quotient mode of a real ``lam`` (those of NET4)."""
+    return lambda lam: exact_stable(p.A, p.B_w @ p.C_z, d * lam.real, p.discrete)
+
+
+def test_undecided_quotient_modes_are_flagged_in_the_pattern():
+    """``control.c2d(ss, 0.1)`` in coordinates with ``cond(T) = 10^2.83``:
+    at ``delta = 1e-9`` the quotient mode ``lambda = 0.5`` is Schur in exact
+    arithmetic but within its own error bound of the unit circle (undecided:
+    the pattern keeps the clusters apart and says so); at ``2.93e-8`` it is
+    certified, and the pattern is the one of the original coordinates."""
+    sys = PORT_AGENTS[6]
+    assert sys.dt == 0.1
+    p1 = agent_port(ct.similarity_transform(sys, _well_conditioned(3, 2.83, 1882349081)),
+                    inputs="w", outputs="z")
+    p0 = agent_port(sys, inputs="w", outputs="z")
+    G = p1.B_w @ p1.C_z
+    for d in (1e-9, 2.93e-8):
+        assert exact_stable(p1.A, G, 0.5 * d, True)
+    with pytest.warns(PrecisionWarning, match="undecided"):
+        pat = asymptotic_pattern(p1, NET4, 1e-9)
+    assert pat.uncertain.tolist() == [False, True] and pat.persisting.all()
+    assert "undecided" in str(pat)
+    pat, decided = check_pattern((p1,), NET4, 2.93e-8, None,
+                                 exact=_exact_mode(p1, 2.93e-8))
+    assert decided and pat.persisting.tolist() == [True, False]
+    assert pat.groups == asymptotic_pattern(p0, NET4, 2.93e-8).groups == ((0, 1),)
 
 
 def _port_bounds(k, log_cond, seed):

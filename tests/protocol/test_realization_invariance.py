@@ -30,6 +30,7 @@ from gcons_control import (
     random_equitable_network,
     simulate,
 )
+from gcons_control.exceptions import PrecisionWarning
 from tests.protocol.frequency_oracle import frequency_set
 
 SETTINGS = dict(deadline=None, derandomize=True,
@@ -382,6 +383,36 @@ def _check_against_brute(res, A, BK, lam, dt, points):
     return n
 
 
+def check_pattern(agent, net, d, dt, exact=None):
+    """The pattern of ``agent`` (``(A, B, K)`` or ``(port,)``)'s verdict on each quotient mode is modal_stability's
+    (``modes="quotient"``, one rule), and every decided one agrees with the
+    brute force wherever that can tell (``exact(lam)``, when given, in place
+    of :func:`_certain_verdict`): an undecided mode is flagged, never
+    guessed.  Returns the pattern and whether every mode was decided by
+    both."""
+    disc = dt is not None
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        pat = asymptotic_pattern(*agent, net, d, dt=dt)
+    assert any(issubclass(x.category, PrecisionWarning) for x in w) == bool(
+        pat.uncertain.any() or pat.group_consensus_uncertain)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ms = modal_stability(*agent, net, d, dt=dt, modes="quotient")
+    decided = not pat.uncertain.any()
+    for lam, persists, unc in zip(pat.quotient_eigenvalues, pat.persisting, pat.uncertain):
+        if lam == 0:
+            continue
+        k = int(np.argmin(np.abs(ms.eigenvalues - (lam if lam.imag >= 0 else np.conj(lam)))))
+        assert (bool(unc), not persists) == (bool(ms.uncertain[k]), bool(ms.hurwitz[k]))
+        truth = (exact(lam) if exact is not None
+                 else _certain_verdict(agent[0] - d * lam * agent[1] @ agent[2], disc))
+        if truth is not None and not unc:
+            assert persists == (not truth), (d, lam, pat)
+        decided = decided and truth is not None
+    return pat, decided
+
+
 def _points(*sets):
     """Test couplings: a log grid plus the midpoints and near-ends of every
     interval of the given sets."""
@@ -476,10 +507,11 @@ def _dense_T_network(k, log_cond, seed):
                    for lo, hi in r1.group.uncertain.intervals):
                 continue
             m1 = modal_stability(At, Bt, Kt, NET4, d, dt=dt)
-            if m1.is_stable and d in r0.group and not r0.group.uncertain:
-                # the same Theorem-3 pattern in both realizations
-                p0 = asymptotic_pattern(A, B, K, NET4, d, dt=dt)
-                p1 = asymptotic_pattern(At, Bt, Kt, NET4, d, dt=dt)
+            p0, ok0 = check_pattern((A, B, K), NET4, d, dt)
+            p1, ok1 = check_pattern((At, Bt, Kt), NET4, d, dt)
+            if ok0 and ok1:
+                # every quotient mode decided in both realizations, by the
+                # package and by the brute force: the same pattern
                 assert str(p0.groups) == str(p1.groups)
             truth = error_system_stable(At, Bt, Kt, NET4, d, disc)
             # the modal verdict and the set agree; an undecided mode is
