@@ -63,7 +63,7 @@ HURWITZ_RTOL = EIG_COND_FACTOR * EPS
 #: couplings either way).
 ENDPOINT_RTOL = 1e-5
 
-#: Realness of a generalized eigenvalue (candidate crossings).
+#: Realness of the network's spectrum in the paper comparison.
 IMAG_RTOL = 1e-6
 
 #: Krylov: ``||p|| <= BREAKDOWN_RTOL * ||M||_1`` for the product of M with a
@@ -223,8 +223,6 @@ TOLERANCES = (
               "PATTERN_ROW_RTOL", PATTERN_ROW_RTOL, "group_tol"),
     Tolerance("same consensus state (simulation)", "cluster states within "
               "`group_tol * max_l norm(x_l(T))`", "GROUP_RTOL", GROUP_RTOL, "group_tol"),
-    Tolerance("real crossing candidate", "`abs(Im d) <= imag_tol * abs(d)`",
-              "IMAG_RTOL", IMAG_RTOL, "imag_tol"),
     Tolerance("Krylov accuracy", "a posteriori estimate (`phi_1` and `phi_2` terms) `<= rtol "
               "* max(norm(x(t_now)), norm(x(t)))` per unit time, or the estimate's own "
               "round-off level", "KRYLOV_RTOL", KRYLOV_RTOL, "rtol"),
@@ -237,6 +235,8 @@ TOLERANCES = (
     Tolerance("dense size", "side of a dense matrix the package forms `<= dense_limit`",
               "DENSE_LIMIT", DENSE_LIMIT, "dense_limit"),
     # fixed rules (no keyword)
+    Tolerance("real spectrum (paper comparison)", "`abs(Im lambda) <= 1e-6 * abs(lambda)` "
+              "for every nonzero eigenvalue of `L`", "IMAG_RTOL", IMAG_RTOL, ""),
     Tolerance("equal eigenvalues (error bound)", "multiple of the first-order bound "
               "`eps * norm(M, 'fro') / s_i` (`100 eps^(1/k) norm(M, 'fro')` at most for a "
               "cluster of `k`)", "EIG_COND_FACTOR", EIG_COND_FACTOR, ""),

@@ -30,8 +30,8 @@ that a change of state units changes no set (algorithm and cost:
 ``docs/architecture.md``, *Algorithms*).  The modes are the eigenvalues of
 ``L-hat`` (and ``L_G``), the zeros set by count (Lemma 1), grouped by
 :func:`gcons_control._grouping.eigenvalue_groups`.  ``tol`` (Hurwitz
-margin), ``eig_tol`` (equal eigenvalues) and ``imag_tol`` (realness of
-a candidate) are the rules of the tolerance table (:mod:`gcons_control._tolerances`).
+margin) and ``eig_tol`` (equal eigenvalues) are the rules of the tolerance
+table (:mod:`gcons_control._tolerances`).
 
 References
 ----------
@@ -306,10 +306,10 @@ def _root_at_zero(A, G, d, tol, discrete):
     return bool(np.any(np.abs(mu[0][k] - mu0[on]) <= m0[on] + m[0][k]))
 
 
-def _real_candidates(M0, M1, imag_tol, dmin, dmax):
+def _real_candidates(M0, M1, dmin, dmax):
     """Real finite generalized eigenvalues ``d`` of the pencil ``(M0, M1)``
     (QZ, homogeneous, so an infinite one is dropped, not divided by zero)
-    with ``|Im d| <= imag_tol |d|``, within ``[dmin, dmax]``, sorted."""
+    with ``|Im d| <= NEAR_REAL_RTOL |d|``, within ``[dmin, dmax]``, sorted."""
     with np.errstate(all="ignore"):
         ab = sla.eig(M0, M1, right=False, homogeneous_eigvals=True)
         alpha, beta = ab[0], ab[1]
@@ -317,16 +317,15 @@ def _real_candidates(M0, M1, imag_tol, dmin, dmax):
         d = np.full(alpha.shape, np.nan, dtype=complex)
         d[ok] = alpha[ok] / beta[ok]
     d = d[np.isfinite(d)]
-    # near-real ones too (|Im d| <= NEAR_REAL_RTOL |d|): an ill-conditioned
-    # realization moves a real root off the axis; each is refined and kept
-    # only if the mode confirms it (_confirmed)
-    tol = max(imag_tol, NEAR_REAL_RTOL)
-    keep = ((d.real >= dmin) & (np.abs(d.imag) <= tol * np.abs(d))
+    # near-real ones too: an ill-conditioned realization moves a real root
+    # off the axis; each is refined and kept only if the mode confirms it
+    # (_confirmed)
+    keep = ((d.real >= dmin) & (np.abs(d.imag) <= NEAR_REAL_RTOL * np.abs(d))
             & (d.real <= dmax))
     return np.sort(d[keep].real)
 
 
-def _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax):
+def _pencil_candidates(A, BK, lam, dmin, dmax):
     """Real positive finite generalized eigenvalues of (P0, -P1)."""
     n = A.shape[0]
     I = np.eye(n)
@@ -335,10 +334,10 @@ def _pencil_candidates(A, BK, lam, imag_tol, dmin, dmax):
         P1 = -lam.real * (np.kron(BK, I) + np.kron(I, BK))
     else:
         P1 = -(lam * np.kron(BK, I) + np.conj(lam) * np.kron(I, BK))
-    return _real_candidates(P0, -P1, imag_tol, dmin, dmax)
+    return _real_candidates(P0, -P1, dmin, dmax)
 
 
-def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
+def _stein_candidates(A, BK, lam, dmin, dmax):
     """Discrete time: real positive finite roots ``d`` of
     ``det(M(d) (x) conj(M(d)) - I) = 0``, ``M(d) = A - d lambda BK``.
 
@@ -366,7 +365,7 @@ def _stein_candidates(A, BK, lam, imag_tol, dmin, dmax):
     Z = np.zeros((N, N), dtype=C1.dtype)
     Lp = np.block([[Z, I.astype(C1.dtype)], [C0.astype(C1.dtype), C1]])
     Rp = np.block([[I.astype(C1.dtype), Z], [Z, -C2]])
-    return _real_candidates(Lp, Rp, imag_tol, dmin, dmax)
+    return _real_candidates(Lp, Rp, dmin, dmax)
 
 
 def _gap(mu, discrete):
@@ -644,7 +643,7 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
     return ivs, tuple(ends), tuple(pts), _difference(CouplingIntervals(tuple(unc)), ivs)
 
 
-def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, discrete=False):
+def _mode_set(A, B, K, BK, lam, mult, *, tol, discrete=False):
     # A, B, K, BK: the balanced agent (_balanced_agent)
     if lam == 0 or not np.any(BK):
         st = _stability.stability_state(
@@ -663,8 +662,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, discrete=False):
         unit = complex(lam / abs(lam))
         if unit.imag == 0:
             unit = complex(unit.real)
-        base = _mode_set(A, B, K, BK, unit, mult, tol=tol, imag_tol=imag_tol,
-                         discrete=discrete)
+        base = _mode_set(A, B, K, BK, unit, mult, tol=tol, discrete=discrete)
         return _divided(base, lam, mult)
     G = lam * BK if lam.imag else lam.real * BK
     s = _delta_scale(A, BK, lam)
@@ -672,7 +670,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, discrete=False):
     dmin, dmax = 0.0, window[1]
     used = "pencil"
     pencil = _stein_candidates if discrete else _pencil_candidates
-    cands = list(pencil(A, BK, lam, imag_tol, dmin, dmax))
+    cands = list(pencil(A, BK, lam, dmin, dmax))
     # the same pencil in the balanced real Schur basis of A (an orthogonal
     # change of coordinates): where the states of very different sizes are
     # mixed, no diagonal balancing makes the realization well scaled, but
@@ -685,7 +683,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, imag_tol, discrete=False):
     if (np.linalg.norm(A2) * np.linalg.norm(BK2)
             < 0.1 * np.linalg.norm(A) * np.linalg.norm(BK)):
         s2 = _delta_scale(A2, BK2, lam)
-        cands += list(pencil(A2, BK2, lam, imag_tol, 0.0,
+        cands += list(pencil(A2, BK2, lam, 0.0,
                              max(dmax, _search_window(A2, BK2, lam, s2)[1])))
     refined = [_refine(A, G, float(c), discrete) for c in cands]
     refined = [c for c in refined if c > 0 and _confirmed(A, G, c, tol, discrete)
@@ -716,7 +714,7 @@ def _warn_uncertain(who, unc, discrete):
             PrecisionWarning, stacklevel=3)
 
 
-def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None):
+def mode_coupling_set(*args, dt=None, tol=None):
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
 
     In discrete time (``dt``) the set is ``{delta > 0 : A - delta lambda BK
@@ -742,9 +740,6 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None):
         ``Re mu_i < -tol ||M||_F / s_i`` (its own first-order error bound,
         default ``100 eps``, :func:`gcons_control._stability.hurwitz_margin`); in
         discrete time ``|mu_i| < 1 - tol ||M||_F / s_i``.
-    imag_tol : float, optional
-        Realness filter of the candidates, ``|Im d| <= imag_tol * |d|``
-        (default 1e-6).
 
     Returns
     -------
@@ -793,12 +788,11 @@ def mode_coupling_set(*args, dt=None, tol=None, imag_tol=None):
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
     lam = _check_eigenvalue(lam)
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
-    imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     discrete = is_discrete(dt)
     if lam.imag < 0:
         lam = lam.conjugate()
     A, B, K, BK = _balanced_agent(A, B, K)
-    res = _mode_set(A, B, K, BK, lam, 1, tol=tol, imag_tol=imag_tol, discrete=discrete)
+    res = _mode_set(A, B, K, BK, lam, 1, tol=tol, discrete=discrete)
     _warn_uncertain("mode_coupling_set", res.uncertain, discrete)
     return res
 
@@ -948,7 +942,7 @@ class AdmissibleCoupling(Result):
         Over ``sigma(L-hat)`` (Theorem 1's condition).
     pattern : AdmissibleSet
         Over the nonzero eigenvalues of ``L`` (Theorem 3's final states).
-    tol, eig_tol, imag_tol : float
+    tol, eig_tol : float
         Tolerances used (``eig_tol`` None for the default rule).
     dt : 0, True or float
         Sampling time (0: continuous time, Hurwitz modes; otherwise
@@ -959,7 +953,6 @@ class AdmissibleCoupling(Result):
     pattern: AdmissibleSet
     tol: float
     eig_tol: object
-    imag_tol: float
     dt: object = 0
 
     _repr_fields = ("group", "pattern")
@@ -1166,8 +1159,8 @@ def _fmt_seconds(t):
 
 
 @honours_progress
-def admissible_coupling(*args, dt=None, tol=None, eig_tol=None,
-                        imag_tol=None, dense_limit=None, progress=True):
+def admissible_coupling(*args, dt=None, tol=None, eig_tol=None, dense_limit=None,
+                        progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
 
     The paper's bounds (17) and (23) are sufficient; the conditions behind
@@ -1219,8 +1212,6 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None,
         part, default 1e-9).  The zero eigenvalues are known by count
         (Lemma 1), never by a tolerance, so the sets of ``(c W)`` are those
         of ``W`` scaled by ``1 / c``.
-    imag_tol : float, optional
-        Realness filter of the candidates (default 1e-6).
     dense_limit : int, optional
         Largest strong-component block of ``L-hat`` (or ``L_G``) whose
         eigenvalues are computed densely (default 3000).
@@ -1330,7 +1321,6 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None,
     check_network(net)
     tol = check_tol(tol, "tol", _tolerances.HURWITZ_RTOL)
     eig_tol = check_tol(eig_tol, "eig_tol", None)
-    imag_tol = check_tol(imag_tol, "imag_tol", _tolerances.IMAG_RTOL)
     progress = check_progress(progress)
     discrete = is_discrete(dt)
     warn_if_stable(A, dt, tol)
@@ -1349,7 +1339,7 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None,
     q_modes, q_mult = distinct_modes([quo], eig_tol=eig_tol, keep_zero=False)
     if not discrete and not (q_modes or any(m != 0 for m in g_modes)):
         p_bound = 0.0
-    common = dict(tol=tol, imag_tol=imag_tol, discrete=discrete)
+    common = dict(tol=tol, discrete=discrete)
     todo = list(zip(g_modes, g_mult)) + list(zip(q_modes, q_mult))
     est = _estimate_seconds([], len(todo), n)
     results = []
@@ -1373,4 +1363,4 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None,
     pattern = _network_set("pattern", p_res, p_bound, dt)
     _warn_uncertain("admissible_coupling", _union(group.uncertain, pattern.uncertain),
                     discrete)
-    return AdmissibleCoupling(group, pattern, tol, eig_tol, imag_tol, dt)
+    return AdmissibleCoupling(group, pattern, tol, eig_tol, dt)
