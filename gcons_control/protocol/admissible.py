@@ -19,19 +19,11 @@ computes, for any gain ``K``,
 The consensus region of the same modes, ``{sigma : A - sigma BK Hurwitz}``,
 is :func:`gcons_control.protocol.region.consensus_region`.
 
-The boundaries are exact, not a grid: the crossings of the imaginary axis
-(the unit circle in discrete time) are the real positive generalized
-eigenvalues of a Kronecker pencil, refined by Newton steps, confirmed
-against each mode's error margin, and the intervals between them classified
-by a three-valued verdict (certified stable, certified unstable, or undecided
-in double precision: reported in ``.uncertain`` with a ``PrecisionWarning``,
-never guessed), every decision in a balanced realization so
-that a change of state units changes no set (algorithm and cost:
-``docs/architecture.md``, *Algorithms*).  The modes are the eigenvalues of
-``L-hat`` (and ``L_G``), the zeros set by count (Lemma 1), grouped by
-:func:`gcons_control._grouping.eigenvalue_groups`.  ``tol`` (Hurwitz
-margin) and ``eig_tol`` (equal eigenvalues) are the rules of the tolerance
-table (:mod:`gcons_control._tolerances`).
+The boundaries are exact, not a grid; a coupling that double precision
+cannot decide in the agent's realization is reported in ``.uncertain``
+(with a ``PrecisionWarning``), never guessed, and a change of state units
+changes no set (algorithm and cost: ``docs/architecture.md``,
+*Algorithms*; tolerances: :mod:`gcons_control._tolerances`).
 
 References
 ----------

@@ -687,12 +687,10 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         number, never by a threshold, and counted in ``n_zero``.
     method : {"auto", "dense", "sparse"}, optional
         ``"dense"``: every eigenvalue by LAPACK (``DenseTooLargeError``
-        above ``dense_limit``).  ``"sparse"``: the intra-cluster modes from
-        the rightmost (discrete: largest-modulus) eigenvalues of the mode
-        operator ``X -> X A^T - delta L-hat X (BK)^T`` by an implicitly
-        restarted Krylov method on L-hat: the modes that decide the verdict
-        and the abscissa, not the whole spectrum (``complete=False``, ``ARPACK_K = 6`` of them);
-        the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
+        above ``dense_limit``).  ``"sparse"``: only the intra-cluster modes
+        that decide the verdict and the abscissa (the rightmost, discrete:
+        largest, ``ARPACK_K = 6`` of them, by a Krylov method on L-hat;
+        ``complete=False``), the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
         to ``gcons_control._tolerances.AUTO_DENSE_SIZE = 1500`` eigenvalues,
         sparse above.  ``modes="quotient"`` is dense up to the dense size
         (ARPACK on L_G above it, a partial spectrum).

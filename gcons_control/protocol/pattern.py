@@ -1,45 +1,25 @@
 r"""Asymptotic group pattern for any coupling strength (beyond Theorem 3).
 
 Theorem 3 of Liu & Wong gives the final states (eq. (24)) only for ``delta
->= 1 / (2 lambda_underline)`` (eq. (23)).  Under Assumption 1 the group
-consensus manifold is invariant and the cluster states ``x-bar`` (one per
-cluster) move exactly as the quotient system
+>= 1 / (2 lambda_underline)`` (eq. (23)).  Under Assumption 1 the cluster
+states move as the quotient system
 
 .. math::
-    \dot{\bar x} = (I_N \otimes A - \delta L_G \otimes BK)\,\bar x .
+    \dot{\bar x} = (I_N \otimes A - \delta L_G \otimes BK)\,\bar x ,
 
-Write ``L_G = sum_lambda (lambda P_lambda + N_lambda)`` with ``P_lambda``
-the spectral projectors (onto the generalized eigenspaces, along the
-others) and ``N_lambda`` the nilpotent parts.  Then
-
-.. math::
-    e^{(I \otimes A - \delta L_G \otimes BK)t} = \sum_\lambda
-    (P_\lambda \otimes I)\, e^{(I \otimes (A - \delta\lambda BK)
-    - \delta N_\lambda \otimes BK) t},
-
-and the ``lambda`` term is Hurwitz iff ``A - delta lambda BK`` is (it is
-block triangular in a Jordan basis of ``L_G``).  The terms with Hurwitz
-modes decay; the others (``lambda = 0`` always, since ``A`` is not Hurwitz,
-plus any nonzero ``lambda`` with ``A - delta lambda BK`` not Hurwitz)
-persist.  **Clusters i and j end at the same state for every initial
-condition iff rows i and j of** ``P_u = sum_{lambda persisting} P_lambda``
-**coincide** -- the spectral projector of ``L_G`` onto its persisting
-eigenvalues. The criterion holds also for a defective (Jordan) ``L_G`` -- the
-paper's example has a 3 x 3 Jordan block at ``lambda = 0.2`` -- and for
-generic ``x(0)`` clusters in different groups stay apart.  ``lambda = 0``
-always persists, so the groups refine Theorem 3's
+whose mode of an eigenvalue ``lambda`` of ``L_G`` decays iff ``A - delta
+lambda BK`` is Hurwitz.  **Clusters i and j end at the same state for
+every initial condition iff rows i and j of** ``P_u`` **coincide**, the
+spectral projector of ``L_G`` onto the eigenvalues whose mode persists
+(also for a defective ``L_G``, as the paper's 3 x 3 Jordan block at
+``lambda = 0.2``); for generic ``x(0)`` clusters in different groups stay
+apart.  ``lambda = 0`` always persists, so the groups refine Theorem 3's
 (:meth:`ClusteredNetwork.final_state_groups`) and equal them when every
-nonzero mode of ``L_G`` is Hurwitz.
-
-In discrete time (``dt``) the same holds with "Schur" for "Hurwitz"
-(rates ``-ln(radius) / h``).  A merge happens at the rate ``min -max Re
-sigma(A - delta lambda BK)`` over the Hurwitz ``lambda`` whose projector
-rows differ between the group's clusters; the intra-cluster errors (9)
-decay at ``group_consensus_rate``.  The groups need only the ``N x N``
-``L_G`` (one Schur form per network, reused for every ``delta``).  Proof,
-computation and cost: ``docs/architecture.md``, *Algorithms*; ``tol``,
-``eig_tol`` and ``group_tol`` follow the tolerance table
-(:mod:`gcons_control._tolerances`).
+nonzero mode of ``L_G`` is Hurwitz.  A group merges at the decay rate of
+the slowest decaying mode whose projector rows differ on it.  In discrete
+time (``dt``) read "Schur" for "Hurwitz" (rates ``-ln(radius) / h``).
+Proof and computation: ``docs/architecture.md``, *Algorithms*; the
+tolerances: :mod:`gcons_control._tolerances`.
 
 References
 ----------
@@ -340,8 +320,8 @@ def quotient_spectral_projector(net, eigenvalues, *, eig_tol=None):
     r"""Spectral projector of ``L_G`` onto the generalized eigenspaces of
     the given eigenvalues (along the others).
 
-    Computed from a reordered complex Schur form and a Sylvester equation
-    (see the module docstring), so it is reliable for defective ``L_G``.
+    Reliable for a defective ``L_G`` (a reordered Schur form, never the
+    eigenvector matrix).
 
     Parameters
     ----------
@@ -755,9 +735,11 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     Clusters ``i`` and ``j`` end at the same state for every initial
     condition iff rows ``i`` and ``j`` of the spectral projector of ``L_G``
     onto the eigenvalues ``lambda`` with ``A - delta lambda BK`` *not*
-    Hurwitz coincide (derivation, including defective ``L_G``, in the
-    module docstring).  Theorem 3 is the special case where only
-    ``lambda = 0`` persists.
+    Hurwitz coincide (also for a defective ``L_G``).  Theorem 3 is the
+    special case where only ``lambda = 0`` persists.  Each mode is decided
+    as by :func:`~gcons_control.protocol.modal.modal_stability`; one that
+    double precision cannot decide counts as persisting and is flagged in
+    ``.uncertain``.
 
     Parameters
     ----------
@@ -772,14 +754,12 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     tol, eig_tol, group_tol : float, optional
         Hurwitz margin (``100 eps``, per eigenvalue, as in the tolerance
         table), relative part of the equal-eigenvalue rule
-        (1e-9) and projector-row tolerance (1e-7), see the module
-        docstring.  The zero eigenvalues of ``L_G`` are known by count
+        (1e-9) and projector-row tolerance (1e-7).  The zero eigenvalues of ``L_G`` are known by count
         (Lemma 1), so the groups of ``(c W, delta / c)`` are those of
         ``(W, delta)``.
     dt : None, 0, True or float, optional
         Time domain, python-control's meaning (0 continuous; ``True`` or a
-        period ``h > 0`` discrete: Schur in place of Hurwitz, see the
-        module docstring).  Default: the agent's ``dt`` when ``A`` is a
+        period ``h > 0`` discrete: Schur in place of Hurwitz).  Default: the agent's ``dt`` when ``A`` is a
         python-control ``StateSpace`` (then ``B`` is None), else 0.
     method : {"auto", "dense", "sparse"}, optional
         How the intra-cluster modes (``group_consensus``) are decided:
