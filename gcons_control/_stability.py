@@ -15,14 +15,6 @@ from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
 __all__ = []
 
 
-def spectral_abscissa(M):
-    """``max Re lambda(M)`` (``-inf`` for an empty matrix)."""
-    M = np.asarray(M)
-    if M.size == 0:
-        return -math.inf
-    return float(np.max(np.linalg.eigvals(M).real))
-
-
 def spectral_radius(M):
     """``max |lambda(M)|`` (0 for an empty matrix)."""
     M = np.asarray(M)
@@ -281,27 +273,6 @@ def stability_state(M, tol=None, *, discrete=False, fixed=None):
     return int(stability_states(M[None], tol, discrete=discrete, fixed=fixed)[0][0])
 
 
-def pole_state(poles, M, tol=None, *, discrete=False, fixed=None):
-    """The rule of :func:`stability_states` on poles computed elsewhere,
-    python-control's ``poles()`` of the mode's `control.StateSpace` with
-    state matrix ``M``: each pole gets the error margin of the nearest
-    eigenvalue of the balanced ``M`` (:func:`eigenvalue_margins`).  Returns
-    ``STABLE``, ``UNCERTAIN`` or ``UNSTABLE``."""
-    p = np.asarray(poles, dtype=complex).ravel()
-    if p.size == 0:
-        return STABLE
-    mu, margin, norms = _margins_and_norms(np.asarray(M)[None], tol)
-    near = np.abs(p[:, None] - mu[0][None, :]).argmin(axis=1)
-    gap = (np.abs(p) - 1.0 if discrete else p.real)[None]
-    m = margin[0][near][None]
-    return int(_pin_fixed(_states(gap, m), p[None], m, gap, fixed, norms)[0])
-
-
-def pole_stability(poles, M, tol=None, *, discrete=False):
-    """Whether :func:`pole_state` certifies the poles stable (a bool)."""
-    return pole_state(poles, M, tol, discrete=discrete) == STABLE
-
-
 def hurwitz_margin(M, tol=None):
     """``(is_hurwitz, abscissa)`` of one mode matrix (the one Hurwitz rule).
 
@@ -318,11 +289,6 @@ def hurwitz_margin(M, tol=None):
         return True, -math.inf
     flags, a = hurwitz_batch(M[None], tol)
     return bool(flags[0]), float(a[0])
-
-
-def is_hurwitz(M, tol=None):
-    """Whether ``M`` is Hurwitz under :func:`hurwitz_margin`'s rule."""
-    return hurwitz_margin(M, tol)[0]
 
 
 def hurwitz_batch(Ms, tol=None):
