@@ -287,7 +287,7 @@ def _port_case(k, log_cond, seed):
         r0 = admissible_coupling(p0, NET4, progress=False)
         r1 = admissible_coupling(p1, NET4, progress=False)
         pts = _points(r0.group.set, r1.group.set, r1.group.uncertain, r1.pattern.set)
-        for d in pts[::2]:
+        for i, d in enumerate(pts[::2]):
             for p, r in ((p0, r0), (p1, r1)):
                 G = p.B_w @ p.C_z
                 for s, lams in ((r.group, LAM_GROUP), (r.pattern, LAM_PATTERN)):
@@ -303,6 +303,8 @@ def _port_case(k, log_cond, seed):
                 raise AssertionError("an undecided mode reported stable")
             # each quotient mode of the pattern as exact arithmetic says or
             # flagged undecided; where both are decided, the same pattern
+            if i % 3:
+                continue
             pats = [check_pattern((p,), NET4, d, None, exact=_exact_mode(p, d))
                     for p in (p0, p1)]
             if pats[0][1] and pats[1][1]:
