@@ -414,21 +414,28 @@ def test_a_trimmed_certified_edge_leaves_the_gap_undecided():
         assert d in res.group.set or _undecided(d, res.group), (d, res.group)
 
 
-def test_boundary_eigenvalue_near_a_zero_is_not_pinned():
-    """The filtered double integrator sampled at ``h = 0.01`` in coordinates
-    with ``cond(T)`` near 7e5: its double eigenvalue 1 is controllable and
-    observable through the port, but known only to about 6e-3 there, and
-    the loop has a zero at 0.9934; small couplings are stable in exact
-    arithmetic and must not be certified unstable."""
-    p1 = agent_port(ct.similarity_transform(PORT_AGENTS[5],
-                                            _well_conditioned(3, 5.819552479296796, 344997561)),
+@pytest.mark.parametrize("k, log_cond, seed, deltas", [
+    (5, 5.819552479296796, 344997561, (1e-3,)),
+    (1, 5.992814925794411, 306564011, (1e-3, 1e-2, 100.0, 1000.0))])
+def test_boundary_eigenvalue_near_a_zero_is_not_pinned(k, log_cond, seed, deltas):
+    """The filtered double integrator (sampled at ``h = 0.01``; continuous)
+    in coordinates with ``cond(T)`` near 7e5 and 1e6: its double eigenvalue
+    (1; 0) is controllable and observable through the port, but known only
+    to about 6e-3 there, and the loop has a zero beside it (0.9934; -2/3).
+    The couplings tried are stable in exact arithmetic and must not be
+    certified unstable (neither by modal_stability nor in the sets)."""
+    p1 = agent_port(ct.similarity_transform(PORT_AGENTS[k],
+                                            _well_conditioned(3, log_cond, seed)),
                     inputs="w", outputs="z")
-    d = 1e-3
-    assert all(exact_stable(p1.A, p1.B_w @ p1.C_z, d * lam, True) for lam in LAM_GROUP)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ms = modal_stability(p1, NET4, d)
-    assert ms.is_stable or ms.uncertain.all()
+        res = admissible_coupling(p1, NET4, progress=False)
+        for d in deltas:
+            assert all(exact_stable(p1.A, p1.B_w @ p1.C_z, d * lam, p1.discrete)
+                       for lam in LAM_GROUP)
+            ms = modal_stability(p1, NET4, d)
+            assert ms.is_stable or ms.uncertain.all(), (d, ms)
+            assert d in res.group.set or _undecided(d, res.group), (d, res.group)
 
 
 def test_an_uncontrollable_oscillator_stays_fixed():
