@@ -1,45 +1,25 @@
 r"""Asymptotic group pattern for any coupling strength (beyond Theorem 3).
 
 Theorem 3 of Liu & Wong gives the final states (eq. (24)) only for ``delta
->= 1 / (2 lambda_underline)`` (eq. (23)).  Under Assumption 1 the group
-consensus manifold is invariant and the cluster states ``x-bar`` (one per
-cluster) move exactly as the quotient system
+>= 1 / (2 lambda_underline)`` (eq. (23)).  Under Assumption 1 the cluster
+states move as the quotient system
 
 .. math::
-    \dot{\bar x} = (I_N \otimes A - \delta L_G \otimes BK)\,\bar x .
+    \dot{\bar x} = (I_N \otimes A - \delta L_G \otimes BK)\,\bar x ,
 
-Write ``L_G = sum_lambda (lambda P_lambda + N_lambda)`` with ``P_lambda``
-the spectral projectors (onto the generalized eigenspaces, along the
-others) and ``N_lambda`` the nilpotent parts.  Then
-
-.. math::
-    e^{(I \otimes A - \delta L_G \otimes BK)t} = \sum_\lambda
-    (P_\lambda \otimes I)\, e^{(I \otimes (A - \delta\lambda BK)
-    - \delta N_\lambda \otimes BK) t},
-
-and the ``lambda`` term is Hurwitz iff ``A - delta lambda BK`` is (it is
-block triangular in a Jordan basis of ``L_G``).  The terms with Hurwitz
-modes decay; the others (``lambda = 0`` always, since ``A`` is not Hurwitz,
-plus any nonzero ``lambda`` with ``A - delta lambda BK`` not Hurwitz)
-persist.  **Clusters i and j end at the same state for every initial
-condition iff rows i and j of** ``P_u = sum_{lambda persisting} P_lambda``
-**coincide** -- the spectral projector of ``L_G`` onto its persisting
-eigenvalues. The criterion holds also for a defective (Jordan) ``L_G`` -- the
-paper's example has a 3 x 3 Jordan block at ``lambda = 0.2`` -- and for
-generic ``x(0)`` clusters in different groups stay apart.  ``lambda = 0``
-always persists, so the groups refine Theorem 3's
+whose mode of an eigenvalue ``lambda`` of ``L_G`` decays iff ``A - delta
+lambda BK`` is Hurwitz.  **Clusters i and j end at the same state for
+every initial condition iff rows i and j of** ``P_u`` **coincide**, the
+spectral projector of ``L_G`` onto the eigenvalues whose mode persists
+(also for a defective ``L_G``, as the paper's 3 x 3 Jordan block at
+``lambda = 0.2``); for generic ``x(0)`` clusters in different groups stay
+apart.  ``lambda = 0`` always persists, so the groups refine Theorem 3's
 (:meth:`ClusteredNetwork.final_state_groups`) and equal them when every
-nonzero mode of ``L_G`` is Hurwitz.
-
-In discrete time (``dt``) the same holds with "Schur" for "Hurwitz"
-(rates ``-ln(radius) / h``).  A merge happens at the rate ``min -max Re
-sigma(A - delta lambda BK)`` over the Hurwitz ``lambda`` whose projector
-rows differ between the group's clusters; the intra-cluster errors (9)
-decay at ``group_consensus_rate``.  The groups need only the ``N x N``
-``L_G`` (one Schur form per network, reused for every ``delta``).  Proof,
-computation and cost: ``docs/architecture.md``, *Algorithms*; ``tol``,
-``eig_tol`` and ``group_tol`` follow the tolerance table
-(:mod:`gcons_control._tolerances`).
+nonzero mode of ``L_G`` is Hurwitz.  A group merges at the decay rate of
+the slowest decaying mode whose projector rows differ on it.  In discrete
+time (``dt``) read "Schur" for "Hurwitz" (rates ``-ln(radius) / h``).
+Proof and computation: ``docs/architecture.md``, *Algorithms*; the
+tolerances: :mod:`gcons_control._tolerances`.
 
 References
 ----------
@@ -53,6 +33,7 @@ Circuits Syst. I, 57(1):213-224, 2010.
 """
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,10 +46,10 @@ from .._progress import honours_progress, progress_bar
 from .._tolerances import EPS, HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
-from ..exceptions import ParameterError, ParameterTypeError
+from ..exceptions import ParameterError, ParameterTypeError, PrecisionWarning
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
-from .modal import fold_recovered, operator_modes
+from .modal import balanced_modes, fold_recovered, mode_states, operator_modes
 from ._spectra import dense_matrix, fold_conjugates, paper_bounds
 from ._spectra import spectrum_with_condition  # noqa: F401  (not called here; name kept for patching)
 
@@ -339,8 +320,8 @@ def quotient_spectral_projector(net, eigenvalues, *, eig_tol=None):
     r"""Spectral projector of ``L_G`` onto the generalized eigenspaces of
     the given eigenvalues (along the others).
 
-    Computed from a reordered complex Schur form and a Sylvester equation
-    (see the module docstring), so it is reliable for defective ``L_G``.
+    Reliable for a defective ``L_G`` (a reordered Schur form, never the
+    eigenvector matrix).
 
     Parameters
     ----------
@@ -411,6 +392,10 @@ class AsymptoticPattern(Result):
         Every ``A - delta lambda BK``, ``lambda`` in ``sigma(L-hat)``, is
         Hurwitz (Theorem 1's condition; Schur in discrete time).  When False the groups describe
         the motion on the (invariant) group-consensus manifold only.
+    group_consensus_uncertain : bool
+        Some of those modes are undecided in double precision (an
+        eigenvalue within its own error bound of the boundary; then
+        ``group_consensus`` is False).
     group_consensus_rate : float
         ``min -max Re sigma(A - delta lambda BK)`` over ``sigma(L-hat)``
         (negative when group consensus fails, ``inf`` without ``L-hat``).
@@ -430,7 +415,13 @@ class AsymptoticPattern(Result):
     abscissas : ndarray of float
         ``max Re sigma(A - delta lambda BK)`` per distinct eigenvalue.
     persisting : ndarray of bool
-        ``A - delta lambda BK`` not Hurwitz (the mode persists).
+        ``A - delta lambda BK`` not certified Hurwitz (the mode persists,
+        or is undecided: see ``uncertain``).
+    uncertain : ndarray of bool
+        The modes that double precision cannot decide (the verdict of
+        :func:`~gcons_control.protocol.modal.modal_stability`).  They count
+        as persisting: clusters of one group merge whatever they do, but
+        clusters of different groups may still merge if one of them decays.
     persisting_projector : ndarray, shape (N, N)
         ``P_u``, spectral projector of ``L_G`` onto the persisting
         eigenvalues; clusters merge iff their rows coincide.
@@ -467,6 +458,8 @@ class AsymptoticPattern(Result):
     group_tol: float
     dt: object = 0
     cluster_names: tuple = None
+    uncertain: np.ndarray = None
+    group_consensus_uncertain: bool = False
 
     _dict_add = ("n_groups", "slowest_merge_rate", "group_names")
     _repr_fields = ("delta", "groups", "group_consensus")
@@ -552,10 +545,12 @@ class AsymptoticPattern(Result):
                 lines.append(f"{str(g):<28} {r:>11.4g} {tc:>11} "
                              f"{_fmt_complex(lam):>16} {q:>6d}")
         lines.append(f"{'lambda(L_G)':>16} {'mult':>4} {'abscissa':>11} {'mode':>10}")
-        for lam, m, a, p in zip(self.quotient_eigenvalues, self.multiplicities,
-                                self.abscissas, self.persisting):
-            lines.append(f"{_fmt_complex(lam):>16} {m:>4d} {a:>11.4g} "
-                         f"{'persists' if p else 'decays':>10}")
+        unc = (np.zeros(len(self.persisting), bool) if self.uncertain is None
+               else self.uncertain)
+        for lam, m, a, p, u in zip(self.quotient_eigenvalues, self.multiplicities,
+                                   self.abscissas, self.persisting, unc):
+            mode = "undecided" if u else ("persists" if p else "decays")
+            lines.append(f"{_fmt_complex(lam):>16} {m:>4d} {a:>11.4g} {mode:>10}")
         return "\n".join(lines)
 
 
@@ -587,6 +582,7 @@ class _PatternEngine:
     def __init__(self, A, B, K, net, tol, eig_tol, group_tol, dt=0, method="auto",
                  dense_limit=None, progress=True):
         self.A, self.BK = A, B @ K
+        self.balanced = balanced_modes(A, B, K, tol, is_discrete(dt))
         self.net = net
         self.tol, self.eig_tol, self.group_tol = tol, eig_tol, group_tol
         self.dt, self.discrete = dt, is_discrete(dt)
@@ -608,20 +604,20 @@ class _PatternEngine:
         self._jordan = {}
 
     def _modes(self, lams, delta):
-        """Stability flags and abscissas (spectral radii in discrete time) of
-        ``A - delta lambda BK`` (:func:`gcons_control._stability.stability_batch`;
-        ``lambda = 0`` is ``A``)."""
-        lams = np.asarray(lams, dtype=complex)
-        M = self.A[None] - (delta * lams)[:, None, None] * self.BK[None]
-        return _stability.stability_batch(M, self.tol, discrete=self.discrete)
+        """Three-valued verdicts and abscissas (spectral radii in discrete
+        time) of ``A - delta lambda BK``, those of
+        :func:`gcons_control.protocol.modal.modal_stability`."""
+        return mode_states(self.balanced, delta, lams, self.tol, self.discrete)
 
     def _group_consensus(self, delta):
-        """``(all intra-cluster modes decay, worst abscissa / radius)``."""
+        """``(all intra-cluster modes decay, worst abscissa / radius, some
+        undecided)``."""
         if self.route == "dense":
             if not self.red_modes.size:
-                return True, None
-            rh, ra = self._modes(self.red_modes, delta)
-            return bool(np.all(rh)), float(np.max(ra))
+                return True, None, False
+            st, ra = self._modes(self.red_modes, delta)
+            return (bool(np.all(st == _stability.STABLE)), float(np.max(ra)),
+                    bool(np.any(st == _stability.UNCERTAIN)))
         # a fresh generic start each delta (an eigenvector of L-hat from the
         # previous delta would span an invariant subspace and hide the rest)
         lams, _, acc, _ = operator_modes(self.A, self.BK, self.net, delta,
@@ -629,8 +625,9 @@ class _PatternEngine:
         ev = fold_recovered(lams, acc)
         if self.red_zero:
             ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
-        rh, ra = self._modes(ev, delta)
-        return bool(np.all(rh)), float(np.max(ra))
+        st, ra = self._modes(ev, delta)
+        return (bool(np.all(st == _stability.STABLE)), float(np.max(ra)),
+                bool(np.any(st == _stability.UNCERTAIN)))
 
     def _merge_modes(self, groups, decaying):
         """``{group index: the first mode of decaying whose projector rows
@@ -673,9 +670,9 @@ class _PatternEngine:
 
     def at(self, delta):
         qm = self.qm
-        hur, absc = self._modes(qm.centers, delta)
-        hur = np.asarray(hur, dtype=bool)
-        absc = np.asarray(absc, dtype=float)
+        state, absc = self._modes(qm.centers, delta)
+        hur = state == _stability.STABLE
+        uncertain = state == _stability.UNCERTAIN
         persisting = ~hur
         Pu = qm.projector(np.flatnonzero(persisting))
         groups = _equal_rows(Pu, self.group_tol)
@@ -693,11 +690,11 @@ class _PatternEngine:
                 rates.append(_rate(absc[k], self.discrete, self.dt))
                 lams.append(complex(qm.centers[k]))
                 jidx.append(int(self.jordan(k)))
-        gc, worst = self._group_consensus(delta)
+        gc, worst, gc_unc = self._group_consensus(delta)
         gc_rate = math.inf if worst is None else _rate(worst, self.discrete, self.dt)
         centers = qm.centers.copy()
         mult = qm.mult.copy()
-        readonly(absc, persisting, Pu, centers, mult)
+        readonly(absc, persisting, uncertain, Pu, centers, mult)
         return AsymptoticPattern(
             delta=float(delta), groups=groups, group_consensus=gc,
             group_consensus_rate=gc_rate, merge_rates=tuple(rates),
@@ -706,7 +703,23 @@ class _PatternEngine:
             persisting=persisting, persisting_projector=Pu,
             theorem3_groups=self.theorem3, tol=self.tol,
             eig_tol=self.eig_tol, group_tol=self.group_tol, dt=self.dt,
-            cluster_names=tuple(self.net.cluster_names))
+            cluster_names=tuple(self.net.cluster_names), uncertain=uncertain,
+            group_consensus_uncertain=gc_unc)
+
+
+def _warn_undecided(pats):
+    """One PrecisionWarning for the patterns with undecided modes."""
+    bad = [p for p in pats if p.uncertain.any() or p.group_consensus_uncertain]
+    if bad:
+        p = bad[0]
+        warnings.warn(
+            f"asymptotic_pattern: undecided in double precision at {len(bad)} coupling "
+            f"strength(s) (e.g. delta = {p.delta:.6g}): a mode has an eigenvalue within its "
+            "own error bound of the "
+            f"{'unit circle' if is_discrete(p.dt) else 'imaginary axis'}; it counts as "
+            "persisting (uncertain marks it), so clusters of different groups may still "
+            "merge.  A better-conditioned realization of the agent decides it",
+            PrecisionWarning, stacklevel=3)
 
 
 def _tolerances(tol, eig_tol, group_tol):
@@ -722,9 +735,11 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     Clusters ``i`` and ``j`` end at the same state for every initial
     condition iff rows ``i`` and ``j`` of the spectral projector of ``L_G``
     onto the eigenvalues ``lambda`` with ``A - delta lambda BK`` *not*
-    Hurwitz coincide (derivation, including defective ``L_G``, in the
-    module docstring).  Theorem 3 is the special case where only
-    ``lambda = 0`` persists.
+    Hurwitz coincide (also for a defective ``L_G``).  Theorem 3 is the
+    special case where only ``lambda = 0`` persists.  Each mode is decided
+    as by :func:`~gcons_control.protocol.modal.modal_stability`; one that
+    double precision cannot decide counts as persisting and is flagged in
+    ``.uncertain``.
 
     Parameters
     ----------
@@ -739,14 +754,12 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     tol, eig_tol, group_tol : float, optional
         Hurwitz margin (``100 eps``, per eigenvalue, as in the tolerance
         table), relative part of the equal-eigenvalue rule
-        (1e-9) and projector-row tolerance (1e-7), see the module
-        docstring.  The zero eigenvalues of ``L_G`` are known by count
+        (1e-9) and projector-row tolerance (1e-7).  The zero eigenvalues of ``L_G`` are known by count
         (Lemma 1), so the groups of ``(c W, delta / c)`` are those of
         ``(W, delta)``.
     dt : None, 0, True or float, optional
         Time domain, python-control's meaning (0 continuous; ``True`` or a
-        period ``h > 0`` discrete: Schur in place of Hurwitz, see the
-        module docstring).  Default: the agent's ``dt`` when ``A`` is a
+        period ``h > 0`` discrete: Schur in place of Hurwitz).  Default: the agent's ``dt`` when ``A`` is a
         python-control ``StateSpace`` (then ``B`` is None), else 0.
     method : {"auto", "dense", "sparse"}, optional
         How the intra-cluster modes (``group_consensus``) are decided:
@@ -816,8 +829,10 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     tols = _tolerances(tol, eig_tol, group_tol)
     _routes.dense_route(method, 0)        # validates method
     warn_if_stable(A, dt, tols[0])
-    return _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
-                          dense_limit=dense_limit).at(delta)
+    pat = _PatternEngine(A, B, K, net, *tols, dt=dt, method=method,
+                         dense_limit=dense_limit).at(delta)
+    _warn_undecided([pat])
+    return pat
 
 
 # ---------------------------------------------------------------------------
@@ -940,6 +955,11 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
     DimensionError, NotEquitableError, TypeError, ValueError
         As :func:`asymptotic_pattern`; ValueError for a bad ``deltas``.
 
+    Warns
+    -----
+    HurwitzWarning, PrecisionWarning
+        As :func:`asymptotic_pattern` (one warning for the whole grid).
+
     Examples
     --------
     For the paper's example the pattern is Theorem 3's three groups for
@@ -991,6 +1011,7 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
             pats.append(eng.at(float(x)))
             bar.update(1)
     pats = tuple(pats)
+    _warn_undecided(pats)
     gb, pb, _, _ = paper_bounds(net, dense_limit=dense_limit)
     arrays = dict(
         n_groups=np.array([p.n_groups for p in pats], dtype=int),

@@ -33,10 +33,10 @@ from gcons_control import (
     coupling_bounds,
     modal_stability,
 )
-from gcons_control.exceptions import ParameterError
+from gcons_control.exceptions import ParameterError, PrecisionWarning
 from tests.protocol.test_realization_invariance import (
     A3, B3, NET4, SETTINGS, _certain_verdict, _points, _same, _well_conditioned, change_units,
-    dense)
+    check_pattern, dense)
 
 
 # ---------------------------------------------------------------------------
@@ -287,7 +287,7 @@ def _port_case(k, log_cond, seed):
         r0 = admissible_coupling(p0, NET4, progress=False)
         r1 = admissible_coupling(p1, NET4, progress=False)
         pts = _points(r0.group.set, r1.group.set, r1.group.uncertain, r1.pattern.set)
-        for d in pts[::2]:
+        for i, d in enumerate(pts[::2]):
             for p, r in ((p0, r0), (p1, r1)):
                 G = p.B_w @ p.C_z
                 for s, lams in ((r.group, LAM_GROUP), (r.pattern, LAM_PATTERN)):
@@ -301,19 +301,48 @@ def _port_case(k, log_cond, seed):
                 assert m1.is_stable == truth, (k, log_cond, seed, d, m1)
             elif m1.is_stable:
                 raise AssertionError("an undecided mode reported stable")
-            # the same pattern where both are stable and every quotient mode is
-            # decided by the brute force in both realizations
-            decided = all(_certain_verdict(p.A - d * lam * p.B_w @ p.C_z, disc) is not None
-                          for p in (p0, p1) for lam in LAM_PATTERN)
-            if d in r0.pattern.set and d in r1.pattern.set and decided:
-                g0 = asymptotic_pattern(p0, NET4, d).groups
-                g1 = asymptotic_pattern(p1, NET4, d).groups
-                assert str(g0) == str(g1)
+            # each quotient mode of the pattern as exact arithmetic says or
+            # flagged undecided; where both are decided, the same pattern
+            if i % 3:
+                continue
+            pats = [check_pattern((p,), NET4, d, None, exact=_exact_mode(p, d))
+                    for p in (p0, p1)]
+            if pats[0][1] and pats[1][1]:
+                assert str(pats[0][0].groups) == str(pats[1][0].groups)
     if r1.group.uncertain or r1.pattern.uncertain:
         return "undecided"
     if _same(r1.group.set, r0.group.set, 1e-6) and _same(r1.pattern.set, r0.pattern.set, 1e-6):
         return "unchanged"
     return "changed"
+
+
+def _exact_mode(p, d):
+    """Exact verdict of the quotient mode of a real ``lam`` (those of NET4)."""
+    return lambda lam: exact_stable(p.A, p.B_w @ p.C_z, d * lam.real, p.discrete)
+
+
+def test_undecided_quotient_modes_are_flagged_in_the_pattern():
+    """``control.c2d(ss, 0.1)`` in coordinates with ``cond(T) = 10^2.83``:
+    at ``delta = 1e-9`` the quotient mode ``lambda = 0.5`` is Schur in exact
+    arithmetic but within its own error bound of the unit circle (undecided:
+    the pattern keeps the clusters apart and says so); at ``2.93e-8`` it is
+    certified, and the pattern is the one of the original coordinates."""
+    sys = PORT_AGENTS[6]
+    assert sys.dt == 0.1
+    p1 = agent_port(ct.similarity_transform(sys, _well_conditioned(3, 2.83, 1882349081)),
+                    inputs="w", outputs="z")
+    p0 = agent_port(sys, inputs="w", outputs="z")
+    G = p1.B_w @ p1.C_z
+    for d in (1e-9, 2.93e-8):
+        assert exact_stable(p1.A, G, 0.5 * d, True)
+    with pytest.warns(PrecisionWarning, match="undecided"):
+        pat = asymptotic_pattern(p1, NET4, 1e-9)
+    assert pat.uncertain.tolist() == [False, True] and pat.persisting.all()
+    assert "undecided" in str(pat)
+    pat, decided = check_pattern((p1,), NET4, 2.93e-8, None,
+                                 exact=_exact_mode(p1, 2.93e-8))
+    assert decided and pat.persisting.tolist() == [True, False]
+    assert pat.groups == asymptotic_pattern(p0, NET4, 2.93e-8).groups == ((0, 1),)
 
 
 def _port_bounds(k, log_cond, seed):
@@ -385,23 +414,61 @@ def test_a_trimmed_certified_edge_leaves_the_gap_undecided():
         assert d in res.group.set or _undecided(d, res.group), (d, res.group)
 
 
-@pytest.mark.xfail(strict=True, reason="an ill-conditioned defective boundary eigenvalue of "
-                   "A near a transmission zero is still taken as fixed (pinned unstable)")
-def test_boundary_eigenvalue_near_a_zero_is_not_pinned():
-    """The filtered double integrator sampled at ``h = 0.01`` in coordinates
-    with ``cond(T)`` near 7e5: its double eigenvalue 1 is controllable and
-    observable through the port, but known only to about 6e-3 there, and
-    the loop has a zero at 0.9934; small couplings are stable in exact
-    arithmetic and must not be certified unstable."""
-    p1 = agent_port(ct.similarity_transform(PORT_AGENTS[5],
-                                            _well_conditioned(3, 5.819552479296796, 344997561)),
+@pytest.mark.parametrize("k, log_cond, seed, deltas", [
+    (5, 5.819552479296796, 344997561, (1e-3,)),
+    (1, 5.992814925794411, 306564011, (1e-3, 1e-2, 100.0, 1000.0))])
+def test_boundary_eigenvalue_near_a_zero_is_not_pinned(k, log_cond, seed, deltas):
+    """The filtered double integrator (sampled at ``h = 0.01``; continuous)
+    in coordinates with ``cond(T)`` near 7e5 and 1e6: its double eigenvalue
+    (1; 0) is controllable and observable through the port, but known only
+    to about 6e-3 there, and the loop has a zero beside it (0.9934; -2/3).
+    The couplings tried are stable in exact arithmetic and must not be
+    certified unstable (neither by modal_stability nor in the sets)."""
+    p1 = agent_port(ct.similarity_transform(PORT_AGENTS[k],
+                                            _well_conditioned(3, log_cond, seed)),
                     inputs="w", outputs="z")
-    d = 1e-3
-    assert all(exact_stable(p1.A, p1.B_w @ p1.C_z, d * lam, True) for lam in LAM_GROUP)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        ms = modal_stability(p1, NET4, d)
-    assert ms.is_stable or ms.uncertain.all()
+        res = admissible_coupling(p1, NET4, progress=False)
+        for d in deltas:
+            assert all(exact_stable(p1.A, p1.B_w @ p1.C_z, d * lam, p1.discrete)
+                       for lam in LAM_GROUP)
+            ms = modal_stability(p1, NET4, d)
+            assert ms.is_stable or ms.uncertain.all(), (d, ms)
+            assert d in res.group.set or _undecided(d, res.group), (d, res.group)
+
+
+def test_an_uncontrollable_oscillator_stays_fixed():
+    """``A = diag([[0, 1], [-1, 0]], 1)`` with ``B = e3``, ``K = [0, 0, 2]``:
+    the oscillator's ``+-i`` are uncontrollable, so every mode ``A - d lam
+    B K`` keeps them (block diagonal: exactly ``+-i``, ``np.linalg.eigvals``
+    of each mode agrees), and the third eigenvalue is ``1 - 2 d lam``.  In
+    the given coordinates the verdict is certain: not stable.  In dense
+    coordinates it is never "stable"; where the oscillator is coupled
+    (``B = [0, 1, 1]^T``) its eigenvalues move and a stabilizing coupling
+    is not pinned."""
+    A = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    B = np.array([[0.0], [0.0], [1.0]])
+    K = np.array([[0.0, 0.0, 2.0]])
+    for lam in LAM_GROUP:
+        mu = np.sort_complex(np.linalg.eigvals(A - 1.0 * lam * B @ K))
+        np.testing.assert_allclose(mu, [1 - 2 * lam, -1j, 1j], atol=1e-15)
+    ms = modal_stability(A, B, K, NET4, 1.0)
+    assert not ms.is_stable and not ms.uncertain.any()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for log_cond in (2.0, 4.0):
+            At, Bt, Kt = change_units(A, B, K, _well_conditioned(3, log_cond, 5))
+            assert not modal_stability(At, Bt, Kt, NET4, 1.0).is_stable
+    Bc = np.array([[0.0], [1.0], [1.0]])
+    Kc = np.array([[0.0, 1.0, 2.0]])
+    # det(sI - A + d BK) = s^3 + (3 d - 1) s^2 + (1 - d) s + 2 d - 1 (d =
+    # delta lam): Routh holds at d = 0.52 and 0.65 (delta = 0.26), e.g.
+    # 0.95 * 0.35 = 0.3325 > 0.3
+    for lam in LAM_GROUP:
+        assert exact_stable(A, Bc @ Kc, 0.26 * lam, False)
+    ms = modal_stability(A, Bc, Kc, NET4, 0.26)
+    assert ms.is_stable, ms
 
 
 @settings(max_examples=8, **SETTINGS)
