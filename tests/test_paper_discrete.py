@@ -286,7 +286,7 @@ def test_plot_coupling_vs_sampling_hand_made():
     assert ax.get_legend() is not None
     plt.close(out.figure)
     # inf (unbounded) and nan (empty) are not drawn
-    out = plot_coupling_vs_sampling(h, [np.inf, 5, 4, 3, np.nan, 1], legend=False)
+    out = plot_coupling_vs_sampling(h, [np.inf, 5, 4, 3, np.nan, 1], legend_loc=False)
     y = out.artists["upper"].get_data()[1]
     assert np.isnan(y[0]) and np.isnan(y[4]) and y[1] == 5
     assert out.legend is None and out.artists["bound"] is None

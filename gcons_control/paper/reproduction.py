@@ -793,9 +793,8 @@ def _network_figure(net, title, labels=None, edge_labels=False):
 
     fig = _figure((10, 4.2))
     a1, a2 = fig.subplots(1, 2)
-    plot_network(net, ax=a1, one_based=True, cluster_kw={"names": labels or True},
-                 edge_kw={"labels": edge_labels})
-    plot_quotient(net, ax=a2, one_based=True, cluster_kw={"names": labels or True})
+    plot_network(net, ax=a1, one_based=True, label=labels, edge_kw={"labels": edge_labels})
+    plot_quotient(net, ax=a2, one_based=True, label=labels)
     fig.suptitle(title, fontsize="medium")
     return fig, (a1, a2)
 
@@ -888,7 +887,7 @@ def _sampling_figure(cmp):
                  for k, hc in sd["crossings"].items() if hc is not None}
     plot_coupling_vs_sampling(
         sw["h"], sw["group_upper"], pattern_upper=sw["pattern_upper"],
-        bound=sw["bound"], deltas=deltas, crossings=crossings, ax=ax, legend=False,
+        bound=sw["bound"], deltas=deltas, crossings=crossings, ax=ax, legend_loc=False,
         title="The paper's example sampled (ZOH, K from the discrete Riccati "
               "equation, Q = I, R = 1)")
     h = cmp.dt

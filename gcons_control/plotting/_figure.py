@@ -1,23 +1,9 @@
 """What every figure of gcons_control shares (private module).
 
-* :class:`ConsensusPlot` -- the return value of every plotting function, a
-  :class:`control.ControlPlot` with an extra ``artists`` mapping;
-* :func:`cluster_colors`, :func:`cluster_labels` -- the colour and the name
-  that keep a cluster recognisable across figures;
-* figure and axes handling (``ax=None`` creates a figure, a given ``ax`` is
-  checked), legends and the time-axis label;
-* :func:`split_kw` -- the one check of a style dict (``node_kw=``,
-  ``line_kw=``, ...): this package's keys and the matplotlib artist's.
-
-Conventions follow python-control 0.10's plotting functions: each function
-takes ``ax=None`` (a new figure is created when it is None), never calls
-``plt.show()``, works on any backend (Agg included) and returns a
-:class:`ConsensusPlot`.
-
-References
-----------
-Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-Nonnegative Directed Graphs".
+:class:`ConsensusPlot` (the return value), :func:`cluster_colors` and
+:func:`cluster_labels` (a cluster keeps its colour and name across figures),
+figure and axes handling, legends, titles and :func:`split_kw`, the one check
+of a style dict (``node_kw=``, ``line_kw=``, ...).
 """
 
 from collections.abc import Mapping
@@ -53,29 +39,19 @@ class ConsensusPlot(ControlPlot):
     Parameters
     ----------
     lines : ndarray of object
-        Same shape as ``axes``; entry ``[i, j]`` is the list of artists
-        drawn in ``axes[i, j]`` (Line2D objects for trajectories and
-        spectra; for graph plots the node collection, arrows, patches and
-        texts).
+        Same shape as ``axes``; entry ``[i, j]`` lists the artists drawn in
+        ``axes[i, j]``.
     axes : ndarray of matplotlib.axes.Axes
         2-D array of the axes drawn in.
     figure : matplotlib.figure.Figure
     legend : matplotlib.legend.Legend, ndarray or None
-        The legend (one legend), an array shaped like ``axes`` with None
-        where a panel has none (several), or None.
+        The legend, an array shaped like ``axes`` (several), or None.
     artists : dict
-        Artists by role, documented by each plotting function (for example
-        ``"nodes"``, ``"edges"``, ``"clusters"`` for
-        :func:`~gcons_control.plotting.plot_network`).
+        Artists by role, documented by each plotting function.
 
     See Also
     --------
     control.ControlPlot
-
-    References
-    ----------
-    python-control 0.10, "Plotting data": the ``ControlPlot`` object that
-    every python-control plotting function returns.
 
     Examples
     --------
@@ -94,13 +70,8 @@ class ConsensusPlot(ControlPlot):
 
     def __repr__(self):
         keys = ", ".join(self.artists)
-        return (f"<ConsensusPlot: {self.axes.size} axes, "
-                f"artists: {keys or 'none'}>")
+        return f"<ConsensusPlot: {self.axes.size} axes, artists: {keys or 'none'}>"
 
-
-# ---------------------------------------------------------------------------
-# colours and names
-# ---------------------------------------------------------------------------
 
 def cluster_colors(n_clusters, cmap=None):
     """One RGBA colour per cluster, the same in every figure.
@@ -110,40 +81,32 @@ def cluster_colors(n_clusters, cmap=None):
     n_clusters : int
         Number of clusters N (``net.n_clusters``).
     cmap : str, matplotlib.colors.Colormap or sequence of colours, optional
-        Default: the qualitative ``"tab10"`` for N <= 10, ``"tab20"`` for
-        N <= 20, else N evenly spaced samples of ``"turbo"``. A qualitative
-        colormap (a ListedColormap of at most 20 colours) gives its first N
-        colours and must have at least N; any other colormap gives N evenly
-        spaced samples; a sequence of colours is used as given and must
-        have at least N entries.
+        Default ``"tab10"`` for N <= 10, ``"tab20"`` for N <= 20, else N
+        evenly spaced samples of ``"turbo"``.  A qualitative colormap (a
+        ListedColormap of at most 20 colours) gives its first N colours; any
+        other colormap N evenly spaced samples; a sequence of colours is used
+        as given.
 
     Returns
     -------
     (N, 4) ndarray of float
-        RGBA rows; row i is cluster i's colour.
+        Row i is cluster i's colour.
 
     Raises
     ------
     ParameterError
-        ``n_clusters`` negative or not an integer, or fewer colours than
+        ``n_clusters`` not a nonnegative integer, or fewer colours than
         clusters in a qualitative ``cmap`` or colour sequence.
 
     See Also
     --------
     cluster_labels
 
-    Notes
-    -----
-    In the paper: Figs. 1-4 (one colour per cluster).
-
     Examples
     --------
     >>> from gcons_control.plotting import cluster_colors
-    >>> c = cluster_colors(5)
-    >>> c.shape
+    >>> cluster_colors(5).shape
     (5, 4)
-    >>> bool((cluster_colors(5) == c).all())      # deterministic
-    True
     >>> cluster_colors(2, ["k", "r"]).tolist()
     [[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]]
     """
@@ -172,19 +135,26 @@ def cluster_colors(n_clusters, cmap=None):
     return np.asarray(colors[:n], dtype=float)
 
 
-def cluster_labels(net, *, one_based=False, labels=None):
+
+
+def default_names(n, one_based):
+    """``C0, C1, ...`` (``C1, ...`` with ``one_based``)."""
+    off = 1 if one_based else 0
+    return [f"C{i + off}" for i in range(n)]
+
+
+def cluster_labels(net, *, one_based=False, label=None):
     """Display names of the clusters, used in every legend and graph label.
 
     Parameters
     ----------
     net : ClusteredNetwork
     one_based : bool
-        With the default cluster numbering (``net.cluster_names ==
-        (0, ..., N-1)``) the names are ``"C0", "C1", ...``, or the paper's
-        ``"C1", "C2", ...`` with ``one_based=True``. User cluster labels
-        (label-form clustering) are shown as ``str(label)`` either way.
-    labels : sequence of str, optional
-        Explicit names, one per cluster (returned as a list of str).
+        With the default cluster names ``0, ..., N-1`` the names are ``"C0",
+        "C1", ...``, or the paper's ``"C1", "C2", ...``; other cluster
+        names are shown as ``str(name)`` either way.
+    label : str or sequence of str, optional
+        Explicit names, one per cluster (a string names the one cluster).
 
     Returns
     -------
@@ -193,15 +163,11 @@ def cluster_labels(net, *, one_based=False, labels=None):
     Raises
     ------
     ParameterError
-        ``labels`` without one entry per cluster.
+        ``label`` without one entry per cluster.
 
     See Also
     --------
     cluster_colors
-
-    Notes
-    -----
-    In the paper: Section IV-B (clusters C1, ..., C5).
 
     Examples
     --------
@@ -210,18 +176,61 @@ def cluster_labels(net, *, one_based=False, labels=None):
     >>> cluster_labels(paper_network(), one_based=True)
     ['C1', 'C2', 'C3', 'C4', 'C5']
     """
-    N = net.n_clusters
-    if labels is not None:
-        labels = [str(s) for s in labels]
-        if len(labels) != N:
+    return names_or_label(net.n_clusters, tuple(net.cluster_names), one_based, label)
+
+
+def names_or_label(N, cluster_names, one_based, label):
+    """The names of N clusters: ``label`` checked, else ``cluster_names``
+    (default names for ``0..N-1`` or None)."""
+    if label is not None:
+        names = [label] if isinstance(label, str) else [str(s) for s in label]
+        if len(names) != N:
             raise ParameterError(
-                f"labels must have one entry per cluster ({N}), got {len(labels)}")
-        return labels
-    names = tuple(net.cluster_names)
-    if names == tuple(range(N)):
-        off = 1 if one_based else 0
-        return [f"C{i + off}" for i in range(N)]
-    return [str(s) for s in names]
+                f"label must have one entry per cluster ({N}), got {len(names)}")
+        return names
+    if cluster_names is None or cluster_names == tuple(range(N)):
+        return default_names(N, one_based)
+    return [str(s) for s in cluster_names]
+
+
+def legend_loc_of(legend_loc, title, default, shown=True):
+    """Where a legend goes, or None for none: ``legend_loc`` False -> None,
+    None -> ``default`` (None unless ``shown``), True -> ``default``; ``title``
+    checked."""
+    if title is not None and not isinstance(title, str):
+        raise ParameterTypeError(f"title must be a string, got {type(title).__name__}")
+    if legend_loc is False:
+        return None
+    if legend_loc is None:
+        return default if shown else None
+    if legend_loc is True:
+        return default
+    if not isinstance(legend_loc, (str, int)):
+        raise ParameterTypeError(
+            f"legend_loc must be a matplotlib location, True or False, got {legend_loc!r}")
+    return legend_loc
+
+
+def place_legend(ax, loc, *args, **kw):
+    """``ax.legend`` at ``loc`` (``"outside"``: right of the axes), or None for
+    ``loc`` None."""
+    if loc is None:
+        return None
+    if loc == "outside":
+        return ax.legend(*args, loc="upper left", bbox_to_anchor=(1.01, 1.0), **kw)
+    return ax.legend(*args, loc=loc, **kw)
+
+
+def set_title(fig, axs, title, default=None, **kw):
+    """``title`` on a one-axes figure's axes, else as the figure's suptitle;
+    ``default`` on the first axes when ``title`` is None."""
+    if title is None:
+        if default is not None:
+            axs.flat[0].set_title(default, **kw)
+    elif axs.size == 1:
+        axs.flat[0].set_title(title, **kw)
+    else:
+        fig.suptitle(title)
 
 
 def artist_keys(cls):
@@ -231,10 +240,8 @@ def artist_keys(cls):
 
 
 def split_kw(kw, name, own, allowed):
-    """``kw`` (a mapping or None) split into this package's keys ``own``
-    (their defaults filled in) and, under ``"artist"``, the keywords passed
-    on to matplotlib (those in ``allowed``, e.g. :func:`artist_keys`); an
-    unknown key raises ParameterError naming the dict ``name``."""
+    """``kw`` split into this package's keys ``own`` (defaults filled in) and,
+    under ``"artist"``, the matplotlib keywords (those in ``allowed``)."""
     if kw is None:
         kw = {}
     if not isinstance(kw, Mapping):
@@ -258,10 +265,6 @@ def text_color(rgba):
     return "white" if 0.299 * r + 0.587 * g + 0.114 * b < 0.5 else "black"
 
 
-# ---------------------------------------------------------------------------
-# figures, axes, legends
-# ---------------------------------------------------------------------------
-
 def line_array(shape):
     """An object array of empty lists (the ``lines`` of a ConsensusPlot)."""
     arr = np.empty(shape, dtype=object)
@@ -270,20 +273,9 @@ def line_array(shape):
     return arr
 
 
-def new_figure(nrows, ncols, figsize, **kw):
-    """A pyplot figure with constrained layout and a 2-D array of axes."""
-    import matplotlib.pyplot as plt
-
-    fig, axs = plt.subplots(nrows, ncols, squeeze=False, figsize=figsize,
-                            layout="constrained", **kw)
-    return fig, axs
-
-
 def axes_array(ax, n, what):
-    """``ax`` (an Axes or array-like of Axes) as a 2-D object array of n axes.
-
-    A 1-D sequence becomes a column.
-    """
+    """``ax`` (an Axes or array-like of Axes) as a 2-D array of n axes (a 1-D
+    sequence becomes a column)."""
     from matplotlib.axes import Axes
 
     if isinstance(ax, Axes):
@@ -305,10 +297,12 @@ def axes_array(ax, n, what):
 
 def figure_and_axes(ax, nrows, ncols, figsize, what, **kw):
     """(figure, 2-D axes array): new panels when ``ax`` is None, else ``ax``
-    checked to hold ``nrows * ncols`` axes (reshaped to ``(nrows, ncols)``
-    when it is a flat sequence of a single row)."""
+    checked to hold ``nrows * ncols`` axes."""
     if ax is None:
-        return new_figure(nrows, ncols, figsize, **kw)
+        import matplotlib.pyplot as plt
+
+        return plt.subplots(nrows, ncols, squeeze=False, figsize=figsize,
+                            layout="constrained", **kw)
     axs = axes_array(ax, nrows * ncols, what)
     if nrows == 1 and axs.shape != (1, ncols):
         axs = axs.reshape(1, ncols)
@@ -322,13 +316,8 @@ def cluster_legend(ax, colors, names, loc, **kw):
 
 
 def cluster_key(fig, axs, ax, colors, names, handles, clusters, legend_loc):
-    """How a figure names the clusters it drew: ``(legend, colorbar)``.
-
-    Up to :data:`MAX_LEGEND_CLUSTERS` clusters, a legend with one entry per
-    cluster of ``clusters`` (``handles[i]`` stands for cluster i) above
-    ``ax`` or, with ``legend_loc``, inside it; above, a colour bar of the
-    cluster index beside ``axs`` with at most 10 cluster names as ticks.
-    """
+    """``(legend, colorbar)`` naming the drawn ``clusters``: a legend above ``ax``
+    (inside at ``legend_loc``), or above :data:`MAX_LEGEND_CLUSTERS` a colour bar."""
     if len(clusters) <= MAX_LEGEND_CLUSTERS:
         hs, ns = [handles[i] for i in clusters], [names[i] for i in clusters]
         if legend_loc is None:
@@ -351,8 +340,8 @@ def legend_above(ax, handles, names):
 
 
 def symmetric_imaginary_axis(ax, z):
-    """y-limits symmetric about the real axis, at least 0.3 times the span
-    of the real parts (so a real spectrum is not drawn on a +-0.05 axis)."""
+    """y-limits symmetric about the real axis, at least 0.3 times the span of
+    the real parts."""
     z = np.asarray(z, dtype=complex)
     if z.size == 0:
         return

@@ -1,31 +1,20 @@
 r"""Coupling sets: consensus regions, patterns against delta, admissible couplings.
 
-The matplotlib side of :mod:`gcons_control.protocol.admissible` and
-:mod:`gcons_control.protocol.pattern`: the computation objects' ``.plot()`` methods
-import and call these functions, so the computation modules never import
-matplotlib.
-
-* :func:`plot_consensus_region` -- the consensus region ``{sigma : A -
-  sigma BK Hurwitz}`` (Li, Duan, Chen & Huang 2010), its boundary curve and
-  ``delta sigma(L-hat)``, ``delta sigma(L_G)``;
-* :func:`plot_pattern_vs_coupling` -- number of asymptotic groups, merge
-  rate and group-consensus rate against ``delta``;
-* :func:`plot_admissible_coupling` -- the exact admissible ``delta`` sets
-  beside the paper's bounds (17) and (23).
-
-Conventions follow the rest of :mod:`gcons_control.plotting` and python-control 0.10:
-``ax=None`` creates a figure, ``plt.show()`` is never called, any backend
-(Agg included) works, and a :class:`~gcons_control.plotting.ConsensusPlot`
-(a :class:`control.ControlPlot` with an ``artists`` mapping) is returned.
+The computation objects' ``.plot()`` methods call these functions, so the
+computation modules never import matplotlib.
 
 References
 ----------
+Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
+Directed Graphs".
+
 Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
 synchronization of complex networks: a unified viewpoint", IEEE Trans.
 Circuits Syst. I, 57(1):213-224, 2010.
 
-Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
-Directed Graphs".
+K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
+discrete-time multi-agent systems on graphs using Riccati design",
+Automatica 49(2):414-423, 2013.
 """
 
 import math
@@ -34,7 +23,8 @@ import numpy as np
 
 from ..exceptions import ParameterError
 from .._validation import check_delta, check_positive
-from ._figure import ConsensusPlot, figure_and_axes, line_array
+from ._figure import (ConsensusPlot, figure_and_axes, legend_loc_of, line_array,
+                      place_legend, set_title)
 
 __all__ = [
     "plot_consensus_region",
@@ -54,38 +44,41 @@ def _overlay_points(net, delta):
 
 
 def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
-                          color="tab:green", alpha=0.3, boundary=True,
-                          legend=True, figsize=None):
+                          color="tab:green", alpha=0.3, boundary=True, title=None,
+                          legend_loc=None, figsize=None):
     r"""Draw a consensus region, its boundary and ``delta sigma`` overlays.
+
+    The region ``{sigma : A - sigma BK Hurwitz}`` (Li et al. 2010; Schur in
+    discrete time); with ``net`` and ``delta``, ``delta sigma(L-hat)``
+    (crosses, group consensus iff all inside, Theorem 1) and ``delta
+    sigma(L_G)`` (squares, the cluster-state modes).
 
     Parameters
     ----------
     region : ConsensusRegion
         From :func:`gcons_control.protocol.region.consensus_region`.
     ax : matplotlib Axes, optional
-        Axes to draw in (new figure if None).
     net : ClusteredNetwork, optional
-        With ``delta``: draw ``delta sigma(L-hat)`` (crosses, group
-        consensus iff all inside) and ``delta sigma(L_G)`` (squares, the
-        cluster-state modes; ``0`` is ``A`` itself).
     delta : float, optional
-        Coupling strength for the overlays.
+        Coupling strength of the overlays (with ``net``).
     regrid : bool
-        Recompute the grid on a window containing every overlay point when
-        some fall outside ``region``'s grid.
+        Recompute the grid on a window holding every overlay point.
     color, alpha : matplotlib colour and float
         Fill of the region.
     boundary : bool
-        Draw the curve ``{sigma : A - sigma BK has an eigenvalue on the
-        imaginary axis}`` (contains the region's boundary).
-    legend : bool
+        Draw the curve where ``A - sigma BK`` has an eigenvalue on the
+        stability boundary.
+    title : str, optional
+        Axes title.
+    legend_loc : str, int or bool, optional
+        Default ``"best"``; False: no legend.
     figsize : (float, float), optional
 
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"region"`` (contour set), ``"boundary"`` (Line2D or
-        None), ``"reduced"``, ``"quotient"`` (Line2D or None).
+        ``artists``: ``"region"`` (contour set), ``"boundary"``,
+        ``"reduced"``, ``"quotient"`` (Line2D or None).
 
     Raises
     ------
@@ -94,13 +87,7 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
 
     See Also
     --------
-    gcons_control.protocol.region.consensus_region,
-    gcons_control.plotting.spectra.plot_spectrum
-
-    Notes
-    -----
-    In the paper: Theorem 1, eqs. (17), (23).
-
+    gcons_control.protocol.region.consensus_region, plot_spectrum
 
     Examples
     --------
@@ -115,14 +102,15 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
     5
     >>> plt.close(out.figure)
     """
+    loc = legend_loc_of(legend_loc, title, "best")
+    if (net is None) != (delta is None):
+        raise ParameterError("the overlays need both net and delta")
+    delta = None if delta is None else check_delta(delta)
     fig, axs = figure_and_axes(ax, 1, 1, figsize, "plot_consensus_region")
     a = axs[0, 0]
     lines = line_array(axs.shape)
     red = quo = None
-    if (net is None) != (delta is None):
-        raise ParameterError("the overlays need both net and delta")
     if net is not None:
-        delta = check_delta(delta)
         red, quo = _overlay_points(net, delta)
         pts = np.concatenate([red, quo])
         x0, x1, y0, y1 = region.extent
@@ -167,35 +155,37 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
     a.set_ylim(y0, y1)
     a.set_xlabel(r"Re $\sigma$")
     a.set_ylabel(r"Im $\sigma$")
-    a.set_title(f"Consensus region (discrete time, dt = {region.dt})" if discrete
-                else "Consensus region")
-    leg = a.legend(loc="best", fontsize="small") if legend else None
+    set_title(fig, axs, title, f"Consensus region (discrete time, dt = {region.dt})"
+              if discrete else "Consensus region")
+    leg = place_legend(a, loc, fontsize="small")
     return ConsensusPlot(lines, axs, fig, leg,
                          {"region": cs, "boundary": bline, "reduced": rl,
                           "quotient": ql})
 
 
-def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True,
-                             legend=True, figsize=None):
+def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True, title=None,
+                             legend_loc=None, figsize=None):
     r"""Number of asymptotic groups and decay rates against ``delta``.
 
-    Top panel: the number of distinct asymptotic states (and Theorem 3's
-    number, dashed).  Bottom panel: the slowest merge rate (1/s, the time
-    scale on which the merging clusters of a group meet) and the
-    group-consensus rate (intra-cluster errors; negative where group
-    consensus fails).  Vertical lines: the paper's bounds (17) and (23).
+    Top panel: the number of distinct asymptotic states (and Theorem 3's,
+    dashed).  Bottom panel: the slowest merge rate and the group-consensus
+    rate (negative where group consensus fails).  Vertical lines: the
+    paper's bounds (17) and (23).
 
     Parameters
     ----------
     sweep : PatternSweep
         From :func:`gcons_control.protocol.pattern.pattern_vs_coupling`.
     ax : sequence of two Axes, optional
-        The top and bottom panels (new figure if None).
+        The top and bottom panels.
     logx : bool
         Logarithmic delta axis.
     bounds : bool
         Draw the paper's bounds.
-    legend : bool
+    title : str, optional
+        Figure title (``suptitle``; the top panel keeps its own).
+    legend_loc : str, int or bool, optional
+        Default ``"best"`` in each panel; False: no legends.
     figsize : (float, float), optional
 
     Returns
@@ -213,10 +203,6 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True,
     --------
     gcons_control.protocol.pattern.pattern_vs_coupling, plot_admissible_coupling
 
-    Notes
-    -----
-    In the paper: eqs. (17), (23), Theorem 3.
-
     Examples
     --------
     >>> import matplotlib; matplotlib.use("Agg")
@@ -231,6 +217,7 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True,
     [3, 3, 3, 3, 3]
     >>> plt.close(out.figure)
     """
+    loc = legend_loc_of(legend_loc, title, "best")
     fig, axs = figure_and_axes(ax, 2, 1, figsize or (6.4, 5.6), "plot_pattern_vs_coupling",
                                sharex=True)
     lines = line_array(axs.shape)
@@ -268,26 +255,26 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True,
     bot.set_ylabel("decay rate [1/s]")
     bot.set_xlabel(r"coupling strength $\delta$")
     top.set_title("Asymptotic group pattern against coupling")
+    set_title(fig, axs, title)
     leg = None
-    if legend:
+    if loc is not None:
         leg = np.empty(axs.shape, dtype=object)
-        leg[0, 0] = top.legend(loc="best", fontsize="small")
-        leg[1, 0] = bot.legend(loc="best", fontsize="small")
+        leg[0, 0] = top.legend(loc=loc, fontsize="small")
+        leg[1, 0] = bot.legend(loc=loc, fontsize="small")
     return ConsensusPlot(lines, axs, fig, leg,
                          {"n_groups": ng, "merge_rate": mr,
                           "group_consensus_rate": gr, "bounds": blines})
 
 
-def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
-                             figsize=None, bounds=None):
+def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=None,
+                             legend_loc=None, figsize=None):
     r"""The exact admissible ``delta`` sets beside the paper's bounds.
 
-    One horizontal band per set (group consensus, Theorem 3's pattern) on
-    a logarithmic ``delta`` axis, and the paper's sufficient sets
-    ``[bound, inf)`` as thinner bands below them.  In discrete time
-    (``result.dt``) the sets are bounded and the paper's bounds do not
-    apply; pass ``bounds=coupling_bounds(A, B, net, dt=h)`` to draw the
-    discrete sufficient intervals (Hengster-Movric et al. 2013) instead.
+    One band per set (group consensus, Theorem 3's pattern) on a log
+    ``delta`` axis, and the paper's sufficient sets ``[bound, inf)`` (bounds
+    (17), (23)) as thinner bands below them.  In discrete time the paper's
+    bounds do not apply; pass ``bounds=coupling_bounds(A, B, net, dt=h)`` to
+    draw the discrete sufficient intervals (Hengster-Movric et al. 2013).
 
     Parameters
     ----------
@@ -298,29 +285,27 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
         Delta window (default: around every finite endpoint and bound).
     bounds : CouplingBounds, optional
         Discrete time: a :func:`~gcons_control.protocol.design.coupling_bounds`
-        result with ``dt``, whose ``group_interval`` and
-        ``pattern_interval`` are drawn as the sufficient bands.
-    legend : bool
+        result with ``dt``.
+    title : str, optional
+        Axes title.
+    legend_loc : str, int or bool, optional
+        Default ``"outside"`` (right of the axes); False: no legend.
     figsize : (float, float), optional
 
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"group"``, ``"pattern"`` (lists of patches),
-        ``"paper"`` (list of patches).
+        ``artists``: ``"group"``, ``"pattern"``, ``"paper"`` (lists of
+        patches).
 
     Raises
     ------
     ParameterError
-        ``ax`` is not one Axes.
+        ``ax`` is not one Axes; ``bounds`` without discrete intervals.
 
     See Also
     --------
     gcons_control.protocol.admissible.admissible_coupling, plot_pattern_vs_coupling
-
-    Notes
-    -----
-    In the paper: bounds (17) and (23).
 
     Examples
     --------
@@ -346,6 +331,7 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     (1, 1)
     >>> plt.close(out.figure)
     """
+    loc = legend_loc_of(legend_loc, title, "outside")
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 2.6), "plot_admissible_coupling")
     a = axs[0, 0]
     lines = line_array(axs.shape)
@@ -392,16 +378,10 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, legend=True,
     a.set_yticks([1, 0], ["group\nconsensus", "Theorem 3\npattern"])
     a.set_ylim(-0.6, 1.5)
     a.set_xlabel(r"coupling strength $\delta$")
-    a.set_title(f"Admissible coupling strengths, discrete time (dt = {result.dt})"
-                if discrete else "Admissible coupling strengths: exact vs paper")
-    leg = (a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small")
-           if legend else None)
+    set_title(fig, axs, title, f"Admissible coupling strengths, discrete time (dt = "
+              f"{result.dt})" if discrete else "Admissible coupling strengths: exact vs paper")
+    leg = place_legend(a, loc, fontsize="x-small")
     return ConsensusPlot(lines, axs, fig, leg, art)
-
-
-# ---------------------------------------------------------------------------
-# discrete time: the admissible coupling against the sampling period
-# ---------------------------------------------------------------------------
 
 def _sampling_arrays(h, upper, pattern_upper, bound):
     """The arrays of :func:`plot_coupling_vs_sampling`, checked."""
@@ -442,21 +422,18 @@ def _sampling_arrays(h, upper, pattern_upper, bound):
 
 
 def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=None,
-                              deltas=None, crossings=None, legend=True,
-                              title=None, figsize=None):
+                              deltas=None, crossings=None, title=None, legend_loc=None,
+                              figsize=None):
     r"""The admissible coupling strengths against the sampling period.
 
-    For agents sampled with period ``h`` (discrete time, ``x(k+1) = A_h
-    x(k) + B_h u(k)``) the set of ``delta > 0`` with ``A_h - delta lambda
-    B_h K_h`` Schur for every ``lambda`` in ``sigma(L-hat)`` is bounded, and
-    its upper end shrinks as ``h`` grows.  This draws, on logarithmic axes,
-    the upper end against ``h`` (the set below it shaded), optionally the
-    upper end of Theorem 3's pattern set, a sufficient interval as a band
-    (e.g. the discrete bound of Hengster-Movric et al. 2013), chosen
-    couplings as horizontal lines and the periods where they leave the set.
-    Every value is precomputed (e.g. by
-    :func:`gcons_control.protocol.admissible.admissible_coupling` with
-    ``dt=h`` on a grid of ``h``); this function only draws.
+    For agents sampled with period ``h`` the set of ``delta > 0`` with ``A_h
+    - delta lambda B_h K_h`` Schur for every ``lambda`` in ``sigma(L-hat)``
+    (Theorem 1 in discrete time) is bounded.  Drawn on log axes: its upper
+    end against ``h`` (the set below shaded), optionally the pattern set's
+    upper end, a sufficient interval as a band, chosen couplings as lines
+    and marked points.  Every value is precomputed (e.g. by
+    :func:`~gcons_control.protocol.admissible.admissible_coupling` on a
+    grid of ``h``).
 
     Parameters
     ----------
@@ -466,20 +443,18 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
         Upper end of the group-consensus set at each ``h`` (``inf``:
         unbounded, not drawn; ``nan``: empty).
     ax : matplotlib Axes, optional
-        Axes to draw in (new figure if None).
     pattern_upper : array_like, shape (m,), optional
         Upper end of the pattern set (dashed).
     bound : (array_like, array_like), optional
-        Lower and upper ends of a sufficient interval at each ``h``, drawn as
-        a hatched band.
+        Lower and upper ends of a sufficient interval at each ``h``.
     deltas : dict of str to float, optional
         Couplings drawn as horizontal lines, ``{label: delta}``.
     crossings : dict of str to (float, float), optional
-        Points ``{label: (h, delta)}`` marked and annotated (e.g. where a
-        coupling of ``deltas`` leaves the set).
-    legend : bool
+        Points ``{label: (h, delta)}`` marked and annotated.
     title : str, optional
         Axes title (default: a description of the set).
+    legend_loc : str, int or bool, optional
+        Default ``"best"``; False: no legend.
     figsize : (float, float), optional
 
     Returns
@@ -495,24 +470,12 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
         ``h`` not 1-D with at least two periods, or another array of a
         different shape.
     ParameterError
-        Non-positive or non-increasing ``h``, negative coupling values, a
-        malformed ``bound``, ``deltas`` or ``crossings``, or ``ax`` not one
-        Axes.
+        Non-positive or non-increasing ``h``, negative couplings, a malformed
+        ``bound``, ``deltas`` or ``crossings``, ``ax`` not one Axes.
 
     See Also
     --------
-    plot_admissible_coupling, gcons_control.protocol.admissible.admissible_coupling,
-    gcons_control.paper.reproduction.paper_comparison
-
-    Notes
-    -----
-    In the paper: Theorem 1 and eq. (9), here with Schur in place of Hurwitz.
-
-    References
-    ----------
-    K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
-    discrete-time multi-agent systems on graphs using Riccati design",
-    Automatica 49(2):414-423, 2013.
+    plot_admissible_coupling, gcons_control.protocol.admissible.admissible_coupling
 
     Examples
     --------
@@ -529,6 +492,7 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
     ['admissible', 'bound', 'crossings', 'deltas', 'pattern', 'upper']
     >>> plt.close(out.figure)
     """
+    loc = legend_loc_of(legend_loc, title, "best")
     hs, up, pat, band = _sampling_arrays(h, upper, pattern_upper, bound)
     deltas = dict(deltas or {})
     for k, v in deltas.items():
@@ -594,9 +558,8 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
     a.set_ylim(ylo, yhi)
     a.set_xlabel("Sampling period h [s]")
     a.set_ylabel(r"Coupling strength $\delta$")
-    a.set_title(title if title is not None else
-                r"Admissible $\delta$ for sampled agents: $A_h - \delta\lambda B_h K_h$ "
-                "Schur", fontsize="medium")
+    set_title(fig, axs, title, r"Admissible $\delta$ for sampled agents: $A_h - \delta"
+              r"\lambda B_h K_h$ Schur", fontsize="medium")
     a.grid(True, which="both", alpha=0.25)
-    leg = a.legend(loc="best", fontsize="small") if legend else None
+    leg = place_legend(a, loc, fontsize="small")
     return ConsensusPlot(lines, axs, fig, leg, art)

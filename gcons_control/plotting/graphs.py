@@ -27,7 +27,8 @@ from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._figure import (ConsensusPlot, artist_keys, cluster_colors, cluster_labels,
-                      cluster_legend, figure_and_axes, line_array, split_kw, text_color)
+                      cluster_legend, figure_and_axes, legend_loc_of, line_array, set_title,
+                      split_kw, text_color)
 
 __all__ = ["network_layout", "plot_network", "plot_quotient"]
 
@@ -328,15 +329,12 @@ _SCATTER_KEYS = {"s", "c", "marker", "cmap", "norm", "vmin", "vmax", "linewidths
                  "edgecolors", "plotnonfinite", "colorizer"}
 
 
-def _names(net, one_based, names, name):
-    """Cluster names of ``cluster_kw["names"]`` (True / False / a sequence):
-    the names, and whether they are written on the figure."""
-    if isinstance(names, (bool, np.bool_)):
-        return cluster_labels(net, one_based=one_based), bool(names)
-    if isinstance(names, str):
-        raise ParameterTypeError(f"{name} must be True, False or one name per cluster, "
-                                 f"got the string {names!r}")
-    return cluster_labels(net, one_based=one_based, labels=names), True
+def _names(net, one_based, label, names):
+    """The cluster names and whether ``cluster_kw["names"]`` writes them."""
+    if not isinstance(names, (bool, np.bool_)):
+        raise ParameterTypeError(f"cluster_kw['names'] must be True or False, got {names!r} "
+                                 "(the names themselves are label=)")
+    return cluster_labels(net, one_based=one_based, label=label), bool(names)
 
 
 def _positions(net, pos, seed):
@@ -396,73 +394,64 @@ def _check_drawable(net, max_size):
             "max_size=(nodes, edges) to draw it anyway")
 
 
-def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=None,
-                 edge_kw=None, cluster_kw=None, fontsize=8, legend=False,
-                 legend_loc="upper right", figsize=None,
-                 max_size=(MAX_DRAWN_NODES, MAX_DRAWN_EDGES)):
-    """Draw the clustered digraph: Fig. 1(a) and Fig. 2 (left) of the paper.
+def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
+                 title=None, legend_loc=None, figsize=None, node_kw=None, edge_kw=None,
+                 cluster_kw=None, fontsize=8, max_size=(MAX_DRAWN_NODES, MAX_DRAWN_EDGES)):
+    """Draw the clustered digraph (Fig. 1(a), Fig. 2 left of the paper).
 
-    Nodes are filled with their cluster's colour (:func:`cluster_colors`),
-    each cluster is outlined by a light patch of the same colour, and
-    every edge ``k -> l`` (``net.adjacency[l, k] > 0``) is an arrow from k
-    to l whose width grows with its weight. Reciprocal edges ``k <-> l``
-    are drawn as two arcs bending to opposite sides.
+    Nodes in their cluster's colour (:func:`cluster_colors`), each cluster
+    outlined, every edge ``k -> l`` (``net.adjacency[l, k] > 0``, eq. (2))
+    an arrow from k to l whose width grows with its weight; reciprocal edges
+    bend to opposite sides.
 
     Parameters
     ----------
     net : ClusteredNetwork
     ax : matplotlib.axes.Axes, optional
-        Axes to draw in; a new figure is created when None.
+        Axes to draw in; a new figure when None.
     pos : {"clusters", "spring"}, (L, 2) array_like or mapping node -> (x, y), optional
-        Node positions (a mapping is keyed by ``net.nodes``), or the name
-        of a :func:`network_layout` (default ``"clusters"``).
+        Node positions, or the name of a :func:`network_layout` (default
+        ``"clusters"``).
     seed : int
         Seed of the ``"spring"`` layout.
     one_based : bool
         Number nodes and clusters from 1, as the paper does.
+    label : sequence of str, optional
+        Cluster names, one per cluster (default :func:`cluster_labels`).
+    title : str, optional
+        Axes title.
+    legend_loc : str, int or bool, optional
+        A legend with one entry per cluster at this location (True:
+        ``"upper right"``); default None: no legend.
+    figsize : (float, float), optional
+        Size of a new figure.
     node_kw : dict, optional
-        Keywords of ``Axes.scatter`` (default ``s=300``, ``edgecolors="0.1"``,
-        ``linewidths=1.0``), and ``labels``: True (default, ``net.nodes``, or
-        indices + 1 with ``one_based``), False, one label per node or a
-        ``{node: label}`` mapping.
+        ``Axes.scatter`` keywords (default ``s=300``), and ``labels``: True
+        (default, ``net.nodes``, or indices + 1 with ``one_based``), False,
+        one label per node or a ``{node: label}`` mapping.
     edge_kw : dict, optional
-        Keywords of ``FancyArrowPatch`` (default ``color="0.2"``,
-        ``mutation_scale=11``, the arrow head size), and ``linewidth``: a
-        constant, or ``(w_min, w_max)`` (default ``(0.6, 2.0)``), an edge of
-        weight w then being ``w_min + (w_max - w_min) * w / max_weight``
-        points wide; ``rad``: the ``arc3`` radius of reciprocal edges
-        (default 0.2); ``labels``: write every weight (default False), as
-        ``fmt.format(w)`` (default ``fmt="{:.3g}"``).
+        ``FancyArrowPatch`` keywords (default ``color="0.2"``,
+        ``mutation_scale=11``), and ``linewidth``: a constant or ``(w_min,
+        w_max)`` (default ``(0.6, 2.0)``, scaled by weight / max weight);
+        ``rad``: the arc radius of reciprocal edges (0.2); ``labels``: write
+        the weights (False), as ``fmt.format(w)`` (``"{:.3g}"``).
     cluster_kw : dict, optional
-        Keywords of the outline patches (``Polygon`` / ``FancyBboxPatch``:
-        ``facecolor``, ``edgecolor``, ``linewidth``, ...), and ``shape``:
-        ``"hull"`` (default, each cluster's convex hull grown by a margin),
-        ``"box"`` (a rounded rectangle) or None; ``names``: True (default,
-        :func:`cluster_labels`), False (none written) or one name per
-        cluster; ``cmap``: the cluster colours (:func:`cluster_colors`).
+        Keywords of the outline patches, and ``shape``: ``"hull"``
+        (default), ``"box"`` or None; ``names``: write the cluster names
+        (True); ``cmap``: the cluster colours (:func:`cluster_colors`).
     fontsize : float
         Size of the node and edge labels (cluster names: one point more).
-    legend : bool
-        Add a legend with one entry per cluster.
-    legend_loc : str
-    figsize : (float, float), optional
-        Size of the new figure (ignored when ``ax`` is given).
     max_size : (int, int)
         The largest network drawn, ``(nodes, edges)`` (default 2,000 and
-        20,000: one artist per node and per edge, so the cost and a readable
-        figure end well before 10^5 agents).  A larger network raises
-        before anything is computed; raise the limits to draw it anyway,
-        or draw the quotient graph (:func:`plot_quotient`).
+        20,000); a larger one raises before any work.
 
     Returns
     -------
     ConsensusPlot
-        ``lines[0, 0]`` lists every artist drawn. ``artists``:
-        ``"nodes"`` (one PathCollection, offset l = node l, face colour l
-        = its cluster's colour), ``"edges"`` (FancyArrowPatch list, in the
-        order of ``artists["edge_list"]``), ``"edge_list"`` (the
-        ``(source, target, weight)`` tuples, not artists), ``"clusters"``
-        (one patch per cluster, in cluster order), ``"node_labels"``,
+        ``artists``: ``"nodes"`` (PathCollection, offset l = node l),
+        ``"edges"`` (FancyArrowPatch list, in the order of
+        ``"edge_list"``, the ``(source, target, weight)`` tuples),
+        ``"clusters"`` (one patch per cluster), ``"node_labels"``,
         ``"edge_labels"``, ``"cluster_names"`` (Text lists) and
         ``"positions"`` (the (L, 2) array used).
 
@@ -471,19 +460,14 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
     DimensionError
         ``pos`` of the wrong shape.
     ParameterError
-        Unknown layout, ``shape`` or key of ``node_kw`` / ``edge_kw`` /
-        ``cluster_kw``, wrong number of labels, a network above
-        ``max_size``.
+        Unknown layout, ``shape`` or style key, a wrong number of labels, a
+        network above ``max_size``.
     ParameterTypeError
-        ``node_kw``, ``edge_kw`` or ``cluster_kw`` not a dict.
+        A style dict that is not a dict.
 
     See Also
     --------
     plot_quotient, network_layout, cluster_colors
-
-    Notes
-    -----
-    In the paper: eq. (2) (edge k -> l weighs w_lk), Fig. 1(a), Fig. 2.
 
     Examples
     --------
@@ -512,7 +496,8 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
             f"cluster_kw['shape'] must be 'hull', 'box' or None, got {shape!r}")
     P = _positions(net, pos, seed)
     colors = cluster_colors(net.n_clusters, clus["cmap"])
-    names, write_names = _names(net, one_based, clus["names"], "cluster_kw['names']")
+    names, write_names = _names(net, one_based, label, clus["names"])
+    loc = legend_loc_of(legend_loc, title, "upper right", shown=False)
     node_texts = _node_label_texts(net, node.pop("labels"), one_based)
     node_size = node["s"]
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.5, 4.5), "plot_network")
@@ -559,7 +544,8 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
                                       fontsize=fontsize + 1, color=edge_color, zorder=5))
             boxes.append(np.r_[xy - 0.6 * s, xy + 0.6 * s])
     _finish_graph_axes(ax, boxes)
-    leg = cluster_legend(ax, colors, names, legend_loc) if legend else None
+    set_title(fig, axs, title)
+    leg = cluster_legend(ax, colors, names, loc) if loc is not None else None
     lines = line_array((1, 1))
     lines[0, 0] = [nodes, *arrows, *patches, *texts, *elabels, *name_texts]
     return ConsensusPlot(lines, axs, fig, leg, artists={
@@ -568,45 +554,38 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
         "positions": P})
 
 
-def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=None,
-                  edge_kw=None, cluster_kw=None, fontsize=8, legend=False,
-                  legend_loc="upper right", figsize=None):
-    """Draw the quotient graph (Definition 2): Fig. 1(b), Fig. 2 (right).
+def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
+                  title=None, legend_loc=None, figsize=None, node_kw=None, edge_kw=None,
+                  cluster_kw=None, fontsize=8):
+    """Draw the quotient graph (Definition 2; Fig. 1(b), Fig. 2 right).
 
-    Node i is cluster C_i, in its :func:`cluster_colors` colour (the same
-    as in :func:`plot_network`); the edge ``j -> i`` carries
-    ``alpha_ij = net.quotient_adjacency[i, j]`` (eq. (6)), written on it.
+    Node i is cluster C_i in its :func:`cluster_colors` colour; the edge
+    ``j -> i`` carries ``alpha_ij = net.quotient_adjacency[i, j]`` (eq. (6)).
 
     Parameters
     ----------
     net : ClusteredNetwork
-        Must satisfy Assumption 1 (``net.quotient_adjacency`` raises
-        otherwise).
+        Must satisfy Assumption 1.
     ax : matplotlib.axes.Axes, optional
     pos : {"clusters", "spring"}, (N, 2) array_like or mapping cluster index -> (x, y), optional
-        Default: the centre (mean position) of each cluster in
-        :func:`network_layout` ``(net, pos or "clusters", seed=seed)``, so
-        the quotient graph matches the network drawn next to it.
-    seed, one_based, fontsize, legend, legend_loc, figsize
+        Default: the centre of each cluster in :func:`network_layout`, so the
+        quotient graph matches the network drawn next to it.
+    seed, one_based, label, title, legend_loc, figsize, fontsize
         As in :func:`plot_network`.
     node_kw : dict, optional
-        Keywords of ``Axes.scatter`` (default ``s=650``).
+        ``Axes.scatter`` keywords (default ``s=650``).
     edge_kw : dict, optional
         As in :func:`plot_network`, with the defaults ``linewidth=(0.8,
-        2.2)``, ``mutation_scale=12`` and ``labels=True`` (``alpha_ij``
-        written as ``fmt.format(alpha_ij)``).
+        2.2)``, ``mutation_scale=12`` and ``labels=True``.
     cluster_kw : dict, optional
-        ``names`` (the node labels: True, False or one name per cluster) and
-        ``cmap``, as in :func:`plot_network`.
+        ``names`` (write them on the nodes, True) and ``cmap``.
 
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"nodes"`` (PathCollection, offset i = cluster i),
-        ``"edges"`` (FancyArrowPatch list), ``"edge_list"`` (``(j, i,
-        alpha_ij)`` tuples, edge j -> i, same order), ``"edge_labels"``
-        (Text list, same order), ``"node_labels"`` (Text list, cluster
-        order), ``"positions"`` ((N, 2) array).
+        ``artists``: ``"nodes"`` (offset i = cluster i), ``"edges"``,
+        ``"edge_list"`` (``(j, i, alpha_ij)``, same order), ``"edge_labels"``,
+        ``"node_labels"`` and ``"positions"`` ((N, 2) array).
 
     Raises
     ------
@@ -618,10 +597,6 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=No
     See Also
     --------
     plot_network, gcons_control.ClusteredNetwork.quotient_graph
-
-    Notes
-    -----
-    In the paper: Definition 2, eq. (6), Fig. 1(b).
 
     Examples
     --------
@@ -651,7 +626,8 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=No
             raise DimensionError(
                 f"pos must have shape ({N}, 2) (one (x, y) per cluster), got {P.shape}")
     colors = cluster_colors(N, clus["cmap"])
-    names, write_names = _names(net, one_based, clus["names"], "cluster_kw['names']")
+    names, write_names = _names(net, one_based, label, clus["names"])
+    loc = legend_loc_of(legend_loc, title, "upper right", shown=False)
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.0, 4.0), "plot_quotient")
     ax = axs[0, 0]
     edges = _edge_triples(alpha)
@@ -662,7 +638,8 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=No
         fontsize=fontsize)
     s = _typical_spacing(P)
     _finish_graph_axes(ax, [np.r_[P.min(axis=0) - 0.35 * s, P.max(axis=0) + 0.35 * s]])
-    leg = cluster_legend(ax, colors, names, legend_loc) if legend else None
+    set_title(fig, axs, title)
+    leg = cluster_legend(ax, colors, names, loc) if loc is not None else None
     lines = line_array((1, 1))
     lines[0, 0] = [nodes, *arrows, *texts, *elabels]
     return ConsensusPlot(lines, axs, fig, leg, artists={

@@ -1,17 +1,5 @@
 """Spectra and modes: the eigenvalues of L, L_G, L-hat and the closed-loop poles.
 
-* :func:`plot_spectrum` -- ``sigma(L)``, ``sigma(L_G)``, ``sigma(L-hat)``
-  with ``min Re lambda(L-hat)`` (bound (17)) and ``lambda_underline``
-  (bound (23)), and optionally the poles of ``A - delta lambda BK`` for
-  every mode;
-* :func:`plot_modal_poles` -- the poles per mode of a
-  :func:`~gcons_control.protocol.modal.modal_stability` result
-  (``ModalStability.plot()`` delegates here).
-
-The only computation done here is, in :func:`plot_spectrum`, the ``n x n``
-mode matrices ``A - delta lambda BK`` (one ``numpy.linalg.eigvals`` call per
-eigenvalue); the spectra come from :mod:`gcons_control.graph.spectral`.
-
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
@@ -25,13 +13,12 @@ import numpy as np
 
 from ..exceptions import ParameterError, ParameterTypeError
 from .._validation import check_delta, check_system
-from ._figure import (ConsensusPlot, axes_array, figure_and_axes, line_array,
-                      symmetric_imaginary_axis)
+from ._figure import (ConsensusPlot, axes_array, figure_and_axes, legend_loc_of, line_array,
+                      set_title, symmetric_imaginary_axis)
 
 __all__ = ["plot_spectrum", "plot_modal_poles", "plot_port_root_locus"]
 
-#: Marker style of each spectrum in :func:`plot_spectrum` (fixed so that the
-#: figure does not depend on the active property cycle).
+#: Marker style of each spectrum (independent of the active property cycle).
 _SPECTRUM_STYLE = {
     "laplacian": dict(marker="o", markersize=11, markerfacecolor="none",
                       markeredgecolor="0.15", markeredgewidth=1.1),
@@ -51,12 +38,9 @@ _POLE_STYLE = (
 )
 
 
-
-
 @lru_cache(maxsize=None)
 def _mathtext_ok(s):
-    """Whether this matplotlib's mathtext renders ``s`` (``\\underline`` is
-    recent)."""
+    """Whether this matplotlib's mathtext renders ``s``."""
     from matplotlib.mathtext import MathTextParser
 
     try:
@@ -78,8 +62,6 @@ def _pole_sets(poles):
     return [("poles", np.asarray(poles, dtype=complex).ravel())]
 
 
-
-
 def _mode_poles(A, B, K, delta, eigenvalues):
     """Concatenated ``eig(A - delta * lam * B K)`` over ``eigenvalues``."""
     BK = B @ K
@@ -87,70 +69,53 @@ def _mode_poles(A, B, K, delta, eigenvalues):
     return np.concatenate(out) if out else np.zeros(0, complex)
 
 
-
-
 def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=None,
-                  poles=None, legend=True, legend_loc="best", figsize=None):
+                  poles=None, title=None, legend_loc=None, figsize=None):
     r"""Eigenvalues of L, L_G and L-hat, and (optionally) the closed-loop poles.
 
-    Left panel: ``sigma(L)`` (open circles), ``sigma(L_G)`` (squares) and
-    ``sigma(L-hat)`` (crosses) in the complex plane; by Lemma 2 every
-    eigenvalue of L is one of L_G or of L-hat. Vertical lines mark
-    ``min Re lambda(L-hat)`` (dashed, bound (17)) and ``lambda_underline``
-    (dotted, bound (23)); with ``delta`` also ``1 / (2 delta)``
-    (dash-dotted): bound (17) holds iff every cross lies right of it.
-
-    Right panel, when ``A``, ``B``, ``K`` and ``delta`` are given: the
-    poles of ``A - delta lambda B K`` for every ``lambda`` in
-    ``sigma(L-hat)`` (the group-consensus modes of Theorem 1) and in
-    ``sigma(L_G)`` (the modes of the cluster states; ``lambda = 0`` gives
-    the poles of A). Together they are the spectrum of eq. (4)'s
-    ``I (x) A - delta L (x) BK``. They are computed here by one
-    ``numpy.linalg.eigvals`` of an n x n (complex) matrix per eigenvalue;
-    pass ``poles`` instead to draw precomputed ones.
+    Left panel: ``sigma(L)`` (circles), ``sigma(L_G)`` (squares) and
+    ``sigma(L-hat)`` (crosses; Lemma 2), with vertical lines at ``min Re
+    lambda(L-hat)`` (bound (17)), ``lambda_underline`` (bound (23)) and,
+    with ``delta``, ``1 / (2 delta)``.  Right panel, with ``A``, ``B``,
+    ``K`` and ``delta`` (or ``poles``): the poles of ``A - delta lambda B K``
+    for every ``lambda`` in ``sigma(L-hat)`` and ``sigma(L_G)``, together
+    the spectrum of eq. (4).
 
     Parameters
     ----------
     net : ClusteredNetwork
-        If it violates Assumption 1 only ``sigma(L)`` and
-        ``lambda_underline`` are drawn (L_G and L-hat do not exist).
+        Without Assumption 1 only ``sigma(L)`` and ``lambda_underline``.
     ax : Axes or sequence of Axes, optional
-        One axes, or two when the pole panel is drawn; new side-by-side
-        panels when None.
+        One axes, or two with the pole panel; new panels when None.
     delta : float, optional
         Coupling strength.
     A, B, K : array_like, optional
-        Agent dynamics (n x n, n x m) and gain (m x n); all three with
-        ``delta`` to draw the pole panel.
+        Agent dynamics (n x n, n x m) and gain (m x n).
     agent : control.StateSpace, control.TransferFunction or AgentPort, optional
         Instead of ``A, B, K``: an agent with its network port
-        (:func:`gcons_control.agent_port`); the poles are those of
-        ``A - delta lambda B_w C_z``.
+        (:func:`gcons_control.agent_port`).
     poles : array_like, mapping or ModalStability, optional
-        Precomputed poles for the right panel: a complex array, a mapping
-        ``{legend label: poles}``, or objects with ``all_poles()`` (e.g.
-        ``gcons_control.protocol.modal.modal_stability`` results). Overrides
-        ``A, B, K``.
-    legend : bool
-    legend_loc : str
+        Precomputed poles for the right panel: an array, ``{legend label:
+        poles}``, or objects with ``all_poles()``; overrides ``A, B, K``.
+    title : str, optional
+        Figure title (axes title of a single panel).
+    legend_loc : str, int or bool, optional
+        Default ``"best"``; False: no legends.
     figsize : (float, float), optional
 
     Returns
     -------
     ConsensusPlot
-        ``lines[0, 0]``: the eigenvalue Line2D and the vertical lines;
-        ``lines[0, 1]``: the pole Line2D (if drawn). ``artists`` by name:
-        ``"laplacian"``, ``"quotient"``, ``"reduced"`` (markers, xdata =
-        real parts, ydata = imaginary parts, sorted as returned by
-        :mod:`gcons_control.graph.spectral`), ``"min_re_reduced"``,
-        ``"lambda_underline"``, ``"half_inverse_delta"`` (vertical lines),
-        ``"poles"`` (list of the pole Line2D).
+        ``artists``: ``"laplacian"``, ``"quotient"``, ``"reduced"`` (markers:
+        xdata real parts, ydata imaginary parts), ``"min_re_reduced"``,
+        ``"lambda_underline"``, ``"half_inverse_delta"`` (vertical lines) and
+        ``"poles"`` (list of Line2D).
 
     Raises
     ------
     ParameterError
-        Some but not all of ``A``, ``B``, ``K``, ``delta`` given; wrong
-        number of axes.
+        Some but not all of ``A``, ``B``, ``K``, ``delta``; wrong number of
+        axes.
     DimensionError
         ``A``, ``B``, ``K`` of inconsistent shapes.
     DenseTooLargeError
@@ -158,12 +123,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
 
     See Also
     --------
-    plot_modal_poles, gcons_control.graph.spectral.min_re_reduced_eigenvalue,
-    gcons_control.graph.spectral.lambda_underline
-
-    Notes
-    -----
-    In the paper: Lemma 2, eqs. (4), (17), (23), Theorems 1 and 3.
+    plot_modal_poles, gcons_control.graph.spectral.lambda_underline
 
     Examples
     --------
@@ -199,6 +159,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
         A, B, K = check_system(A, B, K)
     if delta is not None:
         delta = check_delta(delta)
+    loc = legend_loc_of(legend_loc, title, "best")
     pole_panel = poles is not None or all(abk)
     npanel = 2 if pole_panel else 1
     if ax is not None:
@@ -262,10 +223,10 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
     symmetric_imaginary_axis(a0, np.concatenate([ev for _, _, ev in sets]))
     a0.set_xlabel(r"$\mathrm{Re}\,\lambda$")
     a0.set_ylabel(r"$\mathrm{Im}\,\lambda$")
-    a0.set_title("Laplacian spectra")
+    set_title(fig, axs, title, "Laplacian spectra")
     legs = np.full(axs.shape, None, dtype=object)
-    if legend:
-        legs[0, 0] = a0.legend(loc=legend_loc, fontsize="x-small")
+    if loc is not None:
+        legs[0, 0] = a0.legend(loc=loc, fontsize="x-small")
     if pole_panel:
         a1 = axs[0, 1]
         artists["poles"] = []
@@ -281,36 +242,27 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
         if delta is not None:
             title += rf", $\delta = {delta:.4g}$"
         a1.set_title(title)
-        if legend:
-            legs[0, 1] = a1.legend(loc=legend_loc, fontsize="x-small")
-    leg = (legs if npanel > 1 else legs[0, 0]) if legend else None
+        if loc is not None:
+            legs[0, 1] = a1.legend(loc=loc, fontsize="x-small")
+    leg = (legs if npanel > 1 else legs[0, 0]) if loc is not None else None
     return ConsensusPlot(lines, axs, fig, leg, artists=artists)
 
-
-
-# ---------------------------------------------------------------------------
-# modal stability (delegated to by ModalStability.plot)
-# ---------------------------------------------------------------------------
-
-def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="best",
+def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=None,
                      figsize=None):
     r"""Poles of ``A - delta lambda BK`` per mode, from :func:`modal_stability`.
 
-    One marker set per mode ``lambda`` (the ``max_modes - 1`` least stable
-    modes each on their own, the rest together), the imaginary axis, and a
-    vertical line at the spectral abscissa. ``ModalStability.plot()``
-    delegates here.
+    One marker set per mode (the ``max_modes - 1`` least stable on their
+    own, the rest together) and a vertical line at the spectral abscissa.
 
     Parameters
     ----------
     result : ModalStability
-        The output of :func:`gcons_control.protocol.modal.modal_stability`.
+        From :func:`gcons_control.protocol.modal.modal_stability`.
     ax : Axes, optional
     max_modes : int
         Modes drawn with a legend entry of their own.
-    legend : bool
-    legend_loc : str
-    figsize : (float, float), optional
+    title, legend_loc, figsize
+        As in :func:`plot_spectrum` (default title: the verdict).
 
     Returns
     -------
@@ -329,10 +281,6 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     --------
     plot_spectrum, gcons_control.protocol.modal.modal_stability
 
-    Notes
-    -----
-    In the paper: eqs. (9), (17), (23), Theorems 1 and 3.
-
     Examples
     --------
     >>> import matplotlib.pyplot as plt
@@ -350,6 +298,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     max_modes = int(max_modes)
     if max_modes < 1:
         raise ParameterError(f"max_modes must be >= 1, got {max_modes}")
+    loc = legend_loc_of(legend_loc, title, "best")
     order = np.argsort(-np.asarray(result.abscissas, dtype=float), kind="stable")
     sets = []
     for k, i in enumerate(order.tolist()):
@@ -387,39 +336,30 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, legend=True, legend_loc="b
     a.set_xlabel(r"$\mathrm{Re}\,s$")
     a.set_ylabel(r"$\mathrm{Im}\,s$")
     verdict = "stable" if result.is_stable else "NOT stable"
-    a.set_title(f"{result.modes} modes, delta = {result.delta:.4g}: {verdict}")
-    leg = a.legend(loc=legend_loc, fontsize="x-small") if legend and sets else None
+    set_title(fig, axs, title, f"{result.modes} modes, delta = {result.delta:.4g}: {verdict}")
+    leg = a.legend(loc=loc, fontsize="x-small") if loc is not None and sets else None
     return ConsensusPlot(lines, axs, fig, leg, artists)
-
-
-# ---------------------------------------------------------------------------
-# the root locus of the port loop (delegated to by PortRootLocus.plot)
-# ---------------------------------------------------------------------------
-
-def plot_port_root_locus(result, ax=None, *, legend=True, legend_loc="best", figsize=None):
+def plot_port_root_locus(result, ax=None, *, title=None, legend_loc=None, figsize=None):
     r"""Root locus of the port loop with the network's real modes on it.
 
-    The branches of `control.root_locus_map` (grey where the gain ``k`` is
-    outside the stable gains, solid where ``A - k B_w C_z`` is Hurwitz or
-    Schur), the stability boundary (imaginary axis, or unit circle for
-    ``dt > 0``) and, when ``result.delta`` is set, the poles at the gains
-    ``delta lambda`` for the real eigenvalues ``lambda`` of L-hat.  The
-    title gives the admissible ``delta`` of the real modes.
+    The branches of `control.root_locus_map` (solid where ``A - k B_w C_z``
+    is stable, grey otherwise), the stability boundary and, when
+    ``result.delta`` is set, the poles at the gains ``delta lambda`` of the
+    real eigenvalues ``lambda`` of L-hat (Theorem 1).
 
     Parameters
     ----------
     result : PortRootLocus
         From :func:`gcons_control.port_root_locus`.
     ax : Axes, optional
-    legend : bool
-    legend_loc : str
-    figsize : (float, float), optional
+    title, legend_loc, figsize
+        As in :func:`plot_spectrum` (default title: the real modes' set).
 
     Returns
     -------
     ConsensusPlot
-        ``artists["stable"]``, ``artists["unstable"]`` (Line2D lists of the
-        branches), ``artists["modes"]`` (one Line2D per marked real mode),
+        ``artists["stable"]``, ``artists["unstable"]`` (Line2D lists),
+        ``artists["modes"]`` (one Line2D per marked mode) and
         ``artists["boundary"]``.
 
     Raises
@@ -430,10 +370,6 @@ def plot_port_root_locus(result, ax=None, *, legend=True, legend_loc="best", fig
     See Also
     --------
     gcons_control.port_root_locus, control.root_locus_plot, plot_modal_poles
-
-    Notes
-    -----
-    In the paper: Theorem 1 and Lemma 2.
 
     Examples
     --------
@@ -449,6 +385,7 @@ def plot_port_root_locus(result, ax=None, *, legend=True, legend_loc="best", fig
     if not hasattr(result, "locus") or not hasattr(result, "stable_gains"):
         raise ParameterTypeError("result must be a PortRootLocus (from port_root_locus), "
                                  f"got {type(result).__name__}")
+    loc = legend_loc_of(legend_loc, title, "best")
     gains = np.asarray(result.locus.gains, dtype=float)
     loci = np.asarray(result.locus.loci, dtype=complex)          # (gains, branches)
     inside = result.stable_gains.contains(gains)
@@ -483,9 +420,9 @@ def plot_port_root_locus(result, ax=None, *, legend=True, legend_loc="best", fig
         lines[0, 0].append(ln)
     a.set_xlabel("Re")
     a.set_ylabel("Im")
-    if result.eigenvalues.size:
-        a.set_title(f"real modes: delta in {result.real_set}", fontsize="small")
-    leg = a.legend(loc=legend_loc, fontsize="x-small") if legend else None
+    set_title(fig, axs, title, f"real modes: delta in {result.real_set}"
+              if result.eigenvalues.size else None, fontsize="small")
+    leg = a.legend(loc=loc, fontsize="x-small") if loc is not None else None
     return ConsensusPlot(lines, axs, fig, leg,
                          artists={"stable": stable, "unstable": unstable, "modes": modes,
                                   "boundary": bd})

@@ -1,37 +1,12 @@
 r"""Time responses: agent trajectories, cluster separation, consensus groups.
 
-* :func:`plot_trajectories` -- a response against time, one colour per
-  cluster, as ONE figure for every ``outputs=`` selection of
-  :func:`~gcons_control.protocol.simulation.simulate`: agents' states
-  (Figs. 3-4 of the paper), cluster means, cluster means with spread
-  bands, spreads (log scale), chosen agents; long horizons are drawn as
-  per-cluster envelopes of the oscillation instead of unreadable lines;
-* :func:`plot_cluster_separation` -- on a log scale, the distance from
-  each cluster's consensus state to the nearest other cluster's and the
-  intra-cluster spread: merging clusters and intra-cluster consensus show
-  as straight lines whose slopes are the decay rates;
-* :func:`plot_consensus_groups` -- the consensus state of every cluster at
-  one instant (a :class:`~gcons_control.protocol.groups.ConsensusGroups`),
-  coloured by group, with the intra-cluster error; ``ConsensusGroups.plot()``
-  delegates here.
-
-What a response holds is read from it, never from its signal labels:
-
-* a ``ConsensusResponse`` (from ``simulate``; ``.plot()`` delegates to
-  :func:`plot_trajectories`) says it with ``outputs_kind`` and carries
-  ``net``, ``agents``, ``n_agent_states`` and ``dt``; its output rows are
-  ``"states"``: row ``l*n + j`` = component j of agent l;
-  ``"cluster_means"`` / ``"cluster_spread"``: row ``i*n + j`` = cluster i;
-  ``"cluster_stats"``: the ``N*n`` mean rows, then the ``N*n`` spread rows;
-  ``"agents"``: row ``k*n + j`` = component j of agent ``agents[k]``;
-* any other :class:`control.TimeResponseData` (e.g.
-  ``control.initial_response(closed_loop(...))``, or of an ``interconnect``
-  holding the team) is read through its state labels: the agents' states
-  are those labelled ``x_<node>[j]`` (or ``<subsystem>_x_<node>[j]``), the
-  others are ignored;
-* a ``(time, states)`` pair holds the stacked states, **agent-major**: row
-  ``l*n + j`` is component j of agent l (the order of ``I_L (x) A`` in
-  eq. (4)).
+What a response holds is read from it, never from its signal labels: a
+``ConsensusResponse`` (from ``simulate``) says it with ``outputs_kind`` and
+carries ``net``, ``agents``, ``n_agent_states`` and ``dt``; any other
+:class:`control.TimeResponseData` is read through its state labels
+``x_<node>[j]`` (or ``<subsystem>_x_<node>[j]``; other states are ignored); a
+``(time, states)`` pair holds the stacked states, agent-major (row ``l*n + j``
+is component j of agent l, the order of ``I_L (x) A`` in eq. (4)).
 
 References
 ----------
@@ -51,7 +26,8 @@ from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from .._validation import check_int
 from ..protocol._signals import agent_state_rows
 from ._figure import (TIME_LABEL, ConsensusPlot, artist_keys, cluster_colors, cluster_key,
-                      cluster_labels, figure_and_axes, line_array, split_kw)
+                      cluster_labels, figure_and_axes, legend_loc_of, line_array,
+                      names_or_label, place_legend, set_title, split_kw)
 
 __all__ = ["plot_trajectories", "plot_cluster_separation", "plot_consensus_groups"]
 
@@ -64,14 +40,9 @@ _MARKERS = "os^vDP*Xph<>"
 
 
 def coinciding_styles(N, T, linewidth, *, marks=12, max_clusters=12):
-    """Line styles of ``N`` per-cluster curves of ``T`` points that may coincide.
-
-    Merging clusters draw equal curves (each is the other's nearest, or
-    their means agree); so that every colour stays visible, earlier curves
-    are wider and each curve carries ``marks`` markers shifted by ``i / N``
-    of their spacing, interleaved with the other curves' markers.  Above
-    ``max_clusters`` plain lines of ``linewidth``.
-    """
+    """Line styles of ``N`` per-cluster curves of ``T`` points that may coincide:
+    earlier curves wider, with interleaved markers (plain lines above
+    ``max_clusters``)."""
     if N > max_clusters:
         return [dict(linewidth=linewidth)] * N
     step = max(T // marks, 1)
@@ -85,19 +56,10 @@ def coinciding_styles(N, T, linewidth, *, marks=12, max_clusters=12):
 #: than this many oscillation periods (local maxima per line).
 AUTO_ENVELOPE_PERIODS = 20
 
-
-# ---------------------------------------------------------------------------
-# reading a response
-# ---------------------------------------------------------------------------
-
 @dataclass(frozen=True)
 class _Curves:
-    """What a response holds, as arrays over its time points.
-
-    ``states``: (k, n, T) states of the agents at positions ``agents``
-    (every agent for kind "states"), else None; ``means`` and ``spreads``:
-    (N, n, T) per cluster, or None when the response does not hold them.
-    """
+    """What a response holds: ``states`` (k, n, T) of the agents at positions
+    ``agents``, ``means`` and ``spreads`` (N, n, T) per cluster, or None."""
 
     kind: str
     net: object
@@ -241,19 +203,14 @@ def _cluster_means(X, net):
     return sums / np.bincount(labels, minlength=net.n_clusters)[:, None, None]
 
 
-# ---------------------------------------------------------------------------
-# envelopes of oscillating lines
-# ---------------------------------------------------------------------------
-
 def _local_maxima(y):
     """Indices of the strict-left local maxima of every row of ``y``."""
     return [np.flatnonzero((r[1:-1] > r[:-2]) & (r[1:-1] >= r[2:])) + 1 for r in y]
 
 
 def _oscillation_period(t, Y):
-    """Typical time between successive local maxima of the rows of ``Y``
-    (the median over the rows that have at least 3), or None when fewer
-    than half of the rows oscillate."""
+    """Median time between successive local maxima of the rows of ``Y``, or
+    None when fewer than half of the rows oscillate."""
     periods = [float(np.median(np.diff(t[m]))) for m in _local_maxima(Y) if m.size >= 3]
     if len(periods) < max(1, Y.shape[0] / 2):
         return None
@@ -261,12 +218,11 @@ def _oscillation_period(t, Y):
 
 
 def _envelope(lo, hi, width):
-    """Running min of ``lo`` and max of ``hi`` over a centred window of
-    ``width`` samples, each then averaged over the same window (so that a
-    decaying oscillation gives a ramp rather than a staircase).  Within one
-    window of either end, where the windows are cut short, the value one
-    window in is held, widened to the running extremum itself where that
-    lies outside (so the band never cuts off an end)."""
+    """Running min of ``lo`` and max of ``hi`` over ``width`` samples, each
+    averaged over the same window."""
+    # averaging turns a decaying oscillation's staircase into a ramp; within
+    # one window of either end the value one window in is held, widened to
+    # the running extremum where that lies outside
     w = max(int(width), 1)
     out = []
     for y, extremum, wider in ((lo, minimum_filter1d, np.minimum),
@@ -293,8 +249,7 @@ def _check_envelope(envelope):
 
 
 def _envelope_width(tw, Y, envelope, window):
-    """Window (samples, seconds) of the envelopes, or None for lines
-    (``window``: the length given, else None)."""
+    """Window (samples, seconds) of the envelopes, or None for lines."""
     if envelope is False or tw.size < 3:
         return None
     span = float(tw[-1] - tw[0])
@@ -309,13 +264,8 @@ def _envelope_width(tw, Y, envelope, window):
     return (width | 1), window
 
 
-# ---------------------------------------------------------------------------
-# trajectories
-# ---------------------------------------------------------------------------
-
 def _panel_series(curves, j, mask):
-    """What one panel of component ``j`` draws: (rows (r, T'), cluster of
-    each row, half-widths (r, T') or None)."""
+    """(rows, cluster of each row, half-widths or None) of component ``j``."""
     kind, labels = curves.kind, np.asarray(curves.net.labels)
     if kind in ("states", "agents", "cluster_errors"):
         return curves.states[:, j][:, mask], labels[curves.agents], None
@@ -336,8 +286,7 @@ def _default_ylabel(kind, j, one_based):
 
 
 def _draw_panel(a, tw, Y, owner, half, colors, env, style, linewidth, line_kw):
-    """Draw one panel; returns (its Line2D list, its bands, one handle per
-    cluster drawn)."""
+    """Draw one panel: (its Line2D list, its bands, a handle per cluster)."""
     kw = dict(line_kw)
     if style["steps"]:
         kw.setdefault("drawstyle", "steps-post")
@@ -374,131 +323,82 @@ def _draw_panel(a, tw, Y, owner, half, colors, env, style, linewidth, line_kw):
 def plot_trajectories(response, ax=None, *, net=None, components=None, time_window=None,
                       trace=None, envelope="auto", one_based=False, label=None, title=None,
                       legend_loc=None, figsize=None, line_kw=None, cluster_kw=None):
-    r"""Plot a response against time, one colour per cluster: Figs. 3-4.
+    r"""Plot a response against time, one colour per cluster (Figs. 3-4).
 
-    One panel per state component ``j`` (the paper's ``x_{1l}``,
-    ``x_{2l}``), coloured by cluster (:func:`cluster_colors`), with one
-    legend entry per cluster (a colour bar of the cluster index above 20
-    clusters).  Whatever the response holds (see the module docstring), it
-    is drawn as one figure:
-
-    * agents' states (``"states"``; a plain ``TimeResponseData``): one line
-      per agent, in its cluster's colour;
-    * chosen agents (``"agents"``): one line per chosen agent, in its
-      cluster's colour; the legend lists their clusters;
-    * cluster means (``"cluster_means"``): one line per cluster;
-    * cluster means with spread (``"cluster_stats"``): one line per cluster
-      and a band ``mean -+ spread`` around it -- a 10^4-agent run reduced
-      by ``simulate(..., outputs="cluster_stats")`` reads as one figure;
-    * spreads (``"cluster_spread"``): one line per cluster on a log scale
-      (exponential decay to consensus is a straight line; a zero spread,
-      e.g. of a one-agent cluster, is not drawn).
-
-    Over a long window (many oscillation periods) lines would blur into a
-    solid block, so each cluster is drawn instead as the band between the
-    *envelopes* of its lines (for ``"cluster_stats"``, of ``mean -+
-    spread``): at every time, the smallest and the largest value over a
-    centred window of one oscillation period.  A cluster reaching consensus
-    keeps one band; two clusters whose bands coincide oscillate with the
-    same amplitude.  A discrete-time response (``dt > 0``) is drawn as
-    steps held over each sampling period (``drawstyle="steps-post"``;
-    override with ``line_kw={"drawstyle": ...}``).  Axis labels, limits
-    and titles of the panels are set on the returned ``axes`` as usual.
+    One panel per state component, one legend entry per cluster (a colour
+    bar above 20 clusters).  Agents' states and chosen agents are one line
+    per agent; cluster means one line per cluster, with a band ``mean -+
+    spread`` for ``"cluster_stats"``; spreads one line per cluster on a log
+    scale.  Over many oscillation periods each cluster is drawn as the band
+    between the envelopes of its lines.  A discrete-time response is drawn
+    as steps (``drawstyle="steps-post"``).
 
     Parameters
     ----------
     response : ConsensusResponse, control.TimeResponseData or (time, states)
         A ``ConsensusResponse`` of :func:`~gcons_control.protocol.simulation.simulate`
-        (any ``outputs=``; ``net`` taken from it), a python-control response
-        whose agents' states are labelled ``x_<node>[j]`` (as
-        :func:`gcons_control.protocol.closedloop.closed_loop` names them;
-        other states are ignored), or a ``(time, states)`` pair of stacked
-        agent-major states of shape ``(n L, T)``: row ``l*n + j`` is
-        component j of agent l (eq. (4)).
+        (any ``outputs=``), a python-control response whose agents' states
+        are labelled ``x_<node>[j]``, or a ``(time, states)`` pair of stacked
+        agent-major states of shape ``(n L, T)`` (eq. (4)).
     ax : Axes or array_like of Axes, optional
-        One axes per plotted component; new stacked panels (shared time
-        axis) when None.
+        One axes per plotted component; new stacked panels when None.
     net : ClusteredNetwork, optional
         Default ``response.net``; needed for any other response.
     components : sequence of int, optional
-        Components j to plot (zero-based), default all ``range(n)``.
+        Components j to plot (zero-based), default all.
     time_window : (float or None, float or None), optional
-        Only plot ``t0 <= t <= t1`` (None: open end); the lines hold only
-        those samples.
+        Only plot ``t0 <= t <= t1`` (None: open end).
     trace : int, optional
         Trace to plot when the response holds several.
     envelope : {"auto", True, False} or float
-        ``False``: the lines (and bands) themselves.  ``True``: one
-        envelope band per cluster, over a window of one oscillation period
-        (the median time between successive local maxima of the lines;
-        1/100 of the plotted window when they do not oscillate).  A
-        positive float: envelopes over a window of that length (s).
-        ``"auto"`` (default): envelopes when the plotted window holds more
-        than :data:`AUTO_ENVELOPE_PERIODS` (20) oscillation periods, else
-        lines.  Spreads (``"cluster_spread"``) are never enveloped.
+        ``False``: the lines; ``True``: one envelope band per cluster over a
+        window of one oscillation period; a float: over a window of that
+        length (s); ``"auto"``: envelopes when the window holds more than
+        :data:`AUTO_ENVELOPE_PERIODS` (20) periods.  Never for spreads.
     one_based : bool
         Paper numbering: clusters ``C1..``, components ``x_{1l}, x_{2l}``.
     label : str or sequence of str, optional
-        Legend labels, one per cluster (default :func:`cluster_labels`), as
-        python-control's ``label=``.
+        Cluster names, one per cluster (default :func:`cluster_labels`).
     title : str, optional
-        Figure title (``suptitle``), as in `control.time_response_plot`.
+        Figure title (``suptitle``).
     legend_loc : str, int or False, optional
-        As in `control.time_response_plot`: a matplotlib location puts the
-        legend inside the first panel; False draws no legend; None
-        (default) one legend row above the first panel, one entry per
-        cluster drawn (a colour bar of the cluster index above 20 clusters).
+        A matplotlib location inside the first panel; False: no legend;
+        None: one legend row above the first panel.
     figsize : (float, float), optional
-        Size of the new figure (default 6.4 wide, 1.9 per panel + 0.6).
+        Size of a new figure.
     line_kw : dict, optional
-        Keywords of every line (`matplotlib.lines.Line2D`: ``linewidth``,
-        default 1.0, ``linestyle``, ``drawstyle``, ``alpha``, ...).
+        `matplotlib.lines.Line2D` keywords of every line (``linewidth``
+        default 1.0).
     cluster_kw : dict, optional
-        ``cmap``: the cluster colours (:func:`cluster_colors`);
-        ``max_drawn``: above this many clusters (default 20) only an
-        evenly spaced sample of ``max_drawn`` clusters is drawn (a block
-        of hundreds of curves reads as nothing) and the legend's title
-        says so; None draws every cluster.  For the spread of every
-        cluster, use :func:`plot_cluster_separation` or
-        ``outputs="cluster_spread"``.
+        ``cmap`` (:func:`cluster_colors`); ``max_drawn``: above this many
+        clusters (default 20; None: all) an evenly spaced sample is drawn,
+        as the legend's title says.
 
     Returns
     -------
     ConsensusPlot
-        ``lines[p, 0]`` (or shaped like the given ``ax``) lists the Line2D
-        of panel p: one per row in row order (agents, chosen agents or
-        clusters), or, with envelopes, two per cluster drawn (upper,
-        lower) in cluster order.  ``legend`` is the legend or None.
-        ``artists``: ``"kind"`` (what was drawn, an ``outputs_kind``),
-        ``"components"`` (the j of each panel), ``"clusters"`` (the
-        clusters drawn), ``"legend_handles"`` (the artist standing for
-        each of them), ``"envelope"`` (bool), ``"envelope_window"``
-        (seconds, or None), ``"bands"`` (per panel, the filled bands:
-        envelopes, or the ``mean -+ spread`` bands of ``"cluster_stats"``)
-        and ``"colorbar"`` (above 20 clusters, else None).
+        ``lines[p, 0]``: the Line2D of panel p, one per row (or, with
+        envelopes, upper and lower per cluster drawn).  ``artists``:
+        ``"kind"``, ``"components"``, ``"clusters"`` (drawn),
+        ``"legend_handles"``, ``"envelope"`` (bool), ``"envelope_window"``
+        (s or None), ``"bands"`` (per panel) and ``"colorbar"``.
 
     Raises
     ------
     DimensionError
-        The rows do not match the network (a plain response: not a
-        multiple of ``net.n_agents``).
+        The rows do not match the network.
     ParameterError
-        No ``net`` for a response that does not carry one, a bad component
-        index, an empty time window, a wrong number of axes, an unknown
-        ``envelope`` (or envelopes asked for spreads), an unknown key of
-        ``line_kw`` or ``cluster_kw``.
+        No ``net``, a bad component, an empty time window, a wrong number of
+        axes, a bad ``envelope``, an unknown key of ``line_kw`` or
+        ``cluster_kw``.
     ParameterTypeError
-        ``response`` is not a time response; ``line_kw`` or ``cluster_kw``
-        not a dict.
+        ``response`` is not a time response; ``line_kw``, ``cluster_kw`` not
+        dicts; ``title`` not a string.
 
     See Also
     --------
     plot_cluster_separation, plot_consensus_groups,
     gcons_control.protocol.simulation.simulate, control.time_response_plot
-
-    Notes
-    -----
-    In the paper: eqs. (4), (9), Figs. 3-4.
 
     Examples
     --------
@@ -535,8 +435,7 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     mask = _time_mask(curves.time, time_window)
     tw = curves.time[mask]
     colors = cluster_colors(net.n_clusters, clus["cmap"])
-    cnames = cluster_labels(net, one_based=one_based,
-                            labels=[label] if isinstance(label, str) else label)
+    cnames = cluster_labels(net, one_based=one_based, label=label)
     if kind == "cluster_spread" and envelope not in (False, "auto"):
         raise ParameterError(f"envelope={envelope!r} does not apply to spreads "
                              "(outputs_kind='cluster_spread', drawn on a log scale)")
@@ -587,13 +486,8 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
         "colorbar": cbar})
 
 
-# ---------------------------------------------------------------------------
-# separation of the clusters on a log scale
-# ---------------------------------------------------------------------------
-
 def _separations(M):
-    """(N, T) distance from each cluster mean to the nearest other, for
-    means ``M`` (N, n, T); O(N n T) memory."""
+    """(N, T) distance from each cluster mean of ``M`` (N, n, T) to the nearest other."""
     N = M.shape[0]
     sep = np.empty((N, M.shape[2]))
     for i in range(N):
@@ -604,9 +498,7 @@ def _separations(M):
 
 
 def _spread_norms(curves, M, mask):
-    """(N, T) spread of each cluster, or None when the response has none:
-    ``max_{l in C_i} ||x_l - xbar_i||_2`` from states, the 2-norm over the
-    components of the recorded per-component spreads otherwise."""
+    """(N, T) spread of each cluster (None when the response has none)."""
     if curves.kind == "states":
         X = curves.states[..., mask]
         dev = np.sqrt(((X - M[np.asarray(curves.net.labels)]) ** 2).sum(axis=1))
@@ -632,76 +524,62 @@ def _check_rates(rates):
 
 def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
                             spread=None, rates=None, trace=None, one_based=False,
-                            cmap=None, labels=None, legend=True, legend_loc="lower left",
-                            xlabel=TIME_LABEL, linewidth=1.2, figsize=None):
+                            label=None, title=None, legend_loc=None, figsize=None,
+                            line_kw=None, cluster_kw=None):
     r"""How far apart the clusters are, against time, on a log scale.
 
-    For every cluster ``i`` (solid line, its colour): the distance
-    ``min_{k != i} ||xbar_i(t) - xbar_k(t)||_2`` from its consensus state
-    ``xbar_i`` (the mean of its agents' states) to the nearest other
-    cluster's.  It tends to 0 when cluster ``i`` merges with another into
-    one group and stays away from 0 when its group is its own.  With
-    ``spread``, also (dashed) the intra-cluster spread, which tends to 0
-    under group consensus (Definition 1): ``max_{l in C_i} ||x_l(t) -
-    xbar_i(t)||_2`` from states; from a ``"cluster_stats"`` response the
-    2-norm over the components of its per-component spreads (for
-    ``spread="max"`` an upper bound of the former, for ``"rms"`` the rms
-    distance).  Exponential decays are straight lines; their slopes are
-    the decay rates of the modes (``modal_stability``), which ``rates``
-    can draw for comparison.  Long horizons stay readable: the oscillation
-    of the agents cancels out of these distances.
+    For every cluster ``i`` (solid): ``min_{k != i} ||xbar_i(t) -
+    xbar_k(t)||_2``, the distance from its consensus state (the mean of its
+    agents' states) to the nearest other cluster's; it tends to 0 when the
+    cluster merges with another into one group.  With ``spread`` (dashed):
+    the intra-cluster spread ``max_{l in C_i} ||x_l - xbar_i||_2``, which
+    tends to 0 under group consensus (Definition 1); from a
+    ``"cluster_stats"`` response, the 2-norm over the components of its
+    spreads.  Exponential decays are straight lines whose slopes ``rates``
+    can draw for comparison.
 
     Parameters
     ----------
     response : ConsensusResponse, control.TimeResponseData or (time, states)
-        Anything that holds the cluster means: states (as for
-        :func:`plot_trajectories`), or a ``ConsensusResponse`` with
-        ``outputs_kind`` ``"cluster_means"`` or ``"cluster_stats"``.
+        States (as for :func:`plot_trajectories`), or a ``ConsensusResponse``
+        with ``outputs_kind`` ``"cluster_means"`` or ``"cluster_stats"``.
     ax : Axes, optional
     net : ClusteredNetwork, optional
         At least two clusters; default ``response.net``.
     time_window : (float or None, float or None), optional
     spread : bool, optional
-        Draw the intra-cluster spreads (dashed).  Default: when the
-        response holds them (not for ``"cluster_means"``).
+        Draw the intra-cluster spreads; default: when the response holds them.
     rates : mapping {label: rate}, optional
-        Reference lines ``c exp(-rate t)`` (grey, each its own dash
-        pattern and shade), each anchored at the largest plotted value at
-        the first time point; e.g. ``{"inter-cluster modes": 0.062}``.
-    legend_loc : str
-        Location of the legend in the axes, or ``"outside"``: to the right
-        of the axes, clear of the curves.
-    trace, one_based, cmap, labels, legend, xlabel, linewidth, figsize
-        As in :func:`plot_trajectories`.  Up to 12 clusters, earlier
-        clusters are drawn wider, so that two clusters at the same distance
-        from each other (merging ones) both stay visible.
+        Reference lines ``c exp(-rate t)`` anchored at the largest plotted
+        value, e.g. ``{"inter-cluster modes": 0.062}``.
+    trace, one_based, label, figsize, cluster_kw
+        As in :func:`plot_trajectories` (``cluster_kw``: ``cmap``).
+    title : str, optional
+        Axes title (default: what the lines are).
+    legend_loc : str, int or bool, optional
+        Default ``"lower left"``; ``"outside"``: right of the axes; False: none.
+    line_kw : dict, optional
+        `matplotlib.lines.Line2D` keywords of the separation lines
+        (``linewidth`` default 1.2; the spreads are 0.8 times as wide).
 
     Returns
     -------
     ConsensusPlot
         ``artists``: ``"separation"`` and ``"spread"`` (one Line2D per
-        cluster, cluster order; ``spread`` empty when not drawn),
-        ``"rates"`` (Line2D list).  ``ydata`` of ``separation[i]`` is the
-        distance above at the plotted times.
+        cluster; ``spread`` empty when not drawn) and ``"rates"``.
 
     Raises
     ------
     DimensionError
         The rows do not match the network.
     ParameterError
-        The response does not hold the cluster means (``"cluster_spread"``,
-        chosen ``"agents"``) or, with ``spread=True``, the spreads
-        (``"cluster_means"``): the message names the ``outputs=`` that
-        does; fewer than two clusters; an empty time window; a rate that
-        is not a finite number; no ``net``.
+        The response lacks the cluster means (or, with ``spread=True``, the
+        spreads); fewer than two clusters; an empty time window; a rate that
+        is not a finite number; no ``net``; an unknown style key.
 
     See Also
     --------
     plot_trajectories, gcons_control.protocol.modal.modal_stability
-
-    Notes
-    -----
-    In the paper: Definition 1, eqs. (9), (24), Theorem 3.
 
     Examples
     --------
@@ -724,6 +602,10 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
     if N < 2:
         raise ParameterError("plot_cluster_separation needs at least two clusters, "
                              f"net has {N}")
+    line = split_kw(line_kw, "line_kw", {"linewidth": 1.2}, artist_keys(Line2D))
+    clus = split_kw(cluster_kw, "cluster_kw", {"cmap": None}, set())
+    loc = legend_loc_of(legend_loc, title, "lower left")
+    linewidth = line["linewidth"]
     mask = _time_mask(curves.time, time_window)
     tw = curves.time[mask]
     ref = _check_rates(rates)
@@ -735,15 +617,15 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
             f"spread=True needs the intra-cluster spreads, which a response with "
             f"outputs_kind={curves.kind!r} does not hold; simulate with "
             "outputs='cluster_stats' (or 'states')")
-    colors = cluster_colors(N, cmap)
-    cnames = cluster_labels(net, one_based=one_based, labels=labels)
+    colors = cluster_colors(N, clus["cmap"])
+    cnames = cluster_labels(net, one_based=one_based, label=label)
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (6.4, 3.4), "plot_cluster_separation")
     a = axs[0, 0]
     lines = line_array(axs.shape)
     sep_lines, spread_lines, rate_lines = [], [], []
     styles = coinciding_styles(N, tw.size, linewidth)
     for i in range(N):
-        (ln,) = a.plot(tw, sep[i], color=colors[i], **styles[i],
+        (ln,) = a.plot(tw, sep[i], **{"color": colors[i], **styles[i], **line["artist"]},
                        label=f"{cnames[i]}: to nearest cluster")
         sep_lines.append(ln)
         if spreads is not None:
@@ -764,26 +646,18 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
     if vals.size:
         a.set_ylim(max(float(vals.min()), top * 1e-12) / 3, top * 3)
     a.set_xlim(tw[0], tw[-1])
-    a.set_xlabel(xlabel)
+    a.set_xlabel(TIME_LABEL)
     a.set_ylabel("distance")
-    a.set_title("consensus state to the nearest other cluster's (solid)"
-                + (", intra-cluster spread (dashed)" if spreads is not None else ""),
-                fontsize="medium")
-    leg = None
-    if legend:
-        handles = sep_lines + rate_lines
-        where = (dict(loc="upper left", bbox_to_anchor=(1.01, 1.0), ncol=1)
-                 if legend_loc == "outside" else
-                 dict(loc=legend_loc, ncol=2 if len(handles) > 4 else 1))
-        leg = a.legend(handles, [h.get_label().replace(": to nearest cluster", "")
-                                 for h in handles], fontsize="small", **where)
+    set_title(fig, axs, title, "consensus state to the nearest other cluster's (solid)"
+              + (", intra-cluster spread (dashed)" if spreads is not None else ""),
+              fontsize="medium")
+    handles = sep_lines + rate_lines
+    leg = place_legend(a, loc, handles, [h.get_label().replace(": to nearest cluster", "")
+                                         for h in handles], fontsize="small",
+                       ncol=2 if len(handles) > 4 and loc != "outside" else 1)
     return ConsensusPlot(lines, axs, fig, leg, artists={
         "separation": sep_lines, "spread": spread_lines, "rates": rate_lines})
 
-
-# ---------------------------------------------------------------------------
-# consensus groups at one instant
-# ---------------------------------------------------------------------------
 
 def _group_colors(groups, n_clusters, cmap):
     """Each group in the colour of its first (smallest) cluster."""
@@ -795,70 +669,53 @@ def _group_colors(groups, n_clusters, cmap):
 
 
 def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
-                          one_based=False, labels=None, cmap=None, legend=True,
-                          legend_loc="best", figsize=None):
+                          one_based=False, label=None, title=None, legend_loc=None,
+                          figsize=None, cluster_kw=None):
     r"""The consensus state of every cluster at one instant, by group.
 
-    Draws ``result.cluster_states`` (the mean of each cluster's agents,
-    from :func:`~gcons_control.protocol.simulation.consensus_groups`): for
-    ``n >= 2`` state components, one point per cluster in the plane of two
-    components, with a dashed circle of radius its intra-cluster error
-    ``max_{l in C_i} ||x_l - xbar_i||`` (every agent of the cluster lies in
-    it); for ``n = 1``, one point per cluster against its name with an
-    error bar.  Clusters of one group share its colour (that of its first
-    cluster in :func:`cluster_colors`) and one label listing them; the
-    legend gives each group's largest intra-cluster error.  Groups found
-    from a reduced response without spreads (``outputs="cluster_means"``)
-    have no intra-cluster errors (None or NaN): the points are drawn
-    without circles, and the title and legend say that the errors are not
-    in the response.  The title is the result's verdict
-    (``ConsensusGroups.headline``: NO group consensus first when
-    intra-cluster consensus fails, and the growth of the state norm over a
-    response).  ``ConsensusGroups.plot()`` delegates here.
+    For ``n >= 2`` state components, one point per cluster in the plane of
+    two components with a dashed circle of radius its intra-cluster error
+    ``max_{l in C_i} ||x_l - xbar_i||`` (Definition 1); for ``n = 1``, one
+    point per cluster with an error bar.  Clusters of one group share its
+    colour (that of its first cluster) and one label; errors a response did
+    not hold (``outputs="cluster_means"``) are not drawn and the title says
+    so.  The default title is the result's verdict.
 
     Parameters
     ----------
     result : ConsensusGroups
-        Groups, cluster states and (possibly unknown) intra-cluster errors
-        at one instant.
+        From :func:`~gcons_control.protocol.groups.consensus_groups`.
     ax : Axes, optional
     net : ClusteredNetwork, optional
-        Names the clusters as :func:`cluster_labels` does (default names
-        ``C0, C1, ...`` or ``C1, ...`` with ``one_based``).
+        Names the clusters as :func:`cluster_labels` does.
     components : (int, int)
         The two state components drawn when ``n >= 2`` (zero-based).
-    one_based : bool
-        Paper numbering of clusters and components.
-    labels : sequence of str, optional
-        Cluster names (override ``net``).
-    cmap, legend, legend_loc, figsize
-        Cluster colours (:func:`cluster_colors`), a legend (one entry per
-        group) at ``legend_loc``, the size of a new figure.
+    one_based, label, title, figsize
+        As in :func:`plot_cluster_separation`.
+    legend_loc : str, int or bool, optional
+        One entry per group; default ``"best"``; False: no legend.
+    cluster_kw : dict, optional
+        ``cmap``: the cluster colours (:func:`cluster_colors`).
 
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"states"`` (PathCollection, offset i = cluster i's
-        drawn state), ``"errors"`` (one Circle per cluster, radius its
-        intra-cluster error, None where it is unknown; or the
-        ErrorbarContainer for ``n = 1``),
-        ``"group_labels"`` (one Text per group) and ``"groups"``.
+        ``artists``: ``"states"`` (PathCollection, offset i = cluster i),
+        ``"errors"`` (one Circle per cluster, None where unknown; or the
+        ErrorbarContainer for ``n = 1``), ``"group_labels"`` (one Text per
+        group) and ``"groups"``.
 
     Raises
     ------
     ParameterTypeError
         ``result`` is not a ConsensusGroups.
     ParameterError
-        ``components`` not two distinct indices of the state, wrong number
-        of ``labels``.
+        ``components`` not two distinct indices of the state, a wrong number
+        of ``label`` entries, an unknown ``cluster_kw`` key.
 
     See Also
     --------
     gcons_control.protocol.groups.consensus_groups, plot_trajectories
-
-    Notes
-    -----
-    In the paper: Definition 1 (group consensus at one instant), Figs. 3-4.
 
     Examples
     --------
@@ -889,17 +746,11 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
            else np.asarray(result.intra_cluster_errors, dtype=float).ravel())
     known = np.isfinite(err)
     groups = tuple(tuple(int(i) for i in g) for g in result.groups)
-    if labels is not None or net is None:
-        if labels is None:
-            off = 1 if one_based else 0
-            labels = [f"C{i + off}" for i in range(N)]
-        names = [str(s) for s in labels]
-        if len(names) != N:
-            raise ParameterError(f"labels must have one entry per cluster ({N}), "
-                                 f"got {len(names)}")
-    else:
-        names = cluster_labels(net, one_based=one_based)
-    colors = _group_colors(groups, N, cmap)
+    names = names_or_label(N, None if net is None else tuple(net.cluster_names),
+                           one_based, label)
+    clus = split_kw(cluster_kw, "cluster_kw", {"cmap": None}, set())
+    loc = legend_loc_of(legend_loc, title, "best")
+    colors = _group_colors(groups, N, clus["cmap"])
     off = 1 if one_based else 0
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.8, 4.2), "plot_consensus_groups")
     a = axs[0, 0]
@@ -944,8 +795,8 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
                              label=f"{{{','.join(names[i] for i in g)}}}: {what}"))
     lines[0, 0] += texts
     note = "" if known.all() else "\n(intra-cluster errors not in the response)"
-    a.set_title(result.headline(brief=True) + note, fontsize="medium")
+    set_title(fig, axs, title, result.headline(brief=True) + note, fontsize="medium")
     a.margins(0.15)
-    leg = a.legend(handles=handles, loc=legend_loc, fontsize="small") if legend else None
+    leg = a.legend(handles=handles, loc=loc, fontsize="small") if loc is not None else None
     return ConsensusPlot(lines, axs, fig, leg, artists={
         "states": pts, "errors": errors, "group_labels": texts, "groups": groups})

@@ -55,9 +55,12 @@ class TestHelpers:
         W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
         named = ClusteredNetwork(W, ["left", "left", "right", "right"], convention="in")
         assert cluster_labels(named, one_based=True) == ["left", "right"]
-        assert cluster_labels(net, labels="abcde") == list("abcde")
+        assert cluster_labels(net, label=list("abcde")) == list("abcde")
+        assert cluster_labels(named, label=("a", 2)) == ["a", "2"]
         with pytest.raises(ValueError, match="one entry per cluster"):
-            cluster_labels(net, labels=["a"])
+            cluster_labels(net, label="abcde")      # a string is one name, as python-control's
+        with pytest.raises(ValueError, match="one entry per cluster"):
+            cluster_labels(net, label=["a"])
 
     def test_consensus_plot_is_a_control_plot(self, net):
         out = plot_network(net)
@@ -122,7 +125,6 @@ def test_never_calls_show(monkeypatch, net, response):
     plot_spectrum(net, delta=1.0, A=A, B=B, K=K_OSC)
 
 
-
 def test_one_plotting_signature():
     """Every plot_* takes what it draws first, then ``ax=None``, then
     keywords only (plot_coupling_vs_sampling draws two arrays, h and upper)."""
@@ -143,5 +145,9 @@ def test_one_plotting_signature():
         assert all(p.kind in (kinds.KEYWORD_ONLY, kinds.VAR_KEYWORD)
                    for p in params[data + 1:]), name
         assert len(params) <= 22, name
-    assert len(inspect.signature(P.plot_network).parameters) <= 13
-    assert len(inspect.signature(P.plot_quotient).parameters) <= 12
+        # one name per job: title=, legend_loc= everywhere; style in *_kw dicts
+        names = {p.name for p in params}
+        assert {"title", "legend_loc", "figsize"} <= names, name
+        assert not names & {"legend", "labels", "cmap", "linewidth", "xlabel"}, name
+    assert len(inspect.signature(P.plot_network).parameters) <= 14
+    assert len(inspect.signature(P.plot_quotient).parameters) <= 13

@@ -114,8 +114,10 @@ class TestPlotNetwork:
                 == [f"{w:.3g}" for *_, w in el["edge_list"]])
 
     def test_legend_option(self, net):
-        out = plot_network(net, legend=True, one_based=True)
+        out = plot_network(net, legend_loc=True, one_based=True)
         assert [t.get_text() for t in out.legend.get_texts()] == cluster_labels(net, one_based=True)
+        assert out.legend._loc == 1                      # "upper right"
+        assert plot_network(net, legend_loc="lower left").legend._loc == 3
 
     def test_pos_forms_and_given_ax(self, net):
         P = np.arange(20, dtype=float).reshape(10, 2) ** 1.5
@@ -210,12 +212,14 @@ class TestStyleDicts:
 
     def test_cluster_names(self, net):
         names = ["a", "b", "c", "d", "e"]
-        out = plot_network(net, cluster_kw={"names": names}, legend=True)
+        out = plot_network(net, label=names, legend_loc=True)
         assert [t.get_text() for t in out.artists["cluster_names"]] == names
         assert [t.get_text() for t in out.legend.get_texts()] == names
         assert plot_network(net, cluster_kw={"names": False}).artists["cluster_names"] == []
-        q = plot_quotient(net, cluster_kw={"names": names})
+        q = plot_quotient(net, label=names)
         assert [t.get_text() for t in q.artists["node_labels"]] == names
+        with pytest.raises(ParameterTypeError, match="label="):
+            plot_network(net, cluster_kw={"names": names})
 
     def test_bad_style_dicts(self, net):
         with pytest.raises(ParameterError, match=r"edge_kw.*'colour'"):

@@ -73,7 +73,7 @@ class TestPlotTrajectories:
         # python-control's label=: one name per cluster
         named = plot_trajectories(response, net=net, label=list("abcde"))
         assert [t.get_text() for t in named.legend.get_texts()] == list("abcde")
-        with pytest.raises(ValueError, match="labels"):
+        with pytest.raises(ValueError, match="label must have one entry per cluster"):
             plot_trajectories(response, net=net, label=["a", "b"])
 
     def test_components_window_and_given_axes(self, net, response):
@@ -382,7 +382,7 @@ class TestConsensusGroups:
     def test_components_names_and_one_state(self, net):
         X3 = np.column_stack([self._states(), np.arange(10.0)])
         cg = consensus_groups(X3, net)
-        out = plot_consensus_groups(cg, components=(2, 0), labels=list("abcde"))
+        out = plot_consensus_groups(cg, components=(2, 0), label=list("abcde"))
         means = np.array([X3[list(c)].mean(axis=0) for c in net.cluster_positions])
         np.testing.assert_allclose(out.artists["states"].get_offsets(), means[:, [2, 0]])
         assert out.artists["group_labels"][0].get_text().startswith("a")
@@ -428,7 +428,7 @@ class TestConsensusGroups:
         with pytest.raises(ValueError, match="components"):
             plot_consensus_groups(cg, components=(0, 5))
         with pytest.raises(ValueError, match="one entry per cluster"):
-            plot_consensus_groups(cg, labels=["a"])
+            plot_consensus_groups(cg, label=["a"])
 
 
 # ---------------------------------------------------------------------------
