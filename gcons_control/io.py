@@ -1,54 +1,19 @@
 """A user's clustered network in files: read it, write it back out.
 
-* :func:`read_network` -- a graph file (edge-list CSV, GraphML or JSON
-  node-link) plus a clustering (a clusters file, a node attribute of the
-  graph file, or Python data) -> :class:`~gcons_control.ClusteredNetwork`.
-* :func:`read_clusters` -- a clusters file (CSV ``node,cluster`` or JSON)
-  -> ``{cluster: [node, ...]}``.
-* :func:`write_network` -- a network -> the same files, which
-  :func:`read_network` reads back with the same weights (bit for bit),
-  clusters, representatives and names (see its Notes).
+Graph files are edge-list CSV, GraphML or JSON node-link; clusters files are
+CSV ``node,cluster`` or JSON.  Weights are never invented (unit weights only
+with ``weight=None`` or a CSV edge list without a weight column); an edge, a
+node or a key given twice is an error, never "the last one wins".  Every
+malformed file raises :class:`~gcons_control.exceptions.FileFormatError`
+naming the file, the line when it is known (always for CSV and GraphML) or
+the JSON path, and what is wrong (``exc.path``, ``exc.line``).  Writing is
+atomic.
 
-Weights are never invented: every GraphML/JSON edge must carry the weight
-attribute and every row of a weighted CSV edge list its weight, or it is an
-error naming the edge or line; unit weights only with ``weight=None`` (or
-a CSV edge list without any weight column).
-
-Every malformed file raises :class:`~gcons_control.exceptions.FileFormatError`
-whose message names the file, the line when it is known (always for CSV and
-GraphML; for JSON syntax errors, repeated keys and entries of a clusters
-file) or the JSON path (``edges[3].source``), and what is wrong; ``exc.path``
-and ``exc.line`` hold the same information.
-
-The readers accept what the formats define and nothing else, with one rule
-for every format: an edge, a node or a key given twice is an error (never
-"the last one wins", never summed).  Numbers are written as the formats
-write them (CSV and GraphML: ASCII digits with an optional fraction and
-exponent -- no ``0_5``; JSON: JSON numbers, not strings); a weight that
-overflows a 64-bit float, a JSON integer of more than
-:data:`MAX_INT_DIGITS` digits and JSON nested more than
-:data:`MAX_JSON_DEPTH` levels are refused.  Comments are CSV lines whose
-first character is an unquoted ``#``.  The cost of every reader is linear
-in the file (lines are looked up only when an error is reported).
-
-Writing is atomic: :func:`write_network` writes temporary files next to
-their targets and renames them only when complete.
-
-Edge direction
---------------
-A row ``source,target,weight`` (or a GraphML / node-link edge ``source ->
-target``) is the edge *source -> target*: agent ``target`` listens to agent
-``source`` with weight ``w`` (``adjacency[target, source] = w``, eq. (2)).
-
-Node names
-----------
-Node names are kept as they are in the file: strings for CSV and GraphML,
-strings or integers for JSON node-link. The node order of the network
-(``net.nodes``) is the order of first appearance in the file (CSV), or the
-order in which the nodes are listed (GraphML, JSON). Names in a clusters
-file are matched to graph nodes exactly, or else by their string form (so
-``"3"`` in a CSV clusters file matches the integer node ``3`` of a JSON
-graph).
+A row ``source,target,weight`` (or a GraphML / node-link edge) is the edge
+*source -> target*: ``adjacency[target, source] = w`` (eq. (2)).  Node names
+are kept as in the file and ``net.nodes`` is their order of first appearance
+(CSV) or listing (GraphML, JSON); names in a clusters file match graph nodes
+exactly, else by their string form.
 
 References
 ----------
@@ -102,11 +67,9 @@ DEFAULT_CLUSTER_ATTRIBUTE = "cluster"
 _MAX_SHOWN = 5
 
 
-# ----------------------------------------------------------------------
-# small helpers
 def _error(path, line, what):
-    """A FileFormatError whose message is ``"<path>, line <n>: <what>"``;
-    ``line`` may be a function that finds it (called only here, for an error)."""
+    """A FileFormatError ``"<path>, line <n>: <what>"`` (``line`` may be a
+    function that finds it)."""
     if callable(line):
         line = line()
     where = f"{path}" if line is None else f"{path}, line {line}"
@@ -156,9 +119,8 @@ def _detect_format(path, table, what, fmt):
                  f"{suffix or '(none)'!r}; known suffixes: {known}; {fix}")
 
 
-#: A number as CSV and GraphML (XML Schema ``double``) write it: ASCII
-#: digits, an optional fraction and exponent -- no ``0_5``, no ``0x1p3``,
-#: no full-width digits (all of which :func:`float` accepts).
+#: A number as CSV and GraphML write it (no ``0_5``, ``0x1p3`` or full-width
+#: digits, all of which :func:`float` accepts).
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 _NONFINITE = re.compile(r"[+-]?(?:inf|infinity|nan)\Z", re.IGNORECASE)
 #: The longest integer a JSON or GraphML file may hold (Python's own default
@@ -174,8 +136,7 @@ def _shown(text, limit=40):
 
 
 def _parse_weight(value):
-    """float of a weight (a number, or the text of one), or raise
-    ParameterError (a ValueError) with the reason."""
+    """float of a weight (a number or its text), or ParameterError."""
     if isinstance(value, bool):
         raise ParameterError(f"weight {value!r} is a boolean, not a number")
     if isinstance(value, int):
@@ -265,14 +226,8 @@ def _header_columns(fields, names, expected, path, lineno):
 
 
 def _split_rows(text, path):
-    """Yield (line_number, fields) for every non-blank, non-comment row.
-
-    A row ends at a line feed (CRLF accepted).  The delimiter is taken from
-    the first content line: a comma, else a tab, else runs of whitespace.
-    Comma/tab files are read with :mod:`csv` (quoted fields allowed, on one
-    line); a comment is a line whose first non-blank character is an
-    unquoted ``#``.  Fields are stripped of surrounding whitespace.
-    """
+    """Yield (line number, stripped fields) of every non-blank, non-comment
+    row; the delimiter (comma, tab, else whitespace) from the first row."""
     lines = text.split("\n")
     first = next((ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")),
                  None)
@@ -314,8 +269,7 @@ _NO_WEIGHT_FIX = ("give every edge its weight, or pass weight=None for unit weig
 
 
 def _csv_weight_column(fields, weight, path, lineno):
-    """Position of the weight column in a header row, or None for a file
-    without one (a header naming only ``source`` and ``target``)."""
+    """Position of the weight column in a header row, or None (no weights)."""
     if weight is None:
         return None
     low = [f.lower() for f in fields]
@@ -331,13 +285,8 @@ def _csv_weight_column(fields, weight, path, lineno):
 
 
 class _CSVWeights:
-    """Which rows of a CSV edge list carry a weight, and where.
-
-    A file either has a weight column -- a header naming it, or (without a
-    header) a third field on its first edge row -- and then every row needs
-    its weight, or it has none and every edge weighs 1.  ``weight=None``
-    ignores any weights.
-    """
+    """Which rows of a CSV edge list carry a weight: all (a header's weight
+    column, or a third field on the first row) or none."""
 
     def __init__(self, weight):
         self.weight = weight
@@ -373,60 +322,67 @@ class _CSVWeights:
         return fields[2] if has else ""
 
 
-def _field_count(fields, header, header_line):
-    return (f"{len(fields)} field(s), but the header (line {header_line}) names "
-            f"{len(header)} columns ({','.join(header)}); give every row one field "
-            "per column")
+def _csv_table(path, names, counts, what, on_header=None, hint=""):
+    """Yield ``(k, line, fields, named fields, header?)`` of the data rows of a
+    CSV table of the columns ``names``: by a first row naming any of them (a
+    header, then one field per header column), else ``len(fields)`` in
+    ``counts``; ``on_header(fields, line)`` sees the header."""
+    expected = ",".join(names) + ("[,weight]" if 3 in counts else "")
+    cols = header = None
+    n_rows = 0
+    for k, (lineno, fields) in enumerate(_split_rows(_read_text(path), path)):
+        if k == 0 and any(f.lower() in names for f in fields):
+            cols = _header_columns(fields, names, expected, path, lineno)
+            header = (fields, lineno)
+            if on_header is not None:
+                on_header(fields, lineno)
+            continue
+        if cols is None:
+            if len(fields) not in counts:
+                raise _error(path, lineno, f"expected {' or '.join(map(str, counts))} "
+                                           f"fields ({expected}), found {len(fields)}"
+                                           + (hint if k == 0 else ""))
+            named = fields[:len(names)]
+        else:
+            if len(fields) != len(header[0]):
+                raise _error(path, lineno,
+                             f"{len(fields)} field(s), but the header (line {header[1]}) "
+                             f"names {len(header[0])} columns ({','.join(header[0])}); "
+                             "give every row one field per column")
+            named = [fields[c] for c in cols]
+        n_rows += 1
+        yield k, lineno, fields, named, cols is not None
+    if n_rows == 0:
+        raise _error(path, None, f"no {what} found (the file is empty or has only "
+                                 "a header/comments)")
+
+
+_HEADER_HINT = " (a header row must name the columns source,target[,weight])"
 
 
 def _read_csv_graph(path, weight, self_loops):
-    text = _read_text(path)
     g = _Graph(path=str(path), nodes=[], kind="csv")
-    rows = _split_rows(text, path)
     index, seen = {}, {}
-    cols = None          # header mode: (i_source, i_target)
     weights = _CSVWeights(weight)
-    n_rows = 0
-    for k, (lineno, fields) in enumerate(rows):
-        low = [f.lower() for f in fields] if k == 0 else ()
-        if k == 0 and ("source" in low or "target" in low):
-            cols = _header_columns(fields, ("source", "target"),
-                                   "source,target[,weight]", path, lineno)
-            header, header_line = fields, lineno
-            weights.column = _csv_weight_column(fields, weight, path, lineno)
-            continue
-        if cols is None:
-            if len(fields) < 2 or len(fields) > 3:
-                hint = (" (a header row must name the columns source,target[,weight])"
-                        if k == 0 else "")
-                raise _error(path, lineno,
-                             f"expected 2 or 3 fields (source,target[,weight]), found "
-                             f"{len(fields)}{hint}")
-            u, v = fields[0], fields[1]
-        else:
-            if len(fields) != len(header):
-                raise _error(path, lineno, _field_count(fields, header, header_line))
-            u, v = fields[cols[0]], fields[cols[1]]
+
+    def on_header(fields, lineno):
+        weights.column = _csv_weight_column(fields, weight, path, lineno)
+
+    for k, lineno, fields, (u, v), header in _csv_table(
+            path, ("source", "target"), (2, 3), "edges", on_header, _HEADER_HINT):
         if not u or not v:
-            which = "source" if not u else "target"
-            raise _error(path, lineno, f"empty {which} node name")
-        wtext = weights.text(fields, lineno, path, cols is not None)
+            raise _error(path, lineno, f"empty {'source' if not u else 'target'} node name")
+        wtext = weights.text(fields, lineno, path, header)
         try:
             w = 1.0 if wtext == "" else _parse_weight(wtext)
         except ValueError as exc:
-            hint = (" (a header row must name the columns source,target[,weight])"
-                    if k == 0 and cols is None and "not a number" in str(exc) else "")
+            hint = _HEADER_HINT if k == 0 and not header and "not a number" in str(exc) else ""
             raise _error(path, lineno, f"{exc}{hint}") from None
         _add_edge(g, seen, index, u, v, w, lineno, self_loops, None)
-        n_rows += 1
-    if n_rows == 0:
-        raise _error(path, None, "no edges found (the file is empty or has only "
-                                 "a header/comments)")
     return g
 
 
-# ----------------------------------------------------------------------
-# GraphML (read with expat, one pass: every element knows its line)
+# GraphML is read with expat in one pass: every element knows its line.
 _GRAPHML_NS = "http://graphml.graphdrawing.org/xmlns"
 _GRAPHML_TYPES = ("boolean", "int", "long", "float", "double", "string")
 _INTEGER = re.compile(r"[+-]?[0-9]+\Z")
@@ -469,8 +425,7 @@ def _graphml_value(text, key, path, line):
 
 
 class _GraphMLParser:
-    """The one <graph> of a GraphML file: keys (with their <default>),
-    nodes and edges in file order, each with its line."""
+    """The one <graph> of a GraphML file: keys, nodes and edges with lines."""
 
     def __init__(self, path):
         self.path = path
@@ -673,8 +628,7 @@ def _missing_weight(u, v, weight, names):
 
 
 def _edges_into(g, edges, weight, self_loops, nodes_known, where):
-    """Add the ``(u, v, line, attrs, describe)`` edges of a GraphML/JSON file to
-    ``g``, with their weights (shared by both readers)."""
+    """Add the ``(u, v, line, attrs, describe)`` edges of a GraphML/JSON file."""
     index, seen = {v: i for i, v in enumerate(g.nodes)}, {}
     for u, v, line, attrs, describe in edges:
         what = describe or f"edge {u!r} -> {v!r}"
@@ -719,11 +673,9 @@ def _read_graphml_graph(path, weight, self_loops):
     return g
 
 
-# ----------------------------------------------------------------------
-# JSON (node-link graphs and clusters files)
 class _JSONRefusal(Exception):
-    """Raised inside :func:`json.loads` hooks; turned into a FileFormatError
-    with a line by :func:`_load_json`."""
+    """Raised inside :func:`json.loads` hooks (a FileFormatError with a line
+    in :func:`_load_json`)."""
 
     def __init__(self, what, key=None, digits=None):
         super().__init__(what)
@@ -756,9 +708,8 @@ _JSON_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?|[\[\]{}]|-?[0-9]{'
 
 
 def _json_locate(text, *, key=None, depth=None, digits=False):
-    """Line of the first repeated ``key`` of one object, of the first bracket
-    deeper than ``depth``, or of the first over-long integer: one scan of the
-    text, made only when an error is reported."""
+    """Line of the first repeated ``key`` of one object, bracket deeper than
+    ``depth`` or over-long integer (a scan made only for an error)."""
     stack = []
     for m in _JSON_TOKEN.finditer(text):
         tok = m.group(0)
@@ -784,9 +735,8 @@ def _json_locate(text, *, key=None, depth=None, digits=False):
 
 
 def _load_json(path):
-    """The parsed JSON of ``path`` and its text.  Refused: invalid JSON,
-    a repeated key in an object, NaN/Infinity, an integer longer than
-    MAX_INT_DIGITS digits, nesting deeper than MAX_JSON_DEPTH."""
+    """The parsed JSON of ``path`` and its text (strict: no repeated keys,
+    NaN, over-long integers or too deep nesting)."""
     text = _read_text(path)
     try:
         data = json.loads(text, object_pairs_hook=_json_object, parse_int=_json_int,
@@ -811,7 +761,7 @@ def _load_json(path):
 
 
 def _too_deep(data):
-    """Whether ``data`` nests more than MAX_JSON_DEPTH lists/objects (iterative)."""
+    """Whether ``data`` nests more than MAX_JSON_DEPTH lists/objects."""
     level = [data]
     for _ in range(MAX_JSON_DEPTH):
         level = [x for v in level if isinstance(v, (list, dict))
@@ -826,7 +776,8 @@ def _find_line(text, pattern):
     return None if m is None else _line_of(text, m.start())
 
 
-def _json_id(x):
+def _is_name(x):
+    """Whether ``x`` is a node or cluster name a file can hold (str or int)."""
     return isinstance(x, (str, int)) and not isinstance(x, bool)
 
 
@@ -871,7 +822,7 @@ def _read_json_graph(path, weight, self_loops):
         if not isinstance(nd, dict) or "id" not in nd:
             raise _error(path, None, f'nodes[{i}] is not an object with an "id"')
         v = nd["id"]
-        if not _json_id(v):
+        if not _is_name(v):
             raise _error(path, None, f"nodes[{i}].id is {json.dumps(v)[:40]}; node ids "
                                      "must be strings or integers")
         if v in first:
@@ -889,7 +840,7 @@ def _read_json_graph(path, weight, self_loops):
             raise _error(path, None, f'{where} is not an object with "source" and '
                                      '"target"')
         for end in ("source", "target"):
-            if not _json_id(e[end]):
+            if not _is_name(e[end]):
                 raise _error(path, None, f"{where}.{end} is {json.dumps(e[end])[:40]}; "
                                          "a node id is a string or an integer")
         attrs = {k: x for k, x in e.items() if k not in _LINK_KEYS}
@@ -899,21 +850,17 @@ def _read_json_graph(path, weight, self_loops):
     return g
 
 
-# ----------------------------------------------------------------------
-# clusters files
 @dataclass
 class _Clusters:
-    """Clusters read from a file: ``{label: [(name, ref), ...]}`` in order;
-    ``ref`` is the line (CSV), or the entry's number in the file, whose line
-    ``locate(ref)`` finds by a scan of the text (JSON: only for an error)."""
+    """``{label: [(name, ref), ...]}`` of a clusters file; ``ref`` is the line
+    (CSV) or the entry's number, whose line ``locate(ref)`` finds (JSON)."""
 
     path: str
     groups: dict
-    text: str = ""
     locate: object = None
 
     def line(self, ref):
-        """The line of an entry, or a function finding it (see :func:`_error`)."""
+        """The line of an entry, or a function finding it."""
         return ref if self.locate is None else (lambda: self.locate(ref))
 
     def as_dict(self):
@@ -921,26 +868,9 @@ class _Clusters:
 
 
 def _read_csv_clusters(path):
-    text = _read_text(path)
     groups, where = {}, {}
-    cols = None
-    n_rows = 0
-    for k, (lineno, fields) in enumerate(_split_rows(text, path)):
-        low = [f.lower() for f in fields] if k == 0 else ()
-        if k == 0 and ("node" in low or "cluster" in low):
-            cols = _header_columns(fields, ("node", "cluster"), "node,cluster",
-                                   path, lineno)
-            header, header_line = fields, lineno
-            continue
-        if cols is None:
-            if len(fields) != 2:
-                raise _error(path, lineno,
-                             f"expected 2 fields (node,cluster), found {len(fields)}")
-            node, label = fields
-        else:
-            if len(fields) != len(header):
-                raise _error(path, lineno, _field_count(fields, header, header_line))
-            node, label = fields[cols[0]], fields[cols[1]]
+    for _, lineno, _, (node, label), _ in _csv_table(path, ("node", "cluster"), (2,),
+                                                      "clusters"):
         if not node:
             raise _error(path, lineno, "empty node name")
         if not label:
@@ -951,24 +881,15 @@ def _read_csv_clusters(path):
                          f"{where[node]}); every node belongs to one cluster")
         where[node] = lineno
         groups.setdefault(label, []).append((node, lineno))
-        n_rows += 1
-    if n_rows == 0:
-        raise _error(path, None, "no clusters found (the file is empty or has only "
-                                 "a header/comments)")
-    return _Clusters(str(path), groups, text)
-
-
-def _is_name(x):
-    return isinstance(x, (str, int)) and not isinstance(x, bool)
+    return _Clusters(str(path), groups)
 
 
 _JSON_SCALAR = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?|[\[\]{}]|[^\s,:\[\]{}"]+')
 
 
 def _json_entry_line(text, k, kind):
-    """Line of the k-th object key (``kind="key"``) or of the k-th value inside
-    a list inside the top-level value (``kind="member"``) of a JSON text:
-    one scan, made only when an error names the entry."""
+    """Line of the k-th object key (``kind="key"``) or k-th list member
+    (``kind="member"``) of a JSON text."""
     depth, n = 0, -1
     for m in _JSON_SCALAR.finditer(text):
         tok = m.group(0)
@@ -1005,52 +926,41 @@ def _read_json_clusters(path):
         groups.setdefault(label, []).append((node, k))
 
     k = 0
-    if isinstance(data, list):
-        if not data:
-            raise _error(path, 1, "the list of clusters is empty")
-        for c, members in enumerate(data):
+    if isinstance(data, list) and not data:
+        raise _error(path, 1, "the list of clusters is empty")
+    if isinstance(data, dict) and not data:
+        raise _error(path, 1, "the clusters object is empty")
+    listed = isinstance(data, list)
+    if listed or (isinstance(data, dict) and all(isinstance(x, list) for x in data.values())):
+        # [[nodes], ...] or {cluster: [nodes]}
+        for c, (label, members) in enumerate(enumerate(data) if listed else data.items()):
+            name = f"clusters[{c}]" if listed else f"cluster {label!r}"
             if not isinstance(members, list):
                 raise _error(path, None,
                              f"clusters[{c}] is {json.dumps(members)[:40]}, not a list of "
                              "nodes (expected [[node, ...], ...] or {node: cluster})")
             if not members:
-                raise _error(path, None, f"clusters[{c}] is empty")
+                raise _error(path, None if listed else place(c, "key"), f"{name} is empty")
             for v in members:
                 if not _is_name(v):
                     raise _error(path, place(k, "member"),
-                                 f"clusters[{c}] has node {json.dumps(v)[:40]}; node "
-                                 "names must be strings or integers")
-                add(c, v, k)
+                                 f"{name} has node {json.dumps(v)[:40]}; node names "
+                                 "must be strings or integers")
+                add(label, v, k)
                 k += 1
+    elif isinstance(data, dict) and all(_is_name(x) for x in data.values()):
+        for k, (node, label) in enumerate(data.items()):             # {node: cluster}
+            add(label, node, k)
     elif isinstance(data, dict):
-        if not data:
-            raise _error(path, 1, "the clusters object is empty")
-        values = list(data.values())
-        if all(isinstance(x, list) for x in values):        # {cluster: [nodes]}
-            for c, (label, members) in enumerate(data.items()):
-                if not members:
-                    raise _error(path, place(c, "key"), f"cluster {label!r} is empty")
-                for v in members:
-                    if not _is_name(v):
-                        raise _error(path, place(k, "member"),
-                                     f"cluster {label!r} has node {json.dumps(v)[:40]}; "
-                                     "node names must be strings or integers")
-                    add(label, v, k)
-                    k += 1
-        elif all(_is_name(x) for x in values):                # {node: cluster}
-            for k, (node, label) in enumerate(data.items()):
-                add(label, node, k)
-        else:
-            c, bad = next((c, b) for c, b in enumerate(data) if not _is_name(data[b]))
-            raise _error(path, place(c, "key"),
-                         f"entry {bad!r}: {json.dumps(data[bad])[:40]} is neither a "
-                         "cluster label (string/integer) nor a list of nodes; "
-                         "expected {node: cluster}, {cluster: [nodes]} or "
-                         "[[nodes], ...]")
+        c, bad = next((c, b) for c, b in enumerate(data) if not _is_name(data[b]))
+        raise _error(path, place(c, "key"),
+                     f"entry {bad!r}: {json.dumps(data[bad])[:40]} is neither a "
+                     "cluster label (string/integer) nor a list of nodes; "
+                     "expected {node: cluster}, {cluster: [nodes]} or [[nodes], ...]")
     else:
         raise _error(path, 1, f"expected a JSON object {{node: cluster}} or a list "
                               f"of node lists, found a JSON {type(data).__name__}")
-    return _Clusters(str(path), groups, text, lambda k: _json_entry_line(text, k, kind))
+    return _Clusters(str(path), groups, lambda k: _json_entry_line(text, k, kind))
 
 
 def _read_clusters_file(path, fmt=None):
@@ -1073,27 +983,20 @@ def read_clusters(path, *, format=None):
     Returns
     -------
     dict
-        ``{cluster label: [node name, ...]}``, clusters in order of first
-        appearance in the file, nodes in file order (the first node of each
-        cluster becomes its representative). A JSON list of lists gets the
-        labels ``0, 1, ...``. CSV names and labels are strings.
+        ``{cluster label: [node name, ...]}`` in file order (the first node
+        of each cluster is its representative); a JSON list of lists gets the
+        labels ``0, 1, ...``; CSV names and labels are strings.
 
     Raises
     ------
     FileFormatError
-        Malformed file (missing column, wrong number of fields, a node in
-        two clusters, empty cluster, invalid JSON); the message names the
-        file and the line.
+        A malformed file; the message names the file and the line.
     OSError
         The file cannot be read.
 
     See Also
     --------
     read_network, write_network
-
-    Notes
-    -----
-    In the paper: Section II (the clusters G_1, ..., G_N).
 
     Examples
     --------
@@ -1112,8 +1015,6 @@ def read_clusters(path, *, format=None):
     return _read_clusters_file(path, format).as_dict()
 
 
-# ----------------------------------------------------------------------
-# matching clusters to graph nodes
 class _NodeIndex:
     """Look up a name among the graph's nodes: exactly, else by str()."""
 
@@ -1137,13 +1038,8 @@ class _NodeIndex:
 
 
 def _partition_from_file(cl, g):
-    """The clusters of a clusters file as lists of graph node names.
-
-    Names are matched to graph nodes here (exactly, else by ``str``);
-    whether the result partitions the graph's nodes is decided by
-    :func:`gcons_control._clusters.parse_clusters`, the package's one parser,
-    and a refusal is reported in the file's terms (line, names).
-    """
+    """The clusters of a clusters file as lists of graph node names; the
+    partition is checked by ``parse_clusters`` and reported in the file's terms."""
     idx = _NodeIndex(g.nodes)
     position = {v: i for i, v in enumerate(g.nodes)}
     parts, entries = [], []
@@ -1167,9 +1063,8 @@ def _partition_from_file(cl, g):
 
 
 def _file_partition_error(cl, g, entries, exc):
-    """The FileFormatError for clusters that ``parse_clusters`` refused:
-    ``entries`` are ``(node position, name in the file, graph node, line)``
-    in file order."""
+    """The FileFormatError for clusters that ``parse_clusters`` refused
+    (``entries``: ``(position, name in the file, graph node, line)``)."""
     count = np.bincount([e[0] for e in entries], minlength=len(g.nodes))
     seen = set()
     for i, name, v, line in entries:
@@ -1187,26 +1082,18 @@ def _file_partition_error(cl, g, entries, exc):
 
 def _partition_from_mapping(mapping, g):
     idx = _NodeIndex(g.nodes)
-    if is_cluster_mapping(mapping):            # {cluster: [nodes]}
-        out = {}
-        for label, members in mapping.items():
-            part = []
-            for name in members:
-                v = idx.find(name)
-                if v is None:
-                    raise ClusteringError(
-                        f"clusters[{label!r}] names node {name!r}, which is not a node "
-                        f"of {g.path}")
-                part.append(v)
-            out[label] = part
-        return out
-    labels = {}
-    for name, label in mapping.items():
+
+    def node(name, what):
         v = idx.find(name)
         if v is None:
             raise ClusteringError(
-                f"clusters mapping names node {name!r}, which is not a node of {g.path}")
-        labels[v] = label
+                f"{what} names node {name!r}, which is not a node of {g.path}")
+        return v
+
+    if is_cluster_mapping(mapping):            # {cluster: [nodes]}
+        return {label: [node(name, f"clusters[{label!r}]") for name in members]
+                for label, members in mapping.items()}
+    labels = {node(name, "clusters mapping"): label for name, label in mapping.items()}
     missing = [v for v in g.nodes if v not in labels]
     if missing:
         raise ClusteringError(
@@ -1238,15 +1125,13 @@ def _has_attribute(g, attr):
 
 
 def _file_clusters(path, g):
-    """(clusters as lists of graph nodes, the file's labels) of a clusters
-    file: the file's order, and its labels as the cluster names."""
+    """(clusters as lists of graph nodes, the file's labels as names)."""
     cl = _read_clusters_file(path)
     return _partition_from_file(cl, g), tuple(cl.groups)
 
 
 def _resolve_clusters(clusters, g):
-    """(clusters for the constructor, cluster names or None): names come
-    from a clusters file, else the constructor names the clusters."""
+    """(clusters for the constructor, cluster names of a file or None)."""
     if isinstance(clusters, os.PathLike) or (isinstance(clusters, str)
                                              and os.path.isfile(clusters)):
         return _file_clusters(os.fspath(clusters), g)
@@ -1280,7 +1165,6 @@ def _cluster_spec(clusters, g):
     return clusters   # sequence of node-name lists or labels: the constructor checks
 
 
-# ----------------------------------------------------------------------
 def read_network(graph_path, clusters=None, *, weight="weight", format=None,
                  **net_kwargs):
     """Read a clustered network from a graph file and a clustering.
@@ -1291,51 +1175,31 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         The graph file:
 
         * **CSV edge list** (``.csv``, ``.tsv``, ``.txt``, ``.edges``,
-          ``.edgelist``): one edge ``source,target[,weight]`` per row; the
-          delimiter is a comma, a tab or whitespace (read from the first
-          row; fields may be quoted, on one line, and are stripped of
-          surrounding blanks); an optional header row naming the columns
-          ``source``, ``target`` and the weight column (``weight`` by
-          default; other columns are ignored, each named once), and then
-          every row has one field per header column; blank lines and
-          lines starting with an unquoted ``#`` are skipped.  A file with a weight column (in the header, or a third
-          field on the first edge row) needs a weight on every row: a row
-          without one is an error naming its line.  A file without any
-          weight column (every row ``source,target``, or a header naming
-          only those two) is an unweighted edge list: every edge weighs 1.
+          ``.edgelist``): rows ``source,target[,weight]``, delimited by a
+          comma, a tab or whitespace; an optional header names the columns
+          ``source``, ``target`` and the weight column (others ignored);
+          blank lines and lines starting with ``#`` are skipped.  With a
+          weight column every row needs its weight; without one every edge
+          weighs 1.
         * **GraphML** (``.graphml``, ``.xml``): one directed ``<graph>``;
-          ``<key>`` types and ``<default>`` values are applied; hyperedges,
-          ports, nested graphs and a document type declaration are refused.
-        * **JSON node-link** (``.json``), as written by
-          :func:`networkx.node_link_data` (``"edges"`` or the older
-          ``"links"`` key); it must say ``"directed": true``.
+          ``<key>`` types and ``<default>`` values are applied.
+        * **JSON node-link** (``.json``), as :func:`networkx.node_link_data`
+          writes it (``"edges"`` or ``"links"``), with ``"directed": true``.
     clusters : None, str, os.PathLike, mapping or sequence
-        * a path to a clusters file (see :func:`read_clusters`): clusters
-          keep the file's order, the first listed node of each is its
-          representative, and ``net.cluster_names`` are the file's labels
-          (strings for CSV; strings or integers for JSON; ``0..N-1`` for a
-          JSON list of lists);
-        * the name of a node attribute of a GraphML/JSON graph (the labels
-          are numbered as :class:`~gcons_control.ClusteredNetwork` numbers
-          labels, and kept in ``net.cluster_names``);
-        * None: the node attribute ``"cluster"`` if the graph has one;
-        * a ``{node: label}`` or ``{cluster: [nodes]}`` mapping, a sequence
-          of node-name sequences or one label per node (in ``net.nodes``
-          order), as in :meth:`ClusteredNetwork.from_networkx`.
+        A clusters file (:func:`read_clusters`; its order, representatives
+        and labels as ``net.cluster_names``), the name of a node attribute
+        of a GraphML/JSON graph, None (the attribute ``"cluster"``), or the
+        clusters themselves as :class:`~gcons_control.ClusteredNetwork`
+        takes them.
     weight : str or None
-        The edge attribute (GraphML/JSON) or CSV header column holding the
-        weights (default ``"weight"``).  Every GraphML/JSON edge must carry
-        it: an edge without it is an error naming the edge (and its line
-        in GraphML) and the attributes the edges do have.  None: unit
-        weights, whatever the file holds -- the only way to ask for them,
-        besides a CSV edge list without a weight column.
+        The edge attribute or CSV column of the weights (default
+        ``"weight"``); every GraphML/JSON edge must carry it.  None: unit
+        weights.
     format : {"csv", "graphml", "json"}, optional
         Default: from the suffix of ``graph_path``.
     **net_kwargs
-        ``eep_tol`` (also spelled ``tol``), ``self_loops`` (``"raise"``: a
-        self-loop in the file is an error naming its line; ``"ignore"``:
-        dropped), ``allow_trivial``, as in
-        :class:`~gcons_control.ClusteredNetwork`.
+        ``eep_tol`` (also ``tol``), ``self_loops`` (``"raise"`` or
+        ``"ignore"``) and ``allow_trivial``, as in ``ClusteredNetwork``.
 
     Returns
     -------
@@ -1345,33 +1209,22 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     Raises
     ------
     FileFormatError
-        A malformed graph or clusters file: a non-numeric, negative or
-        infinite weight, a missing weight (a CSV row of a weighted edge
-        list, a GraphML/JSON edge without the ``weight`` attribute), a
-        missing column, a wrong number of fields, a repeated edge, node,
-        key or column, a self-loop, an undirected GraphML/JSON graph, a
-        second GraphML graph, invalid XML/JSON, an over-long integer or too
-        deep JSON, an unknown node in the clusters file, a node without a
-        cluster. The message names the file, the line (always for CSV and
-        GraphML; when it can be located for JSON, else the JSON path) and
-        the problem.
+        A malformed graph or clusters file (a bad or missing weight, a
+        repeated edge, node, key or column, a self-loop, an undirected
+        graph, invalid XML/JSON, an unknown node in the clusters file, a
+        node without a cluster, ...); the message names the file, the line
+        (or JSON path) and the problem.
     ParameterError
-        ``weight`` naming the edges' ``source``/``target``/``key`` in JSON,
-        or a graph invalid for other reasons, as raised by
-        ``ClusteredNetwork``.
+        ``weight`` naming an edge's ``source``/``target``/``key`` in JSON, or
+        a graph ``ClusteredNetwork`` refuses.
     ClusteringError
-        The clustering is invalid for other reasons (e.g. trivial), as
-        raised by ``ClusteredNetwork``.
+        A clustering ``ClusteredNetwork`` refuses.
     OSError
-        A file cannot be read (e.g. FileNotFoundError).
+        A file cannot be read.
 
     See Also
     --------
     write_network, read_clusters, gcons_control.ClusteredNetwork.from_edges
-
-    Notes
-    -----
-    In the paper: eq. (2) (edge direction), Assumption 1.
 
     Examples
     --------
@@ -1424,12 +1277,8 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         nodes=list(g.nodes), **net_kwargs)
 
 
-# ----------------------------------------------------------------------
-# writing
-#: Characters a name cannot hold in each kind of file (besides surrogates,
-#: which no UTF-8 file can hold): a CSV reader strips fields, splits lines
-#: and skips "#" comments; XML has no control characters and turns
-#: tab/newline in attribute values into spaces.
+#: Characters a name cannot hold in a CSV field (stripped, split at line
+#: breaks) and in XML (no control characters; tab and newline become spaces).
 _LINE_BREAKS = frozenset("\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029")
 _XML_BAD = frozenset(chr(c) for c in range(0x20)) | {"\ufffe", "\uffff"}
 
@@ -1502,8 +1351,7 @@ def _json_writer(data):
 
 
 def _graph_writer(net, fmt, weight, nodes, cnames):
-    """A function writing the graph file to an open text file (every check
-    made before: nothing is written for a network the file cannot hold)."""
+    """A function writing the graph file to an open text file."""
     if fmt == "csv":
         return _csv_writer(["source", "target", weight],
                            ([nodes[k], nodes[l], repr(w)] for k, l, w in _edges_by_source(net)))
@@ -1540,8 +1388,8 @@ def _open_temp(path):
 
 
 def _file_mode(path):
-    """Permissions for a file replacing ``path``: the old file's, else the
-    ones a new file gets (0666 less the umask)."""
+    """Permissions for a file replacing ``path``: the old file's, else 0666
+    less the umask."""
     try:
         return os.stat(path).st_mode & 0o7777
     except OSError:
@@ -1551,11 +1399,9 @@ def _file_mode(path):
 
 
 def _write_files(jobs):
-    """Write every ``(path, write)`` of ``jobs`` to a temporary file in the
-    target's folder, then, once all are complete and on disk, rename them
-    over their targets in order.  A failure or an interrupt at any point
-    before the renames leaves every old file as it was (and no temporary
-    file behind)."""
+    """Write every ``(path, write)`` to a temporary file next to its target,
+    then rename all in order: a failure before the renames leaves the old
+    files (and no temporary file)."""
     import tempfile
 
     temps = []
@@ -1590,8 +1436,7 @@ def _same_file(a, b):
         return False
 
 
-#: Keys a weight attribute cannot be named in each graph format (they hold
-#: the edge's ends, or the file's structure).
+#: Names a weight attribute cannot have in each graph format.
 _RESERVED_WEIGHT_NAMES = {"csv": ("source", "target"), "json": _LINK_KEYS,
                           "graphml": ()}
 
@@ -1599,35 +1444,29 @@ _RESERVED_WEIGHT_NAMES = {"csv": ("source", "target"), "json": _LINK_KEYS,
 def write_network(net, graph_path, clusters_path=None, *, format=None, weight="weight"):
     """Write a clustered network to files that :func:`read_network` reads back.
 
+    ``read_network(graph_path, clusters_path, weight=weight)`` returns the same
+    weights bit for bit, the same clusters, representatives and names (as
+    text for CSV and GraphML node ids).  A failed or interrupted write
+    leaves the old files intact.
+
     Parameters
     ----------
     net : ClusteredNetwork
-        Node names (``net.nodes``) and cluster names (``net.cluster_names``)
-        must be strings or integers, with distinct text forms.
+        Node and cluster names must be strings or integers with distinct
+        text forms.
     graph_path : str or os.PathLike
-        The graph file, in the format of its suffix (as for
-        :func:`read_network`) or of ``format``:
-
-        * **CSV**: a header ``source,target,<weight>`` and one row per edge
-          ``k -> l`` (``adjacency[l, k]``), sorted by source then target
-          node position; weights as Python's shortest exact ``repr``.
-          Needs ``clusters_path`` (an edge list has no place for clusters)
-          and every node on an edge (an isolated node has no row).
-        * **GraphML** (:func:`networkx.write_graphml`) and **JSON
-          node-link** (:func:`networkx.node_link_data`, key ``"edges"``),
-          from :meth:`ClusteredNetwork.to_networkx`: nodes in position
-          order with the node attribute ``"cluster"`` (the cluster name),
-          edges with the attribute ``weight``.
+        The graph file, in the format of its suffix or of ``format``: CSV (a
+        header ``source,target,<weight>``, one row per edge sorted by source
+        then target; needs ``clusters_path`` and no isolated node), GraphML
+        or JSON node-link (from :meth:`ClusteredNetwork.to_networkx`, with the
+        node attribute ``"cluster"``).
     clusters_path : str or os.PathLike, optional
-        Also write a clusters file (format from its suffix: CSV rows
-        ``node,cluster`` with a header, or a JSON object ``{node:
-        cluster}``), the clusters in order and each cluster's nodes in
-        order (its representative first).
+        Also write a clusters file (CSV ``node,cluster`` or JSON ``{node:
+        cluster}``), in cluster order, representatives first.
     format : {"csv", "graphml", "json"}, optional
         Format of the graph file (default: from the suffix).
     weight : str
-        Name of the weight column (CSV) or edge attribute; read the files
-        back with the same ``weight``.
+        Name of the weight column or edge attribute.
 
     Returns
     -------
@@ -1639,36 +1478,11 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
         ``net`` is not a ClusteredNetwork, ``weight`` not a string.
     ParameterError
         An unknown format or suffix; a CSV graph without ``clusters_path``
-        or with an isolated node; a name that the file cannot hold exactly
-        (not a string or integer; two names with the same text; in CSV an
-        empty name, leading or trailing whitespace, a leading ``#``, a line
-        break; in GraphML a control character; cluster names mixing
-        strings and integers in GraphML); ``weight`` naming the edges'
-        ``source`` or ``target`` (CSV, JSON; also ``key`` in JSON) or not a
-        valid CSV column name; ``graph_path`` and ``clusters_path`` the
-        same file.
+        or with an isolated node; a name that the file cannot hold exactly;
+        ``weight`` naming an edge's ends; ``graph_path`` and
+        ``clusters_path`` the same file.
     OSError
-        A file cannot be written (e.g. a full disk): the old files are then
-        left as they were.
-
-    Notes
-    -----
-    A failed or interrupted write leaves the old files intact (never a
-    truncated file, nor a new graph with old clusters).
-
-    Round trip: ``read_network(graph_path, clusters_path, weight=weight)``
-    returns the same weights bit for bit, the same clusters in the same
-    order with the same representatives, and the same node and cluster
-    names -- as text (``str``) for CSV files and GraphML node ids, exactly
-    (strings and integers) for JSON files.  The node order (``net.nodes``)
-    is kept by GraphML and JSON; a CSV edge list orders the nodes by first
-    appearance.  Without ``clusters_path``, ``read_network(graph_path)``
-    reads the ``"cluster"`` attribute, which numbers the clusters in
-    sorted name order with the lowest node as representative
-    (:class:`ClusteredNetwork`'s label form): the same network when it was
-    built from labels.
-
-    In the paper: eq. (2) (edge direction).
+        A file cannot be written (the old files are then left as they were).
 
     See Also
     --------

@@ -91,7 +91,6 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
 
     Examples
     --------
-    >>> import matplotlib; matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt
     >>> import control, numpy as np
     >>> from gcons_control import paper_network, harmonic_oscillator
@@ -205,7 +204,6 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True, title=No
 
     Examples
     --------
-    >>> import matplotlib; matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt
     >>> import control, numpy as np
     >>> from gcons_control import paper_network, harmonic_oscillator
@@ -309,7 +307,6 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
 
     Examples
     --------
-    >>> import matplotlib; matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt
     >>> import control, numpy as np
     >>> from gcons_control import paper_network, harmonic_oscillator
@@ -479,7 +476,6 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
 
     Examples
     --------
-    >>> import matplotlib; matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt
     >>> import numpy as np
     >>> h = np.geomspace(0.01, 1, 5)
