@@ -3,19 +3,11 @@
 A python-control extension implementing Liu & Wong, "Group Consensus of
 Linear Multi-agent Systems under Nonnegative Directed Graphs".
 
-Layers, from the bottom up (each imports only the layers listed before it and
-the shared private modules beneath them all; see ``docs/architecture.md``):
-
-* :mod:`gcons_control.graph` -- the paper's graph algebra (numpy, scipy,
-  networkx only);
-* :mod:`gcons_control.protocol` -- the consensus protocol (2) with
-  python-control: gain and bounds, closed loop, stability, simulation,
-  patterns, admissible couplings;
-* :mod:`gcons_control.plotting` -- every figure (matplotlib);
-* :mod:`gcons_control.paper` -- the paper's example and its reproduction;
-* :mod:`gcons_control.io`, :mod:`gcons_control.sweeps` and
-  :mod:`gcons_control.cli` on top; :mod:`gcons_control.exceptions` beneath
-  every layer.
+Subpackages: :mod:`~gcons_control.graph` (the paper's graph algebra),
+:mod:`~gcons_control.protocol` (the protocol (2) with python-control),
+:mod:`~gcons_control.plotting`, :mod:`~gcons_control.paper` (the paper's
+example), :mod:`~gcons_control.io`, :mod:`~gcons_control.sweeps`,
+:mod:`~gcons_control.cli`; the layers are in ``docs/architecture.md``.
 """
 
 from .exceptions import *  # noqa: F403

@@ -1,25 +1,11 @@
 """Progress bars for long work (private): one helper for every layer.
 
-Every call that can run longer than a few seconds at 10^4-10^6 agents takes
-``progress=True`` (the default) and reports through :func:`progress_bar`:
-a :mod:`tqdm` bar on standard error that appears only once the work has
-lasted :data:`DELAY` seconds (so small problems print nothing), with the
-rate and an estimate of the time left when the total is known.
-
-Three things must all allow a bar:
-
-* the call's own ``progress`` switch, and that of every call it was made
-  from (``progress=False`` on an outer call silences every inner bar:
-  :func:`honours_progress` wraps each public call that takes ``progress``);
-* the global setting, :func:`gcons_control.set_progress` or, before any
-  call of it, the environment variable ``GCONS_PROGRESS``: ``"auto"``
-  (default: bars only when standard error is a terminal or a notebook),
-  ``"always"`` (also into files and pipes), ``"never"``;
-* in ``"auto"`` mode, a terminal (or a Jupyter kernel) on standard error,
-  so ``gcons-control paper > out.txt 2>&1`` writes no ``\\r`` fragments.
-
-tqdm is a dependency of the package; if it cannot be imported the bar is
-silently a no-op.
+Every long call takes ``progress=True`` and reports through
+:func:`progress_bar`: a :mod:`tqdm` bar on standard error shown once the work
+has lasted :data:`DELAY` seconds.  A bar needs the call's ``progress`` and
+that of every call it was made from (:func:`honours_progress`), and the
+global mode (:func:`set_progress`, else ``GCONS_PROGRESS``): ``"auto"`` (a
+terminal or notebook on standard error), ``"always"`` or ``"never"``.
 """
 
 import contextlib
@@ -64,11 +50,10 @@ def set_progress(mode):
     Parameters
     ----------
     mode : {"auto", "always", "never"} or bool or None
-        ``"auto"`` (the default): a bar only when standard error is a
-        terminal or a notebook; ``"always"`` (or True): also into files and
-        pipes; ``"never"`` (or False): no bar at all, whatever a call's
-        ``progress=`` says.  None: back to the environment variable
-        ``GCONS_PROGRESS`` (same values), else ``"auto"``.
+        ``"auto"`` (default): a bar only when standard error is a terminal
+        or a notebook; ``"always"`` (True): also into files and pipes;
+        ``"never"`` (False): no bar, whatever a call's ``progress=``.  None:
+        back to ``GCONS_PROGRESS`` (same values), else ``"auto"``.
 
     Returns
     -------
@@ -80,6 +65,10 @@ def set_progress(mode):
     ParameterError
         ``mode`` is none of these.
 
+    See Also
+    --------
+    get_progress
+
     Examples
     --------
     >>> import gcons_control as gc
@@ -87,10 +76,6 @@ def set_progress(mode):
     >>> gc.get_progress()
     'never'
     >>> _ = gc.set_progress(old)
-
-    See Also
-    --------
-    get_progress
     """
     global _setting
     new = None if mode is None else _mode_of(mode, "mode")
@@ -113,15 +98,15 @@ def get_progress():
     ParameterError
         ``GCONS_PROGRESS`` holds none of the accepted values.
 
+    See Also
+    --------
+    set_progress
+
     Examples
     --------
     >>> import gcons_control as gc
     >>> gc.get_progress() in ("auto", "always", "never")
     True
-
-    See Also
-    --------
-    set_progress
     """
     if _setting is not None:
         return _setting
@@ -191,21 +176,9 @@ def _readable_unit(unit):
 
 @contextlib.contextmanager
 def progress_bar(total=None, *, desc, unit="it", enabled=True):
-    """A progress bar (context manager) with ``update(k)`` and
-    ``set_postfix_str(s)``.
-
-    Parameters
-    ----------
-    total : int, optional
-        Number of steps (then tqdm shows the time left); None for an
-        open-ended count (e.g. ARPACK matrix-vector products).
-    desc : str
-        What is being done, in the user's words ("eigenvalues of L-hat").
-    unit : str
-        Name of one step, in the plural ("rows", "points").
-    enabled : bool
-        False: no output at all.  True: a bar if :func:`bars_allowed`.
-    """
+    """A bar (context manager) with ``update(k)`` and ``set_postfix_str(s)``
+    of ``total`` steps (None: open-ended) named ``unit``, doing ``desc``; drawn
+    if ``enabled`` and :func:`bars_allowed`."""
     bar = NoBar()
     if check_progress(enabled) and bars_allowed():
         try:

@@ -12,13 +12,8 @@ __all__ = []
 
 
 def coupling_bound(x):
-    """The bounds (17) and (23): ``1 / (2 x)`` for ``x`` = ``min Re lambda(L-hat)``
-    or ``lambda_underline``.
-
-    ``x = inf`` (empty spectrum: nothing to stabilize) gives 0.0; ``x <= 0``
-    (a zero eigenvalue, known exactly from Lemma 1) gives ``inf`` (no
-    coupling strength works); otherwise ``1 / (2 x)``.
-    """
+    """The bounds (17) and (23): ``1 / (2 x)``; 0.0 for ``x = inf`` (nothing
+    to stabilize), ``inf`` for ``x <= 0`` (a zero eigenvalue, Lemma 1)."""
     x = float(x)
     if math.isnan(x):
         raise ParameterError("the bound 1/(2x) is undefined for x = nan")
@@ -30,13 +25,8 @@ def coupling_bound(x):
 
 
 def riccati_residual(A, B, Q, R, P):
-    """Relative residual of ``A^T P + P A - P B R^-1 B^T P + Q = 0``.
-
-    ``||residual||_F / (2 ||A^T P||_F + ||P B R^-1 B^T P||_F + ||Q||_F)``:
-    relative to the scale of the terms, so a solution accurate to
-    round-off gives about ``eps`` whatever the units of ``A`` and ``Q``
-    (compared with :data:`RICCATI_RTOL`).  ``nan`` for a non-finite ``P``.
-    """
+    """Residual of ``A^T P + P A - P B R^-1 B^T P + Q = 0`` relative to the
+    sum of the terms' Frobenius norms (``nan`` for a non-finite ``P``)."""
     A, B, Q, R, P = (np.asarray(X, dtype=float) for X in (A, B, Q, R, P))
     if not np.all(np.isfinite(P)):
         return math.nan
@@ -48,14 +38,9 @@ def riccati_residual(A, B, Q, R, P):
 
 
 def dare_residual(A, B, Q, R, P):
-    """Relative residual of the discrete Riccati equation
-    ``A^T P A - P - A^T P B (R + B^T P B)^-1 B^T P A + Q = 0``.
-
-    ``||residual||_F`` over the sum of the Frobenius norms of the four terms
-    (so at least ``||P||_F``): a solution accurate to round-off gives about
-    ``eps`` whatever the units (compared with :data:`RICCATI_RTOL`);
-    ``nan`` for a non-finite ``P``.
-    """
+    """Residual of ``A^T P A - P - A^T P B (R + B^T P B)^-1 B^T P A + Q = 0``
+    relative to the sum of the terms' Frobenius norms (``nan`` for a
+    non-finite ``P``)."""
     A, B, Q, R, P = (np.asarray(X, dtype=float) for X in (A, B, Q, R, P))
     if not np.all(np.isfinite(P)):
         return math.nan

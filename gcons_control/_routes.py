@@ -1,11 +1,5 @@
-"""Dense or sparse, and which simulation route (private).
-
-The dense-size guard (:func:`check_dense_size`), the ``method="auto"``
-choice of the spectral routines (:func:`dense_route`), time grids
-(:func:`uniform_step`, :func:`sample_steps`) and the measured routes of
-``simulate`` (:func:`simulation_route` with :func:`laplacian_defective`,
-:func:`discrete_route`, :func:`forced_route`).
-"""
+"""Dense or sparse, time grids, and the measured ``method="auto"`` routes of
+``simulate`` (private)."""
 
 import numpy as np
 import scipy.linalg
@@ -25,13 +19,8 @@ __all__ = []
 
 
 def check_dense_size(n, *, what, alternative, dense_limit=None, m=None):
-    """Raise :class:`DenseTooLargeError` if a dense ``n x n`` object exceeds the limit.
-
-    The one guard of every dense route (eigenvalues, state matrices,
-    ``Pi``); the message names the size, the memory and the alternative.
-    A rectangular ``n x m`` object (``m=``) may hold as many entries as a
-    ``dense_limit x dense_limit`` one.
-    """
+    """Raise :class:`DenseTooLargeError` if a dense ``n x m`` object (``m=n``)
+    holds more entries than a ``dense_limit x dense_limit`` one."""
     limit = DENSE_LIMIT if dense_limit is None else int(dense_limit)
     m = n if m is None else int(m)
     if n * m > limit * limit:
@@ -43,11 +32,9 @@ def check_dense_size(n, *, what, alternative, dense_limit=None, m=None):
 
 
 def dense_route(method, n, *, dense_limit=None, small=8):
-    """``"dense"`` or ``"sparse"`` for ``method`` in ``{"auto", "dense", "sparse"}``.
-
-    ``"auto"`` is dense up to :data:`AUTO_DENSE_SIZE` (never above
-    ``dense_limit``); iterative methods need ``n >= small``.
-    """
+    """``"dense"`` or ``"sparse"``: ``"auto"`` is dense up to
+    :data:`AUTO_DENSE_SIZE` (and ``dense_limit``); iterative methods need
+    ``n >= small``."""
     if method not in ("auto", "dense", "sparse"):
         raise ParameterError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
     if method == "auto":
@@ -60,13 +47,8 @@ def dense_route(method, n, *, dense_limit=None, small=8):
 
 
 def uniform_step(t):
-    """The step ``h`` of a uniform grid ``t``, or None.
-
-    Uniform when every step is within ``GRID_RTOL * h`` of the mean step
-    ``h = (t[-1] - t[0]) / (len(t) - 1)``; relative to ``h``, so a grid
-    and its rescaling ``c t`` get the same answer.  Grids of one or two
-    points are uniform (``h = 0`` for one point).
-    """
+    """The step ``h`` of a uniform grid ``t`` (every step within ``GRID_RTOL *
+    h`` of the mean), or None; 0.0 for one point."""
     t = np.asarray(t, dtype=float)
     if t.size < 2:
         return 0.0
@@ -78,53 +60,32 @@ def uniform_step(t):
 
 
 def simulation_route(n_states, uniform, *, dense_limit=None, defective=None):
-    """``"initial_response"`` or ``"krylov"`` for ``simulate(method="auto")``.
-
-    The dense python-control route when the grid is ``uniform`` and the
-    closed loop has ``lo <= n_states <= hi`` states
-    (:data:`AUTO_SIMULATION_STATES`, never above ``dense_limit``); the
-    restarted Krylov integrator otherwise: it is faster outside that
-    measured range, and the only route for non-uniform grids.  Below
-    ``lo`` the Krylov window is the whole space and wins by its
-    eigendecomposition; ``defective`` (a callable, asked only there) says
-    whether the Laplacian is defective, where that eigendecomposition fails
-    and the dense route is faster (the paper's example: about 8x, see
-    :data:`AUTO_SIMULATION_STATES`).
-    """
+    """``"initial_response"`` or ``"krylov"`` for ``simulate(method="auto")``:
+    dense on a uniform grid inside :data:`AUTO_SIMULATION_STATES`, and below
+    it when ``defective()`` (asked only there) says the Laplacian is defective."""
+    # below the range the Krylov window is the whole space and wins by its
+    # eigendecomposition, which a defective Laplacian spoils
     lo, hi = AUTO_SIMULATION_STATES
-    if dense_limit is not None:
-        hi = min(hi, int(dense_limit))
-    if uniform and n_states < lo and n_states <= hi and defective is not None \
-            and defective():
+    if uniform and n_states < lo and _in_range(n_states, (0, hi), dense_limit) \
+            and defective is not None and defective():
         return "initial_response"
-    return "initial_response" if uniform and lo <= n_states <= hi else "krylov"
+    return ("initial_response"
+            if uniform and _in_range(n_states, AUTO_SIMULATION_STATES, dense_limit)
+            else "krylov")
 
 
 def laplacian_defective(lap):
-    """True when the Laplacian ``lap`` (dense or sparse) is defective or
-    nearly so: its eigenvector matrix ``V`` has ``cond(V) >
-    DEFECTIVE_COND_LIMIT`` (or an infinite one).  The condition number is
-    invariant under scaling ``lap``."""
+    """True when the Laplacian ``lap`` is (nearly) defective: ``cond(V) >
+    DEFECTIVE_COND_LIMIT`` for its eigenvectors ``V`` (scale invariant)."""
     _, V = scipy.linalg.eig(lap.toarray() if hasattr(lap, "toarray") else lap)
     cond = float(np.linalg.cond(V))
     return not (np.isfinite(cond) and cond <= DEFECTIVE_COND_LIMIT)
 
 
 def sample_steps(t, h):
-    """Step numbers ``k_i`` of time points ``t_i = k_i h`` (discrete time).
-
-    ``t_i`` is the sample ``k = round(t_i / h)`` when ``|t_i / h - k| <=
-    GRID_RTOL * max(|k|, 1)``: relative to ``h``, and to the number of
-    steps (the round-off of a product ``k h`` grows with ``k``), so a grid
-    and its rescaling ``(c t, c h)`` get the same answer.
-
-    Returns
-    -------
-    steps : int64 ndarray or None
-        The ``k_i``; None when some point is not a multiple of ``h``.
-    bad : int or None
-        Position of the first point that is not (None when all are).
-    """
+    """``(steps, bad)``: the step numbers ``k_i`` of ``t_i = k_i h``, within
+    ``GRID_RTOL * max(|k|, 1)``, or ``(None, first position off the grid)``."""
+    # relative to the number of steps: the round-off of k h grows with k
     t = np.asarray(t, dtype=float)
     q = t / float(h)
     k = np.rint(q)
@@ -142,20 +103,16 @@ def _in_range(n_states, lohi, dense_limit):
 
 
 def discrete_route(n_states, uniform, *, dense_limit=None):
-    """``"initial_response"`` or ``"recursion"`` for ``simulate(dt=h,
-    method="auto")``: the dense python-control route on a uniform grid
-    inside the measured range :data:`AUTO_DISCRETE_STATES` (never above
-    ``dense_limit``), the sparse recursion otherwise."""
+    """``"initial_response"`` (uniform grid inside :data:`AUTO_DISCRETE_STATES`)
+    or ``"recursion"`` for ``simulate(dt=h, method="auto")``."""
     return ("initial_response"
             if uniform and _in_range(n_states, AUTO_DISCRETE_STATES, dense_limit)
             else "recursion")
 
 
 def forced_route(n_states, uniform, *, dense_limit=None):
-    """:func:`simulation_route` for a simulation with an exogenous input:
-    dense ``forced_response`` on a uniform grid inside
-    :data:`AUTO_FORCED_STATES` (never above ``dense_limit``), Krylov
-    otherwise."""
+    """:func:`simulation_route` with an exogenous input (range
+    :data:`AUTO_FORCED_STATES`)."""
     return ("initial_response"
             if uniform and _in_range(n_states, AUTO_FORCED_STATES, dense_limit)
             else "krylov")

@@ -1,33 +1,17 @@
 """The ``gcons-control`` console script (also ``python -m gcons_control``).
 
-This module parses the arguments (including the agent matrices given as
-text, :func:`parse_matrix`), runs the workflow of each subcommand on the
-package's functions and prints its report: the ``paper`` report is
-:func:`gcons_control.paper.paper_comparison` and
-:func:`gcons_control.paper.write_paper_figures`, the ``analyze`` report
-:func:`gcons_control.analyze` on :func:`gcons_control.io.read_network`,
-with the gain, the bounds and the modal stability when agent matrices are
-given.
-
 Subcommands
 -----------
 ``gcons-control paper [--out DIR] [--seed N] [--dt H] [--no-figures] [--json]``
-    Reproduces the simulation example of Section IV-B: prints every number
-    the paper publishes next to the computed one with a match/MISMATCH
-    column, notes on the slow inter-cluster modes at ``delta = 0.4587``,
-    and writes ``fig1.png`` ... ``fig4_long.png`` into ``DIR`` (default
-    ``./figures``).  With ``--dt H`` also the example sampled with a
-    zero-order hold at period ``H`` s (:func:`gcons_control.paper.paper_comparison`
-    with ``dt=H``): the discrete Riccati gain, the exact admissible delta
-    sets, the discrete bound, whether ``delta = 2.5`` and ``0.4587`` give
-    group consensus at this ``H``, and the figures
-    ``sampled_coupling.png``, ``fig3_sampled.png``, ``fig4_sampled.png``.
+    Every number of the paper's example (Section IV-B) next to the computed
+    one (:func:`gcons_control.paper.paper_comparison`), and the figures
+    ``fig1.png`` ... ``fig4_long.png`` in ``DIR`` (default ``./figures``);
+    with ``--dt H`` also the example sampled at period ``H`` s.
 ``gcons-control analyze GRAPH [--clusters CLUSTERS] [--weight NAME] [--A ..] [--B ..] [--delta D] [--json]``
-    Reads a network with :func:`gcons_control.io.read_network` and prints
-    :func:`gcons_control.analyze`'s report in the file's node and cluster
-    names; with ``--A`` and ``--B`` also the gain of eq. (16), the coupling
-    bounds (17), (23) and the modal stability at ``--delta`` (or at both
-    bounds); last a verdict line naming every check that failed.
+    :func:`gcons_control.analyze`'s report of a network read by
+    :func:`gcons_control.io.read_network`; with ``--A`` and ``--B`` also the
+    gain (eq. (16)), the bounds (17), (23) and the modal stability at
+    ``--delta`` (or at both bounds); last a verdict line.
 
 Exit status
 -----------
@@ -52,8 +36,7 @@ Exit status
       report it on stderr; the traceback only with ``--debug``.
 ====  =================================================================
 
-Output into a pipe that closes early (``gcons-control analyze g.csv |
-head -1``) ends quietly with the status above; Ctrl-C exits with 130.
+Output into a pipe that closes early ends quietly; Ctrl-C exits with 130.
 
 References
 ----------
@@ -114,8 +97,6 @@ class _CLIError(Exception):
     """A bad argument found after parsing; printed as one line, exit 2."""
 
 
-# ----------------------------------------------------------------------
-# matrices from the command line
 _NUMBER = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$|^[+-]?(?:inf|nan)$", re.I)
 
 
@@ -145,11 +126,6 @@ def parse_matrix(text):
     See Also
     --------
     gcons_control.protocol.design.consensus_gain
-
-    Notes
-    -----
-    In the paper: eq. (1) (the agent matrices A, B) and eq. (16) (the Riccati
-    weights Q, R).
 
     Examples
     --------
@@ -234,8 +210,7 @@ def _positive_float(text):
 
 
 def _sampling_period(text):
-    """``--dt H``: a sampling period, finite, > 0 and at most the horizon of
-    the simulations (at least one sampling step)."""
+    """``--dt H``: finite, > 0 and at most the horizon of the simulations."""
     x = _positive_float(text)
     if x > PAPER_HORIZON:
         raise argparse.ArgumentTypeError(
@@ -253,8 +228,6 @@ def _nonnegative_int(text):
     return x
 
 
-# ----------------------------------------------------------------------
-# library messages in the command line's terms
 _CLI_SYNTAX = (
     (re.compile(r"; in Python also [^)]*"), ""),
     (re.compile(r"\bweight=None\b"), "--weight none"),
@@ -269,25 +242,16 @@ _CLI_SYNTAX = (
 
 
 def _cli_message(msg):
-    """A library message on one line, its Python keywords (``clusters=``,
-    ``weight=None``, ``self_loops='ignore'``, ...) as command-line options."""
+    """A library message on one line, its Python keywords as options."""
     text = " ".join(str(msg).split())
     for pattern, repl in _CLI_SYNTAX:
         text = pattern.sub(repl, text)
     return text
 
 
-# ----------------------------------------------------------------------
-# paper
-def _paper_kwargs(args):
-    """The keywords of :func:`paper_comparison` set on the command line
-    (one place for every option of ``paper``)."""
-    return {"seed": args.seed, "dt": args.dt}
-
-
 def _cmd_paper(args):
     t0 = time.perf_counter()
-    cmp = paper_comparison(**_paper_kwargs(args))
+    cmp = paper_comparison(seed=args.seed, dt=args.dt)
     figures = [] if args.no_figures else write_paper_figures(cmp, args.out)
     elapsed = time.perf_counter() - t0
     status = EXIT_OK if cmp.all_match else EXIT_FAILED
@@ -306,8 +270,6 @@ def _cmd_paper(args):
     return "\n".join(text), status
 
 
-# ----------------------------------------------------------------------
-# analyze
 def _yes(flag):
     return "yes" if flag else "no"
 
@@ -350,8 +312,8 @@ def _modal_summary(ms):
 
 
 def _dynamics(args, net, text, result):
-    """Gain, bounds and modal stability for ``--A``/``--B``: appends to
-    ``text`` and ``result``; returns the failed checks."""
+    """Gain, bounds and modal stability for ``--A``/``--B`` (appended to
+    ``text`` and ``result``); the failed checks."""
     from .protocol.design import consensus_gain, coupling_bounds
     from .protocol.modal import modal_stability
 
@@ -442,23 +404,17 @@ def _cmd_analyze(args):
     return "\n".join(text), status
 
 
-# ----------------------------------------------------------------------
 def build_parser():
     """The ``argparse`` parser of ``gcons-control``.
 
     Returns
     -------
     argparse.ArgumentParser
-        Subcommands ``paper`` and ``analyze``; the exit status is
-        documented in the epilog of ``--help`` (and of each subcommand).
+        Subcommands ``paper`` and ``analyze``; the exit status in the epilog.
 
     See Also
     --------
     main
-
-    Notes
-    -----
-    In the paper: Section IV-B (``paper``).
 
     Examples
     --------
@@ -550,9 +506,8 @@ def _check_analyze_args(args):
 
 
 def _unencodable(text, stream):
-    """The error line when ``stream`` cannot encode ``text`` (e.g. non-ASCII
-    node names on an ASCII terminal), else None; checked before anything
-    is written, so the output is never cut halfway."""
+    """The error line when ``stream`` cannot encode ``text``, else None
+    (checked before anything is written)."""
     encoding = getattr(stream, "encoding", None)
     if not text or not encoding:
         return None
@@ -569,9 +524,8 @@ def _unencodable(text, stream):
 
 
 def _emit(text, stream):
-    """Write ``text`` and flush; a reader that has gone away (``| head``)
-    ends the output quietly: stdout is pointed at /dev/null so that
-    Python's own flush at exit does not fail again."""
+    """Write ``text`` and flush; a closed pipe ends the output quietly (stdout
+    then points at /dev/null, so Python's flush at exit does not fail)."""
     try:
         if text:
             stream.write(text + "\n")
@@ -630,27 +584,18 @@ def main(argv=None):
     Returns
     -------
     int
-        The exit status: ``0`` (:data:`EXIT_OK`) every check passed
-        (``paper``: every number matches), ``1`` (:data:`EXIT_FAILED`) the
-        network was analysed and fails a check (``paper``: a mismatch),
-        ``2`` (:data:`EXIT_BAD_INPUT`) a bad argument, a malformed file or
-        a report the standard output cannot encode (one line on stderr in
-        command-line terms, no traceback), ``3`` (:data:`EXIT_INTERNAL`)
-        an internal error (one line; the traceback with ``--debug``).
+        The exit status (the module's *Exit status*): :data:`EXIT_OK`,
+        :data:`EXIT_FAILED`, :data:`EXIT_BAD_INPUT` or :data:`EXIT_INTERNAL`.
 
     Raises
     ------
     SystemExit
-        From :mod:`argparse` for ``--help``/``--version`` (status 0) and
-        for arguments it rejects (status 2), as every argparse program.
+        From :mod:`argparse`: ``--help``/``--version`` (0), a rejected
+        argument (2).
 
     See Also
     --------
     build_parser, gcons_control.paper.paper_comparison, gcons_control.analyze
-
-    Notes
-    -----
-    In the paper: Sections II-C, IV-B, Assumption 1, Theorems 1-2.
 
     Examples
     --------

@@ -32,21 +32,17 @@ class GconsError(Exception):
 
 
 class ParameterError(GconsError, ValueError):
-    """An argument has an invalid value: out of range, not finite, not
-    positive, an unknown option, a malformed adjacency matrix (NaN, negative
-    weight, self-loop), an unstabilizable pair ``(A, B)``; the message names
-    the argument."""
+    """An argument has an invalid value (out of range, an unknown option, a
+    malformed adjacency matrix, ...); the message names the argument."""
 
 
 class ParameterTypeError(GconsError, TypeError):
-    """An argument has the wrong type (also an undirected networkx graph or
-    a multigraph); the message names the argument."""
+    """An argument has the wrong type; the message names the argument."""
 
 
 class ClusteringError(GconsError, ValueError):
-    """The clustering is not a partition of the agents (overlap, missing or
-    unknown node, empty cluster), or is trivial in the paper's sense (one
-    cluster, or every cluster a singleton) without ``allow_trivial=True``."""
+    """The clustering is not a partition of the agents, or is trivial (one
+    cluster, or all singletons) without ``allow_trivial=True``."""
 
 
 class NotEquitableError(GconsError, ValueError):
@@ -55,20 +51,16 @@ class NotEquitableError(GconsError, ValueError):
     Attributes
     ----------
     violations : list of dict
-        One record per offending ordered pair of clusters ``(i, j)``, with
-        keys ``"i"``, ``"j"``, ``"nodes"`` (the nodes of cluster ``i``),
-        ``"in_weights"`` (their in-weights from cluster ``j``, same order),
-        ``"spread"`` (max - min of those in-weights) and ``"scale"`` (the
-        largest of them, the scale the spread is compared with).
+        One record per offending pair of clusters: ``"i"``, ``"j"``,
+        ``"nodes"`` (of cluster ``i``), ``"in_weights"`` (their in-weights from
+        cluster ``j``), ``"spread"`` (max - min) and ``"scale"`` (the largest).
     pairs : list of tuple
         The offending ``(i, j)`` pairs, in the order of ``violations``.
     tol : float
-        The relative tolerance ``eep_tol``: a pair violates Assumption 1
-        when its spread exceeds ``tol * scale``.
+        The relative tolerance ``eep_tol`` (spread > ``tol * scale`` violates).
     transposed : bool
         True when the transpose of the adjacency matrix would satisfy
-        Assumption 1 (the matrix looks like networkx's ``k -> l`` at
-        ``M[k, l]``; the message then says to transpose it).
+        Assumption 1.
     """
 
     def __init__(self, message, violations=(), tol=None, transposed=False):
@@ -85,26 +77,22 @@ class NotConsensusableError(GconsError, ValueError):
 
 
 class DimensionError(ParameterError):
-    """A matrix or vector has the wrong shape (named, with expected and found
-    shapes), like ``control.ControlDimension``; a kind of
-    :class:`ParameterError`."""
+    """A matrix or vector has the wrong shape (a :class:`ParameterError`, like
+    ``control.ControlDimension``)."""
 
 
 class ConvergenceError(GconsError, RuntimeError):
-    """An iterative eigenvalue computation (ARPACK) or linear solve (the
-    M-matrix solves of Theorem 3's final states) did not converge; for a
-    solve, the attributes ``block_size`` and ``residual`` give the size of
-    the strong-component block and the backward error reached."""
+    """An iterative eigenvalue computation or linear solve did not converge
+    (a solve sets ``block_size`` and ``residual``, the backward error)."""
 
 
 class DenseTooLargeError(GconsError, ValueError):
-    """A dense computation was requested on a network too large for it; the
-    message names the size and the sparse alternative."""
+    """A dense computation on a network too large for it; the message names
+    the sparse alternative."""
 
 
 class FileFormatError(GconsError, ValueError):
-    """A graph or clustering file is malformed; the message names the file,
-    the line and what is wrong."""
+    """A graph or clusters file is malformed (``path``, ``line``)."""
 
     def __init__(self, message, path=None, line=None):
         super().__init__(message)
@@ -122,10 +110,8 @@ class SweepTaskError(GconsError, RuntimeError):
     params : dict
         Its parameters.
     remote_traceback : str
-        The traceback formatted where the task ran (worker process).
-
-    The original exception is chained as ``__cause__`` when it could be
-    sent back from the worker (it is picklable).
+        The traceback where the task ran; the original exception is the
+        ``__cause__`` when it could be sent back.
     """
 
     def __init__(self, message, index=None, params=None, remote_traceback=""):
@@ -140,15 +126,14 @@ class GconsWarning(UserWarning):
 
 
 class HurwitzWarning(GconsWarning):
-    """A is Hurwitz: every agent converges to zero on its own, which the paper
-    excludes as trivial (Section II-C)."""
+    """A is Hurwitz: every agent converges to zero on its own (trivial,
+    Section II-C)."""
 
 
 class EdgeDirectionWarning(GconsWarning):
     """An asymmetric adjacency matrix whose transpose also satisfies
-    Assumption 1 with another quotient graph: the two edge directions give
-    different answers.  Say which one the matrix uses (``convention="in"``
-    or ``"out"``) to silence it."""
+    Assumption 1 with another quotient graph; ``convention="in"`` or
+    ``"out"`` says which direction it uses."""
 
 
 class SamplingWarning(GconsWarning):
@@ -162,6 +147,5 @@ class DivergenceWarning(GconsWarning, RuntimeWarning):
 
 
 class PrecisionWarning(GconsWarning, RuntimeWarning):
-    """A stability verdict or a coupling range that double precision cannot
-    decide in the given realization: an eigenvalue within its own error
-    bound of the boundary."""
+    """A verdict double precision cannot decide: an eigenvalue within its own
+    error bound of the stability boundary."""
