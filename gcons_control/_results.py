@@ -1,9 +1,6 @@
 """What every result object shares (private): its text, its JSON, its repr.
 
-Every result is a frozen dataclass deriving from :class:`Result`:
-``to_dict()`` is built from its fields (a class lists the fields it leaves
-out, the properties it adds, and converts a field only where plain data
-needs it) by :func:`to_json`, the one encoding of the package's JSON:
+:func:`to_json` is the one encoding of the package's JSON:
 
 =====================  =====================================================
 Python value           JSON data
@@ -18,12 +15,7 @@ tuple, list            list;  dict: dict with ``str`` keys
 a result               its ``to_dict()``
 =====================  =====================================================
 
-so ``json.dumps(result.to_dict(), allow_nan=False)`` always succeeds.  The
-same base gives a short ``repr`` (class name and a few key fields),
-``_repr_pretty_`` (IPython shows the ``str`` table) and ``_repr_html_``
-(Jupyter shows the ``str`` table in ``<pre>``).  :func:`fmt` and
-:func:`fmt_complex` write numbers in the ``str`` tables; :func:`readonly`
-freezes a result's arrays.
+so ``json.dumps(result.to_dict(), allow_nan=False)`` always succeeds.
 """
 
 import cmath
@@ -37,8 +29,7 @@ import scipy.sparse as sp
 
 __all__ = []
 
-#: Longest ``str`` table shown whole by ``_repr_html_``; longer tables are
-#: cut to their first lines (``str(result)`` gives everything).
+#: Longest ``str`` table shown whole by ``_repr_html_``.
 HTML_MAX_LINES = 60
 
 
@@ -95,9 +86,7 @@ class Result:
         return d
 
     def to_dict(self):
-        """Plain JSON-safe data of the result (the fields, by the package's
-        JSON encoding: ``"inf"`` / ``"-inf"`` for infinite values, None for
-        nan, complex numbers as ``[re, im]``)."""
+        """Plain JSON-safe data of the result's fields (:func:`to_json`)."""
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
              if f.name not in self._dict_omit}
         d.update((name, getattr(self, name)) for name in self._dict_add)
@@ -149,20 +138,15 @@ def fmt_complex(z):
 
 
 def readonly(*arrays):
-    """Mark ndarrays read-only (results are immutable).
-
-    For a result's own fresh arrays, which nothing else holds.  Arrays that
-    a per-network cache keeps and hands out again are locked by
-    :func:`read_only` instead, so that no ``setflags(write=True)`` on them,
-    or on their base, can change a later answer."""
+    """Mark a result's own fresh ndarrays read-only (cached arrays handed out
+    again: :func:`read_only`)."""
     for a in arrays:
         a.setflags(write=False)
 
 
 def locked(buf):
-    """A read-only copy of the ndarray ``buf`` that no ``setflags(write=True)``
-    can make writeable: its memory is an immutable ``bytes`` object (one
-    copy), so neither the array nor any ``.base`` reaches writeable data."""
+    """A read-only copy of ``buf`` over an immutable ``bytes`` object, which no
+    ``setflags(write=True)`` (on it or a ``.base``) makes writeable."""
     if not buf.flags.writeable and isinstance(owner(buf), bytes):
         return buf
     out = np.frombuffer(np.ascontiguousarray(buf).tobytes(), dtype=buf.dtype)
@@ -176,9 +160,8 @@ def owner(buf):
 
 
 def read_only(a):
-    """``a`` (ndarray or compressed sparse array) with locked, non-writeable
-    buffers (:func:`locked`); a sparse array is locked in place, an ndarray
-    is returned as its locked copy."""
+    """``a`` with :func:`locked` buffers (a sparse array in place, an ndarray
+    as its locked copy)."""
     if sp.issparse(a):
         a.data, a.indices, a.indptr = locked(a.data), locked(a.indices), locked(a.indptr)
         return a
