@@ -169,11 +169,6 @@ def honours_progress(func):
     return wrapper
 
 
-def _readable_unit(unit):
-    # tqdm prints f"{rate:.2f}{unit}/s": "212.00 points/s", not "212.00points/s"
-    return unit if unit.startswith(" ") else " " + unit
-
-
 @contextlib.contextmanager
 def progress_bar(total=None, *, desc, unit="it", enabled=True):
     """A bar (context manager) with ``update(k)`` and ``set_postfix_str(s)``
@@ -186,7 +181,8 @@ def progress_bar(total=None, *, desc, unit="it", enabled=True):
         except ImportError:  # pragma: no cover - tqdm is a dependency
             tqdm = None
         if tqdm is not None:
-            bar = tqdm(total=total, desc=desc, unit=_readable_unit(unit), delay=DELAY,
+            # tqdm prints f"{rate:.2f}{unit}/s": "212.00 points/s" needs the space
+            bar = tqdm(total=total, desc=desc, unit=" " + unit.lstrip(" "), delay=DELAY,
                        leave=False, dynamic_ncols=True, file=sys.stderr)
     try:
         yield bar

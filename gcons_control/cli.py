@@ -270,10 +270,6 @@ def _cmd_paper(args):
     return "\n".join(text), status
 
 
-def _yes(flag):
-    return "yes" if flag else "no"
-
-
 def _read(args):
     from .io import read_network
 
@@ -308,7 +304,7 @@ def _graph_checks(report):
 
 
 def _modal_summary(ms):
-    return (f"stable: {_yes(ms.is_stable)} (spectral abscissa {ms.abscissa:.4g})")
+    return f"stable: {'yes' if ms.is_stable else 'no'} (spectral abscissa {ms.abscissa:.4g})"
 
 
 def _dynamics(args, net, text, result):

@@ -424,6 +424,11 @@ def _graphml_value(text, key, path, line):
     return float(s)
 
 
+#: The parent each GraphML element must have (``<graph>`` and ``<data>`` are
+#: checked by their handlers, with their own messages).
+_GRAPHML_PARENT = {"key": "graphml", "default": "key", "node": "graph", "edge": "graph"}
+
+
 class _GraphMLParser:
     """The one <graph> of a GraphML file: keys, nodes and edges with lines."""
 
@@ -457,6 +462,10 @@ class _GraphMLParser:
             return
         if parent in ("data", "default", "desc"):
             self.fail(line, f"<{local}> inside <{parent}>")
+        if local in _GRAPHML_PARENT and parent != _GRAPHML_PARENT[local]:
+            self.fail(line, f"<{local}> outside <{_GRAPHML_PARENT[local]}>")
+        if local in ("key", "node") and "id" not in attrs:
+            self.fail(line, f"<{local}> without an id")
         getattr(self, "_" + local, self._other)(attrs, line, parent)
 
     def _other(self, attrs, line, parent):
@@ -467,11 +476,7 @@ class _GraphMLParser:
             self.fail(line, f"unknown GraphML element <{self.stack[-1]}>")
 
     def _key(self, attrs, line, parent):
-        if parent != "graphml":
-            self.fail(line, "<key> outside <graphml>")
-        kid = attrs.get("id")
-        if kid is None:
-            self.fail(line, "<key> without an id")
+        kid = attrs["id"]
         if kid in self.keys:
             self.fail(line, f"key id {kid!r} is declared twice (first on line "
                             f"{self.keys[kid].line})")
@@ -491,8 +496,6 @@ class _GraphMLParser:
         self.keys[kid] = _Key(domain, name, typ, line)
 
     def _default(self, attrs, line, parent):
-        if parent != "key":
-            self.fail(line, "<default> outside <key>")
         key = self.keys[next(reversed(self.keys))]         # the enclosing <key>
         if key.has_default:
             self.fail(line, f"key {key.name!r} has two <default> values; give it once")
@@ -514,11 +517,7 @@ class _GraphMLParser:
         self.owner = {}
 
     def _node(self, attrs, line, parent):
-        if parent != "graph":
-            self.fail(line, "<node> outside <graph>")
-        v = attrs.get("id")
-        if v is None:
-            self.fail(line, "<node> without an id")
+        v = attrs["id"]
         if v in self.nodes:
             self.fail(line, f"node {v!r} is listed twice (first on line "
                             f"{self.nodes[v][0]}); list each node once")
@@ -526,8 +525,6 @@ class _GraphMLParser:
         self.nodes[v] = (line, self.owner)
 
     def _edge(self, attrs, line, parent):
-        if parent != "graph":
-            self.fail(line, "<edge> outside <graph>")
         u, v = attrs.get("source"), attrs.get("target")
         if u is None or v is None:
             self.fail(line, "<edge> without a source and a target")

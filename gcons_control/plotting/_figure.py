@@ -137,12 +137,6 @@ def cluster_colors(n_clusters, cmap=None):
 
 
 
-def default_names(n, one_based):
-    """``C0, C1, ...`` (``C1, ...`` with ``one_based``)."""
-    off = 1 if one_based else 0
-    return [f"C{i + off}" for i in range(n)]
-
-
 def cluster_labels(net, *, one_based=False, label=None):
     """Display names of the clusters, used in every legend and graph label.
 
@@ -189,7 +183,7 @@ def names_or_label(N, cluster_names, one_based, label):
                 f"label must have one entry per cluster ({N}), got {len(names)}")
         return names
     if cluster_names is None or cluster_names == tuple(range(N)):
-        return default_names(N, one_based)
+        return [f"C{i + (1 if one_based else 0)}" for i in range(N)]
     return [str(s) for s in cluster_names]
 
 
@@ -320,9 +314,11 @@ def cluster_key(fig, axs, ax, colors, names, handles, clusters, legend_loc):
     (inside at ``legend_loc``), or above :data:`MAX_LEGEND_CLUSTERS` a colour bar."""
     if len(clusters) <= MAX_LEGEND_CLUSTERS:
         hs, ns = [handles[i] for i in clusters], [names[i] for i in clusters]
-        if legend_loc is None:
-            return legend_above(ax, hs, ns), None
-        return ax.legend(hs, ns, loc=legend_loc, fontsize="small"), None
+        if legend_loc is not None:
+            return ax.legend(hs, ns, loc=legend_loc, fontsize="small"), None
+        return ax.legend(hs, ns, loc="lower center", bbox_to_anchor=(0.5, 1.0),
+                         ncol=min(len(ns), 6), frameon=False, fontsize="small",
+                         borderaxespad=0.2), None
     N = len(colors)
     norm = mcolors.BoundaryNorm(np.arange(N + 1) - 0.5, N)
     bar = fig.colorbar(ScalarMappable(norm, mcolors.ListedColormap(colors)),
@@ -330,13 +326,6 @@ def cluster_key(fig, axs, ax, colors, names, handles, clusters, legend_loc):
     ticks = np.unique(np.linspace(0, N - 1, min(N, 10)).round().astype(int))
     bar.set_ticks(ticks, labels=[names[i] for i in ticks])
     return None, bar
-
-
-def legend_above(ax, handles, names):
-    """One legend row (or rows of at most 6 entries) above ``ax``."""
-    return ax.legend(handles, names, loc="lower center", bbox_to_anchor=(0.5, 1.0),
-                     ncol=min(len(names), 6), frameon=False, fontsize="small",
-                     borderaxespad=0.2)
 
 
 def symmetric_imaginary_axis(ax, z):

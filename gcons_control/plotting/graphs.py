@@ -228,33 +228,14 @@ def _typical_spacing(P):
 # ---------------------------------------------------------------------------
 
 def _rounded_hull(points, pad, n_arc=32):
-    """Vertices of the convex hull of ``points`` grown by a disk of radius
-    ``pad`` (a rounded outline: a circle for one point, a stadium for two)."""
+    """Vertices (counter-clockwise) of the convex hull of ``points`` grown by a
+    disk of radius ``pad`` > 0."""
+    from scipy.spatial import ConvexHull
+
     t = 2 * np.pi * np.arange(n_arc) / n_arc
     disk = pad * np.column_stack([np.cos(t), np.sin(t)])
     pts = (np.asarray(points)[:, None, :] + disk[None, :, :]).reshape(-1, 2)
-    return _convex_hull(pts)
-
-
-def _convex_hull(points):
-    """Andrew's monotone chain; counter-clockwise vertices."""
-    pts = np.unique(np.round(points, 12), axis=0)
-    if len(pts) < 3:
-        return pts
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in pts[::-1]:
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    return pts[ConvexHull(pts).vertices]
 
 
 def _edge_widths(weights, edge_width):
