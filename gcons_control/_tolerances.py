@@ -112,33 +112,12 @@ KRYLOV_EIG_SAFETY = 0.01
 #: (``_routes.laplacian_defective``).
 DEFECTIVE_COND_LIMIT = 1e5
 
-#: Measured crossovers of ``simulate(method="auto")`` (see
-#: :func:`simulation_route`): python-control's dense ``initial_response``
-#: is faster than the Krylov integrator only for ``lo <= n L <= hi``
-#: states on a uniform grid.  Measured with ``benchmarks/
-#: measure_simulate_crossover.py`` (1-state agents, harmonic oscillators
-#: n = 2, a 3-state agent, a 6-state chain of oscillators; 1001 points on
-#: [0, 20]; L = 2 .. 1000; median CPU time of 7-15 interleaved runs, one
-#: BLAS thread): up to 20 states one exact Krylov window (the whole space,
-#: ``n L <= krylov_dim``) beats python-control's overhead (1.6x at 8-10
-#: states, 1.07x at 20, 0.95x at 24); the dense route wins from 24 up to
-#: 200 states (n = 2: dense / Krylov time 0.88 at 200, 1.7 at 300; n = 6:
-#: 0.82 at 240, 1.2 at 300); above, the Krylov integrator wins by 22x at
-#: 1000 and 83x at 2000 states.  Below ``lo`` a defective Laplacian takes
-#: the dense route (:func:`simulation_route`'s ``defective``,
-#: ``_routes.laplacian_defective``): the Krylov
-#: window's eigendecomposition fails there and every time point needs its
-#: own ``expm``.  Measured with ``OPENBLAS_NUM_THREADS=1 python benchmarks/
-#: measure_simulate_crossover.py --defective`` (the paper's network at
-#: delta = 2.5 and up to 30 disjoint copies of it, cluster chains; n = 1,
-#: 2, 6; 8 .. 600 states; median CPU time of 5-9 interleaved runs):
-#: dense / Krylov time 0.12 on the paper's example (20 states: 8.2 ms
-#: against 66 ms), 0.13-0.29 up to 60 states, 0.2-0.7 up to 200 (n = 1, 2),
-#: 1.2-2.3 at 300; n = 6: 0.5-0.8 up to 120, 1.1-1.3 at 180, 2.3-2.7 at 300:
-#: the same crossover as for diagonalizable Laplacians, so ``hi`` holds for
-#: both.  The dense figures include ``simulate``'s divergence check
-#: (``modal_stability``, about 4 ms for the paper's 5 modes); without it the
-#: dense route would be 0.7-1.2x Krylov's time below 24 states too.
+#: ``simulate(method="auto")``: python-control's dense ``initial_response``
+#: is faster than the Krylov integrator only for ``lo <= n L <= hi`` states on
+#: a uniform grid, and below ``lo`` for a defective Laplacian (the Krylov
+#: window's eigendecomposition fails there).  Measured by
+#: ``benchmarks/measure_simulate_crossover.py`` (``--defective``); the figures
+#: are in docs/architecture.md, *Simulation routes*.
 AUTO_SIMULATION_STATES = (24, 200)
 
 #: Default ``group_tol`` of ``asymptotic_pattern`` (rows of a spectral
@@ -155,32 +134,14 @@ GROUP_RTOL = 1e-3
 SOLVE_RTOL = 1e-12
 
 
-
-
-
-#: Measured crossover of ``simulate(dt=h, method="auto")`` (see
-#: :func:`discrete_route`): python-control's dense ``initial_response`` /
-#: ``forced_response`` (``scipy.signal.dlsim``, a Python loop of dense
-#: ``(n L)^2`` products) against the recursion ``x(k+1) = M x(k)`` with the
-#: sparse Kronecker operator.  ``(lo, hi)``: the dense route is faster
-#: only for ``lo <= n L <= hi`` states on a uniform grid.  Measured with
-#: ``benchmarks/measure_simulate_crossover.py --discrete`` (agents n = 1,
-#: 2, 3, 6 sampled by ``control.c2d``, 1000 steps, one BLAS thread): dense
-#: / recursion time 0.6-0.75 up to 60 states, 0.94-0.99 at 90-100, 1.4 at
-#: 150-180, 7 at 400, 85 at 2000.
+#: ``simulate(dt=h, method="auto")``: dense ``initial_response`` /
+#: ``forced_response`` against the sparse recursion ``x(k+1) = M x(k)``, as
+#: :data:`AUTO_SIMULATION_STATES` (``measure_simulate_crossover.py --discrete``).
 AUTO_DISCRETE_STATES = (1, 100)
 
-#: Measured crossover of ``simulate(inputs=..., method="auto")`` with an
-#: exogenous input (see :func:`forced_route`): python-control's dense
-#: ``forced_response`` against the Krylov integrator with the input's
-#: coefficients appended to the Arnoldi block.  ``(lo, hi)`` as for
-#: :data:`AUTO_SIMULATION_STATES`.  Measured with
-#: ``benchmarks/measure_simulate_crossover.py --inputs`` (an input per
-#: agent, ``sin(w_l t)``: a new linear piece at every one of the 1001 time
-#: points, the Krylov integrator's worst case; n = 1, 2, 3, 6; one BLAS
-#: thread): dense / Krylov time 0.02 at 20 states, 0.12 at 200, 0.57 at
-#: 400, 1.0 at 500 (n = 2) and 1.05 at 600 (n = 6), 4.8 at 1000, 9.3 at
-#: 1400 (and 15x at 2000 in ``bench_simulation.py``).
+#: ``simulate(inputs=..., method="auto")``: dense ``forced_response`` against
+#: the Krylov integrator with the input appended to the Arnoldi block, as
+#: :data:`AUTO_SIMULATION_STATES` (``measure_simulate_crossover.py --inputs``).
 AUTO_FORCED_STATES = (1, 500)
 
 
