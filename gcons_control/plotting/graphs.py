@@ -79,13 +79,9 @@ _RING_SEARCH_MAX = 8
 
 
 def _ring_order(net):
-    """Order of the clusters around the ring of the "clusters" layout.
-
-    For N <= 8 clusters: the order minimising the total ring distance
-    between clusters joined by an edge (either direction), cluster 0 first
-    (at the top), the lexicographically first among equally good orders.
-    Above 8 clusters: cluster order.
-    """
+    """Order of the clusters around the ring: for N <= 8 the (first) order
+    minimising the total ring distance between clusters joined by an edge,
+    cluster 0 first; above 8, cluster order."""
     N = net.n_clusters
     if N <= 3 or N > _RING_SEARCH_MAX:
         return list(range(N))
@@ -104,10 +100,7 @@ def _ring_order(net):
 
 
 def _cluster_ring(net, spacing=1.0, pad=0.35, gap=1.0):
-    """The deterministic layout: cluster centres on a circle, clockwise from
-    the top in :func:`_ring_order`; the nodes of each cluster on a small
-    circle around its centre, its first node (the representative) facing
-    the middle."""
+    """The ``"clusters"`` layout of :func:`network_layout`."""
     order = _ring_order(net)
     sizes = np.asarray([len(net.cluster_positions[c]) for c in order])
     N = sizes.size
@@ -148,18 +141,12 @@ def network_layout(net, layout="clusters", *, seed=0):
     ----------
     net : ClusteredNetwork
     layout : {"clusters", "spring"}
-        ``"clusters"`` (default, no randomness): the cluster centres on a
-        circle, clockwise from the top starting with cluster 0; for up to
-        8 clusters their order around the circle is the one (the
-        lexicographically first) minimising the total ring distance
-        between clusters joined by an edge, above 8 it is cluster order.
-        Each cluster's
-        nodes on a small circle (spacing 1) around its centre with the
-        first node facing the middle; neighbouring clusters are at least
-        one node spacing apart. ``"spring"``: :func:`networkx.spring_layout`
-        with ``seed`` on the undirected graph (edge weights scaled to at
-        most 1) with every cluster's members tied by extra springs of
-        weight 2, so clusters stay together; scaled to node spacing ~1.
+        ``"clusters"`` (default, deterministic): the cluster centres on a
+        circle, clockwise from cluster 0 at the top, ordered (up to 8
+        clusters) to keep clusters joined by an edge close; each cluster's
+        nodes on a small circle, its first node facing the middle.
+        ``"spring"``: :func:`networkx.spring_layout` with ``seed``, every
+        cluster's members tied by extra springs.
     seed : int
         Seed of the spring layout (ignored by ``"clusters"``).
 
@@ -176,10 +163,6 @@ def network_layout(net, layout="clusters", *, seed=0):
     See Also
     --------
     plot_network, plot_quotient
-
-    Notes
-    -----
-    In the paper: Figs. 1-2.
 
     Examples
     --------
@@ -223,10 +206,6 @@ def _typical_spacing(P):
     return d if np.isfinite(d) and d > 0 else 1.0
 
 
-# ---------------------------------------------------------------------------
-# drawing helpers
-# ---------------------------------------------------------------------------
-
 def _rounded_hull(points, pad, n_arc=32):
     """Vertices (counter-clockwise) of the convex hull of ``points`` grown by a
     disk of radius ``pad`` > 0."""
@@ -248,13 +227,8 @@ def _edge_widths(weights, edge_width):
 
 
 def _edge_label(ax, a, b, rad, text, fontsize):
-    """The weight ``text`` of the edge ``a -> b`` drawn with ``arc3`` radius ``rad``.
-
-    At the midpoint of the arc (matplotlib's quadratic Bezier, exact for an
-    equal-aspect axes: ``mid + rad/2 * (dy, -dx)``); a curved edge's label
-    moves further out, by half its own extent across the edge (in points),
-    so the two labels of a short reciprocal pair stand apart on either side.
-    """
+    """The weight ``text`` of the edge ``a -> b`` (``arc3`` radius ``rad``) at
+    the midpoint of the arc, a curved edge's label moved out by half its extent."""
     d = b - a
     perp = np.array([d[1], -d[0]])
     xy = (a + b) / 2 + 0.5 * rad * perp
@@ -273,12 +247,8 @@ def _edge_label(ax, a, b, rad, text, fontsize):
 
 
 def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fontsize):
-    """Draw nodes at P and the edges (source, target, weight); return the
-    node collection, arrow list, node texts and edge-label texts.
-
-    ``node_kw`` goes to ``Axes.scatter``; ``edge_kw`` holds this package's
-    ``linewidth`` (constant or ``(w_min, w_max)``), ``rad``, ``labels`` and
-    ``fmt`` and, under ``"artist"``, the remaining FancyArrowPatch keywords."""
+    """Draw nodes at P and the edges (source, target, weight): (node
+    collection, arrows, node texts, edge-label texts)."""
     scatter = {"c": node_colors, "edgecolors": "0.1", "linewidths": 1.0, "zorder": 3,
                **node_kw}
     nodes = ax.scatter(P[:, 0], P[:, 1], **scatter)
@@ -326,8 +296,7 @@ def _positions(net, pos, seed):
 
 
 def _points_per_unit(ax, box):
-    """Points per data unit of an equal-aspect axes showing ``box``
-    (xmin, ymin, xmax, ymax), from the axes' current size."""
+    """Points per data unit of an equal-aspect axes showing ``box``."""
     fig = ax.figure
     w_in, h_in = fig.get_size_inches()
     pos = ax.get_position()
@@ -346,10 +315,6 @@ def _finish_graph_axes(ax, boxes):
     ax.set_aspect("equal", adjustable="box")
     ax.set_axis_off()
 
-
-# ---------------------------------------------------------------------------
-# graphs
-# ---------------------------------------------------------------------------
 
 #: Default size guard of :func:`plot_network`.
 MAX_DRAWN_NODES = 2_000

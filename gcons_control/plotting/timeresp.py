@@ -403,18 +403,14 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     Examples
     --------
     >>> import matplotlib.pyplot as plt
-    >>> import numpy as np, control
-    >>> from gcons_control import paper_network, harmonic_oscillator
+    >>> import numpy as np
+    >>> import gcons_control as gc
     >>> from gcons_control.plotting import plot_trajectories
-    >>> net = paper_network(); A, B = harmonic_oscillator()
-    >>> K = control.care(A, B, np.eye(2))[2]
-    >>> L = np.asarray(net.laplacian)
-    >>> Acl = np.kron(np.eye(10), A) - 2.5 * np.kron(L, B @ K)       # eq. (4)
-    >>> sys = control.ss(Acl, np.zeros((20, 1)), np.eye(20), 0,
-    ...                  states=[f"x_{l}[{j}]" for l in net.nodes for j in range(2)])
-    >>> x0 = np.random.default_rng(1).uniform(-1, 1, 20)
-    >>> resp = control.initial_response(sys, np.linspace(0, 20, 201), x0)
-    >>> out = plot_trajectories(resp, net=net, one_based=True)
+    >>> net = gc.paper_network(); A, B = gc.harmonic_oscillator()
+    >>> K, _, _ = gc.consensus_gain(A, B)
+    >>> x0 = gc.random_initial_state(net, 2, seed=1)
+    >>> resp = gc.simulate(A, B, K, net, 2.5, np.linspace(0, 20, 201), x0)
+    >>> out = plot_trajectories(resp, one_based=True)
     >>> out.axes.shape, len(out.lines[0, 0]), out.artists["kind"]
     ((2, 1), 10, 'states')
     >>> [t.get_text() for t in out.legend.get_texts()]
