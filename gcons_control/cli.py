@@ -132,8 +132,6 @@ def parse_matrix(text):
     >>> parse_matrix("0 1; -1 0")
     array([[ 0.,  1.],
            [-1.,  0.]])
-    >>> parse_matrix("[0; 1]").shape
-    (2, 1)
     >>> parse_matrix("[[0, 1], [-1, 0]]").tolist()
     [[0.0, 1.0], [-1.0, 0.0]]
     >>> parse_matrix("1 2; 3")

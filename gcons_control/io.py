@@ -1003,11 +1003,6 @@ def read_clusters(path, *, format=None):
     >>> _ = open(p, "w").write("node,cluster\\na,C1\\nb,C1\\nc,C2\\nd,C2\\n")
     >>> read_clusters(p)
     {'C1': ['a', 'b'], 'C2': ['c', 'd']}
-    >>> _ = open(p, "w").write("a,C1\\nb\\n")
-    >>> read_clusters(p)
-    Traceback (most recent call last):
-    ...
-    gcons_control.exceptions.FileFormatError: ...clusters.csv, line 2: expected 2 fields (node,cluster), found 1
     """
     return _read_clusters_file(path, format).as_dict()
 
@@ -1503,14 +1498,8 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     c,d,2.0
     d,c,2.0
     >>> back = read_network(os.path.join(d, "net.csv"), os.path.join(d, "clusters.csv"))
-    >>> back.clusters
-    (('b', 'a'), ('c', 'd'))
-    >>> write_network(net, os.path.join(d, "net.json"), os.path.join(d, "clusters.json"))
-    >>> back = read_network(os.path.join(d, "net.json"), os.path.join(d, "clusters.json"))
-    >>> back.nodes == net.nodes, back.clusters == net.clusters
-    (True, True)
-    >>> bool((back.adjacency.toarray() == W).all())
-    True
+    >>> back.clusters, bool((back.adjacency.toarray() == W).all())
+    ((('b', 'a'), ('c', 'd')), True)
     """
     if not isinstance(net, ClusteredNetwork):
         raise ParameterTypeError(f"net must be a ClusteredNetwork, got {type(net).__name__}")

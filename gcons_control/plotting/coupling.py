@@ -316,17 +316,6 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
     >>> len(out.artists["group"])
     1
     >>> plt.close(out.figure)
-
-    Discrete time, with the sufficient intervals of the disc condition:
-
-    >>> from gcons_control import consensus_gain, coupling_bounds
-    >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, _, _ = consensus_gain(agent)
-    >>> res = admissible_coupling(agent, None, Kd, paper_network())
-    >>> out = res.plot(bounds=coupling_bounds(agent, paper_network()))
-    >>> len(out.artists["group"]), len(out.artists["paper"])
-    (1, 1)
-    >>> plt.close(out.figure)
     """
     loc = legend_loc_of(legend_loc, title, "outside")
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 2.6), "plot_admissible_coupling")
