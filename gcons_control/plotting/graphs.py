@@ -280,12 +280,22 @@ _SCATTER_KEYS = {"s", "c", "marker", "cmap", "norm", "vmin", "vmax", "linewidths
                  "edgecolors", "plotnonfinite", "colorizer"}
 
 
-def _names(net, one_based, label, names):
-    """The cluster names and whether ``cluster_kw["names"]`` writes them."""
-    if not isinstance(names, (bool, np.bool_)):
-        raise ParameterTypeError(f"cluster_kw['names'] must be True or False, got {names!r} "
-                                 "(the names themselves are label=)")
-    return cluster_labels(net, one_based=one_based, label=label), bool(names)
+def _graph_styles(net, one_based, label, title, legend_loc, node_kw, node_own, edge_kw,
+                  widths, edge_labels, cluster_kw, cluster_own, cluster_keys):
+    """The checked style dicts of a graph figure, its cluster colours and
+    names, whether the names are written, and the legend's place."""
+    node = split_kw(node_kw, "node_kw", node_own, _SCATTER_KEYS | artist_keys(PathCollection))
+    edge = split_kw(edge_kw, "edge_kw", {"linewidth": widths, "rad": 0.2,
+                                         "labels": edge_labels, "fmt": "{:.3g}"},
+                    artist_keys(FancyArrowPatch))
+    clus = split_kw(cluster_kw, "cluster_kw", {**cluster_own, "names": True, "cmap": None},
+                    cluster_keys)
+    if not isinstance(clus["names"], (bool, np.bool_)):
+        raise ParameterTypeError(f"cluster_kw['names'] must be True or False, got "
+                                 f"{clus['names']!r} (the names themselves are label=)")
+    return (node, edge, clus, cluster_colors(net.n_clusters, clus["cmap"]),
+            cluster_labels(net, one_based=one_based, label=label), bool(clus["names"]),
+            legend_loc_of(legend_loc, title, "upper right", shown=False))
 
 
 def _positions(net, pos, seed):
@@ -429,21 +439,15 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
     >>> plt.close(out.figure)
     """
     _check_drawable(net, max_size)
-    node = split_kw(node_kw, "node_kw", {"labels": True, "s": 300},
-                    _SCATTER_KEYS | artist_keys(PathCollection))
-    edge = split_kw(edge_kw, "edge_kw", {"linewidth": (0.6, 2.0), "rad": 0.2,
-                                         "labels": False, "fmt": "{:.3g}"},
-                    artist_keys(FancyArrowPatch))
-    clus = split_kw(cluster_kw, "cluster_kw", {"shape": "hull", "names": True, "cmap": None},
-                    artist_keys(Polygon) | artist_keys(FancyBboxPatch))
+    node, edge, clus, colors, names, write_names, loc = _graph_styles(
+        net, one_based, label, title, legend_loc, node_kw, {"labels": True, "s": 300},
+        edge_kw, (0.6, 2.0), False, cluster_kw, {"shape": "hull"},
+        artist_keys(Polygon) | artist_keys(FancyBboxPatch))
     shape = clus["shape"]
     if shape not in ("hull", "box", None):
         raise ParameterError(
             f"cluster_kw['shape'] must be 'hull', 'box' or None, got {shape!r}")
     P = _positions(net, pos, seed)
-    colors = cluster_colors(net.n_clusters, clus["cmap"])
-    names, write_names = _names(net, one_based, label, clus["names"])
-    loc = legend_loc_of(legend_loc, title, "upper right", shown=False)
     node_texts = _node_label_texts(net, node.pop("labels"), one_based)
     node_size = node["s"]
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.5, 4.5), "plot_network")
@@ -553,12 +557,9 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, label=None
     ['0.1', '0.2']
     >>> plt.close(out.figure)
     """
-    node = split_kw(node_kw, "node_kw", {"s": 650},
-                    _SCATTER_KEYS | artist_keys(PathCollection))
-    edge = split_kw(edge_kw, "edge_kw", {"linewidth": (0.8, 2.2), "rad": 0.2,
-                                          "labels": True, "fmt": "{:.3g}"},
-                    artist_keys(FancyArrowPatch))
-    clus = split_kw(cluster_kw, "cluster_kw", {"names": True, "cmap": None}, set())
+    node, edge, clus, colors, names, write_names, loc = _graph_styles(
+        net, one_based, label, title, legend_loc, node_kw, {"s": 650}, edge_kw, (0.8, 2.2),
+        True, cluster_kw, {}, set())
     alpha = net.quotient_adjacency
     N = net.n_clusters
     if pos is None or isinstance(pos, str):
@@ -571,9 +572,6 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, label=None
         if P.shape != (N, 2):
             raise DimensionError(
                 f"pos must have shape ({N}, 2) (one (x, y) per cluster), got {P.shape}")
-    colors = cluster_colors(N, clus["cmap"])
-    names, write_names = _names(net, one_based, label, clus["names"])
-    loc = legend_loc_of(legend_loc, title, "upper right", shown=False)
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.0, 4.0), "plot_quotient")
     ax = axs[0, 0]
     edges = _edge_triples(alpha)
