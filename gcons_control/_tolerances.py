@@ -22,94 +22,71 @@ from typing import NamedTuple
 __all__ = []
 
 
-#: Assumption 1: the spread of the in-weights from cluster j over the nodes
-#: of cluster i must be at most ``EEP_RTOL`` times the largest of them.
+# Each rule is written out in TOLERANCES below.
+
+#: Assumption 1 (``eep_tol``).
 EEP_RTOL = 1e-9
 
-#: Relative tolerance of the PBH rank test (``pbh_tol``): a
-#: closed-right-half-plane eigenvalue ``lambda`` of ``A`` is uncontrollable
-#: when ``sigma_min([A - lambda I, c B]) <= pbh_tol * ||[A, c B]||_2``,
-#: ``c = ||A||_2 / ||B||_2``.
+#: PBH rank test of an unstable eigenvalue of ``A`` (``pbh_tol``).
 PBH_RTOL = 1e-8
 
-#: Relative tolerance of the symmetry and definiteness checks of ``Q`` and
-#: ``R`` (``weight_tol``): asymmetry above ``weight_tol * ||M||_2``, or a
-#: smallest eigenvalue at most ``weight_tol * ||M||_2``, is an error.
+#: Symmetry and definiteness of ``Q`` and ``R`` (``weight_tol``).
 WEIGHT_RTOL = 1e-8
 
-#: Cross-check only: an eigenvalue of a strong component's block counts as
-#: zero when ``|lambda| <= ZERO_RTOL * ||block||_1``.
+#: Zero eigenvalue of a strong component's block (cross-check only, ``zero_tol``).
 ZERO_RTOL = 1e-8
 
-#: Equal eigenvalues: relative part of the rule of :func:`eigenvalue_groups`.
+#: Equal eigenvalues: relative part (``eig_tol``).
 EIG_RTOL = 1e-9
 
-#: Equal eigenvalues: multiple of the first-order error bound
-#: ``eps ||M||_F / s_i`` (``s_i`` the reciprocal condition number).
+#: Equal eigenvalues: multiple of the first-order error bound.
 EIG_COND_FACTOR = 100.0
 
 #: Machine epsilon of float64.
 EPS = sys.float_info.epsilon
 
-#: Hurwitz / Schur margin: multiple of each eigenvalue's first-order error
-#: bound ``||M||_F / s_i`` in the balanced realization (``s_i`` the
-#: reciprocal condition number), the factor of the equal-eigenvalue rule.
+#: Hurwitz / Schur margin: the factor of the equal-eigenvalue rule (``tol``).
 HURWITZ_RTOL = EIG_COND_FACTOR * EPS
 
-#: Couplings that double precision cannot decide (a mode's eigenvalue
-#: within its own error bound of the boundary) are reported as such when
-#: they span more than ``ENDPOINT_RTOL`` relative; a narrower range beside
-#: a crossing is that endpoint's own error (the sets keep only certified
-#: couplings either way).
+#: Undecided couplings wider than this (relative) are reported.
 ENDPOINT_RTOL = 1e-5
 
-#: Realness of a generalized eigenvalue (candidate crossings).
+#: Realness of a generalized eigenvalue (``imag_tol``).
 IMAG_RTOL = 1e-6
 
-#: Krylov: ``||p|| <= BREAKDOWN_RTOL * ||M||_1`` for the product of M with a
-#: unit vector after orthogonalization ends the basis early (a nearly
-#: invariant subspace); the residual ``||p||`` stays in the error estimate,
-#: and the basis is built in full when that estimate rejects the window.
+#: Krylov: early end of the basis (a nearly invariant subspace).
 BREAKDOWN_RTOL = 1e-13
 
-#: Krylov accuracy target (relative to the propagated state).
+#: Krylov accuracy target, relative to the propagated state (``rtol``).
 KRYLOV_RTOL = 1e-10
 
 #: ARPACK: accepted eigenpair residual relative to the operator's norm.
 ARPACK_RTOL = 1e-6
 
-#: Largest side of a dense matrix the package forms (and the largest
-#: number of states of a dense ``control.StateSpace``); overridable per
-#: call with ``dense_limit=``.
+#: Largest side of a dense matrix the package forms (``dense_limit``).
 DENSE_LIMIT = 3000
 
 #: ``method="auto"`` spectral routines use dense LAPACK up to this size.
 AUTO_DENSE_SIZE = 1500
 
-#: Equal rows of Theorem 3's final-state weights (entries in [0, 1]):
-#: ``||u_i - u_j||_inf <= ROW_RTOL *`` the largest row norm.
+#: Equal rows of Theorem 3's final-state weights (``group_tol``).
 ROW_RTOL = 1e-9
 
-#: Jordan index: ``||(T11 - c I)^q||_2 <= NILPOTENT_RTOL * ||M||_2^q`` ends
-#: the powers (:func:`nilpotency_index`).
+#: Jordan index: the powers of a nilpotent block end (:func:`nilpotency_index`).
 NILPOTENT_RTOL = 1e-8
 
 #: Riccati solution check (:func:`riccati_residual`): relative residual.
 RICCATI_RTOL = 1e-8
 
-#: A time grid is uniform when every step is within ``GRID_RTOL * h`` of
-#: the mean step ``h`` (:func:`uniform_step`).
+#: Uniform time grids and sampled time points (:func:`uniform_step`).
 GRID_RTOL = 1e-10
 
-#: Krylov: the small exponential ``e^{tau H} e_1`` is evaluated by an
-#: eigendecomposition ``H = W diag(mu) W^-1`` only when
-#: ``cond(W) * eps <= KRYLOV_EIG_SAFETY * rtol`` (its round-off then stays a
-#: hundredth of the accuracy target), else by ``expm`` per time.
+#: Krylov: the small exponential by an eigendecomposition only when its
+#: round-off stays this fraction of the accuracy target.
 KRYLOV_EIG_SAFETY = 0.01
 
-#: ``simulate(method="auto")`` counts ``L`` as defective (or nearly so)
-#: when its eigenvector matrix ``V`` has ``cond(V) > DEFECTIVE_COND_LIMIT``
-#: (``_routes.laplacian_defective``).
+#: ``simulate(method="auto")``: a Laplacian whose eigenvectors have a larger
+#: condition number counts as defective (``_routes.laplacian_defective``).
 DEFECTIVE_COND_LIMIT = 1e5
 
 #: ``simulate(method="auto")``: python-control's dense ``initial_response``
