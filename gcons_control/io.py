@@ -700,8 +700,9 @@ def _json_constant(s):
     raise _JSONRefusal(f"{s} is not a JSON value (JSON numbers are finite)", key=s)
 
 
-_JSON_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?|[\[\]{}]|-?[0-9]{'
-                         + str(MAX_INT_DIGITS + 1) + ",}")
+#: The strings (a key when ``:`` follows), brackets and other scalars of JSON text.
+_JSON_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?|[\[\]{}]|[^\s,:\[\]{}"]+')
+_LONG_INT = re.compile(r"-?[0-9]{%d,}\Z" % (MAX_INT_DIGITS + 1))
 
 
 def _json_locate(text, *, key=None, depth=None, digits=False):
@@ -718,7 +719,7 @@ def _json_locate(text, *, key=None, depth=None, digits=False):
             if stack:
                 stack.pop()
         elif tok[0] != '"':
-            if digits:
+            if digits and _LONG_INT.match(tok):
                 return _line_of(text, m.start())
         elif m.group(1) and key is not None and stack and stack[-1] is not None:
             try:
@@ -881,14 +882,11 @@ def _read_csv_clusters(path):
     return _Clusters(str(path), groups)
 
 
-_JSON_SCALAR = re.compile(r'"(?:[^"\\]|\\.)*"(\s*:)?|[\[\]{}]|[^\s,:\[\]{}"]+')
-
-
 def _json_entry_line(text, k, kind):
     """Line of the k-th object key (``kind="key"``) or k-th list member
     (``kind="member"``) of a JSON text."""
     depth, n = 0, -1
-    for m in _JSON_SCALAR.finditer(text):
+    for m in _JSON_TOKEN.finditer(text):
         tok = m.group(0)
         if tok in "[{":
             depth += 1
