@@ -216,14 +216,14 @@ def place_legend(ax, loc, *args, **kw):
 
 
 def set_title(fig, axs, title, default=None, **kw):
-    """``title`` on a one-axes figure's axes, else as the figure's suptitle;
-    ``default`` on the first axes when ``title`` is None."""
-    if title is None:
-        if default is not None:
-            axs.flat[0].set_title(default, **kw)
-    elif axs.size == 1:
+    """``title`` replacing the ``default`` title of a one-axes figure, else as
+    the figure's suptitle (the first axes keeping ``default``)."""
+    if axs.size == 1 and title is not None:
         axs.flat[0].set_title(title, **kw)
-    else:
+        return
+    if default is not None:
+        axs.flat[0].set_title(default, **kw)
+    if title is not None:
         fig.suptitle(title)
 
 

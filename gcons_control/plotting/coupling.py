@@ -252,8 +252,7 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True, title=No
     top.yaxis.get_major_locator().set_params(integer=True)
     bot.set_ylabel("decay rate [1/s]")
     bot.set_xlabel(r"coupling strength $\delta$")
-    top.set_title("Asymptotic group pattern against coupling")
-    set_title(fig, axs, title)
+    set_title(fig, axs, title, "Asymptotic group pattern against coupling")
     leg = None
     if loc is not None:
         leg = np.empty(axs.shape, dtype=object)

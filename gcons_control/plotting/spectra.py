@@ -238,10 +238,8 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
         symmetric_imaginary_axis(a1, np.concatenate([p for _, p in psets]))
         a1.set_xlabel(r"$\mathrm{Re}\,s$")
         a1.set_ylabel(r"$\mathrm{Im}\,s$")
-        title = r"poles of $A - \delta\lambda BK$"
-        if delta is not None:
-            title += rf", $\delta = {delta:.4g}$"
-        a1.set_title(title)
+        a1.set_title(r"poles of $A - \delta\lambda BK$"
+                     + ("" if delta is None else rf", $\delta = {delta:.4g}$"))
         if loc is not None:
             legs[0, 1] = a1.legend(loc=loc, fontsize="x-small")
     leg = (legs if npanel > 1 else legs[0, 0]) if loc is not None else None

@@ -361,9 +361,9 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
         Cluster names, one per cluster (default :func:`cluster_labels`).
     title : str, optional
         Figure title (``suptitle``).
-    legend_loc : str, int or False, optional
+    legend_loc : str, int or bool, optional
         A matplotlib location inside the first panel; False: no legend;
-        None: one legend row above the first panel.
+        None or True: one legend row above the first panel.
     figsize : (float, float), optional
         Size of a new figure.
     line_kw : dict, optional
@@ -419,8 +419,7 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     'Time [s]'
     >>> plt.close(out.figure)
     """
-    if title is not None and not isinstance(title, str):
-        raise ParameterTypeError(f"title must be a string, got {type(title).__name__}")
+    loc = legend_loc_of(legend_loc, title, "above")
     line = split_kw(line_kw, "line_kw", {"linewidth": 1.0}, artist_keys(Line2D))
     clus = split_kw(cluster_kw, "cluster_kw", {"cmap": None, "max_drawn": 20}, set())
     max_drawn = clus["max_drawn"]
@@ -468,12 +467,13 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     axs[idxs[-1]].set_xlabel(TIME_LABEL)
     shown = sorted(handles)
     leg, cbar = (cluster_key(fig, axs, axs[idxs[0]], colors, cnames, handles, shown,
-                             legend_loc) if legend_loc is not False else (None, None))
+                             None if loc == "above" else loc)
+                 if loc is not None else (None, None))
     if sample_note is not None and leg is not None:
         leg.set_title(sample_note, prop={"size": "small"})
     elif sample_note is not None:
         axs[idxs[0]].set_title(sample_note, fontsize="small", loc="left")
-    if title is not None:
+    if title is not None:                       # python-control's: the suptitle
         fig.suptitle(title)
     return ConsensusPlot(lines, axs, fig, leg, artists={
         "kind": kind, "components": comps, "clusters": shown,

@@ -117,3 +117,14 @@ def test_cluster_kw_cmap_colours_the_clusters(makers, net):
             np.testing.assert_allclose(faces[i], colors[min(g)])
     with pytest.raises(ParameterError, match=r"cluster_kw.*'max_drawn'"):
         makers["plot_consensus_groups"](cluster_kw={"max_drawn": 3})
+
+
+def test_a_figure_title_keeps_the_panel_titles(makers):
+    out = makers["plot_spectrum"](title="my title")
+    assert out.figure._suptitle.get_text() == "my title"
+    assert out.axes[0, 0].get_title() == "Laplacian spectra"
+    assert out.axes[0, 1].get_title().startswith("poles of")
+    out = makers["plot_pattern_vs_coupling"](title="my title")
+    assert out.axes[0, 0].get_title() == "Asymptotic group pattern against coupling"
+    above = makers["plot_trajectories"](legend_loc=True)
+    assert above.legend is not None and above.legend.get_frame_on() is False
