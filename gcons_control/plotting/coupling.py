@@ -368,6 +368,7 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
     leg = place_legend(a, loc, fontsize="x-small")
     return ConsensusPlot(lines, axs, fig, leg, art)
 
+
 def _sampling_arrays(h, upper, pattern_upper, bound):
     """The arrays of :func:`plot_coupling_vs_sampling`, checked."""
     from ..exceptions import DimensionError
@@ -382,7 +383,7 @@ def _sampling_arrays(h, upper, pattern_upper, bound):
         raise ParameterError("h must hold finite, positive, strictly increasing "
                              "sampling periods")
 
-    def column(x, name, nonneg=True):
+    def column(x, name):
         try:
             arr = np.asarray(x, dtype=float)
         except (TypeError, ValueError):
@@ -390,7 +391,7 @@ def _sampling_arrays(h, upper, pattern_upper, bound):
         if arr.shape != hs.shape:
             raise DimensionError(f"{name} must have the shape of h {hs.shape}, got "
                                  f"{arr.shape}")
-        if nonneg and np.any(arr[~np.isnan(arr)] < 0):
+        if np.any(arr[~np.isnan(arr)] < 0):
             raise ParameterError(f"{name} must be >= 0 (nan: an empty set)")
         return arr
 

@@ -32,6 +32,7 @@ from ._figure import (ConsensusPlot, artist_keys, cluster_colors, cluster_labels
 
 __all__ = ["network_layout", "plot_network", "plot_quotient"]
 
+
 def _node_label_texts(net, node_labels, one_based):
     """Label text of every node (list of str) or None."""
     if node_labels is False or node_labels is None:

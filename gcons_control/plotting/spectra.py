@@ -245,6 +245,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
     leg = (legs if npanel > 1 else legs[0, 0]) if loc is not None else None
     return ConsensusPlot(lines, axs, fig, leg, artists=artists)
 
+
 def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=None,
                      figsize=None):
     r"""Poles of ``A - delta lambda BK`` per mode, from :func:`modal_stability`.
@@ -337,6 +338,8 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
     set_title(fig, axs, title, f"{result.modes} modes, delta = {result.delta:.4g}: {verdict}")
     leg = a.legend(loc=loc, fontsize="x-small") if loc is not None and sets else None
     return ConsensusPlot(lines, axs, fig, leg, artists)
+
+
 def plot_port_root_locus(result, ax=None, *, title=None, legend_loc=None, figsize=None):
     r"""Root locus of the port loop with the network's real modes on it.
 

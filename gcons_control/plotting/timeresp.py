@@ -56,6 +56,7 @@ def coinciding_styles(N, T, linewidth, *, marks=12, max_clusters=12):
 #: than this many oscillation periods (local maxima per line).
 AUTO_ENVELOPE_PERIODS = 20
 
+
 @dataclass(frozen=True)
 class _Curves:
     """What a response holds: ``states`` (k, n, T) of the agents at positions
