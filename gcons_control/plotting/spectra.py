@@ -62,6 +62,14 @@ def _pole_sets(poles):
     return [("poles", np.asarray(poles, dtype=complex).ravel())]
 
 
+def _pole_markers(ax, sets, lines):
+    """One marker set (a Line2D, also appended to ``lines``) per ``(label, poles)``."""
+    out = [ax.plot(p.real, p.imag, linestyle="none", label=label,
+                   **_POLE_STYLE[k % len(_POLE_STYLE)])[0] for k, (label, p) in enumerate(sets)]
+    lines += out
+    return out
+
+
 def _mode_poles(A, B, K, delta, eigenvalues):
     """Concatenated ``eig(A - delta * lam * B K)`` over ``eigenvalues``."""
     BK = B @ K
@@ -229,12 +237,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
         legs[0, 0] = a0.legend(loc=loc, fontsize="x-small")
     if pole_panel:
         a1 = axs[0, 1]
-        artists["poles"] = []
-        for k, (label, p) in enumerate(psets):
-            (ln,) = a1.plot(p.real, p.imag, linestyle="none", label=label,
-                            **_POLE_STYLE[k % len(_POLE_STYLE)])
-            lines[0, 1].append(ln)
-            artists["poles"].append(ln)
+        artists["poles"] = _pole_markers(a1, psets, lines[0, 1])
         symmetric_imaginary_axis(a1, np.concatenate([p for _, p in psets]))
         a1.set_xlabel(r"$\mathrm{Re}\,s$")
         a1.set_ylabel(r"$\mathrm{Im}\,s$")
@@ -316,12 +319,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.8, 3.8), "plot_modal_poles")
     a = axs[0, 0]
     lines = line_array(axs.shape)
-    modes = []
-    for k, (label, p) in enumerate(sets):
-        (ln,) = a.plot(p.real, p.imag, linestyle="none", label=label,
-                       **_POLE_STYLE[k % len(_POLE_STYLE)])
-        modes.append(ln)
-        lines[0, 0].append(ln)
+    modes = _pole_markers(a, sets, lines[0, 0])
     a.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
     a.axvline(0.0, color="0.45", linewidth=0.8, zorder=0)
     artists = {"modes": modes}
@@ -411,14 +409,10 @@ def plot_port_root_locus(result, ax=None, *, title=None, legend_loc=None, figsiz
     else:
         bd = a.axvline(0.0, color="0.45", linewidth=0.8, zorder=0)
     a.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
-    modes = []
-    for k, (lam, p) in enumerate(zip(result.eigenvalues, result.marked_poles)):
-        p = np.asarray(p, dtype=complex)
-        (ln,) = a.plot(p.real, p.imag, linestyle="none",
-                       label=rf"$\delta\lambda$, $\lambda$ = {lam:.4g}",
-                       **_POLE_STYLE[k % len(_POLE_STYLE)])
-        modes.append(ln)
-        lines[0, 0].append(ln)
+    modes = _pole_markers(a, [(rf"$\delta\lambda$, $\lambda$ = {lam:.4g}",
+                               np.asarray(p, dtype=complex))
+                              for lam, p in zip(result.eigenvalues, result.marked_poles)],
+                          lines[0, 0])
     a.set_xlabel("Re")
     a.set_ylabel("Im")
     set_title(fig, axs, title, f"real modes: delta in {result.real_set}"
