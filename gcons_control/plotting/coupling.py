@@ -341,23 +341,19 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
     x0, x1 = xlim
     art = {"group": [], "pattern": [], "paper": []}
     for k, (name, s, col) in enumerate(sets):
-        y = 1 - k
-        for lo, hi in s.intervals:
-            p = a.barh(y, min(hi, x1) - max(lo, x0), left=max(lo, x0), height=0.35,
-                       color=col, alpha=0.8,
-                       label=f"exact {name} set: {s.set}" if not art[name] else None)
-            art[name].append(p)
-        b = s.paper_bound
-        if 0 < b < math.inf:
-            p = a.barh(y - 0.3, x1 - b, left=b, height=0.1, color=col, alpha=0.4,
-                       hatch="//", label=f"paper: delta >= {b:.4g}")
-            art["paper"].append(p)
         iv = suff.get(name)
-        for lo, hi in (iv.intervals if iv is not None else ()):
-            p = a.barh(y - 0.3, min(hi, x1) - max(lo, x0), left=max(lo, x0),
-                       height=0.1, color=col, alpha=0.4, hatch="//",
-                       label=f"disc bound (Hengster-Movric et al.): {iv}")
-            art["paper"].append(p)
+        bands = [(lo, hi, 0.35, 0.8, None, f"exact {name} set: {s.set}" if j == 0 else None)
+                 for j, (lo, hi) in enumerate(s.intervals)]
+        if 0 < s.paper_bound < math.inf:
+            bands.append((s.paper_bound, math.inf, 0.1, 0.4, "//",
+                          f"paper: delta >= {s.paper_bound:.4g}"))
+        bands += [(lo, hi, 0.1, 0.4, "//", f"disc bound (Hengster-Movric et al.): {iv}")
+                  for lo, hi in (iv.intervals if iv is not None else ())]
+        for lo, hi, height, alpha, hatch, label in bands:
+            p = a.barh(1 - k - (0.3 if hatch else 0), min(hi, x1) - max(lo, x0),
+                       left=max(lo, x0), height=height, color=col, alpha=alpha,
+                       hatch=hatch, label=label)
+            art[name if hatch is None else "paper"].append(p)
     a.set_xscale("log")
     a.set_xlim(x0, x1)
     a.set_yticks([1, 0], ["group\nconsensus", "Theorem 3\npattern"])
