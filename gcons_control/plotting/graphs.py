@@ -54,19 +54,19 @@ def _node_label_texts(net, node_labels, one_based):
     return texts
 
 
-def _as_positions(pos, net):
-    """``pos`` (array (L, 2) or mapping node -> (x, y)) as an (L, 2) array."""
-    L = net.n_agents
+def _as_positions(pos, keys, what="agent"):
+    """``pos`` (an array or a mapping key -> (x, y)) as a (len(keys), 2) array."""
+    L = len(keys)
     if isinstance(pos, Mapping):
-        missing = [v for v in net.nodes if v not in pos]
+        missing = [v for v in keys if v not in pos]
         if missing:
             raise ParameterError(
-                f"pos has no position for {len(missing)} node(s), e.g. {missing[:5]!r}")
-        pos = [pos[v] for v in net.nodes]
+                f"pos has no position for {len(missing)} {what}(s), e.g. {missing[:5]!r}")
+        pos = [pos[v] for v in keys]
     P = np.array(pos, dtype=float)
     if P.shape != (L, 2):
         raise DimensionError(
-            f"pos must have shape ({L}, 2) (one (x, y) per agent), got {P.shape}")
+            f"pos must have shape ({L}, 2) (one (x, y) per {what}), got {P.shape}")
     if not np.isfinite(P).all():
         raise ParameterError("pos must be finite")
     return P
@@ -303,7 +303,7 @@ def _positions(net, pos, seed):
     """``pos`` (a layout name, an (L, 2) array or a node mapping) as (L, 2)."""
     if pos is None or isinstance(pos, str):
         return network_layout(net, "clusters" if pos is None else pos, seed=seed)
-    return _as_positions(pos, net)
+    return _as_positions(pos, net.nodes, "node")
 
 
 def _points_per_unit(ax, box):
@@ -567,12 +567,7 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, label=None
         P_nodes = _positions(net, pos, seed)
         P = np.array([P_nodes[list(c)].mean(axis=0) for c in net.cluster_positions])
     else:
-        if isinstance(pos, Mapping):
-            pos = [pos[i] for i in range(N)]
-        P = np.array(pos, dtype=float)
-        if P.shape != (N, 2):
-            raise DimensionError(
-                f"pos must have shape ({N}, 2) (one (x, y) per cluster), got {P.shape}")
+        P = _as_positions(pos, range(N), "cluster")
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.0, 4.0), "plot_quotient")
     ax = axs[0, 0]
     edges = _edge_triples(alpha)
