@@ -237,3 +237,14 @@ class TestStyleDicts:
         out = plot_network(net, pos="spring", seed=3)
         np.testing.assert_allclose(out.artists["positions"],
                                    network_layout(net, "spring", seed=3))
+
+
+def test_quotient_positions_are_checked_as_node_positions(net):
+    P = {i: (float(i), 0.0) for i in range(net.n_clusters)}
+    out = plot_quotient(net, pos=P)
+    np.testing.assert_array_equal(out.artists["positions"], [P[i] for i in range(5)])
+    del P[3]
+    with pytest.raises(ParameterError, match=r"no position for 1 cluster"):
+        plot_quotient(net, pos=P)
+    with pytest.raises(ParameterError, match="finite"):
+        plot_quotient(net, pos=[[0, 0]] * 4 + [[np.nan, 0]])
