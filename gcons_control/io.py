@@ -175,7 +175,7 @@ class _Graph:
     dst: list = field(default_factory=list)
     weights: list = field(default_factory=list)
     node_attrs: dict = field(default_factory=dict)   # node -> dict
-    node_line: object = None                         # node -> line or None
+    node_line: object = lambda v: None               # node -> line or None
     kind: str = "csv"
 
 
@@ -1095,8 +1095,7 @@ def _partition_from_mapping(mapping, g):
 def _labels_from_attribute(attr, g):
     missing = [v for v in g.nodes if attr not in g.node_attrs.get(v, {})]
     if missing:
-        line = g.node_line(missing[0]) if g.node_line is not None else None
-        raise _error(g.path, line,
+        raise _error(g.path, g.node_line(missing[0]),
                      f"{len(missing)} node(s) lack the cluster attribute {attr!r}: "
                      f"{_fmt_names(missing)}")
     labels = [g.node_attrs[v][attr] for v in g.nodes]
@@ -1104,7 +1103,7 @@ def _labels_from_attribute(attr, g):
         try:
             hash(lab)
         except TypeError:
-            raise _error(g.path, g.node_line(v) if g.node_line is not None else None,
+            raise _error(g.path, g.node_line(v),
                          f"node {v!r} has an unhashable cluster attribute "
                          f"{attr!r} = {lab!r}") from None
     return labels
