@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ._clusters import is_cluster_mapping, parse_clusters
+from ._validation import check_choice
 from .exceptions import ClusteringError, FileFormatError, ParameterError, ParameterTypeError
 from .graph.network import ClusteredNetwork
 
@@ -1250,9 +1251,8 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         raise ParameterTypeError(
             f"read_network got unexpected keyword(s) {unknown}; it takes weight, format, "
             "eep_tol (or tol), self_loops and allow_trivial")
-    self_loops = net_kwargs.get("self_loops", "raise")
-    if self_loops not in ("raise", "ignore"):
-        raise ParameterError(f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
+    self_loops = check_choice(net_kwargs.get("self_loops", "raise"), "self_loops",
+                              ("raise", "ignore"))
     fmt = _detect_format(path, GRAPH_FORMATS, "graph", format)
     reader = {"csv": _read_csv_graph, "graphml": _read_graphml_graph,
               "json": _read_json_graph}[fmt]
