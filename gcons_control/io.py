@@ -104,10 +104,7 @@ def _fmt_names(names):
 
 def _detect_format(path, table, what, fmt):
     if fmt is not None:
-        if fmt not in table:
-            raise ParameterError(
-                f"format must be one of {sorted(table)} or None, got {fmt!r}")
-        return fmt
+        return check_choice(fmt, "format", tuple(table))
     suffix = Path(path).suffix.lower()
     for name, suffixes in table.items():
         if suffix in suffixes:
