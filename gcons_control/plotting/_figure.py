@@ -17,6 +17,7 @@ from matplotlib.patches import Patch
 
 from control import ControlPlot
 
+from .._validation import check_int
 from ..exceptions import ParameterError, ParameterTypeError
 
 __all__ = ["ConsensusPlot", "cluster_colors", "cluster_labels", "TIME_LABEL",
@@ -94,9 +95,11 @@ def cluster_colors(n_clusters, cmap=None):
 
     Raises
     ------
+    ParameterTypeError
+        ``n_clusters`` not an integer.
     ParameterError
-        ``n_clusters`` not a nonnegative integer, or fewer colours than
-        clusters in a qualitative ``cmap`` or colour sequence.
+        ``n_clusters < 0``, or fewer colours than clusters in a qualitative
+        ``cmap`` or colour sequence.
 
     See Also
     --------
@@ -110,11 +113,7 @@ def cluster_colors(n_clusters, cmap=None):
     >>> cluster_colors(2, ["k", "r"]).tolist()
     [[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]]
     """
-    if isinstance(n_clusters, bool) or not isinstance(n_clusters, (int, np.integer)):
-        raise ParameterError(f"n_clusters must be an integer, got {n_clusters!r}")
-    n = int(n_clusters)
-    if n < 0:
-        raise ParameterError(f"n_clusters must be >= 0, got {n}")
+    n = check_int(n_clusters, "n_clusters", minimum=0)
     if cmap is None:
         cmap = "tab10" if n <= 10 else "tab20" if n <= 20 else "turbo"
     if isinstance(cmap, str):

@@ -25,6 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
 
+from .._validation import check_choice
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._figure import (ConsensusPlot, artist_keys, cluster_colors, cluster_labels,
                       cluster_legend, figure_and_axes, legend_loc_of, line_array, set_title,
@@ -175,26 +176,24 @@ def network_layout(net, layout="clusters", *, seed=0):
     >>> bool((network_layout(paper_network()) == P).all())
     True
     """
-    if layout == "clusters":
+    if check_choice(layout, "layout", ("clusters", "spring")) == "clusters":
         return _cluster_ring(net)
-    if layout == "spring":
-        import networkx as nx
+    import networkx as nx
 
-        G = nx.Graph()
-        G.add_nodes_from(range(net.n_agents))
-        for s, t, _ in _edge_triples(net.adjacency):
-            G.add_edge(s, t, weight=1.0)
-        for members in net.cluster_positions:
-            m = len(members)
-            for a in range(m):
-                for b in range(a + 1, m):
-                    old = G.get_edge_data(members[a], members[b], {"weight": 0.0})["weight"]
-                    G.add_edge(members[a], members[b], weight=old + _SPRING_TIE)
-        pos = nx.spring_layout(G, seed=seed, weight="weight")
-        P = np.array([pos[i] for i in range(net.n_agents)], dtype=float)
-        s = _typical_spacing(P)
-        return (P - P.mean(axis=0)) / s if s > 0 else P
-    raise ParameterError(f"layout must be 'clusters' or 'spring', got {layout!r}")
+    G = nx.Graph()
+    G.add_nodes_from(range(net.n_agents))
+    for s, t, _ in _edge_triples(net.adjacency):
+        G.add_edge(s, t, weight=1.0)
+    for members in net.cluster_positions:
+        m = len(members)
+        for a in range(m):
+            for b in range(a + 1, m):
+                old = G.get_edge_data(members[a], members[b], {"weight": 0.0})["weight"]
+                G.add_edge(members[a], members[b], weight=old + _SPRING_TIE)
+    pos = nx.spring_layout(G, seed=seed, weight="weight")
+    P = np.array([pos[i] for i in range(net.n_agents)], dtype=float)
+    s = _typical_spacing(P)
+    return (P - P.mean(axis=0)) / s if s > 0 else P
 
 
 def _typical_spacing(P):

@@ -12,7 +12,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..exceptions import ParameterError, ParameterTypeError
-from .._validation import check_delta, check_system
+from .._validation import check_delta, check_int, check_system
 from ._figure import (ConsensusPlot, axes_array, figure_and_axes, legend_loc_of, line_array,
                       set_title, symmetric_imaginary_axis)
 
@@ -275,7 +275,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
     Raises
     ------
     ParameterTypeError
-        ``result`` is not a ModalStability.
+        ``result`` is not a ModalStability, ``max_modes`` not an integer.
     ParameterError
         ``max_modes < 1``.
 
@@ -297,9 +297,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
     if not hasattr(result, "poles") or not hasattr(result, "abscissas"):
         raise ParameterTypeError("result must be a ModalStability (from modal_stability), got "
                         f"{type(result).__name__}")
-    max_modes = int(max_modes)
-    if max_modes < 1:
-        raise ParameterError(f"max_modes must be >= 1, got {max_modes}")
+    max_modes = check_int(max_modes, "max_modes", minimum=1)
     loc = legend_loc_of(legend_loc, title, "best")
     order = np.argsort(-np.asarray(result.abscissas, dtype=float), kind="stable")
     sets = []

@@ -23,7 +23,7 @@ from matplotlib.patches import Circle, Patch
 from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
-from .._validation import check_int
+from .._validation import check_int, check_real
 from ..protocol._signals import agent_state_rows
 from ._figure import (TIME_LABEL, ConsensusPlot, artist_keys, cluster_colors, cluster_key,
                       cluster_labels, figure_and_axes, legend_loc_of, line_array,
@@ -508,15 +508,7 @@ def _spread_norms(curves, M, mask):
 
 
 def _check_rates(rates):
-    ref = {}
-    for name, r in dict(rates or {}).items():
-        try:
-            ref[str(name)] = float(r)
-        except (TypeError, ValueError):
-            raise ParameterError(f"rates[{name!r}] must be a number, got {r!r}") from None
-        if not np.isfinite(ref[str(name)]):
-            raise ParameterError(f"rates[{name!r}] must be finite, got {r!r}")
-    return ref
+    return {str(k): check_real(r, f"rates[{k!r}]") for k, r in dict(rates or {}).items()}
 
 
 def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
@@ -572,7 +564,9 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
     ParameterError
         The response lacks the cluster means (or, with ``spread=True``, the
         spreads); fewer than two clusters; an empty time window; a rate that
-        is not a finite number; no ``net``; an unknown style key.
+        is not finite; no ``net``; an unknown style key.
+    ParameterTypeError
+        A rate that is not a real number.
 
     See Also
     --------

@@ -42,7 +42,7 @@ class TestHelpers:
             cluster_colors(11, "tab10")           # qualitative: never interpolated
         with pytest.raises(ValueError, match="n_clusters"):
             cluster_colors(-1)
-        with pytest.raises(ValueError, match="n_clusters"):
+        with pytest.raises(TypeError, match="n_clusters"):       # the package's integer rule
             cluster_colors(2.5)
 
     def test_cluster_labels(self, net):

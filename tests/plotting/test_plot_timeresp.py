@@ -335,8 +335,10 @@ class TestClusterSeparation:
         one = ClusteredNetwork(np.array([[0, 1.0], [1, 0]]), [[0, 1]], allow_trivial=True)
         with pytest.raises(ValueError, match="at least two clusters"):
             plot_cluster_separation((np.arange(3.0), np.zeros((2, 3))), net=one)
-        with pytest.raises(ValueError, match="rates"):
+        with pytest.raises(TypeError, match="rates"):          # a str is not a number
             plot_cluster_separation(response, net=net, rates={"x": "fast"})
+        with pytest.raises(ValueError, match="rates"):
+            plot_cluster_separation(response, net=net, rates={"x": np.inf})
         with pytest.raises(DimensionError, match="multiple of the 10 agents"):
             plot_cluster_separation((response.time, response.states[:3]), net=net)
 
