@@ -743,14 +743,14 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     loc = legend_loc_of(legend_loc, title, "best")
     colors = _group_colors(groups, N, clus["cmap"])
     off = 1 if one_based else 0
+    c = [int(j) for j in components] if n >= 2 else []
+    if n >= 2 and (len(c) != 2 or c[0] == c[1] or any(j < 0 or j >= n for j in c)):
+        raise ParameterError(f"components must be two distinct indices in range({n}), "
+                             f"got {components!r}")
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.8, 4.2), "plot_consensus_groups")
     a = axs[0, 0]
     lines = line_array(axs.shape)
     if n >= 2:
-        c = [int(j) for j in components]
-        if len(c) != 2 or c[0] == c[1] or any(j < 0 or j >= n for j in c):
-            raise ParameterError(f"components must be two distinct indices in range({n}), "
-                                 f"got {components!r}")
         P = S[:, c]
         errors = []
         for i in range(N):
