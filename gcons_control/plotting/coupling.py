@@ -317,12 +317,6 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
     >>> plt.close(out.figure)
     """
     loc = legend_loc_of(legend_loc, title, "outside")
-    fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 2.6), "plot_admissible_coupling")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
-    sets = (("group", result.group, "tab:blue"), ("pattern", result.pattern,
-                                                  "tab:orange"))
-    discrete = bool(getattr(result, "dt", 0))
     suff = {}
     if bounds is not None:
         if getattr(bounds, "group_interval", None) is None:
@@ -330,6 +324,12 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
                                  "(discrete intervals); the continuous bounds are "
                                  "drawn from the result itself")
         suff = {"group": bounds.group_interval, "pattern": bounds.pattern_interval}
+    fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 2.6), "plot_admissible_coupling")
+    a = axs[0, 0]
+    lines = line_array(axs.shape)
+    sets = (("group", result.group, "tab:blue"), ("pattern", result.pattern,
+                                                  "tab:orange"))
+    discrete = bool(getattr(result, "dt", 0))
     pts = [e for _, s, _ in sets for iv in s.intervals for e in iv
            if 0 < e < math.inf]
     pts += [s.paper_bound for _, s, _ in sets if 0 < s.paper_bound < math.inf]
