@@ -198,7 +198,7 @@ def legend_loc_of(legend_loc, title, default, shown=True):
         return default if shown else None
     if legend_loc is True:
         return default
-    if not isinstance(legend_loc, (str, int)):
+    if not isinstance(legend_loc, (str, int, tuple)):           # tuple: (x, y) in the axes
         raise ParameterTypeError(
             f"legend_loc must be a matplotlib location, True or False, got {legend_loc!r}")
     return legend_loc
