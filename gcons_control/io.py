@@ -422,6 +422,10 @@ def _graphml_value(text, key, path, line):
     return float(s)
 
 
+_WRITE_DIRECTED = ('group consensus needs a digraph: write it with edgedefault="directed" '
+                   "(networkx: G.to_directed()) so that each undirected edge becomes two "
+                   "directed edges")
+
 #: The parent each GraphML element must have (``<graph>`` and ``<data>`` are
 #: checked by their handlers, with their own messages).
 _GRAPHML_PARENT = {"key": "graphml", "default": "key", "node": "graph", "edge": "graph"}
@@ -530,10 +534,7 @@ class _GraphMLParser:
         if directed not in (None, "true", "false"):
             self.fail(line, f"<edge> has directed={directed!r} (true or false)")
         if directed == "false" and self.directed:
-            self.fail(line, f"edge {u!r} -> {v!r} is undirected; group consensus "
-                            'needs a digraph: write it with edgedefault="directed" '
-                            "(networkx: G.to_directed()) so that each undirected edge "
-                            "becomes two directed edges")
+            self.fail(line, f"edge {u!r} -> {v!r} is undirected; {_WRITE_DIRECTED}")
         self.owner = {}
         self.edges.append((u, v, line, self.owner))
 
@@ -653,11 +654,8 @@ def _read_graphml_graph(path, weight, self_loops):
         raw = fh.read()
     p = _GraphMLParser(str(path)).parse(raw)
     if not p.directed:
-        raise _error(path, p.graph_line,
-                     'the GraphML graph is undirected (edgedefault="undirected"); '
-                     'group consensus needs a digraph: write it with '
-                     'edgedefault="directed" (networkx: G.to_directed()) so that '
-                     "each undirected edge becomes two directed edges")
+        raise _error(path, p.graph_line, 'the GraphML graph is undirected '
+                                         f'(edgedefault="undirected"); {_WRITE_DIRECTED}')
     g = _Graph(path=str(path), nodes=list(p.nodes), kind="graphml")
     if not g.nodes:
         raise _error(path, p.graph_line, "the graph has no nodes")
