@@ -6,8 +6,9 @@ responses and consensus groups), :mod:`~gcons_control.plotting.spectra`
 (spectra and closed-loop modes) and :mod:`~gcons_control.plotting.coupling`
 (coupling sets).  Every function takes what it draws, then ``ax=None`` (a new
 figure when None) and keywords named as python-control names them
-(``title=``, ``label=``, ``legend_loc=``), with styles in ``*_kw`` dicts; it
-returns a :class:`ConsensusPlot` and never calls ``plt.show()``.
+(``title=``, ``label=``, ``legend_loc=``), the styles of lines, nodes, edges
+and clusters in ``line_kw=``, ``node_kw=``, ``edge_kw=``, ``cluster_kw=``
+dicts; it returns a :class:`ConsensusPlot` and never calls ``plt.show()``.
 """
 
 from ._figure import ConsensusPlot, cluster_colors, cluster_labels
