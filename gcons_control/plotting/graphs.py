@@ -25,11 +25,14 @@ import numpy as np
 import scipy.sparse as sp
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
 
+from .._validation import check_choice
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._figure import (ConsensusPlot, artist_keys, cluster_colors, cluster_labels,
-                      cluster_legend, figure_and_axes, line_array, split_kw, text_color)
+                      cluster_legend, figure_and_axes, legend_loc_of, line_array, set_title,
+                      split_kw, text_color)
 
 __all__ = ["network_layout", "plot_network", "plot_quotient"]
+
 
 def _node_label_texts(net, node_labels, one_based):
     """Label text of every node (list of str) or None."""
@@ -52,19 +55,19 @@ def _node_label_texts(net, node_labels, one_based):
     return texts
 
 
-def _as_positions(pos, net):
-    """``pos`` (array (L, 2) or mapping node -> (x, y)) as an (L, 2) array."""
-    L = net.n_agents
+def _as_positions(pos, keys, what="agent"):
+    """``pos`` (an array or a mapping key -> (x, y)) as a (len(keys), 2) array."""
+    L = len(keys)
     if isinstance(pos, Mapping):
-        missing = [v for v in net.nodes if v not in pos]
+        missing = [v for v in keys if v not in pos]
         if missing:
             raise ParameterError(
-                f"pos has no position for {len(missing)} node(s), e.g. {missing[:5]!r}")
-        pos = [pos[v] for v in net.nodes]
+                f"pos has no position for {len(missing)} {what}(s), e.g. {missing[:5]!r}")
+        pos = [pos[v] for v in keys]
     P = np.array(pos, dtype=float)
     if P.shape != (L, 2):
         raise DimensionError(
-            f"pos must have shape ({L}, 2) (one (x, y) per agent), got {P.shape}")
+            f"pos must have shape ({L}, 2) (one (x, y) per {what}), got {P.shape}")
     if not np.isfinite(P).all():
         raise ParameterError("pos must be finite")
     return P
@@ -78,13 +81,9 @@ _RING_SEARCH_MAX = 8
 
 
 def _ring_order(net):
-    """Order of the clusters around the ring of the "clusters" layout.
-
-    For N <= 8 clusters: the order minimising the total ring distance
-    between clusters joined by an edge (either direction), cluster 0 first
-    (at the top), the lexicographically first among equally good orders.
-    Above 8 clusters: cluster order.
-    """
+    """Order of the clusters around the ring: for N <= 8 the (first) order
+    minimising the total ring distance between clusters joined by an edge,
+    cluster 0 first; above 8, cluster order."""
     N = net.n_clusters
     if N <= 3 or N > _RING_SEARCH_MAX:
         return list(range(N))
@@ -103,10 +102,7 @@ def _ring_order(net):
 
 
 def _cluster_ring(net, spacing=1.0, pad=0.35, gap=1.0):
-    """The deterministic layout: cluster centres on a circle, clockwise from
-    the top in :func:`_ring_order`; the nodes of each cluster on a small
-    circle around its centre, its first node (the representative) facing
-    the middle."""
+    """The ``"clusters"`` layout of :func:`network_layout`."""
     order = _ring_order(net)
     sizes = np.asarray([len(net.cluster_positions[c]) for c in order])
     N = sizes.size
@@ -147,18 +143,12 @@ def network_layout(net, layout="clusters", *, seed=0):
     ----------
     net : ClusteredNetwork
     layout : {"clusters", "spring"}
-        ``"clusters"`` (default, no randomness): the cluster centres on a
-        circle, clockwise from the top starting with cluster 0; for up to
-        8 clusters their order around the circle is the one (the
-        lexicographically first) minimising the total ring distance
-        between clusters joined by an edge, above 8 it is cluster order.
-        Each cluster's
-        nodes on a small circle (spacing 1) around its centre with the
-        first node facing the middle; neighbouring clusters are at least
-        one node spacing apart. ``"spring"``: :func:`networkx.spring_layout`
-        with ``seed`` on the undirected graph (edge weights scaled to at
-        most 1) with every cluster's members tied by extra springs of
-        weight 2, so clusters stay together; scaled to node spacing ~1.
+        ``"clusters"`` (default, deterministic): the cluster centres on a
+        circle, clockwise from cluster 0 at the top, ordered (up to 8
+        clusters) to keep clusters joined by an edge close; each cluster's
+        nodes on a small circle, its first node facing the middle.
+        ``"spring"``: :func:`networkx.spring_layout` with ``seed``, every
+        cluster's members tied by extra springs.
     seed : int
         Seed of the spring layout (ignored by ``"clusters"``).
 
@@ -176,10 +166,6 @@ def network_layout(net, layout="clusters", *, seed=0):
     --------
     plot_network, plot_quotient
 
-    Notes
-    -----
-    In the paper: Figs. 1-2.
-
     Examples
     --------
     >>> from gcons_control import paper_network
@@ -190,26 +176,24 @@ def network_layout(net, layout="clusters", *, seed=0):
     >>> bool((network_layout(paper_network()) == P).all())
     True
     """
-    if layout == "clusters":
+    if check_choice(layout, "layout", ("clusters", "spring")) == "clusters":
         return _cluster_ring(net)
-    if layout == "spring":
-        import networkx as nx
+    import networkx as nx
 
-        G = nx.Graph()
-        G.add_nodes_from(range(net.n_agents))
-        for s, t, _ in _edge_triples(net.adjacency):
-            G.add_edge(s, t, weight=1.0)
-        for members in net.cluster_positions:
-            m = len(members)
-            for a in range(m):
-                for b in range(a + 1, m):
-                    old = G.get_edge_data(members[a], members[b], {"weight": 0.0})["weight"]
-                    G.add_edge(members[a], members[b], weight=old + _SPRING_TIE)
-        pos = nx.spring_layout(G, seed=seed, weight="weight")
-        P = np.array([pos[i] for i in range(net.n_agents)], dtype=float)
-        s = _typical_spacing(P)
-        return (P - P.mean(axis=0)) / s if s > 0 else P
-    raise ParameterError(f"layout must be 'clusters' or 'spring', got {layout!r}")
+    G = nx.Graph()
+    G.add_nodes_from(range(net.n_agents))
+    for s, t, _ in _edge_triples(net.adjacency):
+        G.add_edge(s, t, weight=1.0)
+    for members in net.cluster_positions:
+        m = len(members)
+        for a in range(m):
+            for b in range(a + 1, m):
+                old = G.get_edge_data(members[a], members[b], {"weight": 0.0})["weight"]
+                G.add_edge(members[a], members[b], weight=old + _SPRING_TIE)
+    pos = nx.spring_layout(G, seed=seed, weight="weight")
+    P = np.array([pos[i] for i in range(net.n_agents)], dtype=float)
+    s = _typical_spacing(P)
+    return (P - P.mean(axis=0)) / s if s > 0 else P
 
 
 def _typical_spacing(P):
@@ -222,38 +206,15 @@ def _typical_spacing(P):
     return d if np.isfinite(d) and d > 0 else 1.0
 
 
-# ---------------------------------------------------------------------------
-# drawing helpers
-# ---------------------------------------------------------------------------
-
 def _rounded_hull(points, pad, n_arc=32):
-    """Vertices of the convex hull of ``points`` grown by a disk of radius
-    ``pad`` (a rounded outline: a circle for one point, a stadium for two)."""
+    """Vertices (counter-clockwise) of the convex hull of ``points`` grown by a
+    disk of radius ``pad`` > 0."""
+    from scipy.spatial import ConvexHull
+
     t = 2 * np.pi * np.arange(n_arc) / n_arc
     disk = pad * np.column_stack([np.cos(t), np.sin(t)])
     pts = (np.asarray(points)[:, None, :] + disk[None, :, :]).reshape(-1, 2)
-    return _convex_hull(pts)
-
-
-def _convex_hull(points):
-    """Andrew's monotone chain; counter-clockwise vertices."""
-    pts = np.unique(np.round(points, 12), axis=0)
-    if len(pts) < 3:
-        return pts
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in pts[::-1]:
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    return pts[ConvexHull(pts).vertices]
 
 
 def _edge_widths(weights, edge_width):
@@ -266,13 +227,8 @@ def _edge_widths(weights, edge_width):
 
 
 def _edge_label(ax, a, b, rad, text, fontsize):
-    """The weight ``text`` of the edge ``a -> b`` drawn with ``arc3`` radius ``rad``.
-
-    At the midpoint of the arc (matplotlib's quadratic Bezier, exact for an
-    equal-aspect axes: ``mid + rad/2 * (dy, -dx)``); a curved edge's label
-    moves further out, by half its own extent across the edge (in points),
-    so the two labels of a short reciprocal pair stand apart on either side.
-    """
+    """The weight ``text`` of the edge ``a -> b`` (``arc3`` radius ``rad``) at
+    the midpoint of the arc, a curved edge's label moved out by half its extent."""
     d = b - a
     perp = np.array([d[1], -d[0]])
     xy = (a + b) / 2 + 0.5 * rad * perp
@@ -291,12 +247,8 @@ def _edge_label(ax, a, b, rad, text, fontsize):
 
 
 def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fontsize):
-    """Draw nodes at P and the edges (source, target, weight); return the
-    node collection, arrow list, node texts and edge-label texts.
-
-    ``node_kw`` goes to ``Axes.scatter``; ``edge_kw`` holds this package's
-    ``linewidth`` (constant or ``(w_min, w_max)``), ``rad``, ``labels`` and
-    ``fmt`` and, under ``"artist"``, the remaining FancyArrowPatch keywords."""
+    """Draw nodes at P and the edges (source, target, weight): (node
+    collection, arrows, node texts, edge-label texts)."""
     scatter = {"c": node_colors, "edgecolors": "0.1", "linewidths": 1.0, "zorder": 3,
                **node_kw}
     nodes = ax.scatter(P[:, 0], P[:, 1], **scatter)
@@ -328,27 +280,33 @@ _SCATTER_KEYS = {"s", "c", "marker", "cmap", "norm", "vmin", "vmax", "linewidths
                  "edgecolors", "plotnonfinite", "colorizer"}
 
 
-def _names(net, one_based, names, name):
-    """Cluster names of ``cluster_kw["names"]`` (True / False / a sequence):
-    the names, and whether they are written on the figure."""
-    if isinstance(names, (bool, np.bool_)):
-        return cluster_labels(net, one_based=one_based), bool(names)
-    if isinstance(names, str):
-        raise ParameterTypeError(f"{name} must be True, False or one name per cluster, "
-                                 f"got the string {names!r}")
-    return cluster_labels(net, one_based=one_based, labels=names), True
+def _graph_styles(net, one_based, label, title, legend_loc, node_kw, node_own, edge_kw,
+                  widths, edge_labels, cluster_kw, cluster_own, cluster_keys):
+    """The checked style dicts of a graph figure, its cluster colours and
+    names, whether the names are written, and the legend's place."""
+    node = split_kw(node_kw, "node_kw", node_own, _SCATTER_KEYS | artist_keys(PathCollection))
+    edge = split_kw(edge_kw, "edge_kw", {"linewidth": widths, "rad": 0.2,
+                                         "labels": edge_labels, "fmt": "{:.3g}"},
+                    artist_keys(FancyArrowPatch))
+    clus = split_kw(cluster_kw, "cluster_kw", {**cluster_own, "names": True, "cmap": None},
+                    cluster_keys)
+    if not isinstance(clus["names"], (bool, np.bool_)):
+        raise ParameterTypeError(f"cluster_kw['names'] must be True or False, got "
+                                 f"{clus['names']!r} (the names themselves are label=)")
+    return (node, edge, clus, cluster_colors(net.n_clusters, clus["cmap"]),
+            cluster_labels(net, one_based=one_based, label=label), bool(clus["names"]),
+            legend_loc_of(legend_loc, title, "upper right", shown=False))
 
 
 def _positions(net, pos, seed):
     """``pos`` (a layout name, an (L, 2) array or a node mapping) as (L, 2)."""
     if pos is None or isinstance(pos, str):
         return network_layout(net, "clusters" if pos is None else pos, seed=seed)
-    return _as_positions(pos, net)
+    return _as_positions(pos, net.nodes, "node")
 
 
 def _points_per_unit(ax, box):
-    """Points per data unit of an equal-aspect axes showing ``box``
-    (xmin, ymin, xmax, ymax), from the axes' current size."""
+    """Points per data unit of an equal-aspect axes showing ``box``."""
     fig = ax.figure
     w_in, h_in = fig.get_size_inches()
     pos = ax.get_position()
@@ -367,10 +325,6 @@ def _finish_graph_axes(ax, boxes):
     ax.set_aspect("equal", adjustable="box")
     ax.set_axis_off()
 
-
-# ---------------------------------------------------------------------------
-# graphs
-# ---------------------------------------------------------------------------
 
 #: Default size guard of :func:`plot_network`.
 MAX_DRAWN_NODES = 2_000
@@ -396,73 +350,64 @@ def _check_drawable(net, max_size):
             "max_size=(nodes, edges) to draw it anyway")
 
 
-def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=None,
-                 edge_kw=None, cluster_kw=None, fontsize=8, legend=False,
-                 legend_loc="upper right", figsize=None,
-                 max_size=(MAX_DRAWN_NODES, MAX_DRAWN_EDGES)):
-    """Draw the clustered digraph: Fig. 1(a) and Fig. 2 (left) of the paper.
+def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
+                 title=None, legend_loc=None, figsize=None, node_kw=None, edge_kw=None,
+                 cluster_kw=None, fontsize=8, max_size=(MAX_DRAWN_NODES, MAX_DRAWN_EDGES)):
+    """Draw the clustered digraph (Fig. 1(a), Fig. 2 left of the paper).
 
-    Nodes are filled with their cluster's colour (:func:`cluster_colors`),
-    each cluster is outlined by a light patch of the same colour, and
-    every edge ``k -> l`` (``net.adjacency[l, k] > 0``) is an arrow from k
-    to l whose width grows with its weight. Reciprocal edges ``k <-> l``
-    are drawn as two arcs bending to opposite sides.
+    Nodes in their cluster's colour (:func:`cluster_colors`), each cluster
+    outlined, every edge ``k -> l`` (``net.adjacency[l, k] > 0``, eq. (2))
+    an arrow from k to l whose width grows with its weight; reciprocal edges
+    bend to opposite sides.
 
     Parameters
     ----------
     net : ClusteredNetwork
     ax : matplotlib.axes.Axes, optional
-        Axes to draw in; a new figure is created when None.
+        Axes to draw in; a new figure when None.
     pos : {"clusters", "spring"}, (L, 2) array_like or mapping node -> (x, y), optional
-        Node positions (a mapping is keyed by ``net.nodes``), or the name
-        of a :func:`network_layout` (default ``"clusters"``).
+        Node positions, or the name of a :func:`network_layout` (default
+        ``"clusters"``).
     seed : int
         Seed of the ``"spring"`` layout.
     one_based : bool
         Number nodes and clusters from 1, as the paper does.
+    label : sequence of str, optional
+        Cluster names, one per cluster (default :func:`cluster_labels`).
+    title : str, optional
+        Axes title.
+    legend_loc : str, int or bool, optional
+        A legend with one entry per cluster at this location (True:
+        ``"upper right"``); default None: no legend.
+    figsize : (float, float), optional
+        Size of a new figure.
     node_kw : dict, optional
-        Keywords of ``Axes.scatter`` (default ``s=300``, ``edgecolors="0.1"``,
-        ``linewidths=1.0``), and ``labels``: True (default, ``net.nodes``, or
-        indices + 1 with ``one_based``), False, one label per node or a
-        ``{node: label}`` mapping.
+        ``Axes.scatter`` keywords (default ``s=300``), and ``labels``: True
+        (default, ``net.nodes``, or indices + 1 with ``one_based``), False,
+        one label per node or a ``{node: label}`` mapping.
     edge_kw : dict, optional
-        Keywords of ``FancyArrowPatch`` (default ``color="0.2"``,
-        ``mutation_scale=11``, the arrow head size), and ``linewidth``: a
-        constant, or ``(w_min, w_max)`` (default ``(0.6, 2.0)``), an edge of
-        weight w then being ``w_min + (w_max - w_min) * w / max_weight``
-        points wide; ``rad``: the ``arc3`` radius of reciprocal edges
-        (default 0.2); ``labels``: write every weight (default False), as
-        ``fmt.format(w)`` (default ``fmt="{:.3g}"``).
+        ``FancyArrowPatch`` keywords (default ``color="0.2"``,
+        ``mutation_scale=11``), and ``linewidth``: a constant or ``(w_min,
+        w_max)`` (default ``(0.6, 2.0)``, scaled by weight / max weight);
+        ``rad``: the arc radius of reciprocal edges (0.2); ``labels``: write
+        the weights (False), as ``fmt.format(w)`` (``"{:.3g}"``).
     cluster_kw : dict, optional
-        Keywords of the outline patches (``Polygon`` / ``FancyBboxPatch``:
-        ``facecolor``, ``edgecolor``, ``linewidth``, ...), and ``shape``:
-        ``"hull"`` (default, each cluster's convex hull grown by a margin),
-        ``"box"`` (a rounded rectangle) or None; ``names``: True (default,
-        :func:`cluster_labels`), False (none written) or one name per
-        cluster; ``cmap``: the cluster colours (:func:`cluster_colors`).
+        Keywords of the outline patches, and ``shape``: ``"hull"``
+        (default), ``"box"`` or None; ``names``: write the cluster names
+        (True); ``cmap``: the cluster colours (:func:`cluster_colors`).
     fontsize : float
         Size of the node and edge labels (cluster names: one point more).
-    legend : bool
-        Add a legend with one entry per cluster.
-    legend_loc : str
-    figsize : (float, float), optional
-        Size of the new figure (ignored when ``ax`` is given).
     max_size : (int, int)
         The largest network drawn, ``(nodes, edges)`` (default 2,000 and
-        20,000: one artist per node and per edge, so the cost and a readable
-        figure end well before 10^5 agents).  A larger network raises
-        before anything is computed; raise the limits to draw it anyway,
-        or draw the quotient graph (:func:`plot_quotient`).
+        20,000); a larger one raises before any work.
 
     Returns
     -------
     ConsensusPlot
-        ``lines[0, 0]`` lists every artist drawn. ``artists``:
-        ``"nodes"`` (one PathCollection, offset l = node l, face colour l
-        = its cluster's colour), ``"edges"`` (FancyArrowPatch list, in the
-        order of ``artists["edge_list"]``), ``"edge_list"`` (the
-        ``(source, target, weight)`` tuples, not artists), ``"clusters"``
-        (one patch per cluster, in cluster order), ``"node_labels"``,
+        ``artists``: ``"nodes"`` (PathCollection, offset l = node l),
+        ``"edges"`` (FancyArrowPatch list, in the order of
+        ``"edge_list"``, the ``(source, target, weight)`` tuples),
+        ``"clusters"`` (one patch per cluster), ``"node_labels"``,
         ``"edge_labels"``, ``"cluster_names"`` (Text lists) and
         ``"positions"`` (the (L, 2) array used).
 
@@ -471,19 +416,14 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
     DimensionError
         ``pos`` of the wrong shape.
     ParameterError
-        Unknown layout, ``shape`` or key of ``node_kw`` / ``edge_kw`` /
-        ``cluster_kw``, wrong number of labels, a network above
-        ``max_size``.
+        Unknown layout, ``shape`` or style key, a wrong number of labels, a
+        network above ``max_size``.
     ParameterTypeError
-        ``node_kw``, ``edge_kw`` or ``cluster_kw`` not a dict.
+        A style dict that is not a dict.
 
     See Also
     --------
     plot_quotient, network_layout, cluster_colors
-
-    Notes
-    -----
-    In the paper: eq. (2) (edge k -> l weighs w_lk), Fig. 1(a), Fig. 2.
 
     Examples
     --------
@@ -499,20 +439,15 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
     >>> plt.close(out.figure)
     """
     _check_drawable(net, max_size)
-    node = split_kw(node_kw, "node_kw", {"labels": True, "s": 300},
-                    _SCATTER_KEYS | artist_keys(PathCollection))
-    edge = split_kw(edge_kw, "edge_kw", {"linewidth": (0.6, 2.0), "rad": 0.2,
-                                         "labels": False, "fmt": "{:.3g}"},
-                    artist_keys(FancyArrowPatch))
-    clus = split_kw(cluster_kw, "cluster_kw", {"shape": "hull", "names": True, "cmap": None},
-                    artist_keys(Polygon) | artist_keys(FancyBboxPatch))
+    node, edge, clus, colors, names, write_names, loc = _graph_styles(
+        net, one_based, label, title, legend_loc, node_kw, {"labels": True, "s": 300},
+        edge_kw, (0.6, 2.0), False, cluster_kw, {"shape": "hull"},
+        artist_keys(Polygon) | artist_keys(FancyBboxPatch))
     shape = clus["shape"]
     if shape not in ("hull", "box", None):
         raise ParameterError(
             f"cluster_kw['shape'] must be 'hull', 'box' or None, got {shape!r}")
     P = _positions(net, pos, seed)
-    colors = cluster_colors(net.n_clusters, clus["cmap"])
-    names, write_names = _names(net, one_based, clus["names"], "cluster_kw['names']")
     node_texts = _node_label_texts(net, node.pop("labels"), one_based)
     node_size = node["s"]
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.5, 4.5), "plot_network")
@@ -559,7 +494,8 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
                                       fontsize=fontsize + 1, color=edge_color, zorder=5))
             boxes.append(np.r_[xy - 0.6 * s, xy + 0.6 * s])
     _finish_graph_axes(ax, boxes)
-    leg = cluster_legend(ax, colors, names, legend_loc) if legend else None
+    set_title(fig, axs, title)
+    leg = cluster_legend(ax, colors, names, loc) if loc is not None else None
     lines = line_array((1, 1))
     lines[0, 0] = [nodes, *arrows, *patches, *texts, *elabels, *name_texts]
     return ConsensusPlot(lines, axs, fig, leg, artists={
@@ -568,45 +504,38 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=Non
         "positions": P})
 
 
-def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=None,
-                  edge_kw=None, cluster_kw=None, fontsize=8, legend=False,
-                  legend_loc="upper right", figsize=None):
-    """Draw the quotient graph (Definition 2): Fig. 1(b), Fig. 2 (right).
+def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
+                  title=None, legend_loc=None, figsize=None, node_kw=None, edge_kw=None,
+                  cluster_kw=None, fontsize=8):
+    """Draw the quotient graph (Definition 2; Fig. 1(b), Fig. 2 right).
 
-    Node i is cluster C_i, in its :func:`cluster_colors` colour (the same
-    as in :func:`plot_network`); the edge ``j -> i`` carries
-    ``alpha_ij = net.quotient_adjacency[i, j]`` (eq. (6)), written on it.
+    Node i is cluster C_i in its :func:`cluster_colors` colour; the edge
+    ``j -> i`` carries ``alpha_ij = net.quotient_adjacency[i, j]`` (eq. (6)).
 
     Parameters
     ----------
     net : ClusteredNetwork
-        Must satisfy Assumption 1 (``net.quotient_adjacency`` raises
-        otherwise).
+        Must satisfy Assumption 1.
     ax : matplotlib.axes.Axes, optional
     pos : {"clusters", "spring"}, (N, 2) array_like or mapping cluster index -> (x, y), optional
-        Default: the centre (mean position) of each cluster in
-        :func:`network_layout` ``(net, pos or "clusters", seed=seed)``, so
-        the quotient graph matches the network drawn next to it.
-    seed, one_based, fontsize, legend, legend_loc, figsize
+        Default: the centre of each cluster in :func:`network_layout`, so the
+        quotient graph matches the network drawn next to it.
+    seed, one_based, label, title, legend_loc, figsize, fontsize
         As in :func:`plot_network`.
     node_kw : dict, optional
-        Keywords of ``Axes.scatter`` (default ``s=650``).
+        ``Axes.scatter`` keywords (default ``s=650``).
     edge_kw : dict, optional
         As in :func:`plot_network`, with the defaults ``linewidth=(0.8,
-        2.2)``, ``mutation_scale=12`` and ``labels=True`` (``alpha_ij``
-        written as ``fmt.format(alpha_ij)``).
+        2.2)``, ``mutation_scale=12`` and ``labels=True``.
     cluster_kw : dict, optional
-        ``names`` (the node labels: True, False or one name per cluster) and
-        ``cmap``, as in :func:`plot_network`.
+        ``names`` (write them on the nodes, True) and ``cmap``.
 
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"nodes"`` (PathCollection, offset i = cluster i),
-        ``"edges"`` (FancyArrowPatch list), ``"edge_list"`` (``(j, i,
-        alpha_ij)`` tuples, edge j -> i, same order), ``"edge_labels"``
-        (Text list, same order), ``"node_labels"`` (Text list, cluster
-        order), ``"positions"`` ((N, 2) array).
+        ``artists``: ``"nodes"`` (offset i = cluster i), ``"edges"``,
+        ``"edge_list"`` (``(j, i, alpha_ij)``, same order), ``"edge_labels"``,
+        ``"node_labels"`` and ``"positions"`` ((N, 2) array).
 
     Raises
     ------
@@ -619,10 +548,6 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=No
     --------
     plot_network, gcons_control.ClusteredNetwork.quotient_graph
 
-    Notes
-    -----
-    In the paper: Definition 2, eq. (6), Fig. 1(b).
-
     Examples
     --------
     >>> import matplotlib.pyplot as plt
@@ -632,26 +557,16 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=No
     ['0.1', '0.2']
     >>> plt.close(out.figure)
     """
-    node = split_kw(node_kw, "node_kw", {"s": 650},
-                    _SCATTER_KEYS | artist_keys(PathCollection))
-    edge = split_kw(edge_kw, "edge_kw", {"linewidth": (0.8, 2.2), "rad": 0.2,
-                                          "labels": True, "fmt": "{:.3g}"},
-                    artist_keys(FancyArrowPatch))
-    clus = split_kw(cluster_kw, "cluster_kw", {"names": True, "cmap": None}, set())
+    node, edge, clus, colors, names, write_names, loc = _graph_styles(
+        net, one_based, label, title, legend_loc, node_kw, {"s": 650}, edge_kw, (0.8, 2.2),
+        True, cluster_kw, {}, set())
     alpha = net.quotient_adjacency
     N = net.n_clusters
     if pos is None or isinstance(pos, str):
         P_nodes = _positions(net, pos, seed)
         P = np.array([P_nodes[list(c)].mean(axis=0) for c in net.cluster_positions])
     else:
-        if isinstance(pos, Mapping):
-            pos = [pos[i] for i in range(N)]
-        P = np.array(pos, dtype=float)
-        if P.shape != (N, 2):
-            raise DimensionError(
-                f"pos must have shape ({N}, 2) (one (x, y) per cluster), got {P.shape}")
-    colors = cluster_colors(N, clus["cmap"])
-    names, write_names = _names(net, one_based, clus["names"], "cluster_kw['names']")
+        P = _as_positions(pos, range(N), "cluster")
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.0, 4.0), "plot_quotient")
     ax = axs[0, 0]
     edges = _edge_triples(alpha)
@@ -662,7 +577,8 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, node_kw=No
         fontsize=fontsize)
     s = _typical_spacing(P)
     _finish_graph_axes(ax, [np.r_[P.min(axis=0) - 0.35 * s, P.max(axis=0) + 0.35 * s]])
-    leg = cluster_legend(ax, colors, names, legend_loc) if legend else None
+    set_title(fig, axs, title)
+    leg = cluster_legend(ax, colors, names, loc) if loc is not None else None
     lines = line_array((1, 1))
     lines[0, 0] = [nodes, *arrows, *texts, *elabels]
     return ConsensusPlot(lines, axs, fig, leg, artists={

@@ -73,7 +73,7 @@ class TestPlotTrajectories:
         # python-control's label=: one name per cluster
         named = plot_trajectories(response, net=net, label=list("abcde"))
         assert [t.get_text() for t in named.legend.get_texts()] == list("abcde")
-        with pytest.raises(ValueError, match="labels"):
+        with pytest.raises(ValueError, match="label must have one entry per cluster"):
             plot_trajectories(response, net=net, label=["a", "b"])
 
     def test_components_window_and_given_axes(self, net, response):
@@ -335,8 +335,10 @@ class TestClusterSeparation:
         one = ClusteredNetwork(np.array([[0, 1.0], [1, 0]]), [[0, 1]], allow_trivial=True)
         with pytest.raises(ValueError, match="at least two clusters"):
             plot_cluster_separation((np.arange(3.0), np.zeros((2, 3))), net=one)
-        with pytest.raises(ValueError, match="rates"):
+        with pytest.raises(TypeError, match="rates"):          # a str is not a number
             plot_cluster_separation(response, net=net, rates={"x": "fast"})
+        with pytest.raises(ValueError, match="rates"):
+            plot_cluster_separation(response, net=net, rates={"x": np.inf})
         with pytest.raises(DimensionError, match="multiple of the 10 agents"):
             plot_cluster_separation((response.time, response.states[:3]), net=net)
 
@@ -382,7 +384,7 @@ class TestConsensusGroups:
     def test_components_names_and_one_state(self, net):
         X3 = np.column_stack([self._states(), np.arange(10.0)])
         cg = consensus_groups(X3, net)
-        out = plot_consensus_groups(cg, components=(2, 0), labels=list("abcde"))
+        out = plot_consensus_groups(cg, components=(2, 0), label=list("abcde"))
         means = np.array([X3[list(c)].mean(axis=0) for c in net.cluster_positions])
         np.testing.assert_allclose(out.artists["states"].get_offsets(), means[:, [2, 0]])
         assert out.artists["group_labels"][0].get_text().startswith("a")
@@ -428,7 +430,7 @@ class TestConsensusGroups:
         with pytest.raises(ValueError, match="components"):
             plot_consensus_groups(cg, components=(0, 5))
         with pytest.raises(ValueError, match="one entry per cluster"):
-            plot_consensus_groups(cg, labels=["a"])
+            plot_consensus_groups(cg, label=["a"])
 
 
 # ---------------------------------------------------------------------------
