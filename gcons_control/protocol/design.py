@@ -1,30 +1,12 @@
 """Controller design for group consensus: the gain K and the coupling bounds.
 
-The protocol of Liu & Wong is ``u_l = delta K sum_k w_lk (x_k - x_l)``
-(eq. (2)).  The gain is designed once, for the agent alone, from the
-algebraic Riccati equation (16); the overall coupling strength ``delta`` is
-then chosen from the spectrum of the network:
-
-* ``delta >= 1 / (2 min Re lambda(L-hat))`` (eq. (17), Theorem 1) gives group
-  consensus;
-* ``delta >= 1 / (2 lambda_underline)`` (eq. (23), Theorem 3) also gives the
-  final-state pattern of eq. (24).
-
-In discrete time (``dt`` with python-control's meaning, or a discrete
-`control.StateSpace` agent such as a `control.c2d` result) the gain comes
-from the discrete Riccati equation (`control.dare`), ``K = (R + B^T P
-B)^{-1} B^T P A``, and :func:`coupling_bounds` gives the sufficient
-interval ``|1 - delta lambda| < r`` of Hengster-Movric et al. (2013)
-instead of (17) and (23).
-
-Agents that measure only ``y = C x`` get the observer-based protocol of Li,
-Duan, Chen & Huang (2010) from :func:`observer_protocol`: the agent with
-its local observer as a `control.StateSpace`, both Riccati gains and the
-bounds analogous to (17) and (23).
-
-The argument checks (``A``, ``B``, ``K``, ``delta``, the network) are
-those of :mod:`gcons_control._validation`, shared by the whole protocol
-layer; every tolerance default is :mod:`gcons_control._tolerances`'s.
+The gain is designed for the agent alone from the Riccati equation (16); the
+coupling strength ``delta`` is then bounded from the network's spectrum by
+(17) (group consensus, Theorem 1) and (23) (the final states (24), Theorem 3).
+In discrete time the gain comes from the discrete Riccati equation and the
+bounds become the intervals ``|1 - delta lambda| < r`` of Hengster-Movric et
+al.; agents measuring only ``y = C x`` get the observer-based protocol of Li
+et al. from :func:`observer_protocol`.
 
 References
 ----------
@@ -33,11 +15,11 @@ Directed Graphs".
 
 K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
 discrete-time multi-agent systems on graphs using Riccati design",
-Automatica 49(2):414-423, 2013 (the discrete gain and condition).
+Automatica 49(2):414-423, 2013.
 
 Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
 synchronization of complex networks: a unified viewpoint", IEEE Trans.
-Circuits Syst. I 57(1):213-224, 2010 (the observer-based protocol).
+Circuits Syst. I 57(1):213-224, 2010.
 """
 
 import math
@@ -84,20 +66,10 @@ __all__ = [
 ]
 
 
-# ---------------------------------------------------------------------------
 # Stabilizability and the gain of eq. (16)
-# ---------------------------------------------------------------------------
 
 def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
-    """Unstable eigenvalues of A failing the PBH test.
-
-    Unstable means the closed right half-plane (continuous time) or
-    ``|z| >= 1`` (discrete time), each with the margin of
-    :mod:`gcons_control._stability` relative to ``||A||_2``.
-    ``rank [A - lambda I, B]`` does not change when ``B`` is scaled, so ``B``
-    is scaled to the size of ``A`` first (``c = ||A||_2 / ||B||_2``): the
-    numerical rank is then unchanged by the units of the input and of time.
-    """
+    """Unstable eigenvalues of A failing the PBH test, with B scaled to the size of A."""
     n = A.shape[0]
     eig = np.linalg.eigvals(A)
     na, nb = np.linalg.norm(A, 2), np.linalg.norm(B, 2)
@@ -123,32 +95,23 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
 
     Parameters
     ----------
-    A : array_like, shape (n, n)
-        Agent dynamics matrix of eq. (1).
+    A : array_like, shape (n, n), or control.StateSpace
+        Agent dynamics matrix of eq. (1), or the agent model (then ``B`` is
+        None and the model's ``B`` and ``dt`` are used).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
-        None when ``A`` is a `control.StateSpace` agent model (its ``B``
-        and ``dt`` are used).
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning: 0 (default) for
-        continuous time, ``True`` or a positive period for discrete time,
-        where the unstable eigenvalues tested are those with
-        ``|z| >= 1 - 100 eps ||A||_2``.
+        Sampling time with python-control's meaning (default continuous time;
+        in discrete time the unstable eigenvalues are those with ``|z| >= 1``).
     pbh_tol : float, optional
-        Relative rank tolerance: an unstable eigenvalue ``lambda`` of ``A``
-        (continuous time: ``Re lambda >= -100 eps ||A||_2``,
-        ``HURWITZ_RTOL = 100 eps`` relative to ``||A||_2``) is declared uncontrollable when the
-        smallest singular value of ``[A - lambda I, c B]`` is at most
-        ``pbh_tol * ||[A, c B]||_2``, with ``c = ||A||_2 / ||B||_2`` (the
-        rank does not depend on ``c``; this choice makes the test
-        independent of the units of the input).  Default
-        ``gcons_control._tolerances.PBH_RTOL = 1e-8``.
+        An unstable eigenvalue ``lambda`` is uncontrollable when the smallest
+        singular value of ``[A - lambda I, c B]`` is at most ``pbh_tol *
+        ||[A, c B]||_2``, ``c = ||A||_2 / ||B||_2`` (default ``PBH_RTOL``).
 
     Returns
     -------
     bool
-        True when every closed-right-half-plane eigenvalue of ``A`` is
-        controllable, i.e. ``rank [A - lambda I, B] = n``.
+        True when ``rank [A - lambda I, B] = n`` for every unstable eigenvalue.
 
     Raises
     ------
@@ -160,23 +123,12 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     >>> from gcons_control.protocol.design import is_stabilizable
     >>> is_stabilizable([[0, 1], [-1, 0]], [[0], [1]])
     True
-    >>> is_stabilizable([[1, 0], [0, -1]], [[0], [1]])
+    >>> is_stabilizable([[-1, 0], [0, 0.5]], [[0], [1]], dt=0.1)   # z = -1
     False
-
-    In discrete time the mode ``z = -1`` is unstable, ``z = 0.5`` is not:
-
-    >>> is_stabilizable([[-1, 0], [0, 0.5]], [[0], [1]], dt=0.1)
-    False
-    >>> is_stabilizable([[0.5, 0], [0, -1]], [[0], [1]], dt=0.1)
-    True
 
     See Also
     --------
     consensus_gain
-
-    Notes
-    -----
-    In the paper: Section II (``(A, B)`` stabilizable).
     """
     A, B, dt = check_agent(A, B, dt)
     pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
@@ -205,8 +157,7 @@ def _check_weight(M, size, name, weight_tol):
 
 
 def _verify_solution(A, B, Q, R, P, K, discrete=False):
-    """P symmetric positive definite, small relative residual, A - BK stable
-    (Hurwitz, or Schur in discrete time)."""
+    """Raise unless P is positive definite, its residual small and A - BK stable."""
     eq = _riccati_name(discrete)
     why = None
     if not np.all(np.isfinite(P)):
@@ -234,131 +185,70 @@ def _verify_solution(A, B, Q, R, P, K, discrete=False):
 
 def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
                    weight_tol=None):
-    r"""Controller gain K of the consensus protocol from the Riccati eq. (16).
+    """Controller gain K of the consensus protocol from the Riccati eq. (16).
 
-    Solves :math:`A^T P + P A - P B R^{-1} B^T P + Q = 0` for the
-    stabilizing solution ``P`` with `control.care` and returns
-    :math:`K = R^{-1} B^T P` (with ``R = I`` the paper's ``K = B^T P``).
-    Then ``A - c B K`` is Hurwitz for every complex ``c`` with ``Re c >=
-    1/2`` (eq. (18), which needs ``Q`` and ``R`` positive definite), which
-    turns the bounds of :func:`coupling_bounds` into guarantees.  ``P`` is
-    verified (symmetric positive definite, relative Riccati residual at
-    most 1e-8, ``A - B K`` Hurwitz) before it is returned.
-
-    **Discrete time** (a discrete `control.StateSpace`, e.g.
-    ``control.c2d(agent, h)``, or bare sampled arrays with ``dt``): the
-    discrete Riccati equation :math:`A^T P A - P - A^T P B (R + B^T P
-    B)^{-1} B^T P A + Q = 0` (`control.dare`), :math:`K = (R + B^T P B)^{-1}
-    B^T P A`, the design of Hengster-Movric et al. (2013), with the same
-    checks on the unit circle.  ``dt`` does not sample bare arrays.
+    Returns ``K = R^{-1} B^T P`` for the stabilizing solution of ``A^T P + P A
+    - P B R^{-1} B^T P + Q = 0`` (`control.care`), so that ``A - c B K`` is
+    Hurwitz for every ``Re c >= 1/2`` (eq. (18)).  In discrete time (a discrete
+    `control.StateSpace` or ``dt``) ``K = (R + B^T P B)^{-1} B^T P A`` from
+    `control.dare`.  The solution is verified before it is returned.
 
     Parameters
     ----------
     A : array_like, shape (n, n), or control.StateSpace
-        Agent dynamics matrix of eq. (1), or the agent model itself (then
-        ``B`` is None and the model's ``dt`` is used).
+        Agent dynamics matrix of eq. (1), or the agent model (then ``B`` is
+        None, or ``consensus_gain(sys, Q, R)`` as `control.lqr`).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
     Q : array_like, shape (n, n), optional
-        State weight, symmetric positive definite (default ``I_n``);
-        symmetrized before the solve.
+        State weight, symmetric positive definite (default ``I_n``).
     R : array_like, shape (n_u, n_u) or float, optional
         Input weight, symmetric positive definite (default ``I``).
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning: 0 or None (default,
-        unless ``A`` is a discrete `control.StateSpace`) for continuous
-        time (`control.care`), ``True`` or a positive period for discrete
-        time (`control.dare`): then bare ``A``, ``B`` are the already
-        sampled matrices.  Given together with a `control.StateSpace`
-        agent, the two must agree.
+        Sampling time with python-control's meaning (default: the model's, else
+        continuous time); bare ``A``, ``B`` with a discrete ``dt`` are the
+        sampled matrices.
     pbh_tol : float, optional
-        Relative tolerance of the PBH stabilizability test (see
-        :func:`is_stabilizable`, default 1e-8).
+        Relative tolerance of the stabilizability test (:func:`is_stabilizable`).
     weight_tol : float, optional
-        Relative tolerance of the symmetry and definiteness checks of
-        ``Q`` and ``R``: an asymmetry above ``weight_tol * ||M||_2`` or a
-        smallest eigenvalue at most ``weight_tol * ||M||_2`` is an error
-        (default 1e-8).
+        ``Q`` and ``R`` are refused when their asymmetry exceeds, or their
+        smallest eigenvalue is at most, ``weight_tol * ||M||_2``.
 
     Returns
     -------
     K : ndarray, shape (n_u, n)
-        Controller gain ``R^{-1} B^T P`` (discrete time:
-        ``(R + B^T P B)^{-1} B^T P A``).
+        Controller gain.
     S : ndarray, shape (n, n)
-        Symmetric positive definite stabilizing solution ``P`` of eq. (16)
-        (of the discrete Riccati equation when ``dt`` is discrete).
+        Stabilizing solution ``P`` of the Riccati equation.
     E : ndarray, shape (n,)
-        Eigenvalues of ``A - B K`` (Hurwitz; Schur in discrete time).
-        ``K, S, E`` is what `control.lqr` (`control.dlqr`) returns for
-        the same ``A, B, Q, R``.
+        Eigenvalues of ``A - B K`` (as `control.lqr` returns ``K, S, E``).
 
     Raises
     ------
     DimensionError
-        If a matrix has the wrong shape (the message names it).
+        If a matrix has the wrong shape.
     ParameterError
-        If ``(A, B)`` is not stabilizable (names the uncontrollable
-        closed-right-half-plane eigenvalues, or those with ``|z| >= 1`` in
-        discrete time), if ``Q`` or ``R`` is not symmetric positive definite (the message
-        names the matrix and its smallest eigenvalue), the computed
-        solution fails its verification, or ``dt`` is invalid or disagrees
-        with the agent model's.
+        If ``(A, B)`` is not stabilizable, ``Q`` or ``R`` is not symmetric
+        positive definite, the solution fails its verification, or ``dt`` is
+        invalid or disagrees with the model's.
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (Schur in discrete time), the trivial case the
-        paper excludes.
+        If ``A`` is already stable, the trivial case the paper excludes.
     SamplingWarning
-        Bare arrays with ``dt`` whose eigenvalues cannot be those of a
-        sampled agent (e.g. the continuous oscillator's ``+-i``), or
-        arrays without ``dt`` that look sampled (pass ``dt=0`` to say
-        they are continuous).
-
-    See Also
-    --------
-    coupling_bounds, control.care, control.dare, control.lqr, control.dlqr
-
-    Notes
-    -----
-    In the paper: eqs. (16) and (18); the harmonic-oscillator example of
-    Section IV-B gives ``K = [0.4142, 1.3522]``.
-
+        If the eigenvalues of ``A`` contradict the time domain given.
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from gcons_control.protocol.design import consensus_gain
-    >>> A = np.array([[0.0, 1.0], [-1.0, 0.0]])   # harmonic oscillator
-    >>> B = np.array([[0.0], [1.0]])
-    >>> K, P, E = consensus_gain(A, B)
+    >>> from gcons_control import consensus_gain, harmonic_oscillator
+    >>> K, P, E = consensus_gain(*harmonic_oscillator())
     >>> K.round(5)
     array([[0.41421, 1.35219]])
-    >>> bool(np.allclose(np.sort_complex(E), np.sort_complex(np.linalg.eigvals(A - B @ K))))
-    True
-    >>> bool(np.allclose(A.T @ P + P @ A - P @ B @ B.T @ P + np.eye(2), 0))
-    True
 
-    A semidefinite ``Q`` is refused (with ``Q = 0`` the scalar agent
-    ``x' = x + u`` would get ``K = 2`` and ``A - B K / 2 = 0``):
-
-    >>> consensus_gain([[1.0]], [[1.0]], Q=[[0.0]])
-    Traceback (most recent call last):
-    ...
-    gcons_control.exceptions.ParameterError: Q must be positive definite ...
-
-    The oscillator sampled with a zero-order hold at ``h = 0.5`` (the
-    `control.c2d` model carries its ``dt``):
-
-    >>> import control
-    >>> sysd = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, Pd, _ = consensus_gain(sysd)
-    >>> Ad, Bd = sysd.A, sysd.B
-    >>> bool(np.allclose(Kd, np.linalg.solve(1 + Bd.T @ Pd @ Bd, Bd.T @ Pd @ Ad)))
-    True
-    >>> bool(max(abs(np.linalg.eigvals(Ad - Bd @ Kd))) < 1)
-    True
+    See Also
+    --------
+    coupling_bounds, control.care, control.dare, control.lqr
     """
     if isinstance(A, control.InputOutputSystem) and B is not None:
         # consensus_gain(sys, Q, R), as control.lqr(sys, Q, R)
@@ -383,8 +273,7 @@ def _riccati_name(discrete):
 
 
 def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
-    """The body of :func:`consensus_gain` on checked ``A``, ``B``, ``dt``:
-    ``(K, P, Q, R)`` with the checked weights (default identities)."""
+    """``(K, P, Q, R)`` of :func:`consensus_gain` on checked ``A``, ``B``, ``dt``."""
     discrete = is_discrete(dt)
     n, m = B.shape
     pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
@@ -420,9 +309,7 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
     return K, P, Q, R
 
 
-# ---------------------------------------------------------------------------
 # Coupling bounds (17) and (23)
-# ---------------------------------------------------------------------------
 
 @dataclass(frozen=True, repr=False)
 class CouplingBounds(Result):
@@ -431,47 +318,27 @@ class CouplingBounds(Result):
     Attributes
     ----------
     group : float
-        ``1 / (2 min Re lambda(L-hat))`` (eq. (17)): with the gain of
-        :func:`consensus_gain`, any ``delta >= group`` gives group consensus
-        (Theorem 1).  0.0 when ``L-hat`` is empty (every cluster a
-        singleton).
+        ``1 / (2 min Re lambda(L-hat))`` (eq. (17)); 0.0 when ``L-hat`` is empty.
     pattern : float
-        ``1 / (2 lambda_underline)`` (eq. (23)): any ``delta >= pattern``
-        also gives the final states of eq. (24) (Theorem 3).  0.0 when
-        ``L`` has no nonzero eigenvalue.  Always ``pattern >= group``.
-    min_re_reduced : float
-        ``min Re lambda(L-hat)``, the value that sets ``group``.
-    lambda_underline : float
-        ``min {Re lambda(L) : lambda(L) != 0}``, the value that sets
-        ``pattern`` (the zero eigenvalues are known by count, Lemma 1).
-    min_re_reduced_eigenvalue : complex
-        The eigenvalue of ``L-hat`` attaining ``min_re_reduced``.
-    lambda_underline_eigenvalue : complex
-        The nonzero eigenvalue of ``L`` attaining ``lambda_underline``.
+        ``1 / (2 lambda_underline)`` (eq. (23)); 0.0 when ``L`` has no nonzero
+        eigenvalue.
+    min_re_reduced, lambda_underline : float
+        The values that set ``group`` and ``pattern``.
+    min_re_reduced_eigenvalue, lambda_underline_eigenvalue : complex
+        The eigenvalues attaining them.
     method : str
-        The method the graph layer's spectral functions used (``"dense"``
-        or ``"sparse"``).
+        The spectral method used (``"dense"`` or ``"sparse"``).
     dt : 0, True or float
-        Sampling time: 0 for the paper's continuous-time bounds; otherwise
-        the discrete-time analog below was computed and ``group``,
-        ``pattern`` are nan (there is no lower bound in discrete time: the
-        admissible couplings are bounded).
+        Sampling time; in discrete time ``group`` and ``pattern`` are nan and
+        the intervals below hold the result.
     radius : float
-        Discrete time: the radius ``r = 1 / sqrt(sigma_max(Q^{-1/2} A^T P B
-        (B^T P B + R)^{-1} B^T P A Q^{-1/2}))`` of Hengster-Movric et al.
-        (2013); nan in continuous time.
-    group_interval : CouplingIntervals or None
-        Discrete time: ``{delta > 0 : |1 - delta lambda| < r for every
-        lambda in sigma(L-hat)}``, an open interval or empty; any
-        ``delta`` in it gives group consensus with the discrete Riccati gain.
-    pattern_interval : CouplingIntervals or None
-        Discrete time: the same over every nonzero eigenvalue of ``L``
-        (``sigma(L-hat)`` and the nonzero ``sigma(L_G)``): the final states
-        of Theorem 3 (often empty when ``L_G`` has a small eigenvalue).
+        Discrete time: the radius ``r`` of the disc ``|1 - sigma| < r`` in which
+        ``A - sigma B K`` is Schur; nan in continuous time.
+    group_interval, pattern_interval : CouplingIntervals or None
+        Discrete time: the ``delta > 0`` with ``|1 - delta lambda| < r`` over
+        ``sigma(L-hat)``, and over every nonzero eigenvalue of ``L``.
     gain : ndarray or None
-        The gain of :func:`consensus_gain` for the agent given (discrete
-        time: ``K = (R + B^T P B)^{-1} B^T P A``, the gain the intervals are
-        for); None when only the network was given.
+        The gain of :func:`consensus_gain` when an agent was given.
     """
 
     group: float
@@ -521,125 +388,66 @@ class CouplingBounds(Result):
 def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
                     method="auto", dense_limit=None, pbh_tol=None, weight_tol=None,
                     progress=True):
-    r"""Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
+    """Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
-    ``1 / (2 x)`` for ``x = min Re lambda(L-hat)`` and ``x =
-    lambda_underline``.  The agent comes first: ``coupling_bounds(A, B,
-    net)`` or ``coupling_bounds(sys, net)``; in continuous time the bounds
-    hold for the gain of :func:`consensus_gain` with any ``Q > 0``, ``R >
-    0`` and depend on the network only, so ``coupling_bounds(net)`` is
-    enough (with an agent the gain is designed too, in ``.gain``).  The
-    zero eigenvalues of L are counted (Lemma 1), never thresholded, so the
-    bounds scale exactly as ``1 / c`` when every weight is scaled by ``c``.
-
-    **Discrete time** (``dt`` positive or ``True``, or a discrete agent):
-    the admissible set is bounded, and the sufficient condition of
-    Hengster-Movric et al. (2013) is used.  With the discrete Riccati gain
-    of :func:`consensus_gain` (same ``Q``, ``R``), ``A - sigma B K`` is
-    Schur for every complex ``sigma`` with ``|1 - sigma| < r``,
-
-    .. math::
-        r = 1 / \sqrt{\sigma_{max}(Q^{-1/2} A^T P B (B^T P B + R)^{-1}
-        B^T P A Q^{-1/2})},
-
-    so group consensus holds for every ``delta`` with ``|1 - delta lambda|
-    < r`` for all ``lambda`` in ``sigma(L-hat)`` (the final states of
-    Theorem 3: all nonzero ``lambda`` of ``L``).  For each ``lambda`` this
-    is an open interval of ``delta``; their intersection may be empty
-    (printed ``empty``).  It needs the whole spectra, so ``method="sparse"``
-    is refused in discrete time.
+    ``1 / (2 x)`` for ``x = min Re lambda(L-hat)`` and ``x = lambda_underline``;
+    in continuous time they hold for the gain of :func:`consensus_gain` with any
+    ``Q, R > 0``, so ``coupling_bounds(net)`` alone is enough.  In discrete time
+    (the agent is then required) the result is the intervals of ``delta`` with
+    ``|1 - delta lambda| < r`` (Hengster-Movric et al.), which may be empty.
 
     Parameters
     ----------
-    sys_or_A : array_like, shape (n, n), control.StateSpace or ClusteredNetwork
-        The agent: its state matrix ``A`` (then ``B`` is its input matrix),
-        or a `control.StateSpace` agent model (then the network is the
-        second argument and the model's ``dt`` is used).  A
-        `ClusteredNetwork` alone gives the continuous-time bounds, which
-        need no agent.  The agent is required in discrete time.
+    sys_or_A : array_like, control.StateSpace or ClusteredNetwork
+        The agent's ``A`` (then ``B`` is its input matrix), a `control.StateSpace`
+        agent (then the network is the second argument), or the network alone.
     B : array_like, shape (n, n_u), optional
         The agent input matrix when ``sys_or_A`` is an array.
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
     Q, R : array_like, optional
-        Riccati weights of the gain (default identities), as in
-        :func:`consensus_gain`.
+        Riccati weights of the gain, as in :func:`consensus_gain`.
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning (default 0:
-        continuous time, the paper's bounds).
+        Sampling time with python-control's meaning (default continuous time).
     method : {"auto", "dense", "sparse"}, optional
-        Passed to the graph layer's ``min_re_reduced_eigenvalue`` and
-        ``lambda_underline`` (dense LAPACK, or ARPACK for large networks).
+        Spectral method of the graph layer; ``"sparse"`` is refused in discrete
+        time, which needs every eigenvalue.
     dense_limit : int, optional
-        The dense-size guard of those functions.
+        The dense-size guard of the spectral functions.
     pbh_tol, weight_tol : float, optional
-        Passed to :func:`consensus_gain` (discrete time).
+        Passed to :func:`consensus_gain`.
     progress : bool, optional
-        Show progress bars on the long eigenvalue computations (default
-        True; see :func:`gcons_control.set_progress` for the global switch).
+        Show progress bars on long eigenvalue computations (default True).
 
     Returns
     -------
     CouplingBounds
-        ``.group = 1 / (2 min Re lambda(L-hat))`` and
-        ``.pattern = 1 / (2 lambda_underline)`` with the eigenvalues that
-        set them.  The bounds hold for the gain of :func:`consensus_gain`
-        (any ``Q > 0``, ``R > 0``), which is ``.gain`` when an agent was
-        given.  In discrete time ``.group_interval``,
-        ``.pattern_interval``, ``.radius`` and ``.gain`` hold the
-        discrete analog (``.group``, ``.pattern`` are nan).
+        The bounds with the eigenvalues that set them (and, with an agent, the
+        gain).
 
     Raises
     ------
     NotEquitableError
         If the clustering violates Assumption 1.
     NotConsensusableError
-        If the network is not group consensusable (Theorems 1-2, decided
-        by the forest sizes): ``L-hat`` has a zero eigenvalue and no
-        coupling strength works, so no bound exists.
+        If ``L-hat`` has a zero eigenvalue (Theorems 1-2): no bound exists.
     ParameterError
-        In discrete time without an agent, or with ``method="sparse"``;
-        with the network before the agent (``coupling_bounds(net, A, B)``);
-        the errors of :func:`consensus_gain`.
+        In discrete time without an agent or with ``method="sparse"``, with the
+        network before the agent, or the errors of :func:`consensus_gain`.
     ParameterTypeError
         If no network is given, or ``net`` is not a `ClusteredNetwork`.
+
+    Examples
+    --------
+    >>> from gcons_control import coupling_bounds, paper_network
+    >>> b = coupling_bounds(paper_network())
+    >>> round(b.group, 4), round(b.pattern, 4)
+    (0.4587, 2.5)
 
     See Also
     --------
     consensus_gain, gcons_control.protocol.modal.modal_stability,
     gcons_control.protocol.admissible.admissible_coupling
-
-    Notes
-    -----
-    In the paper: eqs. (17), (23); Theorems 1 and 3. For the 10-agent example
-    of Section IV-B: ``min Re lambda(L-hat) = 1.09``, ``lambda_underline =
-    0.2``, bounds 0.4587 and 2.5.
-
-
-    Examples
-    --------
-    Two clusters ``{0, 1}`` and ``{2, 3}``; agent 0 drives agent 1, agent 2
-    drives agent 3, and agent 0 feeds both agents of the second cluster:
-
-    >>> import numpy as np
-    >>> from gcons_control.graph.network import ClusteredNetwork
-    >>> from gcons_control.protocol.design import coupling_bounds
-    >>> W = np.zeros((4, 4))
-    >>> W[1, 0] = W[3, 2] = 1.0          # edges 0 -> 1 and 2 -> 3
-    >>> W[2, 0] = W[3, 0] = 0.5          # edges 0 -> 2 and 0 -> 3
-    >>> b = coupling_bounds(ClusteredNetwork(W, [(0, 1), (2, 3)]))
-    >>> round(b.group, 4), round(b.pattern, 4)
-    (0.5, 1.0)
-
-    The paper's example with the oscillator sampled at ``h = 0.5``
-    (``r = 1 / sqrt(2)``; the exact group set is ``(0, 1.8287)``):
-
-    >>> import control
-    >>> from gcons_control import harmonic_oscillator, paper_network
-    >>> agent = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
-    >>> bd = coupling_bounds(agent, paper_network())
-    >>> round(bd.radius, 6), str(bd.group_interval), str(bd.pattern_interval)
-    (0.707107, '(0.268685, 0.809093)', 'empty')
     """
     A, B, net = _agent_and_network(sys_or_A, B, net)
     check_network(net)
@@ -656,10 +464,7 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
                 "a discrete control.StateSpace): the discrete bound depends on "
                 "the Riccati solution; call coupling_bounds(A, B, net, dt=h) or "
                 "coupling_bounds(sys, net)")
-    if discrete and method == "sparse":
-        raise ParameterError(
-            "method='sparse' is not available in discrete time: the discrete bound "
-            "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
+    _check_discrete_method(discrete, method)
     K = radius = None
     if A is not None:
         K, P, Qm, Rm = _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol)
@@ -668,9 +473,15 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
     return _network_bounds(net, dt, radius, K, method, dense_limit, progress)
 
 
+def _check_discrete_method(discrete, method):
+    if discrete and method == "sparse":
+        raise ParameterError(
+            "method='sparse' is not available in discrete time: the discrete bound "
+            "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
+
+
 def _agent_and_network(agent, B, net):
-    """``(A, B, net)`` from the agent-first call forms of :func:`coupling_bounds`:
-    ``(A, B, net)``, ``(sys, net)`` or ``(net,)`` alone."""
+    """``(A, B, net)`` from the call forms ``(A, B, net)``, ``(sys, net)``, ``(net,)``."""
     def is_net(x):
         return hasattr(x, "check_equitable") and hasattr(x, "laplacian")
 
@@ -692,10 +503,7 @@ def _agent_and_network(agent, B, net):
 
 
 def _network_bounds(net, dt, radius, gain, method, dense_limit, progress=True):
-    """The :class:`CouplingBounds` of a checked network: the bounds (17) and
-    (23) and, when ``dt`` is discrete, the intervals ``|1 - delta lambda| <
-    radius`` over ``sigma(L-hat)`` and the nonzero ``sigma(L)``.  ``radius``
-    is that of the mode's disc (the gain's: :func:`_disc_radius`)."""
+    """The :class:`CouplingBounds` of a checked network (discrete with ``radius``)."""
     if not net.is_consensusable():
         raise NotConsensusableError(not_consensusable_message(net))
     group, pattern, red, low = paper_bounds(net, method=method, dense_limit=dense_limit,
@@ -721,8 +529,7 @@ def _network_bounds(net, dt, radius, gain, method, dense_limit, progress=True):
 
 
 def _disc_radius(A, B, Q, R, P):
-    """``1 / sqrt(sigma_max(Q^{-1/2} A^T P B (B^T P B + R)^{-1} B^T P A Q^{-1/2}))``
-    (Hengster-Movric et al. 2013); ``inf`` when that matrix is 0."""
+    """The disc radius of Hengster-Movric et al.; ``inf`` when the matrix is 0."""
     w, V = np.linalg.eigh(Q)
     Qih = (V / np.sqrt(w)) @ V.T
     BtPA = B.T @ P @ A
@@ -732,14 +539,7 @@ def _disc_radius(A, B, Q, R, P):
 
 
 def _disc_interval(lams, r):
-    """``{delta > 0 : |1 - delta lambda| < r for every lambda}`` as
-    :class:`~gcons_control.protocol.admissible.CouplingIntervals`.
-
-    Per ``lambda``: the roots of ``|lambda|^2 d^2 - 2 Re(lambda) d + 1 -
-    r^2``, the smaller from the product of the roots (no cancellation), so
-    scaling every ``lambda`` by ``c`` scales the ends by ``1 / c`` exactly
-    up to rounding.
-    """
+    """``{delta > 0 : |1 - delta lambda| < r for every lambda}`` as CouplingIntervals."""
     from .admissible import CouplingIntervals
 
     lams = np.asarray(lams, dtype=complex).ravel()
@@ -761,9 +561,7 @@ def _disc_interval(lams, r):
     return CouplingIntervals(((lo_all, hi_all),) if lo_all < hi_all else ())
 
 
-# ---------------------------------------------------------------------------
 # Observer-based output feedback (Li, Duan, Chen & Huang 2010)
-# ---------------------------------------------------------------------------
 #
 # The agent x' = A x + B u, y = C x + D u runs v' = A v + B u - F w, u = -K v
 # and sends z = y - C v - D u = C (x - v); the network closes
@@ -776,49 +574,31 @@ def _disc_interval(lams, r):
 class ObserverProtocol(Result):
     """An observer-based consensus agent, its gains and its coupling bounds.
 
-    Unpacks as ``sys, K, F = observer_protocol(...)``, as `control.lqr`'s
-    result unpacks into its gain, Riccati solution and eigenvalues.
+    Unpacks as ``sys, K, F = observer_protocol(...)``.
 
     Attributes
     ----------
     sys : control.StateSpace
-        The agent: states ``x[i]`` (the plant) and ``v[i]`` (the observer),
-        port inputs ``w[i]``, port outputs ``z[i] = y[i] - (C v + D u)[i]``
-        and the measured outputs ``y[j]``; ``dt`` of the plant.  Its
-        network port is ``inputs=port_inputs, outputs=port_outputs``.
+        The agent: states ``x[i]`` and ``v[i]`` (the observer), port inputs
+        ``w[i]``, port outputs ``z[i] = y[i] - (C v + D u)[i]`` and the measured
+        outputs ``y[j]``.
     K : ndarray, shape (n_u, n)
-        State-feedback gain, ``u = -K v``; ``A - B K`` is Hurwitz (Schur
-        for ``dt > 0``).  The gain of :func:`consensus_gain` (`control.lqr`
-        with ``Q``, ``R``).
+        State-feedback gain, ``u = -K v`` (that of :func:`consensus_gain`).
     F : ndarray, shape (n, n_y)
-        Observer gain: the network sees the error mode ``A - sigma F C``.
-        ``F = S C^T RN^{-1}`` (discrete: ``A S C^T (RN + C S C^T)^{-1}``),
-        ``F^T`` the gain of :func:`consensus_gain` for the dual pair
-        ``(A^T, C^T)`` with ``QN``, ``RN``.
-    P : ndarray, shape (n, n)
-        Stabilizing solution of the control Riccati equation.
-    S : ndarray, shape (n, n)
-        Stabilizing solution of the filter Riccati equation
-        ``A S + S A^T - S C^T RN^{-1} C S + QN = 0`` (discrete:
-        ``A S A^T - S - A S C^T (RN + C S C^T)^{-1} C S A^T + QN = 0``).
-    E : ndarray, shape (n,)
-        Eigenvalues of ``A - B K`` (every mode has them).
-    E_obs : ndarray, shape (n,)
-        Eigenvalues of ``A - F C`` (the error mode at ``sigma = 1``).
+        Observer gain; the network sees the error mode ``A - sigma F C``.
+    P, S : ndarray, shape (n, n)
+        Stabilizing solutions of the control and the filter Riccati equations.
+    E, E_obs : ndarray, shape (n,)
+        Eigenvalues of ``A - B K`` and of ``A - F C``.
     dt : 0, True or float
         Sampling time (python-control's meaning).
     radius : float
-        Discrete time: ``A - sigma F C`` is Schur for every complex
-        ``sigma`` with ``|1 - sigma| < radius``; nan in continuous time,
-        where the region is ``Re sigma >= 1/2``.
+        Discrete time: ``A - sigma F C`` is Schur for ``|1 - sigma| < radius``;
+        nan in continuous time (the region is ``Re sigma >= 1/2``).
     bounds : CouplingBounds or None
-        The coupling bounds on the network ``net`` (None without one):
-        continuous time ``.group = 1 / (2 min Re lambda(L-hat))`` and
-        ``.pattern = 1 / (2 lambda_underline)`` (the same numbers as (17)
-        and (23)); discrete time the intervals ``|1 - delta lambda| <
-        radius``.
+        The coupling bounds on the network given, else None.
     port_inputs, port_outputs : tuple of str
-        The names of the port signals ``w[i]`` and ``z[i]`` in ``sys``.
+        The names of the port signals ``w[i]`` and ``z[i]``.
     """
 
     sys: object
@@ -848,25 +628,19 @@ class ObserverProtocol(Result):
 
     @property
     def port(self):
-        """The agent with its network port (``inputs="w"``, ``outputs="z"``), an
-        :class:`~gcons_control.protocol.agent.AgentPort`: every tool takes
-        this result (or ``.port``) in place of an agent."""
+        """The agent with its network port, an :class:`~gcons_control.protocol.agent.AgentPort`."""
         return agent_port(self.sys, inputs=list(self.port_inputs),
                           outputs=list(self.port_outputs))
 
     @property
     def port_matrices(self):
-        """``(A_agent, B_w, C_z)``: the agent in the form ``(A, B, K)`` of
-        the static protocol, whose closed loop ``I (x) A_agent - delta L (x)
-        B_w C_z`` is this agent's, so every ``(A, B, K)`` tool applies
-        (``gc.simulate(*obs.port_matrices, net, delta, timepts, x0)``)."""
+        """``(A_agent, B_w, C_z)``: the agent in the ``(A, B, K)`` form of the static protocol."""
         sys = self.sys
         n2, p = sys.nstates, len(self.port_inputs)
         return (np.array(sys.A), np.array(sys.B[:, :p]), np.array(sys.C[:p, :n2]))
 
     def mode(self, sigma):
-        """The mode ``M(sigma) = A_agent - sigma B_w C_z`` (``2n x 2n``,
-        complex for complex ``sigma``)."""
+        """The mode ``A_agent - sigma B_w C_z`` (``2n x 2n``)."""
         A, Bw, Cz = self.port_matrices
         return A - sigma * (Bw @ Cz)
 
@@ -927,110 +701,69 @@ def _plant(sys_or_A, B, C, dt):
 def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=None,
                       RN=None, dt=None, method="auto", dense_limit=None, pbh_tol=None,
                       weight_tol=None):
-    r"""Observer-based consensus agent for outputs ``y = C x``: gains and bounds.
+    """Observer-based consensus agent for outputs ``y = C x``: gains and bounds.
 
-    Designs the protocol of Li, Duan, Chen & Huang (2010) for agents that
-    measure ``y = C x + D u`` only: each agent runs the observer ``v' = A v
-    + B u - F w`` with ``u = -K v`` and sends ``z = y - C v - D u = C (x -
-    v)`` over the network, which returns ``w_l = delta sum_k w_lk (z_k -
-    z_l)``.  ``K`` is the Riccati gain of the agent alone
-    (:func:`consensus_gain`, `control.care`), ``F^T`` the Riccati gain of
-    the dual pair ``(A^T, C^T)`` (`control.care(A.T, C.T, QN, RN)`), so
-    ``F = S C^T RN^{-1}`` with ``A S + S A^T - S C^T RN^{-1} C S + QN = 0``.
-
-    With ``e = x - v`` the mode of the network eigenvalue ``lambda``
-    (``sigma = delta lambda``) is ``[[A - BK, BK], [0, A - sigma F C]]``,
-    and ``A - sigma F C`` is Hurwitz for every ``Re sigma >= 1/2`` (the dual
-    of eq. (18); proof in the *Output feedback* page), so the bounds (17)
-    and (23) hold unchanged; the final states are eq. (24) applied to
-    ``x(0) - v(0)``.
-
-    **Discrete time** (``dt > 0`` or ``True``, or a discrete StateSpace):
-    the discrete Riccati gain ``K`` and the predictor observer ``v(k+1) = A
-    v + B u - F w`` with ``F = A S C^T (RN + C S C^T)^{-1}``, ``S`` from
-    `control.dare(A.T, C.T, QN, RN)`; the disc of Hengster-Movric et al.
-    (2013) applies to the dual pair, and the intervals of ``delta`` are
-    those of :func:`coupling_bounds` with its radius.
+    The protocol of Li et al.: each agent runs ``v' = A v + B u - F w`` with
+    ``u = -K v`` and sends ``z = C (x - v)``; the network returns ``w_l = delta
+    sum_k w_lk (z_k - z_l)``.  ``K`` is the gain of :func:`consensus_gain` and
+    ``F^T`` that of the dual pair ``(A^T, C^T)``, so the bounds (17) and (23)
+    hold unchanged (in discrete time, the intervals of :func:`coupling_bounds`
+    with the observer's radius).
 
     Parameters
     ----------
     sys_or_A : control.StateSpace, control.TransferFunction or array_like
-        The agent ``x' = A x + B u``, ``y = C x + D u``: a StateSpace
-        (continuous or discrete; a TransferFunction is converted with
-        `control.tf2ss`), or its state matrix ``A``.
+        The agent ``x' = A x + B u``, ``y = C x + D u``, or its matrix ``A``.
     B, C : array_like, optional
-        Input and measurement matrices when ``sys_or_A`` is ``A``
-        (``D = 0``); None with a StateSpace.
+        Input and measurement matrices when ``sys_or_A`` is ``A`` (``D = 0``).
     net : ClusteredNetwork, optional
         When given, ``.bounds`` holds the coupling bounds on it.
     Q, R : array_like, optional
         Weights of the control Riccati equation (default identities).
     QN, RN : array_like, optional
-        Weights of the filter Riccati equation, python-control's names of
-        `control.lqe` (default identities).
+        Weights of the filter Riccati equation, as in `control.lqe`.
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning (default: the
-        StateSpace's, else 0).
+        Sampling time with python-control's meaning (default: the model's, else 0).
     method, dense_limit : optional
-        Passed to the graph layer's spectral routines for the bounds (as in
-        :func:`coupling_bounds`).
+        Spectral method and dense-size guard for the bounds.
     pbh_tol, weight_tol : float, optional
-        Tolerances of the stabilizability / detectability test and of the
-        weight checks, as in :func:`consensus_gain`.
+        As in :func:`consensus_gain` (also for detectability and ``QN``, ``RN``).
 
     Returns
     -------
     ObserverProtocol
-        Unpacks as ``sys, K, F``; also ``.P``, ``.S``, ``.E``, ``.E_obs``,
-        ``.radius``, ``.bounds``, ``.port_inputs``, ``.port_outputs`` and
-        ``.port_matrices``.
+        Unpacks as ``sys, K, F``.
 
     Raises
     ------
     ParameterError
-        If ``(A, B)`` is not stabilizable or ``(A, C)`` not detectable (the
-        message names the failing modes), if ``C`` is missing, given with a StateSpace, a weight is not
-        symmetric positive definite, or a Riccati solution fails its
-        verification.
+        If ``(A, B)`` is not stabilizable, ``(A, C)`` not detectable, ``C`` is
+        missing or given with a StateSpace, a weight is not symmetric positive
+        definite, or a Riccati solution fails its verification.
     ParameterTypeError
-        If the agent is a nonlinear system (the theory is linear), or
-        ``net`` is not a `ClusteredNetwork`.
+        If the agent is nonlinear, or ``net`` is not a `ClusteredNetwork`.
     DimensionError
         If a matrix has the wrong shape.
+
+    Examples
+    --------
+    >>> import gcons_control as gc
+    >>> obs = gc.observer_protocol(*gc.harmonic_oscillator(), [[1.0, 0.0]],
+    ...                            gc.paper_network())
+    >>> sys, K, F = obs
+    >>> sys.input_labels, sys.output_labels, round(obs.bounds.pattern, 4)
+    (['w[0]'], ['z[0]', 'y[0]'], 2.5)
 
     See Also
     --------
     consensus_gain, coupling_bounds, control.lqr, control.lqe
-
-
-    Examples
-    --------
-    The paper's oscillators measuring their position only:
-
-    >>> import numpy as np
-    >>> import gcons_control as gc
-    >>> A, B = gc.harmonic_oscillator()
-    >>> obs = gc.observer_protocol(A, B, [[1.0, 0.0]], gc.paper_network())
-    >>> sys, K, F = obs
-    >>> sys.nstates, sys.input_labels, sys.output_labels
-    (4, ['w[0]'], ['z[0]', 'y[0]'])
-    >>> K.round(4), F.T.round(4)
-    (array([[0.4142, 1.3522]]), array([[1.3522, 0.4142]]))
-    >>> round(obs.bounds.group, 4), round(obs.bounds.pattern, 4)
-    (0.4587, 2.5)
-    >>> M = obs.mode(0.7 + 2j)                    # Re sigma >= 1/2: Hurwitz
-    >>> bool(np.linalg.eigvals(M).real.max() < 0)
-    True
     """
     A, B, C, D, dt = _plant(sys_or_A, B, C, dt)
     check_choice(method, "method", ("auto", "dense", "sparse"))
     if net is not None:
         check_network(net)
     discrete = is_discrete(dt)
-    if discrete and method == "sparse":
-        raise ParameterError(
-            "method='sparse' is not available in discrete time: the discrete bound "
-            "needs every eigenvalue of L-hat and L_G (method='auto' or 'dense')")
+    _check_discrete_method(discrete, method)
     n, p = A.shape[0], C.shape[0]
     pbh_tol = check_tol(pbh_tol, "pbh_tol", PBH_RTOL)
     weight_tol = check_tol(weight_tol, "weight_tol", WEIGHT_RTOL)
