@@ -1,34 +1,19 @@
 """Simulation of the closed loop (4) and the final-state prediction (24).
 
-* :func:`simulate` -- ``x(t) = e^{M (t - t_0)} x(0) + int e^{M (t - s)} B_cl
-  u(s) ds``, ``M = I_L (x) A - delta L (x) BK``, by python-control's dense
-  `control.initial_response` / `control.forced_response` or, without any
-  dense matrix, by a restarted Krylov integrator; in discrete time (``dt=h``) ``x(k+1) = M x(k) + B_cl u(k)`` by the
-  sparse recursion.  ``method="auto"`` takes the fastest exact one for the
-  size (:func:`gcons_control._routes.simulation_route`, ``forced_route``,
-  ``discrete_route``).  Outputs can be reduced on the fly to per-cluster
-  means and spreads or to chosen agents, so a 1e5-agent run never holds
-  ``n L x T`` numbers.  The result is a :class:`ConsensusResponse`, a
-  `control.TimeResponseData` that knows its network.
-* :func:`predicted_trajectory` -- ``(Pi (x) e^{At}) x(0)`` (``Pi (x) A^k``
-  in discrete time), the trajectory the states approach when ``delta >=
-  1/(2 lambda_underline)`` (Theorem 3).
-* :func:`random_initial_state` -- seeded random ``x(0)``, stacked ``(n L,)``.
-
-States are stacked agent by agent, ``x = [x_0^T, ..., x_{L-1}^T]^T``, and
-labelled ``x_<node>[j]`` as in
-:func:`gcons_control.protocol.closedloop.closed_loop`.
-
-The routes and their measured crossovers: ``docs/architecture.md``,
-*Simulation routes*.
+:func:`simulate` integrates the closed loop by python-control's dense routes
+or, without any dense matrix, by a restarted Krylov integrator (the sparse
+recursion in discrete time), reducing the outputs on the fly;
+:func:`predicted_trajectory` gives Theorem 3's limit trajectory and
+:func:`random_initial_state` a seeded ``x(0)``.  The routes are described in
+``docs/architecture.md``, *Simulation routes*.
 
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
-Directed Graphs", eqs. (4), (24), Theorem 3 and Section IV-B.  Y. Saad,
-"Analysis of some Krylov subspace approximations to the matrix exponential
-operator", SIAM J. Numer. Anal. 29 (1992).  R. B. Sidje, "Expokit: a software
-package for computing matrix exponentials", ACM TOMS 24 (1998).
+Directed Graphs".  Y. Saad, "Analysis of some Krylov subspace approximations
+to the matrix exponential operator", SIAM J. Numer. Anal. 29 (1992).
+R. B. Sidje, "Expokit: a software package for computing matrix exponentials",
+ACM TOMS 24 (1998).
 """
 
 import math
@@ -95,47 +80,28 @@ _memo = NetworkMemo()         # per network: is L defective (the auto route)
 _EXPM_CHUNK = 256
 
 
-# ---------------------------------------------------------------------------
 # The response
-# ---------------------------------------------------------------------------
 
 class ConsensusResponse(control.TimeResponseData):
     """A `control.TimeResponseData` of the closed loop (4) that knows its network.
 
-    Returned by :func:`simulate` and :func:`predicted_trajectory`; every
-    attribute and method of python-control's class works as usual
-    (``.time``, ``.outputs`` and ``.states`` with label indexing such as
-    ``resp.outputs["mean_C1[0]"]``, ``t, y = resp``, ``resp[0]``, calling
-    ``resp(squeeze=...)`` (a copy that keeps the attributes below),
-    ``to_pandas()`` when pandas is installed, and
-    `control.time_response_plot`, which draws python-control's generic
-    plot, one panel per output).
+    Every attribute and method of python-control's class works as usual.
 
     Attributes
     ----------
     net : ClusteredNetwork
         The network simulated.
-    outputs_kind : {"states", "cluster_means", "cluster_spread", "cluster_stats", "agents"}
-        What the output rows are (``n = n_agent_states``): ``"states"``
-        agent by agent (row ``l*n + j`` is state ``j`` of agent ``l``;
-        ``.states`` is the same array); ``"cluster_means"`` and
-        ``"cluster_spread"`` cluster by cluster (row ``i*n + j``);
-        ``"cluster_stats"`` the ``N n`` mean rows, then the ``N n`` spread
-        rows; ``"agents"`` row ``k*n + j`` for agent ``agents[k]``.
-        Reduced outputs have an empty ``(0, T)`` state array.
+    outputs_kind : str
+        What the output rows are: ``"states"`` (agent by agent), a cluster
+        statistic (cluster by cluster; ``"cluster_stats"`` the means then the
+        spreads), ``"cluster_errors"`` or ``"agents"``; reduced outputs have an
+        empty ``(0, T)`` state array.
     agents : int ndarray or None
         Node positions of the agents of ``outputs_kind="agents"``.
     n_agent_states : int
         ``n``, the state dimension of one agent.
     dt : 0, True or float
-        0 in continuous time, else the sampling period (python-control's
-        meaning; ``True``: unspecified period, one step per time unit).
-
-    Methods
-    -------
-    plot(**kwargs)
-        :func:`gcons_control.plotting.plot_trajectories` of this response
-        (its network and outputs kind are read from the response).
+        0 in continuous time, else the sampling period.
     """
 
     def __init__(self, time, outputs, *, net, outputs_kind, n_agent_states,
@@ -166,10 +132,7 @@ class ConsensusResponse(control.TimeResponseData):
 
     @property
     def growth(self):
-        """``||y(T)|| / ||y(t0)||`` of the agents' states (the cluster means
-        for cluster outputs, the spreads for ``"cluster_spread"``): a run
-        that diverges shows it here (``inf`` from zero, None when both are
-        zero or there is one time point)."""
+        """``||y(T)|| / ||y(t0)||`` of the outputs (the means for ``"cluster_stats"``); None if undefined."""
         y = np.asarray(self.y)
         if y.ndim != 2 or y.shape[1] < 2:
             return None
@@ -202,8 +165,7 @@ class ConsensusResponse(control.TimeResponseData):
         return f"<pre>{html.escape(str(self))}</pre>"
 
     def to_dict(self):
-        """A JSON-ready summary (not the arrays): sizes, outputs kind, time
-        span, method and ``growth``."""
+        """A JSON-ready summary (not the arrays)."""
         from .._results import to_json
 
         t = np.asarray(self.time)
@@ -215,19 +177,14 @@ class ConsensusResponse(control.TimeResponseData):
                         "method": params.get("method"), "growth": self.growth})
 
     def plot(self, **kwargs):
-        """Plot the response: :func:`gcons_control.plotting.plot_trajectories`
-        ``(self, **kwargs)`` (every outputs kind; e.g. cluster means with
-        spread bands for ``"cluster_stats"``), ``net`` defaulting to
-        :attr:`net`."""
+        """Plot the response with :func:`gcons_control.plotting.plot_trajectories`."""
         from ..plotting import plot_trajectories
 
         kwargs.setdefault("net", self.net)
         return plot_trajectories(self, **kwargs)
 
 
-# ---------------------------------------------------------------------------
 # Output reductions
-# ---------------------------------------------------------------------------
 
 class _Outputs:
     """Reduce blocks of states (cluster-ordered rows) into the requested outputs."""
@@ -273,11 +230,10 @@ class _Outputs:
         self.data = None
 
     def allocate(self):
-        """The output array (after every check)."""
         self.data = np.empty((self.rows, self.n, self.T))
 
     def add(self, S, c0):
-        """S: (L, n, k) states in cluster order for time columns c0 .. c0+k-1."""
+        """Reduce ``S``, (L, n, k) states in cluster order, into time columns ``c0`` on."""
         cols = slice(int(c0), int(c0) + S.shape[2])
         mode = self.mode
         if mode == "states":
@@ -304,9 +260,7 @@ class _Outputs:
             self.data[self.rows - self.N:, :, cols] = spr
 
     def _reducer(self, S):
-        """``ufunc`` over each cluster's rows of ``S``: one ``reduce`` of an
-        ``(N, size, n, k)`` view when every cluster has the same size
-        (several times faster), else ``reduceat``."""
+        """``ufunc`` over each cluster's rows: one ``reduce`` of a view when sizes are equal."""
         if self.sizes.size and np.all(self.sizes == self.sizes[0]):
             V = S.reshape(self.N, -1, *S.shape[1:])
             return lambda ufunc, X: ufunc.reduce(X.reshape(V.shape), axis=1)
@@ -315,14 +269,11 @@ class _Outputs:
 
     @property
     def linear(self):
-        """True when the outputs are a linear map of the states (means,
-        chosen agents): the Krylov basis is then projected once per window
-        instead of materializing every state."""
+        """True when the outputs are a linear map of the states (project the basis once)."""
         return self.mode in ("cluster_means", "cluster_errors", "agents")
 
     def project(self, V):
-        """Apply the linear output map to each basis row: (m, L*n) ->
-        (m, rows, n)."""
+        """The linear output map on each basis row: (m, L*n) -> (m, rows, n)."""
         m = V.shape[0]
         V3 = V.reshape(m, self.L, self.n)
         if self.mode == "agents":
@@ -333,7 +284,6 @@ class _Outputs:
                 / self.sizes[None, :, None])
 
     def add_projected(self, P, Y, c0):
-        """P: (m, rows, n) projected basis, Y: (m, k) coefficients."""
         k = Y.shape[1]
         self.data[:, :, int(c0):int(c0) + k] = np.einsum("mrj,mk->rjk", P, Y)
 
@@ -362,14 +312,10 @@ class _Outputs:
             sysname=sysname, params=params)
 
 
-# ---------------------------------------------------------------------------
 # simulate
-# ---------------------------------------------------------------------------
 
 def _warn_if_diverging(A, B, K, net, delta, dt):
-    """DivergenceWarning when the error modes ``A - delta lambda BK``
-    (``lambda`` in sigma(L-hat), eq. (12)) are unstable: known cheaply on
-    the dense routes (the spectrum of L-hat is memoized per network)."""
+    """DivergenceWarning when the error modes (eq. (12)) are unstable."""
     from .modal import unstable_error_modes
 
     unstable, abscissa = unstable_error_modes(A, B, K, net, delta, is_discrete(dt))
@@ -425,8 +371,7 @@ def _one_of(positional, keyword, name, alias=None):
 
 
 def _check_initial_state(x0, timepts, L, n):
-    """``check_x0`` with a hint when the time points and the initial state
-    look exchanged (the order is python-control's: timepts first)."""
+    """``check_x0`` with a hint when timepts and initial_state look exchanged."""
     try:
         return check_x0(x0, L, n, name="initial_state")
     except DimensionError:
@@ -454,182 +399,99 @@ def _discrete_steps(t, dt):
 def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
              input_kind="states", method="auto", outputs="states", spread="max", rtol=None,
              krylov_dim=None, name=None, dense_limit=None, dt=None, progress=True):
-    r"""Simulate the closed-loop network (4) from ``initial_state``, with an optional input.
+    """Simulate the closed-loop network (4) from ``initial_state``, with an optional input.
 
-    ``simulate(agent, net, delta, timepts, initial_state)`` or
-    ``simulate(A, B, K, net, delta, timepts, initial_state)``: time points
-    before the initial state and python-control's names, as in
-    ``control.initial_response(sys, timepts, initial_state)`` and
-    ``control.forced_response(sys, timepts, inputs, initial_state)``.
-
-    Continuous time: ``x(t) = e^{M (t - t_0)} x(t_0) + int_{t_0}^t e^{M (t -
-    s)} B_cl u(s) ds`` with ``M = I_L (x) A - delta L (x) BK``; discrete
-    time (``dt=h``): ``x(k+1) = M x(k) + B_cl u(k)``.  The requested
-    outputs come back as a :class:`ConsensusResponse` (a
-    `control.TimeResponseData`), whatever the method.
+    ``simulate(agent, net, delta, timepts, initial_state)`` or ``simulate(A, B,
+    K, net, delta, timepts, initial_state)``, with python-control's argument
+    names and order.  Continuous time integrates ``x' = M x + B_cl u``, ``M =
+    I_L (x) A - delta L (x) BK``; discrete time (``dt=h``) iterates ``x(k+1) =
+    M x(k) + B_cl u(k)``.
 
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`);
-        exogenous inputs of the agent are held at zero (use
-        :func:`gcons_control.closed_loop` and `control.forced_response` to
-        drive them).  Or, in its place, the paper's arrays
+        The agent with its network port (:func:`gcons_control.agent_port`), or
+        in its place the paper's arrays
     A, B, K : array_like
-        Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n)
-        (the agent ``control.ss(A, B, K, 0)``).
+        Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork
         Equitable clustered network (dense or sparse).
     delta : float
         Coupling strength, finite and > 0.
     timepts : array_like, 1-D
-        Strictly increasing time points (equally spaced for
-        ``method="initial_response"``; in discrete time each a multiple
-        ``k h`` of the sampling period, not necessarily consecutive).
-        Positional or keyword.
+        Strictly increasing time points (in discrete time multiples of ``dt``).
     initial_state : array_like, shape (n L,) or (L, n)
-        Initial state at ``timepts[0]``: entries ``l*n:(l+1)*n`` (or row
-        ``l``) are agent ``l``'s state.  Not modified.  Positional or
-        keyword; ``X0`` is an alias, as in python-control.
+        State at ``timepts[0]``, agent by agent (``X0`` is an alias).
     inputs : array_like, shape (m, len(timepts)), optional
-        The exogenous input at the time points (a scalar: constant; shape
-        ``(len(timepts),)`` when ``m = 1``), as `control.forced_response`'s
-        ``inputs``: one row per input of ``input_kind``, in the order of
-        ``closed_loop(..., inputs=input_kind)``'s ``input_labels``.  Between
-        time points the input is linear (first-order hold), as in
-        `control.forced_response` (and ``scipy.signal.dlsim`` in discrete
-        time): a step is a ramp over the interval where it jumps.
+        Exogenous input at the time points, one row per input of
+        ``input_kind`` (first-order hold, as `control.forced_response`).
     input_kind : {"states", "agents", "clusters"} or sequence of agents
         Where ``inputs`` enter, as ``inputs=`` of
-        :func:`gcons_control.protocol.closedloop.closed_loop` (default
-        ``"states"``, ``B_cl = I``; ``"agents"`` through ``B``;
-        ``"clusters"`` a leader input per cluster into every member).
+        :func:`~gcons_control.protocol.closedloop.closed_loop`.
     method : str
-        Continuous time: {"auto", "initial_response", "krylov"}.
-        ``"initial_response"``: python-control's
-        `control.initial_response` (with ``inputs``: `control.forced_response`)
-        of the dense :func:`~gcons_control.protocol.closedloop.closed_loop`
-        (``n L`` up to ``dense_limit``, uniform grid).  ``"krylov"``:
-        restarted Arnoldi on the sparse Kronecker operator, to the accuracy
-        ``rtol`` (never dense; large networks, non-uniform grids).
-        Discrete time: {"auto", "initial_response", "recursion"};
-        ``"recursion"`` applies the sparse ``M`` step by step (any size),
-        ``"initial_response"`` python-control's dense route.
-        ``"auto"`` (default): the fastest exact method for the size -- the
-        dense python-control route for a few hundred states on a uniform
-        grid, ``"krylov"`` (``"recursion"`` in discrete time) otherwise.
+        Continuous time {"auto", "initial_response", "krylov"}, discrete time
+        {"auto", "initial_response", "recursion"}: python-control's dense
+        route, restarted Krylov to ``rtol``, or the sparse recursion;
+        ``"auto"`` (default) the fastest exact one for the size.
     outputs : str or sequence of agents
-        ``"states"``: every state, ``(n L, T)`` (also in ``.states``), rows
-        ``x_<node>[j]``.
-        ``"cluster_means"``: ``mean_<cluster>[j]`` = mean over the agents of
-        a cluster of state component j, ``(n N, T)``.
-        ``"cluster_spread"``: ``spread_<cluster>[j]`` = intra-cluster spread
-        of component j: with ``spread="max"`` the largest distance
-        ``max_{l in C_i} |x_{l,j} - mean_i[j]|``, with ``spread="rms"`` the
-        root-mean-square distance; it tends to 0 exactly when cluster i
-        reaches consensus in component j.
-        ``"cluster_stats"``: means then spreads, ``(2 n N, T)``.
-        ``"cluster_errors"``: ``e_<node>[j] = x_l - x_{r(l)}`` for the
-        non-representative nodes ``l`` (eq. (9)), ``(n (L - N), T)``, as in
-        :func:`gcons_control.closed_loop`: the names shared with
-        ``closed_loop(outputs=...)`` mean the same outputs there.
-        A sequence of agents by node name (``net.nodes``; an integer is a
-        name, never a position): their states ``x_<node>[j]``, ``(n k, T)``.
-        Only these are stored (states are materialized in chunks of at most
-        32 MB).
+        ``"states"``, ``"cluster_means"``, ``"cluster_spread"`` (``spread=``),
+        ``"cluster_stats"`` (means then spreads), ``"cluster_errors"`` (``x_l -
+        x_{r(l)}``, eq. (9)), or agents by node name; only these are stored.
     spread : {"max", "rms"}
-        Spread statistic (see `outputs`).
+        Spread statistic: the largest or the root-mean-square distance from the
+        cluster mean.
     rtol : float, optional
-        Accuracy target of ``"krylov"``, relative to the norm of the state
-        (default ``1e-10``).
+        Accuracy target of ``"krylov"``, relative to the state norm.
     krylov_dim : int, optional
-        Krylov dimension m (default 30).
+        Krylov dimension (default 30).
     name : str, optional
-        ``sysname`` of the response (and name of the dense system).
+        ``sysname`` of the response.
     dense_limit : int, optional
-        The dense-size guard of ``"initial_response"`` (``n L`` states);
-        default ``gcons_control._tolerances.DENSE_LIMIT``.
+        The dense-size guard of ``"initial_response"`` (``n L`` states).
     dt : None, 0, True or float, optional
-        Sampling time, python-control's meaning (0 continuous; ``h > 0`` or
-        True discrete, True meaning one step per time unit); default the
-        agent model's ``dt`` when ``A`` is a `control.StateSpace`, else 0.
+        Sampling time, python-control's meaning (default the agent model's).
     progress : bool
-        Show a progress bar (time points done) on long simulations
-        (default True; it appears after 2 s).
+        Show a progress bar on long simulations (default True).
 
     Returns
     -------
     ConsensusResponse
-        A `control.TimeResponseData`: ``.time`` and ``.outputs`` (rows
-        labelled as above); ``.states`` is ``.outputs`` for
-        ``outputs="states"``, else an empty ``(0, T)`` array (nothing of
-        size ``n L x T`` is kept); ``.inputs`` is ``inputs`` (labelled as
-        ``closed_loop``'s inputs) when given; ``.params["method"]`` is the
-        method used (plus work counters); ``.net``, ``.outputs_kind``,
-        ``.agents``, ``.n_agent_states``, ``.dt`` and ``.plot()`` as
-        documented in :class:`ConsensusResponse`.
+        ``.time``, ``.outputs`` (labelled rows), ``.states`` (empty unless
+        ``outputs="states"``), ``.inputs`` and ``.params["method"]``.
 
     Raises
     ------
     DimensionError, ParameterError, ParameterTypeError, NotEquitableError
-        Bad arguments (checked before any work), e.g. a time point that is
-        not a multiple of the sampling period (named in the message), a
-        method of the other time domain, ``inputs`` of the wrong shape,
-        ``timepts`` and ``initial_state`` exchanged.
+        Bad arguments, checked before any work.
     DenseTooLargeError
-        ``outputs`` would exceed :data:`OUTPUT_LIMIT_BYTES`, or a dense
-        method above ``dense_limit``.
+        ``outputs`` would exceed :data:`OUTPUT_LIMIT_BYTES`, or a dense method
+        above ``dense_limit``.
     ConvergenceError
         The Krylov error estimate cannot be met.
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (Schur in discrete time).
-
-    See Also
-    --------
-    predicted_trajectory, gcons_control.protocol.groups.consensus_groups,
-    random_initial_state, gcons_control.protocol.closedloop.closed_loop,
-    gcons_control.protocol.closedloop.closed_loop_operator,
-    control.initial_response, control.forced_response
-
-    Notes
-    -----
-    In the paper: eq. (4) and Section IV-B. Saad (1992); Sidje (1998) (module
-    docstring).
+        If ``A`` is already stable.
+    DivergenceWarning
+        If the error modes are unstable at ``delta`` (dense routes).
 
     Examples
     --------
     >>> import numpy as np
     >>> import gcons_control as gc
-    >>> net = gc.paper_network()
-    >>> A, B = gc.harmonic_oscillator()
+    >>> net, (A, B) = gc.paper_network(), gc.harmonic_oscillator()
     >>> K, _, _ = gc.consensus_gain(A, B)
     >>> x0 = gc.random_initial_state(net, 2, seed=0)
-    >>> t = np.linspace(0, 40, 401)
-    >>> resp = gc.simulate(A, B, K, net, 2.5, t, x0)
-    >>> resp.states.shape, resp.output_labels[:2]
-    ((20, 401), ['x_1[0]', 'x_1[1]'])
-    >>> gc.consensus_groups(resp).groups            # Fig. 3
-    ((0, 1, 3), (2,), (4,))
-    >>> kry = gc.simulate(A, B, K, net, 2.5, t, x0, method="krylov")
-    >>> bool(np.allclose(kry.states, resp.states, atol=1e-8))
-    True
-    >>> r = gc.simulate(A, B, K, net, 2.5, t, x0, outputs="cluster_stats")
-    >>> r.outputs.shape, r.output_labels[:2], r.outputs_kind
-    ((20, 401), ['mean_C1[0]', 'mean_C1[1]'], 'cluster_stats')
+    >>> resp = gc.simulate(A, B, K, net, 2.5, np.linspace(0, 40, 401), x0)
+    >>> resp.states.shape, gc.consensus_groups(resp).groups
+    ((20, 401), ((0, 1, 3), (2,), (4,)))
 
-    A leader input into cluster C1 (``input_kind="clusters"``: one row per
-    cluster), and a sampled agent (``dt``):
-
-    >>> U = np.zeros((5, t.size)); U[0] = 1.0
-    >>> f = gc.simulate(A, B, K, net, 2.5, t, x0, inputs=U, input_kind="clusters")
-    >>> f.input_labels[:2]
-    ['u_C1[0]', 'u_C2[0]']
-    >>> d = gc.simulate(A, B, K, net, 0.5, [0.0, 0.5, 1.0, 5.0], x0, dt=0.5)
-    >>> d.dt, d.params["method"], d.params["steps"]
-    (0.5, 'recursion', 10)
+    See Also
+    --------
+    predicted_trajectory, random_initial_state,
+    gcons_control.protocol.groups.consensus_groups,
+    gcons_control.protocol.closedloop.closed_loop, control.initial_response
     """
     port, (net, delta, t_pos, x_pos) = agent_arguments(
         args, ("net", "delta", "timepts", "initial_state"), "simulate", dt=dt, optional=2)
@@ -700,10 +562,7 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
 
 
 def _dense_run(A, B, K, net, delta, X0, t, out, name, ins, U, h):
-    """python-control's dense route (`control.initial_response`, or
-    `control.forced_response` with the inputs ``ins``) on the dense closed
-    loop (sampling period ``h`` in discrete time), reduced into ``out``;
-    returns the response's params."""
+    """python-control's dense route reduced into ``out``; returns the params."""
     sys = closed_loop_ss(A, B, K, net, delta, inputs=ins, name=name,
                          dt=0 if h is None else h)
     if ins is not None:
@@ -718,14 +577,10 @@ def _dense_run(A, B, K, net, delta, X0, t, out, name, ins, U, h):
     return {"method": "initial_response"}
 
 
-# ---------------------------------------------------------------------------
 # Theorem 3's prediction and random initial states
-# ---------------------------------------------------------------------------
 
 def _expm_batch(A, t):
-    """``expm(A * t_k)`` for every ``t_k``, shape (len(t), n, n); each
-    computed independently by scipy's scaling-and-squaring (no error
-    accumulation along the time axis)."""
+    """``expm(A * t_k)`` for every ``t_k``, each independently, shape (len(t), n, n)."""
     n = A.shape[0]
     out = np.empty((t.size, n, n))
     for s in range(0, t.size, _EXPM_CHUNK):
@@ -735,9 +590,7 @@ def _expm_batch(A, t):
 
 
 def _power_batch(A, k):
-    """``A^{k_i}`` for every step count ``k_i >= 0``, shape (len(k), n, n),
-    each by repeated squaring (``numpy.linalg.matrix_power``; no error
-    accumulation along the time axis)."""
+    """``A^{k_i}`` for every step count, each by repeated squaring, shape (len(k), n, n)."""
     out = np.empty((k.size, A.shape[0], A.shape[0]))
     for i, ki in enumerate(k.tolist()):
         out[i] = np.linalg.matrix_power(A, int(ki))
@@ -745,88 +598,55 @@ def _power_batch(A, k):
 
 
 def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, dt=None):
-    r"""Final-state prediction of Theorem 3: ``(Pi (x) e^{A t}) x(0)``, eq. (24).
+    """Final-state prediction of Theorem 3: ``(Pi (x) e^{A t}) x(0)``, eq. (24).
 
-    Agent ``l`` is predicted at ``e^{A t} sum_k Pi_lk x_k(0)``, with ``Pi =
-    U V^T`` from ``net.final_state_factors()``.  The simulated states
-    approach this trajectory as ``t -> infinity`` when ``delta >= 1 / (2
-    lambda_underline)`` (eq. (23)) and ``K`` is the gain of
-    `consensus_gain`; the prediction does not depend on ``B``, ``K`` or
-    ``delta``.  In discrete time (``dt=h``) it is ``(Pi (x) A^k) x(0)``:
-    Theorem 3's ``Pi`` applied to ``A^k``, ``k`` the number of steps since
-    ``timepts[0]`` (the modes of ``L`` with ``lambda != 0`` decay when
-    every ``A - delta lambda BK`` is Schur, those with ``lambda = 0`` move
-    by ``A^k``).
-
-    ``e^{A t}`` (``A^k``) is computed by `scipy.linalg.expm` (repeated
-    squaring) independently at every time point, which is accurate for
-    defective ``A`` and non-uniform ``timepts`` and does not accumulate
-    error over time.
+    The states approach this trajectory when ``delta >= 1 / (2
+    lambda_underline)`` (eq. (23)) with the gain of `consensus_gain`; it does
+    not depend on ``B``, ``K`` or ``delta``.  In discrete time it is ``(Pi (x)
+    A^k) x(0)``.
 
     Parameters
     ----------
     A : array_like, shape (n, n), or an agent
-        Agent dynamics matrix, or a python-control agent (control.StateSpace,
-        control.TransferFunction or AgentPort; its ``A`` and ``dt`` are used).
+        Agent dynamics matrix, or a python-control agent (its ``A`` and ``dt``).
     net : ClusteredNetwork
         Equitable, group-consensusable clustered network.
     timepts : array_like, 1-D
-        Strictly increasing time points (need not be equally spaced; in
-        discrete time multiples of the sampling period).
+        Strictly increasing time points (in discrete time multiples of ``dt``).
     initial_state : array_like, shape (n L,) or (L, n)
-        Initial state, the state at ``timepts[0]`` (the prediction uses
-        ``e^{A (t - timepts[0])}``, matching `control.initial_response`);
-        ``X0`` is an alias.
+        State at ``timepts[0]`` (``X0`` is an alias).
     dt : None, 0, True or float, optional
-        Sampling time, python-control's meaning (as in :func:`simulate`).
+        Sampling time, python-control's meaning.
 
     Returns
     -------
     ConsensusResponse
-        ``.states`` and ``.outputs`` of shape ``(n L, len(timepts))``,
-        labelled ``x_<node>[j]`` like :func:`simulate` (``outputs_kind``
-        ``"states"``), so the two can be plotted and compared directly;
-        ``sysname`` is ``"prediction"``.
+        The predicted states, labelled as by :func:`simulate`.
 
     Raises
     ------
     DimensionError
-        If ``A`` is not square or ``x0`` has the wrong size.
+        If ``A`` is not square or the initial state has the wrong size.
     ParameterError
         A bad ``dt``, or a time point that is not a multiple of it.
     NotEquitableError
         If the clustering violates Assumption 1.
     NotConsensusableError
-        If the network is not group consensusable (no ``Pi``; raised by
-        ``net.final_state_factors()``).
-
-    See Also
-    --------
-    simulate, gcons_control.graph.network.ClusteredNetwork.final_state_groups,
-    gcons_control.protocol.design.coupling_bounds
-
-    Notes
-    -----
-    In the paper: eq. (24) and Theorem 3.
+        If the network is not group consensusable.
 
     Examples
     --------
     >>> import numpy as np
     >>> import gcons_control as gc
-    >>> net = gc.paper_network()
     >>> A, _ = gc.harmonic_oscillator()
     >>> x0 = np.zeros((10, 2)); x0[4] = x0[5] = [1.0, 0.0]
-    >>> pred = gc.predicted_trajectory(A, net, [0.0, np.pi / 2], x0)
-    >>> X = np.asarray(pred.states)          # (n L, len(timepts))
-    >>> X[8:12, 0]                           # C3 = {4, 5} (a root) keeps its state
-    array([1., 0., 1., 0.])
-    >>> X[8:10, 1].round(12) + 0.0           # rotated by e^{A pi/2}
+    >>> pred = gc.predicted_trajectory(A, gc.paper_network(), [0.0, np.pi / 2], x0)
+    >>> pred.states[8:10, 1].round(12) + 0.0     # C3 = {4, 5} rotated by e^{A pi/2}
     array([ 0., -1.])
-    >>> Ad = np.array([[1.0, 0.1], [0.0, 1.0]])
-    >>> x0[4] = x0[5] = [0.0, 1.0]
-    >>> d = gc.predicted_trajectory(Ad, net, [0.0, 0.2, 0.5], x0, dt=0.1)
-    >>> np.asarray(d.states)[8:10, 2].round(12)      # A^5 [0, 1]
-    array([0.5, 1. ])
+
+    See Also
+    --------
+    simulate, gcons_control.protocol.design.coupling_bounds
     """
     if isinstance(A, (AgentPort, control.TransferFunction)):
         port, _ = agent_arguments((A,), (), "predicted_trajectory", dt=dt)
@@ -864,20 +684,14 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
     n : int
         State dimension of one agent (>= 1).
     seed : None, int or numpy.random.Generator, optional
-        Passed to `numpy.random.default_rng`; the same seed gives the same
-        state.
+        Passed to `numpy.random.default_rng`.
     scale : float, optional
         Standard deviation of the i.i.d. normal entries (> 0, default 1).
 
     Returns
     -------
     ndarray, shape (n L,)
-        Entries ``l*n:(l+1)*n`` are agent ``l``'s state (the stacking of
-        eq. (4)): what `control.initial_response` of
-        :func:`~gcons_control.protocol.closedloop.closed_loop` accepts as
-        its initial state, and :func:`simulate` and
-        :func:`predicted_trajectory` as ``x0`` (they also accept ``(L,
-        n)``; ``x0.reshape(L, n)`` gives one row per agent).
+        Entries ``l*n:(l+1)*n`` are agent ``l``'s state.
 
     Raises
     ------
@@ -886,29 +700,15 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
     ParameterTypeError
         If ``net`` is not a ClusteredNetwork.
 
+    Examples
+    --------
+    >>> import gcons_control as gc
+    >>> gc.random_initial_state(gc.paper_network(), 2, seed=1).shape
+    (20,)
+
     See Also
     --------
     simulate
-
-    Notes
-    -----
-    In the paper: Section IV-B ("randomly generated initial states").
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> import control as ct
-    >>> import gcons_control as gc
-    >>> net = gc.paper_network()
-    >>> x0 = gc.random_initial_state(net, 2, seed=1)
-    >>> x0.shape
-    (20,)
-    >>> bool(np.array_equal(x0, gc.random_initial_state(net, 2, seed=1)))
-    True
-    >>> A, B = gc.harmonic_oscillator()
-    >>> sys = gc.closed_loop(A, B, gc.consensus_gain(A, B)[0], net, 2.5)
-    >>> ct.initial_response(sys, np.linspace(0, 1, 11), x0).states.shape
-    (20, 11)
     """
     check_network(net, equitable=False)
     if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
