@@ -1,22 +1,17 @@
-r"""The consensus region of the protocol (2), beyond the paper's bounds.
+"""The consensus region of the protocol (2), beyond the paper's bounds.
 
-:func:`consensus_region` computes the consensus region ``S = {sigma in C :
-A - sigma BK Hurwitz}`` of Li, Duan, Chen & Huang (2010) on a grid, with its
-boundary curve ``{sigma : det(j omega I - A + sigma BK) = 0}``: by the
-Kronecker argument of the proof of Theorem 1, group consensus holds at
-``delta`` iff ``delta sigma(L-hat)`` lies in ``S`` (error system (9)).  In
-discrete time (``dt``) ``S = {sigma : A - sigma BK Schur}`` and the boundary
-is ``det(e^{j theta} I - A + sigma BK) = 0``.  The exact coupling sets over
-the network's modes are :func:`gcons_control.protocol.admissible.admissible_coupling`.
+The region ``S = {sigma in C : A - sigma BK Hurwitz}`` (Schur in discrete
+time) of Li et al.: group consensus holds at ``delta`` iff ``delta
+sigma(L-hat)`` lies in ``S`` (the error system (9), Theorem 1).
 
 References
 ----------
 Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
 synchronization of complex networks: a unified viewpoint", IEEE Trans.
-Circuits Syst. I, 57(1):213-224, 2010 (consensus region).
+Circuits Syst. I, 57(1):213-224, 2010.
 
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
-Directed Graphs", eq. (9); Theorem 1.
+Directed Graphs".
 """
 
 import math
@@ -39,12 +34,7 @@ __all__ = ["ConsensusRegion", "consensus_region"]
 
 @dataclass(frozen=True, eq=False, repr=False)
 class ConsensusRegion(Result):
-    r"""The consensus region ``S = {sigma in C : A - sigma BK Hurwitz}``.
-
-    ``A - delta lambda BK`` is Hurwitz iff ``delta lambda`` lies in ``S``:
-    group consensus at ``delta`` iff ``delta sigma(L-hat) subset S``
-    (Li, Duan, Chen & Huang 2010 for global consensus).  ``S`` is symmetric
-    about the real axis for real ``A, B, K``.
+    """The consensus region ``S = {sigma in C : A - sigma BK Hurwitz}`` on a grid.
 
     Attributes
     ----------
@@ -53,31 +43,22 @@ class ConsensusRegion(Result):
     re, im : ndarray
         Grid axes (real and imaginary parts).
     mask : ndarray of bool, shape (len(im), len(re))
-        ``mask[i, j]``: ``re[j] + 1j * im[i]`` is in ``S`` (Hurwitz test
-        with tolerance ``tol``).
+        ``mask[i, j]``: ``re[j] + 1j * im[i]`` is in ``S``.
     abscissa : ndarray of float, same shape
-        Spectral abscissa of ``A - sigma BK`` on the grid (its spectral
-        radius in discrete time).
+        Spectral abscissa (discrete time: radius) of ``A - sigma BK``.
     boundary : ndarray of complex
-        Points of the curve ``{sigma : A - sigma BK has an eigenvalue j
-        omega}``, which contains the boundary of ``S``: for ``n_u = 1``
-        ``sigma(omega) = -1 / G(j omega)``, ``G = K (sI - A)^{-1} B``
-        evaluated by python-control, ordered by ``omega`` (a curve); for
-        ``n_u > 1`` ``sigma = -1 / mu`` for every eigenvalue ``mu`` of
-        ``G(j omega)`` (the characteristic loci, equivalently the finite
-        eigenvalues of the pencil ``(j omega I - A, -BK)``), unordered
-        points.  At an imaginary pole of ``G`` the curve passes through 0.
+        Points ``sigma`` where ``A - sigma BK`` has an eigenvalue on the
+        imaginary axis (unit circle): ``-1 / G`` for the loop ``G = K (sI -
+        A)^{-1} B``, or ``-1 / mu`` for each eigenvalue ``mu`` of ``G`` when
+        ``n_u > 1``; this curve contains the boundary of ``S``.
     boundary_omega : ndarray of float
-        The frequency of each boundary point.
+        The frequency (discrete time: angle) of each boundary point.
     boundary_kind : str
-        ``"curve"`` (``n_u = 1``) or ``"points"``.
+        ``"curve"`` (``n_u = 1``, ordered by frequency) or ``"points"``.
     tol : float
         Hurwitz tolerance.
     dt : 0, True or float
-        Sampling time: 0 for the Hurwitz region above; otherwise the
-        discrete region ``{sigma : A - sigma BK Schur}``, whose boundary
-        curve is ``{sigma : det(e^{j theta} I - A + sigma BK) = 0}``
-        (``boundary_omega`` then holds the angles ``theta``).
+        Sampling time; discrete time means the Schur region.
     """
 
     A: np.ndarray
@@ -104,10 +85,7 @@ class ConsensusRegion(Result):
                 float(self.im[-1]))
 
     def contains(self, sigma):
-        """Exact membership (eigenvalue test, not the grid) of ``sigma``.
-
-        Returns a bool for a scalar, a boolean array otherwise.
-        """
+        """Exact membership of ``sigma`` (eigenvalue test): a bool, or a boolean array."""
         s = np.asarray(sigma, dtype=complex)
         out = _region_mask(self.A, self.B @ self.K, s.ravel(), self.tol,
                            discrete=is_discrete(self.dt))[0]
@@ -138,26 +116,20 @@ class ConsensusRegion(Result):
 
 
     def plot(self, ax=None, *, net=None, delta=None, **kwargs):
-        """Draw the region, its boundary and ``delta * sigma(L-hat)``,
-        ``delta * sigma(L_G)`` when ``net`` and ``delta`` are given.
-
-        Delegates to :func:`gcons_control.plotting.coupling.plot_consensus_region`.
-        """
+        """Draw the region (and ``delta`` times the spectra of ``net``): :func:`~gcons_control.plotting.coupling.plot_consensus_region`."""
         from ..plotting.coupling import plot_consensus_region
 
         return plot_consensus_region(self, ax=ax, net=net, delta=delta, **kwargs)
 
 
 def _region_scale(A, BK):
-    """``2 ||A||_2 / ||BK||_2`` (see :func:`consensus_region`)."""
+    """``2 ||A||_2 / ||BK||_2``, the default window's scale."""
     a, b = np.linalg.norm(A, 2), np.linalg.norm(BK, 2)
     return 2.0 * (a if a > 0 else 1.0) / (b if b > 0 else 1.0)
 
 
 def _region_mask(A, BK, sigmas, tol, chunk=20000, discrete=False):
-    """Hurwitz flags and abscissas of A - sigma BK for a 1-D array of sigma
-    (:func:`gcons_control._stability.hurwitz_batch`); Schur flags and spectral
-    radii in discrete time (:func:`gcons_control._stability.schur_batch`)."""
+    """Stability flags and abscissas (radii) of A - sigma BK for a 1-D array of sigma."""
     flags = np.zeros(sigmas.size, dtype=bool)
     absc = np.zeros(sigmas.size)
     for k in range(0, sigmas.size, chunk):
@@ -173,7 +145,7 @@ def _grid(A, BK, extent, n, tol, discrete=False):
         x0, x1, y0, y1 = (float(v) for v in extent)
     except (TypeError, ValueError):
         raise ParameterError("extent must be (re_min, re_max, im_min, im_max), got "
-                         f"{extent!r}") from None
+                             f"{extent!r}") from None
     if not (x0 < x1 and y0 < y1) or not all(map(math.isfinite, (x0, x1, y0, y1))):
         raise ParameterError(f"extent must be finite with min < max, got {extent!r}")
     nx, ny = (n, n) if isinstance(n, numbers.Integral) else n
@@ -188,15 +160,7 @@ def _grid(A, BK, extent, n, tol, discrete=False):
 
 
 def _default_omega(A, BK):
-    """Sampling frequencies of the boundary curve.
-
-    The crossings ``j omega`` of ``A - sigma BK`` for ``sigma`` in the
-    default window have ``|omega| <= ||A|| + |sigma| ||BK|| <= 7 ||A||``;
-    the grid is linear up to ``10 s`` and logarithmic from ``1e-3`` times
-    the smallest eigenvalue modulus of ``A`` (those numerically nonzero,
-    ``> eps s``) to ``1e3 s``, with ``s = ||A||_2`` (``||BK||_2`` or 1 for
-    ``A = 0``): a sampling relative to the agent's own time scale.
-    """
+    """Boundary frequencies relative to the agent's time scale ``||A||_2``."""
     s = float(np.linalg.norm(A, 2)) or float(np.linalg.norm(BK, 2)) or 1.0
     mags = np.abs(np.linalg.eigvals(A))
     nz = mags[mags > np.finfo(float).eps * s]
@@ -207,9 +171,7 @@ def _default_omega(A, BK):
 
 
 def _default_theta(A):
-    """Angles of the discrete boundary curve: a uniform grid of the unit
-    circle, refined geometrically around the angles of A's eigenvalues
-    (where ``G(e^{j theta})`` has its poles when they lie on the circle)."""
+    """Boundary angles: the unit circle, refined near the angles of A's eigenvalues."""
     base = np.linspace(-np.pi, np.pi, 4001)
     ang = np.angle(np.linalg.eigvals(A))
     off = np.geomspace(1e-6, 1e-2, 200)
@@ -242,106 +204,54 @@ def _boundary(A, B, K, omega, discrete=False):
 
 def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
                      tol=None):
-    r"""The consensus region ``{sigma in C : A - sigma BK Hurwitz}``.
+    """The consensus region ``{sigma in C : A - sigma BK Hurwitz}`` (Schur in discrete time).
 
-    Computed on a grid of the complex plane (Hurwitz test per point) and
-    with the curve ``{sigma : det(j omega I - A + sigma BK) = 0}`` traced
-    exactly over ``omega`` (it contains the region's boundary): for
-    single-input agents ``1 + sigma G(j omega) = 0``, i.e. ``sigma(omega) =
-    -1 / G(j omega)`` with ``G = K (sI - A)^{-1} B`` evaluated by
-    python-control (``control.ss(A, B, K, 0)``); for ``n_u > 1``
-    ``det(I + sigma G(j omega)) = 0``, ``sigma = -1 / mu(G(j omega))`` for
-    each eigenvalue ``mu``.
-
-    In discrete time (``dt``, or a discrete `control.StateSpace` agent) the
-    region is ``{sigma : A - sigma BK Schur}`` (group consensus at
-    ``delta`` iff ``delta sigma(L-hat)`` lies in it) and the curve is
-    ``{sigma : det(e^{j theta} I - A + sigma BK) = 0}``: ``sigma(theta) =
-    -1 / G(e^{j theta})``, ``G(z) = K (zI - A)^{-1} B``, over ``theta`` in
-    ``[-pi, pi]``.  It is bounded in general.
+    Tested on a grid of the complex plane, with the curve ``det(j omega I - A +
+    sigma BK) = 0`` (``e^{j theta}`` in discrete time) that contains its
+    boundary traced exactly from python-control's frequency response.
 
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
         The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
-        Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).  ``A``
-        may be a `control.StateSpace` agent (then ``B`` is None and its
-        ``dt`` is used).
+        Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).
     dt : None, 0, True or float, optional
-        Sampling time, python-control's meaning (default 0: continuous).
+        Sampling time, python-control's meaning (default continuous time).
     extent : (float, float, float, float), optional
-        Grid window ``(re_min, re_max, im_min, im_max)``.  Default
-        ``(-w, 3 w, -2 w, 2 w)`` with ``w = 2 ||A||_2 / ||BK||_2``, the
-        scale where ``sigma BK`` matches ``A`` (no absolute floor: a slow
-        agent gets a small window); ``2 / ||BK||_2`` when ``A = 0`` (the
-        region is then a cone) and 2 when ``BK = 0``.
+        Grid window ``(re_min, re_max, im_min, im_max)``; default ``(-w, 3 w,
+        -2 w, 2 w)``, ``w = 2 ||A||_2 / ||BK||_2``.
     n : int or (int, int), optional
         Grid points along the real and imaginary axes (default (241, 201)).
     omega : array_like, optional
-        Frequencies for the boundary (default: 0, and +-omega on a
-        log-spaced plus a linear grid around the eigenvalues of ``A``);
-        in discrete time the angles ``theta`` (default: 4001 uniform
-        angles in ``[-pi, pi]``, refined near the angles of ``A``'s
-        eigenvalues).
+        Frequencies (discrete time: angles) of the boundary curve.
     tol : float, optional
-        Hurwitz margin relative to each eigenvalue's own error bound in the
-        balanced ``A - sigma BK`` (default ``HURWITZ_RTOL = 100 eps``, the
-        rule of the tolerance table).
+        Hurwitz margin, relative (default ``HURWITZ_RTOL``).
 
     Returns
     -------
     ConsensusRegion
-        ``.contains(sigma)`` (exact test), ``.mask`` on ``.re``/``.im``,
-        ``.boundary`` points, ``.plot(ax=None, net=None, delta=None)``.
+        The grid, the boundary and the exact test ``.contains(sigma)``.
 
     Raises
     ------
     DimensionError
-        If ``A``, ``B`` or ``K`` has an incompatible shape (named).
-    ValueError
+        If ``A``, ``B`` or ``K`` has an incompatible shape.
+    ParameterError
         For a bad ``extent``, ``n``, ``omega`` or ``tol``.
+
+    Examples
+    --------
+    >>> import gcons_control as gc
+    >>> A, B = gc.harmonic_oscillator()
+    >>> reg = gc.consensus_region(A, B, gc.consensus_gain(A, B)[0], n=21)
+    >>> reg.contains(0.01), reg.contains(100.0), reg.contains(0.1 + 3j)
+    (True, True, False)
 
     See Also
     --------
     gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.protocol.admissible.mode_coupling_set
-
-
-    Examples
-    --------
-    For the paper's oscillator with ``K = B^T P`` the region contains the
-    positive real axis, but not the whole right half-plane:
-
-    >>> import control
-    >>> import numpy as np
-    >>> from gcons_control import harmonic_oscillator
-    >>> A, B = harmonic_oscillator()
-    >>> K = control.care(A, B, np.eye(2))[2]
-    >>> reg = consensus_region(A, B, K, n=21)
-    >>> reg.contains(0.01), reg.contains(100.0), reg.contains(0.1 + 3j)
-    (True, True, False)
-
-    Every boundary point puts an eigenvalue of ``A - sigma BK`` on the
-    imaginary axis:
-
-    >>> M = A - reg.boundary[::50, None, None] * (B @ K)
-    >>> float(np.abs(np.linalg.eigvals(M).real).min(axis=1).max()) < 1e-9
-    True
-
-    Sampled at ``h = 0.5`` with the discrete Riccati gain, the region is
-    bounded; on the real axis it is ``(0, 3.858)`` (``1.8287 x 2.1099``,
-    the largest eigenvalue of ``L-hat`` times the admissible bound):
-
-    >>> from gcons_control import consensus_gain
-    >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, _, _ = consensus_gain(agent)
-    >>> reg = consensus_region(agent, None, Kd, n=21)
-    >>> reg.contains(1.0), reg.contains(3.8), reg.contains(3.9), reg.contains(-0.1)
-    (True, True, False, False)
-    >>> M = agent.A - reg.boundary[::200, None, None] * (agent.B @ Kd)
-    >>> float(np.abs(np.abs(np.linalg.eigvals(M)) - 1).min(axis=1).max()) < 1e-9
-    True
     """
     port, _ = agent_arguments(args, (), "consensus_region", dt=dt, strict_dtype=True)
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
