@@ -1,24 +1,19 @@
 """Groups of clusters that share a consensus state in a simulated response.
 
-:func:`consensus_groups` reads the end of a response (or final states) and
-finds which clusters agree -- the groups of the paper's Figs. 3-4 -- by the
-one grouping rule of the package
-(:func:`gcons_control._grouping.group_close`, single linkage, relative to the
-states' magnitude).  The groups Theorem 3 predicts are
-``net.final_state_groups()`` (graph layer), and those for any coupling
-strength :func:`gcons_control.protocol.pattern.asymptotic_pattern`; all three
-use the same canonical form (tuples of sorted cluster indices, ordered by
-their smallest member), so they compare with ``==``.
+:func:`consensus_groups` finds which clusters agree at the end of a response
+-- the groups of the paper's Figs. 3-4 -- in the canonical form of
+``net.final_state_groups()`` and
+:func:`~gcons_control.protocol.pattern.asymptotic_pattern`, so the three
+compare with ``==``.
 
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
-Directed Graphs", Definition 1, Theorem 3 and Figs. 3-4.
+Directed Graphs".
 """
 
 from dataclasses import dataclass
 import math
-import numbers
 
 import numpy as np
 
@@ -32,21 +27,9 @@ from ._signals import agent_state_rows
 
 __all__ = ["consensus_groups", "ConsensusGroups"]
 
-#: What each outputs kind of a simulated response tells (see consensus_groups).
 _UNKNOWN_INTRA = ("intra-cluster consensus unknown: outputs='cluster_means' holds no "
                   "intra-cluster spread (simulate with outputs='cluster_stats' or "
                   "'states' to judge it)")
-
-
-def _json_name(v):
-    """A cluster name as JSON data (numbers and strings as they are)."""
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, numbers.Integral):
-        return int(v)
-    if isinstance(v, numbers.Real):
-        return float(v)
-    return v if isinstance(v, str) else str(v)
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -57,48 +40,35 @@ class ConsensusGroups(Result):
     ----------
     groups : tuple of tuple of int
         Groups of cluster indices whose consensus states agree, each sorted,
-        ordered by their smallest cluster; the canonical form of
-        ``net.final_state_groups()`` and ``asymptotic_pattern(...).groups``,
-        so ``cg.groups == net.final_state_groups()`` compares them.
+        ordered by their smallest cluster.
     labels : ndarray of int, shape (N,)
         Group index of each cluster.
     cluster_states : ndarray, shape (N, n)
-        Consensus state of each cluster: the mean of its agents' states
-        (of its simulated agents for a response with chosen agents).
+        Consensus state of each cluster: the mean of its agents' states.
     intra_cluster_errors : ndarray, shape (N,)
         ``max_{l in C_i} ||x_l - mean_i||_2`` per cluster (from a
-        ``"cluster_stats"`` response ``sqrt(sum_j spread_ij^2)``, an upper
-        bound with ``spread="max"``, the rms distance with ``"rms"``);
-        NaN where unknown (``"cluster_means"``).
+        ``"cluster_stats"`` response the norm of the spreads); NaN where unknown.
     intra_cluster_consensus : bool or None
-        Every cluster's error is ``<= group_tol * scale`` (Definition 1 at
-        this instant) and, for a response, the largest error has not grown
-        since the first time point beyond ``group_tol`` times the scale there
-        (errors that diverge more slowly than the states are no consensus);
-        None when the input holds no intra-cluster information
-        (``"cluster_means"``).
+        Every error is ``<= group_tol * scale`` (Definition 1 at this instant)
+        and, for a response, the largest has not grown beyond the start's
+        tolerance; None when the input holds no intra-cluster information.
     scale : float
-        Reference magnitude ``max_l ||x_l||_2`` (the largest cluster state
-        for cluster outputs), or the ``scale`` given.
+        Reference magnitude ``max_l ||x_l||_2``, or the ``scale`` given.
     group_tol : float
         Relative tolerance: states agree when within ``group_tol * scale``.
     time : float or None
-        Time instant of the states (None when raw states were given).
+        Time instant of the states (None for raw states).
     cluster_names : tuple
-        The user's cluster names (``net.cluster_names``), by index.
+        The user's cluster names, by index.
     source : str
         What was read: ``"array"``, ``"states"``, ``"agents"``,
         ``"cluster_means"`` or ``"cluster_stats"``.
     note : str
         What the source could not tell (empty when it told everything).
     growth : float or None
-        ``||x(T)|| / ||x(t0)||`` of what was read (the agents' states, or the
-        cluster means) from a response's first to its last time point: a
-        run that diverges shows it here and in the headline; None for raw
-        final states (``inf`` from a zero initial state).
+        ``||x(T)|| / ||x(t0)||`` of what was read from a response.
     error_growth : float or None
-        Largest intra-cluster error at the last time point over the largest
-        at the first (a response only; ``inf`` from errors that were zero).
+        Largest intra-cluster error at the end over the largest at the start.
     """
 
     groups: tuple
@@ -134,26 +104,19 @@ class ConsensusGroups(Result):
         return tuple(tuple(names[i] for i in g) for g in self.groups)
 
     def matches(self, groups):
-        """True if ``groups`` (a :class:`ConsensusGroups` or a tuple of
-        tuples of cluster indices, e.g. ``net.final_state_groups()``) is
-        the same partition of the clusters."""
+        """True if ``groups`` (a ConsensusGroups or tuples of cluster indices) is the same partition."""
         other = groups.groups if isinstance(groups, ConsensusGroups) else groups
         canon = tuple(sorted(tuple(sorted(int(i) for i in g)) for g in other))
         return canon == self.groups
 
     def plot(self, ax=None, **kwargs):
-        """Draw the cluster states and their groups; see
-        :func:`gcons_control.plotting.plot_consensus_groups`."""
+        """Draw the cluster states and their groups (:func:`gcons_control.plotting.plot_consensus_groups`)."""
         from ..plotting import plot_consensus_groups
 
         return plot_consensus_groups(self, ax=ax, **kwargs)
 
     def headline(self, *, brief=False):
         """The verdict line of ``str(self)``.
-
-        The number of groups, or NO group consensus first when
-        intra-cluster consensus fails, and the growth of the state norm (a
-        diverging run says so here).
 
         Parameters
         ----------
@@ -163,14 +126,6 @@ class ConsensusGroups(Result):
         Returns
         -------
         str
-
-        Examples
-        --------
-        >>> import numpy as np, gcons_control as gc
-        >>> X = np.repeat([[1.0, 0.0], [1.0, 0.0], [0.0, 2.0], [1.0, 0.0], [-1.0, 1.0]],
-        ...               2, axis=0)
-        >>> print(gc.consensus_groups(X, gc.paper_network()).headline(brief=True))
-        3 consensus group(s)
         """
         at = ("" if self.time is None else
               f" at t = {self.time:.4g} s" if brief else f" at t = {self.time:.6g}")
@@ -211,15 +166,11 @@ class ConsensusGroups(Result):
         return "\n".join(lines)
 
     def _to_dict(self, d):
-        names = [_json_name(v) for v in self._names()]
-        d["cluster_names"] = names
-        d["group_names"] = [[names[i] for i in g] for g in self.groups]
+        d["cluster_names"] = self._names()
         return d
 
 
-# ---------------------------------------------------------------------------
 # reading a response
-# ---------------------------------------------------------------------------
 
 def _last_column(Y, what, col=-1):
     Y = np.asarray(Y, dtype=float)
@@ -268,9 +219,7 @@ def _from_agents(X, net, positions):
 
 
 def _read_response(resp, net):
-    """``(source, C, errs or None, scale, time, note, growth, (errs0, scale0) or
-    None)`` of a ConsensusResponse: the last time point, and the errors and
-    scale at the first."""
+    """``(source, C, errs, scale, time, note, growth, (errs0, scale0))`` of a ConsensusResponse."""
     kind, n, N = resp.outputs_kind, resp.n_agent_states, net.n_clusters
     y = _last_column(resp.y, "outputs")
     y0 = _last_column(resp.y, "outputs", 0)
@@ -298,9 +247,7 @@ def _read_response(resp, net):
 
 
 def _end_states(obj, net):
-    """``(source, X (L, n) final states, time, growth, X0 or None)`` of a
-    python-control response (``X0`` its first states) or an array of final
-    states."""
+    """``(source, X (L, n), time, growth, X0)`` of a python-control response or final states."""
     L = net.n_agents
     if isinstance(obj, control.TimeResponseData):
         # the agents' states by their labels x_<node>[j]: never by their count
@@ -339,100 +286,55 @@ def _end_states(obj, net):
 def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None):
     """Groups of clusters sharing a consensus state at the end of a response.
 
-    The consensus state of cluster ``i`` is the mean of its agents' final
-    states.  Two clusters are in the same group when their consensus states
-    are within ``group_tol * scale`` (Euclidean norm); groups are the
-    connected components of this relation (single linkage,
-    :func:`gcons_control._grouping.group_close`).  Intra-cluster consensus
-    holds when every agent is within ``group_tol * scale`` of its cluster
-    mean.  The default ``scale`` is the state magnitude
-    ``max_l ||x_l(T)||_2``, so the test is invariant to scaling the states;
-    ``x_l(T) = 0`` for all ``l`` gives a single group.
-
-    Transients decay like ``exp(abscissa * t)`` (see
-    `gcons_control.protocol.modal.modal_stability`), so the response must be
-    long enough for the decaying differences to fall below ``group_tol``.
-
-    What each response of :func:`gcons_control.protocol.simulation.simulate`
-    tells (its ``outputs_kind``):
-
-    ====================  ====================================================
-    ``"states"``          everything
-    ``"cluster_stats"``   groups (the means) and intra-cluster consensus (the
-                          spreads: error ``sqrt(sum_j spread_ij^2)``)
-    ``"cluster_means"``   groups only: ``intra_cluster_consensus`` is None
-                          (unknown) and ``note`` says so
-    ``"agents"``          groups and intra-cluster consensus among the chosen
-                          agents, if every cluster has one (else
-                          ParameterError)
-    ``"cluster_spread"``  nothing about groups: ParameterError
-    ====================  ====================================================
+    A cluster's consensus state is the mean of its agents' final states; two
+    clusters are in one group when their states are within ``group_tol * scale``
+    (single linkage), and intra-cluster consensus holds when every agent is
+    within ``group_tol * scale`` of its cluster mean.  A ``"cluster_means"``
+    response tells the groups only; a ``"cluster_spread"`` one, nothing.
 
     Parameters
     ----------
     response_or_states : ConsensusResponse, control.TimeResponseData or array_like
-        A response of :func:`~gcons_control.protocol.simulation.simulate`
-        (read as in the table; its last time point), any python-control
-        response whose states (else outputs) include the agents' states,
-        found by their labels ``x_<node>[j]`` (as
-        :func:`~gcons_control.protocol.closedloop.closed_loop` names them,
-        also inside an ``interconnect``: ``<name>_x_<node>[j]``; other
-        states are ignored), or final states of shape (L, n) (a flat
-        vector only for one state per agent, ``(L,)``).
+        A response of :func:`~gcons_control.protocol.simulation.simulate` (its
+        last time point), any python-control response whose states (else
+        outputs) include the agents' states labelled ``x_<node>[j]``, or final
+        states of shape (L, n).
     net : ClusteredNetwork, optional
-        The network (its clusters); default the response's ``.net``
-        (required for other inputs).
+        The network; default the response's ``.net``.
     group_tol : float, optional
-        Relative tolerance (default ``gcons_control._tolerances.GROUP_RTOL =
-        1e-3``).
+        Relative tolerance (default ``GROUP_RTOL``).
     scale : float, optional
-        Reference magnitude replacing ``max_l ||x_l(T)||_2`` (the largest
-        cluster state ``max_i ||mean_i||_2`` for cluster outputs).
+        Reference magnitude replacing ``max_l ||x_l(T)||_2``.
 
     Returns
     -------
     ConsensusGroups
-        ``.groups`` (tuple of tuples of cluster indices), ``.group_names``
-        (the same with ``net.cluster_names``), ``.intra_cluster_consensus``,
-        ``.cluster_states`` etc.; ``str`` and ``to_dict`` name clusters by
-        the user's names and their indices.
+        ``.groups``, ``.group_names``, ``.intra_cluster_consensus`` and the states.
 
     Raises
     ------
     DimensionError
-        If the states do not have ``L`` rows, or the labels of a
-        python-control response do not say which states are the agents'.
+        If the states do not have ``L`` rows, or a response's labels do not say
+        which states are the agents'.
     ParameterError
-        A response whose outputs cannot tell the groups (``"cluster_spread"``,
-        agents that miss a cluster), a response of another network, a bad
-        ``group_tol`` or ``scale``.
+        A response whose outputs cannot tell the groups, a response of another
+        network, a bad ``group_tol`` or ``scale``.
     ParameterTypeError
         ``net`` missing (for a non-response) or not a ClusteredNetwork.
+
+    Examples
+    --------
+    >>> import gcons_control as gc
+    >>> net = gc.ClusteredNetwork([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1],
+    ...                            [.5, 0, 1, 0]], ["a", "a", "b", "b"])
+    >>> gc.consensus_groups([[1.0], [1.0], [2.0], [2.0]], net).group_names
+    (('a',), ('b',))
 
     See Also
     --------
     gcons_control.protocol.simulation.simulate,
     gcons_control.protocol.pattern.asymptotic_pattern,
     gcons_control.graph.network.ClusteredNetwork.final_state_groups
-
-    Notes
-    -----
-    In the paper: Definition 1 and Figs. 3-4.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> import gcons_control as gc
-    >>> net = gc.ClusteredNetwork(np.array([[0, 1, 0, 0], [1, 0, 0, 0],
-    ...                                     [.5, 0, 0, 1], [.5, 0, 1, 0]]),
-    ...                           ["leaders", "leaders", "followers", "followers"])
-    >>> net.cluster_names
-    ('leaders', 'followers')
-    >>> cg = gc.consensus_groups([[1.0], [1.0], [1.0], [1.0]], net)
-    >>> cg.groups, cg.group_names, cg.intra_cluster_consensus
-    (((0, 1),), (('leaders', 'followers'),), True)
-    >>> gc.consensus_groups([[1.0], [1.0], [2.0], [2.0]], net).group_names
-    (('leaders',), ('followers',))
     """
     from .simulation import ConsensusResponse
 
@@ -469,7 +371,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         if start is not None:
             errs0, scale0 = start
             e0, e1 = float(np.max(errs0, initial=0.0)), float(np.max(errs, initial=0.0))
-            error_growth = (e1 / e0 if e0 > 0 else (math.inf if e1 > 0 else None))
+            error_growth = _growth(e0, e1)
             # errors that grew beyond the start's own tolerance are no consensus,
             # however fast the states themselves grow
             icc = icc and e1 <= max(e0, group_tol * scale0)

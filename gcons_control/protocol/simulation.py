@@ -52,6 +52,7 @@ from ._integrators import (
     recursion_run,
 )
 from .closedloop import KroneckerOperator
+from .groups import _growth
 from ._signals import NONLINEAR_OUTPUTS, OUTPUT_KINDS, InputMap, Signals, agent_positions, closed_loop_ss
 from ._spectra import dense
 
@@ -138,10 +139,7 @@ class ConsensusResponse(control.TimeResponseData):
             return None
         if self.outputs_kind == "cluster_stats":
             y = y[:y.shape[0] // 2]
-        a, b = float(np.linalg.norm(y[:, 0])), float(np.linalg.norm(y[:, -1]))
-        if a == 0:
-            return None if b == 0 else math.inf
-        return b / a
+        return _growth(y[:, 0], y[:, -1])
 
     def __str__(self):
         t = np.asarray(self.time)
