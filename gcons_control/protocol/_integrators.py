@@ -1,23 +1,11 @@
-"""Integrators of the closed loop (4) (private).
+"""Integrators of the closed loop (4) on the Kronecker operator (private).
 
-``x(t) = e^{M (t - t_0)} x(0) + int_{t_0}^t e^{M (t - s)} B_cl u(s) ds`` for
-``M = I_L (x) A - delta L (x) BK`` applied through
-:class:`~gcons_control.protocol.closedloop.KroneckerOperator`, feeding an
-output reducer block by block (see :mod:`gcons_control.protocol.simulation`);
-the exogenous input ``u`` is given on the time grid and linear between its
-points (python-control's ``forced_response`` convention), :class:`Forcing`:
-
-* :func:`krylov_run` -- restarted Arnoldi; one Krylov basis serves every
-  output time of a window, whose length is set by the a posteriori error
-  estimate of Saad (1992) against ``rtol`` relative to the propagated state;
-  with an input, the exponential integrator with phi-functions by the
-  augmented-matrix trick: on a run of intervals where ``B_cl u(t) = f_0 +
-  (t - t_now) f_1`` is one polynomial, ``[x; eta tau; eta]`` obeys the
-  linear system ``[[M, f_1/eta, f_0/eta], [0, 0, 1], [0, 0, 0]]``, whose
-  Arnoldi block thus carries the input's coefficients (Saad 1992, sec. 5;
-  Sidje 1998, ``phiv``);
-* :func:`recursion_run` -- discrete time: ``x(k+1) = M x(k) + B_cl u(k)``
-  by repeated application of the sparse operator (exact).
+:func:`krylov_run` is a restarted Arnoldi exponential integrator with the a
+posteriori error estimate of Saad (1992), the input handled by the
+augmented-matrix trick of Sidje (1998, ``phiv``); :func:`recursion_run` is
+the exact discrete-time recursion.  Both feed an output reducer block by
+block; the input is linear between grid points, as in
+``control.forced_response``.
 
 References
 ----------
@@ -38,7 +26,6 @@ __all__ = []
 #: At most this many states are materialized at once (32 MB).
 CHUNK_NUMBERS = 2**22
 
-
 #: Dimensions at which an Arnoldi process with a known target step asks
 #: whether its basis is already enough (:func:`_arnoldi`'s ``stop``).
 _STOP_CHECKS = frozenset((4, 6, 9, 13, 18, 24, 30, 40, 50))
@@ -47,22 +34,10 @@ _STOP_CHECKS = frozenset((4, 6, 9, 13, 18, 24, 30, 40, 50))
 def _arnoldi(apply_flat, v, m, anorm, stop=None, breakdown=True):
     """Arnoldi with classical Gram-Schmidt and selective reorthogonalization.
 
-    The basis vectors have norm 1, so the nearly-invariant-subspace test
-    compares the residual ``||p||`` of ``M V[k]`` with ``BREAKDOWN_RTOL *
-    ||M||`` (``anorm``), never with the state's norm: the basis, and hence
-    the steps, do not change when ``v`` is scaled.  Below that (with
-    ``breakdown``) the basis ends there, the residual ``h_next = ||p||``
-    kept for the error estimate; ``p = 0`` exactly is an invariant
-    subspace (``h_next = 0``).
-
-    ``stop(H, h_next, beta, v_next)``, if given, is asked at the
-    dimensions of :data:`_STOP_CHECKS` whether the basis built so far is
-    enough (True ends the process there).
-
-    Returns (V (k, N) orthonormal rows, H (k, k), h_next, beta, v_next);
-    k < m only at a (near) breakdown (``h_next = 0`` and ``v_next`` None
-    when exact) or when ``stop`` said so; ``v_next`` is the next basis
-    vector ``v_{k+1}``.
+    Returns ``(V, H, h_next, beta, v_next)``, ``V`` orthonormal rows; the basis
+    ends early at a (near) breakdown, ``||p|| <= BREAKDOWN_RTOL * anorm`` (with
+    ``breakdown``; relative to ``||M||``, so scaling ``v`` changes nothing), or
+    when ``stop(H, h_next, beta, v_next)`` says so at :data:`_STOP_CHECKS`.
     """
     N = v.size
     beta = float(np.linalg.norm(v))
@@ -95,9 +70,7 @@ def _arnoldi(apply_flat, v, m, anorm, stop=None, breakdown=True):
 
 
 def _augmented_expm(H, taus):
-    """``expm`` of the (m+2)-augmented matrix ``[[tau H, tau e1, 0], [0, 0,
-    tau], [0, 0, 0]]`` per tau, batched: columns ``m`` and ``m+1`` hold ``tau
-    phi_1(tau H) e1`` and ``tau^2 phi_2(tau H) e1`` (Sidje 1998)."""
+    """``expm`` of ``[[tau H, tau e1, 0], [0, 0, tau], [0, 0, 0]]`` per tau (phi_1, phi_2 columns)."""
     taus = np.atleast_1d(np.asarray(taus, dtype=float))
     m = H.shape[0]
     Aug = np.zeros((taus.size, m + 2, m + 2))
@@ -108,11 +81,7 @@ def _augmented_expm(H, taus):
 
 
 def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
-    """``beta e^{tau H} e1`` ((m, k), one column per tau) and the error
-    estimates ((k,)) of :class:`_ReducedExp`, from one exponential of the
-    (m+2)-augmented matrix per tau (scipy's batched `scipy.linalg.expm`):
-    its last two columns hold ``tau phi_1(tau H) e1`` and ``tau^2
-    phi_2(tau H) e1`` (Sidje 1998)."""
+    """``beta e^{tau H} e1`` ((m, k)) and the error estimates ((k,)) of :class:`_ReducedExp`."""
     m = H.shape[0]
     E = _augmented_expm(H, taus)
     err = beta * h_next * (np.abs(E[:, m - 1, m]) + avnorm * np.abs(E[:, m - 1, m + 1]))
@@ -120,8 +89,7 @@ def _krylov_solution_and_error(H, h_next, beta, taus, avnorm=0.0):
 
 
 def _estimate_floor(H, h_next, beta, taus, avnorm=0.0):
-    """The round-off level of the estimates of :func:`_krylov_solution_and_error`
-    (``eps`` times the size of the columns the entries come from)."""
+    """The round-off level of the estimates of :func:`_krylov_solution_and_error`."""
     m = H.shape[0]
     E = np.abs(_augmented_expm(H, taus))
     size = E[:, :m, m].max(axis=1) + avnorm * E[:, :m, m + 1].max(axis=1)
@@ -131,21 +99,11 @@ def _estimate_floor(H, h_next, beta, taus, avnorm=0.0):
 class _ReducedExp:
     """``beta e^{tau H} e1`` and its error estimate for many ``tau`` at once.
 
-    The error of the Krylov approximation is ``beta h_{m+1,m} sum_{k >= 1}
-    (e_m^T tau^k phi_k(tau H) e1) M^{k-1} v_{m+1}`` (Saad 1992, Theorem
-    5.1); the estimate is its first two terms in norm, ``beta h_{m+1,m}
-    (tau |e_m^T phi_1(tau H) e1| + ||M v_{m+1}|| tau^2 |e_m^T phi_2(tau
-    H) e1|)`` (``avnorm = ||M v_{m+1}||``, one product more per basis).
-    The first term alone (the generalized residual) under-estimates the
-    error of a stiff operator, whose ``||M|| tau`` is large, by the ratio
-    of the second to it.
-
-    When the small Hessenberg matrix H has an eigenvector matrix with
-    ``cond(W) eps <= KRYLOV_EIG_SAFETY * rtol`` (its round-off then stays
-    far below the target), both come from one eigendecomposition
-    ``H = W diag(mu) W^{-1}`` (vectorized over tau, no BLAS calls on tiny
-    matrices); otherwise each tau costs one `scipy.linalg.expm` of the
-    augmented (m+1) x (m+1) matrix (batched over the taus).
+    The estimate is the first two terms of Saad's (1992, Theorem 5.1) error
+    series, ``beta h_{m+1,m} (tau |e_m^T phi_1(tau H) e1| + avnorm tau^2 |e_m^T
+    phi_2(tau H) e1|)``; the second term matters for stiff operators.  A
+    well-conditioned ``H`` is handled by one eigendecomposition, else by a
+    batched ``expm`` of the augmented matrix.
     """
 
     def __init__(self, H, h_next, beta, rtol, avnorm=0.0):
@@ -161,9 +119,7 @@ class _ReducedExp:
             self.eig = None
 
     def _phis(self, taus):
-        """``(W, phi_1(z), phi_2(z), c tau)`` with ``z = mu tau`` ((m, k) each)
-        on the eigendecomposition route (series near 0, where ``expm1 / z``
-        cancels)."""
+        """``(W, phi_1(z), phi_2(z), c tau)`` for ``z = mu tau`` (series near 0)."""
         mu, W, c = self.eig
         z = np.outer(mu, taus)                               # (m, k)
         small = np.abs(z) < 1e-3
@@ -185,9 +141,7 @@ class _ReducedExp:
         return self.beta * self.h_next * (first + self.avnorm * second)
 
     def floor(self, taus):
-        """The round-off level of :meth:`error` (``eps`` times the sum of
-        the magnitudes it cancels): below it the truncation error is not
-        resolved in double precision."""
+        """The round-off level of :meth:`error`: below it the error is not resolved."""
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
         if self.h_next == 0.0:
             return np.zeros(taus.size)
@@ -200,15 +154,7 @@ class _ReducedExp:
         return self.beta * self.h_next * EPS * size
 
     def accepts(self, taus, rate):
-        """Whether the error estimate at each of ``taus`` is accepted: at
-        most ``rate * tau * max(||v||, ||x(t_now + tau)||)`` -- relative to
-        the larger of the state the window starts from and the state it
-        reaches (a growing state amplifies the errors made along the window
-        with it) -- or at most the estimate's own round-off level
-        (:meth:`floor`; ``eps ||M|| (t_end - t_0)`` above ``rtol``: the
-        truncation error is not resolved further).  An overflowing window
-        is never accepted.  The norms and the round-off level are computed
-        only where the first test fails."""
+        """Whether each estimate is at most ``rate * tau * max(||v||, ||x(t_now + tau)||)`` or its round-off floor."""
         taus = np.atleast_1d(np.asarray(taus, dtype=float))
         with np.errstate(over="ignore", invalid="ignore"):
             err = self.error(taus)
@@ -236,14 +182,7 @@ class _ReducedExp:
 
 
 class Forcing:
-    """The exogenous input's term ``B_cl u(t)`` of the integrators.
-
-    ``U`` (m, T) holds ``u`` at the grid points ``t``; between two points it
-    is linear (python-control's ``forced_response`` convention, first-order
-    hold), so on a run of intervals with the same slope ``B_cl u`` is one
-    polynomial ``f_0 + (t - t_now) f_1``.  Vectors are flat, the agents in
-    the integrators' (cluster) ``order``.
-    """
+    """The input term ``B_cl u(t)``, linear between the grid points (flat, in the integrators' order)."""
 
     def __init__(self, inputs, U, t, order):
         self.inputs, self.U, self.t, self.order = inputs, U, np.asarray(t, float), order
@@ -265,9 +204,7 @@ class Forcing:
         return self._flat(self.slopes[:, i])
 
     def segments(self):
-        """Runs of intervals with one slope (exactly equal), as ranges
-        ``(j, e)`` of grid indices: the input is one linear polynomial on
-        ``[t[j - 1], t[e]]``."""
+        """Runs ``(j, e)`` of grid indices with one slope: one polynomial on ``[t[j - 1], t[e]]``."""
         T = self.t.size
         if T < 2:
             return []
@@ -283,15 +220,13 @@ class Forcing:
 
 
 def _augmented(f0, f1, tau):
-    """The input scale ``eta`` of the augmented system on a run of length
-    ``tau`` (the size of the input's contribution without dynamics), so
-    that ``[x; eta tau; eta]`` is balanced."""
+    """The input scale ``eta`` that balances ``[x; eta tau; eta]`` on a run of length ``tau``."""
     eta = float(np.linalg.norm(f0)) * tau + 0.5 * float(np.linalg.norm(f1)) * tau * tau
     return eta if eta > 0 else 1.0
 
 
 class _Krylov:
-    """The restarted Krylov integrator over one time grid (see krylov_run)."""
+    """The restarted Krylov integrator over one time grid."""
 
     def __init__(self, op, t, out, rtol, m, stats, bar):
         self.op, self.t, self.out, self.rtol, self.stats, self.bar = op, t, out, rtol, stats, bar
@@ -317,8 +252,7 @@ class _Krylov:
         return self.window(self.apply, x, self.anorm, j, e, t_now, None)
 
     def forced(self, x, f0, f1, j, e, t_now):
-        """Advance ``x' = M x + f0 + (t - t_now) f1`` through points ``j..e``
-        (one window of the augmented system)."""
+        """Advance ``x' = M x + f0 + (t - t_now) f1`` through ``j..e`` (the augmented system)."""
         N = self.N
         eta = _augmented(f0, f1, self.t[e] - t_now)
         g1, g0 = f1 / eta, f0 / eta
@@ -332,9 +266,7 @@ class _Krylov:
         return self.window(apply, v, anorm, j, e, t_now, self.t[e] - t_now)
 
     def _accepted(self, red, j, e, t_now, rate):
-        """The longest run of grid points ``j..`` (at most to ``e``) whose
-        error estimate :meth:`_ReducedExp.accepts` (``rate`` the
-        relative error per unit time)."""
+        """The number of grid points from ``j`` whose error estimate is accepted."""
         t, avail = self.t, e - j + 1
         if red.eig is not None or red.h_next == 0.0:
             # vectorized look-ahead, doubled while every point passes
@@ -353,7 +285,9 @@ class _Krylov:
             self.prev = max(1, n_ok)
             return n_ok
         # scalar errors (one small expm each): doubling, then bisection
-        ok = lambda c: bool(red.accepts([t[j + c - 1] - t_now], rate)[0])  # noqa: E731
+        def ok(c):
+            return bool(red.accepts([t[j + c - 1] - t_now], rate)[0])
+
         n_ok, step, hi = 0, 1, None
         while n_ok < avail:
             cand = min(avail, n_ok + step)
@@ -371,9 +305,7 @@ class _Krylov:
         return n_ok
 
     def _emit(self, Vx, red_or_Y, j, last, t_now):
-        """Feed the output times ``j..last`` of a window; returns the state
-        at ``t[last]``.  ``red_or_Y``: a :class:`_ReducedExp`, or the (m, 1)
-        coefficients of the single time ``t[j]`` (``last == j``)."""
+        """Feed the output times ``j..last`` of a window; returns the state at ``t[last]``."""
         t, out = self.t, self.out
         sol = (lambda a, b: red_or_Y) if isinstance(red_or_Y, np.ndarray) \
             else (lambda a, b: red_or_Y.solution(t[a:b] - t_now))
@@ -391,14 +323,7 @@ class _Krylov:
         return x
 
     def window(self, apply, v, anorm, j, e, t_now, target, breakdown=True):
-        """One Arnoldi basis at ``v``; emit the grid points it reaches.
-
-        Returns ``(j, t_now, x)`` after the window (``x`` the first ``N``
-        entries of the propagated vector).  With ``target`` (the remaining
-        length of the run, ``t[e] - t_now``) the Arnoldi process stops as
-        soon as its basis meets the error estimate over the whole run; for
-        a run of one interval its solution there is the window's.
-        """
+        """One Arnoldi basis at ``v``; emit the grid points it reaches, return ``(j, t_now, x)``."""
         N, rtol = self.N, self.rtol
         stop, met = None, {}
         if target is not None and target > 0:
@@ -449,17 +374,11 @@ class _Krylov:
 
 
 def krylov_run(op, X0, t, out, rtol, m, stats, forcing=None, bar=None):
-    """Propagate ``X0`` (cluster-ordered (L, n)) over ``t``; feed ``out``.
+    """Propagate ``X0`` (cluster-ordered (L, n)) over ``t`` into ``out``.
 
-    Error control: on a window starting at ``t_now`` with state ``w``, the
-    longest run of output times ``t_now + tau`` whose estimated local
-    error is at most ``rtol * ||w|| * tau / (t_end - t_0)`` is accepted --
-    relative to the state propagated, so scaling ``x(0)`` changes nothing
-    and a growing state keeps its relative accuracy; the local errors of
-    the windows add up to at most ``rtol`` relative over the horizon.
-    With a :class:`Forcing`, each run of intervals on which the input is one
-    linear polynomial is integrated on the augmented system (the module
-    docstring), ``w`` then including the input's scale ``eta``.
+    A window's run of output times is accepted when its local error estimate is
+    at most ``rtol * ||w|| * tau / (t_end - t_0)``, relative to the propagated
+    state ``w``: the local errors add up to at most ``rtol`` over the horizon.
     """
     bar = _progress_none() if bar is None else bar
     out.add(X0[:, :, None], 0)
@@ -485,12 +404,7 @@ def _progress_none():
 
 
 def recursion_run(op, X0, steps, out, stats, forcing=None, bar=None):
-    """Discrete time: ``x(k+1) = M x(k) (+ B_cl u(k))`` from step
-    ``steps[0]`` to ``steps[-1]``, emitting ``x`` at every listed step
-    (exact: repeated application of the sparse operator ``op``).  With a
-    :class:`Forcing` on the grid ``steps``, ``u(k)`` is linear between
-    grid points (python-control's ``forced_response`` / ``dlsim``
-    interpolation; ``u(k)`` is the given value at a grid point)."""
+    """Discrete time: ``x(k+1) = M x(k) (+ B_cl u(k))``, emitting ``x`` at every listed step."""
     bar = _progress_none() if bar is None else bar
     L, n = X0.shape
     T = steps.size
