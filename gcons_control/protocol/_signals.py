@@ -23,11 +23,7 @@ _labels_memo = NetworkMemo()
 
 
 def label_keys(names):
-    r"""The key of each name in a signal label: ``str(name)`` when every name
-    is a valid identifier (``\w+``) and no two coincide, else ``p<position>``
-    for all (python-control's range syntax ``base[i:j]`` needs a base of word
-    characters only; the ``p`` repeated until no key is some name's text, so a
-    position never reads as a name)."""
+    """The key of each name in a label: ``str(name)`` if all are distinct identifiers, else ``p<position>``."""
     keys = [str(v) for v in names]
     if len(set(keys)) == len(keys) and all(_IDENTIFIER.fullmatch(k) for k in keys):
         return keys
@@ -38,15 +34,11 @@ def label_keys(names):
 
 
 class Signals:
-    """The signal labels of one network: THE label builder of the package.
+    """The signal labels of one network (the package's one label builder).
 
-    Every signal of one agent (or of one cluster) shares one base
-    ``<prefix>_<key>`` and is indexed ``[0..n-1]``, so python-control's
-    range syntax (``"x_3[0:2]"``, or the base ``"x_3"``) selects one agent;
-    ``key`` is the node (cluster) name where :func:`label_keys` allows it,
-    else ``p<position>``.  Prefixes: ``x`` states, ``e`` error coordinates of
-    eq. (9), ``u`` inputs through B (per agent or per cluster), ``w``
-    state inputs, ``mean`` / ``spread`` cluster statistics.
+    Every signal of one agent (cluster) shares one base ``<prefix>_<key>``
+    indexed ``[0..n-1]``: ``x`` states, ``e`` errors of eq. (9), ``u`` inputs
+    through B, ``w`` state inputs, ``mean`` / ``spread`` cluster statistics.
     """
 
     def __init__(self, net):
@@ -71,15 +63,10 @@ _AGENT_STATE = re.compile(r"(?:(?P<sys>.*)_)?x_(?P<key>.+)\[(?P<j>\d+)\]\Z")
 
 
 def agent_state_rows(labels, net, what="response"):
-    """Rows ``(L, n)`` of the agents' states among signals named ``labels``.
+    """Rows ``(L, n)`` of the agents' states ``x_<node>[j]`` (also ``<subsystem>_x_<node>[j]``).
 
-    The agents' states are the signals labelled ``x_<node>[j]``, as
-    :class:`Signals` names them, also inside a python-control interconnect
-    (``<subsystem>_x_<node>[j]``); every other signal is ignored.  Raises
-    :class:`~gcons_control.exceptions.DimensionError` when the labels do not
-    say which signals are the agents' states: none or only some of the
-    agents found, components missing, or two subsystems with such labels.
-    The number of signals is never used to guess.
+    Raises DimensionError when the labels do not say which signals they are;
+    the number of signals is never used to guess.
     """
     keys = {k: i for i, k in enumerate(Signals(net).node_keys)}
     L = net.n_agents
@@ -132,12 +119,7 @@ def _splits(label, m):
 
 
 def agent_positions(net, agents, name):
-    """Validated positions (int ndarray) of chosen agents, given by name.
-
-    Every item is a node name (``net.nodes``; by default ``0..L-1``, the
-    positions themselves): an integer is a name like any other, never
-    reinterpreted as a position.  Non-empty, 1-D, no repeats.
-    """
+    """Validated positions of agents given by node name (an integer is a name, never a position)."""
     if isinstance(agents, (str, bytes)) or not hasattr(agents, "__iter__"):
         raise ParameterError(f"{name} as agents must be a non-empty sequence of node "
                              f"names, got {agents!r}")
@@ -190,14 +172,7 @@ def _kind(value, name, kinds, net, *, none=""):
 
 
 class InputMap:
-    """Exogenous inputs of the closed loop (4): which, their labels, their matrix.
-
-    ``kind``: ``"states"`` (``w_<node>[j]``, an input on every state
-    equation, ``B_cl = I_{nL}``), ``"agents"`` (``u_<node>[k]`` through B,
-    ``B_cl = I_L (x) B``), ``"clusters"`` (``u_<cluster>[k]``, the same
-    signal into every member, ``B_cl = H (x) B``), ``"chosen"`` (agents at
-    ``positions``, ``B_cl = E_S (x) B``) or None (no input).
-    """
+    """Exogenous inputs of the closed loop (4): kind, labels and ``B_cl``."""
 
     def __init__(self, net, B, n, inputs, name="inputs"):
         self.net, self.B, self.n = net, B, n
@@ -254,14 +229,7 @@ class InputMap:
 
 
 class OutputMap:
-    """Outputs of the closed loop (4): which, their labels, their matrix.
-
-    ``kind``: ``"states"`` (``x_<node>[j]``, ``C = I``),
-    ``"cluster_means"`` (``mean_<cluster>[j]``, the mean of the cluster's
-    agents), ``"cluster_errors"`` (``e_<node>[j] = x_l - x_{r(l)}`` for the
-    non-representative nodes ``l``, the coordinates of eq. (9)) or
-    ``"chosen"`` (the states ``x_<node>[j]`` of the agents at ``positions``).
-    """
+    """Outputs of the closed loop (4): kind, labels and ``C``."""
 
     def __init__(self, net, n, outputs, name="outputs"):
         self.net, self.n = net, n
@@ -302,12 +270,7 @@ class OutputMap:
 
 
 def state_space(A, Bm, C, *, states, inputs, outputs, name=None, dt=0):
-    """``control.StateSpace(A, Bm, C, 0, dt)`` with its signal labels.
-
-    python-control 0.10 reads a (1, 0) matrix as "empty" and reshapes it to
-    (0, 0), so a system without inputs is built with a placeholder input
-    that is then removed.
-    """
+    """``control.StateSpace(A, Bm, C, 0, dt)`` with labels (a placeholder input when there is none)."""
     k, p, m = A.shape[0], C.shape[0], Bm.shape[1]
     kw = {} if name is None else {"name": name}
     if m:
@@ -335,9 +298,7 @@ def state_matrix(A, BK, M, delta):
 
 
 def closed_loop_ss(A, B, K, net, delta, *, inputs=None, outputs=None, name=None, dt=0):
-    """The `control.StateSpace` of eq. (4) (arguments already checked);
-    ``inputs`` an :class:`InputMap` or None, ``outputs`` an
-    :class:`OutputMap` or None (the states)."""
+    """The `control.StateSpace` of eq. (4) on checked arguments."""
     n = A.shape[0]
     A_cl = state_matrix(A, B @ K, dense(net.laplacian).astype(float, copy=False), delta)
     states = Signals(net).agents("x", range(net.n_agents), n)
