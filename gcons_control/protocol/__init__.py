@@ -1,9 +1,4 @@
-"""The group-consensus protocol (2) on a network: gain and bounds, closed loop,
-error system, modal stability, simulation, consensus groups, asymptotic
-pattern, admissible couplings and consensus regions.
-
-Imports the graph layer and python-control.
-"""
+"""The group-consensus protocol (2) on a network (imports the graph layer and python-control)."""
 
 from .agent import *  # noqa: F403
 from .design import *  # noqa: F403

@@ -1,39 +1,19 @@
-r"""Agents as python-control systems with a network port.
+"""Agents as python-control systems with a network port.
 
-An agent is a linear `control.StateSpace` (continuous or discrete time)
+An agent is a linear `control.StateSpace` whose *port* -- inputs ``w`` and as
+many outputs ``z`` -- the network closes as ``w_l = delta sum_k w_lk (z_k -
+z_l)``; its other inputs ``d`` and outputs ``y`` stay exogenous.  By Lemma 2
+the closed loop splits into the modes ``A - sigma B_w C_z``, ``sigma = delta
+lambda``; the paper's protocol (2) is the agent ``control.ss(A, B, K, 0)``.
 
-.. math::
-    x' = A x + B_w w + B_d d, \qquad
-    z = C_z x + D_{zw} w + D_{zd} d, \qquad
-    y = C_y x + D_{yw} w + D_{yd} d,
-
-whose *port* -- a set of inputs ``w`` and as many outputs ``z`` -- is closed
-by the network as ``w_l = delta sum_k w_lk (z_k - z_l)``; every other input
-``d`` and output ``y`` stays a per-agent exogenous signal of the closed loop.
-By Lemma 2 the closed loop splits into the modes ``M(sigma) = A - sigma
-B_w C_z`` (``sigma = delta lambda``, ``lambda`` an eigenvalue of L-hat, L_G
-or L), each of the agent's own dimension.  The paper's protocol (2) is the
-agent ``control.ss(A, B, K, 0)``: port input ``u``, port output ``K x``.
-
-* :class:`AgentPort` -- the agent split into its port and exogenous blocks;
-* :func:`agent_port` -- builds one from a `control.StateSpace` (or a
-  `control.TransferFunction`, through `control.tf2ss`) and a choice of port
-  signals;
-* :func:`agent_arguments` (private) -- the one parser of the calling forms.
-
-Calling forms
--------------
 Every protocol function takes the agent first, in one of two forms (as
-`control.lqr` accepts ``(sys, Q, R)`` and ``(A, B, Q, R)``):
+`control.lqr` takes ``(sys, Q, R)`` and ``(A, B, Q, R)``):
 
 * ``func(agent, ...)``: a `control.StateSpace`, `control.TransferFunction`
   or :class:`AgentPort` (a system's port is every input and output; choose
-  it with :func:`agent_port`).  The agent carries its ``dt`` (a given
-  ``dt=`` must agree), and the modes are ``A - delta lambda B_w C_z``:
-  ``B_w C_z`` stands where the paper writes ``BK``.
-* ``func(A, B, K, ...)``: the paper's arrays, shapes (n, n), (n, n_u),
-  (n_u, n) -- the agent ``control.ss(A, B, K, 0)`` -- also ``func(plant,
-  None, K, ...)`` with a plant's ``A`` and ``B`` (and its ``dt``).
+  it with :func:`agent_port`); the agent carries its ``dt``.
+* ``func(A, B, K, ...)``: the paper's arrays, also ``func(plant, None, K,
+  ...)`` with a plant's ``A``, ``B`` and ``dt``.
 """
 
 import warnings
@@ -51,12 +31,7 @@ __all__ = ["AgentPort", "agent_port"]
 
 @dataclass(frozen=True, eq=False)
 class AgentPort:
-    r"""A linear agent split into its network port and its exogenous signals.
-
-    Built by :func:`agent_port`.  The port is closed by the network as
-    ``w_l = delta sum_k w_lk (z_k - z_l)``; the mode of an eigenvalue
-    ``lambda`` of the network is ``M(sigma) = A - sigma B_w C_z`` with
-    ``sigma = delta lambda`` (:meth:`mode_matrix`).
+    """A linear agent split into its network port and its exogenous signals.
 
     Attributes
     ----------
@@ -65,10 +40,9 @@ class AgentPort:
     B_w, C_z, D_zw : ndarray
         Port blocks: ``B_w`` (n, m), ``C_z`` (m, n), ``D_zw`` (m, m).
     B_d, C_y, D_yd, D_yw, D_zd : ndarray
-        Exogenous blocks (``n_d`` inputs ``d``, ``n_y`` outputs ``y``); empty
-        when the agent has none.
+        Exogenous blocks; empty when the agent has none.
     dt : 0, True or float
-        Time domain, python-control's meaning (0 continuous time).
+        Time domain, python-control's meaning.
     port_inputs, port_outputs, exogenous_inputs, exogenous_outputs : tuple of str
         The agent's signal names in each block.
     sys : control.StateSpace
@@ -98,7 +72,7 @@ class AgentPort:
 
     @property
     def n_port(self):
-        """Number of port signals ``m`` (inputs ``w`` = outputs ``z``)."""
+        """Number of port signals ``m``."""
         return self.B_w.shape[1]
 
     @property
@@ -107,14 +81,11 @@ class AgentPort:
         return is_discrete(self.dt)
 
     def mode_matrix(self, sigma):
-        """``A - sigma B_w C_z``, the mode of ``sigma = delta lambda``
-        (complex for a complex ``sigma``)."""
+        """``A - sigma B_w C_z``, the mode of ``sigma = delta lambda``."""
         return self.A - sigma * (self.B_w @ self.C_z)
 
     def port_system(self):
-        """The port loop ``w -> z`` as a `control.StateSpace`,
-        ``(A, B_w, C_z, D_zw, dt)``: its negative feedback by the gain
-        ``sigma`` is the mode ``M(sigma)`` (see `control.root_locus_map`)."""
+        """The port loop ``w -> z`` as a `control.StateSpace` (its feedback by ``sigma`` is the mode)."""
         return control.StateSpace(self.A, self.B_w, self.C_z, self.D_zw, self.dt,
                                   inputs=list(self.port_inputs),
                                   outputs=list(self.port_outputs))
@@ -128,7 +99,6 @@ class AgentPort:
 
 
 def _as_statespace(sys, name="agent"):
-    """A `control.StateSpace` of ``sys`` (``tf2ss`` for a transfer function)."""
     if isinstance(sys, control.StateSpace):
         return sys
     if isinstance(sys, control.TransferFunction):
@@ -177,24 +147,17 @@ def _select(spec, labels, find, what, name):
 
 
 def agent_port(sys, inputs=None, outputs=None):
-    r"""The network port of a linear agent.
-
-    The port inputs ``w`` and port outputs ``z`` are closed by the network as
-    ``w_l = delta sum_k w_lk (z_k - z_l)``; every other input and output of
-    the agent stays an exogenous per-agent signal of the closed loop.
+    """The network port of a linear agent.
 
     Parameters
     ----------
     sys : control.StateSpace, control.TransferFunction or AgentPort
-        The agent, continuous or discrete time.  A transfer function is
-        converted by `control.tf2ss` (its states are then that
-        realization's).  An AgentPort is returned as it is when no port is
-        chosen.
+        The agent, continuous or discrete time (a transfer function through
+        `control.tf2ss`).
     inputs, outputs : str, int or sequence of them, optional
-        The port inputs ``w`` and port outputs ``z``: signal names (a base
-        name such as ``"w"`` selects all of ``w[0], w[1], ...``; python-control's
-        range syntax ``"u[0:2]"`` works) or indices.  Default: every input,
-        and every output.  Their numbers must be equal.
+        The port inputs ``w`` and outputs ``z`` by name (a base name such as
+        ``"w"`` selects ``w[0], w[1], ...``) or index; default all.  Their
+        numbers must be equal.
 
     Returns
     -------
@@ -203,36 +166,25 @@ def agent_port(sys, inputs=None, outputs=None):
     Raises
     ------
     ParameterTypeError
-        If ``sys`` is not a linear python-control system (a nonlinear
-        ``control.NonlinearIOSystem``: the theory is linear).
+        If ``sys`` is not a linear python-control system.
     ParameterError
         If a signal is unknown or selected twice.
     DimensionError
         If the port has different numbers of inputs and outputs, or none.
 
-    See Also
-    --------
-    closed_loop, modal_stability, control.interconnect
-
-    Notes
-    -----
-    In the paper: eqs. (1)-(2) and Lemma 2.
-
     Examples
     --------
-    A double integrator measuring its position, with a disturbance input:
-
-    >>> import numpy as np
     >>> import control as ct
     >>> import gcons_control as gc
     >>> agent = ct.ss([[0, 1], [0, 0]], [[0, 0], [1, 1]], [[1, 0], [1, 0]], 0,
     ...               inputs=["w[0]", "d[0]"], outputs=["z[0]", "y[0]"])
     >>> port = gc.agent_port(agent, inputs="w", outputs="z")
-    >>> port.port_inputs, port.exogenous_inputs, port.exogenous_outputs
-    (('w[0]',), ('d[0]',), ('y[0]',))
-    >>> port.mode_matrix(2.0)
-    array([[ 0.,  1.],
-           [-2.,  0.]])
+    >>> port.exogenous_inputs, port.mode_matrix(2.0)[1]
+    (('d[0]',), array([-2.,  0.]))
+
+    See Also
+    --------
+    closed_loop, modal_stability, control.interconnect
     """
     if isinstance(sys, AgentPort):
         if inputs is None and outputs is None:
@@ -276,17 +228,10 @@ def agent_port(sys, inputs=None, outputs=None):
 
 
 def mode_system(port, sigma):
-    r"""The mode of ``sigma = delta lambda`` as a `control.StateSpace`.
+    """The mode of ``sigma = delta lambda`` as a `control.StateSpace` (port loop closed by ``sigma``).
 
-    For a real ``sigma`` the port loop closed by the gain ``sigma``,
-    ``control.feedback(P, sigma I)`` with ``P = (A, B_w, C_z, 0)``: state
-    matrix ``A - sigma B_w C_z``.  For a complex ``sigma`` the real ``2n x
-    2n`` realization of the conjugate pair: ``control.feedback(P (+) P, G)``
-    with ``G = [[Re sigma I, -Im sigma I], [Im sigma I, Re sigma I]]``,
-    state matrix ``[[A - Re(s) B_w C_z, Im(s) B_w C_z], [-Im(s) B_w C_z,
-    A - Re(s) B_w C_z]]`` whose poles are those of ``M(sigma)`` and of
-    ``M(conj sigma)``.  Inputs: a reference added at the port inputs;
-    outputs: the port outputs.
+    A complex ``sigma`` gives the real ``2n x 2n`` realization of the conjugate
+    pair, with ``re_``/``im_`` signals.
     """
     sigma = complex(sigma)
     P = port.port_system()
@@ -305,7 +250,7 @@ def mode_system(port, sigma):
 
 
 def _paper_port(A, B, K, dt):
-    """The AgentPort of the paper's protocol: ``ss(A, B, K, 0)`` (arrays checked)."""
+    """The AgentPort of the paper's protocol, ``ss(A, B, K, 0)``."""
     m, n = K.shape
     empty = {k: np.zeros(s) for k, s in (("B_d", (n, 0)), ("C_y", (0, n)),
                                          ("D_yd", (0, 0)), ("D_yw", (0, m)),
@@ -337,23 +282,9 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
                     optional=0):
     """Split a protocol function's positional arguments into ``(port, rest)``.
 
-    The two calling forms (python-control style overloading by the first
-    argument):
-
-    * ``func(agent, *rest)`` with ``agent`` a `control.StateSpace`,
-      `control.TransferFunction` or :class:`AgentPort` (port: every input and
-      output, see :func:`agent_port`); its ``dt`` is used, a given ``dt``
-      must agree;
-    * ``func(A, B, K, *rest)``, the paper's arrays (the agent ``ss(A, B, K,
-      0)``), also ``func(plant, None, K, *rest)`` with the plant's ``A`` and
-      ``B`` (``K x`` coupled, the plant's ``C`` and ``D`` unused, as
-      `control.lqr` reads a system; a plant whose outputs are not its state,
-      ``C != I`` or ``D != 0``, gets a :class:`GconsWarning` saying so).
-
-    ``rest`` names the remaining positional arguments (for the error
-    message), the last ``optional`` of which may be left out (returned as
-    None).  Unless ``feedthrough``, a port with ``D_zw != 0`` is refused.
-    Returns ``(AgentPort, tuple)``, the tuple of length ``len(rest)``.
+    ``rest`` names the remaining arguments (the last ``optional`` may be left
+    out, returned as None).  Unless ``feedthrough``, a port with ``D_zw != 0``
+    is refused.
     """
     args = tuple(args)
     k = len(rest)

@@ -46,7 +46,7 @@ from .._validation import (
 )
 from .._progress import honours_progress
 from .._results import Result
-from .agent import agent_port
+from .agent import _as_statespace, agent_port
 from ..exceptions import (
     HurwitzWarning,
     NotConsensusableError,
@@ -670,13 +670,8 @@ class ObserverProtocol(Result):
 
 def _plant(sys_or_A, B, C, dt):
     """``(A, B, C, D, dt)`` as float arrays from a StateSpace or arrays."""
-    if isinstance(sys_or_A, control.TransferFunction):
-        sys_or_A = control.tf2ss(sys_or_A)
-    if isinstance(sys_or_A, control.InputOutputSystem) and \
-            not isinstance(sys_or_A, control.StateSpace):
-        raise ParameterTypeError(
-            "observer_protocol needs a linear agent (control.StateSpace or "
-            f"TransferFunction); got {type(sys_or_A).__name__}: the theory is linear")
+    if isinstance(sys_or_A, control.InputOutputSystem):
+        sys_or_A = _as_statespace(sys_or_A)
     if isinstance(sys_or_A, control.StateSpace):
         if C is not None:
             raise ParameterError(
