@@ -1,34 +1,16 @@
 """The paper's Section IV-B reproduced: published numbers, comparison, figures.
 
-* :func:`paper_comparison` -- computes every number the paper publishes for
-  its simulation example (the gain of eq. (16), ``min Re lambda(L-hat)``,
-  ``lambda_underline``, the bounds (17) and (23), the groups of Figs. 3-4)
-  and compares each with :data:`PAPER_PUBLISHED` at the printed precision;
-  returns a :class:`PaperComparison` (``str`` is the table printed by
-  ``gcons-control paper``, ``to_dict()`` its JSON);
-* :func:`write_paper_figures` -- ``fig1.png`` ... ``fig4_long.png`` from a
-  comparison (with a sampled comparison also ``sampled_coupling.png``,
-  ``fig3_sampled.png`` and ``fig4_sampled.png``).
-
-``paper_comparison(dt=h)`` (``gcons-control paper --dt H``) adds the example
-sampled with a zero-order hold at period ``h``: the discrete
-Riccati gain, the exact admissible coupling sets (bounded in discrete time),
-the discrete sufficient interval of Hengster-Movric et al. (2013), the
-paper's ``delta = 2.5`` and ``0.4587`` judged at this ``h`` (spectral radius
-of the error modes) with sampled simulations, and the admissible interval
-against ``h`` on :data:`SAMPLING_PERIODS` -- all from the package's public
-functions with ``dt=h`` (`control.c2d`, ``consensus_gain``,
-``admissible_coupling``, ``coupling_bounds``, ``modal_stability``,
-``simulate``).
-
+:func:`paper_comparison` computes every number the paper publishes for its
+example and compares each with :data:`PAPER_PUBLISHED` at the printed
+precision (with ``dt=h`` it adds the example sampled with a zero-order
+hold); :func:`write_paper_figures` draws Figs. 1-4 from the comparison.
 The network is :func:`~gcons_control.paper.example.paper_network`, a
-reconstruction of the paper's Fig. 2 (the drawing is not in the paper's
-source) consistent with every published number.
+reconstruction of Fig. 2 consistent with every published number.
 
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-Nonnegative Directed Graphs", Section IV-B, Figs. 1-4.
+Nonnegative Directed Graphs".
 
 K. Hengster-Movric, K. You, F. L. Lewis and L. Xie, "Synchronization of
 discrete-time multi-agent systems on graphs using Riccati design",
@@ -64,9 +46,7 @@ __all__ = [
     "SAMPLING_PERIODS",
 ]
 
-#: Every number the paper publishes for its example (Section IV-B), as
-#: printed there (to its printed precision); :func:`paper_comparison`
-#: compares against these.
+#: Every number the paper publishes for its example (Section IV-B), as printed.
 PAPER_PUBLISHED = {
     "K": (0.4142, 1.3522),
     "min_re_reduced": 1.09,
@@ -77,13 +57,11 @@ PAPER_PUBLISHED = {
     "groups_at_delta_group": ((0,), (1,), (2,), (3,), (4,)),
 }
 
-#: Seed of the random initial states of ``gcons-control paper``
-#: (``random_initial_state(net, 2, seed=DEFAULT_SEED)``: i.i.d. N(0, 1)).
+#: Seed of the random initial states of ``gcons-control paper``.
 DEFAULT_SEED = 0
 
-#: Simulation horizon (s) of Figs. 3 and 4 ("the plotted horizon"): long
-#: enough for the delta = 2.5 groups to settle for any seed, short enough
-#: for the slow inter-cluster modes at delta = 0.4587 to be still visible.
+#: Simulation horizon (s) of Figs. 3 and 4: the delta = 2.5 groups settle, the
+#: slow inter-cluster modes at delta = 0.4587 are still visible.
 PAPER_HORIZON = 40.0
 
 #: Long horizon (s) showing the delta = 0.4587 groups merge.
@@ -92,9 +70,7 @@ LONG_HORIZON = 300.0
 #: Time samples per second of the simulations.
 SAMPLES_PER_SECOND = 20
 
-#: Sampling periods (s) of the h-sweep of ``paper_comparison(dt=H)``: the
-#: admissible coupling set against ``h`` (``sampled_coupling.png``),
-#: log-spaced from 0.01 s to 1 s.
+#: Sampling periods (s) of the h-sweep of ``paper_comparison(dt=H)``.
 SAMPLING_PERIODS = tuple(float(h) for h in np.geomspace(0.01, 1.0, 41))
 
 
@@ -128,48 +104,19 @@ class PaperComparison(Result):
     ----------
     rows : list of dict
         One per published quantity: ``key``, ``quantity``, ``published``,
-        ``computed`` (display strings), ``match`` (bool) and ``values``
-        (plain data of the computed quantity).
+        ``computed`` (display strings), ``match`` (bool) and ``values`` (data).
     notes : list of dict
-        Computed facts the paper does not publish (``key``, ``text``,
-        ``values``): the decay rate of the inter-cluster modes at the
-        group bound and the groups on a long horizon.
+        Computed facts the paper does not publish (``key``, ``text``, ``values``).
     seed, horizon, long_horizon : int, float, float
+        The arguments of the run.
     data : dict
-        Objects for the figures (network, gain, responses; with ``dt``
-        also ``data["sampled"]``: the sampled design, the h-sweep and the
-        sampled responses); not JSON.
+        Objects for the figures (network, gain, responses); not JSON.
     dt : float
-        0 (continuous agents only), or the sampling period ``h`` of
-        ``paper_comparison(dt=h)``.
+        0, or the sampling period ``h`` of ``paper_comparison(dt=h)``.
     discrete : dict or None
-        With ``dt = h``: the numbers of the example sampled with a
-        zero-order hold at ``h`` (plain data): ``K`` (discrete Riccati
-        equation), ``group_set`` / ``pattern_set`` (the exact admissible
-        sets, ``CouplingIntervals.to_dict()``), their upper ends, ``bound``
-        (the discrete sufficient interval of Hengster-Movric et al.
-        2013), ``deltas`` (one entry for each of the paper's ``delta = 2.5``
-        and ``0.4587``: Schur verdict and spectral radius of the error
-        modes, the groups of the sampled simulation), ``crossings`` (the
-        ``h`` where each leaves the group set) and ``sweep`` (the upper
-        ends and the bound on :data:`SAMPLING_PERIODS`).  None otherwise.
-
-    See Also
-    --------
-    paper_comparison, write_paper_figures
-
-    Notes
-    -----
-    In the paper: Section IV-B.
-
-    Examples
-    --------
-    >>> from gcons_control.paper import paper_comparison
-    >>> cmp = paper_comparison()
-    >>> print(str(cmp).splitlines()[0])
-    Liu & Wong, Section IV-B: published numbers vs gcons_control
-    >>> cmp.to_dict()["all_match"]
-    True
+        With ``dt = h``: the sampled example's numbers (gain, exact admissible
+        sets, the discrete sufficient interval, the verdicts at the paper's
+        couplings, the crossings and the h-sweep); None otherwise.
     """
 
     rows: list
@@ -187,65 +134,11 @@ class PaperComparison(Result):
 
     @property
     def all_match(self):
-        """Every published quantity matches.
-
-        Returns
-        -------
-        bool
-            True when every row's ``match`` is (``gcons-control paper``
-            then exits with status 0).
-
-        See Also
-        --------
-        paper_comparison, gcons_control.cli.main
-
-        Notes
-        -----
-        In the paper: Section IV-B.
-
-        Examples
-        --------
-        >>> from gcons_control.paper import PaperComparison
-        >>> row = {"key": "K", "quantity": "K", "published": "[0.4142, 1.3522]",
-        ...        "computed": "[0.4142, 1.3522]", "match": True, "values": []}
-        >>> PaperComparison([row], [], 0, 40.0, 300.0).all_match
-        True
-        >>> PaperComparison([row, dict(row, match=False)], [], 0, 40.0, 300.0).all_match
-        False
-        """
+        """True when every published quantity matches."""
         return all(r["match"] for r in self.rows)
 
     def to_dict(self):
-        """JSON-safe plain data (without ``data``): what ``gcons-control
-        paper --json`` prints.
-
-        Returns
-        -------
-        dict
-            ``network``, ``seed``, ``horizon``, ``long_horizon``,
-            ``all_match``, ``rows`` and ``notes`` (plain data); with a
-            sampling period also ``dt`` and ``discrete``.
-
-        See Also
-        --------
-        paper_comparison
-
-        Notes
-        -----
-        In the paper: Section IV-B.
-
-        Examples
-        --------
-        >>> import json
-        >>> from gcons_control.paper import PaperComparison
-        >>> row = {"key": "K", "quantity": "K", "published": "[0.4142, 1.3522]",
-        ...        "computed": "[0.4142, 1.3522]", "match": True, "values": [0.41, 1.35]}
-        >>> d = PaperComparison([row], [], 0, 40.0, 300.0).to_dict()
-        >>> sorted(d)
-        ['all_match', 'horizon', 'long_horizon', 'network', 'notes', 'rows', 'seed']
-        >>> json.loads(json.dumps(d))["rows"][0]["values"]
-        [0.41, 1.35]
-        """
+        """JSON-safe plain data without ``data`` (what ``gcons-control paper --json`` prints)."""
         return super().to_dict()
 
     def _to_dict(self, d):
@@ -292,13 +185,7 @@ class PaperComparison(Result):
 
 
 def _fig1_network():
-    """A small Fig.-1-like example: three clusters, an acyclic quotient.
-
-    G1 = {0, 1, 2} (a directed cycle), G2 = {3, 4} (two-way), G3 = {5, 6, 7}
-    (a directed cycle); each node of G2 hears 0.5 from G1, each node of G3
-    hears 0.3 from G2 and 0.2 from G1. Illustrative, not the paper's
-    drawing (Fig. 1 is not in the paper's source).
-    """
+    """A small Fig.-1-like example (illustrative; Fig. 1 is not in the paper's source)."""
     W = np.zeros((8, 8))
     for k, l in ((0, 1), (1, 2), (2, 0), (3, 4), (4, 3), (5, 6), (6, 7), (7, 5)):
         W[l, k] = 1.0
@@ -313,11 +200,7 @@ def _timepts(T):
 
 
 def _between(net, resp, tail_fraction=0.25):
-    """Is C5's state a convex combination of C1's and C3's?
-
-    From Theorem 3's Pi (rows of the representatives) and from the simulated
-    cluster means over the last ``tail_fraction`` of the response.
-    """
+    """Is C5's state a convex combination of C1's and C3's (by Pi and by the simulation)?"""
     Pi = np.asarray(net.final_state_matrix())
     reps = net.representatives
     p1, p3, p5 = Pi[reps[0]], Pi[reps[2]], Pi[reps[4]]
@@ -394,14 +277,10 @@ def _published_rows(net, K, mre, lam, bounds, g_pat, g_grp, btw, horizon):
 
 
 def _every_delta_note(net, A, B, K):
-    """For 2-state agents with one input: when ``A - c BK`` is Hurwitz for
-    every real ``c > 0`` and every nonzero eigenvalue of L is real and
-    positive, every ``delta > 0`` works (the bounds are only sufficient).
+    """The note that every ``delta > 0`` works, when ``A - c BK`` is Hurwitz for all ``c > 0``.
 
-    With one input, ``BK`` has rank 1, so ``det(A - c BK) = det A + c1 c``
-    is affine in ``c`` and ``trace(A - c BK) = trace A - c trace BK``: both
-    signs hold for every ``c > 0`` iff they hold at ``c -> 0+`` and in the
-    slope.  Returns None when the premise fails.
+    With one input ``det(A - c BK)`` is affine in ``c`` and the trace linear, so
+    both signs hold for every ``c > 0`` iff they hold at ``0+`` and in the slope.
     """
     if A.shape != (2, 2) or B.shape[1] != 1:
         return None
@@ -466,8 +345,7 @@ def _notes(net, A, B, K, d_grp, g_grp, g_long, horizon, long_horizon):
 
 
 def _check_run(seed, horizon, long_horizon, dt=None):
-    """The arguments of :func:`paper_comparison`, before any work; returns
-    the sampling period (0 for none)."""
+    """The checked arguments of :func:`paper_comparison`; returns the sampling period (0 for none)."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
     for name, T in (("horizon", horizon), ("long_horizon", long_horizon)):
@@ -492,85 +370,46 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
                      long_horizon=LONG_HORIZON, dt=None):
     """Compute every number of the paper's Section IV-B and compare.
 
-    The gain of eq. (16) (``Q = I``, ``R = 1``) for the harmonic
-    oscillators (33), ``min Re lambda(L-hat)`` and ``lambda_underline``,
-    the bounds (17) and (23), the groups of a simulation from
-    ``random_initial_state(net, 2, seed=seed)`` at both bounds (the paper's
-    Figs. 3-4) and Theorem 3's groups; each is compared with
-    :data:`PAPER_PUBLISHED` at the precision the paper prints.  Notes add
-    what the paper does not say: the decay rate of the inter-cluster modes
-    at the group bound and the groups after ``long_horizon``.
-
-    With ``dt=h`` the example is also **sampled**: the agents
-    (33) with a zero-order hold at period ``h`` (`control.c2d`), ``x_l(k+1)
-    = A_h x_l(k) + B_h u_l(k)`` with the same coupling.  Group consensus
-    holds iff ``A_h - delta lambda B_h K`` is Schur for every ``lambda`` in
-    ``sigma(L-hat)`` (Theorem 1's Kronecker argument with the unit circle
-    in place of the imaginary axis), and the set of such ``delta`` is
-    bounded.  ``.discrete`` then holds the discrete gain ``K = (R + B_h^T
-    P B_h)^{-1} B_h^T P A_h`` (``Q = I``, ``R = 1``), the exact admissible
-    sets for group consensus and for the pattern, the discrete sufficient
-    interval of Hengster-Movric et al. (2013), the Schur verdict (spectral
-    radius of the error modes) at the paper's ``delta = 2.5`` and ``0.4587``
-    with the groups of sampled simulations (``simulate(..., dt=h)`` on
-    ``0, h, 2h, ...`` up to ``horizon``), and the upper end of the group set
-    on :data:`SAMPLING_PERIODS` with the period where each of the paper's
-    couplings leaves it.  The published rows are unchanged (the paper's
-    agents are continuous).
+    The gain of eq. (16) for the oscillators (33), ``min Re lambda(L-hat)``,
+    ``lambda_underline``, the bounds (17) and (23), and the groups of Figs. 3-4
+    and of Theorem 3, each compared with :data:`PAPER_PUBLISHED`; notes add the
+    slow inter-cluster decay at the group bound.  With ``dt=h`` the example is
+    also sampled (`control.c2d`): its discrete gain, exact admissible sets,
+    sufficient interval and the verdicts at the paper's couplings go to
+    ``.discrete``.
 
     Parameters
     ----------
     seed : int
-        Seed of :func:`gcons_control.protocol.simulation.random_initial_state`.
+        Seed of the random initial states.
     horizon : float
         Horizon (s) of the simulations of Figs. 3-4.
     long_horizon : float
         Horizon (s) of the long run at the group bound.
     dt : None, 0 or float, optional
-        Sampling period ``h > 0`` (s) of the sampled example; None or 0
-        (default): the continuous example only.
+        Sampling period ``h > 0`` (s) of the sampled example (default none).
 
     Returns
     -------
     PaperComparison
-        ``str()`` is the table of ``gcons-control paper`` (``paper --dt H``
-        adds the sampled section); ``.discrete`` the sampled numbers.
+        ``str()`` is the table of ``gcons-control paper``.
 
     Raises
     ------
     ParameterError
-        ``seed`` not a non-negative integer; ``horizon`` or
-        ``long_horizon`` not finite and positive; ``dt`` not None, 0 or a
-        finite period > 0 (``True``, python-control's unspecified period,
-        is refused: `control.c2d` needs a period), or longer than
-        ``horizon``.
-
-    See Also
-    --------
-    write_paper_figures, gcons_control.paper.example.paper_network
-
-    Notes
-    -----
-    In the paper: Section IV-B, eqs. (16), (17), (23), Theorem 3, Figs. 3-4.
-
+        A bad ``seed``, ``horizon`` or ``long_horizon``; ``dt`` not None, 0 or
+        a finite period > 0, or longer than ``horizon``.
 
     Examples
     --------
     >>> from gcons_control.paper import paper_comparison
     >>> cmp = paper_comparison()
-    >>> cmp.all_match
-    True
-    >>> [r["key"] for r in cmp.rows][:3]
-    ['K', 'min_re_reduced', 'lambda_underline']
+    >>> cmp.all_match, [r["key"] for r in cmp.rows][:2]
+    (True, ['K', 'min_re_reduced'])
 
-    Sampled at ``h = 0.5`` s the set is bounded and the paper's ``delta =
-    2.5`` no longer gives group consensus:
-
-    >>> d = paper_comparison(dt=0.5).discrete
-    >>> round(d["group_upper"], 6), [r["group_consensus"] for r in d["deltas"]]
-    (1.828722, [False, True])
-    >>> round(d["crossings"]["2.5"], 4)
-    0.3346
+    See Also
+    --------
+    write_paper_figures, gcons_control.paper.example.paper_network
     """
     h = _check_run(seed, horizon, long_horizon, dt)
     net = paper_network()
@@ -605,18 +444,12 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
 # ----------------------------------------------------------------------
 # sampled agents: the example with a zero-order hold at period h
 def _sampled_agent(A, B, h):
-    """The agents (33) sampled with a zero-order hold at period ``h``
-    (`control.c2d`): a discrete `control.StateSpace`, which says it is sampled."""
+    """The agents (33) sampled with a zero-order hold at period ``h``."""
     return control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), h, method="zoh")
 
 
 def _sampled_design(net, A, B, h):
-    """Gain, exact sets and discrete bound of the sampled example at ``h``.
-
-    Only public functions: ``consensus_gain(dt=h)`` (discrete Riccati
-    equation, ``Q = I``, ``R = 1``), ``admissible_coupling(dt=h)`` and
-    ``coupling_bounds(dt=h)``.
-    """
+    """Gain, exact sets and discrete bound of the sampled example at ``h``."""
     ag = _sampled_agent(A, B, h)
     K, P, _ = consensus_gain(ag)
     adm = admissible_coupling(ag, None, K, net, progress=False)
@@ -627,9 +460,7 @@ def _sampled_design(net, A, B, h):
 
 
 def _discrete_bound(net, ag):
-    """The discrete sufficient intervals of Hengster-Movric et al. (2013),
-    from :func:`coupling_bounds` of the sampled agent ``ag``: ``((lo, hi), bounds)`` with
-    ``(lo, hi)`` the group-consensus interval (``(nan, nan)`` when empty)."""
+    """``((lo, hi), bounds)``: the discrete sufficient group interval (``nan`` when empty)."""
     b = coupling_bounds(ag, net=net)
     s = b.group_interval
     lohi = (math.nan, math.nan) if s.is_empty else (float(s.infimum), float(s.supremum))
@@ -637,9 +468,7 @@ def _discrete_bound(net, ag):
 
 
 def _sampled_modes(ag, K, net, delta):
-    """``(stable, spectral radius)`` of the group-consensus modes
-    (``sigma(L-hat)``) and of the pattern modes (nonzero ``sigma(L)``) at
-    ``delta``, from :func:`modal_stability` of the sampled agent ``ag``."""
+    """``(stable, spectral radius)`` of the group-consensus and of the pattern modes at ``delta``."""
     out = []
     for modes in ("reduced", "laplacian"):
         ms = modal_stability(ag, None, K, net, delta, modes=modes, progress=False)
@@ -647,18 +476,13 @@ def _sampled_modes(ag, K, net, delta):
     return out
 
 
-def _upper(s):
-    """Upper end of a :class:`CouplingIntervals` (``nan`` when empty)."""
-    return float(s.supremum)
-
-
 def _sampling_sweep(net, A, B, periods):
     """Upper ends of the exact sets and the discrete bound against ``h``."""
     g, p, lo, hi = [], [], [], []
     for h in periods:
         d = _sampled_design(net, A, B, h)
-        g.append(_upper(d["admissible"].group.set))
-        p.append(_upper(d["admissible"].pattern.set))
+        g.append(float(d["admissible"].group.set.supremum))
+        p.append(float(d["admissible"].pattern.set.supremum))
         lo.append(d["bound"][0])
         hi.append(d["bound"][1])
     return {"h": np.asarray(periods, dtype=float), "group_upper": np.asarray(g),
@@ -666,9 +490,7 @@ def _sampling_sweep(net, A, B, periods):
 
 
 def _crossing(net, A, B, sweep, delta):
-    """The sampling period where ``delta`` leaves the group-consensus set
-    (root of ``sup(h) - delta`` by Brent's method between the sweep's grid
-    points around the sign change); None when it does not within the sweep."""
+    """The sampling period where ``delta`` leaves the group set (Brent), or None."""
     import scipy.optimize
 
     hs, up = sweep["h"], sweep["group_upper"]
@@ -679,7 +501,7 @@ def _crossing(net, A, B, sweep, delta):
     i = int(idx[0])
 
     def f(h):
-        return _upper(_sampled_design(net, A, B, h)["admissible"].group.set) - delta
+        return float(_sampled_design(net, A, B, h)["admissible"].group.set.supremum) - delta
 
     return float(scipy.optimize.brentq(f, hs[i], hs[i + 1], xtol=1e-9, rtol=1e-10))
 
@@ -690,8 +512,7 @@ def _sampled_timepts(T, h):
 
 
 def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
-    """The numbers of ``paper --dt H``: plain data and the objects of the
-    figures."""
+    """The numbers of ``paper --dt H``: plain data and the objects of the figures."""
     d = _sampled_design(net, A, B, h)
     ag, K, adm = d["agent"], d["K"], d["admissible"]
     t = _sampled_timepts(horizon, h)
@@ -719,7 +540,8 @@ def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
         "dt": float(h), "method": "zoh (control.c2d)",
         "A": d["A"].tolist(), "B": d["B"].tolist(), "K": np.ravel(K).tolist(),
         "group_set": adm.group.set.to_dict(), "pattern_set": adm.pattern.set.to_dict(),
-        "group_upper": _upper(adm.group.set), "pattern_upper": _upper(adm.pattern.set),
+        "group_upper": float(adm.group.set.supremum),
+        "pattern_upper": float(adm.pattern.set.supremum),
         "bound": list(d["bound"]), "bound_radius": float(d["coupling_bounds"].radius),
         "bound_pattern_set": d["coupling_bounds"].pattern_interval.to_dict(),
         "deltas": rows, "crossings": crossings,
@@ -771,7 +593,7 @@ def _sampled_text(sd):
 
 
 def _ivs_plain(sd):
-    """:func:`_ivs` of a ``CouplingIntervals.to_dict()``."""
+    """The intervals of a ``CouplingIntervals.to_dict()`` as text."""
     ivs = sd["intervals"]
     if not ivs:
         return "empty"
@@ -829,9 +651,7 @@ def _amplitude_panel(ax, resp, net):
 
 
 def _long_figure(cmp):
-    """``delta = 0.4587`` over the long horizon, readable: the first and
-    last windows as lines, the whole run as per-cluster envelopes, and the
-    distances between clusters on a log scale with the two decay rates."""
+    """``delta = 0.4587`` over the long horizon: two windows, the amplitudes and the separations."""
     from matplotlib.lines import Line2D
 
     from ..plotting import cluster_colors, plot_cluster_separation, plot_trajectories
@@ -902,52 +722,27 @@ def _sampling_figure(cmp):
 def write_paper_figures(cmp, out_dir):
     """Write the paper's figures into ``out_dir`` (created if needed).
 
-    * ``fig1.png`` -- a small Fig.-1-like 3-cluster example (illustrative:
-      the paper's drawing is not in its source) and its quotient graph,
-    * ``fig2.png`` -- the example's network (``paper_network()``) and its
-      quotient graph,
-    * ``fig3.png`` / ``fig4.png`` -- trajectories at ``delta = 2.5`` /
-      ``0.4587`` over ``cmp.horizon``,
-    * ``fig4_long.png`` -- ``delta = 0.4587`` over ``cmp.long_horizon``:
-      the first and last windows, the envelopes of the whole run and the
-      distances between the clusters (log scale), showing the merge;
-
-    and for a sampled comparison (``paper_comparison(dt=h)``):
-
-    * ``sampled_coupling.png`` -- the upper end of the exact admissible
-      ``delta`` set against the sampling period (:data:`SAMPLING_PERIODS`),
-      the discrete sufficient interval as a band, the paper's ``delta =
-      2.5`` and ``0.4587`` as horizontal lines and the period where 2.5
-      leaves the set;
-    * ``fig3_sampled.png`` / ``fig4_sampled.png`` -- Figs. 3-4 as sampled
-      trajectories (steps) at period ``h``.
-
-    Figures are built on :class:`matplotlib.figure.Figure` directly (no
-    pyplot state, any backend) with :mod:`gcons_control.plotting`.
+    ``fig1.png`` (a Fig.-1-like example), ``fig2.png`` (the network and its
+    quotient), ``fig3.png`` / ``fig4.png`` (trajectories at ``delta = 2.5`` /
+    ``0.4587``), ``fig4_long.png`` (the long run); a sampled comparison adds
+    ``sampled_coupling.png``, ``fig3_sampled.png`` and ``fig4_sampled.png``.
 
     Parameters
     ----------
     cmp : PaperComparison
         From :func:`paper_comparison`.
     out_dir : str or os.PathLike
+        The folder to write into.
 
     Returns
     -------
     list of (str, str)
         ``(path, description)`` of every file written.
 
-    See Also
-    --------
-    paper_comparison
-
     Raises
     ------
     OSError
         ``out_dir`` cannot be created or written.
-
-    Notes
-    -----
-    In the paper: Section IV-B, Figs. 1-4.
 
     Examples
     --------
@@ -956,9 +751,10 @@ def write_paper_figures(cmp, out_dir):
     >>> written = write_paper_figures(paper_comparison(), tempfile.mkdtemp())
     >>> [os.path.basename(p) for p, _ in written]
     ['fig1.png', 'fig2.png', 'fig3.png', 'fig4.png', 'fig4_long.png']
-    >>> written = write_paper_figures(paper_comparison(dt=0.1), tempfile.mkdtemp())
-    >>> [os.path.basename(p) for p, _ in written][5:]
-    ['sampled_coupling.png', 'fig3_sampled.png', 'fig4_sampled.png']
+
+    See Also
+    --------
+    paper_comparison
     """
     os.makedirs(out_dir, exist_ok=True)
     d = cmp.data
