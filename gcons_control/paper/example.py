@@ -1,21 +1,14 @@
 """The paper's simulation example (Section IV-B): network and agent dynamics.
 
-:func:`paper_network` (the 10-agent network of Fig. 2, reconstructed from
-the published numbers), :func:`harmonic_oscillator` (the agents of eq.
-(33)) and the edge lists they are built from.  The published numbers and
-their comparison are in :mod:`gcons_control.paper.reproduction`.
-
-This module imports numpy only (plus the graph layer and the exceptions).
-
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-Nonnegative Directed Graphs", Section IV-B.
+Nonnegative Directed Graphs".
 """
 
 import numpy as np
 
-from ..exceptions import ParameterTypeError
+from .._validation import check_bool
 from ..graph.network import ClusteredNetwork
 
 __all__ = [
@@ -38,24 +31,13 @@ PAPER_INTER_EDGES = ((7, 1), (8, 2), (1, 7), (2, 8), (7, 3), (7, 4), (8, 3),
 
 
 def paper_network(*, sparse=False):
-    """The 10-agent network of the paper's Section IV-B (Fig. 2).
+    """The 10-agent network of the paper's Section IV-B (Fig. 2), reconstructed.
 
-    **A reconstruction.** The paper's Fig. 2 is not in its source; this
-    graph is one consistent with every number the paper publishes: clusters
-    C1 = {1, 2}, ..., C5 = {9, 10}; intra-cluster weights 1 and
-    inter-cluster weights 0.1; Assumption 1 holds; cluster spanning trees
-    exist; ``min Re lambda(L-hat) = 1.0901`` (printed as 1.09) and
-    ``lambda_underline = 0.2``; at ``delta = 2.5`` clusters C1, C2 and C4
-    merge while C3 and C5 stay distinct, with C5 between C1 and C3. It is
-    not the authors' drawing.
-
-    Nodes are named 1-10 as in the paper (``net.nodes``; positions, the
-    rows of every matrix, are ``0..9``), clusters C1-C5
-    (``net.cluster_names``):
-
-    * weight 1: 1->2, 3->4, 5->6, 6->5, 7->8, 8->7, 9->10
-    * weight 0.1: 7->1, 8->2, 1->7, 2->8, 7->3, 7->4, 8->3, 8->4, 5->9,
-      6->10, 3->9, 4->10
+    Fig. 2 is not in the paper's source; this graph is one consistent with
+    every published number (clusters C1 = {1, 2}, ..., C5 = {9, 10}, weights 1
+    inside and 0.1 between clusters, edges :data:`PAPER_INTRA_EDGES` and
+    :data:`PAPER_INTER_EDGES`), not the authors' drawing.  Nodes are named 1-10
+    as in the paper.
 
     Parameters
     ----------
@@ -71,29 +53,18 @@ def paper_network(*, sparse=False):
     ParameterTypeError
         ``sparse`` is not a bool.
 
+    Examples
+    --------
+    >>> from gcons_control import paper_network
+    >>> net = paper_network()
+    >>> net.nodes[:3], net.cluster_names[:2], net.final_state_groups()
+    ((1, 2, 3), ('C1', 'C2'), ((0, 1, 3), (2,), (4,)))
+
     See Also
     --------
     harmonic_oscillator, gcons_control.paper.reproduction.paper_comparison
-
-    Notes
-    -----
-    In the paper: Section IV-B, Fig. 2.
-
-    Examples
-    --------
-    >>> from gcons_control.graph.spectral import min_re_reduced_eigenvalue, lambda_underline
-    >>> net = paper_network()
-    >>> net.is_equitable(), net.has_cluster_spanning_trees()
-    (True, True)
-    >>> round(float(min_re_reduced_eigenvalue(net)), 4), round(float(lambda_underline(net)), 4)
-    (1.0901, 0.2)
-    >>> net.nodes[:3], net.cluster_names[:2]
-    ((1, 2, 3), ('C1', 'C2'))
-    >>> net.final_state_groups()                # clusters by index: C1, C2, C4 | C3 | C5
-    ((0, 1, 3), (2,), (4,))
     """
-    if not isinstance(sparse, (bool, np.bool_)):
-        raise ParameterTypeError(f"sparse must be True or False, got {sparse!r}")
+    sparse = check_bool(sparse, "sparse")
     W = np.zeros((10, 10))
     for (k, l) in PAPER_INTRA_EDGES:
         W[l - 1, k - 1] = 1.0
@@ -114,20 +85,18 @@ def harmonic_oscillator():
     Returns
     -------
     A : (2, 2) ndarray
+        State matrix.
     B : (2, 1) ndarray
+        Input matrix.
+
+    Examples
+    --------
+    >>> from gcons_control import harmonic_oscillator
+    >>> harmonic_oscillator()[0].tolist()
+    [[0.0, 1.0], [-1.0, 0.0]]
 
     See Also
     --------
     paper_network
-
-    Notes
-    -----
-    In the paper: eq. (33).
-
-    Examples
-    --------
-    >>> A, B = harmonic_oscillator()
-    >>> A.tolist(), B.tolist()
-    ([[0.0, 1.0], [-1.0, 0.0]], [[0.0], [1.0]])
     """
     return np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([[0.0], [1.0]])
