@@ -98,7 +98,7 @@ class AgentPort:
                 f"{list(self.exogenous_outputs)}")
 
 
-def _as_statespace(sys, name="agent"):
+def as_statespace(sys, name="agent"):
     if isinstance(sys, control.StateSpace):
         return sys
     if isinstance(sys, control.TransferFunction):
@@ -190,7 +190,7 @@ def agent_port(sys, inputs=None, outputs=None):
         if inputs is None and outputs is None:
             return sys
         sys = sys.sys
-    ss = _as_statespace(sys)
+    ss = as_statespace(sys)
     if ss.ninputs == 0 or ss.noutputs == 0:
         raise DimensionError(
             f"the agent has {ss.ninputs} inputs and {ss.noutputs} outputs; a network "

@@ -46,7 +46,7 @@ from .._validation import (
 )
 from .._progress import honours_progress
 from .._results import Result
-from .agent import _as_statespace, agent_port
+from .agent import as_statespace, agent_port
 from ..exceptions import (
     HurwitzWarning,
     NotConsensusableError,
@@ -671,7 +671,7 @@ class ObserverProtocol(Result):
 def _plant(sys_or_A, B, C, dt):
     """``(A, B, C, D, dt)`` as float arrays from a StateSpace or arrays."""
     if isinstance(sys_or_A, control.InputOutputSystem):
-        sys_or_A = _as_statespace(sys_or_A)
+        sys_or_A = as_statespace(sys_or_A)
     if isinstance(sys_or_A, control.StateSpace):
         if C is not None:
             raise ParameterError(

@@ -13,7 +13,6 @@ Directed Graphs".
 """
 
 from dataclasses import dataclass
-import math
 
 import numpy as np
 
@@ -24,6 +23,7 @@ from .._validation import as_float_array, check_network, check_tol
 from .._results import Result, readonly
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._signals import agent_state_rows
+from .simulation import ConsensusResponse, norm_ratio
 
 __all__ = ["consensus_groups", "ConsensusGroups"]
 
@@ -183,14 +183,6 @@ def _last_column(Y, what, col=-1):
     return Y[:, col]
 
 
-def _growth(first, last):
-    """``||last|| / ||first||`` (inf from zero, None when both are zero)."""
-    a, b = float(np.linalg.norm(first)), float(np.linalg.norm(last))
-    if a == 0:
-        return None if b == 0 else math.inf
-    return b / a
-
-
 def _same_network(resp_net, net):
     if resp_net is net:
         return True
@@ -228,7 +220,7 @@ def _read_response(resp, net):
         pos = (np.arange(net.n_agents) if kind == "states" else np.asarray(resp.agents))
         C, errs, scale, note = _from_agents(y.reshape(-1, n), net, pos)
         _, errs0, scale0, _ = _from_agents(y0.reshape(-1, n), net, pos)
-        return kind, C, errs, scale, time, note, _growth(y0, y), (errs0, scale0)
+        return kind, C, errs, scale, time, note, norm_ratio(y0, y), (errs0, scale0)
     if kind == "cluster_spread":
         raise ParameterError(
             "a response with outputs='cluster_spread' holds no cluster means, so the "
@@ -236,7 +228,7 @@ def _read_response(resp, net):
             "and spreads), 'cluster_means' or 'states'")
     C = y[:N * n].reshape(N, n)
     scale = float(np.max(np.linalg.norm(C, axis=1)))
-    grew = _growth(y0[:N * n], y[:N * n])
+    grew = norm_ratio(y0[:N * n], y[:N * n])
     if kind == "cluster_means":
         return "cluster_means", C, None, scale, time, _UNKNOWN_INTRA, grew, None
     S = y[N * n:].reshape(N, n)
@@ -267,7 +259,7 @@ def _end_states(obj, net):
         time = float(np.asarray(obj.t)[-1])
         n = rows.size // L
         return ("states", x_end[rows].reshape(L, n).copy(), time,
-                _growth(x_0[rows], x_end[rows]), x_0[rows].reshape(L, n))
+                norm_ratio(x_0[rows], x_end[rows]), x_0[rows].reshape(L, n))
     arr = as_float_array(obj, "response_or_states")
     if arr.ndim == 2 and arr.shape[0] == L:
         return "array", arr.copy(), None, None, None
@@ -336,8 +328,6 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
     gcons_control.protocol.pattern.asymptotic_pattern,
     gcons_control.graph.network.ClusteredNetwork.final_state_groups
     """
-    from .simulation import ConsensusResponse
-
     obj = response_or_states
     is_resp = isinstance(obj, ConsensusResponse)
     if net is None:
@@ -371,7 +361,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
         if start is not None:
             errs0, scale0 = start
             e0, e1 = float(np.max(errs0, initial=0.0)), float(np.max(errs, initial=0.0))
-            error_growth = _growth(e0, e1)
+            error_growth = norm_ratio(e0, e1)
             # errors that grew beyond the start's own tolerance are no consensus,
             # however fast the states themselves grow
             icc = icc and e1 <= max(e0, group_tol * scale0)

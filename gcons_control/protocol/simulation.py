@@ -52,7 +52,6 @@ from ._integrators import (
     recursion_run,
 )
 from .closedloop import KroneckerOperator
-from .groups import _growth
 from ._signals import NONLINEAR_OUTPUTS, OUTPUT_KINDS, InputMap, Signals, agent_positions, closed_loop_ss
 from ._spectra import dense
 
@@ -82,6 +81,14 @@ _EXPM_CHUNK = 256
 
 
 # The response
+
+def norm_ratio(first, last):
+    """``||last|| / ||first||`` (inf from zero, None when both are zero)."""
+    a, b = float(np.linalg.norm(first)), float(np.linalg.norm(last))
+    if a == 0:
+        return None if b == 0 else math.inf
+    return b / a
+
 
 class ConsensusResponse(control.TimeResponseData):
     """A `control.TimeResponseData` of the closed loop (4) that knows its network.
@@ -139,7 +146,7 @@ class ConsensusResponse(control.TimeResponseData):
             return None
         if self.outputs_kind == "cluster_stats":
             y = y[:y.shape[0] // 2]
-        return _growth(y[:, 0], y[:, -1])
+        return norm_ratio(y[:, 0], y[:, -1])
 
     def __str__(self):
         t = np.asarray(self.time)
