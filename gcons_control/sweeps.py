@@ -1,30 +1,10 @@
 """Executor-based parameter sweeps and Monte Carlo studies.
 
 :func:`sweep` runs ``fn(**params, rng=...)`` once per point of a parameter
-grid on any :class:`concurrent.futures.Executor` (a process pool by
-default; a ``dask.distributed`` ``Client.get_executor()`` works as well)
-and returns the results as a tidy table: one record (a dict of the
-parameters and the results) per grid point, **in grid order**, whatever the
-order of completion. Randomness is reproducible from one ``seed``: task
-``i`` gets ``numpy.random.default_rng(SeedSequence(seed).spawn(n)[i])``,
-independent of the executor, the number of workers and ``chunksize``.
-
-Process pools need ``fn`` (and the grid) picklable: :func:`sweep` checks
-that before any worker starts and names the fix (a module-level function,
-or ``executor="thread"`` / ``"serial"``).  This module imports the
-standard library and numpy only (tqdm through the package's progress bar).
-
-Examples
---------
->>> from gcons_control.sweeps import grid_product, sweep
->>> def f(a, b, rng):
-...     return {"s": a + b, "u": float(rng.uniform())}
->>> res = sweep(f, grid_product(a=[1, 2], b=[10, 20]), executor="serial",
-...             seed=0, progress=False)
->>> [(r["a"], r["b"], r["s"]) for r in res]
-[(1, 10, 11), (1, 20, 21), (2, 10, 12), (2, 20, 22)]
->>> res.to_structured()["s"]
-array([11, 21, 12, 22])
+grid on any :class:`concurrent.futures.Executor` and returns one record per
+grid point, in grid order.  Task ``i`` gets
+``numpy.random.default_rng(SeedSequence(seed).spawn(n)[i])``, so the results
+do not depend on the executor, the workers or ``chunksize``.
 """
 
 import concurrent.futures as cf
@@ -47,70 +27,25 @@ __all__ = ["sweep", "grid_product", "to_structured", "SweepResult"]
 class SweepResult(list):
     """The records of a sweep (a ``list`` of dicts, in grid order).
 
-    Returned by :func:`sweep`; a plain ``list`` otherwise (compare, index,
-    iterate as one).
-
     Attributes
     ----------
     seed_entropy : int
         Entropy of the root ``SeedSequence``: ``sweep(..., seed=seed_entropy)``
-        reproduces the run (useful when ``seed=None``).
+        reproduces the run.
     elapsed : float
         Wall time of the sweep in seconds.
-
-    See Also
-    --------
-    sweep, to_structured
-
-
-    Examples
-    --------
-    >>> from gcons_control.sweeps import sweep
-    >>> res = sweep(lambda a, rng: {"b": 2 * a}, [{"a": 1}, {"a": 2}],
-    ...             executor="serial", seed=5, progress=False)
-    >>> list(res), res.seed_entropy
-    ([{'a': 1, 'b': 2}, {'a': 2, 'b': 4}], 5)
     """
 
     seed_entropy = None
     elapsed = 0.0
 
     def to_structured(self):
-        """The records as a numpy structured array.
-
-        Returns
-        -------
-        numpy.ndarray, shape (len(self),)
-            One field per key, typed as :func:`to_structured` infers.
-
-        Raises
-        ------
-        ParameterError
-            The records do not all have the same keys.
-
-        See Also
-        --------
-        to_structured
-
-        References
-        ----------
-        NumPy, "Structured arrays".
-
-        Examples
-        --------
-        >>> from gcons_control.sweeps import sweep
-        >>> res = sweep(lambda a, rng: {"b": 0.5 * a}, {"a": [1, 2]},
-        ...             executor="serial", progress=False)
-        >>> res.to_structured()["b"].tolist()
-        [0.5, 1.0]
-        """
+        """The records as a numpy structured array (:func:`to_structured`)."""
         return to_structured(self)
 
 
 def grid_product(**axes):
-    """Cartesian product of parameter axes, as a list of dicts.
-
-    The first axis varies slowest (the order of :func:`itertools.product`).
+    """Cartesian product of parameter axes, as a list of dicts (the first axis varies slowest).
 
     Parameters
     ----------
@@ -126,14 +61,15 @@ def grid_product(**axes):
     ParameterTypeError
         An axis that is a string or not iterable.
 
-    See Also
-    --------
-    sweep, itertools.product
-
     Examples
     --------
-    >>> grid_product(n=[1, 2], delta=[0.5, 1.0])
-    [{'n': 1, 'delta': 0.5}, {'n': 1, 'delta': 1.0}, {'n': 2, 'delta': 0.5}, {'n': 2, 'delta': 1.0}]
+    >>> from gcons_control import grid_product
+    >>> grid_product(n=[1, 2], delta=[0.5])
+    [{'n': 1, 'delta': 0.5}, {'n': 2, 'delta': 0.5}]
+
+    See Also
+    --------
+    sweep
     """
     names = list(axes)
     values = []
@@ -175,11 +111,7 @@ def _normalize_grid(grid):
 
 
 def _run_chunk(fn, items):
-    """Run ``[(index, params, seedseq), ...]`` in a worker.
-
-    Returns ``[(index, True, results)]`` or, at the first failure,
-    ``(index, False, (exception or None, "Type: message", traceback))``.
-    """
+    """Run ``[(index, params, seedseq), ...]`` in a worker, stopping at the first failure."""
     out = []
     for index, params, ss in items:
         try:
@@ -207,8 +139,7 @@ def _run_chunk(fn, items):
 
 
 class _SerialExecutor(cf.Executor):
-    """Runs each task at submit time, in the calling process (an interrupt,
-    ``KeyboardInterrupt`` or ``SystemExit``, propagates at once)."""
+    """Runs each task at submit time, in the calling process."""
 
     def submit(self, fn, /, *args, **kwargs):
         f = cf.Future()
@@ -220,10 +151,7 @@ class _SerialExecutor(cf.Executor):
 
 
 def _stop(executor, own, futures):
-    """After a failure or an interrupt: cancel every task not started and
-    return at once -- a pool this call created is shut down without waiting,
-    and its worker processes (busy with tasks whose result is no longer
-    wanted) are ended."""
+    """Cancel every task not started; a pool this call created is shut down and its processes ended."""
     for f in futures:
         f.cancel()
     if not own:
@@ -237,9 +165,7 @@ def _stop(executor, own, futures):
 
 
 def _chunks_done(executor, fn, chunks, futures, processes):
-    """Yield the records of each chunk as it finishes.  Serially, a chunk
-    runs only once the one before it is handled, so a failure stops the
-    sweep before the next task starts."""
+    """Yield the records of each chunk as it finishes (serially: one after the other)."""
     if isinstance(executor, _SerialExecutor):
         for c in chunks:
             yield _run_chunk(fn, c)
@@ -255,8 +181,7 @@ _PICKLE_FIX = ("define fn at module level (not a lambda, a closure or a function
 
 
 def _check_picklable(fn, tasks):
-    """Raise a ParameterTypeError naming the fix when ``fn`` or a grid point
-    cannot be sent to a worker process (checked before any worker starts)."""
+    """Raise a ParameterTypeError naming the fix when ``fn`` or a grid point does not pickle."""
     try:
         pickle.dumps(fn)
     except Exception as exc:
@@ -295,96 +220,59 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     Parameters
     ----------
     fn : callable
-        Called as ``fn(**params, rng=rng)`` for each grid point, where
-        ``params`` is the grid point's dict and ``rng`` a
-        :class:`numpy.random.Generator` private to the task (draw all
-        randomness from it, e.g. ``random_equitable_network(..., seed=rng)``).
-        It must return a mapping ``{result_name: value}`` whose keys differ
-        from the parameter names; values should be plain data (numbers,
-        strings, small arrays) so that they pickle cheaply and fit
-        :func:`to_structured`. For process pools (the default) ``fn``, its
-        arguments and its results must be picklable: define ``fn`` at
-        module level (not a lambda or a closure).
+        Called as ``fn(**params, rng=rng)`` per grid point, ``rng`` a
+        :class:`numpy.random.Generator` private to the task; returns a mapping
+        of results whose keys differ from the parameter names.  For a process
+        pool it must pickle (a module-level function).
     grid : iterable of dict, or dict of iterables
-        One dict of keyword parameters per task, or ``{name: values}``
-        expanded by :func:`grid_product`. No parameter may be named ``rng``.
+        One dict of parameters per task, or ``{name: values}`` expanded by
+        :func:`grid_product`; no parameter may be named ``rng``.
     executor : concurrent.futures.Executor, "thread", "serial" or None
-        Where tasks run. None: a :class:`concurrent.futures.ProcessPoolExecutor`
-        with `max_workers` workers, created and shut down by this call
-        (``fn`` and the grid must pickle: checked before the pool starts).
-        ``"thread"``: a :class:`~concurrent.futures.ThreadPoolExecutor`
-        with `max_workers` threads, created and shut down by this call (any
-        ``fn``, lambdas and closures included; parallel where ``fn``
-        releases the GIL, as numpy and scipy mostly do).  ``"serial"``: in
-        this process, one after the other. Any other Executor
-        (``ProcessPoolExecutor``, ``dask.distributed.Client(...)
-        .get_executor()``, ...) is used as given and not shut down.
+        None: a process pool created and shut down by this call; ``"thread"``:
+        a thread pool, likewise; ``"serial"``: in this process; any other
+        Executor is used as given and not shut down.
     progress : bool
-        Show the package's progress bar (tqdm, on standard error, only once
-        the run has lasted 2 s), one step per task.
+        Show the package's progress bar, one step per task.
     seed : None, int or sequence of int
-        Root of the ``numpy.random.SeedSequence`` whose ``spawn(n)`` children
-        seed the tasks by grid index. None draws fresh entropy, kept in
-        ``result.seed_entropy`` for reproduction.
+        Root of the ``numpy.random.SeedSequence``; None draws fresh entropy
+        (kept in ``result.seed_entropy``).
     max_workers : int, optional
         Workers of the default process pool or of ``"thread"``.
     chunksize : int
-        Tasks sent to a worker together (fewer round trips for short tasks);
-        does not change the results.
+        Tasks sent to a worker together; does not change the results.
     desc : str
         Progress-bar label.
 
     Returns
     -------
     SweepResult
-        A list of records ``{**params, **results}`` in grid order, with
-        ``.to_structured()``, ``.seed_entropy`` and ``.elapsed``.
+        The records ``{**params, **results}`` in grid order.
 
     Raises
     ------
     SweepTaskError
-        A task raised (or returned something other than a mapping, or a
-        result key clashing with a parameter): the message names the task's
-        index, params and the original exception (its type, message and
-        traceback in the worker, also when it cannot be sent back from a
-        worker process); the original exception is the ``__cause__`` when
-        it can.  The sweep stops at the first failure: tasks not started
-        are cancelled, and a pool this call created is shut down without
-        waiting for the running ones.
+        A task raised or returned a bad result; the message names the task,
+        its params and the worker's traceback.  The sweep stops at once.
     KeyboardInterrupt
-        Ctrl-C stops the sweep the same way (also a serial one, at once).
+        Ctrl-C stops the sweep the same way.
     ParameterTypeError
-        For a process pool, ``fn`` or a grid point that cannot be pickled
-        (a lambda, a closure, a function defined inside another; raised
-        before any worker starts, naming the fix: a module-level function,
-        or ``executor="thread"`` / ``"serial"``), or results that cannot be
-        sent back; a bad ``grid`` or ``executor``.
+        For a process pool, ``fn``, a grid point or a result that does not
+        pickle (raised before any worker starts, naming the fix); a bad
+        ``grid`` or ``executor``.
     ParameterError
-        Bad `grid`, `executor`, `chunksize` or `max_workers` values.
+        Bad ``grid``, ``executor``, ``chunksize`` or ``max_workers`` values.
+
+    Examples
+    --------
+    >>> from gcons_control import sweep
+    >>> def f(a, rng):
+    ...     return {"b": 2 * a}
+    >>> sweep(f, {"a": [1, 2]}, executor="serial", progress=False)
+    [{'a': 1, 'b': 2}, {'a': 2, 'b': 4}]
 
     See Also
     --------
     grid_product, to_structured, SweepResult
-
-    Examples
-    --------
-    >>> from concurrent.futures import ThreadPoolExecutor
-    >>> from gcons_control.sweeps import sweep
-    >>> def draw(k, rng):
-    ...     return {"x": int(rng.integers(1000))}
-    >>> with ThreadPoolExecutor(2) as ex:
-    ...     a = sweep(draw, [{"k": i} for i in range(4)], executor=ex, seed=7,
-    ...               progress=False)
-    >>> b = sweep(draw, [{"k": i} for i in range(4)], executor="serial", seed=7,
-    ...           progress=False)
-    >>> a == b
-    True
-    >>> sweep(lambda k, rng: {"x": k}, [{"k": 1}])      # a process pool
-    Traceback (most recent call last):
-    ...
-    gcons_control.exceptions.ParameterTypeError: fn '<lambda>' cannot be sent to the worker processes of a process pool (...); define fn at module level (not a lambda, a closure or a function defined inside another), or run in this process with executor='thread' or executor='serial'
-    >>> sweep(lambda k, rng: {"x": k}, [{"k": 1}], executor="thread", progress=False)
-    [{'k': 1, 'x': 1}]
     """
     if not callable(fn):
         raise ParameterTypeError(f"fn must be callable, got {type(fn).__name__}")
@@ -439,8 +327,7 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
 
 
 def _chunk_result(fut, processes):
-    """The records of a finished chunk; a result that cannot travel back
-    from a worker process is named as such (not a raw PicklingError)."""
+    """The records of a finished chunk; a result that does not pickle back is named as such."""
     try:
         return fut.result()
     except (pickle.PicklingError, TypeError, AttributeError) as exc:
@@ -452,7 +339,7 @@ def _chunk_result(fut, processes):
             "arrays), or use executor='thread' or executor='serial'") from exc
 
 
-def _field_dtype(name, values):
+def _field_dtype(values):
     vals = list(values)
     if all(isinstance(v, (bool, np.bool_)) for v in vals):
         return np.dtype(bool), ()
@@ -477,12 +364,12 @@ def to_structured(records):
     """A list of records (dicts with the same keys) as a numpy structured array.
 
     Field types are inferred per key: bool, int64, float64, complex128,
-    unicode strings, fixed-shape numeric arrays (a subarray field), else
-    object. Field order is the key order of the first record.
+    strings, fixed-shape numeric arrays, else object.
 
     Parameters
     ----------
     records : sequence of dict
+        The records, in the key order of the first.
 
     Returns
     -------
@@ -493,17 +380,15 @@ def to_structured(records):
     ParameterError
         If the records do not all have the same keys.
 
-    See Also
-    --------
-    sweep, SweepResult.to_structured
-
-
     Examples
     --------
-    >>> a = to_structured([{"delta": 0.5, "ok": True, "name": "a"},
-    ...                    {"delta": 1.0, "ok": False, "name": "bb"}])
-    >>> a.dtype.names, a["delta"].tolist()
-    (('delta', 'ok', 'name'), [0.5, 1.0])
+    >>> from gcons_control import to_structured
+    >>> to_structured([{"delta": 0.5}, {"delta": 1.0}])["delta"].tolist()
+    [0.5, 1.0]
+
+    See Also
+    --------
+    sweep
     """
     records = list(records)
     if not records:
@@ -516,7 +401,7 @@ def to_structured(records):
                 "to_structured needs the same keys in every record")
     fields = []
     for k in keys:
-        dt, shape = _field_dtype(k, (r[k] for r in records))
+        dt, shape = _field_dtype(r[k] for r in records)
         fields.append((k, dt, shape) if shape else (k, dt))
     out = np.empty(len(records), dtype=fields)
     for k in keys:
