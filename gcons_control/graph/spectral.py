@@ -2,15 +2,9 @@
 
 ``min Re lambda(L-hat)`` sets the group-consensus bound (17) and
 ``lambda_underline = min{Re lambda(L) : lambda != 0}`` the pattern bound
-(23).
-
-Every routine works block by block over the strong components (the
+(23).  Every routine works block by block over the strong components; the
 zero eigenvalues are those Lemma 1 counts, set to exactly 0, never decided
-by a threshold); blocks up to ``AUTO_DENSE_SIZE`` (1500) rows are dense
-LAPACK under ``method="auto"``, larger ones ARPACK with a residual check
-(how: ``docs/architecture.md``, *Algorithms*).
-
-This module imports numpy and scipy only.
+by a threshold (``docs/architecture.md``, *Algorithms*).
 
 References
 ----------
@@ -33,7 +27,7 @@ from .._memo import NetworkMemo
 from .._results import read_only, to_json
 from .._routes import check_dense_size, dense_route
 from .._tolerances import ARPACK_RTOL, ZERO_RTOL
-from .._validation import check_progress, check_tol, check_network
+from .._validation import check_choice, check_network, check_progress, check_tol
 from ..exceptions import ConvergenceError, GconsWarning, ParameterError
 from . import _invariant, quotient, topology
 
@@ -54,30 +48,22 @@ _STACK_ENTRIES = 1 << 22
 class SpectralValue(float):
     """A smallest real part (the float value) and where it came from.
 
-    A ``float`` subclass: ``float(v)``, ``1 / (2 * v)`` and comparisons use
-    the real part; arithmetic gives plain floats.
+    A ``float`` subclass: ``float(v)``, ``1 / (2 * v)`` and comparisons use the
+    real part.
 
     Attributes
     ----------
     value : float
-        ``float(self)``: the real part (``inf`` for an empty spectrum).
+        The real part (``inf`` for an empty spectrum).
     eigenvalue : complex
         The eigenvalue attaining it (``nan`` for an empty spectrum).
     method : str
-        ``"dense"`` (LAPACK on a strong-component block, exact up to
-        round-off), ``"sparse"`` (ARPACK on a block; ``residual`` reports its
-        accuracy) or ``"combinatorial"`` (0 known from Lemma 1, nothing
-        computed).
+        ``"dense"`` (LAPACK), ``"sparse"`` (ARPACK, see ``residual``) or
+        ``"combinatorial"`` (0 known from Lemma 1).
     residual : float
         ``||M v - lambda v|| / ||v||`` of the eigenpair (0 unless sparse).
     source : str
         Which matrix attained it: ``"reduced"``, ``"quotient"`` or ``"laplacian"``.
-
-    Examples
-    --------
-    >>> v = SpectralValue(0.2, 0.2 + 0j, "dense", 0.0, "quotient")
-    >>> 1 / (2 * v), v.source
-    (2.5, 'quotient')
     """
 
     __slots__ = ("_eigenvalue", "_method", "_residual", "_source")
@@ -113,9 +99,7 @@ class SpectralValue(float):
                         "source": self._source})
 
 
-# ---------------------------------------------------------------------------
 # the three matrices as families of strong-component blocks
-# ---------------------------------------------------------------------------
 _WHICH = ("laplacian", "quotient", "reduced")
 
 
@@ -128,9 +112,7 @@ class _Blocks(NamedTuple):
 
 
 def _check_which(which):
-    if which not in _WHICH:
-        raise ParameterError(f"which must be 'laplacian', 'quotient' or 'reduced', "
-                             f"got {which!r}")
+    check_choice(which, "which", _WHICH)
 
 
 def _make_blocks(net, which):
@@ -157,13 +139,7 @@ def _make_blocks(net, which):
 
 
 def strong_component_blocks(net, which):
-    """The diagonal blocks of ``L``, ``L_G`` or ``L-hat`` in strong-component
-    order, with Lemma 1's zero count per group of blocks (cached per network).
-
-    The spectrum of a matrix is the union of those of its diagonal blocks
-    in this order (block-triangular form), so every spectral routine of
-    both layers works block by block from this one decomposition.
-    """
+    """The diagonal blocks of ``L``, ``L_G`` or ``L-hat`` in strong-component order, with Lemma 1's zero counts (cached)."""
     _check_which(which)
     if which == "reduced":
         net.check_equitable()       # L-hat's zero count is Lemma 2's (Assumption 1)
@@ -178,11 +154,7 @@ def check_block_size(b, what, alternative, dense_limit):
 
 
 def _dense_eigenvalues(b, selected=None):
-    """Raw eigenvalues of the selected diagonal blocks by LAPACK, stacked by size.
-
-    Returns ``(ev, owner, norms)``: the eigenvalues, the block of each, and
-    the 1-norm of every block (0 where not selected).
-    """
+    """``(ev, owner, norms)``: eigenvalues of the selected blocks by LAPACK, their block, the blocks' 1-norms."""
     M, blk, sizes = b.matrix, b.block, b.sizes
     nb = sizes.size
     sel = np.ones(nb, dtype=bool) if selected is None else selected
@@ -236,22 +208,19 @@ def _spectrum(net, which):
 def eigenvalues(net, which="laplacian", *, nonzero=False, dense_limit=None):
     """All eigenvalues of L, L_G or L-hat, sorted by real part, then imaginary part.
 
-    Computed block by block over the strong components (of L-hat's own
-    pattern for ``"reduced"``, see the module docstring); the zero
-    eigenvalues -- exactly as many as Lemma 1 counts -- are set to exactly 0.
+    The zero eigenvalues -- exactly as many as Lemma 1 counts -- are exactly 0.
 
     Parameters
     ----------
     net : ClusteredNetwork
+        The network.
     which : {"laplacian", "quotient", "reduced"}
-        The Laplacian L (under eq. (3)), the quotient Laplacian L_G (eq. (7))
-        or the reduced Laplacian L-hat (eqs. (10)-(13)); the zero counts are
-        ``net.spanning_forest_size()``, ``net.quotient_spanning_forest_size()``
-        and their difference ``f - f_G``.
+        The Laplacian L, the quotient Laplacian L_G (eq. (7)) or the reduced
+        Laplacian L-hat (eqs. (10)-(13)).
     nonzero : bool
         Drop the zero eigenvalues (by their count, never by a threshold).
     dense_limit : int, optional
-        Largest strong-component block formed densely (default 3000).
+        Largest strong-component block formed densely.
 
     Returns
     -------
@@ -264,28 +233,19 @@ def eigenvalues(net, which="laplacian", *, nonzero=False, dense_limit=None):
     DenseTooLargeError
         A block is larger than ``dense_limit``.
     NotEquitableError
-        ``which="reduced"`` and Assumption 1 fails (Lemma 2 does not apply).
+        ``which="reduced"`` and Assumption 1 fails.
 
     Examples
     --------
-    >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork, eigenvalues
-    >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
+    >>> W = [[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]]
     >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
-    >>> eigenvalues(net).real
-    array([0. , 0.5, 2. , 2.5])
-    >>> eigenvalues(net, "quotient").real
-    array([0. , 0.5])
-    >>> eigenvalues(net, "reduced").real
-    array([2. , 2.5])
+    >>> eigenvalues(net).real, eigenvalues(net, "reduced").real
+    (array([0. , 0.5, 2. , 2.5]), array([2. , 2.5]))
 
     See Also
     --------
     zero_eigenvalue_count, min_re_reduced_eigenvalue, lambda_underline
-
-    Notes
-    -----
-    In the paper: Lemmas 1 and 2 (sigma(L) = sigma(L_G) U sigma(L-hat)).
     """
     _check_which(which)
     check_block_size(strong_component_blocks(net, which), f"eigenvalues(which={which!r})",
@@ -295,29 +255,23 @@ def eigenvalues(net, which="laplacian", *, nonzero=False, dense_limit=None):
     return ev[~zero] if nonzero else ev.copy()
 
 
-# ---------------------------------------------------------------------------
 # zero counts
-# ---------------------------------------------------------------------------
 def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zero_tol=None):
-    """Multiplicity of the eigenvalue 0 of L, L_G or L-hat.
+    """Multiplicity of the eigenvalue 0 of L, L_G or L-hat (Lemmas 1 and 2).
 
     Parameters
     ----------
     net : ClusteredNetwork
+        The network.
     which : {"laplacian", "quotient", "reduced"}
-        ``L`` (under eq. (3)), ``L_G`` (eq. (7)) or ``L-hat`` (eqs. (10)-(13)).
+        ``L``, ``L_G`` or ``L-hat``.
     method : {"combinatorial", "algebraic"}
-        ``"combinatorial"`` (default, exact, O(V + E)): Lemma 1 -- the
-        spanning-forest sizes ``f`` of G and ``f_G`` of the quotient, and
-        ``f - f_G`` for L-hat (Lemma 2).  ``"algebraic"``: a cross-check
-        that counts the eigenvalues of each strong-component block with
-        ``|lambda| <= zero_tol * ||block||_1`` (dense LAPACK per block); when
-        it disagrees with the combinatorial count a
-        :class:`~gcons_control.exceptions.GconsWarning` says so and the
-        algebraic count is returned.
+        ``"combinatorial"`` (default, exact): the spanning-forest sizes.
+        ``"algebraic"``: a cross-check counting ``|lambda| <= zero_tol *
+        ||block||_1`` per strong-component block; a disagreement warns and
+        returns the algebraic count.
     zero_tol : float, optional
-        Tolerance of the algebraic count (default ``1e-8``); only with
-        ``method="algebraic"``.
+        Tolerance of the algebraic count (default ``ZERO_RTOL``).
 
     Returns
     -------
@@ -328,8 +282,8 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     NotEquitableError
         ``which="reduced"`` without Assumption 1.
     ParameterError
-        Unknown ``which`` or ``method``, or ``zero_tol`` with the
-        combinatorial method.
+        Unknown ``which`` or ``method``, or ``zero_tol`` with the combinatorial
+        method.
     DenseTooLargeError
         ``method="algebraic"`` on a block above the dense-size limit.
 
@@ -340,25 +294,17 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from gcons_control import ClusteredNetwork
-    >>> W = np.zeros((4, 4)); W[2, 3] = W[3, 2] = 1; W[2, 0] = W[3, 1] = .5
+    >>> from gcons_control import ClusteredNetwork, zero_eigenvalue_count
+    >>> W = [[0, 0, 0, 0], [0, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]]
     >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
     >>> [zero_eigenvalue_count(net, which=w) for w in ("laplacian", "quotient", "reduced")]
     [2, 1, 1]
-    >>> zero_eigenvalue_count(net, method="algebraic")
-    2
 
     See Also
     --------
     gcons_control.ClusteredNetwork.spanning_forest_size, eigenvalues
-
-    Notes
-    -----
-    In the paper: Lemmas 1 and 2.
     """
-    if method not in ("combinatorial", "algebraic"):
-        raise ParameterError(f"method must be 'combinatorial' or 'algebraic', got {method!r}")
+    check_choice(method, "method", ("combinatorial", "algebraic"))
     b = strong_component_blocks(net, which)
     exact = int(b.zeros.sum())
     if method == "combinatorial":
@@ -381,9 +327,7 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     return count
 
 
-# ---------------------------------------------------------------------------
 # least real parts: dense blocks by LAPACK, large blocks by ARPACK
-# ---------------------------------------------------------------------------
 def _block_operator(net, b, which, k):
     """Block ``k`` as ``(LinearOperator, inf-norm bound)``, never densified."""
     rows = np.flatnonzero(b.block == k)
@@ -401,8 +345,7 @@ def _arpack_least_real(op, scale, deflate):
     """Smallest real part of ``op`` by ARPACK ``which="SR"`` with a residual check.
 
     With ``deflate`` the block's zero eigenvalue (right eigenvector ``1``) is
-    moved to ``c = 2 * scale`` first (Brauer: ``op + c 1 e_1^T``), beyond
-    every eigenvalue (``|lambda| <= scale``).
+    moved to ``2 * scale`` first (Brauer), beyond every eigenvalue.
     """
     n = op.shape[0]
     if deflate:
@@ -437,12 +380,9 @@ def _arpack_least_real(op, scale, deflate):
 
 
 def _least_real(net, which, method, dense_limit):
-    """``(value, eigenvalue, residual, route)``: the least real part of the
-    eigenvalues of ``which`` other than its Lemma-1 zeros (``inf`` if none),
-    or None when a block that holds zeros would need ARPACK on L-hat.
+    """``(value, eigenvalue, residual, route)`` of the least nonzero real part of ``which`` (memoized).
 
-    Kept per network and per choice of the blocks that go to ARPACK (so
-    ``"auto"`` and ``"dense"`` share a result when every block is dense).
+    None when a block of L-hat that holds zeros would need ARPACK.
     """
     b = strong_component_blocks(net, which)
     dense = np.array([dense_route(method, int(s), dense_limit=dense_limit) == "dense"
@@ -471,9 +411,7 @@ def _least_real(net, which, method, dense_limit):
 
 
 def _least_real_reduced(net, method, dense_limit, progress):
-    """``min Re lambda(L-hat)`` without zeros: the blocks that a lower bound
-    (:mod:`gcons_control.graph._invariant`) cannot exclude, dense or by
-    ARPACK on their union.  Kept per network and per choice of routes."""
+    """``min Re lambda(L-hat)``: the blocks a lower bound cannot exclude, dense or by ARPACK."""
     b = strong_component_blocks(net, "reduced")
     dense = _invariant.routes(method, b.sizes, dense_limit)
     key = ("least_real_reduced", tuple(np.flatnonzero(~dense).tolist()))
@@ -487,8 +425,7 @@ def _least_real_reduced(net, method, dense_limit, progress):
 
 
 def _check_method(method):
-    if method not in ("auto", "dense", "sparse"):
-        raise ParameterError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}")
+    check_choice(method, "method", ("auto", "dense", "sparse"))
 
 
 def _guard_dense(net, which, method, dense_limit, what):
@@ -501,34 +438,21 @@ def _guard_dense(net, which, method, dense_limit, what):
 def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=True):
     """``min Re lambda(L-hat)``: positive iff group consensus is possible (Lemma 2).
 
-    Sets the bound (17): ``delta >= 1 / (2 min Re lambda(L-hat))``.  When
-    the forest sizes differ (``f > f_G``, Theorem 1 fails) L-hat has
-    ``f - f_G`` zero eigenvalues and the value is exactly 0, known without
-    computing; otherwise the least real part over L-hat's
-    strong-component blocks.
+    Sets the bound (17), ``delta >= 1 / (2 min Re lambda(L-hat))``; exactly 0,
+    known without computing, when the forest sizes differ.
 
     Parameters
     ----------
     net : ClusteredNetwork
+        The network.
     method : {"auto", "dense", "sparse"}
-        Per block: ``"dense"`` LAPACK (exact up to round-off); ``"sparse"``
-        ARPACK ``eigs(which="SR")`` on the blocks of L-hat (blocks under 8
-        rows stay dense), many blocks at once as one block-diagonal sparse
-        matrix, the eigenpair's residual checked against ``1e-6 ||blocks||``
-        and reported; three failed attempts with growing Krylov spaces raise
-        :class:`ConvergenceError`.  ``"auto"``: dense up to 1500 rows per
-        block (and ``dense_limit``), sparse above, and sparse for the blocks
-        above 64 rows too when their dense work (the sum of their cubed
-        sizes) exceeds ``2e10``.  In every case a block whose lower bound
-        (the least in-weight from outside its quotient component, see the
-        module docstring) is not below the best value so far is skipped:
-        it cannot attain the minimum.
+        Per strong-component block: LAPACK, or ARPACK ``eigs(which="SR")``
+        with its residual checked; ``"auto"`` dense up to ``AUTO_DENSE_SIZE``
+        rows, sparse above.
     dense_limit : int, optional
-        Largest block formed densely (``method="dense"`` raises above it,
-        ``"auto"`` switches to ARPACK).
+        Largest block formed densely.
     progress : bool
-        Show a progress bar (rows of L-hat settled) on long computations;
-        False: quiet.
+        Show a progress bar on long computations.
 
     Returns
     -------
@@ -539,25 +463,20 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
     ------
     NotEquitableError
         Assumption 1 fails.
-    DenseTooLargeError, ConvergenceError
+    DenseTooLargeError
+        ``method="dense"`` on a block above ``dense_limit``.
+    ConvergenceError
+        ARPACK fails three times.
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from gcons_control import ClusteredNetwork
-    >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> v = min_re_reduced_eigenvalue(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
-    >>> float(v), 1 / (2 * v)
-    (2.0, 0.25)
+    >>> from gcons_control import min_re_reduced_eigenvalue, paper_network
+    >>> round(float(min_re_reduced_eigenvalue(paper_network())), 4)
+    1.0901
 
     See Also
     --------
-    lambda_underline, eigenvalues,
-    gcons_control.protocol.design.coupling_bounds
-
-    Notes
-    -----
-    In the paper: Lemma 2 and eq. (17).
+    lambda_underline, eigenvalues, gcons_control.protocol.design.coupling_bounds
     """
     check_network(net, equitable=False)
     _check_method(method)
@@ -574,22 +493,18 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
 
 @honours_progress
 def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
-    r"""``lambda_underline = min{Re lambda(L) : lambda != 0}`` of eq. (23).
+    """``lambda_underline = min{Re lambda(L) : lambda != 0}`` of eq. (23).
 
-    Sets the pattern bound (23): ``delta >= 1 / (2 lambda_underline)``.
-    Under Assumption 1, ``sigma(L) = sigma(L_G) U sigma(L-hat)`` (Lemma 2),
-    so it is the smaller of the least nonzero real parts of L_G and L-hat
-    (with equal forest sizes L-hat has no zero eigenvalue, and its part is
-    :func:`min_re_reduced_eigenvalue`); without Assumption 1 (or when a
-    large block of L-hat holds zeros) it comes from L's strong-component
-    blocks.  The zero eigenvalues are excluded by their count (Lemma 1),
-    never by a threshold.
+    Sets the pattern bound (23), ``delta >= 1 / (2 lambda_underline)``; under
+    Assumption 1 the smaller of the values of L_G and L-hat (Lemma 2).  The
+    zero eigenvalues are excluded by their count, never by a threshold.
 
     Parameters
     ----------
     net : ClusteredNetwork
+        The network.
     method, dense_limit, progress
-        As in :func:`min_re_reduced_eigenvalue` (per block).
+        As in :func:`min_re_reduced_eigenvalue`.
 
     Returns
     -------
@@ -599,25 +514,21 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
 
     Raises
     ------
-    DenseTooLargeError, ConvergenceError
+    DenseTooLargeError
+        ``method="dense"`` on a block above ``dense_limit``.
+    ConvergenceError
+        ARPACK fails three times.
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from gcons_control import ClusteredNetwork
-    >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
-    >>> v = lambda_underline(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
-    >>> float(v), v.source, 1 / (2 * v)
-    (0.5, 'quotient', 1.0)
+    >>> from gcons_control import lambda_underline, paper_network
+    >>> v = lambda_underline(paper_network())
+    >>> round(float(v), 4), v.source
+    (0.2, 'quotient')
 
     See Also
     --------
-    min_re_reduced_eigenvalue, eigenvalues,
-    gcons_control.protocol.design.coupling_bounds
-
-    Notes
-    -----
-    In the paper: eq. (23).
+    min_re_reduced_eigenvalue, eigenvalues, gcons_control.protocol.design.coupling_bounds
     """
     _check_method(method)
     check_progress(progress)
