@@ -1,37 +1,16 @@
 """Assumption 1 (external equitable partitions) and the coarsest refinement.
 
-Assumption 1 of Liu & Wong [3]_ asks that every block ``L_ij`` (``i != j``) of the
-in-degree Laplacian have constant row sums: every agent of cluster ``C_i``
-receives the same total in-weight ``w(l, C_j) = sum_{k in C_j} w_lk`` from
-every *other* cluster ``C_j``.  Such a clustering is an *external equitable
-partition* (EEP) [1]_ [2]_; the in-weights from a node's own cluster are
-unconstrained.
-
-:func:`is_equitable` and :func:`check_equitable` decide it for a network
-(one O(E) pass over the in-weights ``M`` of
-:attr:`ClusteredNetwork.cluster_in_weights
-<gcons_control.graph.network.ClusteredNetwork.cluster_in_weights>`);
-:func:`coarsest_equitable_refinement` splits a clustering as little as
-possible until it satisfies Assumption 1.  The result is unique: the EEPs
-refining a fixed clustering are closed under joins, so there is one coarsest.
-
-The rule (per pair)
--------------------
-For the pair ``(i, j)``, ``i != j``, the in-weights ``w(l, C_j)`` of the
-nodes ``l`` of ``C_i`` (0 for a node without an edge from ``C_j``) are
+Assumption 1 asks that every agent of cluster ``C_i`` receive the same total
+in-weight ``w(l, C_j) = sum_{k in C_j} w_lk`` from every *other* cluster
+``C_j``: the clustering is an *external equitable partition* (EEP) [1]_
+[2]_.  For each pair ``(i, j)`` the in-weights of the nodes of ``C_i`` are
 equal when their spread is at most ``eep_tol`` times the largest of them
-(:func:`gcons_control._grouping.spread_exceeds`, default ``eep_tol = 1e-9``).
-The scale is the pair's own in-weights, so heavy edges elsewhere in the
-network can neither mask a violation nor create one, and scaling every
-weight by ``c`` changes no decision.  Each ``w(l, C_j)`` is a sum of
-positive terms, computed without cancellation.
-
-The refinement is a Hopcroft-style colour refinement in ``O(E log E log
-L)`` at worst (its algorithm: ``docs/architecture.md``, *Algorithms*).
-"Within the tolerance" is not transitive: in-weights that genuinely differ
-at the ``eep_tol`` level can leave a result that fails the strict per-pair
-check (a :class:`~gcons_control.exceptions.GconsWarning` says so).  With
-exactly representable weights ``eep_tol=0`` compares exactly.
+(:func:`gcons_control._grouping.spread_exceeds`), so heavy edges elsewhere
+neither mask nor create a violation and scaling the weights changes no
+decision.  The refinement is a Hopcroft-style colour refinement
+(``docs/architecture.md``, *Algorithms*); as "within the tolerance" is not
+transitive, in-weights spaced at the ``eep_tol`` level can leave a result
+that fails the per-pair check, which a warning says.
 
 References
 ----------
@@ -42,7 +21,7 @@ References
    and M. Barahona, "Graph partitions and cluster synchronization in
    networks of oscillators", Chaos 26, 094821 (2016).
 .. [3] Liu & Wong, "Group Consensus of Linear Multi-agent Systems under
-   Nonnegative Directed Graphs" (Assumption 1).
+   Nonnegative Directed Graphs".
 """
 
 import warnings
@@ -75,10 +54,7 @@ def indicator(labels, n_clusters):
 
 
 def cluster_in_weights(W, labels, n_clusters, H=None):
-    """``M = W H``: ``M[l, j] = sum_{k in C_j} w_lk`` (``csr_array``, canonical)
-    for the in-adjacency ``W`` and cluster ``labels``; each entry a sum of
-    positive weights.  ``H``, the indicator, is not needed (accepted from
-    callers that hold it)."""
+    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array`` (``H`` is accepted, not needed)."""
     # no product: row l of W with each column k relabelled to its cluster,
     # the entries of one (l, j) summed (a per-row sort, O(E log d) for rows
     # of d entries), on copies of W's buffers
@@ -98,18 +74,12 @@ def cluster_in_weights(W, labels, n_clusters, H=None):
 _memo = NetworkMemo()
 
 
-# --------------------------------------------------------------------------
 # Assumption 1: the per-pair check
-# --------------------------------------------------------------------------
 def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
-    """Smallest, largest and total in-weight of each pair ``(i, j != i)`` with an edge.
+    """``(i, j, vmin, vmax, vsum)`` of each pair ``(i, j != i)`` with an edge, ordered by ``(i, j)``.
 
-    ``M`` is the ``(L, N)`` in-weight matrix (``csr_array``, canonical),
-    ``order`` the nodes cluster by cluster.  A node of ``C_i`` without an
-    entry in column ``j`` counts 0 for the smallest.  Returns ``(i, j, vmin,
-    vmax, vsum)`` arrays ordered by ``(i, j)``, ``vsum`` the sum of
-    ``w(l, C_j)`` over the nodes ``l`` of ``C_i``.  ``overwrite``: ``M``'s
-    buffers may be reordered in place (a private ``M``, no copy).
+    A node of ``C_i`` without an entry in column ``j`` counts 0 for the
+    smallest; ``overwrite`` lets ``M``'s buffers be reordered in place.
     """
     # the rows of one cluster, in cluster order, read as one row of an
     # (N, N) matrix and its entries sorted by column (a sort per cluster, of
@@ -143,38 +113,24 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
     return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum
 
 
-def _pair_extremes(M, labels, order, sizes):
-    """``(i, j, vmin, vmax)`` of :func:`pair_in_weights` for the ``(L, N)``
-    in-weight matrix ``M``."""
-    return pair_in_weights(M, labels, order, sizes)[:4]
-
-
 def _violations(net, M=None):
-    """``(i, j, vmin, vmax)`` of the pairs violating Assumption 1, by ``(i, j)``
-    (``M`` the in-weight matrix, default ``net``'s)."""
-    gi, gj, vmin, vmax = (net.csr.pair_in_weights[:4] if M is None else
-                          _pair_extremes(M, net.labels, net.cluster_order, net.cluster_sizes))
+    """``(i, j, vmin, vmax)`` of the pairs violating Assumption 1 (``M`` default ``net``'s)."""
+    pairs = (net.csr.pair_in_weights if M is None else
+             pair_in_weights(M, net.labels, net.cluster_order, net.cluster_sizes))
+    gi, gj, vmin, vmax = pairs[:4]
     bad = np.flatnonzero(spread_exceeds(vmin, vmax, net.eep_tol))     # by (i, j)
     return gi[bad], gj[bad], vmin[bad], vmax[bad]
 
 
 def _transpose_is_equitable(net):
-    """Whether the clustering would satisfy Assumption 1 for ``W^T`` (the
-    matrix read with networkx's convention, ``M[k, l]`` the edge k -> l)."""
+    """Whether the clustering would satisfy Assumption 1 for ``W^T`` (networkx's convention)."""
     M = cluster_in_weights(sp.csr_array(net.csr.adjacency.T), net.labels, net.n_clusters,
                            net.csr.indicator)
     return _violations(net, M)[0].size == 0
 
 
 def transpose_ambiguity(net):
-    """Pairs ``(i, j)`` whose quotient weight ``alpha_ij`` (eq. (6)) changes when
-    the adjacency is transposed, if both ``W`` and ``W^T`` satisfy
-    Assumption 1; empty when the direction of the edges is not in doubt.
-
-    Both readings are compared with the rule of Assumption 1
-    (:func:`~gcons_control._grouping.spread_exceeds`, ``net.eep_tol``), so
-    scaling every weight changes nothing.
-    """
+    """Pairs whose quotient weight changes under transposition when ``W`` and ``W^T`` both pass Assumption 1."""
     A = net.csr.adjacency
     if A.shape[0] == 0 or abs(A - A.T).max() == 0 or not is_equitable(net):
         return []
@@ -193,9 +149,7 @@ def transpose_ambiguity(net):
 
 
 def warn_if_direction_ambiguous(net, stacklevel=3):
-    """Warn (:class:`~gcons_control.exceptions.EdgeDirectionWarning`) when
-    :func:`transpose_ambiguity` finds pairs: both edge directions pass
-    Assumption 1 and give different quotient graphs."""
+    """EdgeDirectionWarning when :func:`transpose_ambiguity` finds pairs."""
     pairs = transpose_ambiguity(net)
     if pairs:
         names = net.cluster_names
@@ -222,16 +176,12 @@ TRANSPOSE_HINT = (
 
 
 def is_equitable(net):
-    """Whether the clustering of ``net`` satisfies Assumption 1.
-
-    Every block ``L_ij`` (``i != j``) of eq. (5) has constant row sums: all
-    nodes of cluster i have the same total in-weight from cluster j, by the
-    per-pair relative rule of the module docstring (``net.eep_tol``).  One
-    sparse pass, O(E).
+    """Whether the clustering of ``net`` satisfies Assumption 1 (the per-pair rule, ``net.eep_tol``).
 
     Parameters
     ----------
     net : ClusteredNetwork
+        The network.
 
     Returns
     -------
@@ -239,13 +189,11 @@ def is_equitable(net):
 
     Examples
     --------
-    >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
-    >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
+    >>> from gcons_control.graph.equitable import is_equitable
+    >>> W = [[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]]
     >>> is_equitable(ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in"))
     True
-    >>> is_equitable(ClusteredNetwork(W, [[0, 3], [1, 2]]))
-    False
 
     See Also
     --------
@@ -255,32 +203,20 @@ def is_equitable(net):
 
 
 def check_equitable(net):
-    """Raise :class:`~gcons_control.exceptions.NotEquitableError` unless
-    Assumption 1 holds.
+    """Raise :class:`~gcons_control.exceptions.NotEquitableError` unless Assumption 1 holds.
 
-    The message and the exception's ``violations`` name every offending pair
-    ``(i, j)``, the nodes of cluster i, their in-weights from cluster j, the
-    spread and its scale (the largest of those in-weights); ``exc.tol`` is
-    ``net.eep_tol``.
+    The message and ``exc.violations`` name every offending pair, the nodes,
+    their in-weights, the spread and its scale.
 
     Parameters
     ----------
     net : ClusteredNetwork
+        The network.
 
     Raises
     ------
     NotEquitableError
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from gcons_control import ClusteredNetwork
-    >>> W = np.array([[0, 1, 0], [1, 0, 0], [.5, 0, 0]])
-    >>> try:
-    ...     check_equitable(ClusteredNetwork(W, [[0], [1, 2]]))
-    ... except Exception as exc:
-    ...     print(exc.violations[0]["in_weights"], exc.violations[0]["scale"])
-    [1.0, 0.5] 1.0
+        If Assumption 1 fails.
     """
     gi, gj, vmin, vmax = _memo.get(net, "violations", lambda: _violations(net))
     if gi.size == 0:
@@ -323,125 +259,63 @@ def check_equitable(net):
         transposed=bool(hint))
 
 
-# --------------------------------------------------------------------------
 # the coarsest refinement
-# --------------------------------------------------------------------------
 def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=None):
     """Coarsest refinement of a clustering that satisfies Assumption 1.
 
-    Returns the coarsest clustering that refines ``partition`` and is an
-    external equitable partition (EEP): every node of cluster ``i`` has the
-    same total in-weight from every *other* cluster ``j != i``
-    (Assumption 1 of Liu & Wong).  In-weights from a node's own cluster are
-    unconstrained; but when a cluster splits, the in-weights between its
-    pieces start to count.
+    The result is unique (the EEPs refining a clustering are closed under
+    joins), invariant under relabelling and under scaling of the weights.
+    In-weights from a node's own cluster are unconstrained, but when a cluster
+    splits those between its pieces start to count.
 
     Parameters
     ----------
     adjacency_or_net : array_like or scipy.sparse matrix or ClusteredNetwork
-        ``(L, L)`` nonnegative adjacency with ``adjacency[l, k] = w_lk`` the
-        weight of the edge ``k -> l`` (row ``l`` holds agent ``l``'s
-        in-weights); diagonal entries (self-loops) are ignored.  Or a
-        :class:`~gcons_control.graph.network.ClusteredNetwork`: its
-        clustering is then the default ``partition``, its ``eep_tol`` the
-        default tolerance, and ``partition`` may name nodes as in its
-        constructor.
+        ``(L, L)`` nonnegative adjacency, ``adjacency[l, k]`` the weight of the
+        edge ``k -> l`` (self-loops ignored), or a network (its clustering and
+        ``eep_tol`` are then the defaults).
     partition : sequence of sequences, or sequence of labels
-        The starting clustering, read by the package's one clustering parser
-        (as ``clusters`` of :class:`~gcons_control.graph.network.ClusteredNetwork`):
-        clusters as sequences of node indices, or one hashable label per
-        node (only equality of labels matters).  Required for an adjacency
-        (the one-cluster partition is trivially an EEP).
+        The starting clustering, as ``clusters`` of
+        :class:`~gcons_control.graph.network.ClusteredNetwork`; required for an
+        adjacency.
     eep_tol : float, optional
-        Relative tolerance of Assumption 1 (default ``1e-9``, or the
-        network's): in-weights are compared relative to their own scale, as
-        in :func:`is_equitable`.  ``eep_tol=0`` compares exactly.
+        Relative tolerance of Assumption 1; ``0`` compares exactly.
 
     Returns
     -------
     clusters : tuple of tuple
-        The refined clusters, numbered by first appearance in node order,
-        each listing its nodes in position order, by name (``net.nodes``;
-        positions ``0..L-1`` for an adjacency matrix): the form of
-        ``net.clusters``.  For a network, ``net.with_clusters(clusters)``
-        is the refined network.
+        The refined clusters by node name, numbered by first appearance (the
+        form of ``net.clusters``).
 
     Raises
     ------
     DimensionError
         The adjacency is not 2-D and square.
     ParameterError
-        The adjacency is empty or has NaN/inf, negative or non-real
-        weights; ``eep_tol`` is negative or not finite.
+        The adjacency is empty or has NaN/inf, negative or non-real weights;
+        ``eep_tol`` is negative or not finite.
     ParameterTypeError
         The adjacency is a string or None; ``eep_tol`` is not a real number.
     ClusteringError
-        ``partition`` is missing (for an adjacency) or not a partition of
-        the ``L`` nodes.
+        ``partition`` is missing (for an adjacency) or not a partition.
 
     Warns
     -----
     GconsWarning
-        In-weights grouped together by the tolerance rule violate the
-        per-pair rule (values spaced at the tolerance level).
+        In-weights grouped together by the tolerance violate the per-pair rule.
+
+    Examples
+    --------
+    On the path ``0 -> 1 -> 2 -> 3`` separating the source forces every node apart:
+
+    >>> import numpy as np
+    >>> from gcons_control import coarsest_equitable_refinement
+    >>> coarsest_equitable_refinement(np.diag(np.ones(3), -1), [0, 1, 1, 1])
+    ((0,), (1,), (2,), (3,))
 
     See Also
     --------
     is_equitable, check_equitable
-
-    Notes
-    -----
-    The result is the limit of colour refinement in which a node's colour is
-    updated with the vector of its in-weights from the current clusters
-    other than its own; it is unique, refines ``partition``, is invariant
-    under relabelling of the nodes and of the input labels and under scaling
-    of the weights, and the function is idempotent (algorithm:
-    ``docs/architecture.md``, *Algorithms*; tolerance rule: the module
-    docstring).  SageMath's ``Graph.coarsest_equitable_refinement``
-    ignores edge weights and computes full (not external) equitable
-    partitions; networkx has no equitable-partition routine.
-
-    In the paper: Assumption 1.
-
-    References
-    ----------
-    O'Clery et al. (2013), Schaub et al. (2016) (module docstring);
-    Derisavi et al. (2003), Valmari & Franceschinis (2010) for the algorithm
-    (``docs/architecture.md``).
-
-    Examples
-    --------
-    Node 0 receives weight 2 from node 2; node 1 receives 1 from each of
-    nodes 3 and 4.  Both receive 2 from the cluster ``{2, 3, 4}``, so the
-    clustering is already equitable:
-
-    >>> import numpy as np
-    >>> A = np.zeros((5, 5))
-    >>> A[0, 2] = 2.0; A[1, 3] = 1.0; A[1, 4] = 1.0
-    >>> coarsest_equitable_refinement(A, [[0, 1], [2, 3, 4]])
-    ((0, 1), (2, 3, 4))
-
-    Counting edges instead of weights would split ``{0, 1}``:
-
-    >>> coarsest_equitable_refinement((A > 0).astype(float), [[0, 1], [2, 3, 4]])
-    ((0,), (1,), (2, 3, 4))
-
-    On the directed path ``0 -> 1 -> 2 -> 3`` separating the source forces
-    every node apart, one after the other:
-
-    >>> P = np.diag(np.ones(3), -1)          # P[l, l-1] = 1: edge l-1 -> l
-    >>> coarsest_equitable_refinement(P, [0, 1, 1, 1])
-    ((0,), (1,), (2,), (3,))
-
-    A network's own clustering, and the refined network:
-
-    >>> from gcons_control import ClusteredNetwork
-    >>> net = ClusteredNetwork((A > 0).astype(float), [[0, 1], [2, 3, 4]])
-    >>> net.is_equitable()
-    False
-    >>> fixed = net.with_clusters(coarsest_equitable_refinement(net), allow_trivial=True)
-    >>> fixed.clusters, fixed.is_equitable()
-    (((0,), (1,), (2, 3, 4)), True)
     """
     if hasattr(adjacency_or_net, "csr") and hasattr(adjacency_or_net, "eep_tol"):
         # a ClusteredNetwork (duck-typed: this module is beneath network.py)
@@ -468,9 +342,7 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
     return refined
 
 
-# --------------------------------------------------------------------------
 # helpers
-# --------------------------------------------------------------------------
 def _canonical(labels):
     """Labels renumbered ``0..m-1`` by first appearance in node order."""
     _, first, inv = np.unique(labels, return_index=True, return_inverse=True)
@@ -511,16 +383,10 @@ def _mix64(x):
 
 
 def _value_codes(rows, keys, vals, row_cls, rtol, n):
-    """Tolerance grouping of summed in-weights.
+    """Tolerance grouping of summed in-weights per (cluster, splitter) segment, with a virtual 0.
 
-    ``(rows[e], keys[e])`` are distinct (node, splitter) pairs with the
-    positive in-weight ``vals[e]``; nodes without an entry for a splitter
-    have 0.  Within each (cluster of the node, splitter) segment the values,
-    plus a virtual 0, are sorted and cut by the relative rule
-    (:func:`~gcons_control._grouping.split_sorted_runs`).  Returns the entries
-    whose group does not contain the 0 (those nodes differ from the nodes
-    without an entry) and their group code, a globally unique int that also
-    encodes the segment.
+    Returns the entries whose group is not the 0's and their globally unique
+    group code.
     """
     m = rows.size
     seg = row_cls.astype(np.int64) * n + keys
@@ -540,14 +406,7 @@ def _value_codes(rows, keys, vals, row_cls, rtol, n):
 
 
 def _group_code_sets(rows, codes, exact=False):
-    """Group nodes by their set of codes.
-
-    Returns ``(nodes, piece)``: the distinct nodes of ``rows`` and an int per
-    node, equal iff the nodes have the same set of codes.  Fast path: an
-    order-independent 64-bit hash per node, verified element by element; on
-    a (practically impossible) collision, or with ``exact=True``, an exact
-    position-by-position refinement.
-    """
+    """``(nodes, piece)``: nodes grouped by their set of codes (a verified 64-bit hash, else exact)."""
     dr = np.diff(rows)
     if np.all((dr > 0) | ((dr == 0) & (np.diff(codes) > 0))):
         r, cd = rows, codes              # already sorted by (row, code): the usual case
@@ -631,10 +490,7 @@ class _Blocks:
         return self.order[_ranges(self.start[cls_ids], self.size[cls_ids])]
 
     def split(self, tn, piece):
-        """Move every node ``tn[i]`` to a new cluster identified by
-        ``(its cluster, piece[i])``; nodes not in ``tn`` stay.  Returns the
-        ids of the new clusters to use as splitters: all pieces of each split
-        cluster except one largest."""
+        """Move every node ``tn[i]`` to the cluster ``(its cluster, piece[i])``; returns the new splitters."""
         cl = self.labels[tn]
         o = np.lexsort((tn, piece, cl))
         tn, cl, piece = tn[o], cl[o], piece[o]
@@ -703,13 +559,7 @@ _SMALL_ROUND = 16
 
 
 def _small_round(blocks, work, W, WT, rtol):
-    """One refinement round in plain Python, for a handful of splitter nodes.
-
-    Same semantics as the vectorised round in :func:`_hopcroft` (same values,
-    same grouping rule, same splitter choice up to ties).  Returns the next
-    worklist (list of cluster ids), or ``None`` if the splitters touch too
-    many edges, in which case nothing was changed.
-    """
+    """One refinement round in plain Python for a few splitter nodes (None if too many edges)."""
     lab, order, pos = blocks.labels, blocks.order, blocks.pos
     start, size = blocks.start, blocks.size
     src = []
@@ -803,11 +653,7 @@ def _small_round(blocks, work, W, WT, rtol):
 
 
 def _crossing(M, nodes, key, labels, *, outgoing):
-    """Entries ``(row, key, weight)`` of the edges of ``nodes`` that cross the
-    boundary of their splitter ``key``: with ``outgoing`` ``M`` is ``W.T``
-    (row k: edges k -> v) and the row is the target v outside the splitter;
-    otherwise ``M`` is ``W`` (row k: edges u -> k) and the row is k, the
-    edge coming from outside."""
+    """``(row, key, weight)`` of the edges of ``nodes`` that cross their splitter's boundary."""
     cnt = M.indptr[nodes + 1] - M.indptr[nodes]
     e = _ranges(M.indptr[nodes], cnt)
     other = M.indices[e].astype(np.int64)
@@ -877,8 +723,8 @@ def _direct_round(W, labels, rtol):
 def _worst_relative_spread(W, labels, rtol):
     """Largest relative spread of a pair violating the per-pair rule (0 if none)."""
     sizes = np.bincount(labels)
-    gi, gj, vmin, vmax = _pair_extremes(cluster_in_weights(W, labels, sizes.size),
-                                        labels, np.argsort(labels, kind="stable"), sizes)
+    gi, gj, vmin, vmax = pair_in_weights(cluster_in_weights(W, labels, sizes.size),
+                                         labels, np.argsort(labels, kind="stable"), sizes)[:4]
     bad = spread_exceeds(vmin, vmax, rtol)
     return float(((vmax[bad] - vmin[bad]) / vmax[bad]).max()) if bad.any() else 0.0
 

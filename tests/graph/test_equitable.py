@@ -935,8 +935,8 @@ def test_pair_extremes_equal_brute_force(seed):
     W.eliminate_zeros()
     net = ClusteredNetwork(W, labels)
     M = equitable.cluster_in_weights(net.csr.adjacency, net.labels, net.n_clusters)
-    gi, gj, vmin, vmax = equitable._pair_extremes(M, net.labels, net.cluster_order,
-                                                  net.cluster_sizes)
+    gi, gj, vmin, vmax = equitable.pair_in_weights(M, net.labels, net.cluster_order,
+                                                   net.cluster_sizes)[:4]
     Md = M.toarray()
     ref = {}
     for i in range(N):
