@@ -1,23 +1,12 @@
 """Random networks whose clustering is an external equitable partition.
 
-The generators here build *lifts* of a quotient graph: given (or drawing) the
-quotient weights ``alpha_ij`` of Definition 2 of Liu & Wong, "Group Consensus
-of Linear Multi-agent Systems under Nonnegative Directed Graphs", they build a
-weighted digraph on ``L`` agents in which every agent of cluster ``i``
-receives total in-weight exactly ``alpha_ij`` from cluster ``j`` -- that is,
-the clustering satisfies Assumption 1 (an external equitable partition, EEP,
-in the sense of O'Clery et al. 2013) and the quotient graph of the result is
-the requested one.  Intra-cluster edges are free under Assumption 1; they are
-drawn at random, optionally around a random directed spanning tree of every
-cluster so that the network contains cluster spanning trees (Theorem 2).
-
-Everything is vectorised over nodes and edges (numpy / scipy.sparse only; the
-only Python loops run over the per-node degree, which is small), so networks
-of 10^6 agents and several 10^6 edges build in a few seconds.
-
-Conventions are the package's: ``adjacency[l, k] = w_lk`` is the weight of
-the edge ``k -> l`` and ``alpha[i, j]`` is the weight of the quotient edge
-``j -> i`` (the in-weight of each agent of cluster ``i`` from cluster ``j``).
+The generators build *lifts* of a quotient graph: every agent of cluster
+``i`` receives total in-weight exactly ``alpha_ij`` from cluster ``j``, so
+the clustering satisfies Assumption 1 and the quotient graph (Definition 2)
+is the one requested; intra-cluster edges are random, optionally around a
+spanning structure of every cluster (Theorem 2).  Everything is vectorised
+over nodes and edges.  ``adjacency[l, k]`` is the weight of the edge ``k ->
+l`` and ``alpha[i, j]`` that of the quotient edge ``j -> i``.
 
 References
 ----------
@@ -42,6 +31,7 @@ from ..exceptions import (
     ParameterTypeError,
     ClusteringError,
 )
+from .._components import source_components, strong_components
 from .._validation import (
     check_bool,
     check_choice,
@@ -58,11 +48,7 @@ _INTER_SPLITS = ("random", "equal")
 _SPANNING = ("tree", "cycle")
 
 
-# ---------------------------------------------------------------------------
 # argument checks
-# ---------------------------------------------------------------------------
-
-
 def _is_default(value, default):
     try:
         return bool(np.array_equal(np.asarray(value, dtype=object), np.asarray(default, dtype=object)))
@@ -71,10 +57,7 @@ def _is_default(value, default):
 
 
 def _as_sizes(cluster_sizes, n_clusters, default_n=None):
-    """Validate ``cluster_sizes`` against ``n_clusters`` (int or None).
-
-    ``default_n`` (the size of a given quotient) replaces a missing
-    ``n_clusters`` for a single int size."""
+    """Validated ``cluster_sizes`` (``default_n``, a quotient's size, for a missing ``n_clusters``)."""
     if isinstance(cluster_sizes, numbers.Integral) and not isinstance(
             cluster_sizes, (bool, np.bool_)):
         size = operator.index(cluster_sizes)
@@ -155,11 +138,7 @@ def _quotient_edges_from_matrix(quotient, n_clusters):
             vals[order])
 
 
-# ---------------------------------------------------------------------------
 # vectorised building blocks
-# ---------------------------------------------------------------------------
-
-
 def _exclusive_cumsum(counts):
     out = np.zeros(len(counts), dtype=np.int64)
     np.cumsum(counts[:-1], out=out[1:])
@@ -167,11 +146,9 @@ def _exclusive_cumsum(counts):
 
 
 def _sample_distinct(rng, n, k, kmax):
-    """Uniform random k[r]-subsets of range(n[r]) for every request r at once.
+    """Uniform random ``k[r]``-subsets of ``range(n[r])`` for every request (Floyd's algorithm, vectorised).
 
-    Robert Floyd's algorithm, vectorised over requests: ``kmax`` steps, each a
-    numpy operation on all requests.  Returns an ``(R, kmax)`` int64 array;
-    slots ``q >= k[r]`` hold -1.  Requires ``0 <= k <= n``.
+    Returns an ``(R, kmax)`` array; slots ``q >= k[r]`` hold -1.
     """
     n_req = len(n)
     out = np.full((n_req, kmax), -1, dtype=np.int64)
@@ -188,11 +165,7 @@ def _sample_distinct(rng, n, k, kmax):
 
 
 def _pick(rng, group, wanted, n_groups):
-    """One uniformly random node of group ``wanted[r]`` for every r.
-
-    ``group[v]`` is the group of node v, -1 to exclude it; every wanted group
-    must be nonempty.
-    """
+    """One uniformly random node of group ``wanted[r]`` for every r (``group[v] = -1`` excludes v)."""
     wanted = np.asarray(wanted, dtype=np.int64)
     valid = np.flatnonzero(group >= 0)
     g = group[valid]
@@ -203,17 +176,10 @@ def _pick(rng, group, wanted, n_groups):
 
 
 def _strong_roots(n, rows, cols):
-    """Strong components of the digraph with edges ``cols[e] -> rows[e]``.
-
-    Returns ``(n_comp, comp, is_root)``; ``is_root[c]`` says component c has
-    no edge entering it from another component (a root of the condensation).
-    """
-    graph = sp.csr_array((np.ones(len(rows)), (cols, rows)), shape=(n, n))
-    n_comp, comp = connected_components(graph, directed=True, connection="strong")
-    has_in = np.zeros(n_comp, dtype=bool)
-    cross = comp[rows] != comp[cols]
-    has_in[comp[rows[cross]]] = True
-    return n_comp, comp, ~has_in
+    """``(n_comp, comp, is_root)`` of the digraph with edges ``cols[e] -> rows[e]``."""
+    W = sp.csr_array((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    n_comp, comp = strong_components(sp.csr_array(W.T))   # numbered as csgraph reads W^T
+    return n_comp, comp, source_components(W, comp, n_comp)
 
 
 def _weak_components(n, rows, cols):
@@ -222,12 +188,7 @@ def _weak_components(n, rows, cols):
 
 
 def _random_quotient_edges(n, mean_degree, n_roots, alpha_range, weakly_connected, rng):
-    """Edge list ``(rows, cols, alpha)`` (edge cols -> rows) of a random quotient.
-
-    G(n, p) digraph with p = mean_degree / (n - 1), then minimally repaired:
-    exactly ``n_roots`` root strong components (unless None), then weakly
-    connected (if asked) without changing the number of roots.
-    """
+    """Edge list ``(rows, cols, alpha)`` of a random quotient: G(n, p), then minimally repaired."""
     empty = np.zeros(0, dtype=np.int64)
     if n == 1:
         return empty, empty, np.zeros(0)
@@ -336,91 +297,61 @@ def _check_quotient_options(n, mean_degree, n_roots, weakly_connected, degree_na
     return mean_degree, n_roots
 
 
-# ---------------------------------------------------------------------------
 # public API
-# ---------------------------------------------------------------------------
-
-
 def random_quotient(n_clusters, *, mean_degree=1.5, n_roots=1, alpha_range=(0.5, 2.0),
                     weakly_connected=True, seed=None, sparse=False):
     """Random weighted quotient digraph with a prescribed number of roots.
 
-    Draws an Erdos-Renyi digraph on ``n_clusters`` nodes with edge
-    probability ``mean_degree / (n_clusters - 1)`` and weights uniform in
-    `alpha_range`, then repairs it minimally so that its condensation has
-    exactly `n_roots` root strong components (strong components no edge
-    enters) and, if `weakly_connected`, it is weakly connected (the paper's
-    standing assumption, Section II-C).  The number of roots is the number of
-    zero eigenvalues of the quotient Laplacian ``L_G`` of eq. (7), and the
-    minimum number of directed trees in a spanning forest (Lemma 1).
+    An Erdos-Renyi digraph repaired minimally so that its condensation has
+    exactly ``n_roots`` root strong components -- the number of zero
+    eigenvalues of ``L_G`` (Lemma 1) -- and, if asked, is weakly connected.
 
     Parameters
     ----------
     n_clusters : int
         Number ``N >= 1`` of quotient nodes (clusters).
     mean_degree : float, default 1.5
-        Expected in-degree of the Erdos-Renyi stage, ``>= 0`` (values above
-        ``N - 1`` give the complete digraph).  The repair adds or removes a
-        few edges, so the final mean differs slightly.
+        Expected in-degree of the Erdos-Renyi stage, ``>= 0``.
     n_roots : int or None, default 1
-        Exact number of root strong components, ``1 <= n_roots <= N``;
-        ``n_roots=1`` means the quotient has a directed spanning tree.  None
-        leaves the Erdos-Renyi draw unconstrained.
+        Number of root strong components, ``1 <= n_roots <= N``; None leaves
+        the draw unconstrained.
     alpha_range : (float, float), default (0.5, 2.0)
-        ``(low, high)`` with ``0 < low <= high``: edge weights are uniform on
-        this interval.
+        Edge weights are uniform on ``(low, high)``, ``0 < low <= high``.
     weakly_connected : bool, default True
-        Add edges between weak components (never into a root component when
-        `n_roots` is given).  With ``n_roots >= 2`` this needs
-        ``n_roots < n_clusters``.
+        Join the weak components (never into a root component).
     seed : None, int or numpy.random.Generator, optional
-        Source of randomness (anything :func:`numpy.random.default_rng`
-        accepts).  A Generator is used, and advanced, in place.
+        Source of randomness (a Generator is advanced in place).
     sparse : bool, default False
-        Return a ``scipy.sparse.csr_array`` instead of a dense array (use it
-        for many clusters).
+        Return a ``scipy.sparse.csr_array`` instead of a dense array.
 
     Returns
     -------
     alpha : ndarray or scipy.sparse.csr_array, shape (N, N)
-        ``alpha[i, j] > 0`` is the weight of the quotient edge ``j -> i``
-        (Definition 2's ``alpha_ij``); zero diagonal.  It can be passed as
-        the `quotient` of :func:`random_equitable_network`.
+        ``alpha[i, j] > 0`` the weight of the quotient edge ``j -> i``; zero
+        diagonal.
 
     Raises
     ------
     ClusteringError
-        If `n_clusters` < 1.
-    TypeError
-        If an argument has the wrong type (the message names it).
-    ValueError
-        If `mean_degree`, `n_roots` or `alpha_range` is out of range, or the
-        combination of `n_roots` and `weakly_connected` is impossible.
-
-    See Also
-    --------
-    random_equitable_network : lift a quotient to an EEP network.
-
-    Notes
-    -----
-    In the paper: Definition 2, Lemma 1.
-
+        If ``n_clusters`` < 1.
+    ParameterTypeError
+        If an argument has the wrong type.
+    ParameterError
+        If ``mean_degree``, ``n_roots`` or ``alpha_range`` is out of range, or
+        ``n_roots`` and ``weakly_connected`` are incompatible.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from gcons_control.graph.generators import random_quotient
+    >>> from gcons_control import random_quotient
     >>> alpha = random_quotient(6, n_roots=2, seed=3)
-    >>> alpha.shape
-    (6, 6)
-    >>> bool(np.all(np.diag(alpha) == 0)) and bool(np.all(alpha >= 0))
-    True
-
-    The quotient Laplacian has one zero eigenvalue per root:
-
     >>> L_G = np.diag(alpha.sum(axis=1)) - alpha
     >>> int(np.sum(np.abs(np.linalg.eigvals(L_G)) < 1e-9))
     2
+
+    See Also
+    --------
+    random_equitable_network
     """
     n = check_int(n_clusters, "n_clusters", minimum=1, error=ClusteringError)
     weakly_connected = check_bool(weakly_connected, "weakly_connected")
@@ -443,157 +374,84 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
                              return_arrays=False, eep_tol=None, allow_trivial=False):
     """Random weighted digraph whose clustering is an external equitable partition.
 
-    Builds an EEP lift of a quotient graph (Assumption 1 and Definition 2 of
-    Liu & Wong): for every quotient edge ``j -> i`` of weight ``alpha_ij``,
-    every agent of cluster ``i`` gets in-edges from
-    ``d_ij = min(inter_degree, |C_j|)`` distinct, uniformly chosen agents of
-    cluster ``j`` whose weights sum to ``alpha_ij``.  Hence every agent of
-    cluster ``i`` has in-weight ``alpha_ij`` from cluster ``j`` and the
-    quotient adjacency of the network is ``alpha`` (to round-off).  Intra-cluster edges
-    (which Assumption 1 leaves free) are random with weights in
-    `weight_range`; with `ensure_cluster_spanning_trees` each cluster's
-    induced subgraph contains a random directed spanning tree, so the network
-    contains cluster spanning trees and is group consensusable (Theorem 2),
-    and ``L`` has as many zero eigenvalues as ``L_G`` (Proposition 1 and
-    Lemma 1).
+    For every quotient edge ``j -> i`` every agent of cluster ``i`` gets
+    in-edges from ``min(inter_degree, |C_j|)`` distinct random agents of
+    cluster ``j`` whose weights sum to ``alpha_ij``: Assumption 1 holds and the
+    network's quotient is ``alpha`` (to round-off).  With
+    ``ensure_cluster_spanning_trees`` the network has cluster spanning trees
+    and is group consensusable (Theorem 2).  The cost is linear in the number
+    of edges, about ``L (1 + intra_degree + q inter_degree)``.
 
     Parameters
     ----------
     n_clusters : int or None
-        Number ``N`` of clusters.  None: taken from `quotient` or from a
-        sequence `cluster_sizes`.
+        Number ``N`` of clusters; None: from ``quotient`` or ``cluster_sizes``.
     cluster_sizes : int or sequence of int
-        Agents per cluster, each ``>= 1``: one int for equal clusters, or
-        ``N`` ints.  Cluster ``i`` is the agents
-        ``sum(sizes[:i]) .. sum(sizes[:i+1]) - 1`` unless `shuffle`.
+        Agents per cluster, each ``>= 1`` (one int for equal clusters).
     quotient : array_like or scipy.sparse matrix, shape (N, N), optional
-        Quotient weights to lift: ``quotient[i, j] = alpha_ij >= 0`` is the
-        in-weight of every agent of cluster ``i`` from cluster ``j`` (edge
-        ``j -> i`` of the quotient graph), zero diagonal, as returned by
-        :func:`random_quotient` or ``net.quotient_adjacency``.  Default: a
-        weakly connected :func:`random_quotient` drawn with
-        `quotient_degree`, `n_roots` and `alpha_range`.
+        Quotient weights to lift, ``quotient[i, j] = alpha_ij >= 0``, zero
+        diagonal; default a weakly connected :func:`random_quotient`.
     quotient_degree : float, default 1.5
-        Expected in-degree of the random quotient (its `mean_degree`).
+        Expected in-degree of the random quotient.
     n_roots : int or None, default 1
-        Number of root strong components of the random quotient, i.e. the
-        number of zero eigenvalues of ``L_G`` (and of ``L`` when
-        `ensure_cluster_spanning_trees`); None leaves it unconstrained.
+        Root strong components of the random quotient.
     alpha_range : (float, float), default (0.5, 2.0)
-        Weights of the random quotient are uniform on this interval.
-        `quotient_degree`, `n_roots` and `alpha_range` may not be changed
-        from their defaults when `quotient` is given.
+        Weights of the random quotient.  These three may not be changed when
+        ``quotient`` is given.
     inter_degree : int, default 2
-        In-neighbours ``d`` that each agent of cluster ``i`` gets in cluster
-        ``j`` per quotient edge ``j -> i`` (capped at ``|C_j|``).
+        In-neighbours of each agent in cluster ``j`` per quotient edge.
     inter_split : {"random", "equal"}, default "random"
-        How ``alpha_ij`` is split over an agent's ``d_ij`` in-edges.
-        ``"equal"``: ``alpha_ij / d_ij`` each, so all agents of a cluster have
-        bitwise identical in-weights.  ``"random"``: proportional to
-        independent uniform draws from `weight_range`, normalised per agent;
-        the sums then equal ``alpha_ij`` only up to floating-point round-off
-        (a few ulps, far below the ``eep_tol`` of :class:`ClusteredNetwork`).
+        ``alpha_ij`` split over an agent's in-edges equally (bitwise equal
+        in-weights) or in random proportions.
     intra_degree : int, default 2
-        Random intra-cluster in-neighbours of each agent, distinct and in
-        addition to its spanning-tree parent (capped by the cluster size).
+        Random intra-cluster in-neighbours of each agent.
     weight_range : (float, float), default (0.5, 1.5)
-        ``(low, high)``, ``0 < low <= high``: intra-cluster weights are
-        uniform on it; it also sets the spread of ``"random"`` splits.
+        Intra-cluster weights (and the spread of ``"random"`` splits).
     ensure_cluster_spanning_trees : bool, default True
-        Add a random directed spanning structure (see `spanning`) inside
-        every cluster.  With False the intra-cluster edges are only the
-        `intra_degree` random ones, and clusters may lack spanning trees.
+        Add a spanning structure inside every cluster.
     spanning : {"tree", "cycle"}, default "tree"
-        The spanning structure: a random recursive tree rooted at a
-        random agent (each agent's parent is a uniformly random earlier agent
-        of a random order), or a random directed Hamiltonian cycle (every
-        cluster strongly connected).
+        A random recursive tree, or a random Hamiltonian cycle.
     shuffle : bool, default False
-        Randomly permute the agents so that clusters are not contiguous
-        index blocks.  Cluster ``i`` (of the network and of `labels`) is
-        still row ``i`` of the quotient and has ``cluster_sizes[i]`` agents.
+        Randomly permute the agents (cluster ``i`` is still quotient row ``i``).
     seed : None, int or numpy.random.Generator, optional
-        Source of randomness (anything :func:`numpy.random.default_rng`
-        accepts); the same seed gives the same network.
+        Source of randomness.
     return_arrays : bool, default False
-        Return ``(adjacency, labels)`` instead of a network (no
-        ``ClusteredNetwork`` checks, no trivial-clustering check).
+        Return ``(adjacency, labels)`` instead of a network.
     eep_tol : float, optional
         Passed to :class:`~gcons_control.graph.network.ClusteredNetwork`.
     allow_trivial : bool, default False
-        Passed to :class:`~gcons_control.graph.network.ClusteredNetwork`: accept a
-        single cluster or all-singleton clusters.
+        Accept a single cluster or all-singleton clusters.
 
     Returns
     -------
     net : ClusteredNetwork
         Sparse network clustered by the generated labels.
     adjacency, labels : scipy.sparse.csr_array (L, L), ndarray of int (L,)
-        Instead of `net` when `return_arrays` is True: ``adjacency[l, k]`` is
-        the weight of edge ``k -> l`` (canonical CSR, no self-loops, no
-        duplicates, positive weights) and ``labels[l]`` the cluster of agent
-        ``l``.
+        Instead of ``net`` when ``return_arrays`` is True.
 
     Raises
     ------
     ClusteringError
-        If `n_clusters` or `cluster_sizes` is invalid or inconsistent, or
-        the clustering is trivial and neither `allow_trivial` nor
-        `return_arrays` is set (checked before any work).
+        If ``n_clusters`` or ``cluster_sizes`` is invalid or inconsistent, or
+        the clustering is trivial without ``allow_trivial``.
     DimensionError
-        If `quotient` is not square or does not match `n_clusters`.
+        If ``quotient`` is not square or does not match ``n_clusters``.
     ParameterError
-        If `quotient` has NaN/infinite, negative or diagonal entries.
+        If ``quotient`` has NaN/infinite, negative or diagonal entries, or
+        another argument is out of range.
     ParameterTypeError
-        If `quotient` is not numeric.
-    TypeError, ValueError
-        For other arguments of wrong type or out of range (the message
-        names the argument).
-
-    See Also
-    --------
-    random_quotient : the random quotient used by default.
-    gcons_control.graph.network.ClusteredNetwork : the returned network.
-
-    Notes
-    -----
-    The number of edges is about ``L * (1 + intra_degree + q * inter_degree)``
-    for a quotient of mean in-degree ``q``; the cost is linear in it, plus a
-    term ``O(L * (intra_degree**2 + inter_degree**2))`` from sampling
-    distinct neighbours, so the degrees are meant to be small.  All agents of
-    a cluster have the same number of in-edges from each other cluster.
-
-    In the paper: Assumption 1, Definition 2, Theorem 2.
-
+        If ``quotient`` is not numeric, or another argument has the wrong type.
 
     Examples
     --------
-    >>> from gcons_control.graph.generators import random_equitable_network
+    >>> from gcons_control import random_equitable_network
     >>> net = random_equitable_network(3, [4, 5, 6], seed=1)
-    >>> net
-    <ClusteredNetwork: 15 agents, 3 clusters, ... edges, sparse>
-    >>> net.cluster_sizes.tolist()
-    [4, 5, 6]
-    >>> net.is_equitable(), net.has_cluster_spanning_trees()
-    (True, True)
+    >>> net.cluster_sizes.tolist(), net.is_equitable(), net.has_cluster_spanning_trees()
+    ([4, 5, 6], True, True)
 
-    Lift a given quotient; the network's quotient is the one requested:
-
-    >>> import numpy as np
-    >>> alpha = np.array([[0.0, 0.0, 0.0],
-    ...                   [1.0, 0.0, 0.5],
-    ...                   [0.0, 2.0, 0.0]])
-    >>> net = random_equitable_network(None, [2, 3, 4], quotient=alpha, seed=0)
-    >>> bool(np.allclose(net.quotient_adjacency.toarray(), alpha, rtol=1e-12, atol=0))
-    True
-    >>> net.is_consensusable(), net.spanning_forest_size()
-    (True, 1)
-
-    Arrays only, at scale:
-
-    >>> A, labels = random_equitable_network(100, 1000, seed=0, return_arrays=True)
-    >>> A.shape, labels.shape
-    ((100000, 100000), (100000,))
+    See Also
+    --------
+    random_quotient, gcons_control.graph.network.ClusteredNetwork
     """
     # ---- validation (before any work) ------------------------------------
     if n_clusters is not None:
