@@ -1,39 +1,12 @@
 """``min Re lambda(L-hat)`` at scale: exact pruning of L-hat's blocks (private).
 
-L-hat is block triangular over the strong components of its own pattern
-(:mod:`gcons_control.graph.spectral`), so ``min Re lambda(L-hat)`` is the
-least over the blocks of each block's least real part.  Most blocks of a
-large network cannot attain it, and this module proves so without an
-eigenvalue computation:
-
-**Lower bound per block.**  Let ``T`` be the quotient's strong component
-holding a block and ``C_T`` the agents of its clusters.  Under Assumption 1
-the rows of ``L[C_T, C_T]`` have, per cluster, the same in-weight from each
-cluster, so the similarity of Lemma 2 applies to it: ``sigma(L[C_T, C_T])
-= sigma(L_G,T + Delta_T) U sigma(L-hat_TT)``, where ``L-hat_TT`` (the rows
-and columns of L-hat at the non-representatives of ``T``) holds the block.
-Equivalently, L^T maps the invariant subspace {y : the entries of y sum to
-0 on every cluster} into itself and has there the spectrum of L-hat.  By
-Gershgorin on the rows of ``L[C_T, C_T]`` (centre ``d_l``, radius the
-in-weight of l from inside ``C_T``), every eigenvalue of the block has
-
-    Re lambda >= g_T = min over clusters i of T of sum_{j not in T} alpha_ij,
-
-the least in-weight from outside ``T`` (exact arithmetic on the data; no
-tolerance is involved).  A block with ``g_T >=`` the best value found so far
-is skipped: it cannot attain a smaller real part.
-
-**Order.**  Blocks of at most :data:`SMALL_BLOCK` rows go first, all at once
-by batched LAPACK.  The others are taken in increasing order of ``g_T``, in
-batches of at most :data:`BATCH_ROWS` rows (dense batches: about a second of
-LAPACK work), each batch dropping the blocks the best value so far already
-excludes; a batch is solved densely (LAPACK
-per block) or, as one block-diagonal sparse matrix, by ARPACK
-``eigs(which="SR")`` with the eigenpair residual checked against
-``ARPACK_RTOL * ||batch||_inf`` (the union's spectrum is the union of the
-blocks').
-
-This module imports numpy and scipy only.
+Every eigenvalue of a block inside the quotient's strong component ``T`` has
+real part at least ``g_T``, the least in-weight a cluster of ``T`` receives
+from outside ``T`` (Gershgorin under Lemma 2; ``docs/architecture.md``,
+*Algorithms*).  Small blocks go first by batched LAPACK; the others, in
+increasing order of ``g_T`` and in batches, are skipped once ``g_T`` is not
+below the best value so far, else solved densely or by one residual-checked
+ARPACK run on the batch's block-diagonal union.
 """
 
 import math
@@ -54,10 +27,8 @@ __all__ = []
 SMALL_BLOCK = 64
 
 #: ARPACK basis size of the first attempt (doubled, then tripled, on failure)
-#: and its stopping tolerance (``||r|| <= tol |theta|``: ``_TOL`` up to
-#: ``_TOL_ROWS`` rows, ``_TOL_LARGE`` above, where it halves the time); the
-#: eigenpair's residual is checked afterwards against ``ARPACK_RTOL *
-#: ||batch||_inf``.
+#: and its stopping tolerance (looser above ``_TOL_ROWS`` rows); the residual
+#: is checked afterwards against ``ARPACK_RTOL * ||batch||_inf``.
 _NCV = 40
 _TOL = 1e-10
 _TOL_ROWS = 100_000
@@ -88,9 +59,7 @@ def routes(method, sizes, dense_limit):
 
 
 def quotient_lower_bounds(net, q_labels, n_groups):
-    """``g_T`` (n_groups,): for each strong component T of the quotient, the
-    least in-weight a cluster of T receives from clusters outside T (a lower
-    bound on Re lambda for every eigenvalue of L-hat's blocks inside T)."""
+    """``g_T`` per strong component T of the quotient: the least in-weight a cluster of T receives from outside T."""
     A = net.csr.quotient_adjacency.tocoo()
     outside = q_labels[A.row] != q_labels[A.col]
     w = np.bincount(A.row[outside], weights=A.data[outside], minlength=net.n_clusters)
@@ -99,49 +68,46 @@ def quotient_lower_bounds(net, q_labels, n_groups):
     return g
 
 
-def _arpack_union(M):
-    """Least real part of the block-diagonal ``M[rows][:, rows]`` (only the
-    entries inside a block kept by the caller) by ARPACK, residual-checked."""
-    n = M.shape[0]
-    scale = float(abs(M).sum(axis=1).max(initial=0.0))
-    # two wanted Ritz values (a conjugate pair, or the least and the next)
-    # and 40 basis vectors: measured fastest on blocks of 1e3 - 3e5 rows
-    k = min(2, n - 2)
+def arpack_least_real(op, scale, *, k, ncv, tol, what):
+    """``(value, eigenvalue, residual)`` of the least real part of ``op`` by ARPACK
+    ``which="SR"``: three attempts with growing bases, the residual checked
+    against ``ARPACK_RTOL * scale``."""
+    n = op.shape[0]
     last = None
     for attempt in range(3):
-        ncv = min(n, _NCV * (attempt + 1))
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                vals, vecs = spla.eigs(M, k=k, which="SR", ncv=ncv,
-                                       tol=_TOL if n <= _TOL_ROWS else _TOL_LARGE,
-                                       maxiter=50 * n)
+                vals, vecs = spla.eigs(op, k=k, which="SR", ncv=min(n, ncv * (attempt + 1)),
+                                       tol=tol, maxiter=50 * n)
         except spla.ArpackNoConvergence as exc:
             last = exc
             continue
         i = int(np.argmin(vals.real))
         v = vecs[:, i]
-        res = float(np.linalg.norm(M @ v - vals[i] * v) / np.linalg.norm(v))
-        if not res <= ARPACK_RTOL * scale:
-            last = f"eigenpair residual {res:.3g} > {ARPACK_RTOL:g} x {scale:.3g}"
-            continue
-        return float(vals[i].real), complex(vals[i]), res
+        res = float(np.linalg.norm(op @ v - vals[i] * v) / np.linalg.norm(v))
+        if res <= ARPACK_RTOL * scale:
+            return float(vals[i].real), complex(vals[i]), res
+        last = f"eigenpair residual {res:.3g} exceeds {ARPACK_RTOL:g} x {scale:.3g}"
     raise ConvergenceError(
-        f"ARPACK (eigs, which='SR') did not converge on a {n} x {n} union of L-hat's "
-        f"blocks after 3 attempts ({last}); retry with method='dense' if the blocks "
-        f"fit in memory")
+        f"ARPACK (scipy.sparse.linalg.eigs, which='SR') did not converge on {what} after "
+        f"3 attempts ({last}); retry with method='dense' if it fits in memory")
+
+
+def _arpack_union(M):
+    """Least real part of the block-diagonal ``M`` by ARPACK, residual-checked."""
+    n = M.shape[0]
+    # two wanted Ritz values (a conjugate pair, or the least and the next)
+    # and 40 basis vectors: measured fastest on blocks of 1e3 - 3e5 rows
+    return arpack_least_real(M, float(abs(M).sum(axis=1).max(initial=0.0)),
+                             k=min(2, n - 2), ncv=_NCV,
+                             tol=_TOL if n <= _TOL_ROWS else _TOL_LARGE,
+                             what=f"a {n} x {n} union of L-hat's blocks")
 
 
 def pruned_least_real(b, lower, dense, dense_eigenvalues, *,
                       progress=True, desc="min Re lambda(L-hat)"):
-    """Least real part over the blocks of ``b`` (a ``spectral._Blocks`` of a
-    matrix without zero eigenvalues), skipping the blocks whose lower bound
-    ``lower[group]`` excludes them; ``dense`` (n_blocks,) bool is the route
-    of each block (:func:`routes`).
-
-    Returns ``(value, eigenvalue, residual, route)``, ``route`` ``"dense"``
-    or ``"sparse"`` (the route of the attaining block).
-    """
+    """``(value, eigenvalue, residual, route)``: the least real part over the blocks of ``b`` not excluded by ``lower``."""
     sizes = b.sizes
     nb = sizes.size
     best = (math.inf, complex(math.nan), 0.0, "dense")

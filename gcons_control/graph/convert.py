@@ -1,15 +1,8 @@
-"""Networks from and to networkx graphs and edge lists.
+"""Networks from and to networkx graphs and edge lists (the bodies of the ``ClusteredNetwork`` constructors).
 
-The bodies of :meth:`ClusteredNetwork.from_networkx
-<gcons_control.graph.network.ClusteredNetwork.from_networkx>`,
-:meth:`~gcons_control.graph.network.ClusteredNetwork.from_edges` and
-:meth:`~gcons_control.graph.network.ClusteredNetwork.to_networkx`.
-Convention: the edge ``(k, l)`` of a networkx graph and the edge
-``sources[e] = k, targets[e] = l`` are the edge k -> l, weight
-``adjacency[l, k]`` (networkx's own ``to_numpy_array`` puts it at
-``[k, l]``, the transpose).
-
-This module imports numpy, scipy and networkx only.
+The networkx edge ``(k, l)`` and the edge ``sources[e] = k, targets[e] = l``
+are the edge k -> l, weight ``adjacency[l, k]`` (networkx's
+``to_numpy_array`` puts it at ``[k, l]``, the transpose).
 """
 
 from collections.abc import Mapping
@@ -84,8 +77,7 @@ def _networkx_clusters(G, nodes, clusters):
 
 
 def oriented(W, dense, convention):
-    """``(W, dense)`` of :func:`~gcons_control._validation.as_adjacency` in the
-    package's convention (row l = in-weights): transposed for ``"out"``."""
+    """``(W, dense)`` in the package's convention (row l = in-weights): transposed for ``"out"``."""
     if convention is None or check_choice(convention, "convention", ("in", "out")) == "in":
         return W, dense
     dense = None if dense is None else np.ascontiguousarray(dense.T)

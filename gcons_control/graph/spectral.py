@@ -26,9 +26,9 @@ from .._grouping import algebraic_zero_count, deflate_zeros_grouped
 from .._memo import NetworkMemo
 from .._results import read_only, to_json
 from .._routes import check_dense_size, dense_route
-from .._tolerances import ARPACK_RTOL, ZERO_RTOL
+from .._tolerances import ZERO_RTOL
 from .._validation import check_choice, check_network, check_progress, check_tol
-from ..exceptions import ConvergenceError, GconsWarning, ParameterError
+from ..exceptions import GconsWarning, ParameterError
 from . import _invariant, quotient, topology
 
 __all__ = [
@@ -356,27 +356,8 @@ def _arpack_least_real(op, scale, deflate):
             matmat=lambda V: base.matmat(V) + c * np.asarray(V)[:1, :])
         scale = 3.0 * scale
     k = min(6, n - 2)
-    last = None
-    for attempt in range(3):
-        ncv = min(n, max(2 * k + 1, 20) * (attempt + 1))
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                vals, vecs = spla.eigs(op, k=k, which="SR", ncv=ncv, tol=0, maxiter=50 * n)
-        except spla.ArpackNoConvergence as exc:
-            last = exc
-            continue
-        i = int(np.argmin(vals.real))
-        v = vecs[:, i]
-        res = float(np.linalg.norm(op.matvec(v) - vals[i] * v) / np.linalg.norm(v))
-        if not res <= ARPACK_RTOL * scale:
-            last = ConvergenceError(f"ARPACK eigenpair residual {res:.3g} exceeds "
-                                    f"{ARPACK_RTOL:g} x the operator's norm {scale:.3g}")
-            continue
-        return float(vals[i].real), complex(vals[i]), res
-    raise ConvergenceError(
-        f"ARPACK (scipy.sparse.linalg.eigs, which='SR') did not converge on a {n} x {n} "
-        f"block after 3 attempts ({last}); retry with method='dense' if it fits in memory")
+    return _invariant.arpack_least_real(op, scale, k=k, ncv=max(2 * k + 1, 20), tol=0,
+                                        what=f"a {n} x {n} block")
 
 
 def _least_real(net, which, method, dense_limit):
