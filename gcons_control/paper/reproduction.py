@@ -92,10 +92,6 @@ def _cluster_set(groups):
     return " ".join("{" + ",".join(f"C{i + 1}" for i in g) + "}" for g in groups)
 
 
-def _fmt(x, d=4):
-    return f"{x:.{d}f}".rstrip("0").rstrip(".") if d else f"{x:.0f}"
-
-
 @dataclass(frozen=True, repr=False)
 class PaperComparison(Result):
     """Result of :func:`paper_comparison`.
@@ -161,7 +157,7 @@ class PaperComparison(Result):
             "  in the paper's source) consistent with every published number; "
             "agents: harmonic oscillators (33)",
             f"simulation: seed {self.seed} (x(0) i.i.d. N(0, 1)), horizon "
-            f"{_fmt(self.horizon, 0)} s (Figs. 3-4), long run {_fmt(self.long_horizon, 0)} s; "
+            f"{self.horizon:.0f} s (Figs. 3-4), long run {self.long_horizon:.0f} s; "
             "groups compared at the final time",
             "",
             line(head),
@@ -238,7 +234,7 @@ def _published_rows(net, K, mre, lam, bounds, g_pat, g_grp, btw, horizon):
     pub_grp = tuple(tuple(g) for g in pub["groups_at_delta_group"])
     g_pred = tuple(tuple(g) for g in net.final_state_groups())
     ok_btw = btw["between_pi"] and btw["between_sim"]
-    T = _fmt(horizon, 0)
+    T = f"{horizon:.0f}"
     row = lambda key, quantity, published, computed, match, values: {  # noqa: E731
         "key": key, "quantity": quantity, "published": published, "computed": computed,
         "match": bool(match), "values": values}
@@ -324,13 +320,13 @@ def _notes(net, A, B, K, d_grp, g_grp, g_long, horizon, long_horizon):
                     "intra_cluster_decay_rate": float(-ms_r.abscissa),
                     "stable": bool(ms_q.is_stable)}},
         {"key": "groups_on_paper_horizon",
-         "text": (f"over the plotted horizon of {_fmt(horizon, 0)} s the differences between "
-                  f"C1, C2 and C4 shrink only by exp(-{rate:.4f}*{_fmt(horizon, 0)}) = "
+         "text": (f"over the plotted horizon of {horizon:.0f} s the differences between "
+                  f"C1, C2 and C4 shrink only by exp(-{rate:.4f}*{horizon:.0f}) = "
                   f"{shrink:.3f}: {g_grp.n_groups} groups, the five distinct groups of Fig. 4"),
          "values": {"horizon": float(horizon), "shrink": shrink,
                     "n_groups": g_grp.n_groups}},
         {"key": "groups_on_long_horizon",
-         "text": (f"at t = {_fmt(long_horizon, 0)} s (shrink {shrink_long:.1e}) the "
+         "text": (f"at t = {long_horizon:.0f} s (shrink {shrink_long:.1e}) the "
                   f"simulation at delta = {d_grp:.4f} has {g_long.n_groups} groups "
                   f"{_cluster_set(g_long.groups)}: as t -> infinity the five groups of "
                   "Fig. 4 merge into the three groups of Fig. 3"),
