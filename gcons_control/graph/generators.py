@@ -434,13 +434,9 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     ClusteringError
         If ``n_clusters`` or ``cluster_sizes`` is invalid or inconsistent, or
         the clustering is trivial without ``allow_trivial``.
-    DimensionError
-        If ``quotient`` is not square or does not match ``n_clusters``.
-    ParameterError
-        If ``quotient`` has NaN/infinite, negative or diagonal entries, or
-        another argument is out of range.
-    ParameterTypeError
-        If ``quotient`` is not numeric, or another argument has the wrong type.
+    DimensionError, ParameterError, ParameterTypeError
+        Other bad arguments (a ``quotient`` not square, negative or with a
+        diagonal), named in the message, before any work.
 
     Examples
     --------

@@ -106,12 +106,8 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
 
     Raises
     ------
-    DimensionError
-        If ``A``, ``B`` or ``K`` have incompatible shapes.
-    ParameterError
-        If ``delta``, ``inputs``, ``outputs`` or ``dt`` is invalid.
-    ParameterTypeError
-        If ``net`` is not a ClusteredNetwork.
+    DimensionError, ParameterError, ParameterTypeError
+        Bad arguments, named in the message.
     NotEquitableError
         If the clustering violates Assumption 1.
     DenseTooLargeError

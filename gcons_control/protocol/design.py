@@ -229,8 +229,7 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
         If a matrix has the wrong shape.
     ParameterError
         If ``(A, B)`` is not stabilizable, ``Q`` or ``R`` is not symmetric
-        positive definite, the solution fails its verification, or ``dt`` is
-        invalid or disagrees with the model's.
+        positive definite, or the solution fails its verification.
 
     Warns
     -----
@@ -431,11 +430,9 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
         If the clustering violates Assumption 1.
     NotConsensusableError
         If ``L-hat`` has a zero eigenvalue (Theorems 1-2): no bound exists.
-    ParameterError
-        In discrete time without an agent or with ``method="sparse"``, with the
-        network before the agent, or the errors of :func:`consensus_gain`.
-    ParameterTypeError
-        If no network is given, or ``net`` is not a `ClusteredNetwork`.
+    ParameterError, ParameterTypeError, DimensionError
+        Bad arguments (also those of :func:`consensus_gain`), named in the
+        message.
 
     Examples
     --------
@@ -732,13 +729,10 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
     Raises
     ------
     ParameterError
-        If ``(A, B)`` is not stabilizable, ``(A, C)`` not detectable, ``C`` is
-        missing or given with a StateSpace, a weight is not symmetric positive
-        definite, or a Riccati solution fails its verification.
-    ParameterTypeError
-        If the agent is nonlinear, or ``net`` is not a `ClusteredNetwork`.
-    DimensionError
-        If a matrix has the wrong shape.
+        If ``(A, B)`` is not stabilizable or ``(A, C)`` not detectable, or as
+        in :func:`consensus_gain`.
+    DimensionError, ParameterTypeError
+        Bad arguments, named in the message.
 
     Examples
     --------

@@ -28,7 +28,7 @@ import control
 
 from .. import _routes, _tolerances
 from .._memo import NetworkMemo
-from .._results import Result, to_json
+from .._results import to_json
 from .._progress import honours_progress, progress_bar
 from .._validation import (
     as_float_array,
@@ -162,8 +162,13 @@ class ConsensusResponse(control.TimeResponseData):
         return (f"ConsensusResponse(outputs_kind={self.outputs_kind!r}, "
                 f"n_agents={self.net.n_agents}, points={t.size})")
 
-    _repr_pretty_ = Result._repr_pretty_
-    _repr_html_ = Result._repr_html_
+    def _repr_pretty_(self, p, cycle):
+        p.text(repr(self) if cycle else str(self))
+
+    def _repr_html_(self):
+        import html
+
+        return f"<pre>{html.escape(str(self))}</pre>"
 
     def to_dict(self):
         """A JSON-ready summary (not the arrays)."""
@@ -401,20 +406,18 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     """Simulate the closed-loop network (4) from ``initial_state``, with an optional input.
 
     ``simulate(agent, net, delta, timepts, initial_state)`` or ``simulate(A, B,
-    K, net, delta, timepts, initial_state)``, with python-control's argument
-    names and order.  Continuous time integrates ``x' = M x + B_cl u``, ``M =
-    I_L (x) A - delta L (x) BK``; discrete time (``dt=h``) iterates ``x(k+1) =
-    M x(k) + B_cl u(k)``.
+    K, net, delta, timepts, initial_state)``, with python-control's names and
+    order: ``x' = M x + B_cl u``, ``M = I_L (x) A - delta L (x) BK`` (``x(k+1)``
+    in discrete time).
 
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port (:func:`gcons_control.agent_port`), or
-        in its place the paper's arrays
+        The agent with its network port, or in its place the paper's arrays
     A, B, K : array_like
         Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork
-        Equitable clustered network (dense or sparse).
+        Equitable clustered network.
     delta : float
         Coupling strength, finite and > 0.
     timepts : array_like, 1-D
@@ -422,23 +425,19 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     initial_state : array_like, shape (n L,) or (L, n)
         State at ``timepts[0]``, agent by agent (``X0`` is an alias).
     inputs : array_like, shape (m, len(timepts)), optional
-        Exogenous input at the time points, one row per input of
-        ``input_kind`` (first-order hold, as `control.forced_response`).
+        Exogenous input, one row per input of ``input_kind``, linear between points.
     input_kind : {"states", "agents", "clusters"} or sequence of agents
-        Where ``inputs`` enter, as ``inputs=`` of
-        :func:`~gcons_control.protocol.closedloop.closed_loop`.
+        Where ``inputs`` enter, as ``inputs=`` of :func:`~gcons_control.closed_loop`.
     method : str
-        Continuous time {"auto", "initial_response", "krylov"}, discrete time
-        {"auto", "initial_response", "recursion"}: python-control's dense
-        route, restarted Krylov to ``rtol``, or the sparse recursion;
-        ``"auto"`` (default) the fastest exact one for the size.
+        {"auto", "initial_response", "krylov"}, discrete time {"auto",
+        "initial_response", "recursion"}: python-control's dense route,
+        restarted Krylov to ``rtol``, the sparse recursion, or the fastest.
     outputs : str or sequence of agents
-        ``"states"``, ``"cluster_means"``, ``"cluster_spread"`` (``spread=``),
-        ``"cluster_stats"`` (means then spreads), ``"cluster_errors"`` (``x_l -
-        x_{r(l)}``, eq. (9)), or agents by node name; only these are stored.
+        ``"states"``, ``"cluster_means"``, ``"cluster_spread"``,
+        ``"cluster_stats"`` (means then spreads), ``"cluster_errors"`` (eq.
+        (9)) or agents by node name; only these are stored.
     spread : {"max", "rms"}
-        Spread statistic: the largest or the root-mean-square distance from the
-        cluster mean.
+        Spread statistic: the largest or the rms distance from the cluster mean.
     rtol : float, optional
         Accuracy target of ``"krylov"``, relative to the state norm.
     krylov_dim : int, optional
@@ -446,51 +445,46 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     name : str, optional
         ``sysname`` of the response.
     dense_limit : int, optional
-        The dense-size guard of ``"initial_response"`` (``n L`` states).
+        The dense-size guard of ``"initial_response"``.
     dt : None, 0, True or float, optional
         Sampling time, python-control's meaning (default the agent model's).
     progress : bool
-        Show a progress bar on long simulations (default True).
+        Show a progress bar on long simulations.
 
     Returns
     -------
     ConsensusResponse
-        ``.time``, ``.outputs`` (labelled rows), ``.states`` (empty unless
-        ``outputs="states"``), ``.inputs`` and ``.params["method"]``.
+        ``.time``, ``.outputs`` (labelled), ``.states`` (empty unless
+        ``outputs="states"``) and ``.params["method"]``.
 
     Raises
     ------
     DimensionError, ParameterError, ParameterTypeError, NotEquitableError
         Bad arguments, checked before any work.
     DenseTooLargeError
-        ``outputs`` would exceed :data:`OUTPUT_LIMIT_BYTES`, or a dense method
-        above ``dense_limit``.
+        The outputs exceed :data:`OUTPUT_LIMIT_BYTES`, or a dense route ``dense_limit``.
     ConvergenceError
         The Krylov error estimate cannot be met.
 
     Warns
     -----
-    HurwitzWarning
-        If ``A`` is already stable.
-    DivergenceWarning
-        If the error modes are unstable at ``delta`` (dense routes).
+    HurwitzWarning, DivergenceWarning
+        ``A`` already stable; unstable error modes at ``delta`` (dense routes).
 
     Examples
     --------
     >>> import numpy as np
     >>> import gcons_control as gc
     >>> net, (A, B) = gc.paper_network(), gc.harmonic_oscillator()
-    >>> K, _, _ = gc.consensus_gain(A, B)
     >>> x0 = gc.random_initial_state(net, 2, seed=0)
-    >>> resp = gc.simulate(A, B, K, net, 2.5, np.linspace(0, 40, 401), x0)
+    >>> resp = gc.simulate(A, B, gc.consensus_gain(A, B)[0], net, 2.5,
+    ...                    np.linspace(0, 40, 401), x0)
     >>> resp.states.shape, gc.consensus_groups(resp).groups
     ((20, 401), ((0, 1, 3), (2,), (4,)))
 
     See Also
     --------
-    predicted_trajectory, random_initial_state,
-    gcons_control.protocol.groups.consensus_groups,
-    gcons_control.protocol.closedloop.closed_loop, control.initial_response
+    predicted_trajectory, random_initial_state, consensus_groups, closed_loop
     """
     port, (net, delta, t_pos, x_pos) = agent_arguments(
         args, ("net", "delta", "timepts", "initial_state"), "simulate", dt=dt, optional=2)
@@ -599,10 +593,8 @@ def _power_batch(A, k):
 def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, dt=None):
     """Final-state prediction of Theorem 3: ``(Pi (x) e^{A t}) x(0)``, eq. (24).
 
-    The states approach this trajectory when ``delta >= 1 / (2
-    lambda_underline)`` (eq. (23)) with the gain of `consensus_gain`; it does
-    not depend on ``B``, ``K`` or ``delta``.  In discrete time it is ``(Pi (x)
-    A^k) x(0)``.
+    The states approach it when ``delta >= 1 / (2 lambda_underline)`` with the
+    gain of `consensus_gain`; ``(Pi (x) A^k) x(0)`` in discrete time.
 
     Parameters
     ----------
@@ -611,7 +603,7 @@ def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, d
     net : ClusteredNetwork
         Equitable, group-consensusable clustered network.
     timepts : array_like, 1-D
-        Strictly increasing time points (in discrete time multiples of ``dt``).
+        Strictly increasing time points.
     initial_state : array_like, shape (n L,) or (L, n)
         State at ``timepts[0]`` (``X0`` is an alias).
     dt : None, 0, True or float, optional
@@ -624,28 +616,24 @@ def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, d
 
     Raises
     ------
-    DimensionError
-        If ``A`` is not square or the initial state has the wrong size.
-    ParameterError
-        A bad ``dt``, or a time point that is not a multiple of it.
-    NotEquitableError
-        If the clustering violates Assumption 1.
-    NotConsensusableError
-        If the network is not group consensusable.
+    DimensionError, ParameterError
+        Bad arguments, named in the message.
+    NotEquitableError, NotConsensusableError
+        The network violates Assumption 1, or is not group consensusable.
 
     Examples
     --------
     >>> import numpy as np
     >>> import gcons_control as gc
-    >>> A, _ = gc.harmonic_oscillator()
     >>> x0 = np.zeros((10, 2)); x0[4] = x0[5] = [1.0, 0.0]
-    >>> pred = gc.predicted_trajectory(A, gc.paper_network(), [0.0, np.pi / 2], x0)
+    >>> pred = gc.predicted_trajectory(gc.harmonic_oscillator()[0], gc.paper_network(),
+    ...                                [0.0, np.pi / 2], x0)
     >>> pred.states[8:10, 1].round(12) + 0.0     # C3 = {4, 5} rotated by e^{A pi/2}
     array([ 0., -1.])
 
     See Also
     --------
-    simulate, gcons_control.protocol.design.coupling_bounds
+    simulate, coupling_bounds
     """
     if isinstance(A, (AgentPort, control.TransferFunction)):
         port, _ = agent_arguments((A,), (), "predicted_trajectory", dt=dt)
@@ -674,7 +662,7 @@ def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, d
 
 
 def random_initial_state(net, n, *, seed=None, scale=1.0):
-    """Seeded random initial state, stacked agent by agent.
+    """Seeded random initial state, stacked agent by agent (i.i.d. normal entries).
 
     Parameters
     ----------
@@ -685,7 +673,7 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
     seed : None, int or numpy.random.Generator, optional
         Passed to `numpy.random.default_rng`.
     scale : float, optional
-        Standard deviation of the i.i.d. normal entries (> 0, default 1).
+        Standard deviation of the entries (> 0, default 1).
 
     Returns
     -------
@@ -694,10 +682,8 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
 
     Raises
     ------
-    ParameterError
-        If ``n`` is not a positive integer or ``scale`` not finite and > 0.
-    ParameterTypeError
-        If ``net`` is not a ClusteredNetwork.
+    ParameterError, ParameterTypeError
+        A bad ``n`` or ``scale``, or ``net`` not a ClusteredNetwork.
 
     Examples
     --------
