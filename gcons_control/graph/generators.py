@@ -302,9 +302,9 @@ def random_quotient(n_clusters, *, mean_degree=1.5, n_roots=1, alpha_range=(0.5,
                     weakly_connected=True, seed=None, sparse=False):
     """Random weighted quotient digraph with a prescribed number of roots.
 
-    An Erdos-Renyi digraph repaired minimally so that its condensation has
-    exactly ``n_roots`` root strong components -- the number of zero
-    eigenvalues of ``L_G`` (Lemma 1) -- and, if asked, is weakly connected.
+    An Erdos-Renyi digraph repaired minimally to have exactly ``n_roots`` root
+    strong components -- the zero eigenvalues of ``L_G`` (Lemma 1) -- and, if
+    asked, to be weakly connected.
 
     Parameters
     ----------
@@ -313,32 +313,25 @@ def random_quotient(n_clusters, *, mean_degree=1.5, n_roots=1, alpha_range=(0.5,
     mean_degree : float, default 1.5
         Expected in-degree of the Erdos-Renyi stage, ``>= 0``.
     n_roots : int or None, default 1
-        Number of root strong components, ``1 <= n_roots <= N``; None leaves
-        the draw unconstrained.
+        Root strong components, ``1 <= n_roots <= N``; None: unconstrained.
     alpha_range : (float, float), default (0.5, 2.0)
         Edge weights are uniform on ``(low, high)``, ``0 < low <= high``.
     weakly_connected : bool, default True
         Join the weak components (never into a root component).
     seed : None, int or numpy.random.Generator, optional
-        Source of randomness (a Generator is advanced in place).
+        Source of randomness.
     sparse : bool, default False
-        Return a ``scipy.sparse.csr_array`` instead of a dense array.
+        Return a ``scipy.sparse.csr_array``.
 
     Returns
     -------
     alpha : ndarray or scipy.sparse.csr_array, shape (N, N)
-        ``alpha[i, j] > 0`` the weight of the quotient edge ``j -> i``; zero
-        diagonal.
+        ``alpha[i, j]`` the weight of the quotient edge ``j -> i``; zero diagonal.
 
     Raises
     ------
-    ClusteringError
-        If ``n_clusters`` < 1.
-    ParameterTypeError
-        If an argument has the wrong type.
-    ParameterError
-        If ``mean_degree``, ``n_roots`` or ``alpha_range`` is out of range, or
-        ``n_roots`` and ``weakly_connected`` are incompatible.
+    ClusteringError, ParameterError, ParameterTypeError
+        Bad arguments, named in the message.
 
     Examples
     --------
@@ -375,34 +368,26 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     """Random weighted digraph whose clustering is an external equitable partition.
 
     For every quotient edge ``j -> i`` every agent of cluster ``i`` gets
-    in-edges from ``min(inter_degree, |C_j|)`` distinct random agents of
-    cluster ``j`` whose weights sum to ``alpha_ij``: Assumption 1 holds and the
-    network's quotient is ``alpha`` (to round-off).  With
-    ``ensure_cluster_spanning_trees`` the network has cluster spanning trees
-    and is group consensusable (Theorem 2).  The cost is linear in the number
-    of edges, about ``L (1 + intra_degree + q inter_degree)``.
+    in-edges from ``min(inter_degree, |C_j|)`` random agents of cluster ``j``
+    whose weights sum to ``alpha_ij``, so Assumption 1 holds and the quotient is
+    ``alpha``; with ``ensure_cluster_spanning_trees`` the network is group
+    consensusable (Theorem 2).  The cost is linear in the number of edges.
 
     Parameters
     ----------
     n_clusters : int or None
         Number ``N`` of clusters; None: from ``quotient`` or ``cluster_sizes``.
     cluster_sizes : int or sequence of int
-        Agents per cluster, each ``>= 1`` (one int for equal clusters).
+        Agents per cluster, each ``>= 1``.
     quotient : array_like or scipy.sparse matrix, shape (N, N), optional
-        Quotient weights to lift, ``quotient[i, j] = alpha_ij >= 0``, zero
-        diagonal; default a weakly connected :func:`random_quotient`.
-    quotient_degree : float, default 1.5
-        Expected in-degree of the random quotient.
-    n_roots : int or None, default 1
-        Root strong components of the random quotient.
-    alpha_range : (float, float), default (0.5, 2.0)
-        Weights of the random quotient.  These three may not be changed when
-        ``quotient`` is given.
+        Quotient weights ``alpha_ij >= 0`` to lift (default :func:`random_quotient`).
+    quotient_degree, n_roots, alpha_range : optional
+        The random quotient's ``mean_degree``, ``n_roots`` and ``alpha_range``
+        (not with ``quotient``).
     inter_degree : int, default 2
         In-neighbours of each agent in cluster ``j`` per quotient edge.
     inter_split : {"random", "equal"}, default "random"
-        ``alpha_ij`` split over an agent's in-edges equally (bitwise equal
-        in-weights) or in random proportions.
+        ``alpha_ij`` split over an agent's in-edges in random proportions or equally.
     intra_degree : int, default 2
         Random intra-cluster in-neighbours of each agent.
     weight_range : (float, float), default (0.5, 1.5)
@@ -412,7 +397,7 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     spanning : {"tree", "cycle"}, default "tree"
         A random recursive tree, or a random Hamiltonian cycle.
     shuffle : bool, default False
-        Randomly permute the agents (cluster ``i`` is still quotient row ``i``).
+        Randomly permute the agents (cluster ``i`` stays quotient row ``i``).
     seed : None, int or numpy.random.Generator, optional
         Source of randomness.
     return_arrays : bool, default False
@@ -432,11 +417,9 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     Raises
     ------
     ClusteringError
-        If ``n_clusters`` or ``cluster_sizes`` is invalid or inconsistent, or
-        the clustering is trivial without ``allow_trivial``.
+        Bad cluster sizes, or a trivial clustering without ``allow_trivial``.
     DimensionError, ParameterError, ParameterTypeError
-        Other bad arguments (a ``quotient`` not square, negative or with a
-        diagonal), named in the message, before any work.
+        Other bad arguments, named in the message, before any work.
 
     Examples
     --------
@@ -447,7 +430,7 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
 
     See Also
     --------
-    random_quotient, gcons_control.graph.network.ClusteredNetwork
+    random_quotient, ClusteredNetwork
     """
     # ---- validation (before any work) ------------------------------------
     if n_clusters is not None:

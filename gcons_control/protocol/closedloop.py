@@ -66,32 +66,27 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
                 dt=None):
     """Closed-loop network of eq. (4) as a `control.StateSpace`.
 
-    ``x' = (I_L (x) A - delta L (x) BK) x + B_cl u``, ``y = C x`` (``D = 0``);
-    in discrete time ``x(k+1)`` on the left.
+    ``x' = (I_L (x) A - delta L (x) BK) x + B_cl u``, ``y = C x`` (``x(k+1)``
+    in discrete time), labelled as in the module docstring.
 
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
         The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
-    A : array_like, shape (n, n), or control.StateSpace
-        Agent dynamics matrix of eq. (1), or an agent model (then ``B`` is None).
-    B : array_like, shape (n, n_u), or None
-        Agent input matrix; a 1-D array is read as a column.
-    K : array_like, shape (n_u, n)
-        Controller gain (e.g. from `consensus_gain`); a 1-D array is a row.
+    A, B, K : array_like (A also a control.StateSpace agent model)
+        Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork
         Equitable clustered network.
     delta : float
         Coupling strength of eq. (2), finite and > 0.
     inputs : {"states", "agents", "clusters"}, sequence of agents, or None
-        The exogenous inputs: ``"states"`` (default) ``w_<node>[j]`` on every
-        state equation (``B_cl = I``, a square system for
-        `control.pole_zero_plot`); ``"agents"`` ``u_<node>[k]`` through ``B``;
-        ``"clusters"`` one leader input ``u_<cluster>[k]`` into every member;
-        agents by node name; None for none.
+        The exogenous inputs: ``w_<node>[j]`` on every state equation (default,
+        a square system for `control.pole_zero_plot`), ``u_<node>[k]`` through
+        ``B``, one leader input ``u_<cluster>[k]`` per cluster, the agents
+        named, or none.
     outputs : {"states", "cluster_means", "cluster_errors"} or sequence of agents
-        ``y = C x``: every state (default), the cluster means, the errors
-        ``x_l - x_{r(l)}`` of eq. (9), or the states of the agents named.
+        Every state (default), the cluster means, the errors of eq. (9), or the
+        states of the agents named.
     name : str, optional
         System name.
     dense_limit : int, optional
@@ -122,15 +117,13 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
     --------
     >>> import gcons_control as gc
     >>> A, B = gc.harmonic_oscillator()
-    >>> K, _, _ = gc.consensus_gain(A, B)
-    >>> sys = gc.closed_loop(A, B, K, gc.paper_network(), 2.5)
+    >>> sys = gc.closed_loop(A, B, gc.consensus_gain(A, B)[0], gc.paper_network(), 2.5)
     >>> sys.nstates, sys.state_labels[:2], sys.find_states("x_3")
     (20, ['x_1[0]', 'x_1[1]'], [4, 5])
 
     See Also
     --------
-    error_system, closed_loop_operator, gcons_control.protocol.modal.modal_stability,
-    gcons_control.protocol.simulation.simulate, control.interconnect
+    error_system, closed_loop_operator, modal_stability, simulate, control.interconnect
     """
     port, (net, delta) = agent_arguments(args, ("net", "delta"), "closed_loop", dt=dt)
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
@@ -179,10 +172,9 @@ def _with_exogenous(sys, port, net, delta, ins, name):
 def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     """Intra-cluster error system of eq. (9) as a `control.StateSpace`.
 
-    The states are ``e_l = x_l - x_{r(l)}`` for the non-representative nodes
-    (``net.nonrepresentatives``); the state matrix ``I_{L-N} (x) A - delta
-    L-hat (x) BK`` is Hurwitz (Schur in discrete time) iff group consensus
-    holds (Theorem 1).
+    The states ``e_l = x_l - x_{r(l)}`` of the non-representative nodes; the
+    state matrix ``I_{L-N} (x) A - delta L-hat (x) BK`` is Hurwitz (Schur) iff
+    group consensus holds (Theorem 1).
 
     Parameters
     ----------
@@ -195,8 +187,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     delta : float
         Coupling strength, finite and > 0.
     inputs : {"states", None}
-        ``"states"`` (default): an input ``w_<node>[j]`` on every error state
-        equation; None: no inputs.
+        An input ``w_<node>[j]`` on every error state equation (default), or none.
     name : str, optional
         System name.
     dense_limit : int, optional
@@ -215,11 +206,6 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
         As in :func:`closed_loop`; ParameterError also when every cluster is a
         singleton.
 
-    Warns
-    -----
-    HurwitzWarning
-        If ``A`` is already stable.
-
     Examples
     --------
     >>> import gcons_control as gc
@@ -230,7 +216,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
 
     See Also
     --------
-    closed_loop, gcons_control.protocol.modal.modal_stability
+    closed_loop, modal_stability
     """
     port, (net, delta) = agent_arguments(args, ("net", "delta"), "error_system", dt=dt)
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
@@ -376,8 +362,7 @@ def closed_loop_operator(*args, kind="operator"):
     agent : control.StateSpace, control.TransferFunction or AgentPort
         The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
-        Agent model (eq. (1)) and gain; in discrete time the same matrix is the
-        one-step map.
+        Agent model (eq. (1)) and gain.
     net : ClusteredNetwork
         Equitable clustered network.
     delta : float
@@ -399,8 +384,7 @@ def closed_loop_operator(*args, kind="operator"):
     --------
     >>> import gcons_control as gc
     >>> A, B = gc.harmonic_oscillator()
-    >>> M = gc.closed_loop_operator(A, B, [[0.4, 1.4]], gc.paper_network(), 2.0)
-    >>> M.shape
+    >>> gc.closed_loop_operator(A, B, [[0.4, 1.4]], gc.paper_network(), 2.0).shape
     (20, 20)
 
     See Also

@@ -96,17 +96,15 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
     Parameters
     ----------
     A : array_like, shape (n, n), or control.StateSpace
-        Agent dynamics matrix of eq. (1), or the agent model (then ``B`` is
-        None and the model's ``B`` and ``dt`` are used).
+        Agent dynamics matrix of eq. (1), or the agent model (then ``B`` is None).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning (default continuous time;
-        in discrete time the unstable eigenvalues are those with ``|z| >= 1``).
+        Sampling time with python-control's meaning (unstable: ``|z| >= 1``).
     pbh_tol : float, optional
         An unstable eigenvalue ``lambda`` is uncontrollable when the smallest
         singular value of ``[A - lambda I, c B]`` is at most ``pbh_tol *
-        ||[A, c B]||_2``, ``c = ||A||_2 / ||B||_2`` (default ``PBH_RTOL``).
+        ||[A, c B]||_2``, ``c = ||A||_2 / ||B||_2``.
 
     Returns
     -------
@@ -120,11 +118,9 @@ def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
 
     Examples
     --------
-    >>> from gcons_control.protocol.design import is_stabilizable
+    >>> from gcons_control import is_stabilizable
     >>> is_stabilizable([[0, 1], [-1, 0]], [[0], [1]])
     True
-    >>> is_stabilizable([[-1, 0], [0, 0.5]], [[0], [1]], dt=0.1)   # z = -1
-    False
 
     See Also
     --------
@@ -187,11 +183,10 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
                    weight_tol=None):
     """Controller gain K of the consensus protocol from the Riccati eq. (16).
 
-    Returns ``K = R^{-1} B^T P`` for the stabilizing solution of ``A^T P + P A
-    - P B R^{-1} B^T P + Q = 0`` (`control.care`), so that ``A - c B K`` is
-    Hurwitz for every ``Re c >= 1/2`` (eq. (18)).  In discrete time (a discrete
-    `control.StateSpace` or ``dt``) ``K = (R + B^T P B)^{-1} B^T P A`` from
-    `control.dare`.  The solution is verified before it is returned.
+    ``K = R^{-1} B^T P`` for the stabilizing solution of ``A^T P + P A - P B
+    R^{-1} B^T P + Q = 0`` (`control.care`), so that ``A - c B K`` is Hurwitz
+    for every ``Re c >= 1/2`` (eq. (18)); in discrete time ``K = (R + B^T P
+    B)^{-1} B^T P A`` (`control.dare`).  The solution is verified.
 
     Parameters
     ----------
@@ -200,14 +195,10 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
         None, or ``consensus_gain(sys, Q, R)`` as `control.lqr`).
     B : array_like, shape (n, n_u)
         Agent input matrix of eq. (1); a 1-D array is read as a column.
-    Q : array_like, shape (n, n), optional
-        State weight, symmetric positive definite (default ``I_n``).
-    R : array_like, shape (n_u, n_u) or float, optional
-        Input weight, symmetric positive definite (default ``I``).
+    Q, R : array_like, optional
+        State and input weights, symmetric positive definite (default identities).
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning (default: the model's, else
-        continuous time); bare ``A``, ``B`` with a discrete ``dt`` are the
-        sampled matrices.
+        Sampling time with python-control's meaning (default the model's).
     pbh_tol : float, optional
         Relative tolerance of the stabilizability test (:func:`is_stabilizable`).
     weight_tol : float, optional
@@ -233,16 +224,13 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
 
     Warns
     -----
-    HurwitzWarning
-        If ``A`` is already stable, the trivial case the paper excludes.
-    SamplingWarning
-        If the eigenvalues of ``A`` contradict the time domain given.
+    HurwitzWarning, SamplingWarning
+        ``A`` already stable; eigenvalues of ``A`` contradicting the time domain.
 
     Examples
     --------
     >>> from gcons_control import consensus_gain, harmonic_oscillator
-    >>> K, P, E = consensus_gain(*harmonic_oscillator())
-    >>> K.round(5)
+    >>> consensus_gain(*harmonic_oscillator())[0].round(5)
     array([[0.41421, 1.35219]])
 
     See Also
@@ -389,17 +377,17 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
                     progress=True):
     """Coupling-strength bounds of Theorem 1 (eq. (17)) and Theorem 3 (eq. (23)).
 
-    ``1 / (2 x)`` for ``x = min Re lambda(L-hat)`` and ``x = lambda_underline``;
-    in continuous time they hold for the gain of :func:`consensus_gain` with any
-    ``Q, R > 0``, so ``coupling_bounds(net)`` alone is enough.  In discrete time
-    (the agent is then required) the result is the intervals of ``delta`` with
-    ``|1 - delta lambda| < r`` (Hengster-Movric et al.), which may be empty.
+    ``1 / (2 x)`` for ``x = min Re lambda(L-hat)`` and ``x = lambda_underline``,
+    valid for the gain of :func:`consensus_gain` with any ``Q, R > 0``, so
+    ``coupling_bounds(net)`` alone is enough; in discrete time (agent required)
+    the intervals of ``delta`` with ``|1 - delta lambda| < r``
+    (Hengster-Movric et al.), possibly empty.
 
     Parameters
     ----------
     sys_or_A : array_like, control.StateSpace or ClusteredNetwork
-        The agent's ``A`` (then ``B`` is its input matrix), a `control.StateSpace`
-        agent (then the network is the second argument), or the network alone.
+        The agent's ``A`` (with ``B``), a `control.StateSpace` agent (the
+        network second), or the network alone.
     B : array_like, shape (n, n_u), optional
         The agent input matrix when ``sys_or_A`` is an array.
     net : ClusteredNetwork
@@ -409,20 +397,18 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
     dt : None, 0, True or float, optional
         Sampling time with python-control's meaning (default continuous time).
     method : {"auto", "dense", "sparse"}, optional
-        Spectral method of the graph layer; ``"sparse"`` is refused in discrete
-        time, which needs every eigenvalue.
+        Spectral method (``"sparse"`` is refused in discrete time).
     dense_limit : int, optional
         The dense-size guard of the spectral functions.
     pbh_tol, weight_tol : float, optional
         Passed to :func:`consensus_gain`.
     progress : bool, optional
-        Show progress bars on long eigenvalue computations (default True).
+        Show progress bars on long eigenvalue computations.
 
     Returns
     -------
     CouplingBounds
-        The bounds with the eigenvalues that set them (and, with an agent, the
-        gain).
+        The bounds with the eigenvalues that set them.
 
     Raises
     ------
@@ -431,8 +417,7 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
     NotConsensusableError
         If ``L-hat`` has a zero eigenvalue (Theorems 1-2): no bound exists.
     ParameterError, ParameterTypeError, DimensionError
-        Bad arguments (also those of :func:`consensus_gain`), named in the
-        message.
+        Bad arguments (also those of :func:`consensus_gain`), named in the message.
 
     Examples
     --------
@@ -443,8 +428,7 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
 
     See Also
     --------
-    consensus_gain, gcons_control.protocol.modal.modal_stability,
-    gcons_control.protocol.admissible.admissible_coupling
+    consensus_gain, modal_stability, admissible_coupling
     """
     A, B, net = _agent_and_network(sys_or_A, B, net)
     check_network(net)
@@ -695,12 +679,10 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
                       weight_tol=None):
     """Observer-based consensus agent for outputs ``y = C x``: gains and bounds.
 
-    The protocol of Li et al.: each agent runs ``v' = A v + B u - F w`` with
-    ``u = -K v`` and sends ``z = C (x - v)``; the network returns ``w_l = delta
-    sum_k w_lk (z_k - z_l)``.  ``K`` is the gain of :func:`consensus_gain` and
-    ``F^T`` that of the dual pair ``(A^T, C^T)``, so the bounds (17) and (23)
-    hold unchanged (in discrete time, the intervals of :func:`coupling_bounds`
-    with the observer's radius).
+    The protocol of Li et al.: each agent runs ``v' = A v + B u - F w``, ``u =
+    -K v``, and sends ``z = C (x - v)``; the network returns ``w_l = delta sum_k
+    w_lk (z_k - z_l)``.  ``K`` is the gain of :func:`consensus_gain`, ``F^T``
+    that of ``(A^T, C^T)``, so the bounds (17) and (23) hold unchanged.
 
     Parameters
     ----------
@@ -715,11 +697,11 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
     QN, RN : array_like, optional
         Weights of the filter Riccati equation, as in `control.lqe`.
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning (default: the model's, else 0).
+        Sampling time with python-control's meaning (default the model's).
     method, dense_limit : optional
         Spectral method and dense-size guard for the bounds.
     pbh_tol, weight_tol : float, optional
-        As in :func:`consensus_gain` (also for detectability and ``QN``, ``RN``).
+        As in :func:`consensus_gain` (also for detectability, ``QN`` and ``RN``).
 
     Returns
     -------
@@ -739,13 +721,12 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
     >>> import gcons_control as gc
     >>> obs = gc.observer_protocol(*gc.harmonic_oscillator(), [[1.0, 0.0]],
     ...                            gc.paper_network())
-    >>> sys, K, F = obs
-    >>> sys.input_labels, sys.output_labels, round(obs.bounds.pattern, 4)
+    >>> obs.sys.input_labels, obs.sys.output_labels, round(obs.bounds.pattern, 4)
     (['w[0]'], ['z[0]', 'y[0]'], 2.5)
 
     See Also
     --------
-    consensus_gain, coupling_bounds, control.lqr, control.lqe
+    consensus_gain, coupling_bounds, control.lqe
     """
     A, B, C, D, dt = _plant(sys_or_A, B, C, dt)
     check_choice(method, "method", ("auto", "dense", "sparse"))
