@@ -220,22 +220,20 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     Parameters
     ----------
     fn : callable
-        Called as ``fn(**params, rng=rng)`` per grid point, ``rng`` a
-        :class:`numpy.random.Generator` private to the task; returns a mapping
-        of results whose keys differ from the parameter names.  For a process
-        pool it must pickle (a module-level function).
+        Called as ``fn(**params, rng=rng)`` per grid point (``rng`` private to
+        the task); returns a mapping of results whose keys are not parameter
+        names.  A process pool needs it picklable (module level).
     grid : iterable of dict, or dict of iterables
         One dict of parameters per task, or ``{name: values}`` expanded by
         :func:`grid_product`; no parameter may be named ``rng``.
     executor : concurrent.futures.Executor, "thread", "serial" or None
-        None: a process pool created and shut down by this call; ``"thread"``:
-        a thread pool, likewise; ``"serial"``: in this process; any other
-        Executor is used as given and not shut down.
+        None: a process pool of this call; ``"thread"``: a thread pool of this
+        call; ``"serial"``: in this process; an Executor is used as given.
     progress : bool
         Show the package's progress bar, one step per task.
     seed : None, int or sequence of int
-        Root of the ``numpy.random.SeedSequence``; None draws fresh entropy
-        (kept in ``result.seed_entropy``).
+        Root of the ``numpy.random.SeedSequence`` (None: fresh, kept in
+        ``result.seed_entropy``).
     max_workers : int, optional
         Workers of the default process pool or of ``"thread"``.
     chunksize : int
@@ -251,16 +249,11 @@ def sweep(fn, grid, *, executor=None, progress=True, seed=None, max_workers=None
     Raises
     ------
     SweepTaskError
-        A task raised or returned a bad result; the message names the task,
-        its params and the worker's traceback.  The sweep stops at once.
-    KeyboardInterrupt
-        Ctrl-C stops the sweep the same way.
-    ParameterTypeError
-        For a process pool, ``fn``, a grid point or a result that does not
-        pickle (raised before any worker starts, naming the fix); a bad
-        ``grid`` or ``executor``.
-    ParameterError
-        Bad ``grid``, ``executor``, ``chunksize`` or ``max_workers`` values.
+        A task raised or returned a bad result (the task, its params and the
+        worker's traceback are named); the sweep stops at once, as on Ctrl-C.
+    ParameterTypeError, ParameterError
+        Bad arguments; for a process pool, an ``fn``, grid point or result that
+        does not pickle (named before any worker starts).
 
     Examples
     --------

@@ -263,10 +263,8 @@ def check_equitable(net):
 def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=None):
     """Coarsest refinement of a clustering that satisfies Assumption 1.
 
-    The result is unique (the EEPs refining a clustering are closed under
-    joins), invariant under relabelling and under scaling of the weights.
-    In-weights from a node's own cluster are unconstrained, but when a cluster
-    splits those between its pieces start to count.
+    Unique, invariant under relabelling and under scaling of the weights; when
+    a cluster splits, the in-weights between its pieces start to count.
 
     Parameters
     ----------
@@ -275,27 +273,19 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
         edge ``k -> l`` (self-loops ignored), or a network (its clustering and
         ``eep_tol`` are then the defaults).
     partition : sequence of sequences, or sequence of labels
-        The starting clustering, as ``clusters`` of
-        :class:`~gcons_control.graph.network.ClusteredNetwork`; required for an
-        adjacency.
+        The starting clustering, as ``clusters`` of ``ClusteredNetwork``.
     eep_tol : float, optional
         Relative tolerance of Assumption 1; ``0`` compares exactly.
 
     Returns
     -------
     clusters : tuple of tuple
-        The refined clusters by node name, numbered by first appearance (the
-        form of ``net.clusters``).
+        The refined clusters by node name (the form of ``net.clusters``).
 
     Raises
     ------
-    DimensionError
-        The adjacency is not 2-D and square.
-    ParameterError
-        The adjacency is empty or has NaN/inf, negative or non-real weights;
-        ``eep_tol`` is negative or not finite.
-    ParameterTypeError
-        The adjacency is a string or None; ``eep_tol`` is not a real number.
+    DimensionError, ParameterError, ParameterTypeError
+        A bad adjacency or ``eep_tol``, named in the message.
     ClusteringError
         ``partition`` is missing (for an adjacency) or not a partition.
 

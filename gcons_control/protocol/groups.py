@@ -278,18 +278,16 @@ def _end_states(obj, net):
 def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None):
     """Groups of clusters sharing a consensus state at the end of a response.
 
-    A cluster's consensus state is the mean of its agents' final states; two
-    clusters are in one group when their states are within ``group_tol * scale``
-    (single linkage), and intra-cluster consensus holds when every agent is
-    within ``group_tol * scale`` of its cluster mean.  A ``"cluster_means"``
-    response tells the groups only; a ``"cluster_spread"`` one, nothing.
+    A cluster's state is the mean of its agents'; clusters within ``group_tol *
+    scale`` of each other share a group (single linkage), and intra-cluster
+    consensus holds when every agent is within ``group_tol * scale`` of its
+    cluster's mean.  A ``"cluster_means"`` response tells the groups only.
 
     Parameters
     ----------
     response_or_states : ConsensusResponse, control.TimeResponseData or array_like
-        A response of :func:`~gcons_control.protocol.simulation.simulate` (its
-        last time point), any python-control response whose states (else
-        outputs) include the agents' states labelled ``x_<node>[j]``, or final
+        A response of :func:`simulate`, any python-control response whose
+        states (else outputs) include the agents' ``x_<node>[j]``, or final
         states of shape (L, n).
     net : ClusteredNetwork, optional
         The network; default the response's ``.net``.
@@ -305,14 +303,9 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
 
     Raises
     ------
-    DimensionError
-        If the states do not have ``L`` rows, or a response's labels do not say
-        which states are the agents'.
-    ParameterError
-        A response whose outputs cannot tell the groups, a response of another
-        network, a bad ``group_tol`` or ``scale``.
-    ParameterTypeError
-        ``net`` missing (for a non-response) or not a ClusteredNetwork.
+    DimensionError, ParameterError, ParameterTypeError
+        States or labels that do not say which are the agents', a response
+        that cannot tell the groups or of another network, bad arguments.
 
     Examples
     --------
@@ -324,9 +317,7 @@ def consensus_groups(response_or_states, net=None, *, group_tol=None, scale=None
 
     See Also
     --------
-    gcons_control.protocol.simulation.simulate,
-    gcons_control.protocol.pattern.asymptotic_pattern,
-    gcons_control.graph.network.ClusteredNetwork.final_state_groups
+    simulate, asymptotic_pattern, ClusteredNetwork.final_state_groups
     """
     obj = response_or_states
     is_resp = isinstance(obj, ConsensusResponse)
