@@ -215,8 +215,7 @@ def eigenvalues(net, which="laplacian", *, nonzero=False, dense_limit=None):
     net : ClusteredNetwork
         The network.
     which : {"laplacian", "quotient", "reduced"}
-        The Laplacian L, the quotient Laplacian L_G (eq. (7)) or the reduced
-        Laplacian L-hat (eqs. (10)-(13)).
+        L, the quotient Laplacian L_G (eq. (7)) or L-hat (eqs. (10)-(13)).
     nonzero : bool
         Drop the zero eigenvalues (by their count, never by a threshold).
     dense_limit : int, optional
@@ -228,20 +227,16 @@ def eigenvalues(net, which="laplacian", *, nonzero=False, dense_limit=None):
 
     Raises
     ------
-    ParameterError
-        Unknown ``which``.
-    DenseTooLargeError
-        A block is larger than ``dense_limit``.
+    ParameterError, DenseTooLargeError
+        Unknown ``which``; a block larger than ``dense_limit``.
     NotEquitableError
         ``which="reduced"`` and Assumption 1 fails.
 
     Examples
     --------
-    >>> from gcons_control import ClusteredNetwork, eigenvalues
-    >>> W = [[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]]
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
-    >>> eigenvalues(net).real, eigenvalues(net, "reduced").real
-    (array([0. , 0.5, 2. , 2.5]), array([2. , 2.5]))
+    >>> from gcons_control import eigenvalues, paper_network
+    >>> eigenvalues(paper_network(), "quotient", nonzero=True).real.round(2)
+    array([0.2, 0.2, 0.2])
 
     See Also
     --------
@@ -266,12 +261,10 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     which : {"laplacian", "quotient", "reduced"}
         ``L``, ``L_G`` or ``L-hat``.
     method : {"combinatorial", "algebraic"}
-        ``"combinatorial"`` (default, exact): the spanning-forest sizes.
-        ``"algebraic"``: a cross-check counting ``|lambda| <= zero_tol *
-        ||block||_1`` per strong-component block; a disagreement warns and
-        returns the algebraic count.
+        The spanning-forest sizes (default, exact), or a cross-check counting
+        ``|lambda| <= zero_tol * ||block||_1`` per block (a disagreement warns).
     zero_tol : float, optional
-        Tolerance of the algebraic count (default ``ZERO_RTOL``).
+        Tolerance of the algebraic count.
 
     Returns
     -------
@@ -279,13 +272,9 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
 
     Raises
     ------
-    NotEquitableError
-        ``which="reduced"`` without Assumption 1.
-    ParameterError
-        Unknown ``which`` or ``method``, or ``zero_tol`` with the combinatorial
-        method.
-    DenseTooLargeError
-        ``method="algebraic"`` on a block above the dense-size limit.
+    ParameterError, DenseTooLargeError, NotEquitableError
+        Bad arguments; an algebraic count on a too large block; ``which="reduced"``
+        without Assumption 1.
 
     Warns
     -----
@@ -294,15 +283,14 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
 
     Examples
     --------
-    >>> from gcons_control import ClusteredNetwork, zero_eigenvalue_count
-    >>> W = [[0, 0, 0, 0], [0, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]]
-    >>> net = ClusteredNetwork(W, [[0, 1], [2, 3]], convention="in")
-    >>> [zero_eigenvalue_count(net, which=w) for w in ("laplacian", "quotient", "reduced")]
-    [2, 1, 1]
+    >>> from gcons_control import paper_network, zero_eigenvalue_count
+    >>> net = paper_network()           # two roots: C3 and C1 + C4
+    >>> zero_eigenvalue_count(net), zero_eigenvalue_count(net, method="algebraic")
+    (2, 2)
 
     See Also
     --------
-    gcons_control.ClusteredNetwork.spanning_forest_size, eigenvalues
+    ClusteredNetwork.spanning_forest_size, eigenvalues
     """
     check_choice(method, "method", ("combinatorial", "algebraic"))
     b = strong_component_blocks(net, which)
@@ -419,17 +407,16 @@ def _guard_dense(net, which, method, dense_limit, what):
 def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=True):
     """``min Re lambda(L-hat)``: positive iff group consensus is possible (Lemma 2).
 
-    Sets the bound (17), ``delta >= 1 / (2 min Re lambda(L-hat))``; exactly 0,
-    known without computing, when the forest sizes differ.
+    Sets the bound (17); exactly 0, known without computing, when the forest
+    sizes differ.
 
     Parameters
     ----------
     net : ClusteredNetwork
         The network.
     method : {"auto", "dense", "sparse"}
-        Per strong-component block: LAPACK, or ARPACK ``eigs(which="SR")``
-        with its residual checked; ``"auto"`` dense up to ``AUTO_DENSE_SIZE``
-        rows, sparse above.
+        Per strong-component block: LAPACK, or ARPACK with its residual
+        checked; ``"auto"`` dense up to ``AUTO_DENSE_SIZE`` rows.
     dense_limit : int, optional
         Largest block formed densely.
     progress : bool
@@ -442,12 +429,8 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
 
     Raises
     ------
-    NotEquitableError
-        Assumption 1 fails.
-    DenseTooLargeError
-        ``method="dense"`` on a block above ``dense_limit``.
-    ConvergenceError
-        ARPACK fails three times.
+    NotEquitableError, DenseTooLargeError, ConvergenceError
+        Assumption 1 fails; a dense block above ``dense_limit``; ARPACK fails.
 
     Examples
     --------
@@ -457,7 +440,7 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
 
     See Also
     --------
-    lambda_underline, eigenvalues, gcons_control.protocol.design.coupling_bounds
+    lambda_underline, eigenvalues, coupling_bounds
     """
     check_network(net, equitable=False)
     _check_method(method)
@@ -476,9 +459,8 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
 def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     """``lambda_underline = min{Re lambda(L) : lambda != 0}`` of eq. (23).
 
-    Sets the pattern bound (23), ``delta >= 1 / (2 lambda_underline)``; under
-    Assumption 1 the smaller of the values of L_G and L-hat (Lemma 2).  The
-    zero eigenvalues are excluded by their count, never by a threshold.
+    Sets the bound (23); under Assumption 1 the smaller of the values of L_G
+    and L-hat (Lemma 2).  The zero eigenvalues are excluded by their count.
 
     Parameters
     ----------
@@ -490,15 +472,12 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
     Returns
     -------
     SpectralValue
-        ``source`` names the matrix that attained it; ``inf`` when every
-        eigenvalue is zero.
+        ``source`` names the matrix that attained it; ``inf`` if every eigenvalue is 0.
 
     Raises
     ------
-    DenseTooLargeError
-        ``method="dense"`` on a block above ``dense_limit``.
-    ConvergenceError
-        ARPACK fails three times.
+    DenseTooLargeError, ConvergenceError
+        A dense block above ``dense_limit``; ARPACK fails.
 
     Examples
     --------
@@ -509,7 +488,7 @@ def lambda_underline(net, *, method="auto", dense_limit=None, progress=True):
 
     See Also
     --------
-    min_re_reduced_eigenvalue, eigenvalues, gcons_control.protocol.design.coupling_bounds
+    min_re_reduced_eigenvalue, eigenvalues, coupling_bounds
     """
     _check_method(method)
     check_progress(progress)
