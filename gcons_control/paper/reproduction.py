@@ -366,13 +366,10 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
                      long_horizon=LONG_HORIZON, dt=None):
     """Compute every number of the paper's Section IV-B and compare.
 
-    The gain of eq. (16) for the oscillators (33), ``min Re lambda(L-hat)``,
-    ``lambda_underline``, the bounds (17) and (23), and the groups of Figs. 3-4
-    and of Theorem 3, each compared with :data:`PAPER_PUBLISHED`; notes add the
-    slow inter-cluster decay at the group bound.  With ``dt=h`` the example is
-    also sampled (`control.c2d`): its discrete gain, exact admissible sets,
-    sufficient interval and the verdicts at the paper's couplings go to
-    ``.discrete``.
+    The gain (16), ``min Re lambda(L-hat)``, ``lambda_underline``, the bounds
+    (17) and (23) and the groups of Figs. 3-4 and of Theorem 3, each against
+    :data:`PAPER_PUBLISHED`; with ``dt=h`` also the example sampled by
+    `control.c2d` (``.discrete``).
 
     Parameters
     ----------
@@ -393,8 +390,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
     Raises
     ------
     ParameterError
-        A bad ``seed``, ``horizon`` or ``long_horizon``; ``dt`` not None, 0 or
-        a finite period > 0, or longer than ``horizon``.
+        A bad ``seed``, horizon or ``dt``.
 
     Examples
     --------
@@ -405,7 +401,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
 
     See Also
     --------
-    write_paper_figures, gcons_control.paper.example.paper_network
+    write_paper_figures, paper_network
     """
     h = _check_run(seed, horizon, long_horizon, dt)
     net = paper_network()
@@ -718,10 +714,8 @@ def _sampling_figure(cmp):
 def write_paper_figures(cmp, out_dir):
     """Write the paper's figures into ``out_dir`` (created if needed).
 
-    ``fig1.png`` (a Fig.-1-like example), ``fig2.png`` (the network and its
-    quotient), ``fig3.png`` / ``fig4.png`` (trajectories at ``delta = 2.5`` /
-    ``0.4587``), ``fig4_long.png`` (the long run); a sampled comparison adds
-    ``sampled_coupling.png``, ``fig3_sampled.png`` and ``fig4_sampled.png``.
+    ``fig1.png`` .. ``fig4.png`` and ``fig4_long.png``; a sampled comparison
+    adds ``sampled_coupling.png``, ``fig3_sampled.png`` and ``fig4_sampled.png``.
 
     Parameters
     ----------

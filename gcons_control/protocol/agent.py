@@ -152,12 +152,11 @@ def agent_port(sys, inputs=None, outputs=None):
     Parameters
     ----------
     sys : control.StateSpace, control.TransferFunction or AgentPort
-        The agent, continuous or discrete time (a transfer function through
-        `control.tf2ss`).
+        The agent, continuous or discrete time.
     inputs, outputs : str, int or sequence of them, optional
         The port inputs ``w`` and outputs ``z`` by name (a base name such as
-        ``"w"`` selects ``w[0], w[1], ...``) or index; default all.  Their
-        numbers must be equal.
+        ``"w"`` selects ``w[0], w[1], ...``) or index; default all, as many of
+        each.
 
     Returns
     -------
@@ -165,12 +164,8 @@ def agent_port(sys, inputs=None, outputs=None):
 
     Raises
     ------
-    ParameterTypeError
-        If ``sys`` is not a linear python-control system.
-    ParameterError
-        If a signal is unknown or selected twice.
-    DimensionError
-        If the port has different numbers of inputs and outputs, or none.
+    ParameterTypeError, ParameterError, DimensionError
+        A nonlinear system; an unknown or repeated signal; unequal port sizes.
 
     Examples
     --------

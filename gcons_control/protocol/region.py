@@ -206,9 +206,9 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
                      tol=None):
     """The consensus region ``{sigma in C : A - sigma BK Hurwitz}`` (Schur in discrete time).
 
-    Tested on a grid of the complex plane, with the curve ``det(j omega I - A +
-    sigma BK) = 0`` (``e^{j theta}`` in discrete time) that contains its
-    boundary traced exactly from python-control's frequency response.
+    Tested on a grid, with the curve ``det(j omega I - A + sigma BK) = 0``
+    (``e^{j theta}`` in discrete time), which contains its boundary, traced
+    exactly from python-control's frequency response.
 
     Parameters
     ----------
@@ -217,12 +217,12 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
     A, B, K : array_like
         Agent model and gain, shapes (n, n), (n, n_u), (n_u, n).
     dt : None, 0, True or float, optional
-        Sampling time, python-control's meaning (default continuous time).
+        Sampling time, python-control's meaning.
     extent : (float, float, float, float), optional
         Grid window ``(re_min, re_max, im_min, im_max)``; default ``(-w, 3 w,
         -2 w, 2 w)``, ``w = 2 ||A||_2 / ||BK||_2``.
     n : int or (int, int), optional
-        Grid points along the real and imaginary axes (default (241, 201)).
+        Grid points along the real and imaginary axes.
     omega : array_like, optional
         Frequencies (discrete time: angles) of the boundary curve.
     tol : float, optional
@@ -235,10 +235,8 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
 
     Raises
     ------
-    DimensionError
-        If ``A``, ``B`` or ``K`` has an incompatible shape.
-    ParameterError
-        For a bad ``extent``, ``n``, ``omega`` or ``tol``.
+    DimensionError, ParameterError
+        Bad arguments, named in the message.
 
     Examples
     --------
@@ -250,8 +248,7 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
 
     See Also
     --------
-    gcons_control.protocol.admissible.admissible_coupling,
-    gcons_control.protocol.admissible.mode_coupling_set
+    admissible_coupling, mode_coupling_set
     """
     port, _ = agent_arguments(args, (), "consensus_region", dt=dt, strict_dtype=True)
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
