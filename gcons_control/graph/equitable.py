@@ -30,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._clusters import parse_clusters
-from .._grouping import split_sorted_runs, spread_exceeds
+from .._grouping import groups_from_labels, split_sorted_runs, spread_exceeds
 from .._memo import NetworkMemo
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
@@ -325,7 +325,7 @@ def coarsest_equitable_refinement(adjacency_or_net, partition=None, *, eep_tol=N
         labels = net.labels
     else:
         labels = parse_clusters(partition, n, nodes, name="partition")[0]
-    refined = _labels_to_clusters(_refine(A, _canonical(labels), rtol))
+    refined = groups_from_labels(_refine(A, _canonical(labels), rtol))
     if nodes is not None and tuple(nodes) != tuple(range(n)):
         # a named network: the clusters in its names, as its constructor reads them
         refined = tuple(tuple(nodes[v] for v in c) for c in refined)
@@ -339,12 +339,6 @@ def _canonical(labels):
     rank = np.empty(first.size, dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(first.size, dtype=np.int64)
     return rank[inv.ravel()]
-
-
-def _labels_to_clusters(labels):
-    order = np.argsort(labels, kind="stable")
-    counts = np.bincount(labels)
-    return tuple(tuple(part.tolist()) for part in np.split(order, np.cumsum(counts)[:-1]))
 
 
 def _ranges(starts, lengths):

@@ -182,11 +182,6 @@ def _strong_roots(n, rows, cols):
     return n_comp, comp, source_components(W, comp, n_comp)
 
 
-def _weak_components(n, rows, cols):
-    graph = sp.csr_array((np.ones(len(rows)), (cols, rows)), shape=(n, n))
-    return connected_components(graph, directed=True, connection="weak")
-
-
 def _random_quotient_edges(n, mean_degree, n_roots, alpha_range, weakly_connected, rng):
     """Edge list ``(rows, cols, alpha)`` of a random quotient: G(n, p), then minimally repaired."""
     empty = np.zeros(0, dtype=np.int64)
@@ -236,7 +231,8 @@ def _random_quotient_edges(n, mean_degree, n_roots, alpha_range, weakly_connecte
             rows, cols = rows[keep_edge], cols[keep_edge]
 
     if weakly_connected:
-        n_weak, weak = _weak_components(n, rows, cols)
+        n_weak, weak = connected_components(
+            sp.csr_array((np.ones(len(rows)), (cols, rows)), shape=(n, n)), connection="weak")
         if n_weak > 1 and n_roots is None:
             hub = int(rng.integers(n_weak))
             others = np.setdiff1d(np.arange(n_weak), [hub])
