@@ -229,24 +229,29 @@ class InputMap:
 
 
 class OutputMap:
-    """Outputs of the closed loop (4): kind, labels and ``C``."""
+    """Outputs of the closed loop (4): kind, labels and ``C`` (``kinds`` also the spreads)."""
 
-    def __init__(self, net, n, outputs, name="outputs"):
+    def __init__(self, net, n, outputs, name="outputs", kinds=OUTPUT_KINDS):
         self.net, self.n = net, n
-        self.kind, self.positions = _kind(outputs, name, OUTPUT_KINDS, net)
-        sig, L = Signals(net), net.n_agents
+        self.kind, self.positions = _kind(outputs, name, kinds, net)
+        sig, L, N = Signals(net), net.n_agents, net.n_clusters
+        self.nonrep = np.asarray(net.nonrepresentatives, dtype=np.intp)
+        self.rep = np.asarray(net.representatives, dtype=np.intp)[
+            np.asarray(net.labels)[self.nonrep]]
         if self.kind == "states":
             self.labels = sig.agents("x", range(L), n)
-        elif self.kind == "cluster_means":
-            self.labels = sig.clusters("mean", range(net.n_clusters), n)
+        elif self.kind == "chosen":
+            self.labels = sig.agents("x", self.positions.tolist(), n)
         elif self.kind == "cluster_errors":
-            if L == net.n_clusters:
+            if L == N:
                 raise ParameterError(
                     f"{name}='cluster_errors': every cluster of net is a singleton "
                     "(L = N), so there is no intra-cluster error (eq. (9))")
-            self.labels = sig.agents("e", np.asarray(net.nonrepresentatives).tolist(), n)
+            self.labels = sig.agents("e", self.nonrep.tolist(), n)
         else:
-            self.labels = sig.agents("x", self.positions.tolist(), n)
+            mean, spread = sig.clusters("mean", range(N), n), sig.clusters("spread", range(N), n)
+            self.labels = {"cluster_means": mean, "cluster_spread": spread,
+                           "cluster_stats": mean + spread}[self.kind]
 
     def matrix(self):
         """Dense ``C``, shape ``(p, n L)``."""
@@ -261,8 +266,7 @@ class OutputMap:
             lab = np.asarray(net.labels)
             E[lab, np.arange(L)] = 1.0 / np.asarray(net.cluster_sizes, float)[lab]
         else:
-            nonrep = np.asarray(net.nonrepresentatives)
-            rep = np.asarray(net.representatives)[np.asarray(net.labels)[nonrep]]
+            nonrep, rep = self.nonrep, self.rep
             E = np.zeros((nonrep.size, L))
             E[np.arange(nonrep.size), nonrep] = 1.0
             E[np.arange(nonrep.size), rep] = -1.0

@@ -53,7 +53,7 @@ from ._integrators import (
     recursion_run,
 )
 from .closedloop import KroneckerOperator
-from ._signals import NONLINEAR_OUTPUTS, OUTPUT_KINDS, InputMap, Signals, agent_positions, closed_loop_ss
+from ._signals import NONLINEAR_OUTPUTS, OUTPUT_KINDS, InputMap, OutputMap, Signals, closed_loop_ss
 from ._spectra import dense
 
 __all__ = [
@@ -203,25 +203,10 @@ class _Outputs:
         self.sizes = np.asarray(net.cluster_sizes, dtype=float)
         self.n, self.L, self.T, self.N = n, L, T, net.n_clusters
         self.spread_kind = check_choice(spread, "spread", ("max", "rms"))
-        if isinstance(outputs, str):
-            if outputs not in OUTPUT_MODES:
-                raise ParameterError(
-                    f"outputs must be one of {OUTPUT_MODES} or a sequence of agents "
-                    f"(node names, net.nodes), got {outputs!r}")
-            self.mode, self.agents = outputs, None
-        else:
-            self.mode, self.agents = "agents", agent_positions(net, outputs, "outputs")
-        self.nonrep = np.asarray(net.nonrepresentatives, dtype=np.intp)
-        self.rep = np.asarray(net.representatives, dtype=np.intp)[
-            np.asarray(net.labels)[self.nonrep]]
-        if self.mode == "cluster_errors" and self.nonrep.size == 0:
-            raise ParameterError(
-                "outputs='cluster_errors': every cluster of net is a singleton (L = N), "
-                "so there is no intra-cluster error (eq. (9))")
-        rows = {"states": L, "agents": 0 if self.agents is None else self.agents.size,
-                "cluster_errors": self.nonrep.size,
-                "cluster_means": self.N, "cluster_spread": self.N,
-                "cluster_stats": 2 * self.N}[self.mode]
+        om = OutputMap(net, n, outputs, kinds=OUTPUT_MODES)
+        self.mode = "agents" if om.kind == "chosen" else om.kind
+        self.agents, self.nonrep, self.rep, self.labels = om.positions, om.nonrep, om.rep, om.labels
+        rows = len(om.labels) // n
         nbytes = rows * n * T * 8
         if nbytes > OUTPUT_LIMIT_BYTES:
             raise DenseTooLargeError(
@@ -291,22 +276,9 @@ class _Outputs:
         k = Y.shape[1]
         self.data[:, :, int(c0):int(c0) + k] = np.einsum("mrj,mk->rjk", P, Y)
 
-    def labels(self):
-        sig, n = Signals(self.net), self.n
-        if self.mode == "states":
-            return sig.agents("x", range(self.L), n)
-        if self.mode == "agents":
-            return sig.agents("x", self.agents.tolist(), n)
-        if self.mode == "cluster_errors":
-            return sig.agents("e", self.nonrep.tolist(), n)
-        mean = sig.clusters("mean", range(self.N), n)
-        spr = sig.clusters("spread", range(self.N), n)
-        return {"cluster_means": mean, "cluster_spread": spr,
-                "cluster_stats": mean + spr}[self.mode]
-
     def response(self, t, sysname, title, params, *, dt, U=None, input_labels=None):
         Y = self.data.reshape(self.rows * self.n, self.T)
-        labels = self.labels()
+        labels = self.labels
         full = self.mode == "states"
         return ConsensusResponse(
             t, Y, states=Y if full else np.zeros((0, self.T)),
