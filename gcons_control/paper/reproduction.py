@@ -98,11 +98,10 @@ class PaperComparison(Result):
 
     Attributes
     ----------
-    rows : list of dict
-        One per published quantity: ``key``, ``quantity``, ``published``,
-        ``computed`` (display strings), ``match`` (bool) and ``values`` (data).
-    notes : list of dict
-        Computed facts the paper does not publish (``key``, ``text``, ``values``).
+    rows, notes : list of dict
+        One row per published quantity (``key``, ``quantity``, ``published``,
+        ``computed``, ``match``, ``values``), and the computed facts the paper
+        does not publish (``key``, ``text``, ``values``).
     seed, horizon, long_horizon : int, float, float
         The arguments of the run.
     data : dict
@@ -110,9 +109,7 @@ class PaperComparison(Result):
     dt : float
         0, or the sampling period ``h`` of ``paper_comparison(dt=h)``.
     discrete : dict or None
-        With ``dt = h``: the sampled example's numbers (gain, exact admissible
-        sets, the discrete sufficient interval, the verdicts at the paper's
-        couplings, the crossings and the h-sweep); None otherwise.
+        The sampled example's numbers; None without ``dt``.
     """
 
     rows: list

@@ -304,26 +304,23 @@ class CouplingBounds(Result):
 
     Attributes
     ----------
-    group : float
-        ``1 / (2 min Re lambda(L-hat))`` (eq. (17)); 0.0 when ``L-hat`` is empty.
-    pattern : float
-        ``1 / (2 lambda_underline)`` (eq. (23)); 0.0 when ``L`` has no nonzero
-        eigenvalue.
+    group, pattern : float
+        ``1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``1 / (2
+        lambda_underline)`` (eq. (23)); 0.0 for an empty spectrum, nan in
+        discrete time.
     min_re_reduced, lambda_underline : float
-        The values that set ``group`` and ``pattern``.
+        The values that set them.
     min_re_reduced_eigenvalue, lambda_underline_eigenvalue : complex
         The eigenvalues attaining them.
     method : str
         The spectral method used (``"dense"`` or ``"sparse"``).
     dt : 0, True or float
-        Sampling time; in discrete time ``group`` and ``pattern`` are nan and
-        the intervals below hold the result.
+        Sampling time.
     radius : float
-        Discrete time: the radius ``r`` of the disc ``|1 - sigma| < r`` in which
-        ``A - sigma B K`` is Schur; nan in continuous time.
+        Discrete time: ``A - sigma B K`` is Schur for ``|1 - sigma| < radius``.
     group_interval, pattern_interval : CouplingIntervals or None
-        Discrete time: the ``delta > 0`` with ``|1 - delta lambda| < r`` over
-        ``sigma(L-hat)``, and over every nonzero eigenvalue of ``L``.
+        Discrete time: the ``delta > 0`` with ``|1 - delta lambda| < radius``
+        over ``sigma(L-hat)``, and over every nonzero eigenvalue of ``L``.
     gain : ndarray or None
         The gain of :func:`consensus_gain` when an agent was given.
     """
@@ -553,31 +550,26 @@ def _disc_interval(lams, r):
 
 @dataclass(frozen=True, eq=False, repr=False)
 class ObserverProtocol(Result):
-    """An observer-based consensus agent, its gains and its coupling bounds.
-
-    Unpacks as ``sys, K, F = observer_protocol(...)``.
+    """An observer-based consensus agent, its gains and its coupling bounds (unpacks as ``sys, K, F``).
 
     Attributes
     ----------
     sys : control.StateSpace
-        The agent: states ``x[i]`` and ``v[i]`` (the observer), port inputs
-        ``w[i]``, port outputs ``z[i] = y[i] - (C v + D u)[i]`` and the measured
-        outputs ``y[j]``.
-    K : ndarray, shape (n_u, n)
-        State-feedback gain, ``u = -K v`` (that of :func:`consensus_gain`).
-    F : ndarray, shape (n, n_y)
-        Observer gain; the network sees the error mode ``A - sigma F C``.
+        The agent: states ``x[i]``, ``v[i]``, port inputs ``w[i]``, port
+        outputs ``z[i]`` and the measured outputs ``y[j]``.
+    K, F : ndarray
+        State-feedback gain (``u = -K v``) and observer gain (the network sees
+        the error mode ``A - sigma F C``).
     P, S : ndarray, shape (n, n)
         Stabilizing solutions of the control and the filter Riccati equations.
     E, E_obs : ndarray, shape (n,)
         Eigenvalues of ``A - B K`` and of ``A - F C``.
     dt : 0, True or float
-        Sampling time (python-control's meaning).
+        Sampling time.
     radius : float
-        Discrete time: ``A - sigma F C`` is Schur for ``|1 - sigma| < radius``;
-        nan in continuous time (the region is ``Re sigma >= 1/2``).
+        Discrete time: ``A - sigma F C`` is Schur for ``|1 - sigma| < radius``.
     bounds : CouplingBounds or None
-        The coupling bounds on the network given, else None.
+        The coupling bounds on the network given.
     port_inputs, port_outputs : tuple of str
         The names of the port signals ``w[i]`` and ``z[i]``.
     """

@@ -39,36 +39,30 @@ class ConsensusGroups(Result):
     Attributes
     ----------
     groups : tuple of tuple of int
-        Groups of cluster indices whose consensus states agree, each sorted,
-        ordered by their smallest cluster.
+        Groups of cluster indices whose states agree, each sorted, ordered by
+        their smallest cluster.
     labels : ndarray of int, shape (N,)
         Group index of each cluster.
     cluster_states : ndarray, shape (N, n)
         Consensus state of each cluster: the mean of its agents' states.
     intra_cluster_errors : ndarray, shape (N,)
-        ``max_{l in C_i} ||x_l - mean_i||_2`` per cluster (from a
-        ``"cluster_stats"`` response the norm of the spreads); NaN where unknown.
+        ``max_{l in C_i} ||x_l - mean_i||_2`` per cluster; NaN where unknown.
     intra_cluster_consensus : bool or None
-        Every error is ``<= group_tol * scale`` (Definition 1 at this instant)
-        and, for a response, the largest has not grown beyond the start's
-        tolerance; None when the input holds no intra-cluster information.
-    scale : float
-        Reference magnitude ``max_l ||x_l||_2``, or the ``scale`` given.
-    group_tol : float
-        Relative tolerance: states agree when within ``group_tol * scale``.
+        Every error is ``<= group_tol * scale`` and has not grown since the
+        start; None when the input cannot tell.
+    scale, group_tol : float
+        Reference magnitude ``max_l ||x_l||_2`` (or the one given) and the
+        relative tolerance: states agree within ``group_tol * scale``.
     time : float or None
         Time instant of the states (None for raw states).
     cluster_names : tuple
         The user's cluster names, by index.
-    source : str
-        What was read: ``"array"``, ``"states"``, ``"agents"``,
-        ``"cluster_means"`` or ``"cluster_stats"``.
-    note : str
-        What the source could not tell (empty when it told everything).
-    growth : float or None
-        ``||x(T)|| / ||x(t0)||`` of what was read from a response.
-    error_growth : float or None
-        Largest intra-cluster error at the end over the largest at the start.
+    source, note : str
+        What was read (``"array"``, ``"states"``, ``"agents"``,
+        ``"cluster_means"``, ``"cluster_stats"``) and what it could not tell.
+    growth, error_growth : float or None
+        ``||x(T)|| / ||x(t0)||`` of a response, and the same ratio of its
+        largest intra-cluster errors.
     """
 
     groups: tuple

@@ -41,20 +41,15 @@ class ConsensusRegion(Result):
     A, B, K : ndarray
         Read-only copies of the agent model and gain.
     re, im : ndarray
-        Grid axes (real and imaginary parts).
-    mask : ndarray of bool, shape (len(im), len(re))
-        ``mask[i, j]``: ``re[j] + 1j * im[i]`` is in ``S``.
-    abscissa : ndarray of float, same shape
-        Spectral abscissa (discrete time: radius) of ``A - sigma BK``.
-    boundary : ndarray of complex
+        Grid axes.
+    mask, abscissa : ndarray, shape (len(im), len(re))
+        ``re[j] + 1j im[i]`` in ``S``, and the spectral abscissa (radius) there.
+    boundary, boundary_omega : ndarray
         Points ``sigma`` where ``A - sigma BK`` has an eigenvalue on the
-        imaginary axis (unit circle): ``-1 / G`` for the loop ``G = K (sI -
-        A)^{-1} B``, or ``-1 / mu`` for each eigenvalue ``mu`` of ``G`` when
-        ``n_u > 1``; this curve contains the boundary of ``S``.
-    boundary_omega : ndarray of float
-        The frequency (discrete time: angle) of each boundary point.
+        imaginary axis (unit circle), a curve containing the boundary of ``S``,
+        and their frequencies (angles).
     boundary_kind : str
-        ``"curve"`` (``n_u = 1``, ordered by frequency) or ``"points"``.
+        ``"curve"`` (``n_u = 1``, ordered) or ``"points"``.
     tol : float
         Hurwitz tolerance.
     dt : 0, True or float
