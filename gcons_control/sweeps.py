@@ -354,10 +354,7 @@ def _field_dtype(values):
 
 
 def to_structured(records):
-    """A list of records (dicts with the same keys) as a numpy structured array.
-
-    Field types are inferred per key: bool, int64, float64, complex128,
-    strings, fixed-shape numeric arrays, else object.
+    """Records (dicts with the same keys) as a numpy structured array, field types inferred.
 
     Parameters
     ----------

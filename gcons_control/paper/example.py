@@ -33,11 +33,9 @@ PAPER_INTER_EDGES = ((7, 1), (8, 2), (1, 7), (2, 8), (7, 3), (7, 4), (8, 3),
 def paper_network(*, sparse=False):
     """The 10-agent network of the paper's Section IV-B (Fig. 2), reconstructed.
 
-    Fig. 2 is not in the paper's source; this graph is one consistent with
-    every published number (clusters C1 = {1, 2}, ..., C5 = {9, 10}, weights 1
-    inside and 0.1 between clusters, edges :data:`PAPER_INTRA_EDGES` and
-    :data:`PAPER_INTER_EDGES`), not the authors' drawing.  Nodes are named 1-10
-    as in the paper.
+    Fig. 2 is not in the paper's source; this graph (weights 1 inside and 0.1
+    between the clusters C1 = {1, 2}, ..., C5 = {9, 10}) is consistent with
+    every published number, not the authors' drawing.
 
     Parameters
     ----------
@@ -47,6 +45,7 @@ def paper_network(*, sparse=False):
     Returns
     -------
     ClusteredNetwork
+        Nodes named 1-10, clusters C1-C5.
 
     Raises
     ------
@@ -56,13 +55,12 @@ def paper_network(*, sparse=False):
     Examples
     --------
     >>> from gcons_control import paper_network
-    >>> net = paper_network()
-    >>> net.nodes[:3], net.cluster_names[:2], net.final_state_groups()
-    ((1, 2, 3), ('C1', 'C2'), ((0, 1, 3), (2,), (4,)))
+    >>> paper_network().final_state_groups()        # C1, C2, C4 | C3 | C5
+    ((0, 1, 3), (2,), (4,))
 
     See Also
     --------
-    harmonic_oscillator, gcons_control.paper.reproduction.paper_comparison
+    harmonic_oscillator, paper_comparison
     """
     sparse = check_bool(sparse, "sparse")
     W = np.zeros((10, 10))
@@ -84,10 +82,8 @@ def harmonic_oscillator():
 
     Returns
     -------
-    A : (2, 2) ndarray
-        State matrix.
-    B : (2, 1) ndarray
-        Input matrix.
+    A, B : ndarray, shapes (2, 2) and (2, 1)
+        State and input matrices.
 
     Examples
     --------

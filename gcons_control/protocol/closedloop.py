@@ -1,11 +1,7 @@
 """Closed-loop systems of the group consensus protocol, eqs. (4) and (9).
 
-:func:`closed_loop` builds the whole network as a `control.StateSpace`,
-:func:`error_system` the intra-cluster differences, and
-:func:`closed_loop_operator` the matrix of eq. (4) without a dense array.
-States are stacked agent by agent, ``x = [x_0^T, ..., x_{L-1}^T]^T``.
-
-Every signal of one agent shares one base indexed ``[0..n-1]``, so
+States are stacked agent by agent, ``x = [x_0^T, ..., x_{L-1}^T]^T``.  Every
+signal of one agent shares one base indexed ``[0..n-1]``, so
 python-control's range syntax (``"x_3[0:2]"`` or ``"x_3"``) selects one agent:
 
 ==========================  ==============================================
@@ -246,10 +242,7 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
 # The operator (large networks)
 
 class KroneckerOperator(spla.LinearOperator):
-    """``M = I_L (x) A - delta L (x) BK`` applied through its Kronecker structure.
-
-    ``M x`` is ``X A^T - delta L (X K^T) B^T`` on the ``(L, n)`` layout ``X``
-    of ``x``: memory O(nnz(L) + n L).  Built by :func:`closed_loop_operator`.
+    """``M = I_L (x) A - delta L (x) BK`` as a LinearOperator on the Kronecker structure, O(nnz(L) + n L).
 
     Attributes
     ----------
