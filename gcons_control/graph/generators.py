@@ -366,8 +366,9 @@ def random_equitable_network(n_clusters, cluster_sizes, *, quotient=None,
     For every quotient edge ``j -> i`` every agent of cluster ``i`` gets
     in-edges from ``min(inter_degree, |C_j|)`` random agents of cluster ``j``
     whose weights sum to ``alpha_ij``, so Assumption 1 holds and the quotient is
-    ``alpha``; with ``ensure_cluster_spanning_trees`` the network is group
-    consensusable (Theorem 2).  The cost is linear in the number of edges.
+    ``alpha`` (to round-off); with ``ensure_cluster_spanning_trees`` the
+    network is group consensusable (Theorem 2).  The cost is linear in the
+    number of edges for small degrees.
 
     Parameters
     ----------

@@ -416,7 +416,8 @@ def min_re_reduced_eigenvalue(net, *, method="auto", dense_limit=None, progress=
         The network.
     method : {"auto", "dense", "sparse"}
         Per strong-component block: LAPACK, or ARPACK with its residual
-        checked; ``"auto"`` dense up to ``AUTO_DENSE_SIZE`` rows.
+        checked; ``"auto"`` dense up to ``AUTO_DENSE_SIZE`` rows while the
+        total dense work stays moderate, ARPACK otherwise.
     dense_limit : int, optional
         Largest block formed densely.
     progress : bool

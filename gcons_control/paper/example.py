@@ -60,7 +60,7 @@ def paper_network(*, sparse=False):
 
     See Also
     --------
-    harmonic_oscillator, paper_comparison
+    harmonic_oscillator, gcons_control.paper.reproduction.paper_comparison
     """
     sparse = check_bool(sparse, "sparse")
     W = np.zeros((10, 10))

@@ -48,8 +48,8 @@ class ConsensusGroups(Result):
     intra_cluster_errors : ndarray, shape (N,)
         ``max_{l in C_i} ||x_l - mean_i||_2`` per cluster; NaN where unknown.
     intra_cluster_consensus : bool or None
-        Every error is ``<= group_tol * scale`` and has not grown since the
-        start; None when the input cannot tell.
+        Every error is ``<= group_tol * scale`` and, for a response, has not
+        grown beyond the start's tolerance; None when the input cannot tell.
     scale, group_tol : float
         Reference magnitude ``max_l ||x_l||_2`` (or the one given) and the
         relative tolerance: states agree within ``group_tol * scale``.
