@@ -1,6 +1,6 @@
 """Assumption 1 (external equitable partitions) and the coarsest refinement.
 
-Assumption 1 asks that every agent of cluster ``C_i`` receive the same total
+Assumption 1 [3]_ asks that every agent of cluster ``C_i`` receive the same total
 in-weight ``w(l, C_j) = sum_{k in C_j} w_lk`` from every *other* cluster
 ``C_j``: the clustering is an *external equitable partition* (EEP) [1]_
 [2]_.  For each pair ``(i, j)`` the in-weights of the nodes of ``C_i`` are
