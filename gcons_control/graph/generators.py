@@ -91,36 +91,26 @@ def _as_sizes(cluster_sizes, n_clusters, default_n=None):
 
 
 def _quotient_edges_from_matrix(quotient, n_clusters):
-    """Edge list ``(i, j, alpha_ij)`` of a user quotient, sorted by (i, j)."""
-    if sp.issparse(quotient):
-        if quotient.dtype.kind not in "biuf":
-            raise ParameterTypeError(f"quotient must have real numeric entries, got dtype "
-                                 f"{quotient.dtype}")
-        q = sp.coo_array(quotient)
-        q.sum_duplicates()
-        shape = q.shape
-        rows, cols, vals = q.row, q.col, q.data
-    else:
+    """``(N, i, j, alpha_ij)``: the edge list of a user quotient, sorted by (i, j)."""
+    q = quotient
+    if not sp.issparse(q):
         try:
-            dense = np.asarray(quotient)
+            q = np.asarray(q)
         except Exception as exc:  # pragma: no cover - exotic inputs
             raise ParameterTypeError(f"quotient must be an array-like or scipy.sparse matrix "
-                                 f"({exc})") from None
-        if dense.dtype == object or not (np.issubdtype(dense.dtype, np.number)
-                                         or dense.dtype == np.bool_):
-            raise ParameterTypeError(f"quotient must be numeric, got dtype {dense.dtype}")
-        if np.iscomplexobj(dense):
-            raise ParameterTypeError("quotient must be real, got a complex array")
-        shape = dense.shape
-        if dense.ndim == 2:
-            rows, cols = np.nonzero(dense)
-            vals = dense[rows, cols]
-        else:
-            rows = cols = vals = None
+                                     f"({exc})") from None
+        if q.dtype == object or not (np.issubdtype(q.dtype, np.number) or q.dtype == np.bool_):
+            raise ParameterTypeError(f"quotient must be numeric, got dtype {q.dtype}")
+    if q.dtype.kind not in "biuf":
+        raise ParameterTypeError(f"quotient must have real entries, got dtype {q.dtype}")
+    shape = q.shape
     if len(shape) != 2 or shape[0] != shape[1]:
         raise DimensionError(f"quotient must be a square (N, N) matrix, got shape {shape}")
     if n_clusters is not None and shape[0] != n_clusters:
         raise DimensionError(f"quotient has shape {shape} but n_clusters is {n_clusters}")
+    q = sp.coo_array(q)
+    q.sum_duplicates()
+    rows, cols, vals = q.row, q.col, q.data
     vals = np.asarray(vals, dtype=np.float64)
     if not np.all(np.isfinite(vals)):
         raise ParameterError("quotient contains NaN or infinite entries")
