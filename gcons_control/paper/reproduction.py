@@ -130,10 +130,6 @@ class PaperComparison(Result):
         """True when every published quantity matches."""
         return all(r["match"] for r in self.rows)
 
-    def to_dict(self):
-        """JSON-safe plain data without ``data`` (what ``gcons-control paper --json`` prints)."""
-        return super().to_dict()
-
     def _to_dict(self, d):
         d["network"] = ("gcons_control.paper.example.paper_network() (a reconstruction "
                         "of the paper's Fig. 2 consistent with every published number)")
@@ -215,11 +211,14 @@ def _between(net, resp, tail_fraction=0.25):
             "residual_sim": res_sim, "between_pi": ok_pi, "between_sim": ok_sim}
 
 
+def _row(key, quantity, published, computed, match, values):
+    return {"key": key, "quantity": quantity, "published": published, "computed": computed,
+            "match": bool(match), "values": values}
+
+
 def _groups_row(key, quantity, published, found, match):
-    return {"key": key, "quantity": quantity,
-            "published": f"{len(published)}: {_cluster_set(published)}",
-            "computed": f"{len(found)}: {_cluster_set(found)}",
-            "match": bool(match), "values": [list(g) for g in found]}
+    return _row(key, quantity, f"{len(published)}: {_cluster_set(published)}",
+                f"{len(found)}: {_cluster_set(found)}", match, [list(g) for g in found])
 
 
 def _published_rows(net, K, mre, lam, bounds, g_pat, g_grp, btw, horizon):
@@ -232,37 +231,34 @@ def _published_rows(net, K, mre, lam, bounds, g_pat, g_grp, btw, horizon):
     g_pred = tuple(tuple(g) for g in net.final_state_groups())
     ok_btw = btw["between_pi"] and btw["between_sim"]
     T = f"{horizon:.0f}"
-    row = lambda key, quantity, published, computed, match, values: {  # noqa: E731
-        "key": key, "quantity": quantity, "published": published, "computed": computed,
-        "match": bool(match), "values": values}
     k = K.ravel()
     return [
-        row("K", "K = B^T P (Riccati eq. (16), Q = I)",
-            "[" + ", ".join(f"{v:.4f}" for v in pub["K"]) + "]",
-            "[" + ", ".join(f"{v:.4f}" for v in k) + "]",
-            k.size == len(pub["K"]) and all(map(_matches, k, pub["K"])), k.tolist()),
-        row("min_re_reduced", "min Re lambda(L-hat)", f"{pub['min_re_reduced']}",
-            f"{mre:.4f}", _matches(mre, pub["min_re_reduced"]), mre),
-        row("lambda_underline", "lambda_underline", f"{pub['lambda_underline']}",
-            f"{lam:.4f}", _matches(lam, pub["lambda_underline"]), lam),
-        row("delta_pattern", "delta = 1/(2 lambda_underline), eq. (23)",
-            f"{pub['delta_pattern']}", f"{d_pat:.4f}",
-            _matches(d_pat, pub["delta_pattern"]), float(d_pat)),
-        row("delta_group", "delta = 1/(2 min Re lambda(L-hat)), eq. (17)",
-            f"{pub['delta_group']}", f"{d_grp:.5f}",
-            _matches(d_grp, pub["delta_group"]), float(d_grp)),
-        row("assumptions", "Assumption 1 and cluster spanning trees", "yes, yes",
-            f"{'yes' if eq else 'no'}, {'yes' if cst else 'no'}", eq and cst,
-            {"equitable": eq, "cluster_spanning_trees": cst}),
+        _row("K", "K = B^T P (Riccati eq. (16), Q = I)",
+             "[" + ", ".join(f"{v:.4f}" for v in pub["K"]) + "]",
+             "[" + ", ".join(f"{v:.4f}" for v in k) + "]",
+             k.size == len(pub["K"]) and all(map(_matches, k, pub["K"])), k.tolist()),
+        _row("min_re_reduced", "min Re lambda(L-hat)", f"{pub['min_re_reduced']}",
+             f"{mre:.4f}", _matches(mre, pub["min_re_reduced"]), mre),
+        _row("lambda_underline", "lambda_underline", f"{pub['lambda_underline']}",
+             f"{lam:.4f}", _matches(lam, pub["lambda_underline"]), lam),
+        _row("delta_pattern", "delta = 1/(2 lambda_underline), eq. (23)",
+             f"{pub['delta_pattern']}", f"{d_pat:.4f}",
+             _matches(d_pat, pub["delta_pattern"]), float(d_pat)),
+        _row("delta_group", "delta = 1/(2 min Re lambda(L-hat)), eq. (17)",
+             f"{pub['delta_group']}", f"{d_grp:.5f}",
+             _matches(d_grp, pub["delta_group"]), float(d_grp)),
+        _row("assumptions", "Assumption 1 and cluster spanning trees", "yes, yes",
+             f"{'yes' if eq else 'no'}, {'yes' if cst else 'no'}", eq and cst,
+             {"equitable": eq, "cluster_spanning_trees": cst}),
         _groups_row("groups_at_delta_pattern",
                     f"groups at delta = {pub['delta_pattern']} (simulation, t = {T} s)",
                     pub_pat, g_pat.groups, g_pat.matches(pub_pat)),
         _groups_row("groups_theorem3",
                     f"groups at delta >= {pub['delta_pattern']} (Theorem 3, Pi)",
                     pub_pat, g_pred, g_pred == tuple(sorted(pub_pat))),
-        row("c5_between", f"C5 between C1 and C3 at delta = {pub['delta_pattern']}", "yes",
-            f"{'yes' if ok_btw else 'no'}: C5 = {btw['a_pi']:.3f} C1 + "
-            f"{1 - btw['a_pi']:.3f} C3 (Pi), {btw['a_sim']:.3f} (simulation)", ok_btw, btw),
+        _row("c5_between", f"C5 between C1 and C3 at delta = {pub['delta_pattern']}", "yes",
+             f"{'yes' if ok_btw else 'no'}: C5 = {btw['a_pi']:.3f} C1 + "
+             f"{1 - btw['a_pi']:.3f} C3 (Pi), {btw['a_sim']:.3f} (simulation)", ok_btw, btw),
         _groups_row("groups_at_delta_group",
                     f"groups at delta = {pub['delta_group']} (simulation, t = {T} s)",
                     pub_grp, g_grp.groups, g_grp.matches(pub_grp)),
