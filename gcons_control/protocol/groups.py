@@ -178,10 +178,8 @@ def _last_column(Y, what, col=-1):
 
 
 def _same_network(resp_net, net):
-    if resp_net is net:
-        return True
-    return (resp_net.n_agents == net.n_agents
-            and np.array_equal(np.asarray(resp_net.labels), np.asarray(net.labels)))
+    return resp_net is net or (resp_net.n_agents == net.n_agents and np.array_equal(
+        np.asarray(resp_net.labels), np.asarray(net.labels)))
 
 
 def _from_agents(X, net, positions):
