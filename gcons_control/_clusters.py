@@ -52,6 +52,10 @@ def _index_array(members, what):
     return arr.astype(np.intp)
 
 
+class IndexNames(tuple):
+    """The names ``0..N-1`` of clusters named by their indices (a tuple)."""
+
+
 def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
     """Read a clustering of ``n`` nodes: the one parser of the package.
 
@@ -83,7 +87,7 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
         Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``.
     names : tuple
         The cluster names: the labels (label form), the keys (mapping of
-        clusters) or ``0..N-1``.
+        clusters) or ``0..N-1`` (then an :class:`IndexNames`).
 
     Raises
     ------
@@ -193,7 +197,7 @@ def _parse_partition(clusters, n, nodes, name):
     offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
     labels = np.empty(n, dtype=np.intp)
     labels[order] = np.repeat(np.arange(len(parts)), sizes)
-    return labels, order.astype(np.intp), offsets, tuple(range(len(parts)))
+    return labels, order.astype(np.intp), offsets, IndexNames(range(len(parts)))
 
 
 def _parse_labels(clusters, n, name):
@@ -224,7 +228,7 @@ def _parse_labels(clusters, n, name):
             else:
                 order = np.argsort(labels, kind="stable").astype(np.intp, copy=False)
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
-            return labels, order, offsets, tuple(range(sizes.size))
+            return labels, order, offsets, IndexNames(range(sizes.size))
     if fast:
         uniq, first, inv = np.unique(arr, return_index=True, return_inverse=True)
         by_first = np.argsort(first, kind="stable")

@@ -16,10 +16,9 @@ class NetworkMemo:
         self._store = weakref.WeakKeyDictionary()
 
     def get(self, net, key, compute):
-        if not hasattr(net, "laplacian"):
-            # every memoized computation is of a network: say so, typed
-            from ._validation import check_network
-            check_network(net, equitable=False)
+        # every memoized computation is of a network: say so, typed
+        from ._validation import check_network
+        check_network(net, equitable=False)
         d = self._store.get(net)
         if d is None:
             d = self._store[net] = {}

@@ -24,6 +24,7 @@ import math
 import numbers
 import operator
 import warnings
+from inspect import getattr_static
 
 import numpy as np
 import scipy.sparse as sp
@@ -464,8 +465,9 @@ def check_network(net, *, equitable=True, name="net"):
     a networkx graph by ``ClusteredNetwork.from_networkx``, from a matrix by
     ``ClusteredNetwork(adjacency, clusters)``.
     """
-    if not (hasattr(net, "check_equitable") and hasattr(net, "laplacian")
-            and hasattr(net, "clusters")):
+    # looked up without running a property (net.laplacian would build a copy)
+    if not all(getattr_static(net, a, None) is not None
+               for a in ("check_equitable", "laplacian", "clusters")):
         kind = type(net)
         what = f"{kind.__module__}.{kind.__name__}" if kind.__module__ != "builtins" \
             else kind.__name__

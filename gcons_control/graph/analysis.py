@@ -369,9 +369,9 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     if spectral_quantities is None:
         spectral_quantities = net.n_agents <= AUTO_DENSE_SIZE
     reasons = []
-    cname = _plain_names(net.cluster_names)
-
-    by_index = _is_range(cname)                    # named by their indices: no lookup
+    by_index = getattr(net, "_by_index", False)    # named by their indices: no lookup
+    cname = list(range(net.n_clusters)) if by_index else _plain_names(net.cluster_names)
+    by_index = by_index or _is_range(cname)
     if by_index:
         def clusters_named(ids):
             return list(ids)

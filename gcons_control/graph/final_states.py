@@ -315,52 +315,81 @@ def _sparse_cluster_weights(net, progress=True):
     R = r.membership
     counts = np.diff(R.indptr)
     ex = np.flatnonzero(counts == 1)
-    ex_col = R.indices[R.indptr[ex]]
+    reach_of = np.full(N, -1, dtype=np.intp)          # the reach of an exclusive cluster
+    reach_of[ex] = R.indices[R.indptr[ex]]
     F = r.sets("common")[0]
-    rows, cols, vals = [ex], [ex_col], [np.ones(ex.size)]
+    rows, cols, vals = [ex], [reach_of[ex]], [np.ones(ex.size)]
     if F.size:
-        Lq = net.csr.quotient_laplacian
-        inF = np.zeros(N, dtype=bool)
-        inF[F] = True
-        rowsF = sp.csr_array(Lq[F])
-        LF = sp.csr_array(rowsF[:, F])
-        # the exclusive clusters' weights: the indicator of their reach
-        E = sp.csr_array((np.ones(ex.size), (np.arange(ex.size), ex_col)), shape=(ex.size, m))
-        rhs = -sp.csr_array(rowsF[:, ex] @ E)
+        A = net.csr.quotient_adjacency
+        nF = F.size
+        at_F = np.full(N, -1, dtype=np.intp)
+        at_F[F] = np.arange(nF)
+        # the quotient's in-edges of F: L_G,F = diag(alpha 1) - alpha on F x F,
+        # and -L_G,FR U_R = alpha_FR times the exclusive clusters' indicator
+        row, col, w = _rows_of(A, F)
+        inner = at_F[col] >= 0
+        # (every cluster of F hears another one: no row of F is empty)
+        deg = np.add.reduceat(w, np.r_[0, np.cumsum(np.diff(A.indptr)[F])[:-1]])
+        LF = sp.csr_array((np.r_[-w[inner], deg],
+                           (np.r_[row[inner], np.arange(nF)],
+                            np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
         # rows of Pi sum to one (L_G 1 = 0): the reach holding the most
         # clusters of F is not solved for, its weight being 1 minus the
         # others where it reaches
-        RF = sp.csr_array(R[F])
-        drop = int(np.argmax(np.bincount(RF.indices, minlength=m)))
+        r_row, r_col, _ = _rows_of(R, F)
+        drop = int(np.argmax(np.bincount(r_col, minlength=m)))
         keep = np.flatnonzero(np.arange(m) != drop)
+        col_of = np.arange(m) - (np.arange(m) > drop)   # reach -> column among keep
+        outer = ~inner & (reach_of[col] != drop)
+        rhs = sp.csr_array((w[outer], (row[outer], col_of[reach_of[col[outer]]])),
+                           shape=(nF, m - 1))
         # F is a union of strong components of the quotient: theirs, renumbered
         comp_F = topology.quotient_condensation(net).labels[F]
         blocks = unique_ints(comp_F)
-        X = msolve(LF, sp.csr_array(rhs[:, keep]),
-                   what="Theorem 3 final states (L_G on the common part F)", progress=progress,
+        X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
+                   progress=progress,
                    components=(blocks.size, np.searchsorted(blocks, comp_F)))
         # a run of blocks solved together for all its columns leaves rounding
         # (~eps) where a reach does not reach: the exact weights vanish off
         # the reaches' membership
-        X = sp.csr_array(X.multiply(RF[:, keep]))
-        X.eliminate_zeros()
-        X.sort_indices()
-        tot = np.asarray(X.sum(axis=1)).ravel()
-        has_drop = RF[:, [drop]].toarray().ravel().astype(bool)
+        X = sp.csr_array(X)
+        X.sum_duplicates()
+        x_row = np.repeat(np.arange(nF), np.diff(X.indptr))
+        has_drop = np.zeros(nF, dtype=bool)
+        has_drop[r_row[r_col == drop]] = True
+        member = r_col != drop
+        key_R = r_row[member].astype(np.int64) * m + col_of[r_col[member]]
+        key_X = x_row.astype(np.int64) * m + X.indices
+        ok = X.data != 0
+        if key_R.size:
+            ok &= key_R[np.minimum(np.searchsorted(key_R, key_X), key_R.size - 1)] == key_X
+        else:
+            ok[:] = False
+        x_row, x_col, x_val = x_row[ok], X.indices[ok], X.data[ok]
+        tot = np.bincount(x_row, weights=x_val, minlength=nF)
         # a row without that reach: its last weight is 1 minus its others
-        fix = np.flatnonzero(~has_drop & (np.diff(X.indptr) > 0))
-        last = X.indptr[fix + 1] - 1
-        X.data[last] = 1.0 - (tot[fix] - X.data[last])
-        Xc = sp.coo_array(X)
+        n_in = np.bincount(x_row, minlength=nF)
+        fix = np.flatnonzero(~has_drop & (n_in > 0))
+        last = np.cumsum(n_in)[fix] - 1
+        x_val[last] = 1.0 - (tot[fix] - x_val[last])
         d = np.flatnonzero(has_drop)
-        rows += [F[Xc.row], F[d]]
-        cols += [keep[Xc.col], np.full(d.size, drop)]
-        vals += [Xc.data, 1.0 - tot[d]]
+        rows += [F[x_row], F[d]]
+        cols += [keep[x_col], np.full(d.size, drop)]
+        vals += [x_val, 1.0 - tot[d]]
     Ub = sp.csr_array((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(N, m))
     Ub.sum_duplicates()
-    Ub.sort_indices()
     return read_only(Ub)              # memoized per network
+
+
+def _rows_of(A, rows):
+    """The entries of the listed rows of the CSR ``A``: ``(row, col, value)``
+    arrays, ``row`` the position in ``rows`` (rows in order, each row's
+    entries in A's order)."""
+    lo = A.indptr[rows]
+    cnt = A.indptr[np.asarray(rows) + 1] - lo
+    at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+    return np.repeat(np.arange(len(rows)), cnt), A.indices[at], A.data[at]
 
 
 def _cluster_weights(net, progress=True):

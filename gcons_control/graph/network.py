@@ -34,7 +34,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from .._clusters import parse_clusters
+from .._clusters import IndexNames, parse_clusters
 from .._results import locked, read_only
 from .._routes import check_dense_size
 from .._tolerances import EEP_RTOL
@@ -85,7 +85,7 @@ def _check_nodes(nodes, n):
 
 def _check_cluster_names(names, N, default):
     if names is None:
-        return default
+        return tuple(default)
     if isinstance(names, (str, bytes)) or not hasattr(names, "__len__"):
         raise ClusteringError(f"cluster_names must be a sequence of {N} names, got "
                               f"{type(names).__name__}")
@@ -248,11 +248,9 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     Notes
     -----
-    Sparse input stays sparse; the matrix properties are computed once and
-    returned as fresh copies (ndarrays for a dense network, sparse arrays
-    for a sparse one), and :attr:`csr` gives them as read-only
-    ``csr_array`` s.  ``adjacency`` of a dense network is a read-only copy
-    of the input; the caller's arrays are never modified.
+    The matrices are computed once and returned as fresh copies (dense like
+    the input), as read-only ``csr_array`` s by :attr:`csr`; the caller's
+    arrays are never modified.
 
     Examples
     --------
@@ -290,6 +288,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         self._labels = read_only(labels)
         self._order = read_only(order)
         self._offsets = read_only(offsets)
+        self._by_index = cluster_names is None and isinstance(names, IndexNames)  # 0..N-1
         self._cluster_names = _check_cluster_names(cluster_names, offsets.size - 1, names)
         if convention is None and dense is not None:
             equitable.warn_if_direction_ambiguous(self)
