@@ -8,6 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ._components import stable_order
 from .exceptions import ClusteringError
 
 __all__ = []
@@ -226,7 +227,7 @@ def _parse_labels(clusters, n, name):
             if np.all(labels[1:] >= labels[:-1]):      # nodes already cluster by cluster
                 order = np.arange(n, dtype=np.intp)
             else:
-                order = np.argsort(labels, kind="stable").astype(np.intp, copy=False)
+                order = stable_order(labels)
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
             return labels, order, offsets, IndexNames(range(sizes.size))
     if fast:
@@ -245,7 +246,7 @@ def _parse_labels(clusters, n, name):
         except TypeError as exc:
             raise ClusteringError(f"{name} labels must be hashable: {exc}") from None
         names = tuple(mapping)
-    order = np.argsort(labels, kind="stable").astype(np.intp)
+    order = stable_order(labels).astype(np.intp, copy=False)
     sizes = np.bincount(labels)
     offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
     return labels, order, offsets, names

@@ -50,6 +50,25 @@ def unique_ints(x):
     return x[keep]
 
 
+def stable_order(x):
+    """``np.argsort(x, kind="stable")`` of a nonnegative integer array, by one
+    ``np.sort`` of the distinct keys ``x * n + position`` (several times
+    faster than numpy's stable argsort of 64-bit integers); other input,
+    or keys that would overflow, by ``np.argsort``."""
+    x = np.asarray(x)
+    n = x.size
+    if n < 2 or x.dtype.kind not in "iub" or np.all(x[1:] >= x[:-1]):
+        return np.argsort(x, kind="stable")        # (already sorted: one pass)
+    top = int(x.max())
+    if x.min() < 0 or top >= (2**62) // n:
+        return np.argsort(x, kind="stable")
+    key = x.astype(np.int64) * n
+    key += np.arange(n)
+    key.sort()
+    key -= (key // n) * n
+    return key.astype(np.intp, copy=False)
+
+
 def first_node_of(labels, components):
     """The smallest node index of each listed component."""
     labels = np.asarray(labels)

@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ._components import unique_ints
+from ._components import stable_order, unique_ints
 from ._tolerances import EEP_RTOL, EIG_COND_FACTOR, EIG_RTOL, EPS, ZERO_RTOL
 from .exceptions import ParameterError
 
@@ -116,12 +116,12 @@ def sets_from_labels(labels):
     n = lab.size
     if n == 0:
         return np.zeros(0, dtype=np.intp), np.zeros(1, dtype=np.intp)
-    order = np.argsort(lab, kind="stable")         # by label, then by item
+    order = stable_order(lab)                      # by label, then by item
     bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
     if bounds.size == n + 1:                 # every item alone
         return np.arange(n), np.arange(n + 1)
     # disjoint sorted groups: ordered by their smallest (first) member
-    rank = np.argsort(order[bounds[:-1]], kind="stable")
+    rank = stable_order(order[bounds[:-1]])
     lo, size = bounds[:-1][rank], np.diff(bounds)[rank]
     ptr = np.r_[0, np.cumsum(size)]
     return order[np.repeat(lo - ptr[:-1], size) + np.arange(n)], ptr
@@ -171,7 +171,7 @@ def _candidate_pairs(points, radius):
 def _window_pairs(p, radius):
     """Pairs ``(i, j)`` of indices with ``|p_i - p_j| <= radius``."""
     n = p.size
-    order = np.argsort(p, kind="stable")
+    order = np.argsort(p)                 # (ties: the same pairs in any order)
     ps = p[order]
     out = []
     # window: for each i, the run of j > i with ps[j] - ps[i] <= radius
@@ -263,7 +263,7 @@ def _unique_sparse_rows(X):
             for c in range(k):
                 h += vals[:, c] * wv[c]
                 h += cols[:, c] * wc[c]
-            o = np.argsort(h, kind="stable")
+            o = np.argsort(h)        # (equal hashes are ordered below)
             hs = h[o]
             tie = np.zeros(r.size, dtype=bool)
             tie[1:] = hs[1:] == hs[:-1]

@@ -38,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._components import strong_components, topological_components, unique_ints
+from .._components import stable_order, strong_components, topological_components, unique_ints
 from .._tolerances import SOLVE_RTOL
 from .._progress import progress_bar
 from ..exceptions import ConvergenceError
@@ -264,7 +264,7 @@ def _segments(M, direct_block, components=None):
     permuted ``Mp``) and its segments ``(lo, hi, big)``: each block larger
     than ``direct_block`` alone, runs of small blocks together."""
     nb, lab = topological_order(M, components)
-    order = np.argsort(lab, kind="stable")
+    order = stable_order(lab)
     sizes = np.bincount(lab, minlength=nb)
     bounds = np.r_[0, np.cumsum(sizes)]
     big = sizes > direct_block
@@ -443,7 +443,7 @@ def _run_by_levels(A, rhs):
     nb, lab = topological_order(A)
     level = block_levels(A, lab, nb)
     node_level = level[lab]
-    order = np.argsort(node_level, kind="stable")
+    order = stable_order(node_level)
     bounds = np.searchsorted(node_level[order], np.arange(level.max(initial=0) + 2))
     sizes = np.bincount(lab, minlength=nb)
     d = A.diagonal()
@@ -488,9 +488,14 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     d = M.diagonal()
     if np.count_nonzero(M.data) == np.count_nonzero(d) and d.all():
         # a diagonal M (every block 1 x 1, no edge between them): one row scaling
-        X = sp.csr_array(sp.diags_array(1.0 / d) @ B)
+        B.sum_duplicates()
+        dr = d[np.repeat(np.arange(n), np.diff(B.indptr))]
+        x = B.data * (1.0 / dr)
+        X = sp.csr_array((x, B.indices.copy(), B.indptr.copy()), shape=B.shape)
         X.eliminate_zeros()
-        _check_direct(_sparse_backward_error(M, X, B, _inf_norm(M)), rtol, what, n)
+        num = float(np.abs(B.data - dr * x).max(initial=0.0))
+        den = float(np.abs(d).max()) * _csr_max(X) + _csr_max(B)
+        _check_direct(0.0 if num == 0.0 else (num / den if den > 0 else np.inf), rtol, what, n)
         return X
     order, Mp, segments = _segments(M, direct_block, components)
     Bp = sp.csr_array(B[order])

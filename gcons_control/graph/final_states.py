@@ -22,7 +22,7 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._progress import honours_progress
-from .._components import first_node_of, unique_ints
+from .._components import first_node_of, stable_order, unique_ints
 from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
 from .._results import Result, read_only
@@ -124,7 +124,7 @@ class Reaches(Result):
             # one reach per cluster: the clusters sorted by it (stable: in order)
             ex = np.flatnonzero(counts == 1)
             col = R.indices[R.indptr[ex]]
-            return ex[np.argsort(col, kind="stable")], \
+            return ex[stable_order(col)], \
                 np.r_[0, np.cumsum(np.bincount(col, minlength=m))]
         C = sp.csc_array(R)
         C.eliminate_zeros()
@@ -225,8 +225,8 @@ def _reach_matrix(A, comp, sources, first):
         cols = np.repeat(np.arange(m), [h.size for h in hit])
     else:
         # the reach sets of a component are the union of those of the
-        # components it hears: one sparse product per level of the DAG (the
-        # quotient's components, renumbered topologically if need be)
+        # components it hears: one pass per level of the DAG (the quotient's
+        # components, renumbered topologically if need be)
         nb = int(comp.max(initial=-1)) + 1
         rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
         a, b = comp[A.indices], comp[rows_A]
@@ -237,20 +237,35 @@ def _reach_matrix(A, comp, sources, first):
         keep = a < b
         a, b = a[keep], b[keep]
         level = block_levels(A, lab, nb, edges=(a, b))
-        D = sp.csr_array((np.ones(a.size), (b, a)), shape=(nb, nb))
-        src_block = lab[first]
-        seed = sp.csr_array((np.ones(m), (src_block, np.arange(m))), shape=(nb, m))
-        order = np.argsort(level, kind="stable")
-        bounds = np.searchsorted(level[order], np.arange(level.max(initial=0) + 2))
-        Rb = sp.csr_array(seed)
-        for lo, hi in zip(bounds[1:-1].tolist(), bounds[2:].tolist()):
-            blk = order[lo:hi]
-            part = sp.coo_array(D[blk] @ Rb)
-            Rb = sp.csr_array(Rb + sp.coo_array((np.ones(part.nnz), (blk[part.row], part.col)),
-                                                shape=(nb, m)))
-        R = sp.csr_array(Rb[lab])
-        R.sum_duplicates()                 # canonical: the pattern is the membership
-        return sp.csr_array((np.ones(R.nnz, dtype=bool), R.indices, R.indptr), shape=(N, m))
+        # each block's reaches, sorted, stored flat: block c's are
+        # flat[pos[c]:pos[c] + cnt[c]]; level 0 (the sources) its own one
+        cnt = np.zeros(nb, dtype=np.intp)
+        pos = np.zeros(nb, dtype=np.intp)
+        cnt[lab[first]] = 1
+        pos[lab[first]] = np.arange(m)
+        flat, used = np.empty(max(2 * m, 16), dtype=np.intp), m
+        flat[:m] = np.arange(m)
+        by = stable_order(level[b])
+        a, b = a[by], b[by]
+        cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
+        for lo, hi in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
+            ea, eb = a[lo:hi], b[lo:hi]
+            k = cnt[ea]
+            at = np.repeat(pos[ea] - np.r_[0, np.cumsum(k)[:-1]], k) + np.arange(int(k.sum()))
+            key = unique_ints(np.repeat(eb, k).astype(np.int64) * m + flat[at])
+            heads, cols = key // m, key - (key // m) * m
+            new = np.flatnonzero(np.r_[True, heads[1:] != heads[:-1]])
+            hb = heads[new]
+            cnt[hb] = np.diff(np.r_[new, key.size])
+            pos[hb] = used + new
+            if used + key.size > flat.size:
+                flat = np.concatenate([flat[:used], np.empty(max(flat.size, key.size), np.intp)])
+            flat[used:used + key.size] = cols
+            used += key.size
+        k = cnt[lab]
+        ptr = np.r_[0, np.cumsum(k)]
+        at = np.repeat(pos[lab] - ptr[:-1], k) + np.arange(int(ptr[-1]))
+        return sp.csr_array((np.ones(at.size, dtype=bool), flat[at], ptr), shape=(N, m))
     R = sp.csr_array((np.ones(rows.size, dtype=bool), (rows, cols)), shape=(N, m))
     R.sum_duplicates()
     return R
@@ -261,7 +276,7 @@ def _reaches(net):
     _, comp, is_src = topology.quotient_condensation(net)
     sources = np.flatnonzero(is_src)
     first = first_node_of(comp, sources)
-    rank = np.argsort(first, kind="stable")                          # by root cluster
+    rank = stable_order(first)                                      # by root cluster
     sources, first = sources[rank], first[rank]
     N, m = net.n_clusters, sources.size
     R = _reach_matrix(sp.csr_array(A), comp, sources, first)
@@ -273,7 +288,7 @@ def _reaches(net):
     blk[ex_rows] = R.indices[R.indptr[ex_rows]]
     order = net.cluster_order
     node_blk = blk[net.labels[order]]
-    by = np.argsort(node_blk, kind="stable")
+    by = stable_order(node_blk)
     frob = np.asarray(order[by], dtype=np.intp)
     cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))]
     # memoized per network: read-only, so editing a result cannot change later ones
@@ -284,7 +299,7 @@ def _reaches(net):
 
 def _roots(comp, sources):
     """The clusters of each source component, in the order of ``sources``."""
-    by = np.argsort(comp, kind="stable")
+    by = stable_order(comp)
     bounds = np.r_[0, np.cumsum(np.bincount(comp))]
     lo, hi = bounds[sources], bounds[sources + 1]
     cnt = hi - lo
@@ -344,28 +359,26 @@ def _sparse_cluster_weights(net, progress=True):
         rhs = sp.csr_array((w[outer], (row[outer], col_of[reach_of[col[outer]]])),
                            shape=(nF, m - 1))
         # F is a union of strong components of the quotient: theirs, renumbered
-        comp_F = topology.quotient_condensation(net).labels[F]
-        blocks = unique_ints(comp_F)
+        qc = topology.quotient_condensation(net)
+        comp_F = qc.labels[F]
+        used = np.zeros(qc.n_components, dtype=bool)
+        used[comp_F] = True
         X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
                    progress=progress,
-                   components=(blocks.size, np.searchsorted(blocks, comp_F)))
+                   components=(int(used.sum()), (np.cumsum(used) - 1)[comp_F]))
         # a run of blocks solved together for all its columns leaves rounding
         # (~eps) where a reach does not reach: the exact weights vanish off
-        # the reaches' membership
-        X = sp.csr_array(X)
-        X.sum_duplicates()
-        x_row = np.repeat(np.arange(nF), np.diff(X.indptr))
-        has_drop = np.zeros(nF, dtype=bool)
-        has_drop[r_row[r_col == drop]] = True
+        # the reaches' membership (R on F without the dropped reach)
         member = r_col != drop
-        key_R = r_row[member].astype(np.int64) * m + col_of[r_col[member]]
-        key_X = x_row.astype(np.int64) * m + X.indices
-        ok = X.data != 0
-        if key_R.size:
-            ok &= key_R[np.minimum(np.searchsorted(key_R, key_X), key_R.size - 1)] == key_X
-        else:
-            ok[:] = False
-        x_row, x_col, x_val = x_row[ok], X.indices[ok], X.data[ok]
+        has_drop = np.zeros(nF, dtype=bool)
+        has_drop[r_row[~member]] = True
+        ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
+        X = sp.csr_array(X.multiply(sp.csr_array(
+            (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
+        X.eliminate_zeros()
+        X.sort_indices()
+        x_row = np.repeat(np.arange(nF), np.diff(X.indptr))
+        x_col, x_val = X.indices, X.data.copy()
         tot = np.bincount(x_row, weights=x_val, minlength=nF)
         # a row without that reach: its last weight is 1 minus its others
         n_in = np.bincount(x_row, minlength=nF)
@@ -471,7 +484,7 @@ def _sparse_factors(net, progress):
     block_of_cluster[ex] = R.indices[R.indptr[ex]]
     sources = np.flatnonzero(is_src)
     block = block_of_cluster[net.labels[first_node_of(comp, sources)]]
-    by_comp = np.argsort(comp, kind="stable")
+    by_comp = stable_order(comp)
     size = np.bincount(comp, minlength=n_comp)
     bounds = np.r_[0, np.cumsum(size)]
     pos = np.empty(n, dtype=np.intp)
@@ -668,7 +681,7 @@ def _isolated_first(X, atol):
     k = int(np.diff(X.indptr).max(initial=0))
     u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
     proj = X @ u
-    order = np.argsort(proj, kind="stable")
+    order = np.argsort(proj)             # (ties: never alone, in any order)
     gap = np.diff(proj[order]) > 2 * k * atol
     alone = np.zeros(n, dtype=bool)
     alone[order] = np.r_[True, gap] & np.r_[gap, True]
