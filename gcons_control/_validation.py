@@ -29,6 +29,7 @@ from inspect import getattr_static
 import numpy as np
 import scipy.sparse as sp
 
+from ._results import read_only
 from ._routes import uniform_step
 from ._stability import hurwitz_margin
 from .exceptions import (
@@ -158,9 +159,10 @@ def check_seed(seed, name="seed"):
 def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     """Validate an adjacency matrix.
 
-    Returns ``(csr, dense_or_None)``: a float64 ``csr_array`` copy with
-    duplicates summed and explicit zeros removed, and, for dense input, a
-    read-only float64 copy of the input.
+    Returns ``(csr, dense_or_None)``: a float64 read-only ``csr_array`` copy
+    (:func:`gcons_control._results.read_only`) with duplicates summed and
+    explicit zeros removed, and, for dense input, a read-only float64 copy
+    of the input.
     """
     if self_loops not in ("raise", "ignore"):
         raise ParameterError(
@@ -173,8 +175,13 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
                 f"{name} must have real numeric weights, got dtype {adjacency.dtype}")
         shape = adjacency.shape
         _check_square(shape, name)
-        csr = sp.csr_array(adjacency, dtype=np.float64, copy=True)
-        csr.sum_duplicates()
+        # may share the caller's buffers: copied before any change, and by
+        # read_only at the end in any case
+        csr = sp.csr_array(adjacency, dtype=np.float64)
+        if not (csr.has_canonical_format and csr.data.all()):
+            csr = csr.copy()
+            csr.sum_duplicates()
+            csr.eliminate_zeros()
         _check_values(csr.data, name)
         dense = None
     else:
@@ -207,23 +214,24 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
                 f"{name} has nonzero diagonal entries (self-loops) at nodes "
                 f"{shown}{more}; a self-loop w_ll multiplies x_l - x_l = 0 in "
                 f"eq. (2), so pass self_loops='ignore' to drop them")
+        csr = csr.copy()
         csr.setdiag(0.0)
+        csr.eliminate_zeros()
         if dense is not None:
             np.fill_diagonal(dense, 0.0)
-    csr.eliminate_zeros()
-    csr.sort_indices()
     _check_in_degrees(csr, name)
     if dense is not None:
         dense.setflags(write=False)
-    return csr, dense
+    return read_only(csr), dense
 
 
 def _check_in_degrees(csr, name):
     """Finite weights whose sum in a row (an in-degree, the diagonal of L)
     overflows to inf: refused, as no matrix of the paper is then finite."""
+    with np.errstate(over="ignore"):
+        if csr.data.sum() <= np.finfo(np.float64).max / 2:
+            return          # nonnegative weights: no row sum comes near overflow
     rows = np.flatnonzero(np.diff(csr.indptr))
-    if not rows.size:
-        return
     with np.errstate(over="ignore"):
         degree = np.add.reduceat(csr.data, csr.indptr[rows])
     bad = rows[~np.isfinite(degree)]

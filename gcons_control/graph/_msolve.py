@@ -417,8 +417,8 @@ def block_levels(A, lab, nb, edges=None):
     if a.size == 0:
         return level
     # Kahn's peeling, one vectorised pass per level: each edge touched once
+    # (a repeated edge is counted in the in-degree and removed as often)
     D = sp.csr_array((np.ones(a.size), (a, b)), shape=(nb, nb))
-    D.sum_duplicates()
     indeg = np.bincount(D.indices, minlength=nb)
     frontier = np.flatnonzero(indeg == 0)
     k = 0

@@ -85,7 +85,7 @@ def _check_nodes(nodes, n):
 
 def _check_cluster_names(names, N, default):
     if names is None:
-        return tuple(default)
+        return default
     if isinstance(names, (str, bytes)) or not hasattr(names, "__len__"):
         raise ClusteringError(f"cluster_names must be a sequence of {N} names, got "
                               f"{type(names).__name__}")
