@@ -431,7 +431,13 @@ def block_levels(A, lab, nb, edges=None):
         idx = np.repeat(lo - np.cumsum(np.r_[0, cnt[:-1]]), cnt) + np.arange(cnt.sum())
         tgt = D.indices[idx]
         indeg -= np.bincount(tgt, minlength=nb)
-        frontier = unique_ints(tgt[indeg[tgt] == 0])
+        done = tgt[indeg[tgt] == 0]
+        if 8 * done.size > nb:               # a large frontier: a mask, not a sort
+            mark = np.zeros(nb, dtype=bool)
+            mark[done] = True
+            frontier = np.flatnonzero(mark)
+        else:
+            frontier = unique_ints(done)
         k += 1
     return level
 

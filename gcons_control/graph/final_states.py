@@ -224,51 +224,58 @@ def _reach_matrix(A, comp, sources, first):
         rows = np.concatenate(hit) if hit else np.zeros(0, np.intp)
         cols = np.repeat(np.arange(m), [h.size for h in hit])
     else:
-        # the reach sets of a component are the union of those of the
-        # components it hears: one pass per level of the DAG (the quotient's
-        # components, renumbered topologically if need be)
-        nb = int(comp.max(initial=-1)) + 1
-        rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
-        a, b = comp[A.indices], comp[rows_A]
-        lab = comp
-        if not np.all(a <= b):
-            nb, lab = topological_order(A)
-            a, b = lab[A.indices], lab[rows_A]
-        keep = a < b
-        a, b = a[keep], b[keep]
-        level = block_levels(A, lab, nb, edges=(a, b))
-        # each block's reaches, sorted, stored flat: block c's are
-        # flat[pos[c]:pos[c] + cnt[c]]; level 0 (the sources) its own one
-        cnt = np.zeros(nb, dtype=np.intp)
-        pos = np.zeros(nb, dtype=np.intp)
-        cnt[lab[first]] = 1
-        pos[lab[first]] = np.arange(m)
-        flat, used = np.empty(max(2 * m, 16), dtype=np.intp), m
-        flat[:m] = np.arange(m)
-        by = stable_order(level[b])
-        a, b = a[by], b[by]
-        cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
-        for lo, hi in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
-            ea, eb = a[lo:hi], b[lo:hi]
-            k = cnt[ea]
-            at = np.repeat(pos[ea] - np.r_[0, np.cumsum(k)[:-1]], k) + np.arange(int(k.sum()))
-            key = unique_ints(np.repeat(eb, k).astype(np.int64) * m + flat[at])
-            heads, cols = key // m, key - (key // m) * m
-            new = np.flatnonzero(np.r_[True, heads[1:] != heads[:-1]])
-            hb = heads[new]
-            cnt[hb] = np.diff(np.r_[new, key.size])
-            pos[hb] = used + new
-            if used + key.size > flat.size:
-                flat = np.concatenate([flat[:used], np.empty(max(flat.size, key.size), np.intp)])
-            flat[used:used + key.size] = cols
-            used += key.size
-        k = cnt[lab]
-        ptr = np.r_[0, np.cumsum(k)]
-        at = np.repeat(pos[lab] - ptr[:-1], k) + np.arange(int(ptr[-1]))
-        return sp.csr_array((np.ones(at.size, dtype=bool), flat[at], ptr), shape=(N, m))
+        return _reach_levels(A, comp, first)
     R = sp.csr_array((np.ones(rows.size, dtype=bool), (rows, cols)), shape=(N, m))
     R.sum_duplicates()
     return R
+
+
+def _reach_levels(A, comp, first):
+    """:func:`_reach_matrix` by one pass per level of the quotient's
+    condensation (many roots)."""
+    N, m = A.shape[0], first.size
+    # the reach sets of a component are the union of those of the
+    # components it hears: one pass per level of the DAG (the quotient's
+    # components, renumbered topologically if need be)
+    nb = int(comp.max(initial=-1)) + 1
+    rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
+    a, b = comp[A.indices], comp[rows_A]
+    lab = comp
+    if not np.all(a <= b):
+        nb, lab = topological_order(A)
+        a, b = lab[A.indices], lab[rows_A]
+    keep = a < b
+    a, b = a[keep], b[keep]
+    level = block_levels(A, lab, nb, edges=(a, b))
+    # each block's reaches, sorted, stored flat: block c's are
+    # flat[pos[c]:pos[c] + cnt[c]]; level 0 (the sources) its own one
+    cnt = np.zeros(nb, dtype=np.intp)
+    pos = np.zeros(nb, dtype=np.intp)
+    cnt[lab[first]] = 1
+    pos[lab[first]] = np.arange(m)
+    flat, used = np.empty(max(2 * m, 16), dtype=np.intp), m
+    flat[:m] = np.arange(m)
+    by = stable_order(level[b])
+    a, b = a[by], b[by]
+    cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
+    for lo, hi in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
+        ea, eb = a[lo:hi], b[lo:hi]
+        k = cnt[ea]
+        at = np.repeat(pos[ea] - np.r_[0, np.cumsum(k)[:-1]], k) + np.arange(int(k.sum()))
+        key = unique_ints(np.repeat(eb, k).astype(np.int64) * m + flat[at])
+        heads, cols = key // m, key - (key // m) * m
+        new = np.flatnonzero(np.r_[True, heads[1:] != heads[:-1]])
+        hb = heads[new]
+        cnt[hb] = np.diff(np.r_[new, key.size])
+        pos[hb] = used + new
+        if used + key.size > flat.size:
+            flat = np.concatenate([flat[:used], np.empty(max(flat.size, key.size), np.intp)])
+        flat[used:used + key.size] = cols
+        used += key.size
+    k = cnt[lab]
+    ptr = np.r_[0, np.cumsum(k)]
+    at = np.repeat(pos[lab] - ptr[:-1], k) + np.arange(int(ptr[-1]))
+    return sp.csr_array((np.ones(at.size, dtype=bool), flat[at], ptr), shape=(N, m))
 
 
 def _reaches(net):
@@ -333,66 +340,84 @@ def _sparse_cluster_weights(net, progress=True):
     reach_of = np.full(N, -1, dtype=np.intp)          # the reach of an exclusive cluster
     reach_of[ex] = R.indices[R.indptr[ex]]
     F = r.sets("common")[0]
-    rows, cols, vals = [ex], [reach_of[ex]], [np.ones(ex.size)]
+    # row i of U-bar: one entry (its reach) for an exclusive cluster, the
+    # common part's entries for a cluster of F
+    n_row = np.ones(N, dtype=np.intp)
     if F.size:
-        A = net.csr.quotient_adjacency
-        nF = F.size
-        at_F = np.full(N, -1, dtype=np.intp)
-        at_F[F] = np.arange(nF)
-        # the quotient's in-edges of F: L_G,F = diag(alpha 1) - alpha on F x F,
-        # and -L_G,FR U_R = alpha_FR times the exclusive clusters' indicator
-        row, col, w = _rows_of(A, F)
-        inner = at_F[col] >= 0
-        # (every cluster of F hears another one: no row of F is empty)
-        deg = np.add.reduceat(w, np.r_[0, np.cumsum(np.diff(A.indptr)[F])[:-1]])
-        LF = sp.csr_array((np.r_[-w[inner], deg],
-                           (np.r_[row[inner], np.arange(nF)],
-                            np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
-        # rows of Pi sum to one (L_G 1 = 0): the reach holding the most
-        # clusters of F is not solved for, its weight being 1 minus the
-        # others where it reaches
-        r_row, r_col, _ = _rows_of(R, F)
-        drop = int(np.argmax(np.bincount(r_col, minlength=m)))
-        keep = np.flatnonzero(np.arange(m) != drop)
-        col_of = np.arange(m) - (np.arange(m) > drop)   # reach -> column among keep
-        outer = ~inner & (reach_of[col] != drop)
-        rhs = sp.csr_array((w[outer], (row[outer], col_of[reach_of[col[outer]]])),
-                           shape=(nF, m - 1))
-        # F is a union of strong components of the quotient: theirs, renumbered
-        qc = topology.quotient_condensation(net)
-        comp_F = qc.labels[F]
-        used = np.zeros(qc.n_components, dtype=bool)
-        used[comp_F] = True
-        X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
-                   progress=progress,
-                   components=(int(used.sum()), (np.cumsum(used) - 1)[comp_F]))
-        # a run of blocks solved together for all its columns leaves rounding
-        # (~eps) where a reach does not reach: the exact weights vanish off
-        # the reaches' membership (R on F without the dropped reach)
-        member = r_col != drop
-        has_drop = np.zeros(nF, dtype=bool)
-        has_drop[r_row[~member]] = True
-        ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
-        X = sp.csr_array(X.multiply(sp.csr_array(
-            (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
-        X.eliminate_zeros()
-        X.sort_indices()
-        x_row = np.repeat(np.arange(nF), np.diff(X.indptr))
-        x_col, x_val = X.indices, X.data.copy()
-        tot = np.bincount(x_row, weights=x_val, minlength=nF)
-        # a row without that reach: its last weight is 1 minus its others
-        n_in = np.bincount(x_row, minlength=nF)
-        fix = np.flatnonzero(~has_drop & (n_in > 0))
-        last = np.cumsum(n_in)[fix] - 1
-        x_val[last] = 1.0 - (tot[fix] - x_val[last])
-        d = np.flatnonzero(has_drop)
-        rows += [F[x_row], F[d]]
-        cols += [keep[x_col], np.full(d.size, drop)]
-        vals += [x_val, 1.0 - tot[d]]
-    Ub = sp.csr_array((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(N, m))
-    Ub.sum_duplicates()
-    return read_only(Ub)              # memoized per network
+        f_ptr, f_col, f_val = _common_weights(net, R, F, reach_of, m, progress)
+        n_row[F] = np.diff(f_ptr)
+    ptr = np.r_[0, np.cumsum(n_row)]
+    col = np.empty(ptr[-1], dtype=np.intp)
+    val = np.empty(ptr[-1])
+    col[ptr[ex]], val[ptr[ex]] = reach_of[ex], 1.0
+    if F.size:
+        at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
+        col[at], val[at] = f_col, f_val
+    return read_only(sp.csr_array((val, col, ptr), shape=(N, m)))   # memoized per network
+
+
+def _common_weights(net, R, F, reach_of, m, progress):
+    """The rows of ``U-bar`` on the common part F, ``(ptr, col, val)`` (CSR
+    arrays, columns sorted in each row): eq. (24b) solved for every reach
+    but the one holding the most clusters of F, whose weight is 1 minus the
+    others where it reaches (rows of Pi sum to one, L_G 1 = 0)."""
+    A = net.csr.quotient_adjacency
+    N, nF = A.shape[0], F.size
+    at_F = np.full(N, -1, dtype=np.intp)
+    at_F[F] = np.arange(nF)
+    # the quotient's in-edges of F: L_G,F = diag(alpha 1) - alpha on F x F,
+    # and -L_G,FR U_R = alpha_FR times the exclusive clusters' indicator
+    row, col, w = _rows_of(A, F)
+    inner = at_F[col] >= 0
+    # (every cluster of F hears another one: no row of F is empty)
+    deg = np.add.reduceat(w, np.r_[0, np.cumsum(np.diff(A.indptr)[F])[:-1]])
+    LF = sp.csr_array((np.r_[-w[inner], deg],
+                       (np.r_[row[inner], np.arange(nF)],
+                        np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
+    r_row, r_col, _ = _rows_of(R, F)
+    drop = int(np.argmax(np.bincount(r_col, minlength=m)))
+    keep = np.flatnonzero(np.arange(m) != drop)
+    col_of = np.arange(m) - (np.arange(m) > drop)   # reach -> column among keep
+    outer = ~inner & (reach_of[col] != drop)
+    rhs = sp.csr_array((w[outer], (row[outer], col_of[reach_of[col[outer]]])),
+                       shape=(nF, m - 1))
+    # F is a union of strong components of the quotient: theirs, renumbered
+    qc = topology.quotient_condensation(net)
+    comp_F = qc.labels[F]
+    used = np.zeros(qc.n_components, dtype=bool)
+    used[comp_F] = True
+    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
+               progress=progress, components=(int(used.sum()), (np.cumsum(used) - 1)[comp_F]))
+    # a run of blocks solved together for all its columns leaves rounding
+    # (~eps) where a reach does not reach: the exact weights vanish off the
+    # reaches' membership (R on F without the dropped reach)
+    member = r_col != drop
+    has_drop = np.zeros(nF, dtype=bool)
+    has_drop[r_row[~member]] = True
+    ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
+    X = sp.csr_array(X.multiply(sp.csr_array(
+        (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
+    X.eliminate_zeros()
+    X.sort_indices()
+    n_x = np.diff(X.indptr)
+    x_row = np.repeat(np.arange(nF), n_x)
+    x_col, x_val = keep[X.indices], X.data.copy()
+    tot = np.bincount(x_row, weights=x_val, minlength=nF)
+    # a row without that reach: its last weight is 1 minus its others
+    fix = np.flatnonzero(~has_drop & (n_x > 0))
+    last = X.indptr[fix + 1] - 1
+    x_val[last] = 1.0 - (tot[fix] - x_val[last])
+    # the dropped reach's entry, 1 minus the others, in its place in the row
+    out_ptr = np.r_[0, np.cumsum(n_x + has_drop)]
+    below = np.bincount(x_row[x_col < drop], minlength=nF)      # entries before it
+    local = np.arange(x_row.size) - X.indptr[x_row]
+    at = out_ptr[x_row] + local + (has_drop[x_row] & (local >= below[x_row]))
+    out_col = np.empty(out_ptr[-1], dtype=np.intp)
+    out_val = np.empty(out_ptr[-1])
+    out_col[at], out_val[at] = x_col, x_val
+    d = np.flatnonzero(has_drop)
+    out_col[out_ptr[d] + below[d]], out_val[out_ptr[d] + below[d]] = drop, 1.0 - tot[d]
+    return out_ptr, out_col, out_val
 
 
 def _rows_of(A, rows):
@@ -724,6 +749,10 @@ def _group_labels(Ub, R, atol):
     row = np.repeat(np.arange(F.size), np.diff(X.indptr))
     top = np.full(F.size, -np.inf)
     top[has] = np.maximum.reduceat(X.data, X.indptr[has])
+    if not (top >= 1.0 - atol).any():
+        # no common row within atol of any e_p (that needs x_p >= 1 - atol)
+        lab[F] = m + labF
+        return lab
     at = np.flatnonzero(X.data == top[row])
     at = at[np.r_[True, row[at][1:] != row[at][:-1]]]    # each row's first maximum
     diff = np.abs(X.data)
