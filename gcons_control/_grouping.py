@@ -120,8 +120,13 @@ def sets_from_labels(labels):
     bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
     if bounds.size == n + 1:                 # every item alone
         return np.arange(n), np.arange(n + 1)
-    # disjoint sorted groups: ordered by their smallest (first) member
-    rank = stable_order(order[bounds[:-1]])
+    # disjoint sorted groups: ordered by their smallest (first) member (the
+    # first members are distinct items: ranked by one pass over the items)
+    first = order[bounds[:-1]]
+    mark = np.zeros(n, dtype=bool)
+    mark[first] = True
+    rank = np.empty(first.size, dtype=np.intp)
+    rank[(np.cumsum(mark) - 1)[first]] = np.arange(first.size)
     lo, size = bounds[:-1][rank], np.diff(bounds)[rank]
     ptr = np.r_[0, np.cumsum(size)]
     return order[np.repeat(lo - ptr[:-1], size) + np.arange(n)], ptr
@@ -265,9 +270,20 @@ def _unique_sparse_rows(X):
                 h += cols[:, c] * wc[c]
             o = np.argsort(h)        # (equal hashes are ordered below)
             hs = h[o]
+            eq = np.zeros(r.size, dtype=bool)
+            eq[1:] = hs[1:] == hs[:-1]
             tie = np.zeros(r.size, dtype=bool)
-            tie[1:] = hs[1:] == hs[:-1]
-            tie[:-1] |= tie[1:]
+            t = np.flatnonzero(eq)
+            if t.size:
+                # a run of equal hashes of equal rows is already together; a
+                # run holding unequal rows (a collision) is sorted below
+                a, b = o[t], o[t - 1]
+                clash = ~(np.all(cols[a] == cols[b], axis=1) & np.all(vals[a] == vals[b], axis=1))
+                if clash.any():
+                    run = np.cumsum(~eq)
+                    bad = np.zeros(int(run[-1]) + 1, dtype=bool)
+                    bad[run[t[clash]]] = True
+                    tie = bad[run]
             if tie.any():
                 # equal hashes: sorted by (hash, columns, values) exactly
                 t = np.flatnonzero(tie)

@@ -299,15 +299,19 @@ def _reaches(net):
     frob = np.asarray(order[by], dtype=np.intp)
     cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))]
     # memoized per network: read-only, so editing a result cannot change later ones
-    root_sets = tuple(read_only(a) for a in _roots(comp, sources))
+    root_sets = tuple(read_only(a) for a in _roots(comp, sources, first))
     return Reaches(frobenius_order=read_only(frob), membership=read_only(R),
                    root_sets=root_sets, block_offsets=read_only(cuts))
 
 
-def _roots(comp, sources):
-    """The clusters of each source component, in the order of ``sources``."""
+def _roots(comp, sources, first):
+    """The clusters of each source component, in the order of ``sources``
+    (``first``: the smallest cluster of each)."""
+    size = np.bincount(comp)
+    if np.all(size[sources] == 1):                  # one cluster each
+        return np.asarray(first, dtype=np.intp), np.arange(sources.size + 1)
     by = stable_order(comp)
-    bounds = np.r_[0, np.cumsum(np.bincount(comp))]
+    bounds = np.r_[0, np.cumsum(size)]
     lo, hi = bounds[sources], bounds[sources + 1]
     cnt = hi - lo
     idx = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
