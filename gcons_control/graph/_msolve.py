@@ -416,9 +416,11 @@ def block_levels(A, lab, nb, edges=None):
     level = np.zeros(nb, dtype=np.intp)
     if a.size == 0:
         return level
+    indeg = np.bincount(b, minlength=nb)
+    if np.all(indeg[a] == 0):
+        return (indeg > 0).astype(np.intp)      # every edge leaves a source: two levels
     # Kahn's peeling, one vectorised pass per level: each edge touched once
-    # (a repeated edge is counted in the in-degree and removed as often)
-    D = sp.csr_array((np.ones(a.size), (a, b)), shape=(nb, nb))
+    D = sp.csr_array((np.ones(a.size), (a, b)), shape=(nb, nb))     # (duplicates summed)
     indeg = np.bincount(D.indices, minlength=nb)
     frontier = np.flatnonzero(indeg == 0)
     k = 0

@@ -375,16 +375,23 @@ def _common_weights(net, R, F, reach_of, m, progress):
     inner = at_F[col] >= 0
     # (every cluster of F hears another one: no row of F is empty)
     deg = np.add.reduceat(w, np.r_[0, np.cumsum(np.diff(A.indptr)[F])[:-1]])
-    LF = sp.csr_array((np.r_[-w[inner], deg],
-                       (np.r_[row[inner], np.arange(nF)],
-                        np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
+    diagonal = not inner.any()              # no edge inside F: L_G,F is diagonal
+    if diagonal:
+        LF = sp.csr_array((deg, np.arange(nF), np.arange(nF + 1)), shape=(nF, nF))
+    else:
+        LF = sp.csr_array((np.r_[-w[inner], deg],
+                           (np.r_[row[inner], np.arange(nF)],
+                            np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
     r_row, r_col, _ = _rows_of(R, F)
     drop = int(np.argmax(np.bincount(r_col, minlength=m)))
     keep = np.flatnonzero(np.arange(m) != drop)
     col_of = np.arange(m) - (np.arange(m) > drop)   # reach -> column among keep
     outer = ~inner & (reach_of[col] != drop)
-    rhs = sp.csr_array((w[outer], (row[outer], col_of[reach_of[col[outer]]])),
+    # (rows in order: the CSR form directly, each row's entries then summed)
+    rhs = sp.csr_array((w[outer], col_of[reach_of[col[outer]]],
+                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
                        shape=(nF, m - 1))
+    rhs.sum_duplicates()
     # F is a union of strong components of the quotient: theirs, renumbered
     qc = topology.quotient_condensation(net)
     comp_F = qc.labels[F]
@@ -394,13 +401,15 @@ def _common_weights(net, R, F, reach_of, m, progress):
                progress=progress, components=(int(used.sum()), (np.cumsum(used) - 1)[comp_F]))
     # a run of blocks solved together for all its columns leaves rounding
     # (~eps) where a reach does not reach: the exact weights vanish off the
-    # reaches' membership (R on F without the dropped reach)
+    # reaches' membership (R on F without the dropped reach); a diagonal
+    # L_G,F keeps the pattern of the right-hand side, inside it
     member = r_col != drop
     has_drop = np.zeros(nF, dtype=bool)
     has_drop[r_row[~member]] = True
-    ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
-    X = sp.csr_array(X.multiply(sp.csr_array(
-        (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
+    if not diagonal:
+        ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
+        X = sp.csr_array(X.multiply(sp.csr_array(
+            (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
     X.eliminate_zeros()
     X.sort_indices()
     n_x = np.diff(X.indptr)
