@@ -69,6 +69,22 @@ def stable_order(x):
     return key.astype(np.intp, copy=False)
 
 
+def run_extremes(values, starts):
+    """``(np.minimum.reduceat(values, starts), np.maximum.reduceat(values,
+    starts))`` for nonempty runs; runs of one short length (clusters of
+    equal size) by strided passes, several times faster."""
+    n = values.size
+    c = n // starts.size if starts.size else 0
+    if 0 < c <= 16 and c * starts.size == n and np.array_equal(
+            starts, np.arange(0, n, c)):
+        lo, hi = values[0::c].copy(), values[0::c].copy()
+        for q in range(1, c):
+            np.minimum(lo, values[q::c], out=lo)
+            np.maximum(hi, values[q::c], out=hi)
+        return lo, hi
+    return np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
+
+
 def first_node_of(labels, components):
     """The smallest node index of each listed component."""
     labels = np.asarray(labels)

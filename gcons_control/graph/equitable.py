@@ -51,6 +51,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._clusters import parse_clusters
+from .._components import run_extremes
 from .._grouping import split_sorted_runs, spread_exceeds
 from .._memo import NetworkMemo
 from .._tolerances import EEP_RTOL
@@ -136,16 +137,7 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
     new[1:] |= gi[1:] != gi[:-1]
     starts = np.flatnonzero(new)
     count = np.diff(np.r_[starts, val.size])
-    c = int(count[0])
-    if c <= 16 and np.all(count == c):
-        # runs of one short length (clusters of equal size): strided passes
-        vmin, vmax = val[0::c].copy(), val[0::c].copy()
-        for q in range(1, c):
-            np.minimum(vmin, val[q::c], out=vmin)
-            np.maximum(vmax, val[q::c], out=vmax)
-    else:
-        vmin = np.minimum.reduceat(val, starts)
-        vmax = np.maximum.reduceat(val, starts)
+    vmin, vmax = run_extremes(val, starts)
     vsum = np.add.reduceat(val, starts)
     gi, gj = gi[starts].astype(np.intp), gj[starts].astype(np.intp)
     return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum

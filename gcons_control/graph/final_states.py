@@ -120,7 +120,9 @@ class Reaches(Result):
             F = np.flatnonzero(counts >= 2)
             return F, np.array([0, F.size])
         m = R.shape[1]
-        if kind == "exclusive" or (kind == "reaches" and counts.max(initial=0) <= 1):
+        if kind == "reaches" and counts.max(initial=0) <= 1:
+            return self.sets("exclusive")          # one reach per cluster: the same sets
+        if kind == "exclusive":
             # one reach per cluster: the clusters sorted by it (stable: in order)
             ex = np.flatnonzero(counts == 1)
             col = R.indices[R.indptr[ex]]

@@ -21,7 +21,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from .._components import first_node_of, source_components, strong_components, unique_ints
+from .._components import (first_node_of, run_extremes, source_components, strong_components,
+                           unique_ints)
 from .._grouping import linked_groups
 from .._memo import NetworkMemo
 from .._results import read_only
@@ -245,8 +246,8 @@ def _unspanned(net):
     N, off, order, lab = net.n_clusters, net.cluster_offsets, net.cluster_order, net.labels
     starts = off[:-1]
     comp_by_pos = comp[order]
-    lowest = np.minimum.reduceat(comp_by_pos, starts)
-    spanned = lowest == np.maximum.reduceat(comp_by_pos, starts)   # inside one component
+    lowest, highest = run_extremes(comp_by_pos, starts)
+    spanned = lowest == highest                      # inside one component
     if spanned.all():
         return ()
     # source components a cluster touches: only they can span it
