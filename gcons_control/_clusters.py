@@ -53,11 +53,7 @@ def _index_array(members, what):
     return arr.astype(np.intp)
 
 
-class IndexNames(tuple):
-    """The names ``0..N-1`` of clusters named by their indices (a tuple)."""
-
-
-def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
+def parse_clusters(clusters, n, nodes=None, *, name="clusters", lazy=False):
     """Read a clustering of ``n`` nodes: the one parser of the package.
 
     Parameters
@@ -77,6 +73,8 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
         Node names; a partition may then name nodes.
     name : str
         The argument's name in error messages.
+    lazy : bool
+        Give the names ``0..N-1`` as a ``range`` (built when needed).
 
     Returns
     -------
@@ -88,7 +86,7 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
         Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``.
     names : tuple
         The cluster names: the labels (label form), the keys (mapping of
-        clusters) or ``0..N-1`` (then an :class:`IndexNames`).
+        clusters) or ``0..N-1``.
 
     Raises
     ------
@@ -96,6 +94,13 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
         Not a partition: overlap, missing or unknown node, empty cluster,
         wrong number of labels, non-integer index, unhashable label.
     """
+    labels, order, offsets, names = _parse(clusters, n, nodes, name)
+    if isinstance(names, range) and not lazy:
+        names = tuple(names)
+    return labels, order, offsets, names
+
+
+def _parse(clusters, n, nodes, name):
     if clusters is None or isinstance(clusters, (str, bytes)):
         raise ClusteringError(
             f"{name} must be a sequence of clusters (each a sequence of nodes) "
@@ -198,7 +203,7 @@ def _parse_partition(clusters, n, nodes, name):
     offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
     labels = np.empty(n, dtype=np.intp)
     labels[order] = np.repeat(np.arange(len(parts)), sizes)
-    return labels, order.astype(np.intp), offsets, IndexNames(range(len(parts)))
+    return labels, order.astype(np.intp), offsets, range(len(parts))
 
 
 def _parse_labels(clusters, n, name):
@@ -229,7 +234,7 @@ def _parse_labels(clusters, n, name):
             else:
                 order = stable_order(labels)
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
-            return labels, order, offsets, IndexNames(range(sizes.size))
+            return labels, order, offsets, range(sizes.size)
     if fast:
         uniq, first, inv = np.unique(arr, return_index=True, return_inverse=True)
         by_first = np.argsort(first, kind="stable")

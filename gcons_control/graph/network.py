@@ -34,7 +34,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from .._clusters import IndexNames, parse_clusters
+from .._clusters import parse_clusters
 from .._results import locked, read_only
 from .._routes import check_dense_size
 from .._tolerances import EEP_RTOL
@@ -214,9 +214,8 @@ class ClusteredNetwork(_LockedOnUnpickle):
         exactly ``0..N-1`` keep their numbers --, nodes within a cluster in
         increasing index, ``cluster_names`` keeps the labels).
     eep_tol : float, optional
-        Relative tolerance of Assumption 1 (default ``1e-9``): the in-weights
-        of the nodes of ``C_i`` from ``C_j`` may spread by ``eep_tol`` times
-        the largest of them (per pair ``(i, j)``).
+        Relative tolerance of Assumption 1 (default ``1e-9``): per pair (i, j), the
+        in-weights of ``C_i``'s nodes from ``C_j`` may spread by ``eep_tol`` x the largest.
     self_loops : {"raise", "ignore"}
         A self-loop ``w_ll`` multiplies ``x_l - x_l = 0`` in eq. (2): it is
         rejected by default, dropped with ``"ignore"``.
@@ -279,7 +278,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         W, dense = convert.oriented(*as_adjacency(adjacency, self_loops=self_loops),
                                     convention)
         nodes = _check_nodes(nodes, W.shape[0])
-        labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes)
+        labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes, lazy=True)
         if not allow_trivial:
             _check_nontrivial(offsets.size - 1, W.shape[0])
         self._W = read_only(W)
@@ -288,7 +287,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         self._labels = read_only(labels)
         self._order = read_only(order)
         self._offsets = read_only(offsets)
-        self._by_index = cluster_names is None and isinstance(names, IndexNames)  # 0..N-1
+        self._by_index = cluster_names is None and isinstance(names, range)  # 0..N-1
         self._cluster_names = _check_cluster_names(cluster_names, offsets.size - 1, names)
         if convention is None and dense is not None:
             equitable.warn_if_direction_ambiguous(self)
@@ -411,6 +410,8 @@ class ClusteredNetwork(_LockedOnUnpickle):
     @property
     def cluster_names(self):
         """The user's cluster labels (label form) or ``0..N-1``."""
+        if isinstance(self._cluster_names, range):      # built when first read
+            self._cluster_names = tuple(self._cluster_names)
         return self._cluster_names
 
     @cached_property
