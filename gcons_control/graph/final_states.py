@@ -263,9 +263,14 @@ def _reach_levels(A, comp, first):
     for lo, hi in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
         ea, eb = a[lo:hi], b[lo:hi]
         k = cnt[ea]
-        at = np.repeat(pos[ea] - np.r_[0, np.cumsum(k)[:-1]], k) + np.arange(int(k.sum()))
-        key = unique_ints(np.repeat(eb, k).astype(np.int64) * m + flat[at])
-        heads, cols = key // m, key - (key // m) * m
+        if np.all(k == 1):                       # tails of one reach each
+            key = eb.astype(np.int64) * m + flat[pos[ea]]
+        else:
+            at = np.repeat(pos[ea] - np.r_[0, np.cumsum(k)[:-1]], k) + np.arange(int(k.sum()))
+            key = np.repeat(eb, k).astype(np.int64) * m + flat[at]
+        key = unique_ints(key)
+        heads = key // m
+        cols = key - heads * m
         new = np.flatnonzero(np.r_[True, heads[1:] != heads[:-1]])
         hb = heads[new]
         cnt[hb] = np.diff(np.r_[new, key.size])
