@@ -330,6 +330,8 @@ def _close_labels_sparse(points, atol, norm):
         if norm != "inf":
             d = np.sqrt(d)
         cand = cand[d <= atol]
+    if not cand.size:
+        return inv                           # no two distinct rows close: equal rows
     first = np.full(U.shape[0], -1, dtype=np.intp)
     first[inv[::-1]] = np.arange(n)[::-1]
     same = np.column_stack([np.arange(n), first[inv]])
