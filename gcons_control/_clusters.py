@@ -8,6 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ._components import stable_order
 from .exceptions import ClusteringError
 
 __all__ = []
@@ -52,7 +53,7 @@ def _index_array(members, what):
     return arr.astype(np.intp)
 
 
-def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
+def parse_clusters(clusters, n, nodes=None, *, name="clusters", lazy=False):
     """Read a clustering of ``n`` nodes: the one parser of the package.
 
     Parameters
@@ -72,6 +73,8 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
         Node names; a partition may then name nodes.
     name : str
         The argument's name in error messages.
+    lazy : bool
+        Give the names ``0..N-1`` as a ``range`` (built when needed).
 
     Returns
     -------
@@ -91,6 +94,13 @@ def parse_clusters(clusters, n, nodes=None, *, name="clusters"):
         Not a partition: overlap, missing or unknown node, empty cluster,
         wrong number of labels, non-integer index, unhashable label.
     """
+    labels, order, offsets, names = _parse(clusters, n, nodes, name)
+    if isinstance(names, range) and not lazy:
+        names = tuple(names)
+    return labels, order, offsets, names
+
+
+def _parse(clusters, n, nodes, name):
     if clusters is None or isinstance(clusters, (str, bytes)):
         raise ClusteringError(
             f"{name} must be a sequence of clusters (each a sequence of nodes) "
@@ -193,7 +203,7 @@ def _parse_partition(clusters, n, nodes, name):
     offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
     labels = np.empty(n, dtype=np.intp)
     labels[order] = np.repeat(np.arange(len(parts)), sizes)
-    return labels, order.astype(np.intp), offsets, tuple(range(len(parts)))
+    return labels, order.astype(np.intp), offsets, range(len(parts))
 
 
 def _parse_labels(clusters, n, name):
@@ -222,9 +232,9 @@ def _parse_labels(clusters, n, name):
             if np.all(labels[1:] >= labels[:-1]):      # nodes already cluster by cluster
                 order = np.arange(n, dtype=np.intp)
             else:
-                order = np.argsort(labels, kind="stable").astype(np.intp, copy=False)
+                order = stable_order(labels)
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
-            return labels, order, offsets, tuple(range(sizes.size))
+            return labels, order, offsets, range(sizes.size)
     if fast:
         uniq, first, inv = np.unique(arr, return_index=True, return_inverse=True)
         by_first = np.argsort(first, kind="stable")
@@ -241,7 +251,7 @@ def _parse_labels(clusters, n, name):
         except TypeError as exc:
             raise ClusteringError(f"{name} labels must be hashable: {exc}") from None
         names = tuple(mapping)
-    order = np.argsort(labels, kind="stable").astype(np.intp)
+    order = stable_order(labels).astype(np.intp, copy=False)
     sizes = np.bincount(labels)
     offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
     return labels, order, offsets, names

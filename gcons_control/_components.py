@@ -50,6 +50,41 @@ def unique_ints(x):
     return x[keep]
 
 
+def stable_order(x):
+    """``np.argsort(x, kind="stable")`` of a nonnegative integer array, by one
+    ``np.sort`` of the distinct keys ``x * n + position`` (several times
+    faster than numpy's stable argsort of 64-bit integers); other input,
+    or keys that would overflow, by ``np.argsort``."""
+    x = np.asarray(x)
+    n = x.size
+    if n < 2 or x.dtype.kind not in "iub" or np.all(x[1:] >= x[:-1]):
+        return np.argsort(x, kind="stable")        # (already sorted: one pass)
+    top = int(x.max())
+    if x.min() < 0 or top >= (2**62) // n:
+        return np.argsort(x, kind="stable")
+    key = x.astype(np.int64) * n
+    key += np.arange(n)
+    key.sort()
+    key -= (key // n) * n
+    return key.astype(np.intp, copy=False)
+
+
+def run_extremes(values, starts):
+    """``(np.minimum.reduceat(values, starts), np.maximum.reduceat(values,
+    starts))`` for nonempty runs; runs of one short length (clusters of
+    equal size) by strided passes, several times faster."""
+    n = values.size
+    c = n // starts.size if starts.size else 0
+    if 0 < c <= 16 and c * starts.size == n and np.array_equal(
+            starts, np.arange(0, n, c)):
+        lo, hi = values[0::c].copy(), values[0::c].copy()
+        for q in range(1, c):
+            np.minimum(lo, values[q::c], out=lo)
+            np.maximum(hi, values[q::c], out=hi)
+        return lo, hi
+    return np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
+
+
 def first_node_of(labels, components):
     """The smallest node index of each listed component."""
     labels = np.asarray(labels)

@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ._components import unique_ints
+from ._components import stable_order, unique_ints
 from ._tolerances import EEP_RTOL, EIG_COND_FACTOR, EIG_RTOL, EPS, ZERO_RTOL
 from .exceptions import ParameterError
 
@@ -116,12 +116,17 @@ def sets_from_labels(labels):
     n = lab.size
     if n == 0:
         return np.zeros(0, dtype=np.intp), np.zeros(1, dtype=np.intp)
-    order = np.argsort(lab, kind="stable")         # by label, then by item
+    order = stable_order(lab)                      # by label, then by item
     bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
     if bounds.size == n + 1:                 # every item alone
         return np.arange(n), np.arange(n + 1)
-    # disjoint sorted groups: ordered by their smallest (first) member
-    rank = np.argsort(order[bounds[:-1]], kind="stable")
+    # disjoint sorted groups: ordered by their smallest (first) member (the
+    # first members are distinct items: ranked by one pass over the items)
+    first = order[bounds[:-1]]
+    mark = np.zeros(n, dtype=bool)
+    mark[first] = True
+    rank = np.empty(first.size, dtype=np.intp)
+    rank[(np.cumsum(mark) - 1)[first]] = np.arange(first.size)
     lo, size = bounds[:-1][rank], np.diff(bounds)[rank]
     ptr = np.r_[0, np.cumsum(size)]
     return order[np.repeat(lo - ptr[:-1], size) + np.arange(n)], ptr
@@ -171,7 +176,7 @@ def _candidate_pairs(points, radius):
 def _window_pairs(p, radius):
     """Pairs ``(i, j)`` of indices with ``|p_i - p_j| <= radius``."""
     n = p.size
-    order = np.argsort(p, kind="stable")
+    order = np.argsort(p)                 # (ties: the same pairs in any order)
     ps = p[order]
     out = []
     # window: for each i, the run of j > i with ps[j] - ps[i] <= radius
@@ -263,11 +268,22 @@ def _unique_sparse_rows(X):
             for c in range(k):
                 h += vals[:, c] * wv[c]
                 h += cols[:, c] * wc[c]
-            o = np.argsort(h, kind="stable")
+            o = np.argsort(h)        # (equal hashes are ordered below)
             hs = h[o]
+            eq = np.zeros(r.size, dtype=bool)
+            eq[1:] = hs[1:] == hs[:-1]
             tie = np.zeros(r.size, dtype=bool)
-            tie[1:] = hs[1:] == hs[:-1]
-            tie[:-1] |= tie[1:]
+            t = np.flatnonzero(eq)
+            if t.size:
+                # a run of equal hashes of equal rows is already together; a
+                # run holding unequal rows (a collision) is sorted below
+                a, b = o[t], o[t - 1]
+                clash = ~(np.all(cols[a] == cols[b], axis=1) & np.all(vals[a] == vals[b], axis=1))
+                if clash.any():
+                    run = np.cumsum(~eq)
+                    bad = np.zeros(int(run[-1]) + 1, dtype=bool)
+                    bad[run[t[clash]]] = True
+                    tie = bad[run]
             if tie.any():
                 # equal hashes: sorted by (hash, columns, values) exactly
                 t = np.flatnonzero(tie)
@@ -314,6 +330,8 @@ def _close_labels_sparse(points, atol, norm):
         if norm != "inf":
             d = np.sqrt(d)
         cand = cand[d <= atol]
+    if not cand.size:
+        return inv                           # no two distinct rows close: equal rows
     first = np.full(U.shape[0], -1, dtype=np.intp)
     first[inv[::-1]] = np.arange(n)[::-1]
     same = np.column_stack([np.arange(n), first[inv]])

@@ -19,7 +19,6 @@ import numpy as np
 
 from .._progress import honours_progress
 from . import final_states, spectral, topology
-from .._components import first_node_of
 from .._grouping import lists_from_sets
 from .._results import Result
 from .._riccati import coupling_bound
@@ -369,9 +368,9 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     if spectral_quantities is None:
         spectral_quantities = net.n_agents <= AUTO_DENSE_SIZE
     reasons = []
-    cname = _plain_names(net.cluster_names)
-
-    by_index = _is_range(cname)                    # named by their indices: no lookup
+    by_index = getattr(net, "_by_index", False)    # named by their indices: no lookup
+    cname = list(range(net.n_clusters)) if by_index else _plain_names(net.cluster_names)
+    by_index = by_index or _is_range(cname)
     if by_index:
         def clusters_named(ids):
             return list(ids)
@@ -532,13 +531,17 @@ _NAMES = {"laplacian": "L", "quotient": "L_G", "reduced": "L-hat"}
 
 def _reaches_without_single_root(net, r):
     """(p, k) for reaches whose exclusive block holds k != 1 root components of G."""
-    _, comp, is_src = topology.condensation(net)
+    n_comp, comp, is_src = topology.condensation(net)
     R = r.membership
     counts = np.diff(R.indptr)
     block_of_cluster = np.full(net.n_clusters, -1, dtype=np.intp)
     ex = np.flatnonzero(counts == 1)
     block_of_cluster[ex] = R.indices[R.indptr[ex]]
-    owner = block_of_cluster[net.labels[first_node_of(comp, np.flatnonzero(is_src))]]
+    # one node of each source component of G: the clusters of a strong
+    # component of G lie in one strong component of the quotient, one block
+    node = np.empty(n_comp, dtype=np.intp)
+    node[comp] = np.arange(comp.size)
+    owner = block_of_cluster[net.labels[node[is_src]]]
     counts = np.bincount(owner[owner >= 0], minlength=r.n_reaches)
     bad = np.flatnonzero(counts != 1)
     return list(zip(bad.tolist(), counts[bad].tolist()))

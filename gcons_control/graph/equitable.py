@@ -30,6 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._clusters import parse_clusters
+from .._components import run_extremes
 from .._grouping import groups_from_labels, split_sorted_runs, spread_exceeds
 from .._memo import NetworkMemo
 from .._tolerances import EEP_RTOL
@@ -106,8 +107,7 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
     new[1:] |= gi[1:] != gi[:-1]
     starts = np.flatnonzero(new)
     count = np.diff(np.r_[starts, val.size])
-    vmin = np.minimum.reduceat(val, starts)
-    vmax = np.maximum.reduceat(val, starts)
+    vmin, vmax = run_extremes(val, starts)
     vsum = np.add.reduceat(val, starts)
     gi, gj = gi[starts].astype(np.intp), gj[starts].astype(np.intp)
     return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum

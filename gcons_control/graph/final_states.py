@@ -22,7 +22,7 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._progress import honours_progress
-from .._components import first_node_of, unique_ints
+from .._components import first_node_of, stable_order, unique_ints
 from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
 from .._results import Result, read_only
@@ -120,11 +120,13 @@ class Reaches(Result):
             F = np.flatnonzero(counts >= 2)
             return F, np.array([0, F.size])
         m = R.shape[1]
-        if kind == "exclusive" or (kind == "reaches" and counts.max(initial=0) <= 1):
+        if kind == "reaches" and counts.max(initial=0) <= 1:
+            return self.sets("exclusive")          # one reach per cluster: the same sets
+        if kind == "exclusive":
             # one reach per cluster: the clusters sorted by it (stable: in order)
             ex = np.flatnonzero(counts == 1)
             col = R.indices[R.indptr[ex]]
-            return ex[np.argsort(col, kind="stable")], \
+            return ex[stable_order(col)], \
                 np.r_[0, np.cumsum(np.bincount(col, minlength=m))]
         C = sp.csc_array(R)
         C.eliminate_zeros()
@@ -224,36 +226,63 @@ def _reach_matrix(A, comp, sources, first):
         rows = np.concatenate(hit) if hit else np.zeros(0, np.intp)
         cols = np.repeat(np.arange(m), [h.size for h in hit])
     else:
-        # the reach sets of a component are the union of those of the
-        # components it hears: one sparse product per level of the DAG (the
-        # quotient's components, renumbered topologically if need be)
-        nb = int(comp.max(initial=-1)) + 1
-        rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
-        a, b = comp[A.indices], comp[rows_A]
-        lab = comp
-        if not np.all(a <= b):
-            nb, lab = topological_order(A)
-            a, b = lab[A.indices], lab[rows_A]
-        keep = a < b
-        a, b = a[keep], b[keep]
-        level = block_levels(A, lab, nb, edges=(a, b))
-        D = sp.csr_array((np.ones(a.size), (b, a)), shape=(nb, nb))
-        src_block = lab[first]
-        seed = sp.csr_array((np.ones(m), (src_block, np.arange(m))), shape=(nb, m))
-        order = np.argsort(level, kind="stable")
-        bounds = np.searchsorted(level[order], np.arange(level.max(initial=0) + 2))
-        Rb = sp.csr_array(seed)
-        for lo, hi in zip(bounds[1:-1].tolist(), bounds[2:].tolist()):
-            blk = order[lo:hi]
-            part = sp.coo_array(D[blk] @ Rb)
-            Rb = sp.csr_array(Rb + sp.coo_array((np.ones(part.nnz), (blk[part.row], part.col)),
-                                                shape=(nb, m)))
-        R = sp.csr_array(Rb[lab])
-        R.sum_duplicates()                 # canonical: the pattern is the membership
-        return sp.csr_array((np.ones(R.nnz, dtype=bool), R.indices, R.indptr), shape=(N, m))
+        return _reach_levels(A, comp, first)
     R = sp.csr_array((np.ones(rows.size, dtype=bool), (rows, cols)), shape=(N, m))
     R.sum_duplicates()
     return R
+
+
+def _reach_levels(A, comp, first):
+    """:func:`_reach_matrix` by one pass per level of the quotient's
+    condensation (many roots)."""
+    N, m = A.shape[0], first.size
+    # the reach sets of a component are the union of those of the
+    # components it hears: one pass per level of the DAG (the quotient's
+    # components, renumbered topologically if need be)
+    nb = int(comp.max(initial=-1)) + 1
+    rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
+    a, b = comp[A.indices], comp[rows_A]
+    lab = comp
+    if not np.all(a <= b):
+        nb, lab = topological_order(A)
+        a, b = lab[A.indices], lab[rows_A]
+    keep = a < b
+    a, b = a[keep], b[keep]
+    level = block_levels(A, lab, nb, edges=(a, b))
+    # each block's reaches, sorted, stored flat: block c's are
+    # flat[pos[c]:pos[c] + cnt[c]]; level 0 (the sources) its own one
+    cnt = np.zeros(nb, dtype=np.intp)
+    pos = np.zeros(nb, dtype=np.intp)
+    cnt[lab[first]] = 1
+    pos[lab[first]] = np.arange(m)
+    flat, used = np.empty(max(2 * m, 16), dtype=np.intp), m
+    flat[:m] = np.arange(m)
+    by = stable_order(level[b])
+    a, b = a[by], b[by]
+    cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
+    for lo, hi in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
+        ea, eb = a[lo:hi], b[lo:hi]
+        k = cnt[ea]
+        if np.all(k == 1):                       # tails of one reach each
+            key = eb.astype(np.int64) * m + flat[pos[ea]]
+        else:
+            at = np.repeat(pos[ea] - np.r_[0, np.cumsum(k)[:-1]], k) + np.arange(int(k.sum()))
+            key = np.repeat(eb, k).astype(np.int64) * m + flat[at]
+        key = unique_ints(key)
+        heads = key // m
+        cols = key - heads * m
+        new = np.flatnonzero(np.r_[True, heads[1:] != heads[:-1]])
+        hb = heads[new]
+        cnt[hb] = np.diff(np.r_[new, key.size])
+        pos[hb] = used + new
+        if used + key.size > flat.size:
+            flat = np.concatenate([flat[:used], np.empty(max(flat.size, key.size), np.intp)])
+        flat[used:used + key.size] = cols
+        used += key.size
+    k = cnt[lab]
+    ptr = np.r_[0, np.cumsum(k)]
+    at = np.repeat(pos[lab] - ptr[:-1], k) + np.arange(int(ptr[-1]))
+    return sp.csr_array((np.ones(at.size, dtype=bool), flat[at], ptr), shape=(N, m))
 
 
 def _reaches(net):
@@ -261,7 +290,7 @@ def _reaches(net):
     _, comp, is_src = topology.quotient_condensation(net)
     sources = np.flatnonzero(is_src)
     first = first_node_of(comp, sources)
-    rank = np.argsort(first, kind="stable")                          # by root cluster
+    rank = stable_order(first)                                      # by root cluster
     sources, first = sources[rank], first[rank]
     N, m = net.n_clusters, sources.size
     R = _reach_matrix(sp.csr_array(A), comp, sources, first)
@@ -273,19 +302,23 @@ def _reaches(net):
     blk[ex_rows] = R.indices[R.indptr[ex_rows]]
     order = net.cluster_order
     node_blk = blk[net.labels[order]]
-    by = np.argsort(node_blk, kind="stable")
+    by = stable_order(node_blk)
     frob = np.asarray(order[by], dtype=np.intp)
     cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))]
     # memoized per network: read-only, so editing a result cannot change later ones
-    root_sets = tuple(read_only(a) for a in _roots(comp, sources))
+    root_sets = tuple(read_only(a) for a in _roots(comp, sources, first))
     return Reaches(frobenius_order=read_only(frob), membership=read_only(R),
                    root_sets=root_sets, block_offsets=read_only(cuts))
 
 
-def _roots(comp, sources):
-    """The clusters of each source component, in the order of ``sources``."""
-    by = np.argsort(comp, kind="stable")
-    bounds = np.r_[0, np.cumsum(np.bincount(comp))]
+def _roots(comp, sources, first):
+    """The clusters of each source component, in the order of ``sources``
+    (``first``: the smallest cluster of each)."""
+    size = np.bincount(comp)
+    if np.all(size[sources] == 1):                  # one cluster each
+        return np.asarray(first, dtype=np.intp), np.arange(sources.size + 1)
+    by = stable_order(comp)
+    bounds = np.r_[0, np.cumsum(size)]
     lo, hi = bounds[sources], bounds[sources + 1]
     cnt = hi - lo
     idx = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
@@ -315,52 +348,106 @@ def _sparse_cluster_weights(net, progress=True):
     R = r.membership
     counts = np.diff(R.indptr)
     ex = np.flatnonzero(counts == 1)
-    ex_col = R.indices[R.indptr[ex]]
+    reach_of = np.full(N, -1, dtype=np.intp)          # the reach of an exclusive cluster
+    reach_of[ex] = R.indices[R.indptr[ex]]
     F = r.sets("common")[0]
-    rows, cols, vals = [ex], [ex_col], [np.ones(ex.size)]
+    # row i of U-bar: one entry (its reach) for an exclusive cluster, the
+    # common part's entries for a cluster of F
+    n_row = np.ones(N, dtype=np.intp)
     if F.size:
-        Lq = net.csr.quotient_laplacian
-        inF = np.zeros(N, dtype=bool)
-        inF[F] = True
-        rowsF = sp.csr_array(Lq[F])
-        LF = sp.csr_array(rowsF[:, F])
-        # the exclusive clusters' weights: the indicator of their reach
-        E = sp.csr_array((np.ones(ex.size), (np.arange(ex.size), ex_col)), shape=(ex.size, m))
-        rhs = -sp.csr_array(rowsF[:, ex] @ E)
-        # rows of Pi sum to one (L_G 1 = 0): the reach holding the most
-        # clusters of F is not solved for, its weight being 1 minus the
-        # others where it reaches
-        RF = sp.csr_array(R[F])
-        drop = int(np.argmax(np.bincount(RF.indices, minlength=m)))
-        keep = np.flatnonzero(np.arange(m) != drop)
-        # F is a union of strong components of the quotient: theirs, renumbered
-        comp_F = topology.quotient_condensation(net).labels[F]
-        blocks = unique_ints(comp_F)
-        X = msolve(LF, sp.csr_array(rhs[:, keep]),
-                   what="Theorem 3 final states (L_G on the common part F)", progress=progress,
-                   components=(blocks.size, np.searchsorted(blocks, comp_F)))
-        # a run of blocks solved together for all its columns leaves rounding
-        # (~eps) where a reach does not reach: the exact weights vanish off
-        # the reaches' membership
-        X = sp.csr_array(X.multiply(RF[:, keep]))
-        X.eliminate_zeros()
-        X.sort_indices()
-        tot = np.asarray(X.sum(axis=1)).ravel()
-        has_drop = RF[:, [drop]].toarray().ravel().astype(bool)
-        # a row without that reach: its last weight is 1 minus its others
-        fix = np.flatnonzero(~has_drop & (np.diff(X.indptr) > 0))
-        last = X.indptr[fix + 1] - 1
-        X.data[last] = 1.0 - (tot[fix] - X.data[last])
-        Xc = sp.coo_array(X)
-        d = np.flatnonzero(has_drop)
-        rows += [F[Xc.row], F[d]]
-        cols += [keep[Xc.col], np.full(d.size, drop)]
-        vals += [Xc.data, 1.0 - tot[d]]
-    Ub = sp.csr_array((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                      shape=(N, m))
-    Ub.sum_duplicates()
-    Ub.sort_indices()
-    return read_only(Ub)              # memoized per network
+        f_ptr, f_col, f_val = _common_weights(net, R, F, reach_of, m, progress)
+        n_row[F] = np.diff(f_ptr)
+    ptr = np.r_[0, np.cumsum(n_row)]
+    col = np.empty(ptr[-1], dtype=np.intp)
+    val = np.empty(ptr[-1])
+    col[ptr[ex]], val[ptr[ex]] = reach_of[ex], 1.0
+    if F.size:
+        at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
+        col[at], val[at] = f_col, f_val
+    return read_only(sp.csr_array((val, col, ptr), shape=(N, m)))   # memoized per network
+
+
+def _common_weights(net, R, F, reach_of, m, progress):
+    """The rows of ``U-bar`` on the common part F, ``(ptr, col, val)`` (CSR
+    arrays, columns sorted in each row): eq. (24b) solved for every reach
+    but the one holding the most clusters of F, whose weight is 1 minus the
+    others where it reaches (rows of Pi sum to one, L_G 1 = 0)."""
+    A = net.csr.quotient_adjacency
+    N, nF = A.shape[0], F.size
+    at_F = np.full(N, -1, dtype=np.intp)
+    at_F[F] = np.arange(nF)
+    # the quotient's in-edges of F: L_G,F = diag(alpha 1) - alpha on F x F,
+    # and -L_G,FR U_R = alpha_FR times the exclusive clusters' indicator
+    row, col, w = _rows_of(A, F)
+    inner = at_F[col] >= 0
+    # (every cluster of F hears another one: no row of F is empty)
+    deg = np.add.reduceat(w, np.r_[0, np.cumsum(np.diff(A.indptr)[F])[:-1]])
+    diagonal = not inner.any()              # no edge inside F: L_G,F is diagonal
+    if diagonal:
+        LF = sp.csr_array((deg, np.arange(nF), np.arange(nF + 1)), shape=(nF, nF))
+    else:
+        LF = sp.csr_array((np.r_[-w[inner], deg],
+                           (np.r_[row[inner], np.arange(nF)],
+                            np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
+    r_row, r_col, _ = _rows_of(R, F)
+    drop = int(np.argmax(np.bincount(r_col, minlength=m)))
+    keep = np.flatnonzero(np.arange(m) != drop)
+    col_of = np.arange(m) - (np.arange(m) > drop)   # reach -> column among keep
+    outer = ~inner & (reach_of[col] != drop)
+    # (rows in order: the CSR form directly, each row's entries then summed)
+    rhs = sp.csr_array((w[outer], col_of[reach_of[col[outer]]],
+                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
+                       shape=(nF, m - 1))
+    rhs.sum_duplicates()
+    # F is a union of strong components of the quotient: theirs, renumbered
+    qc = topology.quotient_condensation(net)
+    comp_F = qc.labels[F]
+    used = np.zeros(qc.n_components, dtype=bool)
+    used[comp_F] = True
+    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
+               progress=progress, components=(int(used.sum()), (np.cumsum(used) - 1)[comp_F]))
+    # a run of blocks solved together for all its columns leaves rounding
+    # (~eps) where a reach does not reach: the exact weights vanish off the
+    # reaches' membership (R on F without the dropped reach); a diagonal
+    # L_G,F keeps the pattern of the right-hand side, inside it
+    member = r_col != drop
+    has_drop = np.zeros(nF, dtype=bool)
+    has_drop[r_row[~member]] = True
+    if not diagonal:
+        ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
+        X = sp.csr_array(X.multiply(sp.csr_array(
+            (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
+    X.eliminate_zeros()
+    X.sort_indices()
+    n_x = np.diff(X.indptr)
+    x_row = np.repeat(np.arange(nF), n_x)
+    x_col, x_val = keep[X.indices], X.data.copy()
+    tot = np.bincount(x_row, weights=x_val, minlength=nF)
+    # a row without that reach: its last weight is 1 minus its others
+    fix = np.flatnonzero(~has_drop & (n_x > 0))
+    last = X.indptr[fix + 1] - 1
+    x_val[last] = 1.0 - (tot[fix] - x_val[last])
+    # the dropped reach's entry, 1 minus the others, in its place in the row
+    out_ptr = np.r_[0, np.cumsum(n_x + has_drop)]
+    below = np.bincount(x_row[x_col < drop], minlength=nF)      # entries before it
+    local = np.arange(x_row.size) - X.indptr[x_row]
+    at = out_ptr[x_row] + local + (has_drop[x_row] & (local >= below[x_row]))
+    out_col = np.empty(out_ptr[-1], dtype=np.intp)
+    out_val = np.empty(out_ptr[-1])
+    out_col[at], out_val[at] = x_col, x_val
+    d = np.flatnonzero(has_drop)
+    out_col[out_ptr[d] + below[d]], out_val[out_ptr[d] + below[d]] = drop, 1.0 - tot[d]
+    return out_ptr, out_col, out_val
+
+
+def _rows_of(A, rows):
+    """The entries of the listed rows of the CSR ``A``: ``(row, col, value)``
+    arrays, ``row`` the position in ``rows`` (rows in order, each row's
+    entries in A's order)."""
+    lo = A.indptr[rows]
+    cnt = A.indptr[np.asarray(rows) + 1] - lo
+    at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+    return np.repeat(np.arange(len(rows)), cnt), A.indices[at], A.data[at]
 
 
 def _cluster_weights(net, progress=True):
@@ -442,7 +529,7 @@ def _sparse_factors(net, progress):
     block_of_cluster[ex] = R.indices[R.indptr[ex]]
     sources = np.flatnonzero(is_src)
     block = block_of_cluster[net.labels[first_node_of(comp, sources)]]
-    by_comp = np.argsort(comp, kind="stable")
+    by_comp = stable_order(comp)
     size = np.bincount(comp, minlength=n_comp)
     bounds = np.r_[0, np.cumsum(size)]
     pos = np.empty(n, dtype=np.intp)
@@ -639,7 +726,7 @@ def _isolated_first(X, atol):
     k = int(np.diff(X.indptr).max(initial=0))
     u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
     proj = X @ u
-    order = np.argsort(proj, kind="stable")
+    order = np.argsort(proj)             # (ties: never alone, in any order)
     gap = np.diff(proj[order]) > 2 * k * atol
     alone = np.zeros(n, dtype=bool)
     alone[order] = np.r_[True, gap] & np.r_[gap, True]
@@ -682,6 +769,10 @@ def _group_labels(Ub, R, atol):
     row = np.repeat(np.arange(F.size), np.diff(X.indptr))
     top = np.full(F.size, -np.inf)
     top[has] = np.maximum.reduceat(X.data, X.indptr[has])
+    if not (top >= 1.0 - atol).any():
+        # no common row within atol of any e_p (that needs x_p >= 1 - atol)
+        lab[F] = m + labF
+        return lab
     at = np.flatnonzero(X.data == top[row])
     at = at[np.r_[True, row[at][1:] != row[at][:-1]]]    # each row's first maximum
     diff = np.abs(X.data)
