@@ -15,30 +15,14 @@ from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
 __all__ = []
 
 
-def spectral_radius(M):
-    """``max |lambda(M)|`` (0 for an empty matrix)."""
-    M = np.asarray(M)
-    if M.size == 0:
-        return 0.0
-    return float(np.max(np.abs(np.linalg.eigvals(M))))
-
-
 def _norm2(M):
     return float(np.linalg.norm(M, 2)) if M.size else 0.0
 
 
 def balance_stack(Ms):
-    """Diagonal similarity by powers of 2 balancing each matrix of a stack.
-
-    LAPACK's ``gebal`` without permutation (the balancing of
-    ``scipy.linalg.matrix_balance(M, permute=False)``) on each matrix of a
-    stack ``(k, m, m)``: row and column ``i`` are scaled by a power of 2
-    while that lowers the sum of their off-diagonal norms.  Powers of 2 are
-    exact, so the eigenvalues are unchanged to the last bit, and the result
-    hardly depends on the diagonal similarity (the choice of state units)
-    the stack was given in.  Returns ``(Mb, d)`` with ``Mb = D^{-1} M D``,
-    ``d`` the diagonals ``(k, m)``.
-    """
+    """``(D^{-1} M D, d)`` for each matrix of a stack ``(k, m, m)``: LAPACK's
+    ``gebal`` without permutation (powers of 2, so the eigenvalues are
+    unchanged to the last bit), ``d`` the diagonals ``(k, m)``."""
     from scipy.linalg import lapack
 
     Ms = np.asarray(Ms)
@@ -57,15 +41,10 @@ def balance_stack(Ms):
 
 
 def balanced_agent(A, B, K):
-    """The agent in the balanced realization every decision about a mode is
-    taken in: ``(D^{-1} A D, D^{-1} B, K D)`` with ``D`` diagonal (powers of
-    2, exact), LAPACK's balancing (:func:`balance_stack`,
-    as ``scipy.linalg.matrix_balance``) of ``|A| + c |BK|``, the magnitudes
-    of ``A - d BK`` at the coupling ``c = ||A||_F / ||BK||_F`` where its two
-    terms are of one size, repeated with the balanced norms until ``D`` is
-    fixed.  A change of state units ``x -> S x`` (``S`` diagonal) maps
-    ``|A| + c |BK|`` by the same similarity, so the balanced agent, hence
-    every set, does not depend on it.  Returns ``(A, B, K, BK)``."""
+    """``(A, B, K, BK)`` in the balanced realization every decision about a
+    mode is taken in: ``D`` (powers of 2) balances ``|A| + c |BK|``, ``c =
+    ||A||_F / ||BK||_F``, repeated until ``D`` is fixed, so no diagonal
+    change of state units changes a verdict."""
     BK = B @ K
     d = np.ones(A.shape[0])
     Ab, BKb = A, BK
@@ -86,26 +65,15 @@ def balanced_agent(A, B, K):
 
 
 def eigenvalue_margins(Ms, tol=None):
-    """Eigenvalues of a stack of mode matrices and each one's error margin.
-
-    Each matrix is balanced (:func:`balance_stack`); with ``s_i`` the
-    reciprocal condition number of eigenvalue ``mu_i`` there (right and
-    left eigenvectors) and ``||M||_F`` the balanced matrix's Frobenius norm,
-    the margin is ``tol ||M||_F / s_i`` (``tol`` default
-    :data:`HURWITZ_RTOL` ``= 100 eps``: the first-order error bound of the
-    computed eigenvalue with the factor of :func:`eigenvalue_groups`).  An
-    eigenvalue whose margin disk holds other computed eigenvalues is a
-    cluster of some multiplicity ``k`` (a defective eigenvalue computed
-    apart): its margin is capped at ``(tol / eps) eps^(1/k) ||M||_F`` for
-    the smallest ``k >= 2`` whose disk of that radius holds ``k`` of them
-    (Hoelder), as :func:`eigenvalue_groups` caps its error bounds.
-    Returns ``(mu, margin)``, both ``(k, m)``.
-    """
+    """``(mu, margin)``, both ``(k, m)``: eigenvalues of a stack of balanced
+    mode matrices and their error margins ``tol ||M||_F / s_i`` (``s_i`` the
+    reciprocal condition number; ``tol`` default :data:`HURWITZ_RTOL`),
+    capped for a cluster as :func:`gcons_control._grouping.cap_clustered_errors`."""
     return _margins_and_norms(Ms, tol)[:2]
 
 
 def _margins_and_norms(Ms, tol=None):
-    """:func:`eigenvalue_margins` and the balanced matrices' Frobenius norms."""
+    """:func:`eigenvalue_margins` and the balanced matrices' norms."""
     tol = HURWITZ_RTOL if tol is None else tol
     Ms = np.asarray(Ms)
     k, m = Ms.shape[0], Ms.shape[-1]
@@ -143,13 +111,9 @@ def _margins_and_norms(Ms, tol=None):
 STABLE, UNCERTAIN, UNSTABLE = 1, 0, -1
 
 
-def _states(gap, margin):
-    """Per matrix: ``STABLE`` when every eigenvalue is inside the boundary by
-    more than its margin, ``UNSTABLE`` when one is outside it by more than
-    its margin, else ``UNCERTAIN`` (rows of ``gap`` and ``margin``)."""
-    stable = np.all(gap + margin < 0, axis=-1)
-    unstable = np.any(gap - margin > 0, axis=-1)
-    return np.where(stable, STABLE, np.where(unstable, UNSTABLE, UNCERTAIN))
+def gap(mu, discrete):
+    """Signed distance of eigenvalues to the boundary: ``Re mu`` or ``|mu| - 1``."""
+    return np.abs(mu) - 1.0 if discrete else mu.real
 
 
 #: The couplings, as multiples of ``||A||_2 / ||G||_2``, at which a fixed
@@ -158,34 +122,21 @@ _FIXED_PROBES = (1e-3, 1e-1, 1.0, 10.0, 100.0)
 
 
 def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
-    """The eigenvalues of ``A`` within their own error margin of the boundary
-    (the imaginary axis; discrete: the unit circle) that no coupling moves.
-
-    Without ``G`` all of them.  With ``G`` (the loop ``BK`` of the modes
-    ``A - d G``) only those that are certified fixed:
-
-    * the PBH residual ``min(sigma_min([A - mu I, c G]), sigma_min([A - mu
-      I; c G]))`` (``c = ||A||_2 / ||G||_2``) is within the eigenvalue's own
-      error margin (an uncontrollable or unobservable eigenvalue leaves a
-      residual of at most its distance to the computed ``mu``; a larger
-      one certifies that the coupling moves it), and
-    * the modes ``A - d G`` at ``d / c = 1e-3 ... 100`` each have an
-      eigenvalue near ``mu``, and these agree with one another within
-      their own error margins (a moving eigenvalue, even one that starts
-      near a loop zero, does not stay put over five decades of ``d``).
-
-    Returns ``(mu, margin, norm)``: the best-known value of each fixed
-    eigenvalue (the computed one with the smallest margin), its margin
-    (:func:`eigenvalue_margins`) and the Frobenius norm of the balanced
-    matrix it was computed from (arrays of one length)."""
+    """``(mu, margin, norm)`` of the eigenvalues of ``A`` within their own
+    error margin of the boundary; with ``G`` (the loop of the modes ``A - d
+    G``) only those certified fixed by the PBH residual and by the modes at
+    ``d / c = 1e-3 ... 100`` (``c = ||A||_2 / ||G||_2``)."""
+    # PBH: an uncontrollable or unobservable eigenvalue leaves a residual of
+    # at most its distance to the computed mu.  The probes: a moving
+    # eigenvalue does not stay put over five decades of d.  Each fixed one
+    # keeps its best-known value (smallest margin) and that matrix's norm.
     A = np.asarray(A)
     if A.size == 0:
         return np.zeros(0, complex), np.zeros(0), np.zeros(0)
     tol = HURWITZ_RTOL if tol is None else tol
     mu, m, norm = _margins_and_norms(A[None], tol)
     mu, m = mu[0], m[0]
-    gap = np.abs(mu) - 1.0 if discrete else mu.real
-    on = np.abs(gap) <= m
+    on = np.abs(gap(mu, discrete)) <= m
     nrm = np.full(mu.size, float(norm[0]))
     G = None if G is None else np.asarray(G)
     if G is None or not on.any() or not _norm2(G) > 0:
@@ -215,14 +166,10 @@ def boundary_eigenvalues(A, tol=None, *, discrete=False, G=None):
     return mu[on], m[on], nrm[on]
 
 
-def _pin_fixed(state, mu, margin, gap, fixed, norms):
-    """``UNCERTAIN`` rows whose undecided eigenvalues all coincide (within
-    both margins) with a fixed boundary eigenvalue of the agent's ``A``
-    (``fixed``, from :func:`boundary_eigenvalues`), each no worse
-    conditioned than 100 times that eigenvalue (margin over norm), become
-    ``UNSTABLE``: an eigenvalue on the boundary that the coupling leaves
-    where it is, as an oscillator's or an integrator's fixed mode, is on it
-    exactly (not asymptotically stable), not undecided."""
+def _pin_fixed(state, mu, margin, g, fixed, norms):
+    """``UNCERTAIN`` rows whose undecided eigenvalues are all fixed boundary
+    eigenvalues (``fixed``, within both margins and no worse conditioned
+    than 100 times) become ``UNSTABLE``: on the boundary exactly."""
     if fixed is None or fixed[0].size == 0:
         return state
     f_mu, f_m, f_norm = fixed
@@ -230,7 +177,7 @@ def _pin_fixed(state, mu, margin, gap, fixed, norms):
     if not np.all(f_norm > 0):
         return state
     for j in np.flatnonzero(state == UNCERTAIN):
-        und = np.abs(gap[j]) <= margin[j]
+        und = np.abs(g[j]) <= margin[j]
         mj = margin[j][und][:, None]
         d = np.abs(mu[j][und][:, None] - f_mu[None, :])
         same = (d <= mj + f_m[None, :]) & (mj <= 100.0 * f_m[None, :] * norms[j] / f_norm)
@@ -241,27 +188,22 @@ def _pin_fixed(state, mu, margin, gap, fixed, norms):
 
 def stability_states(Ms, tol=None, *, discrete=False, fixed=None):
     """Three-valued verdicts and abscissas (discrete: radii) of a stack
-    ``(k, m, m)`` of mode matrices.
-
-    Each eigenvalue ``mu_i`` of the balanced matrix carries its error margin
-    (:func:`eigenvalue_margins`): the matrix is ``STABLE`` (1) when every
-    ``Re mu_i + margin_i < 0`` (discrete ``|mu_i| + margin_i < 1``),
-    ``UNSTABLE`` (-1) when some ``Re mu_i - margin_i > 0`` (``|mu_i| -
-    margin_i > 1``), and ``UNCERTAIN`` (0) otherwise: an eigenvalue within
-    its own error bound of the boundary, which double precision cannot
-    place on either side.  ``fixed`` (:func:`boundary_eigenvalues` of the
-    agent's ``A``): an undecided eigenvalue that is one of them counts as on
-    the boundary (``UNSTABLE``).
-    """
+    ``(k, m, m)``: ``STABLE`` when every eigenvalue is inside the boundary
+    by more than its margin (:func:`eigenvalue_margins`), ``UNSTABLE`` when
+    one is outside by more, else ``UNCERTAIN``; ``fixed``
+    (:func:`boundary_eigenvalues`) as :func:`_pin_fixed`."""
     Ms = np.asarray(Ms)
     if Ms.shape[0] == 0:
         return np.zeros(0, int), np.zeros(0)
     if Ms.shape[-1] == 0:
         return np.full(Ms.shape[0], STABLE), np.full(Ms.shape[0], 0.0 if discrete else -math.inf)
     mu, margin, norms = _margins_and_norms(Ms, tol)
-    gap = np.abs(mu) - 1.0 if discrete else mu.real
+    g = gap(mu, discrete)
     extreme = np.abs(mu).max(axis=1) if discrete else mu.real.max(axis=1)
-    return _pin_fixed(_states(gap, margin), mu, margin, gap, fixed, norms), extreme
+    stable = np.all(g + margin < 0, axis=-1)
+    unstable = np.any(g - margin > 0, axis=-1)
+    state = np.where(stable, STABLE, np.where(unstable, UNSTABLE, UNCERTAIN))
+    return _pin_fixed(state, mu, margin, g, fixed, norms), extreme
 
 
 def stability_state(M, tol=None, *, discrete=False, fixed=None):
@@ -273,42 +215,10 @@ def stability_state(M, tol=None, *, discrete=False, fixed=None):
     return int(stability_states(M[None], tol, discrete=discrete, fixed=fixed)[0][0])
 
 
-def hurwitz_margin(M, tol=None):
-    """``(is_hurwitz, abscissa)`` of one mode matrix (the one Hurwitz rule).
-
-    Hurwitz when every eigenvalue is left of the imaginary axis by more than
-    its own error margin, ``Re mu_i + tol ||M||_F / s_i < 0`` in the
-    balanced realization (:func:`eigenvalue_margins`; ``tol`` default
-    :data:`HURWITZ_RTOL` ``= 100 eps``): a mode whose eigenvalues are
-    certified negative by their error bounds is Hurwitz, however large
-    ``||M||`` is beside them, and no decision depends on the units of the
-    state (a diagonal similarity) or on the scalings ``(c W, delta / c)``.
-    """
-    M = np.asarray(M)
-    if M.size == 0:
-        return True, -math.inf
-    flags, a = hurwitz_batch(M[None], tol)
-    return bool(flags[0]), float(a[0])
-
-
-def hurwitz_batch(Ms, tol=None):
-    """Hurwitz flags and abscissas of a stack ``(k, m, m)`` of mode matrices
-    (the rule of :func:`hurwitz_margin`)."""
-    Ms = np.asarray(Ms)
-    if Ms.shape[0] == 0:
-        return np.zeros(0, bool), np.zeros(0)
-    mu, margin = eigenvalue_margins(Ms, tol)
-    return np.max(mu.real + margin, axis=1) < 0, mu.real.max(axis=1)
-
-
 def nilpotency_index(N, scale, rtol=None):
-    """Index ``q`` of a numerically nilpotent ``N`` (its largest Jordan block).
-
-    The smallest ``q >= 1`` with ``||N^q||_2 <= rtol * scale^q``
-    (``rtol`` default :data:`NILPOTENT_RTOL`), ``scale`` the 2-norm of the
-    matrix ``N`` was taken from (so the rule is unchanged by scaling that
-    matrix); ``N``'s side if no power qualifies, 0 for an empty ``N``.
-    """
+    """Largest Jordan block of a numerically nilpotent ``N``: the smallest
+    ``q`` with ``||N^q||_2 <= rtol scale^q`` (``scale`` the 2-norm of the
+    matrix ``N`` was taken from; ``N``'s side if none, 0 if empty)."""
     rtol = NILPOTENT_RTOL if rtol is None else rtol
     N = np.asarray(N)
     m = N.shape[0]
@@ -322,34 +232,32 @@ def nilpotency_index(N, scale, rtol=None):
     return m
 
 
-def schur_margin(M, tol=None):
-    """``(is_schur, radius)``: every ``|mu_i| + tol ||M||_F / s_i < 1``.
-
-    The discrete-time counterpart of :func:`hurwitz_margin`: each
-    eigenvalue inside the unit circle by more than its own error margin in
-    the balanced realization (:func:`eigenvalue_margins`).
-    """
-    M = np.asarray(M)
-    if M.size == 0:
-        return True, 0.0
-    flags, r = schur_batch(M[None], tol)
-    return bool(flags[0]), float(r[0])
-
-
-def schur_batch(Ms, tol=None):
-    """Schur flags and spectral radii of a stack ``(k, m, m)``."""
+def stability_batch(Ms, tol=None, *, discrete=False):
+    """Stable flags and abscissas (discrete: spectral radii) of a stack
+    ``(k, m, m)``: every eigenvalue inside the boundary by more than its own
+    error margin in the balanced matrix (:func:`eigenvalue_margins`)."""
     Ms = np.asarray(Ms)
     if Ms.shape[0] == 0:
         return np.zeros(0, bool), np.zeros(0)
     mu, margin = eigenvalue_margins(Ms, tol)
-    return np.max(np.abs(mu) + margin, axis=1) < 1.0, np.abs(mu).max(axis=1)
+    x = np.abs(mu) if discrete else mu.real
+    return np.max(x + margin, axis=1) < (1.0 if discrete else 0.0), x.max(axis=1)
 
 
 def stability_margin(M, tol=None, *, discrete=False):
-    """``(stable, abscissa_or_radius)`` with the rule of the time domain."""
-    return schur_margin(M, tol) if discrete else hurwitz_margin(M, tol)
+    """``(stable, abscissa_or_radius)`` of one matrix (:func:`stability_batch`)."""
+    M = np.asarray(M)
+    if M.size == 0:
+        return True, (0.0 if discrete else -math.inf)
+    flags, a = stability_batch(M[None], tol, discrete=discrete)
+    return bool(flags[0]), float(a[0])
 
 
-def stability_batch(Ms, tol=None, *, discrete=False):
-    """Stacked :func:`stability_margin`."""
-    return schur_batch(Ms, tol) if discrete else hurwitz_batch(Ms, tol)
+def hurwitz_margin(M, tol=None):
+    """``(is_hurwitz, abscissa)``: the one Hurwitz rule."""
+    return stability_margin(M, tol)
+
+
+def schur_margin(M, tol=None):
+    """``(is_schur, spectral_radius)``: the one Schur rule."""
+    return stability_margin(M, tol, discrete=True)

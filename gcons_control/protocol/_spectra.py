@@ -1,13 +1,6 @@
-"""Spectra of L-hat, L_G and L for the protocol layer (private).
-
-:func:`fold_conjugates` gives one entry per mode of a real matrix's
-spectrum (conjugate pairs once), exactly, without a tolerance;
-:func:`spectrum_with_condition` and :func:`distinct_modes` give the
-eigenvalues with their zero eigenvalues set by count (Lemma 1) and grouped
-into numerically distinct ones by :mod:`gcons_control._grouping`;
-:func:`paper_bounds` gives the bounds (17) and (23) through
-:func:`gcons_control._riccati.coupling_bound`.
-"""
+"""Spectra of L-hat, L_G and L for the protocol layer (private): conjugate
+pairs folded exactly, zero eigenvalues by count (Lemma 1), distinct modes,
+and the paper's bounds (17) and (23)."""
 
 import numpy as np
 import scipy.sparse as sp
@@ -23,31 +16,11 @@ def dense(M):
     return M.toarray() if sp.issparse(M) else np.asarray(M)
 
 
-# ---------------------------------------------------------------------------
-# spectra: zero eigenvalues by count, conjugate pairs exactly
-# ---------------------------------------------------------------------------
-
 def fold_conjugates(eigs):
-    """One entry per mode of the spectrum of a real matrix.
-
-    LAPACK's ``dgeev`` returns the real eigenvalues of a real matrix with
-    imaginary part exactly 0 and the complex ones in exactly conjugate
-    pairs, so no tolerance is needed: real eigenvalues are kept, each pair
-    is represented by its member with positive imaginary part.  A member
-    with negative imaginary part whose exact conjugate is absent (only
-    possible for eigenvalues not computed from one real matrix) stands for
-    its own pair.
-
-    Returns
-    -------
-    index : int ndarray
-        Positions in ``eigs`` of the kept entries (unmatched lower members
-        included).
-    values : complex ndarray
-        The entries, lower members conjugated into the upper half-plane.
-    pair : bool ndarray
-        True where an entry stands for a conjugate pair.
-    """
+    """``(index, values, pair)``: one entry per mode of a real matrix's
+    spectrum, each exact conjugate pair by its member with ``Im > 0`` (no
+    tolerance: LAPACK returns them exactly); a lower member without its
+    conjugate stands for its own pair, conjugated."""
     ev = np.asarray(eigs, dtype=complex).ravel()
     real = ev.imag == 0
     upper = np.flatnonzero(ev.imag > 0)
@@ -68,13 +41,15 @@ def fold_conjugates(eigs):
     return index, values, ~real[index]
 
 
-_WHICH = ("reduced", "quotient", "laplacian")
+def matrix_size(net, which):
+    """Side of L-hat, L_G or L."""
+    return {"reduced": net.nonrepresentatives.size, "quotient": net.n_clusters,
+            "laplacian": net.n_agents}[which]
 
 
 def dense_matrix(net, which, *, dense_limit=None):
     """Dense L-hat, L_G or L of ``net`` (after the dense-size guard)."""
-    size = {"reduced": net.nonrepresentatives.size, "quotient": net.n_clusters,
-            "laplacian": net.n_agents}[which]
+    size = matrix_size(net, which)
     _routes.check_dense_size(size, what=f"the dense {which} Laplacian",
                              alternative="method='sparse'", dense_limit=dense_limit)
     if size == 0:
@@ -85,22 +60,9 @@ def dense_matrix(net, which, *, dense_limit=None):
 
 
 def spectrum_with_condition(net, which, *, dense_limit=None):
-    """Eigenvalues of L-hat, L_G or L with their reciprocal condition numbers.
-
-    The zero eigenvalues -- ``f - f_G``, ``f_G`` and ``f`` of them (Lemma 1;
-    Lemma 2 for L-hat) -- are the ones nearest 0
-    (:func:`gcons_control._grouping.deflate_zeros`) and are set to exactly 0.
-
-    Returns
-    -------
-    eigenvalues : complex ndarray
-    condition : float ndarray
-        ``s_i`` of :func:`gcons_control._grouping.eigenvalue_condition`.
-    zero : bool ndarray
-        The zero eigenvalues.
-    norm : float
-        Frobenius norm of the matrix.
-    """
+    """``(eigenvalues, condition, zero, norm)`` of L-hat, L_G or L: the
+    Lemma-1 count of zeros set to exactly 0, reciprocal condition numbers
+    and the Frobenius norm."""
     M = dense_matrix(net, which, dense_limit=dense_limit)
     w, s = _grouping.eigenvalue_condition(M)
     zero = np.zeros(w.size, dtype=bool)
@@ -111,28 +73,11 @@ def spectrum_with_condition(net, which, *, dense_limit=None):
 
 
 def distinct_modes(parts, *, eig_tol=None, keep_zero=True):
-    """Distinct modes of one or more spectra of real matrices.
-
-    Parameters
-    ----------
-    parts : sequence of tuples
-        :func:`spectrum_with_condition` results.
-    eig_tol : float, optional
-        Passed to :func:`gcons_control._grouping.eigenvalue_groups`.
-    keep_zero : bool
-        Keep the zero eigenvalues as one mode ``0`` (first), or drop them.
-
-    Returns
-    -------
-    modes : list of complex
-        One per group of numerically equal eigenvalues, conjugate pairs
-        once (the member with ``Im > 0``); a group containing a real
-        eigenvalue is represented by a real number.  Sorted by real, then
-        imaginary part; 0 first.
-    multiplicities : list of int
-        How many eigenvalues of the spectra each mode stands for (both
-        members of a pair).
-    """
+    """``(modes, multiplicities)`` of :func:`spectrum_with_condition`
+    results: one mode per group of numerically equal eigenvalues
+    (:func:`gcons_control._grouping.eigenvalue_groups`), pairs once, real
+    when the group has a real member, sorted; the zeros as one mode ``0``
+    first when ``keep_zero``."""
     vals, conds, weights, n_zero = [], [], [], 0
     norms = [p[3] for p in parts]
     big = max(norms, default=0.0)
@@ -166,19 +111,10 @@ def distinct_modes(parts, *, eig_tol=None, keep_zero=True):
     return modes, mult
 
 
-# ---------------------------------------------------------------------------
-# the paper's bounds (17) and (23)
-# ---------------------------------------------------------------------------
-
 def paper_bounds(net, *, method="auto", dense_limit=None, progress=True):
-    """``(group, pattern, min_re_reduced, lambda_underline)``.
-
-    ``group = 1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``pattern =
-    1 / (2 lambda_underline)`` (eq. (23)) by
-    :func:`gcons_control._riccati.coupling_bound` (0 for an empty spectrum,
-    ``inf`` when L-hat has a zero eigenvalue); the last two are the graph
-    layer's ``SpectralValue`` objects.
-    """
+    """``(group, pattern, min_re_reduced, lambda_underline)``: the bounds
+    (17) and (23) by :func:`gcons_control._riccati.coupling_bound` and the
+    graph layer's ``SpectralValue`` objects they come from."""
     red = min_re_reduced_eigenvalue(net, method=method, dense_limit=dense_limit,
                                     progress=progress)
     low = lambda_underline(net, method=method, dense_limit=dense_limit, progress=progress)

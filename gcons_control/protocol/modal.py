@@ -1,27 +1,14 @@
 r"""Mode-by-mode stability of the closed loop (4) and the error system (9).
 
-By the Kronecker property used in the proof of Theorem 1, ``I (x) A -
-delta M (x) BK`` is Hurwitz iff ``A - delta lambda BK`` is Hurwitz for every
-``lambda`` in ``sigma(M)`` (triangularize ``M`` by a Schur transform): the
-``n L`` poles of the network are those of ``L`` blocks of size ``n``.
-:func:`modal_stability` answers the stability questions of the paper this
-way -- group consensus (``M = L-hat``, Theorem 1), the motion on the group
-consensus manifold (``M = L_G``) and the final-state pattern (nonzero
-``sigma(L)``, Theorem 3) -- with one three-valued rule
-(:func:`gcons_control._stability.stability_states`: stable, unstable or
-undecided, each eigenvalue against its own error bound) and the zero eigenvalues known by their number (Lemma 1), never by a
-threshold.
-
-In discrete time (``dt`` a period or True; e.g. agents sampled by
-`control.c2d`) the same holds with the unit circle in place of the
-imaginary axis: under Assumption 1 the network reaches group consensus for
-every ``x(0)`` iff ``A - delta lambda BK`` is Schur for every ``lambda`` in
-``sigma(L-hat)`` (a discrete Theorem 1), and Theorem 3's final states are
-``(Pi (x) A^k) x(0)``.  The sparse route (``method="sparse"``, and ``"auto"`` above the
-dense size) never forms L-hat densely: a Krylov-Schur iteration on L-hat
-keeps the Ritz values whose modes are rightmost, each checked by its
-residual, and a failure is a ``ConvergenceError``, never a silent answer
-(argument and algorithm: ``docs/architecture.md``, *Algorithms*).
+``I (x) A - delta M (x) BK`` is Hurwitz iff ``A - delta lambda BK`` is
+Hurwitz for every ``lambda`` in ``sigma(M)`` (the Kronecker argument of the
+proof of Theorem 1): ``M = L-hat`` decides group consensus, ``M = L_G`` the
+motion on the group consensus manifold, the nonzero ``sigma(L)`` the pattern
+of Theorem 3.  Each mode gets a three-valued verdict (stable, unstable or
+undecided in double precision); zero eigenvalues are known by their number
+(Lemma 1).  In discrete time (``dt``) read Schur and the unit circle.  The
+sparse route never forms L-hat densely (``docs/architecture.md``,
+*Algorithms*).
 
 References
 ----------
@@ -55,7 +42,7 @@ from ..exceptions import ConvergenceError, PrecisionWarning
 from ..graph import topology
 from .agent import agent_arguments, mode_system
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
-from ._spectra import fold_conjugates
+from ._spectra import fold_conjugates, matrix_size
 
 __all__ = ["modal_stability", "ModalStability"]
 
@@ -80,65 +67,41 @@ class ModalStability(Result):
     Attributes
     ----------
     modes : str
-        ``"reduced"`` (sigma(L-hat): group consensus, Theorem 1),
-        ``"quotient"`` (nonzero sigma(L_G)) or ``"laplacian"`` (nonzero
-        sigma(L): the pattern of Theorem 3).
+        ``"reduced"`` (sigma(L-hat)), ``"quotient"`` (nonzero sigma(L_G)) or
+        ``"laplacian"`` (nonzero sigma(L)).
     delta : float
         Coupling strength.
     eigenvalues : ndarray of complex
-        One entry per mode: each real eigenvalue, and each conjugate pair
-        once, by its member with positive imaginary part.  Sorted by real,
-        then imaginary part.
+        One entry per mode (a conjugate pair once, by its member with
+        ``Im > 0``), sorted by real, then imaginary part.
     conjugate_pair : ndarray of bool
-        True where the entry stands for a conjugate pair ``lambda, conj
-        lambda``.  Its poles are those of the real ``2n x 2n`` realization,
-        i.e. the poles of both members of the pair.
+        True where the entry stands for a pair (its real ``2n x 2n`` mode).
     poles : tuple of ndarray
-        Poles of each mode (``n`` for a real eigenvalue, ``2n`` for a pair).
+        Poles of each mode.
     abscissas : ndarray of float
-        Spectral abscissa ``max Re`` of each mode's poles (in discrete
-        time the spectral radius ``max |.|``).
+        ``max Re`` of each mode's poles (discrete: spectral radius).
     hurwitz : ndarray of bool
-        Every eigenvalue ``mu_i`` of the mode left of the imaginary axis by
-        more than its own error margin, ``Re mu_i < -tol ||M||_F / s_i`` in
-        the balanced mode matrix ``M`` (``s_i`` its reciprocal condition
-        number), the rule of :func:`gcons_control._stability.hurwitz_margin`;
-        in discrete time Schur, ``|mu_i| < 1 - tol ||M||_F / s_i``
-        (:func:`gcons_control._stability.schur_margin`).
+        Each mode certified Hurwitz (discrete: Schur): every eigenvalue inside
+        the boundary by more than its own error margin.
     is_stable : bool
-        Every mode Hurwitz (True when there are no modes).  For a partial
-        spectrum (``complete=False``): every *computed* mode.
+        Every (computed) mode Hurwitz; True when there are none.
     uncertain : ndarray of bool
-        Modes that double precision cannot decide: an eigenvalue within
-        its own error margin of the boundary (neither certified inside nor
-        outside; :func:`gcons_control._stability.stability_states`).  They
-        count as not Hurwitz, and a ``PrecisionWarning`` says so when no
-        other mode is certainly unstable.
+        Modes that double precision cannot decide (counted as not Hurwitz).
     abscissa : float
-        Largest abscissa (discrete: spectral radius) over the modes
-        (``-inf``, discrete 0, when there are none).  On the sparse route
-        it is that of the rightmost (largest) pole found by the Krylov
-        iteration.
+        Largest abscissa (discrete: radius); ``-inf`` (0) without modes.
     n_zero : int
-        Number of zero eigenvalues (Lemma 1: ``f - f_G``, ``f_G`` or ``f``):
-        left out for ``"quotient"`` and ``"laplacian"`` (their mode is ``A``
-        itself), kept -- and Hurwitz only if ``A`` is -- for ``"reduced"``.
+        Number of zero eigenvalues (Lemma 1): left out for ``"quotient"`` and
+        ``"laplacian"``, kept (mode ``A``) for ``"reduced"``.
     tol : float
-        Hurwitz margin used.
+        Stability margin used.
     method : str
-        ``"dense"`` (every eigenvalue, LAPACK) or ``"sparse"`` (iterative:
-        the modes of the rightmost, or largest, poles).
+        ``"dense"`` or ``"sparse"``.
     complete : bool
-        True when every eigenvalue was used, so the poles are the whole
-        spectrum of the Kronecker matrix; False for ``method="sparse"``,
-        which uses the modes of the rightmost (discrete: largest) poles of
-        the error system only -- the ones that decide ``is_stable`` and
-        ``abscissa``.
+        Every eigenvalue used; False on the sparse route (the deciding modes).
     dt : 0, True or float
         Time domain (python-control's meaning).
     port : AgentPort
-        The agent and its port (:func:`gcons_control.agent_port`); the
-        mode of any ``lambda`` is :meth:`mode`.
+        The agent and its port.
     """
 
     modes: str
@@ -159,23 +122,21 @@ class ModalStability(Result):
     uncertain: np.ndarray = None
 
     def mode(self, lam):
-        r"""The mode of the eigenvalue ``lam`` as a `control.StateSpace`.
+        r"""The mode of ``lam`` as a `control.StateSpace`.
 
-        The agent's port loop closed by the gain ``delta * lam``
-        (`control.feedback`): state matrix ``A - delta lam B_w C_z``; for a
-        complex ``lam`` the real ``2n x 2n`` realization of the pair ``lam,
-        conj lam``.  ``lam`` may be any number, not only an eigenvalue of
-        the network.
+        The port loop closed by the gain ``delta * lam``: state matrix ``A -
+        delta lam B_w C_z`` (for a complex ``lam`` the real realization of the
+        pair).
 
         Parameters
         ----------
         lam : complex
+            Any number.
 
         Returns
         -------
         control.StateSpace
-            Inputs: a reference added at the port inputs; outputs: the
-            port outputs; the agent's ``dt``.
+            Inputs added at the port inputs, outputs the port outputs.
 
         Examples
         --------
@@ -188,13 +149,12 @@ class ModalStability(Result):
         return mode_system(self.port, self.delta * complex(lam))
 
     def damp(self):
-        """Natural frequency, damping ratio and poles of every mode, as
-        `control.damp` defines them (discrete poles through ``log(p) / dt``).
+        """`control.damp` of every mode.
 
         Returns
         -------
         list of (wn, zeta, poles)
-            One `control.damp` triple per entry of ``eigenvalues``.
+            One triple per entry of ``eigenvalues``.
         """
         return [control.damp(self.mode(lam), doprint=False) for lam in self.eigenvalues]
 
@@ -206,8 +166,7 @@ class ModalStability(Result):
         return is_discrete(self.dt)
 
     def plot(self, ax=None, **kwargs):
-        """Draw the poles of every mode; see
-        :func:`gcons_control.plotting.plot_modal_poles`."""
+        """Draw the poles of every mode (:func:`gcons_control.plotting.plot_modal_poles`)."""
         from ..plotting import plot_modal_poles
 
         return plot_modal_poles(self, ax=ax, **kwargs)
@@ -219,8 +178,7 @@ class ModalStability(Result):
 
     @property
     def critical_eigenvalue(self):
-        """Eigenvalue of the mode with the largest abscissa (None if no
-        modes)."""
+        """Eigenvalue of the mode with the largest abscissa (None without modes)."""
         if self.n_modes == 0:
             return None
         return complex(self.eigenvalues[int(np.argmax(self.abscissas))])
@@ -231,9 +189,7 @@ class ModalStability(Result):
         return self.eigenvalues[~self.hurwitz]
 
     def all_poles(self):
-        """Concatenation of every mode's poles (the spectrum of the
-        corresponding Kronecker system, e.g. ``error_system`` for
-        ``modes="reduced"``, when ``complete``)."""
+        """Every mode's poles, concatenated (the Kronecker system's when ``complete``)."""
         if not self.poles:
             return np.zeros(0, dtype=complex)
         return np.concatenate(self.poles)
@@ -264,15 +220,7 @@ class ModalStability(Result):
         return "\n".join(lines)
 
 
-
-# ---------------------------------------------------------------------------
-# the eigenvalues of the modes
-# ---------------------------------------------------------------------------
-
-_SIZE = {"reduced": lambda net: net.nonrepresentatives.size,
-         "quotient": lambda net: net.n_clusters,
-         "laplacian": lambda net: net.n_agents}
-
+# -- the eigenvalues of the modes
 
 def _arpack(op, size, k, which):
     k = max(1, min(k, size - 2))
@@ -287,30 +235,17 @@ def _arpack(op, size, k, which):
 
 
 def _spectrum(net, which, nonzero, method, dense_limit):
-    """``(eigenvalues, complete)`` of L-hat, L_G or L.
-
-    Dense (every eigenvalue, zeros exact by count) on the dense route;
-    otherwise (only ``which="quotient"``, ``nonzero=True`` takes it) the
-    partial nonzero spectrum of L_G by :func:`_quotient_arpack`.
-    """
-    size = _SIZE[which](net)
+    """``(eigenvalues, complete)`` of L-hat, L_G or L: dense, or the partial
+    nonzero spectrum of L_G by :func:`_quotient_arpack`."""
+    size = matrix_size(net, which)
     if _routes.dense_route(method, size, dense_limit=dense_limit) == "dense":
         return eigenvalues(net, which, nonzero=nonzero, dense_limit=dense_limit), True
     return _quotient_arpack(net), False
 
 
 def _source_shift(net, c):
-    """``c E``: Brauer's deflation of every source component of the quotient.
-
-    A source component ``S`` of the quotient graph receives no edge from
-    outside, so its rows of L_G are zero outside its columns: L_G is block
-    triangular with ``L_G[S, S]`` a diagonal block, whose one zero
-    eigenvalue (Lemma 1) has the right eigenvector ``1_S``.  Adding ``c 1_S
-    e_r^T`` (``r`` the first cluster of ``S``) keeps that block form and
-    moves this zero to ``c e_r^T 1_S = c`` (Brauer), every other eigenvalue
-    unchanged: ``L_G + c E`` has the nonzero spectrum of L_G and ``f_G``
-    copies of ``c``.
-    """
+    """``c E``: Brauer's deflation moving the zero eigenvalue of each source
+    component of the quotient to ``c``, every other eigenvalue unchanged."""
     q = topology.quotient_condensation(net)
     rows = np.flatnonzero(q.is_source[q.labels])
     first = np.full(q.n_components, -1, dtype=np.intp)
@@ -321,16 +256,9 @@ def _source_shift(net, c):
 
 
 def _quotient_arpack(net):
-    """Nonzero eigenvalues of L_G by ARPACK's 'SR' and 'LM' runs (partial).
-
-    The ``f_G`` zeros (Lemma 1) are moved out of the way before ARPACK
-    runs, so nothing is removed from its output: 'SR' runs on ``L_G + c E``
-    (:func:`_source_shift`, ``c = 2 ||L_G||_1``, right of every eigenvalue),
-    'LM' on L_G itself (the zeros are its smallest in modulus), each asking
-    for at most the ``N - f_G`` nonzero eigenvalues.  Values of the two
-    runs within ARPACK's accepted residual (``ARPACK_RTOL ||L_G||_1``) of
-    each other are one.
-    """
+    """Nonzero eigenvalues of L_G (partial): ARPACK 'SR' on ``L_G + c E``
+    (:func:`_source_shift`, ``c = 2 ||L_G||_1``) and 'LM' on L_G, values
+    within ``ARPACK_RTOL ||L_G||_1`` merged."""
     size = net.n_clusters
     Lq = sp.csr_array(net.quotient_laplacian)
     norm = float(abs(Lq).sum(axis=0).max()) if Lq.nnz else 0.0   # >= |lambda|
@@ -343,10 +271,7 @@ def _quotient_arpack(net):
     groups = _grouping.group_close(lam, _tolerances.ARPACK_RTOL * norm)
     return np.array([lam[g[0]] for g in groups], dtype=complex)
 
-
-# ---------------------------------------------------------------------------
-# the sparse route: rightmost (or largest) eigenvalues of the mode operator
-# ---------------------------------------------------------------------------
+# -- the sparse route: rightmost (or largest) eigenvalues of the mode operator
 
 #: Convergence tolerance of the Krylov-Schur iteration (Ritz residuals
 #: relative to a bound of ``||L-hat||``); every returned pair is then
@@ -355,10 +280,8 @@ OPERATOR_ARPACK_TOL = 1e-11
 
 
 def _reduced_matrix(net):
-    """L-hat for repeated products: the sparse matrix when its fill-in is
-    small (at most 4 times the parts of :func:`reduced_laplacian_parts`),
-    else the sparse-plus-rank-N operator ``L~ v - R (Gamma v)``; with a
-    bound of ``||L-hat||_2`` (``sqrt(||.||_1 ||.||_inf)`` of the parts)."""
+    """L-hat for repeated products (sparse, or the sparse-plus-rank-N operator
+    when the fill-in is large) and a bound of ``||L-hat||_2``."""
     from ..graph.quotient import reduced_laplacian_parts
 
     Lt, G, R = reduced_laplacian_parts(net)
@@ -376,17 +299,15 @@ def _reduced_matrix(net):
 
 
 def _mode_score(A, BK, delta, theta, discrete):
-    """``max Re`` (continuous) or ``max |.|`` (discrete) of the poles of
-    ``A - delta theta BK`` for each ``theta`` (complex)."""
+    """``max Re`` (discrete ``max |.|``) of the poles of ``A - delta theta BK`` per ``theta``, and the poles."""
     theta = np.asarray(theta, dtype=complex)
     ev = np.linalg.eigvals(A[None] - (delta * theta)[:, None, None] * BK[None])
     return (np.abs(ev) if discrete else ev.real).max(axis=1), ev
 
 
 def _triangular_eigenvectors(S, idx):
-    """Unit eigenvectors of the upper triangular ``S`` for its diagonal
-    entries ``idx`` (back substitution; a repeated diagonal entry gets the
-    nearest nonsingular perturbation of the shifted block)."""
+    """Unit eigenvectors of the upper triangular ``S`` for the diagonal entries
+    ``idx`` (a repeated entry gets the nearest nonsingular shifted block)."""
     import scipy.linalg as sla
 
     p = S.shape[0]
@@ -407,17 +328,15 @@ def _triangular_eigenvectors(S, idx):
 
 
 def _cluster_means(S, kk, Q, beta, res_tol, theta):
-    """The kept Ritz values ``theta`` (the first ``kk`` of the Schur form
-    ``S``) replaced by the mean of their cluster of numerically equal Ritz
-    values (:func:`gcons_control._grouping.eigenvalue_groups`); only Ritz
-    values with residual ``<= res_tol`` take part."""
+    """The first ``kk`` Ritz values of ``S``, each replaced by the mean of its
+    cluster of numerically equal Ritz values with residual ``<= res_tol``."""
     p = S.shape[0]
     X = _triangular_eigenvectors(S, np.arange(p))
     res = np.abs(beta * (Q[p - 1:p, :p] @ X)[0]) if beta else np.zeros(p)
     ok = np.flatnonzero(res <= res_tol)
     ok = np.union1d(ok, np.arange(kk))
     diag = np.diag(S)[ok]
-    w, cond = _grouping.eigenvalue_condition(_sub(S, ok))
+    w, cond = _grouping.eigenvalue_condition(S[np.ix_(ok, ok)])
     # eigenvalue_condition returns LAPACK's order: match it to diag(S)[ok]
     from scipy.optimize import linear_sum_assignment
 
@@ -437,49 +356,16 @@ def _cluster_means(S, kk, Q, beta, res_tol, theta):
     return out
 
 
-def _sub(S, idx):
-    """The Ritz values ``diag(S)[idx]`` as the diagonal of a triangular
-    matrix with the couplings of ``S`` among them (a principal submatrix of
-    a triangular matrix has exactly those eigenvalues)."""
-    return S[np.ix_(idx, idx)]
-
-
 def operator_modes(A, BK, net, delta, *, discrete, progress=True, v0=None):
-    r"""Rightmost (continuous) or largest-modulus (discrete) eigenvalues of
-    the mode operator ``T: X -> X A^T - delta L-hat X (BK)^T`` on ``X`` of
-    size ``(L - N) x n`` (``vec`` row-major: ``T = I (x) A - delta L-hat (x)
-    BK``, the state matrix of the error system (9)), with L-hat applied
-    sparse (never dense).
+    r"""Rightmost (discrete: largest) eigenvalues of the error system's operator
+    ``I (x) A - delta L-hat (x) BK``, L-hat applied sparse.
 
-    The Krylov space of ``T`` from a start ``v (x) w`` lies in ``K_p(L-hat,
-    v) (x) R^n``, and on it ``T`` is ``I (x) A - delta H_p (x) BK`` with
-    ``H_p`` the Arnoldi matrix of L-hat: the Ritz values of ``T`` are the
-    poles of ``A - delta theta BK`` over the Ritz values ``theta`` of
-    L-hat.  So ``T`` is solved by a Krylov-Schur iteration on L-hat (size
-    ``L - N``, not ``(L - N) n``) whose restarts keep the ``ARPACK_K``
-    Ritz values ``theta`` with the rightmost (largest) poles -- ARPACK's
-    ``which="LR"`` (``"LM"``) on ``T`` with the Kronecker structure used.
-    Each kept eigenpair is checked by its residual: ``||L-hat y - theta
-    y|| <= ARPACK_RTOL ||L-hat||``, so ``(y (x) w, mu)`` has residual at
-    most ``delta ||BK|| ARPACK_RTOL ||L-hat||`` on ``T``.
-
-    The start is ``L-hat g`` for a fixed generic (seeded random) ``g``: it
-    lies in the range of L-hat, which is the invariant complement of the
-    null space (0 is a semisimple eigenvalue of L -- its ``f`` zeros have
-    ``f`` independent right null vectors, one per source component -- and
-    so of L-hat, whose minimal polynomial divides that of L by the block
-    triangular form of Lemma 2), so the Krylov space is the cyclic
-    subspace of L-hat there.  It holds every distinct
-    nonzero eigenvalue and none of the ``f - f_G`` zeros (Lemma 1), which
-    therefore never take a Ritz value and are never removed from the
-    output; an early breakdown (an invariant subspace) gives the nonzero
-    eigenvalues exactly.  When L-hat is zero there is no nonzero
-    eigenvalue and the result is empty.  A start ``v0`` given by the
-    caller should lie in that range too.
-
-    Returns ``(lambdas, mus, lam_accuracy, vector)``: the eigenvalues of
-    L-hat of the kept modes, their critical poles, the accuracy
-    ``ARPACK_RTOL ||L-hat||`` and the critical Ritz vector.
+    A Krylov-Schur iteration on L-hat whose restarts keep the ``ARPACK_K``
+    Ritz values with the rightmost (largest) poles, started in the range of
+    L-hat (so no zero eigenvalue appears), each kept pair checked by its
+    residual against ``ARPACK_RTOL ||L-hat||``.  Returns ``(lambdas, mus,
+    lam_accuracy, vector)``: the eigenvalues of L-hat of the kept modes, their
+    critical poles, the accuracy and the critical Ritz vector.
     """
     from scipy.linalg import lapack
     import scipy.linalg as sla
@@ -587,9 +473,8 @@ def operator_modes(A, BK, net, delta, *, discrete, progress=True, v0=None):
 
 
 def fold_recovered(lams, acc):
-    """Distinct recovered eigenvalues of L-hat, one per conjugate pair
-    (``Im >= 0``; real when ``|Im| <= acc``), as a complex array with
-    conjugates restored so that :func:`fold_conjugates` pairs them."""
+    """Distinct recovered eigenvalues of L-hat (real when ``|Im| <= acc``), each
+    pair with its conjugate restored for :func:`fold_conjugates`."""
     z = np.asarray(lams, dtype=complex)
     z = np.where(np.abs(z.imag) <= acc, z.real + 0j, z)
     z = np.where(z.imag < 0, np.conj(z), z)
@@ -605,17 +490,11 @@ def fold_recovered(lams, acc):
 
 def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
                       progress):
-    """``(eigenvalues, n_zero, route, complete)`` of the chosen spectrum.
-
-    Dense route: every eigenvalue (zeros exact, by their Lemma-1 count).
-    Sparse route for ``"reduced"`` and ``"laplacian"``: the intra-cluster
-    modes are those of the operator of :func:`operator_modes` (its
-    rightmost, or in discrete time largest, eigenvalues: the ones that
-    decide), the quotient modes of ``"laplacian"`` from sigma(L_G)
-    without its ``f_G`` zeros (:func:`_spectrum`).
-    """
+    """``(eigenvalues, n_zero, route, complete)`` of the chosen spectrum: dense,
+    or on the sparse route the operator's deciding modes (:func:`operator_modes`)
+    and, for ``"laplacian"``, the nonzero sigma(L_G)."""
     n_zero = zero_eigenvalue_count(net, which=modes, method="combinatorial")
-    route = _routes.dense_route(method, _SIZE[modes](net), dense_limit=dense_limit)
+    route = _routes.dense_route(method, matrix_size(net, modes), dense_limit=dense_limit)
     if route == "dense" or modes == "quotient":
         ev, complete = _spectrum(net, modes, modes != "reduced", method, dense_limit)
         return ev, n_zero, "dense" if complete else "sparse", complete
@@ -634,11 +513,8 @@ def _mode_eigenvalues(net, modes, method, dense_limit, A, BK, delta, discrete,
 
 
 def _mode_matrices(A, BK, delta, lam, pair):
-    """Real matrices of the modes: ``A - delta lam BK`` for a real ``lam``
-    (``n x n``), the real ``2n x 2n`` realization
-    ``[[A - d Re(l) BK, d Im(l) BK], [-d Im(l) BK, A - d Re(l) BK]]``
-    (spectrum ``sigma(M) U sigma(conj M)``, same 2-norm as ``M``) for a
-    pair."""
+    """Real mode matrices ``A - delta lam BK`` of the real ``lam`` and the
+    ``2n x 2n`` realizations ``[[Ar, Ai], [-Ai, Ar]]`` of the pairs."""
     real_l = lam[~pair].real
     Mr = A[None] - delta * real_l[:, None, None] * BK[None]
     Ar = A[None] - delta * lam[pair].real[:, None, None] * BK[None]
@@ -653,17 +529,11 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
                     dt=None, progress=True):
     r"""Stability of ``A - delta lambda BK`` for every eigenvalue ``lambda``.
 
-    By the Kronecker property (proof of Theorem 1), ``I (x) A - delta M (x)
-    BK`` is Hurwitz iff ``A - delta lambda BK`` is Hurwitz for every
-    ``lambda`` in ``sigma(M)``.  A conjugate pair ``lambda, conj(lambda)``
-    is one mode, reported once, with the real ``2n x 2n`` realization
-    ``[[A - delta Re(lambda) BK, delta Im(lambda) BK], [-delta Im(lambda)
-    BK, A - delta Re(lambda) BK]]``; the union of the modes' poles is the
-    spectrum of the Kronecker system (``error_system(...).poles()`` for
-    ``modes="reduced"``).  Each eigenvalue of a mode must be left of the
-    axis by more than its own error bound in the balanced mode matrix, so
-    the verdict does not depend on the state units and is the same for
-    ``(c W, delta / c)`` as for ``(W, delta)``.
+    A conjugate pair is one mode (its real ``2n x 2n`` realization); the union
+    of the modes' poles is the spectrum of the Kronecker system.  Each
+    eigenvalue of a mode must be inside the boundary by more than its own error
+    bound in the balanced mode matrix, so the verdict depends neither on the
+    state units nor on the scaling ``(c W, delta / c)`` (Theorem 1, eq. (9)).
 
     Parameters
     ----------
@@ -676,46 +546,31 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     delta : float
         Coupling strength, finite and > 0.
     modes : {"reduced", "quotient", "laplacian"}, optional
-        Which spectrum: ``"reduced"`` (default) sigma(L-hat), the error
-        dynamics (9) (group consensus iff all Hurwitz, Theorem 1); its
-        ``f - f_G`` zero eigenvalues (a network that is not group
-        consensusable) are kept: their mode is ``A``.  ``"quotient"`` the
-        nonzero eigenvalues of L_G (eq. (7), the motion on the group
-        consensus manifold); ``"laplacian"`` the nonzero eigenvalues of L
-        (all Hurwitz = the pattern of Theorem 3).  The ``f_G`` and ``f``
-        zero eigenvalues of the last two (Lemma 1) are left out by their
-        number, never by a threshold, and counted in ``n_zero``.
+        ``"reduced"`` (default): sigma(L-hat), the error dynamics (9) (its
+        zero eigenvalues kept, mode ``A``); ``"quotient"``: nonzero sigma(L_G)
+        (eq. (7)); ``"laplacian"``: nonzero sigma(L) (Theorem 3's pattern).
+        Zero eigenvalues are left out by their number (``n_zero``).
     method : {"auto", "dense", "sparse"}, optional
-        ``"dense"``: every eigenvalue by LAPACK (``DenseTooLargeError``
-        above ``dense_limit``).  ``"sparse"``: only the intra-cluster modes
-        that decide the verdict and the abscissa (the rightmost, discrete:
-        largest, ``ARPACK_K = 6`` of them, by a Krylov method on L-hat;
-        ``complete=False``), the quotient modes from the dense sigma(L_G).  ``"auto"``: dense up
-        to ``gcons_control._tolerances.AUTO_DENSE_SIZE = 1500`` eigenvalues,
-        sparse above.  ``modes="quotient"`` is dense up to the dense size
-        (ARPACK on L_G above it, a partial spectrum).
+        ``"dense"``: every eigenvalue (LAPACK); ``"sparse"``: only the
+        ``ARPACK_K`` intra-cluster modes with the rightmost (discrete:
+        largest) poles, by a Krylov method on L-hat (``complete=False``);
+        ``"auto"``: dense up to ``AUTO_DENSE_SIZE`` eigenvalues.
     tol : float, optional
         Stability margin, a multiple of each eigenvalue's first-order error
-        bound (default ``gcons_control._tolerances.HURWITZ_RTOL = 100 eps``):
-        Hurwitz ``Re mu_i < -tol ||M||_F / s_i``, Schur ``|mu_i| < 1 - tol
-        ||M||_F / s_i``, in the balanced mode matrix.
+        bound (default ``HURWITZ_RTOL = 100 eps``).
     dense_limit : int, optional
-        The dense-size guard (default ``gcons_control._tolerances.DENSE_LIMIT``).
+        The dense-size guard (default ``DENSE_LIMIT``).
     dt : None, 0, True or float, optional
-        Time domain with python-control's meaning: 0 continuous (Hurwitz),
-        ``True`` or a period ``h > 0`` discrete (Schur; ``abscissa`` and
-        ``abscissas`` are then spectral radii).  Default: the agent's
-        ``dt`` when ``A`` is a python-control ``StateSpace`` agent model
-        (then ``B`` must be None; a given ``dt`` must agree), else 0.
+        Time domain (python-control's meaning; discrete: Schur, radii).
+        Default: the agent's ``dt`` for a `control.StateSpace`, else 0.
     progress : bool, optional
-        Progress bar (matrix-vector products of ARPACK) on the sparse
-        route, shown after a few seconds; False for none.
+        Progress bar on the sparse route; False for none.
 
     Returns
     -------
     ModalStability
-        Per-mode eigenvalues, poles, abscissas and Hurwitz flags;
-        ``.is_stable`` and ``.abscissa`` (worst mode).
+        Per-mode eigenvalues, poles, abscissas and verdicts; ``.is_stable``
+        and ``.abscissa`` (worst mode).
 
     Raises
     ------
@@ -723,13 +578,14 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
         As :func:`gcons_control.protocol.closedloop.closed_loop`;
         ParameterError also for an unknown ``modes`` or ``method``.
     ConvergenceError
-        ARPACK did not converge, or an eigenpair failed its residual check
-        (``method="sparse"``).
+        The sparse route did not converge or failed its residual check.
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (in discrete time: Schur).
+        If ``A`` is Hurwitz (discrete: Schur).
+    PrecisionWarning
+        If some mode is undecided and none is certainly unstable.
 
     See Also
     --------
@@ -737,15 +593,10 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     gcons_control.protocol.design.coupling_bounds,
     gcons_control.protocol.admissible.admissible_coupling
 
-    Notes
-    -----
-    In the paper: eqs. (9), (17), (18), (23); Theorems 1 and 3.
-
     Examples
     --------
     >>> import numpy as np
     >>> from gcons_control.graph.network import ClusteredNetwork
-    >>> from gcons_control.protocol.modal import modal_stability
     >>> W = np.zeros((4, 4))
     >>> W[1, 0] = W[3, 2] = 1.0; W[2, 0] = W[3, 0] = 0.5
     >>> net = ClusteredNetwork(W, [(0, 1), (2, 3)])
@@ -755,20 +606,6 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     (False, array([1. , 1.5]))
     >>> modal_stability(A, B, K, net, 0.6).is_stable
     True
-    >>> modal_stability(A, B, K, net, 0.6, modes="laplacian").is_stable
-    False
-
-    A sampled agent carries its ``dt`` (``control.c2d``, zero-order hold);
-    the paper's ``delta = 2.5`` fails at ``h = 0.5``:
-
-    >>> import control
-    >>> from gcons_control import paper_network, harmonic_oscillator
-    >>> Ad = control.c2d(control.ss(*harmonic_oscillator(), np.eye(2), 0), 0.5)
-    >>> P = control.dare(Ad.A, Ad.B, np.eye(2), np.eye(1))[0]
-    >>> Kd = np.linalg.solve(1 + Ad.B.T @ P @ Ad.B, Ad.B.T @ P @ Ad.A)
-    >>> ms = modal_stability(Ad, None, Kd, paper_network(), 2.5)
-    >>> ms.is_stable, round(ms.abscissa, 3)
-    (False, 1.724)
     """
     port, (net, delta) = agent_arguments(args, ("net", "delta"), "modal_stability", dt=dt)
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
@@ -812,10 +649,8 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
 
 def _modes_and_agent(net, modes, method, dense_limit, A, B, K, delta, discrete, tol,
                      progress):
-    """What every verdict of this module starts from: the modes ``(lam, pair,
-    n_zero, route, complete)`` (one of each conjugate pair, sorted) and the
-    agent's balanced realization with its fixed boundary eigenvalues
-    ``(Ab, BKb, fixed)``."""
+    """``((lam, pair, n_zero, route, complete), (Ab, BKb, fixed))``: the sorted
+    modes and the agent's balanced realization (:func:`balanced_modes`)."""
     eigs, n_zero, route, complete = _mode_eigenvalues(
         net, modes, method, dense_limit, A, B @ K, delta, discrete, progress)
     _, lam, pair = fold_conjugates(eigs)
@@ -825,20 +660,15 @@ def _modes_and_agent(net, modes, method, dense_limit, A, B, K, delta, discrete, 
 
 
 def balanced_modes(A, B, K, tol, discrete):
-    """``(Ab, BKb, fixed)``: the agent's balanced realization
-    (:func:`gcons_control._stability.balanced_agent`) and its fixed boundary
-    eigenvalues (:func:`gcons_control._stability.boundary_eigenvalues`),
-    where every verdict on a mode is taken."""
+    """``(Ab, BKb, fixed)``: the agent's balanced realization and its fixed
+    boundary eigenvalues, where every verdict on a mode is taken."""
     Ab, _, _, BKb = _stability.balanced_agent(A, B, K)
     return Ab, BKb, _stability.boundary_eigenvalues(Ab, tol, discrete=discrete, G=BKb)
 
 
 def mode_states(balanced, delta, lams, tol, discrete):
-    """Three-valued verdicts (``_stability.STABLE``, ``UNCERTAIN``,
-    ``UNSTABLE``) and abscissas (discrete: radii) of ``A - delta lam BK``
-    for each of ``lams`` (a complex one stands for its conjugate pair), by
-    the rule of :func:`modal_stability` in the balanced realization
-    ``balanced`` of :func:`balanced_modes`."""
+    """Three-valued verdicts and abscissas of ``A - delta lam BK`` for each of
+    ``lams`` (complex: its pair), the rule of :func:`modal_stability`."""
     Ab, BKb, fixed = balanced
     lam = np.asarray(lams, dtype=complex).ravel()
     state, absc, _ = _batched_verdict(Ab, BKb, delta, lam, lam.imag != 0, tol, discrete,
@@ -847,8 +677,7 @@ def mode_states(balanced, delta, lams, tol, discrete):
 
 
 def _zero_modes(state, lam, Ab, tol, discrete):
-    """The mode of ``lambda = 0`` is ``A`` itself: every boundary eigenvalue
-    of ``A`` is one that no coupling moves."""
+    """The mode of ``lambda = 0`` is ``A``: its boundary eigenvalues are fixed."""
     z = (lam == 0) & (state == _stability.UNCERTAIN)
     if z.any():
         state[z] = _stability.stability_state(
@@ -858,11 +687,8 @@ def _zero_modes(state, lam, Ab, tol, discrete):
 
 
 def unstable_error_modes(A, B, K, net, delta, discrete):
-    """``(unstable, abscissa)`` of the error modes ``A - delta lambda BK``,
-    ``lambda`` in sigma(L-hat) (eq. (12)), by the batched verdict of
-    :func:`modal_stability` (no python-control system per mode): the cheap
-    check of :func:`gcons_control.protocol.simulation.simulate`.
-    ``unstable`` counts only certified-unstable modes."""
+    """``(unstable, abscissa)`` of the error modes (eq. (12)) by the batched
+    verdict; ``unstable`` counts only certified-unstable modes."""
     tol = _tolerances.HURWITZ_RTOL
     (lam, pair, *_), (Ab, BKb, fixed) = _modes_and_agent(
         net, "reduced", "auto", None, A, B, K, delta, discrete, tol, False)
@@ -871,11 +697,8 @@ def unstable_error_modes(A, B, K, net, delta, discrete):
 
 
 def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=None):
-    """Per-mode poles from python-control: each mode's `control.StateSpace`
-    (:func:`gcons_control.protocol.agent.mode_system`) and its ``poles()``;
-    the verdicts by :func:`gcons_control._stability.stability_state` on the
-    same mode in the agent's balanced realization (each eigenvalue against
-    its own error margin, as every stability decision)."""
+    """Per-mode poles from python-control's `control.StateSpace` of each mode;
+    the verdicts in the agent's balanced realization."""
     state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)
     poles = [None] * lam.size
@@ -898,9 +721,8 @@ def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=N
 
 
 def _batched_verdict(A, BK, delta, lam, pair, tol, discrete, fixed=None, with_poles=True):
-    """Per-mode verdicts from one batched eigenvalue call on the stacked
-    mode matrices (:func:`gcons_control._stability.stability_states`); the
-    poles of the given realization too when ``with_poles``."""
+    """Per-mode verdicts from one batched call on the stacked mode matrices
+    (and their poles when ``with_poles``)."""
     Mr, Mp = _mode_matrices(A, BK, delta, lam, pair)
     state = np.zeros(lam.size, dtype=int)
     absc = np.zeros(lam.size)

@@ -1,35 +1,20 @@
 r"""Asymptotic group pattern for any coupling strength (beyond Theorem 3).
 
-Theorem 3 of Liu & Wong gives the final states (eq. (24)) only for ``delta
->= 1 / (2 lambda_underline)`` (eq. (23)).  Under Assumption 1 the cluster
-states move as the quotient system
-
-.. math::
-    \dot{\bar x} = (I_N \otimes A - \delta L_G \otimes BK)\,\bar x ,
-
-whose mode of an eigenvalue ``lambda`` of ``L_G`` decays iff ``A - delta
-lambda BK`` is Hurwitz.  **Clusters i and j end at the same state for
-every initial condition iff rows i and j of** ``P_u`` **coincide**, the
-spectral projector of ``L_G`` onto the eigenvalues whose mode persists
-(also for a defective ``L_G``, as the paper's 3 x 3 Jordan block at
-``lambda = 0.2``); for generic ``x(0)`` clusters in different groups stay
-apart.  ``lambda = 0`` always persists, so the groups refine Theorem 3's
-(:meth:`ClusteredNetwork.final_state_groups`) and equal them when every
-nonzero mode of ``L_G`` is Hurwitz.  A group merges at the decay rate of
-the slowest decaying mode whose projector rows differ on it.  In discrete
-time (``dt``) read "Schur" for "Hurwitz" (rates ``-ln(radius) / h``).
-Proof and computation: ``docs/architecture.md``, *Algorithms*; the
-tolerances: :mod:`gcons_control._tolerances`.
+The cluster states move as the quotient system ``(I_N (x) A - delta L_G (x)
+BK)``, whose mode of an eigenvalue ``lambda`` of ``L_G`` decays iff ``A -
+delta lambda BK`` is Hurwitz.  Clusters i and j end at the same state for
+every initial condition iff rows i and j of ``P_u`` coincide, the spectral
+projector of ``L_G`` onto the eigenvalues whose mode persists (also for a
+defective ``L_G``); ``lambda = 0`` always persists, so the groups refine
+Theorem 3's and equal them when every nonzero mode decays.  A group merges
+at the rate of the slowest decaying mode whose projector rows differ on it.
+In discrete time (``dt``) read Schur (rates ``-ln(radius) / h``).  Proof and
+computation: ``docs/architecture.md``, *Algorithms*.
 
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
-Directed Graphs", eqs. (7), (9), (23), (24); Theorem 3 and the Remark after
-it; Section IV-B.
-
-Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
-synchronization of complex networks: a unified viewpoint", IEEE Trans.
-Circuits Syst. I, 57(1):213-224, 2010.
+Directed Graphs", eqs. (7), (9), (23), (24); Theorem 3; Section IV-B.
 """
 
 import math
@@ -51,7 +36,6 @@ from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
 from .modal import balanced_modes, fold_recovered, mode_states, operator_modes
 from ._spectra import dense_matrix, fold_conjugates, paper_bounds
-from ._spectra import spectrum_with_condition  # noqa: F401  (not called here; name kept for patching)
 
 __all__ = [
     "AsymptoticPattern",
@@ -67,22 +51,14 @@ __all__ = [
 # ---------------------------------------------------------------------------
 
 def _equal_rows(P, group_tol):
-    """Groups of rows of ``P`` within ``group_tol`` times its largest row norm
-    (:func:`gcons_control._grouping.group_close`, single linkage)."""
+    """Groups of rows of ``P`` within ``group_tol`` times its largest row norm (single linkage)."""
     scale = float(np.max(np.linalg.norm(P, axis=1), initial=0.0))
     return _grouping.group_close(P, group_tol * scale, norm="2")
 
 
 class _QuotientModes:
-    """Eigenvalue clusters of L_G and their spectral projectors.
-
-    Cluster 0 is the zero eigenvalue (its ``f_G`` copies, by count) when
-    there is one; the others are the groups of
-    :func:`gcons_control._grouping.eigenvalue_groups`.  Each position of the
-    complex Schur form ``Lq = Z T Z^H`` is assigned to a cluster by a
-    one-to-one matching of ``diag(T)`` with the eigenvalues the clusters
-    were formed from.
-    """
+    """Eigenvalue clusters of L_G (cluster 0 the zeros, by count) and their
+    spectral projectors, from one complex Schur form ``Lq = Z T Z^H``."""
 
     def __init__(self, net, eig_tol):
         Lq = dense_matrix(net, "quotient")
@@ -159,9 +135,8 @@ class _QuotientModes:
         return self._cache[sel]
 
     def projector(self, sel):
-        """Spectral projector onto the clusters ``sel`` (real when the
-        selection is closed under conjugation); kept per selection (a sweep
-        over delta meets few distinct persisting sets)."""
+        """Spectral projector onto the clusters ``sel`` (real when the selection is
+        closed under conjugation), kept per selection."""
         key = frozenset(int(k) for k in sel)
         if key not in self._proj:
             self._proj[key] = self._projector(key)
@@ -187,15 +162,8 @@ class _QuotientModes:
         return P
 
     def rows_differ(self, k, rows, group_tol):
-        """Whether rows ``rows`` of the projector onto cluster ``k`` differ
-        (more than one group under :func:`_equal_rows`).
-
-        For a simple eigenvalue ``P_k = v w^H / (w^H v)``, so rows i and j
-        differ by ``|v_i - v_j| ||w|| / |w^H v|`` and the largest of their
-        row norms is ``max |v_l| ||w|| / |w^H v|``: the rule reads on the right
-        eigenvector ``v`` alone (:meth:`vector`; no reordering, no
-        Sylvester equation).
-        Multiple eigenvalue clusters use the projector itself."""
+        """Whether rows ``rows`` of the projector onto cluster ``k`` differ (more
+        than one group under :func:`_equal_rows`)."""
         v = self.vector(k)
         if v is None:
             P = self.projector([k])
@@ -205,11 +173,8 @@ class _QuotientModes:
         return len(_grouping.group_close(v[:, None], group_tol * scale, norm="2")) > 1
 
     def vector(self, k):
-        """Right eigenvector of a simple eigenvalue cluster ``k`` (None for
-        a multiple one), from the Schur form: ``k`` sits at one position
-        ``j`` of ``T`` and its vector is column j of ``Z Y``, ``Y`` the
-        unit upper-triangular eigenvector matrix of ``T`` (from the blocked
-        back substitution that gave the condition numbers)."""
+        """Right eigenvector of a simple eigenvalue cluster ``k`` (None for a
+        multiple one): a column of ``Z Y``."""
         if self._V is None:
             self._V = self._Z @ self._Y
             # the position of each simple cluster (-1 for a multiple one or a
@@ -224,9 +189,8 @@ class _QuotientModes:
         return None if j < 0 else self._V[:, j]
 
     def jordan_index(self, k):
-        """Index of eigenvalue cluster k (size of its largest Jordan block),
-        by :func:`gcons_control._stability.nilpotency_index` relative to ``||L_G||``
-        (1 for a simple eigenvalue)."""
+        """Size of the largest Jordan block of cluster ``k``
+        (:func:`gcons_control._stability.nilpotency_index` relative to ``||L_G||``)."""
         if self.mult[k] == 1:
             return 1
         T, _, m = self._reordered({k})
@@ -235,14 +199,9 @@ class _QuotientModes:
 
 
 def _complex_schur(M, eigenvalues=False):
-    """Complex Schur form ``M = Z T Z^H`` of a real matrix: the real Schur
-    form (LAPACK ``dgees``) and its 2 x 2 blocks split by Givens rotations
-    (``rsf2csf``, O(N^2)) -- the same form as a complex ``zgees``, at the
-    cost of a real one.  With ``eigenvalues``, also ``w`` with ``w[j]`` the
-    eigenvalue at ``T[j, j]``, read from the real form: a real eigenvalue
-    exactly real, a standardised block ``[[a, b], [c, a]]`` the exact pair
-    ``a +- i sqrt(|b c|)`` (as ``dgees`` returns them), each member placed at
-    the diagonal entry of ``T`` nearer it."""
+    """Complex Schur form ``M = Z T Z^H`` of a real matrix from its real one
+    (``rsf2csf``); with ``eigenvalues`` also ``w``, ``w[j]`` the eigenvalue at
+    ``T[j, j]`` read exactly from the real form."""
     N = M.shape[0]
     if N == 0:
         e = np.zeros((0, 0), complex)
@@ -265,14 +224,9 @@ def _complex_schur(M, eigenvalues=False):
 
 
 def _triangular_eigenvectors(T, floor=0.0, left=False):
-    """``Y`` unit upper triangular with ``T Y = Y diag(T)`` (``T`` upper
-    triangular): row i from the rows below it, ``y_ij = -T[i, i+1:] Y[i+1:,
-    j] / (t_i - t_j)`` for all ``j > i`` at once.  A divisor below
-    ``floor`` in modulus is replaced by ``floor`` (LAPACK ``ztrevc``'s
-    perturbation: a finite vector for an equal eigenvalue, huge for a
-    defective one); with ``floor = 0`` such a column is not finite.  With
-    ``left``, also ``Yl``: column j the left eigenvector of ``T[j, j]``
-    (``Yl[:, j]^H T = t_j Yl[:, j]^H``), unit lower triangular."""
+    """``Y`` unit upper triangular with ``T Y = Y diag(T)``, a divisor below
+    ``floor`` replaced by ``floor`` (as LAPACK ``ztrevc``); with ``left`` also
+    the left eigenvectors ``Yl`` (unit lower triangular)."""
     Y = _upper_eigenvectors(T, floor)
     if not left:
         return Y
@@ -307,9 +261,7 @@ def _upper_eigenvectors(T, floor):
 
 
 def _triangular_sylvester(T11, T22, T12):
-    """``R`` with ``T11 R - R T22 = -T12`` for upper-triangular ``T11``,
-    ``T22`` (blocks of one Schur form): LAPACK ``ztrsyl`` directly, no
-    further Schur decompositions."""
+    """``R`` with ``T11 R - R T22 = -T12`` (LAPACK ``ztrsyl``)."""
     x, scale, info = lapack.ztrsyl(T11, T22, -T12, isgn=-1)
     if info < 0:  # pragma: no cover - LAPACK argument error
         raise RuntimeError(f"ztrsyl failed (info={info})")
@@ -317,19 +269,16 @@ def _triangular_sylvester(T11, T22, T12):
 
 
 def quotient_spectral_projector(net, eigenvalues, *, eig_tol=None):
-    r"""Spectral projector of ``L_G`` onto the generalized eigenspaces of
-    the given eigenvalues (along the others).
-
-    Reliable for a defective ``L_G`` (a reordered Schur form, never the
-    eigenvector matrix).
+    r"""Spectral projector of ``L_G`` onto the generalized eigenspaces of the given
+    eigenvalues, along the others (reliable for a defective ``L_G``).
 
     Parameters
     ----------
     net : ClusteredNetwork
         Equitable clustered network.
     eigenvalues : sequence of complex
-        Eigenvalues of ``L_G`` to project onto; each selects the nearest
-        eigenvalue cluster of ``L_G`` (with its whole multiplicity).
+        Each selects the nearest eigenvalue cluster of ``L_G`` (whole
+        multiplicity).
     eig_tol : float, optional
         As in :func:`asymptotic_pattern`.
 
@@ -347,14 +296,9 @@ def quotient_spectral_projector(net, eigenvalues, *, eig_tol=None):
     --------
     asymptotic_pattern
 
-    Notes
-    -----
-    In the paper: eqs. (7), (24).
-
     Examples
     --------
-    The paper's ``L_G`` has eigenvalue 0 twice and a 3 x 3 Jordan block at
-    0.2; the projector at 0 gives Theorem 3's weights:
+    The projector of the paper's ``L_G`` at 0 gives Theorem 3's weights (eq. (24)):
 
     >>> from gcons_control import paper_network
     >>> P = quotient_spectral_projector(paper_network(), [0.0])
@@ -385,59 +329,45 @@ class AsymptoticPattern(Result):
     delta : float
         Coupling strength.
     groups : tuple of tuple of int
-        Clusters (indices) with a common asymptotic state for every initial
-        condition; clusters of different groups stay apart for generic
-        ``x(0)``.  Sorted, ordered by first cluster.
+        Clusters with a common asymptotic state for every initial condition
+        (sorted, ordered by first cluster); clusters of different groups stay
+        apart for generic ``x(0)``.
     group_consensus : bool
         Every ``A - delta lambda BK``, ``lambda`` in ``sigma(L-hat)``, is
-        Hurwitz (Theorem 1's condition; Schur in discrete time).  When False the groups describe
-        the motion on the (invariant) group-consensus manifold only.
+        Hurwitz (Theorem 1); when False the groups describe the motion on the
+        group-consensus manifold only.
     group_consensus_uncertain : bool
-        Some of those modes are undecided in double precision (an
-        eigenvalue within its own error bound of the boundary; then
-        ``group_consensus`` is False).
+        Some of those modes are undecided in double precision.
     group_consensus_rate : float
-        ``min -max Re sigma(A - delta lambda BK)`` over ``sigma(L-hat)``
-        (negative when group consensus fails, ``inf`` without ``L-hat``).
+        Decay rate of the intra-cluster errors (``inf`` without ``L-hat``).
     merge_rates : tuple of float
-        Per group: decay rate (1/s) of the slowest Hurwitz mode of ``L_G``
-        whose projector rows differ between the group's clusters -- the
-        time scale on which they merge; ``nan`` for a single cluster.
+        Per group: decay rate of the slowest decaying mode of ``L_G`` whose
+        projector rows differ on it (``nan`` for a single cluster).
     merge_eigenvalues : tuple of complex
-        Per group: the eigenvalue of ``L_G`` of that mode (``nan``).
+        Per group: that mode's eigenvalue of ``L_G``.
     merge_jordan_index : tuple of int
-        Per group: its Jordan index ``q`` (differences decay as
-        ``t^(q-1) e^(-rate t)``; 0 for a single cluster).
+        Per group: its Jordan index (0 for a single cluster).
     quotient_eigenvalues : ndarray of complex
-        Distinct eigenvalues of ``L_G`` (clusters of computed ones).
+        Distinct eigenvalues of ``L_G``.
     multiplicities : ndarray of int
         Their algebraic multiplicities.
     abscissas : ndarray of float
         ``max Re sigma(A - delta lambda BK)`` per distinct eigenvalue.
     persisting : ndarray of bool
-        ``A - delta lambda BK`` not certified Hurwitz (the mode persists,
-        or is undecided: see ``uncertain``).
+        The mode is not certified Hurwitz.
     uncertain : ndarray of bool
-        The modes that double precision cannot decide (the verdict of
-        :func:`~gcons_control.protocol.modal.modal_stability`).  They count
-        as persisting: clusters of one group merge whatever they do, but
-        clusters of different groups may still merge if one of them decays.
+        The modes double precision cannot decide (counted as persisting).
     persisting_projector : ndarray, shape (N, N)
-        ``P_u``, spectral projector of ``L_G`` onto the persisting
-        eigenvalues; clusters merge iff their rows coincide.
+        ``P_u``; clusters merge iff their rows coincide.
     theorem3_groups : tuple or None
-        :meth:`ClusteredNetwork.final_state_groups` (Theorem 3's pattern,
-        the coarsest possible), None when the network is not group
-        consensusable.
+        :meth:`ClusteredNetwork.final_state_groups`, None when the network is
+        not group consensusable.
     tol, eig_tol, group_tol : float
         Tolerances used (``eig_tol`` None for the default rule).
     dt : 0, True or float
-        Time domain (python-control's meaning).  In discrete time
-        "Hurwitz" reads "Schur", ``abscissas`` are spectral radii and the
-        rates are ``-ln(radius) / h`` (per second; per step for
-        ``dt=True``).
+        Time domain; discrete: radii and rates ``-ln(radius) / h``.
     cluster_names : tuple or None
-        The user's cluster names (``net.cluster_names``), by index.
+        The user's cluster names, by index.
     """
 
     delta: float
@@ -491,7 +421,7 @@ class AsymptoticPattern(Result):
 
     @property
     def merge_time_constant(self):
-        """``1 / slowest_merge_rate`` in seconds (``nan`` if no merge)."""
+        """``1 / slowest_merge_rate`` (``nan`` if no merge)."""
         r = self.slowest_merge_rate
         return math.nan if math.isnan(r) else (math.inf if r == 0 else 1.0 / r)
 
@@ -513,8 +443,7 @@ class AsymptoticPattern(Result):
         return tuple(tuple(names[i] for i in g) for g in self.groups)
 
     def group_of(self, cluster):
-        """Index of the group containing ``cluster`` (a cluster name, as in
-        ``net.cluster_names``)."""
+        """Index of the group containing the cluster named ``cluster``."""
         names = self._names()
         if cluster in names:
             i = names.index(cluster)
@@ -559,9 +488,7 @@ _memo = NetworkMemo()
 
 
 def _rate(value, discrete, dt):
-    """Decay rate of a mode from its abscissa (continuous: ``-abscissa``) or
-    spectral radius (discrete: ``-ln(radius) / h``, per step for
-    ``dt=True``)."""
+    """Decay rate from an abscissa (``-a``) or a spectral radius (``-ln(r) / h``)."""
     if not discrete:
         return float(-value)
     h = 1.0 if dt is True else float(dt)
@@ -569,15 +496,8 @@ def _rate(value, discrete, dt):
 
 
 class _PatternEngine:
-    """Everything delta-independent, shared by a sweep.
-
-    The quotient modes (one Schur form of ``L_G``) are kept per network and
-    ``eig_tol`` (:class:`gcons_control._memo.NetworkMemo`), so repeated
-    calls reuse them.  The intra-cluster modes: dense sigma(L-hat) once (and
-    kept per network) on the dense route; on the sparse route the decaying
-    test of :func:`gcons_control.protocol.modal.modal_stability`'s operator
-    at each delta, never sigma(L-hat) in full.
-    """
+    """Everything delta-independent, shared by a sweep: the quotient modes (kept
+    per network), the balanced agent and, on the dense route, sigma(L-hat)."""
 
     def __init__(self, A, B, K, net, tol, eig_tol, group_tol, dt=0, method="auto",
                  dense_limit=None, progress=True):
@@ -604,14 +524,11 @@ class _PatternEngine:
         self._jordan = {}
 
     def _modes(self, lams, delta):
-        """Three-valued verdicts and abscissas (spectral radii in discrete
-        time) of ``A - delta lambda BK``, those of
-        :func:`gcons_control.protocol.modal.modal_stability`."""
+        """Verdicts and abscissas of ``A - delta lambda BK``, as :func:`modal_stability`."""
         return mode_states(self.balanced, delta, lams, self.tol, self.discrete)
 
     def _group_consensus(self, delta):
-        """``(all intra-cluster modes decay, worst abscissa / radius, some
-        undecided)``."""
+        """``(all intra-cluster modes decay, worst abscissa, some undecided)``."""
         if self.route == "dense":
             if not self.red_modes.size:
                 return True, None, False
@@ -630,15 +547,8 @@ class _PatternEngine:
                 bool(np.any(st == _stability.UNCERTAIN)))
 
     def _merge_modes(self, groups, decaying):
-        """``{group index: the first mode of decaying whose projector rows
-        differ on the group}`` for the groups of several clusters.
-
-        All groups are scanned together mode by mode.  For a simple
-        eigenvalue the rows are read on its right eigenvector (see
-        :meth:`_QuotientModes.rows_differ`): a group whose entries all lie
-        within ``group_tol`` times their largest modulus of the first one is
-        one group under single linkage, which settles the common case
-        vectorized; the others are decided by the rule itself."""
+        """``{group index: first mode of decaying whose projector rows differ on
+        it}`` for the groups of several clusters, all groups scanned together."""
         qm = self.qm
         todo = [gi for gi, g in enumerate(groups) if len(g) > 1]
         found = {}
@@ -732,14 +642,11 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
                        group_tol=None, dt=None, method="auto", dense_limit=None):
     r"""Which clusters share a state as ``t -> inf``, for any ``delta > 0``.
 
-    Clusters ``i`` and ``j`` end at the same state for every initial
-    condition iff rows ``i`` and ``j`` of the spectral projector of ``L_G``
-    onto the eigenvalues ``lambda`` with ``A - delta lambda BK`` *not*
-    Hurwitz coincide (also for a defective ``L_G``).  Theorem 3 is the
-    special case where only ``lambda = 0`` persists.  Each mode is decided
-    as by :func:`~gcons_control.protocol.modal.modal_stability`; one that
-    double precision cannot decide counts as persisting and is flagged in
-    ``.uncertain``.
+    Clusters ``i`` and ``j`` end at the same state for every initial condition
+    iff rows ``i`` and ``j`` of the spectral projector of ``L_G`` onto the
+    eigenvalues whose mode ``A - delta lambda BK`` is not Hurwitz coincide.
+    Theorem 3 (eq. (24)) is the case where only ``lambda = 0`` persists.  A
+    mode double precision cannot decide counts as persisting (``.uncertain``).
 
     Parameters
     ----------
@@ -752,33 +659,24 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     delta : float
         Coupling strength, finite and > 0.
     tol, eig_tol, group_tol : float, optional
-        Hurwitz margin (``100 eps``, per eigenvalue, as in the tolerance
-        table), relative part of the equal-eigenvalue rule
-        (1e-9) and projector-row tolerance (1e-7).  The zero eigenvalues of ``L_G`` are known by count
-        (Lemma 1), so the groups of ``(c W, delta / c)`` are those of
-        ``(W, delta)``.
+        Stability margin (``100 eps``, per eigenvalue), relative part of the
+        equal-eigenvalue rule (1e-9) and projector-row tolerance (1e-7).
     dt : None, 0, True or float, optional
-        Time domain, python-control's meaning (0 continuous; ``True`` or a
-        period ``h > 0`` discrete: Schur in place of Hurwitz).  Default: the agent's ``dt`` when ``A`` is a
-        python-control ``StateSpace`` (then ``B`` is None), else 0.
+        Time domain, python-control's meaning.  Default: the agent's ``dt``
+        for a `control.StateSpace`, else 0.
     method : {"auto", "dense", "sparse"}, optional
-        How the intra-cluster modes (``group_consensus``) are decided:
-        ``"dense"`` from sigma(L-hat) in full (computed once per network
-        and kept), ``"sparse"`` from the rightmost (discrete: largest)
-        poles of the error system by ARPACK, as
-        :func:`gcons_control.protocol.modal.modal_stability`, without
-        forming L-hat densely; ``"auto"`` dense up to
-        ``gcons_control._tolerances.AUTO_DENSE_SIZE`` non-representative agents.
-        The groups never need sigma(L-hat): they come from the ``N x N``
-        ``L_G`` alone.
+        How ``group_consensus`` is decided: from sigma(L-hat) in full
+        (``"dense"``, kept per network) or from the error system's rightmost
+        poles without forming L-hat (``"sparse"``); ``"auto"`` dense up to
+        ``AUTO_DENSE_SIZE``.  The groups need only ``L_G``.
     dense_limit : int, optional
-        The dense-size guard (``L_G`` and, on the dense route, L-hat).
+        The dense-size guard.
 
     Returns
     -------
     AsymptoticPattern
-        ``.groups``, ``.n_groups``, per-group ``.merge_rates``,
-        ``.slowest_merge_rate``, ``.group_consensus``.
+        ``.groups``, ``.n_groups``, ``.merge_rates``, ``.slowest_merge_rate``,
+        ``.group_consensus``.
 
     Raises
     ------
@@ -792,23 +690,19 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (then every state tends to 0: one group).
+        If ``A`` is Hurwitz (then every state tends to 0).
+    PrecisionWarning
+        If some mode is undecided.
 
     See Also
     --------
     pattern_vs_coupling, gcons_control.protocol.admissible.admissible_coupling,
     gcons_control.graph.network.ClusteredNetwork.final_state_groups
 
-    Notes
-    -----
-    In the paper: Theorem 3, eq. (24), Section IV-B.
-
     Examples
     --------
-    The paper's example at ``delta = 0.4587`` (Fig. 4): the pattern is
-    already Theorem 3's three groups, but C1, C2 and C4 merge through the
-    mode ``lambda = 0.2`` (a 3 x 3 Jordan block), which decays at only
-    0.062 1/s -- the five groups of Fig. 4 are a transient:
+    The paper's example at ``delta = 0.4587``: Theorem 3's three groups, C1, C2
+    and C4 merging through the 3 x 3 Jordan block at ``lambda = 0.2``:
 
     >>> import control
     >>> import numpy as np
@@ -850,8 +744,7 @@ class PatternSweep(Result):
     n_groups : ndarray of int
         Number of distinct asymptotic states per delta.
     slowest_merge_rate : ndarray of float
-        :attr:`AsymptoticPattern.slowest_merge_rate` per delta (``nan``
-        where nothing merges).
+        :attr:`AsymptoticPattern.slowest_merge_rate` per delta.
     group_consensus : ndarray of bool
         Theorem 1's condition per delta.
     group_consensus_rate : ndarray of float
@@ -861,8 +754,7 @@ class PatternSweep(Result):
     patterns : tuple of AsymptoticPattern
         Full results per delta.
     paper_group_bound, paper_pattern_bound : float
-        ``1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``1 / (2
-        lambda_underline)`` (eq. (23)).
+        The bounds (17) and (23).
     theorem3_n_groups : int or None
         Number of groups of Theorem 3's pattern.
     """
@@ -909,10 +801,7 @@ class PatternSweep(Result):
 
 
     def plot(self, ax=None, **kwargs):
-        """Number of groups and decay rates against delta.
-
-        Delegates to :func:`gcons_control.plotting.coupling.plot_pattern_vs_coupling`.
-        """
+        """Number of groups and decay rates against delta (:func:`gcons_control.plotting.coupling.plot_pattern_vs_coupling`)."""
         from ..plotting.coupling import plot_pattern_vs_coupling
 
         return plot_pattern_vs_coupling(self, ax=ax, **kwargs)
@@ -924,11 +813,8 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
                         progress=True):
     r"""The asymptotic pattern (:func:`asymptotic_pattern`) over a delta grid.
 
-    The eigenvalue clusters and spectral projectors of ``L_G`` do not depend
-    on ``delta``: one Schur form of ``L_G`` serves every delta (and is kept
-    per network for later calls).  On the dense route sigma(L-hat) is
-    computed once too; on the sparse route each delta costs one ARPACK run
-    on the error system's operator.
+    One Schur form of ``L_G`` serves every delta (and is kept per network); on
+    the dense route sigma(L-hat) is computed once too.
 
     Parameters
     ----------
@@ -941,14 +827,13 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
     tol, eig_tol, group_tol, dt, method, dense_limit : optional
         As in :func:`asymptotic_pattern`.
     progress : bool, optional
-        Progress bar over the deltas (default True, shown after a few
-        seconds); False for none.
+        Progress bar over the deltas; False for none.
 
     Returns
     -------
     PatternSweep
-        Arrays ``.n_groups``, ``.slowest_merge_rate``, ``.group_consensus``
-        (and rates) over ``.deltas``; ``.plot()``.
+        ``.n_groups``, ``.slowest_merge_rate``, ``.group_consensus`` over
+        ``.deltas``; ``.plot()``.
 
     Raises
     ------
@@ -960,11 +845,12 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
     HurwitzWarning, PrecisionWarning
         As :func:`asymptotic_pattern` (one warning for the whole grid).
 
+    See Also
+    --------
+    asymptotic_pattern, gcons_control.plotting.plot_pattern_vs_coupling
+
     Examples
     --------
-    For the paper's example the pattern is Theorem 3's three groups for
-    every delta > 0; only the merge rate changes:
-
     >>> import control
     >>> import numpy as np
     >>> from gcons_control import paper_network, harmonic_oscillator
@@ -973,17 +859,6 @@ def pattern_vs_coupling(*args, tol=None, eig_tol=None,
     >>> sw = pattern_vs_coupling(A, B, K, paper_network(), np.geomspace(0.01, 100, 9))
     >>> sw.n_groups.tolist()
     [3, 3, 3, 3, 3, 3, 3, 3, 3]
-    >>> sw.group_consensus.tolist()[:3]
-    [True, True, True]
-
-    See Also
-    --------
-    asymptotic_pattern, gcons_control.protocol.admissible.admissible_coupling,
-    gcons_control.plotting.plot_pattern_vs_coupling
-
-    Notes
-    -----
-    In the paper: Theorem 3 and eq. (23).
     """
     port, (net, deltas) = agent_arguments(args, ("net", "deltas"), "pattern_vs_coupling", dt=dt,
                                    strict_dtype=True)

@@ -503,5 +503,5 @@ def test_sweep_reuses_one_quotient_decomposition(monkeypatch):
     def no_dense(*a, **k):
         raise AssertionError("dense L-hat formed")
 
-    monkeypatch.setattr(pattern_mod, "spectrum_with_condition", no_dense)
+    monkeypatch.setattr(pattern_mod, "eigenvalues", no_dense)
     pattern_mod.asymptotic_pattern(A, B, K, net, 0.3, method="sparse")
