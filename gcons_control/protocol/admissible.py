@@ -1,38 +1,19 @@
 r"""Exact coupling sets, beyond the paper's bounds.
 
-Liu & Wong give *sufficient* coupling strengths for the Riccati gain
-``K = B^T P`` of eq. (16): ``delta >= 1 / (2 min Re lambda(L-hat))``
-(eq. (17), Theorem 1) for group consensus, and ``delta >= 1 / (2
-lambda_underline)`` (eq. (23), Theorem 3) for the final states of eq. (24).
-The conditions behind them are exact: by the Kronecker argument of the proof
-of Theorem 1, group consensus holds iff ``A - delta lambda BK`` is Hurwitz
-for every ``lambda`` in ``sigma(L-hat)`` (error system (9)).  This module
-computes, for any gain ``K``,
-
-* :func:`admissible_coupling` -- the exact sets of ``delta > 0`` for which
-  every mode is Hurwitz, as finite unions of open intervals, over
-  ``sigma(L-hat)`` (group consensus) and over the nonzero eigenvalues of
-  ``L`` (the final-state pattern of Theorem 3), set beside the paper's
-  bounds;
-* :func:`mode_coupling_set` -- the same for one eigenvalue ``lambda``.
-
-The consensus region of the same modes, ``{sigma : A - sigma BK Hurwitz}``,
-is :func:`gcons_control.protocol.region.consensus_region`.
-
-The boundaries are exact, not a grid; a coupling that double precision
-cannot decide in the agent's realization is reported in ``.uncertain``
-(with a ``PrecisionWarning``), never guessed, and a change of state units
-changes no set (algorithm and cost: ``docs/architecture.md``,
-*Algorithms*; tolerances: :mod:`gcons_control._tolerances`).
+The paper's bounds (17) and (23) for the Riccati gain (16) are sufficient;
+the conditions behind them are exact: group consensus holds iff ``A -
+delta lambda BK`` is Hurwitz for every ``lambda`` in ``sigma(L-hat)`` (the
+error system (9), Theorem 1).  :func:`admissible_coupling` gives, for any
+gain, the exact sets of ``delta > 0`` over ``sigma(L-hat)`` and over the
+nonzero ``sigma(L)`` (Theorem 3's final states) as finite unions of open
+intervals; :func:`mode_coupling_set` the set of one ``lambda``.  Couplings
+that double precision cannot decide are reported in ``.uncertain``, never
+guessed (algorithm: ``docs/architecture.md``, *Algorithms*).
 
 References
 ----------
 Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
 Directed Graphs", eqs. (9), (16), (17), (23); Theorems 1 and 3.
-
-Z. Li, Z. Duan, G. Chen and L. Huang, "Consensus of multiagent systems and
-synchronization of complex networks: a unified viewpoint", IEEE Trans.
-Circuits Syst. I 57(1):213-224, 2010 (the consensus region).
 """
 
 import math
@@ -70,11 +51,8 @@ __all__ = [
     "mode_coupling_set",
 ]
 
-#: Candidates above ``DELTA_SEARCH_RANGE * d_scale`` are not searched, with
-#: ``d_scale = ||A||_2 / (|lambda| ||BK||_2)``: there the Hurwitz
-#: test's relative tolerance and the QZ's infinite eigenvalues (``P_1`` is
-#: singular whenever ``n_u < n``) are no longer distinguishable from
-#: crossings.
+#: Candidates beyond ``DELTA_SEARCH_RANGE`` times the scale (:func:`_delta_scale`)
+#: are not searched: there the QZ's infinite eigenvalues look like crossings.
 DELTA_SEARCH_RANGE = 1e6
 
 #: Generalized eigenvalues with ``|Im d| <= NEAR_REAL_RTOL |d|`` are also
@@ -85,9 +63,7 @@ NEAR_REAL_RTOL = 0.05
 _MERGE_RTOL = 1e-9
 
 
-# ---------------------------------------------------------------------------
-# argument checks (the shared ones are in gcons_control._validation)
-# ---------------------------------------------------------------------------
+# -- argument checks (the shared ones are in gcons_control._validation)
 
 def _check_eigenvalue(lam, name="lam"):
     if isinstance(lam, np.ndarray) and lam.ndim == 0:
@@ -101,9 +77,7 @@ def _check_eigenvalue(lam, name="lam"):
     return lam
 
 
-# ---------------------------------------------------------------------------
-# interval sets
-# ---------------------------------------------------------------------------
+# -- interval sets
 
 @dataclass(frozen=True, repr=False)
 class CouplingIntervals(Result):
@@ -112,9 +86,8 @@ class CouplingIntervals(Result):
     Attributes
     ----------
     intervals : tuple of (float, float)
-        Sorted, disjoint open intervals ``(lo, hi)`` with ``0 <= lo < hi <=
-        inf``; ``()`` is the empty set.  All endpoints are excluded: at a
-        finite endpoint a mode has an eigenvalue on the imaginary axis.
+        Sorted, disjoint open intervals ``(lo, hi)``, ``0 <= lo < hi <= inf``;
+        ``()`` is the empty set.
 
     Examples
     --------
@@ -204,9 +177,7 @@ class CouplingIntervals(Result):
         return d
 
 
-# ---------------------------------------------------------------------------
-# one mode
-# ---------------------------------------------------------------------------
+# -- one mode
 
 @dataclass(frozen=True, repr=False)
 class ModeCouplingSet(Result):
@@ -215,26 +186,20 @@ class ModeCouplingSet(Result):
     Attributes
     ----------
     eigenvalue : complex
-        ``lambda`` (for a conjugate pair, the member with ``Im > 0``; the
-        other member has the same set).
+        ``lambda`` (of a conjugate pair, the member with ``Im > 0``).
     multiplicity : int
-        How many eigenvalues of the spectrum this mode stands for (both
-        members of a conjugate pair included).
+        How many eigenvalues of the spectrum this mode stands for.
     set : CouplingIntervals
-        The exact set, open intervals.
+        The exact set.
     crossings : tuple of float
-        Finite positive endpoints of ``set``: there ``A - delta lambda BK``
-        has an eigenvalue on the imaginary axis.
+        Finite positive endpoints of ``set`` (an eigenvalue on the boundary).
     candidates : tuple of float
-        Every filtered, refined candidate (crossings and spurious ones).
+        Every refined candidate (crossings and spurious ones).
     method : str
-        ``"pencil"`` or ``"constant"`` (``lambda = 0`` or ``BK = 0``: ``M``
-        does not depend on ``delta``).
+        ``"pencil"``, or ``"constant"`` when the mode does not depend on delta.
     uncertain : CouplingIntervals
         Couplings that double precision cannot decide in the given
-        realization: the mode has an eigenvalue within its own error bound
-        of the boundary there (empty for a well-conditioned realization,
-        apart from the endpoints themselves).  Not part of ``set``.
+        realization (not part of ``set``).
     """
 
     eigenvalue: complex
@@ -262,18 +227,12 @@ class ModeCouplingSet(Result):
 
 
 
-def _balanced_agent(A, B, K):
-    """:func:`gcons_control._stability.balanced_agent` (the realization every
-    decision about a mode is taken in)."""
-    return _stability.balanced_agent(A, B, K)
+_balanced_agent = _stability.balanced_agent
 
 
 def _delta_scale(A, BK, lam):
-    """``||A||_2 / (|lambda| ||BK||_2)`` in the balanced realization: the
-    coupling where the two terms of ``A - d lambda BK`` are of one size
-    (``1 / (|lambda| ||BK||)`` for ``A = 0``, whose modes scale with
-    ``d``); it places the interior test points and the search range, and
-    moves with every scaling of the weights or of the agents' time."""
+    """``||A||_2 / (|lambda| ||BK||_2)``: the coupling where the two terms of
+    ``A - d lambda BK`` are of one size (``A = 0``: ``1 / (|lambda| ||BK||)``)."""
     g = abs(lam) * np.linalg.norm(BK, 2)
     a = np.linalg.norm(A, 2)
     return (a if a > 0 else 1.0) / g
@@ -281,27 +240,18 @@ def _delta_scale(A, BK, lam):
 
 def _root_at_zero(A, G, d, tol, discrete):
     """Whether the candidate ``d`` is the root ``d = 0`` of a boundary
-    eigenvalue of ``A``: ``A`` has an eigenvalue within its own error margin
-    of the boundary, and the eigenvalue of ``A - d G`` nearest the boundary
-    lies within the two error margins of it (relative to the eigenvalues'
-    own error bounds, :func:`gcons_control._stability.eigenvalue_margins`,
-    not to a norm)."""
-    mu0, m0 = _stability.eigenvalue_margins(A[None], tol)
-    mu0, m0 = mu0[0], m0[0]
-    on = np.abs(_gap(mu0, discrete)) <= m0
+    eigenvalue of ``A`` (within the two eigenvalues' error margins)."""
+    mu0, m0 = (x[0] for x in _stability.eigenvalue_margins(A[None], tol))
+    on = np.abs(_stability.gap(mu0, discrete)) <= m0
     if not on.any():
         return False
-    mu, m = _stability.eigenvalue_margins((A - d * G)[None], tol)
-    g = _gap(mu[0], discrete)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = int(np.argmin(np.abs(g) / np.where(m[0] > 0, m[0], np.inf)))
-    return bool(np.any(np.abs(mu[0][k] - mu0[on]) <= m0[on] + m[0][k]))
+    mu, _, m = _boundary_eigenvalue(A - d * G, tol, discrete)
+    return bool(np.any(np.abs(mu - mu0[on]) <= m0[on] + m))
 
 
 def _real_candidates(M0, M1, dmin, dmax):
-    """Real finite generalized eigenvalues ``d`` of the pencil ``(M0, M1)``
-    (QZ, homogeneous, so an infinite one is dropped, not divided by zero)
-    with ``|Im d| <= NEAR_REAL_RTOL |d|``, within ``[dmin, dmax]``, sorted."""
+    """Finite generalized eigenvalues of ``(M0, M1)`` (homogeneous QZ) within
+    ``[dmin, dmax]`` with ``|Im d| <= NEAR_REAL_RTOL |d|``, real parts sorted."""
     with np.errstate(all="ignore"):
         ab = sla.eig(M0, M1, right=False, homogeneous_eigvals=True)
         alpha, beta = ab[0], ab[1]
@@ -330,18 +280,9 @@ def _pencil_candidates(A, BK, lam, dmin, dmax):
 
 
 def _stein_candidates(A, BK, lam, dmin, dmax):
-    """Discrete time: real positive finite roots ``d`` of
-    ``det(M(d) (x) conj(M(d)) - I) = 0``, ``M(d) = A - d lambda BK``.
-
-    ``M (x) conj(M)`` has the eigenvalues ``mu_i conj(mu_j)``, so the
-    matrix is singular iff ``mu_i conj(mu_j) = 1`` for some pair -- which
-    includes every eigenvalue on the unit circle (``i = j``).  The matrix
-    is quadratic in ``d``: ``C0 + d C1 + d^2 C2`` with ``C0 = A (x) A - I``,
-    ``C1 = -(G (x) A + A (x) conj(G))``, ``C2 = G (x) conj(G)``,
-    ``G = lambda BK``; its roots are the finite generalized eigenvalues of
-    the companion pencil ``([[0, I], [C0, C1]], [[I, 0], [0, -C2]])``
-    (QZ, size ``2 n^2``).
-    """
+    """Discrete time: real positive roots ``d`` of ``det(M (x) conj(M) - I)``,
+    ``M = A - d lambda BK`` (``mu_i conj(mu_j) = 1``), from the companion
+    pencil of that quadratic in ``d`` (QZ, size ``2 n^2``)."""
     n = A.shape[0]
     N = n * n
 
@@ -360,29 +301,22 @@ def _stein_candidates(A, BK, lam, dmin, dmax):
     return _real_candidates(Lp, Rp, dmin, dmax)
 
 
-def _gap(mu, discrete):
-    """Signed distance of eigenvalues to the boundary: ``Re mu`` or ``|mu| - 1``."""
-    return np.abs(mu) - 1.0 if discrete else mu.real
-
-
 def _boundary_eigenvalue(M, tol, discrete):
-    """``(gap, margin)`` of the eigenvalue of ``M`` nearest the boundary
-    relative to its own error margin (balanced,
-    :func:`gcons_control._stability.eigenvalue_margins`)."""
-    mu, margin = _stability.eigenvalue_margins(M[None], tol)
-    g = _gap(mu[0], discrete)
+    """``(mu, gap, margin)`` of the eigenvalue of ``M`` nearest the boundary
+    relative to its own error margin."""
+    mu, margin = (x[0] for x in _stability.eigenvalue_margins(M[None], tol))
+    g = _stability.gap(mu, discrete)
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = int(np.argmin(np.abs(g) / np.where(margin[0] > 0, margin[0], np.inf)))
-    return float(g[k]), float(margin[0][k])
+        k = int(np.argmin(np.abs(g) / np.where(margin > 0, margin, np.inf)))
+    return mu[k], float(g[k]), float(margin[k])
 
 
 def _refine(A, G, d0, discrete=False):
-    """Newton steps on the distance to the boundary of the eigenvalue of
-    ``A - d G`` nearest it: ``Re mu(d)`` (continuous time) or ``|mu(d)| - 1``
-    (discrete time), with the first-order derivative ``mu' = -y^H G x /
-    y^H x`` (left and right eigenvectors)."""
+    """Newton steps on the gap to the boundary of the eigenvalue of ``A - d G``
+    nearest it (``mu' = -y^H G x / y^H x``); the best ``d`` within ``1e-3``
+    of ``d0``."""
     def gap(mu):
-        return abs(mu) - 1.0 if discrete else mu.real
+        return _stability.gap(mu, discrete)
 
     def nearest(d):
         w, vl, vr = sla.eig(A - d * G, left=True, right=True)
@@ -428,32 +362,22 @@ _CONFIRM_MARGINS = 10.0
 
 
 def _confirmed(A, G, d, tol, discrete):
-    """Whether ``A - d G`` has an eigenvalue on the boundary within its
-    error margin (a crossing or a touch point, not a spurious pair)."""
-    g, margin = _boundary_eigenvalue(A - d * G, tol, discrete)
+    """Whether ``A - d G`` has an eigenvalue on the boundary within ``_CONFIRM_MARGINS`` margins."""
+    _, g, margin = _boundary_eigenvalue(A - d * G, tol, discrete)
     return abs(g) <= _CONFIRM_MARGINS * margin
 
 
-#: Besides the candidates' intervals' own test points, every interval is
-#: tested on a log grid of ``GRID_PER_DECADE`` points per decade over the
-#: search window (:func:`_search_window`) up to ``GRID_TOP`` above its scale: a
-#: crossing pair that the pencil lost (an ill-conditioned realization)
+#: Every interval is also tested on a log grid of ``GRID_PER_DECADE`` points per
+#: decade up to ``GRID_TOP`` above the scale: a crossing pair the pencil lost
 #: shows as a disagreement there.
 GRID_PER_DECADE = 4
-
-#: The grid stops ``GRID_TOP`` above the natural scale (the candidates and
-#: the far test points of the unbounded interval go on to the window's top).
 GRID_TOP = 1e3
 
 
 def _search_window(A, BK, lam, s):
-    """``(lo, hi)``: the couplings searched, ``DELTA_SEARCH_RANGE`` either
-    side of ``s`` (:func:`_delta_scale`) and of ``rho(A) / (|lambda|
-    rho(BK))`` -- spectral radii, which no change of state coordinates
-    moves, where ``rho(BK) = rho(K B)`` is not negligible beside
-    ``||BK||``: a realization that the balancing cannot make well-scaled
-    (states of very different sizes mixed) shrinks ``s`` but not that
-    ratio."""
+    """``(lo, hi)``: ``DELTA_SEARCH_RANGE`` either side of ``s`` and of the
+    coordinate-free ``rho(A) / (|lambda| rho(BK))`` (when ``rho(BK)`` is not
+    negligible)."""
     scales = [s]
     with np.errstate(all="ignore"):
         rb = float(np.max(np.abs(np.linalg.eigvals(BK)))) if BK.size else 0.0
@@ -464,12 +388,9 @@ def _search_window(A, BK, lam, s):
 
 
 def _interior_points(lo, hi, s, window=None):
-    """Test points inside ``(lo, hi)``: near the natural scale ``s`` where
-    possible, five of them (up to seven for the unbounded interval, out to
-    the search range ``DELTA_SEARCH_RANGE * s``), spread geometrically,
-    plus the points of the log grid (:data:`GRID_PER_DECADE`) inside the
-    interval, so that a crossing hidden between two candidates shows as a
-    disagreement."""
+    """Test points inside ``(lo, hi)``: a few spread geometrically about the
+    scale ``s`` (out to the window's top for the unbounded interval) and the
+    log grid (:data:`GRID_PER_DECADE`) inside the interval."""
     if hi == math.inf:
         p = max(s, 2.0 * lo)
         # out to the search range (DELTA_SEARCH_RANGE s): a crossing the
@@ -494,8 +415,7 @@ def _interior_points(lo, hi, s, window=None):
 
 
 def _bisect_change(state, a, b, sa):
-    """A point between ``a < b`` where the verdict changes from ``sa`` (the
-    verdict at ``a``), by geometric bisection to ``1e-12`` relative."""
+    """A point in ``(a, b)`` where the verdict changes from ``sa`` (geometric bisection)."""
     for _ in range(200):
         if b - a <= 1e-12 * b:
             break
@@ -508,9 +428,7 @@ def _bisect_change(state, a, b, sa):
 
 
 def _bisect_edge(state, a, b, label):
-    """The edge of the region where the verdict is ``label`` between ``a``
-    (verdict not ``label``) and ``b`` (verdict ``label``), geometric
-    bisection to ``1e-12`` relative; returns the ``label`` side."""
+    """The ``label`` side of the edge between ``a`` (not ``label``) and ``b`` (``label``)."""
     for _ in range(200):
         if abs(b - a) <= 1e-12 * max(a, b):
             break
@@ -526,19 +444,10 @@ _STABLE, _UNCERTAIN, _UNSTABLE = _stability.STABLE, _stability.UNCERTAIN, _stabi
 
 
 def _classify(A, G, cands, tol, s, discrete=False, window=None):
-    """Open intervals of (0, inf) between candidates where A - d G is
-    certified Hurwitz (Schur in discrete time), and those where double
-    precision cannot decide.
-
-    Each interval is tested at its interior points (:func:`_interior_points`) with the three-valued
-    verdict of :func:`gcons_control._stability.stability_states`; where two
-    of them disagree a change was missed there, found by bisection on the
-    verdict (refined by Newton steps when it is a crossing) and added, and
-    the intervals are tested again.  Returns ``(set, crossings, points,
-    uncertain)``: an interval is in ``set`` when every test point is
-    certified stable, in ``uncertain`` when none is certified unstable but
-    not all are certified stable (or the points still disagree when the
-    search ends)."""
+    """``(set, crossings, points, uncertain)``: the intervals between candidates
+    where ``A - d G`` is certified stable, and those double precision cannot
+    decide.  Each interval is tested at its interior points; where two
+    disagree the missed change is found by bisection and added."""
     def merged(cs):
         pts = []
         for c in sorted(cs):
@@ -585,11 +494,8 @@ def _classify(A, G, cands, tol, s, discrete=False, window=None):
         v = states(tp)
         label = v[0] if len(set(v)) == 1 else _UNCERTAIN
         if label != _UNCERTAIN:
-            # the verdict holds from where it is certified: between an end and
-            # the nearest test point the eigenvalues may lie within their
-            # error bounds of the boundary (an endpoint known only so well)
-            # (its own error when narrower than ENDPOINT_RTOL: the refined
-            # crossing is kept as the endpoint)
+            # the verdict holds from where it is certified (an endpoint within
+            # ENDPOINT_RTOL of it is kept as the refined crossing)
             r = _tolerances.ENDPOINT_RTOL
             lo_t = hi_t = None
             if lo == 0 or state(lo) == label or lo * (1 + r) >= tp[0] or \
@@ -646,11 +552,8 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, discrete=False):
                                (), (), "constant",
                                full if st == _UNCERTAIN else CouplingIntervals())
     if abs(lam) != 1.0:
-        # A - d lam BK depends on d |lam| and lam / |lam| only: the set of
-        # lam is that of the unit lam / |lam| divided by |lam|.  Every
-        # decision is then taken on matrices that a scaling of the weights
-        # leaves unchanged (the Stein pencil's coefficients, quadratic in
-        # d lam, would otherwise spread by |lam|^2 and QZ lose its roots).
+        # the set of lam is that of lam / |lam| divided by |lam|: every decision
+        # on matrices that a scaling of the weights leaves unchanged
         unit = complex(lam / abs(lam))
         if unit.imag == 0:
             unit = complex(unit.real)
@@ -663,13 +566,9 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, discrete=False):
     used = "pencil"
     pencil = _stein_candidates if discrete else _pencil_candidates
     cands = list(pencil(A, BK, lam, dmin, dmax))
-    # the same pencil in the balanced real Schur basis of A (an orthogonal
-    # change of coordinates): where the states of very different sizes are
-    # mixed, no diagonal balancing makes the realization well scaled, but
-    # the triangular form often can; its candidates are only tried (each is
-    # refined and confirmed in the realization above, where every decision
-    # is taken); tried when that basis is better scaled (the product of the
-    # two norms at least 10 times smaller)
+    # also the pencil in A's balanced real Schur basis when that is better
+    # scaled (mixed state sizes no diagonal balancing fixes); its candidates
+    # are refined and confirmed in the realization above
     S, Q = sla.schur(A, output="real")
     A2, _, _, BK2 = _balanced_agent(S, Q.T @ B, K @ Q)
     if (np.linalg.norm(A2) * np.linalg.norm(BK2)
@@ -685,9 +584,7 @@ def _mode_set(A, B, K, BK, lam, mult, *, tol, discrete=False):
 
 
 def _divided(base, lam, mult):
-    """The mode set of ``lam`` from that of the unit ``u = lam / |lam|``:
-    ``{d : A - d lam BK stable} = {d : A - d u BK stable} / |lam|`` (every
-    decision of the classification is taken on the same matrices)."""
+    """The mode set of ``lam`` from that of ``lam / |lam|``, divided by ``|lam|``."""
     c = float(abs(lam))
     ivs = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.set.intervals))
     unc = CouplingIntervals(tuple((lo / c, hi / c) for lo, hi in base.uncertain.intervals))
@@ -709,10 +606,8 @@ def _warn_uncertain(who, unc, discrete):
 def mode_coupling_set(*args, dt=None, tol=None):
     r"""Exact set ``{delta > 0 : A - delta lambda BK Hurwitz}`` for one ``lambda``.
 
-    In discrete time (``dt``) the set is ``{delta > 0 : A - delta lambda BK
-    Schur}``, bounded in general: for large ``delta`` the eigenvalues of ``A
-    - delta lambda BK`` not attracted to the zeros of ``K (zI - A)^{-1} B``
-    leave the disc.
+    In discrete time (``dt``) Schur in place of Hurwitz; the set is then
+    bounded in general.
 
     Parameters
     ----------
@@ -720,18 +615,13 @@ def mode_coupling_set(*args, dt=None, tol=None):
         The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
         Agent model (eq. (1)) and gain: shapes (n, n), (n, n_u), (n_u, n).
-        ``A`` may be a `control.StateSpace` agent model (then ``B`` is
-        None and its ``dt`` is used).
     lam : complex
         An eigenvalue (of ``L-hat``, ``L_G`` or ``L``), any complex number.
     dt : None, 0, True or float, optional
-        Sampling time, python-control's meaning (0: continuous, the
-        default; ``True`` or a period: discrete, Schur instead of Hurwitz).
+        Sampling time, python-control's meaning (default: the agent's, else 0).
     tol : float, optional
-        Hurwitz margin: every eigenvalue of the balanced mode matrix with
-        ``Re mu_i < -tol ||M||_F / s_i`` (its own first-order error bound,
-        default ``100 eps``, :func:`gcons_control._stability.hurwitz_margin`); in
-        discrete time ``|mu_i| < 1 - tol ||M||_F / s_i``.
+        Stability margin relative to each eigenvalue's own error bound
+        (default ``100 eps``).
 
     Returns
     -------
@@ -747,31 +637,22 @@ def mode_coupling_set(*args, dt=None, tol=None):
     Warns
     -----
     PrecisionWarning
-        When some couplings cannot be decided in double precision in the
-        given realization (``.uncertain``; they are left out of ``.set``).
+        When some couplings cannot be decided (``.uncertain``).
 
     See Also
     --------
     admissible_coupling, gcons_control.protocol.region.consensus_region
 
-
     Examples
     --------
-    A conditionally stable agent: ``A - d BK`` is the companion matrix of
-    ``s^3 + d s^2 + d s + 3d - 2``, Hurwitz exactly for ``d`` in
-    ``(2/3, 1) U (2, inf)`` (Routh):
+    ``A - d BK`` is the companion matrix of ``s^3 + d s^2 + d s + 3d - 2``,
+    Hurwitz exactly for ``d`` in ``(2/3, 1) U (2, inf)`` (Routh):
 
     >>> A = [[0, 1, 0], [0, 0, 1], [2, 0, 0]]
     >>> B = [[0], [0], [1]]
     >>> K = [[3, 1, 1]]
     >>> print(mode_coupling_set(A, B, K, 1.0))
     lambda = 1 (x1): (0.666667, 1) U (2, inf)
-    >>> print(mode_coupling_set(A, B, K, 2.0).set)
-    (0.333333, 0.5) U (1, inf)
-
-    Discrete time: the scalar agent ``x(k+1) = 2 x(k) + u(k)`` with ``K = 1``
-    has the mode ``2 - delta``, Schur exactly for ``delta`` in ``(1, 3)``:
-
     >>> print(mode_coupling_set([[2.0]], [[1.0]], [[1.0]], 1.0, dt=1).set)
     (1, 3)
     """
@@ -789,9 +670,7 @@ def mode_coupling_set(*args, dt=None, tol=None):
     return res
 
 
-# ---------------------------------------------------------------------------
-# the two network sets
-# ---------------------------------------------------------------------------
+# -- the two network sets
 
 @dataclass(frozen=True, repr=False)
 class AdmissibleSet(Result):
@@ -800,49 +679,34 @@ class AdmissibleSet(Result):
     Attributes
     ----------
     kind : str
-        ``"group"``: every ``lambda`` in ``sigma(L-hat)`` -- group consensus
-        for every ``x(0)`` (Theorem 1's condition, error system (9)).
-        ``"pattern"``: every nonzero ``lambda`` in ``sigma(L)`` (computed as
-        the nonzero part of ``sigma(L_G) U sigma(L-hat)``, Lemma 2) -- the
-        set of ``delta`` for which ``x(t) - (Pi_0 (x) e^{At}) x(0) -> 0`` for
-        every ``x(0)``, ``Pi_0`` the spectral projector of ``L`` at 0 (the
-        zero eigenvalue of a Laplacian is semisimple).  Under cluster
-        spanning trees ``Pi_0`` is Theorem 3's ``Pi`` (eq. (24)), so this is
-        exactly where the final states are those of Theorem 3.  It is a
-        subset of the group set whenever ``L-hat`` is nonsingular.
+        ``"group"``: every ``lambda`` in ``sigma(L-hat)`` (group consensus,
+        Theorem 1).  ``"pattern"``: every nonzero ``lambda`` in ``sigma(L)``
+        (Lemma 2) -- where ``x(t) - (Pi_0 (x) e^{At}) x(0) -> 0``, ``Pi_0`` the
+        spectral projector of ``L`` at 0 (Theorem 3's ``Pi``, eq. (24), under
+        cluster spanning trees).
     set : CouplingIntervals
         The exact set (open intervals).
     modes : tuple of ModeCouplingSet
-        One per distinct mode (conjugate pairs once); ``set`` is their
-        intersection.
+        One per distinct mode; ``set`` is their intersection.
     boundaries : tuple of (float, complex)
         Each finite positive endpoint of ``set`` with the eigenvalue whose
-        mode crosses the imaginary axis there.
+        mode crosses the boundary there.
     paper_bound : float
-        The paper's sufficient bound for this set: ``1 / (2 min Re
-        lambda(L-hat))`` (eq. (17)) for ``"group"``, ``1 / (2
-        lambda_underline)`` (eq. (23)) for ``"pattern"``; ``inf`` when the
-        defining real part is ``<= 0``, 0 when the spectrum is empty.  It is
-        a guarantee only for the Riccati gain ``K = R^{-1} B^T P`` of eq.
-        (16).
+        Eq. (17) (``"group"``) or (23) (``"pattern"``); ``inf`` when the
+        defining real part is ``<= 0``, 0 for an empty spectrum, ``nan`` in
+        discrete time.
     uncertain : CouplingIntervals
-        Couplings outside ``set`` that double precision cannot decide: some
-        mode is undecided there and none is certainly unstable (see
-        :attr:`ModeCouplingSet.uncertain`).
+        Couplings outside ``set`` that double precision cannot decide.
     paper_bound_valid : bool
-        ``[paper_bound, inf)`` lies inside ``set`` (always True for the
-        Riccati gain with ``R = I``; may fail for other gains).
+        ``[paper_bound, inf)`` lies inside ``set``.
     exact_bound : float
-        The infimum of the connected component of ``set`` that contains
-        ``[paper_bound, inf)`` -- the smallest coupling the paper's
-        recommendation can be lowered to without leaving the admissible
-        set; ``nan`` unless ``paper_bound_valid`` and ``paper_bound`` is
-        finite.
+        Infimum of the component of ``set`` containing ``[paper_bound, inf)``
+        (``nan`` unless ``paper_bound_valid`` and finite).
     conservatism : float
-        ``paper_bound / exact_bound``: how many times larger the paper's
-        bound is than needed (>= 1); ``inf`` when ``exact_bound == 0``
-        (every ``0 < delta`` of that component works); ``nan`` when
-        ``exact_bound`` is ``nan`` or ``paper_bound`` is 0.
+        ``paper_bound / exact_bound`` (``inf`` when ``exact_bound == 0``,
+        ``nan`` when undefined).
+    dt : 0, True or float
+        Sampling time.
     """
 
     kind: str
@@ -861,7 +725,7 @@ class AdmissibleSet(Result):
 
     @property
     def intervals(self):
-        """``self.set.intervals``: tuple of open ``(lo, hi)``."""
+        """``self.set.intervals``."""
         return self.set.intervals
 
     @property
@@ -924,21 +788,19 @@ class AdmissibleSet(Result):
 class AdmissibleCoupling(Result):
     """Exact coupling sets of a network: group consensus and Theorem 3's pattern.
 
-    ``delta in result``, ``result.intervals``, ``result.paper_bound`` and
-    ``result.conservatism`` refer to the group-consensus set
-    (``result.group``); the pattern set is ``result.pattern``.
+    ``delta in result``, ``.intervals``, ``.paper_bound`` and ``.conservatism``
+    refer to the group set.
 
     Attributes
     ----------
     group : AdmissibleSet
-        Over ``sigma(L-hat)`` (Theorem 1's condition).
+        Over ``sigma(L-hat)``.
     pattern : AdmissibleSet
-        Over the nonzero eigenvalues of ``L`` (Theorem 3's final states).
+        Over the nonzero eigenvalues of ``L``.
     tol, eig_tol : float
         Tolerances used (``eig_tol`` None for the default rule).
     dt : 0, True or float
-        Sampling time (0: continuous time, Hurwitz modes; otherwise
-        discrete time, Schur modes).
+        Sampling time.
     """
 
     group: AdmissibleSet
@@ -974,10 +836,7 @@ class AdmissibleCoupling(Result):
 
 
     def plot(self, ax=None, **kwargs):
-        """Draw both sets on a delta axis with the paper's bounds.
-
-        Delegates to :func:`gcons_control.plotting.coupling.plot_admissible_coupling`.
-        """
+        """Draw both sets with the paper's bounds (:func:`gcons_control.plotting.coupling.plot_admissible_coupling`)."""
         from ..plotting.coupling import plot_admissible_coupling
 
         return plot_admissible_coupling(self, ax=ax, **kwargs)
@@ -1013,8 +872,7 @@ def _difference(a, b):
 
 
 def _network_set(kind, results, paper_bound, dt=0):
-    """Intersect per-mode sets; compare with the paper's bound (continuous
-    time only: (17) and (23) are not discrete-time results)."""
+    """Intersect per-mode sets and compare with the paper's bound (continuous time)."""
     total = CouplingIntervals(((0.0, math.inf),))
     maybe = total
     for r in results:
@@ -1048,18 +906,13 @@ def _network_set(kind, results, paper_bound, dt=0):
                          bool(valid), float(exact), float(cons), 0, unc)
 
 
-# ---------------------------------------------------------------------------
-# the spectra, block by block: once per network
-# ---------------------------------------------------------------------------
+# -- the spectra, block by block: once per network
 
 _memo = NetworkMemo()
 
-#: Measured cost model of :func:`admissible_coupling` (seconds), for the
-#: time estimate of its progress bar and of its size error: a dense
-#: eigendecomposition with left and right vectors of an ``s x s`` block
-#: costs about ``EIG_SECONDS_PER_CUBE * s^3``; one mode about
-#: ``MODE_SECONDS * (1 + (2 n^2 / 8)^3 / 20)`` (a QZ of the ``2 n^2``
-#: pencil, plus a few eigendecompositions of ``n x n`` matrices).
+#: Cost model (seconds) of the time estimates: an ``s x s`` block's
+#: eigendecomposition ``EIG_SECONDS_PER_CUBE s^3``, a mode ``MODE_SECONDS (1 +
+#: (2 n^2 / 8)^3 / 20)`` (the QZ of the ``2 n^2`` pencil).
 EIG_SECONDS_PER_CUBE = 2e-9
 MODE_SECONDS = 1.2e-3
 
@@ -1072,14 +925,9 @@ def _estimate_seconds(sizes, n_modes, n):
 
 
 def _block_spectrum(net, which, progress=False):
-    """``spectrum_with_condition`` of L-hat or L_G computed on the diagonal
-    blocks of its strong-component (block-triangular) form -- the blocks of
-    :mod:`gcons_control.graph.spectral`, whose union of spectra is the
-    spectrum -- with each block's condition numbers
-    (:func:`gcons_control._grouping.eigenvalue_condition`) and the Lemma-1 zero
-    counts per group of blocks
-    (:func:`gcons_control._grouping.deflate_zeros_grouped`).  Kept per network.
-    """
+    """``spectrum_with_condition`` of L-hat or L_G from the diagonal blocks of
+    its strong-component form, zeros by count per group of blocks; kept per
+    network."""
     def compute():
         b = _spectral.strong_component_blocks(net, which)
         M = b.matrix.tocsr()
@@ -1108,22 +956,15 @@ def _block_spectrum(net, which, progress=False):
         if ev.size:
             zero = _grouping.deflate_zeros_grouped(ev, b.group[owner], b.zeros)
             ev = np.where(zero, 0.0, ev)
-        norm = float(sp_norm(M)) if M.nnz else 0.0
+        norm = math.sqrt(float(np.sum(np.abs(M.data) ** 2))) if M.nnz else 0.0
         for a in (ev, cond, zero):
             a.setflags(write=False)
         return ev, cond, zero, norm
     return _memo.get(net, ("block_spectrum", which), compute)
 
 
-def sp_norm(M):
-    """Frobenius norm of a sparse matrix."""
-    return math.sqrt(float(np.sum(np.abs(M.data) ** 2)))
-
-
 def _check_size(net, n, dense_limit):
-    """The stated size limit of the group part: the largest strong-component
-    block of L-hat (default ``dense_limit = 3000`` rows, as every dense
-    route of the package)."""
+    """Refuse an L-hat whose largest strong-component block exceeds ``dense_limit``."""
     b = _spectral.strong_component_blocks(net, "reduced")
     limit = _tolerances.DENSE_LIMIT if dense_limit is None else int(dense_limit)
     big = int(b.sizes.max()) if b.sizes.size else 0
@@ -1155,68 +996,41 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None, dense_limit=None
                         progress=True):
     r"""Exact sets of coupling strengths for group consensus and Theorem 3.
 
-    The paper's bounds (17) and (23) are sufficient; the conditions behind
-    them are exact.  This computes, for any gain ``K``,
-
-    * ``group``: ``{delta > 0 : A - delta lambda BK Hurwitz for every lambda
-      in sigma(L-hat)}`` -- group consensus for every ``x(0)`` (Theorem 1,
-      error system (9));
-    * ``pattern``: ``{delta > 0 : A - delta lambda BK Hurwitz for every
-      nonzero lambda in sigma(L)}`` -- the set where ``x(t) - (Pi_0 (x)
-      e^{At}) x(0) -> 0`` for every ``x(0)`` (``Pi_0`` the spectral
-      projector of ``L`` at 0, equal to Theorem 3's ``Pi`` of eq. (24)
-      under cluster spanning trees): the final states are Theorem 3's;
-
-    each as a finite union of open intervals with exact endpoints, beside
-    the paper's bound.
-
-    In **discrete time** (``dt``, or a discrete `control.StateSpace` agent)
-    the same sets hold with "Schur" in place of "Hurwitz"; they are bounded
-    in general, and the paper's bounds (17), (23) do not apply
-    (``paper_bound`` is nan; a sufficient discrete interval is
-    :func:`~gcons_control.protocol.design.coupling_bounds` with ``dt``).
-
-    ``sigma(L-hat)`` is computed once per network and kept with it; the
-    pattern set costs only the ``N x N`` quotient ``L_G`` on top (Lemma 2).
+    ``group``: ``{delta > 0 : A - delta lambda BK Hurwitz for every lambda in
+    sigma(L-hat)}`` (Theorem 1, error system (9)); ``pattern``: the same over
+    the nonzero ``sigma(L)``, where the final states are Theorem 3's (eq.
+    (24)).  Each is a finite union of open intervals with exact endpoints,
+    beside the paper's bound (17) or (23).  In discrete time Schur in place of
+    Hurwitz; the paper's bounds do not apply there.  ``sigma(L-hat)`` is
+    computed once per network and kept.
 
     Parameters
     ----------
     agent : control.StateSpace, control.TransferFunction or AgentPort
         The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
     A, B, K : array_like
-        Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
-        Any ``K``; the paper's bounds are guarantees only for ``K = B^T P``.
-        ``A`` may be a `control.StateSpace` agent (then ``B`` is None and
-        its ``dt`` is used).
+        Agent model (eq. (1)) and any gain, shapes (n, n), (n, n_u), (n_u, n).
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
     dt : None, 0, True or float, optional
-        Sampling time with python-control's meaning: 0 (default) for
-        continuous time (Hurwitz modes), ``True`` or a period for discrete
-        time (Schur modes).
+        Sampling time, python-control's meaning (default: the agent's, else 0).
     tol : float, optional
-        Hurwitz margin relative to each eigenvalue's own error bound,
-        ``Re mu_i < -tol ||M||_F / s_i`` in the balanced mode matrix
-        (default ``gcons_control._tolerances.HURWITZ_RTOL = 100 eps``).
+        Stability margin relative to each eigenvalue's own error bound
+        (default ``100 eps``).
     eig_tol : float, optional
-        Eigenvalues of ``L-hat`` and ``L_G`` are the same mode when
-        :func:`gcons_control._grouping.eigenvalue_groups` says so (relative
-        part, default 1e-9).  The zero eigenvalues are known by count
-        (Lemma 1), never by a tolerance, so the sets of ``(c W)`` are those
-        of ``W`` scaled by ``1 / c``.
+        Relative part of the equal-eigenvalue rule (default 1e-9); zero
+        eigenvalues are known by count (Lemma 1).
     dense_limit : int, optional
-        Largest strong-component block of ``L-hat`` (or ``L_G``) whose
-        eigenvalues are computed densely (default 3000).
+        Largest strong-component block of ``L-hat`` or ``L_G`` computed densely
+        (default 3000).
     progress : bool, optional
-        Show a progress bar over the modes (default True; it appears only
-        for work longer than a few seconds).
+        Progress bar over the modes; False for none.
 
     Returns
     -------
     AdmissibleCoupling
-        ``.group`` and ``.pattern`` (:class:`AdmissibleSet`: ``.set``,
-        ``.intervals``, ``.paper_bound``, ``.conservatism``, per-mode
-        ``.modes``); ``delta in result`` tests the group set.
+        ``.group`` and ``.pattern`` (:class:`AdmissibleSet`); ``delta in
+        result`` tests the group set.
 
     Raises
     ------
@@ -1225,22 +1039,17 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None, dense_limit=None
     NotEquitableError
         If the clustering violates Assumption 1.
     DenseTooLargeError
-        If a strong-component block of ``L-hat`` or ``L_G`` has more than
-        ``dense_limit`` rows; the message gives the size, the estimated
-        time and the alternatives (:func:`coupling_bounds`,
-        :func:`~gcons_control.protocol.modal.modal_stability`).
+        If a strong-component block exceeds ``dense_limit`` (the message gives
+        the estimated cost and the alternatives).
     TypeError, ValueError
         For a non-network ``net``, bad tolerances or ``dt``.
 
     Warns
     -----
     HurwitzWarning
-        If ``A`` is Hurwitz (Schur in discrete time), the case the paper
-        excludes.
+        If ``A`` is Hurwitz (Schur in discrete time).
     PrecisionWarning
-        When some couplings cannot be decided in double precision in the
-        given realization (``.group.uncertain``, ``.pattern.uncertain``;
-        they are left out of the sets).
+        When some couplings cannot be decided (``.uncertain``).
 
     See Also
     --------
@@ -1248,15 +1057,10 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None, dense_limit=None
     gcons_control.protocol.pattern.asymptotic_pattern,
     gcons_control.protocol.design.coupling_bounds
 
-    Notes
-    -----
-    In the paper: eqs. (9), (17), (23); Theorems 1 and 3.
-
-
     Examples
     --------
-    The paper's example with its Riccati gain: every ``delta > 0`` works,
-    although the paper asks for ``delta >= 0.4587`` and ``>= 2.5``:
+    With the Riccati gain every ``delta > 0`` works, although the paper asks
+    for ``delta >= 0.4587``; another gain gives a bounded set:
 
     >>> import control
     >>> import numpy as np
@@ -1268,45 +1072,11 @@ def admissible_coupling(*args, dt=None, tol=None, eig_tol=None, dense_limit=None
     (0, inf) | (0, inf)
     >>> round(res.paper_bound, 4), res.conservatism, 0.01 in res
     (0.4587, inf, True)
-
-    A gain not from the Riccati equation gives a bounded set: ``A - sigma
-    BK`` is Hurwitz for real ``sigma`` in ``(0, 2)`` only, so ``delta <
-    2 / max lambda(L-hat) = 2 / 2.1099``:
-
-    >>> res = admissible_coupling(A, B, [[-0.5, 1.0]], paper_network())
-    >>> print(res.group.set)
+    >>> print(admissible_coupling(A, B, [[-0.5, 1.0]], paper_network()).group.set)
     (0, 0.947911)
-    >>> res.group.paper_bound_valid
-    False
-
-    The oscillator sampled with a zero-order hold at ``h = 0.5`` and its
-    discrete Riccati gain: the set is bounded, and the paper's
-    ``delta = 2.5`` is outside it:
-
-    >>> from gcons_control import consensus_gain
-    >>> agent = control.c2d(control.ss(A, B, np.eye(2), 0), 0.5)
-    >>> Kd, _, _ = consensus_gain(agent)
-    >>> res = admissible_coupling(agent, None, Kd, paper_network())
-    >>> print(res.group.set, "|", res.pattern.set)
-    (0, 1.82872) | (0, 1.82872)
-    >>> 2.5 in res, 0.4587 in res
-    (False, True)
     """
-    # Discrete time: the closed loop is x(k+1) = (I (x) A - delta L (x) BK) x(k)
-    # and the error system (9) e(k+1) = (I (x) A - delta L-hat (x) BK) e(k);
-    # Lemma 2's similarity and a Schur form U^H L-hat U make it block
-    # triangular with diagonal blocks A - delta lambda BK, so group consensus
-    # holds iff every such block is Schur (Theorem 1's argument with the unit
-    # circle for the imaginary axis); the sets come from the Stein pencil of
-    # mode_coupling_set.
-    # At scale: the nonzero spectrum of L is sigma(L_G) U sigma(L-hat) minus
-    # the zeros (Lemma 2), so the pattern set is the group set intersected
-    # with the L_G modes' sets, none computed twice.  sigma(L-hat) is computed
-    # block by block over the strong components of L-hat's pattern (the
-    # block-triangular form of graph/spectral.py), with condition numbers, and
-    # memoized per network; a progress bar runs over the modes, and above
-    # dense_limit rows in one block DenseTooLargeError names the size, the
-    # time estimate and the alternatives.
+    # the nonzero spectrum of L is sigma(L_G) U sigma(L-hat) minus the zeros
+    # (Lemma 2): the pattern set is the group set cut by the L_G modes' sets
     port, (net,) = agent_arguments(args, ("net",), "admissible_coupling", dt=dt,
                                    strict_dtype=True)
     A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
