@@ -24,17 +24,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-
 from .. import _grouping, _stability, _tolerances
 from .._memo import NetworkMemo
 from .._progress import honours_progress, progress_bar
-from .._validation import (
-    check_network,
-    check_progress,
-    check_tol,
-    is_discrete,
-    warn_if_stable,
-)
+from .._validation import check_network, check_progress, check_tol, is_discrete, warn_if_stable
 from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex
 from ..exceptions import (DenseTooLargeError, ParameterError, ParameterTypeError,
                           PrecisionWarning)
@@ -224,7 +217,6 @@ class ModeCouplingSet(Result):
         return (f"lambda = {_fmt_complex(self.eigenvalue)} (x{self.multiplicity}): "
                 f"{self.set}" + (f" (undecided in double precision: {self.uncertain})"
                                  if self.uncertain else ""))
-
 
 
 _balanced_agent = _stability.balanced_agent
@@ -783,7 +775,6 @@ class AdmissibleSet(Result):
         return "\n".join(lines)
 
 
-
 @dataclass(frozen=True, repr=False)
 class AdmissibleCoupling(Result):
     """Exact coupling sets of a network: group consensus and Theorem 3's pattern.
@@ -833,7 +824,6 @@ class AdmissibleCoupling(Result):
         what = (f"Schur, dt = {self.dt}" if is_discrete(self.dt) else "Hurwitz")
         return (f"Exact admissible coupling strengths (A - delta*lambda*BK {what})\n"
                 f"{self.group}\n{self.pattern}")
-
 
     def plot(self, ax=None, **kwargs):
         """Draw both sets with the paper's bounds (:func:`gcons_control.plotting.coupling.plot_admissible_coupling`)."""

@@ -28,15 +28,8 @@ import control
 
 from .._progress import honours_progress
 from .. import _grouping, _routes, _stability, _tolerances
-from .._validation import (
-    check_choice,
-    check_delta,
-    check_network,
-    check_progress,
-    check_tol,
-    is_discrete,
-    warn_if_stable,
-)
+from .._validation import (check_choice, check_delta, check_network, check_progress,
+                           check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
 from ..exceptions import ConvergenceError, PrecisionWarning
 from ..graph import topology
@@ -458,11 +451,8 @@ def operator_modes(A, BK, net, delta, *, discrete, progress=True, v0=None):
             f"eigenpair residual {res.max():.3g} of L-hat exceeds ARPACK_RTOL * "
             f"||L-hat|| = {_tolerances.ARPACK_RTOL * normL:.3g}; retry with method='dense' "
             "if it fits")
-    # a defective eigenvalue of L-hat (a k x k Jordan block) appears as a
-    # tight cluster of k Ritz values, each only ~eps^(1/k) accurate; their
-    # mean is accurate.  Clusters by the one rule of _grouping.eigenvalue_groups
-    # (relative to the Ritz values' condition), among the Ritz values that
-    # pass the residual check.
+    # a defective eigenvalue of L-hat appears as a tight cluster of Ritz
+    # values, each only ~eps^(1/k) accurate; their mean is accurate
     theta = _cluster_means(S[:p_eff, :p_eff], kk, Q, H[p_eff, p_eff - 1] if p_eff == p
                            else 0.0, _tolerances.ARPACK_RTOL * normL, theta)
     score, ev = _mode_score(A, BK, delta, theta, discrete)
@@ -710,9 +700,7 @@ def _poles_verdict(port, delta, lam, pair, tol, discrete, fixed=None, balanced=N
         sys = mode_system(port, delta * z)
         p = np.asarray(sys.poles(), dtype=complex)
         absc[k] = np.abs(p).max() if discrete else p.real.max()
-        # the verdict from the mode in the agent's balanced realization (the
-        # one admissible_coupling decides in; python-control's poles of the
-        # user's realization may be less accurate than their margins there)
+        # the verdict in the balanced realization, where every decision is taken
         Mr, Mp = _mode_matrices(Ab, BKb, delta, lam[k:k + 1], pair[k:k + 1])
         M = (Mp if pair[k] else Mr)[0]
         state[k] = _stability.stability_state(M, tol, discrete=discrete, fixed=fixed)

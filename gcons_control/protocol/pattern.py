@@ -46,9 +46,7 @@ __all__ = [
 ]
 
 
-# ---------------------------------------------------------------------------
-# spectral projectors of L_G
-# ---------------------------------------------------------------------------
+# -- spectral projectors of L_G
 
 def _equal_rows(P, group_tol):
     """Groups of rows of ``P`` within ``group_tol`` times its largest row norm (single linkage)."""
@@ -64,10 +62,8 @@ class _QuotientModes:
         Lq = dense_matrix(net, "quotient")
         self.N = Lq.shape[0]
         fro = float(np.linalg.norm(Lq)) if self.N else 0.0
-        # one real Schur form gives the eigenvalues (conjugate pairs exact),
-        # the complex Schur form Lq = Z T Z^H (w[j] sits at T[j, j]) and, from
-        # T's triangular eigenvectors, the condition numbers: no second
-        # decomposition
+        # one real Schur form gives the eigenvalues (pairs exact), Z T Z^H and,
+        # from T's triangular eigenvectors, the condition numbers
         T, Z, w = _complex_schur(Lq, eigenvalues=True)
         Y, Yl = _triangular_eigenvectors(T, floor=EPS * fro, left=True)
         with np.errstate(over="ignore", invalid="ignore"):
@@ -316,9 +312,7 @@ def quotient_spectral_projector(net, eigenvalues, *, eig_tol=None):
     return qm.projector(sel).copy()
 
 
-# ---------------------------------------------------------------------------
-# the pattern at one delta
-# ---------------------------------------------------------------------------
+# -- the pattern at one delta
 
 @dataclass(frozen=True, eq=False, repr=False)
 class AsymptoticPattern(Result):
@@ -483,7 +477,6 @@ class AsymptoticPattern(Result):
         return "\n".join(lines)
 
 
-
 _memo = NetworkMemo()
 
 
@@ -532,16 +525,15 @@ class _PatternEngine:
         if self.route == "dense":
             if not self.red_modes.size:
                 return True, None, False
-            st, ra = self._modes(self.red_modes, delta)
-            return (bool(np.all(st == _stability.STABLE)), float(np.max(ra)),
-                    bool(np.any(st == _stability.UNCERTAIN)))
-        # a fresh generic start each delta (an eigenvector of L-hat from the
-        # previous delta would span an invariant subspace and hide the rest)
-        lams, _, acc, _ = operator_modes(self.A, self.BK, self.net, delta,
-                                          discrete=self.discrete, progress=False)
-        ev = fold_recovered(lams, acc)
-        if self.red_zero:
-            ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
+            ev = self.red_modes
+        else:
+            # a fresh generic start each delta (an eigenvector of L-hat from the
+            # previous delta would span an invariant subspace and hide the rest)
+            lams, _, acc, _ = operator_modes(self.A, self.BK, self.net, delta,
+                                              discrete=self.discrete, progress=False)
+            ev = fold_recovered(lams, acc)
+            if self.red_zero:
+                ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
         st, ra = self._modes(ev, delta)
         return (bool(np.all(st == _stability.STABLE)), float(np.max(ra)),
                 bool(np.any(st == _stability.UNCERTAIN)))
@@ -729,9 +721,7 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     return pat
 
 
-# ---------------------------------------------------------------------------
-# sweep over delta
-# ---------------------------------------------------------------------------
+# -- sweep over delta
 
 @dataclass(frozen=True, eq=False, repr=False)
 class PatternSweep(Result):
@@ -798,7 +788,6 @@ class PatternSweep(Result):
                              f"{keys[start][0]}")
                 start = i
         return "\n".join(lines)
-
 
     def plot(self, ax=None, **kwargs):
         """Number of groups and decay rates against delta (:func:`gcons_control.plotting.coupling.plot_pattern_vs_coupling`)."""
