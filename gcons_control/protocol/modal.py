@@ -41,15 +41,12 @@ __all__ = ["modal_stability", "ModalStability"]
 
 _MODES = ("reduced", "quotient", "laplacian")
 
-#: Up to this many modes the verdict comes from python-control: each mode
-#: as a `control.StateSpace` (:meth:`ModalStability.mode`) and its
-#: ``poles()``; above it one batched eigendecomposition of the stacked
-#: mode matrices (the same rule: :func:`gcons_control._stability.eigenvalue_margins`).
+#: Up to this many modes the poles come from python-control (one `control.StateSpace`
+#: per mode), above it from one batched eigendecomposition (the same verdicts).
 POLES_MODES = 32
 
-#: Modes kept by the sparse route of ``method="sparse"``: the eigenvalues of
-#: L-hat whose poles are the rightmost (discrete: largest) -- and, for
-#: ``modes="quotient"`` above the dense size, ARPACK's count per run.
+#: Modes kept by the sparse route (the rightmost, discrete: largest, poles) and
+#: ARPACK's count per run for ``modes="quotient"`` above the dense size.
 ARPACK_K = 6
 
 
@@ -183,9 +180,7 @@ class ModalStability(Result):
 
     def all_poles(self):
         """Every mode's poles, concatenated (the Kronecker system's when ``complete``)."""
-        if not self.poles:
-            return np.zeros(0, dtype=complex)
-        return np.concatenate(self.poles)
+        return np.concatenate(self.poles) if self.poles else np.zeros(0, dtype=complex)
 
     def __str__(self):
         verdict = "stable" if self.is_stable else "NOT stable"
@@ -198,8 +193,7 @@ class ModalStability(Result):
         head = (f"Modal stability of A - delta*lambda*BK over {self.modes} "
                 f"modes, delta = {self.delta:.6g}{dom}: {verdict} "
                 f"({what} {self.abscissa:.6g}{part})")
-        lines = [head, f"{'lambda':>24} {'pair':>5} {what:>12} "
-                       f"{rule:>8}"]
+        lines = [head, f"{'lambda':>24} {'pair':>5} {what:>12} {rule:>8}"]
         for lam, pair, a, h, u in zip(self.eigenvalues, self.conjugate_pair,
                                       self.abscissas, self.hurwitz, unc):
             lam_s = (f"{lam.real:.6g}" if not pair
@@ -263,6 +257,7 @@ def _quotient_arpack(net):
     lam = np.concatenate([sr, _arpack(Lq, size, k, "LM")])
     groups = _grouping.group_close(lam, _tolerances.ARPACK_RTOL * norm)
     return np.array([lam[g[0]] for g in groups], dtype=complex)
+
 
 # -- the sparse route: rightmost (or largest) eigenvalues of the mode operator
 
