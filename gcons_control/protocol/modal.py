@@ -555,7 +555,8 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     -------
     ModalStability
         Per-mode eigenvalues, poles, abscissas and verdicts; ``.is_stable``
-        and ``.abscissa`` (worst mode).
+        and ``.abscissa`` (worst mode); ``.uncertain`` marks the modes double
+        precision cannot decide.
 
     Raises
     ------

@@ -535,8 +535,10 @@ class _PatternEngine:
             if self.red_zero:
                 ev = np.r_[np.zeros(1, complex), ev[np.abs(ev) > acc]]
         st, ra = self._modes(ev, delta)
+        # undecided only while no mode is certainly unstable (modal_stability's rule)
         return (bool(np.all(st == _stability.STABLE)), float(np.max(ra)),
-                bool(np.any(st == _stability.UNCERTAIN)))
+                bool(np.any(st == _stability.UNCERTAIN)
+                     and not np.any(st == _stability.UNSTABLE)))
 
     def _merge_modes(self, groups, decaying):
         """``{group index: first mode of decaying whose projector rows differ on
@@ -614,13 +616,16 @@ def _warn_undecided(pats):
     bad = [p for p in pats if p.uncertain.any() or p.group_consensus_uncertain]
     if bad:
         p = bad[0]
+        what = ("a quotient mode counts as persisting (uncertain marks it), so clusters "
+                "of different groups may still merge" if p.uncertain.any() else
+                "whether the clusters reach consensus inside is undecided "
+                "(group_consensus_uncertain)")
         warnings.warn(
             f"asymptotic_pattern: undecided in double precision at {len(bad)} coupling "
             f"strength(s) (e.g. delta = {p.delta:.6g}): a mode has an eigenvalue within its "
             "own error bound of the "
-            f"{'unit circle' if is_discrete(p.dt) else 'imaginary axis'}; it counts as "
-            "persisting (uncertain marks it), so clusters of different groups may still "
-            "merge.  A better-conditioned realization of the agent decides it",
+            f"{'unit circle' if is_discrete(p.dt) else 'imaginary axis'}; {what}.  A "
+            "better-conditioned realization of the agent decides it",
             PrecisionWarning, stacklevel=3)
 
 
@@ -668,7 +673,9 @@ def asymptotic_pattern(*args, tol=None, eig_tol=None,
     -------
     AsymptoticPattern
         ``.groups``, ``.n_groups``, ``.merge_rates``, ``.slowest_merge_rate``,
-        ``.group_consensus``.
+        ``.group_consensus``; ``.uncertain`` marks the quotient modes and
+        ``.group_consensus_uncertain`` the consensus verdict double precision
+        cannot decide.
 
     Raises
     ------

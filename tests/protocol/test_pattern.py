@@ -505,3 +505,26 @@ def test_sweep_reuses_one_quotient_decomposition(monkeypatch):
 
     monkeypatch.setattr(pattern_mod, "eigenvalues", no_dense)
     pattern_mod.asymptotic_pattern(A, B, K, net, 0.3, method="sparse")
+
+
+def test_group_consensus_undecided_only_while_no_mode_is_certainly_unstable():
+    """Scalar agent x' = x + u on the paper network: mode lambda of L-hat is
+    1 - delta lambda.  At delta = 0.5 the smallest lambda (1.0901) gives +0.455:
+    certainly unstable, so no consensus and nothing undecided, although the
+    lambda = 2 mode sits on the axis.  At delta = 1 / min lambda only the
+    boundary mode is left: undecided, with a PrecisionWarning."""
+    import warnings
+
+    from gcons_control.exceptions import PrecisionWarning
+    from tests.references import PAPER_CLUSTERS, paper_adjacency, ref_reduced_laplacian
+
+    lam = np.linalg.eigvals(ref_reduced_laplacian(paper_adjacency(), PAPER_CLUSTERS))
+    assert np.isclose(np.min(lam.real), 1.0901, atol=1e-4) and np.any(np.isclose(lam, 2.0))
+    net = paper_network()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PrecisionWarning)
+        p = asymptotic_pattern([[1.0]], [[1.0]], [[1.0]], net, 0.5)
+    assert p.group_consensus is False and p.group_consensus_uncertain is False
+    with pytest.warns(PrecisionWarning, match="group_consensus_uncertain"):
+        p = asymptotic_pattern([[1.0]], [[1.0]], [[1.0]], net, 1.0 / np.min(lam.real))
+    assert p.group_consensus is False and p.group_consensus_uncertain is True
