@@ -10,6 +10,7 @@ from collections.abc import Mapping
 
 import matplotlib as mpl
 import matplotlib.colors as mcolors
+import matplotlib.legend  # noqa: F401  (mpl.legend.Legend.codes)
 from matplotlib.artist import ArtistInspector
 import numpy as np
 from matplotlib.cm import ScalarMappable
@@ -186,6 +187,10 @@ def names_or_label(N, cluster_names, one_based, label):
     return [str(s) for s in cluster_names]
 
 
+#: Every ``legend_loc`` string: matplotlib's locations and ``"outside"`` (right of the axes).
+LEGEND_LOCATIONS = frozenset(mpl.legend.Legend.codes) | {"outside"}
+
+
 def legend_loc_of(legend_loc, title, default, shown=True):
     """Where a legend goes, or None for none: ``legend_loc`` False -> None,
     None -> ``default`` (None unless ``shown``), True -> ``default``; ``title``
@@ -198,9 +203,20 @@ def legend_loc_of(legend_loc, title, default, shown=True):
         return default if shown else None
     if legend_loc is True:
         return default
-    if not isinstance(legend_loc, (str, int, tuple)):           # tuple: (x, y) in the axes
+    if isinstance(legend_loc, str):
+        if legend_loc not in LEGEND_LOCATIONS:
+            raise ParameterError(
+                f"legend_loc must be one of {sorted(LEGEND_LOCATIONS)}, an int 0..10, an "
+                f"(x, y) pair, True or False, got {legend_loc!r}")
+    elif isinstance(legend_loc, (int, np.integer)):
+        if not 0 <= legend_loc <= 10:
+            raise ParameterError(f"legend_loc must be a location code 0..10, got {legend_loc}")
+    elif not (isinstance(legend_loc, tuple) and len(legend_loc) == 2     # (x, y) in the axes
+              and all(isinstance(v, (int, float, np.number)) and np.isfinite(v)
+                      for v in legend_loc)):
         raise ParameterTypeError(
-            f"legend_loc must be a matplotlib location, True or False, got {legend_loc!r}")
+            "legend_loc must be a matplotlib location, an (x, y) pair, True or False, "
+            f"got {legend_loc!r}")
     return legend_loc
 
 
@@ -305,7 +321,7 @@ def figure_and_axes(ax, nrows, ncols, figsize, what, **kw):
 def cluster_legend(ax, colors, names, loc, **kw):
     """A legend with one coloured patch per cluster."""
     handles = [Patch(facecolor=c, edgecolor="0.1", label=n) for c, n in zip(colors, names)]
-    return ax.legend(handles=handles, loc=loc, fontsize="small", **kw)
+    return place_legend(ax, loc, handles=handles, fontsize="small", **kw)
 
 
 def cluster_key(fig, axs, ax, colors, names, handles, clusters, legend_loc):
@@ -314,7 +330,7 @@ def cluster_key(fig, axs, ax, colors, names, handles, clusters, legend_loc):
     if len(clusters) <= MAX_LEGEND_CLUSTERS:
         hs, ns = [handles[i] for i in clusters], [names[i] for i in clusters]
         if legend_loc is not None:
-            return ax.legend(hs, ns, loc=legend_loc, fontsize="small"), None
+            return place_legend(ax, legend_loc, hs, ns, fontsize="small"), None
         return ax.legend(hs, ns, loc="lower center", bbox_to_anchor=(0.5, 1.0),
                          ncol=min(len(ns), 6), frameon=False, fontsize="small",
                          borderaxespad=0.2), None

@@ -256,8 +256,8 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True, title=No
     leg = None
     if loc is not None:
         leg = np.empty(axs.shape, dtype=object)
-        leg[0, 0] = top.legend(loc=loc, fontsize="small")
-        leg[1, 0] = bot.legend(loc=loc, fontsize="small")
+        leg[0, 0] = place_legend(top, loc, fontsize="small")
+        leg[1, 0] = place_legend(bot, loc, fontsize="small")
     return ConsensusPlot(lines, axs, fig, leg,
                          {"n_groups": ng, "merge_rate": mr,
                           "group_consensus_rate": gr, "bounds": blines})

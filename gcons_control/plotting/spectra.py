@@ -14,6 +14,7 @@ import numpy as np
 from ..exceptions import ParameterError, ParameterTypeError
 from .._validation import check_delta, check_int, check_system
 from ._figure import (ConsensusPlot, axes_array, figure_and_axes, legend_loc_of, line_array,
+                      place_legend,
                       set_title, symmetric_imaginary_axis)
 
 __all__ = ["plot_spectrum", "plot_modal_poles", "plot_port_root_locus"]
@@ -234,7 +235,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
     set_title(fig, axs, title, "Laplacian spectra")
     legs = np.full(axs.shape, None, dtype=object)
     if loc is not None:
-        legs[0, 0] = a0.legend(loc=loc, fontsize="x-small")
+        legs[0, 0] = place_legend(a0, loc, fontsize="x-small")
     if pole_panel:
         a1 = axs[0, 1]
         artists["poles"] = _pole_markers(a1, psets, lines[0, 1])
@@ -244,7 +245,7 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
         a1.set_title(r"poles of $A - \delta\lambda BK$"
                      + ("" if delta is None else rf", $\delta = {delta:.4g}$"))
         if loc is not None:
-            legs[0, 1] = a1.legend(loc=loc, fontsize="x-small")
+            legs[0, 1] = place_legend(a1, loc, fontsize="x-small")
     leg = (legs if npanel > 1 else legs[0, 0]) if loc is not None else None
     return ConsensusPlot(lines, axs, fig, leg, artists=artists)
 
@@ -332,7 +333,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
     a.set_ylabel(r"$\mathrm{Im}\,s$")
     verdict = "stable" if result.is_stable else "NOT stable"
     set_title(fig, axs, title, f"{result.modes} modes, delta = {result.delta:.4g}: {verdict}")
-    leg = a.legend(loc=loc, fontsize="x-small") if loc is not None and sets else None
+    leg = place_legend(a, loc, fontsize="x-small") if loc is not None and sets else None
     return ConsensusPlot(lines, axs, fig, leg, artists)
 
 
@@ -415,7 +416,7 @@ def plot_port_root_locus(result, ax=None, *, title=None, legend_loc=None, figsiz
     a.set_ylabel("Im")
     set_title(fig, axs, title, f"real modes: delta in {result.real_set}"
               if result.eigenvalues.size else None, fontsize="small")
-    leg = a.legend(loc=loc, fontsize="x-small") if loc is not None else None
+    leg = place_legend(a, loc, fontsize="x-small") if loc is not None else None
     return ConsensusPlot(lines, axs, fig, leg,
                          artists={"stable": stable, "unstable": unstable, "modes": modes,
                                   "boundary": bd})

@@ -788,6 +788,6 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     note = "" if known.all() else "\n(intra-cluster errors not in the response)"
     set_title(fig, axs, title, result.headline(brief=True) + note, fontsize="medium")
     a.margins(0.15)
-    leg = a.legend(handles=handles, loc=loc, fontsize="small") if loc is not None else None
+    leg = place_legend(a, loc, handles=handles, fontsize="small") if loc is not None else None
     return ConsensusPlot(lines, axs, fig, leg, artists={
         "states": pts, "errors": errors, "group_labels": texts, "groups": groups})

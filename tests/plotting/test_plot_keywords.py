@@ -68,6 +68,15 @@ def test_title_and_legend_loc(makers, name):
         make(title=3)
     with pytest.raises((ParameterTypeError, TypeError)):
         make(legend=False)
+    outside = make(legend_loc="outside")          # anchored right of its axes
+    for leg in _legends(outside):
+        assert leg._loc == 2 and leg.get_bbox_to_anchor().x0 > leg.axes.bbox.x1
+    import matplotlib.pyplot as plt
+    before = len(plt.get_fignums())
+    for bad in ("nowhere", 11, (0.1,)):
+        with pytest.raises((ParameterError, ParameterTypeError), match="legend_loc"):
+            make(legend_loc=bad)
+    assert len(plt.get_fignums()) == before       # refused before any figure
 
 
 def test_graph_legends_only_when_asked(makers):
