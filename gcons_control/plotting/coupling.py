@@ -51,7 +51,8 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
     The region ``{sigma : A - sigma BK Hurwitz}`` (Li et al. 2010; Schur in
     discrete time); with ``net`` and ``delta``, ``delta sigma(L-hat)``
     (crosses, group consensus iff all inside, Theorem 1) and ``delta
-    sigma(L_G)`` (squares, the cluster-state modes).
+    sigma(L_G)`` (squares, the cluster-state modes).  Grid points undecided in
+    double precision (``region.uncertain``) are grey crosses.
 
     Parameters
     ----------
@@ -124,6 +125,9 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
     discrete = bool(getattr(region, "dt", 0))
     cs = a.contourf(region.re, region.im, region.mask.astype(float),
                     levels=[0.5, 1.5], colors=[color], alpha=alpha)
+    if region.uncertain.any():               # undecided in double precision
+        uy, ux = np.nonzero(region.uncertain)
+        a.plot(region.re[ux], region.im[uy], "x", color="0.4", markersize=3, label="undecided")
     a.plot([], [], "s", color=color, alpha=alpha, markersize=10,
            label=(r"$\{\sigma: A-\sigma BK$ Schur$\}$" if discrete
                   else r"$\{\sigma: A-\sigma BK$ Hurwitz$\}$"))

@@ -13,7 +13,7 @@ unit circle for ``dt > 0``), divided by ``lambda``.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,8 +39,8 @@ class PortRootLocus(Result):
         `control.root_locus_map` of the port loop: ``locus.loci[i]`` the
         closed-loop poles at gain ``locus.gains[i]``.
     stable_gains : CouplingIntervals
-        The exact gains ``k > 0`` with ``A - k B_w C_z`` Hurwitz (Schur for
-        ``dt > 0``), by :func:`gcons_control.mode_coupling_set` with
+        The gains ``k > 0`` with ``A - k B_w C_z`` certified Hurwitz (Schur
+        for ``dt > 0``): :func:`gcons_control.mode_coupling_set` with
         ``lambda = 1``.
     eigenvalues : ndarray of float
         The real nonzero eigenvalues of L-hat (empty without a network).
@@ -57,6 +57,10 @@ class PortRootLocus(Result):
     n_complex : int
         Number of complex eigenvalues of L-hat (off the locus).
     dt : 0, True or float
+    uncertain : CouplingIntervals
+        Gains that double precision cannot decide in the agent's realization
+        (``mode_coupling_set``'s ``.uncertain``); in none of the sets above
+        (the undecided ``delta`` of a mode are ``uncertain / lambda``).
     """
 
     locus: object
@@ -68,6 +72,7 @@ class PortRootLocus(Result):
     marked_poles: tuple
     n_complex: int
     dt: object = 0
+    uncertain: CouplingIntervals = field(default_factory=CouplingIntervals)
 
     _dict_omit = ("locus",)
     _repr_fields = ("stable_gains", "real_set", "delta")
@@ -84,7 +89,9 @@ class PortRootLocus(Result):
         return plot_port_root_locus(self, ax=ax, **kwargs)
 
     def __str__(self):
-        lines = [f"Root locus of the port loop: stable for gains k in {self.stable_gains}"]
+        lines = [f"Root locus of the port loop: stable for gains k in {self.stable_gains}"
+                 + (f" (undecided in double precision: {self.uncertain})"
+                    if self.uncertain else "")]
         for lam, s in zip(self.eigenvalues, self.mode_sets):
             lines.append(f"  lambda = {lam:.6g}: delta in {s}")
         if self.eigenvalues.size:
@@ -126,6 +133,11 @@ def port_root_locus(*args, net=None, delta=None, gains=None, dt=None):
         If the port has more than one signal.
     ParameterError, ParameterTypeError, NotEquitableError
         As :func:`gcons_control.modal_stability`.
+
+    Warns
+    -----
+    PrecisionWarning
+        When some gains are undecided in double precision (``.uncertain``).
 
     See Also
     --------
@@ -178,4 +190,5 @@ def port_root_locus(*args, net=None, delta=None, gains=None, dt=None):
     lam.setflags(write=False)
     return PortRootLocus(locus=locus, stable_gains=unit.set, eigenvalues=lam,
                          mode_sets=mode_sets, real_set=real_set, delta=delta,
-                         marked_poles=marked, n_complex=n_complex, dt=port.dt)
+                         marked_poles=marked, n_complex=n_complex, dt=port.dt,
+                         uncertain=unit.uncertain)

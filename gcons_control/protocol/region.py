@@ -27,7 +27,8 @@ from .. import _stability, _tolerances
 from .._results import Result, readonly
 from .._validation import check_tol, is_discrete
 from .agent import agent_arguments
-from ..exceptions import ParameterError
+from ..exceptions import ParameterError, PrecisionWarning
+from .modal import balanced_modes, mode_states
 
 __all__ = ["ConsensusRegion", "consensus_region"]
 
@@ -43,7 +44,13 @@ class ConsensusRegion(Result):
     re, im : ndarray
         Grid axes.
     mask, abscissa : ndarray, shape (len(im), len(re))
-        ``re[j] + 1j im[i]`` in ``S``, and the spectral abscissa (radius) there.
+        ``re[j] + 1j im[i]`` certified in ``S``, and the spectral abscissa
+        (radius) there: the verdict of :func:`gcons_control.modal_stability`
+        on the mode ``A - sigma BK``.
+    uncertain : ndarray of bool, shape (len(im), len(re))
+        Points that double precision cannot decide: the mode has an
+        eigenvalue within its own error bound of the boundary (as
+        ``ModalStability.uncertain``).  Not part of ``mask``.
     boundary, boundary_omega : ndarray
         Points ``sigma`` where ``A - sigma BK`` has an eigenvalue on the
         imaginary axis (unit circle), a curve containing the boundary of ``S``,
@@ -51,7 +58,7 @@ class ConsensusRegion(Result):
     boundary_kind : str
         ``"curve"`` (``n_u = 1``, ordered) or ``"points"``.
     tol : float
-        Hurwitz tolerance.
+        Factor of the eigenvalues' error bounds.
     dt : 0, True or float
         Sampling time; discrete time means the Schur region.
     """
@@ -62,6 +69,7 @@ class ConsensusRegion(Result):
     re: np.ndarray
     im: np.ndarray
     mask: np.ndarray
+    uncertain: np.ndarray
     abscissa: np.ndarray
     boundary: np.ndarray
     boundary_omega: np.ndarray
@@ -80,10 +88,13 @@ class ConsensusRegion(Result):
                 float(self.im[-1]))
 
     def contains(self, sigma):
-        """Exact membership of ``sigma`` (eigenvalue test): a bool, or a boolean array."""
+        """Certified membership of ``sigma`` (the verdict of ``mask``; an
+        undecided point is not a member, with a ``PrecisionWarning``): a bool,
+        or a boolean array."""
         s = np.asarray(sigma, dtype=complex)
-        out = _region_mask(self.A, self.B @ self.K, s.ravel(), self.tol,
-                           discrete=is_discrete(self.dt))[0]
+        out, unc, _ = _region_mask(self.A, self.B, self.K, s.ravel(), self.tol,
+                                   is_discrete(self.dt))
+        _warn_uncertain("ConsensusRegion.contains", unc, self.dt)
         return bool(out[0]) if s.ndim == 0 else out.reshape(s.shape)
 
     def __contains__(self, sigma):
@@ -93,9 +104,10 @@ class ConsensusRegion(Result):
         """The same region on another grid (the boundary is kept)."""
         ext = self.extent if extent is None else extent
         n = (len(self.re), len(self.im)) if n is None else n
-        re, im, mask, absc = _grid(self.A, self.B @ self.K, ext, n, self.tol,
-                                   is_discrete(self.dt))
-        return ConsensusRegion(self.A, self.B, self.K, re, im, mask, absc,
+        re, im, mask, unc, absc = _grid(self.A, self.B, self.K, ext, n, self.tol,
+                                        self.dt)
+        _warn_uncertain("ConsensusRegion.with_grid", unc, self.dt)
+        return ConsensusRegion(self.A, self.B, self.K, re, im, mask, unc, absc,
                                self.boundary, self.boundary_omega,
                                self.boundary_kind, self.tol, self.dt)
 
@@ -106,7 +118,8 @@ class ConsensusRegion(Result):
         return (f"Consensus region {{sigma : A - sigma*BK {what}}} on "
                 f"[{e[0]:.3g}, {e[1]:.3g}] x [{e[2]:.3g}, {e[3]:.3g}]j "
                 f"({len(self.re)} x {len(self.im)} grid): {100 * frac:.1f}% "
-                f"of the grid inside; boundary: {len(self.boundary)} "
+                f"of the grid inside, {int(np.count_nonzero(self.uncertain))} "
+                f"point(s) undecided; boundary: {len(self.boundary)} "
                 f"{self.boundary_kind} points")
 
 
@@ -123,19 +136,42 @@ def _region_scale(A, BK):
     return 2.0 * (a if a > 0 else 1.0) / (b if b > 0 else 1.0)
 
 
-def _region_mask(A, BK, sigmas, tol, chunk=20000, discrete=False):
-    """Stability flags and abscissas (radii) of A - sigma BK for a 1-D array of sigma."""
-    flags = np.zeros(sigmas.size, dtype=bool)
+def _region_mask(A, B, K, sigmas, tol, discrete, chunk=20000):
+    """``(stable, uncertain, abscissa)`` of ``A - sigma BK`` for a 1-D array of
+    sigma: the three-valued verdict of modal_stability (``mode_states`` in the
+    agent's balanced realization)."""
+    balanced = balanced_modes(A, B, K, tol, discrete)
+    state = np.zeros(sigmas.size, dtype=int)
     absc = np.zeros(sigmas.size)
     for k in range(0, sigmas.size, chunk):
-        s = sigmas[k:k + chunk]
-        M = A[None, :, :] - s[:, None, None] * BK[None, :, :]
-        flags[k:k + chunk], absc[k:k + chunk] = _stability.stability_batch(
-            M, tol, discrete=discrete)
-    return flags, absc
+        state[k:k + chunk], absc[k:k + chunk] = mode_states(
+            balanced, 1.0, sigmas[k:k + chunk], tol, discrete)
+    return state == _stability.STABLE, state == _stability.UNCERTAIN, absc
 
 
-def _grid(A, BK, extent, n, tol, discrete=False):
+def _warn_uncertain(who, unc, dt):
+    if np.any(unc):
+        warnings.warn(
+            f"{who}: {int(np.count_nonzero(unc))} point(s) undecided in double "
+            "precision: there A - sigma BK has an eigenvalue within its own error "
+            f"bound of the {'unit circle' if is_discrete(dt) else 'imaginary axis'}; "
+            "they are left out of the region (see .uncertain)",
+            PrecisionWarning, stacklevel=3)
+
+
+def _axis(a, b, n):
+    """``np.linspace(a, b, n)`` with the point that is 0 in exact arithmetic
+    exactly 0 (linspace leaves it at a rounding error of ``max(|a|, |b|)``,
+    where the mode ``A - sigma BK`` is ``A`` perturbed below its own error
+    bound: undecided, not the mode ``A``)."""
+    x = np.linspace(a, b, n)
+    k = round(-a * (n - 1) / (b - a)) if a < 0 < b else -1
+    if 0 <= k < n and abs(x[k]) <= 4 * n * np.finfo(float).eps * max(-a, b):
+        x[k] = 0.0
+    return x
+
+
+def _grid(A, B, K, extent, n, tol, dt):
     try:
         x0, x1, y0, y1 = (float(v) for v in extent)
     except (TypeError, ValueError):
@@ -147,11 +183,10 @@ def _grid(A, BK, extent, n, tol, discrete=False):
     nx, ny = int(nx), int(ny)
     if nx < 2 or ny < 2:
         raise ParameterError(f"n must be >= 2 points per axis, got {n!r}")
-    re = np.linspace(x0, x1, nx)
-    im = np.linspace(y0, y1, ny)
+    re, im = _axis(x0, x1, nx), _axis(y0, y1, ny)
     S = re[None, :] + 1j * im[:, None]
-    flags, absc = _region_mask(A, BK, S.ravel(), tol, discrete=discrete)
-    return re, im, flags.reshape(S.shape), absc.reshape(S.shape)
+    flags, unc, absc = _region_mask(A, B, K, S.ravel(), tol, is_discrete(dt))
+    return re, im, flags.reshape(S.shape), unc.reshape(S.shape), absc.reshape(S.shape)
 
 
 def _default_omega(A, BK):
@@ -201,9 +236,12 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
                      tol=None):
     """The consensus region ``{sigma in C : A - sigma BK Hurwitz}`` (Schur in discrete time).
 
-    Tested on a grid, with the curve ``det(j omega I - A + sigma BK) = 0``
-    (``e^{j theta}`` in discrete time), which contains its boundary, traced
-    exactly from python-control's frequency response.
+    Each point of a grid is decided as :func:`~gcons_control.modal_stability`
+    decides a mode (in the agent's balanced realization, each eigenvalue
+    against its own error bound): inside, outside or undecided
+    (``.uncertain``).  The curve ``det(j omega I - A + sigma BK) = 0``
+    (``e^{j theta}`` in discrete time), which contains the boundary, is
+    traced from python-control's frequency response.
 
     Parameters
     ----------
@@ -221,17 +259,23 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
     omega : array_like, optional
         Frequencies (discrete time: angles) of the boundary curve.
     tol : float, optional
-        Hurwitz margin, relative (default ``HURWITZ_RTOL``).
+        Relative factor of each eigenvalue's error bound (default
+        ``HURWITZ_RTOL``), as in :func:`~gcons_control.modal_stability`.
 
     Returns
     -------
     ConsensusRegion
-        The grid, the boundary and the exact test ``.contains(sigma)``.
+        The grid, the boundary and the membership test ``.contains(sigma)``.
 
     Raises
     ------
     DimensionError, ParameterError
         Bad arguments, named in the message.
+
+    Warns
+    -----
+    PrecisionWarning
+        When some grid points are undecided in double precision.
 
     Examples
     --------
@@ -260,7 +304,8 @@ def consensus_region(*args, dt=None, extent=None, n=(241, 201), omega=None,
         if omega.size == 0 or not np.all(np.isfinite(omega)):
             raise ParameterError("omega must be a nonempty array of finite frequencies")
         omega = np.sort(omega)
-    re, im, mask, absc = _grid(A, BK, extent, n, tol, discrete)
+    re, im, mask, unc, absc = _grid(A, B, K, extent, n, tol, dt)
+    _warn_uncertain("consensus_region", unc, dt)
     sig, w, kind = _boundary(A, B, K, omega, discrete)
-    readonly(A, B, K, re, im, mask, absc, sig, w)
-    return ConsensusRegion(A, B, K, re, im, mask, absc, sig, w, kind, tol, dt)
+    readonly(A, B, K, re, im, mask, unc, absc, sig, w)
+    return ConsensusRegion(A, B, K, re, im, mask, unc, absc, sig, w, kind, tol, dt)
