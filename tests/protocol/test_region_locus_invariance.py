@@ -35,13 +35,13 @@ def _truth(A, B, K, G, sigma, discrete):
 def _region(A, B, K, dt, extent, n):
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
-        reg = consensus_region(A, B, K, dt=dt, extent=extent, n=n)
+        reg = consensus_region(A, B, K, dt=dt, extent=extent, n=n, omega=[0.0, 1.0])
     assert any(issubclass(x.category, PrecisionWarning) for x in w) == bool(reg.uncertain.any())
     assert not np.any(reg.mask & reg.uncertain)
     return reg
 
 
-def _region_case(A, B, K, At, Bt, Kt, dt, n=(9, 5)):
+def _region_case(A, B, K, At, Bt, Kt, dt, n=(11, 7)):
     """Both realizations' regions on one window (around the lambda = 1 mode
     set): every decided point agrees with the truth of its own matrices, and
     a point decided in both has one verdict unless the two exact truths
@@ -57,9 +57,9 @@ def _region_case(A, B, K, At, Bt, Kt, dt, n=(9, 5)):
     truths = []
     for reg, (X, Y, Z) in zip(regs, ((A, B, K), (At, Bt, Kt))):
         G = exact_product(Y, Z)
-        t = np.array([_truth(X, Y, Z, G, x, disc) for x in S])
         decided = ~reg.uncertain.ravel()
-        counts["wrong"] += int(np.sum(reg.mask.ravel()[decided] != t[decided]))
+        t = np.array([_truth(X, Y, Z, G, x, disc) if d else None for x, d in zip(S, decided)])
+        counts["wrong"] += int(np.sum(reg.mask.ravel()[decided] != t[decided].astype(bool)))
         truths.append(t)
     both = ~regs[0].uncertain.ravel() & ~regs[1].uncertain.ravel()
     differ = both & (regs[0].mask.ravel() != regs[1].mask.ravel())
@@ -82,7 +82,7 @@ def _dense(k, log_cond, seed):
     return A, B, K, At, Bt, Kt, dt
 
 
-@settings(max_examples=3, **SETTINGS)
+@settings(max_examples=4, **SETTINGS)
 @given(st.integers(0, len(AGENTS) - 1), st.floats(0.0, 6.0), st.integers(0, 2**31))
 def test_region_in_diagonal_units(k, log_cond, seed):
     """``x -> D x`` (``D`` diagonal, up to 6 decades): no point decided
@@ -92,7 +92,7 @@ def test_region_in_diagonal_units(k, log_cond, seed):
     assert c["changed"] == 0, c
 
 
-@settings(max_examples=3, **SETTINGS)
+@settings(max_examples=4, **SETTINGS)
 @given(st.integers(0, N_DENSE - 1), st.floats(0.0, 6.0), st.integers(0, 2**31))
 def test_region_in_dense_coordinates(k, log_cond, seed):
     """``x -> T x``, ``cond(T)`` up to 1e6, continuous and sampled down to
