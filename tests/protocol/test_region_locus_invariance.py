@@ -205,3 +205,23 @@ def test_port_root_locus_carries_undecided_gains():
         warnings.simplefilter("error", PrecisionWarning)
         clean = port_root_locus(A3, B3, K3)
     assert not clean.uncertain
+
+
+def test_region_decides_near_the_boundary_in_other_units():
+    """The companion agent ``(A3, B3, K3)`` sampled at ``h = 1e-3`` in units
+    ``x -> diag(887.09, 158489, 3.0845) x``: within ``1e-7`` of the ends
+    ``0.99850638`` and ``2.00399237`` of the mode set, inside it, the mode is
+    Schur in exact arithmetic, and the double-precision brute force cannot
+    tell.  The two-valued rule on the user's matrices put these points
+    outside; in the balanced realization they are certified inside."""
+    _, A, B, K, dt = AGENTS[2]
+    assert dt == 1e-3
+    At, Bt, Kt = change_units(A, B, K, np.diag([887.089752, 158489.319, 3.08449373]))
+    G = exact_product(Bt, Kt)
+    for sigma in (0.9985062804376861, 2.0039925688156583):
+        assert _certain_verdict(At - sigma * Bt @ Kt, True) is None
+        assert exact_stable(At, G, sigma, True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PrecisionWarning)
+        reg = consensus_region(At, Bt, Kt, dt=dt, n=3, omega=[0.0, 1.0])
+        assert reg.contains([0.9985062804376861, 2.0039925688156583]).all()
