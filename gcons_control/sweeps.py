@@ -91,6 +91,8 @@ def _iterable(x):
 
 def _normalize_grid(grid):
     if isinstance(grid, Mapping):
+        if "rng" in grid:
+            raise ParameterError("grid has a parameter named 'rng', which sweep passes itself")
         return grid_product(**grid)
     if isinstance(grid, (str, bytes)) or not _iterable(grid):
         raise ParameterTypeError(

@@ -5,6 +5,8 @@ import concurrent.futures as cf
 import numpy as np
 import pytest
 
+from gcons_control.exceptions import ParameterError
+
 from gcons_control.sweeps import (
     SweepResult,
     SweepTaskError,
@@ -153,6 +155,8 @@ def test_bad_task_results_and_arguments():
         sweep(clash_task, [{"i": 0}], executor="serial", progress=False)
     with pytest.raises(ValueError, match="rng"):
         sweep(failing_task, [{"i": 0, "rng": 1}], executor="serial")
+    with pytest.raises(ParameterError, match="rng"):      # the product form too, before any task
+        sweep(failing_task, {"i": [0], "rng": [1]}, executor="serial", progress=False)
     with pytest.raises(TypeError, match="grid"):
         sweep(failing_task, 5, executor="serial")
     with pytest.raises(ValueError, match="chunksize"):
