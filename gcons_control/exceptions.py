@@ -6,6 +6,10 @@ already catch the built-in keep working.  Each message names the argument
 and what was wrong with it.
 """
 
+import os
+import sys
+import warnings
+
 __all__ = [
     "GconsError",
     "ParameterError",
@@ -149,3 +153,15 @@ class DivergenceWarning(GconsWarning, RuntimeWarning):
 class PrecisionWarning(GconsWarning, RuntimeWarning):
     """A verdict double precision cannot decide: an eigenvalue within its own
     error bound of the stability boundary."""
+
+
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def warn(message, category):
+    """``warnings.warn`` at the first frame outside gcons_control: the user's
+    line, however deep in the package the warning is decided."""
+    frame, level = sys._getframe(0), 1
+    while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE_DIR):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level)

@@ -312,3 +312,20 @@ def test_version_is_the_changelogs_newest_entry():
     release, unreleased = newest.group(1), newest.group(2)
     expected = release + (".dev0" if unreleased else "")
     assert gc.__version__ == expected
+
+
+def test_warnings_point_at_the_callers_line():
+    """A warning decided deep in the package (simulate's divergence check runs
+    under the progress wrapper) is reported at the user's line."""
+    import inspect
+    import warnings
+
+    import numpy as np
+
+    net = gc.paper_network()
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        line = inspect.currentframe().f_lineno + 1
+        gc.simulate([[1.0]], [[1.0]], [[1.0]], net, 0.01, np.linspace(0, 1, 5), np.ones(10))
+    div = [x for x in w if issubclass(x.category, gc.exceptions.DivergenceWarning)]
+    assert div and all((x.filename, x.lineno) == (__file__, line) for x in div)

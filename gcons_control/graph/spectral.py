@@ -14,7 +14,6 @@ Nonnegative Directed Graphs".
 
 import math
 from typing import NamedTuple
-import warnings
 
 import numpy as np
 import scipy.sparse as sp
@@ -28,7 +27,7 @@ from .._results import read_only, to_json
 from .._routes import check_dense_size, dense_route
 from .._tolerances import ZERO_RTOL
 from .._validation import check_choice, check_network, check_progress, check_tol
-from ..exceptions import GconsWarning, ParameterError
+from ..exceptions import GconsWarning, ParameterError, warn
 from . import _invariant, quotient, topology
 
 __all__ = [
@@ -306,12 +305,11 @@ def zero_eigenvalue_count(net, *, which="laplacian", method="combinatorial", zer
     ev, owner, norms = _dense_eigenvalues(b)
     count = algebraic_zero_count(ev, norms[owner], zero_tol)
     if count != exact:
-        warnings.warn(
+        warn(
             f"zero_eigenvalue_count(which={which!r}): the algebraic count {count} "
             f"(|lambda| <= zero_tol x block norm, zero_tol={zero_tol:g}) disagrees with "
             f"Lemma 1's combinatorial count {exact} (spanning-forest sizes), which is "
-            f"exact; the difference comes from zero_tol and rounding", GconsWarning,
-            stacklevel=2)
+            f"exact; the difference comes from zero_tol and rounding", GconsWarning)
     return count
 
 

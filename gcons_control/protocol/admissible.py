@@ -18,7 +18,6 @@ Directed Graphs", eqs. (9), (16), (17), (23); Theorems 1 and 3.
 
 import math
 import numbers
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,7 +29,7 @@ from .._progress import honours_progress, progress_bar
 from .._validation import check_network, check_progress, check_tol, is_discrete, warn_if_stable
 from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex
 from ..exceptions import (DenseTooLargeError, ParameterError, ParameterTypeError,
-                          PrecisionWarning)
+                          PrecisionWarning, warn)
 from ..graph import spectral as _spectral  # the strong-component blocks
 from .agent import agent_arguments
 from ._spectra import distinct_modes, paper_bounds
@@ -586,13 +585,13 @@ def _divided(base, lam, mult):
 
 def _warn_uncertain(who, unc, discrete):
     if unc:
-        warnings.warn(
+        warn(
             f"{who}: {unc} undecided in double precision: there a mode has an "
             f"eigenvalue within its own error bound of the "
             f"{'unit circle' if discrete else 'imaginary axis'} in the agent's "
             "realization; these couplings are left out of the set (see .uncertain). "
             "A better-conditioned realization of the agent decides them",
-            PrecisionWarning, stacklevel=3)
+            PrecisionWarning)
 
 
 def mode_coupling_set(*args, dt=None, tol=None):

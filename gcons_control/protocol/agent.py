@@ -16,7 +16,6 @@ Every protocol function takes the agent first, in one of two forms (as
   ...)`` with a plant's ``A``, ``B`` and ``dt``.
 """
 
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,7 +23,7 @@ import numpy as np
 import control
 
 from .._validation import check_agent, check_dt, check_system, is_discrete
-from ..exceptions import DimensionError, GconsWarning, ParameterError, ParameterTypeError
+from ..exceptions import DimensionError, GconsWarning, ParameterError, ParameterTypeError, warn
 
 __all__ = ["AgentPort", "agent_port"]
 
@@ -316,13 +315,13 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
     pad = (None,) * (k + 3 - len(args))
     A, B, K = args[:3]
     if legacy and isinstance(first, control.StateSpace) and _has_output_map(first):
-        warnings.warn(
+        warn(
             f"{func}(plant, None, K, ...) couples the plant's full state by K (the paper's "
             "protocol (2)); the plant's C and D are not used. To couple through the "
             "plant's outputs, give the agent with its port: "
             f"{func}(gc.agent_port(agent, inputs=..., outputs=...), ...), or "
             "gc.observer_protocol for an observer-based protocol",
-            GconsWarning, stacklevel=3)
+            GconsWarning)
     A, B, dt = check_agent(A, B, dt, strict_dtype=strict_dtype)
     A, B, K = check_system(A, B, K, strict_dtype=strict_dtype)
     return _paper_port(A, B, K, dt), args[3:] + pad

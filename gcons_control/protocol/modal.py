@@ -17,7 +17,6 @@ Directed Graphs", eqs. (4), (9), (17), (18), (23); Theorems 1 and 3.
 """
 
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,7 +30,7 @@ from .. import _grouping, _routes, _stability, _tolerances
 from .._validation import (check_choice, check_delta, check_network, check_progress,
                            check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
-from ..exceptions import ConvergenceError, PrecisionWarning
+from ..exceptions import ConvergenceError, PrecisionWarning, warn
 from ..graph import topology
 from .agent import agent_arguments, mode_system
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
@@ -616,14 +615,13 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     uncertain = state == _stability.UNCERTAIN
     readonly(lam, pair, absc, hur, uncertain, *poles)
     if uncertain.any() and not np.any(state == _stability.UNSTABLE):
-        warnings.warn(
+        warn(
             f"modal_stability at delta = {delta:.6g}: undecided in double precision: "
             f"{int(uncertain.sum())} mode(s) have an eigenvalue within its own error "
             f"bound of the {'unit circle' if discrete else 'imaginary axis'} (e.g. "
             f"lambda = {_fmt_complex(lam[uncertain][0])}); is_stable is False, "
             "uncertain marks them.  A better-conditioned realization of the agent "
-            "(or a delta further from the boundary) decides it", PrecisionWarning,
-            stacklevel=3)
+            "(or a delta further from the boundary) decides it", PrecisionWarning)
     worst = float(np.max(absc)) if absc.size else (0.0 if discrete else -math.inf)
     return ModalStability(
         modes=modes, delta=delta, eigenvalues=lam, conjugate_pair=pair,

@@ -18,7 +18,6 @@ Directed Graphs", eqs. (7), (9), (23), (24); Theorem 3; Section IV-B.
 """
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +30,7 @@ from .._progress import honours_progress, progress_bar
 from .._tolerances import EPS, HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
-from ..exceptions import ParameterError, ParameterTypeError, PrecisionWarning
+from ..exceptions import ParameterError, ParameterTypeError, PrecisionWarning, warn
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
 from .modal import balanced_modes, fold_recovered, mode_states, operator_modes
@@ -620,13 +619,13 @@ def _warn_undecided(pats):
                 "of different groups may still merge" if p.uncertain.any() else
                 "whether the clusters reach consensus inside is undecided "
                 "(group_consensus_uncertain)")
-        warnings.warn(
+        warn(
             f"asymptotic_pattern: undecided in double precision at {len(bad)} coupling "
             f"strength(s) (e.g. delta = {p.delta:.6g}): a mode has an eigenvalue within its "
             "own error bound of the "
             f"{'unit circle' if is_discrete(p.dt) else 'imaginary axis'}; {what}.  A "
             "better-conditioned realization of the agent decides it",
-            PrecisionWarning, stacklevel=3)
+            PrecisionWarning)
 
 
 def _tolerances(tol, eig_tol, group_tol):

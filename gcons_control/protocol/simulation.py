@@ -18,7 +18,6 @@ ACM TOMS 24 (1998).
 
 import math
 import numbers
-import warnings
 
 import numpy as np
 import scipy.linalg
@@ -44,7 +43,7 @@ from .._validation import (
     warn_if_stable,
 )
 from ..exceptions import (DenseTooLargeError, DimensionError, DivergenceWarning, ParameterError,
-                          ParameterTypeError)
+                          ParameterTypeError, warn)
 from .agent import AgentPort, agent_arguments
 from ._integrators import (
     CHUNK_NUMBERS,
@@ -297,11 +296,11 @@ def _warn_if_diverging(A, B, K, net, delta, dt):
     unstable, abscissa = unstable_error_modes(A, B, K, net, delta, is_discrete(dt))
     if unstable:
         kind = "spectral radius" if is_discrete(dt) else "abscissa"
-        warnings.warn(
+        warn(
             f"the error modes A - delta*lambda*BK (lambda in sigma(L-hat)) are unstable "
             f"at delta={delta:g} ({kind} {abscissa:.4g}): the states leave the group "
             "consensus manifold and grow without bound; admissible_coupling(...) gives "
-            "the coupling strengths that work", DivergenceWarning, stacklevel=3)
+            "the coupling strengths that work", DivergenceWarning)
 
 
 def _check_krylov_dim(krylov_dim):
