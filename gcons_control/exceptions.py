@@ -7,7 +7,7 @@ and what was wrong with it.
 """
 
 import os
-import sys
+import inspect
 import warnings
 
 __all__ = [
@@ -161,7 +161,7 @@ _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
 def warn(message, category):
     """``warnings.warn`` at the first frame outside gcons_control: the user's
     line, however deep in the package the warning is decided."""
-    frame, level = sys._getframe(0), 1
+    frame, level = inspect.currentframe(), 1
     while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE_DIR):
         frame, level = frame.f_back, level + 1
     warnings.warn(message, category, stacklevel=level)
