@@ -6,8 +6,8 @@ already catch the built-in keep working.  Each message names the argument
 and what was wrong with it.
 """
 
-import os
 import inspect
+import os
 import warnings
 
 __all__ = [
