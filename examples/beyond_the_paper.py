@@ -52,7 +52,7 @@ def ring_network(n_clusters=12, size=2, intra=2.0, inter=1.0):
         for a in range(i * size, (i + 1) * size - 1):
             W[a + 1, a] = intra
     return ClusteredNetwork(W, [list(range(i * size, (i + 1) * size))
-                                for i in range(n_clusters)])
+                                for i in range(n_clusters)], convention="in")
 
 
 def spread_history(A, B, K, net, delta, groups, times, seed=0):

@@ -1199,6 +1199,9 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         graph, invalid XML/JSON, an unknown node in the clusters file, a
         node without a cluster, ...); the message names the file, the line
         (or JSON path) and the problem.
+    ParameterTypeError
+        ``weight`` not a string, an unknown keyword, or ``tol`` given with
+        ``eep_tol``.
     ParameterError
         ``weight`` naming an edge's ``source``/``target``/``key`` in JSON, or
         a graph ``ClusteredNetwork`` refuses.

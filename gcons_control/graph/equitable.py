@@ -217,6 +217,17 @@ def check_equitable(net):
     ------
     NotEquitableError
         If Assumption 1 fails.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gcons_control import ClusteredNetwork
+    >>> W = np.array([[0, 1, 0], [1, 0, 0], [.5, 0, 0]])
+    >>> try:
+    ...     check_equitable(ClusteredNetwork(W, [[0], [1, 2]], convention="in"))
+    ... except Exception as exc:
+    ...     print(exc.violations[0]["in_weights"], exc.violations[0]["scale"])
+    [1.0, 0.5] 1.0
     """
     gi, gj, vmin, vmax = _memo.get(net, "violations", lambda: _violations(net))
     if gi.size == 0:

@@ -88,7 +88,7 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
 
     See Also
     --------
-    gcons_control.protocol.region.consensus_region, plot_spectrum
+    gcons_control.protocol.region.consensus_region, gcons_control.plotting.spectra.plot_spectrum
 
     Examples
     --------

@@ -549,7 +549,9 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
         Default ``"lower left"``; ``"outside"``: right of the axes; False: none.
     line_kw : dict, optional
         `matplotlib.lines.Line2D` keywords of the separation lines
-        (``linewidth`` default 1.2; the spreads are 0.8 times as wide).
+        (``linewidth`` default 1.2, the last cluster's; earlier clusters'
+        lines are wider, up to 2.5 times, so coinciding curves stay visible;
+        the spreads are 0.8 times as wide).
 
     Returns
     -------

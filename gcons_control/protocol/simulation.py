@@ -599,7 +599,7 @@ def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, d
     >>> x0 = np.zeros((10, 2)); x0[4] = x0[5] = [1.0, 0.0]
     >>> pred = gc.predicted_trajectory(gc.harmonic_oscillator()[0], gc.paper_network(),
     ...                                [0.0, np.pi / 2], x0)
-    >>> pred.states[8:10, 1].round(12) + 0.0     # C3 = {4, 5} rotated by e^{A pi/2}
+    >>> pred.states[8:10, 1].round(12) + 0.0     # C3 (nodes 5, 6) rotated by e^{A pi/2}
     array([ 0., -1.])
 
     See Also
