@@ -58,6 +58,14 @@ def _check_states(nstates, what, dense_limit):
         dense_limit=dense_limit)
 
 
+def _arguments(args, what, dt=None):
+    """``(port, A, B, K, net, delta)`` of a closed-loop call, checked."""
+    port, (net, delta) = agent_arguments(args, ("net", "delta"), what, dt=dt)
+    delta = check_delta(delta)
+    check_network(net)
+    return port, port.A, port.B_w, port.C_z, net, delta
+
+
 def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit=None,
                 dt=None):
     """Closed-loop network of eq. (4) as a `control.StateSpace`.
@@ -121,10 +129,8 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
     --------
     error_system, closed_loop_operator, modal_stability, simulate, control.interconnect
     """
-    port, (net, delta) = agent_arguments(args, ("net", "delta"), "closed_loop", dt=dt)
-    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
-    delta = check_delta(delta)
-    check_network(net)
+    port, A, B, K, net, delta = _arguments(args, "closed_loop", dt)
+    dt = port.dt
     n = A.shape[0]
     ins = InputMap(net, B, n, inputs)
     outs = OutputMap(net, n, outputs)
@@ -174,14 +180,8 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
 
     Parameters
     ----------
-    agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
-    A, B, K : array_like (A also a control.StateSpace agent model)
-        Agent model and gain, as in :func:`closed_loop`.
-    net : ClusteredNetwork
-        Equitable clustered network.
-    delta : float
-        Coupling strength, finite and > 0.
+    agent, A, B, K, net, delta
+        As in :func:`closed_loop`.
     inputs : {"states", None}
         An input ``w_<node>[j]`` on every error state equation (default), or none.
     name : str, optional
@@ -214,10 +214,8 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
     --------
     closed_loop, modal_stability
     """
-    port, (net, delta) = agent_arguments(args, ("net", "delta"), "error_system", dt=dt)
-    A, B, K, dt = port.A, port.B_w, port.C_z, port.dt
-    delta = check_delta(delta)
-    check_network(net)
+    port, A, B, K, net, delta = _arguments(args, "error_system", dt)
+    dt = port.dt
     if inputs not in ("states", None):
         raise ParameterError(f"inputs must be 'states' or None, got {inputs!r}")
     n = A.shape[0]
@@ -352,14 +350,8 @@ def closed_loop_operator(*args, kind="operator"):
 
     Parameters
     ----------
-    agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent, or in its place ``A, B, K``; see :mod:`~gcons_control.protocol.agent`.
-    A, B, K : array_like
-        Agent model (eq. (1)) and gain.
-    net : ClusteredNetwork
-        Equitable clustered network.
-    delta : float
-        Coupling strength, finite and > 0.
+    agent, A, B, K, net, delta
+        As in :func:`closed_loop`.
     kind : {"operator", "csr"}
         A :class:`KroneckerOperator` (default) or a ``scipy.sparse.csr_array``.
 
@@ -385,9 +377,6 @@ def closed_loop_operator(*args, kind="operator"):
     closed_loop
     """
     check_choice(kind, "kind", ("operator", "csr"))
-    port, (net, delta) = agent_arguments(args, ("net", "delta"), "closed_loop_operator")
-    A, B, K = port.A, port.B_w, port.C_z
-    delta = check_delta(delta)
-    check_network(net)
+    _, A, B, K, net, delta = _arguments(args, "closed_loop_operator")
     op = KroneckerOperator(A, B, K, sp.csr_array(net.laplacian, dtype=np.float64), delta)
     return op if kind == "operator" else op.tocsr()
