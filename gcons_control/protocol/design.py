@@ -81,13 +81,9 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
         unstable = eig[eig.real >= -margin]
     Bs = B * (na / nb) if na > 0 and nb > 0 else B
     scale = np.linalg.norm(np.hstack([A, Bs]), 2)
-    bad = []
-    for lam in unstable:
-        pbh = np.hstack([A - lam * np.eye(n), Bs])
-        smin = np.linalg.svd(pbh, compute_uv=False)[-1]
-        if smin <= pbh_tol * scale:
-            bad.append(complex(lam))
-    return bad
+    return [complex(lam) for lam in unstable
+            if np.linalg.svd(np.hstack([A - lam * np.eye(n), Bs]), compute_uv=False)[-1]
+            <= pbh_tol * scale]
 
 
 def is_stabilizable(A, B=None, *, dt=None, pbh_tol=None):
@@ -160,10 +156,7 @@ def _verify_solution(A, B, Q, R, P, K, discrete=False):
         why = "P is not finite"
     else:
         lam_min = float(np.linalg.eigvalsh(P)[0])
-        if discrete:
-            res = _riccati.dare_residual(A, B, Q, R, P)
-        else:
-            res = _riccati.riccati_residual(A, B, Q, R, P)
+        res = (_riccati.dare_residual if discrete else _riccati.riccati_residual)(A, B, Q, R, P)
         stable, absc = _stability.stability_margin(A - B @ K, discrete=discrete)
         if not lam_min > 0:
             why = f"P is not positive definite (smallest eigenvalue {lam_min:.3g})"
@@ -190,11 +183,9 @@ def consensus_gain(A, B=None, Q=None, R=None, *, dt=None, pbh_tol=None,
 
     Parameters
     ----------
-    A : array_like, shape (n, n), or control.StateSpace
-        Agent dynamics matrix of eq. (1), or the agent model (then ``B`` is
-        None, or ``consensus_gain(sys, Q, R)`` as `control.lqr`).
-    B : array_like, shape (n, n_u)
-        Agent input matrix of eq. (1); a 1-D array is read as a column.
+    A, B
+        As in :func:`is_stabilizable`; also ``consensus_gain(sys, Q, R)`` as
+        `control.lqr`.
     Q, R : array_like, optional
         State and input weights, symmetric positive definite (default identities).
     dt : None, 0, True or float, optional
@@ -279,19 +270,14 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
             f"{eq} has no stabilizing solution")
     warn_if_stable(A, dt, stacklevel=4)
     try:
-        if discrete:
-            P, _, _ = control.dare(A, B, Q, R)
-        else:
-            P, _, _ = control.care(A, B, Q, R)
+        P, _, _ = (control.dare if discrete else control.care)(A, B, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ParameterError(
             f"{eq} has no stabilizing solution for these "
             f"A, B, Q, R ({exc})") from exc
     P = 0.5 * (P + P.T)
-    if discrete:
-        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
-    else:
-        K = np.linalg.solve(R, B.T @ P)
+    K = (np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A) if discrete
+         else np.linalg.solve(R, B.T @ P))
     _verify_solution(A, B, Q, R, P, K, discrete)
     return K, P, Q, R
 
@@ -495,15 +481,9 @@ def _network_bounds(net, dt, radius, gain, method, dense_limit, progress=True):
         group = pattern = math.nan
         extra.update(dt=dt, radius=radius, group_interval=g_iv, pattern_interval=p_iv)
     return CouplingBounds(
-        group=group,
-        pattern=pattern,
-        min_re_reduced=float(red),
-        lambda_underline=float(low),
+        group=group, pattern=pattern, min_re_reduced=float(red), lambda_underline=float(low),
         min_re_reduced_eigenvalue=complex(red.eigenvalue),
-        lambda_underline_eigenvalue=complex(low.eigenvalue),
-        method=str(red.method),
-        **extra,
-    )
+        lambda_underline_eigenvalue=complex(low.eigenvalue), method=str(red.method), **extra)
 
 
 def _disc_radius(A, B, Q, R, P):
@@ -521,9 +501,7 @@ def _disc_interval(lams, r):
     from .admissible import CouplingIntervals
 
     lams = np.asarray(lams, dtype=complex).ravel()
-    if lams.size == 0:
-        return CouplingIntervals(((0.0, math.inf),))
-    if math.isinf(r):
+    if lams.size == 0 or math.isinf(r):
         return CouplingIntervals(((0.0, math.inf),))
     a = np.abs(lams) ** 2
     b = lams.real
@@ -649,10 +627,8 @@ def _plant(sys_or_A, B, C, dt):
         if C is not None:
             raise ParameterError(
                 "C must be None when the agent is a StateSpace (its C is used)")
-        sys = sys_or_A
-        A, B, dt = check_agent(sys, None, dt)
-        C = np.array(sys.C, dtype=float)
-        D = np.array(sys.D, dtype=float)
+        A, B, dt = check_agent(sys_or_A, None, dt)
+        C, D = np.array(sys_or_A.C, dtype=float), np.array(sys_or_A.D, dtype=float)
     else:
         A, B, dt = check_agent(sys_or_A, B, dt)
         if C is None:
@@ -745,10 +721,8 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
         Kd, S, QN, RN = _riccati_gain(A.T, C.T, QN, RN, dt, pbh_tol, weight_tol)
     F = Kd.T
     radius = _disc_radius(A.T, C.T, QN, RN, S) if discrete else math.nan
-    bounds = None
-    if net is not None:
-        bounds = _network_bounds(net, dt, radius, None, method, dense_limit)
-
+    bounds = None if net is None else _network_bounds(net, dt, radius, None, method,
+                                                      dense_limit)
     Z = np.zeros((n, n))
     A_ag = np.block([[A, -B @ K], [Z, A - B @ K]])
     B_w = np.vstack([np.zeros((n, p)), -F])

@@ -383,14 +383,8 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
 
     Parameters
     ----------
-    agent : control.StateSpace, control.TransferFunction or AgentPort
-        The agent with its network port, or in its place the paper's arrays
-    A, B, K : array_like
-        Agent model (eq. (1)) and gain, shapes (n, n), (n, n_u), (n_u, n).
-    net : ClusteredNetwork
-        Equitable clustered network.
-    delta : float
-        Coupling strength, finite and > 0.
+    agent, A, B, K, net, delta
+        As in :func:`~gcons_control.closed_loop`.
     timepts : array_like, 1-D
         Strictly increasing time points (in discrete time multiples of ``dt``).
     initial_state : array_like, shape (n L,) or (L, n)
@@ -529,10 +523,8 @@ def _dense_run(A, B, K, net, delta, X0, t, out, name, ins, U, h):
     """python-control's dense route reduced into ``out``; returns the params."""
     sys = closed_loop_ss(A, B, K, net, delta, inputs=ins, name=name,
                          dt=0 if h is None else h)
-    if ins is not None:
-        resp = control.forced_response(sys, timepts=t, inputs=U, initial_state=X0.reshape(-1))
-    else:
-        resp = control.initial_response(sys, timepts=t, initial_state=X0.reshape(-1))
+    resp = (control.initial_response(sys, timepts=t, initial_state=X0.reshape(-1)) if ins is None
+            else control.forced_response(sys, timepts=t, inputs=U, initial_state=X0.reshape(-1)))
     L, n = X0.shape
     X = np.asarray(resp.states).reshape(L, n, t.size)
     chunk = max(1, CHUNK_NUMBERS // (L * n))
@@ -555,10 +547,8 @@ def _expm_batch(A, t):
 
 def _power_batch(A, k):
     """``A^{k_i}`` for every step count, each by repeated squaring, shape (len(k), n, n)."""
-    out = np.empty((k.size, A.shape[0], A.shape[0]))
-    for i, ki in enumerate(k.tolist()):
-        out[i] = np.linalg.matrix_power(A, int(ki))
-    return out
+    return np.array([np.linalg.matrix_power(A, int(ki)) for ki in k.tolist()]).reshape(
+        k.size, *A.shape)
 
 
 def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, dt=None):
