@@ -137,14 +137,12 @@ def _parse_weight(value):
     """float of a weight (a number or its text), or ParameterError."""
     if isinstance(value, bool):
         raise ParameterError(f"weight {value!r} is a boolean, not a number")
-    if isinstance(value, int):
+    if isinstance(value, (int, float)):
         try:
             w = float(value)
         except OverflowError:
             raise ParameterError(f"weight {_shown(value)} overflows a 64-bit float "
                                  "(largest 1.8e308)") from None
-    elif isinstance(value, float):
-        w = value
     else:
         s = str(value).strip()
         if not _NUMBER.match(s):
@@ -917,10 +915,9 @@ def _read_json_clusters(path):
         groups.setdefault(label, []).append((node, k))
 
     k = 0
-    if isinstance(data, list) and not data:
-        raise _error(path, 1, "the list of clusters is empty")
-    if isinstance(data, dict) and not data:
-        raise _error(path, 1, "the clusters object is empty")
+    if isinstance(data, (list, dict)) and not data:
+        raise _error(path, 1, "the list of clusters is empty" if isinstance(data, list)
+                     else "the clusters object is empty")
     listed = isinstance(data, list)
     if listed or (isinstance(data, dict) and all(isinstance(x, list) for x in data.values())):
         # [[nodes], ...] or {cluster: [nodes]}
@@ -1109,17 +1106,12 @@ def _has_attribute(g, attr):
     return any(attr in d for d in g.node_attrs.values())
 
 
-def _file_clusters(path, g):
-    """(clusters as lists of graph nodes, the file's labels as names)."""
-    cl = _read_clusters_file(path)
-    return _partition_from_file(cl, g), tuple(cl.groups)
-
-
 def _resolve_clusters(clusters, g):
     """(clusters for the constructor, cluster names of a file or None)."""
     if isinstance(clusters, os.PathLike) or (isinstance(clusters, str)
                                              and os.path.isfile(clusters)):
-        return _file_clusters(os.fspath(clusters), g)
+        cl = _read_clusters_file(os.fspath(clusters))
+        return _partition_from_file(cl, g), tuple(cl.groups)
     return _cluster_spec(clusters, g), None
 
 
