@@ -160,9 +160,7 @@ def parse_matrix(text):
         if arr.ndim not in (1, 2) or arr.size == 0:
             raise ParameterError(f"JSON matrix must be 1-D or 2-D and non-empty, got "
                              f"shape {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ParameterError("matrix entries must be finite")
-        return arr
+        return _finite(arr)
     if s.startswith("["):
         if not s.endswith("]"):
             raise ParameterError("unbalanced brackets")
@@ -175,15 +173,17 @@ def parse_matrix(text):
         entries = [e for e in re.split(r"[,\s]+", r.strip()) if e]
         if not entries:
             raise ParameterError(f"row {i} is empty")
-        for e in entries:
-            if not _NUMBER.match(e):
-                raise ParameterError(f"entry {e!r} (row {i}) is not a number")
-        vals = [float(e) for e in entries]
-        if out and len(vals) != len(out[0]):
-            raise ParameterError(f"row {i} has {len(vals)} entries but row 1 has "
-                             f"{len(out[0])}")
-        out.append(vals)
-    arr = np.array(out, dtype=float)
+        bad = next((e for e in entries if not _NUMBER.match(e)), None)
+        if bad is not None:
+            raise ParameterError(f"entry {bad!r} (row {i}) is not a number")
+        if out and len(entries) != len(out[0]):
+            raise ParameterError(f"row {i} has {len(entries)} entries but row 1 has "
+                                 f"{len(out[0])}")
+        out.append([float(e) for e in entries])
+    return _finite(np.array(out, dtype=float))
+
+
+def _finite(arr):
     if not np.all(np.isfinite(arr)):
         raise ParameterError("matrix entries must be finite")
     return arr
@@ -271,13 +271,9 @@ def _cmd_paper(args):
 def _read(args):
     from .io import read_network
 
-    kwargs = {}
-    if args.self_loops:
-        kwargs["self_loops"] = "ignore"
-    if args.allow_trivial:
-        kwargs["allow_trivial"] = True
-    if args.eep_tol is not None:
-        kwargs["eep_tol"] = args.eep_tol
+    kwargs = {k: v for k, v in (("self_loops", "ignore" if args.self_loops else None),
+                                ("allow_trivial", args.allow_trivial or None),
+                                ("eep_tol", args.eep_tol)) if v is not None}
     try:
         return read_network(args.graph, args.clusters, weight=args.weight,
                             format=args.format, **kwargs)
@@ -513,7 +509,7 @@ def _unencodable(text, stream):
                 f"{bad!a} in the report; set PYTHONIOENCODING=utf-8 (or a UTF-8 "
                 "locale), or use --json")
     except LookupError:
-        return None
+        pass
     return None
 
 
