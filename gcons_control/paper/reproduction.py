@@ -158,18 +158,13 @@ class PaperComparison(Result):
         ]
         out += [line(r) for r in rows]
         n_ok = sum(r["match"] for r in self.rows)
-        out.append("")
-        out.append(f"{n_ok}/{len(self.rows)} published quantities match"
-                   + ("" if self.all_match else "  (MISMATCH above)"))
+        out += ["", f"{n_ok}/{len(self.rows)} published quantities match"
+                + ("" if self.all_match else "  (MISMATCH above)")]
         if self.notes:
-            out.append("")
-            out.append("Not in the paper (computed from the eigenvalues and the "
-                       "simulation):")
-            for n in self.notes:
-                out.append(f"  * {n['text']}")
+            out += ["", "Not in the paper (computed from the eigenvalues and the simulation):"]
+            out += [f"  * {n['text']}" for n in self.notes]
         if self.discrete is not None:
-            out.append("")
-            out += _sampled_text(self.discrete)
+            out += ["", *_sampled_text(self.discrete)]
         return "\n".join(out)
 
 
@@ -428,50 +423,35 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
 
 # ----------------------------------------------------------------------
 # sampled agents: the example with a zero-order hold at period h
-def _sampled_agent(A, B, h):
-    """The agents (33) sampled with a zero-order hold at period ``h``."""
-    return control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), h, method="zoh")
-
-
 def _sampled_design(net, A, B, h):
-    """Gain, exact sets and discrete bound of the sampled example at ``h``."""
-    ag = _sampled_agent(A, B, h)
+    """Gain, exact sets and discrete bound (``nan`` ends when empty) of the agents (33)
+    sampled with a zero-order hold at ``h``."""
+    ag = control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), h, method="zoh")
     K, P, _ = consensus_gain(ag)
     adm = admissible_coupling(ag, None, K, net, progress=False)
-    bound, cb = _discrete_bound(net, ag)
+    cb = coupling_bounds(ag, net=net)
+    s = cb.group_interval
+    bound = (math.nan, math.nan) if s.is_empty else (float(s.infimum), float(s.supremum))
     return {"agent": ag, "A": np.asarray(ag.A, dtype=float),
             "B": np.asarray(ag.B, dtype=float), "K": K, "P": P, "admissible": adm,
             "bound": bound, "coupling_bounds": cb}
 
 
-def _discrete_bound(net, ag):
-    """``((lo, hi), bounds)``: the discrete sufficient group interval (``nan`` when empty)."""
-    b = coupling_bounds(ag, net=net)
-    s = b.group_interval
-    lohi = (math.nan, math.nan) if s.is_empty else (float(s.infimum), float(s.supremum))
-    return lohi, b
-
-
 def _sampled_modes(ag, K, net, delta):
     """``(stable, spectral radius)`` of the group-consensus and of the pattern modes at ``delta``."""
-    out = []
-    for modes in ("reduced", "laplacian"):
-        ms = modal_stability(ag, None, K, net, delta, modes=modes, progress=False)
-        out.append((bool(ms.is_stable), float(ms.abscissa)))   # the radius in discrete time
-    return out
+    return [(bool(ms.is_stable), float(ms.abscissa))       # the radius in discrete time
+            for ms in (modal_stability(ag, None, K, net, delta, modes=m, progress=False)
+                       for m in ("reduced", "laplacian"))]
 
 
 def _sampling_sweep(net, A, B, periods):
     """Upper ends of the exact sets and the discrete bound against ``h``."""
-    g, p, lo, hi = [], [], [], []
-    for h in periods:
-        d = _sampled_design(net, A, B, h)
-        g.append(float(d["admissible"].group.set.supremum))
-        p.append(float(d["admissible"].pattern.set.supremum))
-        lo.append(d["bound"][0])
-        hi.append(d["bound"][1])
-    return {"h": np.asarray(periods, dtype=float), "group_upper": np.asarray(g),
-            "pattern_upper": np.asarray(p), "bound": (np.asarray(lo), np.asarray(hi))}
+    ds = [_sampled_design(net, A, B, h) for h in periods]
+    sup = lambda which: np.asarray([float(getattr(d["admissible"], which).set.supremum)  # noqa: E731
+                                    for d in ds])
+    return {"h": np.asarray(periods, dtype=float), "group_upper": sup("group"),
+            "pattern_upper": sup("pattern"),
+            "bound": tuple(np.asarray([d["bound"][k] for d in ds]) for k in (0, 1))}
 
 
 def _crossing(net, A, B, sweep, delta):
@@ -491,16 +471,11 @@ def _crossing(net, A, B, sweep, delta):
     return float(scipy.optimize.brentq(f, hs[i], hs[i + 1], xtol=1e-9, rtol=1e-10))
 
 
-def _sampled_timepts(T, h):
-    """``0, h, 2h, ...`` up to the horizon ``T`` (multiples of ``h``)."""
-    return h * np.arange(int(math.floor(T / h * (1 + 1e-12))) + 1)
-
-
 def _sampled_section(net, A, B, h, bounds, x0, horizon, periods):
     """The numbers of ``paper --dt H``: plain data and the objects of the figures."""
     d = _sampled_design(net, A, B, h)
     ag, K, adm = d["agent"], d["K"], d["admissible"]
-    t = _sampled_timepts(horizon, h)
+    t = h * np.arange(int(math.floor(horizon / h * (1 + 1e-12))) + 1)   # multiples of h
     rows, sims = [], {}
     for key, which, delta in (("pattern", "eq. (23)", bounds.pattern),
                               ("group", "eq. (17)", bounds.group)):
