@@ -318,6 +318,12 @@ def figure_and_axes(ax, nrows, ncols, figsize, what, **kw):
     return axs.flat[0].figure, axs
 
 
+def single_axes(ax, figsize, what):
+    """``(figure, axes array, its one Axes, lines)`` of a one-panel plot."""
+    fig, axs = figure_and_axes(ax, 1, 1, figsize, what)
+    return fig, axs, axs[0, 0], line_array(axs.shape)
+
+
 def cluster_legend(ax, colors, names, loc, **kw):
     """A legend with one coloured patch per cluster."""
     handles = [Patch(facecolor=c, edgecolor="0.1", label=n) for c, n in zip(colors, names)]

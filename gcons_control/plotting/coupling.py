@@ -24,7 +24,7 @@ import numpy as np
 from ..exceptions import ParameterError
 from .._validation import check_delta, check_positive
 from ._figure import (ConsensusPlot, figure_and_axes, legend_loc_of, line_array,
-                      place_legend, set_title)
+                      place_legend, set_title, single_axes)
 
 __all__ = [
     "plot_consensus_region",
@@ -106,9 +106,7 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
     if (net is None) != (delta is None):
         raise ParameterError("the overlays need both net and delta")
     delta = None if delta is None else check_delta(delta)
-    fig, axs = figure_and_axes(ax, 1, 1, figsize, "plot_consensus_region")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
+    fig, axs, a, lines = single_axes(ax, figsize, "plot_consensus_region")
     red = quo = None
     if net is not None:
         red, quo = _overlay_points(net, delta)
@@ -136,12 +134,9 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
     bline = None
     if boundary and region.boundary.size:
         b = region.boundary
-        if region.boundary_kind == "curve":
-            (bline,) = a.plot(b.real, b.imag, "-", color="0.2", lw=1.0,
-                              label=blabel)
-        else:
-            (bline,) = a.plot(b.real, b.imag, ".", color="0.2", markersize=1.5,
-                              label=blabel)
+        style = (dict(lw=1.0) if region.boundary_kind == "curve" else dict(markersize=1.5))
+        (bline,) = a.plot(b.real, b.imag, "-" if region.boundary_kind == "curve" else ".",
+                          color="0.2", label=blabel, **style)
         lines[0, 0].append(bline)
     a.axhline(0, color="0.6", lw=0.6)
     a.axvline(0, color="0.6", lw=0.6)
@@ -181,10 +176,8 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True, title=No
         From :func:`gcons_control.protocol.pattern.pattern_vs_coupling`.
     ax : sequence of two Axes, optional
         The top and bottom panels.
-    logx : bool
-        Logarithmic delta axis.
-    bounds : bool
-        Draw the paper's bounds.
+    logx, bounds : bool
+        A logarithmic delta axis; draw the paper's bounds.
     title : str, optional
         Figure title (``suptitle``; the top panel keeps its own).
     legend_loc : str, int or bool, optional
@@ -287,11 +280,10 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
     bounds : CouplingBounds, optional
         Discrete time: a :func:`~gcons_control.protocol.design.coupling_bounds`
         result with ``dt``.
-    title : str, optional
-        Axes title.
+    title, figsize : optional
+        As in :func:`plot_consensus_region`.
     legend_loc : str, int or bool, optional
         Default ``"outside"`` (right of the axes); False: no legend.
-    figsize : (float, float), optional
 
     Returns
     -------
@@ -328,9 +320,7 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
                                  "(discrete intervals); the continuous bounds are "
                                  "drawn from the result itself")
         suff = {"group": bounds.group_interval, "pattern": bounds.pattern_interval}
-    fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 2.6), "plot_admissible_coupling")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
+    fig, axs, a, lines = single_axes(ax, figsize or (8.0, 2.6), "plot_admissible_coupling")
     sets = (("group", result.group, "tab:blue"), ("pattern", result.pattern,
                                                   "tab:orange"))
     discrete = bool(getattr(result, "dt", 0))
@@ -437,11 +427,8 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
         Couplings drawn as horizontal lines, ``{label: delta}``.
     crossings : dict of str to (float, float), optional
         Points ``{label: (h, delta)}`` marked and annotated.
-    title : str, optional
-        Axes title (default: a description of the set).
-    legend_loc : str, int or bool, optional
-        Default ``"best"``; False: no legend.
-    figsize : (float, float), optional
+    title, legend_loc, figsize : optional
+        As in :func:`plot_consensus_region` (default title: a description of the set).
 
     Returns
     -------
@@ -490,10 +477,7 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
             raise ParameterError(f"crossings[{k!r}] must be a pair (h, delta)") from None
         pts[k] = (check_positive(hk, f"crossings[{k!r}] h"),
                   check_positive(dk, f"crossings[{k!r}] delta"))
-    fig, axs = figure_and_axes(ax, 1, 1, figsize or (8.0, 5.0),
-                               "plot_coupling_vs_sampling")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
+    fig, axs, a, lines = single_axes(ax, figsize or (8.0, 5.0), "plot_coupling_vs_sampling")
     fin = np.isfinite(up) & (up > 0)
     vals = [up[fin]] + ([pat[np.isfinite(pat) & (pat > 0)]] if pat is not None else [])
     if band is not None:

@@ -14,8 +14,7 @@ import numpy as np
 from ..exceptions import ParameterError, ParameterTypeError
 from .._validation import check_delta, check_int, check_system
 from ._figure import (ConsensusPlot, axes_array, figure_and_axes, legend_loc_of, line_array,
-                      place_legend,
-                      set_title, symmetric_imaginary_axis)
+                      place_legend, set_title, single_axes, symmetric_imaginary_axis)
 
 __all__ = ["plot_spectrum", "plot_modal_poles", "plot_port_root_locus"]
 
@@ -315,9 +314,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
                                    for j in order[k:].tolist()])
             sets.append((f"{len(order) - k} more modes", rest))
             break
-    fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.8, 3.8), "plot_modal_poles")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
+    fig, axs, a, lines = single_axes(ax, figsize or (4.8, 3.8), "plot_modal_poles")
     modes = _pole_markers(a, sets, lines[0, 0])
     a.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
     a.axvline(0.0, color="0.45", linewidth=0.8, zorder=0)
@@ -387,9 +384,7 @@ def plot_port_root_locus(result, ax=None, *, title=None, legend_loc=None, figsiz
     gains = np.asarray(result.locus.gains, dtype=float)
     loci = np.asarray(result.locus.loci, dtype=complex)          # (gains, branches)
     inside = result.stable_gains.contains(gains)
-    fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.8, 3.8), "plot_port_root_locus")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
+    fig, axs, a, lines = single_axes(ax, figsize or (4.8, 3.8), "plot_port_root_locus")
     stable, unstable = [], []
     for b in range(loci.shape[1] if loci.ndim == 2 else 0):
         z = loci[:, b]

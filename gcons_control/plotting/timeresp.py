@@ -27,7 +27,7 @@ from .._validation import check_int, check_real
 from ..protocol._signals import agent_state_rows
 from ._figure import (TIME_LABEL, ConsensusPlot, artist_keys, cluster_colors, cluster_key,
                       cluster_labels, figure_and_axes, legend_loc_of, line_array,
-                      names_or_label, place_legend, set_title, split_kw)
+                      names_or_label, place_legend, set_title, single_axes, split_kw)
 
 __all__ = ["plot_trajectories", "plot_cluster_separation", "plot_consensus_groups"]
 
@@ -612,9 +612,7 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
             "outputs='cluster_stats' (or 'states')")
     colors = cluster_colors(N, clus["cmap"])
     cnames = cluster_labels(net, one_based=one_based, label=label)
-    fig, axs = figure_and_axes(ax, 1, 1, figsize or (6.4, 3.4), "plot_cluster_separation")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
+    fig, axs, a, lines = single_axes(ax, figsize or (6.4, 3.4), "plot_cluster_separation")
     sep_lines, spread_lines, rate_lines = [], [], []
     styles = coinciding_styles(N, tw.size, linewidth)
     for i in range(N):
@@ -749,9 +747,7 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     if n >= 2 and (len(c) != 2 or c[0] == c[1] or any(j < 0 or j >= n for j in c)):
         raise ParameterError(f"components must be two distinct indices in range({n}), "
                              f"got {components!r}")
-    fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.8, 4.2), "plot_consensus_groups")
-    a = axs[0, 0]
-    lines = line_array(axs.shape)
+    fig, axs, a, lines = single_axes(ax, figsize or (4.8, 4.2), "plot_consensus_groups")
     if n >= 2:
         P = S[:, c]
         errors = []
