@@ -302,8 +302,7 @@ def _modal_summary(ms):
 
 
 def _dynamics(args, net, text, result):
-    """Gain, bounds and modal stability for ``--A``/``--B`` (appended to
-    ``text`` and ``result``); the failed checks."""
+    """Append gain, bounds, modal stability of ``--A``/``--B``; return the failed checks."""
     from .protocol.design import consensus_gain, coupling_bounds
     from .protocol.modal import modal_stability
 
@@ -496,8 +495,7 @@ def _check_analyze_args(args):
 
 
 def _unencodable(text, stream):
-    """The error line when ``stream`` cannot encode ``text``, else None
-    (checked before anything is written)."""
+    """The error line when ``stream`` cannot encode ``text``, else None."""
     encoding = getattr(stream, "encoding", None)
     if not text or not encoding:
         return None
@@ -514,8 +512,7 @@ def _unencodable(text, stream):
 
 
 def _emit(text, stream):
-    """Write ``text`` and flush; a closed pipe ends the output quietly (stdout
-    then points at /dev/null, so Python's flush at exit does not fail)."""
+    """Write ``text`` and flush; a closed pipe ends quietly (stdout then to /dev/null)."""
     try:
         if text:
             stream.write(text + "\n")

@@ -69,8 +69,7 @@ _MAX_SHOWN = 5
 
 
 def _error(path, line, what):
-    """A FileFormatError ``"<path>, line <n>: <what>"`` (``line`` may be a
-    function that finds it)."""
+    """FileFormatError ``"<path>, line <n>: <what>"`` (``line``: a number, None or a finder)."""
     if callable(line):
         line = line()
     where = f"{path}" if line is None else f"{path}, line {line}"
@@ -206,8 +205,7 @@ def _add_edge(g, seen, index, u, v, w, line, self_loops, describe):
 # ----------------------------------------------------------------------
 # CSV edge list
 def _header_columns(fields, names, expected, path, lineno):
-    """Positions of the required columns ``names`` in a header row, or a
-    FileFormatError naming the first missing one."""
+    """Positions of the columns ``names`` in a header row (FileFormatError if one is missing)."""
     low = [f.lower() for f in fields]
     repeated = next((f for i, f in enumerate(fields) if f.lower() in low[:i]), None)
     if repeated is not None:
@@ -222,8 +220,7 @@ def _header_columns(fields, names, expected, path, lineno):
 
 
 def _split_rows(text, path):
-    """Yield (line number, stripped fields) of every non-blank, non-comment
-    row; the delimiter (comma, tab, else whitespace) from the first row."""
+    """Yield (line, stripped fields) of each data row; comma, tab or whitespace as the first row."""
     lines = text.split("\n")
     first = next((ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")),
                  None)
@@ -281,8 +278,7 @@ def _csv_weight_column(fields, weight, path, lineno):
 
 
 class _CSVWeights:
-    """Which rows of a CSV edge list carry a weight: all (a header's weight
-    column, or a third field on the first row) or none."""
+    """Which rows of a CSV edge list carry a weight: all (as the header or first row says) or none."""
 
     def __init__(self, weight):
         self.weight = weight
@@ -319,10 +315,8 @@ class _CSVWeights:
 
 
 def _csv_table(path, names, counts, what, on_header=None, hint=""):
-    """Yield ``(k, line, fields, named fields, header?)`` of the data rows of a
-    CSV table of the columns ``names``: by a first row naming any of them (a
-    header, then one field per header column), else ``len(fields)`` in
-    ``counts``; ``on_header(fields, line)`` sees the header."""
+    """Yield ``(k, line, fields, named, header?)`` per data row of a CSV table of ``names``;
+    a first row naming any is a header (to ``on_header``), else ``len(fields)`` in ``counts``."""
     expected = ",".join(names) + ("[,weight]" if 3 in counts else "")
     cols = header = None
     n_rows = 0
@@ -665,8 +659,7 @@ def _read_graphml_graph(path, weight, self_loops):
 
 
 class _JSONRefusal(Exception):
-    """Raised inside :func:`json.loads` hooks (a FileFormatError with a line
-    in :func:`_load_json`)."""
+    """Raised in :func:`json.loads` hooks; :func:`_load_json` adds the line."""
 
     def __init__(self, what, key=None, digits=None):
         super().__init__(what)
@@ -700,8 +693,7 @@ _LONG_INT = re.compile(r"-?[0-9]{%d,}\Z" % (MAX_INT_DIGITS + 1))
 
 
 def _json_locate(text, *, key=None, depth=None, digits=False):
-    """Line of the first repeated ``key`` of one object, bracket deeper than
-    ``depth`` or over-long integer (a scan made only for an error)."""
+    """Line of the first repeated ``key``, bracket deeper than ``depth`` or over-long integer."""
     stack = []
     for m in _JSON_TOKEN.finditer(text):
         tok = m.group(0)
@@ -727,8 +719,7 @@ def _json_locate(text, *, key=None, depth=None, digits=False):
 
 
 def _load_json(path):
-    """The parsed JSON of ``path`` and its text (strict: no repeated keys,
-    NaN, over-long integers or too deep nesting)."""
+    """(parsed JSON, text) of ``path``; no repeated keys, NaN, over-long integers, deep nesting."""
     text = _read_text(path)
     try:
         data = json.loads(text, object_pairs_hook=_json_object, parse_int=_json_int,
@@ -844,8 +835,7 @@ def _read_json_graph(path, weight, self_loops):
 
 @dataclass
 class _Clusters:
-    """``{label: [(name, ref), ...]}`` of a clusters file; ``ref`` is the line
-    (CSV) or the entry's number, whose line ``locate(ref)`` finds (JSON)."""
+    """``{label: [(name, ref), ...]}``; ``ref``: the line (CSV) or the entry ``locate`` finds."""
 
     path: str
     groups: dict
@@ -877,8 +867,7 @@ def _read_csv_clusters(path):
 
 
 def _json_entry_line(text, k, kind):
-    """Line of the k-th object key (``kind="key"``) or k-th list member
-    (``kind="member"``) of a JSON text."""
+    """Line of the k-th object key (``kind="key"``) or list member (``"member"``) of JSON text."""
     depth, n = 0, -1
     for m in _JSON_TOKEN.finditer(text):
         tok = m.group(0)
@@ -1021,8 +1010,7 @@ class _NodeIndex:
 
 
 def _partition_from_file(cl, g):
-    """The clusters of a clusters file as lists of graph node names; the
-    partition is checked by ``parse_clusters`` and reported in the file's terms."""
+    """A clusters file's clusters as lists of graph nodes, checked by ``parse_clusters``."""
     idx = _NodeIndex(g.nodes)
     position = {v: i for i, v in enumerate(g.nodes)}
     parts, entries = [], []
@@ -1046,8 +1034,7 @@ def _partition_from_file(cl, g):
 
 
 def _file_partition_error(cl, g, entries, exc):
-    """The FileFormatError for clusters that ``parse_clusters`` refused
-    (``entries``: ``(position, name in the file, graph node, line)``)."""
+    """FileFormatError for refused clusters; ``entries``: (position, file name, node, line)."""
     count = np.bincount([e[0] for e in entries], minlength=len(g.nodes))
     seen = set()
     for i, name, v, line in entries:
@@ -1314,8 +1301,7 @@ def _csv_writer(header, rows):
 
 
 def _edges_by_source(net):
-    """(source, target, weight) position triples, sorted by source then
-    target (``adjacency[target, source] = weight``)."""
+    """(source, target, weight) positions of ``adjacency[target, source]``, sorted by source."""
     W = net.csr.adjacency.tocoo()
     order = np.lexsort((W.row, W.col))
     return zip(W.col[order].tolist(), W.row[order].tolist(), W.data[order].tolist())
@@ -1367,8 +1353,7 @@ def _open_temp(path):
 
 
 def _file_mode(path):
-    """Permissions for a file replacing ``path``: the old file's, else 0666
-    less the umask."""
+    """Permissions for a file replacing ``path``: the old file's, else 0666 less the umask."""
     try:
         return os.stat(path).st_mode & 0o7777
     except OSError:
@@ -1378,9 +1363,8 @@ def _file_mode(path):
 
 
 def _write_files(jobs):
-    """Write every ``(path, write)`` to a temporary file next to its target,
-    then rename all in order: a failure before the renames leaves the old
-    files (and no temporary file)."""
+    """Write each ``(path, write)`` to a temporary file beside it, then rename all in order
+    (a failure before the renames leaves the old files and no temporary file)."""
     import tempfile
 
     temps = []

@@ -261,11 +261,8 @@ def _published_rows(net, K, mre, lam, bounds, g_pat, g_grp, btw, horizon):
 
 
 def _every_delta_note(net, A, B, K):
-    """The note that every ``delta > 0`` works, when ``A - c BK`` is Hurwitz for all ``c > 0``.
-
-    With one input ``det(A - c BK)`` is affine in ``c`` and the trace linear, so
-    both signs hold for every ``c > 0`` iff they hold at ``0+`` and in the slope.
-    """
+    """The note that every ``delta > 0`` works, when ``A - c BK`` is Hurwitz for all ``c > 0``."""
+    # one input: det(A - c BK) affine in c, the trace linear; signs at 0+ and slope
     if A.shape != (2, 2) or B.shape[1] != 1:
         return None
     BK = B @ K
@@ -424,8 +421,7 @@ def paper_comparison(*, seed=DEFAULT_SEED, horizon=PAPER_HORIZON,
 # ----------------------------------------------------------------------
 # sampled agents: the example with a zero-order hold at period h
 def _sampled_design(net, A, B, h):
-    """Gain, exact sets and discrete bound (``nan`` ends when empty) of the agents (33)
-    sampled with a zero-order hold at ``h``."""
+    """Gain, exact sets and discrete bound of the agents (33) sampled by a ZOH at ``h``."""
     ag = control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), h, method="zoh")
     K, P, _ = consensus_gain(ag)
     adm = admissible_coupling(ag, None, K, net, progress=False)

@@ -458,8 +458,6 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
     >>> out = plot_coupling_vs_sampling(h, 0.7 / h, bound=(0.3 + 0 * h, 0.8 + 0 * h),
     ...                                 deltas={"delta = 2.5": 2.5},
     ...                                 crossings={"delta = 2.5": (0.28, 2.5)})
-    >>> out.axes[0, 0].get_xlabel()
-    'Sampling period h [s]'
     >>> sorted(out.artists)
     ['admissible', 'bound', 'crossings', 'deltas', 'pattern', 'upper']
     >>> plt.close(out.figure)

@@ -81,9 +81,7 @@ _RING_SEARCH_MAX = 8
 
 
 def _ring_order(net):
-    """Order of the clusters around the ring: for N <= 8 the (first) order
-    minimising the total ring distance between clusters joined by an edge,
-    cluster 0 first; above 8, cluster order."""
+    """Clusters around the ring, cluster 0 first, joined ones close (N <= 8; else in order)."""
     N = net.n_clusters
     if N <= 3 or N > _RING_SEARCH_MAX:
         return list(range(N))
@@ -126,8 +124,7 @@ def _cluster_ring(net, spacing=1.0, pad=0.35, gap=1.0):
 
 
 def _edge_triples(M):
-    """(source, target, weight) of every nonzero ``M[target, source]``,
-    sorted by (source, target)."""
+    """(source, target, weight) of every nonzero ``M[target, source]``, sorted."""
     coo = sp.coo_array(M) if sp.issparse(M) else sp.coo_array(np.asarray(M))
     coo.sum_duplicates()
     keep = coo.data != 0
@@ -207,8 +204,7 @@ def _typical_spacing(P):
 
 
 def _rounded_hull(points, pad, n_arc=32):
-    """Vertices (counter-clockwise) of the convex hull of ``points`` grown by a
-    disk of radius ``pad`` > 0."""
+    """Vertices (counter-clockwise) of the hull of ``points`` grown by a disk of radius ``pad``."""
     from scipy.spatial import ConvexHull
 
     t = 2 * np.pi * np.arange(n_arc) / n_arc
@@ -227,8 +223,7 @@ def _edge_widths(weights, edge_width):
 
 
 def _edge_label(ax, a, b, rad, text, fontsize):
-    """The weight ``text`` of the edge ``a -> b`` (``arc3`` radius ``rad``) at
-    the midpoint of the arc, a curved edge's label moved out by half its extent."""
+    """The weight ``text`` at the middle of the arc ``a -> b``, off a curved edge."""
     d = b - a
     perp = np.array([d[1], -d[0]])
     xy = (a + b) / 2 + 0.5 * rad * perp
@@ -247,8 +242,7 @@ def _edge_label(ax, a, b, rad, text, fontsize):
 
 
 def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fontsize):
-    """Draw nodes at P and the edges (source, target, weight): (node
-    collection, arrows, node texts, edge-label texts)."""
+    """Draw nodes at P and the edges: (node collection, arrows, node texts, edge labels)."""
     scatter = {"c": node_colors, "edgecolors": "0.1", "linewidths": 1.0, "zorder": 3,
                **node_kw}
     nodes = ax.scatter(P[:, 0], P[:, 1], **scatter)
@@ -282,8 +276,7 @@ _SCATTER_KEYS = {"s", "c", "marker", "cmap", "norm", "vmin", "vmax", "linewidths
 
 def _graph_styles(net, one_based, label, title, legend_loc, node_kw, node_own, edge_kw,
                   widths, edge_labels, cluster_kw, cluster_own, cluster_keys):
-    """The checked style dicts of a graph figure, its cluster colours and
-    names, whether the names are written, and the legend's place."""
+    """Checked styles, cluster colours and names, names written?, legend place of a graph."""
     node = split_kw(node_kw, "node_kw", node_own, _SCATTER_KEYS | artist_keys(PathCollection))
     edge = split_kw(edge_kw, "edge_kw", {"linewidth": widths, "rad": 0.2,
                                          "labels": edge_labels, "fmt": "{:.3g}"},

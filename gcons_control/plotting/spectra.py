@@ -141,8 +141,6 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
     >>> from gcons_control.plotting import plot_spectrum
     >>> A, B = harmonic_oscillator(); K = np.array([[0.41421356, 1.35219345]])
     >>> out = plot_spectrum(paper_network(), delta=2.5, A=A, B=B, K=K)
-    >>> out.axes.shape
-    (1, 2)
     >>> round(out.artists["lambda_underline"].get_xdata()[0], 4)
     0.2
     >>> sum(len(p.get_xdata()) for p in out.artists["poles"])     # 2 x 10

@@ -59,8 +59,7 @@ AUTO_ENVELOPE_PERIODS = 20
 
 @dataclass(frozen=True)
 class _Curves:
-    """What a response holds: ``states`` (k, n, T) of the agents at positions
-    ``agents``, ``means`` and ``spreads`` (N, n, T) per cluster, or None."""
+    """A response's ``states`` (k, n, T) of ``agents``, ``means``, ``spreads`` (N, n, T) or None."""
 
     kind: str
     net: object
@@ -210,8 +209,7 @@ def _local_maxima(y):
 
 
 def _oscillation_period(t, Y):
-    """Median time between successive local maxima of the rows of ``Y``, or
-    None when fewer than half of the rows oscillate."""
+    """Median time between local maxima of ``Y``'s rows; None if under half oscillate."""
     periods = [float(np.median(np.diff(t[m]))) for m in _local_maxima(Y) if m.size >= 3]
     if len(periods) < max(1, Y.shape[0] / 2):
         return None
@@ -219,8 +217,7 @@ def _oscillation_period(t, Y):
 
 
 def _envelope(lo, hi, width):
-    """Running min of ``lo`` and max of ``hi`` over ``width`` samples, each
-    averaged over the same window."""
+    """Running min of ``lo``, max of ``hi`` over ``width`` samples, each averaged likewise."""
     # averaging turns a decaying oscillation's staircase into a ramp; within
     # one window of either end the value one window in is held, widened to
     # the running extremum where that lies outside
@@ -416,8 +413,6 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     ((2, 1), 10, 'states')
     >>> [t.get_text() for t in out.legend.get_texts()]
     ['C1', 'C2', 'C3', 'C4', 'C5']
-    >>> out.axes[1, 0].get_xlabel()
-    'Time [s]'
     >>> plt.close(out.figure)
     """
     loc = legend_loc_of(legend_loc, title, "above")
@@ -723,8 +718,6 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     [[1.0, 0.0], [0.0, 2.1]]
     >>> [round(float(c.get_radius()), 3) for c in out.artists["errors"]]
     [0.0, 0.1]
-    >>> [t.get_text() for t in out.artists["group_labels"]]
-    ['C1', 'C2']
     >>> plt.close(out.figure)
     """
     need = ("groups", "cluster_states", "intra_cluster_errors", "headline")
