@@ -285,16 +285,11 @@ def _read(args):
 
 def _graph_checks(report):
     """The paper's conditions on the graph that fail, in words."""
-    failed = []
-    if not report.weakly_connected:
-        failed.append("not weakly connected (Sec. II-C)")
-    if not report.equitable:
-        failed.append("Assumption 1 fails")
-    if not report.cluster_spanning_trees:
-        failed.append("no cluster spanning trees (Theorem 2)")
-    if report.consensusable is False:
-        failed.append("not group consensusable (Theorem 1)")
-    return failed
+    return [what for bad, what in (
+        (not report.weakly_connected, "not weakly connected (Sec. II-C)"),
+        (not report.equitable, "Assumption 1 fails"),
+        (not report.cluster_spanning_trees, "no cluster spanning trees (Theorem 2)"),
+        (report.consensusable is False, "not group consensusable (Theorem 1)")) if bad]
 
 
 def _modal_summary(ms):

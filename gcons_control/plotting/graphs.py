@@ -182,11 +182,9 @@ def network_layout(net, layout="clusters", *, seed=0):
     for s, t, _ in _edge_triples(net.adjacency):
         G.add_edge(s, t, weight=1.0)
     for members in net.cluster_positions:
-        m = len(members)
-        for a in range(m):
-            for b in range(a + 1, m):
-                old = G.get_edge_data(members[a], members[b], {"weight": 0.0})["weight"]
-                G.add_edge(members[a], members[b], weight=old + _SPRING_TIE)
+        for a, b in itertools.combinations(members, 2):
+            old = G.get_edge_data(a, b, {"weight": 0.0})["weight"]
+            G.add_edge(a, b, weight=old + _SPRING_TIE)
     pos = nx.spring_layout(G, seed=seed, weight="weight")
     P = np.array([pos[i] for i in range(net.n_agents)], dtype=float)
     s = _typical_spacing(P)

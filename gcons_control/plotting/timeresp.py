@@ -203,14 +203,10 @@ def _cluster_means(X, net):
     return sums / np.bincount(labels, minlength=net.n_clusters)[:, None, None]
 
 
-def _local_maxima(y):
-    """Indices of the strict-left local maxima of every row of ``y``."""
-    return [np.flatnonzero((r[1:-1] > r[:-2]) & (r[1:-1] >= r[2:])) + 1 for r in y]
-
-
 def _oscillation_period(t, Y):
     """Median time between local maxima of ``Y``'s rows; None if under half oscillate."""
-    periods = [float(np.median(np.diff(t[m]))) for m in _local_maxima(Y) if m.size >= 3]
+    maxima = (np.flatnonzero((r[1:-1] > r[:-2]) & (r[1:-1] >= r[2:])) + 1 for r in Y)
+    periods = [float(np.median(np.diff(t[m]))) for m in maxima if m.size >= 3]
     if len(periods) < max(1, Y.shape[0] / 2):
         return None
     return float(np.median(periods))
@@ -502,10 +498,6 @@ def _spread_norms(curves, M, mask):
     return np.sqrt((curves.spreads[..., mask] ** 2).sum(axis=1))
 
 
-def _check_rates(rates):
-    return {str(k): check_real(r, f"rates[{k!r}]") for k, r in dict(rates or {}).items()}
-
-
 def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
                             spread=None, rates=None, trace=None, one_based=False,
                             label=None, title=None, legend_loc=None, figsize=None,
@@ -596,7 +588,7 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
     linewidth = line["linewidth"]
     mask = _time_mask(curves.time, time_window)
     tw = curves.time[mask]
-    ref = _check_rates(rates)
+    ref = {str(k): check_real(r, f"rates[{k!r}]") for k, r in dict(rates or {}).items()}
     M = curves.cluster_means("plot_cluster_separation")[..., mask]      # (N, n, T)
     sep = _separations(M)
     spreads = None if spread is False else _spread_norms(curves, M, mask)
@@ -643,15 +635,6 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
                        ncol=2 if len(handles) > 4 and loc != "outside" else 1)
     return ConsensusPlot(lines, axs, fig, leg, artists={
         "separation": sep_lines, "spread": spread_lines, "rates": rate_lines})
-
-
-def _group_colors(groups, n_clusters, cmap):
-    """Each group in the colour of its first (smallest) cluster."""
-    colors = cluster_colors(n_clusters, cmap)
-    out = np.empty((n_clusters, 4))
-    for g in groups:
-        out[list(g)] = colors[min(g)]
-    return out
 
 
 def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
@@ -734,7 +717,9 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
                            one_based, label)
     clus = split_kw(cluster_kw, "cluster_kw", {"cmap": None}, set())
     loc = legend_loc_of(legend_loc, title, "best")
-    colors = _group_colors(groups, N, clus["cmap"])
+    base, colors = cluster_colors(N, clus["cmap"]), np.empty((N, 4))
+    for g in groups:                          # a group in its first cluster's colour
+        colors[list(g)] = base[min(g)]
     off = 1 if one_based else 0
     c = [int(j) for j in components] if n >= 2 else []
     if n >= 2 and (len(c) != 2 or c[0] == c[1] or any(j < 0 or j >= n for j in c)):
