@@ -375,16 +375,14 @@ def coupling_bounds(sys_or_A, B=None, net=None, *, Q=None, R=None, dt=None,
         The agent input matrix when ``sys_or_A`` is an array.
     net : ClusteredNetwork
         Equitable clustered network (Assumption 1).
-    Q, R : array_like, optional
-        Riccati weights of the gain, as in :func:`consensus_gain`.
+    Q, R, pbh_tol, weight_tol : optional
+        As in :func:`consensus_gain`.
     dt : None, 0, True or float, optional
         Sampling time with python-control's meaning (default continuous time).
     method : {"auto", "dense", "sparse"}, optional
         Spectral method (``"sparse"`` is refused in discrete time).
     dense_limit : int, optional
         The dense-size guard of the spectral functions.
-    pbh_tol, weight_tol : float, optional
-        Passed to :func:`consensus_gain`.
     progress : bool, optional
         Show progress bars on long eigenvalue computations.
 

@@ -563,12 +563,8 @@ def predicted_trajectory(A, net, timepts=None, initial_state=None, *, X0=None, d
         Agent dynamics matrix, or a python-control agent (its ``A`` and ``dt``).
     net : ClusteredNetwork
         Equitable, group-consensusable clustered network.
-    timepts : array_like, 1-D
-        Strictly increasing time points.
-    initial_state : array_like, shape (n L,) or (L, n)
-        State at ``timepts[0]`` (``X0`` is an alias).
-    dt : None, 0, True or float, optional
-        Sampling time, python-control's meaning.
+    timepts, initial_state, dt
+        As in :func:`simulate` (``X0`` is an alias of ``initial_state``).
 
     Returns
     -------
