@@ -195,17 +195,11 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
         vlines.append(("half_inverse_delta", 1 / (2 * delta),
                        rf"$1/(2\delta) = {1 / (2 * delta):.4g}$",
                        dict(linestyle="-.", color="0.45")))
-    psets = []
-    if poles is not None:
-        psets = _pole_sets(poles)
-    elif pole_panel and equitable:
-        psets = [(r"$\lambda \in \sigma(\hat{L})$",
-                  _mode_poles(A, B, K, delta, spectra["reduced"])),
-                 (r"$\lambda \in \sigma(L_G)$",
-                  _mode_poles(A, B, K, delta, spectra["quotient"]))]
-    elif pole_panel:
-        psets = [(r"$\lambda \in \sigma(L)$",
-                  _mode_poles(A, B, K, delta, spectra["laplacian"]))]
+    labels = {key: r"$\lambda \in " + label[1:] for key, label, _ in sets}
+    psets = (_pole_sets(poles) if poles is not None else
+             [(labels[k], _mode_poles(A, B, K, delta, spectra[k]))
+              for k in (("reduced", "quotient") if equitable else ("laplacian",))]
+             if pole_panel else [])
 
     # --- drawing
     fig, axs = figure_and_axes(ax, 1, npanel, figsize or (4.6 * npanel, 3.8),
