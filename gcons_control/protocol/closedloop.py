@@ -152,15 +152,11 @@ def _with_exogenous(sys, port, net, delta, ins, name):
     Cy = np.kron(eye, port.C_y) - delta * np.kron(lap, port.D_yw @ port.C_z)
     Dyd = np.kron(eye, port.D_yd) - delta * np.kron(lap, port.D_yw @ port.D_zd)
     m = len(ins.labels)
-    if ins.kind in (None, "states"):
-        Dyu = np.zeros((Cy.shape[0], m))
-    else:
-        Dyu = np.kron(ins.selector().toarray(), port.D_yw)
+    Dyu = (np.zeros((Cy.shape[0], m)) if ins.kind in (None, "states")
+           else np.kron(ins.selector().toarray(), port.D_yw))
     sig = Signals(net)
-    d_labels = [f"d_{sig.node_keys[l]}[{k}]" for l in range(L)
-                for k in range(port.B_d.shape[1])]
-    y_labels = [f"y_{sig.node_keys[l]}[{j}]" for l in range(L)
-                for j in range(port.C_y.shape[0])]
+    d_labels = sig.agents("d", range(L), port.B_d.shape[1])
+    y_labels = sig.agents("y", range(L), port.C_y.shape[0])
     B = np.hstack([np.asarray(sys.B).reshape(sys.nstates, -1), Bd])
     C = np.vstack([np.asarray(sys.C), Cy])
     D = np.block([[np.zeros((sys.noutputs, m)), np.zeros((sys.noutputs, Bd.shape[1]))],
