@@ -160,17 +160,14 @@ def _read_curves(response, net, trace, what):
               else np.asarray(net.nonrepresentatives, dtype=np.intp)
               if kind == "cluster_errors" else np.arange(L))
     rows = {"states": L, "agents": agents.size, "cluster_errors": agents.size,
-            "cluster_means": N,
-            "cluster_spread": N, "cluster_stats": 2 * N}[kind]
+            "cluster_means": N, "cluster_spread": N, "cluster_stats": 2 * N}[kind]
     if m != rows * n:
         raise DimensionError(
             f"a response with outputs_kind={kind!r} of a network of {L} agents in "
             f"{N} clusters and {n} states per agent has {rows * n} rows, got {m}")
     Y = y.reshape(rows, n, t.size)
-    parts = {"states": dict(states=Y), "agents": dict(states=Y),
-             "cluster_errors": dict(states=Y),
-             "cluster_means": dict(means=Y), "cluster_spread": dict(spreads=Y),
-             "cluster_stats": dict(means=Y[:N], spreads=Y[N:])}[kind]
+    parts = {"cluster_means": dict(means=Y), "cluster_spread": dict(spreads=Y),
+             "cluster_stats": dict(means=Y[:N], spreads=Y[N:])}.get(kind, dict(states=Y))
     return _Curves(kind, net, t, n, dt, agents, **parts)
 
 
