@@ -71,14 +71,10 @@ def grid_product(**axes):
     --------
     sweep
     """
-    names = list(axes)
-    values = []
-    for k in names:
-        v = axes[k]
+    for k, v in axes.items():
         if isinstance(v, (str, bytes)) or not _iterable(v):
             raise ParameterTypeError(f"axis {k!r} must be an iterable of values, got {v!r}")
-        values.append(list(v))
-    return [dict(zip(names, combo)) for combo in itertools.product(*values)]
+    return [dict(zip(axes, combo)) for combo in itertools.product(*map(list, axes.values()))]
 
 
 def _iterable(x):
@@ -391,11 +387,7 @@ def to_structured(records):
             raise ParameterError(
                 f"record {i} has keys {sorted(r)} but record 0 has {sorted(keys)}; "
                 "to_structured needs the same keys in every record")
-    fields = []
-    for k in keys:
-        dt, shape = _field_dtype(r[k] for r in records)
-        fields.append((k, dt, shape) if shape else (k, dt))
-    out = np.empty(len(records), dtype=fields)
+    out = np.empty(len(records), dtype=[(k, *_field_dtype(r[k] for r in records)) for k in keys])
     for k in keys:
         if out.dtype[k].kind == "O":
             col = np.empty(len(records), dtype=object)

@@ -685,7 +685,6 @@ def write_paper_figures(cmp, out_dir):
     cmp : PaperComparison
         From :func:`paper_comparison`.
     out_dir : str or os.PathLike
-        The folder to write into.
 
     Returns
     -------

@@ -70,7 +70,6 @@ def plot_consensus_region(region, ax=None, *, net=None, delta=None, regrid=True,
         Draw the curve where ``A - sigma BK`` has an eigenvalue on the
         stability boundary.
     title : str, optional
-        Axes title.
     legend_loc : str, int or bool, optional
         Default ``"best"``; False: no legend.
     figsize : (float, float), optional

@@ -355,7 +355,6 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
     ----------
     net : ClusteredNetwork
     ax : matplotlib.axes.Axes, optional
-        Axes to draw in; a new figure when None.
     pos : {"clusters", "spring"}, (L, 2) array_like or mapping node -> (x, y), optional
         Node positions, or the name of a :func:`network_layout` (default
         ``"clusters"``).
@@ -366,12 +365,10 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
     label : sequence of str, optional
         Cluster names, one per cluster (default :func:`cluster_labels`).
     title : str, optional
-        Axes title.
     legend_loc : str, int or bool, optional
         A legend with one entry per cluster at this location (True:
         ``"upper right"``); default None: no legend.
     figsize : (float, float), optional
-        Size of a new figure.
     node_kw : dict, optional
         ``Axes.scatter`` keywords (default ``s=300``), and ``labels``: True
         (default, ``net.nodes``, or indices + 1 with ``one_based``), False,

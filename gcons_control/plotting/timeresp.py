@@ -356,7 +356,6 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
         A matplotlib location inside the first panel; False: no legend;
         None or True: one legend row above the first panel.
     figsize : (float, float), optional
-        Size of a new figure.
     line_kw : dict, optional
         `matplotlib.lines.Line2D` keywords of every line (``linewidth``
         default 1.0).

@@ -92,7 +92,6 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
         Every state (default), the cluster means, the errors of eq. (9), or the
         states of the agents named.
     name : str, optional
-        System name.
     dense_limit : int, optional
         Largest number of states ``n L`` accepted.
     dt : None, 0, True or float, optional
@@ -180,12 +179,10 @@ def error_system(*args, inputs="states", name=None, dense_limit=None, dt=None):
         As in :func:`closed_loop`.
     inputs : {"states", None}
         An input ``w_<node>[j]`` on every error state equation (default), or none.
-    name : str, optional
-        System name.
+    name, dt
+        As in :func:`closed_loop`.
     dense_limit : int, optional
         Largest number of states ``n (L - N)`` accepted.
-    dt : None, 0, True or float, optional
-        Sampling time, as in :func:`closed_loop`.
 
     Returns
     -------
