@@ -254,10 +254,8 @@ def _cmd_paper(args):
     elapsed = time.perf_counter() - t0
     status = EXIT_OK if cmp.all_match else EXIT_FAILED
     if args.json:
-        d = cmp.to_dict()
-        d["figures"] = [{"path": p, "description": w} for p, w in figures]
-        d["elapsed_seconds"] = elapsed
-        d["exit_status"] = status
+        d = {**cmp.to_dict(), "figures": [{"path": p, "description": w} for p, w in figures],
+             "elapsed_seconds": elapsed, "exit_status": status}
         return json.dumps(d, indent=2), status
     text = [str(cmp)]
     if figures:
@@ -378,8 +376,7 @@ def _cmd_analyze(args):
     if args.A is not None:
         failed += _dynamics(args, net, text, result)
     status = EXIT_FAILED if failed else EXIT_OK
-    result["checks_failed"] = failed
-    result["exit_status"] = status
+    result.update(checks_failed=failed, exit_status=status)
     if args.json:
         return json.dumps(to_json(result), indent=2), status
     text += ["", ("verdict: passes every check" if not failed

@@ -27,6 +27,7 @@ import json
 import math
 import os
 import re
+from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -1002,10 +1003,8 @@ class _NodeIndex:
         except TypeError:
             return None
         if self.by_str is None:
-            by_str = {}
-            for v in self.nodes:
-                by_str.setdefault(str(v), []).append(v)
-            self.by_str = {s: vs[0] for s, vs in by_str.items() if len(vs) == 1}
+            count = Counter(map(str, self.nodes))
+            self.by_str = {str(v): v for v in self.nodes if count[str(v)] == 1}
         return self.by_str.get(str(name))
 
 

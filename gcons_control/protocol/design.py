@@ -328,24 +328,20 @@ class CouplingBounds(Result):
 
     def __str__(self):
         if self.dt:
-            out = [f"Discrete-time coupling intervals (Hengster-Movric et al. 2013), "
-                   f"dt = {self.dt}",
-                   f"disc radius r = {self.radius:.6g}: delta works if "
-                   "|1 - delta*lambda| < r for every lambda",
-                   f"group consensus, sigma(L-hat):        {self.group_interval}",
-                   f"final-state pattern, sigma(L) minus 0: {self.pattern_interval}"]
-            return "\n".join(out)
-        rows = [
-            ("group consensus, eq. (17)", "min Re lambda(L-hat)",
-             self.min_re_reduced, self.group),
-            ("final-state pattern, eq. (23)", "lambda_underline",
-             self.lambda_underline, self.pattern),
-        ]
-        out = ["Coupling bounds (Liu & Wong, Theorems 1 and 3)",
-               f"{'bound':<30} {'set by':<22} {'value':>10} {'delta >=':>10}"]
-        for what, by, val, bound in rows:
-            out.append(f"{what:<30} {by:<22} {val:>10.5g} {bound:>10.5g}")
-        return "\n".join(out)
+            return "\n".join([
+                f"Discrete-time coupling intervals (Hengster-Movric et al. 2013), dt = {self.dt}",
+                f"disc radius r = {self.radius:.6g}: delta works if "
+                "|1 - delta*lambda| < r for every lambda",
+                f"group consensus, sigma(L-hat):        {self.group_interval}",
+                f"final-state pattern, sigma(L) minus 0: {self.pattern_interval}"])
+        rows = [("group consensus, eq. (17)", "min Re lambda(L-hat)", self.min_re_reduced,
+                 self.group),
+                ("final-state pattern, eq. (23)", "lambda_underline", self.lambda_underline,
+                 self.pattern)]
+        return "\n".join(["Coupling bounds (Liu & Wong, Theorems 1 and 3)",
+                          f"{'bound':<30} {'set by':<22} {'value':>10} {'delta >=':>10}"]
+                         + [f"{what:<30} {by:<22} {val:>10.5g} {bound:>10.5g}"
+                            for what, by, val, bound in rows])
 
     def _to_dict(self, d):
         if not self.dt:              # the discrete-time fields are undefined
