@@ -594,15 +594,11 @@ class _GraphMLParser:
         if self.graph_line is None:
             self.fail(None, "no <graph> element")
         # <default> values of the keys apply wherever the attribute is absent
-        for key in self.keys.values():
-            if not key.has_default:
-                continue
-            if key.domain in ("node", "all"):
-                for _, attrs in self.nodes.values():
-                    attrs.setdefault(key.name, key.default)
-            if key.domain in ("edge", "all"):
-                for *_, attrs in self.edges:
-                    attrs.setdefault(key.name, key.default)
+        owners = {"node": [a for _, a in self.nodes.values()], "edge": [e[3] for e in self.edges]}
+        owners["all"] = owners["node"] + owners["edge"]
+        for key in (k for k in self.keys.values() if k.has_default):
+            for attrs in owners.get(key.domain, ()):
+                attrs.setdefault(key.name, key.default)
         return self
 
 
