@@ -24,7 +24,7 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from .._validation import check_int, check_real
-from ..protocol._signals import agent_state_rows
+from ..protocol._signals import NONLINEAR_OUTPUTS, OUTPUT_KINDS as _LINEAR, agent_state_rows
 from ._figure import (TIME_LABEL, ConsensusPlot, artist_keys, cluster_colors, cluster_key,
                       cluster_labels, figure_and_axes, legend_loc_of, line_array,
                       names_or_label, place_legend, set_title, single_axes, split_kw)
@@ -32,8 +32,7 @@ from ._figure import (TIME_LABEL, ConsensusPlot, artist_keys, cluster_colors, cl
 __all__ = ["plot_trajectories", "plot_cluster_separation", "plot_consensus_groups"]
 
 #: The ``outputs_kind`` values of a ``ConsensusResponse`` (what its rows hold).
-OUTPUT_KINDS = ("states", "cluster_means", "cluster_errors", "cluster_spread", "cluster_stats",
-                "agents")
+OUTPUT_KINDS = _LINEAR + NONLINEAR_OUTPUTS + ("agents",)
 
 #: Markers of :func:`coinciding_styles`, one per cluster (cycled).
 _MARKERS = "os^vDP*Xph<>"
