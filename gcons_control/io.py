@@ -1426,10 +1426,6 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     weight : str
         Name of the weight column or edge attribute.
 
-    Returns
-    -------
-    None
-
     Raises
     ------
     ParameterTypeError

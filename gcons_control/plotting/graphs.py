@@ -328,10 +328,9 @@ def _check_drawable(net, max_size):
     except (TypeError, ValueError):
         raise ParameterError(
             f"max_size must be a pair (nodes, edges), got {max_size!r}") from None
-    for value in max_size:
-        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-            raise ParameterError(
-                f"max_size must be two positive integers (nodes, edges), got {max_size!r}")
+    if any(isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1 for v in max_size):
+        raise ParameterError(
+            f"max_size must be two positive integers (nodes, edges), got {max_size!r}")
     if net.n_agents > max_nodes or net.n_edges > max_edges:
         raise ParameterError(
             f"the network has {net.n_agents} nodes and {net.n_edges} edges, above "
