@@ -547,13 +547,12 @@ def plot_quotient(net, ax=None, *, pos=None, seed=0, one_based=False, label=None
     node, edge, clus, colors, names, write_names, loc = _graph_styles(
         net, one_based, label, title, legend_loc, node_kw, {"s": 650}, edge_kw, (0.8, 2.2),
         True, cluster_kw, {}, set())
-    alpha = net.quotient_adjacency
-    N = net.n_clusters
+    alpha = net.quotient_adjacency          # NotEquitableError before any drawing
     if pos is None or isinstance(pos, str):
         P_nodes = _positions(net, pos, seed)
         P = np.array([P_nodes[list(c)].mean(axis=0) for c in net.cluster_positions])
     else:
-        P = _as_positions(pos, range(N), "cluster")
+        P = _as_positions(pos, range(net.n_clusters), "cluster")
     fig, axs = figure_and_axes(ax, 1, 1, figsize or (4.0, 4.0), "plot_quotient")
     ax = axs[0, 0]
     edges = _edge_triples(alpha)
