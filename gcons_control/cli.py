@@ -543,14 +543,10 @@ def _run(args):
             print(f"{PROG}: internal error: {type(exc).__name__}: {first}; {REPORT_TO}"
                   + ("" if getattr(args, "debug", False)
                      else " (rerun with --debug for the traceback)"), file=sys.stderr)
-    shown = []
-    for w in caught:
-        if issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning)):
-            continue
-        msg = f"{PROG}: warning: {w.category.__name__}: {_cli_message(w.message)}"
-        if msg not in shown:
-            shown.append(msg)
-    return text, status, shown
+    shown = dict.fromkeys(f"{PROG}: warning: {w.category.__name__}: {_cli_message(w.message)}"
+                          for w in caught if not issubclass(
+                              w.category, (DeprecationWarning, PendingDeprecationWarning)))
+    return text, status, list(shown)
 
 
 def main(argv=None):

@@ -1168,11 +1168,8 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
     Raises
     ------
     FileFormatError
-        A malformed graph or clusters file (a bad or missing weight, a
-        repeated edge, node, key or column, a self-loop, an undirected
-        graph, invalid XML/JSON, an unknown node in the clusters file, a
-        node without a cluster, ...); the message names the file, the line
-        (or JSON path) and the problem.
+        A malformed graph or clusters file (a bad weight, a repeated edge, an unknown
+        node, ...); the message names the file, the line (or JSON path) and the problem.
     ParameterTypeError
         ``weight`` not a string, an unknown keyword, or ``tol`` given with
         ``eep_tol``.

@@ -259,11 +259,9 @@ def _draw_digraph(ax, P, edges, *, node_colors, node_texts, node_kw, edge_kw, fo
         if edge_kw["labels"]:
             labels.append(_edge_label(ax, P[s], P[t], rad, edge_kw["fmt"].format(w),
                                       fontsize))
-    texts = []
-    if node_texts is not None:
-        for (x, y), text, col in zip(P, node_texts, node_colors):
-            texts.append(ax.text(x, y, text, ha="center", va="center",
-                                 fontsize=fontsize, color=text_color(col), zorder=5))
+    texts = [ax.text(x, y, text, ha="center", va="center", fontsize=fontsize,
+                     color=text_color(col), zorder=5)
+             for (x, y), text, col in zip(P, node_texts or (), node_colors)]
     return nodes, arrows, texts, labels
 
 

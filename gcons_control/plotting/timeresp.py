@@ -723,15 +723,11 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     fig, axs, a, lines = single_axes(ax, figsize or (4.8, 4.2), "plot_consensus_groups")
     if n >= 2:
         P = S[:, c]
-        errors = []
-        for i in range(N):
-            circ = None
-            if known[i]:
-                circ = Circle(tuple(P[i]), err[i], fill=False, linestyle="--",
-                              linewidth=1.0, edgecolor=colors[i], zorder=2)
-                a.add_patch(circ)
-                lines[0, 0].append(circ)
-            errors.append(circ)
+        errors = [Circle(tuple(P[i]), err[i], fill=False, linestyle="--", linewidth=1.0,
+                         edgecolor=colors[i], zorder=2) if known[i] else None for i in range(N)]
+        for circ in (c for c in errors if c is not None):
+            a.add_patch(circ)
+            lines[0, 0].append(circ)
         a.set_xlabel(f"$\\bar x_{{{c[0] + off}}}$")
         a.set_ylabel(f"$\\bar x_{{{c[1] + off}}}$")
         a.set_aspect("equal", adjustable="datalim")
