@@ -550,11 +550,8 @@ def _sampled_text(sd):
 
 def _ivs_plain(sd):
     """The intervals of a ``CouplingIntervals.to_dict()`` as text."""
-    ivs = sd["intervals"]
-    if not ivs:
-        return "empty"
     return " U ".join(f"({lo:.7g}, {'inf' if hi is None else f'{hi:.7g}'})"
-                      for lo, hi in ivs)
+                      for lo, hi in sd["intervals"]) or "empty"
 
 
 # ----------------------------------------------------------------------

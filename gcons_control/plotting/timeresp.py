@@ -203,9 +203,7 @@ def _oscillation_period(t, Y):
     """Median time between local maxima of ``Y``'s rows; None if under half oscillate."""
     maxima = (np.flatnonzero((r[1:-1] > r[:-2]) & (r[1:-1] >= r[2:])) + 1 for r in Y)
     periods = [float(np.median(np.diff(t[m]))) for m in maxima if m.size >= 3]
-    if len(periods) < max(1, Y.shape[0] / 2):
-        return None
-    return float(np.median(periods))
+    return None if len(periods) < max(1, Y.shape[0] / 2) else float(np.median(periods))
 
 
 def _envelope(lo, hi, width):
@@ -488,9 +486,8 @@ def _spread_norms(curves, M, mask):
         out = np.zeros((curves.net.n_clusters, dev.shape[1]))
         np.maximum.at(out, np.asarray(curves.net.labels), dev)
         return out
-    if curves.spreads is None:
-        return None
-    return np.sqrt((curves.spreads[..., mask] ** 2).sum(axis=1))
+    return (None if curves.spreads is None
+            else np.sqrt((curves.spreads[..., mask] ** 2).sum(axis=1)))
 
 
 def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
