@@ -401,14 +401,11 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
                               figsize=None):
     r"""The admissible coupling strengths against the sampling period.
 
-    For agents sampled with period ``h`` the set of ``delta > 0`` with ``A_h
-    - delta lambda B_h K_h`` Schur for every ``lambda`` in ``sigma(L-hat)``
-    (Theorem 1 in discrete time) is bounded.  Drawn on log axes: its upper
-    end against ``h`` (the set below shaded), optionally the pattern set's
-    upper end, a sufficient interval as a band, chosen couplings as lines
-    and marked points.  Every value is precomputed (e.g. by
-    :func:`~gcons_control.protocol.admissible.admissible_coupling` on a
-    grid of ``h``).
+    The ``delta > 0`` with ``A_h - delta lambda B_h K_h`` Schur for every ``lambda`` in
+    ``sigma(L-hat)`` (Theorem 1, discrete time) form a bounded set; on log axes its upper
+    end against ``h`` (shaded below), optionally the pattern set's, a sufficient band,
+    couplings as lines and marked points, all precomputed (e.g. by
+    :func:`~gcons_control.protocol.admissible.admissible_coupling` on a grid of ``h``).
 
     Parameters
     ----------

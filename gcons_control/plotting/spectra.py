@@ -81,13 +81,10 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
                   poles=None, title=None, legend_loc=None, figsize=None):
     r"""Eigenvalues of L, L_G and L-hat, and (optionally) the closed-loop poles.
 
-    Left panel: ``sigma(L)`` (circles), ``sigma(L_G)`` (squares) and
-    ``sigma(L-hat)`` (crosses; Lemma 2), with vertical lines at ``min Re
-    lambda(L-hat)`` (bound (17)), ``lambda_underline`` (bound (23)) and,
-    with ``delta``, ``1 / (2 delta)``.  Right panel, with ``A``, ``B``,
-    ``K`` and ``delta`` (or ``poles``): the poles of ``A - delta lambda B K``
-    for every ``lambda`` in ``sigma(L-hat)`` and ``sigma(L_G)``, together
-    the spectrum of eq. (4).
+    Left: ``sigma(L)`` (circles), ``sigma(L_G)`` (squares), ``sigma(L-hat)`` (crosses;
+    Lemma 2), lines at ``min Re lambda(L-hat)`` (17), ``lambda_underline`` (23) and
+    ``1 / (2 delta)``.  Right, with ``A, B, K, delta`` (or ``poles``): the poles of
+    ``A - delta lambda B K`` over ``sigma(L-hat)`` and ``sigma(L_G)``, the spectrum of (4).
 
     Parameters
     ----------

@@ -313,13 +313,10 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
                       legend_loc=None, figsize=None, line_kw=None, cluster_kw=None):
     r"""Plot a response against time, one colour per cluster (Figs. 3-4).
 
-    One panel per state component, one legend entry per cluster (a colour
-    bar above 20 clusters).  Agents' states and chosen agents are one line
-    per agent; cluster means one line per cluster, with a band ``mean -+
-    spread`` for ``"cluster_stats"``; spreads one line per cluster on a log
-    scale.  Over many oscillation periods each cluster is drawn as the band
-    between the envelopes of its lines.  A discrete-time response is drawn
-    as steps (``drawstyle="steps-post"``).
+    One panel per state component, one legend entry per cluster (a colour bar above
+    20): a line per agent, or per cluster for means (with a band ``mean -+ spread``
+    for ``"cluster_stats"``) and spreads (log scale).  Over many oscillation periods a
+    cluster is the band between its envelopes; discrete time is drawn as steps.
 
     Parameters
     ----------
@@ -496,15 +493,11 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
                             line_kw=None, cluster_kw=None):
     r"""How far apart the clusters are, against time, on a log scale.
 
-    For every cluster ``i`` (solid): ``min_{k != i} ||xbar_i(t) -
-    xbar_k(t)||_2``, the distance from its consensus state (the mean of its
-    agents' states) to the nearest other cluster's; it tends to 0 when the
-    cluster merges with another into one group.  With ``spread`` (dashed):
-    the intra-cluster spread ``max_{l in C_i} ||x_l - xbar_i||_2``, which
-    tends to 0 under group consensus (Definition 1); from a
-    ``"cluster_stats"`` response, the 2-norm over the components of its
-    spreads.  Exponential decays are straight lines whose slopes ``rates``
-    can draw for comparison.
+    Solid, per cluster ``i``: ``min_{k != i} ||xbar_i(t) - xbar_k(t)||_2`` from its
+    mean state to the nearest other cluster's (0 when it merges into a group).  Dashed,
+    with ``spread``: ``max_{l in C_i} ||x_l - xbar_i||_2`` (0 under group consensus,
+    Definition 1; from ``"cluster_stats"``, the 2-norm of its spreads).  ``rates``
+    draws exponential decays for comparison.
 
     Parameters
     ----------
@@ -634,13 +627,10 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
                           figsize=None, cluster_kw=None):
     r"""The consensus state of every cluster at one instant, by group.
 
-    For ``n >= 2`` state components, one point per cluster in the plane of
-    two components with a dashed circle of radius its intra-cluster error
-    ``max_{l in C_i} ||x_l - xbar_i||`` (Definition 1); for ``n = 1``, one
-    point per cluster with an error bar.  Clusters of one group share its
-    colour (that of its first cluster) and one label; errors a response did
-    not hold (``outputs="cluster_means"``) are not drawn and the title says
-    so.  The default title is the result's verdict.
+    A point per cluster in the plane of two components, circled by its intra-cluster
+    error ``max_{l in C_i} ||x_l - xbar_i||`` (Definition 1); for ``n = 1`` an error
+    bar.  A group has its first cluster's colour and one label; errors the response
+    lacks are not drawn (the title says so).  Default title: the result's verdict.
 
     Parameters
     ----------
