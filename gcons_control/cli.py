@@ -565,8 +565,7 @@ def main(argv=None):
     Raises
     ------
     SystemExit
-        From :mod:`argparse`: ``--help``/``--version`` (0), a rejected
-        argument (2).
+        From :mod:`argparse`: ``--help``/``--version`` (0), a rejected argument (2).
 
     See Also
     --------

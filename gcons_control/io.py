@@ -1134,26 +1134,23 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         The graph file:
 
         * **CSV edge list** (``.csv``, ``.tsv``, ``.txt``, ``.edges``,
-          ``.edgelist``): rows ``source,target[,weight]``, delimited by a
-          comma, a tab or whitespace; an optional header names the columns
-          ``source``, ``target`` and the weight column (others ignored);
-          blank lines and lines starting with ``#`` are skipped.  With a
-          weight column every row needs its weight; without one every edge
-          weighs 1.
+          ``.edgelist``): rows ``source,target[,weight]``, delimited by a comma, a tab
+          or whitespace; an optional header names the columns ``source``, ``target`` and
+          the weight column (others ignored); blank lines and lines starting with ``#``
+          are skipped.  With a weight column every row needs its weight; without one
+          every edge weighs 1.
         * **GraphML** (``.graphml``, ``.xml``): one directed ``<graph>``;
           ``<key>`` types and ``<default>`` values are applied.
         * **JSON node-link** (``.json``), as :func:`networkx.node_link_data`
           writes it (``"edges"`` or ``"links"``), with ``"directed": true``.
     clusters : None, str, os.PathLike, mapping or sequence
-        A clusters file (:func:`read_clusters`; its order, representatives
-        and labels as ``net.cluster_names``), the name of a node attribute
-        of a GraphML/JSON graph, None (the attribute ``"cluster"``), or the
-        clusters themselves as :class:`~gcons_control.ClusteredNetwork`
-        takes them.
+        A clusters file (:func:`read_clusters`; its order, representatives and labels as
+        ``net.cluster_names``), the name of a node attribute of a GraphML/JSON graph,
+        None (the attribute ``"cluster"``), or the clusters themselves as
+        :class:`~gcons_control.ClusteredNetwork` takes them.
     weight : str or None
-        The edge attribute or CSV column of the weights (default
-        ``"weight"``); every GraphML/JSON edge must carry it.  None: unit
-        weights.
+        The edge attribute or CSV column of the weights (default ``"weight"``); every
+        GraphML/JSON edge must carry it.  None: unit weights.
     format : {"csv", "graphml", "json"}, optional
         Default: from the suffix of ``graph_path``.
     **net_kwargs
@@ -1171,8 +1168,7 @@ def read_network(graph_path, clusters=None, *, weight="weight", format=None,
         A malformed graph or clusters file (a bad weight, a repeated edge, an unknown
         node, ...); the message names the file, the line (or JSON path) and the problem.
     ParameterTypeError
-        ``weight`` not a string, an unknown keyword, or ``tol`` given with
-        ``eep_tol``.
+        ``weight`` not a string, an unknown keyword, or ``tol`` given with ``eep_tol``.
     ParameterError
         ``weight`` naming an edge's ``source``/``target``/``key`` in JSON, or
         a graph ``ClusteredNetwork`` refuses.
@@ -1399,22 +1395,19 @@ _RESERVED_WEIGHT_NAMES = {"csv": ("source", "target"), "json": _LINK_KEYS,
 def write_network(net, graph_path, clusters_path=None, *, format=None, weight="weight"):
     """Write a clustered network to files that :func:`read_network` reads back.
 
-    ``read_network(graph_path, clusters_path, weight=weight)`` returns the same
-    weights bit for bit, the same clusters, representatives and names (as
-    text for CSV and GraphML node ids).  A failed or interrupted write
-    leaves the old files intact.
+    ``read_network(graph_path, clusters_path, weight=weight)`` returns the same weights
+    bit for bit, the same clusters, representatives and names (as text for CSV and
+    GraphML node ids).  A failed or interrupted write leaves the old files intact.
 
     Parameters
     ----------
     net : ClusteredNetwork
-        Node and cluster names must be strings or integers with distinct
-        text forms.
+        Node and cluster names must be strings or integers with distinct text forms.
     graph_path : str or os.PathLike
-        The graph file, in the format of its suffix or of ``format``: CSV (a
-        header ``source,target,<weight>``, one row per edge sorted by source
-        then target; needs ``clusters_path`` and no isolated node), GraphML
-        or JSON node-link (from :meth:`ClusteredNetwork.to_networkx`, with the
-        node attribute ``"cluster"``).
+        The graph file, in the format of its suffix or of ``format``: CSV (a header
+        ``source,target,<weight>``, one row per edge sorted by source then target; needs
+        ``clusters_path`` and no isolated node), GraphML or JSON node-link (from
+        :meth:`ClusteredNetwork.to_networkx`, with the node attribute ``"cluster"``).
     clusters_path : str or os.PathLike, optional
         Also write a clusters file (CSV ``node,cluster`` or JSON ``{node:
         cluster}``), in cluster order, representatives first.
@@ -1428,10 +1421,9 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     ParameterTypeError
         ``net`` is not a ClusteredNetwork, ``weight`` not a string.
     ParameterError
-        An unknown format or suffix; a CSV graph without ``clusters_path``
-        or with an isolated node; a name that the file cannot hold exactly;
-        ``weight`` naming an edge's ends; ``graph_path`` and
-        ``clusters_path`` the same file.
+        An unknown format or suffix; a CSV graph without ``clusters_path`` or with an
+        isolated node; a name that the file cannot hold exactly; ``weight`` naming an
+        edge's ends; ``graph_path`` and ``clusters_path`` the same file.
     OSError
         A file cannot be written (the old files are then left as they were).
 

@@ -164,10 +164,9 @@ def plot_pattern_vs_coupling(sweep, ax=None, *, logx=True, bounds=True, title=No
                              legend_loc=None, figsize=None):
     r"""Number of asymptotic groups and decay rates against ``delta``.
 
-    Top panel: the number of distinct asymptotic states (and Theorem 3's,
-    dashed).  Bottom panel: the slowest merge rate and the group-consensus
-    rate (negative where group consensus fails).  Vertical lines: the
-    paper's bounds (17) and (23).
+    Top panel: the number of distinct asymptotic states (and Theorem 3's, dashed).
+    Bottom panel: the slowest merge rate and the group-consensus rate (negative where
+    group consensus fails).  Vertical lines: the paper's bounds (17) and (23).
 
     Parameters
     ----------
@@ -287,8 +286,7 @@ def plot_admissible_coupling(result, ax=None, *, xlim=None, bounds=None, title=N
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"group"``, ``"pattern"``, ``"paper"`` (lists of
-        patches).
+        ``artists``: ``"group"``, ``"pattern"``, ``"paper"`` (lists of patches).
 
     Raises
     ------
@@ -436,8 +434,7 @@ def plot_coupling_vs_sampling(h, upper, ax=None, *, pattern_upper=None, bound=No
     Raises
     ------
     DimensionError
-        ``h`` not 1-D with at least two periods, or another array of a
-        different shape.
+        ``h`` not 1-D with at least two periods, or another array of a different shape.
     ParameterError
         Non-positive or non-increasing ``h``, negative couplings, a malformed
         ``bound``, ``deltas`` or ``crossings``, ``ax`` not one Axes.

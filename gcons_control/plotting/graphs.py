@@ -140,12 +140,11 @@ def network_layout(net, layout="clusters", *, seed=0):
     ----------
     net : ClusteredNetwork
     layout : {"clusters", "spring"}
-        ``"clusters"`` (default, deterministic): the cluster centres on a
-        circle, clockwise from cluster 0 at the top, ordered (up to 8
-        clusters) to keep clusters joined by an edge close; each cluster's
-        nodes on a small circle, its first node facing the middle.
-        ``"spring"``: :func:`networkx.spring_layout` with ``seed``, every
-        cluster's members tied by extra springs.
+        ``"clusters"`` (default, deterministic): the cluster centres on a circle,
+        clockwise from cluster 0 at the top, ordered (up to 8 clusters) to keep clusters
+        joined by an edge close; each cluster's nodes on a small circle, its first node
+        facing the middle. ``"spring"``: :func:`networkx.spring_layout` with ``seed``,
+        every cluster's members tied by extra springs.
     seed : int
         Seed of the spring layout (ignored by ``"clusters"``).
 
@@ -343,10 +342,9 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
                  cluster_kw=None, fontsize=8, max_size=(MAX_DRAWN_NODES, MAX_DRAWN_EDGES)):
     """Draw the clustered digraph (Fig. 1(a), Fig. 2 left of the paper).
 
-    Nodes in their cluster's colour (:func:`cluster_colors`), each cluster
-    outlined, every edge ``k -> l`` (``net.adjacency[l, k] > 0``, eq. (2))
-    an arrow from k to l whose width grows with its weight; reciprocal edges
-    bend to opposite sides.
+    Nodes in their cluster's colour (:func:`cluster_colors`), each cluster outlined,
+    every edge ``k -> l`` (``net.adjacency[l, k] > 0``, eq. (2)) an arrow from k to l
+    whose width grows with its weight; reciprocal edges bend to opposite sides.
 
     Parameters
     ----------
@@ -389,12 +387,11 @@ def plot_network(net, ax=None, *, pos=None, seed=0, one_based=False, label=None,
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"nodes"`` (PathCollection, offset l = node l),
-        ``"edges"`` (FancyArrowPatch list, in the order of
-        ``"edge_list"``, the ``(source, target, weight)`` tuples),
-        ``"clusters"`` (one patch per cluster), ``"node_labels"``,
-        ``"edge_labels"``, ``"cluster_names"`` (Text lists) and
-        ``"positions"`` (the (L, 2) array used).
+        ``artists``: ``"nodes"`` (PathCollection, offset l = node l), ``"edges"``
+        (FancyArrowPatch list, in the order of ``"edge_list"``, the ``(source, target,
+        weight)`` tuples), ``"clusters"`` (one patch per cluster), ``"node_labels"``,
+        ``"edge_labels"``, ``"cluster_names"`` (Text lists) and ``"positions"`` (the (L,
+        2) array used).
 
     Raises
     ------

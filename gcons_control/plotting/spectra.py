@@ -111,16 +111,14 @@ def plot_spectrum(net, ax=None, *, delta=None, A=None, B=None, K=None, agent=Non
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"laplacian"``, ``"quotient"``, ``"reduced"`` (markers:
-        xdata real parts, ydata imaginary parts), ``"min_re_reduced"``,
-        ``"lambda_underline"``, ``"half_inverse_delta"`` (vertical lines) and
-        ``"poles"`` (list of Line2D).
+        ``artists``: ``"laplacian"``, ``"quotient"``, ``"reduced"`` (markers: xdata real
+        parts, ydata imaginary parts), ``"min_re_reduced"``, ``"lambda_underline"``,
+        ``"half_inverse_delta"`` (vertical lines) and ``"poles"`` (list of Line2D).
 
     Raises
     ------
     ParameterError
-        Some but not all of ``A``, ``B``, ``K``, ``delta``; wrong number of
-        axes.
+        Some but not all of ``A``, ``B``, ``K``, ``delta``; wrong number of axes.
     DimensionError
         ``A``, ``B``, ``K`` of inconsistent shapes.
     DenseTooLargeError
@@ -258,8 +256,7 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
     Returns
     -------
     ConsensusPlot
-        ``artists["modes"]`` (one Line2D per marker set) and
-        ``artists["abscissa"]``.
+        ``artists["modes"]`` (one Line2D per marker set) and ``artists["abscissa"]``.
 
     Raises
     ------
@@ -343,8 +340,7 @@ def plot_port_root_locus(result, ax=None, *, title=None, legend_loc=None, figsiz
     -------
     ConsensusPlot
         ``artists["stable"]``, ``artists["unstable"]`` (Line2D lists),
-        ``artists["modes"]`` (one Line2D per marked mode) and
-        ``artists["boundary"]``.
+        ``artists["modes"]`` (one Line2D per marked mode) and ``artists["boundary"]``.
 
     Raises
     ------

@@ -351,8 +351,7 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
         None or True: one legend row above the first panel.
     figsize : (float, float), optional
     line_kw : dict, optional
-        `matplotlib.lines.Line2D` keywords of every line (``linewidth``
-        default 1.0).
+        `matplotlib.lines.Line2D` keywords of every line (``linewidth`` default 1.0).
     cluster_kw : dict, optional
         ``cmap`` (:func:`cluster_colors`); ``max_drawn``: above this many
         clusters (default 20; None: all) an evenly spaced sample is drawn,
@@ -361,20 +360,18 @@ def plot_trajectories(response, ax=None, *, net=None, components=None, time_wind
     Returns
     -------
     ConsensusPlot
-        ``lines[p, 0]``: the Line2D of panel p, one per row (or, with
-        envelopes, upper and lower per cluster drawn).  ``artists``:
-        ``"kind"``, ``"components"``, ``"clusters"`` (drawn),
-        ``"legend_handles"``, ``"envelope"`` (bool), ``"envelope_window"``
-        (s or None), ``"bands"`` (per panel) and ``"colorbar"``.
+        ``lines[p, 0]``: the Line2D of panel p, one per row (or, with envelopes, upper
+        and lower per cluster drawn).  ``artists``: ``"kind"``, ``"components"``,
+        ``"clusters"`` (drawn), ``"legend_handles"``, ``"envelope"`` (bool),
+        ``"envelope_window"`` (s or None), ``"bands"`` (per panel) and ``"colorbar"``.
 
     Raises
     ------
     DimensionError
         The rows do not match the network.
     ParameterError
-        No ``net``, a bad component, an empty time window, a wrong number of
-        axes, a bad ``envelope``, an unknown key of ``line_kw`` or
-        ``cluster_kw``.
+        No ``net``, a bad component, an empty time window, a wrong number of axes, a bad
+        ``envelope``, an unknown key of ``line_kw`` or ``cluster_kw``.
     ParameterTypeError
         ``response`` is not a time response; ``line_kw``, ``cluster_kw`` not
         dicts; ``title`` not a string.
@@ -520,10 +517,9 @@ def plot_cluster_separation(response, ax=None, *, net=None, time_window=None,
     legend_loc : str, int or bool, optional
         Default ``"lower left"``; ``"outside"``: right of the axes; False: none.
     line_kw : dict, optional
-        `matplotlib.lines.Line2D` keywords of the separation lines
-        (``linewidth`` default 1.2, the last cluster's; earlier clusters'
-        lines are wider, up to 2.5 times, so coinciding curves stay visible;
-        the spreads are 0.8 times as wide).
+        `matplotlib.lines.Line2D` keywords of the separation lines (``linewidth``
+        default 1.2, the last cluster's; earlier clusters' lines are wider, up to 2.5
+        times, so coinciding curves stay visible; the spreads are 0.8 times as wide).
 
     Returns
     -------
@@ -651,10 +647,9 @@ def plot_consensus_groups(result, ax=None, *, net=None, components=(0, 1),
     Returns
     -------
     ConsensusPlot
-        ``artists``: ``"states"`` (PathCollection, offset i = cluster i),
-        ``"errors"`` (one Circle per cluster, None where unknown; or the
-        ErrorbarContainer for ``n = 1``), ``"group_labels"`` (one Text per
-        group) and ``"groups"``.
+        ``artists``: ``"states"`` (PathCollection, offset i = cluster i), ``"errors"``
+        (one Circle per cluster, None where unknown; or the ErrorbarContainer for ``n =
+        1``), ``"group_labels"`` (one Text per group) and ``"groups"``.
 
     Raises
     ------

@@ -84,10 +84,9 @@ def closed_loop(*args, inputs="states", outputs="states", name=None, dense_limit
     delta : float
         Coupling strength of eq. (2), finite and > 0.
     inputs : {"states", "agents", "clusters"}, sequence of agents, or None
-        The exogenous inputs: ``w_<node>[j]`` on every state equation (default,
-        a square system for `control.pole_zero_plot`), ``u_<node>[k]`` through
-        ``B``, one leader input ``u_<cluster>[k]`` per cluster, the agents
-        named, or none.
+        The exogenous inputs: ``w_<node>[j]`` on every state equation (default, a square
+        system for `control.pole_zero_plot`), ``u_<node>[k]`` through ``B``, one leader
+        input ``u_<cluster>[k]`` per cluster, the agents named, or none.
     outputs : {"states", "cluster_means", "cluster_errors"} or sequence of agents
         Every state (default), the cluster means, the errors of eq. (9), or the
         states of the agents named.

@@ -291,9 +291,8 @@ class CouplingBounds(Result):
     Attributes
     ----------
     group, pattern : float
-        ``1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``1 / (2
-        lambda_underline)`` (eq. (23)); 0.0 for an empty spectrum, nan in
-        discrete time.
+        ``1 / (2 min Re lambda(L-hat))`` (eq. (17)) and ``1 / (2 lambda_underline)``
+        (eq. (23)); 0.0 for an empty spectrum, nan in discrete time.
     min_re_reduced, lambda_underline : float
         The values that set them.
     min_re_reduced_eigenvalue, lambda_underline_eigenvalue : complex

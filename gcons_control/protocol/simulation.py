@@ -370,10 +370,9 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
              krylov_dim=None, name=None, dense_limit=None, dt=None, progress=True):
     """Simulate the closed-loop network (4) from ``initial_state``, with an optional input.
 
-    ``simulate(agent, net, delta, timepts, initial_state)`` or ``simulate(A, B,
-    K, net, delta, timepts, initial_state)``, with python-control's names and
-    order: ``x' = M x + B_cl u``, ``M = I_L (x) A - delta L (x) BK`` (``x(k+1)``
-    in discrete time).
+    ``simulate(agent, net, delta, timepts, initial_state)`` or ``simulate(A, B, K, net,
+    delta, timepts, initial_state)``, with python-control's names and order: ``x' = M x
+    + B_cl u``, ``M = I_L (x) A - delta L (x) BK`` (``x(k+1)`` in discrete time).
 
     Parameters
     ----------
