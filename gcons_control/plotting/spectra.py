@@ -285,21 +285,17 @@ def plot_modal_poles(result, ax=None, *, max_modes=8, title=None, legend_loc=Non
                         f"{type(result).__name__}")
     max_modes = check_int(max_modes, "max_modes", minimum=1)
     loc = legend_loc_of(legend_loc, title, "best")
-    order = np.argsort(-np.asarray(result.abscissas, dtype=float), kind="stable")
+    order = np.argsort(-np.asarray(result.abscissas, dtype=float), kind="stable").tolist()
+    k = len(order) if len(order) <= max_modes else max_modes - 1    # modes on their own
+    poles = [np.asarray(result.poles[i], dtype=complex).ravel() for i in order]
+    pair = np.asarray(result.conjugate_pair)
     sets = []
-    for k, i in enumerate(order.tolist()):
-        p = np.asarray(result.poles[i], dtype=complex).ravel()
+    for i, p in zip(order[:k], poles):
         lam = complex(result.eigenvalues[i])
-        pair = bool(np.asarray(result.conjugate_pair)[i])
-        name = (f"{lam.real:.4g} ± {abs(lam.imag):.4g}j" if pair
-                else f"{lam.real:.4g}")
-        if k < max_modes - 1 or len(order) <= max_modes:
-            sets.append((f"λ = {name}", p))
-        else:
-            rest = np.concatenate([np.asarray(result.poles[j], dtype=complex).ravel()
-                                   for j in order[k:].tolist()])
-            sets.append((f"{len(order) - k} more modes", rest))
-            break
+        sets.append((f"λ = {lam.real:.4g} ± {abs(lam.imag):.4g}j" if pair[i]
+                     else f"λ = {lam.real:.4g}", p))
+    if k < len(order):
+        sets.append((f"{len(order) - k} more modes", np.concatenate(poles[k:])))
     fig, axs, a, lines = single_axes(ax, figsize or (4.8, 3.8), "plot_modal_poles")
     modes = _pole_markers(a, sets, lines[0, 0])
     a.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
