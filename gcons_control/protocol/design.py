@@ -74,11 +74,8 @@ def _uncontrollable_unstable_modes(A, B, pbh_tol, discrete=False):
     eig = np.linalg.eigvals(A)
     na, nb = np.linalg.norm(A, 2), np.linalg.norm(B, 2)
     margin = _tolerances.HURWITZ_RTOL * na
-    if discrete:
-        unstable = eig[np.abs(eig) >= 1.0 - margin]
-    else:
-        # the closed right half-plane: not left of the Hurwitz margin
-        unstable = eig[eig.real >= -margin]
+    # outside the open unit disc, or the closed right half-plane (not left of the margin)
+    unstable = eig[np.abs(eig) >= 1.0 - margin] if discrete else eig[eig.real >= -margin]
     Bs = B * (na / nb) if na > 0 and nb > 0 else B
     scale = np.linalg.norm(np.hstack([A, Bs]), 2)
     return [complex(lam) for lam in unstable
@@ -653,16 +650,12 @@ def observer_protocol(sys_or_A, B=None, C=None, net=None, *, Q=None, R=None, QN=
         Input and measurement matrices when ``sys_or_A`` is ``A`` (``D = 0``).
     net : ClusteredNetwork, optional
         When given, ``.bounds`` holds the coupling bounds on it.
-    Q, R : array_like, optional
-        Weights of the control Riccati equation (default identities).
     QN, RN : array_like, optional
         Weights of the filter Riccati equation, as in `control.lqe`.
     dt : None, 0, True or float, optional
         Sampling time with python-control's meaning (default the model's).
-    method, dense_limit : optional
-        Spectral method and dense-size guard for the bounds.
-    pbh_tol, weight_tol : float, optional
-        As in :func:`consensus_gain` (also for detectability, ``QN`` and ``RN``).
+    Q, R, method, dense_limit, pbh_tol, weight_tol : optional
+        As in :func:`coupling_bounds` (the tolerances also for detectability, ``QN``, ``RN``).
 
     Returns
     -------
