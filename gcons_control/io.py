@@ -39,16 +39,9 @@ from ._validation import check_choice
 from .exceptions import ClusteringError, FileFormatError, ParameterError, ParameterTypeError
 from .graph.network import ClusteredNetwork
 
-__all__ = [
-    "CLUSTER_FORMATS",
-    "DEFAULT_CLUSTER_ATTRIBUTE",
-    "GRAPH_FORMATS",
-    "MAX_INT_DIGITS",
-    "MAX_JSON_DEPTH",
-    "read_clusters",
-    "read_network",
-    "write_network",
-]
+__all__ = ["CLUSTER_FORMATS", "DEFAULT_CLUSTER_ATTRIBUTE", "GRAPH_FORMATS",
+           "MAX_INT_DIGITS", "MAX_JSON_DEPTH", "read_clusters", "read_network",
+           "write_network"]
 
 #: Graph file formats and the suffixes that select them when ``format=None``.
 GRAPH_FORMATS = {

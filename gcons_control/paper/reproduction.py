@@ -34,17 +34,9 @@ from ..protocol import (admissible_coupling, consensus_gain, consensus_groups,
                         coupling_bounds, modal_stability, random_initial_state, simulate)
 from .example import harmonic_oscillator, paper_network
 
-__all__ = [
-    "paper_comparison",
-    "write_paper_figures",
-    "PaperComparison",
-    "PAPER_PUBLISHED",
-    "DEFAULT_SEED",
-    "PAPER_HORIZON",
-    "LONG_HORIZON",
-    "SAMPLES_PER_SECOND",
-    "SAMPLING_PERIODS",
-]
+__all__ = ["paper_comparison", "write_paper_figures", "PaperComparison", "PAPER_PUBLISHED",
+           "DEFAULT_SEED", "PAPER_HORIZON", "LONG_HORIZON", "SAMPLES_PER_SECOND",
+           "SAMPLING_PERIODS"]
 
 #: Every number the paper publishes for its example (Section IV-B), as printed.
 PAPER_PUBLISHED = {

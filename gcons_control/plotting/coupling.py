@@ -26,12 +26,8 @@ from .._validation import check_delta, check_positive
 from ._figure import (ConsensusPlot, figure_and_axes, legend_loc_of, line_array,
                       place_legend, set_title, single_axes)
 
-__all__ = [
-    "plot_consensus_region",
-    "plot_pattern_vs_coupling",
-    "plot_admissible_coupling",
-    "plot_coupling_vs_sampling",
-]
+__all__ = ["plot_consensus_region", "plot_pattern_vs_coupling", "plot_admissible_coupling",
+           "plot_coupling_vs_sampling"]
 
 
 def _overlay_points(net, delta):

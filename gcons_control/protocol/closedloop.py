@@ -31,23 +31,11 @@ import control
 from .. import _routes
 from .._validation import check_choice, check_delta, check_network, warn_if_stable
 from ..exceptions import ParameterError
-from ._signals import (
-    InputMap,
-    OutputMap,
-    Signals,
-    autonomous_ss,
-    closed_loop_ss,
-    state_matrix,
-    state_space,
-)
+from ._signals import (InputMap, OutputMap, Signals, autonomous_ss, closed_loop_ss,
+                       state_matrix, state_space)
 from .agent import agent_arguments
 
-__all__ = [
-    "closed_loop",
-    "error_system",
-    "closed_loop_operator",
-    "KroneckerOperator",
-]
+__all__ = ["closed_loop", "error_system", "closed_loop_operator", "KroneckerOperator"]
 
 
 def _check_states(nstates, what, dense_limit):

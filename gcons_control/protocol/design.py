@@ -32,38 +32,19 @@ import control
 
 from .. import _riccati, _stability, _tolerances
 from .._tolerances import PBH_RTOL, WEIGHT_RTOL
-from .._validation import (
-    as_matrix,
-    check_agent,
-    check_choice,
-    check_dt,
-    check_network,
-    check_progress,
-    check_tol,
-    is_discrete,
-    shape_error,
-    warn_if_stable,
-)
+from .._validation import (as_matrix, check_agent, check_choice, check_dt, check_network,
+                           check_progress, check_tol, is_discrete, shape_error,
+                           warn_if_stable)
 from .._progress import honours_progress
 from .._results import Result
 from .agent import as_statespace, agent_port
-from ..exceptions import (
-    HurwitzWarning,
-    NotConsensusableError,
-    ParameterTypeError,
-    ParameterError,
-)
+from ..exceptions import (HurwitzWarning, NotConsensusableError, ParameterTypeError,
+                          ParameterError)
 from ..graph.spectral import eigenvalues
 from ._spectra import not_consensusable_message, paper_bounds
 
-__all__ = [
-    "consensus_gain",
-    "coupling_bounds",
-    "CouplingBounds",
-    "is_stabilizable",
-    "observer_protocol",
-    "ObserverProtocol",
-]
+__all__ = ["consensus_gain", "coupling_bounds", "CouplingBounds", "is_stabilizable",
+           "observer_protocol", "ObserverProtocol"]
 
 
 # Stabilizability and the gain of eq. (16)

@@ -29,40 +29,19 @@ from .. import _routes, _tolerances
 from .._memo import NetworkMemo
 from .._results import Result, to_json
 from .._progress import honours_progress, progress_bar
-from .._validation import (
-    as_float_array,
-    check_agent,
-    check_choice,
-    check_delta,
-    check_network,
-    check_progress,
-    check_timepts,
-    check_tol,
-    check_x0,
-    is_discrete,
-    warn_if_stable,
-)
+from .._validation import (as_float_array, check_agent, check_choice, check_delta,
+                           check_network, check_progress, check_timepts, check_tol,
+                           check_x0, is_discrete, warn_if_stable)
 from ..exceptions import (DenseTooLargeError, DimensionError, DivergenceWarning, ParameterError,
                           ParameterTypeError, warn)
 from .agent import AgentPort, agent_arguments
-from ._integrators import (
-    CHUNK_NUMBERS,
-    Forcing,
-    krylov_run,
-    recursion_run,
-)
+from ._integrators import (CHUNK_NUMBERS, Forcing, krylov_run, recursion_run)
 from .closedloop import KroneckerOperator
 from ._signals import NONLINEAR_OUTPUTS, OUTPUT_KINDS, InputMap, OutputMap, Signals, closed_loop_ss
 from ._spectra import dense
 
-__all__ = [
-    "simulate",
-    "predicted_trajectory",
-    "random_initial_state",
-    "ConsensusResponse",
-    "OUTPUT_LIMIT_BYTES",
-    "OUTPUT_MODES",
-]
+__all__ = ["simulate", "predicted_trajectory", "random_initial_state", "ConsensusResponse",
+           "OUTPUT_LIMIT_BYTES", "OUTPUT_MODES"]
 
 #: Largest output array :func:`simulate` allocates (bytes, 2 GiB); above
 #: it a ``DenseTooLargeError`` suggests a reduced ``outputs``.
