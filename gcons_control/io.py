@@ -1409,6 +1409,10 @@ def write_network(net, graph_path, clusters_path=None, *, format=None, weight="w
     weight : str
         Name of the weight column or edge attribute.
 
+    Returns
+    -------
+    None
+
     Raises
     ------
     ParameterTypeError

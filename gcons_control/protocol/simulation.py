@@ -27,7 +27,7 @@ import control
 
 from .. import _routes, _tolerances
 from .._memo import NetworkMemo
-from .._results import Result, to_json
+from .._results import to_json
 from .._progress import honours_progress, progress_bar
 from .._validation import (as_float_array, check_agent, check_choice, check_delta,
                            check_network, check_progress, check_timepts, check_tol,
@@ -140,7 +140,13 @@ class ConsensusResponse(control.TimeResponseData):
         return (f"ConsensusResponse(outputs_kind={self.outputs_kind!r}, "
                 f"n_agents={self.net.n_agents}, points={t.size})")
 
-    _repr_pretty_, _repr_html_ = Result._repr_pretty_, Result._repr_html_
+    def _repr_pretty_(self, p, cycle):
+        p.text(repr(self) if cycle else str(self))
+
+    def _repr_html_(self):
+        import html
+
+        return f"<pre>{html.escape(str(self))}</pre>"
 
     def to_dict(self):
         """A JSON-ready summary (not the arrays)."""
