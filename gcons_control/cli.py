@@ -45,6 +45,7 @@ Directed Graphs", Section II-C, Assumption 1, Theorems 1-2, Section IV-B.
 """
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -510,11 +511,8 @@ def _emit(text, stream):
             stream.write(text + "\n")
         stream.flush()
     except BrokenPipeError:
-        try:
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, stream.fileno())
-        except (OSError, ValueError, AttributeError):
-            pass
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
 
 
 def _run(args):

@@ -21,6 +21,7 @@ Liu & Wong, "Group Consensus of Linear Multi-agent Systems under Nonnegative
 Directed Graphs".
 """
 
+import contextlib
 import csv
 import errno
 import json
@@ -874,8 +875,7 @@ def _json_entry_line(text, k, kind):
 
 def _read_json_clusters(path):
     data, text = _load_json(path)
-    groups = {}
-    where = {}
+    groups, where = {}, {}
 
     def place(k, kind):
         return lambda: _json_entry_line(text, k, kind)
@@ -1365,10 +1365,8 @@ def _write_files(jobs):
             temps.remove(tmp)
     finally:
         for tmp in temps:
-            try:
+            with contextlib.suppress(OSError):
                 os.unlink(tmp)
-            except OSError:
-                pass
 
 
 def _same_file(a, b):

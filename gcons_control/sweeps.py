@@ -8,6 +8,7 @@ do not depend on the executor, the workers or ``chunksize``.
 """
 
 import concurrent.futures as cf
+import contextlib
 import itertools
 import numbers
 import pickle
@@ -156,10 +157,8 @@ def _stop(executor, own, futures):
         return
     executor.shutdown(wait=False, cancel_futures=True)
     for proc in list((getattr(executor, "_processes", None) or {}).values()):
-        try:
+        with contextlib.suppress(OSError, AttributeError, ValueError):
             proc.terminate()
-        except (OSError, AttributeError, ValueError):
-            pass
 
 
 def _chunks_done(executor, fn, chunks, futures, processes):

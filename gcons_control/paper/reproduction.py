@@ -611,10 +611,9 @@ def _long_figure(cmp):
     axs["last"].sharey(axs["first"])
     # one legend for both windows, right of the last one (beside the separation
     # panel's), where it covers no curve
-    plot_trajectories(resp, net=net, ax=axs["first"], components=[0], time_window=(0, win),
-                      envelope=False, one_based=True, legend_loc=False)
-    plot_trajectories(resp, net=net, ax=axs["last"], components=[0], time_window=(T - win, T),
-                      envelope=False, one_based=True, legend_loc=False)
+    for key, window in (("first", (0, win)), ("last", (T - win, T))):
+        plot_trajectories(resp, net=net, ax=axs[key], components=[0], time_window=window,
+                          envelope=False, one_based=True, legend_loc=False)
     axs["last"].legend([Line2D([], [], color=c) for c in cluster_colors(net.n_clusters)],
                        [f"C{i + 1}" for i in range(net.n_clusters)], loc="upper left",
                        bbox_to_anchor=(1.01, 1.0), fontsize="small")
