@@ -1,23 +1,8 @@
 """Argument checks shared by every layer (private): one rule per kind of argument.
 
-Each check runs before any computation, raises a class from
+Each check runs before any work, raises a class from
 :mod:`gcons_control.exceptions` naming the argument, and never modifies the
-caller's data (copies are made where data is kept).
-
-Scalars, one rule each: a real number (:func:`check_real`; a ``str`` or a
-``bool`` is never a number), a positive real (:func:`check_positive`; the
-coupling strength :func:`check_delta`), a tolerance (:func:`check_tol`), an
-integer (:func:`check_int`), a switch (:func:`check_bool`; ``progress`` by
-:func:`check_progress`), one of a few strings (:func:`check_choice`), a range
-``(low, high)`` (:func:`check_range`) and a random seed (:func:`check_seed`).
-Graph layer: :func:`as_adjacency`; the dense-size guard is
-:func:`gcons_control._routes.check_dense_size`.  Protocol layer: the agent
-model and gain (:func:`check_plant`, :func:`check_system`,
-:func:`check_agent`), the network (:func:`check_network`), initial states and
-time points (:func:`check_x0`, :func:`check_timepts`) and the
-:class:`~gcons_control.exceptions.HurwitzWarning` (:func:`warn_if_stable`).
-This module imports numpy and scipy only, never ``control`` or
-``matplotlib``.
+caller's data.  Imports numpy and scipy only.
 """
 
 import math
@@ -31,7 +16,7 @@ import scipy.sparse as sp
 
 from ._results import read_only
 from ._routes import uniform_step
-from ._stability import hurwitz_margin
+from ._stability import hurwitz_margin, schur_margin
 from .exceptions import (
     DimensionError,
     HurwitzWarning,
@@ -43,16 +28,8 @@ from .exceptions import (
 __all__ = []
 
 
-# ---------------------------------------------------------------------------
-# scalars: one rule per kind of argument
-# ---------------------------------------------------------------------------
-
 def _real_number(value, name):
-    """``value`` as a float if it is a real number, else ParameterTypeError.
-
-    Python and numpy reals and 0-d real arrays are numbers; a ``bool`` (a
-    switch) and a ``str`` (text, even ``"2.5"``) are not.
-    """
+    """``value`` as a float if it is a real number (never a bool or str), else ParameterTypeError."""
     if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
         value = value.item()
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
@@ -92,11 +69,8 @@ def check_tol(tol, name, default):
 
 
 def check_int(value, name, *, minimum=None, optional=False, error=ParameterError):
-    """``value`` as a Python int >= ``minimum`` (None passes with ``optional``).
-
-    A ``bool`` and a float (even ``2.0``) are not integers
-    (ParameterTypeError); below ``minimum`` raises ``error``.
-    """
+    """``value`` as a Python int >= ``minimum`` (not a bool or float; None passes
+    with ``optional``); below ``minimum`` raises ``error``."""
     if optional and value is None:
         return None
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
@@ -157,13 +131,8 @@ def check_seed(seed, name="seed"):
 
 
 def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
-    """Validate an adjacency matrix.
-
-    Returns ``(csr, dense_or_None)``: a float64 read-only ``csr_array`` copy
-    (:func:`gcons_control._results.read_only`) with duplicates summed and
-    explicit zeros removed, and, for dense input, a read-only float64 copy
-    of the input.
-    """
+    """``(csr, dense_or_None)``: read-only float64 copies of a valid adjacency
+    (canonical CSR without explicit zeros; the dense copy for dense input)."""
     if self_loops not in ("raise", "ignore"):
         raise ParameterError(
             f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
@@ -226,8 +195,7 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
 
 
 def _check_in_degrees(csr, name):
-    """Finite weights whose sum in a row (an in-degree, the diagonal of L)
-    overflows to inf: refused, as no matrix of the paper is then finite."""
+    """Refuse finite weights whose row sum (an in-degree) overflows to inf."""
     with np.errstate(over="ignore"):
         if csr.data.sum() <= np.finfo(np.float64).max / 2:
             return          # nonnegative weights: no row sum comes near overflow
@@ -262,18 +230,9 @@ def _check_values(values, name):
             f"{values.min():g}); the paper's graphs are nonnegative")
 
 
-# ---------------------------------------------------------------------------
-# control layer: agent model, gain, coupling strength, network, x0, timepts
-# ---------------------------------------------------------------------------
-
 def as_float_array(M, name, *, strict_dtype=False):
-    """Return a float64 *copy* of ``M``; reject complex, NaN and inf.
-
-    Any array numpy casts to float is accepted (object arrays of numbers,
-    numeric strings); with ``strict_dtype`` only bool, integer and float
-    dtypes are (a TypeError otherwise), as :mod:`gcons_control.protocol.admissible`
-    and :mod:`gcons_control.protocol.pattern` require.
-    """
+    """A float64 copy of ``M`` (complex, NaN and inf refused); anything numpy casts
+    to float, or with ``strict_dtype`` only bool, integer and float dtypes."""
     if sp.issparse(M):
         M = M.toarray()
     try:
@@ -320,11 +279,7 @@ def as_matrix(M, name, *, vector="column", strict_dtype=False):
 
 
 def check_state_matrix(A, *, strict_dtype=False):
-    """Float copy of the agent matrix ``A`` of eq. (1), square (n, n), n >= 1.
-
-    A 1-D ``A`` is read as a row; ``strict_dtype`` as in
-    :func:`as_float_array`.
-    """
+    """Float copy of the agent matrix ``A`` of eq. (1), square (n, n), n >= 1."""
     A = as_matrix(A, "A", vector="row", strict_dtype=strict_dtype)
     if A.shape[0] != A.shape[1] or A.shape[0] == 0:
         n = max(A.shape[0], 1)
@@ -345,12 +300,8 @@ def check_plant(A, B, *, strict_dtype=False):
 
 
 def check_dt(dt, name="dt"):
-    """The sampling time with python-control's meaning.
-
-    ``0`` (or ``None``, ``False``): continuous time; ``True``: discrete
-    time with an unspecified period; a positive number: discrete time
-    with that period.  Returns ``0``, ``True`` or a positive float.
-    """
+    """The sampling time as python-control means it: ``0`` (also None, False),
+    ``True`` (discrete, unspecified period) or a positive float."""
     if dt is None or dt is False:
         return 0
     if dt is True:
@@ -372,15 +323,8 @@ def is_discrete(dt):
 
 
 def check_agent(A, B=None, dt=None, *, strict_dtype=False, need_B=True):
-    """The agent model (1) as float copies ``(A, B, dt)``.
-
-    ``A`` is the state matrix, or a python-control ``StateSpace`` agent
-    model (any object with ``A``, ``B`` and ``dt`` attributes): then ``B``
-    must be None (it is the system's), and the system's ``dt`` is used
-    unless ``dt`` is given, in which case the two must agree (a discrete
-    ``control.c2d`` result thus carries its sampling period into every
-    function).  ``dt`` as in :func:`check_dt`.
-    """
+    """The agent model (1) as float copies ``(A, B, dt)``: ``A`` a state matrix, or
+    a ``StateSpace`` (then ``B`` is None and a given ``dt`` must agree with its own)."""
     if hasattr(A, "A") and hasattr(A, "B") and hasattr(A, "dt") \
             and not isinstance(A, np.ndarray):
         sys = A
@@ -407,22 +351,10 @@ def check_agent(A, B=None, dt=None, *, strict_dtype=False, need_B=True):
 
 
 def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
-    """Warn (:class:`~gcons_control.exceptions.SamplingWarning`) when bare
-    matrices do not look like the time domain ``dt`` says.
-
-    With a discrete ``dt`` the arrays must already be the sampled ``A_d``;
-    an eigenvalue ``mu`` of a sampling fine enough to follow every mode has
-    ``mu != 0``, ``|arg mu| <= 1`` (at least ``2 pi`` samples per period) and
-    ``log |mu| <= 1`` (growth below ``e`` per step).  An eigenvalue
-    outside that (e.g. the continuous oscillator's ``+-i``, an integrator's
-    0, a stable real pole's negative value) marks continuous-time arrays.
-    The reverse slip: without ``dt`` (not even ``dt=0``), arrays whose every
-    eigenvalue lies in that region, ``|log mu| <= 1``, not all inside the
-    unit circle (a sampled agent that is not trivially Schur) and not all
-    real (a sampled oscillation ``exp(+-i w h)``) look sampled: read as
-    continuous, every mode is unstable at rate about 1.  (Real spectra such
-    as ``x' = x + u`` are not questioned: there the eigenvalues cannot tell.)
-    """
+    """SamplingWarning when bare matrices do not look like the time domain ``dt`` says."""
+    # a sampling that follows every mode has mu != 0, |arg mu| <= 1, log|mu| <= 1;
+    # without any dt, spectra all in |log mu| <= 1, not all inside the unit circle
+    # and not all real look sampled (real spectra cannot tell)
     mu = np.linalg.eigvals(A).astype(complex)
     ok = (mu != 0) & (np.abs(np.angle(mu)) <= 1) & (np.log(np.abs(mu) + (mu == 0)) <= 1)
     if is_discrete(dt) and not ok.all():
@@ -446,9 +378,7 @@ def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
 
 
 def check_system(A, B, K, *, strict_dtype=False):
-    """Float copies ``(A, B, K)``: :func:`check_plant` and the gain ``K``
-    (n_u, n), which is required (a 1-D ``K`` is read as a row).
-    ``strict_dtype`` as in :func:`as_float_array`."""
+    """Float copies ``(A, B, K)``: :func:`check_plant` and the required gain ``K`` (n_u, n)."""
     A, B = check_plant(A, B, strict_dtype=strict_dtype)
     if K is None:
         raise ParameterTypeError("K (the controller gain) is required")
@@ -459,20 +389,13 @@ def check_system(A, B, K, *, strict_dtype=False):
 
 
 def check_delta(delta):
-    """Return ``delta`` as a float; it must be a finite real number > 0
-    (:func:`check_positive`)."""
+    """``delta`` as a finite float > 0."""
     return check_positive(delta, "delta (the coupling strength of eq. (2))")
 
 
 def check_network(net, *, equitable=True, name="net"):
-    """Duck-typed check that ``net`` is a ClusteredNetwork; then Assumption 1
-    (``net.check_equitable()`` raises NotEquitableError) before any work.
-
-    Anything else is a :class:`~gcons_control.exceptions.ParameterTypeError`
-    (a TypeError) that names ``ClusteredNetwork`` and how to build one: from
-    a networkx graph by ``ClusteredNetwork.from_networkx``, from a matrix by
-    ``ClusteredNetwork(adjacency, clusters)``.
-    """
+    """``net`` if it is a ClusteredNetwork (duck-typed; else a ParameterTypeError
+    saying how to build one) satisfying Assumption 1 when ``equitable``."""
     # looked up without running a property (net.laplacian would build a copy)
     if not all(getattr_static(net, a, None) is not None
                for a in ("check_equitable", "laplacian", "clusters")):
@@ -507,9 +430,7 @@ def check_x0(x0, L, n, name="x0"):
 
 
 def check_timepts(timepts, *, equal=False):
-    """Float copy of strictly increasing 1-D time points (equally spaced
-    too with ``equal``, by :func:`gcons_control._routes.uniform_step`, as
-    ``control.initial_response`` requires)."""
+    """Float copy of strictly increasing 1-D time points (equally spaced with ``equal``)."""
     t = as_float_array(timepts, "timepts")
     if t.ndim != 1 or t.size < 1:
         raise DimensionError(
@@ -525,37 +446,18 @@ def check_timepts(timepts, *, equal=False):
     return t
 
 
-def warn_if_hurwitz(A, tol=None, *, stacklevel=3):
-    """Issue HurwitzWarning when A is Hurwitz (paper Section II-C), by the
-    one Hurwitz rule :func:`gcons_control._stability.hurwitz_margin`.
-
-    ``stacklevel=3`` points at the caller of the public function that calls
-    this directly.  Returns whether it warned.
-    """
-    hurwitz, abscissa = hurwitz_margin(A, tol)
-    if hurwitz:
-        warnings.warn(
-            f"A is Hurwitz (spectral abscissa {abscissa:.6g}): "
-            "every agent converges to zero without any coupling, the trivial "
-            "case Liu & Wong exclude (Section II-C); results are computed "
-            "anyway", HurwitzWarning, stacklevel=stacklevel)
-        return True
-    return False
-
-
-# ---------------------------------------------------------------------------
-# the trivial-case warning
-# ---------------------------------------------------------------------------
-
 def warn_if_stable(A, dt=0, tol=None, *, stacklevel=3):
-    """:func:`warn_if_hurwitz` in continuous time; in discrete time the
-    same :class:`~gcons_control.exceptions.HurwitzWarning` when ``A`` is
-    Schur (:func:`gcons_control._stability.schur_margin`): every agent then
-    converges to zero without coupling.  Returns whether it warned."""
+    """HurwitzWarning when ``A`` is Hurwitz (Schur for a discrete ``dt``): the
+    trivial case of Section II-C.  Returns whether it warned."""
     if not is_discrete(dt):
-        return warn_if_hurwitz(A, tol, stacklevel=stacklevel + 1)
-    from ._stability import schur_margin
-
+        hurwitz, abscissa = hurwitz_margin(A, tol)
+        if hurwitz:
+            warnings.warn(
+                f"A is Hurwitz (spectral abscissa {abscissa:.6g}): "
+                "every agent converges to zero without any coupling, the trivial "
+                "case Liu & Wong exclude (Section II-C); results are computed "
+                "anyway", HurwitzWarning, stacklevel=stacklevel)
+        return hurwitz
     schur, radius = schur_margin(A, tol)
     if schur:
         warnings.warn(
@@ -563,5 +465,4 @@ def warn_if_stable(A, dt=0, tol=None, *, stacklevel=3):
             "to zero without any coupling, the trivial case Liu & Wong exclude "
             "(Section II-C, in discrete time); results are computed anyway",
             HurwitzWarning, stacklevel=stacklevel)
-        return True
-    return False
+    return schur

@@ -1,37 +1,11 @@
-"""Linear solves with nonsingular M-matrices through their block-triangular form (private).
+"""Solves with nonsingular M-matrices through their block-triangular form (private).
 
-Theorem 3's final states need two kinds of solve, both with a nonsingular
-M-matrix ``M`` (a principal submatrix of a Laplacian that drops at least one
-node of every source component):
-
-* ``L_G,F U_F = -L_G,FR U_R`` on the common part F (eq. (24b) at the
-  cluster level), and
-* ``Ls[:-1, :-1]^T nu = -Ls[-1, :-1]^T`` for the left null vector of a
-  source component's block.
-
-:func:`msolve` numbers the strong components of ``M``'s digraph in a
-topological order, which makes ``M`` block lower triangular, and solves
-block row by block row:
-
-* consecutive blocks of at most :data:`DIRECT_BLOCK` rows are solved
-  together directly (dense LAPACK for a few rows, otherwise SuperLU in the
-  natural block-triangular order with diagonal pivots: the fill stays inside
-  the small blocks, and Gaussian elimination on the diagonal of an M-matrix
-  is stable);
-* a larger block (a strongly connected part of a random quotient, say) by
-  BiCGSTAB on the Jacobi-scaled system, every right-hand side at once, and,
-  if that does not converge, restarted GMRES with an incomplete-LU
-  preconditioner (``spilu``) -- no fill-reducing ordering of a random graph,
-  which is what made ``splu`` slow.
-
-Every block's solution is checked: the normwise backward error
-``||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf)`` must be at most
-``SOLVE_RTOL`` (:data:`gcons_control._tolerances.SOLVE_RTOL`, ``1e-12``), else
-:class:`~gcons_control.exceptions.ConvergenceError` names the block's size
-and the residual reached.  The tolerance is relative, so scaling ``M`` and
-``b`` changes no decision.
-
-This module imports numpy and scipy only.
+Theorem 3's final states solve ``L_G,F U_F = -L_G,FR U_R`` (eq. (24b)) and the
+left null vectors of source blocks.  :func:`msolve` orders the strong
+components topologically and solves block row by block row: runs of small
+blocks directly, a large block by Jacobi-BiCGSTAB, then ILU-GMRES; every
+block's normwise backward error must meet ``SOLVE_RTOL`` (relative: scaling
+``M`` and ``b`` changes no decision), else ConvergenceError.
 """
 
 import numpy as np
@@ -51,9 +25,8 @@ DIRECT_BLOCK = 256
 #: A run of direct blocks up to this many rows is solved by dense LAPACK.
 _DENSE_ROWS = 64
 
-#: BiCGSTAB iterations per sweep (three sweeps, then ILU-GMRES); a column
-#: stops at ``_AIM * rtol`` or after ``_STAGNATION`` iterations without
-#: halving its residual.
+#: BiCGSTAB iterations per sweep (three sweeps, then ILU-GMRES); a column stops
+#: at ``_AIM * rtol`` or after ``_STAGNATION`` iterations without halving.
 _BICGSTAB_ITER = 400
 _AIM = 0.01
 _STAGNATION = 25
@@ -65,16 +38,9 @@ _MAX_CYCLES = 60
 
 
 def topological_order(M, components=None):
-    """Strong components of ``M``'s digraph (``M[l, k] != 0``: edge k -> l)
-    in a topological order: ``(n_blocks, labels)``, every edge between two
-    blocks going from a smaller to a larger label.
-
-    scipy's strong-component labels (Pearce's algorithm) usually come in such
-    an order already; that is verified in one O(E) pass, and only otherwise
-    are the components sorted by :func:`gcons_control._components.topological_components`.
-    ``components``: the caller's ``(n_blocks, labels)`` of the strong
-    components, if known (not searched again).
-    """
+    """``(n_blocks, labels)`` of ``M``'s strong components (edge k -> l for
+    ``M[l, k] != 0``), every edge between blocks from a smaller to a larger label."""
+    # scipy's labels usually come in such an order: checked in one O(E) pass
     M = sp.csr_array(M)
     nb, lab = strong_components(M) if components is None else components
     if nb <= 1:
@@ -88,11 +54,14 @@ def topological_order(M, components=None):
     return topological_components(M)
 
 
-def _backward_error(M, x, b, norm_M):
-    r = b - M @ x
-    den = norm_M * np.abs(x).max(initial=0.0) + np.abs(b).max(initial=0.0)
-    num = np.abs(r).max(initial=0.0)
+def _ratio(num, den):
     return 0.0 if num == 0.0 else (num / den if den > 0 else np.inf)
+
+
+def _backward_error(M, x, b, norm_M):
+    """``||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf)``."""
+    return _ratio(np.abs(b - M @ x).max(initial=0.0),
+                  norm_M * np.abs(x).max(initial=0.0) + np.abs(b).max(initial=0.0))
 
 
 def _inf_norm(M):
@@ -116,12 +85,8 @@ def _safe_div(a, b):
 
 
 def _bicgstab(As, b, x, d, norm_A, rtol, maxiter):
-    """BiCGSTAB on the Jacobi-scaled system ``As = D^-1 A`` for several
-    right-hand sides at once, stored as rows: ``b``, ``x`` are ``(k, n)``
-    (in the scaled system), ``d`` the diagonal of ``A``.  A right-hand side
-    stops once its residual in A's scaling is ``_AIM`` times below the
-    backward-error target ``rtol`` (as a direct solve would be), or when it
-    stagnates; the caller checks ``rtol``."""
+    """BiCGSTAB on ``As = D^-1 A`` for the rows of ``b``, ``x`` (k, n) at once
+    (``d`` the diagonal of A); the caller checks ``rtol``."""
     k = b.shape[0]
 
     def apply(V, out):
@@ -260,9 +225,8 @@ def _check_direct(eta, rtol, what, rows):
 
 
 def _segments(M, direct_block, components=None):
-    """``M`` in a topological order of its strong components (``order``, the
-    permuted ``Mp``) and its segments ``(lo, hi, big)``: each block larger
-    than ``direct_block`` alone, runs of small blocks together."""
+    """``(order, Mp, segments)``: ``M`` permuted to topological block order and its
+    segments ``(lo, hi, big)``, a block above ``direct_block`` alone, small runs together."""
     nb, lab = topological_order(M, components)
     order = stable_order(lab)
     sizes = np.bincount(lab, minlength=nb)
@@ -279,53 +243,20 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
            components=None):
     """Solve ``M X = B`` for a nonsingular M-matrix ``M`` (sparse, square).
 
-    Parameters
-    ----------
-    M : (n, n) sparse matrix
-        Nonsingular M-matrix (positive diagonal, nonpositive off-diagonal);
-        every diagonal block of its strong components is then nonsingular.
-    B : (n,) or (n, k) array_like, or (n, k) sparse matrix
-        A sparse ``B`` gives a sparse ``X``: every block is solved only for
-        the columns of ``B`` that reach it, so the work and memory are
-        those of the nonzeros of ``X``.
-    what : str
-        The caller's name for the solve (error messages, progress bar).
-    rtol : float, optional
-        Backward-error target per block (default :data:`SOLVE_RTOL`).
-    direct_block : int, optional
-        Largest block solved directly (default :data:`DIRECT_BLOCK`); blocks
-        above it go to GMRES.
-    progress : bool
-        A progress bar over the rows solved.
-    components : (int, ndarray), optional
-        The strong components of ``M``'s digraph, ``(n_blocks, labels)``,
-        when the caller has them.
-
-    Returns
-    -------
-    ndarray, the shape of ``B`` (CSR array for a sparse ``B``)
-
-    Raises
-    ------
-    ConvergenceError
-        A block's solve misses ``rtol`` (attributes ``block_size`` and
-        ``residual``).
+    ``B`` is ``(n,)``, ``(n, k)`` or sparse (then ``X`` is CSR, each block solved
+    only for the columns that reach it); ``what`` names the solve in errors and
+    the progress bar; ``rtol`` is the backward-error target per block (default
+    ``SOLVE_RTOL``); blocks above ``direct_block`` rows (default
+    :data:`DIRECT_BLOCK`) are solved iteratively; ``components``: the caller's
+    ``(n_blocks, labels)`` of ``M``'s strong components.  Raises
+    ConvergenceError (attributes ``block_size``, ``residual``) when a block
+    misses ``rtol``.
 
     Examples
     --------
-    A 2-block lower-triangular M-matrix, the second block solved by Jacobi-BiCGSTAB
-    when forced (``direct_block=1``):
-
     >>> import numpy as np, scipy.sparse as sp
     >>> M = sp.csr_array(np.array([[2., 0, 0], [-1, 3, -1], [0, -1, 3]]))
-    >>> x = msolve(M, np.array([2., 1, 2]), direct_block=1, progress=False)
-    >>> np.allclose(M @ x, [2, 1, 2])
-    True
-
-    A sparse right-hand side: the first block is not reached by column 1
-
-    >>> X = msolve(M, sp.csr_array(np.array([[2., 0], [0, 1], [0, 2]])), progress=False)
-    >>> X.toarray().round(12)
+    >>> msolve(M, sp.csr_array(np.array([[2., 0], [0, 1], [0, 2]])), progress=False).toarray()
     array([[1.   , 0.   ],
            [0.375, 0.625],
            [0.125, 0.875]])
@@ -362,17 +293,10 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     return X.reshape(B.shape)
 
 
-# ---------------------------------------------------------------------------
-# sparse right-hand sides: each block solved for the columns that reach it
-# ---------------------------------------------------------------------------
-
-#: A run of small blocks is solved for all its active columns at once (one
-#: direct solve with a dense right-hand side) when that dense block holds at
-#: most this many times the nonzeros of its right-hand side; otherwise level
-#: by level of its block DAG, each level for its own columns.
+#: Sparse right-hand sides: a run of small blocks is solved at once on its dense
+#: active columns when those hold at most ``_DENSE_FILL`` x the nonzeros of the
+#: right-hand side or ``_DENSE_ENTRIES`` entries, else level by level.
 _DENSE_FILL = 4
-
-#: ... or when the dense block is this small anyway.
 _DENSE_ENTRIES = 1 << 16
 
 
@@ -381,16 +305,12 @@ def _csr_max(X):
 
 
 def _sparse_backward_error(A, X, B, norm_A):
-    """:func:`_backward_error` for sparse ``X`` and ``B`` (the same norms)."""
-    R = sp.csr_array(B - A @ X)
-    num = _csr_max(R)
-    den = norm_A * _csr_max(X) + _csr_max(B)
-    return 0.0 if num == 0.0 else (num / den if den > 0 else np.inf)
+    """:func:`_backward_error` for sparse ``X`` and ``B``."""
+    return _ratio(_csr_max(sp.csr_array(B - A @ X)), norm_A * _csr_max(X) + _csr_max(B))
 
 
 def _dense_on_columns(solve, rhs):
-    """``solve`` applied to the dense restriction of sparse ``rhs`` to its
-    nonzero columns; the result scattered back as CSR."""
+    """``solve`` on the dense nonzero columns of sparse ``rhs``, scattered back as CSR."""
     rhs = sp.csr_array(rhs)
     n, k = rhs.shape
     act = unique_ints(rhs.indices)
@@ -402,10 +322,8 @@ def _dense_on_columns(solve, rhs):
 
 
 def block_levels(A, lab, nb, edges=None):
-    """Levels of the block DAG of a block lower-triangular ``A`` (block labels
-    ``lab`` in topological order): level 0 hears no other block, level k only
-    levels below k.  Returns the level of each block.  ``edges``: the
-    caller's ``(a, b)`` arrays of the edges between blocks, ``a < b``."""
+    """The level of each block in the block DAG of ``A`` (``lab`` topological;
+    ``edges``: the caller's ``(a, b)`` inter-block edges, ``a < b``)."""
     if edges is None:
         rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
         a, b = lab[A.indices], lab[rows]          # edge block a -> block b, a <= b
@@ -445,9 +363,7 @@ def block_levels(A, lab, nb, edges=None):
 
 
 def _run_by_levels(A, rhs):
-    """A run of small blocks (``A`` block lower triangular, sparse ``rhs``),
-    level by level of its block DAG: 1 x 1 blocks of a level by one division,
-    larger ones each by a dense solve on its own columns."""
+    """A run of small blocks solved level by level of its block DAG (sparse ``rhs``)."""
     nb, lab = topological_order(A)
     level = block_levels(A, lab, nb)
     node_level = level[lab]
@@ -483,9 +399,7 @@ def _run_by_levels(A, rhs):
 
 
 def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
-    """:func:`msolve` for a sparse ``B``: the same block-triangular segments,
-    each solved only for the columns of its right-hand side (after the
-    solved blocks' contribution), so only the nonzeros of ``X`` are formed."""
+    """:func:`msolve` for a sparse ``B``, each segment solved only for its active columns."""
     n = M.shape[0]
     B = sp.csr_array(B, dtype=np.float64)
     if B.ndim != 2 or B.shape[0] != n:
@@ -501,9 +415,8 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
         x = B.data * (1.0 / dr)
         X = sp.csr_array((x, B.indices.copy(), B.indptr.copy()), shape=B.shape)
         X.eliminate_zeros()
-        num = float(np.abs(B.data - dr * x).max(initial=0.0))
-        den = float(np.abs(d).max()) * _csr_max(X) + _csr_max(B)
-        _check_direct(0.0 if num == 0.0 else (num / den if den > 0 else np.inf), rtol, what, n)
+        _check_direct(_ratio(float(np.abs(B.data - dr * x).max(initial=0.0)),
+                             float(np.abs(d).max()) * _csr_max(X) + _csr_max(B)), rtol, what, n)
         return X
     order, Mp, segments = _segments(M, direct_block, components)
     Bp = sp.csr_array(B[order])
