@@ -1,19 +1,8 @@
 """The quotient graph (Definition 2), the reduced Laplacian L-hat (eqs. (10)-(13))
 and the similarity transform of Lemma 2 (eqs. (14)-(15)).
 
-The quotient weights ``alpha_ij`` and ``L_G`` themselves are properties of
-the network (:attr:`ClusteredNetwork.quotient_adjacency
-<gcons_control.graph.network.ClusteredNetwork.quotient_adjacency>`,
-``quotient_laplacian``); this module builds what is made of them: the
-quotient as a networkx graph, ``L-hat`` in its three forms (dense
-property, sparse matrix, LinearOperator) and the transform ``T``.
-
-``L-hat`` is ``L~ - R Gamma``: ``L~`` the rows and columns of L at the
-non-representative nodes, ``Gamma`` the rows of the representatives on
-those columns (eq. (11)) and ``R`` the ``(L - N, N)`` indicator of each
-row's cluster -- a sparse matrix plus a rank-N update.
-
-This module imports numpy, scipy and networkx only.
+``L-hat = L~ - R Gamma`` (a sparse matrix plus a rank-N update) in three forms:
+the dense property of the network, a sparse matrix and a LinearOperator.
 """
 
 from dataclasses import dataclass
@@ -37,20 +26,11 @@ _memo = NetworkMemo()
 class Lemma2Transform(Result):
     """The similarity transform of Lemma 2 and the matrices it produces.
 
-    With ``order`` the cluster-by-cluster node order of eq. (5) and
-    ``S = blkdg{S_1, ..., S_N}``, ``S_i = [[1, 0], [1, I]]``:
-
-    * ``partitioned`` is L in the block form of eq. (5),
-    * ``similar = S^-1 @ partitioned @ S`` is eq. (14),
-    * ``block_triangular = similar[perm][:, perm]`` is eq. (15),
-      ``[[L_G, Gamma], [0, L_hat]]``.
-
-    ``T`` and ``T_inv`` do all of it in the user's node order:
-    ``T_inv @ L @ T == block_triangular``. The columns of ``T`` are the
-    cluster indicator vectors followed by the unit vectors of the
-    non-representative nodes; row ``i < N`` of ``T_inv`` reads the
-    representative of cluster i, row ``N + r`` the difference
-    ``x_l - x_rep`` of the error system (9).
+    ``partitioned`` is L in the cluster order ``order`` of eq. (5), ``similar =
+    S_inv @ partitioned @ S`` eq. (14) (``S = blkdg{[[1, 0], [1, I]]}``) and
+    ``block_triangular = similar[perm][:, perm] = [[L_G, Gamma], [0, L_hat]]``
+    eq. (15), also ``T_inv @ L @ T`` in the user's node order (the columns of
+    ``T``: the cluster indicators, then the non-representatives' unit vectors).
     """
 
     order: np.ndarray
@@ -88,19 +68,10 @@ class Lemma2Transform(Result):
 def quotient_graph(net):
     """The quotient graph of Definition 2 as a :class:`networkx.DiGraph`.
 
-    Node ``i`` is cluster i (attributes ``members`` -- node names --, ``size``
-    and ``label`` -- the cluster name); the edge ``j -> i`` has ``weight =
-    alpha_ij`` (eq. (6)).  This is not networkx's ``quotient_graph``, which
-    on a digraph adds up the edges between two blocks instead of averaging
-    per receiving node.
-
-    Parameters
-    ----------
-    net : ClusteredNetwork
-
-    Returns
-    -------
-    networkx.DiGraph
+    Node ``i`` is cluster i (attributes ``members``, the node names, ``size``
+    and ``label``, the cluster name); the edge ``j -> i`` has ``weight =
+    alpha_ij`` (eq. (6)), an average per receiving node (networkx's
+    ``quotient_graph`` sums instead).
 
     Examples
     --------
@@ -136,10 +107,9 @@ def _parts(net):
 def reduced_laplacian_parts(net):
     r"""``(L~, Gamma, R)`` with ``L-hat = L~ - R @ Gamma`` (all ``csr_array``).
 
-    ``L~ = L[nr][:, nr]`` (eq. (12)), ``Gamma = L[reps][:, nr]`` (row i the
-    ``gamma_ij`` of eq. (11)), ``R[r, i] = 1`` iff row r of L-hat is a node
-    of cluster i; ``nr = net.nonrepresentatives``, ``reps =
-    net.representatives``.  Memory O(E); computed once per network.
+    ``L~ = L[nr][:, nr]`` (eq. (12)), ``Gamma = L[reps][:, nr]`` (eq. (11)),
+    ``R[r, i] = 1`` iff row r of L-hat is in cluster i (``nr``, ``reps``: the
+    network's non-representatives and representatives); kept per network.
 
     Examples
     --------
@@ -155,13 +125,8 @@ def reduced_laplacian_parts(net):
 
 
 def reduced_laplacian_sparse(net):
-    r"""L-hat of eqs. (10)-(13) as a sparse ``csr_array``.
-
-    ``L-hat_ij = L~_ij - 1 gamma_ij^T``: row ``r`` (node ``l`` of cluster i,
-    ``l`` not the representative) is row l of L minus row ``rep_i`` of L,
-    restricted to the non-representative columns.  Up to ``sum_i (l_i - 1)
-    nnz(gamma_i)`` nonzeros; :func:`reduced_laplacian_operator` avoids that
-    fill-in.
+    r"""L-hat of eqs. (10)-(13) as a sparse ``csr_array`` (row l of L minus the
+    representative's row, on the non-representative columns).
 
     Examples
     --------
@@ -179,11 +144,8 @@ def reduced_laplacian_sparse(net):
 
 
 def reduced_laplacian_operator(net):
-    """L-hat as a :class:`scipy.sparse.linalg.LinearOperator`.
-
-    ``L-hat v = L~ v - R (Gamma v)``: a sparse matrix plus a rank-N update,
-    applied without forming L-hat (memory O(E)); ``matvec``, ``rmatvec``
-    and ``matmat``.
+    """L-hat as a :class:`scipy.sparse.linalg.LinearOperator`, ``L~ v - R (Gamma v)``
+    without forming L-hat (memory O(E)).
 
     Examples
     --------
@@ -211,22 +173,9 @@ def parts_operator(A, Bm, R):
 def lemma2_transform(net, *, dense_limit=None):
     """The transform of Lemma 2: eqs. (14)-(15) and the matrix ``T``.
 
-    Parameters
-    ----------
-    net : ClusteredNetwork
-    dense_limit : int, optional
-        Dense networks give dense matrices, guarded by this size.
-
-    Returns
-    -------
-    Lemma2Transform
-        ``T_inv @ L @ T == [[L_G, Gamma], [0, L_hat]]`` (eq. (15)) under
-        Assumption 1; dense or sparse like ``net.adjacency``.
-
-    Raises
-    ------
-    DenseTooLargeError
-        A dense network above ``dense_limit``.
+    Returns a :class:`Lemma2Transform`, dense or sparse like ``net.adjacency``
+    (``T_inv @ L @ T == [[L_G, Gamma], [0, L_hat]]`` under Assumption 1); a dense
+    network above ``dense_limit`` raises DenseTooLargeError.
 
     Examples
     --------

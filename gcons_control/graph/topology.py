@@ -1,18 +1,10 @@
 """Linear-time topology of weighted digraphs (Lemma 1(c), Section II-B).
 
-Matrix functions take the *in-adjacency* ``W`` of the paper, ``W[l, k] =
-w_lk`` for the edge k -> l, as anything ``scipy.sparse.csr_array`` accepts;
+Matrix functions take the in-adjacency ``W[l, k] = w_lk`` (edge k -> l);
 network functions take a :class:`~gcons_control.graph.network.ClusteredNetwork`
-and keep their results per network.  Everything runs on
-:mod:`scipy.sparse.csgraph` (compiled, O(V + E)); nothing loops over nodes
-or edges in Python.
-
-:mod:`scipy.sparse.csgraph` reads an entry ``(i, j)`` as the edge i -> j,
-the transpose of the paper's convention: strong components do not depend
-on direction, reachability does, and these functions transpose where it
-matters.
-
-This module imports numpy and scipy only.
+and keep their results per network.  All of it runs on
+:mod:`scipy.sparse.csgraph` in O(V + E) (csgraph reads ``(i, j)`` as i -> j,
+the transpose: these functions transpose where direction matters).
 """
 
 from typing import NamedTuple
@@ -27,36 +19,17 @@ from .._grouping import linked_groups
 from .._memo import NetworkMemo
 from .._results import read_only
 
-__all__ = [
-    "Condensation",
-    "strong_components",
-    "source_components",
-    "spanning_forest_size",
-    "reachable_mask",
-    "reaching_source_counts",
-    "linked_groups",
-    "condensation",
-    "quotient_condensation",
-    "forest_sizes",
-    "unspanned_clusters",
-    "weak_component_count",
-]
+__all__ = ["Condensation", "strong_components", "source_components", "spanning_forest_size",
+           "reachable_mask", "reaching_source_counts", "linked_groups", "condensation",
+           "quotient_condensation", "forest_sizes", "unspanned_clusters",
+           "weak_component_count"]
 
 _memo = NetworkMemo()
 
 
 class Condensation(NamedTuple):
-    """Strong components of a digraph and which of them are sources.
-
-    Attributes
-    ----------
-    n_components : int
-    labels : (n,) int ndarray
-        Component of each node (csgraph's numbering).
-    is_source : (n_components,) bool ndarray
-        Components without an edge from another component (Lemma 1(c):
-        one tree of a smallest spanning forest is rooted in each).
-    """
+    """Strong components of a digraph (``n_components``, ``labels`` per node in
+    csgraph's numbering) and ``is_source``: no edge from another component."""
 
     n_components: int
     labels: np.ndarray
@@ -69,50 +42,22 @@ def _condense(W):
     return Condensation(n, read_only(labels), read_only(src))   # memoized per network
 
 
-# ---------------------------------------------------------------------------
-# matrix functions
-# ---------------------------------------------------------------------------
 def spanning_forest_size(W):
-    """Minimum number of directed trees that together span the digraph.
-
-    Equal to the number of source strong components (Lemma 1(c)); by
-    Lemma 1(b) also to the multiplicity of the Laplacian's zero eigenvalue.
-
-    Parameters
-    ----------
-    W : (L, L) array_like or sparse matrix
-        In-adjacency, ``W[l, k] > 0`` for the edge k -> l.
-
-    Returns
-    -------
-    int
+    """Fewest directed trees spanning the digraph of in-adjacency ``W``: its
+    source strong components (Lemma 1(c)), the zeros of sigma(L) (Lemma 1(b)).
 
     Examples
     --------
     >>> import numpy as np
     >>> spanning_forest_size(np.array([[0, 0], [1, 0]]))       # 0 -> 1
     1
-    >>> spanning_forest_size(np.zeros((3, 3)))
-    3
     """
     return int(_condense(W).is_source.sum())
 
 
 def reachable_mask(W, start, *, WT=None):
-    """Nodes reachable from ``start`` (inclusive) along directed paths.
-
-    Parameters
-    ----------
-    W : (L, L) sparse matrix
-        In-adjacency (``W[l, k] > 0`` is the edge k -> l).
-    start : int
-        Start node.
-    WT : sparse matrix, optional
-        ``W.T`` in CSR form, if the caller already has it.
-
-    Returns
-    -------
-    (L,) bool ndarray
+    """``(L,)`` bool mask of the nodes reachable from ``start`` (inclusive) in the
+    digraph of in-adjacency ``W`` (``WT``: ``W.T`` as CSR, if the caller has it).
 
     Examples
     --------
@@ -131,19 +76,9 @@ def reachable_mask(W, start, *, WT=None):
 
 
 def reaching_source_counts(W, labels, is_source):
-    """For every node, how many source components reach it, and from which.
-
-    One breadth-first search per source component (O(m (V + E)) for m
-    sources).
-
-    Returns
-    -------
-    counts : (L,) int ndarray
-        Number of source components from which the node is reachable.
-    masks : list of (L,) bool ndarray
-        ``masks[p]`` marks the nodes reachable from the p-th source.
-    sources : (m,) int ndarray
-        The component indices of the sources, in the order of ``masks``.
+    """``(counts, masks, sources)``: per node the number of source components
+    reaching it, the reachable mask of each source, the sources' component
+    indices; one search per source, O(m (V + E)).
 
     Examples
     --------
@@ -165,9 +100,6 @@ def reaching_source_counts(W, labels, is_source):
     return counts, masks, sources
 
 
-# ---------------------------------------------------------------------------
-# network functions (kept per network)
-# ---------------------------------------------------------------------------
 def condensation(net):
     """The :class:`Condensation` of G (strong components, sources), O(V + E).
 
@@ -189,10 +121,9 @@ def quotient_condensation(net):
 
 
 def forest_sizes(net):
-    """``(f, f_G)``: the fewest directed trees spanning G and its quotient
-    graph (Lemma 1(c)); by Lemma 1(b) the multiplicities of 0 in sigma(L)
-    and sigma(L_G), and under Assumption 1 (Lemma 2) ``f - f_G`` that in
-    sigma(L-hat).
+    """``(f, f_G)``: the fewest directed trees spanning G and its quotient graph
+    (Lemma 1(c)), the zeros of sigma(L) and sigma(L_G); ``f - f_G`` those of
+    sigma(L-hat) under Assumption 1 (Lemma 2).
 
     Examples
     --------
@@ -211,22 +142,8 @@ def _transpose(net):
 
 
 def unspanned_clusters(net):
-    """The clusters that no single node of G reaches entirely (Section II-B).
-
-    A cluster is spanned iff one source component of the condensation
-    reaches all its nodes: clusters inside one strong component, or
-    touching two source components, are decided without search; the others
-    by one breadth-first search over their own edges at once, from the
-    source component they touch (the only possible root) or else from their
-    most upstream component, which decides every cluster spanned along its
-    own edges (skipped when those clusters are most of the graph and at
-    most four global searches remain); and only what is left by a search
-    from each candidate source (worst case O(m (V + E)) for m source
-    components).
-
-    Returns
-    -------
-    tuple of int
+    """The clusters (a tuple of indices) that no single node of G reaches
+    entirely (Section II-B); worst case O(m (V + E)) for m source components.
 
     Examples
     --------
@@ -240,6 +157,9 @@ def unspanned_clusters(net):
 
 
 def _unspanned(net):
+    # spanned iff one source component reaches the whole cluster: decided without
+    # search inside one component or touching two sources; then one search over
+    # the clusters' own edges at once; what is left from each candidate source
     n_comp, comp, is_src = condensation(net)
     if is_src.sum() == 1:
         return ()          # one source component reaches every node
@@ -265,8 +185,7 @@ def _unspanned(net):
             return np.flatnonzero(is_src)
         return unique_ints(candidate[undecided & (n_touched == 1)])
 
-    # one search over the undecided clusters' own edges decides most of them
-    # at once; it costs one pass over their rows, so it is skipped when those
+    # the local search costs a pass over the clusters' rows: skipped when they
     # are most of the graph and only a few global searches remain
     if undecided.any() and (net.cluster_sizes[undecided].sum() <= net.n_agents // 4
                             or needed_sources().size > _FEW_SEARCHES):
@@ -293,19 +212,13 @@ def _unspanned(net):
     return tuple(np.flatnonzero(~spanned).tolist())
 
 
-#: At most this many global searches are cheaper than the local pass over
-#: most of the graph's rows (:func:`_unspanned`).
 _FEW_SEARCHES = 4
 
 
 def _spanned_inside(net, todo, candidate, comp):
-    """Clusters (of ``todo``) whose nodes in the strong component
-    ``candidate[i]`` reach all of cluster i along the cluster's own edges
-    (then every source component that reaches ``candidate[i]`` spans it).
-    One breadth-first search over the intra-cluster edges of all of them at
-    once, from a virtual node joined to each cluster's start nodes (the
-    clusters are disjoint there, so the searches do not mix).  A sufficient
-    test; what it leaves open needs paths through other clusters."""
+    """Clusters of ``todo`` that their nodes in component ``candidate[i]`` reach
+    along the cluster's own edges: one search from a virtual node joined to
+    every start node (a sufficient test)."""
     N = net.n_clusters
     ok = np.zeros(N, dtype=bool)
     if not todo.any():
@@ -338,17 +251,7 @@ def _spanned_inside(net, todo, candidate, comp):
 
 
 def weak_component_count(net):
-    """Number of weak components of G, with two exact shortcuts.
-
-    * Every node is reachable from a source component, so a digraph with
-      one source component is weakly connected.
-    * Under Assumption 1 with equal forest sizes (Theorem 1), each exclusive
-      part holds one source component of G, which reaches every node of its
-      quotient reach (a quotient edge j -> i gives *every* node of cluster i
-      an in-edge from cluster j), so G has as many weak components as the
-      quotient graph.
-
-    Otherwise one O(V + E) pass of ``connected_components(connection="weak")``.
+    """Number of weak components of G, O(V + E).
 
     Examples
     --------
@@ -362,6 +265,9 @@ def weak_component_count(net):
 
 
 def _weak_components(net):
+    # one source component: weakly connected; under Assumption 1 with equal forest
+    # sizes each exclusive part's one source reaches its whole quotient reach (a
+    # quotient edge j -> i feeds every node of C_i), so G has the quotient's count
     f, f_q = forest_sizes(net)
     if f == 1:
         return 1
