@@ -1,8 +1,4 @@
-"""Clusterings (private): the one parser of a clustering (eq. (5)).
-
-A clustering is a partition (clusters of nodes, in any order) or one
-label per node; :func:`parse_clusters` reads both.
-"""
+"""Clusterings (private): :func:`parse_clusters`, the one parser of a clustering."""
 
 from collections.abc import Mapping
 
@@ -54,45 +50,15 @@ def _index_array(members, what):
 
 
 def parse_clusters(clusters, n, nodes=None, *, name="clusters", lazy=False):
-    """Read a clustering of ``n`` nodes: the one parser of the package.
+    """``(labels, order, offsets, names)`` of a clustering of ``n`` nodes (eq. (5)).
 
-    Parameters
-    ----------
-    clusters : sequence of sequences, sequence of labels, or mapping
-        A partition (each cluster a sequence of nodes: indices, or node
-        names when ``nodes`` is given) -- clusters keep their order, nodes
-        their listed order; a ``{cluster name: [nodes]}`` mapping is the
-        same, named by its keys -- or one hashable label per node (a
-        sequence in node order, or a ``{node: label}`` mapping): clusters
-        are numbered by first appearance in node order (integer labels
-        that are exactly ``0..N-1`` keep their numbers), nodes in
-        increasing index.
-    n : int
-        Number of nodes.
-    nodes : sequence, optional
-        Node names; a partition may then name nodes.
-    name : str
-        The argument's name in error messages.
-    lazy : bool
-        Give the names ``0..N-1`` as a ``range`` (built when needed).
-
-    Returns
-    -------
-    labels : (n,) int array
-        Cluster index of every node.
-    order : (n,) int array
-        The nodes cluster by cluster (eq. (5)).
-    offsets : (N + 1,) int array
-        Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``.
-    names : tuple
-        The cluster names: the labels (label form), the keys (mapping of
-        clusters) or ``0..N-1``.
-
-    Raises
-    ------
-    ClusteringError
-        Not a partition: overlap, missing or unknown node, empty cluster,
-        wrong number of labels, non-integer index, unhashable label.
+    ``clusters``: a partition (sequences of node indices, or of names when
+    ``nodes`` is given; also ``{cluster name: [nodes]}``) kept in its order, or
+    one hashable label per node (also ``{node: label}``), clusters numbered by
+    first appearance (integer labels exactly ``0..N-1`` keep their numbers).
+    Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``; ``names`` are the
+    labels, the mapping's keys or ``0..N-1`` (a ``range`` with ``lazy``).
+    Anything but a partition raises ClusteringError naming ``name``.
     """
     labels, order, offsets, names = _parse(clusters, n, nodes, name)
     if isinstance(names, range) and not lazy:

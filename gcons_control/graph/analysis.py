@@ -1,13 +1,9 @@
 """One call that checks every graph condition of the paper: :func:`analyze`.
 
-The report collects Assumption 1, the quotient graph, Lemma 1's forest
-counts and zero-eigenvalue counts (combinatorial, with the algebraic
-cross-check for small networks), cluster spanning trees, the verdicts of
-Theorems 1 and 2 and Proposition 1's equivalence, the reaches, Theorem 3's
-final-state groups and the spectral quantities behind the bounds (17) and
-(23), and says *why* a network is not group consensusable.
-
-This module imports numpy and scipy only (no control, no matplotlib).
+Assumption 1, Lemma 1's forests and zero counts, cluster spanning trees,
+Theorems 1-2 and Proposition 1, the reaches, Theorem 3's final-state groups
+and the spectral quantities of the bounds (17), (23), with the reasons a
+network is not group consensusable.  Imports numpy and scipy only.
 """
 
 from collections.abc import Sequence
@@ -35,23 +31,17 @@ from .network import ClusteredNetwork
 
 __all__ = ["GroupConsensusReport", "SetList", "analyze"]
 
-#: ``str(report)`` lists up to this many reaches / groups (and clusters of
-#: one set) in full; more are summarised (count, sizes, the largest).
+#: ``str(report)`` lists up to this many sets (and clusters of one set) in full;
+#: more are summarised by their count, sizes and the ``SUMMARY_LARGEST`` largest.
 SUMMARY_ITEMS = 20
-
-#: How many of the largest sets a summary shows.
 SUMMARY_LARGEST = 5
 
 
 class SetList(Sequence):
-    """A list of sets of names, kept as two arrays until a set is read.
+    """A list of sets of names, kept as two arrays (flat, offsets) until a set is read.
 
-    Behaves as the list of lists it stands for (``len``, indexing, slicing,
-    iteration, ``==`` with a list, ``repr``); :meth:`tolist` gives that list
-    (built once, on first use), :meth:`sizes` the size of every set without
-    building it.  :func:`analyze` reports reaches and final-state groups
-    this way, so a network of very many sets costs no Python object per set
-    until one is asked for.
+    Behaves as the list of lists it stands for; :meth:`tolist` builds it once,
+    :meth:`sizes` gives the set sizes without building it.
 
     Examples
     --------
@@ -131,26 +121,15 @@ class SetList(Sequence):
 
 @dataclass(frozen=True, repr=False)
 class GroupConsensusReport(Result):
-    """Everything :func:`analyze` found, as plain data.
+    """Everything :func:`analyze` found, as plain data (``str``: a table;
+    ``to_dict`` / ``to_json``: JSON data).
 
-    ``str(report)`` is a readable table, ``report.to_dict()`` plain data for
-    JSON (``report.to_json()``). Fields that were not computed (spectral
-    quantities of large networks, or anything that needs Assumption 1 when
-    it fails) are ``None``.  The zero-eigenvalue counts are Lemma 1's
-    (exact); ``algebraic_zero_counts`` holds the algebraic cross-check
-    (``{"laplacian": k, "quotient": k_G, "reduced": k_hat}``) for small
-    networks, and a disagreement is noted in ``reasons``.
-
-    Clusters and nodes appear by the user's names (``net.cluster_names``,
-    ``net.nodes``: the labels given, a networkx attribute, a clusters file)
-    in every field, in ``str`` and in ``to_dict``; for a network built from
-    a matrix and a list of clusters these are the indices.  Answers are
-    "yes" / "no"; a verdict that does not exist (a theorem when Assumption
-    1 fails) is "not determined".
-
-    ``final_state_groups`` and the ``"reaches"``, ``"exclusive"`` and
-    ``"roots"`` entries of ``reaches`` are :class:`SetList` s (lists of
-    lists of names, built when read); ``reaches["common"]`` is a list.
+    Fields not computed (spectral quantities of large networks, what needs a
+    failing Assumption 1) are None; the zero counts are Lemma 1's (exact),
+    ``algebraic_zero_counts`` the algebraic cross-check of small networks.
+    Clusters and nodes appear by the user's names; ``final_state_groups`` and
+    the ``"reaches"``, ``"exclusive"``, ``"roots"`` of ``reaches`` are
+    :class:`SetList` s, ``reaches["common"]`` a list.
     """
 
     n_agents: int
@@ -196,13 +175,10 @@ class GroupConsensusReport(Result):
         return json.dumps(self.to_dict(), **kwargs)
 
     def write_groups(self, path):
-        """Write the reaches and the final-state groups in full, one set a line.
+        """Write the final-state groups and the reaches in full, one set a line.
 
-        ``str(report)`` summarises more than :data:`SUMMARY_ITEMS` sets (their
-        count, sizes and the largest); this file lists every one: lines
-        ``group<TAB>k<TAB>names...`` for the final-state groups (Theorem 3),
-        then ``reach<TAB>p<TAB>names...``, ``exclusive<TAB>p<TAB>...`` and
-        ``common<TAB>names...``, names tab-separated.
+        Lines ``group<TAB>k<TAB>names...`` (Theorem 3), then ``reach<TAB>p<TAB>
+        names...``, ``exclusive<TAB>p<TAB>...`` and ``common<TAB>names...``.
 
         Parameters
         ----------
@@ -320,13 +296,9 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     net : ClusteredNetwork
     spectral_quantities : bool, optional
         Compute ``min Re lambda(L-hat)``, ``lambda_underline``, the bounds
-        (17), (23) and the algebraic cross-check of the zero counts.
-        Default: only when ``n_agents <= 1500`` (dense LAPACK per
-        strong-component block); the combinatorial part, the zero counts of
-        Lemma 1 included, is always computed in O(V + E).  Pass True for
-        large networks to use ARPACK on the large blocks (see
-        :func:`gcons_control.graph.spectral.min_re_reduced_eigenvalue`); the
-        algebraic cross-check then runs only when every block fits densely.
+        (17), (23) and the algebraic cross-check of the zero counts (default:
+        when ``n_agents <= 1500``; True on larger networks uses ARPACK).
+        Everything else is combinatorial, O(V + E).
     zero_tol : float, optional
         Tolerance of the algebraic cross-check
         (:func:`~gcons_control.graph.spectral.zero_eigenvalue_count`).
@@ -334,8 +306,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         When Assumption 1 fails, compute the coarsest equitable refinement
         of the clustering as the suggested fix.
     progress : bool
-        Show progress bars on the long steps (Theorem 3's solves, ARPACK);
-        a bar appears only after a few seconds.  False: quiet.
+        Progress bars on the long steps (Theorem 3's solves, ARPACK).
 
     Returns
     -------
@@ -371,17 +342,12 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     by_index = getattr(net, "_by_index", False)    # named by their indices: no lookup
     cname = list(range(net.n_clusters)) if by_index else _plain_names(net.cluster_names)
     by_index = by_index or _is_range(cname)
-    if by_index:
-        def clusters_named(ids):
-            return list(ids)
-    else:
-        def clusters_named(ids):
-            return [cname[i] for i in ids]
-
     names = None if by_index else np.array(cname + [None], dtype=object)[:-1]
 
+    def clusters_named(ids):
+        return list(ids) if by_index else [cname[i] for i in ids]
+
     def all_named(sets):
-        # the sets' arrays (flat, offsets), named when read
         return SetList(*sets, names=names)
 
     equitable = net.is_equitable()
@@ -468,8 +434,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
 
 
 def _is_range(names):
-    """Whether the plain names are ``0, 1, ..., N - 1`` (``== list(range(N))``),
-    by one numpy comparison."""
+    """Whether the plain names are ``0, 1, ..., N - 1``."""
     n = len(names)
     if n == 0:
         return True
@@ -505,8 +470,7 @@ def _plain(x):
 
 
 def _algebraic_counts(net, equitable, zero_tol, reasons):
-    """The algebraic cross-check of the zero counts, or None when a block is
-    too large for it; a disagreement with Lemma 1 goes into ``reasons``."""
+    """The algebraic zero counts (None if too large); disagreements go to ``reasons``."""
     which = ("laplacian", "quotient", "reduced") if equitable else ("laplacian",)
     out = {}
     for w in which:

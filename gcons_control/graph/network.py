@@ -1,27 +1,10 @@
 """The data of Liu & Wong's graph objects: :class:`ClusteredNetwork`.
 
-A :class:`ClusteredNetwork` holds a nonnegative weighted digraph, a
-clustering of its nodes, the node and cluster names, and the paper's
-matrices as cached properties (computed once; returned as copies, and as
-read-only ``csr_array`` s through :attr:`ClusteredNetwork.csr`; the network
-owns its data, and no ``setflags(write=True)`` or unpickling makes it writeable): the Laplacian ``L`` (under
-eq. (3)), the in-weights ``M`` from each cluster, the quotient graph's
-weights ``alpha_ij`` (Definition 2, eq. (6)) and Laplacian ``L_G`` (eq. (7))
-and the reduced Laplacian ``L-hat`` (eqs. (10)-(13)).  The algorithms live
-in the modules that own them, and the methods below delegate to them:
-
-* :mod:`~gcons_control.graph.equitable` -- Assumption 1 and its refinement;
-* :mod:`~gcons_control.graph.topology` -- Lemma 1's forests, cluster
-  spanning trees (Section II-B), weak connectivity;
-* :mod:`~gcons_control.graph.quotient` -- the quotient graph, ``L-hat``
-  and Lemma 2's transform (eqs. (14)-(15));
-* :mod:`~gcons_control.graph.spectral` -- spectra and zero counts;
-* :mod:`~gcons_control.graph.final_states` -- reaches and Theorem 3;
-* :mod:`~gcons_control.graph.convert` -- networkx and edge lists.
-
-Conventions: ``adjacency[l, k] = w_lk`` is the weight of the edge
-k -> l (row l holds node l's **in**-weights), ``L = diag(adjacency 1) -
-adjacency``.  This module imports numpy and scipy only.
+A nonnegative weighted digraph, a clustering of its nodes, their names, and the
+paper's matrices (L, M, ``alpha_ij``, ``L_G``, L-hat) computed once and handed
+out as copies or read-only ``csr_array`` s; the algorithms live in
+``equitable``, ``topology``, ``quotient``, ``spectral``, ``final_states`` and
+``convert``, and the methods delegate to them.  Imports numpy and scipy only.
 
 References
 ----------
@@ -47,9 +30,7 @@ __all__ = ["ClusteredNetwork", "SparseMatrices"]
 
 
 def _lock_state(value):
-    """``value`` with every ndarray / sparse array in it (also inside dicts,
-    tuples and :class:`SparseMatrices`) locked again: pickling drops the
-    read-only flags, unpickling restores them here."""
+    """``value`` with every array in it (dicts, tuples, SparseMatrices) read-only again."""
     if isinstance(value, np.ndarray):
         return locked(value)
     if sp.issparse(value) and hasattr(value, "indptr"):
@@ -114,34 +95,11 @@ class _LockedOnUnpickle:
 
 
 class SparseMatrices(_LockedOnUnpickle):
-    """The network's matrices as read-only ``csr_array`` s, whatever the input.
-
-    ``net.csr`` is one of these; its attributes are computed once, on first
-    use, and their buffers are not writeable (copy before modifying).  The
-    algorithm modules read the network through them.
-
-    Attributes
-    ----------
-    adjacency : (L, L) csr_array
-        ``W``, ``W[l, k] = w_lk`` for the edge k -> l.
-    in_degree : (L,) ndarray
-        ``W 1``, the in-degree of each node.
-    laplacian : (L, L) csr_array
-        ``L = diag(W 1) - W``.
-    cluster_in_weights : (L, N) csr_array
-        ``M[l, j] = sum_{k in C_j} w_lk``.
-    indicator : (L, N) csr_array
-        ``H[l, i] = 1`` iff node l is in cluster i.
-    quotient_adjacency : (N, N) csr_array
-        ``alpha_ij`` of eq. (6) (edge j -> i), zero diagonal.
-    quotient_laplacian : (N, N) csr_array
-        ``L_G`` of eq. (7).
-    pair_in_weights : tuple of ndarray
-        ``(i, j, vmin, vmax, vsum)`` per pair ``i != j`` with an edge from
-        ``C_j`` into ``C_i``: the smallest, largest and total in-weight of
-        the nodes of ``C_i`` from ``C_j``
-        (:func:`~gcons_control.graph.equitable.pair_in_weights`).
-    """
+    """The network's matrices as read-only ``csr_array`` s (``net.csr``), each
+    computed on first use: ``adjacency`` W, ``in_degree`` W 1, ``laplacian`` L,
+    ``cluster_in_weights`` M, ``indicator`` H, ``quotient_adjacency`` (eq. (6)),
+    ``quotient_laplacian`` (eq. (7)) and ``pair_in_weights``, ``(i, j, vmin,
+    vmax, vsum)`` per pair ``i != j`` with an edge from ``C_j`` into ``C_i``."""
 
     def __init__(self, adjacency, labels, sizes, order):
         self.adjacency = adjacency
@@ -167,8 +125,6 @@ class SparseMatrices(_LockedOnUnpickle):
 
     @cached_property
     def pair_in_weights(self):
-        # (i, j, smallest, largest, total in-weight of C_i's nodes from C_j)
-        # per pair i != j with an edge: Assumption 1's check and eq. (6)
         # on a private M (not kept: the pairs are what the checks need)
         M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size)
         return tuple(read_only(a) for a in equitable.pair_in_weights(
@@ -176,7 +132,6 @@ class SparseMatrices(_LockedOnUnpickle):
 
     @cached_property
     def quotient_adjacency(self):
-        # eq. (6) from the pairs' totals, listed by (i, j): the CSR form
         gi, gj, _, _, total = self.pair_in_weights
         N = self._sizes.size
         idx = np.int32 if max(N, gi.size) < 2**31 else np.int64
@@ -200,38 +155,29 @@ class ClusteredNetwork(_LockedOnUnpickle):
     Parameters
     ----------
     adjacency : (L, L) array_like or scipy.sparse matrix
-        ``adjacency[l, k] = w_lk >= 0`` is the weight of the edge from agent
-        k to agent l (row l holds agent l's **in**-weights), the convention
-        of the paper's coupling law (2); with ``convention="out"``,
-        ``adjacency[k, l]`` (networkx's and scipy.sparse.csgraph's).
+        ``adjacency[l, k] = w_lk >= 0``, the weight of the edge k -> l (the
+        coupling law (2)); with ``convention="out"``, ``adjacency[k, l]``.
     clusters : sequence of sequences, sequence of labels, or mapping
-        Either a partition of the nodes by name (``nodes``, default
-        ``0..L-1``; clusters and nodes in any order, the first listed node
-        of each cluster its representative), also as a
-        ``{cluster name: [nodes]}`` mapping; or one hashable label per node,
-        in node order or as a ``{node: label}`` mapping (clusters numbered
-        by first appearance in node order -- integer labels that are
-        exactly ``0..N-1`` keep their numbers --, nodes within a cluster in
-        increasing index, ``cluster_names`` keeps the labels).
+        A partition of the nodes by name (clusters and nodes in any order,
+        the first node of each cluster its representative), also as
+        ``{cluster name: [nodes]}``; or one hashable label per node, in node
+        order or as ``{node: label}`` (clusters numbered by first appearance;
+        integer labels exactly ``0..N-1`` keep their numbers).
     eep_tol : float, optional
-        Relative tolerance of Assumption 1 (default ``1e-9``): per pair (i, j), the
-        in-weights of ``C_i``'s nodes from ``C_j`` may spread by ``eep_tol`` x the largest.
+        Relative tolerance of Assumption 1 (default ``1e-9``): the in-weights
+        of ``C_i``'s nodes from ``C_j`` may spread by ``eep_tol`` x the largest.
     self_loops : {"raise", "ignore"}
-        A self-loop ``w_ll`` multiplies ``x_l - x_l = 0`` in eq. (2): it is
-        rejected by default, dropped with ``"ignore"``.
+        Reject a self-loop ``w_ll`` (it multiplies ``x_l - x_l = 0`` in (2)) or drop it.
     allow_trivial : bool
-        Accept the trivial partitions (one cluster; all singletons), which
-        raise :class:`~gcons_control.exceptions.ClusteringError` by
-        default (Section II).
+        Accept one cluster or all singletons (Section II).
     nodes : sequence of hashable, optional
         Distinct node names in position order (default ``0..L-1``), taken by
-        every argument naming nodes (an integer is a name, never a position)
-        and shown everywhere; array data (:attr:`labels`, rows) are positional.
+        every argument naming nodes; array data (:attr:`labels`) are positional.
     cluster_names : sequence of hashable, optional
         Distinct cluster names, in cluster order (default: labels or ``0..N-1``).
     convention : {None, "in", "out"}
-        Rows are in- or out-weights.  None: ``"in"``, warning
-        (``EdgeDirectionWarning``) if the transpose of a dense matrix also
+        Rows are in- or out-weights.  None: ``"in"``, with an
+        ``EdgeDirectionWarning`` if the transpose of a dense matrix also
         satisfies Assumption 1 with another quotient graph.
 
     Raises
@@ -245,17 +191,8 @@ class ClusteredNetwork(_LockedOnUnpickle):
         labels of the wrong length, repeated node or cluster names; one
         cluster or all singletons without ``allow_trivial=True``.
 
-    Notes
-    -----
-    The matrices are computed once and returned as fresh copies (dense like
-    the input), as read-only ``csr_array`` s by :attr:`csr`; the caller's
-    arrays are never modified.
-
     Examples
     --------
-    Two clusters {0, 1} and {2, 3}; every node of the second cluster hears
-    0.5 from the first in total:
-
     >>> import numpy as np
     >>> from gcons_control import ClusteredNetwork
     >>> W = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [.5, 0, 0, 1], [0, .5, 1, 0]])
@@ -268,8 +205,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
     >>> net.reduced_laplacian
     array([[ 2. ,  0. ],
            [-0.5,  2.5]])
-    >>> net.spanning_forest_size(), net.quotient_spanning_forest_size()
-    (1, 1)
     """
 
     def __init__(self, adjacency, clusters, *, eep_tol=None, self_loops="raise",
@@ -292,20 +227,15 @@ class ClusteredNetwork(_LockedOnUnpickle):
         if convention is None and dense is not None:
             equitable.warn_if_direction_ambiguous(self)
 
-    # ------------------------------------------------------------------
-    # constructors and conversion (gcons_control.graph.convert)
     @classmethod
     def from_networkx(cls, G, clusters, weight="weight", **kwargs):
         """Build from a :class:`networkx.DiGraph`: edge ``(k, l)`` is k -> l.
 
-        ``clusters``: a node-attribute name, a ``{node: label}`` or
-        ``{cluster: [nodes]}`` mapping, clusters of node names, or one label
-        per node in ``G.nodes`` order (the node order, kept in :attr:`nodes`).  ``weight``: the edge
-        attribute holding the weight, required on every edge (an
-        ``ParameterError`` names the first edge without it); ``None`` for
-        unit weights.  ``**kwargs``: ``eep_tol``, ``self_loops``,
-        ``allow_trivial``.  Raises ``ParameterTypeError`` for an undirected,
-        multi- or empty graph.
+        ``clusters``: a node-attribute name, or any form of the constructor by
+        node name (labels in ``G.nodes`` order, which :attr:`nodes` keeps);
+        ``weight``: the edge attribute required on every edge, or None for unit
+        weights; ``**kwargs`` as for the constructor.  An undirected, multi- or
+        empty graph raises ParameterTypeError.
 
         Examples
         --------
@@ -339,10 +269,8 @@ class ClusteredNetwork(_LockedOnUnpickle):
                                   n_agents=n_agents, **kwargs)
 
     def to_networkx(self):
-        """A :class:`networkx.DiGraph`: nodes :attr:`nodes` with attribute
-        ``cluster`` (the cluster name), edges k -> l with ``weight``;
-        ``from_networkx(G, "cluster")`` gives the graph and clusters back in
-        label form (the cluster order and representatives may differ).
+        """A :class:`networkx.DiGraph` with node attribute ``cluster`` (the name) and
+        edges k -> l with ``weight``; ``from_networkx(G, "cluster")`` reads it back.
 
         Examples
         --------
@@ -369,8 +297,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
         return plot_network(self, ax=ax, **kwargs)
 
-    # ------------------------------------------------------------------
-    # the data
     @property
     def adjacency(self):
         """``adjacency[l, k] = w_lk`` (edge k -> l): a read-only ndarray for
@@ -479,8 +405,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
         return (f"<ClusteredNetwork: {self.n_agents} agents, {self.n_clusters} clusters, "
                 f"{self.n_edges} edges, {'sparse' if self.is_sparse else 'dense'}>")
 
-    # ------------------------------------------------------------------
-    # the paper's matrices
     def _user_form(self, name):
         """A fresh copy, dense for a dense network (computed once), else sparse."""
         if self._dense is None:
@@ -516,12 +440,8 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     @property
     def reduced_laplacian(self):
-        r"""``L-hat`` of eqs. (10)-(13), a dense ``(L-N, L-N)`` copy.
-
-        Rows and columns follow :attr:`nonrepresentatives`; the error system
-        (9) is ``e' = (I (x) A - delta L-hat (x) BK) e``, ``e_l = x_l -
-        x_rep``.  Raises ``DenseTooLargeError`` for large networks.
-        """
+        r"""``L-hat`` of eqs. (10)-(13), a dense ``(L-N, L-N)`` copy, rows and columns
+        by :attr:`nonrepresentatives` (DenseTooLargeError for large networks)."""
         cache = self.__dict__.setdefault("_dense_cache", {})
         if "reduced" not in cache:
             check_dense_size(self.nonrepresentatives.size, what="reduced_laplacian",
@@ -530,8 +450,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
             cache["reduced"] = read_only(quotient.reduced_laplacian_sparse(self).toarray())
         return cache["reduced"].copy()
 
-    # ------------------------------------------------------------------
-    # delegations: Assumption 1 (equitable)
     def is_equitable(self):
         """Whether Assumption 1 holds: :func:`~gcons_control.graph.equitable.is_equitable`."""
         return equitable.is_equitable(self)
@@ -551,7 +469,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
         """
         equitable.check_equitable(self)
 
-    # delegations: quotient and Lemma 2
     def quotient_graph(self):
         """Definition 2's quotient graph: :func:`~gcons_control.graph.quotient.quotient_graph`."""
         return quotient.quotient_graph(self)
@@ -568,7 +485,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
         """Lemma 2's transform, eqs. (14)-(15): :func:`~gcons_control.graph.quotient.lemma2_transform`."""
         return quotient.lemma2_transform(self, dense_limit=dense_limit)
 
-    # delegations: Lemma 1 and Section II-B (topology)
     def spanning_forest_size(self):
         """Fewest directed trees spanning G (Lemma 1(c)): the number of source
         strong components, O(V + E)."""
@@ -594,14 +510,11 @@ class ClusteredNetwork(_LockedOnUnpickle):
     def is_consensusable(self):
         """Theorems 1-2: can the MAS (4) reach group consensus for some delta?
 
-        Under Assumption 1, iff the spanning forests of G and of its quotient
-        have the same number of trees (Theorem 1), iff G has cluster spanning
-        trees (Theorem 2, Proposition 1).  Raises
-        :class:`~gcons_control.exceptions.NotEquitableError` without
-        Assumption 1 (the theorems do not apply).
+        Under Assumption 1 (else NotEquitableError), iff G and its quotient need
+        equally many spanning trees, iff G has cluster spanning trees.
         """
         self.check_equitable()
-        f, f_q = self.spanning_forest_size(), self.quotient_spanning_forest_size()
+        f, f_q = topology.forest_sizes(self)
         return f == f_q
 
     def zero_eigenvalue_count(self, *, which="laplacian", method="combinatorial",
@@ -610,7 +523,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
         :func:`~gcons_control.graph.spectral.zero_eigenvalue_count`."""
         return spectral.zero_eigenvalue_count(self, which=which, method=method, zero_tol=zero_tol)
 
-    # delegations: Section III (final_states)
     def reaches(self):
         """Reaches and the Frobenius order of eq. (20):
         :func:`~gcons_control.graph.final_states.reaches`."""
