@@ -1,22 +1,9 @@
 """The paper's graph algebra: networks, topology, Assumption 1, quotient, spectra, final states.
 
-* :mod:`~gcons_control.graph.network` -- :class:`ClusteredNetwork`, the data
-  and the paper's matrices;
-* :mod:`~gcons_control.graph.convert` -- networkx graphs and edge lists;
-* :mod:`~gcons_control.graph.topology` -- strong components, Lemma 1's
-  forests, cluster spanning trees, weak connectivity;
-* :mod:`~gcons_control.graph.equitable` -- Assumption 1 and the coarsest
-  equitable refinement;
-* :mod:`~gcons_control.graph.quotient` -- the quotient graph, L-hat and
-  Lemma 2's transform;
-* :mod:`~gcons_control.graph.spectral` -- spectra, zero counts, the bounds'
-  eigenvalues;
-* :mod:`~gcons_control.graph.final_states` -- reaches and Theorem 3;
-* :mod:`~gcons_control.graph.analysis` -- :func:`analyze`;
-* :mod:`~gcons_control.graph.generators` -- random equitable networks.
-
-Imports numpy, scipy, networkx and the package's shared private helpers
-only -- never ``control``, ``matplotlib`` or another subpackage.
+:mod:`~gcons_control.graph.network` (:class:`ClusteredNetwork`), ``convert``,
+``topology``, ``equitable``, ``quotient``, ``spectral``, ``final_states``,
+``analysis`` (:func:`analyze`) and ``generators``.  Imports numpy, scipy,
+networkx and the package's shared private helpers only.
 """
 
 from .network import ClusteredNetwork

@@ -196,32 +196,28 @@ def _krylov(A, B, rtol, what):
         if not np.all(np.isfinite(x)):
             x = bs.copy()
             break
-    x = x.T
-    name = "Jacobi-BiCGSTAB"
-    if not eta <= rtol:
-        x = _ilu_gmres(A, B, x, norm_A, rtol)
-        eta = _backward_error(A, x, B, norm_A)
-        name = "ILU-GMRES"
-        if eta <= rtol:
-            return x
-    err = ConvergenceError(
-        f"{what}: the iterative solve (Jacobi-BiCGSTAB, then ILU-GMRES) did not reach "
-        f"the backward error SOLVE_RTOL = {rtol:g} on a strongly connected block of "
-        f"{n} rows: ||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf) = {eta:.3g} "
-        f"after {name}")
-    err.block_size, err.residual = n, float(eta)
+    x = _ilu_gmres(A, B, x.T, norm_A, rtol)
+    eta = _backward_error(A, x, B, norm_A)
+    if eta <= rtol:
+        return x
+    _fail(f"{what}: the iterative solve (Jacobi-BiCGSTAB, then ILU-GMRES) did not reach "
+          f"the backward error SOLVE_RTOL = {rtol:g} on a strongly connected block of "
+          f"{n} rows: ||b - M x||_inf / (||M||_inf ||x||_inf + ||b||_inf) = {eta:.3g} "
+          "after ILU-GMRES", n, eta)
+
+
+def _fail(message, rows, eta):
+    err = ConvergenceError(message)
+    err.block_size, err.residual = rows, float(eta)
     raise err
 
 
 def _check_direct(eta, rtol, what, rows):
     """ConvergenceError unless a direct run's backward error ``eta`` meets ``rtol``."""
     if not eta <= rtol:
-        err = ConvergenceError(
-            f"{what}: the direct solve of a block-triangular run of {rows} rows has "
-            f"backward error {eta:.3g} > SOLVE_RTOL = {rtol:g} (is the matrix a "
-            "nonsingular M-matrix?)")
-        err.block_size, err.residual = rows, float(eta)
-        raise err
+        _fail(f"{what}: the direct solve of a block-triangular run of {rows} rows has "
+              f"backward error {eta:.3g} > SOLVE_RTOL = {rtol:g} (is the matrix a "
+              "nonsingular M-matrix?)", rows, eta)
 
 
 def _segments(M, direct_block, components=None):

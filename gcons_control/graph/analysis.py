@@ -68,14 +68,12 @@ class SetList(Sequence):
 
     def tolist(self):
         """The sets as a new list of lists of names."""
-        if self._list is None:
-            with final_states.gc_paused():
-                self._list = lists_from_sets(self._flat, self._ptr, names=self._names)
-        return [list(g) for g in self._list]
+        return [list(g) for g in self._lists()]
 
     def _lists(self):
         if self._list is None:
-            self.tolist()
+            with final_states.gc_paused():
+                self._list = lists_from_sets(self._flat, self._ptr, names=self._names)
         return self._list
 
     def sizes(self):
@@ -94,23 +92,14 @@ class SetList(Sequence):
             return self._list[k]
         if isinstance(k, slice):
             return [self._one(i) for i in range(*k.indices(len(self)))]
-        n = len(self)
-        k = int(k) if isinstance(k, (int, np.integer)) else k
-        if not isinstance(k, int):
-            raise TypeError(f"SetList indices must be integers or slices, not "
-                            f"{type(k).__name__}")
-        if not -n <= k < n:
-            raise IndexError("SetList index out of range")
-        return self._one(k % n)
+        return self._one(range(len(self))[k])        # IndexError, TypeError as a list's
 
     def __iter__(self):
         return iter(self._lists())
 
     def __eq__(self, other):
-        if isinstance(other, SetList):
+        if isinstance(other, (SetList, list)):
             return self._lists() == list(other)
-        if isinstance(other, list):
-            return self._lists() == other
         return NotImplemented
 
     __hash__ = None
