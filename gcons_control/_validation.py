@@ -136,14 +136,25 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     if self_loops not in ("raise", "ignore"):
         raise ParameterError(
             f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
-    if sp.issparse(adjacency):
-        if adjacency.ndim != 2:
-            raise DimensionError(f"{name} must be 2-D, got {adjacency.ndim}-D")
-        if adjacency.dtype.kind not in "biuf":  # (dok has no .data)
-            raise ParameterError(
-                f"{name} must have real numeric weights, got dtype {adjacency.dtype}")
-        shape = adjacency.shape
-        _check_square(shape, name)
+    sparse = sp.issparse(adjacency)
+    if not sparse:
+        if isinstance(adjacency, (str, bytes)) or adjacency is None:
+            raise ParameterTypeError(
+                f"{name} must be an array_like or a scipy.sparse matrix, "
+                f"got {type(adjacency).__name__}")
+        try:
+            adjacency = np.array(adjacency, copy=True)
+        except Exception as exc:  # ragged lists and the like
+            raise ParameterError(f"{name} is not a rectangular array: {exc}") from None
+    if adjacency.dtype.kind not in "biuf":  # (dok has no .data)
+        raise ParameterError(
+            f"{name} must have real numeric weights, got dtype {adjacency.dtype}")
+    if adjacency.ndim != 2:
+        raise DimensionError(f"{name} must be 2-D (L, L), got {adjacency.ndim}-D with "
+                             f"shape {adjacency.shape}")
+    _check_square(adjacency.shape, name)
+    dense = None
+    if sparse:
         # may share the caller's buffers: copied before any change, and by
         # read_only at the end in any case
         csr = sp.csr_array(adjacency, dtype=np.float64)
@@ -152,27 +163,10 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
             csr.sum_duplicates()
             csr.eliminate_zeros()
         _check_values(csr.data, name)
-        dense = None
     else:
-        if isinstance(adjacency, (str, bytes)) or adjacency is None:
-            raise ParameterTypeError(
-                f"{name} must be an array_like or a scipy.sparse matrix, "
-                f"got {type(adjacency).__name__}")
-        try:
-            arr = np.array(adjacency, copy=True)
-        except Exception as exc:  # ragged lists and the like
-            raise ParameterError(f"{name} is not a rectangular array: {exc}") from None
-        if arr.dtype.kind not in "biuf":
-            raise ParameterError(
-                f"{name} must have real numeric weights, got dtype {arr.dtype}")
-        if arr.ndim != 2:
-            raise DimensionError(
-                f"{name} must be 2-D (L, L), got {arr.ndim}-D with shape {arr.shape}")
-        _check_square(arr.shape, name)
-        arr = arr.astype(np.float64, copy=False)
-        _check_values(arr, name)
-        dense = arr
-        csr = sp.csr_array(arr)
+        dense = adjacency.astype(np.float64, copy=False)
+        _check_values(dense, name)
+        csr = sp.csr_array(dense)
     diag = csr.diagonal()
     loops = np.flatnonzero(diag)
     if loops.size:

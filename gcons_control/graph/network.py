@@ -187,9 +187,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
     ParameterError
         NaN/inf, negative weight, self-loop with ``self_loops="raise"``.
     ClusteringError
-        Overlapping clusters, missing or unknown nodes, empty cluster,
-        labels of the wrong length, repeated node or cluster names; one
-        cluster or all singletons without ``allow_trivial=True``.
+        Not a partition, repeated names, or a trivial one without ``allow_trivial``.
 
     Examples
     --------
