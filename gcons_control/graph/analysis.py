@@ -186,15 +186,16 @@ class GroupConsensusReport(Result):
         exclusive	0	0	1
         common
         """
+        def line(*items):
+            return "\t".join(map(str, items))
+
         lines = []
         if self.final_state_groups is not None:
-            lines += ["\t".join(["group", str(k)] + [str(x) for x in g])
-                      for k, g in enumerate(self.final_state_groups)]
+            lines += [line("group", k, *g) for k, g in enumerate(self.final_state_groups)]
         if self.reaches is not None:
             for kind, key in (("reach", "reaches"), ("exclusive", "exclusive")):
-                lines += ["\t".join([kind, str(p)] + [str(x) for x in g])
-                          for p, g in enumerate(self.reaches[key])]
-            lines.append("\t".join(["common"] + [str(x) for x in self.reaches["common"]]))
+                lines += [line(kind, p, *g) for p, g in enumerate(self.reaches[key])]
+            lines.append(line("common", *self.reaches["common"]))
         with open(path, "w", encoding="utf-8") as fh:
             fh.write("".join(ln + "\n" for ln in lines))
         return len(lines)
