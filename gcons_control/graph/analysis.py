@@ -19,15 +19,9 @@ from .._grouping import lists_from_sets
 from .._results import Result
 from .._riccati import coupling_bound
 from .._tolerances import AUTO_DENSE_SIZE
-from .._validation import check_progress
-from ..exceptions import (
-    DenseTooLargeError,
-    GconsWarning,
-    NotEquitableError,
-    ParameterTypeError,
-)
+from .._validation import check_network, check_progress
+from ..exceptions import DenseTooLargeError, GconsWarning, NotEquitableError
 from .equitable import TRANSPOSE_HINT, coarsest_equitable_refinement
-from .network import ClusteredNetwork
 
 __all__ = ["GroupConsensusReport", "SetList", "analyze"]
 
@@ -313,11 +307,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     ClusteredNetwork.is_consensusable, gcons_control.graph.spectral.lambda_underline
     """
     check_progress(progress)
-    if not isinstance(net, ClusteredNetwork):
-        hint = (" (build one with ClusteredNetwork.from_networkx)"
-                if type(net).__module__.startswith("networkx") else "")
-        raise ParameterTypeError(
-            f"net must be a ClusteredNetwork, got {type(net).__name__}{hint}")
+    check_network(net, equitable=False)
     if spectral_quantities is None:
         spectral_quantities = net.n_agents <= AUTO_DENSE_SIZE
     reasons = []
