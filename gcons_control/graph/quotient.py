@@ -196,27 +196,22 @@ def lemma2_transform(net, *, dense_limit=None):
     order, off, lab = net.cluster_order, net.cluster_offsets, net.labels
     P = sp.csr_array((np.ones(n), (np.arange(n), order)), shape=(n, n))
     partitioned = sp.csr_array(P @ net.csr.laplacian @ P.T)
-    first = np.zeros(n, dtype=bool)
-    first[off[:-1]] = True
-    rows = np.arange(n)
-    first_pos = off[:-1][lab[order]]              # position of each block's first
-    s_rows = np.r_[rows, rows[~first]]
-    s_cols = np.r_[rows, first_pos[~first]]
-    ones, k = np.ones(n), int((~first).sum())
-    S = sp.csr_array((np.r_[ones, np.ones(k)], (s_rows, s_cols)), shape=(n, n))
-    S_inv = sp.csr_array((np.r_[ones, -np.ones(k)], (s_rows, s_cols)), shape=(n, n))
+    rest = np.ones(n, dtype=bool)
+    rest[off[:-1]] = False                        # positions after each block's first
+    rest = np.flatnonzero(rest)
+    E = sp.csr_array((np.ones(rest.size), (rest, off[:-1][lab[order]][rest])), shape=(n, n))
+    eye = sp.eye_array(n, format="csr")
+    S, S_inv = sp.csr_array(eye + E), sp.csr_array(eye - E)
     similar = sp.csr_array(S_inv @ partitioned @ S)
-    perm = np.r_[off[:-1], rows[~first]].astype(np.intp)
+    perm = np.r_[off[:-1], rest].astype(np.intp)
     bt = sp.csr_array(similar[perm][:, perm])
     nr, reps = net.nonrepresentatives, net.representatives
-    m = nr.size
-    T = sp.hstack([net.csr.indicator, sp.csr_array(
-        (np.ones(m), (nr, np.arange(m))), shape=(n, m))], format="csr")
-    T_inv = sp.vstack([
-        sp.csr_array((np.ones(N), (np.arange(N), reps)), shape=(N, n)),
-        sp.csr_array((np.r_[np.ones(m), -np.ones(m)],
-                      (np.r_[np.arange(m), np.arange(m)], np.r_[nr, reps[lab[nr]]])),
-                     shape=(m, n))], format="csr")
+
+    def picks(idx):                               # the rows e_k^T, k in idx
+        return sp.csr_array((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, n))
+
+    T = sp.hstack([net.csr.indicator, picks(nr).T], format="csr")
+    T_inv = sp.vstack([picks(reps), picks(nr) - picks(reps[lab[nr]])], format="csr")
 
     def out(M):
         M = sp.csr_array(M)
