@@ -6,11 +6,7 @@ __all__ = []
 
 
 class NetworkMemo:
-    """Results an algorithm module keeps per network, keyed by arguments.
-
-    A module owns its memo (``_memo = NetworkMemo()``); entries live as long
-    as the network (weak keys), so nothing is written into the network.
-    """
+    """Results a module keeps per network, by key (weak keys: they live as long as it)."""
 
     def __init__(self):
         self._store = weakref.WeakKeyDictionary()
@@ -19,9 +15,7 @@ class NetworkMemo:
         # every memoized computation is of a network: say so, typed
         from ._validation import check_network
         check_network(net, equitable=False)
-        d = self._store.get(net)
-        if d is None:
-            d = self._store[net] = {}
+        d = self._store.setdefault(net, {})
         if key not in d:
             d[key] = compute()
         return d[key]

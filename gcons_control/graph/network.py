@@ -281,8 +281,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         return convert.network_to_networkx(self)
 
     def with_clusters(self, clusters, **kwargs):
-        """The same graph with another clustering (``eep_tol`` and node names
-        kept unless given); ``clusters`` as in the constructor."""
+        """The same graph with other ``clusters`` (``eep_tol``, node names kept unless given)."""
         kwargs.setdefault("eep_tol", self._eep_tol)
         kwargs.setdefault("nodes", self._nodes)
         kwargs.setdefault("convention", "in")
@@ -297,8 +296,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     @property
     def adjacency(self):
-        """``adjacency[l, k] = w_lk`` (edge k -> l): a read-only ndarray for
-        dense input, a fresh ``csr_array`` copy for sparse input."""
+        """``adjacency[l, k] = w_lk`` (edge k -> l): read-only ndarray, or a ``csr_array`` copy."""
         return self._dense if self._dense is not None else self._W.copy()
 
     @property
@@ -345,8 +343,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     @cached_property
     def clusters(self):
-        """The clusters as tuples of node **names** (:attr:`nodes`), order as
-        given, as ``with_clusters`` takes them; by position: :attr:`cluster_positions`."""
+        """The clusters as tuples of node **names** (by position: :attr:`cluster_positions`)."""
         nodes = self.nodes
         return tuple(tuple(nodes[k] for k in c) for c in self.cluster_positions)
 
@@ -414,32 +411,27 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     @property
     def laplacian(self):
-        r"""``L`` (under eq. (3)): ``l_ll = sum_k w_lk`` (the **in**-degree),
-        ``l_lk = -w_lk``, ``L @ ones == 0``; dense or sparse like :attr:`adjacency`."""
+        r"""``L = diag(in-degrees) - W`` (under eq. (3)), dense or sparse like :attr:`adjacency`."""
         return self._user_form("laplacian")
 
     @property
     def cluster_in_weights(self):
-        """``M[l, j] = sum_{k in C_j} w_lk`` (sparse ``(L, N)`` copy); Assumption 1
-        says column j is constant on every cluster ``i != j``."""
+        """``M[l, j] = sum_{k in C_j} w_lk``, a sparse ``(L, N)`` copy."""
         return self.csr.cluster_in_weights.copy()
 
     @property
     def quotient_adjacency(self):
-        r"""``alpha_ij = (1 / l_i) sum_{l in C_i} sum_{k in C_j} w_lk`` (Definition 2,
-        eq. (6)), the weight of the quotient edge j -> i; zero diagonal."""
+        r"""``alpha_ij``, the weight of the quotient edge j -> i (Definition 2, eq. (6))."""
         return self._user_form("quotient_adjacency")
 
     @property
     def quotient_laplacian(self):
-        r"""``L_G = [beta_ij]`` (eq. (7)): ``beta_ij = -alpha_ij``, ``beta_ii =
-        sum_{j != i} alpha_ij``; under Assumption 1 ``L H = H L_G``."""
+        r"""``L_G``, the quotient graph's Laplacian (eq. (7))."""
         return self._user_form("quotient_laplacian")
 
     @property
     def reduced_laplacian(self):
-        r"""``L-hat`` of eqs. (10)-(13), a dense ``(L-N, L-N)`` copy, rows and columns
-        by :attr:`nonrepresentatives` (DenseTooLargeError for large networks)."""
+        r"""``L-hat`` (eqs. (10)-(13)), rows by :attr:`nonrepresentatives`; dense (else DenseTooLargeError)."""
         cache = self.__dict__.setdefault("_dense_cache", {})
         if "reduced" not in cache:
             check_dense_size(self.nonrepresentatives.size, what="reduced_laplacian",
@@ -453,8 +445,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         return equitable.is_equitable(self)
 
     def check_equitable(self):
-        """Raise :class:`~gcons_control.exceptions.NotEquitableError` unless
-        Assumption 1 holds (:func:`~gcons_control.graph.equitable.check_equitable`).
+        """NotEquitableError unless Assumption 1 holds: :func:`~gcons_control.graph.equitable.check_equitable`.
 
         Examples
         --------
@@ -484,8 +475,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         return quotient.lemma2_transform(self, dense_limit=dense_limit)
 
     def spanning_forest_size(self):
-        """Fewest directed trees spanning G (Lemma 1(c)): the number of source
-        strong components, O(V + E)."""
+        """Fewest directed trees spanning G (Lemma 1(c)): its source strong components."""
         return topology.forest_sizes(self)[0]
 
     def quotient_spanning_forest_size(self):
@@ -497,8 +487,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         return not self.unspanned_clusters()
 
     def unspanned_clusters(self):
-        """Clusters no single node of G reaches entirely:
-        :func:`~gcons_control.graph.topology.unspanned_clusters`."""
+        """Clusters no node of G reaches entirely: :func:`~gcons_control.graph.topology.unspanned_clusters`."""
         return topology.unspanned_clusters(self)
 
     def is_weakly_connected(self):
@@ -517,26 +506,21 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     def zero_eigenvalue_count(self, *, which="laplacian", method="combinatorial",
                               zero_tol=None):
-        """Multiplicity of 0 in sigma(L), sigma(L_G) or sigma(L-hat) (Lemma 1):
-        :func:`~gcons_control.graph.spectral.zero_eigenvalue_count`."""
+        """Zeros of sigma(L), sigma(L_G) or sigma(L-hat): :func:`~gcons_control.graph.spectral.zero_eigenvalue_count`."""
         return spectral.zero_eigenvalue_count(self, which=which, method=method, zero_tol=zero_tol)
 
     def reaches(self):
-        """Reaches and the Frobenius order of eq. (20):
-        :func:`~gcons_control.graph.final_states.reaches`."""
+        """Reaches, eq. (20): :func:`~gcons_control.graph.final_states.reaches`."""
         return final_states.reaches(self)
 
     def final_state_factors(self):
-        """``(U, V)`` with Theorem 3's ``Pi = U V^T``:
-        :func:`~gcons_control.graph.final_states.final_state_factors`."""
+        """``Pi = U V^T``: :func:`~gcons_control.graph.final_states.final_state_factors`."""
         return final_states.final_state_factors(self)
 
     def final_state_matrix(self, *, dense_limit=None):
-        """Theorem 3's ``Pi``, eq. (24):
-        :func:`~gcons_control.graph.final_states.final_state_matrix`."""
+        """Theorem 3's ``Pi``: :func:`~gcons_control.graph.final_states.final_state_matrix`."""
         return final_states.final_state_matrix(self, dense_limit=dense_limit)
 
     def final_state_groups(self, *, group_tol=None):
-        """Clusters with one final state under Theorem 3:
-        :func:`~gcons_control.graph.final_states.final_state_groups`."""
+        """Theorem 3's groups: :func:`~gcons_control.graph.final_states.final_state_groups`."""
         return final_states.final_state_groups(self, group_tol=group_tol)
