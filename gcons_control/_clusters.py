@@ -116,7 +116,8 @@ def _parse_mapping(clusters, n, nodes, name):
             f"{name} mapping has no label for {len(missing)} node(s), e.g. "
             f"{missing[:5]!r}; a {{node: label}} mapping needs every node, a "
             "{cluster: [nodes]} mapping lists nodes (e.g. {'C1': [0, 1]})")
-    extra = [v for v in clusters if v not in set(keys)]
+    keyset = set(keys)
+    extra = [v for v in clusters if v not in keyset]
     if extra:
         raise ClusteringError(
             f"{name} mapping names node(s) not in the graph: {extra[:5]!r}")

@@ -100,14 +100,9 @@ def _bicgstab(As, b, x, d, norm_A, rtol, maxiter):
     x = x.copy()
     r = b - apply(x, np.empty_like(b))
     rhat = r.copy()
-    rho = np.ones((k, 1))
-    alpha = np.ones((k, 1))
-    omega = np.ones((k, 1))
-    v = np.zeros_like(b)
-    p = np.zeros_like(b)
-    s = np.empty_like(b)
-    t = np.empty_like(b)
-    tmp = np.empty_like(b)
+    rho, alpha, omega = np.ones((k, 1)), np.ones((k, 1)), np.ones((k, 1))
+    v, p = np.zeros_like(b), np.zeros_like(b)
+    s, t, tmp = np.empty_like(b), np.empty_like(b), np.empty_like(b)
     db = np.abs(d * b).max(axis=1)
 
     def size():
@@ -379,16 +374,12 @@ def _run_by_levels(A, rhs):
         # 1 x 1 blocks: x = r / a_ll (a row scaling of the sparse rhs)
         xs = sp.csr_array(sp.diags_array(np.where(single, 1.0 / d[rows], 0.0)) @ r)
         pieces = [sp.coo_array(xs)]
-        if not single.all():
-            blocks = unique_ints(lab[rows[~single]])
-            for blk in blocks.tolist():
-                loc = np.flatnonzero(lab[rows] == blk)
-                Ab = sub[loc][:, rows[loc]].toarray()
-                xb = sp.coo_array(_dense_on_columns(lambda b, Ab=Ab: np.linalg.solve(Ab, b),
-                                                    r[loc]))
-                pieces.append(sp.coo_array((xb.data, (loc[xb.row], xb.col)), shape=r.shape))
-        xl = sp.coo_array(sp.csr_array(sum(pieces[1:], pieces[0]) if len(pieces) > 1
-                                       else pieces[0]))
+        for blk in unique_ints(lab[rows[~single]]).tolist():
+            loc = np.flatnonzero(lab[rows] == blk)
+            Ab = sub[loc][:, rows[loc]].toarray()
+            xb = sp.coo_array(_dense_on_columns(lambda b, Ab=Ab: np.linalg.solve(Ab, b), r[loc]))
+            pieces.append(sp.coo_array((xb.data, (loc[xb.row], xb.col)), shape=r.shape))
+        xl = sp.coo_array(sp.csr_array(sum(pieces[1:], pieces[0])))
         part = sp.coo_array((xl.data, (rows[xl.row], xl.col)), shape=rhs.shape)
         X = sp.csr_array(X + part)
     return X
