@@ -17,13 +17,8 @@ import scipy.sparse as sp
 from ._results import read_only
 from ._routes import uniform_step
 from ._stability import hurwitz_margin, schur_margin
-from .exceptions import (
-    DimensionError,
-    HurwitzWarning,
-    ParameterError,
-    ParameterTypeError,
-    SamplingWarning,
-)
+from .exceptions import (DimensionError, HurwitzWarning, ParameterError, ParameterTypeError,
+                         SamplingWarning)
 
 __all__ = []
 
