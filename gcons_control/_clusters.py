@@ -28,11 +28,15 @@ def is_partition_form(clusters):
     return len(clusters) > 0 and all(not _is_scalar_label(c) for c in clusters)
 
 
-def _index_array(members, what):
+def _as_array(x):
     try:
-        arr = np.asarray(members)
-    except ValueError:
-        arr = np.asarray(members, dtype=object)
+        return np.asarray(x)
+    except ValueError:                  # ragged
+        return np.asarray(x, dtype=object)
+
+
+def _index_array(members, what):
+    arr = _as_array(members)
     if arr.ndim != 1:
         raise ClusteringError(f"{what} must be a flat sequence of nodes, got "
                               f"{list(members)[:5]!r}")
@@ -73,11 +77,8 @@ def _parse(clusters, n, nodes, name):
             f"or one label per node, got {clusters!r}")
     if isinstance(clusters, Mapping):
         return _parse_mapping(clusters, n, nodes, name)
-    try:
-        iter(clusters)
-    except TypeError:
-        raise ClusteringError(
-            f"{name} must be a sequence, got {type(clusters).__name__}") from None
+    if _is_scalar_label(clusters):
+        raise ClusteringError(f"{name} must be a sequence, got {type(clusters).__name__}")
     if not isinstance(clusters, np.ndarray):
         clusters = list(clusters)
     if len(clusters) == 0:
@@ -178,13 +179,7 @@ def _parse_labels(clusters, n, name):
         raise ClusteringError(
             f"{name} as labels must have one label per agent ({n}), got "
             f"{len(clusters)}; to list clusters, pass a sequence of node sequences")
-    if isinstance(clusters, np.ndarray):
-        arr = clusters
-    else:
-        try:
-            arr = np.asarray(clusters)
-        except ValueError:
-            arr = np.array(clusters, dtype=object)
+    arr = _as_array(clusters)
     fast = arr.ndim == 1 and (
         arr.dtype.kind in "iub"
         or (arr.dtype.kind in "US" and (isinstance(clusters, np.ndarray)

@@ -350,11 +350,8 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     fq = th1 = th2 = prop = cons = reach = groups = None
     no_root = []
     if equitable:
-        fq = fq_all
-        th1 = fg == fq
-        th2 = cst
-        prop = th1 == th2
-        cons = th1
+        fq, th1, th2 = fq_all, fg == fq_all, cst
+        prop, cons = th1 == th2, th1
         r = net.reaches()
         reach = {"reaches": all_named(r.sets("reaches")),
                  "exclusive": all_named(r.sets("exclusive")),
