@@ -161,8 +161,16 @@ class GroupConsensusReport(Result):
         """Write the final-state groups and the reaches in full, one set a line.
 
         Lines ``group<TAB>k<TAB>names...`` (Theorem 3), then ``reach<TAB>p<TAB>
-        names...``, ``exclusive<TAB>p<TAB>...`` and ``common<TAB>names...``, to
-        the file ``path``; returns the number of lines written.
+        names...``, ``exclusive<TAB>p<TAB>...`` and ``common<TAB>names...``.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+
+        Returns
+        -------
+        int
+            The number of lines written.
 
         Examples
         --------

@@ -73,6 +73,14 @@ def quotient_graph(net):
     alpha_ij`` (eq. (6)), an average per receiving node (networkx's
     ``quotient_graph`` sums instead).
 
+    Parameters
+    ----------
+    net : ClusteredNetwork
+
+    Returns
+    -------
+    networkx.DiGraph
+
     Examples
     --------
     >>> import numpy as np
@@ -173,9 +181,21 @@ def parts_operator(A, Bm, R):
 def lemma2_transform(net, *, dense_limit=None):
     """The transform of Lemma 2: eqs. (14)-(15) and the matrix ``T``.
 
-    Returns a :class:`Lemma2Transform`, dense or sparse like ``net.adjacency``
-    (``T_inv @ L @ T == [[L_G, Gamma], [0, L_hat]]`` under Assumption 1); a dense
-    network above ``dense_limit`` raises DenseTooLargeError.
+    Parameters
+    ----------
+    net : ClusteredNetwork
+    dense_limit : int, optional
+        Size guard of a dense network (whose matrices are dense).
+
+    Returns
+    -------
+    Lemma2Transform
+        ``T_inv @ L @ T == [[L_G, Gamma], [0, L_hat]]`` under Assumption 1.
+
+    Raises
+    ------
+    DenseTooLargeError
+        A dense network above ``dense_limit``.
 
     Examples
     --------

@@ -43,8 +43,17 @@ def _condense(W):
 
 
 def spanning_forest_size(W):
-    """Fewest directed trees spanning the digraph of in-adjacency ``W``: its
-    source strong components (Lemma 1(c)), the zeros of sigma(L) (Lemma 1(b)).
+    """Fewest directed trees spanning a digraph: its source strong components
+    (Lemma 1(c)), the zeros of sigma(L) (Lemma 1(b)).
+
+    Parameters
+    ----------
+    W : (L, L) array_like or sparse matrix
+        In-adjacency, ``W[l, k] > 0`` for the edge k -> l.
+
+    Returns
+    -------
+    int
 
     Examples
     --------
@@ -56,8 +65,19 @@ def spanning_forest_size(W):
 
 
 def reachable_mask(W, start, *, WT=None):
-    """``(L,)`` bool mask of the nodes reachable from ``start`` (inclusive) in the
-    digraph of in-adjacency ``W`` (``WT``: ``W.T`` as CSR, if the caller has it).
+    """Nodes reachable from ``start`` (inclusive) along directed paths.
+
+    Parameters
+    ----------
+    W : (L, L) array_like or sparse matrix
+        In-adjacency, ``W[l, k] > 0`` for the edge k -> l.
+    start : int
+    WT : sparse matrix, optional
+        ``W.T`` as CSR, if the caller has it.
+
+    Returns
+    -------
+    (L,) bool ndarray
 
     Examples
     --------
@@ -76,9 +96,22 @@ def reachable_mask(W, start, *, WT=None):
 
 
 def reaching_source_counts(W, labels, is_source):
-    """``(counts, masks, sources)``: per node the number of source components
-    reaching it, the reachable mask of each source, the sources' component
-    indices; one search per source, O(m (V + E)).
+    """How many source components reach every node, and which: O(m (V + E)).
+
+    Parameters
+    ----------
+    W : (L, L) array_like or sparse matrix
+        In-adjacency, ``W[l, k] > 0`` for the edge k -> l.
+    labels, is_source : ndarray
+        The strong components of each node and which components are sources.
+
+    Returns
+    -------
+    counts : (L,) int ndarray
+    masks : list of (L,) bool ndarray
+        The nodes reachable from each source.
+    sources : (m,) int ndarray
+        The sources' component indices, in the order of ``masks``.
 
     Examples
     --------
