@@ -11,13 +11,11 @@ __all__ = []
 
 
 def _is_scalar_label(x):
-    if isinstance(x, (str, bytes)):
-        return True
     try:
         iter(x)
     except TypeError:
         return True
-    return False
+    return isinstance(x, (str, bytes))
 
 
 def is_partition_form(clusters):
@@ -191,10 +189,9 @@ def _parse_labels(clusters, n, name):
         sizes = np.bincount(arr.astype(np.intp, copy=False))
         if sizes.all():
             labels = arr.astype(np.intp, copy=True)
-            if np.all(labels[1:] >= labels[:-1]):      # nodes already cluster by cluster
-                order = np.arange(n, dtype=np.intp)
-            else:
-                order = stable_order(labels)
+            # nodes already cluster by cluster, or sorted
+            order = (np.arange(n, dtype=np.intp) if np.all(labels[1:] >= labels[:-1])
+                     else stable_order(labels))
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
             return labels, order, offsets, range(sizes.size)
     if fast:
