@@ -147,7 +147,11 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     if adjacency.ndim != 2:
         raise DimensionError(f"{name} must be 2-D (L, L), got {adjacency.ndim}-D with "
                              f"shape {adjacency.shape}")
-    _check_square(adjacency.shape, name)
+    shape = tuple(adjacency.shape)
+    if shape[0] != shape[1]:
+        raise DimensionError(f"{name} must be square (L, L), got shape {shape}")
+    if shape[0] == 0:
+        raise ParameterError(f"{name} must have at least one node, got shape {shape}")
     dense = None
     if sparse:
         # may share the caller's buffers: copied before any change, and by
@@ -197,13 +201,6 @@ def _check_in_degrees(csr, name):
             f"{name}: the in-degree (sum of in-weights) of node {int(bad[0])} overflows "
             f"a 64-bit float ({bad.size} node(s)); rescale the weights (scaling every "
             "weight by c and delta by 1/c changes no result)")
-
-
-def _check_square(shape, name):
-    if len(shape) != 2 or shape[0] != shape[1]:
-        raise DimensionError(f"{name} must be square (L, L), got shape {tuple(shape)}")
-    if shape[0] == 0:
-        raise ParameterError(f"{name} must have at least one node, got shape {tuple(shape)}")
 
 
 def _check_values(values, name):
