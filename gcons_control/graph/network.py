@@ -78,15 +78,6 @@ def _check_cluster_names(names, N, default):
     return names
 
 
-def _check_nontrivial(N, n):
-    if N == 1 or N == n:
-        kind = ("a single cluster (group consensus is then global consensus)" if N == 1
-                else "all-singleton clusters (group consensus then holds vacuously)")
-        raise ClusteringError(
-            f"clusters is {kind}; the paper assumes a nontrivial partition "
-            f"(Section II); pass allow_trivial=True to accept it")
-
-
 class _LockedOnUnpickle:
     """Pickle does not keep the read-only flags: lock every array again."""
 
@@ -212,8 +203,12 @@ class ClusteredNetwork(_LockedOnUnpickle):
                                     convention)
         nodes = _check_nodes(nodes, W.shape[0])
         labels, order, offsets, names = parse_clusters(clusters, W.shape[0], nodes, lazy=True)
-        if not allow_trivial:
-            _check_nontrivial(offsets.size - 1, W.shape[0])
+        N = offsets.size - 1
+        if not allow_trivial and N in (1, W.shape[0]):
+            kind = ("a single cluster (group consensus is then global consensus)" if N == 1
+                    else "all-singleton clusters (group consensus then holds vacuously)")
+            raise ClusteringError(f"clusters is {kind}; the paper assumes a nontrivial "
+                                  "partition (Section II); pass allow_trivial=True to accept it")
         self._W = read_only(W)
         self._dense = None if dense is None else read_only(dense)
         self._nodes = nodes
@@ -221,7 +216,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
         self._order = read_only(order)
         self._offsets = read_only(offsets)
         self._by_index = cluster_names is None and isinstance(names, range)  # 0..N-1
-        self._cluster_names = _check_cluster_names(cluster_names, offsets.size - 1, names)
+        self._cluster_names = _check_cluster_names(cluster_names, N, names)
         if convention is None and dense is not None:
             equitable.warn_if_direction_ambiguous(self)
 

@@ -170,10 +170,6 @@ def forest_sizes(net):
             int(quotient_condensation(net).is_source.sum()))
 
 
-def _transpose(net):
-    return _memo.get(net, "WT", lambda: sp.csr_array(net.csr.adjacency.T))
-
-
 def unspanned_clusters(net):
     """The clusters (a tuple of indices) that no single node of G reaches
     entirely (Section II-B); worst case O(m (V + E)) for m source components.
@@ -230,7 +226,8 @@ def _unspanned(net):
         undecided &= ~spanned
     if undecided.any():
         needed = needed_sources()
-        WT, sizes = _transpose(net), net.cluster_sizes
+        WT = _memo.get(net, "WT", lambda: sp.csr_array(net.csr.adjacency.T))
+        sizes = net.cluster_sizes
         for s, node in zip(needed.tolist(), first_node_of(comp, needed).tolist()):
             todo = undecided & ((candidate == s) | (n_touched == 0))
             if not todo.any():
