@@ -1,19 +1,8 @@
 """The quotient graph (Definition 2), the reduced Laplacian L-hat (eqs. (10)-(13))
 and the similarity transform of Lemma 2 (eqs. (14)-(15)).
 
-The quotient weights ``alpha_ij`` and ``L_G`` themselves are properties of
-the network (:attr:`ClusteredNetwork.quotient_adjacency
-<gcons_control.graph.network.ClusteredNetwork.quotient_adjacency>`,
-``quotient_laplacian``); this module builds what is made of them: the
-quotient as a networkx graph, ``L-hat`` in its three forms (dense
-property, sparse matrix, LinearOperator) and the transform ``T``.
-
-``L-hat`` is ``L~ - R Gamma``: ``L~`` the rows and columns of L at the
-non-representative nodes, ``Gamma`` the rows of the representatives on
-those columns (eq. (11)) and ``R`` the ``(L - N, N)`` indicator of each
-row's cluster -- a sparse matrix plus a rank-N update.
-
-This module imports numpy, scipy and networkx only.
+``L-hat = L~ - R Gamma`` (a sparse matrix plus a rank-N update) in three forms:
+the dense property of the network, a sparse matrix and a LinearOperator.
 """
 
 from dataclasses import dataclass
@@ -37,20 +26,11 @@ _memo = NetworkMemo()
 class Lemma2Transform(Result):
     """The similarity transform of Lemma 2 and the matrices it produces.
 
-    With ``order`` the cluster-by-cluster node order of eq. (5) and
-    ``S = blkdg{S_1, ..., S_N}``, ``S_i = [[1, 0], [1, I]]``:
-
-    * ``partitioned`` is L in the block form of eq. (5),
-    * ``similar = S^-1 @ partitioned @ S`` is eq. (14),
-    * ``block_triangular = similar[perm][:, perm]`` is eq. (15),
-      ``[[L_G, Gamma], [0, L_hat]]``.
-
-    ``T`` and ``T_inv`` do all of it in the user's node order:
-    ``T_inv @ L @ T == block_triangular``. The columns of ``T`` are the
-    cluster indicator vectors followed by the unit vectors of the
-    non-representative nodes; row ``i < N`` of ``T_inv`` reads the
-    representative of cluster i, row ``N + r`` the difference
-    ``x_l - x_rep`` of the error system (9).
+    ``partitioned`` is L in the cluster order ``order`` of eq. (5), ``similar =
+    S_inv @ partitioned @ S`` eq. (14) (``S = blkdg{[[1, 0], [1, I]]}``) and
+    ``block_triangular = similar[perm][:, perm] = [[L_G, Gamma], [0, L_hat]]``
+    eq. (15), also ``T_inv @ L @ T`` in the user's node order (the columns of
+    ``T``: the cluster indicators, then the non-representatives' unit vectors).
     """
 
     order: np.ndarray
@@ -88,11 +68,10 @@ class Lemma2Transform(Result):
 def quotient_graph(net):
     """The quotient graph of Definition 2 as a :class:`networkx.DiGraph`.
 
-    Node ``i`` is cluster i (attributes ``members`` -- node names --, ``size``
-    and ``label`` -- the cluster name); the edge ``j -> i`` has ``weight =
-    alpha_ij`` (eq. (6)).  This is not networkx's ``quotient_graph``, which
-    on a digraph adds up the edges between two blocks instead of averaging
-    per receiving node.
+    Node ``i`` is cluster i (attributes ``members``, the node names, ``size``
+    and ``label``, the cluster name); the edge ``j -> i`` has ``weight =
+    alpha_ij`` (eq. (6)), an average per receiving node (networkx's
+    ``quotient_graph`` sums instead).
 
     Parameters
     ----------
@@ -136,10 +115,9 @@ def _parts(net):
 def reduced_laplacian_parts(net):
     r"""``(L~, Gamma, R)`` with ``L-hat = L~ - R @ Gamma`` (all ``csr_array``).
 
-    ``L~ = L[nr][:, nr]`` (eq. (12)), ``Gamma = L[reps][:, nr]`` (row i the
-    ``gamma_ij`` of eq. (11)), ``R[r, i] = 1`` iff row r of L-hat is a node
-    of cluster i; ``nr = net.nonrepresentatives``, ``reps =
-    net.representatives``.  Memory O(E); computed once per network.
+    ``L~ = L[nr][:, nr]`` (eq. (12)), ``Gamma = L[reps][:, nr]`` (eq. (11)),
+    ``R[r, i] = 1`` iff row r of L-hat is in cluster i (``nr``, ``reps``: the
+    network's non-representatives and representatives); kept per network.
 
     Examples
     --------
@@ -155,13 +133,8 @@ def reduced_laplacian_parts(net):
 
 
 def reduced_laplacian_sparse(net):
-    r"""L-hat of eqs. (10)-(13) as a sparse ``csr_array``.
-
-    ``L-hat_ij = L~_ij - 1 gamma_ij^T``: row ``r`` (node ``l`` of cluster i,
-    ``l`` not the representative) is row l of L minus row ``rep_i`` of L,
-    restricted to the non-representative columns.  Up to ``sum_i (l_i - 1)
-    nnz(gamma_i)`` nonzeros; :func:`reduced_laplacian_operator` avoids that
-    fill-in.
+    r"""L-hat of eqs. (10)-(13) as a sparse ``csr_array`` (row l of L minus the
+    representative's row, on the non-representative columns).
 
     Examples
     --------
@@ -179,11 +152,8 @@ def reduced_laplacian_sparse(net):
 
 
 def reduced_laplacian_operator(net):
-    """L-hat as a :class:`scipy.sparse.linalg.LinearOperator`.
-
-    ``L-hat v = L~ v - R (Gamma v)``: a sparse matrix plus a rank-N update,
-    applied without forming L-hat (memory O(E)); ``matvec``, ``rmatvec``
-    and ``matmat``.
+    """L-hat as a :class:`scipy.sparse.linalg.LinearOperator`, ``L~ v - R (Gamma v)``
+    without forming L-hat (memory O(E)).
 
     Examples
     --------
@@ -215,13 +185,12 @@ def lemma2_transform(net, *, dense_limit=None):
     ----------
     net : ClusteredNetwork
     dense_limit : int, optional
-        Dense networks give dense matrices, guarded by this size.
+        Size guard of a dense network (whose matrices are dense).
 
     Returns
     -------
     Lemma2Transform
-        ``T_inv @ L @ T == [[L_G, Gamma], [0, L_hat]]`` (eq. (15)) under
-        Assumption 1; dense or sparse like ``net.adjacency``.
+        ``T_inv @ L @ T == [[L_G, Gamma], [0, L_hat]]`` under Assumption 1.
 
     Raises
     ------
@@ -247,27 +216,22 @@ def lemma2_transform(net, *, dense_limit=None):
     order, off, lab = net.cluster_order, net.cluster_offsets, net.labels
     P = sp.csr_array((np.ones(n), (np.arange(n), order)), shape=(n, n))
     partitioned = sp.csr_array(P @ net.csr.laplacian @ P.T)
-    first = np.zeros(n, dtype=bool)
-    first[off[:-1]] = True
-    rows = np.arange(n)
-    first_pos = off[:-1][lab[order]]              # position of each block's first
-    s_rows = np.r_[rows, rows[~first]]
-    s_cols = np.r_[rows, first_pos[~first]]
-    ones, k = np.ones(n), int((~first).sum())
-    S = sp.csr_array((np.r_[ones, np.ones(k)], (s_rows, s_cols)), shape=(n, n))
-    S_inv = sp.csr_array((np.r_[ones, -np.ones(k)], (s_rows, s_cols)), shape=(n, n))
+    rest = np.ones(n, dtype=bool)
+    rest[off[:-1]] = False                        # positions after each block's first
+    rest = np.flatnonzero(rest)
+    E = sp.csr_array((np.ones(rest.size), (rest, off[:-1][lab[order]][rest])), shape=(n, n))
+    eye = sp.eye_array(n, format="csr")
+    S, S_inv = sp.csr_array(eye + E), sp.csr_array(eye - E)
     similar = sp.csr_array(S_inv @ partitioned @ S)
-    perm = np.r_[off[:-1], rows[~first]].astype(np.intp)
+    perm = np.r_[off[:-1], rest].astype(np.intp)
     bt = sp.csr_array(similar[perm][:, perm])
     nr, reps = net.nonrepresentatives, net.representatives
-    m = nr.size
-    T = sp.hstack([net.csr.indicator, sp.csr_array(
-        (np.ones(m), (nr, np.arange(m))), shape=(n, m))], format="csr")
-    T_inv = sp.vstack([
-        sp.csr_array((np.ones(N), (np.arange(N), reps)), shape=(N, n)),
-        sp.csr_array((np.r_[np.ones(m), -np.ones(m)],
-                      (np.r_[np.arange(m), np.arange(m)], np.r_[nr, reps[lab[nr]]])),
-                     shape=(m, n))], format="csr")
+
+    def picks(idx):                               # the rows e_k^T, k in idx
+        return sp.csr_array((np.ones(idx.size), (np.arange(idx.size), idx)), shape=(idx.size, n))
+
+    T = sp.hstack([net.csr.indicator, picks(nr).T], format="csr")
+    T_inv = sp.vstack([picks(reps), picks(nr) - picks(reps[lab[nr]])], format="csr")
 
     def out(M):
         M = sp.csr_array(M)
