@@ -8,7 +8,6 @@ caller's data.  Imports numpy and scipy only.
 import math
 import numbers
 import operator
-import warnings
 from inspect import getattr_static
 
 import numpy as np
@@ -16,9 +15,9 @@ import scipy.sparse as sp
 
 from ._results import read_only
 from ._routes import uniform_step
-from ._stability import hurwitz_margin, schur_margin
+from ._stability import eigenvalue_margins, hurwitz_margin, schur_margin
 from .exceptions import (DimensionError, HurwitzWarning, ParameterError, ParameterTypeError,
-                         SamplingWarning)
+                         SamplingWarning, warn)
 
 __all__ = []
 
@@ -336,31 +335,36 @@ def check_agent(A, B=None, dt=None, *, strict_dtype=False, need_B=True):
     return A, B, dt
 
 
-def warn_if_sampling_slip(A, dt, explicit=True, stacklevel=4):
+def warn_if_sampling_slip(A, dt, explicit=True):
     """SamplingWarning when bare matrices do not look like the time domain ``dt`` says."""
-    # a sampling that follows every mode has mu != 0, |arg mu| <= 1, log|mu| <= 1;
-    # without any dt, spectra all in |log mu| <= 1, not all inside the unit circle
-    # and not all real look sampled (real spectra cannot tell)
-    mu = np.linalg.eigvals(A).astype(complex)
-    ok = (mu != 0) & (np.abs(np.angle(mu)) <= 1) & (np.log(np.abs(mu) + (mu == 0)) <= 1)
+    # a sampling that follows every mode has mu != 0, |arg mu| <= 1, log|mu| <= 1,
+    # each within the eigenvalue's own error bound (e^{+-i}, the oscillator sampled
+    # at h = 1, is on the edge, not outside); without any dt, spectra all in
+    # |log mu| <= 1, not all inside the unit circle and not all real look sampled
+    # (real spectra cannot tell)
+    mu, err = (v[0] for v in eigenvalue_margins(np.asarray(A)[None]))
+    r = np.abs(mu)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(r > 0, err / r, np.inf)
+        ok = (r > err) & (np.abs(np.angle(mu)) <= 1 + rel) & (np.log(r) <= 1 + rel)
     if is_discrete(dt) and not ok.all():
         bad = mu[~ok][:3]
-        warnings.warn(
+        warn(
             f"A is read as the sampled matrix of x[k+1] = A x[k] + B u[k] (dt={dt!r}), but "
             f"its eigenvalue(s) {np.round(bad, 4).tolist()} cannot come from a sampling "
             "that follows every mode (0, an angle above 1 rad per step, or growth above "
             "e per step): these look like continuous-time matrices.  Bare arrays with dt "
             "must already be the sampled ones; sample first: "
             "agent = control.c2d(control.ss(A, B, C, D), dt), and pass agent",
-            SamplingWarning, stacklevel=stacklevel)
+            SamplingWarning)
     elif not is_discrete(dt) and not explicit and np.all(np.abs(np.log(mu + (mu == 0))) <= 1) \
             and np.any(np.abs(mu) >= 1) and np.any(mu.imag != 0):
-        warnings.warn(
+        warn(
             f"A is read as continuous time (x' = A x + B u, no dt), but its eigenvalues "
             f"{np.round(mu[:3], 4).tolist()} all lie near +1 in the right half-plane, as "
             "a sampled matrix's do: if these are sampled matrices pass dt=h (or a "
             "discrete control.StateSpace); pass dt=0 to say they are continuous",
-            SamplingWarning, stacklevel=stacklevel)
+            SamplingWarning)
 
 
 def check_system(A, B, K, *, strict_dtype=False):
@@ -432,23 +436,23 @@ def check_timepts(timepts, *, equal=False):
     return t
 
 
-def warn_if_stable(A, dt=0, tol=None, *, stacklevel=3):
+def warn_if_stable(A, dt=0, tol=None):
     """HurwitzWarning when ``A`` is Hurwitz (Schur for a discrete ``dt``): the
     trivial case of Section II-C.  Returns whether it warned."""
     if not is_discrete(dt):
         hurwitz, abscissa = hurwitz_margin(A, tol)
         if hurwitz:
-            warnings.warn(
+            warn(
                 f"A is Hurwitz (spectral abscissa {abscissa:.6g}): "
                 "every agent converges to zero without any coupling, the trivial "
                 "case Liu & Wong exclude (Section II-C); results are computed "
-                "anyway", HurwitzWarning, stacklevel=stacklevel)
+                "anyway", HurwitzWarning)
         return hurwitz
     schur, radius = schur_margin(A, tol)
     if schur:
-        warnings.warn(
+        warn(
             f"A is Schur (spectral radius {radius:.6g}): every agent converges "
             "to zero without any coupling, the trivial case Liu & Wong exclude "
             "(Section II-C, in discrete time); results are computed anyway",
-            HurwitzWarning, stacklevel=stacklevel)
+            HurwitzWarning)
     return schur

@@ -24,7 +24,6 @@ References
    Nonnegative Directed Graphs".
 """
 
-import warnings
 
 import numpy as np
 import scipy.sparse as sp
@@ -35,7 +34,8 @@ from .._grouping import groups_from_labels, split_sorted_runs, spread_exceeds
 from .._memo import NetworkMemo
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
-from ..exceptions import ClusteringError, EdgeDirectionWarning, GconsWarning, NotEquitableError
+from ..exceptions import (ClusteringError, EdgeDirectionWarning, GconsWarning, NotEquitableError,
+                          warn)
 
 __all__ = ["is_equitable", "check_equitable", "coarsest_equitable_refinement"]
 
@@ -148,13 +148,13 @@ def transpose_ambiguity(net):
     return [(int(i), int(j)) for i, j in zip(*np.nonzero(differ))]
 
 
-def warn_if_direction_ambiguous(net, stacklevel=3):
+def warn_if_direction_ambiguous(net):
     """EdgeDirectionWarning when :func:`transpose_ambiguity` finds pairs."""
     pairs = transpose_ambiguity(net)
     if pairs:
         names = net.cluster_names
         shown = ", ".join(f"({names[i]!r}, {names[j]!r})" for i, j in pairs[:6])
-        warnings.warn(
+        warn(
             "adjacency is asymmetric and both it and its transpose satisfy Assumption "
             f"1, with different quotient weights alpha_ij for cluster pairs {shown}"
             f"{' ...' if len(pairs) > 6 else ''}: the two edge directions give different "
@@ -163,7 +163,7 @@ def warn_if_direction_ambiguous(net, stacklevel=3):
             "edge k -> l at [k, l], the transpose.  Say which one the matrix uses: "
             "convention='in' (rows are in-weights) or convention='out' (networkx's), or "
             "build it with ClusteredNetwork.from_edges(sources, targets, weights, clusters)",
-            EdgeDirectionWarning, stacklevel=stacklevel)
+            EdgeDirectionWarning)
 
 
 #: What :func:`check_equitable` (and ``analyze``) say when the transpose of
@@ -736,9 +736,9 @@ def _refine(W, labels, rtol):
         lab = new
     worst = _worst_relative_spread(W, lab, rtol)
     if worst:
-        warnings.warn(
+        warn(
             f"coarsest_equitable_refinement: in-weights grouped as equal by the "
             f"tolerance rule spread by up to {worst:.3g} of their scale > eep_tol = "
             f"{rtol:.3g} (values spaced at the tolerance level); decrease or "
-            f"increase eep_tol", GconsWarning, stacklevel=3)
+            f"increase eep_tol", GconsWarning)
     return lab

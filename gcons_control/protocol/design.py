@@ -277,7 +277,7 @@ def _riccati_gain(A, B, Q, R, dt, pbh_tol, weight_tol):
             f"(A, B) is not stabilizable: the eigenvalue(s) {modes} of A "
             f"{where} fail the PBH rank test rank [A - lambda I, B] = n, so "
             f"{eq} has no stabilizing solution")
-    warn_if_stable(A, dt, stacklevel=4)
+    warn_if_stable(A, dt)
     try:
         if discrete:
             P, _, _ = control.dare(A, B, Q, R)

@@ -106,3 +106,15 @@ def test_auto_route_of_the_papers_defective_example():
     assert np.linalg.cond(V) < 1e3
     r2 = gc.simulate(A, B, K, small, 1.0, t, np.ones(12))
     assert r2.params["method"] == "krylov"
+
+
+@pytest.mark.parametrize("h, warns", [(0.5, False), (1.0, False), (1.05, True), (2.0, True)])
+def test_the_one_radian_edge_within_round_off(h, warns):
+    """The oscillator sampled at h has eigenvalues exp(+-i h): an angle of h rad
+    per step.  h = 1 is on the edge (computed 1 + 2e-16) and stays quiet;
+    beyond it the arrays cannot come from a sampling that follows the mode."""
+    Ad = np.array([[np.cos(h), np.sin(h)], [-np.sin(h), np.cos(h)]])   # e^{A h} by hand
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        gc.consensus_gain(Ad, _agent(h).B, dt=h)
+    assert any(issubclass(x.category, SamplingWarning) for x in w) is warns
