@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ._components import stable_order, unique_ints
+from ._components import stable_order
 from ._tolerances import EEP_RTOL, EIG_COND_FACTOR, EIG_RTOL, EPS, ZERO_RTOL
 from .exceptions import ParameterError
 
@@ -175,9 +175,13 @@ def _candidate_pairs(points, radius):
 
 def _window_pairs(p, radius):
     """Pairs ``(i, j)`` of indices with ``|p_i - p_j| <= radius``."""
-    n = p.size
     order = np.argsort(p)                 # (ties: the same pairs in any order)
-    ps = p[order]
+    return order[_sorted_window_pairs(p[order], radius)]
+
+
+def _sorted_window_pairs(ps, radius):
+    """:func:`_window_pairs` of values ``ps`` sorted ascending (positions in ``ps``)."""
+    n = ps.size
     out = []
     # window: for each i, the run of j > i with ps[j] - ps[i] <= radius
     hi = np.searchsorted(ps, ps + radius, side="right")
@@ -186,7 +190,7 @@ def _window_pairs(p, radius):
         if not ok.any():
             break
         i = np.flatnonzero(ok)
-        out.append(np.column_stack([order[i], order[i + k]]))
+        out.append(np.column_stack([i, i + k]))
     if not out:
         return np.zeros((0, 2), dtype=np.intp)
     return np.concatenate(out)
@@ -246,63 +250,6 @@ def close_labels(points, atol, *, norm="inf"):
     return linked_labels(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
 
 
-def _unique_sparse_rows(X):
-    """:func:`_unique_rows` of a canonical CSR matrix (sorted indices, no
-    explicit zeros): the distinct rows (in no particular order) and the
-    index of each row's among them.  Rows of equal length are sorted by one
-    hash of their columns and values (identical rows hash alike); only runs
-    of equal hashes are compared entry by entry (a lexicographic sort)."""
-    n = X.shape[0]
-    nnz = np.diff(X.indptr)
-    key = np.empty(n, dtype=np.intp)
-    reps, base = [], 0
-    rng = np.random.default_rng(0x5EED)
-    for k in unique_ints(nnz).tolist():
-        r = np.flatnonzero(nnz == k)
-        at = X.indptr[r][:, None] + np.arange(k)
-        cols, vals = X.indices[at], X.data[at]
-        if k:
-            # elementwise, column by column: the same rounding for equal rows
-            wv, wc = rng.uniform(0.5, 1.5, k), rng.uniform(0.5, 1.5, k)
-            h = np.zeros(r.size)
-            for c in range(k):
-                h += vals[:, c] * wv[c]
-                h += cols[:, c] * wc[c]
-            o = np.argsort(h)        # (equal hashes are ordered below)
-            hs = h[o]
-            eq = np.zeros(r.size, dtype=bool)
-            eq[1:] = hs[1:] == hs[:-1]
-            tie = np.zeros(r.size, dtype=bool)
-            t = np.flatnonzero(eq)
-            if t.size:
-                # a run of equal hashes of equal rows is already together; a
-                # run holding unequal rows (a collision) is sorted below
-                a, b = o[t], o[t - 1]
-                clash = ~(np.all(cols[a] == cols[b], axis=1) & np.all(vals[a] == vals[b], axis=1))
-                if clash.any():
-                    run = np.cumsum(~eq)
-                    bad = np.zeros(int(run[-1]) + 1, dtype=bool)
-                    bad[run[t[clash]]] = True
-                    tie = bad[run]
-            if tie.any():
-                # equal hashes: sorted by (hash, columns, values) exactly
-                t = np.flatnonzero(tie)
-                sub = np.lexsort(np.concatenate([cols[o[t]], vals[o[t]]], axis=1).T[::-1])
-                sub = sub[np.argsort(hs[t][sub], kind="stable")]
-                o[t] = o[t][sub]
-        else:
-            o = np.arange(r.size)
-        cols, vals = cols[o], vals[o]
-        new = np.r_[True, np.any((cols[1:] != cols[:-1]) | (vals[1:] != vals[:-1]), axis=1)]
-        ids = np.empty(r.size, dtype=np.intp)
-        ids[o] = np.cumsum(new) - 1
-        key[r] = base + ids
-        reps.append(r[o][new])
-        base += int(new.sum())
-    reps = np.concatenate(reps) if reps else np.zeros(0, np.intp)
-    return sp.csr_array(X[reps]), key
-
-
 def _close_labels_sparse(points, atol, norm):
     X = sp.csr_array(points, dtype=float, copy=True)
     X.sum_duplicates()
@@ -311,16 +258,29 @@ def _close_labels_sparse(points, atol, norm):
     n = X.shape[0]
     if n == 0 or X.shape[1] == 0:
         return np.zeros(n, dtype=np.intp)
-    U, inv = _unique_sparse_rows(X)
     # the difference of two rows has at most 2 k nonzeros (k the most in a
     # row), so |u . (x - y)| <= 2 k max|u| ||x - y||_inf: a projection with
     # entries of order one keeps distinct sparse rows apart in any dimension
     # (the dense rule's ||u||_1 = 1 would crowd them in a window of many)
-    k = int(np.diff(U.indptr).max(initial=0))
-    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, U.shape[1])
-    cand = _window_pairs(U @ u, 2 * k * atol)
+    k = int(np.diff(X.indptr).max(initial=0))
+    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
+    proj = X @ u
+    order = np.argsort(proj)             # (ties: in any order)
+    p = proj[order]
+    # identical rows have identical projections: neighbours in this order
+    # with equal projections and equal entries are one row, so a large group
+    # of equal rows costs one sort, not O(n^2) candidate pairs (equal rows
+    # split by another of the same projection stay apart here and are
+    # linked below, at distance 0)
+    new = np.ones(n, dtype=bool)
+    t = np.flatnonzero(p[1:] == p[:-1])
+    if t.size:
+        new[t + 1] = ~_equal_rows(X, order[t], order[t + 1])
+    rep = np.flatnonzero(new)                    # distinct rows, by projection
+    rid = np.cumsum(new) - 1                     # each sorted row's among them
+    cand = _sorted_window_pairs(p[rep], 2 * k * atol)
     if cand.size:
-        D = sp.csr_array(U[cand[:, 0]] - U[cand[:, 1]])
+        D = sp.csr_array(X[order[rep[cand[:, 0]]]] - X[order[rep[cand[:, 1]]]])
         a = np.abs(D.data) if norm == "inf" else D.data * D.data
         has = np.flatnonzero(np.diff(D.indptr))
         d = np.zeros(cand.shape[0])
@@ -330,12 +290,29 @@ def _close_labels_sparse(points, atol, norm):
         if norm != "inf":
             d = np.sqrt(d)
         cand = cand[d <= atol]
-    if not cand.size:
-        return inv                           # no two distinct rows close: equal rows
-    first = np.full(U.shape[0], -1, dtype=np.intp)
-    first[inv[::-1]] = np.arange(n)[::-1]
-    same = np.column_stack([np.arange(n), first[inv]])
-    return linked_labels(n, np.concatenate([same, first[cand].reshape(-1, 2)]))
+    if cand.size:                            # close distinct rows: their components
+        rid = linked_labels(rep.size, cand)[rid]
+    lab = np.empty(n, dtype=np.intp)
+    lab[order] = rid
+    return lab
+
+
+def _equal_rows(X, a, b):
+    """Whether rows ``a[i]`` and ``b[i]`` of the canonical CSR ``X`` hold the
+    same entries (columns and values), for each i; O(their nnz)."""
+    length = np.diff(X.indptr)
+    same = length[a] == length[b]
+    i = np.flatnonzero(same)
+    cnt = length[a[i]]
+    total = int(cnt.sum())
+    if not total:
+        return same
+    off = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    ia = np.repeat(X.indptr[a[i]], cnt) + off
+    ib = np.repeat(X.indptr[b[i]], cnt) + off
+    bad = (X.indices[ia] != X.indices[ib]) | (X.data[ia] != X.data[ib])
+    same[i[np.bincount(np.repeat(np.arange(i.size), cnt)[bad], minlength=i.size) > 0]] = False
+    return same
 
 
 def eigenvalue_condition(M, eigenvalues=None):

@@ -714,32 +714,6 @@ def _group_sets(net, group_tol, progress):
     return _memo.get(net, ("group sets", group_tol), build)
 
 
-def _isolated_first(X, atol):
-    """:func:`gcons_control._grouping.close_labels` of the rows of ``X``
-    (inf-norm), with the rows that no other row can reach settled first: two
-    rows of at most k nonzeros each differ in at most 2k entries, so
-    ``|u . (x - y)| <= 2 k max|u| ||x - y||_inf`` (``|u_c| <= 1``); a row
-    whose projection on ``u`` has no other within ``2 k atol`` (the window of
-    ``close_labels``'s own candidates) is alone, and only the others go
-    through the pairwise rule."""
-    n = X.shape[0]
-    k = int(np.diff(X.indptr).max(initial=0))
-    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
-    proj = X @ u
-    order = np.argsort(proj)             # (ties: never alone, in any order)
-    gap = np.diff(proj[order]) > 2 * k * atol
-    alone = np.zeros(n, dtype=bool)
-    alone[order] = np.r_[True, gap] & np.r_[gap, True]
-    rest = np.flatnonzero(~alone)
-    if 2 * rest.size > n:
-        return close_labels(X, atol)             # close rows: no gain in splitting
-    lab = np.empty(n, dtype=np.intp)
-    lab[alone] = np.arange(n - rest.size)
-    if rest.size:
-        lab[rest] = n - rest.size + close_labels(sp.csr_array(X[rest]), atol)
-    return lab
-
-
 def _group_labels(Ub, R, atol):
     """Single-linkage labels of the rows of ``U-bar`` within ``atol`` in the
     inf-norm (:func:`gcons_control._grouping.close_labels`'s rule).
@@ -762,17 +736,17 @@ def _group_labels(Ub, R, atol):
     if not F.size:
         return lab
     X = sp.csr_array(Ub[F])
-    labF = _isolated_first(X, atol)
+    labF = close_labels(X, atol)
+    if not X.data.max(initial=-np.inf) >= 1.0 - atol:
+        # no common row within atol of any e_p (that needs x_p >= 1 - atol)
+        lab[F] = m + labF
+        return lab
     # the common rows near some e_p: distance to e_p for p at the row's first
     # largest entry
     has = np.flatnonzero(np.diff(X.indptr))
     row = np.repeat(np.arange(F.size), np.diff(X.indptr))
     top = np.full(F.size, -np.inf)
     top[has] = np.maximum.reduceat(X.data, X.indptr[has])
-    if not (top >= 1.0 - atol).any():
-        # no common row within atol of any e_p (that needs x_p >= 1 - atol)
-        lab[F] = m + labF
-        return lab
     at = np.flatnonzero(X.data == top[row])
     at = at[np.r_[True, row[at][1:] != row[at][:-1]]]    # each row's first maximum
     diff = np.abs(X.data)

@@ -430,6 +430,6 @@ def test_rows_alone_settled_first_equal_single_linkage_brute_force():
         d = np.abs(X[:, None, :] - X[None, :, :]).max(axis=2)
         G.add_edges_from(zip(*np.nonzero(d <= atol)))
         ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
-        lab = final_states._isolated_first(sp.csr_array(X), atol)
-        from gcons_control._grouping import groups_from_labels
+        from gcons_control._grouping import close_labels, groups_from_labels
+        lab = close_labels(sp.csr_array(X), atol)
         assert groups_from_labels(lab) == ref
