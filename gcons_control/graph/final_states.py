@@ -391,42 +391,53 @@ def _common_weights(net, R, F, reach_of, m, progress):
                             np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
     r_row, r_col, _ = _rows_of(R, F)
     drop = int(np.argmax(np.bincount(r_col, minlength=m)))
-    keep = np.flatnonzero(np.arange(m) != drop)
-    col_of = np.arange(m) - (np.arange(m) > drop)   # reach -> column among keep
-    outer = ~inner & (reach_of[col] != drop)
-    # (rows in order: the CSR form directly, each row's entries then summed)
-    rhs = sp.csr_array((w[outer], col_of[reach_of[col[outer]]],
-                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
-                       shape=(nF, m - 1))
-    rhs.sum_duplicates()
-    # F is a union of strong components of the quotient: theirs, renumbered
-    qc = topology.quotient_condensation(net)
-    comp_F = qc.labels[F]
-    used = np.zeros(qc.n_components, dtype=bool)
-    used[comp_F] = True
-    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
-               progress=progress, components=(int(used.sum()), (np.cumsum(used) - 1)[comp_F]))
-    # a run of blocks solved together for all its columns leaves rounding
-    # (~eps) where a reach does not reach: the exact weights vanish off the
-    # reaches' membership (R on F without the dropped reach); a diagonal
-    # L_G,F keeps the pattern of the right-hand side, inside it
-    member = r_col != drop
     has_drop = np.zeros(nF, dtype=bool)
-    has_drop[r_row[~member]] = True
+    has_drop[r_row[r_col == drop]] = True
+    # the right-hand sides in the reaches' columns (the dropped one's empty:
+    # a column without entries is not solved for), except for a diagonal
+    # L_G,F, a row scaling, whose entries there are computed and replaced
+    outer = ~inner if diagonal else ~inner & (reach_of[col] != drop)
+    # (rows in order: the CSR form directly, each row's entries then summed)
+    rhs = sp.csr_array((w[outer], reach_of[col[outer]],
+                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
+                       shape=(nF, m))
+    rhs.sum_duplicates()
+    if diagonal:
+        components = None
+    else:
+        # F is a union of strong components of the quotient: theirs, renumbered
+        qc = topology.quotient_condensation(net)
+        comp_F = qc.labels[F]
+        used = np.zeros(qc.n_components, dtype=bool)
+        used[comp_F] = True
+        components = (int(used.sum()), (np.cumsum(used) - 1)[comp_F])
+    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
+               progress=progress, components=components)
     if not diagonal:
+        # a run of blocks solved together for all its columns leaves rounding
+        # (~eps) where a reach does not reach: the exact weights vanish off
+        # the reaches' membership (R on F without the dropped reach); a
+        # diagonal L_G,F keeps the pattern of the right-hand side, inside it
+        member = r_col != drop
         ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
         X = sp.csr_array(X.multiply(sp.csr_array(
-            (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
+            (np.ones(ptr[-1]), r_col[member], ptr), shape=(nF, m))))
     X.eliminate_zeros()
     X.sort_indices()
     n_x = np.diff(X.indptr)
     x_row = np.repeat(np.arange(nF), n_x)
-    x_col, x_val = keep[X.indices], X.data.copy()
-    tot = np.bincount(x_row, weights=x_val, minlength=nF)
+    x_col, x_val = X.indices, X.data.copy()
+    at_drop = x_col == drop
+    other = ~at_drop
+    tot = np.bincount(x_row[other], weights=x_val[other], minlength=nF)
     # a row without that reach: its last weight is 1 minus its others
     fix = np.flatnonzero(~has_drop & (n_x > 0))
     last = X.indptr[fix + 1] - 1
     x_val[last] = 1.0 - (tot[fix] - x_val[last])
+    if diagonal:
+        # the dropped reach's entries in place: 1 minus the others
+        x_val[at_drop] = 1.0 - tot[x_row[at_drop]]
+        return X.indptr, x_col, x_val
     # the dropped reach's entry, 1 minus the others, in its place in the row
     out_ptr = np.r_[0, np.cumsum(n_x + has_drop)]
     below = np.bincount(x_row[x_col < drop], minlength=nF)      # entries before it
