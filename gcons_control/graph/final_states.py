@@ -60,19 +60,23 @@ class Reaches(Result):
     blocks : tuple of (k,) int ndarray
         Node indices of each block ``C-bar_p`` of eq. (20), in
         ``frobenius_order`` (the last entry is ``F``'s nodes, possibly empty).
+    cluster_blocks : (N,) int ndarray
+        The block of each cluster: p for a cluster of ``V_p``, m for ``F``.
     membership : (N, m) bool scipy.sparse.csr_array
         ``membership[i, p]``: cluster i lies in ``R_p`` (the sparsity
         pattern of Theorem 3's cluster weights).
     """
 
-    frobenius_order: np.ndarray
+    # the block of eq. (20) of each cluster: its reach if exclusive, m for F
+    cluster_blocks: np.ndarray
     membership: object = field(repr=False, compare=False)
     # the clusters of each root, flat, and where each root's run starts
     root_sets: tuple = field(repr=False, compare=False)
-    # where each block of eq. (20) starts in frobenius_order (and its end)
-    block_offsets: np.ndarray = field(repr=False, compare=False)
+    # the network's nodes in cluster order and the cluster of each node (the
+    # node-level Frobenius order is built from them when first read)
+    nodes: tuple = field(repr=False, compare=False)
 
-    _dict_omit = ("frobenius_order", "root_sets", "block_offsets", "membership")
+    _dict_omit = ("cluster_blocks", "root_sets", "nodes", "membership")
     _dict_add = ("reaches", "exclusive", "common", "roots")
     _repr_fields = ("reaches", "common")
 
@@ -152,6 +156,23 @@ class Reaches(Result):
     def roots(self):
         with gc_paused():
             return tuples_from_sets(*self.root_sets)
+
+    @cached_property
+    def _frobenius(self):
+        order, labels = self.nodes
+        node_blk = self.cluster_blocks[labels[order]]
+        frob = np.asarray(order[stable_order(node_blk)], dtype=np.intp)
+        cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=self.n_reaches + 1))]
+        return read_only(frob), read_only(cuts)
+
+    @property
+    def frobenius_order(self):
+        return self._frobenius[0]
+
+    @property
+    def block_offsets(self):
+        # where each block of eq. (20) starts in frobenius_order (and its end)
+        return self._frobenius[1]
 
     @cached_property
     def blocks(self):
@@ -295,20 +316,14 @@ def _reaches(net):
     N, m = net.n_clusters, sources.size
     R = _reach_matrix(sp.csr_array(A), comp, sources, first)
     counts = np.diff(R.indptr)
-    excl_rows = counts == 1
     # the block of each cluster: its reach if exclusive, m for F
     blk = np.full(N, m, dtype=np.intp)
-    ex_rows = np.flatnonzero(excl_rows)
+    ex_rows = np.flatnonzero(counts == 1)
     blk[ex_rows] = R.indices[R.indptr[ex_rows]]
-    order = net.cluster_order
-    node_blk = blk[net.labels[order]]
-    by = stable_order(node_blk)
-    frob = np.asarray(order[by], dtype=np.intp)
-    cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))]
     # memoized per network: read-only, so editing a result cannot change later ones
     root_sets = tuple(read_only(a) for a in _roots(comp, sources, first))
-    return Reaches(frobenius_order=read_only(frob), membership=read_only(R),
-                   root_sets=root_sets, block_offsets=read_only(cuts))
+    return Reaches(cluster_blocks=read_only(blk), membership=read_only(R),
+                   root_sets=root_sets, nodes=(net.cluster_order, net.labels))
 
 
 def _roots(comp, sources, first):
@@ -533,13 +548,8 @@ def _sparse_factors(net, progress):
     n_comp, comp, is_src = topology.condensation(net)
     U = sp.csr_array(Ub[net.labels])
     # nu_p lives on the unique source component of G inside block p
-    R = r.membership
-    counts = np.diff(R.indptr)
-    block_of_cluster = np.full(net.n_clusters, -1, dtype=np.intp)
-    ex = np.flatnonzero(counts == 1)
-    block_of_cluster[ex] = R.indices[R.indptr[ex]]
     sources = np.flatnonzero(is_src)
-    block = block_of_cluster[net.labels[first_node_of(comp, sources)]]
+    block = r.cluster_blocks[net.labels[first_node_of(comp, sources)]]
     by_comp = stable_order(comp)
     size = np.bincount(comp, minlength=n_comp)
     bounds = np.r_[0, np.cumsum(size)]
