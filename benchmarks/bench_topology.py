@@ -51,9 +51,11 @@ Many root clusters (Theorem 3's factors sparse in the reaches): clusters of
 2 agents, (a) 2e5 agents, 5e4 root clusters and 5e4 followers each hearing
 two roots (``--quick``: 2e4), (b) 1e6 agents of isolated pairs (``--quick``:
 1e5). ``ClusteredNetwork`` + ``analyze`` + ``final_state_groups(outputs="arrays")``
-against ``csgraph.connected_components(W, connection="strong")``, interleaved
-(target <= 20x; what the default tuples and ``str(report)`` cost on top is
-printed, not judged), the peak RSS (VmHWM) of a child process doing the same
+against ``csgraph.connected_components(W, connection="strong")``, interleaved,
+after one first run of each, timed and printed apart (target <= 20x on the
+runs after it; the first run also pays the kernel's page faults as the heap
+grows to the pipeline's working set; what the default tuples and
+``str(report)`` cost on top is printed, not judged), the peak RSS (VmHWM) of a child process doing the same
 (target < 2 GB), the number of groups against the brute-force count (roots
 plus distinct (root pair, weight ratio) of the followers), and the groups at
 2000 roots (``--quick``: 1000) against the dense route (``U-bar`` N x m by
@@ -315,12 +317,17 @@ def many_roots(args):
     rows, targets = [], []
     for label, n_roots, n_follow in shapes:
         W, labels, follow = pairs_network(n_roots, n_follow)
-        res = _bench.interleaved_medians(
-            {"scc": lambda W=W: csgraph.connected_components(W, directed=True,
-                                                             connection="strong")[0],
-             "pipeline": lambda W=W, labels=labels: pipeline(W, labels)}, args.repeat)
+        cases = {"scc": lambda W=W: csgraph.connected_components(W, directed=True,
+                                                                 connection="strong")[0],
+                 "pipeline": lambda W=W, labels=labels: pipeline(W, labels)}
+        # the first run of each, timed apart: after it the allocator's heap
+        # holds the pipeline's working set; the first run also pays the
+        # kernel's page faults on fresh memory (system time)
+        cold = _bench.interleaved_medians(cases, 1)
+        res = _bench.interleaved_medians(cases, args.repeat)
         groups = n_groups(res["pipeline"][2])
         ratio = res["pipeline"][0] / res["scc"][0]
+        cold_ratio = cold["pipeline"][0] / cold["scc"][0]
         ref = brute_force_group_count(n_roots, follow) if n_follow else n_roots
         child = run_peak_pairs(n_roots, n_follow)
         # what the tuples of the default outputs cost on top (built from the
@@ -336,6 +343,9 @@ def many_roots(args):
                      _bench.fmt_s(res["pipeline"][0]), f"{ratio:.1f}",
                      (f"{groups} groups (brute force {ref}); peak RSS "
                       f"{child['peak_mb']:.0f} MB")])
+        rows.append(["", "the same, first run of each (before the runs above)",
+                     _bench.fmt_s(cold["pipeline"][0]), f"{cold_ratio:.1f}",
+                     f"scipy {_bench.fmt_s(cold['scc'][0])}; not in the target"])
         rows.append(["", "then final_state_groups as tuples / str(report)",
                      f"{_bench.fmt_s(extra['tuples'][0])} / {_bench.fmt_s(extra['str'][0])}",
                      f"{extra['tuples'][0] / res['scc'][0]:.1f} / "
