@@ -75,9 +75,9 @@ def schur(p):
     for k, pk in enumerate(reversed(p)):   # p_k z^k
         term = [Fraction(1)]
         for _ in range(k):
-            term = _polymul(term, [Fraction(1), Fraction(1)])
+            term = polymul(term, [Fraction(1), Fraction(1)])
         for _ in range(m - k):
-            term = _polymul(term, [Fraction(1), Fraction(-1)])
+            term = polymul(term, [Fraction(1), Fraction(-1)])
         for i, t in enumerate(term):
             q[i] += pk * t
     if q[m] == 0:
@@ -85,7 +85,8 @@ def schur(p):
     return hurwitz(q[::-1])
 
 
-def _polymul(p, q):
+def polymul(p, q):
+    """The product of two coefficient lists (exact)."""
     out = [Fraction(0)] * (len(p) + len(q) - 1)
     for i, a in enumerate(p):
         for j, b in enumerate(q):

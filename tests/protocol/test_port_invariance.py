@@ -34,6 +34,7 @@ from gcons_control import (
     modal_stability,
 )
 from gcons_control.exceptions import ParameterError, PrecisionWarning
+from tests.protocol.exact_modes import polymul
 from tests.protocol.test_realization_invariance import (
     A3, B3, NET4, SETTINGS, _certain_verdict, _points, _same, _well_conditioned, change_units,
     check_pattern, dense)
@@ -60,14 +61,6 @@ def _routh3(c3, c2, c1, c0):
     return c3 > 0 and c2 > 0 and c1 > 0 and c0 > 0 and c2 * c1 > c3 * c0
 
 
-def _mul(p, q):
-    out = [Fraction(0)] * (len(p) + len(q) - 1)
-    for i, a in enumerate(p):
-        for j, b in enumerate(q):
-            out[i + j] += a * b
-    return out
-
-
 def exact_stable(A, G, sigma, discrete):
     """Whether ``A - sigma G`` (float arrays, real ``sigma``) is Hurwitz
     (Schur), decided in exact arithmetic on the floating-point numbers
@@ -82,9 +75,9 @@ def exact_stable(A, G, sigma, discrete):
     for k, pk in enumerate(p):                  # pk z^(3-k)
         term = [Fraction(1)]
         for _ in range(3 - k):
-            term = _mul(term, [Fraction(1), Fraction(1)])
+            term = polymul(term, [Fraction(1), Fraction(1)])
         for _ in range(k):
-            term = _mul(term, [Fraction(-1), Fraction(1)])
+            term = polymul(term, [Fraction(-1), Fraction(1)])
         q = [a + pk * b for a, b in zip(q, term)]
     return _routh3(*q)
 
