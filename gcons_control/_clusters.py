@@ -1,8 +1,4 @@
-"""Clusterings (private): the one parser of a clustering (eq. (5)).
-
-A clustering is a partition (clusters of nodes, in any order) or one
-label per node; :func:`parse_clusters` reads both.
-"""
+"""Clusterings (private): :func:`parse_clusters`, the one parser of a clustering."""
 
 from collections.abc import Mapping
 
@@ -15,13 +11,11 @@ __all__ = []
 
 
 def _is_scalar_label(x):
-    if isinstance(x, (str, bytes)):
-        return True
     try:
         iter(x)
     except TypeError:
         return True
-    return False
+    return isinstance(x, (str, bytes))
 
 
 def is_partition_form(clusters):
@@ -32,11 +26,15 @@ def is_partition_form(clusters):
     return len(clusters) > 0 and all(not _is_scalar_label(c) for c in clusters)
 
 
-def _index_array(members, what):
+def _as_array(x):
     try:
-        arr = np.asarray(members)
-    except ValueError:
-        arr = np.asarray(members, dtype=object)
+        return np.asarray(x)
+    except ValueError:                  # ragged
+        return np.asarray(x, dtype=object)
+
+
+def _index_array(members, what):
+    arr = _as_array(members)
     if arr.ndim != 1:
         raise ClusteringError(f"{what} must be a flat sequence of nodes, got "
                               f"{list(members)[:5]!r}")
@@ -54,45 +52,15 @@ def _index_array(members, what):
 
 
 def parse_clusters(clusters, n, nodes=None, *, name="clusters", lazy=False):
-    """Read a clustering of ``n`` nodes: the one parser of the package.
+    """``(labels, order, offsets, names)`` of a clustering of ``n`` nodes (eq. (5)).
 
-    Parameters
-    ----------
-    clusters : sequence of sequences, sequence of labels, or mapping
-        A partition (each cluster a sequence of nodes: indices, or node
-        names when ``nodes`` is given) -- clusters keep their order, nodes
-        their listed order; a ``{cluster name: [nodes]}`` mapping is the
-        same, named by its keys -- or one hashable label per node (a
-        sequence in node order, or a ``{node: label}`` mapping): clusters
-        are numbered by first appearance in node order (integer labels
-        that are exactly ``0..N-1`` keep their numbers), nodes in
-        increasing index.
-    n : int
-        Number of nodes.
-    nodes : sequence, optional
-        Node names; a partition may then name nodes.
-    name : str
-        The argument's name in error messages.
-    lazy : bool
-        Give the names ``0..N-1`` as a ``range`` (built when needed).
-
-    Returns
-    -------
-    labels : (n,) int array
-        Cluster index of every node.
-    order : (n,) int array
-        The nodes cluster by cluster (eq. (5)).
-    offsets : (N + 1,) int array
-        Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``.
-    names : tuple
-        The cluster names: the labels (label form), the keys (mapping of
-        clusters) or ``0..N-1``.
-
-    Raises
-    ------
-    ClusteringError
-        Not a partition: overlap, missing or unknown node, empty cluster,
-        wrong number of labels, non-integer index, unhashable label.
+    ``clusters``: a partition (sequences of node indices, or of names when
+    ``nodes`` is given; also ``{cluster name: [nodes]}``) kept in its order, or
+    one hashable label per node (also ``{node: label}``), clusters numbered by
+    first appearance (integer labels exactly ``0..N-1`` keep their numbers).
+    Cluster ``i`` is ``order[offsets[i]:offsets[i + 1]]``; ``names`` are the
+    labels, the mapping's keys or ``0..N-1`` (a ``range`` with ``lazy``).
+    Anything but a partition raises ClusteringError naming ``name``.
     """
     labels, order, offsets, names = _parse(clusters, n, nodes, name)
     if isinstance(names, range) and not lazy:
@@ -107,11 +75,8 @@ def _parse(clusters, n, nodes, name):
             f"or one label per node, got {clusters!r}")
     if isinstance(clusters, Mapping):
         return _parse_mapping(clusters, n, nodes, name)
-    try:
-        iter(clusters)
-    except TypeError:
-        raise ClusteringError(
-            f"{name} must be a sequence, got {type(clusters).__name__}") from None
+    if _is_scalar_label(clusters):
+        raise ClusteringError(f"{name} must be a sequence, got {type(clusters).__name__}")
     if not isinstance(clusters, np.ndarray):
         clusters = list(clusters)
     if len(clusters) == 0:
@@ -150,7 +115,8 @@ def _parse_mapping(clusters, n, nodes, name):
             f"{name} mapping has no label for {len(missing)} node(s), e.g. "
             f"{missing[:5]!r}; a {{node: label}} mapping needs every node, a "
             "{cluster: [nodes]} mapping lists nodes (e.g. {'C1': [0, 1]})")
-    extra = [v for v in clusters if v not in set(keys)]
+    keyset = set(keys)
+    extra = [v for v in clusters if v not in keyset]
     if extra:
         raise ClusteringError(
             f"{name} mapping names node(s) not in the graph: {extra[:5]!r}")
@@ -211,13 +177,7 @@ def _parse_labels(clusters, n, name):
         raise ClusteringError(
             f"{name} as labels must have one label per agent ({n}), got "
             f"{len(clusters)}; to list clusters, pass a sequence of node sequences")
-    if isinstance(clusters, np.ndarray):
-        arr = clusters
-    else:
-        try:
-            arr = np.asarray(clusters)
-        except ValueError:
-            arr = np.array(clusters, dtype=object)
+    arr = _as_array(clusters)
     fast = arr.ndim == 1 and (
         arr.dtype.kind in "iub"
         or (arr.dtype.kind in "US" and (isinstance(clusters, np.ndarray)
@@ -229,10 +189,9 @@ def _parse_labels(clusters, n, name):
         sizes = np.bincount(arr.astype(np.intp, copy=False))
         if sizes.all():
             labels = arr.astype(np.intp, copy=True)
-            if np.all(labels[1:] >= labels[:-1]):      # nodes already cluster by cluster
-                order = np.arange(n, dtype=np.intp)
-            else:
-                order = stable_order(labels)
+            # nodes already cluster by cluster, or sorted
+            order = (np.arange(n, dtype=np.intp) if np.all(labels[1:] >= labels[:-1])
+                     else stable_order(labels))
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
             return labels, order, offsets, range(sizes.size)
     if fast:

@@ -60,19 +60,23 @@ class Reaches(Result):
     blocks : tuple of (k,) int ndarray
         Node indices of each block ``C-bar_p`` of eq. (20), in
         ``frobenius_order`` (the last entry is ``F``'s nodes, possibly empty).
+    cluster_blocks : (N,) int ndarray
+        The block of each cluster: p for a cluster of ``V_p``, m for ``F``.
     membership : (N, m) bool scipy.sparse.csr_array
         ``membership[i, p]``: cluster i lies in ``R_p`` (the sparsity
         pattern of Theorem 3's cluster weights).
     """
 
-    frobenius_order: np.ndarray
+    # the block of eq. (20) of each cluster: its reach if exclusive, m for F
+    cluster_blocks: np.ndarray
     membership: object = field(repr=False, compare=False)
     # the clusters of each root, flat, and where each root's run starts
     root_sets: tuple = field(repr=False, compare=False)
-    # where each block of eq. (20) starts in frobenius_order (and its end)
-    block_offsets: np.ndarray = field(repr=False, compare=False)
+    # the network's nodes in cluster order and the cluster of each node (the
+    # node-level Frobenius order is built from them when first read)
+    nodes: tuple = field(repr=False, compare=False)
 
-    _dict_omit = ("frobenius_order", "root_sets", "block_offsets", "membership")
+    _dict_omit = ("cluster_blocks", "root_sets", "nodes", "membership")
     _dict_add = ("reaches", "exclusive", "common", "roots")
     _repr_fields = ("reaches", "common")
 
@@ -152,6 +156,23 @@ class Reaches(Result):
     def roots(self):
         with gc_paused():
             return tuples_from_sets(*self.root_sets)
+
+    @cached_property
+    def _frobenius(self):
+        order, labels = self.nodes
+        node_blk = self.cluster_blocks[labels[order]]
+        frob = np.asarray(order[stable_order(node_blk)], dtype=np.intp)
+        cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=self.n_reaches + 1))]
+        return read_only(frob), read_only(cuts)
+
+    @property
+    def frobenius_order(self):
+        return self._frobenius[0]
+
+    @property
+    def block_offsets(self):
+        # where each block of eq. (20) starts in frobenius_order (and its end)
+        return self._frobenius[1]
 
     @cached_property
     def blocks(self):
@@ -295,20 +316,14 @@ def _reaches(net):
     N, m = net.n_clusters, sources.size
     R = _reach_matrix(sp.csr_array(A), comp, sources, first)
     counts = np.diff(R.indptr)
-    excl_rows = counts == 1
     # the block of each cluster: its reach if exclusive, m for F
     blk = np.full(N, m, dtype=np.intp)
-    ex_rows = np.flatnonzero(excl_rows)
+    ex_rows = np.flatnonzero(counts == 1)
     blk[ex_rows] = R.indices[R.indptr[ex_rows]]
-    order = net.cluster_order
-    node_blk = blk[net.labels[order]]
-    by = stable_order(node_blk)
-    frob = np.asarray(order[by], dtype=np.intp)
-    cuts = np.r_[0, np.cumsum(np.bincount(node_blk, minlength=m + 1))]
     # memoized per network: read-only, so editing a result cannot change later ones
     root_sets = tuple(read_only(a) for a in _roots(comp, sources, first))
-    return Reaches(frobenius_order=read_only(frob), membership=read_only(R),
-                   root_sets=root_sets, block_offsets=read_only(cuts))
+    return Reaches(cluster_blocks=read_only(blk), membership=read_only(R),
+                   root_sets=root_sets, nodes=(net.cluster_order, net.labels))
 
 
 def _roots(comp, sources, first):
@@ -391,42 +406,53 @@ def _common_weights(net, R, F, reach_of, m, progress):
                             np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
     r_row, r_col, _ = _rows_of(R, F)
     drop = int(np.argmax(np.bincount(r_col, minlength=m)))
-    keep = np.flatnonzero(np.arange(m) != drop)
-    col_of = np.arange(m) - (np.arange(m) > drop)   # reach -> column among keep
-    outer = ~inner & (reach_of[col] != drop)
-    # (rows in order: the CSR form directly, each row's entries then summed)
-    rhs = sp.csr_array((w[outer], col_of[reach_of[col[outer]]],
-                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
-                       shape=(nF, m - 1))
-    rhs.sum_duplicates()
-    # F is a union of strong components of the quotient: theirs, renumbered
-    qc = topology.quotient_condensation(net)
-    comp_F = qc.labels[F]
-    used = np.zeros(qc.n_components, dtype=bool)
-    used[comp_F] = True
-    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
-               progress=progress, components=(int(used.sum()), (np.cumsum(used) - 1)[comp_F]))
-    # a run of blocks solved together for all its columns leaves rounding
-    # (~eps) where a reach does not reach: the exact weights vanish off the
-    # reaches' membership (R on F without the dropped reach); a diagonal
-    # L_G,F keeps the pattern of the right-hand side, inside it
-    member = r_col != drop
     has_drop = np.zeros(nF, dtype=bool)
-    has_drop[r_row[~member]] = True
+    has_drop[r_row[r_col == drop]] = True
+    # the right-hand sides in the reaches' columns (the dropped one's empty:
+    # a column without entries is not solved for), except for a diagonal
+    # L_G,F, a row scaling, whose entries there are computed and replaced
+    outer = ~inner if diagonal else ~inner & (reach_of[col] != drop)
+    # (rows in order: the CSR form directly, each row's entries then summed)
+    rhs = sp.csr_array((w[outer], reach_of[col[outer]],
+                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
+                       shape=(nF, m))
+    rhs.sum_duplicates()
+    if diagonal:
+        components = None
+    else:
+        # F is a union of strong components of the quotient: theirs, renumbered
+        qc = topology.quotient_condensation(net)
+        comp_F = qc.labels[F]
+        used = np.zeros(qc.n_components, dtype=bool)
+        used[comp_F] = True
+        components = (int(used.sum()), (np.cumsum(used) - 1)[comp_F])
+    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
+               progress=progress, components=components)
     if not diagonal:
+        # a run of blocks solved together for all its columns leaves rounding
+        # (~eps) where a reach does not reach: the exact weights vanish off
+        # the reaches' membership (R on F without the dropped reach); a
+        # diagonal L_G,F keeps the pattern of the right-hand side, inside it
+        member = r_col != drop
         ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
         X = sp.csr_array(X.multiply(sp.csr_array(
-            (np.ones(ptr[-1]), col_of[r_col[member]], ptr), shape=(nF, m - 1))))
+            (np.ones(ptr[-1]), r_col[member], ptr), shape=(nF, m))))
     X.eliminate_zeros()
     X.sort_indices()
     n_x = np.diff(X.indptr)
     x_row = np.repeat(np.arange(nF), n_x)
-    x_col, x_val = keep[X.indices], X.data.copy()
-    tot = np.bincount(x_row, weights=x_val, minlength=nF)
+    x_col, x_val = X.indices, X.data.copy()
+    at_drop = x_col == drop
+    other = ~at_drop
+    tot = np.bincount(x_row[other], weights=x_val[other], minlength=nF)
     # a row without that reach: its last weight is 1 minus its others
     fix = np.flatnonzero(~has_drop & (n_x > 0))
     last = X.indptr[fix + 1] - 1
     x_val[last] = 1.0 - (tot[fix] - x_val[last])
+    if diagonal:
+        # the dropped reach's entries in place: 1 minus the others
+        x_val[at_drop] = 1.0 - tot[x_row[at_drop]]
+        return X.indptr, x_col, x_val
     # the dropped reach's entry, 1 minus the others, in its place in the row
     out_ptr = np.r_[0, np.cumsum(n_x + has_drop)]
     below = np.bincount(x_row[x_col < drop], minlength=nF)      # entries before it
@@ -522,13 +548,8 @@ def _sparse_factors(net, progress):
     n_comp, comp, is_src = topology.condensation(net)
     U = sp.csr_array(Ub[net.labels])
     # nu_p lives on the unique source component of G inside block p
-    R = r.membership
-    counts = np.diff(R.indptr)
-    block_of_cluster = np.full(net.n_clusters, -1, dtype=np.intp)
-    ex = np.flatnonzero(counts == 1)
-    block_of_cluster[ex] = R.indices[R.indptr[ex]]
     sources = np.flatnonzero(is_src)
-    block = block_of_cluster[net.labels[first_node_of(comp, sources)]]
+    block = r.cluster_blocks[net.labels[first_node_of(comp, sources)]]
     by_comp = stable_order(comp)
     size = np.bincount(comp, minlength=n_comp)
     bounds = np.r_[0, np.cumsum(size)]
@@ -714,32 +735,6 @@ def _group_sets(net, group_tol, progress):
     return _memo.get(net, ("group sets", group_tol), build)
 
 
-def _isolated_first(X, atol):
-    """:func:`gcons_control._grouping.close_labels` of the rows of ``X``
-    (inf-norm), with the rows that no other row can reach settled first: two
-    rows of at most k nonzeros each differ in at most 2k entries, so
-    ``|u . (x - y)| <= 2 k max|u| ||x - y||_inf`` (``|u_c| <= 1``); a row
-    whose projection on ``u`` has no other within ``2 k atol`` (the window of
-    ``close_labels``'s own candidates) is alone, and only the others go
-    through the pairwise rule."""
-    n = X.shape[0]
-    k = int(np.diff(X.indptr).max(initial=0))
-    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
-    proj = X @ u
-    order = np.argsort(proj)             # (ties: never alone, in any order)
-    gap = np.diff(proj[order]) > 2 * k * atol
-    alone = np.zeros(n, dtype=bool)
-    alone[order] = np.r_[True, gap] & np.r_[gap, True]
-    rest = np.flatnonzero(~alone)
-    if 2 * rest.size > n:
-        return close_labels(X, atol)             # close rows: no gain in splitting
-    lab = np.empty(n, dtype=np.intp)
-    lab[alone] = np.arange(n - rest.size)
-    if rest.size:
-        lab[rest] = n - rest.size + close_labels(sp.csr_array(X[rest]), atol)
-    return lab
-
-
 def _group_labels(Ub, R, atol):
     """Single-linkage labels of the rows of ``U-bar`` within ``atol`` in the
     inf-norm (:func:`gcons_control._grouping.close_labels`'s rule).
@@ -762,17 +757,17 @@ def _group_labels(Ub, R, atol):
     if not F.size:
         return lab
     X = sp.csr_array(Ub[F])
-    labF = _isolated_first(X, atol)
+    labF = close_labels(X, atol)
+    if not X.data.max(initial=-np.inf) >= 1.0 - atol:
+        # no common row within atol of any e_p (that needs x_p >= 1 - atol)
+        lab[F] = m + labF
+        return lab
     # the common rows near some e_p: distance to e_p for p at the row's first
     # largest entry
     has = np.flatnonzero(np.diff(X.indptr))
     row = np.repeat(np.arange(F.size), np.diff(X.indptr))
     top = np.full(F.size, -np.inf)
     top[has] = np.maximum.reduceat(X.data, X.indptr[has])
-    if not (top >= 1.0 - atol).any():
-        # no common row within atol of any e_p (that needs x_p >= 1 - atol)
-        lab[F] = m + labF
-        return lab
     at = np.flatnonzero(X.data == top[row])
     at = at[np.r_[True, row[at][1:] != row[at][:-1]]]    # each row's first maximum
     diff = np.abs(X.data)
