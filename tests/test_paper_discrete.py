@@ -216,9 +216,12 @@ def test_continuous_by_default_and_dt_zero():
     assert c.discrete is None and c.dt == 0 and "sampled" not in c.data
 
 
-@pytest.mark.parametrize("dt", [True, -0.1, math.nan, math.inf, "0.1", 41.0])
-def test_bad_dt(dt):
-    with pytest.raises(ParameterError, match="dt"):
+@pytest.mark.parametrize("dt, error", [(True, TypeError), (-0.1, ParameterError),
+                                       (math.nan, ParameterError), (math.inf, ParameterError),
+                                       ("0.1", TypeError), (41.0, ParameterError)])
+def test_bad_dt(dt, error):
+    """A wrong type is a TypeError, a wrong value (or dt above the horizon) a ValueError."""
+    with pytest.raises(error, match="dt"):
         paper_comparison(dt=dt)
 
 

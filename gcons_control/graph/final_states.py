@@ -28,8 +28,8 @@ from .._memo import NetworkMemo
 from .._results import Result, read_only
 from .._routes import check_dense_size
 from .._tolerances import ROW_RTOL, SOLVE_RTOL
-from .._validation import check_choice, check_progress, check_tol, check_network
-from ..exceptions import ConvergenceError, NotConsensusableError, ParameterTypeError
+from .._validation import check_bool, check_choice, check_network, check_progress, check_tol
+from ..exceptions import ConvergenceError, NotConsensusableError
 from . import topology
 from ._msolve import block_levels, msolve, topological_order
 
@@ -654,8 +654,7 @@ def final_state_factors(net, *, sparse=False, dense_limit=None, progress=True):
     final_state_matrix, final_state_groups
     """
     check_progress(progress)
-    if not isinstance(sparse, (bool, np.bool_)):
-        raise ParameterTypeError(f"sparse must be True or False, got {sparse!r}")
+    sparse = check_bool(sparse, "sparse")
     factors = _memo.get(net, "factors", lambda: _sparse_factors(net, progress))
     if sparse:
         return factors

@@ -27,6 +27,7 @@ import control
 
 from .._results import Result
 from .._tolerances import IMAG_RTOL
+from .._validation import check_int, check_positive
 from ..exceptions import ParameterError
 from ..graph import (ClusteredNetwork, eigenvalues, lambda_underline,
                      min_re_reduced_eigenvalue)
@@ -319,20 +320,13 @@ def _notes(net, A, B, K, d_grp, g_grp, g_long, horizon, long_horizon):
 
 def _check_run(seed, horizon, long_horizon, dt=None):
     """The checked arguments of :func:`paper_comparison`; returns the sampling period (0 for none)."""
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
-    for name, T in (("horizon", horizon), ("long_horizon", long_horizon)):
-        if isinstance(T, bool) or not isinstance(T, (int, float, np.number)) \
-                or not math.isfinite(T) or T <= 0:
-            raise ParameterError(f"{name} must be a finite time > 0 (s), got {T!r}")
-    if dt is None or (isinstance(dt, (int, float, np.number)) and not isinstance(dt, bool)
-                      and dt == 0):
+    check_int(seed, "seed", minimum=0)
+    check_positive(horizon, "horizon (s)")
+    check_positive(long_horizon, "long_horizon (s)")
+    if dt is None or (not isinstance(dt, (bool, np.bool_)) and dt == 0):
         return 0.0
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.number)) \
-            or not math.isfinite(dt) or dt <= 0:
-        raise ParameterError(
-            f"dt must be None or 0 (continuous agents only) or a sampling period "
-            f"> 0 (s) for control.c2d, got {dt!r}")
+    dt = check_positive(dt, "dt (None or 0 for continuous agents, else a sampling "
+                        "period > 0 s for control.c2d)")
     if dt > horizon:
         raise ParameterError(f"dt = {dt!r} s is longer than horizon = {horizon!r} s: "
                              "the sampled simulations need at least one step")

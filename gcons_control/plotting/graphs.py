@@ -16,7 +16,6 @@ Nonnegative Directed Graphs", Definition 2, Figs. 1-2.
 
 from collections.abc import Mapping
 import itertools
-import numbers
 
 import matplotlib.colors as mcolors
 from matplotlib.collections import PathCollection
@@ -25,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Polygon
 
-from .._validation import check_choice
+from .._validation import check_choice, check_int
 from ..exceptions import DimensionError, ParameterError, ParameterTypeError
 from ._figure import (ConsensusPlot, artist_keys, cluster_colors, cluster_labels,
                       cluster_legend, figure_and_axes, legend_loc_of, line_array, set_title,
@@ -325,9 +324,8 @@ def _check_drawable(net, max_size):
     except (TypeError, ValueError):
         raise ParameterError(
             f"max_size must be a pair (nodes, edges), got {max_size!r}") from None
-    if any(isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 1 for v in max_size):
-        raise ParameterError(
-            f"max_size must be two positive integers (nodes, edges), got {max_size!r}")
+    max_nodes = check_int(max_nodes, "max_size[0] (nodes)", minimum=1)
+    max_edges = check_int(max_edges, "max_size[1] (edges)", minimum=1)
     if net.n_agents > max_nodes or net.n_edges > max_edges:
         raise ParameterError(
             f"the network has {net.n_agents} nodes and {net.n_edges} edges, above "

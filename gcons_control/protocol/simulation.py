@@ -17,7 +17,6 @@ ACM TOMS 24 (1998).
 """
 
 import math
-import numbers
 
 import numpy as np
 import scipy.linalg
@@ -29,9 +28,9 @@ from .. import _routes, _tolerances
 from .._memo import NetworkMemo
 from .._results import to_json
 from .._progress import honours_progress, progress_bar
-from .._validation import (as_float_array, check_agent, check_choice, check_delta,
-                           check_network, check_progress, check_timepts, check_tol,
-                           check_x0, is_discrete, warn_if_stable)
+from .._validation import (as_float_array, check_agent, check_choice, check_delta, check_int,
+                           check_network, check_positive, check_progress, check_timepts,
+                           check_tol, check_x0, is_discrete, warn_if_stable)
 from ..exceptions import (DenseTooLargeError, DimensionError, DivergenceWarning, ParameterError,
                           ParameterTypeError, warn)
 from .agent import AgentPort, agent_arguments
@@ -285,10 +284,7 @@ def _warn_if_diverging(A, B, K, net, delta, dt):
 def _check_krylov_dim(krylov_dim):
     if krylov_dim is None:
         return _DEFAULT_KRYLOV_DIM
-    if isinstance(krylov_dim, bool) or not isinstance(krylov_dim, (int, np.integer)) \
-            or krylov_dim < 2:
-        raise ParameterError(f"krylov_dim must be an int >= 2, got {krylov_dim!r}")
-    return int(krylov_dim)
+    return check_int(krylov_dim, "krylov_dim", minimum=2)
 
 
 def _check_input_signal(U, ins, T):
@@ -631,11 +627,7 @@ def random_initial_state(net, n, *, seed=None, scale=1.0):
     simulate
     """
     check_network(net, equitable=False)
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-        raise ParameterError(f"n (state dimension) must be an integer >= 1, "
-                             f"got {n!r}")
-    if isinstance(scale, bool) or not isinstance(scale, numbers.Real) \
-            or not math.isfinite(scale) or scale <= 0:
-        raise ParameterError(f"scale must be finite and > 0, got {scale!r}")
+    n = check_int(n, "n (state dimension)", minimum=1)
+    scale = check_positive(scale, "scale")
     rng = np.random.default_rng(seed)
     return float(scale) * rng.standard_normal((int(net.n_agents), int(n))).ravel()

@@ -554,8 +554,11 @@ def test_random_initial_state():
     assert abs(big.std() - 1.0) < 0.05
 
 
-@pytest.mark.parametrize("n,scale", [(0, 1.0), (2.5, 1.0), (True, 1.0),
-                                     (2, 0.0), (2, -1.0), (2, np.inf)])
-def test_random_initial_state_bad(n, scale):
-    with pytest.raises(ValueError):
+@pytest.mark.parametrize("n,scale,error", [(0, 1.0, ValueError), (2.5, 1.0, TypeError),
+                                           (True, 1.0, TypeError), (2, 0.0, ValueError),
+                                           (2, -1.0, ValueError), (2, np.inf, ValueError),
+                                           (2, "1", TypeError)])
+def test_random_initial_state_bad(n, scale, error):
+    """A wrong type is a TypeError, a wrong value a ValueError (the one rule of each kind)."""
+    with pytest.raises(error, match="n \\(state|scale"):
         random_initial_state(paper_network(), n, scale=scale)
