@@ -232,25 +232,14 @@ def nilpotency_index(N, scale, rtol=None):
     return m
 
 
-def stability_batch(Ms, tol=None, *, discrete=False):
-    """Stable flags and abscissas (discrete: spectral radii) of a stack
-    ``(k, m, m)``: every eigenvalue inside the boundary by more than its own
-    error margin in the balanced matrix (:func:`eigenvalue_margins`)."""
-    Ms = np.asarray(Ms)
-    if Ms.shape[0] == 0:
-        return np.zeros(0, bool), np.zeros(0)
-    mu, margin = eigenvalue_margins(Ms, tol)
-    x = np.abs(mu) if discrete else mu.real
-    return np.max(x + margin, axis=1) < (1.0 if discrete else 0.0), x.max(axis=1)
-
-
 def stability_margin(M, tol=None, *, discrete=False):
-    """``(stable, abscissa_or_radius)`` of one matrix (:func:`stability_batch`)."""
+    """``(stable, abscissa_or_radius)`` of one matrix: certified stable by
+    :func:`stability_states` (no fixed eigenvalues)."""
     M = np.asarray(M)
     if M.size == 0:
         return True, (0.0 if discrete else -math.inf)
-    flags, a = stability_batch(M[None], tol, discrete=discrete)
-    return bool(flags[0]), float(a[0])
+    state, a = stability_states(M[None], tol, discrete=discrete)
+    return bool(state[0] == STABLE), float(a[0])
 
 
 def hurwitz_margin(M, tol=None):
