@@ -54,8 +54,8 @@ def indicator(labels, n_clusters):
     return sp.csr_array((np.ones(n), (np.arange(n), labels)), shape=(n, n_clusters))
 
 
-def cluster_in_weights(W, labels, n_clusters, H=None):
-    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array`` (``H`` is accepted, not needed)."""
+def cluster_in_weights(W, labels, n_clusters):
+    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``."""
     # no product: row l of W with each column k relabelled to its cluster,
     # the entries of one (l, j) summed (a per-row sort, O(E log d) for rows
     # of d entries), on copies of W's buffers
@@ -124,8 +124,7 @@ def _violations(net, M=None):
 
 def _transpose_is_equitable(net):
     """Whether the clustering would satisfy Assumption 1 for ``W^T`` (networkx's convention)."""
-    M = cluster_in_weights(sp.csr_array(net.csr.adjacency.T), net.labels, net.n_clusters,
-                           net.csr.indicator)
+    M = cluster_in_weights(sp.csr_array(net.csr.adjacency.T), net.labels, net.n_clusters)
     return _violations(net, M)[0].size == 0
 
 
@@ -134,8 +133,7 @@ def transpose_ambiguity(net):
     A = net.csr.adjacency
     if A.shape[0] == 0 or abs(A - A.T).max() == 0 or not is_equitable(net):
         return []
-    MT = cluster_in_weights(sp.csr_array(A.T), net.labels, net.n_clusters,
-                            net.csr.indicator)
+    MT = cluster_in_weights(sp.csr_array(A.T), net.labels, net.n_clusters)
     if _violations(net, MT)[0].size:
         return []
     H = net.csr.indicator
