@@ -293,8 +293,10 @@ def agent_arguments(args, rest, func, *, dt=None, strict_dtype=False, feedthroug
     if _is_agent(first) and not legacy:
         pad = (None,) * (k + 1 - len(args))
         if len(args) not in counts:
+            tail = f", {', '.join(rest)}" if rest else ""
             raise ParameterTypeError(f"{func}() takes {forms}; got {len(args)} "
-                                     "positional arguments with an agent first")
+                                     "positional arguments with an agent first (a plant "
+                                     f"with a gain K: {func}(plant, None, K{tail}))")
         port = agent_port(first if not isinstance(getattr(first, "port", None), AgentPort)
                           else first.port)
         if dt is not None and check_dt(dt) != port.dt:

@@ -490,3 +490,20 @@ def test_plant_with_outputs_in_the_paper_form_says_c_and_d_are_unused():
     with _w.catch_warnings():
         _w.simplefilter("error", GconsWarning)
         gc.simulate(ct.ss(A, B, np.eye(2), 0), None, K, net, 2.5, t, x0)
+
+
+def test_a_plant_with_its_gain_is_pointed_to_the_plant_form():
+    """``f(plant, K, net)`` (a python-control habit) is refused by name, and the
+    message gives the form that means it: ``f(plant, None, K, net)``."""
+    import control as ct
+
+    import gcons_control as gc
+    from gcons_control.exceptions import ParameterTypeError
+
+    A, B = gc.harmonic_oscillator()
+    plant, net = ct.ss(A, B, np.eye(2), 0), gc.paper_network()
+    K = gc.consensus_gain(A, B)[0]
+    with pytest.raises(ParameterTypeError, match=r"admissible_coupling\(plant, None, K, net\)"):
+        gc.admissible_coupling(plant, K, net)
+    assert (gc.admissible_coupling(plant, None, K, net).group.intervals
+            == gc.admissible_coupling(A, B, K, net).group.intervals)
