@@ -11,6 +11,7 @@ import json
 import os
 import pickle
 import sys
+import threading
 
 import numpy as np
 import pytest
@@ -425,8 +426,12 @@ def test_serial_sweep_stops_at_the_first_failure_and_on_ctrl_c():
 
 
 class NeedsTwoArguments(Exception):
+    # the lock keeps it from pickling whatever reducers are installed (importing
+    # dask's distributed registers tblib's for every exception class, which
+    # would rebuild this one without calling __init__)
     def __init__(self, a, b):
         super().__init__(f"{a} and {b}")
+        self.lock = threading.Lock()
 
 
 def raises_unpicklable(k, rng):
