@@ -7,11 +7,14 @@ Subcommands
     one (:func:`gcons_control.paper.paper_comparison`), and the figures
     ``fig1.png`` ... ``fig4_long.png`` in ``DIR`` (default ``./figures``);
     with ``--dt H`` also the example sampled at period ``H`` s.
-``gcons-control analyze GRAPH [--clusters CLUSTERS] [--weight NAME] [--A ..] [--B ..] [--delta D] [--json]``
+``gcons-control analyze GRAPH [--clusters CLUSTERS] [--weight NAME] [--A ..] [--B ..] [--delta D] [--groups FILE] [--json]``
     :func:`gcons_control.analyze`'s report of a network read by
     :func:`gcons_control.io.read_network`; with ``--A`` and ``--B`` also the
     gain (eq. (16)), the bounds (17), (23) and the modal stability at
-    ``--delta`` (or at both bounds); last a verdict line.
+    ``--delta`` (or at both bounds); last a verdict line.  Beyond 20
+    clusters, groups or reaches the text lists the first 20 and counts the
+    rest; ``--groups FILE`` writes every final-state group and reach
+    (:meth:`~gcons_control.graph.analysis.GroupConsensusReport.write_groups`).
 
 Exit status
 -----------
@@ -358,21 +361,37 @@ def _dynamics(args, net, text, result):
 
 
 def _cmd_analyze(args):
-    from .graph.analysis import analyze
+    from .graph.analysis import SUMMARY_ITEMS, analyze
 
     net = _read(args)
     report = analyze(net)
-    names = [str(c) for c in net.cluster_names]
-    members = [list(c) for c in net.clusters]
     source = (f"from {args.clusters}" if args.clusters else
               "from the node attribute 'cluster'")
     text = [f"graph {args.graph}: {net.n_agents} agents, {net.n_clusters} clusters "
             f"({source})", "clusters:"]
-    text += [f"  {name}: {', '.join(map(str, m))}" for name, m in zip(names, members)]
+    # many clusters: the first ones and a count (the user's file has them all)
+    clusters = net.clusters
+    shown = min(net.n_clusters, SUMMARY_ITEMS)
+    def members(c):
+        more = f", ... ({len(c)} agents)" if len(c) > SUMMARY_ITEMS else ""
+        return ", ".join(map(str, c[:SUMMARY_ITEMS])) + more
+
+    text += [f"  {name}: {members(clusters[i])}"
+             for i, name in enumerate(net.cluster_names[:shown])]
+    if net.n_clusters > shown:
+        lo, hi = int(net.cluster_sizes.min()), int(net.cluster_sizes.max())
+        text.append(f"  ... and {net.n_clusters - shown} more ("
+                    + (f"{lo}" if lo == hi else f"{lo} to {hi}")
+                    + f" agents each; all of them in {args.clusters or args.graph})")
     text += ["", str(report)]
     result = {"graph": args.graph, "clusters": args.clusters,
               "nodes": list(net.nodes), "cluster_names": list(net.cluster_names),
-              "cluster_members": members, "analysis": report.to_dict()}
+              "cluster_members": [list(c) for c in clusters], "analysis": report.to_dict()}
+    if args.groups is not None:
+        lines = _write_groups(report, args.groups)
+        text += ["", f"wrote every final-state group and reach ({lines} lines) to "
+                     f"{args.groups}"]
+        result["groups_file"] = args.groups
     failed = _graph_checks(report)
     if args.A is not None:
         failed += _dynamics(args, net, text, result)
@@ -384,6 +403,21 @@ def _cmd_analyze(args):
                   else "verdict: fails: " + "; ".join(failed))
              + f" (exit status {status})"]
     return "\n".join(text), status
+
+
+def _write_groups(report, path):
+    """``report.write_groups`` into ``path`` atomically (a temporary file in
+    its folder, then renamed): an interrupted run leaves no partial file."""
+    folder = os.path.dirname(os.path.abspath(path))
+    tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.tmp")
+    try:
+        lines = report.write_groups(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        raise
+    return lines
 
 
 def build_parser():
@@ -470,6 +504,10 @@ def build_parser():
     pa.add_argument("--delta", type=_positive_float, metavar="D",
                     help="coupling strength for the modal stability (default: both "
                          "bounds); needs --A and --B")
+    pa.add_argument("--groups", metavar="FILE", default=None,
+                    help="also write every final-state group and reach to FILE, one "
+                         "set a line (tab-separated: kind, index, cluster names); the "
+                         "report lists only the first 20 sets of each kind")
     pa.add_argument("--json", action="store_true", help="print JSON")
     pa.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                     help=debug_help)
@@ -485,6 +523,17 @@ def _check_analyze_args(args):
         args.subparser.error("--delta, --Q and --R need --A and --B")
     if args.weight is not None and args.weight.lower() == "none":
         args.weight = None
+    if args.groups is not None:
+        # checked before any work: no analysis is lost to a bad output path
+        out = os.path.abspath(args.groups)
+        inputs = [args.graph] + ([args.clusters] if args.clusters else [])
+        if os.path.exists(out) and any(os.path.exists(f) and os.path.samefile(f, out)
+                                       for f in inputs):
+            args.subparser.error(f"--groups {args.groups} is an input file; name another "
+                                 "file")
+        if not os.path.isdir(os.path.dirname(out)) or os.path.isdir(out):
+            args.subparser.error(f"--groups {args.groups}: no such folder, or a folder "
+                                 "rather than a file")
 
 
 def _unencodable(text, stream):

@@ -775,3 +775,70 @@ def test_paper_bad_dt_is_an_argparse_error(capsys, value):
     assert ei.value.code == 2
     err = capsys.readouterr().err
     assert "argument --dt" in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------------------------
+# many clusters: the report summarised, every set in a file on request
+# ---------------------------------------------------------------------------
+
+def _teams(tmp_path, n_roots=30, seed=4):
+    """Clusters of 2 (a two-way pair each): roots R0.. alone, and one
+    follower F<i> per root hearing roots p and p + 1 (mod n_roots), agent k
+    from agent k of each, weights 1 and r.  Returns the files and the final
+    groups by hand: a root alone; followers together iff they hear the same
+    two roots with the same weight on each (x_p + r x_q) / (1 + r); and the
+    reach of each root: itself and the followers hearing it."""
+    rng = np.random.default_rng(seed)
+    edges, clusters = [], []
+    for i in range(n_roots):
+        edges += [(f"r{i}a", f"r{i}b", 1), (f"r{i}b", f"r{i}a", 1)]
+        clusters += [(f"r{i}a", f"R{i}"), (f"r{i}b", f"R{i}")]
+    expected = {frozenset([f"R{i}"]) for i in range(n_roots)}
+    reaches = {f"R{i}": {f"R{i}"} for i in range(n_roots)}
+    by_key = {}
+    for i in range(n_roots):
+        p = int(rng.integers(0, n_roots // 3))         # few pairs: shared states
+        q, r = (p + 1) % n_roots, float(rng.choice([1.0, 2.0]))
+        edges += [(f"f{i}a", f"f{i}b", 1), (f"f{i}b", f"f{i}a", 1)]
+        for k in "ab":
+            edges += [(f"r{p}{k}", f"f{i}{k}", 1), (f"r{q}{k}", f"f{i}{k}", r)]
+        clusters += [(f"f{i}a", f"F{i}"), (f"f{i}b", f"F{i}")]
+        by_key.setdefault((p, q, r), set()).add(f"F{i}")
+        reaches[f"R{p}"].add(f"F{i}")
+        reaches[f"R{q}"].add(f"F{i}")
+    expected |= {frozenset(v) for v in by_key.values()}
+    g, c = _files(tmp_path, edges, clusters)
+    return g, c, expected, {frozenset(v) for v in reaches.values()}
+
+
+def test_many_clusters_are_summarised_and_written_whole_on_request(capsys, tmp_path):
+    g, c, expected, reaches = _teams(tmp_path)
+    out_file = tmp_path / "groups.tsv"
+    rc, out, err = run(capsys, ["analyze", g, "--clusters", c, "--groups", out_file])
+    assert rc == 1 and "Traceback" not in err        # 30 teams: not weakly connected
+    listed = [ln for ln in out.splitlines() if re.match(r"  [RF]\d+: ", ln)]
+    assert len(listed) == 20                          # of 60 clusters
+    assert "  ... and 40 more (2 agents each; all of them in" in out
+    assert f"to {out_file}" in out
+    rows = [ln.split("\t") for ln in out_file.read_text().splitlines()]
+    groups = {frozenset(r[2:]) for r in rows if r[0] == "group"}
+    assert groups == expected
+    assert len([r for r in rows if r[0] == "group"]) == len(expected)
+    assert {frozenset(r[2:]) for r in rows if r[0] == "reach"} == reaches
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
+
+
+def test_groups_file_in_json_and_refused_paths(capsys, tmp_path):
+    g, c, _, _ = _teams(tmp_path, n_roots=6)
+    out_file = tmp_path / "sets.tsv"
+    rc, out, _ = run(capsys, ["analyze", g, "--clusters", c, "--groups", out_file, "--json"])
+    assert json.loads(out)["groups_file"] == str(out_file) and out_file.exists()
+    for bad, needle in ((c, "is an input file"), (tmp_path / "no" / "x.tsv", "no such folder"),
+                        (tmp_path, "a folder rather than a file")):
+        before = c.read_text()
+        with pytest.raises(SystemExit) as ei:
+            main(["analyze", str(g), "--clusters", str(c), "--groups", str(bad)])
+        assert ei.value.code == 2
+        err = capsys.readouterr().err
+        assert needle in err and "--groups" in err and "Traceback" not in err
+        assert c.read_text() == before
