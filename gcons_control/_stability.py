@@ -11,8 +11,19 @@ import numpy as np
 
 from ._grouping import cap_clustered_errors
 from ._tolerances import EPS, HURWITZ_RTOL, NILPOTENT_RTOL
+from .exceptions import PrecisionWarning, warn
 
 __all__ = []
+
+
+def warn_undecided(who, what, then, *, discrete):
+    """The one :class:`~gcons_control.exceptions.PrecisionWarning` of a
+    verdict left undecided: ``who`` (the caller and where), ``what`` (how
+    many of what), ``then`` (what the result does with them)."""
+    warn(f"{who}: {what} undecided in double precision: a mode has an eigenvalue "
+         f"within its own error bound of the {'unit circle' if discrete else 'imaginary axis'}"
+         f"; {then}.  A better-conditioned realization of the agent decides it",
+         PrecisionWarning)
 
 
 def _norm2(M):

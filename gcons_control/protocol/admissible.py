@@ -28,8 +28,7 @@ from .._memo import NetworkMemo
 from .._progress import honours_progress, progress_bar
 from .._validation import check_network, check_progress, check_tol, is_discrete, warn_if_stable
 from .._results import Result, fmt as _fmt, fmt_complex as _fmt_complex
-from ..exceptions import (DenseTooLargeError, ParameterError, ParameterTypeError,
-                          PrecisionWarning, warn)
+from ..exceptions import (DenseTooLargeError, ParameterError, ParameterTypeError)
 from ..graph import spectral as _spectral  # the strong-component blocks
 from .agent import agent_arguments
 from ._spectra import distinct_modes, paper_bounds
@@ -585,13 +584,8 @@ def _divided(base, lam, mult):
 
 def _warn_uncertain(who, unc, discrete):
     if unc:
-        warn(
-            f"{who}: {unc} undecided in double precision: there a mode has an "
-            f"eigenvalue within its own error bound of the "
-            f"{'unit circle' if discrete else 'imaginary axis'} in the agent's "
-            "realization; these couplings are left out of the set (see .uncertain). "
-            "A better-conditioned realization of the agent decides them",
-            PrecisionWarning)
+        _stability.warn_undecided(who, str(unc), "these couplings are left out of the set "
+                                  "(see .uncertain)", discrete=discrete)
 
 
 def mode_coupling_set(*args, dt=None, tol=None):

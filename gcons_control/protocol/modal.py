@@ -30,7 +30,7 @@ from .. import _grouping, _routes, _stability, _tolerances
 from .._validation import (check_choice, check_delta, check_network, check_progress,
                            check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
-from ..exceptions import ConvergenceError, PrecisionWarning, warn
+from ..exceptions import ConvergenceError
 from ..graph import topology
 from .agent import agent_arguments, mode_system
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
@@ -615,13 +615,11 @@ def modal_stability(*args, modes="reduced", method="auto", tol=None, dense_limit
     uncertain = state == _stability.UNCERTAIN
     readonly(lam, pair, absc, hur, uncertain, *poles)
     if uncertain.any() and not np.any(state == _stability.UNSTABLE):
-        warn(
-            f"modal_stability at delta = {delta:.6g}: undecided in double precision: "
-            f"{int(uncertain.sum())} mode(s) have an eigenvalue within its own error "
-            f"bound of the {'unit circle' if discrete else 'imaginary axis'} (e.g. "
-            f"lambda = {_fmt_complex(lam[uncertain][0])}); is_stable is False, "
-            "uncertain marks them.  A better-conditioned realization of the agent "
-            "(or a delta further from the boundary) decides it", PrecisionWarning)
+        _stability.warn_undecided(
+            f"modal_stability at delta = {delta:.6g}", f"{int(uncertain.sum())} mode(s) "
+            f"(e.g. lambda = {_fmt_complex(lam[uncertain][0])})",
+            "is_stable is False, uncertain marks them (a delta further from the boundary "
+            "may decide them)", discrete=discrete)
     worst = float(np.max(absc)) if absc.size else (0.0 if discrete else -math.inf)
     return ModalStability(
         modes=modes, delta=delta, eigenvalues=lam, conjugate_pair=pair,

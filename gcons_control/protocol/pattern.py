@@ -30,7 +30,7 @@ from .._progress import honours_progress, progress_bar
 from .._tolerances import EPS, HURWITZ_RTOL, PATTERN_ROW_RTOL
 from .._validation import (check_delta, check_network, check_progress, check_tol, is_discrete, warn_if_stable)
 from .._results import Result, fmt_complex as _fmt_complex, readonly
-from ..exceptions import ParameterError, ParameterTypeError, PrecisionWarning, warn
+from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
 from .modal import balanced_modes, fold_recovered, mode_states, operator_modes
@@ -619,13 +619,9 @@ def _warn_undecided(pats):
                 "of different groups may still merge" if p.uncertain.any() else
                 "whether the clusters reach consensus inside is undecided "
                 "(group_consensus_uncertain)")
-        warn(
-            f"asymptotic_pattern: undecided in double precision at {len(bad)} coupling "
-            f"strength(s) (e.g. delta = {p.delta:.6g}): a mode has an eigenvalue within its "
-            "own error bound of the "
-            f"{'unit circle' if is_discrete(p.dt) else 'imaginary axis'}; {what}.  A "
-            "better-conditioned realization of the agent decides it",
-            PrecisionWarning)
+        _stability.warn_undecided(
+            "asymptotic_pattern", f"{len(bad)} coupling strength(s) (e.g. delta = "
+            f"{p.delta:.6g})", what, discrete=is_discrete(p.dt))
 
 
 def _tolerances(tol, eig_tol, group_tol):

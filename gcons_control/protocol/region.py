@@ -27,7 +27,7 @@ from .. import _stability, _tolerances
 from .._results import Result, readonly
 from .._validation import check_tol, is_discrete
 from .agent import agent_arguments
-from ..exceptions import ParameterError, PrecisionWarning, warn
+from ..exceptions import ParameterError
 from .modal import balanced_modes, mode_states
 
 __all__ = ["ConsensusRegion", "consensus_region"]
@@ -151,12 +151,9 @@ def _region_mask(A, B, K, sigmas, tol, discrete, chunk=20000):
 
 def _warn_uncertain(who, unc, dt):
     if np.any(unc):
-        warn(
-            f"{who}: {int(np.count_nonzero(unc))} point(s) undecided in double "
-            "precision: there A - sigma BK has an eigenvalue within its own error "
-            f"bound of the {'unit circle' if is_discrete(dt) else 'imaginary axis'}; "
-            "they are left out of the region (see .uncertain)",
-            PrecisionWarning)
+        _stability.warn_undecided(who, f"{int(np.count_nonzero(unc))} point(s) sigma",
+                                  "they are left out of the region (see .uncertain)",
+                                  discrete=is_discrete(dt))
 
 
 def _axis(a, b, n):
