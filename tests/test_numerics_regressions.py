@@ -296,7 +296,7 @@ def test_item5_rtol_is_delivered_on_unstable_agents(seed, rtol, krylov_dim):
     A_ = rng.standard_normal((n, n))
     A_ += (rng.uniform(0.5, 2.0) - np.max(np.linalg.eigvals(A_).real)) * np.eye(n)
     B_ = rng.standard_normal((n, 1))
-    K_ = gc.consensus_gain(A_, B_)[0]
+    K_ = gc.consensus_gain(A_, B_, dt=0)[0]          # dt=0: continuous, said so
     delta = float(rng.choice([0.02, 0.3, 2.0]))
     x0 = rng.standard_normal((net.n_agents, n)) * 10.0 ** rng.uniform(-12, 12)
     t = np.linspace(0, 8, 81)
@@ -305,7 +305,7 @@ def test_item5_rtol_is_delivered_on_unstable_agents(seed, rtol, krylov_dim):
     ref = np.column_stack([scipy.linalg.expm(M * t[k]) @ x0.ravel() for k in idx])
     assert np.linalg.norm(ref[:, -1]) > 3 * np.linalg.norm(ref[:, 0])     # it grows
     r = gc.simulate(A_, B_, K_, net, delta, t, x0, method="krylov", rtol=rtol,
-                    krylov_dim=krylov_dim)
+                    krylov_dim=krylov_dim, dt=0)
     assert r.params["restarts"] > 1 or krylov_dim == 30
     rel = np.linalg.norm(r.states[:, idx] - ref, axis=0) / np.linalg.norm(ref, axis=0)
     assert rel.max() <= 3 * rtol

@@ -8,7 +8,7 @@ import pytest
 
 from gcons_control._progress import progress_bar
 from gcons_control._validation import check_agent, check_dt, is_discrete
-from gcons_control.exceptions import ParameterError, ParameterTypeError
+from gcons_control.exceptions import ParameterError, ParameterTypeError, SamplingWarning
 
 
 def test_bar_is_silent_for_short_work(capsys, monkeypatch):
@@ -81,7 +81,8 @@ def test_a_discrete_statespace_carries_its_dt():
 def test_arrays_and_a_continuous_statespace():
     A, B, dt = check_agent([[0, 1], [-1, 0]], [[0], [1]])
     assert dt == 0 and A.shape == (2, 2) and B.shape == (2, 1)
-    assert check_agent([[0, 1], [-1, 0]], [[0], [1]], dt=0.5)[2] == 0.5
+    with pytest.warns(SamplingWarning, match="look like continuous"):     # angle pi/2
+        assert check_agent([[0, 1], [-1, 0]], [[0], [1]], dt=0.5)[2] == 0.5
     sys = control.ss([[0, 1], [-1, 0]], [[0], [1]], np.eye(2), 0)
     assert check_agent(sys)[2] == 0
     with pytest.raises(ParameterTypeError, match="B"):

@@ -23,6 +23,12 @@ from gcons_control.exceptions import (
 )
 from gcons_control.protocol.design import consensus_gain, is_stabilizable
 
+# the discrete-time matrices here are arbitrary ones (negative or complex
+# eigenvalues at more than 1 rad per step, which no sampling of a continuous
+# agent gives): the SamplingWarning they draw is right for a user and beside
+# the point here (its own tests: tests/protocol/test_seams_sampling.py)
+pytestmark = pytest.mark.filterwarnings("ignore::gcons_control.exceptions.SamplingWarning")
+
 OSC_A = np.array([[0.0, 1.0], [-1.0, 0.0]])
 OSC_B = np.array([[0.0], [1.0]])
 

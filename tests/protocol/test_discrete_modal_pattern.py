@@ -28,6 +28,12 @@ from tests.references import (
     ref_quotient_laplacian,
 )
 
+# the discrete-time matrices here are arbitrary ones (negative or complex
+# eigenvalues at more than 1 rad per step, which no sampling of a continuous
+# agent gives): the SamplingWarning they draw is right for a user and beside
+# the point here (its own tests: tests/protocol/test_seams_sampling.py)
+pytestmark = pytest.mark.filterwarnings("ignore::gcons_control.exceptions.SamplingWarning")
+
 OSC_A, OSC_B = (np.asarray(M, dtype=float) for M in harmonic_oscillator())
 
 

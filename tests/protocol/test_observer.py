@@ -349,6 +349,7 @@ def test_caller_arrays_not_mutated_and_result_frozen():
     assert "Re sigma >= 1/2" in str(obs) and "(17)" in str(obs)
 
 
+@pytest.mark.filterwarnings("ignore::gcons_control.exceptions.SamplingWarning")  # arbitrary A
 @pytest.mark.parametrize("seed", range(3))
 def test_discrete_radius_on_random_plants(seed):
     """The disc |1 - sigma| < r of the error mode, r from dlqe's Riccati
