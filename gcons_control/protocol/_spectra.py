@@ -134,3 +134,40 @@ def not_consensusable_message(net):
     return ("the network is not group consensusable: " + "; ".join(parts)
             + ". L-hat then has a zero eigenvalue, A - delta*0*BK = A is not Hurwitz "
             "for any delta, so no coupling bound exists")
+
+
+def triangular_eigenvectors(T, floor=0.0, left=False):
+    """``Y`` unit upper triangular with ``T Y = Y diag(T)``, a divisor below
+    ``floor`` replaced by ``floor`` (as LAPACK ``ztrevc``); with ``left`` also
+    the left eigenvectors ``Yl`` (unit lower triangular)."""
+    Y = _upper_eigenvectors(T, floor)
+    if not left:
+        return Y
+    # left eigenvectors of T: right ones of T^H, upper triangular once reversed
+    Yr = _upper_eigenvectors(T.conj().T[::-1, ::-1], floor)
+    return Y, Yr[::-1, ::-1]
+
+
+#: Rows of T per block of the blocked back substitution (one matrix
+#: product with the rows below a block, then the block row by row).
+_EIG_BLOCK = 64
+
+
+def _upper_eigenvectors(T, floor):
+    N = T.shape[0]
+    t = np.diag(T)
+    Y = np.eye(N, dtype=complex)
+    with np.errstate(all="ignore"):
+        for hi in range(N, 0, -_EIG_BLOCK):
+            lo = max(0, hi - _EIG_BLOCK)
+            # the rows below the block, for the columns right of its first row
+            G = T[lo:hi, hi:] @ Y[hi:, lo + 1:]
+            for i in range(hi - 1, lo - 1, -1):
+                if i == N - 1:
+                    continue
+                acc = G[i - lo, i - lo:] + T[i, i + 1:hi] @ Y[i + 1:hi, i + 1:]
+                den = t[i] - t[i + 1:]
+                if floor > 0:
+                    den = np.where(np.abs(den) < floor, floor, den)
+                Y[i, i + 1:] = -acc / den
+    return Y

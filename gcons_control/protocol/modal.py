@@ -34,7 +34,7 @@ from ..exceptions import ConvergenceError
 from ..graph import topology
 from .agent import agent_arguments, mode_system
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
-from ._spectra import fold_conjugates, matrix_size
+from ._spectra import fold_conjugates, matrix_size, triangular_eigenvectors
 
 __all__ = ["modal_stability", "ModalStability"]
 
@@ -294,24 +294,11 @@ def _mode_score(A, BK, delta, theta, discrete):
 
 def _triangular_eigenvectors(S, idx):
     """Unit eigenvectors of the upper triangular ``S`` for the diagonal entries
-    ``idx`` (a repeated entry gets the nearest nonsingular shifted block)."""
-    import scipy.linalg as sla
-
-    p = S.shape[0]
-    X = np.zeros((p, len(idx)), dtype=complex)
+    ``idx`` (a divisor below ``eps max|S|`` replaced by it: a repeated entry
+    gets the nearest nonsingular shifted block)."""
     tiny = np.finfo(float).eps * max(np.abs(S).max(initial=0.0), np.finfo(float).tiny)
-    for c, j in enumerate(idx):
-        j = int(j)
-        x = np.zeros(p, dtype=complex)
-        x[j] = 1.0
-        if j:
-            T = S[:j, :j] - S[j, j] * np.eye(j)
-            d = np.diag(T).copy()
-            d[np.abs(d) < tiny] = tiny
-            T[np.diag_indices(j)] = d
-            x[:j] = sla.solve_triangular(T, -S[:j, j])
-        X[:, c] = x / np.linalg.norm(x)
-    return X
+    X = triangular_eigenvectors(np.asarray(S, dtype=complex), tiny)[:, np.asarray(idx, dtype=np.intp)]
+    return X / np.linalg.norm(X, axis=0)
 
 
 def _cluster_means(S, kk, Q, beta, res_tol, theta):

@@ -34,7 +34,7 @@ from ..exceptions import ParameterError, ParameterTypeError
 from ..graph.spectral import eigenvalues, zero_eigenvalue_count
 from .agent import agent_arguments
 from .modal import balanced_modes, fold_recovered, mode_states, operator_modes
-from ._spectra import dense_matrix, fold_conjugates, paper_bounds
+from ._spectra import dense_matrix, fold_conjugates, paper_bounds, triangular_eigenvectors
 
 __all__ = [
     "AsymptoticPattern",
@@ -64,7 +64,7 @@ class _QuotientModes:
         # one real Schur form gives the eigenvalues (pairs exact), Z T Z^H and,
         # from T's triangular eigenvectors, the condition numbers
         T, Z, w = _complex_schur(Lq, eigenvalues=True)
-        Y, Yl = _triangular_eigenvectors(T, floor=EPS * fro, left=True)
+        Y, Yl = triangular_eigenvectors(T, floor=EPS * fro, left=True)
         with np.errstate(over="ignore", invalid="ignore"):
             # x_j = Y[:, j], y_j = Yl[:, j] meet at index j only, where both are 1
             s = 1.0 / (np.linalg.norm(Y, axis=0) * np.linalg.norm(Yl, axis=0))
@@ -216,43 +216,6 @@ def _complex_schur(M, eigenvalues=False):
     w[sub] = np.where(flip, lo, up)
     w[sub + 1] = np.where(flip, up, lo)
     return T, Z, w
-
-
-def _triangular_eigenvectors(T, floor=0.0, left=False):
-    """``Y`` unit upper triangular with ``T Y = Y diag(T)``, a divisor below
-    ``floor`` replaced by ``floor`` (as LAPACK ``ztrevc``); with ``left`` also
-    the left eigenvectors ``Yl`` (unit lower triangular)."""
-    Y = _upper_eigenvectors(T, floor)
-    if not left:
-        return Y
-    # left eigenvectors of T: right ones of T^H, upper triangular once reversed
-    Yr = _upper_eigenvectors(T.conj().T[::-1, ::-1], floor)
-    return Y, Yr[::-1, ::-1]
-
-
-#: Rows of T per block of the blocked back substitution (one matrix
-#: product with the rows below a block, then the block row by row).
-_EIG_BLOCK = 64
-
-
-def _upper_eigenvectors(T, floor):
-    N = T.shape[0]
-    t = np.diag(T)
-    Y = np.eye(N, dtype=complex)
-    with np.errstate(all="ignore"):
-        for hi in range(N, 0, -_EIG_BLOCK):
-            lo = max(0, hi - _EIG_BLOCK)
-            # the rows below the block, for the columns right of its first row
-            G = T[lo:hi, hi:] @ Y[hi:, lo + 1:]
-            for i in range(hi - 1, lo - 1, -1):
-                if i == N - 1:
-                    continue
-                acc = G[i - lo, i - lo:] + T[i, i + 1:hi] @ Y[i + 1:hi, i + 1:]
-                den = t[i] - t[i + 1:]
-                if floor > 0:
-                    den = np.where(np.abs(den) < floor, floor, den)
-                Y[i, i + 1:] = -acc / den
-    return Y
 
 
 def _triangular_sylvester(T11, T22, T12):

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from gcons_control.protocol import pattern as pattern_mod
+from gcons_control.protocol import modal as modal_mod, pattern as pattern_mod
+from gcons_control.protocol._spectra import triangular_eigenvectors
 
 
 def _random_real(n, seed):
@@ -37,7 +38,7 @@ def test_schur_eigenvalues_are_exact_pairs_on_the_diagonal(n, seed):
 def test_condition_numbers_from_the_schur_form_match_scipy_eig():
     M = _random_real(60, 5)
     T, _, w = pattern_mod._complex_schur(M, eigenvalues=True)
-    Y, Yl = pattern_mod._triangular_eigenvectors(T, left=True)
+    Y, Yl = triangular_eigenvectors(T, left=True)
     s = 1.0 / (np.linalg.norm(Y, axis=0) * np.linalg.norm(Yl, axis=0))
     ev, vl, vr = sla.eig(M, left=True, right=True)
     s_ref = np.abs(np.sum(vl.conj() * vr, axis=0)) / (
@@ -52,7 +53,7 @@ def test_condition_numbers_from_the_schur_form_match_scipy_eig():
 def test_blocked_triangular_eigenvectors_solve_their_equations(n):
     rng = np.random.default_rng(n)
     T = np.triu(rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n)))
-    Y, Yl = pattern_mod._triangular_eigenvectors(T, left=True)
+    Y, Yl = triangular_eigenvectors(T, left=True)
     t = np.diag(T)
     assert np.allclose(np.triu(Y), Y) and np.allclose(np.diag(Y), 1)
     assert np.allclose(np.tril(Yl), Yl) and np.allclose(np.diag(Yl), 1)
@@ -66,8 +67,23 @@ def test_equal_diagonal_entries_give_finite_vectors_with_the_floor():
     # it (LAPACK ztrevc's perturbation) finite; a defective pair then has a
     # huge vector (reciprocal condition number near 0)
     T = np.array([[1.0, 1.0, 0.5], [0, 1.0, 2.0], [0, 0, 3.0]], dtype=complex)
-    Y0 = pattern_mod._triangular_eigenvectors(T)
+    Y0 = triangular_eigenvectors(T)
     assert not np.all(np.isfinite(Y0[:, 1]))
-    Y = pattern_mod._triangular_eigenvectors(T, floor=1e-14)
+    Y = triangular_eigenvectors(T, floor=1e-14)
     assert np.all(np.isfinite(Y))
     assert np.linalg.norm(Y[:, 1]) > 1e12
+
+
+def test_selected_unit_eigenvectors_of_a_ritz_matrix():
+    # modal's Krylov path: unit eigenvectors of chosen diagonal entries, a
+    # repeated entry floored to a finite vector; each against its equation
+    rng = np.random.default_rng(5)
+    S = np.triu(rng.standard_normal((30, 30)) + 1j * rng.standard_normal((30, 30)))
+    S[7, 7] = S[3, 3]
+    idx = [0, 3, 7, 29]
+    X = modal_mod._triangular_eigenvectors(S, idx)
+    np.testing.assert_allclose(np.linalg.norm(X, axis=0), 1.0, rtol=1e-13)
+    for j in (0, 3, 29):                      # distinct entries: exact equations
+        c = idx.index(j)
+        np.testing.assert_allclose(S @ X[:, c], S[j, j] * X[:, c], atol=1e-11)
+    assert np.all(np.isfinite(X[:, 2]))
