@@ -281,12 +281,6 @@ def _warn_if_diverging(A, B, K, net, delta, dt):
             "the coupling strengths that work", DivergenceWarning)
 
 
-def _check_krylov_dim(krylov_dim):
-    if krylov_dim is None:
-        return _DEFAULT_KRYLOV_DIM
-    return check_int(krylov_dim, "krylov_dim", minimum=2)
-
-
 def _check_input_signal(U, ins, T):
     """``U`` as a float (m, T) array (a scalar: constant; (T,) for m = 1)."""
     if U is None:
@@ -441,7 +435,8 @@ def simulate(*args, timepts=None, initial_state=None, X0=None, inputs=None,
     t = check_timepts(timepts, equal=method == "initial_response")
     steps, h = _discrete_steps(t, dt) if discrete else (None, None)
     rtol = check_tol(rtol, "rtol", _tolerances.KRYLOV_RTOL)
-    m = _check_krylov_dim(krylov_dim)
+    m = (_DEFAULT_KRYLOV_DIM if krylov_dim is None
+         else check_int(krylov_dim, "krylov_dim", minimum=2))
     ins = InputMap(net, B, n, input_kind, name="input_kind")
     U = _check_input_signal(inputs, ins, t.size)
     forced = U is not None and bool(np.any(U))       # (a zero U is kept as .inputs)
