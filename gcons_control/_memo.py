@@ -12,10 +12,13 @@ class NetworkMemo:
         self._store = weakref.WeakKeyDictionary()
 
     def get(self, net, key, compute):
-        # every memoized computation is of a network: say so, typed
-        from ._validation import check_network
-        check_network(net, equitable=False)
-        d = self._store.setdefault(net, {})
+        try:
+            d = self._store[net]
+        except (KeyError, TypeError):
+            # every memoized computation is of a network: say so, typed (once)
+            from ._validation import check_network
+            check_network(net, equitable=False)
+            d = self._store.setdefault(net, {})
         if key not in d:
             d[key] = compute()
         return d[key]

@@ -23,6 +23,8 @@ import dataclasses
 import html
 import math
 import numbers
+import sys
+import weakref
 
 import numpy as np
 import scipy.sparse as sp
@@ -145,12 +147,61 @@ def readonly(*arrays):
 
 
 def locked(buf):
-    """A read-only copy of ``buf`` over an immutable ``bytes`` object, which no
+    """A read-only copy of ``buf`` (an array the caller may still hold) that no
     ``setflags(write=True)`` (on it or a ``.base``) makes writeable."""
-    if not buf.flags.writeable and isinstance(owner(buf), bytes):
+    return buf if _is_locked(buf) else seal(np.array(buf, order="C"))
+
+
+# The buffers of sealed arrays, by id (weak: they go with their arrays): a
+# result is sealed when its data is a read-only memoryview of one of them.
+_SEALED = weakref.WeakValueDictionary()
+
+
+def seal(buf):
+    """``buf``, an array nothing else holds (a fresh result), made read-only
+    for good without a copy: its data seen through a read-only memoryview, so
+    that neither the result nor its ``.base`` can be made writeable again."""
+    if _is_locked(buf):
         return buf
-    out = np.frombuffer(np.ascontiguousarray(buf).tobytes(), dtype=buf.dtype)
-    return out.reshape(buf.shape)
+    if _sole_view(buf):
+        # scipy's constructors hand out whole views of fresh buffers: seal the
+        # buffer itself, which only this view can reach
+        buf.setflags(write=False)
+        buf = buf.base
+    elif not (buf.flags.owndata and buf.flags.c_contiguous):
+        buf = np.array(buf, order="C")
+    buf.setflags(write=False)
+    _SEALED[id(buf)] = buf
+    out = np.frombuffer(memoryview(buf), dtype=buf.dtype)
+    return out if buf.ndim == 1 else out.reshape(buf.shape)
+
+
+def _sole_view(buf):
+    """Whether ``buf`` views the whole of an ndarray that nothing else holds."""
+    base = buf.base
+    if not (isinstance(base, np.ndarray) and base.flags.owndata and base.flags.c_contiguous
+            and buf.flags.c_contiguous and buf.dtype == base.dtype
+            and buf.shape == base.shape
+            and buf.__array_interface__["data"][0] == base.__array_interface__["data"][0]):
+        return False
+    del base
+    return sys.getrefcount(buf.base) == _ONE_HOLDER
+
+
+def _one_holder():
+    view = np.zeros(1).view()
+    return sys.getrefcount(view.base)
+
+
+_ONE_HOLDER = _one_holder()
+
+
+def _is_locked(buf):
+    if buf.flags.writeable:
+        return False
+    top = owner(buf)
+    return isinstance(top, bytes) or (isinstance(top, memoryview) and top.readonly
+                                      and _SEALED.get(id(top.obj)) is top.obj)
 
 
 def owner(buf):
@@ -160,9 +211,9 @@ def owner(buf):
 
 
 def read_only(a):
-    """``a`` with :func:`locked` buffers (a sparse array in place, an ndarray
-    as its locked copy)."""
+    """``a``, a fresh result (a sparse array's buffers in place, an ndarray),
+    sealed read-only without a copy (:func:`seal`)."""
     if sp.issparse(a):
-        a.data, a.indices, a.indptr = locked(a.data), locked(a.indices), locked(a.indptr)
+        a.data, a.indices, a.indptr = seal(a.data), seal(a.indices), seal(a.indptr)
         return a
-    return locked(a)
+    return seal(a)

@@ -126,7 +126,8 @@ def check_seed(seed, name="seed"):
 
 def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     """``(csr, dense_or_None)``: read-only float64 copies of a valid adjacency
-    (canonical CSR without explicit zeros; the dense copy for dense input)."""
+    (canonical CSR without explicit zeros; the dense copy for dense input),
+    neither sharing memory with ``adjacency``."""
     if self_loops not in ("raise", "ignore"):
         raise ParameterError(
             f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
@@ -153,11 +154,13 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         raise ParameterError(f"{name} must have at least one node, got shape {shape}")
     dense = None
     if sparse:
-        # may share the caller's buffers: copied before any change, and by
-        # read_only at the end in any case
+        # may share the caller's buffers: copied before any change, or once
+        # at the end
         csr = sp.csr_array(adjacency, dtype=np.float64)
+        shared = True
         if not (csr.has_canonical_format and csr.data.all()):
             csr = csr.copy()
+            shared = False
             csr.sum_duplicates()
             csr.eliminate_zeros()
         _check_values(csr.data, name)
@@ -165,6 +168,7 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         dense = adjacency.astype(np.float64, copy=False)
         _check_values(dense, name)
         csr = sp.csr_array(dense)
+        shared = False
     diag = csr.diagonal()
     loops = np.flatnonzero(diag)
     if loops.size:
@@ -176,14 +180,18 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
                 f"{shown}{more}; a self-loop w_ll multiplies x_l - x_l = 0 in "
                 f"eq. (2), so pass self_loops='ignore' to drop them")
         csr = csr.copy()
+        shared = False
         csr.setdiag(0.0)
         csr.eliminate_zeros()
         if dense is not None:
             np.fill_diagonal(dense, 0.0)
     _check_in_degrees(csr, name)
-    if dense is not None:
-        dense.setflags(write=False)
-    return read_only(csr), dense
+    # 32-bit indices where they fit: csgraph converts to them on every call
+    idx = np.int32 if max(csr.nnz, shape[0]) < 2**31 else np.int64
+    if shared or csr.indices.dtype != idx or csr.indptr.dtype != idx:
+        csr.data = csr.data.copy() if shared else csr.data
+        csr.indices, csr.indptr = csr.indices.astype(idx), csr.indptr.astype(idx)
+    return read_only(csr), None if dense is None else read_only(dense)
 
 
 def _check_in_degrees(csr, name):

@@ -395,6 +395,35 @@ class TestNoMutation:
         L[0, 0] = 42.0
         assert net.laplacian[0, 0] == 1.0
 
+    def test_sparse_adjacency_is_a_sealed_copy(self):
+        # a canonical float64 csr_array, which the network could read in place
+        S = sp.csr_array(W4())
+        net = ClusteredNetwork(S, C2)
+        A = net.csr.adjacency
+        for mine, theirs in zip((A.data, A.indices, A.indptr), (S.data, S.indices, S.indptr)):
+            assert not np.shares_memory(mine, theirs)
+            assert theirs.flags.writeable                    # the caller's flags untouched
+            for target in (mine, mine.base):
+                if isinstance(target, np.ndarray):
+                    with pytest.raises(ValueError):
+                        target.setflags(write=True)
+        S.data[:] = 7.0                                      # later edits by the caller
+        np.testing.assert_array_equal(net.adjacency.toarray(), W4())
+
+    def test_sealing_copies_what_someone_else_holds(self):
+        from gcons_control._results import read_only
+
+        held = np.arange(6.0)
+        view = held[:]                       # a whole view whose buffer the caller keeps
+        out = read_only(view)
+        assert not np.shares_memory(out, held) and held.flags.writeable
+        fresh = sp.csr_array((np.arange(1.0, 4.0), np.array([0, 1, 2]), np.array([0, 3])),
+                             shape=(1, 3))
+        address = fresh.data.__array_interface__["data"][0]
+        read_only(fresh)                     # nothing else holds its buffers: no copy
+        assert fresh.data.__array_interface__["data"][0] == address
+        assert not fresh.data.flags.writeable
+
 
 @pytest.mark.parametrize("bad", ["x", None, 1 + 2j, [1.0]])
 def test_from_networkx_rejects_non_numeric_weights(bad):

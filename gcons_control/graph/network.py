@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._clusters import parse_clusters
-from .._results import locked, read_only
+from .._results import read_only, seal
 from .._routes import check_dense_size
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
@@ -32,7 +32,7 @@ __all__ = ["ClusteredNetwork", "SparseMatrices"]
 def _lock_state(value):
     """``value`` with every array in it (dicts, tuples, SparseMatrices) read-only again."""
     if isinstance(value, np.ndarray):
-        return locked(value)
+        return seal(value)
     if sp.issparse(value) and hasattr(value, "indptr"):
         return read_only(value)
     if isinstance(value, dict):
