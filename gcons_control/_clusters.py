@@ -189,9 +189,7 @@ def _parse_labels(clusters, n, name):
         sizes = np.bincount(arr.astype(np.intp, copy=False))
         if sizes.all():
             labels = arr.astype(np.intp, copy=True)
-            # nodes already cluster by cluster, or sorted
-            order = (np.arange(n, dtype=np.intp) if np.all(labels[1:] >= labels[:-1])
-                     else stable_order(labels))
+            order = stable_order(labels)          # (nodes already cluster by cluster: one pass)
             offsets = np.r_[0, np.cumsum(sizes)].astype(np.intp)
             return labels, order, offsets, range(sizes.size)
     if fast:

@@ -32,9 +32,9 @@ def source_components(W, labels=None, n_components=None):
     if W.nnz:
         # the component of each edge's head and tail: an edge between two
         # components marks the head's as heard (32-bit labels: half the traffic)
-        lab = labels.astype(np.int32) if n_components < 2**31 else labels
+        lab = labels.astype(np.int32, copy=False) if n_components < 2**31 else labels
         own = np.repeat(lab, np.diff(W.indptr))
-        has_in[own[lab[W.indices] != own]] = True
+        has_in[own[np.flatnonzero(lab[W.indices] != own)]] = True
     return ~has_in
 
 
@@ -57,8 +57,10 @@ def stable_order(x):
     or keys that would overflow, by ``np.argsort``."""
     x = np.asarray(x)
     n = x.size
-    if n < 2 or x.dtype.kind not in "iub" or np.all(x[1:] >= x[:-1]):
-        return np.argsort(x, kind="stable")        # (already sorted: one pass)
+    if n < 2 or x.dtype.kind not in "iub":
+        return np.argsort(x, kind="stable")
+    if np.all(x[1:] >= x[:-1]):
+        return np.arange(n)                        # already sorted: one pass
     top = int(x.max())
     if x.min() < 0 or top >= (2**62) // n:
         return np.argsort(x, kind="stable")
@@ -69,10 +71,13 @@ def stable_order(x):
     return key.astype(np.intp, copy=False)
 
 
-def run_extremes(values, starts):
+def run_extremes(values, starts, *, sums=False):
     """``(np.minimum.reduceat(values, starts), np.maximum.reduceat(values,
-    starts))`` for nonempty runs; runs of one short length (clusters of
-    equal size) by strided passes, several times faster."""
+    starts))`` for nonempty runs, and ``np.add.reduceat(values, starts)``
+    with ``sums``; runs of one short length (clusters of equal size) by
+    strided passes, several times faster, each sum in the order of numpy's
+    reduceat (the first value plus the pairwise sum of the others), so
+    equal to the last bit."""
     n = values.size
     c = n // starts.size if starts.size else 0
     if 0 < c <= 16 and c * starts.size == n and np.array_equal(
@@ -81,8 +86,29 @@ def run_extremes(values, starts):
         for q in range(1, c):
             np.minimum(lo, values[q::c], out=lo)
             np.maximum(hi, values[q::c], out=hi)
-        return lo, hi
-    return np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
+        if not sums:
+            return lo, hi
+        return lo, hi, (values[0::c] + _strided_pairwise_sum(values, c) if c > 1
+                        else values.copy())
+    out = np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
+    return out + (np.add.reduceat(values, starts),) if sums else out
+
+
+def _strided_pairwise_sum(values, c):
+    """The sums of ``values[q::c]`` over ``q = 1..c-1`` as numpy's pairwise
+    summation adds a run of ``c - 1 <= 15`` values: sequentially from -0.0
+    below 8 of them, else eight partial terms in a tree, then the rest."""
+    part = [values[q::c] for q in range(1, c)]
+    if len(part) < 8:
+        total = np.full(values.size // c, -0.0)
+        for v in part:
+            total += v
+        return total
+    total = ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5])
+                                                           + (part[6] + part[7]))
+    for v in part[8:]:
+        total += v
+    return total
 
 
 def first_node_of(labels, components):

@@ -158,15 +158,18 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         # at the end
         csr = sp.csr_array(adjacency, dtype=np.float64)
         shared = True
-        if not (csr.has_canonical_format and csr.data.all()):
+        lo, hi = _extremes(csr.data)
+        if not (lo > 0 and csr.has_canonical_format):         # (lo > 0: no explicit zero)
             csr = csr.copy()
             shared = False
             csr.sum_duplicates()
             csr.eliminate_zeros()
-        _check_values(csr.data, name)
+            lo, hi = _extremes(csr.data)
+        _check_values(csr.data, name, lo, hi)
     else:
         dense = adjacency.astype(np.float64, copy=False)
-        _check_values(dense, name)
+        lo, hi = _extremes(dense)
+        _check_values(dense, name, lo, hi)
         csr = sp.csr_array(dense)
         shared = False
     diag = csr.diagonal()
@@ -185,8 +188,8 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         csr.eliminate_zeros()
         if dense is not None:
             np.fill_diagonal(dense, 0.0)
-    _check_in_degrees(csr, name)
-    # 32-bit indices where they fit: csgraph converts to them on every call
+    _check_in_degrees(csr, name, hi)
+    # 32-bit indices where they fit: half the index traffic of every pass
     idx = np.int32 if max(csr.nnz, shape[0]) < 2**31 else np.int64
     if shared or csr.indices.dtype != idx or csr.indptr.dtype != idx:
         csr.data = csr.data.copy() if shared else csr.data
@@ -194,11 +197,19 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     return read_only(csr), None if dense is None else read_only(dense)
 
 
-def _check_in_degrees(csr, name):
-    """Refuse finite weights whose row sum (an in-degree) overflows to inf."""
+def _extremes(values):
+    """``(min, max)`` of an array by two reductions (NaN if it holds one; 0 if empty)."""
+    return (values.min(), values.max()) if values.size else (0.0, 0.0)
+
+
+def _check_in_degrees(csr, name, top):
+    """Refuse finite weights whose row sum (an in-degree) overflows to inf
+    (``top``: the largest weight)."""
+    limit = np.finfo(np.float64).max / 2
     with np.errstate(over="ignore"):
-        if csr.data.sum() <= np.finfo(np.float64).max / 2:
-            return          # nonnegative weights: no row sum comes near overflow
+        # nonnegative weights: no row sum comes near overflow
+        if float(top) * csr.nnz <= limit or csr.data.sum() <= limit:
+            return
     rows = np.flatnonzero(np.diff(csr.indptr))
     with np.errstate(over="ignore"):
         degree = np.add.reduceat(csr.data, csr.indptr[rows])
@@ -210,8 +221,9 @@ def _check_in_degrees(csr, name):
             "weight by c and delta by 1/c changes no result)")
 
 
-def _check_values(values, name):
-    if values.size == 0:
+def _check_values(values, name, lo, hi):
+    """Refuse NaN, inf and negative weights (``lo``, ``hi``: :func:`_extremes`)."""
+    if lo >= 0 and hi < np.inf:
         return
     bad = ~np.isfinite(values)
     if bad.any():

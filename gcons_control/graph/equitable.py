@@ -95,20 +95,19 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
     K.has_sorted_indices = False
     K.sort_indices()
     gi = np.repeat(np.arange(N, dtype=K.indices.dtype), np.diff(K.indptr))
-    ext = K.indices != gi                          # entries (i, i): not a pair
-    val, gi, gj = K.data[ext], gi[ext], K.indices[ext]
-    if val.size == 0:
+    ext = np.flatnonzero(K.indices != gi)          # entries (i, i): not a pair
+    if ext.size == 0:
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty, np.zeros(0), np.zeros(0), np.zeros(0)
+    val, gi, gj = K.data[ext], gi[ext], K.indices[ext]
     # a run starts where the cluster or the column changes
     new = np.empty(val.size, dtype=bool)
     new[0] = True
     np.not_equal(gj[1:], gj[:-1], out=new[1:])
     new[1:] |= gi[1:] != gi[:-1]
     starts = np.flatnonzero(new)
-    count = np.diff(np.r_[starts, val.size])
-    vmin, vmax = run_extremes(val, starts)
-    vsum = np.add.reduceat(val, starts)
+    count = np.diff(starts, append=val.size)
+    vmin, vmax, vsum = run_extremes(val, starts, sums=True)
     gi, gj = gi[starts].astype(np.intp), gj[starts].astype(np.intp)
     return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum
 

@@ -487,7 +487,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     def is_weakly_connected(self):
         """Whether G is weakly connected (assumed by the paper, Section II-C)."""
-        return topology.weak_component_count(self) == 1
+        return topology.is_weakly_connected(self)
 
     def is_consensusable(self):
         """Theorems 1-2: can the MAS (4) reach group consensus for some delta?

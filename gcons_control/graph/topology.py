@@ -22,7 +22,7 @@ from .._results import read_only
 __all__ = ["Condensation", "strong_components", "source_components", "spanning_forest_size",
            "reachable_mask", "reaching_source_counts", "linked_groups", "condensation",
            "quotient_condensation", "forest_sizes", "unspanned_clusters",
-           "weak_component_count"]
+           "weak_component_count", "is_weakly_connected"]
 
 _memo = NetworkMemo()
 
@@ -294,15 +294,46 @@ def weak_component_count(net):
     return _memo.get(net, "weak", lambda: _weak_components(net))
 
 
-def _weak_components(net):
+def _weak_graph(net):
+    """The matrix whose weak components count G's (None: G is weakly connected)."""
     # one source component: weakly connected; under Assumption 1 with equal forest
     # sizes each exclusive part's one source reaches its whole quotient reach (a
     # quotient edge j -> i feeds every node of C_i), so G has the quotient's count
     f, f_q = forest_sizes(net)
     if f == 1:
-        return 1
+        return None
     if f == f_q and net.is_equitable():
-        M = net.csr.quotient_adjacency
-    else:
-        M = net.csr.adjacency
+        return net.csr.quotient_adjacency
+    return net.csr.adjacency
+
+
+def _weak_components(net):
+    M = _weak_graph(net)
+    if M is None:
+        return 1
     return int(csgraph.connected_components(M, directed=True, connection="weak")[0])
+
+
+def is_weakly_connected(net):
+    """Whether G is weakly connected (Section II-C): one search, ignoring edge
+    directions, from node 0 reaches every node, O(V + E).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from gcons_control import ClusteredNetwork
+    >>> W = np.zeros((4, 4)); W[0, 2] = W[2, 0] = W[1, 3] = W[3, 1] = 1
+    >>> is_weakly_connected(ClusteredNetwork(W, [[0, 1], [2, 3]]))
+    False
+
+    See Also
+    --------
+    weak_component_count
+    """
+    def compute():
+        M = _weak_graph(net)
+        if M is None:
+            return True
+        reached = csgraph.breadth_first_order(M, 0, directed=False, return_predecessors=False)
+        return reached.size == M.shape[0]
+    return _memo.get(net, "weakly connected", compute)

@@ -950,3 +950,33 @@ def test_pair_extremes_equal_brute_force(seed):
     assert got.keys() == ref.keys()
     for k, (lo, hi) in ref.items():
         assert got[k] == pytest.approx((lo, hi), rel=1e-14, abs=0)
+
+
+def test_run_reductions_equal_numpy_reduceat_to_the_bit():
+    # the per-pair in-weights (min, max, sum) of clusters of one size come
+    # from strided passes: equal, bit for bit and sign of zero, to reduceat
+    from gcons_control._components import run_extremes
+    rng = np.random.default_rng(3)
+    for c in range(1, 18):
+        for kind in ("spread", "zeros", "negative zeros"):
+            v = rng.random(c * 200) * 10.0 ** rng.integers(-6, 6, c * 200)
+            if kind == "zeros":
+                v[rng.random(v.size) < 0.3] = 0.0
+            elif kind == "negative zeros":
+                v[:] = -0.0
+            for starts in (np.arange(0, v.size, c), np.r_[0, np.sort(rng.choice(
+                    np.arange(1, v.size), size=min(v.size - 1, 150), replace=False))]):
+                lo, hi, total = run_extremes(v, starts, sums=True)
+                ref_sum = np.add.reduceat(v, starts)
+                assert np.array_equal(total, ref_sum)
+                assert np.array_equal(np.signbit(total), np.signbit(ref_sum))
+                assert np.array_equal(lo, np.minimum.reduceat(v, starts))
+                assert np.array_equal(hi, np.maximum.reduceat(v, starts))
+
+
+def test_stable_order_is_numpy_stable_argsort():
+    from gcons_control._components import stable_order
+    rng = np.random.default_rng(4)
+    for x in (np.repeat(np.arange(50), 3), rng.integers(0, 20, 400), np.zeros(5, np.intp),
+              np.arange(7)[::-1], np.array([2])):
+        np.testing.assert_array_equal(stable_order(x), np.argsort(x, kind="stable"))

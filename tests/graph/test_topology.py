@@ -103,6 +103,8 @@ class TestReferenceCases:
         assert int(q.is_source.sum()) == ref_case.quotient_forest
         weak = nx.number_weakly_connected_components(ref_digraph(ref_case.W))
         assert topology.weak_component_count(net) == weak
+        fresh = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
+        assert topology.is_weakly_connected(fresh) is (weak == 1)
 
     def test_cluster_spanning_trees(self, ref_case):
         net = ClusteredNetwork(ref_case.W, ref_case.clusters, convention="in")
@@ -135,6 +137,7 @@ class TestReferenceCases:
                                                             list(range(5, 10))])):
             net = ClusteredNetwork(W, clusters)
             ref = nx.number_weakly_connected_components(ref_digraph(W))
+            assert ClusteredNetwork(W, clusters).is_weakly_connected() is (ref == 1)
             assert topology.weak_component_count(net) == ref
             assert net.is_weakly_connected() is (ref == 1)
 
