@@ -31,10 +31,9 @@ def source_components(W, labels=None, n_components=None):
     has_in = np.zeros(n_components, dtype=bool)
     if W.nnz:
         # the component of each edge's head and tail: an edge between two
-        # components marks the head's as heard (32-bit labels: half the traffic)
-        lab = labels.astype(np.int32, copy=False) if n_components < 2**31 else labels
-        own = np.repeat(lab, np.diff(W.indptr))
-        has_in[own[np.flatnonzero(lab[W.indices] != own)]] = True
+        # components marks the head's as heard
+        own = np.repeat(labels, np.diff(W.indptr))
+        has_in[np.take(own, np.flatnonzero(labels[W.indices] != own))] = True
     return ~has_in
 
 

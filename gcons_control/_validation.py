@@ -189,11 +189,9 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         if dense is not None:
             np.fill_diagonal(dense, 0.0)
     _check_in_degrees(csr, name, hi)
-    # 32-bit indices where they fit: half the index traffic of every pass
-    idx = np.int32 if max(csr.nnz, shape[0]) < 2**31 else np.int64
-    if shared or csr.indices.dtype != idx or csr.indptr.dtype != idx:
-        csr.data = csr.data.copy() if shared else csr.data
-        csr.indices, csr.indptr = csr.indices.astype(idx), csr.indptr.astype(idx)
+    if shared:
+        csr.data, csr.indices, csr.indptr = (csr.data.copy(), csr.indices.copy(),
+                                             csr.indptr.copy())
     return read_only(csr), None if dense is None else read_only(dense)
 
 

@@ -99,7 +99,7 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
     if ext.size == 0:
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty, np.zeros(0), np.zeros(0), np.zeros(0)
-    val, gi, gj = K.data[ext], gi[ext], K.indices[ext]
+    val, gi, gj = np.take(K.data, ext), np.take(gi, ext), np.take(K.indices, ext)
     # a run starts where the cluster or the column changes
     new = np.empty(val.size, dtype=bool)
     new[0] = True
@@ -108,8 +108,8 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
     starts = np.flatnonzero(new)
     count = np.diff(starts, append=val.size)
     vmin, vmax, vsum = run_extremes(val, starts, sums=True)
-    gi, gj = gi[starts].astype(np.intp), gj[starts].astype(np.intp)
-    return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum
+    gi, gj = np.take(gi, starts).astype(np.intp), np.take(gj, starts).astype(np.intp)
+    return gi, gj, np.where(count < np.take(sizes, gi), 0.0, vmin), vmax, vsum
 
 
 def _violations(net, M=None):
