@@ -74,9 +74,8 @@ def run_extremes(values, starts, *, sums=False):
     """``(np.minimum.reduceat(values, starts), np.maximum.reduceat(values,
     starts))`` for nonempty runs, and ``np.add.reduceat(values, starts)``
     with ``sums``; runs of one short length (clusters of equal size) by
-    strided passes, several times faster, each sum in the order of numpy's
-    reduceat (the first value plus the pairwise sum of the others), so
-    equal to the last bit."""
+    strided passes, several times faster (the sums of runs of at most
+    ``_STRIDED_SUM`` in reduceat's order, so equal to the last bit)."""
     n = values.size
     c = n // starts.size if starts.size else 0
     if 0 < c <= 16 and c * starts.size == n and np.array_equal(
@@ -87,27 +86,21 @@ def run_extremes(values, starts, *, sums=False):
             np.maximum(hi, values[q::c], out=hi)
         if not sums:
             return lo, hi
-        return lo, hi, (values[0::c] + _strided_pairwise_sum(values, c) if c > 1
-                        else values.copy())
+        if c <= _STRIDED_SUM:
+            # reduceat adds a run's first value to the sum of the others,
+            # taken from -0.0 in order (numpy's pairwise sum of < 8 values)
+            rest = np.full(starts.size, -0.0)
+            for q in range(1, c):
+                rest += values[q::c]
+            return lo, hi, (values[0::c] + rest if c > 1 else values.copy())
+        return lo, hi, np.add.reduceat(values, starts)
     out = np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
     return out + (np.add.reduceat(values, starts),) if sums else out
 
 
-def _strided_pairwise_sum(values, c):
-    """The sums of ``values[q::c]`` over ``q = 1..c-1`` as numpy's pairwise
-    summation adds a run of ``c - 1 <= 15`` values: sequentially from -0.0
-    below 8 of them, else eight partial terms in a tree, then the rest."""
-    part = [values[q::c] for q in range(1, c)]
-    if len(part) < 8:
-        total = np.full(values.size // c, -0.0)
-        for v in part:
-            total += v
-        return total
-    total = ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5])
-                                                           + (part[6] + part[7]))
-    for v in part[8:]:
-        total += v
-    return total
+#: Longest runs summed by strided passes (beyond it reduceat is faster; the
+#: order above holds below 9).
+_STRIDED_SUM = 6
 
 
 def first_node_of(labels, components):

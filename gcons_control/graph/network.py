@@ -215,7 +215,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
         self._labels = read_only(labels)
         self._order = read_only(order)
         self._offsets = read_only(offsets)
-        self._by_index = cluster_names is None and isinstance(names, range)  # 0..N-1
         self._cluster_names = _check_cluster_names(cluster_names, N, names)
         if convention is None and dense is not None:
             equitable.warn_if_direction_ambiguous(self)
@@ -324,12 +323,15 @@ class ClusteredNetwork(_LockedOnUnpickle):
         """Cluster index of each node, read-only ``(L,)`` int array."""
         return self._labels
 
-    @property
+    @cached_property
     def cluster_names(self):
         """The user's cluster labels (label form) or ``0..N-1``."""
-        if isinstance(self._cluster_names, range):      # built when first read
-            self._cluster_names = tuple(self._cluster_names)
-        return self._cluster_names
+        return tuple(self._cluster_names)
+
+    @property
+    def _by_index(self):
+        """Whether the clusters are named by their indices ``0..N-1`` (kept as a range)."""
+        return isinstance(self._cluster_names, range)
 
     @cached_property
     def nodes(self):
