@@ -54,18 +54,22 @@ def indicator(labels, n_clusters):
     return sp.csr_array((np.ones(n), (np.arange(n), labels)), shape=(n, n_clusters))
 
 
-def cluster_in_weights(W, labels, n_clusters):
-    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``."""
+def cluster_in_weights(W, labels, n_clusters, *, sorted_labels=False):
+    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``
+    (``sorted_labels``: the labels are known to be nondecreasing)."""
     # no product: row l of W with each column k relabelled to its cluster,
     # the entries of one (l, j) summed (a per-row sort, O(E log d) for rows
-    # of d entries), on copies of W's buffers
-    W = sp.csr_array(W)
+    # of d entries; none for nondecreasing labels), on copies of W's buffers
+    if not isinstance(W, sp.csr_array):
+        W = sp.csr_array(W)
     if not W.has_canonical_format:
         W = W.copy()
         W.sum_duplicates()
     cols = np.asarray(labels).astype(W.indices.dtype, copy=False)[W.indices]
     M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()),
                      shape=(W.shape[0], int(n_clusters)))
+    if sorted_labels:
+        M.has_sorted_indices = True      # (what the check would find: no sort)
     M.sum_duplicates()
     if M.nnz and not M.data.all():
         M.eliminate_zeros()
@@ -75,21 +79,28 @@ def cluster_in_weights(W, labels, n_clusters):
 _memo = NetworkMemo()
 
 
+def is_identity(order):
+    """Whether the permutation ``order`` is ``0..L-1`` (nodes already cluster by cluster)."""
+    return bool(np.all(order == np.arange(order.size)))
+
+
 # Assumption 1: the per-pair check
-def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
+def pair_in_weights(M, labels, order, sizes, *, overwrite=False, in_order=None):
     """``(i, j, vmin, vmax, vsum)`` of each pair ``(i, j != i)`` with an edge, ordered by ``(i, j)``.
 
     A node of ``C_i`` without an entry in column ``j`` counts 0 for the
-    smallest; ``overwrite`` lets ``M``'s buffers be reordered in place.
+    smallest; ``overwrite`` lets ``M``'s buffers be reordered in place;
+    ``in_order``: whether ``order`` is ``0..L-1`` (:func:`is_identity`), if known.
     """
     # the rows of one cluster, in cluster order, read as one row of an
     # (N, N) matrix and its entries sorted by column (a sort per cluster, of
     # that cluster's entries only): every pair is a contiguous run
     N = sizes.size
-    in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
-    Mr = sp.csr_array(M if in_order else M[order])
+    if in_order is None:
+        in_order = is_identity(order)
+    Mr = M if in_order else M[order]
     ptr = Mr.indptr[np.r_[0, np.cumsum(sizes.astype(np.intp))]]
-    own = overwrite or Mr is not M
+    own = overwrite or not in_order                # (M[order]: fresh buffers)
     K = sp.csr_array((Mr.data if own else Mr.data.copy(),
                       Mr.indices if own else Mr.indices.copy(), ptr), shape=(N, N))
     K.has_sorted_indices = False

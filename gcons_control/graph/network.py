@@ -116,10 +116,13 @@ class SparseMatrices(_LockedOnUnpickle):
 
     @cached_property
     def pair_in_weights(self):
-        # on a private M (not kept: the pairs are what the checks need)
-        M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size)
+        # on a private M (not kept: the pairs are what the checks need); nodes
+        # cluster by cluster have nondecreasing labels
+        in_order = equitable.is_identity(self._order)
+        M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
+                               sorted_labels=in_order)
         return tuple(read_only(a) for a in equitable.pair_in_weights(
-            M, self._labels, self._order, self._sizes, overwrite=True))
+            M, self._labels, self._order, self._sizes, overwrite=True, in_order=in_order))
 
     @cached_property
     def quotient_adjacency(self):

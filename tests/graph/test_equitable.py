@@ -980,3 +980,22 @@ def test_stable_order_is_numpy_stable_argsort():
     for x in (np.repeat(np.arange(50), 3), rng.integers(0, 20, 400), np.zeros(5, np.intp),
               np.arange(7)[::-1], np.array([2])):
         np.testing.assert_array_equal(stable_order(x), np.argsort(x, kind="stable"))
+
+
+def test_pair_in_weights_leaves_its_input_alone():
+    rng = np.random.default_rng(5)
+    W = sp.random_array((30, 30), density=0.2, random_state=rng, format="csr")
+    W.setdiag(0)
+    W.eliminate_zeros()
+    labels = np.repeat(np.arange(6), 5)                  # nodes already cluster by cluster
+    net = ClusteredNetwork(W, labels)
+    M = equitable.cluster_in_weights(net.csr.adjacency, net.labels, net.n_clusters,
+                                     sorted_labels=True)
+    np.testing.assert_array_equal(M.toarray(), equitable.cluster_in_weights(
+        net.csr.adjacency, net.labels, net.n_clusters).toarray())
+    before = (M.data.copy(), M.indices.copy(), M.indptr.copy())
+    pairs = equitable.pair_in_weights(M, net.labels, net.cluster_order, net.cluster_sizes)
+    for a, b in zip((M.data, M.indices, M.indptr), before):
+        np.testing.assert_array_equal(a, b)
+    for a, b in zip(pairs, net.csr.pair_in_weights):
+        np.testing.assert_array_equal(a, b)
