@@ -55,8 +55,9 @@ def indicator(labels, n_clusters):
 
 
 def cluster_in_weights(W, labels, n_clusters, *, sorted_labels=False):
-    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``
-    (``sorted_labels``: the labels are known to be nondecreasing)."""
+    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``, sharing
+    ``W``'s values and row pointers when no two columns of a row are in one
+    cluster (``sorted_labels``: the labels are known to be nondecreasing)."""
     # no product: row l of W with each column k relabelled to its cluster,
     # the entries of one (l, j) summed (a per-row sort, O(E log d) for rows
     # of d entries; none for nondecreasing labels), on copies of W's buffers
@@ -66,10 +67,15 @@ def cluster_in_weights(W, labels, n_clusters, *, sorted_labels=False):
         W = W.copy()
         W.sum_duplicates()
     cols = np.asarray(labels).astype(W.indices.dtype, copy=False)[W.indices]
-    M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()),
-                     shape=(W.shape[0], int(n_clusters)))
+    shape = (W.shape[0], int(n_clusters))
+    M = sp.csr_array((W.data, cols, W.indptr), shape=shape)
     if sorted_labels:
         M.has_sorted_indices = True      # (what the check would find: no sort)
+    if M.has_canonical_format and M.data.dtype == float and M.data.all():
+        return M
+    M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()), shape=shape)
+    if sorted_labels:
+        M.has_sorted_indices = True
     M.sum_duplicates()
     if M.nnz and not M.data.all():
         M.eliminate_zeros()
@@ -89,7 +95,8 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False, in_order=None):
     """``(i, j, vmin, vmax, vsum)`` of each pair ``(i, j != i)`` with an edge, ordered by ``(i, j)``.
 
     A node of ``C_i`` without an entry in column ``j`` counts 0 for the
-    smallest; ``overwrite`` lets ``M``'s buffers be reordered in place;
+    smallest; ``overwrite`` lets ``M``'s buffers (writeable ones, which may
+    be those of the adjacency it came from) be reordered in place;
     ``in_order``: whether ``order`` is ``0..L-1`` (:func:`is_identity`), if known.
     """
     # the rows of one cluster, in cluster order, read as one row of an
@@ -100,7 +107,8 @@ def pair_in_weights(M, labels, order, sizes, *, overwrite=False, in_order=None):
         in_order = is_identity(order)
     Mr = M if in_order else M[order]
     ptr = Mr.indptr[np.r_[0, np.cumsum(sizes.astype(np.intp))]]
-    own = overwrite or not in_order                # (M[order]: fresh buffers)
+    # (M[order]: fresh buffers; M's may be W's, read-only)
+    own = not in_order or (overwrite and M.data.flags.writeable and M.indices.flags.writeable)
     K = sp.csr_array((Mr.data if own else Mr.data.copy(),
                       Mr.indices if own else Mr.indices.copy(), ptr), shape=(N, N))
     K.has_sorted_indices = False
