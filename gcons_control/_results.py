@@ -185,10 +185,14 @@ def _sole_view(buf):
             and buf.__array_interface__["data"][0] == base.__array_interface__["data"][0]):
         return False
     del base
-    return sys.getrefcount(buf.base) == _ONE_HOLDER
+    return _ONE_HOLDER is not None and sys.getrefcount(buf.base) == _ONE_HOLDER
 
 
 def _one_holder():
+    """What ``sys.getrefcount`` says of a buffer one view holds (None without it:
+    every view is then copied)."""
+    if not hasattr(sys, "getrefcount"):
+        return None
     view = np.zeros(1).view()
     return sys.getrefcount(view.base)
 
