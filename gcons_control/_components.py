@@ -50,10 +50,11 @@ def unique_ints(x):
 
 
 def stable_order(x):
-    """``np.argsort(x, kind="stable")`` of a nonnegative integer array, by one
-    ``np.sort`` of the distinct keys ``x * n + position`` (several times
-    faster than numpy's stable argsort of 64-bit integers); other input,
-    or keys that would overflow, by ``np.argsort``."""
+    """``np.argsort(x, kind="stable")`` of a nonnegative integer array: keys
+    below 2**16 by numpy's radix sort of them as 16-bit integers, larger ones
+    by one ``np.sort`` of the distinct keys ``x * n + position`` (each
+    several times faster than numpy's stable argsort of 64-bit integers);
+    other input, or keys that would overflow, by ``np.argsort``."""
     x = np.asarray(x)
     n = x.size
     if n < 2 or x.dtype.kind not in "iub":
@@ -63,6 +64,9 @@ def stable_order(x):
     top = int(x.max())
     if x.min() < 0 or top >= (2**62) // n:
         return np.argsort(x, kind="stable")
+    if top < 2**16:
+        # numpy's stable sort of 8- and 16-bit keys is a radix sort, O(n)
+        return np.argsort(x.astype(np.uint8 if top < 2**8 else np.uint16), kind="stable")
     key = x.astype(np.int64) * n
     key += np.arange(n)
     key.sort()

@@ -978,6 +978,7 @@ def test_stable_order_is_numpy_stable_argsort():
     from gcons_control._components import stable_order
     rng = np.random.default_rng(4)
     for x in (np.repeat(np.arange(50), 3), rng.integers(0, 20, 400), np.zeros(5, np.intp),
+              rng.integers(0, 300, 500), rng.integers(0, 70000, 500), rng.integers(0, 2, 50).astype(bool),
               np.arange(7)[::-1], np.array([2])):
         np.testing.assert_array_equal(stable_order(x), np.argsort(x, kind="stable"))
 
