@@ -31,10 +31,9 @@ def source_components(W, labels=None, n_components=None):
     has_in = np.zeros(n_components, dtype=bool)
     if W.nnz:
         # the component of each edge's head and tail: an edge between two
-        # components marks the head's as heard (32-bit labels: half the traffic)
-        lab = labels.astype(np.int32) if n_components < 2**31 else labels
-        own = np.repeat(lab, np.diff(W.indptr))
-        has_in[own[lab[W.indices] != own]] = True
+        # components marks the head's as heard
+        own = np.repeat(labels, np.diff(W.indptr))
+        has_in[np.take(own, np.flatnonzero(labels[W.indices] != own))] = True
     return ~has_in
 
 
@@ -51,17 +50,23 @@ def unique_ints(x):
 
 
 def stable_order(x):
-    """``np.argsort(x, kind="stable")`` of a nonnegative integer array, by one
-    ``np.sort`` of the distinct keys ``x * n + position`` (several times
-    faster than numpy's stable argsort of 64-bit integers); other input,
-    or keys that would overflow, by ``np.argsort``."""
+    """``np.argsort(x, kind="stable")`` of a nonnegative integer array: keys
+    below 2**16 by numpy's radix sort of them as 16-bit integers, larger ones
+    by one ``np.sort`` of the distinct keys ``x * n + position`` (each
+    several times faster than numpy's stable argsort of 64-bit integers);
+    other input, or keys that would overflow, by ``np.argsort``."""
     x = np.asarray(x)
     n = x.size
-    if n < 2 or x.dtype.kind not in "iub" or np.all(x[1:] >= x[:-1]):
-        return np.argsort(x, kind="stable")        # (already sorted: one pass)
+    if n < 2 or x.dtype.kind not in "iub":
+        return np.argsort(x, kind="stable")
+    if np.all(x[1:] >= x[:-1]):
+        return np.arange(n)                        # already sorted: one pass
     top = int(x.max())
     if x.min() < 0 or top >= (2**62) // n:
         return np.argsort(x, kind="stable")
+    if top < 2**16:
+        # numpy's stable sort of 8- and 16-bit keys is a radix sort, O(n)
+        return np.argsort(x.astype(np.uint8 if top < 2**8 else np.uint16), kind="stable")
     key = x.astype(np.int64) * n
     key += np.arange(n)
     key.sort()
@@ -69,10 +74,12 @@ def stable_order(x):
     return key.astype(np.intp, copy=False)
 
 
-def run_extremes(values, starts):
+def run_extremes(values, starts, *, sums=False):
     """``(np.minimum.reduceat(values, starts), np.maximum.reduceat(values,
-    starts))`` for nonempty runs; runs of one short length (clusters of
-    equal size) by strided passes, several times faster."""
+    starts))`` for nonempty runs, and ``np.add.reduceat(values, starts)``
+    with ``sums``; runs of one short length (clusters of equal size) by
+    strided passes, several times faster (the sums of runs of at most
+    ``_STRIDED_SUM`` in reduceat's order, so equal to the last bit)."""
     n = values.size
     c = n // starts.size if starts.size else 0
     if 0 < c <= 16 and c * starts.size == n and np.array_equal(
@@ -81,8 +88,23 @@ def run_extremes(values, starts):
         for q in range(1, c):
             np.minimum(lo, values[q::c], out=lo)
             np.maximum(hi, values[q::c], out=hi)
-        return lo, hi
-    return np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
+        if not sums:
+            return lo, hi
+        if c <= _STRIDED_SUM:
+            # reduceat adds a run's first value to the sum of the others,
+            # taken from -0.0 in order (numpy's pairwise sum of < 8 values)
+            rest = np.full(starts.size, -0.0)
+            for q in range(1, c):
+                rest += values[q::c]
+            return lo, hi, (values[0::c] + rest if c > 1 else values.copy())
+        return lo, hi, np.add.reduceat(values, starts)
+    out = np.minimum.reduceat(values, starts), np.maximum.reduceat(values, starts)
+    return out + (np.add.reduceat(values, starts),) if sums else out
+
+
+#: Longest runs summed by strided passes (beyond it reduceat is faster; the
+#: order above holds below 9).
+_STRIDED_SUM = 6
 
 
 def first_node_of(labels, components):

@@ -126,7 +126,8 @@ def check_seed(seed, name="seed"):
 
 def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
     """``(csr, dense_or_None)``: read-only float64 copies of a valid adjacency
-    (canonical CSR without explicit zeros; the dense copy for dense input)."""
+    (canonical CSR without explicit zeros; the dense copy for dense input),
+    neither sharing memory with ``adjacency``."""
     if self_loops not in ("raise", "ignore"):
         raise ParameterError(
             f"self_loops must be 'raise' or 'ignore', got {self_loops!r}")
@@ -153,18 +154,24 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
         raise ParameterError(f"{name} must have at least one node, got shape {shape}")
     dense = None
     if sparse:
-        # may share the caller's buffers: copied before any change, and by
-        # read_only at the end in any case
+        # may share the caller's buffers: copied before any change, or once
+        # at the end
         csr = sp.csr_array(adjacency, dtype=np.float64)
-        if not (csr.has_canonical_format and csr.data.all()):
+        shared = True
+        lo, hi = _extremes(csr.data)
+        if not (lo > 0 and csr.has_canonical_format):         # (lo > 0: no explicit zero)
             csr = csr.copy()
+            shared = False
             csr.sum_duplicates()
             csr.eliminate_zeros()
-        _check_values(csr.data, name)
+            lo, hi = _extremes(csr.data)
+        _check_values(csr.data, name, lo, hi)
     else:
         dense = adjacency.astype(np.float64, copy=False)
-        _check_values(dense, name)
+        lo, hi = _extremes(dense)
+        _check_values(dense, name, lo, hi)
         csr = sp.csr_array(dense)
+        shared = False
     diag = csr.diagonal()
     loops = np.flatnonzero(diag)
     if loops.size:
@@ -176,21 +183,31 @@ def as_adjacency(adjacency, *, name="adjacency", self_loops="raise"):
                 f"{shown}{more}; a self-loop w_ll multiplies x_l - x_l = 0 in "
                 f"eq. (2), so pass self_loops='ignore' to drop them")
         csr = csr.copy()
+        shared = False
         csr.setdiag(0.0)
         csr.eliminate_zeros()
         if dense is not None:
             np.fill_diagonal(dense, 0.0)
-    _check_in_degrees(csr, name)
-    if dense is not None:
-        dense.setflags(write=False)
-    return read_only(csr), dense
+    _check_in_degrees(csr, name, hi)
+    if shared:
+        csr.data, csr.indices, csr.indptr = (csr.data.copy(), csr.indices.copy(),
+                                             csr.indptr.copy())
+    return read_only(csr), None if dense is None else read_only(dense)
 
 
-def _check_in_degrees(csr, name):
-    """Refuse finite weights whose row sum (an in-degree) overflows to inf."""
+def _extremes(values):
+    """``(min, max)`` of an array by two reductions (NaN if it holds one; 0 if empty)."""
+    return (values.min(), values.max()) if values.size else (0.0, 0.0)
+
+
+def _check_in_degrees(csr, name, top):
+    """Refuse finite weights whose row sum (an in-degree) overflows to inf
+    (``top``: the largest weight)."""
+    limit = np.finfo(np.float64).max / 2
     with np.errstate(over="ignore"):
-        if csr.data.sum() <= np.finfo(np.float64).max / 2:
-            return          # nonnegative weights: no row sum comes near overflow
+        # nonnegative weights: no row sum comes near overflow
+        if float(top) * csr.nnz <= limit or csr.data.sum() <= limit:
+            return
     rows = np.flatnonzero(np.diff(csr.indptr))
     with np.errstate(over="ignore"):
         degree = np.add.reduceat(csr.data, csr.indptr[rows])
@@ -202,8 +219,9 @@ def _check_in_degrees(csr, name):
             "weight by c and delta by 1/c changes no result)")
 
 
-def _check_values(values, name):
-    if values.size == 0:
+def _check_values(values, name, lo, hi):
+    """Refuse NaN, inf and negative weights (``lo``, ``hi``: :func:`_extremes`)."""
+    if lo >= 0 and hi < np.inf:
         return
     bad = ~np.isfinite(values)
     if bad.any():

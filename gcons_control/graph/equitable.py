@@ -54,18 +54,28 @@ def indicator(labels, n_clusters):
     return sp.csr_array((np.ones(n), (np.arange(n), labels)), shape=(n, n_clusters))
 
 
-def cluster_in_weights(W, labels, n_clusters):
-    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``."""
+def cluster_in_weights(W, labels, n_clusters, *, sorted_labels=False):
+    """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``, sharing
+    ``W``'s values and row pointers when no two columns of a row are in one
+    cluster (``sorted_labels``: the labels are known to be nondecreasing)."""
     # no product: row l of W with each column k relabelled to its cluster,
     # the entries of one (l, j) summed (a per-row sort, O(E log d) for rows
-    # of d entries), on copies of W's buffers
-    W = sp.csr_array(W)
+    # of d entries; none for nondecreasing labels), on copies of W's buffers
+    if not isinstance(W, sp.csr_array):
+        W = sp.csr_array(W)
     if not W.has_canonical_format:
         W = W.copy()
         W.sum_duplicates()
     cols = np.asarray(labels).astype(W.indices.dtype, copy=False)[W.indices]
-    M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()),
-                     shape=(W.shape[0], int(n_clusters)))
+    shape = (W.shape[0], int(n_clusters))
+    M = sp.csr_array((W.data, cols, W.indptr), shape=shape)
+    if sorted_labels:
+        M.has_sorted_indices = True      # (what the check would find: no sort)
+    if M.has_canonical_format and M.data.dtype == float and M.data.all():
+        return M
+    M = sp.csr_array((W.data.astype(float, copy=True), cols, W.indptr.copy()), shape=shape)
+    if sorted_labels:
+        M.has_sorted_indices = True
     M.sum_duplicates()
     if M.nnz and not M.data.all():
         M.eliminate_zeros()
@@ -75,42 +85,50 @@ def cluster_in_weights(W, labels, n_clusters):
 _memo = NetworkMemo()
 
 
+def is_identity(order):
+    """Whether the permutation ``order`` is ``0..L-1`` (nodes already cluster by cluster)."""
+    return bool(np.all(order == np.arange(order.size)))
+
+
 # Assumption 1: the per-pair check
-def pair_in_weights(M, labels, order, sizes, *, overwrite=False):
+def pair_in_weights(M, labels, order, sizes, *, overwrite=False, in_order=None):
     """``(i, j, vmin, vmax, vsum)`` of each pair ``(i, j != i)`` with an edge, ordered by ``(i, j)``.
 
     A node of ``C_i`` without an entry in column ``j`` counts 0 for the
-    smallest; ``overwrite`` lets ``M``'s buffers be reordered in place.
+    smallest; ``overwrite`` lets ``M``'s buffers (writeable ones, which may
+    be those of the adjacency it came from) be reordered in place;
+    ``in_order``: whether ``order`` is ``0..L-1`` (:func:`is_identity`), if known.
     """
     # the rows of one cluster, in cluster order, read as one row of an
     # (N, N) matrix and its entries sorted by column (a sort per cluster, of
     # that cluster's entries only): every pair is a contiguous run
     N = sizes.size
-    in_order = order.size == M.shape[0] and bool(np.all(order == np.arange(order.size)))
-    Mr = sp.csr_array(M if in_order else M[order])
+    if in_order is None:
+        in_order = is_identity(order)
+    Mr = M if in_order else M[order]
     ptr = Mr.indptr[np.r_[0, np.cumsum(sizes.astype(np.intp))]]
-    own = overwrite or Mr is not M
+    # (M[order]: fresh buffers; M's may be W's, read-only)
+    own = not in_order or (overwrite and M.data.flags.writeable and M.indices.flags.writeable)
     K = sp.csr_array((Mr.data if own else Mr.data.copy(),
                       Mr.indices if own else Mr.indices.copy(), ptr), shape=(N, N))
     K.has_sorted_indices = False
     K.sort_indices()
     gi = np.repeat(np.arange(N, dtype=K.indices.dtype), np.diff(K.indptr))
-    ext = K.indices != gi                          # entries (i, i): not a pair
-    val, gi, gj = K.data[ext], gi[ext], K.indices[ext]
-    if val.size == 0:
+    ext = np.flatnonzero(K.indices != gi)          # entries (i, i): not a pair
+    if ext.size == 0:
         empty = np.zeros(0, dtype=np.intp)
         return empty, empty, np.zeros(0), np.zeros(0), np.zeros(0)
+    val, gi, gj = np.take(K.data, ext), np.take(gi, ext), np.take(K.indices, ext)
     # a run starts where the cluster or the column changes
     new = np.empty(val.size, dtype=bool)
     new[0] = True
     np.not_equal(gj[1:], gj[:-1], out=new[1:])
     new[1:] |= gi[1:] != gi[:-1]
     starts = np.flatnonzero(new)
-    count = np.diff(np.r_[starts, val.size])
-    vmin, vmax = run_extremes(val, starts)
-    vsum = np.add.reduceat(val, starts)
-    gi, gj = gi[starts].astype(np.intp), gj[starts].astype(np.intp)
-    return gi, gj, np.where(count < sizes[gi], 0.0, vmin), vmax, vsum
+    count = np.diff(starts, append=val.size)
+    vmin, vmax, vsum = run_extremes(val, starts, sums=True)
+    gi, gj = np.take(gi, starts).astype(np.intp), np.take(gj, starts).astype(np.intp)
+    return gi, gj, np.where(count < np.take(sizes, gi), 0.0, vmin), vmax, vsum
 
 
 def _violations(net, M=None):

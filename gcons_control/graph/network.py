@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._clusters import parse_clusters
-from .._results import locked, read_only
+from .._results import read_only, seal
 from .._routes import check_dense_size
 from .._tolerances import EEP_RTOL
 from .._validation import as_adjacency, check_tol
@@ -32,7 +32,7 @@ __all__ = ["ClusteredNetwork", "SparseMatrices"]
 def _lock_state(value):
     """``value`` with every array in it (dicts, tuples, SparseMatrices) read-only again."""
     if isinstance(value, np.ndarray):
-        return locked(value)
+        return seal(value)
     if sp.issparse(value) and hasattr(value, "indptr"):
         return read_only(value)
     if isinstance(value, dict):
@@ -116,10 +116,13 @@ class SparseMatrices(_LockedOnUnpickle):
 
     @cached_property
     def pair_in_weights(self):
-        # on a private M (not kept: the pairs are what the checks need)
-        M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size)
+        # on a private M (not kept: the pairs are what the checks need); nodes
+        # cluster by cluster have nondecreasing labels
+        in_order = equitable.is_identity(self._order)
+        M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
+                               sorted_labels=in_order)
         return tuple(read_only(a) for a in equitable.pair_in_weights(
-            M, self._labels, self._order, self._sizes, overwrite=True))
+            M, self._labels, self._order, self._sizes, overwrite=True, in_order=in_order))
 
     @cached_property
     def quotient_adjacency(self):
@@ -215,7 +218,6 @@ class ClusteredNetwork(_LockedOnUnpickle):
         self._labels = read_only(labels)
         self._order = read_only(order)
         self._offsets = read_only(offsets)
-        self._by_index = cluster_names is None and isinstance(names, range)  # 0..N-1
         self._cluster_names = _check_cluster_names(cluster_names, N, names)
         if convention is None and dense is not None:
             equitable.warn_if_direction_ambiguous(self)
@@ -324,12 +326,15 @@ class ClusteredNetwork(_LockedOnUnpickle):
         """Cluster index of each node, read-only ``(L,)`` int array."""
         return self._labels
 
-    @property
+    @cached_property
     def cluster_names(self):
         """The user's cluster labels (label form) or ``0..N-1``."""
-        if isinstance(self._cluster_names, range):      # built when first read
-            self._cluster_names = tuple(self._cluster_names)
-        return self._cluster_names
+        return tuple(self._cluster_names)
+
+    @property
+    def _by_index(self):
+        """Whether the clusters are named by their indices ``0..N-1`` (kept as a range)."""
+        return isinstance(self._cluster_names, range)
 
     @cached_property
     def nodes(self):
@@ -487,7 +492,7 @@ class ClusteredNetwork(_LockedOnUnpickle):
 
     def is_weakly_connected(self):
         """Whether G is weakly connected (assumed by the paper, Section II-C)."""
-        return topology.weak_component_count(self) == 1
+        return topology.is_weakly_connected(self)
 
     def is_consensusable(self):
         """Theorems 1-2: can the MAS (4) reach group consensus for some delta?
