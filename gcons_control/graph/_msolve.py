@@ -385,6 +385,25 @@ def _run_by_levels(A, rhs):
     return X
 
 
+def diagonal_solve(d, B, *, what="M-matrix solve", rtol=None, share=False):
+    """``X = diag(d)^-1 B`` for a nonzero ``d`` and a canonical CSR ``B``
+    (sorted, no duplicates): CSR without zeros, the backward error checked as
+    a direct block's; ``share``: ``X`` keeps ``B``'s index arrays (the
+    caller's own ``B``)."""
+    rtol = SOLVE_RTOL if rtol is None else float(rtol)
+    n = B.shape[0]
+    dr = d[np.repeat(np.arange(n), np.diff(B.indptr))]
+    x = B.data * (1.0 / dr)
+    _check_direct(_ratio(float(np.abs(B.data - dr * x).max(initial=0.0)),
+                         float(np.abs(d).max(initial=0.0)) * float(np.abs(x).max(initial=0.0))
+                         + _csr_max(B)), rtol, what, n)
+    X = sp.csr_array((x, B.indices if share else B.indices.copy(),
+                      B.indptr if share else B.indptr.copy()), shape=B.shape)
+    if not x.all():
+        X.eliminate_zeros()
+    return X
+
+
 def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     """:func:`msolve` for a sparse ``B``, each segment solved only for its active columns."""
     n = M.shape[0]
@@ -398,13 +417,7 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     if np.count_nonzero(M.data) == np.count_nonzero(d) and d.all():
         # a diagonal M (every block 1 x 1, no edge between them): one row scaling
         B.sum_duplicates()
-        dr = d[np.repeat(np.arange(n), np.diff(B.indptr))]
-        x = B.data * (1.0 / dr)
-        X = sp.csr_array((x, B.indices.copy(), B.indptr.copy()), shape=B.shape)
-        X.eliminate_zeros()
-        _check_direct(_ratio(float(np.abs(B.data - dr * x).max(initial=0.0)),
-                             float(np.abs(d).max()) * _csr_max(X) + _csr_max(B)), rtol, what, n)
-        return X
+        return diagonal_solve(d, B, what=what, rtol=rtol)
     order, Mp, segments = _segments(M, direct_block, components)
     Bp = sp.csr_array(B[order])
     solved = []                      # CSR blocks of X (permuted), one per segment

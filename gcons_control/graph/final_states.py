@@ -31,7 +31,7 @@ from .._tolerances import ROW_RTOL, SOLVE_RTOL
 from .._validation import check_bool, check_choice, check_network, check_progress, check_tol
 from ..exceptions import ConvergenceError, NotConsensusableError
 from . import topology
-from ._msolve import block_levels, msolve, topological_order
+from ._msolve import block_levels, diagonal_solve, msolve, topological_order
 
 __all__ = ["Reaches", "reaches", "final_state_factors", "final_state_matrix",
            "final_state_groups"]
@@ -263,13 +263,20 @@ def _reach_levels(A, comp, first):
     nb = int(comp.max(initial=-1)) + 1
     rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
     a, b = comp[A.indices], comp[rows_A]
-    lab = comp
-    if not np.all(a <= b):
-        nb, lab = topological_order(A)
-        a, b = lab[A.indices], lab[rows_A]
-    keep = a < b
+    keep = a != b
     a, b = a[keep], b[keep]
-    level = block_levels(A, lab, nb, edges=(a, b))
+    lab = comp
+    is_src = np.zeros(nb, dtype=bool)
+    is_src[comp[first]] = True
+    # every edge between blocks leaving a source: one level, edges in any order
+    one_level = bool(is_src[a].all())
+    if not one_level:
+        if not np.all(a < b):
+            nb, lab = topological_order(A)
+            a, b = lab[A.indices], lab[rows_A]
+            keep = a < b
+            a, b = a[keep], b[keep]
+        level = block_levels(A, lab, nb, edges=(a, b))
     # each block's reaches, sorted, stored flat: block c's are
     # flat[pos[c]:pos[c] + cnt[c]]; level 0 (the sources) its own one
     cnt = np.zeros(nb, dtype=np.intp)
@@ -278,9 +285,12 @@ def _reach_levels(A, comp, first):
     pos[lab[first]] = np.arange(m)
     flat, used = np.empty(max(2 * m, 16), dtype=np.intp), m
     flat[:m] = np.arange(m)
-    by = stable_order(level[b])
-    a, b = a[by], b[by]
-    cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
+    if one_level:
+        cuts = np.array([0, a.size] if a.size else [0])
+    else:
+        by = stable_order(level[b])
+        a, b = a[by], b[by]
+        cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
     for lo, hi in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
         ea, eb = a[lo:hi], b[lo:hi]
         k = cnt[ea]
@@ -360,85 +370,92 @@ def _sparse_cluster_weights(net, progress=True):
     _check_theorem3(net)
     r = reaches(net)
     N, m = net.n_clusters, r.n_reaches
-    R = r.membership
-    counts = np.diff(R.indptr)
-    ex = np.flatnonzero(counts == 1)
-    reach_of = np.full(N, -1, dtype=np.intp)          # the reach of an exclusive cluster
-    reach_of[ex] = R.indices[R.indptr[ex]]
+    blk = r.cluster_blocks                  # the reach of an exclusive cluster, m on F
     F = r.sets("common")[0]
+    if not F.size:
+        return read_only(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m)))
+    ex = np.flatnonzero(blk < m)
     # row i of U-bar: one entry (its reach) for an exclusive cluster, the
     # common part's entries for a cluster of F
+    f_ptr, f_col, f_val = _common_weights(net, r.membership, F, blk, m, progress)
     n_row = np.ones(N, dtype=np.intp)
-    if F.size:
-        f_ptr, f_col, f_val = _common_weights(net, R, F, reach_of, m, progress)
-        n_row[F] = np.diff(f_ptr)
+    n_row[F] = np.diff(f_ptr)
     ptr = np.r_[0, np.cumsum(n_row)]
     col = np.empty(ptr[-1], dtype=np.intp)
     val = np.empty(ptr[-1])
-    col[ptr[ex]], val[ptr[ex]] = reach_of[ex], 1.0
-    if F.size:
-        at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
-        col[at], val[at] = f_col, f_val
+    col[ptr[ex]], val[ptr[ex]] = blk[ex], 1.0
+    at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
+    col[at], val[at] = f_col, f_val
     return read_only(sp.csr_array((val, col, ptr), shape=(N, m)))   # memoized per network
 
 
-def _common_weights(net, R, F, reach_of, m, progress):
+def _common_weights(net, R, F, blk, m, progress):
     """The rows of ``U-bar`` on the common part F, ``(ptr, col, val)`` (CSR
     arrays, columns sorted in each row): eq. (24b) solved for every reach
     but the one holding the most clusters of F, whose weight is 1 minus the
-    others where it reaches (rows of Pi sum to one, L_G 1 = 0)."""
+    others where it reaches (rows of Pi sum to one, L_G 1 = 0).  ``blk``:
+    the cluster blocks of eq. (20), the reach of an exclusive cluster, m on F."""
+    what = "Theorem 3 final states (L_G on the common part F)"
     A = net.csr.quotient_adjacency
-    N, nF = A.shape[0], F.size
-    at_F = np.full(N, -1, dtype=np.intp)
-    at_F[F] = np.arange(nF)
+    nF = F.size
     # the quotient's in-edges of F: L_G,F = diag(alpha 1) - alpha on F x F,
     # and -L_G,FR U_R = alpha_FR times the exclusive clusters' indicator
-    row, col, w = _rows_of(A, F)
-    inner = at_F[col] >= 0
+    row, col, w, cnt = _rows_of(A, F)
+    reach = blk[col]                            # m for a tail in F
+    inner = reach == m
     # (every cluster of F hears another one: no row of F is empty)
-    deg = np.add.reduceat(w, np.r_[0, np.cumsum(np.diff(A.indptr)[F])[:-1]])
+    f_ptr = np.r_[0, np.cumsum(cnt)]
+    deg = np.add.reduceat(w, f_ptr[:-1])
     diagonal = not inner.any()              # no edge inside F: L_G,F is diagonal
     if diagonal:
-        LF = sp.csr_array((deg, np.arange(nF), np.arange(nF + 1)), shape=(nF, nF))
+        # the right-hand sides in the reaches' columns; a diagonal L_G,F, a
+        # row scaling, keeps their pattern: the membership R on F (a cluster
+        # of F hears only exclusive ones), when every reach-edge is stored
+        rhs = sp.csr_array((w, reach, f_ptr), shape=(nF, m))
+        rhs.sum_duplicates()
+        r_row = np.repeat(np.arange(nF), np.diff(rhs.indptr))
+        if rhs.nnz == int((R.indptr[F + 1] - R.indptr[F]).sum()):
+            r_col = rhs.indices
+        else:
+            r_row, r_col = _rows_of(R, F)[:2]
+        drop = int(np.argmax(np.bincount(r_col, minlength=m)))
+        has_drop = np.zeros(nF, dtype=bool)
+        has_drop[r_row[r_col == drop]] = True
+        X = diagonal_solve(deg, rhs, what=what, share=True)
     else:
+        at_F = np.full(A.shape[0], -1, dtype=np.intp)
+        at_F[F] = np.arange(nF)
         LF = sp.csr_array((np.r_[-w[inner], deg],
                            (np.r_[row[inner], np.arange(nF)],
                             np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
-    r_row, r_col, _ = _rows_of(R, F)
-    drop = int(np.argmax(np.bincount(r_col, minlength=m)))
-    has_drop = np.zeros(nF, dtype=bool)
-    has_drop[r_row[r_col == drop]] = True
-    # the right-hand sides in the reaches' columns (the dropped one's empty:
-    # a column without entries is not solved for), except for a diagonal
-    # L_G,F, a row scaling, whose entries there are computed and replaced
-    outer = ~inner if diagonal else ~inner & (reach_of[col] != drop)
-    # (rows in order: the CSR form directly, each row's entries then summed)
-    rhs = sp.csr_array((w[outer], reach_of[col[outer]],
-                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
-                       shape=(nF, m))
-    rhs.sum_duplicates()
-    if diagonal:
-        components = None
-    else:
+        r_row, r_col = _rows_of(R, F)[:2]
+        drop = int(np.argmax(np.bincount(r_col, minlength=m)))
+        has_drop = np.zeros(nF, dtype=bool)
+        has_drop[r_row[r_col == drop]] = True
+        # the right-hand sides in the reaches' columns (the dropped one's
+        # empty: a column without entries is not solved for)
+        outer = ~inner & (reach != drop)
+        # (rows in order: the CSR form directly, each row's entries then summed)
+        rhs = sp.csr_array((w[outer], reach[outer],
+                            np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
+                           shape=(nF, m))
+        rhs.sum_duplicates()
         # F is a union of strong components of the quotient: theirs, renumbered
         qc = topology.quotient_condensation(net)
         comp_F = qc.labels[F]
         used = np.zeros(qc.n_components, dtype=bool)
         used[comp_F] = True
         components = (int(used.sum()), (np.cumsum(used) - 1)[comp_F])
-    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
-               progress=progress, components=components)
-    if not diagonal:
+        X = msolve(LF, rhs, what=what, progress=progress, components=components)
         # a run of blocks solved together for all its columns leaves rounding
         # (~eps) where a reach does not reach: the exact weights vanish off
-        # the reaches' membership (R on F without the dropped reach); a
-        # diagonal L_G,F keeps the pattern of the right-hand side, inside it
+        # the reaches' membership (R on F without the dropped reach)
         member = r_col != drop
         ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
         X = sp.csr_array(X.multiply(sp.csr_array(
             (np.ones(ptr[-1]), r_col[member], ptr), shape=(nF, m))))
-    X.eliminate_zeros()
-    X.sort_indices()
+        X.eliminate_zeros()
+        X.sort_indices()
     n_x = np.diff(X.indptr)
     x_row = np.repeat(np.arange(nF), n_x)
     x_col, x_val = X.indices, X.data.copy()
@@ -450,7 +467,7 @@ def _common_weights(net, R, F, reach_of, m, progress):
     last = X.indptr[fix + 1] - 1
     x_val[last] = 1.0 - (tot[fix] - x_val[last])
     if diagonal:
-        # the dropped reach's entries in place: 1 minus the others
+        # the dropped reach's entries (computed) replaced: 1 minus the others
         x_val[at_drop] = 1.0 - tot[x_row[at_drop]]
         return X.indptr, x_col, x_val
     # the dropped reach's entry, 1 minus the others, in its place in the row
@@ -467,13 +484,13 @@ def _common_weights(net, R, F, reach_of, m, progress):
 
 
 def _rows_of(A, rows):
-    """The entries of the listed rows of the CSR ``A``: ``(row, col, value)``
-    arrays, ``row`` the position in ``rows`` (rows in order, each row's
-    entries in A's order)."""
+    """The entries of the listed rows of the CSR ``A``: ``(row, col, value,
+    count)`` arrays, ``row`` the position in ``rows`` (rows in order, each
+    row's entries in A's order), ``count`` the entries of each row."""
     lo = A.indptr[rows]
     cnt = A.indptr[np.asarray(rows) + 1] - lo
     at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
-    return np.repeat(np.arange(len(rows)), cnt), A.indices[at], A.data[at]
+    return np.repeat(np.arange(len(rows)), cnt), A.indices[at], A.data[at], cnt
 
 
 def _cluster_weights(net, progress=True):
