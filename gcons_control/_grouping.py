@@ -116,20 +116,31 @@ def sets_from_labels(labels):
     n = lab.size
     if n == 0:
         return np.zeros(0, dtype=np.intp), np.zeros(1, dtype=np.intp)
-    order = stable_order(lab)                      # by label, then by item
-    bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
-    if bounds.size == n + 1:                 # every item alone
-        return np.arange(n), np.arange(n + 1)
-    # disjoint sorted groups: ordered by their smallest (first) member (the
-    # first members are distinct items: ranked by one pass over the items)
-    first = order[bounds[:-1]]
-    mark = np.zeros(n, dtype=bool)
-    mark[first] = True
-    rank = np.empty(first.size, dtype=np.intp)
-    rank[(np.cumsum(mark) - 1)[first]] = np.arange(first.size)
-    lo, size = bounds[:-1][rank], np.diff(bounds)[rank]
-    ptr = np.r_[0, np.cumsum(size)]
-    return order[np.repeat(lo - ptr[:-1], size) + np.arange(n)], ptr
+    if lab.dtype.kind not in "iub" or lab.min() < 0 or lab.max() >= 4 * n:
+        lab = np.unique(lab, return_inverse=True)[1].ravel()     # labels 0..G-1
+    # the first item of each item's group; groups numbered by their first
+    # items, which are in order
+    first = np.empty(int(lab.max()) + 1, dtype=np.intp)
+    item = np.arange(n)
+    first[lab[::-1]] = item[::-1]               # (the last write, the smallest, stays)
+    f = first[lab]
+    is_first = f == item
+    rank = np.cumsum(is_first)
+    n_groups = int(rank[-1])
+    if n_groups == n:                           # every item alone
+        return item, np.arange(n + 1)
+    rank -= 1
+    g = rank[f]
+    ptr = np.r_[0, np.cumsum(np.bincount(g, minlength=n_groups))]
+    flat = np.empty(n, dtype=np.intp)
+    flat[ptr[:-1]] = np.flatnonzero(is_first)
+    # the other items of each group after its first, in order: by group,
+    # then by item (a stable sort of the items in order), filling the rest
+    rest = np.flatnonzero(~is_first)
+    tail = np.ones(n, dtype=bool)
+    tail[ptr[:-1]] = False
+    flat[tail] = rest[stable_order(g[rest])]
+    return flat, ptr
 
 
 def tuples_from_sets(flat, ptr):
@@ -181,15 +192,17 @@ def _window_pairs(p, radius):
 
 def _sorted_window_pairs(ps, radius):
     """:func:`_window_pairs` of values ``ps`` sorted ascending (positions in ``ps``)."""
-    n = ps.size
     out = []
-    # window: for each i, the run of j > i with ps[j] - ps[i] <= radius
-    hi = np.searchsorted(ps, ps + radius, side="right")
-    for k in range(1, int((hi - np.arange(n)).max(initial=1))):
-        ok = np.arange(n) + k < hi
+    # window: for each i, the run of j > i with ps[j] <= ps[i] + radius,
+    # searched for only where it holds i + 1 (sorted: else it is empty)
+    top = ps + radius
+    i0 = np.flatnonzero(ps[1:] <= top[:-1])
+    hi = np.searchsorted(ps, top[i0], side="right")
+    for k in range(1, int((hi - i0).max(initial=1))):
+        ok = i0 + k < hi
         if not ok.any():
             break
-        i = np.flatnonzero(ok)
+        i = i0[ok]
         out.append(np.column_stack([i, i + k]))
     if not out:
         return np.zeros((0, 2), dtype=np.intp)

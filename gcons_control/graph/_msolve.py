@@ -385,14 +385,17 @@ def _run_by_levels(A, rhs):
     return X
 
 
-def diagonal_solve(d, B, *, what="M-matrix solve", rtol=None, share=False):
+def diagonal_solve(d, B, *, what="M-matrix solve", rtol=None, rows=None, share=False):
     """``X = diag(d)^-1 B`` for a nonzero ``d`` and a canonical CSR ``B``
     (sorted, no duplicates): CSR without zeros, the backward error checked as
-    a direct block's; ``share``: ``X`` keeps ``B``'s index arrays (the
-    caller's own ``B``)."""
+    a direct block's; ``rows``: the row of each entry of ``B``, if the caller
+    has them; ``share``: ``X`` keeps ``B``'s index arrays (the caller's own
+    ``B``)."""
     rtol = SOLVE_RTOL if rtol is None else float(rtol)
     n = B.shape[0]
-    dr = d[np.repeat(np.arange(n), np.diff(B.indptr))]
+    if rows is None:
+        rows = np.repeat(np.arange(n), np.diff(B.indptr))
+    dr = d[rows]
     x = B.data * (1.0 / dr)
     _check_direct(_ratio(float(np.abs(B.data - dr * x).max(initial=0.0)),
                          float(np.abs(d).max(initial=0.0)) * float(np.abs(x).max(initial=0.0))

@@ -25,7 +25,7 @@ from .._progress import honours_progress
 from .._components import first_node_of, stable_order, unique_ints
 from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
-from .._results import Result, read_only
+from .._results import Result, read_only, readonly
 from .._routes import check_dense_size
 from .._tolerances import ROW_RTOL, SOLVE_RTOL
 from .._validation import check_bool, check_choice, check_network, check_progress, check_tol
@@ -373,7 +373,7 @@ def _sparse_cluster_weights(net, progress=True):
     blk = r.cluster_blocks                  # the reach of an exclusive cluster, m on F
     F = r.sets("common")[0]
     if not F.size:
-        return read_only(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m)))
+        return _private(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m)))
     ex = np.flatnonzero(blk < m)
     # row i of U-bar: one entry (its reach) for an exclusive cluster, the
     # common part's entries for a cluster of F
@@ -386,7 +386,14 @@ def _sparse_cluster_weights(net, progress=True):
     col[ptr[ex]], val[ptr[ex]] = blk[ex], 1.0
     at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
     col[at], val[at] = f_col, f_val
-    return read_only(sp.csr_array((val, col, ptr), shape=(N, m)))   # memoized per network
+    return _private(sp.csr_array((val, col, ptr), shape=(N, m)))
+
+
+def _private(Ub):
+    """``U-bar`` memoized per network, read-only in place (this module's own:
+    no caller receives it, so no locked copy)."""
+    readonly(Ub.data, Ub.indices, Ub.indptr)
+    return Ub
 
 
 def _common_weights(net, R, F, blk, m, progress):
@@ -400,7 +407,7 @@ def _common_weights(net, R, F, blk, m, progress):
     nF = F.size
     # the quotient's in-edges of F: L_G,F = diag(alpha 1) - alpha on F x F,
     # and -L_G,FR U_R = alpha_FR times the exclusive clusters' indicator
-    row, col, w, cnt = _rows_of(A, F)
+    col, w, cnt = _rows_of(A, F)
     reach = blk[col]                            # m for a tail in F
     inner = reach == m
     # (every cluster of F hears another one: no row of F is empty)
@@ -413,25 +420,22 @@ def _common_weights(net, R, F, blk, m, progress):
         # of F hears only exclusive ones), when every reach-edge is stored
         rhs = sp.csr_array((w, reach, f_ptr), shape=(nF, m))
         rhs.sum_duplicates()
-        r_row = np.repeat(np.arange(nF), np.diff(rhs.indptr))
+        rows = np.repeat(np.arange(nF), np.diff(rhs.indptr))
         if rhs.nnz == int((R.indptr[F + 1] - R.indptr[F]).sum()):
-            r_col = rhs.indices
+            r_row, r_col = rows, rhs.indices
         else:
-            r_row, r_col = _rows_of(R, F)[:2]
-        drop = int(np.argmax(np.bincount(r_col, minlength=m)))
-        has_drop = np.zeros(nF, dtype=bool)
-        has_drop[r_row[r_col == drop]] = True
-        X = diagonal_solve(deg, rhs, what=what, share=True)
+            r_row, r_col = _rows_of(R, F, rows=True)
+        drop, has_drop = _dropped_reach(r_row, r_col, nF, m)
+        X = diagonal_solve(deg, rhs, what=what, rows=rows, share=True)
     else:
         at_F = np.full(A.shape[0], -1, dtype=np.intp)
         at_F[F] = np.arange(nF)
+        row = np.repeat(np.arange(nF), cnt)
         LF = sp.csr_array((np.r_[-w[inner], deg],
                            (np.r_[row[inner], np.arange(nF)],
                             np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
-        r_row, r_col = _rows_of(R, F)[:2]
-        drop = int(np.argmax(np.bincount(r_col, minlength=m)))
-        has_drop = np.zeros(nF, dtype=bool)
-        has_drop[r_row[r_col == drop]] = True
+        r_row, r_col = _rows_of(R, F, rows=True)
+        drop, has_drop = _dropped_reach(r_row, r_col, nF, m)
         # the right-hand sides in the reaches' columns (the dropped one's
         # empty: a column without entries is not solved for)
         outer = ~inner & (reach != drop)
@@ -457,7 +461,8 @@ def _common_weights(net, R, F, blk, m, progress):
         X.eliminate_zeros()
         X.sort_indices()
     n_x = np.diff(X.indptr)
-    x_row = np.repeat(np.arange(nF), n_x)
+    # (a diagonal L_G,F: X on the right-hand sides' rows unless a weight underflowed)
+    x_row = rows if diagonal and X.indptr is rhs.indptr else np.repeat(np.arange(nF), n_x)
     x_col, x_val = X.indices, X.data.copy()
     at_drop = x_col == drop
     other = ~at_drop
@@ -483,14 +488,26 @@ def _common_weights(net, R, F, blk, m, progress):
     return out_ptr, out_col, out_val
 
 
-def _rows_of(A, rows):
-    """The entries of the listed rows of the CSR ``A``: ``(row, col, value,
-    count)`` arrays, ``row`` the position in ``rows`` (rows in order, each
-    row's entries in A's order), ``count`` the entries of each row."""
-    lo = A.indptr[rows]
-    cnt = A.indptr[np.asarray(rows) + 1] - lo
+def _dropped_reach(r_row, r_col, nF, m):
+    """The reach holding the most clusters of F (``r_row``, ``r_col``: the
+    membership on F), and which rows of F it holds."""
+    drop = int(np.argmax(np.bincount(r_col, minlength=m)))
+    has_drop = np.zeros(nF, dtype=bool)
+    has_drop[r_row[r_col == drop]] = True
+    return drop, has_drop
+
+
+def _rows_of(A, which, *, rows=False):
+    """The entries of the rows ``which`` of the CSR ``A``, rows in order, each
+    row's entries in A's order: ``(col, value, count)`` arrays (``count``
+    the entries of each row); with ``rows=True`` ``(row, col)``, ``row`` the
+    position in ``which``."""
+    lo = A.indptr[which]
+    cnt = A.indptr[np.asarray(which) + 1] - lo
     at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
-    return np.repeat(np.arange(len(rows)), cnt), A.indices[at], A.data[at], cnt
+    if rows:
+        return np.repeat(np.arange(len(which)), cnt), A.indices[at]
+    return A.indices[at], A.data[at], cnt
 
 
 def _cluster_weights(net, progress=True):

@@ -433,3 +433,36 @@ def test_rows_alone_settled_first_equal_single_linkage_brute_force():
         from gcons_control._grouping import close_labels, groups_from_labels
         lab = close_labels(sp.csr_array(X), atol)
         assert groups_from_labels(lab) == ref
+
+
+@pytest.mark.parametrize("kind", ["few", "many", "sparse values", "negative", "float"])
+def test_sets_from_labels_brute_force(kind):
+    # each label's items, sorted, sets ordered by their smallest item:
+    # against a dictionary, for labels 0..G-1 with many repeats, large
+    # sparse label values, negative and non-integer labels
+    from gcons_control._grouping import sets_from_labels
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 2, 7, 60, 400):
+        lab = {"few": lambda: rng.integers(0, 3, n),
+               "many": lambda: rng.integers(0, max(n, 1), n),
+               "sparse values": lambda: rng.integers(0, 10**9, n) * rng.integers(0, 2, n),
+               "negative": lambda: rng.integers(-4, 4, n),
+               "float": lambda: rng.choice([0.5, -1.0, 2.0, 7.25], n)}[kind]()
+        by = {}
+        for i, x in enumerate(lab.tolist()):
+            by.setdefault(x, []).append(i)
+        ref = sorted(by.values())
+        flat, ptr = sets_from_labels(lab)
+        assert [flat[a:b].tolist() for a, b in zip(ptr[:-1], ptr[1:])] == ref
+
+
+@pytest.mark.parametrize("radius", [0.0, 1e-3, 0.05, 0.3, 2.0])
+def test_sorted_window_pairs_brute_force(radius):
+    # every pair i < j of sorted values with ps[j] <= ps[i] + radius, once
+    from gcons_control._grouping import _sorted_window_pairs
+    rng = np.random.default_rng(4)
+    for n in (0, 1, 5, 80):
+        ps = np.sort(np.round(rng.standard_normal(n), 1))
+        got = _sorted_window_pairs(ps, radius)
+        ref = {(i, j) for i in range(n) for j in range(i + 1, n) if ps[j] <= ps[i] + radius}
+        assert len(got) == len(ref) and set(map(tuple, got.tolist())) == ref
