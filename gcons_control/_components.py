@@ -41,9 +41,11 @@ def source_components(W, labels=None, n_components=None):
 def unique_ints(x):
     """The sorted distinct values of an integer array (``np.unique(x)``) by
     one sort, several times faster than numpy's hashing route for int arrays."""
-    x = np.sort(np.asarray(x).ravel())
+    x = np.asarray(x).ravel()
     if x.size < 2:
-        return x
+        return x.copy()
+    if not np.all(x[1:] >= x[:-1]):          # (sorted already: one pass)
+        x = np.sort(x)
     keep = np.empty(x.size, dtype=bool)
     keep[0] = True
     np.not_equal(x[1:], x[:-1], out=keep[1:])

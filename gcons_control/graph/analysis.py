@@ -473,16 +473,11 @@ _NAMES = {"laplacian": "L", "quotient": "L_G", "reduced": "L-hat"}
 def _reaches_without_single_root(net, r):
     """(p, k) for reaches whose exclusive block holds k != 1 root components of G."""
     n_comp, comp, is_src = topology.condensation(net)
-    R = r.membership
-    counts = np.diff(R.indptr)
-    block_of_cluster = np.full(net.n_clusters, -1, dtype=np.intp)
-    ex = np.flatnonzero(counts == 1)
-    block_of_cluster[ex] = R.indices[R.indptr[ex]]
     # one node of each source component of G: the clusters of a strong
     # component of G lie in one strong component of the quotient, one block
     node = np.empty(n_comp, dtype=np.intp)
     node[comp] = np.arange(comp.size)
-    owner = block_of_cluster[net.labels[node[is_src]]]
-    counts = np.bincount(owner[owner >= 0], minlength=r.n_reaches)
+    owner = r.cluster_blocks[net.labels[node[is_src]]]
+    counts = np.bincount(owner[owner < r.n_reaches], minlength=r.n_reaches)
     bad = np.flatnonzero(counts != 1)
     return list(zip(bad.tolist(), counts[bad].tolist()))

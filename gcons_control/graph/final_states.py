@@ -132,8 +132,7 @@ class Reaches(Result):
             col = R.indices[R.indptr[ex]]
             return ex[stable_order(col)], \
                 np.r_[0, np.cumsum(np.bincount(col, minlength=m))]
-        C = sp.csc_array(R)
-        C.eliminate_zeros()
+        C = sp.csc_array(R)          # (R holds no explicit zeros)
         C.sort_indices()
         return C.indices, C.indptr
 
@@ -312,8 +311,12 @@ def _reach_levels(A, comp, first):
         used += key.size
     k = cnt[lab]
     ptr = np.r_[0, np.cumsum(k)]
-    at = np.repeat(pos[lab] - ptr[:-1], k) + np.arange(int(ptr[-1]))
-    return sp.csr_array((np.ones(at.size, dtype=bool), flat[at], ptr), shape=(N, m))
+    start = pos[lab]
+    if np.array_equal(start, ptr[:-1]):
+        cols = flat[:ptr[-1]]          # the blocks' sets already in cluster order
+    else:
+        cols = flat[np.repeat(start - ptr[:-1], k) + np.arange(int(ptr[-1]))]
+    return sp.csr_array((np.ones(cols.size, dtype=bool), cols, ptr), shape=(N, m))
 
 
 def _reaches(net):

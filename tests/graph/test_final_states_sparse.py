@@ -466,3 +466,48 @@ def test_sorted_window_pairs_brute_force(radius):
         got = _sorted_window_pairs(ps, radius)
         ref = {(i, j) for i in range(n) for j in range(i + 1, n) if ps[j] <= ps[i] + radius}
         assert len(got) == len(ref) and set(map(tuple, got.tolist())) == ref
+
+
+@pytest.mark.parametrize("shape", ["one level", "one level, blocks", "levels", "no edge"])
+def test_reach_levels_equal_networkx_descendants(shape):
+    # R[i, p]: cluster i reachable from the p-th source component of the
+    # quotient (numbered by their smallest cluster), against networkx's
+    # descendants; every edge from a source (one level, with and without
+    # strongly connected blocks of several clusters), edges between
+    # followers too (several levels), no edge at all
+    from gcons_control._components import first_node_of, strong_components
+    from gcons_control.graph.topology import source_components
+    rng = np.random.default_rng(6)
+    for trial in range(8):
+        N = 30
+        src = rng.permutation(N)[:6]
+        A = np.zeros((N, N))
+        if shape != "no edge":
+            for i in np.setdiff1d(np.arange(N), src):
+                A[i, rng.choice(src, rng.integers(1, 3), replace=False)] = 1.0
+        if shape == "one level, blocks":
+            fol = np.setdiff1d(np.arange(N), src)
+            for i, j in rng.choice(fol, (4, 2)):
+                A[i, j] = A[j, i] = 1.0
+            for i, j in rng.choice(src, (2, 2)):
+                A[i, j] = A[j, i] = 1.0
+        if shape == "levels":
+            fol = np.setdiff1d(np.arange(N), src)
+            for i, j in rng.choice(fol, (12, 2)):
+                A[max(i, j), min(i, j)] = 1.0
+        np.fill_diagonal(A, 0.0)
+        A = sp.csr_array(A)
+        n, comp = strong_components(A)
+        sources = np.flatnonzero(source_components(A, comp, n))
+        first = first_node_of(comp, sources)
+        rank = np.argsort(first, kind="stable")
+        sources, first = sources[rank], first[rank]
+        G = nx.DiGraph()
+        G.add_nodes_from(range(N))
+        G.add_edges_from(zip(*np.nonzero(A.toarray().T)))       # A[l, k]: k -> l
+        ref = np.zeros((N, first.size), dtype=bool)
+        for p, v in enumerate(first.tolist()):
+            ref[list(nx.descendants(G, v) | {v}), p] = True
+        R = final_states._reach_levels(A, comp, first)
+        np.testing.assert_array_equal(R.toarray(), ref)
+        assert R.has_canonical_format
