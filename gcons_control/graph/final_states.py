@@ -369,14 +369,16 @@ def _sparse_cluster_weights(net, progress=True):
     -L_FR H_R 1_p`` by Assumption 1; ``L_G,F`` is a nonsingular M-matrix,
     Lemma 7), solved through the block-triangular form of ``L_G,F``
     (:func:`gcons_control.graph._msolve.msolve`), each block for the reaches
-    that reach it only."""
+    that reach it only.  Returns ``U-bar`` and its rows on F (None if F is
+    empty), both read-only in place (this module's own: no caller receives
+    them, so no locked copies)."""
     _check_theorem3(net)
     r = reaches(net)
     N, m = net.n_clusters, r.n_reaches
     blk = r.cluster_blocks                  # the reach of an exclusive cluster, m on F
     F = r.sets("common")[0]
     if not F.size:
-        return _private(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m)))
+        return _private(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m))), None
     ex = np.flatnonzero(blk < m)
     # row i of U-bar: one entry (its reach) for an exclusive cluster, the
     # common part's entries for a cluster of F
@@ -389,14 +391,13 @@ def _sparse_cluster_weights(net, progress=True):
     col[ptr[ex]], val[ptr[ex]] = blk[ex], 1.0
     at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
     col[at], val[at] = f_col, f_val
-    return _private(sp.csr_array((val, col, ptr), shape=(N, m)))
+    return (_private(sp.csr_array((val, col, ptr), shape=(N, m))),
+            _private(sp.csr_array((f_val, f_col, f_ptr), shape=(F.size, m))))
 
 
-def _private(Ub):
-    """``U-bar`` memoized per network, read-only in place (this module's own:
-    no caller receives it, so no locked copy)."""
-    readonly(Ub.data, Ub.indices, Ub.indptr)
-    return Ub
+def _private(X):
+    readonly(X.data, X.indices, X.indptr)
+    return X
 
 
 def _common_weights(net, R, F, blk, m, progress):
@@ -573,9 +574,11 @@ def _batched_null_vectors(Ls):
     return nu / nu.sum(axis=1, keepdims=True)
 
 
-def _weights(net, progress):
+def _weights(net, progress, common=False):
+    """``U-bar`` (memoized per network); ``common``: ``(U-bar, its rows on F)``."""
     check_progress(progress)
-    return _memo.get(net, "cluster_weights", lambda: _sparse_cluster_weights(net, progress))
+    both = _memo.get(net, "cluster_weights", lambda: _sparse_cluster_weights(net, progress))
+    return both if common else both[0]
 
 
 def _sparse_factors(net, progress):
@@ -762,37 +765,40 @@ def final_state_groups(net, *, group_tol=None, outputs="tuples", progress=True):
 def _group_sets(net, group_tol, progress):
     """The groups of :func:`final_state_groups` as arrays ``(flat, offsets)``
     (:func:`gcons_control._grouping.sets_from_labels`)."""
-    Ub = _weights(net, progress)
+    Ub, XF = _weights(net, progress, common=True)
 
     def build():
-        top = float(np.abs(Ub.data).max(initial=0.0))
-        lab = _group_labels(Ub, reaches(net).membership, group_tol * top)
+        r = reaches(net)
+        # the largest weight: 1 on the exclusive parts (every root's), or on F
+        top = 1.0 if Ub.shape[0] else 0.0
+        if XF is not None:
+            top = max(top, float(np.abs(XF.data).max(initial=0.0)))
+        lab = _group_labels(Ub, XF, r.cluster_blocks, group_tol * top)
         return tuple(read_only(a) for a in sets_from_labels(lab))
     return _memo.get(net, ("group sets", group_tol), build)
 
 
-def _group_labels(Ub, R, atol):
+def _group_labels(Ub, XF, blk, atol):
     """Single-linkage labels of the rows of ``U-bar`` within ``atol`` in the
-    inf-norm (:func:`gcons_control._grouping.close_labels`'s rule).
+    inf-norm (:func:`gcons_control._grouping.close_labels`'s rule); ``XF``:
+    its rows on F (None if F is empty), ``blk`` the cluster blocks (the reach
+    of an exclusive cluster, m on F).
 
-    The row of a cluster in one reach only (``R``, the membership) is exactly
-    ``e_p``; for ``atol < 1/2`` two such rows are linked iff they share p, and
+    The row of a cluster in one reach only is exactly ``e_p``; for ``atol < 1/2`` two such rows are linked iff they share p, and
     a row ``x`` of the common part is within ``atol`` of ``e_p`` only for p
     its largest entry, at distance ``max(|1 - x_p|, max_{q != p} |x_q|)``.
     So only the common part's rows go through ``close_labels``; each
     exclusive part is one label, joined to the common rows near its ``e_p``.
     """
     N, m = Ub.shape
-    counts = np.diff(R.indptr)
-    ex = counts == 1
     if not atol < 0.5:
         return close_labels(Ub, atol)
-    lab = np.empty(N, dtype=np.intp)
-    lab[ex] = R.indices[R.indptr[:-1][ex]]            # label p for the clusters of V_p
-    F = np.flatnonzero(~ex)
-    if not F.size:
+    lab = np.array(blk, dtype=np.intp)                # label p for the clusters of V_p
+    if XF is None:
         return lab
-    X = sp.csr_array(Ub[F])
+    ex = lab < m
+    F = np.flatnonzero(~ex)
+    X = XF
     labF = close_labels(X, atol)
     if not X.data.max(initial=-np.inf) >= 1.0 - atol:
         # no common row within atol of any e_p (that needs x_p >= 1 - atol)
