@@ -276,7 +276,8 @@ def _close_labels_sparse(points, atol, norm):
     # entries of order one keeps distinct sparse rows apart in any dimension
     # (the dense rule's ||u||_1 = 1 would crowd them in a window of many)
     k = int(np.diff(X.indptr).max(initial=0))
-    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
+    rng = np.random.default_rng(0x5EED)
+    u = rng.uniform(-1.0, 1.0, X.shape[1])
     proj = X @ u
     order = np.argsort(proj)             # (ties: in any order)
     p = proj[order]
@@ -292,6 +293,11 @@ def _close_labels_sparse(points, atol, norm):
     rep = np.flatnonzero(new)                    # distinct rows, by projection
     rid = np.cumsum(new) - 1                     # each sorted row's among them
     cand = _sorted_window_pairs(p[rep], 2 * k * atol)
+    if cand.shape[0] > rep.size:
+        # rows crowding in this projection: a second one, the same necessary
+        # bound, leaves the few pairs to compare entry by entry
+        q = (X @ rng.uniform(-1.0, 1.0, X.shape[1]))[order[rep]]
+        cand = cand[np.abs(q[cand[:, 0]] - q[cand[:, 1]]) <= 2 * k * atol]
     if cand.size:
         D = sp.csr_array(X[order[rep[cand[:, 0]]]] - X[order[rep[cand[:, 1]]]])
         a = np.abs(D.data) if norm == "inf" else D.data * D.data

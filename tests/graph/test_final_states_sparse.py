@@ -511,3 +511,22 @@ def test_reach_levels_equal_networkx_descendants(shape):
         R = final_states._reach_levels(A, comp, first)
         np.testing.assert_array_equal(R.toarray(), ref)
         assert R.has_canonical_format
+
+
+def test_crowded_rows_single_linkage_brute_force():
+    # rows a few atol apart in every direction (all of them candidates of the
+    # projection window, many more pairs than rows), a few within atol: the
+    # labels give networkx's components of the pairs within atol (inf-norm)
+    from gcons_control._grouping import close_labels, groups_from_labels
+    rng = np.random.default_rng(10)
+    atol = 1e-9
+    for trial in range(4):
+        base = rng.uniform(0.2, 0.6, 3)
+        X = base + rng.integers(0, 4, (150, 3)) * 1.5e-9
+        X[rng.integers(0, 150, 10)] += rng.choice([0.0, 0.4e-9], (10, 1))
+        G = nx.Graph()
+        G.add_nodes_from(range(150))
+        d = np.abs(X[:, None, :] - X[None, :, :]).max(axis=2)
+        G.add_edges_from(zip(*np.nonzero(d <= atol)))
+        ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+        assert groups_from_labels(close_labels(sp.csr_array(X), atol)) == ref
