@@ -217,17 +217,28 @@ def _check_direct(eta, rtol, what, rows):
 
 def _segments(M, direct_block, components=None):
     """``(order, Mp, segments)``: ``M`` permuted to topological block order and its
-    segments ``(lo, hi, big)``, a block above ``direct_block`` alone, small runs together."""
+    segments ``(lo, hi, big)``, a block above ``direct_block`` alone, small runs
+    together; ``order`` None and ``Mp`` ``M`` itself if it is in that order already
+    (sorted indices: the permuted copy would be the same arrays)."""
     nb, lab = topological_order(M, components)
-    order = stable_order(lab)
+    in_order = M.has_sorted_indices and bool(np.all(lab[1:] >= lab[:-1]))
+    order = None if in_order else stable_order(lab)
     sizes = np.bincount(lab, minlength=nb)
     bounds = np.r_[0, np.cumsum(sizes)]
     big = sizes > direct_block
     cut = np.flatnonzero(big | np.r_[True, big[:-1]])
     lo = bounds[cut]
     hi = np.r_[lo[1:], M.shape[0]]
-    return order, sp.csr_array(M[order][:, order]), list(zip(lo.tolist(), hi.tolist(),
-                                                             big[cut].tolist()))
+    Mp = M if in_order else sp.csr_array(M[order][:, order])
+    return order, Mp, list(zip(lo.tolist(), hi.tolist(), big[cut].tolist()))
+
+
+def _block_rows(Mp, lo, hi):
+    """Rows ``lo:hi`` of ``Mp`` and their diagonal block (``Mp`` itself for all of it)."""
+    if lo == 0 and hi == Mp.shape[0]:
+        return Mp, Mp
+    rows = Mp[lo:hi]
+    return rows, sp.csr_array(rows[:, lo:hi])
 
 
 def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True,
@@ -264,12 +275,11 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     if n == 0:
         return X.reshape(B.shape)
     order, Mp, segments = _segments(M, direct_block, components)
-    Bp = B2[order]
+    Bp = B2 if order is None else B2[order]
     Xp = np.zeros_like(B2)
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows = Mp[lo:hi]
-            A = sp.csr_array(rows[:, lo:hi])
+            rows, A = _block_rows(Mp, lo, hi)
             rhs = Bp[lo:hi]
             if lo:
                 rhs = rhs - rows[:, :lo] @ Xp[:lo]
@@ -280,6 +290,8 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
                 _check_direct(_backward_error(A, x, rhs, _inf_norm(A)), rtol, what, hi - lo)
             Xp[lo:hi] = x
             bar.update(hi - lo)
+    if order is None:
+        return Xp.reshape(B.shape)
     X[order] = Xp
     return X.reshape(B.shape)
 
@@ -422,13 +434,12 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
         B.sum_duplicates()
         return diagonal_solve(d, B, what=what, rtol=rtol)
     order, Mp, segments = _segments(M, direct_block, components)
-    Bp = sp.csr_array(B[order])
+    Bp = B if order is None else sp.csr_array(B[order])
     solved = []                      # CSR blocks of X (permuted), one per segment
     Xp = sp.csr_array((0, k))
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows = Mp[lo:hi]
-            A = sp.csr_array(rows[:, lo:hi])
+            rows, A = _block_rows(Mp, lo, hi)
             rhs = sp.csr_array(Bp[lo:hi])
             if lo:
                 rhs = sp.csr_array(rhs - rows[:, :lo] @ Xp)
@@ -446,6 +457,8 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
             solved.append(sp.csr_array(x))
             Xp = sp.csr_array(sp.vstack(solved, format="csr"))
             bar.update(hi - lo)
+    if order is None:
+        return Xp
     inv = np.empty(n, dtype=np.intp)
     inv[order] = np.arange(n)
     return sp.csr_array(Xp[inv])
