@@ -47,18 +47,31 @@ class SetList(Sequence):
     True
     """
 
-    __slots__ = ("_flat", "_ptr", "_names", "_list")
+    __slots__ = ("_flat", "_ptr", "_names", "_list", "_source")
 
     def __init__(self, flat, ptr, names=None):
         self._flat, self._ptr, self._names = flat, ptr, names
-        self._list = None
+        self._list = self._source = None
+
+    @classmethod
+    def _deferred(cls, source, names=None):
+        # the arrays from ``source()`` when a set is first read
+        out = cls(None, None, names)
+        out._source = source
+        return out
+
+    def _arrays(self):
+        if self._source is not None:
+            self._flat, self._ptr = self._source()
+            self._source = None
+        return self._flat, self._ptr
 
     def __getstate__(self):
-        return (self._flat, self._ptr, self._names)
+        return (*self._arrays(), self._names)
 
     def __setstate__(self, state):
         self._flat, self._ptr, self._names = state
-        self._list = None
+        self._list = self._source = None
 
     def tolist(self):
         """The sets as a new list of lists of names."""
@@ -67,19 +80,20 @@ class SetList(Sequence):
     def _lists(self):
         if self._list is None:
             with final_states.gc_paused():
-                self._list = lists_from_sets(self._flat, self._ptr, names=self._names)
+                self._list = lists_from_sets(*self._arrays(), names=self._names)
         return self._list
 
     def sizes(self):
         """The size of each set, ``(len(self),)`` int array."""
-        return np.diff(self._ptr)
+        return np.diff(self._arrays()[1])
 
     def _one(self, k):
-        part = self._flat[self._ptr[k]:self._ptr[k + 1]]
+        flat, ptr = self._arrays()
+        part = flat[ptr[k]:ptr[k + 1]]
         return (part if self._names is None else self._names[part]).tolist()
 
     def __len__(self):
-        return self._ptr.size - 1
+        return self._arrays()[1].size - 1
 
     def __getitem__(self, k):
         if self._list is not None:
@@ -330,6 +344,10 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
     def all_named(sets):
         return SetList(*sets, names=names)
 
+    def sets_named(r, kind):
+        # the reach sets' arrays built when the report's set is first read
+        return SetList._deferred(lambda: r.sets(kind), names=names)
+
     equitable = net.is_equitable()
     violations, suggested = [], None
     if not equitable:
@@ -361,10 +379,10 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         fq, th1, th2 = fq_all, fg == fq_all, cst
         prop, cons = th1 == th2, th1
         r = net.reaches()
-        reach = {"reaches": all_named(r.sets("reaches")),
-                 "exclusive": all_named(r.sets("exclusive")),
+        reach = {"reaches": sets_named(r, "reaches"),
+                 "exclusive": sets_named(r, "exclusive"),
                  "common": all_named(r.sets("common"))[0],
-                 "roots": all_named(r.sets("roots"))}
+                 "roots": sets_named(r, "roots")}
         no_root = _reaches_without_single_root(net, r)
         if cons:
             groups = all_named(final_states.final_state_groups(net, outputs="arrays",

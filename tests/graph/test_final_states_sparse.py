@@ -530,3 +530,30 @@ def test_crowded_rows_single_linkage_brute_force():
         G.add_edges_from(zip(*np.nonzero(d <= atol)))
         ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
         assert groups_from_labels(close_labels(sp.csr_array(X), atol)) == ref
+
+
+@pytest.mark.parametrize("first", ["pickle", "len", "item", "sizes", "iter"])
+def test_report_reach_sets_read_in_any_order(first):
+    # the report's reach sets, whatever is read of them first (or pickled
+    # before any is read): the reaches of a network of pairs by construction,
+    # root p alone, each follower in the reaches of the two roots it hears
+    import pickle
+    W, lab, follow = pairs_network(5, 7, seed=8)
+    rep = analyze(ClusteredNetwork(W, lab, convention="in"), progress=False)
+    ref = [[p] + [5 + k for k, (a, b, _) in enumerate(follow) if p in (a, b)]
+           for p in range(5)]
+    s = rep.reaches["reaches"]
+    if first == "pickle":
+        s = pickle.loads(pickle.dumps(rep)).reaches["reaches"]
+    elif first == "len":
+        assert len(s) == 5
+    elif first == "item":
+        assert s[2] == ref[2] and s[-1] == ref[-1]
+    elif first == "sizes":
+        assert s.sizes().tolist() == [len(x) for x in ref]
+    else:
+        assert list(s) == ref
+    assert s == ref and s.tolist() == ref
+    assert rep.reaches["exclusive"] == [[p] for p in range(5)]
+    assert rep.reaches["roots"] == [[p] for p in range(5)]
+    assert rep.reaches["common"] == list(range(5, 12))
