@@ -369,20 +369,19 @@ def _sparse_cluster_weights(net, progress=True):
     -L_FR H_R 1_p`` by Assumption 1; ``L_G,F`` is a nonsingular M-matrix,
     Lemma 7), solved through the block-triangular form of ``L_G,F``
     (:func:`gcons_control.graph._msolve.msolve`), each block for the reaches
-    that reach it only.  Returns ``U-bar`` and its rows on F (None if F is
-    empty), both read-only in place (this module's own: no caller receives
-    them, so no locked copies)."""
-    _check_theorem3(net)
+    that reach it only (:func:`_common_rows`).  Read-only in place (this
+    module's own: no caller receives it, so no locked copy)."""
+    XF = _common_rows(net, progress)
     r = reaches(net)
     N, m = net.n_clusters, r.n_reaches
     blk = r.cluster_blocks                  # the reach of an exclusive cluster, m on F
+    if XF is None:
+        return _private(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m)))
     F = r.sets("common")[0]
-    if not F.size:
-        return _private(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m))), None
     ex = np.flatnonzero(blk < m)
     # row i of U-bar: one entry (its reach) for an exclusive cluster, the
     # common part's entries for a cluster of F
-    f_ptr, f_col, f_val = _common_weights(net, r.membership, F, blk, m, progress)
+    f_ptr, f_col, f_val = XF.indptr, XF.indices, XF.data
     n_row = np.ones(N, dtype=np.intp)
     n_row[F] = np.diff(f_ptr)
     ptr = np.r_[0, np.cumsum(n_row)]
@@ -391,8 +390,25 @@ def _sparse_cluster_weights(net, progress=True):
     col[ptr[ex]], val[ptr[ex]] = blk[ex], 1.0
     at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
     col[at], val[at] = f_col, f_val
-    return (_private(sp.csr_array((val, col, ptr), shape=(N, m))),
-            _private(sp.csr_array((f_val, f_col, f_ptr), shape=(F.size, m))))
+    return _private(sp.csr_array((val, col, ptr), shape=(N, m)))
+
+
+def _common_rows(net, progress):
+    """The rows of ``U-bar`` on the common part F (CSR, ``(|F|, m)``; None if
+    F is empty), memoized per network, read-only in place (this module's own)."""
+    check_progress(progress)
+
+    def build():
+        _check_theorem3(net)
+        r = reaches(net)
+        F = r.sets("common")[0]
+        if not F.size:
+            return None
+        m = r.n_reaches
+        f_ptr, f_col, f_val = _common_weights(net, r.membership, F, r.cluster_blocks, m,
+                                              progress)
+        return _private(sp.csr_array((f_val, f_col, f_ptr), shape=(F.size, m)))
+    return _memo.get(net, "common weights", build)
 
 
 def _private(X):
@@ -574,11 +590,9 @@ def _batched_null_vectors(Ls):
     return nu / nu.sum(axis=1, keepdims=True)
 
 
-def _weights(net, progress, common=False):
-    """``U-bar`` (memoized per network); ``common``: ``(U-bar, its rows on F)``."""
+def _weights(net, progress):
     check_progress(progress)
-    both = _memo.get(net, "cluster_weights", lambda: _sparse_cluster_weights(net, progress))
-    return both if common else both[0]
+    return _memo.get(net, "cluster_weights", lambda: _sparse_cluster_weights(net, progress))
 
 
 def _sparse_factors(net, progress):
@@ -765,24 +779,25 @@ def final_state_groups(net, *, group_tol=None, outputs="tuples", progress=True):
 def _group_sets(net, group_tol, progress):
     """The groups of :func:`final_state_groups` as arrays ``(flat, offsets)``
     (:func:`gcons_control._grouping.sets_from_labels`)."""
-    Ub, XF = _weights(net, progress, common=True)
+    XF = _common_rows(net, progress)
 
     def build():
         r = reaches(net)
         # the largest weight: 1 on the exclusive parts (every root's), or on F
-        top = 1.0 if Ub.shape[0] else 0.0
+        top = 1.0 if net.n_clusters else 0.0
         if XF is not None:
             top = max(top, float(np.abs(XF.data).max(initial=0.0)))
-        lab = _group_labels(Ub, XF, r.cluster_blocks, group_tol * top)
+        lab = _group_labels(XF, r.cluster_blocks, r.n_reaches, group_tol * top,
+                            lambda: _weights(net, progress))
         return tuple(read_only(a) for a in sets_from_labels(lab))
     return _memo.get(net, ("group sets", group_tol), build)
 
 
-def _group_labels(Ub, XF, blk, atol):
+def _group_labels(XF, blk, m, atol, weights):
     """Single-linkage labels of the rows of ``U-bar`` within ``atol`` in the
     inf-norm (:func:`gcons_control._grouping.close_labels`'s rule); ``XF``:
     its rows on F (None if F is empty), ``blk`` the cluster blocks (the reach
-    of an exclusive cluster, m on F).
+    of an exclusive cluster, m on F), ``weights()`` gives ``U-bar``.
 
     The row of a cluster in one reach only is exactly ``e_p``; for ``atol < 1/2`` two such rows are linked iff they share p, and
     a row ``x`` of the common part is within ``atol`` of ``e_p`` only for p
@@ -790,9 +805,8 @@ def _group_labels(Ub, XF, blk, atol):
     So only the common part's rows go through ``close_labels``; each
     exclusive part is one label, joined to the common rows near its ``e_p``.
     """
-    N, m = Ub.shape
     if not atol < 0.5:
-        return close_labels(Ub, atol)
+        return close_labels(weights(), atol)
     lab = np.array(blk, dtype=np.intp)                # label p for the clusters of V_p
     if XF is None:
         return lab
