@@ -23,7 +23,7 @@ from .._validation import check_network, check_progress
 from ..exceptions import DenseTooLargeError, GconsWarning, NotEquitableError
 from .equitable import TRANSPOSE_HINT, coarsest_equitable_refinement
 
-__all__ = ["GroupConsensusReport", "SetList", "analyze"]
+__all__ = ["GroupConsensusReport", "ItemList", "SetList", "analyze"]
 
 #: ``str(report)`` lists up to this many sets (and clusters of one set) in full;
 #: more are summarised by their count, sizes and the ``SUMMARY_LARGEST`` largest.
@@ -35,7 +35,9 @@ class SetList(Sequence):
     """A list of sets of names, kept as two arrays (flat, offsets) until a set is read.
 
     Behaves as the list of lists it stands for; :meth:`tolist` builds it once,
-    :meth:`sizes` gives the set sizes without building it.
+    :meth:`sizes` gives the set sizes without building it.  With ``source``
+    (a callable returning ``(flat, offsets)``) in place of the arrays, they
+    are computed when first needed.
 
     Examples
     --------
@@ -49,16 +51,10 @@ class SetList(Sequence):
 
     __slots__ = ("_flat", "_ptr", "_names", "_list", "_source")
 
-    def __init__(self, flat, ptr, names=None):
+    def __init__(self, flat=None, ptr=None, names=None, *, source=None):
+        # source: a callable giving (flat, ptr) when a set is first read
         self._flat, self._ptr, self._names = flat, ptr, names
-        self._list = self._source = None
-
-    @classmethod
-    def _deferred(cls, source, names=None):
-        # the arrays from ``source()`` when a set is first read
-        out = cls(None, None, names)
-        out._source = source
-        return out
+        self._list, self._source = None, source
 
     def _arrays(self):
         if self._source is not None:
@@ -116,6 +112,62 @@ class SetList(Sequence):
         return repr(self._lists())
 
 
+class ItemList(Sequence):
+    """A list of names (or ints) kept as an array or a range until it is read.
+
+    Behaves as the list it stands for; :meth:`tolist` builds it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = ItemList(np.array([2, 0]), np.array(["a", "b", "c"], dtype=object))
+    >>> s, len(s), s[0], s == ["c", "a"]
+    (['c', 'a'], 2, 'c', True)
+    """
+
+    __slots__ = ("_items", "_names", "_list")
+
+    def __init__(self, items, names=None):
+        self._items, self._names, self._list = items, names, None
+
+    def __getstate__(self):
+        return (self._items, self._names)
+
+    def __setstate__(self, state):
+        (self._items, self._names), self._list = state, None
+
+    def _lists(self):
+        if self._list is None:
+            items = self._items
+            if self._names is not None:
+                items = self._names[np.asarray(items, dtype=np.intp)]
+            self._list = items.tolist() if isinstance(items, np.ndarray) else list(items)
+        return self._list
+
+    def tolist(self):
+        """The items as a new list."""
+        return list(self._lists())
+
+    def __len__(self):
+        return len(self._items)
+
+    def __getitem__(self, k):
+        return self._lists()[k]
+
+    def __iter__(self):
+        return iter(self._lists())
+
+    def __eq__(self, other):
+        if isinstance(other, (ItemList, list)):
+            return self._lists() == list(other)
+        return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(self._lists())
+
+
 @dataclass(frozen=True, repr=False)
 class GroupConsensusReport(Result):
     """Everything :func:`analyze` found, as plain data (``str``: a table;
@@ -126,14 +178,15 @@ class GroupConsensusReport(Result):
     ``algebraic_zero_counts`` the algebraic cross-check of small networks.
     Clusters and nodes appear by the user's names; ``final_state_groups`` and
     the ``"reaches"``, ``"exclusive"``, ``"roots"`` of ``reaches`` are
-    :class:`SetList` s, ``reaches["common"]`` a list.
+    :class:`SetList` s, ``reaches["common"]``, ``cluster_names`` and
+    ``cluster_sizes`` :class:`ItemList` s (lists built when read).
     """
 
     n_agents: int
     n_clusters: int
     n_edges: int
-    cluster_sizes: list
-    cluster_names: list
+    cluster_sizes: ItemList
+    cluster_names: ItemList
     weakly_connected: bool
     equitable: bool
     eep_violations: list
@@ -162,6 +215,8 @@ class GroupConsensusReport(Result):
     _repr_fields = ("n_agents", "n_clusters", "equitable", "consensusable")
 
     def _to_dict(self, d):
+        d["cluster_names"], d["cluster_sizes"] = (_as_lists(d[k]) for k in
+                                                  ("cluster_names", "cluster_sizes"))
         if d["reaches"] is not None:
             d["reaches"] = {k: _as_lists(v) for k, v in d["reaches"].items()}
         d["final_state_groups"] = _as_lists(d["final_state_groups"])
@@ -334,7 +389,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         spectral_quantities = net.n_agents <= AUTO_DENSE_SIZE
     reasons = []
     by_index = getattr(net, "_by_index", False)    # named by their indices: no lookup
-    cname = list(range(net.n_clusters)) if by_index else _plain_names(net.cluster_names)
+    cname = range(net.n_clusters) if by_index else _plain_names(net.cluster_names)
     by_index = by_index or _is_range(cname)
     names = None if by_index else np.array(cname + [None], dtype=object)[:-1]
 
@@ -346,7 +401,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
 
     def sets_named(r, kind):
         # the reach sets' arrays built when the report's set is first read
-        return SetList._deferred(lambda: r.sets(kind), names=names)
+        return SetList(names=names, source=lambda: r.sets(kind))
 
     equitable = net.is_equitable()
     violations, suggested = [], None
@@ -381,7 +436,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         r = net.reaches()
         reach = {"reaches": sets_named(r, "reaches"),
                  "exclusive": sets_named(r, "exclusive"),
-                 "common": all_named(r.sets("common"))[0],
+                 "common": ItemList(r.sets("common")[0], names),
                  "roots": sets_named(r, "roots")}
         no_root = _reaches_without_single_root(net, r)
         if cons:
@@ -414,8 +469,8 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reasons.append("G is not weakly connected (the paper assumes it is, Sec. II-C)")
     return GroupConsensusReport(
         n_agents=net.n_agents, n_clusters=net.n_clusters, n_edges=net.n_edges,
-        cluster_sizes=net.cluster_sizes.tolist(),
-        cluster_names=cname,
+        cluster_sizes=ItemList(net.cluster_sizes),
+        cluster_names=ItemList(cname),
         weakly_connected=weak, equitable=equitable,
         eep_violations=violations, suggested_clusters=suggested,
         spanning_forest_size=fg, quotient_spanning_forest_size=fq,
@@ -443,7 +498,7 @@ def _is_range(names):
 
 
 def _as_lists(sets):
-    return sets.tolist() if isinstance(sets, SetList) else sets
+    return sets.tolist() if isinstance(sets, (SetList, ItemList)) else sets
 
 
 def _plain_names(names):

@@ -557,3 +557,29 @@ def test_report_reach_sets_read_in_any_order(first):
     assert rep.reaches["exclusive"] == [[p] for p in range(5)]
     assert rep.reaches["roots"] == [[p] for p in range(5)]
     assert rep.reaches["common"] == list(range(5, 12))
+
+
+def test_report_item_lists_behave_as_lists():
+    # cluster names, sizes and the common part, by name and by index:
+    # against the lists written out from the construction
+    import json
+    import pickle
+    W, lab, follow = pairs_network(4, 6, seed=2)
+    names = [f"c{k}" for k in range(10)]
+    for net, ref_names in ((ClusteredNetwork(W, lab, convention="in"), list(range(10))),
+                           (ClusteredNetwork(W, lab, cluster_names=names, convention="in"),
+                            names)):
+        rep = analyze(net, progress=False)
+        for got, ref in ((rep.cluster_names, ref_names), (rep.cluster_sizes, [2] * 10),
+                         (rep.reaches["common"], ref_names[4:])):
+            assert got == ref and ref == got and got != ref[:-1] and got != tuple(ref)
+            assert len(got) == len(ref) and got[0] == ref[0] and got[1:3] == ref[1:3]
+            assert list(got) == ref and got.tolist() == ref and repr(got) == repr(ref)
+            assert ref[-1] in got and got.index(ref[-1]) == ref.index(ref[-1])
+            with pytest.raises(IndexError):
+                got[len(ref)]
+            assert pickle.loads(pickle.dumps(got)) == ref
+        d = rep.to_dict()
+        assert d["cluster_names"] == ref_names and type(d["cluster_names"]) is list
+        assert type(d["cluster_sizes"]) is list and type(d["reaches"]["common"]) is list
+        assert json.loads(rep.to_json())["reaches"]["common"] == ref_names[4:]
