@@ -260,8 +260,8 @@ def _reach_levels(A, comp, first):
     # components it hears: one pass per level of the DAG (the quotient's
     # components, renumbered topologically if need be)
     nb = int(comp.max(initial=-1)) + 1
-    rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
-    a, b = comp[A.indices], comp[rows_A]
+    n_in = np.diff(A.indptr)
+    a, b = comp[A.indices], np.repeat(comp, n_in)
     keep = a != b
     a, b = a[keep], b[keep]
     lab = comp
@@ -272,7 +272,7 @@ def _reach_levels(A, comp, first):
     if not one_level:
         if not np.all(a < b):
             nb, lab = topological_order(A)
-            a, b = lab[A.indices], lab[rows_A]
+            a, b = lab[A.indices], np.repeat(lab, n_in)
             keep = a < b
             a, b = a[keep], b[keep]
         level = block_levels(A, lab, nb, edges=(a, b))
