@@ -282,7 +282,7 @@ def _reach_levels(A, comp, first):
     pos = np.zeros(nb, dtype=np.intp)
     cnt[lab[first]] = 1
     pos[lab[first]] = np.arange(m)
-    flat, used = np.empty(max(2 * m, 16), dtype=np.intp), m
+    flat, used = np.empty(max(2 * m, m + a.size, 16), dtype=np.intp), m
     flat[:m] = np.arange(m)
     if one_level:
         cuts = np.array([0, a.size] if a.size else [0])
