@@ -136,12 +136,15 @@ class ItemList(Sequence):
     def __setstate__(self, state):
         (self._items, self._names), self._list = state, None
 
+    def _plain(self, items):
+        # a part of the items as a list of names (or plain ints)
+        if self._names is not None:
+            items = self._names[np.asarray(items, dtype=np.intp)]
+        return items.tolist() if isinstance(items, np.ndarray) else list(items)
+
     def _lists(self):
         if self._list is None:
-            items = self._items
-            if self._names is not None:
-                items = self._names[np.asarray(items, dtype=np.intp)]
-            self._list = items.tolist() if isinstance(items, np.ndarray) else list(items)
+            self._list = self._plain(self._items)
         return self._list
 
     def tolist(self):
@@ -152,6 +155,8 @@ class ItemList(Sequence):
         return len(self._items)
 
     def __getitem__(self, k):
+        if self._list is None and isinstance(k, slice):
+            return self._plain(self._items[k])         # (a slice read alone)
         return self._lists()[k]
 
     def __iter__(self):
@@ -314,7 +319,7 @@ class GroupConsensusReport(Result):
             # many: the count, the sizes, and the largest ones
             sizes = (gs.sizes() if isinstance(gs, SetList)
                      else np.array([len(g) for g in gs]))
-            top = np.argsort(-sizes, kind="stable")[:SUMMARY_LARGEST]
+            top = _largest(sizes, SUMMARY_LARGEST)
             return (f"{len(gs)} sets of {sizes.min()} to {sizes.max()} clusters; largest: "
                     + " ".join(group(gs[i]) for i in top.tolist())
                     + " (all of them: report.write_groups(path) or to_json())")
@@ -481,6 +486,19 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reaches=reach, reaches_without_single_root=[p for p, _ in no_root],
         final_state_groups=groups, min_re_reduced=mre, lambda_underline=lam,
         group_bound=gb, pattern_bound=pb, spectral_method=method, reasons=reasons)
+
+
+def _largest(sizes, k):
+    """``np.argsort(-sizes, kind="stable")[:k]`` (the k largest, ties by
+    position) without sorting all of them."""
+    sizes = np.asarray(sizes)
+    n = sizes.size
+    if n <= k:
+        return np.argsort(-sizes, kind="stable")
+    t = np.partition(sizes, n - k)[n - k]              # the k-th largest
+    above = np.flatnonzero(sizes > t)                   # (fewer than k)
+    pick = np.sort(np.r_[above, np.flatnonzero(sizes == t)[:k - above.size]])
+    return pick[np.argsort(-sizes[pick], kind="stable")]
 
 
 def _is_range(names):

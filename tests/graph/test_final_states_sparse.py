@@ -583,3 +583,32 @@ def test_report_item_lists_behave_as_lists():
         assert d["cluster_names"] == ref_names and type(d["cluster_names"]) is list
         assert type(d["cluster_sizes"]) is list and type(d["reaches"]["common"]) is list
         assert json.loads(rep.to_json())["reaches"]["common"] == ref_names[4:]
+
+
+def test_largest_sets_are_the_stable_sort_of_sizes():
+    # the report's largest sets: the first k of a stable sort by decreasing
+    # size (ties by position), for sizes with many ties and without
+    from gcons_control.graph.analysis import _largest
+    rng = np.random.default_rng(11)
+    for n in (0, 1, 3, 5, 6, 40, 500):
+        for hi in (1, 2, 4, 1000):
+            sizes = rng.integers(1, hi + 1, n)
+            for k in (1, 5):
+                np.testing.assert_array_equal(_largest(sizes, k),
+                                              np.argsort(-sizes, kind="stable")[:k])
+
+
+@pytest.mark.parametrize("cut", [slice(None, 3), slice(2, None), slice(None, None, -2),
+                                 slice(-3, -1), slice(5, 2)])
+def test_report_item_list_slices_read_first(cut):
+    # a slice read before anything else of the list: the list's own slice
+    W, lab, _ = pairs_network(4, 6, seed=2)
+    names = [f"c{k}" for k in range(10)]
+    for kw, ref_names in (({}, list(range(10))), ({"cluster_names": names}, names)):
+        net = ClusteredNetwork(W, lab, convention="in", **kw)
+        for get, ref in ((lambda rep: rep.cluster_names, ref_names),
+                         (lambda rep: rep.cluster_sizes, [2] * 10),
+                         (lambda rep: rep.reaches["common"], ref_names[4:])):
+            got = get(analyze(net, progress=False))[cut]
+            assert got == ref[cut] and type(got) is list
+            assert all(type(a) is type(b) for a, b in zip(got, ref[cut]))
