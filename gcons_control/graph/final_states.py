@@ -438,7 +438,7 @@ def _common_weights(net, R, F, blk, m, progress):
         # the right-hand sides in the reaches' columns; a diagonal L_G,F, a
         # row scaling, keeps their pattern: the membership R on F (a cluster
         # of F hears only exclusive ones), when every reach-edge is stored
-        rhs = sp.csr_array((w, reach, f_ptr), shape=(nF, m))
+        rhs = sp.csr_array((np.array(w), reach, f_ptr), shape=(nF, m))   # (w may be A's own)
         rhs.sum_duplicates()
         rows = np.repeat(np.arange(nF), np.diff(rhs.indptr))
         if rhs.nnz == int((R.indptr[F + 1] - R.indptr[F]).sum()):
@@ -518,16 +518,24 @@ def _dropped_reach(r_row, r_col, nF, m):
 
 
 def _rows_of(A, which, *, rows=False):
-    """The entries of the rows ``which`` of the CSR ``A``, rows in order, each
-    row's entries in A's order: ``(col, value, count)`` arrays (``count``
-    the entries of each row); with ``rows=True`` ``(row, col)``, ``row`` the
-    position in ``which``."""
-    lo = A.indptr[which]
-    cnt = A.indptr[np.asarray(which) + 1] - lo
-    at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+    """The entries of the rows ``which`` (sorted, distinct) of the CSR ``A``,
+    rows in order, each row's entries in A's order: ``(col, value, count)``
+    arrays (``count`` the entries of each row); with ``rows=True`` ``(row,
+    col)``, ``row`` the position in ``which``."""
+    which = np.asarray(which)
+    if which.size and int(which[-1]) - int(which[0]) + 1 == which.size:
+        # a run of consecutive rows: their entries lie together
+        lo, hi = A.indptr[which[0]], A.indptr[which[-1] + 1]
+        cnt = np.diff(A.indptr[which[0]:which[-1] + 2])
+        col, val = A.indices[lo:hi], A.data[lo:hi]
+    else:
+        lo = A.indptr[which]
+        cnt = A.indptr[which + 1] - lo
+        at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+        col, val = A.indices[at], A.data[at]
     if rows:
-        return np.repeat(np.arange(len(which)), cnt), A.indices[at]
-    return A.indices[at], A.data[at], cnt
+        return np.repeat(np.arange(which.size), cnt), col
+    return col, val, cnt
 
 
 def _cluster_weights(net, progress=True):

@@ -612,3 +612,19 @@ def test_report_item_list_slices_read_first(cut):
             got = get(analyze(net, progress=False))[cut]
             assert got == ref[cut] and type(got) is list
             assert all(type(a) is type(b) for a, b in zip(got, ref[cut]))
+
+
+def test_rows_of_equal_the_dense_rows():
+    # the entries of sorted distinct rows (consecutive or not) of a CSR
+    # matrix: against its dense rows, read left to right
+    rng = np.random.default_rng(12)
+    A = sp.csr_array(sp.random(30, 12, density=0.3, random_state=4))
+    D = A.toarray()
+    for which in (np.arange(30), np.arange(7, 19), np.array([3]), np.array([], dtype=np.intp),
+                  np.sort(rng.choice(30, 11, replace=False))):
+        col, val, cnt = final_states._rows_of(A, which)
+        row, col2 = final_states._rows_of(A, which, rows=True)
+        ref = [(i, j, D[r, j]) for i, r in enumerate(which.tolist()) for j in np.flatnonzero(D[r])]
+        assert list(zip(row.tolist(), col.tolist(), val.tolist())) == ref
+        np.testing.assert_array_equal(col2, col)
+        assert cnt.tolist() == [np.count_nonzero(D[r]) for r in which.tolist()]
