@@ -264,10 +264,12 @@ def close_labels(points, atol, *, norm="inf"):
 
 
 def _close_labels_sparse(points, atol, norm):
-    X = sp.csr_array(points, dtype=float, copy=True)
-    X.sum_duplicates()
-    X.eliminate_zeros()
-    X.sort_indices()
+    X = sp.csr_array(points, dtype=float)
+    if not (X.has_canonical_format and X.data.all()):      # (else read as it is)
+        X = sp.csr_array(X, copy=True)
+        X.sum_duplicates()
+        X.eliminate_zeros()
+        X.sort_indices()
     n = X.shape[0]
     if n == 0 or X.shape[1] == 0:
         return np.zeros(n, dtype=np.intp)

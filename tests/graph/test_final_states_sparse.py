@@ -628,3 +628,33 @@ def test_rows_of_equal_the_dense_rows():
         assert list(zip(row.tolist(), col.tolist(), val.tolist())) == ref
         np.testing.assert_array_equal(col2, col)
         assert cnt.tolist() == [np.count_nonzero(D[r]) for r in which.tolist()]
+
+
+def test_group_close_on_non_canonical_sparse_rows():
+    # the same rows stored with duplicates, unsorted columns and explicit
+    # zeros: networkx's components of the pairs within atol of the dense rows
+    rng = np.random.default_rng(13)
+    base = np.round(rng.uniform(0, 1, (6, 5)) * (rng.uniform(0, 1, (6, 5)) < 0.5), 3)
+    X = base[rng.integers(0, 6, 40)] + rng.choice([0.0, 0.5e-9, 3e-9], (40, 1))
+    X[X < 0.01] = 0.0
+    r, c = np.nonzero(X)
+    v = X[r, c]
+    half = v / 2
+    rows = np.r_[r, r, r[:5]]
+    cols = np.r_[c, c, c[:5]]
+    vals = np.r_[half, v - half, np.zeros(5)]           # duplicates summing to v, zeros
+    # stored as they come: rows in order, columns unsorted, repeated, zeros
+    perm = np.lexsort((rng.permutation(rows.size), rows))
+    Y = sp.csr_array((vals[perm], cols[perm],
+                      np.r_[0, np.cumsum(np.bincount(rows, minlength=40))]), shape=X.shape)
+    assert not Y.has_canonical_format and not Y.data.all()
+    atol = 1e-9
+    G = nx.Graph()
+    G.add_nodes_from(range(40))
+    d = np.abs(X[:, None, :] - X[None, :, :]).max(axis=2)
+    G.add_edges_from(zip(*np.nonzero(d <= atol)))
+    ref = tuple(sorted(tuple(sorted(comp)) for comp in nx.connected_components(G)))
+    kept = [a.copy() for a in (Y.data, Y.indices, Y.indptr)]
+    assert group_close(Y, atol) == ref
+    assert all(np.array_equal(a, b) for a, b in zip(kept, (Y.data, Y.indices, Y.indptr)))
+    assert group_close(sp.coo_array((vals, (rows, cols)), shape=X.shape), atol) == ref
