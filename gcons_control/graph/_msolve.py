@@ -431,7 +431,9 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     d = M.diagonal()
     if np.count_nonzero(M.data) == np.count_nonzero(d) and d.all():
         # a diagonal M (every block 1 x 1, no edge between them): one row scaling
-        B.sum_duplicates()
+        if not B.has_canonical_format:
+            B = sp.csr_array(B, copy=True)             # (the caller's B untouched)
+            B.sum_duplicates()
         return diagonal_solve(d, B, what=what, rtol=rtol)
     order, Mp, segments = _segments(M, direct_block, components)
     Bp = B if order is None else sp.csr_array(B[order])

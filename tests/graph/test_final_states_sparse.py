@@ -658,3 +658,16 @@ def test_group_close_on_non_canonical_sparse_rows():
     assert group_close(Y, atol) == ref
     assert all(np.array_equal(a, b) for a, b in zip(kept, (Y.data, Y.indices, Y.indptr)))
     assert group_close(sp.coo_array((vals, (rows, cols)), shape=X.shape), atol) == ref
+
+
+def test_msolve_diagonal_non_canonical_rhs_left_untouched():
+    # a right-hand side with repeated, unsorted entries: the solve of the
+    # summed entries (numpy's division), the caller's arrays unchanged
+    d = np.array([2.0, 4.0, 0.5])
+    B = sp.csr_array((np.array([1.0, 3.0, 2.0, -1.0]), np.array([1, 0, 1, 0]),
+                      np.array([0, 3, 3, 4])), shape=(3, 2))
+    kept = [a.copy() for a in (B.data, B.indices, B.indptr)]
+    X = _msolve.msolve(sp.csr_array(sp.diags_array(d)), B, progress=False)
+    # row 0: columns 1 + 2 and 3 over 2; row 2: -1 over 0.5
+    np.testing.assert_allclose(X.toarray(), [[1.5, 1.5], [0.0, 0.0], [-2.0, 0.0]])
+    assert all(np.array_equal(a, b) for a, b in zip(kept, (B.data, B.indices, B.indptr)))
