@@ -116,20 +116,31 @@ def sets_from_labels(labels):
     n = lab.size
     if n == 0:
         return np.zeros(0, dtype=np.intp), np.zeros(1, dtype=np.intp)
-    order = stable_order(lab)                      # by label, then by item
-    bounds = np.r_[0, np.flatnonzero(lab[order][1:] != lab[order][:-1]) + 1, n]
-    if bounds.size == n + 1:                 # every item alone
-        return np.arange(n), np.arange(n + 1)
-    # disjoint sorted groups: ordered by their smallest (first) member (the
-    # first members are distinct items: ranked by one pass over the items)
-    first = order[bounds[:-1]]
-    mark = np.zeros(n, dtype=bool)
-    mark[first] = True
-    rank = np.empty(first.size, dtype=np.intp)
-    rank[(np.cumsum(mark) - 1)[first]] = np.arange(first.size)
-    lo, size = bounds[:-1][rank], np.diff(bounds)[rank]
-    ptr = np.r_[0, np.cumsum(size)]
-    return order[np.repeat(lo - ptr[:-1], size) + np.arange(n)], ptr
+    if lab.dtype.kind not in "iub" or lab.min() < 0 or lab.max() >= 4 * n:
+        lab = np.unique(lab, return_inverse=True)[1].ravel()     # labels 0..G-1
+    # the first item of each item's group; groups numbered by their first
+    # items, which are in order
+    first = np.empty(int(lab.max()) + 1, dtype=np.intp)
+    item = np.arange(n)
+    first[lab[::-1]] = item[::-1]               # (the last write, the smallest, stays)
+    f = first[lab]
+    is_first = f == item
+    rank = np.cumsum(is_first)
+    n_groups = int(rank[-1])
+    if n_groups == n:                           # every item alone
+        return item, np.arange(n + 1)
+    rank -= 1
+    g = rank[f]
+    ptr = np.r_[0, np.cumsum(np.bincount(g, minlength=n_groups))]
+    flat = np.empty(n, dtype=np.intp)
+    flat[ptr[:-1]] = np.flatnonzero(is_first)
+    # the other items of each group after its first, in order: by group,
+    # then by item (a stable sort of the items in order), filling the rest
+    rest = np.flatnonzero(~is_first)
+    tail = np.ones(n, dtype=bool)
+    tail[ptr[:-1]] = False
+    flat[tail] = rest[stable_order(g[rest])]
+    return flat, ptr
 
 
 def tuples_from_sets(flat, ptr):
@@ -181,15 +192,17 @@ def _window_pairs(p, radius):
 
 def _sorted_window_pairs(ps, radius):
     """:func:`_window_pairs` of values ``ps`` sorted ascending (positions in ``ps``)."""
-    n = ps.size
     out = []
-    # window: for each i, the run of j > i with ps[j] - ps[i] <= radius
-    hi = np.searchsorted(ps, ps + radius, side="right")
-    for k in range(1, int((hi - np.arange(n)).max(initial=1))):
-        ok = np.arange(n) + k < hi
+    # window: for each i, the run of j > i with ps[j] <= ps[i] + radius,
+    # searched for only where it holds i + 1 (sorted: else it is empty)
+    top = ps + radius
+    i0 = np.flatnonzero(ps[1:] <= top[:-1])
+    hi = np.searchsorted(ps, top[i0], side="right")
+    for k in range(1, int((hi - i0).max(initial=1))):
+        ok = i0 + k < hi
         if not ok.any():
             break
-        i = np.flatnonzero(ok)
+        i = i0[ok]
         out.append(np.column_stack([i, i + k]))
     if not out:
         return np.zeros((0, 2), dtype=np.intp)
@@ -251,10 +264,12 @@ def close_labels(points, atol, *, norm="inf"):
 
 
 def _close_labels_sparse(points, atol, norm):
-    X = sp.csr_array(points, dtype=float, copy=True)
-    X.sum_duplicates()
-    X.eliminate_zeros()
-    X.sort_indices()
+    X = sp.csr_array(points, dtype=float)
+    if not (X.has_canonical_format and X.data.all()):      # (else read as it is)
+        X = sp.csr_array(X, copy=True)
+        X.sum_duplicates()
+        X.eliminate_zeros()
+        X.sort_indices()
     n = X.shape[0]
     if n == 0 or X.shape[1] == 0:
         return np.zeros(n, dtype=np.intp)
@@ -263,7 +278,8 @@ def _close_labels_sparse(points, atol, norm):
     # entries of order one keeps distinct sparse rows apart in any dimension
     # (the dense rule's ||u||_1 = 1 would crowd them in a window of many)
     k = int(np.diff(X.indptr).max(initial=0))
-    u = np.random.default_rng(0x5EED).uniform(-1.0, 1.0, X.shape[1])
+    rng = np.random.default_rng(0x5EED)
+    u = rng.uniform(-1.0, 1.0, X.shape[1])
     proj = X @ u
     order = np.argsort(proj)             # (ties: in any order)
     p = proj[order]
@@ -279,6 +295,11 @@ def _close_labels_sparse(points, atol, norm):
     rep = np.flatnonzero(new)                    # distinct rows, by projection
     rid = np.cumsum(new) - 1                     # each sorted row's among them
     cand = _sorted_window_pairs(p[rep], 2 * k * atol)
+    if cand.shape[0] > rep.size:
+        # rows crowding in this projection: a second one, the same necessary
+        # bound, leaves the few pairs to compare entry by entry
+        q = (X @ rng.uniform(-1.0, 1.0, X.shape[1]))[order[rep]]
+        cand = cand[np.abs(q[cand[:, 0]] - q[cand[:, 1]]) <= 2 * k * atol]
     if cand.size:
         D = sp.csr_array(X[order[rep[cand[:, 0]]]] - X[order[rep[cand[:, 1]]]])
         a = np.abs(D.data) if norm == "inf" else D.data * D.data

@@ -217,17 +217,28 @@ def _check_direct(eta, rtol, what, rows):
 
 def _segments(M, direct_block, components=None):
     """``(order, Mp, segments)``: ``M`` permuted to topological block order and its
-    segments ``(lo, hi, big)``, a block above ``direct_block`` alone, small runs together."""
+    segments ``(lo, hi, big)``, a block above ``direct_block`` alone, small runs
+    together; ``order`` None and ``Mp`` ``M`` itself if it is in that order already
+    (sorted indices: the permuted copy would be the same arrays)."""
     nb, lab = topological_order(M, components)
-    order = stable_order(lab)
+    in_order = M.has_sorted_indices and bool(np.all(lab[1:] >= lab[:-1]))
+    order = None if in_order else stable_order(lab)
     sizes = np.bincount(lab, minlength=nb)
     bounds = np.r_[0, np.cumsum(sizes)]
     big = sizes > direct_block
     cut = np.flatnonzero(big | np.r_[True, big[:-1]])
     lo = bounds[cut]
     hi = np.r_[lo[1:], M.shape[0]]
-    return order, sp.csr_array(M[order][:, order]), list(zip(lo.tolist(), hi.tolist(),
-                                                             big[cut].tolist()))
+    Mp = M if in_order else sp.csr_array(M[order][:, order])
+    return order, Mp, list(zip(lo.tolist(), hi.tolist(), big[cut].tolist()))
+
+
+def _block_rows(Mp, lo, hi):
+    """Rows ``lo:hi`` of ``Mp`` and their diagonal block (``Mp`` itself for all of it)."""
+    if lo == 0 and hi == Mp.shape[0]:
+        return Mp, Mp
+    rows = Mp[lo:hi]
+    return rows, sp.csr_array(rows[:, lo:hi])
 
 
 def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True,
@@ -264,12 +275,11 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     if n == 0:
         return X.reshape(B.shape)
     order, Mp, segments = _segments(M, direct_block, components)
-    Bp = B2[order]
+    Bp = B2 if order is None else B2[order]
     Xp = np.zeros_like(B2)
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows = Mp[lo:hi]
-            A = sp.csr_array(rows[:, lo:hi])
+            rows, A = _block_rows(Mp, lo, hi)
             rhs = Bp[lo:hi]
             if lo:
                 rhs = rhs - rows[:, :lo] @ Xp[:lo]
@@ -280,6 +290,8 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
                 _check_direct(_backward_error(A, x, rhs, _inf_norm(A)), rtol, what, hi - lo)
             Xp[lo:hi] = x
             bar.update(hi - lo)
+    if order is None:
+        return Xp.reshape(B.shape)
     X[order] = Xp
     return X.reshape(B.shape)
 
@@ -385,6 +397,28 @@ def _run_by_levels(A, rhs):
     return X
 
 
+def diagonal_solve(d, B, *, what="M-matrix solve", rtol=None, rows=None, share=False):
+    """``X = diag(d)^-1 B`` for a nonzero ``d`` and a canonical CSR ``B``
+    (sorted, no duplicates): CSR without zeros, the backward error checked as
+    a direct block's; ``rows``: the row of each entry of ``B``, if the caller
+    has them; ``share``: ``X`` keeps ``B``'s index arrays (the caller's own
+    ``B``)."""
+    rtol = SOLVE_RTOL if rtol is None else float(rtol)
+    n = B.shape[0]
+    if rows is None:
+        rows = np.repeat(np.arange(n), np.diff(B.indptr))
+    dr = d[rows]
+    x = B.data * (1.0 / dr)
+    _check_direct(_ratio(float(np.abs(B.data - dr * x).max(initial=0.0)),
+                         float(np.abs(d).max(initial=0.0)) * float(np.abs(x).max(initial=0.0))
+                         + _csr_max(B)), rtol, what, n)
+    X = sp.csr_array((x, B.indices if share else B.indices.copy(),
+                      B.indptr if share else B.indptr.copy()), shape=B.shape)
+    if not x.all():
+        X.eliminate_zeros()
+    return X
+
+
 def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     """:func:`msolve` for a sparse ``B``, each segment solved only for its active columns."""
     n = M.shape[0]
@@ -397,22 +431,17 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     d = M.diagonal()
     if np.count_nonzero(M.data) == np.count_nonzero(d) and d.all():
         # a diagonal M (every block 1 x 1, no edge between them): one row scaling
-        B.sum_duplicates()
-        dr = d[np.repeat(np.arange(n), np.diff(B.indptr))]
-        x = B.data * (1.0 / dr)
-        X = sp.csr_array((x, B.indices.copy(), B.indptr.copy()), shape=B.shape)
-        X.eliminate_zeros()
-        _check_direct(_ratio(float(np.abs(B.data - dr * x).max(initial=0.0)),
-                             float(np.abs(d).max()) * _csr_max(X) + _csr_max(B)), rtol, what, n)
-        return X
+        if not B.has_canonical_format:
+            B = sp.csr_array(B, copy=True)             # (the caller's B untouched)
+            B.sum_duplicates()
+        return diagonal_solve(d, B, what=what, rtol=rtol)
     order, Mp, segments = _segments(M, direct_block, components)
-    Bp = sp.csr_array(B[order])
+    Bp = B if order is None else sp.csr_array(B[order])
     solved = []                      # CSR blocks of X (permuted), one per segment
     Xp = sp.csr_array((0, k))
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows = Mp[lo:hi]
-            A = sp.csr_array(rows[:, lo:hi])
+            rows, A = _block_rows(Mp, lo, hi)
             rhs = sp.csr_array(Bp[lo:hi])
             if lo:
                 rhs = sp.csr_array(rhs - rows[:, :lo] @ Xp)
@@ -430,6 +459,8 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
             solved.append(sp.csr_array(x))
             Xp = sp.csr_array(sp.vstack(solved, format="csr"))
             bar.update(hi - lo)
+    if order is None:
+        return Xp
     inv = np.empty(n, dtype=np.intp)
     inv[order] = np.arange(n)
     return sp.csr_array(Xp[inv])

@@ -23,7 +23,7 @@ from .._validation import check_network, check_progress
 from ..exceptions import DenseTooLargeError, GconsWarning, NotEquitableError
 from .equitable import TRANSPOSE_HINT, coarsest_equitable_refinement
 
-__all__ = ["GroupConsensusReport", "SetList", "analyze"]
+__all__ = ["GroupConsensusReport", "ItemList", "SetList", "analyze"]
 
 #: ``str(report)`` lists up to this many sets (and clusters of one set) in full;
 #: more are summarised by their count, sizes and the ``SUMMARY_LARGEST`` largest.
@@ -35,7 +35,9 @@ class SetList(Sequence):
     """A list of sets of names, kept as two arrays (flat, offsets) until a set is read.
 
     Behaves as the list of lists it stands for; :meth:`tolist` builds it once,
-    :meth:`sizes` gives the set sizes without building it.
+    :meth:`sizes` gives the set sizes without building it.  With ``source``
+    (a callable returning ``(flat, offsets)``) in place of the arrays, they
+    are computed when first needed.
 
     Examples
     --------
@@ -47,18 +49,25 @@ class SetList(Sequence):
     True
     """
 
-    __slots__ = ("_flat", "_ptr", "_names", "_list")
+    __slots__ = ("_flat", "_ptr", "_names", "_list", "_source")
 
-    def __init__(self, flat, ptr, names=None):
+    def __init__(self, flat=None, ptr=None, names=None, *, source=None):
+        # source: a callable giving (flat, ptr) when a set is first read
         self._flat, self._ptr, self._names = flat, ptr, names
-        self._list = None
+        self._list, self._source = None, source
+
+    def _arrays(self):
+        if self._source is not None:
+            self._flat, self._ptr = self._source()
+            self._source = None
+        return self._flat, self._ptr
 
     def __getstate__(self):
-        return (self._flat, self._ptr, self._names)
+        return (*self._arrays(), self._names)
 
     def __setstate__(self, state):
         self._flat, self._ptr, self._names = state
-        self._list = None
+        self._list = self._source = None
 
     def tolist(self):
         """The sets as a new list of lists of names."""
@@ -67,19 +76,20 @@ class SetList(Sequence):
     def _lists(self):
         if self._list is None:
             with final_states.gc_paused():
-                self._list = lists_from_sets(self._flat, self._ptr, names=self._names)
+                self._list = lists_from_sets(*self._arrays(), names=self._names)
         return self._list
 
     def sizes(self):
         """The size of each set, ``(len(self),)`` int array."""
-        return np.diff(self._ptr)
+        return np.diff(self._arrays()[1])
 
     def _one(self, k):
-        part = self._flat[self._ptr[k]:self._ptr[k + 1]]
+        flat, ptr = self._arrays()
+        part = flat[ptr[k]:ptr[k + 1]]
         return (part if self._names is None else self._names[part]).tolist()
 
     def __len__(self):
-        return self._ptr.size - 1
+        return self._arrays()[1].size - 1
 
     def __getitem__(self, k):
         if self._list is not None:
@@ -102,6 +112,67 @@ class SetList(Sequence):
         return repr(self._lists())
 
 
+class ItemList(Sequence):
+    """A list of names (or ints) kept as an array or a range until it is read.
+
+    Behaves as the list it stands for; :meth:`tolist` builds it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = ItemList(np.array([2, 0]), np.array(["a", "b", "c"], dtype=object))
+    >>> s, len(s), s[0], s == ["c", "a"]
+    (['c', 'a'], 2, 'c', True)
+    """
+
+    __slots__ = ("_items", "_names", "_list")
+
+    def __init__(self, items, names=None):
+        self._items, self._names, self._list = items, names, None
+
+    def __getstate__(self):
+        return (self._items, self._names)
+
+    def __setstate__(self, state):
+        (self._items, self._names), self._list = state, None
+
+    def _plain(self, items):
+        # a part of the items as a list of names (or plain ints)
+        if self._names is not None:
+            items = self._names[np.asarray(items, dtype=np.intp)]
+        return items.tolist() if isinstance(items, np.ndarray) else list(items)
+
+    def _lists(self):
+        if self._list is None:
+            self._list = self._plain(self._items)
+        return self._list
+
+    def tolist(self):
+        """The items as a new list."""
+        return list(self._lists())
+
+    def __len__(self):
+        return len(self._items)
+
+    def __getitem__(self, k):
+        if self._list is None and isinstance(k, slice):
+            return self._plain(self._items[k])         # (a slice read alone)
+        return self._lists()[k]
+
+    def __iter__(self):
+        return iter(self._lists())
+
+    def __eq__(self, other):
+        if isinstance(other, (ItemList, list)):
+            return self._lists() == list(other)
+        return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(self._lists())
+
+
 @dataclass(frozen=True, repr=False)
 class GroupConsensusReport(Result):
     """Everything :func:`analyze` found, as plain data (``str``: a table;
@@ -112,14 +183,15 @@ class GroupConsensusReport(Result):
     ``algebraic_zero_counts`` the algebraic cross-check of small networks.
     Clusters and nodes appear by the user's names; ``final_state_groups`` and
     the ``"reaches"``, ``"exclusive"``, ``"roots"`` of ``reaches`` are
-    :class:`SetList` s, ``reaches["common"]`` a list.
+    :class:`SetList` s, ``reaches["common"]``, ``cluster_names`` and
+    ``cluster_sizes`` :class:`ItemList` s (lists built when read).
     """
 
     n_agents: int
     n_clusters: int
     n_edges: int
-    cluster_sizes: list
-    cluster_names: list
+    cluster_sizes: ItemList
+    cluster_names: ItemList
     weakly_connected: bool
     equitable: bool
     eep_violations: list
@@ -148,6 +220,8 @@ class GroupConsensusReport(Result):
     _repr_fields = ("n_agents", "n_clusters", "equitable", "consensusable")
 
     def _to_dict(self, d):
+        d["cluster_names"], d["cluster_sizes"] = (_as_lists(d[k]) for k in
+                                                  ("cluster_names", "cluster_sizes"))
         if d["reaches"] is not None:
             d["reaches"] = {k: _as_lists(v) for k, v in d["reaches"].items()}
         d["final_state_groups"] = _as_lists(d["final_state_groups"])
@@ -245,7 +319,7 @@ class GroupConsensusReport(Result):
             # many: the count, the sizes, and the largest ones
             sizes = (gs.sizes() if isinstance(gs, SetList)
                      else np.array([len(g) for g in gs]))
-            top = np.argsort(-sizes, kind="stable")[:SUMMARY_LARGEST]
+            top = _largest(sizes, SUMMARY_LARGEST)
             return (f"{len(gs)} sets of {sizes.min()} to {sizes.max()} clusters; largest: "
                     + " ".join(group(gs[i]) for i in top.tolist())
                     + " (all of them: report.write_groups(path) or to_json())")
@@ -320,7 +394,7 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         spectral_quantities = net.n_agents <= AUTO_DENSE_SIZE
     reasons = []
     by_index = getattr(net, "_by_index", False)    # named by their indices: no lookup
-    cname = list(range(net.n_clusters)) if by_index else _plain_names(net.cluster_names)
+    cname = range(net.n_clusters) if by_index else _plain_names(net.cluster_names)
     by_index = by_index or _is_range(cname)
     names = None if by_index else np.array(cname + [None], dtype=object)[:-1]
 
@@ -329,6 +403,10 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
 
     def all_named(sets):
         return SetList(*sets, names=names)
+
+    def sets_named(r, kind):
+        # the reach sets' arrays built when the report's set is first read
+        return SetList(names=names, source=lambda: r.sets(kind))
 
     equitable = net.is_equitable()
     violations, suggested = [], None
@@ -361,10 +439,10 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         fq, th1, th2 = fq_all, fg == fq_all, cst
         prop, cons = th1 == th2, th1
         r = net.reaches()
-        reach = {"reaches": all_named(r.sets("reaches")),
-                 "exclusive": all_named(r.sets("exclusive")),
-                 "common": all_named(r.sets("common"))[0],
-                 "roots": all_named(r.sets("roots"))}
+        reach = {"reaches": sets_named(r, "reaches"),
+                 "exclusive": sets_named(r, "exclusive"),
+                 "common": ItemList(r.sets("common")[0], names),
+                 "roots": sets_named(r, "roots")}
         no_root = _reaches_without_single_root(net, r)
         if cons:
             groups = all_named(final_states.final_state_groups(net, outputs="arrays",
@@ -396,8 +474,8 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reasons.append("G is not weakly connected (the paper assumes it is, Sec. II-C)")
     return GroupConsensusReport(
         n_agents=net.n_agents, n_clusters=net.n_clusters, n_edges=net.n_edges,
-        cluster_sizes=net.cluster_sizes.tolist(),
-        cluster_names=cname,
+        cluster_sizes=ItemList(net.cluster_sizes),
+        cluster_names=ItemList(cname),
         weakly_connected=weak, equitable=equitable,
         eep_violations=violations, suggested_clusters=suggested,
         spanning_forest_size=fg, quotient_spanning_forest_size=fq,
@@ -408,6 +486,19 @@ def analyze(net, *, spectral_quantities=None, zero_tol=None, suggest_refinement=
         reaches=reach, reaches_without_single_root=[p for p, _ in no_root],
         final_state_groups=groups, min_re_reduced=mre, lambda_underline=lam,
         group_bound=gb, pattern_bound=pb, spectral_method=method, reasons=reasons)
+
+
+def _largest(sizes, k):
+    """``np.argsort(-sizes, kind="stable")[:k]`` (the k largest, ties by
+    position) without sorting all of them."""
+    sizes = np.asarray(sizes)
+    n = sizes.size
+    if n <= k:
+        return np.argsort(-sizes, kind="stable")
+    t = np.partition(sizes, n - k)[n - k]              # the k-th largest
+    above = np.flatnonzero(sizes > t)                   # (fewer than k)
+    pick = np.sort(np.r_[above, np.flatnonzero(sizes == t)[:k - above.size]])
+    return pick[np.argsort(-sizes[pick], kind="stable")]
 
 
 def _is_range(names):
@@ -425,7 +516,7 @@ def _is_range(names):
 
 
 def _as_lists(sets):
-    return sets.tolist() if isinstance(sets, SetList) else sets
+    return sets.tolist() if isinstance(sets, (SetList, ItemList)) else sets
 
 
 def _plain_names(names):
@@ -473,16 +564,11 @@ _NAMES = {"laplacian": "L", "quotient": "L_G", "reduced": "L-hat"}
 def _reaches_without_single_root(net, r):
     """(p, k) for reaches whose exclusive block holds k != 1 root components of G."""
     n_comp, comp, is_src = topology.condensation(net)
-    R = r.membership
-    counts = np.diff(R.indptr)
-    block_of_cluster = np.full(net.n_clusters, -1, dtype=np.intp)
-    ex = np.flatnonzero(counts == 1)
-    block_of_cluster[ex] = R.indices[R.indptr[ex]]
     # one node of each source component of G: the clusters of a strong
     # component of G lie in one strong component of the quotient, one block
     node = np.empty(n_comp, dtype=np.intp)
     node[comp] = np.arange(comp.size)
-    owner = block_of_cluster[net.labels[node[is_src]]]
-    counts = np.bincount(owner[owner >= 0], minlength=r.n_reaches)
+    owner = r.cluster_blocks[net.labels[node[is_src]]]
+    counts = np.bincount(owner[owner < r.n_reaches], minlength=r.n_reaches)
     bad = np.flatnonzero(counts != 1)
     return list(zip(bad.tolist(), counts[bad].tolist()))

@@ -25,13 +25,13 @@ from .._progress import honours_progress
 from .._components import first_node_of, stable_order, unique_ints
 from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
-from .._results import Result, read_only
+from .._results import Result, read_only, readonly
 from .._routes import check_dense_size
 from .._tolerances import ROW_RTOL, SOLVE_RTOL
 from .._validation import check_bool, check_choice, check_network, check_progress, check_tol
 from ..exceptions import ConvergenceError, NotConsensusableError
 from . import topology
-from ._msolve import block_levels, msolve, topological_order
+from ._msolve import block_levels, diagonal_solve, msolve, topological_order
 
 __all__ = ["Reaches", "reaches", "final_state_factors", "final_state_matrix",
            "final_state_groups"]
@@ -132,8 +132,7 @@ class Reaches(Result):
             col = R.indices[R.indptr[ex]]
             return ex[stable_order(col)], \
                 np.r_[0, np.cumsum(np.bincount(col, minlength=m))]
-        C = sp.csc_array(R)
-        C.eliminate_zeros()
+        C = sp.csc_array(R)          # (R holds no explicit zeros)
         C.sort_indices()
         return C.indices, C.indptr
 
@@ -261,26 +260,36 @@ def _reach_levels(A, comp, first):
     # components it hears: one pass per level of the DAG (the quotient's
     # components, renumbered topologically if need be)
     nb = int(comp.max(initial=-1)) + 1
-    rows_A = np.repeat(np.arange(N), np.diff(A.indptr))
-    a, b = comp[A.indices], comp[rows_A]
-    lab = comp
-    if not np.all(a <= b):
-        nb, lab = topological_order(A)
-        a, b = lab[A.indices], lab[rows_A]
-    keep = a < b
+    n_in = np.diff(A.indptr)
+    a, b = comp[A.indices], np.repeat(comp, n_in)
+    keep = a != b
     a, b = a[keep], b[keep]
-    level = block_levels(A, lab, nb, edges=(a, b))
+    lab = comp
+    is_src = np.zeros(nb, dtype=bool)
+    is_src[comp[first]] = True
+    # every edge between blocks leaving a source: one level, edges in any order
+    one_level = bool(is_src[a].all())
+    if not one_level:
+        if not np.all(a < b):
+            nb, lab = topological_order(A)
+            a, b = lab[A.indices], np.repeat(lab, n_in)
+            keep = a < b
+            a, b = a[keep], b[keep]
+        level = block_levels(A, lab, nb, edges=(a, b))
     # each block's reaches, sorted, stored flat: block c's are
     # flat[pos[c]:pos[c] + cnt[c]]; level 0 (the sources) its own one
     cnt = np.zeros(nb, dtype=np.intp)
     pos = np.zeros(nb, dtype=np.intp)
     cnt[lab[first]] = 1
     pos[lab[first]] = np.arange(m)
-    flat, used = np.empty(max(2 * m, 16), dtype=np.intp), m
+    flat, used = np.empty(max(2 * m, m + a.size, 16), dtype=np.intp), m
     flat[:m] = np.arange(m)
-    by = stable_order(level[b])
-    a, b = a[by], b[by]
-    cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
+    if one_level:
+        cuts = np.array([0, a.size] if a.size else [0])
+    else:
+        by = stable_order(level[b])
+        a, b = a[by], b[by]
+        cuts = np.searchsorted(level[b], np.arange(1, level.max(initial=0) + 2))
     for lo, hi in zip(cuts[:-1].tolist(), cuts[1:].tolist()):
         ea, eb = a[lo:hi], b[lo:hi]
         k = cnt[ea]
@@ -302,8 +311,12 @@ def _reach_levels(A, comp, first):
         used += key.size
     k = cnt[lab]
     ptr = np.r_[0, np.cumsum(k)]
-    at = np.repeat(pos[lab] - ptr[:-1], k) + np.arange(int(ptr[-1]))
-    return sp.csr_array((np.ones(at.size, dtype=bool), flat[at], ptr), shape=(N, m))
+    start = pos[lab]
+    if np.array_equal(start, ptr[:-1]):
+        cols = flat[:ptr[-1]]          # the blocks' sets already in cluster order
+    else:
+        cols = flat[np.repeat(start - ptr[:-1], k) + np.arange(int(ptr[-1]))]
+    return sp.csr_array((np.ones(cols.size, dtype=bool), cols, ptr), shape=(N, m))
 
 
 def _reaches(net):
@@ -356,91 +369,120 @@ def _sparse_cluster_weights(net, progress=True):
     -L_FR H_R 1_p`` by Assumption 1; ``L_G,F`` is a nonsingular M-matrix,
     Lemma 7), solved through the block-triangular form of ``L_G,F``
     (:func:`gcons_control.graph._msolve.msolve`), each block for the reaches
-    that reach it only."""
-    _check_theorem3(net)
+    that reach it only (:func:`_common_rows`).  Read-only in place (this
+    module's own: no caller receives it, so no locked copy)."""
+    XF = _common_rows(net, progress)
     r = reaches(net)
     N, m = net.n_clusters, r.n_reaches
-    R = r.membership
-    counts = np.diff(R.indptr)
-    ex = np.flatnonzero(counts == 1)
-    reach_of = np.full(N, -1, dtype=np.intp)          # the reach of an exclusive cluster
-    reach_of[ex] = R.indices[R.indptr[ex]]
+    blk = r.cluster_blocks                  # the reach of an exclusive cluster, m on F
+    if XF is None:
+        return _private(sp.csr_array((np.ones(N), blk, np.arange(N + 1)), shape=(N, m)))
     F = r.sets("common")[0]
+    ex = np.flatnonzero(blk < m)
     # row i of U-bar: one entry (its reach) for an exclusive cluster, the
     # common part's entries for a cluster of F
+    f_ptr, f_col, f_val = XF.indptr, XF.indices, XF.data
     n_row = np.ones(N, dtype=np.intp)
-    if F.size:
-        f_ptr, f_col, f_val = _common_weights(net, R, F, reach_of, m, progress)
-        n_row[F] = np.diff(f_ptr)
+    n_row[F] = np.diff(f_ptr)
     ptr = np.r_[0, np.cumsum(n_row)]
     col = np.empty(ptr[-1], dtype=np.intp)
     val = np.empty(ptr[-1])
-    col[ptr[ex]], val[ptr[ex]] = reach_of[ex], 1.0
-    if F.size:
-        at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
-        col[at], val[at] = f_col, f_val
-    return read_only(sp.csr_array((val, col, ptr), shape=(N, m)))   # memoized per network
+    col[ptr[ex]], val[ptr[ex]] = blk[ex], 1.0
+    at = np.repeat(ptr[F] - f_ptr[:-1], np.diff(f_ptr)) + np.arange(f_ptr[-1])
+    col[at], val[at] = f_col, f_val
+    return _private(sp.csr_array((val, col, ptr), shape=(N, m)))
 
 
-def _common_weights(net, R, F, reach_of, m, progress):
+def _common_rows(net, progress):
+    """The rows of ``U-bar`` on the common part F (CSR, ``(|F|, m)``; None if
+    F is empty), memoized per network, read-only in place (this module's own)."""
+    check_progress(progress)
+
+    def build():
+        _check_theorem3(net)
+        r = reaches(net)
+        F = r.sets("common")[0]
+        if not F.size:
+            return None
+        m = r.n_reaches
+        f_ptr, f_col, f_val = _common_weights(net, r.membership, F, r.cluster_blocks, m,
+                                              progress)
+        return _private(sp.csr_array((f_val, f_col, f_ptr), shape=(F.size, m)))
+    return _memo.get(net, "common weights", build)
+
+
+def _private(X):
+    readonly(X.data, X.indices, X.indptr)
+    return X
+
+
+def _common_weights(net, R, F, blk, m, progress):
     """The rows of ``U-bar`` on the common part F, ``(ptr, col, val)`` (CSR
     arrays, columns sorted in each row): eq. (24b) solved for every reach
     but the one holding the most clusters of F, whose weight is 1 minus the
-    others where it reaches (rows of Pi sum to one, L_G 1 = 0)."""
+    others where it reaches (rows of Pi sum to one, L_G 1 = 0).  ``blk``:
+    the cluster blocks of eq. (20), the reach of an exclusive cluster, m on F."""
+    what = "Theorem 3 final states (L_G on the common part F)"
     A = net.csr.quotient_adjacency
-    N, nF = A.shape[0], F.size
-    at_F = np.full(N, -1, dtype=np.intp)
-    at_F[F] = np.arange(nF)
+    nF = F.size
     # the quotient's in-edges of F: L_G,F = diag(alpha 1) - alpha on F x F,
     # and -L_G,FR U_R = alpha_FR times the exclusive clusters' indicator
-    row, col, w = _rows_of(A, F)
-    inner = at_F[col] >= 0
+    col, w, cnt = _rows_of(A, F)
+    reach = blk[col]                            # m for a tail in F
+    inner = reach == m
     # (every cluster of F hears another one: no row of F is empty)
-    deg = np.add.reduceat(w, np.r_[0, np.cumsum(np.diff(A.indptr)[F])[:-1]])
+    f_ptr = np.r_[0, np.cumsum(cnt)]
+    deg = np.add.reduceat(w, f_ptr[:-1])
     diagonal = not inner.any()              # no edge inside F: L_G,F is diagonal
     if diagonal:
-        LF = sp.csr_array((deg, np.arange(nF), np.arange(nF + 1)), shape=(nF, nF))
+        # the right-hand sides in the reaches' columns; a diagonal L_G,F, a
+        # row scaling, keeps their pattern: the membership R on F (a cluster
+        # of F hears only exclusive ones), when every reach-edge is stored
+        rhs = sp.csr_array((np.array(w), reach, f_ptr), shape=(nF, m))   # (w may be A's own)
+        rhs.sum_duplicates()
+        rows = np.repeat(np.arange(nF), np.diff(rhs.indptr))
+        if rhs.nnz == int((R.indptr[F + 1] - R.indptr[F]).sum()):
+            r_row, r_col = rows, rhs.indices
+        else:
+            r_row, r_col = _rows_of(R, F, rows=True)
+        drop, has_drop = _dropped_reach(r_row, r_col, nF, m)
+        X = diagonal_solve(deg, rhs, what=what, rows=rows, share=True)
     else:
+        at_F = np.full(A.shape[0], -1, dtype=np.intp)
+        at_F[F] = np.arange(nF)
+        row = np.repeat(np.arange(nF), cnt)
         LF = sp.csr_array((np.r_[-w[inner], deg],
                            (np.r_[row[inner], np.arange(nF)],
                             np.r_[at_F[col[inner]], np.arange(nF)])), shape=(nF, nF))
-    r_row, r_col, _ = _rows_of(R, F)
-    drop = int(np.argmax(np.bincount(r_col, minlength=m)))
-    has_drop = np.zeros(nF, dtype=bool)
-    has_drop[r_row[r_col == drop]] = True
-    # the right-hand sides in the reaches' columns (the dropped one's empty:
-    # a column without entries is not solved for), except for a diagonal
-    # L_G,F, a row scaling, whose entries there are computed and replaced
-    outer = ~inner if diagonal else ~inner & (reach_of[col] != drop)
-    # (rows in order: the CSR form directly, each row's entries then summed)
-    rhs = sp.csr_array((w[outer], reach_of[col[outer]],
-                        np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
-                       shape=(nF, m))
-    rhs.sum_duplicates()
-    if diagonal:
-        components = None
-    else:
+        r_row, r_col = _rows_of(R, F, rows=True)
+        drop, has_drop = _dropped_reach(r_row, r_col, nF, m)
+        # the right-hand sides in the reaches' columns (the dropped one's
+        # empty: a column without entries is not solved for)
+        outer = ~inner & (reach != drop)
+        # (rows in order: the CSR form directly, each row's entries then summed)
+        rhs = sp.csr_array((w[outer], reach[outer],
+                            np.r_[0, np.cumsum(np.bincount(row[outer], minlength=nF))]),
+                           shape=(nF, m))
+        rhs.sum_duplicates()
         # F is a union of strong components of the quotient: theirs, renumbered
         qc = topology.quotient_condensation(net)
         comp_F = qc.labels[F]
         used = np.zeros(qc.n_components, dtype=bool)
         used[comp_F] = True
         components = (int(used.sum()), (np.cumsum(used) - 1)[comp_F])
-    X = msolve(LF, rhs, what="Theorem 3 final states (L_G on the common part F)",
-               progress=progress, components=components)
-    if not diagonal:
+        X = msolve(LF, rhs, what=what, progress=progress, components=components)
         # a run of blocks solved together for all its columns leaves rounding
         # (~eps) where a reach does not reach: the exact weights vanish off
-        # the reaches' membership (R on F without the dropped reach); a
-        # diagonal L_G,F keeps the pattern of the right-hand side, inside it
+        # the reaches' membership (R on F without the dropped reach)
         member = r_col != drop
         ptr = np.r_[0, np.cumsum(np.bincount(r_row[member], minlength=nF))]
         X = sp.csr_array(X.multiply(sp.csr_array(
             (np.ones(ptr[-1]), r_col[member], ptr), shape=(nF, m))))
-    X.eliminate_zeros()
-    X.sort_indices()
+        X.eliminate_zeros()
+        X.sort_indices()
     n_x = np.diff(X.indptr)
-    x_row = np.repeat(np.arange(nF), n_x)
+    # (a diagonal L_G,F: X on the right-hand sides' rows unless a weight underflowed)
+    x_row = rows if diagonal and X.indptr is rhs.indptr else np.repeat(np.arange(nF), n_x)
     x_col, x_val = X.indices, X.data.copy()
     at_drop = x_col == drop
     other = ~at_drop
@@ -450,7 +492,7 @@ def _common_weights(net, R, F, reach_of, m, progress):
     last = X.indptr[fix + 1] - 1
     x_val[last] = 1.0 - (tot[fix] - x_val[last])
     if diagonal:
-        # the dropped reach's entries in place: 1 minus the others
+        # the dropped reach's entries (computed) replaced: 1 minus the others
         x_val[at_drop] = 1.0 - tot[x_row[at_drop]]
         return X.indptr, x_col, x_val
     # the dropped reach's entry, 1 minus the others, in its place in the row
@@ -466,14 +508,34 @@ def _common_weights(net, R, F, reach_of, m, progress):
     return out_ptr, out_col, out_val
 
 
-def _rows_of(A, rows):
-    """The entries of the listed rows of the CSR ``A``: ``(row, col, value)``
-    arrays, ``row`` the position in ``rows`` (rows in order, each row's
-    entries in A's order)."""
-    lo = A.indptr[rows]
-    cnt = A.indptr[np.asarray(rows) + 1] - lo
-    at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
-    return np.repeat(np.arange(len(rows)), cnt), A.indices[at], A.data[at]
+def _dropped_reach(r_row, r_col, nF, m):
+    """The reach holding the most clusters of F (``r_row``, ``r_col``: the
+    membership on F), and which rows of F it holds."""
+    drop = int(np.argmax(np.bincount(r_col, minlength=m)))
+    has_drop = np.zeros(nF, dtype=bool)
+    has_drop[r_row[r_col == drop]] = True
+    return drop, has_drop
+
+
+def _rows_of(A, which, *, rows=False):
+    """The entries of the rows ``which`` (sorted, distinct) of the CSR ``A``,
+    rows in order, each row's entries in A's order: ``(col, value, count)``
+    arrays (``count`` the entries of each row); with ``rows=True`` ``(row,
+    col)``, ``row`` the position in ``which``."""
+    which = np.asarray(which)
+    if which.size and int(which[-1]) - int(which[0]) + 1 == which.size:
+        # a run of consecutive rows: their entries lie together
+        lo, hi = A.indptr[which[0]], A.indptr[which[-1] + 1]
+        cnt = np.diff(A.indptr[which[0]:which[-1] + 2])
+        col, val = A.indices[lo:hi], A.data[lo:hi]
+    else:
+        lo = A.indptr[which]
+        cnt = A.indptr[which + 1] - lo
+        at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+        col, val = A.indices[at], A.data[at]
+    if rows:
+        return np.repeat(np.arange(which.size), cnt), col
+    return col, val, cnt
 
 
 def _cluster_weights(net, progress=True):
@@ -725,37 +787,40 @@ def final_state_groups(net, *, group_tol=None, outputs="tuples", progress=True):
 def _group_sets(net, group_tol, progress):
     """The groups of :func:`final_state_groups` as arrays ``(flat, offsets)``
     (:func:`gcons_control._grouping.sets_from_labels`)."""
-    Ub = _weights(net, progress)
+    XF = _common_rows(net, progress)
 
     def build():
-        top = float(np.abs(Ub.data).max(initial=0.0))
-        lab = _group_labels(Ub, reaches(net).membership, group_tol * top)
+        r = reaches(net)
+        # the largest weight: 1 on the exclusive parts (every root's), or on F
+        top = 1.0 if net.n_clusters else 0.0
+        if XF is not None:
+            top = max(top, float(np.abs(XF.data).max(initial=0.0)))
+        lab = _group_labels(XF, r.cluster_blocks, r.n_reaches, group_tol * top,
+                            lambda: _weights(net, progress))
         return tuple(read_only(a) for a in sets_from_labels(lab))
     return _memo.get(net, ("group sets", group_tol), build)
 
 
-def _group_labels(Ub, R, atol):
+def _group_labels(XF, blk, m, atol, weights):
     """Single-linkage labels of the rows of ``U-bar`` within ``atol`` in the
-    inf-norm (:func:`gcons_control._grouping.close_labels`'s rule).
+    inf-norm (:func:`gcons_control._grouping.close_labels`'s rule); ``XF``:
+    its rows on F (None if F is empty), ``blk`` the cluster blocks (the reach
+    of an exclusive cluster, m on F), ``weights()`` gives ``U-bar``.
 
-    The row of a cluster in one reach only (``R``, the membership) is exactly
-    ``e_p``; for ``atol < 1/2`` two such rows are linked iff they share p, and
+    The row of a cluster in one reach only is exactly ``e_p``; for ``atol < 1/2`` two such rows are linked iff they share p, and
     a row ``x`` of the common part is within ``atol`` of ``e_p`` only for p
     its largest entry, at distance ``max(|1 - x_p|, max_{q != p} |x_q|)``.
     So only the common part's rows go through ``close_labels``; each
     exclusive part is one label, joined to the common rows near its ``e_p``.
     """
-    N, m = Ub.shape
-    counts = np.diff(R.indptr)
-    ex = counts == 1
     if not atol < 0.5:
-        return close_labels(Ub, atol)
-    lab = np.empty(N, dtype=np.intp)
-    lab[ex] = R.indices[R.indptr[:-1][ex]]            # label p for the clusters of V_p
-    F = np.flatnonzero(~ex)
-    if not F.size:
+        return close_labels(weights(), atol)
+    lab = np.array(blk, dtype=np.intp)                # label p for the clusters of V_p
+    if XF is None:
         return lab
-    X = sp.csr_array(Ub[F])
+    ex = lab < m
+    F = np.flatnonzero(~ex)
+    X = XF
     labF = close_labels(X, atol)
     if not X.data.max(initial=-np.inf) >= 1.0 - atol:
         # no common row within atol of any e_p (that needs x_p >= 1 - atol)

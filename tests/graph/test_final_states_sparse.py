@@ -433,3 +433,241 @@ def test_rows_alone_settled_first_equal_single_linkage_brute_force():
         from gcons_control._grouping import close_labels, groups_from_labels
         lab = close_labels(sp.csr_array(X), atol)
         assert groups_from_labels(lab) == ref
+
+
+@pytest.mark.parametrize("kind", ["few", "many", "sparse values", "negative", "float"])
+def test_sets_from_labels_brute_force(kind):
+    # each label's items, sorted, sets ordered by their smallest item:
+    # against a dictionary, for labels 0..G-1 with many repeats, large
+    # sparse label values, negative and non-integer labels
+    from gcons_control._grouping import sets_from_labels
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 2, 7, 60, 400):
+        lab = {"few": lambda: rng.integers(0, 3, n),
+               "many": lambda: rng.integers(0, max(n, 1), n),
+               "sparse values": lambda: rng.integers(0, 10**9, n) * rng.integers(0, 2, n),
+               "negative": lambda: rng.integers(-4, 4, n),
+               "float": lambda: rng.choice([0.5, -1.0, 2.0, 7.25], n)}[kind]()
+        by = {}
+        for i, x in enumerate(lab.tolist()):
+            by.setdefault(x, []).append(i)
+        ref = sorted(by.values())
+        flat, ptr = sets_from_labels(lab)
+        assert [flat[a:b].tolist() for a, b in zip(ptr[:-1], ptr[1:])] == ref
+
+
+@pytest.mark.parametrize("radius", [0.0, 1e-3, 0.05, 0.3, 2.0])
+def test_sorted_window_pairs_brute_force(radius):
+    # every pair i < j of sorted values with ps[j] <= ps[i] + radius, once
+    from gcons_control._grouping import _sorted_window_pairs
+    rng = np.random.default_rng(4)
+    for n in (0, 1, 5, 80):
+        ps = np.sort(np.round(rng.standard_normal(n), 1))
+        got = _sorted_window_pairs(ps, radius)
+        ref = {(i, j) for i in range(n) for j in range(i + 1, n) if ps[j] <= ps[i] + radius}
+        assert len(got) == len(ref) and set(map(tuple, got.tolist())) == ref
+
+
+@pytest.mark.parametrize("shape", ["one level", "one level, blocks", "levels", "no edge"])
+def test_reach_levels_equal_networkx_descendants(shape):
+    # R[i, p]: cluster i reachable from the p-th source component of the
+    # quotient (numbered by their smallest cluster), against networkx's
+    # descendants; every edge from a source (one level, with and without
+    # strongly connected blocks of several clusters), edges between
+    # followers too (several levels), no edge at all
+    from gcons_control._components import first_node_of, strong_components
+    from gcons_control.graph.topology import source_components
+    rng = np.random.default_rng(6)
+    for trial in range(8):
+        N = 30
+        src = rng.permutation(N)[:6]
+        A = np.zeros((N, N))
+        if shape != "no edge":
+            for i in np.setdiff1d(np.arange(N), src):
+                A[i, rng.choice(src, rng.integers(1, 3), replace=False)] = 1.0
+        if shape == "one level, blocks":
+            fol = np.setdiff1d(np.arange(N), src)
+            for i, j in rng.choice(fol, (4, 2)):
+                A[i, j] = A[j, i] = 1.0
+            for i, j in rng.choice(src, (2, 2)):
+                A[i, j] = A[j, i] = 1.0
+        if shape == "levels":
+            fol = np.setdiff1d(np.arange(N), src)
+            for i, j in rng.choice(fol, (12, 2)):
+                A[max(i, j), min(i, j)] = 1.0
+        np.fill_diagonal(A, 0.0)
+        A = sp.csr_array(A)
+        n, comp = strong_components(A)
+        sources = np.flatnonzero(source_components(A, comp, n))
+        first = first_node_of(comp, sources)
+        rank = np.argsort(first, kind="stable")
+        sources, first = sources[rank], first[rank]
+        G = nx.DiGraph()
+        G.add_nodes_from(range(N))
+        G.add_edges_from(zip(*np.nonzero(A.toarray().T)))       # A[l, k]: k -> l
+        ref = np.zeros((N, first.size), dtype=bool)
+        for p, v in enumerate(first.tolist()):
+            ref[list(nx.descendants(G, v) | {v}), p] = True
+        R = final_states._reach_levels(A, comp, first)
+        np.testing.assert_array_equal(R.toarray(), ref)
+        assert R.has_canonical_format
+
+
+def test_crowded_rows_single_linkage_brute_force():
+    # rows a few atol apart in every direction (all of them candidates of the
+    # projection window, many more pairs than rows), a few within atol: the
+    # labels give networkx's components of the pairs within atol (inf-norm)
+    from gcons_control._grouping import close_labels, groups_from_labels
+    rng = np.random.default_rng(10)
+    atol = 1e-9
+    for trial in range(4):
+        base = rng.uniform(0.2, 0.6, 3)
+        X = base + rng.integers(0, 4, (150, 3)) * 1.5e-9
+        X[rng.integers(0, 150, 10)] += rng.choice([0.0, 0.4e-9], (10, 1))
+        G = nx.Graph()
+        G.add_nodes_from(range(150))
+        d = np.abs(X[:, None, :] - X[None, :, :]).max(axis=2)
+        G.add_edges_from(zip(*np.nonzero(d <= atol)))
+        ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+        assert groups_from_labels(close_labels(sp.csr_array(X), atol)) == ref
+
+
+@pytest.mark.parametrize("first", ["pickle", "len", "item", "sizes", "iter"])
+def test_report_reach_sets_read_in_any_order(first):
+    # the report's reach sets, whatever is read of them first (or pickled
+    # before any is read): the reaches of a network of pairs by construction,
+    # root p alone, each follower in the reaches of the two roots it hears
+    import pickle
+    W, lab, follow = pairs_network(5, 7, seed=8)
+    rep = analyze(ClusteredNetwork(W, lab, convention="in"), progress=False)
+    ref = [[p] + [5 + k for k, (a, b, _) in enumerate(follow) if p in (a, b)]
+           for p in range(5)]
+    s = rep.reaches["reaches"]
+    if first == "pickle":
+        s = pickle.loads(pickle.dumps(rep)).reaches["reaches"]
+    elif first == "len":
+        assert len(s) == 5
+    elif first == "item":
+        assert s[2] == ref[2] and s[-1] == ref[-1]
+    elif first == "sizes":
+        assert s.sizes().tolist() == [len(x) for x in ref]
+    else:
+        assert list(s) == ref
+    assert s == ref and s.tolist() == ref
+    assert rep.reaches["exclusive"] == [[p] for p in range(5)]
+    assert rep.reaches["roots"] == [[p] for p in range(5)]
+    assert rep.reaches["common"] == list(range(5, 12))
+
+
+def test_report_item_lists_behave_as_lists():
+    # cluster names, sizes and the common part, by name and by index:
+    # against the lists written out from the construction
+    import json
+    import pickle
+    W, lab, follow = pairs_network(4, 6, seed=2)
+    names = [f"c{k}" for k in range(10)]
+    for net, ref_names in ((ClusteredNetwork(W, lab, convention="in"), list(range(10))),
+                           (ClusteredNetwork(W, lab, cluster_names=names, convention="in"),
+                            names)):
+        rep = analyze(net, progress=False)
+        for got, ref in ((rep.cluster_names, ref_names), (rep.cluster_sizes, [2] * 10),
+                         (rep.reaches["common"], ref_names[4:])):
+            assert got == ref and ref == got and got != ref[:-1] and got != tuple(ref)
+            assert len(got) == len(ref) and got[0] == ref[0] and got[1:3] == ref[1:3]
+            assert list(got) == ref and got.tolist() == ref and repr(got) == repr(ref)
+            assert ref[-1] in got and got.index(ref[-1]) == ref.index(ref[-1])
+            with pytest.raises(IndexError):
+                got[len(ref)]
+            assert pickle.loads(pickle.dumps(got)) == ref
+        d = rep.to_dict()
+        assert d["cluster_names"] == ref_names and type(d["cluster_names"]) is list
+        assert type(d["cluster_sizes"]) is list and type(d["reaches"]["common"]) is list
+        assert json.loads(rep.to_json())["reaches"]["common"] == ref_names[4:]
+
+
+def test_largest_sets_are_the_stable_sort_of_sizes():
+    # the report's largest sets: the first k of a stable sort by decreasing
+    # size (ties by position), for sizes with many ties and without
+    from gcons_control.graph.analysis import _largest
+    rng = np.random.default_rng(11)
+    for n in (0, 1, 3, 5, 6, 40, 500):
+        for hi in (1, 2, 4, 1000):
+            sizes = rng.integers(1, hi + 1, n)
+            for k in (1, 5):
+                np.testing.assert_array_equal(_largest(sizes, k),
+                                              np.argsort(-sizes, kind="stable")[:k])
+
+
+@pytest.mark.parametrize("cut", [slice(None, 3), slice(2, None), slice(None, None, -2),
+                                 slice(-3, -1), slice(5, 2)])
+def test_report_item_list_slices_read_first(cut):
+    # a slice read before anything else of the list: the list's own slice
+    W, lab, _ = pairs_network(4, 6, seed=2)
+    names = [f"c{k}" for k in range(10)]
+    for kw, ref_names in (({}, list(range(10))), ({"cluster_names": names}, names)):
+        net = ClusteredNetwork(W, lab, convention="in", **kw)
+        for get, ref in ((lambda rep: rep.cluster_names, ref_names),
+                         (lambda rep: rep.cluster_sizes, [2] * 10),
+                         (lambda rep: rep.reaches["common"], ref_names[4:])):
+            got = get(analyze(net, progress=False))[cut]
+            assert got == ref[cut] and type(got) is list
+            assert all(type(a) is type(b) for a, b in zip(got, ref[cut]))
+
+
+def test_rows_of_equal_the_dense_rows():
+    # the entries of sorted distinct rows (consecutive or not) of a CSR
+    # matrix: against its dense rows, read left to right
+    rng = np.random.default_rng(12)
+    A = sp.csr_array(sp.random(30, 12, density=0.3, random_state=4))
+    D = A.toarray()
+    for which in (np.arange(30), np.arange(7, 19), np.array([3]), np.array([], dtype=np.intp),
+                  np.sort(rng.choice(30, 11, replace=False))):
+        col, val, cnt = final_states._rows_of(A, which)
+        row, col2 = final_states._rows_of(A, which, rows=True)
+        ref = [(i, j, D[r, j]) for i, r in enumerate(which.tolist()) for j in np.flatnonzero(D[r])]
+        assert list(zip(row.tolist(), col.tolist(), val.tolist())) == ref
+        np.testing.assert_array_equal(col2, col)
+        assert cnt.tolist() == [np.count_nonzero(D[r]) for r in which.tolist()]
+
+
+def test_group_close_on_non_canonical_sparse_rows():
+    # the same rows stored with duplicates, unsorted columns and explicit
+    # zeros: networkx's components of the pairs within atol of the dense rows
+    rng = np.random.default_rng(13)
+    base = np.round(rng.uniform(0, 1, (6, 5)) * (rng.uniform(0, 1, (6, 5)) < 0.5), 3)
+    X = base[rng.integers(0, 6, 40)] + rng.choice([0.0, 0.5e-9, 3e-9], (40, 1))
+    X[X < 0.01] = 0.0
+    r, c = np.nonzero(X)
+    v = X[r, c]
+    half = v / 2
+    rows = np.r_[r, r, r[:5]]
+    cols = np.r_[c, c, c[:5]]
+    vals = np.r_[half, v - half, np.zeros(5)]           # duplicates summing to v, zeros
+    # stored as they come: rows in order, columns unsorted, repeated, zeros
+    perm = np.lexsort((rng.permutation(rows.size), rows))
+    Y = sp.csr_array((vals[perm], cols[perm],
+                      np.r_[0, np.cumsum(np.bincount(rows, minlength=40))]), shape=X.shape)
+    assert not Y.has_canonical_format and not Y.data.all()
+    atol = 1e-9
+    G = nx.Graph()
+    G.add_nodes_from(range(40))
+    d = np.abs(X[:, None, :] - X[None, :, :]).max(axis=2)
+    G.add_edges_from(zip(*np.nonzero(d <= atol)))
+    ref = tuple(sorted(tuple(sorted(comp)) for comp in nx.connected_components(G)))
+    kept = [a.copy() for a in (Y.data, Y.indices, Y.indptr)]
+    assert group_close(Y, atol) == ref
+    assert all(np.array_equal(a, b) for a, b in zip(kept, (Y.data, Y.indices, Y.indptr)))
+    assert group_close(sp.coo_array((vals, (rows, cols)), shape=X.shape), atol) == ref
+
+
+def test_msolve_diagonal_non_canonical_rhs_left_untouched():
+    # a right-hand side with repeated, unsorted entries: the solve of the
+    # summed entries (numpy's division), the caller's arrays unchanged
+    d = np.array([2.0, 4.0, 0.5])
+    B = sp.csr_array((np.array([1.0, 3.0, 2.0, -1.0]), np.array([1, 0, 1, 0]),
+                      np.array([0, 3, 3, 4])), shape=(3, 2))
+    kept = [a.copy() for a in (B.data, B.indices, B.indptr)]
+    X = _msolve.msolve(sp.csr_array(sp.diags_array(d)), B, progress=False)
+    # row 0: columns 1 + 2 and 3 over 2; row 2: -1 over 0.5
+    np.testing.assert_allclose(X.toarray(), [[1.5, 1.5], [0.0, 0.0], [-2.0, 0.0]])
+    assert all(np.array_equal(a, b) for a, b in zip(kept, (B.data, B.indices, B.indptr)))
