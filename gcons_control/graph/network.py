@@ -98,6 +98,10 @@ class SparseMatrices(_LockedOnUnpickle):
         self._sizes = sizes
         self._order = order
 
+    def computed(self, name):
+        """Whether the matrix (or the pairs) ``name`` has been computed."""
+        return name in self.__dict__
+
     @cached_property
     def in_degree(self):
         return read_only(self.adjacency @ np.ones(self.adjacency.shape[0]))

@@ -145,7 +145,43 @@ def condensation(net):
     >>> c.n_components, int(c.is_source.sum())
     (2, 1)
     """
-    return _memo.get(net, "G", lambda: _condense(net.csr.adjacency))
+    return _memo.get(net, "G", lambda: _condense_clustered(net))
+
+
+def _condense_clustered(net):
+    # G's sources from the cluster pairs (i, j) with an edge C_j -> C_i, once
+    # the Assumption 1 check has found them: a pair between two clusters each
+    # inside one component carries only edges between those two; only the
+    # rows of the other clusters' targets are read edge by edge
+    W = net.csr.adjacency
+    if not net.csr.computed("pair_in_weights"):
+        return _condense(W)
+    n, comp = strong_components(W)
+    lo, hi = _memo.get(net, "cluster components", lambda: _cluster_components(net, comp))
+    spanned = lo == hi                               # inside one component
+    gi, gj = net.csr.pair_in_weights[:2]
+    inside = spanned[gi] & spanned[gj]
+    check = ~spanned
+    check[gi[~inside]] = True
+    nodes = np.flatnonzero(check[net.labels])
+    if nodes.size > W.shape[0] // 2:
+        return Condensation(n, read_only(comp), read_only(source_components(W, comp, n)))
+    has_in = np.zeros(n, dtype=bool)
+    cross = inside & (lo[gi] != lo[gj])
+    has_in[lo[gi[cross]]] = True
+    if nodes.size:
+        ptr = W.indptr
+        counts = ptr[nodes + 1] - ptr[nodes]
+        at = (np.repeat(ptr[nodes] - np.r_[0, np.cumsum(counts)[:-1]], counts)
+              + np.arange(counts.sum()))
+        head = np.repeat(comp[nodes], counts)
+        has_in[head[comp[W.indices[at]] != head]] = True
+    return Condensation(n, read_only(comp), read_only(~has_in))
+
+
+def _cluster_components(net, comp):
+    """The smallest and largest component of each cluster's nodes."""
+    return run_extremes(comp[net.cluster_order], net.cluster_offsets[:-1])
 
 
 def quotient_condensation(net):
@@ -192,10 +228,9 @@ def _unspanned(net):
     n_comp, comp, is_src = condensation(net)
     if is_src.sum() == 1:
         return ()          # one source component reaches every node
-    N, off, order, lab = net.n_clusters, net.cluster_offsets, net.cluster_order, net.labels
-    starts = off[:-1]
+    N, order, lab = net.n_clusters, net.cluster_order, net.labels
     comp_by_pos = comp[order]
-    lowest, highest = run_extremes(comp_by_pos, starts)
+    lowest, highest = _memo.get(net, "cluster components", lambda: _cluster_components(net, comp))
     spanned = lowest == highest                      # inside one component
     if spanned.all():
         return ()

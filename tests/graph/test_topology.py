@@ -288,3 +288,60 @@ def test_groups_from_labels_any_label_order(seed):
     assert groups_from_labels(lab) == ref
     flat, ptr = sets_from_labels(lab)
     assert tuple(tuple(flat[a:b].tolist()) for a, b in zip(ptr[:-1], ptr[1:])) == ref
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_condensation_from_cluster_pairs_equals_networkx(seed, monkeypatch):
+    # clusters that are directed rings (inside one component) and clusters of
+    # scattered edges, nodes shuffled: once the Assumption 1 check has found
+    # the cluster pairs, G's sources are read from them and the rows they
+    # cannot decide (no edge-by-edge pass over all of G); networkx's
+    # condensation of the edges k -> l is the reference
+    import networkx as nx
+
+    rng = np.random.default_rng(40 + seed)
+    N, c = 60, 4
+    n = N * c
+    perm = rng.permutation(n)
+    members = perm.reshape(N, c)
+    rows, cols = [], []
+    for i in range(N):
+        m = members[i]
+        if rng.random() < 0.75:
+            rows += m.tolist()
+            cols += np.roll(m, 1).tolist()                  # ring: m[k-1] -> m[k]
+        else:
+            pick = rng.random((c, c)) < 0.3
+            np.fill_diagonal(pick, False)
+            r, k = np.nonzero(pick)
+            rows += m[r].tolist()
+            cols += m[k].tolist()
+    extra = rng.integers(0, n, size=(int(n * (0.3 + 0.2 * seed)), 2))
+    extra = extra[extra[:, 0] != extra[:, 1]]
+    rows += extra[:, 0].tolist()
+    cols += extra[:, 1].tolist()
+    W = sp.csr_array((rng.uniform(0.5, 1.5, len(rows)), (rows, cols)), shape=(n, n))
+    labels = np.empty(n, dtype=np.intp)
+    labels[members] = np.arange(N)[:, None]
+    net = ClusteredNetwork(W, labels.tolist())
+    net.is_equitable()                                          # the pairs
+    assert net.csr.computed("pair_in_weights")
+
+    def no_full_pass(*args, **kwargs):
+        raise AssertionError("G's edges read one by one")
+    monkeypatch.setattr(topology, "source_components", no_full_pass)
+    c_net = topology.condensation(net)
+
+    G = nx.DiGraph()
+    G.add_nodes_from(range(n))
+    r, k = net.csr.adjacency.nonzero()
+    G.add_edges_from(zip(k.tolist(), r.tolist()))               # W[l, k]: k -> l
+    C = nx.condensation(G)
+    assert c_net.n_components == C.number_of_nodes()
+    parts = sorted(sorted(np.flatnonzero(c_net.labels == q).tolist())
+                   for q in range(c_net.n_components))
+    assert parts == sorted(sorted(C.nodes[q]["members"]) for q in C)
+    ref = sorted(sorted(C.nodes[q]["members"]) for q in C if C.in_degree(q) == 0)
+    mine = sorted(sorted(np.flatnonzero(c_net.labels == q).tolist())
+                  for q in np.flatnonzero(c_net.is_source))
+    assert mine == ref
