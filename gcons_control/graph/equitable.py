@@ -54,10 +54,12 @@ def indicator(labels, n_clusters):
     return sp.csr_array((np.ones(n), (np.arange(n), labels)), shape=(n, n_clusters))
 
 
-def cluster_in_weights(W, labels, n_clusters, *, sorted_labels=False):
+def cluster_in_weights(W, labels, n_clusters, *, sorted_labels=False, run_length=0):
     """``M[l, j] = sum_{k in C_j} w_lk`` as a canonical ``csr_array``, sharing
     ``W``'s values and row pointers when no two columns of a row are in one
-    cluster (``sorted_labels``: the labels are known to be nondecreasing)."""
+    cluster (``sorted_labels``: the labels are known to be nondecreasing;
+    ``run_length`` c: known to be ``arange(L) // c``, clusters of c nodes in
+    node order)."""
     # no product: row l of W with each column k relabelled to its cluster,
     # the entries of one (l, j) summed (a per-row sort, O(E log d) for rows
     # of d entries; none for nondecreasing labels), on copies of W's buffers
@@ -66,7 +68,17 @@ def cluster_in_weights(W, labels, n_clusters, *, sorted_labels=False):
     if not W.has_canonical_format:
         W = W.copy()
         W.sum_duplicates()
-    cols = np.asarray(labels).astype(W.indices.dtype, copy=False)[W.indices]
+    c = int(run_length)
+    if c:
+        # node k in cluster k // c: a division streams where a gather jumps
+        idx = W.indices
+        if c & (c - 1) == 0:
+            cols = np.right_shift(idx, idx.dtype.type(c.bit_length() - 1))
+        else:
+            cols = np.floor_divide(idx, idx.dtype.type(c))
+        sorted_labels = True
+    else:
+        cols = np.asarray(labels).astype(W.indices.dtype, copy=False)[W.indices]
     shape = (W.shape[0], int(n_clusters))
     M = sp.csr_array((W.data, cols, W.indptr), shape=shape)
     if sorted_labels:

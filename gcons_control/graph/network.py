@@ -123,8 +123,10 @@ class SparseMatrices(_LockedOnUnpickle):
         # on a private M (not kept: the pairs are what the checks need); nodes
         # cluster by cluster have nondecreasing labels
         in_order = equitable.is_identity(self._order)
-        M = cluster_in_weights(self.adjacency, self._labels, self._sizes.size,
-                               sorted_labels=in_order)
+        sizes = self._sizes
+        one_size = in_order and sizes.size and sizes.min() == sizes.max()
+        M = cluster_in_weights(self.adjacency, self._labels, sizes.size, sorted_labels=in_order,
+                               run_length=int(sizes[0]) if one_size else 0)
         return tuple(read_only(a) for a in equitable.pair_in_weights(
             M, self._labels, self._order, self._sizes, overwrite=True, in_order=in_order))
 

@@ -922,6 +922,31 @@ def test_cluster_in_weights_equals_dense_product(seed):
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.parametrize("c", [1, 2, 3, 4, 8, 10])
+def test_cluster_in_weights_of_equal_clusters_in_order(c):
+    # clusters of c nodes in node order (node k in cluster k // c, read by a
+    # division or a shift): the dense product W H, and the network's pairs
+    # equal to those of the same network with its nodes shuffled
+    rng = np.random.default_rng(c)
+    N = 12
+    n = N * c
+    labels = np.arange(n) // c
+    W = sp.random_array((n, n), density=0.2, random_state=rng, format="csr")
+    W.setdiag(0)
+    W.eliminate_zeros()
+    H = np.zeros((n, N))
+    H[np.arange(n), labels] = 1.0
+    M = equitable.cluster_in_weights(W, labels, N, sorted_labels=True, run_length=c)
+    assert M.has_canonical_format
+    np.testing.assert_allclose(M.toarray(), W.toarray() @ H, rtol=1e-14, atol=0)
+    net = ClusteredNetwork(W, labels, allow_trivial=True)
+    p = rng.permutation(n)
+    shuffled = ClusteredNetwork(W[p][:, p], labels[p], allow_trivial=True)
+    assert not equitable.is_identity(shuffled.cluster_order)
+    for a, b in zip(net.csr.pair_in_weights, shuffled.csr.pair_in_weights):
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=0)
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_pair_extremes_equal_brute_force(seed):
     # smallest and largest in-weight per pair (i, j != i) against loops over
