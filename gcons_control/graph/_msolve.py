@@ -229,8 +229,17 @@ def _segments(M, direct_block, components=None):
     cut = np.flatnonzero(big | np.r_[True, big[:-1]])
     lo = bounds[cut]
     hi = np.r_[lo[1:], M.shape[0]]
-    Mp = M if in_order else sp.csr_array(M[order][:, order])
+    Mp = M if in_order else _permuted(M, order)
     return order, Mp, list(zip(lo.tolist(), hi.tolist(), big[cut].tolist()))
+
+
+def _permuted(M, order):
+    """``M[order][:, order]`` (CSR): the rows gathered, their columns renumbered
+    in place (each row's entries in ``M``'s order, as the fancy index keeps them)."""
+    inv = np.empty(M.shape[0], dtype=M.indices.dtype)
+    inv[order] = np.arange(M.shape[0], dtype=M.indices.dtype)
+    R = sp.csr_array(M[order])
+    return sp.csr_array((R.data, inv[R.indices], R.indptr), shape=M.shape)
 
 
 def _block_rows(Mp, lo, hi):
