@@ -274,13 +274,23 @@ def _close_labels_sparse(points, atol, norm):
     if n == 0 or X.shape[1] == 0:
         return np.zeros(n, dtype=np.intp)
     # the difference of two rows has at most 2 k nonzeros (k the most in a
-    # row), so |u . (x - y)| <= 2 k max|u| ||x - y||_inf: a projection with
-    # entries of order one keeps distinct sparse rows apart in any dimension
-    # (the dense rule's ||u||_1 = 1 would crowd them in a window of many)
+    # row), so |u . (x - y)| <= (the sum of the 2 k largest |u_c|) ||x - y||_inf
+    # (<= ||x - y||_2): a projection with entries of order one keeps distinct
+    # sparse rows apart in any dimension (the dense rule's ||u||_1 = 1 would
+    # crowd them in a window of many)
     k = int(np.diff(X.indptr).max(initial=0))
     rng = np.random.default_rng(0x5EED)
     u = rng.uniform(-1.0, 1.0, X.shape[1])
     proj = X @ u
+    # (plus the rounding of two computed projections, each a sum of k terms
+    # of size at most max|x|)
+    slack = 4 * k * k * EPS * float(np.abs(X.data).max(initial=0.0))
+
+    def radius(v):
+        a = np.abs(v)
+        if a.size > 2 * k:
+            a = np.partition(a, a.size - 2 * k)[a.size - 2 * k:] if k else a[:0]
+        return float(a.sum()) * atol + slack
     order = np.argsort(proj)             # (ties: in any order)
     p = proj[order]
     # identical rows have identical projections: neighbours in this order
@@ -294,12 +304,13 @@ def _close_labels_sparse(points, atol, norm):
         new[t + 1] = ~_equal_rows(X, order[t], order[t + 1])
     rep = np.flatnonzero(new)                    # distinct rows, by projection
     rid = np.cumsum(new) - 1                     # each sorted row's among them
-    cand = _sorted_window_pairs(p[rep], 2 * k * atol)
+    cand = _sorted_window_pairs(p[rep], radius(u))
     if cand.shape[0] > rep.size:
         # rows crowding in this projection: a second one, the same necessary
         # bound, leaves the few pairs to compare entry by entry
-        q = (X @ rng.uniform(-1.0, 1.0, X.shape[1]))[order[rep]]
-        cand = cand[np.abs(q[cand[:, 0]] - q[cand[:, 1]]) <= 2 * k * atol]
+        u2 = rng.uniform(-1.0, 1.0, X.shape[1])
+        q = (X @ u2)[order[rep]]
+        cand = cand[np.abs(q[cand[:, 0]] - q[cand[:, 1]]) <= radius(u2)]
     if cand.size:
         D = sp.csr_array(X[order[rep[cand[:, 0]]]] - X[order[rep[cand[:, 1]]]])
         a = np.abs(D.data) if norm == "inf" else D.data * D.data

@@ -65,7 +65,11 @@ def _backward_error(M, x, b, norm_M):
 
 
 def _inf_norm(M):
-    return float(abs(M).sum(axis=1).max(initial=0.0)) if M.shape[0] else 0.0
+    # (the row sums of |M| as scipy's ``abs(M).sum(axis=1)`` adds them)
+    has = np.flatnonzero(np.diff(M.indptr))
+    if not has.size:
+        return 0.0
+    return float(np.add.reduceat(np.abs(M.data), M.indptr[has]).max(initial=0.0))
 
 
 def _direct(A, B):
@@ -243,11 +247,24 @@ def _permuted(M, order):
 
 
 def _block_rows(Mp, lo, hi):
-    """Rows ``lo:hi`` of ``Mp`` and their diagonal block (``Mp`` itself for all of it)."""
+    """``(left, A)``: the entries of rows ``lo:hi`` of the block lower
+    triangular ``Mp`` left of column ``lo`` (``(hi - lo, lo)``, None if ``lo``
+    is 0) and their diagonal block (``Mp`` itself for all of it), each row's
+    entries in ``Mp``'s order, as its slices would hold them."""
     if lo == 0 and hi == Mp.shape[0]:
-        return Mp, Mp
-    rows = Mp[lo:hi]
-    return rows, sp.csr_array(rows[:, lo:hi])
+        return None, Mp
+    a, b = int(Mp.indptr[lo]), int(Mp.indptr[hi])
+    ptr = Mp.indptr[lo:hi + 1] - a
+    col, val = Mp.indices[a:b], Mp.data[a:b]
+    if lo == 0:
+        return None, sp.csr_array((val.copy(), col.copy(), ptr), shape=(hi, hi))
+    inside = col >= lo                 # (no column at or past hi: lower triangular)
+    n_in = np.r_[0, np.cumsum(inside)]
+    ptr_in = n_in[ptr]
+    A = sp.csr_array((val[inside], col[inside] - lo, ptr_in), shape=(hi - lo, hi - lo))
+    out = ~inside
+    left = sp.csr_array((val[out], col[out], ptr - ptr_in), shape=(hi - lo, lo))
+    return left, A
 
 
 def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True,
@@ -288,10 +305,10 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     Xp = np.zeros_like(B2)
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows, A = _block_rows(Mp, lo, hi)
+            left, A = _block_rows(Mp, lo, hi)
             rhs = Bp[lo:hi]
             if lo:
-                rhs = rhs - rows[:, :lo] @ Xp[:lo]
+                rhs = rhs - left @ Xp[:lo]
             if is_big:
                 x = _krylov(A, rhs, rtol, what)
             else:
@@ -329,8 +346,10 @@ def _dense_on_columns(solve, rhs):
     if act.size == 0:
         return sp.csr_array((n, k))
     x = solve(rhs[:, act].toarray())
-    r, c = np.nonzero(x)
-    return sp.csr_array((x[r, c], (r, act[c])), shape=(n, k))
+    nz = x != 0
+    # (row by row, columns ascending: the canonical CSR directly)
+    ptr = np.r_[0, np.cumsum(np.count_nonzero(nz, axis=1))]
+    return sp.csr_array((x[nz], act[np.nonzero(nz)[1]], ptr), shape=(n, k))
 
 
 def block_levels(A, lab, nb, edges=None):
@@ -450,10 +469,10 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     Xp = sp.csr_array((0, k))
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows, A = _block_rows(Mp, lo, hi)
+            left, A = _block_rows(Mp, lo, hi)
             rhs = sp.csr_array(Bp[lo:hi])
             if lo:
-                rhs = sp.csr_array(rhs - rows[:, :lo] @ Xp)
+                rhs = sp.csr_array(rhs - left @ Xp)
             rhs.eliminate_zeros()
             if is_big:
                 x = _dense_on_columns(lambda b, A=A: _krylov(A, b, rtol, what), rhs)
