@@ -65,7 +65,8 @@ def _backward_error(M, x, b, norm_M):
 
 
 def _inf_norm(M):
-    # (the row sums of |M| as scipy's ``abs(M).sum(axis=1)`` adds them)
+    # (the row sums of |M| in M's order of entries, as scipy's
+    # ``abs(M).sum(axis=1)`` adds them for a canonical M)
     has = np.flatnonzero(np.diff(M.indptr))
     if not has.size:
         return 0.0
@@ -179,12 +180,38 @@ def _ilu_gmres(A, b, x, norm_A, rtol):
     return out
 
 
+def _canonical(A):
+    """``A`` with sorted rows and no repeated column (a summed copy if need be)."""
+    if A.has_canonical_format:
+        return A
+    A = sp.csr_array(A, copy=True)
+    A.sum_duplicates()
+    return A
+
+
+def _row_scaled(A, s):
+    """``diag(s) @ A`` for a canonical ``A``, as scipy's sparse product gives
+    it (each row's entries in reverse order, zero products dropped): by one
+    gather (by that product if a product vanishes)."""
+    ptr = A.indptr
+    cnt = np.diff(ptr)
+    rev = np.repeat(ptr[:-1] + ptr[1:] - 1, cnt)     # entry k -> its row's mirror
+    rev -= np.arange(rev.size, dtype=rev.dtype)
+    data = A.data[rev]
+    data *= np.repeat(s, cnt)
+    if data.all():
+        return sp.csr_array((data, A.indices[rev], ptr.copy()), shape=A.shape)
+    return sp.csr_array(sp.diags_array(s) @ A)
+
+
 def _krylov(A, B, rtol, what):
-    """A strongly connected block, every column of ``B`` at once, checked."""
+    """A strongly connected block, every column of ``B`` at once, checked
+    (on ``A`` in canonical form)."""
+    A = _canonical(A)
     n = A.shape[0]
     norm_A = _inf_norm(A)
     d = A.diagonal()
-    As = sp.csr_array(sp.diags_array(1.0 / d) @ A)
+    As = _row_scaled(A, 1.0 / d)
     bs = np.ascontiguousarray((B / d[:, None]).T)        # (k, n): one row per rhs
     x = bs.copy()
     for _ in range(3):
@@ -313,6 +340,7 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
                 x = _krylov(A, rhs, rtol, what)
             else:
                 x = _direct(A, rhs)
+                A = _canonical(A)
                 _check_direct(_backward_error(A, x, rhs, _inf_norm(A)), rtol, what, hi - lo)
             Xp[lo:hi] = x
             bar.update(hi - lo)
@@ -482,6 +510,7 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
                     x = _dense_on_columns(lambda b, A=A: _direct(A, b), rhs)
                 else:
                     x = _run_by_levels(A, rhs)
+                A = _canonical(A)
                 _check_direct(_sparse_backward_error(A, x, rhs, _inf_norm(A)), rtol, what,
                               hi - lo)
             solved.append(sp.csr_array(x))
