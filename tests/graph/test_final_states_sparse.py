@@ -311,6 +311,24 @@ def test_group_close_on_sparse_rows_brute_force(norm):
         assert group_close(X, atol, norm=norm) == ref
 
 
+@pytest.mark.parametrize("norm", ["inf", "2"])
+def test_group_close_on_crowded_dense_sparse_rows_brute_force(norm):
+    # few columns, every row full, all rows crowded near one point (more
+    # candidate pairs than rows: the second projection), offsets on a grid of
+    # atol / 2 so that chains, and distances at atol exactly, occur
+    rng = np.random.default_rng(9)
+    atol = 1e-9
+    for m in (2, 3, 5):
+        X = np.array([0.3, 0.4, 0.3, 0.2, 0.1][:m]) + rng.integers(-3, 4, (200, m)) * (atol / 2)
+        G = nx.Graph()
+        G.add_nodes_from(range(200))
+        D = X[:, None, :] - X[None, :, :]
+        d = np.abs(D).max(axis=2) if norm == "inf" else np.sqrt((D * D).sum(axis=2))
+        G.add_edges_from(zip(*np.nonzero(d <= atol)))
+        ref = tuple(sorted(tuple(sorted(c)) for c in nx.connected_components(G)))
+        assert group_close(sp.csr_array(X), atol, norm=norm) == ref
+
+
 # ---------------------------------------------------------------------------
 # the report on many reaches
 # ---------------------------------------------------------------------------
