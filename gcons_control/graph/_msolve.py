@@ -65,7 +65,12 @@ def _backward_error(M, x, b, norm_M):
 
 
 def _inf_norm(M):
-    return float(abs(M).sum(axis=1).max(initial=0.0)) if M.shape[0] else 0.0
+    # (the row sums of |M| in M's order of entries, as scipy's
+    # ``abs(M).sum(axis=1)`` adds them for a canonical M)
+    has = np.flatnonzero(np.diff(M.indptr))
+    if not has.size:
+        return 0.0
+    return float(np.add.reduceat(np.abs(M.data), M.indptr[has]).max(initial=0.0))
 
 
 def _direct(A, B):
@@ -175,12 +180,38 @@ def _ilu_gmres(A, b, x, norm_A, rtol):
     return out
 
 
+def _canonical(A):
+    """``A`` with sorted rows and no repeated column (a summed copy if need be)."""
+    if A.has_canonical_format:
+        return A
+    A = sp.csr_array(A, copy=True)
+    A.sum_duplicates()
+    return A
+
+
+def _row_scaled(A, s):
+    """``diag(s) @ A`` for a canonical ``A``, as scipy's sparse product gives
+    it (each row's entries in reverse order, zero products dropped): by one
+    gather (by that product if a product vanishes)."""
+    ptr = A.indptr
+    cnt = np.diff(ptr)
+    rev = np.repeat(ptr[:-1] + ptr[1:] - 1, cnt)     # entry k -> its row's mirror
+    rev -= np.arange(rev.size, dtype=rev.dtype)
+    data = A.data[rev]
+    data *= np.repeat(s, cnt)
+    if data.all():
+        return sp.csr_array((data, A.indices[rev], ptr.copy()), shape=A.shape)
+    return sp.csr_array(sp.diags_array(s) @ A)
+
+
 def _krylov(A, B, rtol, what):
-    """A strongly connected block, every column of ``B`` at once, checked."""
+    """A strongly connected block, every column of ``B`` at once, checked
+    (on ``A`` in canonical form)."""
+    A = _canonical(A)
     n = A.shape[0]
     norm_A = _inf_norm(A)
     d = A.diagonal()
-    As = sp.csr_array(sp.diags_array(1.0 / d) @ A)
+    As = _row_scaled(A, 1.0 / d)
     bs = np.ascontiguousarray((B / d[:, None]).T)        # (k, n): one row per rhs
     x = bs.copy()
     for _ in range(3):
@@ -229,16 +260,38 @@ def _segments(M, direct_block, components=None):
     cut = np.flatnonzero(big | np.r_[True, big[:-1]])
     lo = bounds[cut]
     hi = np.r_[lo[1:], M.shape[0]]
-    Mp = M if in_order else sp.csr_array(M[order][:, order])
+    Mp = M if in_order else _permuted(M, order)
     return order, Mp, list(zip(lo.tolist(), hi.tolist(), big[cut].tolist()))
 
 
+def _permuted(M, order):
+    """``M[order][:, order]`` (CSR): the rows gathered, their columns renumbered
+    in place (each row's entries in ``M``'s order, as the fancy index keeps them)."""
+    inv = np.empty(M.shape[0], dtype=M.indices.dtype)
+    inv[order] = np.arange(M.shape[0], dtype=M.indices.dtype)
+    R = sp.csr_array(M[order])
+    return sp.csr_array((R.data, inv[R.indices], R.indptr), shape=M.shape)
+
+
 def _block_rows(Mp, lo, hi):
-    """Rows ``lo:hi`` of ``Mp`` and their diagonal block (``Mp`` itself for all of it)."""
+    """``(left, A)``: the entries of rows ``lo:hi`` of the block lower
+    triangular ``Mp`` left of column ``lo`` (``(hi - lo, lo)``, None if ``lo``
+    is 0) and their diagonal block (``Mp`` itself for all of it), each row's
+    entries in ``Mp``'s order, as its slices would hold them."""
     if lo == 0 and hi == Mp.shape[0]:
-        return Mp, Mp
-    rows = Mp[lo:hi]
-    return rows, sp.csr_array(rows[:, lo:hi])
+        return None, Mp
+    a, b = int(Mp.indptr[lo]), int(Mp.indptr[hi])
+    ptr = Mp.indptr[lo:hi + 1] - a
+    col, val = Mp.indices[a:b], Mp.data[a:b]
+    if lo == 0:
+        return None, sp.csr_array((val.copy(), col.copy(), ptr), shape=(hi, hi))
+    inside = col >= lo                 # (no column at or past hi: lower triangular)
+    n_in = np.r_[0, np.cumsum(inside)]
+    ptr_in = n_in[ptr]
+    A = sp.csr_array((val[inside], col[inside] - lo, ptr_in), shape=(hi - lo, hi - lo))
+    out = ~inside
+    left = sp.csr_array((val[out], col[out], ptr - ptr_in), shape=(hi - lo, lo))
+    return left, A
 
 
 def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progress=True,
@@ -279,14 +332,15 @@ def msolve(M, B, *, what="M-matrix solve", rtol=None, direct_block=None, progres
     Xp = np.zeros_like(B2)
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows, A = _block_rows(Mp, lo, hi)
+            left, A = _block_rows(Mp, lo, hi)
             rhs = Bp[lo:hi]
             if lo:
-                rhs = rhs - rows[:, :lo] @ Xp[:lo]
+                rhs = rhs - left @ Xp[:lo]
             if is_big:
                 x = _krylov(A, rhs, rtol, what)
             else:
                 x = _direct(A, rhs)
+                A = _canonical(A)
                 _check_direct(_backward_error(A, x, rhs, _inf_norm(A)), rtol, what, hi - lo)
             Xp[lo:hi] = x
             bar.update(hi - lo)
@@ -320,8 +374,10 @@ def _dense_on_columns(solve, rhs):
     if act.size == 0:
         return sp.csr_array((n, k))
     x = solve(rhs[:, act].toarray())
-    r, c = np.nonzero(x)
-    return sp.csr_array((x[r, c], (r, act[c])), shape=(n, k))
+    nz = x != 0
+    # (row by row, columns ascending: the canonical CSR directly)
+    ptr = np.r_[0, np.cumsum(np.count_nonzero(nz, axis=1))]
+    return sp.csr_array((x[nz], act[np.nonzero(nz)[1]], ptr), shape=(n, k))
 
 
 def block_levels(A, lab, nb, edges=None):
@@ -441,10 +497,10 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
     Xp = sp.csr_array((0, k))
     with progress_bar(n, desc=what, unit="rows", enabled=progress) as bar:
         for lo, hi, is_big in segments:
-            rows, A = _block_rows(Mp, lo, hi)
+            left, A = _block_rows(Mp, lo, hi)
             rhs = sp.csr_array(Bp[lo:hi])
             if lo:
-                rhs = sp.csr_array(rhs - rows[:, :lo] @ Xp)
+                rhs = sp.csr_array(rhs - left @ Xp)
             rhs.eliminate_zeros()
             if is_big:
                 x = _dense_on_columns(lambda b, A=A: _krylov(A, b, rtol, what), rhs)
@@ -454,6 +510,7 @@ def _msolve_sparse(M, B, what, rtol, direct_block, progress, components=None):
                     x = _dense_on_columns(lambda b, A=A: _direct(A, b), rhs)
                 else:
                     x = _run_by_levels(A, rhs)
+                A = _canonical(A)
                 _check_direct(_sparse_backward_error(A, x, rhs, _inf_norm(A)), rtol, what,
                               hi - lo)
             solved.append(sp.csr_array(x))
