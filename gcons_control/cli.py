@@ -361,7 +361,7 @@ def _dynamics(args, net, text, result):
 
 
 def _cmd_analyze(args):
-    from .graph.analysis import SUMMARY_ITEMS, analyze
+    from .graph.analysis import ALL_SETS_HINT, SUMMARY_ITEMS, analyze
 
     net = _read(args)
     report = analyze(net)
@@ -383,7 +383,8 @@ def _cmd_analyze(args):
         text.append(f"  ... and {net.n_clusters - shown} more ("
                     + (f"{lo}" if lo == hi else f"{lo} to {hi}")
                     + f" agents each; all of them in {args.clusters or args.graph})")
-    text += ["", str(report)]
+    # many sets: the report points at the command line's option, not the method
+    text += ["", str(report).replace(ALL_SETS_HINT, "--groups FILE or --json")]
     result = {"graph": args.graph, "clusters": args.clusters,
               "nodes": list(net.nodes), "cluster_names": list(net.cluster_names),
               "cluster_members": [list(c) for c in clusters], "analysis": report.to_dict()}

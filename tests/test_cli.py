@@ -819,6 +819,7 @@ def test_many_clusters_are_summarised_and_written_whole_on_request(capsys, tmp_p
     listed = [ln for ln in out.splitlines() if re.match(r"  [RF]\d+: ", ln)]
     assert len(listed) == 20                          # of 60 clusters
     assert "  ... and 40 more (2 agents each; all of them in" in out
+    assert "(all of them: --groups FILE or --json)" in out and "write_groups" not in out
     assert f"to {out_file}" in out
     rows = [ln.split("\t") for ln in out_file.read_text().splitlines()]
     groups = {frozenset(r[2:]) for r in rows if r[0] == "group"}

@@ -29,6 +29,8 @@ __all__ = ["GroupConsensusReport", "ItemList", "SetList", "analyze"]
 #: more are summarised by their count, sizes and the ``SUMMARY_LARGEST`` largest.
 SUMMARY_ITEMS = 20
 SUMMARY_LARGEST = 5
+#: Where the text of many sets sends the reader for all of them.
+ALL_SETS_HINT = "report.write_groups(path) or to_json()"
 
 
 class SetList(Sequence):
@@ -108,6 +110,12 @@ class SetList(Sequence):
 
     __hash__ = None
 
+    def __add__(self, other):
+        return self._lists() + list(other)
+
+    def __radd__(self, other):
+        return list(other) + self._lists()
+
     def __repr__(self):
         return repr(self._lists())
 
@@ -121,8 +129,8 @@ class ItemList(Sequence):
     --------
     >>> import numpy as np
     >>> s = ItemList(np.array([2, 0]), np.array(["a", "b", "c"], dtype=object))
-    >>> s, len(s), s[0], s == ["c", "a"]
-    (['c', 'a'], 2, 'c', True)
+    >>> s, len(s), s[0], s == ["c", "a"], s + ["d"]
+    (['c', 'a'], 2, 'c', True, ['c', 'a', 'd'])
     """
 
     __slots__ = ("_items", "_names", "_list")
@@ -322,7 +330,7 @@ class GroupConsensusReport(Result):
             top = _largest(sizes, SUMMARY_LARGEST)
             return (f"{len(gs)} sets of {sizes.min()} to {sizes.max()} clusters; largest: "
                     + " ".join(group(gs[i]) for i in top.tolist())
-                    + " (all of them: report.write_groups(path) or to_json())")
+                    + f" (all of them: {ALL_SETS_HINT})")
 
         if self.reaches is not None:
             rows.append(("reaches R_p (clusters)", groups(self.reaches["reaches"])))
