@@ -33,7 +33,20 @@ SUMMARY_LARGEST = 5
 ALL_SETS_HINT = "report.write_groups(path) or to_json()"
 
 
-class SetList(Sequence):
+class _AsList(Sequence):
+    """What SetList and ItemList share: they concatenate as the lists they
+    stand for (``_lists()``)."""
+
+    __slots__ = ()
+
+    def __add__(self, other):
+        return self._lists() + list(other)
+
+    def __radd__(self, other):
+        return list(other) + self._lists()
+
+
+class SetList(_AsList):
     """A list of sets of names, kept as two arrays (flat, offsets) until a set is read.
 
     Behaves as the list of lists it stands for; :meth:`tolist` builds it once,
@@ -110,17 +123,11 @@ class SetList(Sequence):
 
     __hash__ = None
 
-    def __add__(self, other):
-        return self._lists() + list(other)
-
-    def __radd__(self, other):
-        return list(other) + self._lists()
-
     def __repr__(self):
         return repr(self._lists())
 
 
-class ItemList(Sequence):
+class ItemList(_AsList):
     """A list of names (or ints) kept as an array or a range until it is read.
 
     Behaves as the list it stands for; :meth:`tolist` builds it.
@@ -129,8 +136,8 @@ class ItemList(Sequence):
     --------
     >>> import numpy as np
     >>> s = ItemList(np.array([2, 0]), np.array(["a", "b", "c"], dtype=object))
-    >>> s, len(s), s[0], s == ["c", "a"], s + ["d"]
-    (['c', 'a'], 2, 'c', True, ['c', 'a', 'd'])
+    >>> s, len(s), s[0], s == ["c", "a"], s + ["d"], ["z"] + s
+    (['c', 'a'], 2, 'c', True, ['c', 'a', 'd'], ['z', 'c', 'a'])
     """
 
     __slots__ = ("_items", "_names", "_list")
