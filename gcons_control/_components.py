@@ -17,8 +17,13 @@ def _as_csr(W):
 def strong_components(W):
     """Strong components of the digraph with in-adjacency ``W`` (``W[l, k]``:
     edge k -> l): ``(n_components, labels)``, O(V + E) by csgraph."""
-    n, labels = csgraph.connected_components(_as_csr(W), directed=True,
-                                             connection="strong")
+    W = _as_csr(W)
+    if not W.has_canonical_format:
+        # csgraph's strong search never returns on a row with a repeated
+        # column (scipy 1.17): the entries summed on a copy first
+        W = W.copy()
+        W.sum_duplicates()
+    n, labels = csgraph.connected_components(W, directed=True, connection="strong")
     return int(n), labels.astype(np.intp, copy=False)
 
 
