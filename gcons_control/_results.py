@@ -146,12 +146,6 @@ def readonly(*arrays):
         a.setflags(write=False)
 
 
-def locked(buf):
-    """A read-only copy of ``buf`` (an array the caller may still hold) that no
-    ``setflags(write=True)`` (on it or a ``.base``) makes writeable."""
-    return buf if _is_locked(buf) else seal(np.array(buf, order="C"))
-
-
 # The buffers of sealed arrays, by id (weak: they go with their arrays): a
 # result is sealed when its data is a read-only memoryview of one of them.
 _SEALED = weakref.WeakValueDictionary()
@@ -159,8 +153,10 @@ _SEALED = weakref.WeakValueDictionary()
 
 def seal(buf):
     """``buf``, an array nothing else holds (a fresh result), made read-only
-    for good without a copy: its data seen through a read-only memoryview, so
-    that neither the result nor its ``.base`` can be made writeable again."""
+    without a copy: its data seen through a read-only memoryview, so that
+    neither the result nor its ``.base`` can be made writeable again.  (The
+    owner behind the memoryview, ``.base.obj``, can: only a caller who goes
+    looking for it defeats the seal, as with any numpy array.)"""
     if _is_locked(buf):
         return buf
     if _sole_view(buf):
