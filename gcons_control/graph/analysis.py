@@ -34,10 +34,23 @@ ALL_SETS_HINT = "report.write_groups(path) or to_json()"
 
 
 class _AsList(Sequence):
-    """What SetList and ItemList share: they concatenate as the lists they
-    stand for (``_lists()``)."""
+    """What SetList and ItemList share: they iterate, compare, concatenate
+    and print as the lists they stand for (``_lists()``)."""
 
     __slots__ = ()
+
+    def __iter__(self):
+        return iter(self._lists())
+
+    def __eq__(self, other):
+        if isinstance(other, (type(self), list)):
+            return self._lists() == list(other)
+        return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(self._lists())
 
     def __add__(self, other):
         return self._lists() + list(other)
@@ -113,18 +126,6 @@ class SetList(_AsList):
             return [self._one(i) for i in range(*k.indices(len(self)))]
         return self._one(range(len(self))[k])        # IndexError, TypeError as a list's
 
-    def __iter__(self):
-        return iter(self._lists())
-
-    def __eq__(self, other):
-        if isinstance(other, (SetList, list)):
-            return self._lists() == list(other)
-        return NotImplemented
-
-    __hash__ = None
-
-    def __repr__(self):
-        return repr(self._lists())
 
 
 class ItemList(_AsList):
@@ -174,18 +175,6 @@ class ItemList(_AsList):
             return self._plain(self._items[k])         # (a slice read alone)
         return self._lists()[k]
 
-    def __iter__(self):
-        return iter(self._lists())
-
-    def __eq__(self, other):
-        if isinstance(other, (ItemList, list)):
-            return self._lists() == list(other)
-        return NotImplemented
-
-    __hash__ = None
-
-    def __repr__(self):
-        return repr(self._lists())
 
 
 @dataclass(frozen=True, repr=False)
