@@ -24,9 +24,10 @@ The default and ``--full`` modes add ``modal_stability`` at 10^5 agents (sparse 
 under 60 s).
 
 Measured (``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_modal.py --repeat 1``,
-2 shared cores, load average 4-7): modal_stability 389 s dense vs 0.275 s
-sparse; asymptotic_pattern 531 s vs 5.57 s (95x); pattern_vs_coupling
-472 s vs 6.1 s (77x); 10^5 agents modal_stability sparse 24.5 s.
+2 cores, CI's slow tests on the other): modal_stability 482 s dense vs
+0.171 s sparse; asymptotic_pattern 471 s vs 5.2 s (91x); pattern_vs_coupling
+341 s vs 11.5 s (30x; 3.9-4.1 s alone); 10^5 agents modal_stability sparse
+6.23 s.
 
 Usage: ``python benchmarks/bench_modal.py [--quick|--full]``.
 """
