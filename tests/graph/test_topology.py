@@ -348,24 +348,15 @@ def test_condensation_from_cluster_pairs_equals_networkx(seed, monkeypatch):
 
 
 def test_repeated_entries_of_a_sparse_input_are_summed_before_the_search():
-    # scipy's strong search never returns on a row with a repeated column: run
-    # in a child process, so that a regression fails instead of hanging
-    import subprocess
-    import sys
-
-    code = (
-        "import numpy as np, scipy.sparse as sp\n"
-        "from gcons_control.graph.topology import spanning_forest_size, strong_components\n"
-        "n = 5\n"
-        "idx = np.array([(i + 1) % n for i in range(n) for _ in (0, 1)])\n"
-        "W = sp.csr_array((np.ones(2 * n), idx, np.arange(0, 2 * n + 1, 2)), shape=(n, n))\n"
-        "before = W.indices.copy()\n"
-        "k, lab = strong_components(W)\n"
-        "print(k, spanning_forest_size(W), lab.tolist() == [0] * n,\n"
-        "      np.array_equal(W.indices, before) and W.nnz == 2 * n)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120)
-    assert out.returncode == 0, out.stderr
-    # one cycle 0 -> 4 -> 3 -> ... (edge k -> l at W[l, k]): one component, a
-    # source of itself; the caller's matrix keeps its repeated entries
-    assert out.stdout.split() == ["1", "1", "True", "True"]
+    # scipy's strong search never returns on a row with a repeated column:
+    # the entries are summed on a copy first (the caller's matrix kept)
+    n = 5
+    idx = np.array([(i + 1) % n for i in range(n) for _ in (0, 1)])
+    W = sp.csr_array((np.ones(2 * n), idx, np.arange(0, 2 * n + 1, 2)), shape=(n, n))
+    before = W.indices.copy()
+    k, lab = topology.strong_components(W)
+    # one cycle (edge k -> l at W[l, k]): one component, its own source
+    assert k == 1 and lab.tolist() == [0] * n
+    assert topology.spanning_forest_size(W) == 1
+    assert topology.source_components(W).tolist() == [True]
+    assert np.array_equal(W.indices, before) and W.nnz == 2 * n
