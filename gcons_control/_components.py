@@ -42,6 +42,15 @@ def source_components(W, labels=None, n_components=None):
     return ~has_in
 
 
+def ranges(starts, counts):
+    """The index ranges ``starts[i], ..., starts[i] + counts[i] - 1``, one after
+    the other (the entries of listed CSR rows, the members of listed
+    clusters), without a Python loop."""
+    counts = np.asarray(counts)
+    return (np.repeat(starts - np.r_[0, np.cumsum(counts)[:-1]], counts)
+            + np.arange(int(counts.sum())))
+
+
 def unique_ints(x):
     """The sorted distinct values of an integer array (``np.unique(x)``) by
     one sort, several times faster than numpy's hashing route for int arrays."""
@@ -153,7 +162,7 @@ def topological_components(W):
         counts = ends - starts
         if counts.sum() == 0:
             break
-        idx = np.repeat(starts - np.r_[0, np.cumsum(counts)[:-1]], counts) + np.arange(counts.sum())
+        idx = ranges(starts, counts)
         succ = Ci[idx]
         np.subtract.at(indeg, succ, 1)
         cand = unique_ints(succ)

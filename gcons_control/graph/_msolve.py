@@ -12,7 +12,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._components import stable_order, strong_components, topological_components, unique_ints
+from .._components import (ranges, stable_order, strong_components, topological_components,
+                           unique_ints)
 from .._tolerances import SOLVE_RTOL
 from .._progress import progress_bar
 from ..exceptions import ConvergenceError
@@ -407,7 +408,7 @@ def block_levels(A, lab, nb, edges=None):
         cnt = hi - lo
         if cnt.sum() == 0:
             break
-        idx = np.repeat(lo - np.cumsum(np.r_[0, cnt[:-1]]), cnt) + np.arange(cnt.sum())
+        idx = ranges(lo, cnt)
         tgt = D.indices[idx]
         indeg -= np.bincount(tgt, minlength=nb)
         done = tgt[indeg[tgt] == 0]

@@ -22,7 +22,7 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._progress import honours_progress
-from .._components import first_node_of, stable_order, unique_ints
+from .._components import first_node_of, ranges, stable_order, unique_ints
 from .._grouping import close_labels, linked_labels, sets_from_labels, tuples_from_sets
 from .._memo import NetworkMemo
 from .._results import Result, read_only, readonly
@@ -296,7 +296,7 @@ def _reach_levels(A, comp, first):
         if np.all(k == 1):                       # tails of one reach each
             key = eb.astype(np.int64) * m + flat[pos[ea]]
         else:
-            at = np.repeat(pos[ea] - np.r_[0, np.cumsum(k)[:-1]], k) + np.arange(int(k.sum()))
+            at = ranges(pos[ea], k)
             key = np.repeat(eb, k).astype(np.int64) * m + flat[at]
         key = unique_ints(key)
         heads = key // m
@@ -349,7 +349,7 @@ def _roots(comp, sources, first):
     bounds = np.r_[0, np.cumsum(size)]
     lo, hi = bounds[sources], bounds[sources + 1]
     cnt = hi - lo
-    idx = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+    idx = ranges(lo, cnt)
     return by[idx], np.r_[0, np.cumsum(cnt)]
 
 
@@ -531,7 +531,7 @@ def _rows_of(A, which, *, rows=False):
     else:
         lo = A.indptr[which]
         cnt = A.indptr[which + 1] - lo
-        at = np.repeat(lo - np.r_[0, np.cumsum(cnt)[:-1]], cnt) + np.arange(int(cnt.sum()))
+        at = ranges(lo, cnt)
         col, val = A.indices[at], A.data[at]
     if rows:
         return np.repeat(np.arange(which.size), cnt), col

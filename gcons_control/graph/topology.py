@@ -13,7 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from .._components import (first_node_of, run_extremes, source_components, strong_components,
+from .._components import (first_node_of, ranges, run_extremes, source_components, strong_components,
                            unique_ints)
 from .._grouping import linked_groups
 from .._memo import NetworkMemo
@@ -172,8 +172,7 @@ def _condense_clustered(net):
     if nodes.size:
         ptr = W.indptr
         counts = ptr[nodes + 1] - ptr[nodes]
-        at = (np.repeat(ptr[nodes] - np.r_[0, np.cumsum(counts)[:-1]], counts)
-              + np.arange(counts.sum()))
+        at = ranges(ptr[nodes], counts)
         head = np.repeat(comp[nodes], counts)
         has_in[head[comp[W.indices[at]] != head]] = True
     return Condensation(n, read_only(comp), read_only(~has_in))
@@ -291,14 +290,14 @@ def _spanned_inside(net, todo, candidate, comp):
     lab, order, off = net.labels, net.cluster_order, net.cluster_offsets
     ids = np.flatnonzero(todo)
     sizes = off[ids + 1] - off[ids]
-    pos = np.repeat(off[ids] - np.r_[0, np.cumsum(sizes)[:-1]], sizes) + np.arange(sizes.sum())
+    pos = ranges(off[ids], sizes)
     nodes = order[pos]                               # the nodes of the todo clusters
     k = nodes.size
     W = net.csr.adjacency
     ptr = W.indptr
     counts = ptr[nodes + 1] - ptr[nodes]
     row = np.repeat(np.arange(k), counts)            # local row of each entry
-    at = np.repeat(ptr[nodes] - np.r_[0, np.cumsum(counts)[:-1]], counts) + np.arange(row.size)
+    at = ranges(ptr[nodes], counts)
     col = W.indices[at]
     keep = lab[col] == lab[nodes[row]]               # intra-cluster edges only
     local = np.full(W.shape[0], -1, dtype=np.intp)
